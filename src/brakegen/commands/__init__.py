@@ -1,0 +1,1 @@
+"""One module per ``brakegen`` command; see :mod:`brakegen.cli` for the protocol."""

@@ -1,0 +1,64 @@
+"""Argument types and flags shared by the commands.
+
+Each type raises ``argparse.ArgumentTypeError`` with what is allowed, so argparse's one-line
+error names the argument ("argument --arc: ...").
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def finite_float(text: str) -> float:
+    """A finite real number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not finite")
+    return value
+
+
+def arc_degrees(text: str) -> float:
+    """A shoe opening angle in degrees, 0 < arc < 360."""
+    value = finite_float(text)
+    if not 0.0 < value < 360.0:
+        raise argparse.ArgumentTypeError(f"{text} is outside the allowed range 0 < arc < 360 degrees")
+    return value
+
+
+def order_list(text: str) -> list[int]:
+    """Orders as ``N``, ``A-B`` or a comma list of those, each an integer >= 1 ("1-5", "1,3,7-9")."""
+    orders: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        lo, sep, hi = part.partition("-")
+        try:
+            a = int(lo)
+            b = int(hi) if sep else a
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not an order list (integers >= 1, e.g. 1-5 or 1,3,7-9)"
+            ) from None
+        if a < 1 or b < 1:
+            raise argparse.ArgumentTypeError(f"{text!r}: orders must be integers >= 1")
+        if b < a:
+            raise argparse.ArgumentTypeError(f"{text!r}: range {a}-{b} is empty")
+        orders.extend(range(a, b + 1))
+    return orders
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
+
+
+def add_params_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--params",
+        metavar="FILE.toml",
+        default=None,
+        help="parameter file (TOML, SI units, angles in degrees); default: the embedded "
+        "reference brake (`brakegen params --show` prints it)",
+    )

@@ -1,0 +1,63 @@
+"""Shared fixtures: running the command line in-process and as a real subprocess."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass
+class CliResult:
+    status: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture
+def cli(capsys):
+    """Run ``brakegen ARGS…`` in-process; returns status, stdout and stderr."""
+    from brakegen.cli import main
+
+    def run(*args: str) -> CliResult:
+        status = main([str(a) for a in args])
+        captured = capsys.readouterr()
+        return CliResult(status, captured.out, captured.err)
+
+    return run
+
+
+@pytest.fixture
+def cli_subprocess(tmp_path):
+    """Run ``python -m brakegen ARGS…`` in a fresh interpreter (cwd: a temporary folder)."""
+
+    def run(*args: str, cwd: Path | None = None) -> CliResult:
+        env = dict(os.environ)
+        env.setdefault("BRAKEGEN_CACHE_DIR", str(tmp_path / "cache"))
+        proc = subprocess.run(
+            [sys.executable, "-m", "brakegen", *map(str, args)],
+            capture_output=True,
+            text=True,
+            cwd=cwd or tmp_path,
+            env=env,
+            timeout=600,
+        )
+        return CliResult(proc.returncode, proc.stdout, proc.stderr)
+
+    return run
+
+
+def assert_usage_error(result: CliResult, *fragments: str) -> None:
+    """Exit 2, exactly one line on stderr mentioning every fragment, no traceback."""
+    assert result.status == 2, (result.status, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0], (fragment, lines[0])
