@@ -37,3 +37,39 @@ def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
 def to_json(obj) -> str:
     """The JSON text every ``--json`` output uses: 2-space indent, keys in insertion order."""
     return json.dumps(obj, indent=2, allow_nan=False) + "\n"
+
+
+class atomic_open:
+    """``with atomic_open(path) as handle:`` — a text file that appears only when complete.
+
+    For outputs too large to build in memory (sweeps of millions of points): lines are streamed
+    to a temporary file beside ``path``, which replaces ``path`` only when the block exits
+    without an exception; on an exception the temporary file is removed and ``path`` untouched.
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self._tmp: str | None = None
+        self._handle = None
+
+    def __enter__(self):
+        directory = self.path.parent if str(self.path.parent) else Path(".")
+        fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=directory)
+        self._handle = os.fdopen(fd, "w", encoding="utf-8", newline="\n")
+        return self._handle
+
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            self._handle.flush()
+            if exc_type is None:
+                os.fsync(self._handle.fileno())
+        finally:
+            self._handle.close()
+        if exc_type is None:
+            os.replace(self._tmp, self.path)
+        else:
+            try:
+                os.unlink(self._tmp)
+            except FileNotFoundError:
+                pass
+        return False
