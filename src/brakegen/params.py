@@ -1,0 +1,772 @@
+"""Brake parameters: TOML parameter files, the embedded reference brake, validation.
+
+A parameter file is TOML in SI units (Pa, kg/m³, m, m², m⁴) with angles in degrees; every
+``radius`` is the neutral-axis radius of that ring or shoe. ``brakegen params --show`` prints the
+embedded reference brake (SPEC.md §8, ``brakegen/data/reference.toml``) as a commented file to
+start from. Sections:
+
+``[drum]``
+    ``E``, ``rho`` and EITHER ``radius``, ``area``, ``inertia`` OR, for a rectangular ring,
+    ``braking_radius``, ``wall``, ``length`` (then radius = braking_radius + wall/2,
+    area = length·wall, inertia = length·wall³/12). Exactly one complete form.
+``[shoe]``
+    ``E``, ``rho``, ``radius``, ``area``, ``inertia``: defaults for both shoes.
+``[leading]``, ``[trailing]``
+    ``start``, ``arc`` (degrees) and optional overrides of the five ``[shoe]`` keys.
+``[lining]``
+    ``E``, ``thickness``, ``width``, ``contact_radius``.
+``[model]``
+    ``family``, ``order``, ``method``, ``drum_orders``, ``friction`` (required) and ``field``
+    (default "radial"), ``rotation`` (default "forward"), ``damping`` (a table of modal damping
+    ratios ``{drum, leading, trailing}``, each default 0).
+
+Partial files — the policy. A file is a *complete description* of one brake; nothing is taken
+from the reference brake. Every section is required, and every key in it except the documented
+defaults of ``[model]`` (``field``, ``rotation``, ``damping`` and its entries). ``[shoe]`` may be
+partial or absent only when both ``[leading]`` and ``[trailing]`` give the missing keys
+themselves. Unknown sections and keys are errors, so a typo'd key is reported (with the nearest
+valid name) instead of silently falling back to a default. Wrong types are errors: a string, a
+boolean or a table where a number belongs, a float where an integer belongs (``model.order``,
+``model.drum_orders``); integers are accepted where a float belongs.
+
+Validation happens on load, before any computation: moduli, densities and dimensions positive and
+finite; ``start`` finite in [-360°, 360°]; arcs 0° < arc < 360°; the two shoes must not overlap on
+the drum (arcs taken modulo 360°, touching ends allowed); drum orders distinct integers ≥ 2; the
+shoe order an integer ≥ 1; friction finite (any sign); damping ratios 0 ≤ ζ < 1. Every failure is
+an :class:`~brakegen.errors.InputError` with one line naming the file, the dotted key and what is
+allowed, e.g. ``brake.toml: lining.E = -3 must be a positive finite number (Pa)``.
+
+Friction sign convention (SPEC.md §1): with ``rotation = "forward"`` the drum turns toward −φ and
+the friction force μR acts on the drum along +v and on the shoe along −v. ``"reverse"`` is exactly
+μ → −μ; :attr:`Model.signed_friction` is the μ the equations of motion use. A negative
+``friction`` is allowed and means the same as the opposite rotation.
+
+Python API: :func:`load`, :func:`reference`, the frozen dataclasses :class:`Brake`, :class:`Ring`,
+:class:`Shoe`, :class:`Lining`, :class:`Model`, :class:`Damping`, :meth:`Brake.with_value` (a
+validated copy with one dotted key changed, for sweeps) and :data:`SWEEPABLE_KEYS`.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import functools
+import json
+import math
+import numbers
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from os import PathLike
+from typing import Any
+
+from brakegen.errors import InputError
+
+__all__ = [
+    "Brake",
+    "Damping",
+    "Lining",
+    "Model",
+    "Ring",
+    "Shoe",
+    "SWEEPABLE_KEYS",
+    "KEY_ALIASES",
+    "load",
+    "reference",
+    "reference_text",
+]
+
+#: How the embedded reference brake is named in messages and in ``Brake.source``.
+REFERENCE_SOURCE = "reference brake"
+
+
+# --------------------------------------------------------------------------------------------
+# The resolved parameters
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Ring:
+    """The drum: a thin inextensible ring flexing in its plane.
+
+    ``E`` Pa, ``rho`` kg/m³, ``radius`` m (neutral radius l_d), ``area`` m², ``inertia`` m⁴
+    (in-plane second moment). For a drum given in the rectangular form, ``braking_radius``,
+    ``wall`` and ``length`` (m) are the values from the file and radius/area/inertia are derived
+    from them; for the explicit form they are ``None``.
+    """
+
+    E: float
+    rho: float
+    radius: float
+    area: float
+    inertia: float
+    braking_radius: float | None = None
+    wall: float | None = None
+    length: float | None = None
+
+    @property
+    def form(self) -> str:
+        """``"rectangular"`` (braking_radius, wall, length) or ``"explicit"`` (radius, area, inertia)."""
+        return "explicit" if self.wall is None else "rectangular"
+
+
+@dataclass(frozen=True)
+class Shoe:
+    """One shoe: a free-free circular curved beam on drum angles ``start … start + arc``.
+
+    ``E`` Pa, ``rho`` kg/m³, ``radius`` m (neutral radius l), ``area`` m², ``inertia`` m⁴,
+    ``start`` and ``arc`` in degrees as in the file. The radian properties follow the team
+    convention: half arc h = arc/2 and arc middle P = start + h (not wrapped into [0, 2π)).
+    """
+
+    E: float
+    rho: float
+    radius: float
+    area: float
+    inertia: float
+    start: float
+    arc: float
+
+    @property
+    def start_rad(self) -> float:
+        """Drum angle of the first end, rad."""
+        return math.radians(self.start)
+
+    @property
+    def arc_rad(self) -> float:
+        """Opening angle g, rad."""
+        return math.radians(self.arc)
+
+    @property
+    def half_arc(self) -> float:
+        """Half opening angle h = g/2, rad."""
+        return math.radians(self.arc) / 2.0
+
+    @property
+    def mid(self) -> float:
+        """Drum angle of the arc middle P = start + h, rad."""
+        return math.radians(self.start + self.arc / 2.0)
+
+    @property
+    def end(self) -> float:
+        """Drum angle of the second end, start + arc, degrees."""
+        return self.start + self.arc
+
+
+@dataclass(frozen=True)
+class Lining:
+    """The Winkler lining: ``E`` Pa, ``thickness`` h_l m, ``width`` b_l m, ``contact_radius`` r_c m."""
+
+    E: float
+    thickness: float
+    width: float
+    contact_radius: float
+
+    @property
+    def stiffness(self) -> float:
+        """L = E_l · b_l · r_c / h_l: N per metre of relative radial displacement, per radian of arc."""
+        return self.E * self.width * self.contact_radius / self.thickness
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Modal damping ratios ζ (dimensionless, 0 ≤ ζ < 1) of the drum mode and of each shoe mode."""
+
+    drum: float = 0.0
+    leading: float = 0.0
+    trailing: float = 0.0
+
+
+@dataclass(frozen=True)
+class Model:
+    """Modelling choices.
+
+    ``field``: shoe kinematics, "radial" (u = Φ) or "paper" (v = Φ, u = −Φ'), SPEC §4.
+    ``family``: "symmetric" or "antisymmetric" shoe mode; ``order``: its order (integer ≥ 1).
+    ``method``: characteristic values, "exact", "improved" or "okamura".
+    ``drum_orders``: the drum orders S (distinct integers ≥ 2, in file order).
+    ``friction``: Coulomb μ as written in the file (any finite number).
+    ``rotation``: "forward" or "reverse" (reverse is μ → −μ; see :attr:`signed_friction`).
+    ``damping``: modal damping ratios (:class:`Damping`).
+    """
+
+    field: str
+    family: str
+    order: int
+    method: str
+    drum_orders: tuple[int, ...]
+    friction: float
+    rotation: str
+    damping: Damping
+
+    @property
+    def signed_friction(self) -> float:
+        """The μ of the equations of motion: ``friction`` for forward rotation, −``friction`` for reverse."""
+        return self.friction if self.rotation == "forward" else -self.friction
+
+
+@dataclass(frozen=True)
+class Brake:
+    """A validated brake: drum, the two shoes, the lining and the model choices.
+
+    ``source`` names where it came from (a file path or "reference brake"); it does not take
+    part in equality. Build one with :func:`load` or :func:`reference`; change one key with
+    :meth:`with_value`.
+    """
+
+    drum: Ring
+    leading: Shoe
+    trailing: Shoe
+    lining: Lining
+    model: Model
+    source: str = field(default=REFERENCE_SOURCE, compare=False)
+    # The document as read (nested dicts of TOML values): with_value edits it and re-validates,
+    # so "shoe.E changes both shoes unless they override it" falls out of the same resolution.
+    _doc: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def shoes(self) -> tuple[Shoe, Shoe]:
+        """(trailing, leading): the order of the generalised coordinates X = [q_ss, q_sp, …]."""
+        return (self.trailing, self.leading)
+
+    def with_value(self, key: str, value: Any) -> "Brake":
+        """A validated copy with one dotted TOML key changed, e.g. ``("lining.E", 5e8)``.
+
+        ``key`` is any key of the schema (``"leading.arc"``, ``"model.damping.drum"``,
+        ``"model.method"``…) or an alias of :data:`KEY_ALIASES` (``"friction"``). Numbers are
+        in the file's units (degrees for angles). ``shoe.*`` changes both shoes except where
+        ``[leading]``/``[trailing]`` override that key. The drum keys must match the drum's
+        form: a rectangular drum's radius/area/inertia are derived (vary braking_radius, wall or
+        length), an explicit drum has no wall. Raises :class:`InputError` (one line naming the
+        key) for an unknown key or a value the file would not allow.
+        """
+        key = KEY_ALIASES.get(key, key)
+        path = _split_key(key)
+        if isinstance(value, numbers.Real) and not isinstance(value, bool):
+            # NumPy scalars become plain Python numbers so validation sees TOML-like types.
+            value = int(value) if isinstance(value, numbers.Integral) else float(value)
+        doc = copy.deepcopy(self._doc)
+        if path[0] == "drum" and path[1] in _DRUM_EXPLICIT + _DRUM_RECTANGULAR:
+            drum = doc["drum"]
+            mine, other = (
+                (_DRUM_EXPLICIT, _DRUM_RECTANGULAR) if path[1] in _DRUM_EXPLICIT else (_DRUM_RECTANGULAR, _DRUM_EXPLICIT)
+            )
+            if any(k in drum for k in other):
+                raise InputError(
+                    f"{key} cannot be changed: this drum is given by "
+                    f"{', '.join('drum.' + k for k in other)}"
+                    + (" (radius, area and inertia are derived from them)" if other is _DRUM_RECTANGULAR else "")
+                )
+        target = doc
+        for part in path[:-1]:
+            target = target.setdefault(part, {})
+            if not isinstance(target, dict):  # pragma: no cover - a validated doc has tables here
+                raise InputError(f"{key}: {part} is not a table")
+        target[path[-1]] = value
+        return _build(doc, source=self.source, prefix="")
+
+    def value(self, key: str) -> Any:
+        """The current value of a dotted key (alias allowed), as resolved (``leading.E`` is the
+        leading shoe's modulus whether it comes from [leading] or [shoe])."""
+        key = KEY_ALIASES.get(key, key)
+        path = _split_key(key)
+        section = path[0]
+        if section in ("leading", "trailing"):
+            return getattr(getattr(self, section), path[1])
+        if section == "shoe":
+            if path[1] not in self._doc.get("shoe", {}):
+                raise InputError(f"{key} is not given in this brake (both shoes override it)")
+            return self._doc["shoe"][path[1]]
+        if section == "drum":
+            out = getattr(self.drum, path[1])
+            if out is None:
+                raise InputError(f"{key} is not defined: this drum is given by radius, area, inertia")
+            return out
+        if section == "lining":
+            return getattr(self.lining, path[1])
+        if len(path) == 3:
+            return getattr(self.model.damping, path[2])
+        return getattr(self.model, path[1])
+
+    def to_dict(self) -> dict:
+        """The resolved parameters as plain JSON-able data (SI, degrees and radians), the
+        schema of ``brakegen params --json`` (documented there)."""
+
+        def shoe(s: Shoe) -> dict:
+            return {
+                "E": s.E, "rho": s.rho, "radius": s.radius, "area": s.area, "inertia": s.inertia,
+                "start": s.start, "arc": s.arc,
+                "start_rad": s.start_rad, "arc_rad": s.arc_rad, "half_arc": s.half_arc, "mid": s.mid,
+            }
+
+        d, ln, m = self.drum, self.lining, self.model
+        return {
+            "source": self.source,
+            "drum": {
+                "form": d.form, "E": d.E, "rho": d.rho,
+                "radius": d.radius, "area": d.area, "inertia": d.inertia,
+                "braking_radius": d.braking_radius, "wall": d.wall, "length": d.length,
+            },
+            "leading": shoe(self.leading),
+            "trailing": shoe(self.trailing),
+            "lining": {
+                "E": ln.E, "thickness": ln.thickness, "width": ln.width,
+                "contact_radius": ln.contact_radius, "stiffness": ln.stiffness,
+            },
+            "model": {
+                "field": m.field, "family": m.family, "order": m.order, "method": m.method,
+                "drum_orders": list(m.drum_orders), "friction": m.friction, "rotation": m.rotation,
+                "signed_friction": m.signed_friction,
+                "damping": {"drum": m.damping.drum, "leading": m.damping.leading, "trailing": m.damping.trailing},
+            },
+        }
+
+    def to_toml(self) -> str:
+        """This brake as a parameter file (no comments; the drum in the form it was given in;
+        shoe overrides kept). ``load`` of the text gives an equal Brake."""
+        lines = [f"# brakegen parameter file (from {self.source}); SI units, angles in degrees"]
+        for section in _SECTIONS:
+            table = self._doc.get(section)
+            if table is None:
+                continue
+            lines.append("")
+            lines.append(f"[{section}]")
+            for key in _SCHEMA[section]:
+                if key in table:
+                    lines.append(f"{key} = {_toml_value(table[key])}")
+        return "\n".join(lines) + "\n"
+
+    def summary(self) -> str:
+        """One line: drum, shoes, lining stiffness, friction, drum orders."""
+        d, lead, trail, m = self.drum, self.leading, self.trailing, self.model
+        return (
+            f"drum l_d = {d.radius:.6g} m, E = {d.E:.4g} Pa; "
+            f"leading {lead.start:g}°+{lead.arc:g}°, trailing {trail.start:g}°+{trail.arc:g}°; "
+            f"L = {self.lining.stiffness:.4g} N/m/rad; "
+            f"μ = {m.friction:g} ({m.rotation}); {m.field}, {m.family} order {m.order}, {m.method}; "
+            f"S = {', '.join(map(str, m.drum_orders))}"
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# The schema: one table drives validation, messages, SWEEPABLE_KEYS and to_toml
+# --------------------------------------------------------------------------------------------
+
+# kind → the phrase after "must be" in messages.
+_ALLOWED = {
+    "positive": "a positive finite number",
+    "start": "a finite number of degrees in [-360, 360]",
+    "arc": "a number of degrees with 0 < arc < 360",
+    "finite": "a finite number",
+    "order": "an integer >= 1",
+    "orders": "a non-empty list of distinct integers >= 2 (e.g. [2, 3, 4, 5])",
+    "ratio": "a number with 0 <= ratio < 1 (modal damping ratio)",
+    "damping": "a table { drum = ζ, leading = ζ, trailing = ζ } of damping ratios 0 <= ζ < 1",
+}
+
+_SHOE_KEYS = {
+    "E": ("positive", "Pa"),
+    "rho": ("positive", "kg/m³"),
+    "radius": ("positive", "m"),
+    "area": ("positive", "m²"),
+    "inertia": ("positive", "m⁴"),
+}
+_PLACED_SHOE = {"start": ("start", "deg"), "arc": ("arc", "deg"), **_SHOE_KEYS}
+_CHOICES = {
+    "field": ("radial", "paper"),
+    "family": ("symmetric", "antisymmetric"),
+    "method": ("exact", "improved", "okamura"),
+    "rotation": ("forward", "reverse"),
+}
+
+_SCHEMA: dict[str, dict[str, tuple[str, str]]] = {
+    "drum": {
+        "E": ("positive", "Pa"),
+        "rho": ("positive", "kg/m³"),
+        "radius": ("positive", "m"),
+        "area": ("positive", "m²"),
+        "inertia": ("positive", "m⁴"),
+        "braking_radius": ("positive", "m"),
+        "wall": ("positive", "m"),
+        "length": ("positive", "m"),
+    },
+    "shoe": dict(_SHOE_KEYS),
+    "leading": dict(_PLACED_SHOE),
+    "trailing": dict(_PLACED_SHOE),
+    "lining": {
+        "E": ("positive", "Pa"),
+        "thickness": ("positive", "m"),
+        "width": ("positive", "m"),
+        "contact_radius": ("positive", "m"),
+    },
+    "model": {
+        "field": ("choice", ""),
+        "family": ("choice", ""),
+        "order": ("order", ""),
+        "method": ("choice", ""),
+        "drum_orders": ("orders", ""),
+        "friction": ("finite", ""),
+        "rotation": ("choice", ""),
+        "damping": ("damping", ""),
+    },
+}
+_SECTIONS = tuple(_SCHEMA)
+_DAMPING_KEYS = ("drum", "leading", "trailing")
+_DRUM_EXPLICIT = ("radius", "area", "inertia")
+_DRUM_RECTANGULAR = ("braking_radius", "wall", "length")
+_MODEL_DEFAULTS = {"field": "radial", "rotation": "forward"}
+
+#: Short names accepted by :meth:`Brake.with_value` (and so by ``sweep --vary``).
+KEY_ALIASES = {"friction": "model.friction"}
+
+#: The numeric keys :meth:`Brake.with_value` accepts (plus the aliases of :data:`KEY_ALIASES`).
+SWEEPABLE_KEYS: tuple[str, ...] = tuple(
+    [f"{s}.{k}" for s in ("drum", "shoe", "leading", "trailing", "lining") for k in _SCHEMA[s]]
+    + ["model.order", "model.friction"]
+    + [f"model.damping.{k}" for k in _DAMPING_KEYS]
+)
+
+
+def _split_key(key: str) -> tuple[str, ...]:
+    """Validate a dotted key against the schema; return its parts."""
+    if not isinstance(key, str):
+        raise InputError(f"parameter key {key!r} must be a dotted string such as lining.E")
+    parts = tuple(key.split("."))
+    if parts[0] in _SCHEMA:
+        keys = _SCHEMA[parts[0]]
+        if len(parts) == 2 and parts[1] in keys and not (parts[0] == "model" and parts[1] == "damping"):
+            return parts
+        if parts[:2] == ("model", "damping") and len(parts) == 3 and parts[2] in _DAMPING_KEYS:
+            return parts
+    every = [f"{s}.{k}" for s in _SECTIONS for k in _SCHEMA[s] if k != "damping"]
+    every += [f"model.damping.{k}" for k in _DAMPING_KEYS] + list(KEY_ALIASES)
+    raise InputError(f"unknown parameter {key}{_did_you_mean(key, every)} (e.g. lining.E, leading.arc, friction)")
+
+
+# --------------------------------------------------------------------------------------------
+# Messages
+# --------------------------------------------------------------------------------------------
+
+
+def _toml_value(value: Any) -> str:
+    """TOML text of a value (also used to quote the offending value in messages)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, float):
+        return repr(value)  # 'inf', 'nan', '1e-08', '110000000000.0' are all valid TOML
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    return str(value)  # dates and times
+
+
+def _type_name(value: Any) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, float):
+        return "a float"
+    if isinstance(value, int):
+        return "an integer"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, dict):
+        return "a table"
+    return "a date/time"
+
+
+def _did_you_mean(word: str, choices) -> str:
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    if not close:
+        close = [c for c in choices if c.lower() == word.lower()]
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
+def _bad(prefix: str, key: str, value: Any, allowed: str, unit: str = "", note: str = "") -> InputError:
+    shown = _toml_value(value)
+    if len(shown) > 60:
+        shown = shown[:57] + "..."
+    kind = f" ({_type_name(value)})" if note == "type" else ""
+    units = f" ({unit})" if unit and unit != "deg" else ""
+    return InputError(f"{prefix}{key} = {shown}{kind} must be {allowed}{units}")
+
+
+# --------------------------------------------------------------------------------------------
+# Validation of single values
+# --------------------------------------------------------------------------------------------
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
+    """Return the normalised value or raise the one-line InputError."""
+    if kind == "choice":
+        name = key.rsplit(".", 1)[-1]
+        choices = _CHOICES[name]
+        allowed = "one of " + ", ".join(f'"{c}"' for c in choices)
+        if not isinstance(value, str):
+            raise _bad(prefix, key, value, allowed, note="type")
+        if value not in choices:
+            raise InputError(f"{prefix}{key} = {_toml_value(value)} must be {allowed}{_did_you_mean(value, choices)}")
+        return value
+    if kind == "order":
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise _bad(prefix, key, value, _ALLOWED[kind], note="type")
+        if value < 1:
+            raise _bad(prefix, key, value, _ALLOWED[kind])
+        return value
+    if kind == "orders":
+        allowed = _ALLOWED[kind]
+        if not isinstance(value, list):
+            raise _bad(prefix, key, value, allowed, note="type")
+        if not value:
+            raise _bad(prefix, key, value, allowed)
+        for item in value:
+            if not isinstance(item, int) or isinstance(item, bool):
+                raise InputError(
+                    f"{prefix}{key} = {_toml_value(value)}: {_toml_value(item)} ({_type_name(item)}) "
+                    f"is not an integer; {key} must be {allowed}"
+                )
+            if item < 2:
+                raise InputError(
+                    f"{prefix}{key} = {_toml_value(value)}: {item} is below 2 (S = 0, 1 are rigid-body "
+                    f"motions); {key} must be {allowed}"
+                )
+        duplicates = sorted({s for s in value if value.count(s) > 1})
+        if duplicates:
+            raise InputError(
+                f"{prefix}{key} = {_toml_value(value)}: {', '.join(map(str, duplicates))} "
+                f"listed more than once; {key} must be {allowed}"
+            )
+        return tuple(value)
+    if kind == "damping":
+        if not isinstance(value, dict):
+            raise _bad(prefix, key, value, _ALLOWED[kind], note="type")
+        for sub in value:
+            if sub not in _DAMPING_KEYS:
+                raise InputError(
+                    f"{prefix}unknown key {key}.{sub}{_did_you_mean(sub, _DAMPING_KEYS)} "
+                    f"(allowed: {', '.join(_DAMPING_KEYS)})"
+                )
+        return Damping(**{sub: _check(prefix, f"{key}.{sub}", v, "ratio", "") for sub, v in value.items()})
+    # numeric kinds
+    allowed = _ALLOWED[kind]
+    if not _is_number(value):
+        raise _bad(prefix, key, value, allowed, unit, note="type")
+    x = float(value)
+    ok = math.isfinite(x) and {
+        "positive": lambda: x > 0.0,
+        "start": lambda: -360.0 <= x <= 360.0,
+        "arc": lambda: 0.0 < x < 360.0,
+        "finite": lambda: True,
+        "ratio": lambda: 0.0 <= x < 1.0,
+    }[kind]()
+    if not ok:
+        raise _bad(prefix, key, value, allowed, unit)
+    return x
+
+
+# --------------------------------------------------------------------------------------------
+# Building a Brake from a document
+# --------------------------------------------------------------------------------------------
+
+
+def _overlap_degrees(a_start: float, a_arc: float, b_start: float, b_arc: float) -> bool:
+    """Whether two arcs [start, start + arc] on the circle share more than an end point."""
+    if a_arc + b_arc > 360.0 + 1e-9:
+        return True
+    # Offset of b's start from a's start, in [0, 360); b must start after a ends and end before
+    # a starts again. The tolerance lets ends that touch up to round-off count as touching.
+    d = (b_start - a_start) % 360.0
+    tol = 1e-9
+    return not (d >= a_arc - tol and d + b_arc <= 360.0 + tol)
+
+
+def _build(doc: dict, source: str, prefix: str) -> Brake:
+    """Validate a TOML document (nested dicts) and resolve it into a Brake."""
+    if not isinstance(doc, dict):  # pragma: no cover - tomllib always returns a table
+        raise InputError(f"{prefix}a parameter file must be a TOML table")
+
+    # 1. Unknown sections and keys first: a typo is reported as such, not as a missing key.
+    for name, table in doc.items():
+        if name not in _SCHEMA:
+            if isinstance(table, dict):
+                raise InputError(
+                    f"{prefix}unknown section [{name}]{_did_you_mean(name, _SECTIONS)} "
+                    f"(allowed: {', '.join('[' + s + ']' for s in _SECTIONS)})"
+                )
+            hint = [f"{s}.{name}" for s in _SECTIONS if name in _SCHEMA[s]]
+            where = f" (did you mean {hint[0]}, inside [{hint[0].split('.')[0]}]?)" if hint else ""
+            raise InputError(f"{prefix}unknown top-level key {name}{where}; keys belong in a section such as [drum]")
+        if not isinstance(table, dict):
+            raise InputError(
+                f"{prefix}{name} = {_toml_value(table)} ({_type_name(table)}) must be a section [{name}]"
+            )
+        for key in table:
+            if key not in _SCHEMA[name]:
+                raise InputError(
+                    f"{prefix}unknown key {name}.{key}{_did_you_mean(key, _SCHEMA[name])} "
+                    f"(allowed in [{name}]: {', '.join(_SCHEMA[name])})"
+                )
+
+    # 2. Missing sections.
+    for name in _SECTIONS:
+        if name not in doc and name != "shoe":
+            raise InputError(
+                f"{prefix}missing section [{name}]: a parameter file describes the whole brake "
+                f"(sections {', '.join('[' + s + ']' for s in _SECTIONS)}; `brakegen params --show` prints one)"
+            )
+
+    # 3. Values, section by section in schema order.
+    values: dict[str, dict[str, Any]] = {}
+    for name in _SECTIONS:
+        table = doc.get(name, {})
+        values[name] = {
+            key: _check(prefix, f"{name}.{key}", table[key], kind, unit)
+            for key, (kind, unit) in _SCHEMA[name].items()
+            if key in table
+        }
+
+    # 4. Completeness and the drum's two forms.
+    d = values["drum"]
+    for key in ("E", "rho"):
+        if key not in d:
+            raise InputError(f"{prefix}missing key drum.{key} ({_SCHEMA['drum'][key][1]})")
+    explicit = [k for k in _DRUM_EXPLICIT if k in d]
+    rectangular = [k for k in _DRUM_RECTANGULAR if k in d]
+    forms = (
+        "either radius, area, inertia (neutral radius, m; m²; m⁴) or braking_radius, wall, length "
+        "(rectangular ring, m)"
+    )
+    if explicit and rectangular:
+        raise InputError(
+            f"{prefix}drum.{explicit[0]} and drum.{rectangular[0]} both given: [drum] takes {forms}, not both"
+        )
+    if not explicit and not rectangular:
+        raise InputError(f"{prefix}missing drum cross-section: [drum] takes {forms}")
+    given = explicit or rectangular
+    needed = _DRUM_EXPLICIT if explicit else _DRUM_RECTANGULAR
+    missing = [k for k in needed if k not in d]
+    if missing:
+        raise InputError(
+            f"{prefix}missing key drum.{missing[0]}: drum.{given[0]} selects the form "
+            f"{', '.join(needed)}, which needs all three ([drum] takes {forms})"
+        )
+    if rectangular:
+        drum = Ring(
+            E=d["E"], rho=d["rho"],
+            radius=d["braking_radius"] + d["wall"] / 2.0,
+            area=d["length"] * d["wall"],
+            inertia=d["length"] * d["wall"] ** 3 / 12.0,
+            braking_radius=d["braking_radius"], wall=d["wall"], length=d["length"],
+        )
+    else:
+        drum = Ring(E=d["E"], rho=d["rho"], radius=d["radius"], area=d["area"], inertia=d["inertia"])
+
+    shoes = {}
+    for name in ("leading", "trailing"):
+        s = values[name]
+        for key in ("start", "arc"):
+            if key not in s:
+                raise InputError(f"{prefix}missing key {name}.{key} (degrees)")
+        props = {}
+        for key, (_, unit) in _SHOE_KEYS.items():
+            if key in s:
+                props[key] = s[key]
+            elif key in values["shoe"]:
+                props[key] = values["shoe"][key]
+            else:
+                raise InputError(
+                    f"{prefix}missing key shoe.{key} ({unit}): give it in [shoe] for both shoes "
+                    f"or as {name}.{key}"
+                )
+        shoes[name] = Shoe(start=s["start"], arc=s["arc"], **props)
+
+    lead, trail = shoes["leading"], shoes["trailing"]
+    if _overlap_degrees(lead.start, lead.arc, trail.start, trail.arc):
+        raise InputError(
+            f"{prefix}leading.start/arc and trailing.start/arc: the shoes overlap on the drum "
+            f"(leading {lead.start:g}°…{lead.end:g}°, trailing {trail.start:g}°…{trail.end:g}°); "
+            f"they must not overlap (angles modulo 360°, touching ends allowed)"
+        )
+
+    ln = values["lining"]
+    for key in _SCHEMA["lining"]:
+        if key not in ln:
+            raise InputError(f"{prefix}missing key lining.{key} ({_SCHEMA['lining'][key][1]})")
+    lining = Lining(**ln)
+
+    m = values["model"]
+    for key in ("family", "order", "method", "drum_orders", "friction"):
+        if key not in m:
+            raise InputError(f"{prefix}missing key model.{key}")
+    model = Model(
+        field=m.get("field", _MODEL_DEFAULTS["field"]),
+        family=m["family"],
+        order=m["order"],
+        method=m["method"],
+        drum_orders=m["drum_orders"],
+        friction=m["friction"],
+        rotation=m.get("rotation", _MODEL_DEFAULTS["rotation"]),
+        damping=m.get("damping", Damping()),
+    )
+    return Brake(drum=drum, leading=lead, trailing=trail, lining=lining, model=model, source=source, _doc=doc)
+
+
+# --------------------------------------------------------------------------------------------
+# Entry points
+# --------------------------------------------------------------------------------------------
+
+
+def reference_text() -> str:
+    """The embedded reference brake as the commented TOML file (what ``params --show`` prints)."""
+    return resources.files("brakegen").joinpath("data/reference.toml").read_text(encoding="utf-8")
+
+
+@functools.lru_cache(maxsize=1)
+def reference() -> Brake:
+    """The embedded reference brake of SPEC.md §8 (every value an assumption; see the file)."""
+    return _build(tomllib.loads(reference_text()), source=REFERENCE_SOURCE, prefix=f"{REFERENCE_SOURCE}: ")
+
+
+def loads(text: str, source: str = "<string>") -> Brake:
+    """A Brake from TOML text; messages are prefixed with ``source``."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: TOML syntax error: {exc}") from None
+    return _build(doc, source=source, prefix=f"{source}: ")
+
+
+def load(path: str | PathLike | None = None) -> Brake:
+    """The brake of a parameter file, or the embedded reference brake for ``None``.
+
+    Raises :class:`InputError` with one line naming the file (and the key and what is allowed)
+    for a missing or unreadable file, a TOML syntax error or an invalid value; see the module
+    docstring for the schema and the partial-file policy.
+    """
+    if path is None:
+        return reference()
+    name = str(path)
+    try:
+        with open(path, "rb") as handle:
+            raw = handle.read()
+    except FileNotFoundError:
+        raise InputError(f"{name}: no such parameter file") from None
+    except IsADirectoryError:
+        raise InputError(f"{name}: is a directory, not a parameter file") from None
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read the parameter file: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{name}: not UTF-8 text (byte {exc.start}); TOML files are UTF-8") from None
+    return loads(text, source=name)
