@@ -261,3 +261,20 @@ def test_moment_condition_holds_for_any_lambdas():
             ends = np.array([-h, h])
             r = shoe.mode_shape(ends, lam1, lam3, h, family, 2) + shoe.mode_shape(ends, lam1, lam3, h, family)
             assert np.all(np.abs(r) < 1e-12 * lam1**2)
+
+
+def test_every_order_to_100_at_arcs_1_to_254_degrees():
+    """One root per branch, increasing with order, and each a root of the scaled determinant."""
+    arcs = np.radians(np.arange(1.0, 255.0, 1.0))
+    n = np.arange(1, 101)[:, None]
+    for family in FAMILIES:
+        lam1, lam3 = shoe.characteristic_values(arcs, n, family)
+        x, y = lam1 * arcs / 2, lam3 * arcs / 2
+        assert np.all(np.diff(lam1, axis=0) > 0) and np.all(lam3 > 0)
+        if family == "symmetric":  # x sin x cosh y + y sinh y cos x, divided by cosh y
+            r = x * np.sin(x) + y * np.tanh(y) * np.cos(x)
+        else:  # x cos x sinh y − y cosh y sin x, divided by cosh y
+            r = x * np.cos(x) * np.tanh(y) - y * np.sin(x)
+        assert np.max(np.abs(r) / x) < 1e-12
+        lo = (n - 0.5) * np.pi if family == "symmetric" else n * np.pi
+        assert np.all((x > lo) & (x < lo + 0.5 * np.pi))
