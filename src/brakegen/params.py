@@ -48,7 +48,6 @@ validated copy with one dotted key changed, for sweeps) and :data:`SWEEPABLE_KEY
 
 from __future__ import annotations
 
-import copy
 import difflib
 import functools
 import json
@@ -245,7 +244,9 @@ class Brake:
         if isinstance(value, numbers.Real) and not isinstance(value, bool):
             # NumPy scalars become plain Python numbers so validation sees TOML-like types.
             value = int(value) if isinstance(value, numbers.Integral) else float(value)
-        doc = copy.deepcopy(self._doc)
+        # Tables are copied down to the edited one; leaves are immutable or replaced, never mutated.
+        doc = {k: ({kk: (dict(vv) if isinstance(vv, dict) else vv) for kk, vv in v.items()} if isinstance(v, dict) else v)
+               for k, v in self._doc.items()}
         if path[0] == "drum" and path[1] in _DRUM_EXPLICIT + _DRUM_RECTANGULAR:
             drum = doc["drum"]
             mine, other = (
@@ -485,7 +486,7 @@ def _did_you_mean(word: str, choices) -> str:
     close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
     if not close:
         close = [c for c in choices if c.lower() == word.lower()]
-    return f" (did you mean {close[0]}?)" if close else ""
+    return f"; did you mean {close[0]}?" if close else ""
 
 
 def _bad(prefix: str, key: str, value: Any, allowed: str, unit: str = "", note: str = "") -> InputError:
@@ -604,8 +605,8 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
                     f"(allowed: {', '.join('[' + s + ']' for s in _SECTIONS)})"
                 )
             hint = [f"{s}.{name}" for s in _SECTIONS if name in _SCHEMA[s]]
-            where = f" (did you mean {hint[0]}, inside [{hint[0].split('.')[0]}]?)" if hint else ""
-            raise InputError(f"{prefix}unknown top-level key {name}{where}; keys belong in a section such as [drum]")
+            where = f"; did you mean {hint[0]} (key {name} in section [{hint[0].split('.')[0]}])?" if hint else ""
+            raise InputError(f"{prefix}unknown top-level key {name}{where} (every key belongs in a section)")
         if not isinstance(table, dict):
             raise InputError(
                 f"{prefix}{name} = {_toml_value(table)} ({_type_name(table)}) must be a section [{name}]"
@@ -621,8 +622,9 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
     for name in _SECTIONS:
         if name not in doc and name != "shoe":
             raise InputError(
-                f"{prefix}missing section [{name}]: a parameter file describes the whole brake "
-                f"(sections {', '.join('[' + s + ']' for s in _SECTIONS)}; `brakegen params --show` prints one)"
+                f"{prefix}missing section [{name}]: a parameter file describes the whole brake, "
+                f"[drum], [leading], [trailing], [lining] and [model] are required "
+                f"(`brakegen params --show` prints a complete file)"
             )
 
     # 3. Values, section by section in schema order.
