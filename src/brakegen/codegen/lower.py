@@ -1,0 +1,234 @@
+"""The lower stage: a :class:`~brakegen.codegen.spec.Kernel` → a language-neutral :class:`LoweredKernel`.
+
+What lowering does, in order (each step a plain function of the previous one's result):
+
+1. **validate** the declared arguments (unique symbols, unique names that are identifiers in
+   both Python and C) and the outputs: every free symbol of every output must be a declared
+   argument — anything else is refused with an error naming the symbol — and every function
+   in the outputs must be one the printers know.
+2. **rename** each argument symbol to a plain symbol carrying its public name, so printers
+   print argument names (the derivation may use LaTeX-ish symbol names).
+3. **joint CSE** over all output elements of the kernel (``sympy.cse`` with a numbered,
+   deterministic symbol generator, fixed ``"basic"`` optimisations, canonical order).
+   Structurally zero elements are kept out of the CSE and recorded as zeros.
+4. **safe rewrites**: small integer powers ``x**n`` (1 ≤ |n| ≤ :data:`MAX_EXPANDED_POWER`) are
+   printed as repeated products (``x*x``, ``1.0/(x*x)``), never as ``pow``. Lower fixes the
+   threshold; the printers' ``Pow`` leaf applies it (see :mod:`brakegen.codegen.printers` for why
+   that is not done with unevaluated SymPy products here). Nothing else is rewritten: no
+   reassociation, no reciprocal tricks, no fast-math-like identities.
+5. **count** operations (``sympy.count_ops``) before and after CSE.
+
+Ordering is always taken from the declared tuples (arguments, outputs, row-major elements);
+nothing iterates a set or ``free_symbols`` to decide an order.
+"""
+
+from __future__ import annotations
+
+import keyword
+import re
+from dataclasses import dataclass
+
+import sympy as sp
+
+from brakegen.codegen.spec import Arg, Kernel, Sinc
+
+#: Functions the printers know how to print (anything else in an output is refused).
+ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc)
+
+#: Prefix of the CSE temporaries (``t0``, ``t1``, …); argument names may not look like them.
+TEMP_PREFIX = "t"
+
+#: Integer exponents up to this magnitude are printed as products (``x*x``), never ``pow``.
+MAX_EXPANDED_POWER = 4
+
+#: The CSE optimisations, fixed so that output never depends on SymPy's default choice.
+CSE_OPTIMIZATIONS = "basic"
+
+_IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_TEMP_NAME = re.compile(rf"^{TEMP_PREFIX}[0-9]+$")
+
+#: Names a generated function uses for itself; arguments must not shadow them.
+_RESERVED_NAMES = frozenset(
+    {
+        # C keywords (C99) and names the generated C uses
+        "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
+        "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
+        "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch",
+        "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "i",
+        # names the generated Python uses
+        "numpy", "np", "sinc", "shape", "M", "K", "A", "B",
+    }
+)
+
+
+class LoweringError(ValueError):
+    """A kernel cannot be emitted as declared (the message names the kernel and the culprit)."""
+
+
+@dataclass(frozen=True)
+class LoweredOutput:
+    """One output matrix: its elements in row-major order, in terms of arguments and temporaries.
+
+    A structurally zero element is ``sympy.S.Zero`` (``is_zero[k]`` is True).
+    """
+
+    name: str
+    doc: str
+    shape: tuple[int, int]
+    elements: tuple[sp.Expr, ...]
+
+    @property
+    def is_zero(self) -> tuple[bool, ...]:
+        return tuple(e == 0 for e in self.elements)
+
+
+@dataclass(frozen=True)
+class LoweredKernel:
+    """A kernel ready to print: ordered arguments, temporaries, outputs and operation counts.
+
+    ``args`` keep the declared order; ``symbols[k]`` is the plain symbol named ``args[k].name``
+    that the temporaries and outputs use. ``used[k]`` says whether argument k appears at all.
+    ``ops`` counts (``sympy.count_ops``) the operations of what is emitted (temporaries + outputs,
+    after CSE); ``ops_raw`` those of the outputs as derived (no CSE).
+    """
+
+    name: str
+    doc: str
+    args: tuple[Arg, ...]
+    symbols: tuple[sp.Symbol, ...]
+    used: tuple[bool, ...]
+    temporaries: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    outputs: tuple[LoweredOutput, ...]
+    ops_raw: int
+    ops: int
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.args)
+
+    @property
+    def n_outputs(self) -> int:
+        return sum(o.shape[0] * o.shape[1] for o in self.outputs)
+
+
+def validate(kernel: Kernel) -> None:
+    """Raise :class:`LoweringError` unless the kernel's arguments and outputs are emittable."""
+    where = f"kernel {kernel.name!r}"
+    if not _IDENTIFIER.match(kernel.name):
+        raise LoweringError(f"{where}: the name is not an identifier")
+    if not kernel.args:
+        raise LoweringError(f"{where}: no arguments declared")
+    seen_symbols: dict[sp.Symbol, str] = {}
+    seen_names: set[str] = set()
+    for arg in kernel.args:
+        if not isinstance(arg, Arg) or not isinstance(arg.symbol, sp.Symbol):
+            raise LoweringError(f"{where}: argument {arg!r} is not an Arg with a SymPy Symbol")
+        if not _IDENTIFIER.match(arg.name) or keyword.iskeyword(arg.name):
+            raise LoweringError(f"{where}: argument name {arg.name!r} is not a plain identifier")
+        if arg.name in _RESERVED_NAMES or _TEMP_NAME.match(arg.name):
+            raise LoweringError(f"{where}: argument name {arg.name!r} is reserved by the generated code")
+        if arg.name in seen_names:
+            raise LoweringError(f"{where}: argument name {arg.name!r} is declared twice")
+        if arg.symbol in seen_symbols:
+            raise LoweringError(
+                f"{where}: symbol {arg.symbol} is declared twice "
+                f"(arguments {seen_symbols[arg.symbol]!r} and {arg.name!r})"
+            )
+        seen_names.add(arg.name)
+        seen_symbols[arg.symbol] = arg.name
+    if not kernel.outputs:
+        raise LoweringError(f"{where}: no outputs declared")
+    output_names: set[str] = set()
+    for output in kernel.outputs:
+        if not _IDENTIFIER.match(output.name) or output.name in output_names:
+            raise LoweringError(f"{where}: output name {output.name!r} is not a unique identifier")
+        output_names.add(output.name)
+        if not isinstance(output.expr, sp.MatrixBase):
+            raise LoweringError(f"{where}: output {output.name!r} is not a SymPy Matrix")
+        for k, element in enumerate(output.expr):
+            _validate_element(where, output.name, output.expr.shape, k, sp.sympify(element), seen_symbols)
+
+
+def _validate_element(where, output_name, shape, k, element, declared) -> None:
+    i, j = divmod(k, shape[1])
+    at = f"{where}, {output_name}[{i},{j}]"
+    undeclared = sorted((s for s in element.free_symbols if s not in declared), key=str)
+    if undeclared:
+        names = ", ".join(str(s) for s in undeclared)
+        raise LoweringError(
+            f"{at}: undeclared symbol(s) {names} — every free symbol must be a declared argument"
+        )
+    for node in sp.preorder_traversal(element):
+        if isinstance(node, sp.Piecewise):
+            raise LoweringError(f"{at}: contains a Piecewise (closed forms must be branch-free)")
+        if isinstance(node, (sp.Integral, sp.Derivative, sp.Subs)):
+            raise LoweringError(f"{at}: contains an unevaluated {type(node).__name__}")
+        if isinstance(node, sp.Function) and not isinstance(node, ALLOWED_FUNCTIONS):
+            raise LoweringError(f"{at}: function {node.func} has no printer (allowed: "
+                                + ", ".join(f.__name__ for f in ALLOWED_FUNCTIONS) + ")")
+        if isinstance(node, sp.Float) and not node.is_finite:
+            raise LoweringError(f"{at}: non-finite literal {node}")
+        if node in (sp.zoo, sp.oo, -sp.oo, sp.nan):
+            raise LoweringError(f"{at}: non-finite value {node}")
+        if node.is_Symbol is False and node.is_Atom and not node.is_number:
+            raise LoweringError(f"{at}: unsupported atom {node!r}")
+
+
+def _temp_symbols():
+    k = 0
+    while True:
+        yield sp.Symbol(f"{TEMP_PREFIX}{k}", real=True)
+        k += 1
+
+
+def lower(kernel: Kernel) -> LoweredKernel:
+    """Validate, rename, CSE, expand small powers and count operations (see the module docstring)."""
+    validate(kernel)
+    symbols = tuple(sp.Symbol(a.name, real=True) for a in kernel.args)
+    rename = {a.symbol: s for a, s in zip(kernel.args, symbols)}
+
+    flat: list[sp.Expr] = []
+    layout: list[tuple[int, int, bool]] = []  # (output index, element index, is structurally zero)
+    for oi, output in enumerate(kernel.outputs):
+        for k, element in enumerate(output.expr):
+            element = sp.sympify(element).xreplace(rename)
+            zero = element == 0
+            layout.append((oi, k, zero))
+            if not zero:
+                flat.append(element)
+
+    ops_raw = sum(int(sp.count_ops(e)) for e in flat)
+    replacements, reduced = sp.cse(
+        flat, symbols=_temp_symbols(), optimizations=CSE_OPTIMIZATIONS, order="canonical", list=True
+    )
+    temporaries = tuple(replacements)
+
+    elements: list[list[sp.Expr]] = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
+    it = iter(reduced)
+    for oi, k, zero in layout:
+        if not zero:
+            elements[oi][k] = next(it)
+    outputs = tuple(
+        LoweredOutput(o.name, o.doc, tuple(o.expr.shape), tuple(elements[oi]))
+        for oi, o in enumerate(kernel.outputs)
+    )
+
+    appearing: set[sp.Symbol] = set()
+    for _, e in temporaries:
+        appearing |= e.free_symbols
+    for e in reduced:
+        appearing |= e.free_symbols
+    used = tuple(s in appearing for s in symbols)  # membership only; order is the declared one
+
+    ops = sum(int(sp.count_ops(e)) for _, e in temporaries) + sum(int(sp.count_ops(e)) for e in reduced)
+    return LoweredKernel(
+        name=kernel.name,
+        doc=kernel.doc,
+        args=tuple(kernel.args),
+        symbols=symbols,
+        used=used,
+        temporaries=temporaries,
+        outputs=outputs,
+        ops_raw=ops_raw,
+        ops=ops,
+    )
