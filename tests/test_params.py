@@ -377,6 +377,7 @@ def test_with_value_changes_one_key():
     wall = ref.with_value("drum.wall", 0.03).drum
     assert wall.radius == pytest.approx(0.115, rel=1e-14) and wall.inertia == pytest.approx(0.055 * 0.03**3 / 12, rel=1e-14)
     assert ref.with_value("model.order", np.int64(2)).model.order == 2
+    assert ref.with_value("model.order", 3.0).model.order == 3  # sweeps pass floats
     assert ref.with_value("model.damping.drum", 0.01).model.damping == params.Damping(0.01, 0.0, 0.0)
     assert ref.with_value("model.method", "okamura").model.method == "okamura"
 

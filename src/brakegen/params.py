@@ -233,7 +233,8 @@ class Brake:
 
         ``key`` is any key of the schema (``"leading.arc"``, ``"model.damping.drum"``,
         ``"model.method"``…) or an alias of :data:`KEY_ALIASES` (``"friction"``). Numbers are
-        in the file's units (degrees for angles). ``shoe.*`` changes both shoes except where
+        in the file's units (degrees for angles); ``model.order`` also takes an integral float
+        (2.0), unlike the file. ``shoe.*`` changes both shoes except where
         ``[leading]``/``[trailing]`` override that key. The drum keys must match the drum's
         form: a rectangular drum's radius/area/inertia are derived (vary braking_radius, wall or
         length), an explicit drum has no wall. Raises :class:`InputError` (one line naming the
@@ -244,6 +245,10 @@ class Brake:
         if isinstance(value, numbers.Real) and not isinstance(value, bool):
             # NumPy scalars become plain Python numbers so validation sees TOML-like types.
             value = int(value) if isinstance(value, numbers.Integral) else float(value)
+            # Sweeps hand every value over as a float: an integral float is fine for an integer
+            # key here (the file itself stays strict: `order = 1.0` there is an error).
+            if key == "model.order" and isinstance(value, float) and value.is_integer():
+                value = int(value)
         # Tables are copied down to the edited one; leaves are immutable or replaced, never mutated.
         doc = {k: ({kk: (dict(vv) if isinstance(vv, dict) else vv) for kk, vv in v.items()} if isinstance(v, dict) else v)
                for k, v in self._doc.items()}
