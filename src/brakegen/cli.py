@@ -20,6 +20,7 @@ from brakegen.errors import InputError
 
 #: The commands, in the order ``brakegen --help`` lists them.
 COMMANDS = (
+    "table1",
     "params",
 )
 
