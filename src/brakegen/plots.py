@@ -1,0 +1,711 @@
+"""Report figures (PNG): mode-coupling diagrams, stability maps, coupled mode-shape pairs.
+
+The functions take plain NumPy arrays and small geometry records, so they do not depend on how
+the matrices were assembled. Each builds a :class:`matplotlib.figure.Figure` directly (no
+``pyplot``: no global state, no backend switching; the PNG is rendered by Agg), renders it into
+memory and writes it through :func:`brakegen.fileio.atomic_write`, so a failed rendering never
+leaves a half-written or clobbered file. Each returns the path written.
+
+Conventions (SPEC §1): drum angle φ in radians, counter-clockwise; radial displacement u
+outward, circumferential v along +φ; frequencies in Hz; growth rate σ = Re(s) in 1/s, positive
+means unstable (squeal). A point is "unstable" when σ > ``tol`` (default :data:`GROWTH_TOL`):
+an undamped stable system has σ = 0 only up to eigenvalue round-off, which must not be drawn as
+flutter.
+
+This module imports matplotlib at its top: it is imported only when a figure is wanted.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+from matplotlib.colors import ListedColormap, Normalize
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
+
+from brakegen.errors import InputError
+from brakegen.fileio import atomic_write
+
+__all__ = [
+    "GROWTH_TOL",
+    "mode_coupling",
+    "mode_coupling_grid",
+    "track_branches",
+    "stability_map",
+    "stability_boundary",
+    "mode_shape_pair",
+    "displacement_scale",
+]
+
+#: Growth rates σ <= GROWTH_TOL (1/s) count as stable. An e-folding time of 1e6 s is no squeal,
+#: and it sits well above LAPACK round-off of undamped eigenvalues away from a merging point.
+GROWTH_TOL = 1e-6
+
+#: Largest drawn displacement of a mode-shape pair, as a fraction of the drum radius.
+SHAPE_FRACTION = 0.15
+
+DPI = 150
+
+# One palette for all figures. Branch colours leave out red: red means "unstable".
+_BRANCH_COLOURS = ("#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#17becf", "#bcbd22", "#e377c2", "#7f7f7f")
+_UNSTABLE = "#d62728"
+_STABLE_FILL = "#e4e4e4"
+_UNDEFORMED = "#a8a8a8"
+_DRUM = "#1f4e79"
+_SHOE_COLOURS = {"leading": "#d9730d", "trailing": "#2e8b57"}
+_OTHER_SHOE_COLOURS = ("#8e44ad", "#b8860b", "#c0392b")
+
+_RC = {
+    "font.size": 8.5,
+    "axes.titlesize": 9,
+    "axes.labelsize": 8.5,
+    "legend.fontsize": 7.5,
+    "xtick.labelsize": 7.5,
+    "ytick.labelsize": 7.5,
+    "axes.linewidth": 0.8,
+    "lines.linewidth": 1.4,
+}
+
+
+# --------------------------------------------------------------------------------------------
+# input checks and output
+
+
+def _floats(name: str, value, ndim: int | None = None) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected an array of real numbers") from None
+    if ndim is not None and array.ndim != ndim:
+        raise InputError(f"{name}: expected a {ndim}-d array, got shape {array.shape}")
+    return array
+
+
+def _shape(name: str, array: np.ndarray, expected: tuple[int, ...], what: str) -> None:
+    if array.shape != expected:
+        raise InputError(f"{name}: expected shape {expected} ({what}), got {array.shape}")
+
+
+def _finite(name: str, array: np.ndarray) -> None:
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{name}: every value must be finite (no NaN or inf)")
+
+
+def _check_path(path) -> Path:
+    try:
+        target = Path(os.fspath(path))
+    except TypeError:
+        raise InputError(f"path: expected a file path, got {type(path).__name__}") from None
+    directory = target.parent if str(target.parent) else Path(".")
+    if not directory.is_dir():
+        raise InputError(f"path: folder {str(directory)!r} does not exist")
+    if target.is_dir():
+        raise InputError(f"path: {str(target)!r} is a folder, expected a .png file name")
+    return target
+
+
+def _new_figure(width: float, height: float) -> Figure:
+    return Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+
+
+def _write_png(fig: Figure, path: Path) -> Path:
+    """Render ``fig`` to PNG in memory, then write it atomically (old file kept on failure)."""
+    buffer = io.BytesIO()
+    # Software=None: no matplotlib version in the file, so reruns give the same bytes.
+    fig.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
+    return atomic_write(path, buffer.getvalue())
+
+
+def _style():
+    return matplotlib.rc_context(_RC)
+
+
+# --------------------------------------------------------------------------------------------
+# 1. mode-coupling diagram
+
+
+_DATASET_KEYS = ("mu", "frequency_hz", "growth_rate", "drum_order", "mu_critical", "labels", "track")
+
+
+def mode_coupling(
+    path,
+    mu,
+    frequency_hz,
+    growth_rate,
+    *,
+    drum_order: int | None = None,
+    mu_critical: float | None = None,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+    tol: float = GROWTH_TOL,
+    track: bool = True,
+) -> Path:
+    """Write the mode-coupling diagram of one drum order to ``path`` (PNG); return the path.
+
+    Two stacked panels share the friction axis: frequency of each branch (Hz) against μ, and
+    growth rate σ (1/s) against μ.
+
+    ``mu``: shape (n,), the friction coefficients (any order; drawn sorted).
+    ``frequency_hz``, ``growth_rate``: shape (n, k), column j is branch j (e.g. the k modes
+    sorted by frequency at each μ): Im(s)/2π in Hz and Re(s) in 1/s of the eigenvalue s with
+    Im(s) > 0. NaN values leave gaps. Points with σ > ``tol`` are drawn over in red in both panels, so two
+    branches that merge (one frequency, σ = ±) show as one red curve in the top panel.
+    ``drum_order``: S, shown as the panel title. ``mu_critical``: μ_c, a dashed vertical line
+    (None: none drawn; NaN: "no flutter onset found"). ``labels``: k branch names for the
+    legend, naming the branches at the smallest μ. ``track``: reorder the columns per μ so each
+    branch is continuous (see :func:`track_branches`); needed for frequency-sorted input.
+    """
+    dataset = {"mu": mu, "frequency_hz": frequency_hz, "growth_rate": growth_rate,
+               "drum_order": drum_order, "mu_critical": mu_critical, "labels": labels, "track": track}
+    return mode_coupling_grid(path, [dataset], title=title, tol=tol)
+
+
+def mode_coupling_grid(path, datasets: Sequence[Mapping], *, title: str | None = None,
+                       tol: float = GROWTH_TOL) -> Path:
+    """Write mode-coupling diagrams of several drum orders side by side (one column each).
+
+    ``datasets``: a sequence of mappings with the keys of :func:`mode_coupling`'s arguments:
+    ``mu``, ``frequency_hz``, ``growth_rate`` (required) and ``drum_order``, ``mu_critical``,
+    ``labels``, ``track`` (optional). Returns the path written.
+    """
+    target = _check_path(path)
+    tol = _tolerance(tol)
+    if isinstance(datasets, Mapping) or not isinstance(datasets, Sequence) or not datasets:
+        raise InputError("datasets: expected a non-empty list of mappings (one per drum order)")
+    checked = [_check_dataset(i, d) for i, d in enumerate(datasets)]
+    with _style():
+        fig = _mode_coupling_figure(checked, title, tol)
+        return _write_png(fig, target)
+
+
+def _tolerance(tol) -> float:
+    try:
+        value = float(tol)
+    except (TypeError, ValueError):
+        raise InputError("tol: expected a finite number >= 0 (growth rate in 1/s)") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise InputError(f"tol: expected a finite number >= 0 (growth rate in 1/s), got {tol!r}")
+    return value
+
+
+def _check_dataset(index: int, data) -> dict:
+    where = "" if index == 0 else f"datasets[{index}]."
+    if not isinstance(data, Mapping):
+        raise InputError(f"datasets[{index}]: expected a mapping with keys mu, frequency_hz, growth_rate")
+    unknown = [key for key in data if key not in _DATASET_KEYS]
+    if unknown:
+        raise InputError(f"datasets[{index}]: unknown key {unknown[0]!r}; allowed: {', '.join(_DATASET_KEYS)}")
+    for key in ("mu", "frequency_hz", "growth_rate"):
+        if data.get(key) is None:
+            raise InputError(f"{where}{key}: required")
+    mu = _floats(f"{where}mu", data["mu"], ndim=1)
+    if mu.size < 2:
+        raise InputError(f"{where}mu: expected at least 2 friction values, got {mu.size}")
+    _finite(f"{where}mu", mu)
+    freq = _floats(f"{where}frequency_hz", data["frequency_hz"])
+    if freq.ndim == 1:
+        freq = freq[:, None]  # one branch
+    if freq.ndim != 2 or freq.shape[0] != mu.size:
+        raise InputError(f"{where}frequency_hz: expected shape (n, k) with n = len(mu) = {mu.size}, got {freq.shape}")
+    growth = _floats(f"{where}growth_rate", data["growth_rate"])
+    if growth.ndim == 1:
+        growth = growth[:, None]
+    _shape(f"{where}growth_rate", growth, freq.shape, "the shape of frequency_hz")
+    labels = data.get("labels")
+    if labels is None:
+        labels = [f"branch {j + 1}" for j in range(freq.shape[1])]
+    else:
+        if isinstance(labels, str) or len(labels) != freq.shape[1]:
+            raise InputError(f"{where}labels: expected {freq.shape[1]} names (one per branch)")
+        labels = [str(label) for label in labels]
+    order = data.get("drum_order")
+    if order is not None:
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 2:
+            raise InputError(f"{where}drum_order: expected an integer >= 2, got {order!r}")
+        order = int(order)
+    mu_c = data.get("mu_critical")
+    if mu_c is not None:
+        try:
+            mu_c = float(mu_c)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}mu_critical: expected a number or None") from None
+    track = data.get("track", True)
+    if not isinstance(track, (bool, np.bool_)):
+        raise InputError(f"{where}track: expected true or false, got {track!r}")
+    sort = np.argsort(mu, kind="stable")
+    return {"mu": mu[sort], "frequency_hz": freq[sort], "growth_rate": growth[sort],
+            "drum_order": order, "mu_critical": mu_c, "labels": labels, "track": bool(track)}
+
+
+def track_branches(mu, frequency_hz, growth_rate) -> np.ndarray:
+    """Column permutation per μ that makes each branch continuous in the complex plane.
+
+    Input sorted by frequency at each μ swaps the two members of a merged pair at random (they
+    share one frequency, σ = ±), so drawn as lines they zigzag. Each step assigns the current
+    eigenvalues s = σ + 2πi·f to the branches' values predicted by linear extrapolation from the
+    two previous steps (min-cost assignment). Returns ``order`` of shape (n, k): row i of the
+    tracked data is ``data[i, order[i]]``; the first row keeps its order (labels name the
+    branches at the smallest μ). ``mu`` must be sorted.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    s = np.asarray(growth_rate, dtype=float) + 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    n, k = s.shape
+    order = np.tile(np.arange(k), (n, 1))
+    tracked = s.copy()
+    for i in range(1, n):
+        previous = tracked[i - 1]
+        predicted = previous
+        if i >= 2 and mu[i - 1] > mu[i - 2]:
+            step = (mu[i] - mu[i - 1]) / (mu[i - 1] - mu[i - 2])
+            extrapolated = previous + step * (previous - tracked[i - 2])
+            predicted = np.where(np.isfinite(extrapolated), extrapolated, previous)
+        cost = np.abs(predicted[:, None] - s[i][None, :])
+        cost = np.where(np.isfinite(cost), cost, 1e300)  # NaN members take what is left over
+        rows, cols = linear_sum_assignment(cost)
+        order[i, rows] = cols
+        tracked[i] = s[i, order[i]]
+    return order
+
+
+def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float) -> Figure:
+    columns = len(datasets)
+    fig = _new_figure(max(7.0, 3.3 * columns), 5.0)
+    axes = fig.subplots(2, columns, sharex="col", squeeze=False, height_ratios=(1.25, 1.0))
+    for column, data in enumerate(datasets):
+        # one legend when every column has the same branch names; otherwise one per column
+        legend = column == 0 or data["labels"] != datasets[0]["labels"]
+        _mode_coupling_column(axes[0, column], axes[1, column], data, tol, first=column == 0, legend=legend)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legend: bool) -> None:
+    mu, freq, growth = data["mu"], data["frequency_hz"], data["growth_rate"]
+    n, k = freq.shape
+    if data["track"]:
+        order = track_branches(mu, freq, growth)
+        freq = np.take_along_axis(freq, order, axis=1)
+        growth = np.take_along_axis(growth, order, axis=1)
+    unstable = np.isfinite(growth) & (growth > tol)
+    # Markers only while they can be told apart; a dense sweep gets a thick overlay instead.
+    marker = dict(marker="o", markersize=3.2) if n <= 120 else dict(marker=None)
+    for j in range(k):
+        colour = _BRANCH_COLOURS[j % len(_BRANCH_COLOURS)]
+        ax_f.plot(mu, freq[:, j], color=colour, label=data["labels"][j], zorder=2, gid=f"branch:{j}")
+        ax_g.plot(mu, growth[:, j], color=colour, zorder=2, gid=f"branch:{j}")
+        if unstable[:, j].any():
+            for ax, values in ((ax_f, freq[:, j]), (ax_g, growth[:, j])):
+                ax.plot(mu, np.where(unstable[:, j], values, np.nan), color=_UNSTABLE,
+                        linewidth=2.6, alpha=0.85, zorder=3, gid=f"unstable:{j}", **marker)
+    ax_g.axhline(0.0, color="0.55", linewidth=0.7, zorder=1)
+
+    handles, names = ax_f.get_legend_handles_labels()
+    if unstable.any():
+        handles.append(Line2D([], [], color=_UNSTABLE, linewidth=2.6, **marker))
+        names.append("unstable (σ > 0)")
+    mu_c = data["mu_critical"]
+    if mu_c is not None:
+        if math.isfinite(mu_c) and mu[0] <= mu_c <= mu[-1]:
+            for ax in (ax_f, ax_g):
+                ax.axvline(mu_c, color="black", linestyle="--", linewidth=1.0, zorder=4, gid="mu-critical")
+            handles.append(Line2D([], [], color="black", linestyle="--", linewidth=1.0))
+            names.append("flutter onset μ_c")
+        else:
+            note = (f"μ_c = {mu_c:.4g}, outside the range shown" if math.isfinite(mu_c)
+                    else "no flutter onset found")
+            ax_g.text(0.98, 0.04, note, transform=ax_g.transAxes, ha="right", va="bottom",
+                      fontsize=7, color="0.25")
+
+    # μ_c goes in the column title: a label inside the panel would sit on some branch
+    heading = [] if data["drum_order"] is None else [f"drum order S = {data['drum_order']}"]
+    if mu_c is not None and math.isfinite(mu_c) and mu[0] <= mu_c <= mu[-1]:
+        heading.append(f"μ_c = {mu_c:.4g}")
+    if heading:
+        ax_f.set_title(",  ".join(heading))
+    if legend:
+        ax_f.legend(handles, names, loc="best", framealpha=0.9, handlelength=1.8)
+    ax_f.ticklabel_format(axis="y", useOffset=False, style="plain")
+    ax_g.set_xlabel("friction coefficient μ")
+    if first:
+        ax_f.set_ylabel("frequency (Hz)")
+        ax_g.set_ylabel("growth rate σ (1/s)")
+    ax_g.set_xlim(mu[0], mu[-1])
+    finite = growth[np.isfinite(growth)]
+    if finite.size == 0 or np.max(np.abs(finite)) <= tol:
+        # all stable and undamped: σ is round-off; show a flat line at 0, not amplified noise
+        ax_g.set_ylim(-1.0, 1.0)
+    for ax in (ax_f, ax_g):
+        ax.grid(True, linewidth=0.4, color="0.85")
+
+
+# --------------------------------------------------------------------------------------------
+# 2. stability map
+
+
+def stability_boundary(x, y, growth, *, tol: float = GROWTH_TOL, log_x: bool = False,
+                       log_y: bool = False) -> list[np.ndarray]:
+    """The stability boundary σ = ``tol`` of a gridded growth-rate field, as polylines.
+
+    ``x`` (nx,), ``y`` (ny,) node coordinates (strictly monotonic), ``growth`` (ny, nx) with
+    ``growth[i, j]`` at (x[j], y[i]); NaN nodes are left out (the line stops there).
+    Returns a list of arrays of shape (m, 2), columns (x, y) in data units. The contour is
+    interpolated linearly between nodes in the plotted coordinates (log10 for a log axis):
+    exact for a field linear in them; where σ rises like √(μ − μ_c) from an undamped stable
+    region the line sits up to one grid cell to the stable side of the true boundary.
+    """
+    tol = _tolerance(tol)
+    xs, ys, field = _check_map(x, y, growth, log_x, log_y)
+    return _boundary(xs, ys, field, tol, log_x, log_y)
+
+
+def _boundary(x, y, growth, level, log_x, log_y) -> list[np.ndarray]:
+    import contourpy  # a matplotlib dependency
+
+    finite = np.isfinite(growth)
+    if not finite.any() or not ((growth[finite] > level).any() and (growth[finite] <= level).any()):
+        return []
+    gx = np.log10(x) if log_x else x
+    gy = np.log10(y) if log_y else y
+    z = np.ma.masked_invalid(growth)
+    generator = contourpy.contour_generator(gx, gy, z, line_type=contourpy.LineType.Separate)
+    lines = []
+    for line in generator.lines(level):
+        line = np.array(line, dtype=float)
+        if log_x:
+            line[:, 0] = 10.0 ** line[:, 0]
+        if log_y:
+            line[:, 1] = 10.0 ** line[:, 1]
+        lines.append(line)
+    return lines
+
+
+def _check_map(x, y, growth, log_x, log_y):
+    xs = _floats("x", x, ndim=1)
+    ys = _floats("y", y, ndim=1)
+    for name, values, log in (("x", xs, log_x), ("y", ys, log_y)):
+        if values.size < 2:
+            raise InputError(f"{name}: expected at least 2 grid values, got {values.size}")
+        _finite(name, values)
+        steps = np.diff(values)
+        if not (np.all(steps > 0) or np.all(steps < 0)):
+            raise InputError(f"{name}: grid values must be strictly increasing or strictly decreasing")
+        if log and np.any(values <= 0):
+            raise InputError(f"{name}: a logarithmic axis needs positive values")
+    field = _floats("growth", growth, ndim=2)
+    _shape("growth", field, (ys.size, xs.size), "(len(y), len(x))")
+    if np.any(np.isinf(field)):
+        raise InputError("growth: infinite values are not allowed (NaN marks a missing point)")
+    return xs, ys, field
+
+
+def _cell_edges(nodes: np.ndarray, log: bool) -> np.ndarray:
+    """Cell boundaries halfway between nodes (geometric halfway on a log axis)."""
+    t = np.log10(nodes) if log else nodes
+    inner = 0.5 * (t[1:] + t[:-1])
+    edges = np.concatenate([[t[0] - (inner[0] - t[0])], inner, [t[-1] + (t[-1] - inner[-1])]])
+    return 10.0 ** edges if log else edges
+
+
+def stability_map(
+    path,
+    x,
+    y,
+    growth,
+    *,
+    xlabel: str,
+    ylabel: str,
+    mu_critical_curve=None,
+    title: str | None = None,
+    log_x: bool = False,
+    log_y: bool = False,
+    tol: float = GROWTH_TOL,
+) -> Path:
+    """Write a stability map over two swept parameters to ``path`` (PNG); return the path.
+
+    ``x`` (nx,), ``y`` (ny,): node values of the two parameters (strictly monotonic).
+    ``growth`` (ny, nx): the largest growth rate σ (1/s) at (x[j], y[i]); NaN = no result
+    (hatched). Cells with σ <= ``tol`` are stable (grey); unstable cells are coloured by σ
+    with a colour bar in 1/s. The stability boundary (σ = tol, see :func:`stability_boundary`)
+    is drawn in black. ``mu_critical_curve``: optional pair (x_values, mu_c_values) drawn
+    dashed, e.g. μ_c(x) from ``flutter_onset`` when y is the friction coefficient.
+    ``xlabel``, ``ylabel``: axis labels including units.
+    """
+    target = _check_path(path)
+    tol = _tolerance(tol)
+    xs, ys, field = _check_map(x, y, growth, log_x, log_y)
+    curve = None
+    if mu_critical_curve is not None:
+        try:
+            cx, cy = mu_critical_curve
+        except (TypeError, ValueError):
+            raise InputError("mu_critical_curve: expected a pair (x_values, mu_c_values)") from None
+        cx = _floats("mu_critical_curve", cx, ndim=1)
+        cy = _floats("mu_critical_curve", cy, ndim=1)
+        if cx.shape != cy.shape:
+            raise InputError(f"mu_critical_curve: x and mu_c lengths differ ({cx.size} vs {cy.size})")
+        curve = (cx, cy)
+    for name, label in (("xlabel", xlabel), ("ylabel", ylabel)):
+        if not isinstance(label, str):
+            raise InputError(f"{name}: expected a string (with units)")
+    with _style():
+        fig = _stability_map_figure(xs, ys, field, xlabel, ylabel, curve, title, log_x, log_y, tol)
+        return _write_png(fig, target)
+
+
+def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log_y, tol) -> Figure:
+    import matplotlib as mpl
+
+    fig = _new_figure(7.0, 4.8)
+    ax = fig.subplots()
+    ex, ey = _cell_edges(x, log_x), _cell_edges(y, log_y)
+    if log_x:
+        ax.set_xscale("log")
+    if log_y:
+        ax.set_yscale("log")
+    finite = np.isfinite(growth)
+    stable = finite & (growth <= tol)
+    unstable = finite & (growth > tol)
+    handles = []
+
+    if not finite.all():
+        ax.add_patch(Rectangle((min(ex[0], ex[-1]), min(ey[0], ey[-1])), abs(ex[-1] - ex[0]),
+                               abs(ey[-1] - ey[0]), facecolor="white", edgecolor="0.7",
+                               hatch="////", linewidth=0, zorder=0))
+        handles.append(Patch(facecolor="white", edgecolor="0.7", hatch="////", label="no result (NaN)"))
+    if stable.any():
+        ax.pcolormesh(ex, ey, np.ma.masked_where(~stable, np.zeros_like(growth)),
+                      cmap=ListedColormap([_STABLE_FILL]), vmin=0, vmax=1, zorder=1, rasterized=True)
+        handles.append(Patch(facecolor=_STABLE_FILL, edgecolor="0.6", label="stable (σ ≤ 0)"))
+    if unstable.any():
+        vmax = float(np.max(growth[unstable]))
+        # start the colour map above white so the weakest flutter still differs from grey
+        base = mpl.colormaps["YlOrRd"]
+        cmap = ListedColormap(base(np.linspace(0.18, 1.0, 256)))
+        mesh = ax.pcolormesh(ex, ey, np.ma.masked_where(~unstable, growth), cmap=cmap,
+                             norm=Normalize(0.0, vmax), zorder=1, rasterized=True)
+        fig.colorbar(mesh, ax=ax, label="largest growth rate σ (1/s)", pad=0.02)
+    else:
+        ax.text(0.5, 0.5, "stable everywhere (σ ≤ 0)" if finite.any() else "no results",
+                transform=ax.transAxes, ha="center", va="center", fontsize=9, color="0.3",
+                bbox=dict(facecolor="white", edgecolor="0.7", boxstyle="round,pad=0.4"))
+
+    lines = _boundary(x, y, growth, tol, log_x, log_y)
+    for i, line in enumerate(lines):
+        ax.plot(line[:, 0], line[:, 1], color="black", linewidth=1.5, zorder=3,
+                label="stability boundary σ = 0" if i == 0 else "_nolegend_", gid="stability-boundary")
+    if lines:
+        handles.append(Line2D([], [], color="black", linewidth=1.5, label="stability boundary σ = 0 (grid)"))
+    if curve is not None:
+        ax.plot(curve[0], curve[1], color="#1f4e79", linestyle="--", linewidth=1.6, zorder=4,
+                gid="mu-critical-curve")
+        handles.append(Line2D([], [], color="#1f4e79", linestyle="--", linewidth=1.6, label="μ_c (refined)"))
+
+    ax.set_xlim(ex[0], ex[-1])
+    ax.set_ylim(ey[0], ey[-1])
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
+                   handlelength=1.8)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# 3. coupled mode-shape pair (the paper's Figs. 2-5)
+
+
+_SHOE_KEYS = ("name", "phi", "radius", "u", "v")
+
+
+def _check_component(name: str, data, keys: tuple[str, ...]) -> dict:
+    if not isinstance(data, Mapping):
+        raise InputError(f"{name}: expected a mapping with keys {', '.join(keys)}")
+    unknown = [key for key in data if key not in keys]
+    if unknown:
+        raise InputError(f"{name}: unknown key {unknown[0]!r}; allowed: {', '.join(keys)}")
+    missing = [key for key in keys if key not in data]
+    if missing:
+        raise InputError(f"{name}.{missing[0]}: required")
+    phi = _floats(f"{name}.phi", data["phi"], ndim=1)
+    if phi.size < 2:
+        raise InputError(f"{name}.phi: expected at least 2 angles, got {phi.size}")
+    _finite(f"{name}.phi", phi)
+    out = {"phi": phi}
+    for key in ("u", "v"):
+        values = _floats(f"{name}.{key}", data[key])
+        _shape(f"{name}.{key}", values, (2, phi.size), "(2 panels, len(phi))")
+        _finite(f"{name}.{key}", values)
+        out[key] = values
+    return out
+
+
+def _check_shapes(drum_radius, drum, shoes):
+    try:
+        radius = float(drum_radius)
+    except (TypeError, ValueError):
+        raise InputError("drum_radius: expected a positive length in metres") from None
+    if not (math.isfinite(radius) and radius > 0):
+        raise InputError(f"drum_radius: expected a positive length in metres, got {drum_radius!r}")
+    ring = _check_component("drum", drum, ("phi", "u", "v"))
+    if isinstance(shoes, Mapping) or not isinstance(shoes, Sequence):
+        raise InputError("shoes: expected a list of mappings (name, phi, radius, u, v)")
+    checked = []
+    for i, shoe in enumerate(shoes):
+        entry = _check_component(f"shoes[{i}]", shoe, _SHOE_KEYS)
+        try:
+            r = float(shoe["radius"])
+        except (TypeError, ValueError):
+            raise InputError(f"shoes[{i}].radius: expected a positive length in metres") from None
+        if not (math.isfinite(r) and r > 0):
+            raise InputError(f"shoes[{i}].radius: expected a positive length in metres, got {shoe['radius']!r}")
+        entry["radius"] = r
+        entry["name"] = str(shoe["name"])
+        checked.append(entry)
+    return radius, ring, checked
+
+
+def displacement_scale(drum_radius: float, drum: Mapping, shoes: Sequence[Mapping],
+                       fraction: float = SHAPE_FRACTION) -> float:
+    """The exaggeration factor s of :func:`mode_shape_pair`'s automatic scale.
+
+    s makes the largest displacement magnitude √(u² + v²) over both panels and all components
+    (drum and every shoe) equal to ``fraction`` × ``drum_radius``; 1.0 if nothing moves.
+    Arguments as in :func:`mode_shape_pair`.
+    """
+    radius, ring, checked = _check_shapes(drum_radius, drum, shoes)
+    return _auto_scale(radius, ring, checked, fraction)
+
+
+def _auto_scale(radius, ring, shoes, fraction) -> float:
+    largest = max(float(np.max(np.hypot(part["u"], part["v"]))) for part in [ring, *shoes])
+    return fraction * radius / largest if largest > 0 else 1.0
+
+
+def _polar(radius: float, phi: np.ndarray, u: np.ndarray, v: np.ndarray, scale: float):
+    """Cartesian points of (r + s·u, φ + s·v/r): v moves a point along the circumference."""
+    r = radius + scale * u
+    angle = phi + scale * v / radius
+    return r * np.cos(angle), r * np.sin(angle)
+
+
+def _closed(phi: np.ndarray, *rows: np.ndarray):
+    """Append the first point so the ring is drawn closed (unless it already is)."""
+    if abs(((phi[-1] - phi[0]) % (2 * np.pi))) < 1e-9:
+        return (phi, *rows)
+    return (np.append(phi, phi[0] + 2 * np.pi), *(np.append(row, row[0]) for row in rows))
+
+
+def mode_shape_pair(
+    path,
+    *,
+    drum_radius: float,
+    drum: Mapping,
+    shoes: Sequence[Mapping],
+    frequency_hz,
+    title: str | None = None,
+    scale: float | None = None,
+    panel_labels: Sequence[str] = ("(a)", "(b)"),
+) -> Path:
+    """Write a coupled mode-shape pair (the paper's Figs. 2-5) to ``path`` (PNG); return the path.
+
+    Two side-by-side panels — the two members of a doublet, or the real and imaginary parts of
+    a complex mode — each draw the undeformed brake (drum ring at ``drum_radius``, shoe arcs at
+    their neutral radii; thin grey) and the deformed drum and shoes.
+
+    ``drum``: mapping ``phi`` (N,) drum angles (rad), ``u``, ``v`` (2, N) radial and
+    circumferential displacements for panel 0 and panel 1 (the ring is closed automatically).
+    ``shoes``: list of mappings ``name`` (e.g. "leading", "trailing"), ``phi`` (M,) drum angles
+    of the shoe's points, ``radius`` (its neutral radius, m), ``u``, ``v`` (2, M).
+    A point is drawn at polar (r + s·u, φ + s·v/r). ``scale`` s: exaggeration factor; default
+    from :func:`displacement_scale` (largest |(u, v)| drawn as 15 % of the drum radius). One s
+    for both panels and all parts, so relative amplitudes are honest.
+    ``frequency_hz``: one frequency (Hz) for the pair, or two (one per panel, a split doublet).
+    """
+    target = _check_path(path)
+    radius, ring, checked = _check_shapes(drum_radius, drum, shoes)
+    freqs = _floats("frequency_hz", frequency_hz)
+    if freqs.ndim == 0:
+        freqs = np.array([float(freqs)] * 2)
+    if freqs.shape != (2,):
+        raise InputError(f"frequency_hz: expected one frequency or two (one per panel), got shape {freqs.shape}")
+    _finite("frequency_hz", freqs)
+    if scale is None:
+        s = _auto_scale(radius, ring, checked, SHAPE_FRACTION)
+    else:
+        try:
+            s = float(scale)
+        except (TypeError, ValueError):
+            raise InputError("scale: expected a finite number >= 0") from None
+        if not (math.isfinite(s) and s >= 0):
+            raise InputError(f"scale: expected a finite number >= 0, got {scale!r}")
+    if isinstance(panel_labels, str) or len(panel_labels) != 2:
+        raise InputError("panel_labels: expected two strings")
+    with _style():
+        fig = _mode_shape_figure(radius, ring, checked, freqs, title, s, tuple(map(str, panel_labels)))
+        return _write_png(fig, target)
+
+
+def _times_ten(value: float) -> str:
+    """1.68e+04 as mathtext 1.68×10⁴ (plain below 1000)."""
+    if value == 0 or 1e-2 <= abs(value) < 1e3:
+        return f"{value:.3g}"
+    exponent = math.floor(math.log10(abs(value)))
+    return rf"${value / 10**exponent:.3g}\times10^{{{exponent}}}$"
+
+
+def _shoe_colour(name: str, index: int) -> str:
+    key = name.lower().split()[0] if name.strip() else ""
+    return _SHOE_COLOURS.get(key, _OTHER_SHOE_COLOURS[index % len(_OTHER_SHOE_COLOURS)])
+
+
+def _mode_shape_figure(radius, ring, shoes, freqs, title, s, panel_labels) -> Figure:
+    fig = _new_figure(7.0, 4.0)
+    axes = fig.subplots(1, 2)
+    extent = radius
+    for part, r in [(ring, radius), *((shoe, shoe["radius"]) for shoe in shoes)]:
+        extent = max(extent, float(np.max(r + s * np.abs(part["u"]))))
+    extent *= 1.06
+    same = freqs[0] == freqs[1]
+    for panel, ax in enumerate(axes):
+        phi, u, v = _closed(ring["phi"], ring["u"][panel], ring["v"][panel])
+        ax.plot(*_polar(radius, phi, 0 * u, 0 * v, 0.0), color=_UNDEFORMED, linewidth=0.7, zorder=1)
+        ax.plot(*_polar(radius, phi, u, v, s), color=_DRUM, linewidth=1.8, zorder=3, gid="drum")
+        for i, shoe in enumerate(shoes):
+            colour = _shoe_colour(shoe["name"], i)
+            sphi, su, sv, r = shoe["phi"], shoe["u"][panel], shoe["v"][panel], shoe["radius"]
+            ax.plot(*_polar(r, sphi, 0 * su, 0 * sv, 0.0), color=_UNDEFORMED, linewidth=0.7, zorder=1)
+            ax.plot(*_polar(r, sphi, su, sv, s), color=colour, linewidth=1.8, zorder=3, gid=f"shoe:{shoe['name']}")
+            mid = sphi[sphi.size // 2]
+            ax.text(0.70 * r * math.cos(mid), 0.70 * r * math.sin(mid), shoe["name"], color=colour,
+                    ha="center", va="center", fontsize=7.5)
+        ax.plot([0], [0], marker="+", color="0.5", markersize=6, zorder=1)
+        ax.set_aspect("equal")
+        ax.set_xlim(-extent, extent)
+        ax.set_ylim(-extent, extent)
+        ax.set_axis_off()
+        label = panel_labels[panel]
+        ax.set_title(label if same else f"{label}  f = {freqs[panel]:.1f} Hz")
+
+    handles = [Line2D([], [], color=_DRUM, linewidth=1.8, label="drum")]
+    for i, shoe in enumerate(shoes):
+        handles.append(Line2D([], [], color=_shoe_colour(shoe["name"], i), linewidth=1.8,
+                              label=f"{shoe['name']} shoe" if "shoe" not in shoe["name"].lower() else shoe["name"]))
+    handles.append(Line2D([], [], color=_UNDEFORMED, linewidth=0.7, label="undeformed"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False)
+    heading = title or (f"Calculated mode shape pair at f = {freqs[0]:.1f} Hz" if same
+                        else f"Calculated mode shape pair at f = {freqs[0]:.1f} / {freqs[1]:.1f} Hz")
+    fig.suptitle(heading, fontsize=10)
+    fig.text(0.5, 0.135, f"displacements drawn ×{_times_ten(s)}", ha="center", va="bottom", fontsize=7,
+             color="0.35")
+    return fig
