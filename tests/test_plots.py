@@ -1,0 +1,417 @@
+"""brakegen.plots: the figures are valid PNGs of the stated size, and what they draw is right.
+
+References are independent of the plotting code: closed-form eigenvalues of a 2-DOF
+circulatory system (for branch tracking), analytically known stability boundaries (for the
+σ = 0 contour), and the exaggeration rule "largest displacement = 15 % of the drum radius"
+checked on the drawn coordinates of a cos 2φ ring mode.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.image import imread  # noqa: E402
+
+from brakegen import plots  # noqa: E402
+from brakegen.errors import InputError  # noqa: E402
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def assert_png(path, width_in, height_in):
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE
+    image = imread(path)
+    assert image.shape[:2] == (round(height_in * plots.DPI), round(width_in * plots.DPI))
+    # not a blank canvas: something was drawn
+    assert np.ptp(image[..., :3]) > 0.5
+
+
+def only_file(directory):
+    return sorted(p.name for p in directory.iterdir())
+
+
+# --------------------------------------------------------------------------------------------
+# the canonical toy: 2-DOF circulatory system with a closed-form flutter threshold
+#   M = I, K(μ) = [[k1, μc], [−μc, k2]] (+ equal damping 2ζω0 I):
+#   ω² = (k1+k2)/2 ± sqrt(((k1−k2)/2)² − μ²c²)  (undamped)  -> merges at μ_c = |k1−k2|/(2c)
+
+K1, K2, COUPLING = (2 * np.pi * 900.0) ** 2, (2 * np.pi * 960.0) ** 2, 0.5 * (2 * np.pi * 930.0) ** 2
+MU_C = abs(K1 - K2) / (2 * COUPLING)
+
+
+def toy_eigenvalues(mu):
+    """Closed form: s with Im s > 0 for each μ, columns (+σ branch, −σ branch) after merging."""
+    mean, half = (K1 + K2) / 2, (K1 - K2) / 2
+    root = np.sqrt((half**2 - (mu * COUPLING) ** 2).astype(complex))
+    lam = np.stack([mean + root, mean - root], axis=-1)  # ω², complex past μ_c
+    s = 1j * np.sqrt(lam)  # principal sqrt: Im s > 0
+    return s
+
+
+def frequency_sorted(s, rng):
+    """Shuffle merged pairs the way a sort by frequency does (equal frequencies: random order)."""
+    f = s.imag / (2 * np.pi)
+    g = s.real.copy()
+    order = np.argsort(f + 1e-9 * rng.standard_normal(f.shape), axis=1)
+    return np.take_along_axis(f, order, axis=1), np.take_along_axis(g, order, axis=1)
+
+
+def test_track_branches_follows_the_closed_form_branches():
+    mu = np.linspace(0.0, 3 * MU_C, 181)
+    s = toy_eigenvalues(mu)
+    rng = np.random.default_rng(1)
+    freq, growth = frequency_sorted(s, rng)
+    # the sorted input really zigzags past the merge (otherwise this test proves nothing)
+    merged = mu > MU_C * 1.01
+    assert np.any(np.diff(np.sign(growth[merged, 0])) != 0)
+    order = plots.track_branches(mu, freq, growth)
+    tracked = np.take_along_axis(growth, order, axis=1)
+    # after tracking each column keeps one sign of σ past the merge, and equals ±|σ| closed form
+    sigma = np.abs(s.real[merged, 0])
+    signs = np.sign(tracked[merged])
+    assert np.all(signs == signs[0])
+    np.testing.assert_allclose(np.abs(tracked[merged]), np.stack([sigma, sigma], axis=1), rtol=1e-9)
+    # before the merge the columns stay in their first-row identity (lower, upper frequency)
+    ftracked = np.take_along_axis(freq, order, axis=1)
+    before = mu < MU_C * 0.99
+    assert np.all(ftracked[before, 0] < ftracked[before, 1])
+
+
+def test_mode_coupling_png_and_drawn_data(tmp_path):
+    mu = np.linspace(0.0, 2 * MU_C, 101)
+    s = toy_eigenvalues(mu)
+    freq, growth = frequency_sorted(s, np.random.default_rng(2))
+    out = plots.mode_coupling(tmp_path / "mc.png", mu, freq, growth, drum_order=2, mu_critical=MU_C,
+                              labels=["drum 1", "drum 2"], title="toy")
+    assert out == tmp_path / "mc.png"
+    assert_png(out, 7.0, 5.0)
+    assert only_file(tmp_path) == ["mc.png"]
+
+    data = plots._check_dataset(0, dict(mu=mu, frequency_hz=freq, growth_rate=growth, mu_critical=MU_C))
+    fig = plots._mode_coupling_figure([data], None, plots.GROWTH_TOL)
+    ax_f, ax_g = fig.axes
+    # the red overlay marks exactly the points the closed form calls unstable (σ > tol)
+    red = [line for line in ax_g.lines if (line.get_gid() or "").startswith("unstable:")]
+    assert len(red) == 1  # tracking puts the whole unstable part on one branch
+    drawn = np.isfinite(red[0].get_ydata())
+    np.testing.assert_array_equal(drawn, np.abs(s.real[:, 0]) > plots.GROWTH_TOL)
+    np.testing.assert_allclose(red[0].get_ydata()[drawn], np.abs(s.real[drawn, 0]), rtol=1e-9)
+    (vline,) = [line for line in ax_g.lines if line.get_gid() == "mu-critical"]
+    assert vline.get_xdata()[0] == pytest.approx(MU_C)
+
+
+def test_mode_coupling_grid_one_column_per_order(tmp_path):
+    mu = np.linspace(0.0, 1.0, 41)
+    s = toy_eigenvalues(mu)
+    sets = [dict(mu=mu, frequency_hz=s.imag / (2 * np.pi), growth_rate=s.real, drum_order=order,
+                 mu_critical=MU_C if order == 2 else float("nan")) for order in (2, 3, 4)]
+    out = plots.mode_coupling_grid(tmp_path / "grid.png", sets, title="three orders")
+    assert_png(out, 3 * 3.3, 5.0)
+
+
+def test_mode_coupling_all_stable_and_nan(tmp_path):
+    mu = np.linspace(0.0, 0.5 * MU_C, 30)
+    s = toy_eigenvalues(mu)
+    freq, growth = s.imag / (2 * np.pi), s.real + 1e-12  # undamped round-off, not flutter
+    freq[3, 1] = growth[3, 1] = np.nan
+    out = plots.mode_coupling(tmp_path / "stable.png", mu, freq, growth)
+    assert_png(out, 7.0, 5.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        (dict(growth_rate=np.zeros((10, 3))), "growth_rate"),
+        (dict(frequency_hz=np.zeros((9, 2))), "frequency_hz"),
+        (dict(mu=np.zeros((10, 1))), "mu"),
+        (dict(labels=["a"]), "labels"),
+        (dict(drum_order=1), "drum_order"),
+        (dict(tol=-1.0), "tol"),
+    ],
+)
+def test_mode_coupling_bad_input(tmp_path, kwargs, fragment):
+    args = dict(mu=np.linspace(0, 1, 10), frequency_hz=np.ones((10, 2)), growth_rate=np.zeros((10, 2)))
+    args.update(kwargs)
+    target = tmp_path / "bad.png"
+    with pytest.raises(InputError) as info:
+        plots.mode_coupling(target, args.pop("mu"), args.pop("frequency_hz"), args.pop("growth_rate"), **args)
+    message = str(info.value)
+    assert message.startswith(fragment) and "\n" not in message
+    assert only_file(tmp_path) == []
+
+
+def test_mode_coupling_grid_rejects_unknown_key(tmp_path):
+    with pytest.raises(InputError, match=r"datasets\[0\]: unknown key 'freq'"):
+        plots.mode_coupling_grid(tmp_path / "x.png", [dict(mu=[0, 1], freq=[1, 2], growth_rate=[0, 0])])
+
+
+# --------------------------------------------------------------------------------------------
+# stability map
+
+
+def boundary_points(lines):
+    assert lines, "expected a boundary"
+    return np.concatenate(lines)
+
+
+def test_boundary_of_a_linear_field_is_exact():
+    # σ = 40 (y − 0.2 − 0.5 x): stable below the line y = 0.2 + 0.5 x, with damping (σ < 0)
+    x = np.linspace(0.0, 1.0, 23)
+    y = np.linspace(0.0, 1.0, 31)
+    growth = 40.0 * (y[:, None] - 0.2 - 0.5 * x[None, :])
+    points = boundary_points(plots.stability_boundary(x, y, growth, tol=0.0))
+    np.testing.assert_allclose(points[:, 1], 0.2 + 0.5 * points[:, 0], atol=1e-12)
+    # it spans the whole x range (one unbroken line)
+    assert points[:, 0].min() == pytest.approx(0.0) and points[:, 0].max() == pytest.approx(1.0)
+
+
+def test_boundary_of_a_curved_field_within_interpolation_error():
+    # boundary y = g(x) = 0.45 + 0.25 sin(3x); σ = y − g(x) is linear in y, so vertices on
+    # vertical grid edges are exact and those on horizontal edges err by at most h²·max|g''|/8
+    x = np.linspace(0.0, 2.0, 81)
+    y = np.linspace(0.0, 1.0, 61)
+    g = 0.45 + 0.25 * np.sin(3 * x)
+    growth = y[:, None] - g[None, :]
+    points = boundary_points(plots.stability_boundary(x, y, growth, tol=0.0))
+    h = x[1] - x[0]
+    error = points[:, 1] - (0.45 + 0.25 * np.sin(3 * points[:, 0]))
+    # chord error of g over one cell: |g_lin − g| ≤ h²·max|g''|/8, max|g''| = 0.25·9
+    assert np.max(np.abs(error)) <= h**2 * 0.25 * 9 / 8 + 1e-12
+
+
+def test_boundary_of_an_undamped_field_within_one_cell():
+    # undamped flutter: σ = 0 exactly on the stable side and √(μ − μ_c(x)) past it
+    x = np.linspace(1e8, 1e9, 37)
+    mu = np.linspace(0.0, 1.0, 51)
+    mu_c = 0.2 + 0.5 * (x - 1e8) / 9e8
+    growth = 150.0 * np.sqrt(np.clip(mu[:, None] - mu_c[None, :], 0.0, None))
+    points = boundary_points(plots.stability_boundary(x, mu, growth))
+    offset = (0.2 + 0.5 * (points[:, 0] - 1e8) / 9e8) - points[:, 1]
+    dmu = mu[1] - mu[0]
+    assert np.all(offset >= -1e-9)  # never on the unstable side
+    assert np.all(offset <= dmu + 1e-9)  # at most one cell to the stable side
+
+
+def test_stability_map_png_draws_the_boundary(tmp_path):
+    x = np.linspace(0.0, 1.0, 23)
+    y = np.linspace(0.0, 1.0, 31)
+    growth = 40.0 * (y[:, None] - 0.2 - 0.5 * x[None, :])
+    out = plots.stability_map(tmp_path / "map.png", x, y, growth, xlabel="x (-)", ylabel="friction μ",
+                              mu_critical_curve=(x, 0.2 + 0.5 * x), title="linear")
+    assert_png(out, 7.0, 4.8)
+    fig = plots._stability_map_figure(x, y, growth, "x", "y", (x, 0.2 + 0.5 * x), None, False, False, 0.0)
+    drawn = [line for line in fig.axes[0].lines if line.get_gid() == "stability-boundary"]
+    points = np.concatenate([line.get_xydata() for line in drawn])
+    np.testing.assert_allclose(points[:, 1], 0.2 + 0.5 * points[:, 0], atol=1e-12)
+    assert len(fig.axes) == 2  # the map and its colour bar
+
+
+def test_stability_map_log_axes(tmp_path):
+    # boundary straight in log10(x): μ_c = 0.1 + 0.2·log10(x/1e7); contouring in the plotted
+    # (log) coordinate keeps it exact
+    x = np.geomspace(1e7, 1e10, 40)
+    y = np.linspace(0.0, 1.0, 41)
+    growth = 10.0 * (y[:, None] - 0.1 - 0.2 * np.log10(x[None, :] / 1e7))
+    points = boundary_points(plots.stability_boundary(x, y, growth, tol=0.0, log_x=True))
+    np.testing.assert_allclose(points[:, 1], 0.1 + 0.2 * np.log10(points[:, 0] / 1e7), atol=1e-10)
+    out = plots.stability_map(tmp_path / "log.png", x, y, growth, xlabel="E_l (Pa)", ylabel="μ", log_x=True)
+    assert_png(out, 7.0, 4.8)
+
+
+def test_stability_map_all_stable_draws_no_contour(tmp_path):
+    x = np.linspace(0, 1, 10)
+    y = np.linspace(0, 1, 12)
+    growth = np.full((12, 10), 1e-11)  # undamped and stable: σ is round-off
+    assert plots.stability_boundary(x, y, growth) == []
+    out = plots.stability_map(tmp_path / "stable.png", x, y, growth, xlabel="x", ylabel="y")
+    assert_png(out, 7.0, 4.8)
+    fig = plots._stability_map_figure(x, y, growth, "x", "y", None, None, False, False, plots.GROWTH_TOL)
+    assert [line for line in fig.axes[0].lines if line.get_gid() == "stability-boundary"] == []
+    assert len(fig.axes) == 1  # no colour bar without unstable cells
+
+
+def test_stability_map_nan_values(tmp_path):
+    x = np.linspace(0.0, 1.0, 23)
+    y = np.linspace(0.0, 1.0, 31)
+    growth = 40.0 * (y[:, None] - 0.2 - 0.5 * x[None, :])
+    growth[:, 10:13] = np.nan  # a band of failed points
+    points = boundary_points(plots.stability_boundary(x, y, growth, tol=0.0))
+    assert not np.any((points[:, 0] > x[9]) & (points[:, 0] < x[13]))  # the line stops at NaN
+    np.testing.assert_allclose(points[:, 1], 0.2 + 0.5 * points[:, 0], atol=1e-12)
+    assert_png(plots.stability_map(tmp_path / "nan.png", x, y, growth, xlabel="x", ylabel="y"), 7.0, 4.8)
+    everything_nan = np.full_like(growth, np.nan)
+    assert plots.stability_boundary(x, y, everything_nan) == []
+    assert_png(plots.stability_map(tmp_path / "nan2.png", x, y, everything_nan, xlabel="x", ylabel="y"), 7.0, 4.8)
+
+
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        (dict(growth=np.zeros((5, 4))), "growth"),  # transposed: (len(x), len(y))
+        (dict(x=[0.0, 1.0, 1.0, 2.0, 3.0]), "x"),  # not strictly monotonic
+        (dict(y=[1.0]), "y"),
+        (dict(x=np.linspace(-1, 1, 5), log_x=True), "x"),
+        (dict(mu_critical_curve=([0, 1], [0, 1, 2])), "mu_critical_curve"),
+        (dict(growth=np.full((4, 5), np.inf)), "growth"),
+    ],
+)
+def test_stability_map_bad_input(tmp_path, kwargs, fragment):
+    args = dict(x=np.linspace(0, 1, 5), y=np.linspace(0, 1, 4), growth=np.zeros((4, 5)))
+    args.update(kwargs)
+    with pytest.raises(InputError) as info:
+        plots.stability_map(tmp_path / "bad.png", args.pop("x"), args.pop("y"), args.pop("growth"),
+                            xlabel="x", ylabel="y", **args)
+    message = str(info.value)
+    assert message.startswith(fragment) and "\n" not in message
+    assert only_file(tmp_path) == []
+
+
+# --------------------------------------------------------------------------------------------
+# mode-shape pair
+
+DRUM_RADIUS = 0.112
+SHOE_RADIUS = 0.0853
+
+
+def ring_pair(order=2, amplitude=1e-6, second=1.0, points=360):
+    """The drum field of SPEC §3 for (q_d1, q_d2) = (1, 0) and (0, second), and shoes following."""
+    phi = np.linspace(0.0, 2 * np.pi, points, endpoint=False)
+    q = [(1.0, 0.0), (0.0, second)]
+    u = amplitude * np.array([np.sin(order * phi) * a - np.cos(order * phi) * b for a, b in q])
+    v = amplitude * np.array([(np.cos(order * phi) * a + np.sin(order * phi) * b) / order for a, b in q])
+    shoes = []
+    for name, start in (("leading", 0.0), ("trailing", np.pi)):
+        sp = np.linspace(start, start + np.radians(132.0), 67)
+        su = 0.7 * amplitude * np.array([np.sin(order * sp) * a - np.cos(order * sp) * b for a, b in q])
+        sv = 0.7 * amplitude * np.array([(np.cos(order * sp) * a + np.sin(order * sp) * b) / order for a, b in q])
+        shoes.append(dict(name=name, phi=sp, radius=SHOE_RADIUS, u=su, v=sv))
+    return dict(phi=phi, u=u, v=v), shoes
+
+
+def drawn(fig, panel, gid):
+    (line,) = [line for line in fig.axes[panel].lines if line.get_gid() == gid]
+    return line.get_xydata()
+
+
+def test_mode_shape_auto_scale_gives_fifteen_percent(tmp_path):
+    drum, shoes = ring_pair()
+    scale = plots.displacement_scale(DRUM_RADIUS, drum, shoes)
+    # the largest |(u, v)| is the drum's radial amplitude (at sin 2φ = ±1, where v = 0)
+    assert scale == pytest.approx(0.15 * DRUM_RADIUS / 1e-6, rel=1e-12)
+    out = plots.mode_shape_pair(tmp_path / "pair.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes,
+                                frequency_hz=938.8)
+    assert_png(out, 7.0, 4.0)
+    assert only_file(tmp_path) == ["pair.png"]
+
+    radius, ring, checked = plots._check_shapes(DRUM_RADIUS, drum, shoes)
+    fig = plots._mode_shape_figure(radius, ring, checked, np.array([938.8, 938.8]), None, scale, ("a", "b"))
+    for panel in (0, 1):
+        xy = drawn(fig, panel, "drum")
+        deviation = np.hypot(xy[:, 0], xy[:, 1]) - DRUM_RADIUS
+        assert np.max(np.abs(deviation)) == pytest.approx(0.15 * DRUM_RADIUS, rel=1e-12)
+        assert np.allclose(xy[0], xy[-1])  # the ring is closed
+    # φ = 0 in panel (a): u = 0, v = amplitude/2 -> on the circle, moved along it by s·v/r
+    xy = drawn(fig, 0, "drum")
+    assert math.atan2(xy[0, 1], xy[0, 0]) == pytest.approx(scale * 0.5e-6 / DRUM_RADIUS, rel=1e-12)
+    assert math.hypot(*xy[0]) == pytest.approx(DRUM_RADIUS, rel=1e-14)
+    # shoes: same scale, so their 0.7 amplitude stays 0.7 of the drum's
+    xy = drawn(fig, 0, "shoe:leading")
+    deviation = np.hypot(xy[:, 0], xy[:, 1]) - SHOE_RADIUS
+    assert np.max(np.abs(deviation)) == pytest.approx(0.7 * 0.15 * DRUM_RADIUS, rel=1e-3)
+
+
+def test_mode_shape_same_scale_for_both_panels_and_explicit_scale(tmp_path):
+    drum, shoes = ring_pair(second=0.25)  # panel (b) has a quarter of the amplitude
+    radius, ring, checked = plots._check_shapes(DRUM_RADIUS, drum, shoes)
+    fig = plots._mode_shape_figure(radius, ring, checked, np.array([930.0, 941.0]), None, 2000.0, ("a", "b"))
+    dev = [np.max(np.abs(np.hypot(*drawn(fig, p, "drum").T) - DRUM_RADIUS)) for p in (0, 1)]
+    assert dev[0] == pytest.approx(2000.0 * 1e-6, rel=1e-12)
+    assert dev[1] == pytest.approx(0.25 * dev[0], rel=1e-12)
+    out = plots.mode_shape_pair(tmp_path / "split.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes,
+                                frequency_hz=[930.0, 941.0], scale=2000.0, title="split doublet")
+    assert_png(out, 7.0, 4.0)
+
+
+@pytest.mark.parametrize(
+    "change, fragment",
+    [
+        (lambda d, s: d.update(u=d["u"][:, :-1]), "drum.u"),
+        (lambda d, s: d.update(v=d["v"][0]), "drum.v"),
+        (lambda d, s: s[1].update(v=s[1]["v"][:, :10]), "shoes[1].v"),
+        (lambda d, s: s[0].update(radius=-1.0), "shoes[0].radius"),
+        (lambda d, s: s[0].pop("name"), "shoes[0].name"),
+        (lambda d, s: s[0].update(U=1.0), "shoes[0]"),
+        (lambda d, s: d["u"].__setitem__((0, 3), np.nan), "drum.u"),
+    ],
+)
+def test_mode_shape_bad_input(tmp_path, change, fragment):
+    drum, shoes = ring_pair()
+    change(drum, shoes)
+    with pytest.raises(InputError) as info:
+        plots.mode_shape_pair(tmp_path / "bad.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes,
+                              frequency_hz=900.0)
+    message = str(info.value)
+    assert message.startswith(fragment) and "\n" not in message
+    assert only_file(tmp_path) == []
+
+
+def test_mode_shape_bad_frequency_and_radius(tmp_path):
+    drum, shoes = ring_pair()
+    with pytest.raises(InputError, match="^frequency_hz"):
+        plots.mode_shape_pair(tmp_path / "b.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes,
+                              frequency_hz=[1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match="^drum_radius"):
+        plots.mode_shape_pair(tmp_path / "b.png", drum_radius=0.0, drum=drum, shoes=shoes, frequency_hz=1.0)
+
+
+# --------------------------------------------------------------------------------------------
+# writing: atomic, old file untouched on failure
+
+
+def test_failed_rendering_leaves_the_old_file(tmp_path, monkeypatch):
+    target = tmp_path / "map.png"
+    target.write_bytes(b"old figure")
+
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("renderer failed")
+
+    monkeypatch.setattr(Figure, "savefig", broken)
+    x = y = np.linspace(0, 1, 5)
+    with pytest.raises(RuntimeError, match="renderer failed"):
+        plots.stability_map(target, x, y, np.zeros((5, 5)), xlabel="x", ylabel="y")
+    assert target.read_bytes() == b"old figure"
+    assert only_file(tmp_path) == ["map.png"]
+
+
+def test_bad_input_leaves_the_old_file_and_overwrite_replaces_it(tmp_path):
+    target = tmp_path / "mc.png"
+    target.write_bytes(b"old figure")
+    with pytest.raises(InputError):
+        plots.mode_coupling(target, [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0], [0.0]])
+    assert target.read_bytes() == b"old figure"
+    plots.mode_coupling(target, [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
+    assert target.read_bytes()[:8] == PNG_SIGNATURE
+    assert only_file(tmp_path) == ["mc.png"]
+
+
+def test_missing_folder_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="^path: folder"):
+        plots.mode_coupling(tmp_path / "nowhere" / "mc.png", [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_png_carries_no_software_stamp(tmp_path):
+    out = plots.mode_coupling(tmp_path / "mc.png", [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
+    data = out.read_bytes()
+    assert b"Software" not in data and b"matplotlib" not in data.lower()
+    again = plots.mode_coupling(tmp_path / "mc2.png", [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
+    assert again.read_bytes() == data  # same input, same bytes
+    assert os.path.getsize(out) > 1000
