@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from brakegen import paper, shoe
-from tests.conftest import assert_usage_error
+from conftest import assert_usage_error
 
 
 def _all_exact_reproduced(arc_deg):

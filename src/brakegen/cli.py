@@ -21,7 +21,9 @@ from brakegen.errors import InputError
 #: The commands, in the order ``brakegen --help`` lists them.
 COMMANDS = (
     "table1",
+    "shoe",
     "params",
+    "appendix",
 )
 
 EXIT_USAGE = 2
