@@ -23,16 +23,23 @@ def _check_orders(orders) -> np.ndarray:
     if o.dtype.kind not in "iuf" or o.size == 0:
         raise InputError(f"orders {orders!r} must be integers >= 2")
     of = o.astype(float)
-    if not np.all(np.isfinite(of)) or np.any(of != np.round(of)) or np.any(of < 2):
-        raise InputError(f"orders {orders!r} must be integers >= 2 (S = 0, 1 are not flexural)")
+    ok = np.isfinite(of) & (of == np.round(of)) & (of >= 2)
+    if not np.all(ok):
+        bad = o[~ok].ravel()[0].item()
+        raise InputError(f"orders: {bad!r} is not allowed; drum orders are integers >= 2 "
+                         "(S = 0, 1 are not flexural)")
     return of
 
 
 def _check_positive(**values) -> None:
     for name, value in values.items():
-        v = np.asarray(value, dtype=float)
-        if not np.all(np.isfinite(v)) or np.any(v <= 0):
-            raise InputError(f"{name} {value!r} must be a finite number > 0")
+        try:
+            v = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{name} {value!r} must be a finite number > 0") from None
+        ok = np.isfinite(v) & (v > 0)
+        if not np.all(ok):
+            raise InputError(f"{name} {v[~ok].ravel()[0].item()!r} must be a finite number > 0")
 
 
 def ring_angular_frequencies(E, rho, radius, area, inertia, orders):

@@ -64,20 +64,31 @@ def _check_method(method: str) -> str:
     return method
 
 
+def _first_bad(values: np.ndarray, ok: np.ndarray):
+    """The first offending value as a plain Python number (for one-line messages)."""
+    v = values[~ok].ravel()[0]
+    return v.item() if hasattr(v, "item") else v
+
+
 def _check_arc(arc) -> np.ndarray:
-    a = np.asarray(arc, dtype=float)
-    if not np.all(np.isfinite(a)) or np.any(a <= 0.0) or np.any(a >= 2.0 * math.pi):
-        bad = a[~(np.isfinite(a) & (a > 0.0) & (a < 2.0 * math.pi))].ravel()[0]
-        raise InputError(f"arc {bad!r} rad is outside the allowed range 0 < arc < 2π rad")
+    try:
+        a = np.asarray(arc, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"arc {arc!r} is not a number (radians, 0 < arc < 2π)") from None
+    ok = np.isfinite(a) & (a > 0.0) & (a < 2.0 * math.pi)
+    if not np.all(ok):
+        raise InputError(f"arc {_first_bad(a, ok)!r} rad is outside the allowed range 0 < arc < 2π rad")
     return a
 
 
 def _check_order(order) -> np.ndarray:
     o = np.asarray(order)
-    if o.dtype.kind not in "iuf" or np.any(~np.isfinite(o.astype(float))):
+    if o.dtype.kind not in "iuf":
         raise InputError(f"order {order!r} must be an integer >= 1")
-    if np.any(o != np.round(o)) or np.any(o < 1):
-        raise InputError(f"order {order!r} must be an integer >= 1")
+    of = o.astype(float)
+    ok = np.isfinite(of) & (of == np.round(of)) & (of >= 1)
+    if not np.all(ok):
+        raise InputError(f"order {_first_bad(o, ok)!r} must be an integer >= 1")
     return o.astype(np.int64)
 
 
