@@ -134,7 +134,7 @@ def test_wide_arc_limit_is_reported():
     crit = math.sqrt(2.0) * math.pi  # symmetric order 1: λ3 = 0 where λ1·h = π, λ1 = √2
     lam1, lam3 = shoe.characteristic_values(crit * (1 - 1e-6), 1)
     assert 0.0 < lam3 < 1e-2 and abs(lam1 - math.sqrt(2)) < 1e-5
-    with pytest.raises(InputError, match="no real λ3.*order 1|order 1.*no real λ3"):
+    with pytest.raises(InputError, match=r"order 1 .*no real λ3.*arc < 254\.56°"):
         shoe.characteristic_values(crit * (1 + 1e-6), 1)
     # order 2 and the antisymmetric family stay real up to 360°
     assert shoe.characteristic_values(math.radians(359.0), 2)[1] > 0

@@ -139,6 +139,20 @@ def _residual(x: float, h: float, family: str) -> float:
     return x * math.cos(x) - ycothy * math.sin(x)
 
 
+def _real_lam3_limit(n: int, family: str) -> float:
+    """The arc (radians) above which order n has no real λ3 (λ3 = 0 there, Ω = 1).
+
+    At λ3 = 0, x = λ1h = √2·h and eq. 15 reduces to sin x = 0 (x = nπ), eq. 16 to tan x = x
+    (its root in (nπ, (n+½)π)); the arc is 2x/√2 = √2·x.
+    """
+    if family == "symmetric":
+        return math.sqrt(2.0) * n * math.pi
+    from scipy.optimize import brentq
+
+    x = brentq(lambda t: math.sin(t) - t * math.cos(t), n * math.pi, (n + 0.5) * math.pi - 1e-12)
+    return math.sqrt(2.0) * x
+
+
 def _exact_scalar(h: float, n: int, family: str) -> tuple[float, float]:
     """Exact (λ1, λ3) of order n for half arc h (radians).
 
@@ -171,7 +185,8 @@ def _exact_scalar(h: float, n: int, family: str) -> tuple[float, float]:
             raise InputError(
                 f"order {n} of the {family} family at arc {math.degrees(2 * h):.6g}° has no real "
                 "λ3: its frequency parameter Ω < 1, where the tangential-inertia-free shoe model "
-                "(SPEC §2) has an imaginary λ3; use a smaller arc or a higher order"
+                f"(SPEC §2) has an imaginary λ3; this order needs arc < "
+                f"{math.degrees(_real_lam3_limit(n, family)):.2f}°"
             )
         lo = x_min
     x = brentq(_residual, lo, hi, args=(h, family), xtol=1e-300, rtol=_RTOL, maxiter=200)
