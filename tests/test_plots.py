@@ -415,3 +415,34 @@ def test_png_carries_no_software_stamp(tmp_path):
     again = plots.mode_coupling(tmp_path / "mc2.png", [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
     assert again.read_bytes() == data  # same input, same bytes
     assert os.path.getsize(out) > 1000
+
+
+# --------------------------------------------------------------------------------------------
+# 1-D sweeps
+
+
+def test_stability_crossings_of_known_curves():
+    x = np.linspace(0.0, 1.0, 41)
+    # damped: σ = 50 (x − 0.3137) crosses once, exactly where the line does
+    np.testing.assert_allclose(plots.stability_crossings(x, 50.0 * (x - 0.3137), tol=0.0), [0.3137], atol=1e-14)
+    # a stable window between two unstable ones: σ = (x − 0.2)(x − 0.7), roots 0.2 and 0.7 on the grid
+    np.testing.assert_allclose(plots.stability_crossings(x, (x - 0.2) * (x - 0.7), tol=0.0), [0.2, 0.7], atol=1e-12)
+    # undamped onset σ = √(x − 0.31): within one sample to the stable side
+    (c,) = plots.stability_crossings(x, np.sqrt(np.clip(x - 0.31, 0.0, None)))
+    assert 0.31 - (x[1] - x[0]) <= c <= 0.31
+    assert plots.stability_crossings(x, np.zeros_like(x)).size == 0
+
+
+def test_growth_curve_png_and_bad_input(tmp_path):
+    x = np.linspace(0.0, 1.0, 101)
+    growth = np.stack([150 * np.sqrt(np.clip(x - 0.32, 0, None)), np.where(x > 0.6, 80 * (x - 0.6), -2.0)], 1)
+    out = plots.growth_curve(tmp_path / "curve.png", x, growth, xlabel="friction coefficient μ",
+                             labels=["S = 2", "S = 3"])
+    assert_png(out, 7.0, 4.0)
+    assert_png(plots.growth_curve(tmp_path / "one.png", x[::-1], growth[::-1, 0], xlabel="μ"), 7.0, 4.0)
+    assert_png(plots.growth_curve(tmp_path / "flat.png", x, np.zeros_like(x), xlabel="μ"), 7.0, 4.0)
+    with pytest.raises(InputError, match="^growth: expected shape"):
+        plots.growth_curve(tmp_path / "bad.png", x, growth[:-1], xlabel="μ")
+    with pytest.raises(InputError, match="^labels"):
+        plots.growth_curve(tmp_path / "bad.png", x, growth, xlabel="μ", labels=["only one"])
+    assert not (tmp_path / "bad.png").exists()

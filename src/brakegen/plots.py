@@ -1,4 +1,4 @@
-"""Report figures (PNG): mode-coupling diagrams, stability maps, coupled mode-shape pairs.
+"""Report figures (PNG): mode-coupling diagrams, stability maps and curves, mode-shape pairs.
 
 The functions take plain NumPy arrays and small geometry records, so they do not depend on how
 the matrices were assembled. Each builds a :class:`matplotlib.figure.Figure` directly (no
@@ -40,6 +40,8 @@ __all__ = [
     "track_branches",
     "stability_map",
     "stability_boundary",
+    "growth_curve",
+    "stability_crossings",
     "mode_shape_pair",
     "displacement_scale",
 ]
@@ -519,6 +521,100 @@ def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
                    handlelength=1.8)
     return fig
+
+
+def stability_crossings(x, growth, *, tol: float = GROWTH_TOL) -> np.ndarray:
+    """Parameter values where a sampled growth-rate curve crosses σ = ``tol``, ascending in x.
+
+    ``x`` (n,) sorted ascending, ``growth`` (n,). Linear interpolation between neighbouring
+    finite samples, so exact for σ linear in x; NaN samples break the curve.
+    """
+    xs = _floats("x", x, ndim=1)
+    g = _floats("growth", growth, ndim=1)
+    _shape("growth", g, xs.shape, "len(x)")
+    a, b = g[:-1] - tol, g[1:] - tol
+    ok = np.isfinite(a) & np.isfinite(b) & (((a <= 0) & (b > 0)) | ((a > 0) & (b <= 0)))
+    i = np.flatnonzero(ok)
+    t = a[i] / (a[i] - b[i])
+    return xs[i] + t * (xs[i + 1] - xs[i])
+
+
+def growth_curve(
+    path,
+    x,
+    growth,
+    *,
+    xlabel: str,
+    ylabel: str = "largest growth rate σ (1/s)",
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+    log_x: bool = False,
+    tol: float = GROWTH_TOL,
+) -> Path:
+    """Write the growth rate against one swept parameter (a 1-D sweep) to ``path``; return it.
+
+    ``x`` (n,): parameter values (any order; drawn sorted). ``growth`` (n,) or (n, k): σ in 1/s,
+    one curve per column (e.g. per drum order, named by ``labels``). The unstable half-plane
+    σ > 0 is shaded; each curve's crossings of σ = 0 (:func:`stability_crossings`) are
+    marked and listed in the legend.
+    """
+    target = _check_path(path)
+    tol = _tolerance(tol)
+    xs = _floats("x", x, ndim=1)
+    if xs.size < 2:
+        raise InputError(f"x: expected at least 2 values, got {xs.size}")
+    _finite("x", xs)
+    if log_x and np.any(xs <= 0):
+        raise InputError("x: a logarithmic axis needs positive values")
+    g = _floats("growth", growth)
+    if g.ndim == 1:
+        g = g[:, None]
+    if g.ndim != 2 or g.shape[0] != xs.size:
+        raise InputError(f"growth: expected shape (n,) or (n, k) with n = len(x) = {xs.size}, got {g.shape}")
+    if labels is None:
+        labels = [None] * g.shape[1] if g.shape[1] == 1 else [f"curve {j + 1}" for j in range(g.shape[1])]
+    elif isinstance(labels, str) or len(labels) != g.shape[1]:
+        raise InputError(f"labels: expected {g.shape[1]} names (one per column of growth)")
+    for name, label in (("xlabel", xlabel), ("ylabel", ylabel)):
+        if not isinstance(label, str):
+            raise InputError(f"{name}: expected a string (with units)")
+    sort = np.argsort(xs, kind="stable")
+    xs, g = xs[sort], g[sort]
+    with _style():
+        fig = _new_figure(7.0, 4.0)
+        ax = fig.subplots()
+        if log_x:
+            ax.set_xscale("log")
+        ax.axhline(0.0, color="0.55", linewidth=0.7, zorder=1)
+        for j in range(g.shape[1]):
+            colour = _BRANCH_COLOURS[j % len(_BRANCH_COLOURS)]
+            crossings = stability_crossings(xs, g[:, j], tol=tol)
+            name = labels[j]
+            if crossings.size:
+                where = ", ".join(f"{c:.4g}" for c in crossings[:3]) + (" …" if crossings.size > 3 else "")
+                name = f"{name}: σ = 0 at {where}" if name else f"σ = 0 at {where}"
+            ax.plot(xs, g[:, j], color=colour, label=name, zorder=2, gid=f"curve:{j}")
+            for c in crossings:
+                ax.axvline(c, color=colour, linestyle="--", linewidth=0.9, zorder=1)
+        ax.set_xlim(xs[0], xs[-1])
+        finite = g[np.isfinite(g)]
+        if finite.size == 0 or np.max(np.abs(finite)) <= tol:
+            ax.set_ylim(-1.0, 1.0)
+        # shade the unstable half-plane (keeps each curve in its own colour)
+        low, high = ax.get_ylim()
+        if high > 0:
+            ax.axhspan(0.0, high, color="#fcecec", zorder=0, linewidth=0)
+            ax.set_ylim(low, high)
+        handles, names = ax.get_legend_handles_labels()
+        handles.append(Patch(facecolor="#fcecec", edgecolor="none"))
+        names.append("unstable region (σ > 0)")
+        ax.legend(handles, names, loc="best", framealpha=0.9)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        if title:
+            ax.set_title(title)
+        ax.grid(True, linewidth=0.4, color="0.85")
+        return _write_png(fig, target)
 
 
 # --------------------------------------------------------------------------------------------
