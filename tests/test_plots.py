@@ -446,3 +446,20 @@ def test_growth_curve_png_and_bad_input(tmp_path):
     with pytest.raises(InputError, match="^labels"):
         plots.growth_curve(tmp_path / "bad.png", x, growth, xlabel="μ", labels=["only one"])
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_mode_coupling_focuses_on_the_merging_pair():
+    # the toy's pair (900–960 Hz) plus a far branch at 4000 Hz that never couples
+    mu = np.linspace(0.0, 2 * MU_C, 81)
+    s = toy_eigenvalues(mu)
+    freq = np.column_stack([s.imag / (2 * np.pi), np.full(mu.size, 4000.0)])
+    growth = np.column_stack([s.real, np.zeros(mu.size)])
+    data = plots._check_dataset(0, dict(mu=mu, frequency_hz=freq, growth_rate=growth))
+    pair = freq[:, :2]
+    for focus, zoomed in ((None, True), (True, True), (False, False)):
+        fig = plots._mode_coupling_figure([data], None, plots.GROWTH_TOL, focus)
+        low, high = fig.axes[0].get_ylim()
+        assert low < pair.min() and high > pair.max()  # the whole pair is always in view
+        assert (high < 4000.0) == zoomed
+        notes = [t.get_text() for t in fig.axes[0].texts if t.get_gid() == "off-scale"]
+        assert notes == (["off scale: branch 3 (4000 Hz)"] if zoomed else [])

@@ -148,6 +148,7 @@ def mode_coupling(
     title: str | None = None,
     tol: float = GROWTH_TOL,
     track: bool = True,
+    focus: bool | None = None,
 ) -> Path:
     """Write the mode-coupling diagram of one drum order to ``path`` (PNG); return the path.
 
@@ -163,27 +164,33 @@ def mode_coupling(
     (None: none drawn; NaN: "no flutter onset found"). ``labels``: k branch names for the
     legend, naming the branches at the smallest μ. ``track``: reorder the columns per μ so each
     branch is continuous (see :func:`track_branches`); needed for frequency-sorted input.
+    ``focus``: zoom the frequency panel on the branches that flutter and their partners
+    (branches outside are named in a note); None (default) zooms only when that range is under
+    a quarter of all branches' range, so a few-Hz merge is not squeezed flat by far-off modes.
     """
     dataset = {"mu": mu, "frequency_hz": frequency_hz, "growth_rate": growth_rate,
                "drum_order": drum_order, "mu_critical": mu_critical, "labels": labels, "track": track}
-    return mode_coupling_grid(path, [dataset], title=title, tol=tol)
+    return mode_coupling_grid(path, [dataset], title=title, tol=tol, focus=focus)
 
 
 def mode_coupling_grid(path, datasets: Sequence[Mapping], *, title: str | None = None,
-                       tol: float = GROWTH_TOL) -> Path:
+                       tol: float = GROWTH_TOL, focus: bool | None = None) -> Path:
     """Write mode-coupling diagrams of several drum orders side by side (one column each).
 
     ``datasets``: a sequence of mappings with the keys of :func:`mode_coupling`'s arguments:
     ``mu``, ``frequency_hz``, ``growth_rate`` (required) and ``drum_order``, ``mu_critical``,
-    ``labels``, ``track`` (optional). Returns the path written.
+    ``labels``, ``track`` (optional). ``title``, ``tol``, ``focus``: as for
+    :func:`mode_coupling`, for every column. Returns the path written.
     """
     target = _check_path(path)
     tol = _tolerance(tol)
     if isinstance(datasets, Mapping) or not isinstance(datasets, Sequence) or not datasets:
         raise InputError("datasets: expected a non-empty list of mappings (one per drum order)")
     checked = [_check_dataset(i, d) for i, d in enumerate(datasets)]
+    if focus is not None and not isinstance(focus, (bool, np.bool_)):
+        raise InputError(f"focus: expected true, false or None, got {focus!r}")
     with _style():
-        fig = _mode_coupling_figure(checked, title, tol)
+        fig = _mode_coupling_figure(checked, title, tol, None if focus is None else bool(focus))
         return _write_png(fig, target)
 
 
@@ -277,20 +284,48 @@ def track_branches(mu, frequency_hz, growth_rate) -> np.ndarray:
     return order
 
 
-def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float) -> Figure:
+def _focus_window(freq: np.ndarray, unstable: np.ndarray):
+    """Frequency range (lo, hi) of the branches that flutter and of their partners, or None.
+
+    A partner is the branch nearest in frequency to an unstable point at the same μ (in an
+    undamped merge it carries −σ and is never "unstable" itself).
+    """
+    rows, cols = np.nonzero(unstable)
+    if rows.size == 0:
+        return None
+    involved = np.zeros(freq.shape[1], dtype=bool)
+    involved[cols] = True
+    gaps = np.abs(freq[rows] - freq[rows, cols][:, None])
+    gaps[np.arange(rows.size), cols] = np.inf
+    gaps = np.where(np.isfinite(gaps), gaps, np.inf)
+    partner = np.argmin(gaps, axis=1)
+    involved[partner[np.isfinite(gaps[np.arange(rows.size), partner])]] = True
+    values = freq[:, involved]
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return None
+    lo, hi = float(values.min()), float(values.max())
+    pad = max(0.12 * (hi - lo), 0.004 * max(abs(lo), abs(hi)), 1e-9)
+    return lo - pad, hi + pad
+
+
+def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float,
+                          focus: bool | None = None) -> Figure:
     columns = len(datasets)
     fig = _new_figure(max(7.0, 3.3 * columns), 5.0)
     axes = fig.subplots(2, columns, sharex="col", squeeze=False, height_ratios=(1.25, 1.0))
     for column, data in enumerate(datasets):
         # one legend when every column has the same branch names; otherwise one per column
         legend = column == 0 or data["labels"] != datasets[0]["labels"]
-        _mode_coupling_column(axes[0, column], axes[1, column], data, tol, first=column == 0, legend=legend)
+        _mode_coupling_column(axes[0, column], axes[1, column], data, tol, first=column == 0, legend=legend,
+                              focus=focus)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
-def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legend: bool) -> None:
+def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legend: bool,
+                          focus: bool | None = None) -> None:
     mu, freq, growth = data["mu"], data["frequency_hz"], data["growth_rate"]
     n, k = freq.shape
     if data["track"]:
@@ -335,6 +370,24 @@ def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legen
         ax_f.set_title(",  ".join(heading))
     if legend:
         ax_f.legend(handles, names, loc="best", framealpha=0.9, handlelength=1.8)
+    window = _focus_window(freq, unstable) if focus is not False else None
+    finite_f = freq[np.isfinite(freq)]
+    if window is not None and finite_f.size:
+        span = float(finite_f.max() - finite_f.min())
+        if focus or (window[1] - window[0]) < 0.25 * span:
+            # zoom on the merging pair; branches wholly outside are named, not squeezed in
+            ax_f.set_ylim(*window)
+            outside = [j for j in range(k) if np.all(~np.isfinite(freq[:, j]) | (freq[:, j] < window[0])
+                                                    | (freq[:, j] > window[1]))]
+            if outside:
+                note = "off scale: " + ", ".join(
+                    f"{data['labels'][j]} ({np.nanmin(freq[:, j]):.0f}–{np.nanmax(freq[:, j]):.0f} Hz)"
+                    if np.nanmax(freq[:, j]) - np.nanmin(freq[:, j]) >= 0.5 else
+                    f"{data['labels'][j]} ({np.nanmean(freq[:, j]):.0f} Hz)" for j in outside
+                    if np.isfinite(freq[:, j]).any())
+                ax_f.text(0.01, 0.02, note, transform=ax_f.transAxes, ha="left", va="bottom", fontsize=6.5,
+                          color="0.3", gid="off-scale",
+                          bbox=dict(facecolor="white", edgecolor="none", alpha=0.8, pad=1.0))
     ax_f.ticklabel_format(axis="y", useOffset=False, style="plain")
     ax_g.set_xlabel("friction coefficient μ")
     if first:
