@@ -171,6 +171,9 @@ def test_boundary_of_a_linear_field_is_exact():
     np.testing.assert_allclose(points[:, 1], 0.2 + 0.5 * points[:, 0], atol=1e-12)
     # it spans the whole x range (one unbroken line)
     assert points[:, 0].min() == pytest.approx(0.0) and points[:, 0].max() == pytest.approx(1.0)
+    # a sweep given STOP → START is the same map
+    flipped = plots.stability_boundary(x[::-1], y[::-1], growth[::-1, ::-1], tol=0.0)
+    np.testing.assert_allclose(np.concatenate(flipped), points, atol=1e-15)
 
 
 def test_boundary_of_a_curved_field_within_interpolation_error():

@@ -158,9 +158,9 @@ def mode_coupling(
     ``mu``: shape (n,), the friction coefficients (any order; drawn sorted).
     ``frequency_hz``, ``growth_rate``: shape (n, k), column j is branch j (e.g. the k modes
     sorted by frequency at each μ): Im(s)/2π in Hz and Re(s) in 1/s of the eigenvalue s with
-    Im(s) > 0. NaN values leave gaps. Points with σ > ``tol`` are drawn over in red in both panels, so two
-    branches that merge (one frequency, σ = ±) show as one red curve in the top panel.
-    ``drum_order``: S, shown as the panel title. ``mu_critical``: μ_c, a dashed vertical line
+    Im(s) > 0. NaN values leave gaps. Points with σ > ``tol`` are drawn over in red in both
+    panels, so two branches that merge (one frequency, σ = ±) show as one red curve on top.
+    ``drum_order``: S, shown in the panel title (with μ_c). ``mu_critical``: μ_c, a dashed vertical line
     (None: none drawn; NaN: "no flutter onset found"). ``labels``: k branch names for the
     legend, naming the branches at the smallest μ. ``track``: reorder the columns per μ so each
     branch is continuous (see :func:`track_branches`); needed for frequency-sorted input.
@@ -265,7 +265,15 @@ def track_branches(mu, frequency_hz, growth_rate) -> np.ndarray:
     """
     from scipy.optimize import linear_sum_assignment
 
-    s = np.asarray(growth_rate, dtype=float) + 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    mu = _floats("mu", mu, ndim=1)
+    freq = _floats("frequency_hz", frequency_hz, ndim=2)
+    if freq.shape[0] != mu.size:
+        raise InputError(f"frequency_hz: expected shape (n, k) with n = len(mu) = {mu.size}, got {freq.shape}")
+    growth = _floats("growth_rate", growth_rate)
+    _shape("growth_rate", growth, freq.shape, "the shape of frequency_hz")
+    if np.any(np.diff(mu) < 0):
+        raise InputError("mu: must be sorted ascending for tracking")
+    s = growth + 2j * np.pi * freq
     n, k = s.shape
     order = np.tile(np.arange(k), (n, 1))
     tracked = s.copy()
@@ -459,6 +467,11 @@ def _check_map(x, y, growth, log_x, log_y):
     _shape("growth", field, (ys.size, xs.size), "(len(y), len(x))")
     if np.any(np.isinf(field)):
         raise InputError("growth: infinite values are not allowed (NaN marks a missing point)")
+    # a sweep from START > STOP: draw it ascending like any other axis
+    if xs[0] > xs[-1]:
+        xs, field = xs[::-1], field[:, ::-1]
+    if ys[0] > ys[-1]:
+        ys, field = ys[::-1], field[::-1, :]
     return xs, ys, field
 
 
