@@ -1,0 +1,70 @@
+"""The derive stage: SymPy derivations of brakegen's kernels and of the appendix (DESIGN.md).
+
+Read in this order, like the paper's sections they replace:
+
+- :mod:`derivations.symbols`   — the model's symbols and the kernels' 24 ordered arguments;
+- :mod:`derivations.ring`      — the drum ring (§I–II, eqs. 1–5);
+- :mod:`derivations.arc`       — the shoes, both kinematic fields and both shape families
+  (§III, eqs. 6–7, 19);
+- :mod:`derivations.lining`    — lining potential, normal force and friction (eqs. 8–10);
+- :mod:`derivations.coupled`   — Lagrange's equations → M, K, A, B (eq. 11) and their closed forms;
+- :mod:`derivations.integrals` — the antiderivative table behind the closed forms (SPEC §6);
+- :mod:`derivations.appendix`  — the printed appendix, transcribed, and the comparison.
+
+Public entry points (consumed by ``brakegen.codegen``):
+
+- :func:`build_kernels` → four :class:`~brakegen.codegen.spec.Kernel` objects
+  ``matrices_<field>_<family>``, each with the 24 contract arguments and outputs M, K, A, B;
+- :func:`build_appendix` → the :class:`~brakegen.codegen.spec.Appendix` of every entry.
+
+Everything is deterministic: no iteration over sets or ``free_symbols``; the same objects come
+out under any PYTHONHASHSEED.
+"""
+
+from __future__ import annotations
+
+from brakegen.codegen.spec import Appendix, Kernel, Output
+
+from .arc import FAMILIES, FIELDS
+from .coupled import MATRICES, closed_matrices
+from .symbols import ARGS
+
+__all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "kernel_name"]
+
+_OUTPUT_DOCS = {
+    "M": "mass matrix, kg (diagonal: m_ss, m_sp, m_d, m_d)",
+    "K": "stiffness matrix, N/m per unit q (diagonal: k_ss, k_sp, k_d, k_d)",
+    "A": "lining coupling without the factor L, rad (symmetric, negative semidefinite)",
+    "B": "friction coupling without the factors mu and L, rad (circulatory, non-symmetric)",
+}
+
+_FIELD_DOCS = {
+    "paper": "paper field (v = Phi, u = -Phi', as in the printed appendix)",
+    "radial": "radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation)",
+}
+
+
+def kernel_name(field: str, family: str) -> str:
+    return f"matrices_{field}_{family}"
+
+
+def build_kernels() -> list[Kernel]:
+    """The four kernels, in (field, family) order paper/radial × symmetric/antisymmetric."""
+    out = []
+    for field in FIELDS:
+        for family in FAMILIES:
+            mats = closed_matrices(field, family)
+            doc = (
+                f"M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = "
+                f"[q_ss, q_sp, q_d1, q_d2]; {_FIELD_DOCS[field]}, {family} shoe shapes."
+            )
+            outputs = tuple(Output(m, _OUTPUT_DOCS[m], mats[m]) for m in MATRICES)
+            out.append(Kernel(kernel_name(field, family), doc, ARGS, outputs))
+    return out
+
+
+def build_appendix() -> Appendix:
+    """Every entry m11 … b44 for every field and family: definition, closed form, vs print."""
+    from .appendix import appendix
+
+    return appendix()
