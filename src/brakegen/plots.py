@@ -864,10 +864,11 @@ def _mode_shape_figure(radius, ring, shoes, freqs, title, s, panel_labels) -> Fi
         handles.append(Line2D([], [], color=_shoe_colour(shoe["name"], i), linewidth=1.8,
                               label=f"{shoe['name']} shoe" if "shoe" not in shoe["name"].lower() else shoe["name"]))
     handles.append(Line2D([], [], color=_UNDEFORMED, linewidth=0.7, label="undeformed"))
-    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False)
+    # the exaggeration factor heads the legend: it belongs to every line drawn
+    legend = fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
+                        title=f"displacements drawn ×{_times_ten(s)}", title_fontsize=7)
+    legend.get_title().set_color("0.35")
     heading = title or (f"Calculated mode shape pair at f = {freqs[0]:.1f} Hz" if same
                         else f"Calculated mode shape pair at f = {freqs[0]:.1f} / {freqs[1]:.1f} Hz")
     fig.suptitle(heading, fontsize=10)
-    fig.text(0.5, 0.135, f"displacements drawn ×{_times_ten(s)}", ha="center", va="bottom", fontsize=7,
-             color="0.35")
     return fig
