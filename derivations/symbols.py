@@ -128,20 +128,25 @@ def _args() -> tuple[Arg, ...]:
     return tuple(out)
 
 
-#: The 24 kernel arguments, in contract order.
-ARGS: tuple[Arg, ...] = _args()
+def _latex_name(name: str) -> str:
+    if name == "S":
+        return "S"
+    key, base = name.split("_", 1)
+    tex = _LATEX[base]
+    if key == "drum":
+        return f"{tex}_{{d}}"
+    return tex[:-1] + f"}}^{{{key}}}" if tex.endswith("}") else f"{tex}_{{{key}}}"
+
+
+#: The 24 kernel arguments, in contract order (with their LaTeX names, e.g. h_{ss}).
+ARGS: tuple[Arg, ...] = tuple(
+    Arg(a.symbol, a.name, a.unit, a.doc, _latex_name(a.name)) for a in _args()
+)
 ARG_NAMES: tuple[str, ...] = tuple(a.name for a in ARGS)
 
-#: LaTeX names for the appendix document (symbol -> LaTeX), e.g. ss_half_arc -> h_{ss}.
-LATEX_NAMES: dict[sp.Symbol, str] = {S: "S", psi: r"\psi", phi: r"\varphi"}
-for _a in ARGS[1:6]:
-    LATEX_NAMES[_a.symbol] = _LATEX[_a.name[5:]] + r"_{d}"
-for _a in ARGS[6:]:
-    _key, _name = _a.name.split("_", 1)
-    _base = _LATEX[_name]
-    LATEX_NAMES[_a.symbol] = (
-        _base[:-1] + rf"}}^{{{_key}}}" if _base.endswith("}") else rf"{_base}_{{{_key}}}"
-    )
+#: LaTeX names for formulas (symbol -> LaTeX): the arguments' plus ψ and φ.
+LATEX_NAMES: dict[sp.Symbol, str] = {a.symbol: a.latex for a in ARGS}
+LATEX_NAMES.update({psi: r"\psi", phi: r"\varphi"})
 
 assert len(ARGS) == 24
 assert ARG_NAMES == (

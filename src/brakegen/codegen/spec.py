@@ -46,12 +46,17 @@ class Sinc(sp.Function):
 
 @dataclass(frozen=True)
 class Arg:
-    """One scalar input of a kernel: its symbol, public name, unit and meaning."""
+    """One scalar input of a kernel: its symbol, public name, unit and meaning.
+
+    ``latex`` (optional) is the symbol's name in formulas, e.g. ``h_{ss}`` for ``ss_half_arc``
+    (for ``LatexPrinter(symbol_names=…)``); empty means "print the symbol's own name".
+    """
 
     symbol: sp.Symbol
     name: str
     unit: str
     doc: str
+    latex: str = ""
 
 
 @dataclass(frozen=True)
