@@ -464,5 +464,4 @@ def test_mode_coupling_focuses_on_the_merging_pair():
         low, high = fig.axes[0].get_ylim()
         assert low < pair.min() and high > pair.max()  # the whole pair is always in view
         assert (high < 4000.0) == zoomed
-        notes = [t.get_text() for t in fig.axes[0].texts if t.get_gid() == "off-scale"]
-        assert notes == (["off scale: branch 3 (4000 Hz)"] if zoomed else [])
+        assert ("off scale: 1 branch at 4000 Hz" in fig.axes[0].get_title()) == zoomed

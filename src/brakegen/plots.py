@@ -129,6 +129,13 @@ def _style():
     return matplotlib.rc_context(_RC)
 
 
+def _math_offsets(ax, x: bool, y: bool) -> None:
+    """Scientific tick offsets as ×10⁹ rather than 1e9 (a pressure in Pa, a modulus…)."""
+    for axis, linear in (("x", x), ("y", y)):
+        if linear:
+            ax.ticklabel_format(axis=axis, style="sci", scilimits=(-3, 4), useMathText=True)
+
+
 # --------------------------------------------------------------------------------------------
 # 1. mode-coupling diagram
 
@@ -374,8 +381,6 @@ def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legen
     heading = [] if data["drum_order"] is None else [f"drum order S = {data['drum_order']}"]
     if mu_c is not None and math.isfinite(mu_c) and mu[0] <= mu_c <= mu[-1]:
         heading.append(f"μ_c = {mu_c:.4g}")
-    if heading:
-        ax_f.set_title(",  ".join(heading))
     if legend:
         ax_f.legend(handles, names, loc="best", framealpha=0.9, handlelength=1.8)
     window = _focus_window(freq, unstable) if focus is not False else None
@@ -385,17 +390,18 @@ def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legen
         if focus or (window[1] - window[0]) < 0.25 * span:
             # zoom on the merging pair; branches wholly outside are named, not squeezed in
             ax_f.set_ylim(*window)
-            outside = [j for j in range(k) if np.all(~np.isfinite(freq[:, j]) | (freq[:, j] < window[0])
-                                                    | (freq[:, j] > window[1]))]
+            outside = [j for j in range(k) if np.isfinite(freq[:, j]).any()
+                       and np.all(~np.isfinite(freq[:, j]) | (freq[:, j] < window[0]) | (freq[:, j] > window[1]))]
             if outside:
-                note = "off scale: " + ", ".join(
-                    f"{data['labels'][j]} ({np.nanmin(freq[:, j]):.0f}–{np.nanmax(freq[:, j]):.0f} Hz)"
-                    if np.nanmax(freq[:, j]) - np.nanmin(freq[:, j]) >= 0.5 else
-                    f"{data['labels'][j]} ({np.nanmean(freq[:, j]):.0f} Hz)" for j in outside
-                    if np.isfinite(freq[:, j]).any())
-                ax_f.text(0.01, 0.02, note, transform=ax_f.transAxes, ha="left", va="bottom", fontsize=6.5,
-                          color="0.3", gid="off-scale",
-                          bbox=dict(facecolor="white", edgecolor="none", alpha=0.8, pad=1.0))
+                # a second title line: inside the panel it would sit on a branch or the legend
+                lo, hi = np.nanmin(freq[:, outside]), np.nanmax(freq[:, outside])
+                where = f"{lo:.0f} Hz" if hi - lo < 0.5 else f"{lo:.0f}–{hi:.0f} Hz"
+                count = f"{len(outside)} branch" + ("es" if len(outside) > 1 else "")
+                heading.append(f"off scale: {count} at {where}")
+    if heading:
+        main = [h for h in heading if not h.startswith("off scale")]
+        notes = [h for h in heading if h.startswith("off scale")]
+        ax_f.set_title("\n".join([",  ".join(main)] * bool(main) + notes), fontsize=8.5)
     ax_f.ticklabel_format(axis="y", useOffset=False, style="plain")
     ax_g.set_xlabel("friction coefficient μ")
     if first:
@@ -406,6 +412,7 @@ def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legen
     if finite.size == 0 or np.max(np.abs(finite)) <= tol:
         # all stable and undamped: σ is round-off; show a flat line at 0, not amplified noise
         ax_g.set_ylim(-1.0, 1.0)
+        ax_g.set_yticks([-1.0, 0.0, 1.0])
     for ax in (ax_f, ax_g):
         ax.grid(True, linewidth=0.4, color="0.85")
 
@@ -579,6 +586,7 @@ def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log
 
     ax.set_xlim(ex[0], ex[-1])
     ax.set_ylim(ey[0], ey[-1])
+    _math_offsets(ax, not log_x, not log_y)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
@@ -675,6 +683,7 @@ def growth_curve(
         handles.append(Patch(facecolor="#fcecec", edgecolor="none"))
         names.append("unstable region (σ > 0)")
         ax.legend(handles, names, loc="best", framealpha=0.9)
+        _math_offsets(ax, not log_x, True)
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         if title:
