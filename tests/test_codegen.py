@@ -357,3 +357,18 @@ def test_sinc_helper_is_exact_and_silent(generated):
     ref = [1.0, 1.0, 1.0, 1.0, math.sin(0.5) / 0.5, math.sin(-3.0) / -3.0]
     np.testing.assert_allclose(got, ref, rtol=1e-16, atol=0)
     assert float(module.sinc(0.0)) == 1.0
+
+
+def test_small_powers_repeat_a_name_never_a_computation():
+    """After lowering, every base of x**n (2 <= |n| <= 8) is a symbol, so x*x*… recomputes nothing."""
+    low = lower.lower(toy())
+    exprs = [e for _, e in low.temporaries] + [e for o in low.outputs for e in o.elements]
+    powers = [p for e in exprs for p in e.atoms(sp.Pow) if p.exp.is_Integer and 2 <= abs(p.exp) <= lower.MAX_EXPANDED_POWER]
+    assert powers, "the toy kernel has small powers"
+    assert all(p.base.is_Symbol for p in powers)
+    names = [str(t) for t, _ in low.temporaries]
+    assert names == [f"t{k}" for k in range(len(names))]  # renumbered in definition order
+    defined = set(low.symbols)
+    for t, e in low.temporaries:  # each temporary uses only arguments and earlier temporaries
+        assert e.free_symbols <= defined, t
+        defined.add(t)

@@ -11,11 +11,14 @@ What lowering does, in order (each step a plain function of the previous one's r
 3. **joint CSE** over all output elements of the kernel (``sympy.cse`` with a numbered,
    deterministic symbol generator, fixed ``"basic"`` optimisations, canonical order).
    Structurally zero elements are kept out of the CSE and recorded as zeros.
-4. **safe rewrites**: small integer powers ``x**n`` (1 ≤ |n| ≤ :data:`MAX_EXPANDED_POWER`) are
-   printed as repeated products (``x*x``, ``1.0/(x*x)``), never as ``pow``. Lower fixes the
-   threshold; the printers' ``Pow`` leaf applies it (see :mod:`brakegen.codegen.printers` for why
-   that is not done with unevaluated SymPy products here). Nothing else is rewritten: no
-   reassociation, no reciprocal tricks, no fast-math-like identities.
+4. **safe rewrites**: small integer powers ``x**n`` (2 ≤ |n| ≤ :data:`MAX_EXPANDED_POWER`) are
+   expanded into repeated products (``x*x``, ``1.0/(x*x)``), never ``pow``. Lower makes every
+   such base a plain symbol — a temporary of its own if it is not already an argument or a
+   temporary — so that the product repeats a name, never a computation (``cosh(t0)*cosh(t0)``
+   would call ``cosh`` twice); the printers' ``Pow`` leaf then writes the product (see
+   :mod:`brakegen.codegen.printers` for why that is not done with unevaluated SymPy products).
+   Temporaries are finally renumbered in order. Nothing else is rewritten: no reassociation,
+   no reciprocal tricks, no fast-math-like identities.
 5. **count** operations (``sympy.count_ops``) before and after CSE.
 
 Ordering is always taken from the declared tuples (arguments, outputs, row-major elements);
@@ -39,7 +42,7 @@ ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, 
 TEMP_PREFIX = "t"
 
 #: Integer exponents up to this magnitude are printed as products (``x*x``), never ``pow``.
-MAX_EXPANDED_POWER = 4
+MAX_EXPANDED_POWER = 8
 
 #: The CSE optimisations, fixed so that output never depends on SymPy's default choice.
 CSE_OPTIMIZATIONS = "basic"
@@ -174,8 +177,44 @@ def _validate_element(where, output_name, shape, k, element, declared) -> None:
             raise LoweringError(f"{at}: unsupported atom {node!r}")
 
 
-def _temp_symbols():
-    k = 0
+def _is_small_power(node) -> bool:
+    return node.is_Pow and node.exp.is_Integer and 2 <= abs(int(node.exp)) <= MAX_EXPANDED_POWER
+
+
+def _name_power_bases(temporaries, reduced):
+    """Give every base of a small integer power a name: (new temporaries, new outputs).
+
+    A base that is not a symbol becomes a new temporary, defined just before its first use
+    (it only depends on what that use depends on); equal bases share one temporary.
+    """
+    fresh = _temp_symbols(start=len(temporaries))
+    named: dict[sp.Expr, sp.Symbol] = {}
+    out_temps: list[tuple[sp.Symbol, sp.Expr]] = []
+
+    def visit(node):
+        if not node.args:
+            return node
+        args = tuple(visit(a) for a in node.args)
+        if _is_small_power(node) and not args[0].is_Symbol and not args[0].is_number:
+            base = args[0]
+            if base not in named:
+                named[base] = next(fresh)
+                out_temps.append((named[base], base))
+            return sp.Pow(named[base], args[1])
+        return node if args == node.args else node.func(*args)
+
+    for t, e in temporaries:
+        e = visit(e)
+        out_temps.append((t, e))
+    outputs = [visit(e) for e in reduced]
+    # renumber t0, t1, … in definition order, so the emitted code reads top to bottom
+    order = {old: sp.Symbol(f"{TEMP_PREFIX}{k}", real=True) for k, (old, _) in enumerate(out_temps)}
+    temps = tuple((order[t], e.xreplace(order)) for t, e in out_temps)
+    return temps, [e.xreplace(order) for e in outputs]
+
+
+def _temp_symbols(start: int = 0):
+    k = start
     while True:
         yield sp.Symbol(f"{TEMP_PREFIX}{k}", real=True)
         k += 1
@@ -201,7 +240,7 @@ def lower(kernel: Kernel) -> LoweredKernel:
     replacements, reduced = sp.cse(
         flat, symbols=_temp_symbols(), optimizations=CSE_OPTIMIZATIONS, order="canonical", list=True
     )
-    temporaries = tuple(replacements)
+    temporaries, reduced = _name_power_bases(replacements, reduced)
 
     elements: list[list[sp.Expr]] = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
     it = iter(reduced)
