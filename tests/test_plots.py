@@ -190,17 +190,33 @@ def test_boundary_of_a_curved_field_within_interpolation_error():
     assert np.max(np.abs(error)) <= h**2 * 0.25 * 9 / 8 + 1e-12
 
 
-def test_boundary_of_an_undamped_field_within_one_cell():
-    # undamped flutter: σ = 0 exactly on the stable side and √(μ − μ_c(x)) past it
+def test_boundary_of_an_undamped_field_is_exact():
+    # undamped flutter: σ = 0 exactly on the stable side and 150 √(μ − μ_c(x)) past it; σ² is
+    # linear in (x, μ), so the σ²-extrapolated contour lands on μ_c(x) to round-off
     x = np.linspace(1e8, 1e9, 37)
     mu = np.linspace(0.0, 1.0, 51)
     mu_c = 0.2 + 0.5 * (x - 1e8) / 9e8
     growth = 150.0 * np.sqrt(np.clip(mu[:, None] - mu_c[None, :], 0.0, None))
+    growth[growth == 0] = 3e-12 * np.random.default_rng(0).standard_normal(np.count_nonzero(growth == 0))
     points = boundary_points(plots.stability_boundary(x, mu, growth))
-    offset = (0.2 + 0.5 * (points[:, 0] - 1e8) / 9e8) - points[:, 1]
-    dmu = mu[1] - mu[0]
-    assert np.all(offset >= -1e-9)  # never on the unstable side
-    assert np.all(offset <= dmu + 1e-9)  # at most one cell to the stable side
+    np.testing.assert_allclose(points[:, 1], 0.2 + 0.5 * (points[:, 0] - 1e8) / 9e8, atol=1e-9)
+    assert points[:, 0].min() == pytest.approx(1e8) and points[:, 0].max() == pytest.approx(1e9)
+
+
+def test_boundary_of_a_curved_undamped_field_within_interpolation_error():
+    # μ_c(x) = 0.45 + 0.25 sin 3x, σ = √(μ − μ_c): σ² is linear in μ (extrapolation along μ is
+    # exact) but not in x: extrapolating along x errs by ≤ h²·max|μ_c''| and interpolating by
+    # the chord error h²·max|μ_c''|/8, with max|μ_c''| = 0.25·9 and ∂σ²/∂μ = 1
+    x = np.linspace(0.0, 2.0, 81)
+    mu = np.linspace(0.0, 1.0, 61)
+    mu_c = 0.45 + 0.25 * np.sin(3 * x)
+    growth = np.sqrt(np.clip(mu[:, None] - mu_c[None, :], 0.0, None))
+    points = boundary_points(plots.stability_boundary(x, mu, growth))
+    error = points[:, 1] - (0.45 + 0.25 * np.sin(3 * points[:, 0]))
+    h = x[1] - x[0]
+    assert np.max(np.abs(error)) <= h**2 * 0.25 * 9 * (1 + 1 / 8)
+    # versus interpolating σ itself, which sits up to a whole μ cell low: the test can tell
+    assert np.max(np.abs(error)) < 0.1 * (mu[1] - mu[0])
 
 
 def test_stability_map_png_draws_the_boundary(tmp_path):
@@ -430,9 +446,12 @@ def test_stability_crossings_of_known_curves():
     np.testing.assert_allclose(plots.stability_crossings(x, 50.0 * (x - 0.3137), tol=0.0), [0.3137], atol=1e-14)
     # a stable window between two unstable ones: σ = (x − 0.2)(x − 0.7), roots 0.2 and 0.7 on the grid
     np.testing.assert_allclose(plots.stability_crossings(x, (x - 0.2) * (x - 0.7), tol=0.0), [0.2, 0.7], atol=1e-12)
-    # undamped onset σ = √(x − 0.31): within one sample to the stable side
-    (c,) = plots.stability_crossings(x, np.sqrt(np.clip(x - 0.31, 0.0, None)))
-    assert 0.31 - (x[1] - x[0]) <= c <= 0.31
+    # undamped onset σ = 7 √(x − 0.31): σ² is linear, so the crossing is exact
+    (c,) = plots.stability_crossings(x, 7.0 * np.sqrt(np.clip(x - 0.31, 0.0, None)))
+    assert c == pytest.approx(0.31, abs=1e-12)
+    # a merge then a split (σ ∝ √ on both sides of an unstable window 0.31 … 0.77)
+    window = np.sqrt(np.clip((x - 0.31) * (0.77 - x), 0.0, None))
+    np.testing.assert_allclose(plots.stability_crossings(x, window), [0.31, 0.77], atol=5e-3)  # a cell is 0.025
     assert plots.stability_crossings(x, np.zeros_like(x)).size == 0
 
 

@@ -428,13 +428,53 @@ def stability_boundary(x, y, growth, *, tol: float = GROWTH_TOL, log_x: bool = F
     ``x`` (nx,), ``y`` (ny,) node coordinates (strictly monotonic), ``growth`` (ny, nx) with
     ``growth[i, j]`` at (x[j], y[i]); NaN nodes are left out (the line stops there).
     Returns a list of arrays of shape (m, 2), columns (x, y) in data units. The contour is
-    interpolated linearly between nodes in the plotted coordinates (log10 for a log axis):
-    exact for a field linear in them; where σ rises like √(μ − μ_c) from an undamped stable
-    region the line sits up to one grid cell to the stable side of the true boundary.
+    interpolated linearly between nodes in the plotted coordinates (log10 for a log axis), of
+    σ for damped data and of σ² for undamped data (every stable σ within ±tol of 0), where σ
+    rises like √(μ − μ_c) at a merge: exact when σ resp. σ² is linear in the plotted
+    coordinates; where the unstable band is under two nodes wide the line falls back to the
+    last stable node (at most one cell to the stable side).
     """
     tol = _tolerance(tol)
     xs, ys, field = _check_map(x, y, growth, log_x, log_y)
     return _boundary(xs, ys, field, tol, log_x, log_y)
+
+
+def _onset_field(growth: np.ndarray, tol: float, *coords: np.ndarray) -> tuple[np.ndarray, float]:
+    """The field whose ``level`` contour is the stability boundary, and that level.
+
+    Damped data (some σ < −tol): σ itself at level tol; σ crosses zero linearly there.
+    Undamped data (every stable σ is round-off, |σ| ≤ tol): at a merge σ rises like √(p − p_c)
+    from exactly zero, so interpolating σ would put the boundary on the last stable node (up to
+    a cell off). σ² is linear across the boundary instead: unstable nodes carry σ², and each
+    stable node next to them carries σ² extrapolated from the two unstable nodes beyond it
+    along a grid line (mean over directions, never above 0); the level is tol².
+    ``coords``: the node coordinates of each axis of ``growth``, in the plotted coordinate.
+    """
+    finite = np.isfinite(growth)
+    if np.any(growth[finite] < -tol):
+        return growth, tol
+    unstable = finite & (growth > tol)
+    square = np.where(unstable, growth, np.nan) ** 2
+    total = np.zeros(growth.shape)
+    count = np.zeros(growth.shape)
+    for axis, t in enumerate(coords):
+        n = growth.shape[axis]
+        if n < 3:
+            continue
+        F, tot, cnt = (np.moveaxis(a, axis, 0) for a in (square, total, count))  # views
+        shape = (-1,) + (1,) * (growth.ndim - 1)
+        for a, b, c in ((slice(0, n - 2), slice(1, n - 1), slice(2, n)),
+                        (slice(2, n), slice(1, n - 1), slice(0, n - 2))):
+            ta, tb, tc = (t[k].reshape(shape) for k in (a, b, c))
+            estimate = F[b] + (F[b] - F[c]) * (ta - tb) / (tb - tc)
+            ok = np.isfinite(estimate)
+            tot[a] += np.where(ok, estimate, 0.0)
+            cnt[a] += ok
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(count > 0, total / np.maximum(count, 1), 0.0)
+    stable = finite & ~unstable
+    field = np.where(unstable, square, np.where(stable, np.minimum(mean, 0.0), np.nan))
+    return field, tol**2
 
 
 def _boundary(x, y, growth, level, log_x, log_y) -> list[np.ndarray]:
@@ -445,10 +485,11 @@ def _boundary(x, y, growth, level, log_x, log_y) -> list[np.ndarray]:
         return []
     gx = np.log10(x) if log_x else x
     gy = np.log10(y) if log_y else y
-    z = np.ma.masked_invalid(growth)
+    field, at = _onset_field(growth, level, gy, gx)
+    z = np.ma.masked_invalid(field)
     generator = contourpy.contour_generator(gx, gy, z, line_type=contourpy.LineType.Separate)
     lines = []
-    for line in generator.lines(level):
+    for line in generator.lines(at):
         line = np.array(line, dtype=float)
         if log_x:
             line[:, 0] = 10.0 ** line[:, 0]
@@ -598,15 +639,20 @@ def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log
 
 
 def stability_crossings(x, growth, *, tol: float = GROWTH_TOL) -> np.ndarray:
-    """Parameter values where a sampled growth-rate curve crosses σ = ``tol``, ascending in x.
+    """Parameter values where a sampled growth-rate curve crosses σ = 0, ascending in x.
 
-    ``x`` (n,) sorted ascending, ``growth`` (n,). Linear interpolation between neighbouring
-    finite samples, so exact for σ linear in x; NaN samples break the curve.
+    ``x`` (n,) sorted ascending, ``growth`` (n,); NaN samples break the curve. Interpolated
+    between neighbouring samples in σ (damped data) or in σ² (undamped data, where σ rises like
+    √(x − x_c) from zero; see :func:`stability_boundary`), so exact for either law.
     """
+    tol = _tolerance(tol)
     xs = _floats("x", x, ndim=1)
     g = _floats("growth", growth, ndim=1)
     _shape("growth", g, xs.shape, "len(x)")
-    a, b = g[:-1] - tol, g[1:] - tol
+    if np.any(np.diff(xs) <= 0):
+        raise InputError("x: values must be strictly increasing")
+    field, level = _onset_field(g, tol, xs)
+    a, b = field[:-1] - level, field[1:] - level
     ok = np.isfinite(a) & np.isfinite(b) & (((a <= 0) & (b > 0)) | ((a > 0) & (b <= 0)))
     i = np.flatnonzero(ok)
     t = a[i] / (a[i] - b[i])
@@ -654,6 +700,8 @@ def growth_curve(
             raise InputError(f"{name}: expected a string (with units)")
     sort = np.argsort(xs, kind="stable")
     xs, g = xs[sort], g[sort]
+    if np.any(np.diff(xs) == 0):
+        raise InputError("x: values must be distinct")
     with _style():
         fig = _new_figure(7.0, 4.0)
         ax = fig.subplots()
