@@ -175,9 +175,11 @@ def complex_modes(M, K, C=None, *, both_signs: bool = False) -> ComplexModes:
     norm2 = np.einsum("...ik,...ij,...jk->...k", X.conj(), np.broadcast_to(Ms, batch + (n, n)), X).real
     with np.errstate(invalid="ignore", divide="ignore"):
         X = X / np.sqrt(np.abs(norm2))[..., None, :]
-    big = np.take_along_axis(X, np.argmax(np.abs(X), axis=-2)[..., None, :], axis=-2)
+    kbig = np.argmax(np.abs(X), axis=-2)[..., None, :]
+    big = np.take_along_axis(X, kbig, axis=-2)
     phase = np.where(big == 0, 1.0, big / np.abs(np.where(big == 0, 1.0, big)))
     X = X / phase
+    np.put_along_axis(X, kbig, np.abs(big), axis=-2)  # exactly real, not real + 1e-18j
     return ComplexModes(s=s, shapes=X)
 
 
@@ -194,6 +196,9 @@ def component_damping(M, K, ratios) -> np.ndarray:
     the brake pass ``[ζ_trailing, ζ_leading, ζ_drum, ζ_drum]`` (the drum doublet shares one
     ratio). Each component mode on its own then decays as ``e^{−ζ_i ω_i t}``, ω_i = √(k_ii/m_ii).
     Returns C (N·s/m in the units of M, K), shape (..., n, n).
+
+    ζ_i here is the classical ratio c/(2√(km)) = −σ/|s| of the uncoupled mode; the
+    :func:`damping_ratio` ζ = −σ/|ω| of the same mode is ζ_i/√(1 − ζ_i²) (0.005 % larger at 1 %).
     """
     M = _square("M", M)
     n = M.shape[-1]
@@ -295,25 +300,57 @@ def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 16384) -> G
         return np.broadcast_to(a, batch + (n, n)).reshape((total, n, n))
 
     Mf, Kf = flat(M), flat(K)
+    if Mf.ndim == 3 and Mf.strides[0] == 0:
+        Mf = Mf[0]  # the same M at every point (a broadcast view)
     Cf = flat(C) if C is not None else None
+    off = [i for i in range(n * n) if i % (n + 1)]
+    Mdiag = Mf.ndim == 2 and not np.any(Mf.reshape(-1)[off])
+    if Mdiag:
+        if np.any(np.diagonal(Mf) == 0):
+            raise InputError("M: the mass matrix must be invertible (zero on its diagonal)")
+        minv = 1.0 / np.diagonal(Mf)
     for start in range(0, total, chunk):
         sl = slice(start, min(start + chunk, total))
         Mc = Mf if Mf.ndim == 2 else Mf[sl]
         Kc = Kf if Kf.ndim == 2 else Kf[sl]
         Kc = np.broadcast_to(Kc, (sl.stop - sl.start, n, n))
         if C is None:
-            A = _mass_inverse_apply(Mc, Kc)
             if use_closed:
-                s_, o_, bad = _quartic_growth(np.ascontiguousarray(A.reshape(-1, 16).T))
+                rows = _closed_rows(Mc, Kc, minv if Mdiag else None, off)
+                s_, o_, bad = _quartic_growth(rows)
                 if np.any(bad):
-                    s_[bad], o_[bad] = _lapack_undamped(A[bad])
+                    s_[bad], o_[bad] = _lapack_undamped(
+                        _mass_inverse_apply(Mc if Mc.ndim == 2 else Mc[bad], Kc[bad]))
                 sigma[sl], omega[sl], fb[sl] = s_, o_, bad
             else:
-                sigma[sl], omega[sl] = _lapack_undamped(A)
+                sigma[sl], omega[sl] = _lapack_undamped(_mass_inverse_apply(Mc, Kc))
         else:
             Cc = Cf if Cf.ndim == 2 else Cf[sl]
             sigma[sl], omega[sl] = _lapack_damped(Mc, Kc, Cc)
     return GrowthRates(sigma.reshape(batch), omega.reshape(batch), fb.reshape(batch))
+
+
+def _closed_rows(Mc, Kc, minv, off):
+    """The 16 entries of M⁻¹K for a chunk as contiguous rows (a list of 16 arrays (ch,)).
+
+    K's entries are read as rows of K.reshape(ch, 16).T: free when K is an entry-major view
+    (``np.moveaxis(E.reshape(4, 4, N), -1, 0)`` of a C-contiguous E of shape (16, N)), one
+    transposing copy otherwise. Diagonal M (shared or per point) costs 16 multiplications.
+    """
+    Kt = Kc.reshape(-1, 16).T
+    if Kt.strides[-1] != Kt.itemsize:
+        Kt = np.ascontiguousarray(Kt)
+    if minv is not None:  # one diagonal M for every point
+        return [Kt[k] * minv[k // 4] for k in range(16)]
+    if Mc.ndim == 3 and not np.any(Mc.reshape(-1, 16)[:, off]):
+        d = [np.diagonal(Mc, axis1=-2, axis2=-1)[:, i] for i in range(4)]
+        if any(np.any(x == 0) for x in d):
+            raise InputError("M: the mass matrix must be invertible (zero on its diagonal)")
+        inv = [1.0 / x for x in d]
+        return [Kt[k] * inv[k // 4] for k in range(16)]
+    A = _mass_inverse_apply(Mc, Kc)
+    At = np.ascontiguousarray(A.reshape(-1, 16).T)
+    return list(At)
 
 
 def _lapack_undamped(A: np.ndarray):
@@ -611,17 +648,21 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
             return False
         if damped and np.any(pred.real > 0):
             return False
-    if not damped:
-        fa = np.where(np.isfinite(a.ders), a.vals + h * a.ders, a.vals)
-        bb = np.where(np.isfinite(b.ders), b.vals - h * b.ders, b.vals)
-        cost = np.abs(fa[:, None] - b.vals[None, :]) + np.abs(a.vals[:, None] - bb[None, :])
-        rows, cols = linear_sum_assignment(cost)
+    # branches exchanging order: matched through the predictions over the whole interval
+    fa = np.where(np.isfinite(a.ders), a.vals + h * a.ders, a.vals)
+    bb = np.where(np.isfinite(b.ders), b.vals - h * b.ders, b.vals)
+    cost = np.abs(fa[:, None] - b.vals[None, :]) + np.abs(a.vals[:, None] - bb[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    sep = 1e3 * np.finfo(float).eps * max(a.scale, b.scale)  # noise level, not the floor
+    if damped:  # order in ω among branches in the upper half plane at both ends
+        keep = (a.vals[rows].imag > sep) & (b.vals[cols].imag > sep)
+        va, vb = a.vals[rows][keep].imag, b.vals[cols][keep].imag
+    else:       # order of the real λ
         va, vb = a.vals[rows].real, b.vals[cols].real
-        da = va[:, None] - va[None, :]
-        db = vb[:, None] - vb[None, :]
-        sep = floor
-        if np.any((np.abs(da) > sep) & (np.abs(db) > sep) & (np.sign(da) != np.sign(db))):
-            return False
+    da = va[:, None] - va[None, :]
+    db = vb[:, None] - vb[None, :]
+    if np.any((np.abs(da) > sep) & (np.abs(db) > sep) & (np.sign(da) != np.sign(db))):
+        return False
     return True
 
 
