@@ -341,7 +341,7 @@ def test_appendix_forms_print_in_every_format(generated):
 
     data = json.loads(g.files[emit.APPENDIX_JSON])
     entry = data["fields"]["radial"]["symmetric"]["a13"]
-    assert set(entry) == {"integral", "paper", "text", "latex", "python", "c"}
+    assert set(entry) == {"tex_name", "integral", "paper", "text", "latex", "python", "c"}
     X = random_points(3)
     env = {"numpy": np, "sinc": module.sinc, **{n: X[:, k] for k, n in enumerate(NAMES)}}
     A = module.matrices_radial_symmetric(*X.T)[2]

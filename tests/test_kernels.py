@@ -41,7 +41,7 @@ RTOL = 1e-13
 
 
 def random_points(n: int, seed: int, family: str = "symmetric") -> np.ndarray:
-    """(n, 24) kernel inputs in ARGUMENTS order; the last 6 rows are (near-)resonant."""
+    """(n, 24) kernel inputs in ARGUMENTS order; for n >= 12 the last 6 rows are (near-)resonant."""
     from brakegen import shoe
 
     rng = np.random.default_rng(seed)
@@ -65,6 +65,8 @@ def random_points(n: int, seed: int, family: str = "symmetric") -> np.ndarray:
         lam1, lam3 = shoe.characteristic_values(arc, order, family)
         X[:, base + 7] = lam1
         X[:, base + 8] = lam3
+    if n < 12:
+        return X
     # resonance S = λ1 (the kernels take any λ's; λ3 keeps λ1² − λ3² = 2)
     for row, offset, column in ((-6, 0.0, 13), (-5, 0.0, 22), (-4, 4e-10, 13), (-3, -7e-10, 22), (-2, 1e-12, 13), (-1, 0.0, 13)):
         X[row, column] = X[row, 0] + offset

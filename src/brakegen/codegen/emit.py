@@ -135,6 +135,12 @@ def _check_common_interface(kernels: list[LoweredKernel]) -> None:
             raise EmitError(f"kernel {k.name!r}: outputs differ from those of {first.name!r}")
 
 
+def _tex_name(name: str) -> str:
+    """``a13`` → ``a_{13}`` (other names unchanged)."""
+    m = re.match(r"^([a-z]+)([0-9]+)$", name)
+    return f"{m[1]}_{{{m[2]}}}" if m else name
+
+
 def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
     """The appendix as plain data: for each field/family/entry its text, latex, python, c forms.
 
@@ -144,6 +150,7 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
     if not appendix.args:
         raise EmitError("the appendix declares no arguments")
     declared = {a.symbol: sp.Symbol(a.name, real=True) for a in appendix.args}
+    tex_names = {a.symbol: a.latex for a in appendix.args if getattr(a, "latex", "")}
     fields: dict[str, dict[str, dict[str, dict]]] = {}
     names: list[str] = []
     for entry in appendix.entries:
@@ -158,10 +165,11 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
             raise EmitError(f"appendix entry {entry.name} ({entry.field}, {entry.family}) is listed twice")
         renamed = sp.sympify(entry.form).xreplace(declared)
         family[entry.name] = {
+            "tex_name": _tex_name(entry.name),
             "integral": entry.integral,
             "paper": entry.paper,
             "text": printers.text(renamed),
-            "latex": printers.latex(entry.form),
+            "latex": printers.latex(entry.form, tex_names),
             "python": printers.python_code(renamed),
             "c": printers.c_code(renamed),
         }
@@ -173,7 +181,10 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
         "helpers": {
             "sinc": "sinc(x) = sin(x)/x with sinc(0) = 1 (python: brakegen_kernels.sinc; C: brakegen_sinc)"
         },
-        "arguments": [{"name": a.name, "unit": a.unit, "doc": a.doc} for a in appendix.args],
+        "arguments": [
+            {"name": a.name, "latex": getattr(a, "latex", "") or printers.latex(a.symbol), "unit": a.unit, "doc": a.doc}
+            for a in appendix.args
+        ],
         "names": names,
         "fields": fields,
     }

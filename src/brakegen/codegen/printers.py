@@ -115,5 +115,6 @@ def text(expr) -> str:
     return TextPrinter().doprint(expr)
 
 
-def latex(expr) -> str:
-    return TexPrinter().doprint(expr)
+def latex(expr, symbol_names: dict | None = None) -> str:
+    """LaTeX; ``symbol_names`` maps symbols to their names in formulas (e.g. ``h_{ss}``)."""
+    return TexPrinter({"symbol_names": symbol_names or {}}).doprint(expr)
