@@ -484,3 +484,13 @@ def test_mode_coupling_focuses_on_the_merging_pair():
         assert low < pair.min() and high > pair.max()  # the whole pair is always in view
         assert (high < 4000.0) == zoomed
         assert ("off scale: 1 branch at 4000 Hz" in fig.axes[0].get_title()) == zoomed
+
+
+def test_mode_shape_panels_name_their_frequency():
+    drum, shoes = ring_pair()
+    radius, ring, checked = plots._check_shapes(DRUM_RADIUS, drum, shoes)
+    for freqs in ([938.8, 938.8], [930.04, 941.0]):
+        fig = plots._mode_shape_figure(radius, ring, checked, np.array(freqs), "my title", 1.0, ("(a)", "(b)"))
+        assert [ax.get_title() for ax in fig.axes[:2]] == [f"(a)  f = {freqs[0]:.1f} Hz", f"(b)  f = {freqs[1]:.1f} Hz"]
+        labels = [t.get_text() for t in fig.axes[0].texts]
+        assert labels == ["leading", "trailing"]

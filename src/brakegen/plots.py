@@ -913,8 +913,8 @@ def _mode_shape_figure(radius, ring, shoes, freqs, title, s, panel_labels) -> Fi
         ax.set_xlim(-extent, extent)
         ax.set_ylim(-extent, extent)
         ax.set_axis_off()
-        label = panel_labels[panel]
-        ax.set_title(label if same else f"{label}  f = {freqs[panel]:.1f} Hz")
+        # every panel names its frequency, whatever the caller's title says
+        ax.set_title(f"{panel_labels[panel]}  f = {freqs[panel]:.1f} Hz")
 
     handles = [Line2D([], [], color=_DRUM, linewidth=1.8, label="drum")]
     for i, shoe in enumerate(shoes):
@@ -926,6 +926,6 @@ def _mode_shape_figure(radius, ring, shoes, freqs, title, s, panel_labels) -> Fi
                         title=f"displacements drawn ×{_times_ten(s)}", title_fontsize=7)
     legend.get_title().set_color("0.35")
     heading = title or (f"Calculated mode shape pair at f = {freqs[0]:.1f} Hz" if same
-                        else f"Calculated mode shape pair at f = {freqs[0]:.1f} / {freqs[1]:.1f} Hz")
+                        else "Calculated mode shape pair")
     fig.suptitle(heading, fontsize=10)
     return fig
