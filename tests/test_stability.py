@@ -366,6 +366,8 @@ def test_growth_rates_damped_and_other_sizes():
     K = np.diag([4.0, -9.0, 1.0])
     g = growth_rates(np.eye(3), K)
     assert g.sigma == pytest.approx(3.0) and g.omega == 0.0
+    sigma, omega = g  # unpacks as (sigma, omega); fallback is an attribute
+    assert sigma == g.sigma and omega == g.omega and not g.fallback
 
 
 def test_growth_rates_bad_input():

@@ -25,8 +25,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
-
 import numpy as np
 
 from brakegen.errors import InputError
@@ -234,14 +232,26 @@ SIGMA_TOL = 1e-9
 SPLIT_TOL = 1e-5
 
 
-class GrowthRates(NamedTuple):
-    """Per point: ``sigma`` = max Re s (1/s), ``omega`` = |Im s| of that eigenvalue (rad/s; NaN
-    for an undamped point with σ = 0, where every mode ties), ``fallback`` = True where the
-    closed-form path handed the point to LAPACK (always False off that path)."""
+class GrowthRates(tuple):
+    """``(sigma, omega)`` per point — unpacks as a pair — plus the attribute ``fallback``.
 
-    sigma: np.ndarray
-    omega: np.ndarray
-    fallback: np.ndarray
+    ``sigma`` = max Re s (1/s); ``omega`` = |Im s| of that eigenvalue (rad/s; NaN for an
+    undamped point with σ = 0, where every mode ties); ``fallback`` = True where the
+    closed-form path handed the point to LAPACK (always False off that path).
+    """
+
+    def __new__(cls, sigma: np.ndarray, omega: np.ndarray, fallback: np.ndarray):
+        self = super().__new__(cls, (sigma, omega))
+        self.fallback = fallback
+        return self
+
+    @property
+    def sigma(self) -> np.ndarray:
+        return self[0]
+
+    @property
+    def omega(self) -> np.ndarray:
+        return self[1]
 
 
 def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 16384) -> GrowthRates:
