@@ -85,7 +85,7 @@ class ConcreteShoe:
     def substitute(self, expr: sp.Expr) -> sp.Expr:
         """Replace the generic shape functions (and their ψ-derivatives) in ``expr``."""
         mapping = {}
-        for d in expr.atoms(sp.Derivative):
+        for d in sorted(expr.atoms(sp.Derivative), key=sp.default_sort_key):
             fn = d.expr.func
             if fn in self.functions:
                 mapping[d] = self.functions[fn].diff(*d.variable_count)

@@ -22,9 +22,8 @@ Two numerical rules are applied while integrating:
   H(2a) is written sin(ah) cos(ah)/a (one argument fewer to evaluate).
 - **overflow**: cosh(λ3 h) and sinh(λ3 h) are kept as placeholder symbols (:class:`Hyperbolic`),
   the shapes carry their normaliser 1/cosh(λ3 h) or 1/sinh(λ3 h) in the same placeholders, and
-  :func:`bounded` rewrites the result in tanh(λ3 h) (or its inverse) and non-positive powers of
-  cosh(λ3 h) (or sinh(λ3 h)) only — and refuses if a positive power is left. Nothing exported
-  then grows with λ3 h.
+  :func:`bounded` rewrites the result in tanh(λ3 h) alone — and refuses if a growing power of
+  cosh or sinh would be left. Nothing exported then overflows for large λ3 h.
 """
 
 from __future__ import annotations
@@ -104,10 +103,6 @@ def _frequency(f: sp.Function) -> sp.Expr:
     return a
 
 
-def _symbols_of(k: sp.Expr) -> tuple[sp.Symbol, ...]:
-    return tuple(sorted((s for s in k.atoms(sp.Symbol)), key=lambda s: s.name))
-
-
 def _H(k: sp.Expr, h: sp.Expr) -> sp.Expr:
     """H(k) = ∫ over [−h, h] of cos kψ / 2 = sin(k h)/k, resonance-safe where k can vanish."""
     k = sp.expand(k)
@@ -183,19 +178,23 @@ def integrate_arc(integrand: sp.Expr, h: sp.Expr, hyp: Hyperbolic | None = None)
 def bounded(expr: sp.Expr, hyp: Hyperbolic) -> sp.Expr:
     """Rewrite the placeholders as bounded functions of x = λ3 h, or refuse.
 
-    Symmetric shapes (normaliser cosh x): sinh x = tanh x · cosh x, then every term holds
-    cosh(x)^j · (1/cosh x)^k and must have j <= k; it becomes tanh(x)^i / cosh(x)^(k−j).
-    Antisymmetric (normaliser sinh x): cosh x = sinh x / tanh x likewise, giving powers of
-    1/tanh x and 1/sinh x. Every exported factor is then bounded (or → 0) as x grows, so no
-    kernel overflows for large λ3 h.
+    Symmetric shapes (normaliser cosh x): sinh x = t cosh x with t = tanh x; every term then
+    holds cosh(x)^j (1/cosh x)^k and must have j <= k (else AssertionError: it would grow with
+    x); an even remainder 1/cosh²ᵐ x is written (1 − t²)ᵐ. Antisymmetric (normaliser sinh x):
+    cosh x = sinh x / t, and 1/sinh²ᵐ x = (1/t² − 1)ᵐ. So the exported forms hold tanh(λ3 h)
+    alone — no cosh or sinh whose evaluation could overflow for large λ3 h, and one
+    transcendental call per shoe. (An odd remainder, which the derivation does not produce,
+    would stay 1/cosh x or 1/sinh x: bounded as well.)
     """
     x = hyp.a * hyp.h
-    t = sp.Symbol("_t", positive=True)  # tanh x, or 1/tanh x
+    t = sp.Symbol("_t", positive=True)  # tanh x
     if hyp.normaliser == "cosh":
-        keep, gone, t_fn, keep_fn = hyp.ch, hyp.sh, sp.tanh(x), sp.cosh(x)
+        keep, gone, sub = hyp.ch, hyp.sh, t * hyp.ch
+        inv_sq, odd = 1 - t**2, 1 / sp.cosh(x)
     else:
-        keep, gone, t_fn, keep_fn = hyp.sh, hyp.ch, 1 / sp.tanh(x), sp.sinh(x)
-    e = sp.expand(expr.xreplace({gone: t * keep}))
+        keep, gone, sub = hyp.sh, hyp.ch, hyp.sh / t
+        inv_sq, odd = 1 / t**2 - 1, 1 / sp.sinh(x)
+    e = sp.expand(expr.xreplace({gone: sub}))
     out = []
     for term in sp.Add.make_args(e):
         powers = term.as_powers_dict()
@@ -203,5 +202,6 @@ def bounded(expr: sp.Expr, hyp: Hyperbolic) -> sp.Expr:
         if j > k:
             raise AssertionError(f"unbounded term {term}: {keep.name}**{j - k} left")
         rest = term.xreplace({keep: sp.S.One, hyp.inv: sp.S.One})
-        out.append(rest * keep_fn ** (j - k))
-    return sp.Add(*out).xreplace({t: t_fn})
+        m = k - j
+        out.append(rest * inv_sq ** (m // 2) * odd ** (m % 2))
+    return sp.expand(sp.Add(*out)).xreplace({t: sp.tanh(x)})
