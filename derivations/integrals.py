@@ -18,8 +18,9 @@ second per entry, while the table is exact for every a, b and takes microseconds
 Two numerical rules are applied while integrating:
 
 - **resonance**: when a and b are two different frequencies (the shoe's λ1 against the drum's
-  S) H(a ∓ b) is written ``h·Sinc((a ∓ b)·h)`` — exact at and near a = b. Same-frequency
-  H(2a) is written sin(ah) cos(ah)/a (one argument fewer to evaluate).
+  S) H(a − b) is written ``h·Sinc((a − b)·h)`` — exact at and near a = b. H(a + b) cannot
+  resonate (a, b > 0) and is written (sin ah cos bh + cos ah sin bh)/(a + b), H(2a) as
+  sin(ah) cos(ah)/a: no transcendental argument beyond a h and b h.
 - **overflow**: cosh(λ3 h) and sinh(λ3 h) are kept as placeholder symbols (:class:`Hyperbolic`),
   the shapes carry their normaliser 1/cosh(λ3 h) or 1/sinh(λ3 h) in the same placeholders, and
   :func:`bounded` rewrites the result in tanh(λ3 h) alone — and refuses if a growing power of
@@ -103,17 +104,25 @@ def _frequency(f: sp.Function) -> sp.Expr:
     return a
 
 
-def _H(k: sp.Expr, h: sp.Expr) -> sp.Expr:
-    """H(k) = ∫ over [−h, h] of cos kψ / 2 = sin(k h)/k, resonance-safe where k can vanish."""
-    k = sp.expand(k)
+def _H_difference(a: sp.Expr, b: sp.Expr, h: sp.Expr) -> sp.Expr:
+    """H(a − b) = sin((a − b) h)/(a − b): resonance-safe, since a − b can vanish (λ1 = S)."""
+    k = sp.expand(a - b)
     if k == 0:
         return h
     if k.could_extract_minus_sign():
         k = -k
-    if isinstance(k, sp.Add):
-        # a ± b of two different frequencies (λ1 ∓ S): can be (near) zero -> Sinc.
-        return h * Sinc(k * h)
-    return sp.sin(k * h) / k
+    if a == 0 or b == 0:
+        return sp.sin(k * h) / k
+    return h * Sinc(k * h)
+
+
+def _H_sum(a: sp.Expr, b: sp.Expr, h: sp.Expr) -> sp.Expr:
+    """H(a + b) for positive a, b: a + b never vanishes, so no Sinc is needed; the addition
+    theorem reuses sin/cos of a h and b h (no further transcendental call)."""
+    if a == 0 or b == 0:
+        k = a + b
+        return sp.sin(k * h) / k
+    return (sp.sin(a * h) * sp.cos(b * h) + sp.cos(a * h) * sp.sin(b * h)) / (a + b)
 
 
 def _pair(f, a, g, b, h, hyp: Hyperbolic | None):
@@ -135,8 +144,8 @@ def _pair(f, a, g, b, h, hyp: Hyperbolic | None):
         same = sp.sin(a * h) * sp.cos(a * h) / a  # H(2a)
         return h + same if f is sp.cos else h - same
     if f is sp.cos:
-        return _H(a - b, h) + _H(a + b, h)
-    return _H(a - b, h) - _H(a + b, h)
+        return _H_difference(a, b, h) + _H_sum(a, b, h)
+    return _H_difference(a, b, h) - _H_sum(a, b, h)
 
 
 def _factors(dep: sp.Expr) -> list[tuple]:

@@ -65,8 +65,9 @@ def test_kernels_follow_the_contract(kernels):
 def test_closed_forms_are_plain_bounded_and_resonance_safe(kernels):
     forbidden = (sp.Piecewise, sp.Integral, sp.Derivative, sp.core.function.AppliedUndef, sp.exp)
     for k in kernels.values():
-        lam1 = {a.symbol for a in k.args if a.name.endswith("lam1")}
-        lam3h = {a.symbol * b.symbol for a, b in zip(k.args[14::9], k.args[11::9])}
+        sym = {a.name: a.symbol for a in k.args}
+        shoe_l1h = [(sym[f"{j}_lam1"], sym[f"{j}_half_arc"]) for j in ("ss", "sp")]
+        lam3h = {sym[f"{j}_lam3"] * sym[f"{j}_half_arc"] for j in ("ss", "sp")}
         for where, e in _entries(k):
             for f in forbidden:
                 assert not e.has(f), f"{k.name} {where} holds {f.__name__}"
@@ -74,9 +75,9 @@ def test_closed_forms_are_plain_bounded_and_resonance_safe(kernels):
             assert not e.has(sp.cosh, sp.sinh), f"{k.name} {where}: cosh/sinh left"
             for fn in sorted(e.atoms(sp.tanh), key=sp.default_sort_key):
                 assert fn.args[0] in lam3h, f"{k.name} {where}: hyperbolic of {fn.args[0]}"
-            for s in e.atoms(Sinc):
-                arg = s.args[0]
-                assert arg.has(S) and any(arg.has(l) for l in lam1), f"{k.name} {where}: {s}"
+            for s in sorted(e.atoms(Sinc), key=sp.default_sort_key):
+                # only the resonant difference (λ1 − S) h of one shoe goes through Sinc
+                assert any(sp.expand(s.args[0] ** 2 - (h * (l - S)) ** 2) == 0 for l, h in shoe_l1h), s
     # the resonant factor is where it must be: every shoe–drum entry of A carries it
     for k in kernels.values():
         A = k.outputs[2].expr
