@@ -115,6 +115,11 @@ def test_mode_coupling_grid_one_column_per_order(tmp_path):
                  mu_critical=MU_C if order == 2 else float("nan")) for order in (2, 3, 4)]
     out = plots.mode_coupling_grid(tmp_path / "grid.png", sets, title="three orders")
     assert_png(out, 3 * 3.3, 5.0)
+    # four orders wrap into 2 × 2 diagrams (readable at page width), five into 3 + 2
+    out = plots.mode_coupling_grid(tmp_path / "grid4.png", sets + [dict(sets[0], drum_order=5)])
+    assert_png(out, 7.0, 2 * 4.6)
+    out = plots.mode_coupling_grid(tmp_path / "grid5.png", sets + sets[:2])
+    assert_png(out, 3 * 3.3, 2 * 4.6)
 
 
 def test_mode_coupling_all_stable_and_nan(tmp_path):

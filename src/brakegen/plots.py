@@ -324,23 +324,50 @@ def _focus_window(freq: np.ndarray, unstable: np.ndarray):
     return lo - pad, hi + pad
 
 
+def _legend_columns(entries: int, width_in: float) -> int:
+    """All entries in one row if they fit (about 1.6 in each), else two even rows."""
+    return entries if entries <= max(1, int(width_in / 1.6)) else -(-entries // 2)
+
+
+def _grid_shape(count: int) -> tuple[int, int]:
+    """(rows, columns) of diagrams: one row up to three, then rows of two or three."""
+    if count <= 3:
+        return 1, count
+    columns = 2 if count == 4 else 3
+    return -(-count // columns), columns
+
+
 def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float,
                           focus: bool | None = None) -> Figure:
-    columns = len(datasets)
-    fig = _new_figure(max(7.0, 3.3 * columns), 5.0)
-    axes = fig.subplots(2, columns, sharex="col", squeeze=False, height_ratios=(1.25, 1.0))
-    for column, data in enumerate(datasets):
-        # one legend when every column has the same branch names; otherwise one per column
-        legend = column == 0 or data["labels"] != datasets[0]["labels"]
-        _mode_coupling_column(axes[0, column], axes[1, column], data, tol, first=column == 0, legend=legend,
-                              focus=focus)
+    rows, columns = _grid_shape(len(datasets))
+    fig = _new_figure(max(7.0, 3.3 * columns), 5.0 * rows if rows == 1 else 4.6 * rows)
+    grid = fig.add_gridspec(2 * rows, columns, height_ratios=(1.25, 1.0) * rows)
+    # the same branch names everywhere: one shared legend; otherwise one per diagram
+    shared = all(d["labels"] == datasets[0]["labels"] for d in datasets)
+    legend: dict[str, Line2D] = {}
+    for index, data in enumerate(datasets):
+        row, column = divmod(index, columns)
+        ax_f = fig.add_subplot(grid[2 * row, column])
+        ax_g = fig.add_subplot(grid[2 * row + 1, column], sharex=ax_f)
+        ax_f.tick_params(labelbottom=False)
+        entries = _mode_coupling_column(ax_f, ax_g, data, tol, first=column == 0, legend=not shared, focus=focus)
+        for handle, name in zip(*entries):
+            if name not in legend:
+                legend[name] = handle
+    if shared:
+        # one legend under all diagrams: inside a panel it would cover a branch
+        extras = ("unstable (σ > 0)", "flutter onset μ_c")
+        names = [n for n in legend if n not in extras] + [n for n in extras if n in legend]
+        fig.legend([legend[n] for n in names], names, loc="outside lower center",
+                   ncol=_legend_columns(len(names), fig.get_figwidth()), frameon=False, handlelength=1.8)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
 def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legend: bool,
-                          focus: bool | None = None) -> None:
+                          focus: bool | None = None) -> tuple[list, list[str]]:
+    """Draw one diagram; return its legend entries (drawn in the panel only if ``legend``)."""
     mu, freq, growth = data["mu"], data["frequency_hz"], data["growth_rate"]
     n, k = freq.shape
     if data["track"]:
@@ -415,6 +442,7 @@ def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legen
         ax_g.set_yticks([-1.0, 0.0, 1.0])
     for ax in (ax_f, ax_g):
         ax.grid(True, linewidth=0.4, color="0.85")
+    return handles, names
 
 
 # --------------------------------------------------------------------------------------------
