@@ -13,14 +13,11 @@ import os
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure  # a declared dependency: missing it is a failure, not a skip
+from matplotlib.image import imread
 
-matplotlib = pytest.importorskip("matplotlib")
-
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.image import imread  # noqa: E402
-
-from brakegen import plots  # noqa: E402
-from brakegen.errors import InputError  # noqa: E402
+from brakegen import plots
+from brakegen.errors import InputError
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
