@@ -33,11 +33,13 @@ def _env(**extra):
 
 
 def test_generated_is_up_to_date_and_reproducible(tmp_path):
-    """Regenerate under two PYTHONHASHSEEDs: both must equal the committed files, byte for byte.
+    """Regenerate under two PYTHONHASHSEEDs: identical bytes, and equal to the committed files.
 
-    Slow by nature (three full regenerations in subprocesses, each well under 30 s): this is
-    the check that generated/ is what the derivations and templates make.
+    Slow by nature (two full regenerations in subprocesses, each well under 30 s): this is the
+    check that generated/ is what the derivations and templates make.
     """
+    from brakegen.codegen.write import compare
+
     outputs = []
     for seed in ("0", "4242"):
         out = tmp_path / f"seed{seed}"
@@ -50,13 +52,10 @@ def test_generated_is_up_to_date_and_reproducible(tmp_path):
     assert outputs[0] == outputs[1], "output depends on PYTHONHASHSEED: " + ", ".join(
         sorted(n for n in outputs[0] if outputs[0].get(n) != outputs[1].get(n))
     )
-    proc = subprocess.run(
-        [sys.executable, "-m", "brakegen.codegen", "--out", str(GENERATED), "--check"],
-        cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300,
-    )
-    if proc.returncode != 0:
+    diff = compare({name: data.decode("utf-8") for name, data in outputs[0].items()}, GENERATED)
+    if diff:
         pytest.fail(
-            "generated/ does not match derivations/ and templates/ — run `make regenerate`\n" + proc.stdout[-20000:],
+            "generated/ does not match derivations/ and templates/ — run `make regenerate`\n" + diff[:20000],
             pytrace=False,
         )
     committed = {

@@ -10,30 +10,30 @@ coefficient (A and B are given without L, B without mu).
 
 Arguments, in this order (the same for every function; also :data:`ARGUMENTS`):
 
-     0  S              [1]  drum order (circumferential wave number), integer >= 2
-     1  drum_E         [Pa]  Young's modulus of the drum
+     0  S              [1]       drum order (circumferential wave number), integer >= 2
+     1  drum_E         [Pa]      Young's modulus of the drum
      2  drum_rho       [kg/m^3]  density of the drum
-     3  drum_area      [m^2]  cross-section area A_d of the drum ring
-     4  drum_inertia   [m^4]  in-plane second moment of area I_d of the drum ring
-     5  drum_radius    [m]  neutral-axis radius l_d of the drum ring
-     6  ss_E           [Pa]  Young's modulus of the trailing (ss) shoe
+     3  drum_area      [m^2]     cross-section area A_d of the drum ring
+     4  drum_inertia   [m^4]     in-plane second moment of area I_d of the drum ring
+     5  drum_radius    [m]       neutral-axis radius l_d of the drum ring
+     6  ss_E           [Pa]      Young's modulus of the trailing (ss) shoe
      7  ss_rho         [kg/m^3]  density of the trailing (ss) shoe
-     8  ss_area        [m^2]  cross-section area A of the trailing (ss) shoe
-     9  ss_inertia     [m^4]  in-plane second moment of area I of the trailing (ss) shoe
-    10  ss_radius      [m]  neutral-axis radius l of the trailing (ss) shoe
-    11  ss_half_arc    [rad]  half opening angle h of the trailing (ss) shoe
-    12  ss_mid         [rad]  drum angle P of the trailing (ss) shoe's arc middle
-    13  ss_lam1        [1]  characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
-    14  ss_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
-    15  sp_E           [Pa]  Young's modulus of the leading (sp) shoe
+     8  ss_area        [m^2]     cross-section area A of the trailing (ss) shoe
+     9  ss_inertia     [m^4]     in-plane second moment of area I of the trailing (ss) shoe
+    10  ss_radius      [m]       neutral-axis radius l of the trailing (ss) shoe
+    11  ss_half_arc    [rad]     half opening angle h of the trailing (ss) shoe
+    12  ss_mid         [rad]     drum angle P of the trailing (ss) shoe's arc middle
+    13  ss_lam1        [1]       characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
+    14  ss_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
+    15  sp_E           [Pa]      Young's modulus of the leading (sp) shoe
     16  sp_rho         [kg/m^3]  density of the leading (sp) shoe
-    17  sp_area        [m^2]  cross-section area A of the leading (sp) shoe
-    18  sp_inertia     [m^4]  in-plane second moment of area I of the leading (sp) shoe
-    19  sp_radius      [m]  neutral-axis radius l of the leading (sp) shoe
-    20  sp_half_arc    [rad]  half opening angle h of the leading (sp) shoe
-    21  sp_mid         [rad]  drum angle P of the leading (sp) shoe's arc middle
-    22  sp_lam1        [1]  characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
-    23  sp_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
+    17  sp_area        [m^2]     cross-section area A of the leading (sp) shoe
+    18  sp_inertia     [m^4]     in-plane second moment of area I of the leading (sp) shoe
+    19  sp_radius      [m]       neutral-axis radius l of the leading (sp) shoe
+    20  sp_half_arc    [rad]     half opening angle h of the leading (sp) shoe
+    21  sp_mid         [rad]     drum angle P of the leading (sp) shoe's arc middle
+    22  sp_lam1        [1]       characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
+    23  sp_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
 
 The C kernel with the same numbers is ``brakegen_kernels.h`` / ``brakegen_kernels.c`` next to this file.
 """
@@ -104,10 +104,10 @@ OUTPUTS = ("M", "K", "A", "B", )
 
 #: Operations per point (sympy.count_ops): after CSE, and of the closed forms as derived.
 OPERATION_COUNTS = {
-    ("paper", "symmetric"): {"emitted": 353, "derived": 1960},
-    ("paper", "antisymmetric"): {"emitted": 353, "derived": 1966},
-    ("radial", "symmetric"): {"emitted": 337, "derived": 1888},
-    ("radial", "antisymmetric"): {"emitted": 405, "derived": 2032},
+    ("paper", "symmetric"): {"emitted": 353, "derived": 2212},
+    ("paper", "antisymmetric"): {"emitted": 343, "derived": 2344},
+    ("radial", "symmetric"): {"emitted": 309, "derived": 2138},
+    ("radial", "antisymmetric"): {"emitted": 428, "derived": 2498},
 }
 
 
@@ -178,35 +178,36 @@ def matrices_paper_symmetric(
     sp_lam1,
     sp_lam3,
 ):
-    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), symmetric shoe shapes.
+    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+    q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), symmetric shoe shapes.
 
     Field "paper", family "symmetric". Arguments (in this order; all
     broadcast together):
 
-        S              [1]  drum order (circumferential wave number), integer >= 2
-        drum_E         [Pa]  Young's modulus of the drum
+        S              [1]       drum order (circumferential wave number), integer >= 2
+        drum_E         [Pa]      Young's modulus of the drum
         drum_rho       [kg/m^3]  density of the drum
-        drum_area      [m^2]  cross-section area A_d of the drum ring
-        drum_inertia   [m^4]  in-plane second moment of area I_d of the drum ring
-        drum_radius    [m]  neutral-axis radius l_d of the drum ring
-        ss_E           [Pa]  Young's modulus of the trailing (ss) shoe
+        drum_area      [m^2]     cross-section area A_d of the drum ring
+        drum_inertia   [m^4]     in-plane second moment of area I_d of the drum ring
+        drum_radius    [m]       neutral-axis radius l_d of the drum ring
+        ss_E           [Pa]      Young's modulus of the trailing (ss) shoe
         ss_rho         [kg/m^3]  density of the trailing (ss) shoe
-        ss_area        [m^2]  cross-section area A of the trailing (ss) shoe
-        ss_inertia     [m^4]  in-plane second moment of area I of the trailing (ss) shoe
-        ss_radius      [m]  neutral-axis radius l of the trailing (ss) shoe
-        ss_half_arc    [rad]  half opening angle h of the trailing (ss) shoe
-        ss_mid         [rad]  drum angle P of the trailing (ss) shoe's arc middle
-        ss_lam1        [1]  characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
-        ss_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
-        sp_E           [Pa]  Young's modulus of the leading (sp) shoe
+        ss_area        [m^2]     cross-section area A of the trailing (ss) shoe
+        ss_inertia     [m^4]     in-plane second moment of area I of the trailing (ss) shoe
+        ss_radius      [m]       neutral-axis radius l of the trailing (ss) shoe
+        ss_half_arc    [rad]     half opening angle h of the trailing (ss) shoe
+        ss_mid         [rad]     drum angle P of the trailing (ss) shoe's arc middle
+        ss_lam1        [1]       characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
+        ss_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
+        sp_E           [Pa]      Young's modulus of the leading (sp) shoe
         sp_rho         [kg/m^3]  density of the leading (sp) shoe
-        sp_area        [m^2]  cross-section area A of the leading (sp) shoe
-        sp_inertia     [m^4]  in-plane second moment of area I of the leading (sp) shoe
-        sp_radius      [m]  neutral-axis radius l of the leading (sp) shoe
-        sp_half_arc    [rad]  half opening angle h of the leading (sp) shoe
-        sp_mid         [rad]  drum angle P of the leading (sp) shoe's arc middle
-        sp_lam1        [1]  characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
-        sp_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
+        sp_area        [m^2]     cross-section area A of the leading (sp) shoe
+        sp_inertia     [m^4]     in-plane second moment of area I of the leading (sp) shoe
+        sp_radius      [m]       neutral-axis radius l of the leading (sp) shoe
+        sp_half_arc    [rad]     half opening angle h of the leading (sp) shoe
+        sp_mid         [rad]     drum angle P of the leading (sp) shoe's arc middle
+        sp_lam1        [1]       characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
+        sp_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
 
     Returns (M, K, A, B), each of shape broadcast_shape + (4, 4), float64:
 
@@ -215,7 +216,7 @@ def matrices_paper_symmetric(
         A  lining coupling without the factor L, rad (symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (circulatory, non-symmetric)
 
-    Operations per point: 353 after common-subexpression elimination (1960 as derived).
+    Operations per point: 353 after common-subexpression elimination (2212 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_paper_symmetric, arrays, shape)
@@ -248,187 +249,203 @@ def _matrices_paper_symmetric(
     sp_lam3,
     shape,
 ):
-    t0 = ss_half_arc*ss_lam3
-    t1 = numpy.cosh(t0)
-    t2 = ss_half_arc/(t1*t1)
-    t3 = numpy.tanh(t0)
-    t4 = (ss_lam1*ss_lam1)
-    t5 = ss_half_arc*ss_lam1
-    t6 = numpy.cos(t5)
-    t7 = numpy.sin(t5)
-    t8 = ss_lam1*t7
-    t9 = t6*t7
-    t10 = (ss_lam3*ss_lam3)
-    t11 = t10 + 1
-    t12 = t4 - 1
-    t13 = (t11*t11)/((t12*t12)*(t6*t6))
-    t14 = ss_lam3*t3
-    t15 = t14*t6
-    t16 = t11/(t12*t6)
-    t17 = 4*t16/(t10 + t4)
-    t18 = t10*t2
-    t19 = t14 - t18
-    t20 = sp_half_arc*sp_lam3
-    t21 = numpy.cosh(t20)
-    t22 = sp_half_arc/(t21*t21)
-    t23 = numpy.tanh(t20)
-    t24 = (sp_lam1*sp_lam1)
-    t25 = sp_half_arc*sp_lam1
-    t26 = numpy.cos(t25)
-    t27 = numpy.sin(t25)
-    t28 = sp_lam1*t27
-    t29 = t26*t27
-    t30 = (sp_lam3*sp_lam3)
-    t31 = t30 + 1
-    t32 = t24 - 1
-    t33 = (t31*t31)/((t26*t26)*(t32*t32))
-    t34 = sp_lam3*t23
-    t35 = t26*t34
-    t36 = t31/(t26*t32)
-    t37 = 4*t36/(t24 + t30)
-    t38 = t22*t30
-    t39 = t34 - t38
-    t40 = (S*S)
-    t41 = (1.0/t40)
-    t42 = numpy.pi*drum_area*drum_radius*drum_rho*t41*(t40 + 1)
-    t43 = (ss_lam3*ss_lam3*ss_lam3)
-    t44 = (ss_lam1*ss_lam1*ss_lam1)
-    t45 = t5 - t9
-    t46 = ss_lam1*t13
-    t47 = ss_lam3*t7
-    t48 = t43*t7
-    t49 = t3*t6
-    t50 = ss_lam1*t49
-    t51 = t44*t49
-    t52 = ss_lam1*ss_lam3*t17
-    t53 = (sp_lam3*sp_lam3*sp_lam3)
-    t54 = (sp_lam1*sp_lam1*sp_lam1)
-    t55 = t25 - t29
-    t56 = sp_lam1*t33
-    t57 = sp_lam3*t27
-    t58 = t27*t53
-    t59 = t23*t26
-    t60 = sp_lam1*t59
-    t61 = t54*t59
-    t62 = sp_lam1*sp_lam3*t37
-    t63 = S + 1
-    t64 = S - 1
-    t65 = numpy.pi*drum_E*drum_inertia*(t63*t63)*(t64*t64)/(drum_radius*drum_radius*drum_radius)
-    t66 = S*ss_mid
-    t67 = numpy.cos(t66)
-    t68 = S*ss_half_arc
-    t69 = numpy.sin(t68)
-    t70 = 2/(t10 + t40)
-    t71 = t69*t70
-    t72 = numpy.cos(t68)
-    t73 = t14*t70*t72
-    t74 = sinc(ss_half_arc*(S - ss_lam1))
-    t75 = sinc(ss_half_arc*(S + ss_lam1))
-    t76 = S*t73 - t10*t71 + t16*t5*(t74 - t75)
-    t77 = t67*t76
-    t78 = numpy.sin(t66)
-    t79 = t76*t78
-    t80 = S*sp_mid
-    t81 = numpy.cos(t80)
-    t82 = S*sp_half_arc
-    t83 = numpy.sin(t82)
-    t84 = 2/(t30 + t40)
-    t85 = t83*t84
-    t86 = numpy.cos(t82)
-    t87 = t34*t84*t86
-    t88 = sinc(sp_half_arc*(S - sp_lam1))
-    t89 = sinc(sp_half_arc*(S + sp_lam1))
-    t90 = S*t87 + t25*t36*(t88 - t89) - t30*t85
-    t91 = t81*t90
-    t92 = numpy.sin(t80)
-    t93 = t90*t92
-    t94 = (1.0/S)
-    t95 = t83*t86
-    t96 = t94*t95
-    t97 = t69*t72
-    t98 = t94*t97
-    t99 = 2*(t81*t81)*t96
-    t100 = 2*(t67*t67)*t98
-    t101 = sp_half_arc + ss_half_arc
-    t102 = -t100 + t101 + t96 + t98 - t99
-    t103 = 2*t67*t78*t97 + 2*t81*t92*t95
-    t104 = t103*t94
-    t105 = t100 + t101 - t96 - t98 + t99
-    t106 = S*t71 + ss_half_arc*t16*(t74 + t75) + t73
-    t107 = S*t85 + sp_half_arc*t36*(t88 + t89) + t87
-    t108 = t103*t41
+    t0 = (ss_lam3 - 1)*(ss_lam3 + 1)
+    t1 = ss_half_arc*t0
+    t2 = numpy.tanh(ss_half_arc*ss_lam3)
+    t3 = (ss_lam3*ss_lam3)
+    t4 = t3 + 1
+    t5 = (t2*t2)
+    t6 = (ss_lam1*ss_lam1)
+    t7 = t6 + 1
+    t8 = ss_half_arc*ss_lam1
+    t9 = numpy.cos(t8)
+    t10 = ss_half_arc/(t9*t9)
+    t11 = (t4*t4)
+    t12 = ss_lam1 + 1
+    t13 = (1.0/(t12*t12))
+    t14 = ss_lam1 - 1
+    t15 = (1.0/(t14*t14))
+    t16 = t11*t13*t15
+    t17 = (1.0/t9)
+    t18 = numpy.sin(t8)
+    t19 = t17*t18
+    t20 = (1.0/t12)
+    t21 = (1.0/t14)
+    t22 = t20*t21
+    t23 = ss_lam3*t2
+    t24 = (1.0/(t3 + t6))
+    t25 = 4*t24
+    t26 = t23*t25
+    t27 = t22*t4
+    t28 = ss_lam1*t19
+    t29 = t25*t28
+    t30 = (sp_lam3 - 1)*(sp_lam3 + 1)
+    t31 = sp_half_arc*t30
+    t32 = numpy.tanh(sp_half_arc*sp_lam3)
+    t33 = (sp_lam3*sp_lam3)
+    t34 = t33 + 1
+    t35 = (t32*t32)
+    t36 = (sp_lam1*sp_lam1)
+    t37 = t36 + 1
+    t38 = sp_half_arc*sp_lam1
+    t39 = numpy.cos(t38)
+    t40 = sp_half_arc/(t39*t39)
+    t41 = (t34*t34)
+    t42 = sp_lam1 + 1
+    t43 = (1.0/(t42*t42))
+    t44 = sp_lam1 - 1
+    t45 = (1.0/(t44*t44))
+    t46 = t41*t43*t45
+    t47 = (1.0/t39)
+    t48 = numpy.sin(t38)
+    t49 = t47*t48
+    t50 = (1.0/t42)
+    t51 = (1.0/t44)
+    t52 = t50*t51
+    t53 = sp_lam3*t32
+    t54 = (1.0/(t33 + t36))
+    t55 = 4*t54
+    t56 = t53*t55
+    t57 = t34*t52
+    t58 = sp_lam1*t49
+    t59 = t55*t58
+    t60 = (S*S)
+    t61 = (1.0/t60)
+    t62 = numpy.pi*drum_area*drum_radius*drum_rho*t61*(t60 + 1)
+    t63 = t10*t6
+    t64 = t26*t6
+    t65 = ss_half_arc*t3
+    t66 = t23 + t5*t65 - t65
+    t67 = t36*t40
+    t68 = t36*t56
+    t69 = sp_half_arc*t33
+    t70 = t35*t69 + t53 - t69
+    t71 = S + 1
+    t72 = S - 1
+    t73 = numpy.pi*drum_E*drum_inertia*(t71*t71)*(t72*t72)/(drum_radius*drum_radius*drum_radius)
+    t74 = S*ss_mid
+    t75 = numpy.cos(t74)
+    t76 = S*ss_half_arc
+    t77 = numpy.sin(t76)
+    t78 = (1.0/(t3 + t60))
+    t79 = 2*t78
+    t80 = t77*t79
+    t81 = numpy.cos(t76)
+    t82 = t27/(S + ss_lam1)
+    t83 = t77*t82
+    t84 = sinc(ss_half_arc*(S - ss_lam1))
+    t85 = t81*t82
+    t86 = -2*S*ss_lam3*t2*t78*t81 - ss_half_arc*ss_lam1*t17*t20*t21*t4*t84 + ss_lam1*t83 + t28*t85 + t3*t80
+    t87 = -t86
+    t88 = t75*t87
+    t89 = numpy.sin(t74)
+    t90 = t87*t89
+    t91 = S*sp_mid
+    t92 = numpy.cos(t91)
+    t93 = S*sp_half_arc
+    t94 = numpy.sin(t93)
+    t95 = (1.0/(t33 + t60))
+    t96 = 2*t95
+    t97 = t94*t96
+    t98 = numpy.cos(t93)
+    t99 = t57/(S + sp_lam1)
+    t100 = t94*t99
+    t101 = sinc(sp_half_arc*(S - sp_lam1))
+    t102 = t98*t99
+    t103 = -2*S*sp_lam3*t32*t95*t98 - sp_half_arc*sp_lam1*t101*t34*t47*t50*t51 + sp_lam1*t100 + t102*t58 + t33*t97
+    t104 = -t103
+    t105 = t104*t92
+    t106 = numpy.sin(t91)
+    t107 = t104*t106
+    t108 = (1.0/S)
+    t109 = t94*t98
+    t110 = t108*t109
+    t111 = t77*t81
+    t112 = t108*t111
+    t113 = 2*t110*(t92*t92)
+    t114 = 2*t112*(t75*t75)
+    t115 = sp_half_arc + ss_half_arc
+    t116 = t110 + t112 - t113 - t114 + t115
+    t117 = 2*t106*t109*t92 + 2*t111*t75*t89
+    t118 = t108*t117
+    t119 = -t110 - t112 + t113 + t114 + t115
+    t120 = S*t80 + ss_half_arc*t17*t27*t84 + t19*t85 + t23*t79*t81 + t83
+    t121 = S*t97 + sp_half_arc*t101*t47*t57 + t100 + t102*t49 + t53*t96*t98
+    t122 = t108*t86
+    t123 = t103*t108
+    t124 = t117*t61
 
     M = numpy.empty(shape + (4, 4))
-    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(t13*(ss_half_arc*t4 + ss_half_arc - t6*t8 + t9/ss_lam1) + t17*(-t10*t8 + t15*t4 + t15 + t8) + t19 + t2 + t3/ss_lam3)
+    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(-t0*t27*t29 + t1*t5 - t1 + t10*t16*t7 + t26*t27*t7 + t2*t4/ss_lam3 - t11*t19*t22/ss_lam1)
     M[..., 0, 1] = 0.0
     M[..., 0, 2] = 0.0
     M[..., 0, 3] = 0.0
     M[..., 1, 0] = 0.0
-    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(t22 + t33*(sp_half_arc*t24 + sp_half_arc - t26*t28 + t29/sp_lam1) + t37*(t24*t35 - t28*t30 + t28 + t35) + t39 + t23/sp_lam3)
+    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(-t30*t57*t59 + t31*t35 - t31 + t37*t40*t46 + t37*t56*t57 + t32*t34/sp_lam3 - t41*t49*t52/sp_lam1)
     M[..., 1, 2] = 0.0
     M[..., 1, 3] = 0.0
     M[..., 2, 0] = 0.0
     M[..., 2, 1] = 0.0
-    M[..., 2, 2] = t42
+    M[..., 2, 2] = t62
     M[..., 2, 3] = 0.0
     M[..., 3, 0] = 0.0
     M[..., 3, 1] = 0.0
     M[..., 3, 2] = 0.0
-    M[..., 3, 3] = t42
+    M[..., 3, 3] = t62
 
     K = numpy.empty(shape + (4, 4))
-    K[..., 0, 0] = -ss_E*ss_inertia*((ss_lam3*ss_lam3*ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t2 - (ss_lam3*ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t3 + 2*(ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t2 - t14 + t18 - 2*t3*t43 - t46*(ss_half_arc*(ss_lam1*ss_lam1*ss_lam1*ss_lam1*ss_lam1) - 2*ss_half_arc*t44 - (ss_lam1*ss_lam1*ss_lam1*ss_lam1)*t9 + 2*t4*t9 + t45) + t52*(-t10*t50 + t10*t51 - t4*t47 - t4*t48 + t47 + t48 - t50 + t51))/(ss_radius*ss_radius*ss_radius)
+    K[..., 0, 0] = ss_E*ss_inertia*t11*(-t28 + t29*t3 + t63 - t64 + t66)/(ss_radius*ss_radius*ss_radius)
     K[..., 0, 1] = 0.0
     K[..., 0, 2] = 0.0
     K[..., 0, 3] = 0.0
     K[..., 1, 0] = 0.0
-    K[..., 1, 1] = -sp_E*sp_inertia*((sp_lam3*sp_lam3*sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t22 - (sp_lam3*sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t23 + 2*(sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t22 - 2*t23*t53 - t34 + t38 - t56*(sp_half_arc*(sp_lam1*sp_lam1*sp_lam1*sp_lam1*sp_lam1) - 2*sp_half_arc*t54 - (sp_lam1*sp_lam1*sp_lam1*sp_lam1)*t29 + 2*t24*t29 + t55) + t62*(-t24*t57 - t24*t58 - t30*t60 + t30*t61 + t57 + t58 - t60 + t61))/(sp_radius*sp_radius*sp_radius)
+    K[..., 1, 1] = sp_E*sp_inertia*t41*(t33*t59 - t58 + t67 - t68 + t70)/(sp_radius*sp_radius*sp_radius)
     K[..., 1, 2] = 0.0
     K[..., 1, 3] = 0.0
     K[..., 2, 0] = 0.0
     K[..., 2, 1] = 0.0
-    K[..., 2, 2] = t65
+    K[..., 2, 2] = t73
     K[..., 2, 3] = 0.0
     K[..., 3, 0] = 0.0
     K[..., 3, 1] = 0.0
     K[..., 3, 2] = 0.0
-    K[..., 3, 3] = t65
+    K[..., 3, 3] = t73
 
     A = numpy.empty(shape + (4, 4))
-    A[..., 0, 0] = -t19 - t45*t46 - t52*(-t47 + t50)
+    A[..., 0, 0] = ss_lam1*t11*t13*t15*t17*t18 + 4*ss_lam1*t17*t18*t20*t21*t24*t3*t4 - t16*t63 - t27*t64 - t66
     A[..., 0, 1] = 0.0
-    A[..., 0, 2] = t77
-    A[..., 0, 3] = t79
+    A[..., 0, 2] = t88
+    A[..., 0, 3] = t90
     A[..., 1, 0] = 0.0
-    A[..., 1, 1] = -t39 - t55*t56 - t62*(-t57 + t60)
-    A[..., 1, 2] = t91
-    A[..., 1, 3] = t93
-    A[..., 2, 0] = t77
-    A[..., 2, 1] = t91
-    A[..., 2, 2] = -t102
-    A[..., 2, 3] = t104
-    A[..., 3, 0] = t79
-    A[..., 3, 1] = t93
-    A[..., 3, 2] = t104
-    A[..., 3, 3] = -t105
+    A[..., 1, 1] = 4*sp_lam1*t33*t34*t47*t48*t50*t51*t54 + sp_lam1*t41*t43*t45*t47*t48 - t46*t67 - t57*t68 - t70
+    A[..., 1, 2] = t105
+    A[..., 1, 3] = t107
+    A[..., 2, 0] = t88
+    A[..., 2, 1] = t105
+    A[..., 2, 2] = -t116
+    A[..., 2, 3] = t118
+    A[..., 3, 0] = t90
+    A[..., 3, 1] = t107
+    A[..., 3, 2] = t118
+    A[..., 3, 3] = -t119
 
     B = numpy.empty(shape + (4, 4))
     B[..., 0, 0] = 0.0
     B[..., 0, 1] = 0.0
-    B[..., 0, 2] = t106*t78
-    B[..., 0, 3] = -t106*t67
+    B[..., 0, 2] = t120*t89
+    B[..., 0, 3] = -t120*t75
     B[..., 1, 0] = 0.0
     B[..., 1, 1] = 0.0
-    B[..., 1, 2] = t107*t92
-    B[..., 1, 3] = -t107*t81
-    B[..., 2, 0] = -t79*t94
-    B[..., 2, 1] = -t93*t94
-    B[..., 2, 2] = -t108
-    B[..., 2, 3] = t105*t94
-    B[..., 3, 0] = t77*t94
-    B[..., 3, 1] = t91*t94
-    B[..., 3, 2] = -t102*t94
-    B[..., 3, 3] = t108
+    B[..., 1, 2] = t106*t121
+    B[..., 1, 3] = -t121*t92
+    B[..., 2, 0] = t122*t89
+    B[..., 2, 1] = t106*t123
+    B[..., 2, 2] = -t124
+    B[..., 2, 3] = t108*t119
+    B[..., 3, 0] = -t122*t75
+    B[..., 3, 1] = -t123*t92
+    B[..., 3, 2] = -t108*t116
+    B[..., 3, 3] = t124
     return M, K, A, B
 
 
@@ -458,35 +475,37 @@ def matrices_paper_antisymmetric(
     sp_lam1,
     sp_lam3,
 ):
-    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), antisymmetric shoe shapes.
+    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+    q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), antisymmetric shoe
+    shapes.
 
     Field "paper", family "antisymmetric". Arguments (in this order; all
     broadcast together):
 
-        S              [1]  drum order (circumferential wave number), integer >= 2
-        drum_E         [Pa]  Young's modulus of the drum
+        S              [1]       drum order (circumferential wave number), integer >= 2
+        drum_E         [Pa]      Young's modulus of the drum
         drum_rho       [kg/m^3]  density of the drum
-        drum_area      [m^2]  cross-section area A_d of the drum ring
-        drum_inertia   [m^4]  in-plane second moment of area I_d of the drum ring
-        drum_radius    [m]  neutral-axis radius l_d of the drum ring
-        ss_E           [Pa]  Young's modulus of the trailing (ss) shoe
+        drum_area      [m^2]     cross-section area A_d of the drum ring
+        drum_inertia   [m^4]     in-plane second moment of area I_d of the drum ring
+        drum_radius    [m]       neutral-axis radius l_d of the drum ring
+        ss_E           [Pa]      Young's modulus of the trailing (ss) shoe
         ss_rho         [kg/m^3]  density of the trailing (ss) shoe
-        ss_area        [m^2]  cross-section area A of the trailing (ss) shoe
-        ss_inertia     [m^4]  in-plane second moment of area I of the trailing (ss) shoe
-        ss_radius      [m]  neutral-axis radius l of the trailing (ss) shoe
-        ss_half_arc    [rad]  half opening angle h of the trailing (ss) shoe
-        ss_mid         [rad]  drum angle P of the trailing (ss) shoe's arc middle
-        ss_lam1        [1]  characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
-        ss_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
-        sp_E           [Pa]  Young's modulus of the leading (sp) shoe
+        ss_area        [m^2]     cross-section area A of the trailing (ss) shoe
+        ss_inertia     [m^4]     in-plane second moment of area I of the trailing (ss) shoe
+        ss_radius      [m]       neutral-axis radius l of the trailing (ss) shoe
+        ss_half_arc    [rad]     half opening angle h of the trailing (ss) shoe
+        ss_mid         [rad]     drum angle P of the trailing (ss) shoe's arc middle
+        ss_lam1        [1]       characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
+        ss_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
+        sp_E           [Pa]      Young's modulus of the leading (sp) shoe
         sp_rho         [kg/m^3]  density of the leading (sp) shoe
-        sp_area        [m^2]  cross-section area A of the leading (sp) shoe
-        sp_inertia     [m^4]  in-plane second moment of area I of the leading (sp) shoe
-        sp_radius      [m]  neutral-axis radius l of the leading (sp) shoe
-        sp_half_arc    [rad]  half opening angle h of the leading (sp) shoe
-        sp_mid         [rad]  drum angle P of the leading (sp) shoe's arc middle
-        sp_lam1        [1]  characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
-        sp_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
+        sp_area        [m^2]     cross-section area A of the leading (sp) shoe
+        sp_inertia     [m^4]     in-plane second moment of area I of the leading (sp) shoe
+        sp_radius      [m]       neutral-axis radius l of the leading (sp) shoe
+        sp_half_arc    [rad]     half opening angle h of the leading (sp) shoe
+        sp_mid         [rad]     drum angle P of the leading (sp) shoe's arc middle
+        sp_lam1        [1]       characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
+        sp_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
 
     Returns (M, K, A, B), each of shape broadcast_shape + (4, 4), float64:
 
@@ -495,7 +514,7 @@ def matrices_paper_antisymmetric(
         A  lining coupling without the factor L, rad (symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (circulatory, non-symmetric)
 
-    Operations per point: 353 after common-subexpression elimination (1966 as derived).
+    Operations per point: 343 after common-subexpression elimination (2344 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_paper_antisymmetric, arrays, shape)
@@ -528,187 +547,195 @@ def _matrices_paper_antisymmetric(
     sp_lam3,
     shape,
 ):
-    t0 = ss_half_arc*ss_lam3
-    t1 = (1.0/numpy.tanh(t0))
-    t2 = numpy.sinh(t0)
-    t3 = ss_half_arc/(t2*t2)
-    t4 = (ss_lam1*ss_lam1)
-    t5 = ss_half_arc*ss_lam1
-    t6 = numpy.sin(t5)
-    t7 = numpy.cos(t5)
-    t8 = ss_lam1*t7
-    t9 = t6*t7
-    t10 = (ss_lam3*ss_lam3)
-    t11 = t10 + 1
-    t12 = t4 - 1
-    t13 = (t11*t11)/((t12*t12)*(t6*t6))
-    t14 = ss_lam3*t1
-    t15 = t14*t6
-    t16 = t11/(t12*t6)
-    t17 = 4*t16/(t10 + t4)
-    t18 = t10*t3 + t14
-    t19 = sp_half_arc*sp_lam3
-    t20 = (1.0/numpy.tanh(t19))
-    t21 = numpy.sinh(t19)
-    t22 = sp_half_arc/(t21*t21)
-    t23 = (sp_lam1*sp_lam1)
-    t24 = sp_half_arc*sp_lam1
-    t25 = numpy.sin(t24)
-    t26 = numpy.cos(t24)
-    t27 = sp_lam1*t26
-    t28 = t25*t26
-    t29 = (sp_lam3*sp_lam3)
-    t30 = t29 + 1
-    t31 = t23 - 1
-    t32 = (t30*t30)/((t25*t25)*(t31*t31))
-    t33 = sp_lam3*t20
-    t34 = t25*t33
-    t35 = t30/(t25*t31)
-    t36 = 4*t35/(t23 + t29)
-    t37 = t22*t29 + t33
-    t38 = (S*S)
-    t39 = (1.0/t38)
-    t40 = numpy.pi*drum_area*drum_radius*drum_rho*t39*(t38 + 1)
-    t41 = (ss_lam3*ss_lam3*ss_lam3)
-    t42 = (ss_lam1*ss_lam1*ss_lam1)
-    t43 = t5 + t9
-    t44 = ss_lam1*t13
-    t45 = ss_lam3*t7
-    t46 = t41*t7
-    t47 = t1*t6
-    t48 = ss_lam1*t47
-    t49 = t42*t47
-    t50 = ss_lam1*ss_lam3*t17
-    t51 = (sp_lam3*sp_lam3*sp_lam3)
-    t52 = (sp_lam1*sp_lam1*sp_lam1)
-    t53 = t24 + t28
-    t54 = sp_lam1*t32
-    t55 = sp_lam3*t26
-    t56 = t26*t51
-    t57 = t20*t25
-    t58 = sp_lam1*t57
-    t59 = t52*t57
-    t60 = sp_lam1*sp_lam3*t36
-    t61 = S + 1
-    t62 = S - 1
-    t63 = numpy.pi*drum_E*drum_inertia*(t61*t61)*(t62*t62)/(drum_radius*drum_radius*drum_radius)
-    t64 = S*ss_mid
-    t65 = numpy.sin(t64)
-    t66 = S*ss_half_arc
-    t67 = numpy.cos(t66)
-    t68 = 2/(t10 + t38)
-    t69 = t67*t68
-    t70 = numpy.sin(t66)
-    t71 = t14*t68*t70
-    t72 = sinc(ss_half_arc*(S + ss_lam1))
-    t73 = sinc(ss_half_arc*(S - ss_lam1))
-    t74 = S*t71 + t10*t69 + t16*t5*(t72 + t73)
-    t75 = t65*t74
-    t76 = -t75
-    t77 = numpy.cos(t64)
-    t78 = t74*t77
-    t79 = S*sp_mid
-    t80 = numpy.sin(t79)
-    t81 = S*sp_half_arc
-    t82 = numpy.cos(t81)
-    t83 = 2/(t29 + t38)
-    t84 = t82*t83
-    t85 = numpy.sin(t81)
-    t86 = t33*t83*t85
-    t87 = sinc(sp_half_arc*(S + sp_lam1))
-    t88 = sinc(sp_half_arc*(S - sp_lam1))
-    t89 = S*t86 + t24*t35*(t87 + t88) + t29*t84
-    t90 = t80*t89
-    t91 = -t90
-    t92 = numpy.cos(t79)
-    t93 = t89*t92
-    t94 = (1.0/S)
-    t95 = t82*t85
-    t96 = t94*t95
-    t97 = t67*t70
-    t98 = t94*t97
-    t99 = 2*(t92*t92)*t96
-    t100 = 2*(t77*t77)*t98
-    t101 = sp_half_arc + ss_half_arc
-    t102 = -t100 + t101 + t96 + t98 - t99
-    t103 = 2*t65*t77*t97 + 2*t80*t92*t95
-    t104 = t103*t94
-    t105 = t100 + t101 - t96 - t98 + t99
-    t106 = -S*t69 + ss_half_arc*t16*(-t72 + t73) + t71
-    t107 = -S*t84 + sp_half_arc*t35*(-t87 + t88) + t86
-    t108 = t103*t39
+    t0 = (ss_lam3 - 1)*(ss_lam3 + 1)
+    t1 = ss_half_arc*t0
+    t2 = numpy.tanh(ss_half_arc*ss_lam3)
+    t3 = (1.0/(t2*t2))
+    t4 = (ss_lam3*ss_lam3)
+    t5 = t4 + 1
+    t6 = (1.0/t2)
+    t7 = (ss_lam1*ss_lam1)
+    t8 = t7 + 1
+    t9 = ss_half_arc*ss_lam1
+    t10 = numpy.sin(t9)
+    t11 = ss_half_arc/(t10*t10)
+    t12 = (t5*t5)
+    t13 = ss_lam1 + 1
+    t14 = ss_lam1 - 1
+    t15 = t12/((t13*t13)*(t14*t14))
+    t16 = (1.0/t10)
+    t17 = t16*numpy.cos(t9)
+    t18 = (1.0/t13)
+    t19 = (1.0/t14)
+    t20 = t18*t19
+    t21 = ss_lam3*t6
+    t22 = 4*t21/((ss_lam1*ss_lam1*ss_lam1*ss_lam1) + t4*t7 - t4 - t7)
+    t23 = t22*t5
+    t24 = t20*t5
+    t25 = ss_lam1*t17
+    t26 = 4*t25/(t4 + t7)
+    t27 = (sp_lam3 - 1)*(sp_lam3 + 1)
+    t28 = sp_half_arc*t27
+    t29 = numpy.tanh(sp_half_arc*sp_lam3)
+    t30 = (1.0/(t29*t29))
+    t31 = (sp_lam3*sp_lam3)
+    t32 = t31 + 1
+    t33 = (1.0/t29)
+    t34 = (sp_lam1*sp_lam1)
+    t35 = t34 + 1
+    t36 = sp_half_arc*sp_lam1
+    t37 = numpy.sin(t36)
+    t38 = sp_half_arc/(t37*t37)
+    t39 = (t32*t32)
+    t40 = sp_lam1 + 1
+    t41 = sp_lam1 - 1
+    t42 = t39/((t40*t40)*(t41*t41))
+    t43 = (1.0/t37)
+    t44 = t43*numpy.cos(t36)
+    t45 = (1.0/t40)
+    t46 = (1.0/t41)
+    t47 = t45*t46
+    t48 = sp_lam3*t33
+    t49 = 4*t48/((sp_lam1*sp_lam1*sp_lam1*sp_lam1) + t31*t34 - t31 - t34)
+    t50 = t32*t49
+    t51 = t32*t47
+    t52 = sp_lam1*t44
+    t53 = 4*t52/(t31 + t34)
+    t54 = (S*S)
+    t55 = (1.0/t54)
+    t56 = numpy.pi*drum_area*drum_radius*drum_rho*t55*(t54 + 1)
+    t57 = t11*t7
+    t58 = t26*t4
+    t59 = ss_half_arc*t4
+    t60 = t21 + t3*t59 - t59
+    t61 = t34*t38
+    t62 = t31*t53
+    t63 = sp_half_arc*t31
+    t64 = t30*t63 + t48 - t63
+    t65 = S + 1
+    t66 = S - 1
+    t67 = numpy.pi*drum_E*drum_inertia*(t65*t65)*(t66*t66)/(drum_radius*drum_radius*drum_radius)
+    t68 = S*ss_mid
+    t69 = numpy.sin(t68)
+    t70 = S*ss_half_arc
+    t71 = numpy.cos(t70)
+    t72 = (1.0/(t4 + t54))
+    t73 = 2*t72
+    t74 = t71*t73
+    t75 = numpy.sin(t70)
+    t76 = t24/(S + ss_lam1)
+    t77 = t71*t76
+    t78 = sinc(ss_half_arc*(S - ss_lam1))
+    t79 = t75*t76
+    t80 = S*t21*t73*t75 + ss_lam1*t77 + t16*t24*t78*t9 + t25*t79 + t4*t74
+    t81 = t69*t80
+    t82 = -t81
+    t83 = numpy.cos(t68)
+    t84 = t80*t83
+    t85 = S*sp_mid
+    t86 = numpy.sin(t85)
+    t87 = S*sp_half_arc
+    t88 = numpy.cos(t87)
+    t89 = (1.0/(t31 + t54))
+    t90 = 2*t89
+    t91 = t88*t90
+    t92 = numpy.sin(t87)
+    t93 = t51/(S + sp_lam1)
+    t94 = t88*t93
+    t95 = sinc(sp_half_arc*(S - sp_lam1))
+    t96 = t92*t93
+    t97 = S*t48*t90*t92 + sp_lam1*t94 + t31*t91 + t36*t43*t51*t95 + t52*t96
+    t98 = t86*t97
+    t99 = -t98
+    t100 = numpy.cos(t85)
+    t101 = t100*t97
+    t102 = (1.0/S)
+    t103 = t88*t92
+    t104 = t102*t103
+    t105 = t71*t75
+    t106 = t102*t105
+    t107 = 2*(t100*t100)*t104
+    t108 = 2*t106*(t83*t83)
+    t109 = sp_half_arc + ss_half_arc
+    t110 = t104 + t106 - t107 - t108 + t109
+    t111 = 2*t100*t103*t86 + 2*t105*t69*t83
+    t112 = t102*t111
+    t113 = -t104 - t106 + t107 + t108 + t109
+    t114 = -S*t74 + ss_half_arc*t16*t18*t19*t5*t78 + 2*ss_lam3*t6*t72*t75 - t17*t79 - t77
+    t115 = -S*t91 + sp_half_arc*t32*t43*t45*t46*t95 + 2*sp_lam3*t33*t89*t92 - t44*t96 - t94
+    t116 = t111*t55
 
     M = numpy.empty(shape + (4, 4))
-    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(t13*(ss_half_arc*t4 + ss_half_arc + t6*t8 - t9/ss_lam1) + t17*(t10*t8 + t15*t4 + t15 - t8) + t18 - t3 + t1/ss_lam3)
+    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(t0*t24*t26 + t1*t3 - t1 + t11*t15*t8 + t23*t8 + t5*t6/ss_lam3 + t12*t17*t20/ss_lam1)
     M[..., 0, 1] = 0.0
     M[..., 0, 2] = 0.0
     M[..., 0, 3] = 0.0
     M[..., 1, 0] = 0.0
-    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(-t22 + t32*(sp_half_arc*t23 + sp_half_arc + t25*t27 - t28/sp_lam1) + t36*(t23*t34 + t27*t29 - t27 + t34) + t37 + t20/sp_lam3)
+    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(t27*t51*t53 + t28*t30 - t28 + t35*t38*t42 + t35*t50 + t32*t33/sp_lam3 + t39*t44*t47/sp_lam1)
     M[..., 1, 2] = 0.0
     M[..., 1, 3] = 0.0
     M[..., 2, 0] = 0.0
     M[..., 2, 1] = 0.0
-    M[..., 2, 2] = t40
+    M[..., 2, 2] = t56
     M[..., 2, 3] = 0.0
     M[..., 3, 0] = 0.0
     M[..., 3, 1] = 0.0
     M[..., 3, 2] = 0.0
-    M[..., 3, 3] = t40
+    M[..., 3, 3] = t56
 
     K = numpy.empty(shape + (4, 4))
-    K[..., 0, 0] = ss_E*ss_inertia*((ss_lam3*ss_lam3*ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t3 + (ss_lam3*ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t1 + 2*(ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t3 + 2*t1*t41 + t18 + t44*(ss_half_arc*(ss_lam1*ss_lam1*ss_lam1*ss_lam1*ss_lam1) - 2*ss_half_arc*t42 + (ss_lam1*ss_lam1*ss_lam1*ss_lam1)*t9 - 2*t4*t9 + t43) - t50*(-t10*t48 + t10*t49 + t4*t45 + t4*t46 - t45 - t46 - t48 + t49))/(ss_radius*ss_radius*ss_radius)
+    K[..., 0, 0] = ss_E*ss_inertia*t12*(-t13*t14*t22*t7 + t25 + t57 - t58 + t60)/(ss_radius*ss_radius*ss_radius)
     K[..., 0, 1] = 0.0
     K[..., 0, 2] = 0.0
     K[..., 0, 3] = 0.0
     K[..., 1, 0] = 0.0
-    K[..., 1, 1] = sp_E*sp_inertia*((sp_lam3*sp_lam3*sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t22 + (sp_lam3*sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t20 + 2*(sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t22 + 2*t20*t51 + t37 + t54*(sp_half_arc*(sp_lam1*sp_lam1*sp_lam1*sp_lam1*sp_lam1) - 2*sp_half_arc*t52 + (sp_lam1*sp_lam1*sp_lam1*sp_lam1)*t28 - 2*t23*t28 + t53) - t60*(t23*t55 + t23*t56 - t29*t58 + t29*t59 - t55 - t56 - t58 + t59))/(sp_radius*sp_radius*sp_radius)
+    K[..., 1, 1] = sp_E*sp_inertia*t39*(-t34*t40*t41*t49 + t52 + t61 - t62 + t64)/(sp_radius*sp_radius*sp_radius)
     K[..., 1, 2] = 0.0
     K[..., 1, 3] = 0.0
     K[..., 2, 0] = 0.0
     K[..., 2, 1] = 0.0
-    K[..., 2, 2] = t63
+    K[..., 2, 2] = t67
     K[..., 2, 3] = 0.0
     K[..., 3, 0] = 0.0
     K[..., 3, 1] = 0.0
     K[..., 3, 2] = 0.0
-    K[..., 3, 3] = t63
+    K[..., 3, 3] = t67
 
     A = numpy.empty(shape + (4, 4))
-    A[..., 0, 0] = -t18 - t43*t44 - t50*(t45 + t48)
+    A[..., 0, 0] = -t15*t25 - t15*t57 - t23*t7 - t24*t58 - t60
     A[..., 0, 1] = 0.0
-    A[..., 0, 2] = t76
-    A[..., 0, 3] = t78
+    A[..., 0, 2] = t82
+    A[..., 0, 3] = t84
     A[..., 1, 0] = 0.0
-    A[..., 1, 1] = -t37 - t53*t54 - t60*(t55 + t58)
-    A[..., 1, 2] = t91
-    A[..., 1, 3] = t93
-    A[..., 2, 0] = t76
-    A[..., 2, 1] = t91
-    A[..., 2, 2] = -t102
-    A[..., 2, 3] = t104
-    A[..., 3, 0] = t78
-    A[..., 3, 1] = t93
-    A[..., 3, 2] = t104
-    A[..., 3, 3] = -t105
+    A[..., 1, 1] = -t34*t50 - t42*t52 - t42*t61 - t51*t62 - t64
+    A[..., 1, 2] = t99
+    A[..., 1, 3] = t101
+    A[..., 2, 0] = t82
+    A[..., 2, 1] = t99
+    A[..., 2, 2] = -t110
+    A[..., 2, 3] = t112
+    A[..., 3, 0] = t84
+    A[..., 3, 1] = t101
+    A[..., 3, 2] = t112
+    A[..., 3, 3] = -t113
 
     B = numpy.empty(shape + (4, 4))
     B[..., 0, 0] = 0.0
     B[..., 0, 1] = 0.0
-    B[..., 0, 2] = t106*t77
-    B[..., 0, 3] = t106*t65
+    B[..., 0, 2] = t114*t83
+    B[..., 0, 3] = t114*t69
     B[..., 1, 0] = 0.0
     B[..., 1, 1] = 0.0
-    B[..., 1, 2] = t107*t92
-    B[..., 1, 3] = t107*t80
-    B[..., 2, 0] = -t78*t94
-    B[..., 2, 1] = -t93*t94
-    B[..., 2, 2] = -t108
-    B[..., 2, 3] = t105*t94
-    B[..., 3, 0] = -t75*t94
-    B[..., 3, 1] = -t90*t94
-    B[..., 3, 2] = -t102*t94
-    B[..., 3, 3] = t108
+    B[..., 1, 2] = t100*t115
+    B[..., 1, 3] = t115*t86
+    B[..., 2, 0] = -t102*t84
+    B[..., 2, 1] = -t101*t102
+    B[..., 2, 2] = -t116
+    B[..., 2, 3] = t102*t113
+    B[..., 3, 0] = -t102*t81
+    B[..., 3, 1] = -t102*t98
+    B[..., 3, 2] = -t102*t110
+    B[..., 3, 3] = t116
     return M, K, A, B
 
 
@@ -738,35 +765,37 @@ def matrices_radial_symmetric(
     sp_lam1,
     sp_lam3,
 ):
-    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), symmetric shoe shapes.
+    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+    q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), symmetric shoe
+    shapes.
 
     Field "radial", family "symmetric". Arguments (in this order; all
     broadcast together):
 
-        S              [1]  drum order (circumferential wave number), integer >= 2
-        drum_E         [Pa]  Young's modulus of the drum
+        S              [1]       drum order (circumferential wave number), integer >= 2
+        drum_E         [Pa]      Young's modulus of the drum
         drum_rho       [kg/m^3]  density of the drum
-        drum_area      [m^2]  cross-section area A_d of the drum ring
-        drum_inertia   [m^4]  in-plane second moment of area I_d of the drum ring
-        drum_radius    [m]  neutral-axis radius l_d of the drum ring
-        ss_E           [Pa]  Young's modulus of the trailing (ss) shoe
+        drum_area      [m^2]     cross-section area A_d of the drum ring
+        drum_inertia   [m^4]     in-plane second moment of area I_d of the drum ring
+        drum_radius    [m]       neutral-axis radius l_d of the drum ring
+        ss_E           [Pa]      Young's modulus of the trailing (ss) shoe
         ss_rho         [kg/m^3]  density of the trailing (ss) shoe
-        ss_area        [m^2]  cross-section area A of the trailing (ss) shoe
-        ss_inertia     [m^4]  in-plane second moment of area I of the trailing (ss) shoe
-        ss_radius      [m]  neutral-axis radius l of the trailing (ss) shoe
-        ss_half_arc    [rad]  half opening angle h of the trailing (ss) shoe
-        ss_mid         [rad]  drum angle P of the trailing (ss) shoe's arc middle
-        ss_lam1        [1]  characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
-        ss_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
-        sp_E           [Pa]  Young's modulus of the leading (sp) shoe
+        ss_area        [m^2]     cross-section area A of the trailing (ss) shoe
+        ss_inertia     [m^4]     in-plane second moment of area I of the trailing (ss) shoe
+        ss_radius      [m]       neutral-axis radius l of the trailing (ss) shoe
+        ss_half_arc    [rad]     half opening angle h of the trailing (ss) shoe
+        ss_mid         [rad]     drum angle P of the trailing (ss) shoe's arc middle
+        ss_lam1        [1]       characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
+        ss_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
+        sp_E           [Pa]      Young's modulus of the leading (sp) shoe
         sp_rho         [kg/m^3]  density of the leading (sp) shoe
-        sp_area        [m^2]  cross-section area A of the leading (sp) shoe
-        sp_inertia     [m^4]  in-plane second moment of area I of the leading (sp) shoe
-        sp_radius      [m]  neutral-axis radius l of the leading (sp) shoe
-        sp_half_arc    [rad]  half opening angle h of the leading (sp) shoe
-        sp_mid         [rad]  drum angle P of the leading (sp) shoe's arc middle
-        sp_lam1        [1]  characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
-        sp_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
+        sp_area        [m^2]     cross-section area A of the leading (sp) shoe
+        sp_inertia     [m^4]     in-plane second moment of area I of the leading (sp) shoe
+        sp_radius      [m]       neutral-axis radius l of the leading (sp) shoe
+        sp_half_arc    [rad]     half opening angle h of the leading (sp) shoe
+        sp_mid         [rad]     drum angle P of the leading (sp) shoe's arc middle
+        sp_lam1        [1]       characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
+        sp_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
 
     Returns (M, K, A, B), each of shape broadcast_shape + (4, 4), float64:
 
@@ -775,7 +804,7 @@ def matrices_radial_symmetric(
         A  lining coupling without the factor L, rad (symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (circulatory, non-symmetric)
 
-    Operations per point: 337 after common-subexpression elimination (1888 as derived).
+    Operations per point: 309 after common-subexpression elimination (2138 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_radial_symmetric, arrays, shape)
@@ -808,125 +837,127 @@ def _matrices_radial_symmetric(
     sp_lam3,
     shape,
 ):
-    t0 = (ss_lam3*ss_lam3*ss_lam3)
-    t1 = ss_half_arc*ss_lam3
-    t2 = numpy.tanh(t1)
-    t3 = (ss_lam3*ss_lam3)
-    t4 = numpy.cosh(t1)
-    t5 = ss_half_arc/(t4*t4)
-    t6 = (ss_lam1*ss_lam1)
-    t7 = (ss_lam1*ss_lam1*ss_lam1)
+    t0 = (ss_lam3*ss_lam3)
+    t1 = (ss_lam3 - 1)*(ss_lam3 + 1)
+    t2 = t1/t0
+    t3 = numpy.tanh(ss_half_arc*ss_lam3)
+    t4 = t0 + 1
+    t5 = t3*t4
+    t6 = ss_half_arc*(t3*t3)
+    t7 = (t4*t4)
     t8 = ss_half_arc*ss_lam1
-    t9 = numpy.sin(t8)
-    t10 = numpy.cos(t8)
-    t11 = (1.0/ss_lam1)
-    t12 = t11*t9
-    t13 = ss_half_arc + t10*t12
-    t14 = t3 + 1
-    t15 = t6 - 1
-    t16 = (t14*t14)/((t10*t10)*(t15*t15))
-    t17 = (1.0/ss_lam3)
-    t18 = t17*t2
-    t19 = ss_lam1*t9
-    t20 = ss_lam3*t2
-    t21 = t10*t20
-    t22 = t19 + t21
-    t23 = t14/(t10*t15)
-    t24 = 4*t23/(t3 + t6)
-    t25 = t18 + t5
-    t26 = (sp_lam3*sp_lam3*sp_lam3)
-    t27 = sp_half_arc*sp_lam3
-    t28 = numpy.tanh(t27)
-    t29 = (sp_lam3*sp_lam3)
-    t30 = numpy.cosh(t27)
-    t31 = sp_half_arc/(t30*t30)
-    t32 = (sp_lam1*sp_lam1)
-    t33 = (sp_lam1*sp_lam1*sp_lam1)
+    t9 = numpy.cos(t8)
+    t10 = (1.0/t9)
+    t11 = t10*numpy.sin(t8)
+    t12 = ss_lam1 + 1
+    t13 = ss_lam1 - 1
+    t14 = 1/(t12*t13)
+    t15 = (ss_lam1*ss_lam1)
+    t16 = t15 + 1
+    t17 = ss_half_arc/(t9*t9)
+    t18 = t7/((t12*t12)*(t13*t13))
+    t19 = t17*t18
+    t20 = t3/ss_lam3
+    t21 = 4/(t0 + t15)
+    t22 = t14*t4
+    t23 = t21*t22
+    t24 = (1.0/ss_lam1)
+    t25 = t11*t24
+    t26 = (sp_lam3*sp_lam3)
+    t27 = (sp_lam3 - 1)*(sp_lam3 + 1)
+    t28 = t27/t26
+    t29 = numpy.tanh(sp_half_arc*sp_lam3)
+    t30 = t26 + 1
+    t31 = t29*t30
+    t32 = sp_half_arc*(t29*t29)
+    t33 = (t30*t30)
     t34 = sp_half_arc*sp_lam1
-    t35 = numpy.sin(t34)
-    t36 = numpy.cos(t34)
-    t37 = (1.0/sp_lam1)
-    t38 = t35*t37
-    t39 = sp_half_arc + t36*t38
-    t40 = t29 + 1
-    t41 = t32 - 1
-    t42 = (t40*t40)/((t36*t36)*(t41*t41))
-    t43 = (1.0/sp_lam3)
-    t44 = t28*t43
-    t45 = sp_lam1*t35
-    t46 = sp_lam3*t28
-    t47 = t36*t46
-    t48 = t45 + t47
-    t49 = t40/(t36*t41)
-    t50 = 4*t49/(t29 + t32)
-    t51 = t31 + t44
+    t35 = numpy.cos(t34)
+    t36 = (1.0/t35)
+    t37 = t36*numpy.sin(t34)
+    t38 = sp_lam1 + 1
+    t39 = sp_lam1 - 1
+    t40 = 1/(t38*t39)
+    t41 = (sp_lam1*sp_lam1)
+    t42 = t41 + 1
+    t43 = sp_half_arc/(t35*t35)
+    t44 = t33/((t38*t38)*(t39*t39))
+    t45 = t43*t44
+    t46 = t29/sp_lam3
+    t47 = 4/(t26 + t41)
+    t48 = t30*t40
+    t49 = t47*t48
+    t50 = (1.0/sp_lam1)
+    t51 = t37*t50
     t52 = (S*S)
     t53 = (1.0/t52)
     t54 = numpy.pi*drum_area*drum_radius*drum_rho*t53*(t52 + 1)
-    t55 = t0*t2
-    t56 = 2*t20
-    t57 = t7*t9
-    t58 = t10*t55
-    t59 = t26*t28
-    t60 = 2*t46
-    t61 = t33*t35
-    t62 = t36*t59
-    t63 = S + 1
-    t64 = S - 1
-    t65 = numpy.pi*drum_E*drum_inertia*(t63*t63)*(t64*t64)/(drum_radius*drum_radius*drum_radius)
-    t66 = S*ss_mid
+    t55 = ss_lam3*t3
+    t56 = ss_lam1*t11*t21
+    t57 = ss_half_arc + t20 - t6
+    t58 = sp_lam3*t29
+    t59 = sp_lam1*t37*t47
+    t60 = sp_half_arc - t32 + t46
+    t61 = S + 1
+    t62 = S - 1
+    t63 = numpy.pi*drum_E*drum_inertia*(t61*t61)*(t62*t62)/(drum_radius*drum_radius*drum_radius)
+    t64 = S*ss_mid
+    t65 = numpy.sin(t64)
+    t66 = S*ss_half_arc
     t67 = numpy.sin(t66)
-    t68 = S*ss_half_arc
-    t69 = numpy.sin(t68)
-    t70 = (1.0/(t3 + t52))
-    t71 = 2*t69*t70
-    t72 = numpy.cos(t68)
-    t73 = sinc(ss_half_arc*(S + ss_lam1))
-    t74 = sinc(ss_half_arc*(S - ss_lam1))
-    t75 = ss_half_arc*t23
-    t76 = S*t71 + t56*t70*t72 + t75*(t73 + t74)
-    t77 = t67*t76
-    t78 = numpy.cos(t66)
+    t68 = 2/(t0 + t52)
+    t69 = t67*t68
+    t70 = numpy.cos(t66)
+    t71 = t68*t70
+    t72 = t22/(S + ss_lam1)
+    t73 = t67*t72
+    t74 = ss_half_arc*t10*t22*sinc(ss_half_arc*(S - ss_lam1))
+    t75 = t70*t72
+    t76 = S*t69 + t11*t75 + t55*t71 + t73 + t74
+    t77 = t65*t76
+    t78 = numpy.cos(t64)
     t79 = t76*t78
     t80 = -t79
     t81 = S*sp_mid
     t82 = numpy.sin(t81)
     t83 = S*sp_half_arc
     t84 = numpy.sin(t83)
-    t85 = (1.0/(t29 + t52))
-    t86 = 2*t84*t85
+    t85 = 2/(t26 + t52)
+    t86 = t84*t85
     t87 = numpy.cos(t83)
-    t88 = sinc(sp_half_arc*(S + sp_lam1))
-    t89 = sinc(sp_half_arc*(S - sp_lam1))
-    t90 = sp_half_arc*t49
-    t91 = S*t86 + t60*t85*t87 + t90*(t88 + t89)
-    t92 = t82*t91
-    t93 = numpy.cos(t81)
-    t94 = t91*t93
-    t95 = -t94
-    t96 = (1.0/S)
-    t97 = t84*t87
-    t98 = t96*t97
-    t99 = t69*t72
-    t100 = t96*t99
-    t101 = 2*(t93*t93)*t98
-    t102 = 2*t100*(t78*t78)
-    t103 = sp_half_arc + ss_half_arc
-    t104 = t100 - t101 - t102 + t103 + t98
-    t105 = 2*t67*t78*t99 + 2*t82*t93*t97
-    t106 = t105*t96
-    t107 = -t100 + t101 + t102 + t103 - t98
-    t108 = 2*S*t17*t2*t70*t72 - t11*t75*(-t73 + t74) - t71
-    t109 = 2*S*t28*t43*t85*t87 - t37*t90*(-t88 + t89) - t86
-    t110 = t105*t53
+    t88 = t85*t87
+    t89 = t48/(S + sp_lam1)
+    t90 = t84*t89
+    t91 = sp_half_arc*t36*t48*sinc(sp_half_arc*(S - sp_lam1))
+    t92 = t87*t89
+    t93 = S*t86 + t37*t92 + t58*t88 + t90 + t91
+    t94 = t82*t93
+    t95 = numpy.cos(t81)
+    t96 = t93*t95
+    t97 = -t96
+    t98 = (1.0/S)
+    t99 = t84*t87
+    t100 = t98*t99
+    t101 = t67*t70
+    t102 = t101*t98
+    t103 = 2*t100*(t95*t95)
+    t104 = 2*t102*(t78*t78)
+    t105 = sp_half_arc + ss_half_arc
+    t106 = t100 + t102 - t103 - t104 + t105
+    t107 = 2*t101*t65*t78 + 2*t82*t95*t99
+    t108 = t107*t98
+    t109 = -t100 - t102 + t103 + t104 + t105
+    t110 = S*t20*t71 + t24*t73 - t24*t74 + t25*t75 - t69
+    t111 = S*t46*t88 + t50*t90 - t50*t91 + t51*t92 - t86
+    t112 = t107*t53
 
     M = numpy.empty(shape + (4, 4))
-    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(t16*(ss_half_arc/t6 - t10*t9/t7 + t13) + t24*(-t10*t18 + t12 + t22) + t25 - t5/t3 + t2/t0)
+    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(ss_half_arc*t2 + t1*t20*t23 + t16*t23*t25 - t2*t6 + t16*t19/t15 + t5/(ss_lam3*ss_lam3*ss_lam3) + t11*t14*t7/(ss_lam1*ss_lam1*ss_lam1))
     M[..., 0, 1] = 0.0
     M[..., 0, 2] = 0.0
     M[..., 0, 3] = 0.0
     M[..., 1, 0] = 0.0
-    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(t42*(sp_half_arc/t32 + t39 - t35*t36/t33) + t50*(-t36*t44 + t38 + t48) + t51 - t31/t29 + t28/t26)
+    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(sp_half_arc*t28 + t27*t46*t49 - t28*t32 + t42*t49*t51 + t42*t45/t41 + t31/(sp_lam3*sp_lam3*sp_lam3) + t33*t37*t40/(sp_lam1*sp_lam1*sp_lam1))
     M[..., 1, 2] = 0.0
     M[..., 1, 3] = 0.0
     M[..., 2, 0] = 0.0
@@ -939,58 +970,58 @@ def _matrices_radial_symmetric(
     M[..., 3, 3] = t54
 
     K = numpy.empty(shape + (4, 4))
-    K[..., 0, 0] = ss_E*ss_inertia*((ss_lam3*ss_lam3*ss_lam3*ss_lam3)*t5 + t16*(ss_half_arc*(ss_lam1*ss_lam1*ss_lam1*ss_lam1) - 2*ss_half_arc*t6 - 2*t10*t19 + t10*t57 + t13) - t24*(-t19*t3 - t19 + t21*t6 - t21 + t3*t57 + t57 + t58*t6 - t58) + t25 + 2*t3*t5 + t55 + t56)/(ss_radius*ss_radius*ss_radius)
+    K[..., 0, 0] = ss_E*ss_inertia*t7*(t17 - t21*t55 + t25 - t56 + t57)/(ss_radius*ss_radius*ss_radius)
     K[..., 0, 1] = 0.0
     K[..., 0, 2] = 0.0
     K[..., 0, 3] = 0.0
     K[..., 1, 0] = 0.0
-    K[..., 1, 1] = sp_E*sp_inertia*((sp_lam3*sp_lam3*sp_lam3*sp_lam3)*t31 + 2*t29*t31 + t42*(sp_half_arc*(sp_lam1*sp_lam1*sp_lam1*sp_lam1) - 2*sp_half_arc*t32 - 2*t36*t45 + t36*t61 + t39) - t50*(-t29*t45 + t29*t61 + t32*t47 + t32*t62 - t45 - t47 + t61 - t62) + t51 + t59 + t60)/(sp_radius*sp_radius*sp_radius)
+    K[..., 1, 1] = sp_E*sp_inertia*t33*(t43 - t47*t58 + t51 - t59 + t60)/(sp_radius*sp_radius*sp_radius)
     K[..., 1, 2] = 0.0
     K[..., 1, 3] = 0.0
     K[..., 2, 0] = 0.0
     K[..., 2, 1] = 0.0
-    K[..., 2, 2] = t65
+    K[..., 2, 2] = t63
     K[..., 2, 3] = 0.0
     K[..., 3, 0] = 0.0
     K[..., 3, 1] = 0.0
     K[..., 3, 2] = 0.0
-    K[..., 3, 3] = t65
+    K[..., 3, 3] = t63
 
     A = numpy.empty(shape + (4, 4))
-    A[..., 0, 0] = -t13*t16 - t22*t24 - t25
+    A[..., 0, 0] = -ss_lam3*t14*t21*t5 - t18*t25 - t19 - t22*t56 - t57
     A[..., 0, 1] = 0.0
     A[..., 0, 2] = t77
     A[..., 0, 3] = t80
     A[..., 1, 0] = 0.0
-    A[..., 1, 1] = -t39*t42 - t48*t50 - t51
-    A[..., 1, 2] = t92
-    A[..., 1, 3] = t95
+    A[..., 1, 1] = -sp_lam3*t31*t40*t47 - t44*t51 - t45 - t48*t59 - t60
+    A[..., 1, 2] = t94
+    A[..., 1, 3] = t97
     A[..., 2, 0] = t77
-    A[..., 2, 1] = t92
-    A[..., 2, 2] = -t104
-    A[..., 2, 3] = t106
+    A[..., 2, 1] = t94
+    A[..., 2, 2] = -t106
+    A[..., 2, 3] = t108
     A[..., 3, 0] = t80
-    A[..., 3, 1] = t95
-    A[..., 3, 2] = t106
-    A[..., 3, 3] = -t107
+    A[..., 3, 1] = t97
+    A[..., 3, 2] = t108
+    A[..., 3, 3] = -t109
 
     B = numpy.empty(shape + (4, 4))
     B[..., 0, 0] = 0.0
     B[..., 0, 1] = 0.0
-    B[..., 0, 2] = t108*t78
-    B[..., 0, 3] = t108*t67
+    B[..., 0, 2] = t110*t78
+    B[..., 0, 3] = t110*t65
     B[..., 1, 0] = 0.0
     B[..., 1, 1] = 0.0
-    B[..., 1, 2] = t109*t93
-    B[..., 1, 3] = t109*t82
-    B[..., 2, 0] = t79*t96
-    B[..., 2, 1] = t94*t96
-    B[..., 2, 2] = -t110
-    B[..., 2, 3] = t107*t96
-    B[..., 3, 0] = t77*t96
-    B[..., 3, 1] = t92*t96
-    B[..., 3, 2] = -t104*t96
-    B[..., 3, 3] = t110
+    B[..., 1, 2] = t111*t95
+    B[..., 1, 3] = t111*t82
+    B[..., 2, 0] = t79*t98
+    B[..., 2, 1] = t96*t98
+    B[..., 2, 2] = -t112
+    B[..., 2, 3] = t109*t98
+    B[..., 3, 0] = t77*t98
+    B[..., 3, 1] = t94*t98
+    B[..., 3, 2] = -t106*t98
+    B[..., 3, 3] = t112
     return M, K, A, B
 
 
@@ -1020,35 +1051,37 @@ def matrices_radial_antisymmetric(
     sp_lam1,
     sp_lam3,
 ):
-    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), antisymmetric shoe shapes.
+    r"""M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+    q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), antisymmetric
+    shoe shapes.
 
     Field "radial", family "antisymmetric". Arguments (in this order; all
     broadcast together):
 
-        S              [1]  drum order (circumferential wave number), integer >= 2
-        drum_E         [Pa]  Young's modulus of the drum
+        S              [1]       drum order (circumferential wave number), integer >= 2
+        drum_E         [Pa]      Young's modulus of the drum
         drum_rho       [kg/m^3]  density of the drum
-        drum_area      [m^2]  cross-section area A_d of the drum ring
-        drum_inertia   [m^4]  in-plane second moment of area I_d of the drum ring
-        drum_radius    [m]  neutral-axis radius l_d of the drum ring
-        ss_E           [Pa]  Young's modulus of the trailing (ss) shoe
+        drum_area      [m^2]     cross-section area A_d of the drum ring
+        drum_inertia   [m^4]     in-plane second moment of area I_d of the drum ring
+        drum_radius    [m]       neutral-axis radius l_d of the drum ring
+        ss_E           [Pa]      Young's modulus of the trailing (ss) shoe
         ss_rho         [kg/m^3]  density of the trailing (ss) shoe
-        ss_area        [m^2]  cross-section area A of the trailing (ss) shoe
-        ss_inertia     [m^4]  in-plane second moment of area I of the trailing (ss) shoe
-        ss_radius      [m]  neutral-axis radius l of the trailing (ss) shoe
-        ss_half_arc    [rad]  half opening angle h of the trailing (ss) shoe
-        ss_mid         [rad]  drum angle P of the trailing (ss) shoe's arc middle
-        ss_lam1        [1]  characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
-        ss_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
-        sp_E           [Pa]  Young's modulus of the leading (sp) shoe
+        ss_area        [m^2]     cross-section area A of the trailing (ss) shoe
+        ss_inertia     [m^4]     in-plane second moment of area I of the trailing (ss) shoe
+        ss_radius      [m]       neutral-axis radius l of the trailing (ss) shoe
+        ss_half_arc    [rad]     half opening angle h of the trailing (ss) shoe
+        ss_mid         [rad]     drum angle P of the trailing (ss) shoe's arc middle
+        ss_lam1        [1]       characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
+        ss_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
+        sp_E           [Pa]      Young's modulus of the leading (sp) shoe
         sp_rho         [kg/m^3]  density of the leading (sp) shoe
-        sp_area        [m^2]  cross-section area A of the leading (sp) shoe
-        sp_inertia     [m^4]  in-plane second moment of area I of the leading (sp) shoe
-        sp_radius      [m]  neutral-axis radius l of the leading (sp) shoe
-        sp_half_arc    [rad]  half opening angle h of the leading (sp) shoe
-        sp_mid         [rad]  drum angle P of the leading (sp) shoe's arc middle
-        sp_lam1        [1]  characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
-        sp_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
+        sp_area        [m^2]     cross-section area A of the leading (sp) shoe
+        sp_inertia     [m^4]     in-plane second moment of area I of the leading (sp) shoe
+        sp_radius      [m]       neutral-axis radius l of the leading (sp) shoe
+        sp_half_arc    [rad]     half opening angle h of the leading (sp) shoe
+        sp_mid         [rad]     drum angle P of the leading (sp) shoe's arc middle
+        sp_lam1        [1]       characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
+        sp_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
 
     Returns (M, K, A, B), each of shape broadcast_shape + (4, 4), float64:
 
@@ -1057,7 +1090,7 @@ def matrices_radial_antisymmetric(
         A  lining coupling without the factor L, rad (symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (circulatory, non-symmetric)
 
-    Operations per point: 405 after common-subexpression elimination (2032 as derived).
+    Operations per point: 428 after common-subexpression elimination (2498 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_radial_antisymmetric, arrays, shape)
@@ -1090,205 +1123,222 @@ def _matrices_radial_antisymmetric(
     sp_lam3,
     shape,
 ):
-    t0 = (ss_lam3*ss_lam3*ss_lam3)
-    t1 = ss_half_arc*ss_lam3
-    t2 = (1.0/numpy.tanh(t1))
-    t3 = (ss_lam3*ss_lam3*ss_lam3*ss_lam3)
-    t4 = (1.0/ss_half_arc)
-    t5 = 2*t4
-    t6 = (ss_lam3*ss_lam3)
-    t7 = (1.0/t6)
-    t8 = numpy.sinh(t1)
-    t9 = ss_half_arc/(t8*t8)
-    t10 = (ss_lam1*ss_lam1)
-    t11 = (1.0/t10)
-    t12 = (ss_lam1*ss_lam1*ss_lam1)
-    t13 = ss_half_arc*ss_lam1
-    t14 = numpy.cos(t13)
-    t15 = numpy.sin(t13)
-    t16 = t14*t15
-    t17 = (ss_lam1*ss_lam1*ss_lam1*ss_lam1)
-    t18 = (t15*t15)
-    t19 = (1.0/ss_lam1)
-    t20 = ss_half_arc - t16*t19
-    t21 = t6 + 1
-    t22 = t10 - 1
-    t23 = (t21*t21)/(t18*(t22*t22))
-    t24 = (1.0/(t10 + t6))
-    t25 = ss_lam1*t14
-    t26 = ss_lam3*t2
-    t27 = t15*t26
-    t28 = t2/ss_lam3
-    t29 = (1.0/t22)
-    t30 = (1.0/t15)
-    t31 = t21*t29*t30
-    t32 = 4*t31
-    t33 = t28 - t9
-    t34 = (sp_lam3*sp_lam3*sp_lam3)
-    t35 = sp_half_arc*sp_lam3
-    t36 = (1.0/numpy.tanh(t35))
-    t37 = (sp_lam3*sp_lam3*sp_lam3*sp_lam3)
-    t38 = (1.0/sp_half_arc)
-    t39 = 2*t38
-    t40 = (sp_lam3*sp_lam3)
-    t41 = (1.0/t40)
-    t42 = numpy.sinh(t35)
-    t43 = sp_half_arc/(t42*t42)
-    t44 = (sp_lam1*sp_lam1)
-    t45 = (1.0/t44)
-    t46 = (sp_lam1*sp_lam1*sp_lam1)
-    t47 = sp_half_arc*sp_lam1
-    t48 = numpy.cos(t47)
-    t49 = numpy.sin(t47)
-    t50 = t48*t49
+    t0 = numpy.tanh(ss_half_arc*ss_lam3)
+    t1 = (1.0/t0)
+    t2 = (ss_lam3*ss_lam3)
+    t3 = t2 + 1
+    t4 = t1*t3
+    t5 = (1.0/t2)
+    t6 = ss_half_arc/(t0*t0)
+    t7 = (1.0/ss_half_arc)
+    t8 = (ss_lam3*ss_lam3*ss_lam3*ss_lam3)
+    t9 = (ss_half_arc*ss_half_arc)
+    t10 = (ss_lam1*ss_lam1*ss_lam1*ss_lam1)
+    t11 = (t3*t3)
+    t12 = ss_lam1 + 1
+    t13 = (1.0/(t12*t12))
+    t14 = ss_lam1 - 1
+    t15 = (1.0/(t14*t14))
+    t16 = t11*t13*t15
+    t17 = t5*t7
+    t18 = (ss_lam1*ss_lam1)
+    t19 = (1.0/t18)
+    t20 = (1.0/t12)
+    t21 = (1.0/t14)
+    t22 = t20*t21
+    t23 = t22*t3
+    t24 = t19*t23
+    t25 = ss_half_arc*ss_lam1
+    t26 = numpy.sin(t25)
+    t27 = (1.0/t26)
+    t28 = numpy.cos(t25)
+    t29 = t27*t28
+    t30 = t18 + 1
+    t31 = ss_half_arc/(t26*t26)
+    t32 = t16*t31
+    t33 = 4/(t10 + t18*t2 - t18 - t2)
+    t34 = ss_lam3*t33
+    t35 = t34*t4
+    t36 = t1/ss_lam3
+    t37 = (1.0/ss_lam1)
+    t38 = t29*t37
+    t39 = (1.0/(t18 + t2))
+    t40 = 4*t39
+    t41 = numpy.tanh(sp_half_arc*sp_lam3)
+    t42 = (1.0/t41)
+    t43 = (sp_lam3*sp_lam3)
+    t44 = t43 + 1
+    t45 = t42*t44
+    t46 = (1.0/t43)
+    t47 = sp_half_arc/(t41*t41)
+    t48 = (1.0/sp_half_arc)
+    t49 = (sp_lam3*sp_lam3*sp_lam3*sp_lam3)
+    t50 = (sp_half_arc*sp_half_arc)
     t51 = (sp_lam1*sp_lam1*sp_lam1*sp_lam1)
-    t52 = (t49*t49)
-    t53 = (1.0/sp_lam1)
-    t54 = sp_half_arc - t50*t53
-    t55 = t40 + 1
-    t56 = t44 - 1
-    t57 = (t55*t55)/(t52*(t56*t56))
-    t58 = (1.0/(t40 + t44))
-    t59 = sp_lam1*t48
-    t60 = sp_lam3*t36
-    t61 = t49*t60
-    t62 = t36/sp_lam3
-    t63 = (1.0/t56)
-    t64 = (1.0/t49)
-    t65 = t55*t63*t64
-    t66 = 4*t65
-    t67 = -t43 + t62
-    t68 = (S*S)
-    t69 = (1.0/t68)
-    t70 = numpy.pi*drum_area*drum_radius*drum_rho*t69*(t68 + 1)
-    t71 = t0*t2
-    t72 = 2*t26
-    t73 = t12*t14
-    t74 = t15*t71
-    t75 = t24*t32
-    t76 = t34*t36
-    t77 = 2*t60
-    t78 = t46*t48
-    t79 = t49*t76
-    t80 = t58*t66
-    t81 = S + 1
-    t82 = S - 1
-    t83 = numpy.pi*drum_E*drum_inertia*(t81*t81)*(t82*t82)/(drum_radius*drum_radius*drum_radius)
-    t84 = S*ss_mid
-    t85 = numpy.cos(t84)
-    t86 = S*ss_half_arc
-    t87 = numpy.cos(t86)
-    t88 = (1.0/(t6 + t68))
-    t89 = 2*t88
-    t90 = t87*t89
-    t91 = numpy.sin(t86)
-    t92 = sinc(ss_half_arc*(S - ss_lam1))
-    t93 = sinc(ss_half_arc*(S + ss_lam1))
-    t94 = -S*t90 + ss_half_arc*t31*(t92 - t93) + t72*t88*t91
-    t95 = t85*t94
-    t96 = numpy.sin(t84)
-    t97 = t94*t96
-    t98 = S*sp_mid
-    t99 = numpy.cos(t98)
-    t100 = S*sp_half_arc
-    t101 = numpy.cos(t100)
-    t102 = (1.0/(t40 + t68))
-    t103 = 2*t102
-    t104 = t101*t103
-    t105 = numpy.sin(t100)
-    t106 = sinc(sp_half_arc*(S - sp_lam1))
-    t107 = sinc(sp_half_arc*(S + sp_lam1))
-    t108 = -S*t104 + sp_half_arc*t65*(t106 - t107) + t102*t105*t77
-    t109 = t108*t99
-    t110 = numpy.sin(t98)
-    t111 = t108*t110
-    t112 = (1.0/S)
-    t113 = t101*t105
-    t114 = t112*t113
-    t115 = t87*t91
-    t116 = t112*t115
-    t117 = 2*t114*(t99*t99)
-    t118 = 2*t116*(t85*t85)
-    t119 = sp_half_arc + ss_half_arc
-    t120 = t114 + t116 - t117 - t118 + t119
-    t121 = 2*t110*t113*t99 + 2*t115*t85*t96
-    t122 = t112*t121
-    t123 = -t114 - t116 + t117 + t118 + t119
-    t124 = S*t28*t89*t91 - 2*t112*t4*t7*t91 - t19*t21*t29*t30*(ss_half_arc*t92 + ss_half_arc*t93 - t112*t15*t19*t5*t91) + t90
-    t125 = S*t103*t105*t62 + t104 - 2*t105*t112*t38*t41 - t53*t55*t63*t64*(sp_half_arc*t106 + sp_half_arc*t107 - t105*t112*t39*t49*t53)
-    t126 = t121*t69
+    t52 = (t44*t44)
+    t53 = sp_lam1 + 1
+    t54 = (1.0/(t53*t53))
+    t55 = sp_lam1 - 1
+    t56 = (1.0/(t55*t55))
+    t57 = t52*t54*t56
+    t58 = t46*t48
+    t59 = (sp_lam1*sp_lam1)
+    t60 = (1.0/t59)
+    t61 = (1.0/t53)
+    t62 = (1.0/t55)
+    t63 = t61*t62
+    t64 = t44*t63
+    t65 = t60*t64
+    t66 = sp_half_arc*sp_lam1
+    t67 = numpy.sin(t66)
+    t68 = (1.0/t67)
+    t69 = numpy.cos(t66)
+    t70 = t68*t69
+    t71 = t59 + 1
+    t72 = sp_half_arc/(t67*t67)
+    t73 = t57*t72
+    t74 = 4/(t43*t59 - t43 + t51 - t59)
+    t75 = sp_lam3*t74
+    t76 = t45*t75
+    t77 = t42/sp_lam3
+    t78 = (1.0/sp_lam1)
+    t79 = t70*t78
+    t80 = (1.0/(t43 + t59))
+    t81 = 4*t80
+    t82 = (S*S)
+    t83 = (1.0/t82)
+    t84 = numpy.pi*drum_area*drum_radius*drum_rho*t83*(t82 + 1)
+    t85 = ss_half_arc + t36 - t6
+    t86 = sp_half_arc - t47 + t77
+    t87 = S + 1
+    t88 = S - 1
+    t89 = numpy.pi*drum_E*drum_inertia*(t87*t87)*(t88*t88)/(drum_radius*drum_radius*drum_radius)
+    t90 = S*ss_mid
+    t91 = numpy.cos(t90)
+    t92 = S*ss_half_arc
+    t93 = numpy.cos(t92)
+    t94 = (1.0/(t2 + t82))
+    t95 = 2*t94
+    t96 = t93*t95
+    t97 = numpy.sin(t92)
+    t98 = t23/(S + ss_lam1)
+    t99 = t93*t98
+    t100 = sinc(ss_half_arc*(S - ss_lam1))
+    t101 = t97*t98
+    t102 = S*t96 - ss_half_arc*t100*t20*t21*t27*t3 - 2*ss_lam3*t1*t94*t97 + t101*t29 + t99
+    t103 = -t102
+    t104 = t103*t91
+    t105 = numpy.sin(t90)
+    t106 = t103*t105
+    t107 = S*sp_mid
+    t108 = numpy.cos(t107)
+    t109 = S*sp_half_arc
+    t110 = numpy.cos(t109)
+    t111 = (1.0/(t43 + t82))
+    t112 = 2*t111
+    t113 = t110*t112
+    t114 = numpy.sin(t109)
+    t115 = t64/(S + sp_lam1)
+    t116 = t110*t115
+    t117 = sinc(sp_half_arc*(S - sp_lam1))
+    t118 = t114*t115
+    t119 = S*t113 - sp_half_arc*t117*t44*t61*t62*t68 - 2*sp_lam3*t111*t114*t42 + t116 + t118*t70
+    t120 = -t119
+    t121 = t108*t120
+    t122 = numpy.sin(t107)
+    t123 = t120*t122
+    t124 = (1.0/S)
+    t125 = t110*t114
+    t126 = t124*t125
+    t127 = t93*t97
+    t128 = t124*t127
+    t129 = 2*(t108*t108)*t126
+    t130 = 2*t128*(t91*t91)
+    t131 = sp_half_arc + ss_half_arc
+    t132 = t126 + t128 - t129 - t130 + t131
+    t133 = 2*t105*t127*t91 + 2*t108*t122*t125
+    t134 = t124*t133
+    t135 = -t126 - t128 + t129 + t130 + t131
+    t136 = 2*t124
+    t137 = t136*t97
+    t138 = -S*t36*t95*t97 + ss_half_arc*t100*t23*t27*t37 + t101*t38 + t137*t17 - t137*t24*t7 + t37*t99 - t96
+    t139 = t114*t136
+    t140 = -S*t112*t114*t77 + sp_half_arc*t117*t64*t68*t78 - t113 + t116*t78 + t118*t79 - t139*t48*t65 + t139*t58
+    t141 = t102*t124
+    t142 = t119*t124
+    t143 = t133*t83
 
     M = numpy.empty(shape + (4, 4))
-    M[..., 0, 0] = ss_area*ss_radius*ss_rho*(t23*(ss_half_arc*t11 + t20 - t18*t5/t17 + t16/t12) - t32*(-t11*t15*t4*t7 + t14*t19*t24 + t15*t24*t28 + t24*t25 - t24*t27) + t33 + t7*t9 - t5/t3 + t2/t0)
+    M[..., 0, 0] = -ss_area*ss_radius*ss_rho*(-4*t17*t24 - t19*t30*t32 + t23*t30*t38*t40 + t3*t33*t36 - t35 + t5*t6*(ss_lam3 - 1)*(ss_lam3 + 1) + t7*(t2*t9 - t8*t9 + 2)/t8 + 2*t16*t7/t10 - t4/(ss_lam3*ss_lam3*ss_lam3) + t11*t22*t29/(ss_lam1*ss_lam1*ss_lam1))
     M[..., 0, 1] = 0.0
     M[..., 0, 2] = 0.0
     M[..., 0, 3] = 0.0
     M[..., 1, 0] = 0.0
-    M[..., 1, 1] = sp_area*sp_radius*sp_rho*(t41*t43 + t57*(sp_half_arc*t45 - t39*t52/t51 + t54 + t50/t46) - t66*(-t38*t41*t45*t49 + t48*t53*t58 + t49*t58*t62 + t58*t59 - t58*t61) + t67 - t39/t37 + t36/t34)
+    M[..., 1, 1] = -sp_area*sp_radius*sp_rho*(t44*t74*t77 + t46*t47*(sp_lam3 - 1)*(sp_lam3 + 1) + 2*t48*t57/t51 + t48*(t43*t50 - t49*t50 + 2)/t49 - 4*t58*t65 - t60*t71*t73 + t64*t71*t79*t81 - t76 - t45/(sp_lam3*sp_lam3*sp_lam3) + t52*t63*t70/(sp_lam1*sp_lam1*sp_lam1))
     M[..., 1, 2] = 0.0
     M[..., 1, 3] = 0.0
     M[..., 2, 0] = 0.0
     M[..., 2, 1] = 0.0
-    M[..., 2, 2] = t70
+    M[..., 2, 2] = t84
     M[..., 2, 3] = 0.0
     M[..., 3, 0] = 0.0
     M[..., 3, 1] = 0.0
     M[..., 3, 2] = 0.0
-    M[..., 3, 3] = t70
+    M[..., 3, 3] = t84
 
     K = numpy.empty(shape + (4, 4))
-    K[..., 0, 0] = ss_E*ss_inertia*(t23*(-2*ss_half_arc*t10 + ss_half_arc*t17 + 2*t15*t25 - t15*t73 + t20) - t3*t9 + t33 - 2*t6*t9 + t71 + t72 + t75*(-t10*t27 - t10*t74 - t25*t6 - t25 + t27 + t6*t73 + t73 + t74))/(ss_radius*ss_radius*ss_radius)
+    K[..., 0, 0] = ss_E*ss_inertia*t11*(ss_lam1*t29*t40 - t1*t12*t14*t34 + t31 - t38 + t85)/(ss_radius*ss_radius*ss_radius)
     K[..., 0, 1] = 0.0
     K[..., 0, 2] = 0.0
     K[..., 0, 3] = 0.0
     K[..., 1, 0] = 0.0
-    K[..., 1, 1] = sp_E*sp_inertia*(-t37*t43 - 2*t40*t43 + t57*(-2*sp_half_arc*t44 + sp_half_arc*t51 + 2*t49*t59 - t49*t78 + t54) + t67 + t76 + t77 + t80*(-t40*t59 + t40*t78 - t44*t61 - t44*t79 - t59 + t61 + t78 + t79))/(sp_radius*sp_radius*sp_radius)
+    K[..., 1, 1] = sp_E*sp_inertia*t52*(sp_lam1*t70*t81 - t42*t53*t55*t75 + t72 - t79 + t86)/(sp_radius*sp_radius*sp_radius)
     K[..., 1, 2] = 0.0
     K[..., 1, 3] = 0.0
     K[..., 2, 0] = 0.0
     K[..., 2, 1] = 0.0
-    K[..., 2, 2] = t83
+    K[..., 2, 2] = t89
     K[..., 2, 3] = 0.0
     K[..., 3, 0] = 0.0
     K[..., 3, 1] = 0.0
     K[..., 3, 2] = 0.0
-    K[..., 3, 3] = t83
+    K[..., 3, 3] = t89
 
     A = numpy.empty(shape + (4, 4))
-    A[..., 0, 0] = -t20*t23 - t28 + t75*(t25 - t27) + t9
+    A[..., 0, 0] = 4*ss_lam1*t20*t21*t27*t28*t3*t39 + t11*t13*t15*t27*t28*t37 - t32 - t35 - t85
     A[..., 0, 1] = 0.0
-    A[..., 0, 2] = t95
-    A[..., 0, 3] = t97
+    A[..., 0, 2] = t104
+    A[..., 0, 3] = t106
     A[..., 1, 0] = 0.0
-    A[..., 1, 1] = t43 - t54*t57 - t62 + t80*(t59 - t61)
-    A[..., 1, 2] = t109
-    A[..., 1, 3] = t111
-    A[..., 2, 0] = t95
-    A[..., 2, 1] = t109
-    A[..., 2, 2] = -t120
-    A[..., 2, 3] = t122
-    A[..., 3, 0] = t97
-    A[..., 3, 1] = t111
-    A[..., 3, 2] = t122
-    A[..., 3, 3] = -t123
+    A[..., 1, 1] = 4*sp_lam1*t44*t61*t62*t68*t69*t80 + t52*t54*t56*t68*t69*t78 - t73 - t76 - t86
+    A[..., 1, 2] = t121
+    A[..., 1, 3] = t123
+    A[..., 2, 0] = t104
+    A[..., 2, 1] = t121
+    A[..., 2, 2] = -t132
+    A[..., 2, 3] = t134
+    A[..., 3, 0] = t106
+    A[..., 3, 1] = t123
+    A[..., 3, 2] = t134
+    A[..., 3, 3] = -t135
 
     B = numpy.empty(shape + (4, 4))
     B[..., 0, 0] = 0.0
     B[..., 0, 1] = 0.0
-    B[..., 0, 2] = -t124*t96
-    B[..., 0, 3] = t124*t85
+    B[..., 0, 2] = t105*t138
+    B[..., 0, 3] = -t138*t91
     B[..., 1, 0] = 0.0
     B[..., 1, 1] = 0.0
-    B[..., 1, 2] = -t110*t125
-    B[..., 1, 3] = t125*t99
-    B[..., 2, 0] = -t112*t97
-    B[..., 2, 1] = -t111*t112
-    B[..., 2, 2] = -t126
-    B[..., 2, 3] = t112*t123
-    B[..., 3, 0] = t112*t95
-    B[..., 3, 1] = t109*t112
-    B[..., 3, 2] = -t112*t120
-    B[..., 3, 3] = t126
+    B[..., 1, 2] = t122*t140
+    B[..., 1, 3] = -t108*t140
+    B[..., 2, 0] = t105*t141
+    B[..., 2, 1] = t122*t142
+    B[..., 2, 2] = -t143
+    B[..., 2, 3] = t124*t135
+    B[..., 3, 0] = -t141*t91
+    B[..., 3, 1] = -t108*t142
+    B[..., 3, 2] = -t124*t132
+    B[..., 3, 3] = t143
     return M, K, A, B
 
 

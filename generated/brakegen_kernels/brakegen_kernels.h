@@ -8,30 +8,30 @@
  *
  * Every kernel takes the same 24 inputs, in this order (double, SI units):
  *
- *   in[ 0]  S              [1]  drum order (circumferential wave number), integer >= 2
- *   in[ 1]  drum_E         [Pa]  Young's modulus of the drum
+ *   in[ 0]  S              [1]       drum order (circumferential wave number), integer >= 2
+ *   in[ 1]  drum_E         [Pa]      Young's modulus of the drum
  *   in[ 2]  drum_rho       [kg/m^3]  density of the drum
- *   in[ 3]  drum_area      [m^2]  cross-section area A_d of the drum ring
- *   in[ 4]  drum_inertia   [m^4]  in-plane second moment of area I_d of the drum ring
- *   in[ 5]  drum_radius    [m]  neutral-axis radius l_d of the drum ring
- *   in[ 6]  ss_E           [Pa]  Young's modulus of the trailing (ss) shoe
+ *   in[ 3]  drum_area      [m^2]     cross-section area A_d of the drum ring
+ *   in[ 4]  drum_inertia   [m^4]     in-plane second moment of area I_d of the drum ring
+ *   in[ 5]  drum_radius    [m]       neutral-axis radius l_d of the drum ring
+ *   in[ 6]  ss_E           [Pa]      Young's modulus of the trailing (ss) shoe
  *   in[ 7]  ss_rho         [kg/m^3]  density of the trailing (ss) shoe
- *   in[ 8]  ss_area        [m^2]  cross-section area A of the trailing (ss) shoe
- *   in[ 9]  ss_inertia     [m^4]  in-plane second moment of area I of the trailing (ss) shoe
- *   in[10]  ss_radius      [m]  neutral-axis radius l of the trailing (ss) shoe
- *   in[11]  ss_half_arc    [rad]  half opening angle h of the trailing (ss) shoe
- *   in[12]  ss_mid         [rad]  drum angle P of the trailing (ss) shoe's arc middle
- *   in[13]  ss_lam1        [1]  characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
- *   in[14]  ss_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
- *   in[15]  sp_E           [Pa]  Young's modulus of the leading (sp) shoe
+ *   in[ 8]  ss_area        [m^2]     cross-section area A of the trailing (ss) shoe
+ *   in[ 9]  ss_inertia     [m^4]     in-plane second moment of area I of the trailing (ss) shoe
+ *   in[10]  ss_radius      [m]       neutral-axis radius l of the trailing (ss) shoe
+ *   in[11]  ss_half_arc    [rad]     half opening angle h of the trailing (ss) shoe
+ *   in[12]  ss_mid         [rad]     drum angle P of the trailing (ss) shoe's arc middle
+ *   in[13]  ss_lam1        [1]       characteristic value lambda1 (cos/sin part) of the trailing (ss) shoe's mode
+ *   in[14]  ss_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the trailing (ss) shoe's mode
+ *   in[15]  sp_E           [Pa]      Young's modulus of the leading (sp) shoe
  *   in[16]  sp_rho         [kg/m^3]  density of the leading (sp) shoe
- *   in[17]  sp_area        [m^2]  cross-section area A of the leading (sp) shoe
- *   in[18]  sp_inertia     [m^4]  in-plane second moment of area I of the leading (sp) shoe
- *   in[19]  sp_radius      [m]  neutral-axis radius l of the leading (sp) shoe
- *   in[20]  sp_half_arc    [rad]  half opening angle h of the leading (sp) shoe
- *   in[21]  sp_mid         [rad]  drum angle P of the leading (sp) shoe's arc middle
- *   in[22]  sp_lam1        [1]  characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
- *   in[23]  sp_lam3        [1]  characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
+ *   in[17]  sp_area        [m^2]     cross-section area A of the leading (sp) shoe
+ *   in[18]  sp_inertia     [m^4]     in-plane second moment of area I of the leading (sp) shoe
+ *   in[19]  sp_radius      [m]       neutral-axis radius l of the leading (sp) shoe
+ *   in[20]  sp_half_arc    [rad]     half opening angle h of the leading (sp) shoe
+ *   in[21]  sp_mid         [rad]     drum angle P of the leading (sp) shoe's arc middle
+ *   in[22]  sp_lam1        [1]       characteristic value lambda1 (cos/sin part) of the leading (sp) shoe's mode
+ *   in[23]  sp_lam3        [1]       characteristic value lambda3 (cosh/sinh part) of the leading (sp) shoe's mode
  *
  * and writes 64 outputs, each 4x4 matrix row-major, one after the other:
  *
@@ -98,23 +98,30 @@ extern "C" {
 /* BRAKEGEN_KERNELS_ABI_VERSION of the compiled library (check it when loading dynamically). */
 int brakegen_kernels_abi_version(void);
 
-/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), symmetric shoe shapes.
+/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+ * q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), symmetric shoe shapes.
  * Field "paper", family "symmetric"; 353 operations per point. */
 void brakegen_matrices_paper_symmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_paper_symmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
-/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), antisymmetric shoe shapes.
- * Field "paper", family "antisymmetric"; 353 operations per point. */
+/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+ * q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), antisymmetric shoe
+ * shapes.
+ * Field "paper", family "antisymmetric"; 343 operations per point. */
 void brakegen_matrices_paper_antisymmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_paper_antisymmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
-/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), symmetric shoe shapes.
- * Field "radial", family "symmetric"; 337 operations per point. */
+/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+ * q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), symmetric shoe
+ * shapes.
+ * Field "radial", family "symmetric"; 309 operations per point. */
 void brakegen_matrices_radial_symmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_radial_symmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
-/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1, q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), antisymmetric shoe shapes.
- * Field "radial", family "antisymmetric"; 405 operations per point. */
+/* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
+ * q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), antisymmetric
+ * shoe shapes.
+ * Field "radial", family "antisymmetric"; 428 operations per point. */
 void brakegen_matrices_radial_antisymmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_radial_antisymmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
