@@ -21,6 +21,8 @@ from functools import lru_cache
 import sympy as sp
 
 from . import arc, lining, ring
+from brakegen.codegen.spec import Sinc
+
 from .integrals import bounded, integrate_arc
 from .symbols import SHOES, L, S, mu, phi, psi, q, qd, qdd
 
@@ -138,8 +140,9 @@ def closed_form(entry: EntryIntegral, field: str, family: str) -> sp.Expr:
 
     Per arc: the ψ-free prefactor (l ρ A, E I / l³, 1/S, …) is kept outside, the rest goes
     through the table; κ is inlined, the hyperbolic placeholders are rewritten as bounded
-    functions, sin² SP is written 1 − cos² SP (so the drum terms collapse to h − …), the result
-    is collected in c and c is inlined last. Ring parts are factored (they are tiny).
+    functions, sin² SP is written 1 − cos² SP (so the drum terms collapse to h − …), the
+    c is inlined and the coefficients of each transcendental monomial are summed and factored
+    (:func:`group_coefficients`). Ring parts are factored (they are tiny).
     """
     shoes = concrete_shoes(field, family)
     total = sp.S.Zero
@@ -152,9 +155,34 @@ def closed_form(entry: EntryIntegral, field: str, family: str) -> sp.Expr:
         value = integrate_arc(cs.substitute(dep), cs.shoe.h, cs.hyp)
         sin_sp = sp.sin(S * cs.shoe.P)
         value = value.xreplace({cs.kappa: cs.kappa_value, sin_sp**2: 1 - sp.cos(S * cs.shoe.P) ** 2})
-        value = sp.collect(bounded(value, cs.hyp), cs.c)
-        total += const * value.xreplace({cs.c: cs.c_value})
+        # c = r / trig(λ1 h): r joins the rational coefficients (so (λ1² − 1) cancels where it
+        # can), 1/trig(λ1 h) stays a transcendental factor, through a placeholder.
+        sh = cs.shoe
+        trig = sp.cos if family == "symmetric" else sp.sin
+        inv_trig = sp.Symbol(f"_inv_{trig.__name__}_{sh.key}", positive=True)
+        r = (sh.lam3**2 + 1) / (sh.lam1**2 - 1)
+        assert sp.cancel(r / trig(sh.lam1 * sh.h) - cs.c_value) == 0
+        value = bounded(value, cs.hyp).xreplace({cs.c: r * inv_trig})
+        value = group_coefficients(value, inv_trig).xreplace({inv_trig: 1 / trig(sh.lam1 * sh.h)})
+        total += const * value
     return total
+
+
+def group_coefficients(expr: sp.Expr, *extra: sp.Symbol) -> sp.Expr:
+    """Σ (factored rational coefficient) × (product of sin/cos/tanh/Sinc and ``extra``).
+
+    The expanded table result repeats each transcendental monomial with many small rational
+    coefficients in λ1, λ3, S, h; summing and factoring those coefficients (cheap: they are
+    small rational functions) shortens the forms and their operation count. Order follows
+    ``Add.make_args`` (canonical), so the result is deterministic. ``expr`` must be expanded.
+    """
+    groups: dict[sp.Expr, list[sp.Expr]] = {}
+    for term in sp.Add.make_args(expr):
+        trans = [f for f in sp.Mul.make_args(term)
+                 if f.has(sp.sin, sp.cos, sp.tanh, Sinc, *extra)]  # fmt: skip
+        key = sp.Mul(*trans)
+        groups.setdefault(key, []).append(term / key)
+    return sp.Add(*((cs[0] if len(cs) == 1 else sp.factor(sp.Add(*cs))) * key for key, cs in groups.items()))
 
 
 @lru_cache(maxsize=None)
