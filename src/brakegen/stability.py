@@ -56,7 +56,9 @@ def _square(name: str, a, n: int | None = None) -> np.ndarray:
         raise InputError(f"{name}: must have shape (..., n, n), got {arr.shape}")
     if n is not None and arr.shape[-1] != n:
         raise InputError(f"{name}: must be {n}×{n} like M, got {arr.shape[-2]}×{arr.shape[-1]}")
-    if not np.all(np.isfinite(arr)):
+    # one sum instead of an elementwise pass (inf − inf and NaN make it non-finite); the full
+    # check only runs when the sum is not finite, to tell overflow from bad entries
+    if not math.isfinite(float(np.sum(arr))) and not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: entries must be finite")
     return arr
 
@@ -227,9 +229,9 @@ def component_damping(M, K, ratios) -> np.ndarray:
 #: inside the tolerance band: "stable" for comparisons between methods. See :func:`growth_rates`.
 SIGMA_TOL = 1e-9
 
-#: Closed-form quartic points whose root pairs are closer than √SPLIT_TOL (in units of the mean
-#: eigenvalue λ̄ = tr(M⁻¹K)/4) go to LAPACK. See :func:`growth_rates`.
-SPLIT_TOL = 1e-5
+#: Closed-form quartic points with two roots closer than about √SPLIT_TOL times the spread of
+#: the roots go to LAPACK. See :func:`growth_rates`.
+SPLIT_TOL = 1e-6
 
 
 class GrowthRates(tuple):
@@ -265,12 +267,14 @@ def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 16384) -> G
       largest root of the resolvent cubic (trigonometric or Cardano form, then two Newton
       steps) splits it into two real quadratics, solved stably. σ = max |Im √λ| over the roots.
       A point goes to LAPACK (``numpy.linalg.eigvals`` on those points only, ``fallback=True``)
-      when the closed form is ill-conditioned: a quadratic's discriminant or the resolvent's
-      derivative (the product of the cross-factor root differences) below ``SPLIT_TOL`` in units
-      of λ̄² (near-multiple roots — doublets, points near coalescence), resolvent root u below
-      ``SPLIT_TOL`` (Q ≈ 0), a residual of the factorisation above 1e-10, λ̄ ≤ 0, non-finite
-      values. Measured against LAPACK on 1e6 random 4×4 points (bench/eigen.py) σ agrees to
-      ~1e-10 relative outside the band.
+      when the closed form is ill-conditioned. With z = (λ − λ̄)/λ̄ and ρ² = |P| + √|R| (the
+      squared spread of the z roots): a quadratic factor's discriminant (its squared root
+      separation) below ``SPLIT_TOL``·ρ², or the resolvent's derivative at u (the product of the
+      four cross-factor root differences) below ``SPLIT_TOL``·ρ⁴ — near-multiple roots:
+      doublets, points near coalescence, where σ is ill-conditioned for every method —; the
+      resolvent root u below ``SPLIT_TOL``·ρ²; a factorisation residual above 1e-10; λ̄ ≤ 0;
+      non-finite values. Measured against LAPACK (bench/eigen.py, 2 × 1e6 points) σ agrees to
+      ≤ 4e-10 relative outside the band, with 0.02–0.5 % of the points handed to LAPACK.
     - ``"lapack"``: ``numpy.linalg.eigvals`` of M⁻¹K (undamped, any n) or of the 2n×2n
       state-space matrix (damped: C given; always this path).
 
@@ -352,11 +356,13 @@ def _closed_rows(Mc, Kc, minv, off):
         Kt = np.ascontiguousarray(Kt)
     if minv is not None:  # one diagonal M for every point
         return [Kt[k] * minv[k // 4] for k in range(16)]
-    if Mc.ndim == 3 and not np.any(Mc.reshape(-1, 16)[:, off]):
-        d = [np.diagonal(Mc, axis1=-2, axis2=-1)[:, i] for i in range(4)]
-        if any(np.any(x == 0) for x in d):
+    F = Mc.reshape(-1, 16) if Mc.ndim == 3 else None
+    # off-diagonal entries are the column blocks 1–4, 6–9, 11–14 (slices: no gather)
+    if F is not None and not (np.any(F[:, 1:5]) or np.any(F[:, 6:10]) or np.any(F[:, 11:15])):
+        d = F[:, ::5]
+        if np.any(d == 0):
             raise InputError("M: the mass matrix must be invertible (zero on its diagonal)")
-        inv = [1.0 / x for x in d]
+        inv = np.ascontiguousarray((1.0 / d).T)
         return [Kt[k] * inv[k // 4] for k in range(16)]
     A = _mass_inverse_apply(Mc, Kc)
     At = np.ascontiguousarray(A.reshape(-1, 16).T)
@@ -387,7 +393,7 @@ def _lapack_damped(M, K, C):
     return top.real, np.abs(top.imag)
 
 
-def _quartic_growth(a: np.ndarray, tau: float = SPLIT_TOL):
+def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
     """Closed-form σ, ω for undamped 4×4 points; ``a`` is (16, N): row-major entries of M⁻¹K.
 
     Returns (sigma, omega, bad); ``bad`` marks points the caller must redo with LAPACK.
@@ -475,8 +481,12 @@ def _quartic_growth(a: np.ndarray, tau: float = SPLIT_TOL):
             better = cand > sig
             om = np.where(better, np.where(cplx, om_c, 0.0), om)
             sig = np.where(better, cand, sig)
-        good = ((disc_min > tau) & (np.abs(fp) > tau) & (u > tau) & (lbar > 0.0)
-                & (np.abs(res) <= 1e-10 * (h * h + g * g + np.abs(R) + 1.0)))
+        # thresholds relative to the spread of the roots: ρ² ~ z² (Σz² = −2P, Πz = R)
+        rho2 = np.abs(P) + np.sqrt(np.abs(R))
+        good = ((disc_min > tau * rho2) & (np.abs(fp) > tau * (rho2 * rho2)) & (u > tau * rho2)
+                & (lbar > 0.0) & (np.abs(res) <= 1e-10 * (h * h + g * g + np.abs(R))))
+        if _diag is not None:
+            _diag.update(disc_min=disc_min, fp=fp, u=u, res=res, rho2=rho2, P=P, Q=Q, R=R)
         bad = ~good  # NaN anywhere lands here too
         sig = sig * rs
         om = om * rs
