@@ -20,10 +20,14 @@ from brakegen.errors import InputError
 
 #: The commands, in the order ``brakegen --help`` lists them.
 COMMANDS = (
+    "report",
     "table1",
     "shoe",
-    "params",
     "appendix",
+    "params",
+    "modes",
+    "stability",
+    "sweep",
 )
 
 EXIT_USAGE = 2

@@ -13,6 +13,13 @@ import tempfile
 from pathlib import Path
 
 
+def _umask_mode() -> int:
+    """The mode an ordinary ``open()`` would give a new file (mkstemp's is 0600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
     """Write ``data`` (text is UTF-8 encoded) to ``path`` atomically; return the path."""
     path = Path(path)
@@ -24,6 +31,7 @@ def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
             handle.write(payload)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(tmp, _umask_mode())
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -66,6 +74,7 @@ class atomic_open:
         finally:
             self._handle.close()
         if exc_type is None:
+            os.chmod(self._tmp, _umask_mode())
             os.replace(self._tmp, self.path)
         else:
             try:

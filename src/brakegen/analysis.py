@@ -1,0 +1,144 @@
+"""The analyses the commands and the report share: natural modes, flutter onset, mode coupling.
+
+Each function takes a :class:`~brakegen.params.Brake` and returns plain records (dataclasses of
+floats and small arrays); formatting is the commands' business. Frequencies in Hz, growth
+rates σ in 1/s (an eigenvalue is s = σ + iω; σ > 0 grows: squeal), friction μ signed by the
+drum rotation (``model.rotation = "reverse"`` is μ → −μ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakegen import drum, shoe
+from brakegen.assembly import COMPONENTS, OrderModel, assemble, energy_shares
+from brakegen.params import Brake
+
+TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One coupled mode at a given μ: frequency (Hz), growth rate σ (1/s), energy shares."""
+
+    frequency_hz: float
+    growth_rate: float
+    shares: dict[str, float]  # kinetic-energy share per component: trailing, leading, drum
+    shape: np.ndarray  # (4,) complex displacement vector in X = [q_ss, q_sp, q_d1, q_d2]
+
+    @property
+    def dominant(self) -> str:
+        return max(self.shares, key=self.shares.get)
+
+
+@dataclass(frozen=True)
+class OrderModes:
+    S: int
+    bare_ring_hz: float
+    modes: list[Mode]  # ascending frequency
+
+
+def modes_at(model: OrderModel, mu: float) -> list[Mode]:
+    """The four modes of one drum order at signed friction μ (ω ≥ 0 half of the spectrum)."""
+    from brakegen.stability import complex_modes
+
+    modes = complex_modes(model.M, model.stiffness(mu), model.C)  # upper half, ω ascending
+    shares = energy_shares(model.M, modes.shapes)
+    return [
+        Mode(
+            float(modes.frequency_hz[j]),
+            float(modes.sigma[j]),
+            {name: float(shares[c, j]) for c, name in enumerate(COMPONENTS)},
+            modes.shapes[:, j],
+        )
+        for j in range(modes.s.shape[-1])
+    ]
+
+
+def natural_modes(brake: Brake, backend: str = "numpy") -> list[OrderModes]:
+    """μ = 0 modes per drum order, with the bare-ring frequency of that order beside them."""
+    d = brake.drum
+    result = []
+    for model in assemble(brake, backend=backend):
+        ring = float(drum.ring_frequencies(d.E, d.rho, d.radius, d.area, d.inertia, [model.S])[0])
+        result.append(OrderModes(model.S, ring, modes_at(model, 0.0)))
+    return result
+
+
+def shoe_frequencies(brake: Brake) -> dict[str, float]:
+    """Each free shoe's own natural frequency (Hz) for the model's mode (SPEC §2: ω = K α²)."""
+    out = {}
+    for name in ("leading", "trailing"):
+        part = getattr(brake, name)
+        lam1, lam3 = shoe.characteristic_values(part.arc_rad, brake.model.order,
+                                                family=brake.model.family, method=brake.model.method)
+        out[name] = float(shoe.natural_frequency_hz(lam1, lam3, part.E, part.rho, part.area,
+                                                    part.inertia, part.radius))
+    return out
+
+
+@dataclass(frozen=True)
+class Onset:
+    """Flutter onset of one drum order (``mu_critical`` None: stable up to ``mu_max``)."""
+
+    S: int
+    mu_critical: float | None
+    frequency_hz: float | None
+    merging: tuple[str, str] | None  # the two μ = 0 modes that merge, described
+    growth_rate: float  # largest σ at the configured μ, 1/s
+    growth_frequency_hz: float | None  # frequency of that eigenvalue, Hz (None: σ = 0, all tie)
+    mu_max: float
+
+
+def _describe(modes: list[Mode], index: int) -> str:
+    m = modes[index]
+    return f"mode {index + 1} ({m.frequency_hz:.1f} Hz, {m.dominant})"
+
+
+def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy") -> list[Onset]:
+    """μ_c per drum order: the first |μ| ≥ 0 (in the configured rotation) where one mode grows."""
+    from brakegen.stability import flutter_onset, growth_rates
+
+    sign = -1.0 if brake.model.rotation == "reverse" else 1.0
+    mu = brake.model.signed_friction
+    result = []
+    for model in assemble(brake, backend=backend):
+        onset = flutter_onset(model.M, model.lining_stiffness, sign * model.friction_stiffness, model.C, p_max=mu_max)
+        base = modes_at(model, 0.0)
+        sigma, omega = growth_rates(model.M, model.stiffness(mu), model.C)
+        if onset is None:
+            mu_c = freq = merging = None
+        else:
+            mu_c, freq = float(onset.p), float(onset.frequency_hz)
+            merging = tuple(_describe(base, i) for i in onset.modes) if onset.modes is not None else None
+        f_sigma = float(abs(omega) / TWO_PI) if np.isfinite(omega) else None
+        result.append(Onset(model.S, mu_c, freq, merging, float(sigma), f_sigma, mu_max))
+    return result
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """Mode-coupling diagram data of one drum order: branches against μ."""
+
+    S: int
+    mu: np.ndarray  # (n,) signed friction as configured (|μ| grows with the rotation's sign)
+    frequency_hz: np.ndarray  # (n, 4) ascending per μ
+    growth_rate: np.ndarray  # (n, 4) σ of the same eigenvalues, 1/s
+
+
+def mode_coupling(brake: Brake, mu_max: float, count: int = 401, backend: str = "numpy") -> list[Coupling]:
+    """Frequencies and growth rates of all branches for |μ| in [0, mu_max], per drum order."""
+    from brakegen.stability import complex_modes
+
+    sign = -1.0 if brake.model.rotation == "reverse" else 1.0
+    mus = np.linspace(0.0, mu_max, count)
+    out = []
+    for model in assemble(brake, backend=backend):
+        K = model.K[None] - model.L * (model.A[None] + sign * mus[:, None, None] * model.B[None])
+        M = np.broadcast_to(model.M, K.shape)
+        C = None if model.C is None else np.broadcast_to(model.C, K.shape)
+        modes = complex_modes(M, K, C)  # the ω ≥ 0 half, ascending in ω
+        out.append(Coupling(model.S, mus, modes.frequency_hz, modes.sigma))
+    return out

@@ -1,0 +1,61 @@
+"""``brakegen stability`` — critical friction, onset frequency and growth rate per drum order."""
+
+from __future__ import annotations
+
+from brakegen.commands._args import add_json_flag, add_params_flag, finite_float
+
+HELP = "critical friction coefficient per drum order, onset frequency, growth rates"
+DESCRIPTION = """\
+Binary-flutter stability per drum order S: the critical friction coefficient mu_c (the first
+|mu| >= 0, in the configured drum rotation, at which an eigenvalue s = sigma + i*omega gets
+sigma > 0), the onset frequency (Hz), which two mu = 0 modes merge, and the largest growth rate
+sigma (1/s) at the configured friction model.friction. Reversing the drum rotation
+(model.rotation = "reverse") is mu -> -mu. Damping: model.damping (modal ratios).
+
+--json schema:
+  {"params": FILE|"reference", "friction": mu, "rotation": "forward"|"reverse", "mu_max": float,
+   "drum_orders": [{"S": int, "mu_critical": float|null, "onset_frequency_hz": Hz|null,
+                    "merging": [str, str]|null, "growth_rate": 1/s, "growth_frequency_hz": Hz|null,
+                    "unstable": bool}]}
+mu_critical is null when the order is stable for |mu| <= mu_max.
+"""
+
+
+def add_arguments(parser):
+    add_params_flag(parser)
+    parser.add_argument("--mu-max", type=finite_float, default=2.0, metavar="MU",
+                        help="search the onset in 0 <= |mu| <= MU (default 2)")
+    add_json_flag(parser)
+
+
+def run(args) -> int:
+    from brakegen import analysis, params
+    from brakegen.errors import InputError
+    from brakegen.fileio import to_json
+
+    if args.mu_max <= 0:
+        raise InputError(f"argument --mu-max: {args.mu_max} must be > 0")
+    brake = params.load(args.params)
+    onsets = analysis.critical_friction(brake, mu_max=args.mu_max)
+    m = brake.model
+    if args.json:
+        print(to_json({
+            "params": args.params or "reference", "friction": m.friction, "rotation": m.rotation,
+            "mu_max": args.mu_max,
+            "drum_orders": [{
+                "S": o.S, "mu_critical": o.mu_critical, "onset_frequency_hz": o.frequency_hz,
+                "merging": list(o.merging) if o.merging else None,
+                "growth_rate": o.growth_rate, "growth_frequency_hz": o.growth_frequency_hz,
+                "unstable": o.growth_rate > 0,
+            } for o in onsets],
+        }), end="")
+        return 0
+    print(f"Stability — {args.params or 'reference brake'}; mu = {m.friction} ({m.rotation} rotation)")
+    print(f"{'S':>3} {'mu_c':>8} {'onset Hz':>10} {'sigma [1/s]':>12} {'at Hz':>9}  merging modes")
+    for o in onsets:
+        mu_c = f"{o.mu_critical:8.4f}" if o.mu_critical is not None else f"{'> ' + str(o.mu_max):>8}"
+        f = f"{o.frequency_hz:10.1f}" if o.frequency_hz is not None else " " * 10
+        merging = " + ".join(o.merging) if o.merging else "—"
+        fg = f"{o.growth_frequency_hz:9.1f}" if o.growth_frequency_hz is not None else f"{'—':>9}"
+        print(f"{o.S:>3} {mu_c} {f} {o.growth_rate:12.3f} {fg}  {merging}")
+    return 0

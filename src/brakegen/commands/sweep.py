@@ -1,0 +1,167 @@
+"""``brakegen sweep`` — stability over a grid of parameters."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from brakegen.commands._args import add_params_flag
+
+HELP = "stability over a grid: friction, lining and any other parameter by its TOML key"
+DESCRIPTION = """\
+Stability over the Cartesian product of the --vary axes, per drum order.
+
+  brakegen sweep --vary friction=0:1:1001 --vary lining.E=1e8:1e9:101 --out grid.csv
+
+Axes: NAME=START:STOP:COUNT (linear), NAME=START:STOP:COUNT:log (geometric) or NAME=V1,V2,...
+NAME is a TOML key of the parameter file (SI units, angles in degrees): friction (alias of
+model.friction; the signed coefficient follows model.rotation), lining.E, lining.thickness,
+lining.width, lining.contact_radius, drum.*, shoe.*, leading.*, trailing.* (numeric keys).
+Friction and lining axes are cheap; every other axis re-evaluates the kernels per value.
+Grids of up to 1e7 points run in chunks; memory does not grow with the grid.
+
+Output (CSV by default, --format json): one row per grid point, in C order over the axes as
+given (the last --vary varies fastest). Columns: the axes' keys, then for each drum order S
+  growth_rate_S<S>   largest real part of the eigenvalues s = sigma + i*omega, 1/s (> 0: squeal)
+  frequency_hz_S<S>  frequency of that eigenvalue, Hz
+JSON: {"axes": [{"key", "values"}...], "drum_orders": [...], "columns": [...], "rows": [[...]...]}.
+The file appears only when complete. --plot FILE.png draws the stability map (two axes) or
+growth rate against the axis (one axis), largest growth rate over the drum orders.
+A progress bar goes to stderr for runs longer than a few seconds (--quiet: off).
+"""
+
+
+def add_arguments(parser):
+    add_params_flag(parser)
+    parser.add_argument("--vary", action="append", metavar="NAME=START:STOP:COUNT", required=True,
+                        help="an axis of the grid (repeatable)")
+    parser.add_argument("--orders", metavar="S,…", default=None,
+                        help="drum orders (integers >= 2, e.g. 2-5); default: model.drum_orders")
+    parser.add_argument("--out", metavar="FILE", default=None, help="output file (default: stdout)")
+    parser.add_argument("--format", choices=("csv", "json"), default=None,
+                        help="output format (default: from --out's suffix, else csv)")
+    parser.add_argument("--json", action="store_true", help="same as --format json")
+    parser.add_argument("--plot", metavar="FILE.png", default=None, help="also draw the stability map")
+    parser.add_argument("--backend", choices=("numpy", "c"), default="numpy", help="kernel backend")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _orders(text):
+    from brakegen.commands._args import order_list
+    from brakegen.errors import InputError
+    import argparse
+
+    try:
+        orders = order_list(text)
+    except argparse.ArgumentTypeError as exc:
+        raise InputError(f"argument --orders: {exc}") from None
+    bad = [s for s in orders if s < 2]
+    if bad:
+        raise InputError(f"argument --orders: drum orders must be integers >= 2 (got {bad[0]})")
+    return orders
+
+
+class _Progress:
+    """A one-line progress bar on stderr, shown only once a run has taken > 2 s."""
+
+    def __init__(self, total: int, quiet: bool):
+        self.total, self.quiet = total, quiet
+        self.t0 = self.last = time.perf_counter()
+        self.shown = False
+
+    def update(self, done: int):
+        now = time.perf_counter()
+        if self.quiet or now - self.t0 < 2.0 or (now - self.last < 0.25 and done < self.total):
+            return
+        self.last, self.shown = now, True
+        frac = done / self.total
+        bar = "#" * int(30 * frac)
+        eta = (now - self.t0) * (1 - frac) / max(frac, 1e-9)
+        sys.stderr.write(f"\rsweep [{bar:<30}] {100 * frac:5.1f}%  {done}/{self.total} points  eta {eta:5.1f} s")
+        sys.stderr.flush()
+
+    def close(self):
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def _fmt(x) -> str:
+    return repr(float(x))
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from brakegen import params, sweep
+    from brakegen.errors import InputError
+    from brakegen.fileio import atomic_open
+
+    brake = params.load(args.params)
+    axes = [sweep.parse_vary(text) for text in args.vary]
+    orders = _orders(args.orders) if args.orders else list(brake.model.drum_orders)
+    fmt = "json" if args.json else args.format
+    if fmt is None:
+        fmt = "json" if (args.out or "").endswith(".json") else "csv"
+    if args.plot and len(axes) > 2:
+        raise InputError("--plot: a stability map needs one or two --vary axes")
+    sweep.check_axes(brake, axes)
+
+    columns = [a.key for a in axes]
+    for S in orders:
+        columns += [f"growth_rate_S{S}", f"frequency_hz_S{S}"]
+    total = sweep.grid_size(axes)
+    progress = _Progress(total, args.quiet)
+    keep = None
+    if args.plot:
+        keep = np.empty(total)
+
+    def write(handle):
+        if fmt == "csv":
+            handle.write(",".join(columns) + "\n")
+        else:
+            import json
+
+            head = {"axes": [{"key": a.key, "values": a.values.tolist()} for a in axes],
+                    "drum_orders": orders, "columns": columns}
+            handle.write(json.dumps(head)[:-1] + ', "rows": [')
+        first = True
+        for chunk in sweep.run(brake, axes, orders, backend=args.backend):
+            n = chunk.growth_rate.shape[1]
+            cols = list(chunk.coords)
+            for k in range(len(orders)):
+                cols += [chunk.growth_rate[k], chunk.frequency_hz[k]]
+            table = np.column_stack(cols)
+            if fmt == "csv":
+                handle.write("\n".join(",".join(map(_fmt, row)) for row in table.tolist()) + "\n")
+            else:
+                body = ", ".join("[" + ", ".join(map(_fmt, row)) + "]" for row in table.tolist())
+                handle.write(("" if first else ", ") + body)
+            first = False
+            if keep is not None:
+                keep[chunk.start:chunk.start + n] = chunk.growth_rate.max(axis=0)
+            progress.update(chunk.start + n)
+        if fmt == "json":
+            handle.write("]}\n")
+
+    try:
+        if args.out:
+            with atomic_open(args.out) as handle:
+                write(handle)
+        else:
+            write(sys.stdout)
+    finally:
+        progress.close()
+
+    if args.plot:
+        from brakegen import plots
+
+        if len(axes) == 2:
+            grid = keep.reshape(len(axes[0].values), len(axes[1].values))
+            # stability_map wants growth[y, x]: put the first axis on x.
+            plots.stability_map(args.plot, axes[0].values, axes[1].values, grid.T,
+                                xlabel=axes[0].key, ylabel=axes[1].key,
+                                title=f"largest growth rate over drum orders {orders}")
+        else:
+            plots.growth_curve(args.plot, axes[0].values, keep, xlabel=axes[0].key) \
+                if hasattr(plots, "growth_curve") else None
+    return 0
