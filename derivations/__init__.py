@@ -34,8 +34,8 @@ __all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "kernel_name
 _OUTPUT_DOCS = {
     "M": "mass matrix, kg (diagonal: m_ss, m_sp, m_d, m_d)",
     "K": "stiffness matrix, N/m per unit q (diagonal: k_ss, k_sp, k_d, k_d)",
-    "A": "lining coupling without the factor L, rad (symmetric, negative semidefinite)",
-    "B": "friction coupling without the factors mu and L, rad (circulatory, non-symmetric)",
+    "A": "lining coupling without the factor L, rad (L*A in N/m; symmetric, negative semidefinite)",
+    "B": "friction coupling without the factors mu and L, rad (mu*L*B in N/m; not symmetric)",
 }
 
 _FIELD_DOCS = {

@@ -9,8 +9,12 @@ With X = [q_ss, q_sp, q_d1, q_d2], the kinetic energy T (ring + shoes), strain e
 are linear with constant coefficients and read M Ẍ + (K − L A − μ L B) X = 0, i.e. eq. 11:
 M Ẍ + K X = L A X + μ L B X. Every coefficient is a sum over "arcs" (the ring, the trailing
 shoe's arc, the leading shoe's arc) of an integral over that arc; :func:`generic_entries`
-keeps them as integrands of the generic shapes, :func:`closed_forms` integrates them with the
-table of :mod:`derivations.integrals` for a concrete field and family.
+keeps them as integrands of the generic shapes, :func:`closed_matrices` integrates them with the
+table of :mod:`derivations.integrals` for a concrete field and family (:func:`closed_form`).
+
+Checks that run during the build: the normal force's virtual work is −∂V/∂q (eqs. 8–10), the
+equations are linear in L and μ, and SPEC §5's structure holds (M, K diagonal, A symmetric,
+a12 = b12 = b21 = 0, the b–a relations on the integrands; the drum doublet equal once integrated).
 """
 
 from __future__ import annotations
@@ -20,9 +24,9 @@ from functools import lru_cache
 
 import sympy as sp
 
-from . import arc, lining, ring
 from brakegen.codegen.spec import Sinc
 
+from . import arc, lining, ring
 from .integrals import bounded, integrate_arc
 from .symbols import SHOES, L, S, mu, phi, psi, q, qd, qdd
 
