@@ -37,8 +37,8 @@
  *
  *   out[ 0 .. 15]  M: M[i][j] = out[0 + 4*i + j]  (mass matrix, kg (diagonal: m_ss, m_sp, m_d, m_d))
  *   out[16 .. 31]  K: K[i][j] = out[16 + 4*i + j]  (stiffness matrix, N/m per unit q (diagonal: k_ss, k_sp, k_d, k_d))
- *   out[32 .. 47]  A: A[i][j] = out[32 + 4*i + j]  (lining coupling without the factor L, rad (symmetric, negative semidefinite))
- *   out[48 .. 63]  B: B[i][j] = out[48 + 4*i + j]  (friction coupling without the factors mu and L, rad (circulatory, non-symmetric))
+ *   out[32 .. 47]  A: A[i][j] = out[32 + 4*i + j]  (lining coupling without the factor L, rad (L*A in N/m; symmetric, negative semidefinite))
+ *   out[48 .. 63]  B: B[i][j] = out[48 + 4*i + j]  (friction coupling without the factors mu and L, rad (mu*L*B in N/m; not symmetric))
  *
  * Scalar entry:  brakegen_<kernel>(in, out)          in[24], out[64]
  * Batch entry:   brakegen_<kernel>_batch(n, in, out)  in[n][24], out[n][64] (row-major:
@@ -107,21 +107,21 @@ void brakegen_matrices_paper_symmetric_batch(size_t n, const double *BRAKEGEN_RE
 /* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
  * q_d2]; paper field (v = Phi, u = -Phi', as in the printed appendix), antisymmetric shoe
  * shapes.
- * Field "paper", family "antisymmetric"; 343 operations per point. */
+ * Field "paper", family "antisymmetric"; 333 operations per point. */
 void brakegen_matrices_paper_antisymmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_paper_antisymmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
 /* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
  * q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), symmetric shoe
  * shapes.
- * Field "radial", family "symmetric"; 309 operations per point. */
+ * Field "radial", family "symmetric"; 321 operations per point. */
 void brakegen_matrices_radial_symmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_radial_symmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
 /* M, K, A, B of M X'' + (K - L A - mu L B) X = 0 for drum order S, X = [q_ss, q_sp, q_d1,
  * q_d2]; radial field (u = Phi, v = kappa - int_0^psi Phi, no rigid rotation), antisymmetric
  * shoe shapes.
- * Field "radial", family "antisymmetric"; 428 operations per point. */
+ * Field "radial", family "antisymmetric"; 419 operations per point. */
 void brakegen_matrices_radial_antisymmetric(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_matrices_radial_antisymmetric_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
-import os
 from pathlib import Path
 
 from brakegen.codegen.lower import LoweredKernel
@@ -61,12 +60,6 @@ def _listed(out_dir: Path) -> list[str]:
         return []
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write(files: dict[str, str], out_dir: str | Path) -> list[Path]:
     """Write every file under ``out_dir`` (atomically); remove files an older manifest listed.
 
@@ -81,10 +74,7 @@ def write(files: dict[str, str], out_dir: str | Path) -> list[Path]:
         if path.exists() and path.read_bytes() == text.encode("utf-8"):
             written.append(path)  # unchanged: keep the file (and its mtime)
             continue
-        atomic_write(path, text)
-        # atomic_write's temporary file is private (0600); generated files are ordinary ones
-        path.chmod(0o666 & ~_umask())
-        written.append(path)
+        written.append(atomic_write(path, text))
     for name in stale:
         (out_dir / name).unlink(missing_ok=True)
     return written
