@@ -256,7 +256,7 @@ class GrowthRates(tuple):
         return self[1]
 
 
-def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 16384) -> GrowthRates:
+def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 8192) -> GrowthRates:
     """Largest growth rate σ = max Re s and its frequency per point, batched over (..., n, n).
 
     Paths:
@@ -345,28 +345,30 @@ def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 16384) -> G
 
 
 def _closed_rows(Mc, Kc, minv, off):
-    """The 16 entries of M⁻¹K for a chunk as contiguous rows (a list of 16 arrays (ch,)).
+    """The 16 entries of M⁻¹K for a chunk as contiguous rows: an array (16, ch).
 
-    K's entries are read as rows of K.reshape(ch, 16).T: free when K is an entry-major view
-    (``np.moveaxis(E.reshape(4, 4, N), -1, 0)`` of a C-contiguous E of shape (16, N)), one
-    transposing copy otherwise. Diagonal M (shared or per point) costs 16 multiplications.
+    The transposition from K's (ch, 4, 4) layout is fused with the row scaling by the diagonal
+    of M (one strided pass); when K is already an entry-major view
+    (``np.moveaxis(E.reshape(4, 4, N), -1, 0)`` of a C-contiguous E of shape (16, N)) the pass
+    reads contiguous rows. Non-diagonal M goes through ``numpy.linalg.solve``.
     """
     Kt = Kc.reshape(-1, 16).T
-    if Kt.strides[-1] != Kt.itemsize:
-        Kt = np.ascontiguousarray(Kt)
+    out = np.empty(Kt.shape)
     if minv is not None:  # one diagonal M for every point
-        return [Kt[k] * minv[k // 4] for k in range(16)]
+        np.multiply(Kt, np.repeat(minv, 4)[:, None], out=out)
+        return out
     F = Mc.reshape(-1, 16) if Mc.ndim == 3 else None
     # off-diagonal entries are the column blocks 1–4, 6–9, 11–14 (slices: no gather)
     if F is not None and not (np.any(F[:, 1:5]) or np.any(F[:, 6:10]) or np.any(F[:, 11:15])):
         d = F[:, ::5]
         if np.any(d == 0):
             raise InputError("M: the mass matrix must be invertible (zero on its diagonal)")
-        inv = np.ascontiguousarray((1.0 / d).T)
-        return [Kt[k] * inv[k // 4] for k in range(16)]
+        inv = (1.0 / d).T
+        for i in range(4):
+            np.multiply(Kt[4 * i:4 * i + 4], inv[i], out=out[4 * i:4 * i + 4])
+        return out
     A = _mass_inverse_apply(Mc, Kc)
-    At = np.ascontiguousarray(A.reshape(-1, 16).T)
-    return list(At)
+    return np.ascontiguousarray(A.reshape(-1, 16).T)
 
 
 def _lapack_undamped(A: np.ndarray):
@@ -458,33 +460,33 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
         res = (h + g) * (h - g) - R  # ≈ 0 iff u is a resolvent root
         # factors z² − w z + (h + g) and z² + w z + (h − g); in x = λ/λ̄ = z + 1:
         rs = np.sqrt(lbar)
-        sig = np.zeros_like(lbar)
-        om = np.full_like(lbar, np.nan)
+        sig2 = np.zeros_like(lbar)  # σ² and ω² of the best root so far (sqrt once at the end)
+        om2 = np.full_like(lbar, np.nan)
         disc_min = np.full_like(lbar, np.inf)
+        neg_re = np.zeros(lbar.shape, dtype=bool)
         for b, c in ((-(w + 2.0), h + g + w + 1.0), (w - 2.0, h - g - w + 1.0)):
             d = b * b - 4.0 * c
-            disc_min = np.minimum(disc_min, np.abs(d))
-            # complex pair x = xr ± i xi; √x = sr + i si with no cancellation
-            xr = -0.5 * b
-            xi = 0.5 * np.sqrt(np.maximum(-d, 0.0))
-            sr = np.sqrt(0.5 * (np.hypot(xr, xi) + np.abs(xr)))
-            si = xi / (2.0 * sr)
-            pos = xr >= 0.0
-            sig_c = np.where(pos, si, sr)
-            om_c = np.where(pos, sr, si)
-            # real pair: stable unless a root is negative (divergence, σ = √(−x))
-            x1 = -0.5 * (b + np.copysign(np.sqrt(np.maximum(d, 0.0)), b))
-            xmin = np.minimum(x1, c / x1)
-            sig_r = np.sqrt(np.maximum(-xmin, 0.0))
+            ad = np.abs(d)
+            disc_min = np.minimum(disc_min, ad)
+            # complex pair (d < 0): x = −b/2 ± i√(−d)/2 with |x| = √c; t = |x| + Re x gives
+            # σ² = (Im x)²/(2t) = −d/(8t) and ω² = t/2, free of cancellation while Re x > 0
+            t = np.sqrt(np.abs(c)) - 0.5 * b
+            s2c = ad / (8.0 * t)
+            # real pair: x1 the root of larger modulus, c/x1 the other; σ² = −(negative root)
+            x1 = -0.5 * (b + np.copysign(np.sqrt(ad), b))
+            s2r = -np.minimum(x1, c / x1)
             cplx = d < 0.0
-            cand = np.where(cplx, sig_c, sig_r)
-            better = cand > sig
-            om = np.where(better, np.where(cplx, om_c, 0.0), om)
-            sig = np.where(better, cand, sig)
+            cand = np.where(cplx, s2c, s2r)
+            better = cand > sig2
+            om2 = np.where(better, np.where(cplx, 0.5 * t, 0.0), om2)
+            sig2 = np.where(better, cand, sig2)
+            neg_re |= cplx & (b > 0.0)  # complex λ with Re λ < 0: leave it to LAPACK
+        sig = np.sqrt(sig2)
+        om = np.sqrt(om2)
         # thresholds relative to the spread of the roots: ρ² ~ z² (Σz² = −2P, Πz = R)
         rho2 = np.abs(P) + np.sqrt(np.abs(R))
         good = ((disc_min > tau * rho2) & (np.abs(fp) > tau * (rho2 * rho2)) & (u > tau * rho2)
-                & (lbar > 0.0) & (np.abs(res) <= 1e-10 * (h * h + g * g + np.abs(R))))
+                & (lbar > 0.0) & ~neg_re & (np.abs(res) <= 1e-10 * (h * h + g * g + np.abs(R))))
         if _diag is not None:
             _diag.update(disc_min=disc_min, fp=fp, u=u, res=res, rho2=rho2, P=P, Q=Q, R=R)
         bad = ~good  # NaN anywhere lands here too
