@@ -76,12 +76,15 @@ def _both(fn):
 def _transcription() -> dict[str, Printed]:
     ss, sp_ = TRAILING, LEADING
     p1, p2 = _Psi(ss), _Psi(sp_)
-    shoe_m = "'I\\rho\\sigma' is l ρ A (neutral radius, density, section); limits '∫₀^r' are the shoe's arc"
-    shoe_k = "'EJ/ρ³' is E I / l³; limits '∫₀^r' are the shoe's arc; the integrand is garbled: (Ψ''' + Ψ')²"
+    shoe_m = ("'I\\rho\\sigma' is l ρ A (neutral radius, density, section); limits '∫₀^r' are the "
+              "shoe's arc (and in the body, T_sp/T_ss lack ρ and the time derivatives)")
+    shoe_k = ("'EJ/ρ³' is E I / l³; limits '∫₀^r' are the shoe's arc; the integrand is garbled: "
+              "(Ψ''' + Ψ')² (and in the body, U_sp/U_ss have l⁴ for l³; eq. 11 prints K as a second 'M')")
     m_d = ("printed as the off-diagonal 'm_θφ = m_φθ': it is the drum's m_d (m33 = m44); "
-           "no π², no extra A: π l_d ρ_d A_d (1 + 1/S²)")
+           "no π², no extra A: π l_d ρ_d A_d (1 + 1/S²), as eq. 4")
     k_d = ("printed as the off-diagonal 'K_θφ = K_φθ': it is the drum's k_d (k33 = k44); "
-           "'J_d/ρ_d³' is I_d / l_d³")
+           "'J_d/ρ_d³' is I_d / l_d³ (and in the body, U_d has 1/(2 l_d⁴) for 1/(2 l_d³), eq. 5 a "
+           "spurious minus and I_s for I_d; eq. 11 prints K as a second 'M')")
     out = [
         Printed("m11", r"m_{\theta\theta} = I\rho\sigma \int_0^r \left\{ \left( -\frac{d\psi_1}{d\theta} \right)^2 + \psi_1^2 \right\} d\theta",
                 {"ss": (-_d(p1)) ** 2 + p1**2}, prefactor=ss.radius * ss.rho * ss.area, errata=(shoe_m,)),
@@ -230,6 +233,17 @@ _RADIAL = ("not in the paper: its appendix uses the paper field; the radial fiel
            "v = κ − ∫₀^ψ Φ, SPEC §4) has the same structure with these integrands")
 
 
+#: Errata of the paper that bear on every entry rather than on one (SPEC §9).
+GENERAL_ERRATA: tuple[str, ...] = (
+    "Lining: R = (E_l/h)(u_s - u_d) lacks b_l r_c; here L = E_l b_l r_c / h_l, factored out of A and B.",
+    "Eq. 11: the second 'M' is the stiffness matrix K.",
+    "Drum field: eq. 2 has -B2/2 cos 2φ for +B2/2 cos 2φ and eq. 3's (1,2) entry lacks a minus; the "
+    "appendix's labelling is q_d1 = q_2s, q_d2 = -q_1s (u_d = sin Sφ q_d1 - cos Sφ q_d2).",
+    "Modelling: the shape derived as the radial displacement (§III) is used as the circumferential "
+    "one in eqs. 6-7 and the appendix (the 'paper' field); the 'radial' field uses it as derived.",
+)
+
+
 def appendix() -> Appendix:
     """The derived appendix: every entry of every field and family, in ENTRY_NAMES order."""
     verdicts = {name: compare(name) for name in ENTRY_NAMES if name in PRINTED}
@@ -250,4 +264,4 @@ def appendix() -> Appendix:
                 else:
                     note = _RADIAL
                 entries.append(AppendixEntry(name, field, family, integrals[name], form, note))
-    return Appendix(tuple(entries), ARGS)
+    return Appendix(tuple(entries), ARGS, GENERAL_ERRATA)

@@ -220,6 +220,7 @@ def test_appendix_lists_every_entry_once_with_the_kernel_forms(kernels):
         m = {"m": 0, "k": 1, "a": 2, "b": 3}[e.name[0]]
         assert e.form == k.outputs[m].expr[int(e.name[1]) - 1, int(e.name[2]) - 1]
         assert e.integral.startswith(f"{e.name[0]}_{{{e.name[1:]}}} = ") and e.paper
+    assert any("b_l r_c" in n for n in a.notes) and any("second 'M'" in n for n in a.notes)
     radial = {e.name: e.paper for e in a.entries if e.field == "radial"}
     assert "not in the paper" in radial["a13"] and "drum-only" in radial["a34"]
 

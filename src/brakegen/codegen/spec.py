@@ -97,7 +97,11 @@ class AppendixEntry:
 
 @dataclass(frozen=True)
 class Appendix:
-    """Every entry for every (field, family), in a fixed order, plus the kernel arguments."""
+    """Every entry for every (field, family), in a fixed order, plus the kernel arguments.
+
+    ``notes`` (optional): errata of the paper that concern all entries rather than one.
+    """
 
     entries: tuple[AppendixEntry, ...]
     args: tuple[Arg, ...] = field(default=())
+    notes: tuple[str, ...] = field(default=())
