@@ -519,11 +519,12 @@ class Onset:
     start: "interior" (stable on [0, p), unstable just above p), "already" (unstable at p = 0),
         "doublet" (stable at p = 0, unstable for every small p > 0: friction splits a
         degenerate pair into a complex pair at once).
-    growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence)
-        or "linear" (σ ≈ growth_coefficient·(p' − p): damped crossing, doublet split).
+    growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence),
+        "linear" (σ ≈ growth_coefficient·(p' − p): damped crossing, doublet split), or "none"
+        for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
     evaluations: number of eigenvalue problems solved.
-    unresolved: intervals accepted at the minimum width without passing the resolution test.
+    unresolved: intervals accepted only because ``max_evals`` was exhausted (0 normally).
     """
 
     p: float
@@ -716,19 +717,36 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     √-coalescence, since |Im λ| ∝ √(p − p_c)) or λ < −1e-12·max|λ|; damped — Re s > 1e-12·max|s|.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals, processed left to
-    right. An interval is accepted (no instability inside) when its midpoint is stable and every
-    eigenvalue there lies within a quarter of its distance to the nearest other eigenvalue of
-    the first-order (derivative) predictions from both ends; otherwise it is halved, down to
-    ``min_width`` (default 1e-12·p_max). Near a coalescence the branch curvature grows like
-    |p − p_c|^{-3/2} while the gap shrinks like |p − p_c|^{1/2}, so intervals shrink in
-    proportion to their distance from the coalescence and the instability is reached rather than
-    stepped over. What is guaranteed: every accepted interval had stable ends and midpoint and
-    branches resolved to first order; a window can be missed only if it is narrower than about
-    the local interval width while the branches around it stay resolved at the sample points
-    (impossible for a √-type coalescence, whose derivatives at the ends blow up), or narrower
-    than ``min_width``, or if ``max_evals`` is exhausted (then intervals are accepted as they
-    stand and counted in ``Onset.unresolved`` — also when returning None, it is lost; check with
-    a finer ``n_scan`` if in doubt).
+    right (so the first instability is the one found). At each node the eigenvalues and their
+    derivatives d/dp (from left and right eigenvectors; for a cluster of equal eigenvalues the
+    eigenvalues of the restricted operator) are computed. An interval is accepted (no
+    instability inside) when its midpoint is stable and
+
+    1. every eigenvalue at the midpoint lies within a quarter of its distance to the nearest
+       other eigenvalue of the first-order predictions from both ends (and every prediction
+       lands on an eigenvalue);
+    2. no two branches exchange order between the ends (undamped: the real λ; damped: ω of the
+       upper-half branches), matched through the predictions — two real branches can swap only
+       by meeting, and a meeting with any circulatory coupling q is a flutter window of width
+       ~q, invisible to rule 1;
+    3. damped: no branch is predicted to reach Re s > 0 at the midpoint.
+
+    Otherwise it is halved, down to ``min_width`` (default 1e-12·p_max). Near a coalescence the
+    branch curvature grows like |p − p_c|^(−3/2) while the gap shrinks like |p − p_c|^(1/2), so
+    rule 1 shrinks the intervals in proportion to their distance from p_c and the instability is
+    reached, not stepped over; rule 2 bisects every branch crossing down to the point where a
+    window of width > 2·min_width must contain a node.
+
+    What is and is not guaranteed: every accepted interval had stable ends and midpoint,
+    branches resolved to first order and no order exchange. Missed can be: a window narrower
+    than ``min_width``; an instability whose |Im λ| stays below the indicator's 1e-7·|λ| (e.g.
+    a crossing with coupling q < 1e-7·λ — σ/ω < 5e-8, below any physical meaning); an
+    instability produced between nodes by a near-approach in the complex plane without any
+    order exchange and without showing in the first-order predictions (not seen in tests);
+    and anything after ``max_evals`` eigen-solves, after which intervals are accepted as they
+    stand and counted in ``Onset.unresolved`` (lost when the result is None — rerun with a
+    larger ``n_scan`` if in doubt). Costs: ~60–200 eigen-solves of size n (undamped) or 2n
+    (damped) for the toy and the reference brake, a few ms to tens of ms.
     """
     M = _square("M", M)
     n = M.shape[-1]
@@ -789,7 +807,8 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
                 stack.append((a, m))
             continue
         if exhausted or w <= min_width or m in (a, b):
-            unresolved += 0 if w <= min_width else 1
+            # at min_width: a genuine crossing or a defective stable point — accepted as such
+            unresolved += 1 if exhausted and w > min_width else 0
             accepted.append(b)
             continue
         nm = node(m)
