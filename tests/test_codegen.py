@@ -372,3 +372,12 @@ def test_small_powers_repeat_a_name_never_a_computation():
     for t, e in low.temporaries:  # each temporary uses only arguments and earlier temporaries
         assert e.free_symbols <= defined, t
         defined.add(t)
+
+
+def test_appendix_notes_are_listed_in_the_document():
+    kernels, appendix = toy_set()
+    noted = Appendix(appendix.entries, appendix.args, notes=("eq. 2: the sign of B2 is wrong",))
+    g = pipeline.generate(kernels, noted, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    assert "- eq. 2: the sign of B2 is wrong\n" in g.files["appendix.md"]
+    plain = pipeline.generate(kernels, appendix, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    assert "Errata that concern every entry" not in plain.files["appendix.md"]

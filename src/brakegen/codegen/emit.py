@@ -186,6 +186,7 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
             for a in appendix.args
         ],
         "names": names,
+        "notes": list(getattr(appendix, "notes", ())),
         "fields": fields,
     }
 
