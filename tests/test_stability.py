@@ -377,3 +377,35 @@ def test_growth_rates_bad_input():
         growth_rates(np.eye(3), np.eye(3), method="closed")
     with pytest.raises(InputError, match="chunk"):
         growth_rates(np.eye(4), np.eye(4), chunk=0)
+
+
+# --- the reference brake: flutter_onset against a dense LAPACK scan -------------------------
+
+
+def _reference_models():
+    assembly = pytest.importorskip("brakegen.assembly")
+    params = pytest.importorskip("brakegen.params")
+    return assembly.assemble(params.reference(), orders=[2, 5, 6])
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_onset_on_reference_brake_matches_dense_scan(damped):
+    """The first μ with σ > 0 on a 4001-point LAPACK grid (batched eigvals of the 8×8 or 4×4
+    problem) lies in the grid cell that contains flutter_onset's μ_c, for S = 2, 5, 6."""
+    for model in _reference_models():
+        M, K0, K1 = model.M, model.lining_stiffness, model.friction_stiffness
+        C = component_damping(M, model.K, [0.01, 0.01, 0.002, 0.002]) if damped else None
+        r = flutter_onset(M, K0, K1, C, p_max=2.0)
+        assert r is not None and r.start == "interior"
+        mu = np.linspace(0.0, 2.0, 4001)
+        Ks = K0 + mu[:, None, None] * K1
+        g = growth_rates(np.broadcast_to(M, Ks.shape), Ks, None if C is None else
+                         np.broadcast_to(C, Ks.shape), method="lapack")
+        band = 1e-7 * np.sqrt(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(M, K0)))))
+        first = int(np.argmax(g.sigma > band))
+        assert g.sigma[first] > band
+        assert mu[first - 1] <= r.p <= mu[first], (model.S, r.p, mu[first])
+        # and σ just above the onset is positive, just below it is not
+        lo = growth_rates(M, K0 + r.p * (1 - 1e-6) * K1, C, method="lapack").sigma
+        hi = growth_rates(M, K0 + r.p * (1 + 1e-6) * K1, C, method="lapack").sigma
+        assert hi > 0 and lo <= band
