@@ -169,7 +169,13 @@ def closed_form(entry: EntryIntegral, field: str, family: str) -> sp.Expr:
         value = bounded(value, cs.hyp).xreplace({cs.c: r * inv_trig})
         value = group_coefficients(value, inv_trig).xreplace({inv_trig: 1 / trig(sh.lam1 * sh.h)})
         total += const * value
-    return total
+    return total.replace(lambda e: isinstance(e, Sinc), _canonical_sinc)
+
+
+def _canonical_sinc(e: Sinc) -> Sinc:
+    """Sinc(h·(λ1 − S)) rather than the expanded Sinc(S h − h λ1): one subtraction, one sign."""
+    arg = sp.factor(e.args[0])
+    return Sinc(-arg if arg.could_extract_minus_sign() else arg)
 
 
 def group_coefficients(expr: sp.Expr, *extra: sp.Symbol) -> sp.Expr:
