@@ -151,7 +151,7 @@ def _pair(f, a, g, b, h, hyp: Hyperbolic | None):
 def _factors(dep: sp.Expr) -> list[tuple]:
     """A ψ-dependent product as a list of (kind, frequency), repeated by multiplicity."""
     out = []
-    for base, e in sp.Mul.make_args(dep) and [f.as_base_exp() for f in sp.Mul.make_args(dep)]:
+    for base, e in (f.as_base_exp() for f in sp.Mul.make_args(dep)):
         if base == 1:
             continue
         if not (isinstance(base, _KINDS) and e.is_Integer and e > 0):

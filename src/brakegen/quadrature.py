@@ -31,6 +31,7 @@ in radians. Functions:
   (b11 = 0, a14 near a node, …) have no useful scale of their own.
 - :func:`gauss_entries` — (M, K, A, B) by fixed high-order Gauss–Legendre: a fast second
   opinion, not the reference of record.
+- :func:`definitions` — the integrands themselves, {(matrix, i, j): [Definition(a, b, f, scale)]}.
 """
 
 from __future__ import annotations
@@ -146,7 +147,7 @@ class _Shoe:
 
 
 @dataclass(frozen=True)
-class _Definition:
+class Definition:
     """One integral: ∫_a^b f, with f vectorised over ψ (or φ), times ``scale``."""
 
     a: float
@@ -155,7 +156,7 @@ class _Definition:
     scale: float
 
 
-def definitions(field: str, family: str, **args) -> dict[tuple[str, int, int], list[_Definition]]:
+def definitions(field: str, family: str, **args) -> dict[tuple[str, int, int], list[Definition]]:
     """The integral definitions of every nonzero entry: {(matrix, i, j): [pieces]}.
 
     The value of an entry is Σ pieces scale·∫_a^b f. Exposed for the benchmark and for tests
@@ -163,10 +164,10 @@ def definitions(field: str, family: str, **args) -> dict[tuple[str, int, int], l
     """
     p = _check(field, family, args)
     S = p["S"]
-    out: dict[tuple[str, int, int], list[_Definition]] = {}
+    out: dict[tuple[str, int, int], list[Definition]] = {}
 
     def add(key, a, b, f, scale=1.0):
-        out.setdefault(key, []).append(_Definition(a, b, f, scale))
+        out.setdefault(key, []).append(Definition(a, b, f, scale))
 
     # Drum over the whole ring: ∂u_d/∂q_d = (sin Sφ, −cos Sφ), ∂v_d = (cos Sφ, sin Sφ)/S,
     # ∂(u_d''+u_d) = (1 − S²)·∂u_d.
@@ -188,7 +189,8 @@ def definitions(field: str, family: str, **args) -> dict[tuple[str, int, int], l
             p[f"{key}_radius"] * p[f"{key}_rho"] * p[f"{key}_area"])
         add(("K", n, n), -h, h, lambda x, s=shoe: s.fields(x)[2] ** 2,
             p[f"{key}_E"] * p[f"{key}_inertia"] / p[f"{key}_radius"] ** 3)
-        # ∂_i(u_s − u_d) and ∂_i(v_d − v_s) on this arc; None where structurally zero.
+        # ∂_i(u_s − u_d) and ∂_i(v_d − v_s) on this arc, for the coordinates that move it (the
+        # other shoe's coordinate does not: its entries on this arc are exact zeros).
         gap_u = {n: lambda x, s=shoe: s.fields(x)[0],
                  2: lambda x, P=P: -np.sin(S * (P + x)),
                  3: lambda x, P=P: np.cos(S * (P + x))}
@@ -214,7 +216,7 @@ def _legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.polynomial.legendre.leggauss(n)
 
 
-def _gauss(d: _Definition, n: int = _GAUSS_NODES, absolute: bool = False) -> float:
+def _gauss(d: Definition, n: int = _GAUSS_NODES, absolute: bool = False) -> float:
     x, w = _legendre(n)
     mid, half = 0.5 * (d.a + d.b), 0.5 * (d.b - d.a)
     y = d.f(mid + half * x)
@@ -247,8 +249,10 @@ def entries(field: str, family: str, *, tolerance: float = 5e-14, **args):
     absolute error of ``tolerance`` × ∫|integrand| (a relative request would never converge for
     entries that vanish by parity; QUADPACK floors its own error estimate at 50 ε ∫|integrand|
     ≈ 1.1e-14, so 5e-14 is about the tightest request it can confirm — the actual error of the
-    converged Gauss–Kronrod rule on these smooth integrands is ~1e-16). Returns four 4×4 float arrays; A, B exclude L and μ. Raises InputError on a bad
-    field/family or a missing/unknown argument.
+    converged Gauss–Kronrod rule on these smooth integrands is ~1e-16).
+
+    Returns four 4×4 float arrays; A, B exclude L and μ. Raises InputError on a bad field or
+    family or a missing/unknown argument. Cost: ~10 ms per point (about 50 integrals).
     """
     from scipy.integrate import quad
 
