@@ -166,11 +166,12 @@ def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend
         thickness = values.get("lining.thickness", lining.thickness)
         L = np.broadcast_to(np.asarray(E * width * radius / thickness, dtype=float), flat.shape)
         mu = np.broadcast_to(mu, flat.shape)
-        s = np.ravel_multi_index(tuple(index[i] for i in slow), slow_shape) if slow else np.zeros(flat.shape, int)
+        # Without slow axes every point shares one set of matrices: broadcast, don't gather.
+        s = np.ravel_multi_index(tuple(index[i] for i in slow), slow_shape) if slow else 0
         sigma = np.empty((len(orders), flat.size))
         freq = np.empty((len(orders), flat.size))
         for k in range(len(orders)):
-            Kk = K[s, k] - L[:, None, None] * (A[s, k] + mu[:, None, None] * B[s, k])
+            Kk = K[s, k] - L[:, None, None] * A[s, k] - (L * mu)[:, None, None] * B[s, k]
             g, w = growth_rates(M[s, k], Kk, None if C is None else C[s, k])
             sigma[k] = g
             freq[k] = np.abs(w) / (2 * np.pi)

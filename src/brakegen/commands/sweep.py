@@ -23,7 +23,8 @@ Grids of up to 1e7 points run in chunks; memory does not grow with the grid.
 Output (CSV by default, --format json): one row per grid point, in C order over the axes as
 given (the last --vary varies fastest). Columns: the axes' keys, then for each drum order S
   growth_rate_S<S>   largest real part of the eigenvalues s = sigma + i*omega, 1/s (> 0: squeal)
-  frequency_hz_S<S>  frequency of that eigenvalue, Hz
+  frequency_hz_S<S>  frequency of that eigenvalue, Hz (nan in CSV, null in JSON where the point
+                     is undamped and stable: every mode has sigma = 0, so none is "largest")
 JSON: {"axes": [{"key", "values"}...], "drum_orders": [...], "columns": [...], "rows": [[...]...]}.
 The file appears only when complete. --plot FILE.png draws the stability map (two axes) or
 growth rate against the axis (one axis), largest growth rate over the drum orders.
@@ -89,6 +90,11 @@ def _fmt(x) -> str:
     return repr(float(x))
 
 
+def _fmt_json(x) -> str:
+    # JSON has no NaN: an undefined frequency (undamped and stable, every mode ties) is null.
+    return "null" if x != x else repr(float(x))
+
+
 def run(args) -> int:
     import numpy as np
 
@@ -134,7 +140,7 @@ def run(args) -> int:
             if fmt == "csv":
                 handle.write("\n".join(",".join(map(_fmt, row)) for row in table.tolist()) + "\n")
             else:
-                body = ", ".join("[" + ", ".join(map(_fmt, row)) + "]" for row in table.tolist())
+                body = ", ".join("[" + ", ".join(map(_fmt_json, row)) + "]" for row in table.tolist())
                 handle.write(("" if first else ", ") + body)
             first = False
             if keep is not None:
@@ -162,6 +168,6 @@ def run(args) -> int:
                                 xlabel=axes[0].key, ylabel=axes[1].key,
                                 title=f"largest growth rate over drum orders {orders}")
         else:
-            plots.growth_curve(args.plot, axes[0].values, keep, xlabel=axes[0].key) \
-                if hasattr(plots, "growth_curve") else None
+            plots.growth_curve(args.plot, axes[0].values, keep, xlabel=axes[0].key,
+                               title=f"largest growth rate over drum orders {orders}")
     return 0

@@ -1,0 +1,147 @@
+"""Sweeps: the chunked, closed-form path against per-point LAPACK on the same grid; the command."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from brakegen import params, sweep
+from brakegen.assembly import assemble
+from conftest import assert_usage_error
+
+TOL = 1e-6  # 1/s: σ below this is "not growing" (undamped round-off band)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return params.reference()
+
+
+def _lapack_sigma(brake, S, mu, E_l=None, **values):
+    """max Re s at one point by scipy.linalg.eigvals of the pencil, assembled from scratch."""
+    for key, value in values.items():
+        brake = brake.with_value(key.replace("__", "."), value)
+    if E_l is not None:
+        brake = brake.with_value("lining.E", E_l)
+    (m,) = assemble(brake, [S])
+    lam = scipy.linalg.eigvals(m.K - m.L * m.A - mu * m.L * m.B, m.M)
+    return float(np.max((1j * np.sqrt(lam.astype(complex))).real.__abs__()))
+
+
+def _collect(brake, axes, orders, chunk=65536):
+    parts = list(sweep.run(brake, axes, orders, chunk=chunk))
+    return np.concatenate([p.growth_rate for p in parts], axis=1), [np.concatenate(c) for c in zip(*(p.coords for p in parts))]
+
+
+def test_grid_matches_per_point_lapack(reference):
+    axes = [
+        sweep.Axis("leading.arc", np.array([110.0, 132.0])),
+        sweep.Axis("friction", np.linspace(0.0, 1.4, 15)),
+        sweep.Axis("lining.E", np.array([1e8, 3e8, 6e8])),
+    ]
+    sigma, coords = _collect(reference, axes, [2, 5], chunk=7)
+    assert sigma.shape == (2, 2 * 15 * 3)
+    unstable = 0
+    for k, S in enumerate((2, 5)):
+        for i in range(sigma.shape[1]):
+            arc, mu, E = coords[0][i], coords[1][i], coords[2][i]
+            ref = _lapack_sigma(reference, S, mu, E, leading__arc=arc)
+            if ref > TOL:
+                unstable += 1
+                assert sigma[k, i] == pytest.approx(ref, rel=1e-8)
+            else:
+                assert sigma[k, i] <= TOL
+    assert unstable > 10  # the grid crosses the onset: the comparison covers both sides
+
+
+def test_chunk_size_does_not_change_results(reference):
+    axes = [sweep.Axis("friction", np.linspace(0, 1.2, 37)), sweep.Axis("lining.E", np.linspace(1e8, 9e8, 11))]
+    a, _ = _collect(reference, axes, [2, 5], chunk=65536)
+    b, _ = _collect(reference, axes, [2, 5], chunk=13)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_reverse_rotation_flips_friction(reference):
+    axes = [sweep.Axis("friction", np.linspace(0, 1.2, 13))]
+    rev = reference.with_value("model.rotation", "reverse")
+    neg = [sweep.Axis("friction", -np.linspace(0, 1.2, 13))]
+    np.testing.assert_array_equal(_collect(rev, axes, [2, 5])[0], _collect(reference, neg, [2, 5])[0])
+
+
+def test_parse_vary():
+    a = sweep.parse_vary("friction=0:1:11")
+    assert a.key == "friction" and a.fast and len(a.values) == 11 and a.values[-1] == 1.0
+    b = sweep.parse_vary("lining.E=1e8:1e9:3:log")
+    np.testing.assert_allclose(b.values, [1e8, 10**8.5, 1e9])
+    c = sweep.parse_vary("leading.arc=100,120.5")
+    assert not c.fast and list(c.values) == [100.0, 120.5]
+    assert sweep.parse_vary("model.friction=0:1:2").key == "friction"
+
+
+def test_sweep_command_csv_and_json(cli, tmp_path):
+    out = tmp_path / "grid.csv"
+    r = cli("sweep", "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--out", out)
+    assert r.status == 0, r.stderr
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["friction", "lining.E", "growth_rate_S2", "frequency_hz_S2", "growth_rate_S5", "frequency_hz_S5"]
+    assert len(rows) == 1 + 8
+    assert [float(x) for x in rows[1 + 7][:2]] == [1.2, 6e8]  # the last axis varies fastest
+    r = cli("sweep", "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--json")
+    data = json.loads(r.stdout)
+    assert data["columns"] == rows[0] and len(data["rows"]) == 8
+    for row_csv, row_json in zip(rows[1:], data["rows"]):
+        for a, b in zip(row_csv, row_json):
+            assert (b is None and a == "nan") or float(a) == b
+
+
+@pytest.mark.parametrize(
+    "vary, fragments",
+    [
+        ("frction=0:1:3", ("frction", "not a sweepable key")),
+        ("lining.E=-1:1:3", ("lining.E", "positive")),
+        ("friction=0:1", ("friction=0:1", "START:STOP:COUNT")),
+        ("friction=0:1:0", ("COUNT",)),
+        ("leading.arc=100,400", ("leading.arc",)),
+        ("lining.E=0:1e9:3:log", ("log",)),
+        ("friction=a:b:3", ("friction=a:b:3",)),
+    ],
+)
+def test_bad_axes_exit_2_and_write_nothing(cli, tmp_path, vary, fragments):
+    out = tmp_path / "grid.csv"
+    result = cli("sweep", "--vary", vary, "--out", out)
+    assert_usage_error(result, *fragments)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failure_mid_sweep_leaves_no_half_written_file(cli, tmp_path, monkeypatch):
+    """The output replaces the old file only when complete: a crash keeps the old one intact."""
+    out = tmp_path / "grid.csv"
+    out.write_text("old\n")
+    import brakegen.stability as stability
+
+    real, calls = stability.growth_rates, []
+
+    def failing(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:
+            raise RuntimeError("disk on fire")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(stability, "growth_rates", failing)
+    monkeypatch.setattr(sweep, "run", lambda *a, **k: _real_run(*a, **{**k, "chunk": 5}))
+    with pytest.raises(RuntimeError):
+        cli("sweep", "--vary", "friction=0:1:20", "--orders", "2", "--out", out, "--quiet")
+    assert out.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.csv"]
+
+
+_real_run = sweep.run
+
+
+def test_too_large_grid_is_refused(cli):
+    result = cli("sweep", "--vary", "friction=0:1:10000", "--vary", "lining.E=1e8:1e9:1001")
+    assert_usage_error(result, "10010000", "10000000")
