@@ -138,6 +138,15 @@ def test_matrix_structure_is_exact(kernels):
             assert sp.expand(B[i, j] - a / S) == 0, f"{k.name}: b{i + 1}{j + 1}"
 
 
+def test_drum_only_entries_are_elementary_in_S_h_P(kernels):
+    for k in kernels.values():
+        allowed = {a.symbol for a in k.args if a.name == "S" or a.name.startswith("drum_")
+                   or a.name.endswith(("_half_arc", "_mid"))}  # fmt: skip
+        M, K, A, B = (o.expr for o in k.outputs)
+        for e in (M[2, 2], K[2, 2], A[2, 2], A[2, 3], A[3, 3], B[2, 2], B[2, 3], B[3, 2], B[3, 3]):
+            assert e.free_symbols <= allowed and not e.has(Sinc, sp.tanh), e
+
+
 def test_drum_entries_are_the_classical_ring():
     from derivations.symbols import RING
 
