@@ -302,32 +302,35 @@ def test_derivations_call_no_integrate_simplify_or_piecewise():
 # --------------------------------------------------------------------------- determinism
 
 
-_DIGEST = """
-import hashlib, time
+def _digest() -> str:
+    """sha256 over every kernel output and appendix entry, as SymPy srepr (exact structure)."""
+    h = hashlib.sha256()
+    for k in derivations.build_kernels():
+        h.update(k.name.encode() + repr([a.name for a in k.args]).encode())
+        for o in k.outputs:
+            h.update(o.name.encode() + sp.srepr(o.expr).encode())
+    ap = derivations.build_appendix()
+    for e in ap.entries:
+        h.update(repr((e.name, e.field, e.family, e.integral, e.paper)).encode() + sp.srepr(e.form).encode())
+    h.update(repr(ap.notes).encode())
+    return h.hexdigest()
+
+
+_CHILD = """
+import time
 t = time.perf_counter()
-import derivations
-ks = derivations.build_kernels(); ap = derivations.build_appendix()
-dt = time.perf_counter() - t
-h = hashlib.sha256()
-for k in ks:
-    h.update(k.name.encode()); h.update(repr([a.name for a in k.args]).encode())
-    for o in k.outputs: h.update(o.name.encode()); h.update(__import__("sympy").srepr(o.expr).encode())
-for e in ap.entries:
-    h.update(repr((e.name, e.field, e.family, e.integral, e.paper)).encode())
-    h.update(__import__("sympy").srepr(e.form).encode())
-print(h.hexdigest(), dt)
+import test_derivations as t_d
+digest = t_d._digest()
+print(digest, time.perf_counter() - t)
 """
 
 
 def test_build_is_deterministic_and_fast():
-    # Two fresh interpreters with different hash seeds (~4 s each, run side by side).
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), str(ROOT)]))
-    procs = [
-        subprocess.Popen([sys.executable, "-c", _DIGEST], cwd=ROOT, stdout=subprocess.PIPE, text=True,
-                         env=dict(env, PYTHONHASHSEED=seed))
-        for seed in ("0", "4242")
-    ]  # fmt: skip
-    outs = [p.communicate(timeout=120)[0].split() for p in procs]
-    assert all(p.returncode == 0 for p in procs)
-    assert outs[0][0] == outs[1][0], "derivation output depends on PYTHONHASHSEED"
-    assert max(float(o[1]) for o in outs) < 15.0, outs
+    # A fresh interpreter under another hash seed must derive the identical objects (~4 s).
+    seed = "4242" if os.environ.get("PYTHONHASHSEED") == "0" else "0"
+    path = os.pathsep.join([str(ROOT / "src"), str(ROOT), str(ROOT / "tests")])
+    env = dict(os.environ, PYTHONPATH=path, PYTHONHASHSEED=seed)
+    out = subprocess.run([sys.executable, "-c", _CHILD], cwd=ROOT, env=env, capture_output=True,
+                         text=True, timeout=120, check=True).stdout.split()  # fmt: skip
+    assert out[0] == _digest(), "derivation output depends on PYTHONHASHSEED"
+    assert float(out[1]) < 15.0, f"derive stage took {out[1]} s"
