@@ -409,3 +409,33 @@ def test_onset_on_reference_brake_matches_dense_scan(damped):
         lo = growth_rates(M, K0 + r.p * (1 - 1e-6) * K1, C, method="lapack").sigma
         hi = growth_rates(M, K0 + r.p * (1 + 1e-6) * K1, C, method="lapack").sigma
         assert hi > 0 and lo <= band
+
+
+def test_growth_rates_close_real_pair_stays_on_fast_path():
+    """Two real roots 0.2 % apart (like the reference brake's two shoe modes) are stable
+    whatever their exact split: no fallback, and σ of the complex pair elsewhere still exact."""
+    K = np.diag([1.0, 1.002, 4.0, 4.5])
+    K[2, 3], K[3, 2] = 0.4, -0.4  # (4, 4.5) block: λ = 4.25 ± i√(0.16 − 0.0625)
+    g = growth_rates(np.eye(4), K[None])
+    assert not g.fallback[0]
+    assert g.sigma[0] == pytest.approx(_lapack_sigma(np.eye(4), K[None])[0], rel=1e-12)
+    lam = 4.25 + 1j * math.sqrt(0.16 - 0.0625)
+    assert g.sigma[0] == pytest.approx(abs(np.sqrt(lam).imag), rel=1e-12)
+
+
+def test_growth_rates_on_reference_brake_grid():
+    """μ × lining-modulus grid of the reference brake, S = 5 (two near-equal shoe modes and a
+    merging drum pair): the closed form against LAPACK."""
+    model = _reference_models()[1]
+    mu = np.linspace(0.0, 1.0, 120)
+    L = model.L * np.linspace(0.3, 3.0, 80)
+    K = model.K - L[None, :, None, None] * (model.A + mu[:, None, None, None] * model.B)
+    g = growth_rates(model.M, K)
+    ref = _lapack_sigma(np.broadcast_to(model.M, K.shape), K)
+    scale = np.sqrt(np.trace(np.linalg.solve(model.M, K), axis1=-2, axis2=-1) / 4)
+    band = SIGMA_TOL * scale
+    assert 0.2 < np.mean(ref > band) < 0.8
+    out = (ref > band) | (g.sigma > band)
+    np.testing.assert_allclose(g.sigma[out], ref[out], rtol=1e-8)
+    assert np.count_nonzero((g.sigma > band) != (ref > band)) == 0
+    assert np.mean(g.fallback) < 0.02

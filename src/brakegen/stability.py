@@ -229,9 +229,12 @@ def component_damping(M, K, ratios) -> np.ndarray:
 #: inside the tolerance band: "stable" for comparisons between methods. See :func:`growth_rates`.
 SIGMA_TOL = 1e-9
 
-#: Closed-form quartic points with two roots closer than about √SPLIT_TOL times the spread of
-#: the roots go to LAPACK. See :func:`growth_rates`.
+#: Closed-form quartic points whose roots in different quadratic factors come closer than about
+#: SPLIT_TOL times the spread of the roots go to LAPACK. See :func:`growth_rates`.
 SPLIT_TOL = 1e-6
+# Within a quadratic factor, in units of λ̄² (the discriminant d = squared root separation):
+_TAU_REAL = 1e-10     # |d| below: real/complex unsure (exact and near doublets, coalescence)
+_TAU_COMPLEX = 1e-6   # complex pair with |d| below (σ/ω ≲ 2.5e-4): σ to LAPACK for accuracy
 
 
 class GrowthRates(tuple):
@@ -267,14 +270,19 @@ def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 8192) -> Gr
       largest root of the resolvent cubic (trigonometric or Cardano form, then two Newton
       steps) splits it into two real quadratics, solved stably. σ = max |Im √λ| over the roots.
       A point goes to LAPACK (``numpy.linalg.eigvals`` on those points only, ``fallback=True``)
-      when the closed form is ill-conditioned. With z = (λ − λ̄)/λ̄ and ρ² = |P| + √|R| (the
-      squared spread of the z roots): a quadratic factor's discriminant (its squared root
-      separation) below ``SPLIT_TOL``·ρ², or the resolvent's derivative at u (the product of the
-      four cross-factor root differences) below ``SPLIT_TOL``·ρ⁴ — near-multiple roots:
-      doublets, points near coalescence, where σ is ill-conditioned for every method —; the
-      resolvent root u below ``SPLIT_TOL``·ρ²; a factorisation residual above 1e-10; λ̄ ≤ 0;
-      non-finite values. Measured against LAPACK (bench/eigen.py, 2 × 1e6 points) σ agrees to
-      ≤ 4e-10 relative outside the band, with 0.02–0.5 % of the points handed to LAPACK.
+      when the closed form is unsure. Each quadratic factor's discriminant d (the squared
+      separation of its two roots, units of λ̄²) carries an absolute error of a few ε however
+      the roots are spread, so: |d| ≤ 1e-10 — real or complex undecided (exact and near
+      doublets, points at coalescence) —, or a complex pair with |d| < 1e-6 — σ/ω ≲ 2.5e-4,
+      where σ ∝ √|d| would lose digits. A close pair of *real* roots above 1e-10 stays on
+      the fast path (it is stable whatever its exact split: the reference brake's two near-equal
+      shoe modes). Also to LAPACK: the resolvent's derivative at u (the product of the four
+      cross-factor root differences) below ``SPLIT_TOL``·ρ⁴ or u below ``SPLIT_TOL``·ρ², with
+      ρ² = |P| + √|R| the squared spread of the roots in z = (λ − λ̄)/λ̄; a factorisation
+      residual above 1e-10; λ̄ ≤ 0; a complex λ with Re λ < 0; non-finite values. Measured
+      (bench/eigen.py, and μ × lining-modulus grids of the reference brake for S = 2, 5, 6):
+      σ agrees with LAPACK to ≤ 2e-9 relative outside the band, no stable/unstable
+      disagreement, 0.002–0.5 % of the points handed to LAPACK.
     - ``"lapack"``: ``numpy.linalg.eigvals`` of M⁻¹K (undamped, any n) or of the 2n×2n
       state-space matrix (damped: C given; always this path).
 
@@ -463,6 +471,7 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
         sig2 = np.zeros_like(lbar)  # σ² and ω² of the best root so far (sqrt once at the end)
         om2 = np.full_like(lbar, np.nan)
         disc_min = np.full_like(lbar, np.inf)
+        weak = np.zeros(lbar.shape, dtype=bool)    # a factor's classification or σ unsure
         neg_re = np.zeros(lbar.shape, dtype=bool)
         for b, c in ((-(w + 2.0), h + g + w + 1.0), (w - 2.0, h - g - w + 1.0)):
             d = b * b - 4.0 * c
@@ -476,6 +485,9 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
             x1 = -0.5 * (b + np.copysign(np.sqrt(ad), b))
             s2r = -np.minimum(x1, c / x1)
             cplx = d < 0.0
+            # d carries an absolute error of a few ε (units of λ̄²) whatever the spread: real vs
+            # complex is unsure below tau_real, and σ ∝ √|d| loses digits below tau_complex
+            weak |= (ad <= _TAU_REAL) | (cplx & (ad < _TAU_COMPLEX))
             cand = np.where(cplx, s2c, s2r)
             better = cand > sig2
             om2 = np.where(better, np.where(cplx, 0.5 * t, 0.0), om2)
@@ -485,7 +497,7 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
         om = np.sqrt(om2)
         # thresholds relative to the spread of the roots: ρ² ~ z² (Σz² = −2P, Πz = R)
         rho2 = np.abs(P) + np.sqrt(np.abs(R))
-        good = ((disc_min > tau * rho2) & (np.abs(fp) > tau * (rho2 * rho2)) & (u > tau * rho2)
+        good = (~weak & (np.abs(fp) > tau * (rho2 * rho2)) & (u > tau * rho2)
                 & (lbar > 0.0) & ~neg_re & (np.abs(res) <= 1e-10 * (h * h + g * g + np.abs(R))))
         if _diag is not None:
             _diag.update(disc_min=disc_min, fp=fp, u=u, res=res, rho2=rho2, P=P, Q=Q, R=R)
