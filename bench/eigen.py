@@ -1,12 +1,14 @@
 """Eigenvalues: growth_rates (closed-form quartic + LAPACK fallback) against batched LAPACK.
 
-Two sets of 1e6 undamped 4×4 points (M ẍ + K x = 0, K non-symmetric):
+Three sets of 1e6 undamped 4×4 points (M ẍ + K x = 0, K non-symmetric):
 
 - ``toy4``: two copies of the canonical toy model (brakegen.toy, different spring angles and
   contact stiffnesses) coupled by a random symmetric spring, μ uniform in [0, 0.6] — a
   mode-coupling system whose points are stable below and unstable above their thresholds;
 - ``random``: random SPD K plus a circulatory (skew) friction part of random size, random
-  diagonal M — a broader mix (clustered, spread and complex roots).
+  diagonal M — a broader mix (clustered, spread and complex roots);
+- ``brake S=5``: the reference brake's drum order 5 on a 1000 μ × 1000 lining-stiffness grid
+  (skipped when the generated kernels are not importable).
 
 For each: ``growth_rates`` (per-point diagonal M and shared M), batched ``numpy.linalg.eigvals``
 of M⁻¹K (the division and σ = max |Im √λ| included), and ``scipy.linalg.eig(K, M)`` per point
@@ -26,7 +28,9 @@ import sys  # noqa: E402
 import time  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
+_root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, os.path.join(_root, "src"))
+sys.path.insert(0, os.path.join(_root, "generated"))
 
 import numpy as np  # noqa: E402
 
@@ -74,6 +78,20 @@ def random_points(n: int, seed: int = 7):
     return m[:, :, None] * np.eye(4), K
 
 
+def brake_points(n: int, S: int = 5):
+    """The reference brake, drum order S, on a μ ∈ [0, 1] × lining stiffness ∈ [0.3, 3]·L grid
+    (√n × √n): two near-equal shoe modes and a merging drum pair — the sweep's real data."""
+    from brakegen import assembly, params
+
+    model = assembly.assemble(params.reference(), orders=[S])[0]
+    side = int(round(math.sqrt(n)))
+    mu = np.linspace(0.0, 1.0, side)
+    L = model.L * np.linspace(0.3, 3.0, side)
+    K = model.K - L[None, :, None, None] * (model.A + mu[:, None, None, None] * model.B)
+    K = K.reshape(-1, 4, 4)
+    return np.broadcast_to(model.M, K.shape).copy(), K
+
+
 def lapack_sigma(M, K):
     """Batched numpy.linalg.eigvals of M⁻¹K (M diagonal), σ = max |Im √λ|."""
     A = K / np.diagonal(M, axis1=-2, axis2=-1)[..., :, None]
@@ -103,6 +121,7 @@ def one_set(name: str, M, K) -> None:
     t_shared = median_time(lambda: growth_rates(shared, K), repeat=5)
     t_eig = median_time(lambda: lapack_sigma(M, K), repeat=3)
     idx = np.random.default_rng(0).choice(n, N_SAMPLE, replace=False)
+    scipy_sigma(M[idx[:20]], K[idx[:20]])  # warm-up: import and first-call costs
     t0 = time.perf_counter()
     sp = scipy_sigma(M[idx], K[idx])
     t_sp = (time.perf_counter() - t0) / N_SAMPLE
@@ -134,7 +153,14 @@ def one_set(name: str, M, K) -> None:
 
 def main() -> None:
     print("  (one thread; medians of repeats; the machine is shared — read the ratios)")
-    for name, make in (("toy4", toy4_points), ("random", random_points)):
+    sets = [("toy4", toy4_points), ("random", random_points)]
+    try:
+        import brakegen_kernels  # noqa: F401  (generated/ on the path: the brake set too)
+
+        sets.append(("brake S=5", brake_points))
+    except ImportError:
+        print("  (generated kernels not importable: the reference-brake set is skipped)")
+    for name, make in sets:
         M, K = make(N_POINTS)
         one_set(name, M, K)
         del M, K
