@@ -104,10 +104,10 @@ OUTPUTS = ("M", "K", "A", "B", )
 
 #: Operations per point (sympy.count_ops): after CSE, and of the closed forms as derived.
 OPERATION_COUNTS = {
-    ("paper", "symmetric"): {"emitted": 353, "derived": 2152},
-    ("paper", "antisymmetric"): {"emitted": 333, "derived": 2220},
-    ("radial", "symmetric"): {"emitted": 321, "derived": 2094},
-    ("radial", "antisymmetric"): {"emitted": 419, "derived": 2358},
+    ("paper", "symmetric"): {"emitted": 353, "derived": 2136},
+    ("paper", "antisymmetric"): {"emitted": 333, "derived": 2204},
+    ("radial", "symmetric"): {"emitted": 321, "derived": 2078},
+    ("radial", "antisymmetric"): {"emitted": 419, "derived": 2342},
 }
 
 
@@ -216,7 +216,7 @@ def matrices_paper_symmetric(
         A  lining coupling without the factor L, rad (L*A in N/m; symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (mu*L*B in N/m; not symmetric)
 
-    Operations per point: 353 after common-subexpression elimination (2152 as derived).
+    Operations per point: 353 after common-subexpression elimination (2136 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_paper_symmetric, arrays, shape)
@@ -512,7 +512,7 @@ def matrices_paper_antisymmetric(
         A  lining coupling without the factor L, rad (L*A in N/m; symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (mu*L*B in N/m; not symmetric)
 
-    Operations per point: 333 after common-subexpression elimination (2220 as derived).
+    Operations per point: 333 after common-subexpression elimination (2204 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_paper_antisymmetric, arrays, shape)
@@ -806,7 +806,7 @@ def matrices_radial_symmetric(
         A  lining coupling without the factor L, rad (L*A in N/m; symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (mu*L*B in N/m; not symmetric)
 
-    Operations per point: 321 after common-subexpression elimination (2094 as derived).
+    Operations per point: 321 after common-subexpression elimination (2078 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_radial_symmetric, arrays, shape)
@@ -1094,7 +1094,7 @@ def matrices_radial_antisymmetric(
         A  lining coupling without the factor L, rad (L*A in N/m; symmetric, negative semidefinite)
         B  friction coupling without the factors mu and L, rad (mu*L*B in N/m; not symmetric)
 
-    Operations per point: 419 after common-subexpression elimination (2358 as derived).
+    Operations per point: 419 after common-subexpression elimination (2342 as derived).
     """
     arrays, shape = _broadcast((S, drum_E, drum_rho, drum_area, drum_inertia, drum_radius, ss_E, ss_rho, ss_area, ss_inertia, ss_radius, ss_half_arc, ss_mid, ss_lam1, ss_lam3, sp_E, sp_rho, sp_area, sp_inertia, sp_radius, sp_half_arc, sp_mid, sp_lam1, sp_lam3))
     return _blockwise(_matrices_radial_antisymmetric, arrays, shape)

@@ -18,7 +18,7 @@ int brakegen_kernels_abi_version(void)
     return BRAKEGEN_KERNELS_ABI_VERSION;
 }
 
-/* matrices_paper_symmetric: 353 operations after CSE (2152 as derived). */
+/* matrices_paper_symmetric: 353 operations after CSE (2136 as derived). */
 static void matrices_paper_symmetric(const double *restrict in, double *restrict out)
 {
     const double S = in[0];
@@ -251,7 +251,7 @@ void brakegen_matrices_paper_symmetric_batch(size_t n, const double *restrict in
     }
 }
 
-/* matrices_paper_antisymmetric: 333 operations after CSE (2220 as derived). */
+/* matrices_paper_antisymmetric: 333 operations after CSE (2204 as derived). */
 static void matrices_paper_antisymmetric(const double *restrict in, double *restrict out)
 {
     const double S = in[0];
@@ -482,7 +482,7 @@ void brakegen_matrices_paper_antisymmetric_batch(size_t n, const double *restric
     }
 }
 
-/* matrices_radial_symmetric: 321 operations after CSE (2094 as derived). */
+/* matrices_radial_symmetric: 321 operations after CSE (2078 as derived). */
 static void matrices_radial_symmetric(const double *restrict in, double *restrict out)
 {
     const double S = in[0];
@@ -707,7 +707,7 @@ void brakegen_matrices_radial_symmetric_batch(size_t n, const double *restrict i
     }
 }
 
-/* matrices_radial_antisymmetric: 419 operations after CSE (2358 as derived). */
+/* matrices_radial_antisymmetric: 419 operations after CSE (2342 as derived). */
 static void matrices_radial_antisymmetric(const double *restrict in, double *restrict out)
 {
     const double S = in[0];
