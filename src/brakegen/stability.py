@@ -267,7 +267,7 @@ def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 8192) -> Gr
     - ``"closed"`` (chosen by ``"auto"`` for undamped 4×4): the characteristic quartic of
       ``A = M⁻¹K − λ̄I`` (λ̄ = tr A/4, so the quartic is already depressed; the minors are formed
       from the shifted matrix, which keeps clustered roots accurate), solved by Ferrari: the
-      largest root of the resolvent cubic (trigonometric or Cardano form, then two Newton
+      largest root of the resolvent cubic (trigonometric or Cardano form, then one Newton
       steps) splits it into two real quadratics, solved stably. σ = max |Im √λ| over the roots.
       A point goes to LAPACK (``numpy.linalg.eigvals`` on those points only, ``fallback=True``)
       when the closed form is unsure. Each quadratic factor's discriminant d (the squared
@@ -403,6 +403,9 @@ def _lapack_damped(M, K, C):
     return top.real, np.abs(top.imag)
 
 
+_NEWTON_STEPS = 1  # one step from the closed form is at rounding level (tested on 5.6e6 points)
+
+
 def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
     """Closed-form σ, ω for undamped 4×4 points; ``a`` is (16, N): row-major entries of M⁻¹K.
 
@@ -457,7 +460,7 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
         w3 = np.cbrt(-0.5 * pb - np.copysign(np.sqrt(np.maximum(D, 0.0)), pb))
         v_card = w3 - pa / (3.0 * w3)  # one real root (D ≥ 0); no cancellation in w3
         u = np.where(D < 0.0, v_trig, v_card) - sh
-        for _ in range(2):  # Newton polish: the closed forms lose digits near D = 0
+        for _ in range(_NEWTON_STEPS):  # Newton polish: the closed forms lose digits near D = 0
             f = ((u + c2) * u + c1) * u + c0
             fp = (3.0 * u + 2.0 * c2) * u + c1
             u = u - f / fp
@@ -470,13 +473,11 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
         rs = np.sqrt(lbar)
         sig2 = np.zeros_like(lbar)  # σ² and ω² of the best root so far (sqrt once at the end)
         om2 = np.full_like(lbar, np.nan)
-        disc_min = np.full_like(lbar, np.inf)
         weak = np.zeros(lbar.shape, dtype=bool)    # a factor's classification or σ unsure
         neg_re = np.zeros(lbar.shape, dtype=bool)
         for b, c in ((-(w + 2.0), h + g + w + 1.0), (w - 2.0, h - g - w + 1.0)):
             d = b * b - 4.0 * c
             ad = np.abs(d)
-            disc_min = np.minimum(disc_min, ad)
             # complex pair (d < 0): x = −b/2 ± i√(−d)/2 with |x| = √c; t = |x| + Re x gives
             # σ² = (Im x)²/(2t) = −d/(8t) and ω² = t/2, free of cancellation while Re x > 0
             t = np.sqrt(np.abs(c)) - 0.5 * b
@@ -500,7 +501,7 @@ def _quartic_growth(a, tau: float = SPLIT_TOL, _diag: dict | None = None):
         good = (~weak & (np.abs(fp) > tau * (rho2 * rho2)) & (u > tau * rho2)
                 & (lbar > 0.0) & ~neg_re & (np.abs(res) <= 1e-10 * (h * h + g * g + np.abs(R))))
         if _diag is not None:
-            _diag.update(disc_min=disc_min, fp=fp, u=u, res=res, rho2=rho2, P=P, Q=Q, R=R)
+            _diag.update(fp=fp, u=u, res=res, rho2=rho2, P=P, Q=Q, R=R)
         bad = ~good  # NaN anywhere lands here too
         sig = sig * rs
         om = om * rs
