@@ -23,7 +23,7 @@ from timing import median_time, row
 
 S = 2
 N_FAST = 200_000  # C and NumPy
-N_LAMBDIFY = 20_000
+N_LAMBDIFY = N_FAST  # same N as the generated module: a like-for-like comparison
 N_QUAD = 3
 TARGETS = {"c_us": 0.1, "numpy_us": 2.0, "c_vs_quad": 3000.0}
 
