@@ -8,8 +8,9 @@
   the baseline without closed forms; timed on a small sample and extrapolated.
 
 Points: the reference brake (SPEC §8), drum order S = 2, both shoe arcs spread over 100°–160°
-(λ's of the model's mode from brakegen.shoe). Medians of repeated runs; ratios are against quad.
-The machine is shared: read the ratios, not the last digit.
+(λ's of the model's mode from brakegen.shoe). Medians of repeated runs (the best run beside them,
+in µs/point); ratios are medians against quad. The machine is shared: read the ratios, not the
+last digit.
 """
 
 from __future__ import annotations
@@ -19,13 +20,23 @@ import time
 
 import numpy as np
 
-from timing import median_time, row
+from timing import row
 
 S = 2
 N_FAST = 200_000  # C and NumPy
 N_LAMBDIFY = N_FAST  # same N as the generated module: a like-for-like comparison
 N_QUAD = 3
 TARGETS = {"c_us": 0.1, "numpy_us": 2.0, "c_vs_quad": 3000.0}
+
+
+def timed(fn, repeat: int) -> tuple[float, float]:
+    """(median, best) wall time of ``fn()`` over ``repeat`` runs, seconds."""
+    samples = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t0)
+    return float(np.median(samples)), min(samples)
 
 
 def points(n: int):
@@ -94,20 +105,20 @@ def main() -> None:
         out = np.empty((n, 64))
         pin, pout = (a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (X, out))
         batch(n, pin, pout)  # warm up
-        c_time = median_time(lambda: batch(n, pin, pout), repeat=9) / n
+        c_time, c_best = (t / n for t in timed(lambda: batch(n, pin, pout), repeat=9))
         c_out = out.reshape(n, 4, 4, 4)
 
     columns = [np.ascontiguousarray(X[:, k]) for k in range(X.shape[1])]
     numpy_kernel = brakegen_kernels.KERNELS[(field, family)]
     numpy_kernel(*(c[:1000] for c in columns))  # warm up
-    numpy_time = median_time(lambda: numpy_kernel(*columns), repeat=5) / n
+    numpy_time, numpy_best = (t / n for t in timed(lambda: numpy_kernel(*columns), repeat=5))
     numpy_out = np.stack(numpy_kernel(*columns), axis=1)
 
     t0 = time.perf_counter()
     lam = lambdified(field, family)
     setup = time.perf_counter() - t0
     small = X[:N_LAMBDIFY]
-    lambdify_time = median_time(lambda: lam(small), repeat=3) / len(small)
+    lambdify_time, lambdify_best = (t / len(small) for t in timed(lambda: lam(small), repeat=3))
     lambdify_out = lam(small)
 
     sample = X[:: n // N_QUAD][:N_QUAD]
@@ -122,10 +133,10 @@ def main() -> None:
 
     print(row(f"scipy quad of the definitions (N={N_QUAD}, extrapolated)", quad_time, quad_time))
     print(row(f"sympy.lambdify(cse=True) raw forms (N={N_LAMBDIFY})", lambdify_time, quad_time)
-          + f"   (lambdify set-up {setup:.1f} s)")
-    print(row(f"generated NumPy module (N={n})", numpy_time, quad_time))
+          + f"   best {lambdify_best * 1e6:.3f}; set-up {setup:.1f} s")
+    print(row(f"generated NumPy module (N={n})", numpy_time, quad_time) + f"   best {numpy_best * 1e6:.3f}")
     if c_time is not None:
-        print(row(f"generated C batch kernel, ctypes (N={n})", c_time, quad_time))
+        print(row(f"generated C batch kernel, ctypes (N={n})", c_time, quad_time) + f"   best {c_best * 1e6:.3f}")
     else:
         print("  generated C batch kernel: no C compiler, not measured")
 
