@@ -145,6 +145,25 @@ def test_three_paths_agree(key, derived, strict_c_library):
     assert relative_error(numpy_out[-6:], resonant) <= RTOL and relative_error(c_out[-6:], resonant) <= RTOL
 
 
+def test_the_mpmath_reference_is_sympys_own_evalf(derived):
+    """The lambdified mpmath reference equals SymPy's evalf (Sinc._eval_evalf) at 50 digits.
+
+    One ordinary and one exactly resonant point (S = λ1 of the trailing shoe), every entry of
+    one kernel: the reference path itself is checked, not assumed.
+    """
+    import sympy as sp
+
+    kernel = derived[("paper", "symmetric")]
+    X = random_points(12, seed=3)[[0, -6]]
+    ref = mpmath_reference(kernel, X)
+    for p, row in enumerate(X):
+        point = {a.symbol: sp.Float(float(v), 60) for a, v in zip(kernel.args, row)}
+        for o, output in enumerate(kernel.outputs):
+            for k, element in enumerate(output.expr):
+                value = float(sp.sympify(element).evalf(50, subs=point))
+                assert abs(value - ref[p, o].flat[k]) <= 1e-15 * max(abs(value), np.max(np.abs(ref[p, o]))), (output.name, k)
+
+
 def test_the_generated_arguments_are_the_contract():
     import brakegen_kernels
 
