@@ -439,3 +439,32 @@ def test_growth_rates_on_reference_brake_grid():
     np.testing.assert_allclose(g.sigma[out], ref[out], rtol=1e-8)
     assert np.count_nonzero((g.sigma > band) != (ref > band)) == 0
     assert np.mean(g.fallback) < 0.02
+
+
+def test_onset_random_systems_against_dense_scan():
+    """40 random 4-DOF systems (half with damping): flutter_onset is never later than the first
+    unstable point of a 4001-point LAPACK grid, never None when the grid sees an instability,
+    and the system is unstable just above the returned p."""
+    rng = np.random.default_rng(5)
+    mu = np.linspace(0.0, 2.0, 4001)
+    for trial in range(40):
+        m = rng.uniform(0.5, 2.0, 4)
+        M = np.diag(m)
+        Q = rng.standard_normal((4, 4))
+        K0 = Q @ Q.T + np.diag(rng.uniform(1, 10, 4))
+        F = rng.standard_normal((4, 4))
+        K1 = (F - F.T) * rng.uniform(0.1, 3.0) + 0.3 * np.diag(rng.standard_normal(4))
+        C = np.diag(rng.uniform(0, 0.3, 4)) * np.sqrt(m * np.diag(K0)) if trial % 2 else None
+        r = flutter_onset(M, K0, K1, C, p_max=2.0)
+        Ks = K0 + mu[:, None, None] * K1
+        g = growth_rates(np.broadcast_to(M, Ks.shape), Ks,
+                         None if C is None else np.broadcast_to(C, Ks.shape), method="lapack")
+        band = 1e-6 * np.sqrt(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(M, K0)))))
+        unstable = np.flatnonzero(g.sigma > band)
+        if r is None:
+            assert len(unstable) == 0, trial
+            continue
+        if len(unstable):
+            assert r.p <= mu[unstable[0]] + 1e-12, trial
+        above = growth_rates(M, K0 + (r.p * (1 + 1e-7) + 1e-12) * K1, C, method="lapack")
+        assert above.sigma > 0, trial

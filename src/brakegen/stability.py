@@ -265,10 +265,10 @@ def growth_rates(M, K, C=None, *, method: str = "auto", chunk: int = 8192) -> Gr
     Paths:
 
     - ``"closed"`` (chosen by ``"auto"`` for undamped 4×4): the characteristic quartic of
-      ``A = M⁻¹K − λ̄I`` (λ̄ = tr A/4, so the quartic is already depressed; the minors are formed
+      ``M⁻¹K − λ̄I`` (λ̄ = tr(M⁻¹K)/4, so the quartic is already depressed; the minors are formed
       from the shifted matrix, which keeps clustered roots accurate), solved by Ferrari: the
       largest root of the resolvent cubic (trigonometric or Cardano form, then one Newton
-      steps) splits it into two real quadratics, solved stably. σ = max |Im √λ| over the roots.
+      step) splits it into two real quadratics, solved stably. σ = max |Im √λ| over the roots.
       A point goes to LAPACK (``numpy.linalg.eigvals`` on those points only, ``fallback=True``)
       when the closed form is unsure. Each quadratic factor's discriminant d (the squared
       separation of its two roots, units of λ̄²) carries an absolute error of a few ε however
