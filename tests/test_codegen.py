@@ -150,6 +150,8 @@ def test_undeclared_symbol_is_refused_by_name():
         (lambda a: a[:3] + (a[1],) + a[4:], "declared twice"),
         (lambda a: (Arg(a[0].symbol, "t3", "1", "x"),) + a[1:], "reserved"),
         (lambda a: (Arg(a[0].symbol, "out", "1", "x"),) + a[1:], "reserved"),
+        (lambda a: (Arg(a[0].symbol, "cosh", "1", "x"),) + a[1:], "reserved"),
+        (lambda a: (Arg(a[0].symbol, "M", "1", "x"),) + a[1:], "reserved"),
         (lambda a: (Arg(a[0].symbol, "2S", "1", "x"),) + a[1:], "not a plain identifier"),
     ],
 )

@@ -57,7 +57,10 @@ _RESERVED_NAMES = frozenset(
         "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
         "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
         "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch",
-        "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "i",
+        "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "p",
+        # <math.h> functions the printed C calls (a local of that name would shadow them)
+        "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
+        "brakegen_sinc",
         # names the generated Python uses
         "numpy", "np", "sinc", "shape", "M", "K", "A", "B",
     }
@@ -146,6 +149,8 @@ def validate(kernel: Kernel) -> None:
         if not _IDENTIFIER.match(output.name) or output.name in output_names:
             raise LoweringError(f"{where}: output name {output.name!r} is not a unique identifier")
         output_names.add(output.name)
+        if output.name in seen_names or _TEMP_NAME.match(output.name):
+            raise LoweringError(f"{where}: output name {output.name!r} clashes with an argument or a temporary")
         if not isinstance(output.expr, sp.MatrixBase):
             raise LoweringError(f"{where}: output {output.name!r} is not a SymPy Matrix")
         for k, element in enumerate(output.expr):
