@@ -383,3 +383,11 @@ def test_appendix_notes_are_listed_in_the_document():
     assert "- eq. 2: the sign of B2 is wrong\n" in g.files["appendix.md"]
     plain = pipeline.generate(kernels, appendix, TEMPLATES, sources={"derivations/toy.py": b"toy"})
     assert "Errata that concern every entry" not in plain.files["appendix.md"]
+
+
+def test_docs_that_would_break_the_files_are_refused():
+    kernels, appendix = toy_set()
+    k = kernels[0]
+    broken = Kernel(k.name, "ends the comment */ early", k.args, k.outputs)
+    with pytest.raises(emit.EmitError, match="documentation"):
+        emit.emit([lower.lower(broken)], appendix, emit.Provenance(()), TEMPLATES)

@@ -69,10 +69,24 @@ def environment(template_dir: str | Path) -> jinja2.Environment:
     )
 
 
+def _check_doc(where: str, text: str) -> None:
+    """Docs go verbatim into Python docstrings and C comments: refuse what would end them early."""
+    for bad in ('"""', "*/", "\r"):
+        if bad in text:
+            raise EmitError(f"{where}: documentation contains {bad!r}")
+
+
 def _kernel_context(k: LoweredKernel) -> dict:
     m = _KERNEL_NAME.match(k.name)
     if not m:
         raise EmitError(f"kernel {k.name!r}: name must be matrices_<field>_<family>")
+    _check_doc(f"kernel {k.name!r}", k.doc)
+    for a in k.args:
+        _check_doc(f"kernel {k.name!r}, argument {a.name!r}", a.doc + a.unit)
+        if "\n" in a.doc or "\n" in a.unit:
+            raise EmitError(f"kernel {k.name!r}, argument {a.name!r}: documentation must be one line")
+    for o in k.outputs:
+        _check_doc(f"kernel {k.name!r}, output {o.name!r}", o.doc)
     temporaries = [
         {"name": str(t), "python": printers.python_code(e), "c": printers.c_code(e)}
         for t, e in k.temporaries
