@@ -164,7 +164,7 @@ def test_onset_doublet_split_complex_at_zero_plus():
     assert r.growth_law == "linear" and r.growth_coefficient == pytest.approx(0.25, rel=1e-5)
     # the same with a zero damping matrix goes through the state-space path
     r2 = flutter_onset(np.eye(2), 4 * np.eye(2), K1, np.zeros((2, 2)))
-    assert (r2.p, r2.start) == (0.0, "doublet")
+    assert (r2.p, r2.start, r2.modes) == (0.0, "doublet", (0, 1))
 
 
 def test_onset_doublet_with_equal_damping_moves_to_4gamma():

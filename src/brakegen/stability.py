@@ -853,15 +853,27 @@ def _reference_order(prob: _Problem, n0: _Node):
     return upper
 
 
-def _to_mode_index(prob: _Problem, ref, value) -> int:
-    """Index in the p = 0 complex_modes order of a tracked value at p = 0."""
+def _mode_map(prob: _Problem, ref, v0) -> np.ndarray:
+    """Index in the p = 0 complex_modes order (``ref``) of each tracked value ``v0`` at p = 0,
+    one-to-one (an exact doublet's two members get two indices, not one twice)."""
+    from scipy.optimize import linear_sum_assignment
+
+    n = len(ref)
+    out = np.empty(len(v0), dtype=int)
     if prob.damped:
-        s = value if value.imag >= 0 else np.conj(value)
-    else:
-        s = 1j * np.sqrt(complex(value))
-        if s.imag < 0 or (s.imag == 0 and s.real < 0):
-            s = -s
-    return int(np.argmin(np.abs(ref - s)))
+        # ref is the upper half of v0 in complex_modes order; each lower member is the
+        # conjugate of an upper one (real systems), which it joins
+        order = np.lexsort((v0.real, v0.imag))
+        upper, lower = order[n:], order[:n]
+        out[upper] = np.arange(n)
+        rows, cols = linear_sum_assignment(np.abs(np.conj(v0[lower])[:, None] - v0[upper][None, :]))
+        out[lower[rows]] = cols
+        return out
+    r = 1j * np.sqrt(v0.astype(complex))
+    reps = np.where((r.imag < 0) | ((r.imag == 0) & (r.real < 0)), -r, r)
+    rows, cols = linear_sum_assignment(np.abs(reps[:, None] - ref[None, :]))
+    out[rows] = cols
+    return out
 
 
 def _doublet_split(prob: _Problem, n0: _Node):
@@ -898,33 +910,30 @@ def _sigma_of(prob: _Problem, p: float) -> tuple[float, complex]:
 
 def _report_zero(prob, n0, ref, start, split=None) -> Onset:
     v = n0.vals
+    mm = _mode_map(prob, ref, v)
     if start == "already":
         sig, s = _sigma_of(prob, 0.0)
         omega = abs(s.imag)
         if prob.damped:
             k = int(np.argmin(np.abs(v - s)))
-            i = _to_mode_index(prob, ref, v[k])
-            others = [j for j in range(len(v)) if j != k and v[j].imag >= 0]
-            j = i
+            i = j = mm[k]
+            others = [q for q in range(len(v)) if q != k and v[q].imag >= 0 and mm[q] != i]
             if others:
-                jj = min(others, key=lambda j_: abs(v[j_] - v[k]))
-                j = _to_mode_index(prob, ref, v[jj])
+                j = mm[min(others, key=lambda q: abs(v[q] - v[k]))]
         else:
             lam = -(s * s)  # s = i√λ → λ = −s²
             k = int(np.argmin(np.abs(v - lam)))
-            i = _to_mode_index(prob, ref, v[k])
+            i = j = mm[k]
             if abs(v[k].imag) > 0:
                 kk = int(np.argmin(np.abs(v - np.conj(v[k])) + (np.arange(len(v)) == k) * 1e300))
-                j = _to_mode_index(prob, ref, v[kk])
-            else:
-                j = i
+                j = mm[kk]
         mech = "flutter" if omega > 0 else "divergence"
-        return Onset(0.0, omega, omega / (2 * math.pi), tuple(sorted((i, j))), mech, start,
-                     "none", sig, prob.count)
+        return Onset(0.0, omega, omega / (2 * math.pi), (int(min(i, j)), int(max(i, j))), mech,
+                     start, "none", sig, prob.count)
     g, nu = split
-    idx = sorted({_to_mode_index(prob, ref, v[k]) for k in g})
-    if len(idx) == 1:
-        idx = [idx[0], idx[0] + 1] if not prob.damped else idx * 2
+    idx = sorted({int(mm[k]) for k in g})
+    if len(idx) == 1:  # a single branch on the axis (damped), not a pair
+        idx = idx * 2
     lam0 = v[g[0]]
     if prob.damped:
         omega = abs(lam0.imag)
@@ -1049,8 +1058,8 @@ def _report_interior(prob, node, accepted, bracket, ref, unresolved) -> Onset:
     else:
         k1 = k2 = int(np.argmin(np.abs(va)))
     v0 = chain[0].vals
-    i = _to_mode_index(prob, ref, v0[origin[k1]])
-    j = _to_mode_index(prob, ref, v0[origin[k2]])
+    mm = _mode_map(prob, ref, v0)
+    i, j = int(mm[origin[k1]]), int(mm[origin[k2]])
     # growth just above onset
     dp = 1e-6 * max(pc, 1e-3 * (b if b > 0 else 1.0))
     sig, _ = _sigma_of(prob, pc + dp)
