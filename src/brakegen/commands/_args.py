@@ -21,6 +21,22 @@ def finite_float(text: str) -> float:
     return value
 
 
+def positive_float(text: str) -> float:
+    """A finite real number > 0."""
+    value = finite_float(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text} must be > 0")
+    return value
+
+
+def drum_orders(text: str) -> list[int]:
+    """Drum orders as an order list (see :func:`order_list`), each an integer >= 2."""
+    orders = order_list(text)
+    if min(orders) < 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: drum orders must be integers >= 2")
+    return orders
+
+
 def arc_degrees(text: str) -> float:
     """A shoe opening angle in degrees, 0 < arc < 360."""
     value = finite_float(text)

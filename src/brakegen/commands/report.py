@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, finite_float
+from brakegen.commands._args import add_json_flag, add_params_flag, positive_float
 
 HELP = "the main job: Table 1, coupled frequencies vs Table 2, critical friction, plots (Markdown)"
 DESCRIPTION = """\
@@ -25,18 +25,15 @@ complete; report.md is written last.
 def add_arguments(parser):
     add_params_flag(parser)
     parser.add_argument("--out", metavar="DIR", default="report", help="output folder (default: ./report)")
-    parser.add_argument("--mu-max", type=finite_float, default=1.5, metavar="MU",
+    parser.add_argument("--mu-max", type=positive_float, default=1.5, metavar="MU",
                         help="friction range of the onset search and the diagrams (default 1.5)")
     add_json_flag(parser)
 
 
 def run(args) -> int:
     from brakegen import params, report
-    from brakegen.errors import InputError
     from brakegen.fileio import to_json
 
-    if args.mu_max <= 0:
-        raise InputError(f"argument --mu-max: {args.mu_max} must be > 0")
     brake = params.load(args.params)
     summary = report.build(brake, args.out, source=args.params or "reference brake (SPEC §8)", mu_max=args.mu_max)
     if args.json:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, finite_float
+from brakegen.commands._args import add_json_flag, add_params_flag, positive_float
 
 HELP = "critical friction coefficient per drum order, onset frequency, growth rates"
 DESCRIPTION = """\
@@ -23,18 +23,15 @@ mu_critical is null when the order is stable for |mu| <= mu_max.
 
 def add_arguments(parser):
     add_params_flag(parser)
-    parser.add_argument("--mu-max", type=finite_float, default=2.0, metavar="MU",
+    parser.add_argument("--mu-max", type=positive_float, default=2.0, metavar="MU",
                         help="search the onset in 0 <= |mu| <= MU (default 2)")
     add_json_flag(parser)
 
 
 def run(args) -> int:
     from brakegen import analysis, params
-    from brakegen.errors import InputError
     from brakegen.fileio import to_json
 
-    if args.mu_max <= 0:
-        raise InputError(f"argument --mu-max: {args.mu_max} must be > 0")
     brake = params.load(args.params)
     onsets = analysis.critical_friction(brake, mu_max=args.mu_max)
     m = brake.model

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from brakegen.commands._args import add_params_flag
+from brakegen.commands._args import add_params_flag, drum_orders
 
 HELP = "stability over a grid: friction, lining and any other parameter by its TOML key"
 DESCRIPTION = """\
@@ -36,7 +36,7 @@ def add_arguments(parser):
     add_params_flag(parser)
     parser.add_argument("--vary", action="append", metavar="NAME=START:STOP:COUNT", required=True,
                         help="an axis of the grid (repeatable)")
-    parser.add_argument("--orders", metavar="S,…", default=None,
+    parser.add_argument("--orders", metavar="S,…", type=drum_orders, default=None,
                         help="drum orders (integers >= 2, e.g. 2-5); default: model.drum_orders")
     parser.add_argument("--out", metavar="FILE", default=None, help="output file (default: stdout)")
     parser.add_argument("--format", choices=("csv", "json"), default=None,
@@ -45,21 +45,6 @@ def add_arguments(parser):
     parser.add_argument("--plot", metavar="FILE.png", default=None, help="also draw the stability map")
     parser.add_argument("--backend", choices=("numpy", "c"), default="numpy", help="kernel backend")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def _orders(text):
-    from brakegen.commands._args import order_list
-    from brakegen.errors import InputError
-    import argparse
-
-    try:
-        orders = order_list(text)
-    except argparse.ArgumentTypeError as exc:
-        raise InputError(f"argument --orders: {exc}") from None
-    bad = [s for s in orders if s < 2]
-    if bad:
-        raise InputError(f"argument --orders: drum orders must be integers >= 2 (got {bad[0]})")
-    return orders
 
 
 class _Progress:
@@ -104,7 +89,7 @@ def run(args) -> int:
 
     brake = params.load(args.params)
     axes = [sweep.parse_vary(text) for text in args.vary]
-    orders = _orders(args.orders) if args.orders else list(brake.model.drum_orders)
+    orders = args.orders or list(brake.model.drum_orders)
     fmt = "json" if args.json else args.format
     if fmt is None:
         fmt = "json" if (args.out or "").endswith(".json") else "csv"
