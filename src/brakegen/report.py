@@ -215,11 +215,21 @@ def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu
         figures.append(path)
         md += [f"![mode shapes S = {order.S}]({path.name})", ""]
 
+    md += _damping_section(brake, onsets, mu_max)
+    models = assemble(brake, [orders[0].S])
+    shoes = analysis.shoe_frequencies(brake)
+    rayleigh = {name: float(np.sqrt(models[0].K[i, i] / models[0].M[i, i]) / (2 * np.pi))
+                for i, name in ((0, "trailing"), (1, "leading"))}
     md += [
-        "## 7. Model accuracy",
+        "## 8. Model accuracy",
         "",
         "- The shoe's field equation (eq. 12) neglects tangential inertia, which makes the shoe's "
-        "own frequencies 0.5–3 % high for practical arcs (most for the lowest modes and widest arcs).",
+        "own frequencies 0.5–3 % high for practical arcs (most for the lowest modes and widest arcs). "
+        f"Here: eq. 12 gives the leading shoe {shoes['leading']:.1f} Hz; the Rayleigh quotient of the same "
+        f"shape with the kinetic energy of both displacements (the `{m.field}` field's k11/m11) gives "
+        f"{rayleigh['leading']:.1f} Hz ({100 * (rayleigh['leading'] / shoes['leading'] - 1):+.1f} %).",
+        "- The shoes carry one flexural mode each and no rigid-body motion, so the lining also acts as a "
+        "spring to ground on the drum: the coupled drum-dominated frequencies lie well above the bare ring's.",
         "- Per-S decoupling: on an arc, drum modes of different S couple and each shoe couples to every "
         "S; the per-order model is exact only for weak lining coupling.",
         "- The reference brake's values are assumptions (SPEC §8), not the paper's brake.",
@@ -229,6 +239,33 @@ def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu
     ]
     report = atomic_write(out_dir / "report.md", "\n".join(md))
     return Summary(report, figures, lines, time.perf_counter() - t0)
+
+
+#: Modal damping ratios for the report's damping comparison (typical orders of magnitude).
+DAMPING_EXAMPLE = {"drum": 0.002, "leading": 0.01, "trailing": 0.01}
+
+
+def _damping_section(brake: Brake, undamped, mu_max: float) -> list[str]:
+    """μ_c with a typical set of modal damping ratios beside the configured brake's."""
+    damped = brake
+    for key, value in DAMPING_EXAMPLE.items():
+        damped = damped.with_value(f"model.damping.{key}", value)
+    with_damping = analysis.critical_friction(damped, mu_max=mu_max)
+    ratios = ", ".join(f"{k} {v:g}" for k, v in DAMPING_EXAMPLE.items())
+    out = [
+        "## 7. Damping",
+        "",
+        f"Critical friction with modal damping ratios ({ratios}) beside the configured brake. Unequal "
+        "damping of the merging modes can lower μ_c — damping is not always stabilising.",
+        "",
+        "| S | μ_c as configured | μ_c with damping | onset [Hz] with damping |",
+        "|---|---|---|---|",
+    ]
+    for a, b in zip(undamped, with_damping):
+        fmt = lambda o: f"{o.mu_critical:.4f}" if o.mu_critical is not None else f"> {mu_max}"  # noqa: E731
+        f = f"{b.frequency_hz:.1f}" if b.frequency_hz is not None else "—"
+        out.append(f"| {a.S} | {fmt(a)} | {fmt(b)} | {f} |")
+    return out + [""]
 
 
 def _stability_map(brake: Brake, out_dir: Path, mu_max: float) -> Path:
