@@ -26,7 +26,10 @@ from timing import median_time, row
 
 N_MU = 1000
 N_E = 1000
-S = 2
+#: S = 2 is the lowest drum mode; S = 5 flutters early (μ_c ≈ 0.32), so most of its grid grows.
+ORDERS = (2, 5)
+#: Tolerance band of the agreement check, as a damping ratio |σ|/ω.
+ZETA_BAND = 1e-5
 
 
 def _grid(brake):
@@ -35,7 +38,7 @@ def _grid(brake):
     return [Axis("friction", np.linspace(0.0, 1.0, N_MU)), Axis("lining.E", np.linspace(1e8, 1e9, N_E))]
 
 
-def _brakegen_sweep(brake, axes):
+def _brakegen_sweep(brake, axes, S):
     from brakegen import sweep
 
     out = np.empty(N_MU * N_E)
@@ -44,23 +47,27 @@ def _brakegen_sweep(brake, axes):
     return out
 
 
-def _lapack(brake, axes):
+def _lapack(brake, axes, S):
     from brakegen.assembly import assemble
 
     (model,) = assemble(brake, [S])
     mu = axes[0].values[:, None]
     L = (axes[1].values * brake.lining.width * brake.lining.contact_radius / brake.lining.thickness)[None, :]
-    out = np.empty((N_MU, N_E))
+    sigma = np.empty((N_MU, N_E))
+    omega = np.empty((N_MU, N_E))
     Minv = np.linalg.inv(model.M)
     for i in range(N_MU):  # one μ row (1000 points) at a time keeps memory small
         K = model.K - L[0, :, None, None] * (model.A + mu[i, 0] * model.B)
         lam = np.linalg.eigvals(Minv @ K)
         s = 1j * np.sqrt(lam.astype(complex))
-        out[i] = np.max(np.abs(s.real), axis=-1)
-    return out.ravel()
+        s = np.where(s.real < 0, -s, s)  # of each ±pair, the growing one
+        j = np.argmax(s.real, axis=-1)[:, None]
+        sigma[i] = np.take_along_axis(s.real, j, -1)[:, 0]
+        omega[i] = np.abs(np.take_along_axis(s.imag, j, -1)[:, 0])
+    return sigma.ravel(), omega.ravel()
 
 
-def _naive_point(brake, mu, E):
+def _naive_point(brake, S, mu, E):
     import scipy.linalg
 
     from brakegen import quadrature
@@ -96,34 +103,38 @@ def main() -> None:
     brake = params.reference()
     axes = _grid(brake)
     n = N_MU * N_E
-    ours = _brakegen_sweep(brake, axes)
-    t_ours = median_time(lambda: _brakegen_sweep(brake, axes), repeat=5)
-    t0 = time.perf_counter()
-    ref = _lapack(brake, axes)
-    t_lapack = time.perf_counter() - t0
-    sample = 20
-    rng = np.random.default_rng(1)
-    idx = rng.choice(n, sample, replace=False)
-    t0 = time.perf_counter()
-    naive = [_naive_point(brake, axes[0].values[i // N_E], axes[1].values[i % N_E]) for i in idx]
-    t_naive = (time.perf_counter() - t0) / sample
+    print(f"  grid: {N_MU} mu x {N_E} lining.E = {n} points per drum order, one thread")
+    for S in ORDERS:
+        ours = _brakegen_sweep(brake, axes, S)
+        t_ours = median_time(lambda: _brakegen_sweep(brake, axes, S), repeat=5)
+        t0 = time.perf_counter()
+        ref, ref_omega = _lapack(brake, axes, S)
+        t_lapack = time.perf_counter() - t0
+        sample = 20
+        rng = np.random.default_rng(1)
+        idx = rng.choice(n, sample, replace=False)
+        t0 = time.perf_counter()
+        naive = [_naive_point(brake, S, axes[0].values[i // N_E], axes[1].values[i % N_E]) for i in idx]
+        t_naive = (time.perf_counter() - t0) / sample
 
-    scale = np.max(np.abs(ref))
-    tol = 1e-6 * scale  # the tolerance band on σ (1/s), relative to the largest |σ| in the grid
-    above = np.abs(ref) > tol
-    rel = np.abs(ours[above] - ref[above]) / np.abs(ref[above])
-    disagree = np.count_nonzero(((ours > tol) != (ref > tol)) & above)
-    naive_err = np.max(np.abs(np.array(naive) - ours[idx]) / np.maximum(np.abs(ours[idx]), tol))
+        # The tolerance band: |σ| <= ZETA_BAND·ω. Next to a coalescence the eigenvalues of the
+        # (nearly defective) double-precision matrix are themselves uncertain: one ulp in the
+        # entries moves σ by ~1e-8 relative at σ/ω ~ 1e-5 (measured against 40-digit mpmath).
+        tol = ZETA_BAND * np.maximum(ref_omega, 1.0)
+        above = np.abs(ref) > tol
+        rel = np.abs(ours[above] - ref[above]) / np.abs(ref[above])
+        disagree = np.count_nonzero(((ours > tol) != (ref > tol)) & above)
+        naive_err = np.max(np.abs(np.array(naive) - ours[idx]) / np.maximum(np.abs(ours[idx]), tol[idx]))
 
-    print(f"  grid: {N_MU} mu x {N_E} lining.E = {n} points, drum order S = {S}, one thread")
-    print(row("naive: quad entries + scipy.linalg.eig per point", t_naive))
-    print(row("batched numpy.linalg.eigvals (LAPACK)", t_lapack / n, t_naive))
-    print(row("brakegen sweep (closed form + LAPACK fallback)", t_ours / n, t_naive))
-    print(f"  brakegen sweep, 1e6 points: {t_ours:.3f} s (median of 5); "
-          f"{t_lapack / t_ours:.1f}x batched LAPACK, {t_naive * n / t_ours:.0f}x the naive path")
-    print(f"  agreement with LAPACK: tolerance band |sigma| <= {tol:.3g} 1/s; "
-          f"{above.sum()} points above it, max rel. error {rel.max() if rel.size else 0:.2e}; "
-          f"stable/unstable disagreements outside the band: {disagree}")
-    print(f"  naive path vs brakegen on {sample} sampled points: max rel. difference {naive_err:.2e}")
+        print(f"  drum order S = {S}:")
+        print(row("naive: quad entries + scipy.linalg.eig per point", t_naive))
+        print(row("batched numpy.linalg.eigvals (LAPACK)", t_lapack / n, t_naive))
+        print(row("brakegen sweep (closed form + LAPACK fallback)", t_ours / n, t_naive))
+        print(f"    1e6 points: {t_ours:.3f} s (median of 5); {t_lapack / t_ours:.1f}x batched LAPACK, "
+              f"{t_naive * n / t_ours:.0f}x the naive path")
+        print(f"    agreement with LAPACK: band |sigma| <= {ZETA_BAND:g}*omega; {above.sum()} points above it "
+              f"({100 * np.mean(ref > tol):.0f} % unstable), max rel. error {rel.max() if rel.size else 0:.2e}; "
+              f"stable/unstable disagreements outside the band: {disagree}")
+        print(f"    naive path vs brakegen on {sample} sampled points: max rel. difference {naive_err:.2e}")
     peak, t_big = _peak_memory_1e7()
-    print(f"  1e7-point sweep: peak memory {peak:.0f} MiB (child process), {t_big:.1f} s wall incl. start-up")
+    print(f"  1e7-point sweep (S = 2): peak memory {peak:.0f} MiB (child process), {t_big:.1f} s wall incl. start-up")
