@@ -15,7 +15,6 @@ of a 1e7-point sweep is measured in a child process.
 
 from __future__ import annotations
 
-import resource
 import subprocess
 import sys
 import time
@@ -90,7 +89,8 @@ def _peak_memory_1e7() -> tuple[float, float]:
         "n=0\n"
         "for c in sweep.run(params.reference(), axes, [2]): n += c.growth_rate.shape[1]\n"
         "assert n == 10**7\n"
-        "import resource; print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+        # VmHWM, not ru_maxrss: after fork+exec Linux's ru_maxrss still counts the parent's pages.
+        "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])\n"
     )
     t0 = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
