@@ -24,6 +24,7 @@ from timing import row
 
 S = 2
 N_FAST = 200_000  # C and NumPy
+CHUNK = 2048  # points per call of the in-cache measurement (2048 x 512 B = 1 MiB out, L2-sized)
 N_LAMBDIFY = N_FAST  # same N as the generated module: a like-for-like comparison
 N_QUAD = 3
 TARGETS = {"c_us": 0.1, "numpy_us": 2.0, "c_vs_quad": 3000.0}
@@ -108,6 +109,18 @@ def main() -> None:
         c_time, c_best = (t / n for t in timed(lambda: batch(n, pin, pout), repeat=9))
         c_out = out.reshape(n, 4, 4, 4)
 
+        # The same kernel called on cache-sized chunks, as a sweep would call it: the output
+        # (512 bytes a point) then stays in L2 instead of streaming to memory.
+        small_in, small_out = X[:CHUNK].copy(), np.empty((CHUNK, 64))
+        sin_, sout = (a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (small_in, small_out))
+        reps = n // CHUNK
+
+        def chunked():
+            for _ in range(reps):
+                batch(CHUNK, sin_, sout)
+
+        chunk_time, chunk_best = (t / (reps * CHUNK) for t in timed(chunked, repeat=9))
+
     columns = [np.ascontiguousarray(X[:, k]) for k in range(X.shape[1])]
     numpy_kernel = brakegen_kernels.KERNELS[(field, family)]
     numpy_kernel(*(c[:1000] for c in columns))  # warm up
@@ -137,6 +150,8 @@ def main() -> None:
     print(row(f"generated NumPy module (N={n})", numpy_time, quad_time) + f"   best {numpy_best * 1e6:.3f}")
     if c_time is not None:
         print(row(f"generated C batch kernel, ctypes (N={n})", c_time, quad_time) + f"   best {c_best * 1e6:.3f}")
+        print(row(f"generated C batch kernel, chunks of {CHUNK} (in cache)", chunk_time, quad_time)
+              + f"   best {chunk_best * 1e6:.3f}")
     else:
         print("  generated C batch kernel: no C compiler, not measured")
 
