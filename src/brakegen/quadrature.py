@@ -44,19 +44,10 @@ from typing import Callable
 import numpy as np
 
 from brakegen.errors import InputError
+from brakegen.kernels import ARGUMENTS, FAMILIES, FIELDS
 from brakegen.shoe import mode_shape
 
-FIELDS = ("paper", "radial")
-FAMILIES = ("symmetric", "antisymmetric")
-
-#: The 24 kernel arguments, in kernel order.
-ARGUMENTS = (
-    "S",
-    "drum_E", "drum_rho", "drum_area", "drum_inertia", "drum_radius",
-    "ss_E", "ss_rho", "ss_area", "ss_inertia", "ss_radius", "ss_half_arc", "ss_mid", "ss_lam1", "ss_lam3",
-    "sp_E", "sp_rho", "sp_area", "sp_inertia", "sp_radius", "sp_half_arc", "sp_mid", "sp_lam1", "sp_lam3",
-)  # fmt: skip
-
+# The field, family and argument names are the kernel contract's (one list, in brakegen.kernels).
 _SHOE_KEYS = ("ss", "sp")  # index 0, 1 of X
 _GAUSS_NODES = 200
 _Integrand = Callable[[np.ndarray], np.ndarray]
