@@ -31,9 +31,10 @@ DOF_COMPONENT = (0, 1, 2, 2)
 class OrderModel:
     """The 4-DOF model of one drum order S.
 
-    ``M``, ``K``: mass (kg·m²-like generalised units of the normalised shapes) and stiffness
-    (N/m-like); ``A``, ``B``: lining and friction shape matrices (dimensionless, per radian);
-    ``L``: lining stiffness per radian of arc (N/m per rad); ``C``: damping matrix (N·s/m-like).
+    The coordinates are displacement amplitudes (m) of dimensionless shapes (the shoes' shapes
+    are normalised to O(1) on the arc, SPEC §2), so ``M`` is in kg, ``K`` in N/m, ``A`` and ``B``
+    (integrals over the arcs, in radians) are dimensionless, ``L`` is the lining stiffness per
+    radian of arc (N/m per rad; L·A is in N/m) and ``C`` (damping) in N·s/m.
     """
 
     S: int

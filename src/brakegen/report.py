@@ -309,8 +309,3 @@ def _mode_shape_figure(brake: Brake, order: analysis.OrderModes, out_dir: Path) 
                           title=f"Drum order S = {order.S}: mode pair at "
                                 + " and ".join(f"{m.frequency_hz:.0f} Hz" for m in pair))
     return path
-
-
-def check_assembly(brake: Brake) -> None:
-    """Fail early (before anything is written) if the brake cannot be assembled."""
-    assemble(brake)
