@@ -105,3 +105,24 @@ def test_missing_parameter_file(cli, tmp_path):
 def test_bad_mu_max(cli):
     assert_usage_error(cli("stability", "--mu-max", "-1"), "--mu-max")
     assert_usage_error(cli("report", "--mu-max", "abc"), "--mu-max")
+
+
+@pytest.mark.parametrize(
+    "args, fragments",
+    [
+        (("report", "--out", "{file}"), ("--out", "is a file, not a folder")),
+        (("report", "--out", "{file}/sub"), ("--out", "is a file, not a folder")),
+        (("sweep", "--vary", "friction=0:1:3", "--out", "{missing}/grid.csv"), ("--out", "does not exist")),
+        (("sweep", "--vary", "friction=0:1:3", "--plot", "{missing}/map.png"), ("--plot", "does not exist")),
+        (("sweep", "--vary", "friction=0:1:3", "--out", "{folder}"), ("--out", "is a folder")),
+        (("shoe", "--arc", "132", "--plot", "{folder}"), ("--plot", "is a folder")),
+    ],
+)
+def test_unwritable_outputs_are_refused_before_any_work(cli, tmp_path, args, fragments):
+    afile = tmp_path / "afile"
+    afile.write_text("keep\n")
+    names = {"file": afile, "missing": tmp_path / "missing", "folder": tmp_path}
+    result = cli(*(a.format(**names) for a in args))
+    assert_usage_error(result, *fragments)
+    assert result.stdout == ""  # nothing computed and printed before the refusal
+    assert afile.read_text() == "keep\n" and sorted(p.name for p in tmp_path.iterdir()) == ["afile"]

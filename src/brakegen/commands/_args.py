@@ -66,6 +66,33 @@ def order_list(text: str) -> list[int]:
     return orders
 
 
+def output_file(text: str) -> str:
+    """A file to write: its folder must exist and it must not be a folder itself.
+
+    Checked before any computation, so a long run never ends in an unwritable path.
+    """
+    from pathlib import Path
+
+    path = Path(text)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a folder, not a file")
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} of {text} does not exist")
+    return text
+
+
+def output_dir(text: str) -> str:
+    """A folder to write into (created if missing): it must not be an existing file."""
+    from pathlib import Path
+
+    path = Path(text)
+    for part in (path, *path.parents):
+        if part.exists() and not part.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: {part} is a file, not a folder")
+    return text
+
+
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
 

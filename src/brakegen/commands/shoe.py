@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from brakegen.commands._args import add_json_flag, arc_degrees, finite_float, order_list
+from brakegen.commands._args import add_json_flag, arc_degrees, order_list, output_file, positive_float
 
 HELP = "characteristic values λ1, λ3, α, Ω of a shoe (free-free curved beam) per order"
 
@@ -57,14 +57,6 @@ MATERIAL = (("E", "Pa"), ("rho", "kg/m³"), ("area", "m²"), ("inertia", "m⁴")
 _METAVAR = {"E": "PA", "rho": "KG/M3", "area": "M2", "inertia": "M4", "radius": "M"}
 
 
-def positive_float(text: str) -> float:
-    """A finite number > 0."""
-    value = finite_float(text)
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"{text} must be > 0")
-    return value
-
-
 def add_arguments(parser) -> None:
     from brakegen.shoe import FAMILIES, METHODS
 
@@ -79,7 +71,7 @@ def add_arguments(parser) -> None:
     for name, unit in MATERIAL:
         parser.add_argument(f"--{name}", type=positive_float, default=None, metavar=_METAVAR[name],
                             help=f"shoe {name} in {unit} (with the other material flags: print f in Hz)")
-    parser.add_argument("--plot", metavar="FILE.png", default=None,
+    parser.add_argument("--plot", metavar="FILE.png", type=output_file, default=None,
                         help="draw the mode shapes on the arc into a PNG file")
     add_json_flag(parser)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from brakegen.commands._args import add_params_flag, drum_orders
+from brakegen.commands._args import add_params_flag, drum_orders, output_file
 
 HELP = "stability over a grid: friction, lining and any other parameter by its TOML key"
 DESCRIPTION = """\
@@ -38,11 +38,13 @@ def add_arguments(parser):
                         help="an axis of the grid (repeatable)")
     parser.add_argument("--orders", metavar="S,…", type=drum_orders, default=None,
                         help="drum orders (integers >= 2, e.g. 2-5); default: model.drum_orders")
-    parser.add_argument("--out", metavar="FILE", default=None, help="output file (default: stdout)")
+    parser.add_argument("--out", metavar="FILE", type=output_file, default=None,
+                        help="output file (default: stdout)")
     parser.add_argument("--format", choices=("csv", "json"), default=None,
                         help="output format (default: from --out's suffix, else csv)")
     parser.add_argument("--json", action="store_true", help="same as --format json")
-    parser.add_argument("--plot", metavar="FILE.png", default=None, help="also draw the stability map")
+    parser.add_argument("--plot", metavar="FILE.png", type=output_file, default=None,
+                        help="also draw the stability map")
     parser.add_argument("--backend", choices=("numpy", "c"), default="numpy", help="kernel backend")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
