@@ -145,3 +145,10 @@ _real_run = sweep.run
 def test_too_large_grid_is_refused(cli):
     result = cli("sweep", "--vary", "friction=0:1:10000", "--vary", "lining.E=1e8:1e9:1001")
     assert_usage_error(result, "10010000", "10000000")
+
+
+def test_axes_that_only_together_overlap_the_shoes_fail_before_any_output(cli):
+    """Each value alone is valid; one combination puts the shoes on top of each other."""
+    result = cli("sweep", "--vary", "leading.arc=132,175", "--vary", "trailing.start=180,170", "--orders", "2")
+    assert_usage_error(result, "overlap")
+    assert result.stdout == ""

@@ -128,14 +128,16 @@ def grid_size(axes: list[Axis]) -> int:
 
 
 def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend: str = "numpy") -> Iterator[Chunk]:
-    """Evaluate the sweep; yields :class:`Chunk` results in order. Validates first."""
-    from brakegen.stability import growth_rates
+    """Evaluate the sweep: an iterator of :class:`Chunk` results in order.
 
+    Validation and the kernels of every slow combination happen here, before the first chunk
+    is asked for — so bad input (e.g. two slow axes that together overlap the shoes) is
+    reported before any output is written.
+    """
     check_axes(brake, axes)
     orders = list(brake.model.drum_orders if orders is None else orders)
     shape = tuple(len(a.values) for a in axes)
     slow = [i for i, a in enumerate(axes) if not a.fast]
-    slow_shape = tuple(shape[i] for i in slow)
 
     # Matrices of every slow combination, per order: arrays (n_slow, orders, 4, 4).
     models = []
@@ -151,6 +153,13 @@ def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend
     damped = any(m.C is not None for ms in models for m in ms)
     C = np.array([[m.C if m.C is not None else np.zeros((4, 4)) for m in ms] for ms in models]) if damped else None
 
+    return _chunks(brake, axes, len(orders), shape, slow, M, K, A, B, C, chunk)
+
+
+def _chunks(brake, axes, n_orders, shape, slow, M, K, A, B, C, chunk) -> Iterator[Chunk]:
+    from brakegen.stability import growth_rates
+
+    slow_shape = tuple(shape[i] for i in slow)
     lining = brake.lining
     sign = -1.0 if brake.model.rotation == "reverse" else 1.0
     total = math.prod(shape)
@@ -168,9 +177,9 @@ def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend
         mu = np.broadcast_to(mu, flat.shape)
         # Without slow axes every point shares one set of matrices: broadcast, don't gather.
         s = np.ravel_multi_index(tuple(index[i] for i in slow), slow_shape) if slow else 0
-        sigma = np.empty((len(orders), flat.size))
-        freq = np.empty((len(orders), flat.size))
-        for k in range(len(orders)):
+        sigma = np.empty((n_orders, flat.size))
+        freq = np.empty((n_orders, flat.size))
+        for k in range(n_orders):
             Kk = K[s, k] - L[:, None, None] * A[s, k] - (L * mu)[:, None, None] * B[s, k]
             g, w = growth_rates(M[s, k], Kk, None if C is None else C[s, k])
             sigma[k] = g

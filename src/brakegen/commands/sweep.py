@@ -97,7 +97,7 @@ def run(args) -> int:
         fmt = "json" if (args.out or "").endswith(".json") else "csv"
     if args.plot and len(axes) > 2:
         raise InputError("--plot: a stability map needs one or two --vary axes")
-    sweep.check_axes(brake, axes)
+    chunks = sweep.run(brake, axes, orders, backend=args.backend)  # validates; kernels evaluated
 
     columns = [a.key for a in axes]
     for S in orders:
@@ -118,7 +118,7 @@ def run(args) -> int:
                     "drum_orders": orders, "columns": columns}
             handle.write(json.dumps(head)[:-1] + ', "rows": [')
         first = True
-        for chunk in sweep.run(brake, axes, orders, backend=args.backend):
+        for chunk in chunks:
             n = chunk.growth_rate.shape[1]
             cols = list(chunk.coords)
             for k in range(len(orders)):
