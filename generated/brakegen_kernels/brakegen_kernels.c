@@ -13,6 +13,22 @@ static inline double brakegen_sinc(double x)
     return x == 0.0 ? 1.0 : sin(x) / x;
 }
 
+/*
+ * tanh(x) through exp: (1 - e)/(1 + e) with e = exp(-2|x|) for |x| > 0.5, tanh(x) otherwise
+ * (NaN too). e <= exp(-1) there, so 1 - e does not cancel: at most ~3 ulp from the correctly
+ * rounded value, for a third of the cost of tanh. exp underflows to 0 for large |x|: exactly +-1.
+ */
+static inline double brakegen_tanh(double x)
+{
+    const double a = fabs(x);
+    if (a > 0.5) {
+        const double e = exp(-2.0 * a);
+        const double t = (1.0 - e) / (1.0 + e);
+        return x < 0.0 ? -t : t;
+    }
+    return tanh(x);
+}
+
 int brakegen_kernels_abi_version(void)
 {
     return BRAKEGEN_KERNELS_ABI_VERSION;
@@ -47,7 +63,7 @@ static void matrices_paper_symmetric(const double *restrict in, double *restrict
     const double sp_lam3 = in[23];
     const double t0 = (ss_lam3 - 1)*(ss_lam3 + 1);
     const double t1 = ss_half_arc*t0;
-    const double t2 = tanh(ss_half_arc*ss_lam3);
+    const double t2 = brakegen_tanh(ss_half_arc*ss_lam3);
     const double t3 = (ss_lam3*ss_lam3);
     const double t4 = t3 + 1;
     const double t5 = (t2*t2);
@@ -72,7 +88,7 @@ static void matrices_paper_symmetric(const double *restrict in, double *restrict
     const double t24 = t20*t23;
     const double t25 = (sp_lam3 - 1)*(sp_lam3 + 1);
     const double t26 = sp_half_arc*t25;
-    const double t27 = tanh(sp_half_arc*sp_lam3);
+    const double t27 = brakegen_tanh(sp_half_arc*sp_lam3);
     const double t28 = (sp_lam3*sp_lam3);
     const double t29 = t28 + 1;
     const double t30 = (t27*t27);
@@ -280,7 +296,7 @@ static void matrices_paper_antisymmetric(const double *restrict in, double *rest
     const double sp_lam3 = in[23];
     const double t0 = (ss_lam3 - 1)*(ss_lam3 + 1);
     const double t1 = ss_half_arc*t0;
-    const double t2 = tanh(ss_half_arc*ss_lam3);
+    const double t2 = brakegen_tanh(ss_half_arc*ss_lam3);
     const double t3 = (1.0/(t2*t2));
     const double t4 = (ss_lam3*ss_lam3);
     const double t5 = t4 + 1;
@@ -304,7 +320,7 @@ static void matrices_paper_antisymmetric(const double *restrict in, double *rest
     const double t23 = t19*t22;
     const double t24 = (sp_lam3 - 1)*(sp_lam3 + 1);
     const double t25 = sp_half_arc*t24;
-    const double t26 = tanh(sp_half_arc*sp_lam3);
+    const double t26 = brakegen_tanh(sp_half_arc*sp_lam3);
     const double t27 = (1.0/(t26*t26));
     const double t28 = (sp_lam3*sp_lam3);
     const double t29 = t28 + 1;
@@ -512,7 +528,7 @@ static void matrices_radial_symmetric(const double *restrict in, double *restric
     const double t0 = (ss_lam3*ss_lam3);
     const double t1 = (ss_lam3 - 1)*(ss_lam3 + 1);
     const double t2 = t1/t0;
-    const double t3 = tanh(ss_half_arc*ss_lam3);
+    const double t3 = brakegen_tanh(ss_half_arc*ss_lam3);
     const double t4 = t0 + 1;
     const double t5 = t3*t4;
     const double t6 = ss_half_arc*(t3*t3);
@@ -535,7 +551,7 @@ static void matrices_radial_symmetric(const double *restrict in, double *restric
     const double t23 = (sp_lam3*sp_lam3);
     const double t24 = (sp_lam3 - 1)*(sp_lam3 + 1);
     const double t25 = t24/t23;
-    const double t26 = tanh(sp_half_arc*sp_lam3);
+    const double t26 = brakegen_tanh(sp_half_arc*sp_lam3);
     const double t27 = t23 + 1;
     const double t28 = t26*t27;
     const double t29 = sp_half_arc*(t26*t26);
@@ -734,7 +750,7 @@ static void matrices_radial_antisymmetric(const double *restrict in, double *res
     const double sp_mid = in[21];
     const double sp_lam1 = in[22];
     const double sp_lam3 = in[23];
-    const double t0 = tanh(ss_half_arc*ss_lam3);
+    const double t0 = brakegen_tanh(ss_half_arc*ss_lam3);
     const double t1 = (1.0/t0);
     const double t2 = (ss_lam3*ss_lam3);
     const double t3 = t2 + 1;
@@ -770,7 +786,7 @@ static void matrices_radial_antisymmetric(const double *restrict in, double *res
     const double t33 = ss_half_arc/(t24*t24);
     const double t34 = (1.0/ss_lam1);
     const double t35 = t27*t34;
-    const double t36 = tanh(sp_half_arc*sp_lam3);
+    const double t36 = brakegen_tanh(sp_half_arc*sp_lam3);
     const double t37 = (1.0/t36);
     const double t38 = (sp_lam3*sp_lam3);
     const double t39 = t38 + 1;

@@ -88,7 +88,7 @@ def _kernel_context(k: LoweredKernel) -> dict:
     for o in k.outputs:
         _check_doc(f"kernel {k.name!r}, output {o.name!r}", o.doc)
     temporaries = [
-        {"name": str(t), "python": printers.python_code(e), "c": printers.c_code(e)}
+        {"name": str(t), "python": printers.python_code(e), "c": printers.kernel_c_code(e)}
         for t, e in k.temporaries
     ]
     outputs = []
@@ -106,7 +106,7 @@ def _kernel_context(k: LoweredKernel) -> dict:
                     "index": offset + idx,
                     "zero": zero,
                     "python": "0.0" if zero else printers.python_code(e),
-                    "c": "0.0" if zero else printers.c_code(e),
+                    "c": "0.0" if zero else printers.kernel_c_code(e),
                 }
             )
         outputs.append(
@@ -226,6 +226,7 @@ def emit(
         "n_outputs": contexts[0]["n_outputs"],
         "appendix": data,
         "sinc_c": printers.C_SINC,
+        "tanh_c": printers.C_TANH,
         "sinc_py": printers.PY_SINC,
     }
     files: dict[str, str] = {}

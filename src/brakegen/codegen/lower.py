@@ -60,7 +60,7 @@ _RESERVED_NAMES = frozenset(
         "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "p",
         # <math.h> functions the printed C calls (a local of that name would shadow them)
         "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
-        "brakegen_sinc",
+        "brakegen_sinc", "brakegen_tanh",
         # names the generated Python uses
         "numpy", "np", "sinc", "shape", "M", "K", "A", "B",
     }

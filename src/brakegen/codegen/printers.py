@@ -9,7 +9,14 @@ overrides are deliberately few:
   ``(1.0/(x*x))`` (no ``pow`` call, no float exponent; the threshold is
   :data:`brakegen.codegen.lower.MAX_EXPANDED_POWER`);
 - literals: floats print as the shortest round-trip decimal (``repr``), π as a decimal literal in C
-  (C99 has no ``M_PI``).
+  (C99 has no ``M_PI``);
+- in the C *kernels* only (:class:`KernelCPrinter`, :func:`kernel_c_code`): ``tanh(x)`` →
+  ``brakegen_tanh(x)``, the helper of ``templates/c_source.c.jinja`` that evaluates
+  ``(1 - e)/(1 + e)`` with ``e = exp(-2|x|)`` for ``|x| > 0.5`` (``tanh`` itself below): glibc's
+  ``exp`` is about three times cheaper than its ``tanh``, and the rewrite costs at most ~3 ulp
+  (``e <= exp(-1)``, so ``1 - e`` does not cancel). The NumPy module keeps ``numpy.tanh`` (a
+  vectorised ufunc gains nothing from it), and so do the appendix's C forms, which are meant to
+  compile on their own with only ``brakegen_sinc`` defined.
 """
 
 from __future__ import annotations
@@ -28,6 +35,9 @@ from brakegen.codegen.lower import MAX_EXPANDED_POWER
 #: Name of the sinc helper in the generated Python package and in C.
 PY_SINC = "sinc"
 C_SINC = "brakegen_sinc"
+
+#: Name of the tanh helper of the C kernels (see :class:`KernelCPrinter`).
+C_TANH = "brakegen_tanh"
 
 
 def _float_literal(value) -> str:
@@ -86,6 +96,13 @@ class CPrinter(C99CodePrinter):
         return repr(math.pi)
 
 
+class KernelCPrinter(CPrinter):
+    """C99 code of the kernels: as :class:`CPrinter`, with ``tanh`` through the template's helper."""
+
+    def _print_tanh(self, expr):
+        return f"{C_TANH}({self._print(expr.args[0])})"
+
+
 class TextPrinter(StrPrinter):
     """Plain text (SymPy's ``str``), with ``sinc`` in lower case."""
 
@@ -109,6 +126,11 @@ def python_code(expr) -> str:
 
 def c_code(expr) -> str:
     return CPrinter().doprint(expr)
+
+
+def kernel_c_code(expr) -> str:
+    """C of a kernel's temporary or element (``tanh`` → ``brakegen_tanh``)."""
+    return KernelCPrinter().doprint(expr)
 
 
 def text(expr) -> str:
