@@ -12,7 +12,7 @@ Outputs: M, K, A (without the lining stiffness L), B (without L and the friction
 each ``(..., 4, 4)`` for X = [q_ss, q_sp, q_d1, q_d2].
 
 The C backend: ``brakegen_kernels.c`` (shipped inside the package) is compiled with the system C
-compiler (``$CC``, else ``cc``, ``gcc`` or ``clang``; ``-O2 -std=c99 -fPIC -shared
+compiler (``$CC``, else ``cc``, ``gcc`` or ``clang``; ``-O3 -std=c99 -fPIC -shared
 -ffp-contract=off``, never fast-math) into the cache folder — ``$BRAKEGEN_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/brakegen``, else ``~/.cache/brakegen`` — under a name made from the sha256 of
 the source, header, compiler and flags, so a changed kernel is rebuilt and an unchanged one
@@ -44,7 +44,10 @@ FAMILIES = ("symmetric", "antisymmetric")
 BACKENDS = ("numpy", "c")
 
 #: Flags for the C backend. No -ffast-math; no FMA contraction, so C and NumPy round alike.
-C_FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off")
+#: -O3 (not fast-math) so that GCC vectorises the block loops of the batch kernels whose trip
+#: count is only known at run time (its -O2 cost model leaves them scalar); vectorised IEEE
+#: arithmetic rounds exactly as the scalar one.
+C_FLAGS = ("-O3", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off")
 
 _lock = threading.Lock()
 _c_state: dict[str, object] = {}  # "lib": CDLL or None once tried; "notice": reason shown

@@ -19,7 +19,7 @@ import jinja2
 import sympy as sp
 
 from brakegen.codegen import printers
-from brakegen.codegen.lower import LoweredKernel
+from brakegen.codegen.lower import LoweredKernel, split_calls
 from brakegen.codegen.spec import Appendix
 
 #: Name of the generated Python package (and of the C files inside it).
@@ -115,6 +115,7 @@ def _kernel_context(k: LoweredKernel) -> dict:
         )
         offset += rows * cols
     return {
+        "split": _split_context(k),
         "name": k.name,
         "field": m["field"],
         "family": m["family"],
@@ -130,6 +131,38 @@ def _kernel_context(k: LoweredKernel) -> dict:
         "n_outputs": k.n_outputs,
         "ops": k.ops,
         "ops_raw": k.ops_raw,
+    }
+
+
+def _split_context(k: LoweredKernel) -> dict | None:
+    """The phases of the C batch kernel (:func:`brakegen.codegen.lower.split_calls`), printed."""
+    split = split_calls(k)
+    if split is None:
+        return None
+    c = printers.kernel_c_code
+
+    def args(used):
+        return [{"index": n, "name": a.name} for n, (a, u) in enumerate(zip(k.args, used)) if u]
+
+    elements = []
+    offset = 0
+    for o, values in zip(k.outputs, split.outputs):
+        elements.append(
+            {"name": o.name, "elements": [{"index": offset + i, "c": "0.0" if e == 0 else c(e)} for i, e in enumerate(values)]}
+        )
+        offset += len(values)
+    return {
+        "pre_args": args(split.pre_used),
+        "pre": [{"name": str(t), "c": c(e)} for t, e in split.pre],
+        "trig": [
+            {"index": n, "arg": c(t.arg), "sin": t.sin and str(t.sin), "cos": t.cos and str(t.cos),
+             "sinc": t.sinc and str(t.sinc)}
+            for n, t in enumerate(split.trig)
+        ],
+        "calls": [{"index": n, "name": str(s), "c": c(e)} for n, (s, e) in enumerate(split.calls)],
+        "args": args(split.used),
+        "temporaries": [{"name": str(t), "c": c(e)} for t, e in split.temporaries],
+        "outputs": elements,
     }
 
 
@@ -227,6 +260,7 @@ def emit(
         "appendix": data,
         "sinc_c": printers.C_SINC,
         "tanh_c": printers.C_TANH,
+        "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
         "sinc_py": printers.PY_SINC,
     }
     files: dict[str, str] = {}

@@ -56,11 +56,11 @@ _RESERVED_NAMES = frozenset(
         # C keywords (C99) and names the generated C uses
         "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
         "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
-        "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch",
+        "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch", "block_out",
         "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "p",
         # <math.h> functions the printed C calls (a local of that name would shadow them)
         "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
-        "brakegen_sinc", "brakegen_tanh",
+        "brakegen_sinc", "brakegen_tanh", "brakegen_sincos_block",
         # names the generated Python uses
         "numpy", "np", "sinc", "shape", "M", "K", "A", "B",
     }
@@ -131,7 +131,7 @@ def validate(kernel: Kernel) -> None:
             raise LoweringError(f"{where}: argument {arg!r} is not an Arg with a SymPy Symbol")
         if not _IDENTIFIER.match(arg.name) or keyword.iskeyword(arg.name):
             raise LoweringError(f"{where}: argument name {arg.name!r} is not a plain identifier")
-        if arg.name in _RESERVED_NAMES or _TEMP_NAME.match(arg.name):
+        if arg.name in _RESERVED_NAMES or _TEMP_NAME.match(arg.name) or _SPLIT_NAME.match(arg.name):
             raise LoweringError(f"{where}: argument name {arg.name!r} is reserved by the generated code")
         if arg.name in seen_names:
             raise LoweringError(f"{where}: argument name {arg.name!r} is declared twice")
@@ -275,4 +275,139 @@ def lower(kernel: Kernel) -> LoweredKernel:
         outputs=outputs,
         ops_raw=ops_raw,
         ops=ops,
+    )
+
+
+# --- the call split of a batch kernel -------------------------------------------------------------
+#
+# A batch back end may evaluate a block of points in phases: (1) per point, the arguments of the
+# function calls and the calls that have no block form; (2) per block, sin/cos (and the sine
+# inside Sinc) of those arguments, all at once; (3) per point, the remaining arithmetic, which is
+# then free of calls (a compiler can vectorise it). :func:`split_calls` says which expression goes
+# to which phase, as plain data; how a phase is written is the template's business.
+
+#: Names of the values phase 3 reads (``sin_0``, ``cos_0``, ``sinc_0``, ``call_0``, …) and of the
+#: per-block arrays a back end keeps them in (``trig_x0``, ``trig_s0``, ``trig_c0``, ``trig_sinc0``,
+#: ``call_v0``).
+_SPLIT_NAME = re.compile(r"^(sin|cos|sinc|call)_[0-9]+$|^(trig_[xsc]|trig_sinc|call_v)[0-9]+$")
+
+
+@dataclass(frozen=True)
+class Trig:
+    """One argument ``arg`` whose sine/cosine/sinc the kernel uses: the symbols standing for them
+    (None where that value is not used)."""
+
+    arg: sp.Expr
+    sin: sp.Symbol | None
+    cos: sp.Symbol | None
+    sinc: sp.Symbol | None
+
+
+@dataclass(frozen=True)
+class CallSplit:
+    """The phases of a batch kernel (see above). Every tuple is in definition order.
+
+    ``pre``: the temporaries the call arguments need (original expressions, free of calls);
+    ``trig``: the distinct arguments of sin, cos and Sinc; ``calls``: every other call
+    (``symbol``, call expression, arguments free of calls); ``temporaries`` and ``outputs``
+    (per output, the row-major elements): phase 3, with each call replaced by its symbol, keeping
+    only the temporaries the outputs need. ``pre_used``/``used``: which arguments phase 1 /
+    phase 3 read.
+    """
+
+    pre: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    pre_used: tuple[bool, ...]
+    trig: tuple[Trig, ...]
+    calls: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    temporaries: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    outputs: tuple[tuple[sp.Expr, ...], ...]
+    used: tuple[bool, ...]
+
+
+def _calls_in(expr) -> list[sp.Expr]:
+    """The function calls of ``expr``, outermost first, in a deterministic order."""
+    found = []
+    for node in sp.preorder_traversal(expr):
+        if isinstance(node, sp.Function) and node not in found:
+            found.append(node)
+    return found
+
+
+def split_calls(k: LoweredKernel) -> CallSplit | None:
+    """The call split of ``k``, or None when a call's argument itself depends on a call (then a
+    back end evaluates the kernel point by point, as written)."""
+    definitions = dict(k.temporaries)
+    order = {t: n for n, (t, _) in enumerate(k.temporaries)}
+
+    def closure(exprs) -> set[sp.Symbol]:
+        """The temporaries ``exprs`` depend on, transitively."""
+        seen: set[sp.Symbol] = set()
+        stack = [s for e in exprs for s in e.free_symbols if s in definitions]
+        while stack:
+            t = stack.pop()
+            if t not in seen:
+                seen.add(t)
+                stack.extend(s for s in definitions[t].free_symbols if s in definitions)
+        return seen
+
+    calls_in_order: list[sp.Expr] = []
+    for e in [e for _, e in k.temporaries] + [e for o in k.outputs for e in o.elements]:
+        for c in _calls_in(e):
+            if c not in calls_in_order:
+                calls_in_order.append(c)
+    arguments = [c.args[0] for c in calls_in_order]
+    pre_set = closure(arguments)
+    for a in arguments:  # refuse nesting: no argument may reach a call
+        if _calls_in(a) or any(_calls_in(definitions[t]) for t in pre_set):
+            return None
+
+    trig_args: list[sp.Expr] = []
+    slots: dict[sp.Expr, dict[str, sp.Symbol]] = {}
+    replace: dict[sp.Expr, sp.Symbol] = {}
+    others: list[tuple[sp.Symbol, sp.Expr]] = []
+    for c in calls_in_order:
+        kind = {sp.sin: "sin", sp.cos: "cos", Sinc: "sinc"}.get(c.func)
+        if kind is None:
+            symbol = sp.Symbol(f"call_{len(others)}", real=True)
+            others.append((symbol, c))
+        else:
+            u = c.args[0]
+            if u not in slots:
+                trig_args.append(u)
+                slots[u] = {}
+            symbol = sp.Symbol(f"{kind}_{trig_args.index(u)}", real=True)
+            slots[u][kind] = symbol
+        replace[c] = symbol
+    trig = tuple(Trig(u, slots[u].get("sin"), slots[u].get("cos"), slots[u].get("sinc")) for u in trig_args)
+
+    def strip(e):
+        return e.xreplace(replace)
+
+    outputs = tuple(tuple(strip(e) for e in o.elements) for o in k.outputs)
+    stripped = {t: strip(e) for t, e in k.temporaries}
+    flat = [e for o in outputs for e in o]
+    needed: set[sp.Symbol] = set()
+    stack = [s for e in flat for s in e.free_symbols if s in definitions]
+    while stack:
+        t = stack.pop()
+        if t not in needed:
+            needed.add(t)
+            stack.extend(s for s in stripped[t].free_symbols if s in definitions)
+    temporaries = tuple((t, stripped[t]) for t, _ in k.temporaries if t in needed)
+    pre = tuple((t, definitions[t]) for t in sorted(pre_set, key=order.__getitem__))
+
+    def reads(exprs) -> tuple[bool, ...]:
+        free: set[sp.Symbol] = set()
+        for e in exprs:
+            free |= e.free_symbols
+        return tuple(s in free for s in k.symbols)
+
+    return CallSplit(
+        pre=pre,
+        pre_used=reads([e for _, e in pre] + arguments),
+        trig=trig,
+        calls=tuple(others),
+        temporaries=temporaries,
+        outputs=outputs,
+        used=reads([e for _, e in temporaries] + flat),
     )
