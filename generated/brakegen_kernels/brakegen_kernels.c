@@ -38,9 +38,10 @@ static inline double brakegen_tanh(double x)
  * as point by point). For |x| <= BRAKEGEN_TRIG_MAX: Cody-Waite reduction r = x - k pi/2 with pi/2
  * in three parts (the first two of 33 bits, so k*part is exact for |k| < 2^20), rounding k by
  * the 1.5*2^52 trick (round-to-nearest); then the Taylor series of sin to r^17 and cos to r^16
- * on |r| <= pi/4 (truncation below 1e-18 relative); the quadrant k mod 4 selects and signs them by
- * exact multiplications by 0, 1 and -1. About 1 ulp from the correctly rounded value. Anything
- * else (large, infinite, NaN) is redone with sin() and cos() in a second loop. (x is not const:
+ * on |r| <= pi/4 (truncation below 3e-18 relative); the quadrant k mod 4 selects and signs them
+ * by exact multiplications by 0, 1 and -1. Within 2 ulp of the exact values (tests/
+ * test_c_helpers.py measures 1.8; glibc's sin/cos 0.56). Anything else (large, infinite, NaN) is
+ * redone with sin() and cos() in a second loop. (x is not const:
  * GCC's -Wmaybe-uninitialized flags a const pointer to a stack array it cannot see filled.)
  */
 #define BRAKEGEN_TRIG_MAX 1.0e5

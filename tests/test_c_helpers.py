@@ -1,0 +1,102 @@
+"""The C kernels' own helpers against 40-digit mpmath: the block sin/cos and the exp-based tanh.
+
+The generated C is compiled with a small driver that includes it (the helpers are static) and
+evaluates each helper on arguments that stress it: dense grids, both sides of every multiple of
+pi/2 in the reduced range, signed zeros, subnormals, the edges of the fast range, and the values
+the helpers hand to libm (large, infinite, NaN).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+
+import mpmath
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+PACKAGE = ROOT / "generated" / "brakegen_kernels"
+CC = shutil.which("cc") or shutil.which("gcc")
+FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffp-contract=off", "-fPIC", "-shared"]
+
+DRIVER = r"""
+#include "brakegen_kernels.c"
+
+void helper_sincos(size_t n, double *x, double *s, double *c) { brakegen_sincos_block(n, x, s, c); }
+void helper_tanh(size_t n, const double *x, double *t)
+{
+    size_t p;
+    for (p = 0; p < n; ++p) t[p] = brakegen_tanh(x[p]);
+}
+"""
+
+
+@pytest.fixture(scope="module", params=["-O0", "-O3"])
+def helpers(request, tmp_path_factory):
+    if CC is None:
+        pytest.skip("needs a C compiler")
+    folder = tmp_path_factory.mktemp("helpers")
+    (folder / "driver.c").write_text(DRIVER)
+    lib = folder / "helpers.so"
+    subprocess.run([CC, *FLAGS, request.param, f"-I{PACKAGE}", str(folder / "driver.c"), "-o", str(lib), "-lm"], check=True)
+    return ctypes.CDLL(str(lib))
+
+
+def _p(a):
+    return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+def _ulps(got, exact):
+    """|got - exact| in units of the last place of exact (of the smallest normal below it)."""
+    scale = math.ulp(max(abs(float(exact)), 2.2250738585072014e-308))
+    return float(abs(mpmath.mpf(got) - exact) / scale)
+
+
+def _arguments():
+    rng = np.random.default_rng(3)
+    xs = [0.0, -0.0, 5e-324, -5e-324, 1e-300, 1e-8, -1e-8, 0.5, 1.0, 1e5, -1e5, np.nextafter(1e5, 2e5)]
+    xs += list(np.linspace(-60.0, 60.0, 4001))
+    xs += list(rng.uniform(-1e5, 1e5, 2000))
+    for k in range(-40, 41):  # both sides of k pi/2, where the quadrant and the reduction switch
+        centre = k * math.pi / 2
+        xs += [centre, np.nextafter(centre, -np.inf), np.nextafter(centre, np.inf), centre - 1e-9, centre + 1e-9]
+    return np.array(xs)
+
+
+def test_block_sincos_is_within_two_ulps_of_the_exact_values(helpers):
+    mpmath.mp.dps = 40
+    x = _arguments()
+    s, c = np.empty_like(x), np.empty_like(x)
+    helpers.helper_sincos(len(x), _p(x.copy()), _p(s), _p(c))
+    worst = 0.0
+    for xi, si, ci in zip(x, s, c):
+        exact = mpmath.mpf(float(xi))
+        worst = max(worst, _ulps(si, mpmath.sin(exact)), _ulps(ci, mpmath.cos(exact)))
+    assert worst <= 2.0, worst
+    assert math.copysign(1.0, s[1]) == -1.0 or s[1] == 0.0  # sin(-0) is a zero
+
+
+def test_block_sincos_hands_the_rest_to_libm(helpers):
+    x = np.array([1e6, -3.5e7, 1e300, -1e300, np.inf, -np.inf, np.nan, 2e5])
+    s, c = np.empty_like(x), np.empty_like(x)
+    helpers.helper_sincos(len(x), _p(x.copy()), _p(s), _p(c))
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_array_equal(s, np.sin(x))
+        np.testing.assert_array_equal(c, np.cos(x))
+
+
+def test_tanh_helper_is_within_three_ulps_and_exact_at_the_ends(helpers):
+    mpmath.mp.dps = 40
+    x = np.concatenate([np.linspace(-25.0, 25.0, 5001), [0.5, np.nextafter(0.5, 1.0), -0.5, 1e-300, -0.0, 0.0, 400.0, -400.0]])
+    t = np.empty_like(x)
+    helpers.helper_tanh(len(x), _p(x), _p(t))
+    worst = max(_ulps(ti, mpmath.tanh(mpmath.mpf(float(xi)))) for xi, ti in zip(x, t))
+    assert worst <= 3.0, worst
+    special = np.array([np.inf, -np.inf, np.nan])
+    out = np.empty_like(special)
+    helpers.helper_tanh(3, _p(special), _p(out))
+    assert out[0] == 1.0 and out[1] == -1.0 and np.isnan(out[2])
