@@ -100,3 +100,39 @@ def test_tanh_helper_is_within_three_ulps_and_exact_at_the_ends(helpers):
     out = np.empty_like(special)
     helpers.helper_tanh(3, _p(special), _p(out))
     assert out[0] == 1.0 and out[1] == -1.0 and np.isnan(out[2])
+
+
+def _batch_all(library, X):
+    lib = ctypes.CDLL(str(library))
+    outs = []
+    for field in ("paper", "radial"):
+        for family in ("symmetric", "antisymmetric"):
+            fn = getattr(lib, f"brakegen_matrices_{field}_{family}_batch")
+            fn.restype = None
+            fn.argtypes = [ctypes.c_size_t, ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]
+            out = np.empty((len(X), 64))
+            fn(len(X), _p(X), _p(out))
+            outs.append(out)
+    return outs
+
+
+@pytest.mark.skipif(CC is None, reason="needs a C compiler")
+def test_native_build_is_bitwise_the_portable_one_and_refusal_falls_back(tmp_path, monkeypatch):
+    from test_kernels import random_points
+
+    from brakegen import kernels
+
+    log = tmp_path / "calls.log"
+    fake = tmp_path / "cc-without-native"
+    fake.write_text(  # a compiler that refuses -march=native, and logs every call
+        f'#!/bin/sh\necho "$@" >> {log}\nfor a in "$@"; do [ "$a" = -march=native ] && exit 1; done\nexec {CC} "$@"\n'
+    )
+    fake.chmod(0o755)
+    plain = kernels.compile_c([str(fake)], tmp_path / "plain")
+    assert len(log.read_text().splitlines()) == 2  # native refused, then built without it
+    assert kernels.compile_c([str(fake)], tmp_path / "plain") == plain
+    assert len(log.read_text().splitlines()) == 2  # reused: no new attempt
+    native = kernels.compile_c([CC], tmp_path / "native")
+    X = np.ascontiguousarray(random_points(300, seed=21))
+    for a, b in zip(_batch_all(plain, X), _batch_all(native, X)):
+        np.testing.assert_array_equal(a, b)

@@ -13,11 +13,12 @@ each ``(..., 4, 4)`` for X = [q_ss, q_sp, q_d1, q_d2].
 
 The C backend: ``brakegen_kernels.c`` (shipped inside the package) is compiled with the system C
 compiler (``$CC``, else ``cc``, ``gcc`` or ``clang``; ``-O3 -std=c99 -fPIC -shared
--ffp-contract=off``, never fast-math) into the cache folder — ``$BRAKEGEN_CACHE_DIR``, else
-``$XDG_CACHE_HOME/brakegen``, else ``~/.cache/brakegen`` — under a name made from the sha256 of
-the source, header, compiler and flags, so a changed kernel is rebuilt and an unchanged one
-reused. If no compiler is found (or it fails), one notice goes to stderr and the NumPy kernels
-are used; the numbers are the same either way.
+-ffp-contract=off``, plus ``-march=native`` where the compiler takes it; never fast-math) into
+the cache folder — ``$BRAKEGEN_CACHE_DIR``, else ``$XDG_CACHE_HOME/brakegen``, else
+``~/.cache/brakegen`` — under a name made from the sha256 of the source, header, compiler and
+flags (and of the CPU, with ``-march=native``), so a changed kernel is rebuilt and an unchanged
+one reused. If no compiler is found (or it fails), one notice goes to stderr and the NumPy
+kernels are used; the numbers are the same either way.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import platform
 import shlex
 import shutil
 import subprocess
@@ -48,6 +50,13 @@ BACKENDS = ("numpy", "c")
 #: count is only known at run time (its -O2 cost model leaves them scalar); vectorised IEEE
 #: arithmetic rounds exactly as the scalar one.
 C_FLAGS = ("-O3", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off")
+
+#: Added when the compiler accepts it: code for the CPU the library is built on — which is the
+#: user's, at first use; the cache key then includes that CPU (:func:`host_cpu`), so a cache
+#: folder shared between machines never hands one machine another's library. The numbers do not
+#: change: with -ffp-contract=off no FMA is formed, wider vectors round elementwise as scalars do,
+#: and libm is the same library (the tests compare the two builds bit for bit).
+C_NATIVE_FLAGS = ("-march=native",)
 
 _lock = threading.Lock()
 _c_state: dict[str, object] = {}  # "lib": CDLL or None once tried; "notice": reason shown
@@ -181,29 +190,71 @@ def _notice(reason: str) -> None:
     print(f"brakegen: C kernels unavailable ({reason}); using the NumPy kernels", file=sys.stderr)
 
 
-def compile_c(compiler: list[str], target_dir: Path | None = None) -> Path:
-    """Compile the generated C into the cache (once per content hash); return the library path.
+def host_cpu() -> str:
+    """What ``-march=native`` resolves to, as far as the cache key needs it: the machine type and,
+    on Linux, the first processor's identity and feature flags from /proc/cpuinfo."""
+    parts = [platform.machine(), platform.processor()]
+    try:
+        first = Path("/proc/cpuinfo").read_text(errors="replace").strip().split("\n\n")[0]
+    except OSError:
+        first = ""
+    for line in first.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() in _CPUINFO_KEYS:
+            parts.append(f"{key.strip()}={value.strip()}")
+    return "\n".join(parts)
 
-    Raises RuntimeError (with the compiler's message) if compilation fails.
-    """
+
+_CPUINFO_KEYS = frozenset(
+    {"vendor_id", "cpu family", "model", "model name", "stepping", "flags",  # x86
+     "CPU implementer", "CPU architecture", "CPU variant", "CPU part", "CPU revision", "Features"}  # arm
+)
+
+
+def _library_path(compiler: list[str], flags: tuple[str, ...], target_dir: Path) -> Path:
     source, header = c_sources()
     digest = hashlib.sha256()
-    for part in (source.read_bytes(), header.read_bytes(), " ".join(compiler).encode(), " ".join(C_FLAGS).encode()):
+    parts = [source.read_bytes(), header.read_bytes(), " ".join(compiler).encode(), " ".join(flags).encode()]
+    if C_NATIVE_FLAGS[0] in flags:
+        parts.append(host_cpu().encode())
+    for part in parts:
         digest.update(hashlib.sha256(part).digest())
-    target_dir = cache_dir() if target_dir is None else Path(target_dir)
-    library = target_dir / f"brakegen_kernels-{digest.hexdigest()[:20]}.so"
-    if library.exists():
-        return library
-    target_dir.mkdir(parents=True, exist_ok=True)
+    return target_dir / f"brakegen_kernels-{digest.hexdigest()[:20]}.so"
+
+
+def _build(compiler: list[str], flags: tuple[str, ...], library: Path) -> None:
+    source, _ = c_sources()
+    library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="brakegen-cc-") as scratch:
         built = Path(scratch) / "brakegen_kernels.so"
-        command = [*compiler, *C_FLAGS, f"-I{source.parent}", str(source), "-o", str(built), "-lm"]
+        command = [*compiler, *flags, f"-I{source.parent}", str(source), "-o", str(built), "-lm"]
         proc = subprocess.run(command, capture_output=True, text=True)
         if proc.returncode != 0:
             first = (proc.stderr.strip().splitlines() or ["no message"])[0]
             raise RuntimeError(f"{Path(compiler[0]).name} failed: {first}")
         atomic_write(library, built.read_bytes())  # readers see the old state or the whole library
-    return library
+
+
+def compile_c(compiler: list[str], target_dir: Path | None = None) -> Path:
+    """Compile the generated C into the cache (once per content hash); return the library path.
+
+    First with :data:`C_FLAGS` + :data:`C_NATIVE_FLAGS` (the key then includes :func:`host_cpu`),
+    and if the compiler refuses that, with :data:`C_FLAGS` alone; a library already built either
+    way is reused (the native one first). Raises RuntimeError (with the compiler's message) if
+    compilation fails.
+    """
+    target_dir = cache_dir() if target_dir is None else Path(target_dir)
+    native = _library_path(compiler, C_FLAGS + C_NATIVE_FLAGS, target_dir)
+    plain = _library_path(compiler, C_FLAGS, target_dir)
+    for library in (native, plain):
+        if library.exists():
+            return library
+    try:
+        _build(compiler, C_FLAGS + C_NATIVE_FLAGS, native)
+        return native
+    except RuntimeError:
+        _build(compiler, C_FLAGS, plain)
+        return plain
 
 
 def _load(path: Path):
