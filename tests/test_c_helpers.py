@@ -136,3 +136,38 @@ def test_native_build_is_bitwise_the_portable_one_and_refusal_falls_back(tmp_pat
     X = np.ascontiguousarray(random_points(300, seed=21))
     for a, b in zip(_batch_all(plain, X), _batch_all(native, X)):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.skipif(CC is None, reason="needs a C compiler")
+def test_split_and_point_by_point_kernels_match_mpmath(tmp_path):
+    """The toy kernels through the C template: three split into phases (sin/cos/sinc in blocks,
+    cosh per point), one with a call inside a call's argument (emitted point by point)."""
+    import sympy as sp
+    from test_codegen import TEMPLATES, assert_close_matrices, reference, toy_set
+    from test_codegen import random_points as toy_points
+
+    from brakegen.codegen import lower, pipeline, spec, write
+
+    kernels, appendix = toy_set()
+    k = kernels[3]
+    h = k.args[11].symbol
+    M = k.outputs[0].expr.copy()
+    M[0, 0] = M[0, 0] + sp.sin(sp.tanh(h)) * sp.cos(2 * sp.sin(h))
+    kernels[3] = spec.Kernel(k.name, k.doc, k.args, (spec.Output("M", "mass", M),) + k.outputs[1:])
+    assert [lower.split_calls(lower.lower(x)) is None for x in kernels] == [False, False, False, True]
+    g = pipeline.generate(kernels, appendix, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    write.write(g.files, tmp_path / "gen")
+    folder = tmp_path / "gen" / "brakegen_kernels"
+    lib = tmp_path / "toy.so"
+    subprocess.run([CC, *FLAGS, "-O2", f"-I{folder}", str(folder / "brakegen_kernels.c"), "-o", str(lib), "-lm"], check=True)
+    X = np.ascontiguousarray(toy_points(150, seed=4))
+    dll = ctypes.CDLL(str(lib))
+    for kernel, out in zip(kernels, _batch_all(lib, X)):
+        got = out.reshape(len(X), 4, 4, 4)
+        assert_close_matrices(got, reference(kernel, X), 1e-13)
+        scalar = getattr(dll, f"brakegen_{kernel.name}")
+        scalar.restype = None
+        one = np.empty(64)
+        for p in (0, 1, 149):
+            scalar(_p(X[p].copy()), _p(one))
+            np.testing.assert_array_equal(one, out[p])
