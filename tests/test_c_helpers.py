@@ -1,4 +1,4 @@
-"""The C kernels' own helpers against 40-digit mpmath: the block sin/cos and the exp-based tanh.
+"""The C kernels' own helpers against 40-digit mpmath: the block sin/cos and the two tanh forms.
 
 The generated C is compiled with a small driver that includes it (the helpers are static) and
 evaluates each helper on arguments that stress it: dense grids, both sides of every multiple of
@@ -32,6 +32,7 @@ void helper_tanh(size_t n, const double *x, double *t)
     size_t p;
     for (p = 0; p < n; ++p) t[p] = brakegen_tanh(x[p]);
 }
+void helper_tanh_block(size_t n, double *x, double *t) { brakegen_tanh_block(n, x, t); }
 """
 
 
@@ -89,16 +90,19 @@ def test_block_sincos_hands_the_rest_to_libm(helpers):
         np.testing.assert_array_equal(c, np.cos(x))
 
 
-def test_tanh_helper_is_within_three_ulps_and_exact_at_the_ends(helpers):
+@pytest.mark.parametrize("form", ["helper_tanh", "helper_tanh_block"])
+def test_tanh_helpers_are_within_three_ulps_and_exact_at_the_ends(helpers, form):
     mpmath.mp.dps = 40
-    x = np.concatenate([np.linspace(-25.0, 25.0, 5001), [0.5, np.nextafter(0.5, 1.0), -0.5, 1e-300, -0.0, 0.0, 400.0, -400.0]])
+    x = np.concatenate([np.linspace(-25.0, 25.0, 5001), np.linspace(0.45, 0.55, 1001), np.linspace(18.5, 20.5, 201),
+                        [0.5, np.nextafter(0.5, 1.0), -0.5, 1e-300, -0.0, 0.0, 400.0, -400.0, 5e-324]])
     t = np.empty_like(x)
-    helpers.helper_tanh(len(x), _p(x), _p(t))
+    getattr(helpers, form)(len(x), _p(x.copy()), _p(t))
     worst = max(_ulps(ti, mpmath.tanh(mpmath.mpf(float(xi)))) for xi, ti in zip(x, t))
     assert worst <= 3.0, worst
+    assert math.copysign(1.0, t[x.size - 5]) == -1.0  # tanh(-0) = -0
     special = np.array([np.inf, -np.inf, np.nan])
     out = np.empty_like(special)
-    helpers.helper_tanh(3, _p(special), _p(out))
+    getattr(helpers, form)(3, _p(special), _p(out))
     assert out[0] == 1.0 and out[1] == -1.0 and np.isnan(out[2])
 
 

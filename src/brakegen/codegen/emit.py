@@ -159,6 +159,7 @@ def _split_context(k: LoweredKernel) -> dict | None:
              "sinc": t.sinc and str(t.sinc)}
             for n, t in enumerate(split.trig)
         ],
+        "tanh": [{"index": n, "name": str(s), "arg": c(e)} for n, (s, e) in enumerate(split.tanh)],
         "calls": [{"index": n, "name": str(s), "c": c(e)} for n, (s, e) in enumerate(split.calls)],
         "args": args(split.used),
         "temporaries": [{"name": str(t), "c": c(e)} for t, e in split.temporaries],
@@ -261,6 +262,7 @@ def emit(
         "sinc_c": printers.C_SINC,
         "tanh_c": printers.C_TANH,
         "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
+        "uses_tanh_block": any(c["split"] and c["split"]["tanh"] for c in contexts),
         "sinc_py": printers.PY_SINC,
     }
     files: dict[str, str] = {}

@@ -282,14 +282,14 @@ def lower(kernel: Kernel) -> LoweredKernel:
 #
 # A batch back end may evaluate a block of points in phases: (1) per point, the arguments of the
 # function calls and the calls that have no block form; (2) per block, sin/cos (and the sine
-# inside Sinc) of those arguments, all at once; (3) per point, the remaining arithmetic, which is
+# inside Sinc) and tanh of those arguments, all at once; (3) per point, the remaining arithmetic, which is
 # then free of calls (a compiler can vectorise it). :func:`split_calls` says which expression goes
 # to which phase, as plain data; how a phase is written is the template's business.
 
-#: Names of the values phase 3 reads (``sin_0``, ``cos_0``, ``sinc_0``, ``call_0``, …) and of the
-#: per-block arrays a back end keeps them in (``trig_x0``, ``trig_s0``, ``trig_c0``, ``trig_sinc0``,
-#: ``call_v0``).
-_SPLIT_NAME = re.compile(r"^(sin|cos|sinc|call)_[0-9]+$|^(trig_[xsc]|trig_sinc|call_v)[0-9]+$")
+#: Names of the values phase 3 reads (``sin_0``, ``cos_0``, ``sinc_0``, ``tanh_0``, ``call_0``, …)
+#: and of the per-block arrays a back end keeps them in (``trig_x0``, ``trig_s0``, ``trig_c0``,
+#: ``trig_sinc0``, ``tanh_x0``, ``tanh_t0``, ``call_v0``).
+_SPLIT_NAME = re.compile(r"^(sin|cos|sinc|tanh|call)_[0-9]+$|^(trig_[xsc]|trig_sinc|tanh_[xt]|call_v)[0-9]+$")
 
 
 @dataclass(frozen=True)
@@ -308,7 +308,8 @@ class CallSplit:
     """The phases of a batch kernel (see above). Every tuple is in definition order.
 
     ``pre``: the temporaries the call arguments need (original expressions, free of calls);
-    ``trig``: the distinct arguments of sin, cos and Sinc; ``calls``: every other call
+    ``trig``: the distinct arguments of sin, cos and Sinc; ``tanh``: each tanh (``symbol``,
+    argument); ``calls``: every other call
     (``symbol``, call expression, arguments free of calls); ``temporaries`` and ``outputs``
     (per output, the row-major elements): phase 3, with each call replaced by its symbol, keeping
     only the temporaries the outputs need. ``pre_used``/``used``: which arguments phase 1 /
@@ -318,6 +319,7 @@ class CallSplit:
     pre: tuple[tuple[sp.Symbol, sp.Expr], ...]
     pre_used: tuple[bool, ...]
     trig: tuple[Trig, ...]
+    tanh: tuple[tuple[sp.Symbol, sp.Expr], ...]
     calls: tuple[tuple[sp.Symbol, sp.Expr], ...]
     temporaries: tuple[tuple[sp.Symbol, sp.Expr], ...]
     outputs: tuple[tuple[sp.Expr, ...], ...]
@@ -365,9 +367,13 @@ def split_calls(k: LoweredKernel) -> CallSplit | None:
     slots: dict[sp.Expr, dict[str, sp.Symbol]] = {}
     replace: dict[sp.Expr, sp.Symbol] = {}
     others: list[tuple[sp.Symbol, sp.Expr]] = []
+    tanhs: list[tuple[sp.Symbol, sp.Expr]] = []
     for c in calls_in_order:
         kind = {sp.sin: "sin", sp.cos: "cos", Sinc: "sinc"}.get(c.func)
-        if kind is None:
+        if c.func == sp.tanh:
+            symbol = sp.Symbol(f"tanh_{len(tanhs)}", real=True)
+            tanhs.append((symbol, c.args[0]))
+        elif kind is None:
             symbol = sp.Symbol(f"call_{len(others)}", real=True)
             others.append((symbol, c))
         else:
@@ -406,6 +412,7 @@ def split_calls(k: LoweredKernel) -> CallSplit | None:
         pre=pre,
         pre_used=reads([e for _, e in pre] + arguments),
         trig=trig,
+        tanh=tuple(tanhs),
         calls=tuple(others),
         temporaries=temporaries,
         outputs=outputs,
