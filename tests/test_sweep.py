@@ -152,3 +152,20 @@ def test_axes_that_only_together_overlap_the_shoes_fail_before_any_output(cli):
     result = cli("sweep", "--vary", "leading.arc=132,175", "--vary", "trailing.start=180,170", "--orders", "2")
     assert_usage_error(result, "overlap")
     assert result.stdout == ""
+
+
+def test_progress_bar_only_for_long_runs_and_never_when_quiet(capsys):
+    from brakegen.commands.sweep import _Progress
+
+    fresh = _Progress(100, quiet=False)
+    fresh.update(50)  # a run younger than 2 s shows nothing
+    long_running, quiet = _Progress(100, quiet=False), _Progress(100, quiet=True)
+    for bar in (long_running, quiet):
+        bar.t0 -= 10.0
+        bar.kernels(3, 4)
+        bar.last -= 1.0
+        bar.update(50)
+        bar.close()
+    err = capsys.readouterr().err
+    assert "3/4 kernel sets" in err and "50/100 points" in err and "50.0%" in err
+    assert err.count("\n") == 1  # one line, ended once; the quiet and the fresh bars wrote nothing

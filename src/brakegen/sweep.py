@@ -127,12 +127,14 @@ def grid_size(axes: list[Axis]) -> int:
     return math.prod(len(a.values) for a in axes)
 
 
-def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend: str = "numpy") -> Iterator[Chunk]:
+def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend: str = "numpy",
+        progress=None) -> Iterator[Chunk]:
     """Evaluate the sweep: an iterator of :class:`Chunk` results in order.
 
     Validation and the kernels of every slow combination happen here, before the first chunk
     is asked for — so bad input (e.g. two slow axes that together overlap the shoes) is
-    reported before any output is written.
+    reported before any output is written. ``progress(done, total)``, if given, is called as
+    the slow combinations are evaluated (≈ 1 ms each: characteristic values and kernels).
     """
     check_axes(brake, axes)
     orders = list(brake.model.drum_orders if orders is None else orders)
@@ -141,7 +143,10 @@ def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend
 
     # Matrices of every slow combination, per order: arrays (n_slow, orders, 4, 4).
     models = []
-    for combo in itertools.product(*(range(shape[i]) for i in slow)):
+    n_slow = math.prod(shape[i] for i in slow)
+    for done, combo in enumerate(itertools.product(*(range(shape[i]) for i in slow))):
+        if progress is not None:
+            progress(done, n_slow)
         variant = brake
         for i, j in zip(slow, combo):
             variant = variant.with_value(axes[i].key, float(axes[i].values[j]))

@@ -56,17 +56,25 @@ class _Progress:
         self.total, self.quiet = total, quiet
         self.t0 = self.last = time.perf_counter()
         self.shown = False
+        self.phase = ("points", self.t0)  # what is counted, and since when (for the eta)
 
-    def update(self, done: int):
+    def update(self, done: int, total: int | None = None, what: str = "points"):
+        total = self.total if total is None else total
         now = time.perf_counter()
-        if self.quiet or now - self.t0 < 2.0 or (now - self.last < 0.25 and done < self.total):
+        if what != self.phase[0]:
+            self.phase = (what, now)
+        if self.quiet or now - self.t0 < 2.0 or (now - self.last < 0.25 and done < total):
             return
         self.last, self.shown = now, True
-        frac = done / self.total
+        frac = done / total
         bar = "#" * int(30 * frac)
-        eta = (now - self.t0) * (1 - frac) / max(frac, 1e-9)
-        sys.stderr.write(f"\rsweep [{bar:<30}] {100 * frac:5.1f}%  {done}/{self.total} points  eta {eta:5.1f} s")
+        eta = (now - self.phase[1]) * (1 - frac) / max(frac, 1e-9)
+        sys.stderr.write(f"\rsweep [{bar:<30}] {100 * frac:5.1f}%  {done}/{total} {what}  eta {eta:6.1f} s ")
         sys.stderr.flush()
+
+    def kernels(self, done: int, total: int):
+        """Progress of the slow axes' kernel evaluations (before the first point)."""
+        self.update(done, total, "kernel sets")
 
     def close(self):
         if self.shown:
@@ -97,13 +105,13 @@ def run(args) -> int:
         fmt = "json" if (args.out or "").endswith(".json") else "csv"
     if args.plot and len(axes) > 2:
         raise InputError("--plot: a stability map needs one or two --vary axes")
-    chunks = sweep.run(brake, axes, orders, backend=args.backend)  # validates; kernels evaluated
 
     columns = [a.key for a in axes]
     for S in orders:
         columns += [f"growth_rate_S{S}", f"frequency_hz_S{S}"]
     total = sweep.grid_size(axes)
     progress = _Progress(total, args.quiet)
+    chunks = sweep.run(brake, axes, orders, backend=args.backend, progress=progress.kernels)
     keep = None
     if args.plot:
         keep = np.empty(total)
