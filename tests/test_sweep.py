@@ -162,6 +162,7 @@ def test_progress_bar_only_for_long_runs_and_never_when_quiet(capsys):
     long_running, quiet = _Progress(100, quiet=False), _Progress(100, quiet=True)
     for bar in (long_running, quiet):
         bar.t0 -= 10.0
+        bar.last -= 10.0
         bar.kernels(3, 4)
         bar.last -= 1.0
         bar.update(50)
