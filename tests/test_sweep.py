@@ -170,3 +170,13 @@ def test_progress_bar_only_for_long_runs_and_never_when_quiet(capsys):
     err = capsys.readouterr().err
     assert "3/4 kernel sets" in err and "50/100 points" in err and "50.0%" in err
     assert err.count("\n") == 1  # one line, ended once; the quiet and the fresh bars wrote nothing
+
+
+@pytest.mark.parametrize("vary", [["friction=0:1.2:25"], ["leading.arc=110,130,150"], ["friction=0:1:5", "lining.E=1e8,5e8"]])
+def test_sweep_plots(cli, tmp_path, vary):
+    """Friction alone: the mode-coupling diagram; one other axis: σ against it; two: the map."""
+    png = tmp_path / "plot.png"
+    args = [a for v in vary for a in ("--vary", v)]
+    result = cli("sweep", *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", png)
+    assert result.status == 0, result.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -128,14 +128,18 @@ class Coupling:
     growth_rate: np.ndarray  # (n, 4) σ of the same eigenvalues, 1/s
 
 
-def mode_coupling(brake: Brake, mu_max: float, count: int = 401, backend: str = "numpy") -> list[Coupling]:
-    """Frequencies and growth rates of all branches for |μ| in [0, mu_max], per drum order."""
+def mode_coupling(brake: Brake, mu, orders=None, backend: str = "numpy") -> list[Coupling]:
+    """Frequencies and growth rates of all branches at the friction values ``mu``, per drum order.
+
+    ``mu`` (1-D) is the friction coefficient as configured: the drum rotation applies its sign
+    (``model.rotation = "reverse"`` evaluates −μ), as everywhere else.
+    """
     from brakegen.stability import complex_modes
 
     sign = -1.0 if brake.model.rotation == "reverse" else 1.0
-    mus = np.linspace(0.0, mu_max, count)
+    mus = np.asarray(mu, dtype=float)
     out = []
-    for model in assemble(brake, backend=backend):
+    for model in assemble(brake, orders, backend=backend):
         K = model.K[None] - model.L * (model.A[None] + sign * mus[:, None, None] * model.B[None])
         M = np.broadcast_to(model.M, K.shape)
         C = None if model.C is None else np.broadcast_to(model.C, K.shape)

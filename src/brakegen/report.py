@@ -176,7 +176,7 @@ def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu
     lines += onset_lines
 
     figures = []
-    coupling = analysis.mode_coupling(brake, mu_max=mu_max, count=201)
+    coupling = analysis.mode_coupling(brake, np.linspace(0.0, mu_max, 201))
     mu_c = {o.S: o.mu_critical for o in onsets}
     path = out_dir / "mode_coupling.png"
     plots.mode_coupling_grid(path, [

@@ -27,7 +27,8 @@ given (the last --vary varies fastest). Columns: the axes' keys, then for each d
                      is undamped and stable: every mode has sigma = 0, so none is "largest")
 JSON: {"axes": [{"key", "values"}...], "drum_orders": [...], "columns": [...], "rows": [[...]...]}.
 The file appears only when complete. --plot FILE.png draws the stability map (two axes) or
-growth rate against the axis (one axis), largest growth rate over the drum orders.
+growth rate against the axis (one axis), largest growth rate over the drum orders; a sweep of
+friction alone draws the mode-coupling diagram instead (every branch of every drum order).
 A progress bar goes to stderr for runs longer than a few seconds (--quiet: off).
 """
 
@@ -162,6 +163,16 @@ def run(args) -> int:
             plots.stability_map(args.plot, axes[0].values, axes[1].values, grid.T,
                                 xlabel=axes[0].key, ylabel=axes[1].key,
                                 title=f"largest growth rate over drum orders {orders}")
+        elif axes[0].key == "friction":
+            # friction alone: the mode-coupling diagram, every branch of every order against μ
+            from brakegen import analysis
+
+            onsets = {o.S: o.mu_critical for o in analysis.critical_friction(
+                brake.with_value("model.drum_orders", orders), mu_max=max(float(np.max(np.abs(axes[0].values))), 1e-9))}
+            plots.mode_coupling_grid(args.plot, [
+                dict(mu=c.mu, frequency_hz=c.frequency_hz, growth_rate=c.growth_rate, drum_order=c.S,
+                     mu_critical=onsets.get(c.S)) for c in analysis.mode_coupling(brake, axes[0].values, orders)
+            ], title="Mode coupling: frequency and growth rate against friction")
         else:
             plots.growth_curve(args.plot, axes[0].values, keep, xlabel=axes[0].key,
                                title=f"largest growth rate over drum orders {orders}")
