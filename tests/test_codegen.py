@@ -12,7 +12,6 @@ import importlib.util
 import math
 import shutil
 import subprocess
-import sys
 
 import jinja2
 import mpmath

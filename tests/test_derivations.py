@@ -10,7 +10,6 @@ comparison with quadrature is in test_entries_quadrature.py.
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import subprocess
 import sys
@@ -24,7 +23,7 @@ import derivations
 from brakegen.codegen.spec import Kernel, Sinc
 from derivations import appendix as app
 from derivations import arc, coupled, integrals, lining
-from derivations.symbols import ARG_NAMES, ARGS, SHOES, S, psi
+from derivations.symbols import ARGS, SHOES, S, psi
 
 ROOT = Path(__file__).resolve().parents[1]
 KEYS = [(f, fam) for f in derivations.FIELDS for fam in derivations.FAMILIES]

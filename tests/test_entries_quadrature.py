@@ -24,7 +24,6 @@ import pytest
 import sympy as sp
 
 from brakegen import quadrature
-from brakegen.codegen.spec import Sinc
 from brakegen.shoe import characteristic_values
 
 FIELDS = ("paper", "radial")

@@ -21,10 +21,8 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import shutil
 import subprocess
-import sys
 
 import mpmath
 import numpy as np

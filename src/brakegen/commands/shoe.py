@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 
 from brakegen.commands._args import add_json_flag, arc_degrees, order_list, output_file, positive_float
