@@ -101,7 +101,7 @@ def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy")
     """μ_c per drum order: the first |μ| ≥ 0 (in the configured rotation) where one mode grows."""
     from brakegen.stability import flutter_onset, growth_rates
 
-    sign = -1.0 if brake.model.rotation == "reverse" else 1.0
+    sign = brake.model.rotation_sign
     mu = brake.model.signed_friction
     result = []
     for model in assemble(brake, backend=backend):
@@ -136,7 +136,7 @@ def mode_coupling(brake: Brake, mu, orders=None, backend: str = "numpy") -> list
     """
     from brakegen.stability import complex_modes
 
-    sign = -1.0 if brake.model.rotation == "reverse" else 1.0
+    sign = brake.model.rotation_sign
     mus = np.asarray(mu, dtype=float)
     out = []
     for model in assemble(brake, orders, backend=backend):

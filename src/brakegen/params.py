@@ -199,9 +199,15 @@ class Model:
     damping: Damping
 
     @property
+    def rotation_sign(self) -> float:
+        """+1 for forward rotation, −1 for reverse: the factor that turns a friction coefficient
+        as configured into the μ of the equations of motion (reversing the drum is μ → −μ)."""
+        return 1.0 if self.rotation == "forward" else -1.0
+
+    @property
     def signed_friction(self) -> float:
         """The μ of the equations of motion: ``friction`` for forward rotation, −``friction`` for reverse."""
-        return self.friction if self.rotation == "forward" else -self.friction
+        return self.rotation_sign * self.friction
 
 
 @dataclass(frozen=True)

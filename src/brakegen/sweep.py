@@ -166,7 +166,7 @@ def _chunks(brake, axes, n_orders, shape, slow, M, K, A, B, C, chunk) -> Iterato
 
     slow_shape = tuple(shape[i] for i in slow)
     lining = brake.lining
-    sign = -1.0 if brake.model.rotation == "reverse" else 1.0
+    sign = brake.model.rotation_sign
     total = math.prod(shape)
     for start in range(0, total, chunk):
         flat = np.arange(start, min(start + chunk, total))
