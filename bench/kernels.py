@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from timing import row
+from timing import median_and_best as timed, row
 
 S = 2
 N_FAST = 200_000  # C and NumPy
@@ -28,16 +28,6 @@ CHUNK = 2048  # points per call of the in-cache measurement (2048 x 512 B = 1 Mi
 N_LAMBDIFY = N_FAST  # same N as the generated module: a like-for-like comparison
 N_QUAD = 3
 TARGETS = {"c_us": 0.1, "numpy_us": 2.0, "c_vs_quad": 3000.0}
-
-
-def timed(fn, repeat: int) -> tuple[float, float]:
-    """(median, best) wall time of ``fn()`` over ``repeat`` runs, seconds."""
-    samples = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    return float(np.median(samples)), min(samples)
 
 
 def points(n: int):
