@@ -341,15 +341,15 @@ def split_calls(k: LoweredKernel) -> CallSplit | None:
     definitions = dict(k.temporaries)
     order = {t: n for n, (t, _) in enumerate(k.temporaries)}
 
-    def closure(exprs) -> set[sp.Symbol]:
-        """The temporaries ``exprs`` depend on, transitively."""
+    def closure(exprs, defs=definitions) -> set[sp.Symbol]:
+        """The temporaries ``exprs`` depend on, transitively, through the definitions ``defs``."""
         seen: set[sp.Symbol] = set()
-        stack = [s for e in exprs for s in e.free_symbols if s in definitions]
+        stack = [s for e in exprs for s in e.free_symbols if s in defs]
         while stack:
             t = stack.pop()
             if t not in seen:
                 seen.add(t)
-                stack.extend(s for s in definitions[t].free_symbols if s in definitions)
+                stack.extend(s for s in defs[t].free_symbols if s in defs)
         return seen
 
     calls_in_order: list[sp.Expr] = []
@@ -392,13 +392,7 @@ def split_calls(k: LoweredKernel) -> CallSplit | None:
     outputs = tuple(tuple(strip(e) for e in o.elements) for o in k.outputs)
     stripped = {t: strip(e) for t, e in k.temporaries}
     flat = [e for o in outputs for e in o]
-    needed: set[sp.Symbol] = set()
-    stack = [s for e in flat for s in e.free_symbols if s in definitions]
-    while stack:
-        t = stack.pop()
-        if t not in needed:
-            needed.add(t)
-            stack.extend(s for s in stripped[t].free_symbols if s in definitions)
+    needed = closure(flat, stripped)
     temporaries = tuple((t, stripped[t]) for t, _ in k.temporaries if t in needed)
     pre = tuple((t, definitions[t]) for t in sorted(pre_set, key=order.__getitem__))
 
