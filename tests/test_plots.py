@@ -393,6 +393,16 @@ def test_mode_shape_bad_frequency_and_radius(tmp_path):
         plots.mode_shape_pair(tmp_path / "b.png", drum_radius=0.0, drum=drum, shoes=shoes, frequency_hz=1.0)
 
 
+@pytest.mark.parametrize("scale", [-0.1, float("nan"), float("inf"), "big"])
+def test_mode_shape_bad_scale(tmp_path, scale):
+    drum, shoes = ring_pair()
+    with pytest.raises(InputError, match=r"^scale: expected a finite number >= 0") as info:
+        plots.mode_shape_pair(tmp_path / "b.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes,
+                              frequency_hz=900.0, scale=scale)
+    assert "\n" not in str(info.value)
+    assert only_file(tmp_path) == []
+
+
 # --------------------------------------------------------------------------------------------
 # writing: atomic, old file untouched on failure
 

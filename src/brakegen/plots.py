@@ -201,14 +201,20 @@ def mode_coupling_grid(path, datasets: Sequence[Mapping], *, title: str | None =
         return _write_png(fig, target)
 
 
-def _tolerance(tol) -> float:
+def _nonnegative(name: str, value, unit: str = "") -> float:
+    """``value`` as a finite float >= 0, else an InputError naming ``name`` (and its unit)."""
+    allowed = f"expected a finite number >= 0{f' ({unit})' if unit else ''}"
     try:
-        value = float(tol)
+        number = float(value)
     except (TypeError, ValueError):
-        raise InputError("tol: expected a finite number >= 0 (growth rate in 1/s)") from None
-    if not (math.isfinite(value) and value >= 0.0):
-        raise InputError(f"tol: expected a finite number >= 0 (growth rate in 1/s), got {tol!r}")
-    return value
+        raise InputError(f"{name}: {allowed}") from None
+    if not (math.isfinite(number) and number >= 0.0):
+        raise InputError(f"{name}: {allowed}, got {value!r}")
+    return number
+
+
+def _tolerance(tol) -> float:
+    return _nonnegative("tol", tol, "growth rate in 1/s")
 
 
 def _check_dataset(index: int, data) -> dict:
@@ -890,12 +896,7 @@ def mode_shape_pair(
     if scale is None:
         s = _auto_scale(radius, ring, checked, SHAPE_FRACTION)
     else:
-        try:
-            s = float(scale)
-        except (TypeError, ValueError):
-            raise InputError("scale: expected a finite number >= 0") from None
-        if not (math.isfinite(s) and s >= 0):
-            raise InputError(f"scale: expected a finite number >= 0, got {scale!r}")
+        s = _nonnegative("scale", scale)
     if isinstance(panel_labels, str) or len(panel_labels) != 2:
         raise InputError("panel_labels: expected two strings")
     with _style():
