@@ -248,20 +248,20 @@ def appendix() -> Appendix:
     """The derived appendix: every entry of every field and family, in ENTRY_NAMES order."""
     verdicts = {name: compare(name) for name in ENTRY_NAMES if name in PRINTED}
     entries = []
-    for field in FIELDS:
-        integrals = {name: integral_latex(_entry(field, name), field) for name in ENTRY_NAMES}
+    for shoe_field in FIELDS:
+        integrals = {name: integral_latex(_entry(shoe_field, name), shoe_field) for name in ENTRY_NAMES}
         for family in FAMILIES:
-            mats = closed_matrices(field, family)
+            mats = closed_matrices(shoe_field, family)
             for name in ENTRY_NAMES:
                 form = mats[name[0].upper()][int(name[1]) - 1, int(name[2]) - 1]
-                if field == "paper":
+                if shoe_field == "paper":
                     note = verdicts.get(name, SAME)
                     if name in ("b11", "b22"):
                         note += "; zero for both families (Ψ Ψ' is odd)"
                 elif not any(isinstance(a, sp.core.function.AppliedUndef)
-                             for _, e in _entry(field, name).parts for a in e.atoms(sp.Function)):
+                             for _, e in _entry(shoe_field, name).parts for a in e.atoms(sp.Function)):
                     note = verdicts.get(name, SAME) + " (drum-only: the same in both fields)"
                 else:
                     note = _RADIAL
-                entries.append(AppendixEntry(name, field, family, integrals[name], form, note))
+                entries.append(AppendixEntry(name, shoe_field, family, integrals[name], form, note))
     return Appendix(tuple(entries), ARGS, GENERAL_ERRATA)
