@@ -98,10 +98,11 @@ def _describe(modes: list[Mode], index: int) -> str:
 
 
 def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy") -> list[Onset]:
-    """μ_c per drum order: the first |μ| ≥ 0 (in the configured rotation) where one mode grows."""
+    """μ_c per drum order: the first |μ| ≥ 0 (in the direction of the configured signed
+    friction, :attr:`~brakegen.params.Model.friction_direction`) where one mode grows."""
     from brakegen.stability import flutter_onset, growth_rates
 
-    sign = brake.model.rotation_sign
+    sign = brake.model.friction_direction
     mu = brake.model.signed_friction
     result = []
     for model in assemble(brake, backend=backend):

@@ -209,6 +209,14 @@ class Model:
         """The μ of the equations of motion: ``friction`` for forward rotation, −``friction`` for reverse."""
         return self.rotation_sign * self.friction
 
+    @property
+    def friction_direction(self) -> float:
+        """±1: the sign of μ in which onsets are searched — that of :attr:`signed_friction`
+        (the rotation's sign when friction is 0). ``friction = -0.4`` forward and
+        ``friction = 0.4`` reverse are the same brake and search the same direction."""
+        mu = self.signed_friction
+        return self.rotation_sign if mu == 0 else math.copysign(1.0, mu)
+
 
 @dataclass(frozen=True)
 class Brake:

@@ -1,6 +1,6 @@
 """Flutter onset: the first p ≥ 0 at which M ẍ + C ẋ + (K0 + p K1) x = 0 has a growing mode.
 
-Conventions: see :mod:`brakegen.stability`.
+Conventions: see :mod:`brakegen.stability`; what "growing" means: :mod:`brakegen.stability.band`.
 """
 
 from __future__ import annotations
@@ -12,13 +12,15 @@ import numpy as np
 
 from brakegen.errors import InputError
 from brakegen.stability._inputs import _square
+from brakegen.stability.band import NEUTRAL, normalised_growth
 
-
-#: Relative tolerances of flutter_onset's stability indicator (see its docstring).
-_TAU_IM = 1e-7      # undamped: |Im λ| > _TAU_IM·|λ| + _TAU_RE·max|λ| is complex (flutter)
-_TAU_RE = 1e-12     # undamped: λ < −_TAU_RE·max|λ| is divergence
-_TAU_S = 1e-12      # damped: Re s > _TAU_S·max|s| is growing
-_CLUSTER = 1e-9     # eigenvalues closer than this (× scale) form one cluster (doublet)
+#: Eigenvalues within this of each other, relative to their own size, form one cluster (a
+#: doublet) for the eigenvalue derivatives. Relative to *their own* size: a wide spectrum (a
+#: 60 kHz shoe mode beside a 2 kHz drum pair) must not lump the drum pair's 1e-4 split.
+_CLUSTER = 1e-9
+#: A cluster at p = 0 splits into growing modes at first order when its restricted operator's
+#: growth part exceeds this fraction of the perturbation's norm ‖A1‖ (round-off is ~1e-16).
+_SPLIT = 1e-8
 
 
 @dataclass(frozen=True)
@@ -30,11 +32,11 @@ class Onset:
     frequency_hz: omega/2π.
     modes: (i, j), indices at p = 0 in :func:`complex_modes` order (upper half, ω ascending) of
         the two branches that merge (i < j); (i, i) for divergence of a single branch. For
-        damped systems, the branch that crosses and the branch nearest to it at onset.
+        damped systems, the branch that crosses and the branch nearest to it in frequency.
     mechanism: "flutter" (ω > 0) or "divergence" (ω = 0).
     start: "interior" (stable on [0, p), unstable just above p), "already" (unstable at p = 0),
         "doublet" (stable at p = 0, unstable for every small p > 0: friction splits a
-        degenerate pair into a complex pair at once).
+        degenerate pair into a growing pair at once).
     growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence),
         "linear" (σ ≈ growth_coefficient·(p' − p): damped crossing, doublet split), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
@@ -56,12 +58,17 @@ class Onset:
 
 
 class _Node:
-    __slots__ = ("p", "vals", "ders", "unstable", "alpha", "scale")
+    __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale")
 
 
 class _Problem:
-    """Eigenvalue problem along p. Undamped: λ of Â(p) = L⁻¹(K0 + pK1)L⁻ᵀ (M = LLᵀ when M is
-    symmetric positive definite, else M⁻¹(K0 + pK1)). Damped: s of the state-space matrix."""
+    """The eigenvalue problem along p, in the form that keeps round-off at ε of the spectrum.
+
+    Undamped: λ of Â(p) = L⁻¹(K0 + pK1)L⁻ᵀ (M = LLᵀ; M⁻¹(K0 + pK1) when M is not symmetric
+    positive definite), s = ±i√λ. Damped: s of the state-space matrix of y = [x, ẋ/ω0],
+    [[0, ω0 I], [−Â/ω0, −Ĉ]] with ω0 = √(mean |diag Â(0)|): both blocks O(ω0), so balancing is
+    not left to LAPACK alone.
+    """
 
     def __init__(self, M, K0, K1, C):
         import scipy.linalg as sl
@@ -70,37 +77,54 @@ class _Problem:
         self.damped = C is not None
         n = M.shape[0]
         self.n = n
-        if self.damped:
-            Minv = np.linalg.inv(M)
-            self.A0 = np.zeros((2 * n, 2 * n))
-            self.A0[:n, n:] = np.eye(n)
-            self.A0[n:, :n] = -Minv @ K0
-            self.A0[n:, n:] = -Minv @ C
-            self.A1 = np.zeros((2 * n, 2 * n))
-            self.A1[n:, :n] = -Minv @ K1
+        sym = np.allclose(M, M.T, rtol=0, atol=1e-14 * np.abs(M).max())
+        L = None
+        if sym:
+            try:
+                L = np.linalg.cholesky(0.5 * (M + M.T))
+            except np.linalg.LinAlgError:
+                L = None
+        if L is not None:
+            Li = sl.solve_triangular(L, np.eye(n), lower=True)
+            def reduce(X):
+                return Li @ X @ Li.T
         else:
-            sym = np.allclose(M, M.T, rtol=0, atol=1e-14 * np.abs(M).max())
-            L = None
-            if sym:
-                try:
-                    L = np.linalg.cholesky(0.5 * (M + M.T))
-                except np.linalg.LinAlgError:
-                    L = None
-            if L is not None:
-                Li = sl.solve_triangular(L, np.eye(n), lower=True)
-                self.A0 = Li @ K0 @ Li.T
-                self.A1 = Li @ K1 @ Li.T
-            else:
-                Minv = np.linalg.inv(M)
-                self.A0 = Minv @ K0
-                self.A1 = Minv @ K1
+            Minv = np.linalg.inv(M)
+            def reduce(X):
+                return Minv @ X
+        A0, A1 = reduce(K0), reduce(K1)
+        if self.damped:
+            Cr = reduce(C)
+            w0 = math.sqrt(float(np.mean(np.abs(np.diag(A0))))) or 1.0
+            self.A0 = np.zeros((2 * n, 2 * n))
+            self.A0[:n, n:] = w0 * np.eye(n)
+            self.A0[n:, :n] = -A0 / w0
+            self.A0[n:, n:] = -Cr
+            self.A1 = np.zeros((2 * n, 2 * n))
+            self.A1[n:, :n] = -A1 / w0
+        else:
+            self.A0, self.A1 = A0, A1
+        self.norm1 = float(np.linalg.norm(self.A1, 2))
         self.count = 0
 
     def eig(self, p):
         self.count += 1
-        A = self.A0 + p * self.A1
-        w, vl, vr = self.sl.eig(A, left=True, right=True)
-        return w, vl, vr
+        return self.sl.eig(self.A0 + p * self.A1, left=True, right=True)
+
+    def s_of(self, vals) -> np.ndarray:
+        """All eigenvalues s of the second-order system from the tracked values."""
+        if self.damped:
+            return vals
+        r = 1j * np.sqrt(vals.astype(complex))
+        return np.concatenate([r, -r])
+
+    def growth(self, p) -> tuple[float, complex]:
+        """Largest normalised growth g (:mod:`~brakegen.stability.band`) at p and its s."""
+        w, _, _ = self.eig(p)
+        s = self.s_of(w)
+        g = normalised_growth(s)
+        k = int(np.argmax(g))
+        return float(g[k]), complex(s[k])
 
     def node(self, p) -> _Node:
         w, vl, vr = self.eig(p)
@@ -108,47 +132,44 @@ class _Problem:
         nd.p = p
         nd.vals = w
         nd.scale = float(np.max(np.abs(w))) or 1.0
-        nd.ders = _derivatives(w, vl, vr, self.A1, _CLUSTER * nd.scale)
-        if self.damped:
-            nd.alpha = float(np.max(w.real))
-            nd.unstable = nd.alpha > _TAU_S * nd.scale
-        else:
-            nd.alpha = float(np.max(np.abs(np.sqrt(w.astype(complex)).imag)))
-            nd.unstable = bool(np.any(np.abs(w.imag) > _TAU_IM * np.abs(w) + _TAU_RE * nd.scale)
-                               or np.any(w.real < -_TAU_RE * nd.scale))
+        nd.ders = _derivatives(w, vl, vr, self.A1, nd.scale)
+        nd.growth = float(np.max(normalised_growth(self.s_of(w))))
+        nd.unstable = nd.growth > NEUTRAL
         return nd
 
 
-def _clusters(w, tol):
-    """Groups of indices of eigenvalues within ``tol`` of each other (single linkage)."""
-    k = len(w)
-    label = list(range(k))
-    for i in range(k):
-        for j in range(i + 1, k):
-            if abs(w[i] - w[j]) <= tol:
-                a, b = label[i], label[j]
-                label = [a if x == b else x for x in label]
+def _clusters(w, scale):
+    """Groups of indices of eigenvalues within _CLUSTER of each other relative to their own
+    size (floor 1e-14 of ``scale``), by single linkage (connected components of "close")."""
+    from scipy.sparse.csgraph import connected_components
+
+    mag = np.abs(w)
+    tol = _CLUSTER * np.maximum(mag[:, None], mag[None, :]) + 1e-14 * scale
+    close = np.abs(w[:, None] - w[None, :]) <= tol
+    if np.count_nonzero(close) == len(w):  # the common case: all distinct
+        return [[i] for i in range(len(w))]
+    _, label = connected_components(close, directed=False)
     groups: dict[int, list[int]] = {}
     for i, g in enumerate(label):
-        groups.setdefault(g, []).append(i)
+        groups.setdefault(int(g), []).append(i)
     return list(groups.values())
 
 
-def _derivatives(w, vl, vr, A1, tol):
+def _derivatives(w, vl, vr, A1, scale):
     """dλ/dp of each eigenvalue of A0 + pA1; for a cluster of (near-)equal eigenvalues the
     eigenvalues of the restricted operator (Yᴴ X)⁻¹ Yᴴ A1 X — the first-order splitting,
     correct for a semi-simple doublet where the single-vector formula is meaningless."""
-    d = np.empty(len(w), dtype=complex)
-    for g in _clusters(w, tol):
+    G = np.einsum("ik,ik->k", vl.conj(), vr)
+    H = np.einsum("ik,ik->k", vl.conj(), A1 @ vr)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(G != 0, H / np.where(G != 0, G, 1.0), np.inf).astype(complex)
+    for g in _clusters(w, scale):
+        if len(g) == 1:
+            continue
         X = vr[:, g]
         Y = vl[:, g]
-        G = Y.conj().T @ X
-        H = Y.conj().T @ A1 @ X
-        if len(g) == 1:
-            d[g[0]] = H[0, 0] / G[0, 0] if G[0, 0] != 0 else np.inf
-            continue
         try:
-            nu = np.linalg.eigvals(np.linalg.solve(G, H))
+            nu = np.linalg.eigvals(np.linalg.solve(Y.conj().T @ X, Y.conj().T @ A1 @ X))
         except np.linalg.LinAlgError:
             nu = np.full(len(g), np.inf)
         d[g] = nu  # members coincide to within tol, so which rate goes to which is immaterial
@@ -163,15 +184,15 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
     2. undamped: no two real branches exchange order between a and b (matched by the
        predictions) — two real branches can only swap by meeting, and a meeting with any
        circulatory coupling is a flutter window as narrow as the coupling;
-    3. damped: no branch is predicted (linearly, from either end) to reach Re s > 0 at m.
+    3. damped: no branch is predicted (linearly, from either end) to be growing at m.
     """
     from scipy.optimize import linear_sum_assignment
 
     h = b.p - a.p
-    floor = _CLUSTER * 10 * m.scale
+    floor = _CLUSTER * 10 * np.abs(m.vals) + 1e-13 * m.scale
     vm = m.vals
     gaps = np.abs(vm[:, None] - vm[None, :])
-    gaps[gaps <= floor] = np.inf
+    gaps[gaps <= floor[:, None]] = np.inf
     gap = np.min(gaps, axis=1)
     gap = np.where(np.isfinite(gap), gap, m.scale)
     tol = eta * np.maximum(gap, floor)
@@ -185,7 +206,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
         j = np.argmin(dist, axis=0)
         if np.any(dist[j, np.arange(len(pred))] > tol[j]):
             return False
-        if damped and np.any(pred.real > 0):
+        if damped and np.any(normalised_growth(pred) > NEUTRAL):
             return False
     # branches exchanging order: matched through the predictions over the whole interval
     fa = np.where(np.isfinite(a.ders), a.vals + h * a.ders, a.vals)
@@ -213,30 +234,29 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     coefficient (K1 = −L·B for the brake, K0 = K − L·A). Returns :class:`Onset`, or ``None``
     when the system is stable on the whole of [0, p_max] (to the scan's guarantee below).
 
-    What "first" means: the infimum of {p ∈ [0, p_max] : max Re s(p) > 0}. Three starts:
+    "Growing" is the stated tolerance of :mod:`brakegen.stability.band`: some eigenvalue with
+    σ > 5e-8·|s| (normalised growth g > NEUTRAL). What "first" means: the infimum of
+    {p ∈ [0, p_max] : the system has a growing mode at p}. Three starts:
 
-    - already unstable at p = 0 → p = 0, start "already";
-    - stable at p = 0 with a degenerate pair (doublet, e.g. the drum's two modes) that the
-      first-order splitting (eigenvalues of the restricted operator, see ``_derivatives``) turns
-      into a complex pair (undamped) or pushes to Re s > 0 (damped, a cluster on the imaginary
-      axis) → p = 0, start "doublet" (onset at 0+). A doublet that splits into two real
-      branches is not unstable and the scan goes on;
-    - otherwise the scan below finds a bracket [a, b] (a stable, b unstable), refined by
-      ``brentq`` to ~1e-13 relative on a smooth function that changes sign at the onset:
-      undamped flutter — the signed squared distance of the merging pair, (λ_i − λ_j)²
-      (positive while real, negative once complex; a symmetric function of the pair, so it is
-      computed to O(ε) although the eigenvalues themselves carry √ε errors at the defective
-      point); undamped divergence — the real eigenvalue crossing zero; damped — max Re s.
-
-    Stability indicator at a node (tolerances relative to the largest |eigenvalue|):
-    undamped — some λ with |Im λ| > 1e-7·|λ| (maps to a p-band of ~1e-14 relative at a
-    √-coalescence, since |Im λ| ∝ √(p − p_c)) or λ < −1e-12·max|λ|; damped — Re s > 1e-12·max|s|.
+    - growing at p = 0 → p = 0, start "already";
+    - not growing at p = 0, but a degenerate pair (doublet, e.g. the drum's two modes) that
+      friction splits into a growing pair at once: the first-order splitting (eigenvalues of
+      the restricted operator, see ``_derivatives``) predicts growth above 1e-8·‖A1‖, *and* the
+      prediction is confirmed by solving at the p where it says g = 1000·NEUTRAL and at ten
+      times that p → p = 0, start "doublet" (onset at 0+). Any other doublet (one friction does
+      not split, or splits into neutral branches — two identical shoes) is left to the scan;
+    - otherwise the scan below finds a bracket [a, b] (a not growing, b growing), which is
+      refined: damped — ``brentq`` on the normalised growth g of the crossing branch (the
+      eigenvalue nearest the one growing at b), where g changes sign (the onset is where
+      σ = 0, not the band's edge); undamped (g ≥ 0 identically: real λ give g = 0 exactly)
+      — bisection on the band to 1e-13 relative, which the √-law of a coalescence puts within
+      ~1e-14 of the true onset.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals, processed left to
     right (so the first instability is the one found). At each node the eigenvalues and their
     derivatives d/dp (from left and right eigenvectors; for a cluster of equal eigenvalues the
     eigenvalues of the restricted operator) are computed. An interval is accepted (no
-    instability inside) when its midpoint is stable and
+    instability inside) when its midpoint is not growing and
 
     1. every eigenvalue at the midpoint lies within a quarter of its distance to the nearest
        other eigenvalue of the first-order predictions from both ends (and every prediction
@@ -245,7 +265,7 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
        upper-half branches), matched through the predictions — two real branches can swap only
        by meeting, and a meeting with any circulatory coupling q is a flutter window of width
        ~q, invisible to rule 1;
-    3. damped: no branch is predicted to reach Re s > 0 at the midpoint.
+    3. damped: no branch is predicted to be growing at the midpoint.
 
     Otherwise it is halved, down to ``min_width`` (default 1e-12·p_max). Near a coalescence the
     branch curvature grows like |p − p_c|^(−3/2) while the gap shrinks like |p − p_c|^(1/2), so
@@ -253,16 +273,17 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     reached, not stepped over; rule 2 bisects every branch crossing down to the point where a
     window of width > 2·min_width must contain a node.
 
-    What is and is not guaranteed: every accepted interval had stable ends and midpoint,
+    What is and is not guaranteed: every accepted interval had non-growing ends and midpoint,
     branches resolved to first order and no order exchange. Missed can be: a window narrower
-    than ``min_width``; an instability whose |Im λ| stays below the indicator's 1e-7·|λ| (e.g.
-    a crossing with coupling q < 1e-7·λ — σ/ω < 5e-8, below any physical meaning); an
-    instability produced between nodes by a near-approach in the complex plane without any
-    order exchange and without showing in the first-order predictions (not seen in tests);
-    and anything after ``max_evals`` eigen-solves, after which intervals are accepted as they
-    stand and counted in ``Onset.unresolved`` (lost when the result is None — rerun with a
-    larger ``n_scan`` if in doubt). Costs: ~60–200 eigen-solves of size n (undamped) or 2n
-    (damped) for the toy and the reference brake, a few ms to tens of ms.
+    than ``min_width``; an instability whose σ stays below the band (σ/|s| ≤ 5e-8 — e.g. a
+    crossing with coupling q < 1e-7·λ); an instability produced between nodes by a
+    near-approach in the complex plane without any order exchange and without showing in the
+    first-order predictions (not seen in tests); and anything after ``max_evals``
+    eigen-solves, after which intervals are accepted as they stand and counted in
+    ``Onset.unresolved`` (lost when the result is None — rerun with a larger ``n_scan`` if in
+    doubt). The dense reference :func:`brakegen.stability.dense.dense_onset` checks it on
+    random brakes (tests and ``make bench``). Costs: ~60–300 eigen-solves of size n
+    (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake.
     """
     M = _square("M", M)
     n = M.shape[-1]
@@ -296,7 +317,7 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     ref = _reference_order(prob, n0)
     if n0.unstable:
         return _report_zero(prob, n0, ref, "already")
-    split = _doublet_split(prob, n0)
+    split = _doublet_split(prob, n0, float(p_max))
     if split is not None:
         return _report_zero(prob, n0, ref, "doublet", split)
 
@@ -379,36 +400,42 @@ def _mode_map(prob: _Problem, ref, v0) -> np.ndarray:
     return out
 
 
-def _doublet_split(prob: _Problem, n0: _Node):
-    """Clusters at p = 0 that become unstable for every small p > 0 (first order)."""
+def _doublet_split(prob: _Problem, n0: _Node, p_max: float):
+    """A cluster at p = 0 that friction turns into a growing pair for every small p > 0.
+
+    Predicted by the first-order splitting (growth part of the restricted operator's
+    eigenvalues above _SPLIT·‖A1‖ — round-off is ~1e-16·‖A1‖, so a doublet that friction does
+    not split, like two identical shoes, never qualifies) and confirmed by solving at the p
+    where the prediction gives g = 1000·NEUTRAL and at ten times that p. Returns (cluster,
+    rates) or None."""
     v = n0.vals
-    tol = _CLUSTER * n0.scale
-    for g in _clusters(v, tol):
+    for g in _clusters(v, n0.scale):
         nu = n0.ders[g]
+        if len(g) < 2 or not np.all(np.isfinite(nu)):
+            continue
+        mag = float(np.max(np.abs(v[g])))
         if prob.damped:
-            on_axis = abs(v[g[0]].real) <= _TAU_S * n0.scale
-            if on_axis and np.any(nu.real > 1e-9 * np.max(np.abs(nu)) + 0.0) and np.all(np.isfinite(nu)):
-                if np.max(nu.real) > 0:
-                    return g, nu
+            if abs(float(normalised_growth(prob.s_of(v))[g[0]])) > NEUTRAL:
+                continue  # not on the imaginary axis: damped, the scan decides
+            rate = float(np.max(nu.real))
+            p_chk = 1e3 * NEUTRAL * mag / rate if rate > 0 else math.inf
         else:
-            if len(g) >= 2 and np.all(np.isfinite(nu)):
-                if np.any(np.abs(nu.imag) > 1e-8 * (np.max(np.abs(nu)) + 1e-300)):
-                    return g, nu
-            if abs(v[g[0]]) <= _TAU_RE * n0.scale and np.any(nu.real < 0):
-                return g, nu
+            rate = float(np.max(np.abs(nu.imag)))
+            p_chk = 2e3 * NEUTRAL * mag / rate if rate > 0 else math.inf
+        if rate <= _SPLIT * prob.norm1 or not 10 * p_chk <= p_max:
+            continue
+        # solved directly (not cached): these nodes must not join the scan's verified ones
+        if prob.node(p_chk).unstable and prob.node(10 * p_chk).unstable:
+            return g, nu
     return None
 
 
 def _sigma_of(prob: _Problem, p: float) -> tuple[float, complex]:
-    """max Re s at p and that eigenvalue (undamped: from λ, s = ±i√λ)."""
+    """max Re s at p (1/s) and that eigenvalue."""
     w, _, _ = prob.eig(p)
-    if prob.damped:
-        k = int(np.argmax(w.real))
-        return float(w[k].real), complex(w[k])
-    r = 1j * np.sqrt(w.astype(complex))
-    r = np.where(r.real < 0, -r, r)
-    k = int(np.argmax(r.real))
-    return float(r[k].real), complex(r[k])
+    s = prob.s_of(w)
+    k = int(np.argmax(s.real))
+    return float(s[k].real), complex(s[k])
 
 
 def _report_zero(prob, n0, ref, start, split=None) -> Onset:
@@ -421,7 +448,7 @@ def _report_zero(prob, n0, ref, start, split=None) -> Onset:
             k = int(np.argmin(np.abs(v - s)))
             i = j = mm[k]
             others = [q for q in range(len(v)) if q != k and v[q].imag >= 0 and mm[q] != i]
-            if others:
+            if others and omega > 0:
                 j = mm[min(others, key=lambda q: abs(v[q] - v[k]))]
         else:
             lam = -(s * s)  # s = i√λ → λ = −s²
@@ -435,21 +462,13 @@ def _report_zero(prob, n0, ref, start, split=None) -> Onset:
                      start, "none", sig, prob.count)
     g, nu = split
     idx = sorted({int(mm[k]) for k in g})
-    if len(idx) == 1:  # a single branch on the axis (damped), not a pair
-        idx = idx * 2
     lam0 = v[g[0]]
-    if prob.damped:
-        omega = abs(lam0.imag)
-    else:
-        omega = math.sqrt(max(lam0.real, 0.0))
+    omega = abs(lam0.imag) if prob.damped else math.sqrt(max(lam0.real, 0.0))
     # σ grows linearly from 0+: measure the coefficient a little above 0
     dp = 1e-6 / (float(np.max(np.abs(nu))) / max(n0.scale, 1e-300) + 1e-300)
     sig, _ = _sigma_of(prob, dp)
-    mech = "flutter" if omega > 0 else "divergence"
-    law = "linear" if mech == "flutter" else "sqrt"
-    coef = sig / dp if law == "linear" else sig / math.sqrt(dp)
-    return Onset(0.0, omega, omega / (2 * math.pi), (idx[0], idx[1]), mech, "doublet", law,
-                 coef, prob.count)
+    return Onset(0.0, omega, omega / (2 * math.pi), (idx[0], idx[-1]), "flutter", "doublet",
+                 "linear", sig / dp, prob.count)
 
 
 def _track(prob: _Problem, nodes: list[_Node]) -> np.ndarray:
@@ -469,104 +488,102 @@ def _track(prob: _Problem, nodes: list[_Node]) -> np.ndarray:
     return cur
 
 
-def _report_interior(prob, node, accepted, bracket, ref, unresolved) -> Onset:
+def _brentq_back(f, a, b, positive_below):
+    """Root of ``f`` in (q, b]: step back from a (doubling steps, at most 1e-3·b) to a q where
+    f has the stable side's sign (positive, or negative with ``positive_below=False``), then
+    ``brentq``. None when no such q is found or f(b) is not on the unstable side."""
     from scipy.optimize import brentq
 
-    a, b = bracket
-    na, nb = node(a), node(b)
-    damped = prob.damped
-    if damped:
-        def f(p):
-            return _sigma_of(prob, p)[0]
-        mech_guess = None
-    else:
-        wb = nb.vals
-        cplx = np.abs(wb.imag) > _TAU_IM * np.abs(wb) + _TAU_RE * nb.scale
-        if np.any(cplx):
-            k = int(np.argmax(np.abs(wb.imag) * cplx))
-            target = wb[k].real
-            mech_guess = "flutter"
-
-            def f(p):
-                w, _, _ = prob.eig(p)
-                kk = np.argsort(np.abs(w - target))[:2]
-                d = w[kk[0]] - w[kk[1]]
-                if abs(w[kk[0]].imag) > 0 and abs(w[kk[0]] - np.conj(w[kk[1]])) < abs(d):
-                    return -(abs(d) ** 2)
-                return abs(d) ** 2
-        else:
-            mech_guess = "divergence"
-
-            def f(p):
-                w, _, _ = prob.eig(p)
-                return float(w[int(np.argmin(np.abs(w)))].real)
+    def stable_side(v):
+        return v > 0 if positive_below else v < 0
     fb = f(b)
-    # a passed the thresholded indicator, so it may sit a hair past the true onset (f(a) on the
-    # unstable side); step back through the verified nodes to a clean sign change
-    fa = None
-    step = max(b - a, 1e-15 * b)
-    q = a
-    for _ in range(200):
-        fq = f(q)
-        if (fq < 0) if damped else (fq > 0):
-            a, fa = q, fq
-            break
-        if q == 0.0:
-            break
-        q = max(a - step, 0.0)
-        step *= 2.0
-    ok = fa is not None and ((fb > 0) if damped else (fb < 0))
-    if ok:
-        pc = brentq(f, a, b, xtol=1e-14 * max(abs(b), 1e-300), rtol=4 * np.finfo(float).eps,
-                    maxiter=200)
-    else:  # no clean sign change: bisection on the indicator
+    if stable_side(fb) or fb == 0:
+        return None
+    step, q = b - a, a
+    for _ in range(60):
+        if stable_side(f(q)):
+            return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps,
+                          maxiter=200)
+        if q == 0.0 or b - q > 1e-3 * b:
+            return None
+        q, step = max(q - step, 0.0), 2 * step
+    return None
+
+
+def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset:
+    a, b = bracket
+    _, s_b = prob.growth(b)  # the mode growing just past the bracket
+    s_scale = float(np.max(np.abs(prob.s_of(node(b).vals))))
+
+    def branch(p):
+        """(g, s) of the crossing branch: the eigenvalue at p nearest to s_b."""
+        w, _, _ = prob.eig(p)
+        s = prob.s_of(w)
+        k = int(np.argmin(np.abs(s - s_b)))
+        return float(normalised_growth(s)[k]), complex(s[k])
+
+    pc = None
+    if prob.damped:
+        # the onset is where σ of the crossing branch changes sign (it may sit inside the band
+        # at a): brentq on a clean sign change
+        pc = _brentq_back(lambda p: branch(p)[0], a, b, positive_below=False)
+    elif abs(s_b.imag) > 1e-9 * s_scale:
+        # undamped flutter: the signed squared distance of the merging pair, (λ_i − λ_j)² —
+        # positive while real, negative once complex, smooth through the coalescence (a
+        # symmetric function of the pair, computed to O(ε) although each λ there carries √ε)
+        target = (-(s_b * s_b)).real
+
+        def pair(p):
+            w, _, _ = prob.eig(p)
+            kk = np.argsort(np.abs(w - target))[:2]
+            d = w[kk[0]] - w[kk[1]]
+            if abs(w[kk[0]].imag) > 0 and abs(w[kk[0]] - np.conj(w[kk[1]])) < abs(d):
+                return -(abs(d) ** 2)
+            return abs(d) ** 2
+        pc = _brentq_back(pair, a, b, positive_below=True)
+    else:  # undamped divergence: the real λ nearest zero crosses it
+        def lowest(p):
+            w, _, _ = prob.eig(p)
+            return float(w[int(np.argmin(np.abs(w)))].real)
+        pc = _brentq_back(lowest, a, b, positive_below=True)
+    if pc is None:  # no clean sign change: bisect the band
         lo, hi = a, b
         while hi - lo > 1e-13 * hi:
             mid = 0.5 * (lo + hi)
             if mid in (lo, hi):
                 break
-            if prob.node(mid).unstable:
+            if prob.growth(mid)[0] > NEUTRAL:
                 hi = mid
             else:
                 lo = mid
         pc = hi
-    # frequency, branches
-    w, _, _ = prob.eig(pc)
-    if damped:
-        sig_c, s_c = _sigma_of(prob, pc)
-        omega = abs(s_c.imag)
-    elif mech_guess == "flutter":
-        kk = np.argsort(np.abs(w - target))[:2]
-        omega = math.sqrt(max(float(np.mean(w[kk].real)), 0.0))
-    else:
-        omega = 0.0
-    mech = "flutter" if omega > 0 else "divergence"
-    # track branches from 0 to the last accepted node below the bracket
-    pts = [p for p in accepted if p <= a]
+    _, s_c = branch(pc)
+    flutter = abs(s_b.imag) > 1e-9 * s_scale
+    omega = abs(s_c.imag) if flutter else 0.0
+    mech = "flutter" if flutter else "divergence"
+    # track branches from 0 to a (the verified nodes) and name the two that meet
+    pts = [p for p in verified if p <= a]
     if pts[-1] != a:
         pts.append(a)
     chain = [node(p) for p in pts]
     origin = _track(prob, chain)
-    va = na.vals
-    if damped:
-        _, s_b = _sigma_of(prob, b)
-        s_b = s_b if s_b.imag >= 0 else np.conj(s_b)
-        cand = np.where(va.imag >= -1e-12 * na.scale)[0]
-        k1 = cand[int(np.argmin(np.abs(va[cand] - s_b)))]
-        rest = [c for c in cand if c != k1]
-        k2 = min(rest, key=lambda c: abs(va[c] - va[k1])) if (rest and mech == "flutter") else k1
-    elif mech == "flutter":
-        kk = np.argsort(np.abs(va - target))[:2]
-        k1, k2 = int(kk[0]), int(kk[1])
+    va = chain[-1].vals
+    if prob.damped:
+        sb = s_b if s_b.imag >= 0 else np.conj(s_b)
+        cand = np.where(va.imag >= -1e-12 * chain[-1].scale)[0]
+        k1 = int(cand[int(np.argmin(np.abs(va[cand] - sb)))])
+        rest = [int(c) for c in cand if c != k1]
+        k2 = min(rest, key=lambda c: abs(va[c].imag - va[k1].imag)) if (rest and flutter) else k1
     else:
-        k1 = k2 = int(np.argmin(np.abs(va)))
-    v0 = chain[0].vals
-    mm = _mode_map(prob, ref, v0)
+        lam_b = -(s_b * s_b)
+        kk = np.argsort(np.abs(va - lam_b))
+        k1, k2 = (int(kk[0]), int(kk[1])) if (flutter and len(kk) > 1) else (int(kk[0]),) * 2
+    mm = _mode_map(prob, ref, chain[0].vals)
     i, j = int(mm[origin[k1]]), int(mm[origin[k2]])
     # growth just above onset
     dp = 1e-6 * max(pc, 1e-3 * (b if b > 0 else 1.0))
     sig, _ = _sigma_of(prob, pc + dp)
-    law = "linear" if damped else "sqrt"
+    law = "linear" if prob.damped else "sqrt"
     coef = sig / dp if law == "linear" else sig / math.sqrt(dp)
     return Onset(float(pc), omega, omega / (2 * math.pi), tuple(sorted((i, j))), mech,
                  "interior", law, coef, prob.count, unresolved)

@@ -1,0 +1,44 @@
+"""What "growing" means: the stated, scale-aware tolerance every stability verdict uses.
+
+Computed eigenvalues carry round-off: a few ε of the spectrum's scale for simple eigenvalues
+and ≈ √ε (1e-8) relative near a coalescence (a defective pair), where LAPACK returns spurious
+growth rates σ ≈ 1e-8·ω for a pair that is exactly neutral. A verdict "unstable" must not rest
+on such noise, so a mode counts as growing only when its *normalised growth rate*
+
+    g = σ / max(|s|, FLOOR · max|s|)          (dimensionless; −g is ζ = −σ/|s| of the mode)
+
+exceeds ``NEUTRAL`` = 5e-8 (for an undamped mode, |Im λ| > 1e-7·|λ| of λ = ω²) — an e-fold
+growth per ≈ 3 million cycles, far below anything audible, yet several times the round-off
+at a coalescence (≈ 1e-8). ``FLOOR`` keeps modes with
+|s| ≪ max|s| (near-rigid motion) from dividing by their own noise.
+
+Consequences (stated so that results can be read): an undamped coalescence (σ ∝ √(μ − μ_c))
+clears the band within ~1e-14·μ_c of its onset; a damped crossing (σ ∝ μ − μ_c) clears it
+within 5e-8/g′ — which is why :func:`~brakegen.stability.flutter_onset` refines a damped onset
+on the root of g itself, not on the band's edge.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: |σ| ≤ NEUTRAL·|s| is neither growing nor decaying (a verdict, not a measurement).
+NEUTRAL = 5e-8
+
+#: Modes with |s| below FLOOR·max|s| are normalised by FLOOR·max|s| instead of their own |s|.
+FLOOR = 1e-2
+
+
+def normalised_growth(s) -> np.ndarray:
+    """g = σ/max(|s|, FLOOR·max|s|) of each eigenvalue ``s`` (..., m), scale over the last axis."""
+    s = np.asarray(s, dtype=complex)
+    mag = np.abs(s)
+    scale = np.max(mag, axis=-1, keepdims=True) if s.shape[-1] else mag
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = s.real / np.maximum(mag, FLOOR * scale)
+    return np.where(np.isfinite(g), g, 0.0)
+
+
+def growing(s) -> np.ndarray:
+    """Boolean per eigenvalue: is this mode growing (g > NEUTRAL)?"""
+    return normalised_growth(s) > NEUTRAL
