@@ -21,12 +21,43 @@ TWO_PI = 2.0 * np.pi
 
 @dataclass(frozen=True)
 class Mode:
-    """One coupled mode at a given μ: frequency (Hz), growth rate σ (1/s), energy shares."""
+    """One coupled (complex) mode at a given μ: eigenvalue s = σ + iω (rad/s), energy shares.
 
-    frequency_hz: float
-    growth_rate: float
+    ``damping_ratio`` ζ = −σ/|s| and ``effective_damping`` −2σ/ω are the two conventions of
+    complex eigenvalue analysis (CEA): ζ is the classical ratio of a decaying oscillator
+    (e^{−ζ|s|t}); the "effective damping" −2σ/ω is what CEA tools print (≈ 2ζ for light damping;
+    negative: the mode grows — squeal). ``unstable`` is σ above the stated band of
+    :mod:`brakegen.stability.band` (σ > 5e-8·|s|), not σ > 0: round-off is not squeal.
+    """
+
+    s: complex
     shares: dict[str, float]  # kinetic-energy share per component: trailing, leading, drum
     shape: np.ndarray  # (4,) complex displacement vector in X = [q_ss, q_sp, q_d1, q_d2]
+
+    @property
+    def frequency_hz(self) -> float:
+        return self.s.imag / TWO_PI
+
+    @property
+    def growth_rate(self) -> float:
+        """σ = Re s, 1/s (positive grows)."""
+        return self.s.real
+
+    @property
+    def damping_ratio(self) -> float | None:
+        """ζ = −σ/|s| (dimensionless; None for s = 0)."""
+        return -self.s.real / abs(self.s) if self.s != 0 else None
+
+    @property
+    def effective_damping(self) -> float | None:
+        """−2σ/ω, the CEA convention (None for a real eigenvalue, ω = 0)."""
+        return -2.0 * self.s.real / self.s.imag if self.s.imag != 0 else None
+
+    @property
+    def unstable(self) -> bool:
+        from brakegen.stability.band import growing
+
+        return bool(growing(np.array([self.s]))[0]) if self.s != 0 else False
 
     @property
     def dominant(self) -> str:
@@ -48,13 +79,24 @@ def modes_at(model: OrderModel, mu: float) -> list[Mode]:
     shares = energy_shares(model.M, modes.shapes)
     return [
         Mode(
-            float(modes.frequency_hz[j]),
-            float(modes.sigma[j]),
+            complex(modes.s[j]),
             {name: float(shares[c, j]) for c, name in enumerate(COMPONENTS)},
             modes.shapes[:, j],
         )
         for j in range(modes.s.shape[-1])
     ]
+
+
+def operating_modes(brake: Brake, backend: str = "numpy") -> list[OrderModes]:
+    """The complex modes at the configured (signed) friction, per drum order — the table a
+    complex eigenvalue analysis prints: f, σ, ζ, effective damping and content of every mode."""
+    mu = brake.model.signed_friction
+    d = brake.drum
+    out = []
+    for model in assemble(brake, backend=backend):
+        ring = float(drum.ring_frequencies(d.E, d.rho, d.radius, d.area, d.inertia, [model.S])[0])
+        out.append(OrderModes(model.S, ring, modes_at(model, mu)))
+    return out
 
 
 def natural_modes(brake: Brake, backend: str = "numpy") -> list[OrderModes]:
@@ -81,7 +123,13 @@ def shoe_frequencies(brake: Brake) -> dict[str, float]:
 
 @dataclass(frozen=True)
 class Onset:
-    """Flutter onset of one drum order (``mu_critical`` None: stable up to ``mu_max``)."""
+    """Flutter onset of one drum order (``mu_critical`` None: stable up to ``mu_max``).
+
+    ``mu_critical`` is |μ| in the direction of the configured signed friction; ``frequency_hz``
+    the frequency of the mode that starts to grow there. ``growth_rate`` is the largest σ at the
+    configured μ (1/s) and ``unstable`` whether that mode grows beyond the stated band
+    (:mod:`brakegen.stability.band`).
+    """
 
     S: int
     mu_critical: float | None
@@ -90,6 +138,7 @@ class Onset:
     growth_rate: float  # largest σ at the configured μ, 1/s
     growth_frequency_hz: float | None  # frequency of that eigenvalue, Hz (None: σ = 0, all tie)
     mu_max: float
+    unstable: bool = False  # at the configured μ, beyond the band
 
 
 def _describe(modes: list[Mode], index: int) -> str:
@@ -100,7 +149,7 @@ def _describe(modes: list[Mode], index: int) -> str:
 def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy") -> list[Onset]:
     """μ_c per drum order: the first |μ| ≥ 0 (in the direction of the configured signed
     friction, :attr:`~brakegen.params.Model.friction_direction`) where one mode grows."""
-    from brakegen.stability import flutter_onset, growth_rates
+    from brakegen.stability import flutter_onset
 
     sign = brake.model.friction_direction
     mu = brake.model.signed_friction
@@ -108,14 +157,16 @@ def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy")
     for model in assemble(brake, backend=backend):
         onset = flutter_onset(model.M, model.lining_stiffness, sign * model.friction_stiffness, model.C, p_max=mu_max)
         base = modes_at(model, 0.0)
-        sigma, omega = growth_rates(model.M, model.stiffness(mu), model.C)
         if onset is None:
             mu_c = freq = merging = None
         else:
             mu_c, freq = float(onset.p), float(onset.frequency_hz)
             merging = tuple(_describe(base, i) for i in onset.modes) if onset.modes is not None else None
-        f_sigma = float(abs(omega) / TWO_PI) if np.isfinite(omega) else None
-        result.append(Onset(model.S, mu_c, freq, merging, float(sigma), f_sigma, mu_max))
+        # the operating point: the mode with the largest σ, and whether it grows beyond the band
+        top = max(modes_at(model, mu), key=lambda m: m.growth_rate)
+        f_sigma = abs(top.frequency_hz) if top.growth_rate != 0 else None  # σ = 0: all modes tie
+        result.append(Onset(model.S, mu_c, freq, merging, float(top.growth_rate), f_sigma, mu_max,
+                            top.unstable))
     return result
 
 
