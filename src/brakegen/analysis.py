@@ -46,12 +46,12 @@ class Mode:
     @property
     def damping_ratio(self) -> float | None:
         """ζ = −σ/|s| (dimensionless; None for s = 0)."""
-        return -self.s.real / abs(self.s) if self.s != 0 else None
+        return -self.s.real / abs(self.s) + 0.0 if self.s != 0 else None  # + 0.0: no −0
 
     @property
     def effective_damping(self) -> float | None:
         """−2σ/ω, the CEA convention (None for a real eigenvalue, ω = 0)."""
-        return -2.0 * self.s.real / self.s.imag if self.s.imag != 0 else None
+        return -2.0 * self.s.real / self.s.imag + 0.0 if self.s.imag != 0 else None
 
     @property
     def unstable(self) -> bool:

@@ -9,14 +9,20 @@ DESCRIPTION = """\
 Coupled natural frequencies (Hz) of drum and shoes at mu = 0, per drum order S, each with its
 content: the share of kinetic energy in the drum, the leading and the trailing shoe. Beside each
 drum order: the bare (uncoupled) ring's frequency of that order, and the free shoes' own
-frequencies. Per-S decoupling is the paper's approximation (SPEC §5).
+frequencies. Per-S decoupling is the paper's approximation (SPEC §5). Then the complex-mode
+table at the configured friction model.friction (what complex eigenvalue analysis prints):
+frequency, growth rate sigma, zeta = -sigma/|s|, the CEA effective damping -2 sigma/omega, and
+content of every mode.
 
 --json schema:
   {"params": FILE|"reference", "field", "family", "order", "method",
    "shoe_hz": {"leading": Hz, "trailing": Hz},
    "drum_orders": [{"S": int, "bare_ring_hz": Hz,
                     "modes": [{"frequency_hz": Hz, "growth_rate": 1/s,
-                               "energy": {"drum": 0..1, "leading": 0..1, "trailing": 0..1}}]}]}
+                               "energy": {"drum": 0..1, "leading": 0..1, "trailing": 0..1}}]}],
+   "operating_point": {"mu": signed mu, "drum_orders": [{"S": int, "modes": [{"frequency_hz",
+       "growth_rate", "damping_ratio", "effective_damping", "unstable",
+       "content": {"drum", "leading", "trailing"}}]}]}}
 """
 
 
@@ -27,11 +33,13 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from brakegen import analysis, params
+    from brakegen.commands import _modetable
     from brakegen.fileio import to_json
 
     brake = params.load(args.params)
     orders = analysis.natural_modes(brake)
     shoes = analysis.shoe_frequencies(brake)
+    operating = analysis.operating_modes(brake)
     m = brake.model
     if args.json:
         print(to_json({
@@ -44,6 +52,7 @@ def run(args) -> int:
                            "energy": {k: md.shares[k] for k in ("drum", "leading", "trailing")}}
                           for md in o.modes],
             } for o in orders],
+            "operating_point": _modetable.to_json(m.signed_friction, operating),
         }), end="")
         return 0
     print(f"Natural frequencies at mu = 0 — {args.params or 'reference brake'}; "
@@ -56,4 +65,6 @@ def run(args) -> int:
             S = f"{o.S:>3}" if i == 0 else "   "
             print(f"{S} {ring}  {i + 1:>4} {md.frequency_hz:10.2f}   {md.shares['drum']:5.3f} "
                   f"{md.shares['leading']:7.3f} {md.shares['trailing']:8.3f}")
+    print()
+    print("\n".join(_modetable.lines(m.signed_friction, operating)))
     return 0

@@ -9,14 +9,21 @@ DESCRIPTION = """\
 Binary-flutter stability per drum order S: the critical friction coefficient mu_c (the first
 |mu| >= 0, in the configured drum rotation, at which an eigenvalue s = sigma + i*omega gets
 sigma > 0), the onset frequency (Hz), which two mu = 0 modes merge, and the largest growth rate
-sigma (1/s) at the configured friction model.friction. Reversing the drum rotation
-(model.rotation = "reverse") is mu -> -mu. Damping: model.damping (modal ratios).
+sigma (1/s) at the configured friction model.friction, then the complex-mode table at that
+friction (every mode's frequency, sigma, zeta = -sigma/|s|, the CEA effective damping
+-2 sigma/omega, content). Reversing the drum rotation (model.rotation = "reverse") is
+mu -> -mu; the onset is searched in the direction of the signed friction, so friction = -0.4
+forward and friction = 0.4 reverse are the same brake. Damping: model.damping (modal ratios).
+"Unstable" means sigma > 5e-8 |s| (a stated band above round-off), not sigma > 0.
 
 --json schema:
   {"params": FILE|"reference", "friction": mu, "rotation": "forward"|"reverse", "mu_max": float,
    "drum_orders": [{"S": int, "mu_critical": float|null, "onset_frequency_hz": Hz|null,
                     "merging": [str, str]|null, "growth_rate": 1/s, "growth_frequency_hz": Hz|null,
-                    "unstable": bool}]}
+                    "unstable": bool}],
+   "operating_point": {"mu": signed mu, "drum_orders": [{"S": int, "modes": [{"frequency_hz",
+       "growth_rate", "damping_ratio", "effective_damping", "unstable",
+       "content": {"drum", "leading", "trailing"}}]}]}}
 mu_critical is null when the order is stable for |mu| <= mu_max.
 """
 
@@ -30,10 +37,12 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from brakegen import analysis, params
+    from brakegen.commands import _modetable
     from brakegen.fileio import to_json
 
     brake = params.load(args.params)
     onsets = analysis.critical_friction(brake, mu_max=args.mu_max)
+    operating = analysis.operating_modes(brake)
     m = brake.model
     if args.json:
         print(to_json({
@@ -43,8 +52,9 @@ def run(args) -> int:
                 "S": o.S, "mu_critical": o.mu_critical, "onset_frequency_hz": o.frequency_hz,
                 "merging": list(o.merging) if o.merging else None,
                 "growth_rate": o.growth_rate, "growth_frequency_hz": o.growth_frequency_hz,
-                "unstable": o.growth_rate > 0,
+                "unstable": o.unstable,
             } for o in onsets],
+            "operating_point": _modetable.to_json(m.signed_friction, operating),
         }), end="")
         return 0
     print(f"Stability — {args.params or 'reference brake'}; mu = {m.friction} ({m.rotation} rotation)")
@@ -55,4 +65,6 @@ def run(args) -> int:
         merging = " + ".join(o.merging) if o.merging else "—"
         fg = f"{o.growth_frequency_hz:9.1f}" if o.growth_frequency_hz is not None else f"{'—':>9}"
         print(f"{o.S:>3} {mu_c} {f} {o.growth_rate:12.3f} {fg}  {merging}")
+    print()
+    print("\n".join(_modetable.lines(m.signed_friction, operating)))
     return 0
