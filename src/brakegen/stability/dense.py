@@ -8,12 +8,12 @@ normalisation, no eigenvalue derivatives, no branch tracking — the 2n × 2n st
 ``numpy.linalg.eigvals``, the first grid point with a growing mode, and bisection between it
 and the grid point before:
 
-- on the band (some mode with σ > NEUTRAL·|s|) while the mode growing at the right end is
-  neutral at the left end (undamped: a coalescence, σ ∝ √(p − p_c), so the band's edge is the
-  onset to ~1e-14);
-- on the sign of σ of that mode (the eigenvalue nearest to it) when it decays at the left end
-  (damped: σ ∝ p − p_c crosses zero at the onset, which the band's edge would miss by
-  NEUTRAL/g′).
+- on max σ against the round-off of the neutral modes when some mode decays clearly at the
+  left end (damped: σ ∝ p − p_c crosses zero at the onset, which the band's edge would miss by
+  NEUTRAL/g′);
+- on the band (some mode with σ > NEUTRAL·|s|) otherwise (undamped: a coalescence,
+  σ ∝ √(p − p_c), so the band's edge is the onset to ~(NEUTRAL/g′)², tiny unless the coupling
+  is very weak).
 
 What it can miss: an instability window narrower than the grid step that lies between two
 grid points. Cost: ``n_grid`` eigenvalue problems of size 2n plus ~50 for the bisection.
@@ -71,30 +71,25 @@ def dense_onset(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001) -> De
         j = int(np.argmax(normalised_growth(s)))
         return DenseOnset(0.0, abs(s[j].imag) / (2 * math.pi), count + 1)
     lo, hi = float(grid[k - 1]), float(grid[k])
-    s_hi = _eigs(M, K0, K1, C, hi)[0]
-    target = s_hi[int(np.argmax(normalised_growth(s_hi)))]
-
-    def branch(p):
-        nonlocal target
-        s = _eigs(M, K0, K1, C, p)[0]
-        return s[int(np.argmin(np.abs(s - target)))]
-
-    s_lo = branch(lo)
-    on_sign = s_lo.real < -NEUTRAL * abs(s_lo)  # clearly decaying, not neutral with round-off
-    count += 2
+    # some mode clearly decaying at lo (damped): bisect on max σ against the round-off of the
+    # neutral modes (those with |g| ≤ NEUTRAL at lo, e.g. of an undamped component); all modes
+    # neutral (undamped): the band
+    s_lo = _eigs(M, K0, K1, C, lo)[0]
+    g_lo = normalised_growth(s_lo)
+    neutral = np.abs(g_lo) <= NEUTRAL
+    on_sign = not np.all(neutral)
+    noise = 10 * float(np.max(np.abs(s_lo.real[neutral]), initial=0.0)) + 1e-13 * np.abs(s_lo).max()
     while hi - lo > 1e-13 * hi:
         mid = 0.5 * (lo + hi)
         if mid in (lo, hi):
             break
         count += 1
-        if on_sign:
-            s = branch(mid)
-            target, up = s, s.real > 0  # follow the branch as the bracket shrinks
-        else:
-            up = normalised_growth(_eigs(M, K0, K1, C, mid)[0]).max() > NEUTRAL
+        s = _eigs(M, K0, K1, C, mid)[0]
+        up = s.real.max() > noise if on_sign else normalised_growth(s).max() > NEUTRAL
         if up:
             hi = mid
         else:
             lo = mid
-    s = branch(hi)
-    return DenseOnset(hi, abs(s.imag) / (2 * math.pi), count)
+    s = _eigs(M, K0, K1, C, hi)[0]
+    s = s[int(np.argmax(normalised_growth(s)))]
+    return DenseOnset(hi, abs(s.imag) / (2 * math.pi), count + 1)
