@@ -97,6 +97,22 @@ def _peak_memory_1e7() -> tuple[float, float]:
     return int(out.stdout.strip()) / 1024.0, time.perf_counter() - t0
 
 
+def _cli_with_output(S: int) -> tuple[float, float]:
+    """(wall seconds, MiB written) of the whole command a user runs: ``brakegen sweep`` over the
+    same 1e6 points with the CSV written (parsing, kernels, eigenvalues, formatting, atomic
+    write), in a fresh interpreter — start-up included."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "grid.csv")
+        cmd = [sys.executable, "-m", "brakegen", "sweep", "--vary", f"friction=0:1:{N_MU}",
+               "--vary", f"lining.E=1e8:1e9:{N_E}", "--orders", str(S), "--out", out, "--quiet"]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return time.perf_counter() - t0, os.path.getsize(out) / 2**20
+
+
 def main() -> None:
     from brakegen import params
 
@@ -136,5 +152,8 @@ def main() -> None:
               f"({100 * np.mean(ref > tol):.0f} % unstable), max rel. error {rel.max() if rel.size else 0:.2e}; "
               f"stable/unstable disagreements outside the band: {disagree}")
         print(f"    naive path vs brakegen on {sample} sampled points: max rel. difference {naive_err:.2e}")
+        t_cli, mib = _cli_with_output(S)
+        print(f"    whole command with output: brakegen sweep ... --out grid.csv, 1e6 rows: {t_cli:.2f} s "
+              f"wall ({mib:.0f} MiB CSV written; start-up and formatting included)")
     peak, t_big = _peak_memory_1e7()
     print(f"  1e7-point sweep (S = 2): peak memory {peak:.0f} MiB (child process), {t_big:.1f} s wall incl. start-up")
