@@ -19,27 +19,50 @@ the cache folder — ``$BRAKEGEN_CACHE_DIR``, else ``$XDG_CACHE_HOME/brakegen``,
 flags (and of the CPU, with ``-march=native``), so a changed kernel is rebuilt and an unchanged
 one reused. If no compiler is found (or it fails), one notice goes to stderr and the NumPy
 kernels are used; the numbers are the same either way.
+
+What is loaded is verified, since a shared library runs code the moment it is opened:
+
+- the cache folder must be this user's and writable by nobody else (it is created 0700); a
+  folder that is group- or world-writable or owned by another user is refused — one notice,
+  NumPy kernels — like a missing compiler (``$BRAKEGEN_CACHE_DIR`` chooses the folder as ``$CC``
+  chooses the compiler, and neither is an error when unusable);
+- each library ``NAME.so`` has a sidecar ``NAME.so.sha256`` (``sha256sum`` format) written after
+  it; before ``dlopen`` the file is hashed and compared, and a library that is missing its
+  sidecar, truncated, foreign or otherwise changed is never opened but rebuilt;
+- builds go to a temporary file in the cache folder that is moved into place with
+  ``os.replace`` (then the sidecar), under an advisory lock on ``.lock`` so that concurrent first
+  uses build once; a reader sees no library, an old complete one or the new complete one;
+- after loading, a self-check evaluates every kernel (batch and scalar entry) at fixed points
+  and compares with the NumPy module to :data:`CHECK_RTOL` of each matrix's scale; a library
+  with the right symbols but the wrong numbers is discarded and rebuilt once, and if the new
+  build fails too (or lacks the symbols), one notice and the NumPy kernels.
+
+A freshly built library is loaded and checked under its temporary name before it is installed,
+so a bad build never enters the cache. All of this runs once per process (hash ≈ 0.05 ms,
+self-check ≈ 1 ms); the result is kept.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
 import platform
 import shlex
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
 import threading
+import time
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from brakegen.errors import InputError
-from brakegen.fileio import atomic_write
 
 FIELDS = ("paper", "radial")
 FAMILIES = ("symmetric", "antisymmetric")
@@ -57,6 +80,9 @@ C_FLAGS = ("-O3", "-std=c99", "-fPIC", "-shared", "-ffp-contract=off")
 #: change: with -ffp-contract=off no FMA is formed, wider vectors round elementwise as scalars do,
 #: and libm is the same library (the tests compare the two builds bit for bit).
 C_NATIVE_FLAGS = ("-march=native",)
+
+#: The environment variable that chooses the cache folder (see :func:`cache_dir`).
+CACHE_ENV = "BRAKEGEN_CACHE_DIR"
 
 _lock = threading.Lock()
 _c_state: dict[str, object] = {}  # "lib": CDLL or None once tried; "notice": reason shown
@@ -158,7 +184,7 @@ _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 def cache_dir() -> Path:
     """Where compiled kernels live: $BRAKEGEN_CACHE_DIR, $XDG_CACHE_HOME/brakegen, ~/.cache/brakegen."""
-    explicit = os.environ.get("BRAKEGEN_CACHE_DIR")
+    explicit = os.environ.get(CACHE_ENV)
     if explicit:
         return Path(explicit)
     xdg = os.environ.get("XDG_CACHE_HOME")
@@ -222,17 +248,174 @@ def _library_path(compiler: list[str], flags: tuple[str, ...], target_dir: Path)
     return target_dir / f"brakegen_kernels-{digest.hexdigest()[:20]}.so"
 
 
-def _build(compiler: list[str], flags: tuple[str, ...], library: Path) -> None:
+def _sidecar(library: Path) -> Path:
+    """The file beside ``library`` that records its sha256 (``sha256sum`` format)."""
+    return library.with_name(library.name + ".sha256")
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _euid() -> int | None:
+    """This process's user, or None where files have no POSIX owner and mode (Windows)."""
+    return os.geteuid() if os.name == "posix" else None
+
+
+def _private_folder(folder: Path) -> None:
+    """Create ``folder`` mode 0700 if missing; raise RuntimeError if others could write into it.
+
+    Whoever can write into the folder can plant code that :func:`c_library` would load, so a
+    folder that is group- or world-writable, or owned by another user, is refused.
+    """
+    try:
+        folder.mkdir(mode=0o700, parents=True)
+        os.chmod(folder, 0o700)  # mkdir's mode is filtered by the umask
+    except FileExistsError:
+        pass
+    except OSError as exc:
+        raise RuntimeError(f"cannot create the cache folder {folder}: {exc.strerror or exc}") from None
+    st = os.stat(folder)
+    if not stat.S_ISDIR(st.st_mode):
+        raise RuntimeError(f"the cache folder {folder} is not a folder")
+    euid = _euid()
+    if euid is None:
+        return
+    if st.st_uid != euid:
+        raise RuntimeError(
+            f"the cache folder {folder} is owned by uid {st.st_uid}, not by this user (uid {euid}): "
+            f"refusing to load code from it; set {CACHE_ENV} to a folder of your own"
+        )
+    if st.st_mode & 0o022:
+        raise RuntimeError(
+            f"the cache folder {folder} is group- or world-writable (mode {stat.S_IMODE(st.st_mode):04o}): "
+            f"refusing to load code from it; run chmod go-w on it or set {CACHE_ENV} to a private folder"
+        )
+
+
+def _private_file(path: Path) -> bool:
+    """A regular file (not a symlink) of this user that nobody else can write."""
+    st = os.lstat(path)
+    euid = _euid()
+    return stat.S_ISREG(st.st_mode) and (euid is None or (st.st_uid == euid and not st.st_mode & 0o022))
+
+
+def _verified(library: Path) -> bool:
+    """Whether ``library`` is exactly what was built: its sha256 equals the one in its sidecar."""
+    try:
+        if not (_private_file(library) and _private_file(_sidecar(library))):
+            return False
+        recorded = _sidecar(library).read_text(encoding="ascii").split()
+        return bool(recorded) and recorded[0] == _sha256(library)
+    except (OSError, UnicodeDecodeError):  # missing, unreadable or garbled: not verified
+        return False
+
+
+def _discard(library: Path) -> None:
+    for path in (library, _sidecar(library)):
+        try:
+            path.unlink()
+        except FileNotFoundError:
+            pass
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: Path, timeout: float = 120.0):
+    """Serialise check-build-install between processes sharing ``folder`` (an advisory flock).
+
+    Not needed for correctness — libraries appear by ``os.replace`` and are verified before
+    ``dlopen`` — but it spares concurrent first uses a build each. A peer that holds the lock
+    longer than ``timeout`` seconds (stopped, hung compiler) is not waited for.
+    """
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows)
+        yield
+        return
+    fd = os.open(folder / ".lock", os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o600)
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    break
+                time.sleep(0.05)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _build(compiler: list[str], flags: tuple[str, ...], library: Path, accept=None):
+    """Compile into a temporary file beside ``library``, then move it into place and record its
+    sha256 in the sidecar (written last: a library without a matching sidecar is rebuilt).
+
+    ``accept(path, label)``, if given, loads and checks the new library under its temporary name
+    before it is installed (a library that fails is never installed); its result is returned,
+    else the installed path. Loading under a fresh name also means that the dynamic loader cannot
+    hand back a library this process opened earlier under ``library``'s name.
+    """
     source, _ = c_sources()
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="brakegen-cc-") as scratch:
-        built = Path(scratch) / "brakegen_kernels.so"
+    fd, name = tempfile.mkstemp(prefix=f".{library.name}.", suffix=".tmp", dir=library.parent)
+    os.close(fd)
+    built = Path(name)
+    try:
         command = [*compiler, *flags, f"-I{source.parent}", str(source), "-o", str(built), "-lm"]
         proc = subprocess.run(command, capture_output=True, text=True)
         if proc.returncode != 0:
             first = (proc.stderr.strip().splitlines() or ["no message"])[0]
             raise RuntimeError(f"{Path(compiler[0]).name} failed: {first}")
-        atomic_write(library, built.read_bytes())  # readers see the old state or the whole library
+        os.chmod(built, 0o644)  # never group-writable, whatever the umask (see _private_file)
+        digest = _sha256(built)
+        result = accept(built, f"the new build {library.name}") if accept is not None else library
+        os.replace(built, library)
+        _write_sidecar(library, digest)
+        return result
+    finally:
+        built.unlink(missing_ok=True)  # gone already once installed
+
+
+def _write_sidecar(library: Path, digest: str) -> None:
+    """Write the sidecar by temporary file and ``os.replace`` (not :func:`fileio.atomic_write`:
+    its mode would follow the umask, and a group-writable sidecar does not verify)."""
+    fd, name = tempfile.mkstemp(prefix=f".{library.name}.", suffix=".tmp", dir=library.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="ascii") as handle:
+            handle.write(f"{digest}  {library.name}\n")
+        os.chmod(name, 0o644)
+        os.replace(name, _sidecar(library))
+    finally:
+        Path(name).unlink(missing_ok=True)
+
+
+def _candidates(compiler: list[str], folder: Path) -> tuple[tuple[tuple[str, ...], Path], ...]:
+    """(flags, library path) to try, in order: native code first, then portable."""
+    return tuple((flags, _library_path(compiler, flags, folder)) for flags in (C_FLAGS + C_NATIVE_FLAGS, C_FLAGS))
+
+
+def _cached(compiler: list[str], folder: Path) -> Path | None:
+    """A verified library of the cache, or None; unverified ones (truncated, foreign, without
+    sidecar) are removed, never opened."""
+    for _, library in _candidates(compiler, folder):
+        if _verified(library):
+            return library
+        if os.path.lexists(library) or os.path.lexists(_sidecar(library)):
+            _discard(library)
+    return None
+
+
+def _build_any(compiler: list[str], folder: Path, accept=None):
+    """Build with the native flags, else (compiler refusal, or ``accept`` rejecting the result)
+    with the portable ones; raises the last RuntimeError if neither works."""
+    failure: RuntimeError | None = None
+    for flags, library in _candidates(compiler, folder):
+        try:
+            return _build(compiler, flags, library, accept)
+        except RuntimeError as exc:
+            failure = exc
+    raise failure
 
 
 def compile_c(compiler: list[str], target_dir: Path | None = None) -> Path:
@@ -240,44 +423,120 @@ def compile_c(compiler: list[str], target_dir: Path | None = None) -> Path:
 
     First with :data:`C_FLAGS` + :data:`C_NATIVE_FLAGS` (the key then includes :func:`host_cpu`),
     and if the compiler refuses that, with :data:`C_FLAGS` alone; a library already built either
-    way is reused (the native one first). Raises RuntimeError (with the compiler's message) if
-    compilation fails.
+    way is reused (the native one first) if its sha256 matches its sidecar, else rebuilt. Raises
+    RuntimeError (with the compiler's message, or why the folder is refused) if it cannot.
     """
     target_dir = cache_dir() if target_dir is None else Path(target_dir)
-    native = _library_path(compiler, C_FLAGS + C_NATIVE_FLAGS, target_dir)
-    plain = _library_path(compiler, C_FLAGS, target_dir)
-    for library in (native, plain):
-        if library.exists():
-            return library
+    _private_folder(target_dir)
+    with _folder_lock(target_dir):
+        return _cached(compiler, target_dir) or _build_any(compiler, target_dir)
+
+
+class _Rejected(RuntimeError):
+    """A library that loads but is not the kernels: foreign symbols, other ABI, other numbers."""
+
+
+def _load(path: Path, label: str):
+    """The library at ``path`` opened and typed; ``label`` names it in the messages."""
     try:
-        _build(compiler, C_FLAGS + C_NATIVE_FLAGS, native)
-        return native
-    except RuntimeError:
-        _build(compiler, C_FLAGS, plain)
-        return plain
+        lib = ctypes.CDLL(str(path))
+    except OSError as exc:
+        raise _Rejected(f"{label} does not load: {str(exc).rpartition(': ')[2]}") from None
 
+    def entry(name: str, restype, argtypes):
+        try:
+            function = getattr(lib, name)
+        except AttributeError:  # some other library
+            raise _Rejected(f"{label} is not the brakegen kernels (no symbol {name})") from None
+        function.restype, function.argtypes = restype, argtypes
+        return function
 
-def _load(path: Path):
-    lib = ctypes.CDLL(str(path))
-    lib.brakegen_kernels_abi_version.restype = ctypes.c_int
-    lib.brakegen_kernels_abi_version.argtypes = []
-    version = lib.brakegen_kernels_abi_version()
+    version = entry("brakegen_kernels_abi_version", ctypes.c_int, [])()
     if version != _package().ABI_VERSION:
-        raise RuntimeError(f"ABI version {version} of {path.name} != {_package().ABI_VERSION}")
+        raise _Rejected(f"ABI version {version} of {label} != {_package().ABI_VERSION}")
     for field in FIELDS:
         for family in FAMILIES:
             name = f"brakegen_matrices_{field}_{family}"
-            scalar = getattr(lib, name)
-            scalar.restype = None
-            scalar.argtypes = [_DOUBLE_P, _DOUBLE_P]
-            batch = getattr(lib, f"{name}_batch")
-            batch.restype = None
-            batch.argtypes = [ctypes.c_size_t, _DOUBLE_P, _DOUBLE_P]
+            entry(name, None, [_DOUBLE_P, _DOUBLE_P])
+            entry(f"{name}_batch", None, [ctypes.c_size_t, _DOUBLE_P, _DOUBLE_P])
     return lib
 
 
+#: Relative tolerance (of each matrix's largest entry) of the self-check against NumPy; the two
+#: backends agree to ~1e-15, so this catches wrong maths, not rounding.
+CHECK_RTOL = 1e-12
+
+
+def _check_points() -> np.ndarray:
+    """The fixed (65, 24) points of the self-check: a realistic brake (S = 2…8, non-resonant),
+    one batch block of 64 points and a tail, so both code paths of the batch kernels run."""
+    lam1, lam1_sp = 2.2, 3.9
+    base = np.array([
+        3, 1.1e11, 7200.0, 1.2e-3, 2.5e-8, 0.12,
+        2.0e11, 7850.0, 3.0e-4, 2.0e-8, 0.11, 1.2, 1.7, lam1, np.sqrt(lam1**2 - 2),
+        1.9e11, 7800.0, 3.5e-4, 2.5e-8, 0.105, 1.1, -1.4, lam1_sp, np.sqrt(lam1_sp**2 - 2),
+    ])  # fmt: skip
+    k = np.arange(65)
+    points = np.tile(base, (len(k), 1))
+    points[:, 0] = 2 + k % 7
+    points[:, 11] += 0.004 * k
+    points[:, 12] += 0.09 * k
+    points[:, 21] -= 0.07 * k
+    return points
+
+
+def _self_check(lib, name: str) -> None:
+    """Raise _Rejected unless the library's kernels (batch and scalar entry) agree with the NumPy
+    module at :func:`_check_points` to :data:`CHECK_RTOL` of each matrix's scale. ~1 ms."""
+    points = _check_points()
+    n = len(points)
+    for field in FIELDS:
+        for family in FAMILIES:
+            ref = np.stack(_package().KERNELS[(field, family)](*points.T), axis=1)  # (n, 4, 4, 4)
+            out = np.full((n, 64), np.nan)
+            getattr(lib, f"brakegen_matrices_{field}_{family}_batch")(n, points.ctypes.data_as(_DOUBLE_P), out.ctypes.data_as(_DOUBLE_P))
+            one = np.full(64, np.nan)
+            getattr(lib, f"brakegen_matrices_{field}_{family}")(points[0].ctypes.data_as(_DOUBLE_P), one.ctypes.data_as(_DOUBLE_P))
+            got = np.concatenate([out, one[None]]).reshape(n + 1, 4, 4, 4)
+            ref = np.concatenate([ref, ref[:1]])
+            scale = np.max(np.abs(ref), axis=(-2, -1), keepdims=True)
+            if not np.all(np.abs(got - ref) <= CHECK_RTOL * scale):  # NaN fails too
+                with np.errstate(all="ignore"):
+                    worst = np.nanmax(np.abs(got - ref) / scale)
+                raise _Rejected(
+                    f"{name} disagrees with the NumPy kernels (matrices_{field}_{family}: error "
+                    f"{worst:.1e} of the matrix scale > {CHECK_RTOL:.0e})"
+                )
+
+
+def _load_checked(path: Path, label: str | None = None):
+    label = path.name if label is None else label
+    lib = _load(path, label)
+    _self_check(lib, label)
+    return lib
+
+
+def _open_kernels(compiler: list[str], folder: Path):
+    """The verified, self-checked kernels from ``folder``, built (or rebuilt once) if need be."""
+    _private_folder(folder)
+    with _folder_lock(folder):
+        library = _cached(compiler, folder)
+        if library is not None:
+            try:
+                return _load_checked(library)
+            except _Rejected:
+                _discard(library)  # matched its sidecar yet is wrong: rebuild, once
+        return _build_any(compiler, folder, accept=_load_checked)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def c_library():
-    """The compiled kernels (ctypes.CDLL), or None — after one notice on stderr — without a compiler."""
+    """The compiled kernels (ctypes.CDLL), or None — after one notice on stderr — if they cannot
+    be had: no compiler, a compiler failure, a refused cache folder, or a library that fails its
+    checks even when freshly built."""
     with _lock:
         if "lib" in _c_state:
             return _c_state["lib"]
@@ -287,9 +546,9 @@ def c_library():
             _notice("no C compiler found: set CC or install cc/gcc")
         else:
             try:
-                lib = _load(compile_c(compiler))
+                lib = _open_kernels(compiler, cache_dir())
             except (RuntimeError, OSError) as exc:
-                _notice(str(exc))
+                _notice(_one_line(exc))
         _c_state["lib"] = lib
         return lib
 
