@@ -468,3 +468,50 @@ def test_onset_random_systems_against_dense_scan():
             assert r.p <= mu[unstable[0]] + 1e-12, trial
         above = growth_rates(M, K0 + (r.p * (1 + 1e-7) + 1e-12) * K1, C, method="lapack")
         assert above.sigma > 0, trial
+
+
+# --- flutter_onsets: every branch -------------------------------------------------------------
+
+
+def test_onsets_lists_both_windows_and_skips_the_restabilisation():
+    """The narrow window 0.7 ± 2e-6 (it restabilises at 0.7 + 2e-6) and the wide instability
+    from 0.9 on: two onsets, in order, each with its own branches."""
+    from brakegen.stability import flutter_onsets
+
+    K0a, K1a = _window_system(1e-6, 0.7)
+    K0b = np.array([[5.0 - 1.5, 0.3], [-0.3, 5.0]])
+    K1b = np.diag([1.0, 0.0])
+    K0 = np.zeros((4, 4))
+    K1 = np.zeros((4, 4))
+    K0[:2, :2], K0[2:, 2:] = 10 * K0a, K0b
+    K1[:2, :2], K1[2:, 2:] = 10 * K1a, K1b
+    found = flutter_onsets(np.eye(4), K0, K1, p_max=2.0)
+    assert [o.p for o in found] == [pytest.approx(0.7 - 2e-6, rel=1e-10), pytest.approx(0.9, rel=1e-10)]
+    assert found[0].modes == (0, 3) and found[1].modes == (1, 2)
+    assert found[1].omega == pytest.approx(math.sqrt((3.5 + 0.9 + 5.0) / 2), rel=1e-8)  # at 0.9
+
+
+def test_onsets_of_random_systems_match_the_dense_scan():
+    """30 random 6-DOF systems (half damped): flutter_onsets and the dense state-space scan list
+    the same onsets (μ within 1e-6; frequency within 1e-3 relative — at a steep coalescence the
+    dense scan's point, up to 1e-6 off, sits where ω has already moved by ~σ²/2ω)."""
+    from brakegen.stability import flutter_onsets
+    from brakegen.stability.dense import dense_onsets
+
+    rng = np.random.default_rng(11)
+    several = 0
+    for trial in range(30):
+        m = rng.uniform(0.5, 2.0, 6)
+        Q = rng.standard_normal((6, 6))
+        K0 = Q @ Q.T + np.diag(rng.uniform(1, 10, 6))
+        F = rng.standard_normal((6, 6))
+        K1 = (F - F.T) * rng.uniform(0.1, 1.5) + 0.3 * np.diag(rng.standard_normal(6))
+        C = np.diag(rng.uniform(0, 0.1, 6)) * np.sqrt(m * np.diag(K0)) if trial % 2 else None
+        got = flutter_onsets(np.diag(m), K0, K1, C, p_max=2.0)
+        ref = dense_onsets(np.diag(m), K0, K1, C, p_max=2.0)
+        assert len(got) == len(ref), (trial, [o.p for o in got], [o.p for o in ref])
+        for o, r in zip(got, ref):
+            assert o.p == pytest.approx(r.p, abs=1e-6), trial
+            assert o.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-3), trial
+        several += len(got) > 1
+    assert several >= 5  # the draw does exercise more than one onset per system

@@ -25,7 +25,7 @@ functions that need it).
 
 from brakegen.stability.growth import SIGMA_TOL, SPLIT_TOL, GrowthRates, growth_rates
 from brakegen.stability.modes import ComplexModes, complex_modes, component_damping, damping_ratio
-from brakegen.stability.onset import Onset, flutter_onset
+from brakegen.stability.onset import Onset, flutter_onset, flutter_onsets
 
 __all__ = [
     "ComplexModes",
@@ -34,6 +34,7 @@ __all__ = [
     "component_damping",
     "Onset",
     "flutter_onset",
+    "flutter_onsets",
     "GrowthRates",
     "growth_rates",
     "SIGMA_TOL",

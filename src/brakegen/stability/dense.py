@@ -8,15 +8,16 @@ normalisation, no eigenvalue derivatives, no branch tracking — the 2n × 2n st
 ``numpy.linalg.eigvals``, the first grid point with a growing mode, and bisection between it
 and the grid point before:
 
-- on max σ against the round-off of the neutral modes when some mode decays clearly at the
-  left end (damped: σ ∝ p − p_c crosses zero at the onset, which the band's edge would miss by
+- on σ against the round-off of the neutral modes when some mode decays clearly at the left
+  end (damped: σ ∝ p − p_c crosses zero at the onset, which the band's edge would miss by
   NEUTRAL/g′);
-- on the band (some mode with σ > NEUTRAL·|s|) otherwise (undamped: a coalescence,
-  σ ∝ √(p − p_c), so the band's edge is the onset to ~(NEUTRAL/g′)², tiny unless the coupling
-  is very weak).
+- on the band (σ > NEUTRAL·|s|) otherwise (undamped: a coalescence, σ ∝ √(p − p_c), so the
+  band's edge is the onset to ~(NEUTRAL/g′)², tiny unless the coupling is very weak).
 
 What it can miss: an instability window narrower than the grid step that lies between two
-grid points. Cost: ``n_grid`` eigenvalue problems of size 2n plus ~50 for the bisection.
+grid points. Cost: ``n_grid`` eigenvalue problems of size 2n plus ~50 per onset for the
+bisection. :func:`dense_onsets` lists every onset (each grid cell where the number of growing
+modes rises, each rise bisected until all of it is found), the check of :func:`~brakegen.stability.flutter_onsets`.
 """
 
 from __future__ import annotations
@@ -57,39 +58,68 @@ def _eigs(M, K0, K1, C, p):
 def dense_onset(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001) -> DenseOnset | None:
     """First p in [0, p_max] with a growing mode, on an ``n_grid``-point grid, then bisected
     to 1e-13 relative. None when no grid point grows."""
+    found = dense_onsets(M, K0, K1, C, p_max, n_grid, first_only=True)
+    return found[0] if found else None
+
+
+def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
+                 first_only: bool = False) -> list[DenseOnset]:
+    """Every grid cell where the number of growing modes rises, each bisected to 1e-13
+    relative (p = 0 when modes grow already at the first grid point)."""
     M, K0, K1 = (np.asarray(a, dtype=float) for a in (M, K0, K1))
     C = None if C is None else np.asarray(C, dtype=float)
     grid = np.linspace(0.0, float(p_max), int(n_grid))
-    g = normalised_growth(_eigs(M, K0, K1, C, grid)).max(axis=-1)
-    hits = np.flatnonzero(g > NEUTRAL)
-    count = len(grid)
-    if len(hits) == 0:
-        return None
-    k = int(hits[0])
-    if k == 0:
+    g = normalised_growth(_eigs(M, K0, K1, C, grid))
+    count = np.count_nonzero(g > NEUTRAL, axis=-1)
+    evaluations = len(grid)
+    out: list[DenseOnset] = []
+    if count[0] > 0:
         s = _eigs(M, K0, K1, C, 0.0)[0]
-        j = int(np.argmax(normalised_growth(s)))
-        return DenseOnset(0.0, abs(s[j].imag) / (2 * math.pi), count + 1)
-    lo, hi = float(grid[k - 1]), float(grid[k])
-    # some mode clearly decaying at lo (damped): bisect on max σ against the round-off of the
-    # neutral modes (those with |g| ≤ NEUTRAL at lo, e.g. of an undamped component); all modes
-    # neutral (undamped): the band
+        out.append(DenseOnset(0.0, abs(s[int(np.argmax(normalised_growth(s)))].imag) / (2 * math.pi),
+                              evaluations))
+    for k in np.flatnonzero(count[1:] > count[:-1]) + 1:
+        lo, before = float(grid[k - 1]), int(count[k - 1])
+        while before < count[k] and not (first_only and out):  # several onsets in one cell
+            p, f, after, used = _bisect(M, K0, K1, C, lo, float(grid[k]), before)
+            evaluations += used
+            out.append(DenseOnset(p, f, evaluations))
+            lo, before = p, after
+    return out
+
+
+def _bisect(M, K0, K1, C, lo, hi, before):
+    """Bisect [lo, hi] for the p where more than ``before`` modes grow; (p, Hz, the number
+    growing there, solves)."""
+    # some mode clearly decaying at lo (damped): count modes with σ above the round-off of the
+    # neutral ones (|g| ≤ NEUTRAL at lo, e.g. of an undamped component) — σ ∝ p − p_c crosses
+    # zero at the onset, which the band's edge would miss by NEUTRAL/g′; all modes neutral
+    # (undamped): count on the band (σ ∝ √(p − p_c): its edge is the onset to ~(NEUTRAL/g′)²)
     s_lo = _eigs(M, K0, K1, C, lo)[0]
     g_lo = normalised_growth(s_lo)
     neutral = np.abs(g_lo) <= NEUTRAL
     on_sign = not np.all(neutral)
     noise = 10 * float(np.max(np.abs(s_lo.real[neutral]), initial=0.0)) + 1e-13 * np.abs(s_lo).max()
+
+    def growing(s):
+        return s.real > noise if on_sign else normalised_growth(s) > NEUTRAL
+
+    used = 1
     while hi - lo > 1e-13 * hi:
         mid = 0.5 * (lo + hi)
         if mid in (lo, hi):
             break
-        count += 1
-        s = _eigs(M, K0, K1, C, mid)[0]
-        up = s.real.max() > noise if on_sign else normalised_growth(s).max() > NEUTRAL
-        if up:
+        used += 1
+        if np.count_nonzero(growing(_eigs(M, K0, K1, C, mid)[0])) > before:
             hi = mid
         else:
             lo = mid
-    s = _eigs(M, K0, K1, C, hi)[0]
-    s = s[int(np.argmax(normalised_growth(s)))]
-    return DenseOnset(hi, abs(s.imag) / (2 * math.pi), count + 1)
+    s_hi = _eigs(M, K0, K1, C, hi)[0]
+    s_lo = _eigs(M, K0, K1, C, lo)[0]
+    # the new one: growing at hi, farthest from every mode growing at lo
+    cand = s_hi[growing(s_hi)]
+    old = s_lo[growing(s_lo)]
+    if len(old):
+        new = cand[int(np.argmax(np.min(np.abs(cand[:, None] - old[None, :]), axis=1)))]
+    else:
+        new = cand[int(np.argmax(normalised_growth(cand)))] if len(cand) else s_hi[0]
+    return hi, abs(new.imag) / (2 * math.pi), int(np.count_nonzero(growing(s_hi))), used + 2

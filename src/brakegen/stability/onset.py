@@ -58,7 +58,7 @@ class Onset:
 
 
 class _Node:
-    __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale")
+    __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale", "count")
 
 
 class _Problem:
@@ -133,8 +133,10 @@ class _Problem:
         nd.vals = w
         nd.scale = float(np.max(np.abs(w))) or 1.0
         nd.ders = _derivatives(w, vl, vr, self.A1, nd.scale)
-        nd.growth = float(np.max(normalised_growth(self.s_of(w))))
-        nd.unstable = nd.growth > NEUTRAL
+        g = normalised_growth(self.s_of(w))
+        nd.growth = float(np.max(g))
+        nd.count = int(np.count_nonzero(g > NEUTRAL))  # growing modes (one per complex λ pair)
+        nd.unstable = nd.count > 0
         return nd
 
 
@@ -184,7 +186,8 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
     2. undamped: no two real branches exchange order between a and b (matched by the
        predictions) — two real branches can only swap by meeting, and a meeting with any
        circulatory coupling is a flutter window as narrow as the coupling;
-    3. damped: no branch is predicted (linearly, from either end) to be growing at m.
+    3. damped: as many branches are predicted (linearly, from either end) to be growing at m
+       as are growing there.
     """
     from scipy.optimize import linear_sum_assignment
 
@@ -206,7 +209,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
         j = np.argmin(dist, axis=0)
         if np.any(dist[j, np.arange(len(pred))] > tol[j]):
             return False
-        if damped and np.any(normalised_growth(pred) > NEUTRAL):
+        if damped and np.count_nonzero(normalised_growth(pred) > NEUTRAL) != m.count:
             return False
     # branches exchanging order: matched through the predictions over the whole interval
     fa = np.where(np.isfinite(a.ders), a.vals + h * a.ders, a.vals)
@@ -285,6 +288,26 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     random brakes (tests and ``make bench``). Costs: ~60–300 eigen-solves of size n
     (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake.
     """
+    onsets = _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only=True)
+    return onsets[0] if onsets else None
+
+
+def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
+                   min_width: float | None = None, max_evals: int = 8000) -> list[Onset]:
+    """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending.
+
+    The scan of :func:`flutter_onset` (same arguments, same guarantee), carried on past the first
+    onset: an interval is split until the number of growing modes is the same at its ends and
+    midpoint and its branches are resolved to first order; each interval where the number grows
+    is refined like the first onset, on the branch that is new (the growing eigenvalue at the
+    right end farthest from every eigenvalue growing at the left end). Restabilisations (a
+    pair turning neutral again) are passed over. Modes growing already at p = 0 give one onset
+    with start "already" (the fastest); a doublet start gives one with start "doublet".
+    """
+    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only=False)
+
+
+def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list[Onset]:
     M = _square("M", M)
     n = M.shape[-1]
     if M.ndim != 2:
@@ -315,53 +338,49 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
 
     n0 = node(0.0)
     ref = _reference_order(prob, n0)
+    found: list[Onset] = []
     if n0.unstable:
-        return _report_zero(prob, n0, ref, "already")
-    split = _doublet_split(prob, n0, float(p_max))
-    if split is not None:
-        return _report_zero(prob, n0, ref, "doublet", split)
+        found.append(_report_zero(prob, n0, ref, "already"))
+    else:
+        split = _doublet_split(prob, n0, float(p_max))
+        if split is not None:
+            found.append(_report_zero(prob, n0, ref, "doublet", split))
+    if first_only and found:
+        return found
 
     grid = np.linspace(0.0, float(p_max), int(n_scan) + 1)
     stack = [(float(grid[i]), float(grid[i + 1])) for i in range(len(grid) - 2, -1, -1)]
-    accepted: list[float] = [0.0]
+    brackets: list[tuple[float, float]] = []
     unresolved = 0
-    bracket = None
     while stack:
         a, b = stack.pop()
-        nb = node(b)
+        na, nb = node(a), node(b)
         w = b - a
         m = 0.5 * (a + b)
         exhausted = prob.count >= max_evals
-        if nb.unstable:
+        if nb.count != na.count:
             if w <= max(1e-9 * b, min_width) or m in (a, b):
-                bracket = (a, b)
-                break
-            nm = node(m)
-            if nm.unstable:
-                stack.append((a, m))
-            else:
-                stack.append((m, b))
-                stack.append((a, m))
-            continue
-        if exhausted or w <= min_width or m in (a, b):
-            # at min_width: a genuine crossing or a defective stable point — accepted as such
-            unresolved += 1 if exhausted and w > min_width else 0
-            accepted.append(b)
-            continue
-        nm = node(m)
-        if nm.unstable:
+                if nb.count > na.count and not (found and a == 0.0):
+                    brackets.append((a, b))
+                    if first_only:
+                        break
+                continue  # a restabilisation, or the doublet/already start reported above
+            stack.append((m, b))
             stack.append((a, m))
             continue
-        if _resolved(node(a), nm, nb, prob.damped):
-            accepted.extend([m, b])
+        if exhausted or w <= min_width or m in (a, b):
+            # at min_width: a genuine crossing or a defective point — accepted as such
+            unresolved += 1 if exhausted and w > min_width else 0
+            continue
+        nm = node(m)
+        if nm.count == na.count and _resolved(na, nm, nb, prob.damped):
             continue
         stack.append((m, b))
         stack.append((a, m))
-    if bracket is None:
-        return None
-    # every node left of the bracket lies in the verified-stable region
-    verified = sorted(p for p in cache if p <= bracket[0])
-    return _report_interior(prob, node, verified, bracket, ref, unresolved)
+    for bracket in brackets:
+        nodes_left = sorted(p for p in cache if p <= bracket[0])
+        found.append(_report_interior(prob, node, nodes_left, bracket, ref, unresolved))
+    return found
 
 
 def _reference_order(prob: _Problem, n0: _Node):
@@ -488,6 +507,18 @@ def _track(prob: _Problem, nodes: list[_Node]) -> np.ndarray:
     return cur
 
 
+def _new_growing(prob: _Problem, na: _Node, nb: _Node) -> complex:
+    """The eigenvalue s growing at b that is farthest from every s growing at a (the first
+    onset: the fastest growing at b)."""
+    sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals)
+    ga, gb = normalised_growth(sa), normalised_growth(sb)
+    grow_a, cand = sa[ga > NEUTRAL], np.flatnonzero(gb > NEUTRAL)
+    if len(grow_a) == 0:
+        return complex(sb[int(np.argmax(gb))])
+    dist = np.min(np.abs(sb[cand][:, None] - grow_a[None, :]), axis=1)
+    return complex(sb[int(cand[int(np.argmax(dist))])])
+
+
 def _brentq_back(f, a, b, positive_below):
     """Root of ``f`` in (q, b]: step back from a (doubling steps, at most 1e-3·b) to a q where
     f has the stable side's sign (positive, or negative with ``positive_below=False``), then
@@ -512,7 +543,7 @@ def _brentq_back(f, a, b, positive_below):
 
 def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset:
     a, b = bracket
-    _, s_b = prob.growth(b)  # the mode growing just past the bracket
+    s_b = _new_growing(prob, node(a), node(b))  # the mode that starts to grow in the bracket
     s_scale = float(np.max(np.abs(prob.s_of(node(b).vals))))
 
     def branch(p):
