@@ -6,17 +6,27 @@ One module per command in :mod:`brakegen.commands`; each exposes ``HELP`` (one l
 ``brakegen --help`` stays fast.
 
 Bad input — from argparse or an :class:`~brakegen.errors.InputError` raised anywhere below —
-prints one line ``brakegen <command>: error: <message>`` on stderr and exits with status 2.
+prints one line ``brakegen <command>: error: <message>`` on stderr and exits with status 2; so
+does a result that cannot be written (:class:`~brakegen.errors.OutputError`).
+
+Interruptions: SIGINT (Ctrl-C), SIGTERM, SIGHUP and the other signals of
+:data:`brakegen.fileio.INTERRUPT_SIGNALS` raise :class:`Interrupted` wherever the command is, so
+every writer's own clean-up runs; then any temporary file still in flight is removed, one line
+``brakegen <command>: interrupted`` goes to stderr and the status is 128 + the signal number
+(130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP). A signal the caller ignores (``nohup``,
+background jobs) stays ignored.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 
-from brakegen import __version__
-from brakegen.errors import InputError
+from brakegen import __version__, fileio
+from brakegen.errors import InputError, OutputError
 
 #: The commands, in the order ``brakegen --help`` lists them.
 COMMANDS = (
@@ -31,6 +41,45 @@ COMMANDS = (
 )
 
 EXIT_USAGE = 2
+
+
+class Interrupted(KeyboardInterrupt):
+    """A signal (:data:`brakegen.fileio.INTERRUPT_SIGNALS`) arrived: unwind and exit 128 + signum."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, frame):
+    # Raise once; a repeat while unwinding would cut the clean-up short, so it is dropped.
+    if not _unwinding:
+        _unwinding.append(signum)
+        raise Interrupted(signum)
+
+
+_unwinding: list[int] = []  # non-empty once main is on its way out: signals are dropped
+
+
+def _install_signal_handlers() -> dict:
+    """Handle the interrupt signals still at their defaults; return the handlers replaced."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}  # signal handlers can only be set from the main thread
+    _unwinding.clear()
+    previous = {}
+    for signum in fileio.INTERRUPT_SIGNALS:
+        handler = signal.getsignal(signum)
+        if handler in (signal.SIG_DFL, signal.default_int_handler):
+            previous[signum] = signal.signal(signum, _on_signal)
+    if hasattr(signal, "SIGXFSZ") and signal.getsignal(signal.SIGXFSZ) == signal.SIG_DFL:
+        # Past the file-size limit (ulimit -f) a write then fails with EFBIG (an OutputError)
+        # instead of the signal killing the process with its temporary file left behind.
+        previous[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    return previous
+
+
+def _interrupted_message(signum: int) -> str:
+    return "interrupted" if signum == signal.SIGINT else f"interrupted ({signal.Signals(signum).name})"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,24 +117,45 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser()
-    prog = "brakegen"
+    # sys.argv may name the command even when parsing fails inside its subparser.
+    prog = f"brakegen {argv[0]}" if argv and argv[0] in COMMANDS else "brakegen"
+    previous = _install_signal_handlers()
+    stdout = sys.stdout
+    sys.stdout = fileio.guarded(stdout)  # a full disk or a closed pipe on stdout: one line
     try:
+        parser = build_parser()
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help()
             return EXIT_USAGE
         prog = f"brakegen {args.command}"
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        _flush_stdout()
+        return status
     except InputError as exc:
-        # sys.argv may name the command even when parsing failed inside its subparser.
-        if prog == "brakegen" and argv and argv[0] in COMMANDS:
-            prog = f"brakegen {argv[0]}"
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:  # `brakegen ... | head` is not an error
+        fileio.drop(stdout)
         return 0
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"{prog}: {_interrupted_message(signum)}", file=sys.stderr)
+        return 128 + signum
+    finally:
+        sys.stdout = stdout
+        _unwinding.append(0)
+        fileio.remove_temporaries()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+def _flush_stdout() -> None:
+    """Flush stdout now, so that a full disk or a closed pipe is reported here, not at exit."""
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        fileio.drop(sys.stdout)
+        if isinstance(exc, BrokenPipeError):
+            raise
+        raise OutputError(f"cannot write stdout: {exc.strerror or exc}") from None

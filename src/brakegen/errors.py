@@ -3,7 +3,9 @@
 Library code raises :class:`InputError` (a ``ValueError``) for bad user input: a value outside
 its allowed range, an unknown key, a wrong type. The message is one line that names the
 offending argument or key and says what is allowed; the command line prints it and exits 2,
-never with a traceback. Anything else that escapes is a bug and keeps its traceback.
+never with a traceback. Its subclass :class:`OutputError` is a result that cannot be written
+(``cannot write PATH: reason``), reported the same way. Anything else that escapes is a bug and
+keeps its traceback.
 """
 
 
@@ -12,3 +14,11 @@ class InputError(ValueError):
 
     def __init__(self, message: str):
         super().__init__(" ".join(str(message).split()))
+
+
+class OutputError(InputError):
+    """A result that cannot be written: ``cannot write PATH: reason`` (the operating system's).
+
+    Read-only file system, full disk, a folder or an immutable file in the way: not a bug, and
+    the path is the user's to change, so it is reported (exit 2) like bad input.
+    """

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakegen.errors import InputError
+from brakegen.errors import InputError, OutputError
 from brakegen.fileio import atomic_write
 
 FIELDS = ("paper", "radial")
@@ -288,7 +288,7 @@ def c_library():
         else:
             try:
                 lib = _load(compile_c(compiler))
-            except (RuntimeError, OSError) as exc:
+            except (RuntimeError, OSError, OutputError) as exc:  # OutputError: cache not writable
                 _notice(str(exc))
         _c_state["lib"] = lib
         return lib
