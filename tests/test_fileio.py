@@ -313,3 +313,24 @@ def test_temporaries_left_by_an_interruption_are_removed(tmp_path):
     assert temporaries(tmp_path) == [Path(tmp).name]
     fileio.remove_temporaries()
     assert listing(tmp_path) == []
+
+
+def test_an_unwritable_kernel_cache_still_falls_back_to_numpy(tmp_path, monkeypatch, capsys):
+    # The cache write now raises OutputError (not OSError): the C backend must still step aside.
+    from brakegen import kernels
+
+    if kernels.find_compiler() is None:
+        pytest.skip("no C compiler")
+
+    def failing(src, dst):
+        raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(dst))
+
+    monkeypatch.setenv("BRAKEGEN_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(os, "replace", failing)
+    kernels._reset_c_backend()
+    try:
+        assert kernels.c_library() is None
+    finally:
+        kernels._reset_c_backend()
+    err = capsys.readouterr().err
+    assert "C kernels unavailable (cannot write" in err and os.strerror(errno.EROFS) in err

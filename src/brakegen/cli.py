@@ -26,7 +26,7 @@ import sys
 import threading
 
 from brakegen import __version__, fileio
-from brakegen.errors import InputError, OutputError
+from brakegen.errors import InputError
 
 #: The commands, in the order ``brakegen --help`` lists them.
 COMMANDS = (
@@ -130,7 +130,9 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_USAGE
         prog = f"brakegen {args.command}"
         status = int(args._run(args) or 0)
-        _flush_stdout()
+        # Now, not at exit: a full disk is reported (OutputError via fileio.guarded) and a
+        # closed pipe is the BrokenPipeError below.
+        sys.stdout.flush()
         return status
     except InputError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
@@ -150,12 +152,5 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signum, handler)
 
 
-def _flush_stdout() -> None:
-    """Flush stdout now, so that a full disk or a closed pipe is reported here, not at exit."""
-    try:
-        sys.stdout.flush()
-    except OSError as exc:
-        fileio.drop(sys.stdout)
-        if isinstance(exc, BrokenPipeError):
-            raise
-        raise OutputError(f"cannot write stdout: {exc.strerror or exc}") from None
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -199,11 +199,20 @@ class _Guarded:
         try:
             return self._handle.write(text)
         except OSError as exc:
-            if self._pipe_ok:
-                drop(self._handle)
-                if isinstance(exc, BrokenPipeError):
-                    raise
-            raise _fail(self._name, exc, self._target) from None
+            raise self._failed(exc) from None
+
+    def flush(self) -> None:  # print(..., flush=True) calls it
+        try:
+            self._handle.flush()
+        except OSError as exc:
+            raise self._failed(exc) from None
+
+    def _failed(self, exc: OSError) -> Exception:
+        if self._pipe_ok:
+            drop(self._handle)
+            if isinstance(exc, BrokenPipeError):
+                return exc
+        return _fail(self._name, exc, self._target)
 
     def __getattr__(self, name):
         return getattr(self._handle, name)
