@@ -334,3 +334,13 @@ def test_an_unwritable_kernel_cache_still_falls_back_to_numpy(tmp_path, monkeypa
         kernels._reset_c_backend()
     err = capsys.readouterr().err
     assert "C kernels unavailable (cannot write" in err and os.strerror(errno.EROFS) in err
+
+
+def test_report_folder_that_cannot_be_created(cli, tmp_path):
+    ro = tmp_path / "ro"
+    _mount_tmpfs(ro, "ro,size=1m")
+    try:
+        assert_usage_error(cli("report", "--out", ro / "report"), "cannot create folder", "report",
+                           os.strerror(errno.EROFS))
+    finally:
+        _umount(ro)

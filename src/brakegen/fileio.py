@@ -184,6 +184,16 @@ def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
     return path
 
 
+def make_folder(path: str | os.PathLike) -> Path:
+    """``mkdir -p path``; an ``OSError`` becomes ``OutputError`` ``cannot create folder PATH: reason``."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create folder {path}: {exc.strerror or exc}") from None
+    return path
+
+
 def to_json(obj) -> str:
     """The JSON text every ``--json`` output uses: 2-space indent, keys in insertion order."""
     return json.dumps(obj, indent=2, allow_nan=False) + "\n"

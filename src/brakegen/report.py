@@ -18,7 +18,7 @@ import numpy as np
 
 from brakegen import analysis, paper
 from brakegen.assembly import assemble
-from brakegen.fileio import atomic_write
+from brakegen.fileio import atomic_write, make_folder
 from brakegen.params import Brake
 
 
@@ -156,7 +156,7 @@ def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu
 
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(out_dir)  # a read-only or forbidden place: one line, exit 2
     m = brake.model
     md: list[str] = [
         "# brakegen report",
