@@ -62,7 +62,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakegen.errors import InputError
+from brakegen.errors import InputError, OutputError
 
 FIELDS = ("paper", "radial")
 FAMILIES = ("symmetric", "antisymmetric")
@@ -547,7 +547,7 @@ def c_library():
         else:
             try:
                 lib = _open_kernels(compiler, cache_dir())
-            except (RuntimeError, OSError) as exc:
+            except (RuntimeError, OSError, OutputError) as exc:  # OutputError: cache not writable
                 _notice(_one_line(exc))
         _c_state["lib"] = lib
         return lib
