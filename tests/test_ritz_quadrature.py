@@ -10,7 +10,6 @@ identities of the layout.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
@@ -161,6 +160,89 @@ def test_quadrature_converged(reference):
     b = assemble(reference, lay, nodes=200)
     for m in ("M", "K", "A", "B"):
         assert _rel(getattr(a, m), getattr(b, m)) <= 1e-13, m
+
+
+# --------------------------------------------------------------------------- kinematics of friction
+
+
+def _gap_integrals(brake, layout, name):
+    """∫ g_j dψ over shoe ``name``'s arc for every coordinate j, by antiderivatives (not quadrature):
+    shoe flexural (radial field) u = Φ → Φ^(−1)(h) − Φ^(−1)(−h); rigid x: 2 sin h; rigid y and
+    rotation: 0; drum u = X sin(Sφ) or X cos(Sφ) with φ = P + ψ → −(closed-form trig integral)."""
+    from brakegen.ritz_quadrature import drum_amplitudes
+
+    part = getattr(brake, name)
+    h, P = part.half_arc, part.mid
+    out = np.zeros(layout.size)
+    for j, d in enumerate(layout):
+        if d.component == name and d.kind == "rigid":
+            out[j] = 2 * np.sin(h) if d.motion == "x" else 0.0
+        elif d.component == name:
+            lam1, lam3 = shoe.characteristic_values(part.arc_rad, d.mode, family=d.family)
+            F = lambda x: shoe.mode_shape(x, lam1, lam3, h, d.family, derivative=-1)  # noqa: E731
+            out[j] = F(h) - F(-h)
+        elif d.component == "drum":
+            X, _ = drum_amplitudes(brake, d, layout.drum)
+            S, a, b = d.order, P - h, P + h
+            if S == 0:
+                integral = 2 * h
+            elif d.phase == "sin":
+                integral = (np.cos(S * a) - np.cos(S * b)) / S
+            else:
+                integral = (np.sin(S * b) - np.sin(S * a)) / S
+            out[j] = -X * integral
+    return out
+
+
+@pytest.mark.parametrize("friction_at", ["surface", "neutral"])
+def test_friction_on_a_rigid_shoe(unequal, friction_at):
+    """Friction μR per radian acts on the shoe at the contact radius r_c (surface) or at its
+    neutral radius R (neutral): its moment about the drum centre makes the rotation row of B
+    −r_c·∫g (resp. −R·∫g), and a translation has no section rotation, so its rows do not depend
+    on where friction acts. The rotation enters no gap: its column of A and B is zero."""
+    lay = DofLayout.ritz(drum_orders=range(0, 6), shoe_modes={"symmetric": 3, "antisymmetric": 3, "rigid": True})
+    sys = assemble(unequal, lay, friction_at=friction_at)
+    other = assemble(unequal, lay, friction_at="neutral" if friction_at == "surface" else "surface")
+    for name in ("leading", "trailing"):
+        arm = unequal.lining.contact_radius if friction_at == "surface" else getattr(unequal, name).radius
+        rot = lay.index(Dof(name, "rigid", motion="rotation"))
+        want = -arm * _gap_integrals(unequal, lay, name)
+        np.testing.assert_allclose(sys.B[rot], want, rtol=0, atol=1e-13 * np.abs(want).max())
+        assert not sys.A[:, rot].any() and not sys.B[:, rot].any()
+        for motion in ("x", "y"):
+            i = lay.index(Dof(name, "rigid", motion=motion))
+            np.testing.assert_array_equal(sys.B[i], other.B[i])
+
+
+def test_support_springs_at_the_shoe_ends(reference):
+    """½k_r u(end)² + ½k_t v(end)² on the rigid motions, by hand: at ψ = ∓h, x gives u = cos h,
+    v = ±sin h; y gives u = ∓sin h, v = cos h; the rotation v = R."""
+    kr, kt = 3.0e7, 1.1e7
+    lay = DofLayout.ritz(drum_orders=[], shoe_modes={"symmetric": 0, "antisymmetric": 0, "rigid": True},
+                         shoes=("trailing",))
+    part = reference.trailing
+    h, R = part.half_arc, part.radius
+    for end, sgn in (("start", -1.0), ("end", 1.0)):
+        sys = assemble(reference, lay, supports={"trailing": {end: {"radial": kr, "tangential": kt}}})
+        u = {"x": np.cos(h), "y": sgn * np.sin(h), "rotation": 0.0}
+        v = {"x": -sgn * np.sin(h), "y": np.cos(h), "rotation": R}
+        want = np.array([[kr * u[a.motion] * u[b.motion] + kt * v[a.motion] * v[b.motion] for b in lay] for a in lay])
+        np.testing.assert_allclose(sys.K_sup, want, rtol=0, atol=1e-15 * kr)
+        assert not sys.K.any()  # rigid motions: no strain energy
+
+
+def test_system_batches_over_designs(reference, unequal):
+    lay = DofLayout.paper(3)
+    a, b = assemble(reference, lay), assemble(unequal.with_value("lining.E", 0.5e9), lay)
+    from brakegen.system import System
+
+    stacked = System(lay, *(np.stack([getattr(a, m), getattr(b, m)]) for m in ("M", "K", "K_sup", "A", "B")),
+                     L=np.array([a.L, b.L]))
+    mu = np.array([0.2, -0.3])
+    got = stacked.stiffness(mu)
+    np.testing.assert_allclose(got[0], a.stiffness(0.2), rtol=1e-15)
+    np.testing.assert_allclose(got[1], b.stiffness(-0.3), rtol=1e-15)
+    assert b.L != a.L
 
 
 # --------------------------------------------------------------------------- 3. layout bookkeeping
