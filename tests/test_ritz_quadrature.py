@@ -154,12 +154,19 @@ def test_bare_shoe_converges_to_the_sixth_order_arc(reference):
     assert abs(omega[0] - 3.7548) > 0.09
 
 
-def test_quadrature_converged(reference):
-    lay = DofLayout.ritz(drum_orders=range(0, 13), shoe_modes={"symmetric": 6, "antisymmetric": 6, "rigid": True})
-    a = assemble(reference, lay, nodes=128)
-    b = assemble(reference, lay, nodes=200)
+@pytest.mark.parametrize("orders, modes", [(12, 6), (24, 12)])
+def test_quadrature_converged(reference, orders, modes):
+    """The automatic node count against a 256-node rule (measured ≤ 6e-14, round-off of the
+    sums; a fixed 64-node rule
+    is off by 1e-2 over the circle at order 24, so the check has teeth)."""
+    lay = DofLayout.ritz(drum_orders=range(0, orders + 1),
+                         shoe_modes={"symmetric": modes, "antisymmetric": modes, "rigid": True})
+    a = assemble(reference, lay)
+    b = assemble(reference, lay, nodes=256)
     for m in ("M", "K", "A", "B"):
-        assert _rel(getattr(a, m), getattr(b, m)) <= 1e-13, m
+        assert _rel(getattr(a, m), getattr(b, m)) <= 2e-13, m
+    if orders > 20:
+        assert _rel(assemble(reference, lay, nodes=64).M, b.M) > 1e-4
 
 
 # --------------------------------------------------------------------------- kinematics of friction

@@ -24,10 +24,14 @@ radian, μ the signed friction). The drum's doublet shapes and the shoes' rigid 
 shapes are built here from the layout's names; the shoes' Φ come from
 :func:`brakegen.shoe.mode_shape` with the brake's characteristic-value method.
 
-Accuracy: the integrands are smooth (trigonometric and hyperbolic products), so an n-point rule
-is exact to round-off once n exceeds about half the largest phase the integrand turns through
-over the interval plus a margin; the default 128 nodes per arc and over the circle reach
-round-off for drum orders ≤ 12 and shoe modes ≤ 6 per family (the tests check convergence).
+Accuracy: the integrands are smooth products of two fields (trigonometric and hyperbolic), so
+an n-point rule is exact to round-off once n exceeds about half the phase the product turns
+through over the interval, a·2k_max/2 = a·k_max (a the half-length, k_max the largest wavenumber
+of any field there: drum order S, shoe λ1 or λ3, 1 for rigid motion), plus a margin. The
+default picks n = a·k_max + 32 per interval (:func:`auto_nodes`); measured on the reference
+brake, the matrices then agree with a 300-node rule to ≤ 1e-13 of each matrix's largest entry
+(the round-off of the sums) up to drum order 40 and 20 shoe modes per family, while a fixed 64 (96) nodes already fails at
+order 20 (30) over the circle.
 """
 
 from __future__ import annotations
@@ -45,13 +49,19 @@ from brakegen.params import Brake
 from brakegen.system import System
 
 FRICTION_AT = ("surface", "neutral")
-#: Default Gauss–Legendre nodes per arc and over the drum circle.
-NODES = 128
+#: Nodes beyond a·k_max of the automatic rule (see :func:`auto_nodes`).
+NODE_MARGIN = 32
 
 
 @lru_cache(maxsize=8)
 def _legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.polynomial.legendre.leggauss(n)
+
+
+def auto_nodes(half_length: float, wavenumber: float) -> int:
+    """Gauss–Legendre nodes for products of fields of wavenumber ≤ ``wavenumber`` (rad⁻¹) over
+    an interval of half-length ``half_length`` (rad): ⌈a·k⌉ + NODE_MARGIN (module docstring)."""
+    return int(math.ceil(half_length * max(wavenumber, 1.0))) + NODE_MARGIN
 
 
 def _rule(a: float, b: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -135,6 +145,19 @@ def _shoe_fields(brake: Brake, name: str, dof: Dof, field: str, psi: np.ndarray,
     return {"u": phi(psi, 0), "u1": phi(psi, 1), "u2": phi(psi, 2), "v": kappa - phi(psi, -1)}
 
 
+def _shoe_wavenumber(brake: Brake, name: str, layout: DofLayout, idx: np.ndarray) -> float:
+    """The largest of λ1, λ3 over the shoe's flexural coordinates (1 for rigid motion only)."""
+    part = getattr(brake, name)
+    k = 1.0
+    for i in idx:
+        d = layout[int(i)]
+        if d.kind == "flexural":
+            lam1, lam3 = shoe_beam.characteristic_values(part.arc_rad, d.mode, family=d.family,
+                                                         method=brake.model.method)
+            k = max(k, abs(float(lam1)), abs(float(lam3)))
+    return k
+
+
 # --------------------------------------------------------------------------- supports
 
 
@@ -163,7 +186,7 @@ def _check_supports(supports) -> dict[str, dict[str, dict[str, float]]]:
 
 
 def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,
-             nodes: int = NODES) -> System:
+             nodes: int | None = None) -> System:
     """The :class:`System` of ``brake`` on ``layout`` by ``nodes``-point Gauss–Legendre per arc
     and over the drum circle (module docstring for the definitions).
 
@@ -171,12 +194,13 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
     (the neutral axes, the paper's). ``supports``: ``{"leading"|"trailing": {"start"|"end":
     {"radial": k_r, "tangential": k_t}}}`` in N/m on the neutral-axis displacement at that end
     ("start" is the shoe's first end, drum angle ``start``, ψ = −h); absent = free. Damping is
-    not assembled (C = None). Returns an unbatched System (n = ``layout.size``).
+    not assembled (C = None). ``nodes``: Gauss–Legendre nodes per arc and over the circle, or
+    None for :func:`auto_nodes` per interval. Returns an unbatched System (n = ``layout.size``).
     """
     if friction_at not in FRICTION_AT:
         raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
-    if not isinstance(nodes, int) or nodes < 8:
-        raise InputError(f"nodes {nodes!r} must be an integer >= 8")
+    if nodes is not None and (not isinstance(nodes, int) or nodes < 8):
+        raise InputError(f"nodes {nodes!r} must be None or an integer >= 8")
     springs = _check_supports(supports)
     n = layout.size
     M = np.zeros((n, n))
@@ -187,10 +211,11 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
     drum_idx = layout.indices(component="drum")
     amplitudes = {int(i): drum_amplitudes(brake, layout[int(i)], layout.drum) for i in drum_idx}
     ring = brake.drum
+    drum_k = max((layout[int(i)].order for i in drum_idx), default=0)
 
     # Drum over the circle.
     if drum_idx.size:
-        phi, w = _rule(0.0, 2.0 * math.pi, nodes)
+        phi, w = _rule(0.0, 2.0 * math.pi, nodes or auto_nodes(math.pi, drum_k))
         f = [_drum_fields(layout[int(i)], *amplitudes[int(i)], phi) for i in drum_idx]
         U = np.array([d["u"] for d in f])
         V = np.array([d["v"] for d in f])
@@ -209,7 +234,7 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
             continue
         part = getattr(brake, name)
         h, P, R = part.half_arc, part.mid, part.radius
-        psi, w = _rule(-h, h, nodes)
+        psi, w = _rule(-h, h, nodes or auto_nodes(h, max(drum_k, _shoe_wavenumber(brake, name, layout, shoe_idx))))
         mean_rule = (psi, w)
         fs = [_shoe_fields(brake, name, layout[int(i)], layout.shoe_field, psi, mean_rule) for i in shoe_idx]
         fd = [_drum_fields(layout[int(i)], *amplitudes[int(i)], P + psi) for i in drum_idx]
