@@ -148,6 +148,19 @@ def main(argv=None):
             print(f"  restabilisation between mu = {lo:.4f} and {hi:.4f} ({prev} -> {c} growing roots)")
         prev = c
 
+    mu = brake.model.signed_friction
+    w, v = np.linalg.eig(A0 + mu * A1)
+    s_roots = np.sqrt(-w + 0j)
+    s_roots = np.where(s_roots.imag < 0, -s_roots, s_roots)  # the root with ω ≥ 0 ...
+    s_roots = s_roots.real * np.sign(s_roots.real) + 1j * s_roots.imag  # ... and σ ≥ 0 (pairs ±σ)
+    order = np.argsort(-s_roots.real)
+    print(f"growing modes below {F_MAX:g} Hz at the operating mu = {mu:g}:")
+    for k in order:
+        f_k = s_roots[k].imag / (2 * math.pi)
+        if f_k < F_MAX and unstable(w[k:k + 1], scale)[0] and w[k].imag <= 0:  # one per conjugate pair
+            x = full_vector(system, mu, keep, v[:, k], w[k])
+            print(f"  f = {f_k:8.2f} Hz  sigma = {s_roots[k].real:8.2f} 1/s  content {shares(system, x)}")
+
 
 if __name__ == "__main__":
     main()
