@@ -41,3 +41,31 @@ def _mass_inverse_apply(M: np.ndarray, X: np.ndarray) -> np.ndarray:
         return np.linalg.solve(*np.broadcast_arrays(M, X))
     except np.linalg.LinAlgError:
         raise InputError("M: the mass matrix must be invertible") from None
+
+
+def _free_coordinates(K0: np.ndarray, K1: np.ndarray, C: np.ndarray | None) -> np.ndarray:
+    """Coordinates j on which no force depends: column j of K0, K1 (and C) exactly zero.
+
+    A free shoe's rotation about the drum centre is one (it never opens the lining gap, SPEC
+    §10): friction may push it, nothing holds it, so it drifts (s = 0 for every p) without
+    growing. Its exact zero eigenvalue would come back from LAPACK as ±√ε·ω_max — a spurious
+    "divergence" — so such coordinates are condensed out exactly (:func:`_condense`)."""
+    cols = np.all(K0 == 0, axis=0) & np.all(K1 == 0, axis=0)
+    if C is not None:
+        cols &= np.all(C == 0, axis=0)
+    return np.flatnonzero(cols)
+
+
+def _condense(M, K0, K1, C, free):
+    """The system of the other coordinates r, exact when K0, K1, C vanish on columns ``free``:
+    the rows of ``free`` give ẍ_f = −M_ff⁻¹(M_fr ẍ_r + C_fr ẋ_r + K_fr x_r), and substituting
+    into the rows of r leaves M′ = M_rr − M_rf M_ff⁻¹ M_fr and X′ = X_rr − M_rf M_ff⁻¹ X_fr for
+    X = K0, K1, C. Its eigenvalues are those of the full system less the free drift (s = 0)."""
+    keep = np.setdiff1d(np.arange(M.shape[0]), free)
+    if len(free) == 0:
+        return M, K0, K1, C
+    G = M[np.ix_(keep, free)] @ np.linalg.inv(M[np.ix_(free, free)])
+
+    def reduce(X):
+        return X[np.ix_(keep, keep)] - G @ X[np.ix_(free, keep)]
+    return reduce(M), reduce(K0), reduce(K1), None if C is None else reduce(C)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from brakegen.stability._inputs import _condense, _free_coordinates
 from brakegen.stability.band import NEUTRAL, normalised_growth
 
 
@@ -68,6 +69,8 @@ def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
     relative (p = 0 when modes grow already at the first grid point)."""
     M, K0, K1 = (np.asarray(a, dtype=float) for a in (M, K0, K1))
     C = None if C is None else np.asarray(C, dtype=float)
+    # coordinates nothing holds (a free shoe's rotation) drift without growing: condensed out
+    M, K0, K1, C = _condense(M, K0, K1, C, _free_coordinates(K0, K1, C))
     grid = np.linspace(0.0, float(p_max), int(n_grid))
     g = normalised_growth(_eigs(M, K0, K1, C, grid))
     count = np.count_nonzero(g > NEUTRAL, axis=-1)

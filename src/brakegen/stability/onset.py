@@ -6,12 +6,12 @@ Conventions: see :mod:`brakegen.stability`; what "growing" means: :mod:`brakegen
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from brakegen.errors import InputError
-from brakegen.stability._inputs import _square
+from brakegen.stability._inputs import _condense, _free_coordinates, _square
 from brakegen.stability.band import NEUTRAL, normalised_growth
 
 #: Eigenvalues within this of each other, relative to their own size, form one cluster (a
@@ -328,6 +328,17 @@ def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> li
         raise InputError("M: the mass matrix must be invertible")
     if min_width is None:
         min_width = 1e-12 * p_max
+    free = _free_coordinates(K0, K1, C)
+    if len(free) == n:
+        return []  # nothing holds any coordinate: pure drift, nothing grows
+    M, K0, K1, C = _condense(M, K0, K1, C, free)
+    found = _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only)
+    if len(free):  # the free drifts (ω = 0) sort first in complex_modes order
+        found = [replace(o, modes=(o.modes[0] + len(free), o.modes[1] + len(free))) for o in found]
+    return found
+
+
+def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list[Onset]:
     prob = _Problem(M, K0, K1, C)
     cache: dict[float, _Node] = {}
 
