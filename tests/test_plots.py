@@ -506,3 +506,43 @@ def test_mode_shape_panels_name_their_frequency():
         assert [ax.get_title() for ax in fig.axes[:2]] == [f"(a)  f = {freqs[0]:.1f} Hz", f"(b)  f = {freqs[1]:.1f} Hz"]
         labels = [t.get_text() for t in fig.axes[0].texts]
         assert labels == ["leading", "trailing"]
+
+
+# --------------------------------------------------------------------------------------------
+# formats: the extension decides (issue 7 item 15)
+
+MAGIC = {"png": (PNG_SIGNATURE,), "pdf": (b"%PDF",), "svg": (b"<?xml", b"<svg")}
+
+
+@pytest.mark.parametrize("fmt", ["png", "svg", "pdf"])
+def test_figure_written_in_the_format_its_extension_names(tmp_path, fmt):
+    for name in (f"mc.{fmt}", f"MC.{fmt.upper()}"):
+        out = plots.mode_coupling(tmp_path / name, [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
+        assert out.read_bytes().startswith(MAGIC[fmt]), out.read_bytes()[:16]
+    again = plots.mode_coupling(tmp_path / f"again.{fmt}", [0.0, 1.0], [[1.0], [2.0]], [[0.0], [0.0]])
+    assert again.read_bytes() == (tmp_path / f"mc.{fmt}").read_bytes()  # no date or version stamp
+
+
+@pytest.mark.parametrize("name", ["map.jpg", "map", "map.png.txt"])
+def test_other_extensions_are_refused_before_drawing(tmp_path, name):
+    with pytest.raises(InputError) as info:
+        plots.stability_map(tmp_path / name, [0, 1], [0, 1], np.zeros((2, 2)), xlabel="x", ylabel="y")
+    message = str(info.value)
+    assert "\n" not in message and name in message and ".png, .svg, .pdf" in message
+    assert only_file(tmp_path) == []
+
+
+@pytest.mark.parametrize("fmt", ["svg", "pdf"])
+def test_sweep_plot_format_follows_the_extension(cli, tmp_path, fmt):
+    out = tmp_path / f"curve.{fmt}"
+    result = cli("sweep", "--vary", "lining.E=1e8,5e8", "--orders", "2", "--out", tmp_path / "g.csv", "--plot", out)
+    assert result.status == 0, result.stderr
+    assert out.read_bytes().startswith(MAGIC[fmt])
+
+
+def test_sweep_refuses_an_unknown_plot_format_before_any_work(cli, tmp_path):
+    from conftest import assert_usage_error
+
+    result = cli("sweep", "--vary", "friction=0:1:3", "--out", tmp_path / "g.csv", "--plot", tmp_path / "map.gif")
+    assert_usage_error(result, "--plot", "map.gif", ".png, .svg, .pdf")
+    assert only_file(tmp_path) == []

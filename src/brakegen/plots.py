@@ -1,10 +1,12 @@
-"""Report figures (PNG): mode-coupling diagrams, stability maps and curves, mode-shape pairs.
+"""Report figures: mode-coupling diagrams, stability maps and curves, mode-shape pairs.
 
 The functions take plain NumPy arrays and small geometry records, so they do not depend on how
 the matrices were assembled. Each builds a :class:`matplotlib.figure.Figure` directly (no
-``pyplot``: no global state, no backend switching; the PNG is rendered by Agg), renders it into
-memory and writes it through :func:`brakegen.fileio.atomic_write`, so a failed rendering never
-leaves a half-written or clobbered file. Each returns the path written.
+``pyplot``: no global state, no backend switching), renders it into memory in the format the
+file name's extension names (.png, .svg or .pdf: :data:`FIGURE_FORMATS`; any other extension is
+an InputError, checked before any drawing) and writes it through
+:func:`brakegen.fileio.atomic_write`, so a failed rendering never leaves a half-written or
+clobbered file. Each returns the path written.
 
 Conventions (SPEC §1): drum angle φ in radians, counter-clockwise; radial displacement u
 outward, circumferential v along +φ; frequencies in Hz; growth rate σ = Re(s) in 1/s, positive
@@ -35,6 +37,8 @@ from brakegen.fileio import atomic_write
 
 __all__ = [
     "GROWTH_TOL",
+    "FIGURE_FORMATS",
+    "figure_format",
     "mode_coupling",
     "mode_coupling_grid",
     "track_branches",
@@ -100,6 +104,29 @@ def _finite(name: str, array: np.ndarray) -> None:
         raise InputError(f"{name}: every value must be finite (no NaN or inf)")
 
 
+#: The figure formats brakegen writes, by file-name extension (matplotlib's savefig format).
+FIGURE_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+# Metadata keys that would stamp the tool version or the time into a file; None leaves them out,
+# so a rerun on the same input gives the same bytes.
+_NO_STAMP = {"png": {"Software": None}, "svg": {"Creator": None, "Date": None},
+             "pdf": {"Creator": None, "Producer": None, "CreationDate": None}}
+
+
+def figure_format(path, name: str = "path") -> str:
+    """The format ``path``'s extension names ("png", "svg", "pdf"), else an InputError.
+
+    Cheap and free of matplotlib work, so a command checks its ``--plot`` name before it
+    computes anything. ``name`` heads the message (e.g. "--plot").
+    """
+    suffix = Path(os.fspath(path)).suffix.lower()
+    if suffix not in FIGURE_FORMATS:
+        raise InputError(f"{name} {os.fspath(path)!r}: unsupported figure format "
+                         f"{suffix or '(no extension)'}; the extension must be one of "
+                         f"{', '.join(FIGURE_FORMATS)}")
+    return FIGURE_FORMATS[suffix]
+
+
 def _check_path(path) -> Path:
     try:
         target = Path(os.fspath(path))
@@ -109,7 +136,9 @@ def _check_path(path) -> Path:
     if not directory.is_dir():
         raise InputError(f"path: folder {str(directory)!r} does not exist")
     if target.is_dir():
-        raise InputError(f"path: {str(target)!r} is a folder, expected a .png file name")
+        raise InputError(f"path: {str(target)!r} is a folder, expected a figure file name "
+                         f"({', '.join(FIGURE_FORMATS)})")
+    figure_format(target)
     return target
 
 
@@ -117,11 +146,15 @@ def _new_figure(width: float, height: float) -> Figure:
     return Figure(figsize=(width, height), dpi=DPI, layout="constrained")
 
 
-def _write_png(fig: Figure, path: Path) -> Path:
-    """Render ``fig`` to PNG in memory, then write it atomically (old file kept on failure)."""
+def _write_figure(fig: Figure, path: Path) -> Path:
+    """Render ``fig`` in the format ``path``'s extension names, then write it atomically.
+
+    Rendered into memory first, so a failed rendering keeps the old file.
+    """
+    fmt = figure_format(path)
     buffer = io.BytesIO()
-    # Software=None: no matplotlib version in the file, so reruns give the same bytes.
-    fig.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})
+    with matplotlib.rc_context({"svg.hashsalt": "brakegen"}):  # stable SVG element ids
+        fig.savefig(buffer, format=fmt, dpi=DPI, metadata=_NO_STAMP[fmt])
     return atomic_write(path, buffer.getvalue())
 
 
@@ -157,7 +190,7 @@ def mode_coupling(
     track: bool = True,
     focus: bool | None = None,
 ) -> Path:
-    """Write the mode-coupling diagram of one drum order to ``path`` (PNG); return the path.
+    """Write the mode-coupling diagram of one drum order to ``path``; return the path.
 
     Two stacked panels share the friction axis: frequency of each branch (Hz) against μ, and
     growth rate σ (1/s) against μ.
@@ -198,7 +231,7 @@ def mode_coupling_grid(path, datasets: Sequence[Mapping], *, title: str | None =
         raise InputError(f"focus: expected true, false or None, got {focus!r}")
     with _style():
         fig = _mode_coupling_figure(checked, title, tol, None if focus is None else bool(focus))
-        return _write_png(fig, target)
+        return _write_figure(fig, target)
 
 
 def _nonnegative(name: str, value, unit: str = "") -> float:
@@ -579,7 +612,7 @@ def stability_map(
     log_y: bool = False,
     tol: float = GROWTH_TOL,
 ) -> Path:
-    """Write a stability map over two swept parameters to ``path`` (PNG); return the path.
+    """Write a stability map over two swept parameters to ``path``; return the path.
 
     ``x`` (nx,), ``y`` (ny,): node values of the two parameters (strictly monotonic).
     ``growth`` (ny, nx): the largest growth rate σ (1/s) at (x[j], y[i]); NaN = no result
@@ -608,7 +641,7 @@ def stability_map(
             raise InputError(f"{name}: expected a string (with units)")
     with _style():
         fig = _stability_map_figure(xs, ys, field, xlabel, ylabel, curve, title, log_x, log_y, tol)
-        return _write_png(fig, target)
+        return _write_figure(fig, target)
 
 
 def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log_y, tol) -> Figure:
@@ -771,7 +804,7 @@ def growth_curve(
         if title:
             ax.set_title(title)
         ax.grid(True, linewidth=0.4, color="0.85")
-        return _write_png(fig, target)
+        return _write_figure(fig, target)
 
 
 # --------------------------------------------------------------------------------------------
@@ -870,7 +903,7 @@ def mode_shape_pair(
     scale: float | None = None,
     panel_labels: Sequence[str] = ("(a)", "(b)"),
 ) -> Path:
-    """Write a coupled mode-shape pair (the paper's Figs. 2-5) to ``path`` (PNG); return the path.
+    """Write a coupled mode-shape pair (the paper's Figs. 2-5) to ``path``; return the path.
 
     Two side-by-side panels — the two members of a doublet, or the real and imaginary parts of
     a complex mode — each draw the undeformed brake (drum ring at ``drum_radius``, shoe arcs at
@@ -901,7 +934,7 @@ def mode_shape_pair(
         raise InputError("panel_labels: expected two strings")
     with _style():
         fig = _mode_shape_figure(radius, ring, checked, freqs, title, s, tuple(map(str, panel_labels)))
-        return _write_png(fig, target)
+        return _write_figure(fig, target)
 
 
 def _times_ten(value: float) -> str:

@@ -26,7 +26,8 @@ given (the last --vary varies fastest). Columns: the axes' keys, then for each d
   frequency_hz_S<S>  frequency of that eigenvalue, Hz (nan in CSV, null in JSON where the point
                      is undamped and stable: every mode has sigma = 0, so none is "largest")
 JSON: {"axes": [{"key", "values"}...], "drum_orders": [...], "columns": [...], "rows": [[...]...]}.
-The file appears only when complete. --plot FILE.png draws the stability map (two axes) or
+The file appears only when complete. --plot FILE.png (or .svg, .pdf: the extension decides
+the format; others are refused) draws the stability map (two axes) or
 growth rate against the axis (one axis), largest growth rate over the drum orders; a sweep of
 friction alone draws the mode-coupling diagram instead (every branch of every drum order).
 A progress bar goes to stderr for runs longer than a few seconds (--quiet: off).
@@ -45,7 +46,7 @@ def add_arguments(parser):
                         help="output format (default: from --out's suffix, else csv)")
     parser.add_argument("--json", action="store_true", help="same as --format json")
     parser.add_argument("--plot", metavar="FILE.png", type=output_file, default=None,
-                        help="also draw the stability map")
+                        help="also draw the stability map (.png, .svg or .pdf)")
     parser.add_argument("--backend", choices=("numpy", "c"), default="numpy", help="kernel backend")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -106,6 +107,10 @@ def run(args) -> int:
         fmt = "json" if (args.out or "").endswith(".json") else "csv"
     if args.plot and len(axes) > 2:
         raise InputError("--plot: a stability map needs one or two --vary axes")
+    if args.plot:
+        from brakegen.plots import figure_format
+
+        figure_format(args.plot, "--plot")  # .png, .svg or .pdf: refused before any work
 
     columns = [a.key for a in axes]
     for S in orders:
