@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -126,3 +127,150 @@ def test_unwritable_outputs_are_refused_before_any_work(cli, tmp_path, args, fra
     assert_usage_error(result, *fragments)
     assert result.stdout == ""  # nothing computed and printed before the refusal
     assert afile.read_text() == "keep\n" and sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+# --------------------------------------------------------------------------------------------
+# the folder as a whole (issue 7 item 11)
+
+
+def manifest(folder):
+    """(brake id, {figure: sha256}) as report.md's "Files" section lists them."""
+    import re
+
+    text = (folder / "report.md").read_text()
+    brake = re.search(r"brake id `([0-9a-f]{16})`", text).group(1)
+    return brake, dict(re.findall(r"^\| (\S+\.png) \| `([0-9a-f]{64})` \|$", text, flags=re.M))
+
+
+def assert_one_runs_folder(folder):
+    """report.md and every figure beside it come from the same run; no temporary siblings."""
+    import hashlib
+
+    _, listed = manifest(folder)
+    present = {p.name for p in folder.iterdir()} - {"report.md"}
+    assert present == set(listed)
+    for name, digest in listed.items():
+        assert hashlib.sha256((folder / name).read_bytes()).hexdigest() == digest, name
+    assert sorted(p.name for p in folder.parent.iterdir() if p.name.startswith(".")) == []
+
+
+def soft_lining_file(tmp_path):
+    path = tmp_path / "soft.toml"
+    path.write_text(params.reference().with_value("lining.E", 1.5e8).to_toml())
+    return path
+
+
+def test_two_concurrent_runs_leave_one_runs_folder(tmp_path):
+    import subprocess
+    import sys
+
+    from brakegen import report
+
+    out = tmp_path / "runs" / "report"
+    soft = soft_lining_file(tmp_path)
+    commands = [[sys.executable, "-m", "brakegen", "report", "--out", str(out)],
+                [sys.executable, "-m", "brakegen", "report", "--params", str(soft), "--out", str(out)]]
+    procs = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for c in commands]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    assert_one_runs_folder(out)
+    ids = {report.brake_id(params.reference(), 1.5), report.brake_id(params.load(soft), 1.5)}
+    assert manifest(out)[0] in ids
+
+
+def test_ctrl_c_during_the_build_leaves_the_old_folder(tmp_path, report_dir, monkeypatch):
+    import shutil
+
+    from brakegen import plots, report
+
+    out = tmp_path / "report"
+    shutil.copytree(report_dir, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plots, "mode_shape_pair", interrupted)  # after the first two figures
+    with pytest.raises(KeyboardInterrupt):
+        report.build(params.load(soft_lining_file(tmp_path)), out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report", "soft.toml"]  # no temporary folder
+
+
+def _tiny_report(text):
+    def build_into(folder):
+        (folder / "report.md").write_text(f"# brakegen report\n{text}\n")
+        return text
+    return build_into
+
+
+def test_ctrl_c_between_the_two_renames_puts_the_old_folder_back(tmp_path, monkeypatch):
+    from brakegen import report
+
+    out = tmp_path / "r"
+    report.publish(_tiny_report("old"), out)
+    real_rename, calls = os.rename, []
+
+    def rename(src, dst):
+        calls.append((src, dst))
+        if len(calls) == 3:  # 1: new -> r (refused: r exists), 2: r -> old, 3: new -> r
+            raise KeyboardInterrupt
+        return real_rename(src, dst)
+
+    monkeypatch.setattr(report.os, "rename", rename)
+    with pytest.raises(KeyboardInterrupt):
+        report.publish(_tiny_report("new"), out)
+    assert (out / "report.md").read_text() == "# brakegen report\nold\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_a_run_swapping_in_meanwhile_is_replaced_whole(tmp_path, monkeypatch):
+    """Another run's folder lands between this run's two renames: this one retries and wins."""
+    from brakegen import report
+
+    out = tmp_path / "r"
+    report.publish(_tiny_report("first"), out)
+    real_rename, calls = os.rename, []
+
+    def rename(src, dst):
+        calls.append(src)
+        if len(calls) == 3:  # just before "new -> r": a concurrent run publishes its report
+            monkeypatch.setattr(report.os, "rename", real_rename)
+            report.publish(_tiny_report("concurrent"), out)
+            monkeypatch.setattr(report.os, "rename", rename)
+        return real_rename(src, dst)
+
+    monkeypatch.setattr(report.os, "rename", rename)
+    assert report.publish(_tiny_report("last"), out) == "last"
+    assert (out / "report.md").read_text() == "# brakegen report\nlast\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+@pytest.mark.parametrize("content", [{"notes.txt": "mine"}, {"report.md": "# my own notes\n"},
+                                     {"report.md": "# brakegen report\n", "data.csv": "1,2"}])
+def test_a_folder_that_is_not_a_report_is_refused_and_kept(cli, tmp_path, content):
+    out = tmp_path / "mine"
+    out.mkdir()
+    for name, text in content.items():
+        (out / name).write_text(text)
+    result = cli("report", "--out", out)
+    assert_usage_error(result, "--out", str(out), "not a brakegen report")
+    assert result.stdout == ""
+    assert {p.name: p.read_text() for p in out.iterdir()} == content
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
+
+
+def test_an_empty_folder_and_a_previous_report_are_replaced(tmp_path, report_dir):
+    import shutil
+
+    from brakegen import report
+
+    out = tmp_path / "empty"
+    out.mkdir()
+    report.publish(_tiny_report("into empty"), out)
+    assert (out / "report.md").read_text() == "# brakegen report\ninto empty\n"
+    previous = tmp_path / "previous"
+    shutil.copytree(report_dir, previous)
+    report.publish(_tiny_report("over a report"), previous)
+    assert sorted(p.name for p in previous.iterdir()) == ["report.md"]

@@ -4,13 +4,27 @@ Sections: the parameters; Table 1 reproduced (three methods against the printed 
 coupled natural frequencies beside the paper's Table 2, with what can honestly be compared;
 the bare-ring ratios; the critical friction per drum order; the mode-coupling diagram; a
 stability map over friction and lining modulus; the coupled mode shapes (the paper's
-Figs. 2–5); the model's known accuracy limits. Everything is written into one folder; each file
-appears only when complete.
+Figs. 2–5); the model's known accuracy limits.
+
+The folder is written as a whole (:func:`publish`): everything is built in a hidden sibling
+folder, which then takes the target's place, so ``report.md`` and its figures always come from
+one run — an interrupted run (Ctrl-C) leaves the old folder as it was, and of two concurrent runs
+into one folder the last to finish wins whole. Because the swap replaces the whole folder, an
+existing target is replaced only when it is empty or looks like a brakegen report (see
+:func:`check_out_dir`); anything else is refused, so no file of the user's is ever deleted.
+``report.md`` ends with a manifest (SHA-256 of each figure) that ties the figures to it.
 """
 
 from __future__ import annotations
 
+import errno
+import hashlib
+import os
+import re
+import shutil
+import tempfile
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,8 +32,15 @@ import numpy as np
 
 from brakegen import analysis, paper
 from brakegen.assembly import assemble
-from brakegen.fileio import atomic_write
+from brakegen.errors import InputError
 from brakegen.params import Brake
+
+#: The first line of every report.md (how :func:`check_out_dir` recognises a report folder).
+REPORT_HEADING = "# brakegen report"
+
+#: Names a report folder holds: report.md and its figures. A folder with anything else in it
+#: is not replaced (its other files would be lost).
+_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png")
 
 
 @dataclass(frozen=True)
@@ -151,15 +172,24 @@ def _stability_section(brake: Brake, out: list[str], mu_max: float):
 
 
 def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu_max: float = 1.5) -> Summary:
-    """Compute everything and write ``report.md`` with its figures into ``out_dir``."""
+    """Compute everything and write ``report.md`` with its figures as the folder ``out_dir``.
+
+    The folder appears whole or not at all (:func:`publish`); an existing ``out_dir`` that is
+    not a previous report is refused (:func:`check_out_dir`) before anything is computed.
+    """
+    t0 = time.perf_counter()
+    target = check_out_dir(out_dir)
+    report, figures, lines = publish(lambda work: _write(brake, work, out_dir, source, mu_max), out_dir)
+    return Summary(target / report.name, [target / f.name for f in figures], lines, time.perf_counter() - t0)
+
+
+def _write(brake: Brake, out_dir: Path, shown_dir, source: str, mu_max: float):
+    """Write the report into the (temporary) folder ``out_dir``; ``shown_dir`` is the name shown."""
     from brakegen import plots
 
-    t0 = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     m = brake.model
     md: list[str] = [
-        "# brakegen report",
+        REPORT_HEADING,
         "",
         f"Brake: {source}. Shoe field `{m.field}`, shape family `{m.family}`, shoe mode order {m.order}, "
         f"characteristic values by the `{m.method}` method; drum orders {list(m.drum_orders)}. SI units.",
@@ -234,11 +264,21 @@ def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu
         "S; the per-order model is exact only for weak lining coupling.",
         "- The reference brake's values are assumptions (SPEC §8), not the paper's brake.",
         "",
-        f"_Reproduce: `brakegen report --out {out_dir}`._",
+        f"_Reproduce: `brakegen report --out {shown_dir}`._",
+        "",
+        "## Files",
+        "",
+        f"Written by one run for brake id `{brake_id(brake, mu_max)}` (SHA-256 of the brake's "
+        "parameters and μ_max). The SHA-256 of each figure (check with `sha256sum`):",
+        "",
+        "| file | SHA-256 |",
+        "|---|---|",
+        *[f"| {f.name} | `{_sha256(f)}` |" for f in figures],
         "",
     ]
-    report = atomic_write(out_dir / "report.md", "\n".join(md))
-    return Summary(report, figures, lines, time.perf_counter() - t0)
+    report = out_dir / "report.md"
+    report.write_text("\n".join(md), encoding="utf-8")  # the whole folder is published at once
+    return report, figures, lines
 
 
 #: Modal damping ratios for the report's damping comparison (typical orders of magnitude).
@@ -309,3 +349,111 @@ def _mode_shape_figure(brake: Brake, order: analysis.OrderModes, out_dir: Path) 
                           title=f"Drum order S = {order.S}: mode pair at "
                                 + " and ".join(f"{m.frequency_hz:.0f} Hz" for m in pair))
     return path
+
+
+# --------------------------------------------------------------------------------------------
+# the folder as a whole
+
+
+def check_out_dir(out_dir: str | Path, name: str = "--out") -> Path:
+    """The absolute target folder, if a report may be written there; else an InputError.
+
+    Allowed: a folder that does not exist yet, an empty folder, or a previous report — a folder
+    whose entries are all files a report writes (``report.md``, ``mode_coupling.png``,
+    ``stability_map.png``, ``mode_shapes_S<S>.png``) and whose ``report.md`` starts with
+    :data:`REPORT_HEADING`. Refused: a file, a symbolic link, or a folder holding anything else.
+    """
+    target = Path(os.path.abspath(out_dir))
+    if target.is_symlink():
+        raise InputError(f"{name} {out_dir}: is a symbolic link; give the folder itself")
+    if not target.exists():
+        return target
+    if not target.is_dir():
+        raise InputError(f"{name} {out_dir}: is a file, not a folder")
+    entries = sorted(p.name for p in target.iterdir())
+    if not entries:
+        return target
+    foreign = [e for e in entries if not (_REPORT_NAMES.fullmatch(e) and (target / e).is_file())]
+    heading = ""
+    if "report.md" in entries and not foreign:
+        with open(target / "report.md", encoding="utf-8", errors="replace") as handle:
+            heading = handle.readline().rstrip("\n")
+    if foreign or heading != REPORT_HEADING:
+        what = f"it holds {foreign[0]!r}" if foreign else f"its report.md does not start with {REPORT_HEADING!r}"
+        raise InputError(f"{name} {out_dir}: the folder exists and is not a brakegen report ({what}); "
+                         "the report replaces the whole folder, so give a new or empty folder")
+    return target
+
+
+def _dir_mode() -> int:
+    """The mode an ordinary ``mkdir`` would give (mkdtemp's is 0700)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o777 & ~mask
+
+
+def publish(build_into, out_dir: str | Path, name: str = "--out"):
+    """Call ``build_into(folder)`` on a fresh hidden sibling of ``out_dir``, then swap it in.
+
+    Returns what ``build_into`` returns. On any exception (Ctrl-C included) the sibling is
+    removed and ``out_dir`` is as it was. The swap: rename the old folder away (hidden name),
+    rename the new one in, delete the old; if another run swaps its folder in meanwhile, this
+    one retries, so the final folder is always one run's whole output.
+    """
+    target = check_out_dir(out_dir, name)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    try:
+        os.chmod(work, _dir_mode())
+        result = build_into(work)
+        _swap_in(work, target, out_dir, name)
+        return result
+    finally:
+        shutil.rmtree(work, ignore_errors=True)  # gone already when the swap succeeded
+
+
+def _swap_in(work: Path, target: Path, out_dir, name: str) -> None:
+    for _ in range(100):
+        try:
+            os.rename(work, target)  # target missing (or an empty folder): one atomic step
+            return
+        except OSError as exc:
+            if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY):
+                raise
+        check_out_dir(out_dir, name)  # still a report (not changed into something else meanwhile)
+        old = target.parent / f".{target.name}.{uuid.uuid4().hex[:12]}.old"
+        try:
+            os.rename(target, old)
+        except FileNotFoundError:
+            continue  # another run moved it away first: try again
+        try:
+            os.rename(work, target)
+        except OSError as exc:
+            if exc.errno in (errno.EEXIST, errno.ENOTEMPTY):  # another run's folder came in between
+                shutil.rmtree(old, ignore_errors=True)
+                continue
+            _restore(old, target)
+            raise
+        except BaseException:
+            _restore(old, target)  # e.g. Ctrl-C between the two renames
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+        return
+    raise InputError(f"{name} {out_dir}: other runs kept replacing the folder; try again")
+
+
+def _restore(old: Path, target: Path) -> None:
+    try:
+        os.rename(old, target)
+    except OSError:
+        if target.is_dir():  # another run's report took the place: the old one is obsolete
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def brake_id(brake: Brake, mu_max: float) -> str:
+    """A short fingerprint of what a report is about: SHA-256 of the brake's TOML and μ_max."""
+    return hashlib.sha256(f"{brake.to_toml()}\nmu_max = {mu_max!r}\n".encode()).hexdigest()[:16]

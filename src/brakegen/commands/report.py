@@ -15,8 +15,12 @@ reference brake, SPEC §8) and prints a short summary:
   - the critical friction coefficient mu_c per drum order, with onset frequency and merging modes
   - the mode-coupling diagram, a stability map (friction x lining modulus) and the mode shapes
 
-Figures: mode_coupling.png, stability_map.png, mode_shapes_S<S>.png. Every file appears only when
-complete; report.md is written last.
+Figures: mode_coupling.png, stability_map.png, mode_shapes_S<S>.png. The folder is written as a
+whole: built in a hidden sibling folder, then swapped in, so report.md and the figures always
+come from one run (report.md ends with the SHA-256 of each figure); an interrupted run leaves
+the old folder as it was. OUT may be new, empty, or a previous report (only report.md and the
+figure names above, report.md starting "# brakegen report"): the swap replaces the whole folder,
+so any other folder is refused before anything is computed.
 
 --json schema: {"report": path, "figures": [paths], "summary": [lines], "seconds": float}
 """
@@ -25,7 +29,7 @@ complete; report.md is written last.
 def add_arguments(parser):
     add_params_flag(parser)
     parser.add_argument("--out", metavar="DIR", type=output_dir, default="report",
-                        help="output folder, created if missing (default: ./report)")
+                        help="output folder: new, empty or a previous report (default: ./report)")
     parser.add_argument("--mu-max", type=positive_float, default=1.5, metavar="MU",
                         help="friction range of the onset search and the diagrams (default 1.5)")
     add_json_flag(parser)
@@ -35,6 +39,7 @@ def run(args) -> int:
     from brakegen import params, report
     from brakegen.fileio import to_json
 
+    report.check_out_dir(args.out)  # refused before any work
     brake = params.load(args.params)
     summary = report.build(brake, args.out, source=args.params or "reference brake (SPEC §8)", mu_max=args.mu_max)
     if args.json:
