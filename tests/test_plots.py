@@ -546,3 +546,151 @@ def test_sweep_refuses_an_unknown_plot_format_before_any_work(cli, tmp_path):
     result = cli("sweep", "--vary", "friction=0:1:3", "--out", tmp_path / "g.csv", "--plot", tmp_path / "map.gif")
     assert_usage_error(result, "--plot", "map.gif", ".png, .svg, .pdf")
     assert only_file(tmp_path) == []
+
+
+# --------------------------------------------------------------------------------------------
+# what the figures say (issue 7 item 17): checked on the Figure objects as written
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    """Every Figure a plotting function writes, in order (the file is still written)."""
+    figures = []
+    real = plots._write_figure
+
+    def capture(fig, path):
+        figures.append(fig)
+        return real(fig, path)
+
+    monkeypatch.setattr(plots, "_write_figure", capture)
+    return figures
+
+
+def legend_texts(fig):
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    return [t.get_text() for legend in legends for t in legend.get_texts()]
+
+
+def gid_lines(ax, gid):
+    return [line for line in ax.lines if line.get_gid() == gid]
+
+
+@pytest.mark.parametrize("vary, xlabel, ylabel, xscale, yscale", [
+    (["friction=0:1:5", "lining.E=1e8:1e9:5:log"], "friction coefficient μ", "lining modulus lining.E (Pa)", "linear", "log"),
+    (["lining.E=1e8:1e9:9:log"], "lining modulus lining.E (Pa)", "largest growth rate σ (1/s)", "log", "linear"),
+    (["leading.arc=110,130,150"], "leading shoe opening angle leading.arc (deg)", "σ (1/s)", "linear", "linear"),
+    (["drum.rho=7000:7400:3", "lining.thickness=0.004:0.006:3"], "drum density drum.rho (kg/m³)",
+     "lining thickness lining.thickness (m)", "linear", "linear"),
+])
+def test_sweep_axes_are_named_with_units_and_log_axes_drawn_log(cli, tmp_path, captured, vary, xlabel, ylabel,
+                                                                xscale, yscale):
+    args = [a for v in vary for a in ("--vary", v)]
+    result = cli("sweep", *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", tmp_path / "p.png")
+    assert result.status == 0, result.stderr
+    ax = captured[-1].axes[0]
+    assert xlabel in ax.get_xlabel() and ylabel in ax.get_ylabel()
+    assert (ax.get_xscale(), ax.get_yscale()) == (xscale, yscale)
+
+
+def span_extent(patch):
+    xs = patch.get_path().transformed(patch.get_patch_transform()).vertices[:, 0]
+    return float(xs.min()), float(xs.max())
+
+
+def test_growth_curve_shades_only_where_unstable_and_marks_the_configured_value(tmp_path, captured):
+    # two damped curves; unstable where either is: σ_a > 0 for x < 0.2, σ_b > 0 for x > 0.7
+    x = np.linspace(0.0, 1.0, 41)
+    growth = np.stack([50 * (0.2 - x), 80 * (x - 0.7)], 1)
+    plots.growth_curve(tmp_path / "c.png", x, growth, xlabel="lining modulus lining.E (Pa)", labels=["S = 2", "S = 5"],
+                       marker=(0.45, "configured lining.E = 0.45"))
+    ax = captured[-1].axes[0]
+    spans = sorted(span_extent(p) for p in ax.patches if p.get_gid() == "unstable-span")
+    np.testing.assert_allclose(spans, [(0.0, 0.2), (0.7, 1.0)], atol=1e-7)  # σ = tol = 1e-6 edges
+    (line,) = gid_lines(ax, "configured")
+    assert list(line.get_xdata()) == [0.45, 0.45]
+    assert "configured lining.E = 0.45" in legend_texts(captured[-1])
+    # all stable: nothing shaded
+    plots.growth_curve(tmp_path / "s.png", x, -np.ones_like(x), xlabel="x (m)")
+    assert [p for p in captured[-1].axes[0].patches if p.get_gid() == "unstable-span"] == []
+    np.testing.assert_allclose(plots.unstable_intervals(x, (x - 0.2) * (x - 0.7), tol=0.0), [(0.0, 0.2), (0.7, 1.0)],
+                               atol=1e-12)
+
+
+def test_mode_coupling_marks_the_configured_mu(tmp_path, captured):
+    mu = np.linspace(0.0, 2 * MU_C, 41)
+    s = toy_eigenvalues(mu)
+    plots.mode_coupling(tmp_path / "mc.png", mu, s.imag / (2 * np.pi), s.real, mu_configured=0.3 * MU_C)
+    fig = captured[-1]
+    for ax in fig.axes:
+        (line,) = gid_lines(ax, "configured")
+        assert line.get_xdata()[0] == pytest.approx(0.3 * MU_C)
+    assert f"configured μ = {0.3 * MU_C:.4g}" in legend_texts(fig)
+
+
+def test_sweep_mode_coupling_legend_names_modes_by_content(cli, tmp_path, captured):
+    """Branches are named "drum S=2, 1666 Hz" etc.: content at μ = 0 and the μ = 0 eigenfrequency."""
+    import scipy.linalg
+
+    from brakegen import params
+    from brakegen.assembly import assemble
+
+    result = cli("sweep", "--vary", "friction=0:1.2:25", "--orders", "2,5", "--out", tmp_path / "g.csv",
+                 "--plot", tmp_path / "mc.png")
+    assert result.status == 0, result.stderr
+    texts = legend_texts(captured[-1])
+    assert not any(t.startswith("branch") for t in texts)
+    for model in assemble(params.reference(), [2, 5]):
+        lam, vec = scipy.linalg.eigh(model.lining_stiffness, model.M)
+        for f, x in zip(np.sqrt(lam) / (2 * np.pi), vec.T):
+            drum_share = (x[2:] @ model.M[2:, 2:] @ x[2:]) / (x @ model.M @ x)
+            name = [t for t in texts if t.endswith(f", {f:.0f} Hz") and f"S={model.S}" in t or
+                    t.endswith(f", {f:.0f} Hz") and "shoe" in t]
+            assert name, (model.S, f, texts)
+            assert any(("drum" in n) == (drum_share >= 0.5) for n in name)
+    assert any(t.startswith("configured μ = 0.4") for t in texts)
+
+
+def test_stability_map_names_the_fastest_growing_order_where_and_marks_the_brake(tmp_path, captured):
+    x = np.linspace(0.0, 1.0, 41)
+    y = np.geomspace(1e8, 1e9, 31)
+    X, Y = np.meshgrid(x, np.log10(y))
+    sigma = np.stack([100 * (X - 0.5), 100 * (Y - 8.5) + 20 * (X - 0.3)])  # two "orders"
+    index = np.argmax(sigma, axis=0)
+    plots.stability_map(tmp_path / "m.png", x, y, sigma.max(axis=0), xlabel="μ", ylabel="E (Pa)", log_y=True,
+                        regions=(["S = 2", "S = 5"], index), marker=(0.4, 3e8, "configured brake"))
+    ax = captured[-1].axes[0]
+    labels = [t for t in ax.texts if (t.get_gid() or "").startswith("region:")]
+    assert sorted(t.get_text() for t in labels) == ["S = 2", "S = 5"]
+    for t in labels:
+        k = int(t.get_gid().split(":")[1])
+        i, j = np.argmin(np.abs(y - t.get_position()[1])), np.argmin(np.abs(x - t.get_position()[0]))
+        assert index[i, j] == k and sigma[k, i, j] > 0  # each name sits where that order grows fastest
+    assert gid_lines(ax, "region-boundary")
+    (line,) = gid_lines(ax, "configured")
+    assert line.get_xdata()[0] == 0.4
+    (point,) = gid_lines(ax, "configured-point")
+    assert tuple(point.get_xydata()[0]) == (0.4, 3e8)
+    assert "configured brake" in legend_texts(captured[-1])
+
+
+def test_mode_shape_unstable_mode_beside_the_pair_and_the_scale_stated(tmp_path, captured):
+    drum, shoes = ring_pair()
+    complex_drum, complex_shoes = ring_pair(order=2, amplitude=3e-6, second=0.4)  # Re, Im rows
+    plots.mode_shape_pair(tmp_path / "p.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes, frequency_hz=938.8,
+                          unstable=dict(drum=complex_drum, shoes=complex_shoes, frequency_hz=2048.9,
+                                        growth_rate=399.0, mu=1.08))
+    fig = captured[-1]
+    assert_png(tmp_path / "p.png", 7.0, 7.4)
+    assert len(fig.axes) == 4
+    assert "real part" in fig.axes[2].get_title() and "2048.9 Hz" in fig.axes[2].get_title()
+    assert "σ = 399 1/s" in fig.axes[2].get_title() and "μ = 1.08" in fig.axes[2].get_title()
+    assert "imaginary part" in fig.axes[3].get_title()
+    # each row's largest displacement is 15 % of the drum radius; Im keeps its 0.4 of Re
+    for panel, share in ((0, 1.0), (2, 1.0), (3, 0.4)):
+        deviation = np.hypot(*drawn(fig, panel, "drum").T) - DRUM_RADIUS
+        assert np.max(np.abs(deviation)) == pytest.approx(share * 0.15 * DRUM_RADIUS, rel=1e-9)
+    assert fig.legends[0].get_title().get_text() == "largest displacement drawn as 15 % of the drum radius"
+    # an explicit exaggeration is stated the same way, as the share of the radius it gives
+    plots.mode_shape_pair(tmp_path / "q.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes, frequency_hz=938.8,
+                          scale=0.05 * DRUM_RADIUS / 1e-6)
+    assert captured[-1].legends[0].get_title().get_text() == "largest displacement drawn as 5 % of the drum radius"

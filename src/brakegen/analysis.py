@@ -57,6 +57,31 @@ def modes_at(model: OrderModel, mu: float) -> list[Mode]:
     ]
 
 
+def content(mode: Mode, S: int) -> str:
+    """What a mode is made of, from its kinetic-energy shares (for legends and tables).
+
+    "drum S=<S>" when the drum holds at least half the energy; otherwise the shoes: "leading
+    shoe" or "trailing shoe" when one holds over three times the other's share, else "shoes in
+    phase" / "shoes in antiphase" by the relative sign of the two shoe coordinates (q_ss, q_sp
+    of the same sign: in phase).
+    """
+    shares = mode.shares
+    if shares["drum"] >= 0.5:
+        return f"drum S={S}"
+    lead, trail = shares["leading"], shares["trailing"]
+    if lead > 3.0 * trail:
+        return "leading shoe"
+    if trail > 3.0 * lead:
+        return "trailing shoe"
+    q_ss, q_sp = mode.shape[0], mode.shape[1]
+    return "shoes in phase" if (q_ss * np.conj(q_sp)).real >= 0 else "shoes in antiphase"
+
+
+def mode_labels(order: "OrderModes") -> list[str]:
+    """Legend names of one order's modes at μ = 0, ascending in frequency: content and frequency."""
+    return [f"{content(m, order.S)}, {m.frequency_hz:.0f} Hz" for m in order.modes]
+
+
 def natural_modes(brake: Brake, backend: str = "numpy") -> list[OrderModes]:
     """μ = 0 modes per drum order, with the bare-ring frequency of that order beside them."""
     d = brake.drum

@@ -39,12 +39,14 @@ __all__ = [
     "GROWTH_TOL",
     "FIGURE_FORMATS",
     "figure_format",
+    "parameter_label",
     "mode_coupling",
     "mode_coupling_grid",
     "track_branches",
     "stability_map",
     "stability_boundary",
     "growth_curve",
+    "unstable_intervals",
     "stability_crossings",
     "mode_shape_pair",
     "displacement_scale",
@@ -169,6 +171,41 @@ def _math_offsets(ax, x: bool, y: bool) -> None:
             ax.ticklabel_format(axis=axis, style="sci", scilimits=(-3, 4), useMathText=True)
 
 
+# Names of the parameters a sweep can vary, for axis labels (units come from the parameter
+# schema, so they cannot drift from what the files mean).
+_SECTION_NAMES = {"drum": "drum", "shoe": "shoes'", "leading": "leading shoe", "trailing": "trailing shoe",
+                  "lining": "lining"}
+_QUANTITY_NAMES = {"E": "Young's modulus", "rho": "density", "radius": "neutral radius",
+                   "area": "cross-section area", "inertia": "second moment of area",
+                   "braking_radius": "braking radius", "wall": "wall thickness", "length": "axial length",
+                   "start": "start angle", "arc": "opening angle", "thickness": "thickness",
+                   "width": "width", "contact_radius": "contact radius"}
+
+
+def parameter_label(key: str) -> str:
+    """An axis label for a parameter key: its name, the key, and its unit.
+
+    ``"lining.E"`` → "lining modulus lining.E (Pa)"; ``"friction"`` → "friction
+    coefficient μ (friction)"; damping ratios and the shoe mode order are dimensionless.
+    An unknown key is returned as it is.
+    """
+    from brakegen.params import _SCHEMA, KEY_ALIASES
+
+    full = KEY_ALIASES.get(key, key)
+    section, _, name = full.partition(".")
+    if full == "model.friction":
+        return f"friction coefficient μ ({key})"
+    if full.startswith("model.damping."):
+        return f"{full.rsplit('.', 1)[1]} modal damping ratio ζ ({key})"
+    if full == "model.order":
+        return f"shoe mode order ({key})"
+    if section in _SECTION_NAMES and name in _SCHEMA.get(section, {}):
+        unit = _SCHEMA[section][name][1]
+        quantity = "modulus" if full == "lining.E" else _QUANTITY_NAMES.get(name, name)
+        return f"{_SECTION_NAMES[section]} {quantity} {key} ({unit})"
+    return key
+
+
 # --------------------------------------------------------------------------------------------
 # 1. mode-coupling diagram
 
@@ -189,6 +226,7 @@ def mode_coupling(
     tol: float = GROWTH_TOL,
     track: bool = True,
     focus: bool | None = None,
+    mu_configured: float | None = None,
 ) -> Path:
     """Write the mode-coupling diagram of one drum order to ``path``; return the path.
 
@@ -207,20 +245,23 @@ def mode_coupling(
     ``focus``: zoom the frequency panel on the branches that flutter and their partners
     (branches outside are named in a note); None (default) zooms only when that range is under
     a quarter of all branches' range, so a few-Hz merge is not squeezed flat by far-off modes.
+    ``mu_configured``: the brake's configured friction, a dotted vertical line (None: none).
     """
     dataset = {"mu": mu, "frequency_hz": frequency_hz, "growth_rate": growth_rate,
                "drum_order": drum_order, "mu_critical": mu_critical, "labels": labels, "track": track}
-    return mode_coupling_grid(path, [dataset], title=title, tol=tol, focus=focus)
+    return mode_coupling_grid(path, [dataset], title=title, tol=tol, focus=focus, mu_configured=mu_configured)
 
 
 def mode_coupling_grid(path, datasets: Sequence[Mapping], *, title: str | None = None,
-                       tol: float = GROWTH_TOL, focus: bool | None = None) -> Path:
+                       tol: float = GROWTH_TOL, focus: bool | None = None,
+                       mu_configured: float | None = None) -> Path:
     """Write mode-coupling diagrams of several drum orders side by side (one column each).
 
     ``datasets``: a sequence of mappings with the keys of :func:`mode_coupling`'s arguments:
     ``mu``, ``frequency_hz``, ``growth_rate`` (required) and ``drum_order``, ``mu_critical``,
-    ``labels``, ``track`` (optional). ``title``, ``tol``, ``focus``: as for
-    :func:`mode_coupling`, for every column. Returns the path written.
+    ``labels``, ``track`` (optional). ``title``, ``tol``, ``focus``, ``mu_configured``: as for
+    :func:`mode_coupling`, for every column. When the datasets' labels differ (each order's
+    modes named by their content), each column has its own legend under it. Returns the path.
     """
     target = _check_path(path)
     tol = _tolerance(tol)
@@ -229,8 +270,12 @@ def mode_coupling_grid(path, datasets: Sequence[Mapping], *, title: str | None =
     checked = [_check_dataset(i, d) for i, d in enumerate(datasets)]
     if focus is not None and not isinstance(focus, (bool, np.bool_)):
         raise InputError(f"focus: expected true, false or None, got {focus!r}")
+    if mu_configured is not None:
+        mu_configured = _floats("mu_configured", mu_configured, ndim=0)
+        _finite("mu_configured", mu_configured)
+        mu_configured = float(mu_configured)
     with _style():
-        fig = _mode_coupling_figure(checked, title, tol, None if focus is None else bool(focus))
+        fig = _mode_coupling_figure(checked, title, tol, None if focus is None else bool(focus), mu_configured)
         return _write_figure(fig, target)
 
 
@@ -376,27 +421,32 @@ def _grid_shape(count: int) -> tuple[int, int]:
     return -(-count // columns), columns
 
 
+_EXTRAS = ("unstable (σ > 0)", "flutter onset μ_c", "configured μ")
+
+
 def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float,
-                          focus: bool | None = None) -> Figure:
+                          focus: bool | None = None, mu_configured: float | None = None) -> Figure:
     rows, columns = _grid_shape(len(datasets))
-    fig = _new_figure(max(7.0, 3.3 * columns), 5.0 * rows if rows == 1 else 4.6 * rows)
-    grid = fig.add_gridspec(2 * rows, columns, height_ratios=(1.25, 1.0) * rows)
-    # the same branch names everywhere: one shared legend; otherwise one per diagram
+    # the same branch names everywhere: one shared legend; otherwise one per diagram, under it
     shared = all(d["labels"] == datasets[0]["labels"] for d in datasets)
+    extra = 0.0 if shared else 0.16 * max(len(d["labels"]) for d in datasets) + 0.1
+    fig = _new_figure(max(7.0, 3.3 * columns), (5.0 if rows == 1 else 4.6) * rows + extra * rows)
+    grid = fig.add_gridspec(2 * rows, columns, height_ratios=(1.25, 1.0) * rows)
     legend: dict[str, Line2D] = {}
     for index, data in enumerate(datasets):
         row, column = divmod(index, columns)
         ax_f = fig.add_subplot(grid[2 * row, column])
         ax_g = fig.add_subplot(grid[2 * row + 1, column], sharex=ax_f)
         ax_f.tick_params(labelbottom=False)
-        entries = _mode_coupling_column(ax_f, ax_g, data, tol, first=column == 0, legend=not shared, focus=focus)
+        entries = _mode_coupling_column(ax_f, ax_g, data, tol, first=column == 0, legend=not shared,
+                                        focus=focus, mu_configured=mu_configured)
         for handle, name in zip(*entries):
-            if name not in legend:
+            if name not in legend and (shared or any(name.startswith(e) for e in _EXTRAS)):
                 legend[name] = handle
-    if shared:
+    if legend:
         # one legend under all diagrams: inside a panel it would cover a branch
-        extras = ("unstable (σ > 0)", "flutter onset μ_c")
-        names = [n for n in legend if n not in extras] + [n for n in extras if n in legend]
+        names = ([n for n in legend if not any(n.startswith(e) for e in _EXTRAS)]
+                 + [n for e in _EXTRAS for n in legend if n.startswith(e)])
         fig.legend([legend[n] for n in names], names, loc="outside lower center",
                    ncol=_legend_columns(len(names), fig.get_figwidth()), frameon=False, handlelength=1.8)
     if title:
@@ -405,8 +455,8 @@ def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float,
 
 
 def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legend: bool,
-                          focus: bool | None = None) -> tuple[list, list[str]]:
-    """Draw one diagram; return its legend entries (drawn in the panel only if ``legend``)."""
+                          focus: bool | None = None, mu_configured: float | None = None) -> tuple[list, list[str]]:
+    """Draw one diagram; return its legend entries (the branches' drawn under it if ``legend``)."""
     mu, freq, growth = data["mu"], data["frequency_hz"], data["growth_rate"]
     n, k = freq.shape
     if data["track"]:
@@ -442,13 +492,21 @@ def _mode_coupling_column(ax_f, ax_g, data: dict, tol: float, first: bool, legen
                     else "no flutter onset found")
             ax_g.text(0.98, 0.04, note, transform=ax_g.transAxes, ha="right", va="bottom",
                       fontsize=7, color="0.25")
+    if mu_configured is not None and mu[0] <= mu_configured <= mu[-1]:
+        for ax in (ax_f, ax_g):
+            ax.axvline(mu_configured, color="0.2", linestyle=":", linewidth=1.3, zorder=4, gid="configured")
+        handles.append(Line2D([], [], color="0.2", linestyle=":", linewidth=1.3))
+        names.append(f"configured μ = {mu_configured:.4g}")
 
     # μ_c goes in the column title: a label inside the panel would sit on some branch
     heading = [] if data["drum_order"] is None else [f"drum order S = {data['drum_order']}"]
     if mu_c is not None and math.isfinite(mu_c) and mu[0] <= mu_c <= mu[-1]:
         heading.append(f"μ_c = {mu_c:.4g}")
     if legend:
-        ax_f.legend(handles, names, loc="best", framealpha=0.9, handlelength=1.8)
+        # the branches' names (each order's own) under its diagram; the shared marks go in the figure legend
+        own = [(h, n) for h, n in zip(handles, names) if not any(n.startswith(e) for e in _EXTRAS)]
+        ax_g.legend(*zip(*own), loc="upper center", bbox_to_anchor=(0.5, -0.28), frameon=False,
+                    handlelength=1.6, fontsize=7)
     window = _focus_window(freq, unstable) if focus is not False else None
     finite_f = freq[np.isfinite(freq)]
     if window is not None and finite_f.size:
@@ -611,6 +669,8 @@ def stability_map(
     log_x: bool = False,
     log_y: bool = False,
     tol: float = GROWTH_TOL,
+    regions: tuple[Sequence[str], object] | None = None,
+    marker: tuple[float, float, str] | None = None,
 ) -> Path:
     """Write a stability map over two swept parameters to ``path``; return the path.
 
@@ -620,11 +680,35 @@ def stability_map(
     with a colour bar in 1/s. The stability boundary (σ = tol, see :func:`stability_boundary`)
     is drawn in black. ``mu_critical_curve``: optional pair (x_values, mu_c_values) drawn
     dashed, e.g. μ_c(x) from ``flutter_onset`` when y is the friction coefficient.
-    ``xlabel``, ``ylabel``: axis labels including units.
+    ``xlabel``, ``ylabel``: axis labels including units. ``log_x``, ``log_y``: logarithmic axes.
+    ``regions``: (names, index) with ``index`` (ny, nx) integers into ``names``: which drum
+    order (or mode) has the largest σ at each node, e.g. ``(["S = 2", "S = 5"], argmax)``;
+    each unstable region is outlined in white and named where it lies. ``marker``:
+    (x, y, label), e.g. the configured brake: a star there and a dotted line at its x.
     """
     target = _check_path(path)
     tol = _tolerance(tol)
     xs, ys, field = _check_map(x, y, growth, log_x, log_y)
+    if regions is not None:
+        try:
+            names, index = regions
+            names = [str(n) for n in names]
+        except (TypeError, ValueError):
+            raise InputError("regions: expected a pair (names, index array)") from None
+        index = _floats("regions", index, ndim=2)
+        _shape("regions", index, field.shape, "the shape of growth")
+        if np.any(~np.isfinite(index) | (index < 0) | (index >= len(names)) | (index != np.round(index))):
+            raise InputError(f"regions: every index must be an integer 0 ... {len(names) - 1}")
+        # the same flips as _check_map applied to growth
+        x0, y0 = _floats("x", x, ndim=1), _floats("y", y, ndim=1)
+        index = index[:, ::-1] if x0[0] > x0[-1] else index
+        index = index[::-1, :] if y0[0] > y0[-1] else index
+        regions = (names, index.astype(int))
+    if marker is not None:
+        try:
+            marker = (float(marker[0]), float(marker[1]), str(marker[2]))
+        except (TypeError, ValueError, IndexError):
+            raise InputError("marker: expected (x, y, label)") from None
     curve = None
     if mu_critical_curve is not None:
         try:
@@ -640,11 +724,13 @@ def stability_map(
         if not isinstance(label, str):
             raise InputError(f"{name}: expected a string (with units)")
     with _style():
-        fig = _stability_map_figure(xs, ys, field, xlabel, ylabel, curve, title, log_x, log_y, tol)
+        fig = _stability_map_figure(xs, ys, field, xlabel, ylabel, curve, title, log_x, log_y, tol,
+                                    regions, marker)
         return _write_figure(fig, target)
 
 
-def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log_y, tol) -> Figure:
+def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log_y, tol,
+                          regions=None, marker=None) -> Figure:
     import matplotlib as mpl
 
     fig = _new_figure(7.0, 4.8)
@@ -691,6 +777,15 @@ def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log
         ax.plot(curve[0], curve[1], color="#1f4e79", linestyle="--", linewidth=1.6, zorder=4,
                 gid="mu-critical-curve")
         handles.append(Line2D([], [], color="#1f4e79", linestyle="--", linewidth=1.6, label="μ_c (refined)"))
+    if regions is not None and unstable.any():
+        _draw_regions(ax, x, y, unstable, *regions, log_x, log_y)
+        handles.append(Patch(facecolor="white", edgecolor="0.4", label="boxed: the drum order growing fastest there"))
+    if marker is not None:
+        ax.axvline(marker[0], color="black", linestyle=":", linewidth=1.2, zorder=5, gid="configured")
+        ax.plot([marker[0]], [marker[1]], marker="*", markersize=11, color="black", markeredgecolor="white",
+                zorder=6, gid="configured-point", linestyle="none")
+        handles.append(Line2D([], [], color="black", linestyle=":", marker="*", markersize=9,
+                              markeredgecolor="white", label=marker[2]))
 
     ax.set_xlim(ex[0], ex[-1])
     ax.set_ylim(ey[0], ey[-1])
@@ -700,9 +795,45 @@ def _stability_map_figure(x, y, growth, xlabel, ylabel, curve, title, log_x, log
     if title:
         ax.set_title(title)
     if handles:
-        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
+        columns = len(handles) if len(handles) <= 3 else -(-len(handles) // 2)  # wider rows are cut off
+        fig.legend(handles=handles, loc="outside lower center", ncol=columns, frameon=False,
                    handlelength=1.8)
     return fig
+
+
+def _draw_regions(ax, x, y, unstable, names, index, log_x, log_y) -> None:
+    """Outline and name the unstable regions by which entry of ``names`` grows fastest."""
+    gx = np.log10(x) if log_x else x
+    gy = np.log10(y) if log_y else y
+    present = sorted(set(index[unstable].tolist()))
+    if len(present) > 1:
+        import contourpy
+
+        z = np.ma.masked_where(~unstable, index.astype(float))
+        generator = contourpy.contour_generator(gx, gy, z, line_type=contourpy.LineType.Separate)
+        for k in present[:-1]:
+            for line in generator.lines(k + 0.5):
+                line = np.array(line, dtype=float)
+                px = 10.0 ** line[:, 0] if log_x else line[:, 0]
+                py = 10.0 ** line[:, 1] if log_y else line[:, 1]
+                ax.plot(px, py, color="white", linewidth=1.1, zorder=2, gid="region-boundary")
+    from scipy import ndimage
+
+    X, Y = np.meshgrid((gx - gx.min()) / np.ptp(gx), (gy - gy.min()) / np.ptp(gy))
+    smallest = max(3, int(0.01 * unstable.size))  # slivers of a few cells stay unnamed
+    for k in present:
+        parts, count = ndimage.label(unstable & (index == k))
+        for part in range(1, count + 1):
+            cells = parts == part
+            if cells.sum() < smallest:
+                continue
+            # the region's node nearest its centroid: inside the region even when it is not convex
+            cx, cy = X[cells].mean(), Y[cells].mean()
+            d = np.where(cells, (X - cx) ** 2 + (Y - cy) ** 2, np.inf)
+            i, j = np.unravel_index(np.argmin(d), d.shape)
+            ax.text(x[j], y[i], names[k], ha="center", va="center", fontsize=7.5, zorder=7,
+                    gid=f"region:{k}", bbox=dict(facecolor="white", edgecolor="0.4", alpha=0.85,
+                                                  boxstyle="round,pad=0.25", linewidth=0.6))
 
 
 def stability_crossings(x, growth, *, tol: float = GROWTH_TOL) -> np.ndarray:
@@ -726,6 +857,32 @@ def stability_crossings(x, growth, *, tol: float = GROWTH_TOL) -> np.ndarray:
     return xs[i] + t * (xs[i + 1] - xs[i])
 
 
+def unstable_intervals(x, growth, *, tol: float = GROWTH_TOL) -> list[tuple[float, float]]:
+    """The x-intervals where a sampled growth-rate curve is unstable (σ > ``tol``), ascending.
+
+    ``x`` (n,) strictly increasing, ``growth`` (n,). Interval ends are the interpolated
+    crossings of :func:`stability_crossings`, or the ends of ``x`` where the curve starts or
+    ends unstable. NaN samples count as stable.
+    """
+    tol = _tolerance(tol)
+    xs = _floats("x", x, ndim=1)
+    g = _floats("growth", growth, ndim=1)
+    _shape("growth", g, xs.shape, "len(x)")
+    crossings = stability_crossings(xs, g, tol=tol)
+    unstable = np.isfinite(g) & (g > tol)
+
+    def edge(lo: int, hi: int, default: float) -> float:
+        """The crossing between samples lo and hi, else ``default`` (a NaN or an end)."""
+        if lo < 0 or hi >= xs.size:
+            return default
+        inside = crossings[(crossings >= xs[lo]) & (crossings <= xs[hi])]
+        return float(inside[0]) if inside.size else default
+
+    # runs of unstable samples, each widened to the interpolated crossings beside it
+    flips = np.flatnonzero(np.diff(np.concatenate([[0], unstable.astype(int), [0]])))
+    return [(edge(i - 1, i, float(xs[i])), edge(j - 1, j, float(xs[j - 1]))) for i, j in zip(flips[::2], flips[1::2])]
+
+
 def growth_curve(
     path,
     x,
@@ -737,13 +894,16 @@ def growth_curve(
     title: str | None = None,
     log_x: bool = False,
     tol: float = GROWTH_TOL,
+    marker: tuple[float, str] | None = None,
 ) -> Path:
     """Write the growth rate against one swept parameter (a 1-D sweep) to ``path``; return it.
 
     ``x`` (n,): parameter values (any order; drawn sorted). ``growth`` (n,) or (n, k): σ in 1/s,
-    one curve per column (e.g. per drum order, named by ``labels``). The unstable half-plane
-    σ > 0 is shaded; each curve's crossings of σ = 0 (:func:`stability_crossings`) are
-    marked and listed in the legend.
+    one curve per column (e.g. per drum order, named by ``labels``). The x-ranges where some
+    curve is unstable (σ > ``tol``, :func:`unstable_intervals` of the largest σ) are shaded;
+    each curve's crossings of σ = 0 (:func:`stability_crossings`) are marked and listed in the
+    legend. ``marker``: (value, label), e.g. the configured value of the swept parameter, drawn
+    as a dotted vertical line. ``log_x``: a logarithmic x axis (positive values).
     """
     target = _check_path(path)
     tol = _tolerance(tol)
@@ -765,46 +925,63 @@ def growth_curve(
     for name, label in (("xlabel", xlabel), ("ylabel", ylabel)):
         if not isinstance(label, str):
             raise InputError(f"{name}: expected a string (with units)")
+    if marker is not None:
+        try:
+            marker = (float(marker[0]), str(marker[1]))
+        except (TypeError, ValueError, IndexError):
+            raise InputError("marker: expected a pair (value, label)") from None
     sort = np.argsort(xs, kind="stable")
     xs, g = xs[sort], g[sort]
     if np.any(np.diff(xs) == 0):
         raise InputError("x: values must be distinct")
     with _style():
-        fig = _new_figure(7.0, 4.0)
-        ax = fig.subplots()
-        if log_x:
-            ax.set_xscale("log")
-        ax.axhline(0.0, color="0.55", linewidth=0.7, zorder=1)
-        for j in range(g.shape[1]):
-            colour = _BRANCH_COLOURS[j % len(_BRANCH_COLOURS)]
-            crossings = stability_crossings(xs, g[:, j], tol=tol)
-            name = labels[j]
-            if crossings.size:
-                where = ", ".join(f"{c:.4g}" for c in crossings[:3]) + (" …" if crossings.size > 3 else "")
-                name = f"{name}: σ = 0 at {where}" if name else f"σ = 0 at {where}"
-            ax.plot(xs, g[:, j], color=colour, label=name, zorder=2, gid=f"curve:{j}")
-            for c in crossings:
-                ax.axvline(c, color=colour, linestyle="--", linewidth=0.9, zorder=1)
-        ax.set_xlim(xs[0], xs[-1])
-        finite = g[np.isfinite(g)]
-        if finite.size == 0 or np.max(np.abs(finite)) <= tol:
-            ax.set_ylim(-1.0, 1.0)
-        # shade the unstable half-plane (keeps each curve in its own colour)
-        low, high = ax.get_ylim()
-        if high > 0:
-            ax.axhspan(0.0, high, color="#fcecec", zorder=0, linewidth=0)
-            ax.set_ylim(low, high)
-        handles, names = ax.get_legend_handles_labels()
-        handles.append(Patch(facecolor="#fcecec", edgecolor="none"))
-        names.append("unstable region (σ > 0)")
-        ax.legend(handles, names, loc="best", framealpha=0.9)
-        _math_offsets(ax, not log_x, True)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(ylabel)
-        if title:
-            ax.set_title(title)
-        ax.grid(True, linewidth=0.4, color="0.85")
+        fig = _growth_curve_figure(xs, g, xlabel, ylabel, labels, title, log_x, tol, marker)
         return _write_figure(fig, target)
+
+
+def _growth_curve_figure(xs, g, xlabel, ylabel, labels, title, log_x, tol, marker) -> Figure:
+    fig = _new_figure(7.0, 4.0)
+    ax = fig.subplots()
+    if log_x:
+        ax.set_xscale("log")
+    ax.axhline(0.0, color="0.55", linewidth=0.7, zorder=1)
+    for j in range(g.shape[1]):
+        colour = _BRANCH_COLOURS[j % len(_BRANCH_COLOURS)]
+        crossings = stability_crossings(xs, g[:, j], tol=tol)
+        name = labels[j]
+        if crossings.size:
+            where = ", ".join(f"{c:.4g}" for c in crossings[:3]) + (" …" if crossings.size > 3 else "")
+            name = f"{name}: σ = 0 at {where}" if name else f"σ = 0 at {where}"
+        ax.plot(xs, g[:, j], color=colour, label=name, zorder=2, gid=f"curve:{j}")
+        for c in crossings:
+            ax.axvline(c, color=colour, linestyle="--", linewidth=0.9, zorder=1)
+    ax.set_xlim(xs[0], xs[-1])
+    finite = g[np.isfinite(g)]
+    if finite.size == 0 or np.max(np.abs(finite)) <= tol:
+        ax.set_ylim(-1.0, 1.0)
+    # shade where the brake is unstable, not the whole half-plane σ > 0
+    with np.errstate(invalid="ignore"):
+        largest = np.where(np.isfinite(g), g, -np.inf).max(axis=1)
+    largest = np.where(np.isfinite(largest), largest, np.nan)
+    spans = unstable_intervals(xs, largest, tol=tol)
+    for a, b in spans:
+        ax.axvspan(a, b, color="#fcecec", zorder=0, linewidth=0, gid="unstable-span")
+    if marker is not None:
+        ax.axvline(marker[0], color="black", linestyle=":", linewidth=1.2, zorder=4, gid="configured",
+                   label=marker[1])
+    handles, names = ax.get_legend_handles_labels()
+    if spans:
+        handles.append(Patch(facecolor="#fcecec", edgecolor="none"))
+        names.append("unstable (σ > 0)")
+    if any(names):
+        ax.legend(handles, names, loc="best", framealpha=0.9)
+    _math_offsets(ax, not log_x, True)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(True, linewidth=0.4, color="0.85")
+    return fig
 
 
 # --------------------------------------------------------------------------------------------
@@ -902,6 +1079,7 @@ def mode_shape_pair(
     title: str | None = None,
     scale: float | None = None,
     panel_labels: Sequence[str] = ("(a)", "(b)"),
+    unstable: Mapping | None = None,
 ) -> Path:
     """Write a coupled mode-shape pair (the paper's Figs. 2-5) to ``path``; return the path.
 
@@ -915,8 +1093,15 @@ def mode_shape_pair(
     of the shoe's points, ``radius`` (its neutral radius, m), ``u``, ``v`` (2, M).
     A point is drawn at polar (r + s·u, φ + s·v/r). ``scale`` s: exaggeration factor; default
     from :func:`displacement_scale` (largest |(u, v)| drawn as 15 % of the drum radius). One s
-    for both panels and all parts, so relative amplitudes are honest.
+    for both panels and all parts, so relative amplitudes are honest. The figure states the
+    scale as "largest displacement drawn as N % of the drum radius".
     ``frequency_hz``: one frequency (Hz) for the pair, or two (one per panel, a split doublet).
+
+    ``unstable``: optional second row, a complex (flutter) mode beside the pair: a mapping
+    ``drum``, ``shoes`` as above with rows (real part, imaginary part) of the complex shape — the
+    mode at two instants a quarter period apart — and ``frequency_hz``, ``growth_rate`` (1/s),
+    ``mu`` (the friction it is taken at). Its own automatic scale (a complex shape's amplitude
+    is arbitrary), or ``scale`` for both rows.
     """
     target = _check_path(path)
     radius, ring, checked = _check_shapes(drum_radius, drum, shoes)
@@ -932,17 +1117,35 @@ def mode_shape_pair(
         s = _nonnegative("scale", scale)
     if isinstance(panel_labels, str) or len(panel_labels) != 2:
         raise InputError("panel_labels: expected two strings")
+    second = None
+    if unstable is not None:
+        keys = ("drum", "shoes", "frequency_hz", "growth_rate", "mu")
+        if not isinstance(unstable, Mapping) or set(unstable) != set(keys):
+            raise InputError(f"unstable: expected a mapping with keys {', '.join(keys)}")
+        _, uring, ushoes = _check_shapes(radius, unstable["drum"], unstable["shoes"])
+        numbers = {}
+        for key in ("frequency_hz", "growth_rate", "mu"):
+            value = _floats(f"unstable.{key}", unstable[key], ndim=0)
+            _finite(f"unstable.{key}", value)
+            numbers[key] = float(value)
+        us = _auto_scale(radius, uring, ushoes, SHAPE_FRACTION) if scale is None else s
+        second = dict(ring=uring, shoes=ushoes, s=us, **numbers)
     with _style():
-        fig = _mode_shape_figure(radius, ring, checked, freqs, title, s, tuple(map(str, panel_labels)))
+        fig = _mode_shape_figure(radius, ring, checked, freqs, title, s, tuple(map(str, panel_labels)), second)
         return _write_figure(fig, target)
 
 
-def _times_ten(value: float) -> str:
-    """1.68e+04 as mathtext 1.68×10⁴ (plain below 1000)."""
-    if value == 0 or 1e-2 <= abs(value) < 1e3:
-        return f"{value:.3g}"
-    exponent = math.floor(math.log10(abs(value)))
-    return rf"${value / 10**exponent:.3g}\times10^{{{exponent}}}$"
+def _largest(ring, shoes) -> float:
+    return max(float(np.max(np.hypot(part["u"], part["v"]))) for part in [ring, *shoes])
+
+
+def _scale_statement(radius: float, rows) -> str:
+    """ "largest displacement drawn as 15 % of the drum radius" (per row if they differ)."""
+    percents = [100.0 * s * _largest(ring, shoes) / radius for ring, shoes, s in rows]
+    if len({f"{p:.3g}" for p in percents}) == 1:
+        return f"largest displacement drawn as {percents[0]:.3g} % of the drum radius"
+    each = " and ".join(f"{p:.3g} % ({'top' if i == 0 else 'bottom'} row)" for i, p in enumerate(percents))
+    return f"largest displacement drawn as {each} of the drum radius"
 
 
 def _shoe_colour(name: str, index: int) -> str:
@@ -950,42 +1153,63 @@ def _shoe_colour(name: str, index: int) -> str:
     return _SHOE_COLOURS.get(key, _OTHER_SHOE_COLOURS[index % len(_OTHER_SHOE_COLOURS)])
 
 
-def _mode_shape_figure(radius, ring, shoes, freqs, title, s, panel_labels) -> Figure:
-    fig = _new_figure(7.0, 4.0)
-    axes = fig.subplots(1, 2)
+def _draw_shape(ax, radius, ring, shoes, panel: int, s: float, extent: float) -> None:
+    """One panel: the undeformed brake in grey, row ``panel`` of the displacements drawn ×s."""
+    phi, u, v = _closed(ring["phi"], ring["u"][panel], ring["v"][panel])
+    ax.plot(*_polar(radius, phi, 0 * u, 0 * v, 0.0), color=_UNDEFORMED, linewidth=0.7, zorder=1)
+    ax.plot(*_polar(radius, phi, u, v, s), color=_DRUM, linewidth=1.8, zorder=3, gid="drum")
+    for i, shoe in enumerate(shoes):
+        colour = _shoe_colour(shoe["name"], i)
+        sphi, su, sv, r = shoe["phi"], shoe["u"][panel], shoe["v"][panel], shoe["radius"]
+        ax.plot(*_polar(r, sphi, 0 * su, 0 * sv, 0.0), color=_UNDEFORMED, linewidth=0.7, zorder=1)
+        ax.plot(*_polar(r, sphi, su, sv, s), color=colour, linewidth=1.8, zorder=3, gid=f"shoe:{shoe['name']}")
+        mid = sphi[sphi.size // 2]
+        ax.text(0.70 * r * math.cos(mid), 0.70 * r * math.sin(mid), shoe["name"], color=colour,
+                ha="center", va="center", fontsize=7.5)
+    ax.plot([0], [0], marker="+", color="0.5", markersize=6, zorder=1)
+    ax.set_aspect("equal")
+    ax.set_xlim(-extent, extent)
+    ax.set_ylim(-extent, extent)
+    ax.set_axis_off()
+
+
+def _extent(radius, ring, shoes, s) -> float:
     extent = radius
     for part, r in [(ring, radius), *((shoe, shoe["radius"]) for shoe in shoes)]:
         extent = max(extent, float(np.max(r + s * np.abs(part["u"]))))
-    extent *= 1.06
+    return extent * 1.06
+
+
+def _mode_shape_figure(radius, ring, shoes, freqs, title, s, panel_labels, unstable=None) -> Figure:
+    rows = 1 if unstable is None else 2
+    fig = _new_figure(7.0, 4.0 if rows == 1 else 7.4)
+    axes = np.atleast_2d(fig.subplots(rows, 2))
+    extent = _extent(radius, ring, shoes, s)
+    if unstable is not None:
+        extent = max(extent, _extent(radius, unstable["ring"], unstable["shoes"], unstable["s"]))
     same = freqs[0] == freqs[1]
-    for panel, ax in enumerate(axes):
-        phi, u, v = _closed(ring["phi"], ring["u"][panel], ring["v"][panel])
-        ax.plot(*_polar(radius, phi, 0 * u, 0 * v, 0.0), color=_UNDEFORMED, linewidth=0.7, zorder=1)
-        ax.plot(*_polar(radius, phi, u, v, s), color=_DRUM, linewidth=1.8, zorder=3, gid="drum")
-        for i, shoe in enumerate(shoes):
-            colour = _shoe_colour(shoe["name"], i)
-            sphi, su, sv, r = shoe["phi"], shoe["u"][panel], shoe["v"][panel], shoe["radius"]
-            ax.plot(*_polar(r, sphi, 0 * su, 0 * sv, 0.0), color=_UNDEFORMED, linewidth=0.7, zorder=1)
-            ax.plot(*_polar(r, sphi, su, sv, s), color=colour, linewidth=1.8, zorder=3, gid=f"shoe:{shoe['name']}")
-            mid = sphi[sphi.size // 2]
-            ax.text(0.70 * r * math.cos(mid), 0.70 * r * math.sin(mid), shoe["name"], color=colour,
-                    ha="center", va="center", fontsize=7.5)
-        ax.plot([0], [0], marker="+", color="0.5", markersize=6, zorder=1)
-        ax.set_aspect("equal")
-        ax.set_xlim(-extent, extent)
-        ax.set_ylim(-extent, extent)
-        ax.set_axis_off()
+    for panel, ax in enumerate(axes[0]):
+        _draw_shape(ax, radius, ring, shoes, panel, s, extent)
         # every panel names its frequency, whatever the caller's title says
         ax.set_title(f"{panel_labels[panel]}  f = {freqs[panel]:.1f} Hz")
+    scaled = [(ring, shoes, s)]
+    if unstable is not None:
+        u = unstable
+        for panel, ax in enumerate(axes[1]):
+            _draw_shape(ax, radius, u["ring"], u["shoes"], panel, u["s"], extent)
+        axes[1, 0].set_title(f"(c)  flutter mode at μ = {u['mu']:.4g}: real part\n"
+                             f"f = {u['frequency_hz']:.1f} Hz, σ = {u['growth_rate']:.3g} 1/s", fontsize=8.5)
+        axes[1, 1].set_title("(d)  imaginary part\n(the same mode a quarter period later)", fontsize=8.5)
+        scaled.append((u["ring"], u["shoes"], u["s"]))
 
     handles = [Line2D([], [], color=_DRUM, linewidth=1.8, label="drum")]
     for i, shoe in enumerate(shoes):
         handles.append(Line2D([], [], color=_shoe_colour(shoe["name"], i), linewidth=1.8,
                               label=f"{shoe['name']} shoe" if "shoe" not in shoe["name"].lower() else shoe["name"]))
     handles.append(Line2D([], [], color=_UNDEFORMED, linewidth=0.7, label="undeformed"))
-    # the exaggeration factor heads the legend: it belongs to every line drawn
+    # the scale heads the legend: it belongs to every line drawn
     legend = fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False,
-                        title=f"displacements drawn ×{_times_ten(s)}", title_fontsize=7)
+                        title=_scale_statement(radius, scaled), title_fontsize=7)
     legend.get_title().set_color("0.35")
     heading = title or (f"Calculated mode shape pair at f = {freqs[0]:.1f} Hz" if same
                         else "Calculated mode shape pair")

@@ -118,9 +118,10 @@ def run(args) -> int:
     total = sweep.grid_size(axes)
     progress = _Progress(total, args.quiet)
     chunks = sweep.run(brake, axes, orders, backend=args.backend, progress=progress.kernels)
-    keep = None
+    keep = which = None
     if args.plot:
         keep = np.empty(total)
+        which = np.empty(total, dtype=int)  # the drum order (index) with the largest σ
 
     def write(handle):
         if fmt == "csv":
@@ -146,6 +147,7 @@ def run(args) -> int:
             first = False
             if keep is not None:
                 keep[chunk.start:chunk.start + n] = chunk.growth_rate.max(axis=0)
+                which[chunk.start:chunk.start + n] = chunk.growth_rate.argmax(axis=0)
             progress.update(chunk.start + n)
         if fmt == "json":
             handle.write("]}\n")
@@ -160,25 +162,51 @@ def run(args) -> int:
         progress.close()
 
     if args.plot:
-        from brakegen import plots
-
-        if len(axes) == 2:
-            grid = keep.reshape(len(axes[0].values), len(axes[1].values))
-            # stability_map wants growth[y, x]: put the first axis on x.
-            plots.stability_map(args.plot, axes[0].values, axes[1].values, grid.T,
-                                xlabel=axes[0].key, ylabel=axes[1].key,
-                                title=f"largest growth rate over drum orders {orders}")
-        elif axes[0].key == "friction":
-            # friction alone: the mode-coupling diagram, every branch of every order against μ
-            from brakegen import analysis
-
-            onsets = {o.S: o.mu_critical for o in analysis.critical_friction(
-                brake.with_value("model.drum_orders", orders), mu_max=max(float(np.max(np.abs(axes[0].values))), 1e-9))}
-            plots.mode_coupling_grid(args.plot, [
-                dict(mu=c.mu, frequency_hz=c.frequency_hz, growth_rate=c.growth_rate, drum_order=c.S,
-                     mu_critical=onsets.get(c.S)) for c in analysis.mode_coupling(brake, axes[0].values, orders)
-            ], title="Mode coupling: frequency and growth rate against friction")
-        else:
-            plots.growth_curve(args.plot, axes[0].values, keep, xlabel=axes[0].key,
-                               title=f"largest growth rate over drum orders {orders}")
+        draw_plot(args.plot, brake, axes, args.vary, orders, keep, which)
     return 0
+
+
+def draw_plot(path, brake, axes, vary, orders, keep, which) -> None:
+    """--plot (also the report's stability map): axes named with units, log axes drawn log
+    (``vary``: the --vary texts), the configured brake marked; ``keep``, ``which``: the largest
+    σ over the drum ``orders`` per grid point and the index of the order it belongs to."""
+    import numpy as np
+
+    from brakegen import analysis, plots
+
+    log = [text.strip().endswith(":log") for text in vary]
+    labels = [plots.parameter_label(a.key) for a in axes]
+    configured = [_configured(brake, a.key) for a in axes]
+    title = f"largest growth rate over drum orders {orders}"
+    if len(axes) == 2:
+        shape = (len(axes[0].values), len(axes[1].values))
+        # stability_map wants growth[y, x]: put the first axis on x.
+        plots.stability_map(path, axes[0].values, axes[1].values, keep.reshape(shape).T,
+                            xlabel=labels[0], ylabel=labels[1], title=title, log_x=log[0], log_y=log[1],
+                            regions=([f"S = {S}" for S in orders], which.reshape(shape).T),
+                            marker=None if None in configured else (*configured, "configured brake"))
+    elif axes[0].key in ("friction", "model.friction"):
+        # friction alone: the mode-coupling diagram, every branch of every order against μ
+        selected = brake.with_value("model.drum_orders", orders)
+        onsets = {o.S: o.mu_critical for o in analysis.critical_friction(
+            selected, mu_max=max(float(np.max(np.abs(axes[0].values))), 1e-9))}
+        names = {o.S: analysis.mode_labels(o) for o in analysis.natural_modes(selected)}
+        plots.mode_coupling_grid(path, [
+            dict(mu=c.mu, frequency_hz=c.frequency_hz, growth_rate=c.growth_rate, drum_order=c.S,
+                 mu_critical=onsets.get(c.S), labels=names[c.S])
+            for c in analysis.mode_coupling(brake, axes[0].values, orders)
+        ], title="Mode coupling: frequency and growth rate against friction", mu_configured=configured[0])
+    else:
+        marker = None if configured[0] is None else (configured[0], f"configured {axes[0].key} = {configured[0]:.4g}")
+        plots.growth_curve(path, axes[0].values, keep, xlabel=labels[0], title=title, log_x=log[0],
+                           marker=marker)
+
+
+def _configured(brake, key: str):
+    """The brake's own value of a swept key, or None where it has none (e.g. shoe.E overridden)."""
+    from brakegen.errors import InputError
+
+    try:
+        return float(brake.value(key))
+    except InputError:
+        return None
