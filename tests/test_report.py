@@ -274,3 +274,125 @@ def test_an_empty_folder_and_a_previous_report_are_replaced(tmp_path, report_dir
     shutil.copytree(report_dir, previous)
     report.publish(_tiny_report("over a report"), previous)
     assert sorted(p.name for p in previous.iterdir()) == ["report.md"]
+
+
+# --------------------------------------------------------------------------------------------
+# every sentence is about the brake reported on (issue 7 item 5)
+
+USER_MU_MAX = "2.0"
+
+
+@pytest.fixture(scope="module")
+def user_report(tmp_path_factory):
+    """A report on a user's file (softer lining, damping configured, μ = 0.5), path with a space."""
+    from brakegen.cli import main
+
+    folder = tmp_path_factory.mktemp("user")
+    brake = (params.reference().with_value("lining.E", 1.5e8).with_value("model.friction", 0.5)
+             .with_value("model.damping.drum", 0.003).with_value("model.damping.leading", 0.02))
+    path = folder / "my brake.toml"
+    path.write_text(brake.to_toml())
+    out = folder / "out"
+    assert main(["report", "--params", str(path), "--mu-max", USER_MU_MAX, "--out", str(out)]) == 0
+    return path, out, (out / "report.md").read_text()
+
+
+def verdicts(text):
+    """Every "(+x.x %, agree|differ)" claim: (x, verdict)."""
+    import re
+
+    return [(float(x), v) for x, v in re.findall(r"([+-]\d+\.\d) %, (agree|differ)\b", text)]
+
+
+def test_user_report_names_its_file_and_claims_no_assumptions(user_report):
+    path, _, text = user_report
+    assert f"Brake: the parameter file `{path}`" in text
+    assert "assumption" not in text.lower() and "by construction" not in text and "tuned" not in text
+    assert f"The brake's values are those of `{path}`" in text
+
+
+def test_reference_report_keeps_its_assumptions_and_computes_the_tuning_claim(report_dir):
+    text = (report_dir / "report.md").read_text()
+    assert "Brake: the embedded reference brake (SPEC §8). Its values are assumptions" in text
+    assert "The reference brake's values are assumptions (SPEC §8)" in text
+    d = params.reference().drum
+    ring = math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4) * 4 * 9 / 5) / (2 * math.pi)
+    delta = 100 * (ring / paper.TABLE2["calculation"][0] - 1)
+    assert f"its bare S = 2 ring mode lies near the paper's mode 1: {ring:.1f} Hz against 938.83 Hz " \
+           f"({delta:+.1f} %, agree)" in text
+    assert "by construction" not in text
+
+
+@pytest.mark.parametrize("which", ["reference", "user"])
+def test_every_agree_claim_is_the_printed_difference_within_the_stated_tolerance(which, report_dir, user_report):
+    text = (report_dir / "report.md").read_text() if which == "reference" else user_report[2]
+    assert "values within ±2 % are called \"agree\"" in text
+    claims = verdicts(text)
+    assert len(claims) >= 10 and {v for _, v in claims} == {"agree", "differ"}
+    for delta, verdict in claims:
+        assert (abs(delta) <= 2.0) == (verdict == "agree"), (delta, verdict)
+    # and the printed differences are the report's own frequencies against the paper's calculation
+    d = params.reference().drum
+    for S, k in ((2, 0), (3, 1), (4, 3)):
+        ring = math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4) * S**2 * (S**2 - 1) ** 2 / (S**2 + 1)) / (2 * math.pi)
+        f = paper.TABLE2["calculation"][k]
+        assert f"| {S} | {ring:.1f} ({100 * (ring / f - 1):+.1f} %, " in text
+
+
+def test_user_report_damping_section_uses_the_configured_ratios(user_report, cli):
+    path, _, text = user_report
+    section = text.split("## 7. Damping")[1].split("## 8.")[0]
+    assert "drum 0.003, leading 0.02, trailing 0" in section and "example" not in section.lower()
+    # "as configured" is the brake's own μ_c (stability command); "undamped" the same brake with ζ = 0
+    configured = json.loads(cli("stability", "--params", path, "--mu-max", USER_MU_MAX, "--json").stdout)
+    undamped_file = path.parent / "undamped.toml"
+    brake = params.load(path)
+    for key in ("drum", "leading", "trailing"):
+        brake = brake.with_value(f"model.damping.{key}", 0.0)
+    undamped_file.write_text(brake.to_toml())
+    undamped = json.loads(cli("stability", "--params", undamped_file, "--mu-max", USER_MU_MAX, "--json").stdout)
+    for a, b in zip(undamped["drum_orders"], configured["drum_orders"]):
+        fmt = lambda o: f"{o['mu_critical']:.4f}" if o["mu_critical"] is not None else "> 2"  # noqa: E731
+        assert f"| {a['S']} | {fmt(a)} | {fmt(b)} |" in section
+
+
+def test_reference_report_damping_section_is_labelled_an_example(report_dir):
+    section = (report_dir / "report.md").read_text().split("## 7. Damping")[1].split("## 8.")[0]
+    assert "No damping is configured" in section and "As an example only" in section
+
+
+def test_stability_map_ranges_follow_the_brake_and_its_reproduce_line_redraws_it(user_report, cli, monkeypatch):
+    import shlex
+
+    path, out, text = user_report
+    section = text.split("## 5. Stability map")[1].split("## 6.")[0]
+    (line,) = [ln for ln in section.splitlines() if "Reproduce:" in ln]
+    command = shlex.split(line.split("Reproduce: `")[1].split("`")[0])
+    assert command[:4] == ["brakegen", "sweep", "--params", str(path)]
+    friction, lining = command[5], command[7]
+    # μ from 0 to ~1.5 × the largest onset (capped by --mu-max), E over a decade around the brake's
+    onsets = json.loads(cli("stability", "--params", path, "--mu-max", USER_MU_MAX, "--json").stdout)
+    largest = max(o["mu_critical"] for o in onsets["drum_orders"] if o["mu_critical"] is not None)
+    hi = float(friction.split(":")[1])
+    assert friction.startswith("friction=0:") and (hi == float(USER_MU_MAX) or 1.5 * largest <= hi <= 1.6 * largest)
+    lo_E, hi_E = (float(v) for v in lining.split("=")[1].split(":")[:2])
+    assert lining.endswith(":log") and hi_E / lo_E == pytest.approx(10, rel=1e-2)
+    assert math.sqrt(lo_E * hi_E) == pytest.approx(1.5e8, rel=1e-2)
+    # the stated command draws the very same figure
+    monkeypatch.chdir(path.parent)
+    result = cli(*command[1:])
+    assert result.status == 0, result.stderr
+    assert (path.parent / "stability_map.png").read_bytes() == (out / "stability_map.png").read_bytes()
+
+
+def test_report_reproduce_line_carries_params_mu_max_and_out(user_report, cli, tmp_path):
+    import shlex
+
+    path, out, text = user_report
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("_Reproduce: `brakegen report")]
+    command = shlex.split(line.split("`")[1])
+    assert command == ["brakegen", "report", "--params", str(path), "--mu-max", USER_MU_MAX, "--out", str(out)]
+    # run again as stated: the same report
+    before = (out / "report.md").read_bytes()
+    assert cli(*command[1:]).status == 0
+    assert (out / "report.md").read_bytes() == before

@@ -4,7 +4,13 @@ Sections: the parameters; Table 1 reproduced (three methods against the printed 
 coupled natural frequencies beside the paper's Table 2, with what can honestly be compared;
 the bare-ring ratios; the critical friction per drum order; the mode-coupling diagram; a
 stability map over friction and lining modulus; the coupled mode shapes (the paper's
-Figs. 2–5); the model's known accuracy limits.
+Figs. 2–5); damping; the model's known accuracy limits.
+
+Every sentence is computed from, or true of, the brake it is about: the reference brake's
+"assumptions" statement appears only for the reference brake, a user's file is named; every
+comparison with the paper prints its difference and says "agree" only within :data:`AGREE_TOL`;
+the ranges of the diagrams follow the brake's onsets and lining modulus; the "Reproduce" lines
+repeat the ``--params``, ``--mu-max`` and ``--out`` used.
 
 The folder is written as a whole (:func:`publish`): everything is built in a hidden sibling
 folder, which then takes the target's place, so ``report.md`` and its figures always come from
@@ -63,7 +69,8 @@ def _table1_section(out: list[str]) -> list[str]:
         f"Symmetric modes of a free-free curved beam at an opening angle of {paper.TABLE1_ARC_DEG:g}° "
         "(the arc is not printed; it is the one at which eq. 15 reproduces the printed exact column, "
         "see `brakegen table1 --fit-arc`). Each cell: computed λ1 / λ3 against the printed value; "
-        "✓ where the computed value rounds to the printed digits.",
+        "✓ where the computed value rounds to the printed digits. This section checks brakegen's shoe "
+        "solver against the paper; it is the same for every brake.",
         "",
         "| n | exact (eq. 15) | printed | improved | printed | Okamura (reconstructed) | printed |",
         "|---|---|---|---|---|---|---|",
@@ -91,7 +98,31 @@ def _table1_section(out: list[str]) -> list[str]:
     return [f"Table 1 at {paper.TABLE1_ARC_DEG:g} deg: printed digits reproduced — {counts}"]
 
 
-def _modes_section(brake: Brake, out: list[str]):
+#: Two frequencies (or frequency ratios) "agree" when they differ by at most this fraction.
+AGREE_TOL = 0.02
+
+
+def _versus(ours: float, theirs: float) -> str:
+    """"+0.4 %, agree" — the measured difference and the verdict at :data:`AGREE_TOL`."""
+    d = ours / theirs - 1.0
+    return f"{100 * d:+.1f} %, {'agree' if abs(d) <= AGREE_TOL else 'differ'}"
+
+
+def _fmt_mu(o: analysis.Onset, mu_max: float) -> str:
+    return f"{o.mu_critical:.4f}" if o.mu_critical is not None else f"> {mu_max:g}"
+
+
+def _drum_pair(order: analysis.OrderModes) -> list[analysis.Mode]:
+    """The two modes with the largest drum share (the ring's doublet, split by the shoes), by frequency."""
+    return sorted(sorted(order.modes, key=lambda m: -m.shares["drum"])[:2], key=lambda m: m.frequency_hz)
+
+
+def _nearest_ring(order: analysis.OrderModes) -> analysis.Mode:
+    """Of the doublet, the member nearest the bare ring's frequency (the one compared)."""
+    return min(_drum_pair(order), key=lambda m: abs(m.frequency_hz - order.bare_ring_hz))
+
+
+def _modes_section(brake: Brake, out: list[str], reference: bool):
     orders = analysis.natural_modes(brake)
     shoes = analysis.shoe_frequencies(brake)
     out += [
@@ -100,98 +131,201 @@ def _modes_section(brake: Brake, out: list[str]):
         f"Free shoes (own mode, {brake.model.family} order {brake.model.order}): leading "
         f"{shoes['leading']:.1f} Hz, trailing {shoes['trailing']:.1f} Hz.",
         "",
-        "| S | bare ring [Hz] | mode | f [Hz] | drum | leading | trailing |",
-        "|---|---|---|---|---|---|---|",
+        "| S | bare ring [Hz] | mode | f [Hz] | drum | leading | trailing | content |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for o in orders:
         for i, m in enumerate(o.modes):
             ring = f"{o.bare_ring_hz:.1f}" if i == 0 else ""
             S = str(o.S) if i == 0 else ""
             out.append(f"| {S} | {ring} | {i + 1} | {m.frequency_hz:.2f} | {m.shares['drum']:.3f} | "
-                       f"{m.shares['leading']:.3f} | {m.shares['trailing']:.3f} |")
+                       f"{m.shares['leading']:.3f} | {m.shares['trailing']:.3f} | {analysis.content(m, o.S)} |")
     out += ["", "Share of kinetic energy per component in each mode (columns drum, leading, trailing).", ""]
 
-    # Table 2 comparison: the drum-dominated mode of each order nearest the bare ring.
-    drum_modes = {o.S: max(o.modes, key=lambda m: m.shares["drum"]) for o in orders}
+    by_S = {o.S: o for o in orders}
+    t2 = paper.TABLE2
+    paper_S = {0: 2, 1: 3, 3: 4}  # the paper's modes 1, 2, 4 follow the ring law of S = 2, 3, 4
     out += [
         "### Beside the paper's Table 2",
         "",
-        "| paper mode | calculation | measurement | FEM | brakegen (drum-dominated, S) |",
-        "|---|---|---|---|---|",
+        f"The paper's Table 2 is for its own brake: {paper.TABLE2_NOTE} Beside each ring-like mode: "
+        "this brake's bare ring of that order and its coupled drum-dominated doublet; Δ is against "
+        f"the paper's calculation, and values within ±{100 * AGREE_TOL:g} % are called \"agree\".",
+        "",
+        "| paper mode | calculation | measurement | FEM | S | bare ring [Hz] (Δ) | coupled drum doublet [Hz] (Δ) |",
+        "|---|---|---|---|---|---|---|",
     ]
-    t2 = paper.TABLE2
-    paper_S = {0: 2, 1: 3, 3: 4}  # modes 1, 2, 4 follow the ring law of S = 2, 3, 4
+    verdicts = []
     for k in range(4):
+        head = f"| {k + 1} | {t2['calculation'][k]} | {t2['measurement'][k]} | {t2['fem'][k]} |"
         S = paper_S.get(k)
-        ours = f"{drum_modes[S].frequency_hz:.1f} (S = {S})" if S in drum_modes else "— (shoe-dominated)"
-        out.append(f"| {k + 1} | {t2['calculation'][k]} | {t2['measurement'][k]} | {t2['fem'][k]} | {ours} |")
-    out += [
-        "",
-        "What can be compared: the paper gives no drum, shoe or lining data, so the reference brake "
-        "is an assumption tuned only so that the bare S = 2 ring mode lies near 935 Hz; the absolute "
-        "numbers above therefore agree by construction at S = 2 and are otherwise a plausibility check. "
-        "The ratios are the real test: " + paper.TABLE2_NOTE,
-        "",
-    ]
+        if S is None:
+            out.append(head + " — | shoe-dominated in the paper: not compared | — |")
+            continue
+        if S not in by_S:
+            out.append(head + f" {S} | not analysed (S = {S} is not in model.drum_orders) | — |")
+            continue
+        o, f_paper = by_S[S], t2["calculation"][k]
+        pair = " / ".join(f"{m.frequency_hz:.1f} ({_versus(m.frequency_hz, f_paper)})" for m in _drum_pair(o))
+        out.append(head + f" {S} | {o.bare_ring_hz:.1f} ({_versus(o.bare_ring_hz, f_paper)}) | {pair} |")
+        verdicts.append((S, o.bare_ring_hz / f_paper - 1.0, _nearest_ring(o).frequency_hz / f_paper - 1.0))
+    out.append("")
+    if reference and 2 in by_S:
+        ring2 = by_S[2].bare_ring_hz
+        out.append(f"The reference brake was tuned only so that its bare S = 2 ring mode lies near the paper's "
+                   f"mode 1: {ring2:.1f} Hz against {t2['calculation'][0]} Hz ({_versus(ring2, t2['calculation'][0])}).")
+    if verdicts:
+        agree = [S for S, _, coupled in verdicts if abs(coupled) <= AGREE_TOL]
+        worst = max(verdicts, key=lambda v: abs(v[2]))
+        out.append(
+            f"Of this brake's coupled drum-dominated modes (the doublet member nearest the bare ring), "
+            f"{len(agree)} of {len(verdicts)} agree with the paper's calculation"
+            + (f" (S = {', '.join(map(str, agree))})" if agree else "")
+            + f"; the largest difference is {100 * worst[2]:+.1f} % at S = {worst[0]}. The paper gives no "
+            "drum, shoe or lining data, so absolute frequencies are a plausibility check, not a validation."
+            + (" The bare-ring frequency ratios below depend on S alone (the ring law), so they test the "
+               "paper's weak-coupling reading whatever its brake; the coupled ratios show how far this "
+               "brake's lining moves its modes from that law." if 2 in by_S else ""))
+    out.append("")
+
     base = {o.S: o.bare_ring_hz for o in orders}
     if 2 in base:
         ratios = " : ".join(f"{base[S] / base[2]:.3f}" for S in sorted(base))
+        coupled = {S: _nearest_ring(by_S[S]).frequency_hz for S in sorted(base)}
+        ours = " : ".join(f"{coupled[S] / coupled[2]:.3f}" for S in sorted(base))
         t2r = " : ".join(f"{t2['calculation'][k] / t2['calculation'][0]:.3f}" for k in (0, 1, 3))
-        ours = " : ".join(f"{drum_modes[S].frequency_hz / drum_modes[2].frequency_hz:.3f}" for S in sorted(drum_modes))
         out += [
-            "### Bare-ring ratios",
+            "### Frequency ratios to S = 2",
             "",
             f"- bare ring, S = {', '.join(map(str, sorted(base)))}: {ratios}",
+            f"- coupled drum-dominated modes (doublet member nearest the bare ring): {ours}",
             f"- paper's calculation, modes 1, 2, 4: {t2r}",
-            f"- brakegen's drum-dominated coupled modes: {ours}",
-            "",
         ]
+        for k, S in ((1, 3), (3, 4)):
+            if S in base:
+                theirs = t2["calculation"][k] / t2["calculation"][0]
+                out.append(f"- S = {S} against the paper's mode {k + 1}: bare ring {_versus(base[S] / base[2], theirs)}; "
+                           f"coupled {_versus(coupled[S] / coupled[2], theirs)}")
+        out.append("")
+    else:
+        out += ["S = 2 is not among the drum orders analysed, so no frequency ratios are compared with the paper.", ""]
     return orders, [f"S = {o.S}: " + ", ".join(f"{m.frequency_hz:.1f}" for m in o.modes) + " Hz" for o in orders]
+
+
+def _damping_text(d) -> str:
+    return f"drum {d.drum:g}, leading {d.leading:g}, trailing {d.trailing:g}"
 
 
 def _stability_section(brake: Brake, out: list[str], mu_max: float):
     onsets = analysis.critical_friction(brake, mu_max=mu_max)
+    d = brake.model.damping
+    damping = (f"modal damping ratios {_damping_text(d)}" if (d.drum, d.leading, d.trailing) != (0, 0, 0)
+               else "no damping configured (undamped)")
     out += [
         "## 3. Critical friction per drum order",
         "",
-        f"Configured friction μ = {brake.model.friction} ({brake.model.rotation} rotation); search "
-        f"range 0 ≤ |μ| ≤ {mu_max}.",
+        f"Configured friction μ = {brake.model.friction:g} ({brake.model.rotation} rotation); {damping}; "
+        f"search range 0 ≤ μ ≤ {mu_max:g} in the configured rotation.",
         "",
         "| S | μ_c | onset frequency [Hz] | merging modes (at μ = 0) | σ at configured μ [1/s] |",
         "|---|---|---|---|---|",
     ]
     lines = []
     for o in onsets:
-        mu_c = f"{o.mu_critical:.4f}" if o.mu_critical is not None else f"> {mu_max}"
+        mu_c = _fmt_mu(o, mu_max)
         f = f"{o.frequency_hz:.1f}" if o.frequency_hz is not None else "—"
         merging = " + ".join(o.merging) if o.merging else "—"
         out.append(f"| {o.S} | {mu_c} | {f} | {merging} | {o.growth_rate:.3f} |")
-        lines.append(f"S = {o.S}: mu_c = {mu_c}" + (f" at {f} Hz" if o.frequency_hz is not None else ""))
-    out += ["", "σ > 0 is a growing (squealing) mode. Per-S decoupling is the paper's approximation (SPEC §5).", ""]
+        lines.append(f"S = {o.S}: " + (f"mu_c = {mu_c} at {f} Hz" if o.mu_critical is not None else f"mu_c {mu_c}"))
+    growing = [o.S for o in onsets if o.growth_rate > _tol()]
+    verdict = (f"At the configured μ the brake squeals in S = {', '.join(map(str, growing))}." if growing
+               else "At the configured μ no drum order grows.")
+    out += ["", f"σ > 0 is a growing (squealing) mode. {verdict} Per-S decoupling is the paper's "
+            "approximation (SPEC §5).", ""]
     return onsets, lines
 
 
-def build(brake: Brake, out_dir: str | Path, source: str = "reference brake", mu_max: float = 1.5) -> Summary:
+def _nan_if_none(value):
+    """NaN for "no onset in the search range" (the diagram then says so), else the value."""
+    return float("nan") if value is None else value
+
+
+def _tol() -> float:
+    from brakegen.plots import GROWTH_TOL
+
+    return GROWTH_TOL
+
+
+def _round_up(x: float) -> float:
+    """``x`` rounded up to 2 significant digits (a range end that prints exactly)."""
+    if x <= 0:
+        return x
+    digits = 1 - int(np.floor(np.log10(x)))
+    return float(np.ceil(x * 10**digits - 1e-9) / 10**digits)
+
+
+def _mu_range(brake: Brake, onsets, mu_max: float) -> tuple[float, str]:
+    """The friction range [0, hi] of the diagrams, and why (stated in the report).
+
+    1.5 × the larger of the largest onset and the configured |μ|, at most ``mu_max``; the whole
+    search range when no order has an onset.
+    """
+    found = [(o.mu_critical, o.S) for o in onsets if o.mu_critical is not None]
+    if not found:
+        return mu_max, f"the whole search range (--mu-max {mu_max:g}): no drum order has an onset there"
+    largest, S = max(found)
+    hi = _round_up(1.5 * max(largest, abs(brake.model.friction)))
+    if hi >= mu_max:
+        return mu_max, f"the search range --mu-max {mu_max:g} (1.5 × the largest onset, μ_c = {largest:.4g} at S = {S}, would exceed it)"
+    return hi, f"about 1.5 × the larger of the largest onset (μ_c = {largest:.4g} at S = {S}) and the configured μ"
+
+
+def build(brake: Brake, out_dir: str | Path, mu_max: float = 1.5, params_path: str | None = None) -> Summary:
     """Compute everything and write ``report.md`` with its figures as the folder ``out_dir``.
 
+    ``params_path``: the parameter file ``brake`` was read from, as the user gave it (None: the
+    embedded reference brake); it is named in the report and in its "Reproduce" lines.
     The folder appears whole or not at all (:func:`publish`); an existing ``out_dir`` that is
     not a previous report is refused (:func:`check_out_dir`) before anything is computed.
     """
     t0 = time.perf_counter()
     target = check_out_dir(out_dir)
-    report, figures, lines = publish(lambda work: _write(brake, work, out_dir, source, mu_max), out_dir)
+    report, figures, lines = publish(lambda work: _write(brake, work, out_dir, params_path, mu_max), out_dir)
     return Summary(target / report.name, [target / f.name for f in figures], lines, time.perf_counter() - t0)
 
 
-def _write(brake: Brake, out_dir: Path, shown_dir, source: str, mu_max: float):
+def _source(brake: Brake, params_path: str | None) -> tuple[bool, str]:
+    """(is the reference brake, the sentence naming the brake)."""
+    from brakegen.params import reference
+
+    same = brake == reference()
+    if params_path is not None:
+        return False, (f"Brake: the parameter file `{params_path}`, values as given there"
+                       + (" (they equal the embedded reference brake's)." if same else "."))
+    if same:
+        return True, ("Brake: the embedded reference brake (SPEC §8). Its values are assumptions — a "
+                      "plausible passenger-car drum brake, not the paper's brake (the paper gives no drum, "
+                      "shoe or lining data).")
+    return False, f"Brake: {brake.source}, changed in code (not the reference brake's values)."
+
+
+def _reproduce(command: list[str]) -> str:
+    import shlex
+
+    return " ".join(shlex.quote(c) for c in command)
+
+
+def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_max: float):
     """Write the report into the (temporary) folder ``out_dir``; ``shown_dir`` is the name shown."""
     from brakegen import plots
 
     m = brake.model
+    reference, source = _source(brake, params_path)
+    params_args = [] if params_path is None else ["--params", str(params_path)]
     md: list[str] = [
         REPORT_HEADING,
         "",
-        f"Brake: {source}. Shoe field `{m.field}`, shape family `{m.family}`, shoe mode order {m.order}, "
+        f"{source} Shoe field `{m.field}`, shape family `{m.family}`, shoe mode order {m.order}, "
         f"characteristic values by the `{m.method}` method; drum orders {list(m.drum_orders)}. SI units.",
         "",
         "```",
@@ -200,71 +334,67 @@ def _write(brake: Brake, out_dir: Path, shown_dir, source: str, mu_max: float):
         "",
     ]
     lines = _table1_section(md)
-    orders, mode_lines = _modes_section(brake, md)
+    orders, mode_lines = _modes_section(brake, md, reference)
     lines += mode_lines
     onsets, onset_lines = _stability_section(brake, md, mu_max)
     lines += onset_lines
+    hi, why = _mu_range(brake, onsets, mu_max)
+    mu_conf = m.friction
+    shown = 0.0 <= mu_conf <= hi
+    marked = (f"dotted: the configured μ = {mu_conf:g}" if shown
+              else f"the configured μ = {mu_conf:g} lies outside the range drawn")
 
     figures = []
-    coupling = analysis.mode_coupling(brake, np.linspace(0.0, mu_max, 201))
+    coupling = analysis.mode_coupling(brake, np.linspace(0.0, hi, 201))
     mu_c = {o.S: o.mu_critical for o in onsets}
+    names = {o.S: analysis.mode_labels(o) for o in orders}
     path = out_dir / "mode_coupling.png"
     plots.mode_coupling_grid(path, [
         dict(mu=c.mu, frequency_hz=c.frequency_hz, growth_rate=c.growth_rate, drum_order=c.S,
-             mu_critical=mu_c.get(c.S)) for c in coupling
-    ], title="Mode coupling: frequency and growth rate against friction")
+             mu_critical=_nan_if_none(mu_c.get(c.S)), labels=names[c.S]) for c in coupling
+    ], title="Mode coupling: frequency and growth rate against friction", mu_configured=mu_conf)
     figures.append(path)
     md += [
         "## 4. Mode-coupling diagram",
         "",
-        "Frequencies and growth rates of the four branches of each drum order against μ; merging "
-        "branches are binary flutter. Dashed: μ_c.",
+        f"Frequencies and growth rates of the four branches of each drum order against μ from 0 to {hi:g}, "
+        f"{why}. Each branch is named by its content at μ = 0; merging branches are binary flutter. "
+        f"Dashed: μ_c; {marked}.",
         "",
         f"![mode coupling]({path.name})",
         "",
     ]
 
-    path = _stability_map(brake, out_dir, mu_max)
+    path, sweep_args = _stability_map(brake, out_dir, hi)
     figures.append(path)
     md += [
         "## 5. Stability map",
         "",
-        "Largest growth rate over the drum orders, against friction and lining modulus "
-        "(the σ = 0 contour is μ_c as a function of the lining modulus). Reproduce: "
-        f"`brakegen sweep --vary friction=0:{mu_max}:121 --vary lining.E=5e7:1e9:81 --plot map.png`.",
+        f"Largest growth rate over the drum orders, against friction (0 to {hi:g}, as in section 4) and "
+        f"lining modulus (a decade around this brake's {brake.lining.E:.3g} Pa, log scale); each unstable "
+        "region is labelled with the drum order that grows fastest there; the star is the configured brake. "
+        "The σ = 0 contour is μ_c as a function of the lining modulus. Reproduce: "
+        f"`{_reproduce(['brakegen', 'sweep', *params_args, *sweep_args])}`.",
         "",
         f"![stability map]({path.name})",
         "",
     ]
 
     md += ["## 6. Coupled mode shapes", "",
-           "For each drum order, the two drum-dominated modes at μ = 0 (the ring's doublet, split by "
-           "the shoes), drawn deformed on the brake's geometry — the paper's Figs. 2–5.", ""]
-    for order in orders:
-        path = _mode_shape_figure(brake, order, out_dir)
+           "For each drum order, the two drum-dominated modes at μ = 0 (the ring's doublet, split by the "
+           "shoes), drawn deformed on the brake's geometry — the paper's Figs. 2–5. Where the order has a "
+           "flutter onset, the unstable (complex) mode is drawn beneath: its real and imaginary parts, the "
+           "shape at two instants a quarter period apart.", ""]
+    for order, onset in zip(orders, onsets):
+        path, note = _mode_shape_figure(brake, order, onset, out_dir)
         figures.append(path)
-        md += [f"![mode shapes S = {order.S}]({path.name})", ""]
+        md += [f"![mode shapes S = {order.S}]({path.name})", ""] + ([note, ""] if note else [])
 
     md += _damping_section(brake, onsets, mu_max)
-    models = assemble(brake, [orders[0].S])
-    shoes = analysis.shoe_frequencies(brake)
-    rayleigh = {name: float(np.sqrt(models[0].K[i, i] / models[0].M[i, i]) / (2 * np.pi))
-                for i, name in ((0, "trailing"), (1, "leading"))}
+    md += _accuracy_section(brake, orders, reference, params_path)
+    command = ["brakegen", "report", *params_args, "--mu-max", repr(float(mu_max)), "--out", str(shown_dir)]
     md += [
-        "## 8. Model accuracy",
-        "",
-        "- The shoe's field equation (eq. 12) neglects tangential inertia, which makes the shoe's "
-        "own frequencies 0.5–3 % high for practical arcs (most for the lowest modes and widest arcs). "
-        f"Here: eq. 12 gives the leading shoe {shoes['leading']:.1f} Hz; the Rayleigh quotient of the same "
-        f"shape with the kinetic energy of both displacements (the `{m.field}` field's k11/m11) gives "
-        f"{rayleigh['leading']:.1f} Hz ({100 * (rayleigh['leading'] / shoes['leading'] - 1):+.1f} %).",
-        "- The shoes carry one flexural mode each and no rigid-body motion, so the lining also acts as a "
-        "spring to ground on the drum: the coupled drum-dominated frequencies lie well above the bare ring's.",
-        "- Per-S decoupling: on an arc, drum modes of different S couple and each shoe couples to every "
-        "S; the per-order model is exact only for weak lining coupling.",
-        "- The reference brake's values are assumptions (SPEC §8), not the paper's brake.",
-        "",
-        f"_Reproduce: `brakegen report --out {shown_dir}`._",
+        f"_Reproduce: `{_reproduce(command)}`._",
         "",
         "## Files",
         "",
@@ -281,61 +411,122 @@ def _write(brake: Brake, out_dir: Path, shown_dir, source: str, mu_max: float):
     return report, figures, lines
 
 
-#: Modal damping ratios for the report's damping comparison (typical orders of magnitude).
+def _accuracy_section(brake: Brake, orders, reference: bool, params_path) -> list[str]:
+    m = brake.model
+    models = assemble(brake, [orders[0].S])
+    shoes = analysis.shoe_frequencies(brake)
+    rayleigh = float(np.sqrt(models[0].K[1, 1] / models[0].M[1, 1]) / (2 * np.pi))  # X[1] = leading shoe
+    shifts = [(100 * (_nearest_ring(o).frequency_hz / o.bare_ring_hz - 1), o.S) for o in orders]
+    lo, hi = min(shifts), max(shifts)
+    span = f"{lo[0]:+.1f} % (S = {lo[1]})" + ("" if lo == hi else f" to {hi[0]:+.1f} % (S = {hi[1]})")
+    if lo[0] > 0:
+        ground = ("so the lining also acts as a spring to ground on the drum and raises its drum-dominated "
+                  f"frequencies above the bare ring's: here by {span}.")
+    else:
+        ground = ("so the lining also acts as a spring to ground on the drum; here the drum-dominated "
+                  f"frequencies lie {span} from the bare ring's.")
+    values = ("The reference brake's values are assumptions (SPEC §8), not the paper's brake." if reference
+              else f"The brake's values are those of {'`' + str(params_path) + '`' if params_path else 'the brake given'}; "
+                   "brakegen checks their ranges, not their realism.")
+    return [
+        "## 8. Model accuracy",
+        "",
+        "- The shoe's field equation (eq. 12) neglects tangential inertia, which makes the shoe's "
+        "own frequencies 0.5–3 % high for practical arcs (most for the lowest modes and widest arcs). "
+        f"Here: eq. 12 gives the leading shoe {shoes['leading']:.1f} Hz; the Rayleigh quotient of the same "
+        f"shape with the kinetic energy of both displacements (the `{m.field}` field's k11/m11) gives "
+        f"{rayleigh:.1f} Hz ({100 * (rayleigh / shoes['leading'] - 1):+.1f} %).",
+        "- The shoes carry one flexural mode each and no rigid-body motion, " + ground,
+        "- Per-S decoupling: on an arc, drum modes of different S couple and each shoe couples to every "
+        "S; the per-order model is exact only for weak lining coupling.",
+        f"- {values}",
+        "",
+    ]
+
+
+#: Example modal damping ratios, shown (labelled as an example) when a brake configures none.
 DAMPING_EXAMPLE = {"drum": 0.002, "leading": 0.01, "trailing": 0.01}
 
 
-def _damping_section(brake: Brake, undamped, mu_max: float) -> list[str]:
-    """μ_c with a typical set of modal damping ratios beside the configured brake's."""
-    damped = brake
-    for key, value in DAMPING_EXAMPLE.items():
-        damped = damped.with_value(f"model.damping.{key}", value)
-    with_damping = analysis.critical_friction(damped, mu_max=mu_max)
-    ratios = ", ".join(f"{k} {v:g}" for k, v in DAMPING_EXAMPLE.items())
-    out = [
-        "## 7. Damping",
-        "",
-        f"Critical friction with modal damping ratios ({ratios}) beside the configured brake. Unequal "
-        "damping of the merging modes can lower μ_c — damping is not always stabilising.",
-        "",
-        "| S | μ_c as configured | μ_c with damping | onset [Hz] with damping |",
-        "|---|---|---|---|",
-    ]
-    for a, b in zip(undamped, with_damping):
-        fmt = lambda o: f"{o.mu_critical:.4f}" if o.mu_critical is not None else f"> {mu_max}"  # noqa: E731
+def _damping_section(brake: Brake, onsets, mu_max: float) -> list[str]:
+    """The configured damping's effect on μ_c (against the undamped brake), or an example's."""
+    d = brake.model.damping
+    configured = (d.drum, d.leading, d.trailing) != (0.0, 0.0, 0.0)
+    if configured:
+        other = brake
+        for key in DAMPING_EXAMPLE:
+            other = other.with_value(f"model.damping.{key}", 0.0)
+        undamped, damped = analysis.critical_friction(other, mu_max=mu_max), onsets
+        intro = (f"Damping as configured (`[model] damping`: {_damping_text(d)}), beside the same brake "
+                 "undamped.")
+        head = "| S | μ_c undamped | μ_c as configured (damped) | onset [Hz] as configured |"
+    else:
+        other = brake
+        for key, value in DAMPING_EXAMPLE.items():
+            other = other.with_value(f"model.damping.{key}", value)
+        undamped, damped = onsets, analysis.critical_friction(other, mu_max=mu_max)
+        ratios = ", ".join(f"{k} {v:g}" for k, v in DAMPING_EXAMPLE.items())
+        intro = ("No damping is configured (`[model] damping` is 0 for drum and shoes): every result above "
+                 f"is undamped. As an example only — not this brake's damping — modal damping ratios {ratios} "
+                 "would give:")
+        head = "| S | μ_c as configured (undamped) | μ_c with the example damping | onset [Hz] with it |"
+    out = ["## 7. Damping", "", intro, "", head, "|---|---|---|---|"]
+    lower, higher = [], []
+    for a, b in zip(undamped, damped):
         f = f"{b.frequency_hz:.1f}" if b.frequency_hz is not None else "—"
-        out.append(f"| {a.S} | {fmt(a)} | {fmt(b)} | {f} |")
-    return out + [""]
+        out.append(f"| {a.S} | {_fmt_mu(a, mu_max)} | {_fmt_mu(b, mu_max)} | {f} |")
+        if a.mu_critical is not None and (b.mu_critical is None or b.mu_critical > a.mu_critical):
+            higher.append(a.S)
+        elif b.mu_critical is not None and (a.mu_critical is None or b.mu_critical < a.mu_critical):
+            lower.append(b.S)
+    effect = []
+    if higher:
+        effect.append(f"raises μ_c (or removes the onset) for S = {', '.join(map(str, higher))}")
+    if lower:
+        effect.append(f"lowers μ_c for S = {', '.join(map(str, lower))}")
+    verdict = ("Here damping " + " and ".join(effect) + "." if effect
+               else "Here damping changes no onset within the search range.")
+    return out + ["", verdict + " Unequal damping of the merging modes can lower μ_c: damping is not "
+                  "always stabilising.", ""]
 
 
-def _stability_map(brake: Brake, out_dir: Path, mu_max: float) -> Path:
-    from brakegen import plots, sweep
+def _stability_map(brake: Brake, out_dir: Path, mu_hi: float) -> tuple[Path, list[str]]:
+    """The map over friction 0…mu_hi and lining.E over a decade around the brake's, drawn by the
+    code ``brakegen sweep --plot`` uses, so the stated sweep command redraws the same figure."""
+    from brakegen import sweep
+    from brakegen.commands.sweep import draw_plot
 
-    axes = [sweep.Axis("friction", np.linspace(0.0, mu_max, 121)), sweep.Axis("lining.E", np.linspace(5e7, 1e9, 81))]
-    grid = np.empty(121 * 81)
+    E = brake.lining.E
+    lo, hi = (float(f"{v:.3g}") for v in (E / np.sqrt(10.0), E * np.sqrt(10.0)))
+    vary = [f"friction=0:{mu_hi:g}:121", f"lining.E={lo:g}:{hi:g}:81:log"]
+    axes = [sweep.parse_vary(v) for v in vary]
+    orders = list(brake.model.drum_orders)
+    n = sweep.grid_size(axes)
+    keep, which = np.empty(n), np.empty(n, dtype=int)
     for chunk in sweep.run(brake, axes):
-        grid[chunk.start:chunk.start + chunk.growth_rate.shape[1]] = chunk.growth_rate.max(axis=0)
+        k = chunk.growth_rate.shape[1]
+        keep[chunk.start:chunk.start + k] = chunk.growth_rate.max(axis=0)
+        which[chunk.start:chunk.start + k] = chunk.growth_rate.argmax(axis=0)
     path = out_dir / "stability_map.png"
-    plots.stability_map(path, axes[0].values, axes[1].values, grid.reshape(121, 81).T,
-                        xlabel="friction coefficient μ", ylabel="lining modulus E_l [Pa]",
-                        title="Largest growth rate over the drum orders")
-    return path
+    draw_plot(path, brake, axes, vary, orders, keep, which)
+    args = [a for v in vary for a in ("--vary", v)] + ["--out", "stability_map.csv", "--plot", "stability_map.png"]
+    return path, args
 
 
-def _mode_shape_figure(brake: Brake, order: analysis.OrderModes, out_dir: Path) -> Path:
-    from brakegen import plots
+def _complex_shape(x: np.ndarray) -> np.ndarray:
+    """Rows (Re, Im) of ``x`` turned so the real part is the larger one, scaled to max |x| = 1."""
+    x = x * np.exp(-0.5j * np.angle(np.sum(x * x)))  # maximises |Re|: Re and Im are the principal axes
+    x = x / np.max(np.abs(x))
+    return np.stack([x.real, x.imag])
+
+
+def _displacements(brake: Brake, S: int, vectors: np.ndarray, phi: np.ndarray):
+    """Drum and shoe records of :func:`plots.mode_shape_pair` for two real coordinate vectors (2, 4)."""
     from brakegen.assembly import characteristic_values
     from brakegen.fields import drum_displacement, shoe_displacement
 
-    pair = sorted(sorted(order.modes, key=lambda m: -m.shares["drum"])[:2], key=lambda m: m.frequency_hz)
     lams = characteristic_values(brake)
-    phi = np.linspace(0.0, 2 * np.pi, 721)
-    vectors = []
-    for mode in pair:
-        x = mode.shape
-        x = (x * np.exp(-1j * np.angle(x[np.argmax(np.abs(x))]))).real  # μ = 0 modes are real up to phase
-        vectors.append(x / np.max(np.abs(x)))
-    du, dv = zip(*(drum_displacement(phi, order.S, x[2], x[3]) for x in vectors))
+    du, dv = zip(*(drum_displacement(phi, S, x[2], x[3]) for x in vectors))
     shoes = []
     for index, name in ((0, "trailing"), (1, "leading")):
         part = getattr(brake, name)
@@ -343,12 +534,38 @@ def _mode_shape_figure(brake: Brake, order: analysis.OrderModes, out_dir: Path) 
         u1, v1 = shoe_displacement(psi, *lams[name], part.half_arc, brake.model.family, brake.model.field)
         shoes.append(dict(name=name, phi=part.mid + psi, radius=part.radius,
                           u=np.array([x[index] * u1 for x in vectors]), v=np.array([x[index] * v1 for x in vectors])))
+    return dict(phi=phi, u=np.array(du), v=np.array(dv)), shoes
+
+
+def _mode_shape_figure(brake: Brake, order: analysis.OrderModes, onset: analysis.Onset, out_dir: Path):
+    from brakegen import plots
+
+    pair = _drum_pair(order)
+    phi = np.linspace(0.0, 2 * np.pi, 721)
+    vectors = []
+    for mode in pair:
+        x = mode.shape
+        x = (x * np.exp(-1j * np.angle(x[np.argmax(np.abs(x))]))).real  # μ = 0 modes are real up to phase
+        vectors.append(x / np.max(np.abs(x)))
+    drum, shoes = _displacements(brake, order.S, np.array(vectors), phi)
+    unstable, note = None, None
+    if onset.mu_critical is not None:
+        # the flutter mode where this brake has it: at the configured μ if it grows there, else just past μ_c
+        grows = onset.growth_rate > plots.GROWTH_TOL
+        mu = brake.model.friction if grows else 1.02 * onset.mu_critical
+        model = assemble(brake, [order.S])[0]
+        mode = max(analysis.modes_at(model, brake.model.rotation_sign * mu), key=lambda md: md.growth_rate)
+        udrum, ushoes = _displacements(brake, order.S, _complex_shape(mode.shape), phi)
+        unstable = dict(drum=udrum, shoes=ushoes, frequency_hz=mode.frequency_hz, growth_rate=mode.growth_rate, mu=mu)
+        where = "the configured μ" if grows else "1.02 μ_c, just past the onset"
+        note = (f"S = {order.S}, beneath: the unstable mode at μ = {mu:.4g} ({where}), "
+                f"{mode.frequency_hz:.1f} Hz, σ = {mode.growth_rate:.3g} 1/s.")
     path = out_dir / f"mode_shapes_S{order.S}.png"
-    plots.mode_shape_pair(path, drum_radius=brake.drum.radius, drum=dict(phi=phi, u=np.array(du), v=np.array(dv)),
-                          shoes=shoes, frequency_hz=[m.frequency_hz for m in pair],
-                          title=f"Drum order S = {order.S}: mode pair at "
+    plots.mode_shape_pair(path, drum_radius=brake.drum.radius, drum=drum, shoes=shoes,
+                          frequency_hz=[m.frequency_hz for m in pair], unstable=unstable,
+                          title=f"Drum order S = {order.S}: mode pair at μ = 0, "
                                 + " and ".join(f"{m.frequency_hz:.0f} Hz" for m in pair))
-    return path
+    return path, note
 
 
 # --------------------------------------------------------------------------------------------

@@ -14,6 +14,15 @@ reference brake, SPEC §8) and prints a short summary:
     bare-ring ratios
   - the critical friction coefficient mu_c per drum order, with onset frequency and merging modes
   - the mode-coupling diagram, a stability map (friction x lining modulus) and the mode shapes
+    (with the unstable complex mode where an order has an onset), and the effect of damping: the
+    configured [model] damping against none, or, when none is configured, a labelled example
+
+Every statement is computed from the brake reported on: comparisons with the paper print the
+difference and say "agree" only within the stated tolerance (2 %). The diagrams span friction
+0 to 1.5 x the larger of the largest onset and the configured friction (at most --mu-max; all
+of it when no order has an onset) and the lining modulus over a decade around the brake's
+(log scale); the report's "Reproduce" lines repeat
+--params, --mu-max and --out as used.
 
 Figures: mode_coupling.png, stability_map.png, mode_shapes_S<S>.png. The folder is written as a
 whole: built in a hidden sibling folder, then swapped in, so report.md and the figures always
@@ -31,7 +40,7 @@ def add_arguments(parser):
     parser.add_argument("--out", metavar="DIR", type=output_dir, default="report",
                         help="output folder: new, empty or a previous report (default: ./report)")
     parser.add_argument("--mu-max", type=positive_float, default=1.5, metavar="MU",
-                        help="friction range of the onset search and the diagrams (default 1.5)")
+                        help="friction range of the onset search; the diagrams' at most (default 1.5)")
     add_json_flag(parser)
 
 
@@ -41,7 +50,7 @@ def run(args) -> int:
 
     report.check_out_dir(args.out)  # refused before any work
     brake = params.load(args.params)
-    summary = report.build(brake, args.out, source=args.params or "reference brake (SPEC §8)", mu_max=args.mu_max)
+    summary = report.build(brake, args.out, mu_max=args.mu_max, params_path=args.params)
     if args.json:
         print(to_json({"report": str(summary.path), "figures": [str(p) for p in summary.figures],
                        "summary": summary.lines, "seconds": summary.seconds}), end="")
