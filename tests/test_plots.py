@@ -689,8 +689,8 @@ def test_mode_shape_unstable_mode_beside_the_pair_and_the_scale_stated(tmp_path,
     for panel, share in ((0, 1.0), (2, 1.0), (3, 0.4)):
         deviation = np.hypot(*drawn(fig, panel, "drum").T) - DRUM_RADIUS
         assert np.max(np.abs(deviation)) == pytest.approx(share * 0.15 * DRUM_RADIUS, rel=1e-9)
-    assert fig.legends[0].get_title().get_text() == "largest displacement drawn as 15 % of the drum radius"
+    assert fig.legends[0].get_title().get_text() == "max displacement drawn as 15 % of the drum radius"
     # an explicit exaggeration is stated the same way, as the share of the radius it gives
     plots.mode_shape_pair(tmp_path / "q.png", drum_radius=DRUM_RADIUS, drum=drum, shoes=shoes, frequency_hz=938.8,
                           scale=0.05 * DRUM_RADIUS / 1e-6)
-    assert captured[-1].legends[0].get_title().get_text() == "largest displacement drawn as 5 % of the drum radius"
+    assert captured[-1].legends[0].get_title().get_text() == "max displacement drawn as 5 % of the drum radius"

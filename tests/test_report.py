@@ -396,3 +396,21 @@ def test_report_reproduce_line_carries_params_mu_max_and_out(user_report, cli, t
     before = (out / "report.md").read_bytes()
     assert cli(*command[1:]).status == 0
     assert (out / "report.md").read_bytes() == before
+
+
+def test_accuracy_section_states_this_brakes_own_numbers(report_dir, user_report):
+    """The eq. 12 error and the lining's frequency shift are this brake's, with the verdict they earn."""
+    from brakegen import analysis
+
+    for brake, text in ((params.reference(), (report_dir / "report.md").read_text()),
+                        (params.load(user_report[0]), user_report[2])):
+        model = assemble(brake, [brake.model.drum_orders[0]])[0]
+        rayleigh = math.sqrt(model.K[1, 1] / model.M[1, 1]) / (2 * math.pi)
+        high = 100 * (analysis.shoe_frequencies(brake)["leading"] / rayleigh - 1)
+        verdict = "within" if 0.5 <= high <= 3.0 else "outside"
+        assert f"eq. 12 is {high:.1f} % high here, {verdict} that range." in text
+        shifts = [100 * (min((m.frequency_hz for m in sorted(o.modes, key=lambda m: -m.shares["drum"])[:2]),
+                             key=lambda f: abs(f - o.bare_ring_hz)) / o.bare_ring_hz - 1)
+                  for o in analysis.natural_modes(brake)]
+        assert f"{min(shifts):+.1f} % (S = " in text and f"{max(shifts):+.1f} % (S = " in text
+        assert ("raises its drum-dominated frequencies" in text) == (min(shifts) > 0)

@@ -1094,7 +1094,7 @@ def mode_shape_pair(
     A point is drawn at polar (r + s·u, φ + s·v/r). ``scale`` s: exaggeration factor; default
     from :func:`displacement_scale` (largest |(u, v)| drawn as 15 % of the drum radius). One s
     for both panels and all parts, so relative amplitudes are honest. The figure states the
-    scale as "largest displacement drawn as N % of the drum radius".
+    scale as "max displacement drawn as N % of the drum radius".
     ``frequency_hz``: one frequency (Hz) for the pair, or two (one per panel, a split doublet).
 
     ``unstable``: optional second row, a complex (flutter) mode beside the pair: a mapping
@@ -1140,12 +1140,12 @@ def _largest(ring, shoes) -> float:
 
 
 def _scale_statement(radius: float, rows) -> str:
-    """ "largest displacement drawn as 15 % of the drum radius" (per row if they differ)."""
+    """ "max displacement drawn as 15 % of the drum radius" (per row if they differ)."""
     percents = [100.0 * s * _largest(ring, shoes) / radius for ring, shoes, s in rows]
     if len({f"{p:.3g}" for p in percents}) == 1:
-        return f"largest displacement drawn as {percents[0]:.3g} % of the drum radius"
+        return f"max displacement drawn as {percents[0]:.3g} % of the drum radius"
     each = " and ".join(f"{p:.3g} % ({'top' if i == 0 else 'bottom'} row)" for i, p in enumerate(percents))
-    return f"largest displacement drawn as {each} of the drum radius"
+    return f"max displacement drawn as {each} of the drum radius"
 
 
 def _shoe_colour(name: str, index: int) -> str:

@@ -372,8 +372,9 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
         "",
         f"Largest growth rate over the drum orders, against friction (0 to {hi:g}, as in section 4) and "
         f"lining modulus (a decade around this brake's {brake.lining.E:.3g} Pa, log scale); each unstable "
-        "region is labelled with the drum order that grows fastest there; the star is the configured brake. "
-        "The σ = 0 contour is μ_c as a function of the lining modulus. Reproduce: "
+        "region is labelled with the drum order that grows fastest there; "
+        + ("the star is the configured brake. " if shown else f"the configured μ = {mu_conf:g} lies outside the map. ")
+        + "The σ = 0 contour is μ_c as a function of the lining modulus. Reproduce: "
         f"`{_reproduce(['brakegen', 'sweep', *params_args, *sweep_args])}`.",
         "",
         f"![stability map]({path.name})",
@@ -416,6 +417,8 @@ def _accuracy_section(brake: Brake, orders, reference: bool, params_path) -> lis
     models = assemble(brake, [orders[0].S])
     shoes = analysis.shoe_frequencies(brake)
     rayleigh = float(np.sqrt(models[0].K[1, 1] / models[0].M[1, 1]) / (2 * np.pi))  # X[1] = leading shoe
+    gap = 100 * (rayleigh / shoes["leading"] - 1)
+    high = 100 * (shoes["leading"] / rayleigh - 1)  # how much eq. 12 is high against the Rayleigh value
     shifts = [(100 * (_nearest_ring(o).frequency_hz / o.bare_ring_hz - 1), o.S) for o in orders]
     lo, hi = min(shifts), max(shifts)
     span = f"{lo[0]:+.1f} % (S = {lo[1]})" + ("" if lo == hi else f" to {hi[0]:+.1f} % (S = {hi[1]})")
@@ -435,7 +438,8 @@ def _accuracy_section(brake: Brake, orders, reference: bool, params_path) -> lis
         "own frequencies 0.5–3 % high for practical arcs (most for the lowest modes and widest arcs). "
         f"Here: eq. 12 gives the leading shoe {shoes['leading']:.1f} Hz; the Rayleigh quotient of the same "
         f"shape with the kinetic energy of both displacements (the `{m.field}` field's k11/m11) gives "
-        f"{rayleigh:.1f} Hz ({100 * (rayleigh / shoes['leading'] - 1):+.1f} %).",
+        f"{rayleigh:.1f} Hz ({gap:+.1f} %): eq. 12 is {high:.1f} % high here, "
+        f"{'within' if 0.5 <= high <= 3.0 else 'outside'} that range.",
         "- The shoes carry one flexural mode each and no rigid-body motion, " + ground,
         "- Per-S decoupling: on an arc, drum modes of different S couple and each shoe couples to every "
         "S; the per-order model is exact only for weak lining coupling.",
