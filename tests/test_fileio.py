@@ -162,8 +162,11 @@ def test_a_block_device_is_refused(tmp_path):
 
 
 def test_report_md_being_a_folder(cli, tmp_path):
+    # the report folder is replaced whole (report.publish): a folder whose report.md is a folder
+    # is no previous report, so it is refused before any work, and kept
     (tmp_path / "report.md").mkdir()
-    assert_usage_error(cli("report", "--out", tmp_path), "cannot write", "report.md", "Is a directory")
+    assert_usage_error(cli("report", "--out", tmp_path), "report.md", "not a brakegen report")
+    assert (tmp_path / "report.md").is_dir()
 
 
 def test_read_only_file_system(cli, tmp_path):
