@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakegen import kernels, shoe
+from brakegen.errors import InputError
 from brakegen.params import Brake
 
 #: Index of each component in X, and the names used in reports.
@@ -123,11 +124,40 @@ def assemble(brake: Brake, orders=None, backend: str = "numpy") -> list[OrderMod
     rows = [kernel_args(brake, S, lams) for S in orders]
     stacked = {name: np.array([row[name] for row in rows]) for name in rows[0]}
     M, K, A, B = kernels.matrices(brake.model.field, brake.model.family, stacked, backend=backend)
+    _check_matrices(brake, orders, M, K, A, B)
     L = brake.lining.stiffness
     return [
         OrderModel(int(S), M[i], K[i], A[i], B[i], L, damping_matrix(brake, M[i], K[i]))
         for i, S in enumerate(orders)
     ]
+
+
+#: Largest ratio of component masses (the diagonal of M) a model may have: the eigen-solvers
+#: treat M as singular beyond ~1e14 (stability.flutter_onset's condition limit).
+MAX_MASS_RATIO = 1e12
+
+
+def _check_matrices(brake: Brake, orders, M, K, A, B) -> None:
+    """Refuse, naming the parameter keys, a brake whose values are each within the validation
+    limits but together give non-finite or numerically singular matrices — so the library below
+    never reports an internal matrix ("M", "K0") for what is a parameter problem."""
+    where = f"{brake.source}: " if brake.source else ""
+    for name, X in (("mass", M), ("stiffness", K), ("lining", A), ("friction", B)):
+        if not np.all(np.isfinite(X)):
+            raise InputError(
+                f"{where}the {name} matrix overflows for these values: the magnitudes of drum.*, "
+                f"shoe.*, leading.*, trailing.* and lining.* are too far apart for double precision"
+            )
+    masses = np.abs(np.diagonal(M, axis1=-2, axis2=-1))
+    for i, S in enumerate(orders):
+        lo, hi = float(masses[i].min()), float(masses[i].max())
+        if not lo > 0 or hi / lo > MAX_MASS_RATIO:
+            shown = ", ".join(f"{n} {m:.3g}" for n, m in zip(("trailing", "leading", "drum"), masses[i][:3]))
+            raise InputError(
+                f"{where}drum order {S}: the modal masses ({shown}) differ by more than a factor "
+                f"{MAX_MASS_RATIO:g}; check the magnitudes of drum.rho/area/radius against "
+                f"shoe.rho/area/radius (or the [leading]/[trailing] overrides)"
+            )
 
 
 def energy_shares(M: np.ndarray, shapes: np.ndarray) -> np.ndarray:

@@ -48,6 +48,7 @@ validated copy with one dotted key changed, for sweeps) and :data:`SWEEPABLE_KEY
 
 from __future__ import annotations
 
+import collections
 import difflib
 import functools
 import json
@@ -376,6 +377,26 @@ _ALLOWED = {
     "damping": "a table { drum = ζ, leading = ζ, trailing = ζ } of damping ratios 0 <= ζ < 1",
 }
 
+# Hard limits (errors), per unit of a "positive" key. They are far wider than any brake (the
+# plausible ranges below only warn) and exist so that every value that passes validation keeps
+# the computation finite: products such as E·I/(ρ·A·l⁴), the rectangular drum's wall³ and the
+# kernels' powers of the radii overflow or underflow to 0 (a singular mass matrix) beyond them.
+# tests/test_params.py runs modes and stability with each key at each limit.
+_LIMITS = {
+    "Pa": (1.0, 1e13),
+    "kg/m³": (1e-3, 1e6),
+    "m": (1e-6, 1e3),
+    "m²": (1e-12, 1e6),
+    "m⁴": (1e-24, 1e12),
+}
+#: |friction| limit (μ; a value of 38 is legal but warned about, 1e308 overflows μ·L).
+MAX_FRICTION = 1e3
+#: Largest shoe mode order (the characteristic values and kernels are tested up to it).
+MAX_SHOE_ORDER = 100
+#: Largest drum order S, and the most drum orders one brake may list.
+MAX_DRUM_ORDER = 1000
+MAX_DRUM_ORDERS = 100
+
 _SHOE_KEYS = {
     "E": ("positive", "Pa"),
     "rho": ("positive", "kg/m³"),
@@ -500,13 +521,14 @@ def _did_you_mean(word: str, choices) -> str:
     return f"; did you mean {close[0]}?" if close else ""
 
 
-def _bad(prefix: str, key: str, value: Any, allowed: str, unit: str = "", note: str = "") -> InputError:
+def _bad(prefix: str, key: str, value: Any, allowed: str, unit: str = "", note: str = "",
+         tail: str = "") -> InputError:
     shown = _toml_value(value)
     if len(shown) > 60:
         shown = shown[:57] + "..."
     kind = f" ({_type_name(value)})" if note == "type" else ""
     units = f" ({unit})" if unit and unit != "deg" else ""
-    return InputError(f"{prefix}{key} = {shown}{kind} must be {allowed}{units}")
+    return InputError(f"{prefix}{key} = {shown}{kind} must be {allowed}{units}{tail}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -532,8 +554,8 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
     if kind == "order":
         if not isinstance(value, int) or isinstance(value, bool):
             raise _bad(prefix, key, value, _ALLOWED[kind], note="type")
-        if value < 1:
-            raise _bad(prefix, key, value, _ALLOWED[kind])
+        if not 1 <= value <= MAX_SHOE_ORDER:
+            raise _bad(prefix, key, value, f"an integer >= 1 and <= {MAX_SHOE_ORDER}")
         return value
     if kind == "orders":
         allowed = _ALLOWED[kind]
@@ -541,6 +563,10 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
             raise _bad(prefix, key, value, allowed, note="type")
         if not value:
             raise _bad(prefix, key, value, allowed)
+        if len(value) > MAX_DRUM_ORDERS:
+            raise InputError(
+                f"{prefix}{key} lists {len(value)} drum orders; at most {MAX_DRUM_ORDERS} are allowed"
+            )
         for item in value:
             if not isinstance(item, int) or isinstance(item, bool):
                 raise InputError(
@@ -552,7 +578,13 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
                     f"{prefix}{key} = {_toml_value(value)}: {item} is below 2 (S = 0, 1 are rigid-body "
                     f"motions); {key} must be {allowed}"
                 )
-        duplicates = sorted({s for s in value if value.count(s) > 1})
+            if item > MAX_DRUM_ORDER:
+                raise InputError(
+                    f"{prefix}{key} = {_toml_value(value)}: {item} is above {MAX_DRUM_ORDER}; "
+                    f"{key} must be {allowed}, each at most {MAX_DRUM_ORDER}"
+                )
+        counts = collections.Counter(value)  # O(n): list.count per item was quadratic
+        duplicates = sorted(s for s, n in counts.items() if n > 1)
         if duplicates:
             raise InputError(
                 f"{prefix}{key} = {_toml_value(value)}: {', '.join(map(str, duplicates))} "
@@ -583,6 +615,14 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
     }[kind]()
     if not ok:
         raise _bad(prefix, key, value, allowed, unit)
+    if kind == "positive" and unit in _LIMITS:
+        lo, hi = _LIMITS[unit]
+        if not lo <= x <= hi:
+            raise _bad(prefix, key, value, f"between {lo:g} and {hi:g}", unit,
+                       tail="; the computation overflows outside that range")
+    if kind == "finite" and abs(x) > MAX_FRICTION:
+        raise _bad(prefix, key, value, f"a finite number with |μ| <= {MAX_FRICTION:g}",
+                   tail="; larger values overflow the computation")
     return x
 
 
@@ -750,12 +790,21 @@ def reference() -> Brake:
     return _build(tomllib.loads(reference_text()), source=REFERENCE_SOURCE, prefix=f"{REFERENCE_SOURCE}: ")
 
 
+#: Largest parameter file read (bytes). A brake is ~3 KiB of TOML; the cap keeps a wrong path
+#: (a log, /dev/zero, a FIFO) from being read into memory whole.
+MAX_FILE_BYTES = 1 << 20
+
+
 def loads(text: str, source: str = "<string>") -> Brake:
     """A Brake from TOML text; messages are prefixed with ``source``."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{source}: TOML syntax error: {exc}") from None
+    except RecursionError:
+        # tomllib parses nested arrays/inline tables recursively; a deep nest is not a brake.
+        raise InputError(f"{source}: TOML nested too deeply (arrays or inline tables); "
+                         "a parameter file nests at most a few levels") from None
     return _build(doc, source=source, prefix=f"{source}: ")
 
 
@@ -771,13 +820,17 @@ def load(path: str | PathLike | None = None) -> Brake:
     name = str(path)
     try:
         with open(path, "rb") as handle:
-            raw = handle.read()
+            # At most cap + 1 bytes, so a larger (or endless: /dev/zero) file is refused unread.
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise InputError(f"{name}: no such parameter file") from None
     except IsADirectoryError:
         raise InputError(f"{name}: is a directory, not a parameter file") from None
     except OSError as exc:
         raise InputError(f"{name}: cannot read the parameter file: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise InputError(f"{name}: larger than {MAX_FILE_BYTES // 1024} KiB; a parameter file is a few "
+                         "KiB of TOML (is this the right file?)")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -12,8 +12,20 @@ axes' values. The eigenvalue work per point goes through
 :func:`brakegen.stability.growth_rates`, whose closed-form path falls back to LAPACK where it is
 ill-conditioned.
 
-Memory: points are processed ``chunk`` at a time; nothing of size of the grid is held except
-the slow combinations' matrices (4×4 per order per combination).
+Memory: points are processed ``chunk`` at a time and nothing of the size of the grid is held.
+When the slow axes come first on the command line (the usual ``--vary shoe.E=… --vary
+friction=…``), the points of one chunk share a contiguous run of slow combinations, so those
+are evaluated per chunk (at most :data:`SLOW_BLOCK` at a time) and dropped: memory does not
+depend on the number of slow values. When a fast axis precedes a slow one the output order
+cycles through the slow combinations, so their matrices are evaluated once and held — up to
+:data:`MAX_HELD` combinations × drum orders (≈ 25 MB), beyond which the sweep is refused with
+the advice to put the slow axes first.
+
+Validation happens before any array of the grid's size exists and before the first row: the
+grid size from the axis specs (COUNT parsed as an integer), then every list value, the end
+points of every START:STOP:COUNT fast axis (its values lie between them, and the validity of a
+lining or friction value is an interval), and every combination of the slow axes (those can be
+invalid only together, e.g. two arcs that overlap).
 """
 
 from __future__ import annotations
@@ -35,62 +47,102 @@ LINING_KEYS = ("lining.E", "lining.thickness", "lining.width", "lining.contact_r
 
 #: Largest grid a sweep accepts (points); memory does not grow with it.
 MAX_POINTS = 10_000_000
+#: Most slow combinations evaluated at once when streaming (≈ 2.5 kB each for four orders).
+SLOW_BLOCK = 256
+#: Most (slow combination × drum order) matrix sets held when they cannot be streamed.
+MAX_HELD = 40_000
 
 
 @dataclass(frozen=True)
 class Axis:
-    """One swept parameter: its TOML key and the values it takes (SI / degrees as in files)."""
+    """One swept parameter: its TOML key and the values it takes (SI / degrees as in files).
+
+    ``ranged``: the values are a START:STOP:COUNT range (monotone between the end points), so a
+    fast axis is validated at its ends; a list is validated value by value.
+    """
 
     key: str
     values: np.ndarray
+    ranged: bool = False
 
     @property
     def fast(self) -> bool:
         return self.key in FRICTION_KEYS or self.key in LINING_KEYS
 
 
-def parse_vary(text: str) -> Axis:
-    """``NAME=START:STOP:COUNT`` (linear), ``NAME=START:STOP:COUNT:log`` (geometric) or ``NAME=V1,V2,…``."""
+_SYNTAX = ("expected NAME=START:STOP:COUNT[:log] with numbers and an integer COUNT >= 1, "
+           "or NAME=V1,V2,...")
+
+
+def _parse_spec(text: str):
+    """(name, count, make): the axis's key, its number of values and a function building them —
+    so the grid size is known before any array is allocated."""
     name, sep, spec = text.partition("=")
     name = name.strip()
     if not sep or not name or not spec.strip():
         raise InputError(f"--vary {text!r}: expected NAME=START:STOP:COUNT (e.g. friction=0:1:101)")
-    try:
-        if ":" in spec:
-            parts = spec.split(":")
+    if name == "model.friction":
+        name = "friction"
+    if ":" in spec:
+        parts = spec.split(":")
+        try:
             if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] not in ("lin", "log")):
                 raise ValueError
             start, stop = float(parts[0]), float(parts[1])
             count = int(parts[2])
-            scale = parts[3] if len(parts) == 4 else "lin"
-        else:
-            values = np.array([float(v) for v in spec.split(",")])
-            start = stop = None
-    except ValueError:
-        raise InputError(
-            f"--vary {text!r}: expected NAME=START:STOP:COUNT[:log] with numbers and an integer "
-            "COUNT >= 1, or NAME=V1,V2,..."
-        ) from None
-    if start is not None:
+        except ValueError:
+            raise InputError(f"--vary {text!r}: {_SYNTAX}") from None
+        scale = parts[3] if len(parts) == 4 else "lin"
         if count < 1:
             raise InputError(f"--vary {text!r}: COUNT must be an integer >= 1")
+        if count > MAX_POINTS:
+            raise InputError(f"--vary {text!r}: COUNT = {count}; a grid has at most {MAX_POINTS} points")
         if not (math.isfinite(start) and math.isfinite(stop)):
             raise InputError(f"--vary {text!r}: START and STOP must be finite")
         if scale == "log":
             if start <= 0 or stop <= 0:
                 raise InputError(f"--vary {text!r}: a log axis needs START > 0 and STOP > 0")
-            values = np.geomspace(start, stop, count)
-        else:
-            values = np.linspace(start, stop, count)
-    if not np.all(np.isfinite(values)):
-        raise InputError(f"--vary {text!r}: values must be finite")
-    if name == "model.friction":
-        name = "friction"
-    return Axis(name, values)
+            return name, count, True, lambda: np.geomspace(start, stop, count)
+        return name, count, True, lambda: np.linspace(start, stop, count)
+    count = spec.count(",") + 1
+    if count > MAX_POINTS:
+        raise InputError(f"--vary {name}: {count} values; a grid has at most {MAX_POINTS} points")
+    try:
+        values = [float(v) for v in spec.split(",")]
+    except ValueError:
+        raise InputError(f"--vary {text!r}: {_SYNTAX}") from None
+    bad = [v for v in values if not math.isfinite(v)]
+    if bad:
+        raise InputError(f"--vary {text!r}: values must be finite (got {bad[0]})")
+    return name, count, False, lambda: np.array(values)
+
+
+def parse_vary(text: str) -> Axis:
+    """``NAME=START:STOP:COUNT`` (linear), ``NAME=START:STOP:COUNT:log`` (geometric) or ``NAME=V1,V2,…``."""
+    name, _, ranged, make = _parse_spec(text)
+    return Axis(name, make(), ranged)
+
+
+def parse_axes(texts) -> list[Axis]:
+    """Every ``--vary`` text as an :class:`Axis`; the grid size is checked against
+    :data:`MAX_POINTS` from the specs, before any axis array is built."""
+    specs = [_parse_spec(text) for text in texts]
+    _check_size(math.prod(count for _, count, _, _ in specs))
+    return [Axis(name, make(), ranged) for name, _, ranged, make in specs]
+
+
+def _check_size(size: int) -> None:
+    if size > MAX_POINTS:
+        raise InputError(f"--vary: the grid has {size} points; at most {MAX_POINTS} are allowed")
+
+
+def _shown(value: float) -> str:
+    return f"{value:g}"
 
 
 def check_axes(brake: Brake, axes: list[Axis]) -> None:
-    """Validate keys and values before any computation (every value through ``with_value``)."""
+    """Validate keys, the grid size and values before any computation (each through
+    ``with_value``, the parameter file's own checks; see the module docstring for which)."""
     from brakegen.params import SWEEPABLE_KEYS
 
     seen = set()
@@ -101,16 +153,28 @@ def check_axes(brake: Brake, axes: list[Axis]) -> None:
         if axis.key in seen:
             raise InputError(f"--vary {axis.key}: given twice")
         seen.add(axis.key)
-        # Validation is per value; for a linear or geometric fast axis the end points bound all.
-        values = axis.values if not axis.fast else np.unique(axis.values[[0, -1]])
-        for value in values:
+    _check_size(grid_size(axes))
+    for axis in axes:
+        values = axis.values[[0, -1]] if (axis.fast and axis.ranged) else axis.values
+        for value in dict.fromkeys(values.tolist()):  # each distinct value once, in order
             try:
                 brake.with_value(axis.key, float(value))
             except InputError as exc:
-                raise InputError(f"--vary {axis.key}: {exc}") from None
-    size = math.prod(len(a.values) for a in axes)
-    if size > MAX_POINTS:
-        raise InputError(f"--vary: the grid has {size} points; at most {MAX_POINTS} are allowed")
+                raise InputError(f"--vary {axis.key} (value {_shown(value)}): {exc}") from None
+    slow = [a for a in axes if not a.fast]
+    if len(slow) > 1:  # combinations can be invalid where every value alone is fine
+        for combo in itertools.product(*(a.values.tolist() for a in slow)):
+            try:
+                _variant(brake, slow, combo)
+            except InputError as exc:
+                where = ", ".join(f"{a.key}={_shown(v)}" for a, v in zip(slow, combo))
+                raise InputError(f"--vary {where}: {exc}") from None
+
+
+def _variant(brake: Brake, slow_axes, values) -> Brake:
+    for axis, value in zip(slow_axes, values):
+        brake = brake.with_value(axis.key, float(value))
+    return brake
 
 
 @dataclass
@@ -127,41 +191,87 @@ def grid_size(axes: list[Axis]) -> int:
     return math.prod(len(a.values) for a in axes)
 
 
+def _damped(brake: Brake, axes: list[Axis]) -> bool:
+    """Whether any point of the grid has a non-zero damping ratio (then every point gets a C)."""
+    swept = {a.key: a.values for a in axes}
+    return any(
+        np.any(np.asarray(swept.get(f"model.damping.{k}", getattr(brake.model.damping, k))) != 0)
+        for k in ("drum", "leading", "trailing")
+    )
+
+
+class _SlowMatrices:
+    """M, K, A, B (and C) of the slow combinations, per drum order: arrays (n, orders, 4, 4).
+
+    ``hold=True`` evaluates every combination up front (the slow axes interleave with fast ones);
+    otherwise :meth:`block` evaluates a contiguous run on demand and keeps only the last one.
+    """
+
+    def __init__(self, brake, slow_axes, orders, backend, damped):
+        self.brake, self.axes, self.orders, self.backend, self.damped = brake, slow_axes, orders, backend, damped
+        self.shape = tuple(len(a.values) for a in slow_axes)
+        self.count = math.prod(self.shape)
+        self._last = None  # (index, matrices) of the last combination evaluated
+
+    def _one(self, j: int):
+        if self._last is not None and self._last[0] == j:
+            return self._last[1]
+        index = np.unravel_index(j, self.shape) if self.shape else ()
+        variant = _variant(self.brake, self.axes, [a.values[i] for a, i in zip(self.axes, index)])
+        models = assemble(variant, self.orders, backend=self.backend)
+        out = (
+            [m.M for m in models], [m.K for m in models], [m.A for m in models], [m.B for m in models],
+            [m.C if m.C is not None else np.zeros((4, 4)) for m in models],
+        )
+        self._last = (j, out)
+        return out
+
+    def block(self, lo: int, hi: int, progress=None):
+        """Matrices of combinations lo … hi − 1 as (M, K, A, B, C), C None when undamped."""
+        sets = []
+        for j in range(lo, hi):
+            if progress is not None:
+                progress(j - lo, hi - lo)
+            sets.append(self._one(j))
+        M, K, A, B, C = (np.array([s[i] for s in sets]) for i in range(5))
+        return M, K, A, B, (C if self.damped else None)
+
+
 def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend: str = "numpy",
         progress=None) -> Iterator[Chunk]:
     """Evaluate the sweep: an iterator of :class:`Chunk` results in order.
 
-    Validation and the kernels of every slow combination happen here, before the first chunk
-    is asked for — so bad input (e.g. two slow axes that together overlap the shoes) is
-    reported before any output is written. ``progress(done, total)``, if given, is called as
-    the slow combinations are evaluated (≈ 1 ms each: characteristic values and kernels).
+    Validation (:func:`check_axes`) happens here, before the first chunk is asked for — so bad
+    input (e.g. two slow axes that together overlap the shoes) is reported before any output is
+    written. ``progress(done, total)``, if given, is called as held slow combinations are
+    evaluated (≈ 3 ms each: characteristic values and kernels); streamed ones are evaluated
+    with their points.
     """
     check_axes(brake, axes)
     orders = list(brake.model.drum_orders if orders is None else orders)
     shape = tuple(len(a.values) for a in axes)
     slow = [i for i, a in enumerate(axes) if not a.fast]
+    slow_axes = [axes[i] for i in slow]
+    matrices = _SlowMatrices(brake, slow_axes, orders, backend, _damped(brake, axes))
+    n_fast = math.prod(n for i, n in enumerate(shape) if i not in slow)
+    stream = slow == list(range(len(slow)))  # slow axes lead: the point order is slow-major
+    if stream:
+        # at most SLOW_BLOCK slow combinations per chunk of points
+        chunk = max(1, min(chunk, n_fast * SLOW_BLOCK))
+        held = None
+    else:
+        if matrices.count * len(orders) > MAX_HELD:
+            raise InputError(
+                f"--vary: {matrices.count} combinations of the slow axes "
+                f"({', '.join(a.key for a in slow_axes)}) after a fast axis need their matrices "
+                f"held ({matrices.count} × {len(orders)} orders > {MAX_HELD}); give the slow axes "
+                "first (before friction and lining.*), which streams them in bounded memory"
+            )
+        held = matrices.block(0, matrices.count, progress)
+    return _chunks(brake, axes, len(orders), shape, slow, matrices, held, n_fast, chunk)
 
-    # Matrices of every slow combination, per order: arrays (n_slow, orders, 4, 4).
-    models = []
-    n_slow = math.prod(shape[i] for i in slow)
-    for done, combo in enumerate(itertools.product(*(range(shape[i]) for i in slow))):
-        if progress is not None:
-            progress(done, n_slow)
-        variant = brake
-        for i, j in zip(slow, combo):
-            variant = variant.with_value(axes[i].key, float(axes[i].values[j]))
-        models.append(assemble(variant, orders, backend=backend))
-    M = np.array([[m.M for m in ms] for ms in models])
-    K = np.array([[m.K for m in ms] for ms in models])
-    A = np.array([[m.A for m in ms] for ms in models])
-    B = np.array([[m.B for m in ms] for ms in models])
-    damped = any(m.C is not None for ms in models for m in ms)
-    C = np.array([[m.C if m.C is not None else np.zeros((4, 4)) for m in ms] for ms in models]) if damped else None
 
-    return _chunks(brake, axes, len(orders), shape, slow, M, K, A, B, C, chunk)
-
-
-def _chunks(brake, axes, n_orders, shape, slow, M, K, A, B, C, chunk) -> Iterator[Chunk]:
+def _chunks(brake, axes, n_orders, shape, slow, matrices, held, n_fast, chunk) -> Iterator[Chunk]:
     from brakegen.stability import growth_rates
 
     slow_shape = tuple(shape[i] for i in slow)
@@ -180,8 +290,15 @@ def _chunks(brake, axes, n_orders, shape, slow, M, K, A, B, C, chunk) -> Iterato
         thickness = values.get("lining.thickness", lining.thickness)
         L = np.broadcast_to(np.asarray(E * width * radius / thickness, dtype=float), flat.shape)
         mu = np.broadcast_to(mu, flat.shape)
-        # Without slow axes every point shares one set of matrices: broadcast, don't gather.
-        s = np.ravel_multi_index(tuple(index[i] for i in slow), slow_shape) if slow else 0
+        if held is not None:
+            M, K, A, B, C = held
+            # Without slow axes every point shares one set of matrices: broadcast, don't gather.
+            s = np.ravel_multi_index(tuple(index[i] for i in slow), slow_shape) if slow else 0
+        else:
+            # slow-major: the slow combination of point p is p // n_fast, a contiguous run here
+            lo, hi = start // n_fast, (flat[-1]) // n_fast + 1
+            M, K, A, B, C = matrices.block(lo, hi)
+            s = flat // n_fast - lo if slow else 0
         sigma = np.empty((n_orders, flat.size))
         freq = np.empty((n_orders, flat.size))
         for k in range(n_orders):

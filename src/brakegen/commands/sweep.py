@@ -99,7 +99,7 @@ def run(args) -> int:
     from brakegen.fileio import atomic_open
 
     brake = params.load(args.params)
-    axes = [sweep.parse_vary(text) for text in args.vary]
+    axes = sweep.parse_axes(args.vary)
     orders = args.orders or list(brake.model.drum_orders)
     fmt = "json" if args.json else args.format
     if fmt is None:
