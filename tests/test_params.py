@@ -159,7 +159,8 @@ def test_json_resolved_parameters(cli, tmp_path):
     assert data["trailing"]["mid"] == pytest.approx(math.radians(246), rel=1e-15)
     assert data["model"]["drum_orders"] == [2, 3, 4, 5]
     assert data["model"]["signed_friction"] == 0.4
-    assert set(data) == {"source", "drum", "leading", "trailing", "lining", "model"}
+    assert set(data) == {"source", "drum", "leading", "trailing", "lining", "model", "warnings"}
+    assert data["warnings"] == []  # the reference brake is plausible throughout
     # --check FILE --json: the file's values; the explicit drum form has null rectangular keys
     path = tmp_path / "explicit.toml"
     path.write_text(explicit_drum_text(), encoding="utf-8")

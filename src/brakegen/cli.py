@@ -7,6 +7,10 @@ One module per command in :mod:`brakegen.commands`; each exposes ``HELP`` (one l
 
 Bad input — from argparse or an :class:`~brakegen.errors.InputError` raised anywhere below —
 prints one line ``brakegen <command>: error: <message>`` on stderr and exits with status 2.
+Plausibility warnings (:class:`~brakegen.errors.PlausibilityWarning`, e.g. from ``params.load``)
+are held while the command runs and printed one a line, ``brakegen <command>: warning: …``, when
+it succeeds — or earlier, once a long command calls :func:`release_warnings` after validating
+its input; a command that fails with status 2 prints only its error line.
 """
 
 from __future__ import annotations
@@ -14,9 +18,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 from brakegen import __version__
-from brakegen.errors import InputError
+from brakegen.errors import InputError, PlausibilityWarning
 
 #: The commands, in the order ``brakegen --help`` lists them.
 COMMANDS = (
@@ -38,6 +43,40 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D102 - argparse's hook
         raise InputError(message)
+
+
+#: (prog, warnings recorded so far) while a command runs under :func:`main`.
+_held: list = []
+
+
+def release_warnings() -> None:
+    """Print the plausibility warnings held so far (a command calls this once its input is
+    validated, before a long computation). Outside :func:`main` it does nothing."""
+    if not _held:
+        return
+    prog, caught = _held[-1]
+    for record in caught:
+        if issubclass(record.category, PlausibilityWarning):
+            print(f"{prog}: warning: {record.message}", file=sys.stderr)
+        else:  # anything else keeps Python's usual form (showwarning is the recorder here)
+            sys.stderr.write(warnings.formatwarning(record.message, record.category, record.filename, record.lineno))
+    caught.clear()
+
+
+def _run(args, prog: str) -> int:
+    """Run the command with its warnings held: printed after success, dropped on bad input."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlausibilityWarning)
+        _held.append((prog, caught))
+        try:
+            status = int(args._run(args) or 0)
+            release_warnings()
+        except InputError:
+            caught.clear()  # bad input: its one error line alone
+            raise
+        finally:
+            _held.pop()
+    return status
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return EXIT_USAGE
         prog = f"brakegen {args.command}"
-        return int(args._run(args) or 0)
+        return _run(args, prog)
     except InputError as exc:
         # sys.argv may name the command even when parsing failed inside its subparser.
         if prog == "brakegen" and argv and argv[0] in COMMANDS:

@@ -4,6 +4,12 @@ Library code raises :class:`InputError` (a ``ValueError``) for bad user input: a
 its allowed range, an unknown key, a wrong type. The message is one line that names the
 offending argument or key and says what is allowed; the command line prints it and exits 2,
 never with a traceback. Anything else that escapes is a bug and keeps its traceback.
+
+:class:`PlausibilityWarning` is the other kind of feedback on input: a legal value that is
+probably a slip (an arc in radians, a modulus in MPa). It is a Python warning, so library users
+see it the usual way; the command line prints each as ``brakegen <cmd>: warning: <message>``,
+once the command's input has all passed validation (a command that fails on bad input prints its
+one error line alone).
 """
 
 
@@ -12,3 +18,8 @@ class InputError(ValueError):
 
     def __init__(self, message: str):
         super().__init__(" ".join(str(message).split()))
+
+
+class PlausibilityWarning(UserWarning):
+    """A legal but implausible input value: the message names the key, the plausible range
+    with its unit, and the likely slip (one line)."""

@@ -282,9 +282,13 @@ def c_library():
         if "lib" in _c_state:
             return _c_state["lib"]
         lib = None
-        compiler = find_compiler()
+        reason = "no C compiler found: set CC or install cc/gcc"
+        try:
+            compiler = find_compiler()
+        except ValueError as exc:  # a $CC that shlex cannot split (an unbalanced quote)
+            compiler, reason = None, f"CC={os.environ.get('CC', '')!r} cannot be parsed: {exc}"
         if compiler is None:
-            _notice("no C compiler found: set CC or install cc/gcc")
+            _notice(reason)
         else:
             try:
                 lib = _load(compile_c(compiler))

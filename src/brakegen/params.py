@@ -55,12 +55,13 @@ import json
 import math
 import numbers
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from os import PathLike
 from typing import Any
 
-from brakegen.errors import InputError
+from brakegen.errors import InputError, PlausibilityWarning
 
 __all__ = [
     "Brake",
@@ -72,7 +73,9 @@ __all__ = [
     "SWEEPABLE_KEYS",
     "KEY_ALIASES",
     "load",
+    "plausibility",
     "reference",
+    "value_warning",
     "reference_text",
 ]
 
@@ -389,6 +392,9 @@ _LIMITS = {
     "m²": (1e-12, 1e6),
     "m⁴": (1e-24, 1e12),
 }
+#: Narrowest shoe arc, degrees: λ1 ≈ 2.4/h grows without bound as the arc closes, and its powers
+#: overflow for arcs near 1e-300°.
+MIN_ARC = 1e-3
 #: |friction| limit (μ; a value of 38 is legal but warned about, 1e308 overflows μ·L).
 MAX_FRICTION = 1e3
 #: Largest shoe mode order (the characteristic values and kernels are tested up to it).
@@ -619,7 +625,10 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
         lo, hi = _LIMITS[unit]
         if not lo <= x <= hi:
             raise _bad(prefix, key, value, f"between {lo:g} and {hi:g}", unit,
-                       tail="; the computation overflows outside that range")
+                       tail="; outside that range the computation over- or underflows")
+    if kind == "arc" and x < MIN_ARC:
+        raise _bad(prefix, key, value, f"at least {MIN_ARC:g} degrees (and below 360)",
+                   tail="; narrower arcs overflow the characteristic values")
     if kind == "finite" and abs(x) > MAX_FRICTION:
         raise _bad(prefix, key, value, f"a finite number with |μ| <= {MAX_FRICTION:g}",
                    tail="; larger values overflow the computation")
@@ -775,6 +784,105 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
 
 
 # --------------------------------------------------------------------------------------------
+# Plausibility: legal values that are probably a slip (warnings, never errors)
+# --------------------------------------------------------------------------------------------
+
+# field name (or dotted key) → (lo, hi, unit, slips): the range a drum brake's value lies in,
+# and unit slips as (factor, hint): a value whose value·factor falls inside the range was probably
+# written in that unit. Ranges are generous (from bicycle to truck brakes); see plausibility().
+_STEEL_IRON = (1e10, 5e11, "Pa", ((1e9, "a modulus in GPa?"), (1e6, "a modulus in MPa?")))
+_LENGTH_SLIPS = ((1e-3, "a length in mm?"), (1e-2, "a length in cm?"))
+_PLAUSIBLE: dict[str, tuple[float, float, str, tuple]] = {
+    "drum.E": _STEEL_IRON,
+    "shoe.E": _STEEL_IRON,
+    "lining.E": (1e7, 1e10, "Pa", ((1e6, "a modulus in MPa?"), (1e9, "a modulus in GPa?"), (1e3, "a modulus in kPa?"))),
+    "rho": (1000.0, 25000.0, "kg/m³", ((1e3, "a density in g/cm³?"),)),
+    "radius": (0.03, 1.0, "m", _LENGTH_SLIPS),
+    "braking_radius": (0.03, 1.0, "m", _LENGTH_SLIPS),
+    "contact_radius": (0.03, 1.0, "m", _LENGTH_SLIPS),
+    "wall": (0.002, 0.1, "m", _LENGTH_SLIPS),
+    "length": (0.01, 0.5, "m", _LENGTH_SLIPS),
+    "thickness": (0.001, 0.05, "m", _LENGTH_SLIPS),
+    "width": (0.01, 0.5, "m", _LENGTH_SLIPS),
+    "area": (1e-5, 0.05, "m²", ((1e-6, "an area in mm²?"), (1e-4, "an area in cm²?"))),
+    "inertia": (1e-12, 1e-4, "m⁴", ((1e-12, "a second moment in mm⁴?"), (1e-8, "a second moment in cm⁴?"))),
+    "arc": (30.0, 180.0, "degrees", ((180.0 / math.pi, "an arc in radians?"),)),
+    "model.friction": (-2.0, 2.0, "", ((1e-2, "a percentage?"),)),
+    "damping": (0.0, 0.2, "", ((1e-2, "a percentage?"),)),
+}
+
+
+def _plausible_range(key: str):
+    section, _, name = key.partition(".")
+    if key in _PLAUSIBLE:
+        return _PLAUSIBLE[key]
+    if section in ("leading", "trailing") and name == "E":
+        return _PLAUSIBLE["shoe.E"]
+    if key.startswith("model.damping."):
+        return _PLAUSIBLE["damping"]
+    return _PLAUSIBLE.get(name) if section != "model" else None
+
+
+def _outside(key: str, value: float, lo: float, hi: float, unit: str, hint: str) -> str:
+    units = f" {unit}" if unit else ""
+    return (f"{key} = {_toml_value(value)} is outside the plausible range [{lo:g}, {hi:g}]{units}"
+            + (f"; {hint}" if hint else ""))
+
+
+def value_warning(key: str, value: float) -> str | None:
+    """The plausibility warning of one value of a dotted key (alias allowed), or None.
+
+    Only the key's own range (:func:`plausibility` adds the checks between keys). The hint names
+    the likely unit slip when a conversion lands inside the range ("an arc in radians?").
+    """
+    key = KEY_ALIASES.get(key, key)
+    limits = _plausible_range(key)
+    if limits is None or not _is_number(value):
+        return None
+    lo, hi, unit, slips = limits
+    if lo <= value <= hi:
+        return None
+    hint = next((h for factor, h in slips if lo <= value * factor <= hi), "")
+    return _outside(key, value, lo, hi, unit, hint)
+
+
+def plausibility(brake: Brake) -> list[str]:
+    """One line per legal but implausible value of ``brake``, in file order (empty: all plausible).
+
+    Each value as written (``shoe.E`` or ``leading.E``) against a generous range for drum brakes,
+    with the likely unit slip; then the geometry: each shoe's neutral radius inside the drum's
+    braking radius (``drum.braking_radius``, or the neutral ``drum.radius`` of an explicit drum),
+    and the lining's contact radius between the shoes and the drum's neutral radius (the braking
+    radius is inside that interval). These are warnings: the model is defined for all of them.
+    """
+    out = []
+    for section, table in brake._doc.items():
+        for name, value in table.items():
+            if isinstance(value, dict):
+                out += [w for k, v in value.items() if (w := value_warning(f"{section}.{name}.{k}", v))]
+            elif (w := value_warning(f"{section}.{name}", value)) is not None:
+                out.append(w)
+    drum = brake.drum
+    braking = drum.braking_radius if drum.braking_radius is not None else drum.radius
+    for name in ("trailing", "leading"):  # X order; one line for a shared shoe.radius
+        key = f"{name}.radius" if "radius" in brake._doc.get(name, {}) else "shoe.radius"
+        r = getattr(brake, name).radius
+        if r > braking * (1 + 1e-9):
+            line = _outside(key, r, 0.5 * braking, braking, "m",
+                            f"a shoe's neutral radius lies inside the drum's braking radius ({braking:g} m)")
+            if line not in out:
+                out.append(line)
+    inner = max(brake.leading.radius, brake.trailing.radius)
+    lo, hi = (inner, drum.radius) if inner <= drum.radius else (braking, braking)
+    rc = brake.lining.contact_radius
+    if not lo * (1 - 1e-9) <= rc <= hi * (1 + 1e-9):
+        out.append(_outside("lining.contact_radius", rc, lo, hi, "m",
+                            f"the contact radius is the braking radius ({braking:g} m), between the "
+                            "shoes' and the drum's neutral radii"))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
 # Entry points
 # --------------------------------------------------------------------------------------------
 
@@ -812,8 +920,10 @@ def load(path: str | PathLike | None = None) -> Brake:
     """The brake of a parameter file, or the embedded reference brake for ``None``.
 
     Raises :class:`InputError` with one line naming the file (and the key and what is allowed)
-    for a missing or unreadable file, a TOML syntax error or an invalid value; see the module
-    docstring for the schema and the partial-file policy.
+    for a missing or unreadable file (or one over :data:`MAX_FILE_BYTES`), a TOML syntax error or
+    an invalid value; see the module docstring for the schema and the partial-file policy. A
+    valid file's implausible values (:func:`plausibility`) are each issued as a
+    :class:`~brakegen.errors.PlausibilityWarning` (the command line prints them one a line).
     """
     if path is None:
         return reference()
@@ -835,4 +945,7 @@ def load(path: str | PathLike | None = None) -> Brake:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(f"{name}: not UTF-8 text (byte {exc.start}); TOML files are UTF-8") from None
-    return loads(text, source=name)
+    brake = loads(text, source=name)
+    for line in plausibility(brake):
+        warnings.warn(line, PlausibilityWarning, stacklevel=2)
+    return brake

@@ -29,24 +29,68 @@ def positive_float(text: str) -> float:
     return value
 
 
+def in_limits(unit: str):
+    """The argument type of a positive quantity in ``unit`` ("Pa", "kg/m³", "m", "m²", "m⁴"):
+    finite, > 0 and within the parameter files' limits for that unit (beyond them the
+    computation overflows; see :mod:`brakegen.params`)."""
+    from brakegen.params import _LIMITS
+
+    lo, hi = _LIMITS[unit]
+
+    def check(text: str) -> float:
+        value = positive_float(text)
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(
+                f"{text} must be between {lo:g} and {hi:g} {unit} (the computation overflows outside)"
+            )
+        return value
+
+    check.__name__ = f"number in {unit}"  # argparse names the type in some messages
+    return check
+
+
+def mu_max(text: str) -> float:
+    """The friction range of an onset search: 0 < MU <= the parameter files' |friction| limit."""
+    from brakegen.params import MAX_FRICTION
+
+    value = positive_float(text)
+    if value > MAX_FRICTION:
+        raise argparse.ArgumentTypeError(f"{text} must be <= {MAX_FRICTION:g} (|friction| limit)")
+    return value
+
+
 def drum_orders(text: str) -> list[int]:
-    """Drum orders as an order list (see :func:`order_list`), each an integer >= 2."""
-    orders = order_list(text)
+    """Drum orders as an order list (see :func:`order_list`), each an integer >= 2 and at most
+    the parameter files' limits (:data:`~brakegen.params.MAX_DRUM_ORDER`, that many orders)."""
+    from brakegen.params import MAX_DRUM_ORDER, MAX_DRUM_ORDERS
+
+    orders = order_list(text, largest=MAX_DRUM_ORDER, most=MAX_DRUM_ORDERS)
     if min(orders) < 2:
         raise argparse.ArgumentTypeError(f"{text!r}: drum orders must be integers >= 2")
     return orders
 
 
 def arc_degrees(text: str) -> float:
-    """A shoe opening angle in degrees, 0 < arc < 360."""
+    """A shoe opening angle in degrees, MIN_ARC (1e-3) <= arc < 360."""
+    from brakegen.params import MIN_ARC
+
     value = finite_float(text)
     if not 0.0 < value < 360.0:
         raise argparse.ArgumentTypeError(f"{text} is outside the allowed range 0 < arc < 360 degrees")
+    if value < MIN_ARC:
+        raise argparse.ArgumentTypeError(f"{text} must be at least {MIN_ARC:g} degrees "
+                                         "(narrower arcs overflow the characteristic values)")
     return value
 
 
-def order_list(text: str) -> list[int]:
-    """Orders as ``N``, ``A-B`` or a comma list of those, each an integer >= 1 ("1-5", "1,3,7-9")."""
+def order_list(text: str, largest: int | None = None, most: int | None = None) -> list[int]:
+    """Orders as ``N``, ``A-B`` or a comma list of those, each an integer >= 1 ("1-5", "1,3,7-9"),
+    at most ``largest`` each and ``most`` in all (default: the shoe's limits, 100 and 100) —
+    checked before a range is expanded, so "1-1000000000" is refused at once."""
+    from brakegen.params import MAX_SHOE_ORDER
+
+    largest = MAX_SHOE_ORDER if largest is None else largest
+    most = MAX_SHOE_ORDER if most is None else most
     orders: list[int] = []
     for part in text.split(","):
         part = part.strip()
@@ -62,6 +106,10 @@ def order_list(text: str) -> list[int]:
             raise argparse.ArgumentTypeError(f"{text!r}: orders must be integers >= 1")
         if b < a:
             raise argparse.ArgumentTypeError(f"{text!r}: range {a}-{b} is empty")
+        if b > largest:
+            raise argparse.ArgumentTypeError(f"{text!r}: orders must be <= {largest}")
+        if len(orders) + (b - a + 1) > most:
+            raise argparse.ArgumentTypeError(f"{text!r}: at most {most} orders")
         orders.extend(range(a, b + 1))
     return orders
 

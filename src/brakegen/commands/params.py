@@ -51,6 +51,17 @@ ends allowed); drum orders distinct integers >= 2; friction finite; damping rati
 Friction sign (SPEC.md §1): with rotation "forward" the drum turns toward -φ and friction acts
 on the drum along +v; a negative friction is the same as the opposite rotation.
 
+Limits (errors; values beyond them overflow the computation): moduli 1 .. 1e13 Pa, densities
+1e-3 .. 1e6 kg/m³, lengths 1e-6 .. 1e3 m, areas 1e-12 .. 1e6 m², second moments 1e-24 .. 1e12 m⁴,
+|friction| <= 1000, model.order <= 100, at most 100 drum orders each <= 1000; files <= 1 MiB.
+
+Plausibility (warnings, the file stays valid): a value outside the range of real drum brakes, or
+a shoe radius above the drum's braking radius, or a contact radius neither the braking radius nor
+between the shoes and the drum, prints one line per value on stderr (here and in every command
+that loads the file), with the range and the likely unit slip, e.g.
+  brakegen params: warning: leading.arc = 1.92 is outside the plausible range [30, 180] degrees;
+  an arc in radians?
+
 Errors: exit status 2 and one line naming the file, the dotted key and what is allowed, e.g.
   brakegen params: error: brake.toml: lining.E = -3 must be a positive finite number (Pa)
 
@@ -64,7 +75,8 @@ radian values half_arc = arc/2 and mid = start + arc/2):
    "lining": {"E", "thickness", "width", "contact_radius", "stiffness" (L, N/m per rad)},
    "model": {"field", "family", "order", "method", "drum_orders" [ints], "friction",
             "rotation", "signed_friction" (μ of the equations of motion),
-            "damping": {"drum", "leading", "trailing"}}}
+            "damping": {"drum", "leading", "trailing"}},
+   "warnings": [str] (the plausibility warnings, one line each; [] when none)}
 """
 
 
@@ -84,14 +96,15 @@ def run(args) -> int:
     from brakegen.fileio import to_json
 
     if args.check is not None:
-        brake = params.load(args.check)
+        brake = params.load(args.check)  # warns (on stderr, via the CLI) per implausible value
         if args.json:
-            sys.stdout.write(to_json(brake.to_dict()))
+            sys.stdout.write(to_json({**brake.to_dict(), "warnings": params.plausibility(brake)}))
         else:
             print(f"{args.check}: OK — {brake.summary()}")
         return 0
     if args.json:
-        sys.stdout.write(to_json(params.reference().to_dict()))
+        brake = params.reference()
+        sys.stdout.write(to_json({**brake.to_dict(), "warnings": params.plausibility(brake)}))
     else:
         sys.stdout.write(params.reference_text())
     return 0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, output_dir, positive_float
+from brakegen.commands._args import add_json_flag, add_params_flag, output_dir, mu_max
 
 HELP = "the main job: Table 1, coupled frequencies vs Table 2, critical friction, plots (Markdown)"
 DESCRIPTION = """\
@@ -26,7 +26,7 @@ def add_arguments(parser):
     add_params_flag(parser)
     parser.add_argument("--out", metavar="DIR", type=output_dir, default="report",
                         help="output folder, created if missing (default: ./report)")
-    parser.add_argument("--mu-max", type=positive_float, default=1.5, metavar="MU",
+    parser.add_argument("--mu-max", type=mu_max, default=1.5, metavar="MU",
                         help="friction range of the onset search and the diagrams (default 1.5)")
     add_json_flag(parser)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from brakegen.commands._args import add_json_flag, arc_degrees, order_list, output_file, positive_float
+from brakegen.commands._args import add_json_flag, arc_degrees, order_list, output_file, in_limits
 
 HELP = "characteristic values λ1, λ3, α, Ω of a shoe (free-free curved beam) per order"
 
@@ -68,7 +68,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--method", choices=METHODS, default="exact",
                         help="characteristic-value method (default exact)")
     for name, unit in MATERIAL:
-        parser.add_argument(f"--{name}", type=positive_float, default=None, metavar=_METAVAR[name],
+        parser.add_argument(f"--{name}", type=in_limits(unit), default=None, metavar=_METAVAR[name],
                             help=f"shoe {name} in {unit} (with the other material flags: print f in Hz)")
     parser.add_argument("--plot", metavar="FILE.png", type=output_file, default=None,
                         help="draw the mode shapes on the arc into a PNG file")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, positive_float
+from brakegen.commands._args import add_json_flag, add_params_flag, mu_max
 
 HELP = "critical friction coefficient per drum order, onset frequency, growth rates"
 DESCRIPTION = """\
@@ -23,7 +23,7 @@ mu_critical is null when the order is stable for |mu| <= mu_max.
 
 def add_arguments(parser):
     add_params_flag(parser)
-    parser.add_argument("--mu-max", type=positive_float, default=2.0, metavar="MU",
+    parser.add_argument("--mu-max", type=mu_max, default=2.0, metavar="MU",
                         help="search the onset in 0 <= |mu| <= MU (default 2)")
     add_json_flag(parser)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 
 from brakegen.commands._args import add_params_flag, drum_orders, output_file
 
@@ -30,6 +31,12 @@ The file appears only when complete. --plot FILE.png draws the stability map (tw
 growth rate against the axis (one axis), largest growth rate over the drum orders; a sweep of
 friction alone draws the mode-coupling diagram instead (every branch of every drum order).
 A progress bar goes to stderr for runs longer than a few seconds (--quiet: off).
+
+Limits: at most 10000000 points (checked from the axis specs before anything is computed);
+every list value and every combination of the slow axes is validated as in a parameter file.
+Give the slow axes (anything but friction and lining.*) first: they are then evaluated chunk by
+chunk in bounded memory. After a fast axis they are held, at most 40000 combinations x orders.
+An axis whose end lies outside the plausible range of its key prints a warning line.
 """
 
 
@@ -95,7 +102,8 @@ def run(args) -> int:
     import numpy as np
 
     from brakegen import params, sweep
-    from brakegen.errors import InputError
+    from brakegen.cli import release_warnings
+    from brakegen.errors import InputError, PlausibilityWarning
     from brakegen.fileio import atomic_open
 
     brake = params.load(args.params)
@@ -113,6 +121,14 @@ def run(args) -> int:
     total = sweep.grid_size(axes)
     progress = _Progress(total, args.quiet)
     chunks = sweep.run(brake, axes, orders, backend=args.backend, progress=progress.kernels)
+    # The input is valid (sweep.run validates before returning): warn about implausible axis
+    # ends, and show every warning now rather than after a long run.
+    for axis in axes:
+        for value in dict.fromkeys((float(axis.values.min()), float(axis.values.max()))):
+            line = params.value_warning(axis.key, value)
+            if line is not None:
+                warnings.warn(f"--vary {axis.key}: {line}", PlausibilityWarning, stacklevel=1)
+    release_warnings()
     keep = None
     if args.plot:
         keep = np.empty(total)
