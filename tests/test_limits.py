@@ -97,21 +97,25 @@ def _peak_bytes(brake, axes) -> int:
 
 
 def test_slow_axis_memory_does_not_grow_with_its_values(monkeypatch):
-    """Leading slow axes are streamed: 8× the slow values, about the same peak (it used to hold
-    every value's matrices and OrderModels until the end)."""
-    monkeypatch.setattr(sweep, "SLOW_BLOCK", 4)
+    """Leading slow axes are streamed: 16× the slow values, about the same peak (the old code held
+    every value's matrices and OrderModels: 0.12 MB for 20 values, 1.2 MB for 320 here)."""
+    monkeypatch.setattr(sweep, "SLOW_BLOCK", 4, raising=False)  # raising: also runs on the old code
     brake = params.reference().with_value("model.method", "okamura")  # closed form: quick kernels
-    friction = sweep.Axis("friction", np.linspace(0, 1, 3), ranged=True)
-    small = _peak_bytes(brake, [sweep.Axis("shoe.E", np.linspace(1e11, 3e11, 20), True), friction])
-    large = _peak_bytes(brake, [sweep.Axis("shoe.E", np.linspace(1e11, 3e11, 160), True), friction])
-    assert large < 1.5 * small, (small, large)
+    friction = sweep.Axis("friction", np.linspace(0, 1, 3))
+
+    def peak(n):
+        return _peak_bytes(brake, [sweep.Axis("shoe.E", np.linspace(1e11, 3e11, n)), friction])
+
+    peak(4)  # first use: imports and caches, not the sweep's own memory
+    small, large = peak(20), peak(320)
+    assert large < 2 * small, (small, large)
 
 
 def test_streamed_and_held_slow_axes_give_identical_numbers():
     """Slow axis first (streamed) and last (held): the same points, bit for bit."""
     brake = params.reference()
     arcs = sweep.Axis("leading.arc", np.array([110.0, 125.0, 140.0]))
-    mu = sweep.Axis("friction", np.linspace(0, 1.2, 7), ranged=True)
+    mu = sweep.Axis("friction", np.linspace(0, 1.2, 7))
     first = list(sweep.run(brake, [arcs, mu], [2, 5], chunk=4))
     last = list(sweep.run(brake, [mu, arcs], [2, 5], chunk=5))
     a = np.concatenate([c.growth_rate for c in first], axis=1).reshape(2, 3, 7)

@@ -139,9 +139,14 @@ def run(args) -> int:
         else:
             import json
 
-            head = {"axes": [{"key": a.key, "values": a.values.tolist()} for a in axes],
-                    "drum_orders": orders, "columns": columns}
-            handle.write(json.dumps(head)[:-1] + ', "rows": [')
+            # json.dumps of the head, written piecewise: an axis may hold 1e7 values.
+            handle.write('{"axes": [')
+            for i, a in enumerate(axes):
+                handle.write(("" if i == 0 else ", ") + '{"key": ' + json.dumps(a.key) + ', "values": [')
+                for j in range(0, len(a.values), 65536):
+                    handle.write(("" if j == 0 else ", ") + ", ".join(map(_fmt, a.values[j:j + 65536].tolist())))
+                handle.write("]}")
+            handle.write(f'], "drum_orders": {json.dumps(orders)}, "columns": {json.dumps(columns)}, "rows": [')
         first = True
         for chunk in chunks:
             n = chunk.growth_rate.shape[1]
