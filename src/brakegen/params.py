@@ -36,12 +36,26 @@ shoe order an integer ≥ 1; friction finite (any sign); damping ratios 0 ≤ ζ
 an :class:`~brakegen.errors.InputError` with one line naming the file, the dotted key and what is
 allowed, e.g. ``brake.toml: lining.E = -3 must be a positive finite number (Pa)``.
 
+Limits (also errors), far beyond any brake, so that every valid value keeps the computation
+finite: moduli 1 … 1e13 Pa, densities 1e-3 … 1e6 kg/m³, lengths 1e-6 … 1e3 m, areas 1e-12 … 1e6
+m², second moments 1e-24 … 1e12 m⁴ (:data:`_LIMITS`); arcs ≥ :data:`MIN_ARC`; |friction| ≤
+:data:`MAX_FRICTION`; ``model.order`` ≤ :data:`MAX_SHOE_ORDER`; at most :data:`MAX_DRUM_ORDERS`
+drum orders, each ≤ :data:`MAX_DRUM_ORDER`; a file at most :data:`MAX_FILE_BYTES`. Values each
+within their limits can still be absurd together (a drum 1e15 times heavier than the shoes):
+:func:`brakegen.assembly.assemble` refuses those, naming the keys.
+
+Plausibility (warnings, not errors — the model is defined there): :func:`plausibility` lists the
+values outside the range of real drum brakes, each with the likely unit slip ("an arc in
+radians?", "a modulus in MPa?"), and a shoe radius above the drum's braking radius or a contact
+radius neither the braking radius nor between shoes and drum; :func:`load` issues each as a
+:class:`~brakegen.errors.PlausibilityWarning` (the command line prints them one a line).
+
 Friction sign convention (SPEC.md §1): with ``rotation = "forward"`` the drum turns toward −φ and
 the friction force μR acts on the drum along +v and on the shoe along −v. ``"reverse"`` is exactly
 μ → −μ; :attr:`Model.signed_friction` is the μ the equations of motion use. A negative
 ``friction`` is allowed and means the same as the opposite rotation.
 
-Python API: :func:`load`, :func:`reference`, the frozen dataclasses :class:`Brake`, :class:`Ring`,
+Python API: :func:`load`, :func:`reference`, :func:`plausibility`, :func:`value_warning`, the frozen dataclasses :class:`Brake`, :class:`Ring`,
 :class:`Shoe`, :class:`Lining`, :class:`Model`, :class:`Damping`, :meth:`Brake.with_value` (a
 validated copy with one dotted key changed, for sweeps) and :data:`SWEEPABLE_KEYS`.
 """
