@@ -37,7 +37,7 @@ an :class:`~brakegen.errors.InputError` with one line naming the file, the dotte
 allowed, e.g. ``brake.toml: lining.E = -3 must be a positive finite number (Pa)``.
 
 Limits (also errors), far beyond any brake, so that every valid value keeps the computation
-finite: moduli 1 … 1e13 Pa, densities 1e-3 … 1e6 kg/m³, lengths 1e-6 … 1e3 m, areas 1e-12 … 1e6
+finite: moduli 1e-6 … 1e13 Pa, densities 1e-3 … 1e6 kg/m³, lengths 1e-6 … 1e3 m, areas 1e-12 … 1e6
 m², second moments 1e-24 … 1e12 m⁴ (:data:`_LIMITS`); arcs ≥ :data:`MIN_ARC`; |friction| ≤
 :data:`MAX_FRICTION`; ``model.order`` ≤ :data:`MAX_SHOE_ORDER`; at most :data:`MAX_DRUM_ORDERS`
 drum orders, each ≤ :data:`MAX_DRUM_ORDER`; a file at most :data:`MAX_FILE_BYTES`. Values each
@@ -400,7 +400,7 @@ _ALLOWED = {
 # kernels' powers of the radii overflow or underflow to 0 (a singular mass matrix) beyond them.
 # tests/test_params.py runs modes and stability with each key at each limit.
 _LIMITS = {
-    "Pa": (1.0, 1e13),
+    "Pa": (1e-6, 1e13),
     "kg/m³": (1e-3, 1e6),
     "m": (1e-6, 1e3),
     "m²": (1e-12, 1e6),

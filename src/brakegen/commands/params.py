@@ -51,7 +51,7 @@ ends allowed); drum orders distinct integers >= 2; friction finite; damping rati
 Friction sign (SPEC.md §1): with rotation "forward" the drum turns toward -φ and friction acts
 on the drum along +v; a negative friction is the same as the opposite rotation.
 
-Limits (errors; values beyond them overflow the computation): moduli 1 .. 1e13 Pa, densities
+Limits (errors; values beyond them overflow the computation): moduli 1e-6 .. 1e13 Pa, densities
 1e-3 .. 1e6 kg/m³, lengths 1e-6 .. 1e3 m, areas 1e-12 .. 1e6 m², second moments 1e-24 .. 1e12 m⁴,
 |friction| <= 1000, model.order <= 100, at most 100 drum orders each <= 1000; files <= 1 MiB.
 
