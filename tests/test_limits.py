@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import tomllib
 import tracemalloc
 import warnings
@@ -301,3 +302,21 @@ def test_cc_with_an_unbalanced_quote_falls_back_to_numpy(cli_subprocess, monkeyp
     (line,) = result.stderr.splitlines()
     assert "cannot be parsed" in line and "NumPy" in line
     assert result.stdout.count("\n") == 3
+
+
+def test_warnings_raised_before_an_input_error_are_not_printed(cli, monkeypatch):
+    """The CLI holds every warning while a command runs: on bad input only the error line shows
+    (the old code printed numpy's overflow RuntimeWarnings before "K0: entries must be finite")."""
+    import brakegen.commands.modes as modes
+
+    def run(args):
+        warnings.warn("overflow encountered in multiply", RuntimeWarning)
+        warnings.warn("leading.arc = 1.92 is outside …", PlausibilityWarning)
+        raise params.InputError("lining.E = -1 must be a positive finite number (Pa)")
+
+    monkeypatch.setattr(modes, "run", run)
+    # print warnings as a plain interpreter would (pytest records them otherwise)
+    monkeypatch.setattr(warnings, "showwarning", lambda m, c, f, n, file=None, line=None:
+                        sys.stderr.write(warnings.formatwarning(m, c, f, n)))
+    warnings.simplefilter("always")
+    assert_usage_error(cli("modes"), "brakegen modes: error: lining.E = -1")

@@ -53,7 +53,8 @@ on the drum along +v; a negative friction is the same as the opposite rotation.
 
 Limits (errors; values beyond them overflow the computation): moduli 1e-6 .. 1e13 Pa, densities
 1e-3 .. 1e6 kg/m³, lengths 1e-6 .. 1e3 m, areas 1e-12 .. 1e6 m², second moments 1e-24 .. 1e12 m⁴,
-|friction| <= 1000, model.order <= 100, at most 100 drum orders each <= 1000; files <= 1 MiB.
+arcs >= 0.001°, |friction| <= 1000, model.order <= 100, at most 100 drum orders each <= 1000;
+files <= 1 MiB.
 
 Plausibility (warnings, the file stays valid): a value outside the range of real drum brakes, or
 a shoe radius above the drum's braking radius, or a contact radius neither the braking radius nor
