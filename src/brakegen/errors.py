@@ -6,6 +6,12 @@ offending argument or key and says what is allowed; the command line prints it a
 never with a traceback. Its subclass :class:`OutputError` is a result that cannot be written
 (``cannot write PATH: reason``), reported the same way. Anything else that escapes is a bug and
 keeps its traceback.
+
+:class:`PlausibilityWarning` is the other kind of feedback on input: a legal value that is
+probably a slip (an arc in radians, a modulus in MPa). It is a Python warning, so library users
+see it the usual way; the command line prints each as ``brakegen <cmd>: warning: <message>``,
+once the command's input has all passed validation (a command that fails on bad input prints its
+one error line alone).
 """
 
 
@@ -22,3 +28,8 @@ class OutputError(InputError):
     Read-only file system, full disk, a folder or an immutable file in the way: not a bug, and
     the path is the user's to change, so it is reported (exit 2) like bad input.
     """
+
+
+class PlausibilityWarning(UserWarning):
+    """A legal but implausible input value: the message names the key, the plausible range
+    with its unit, and the likely slip (one line)."""

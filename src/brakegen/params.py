@@ -36,30 +36,46 @@ shoe order an integer ≥ 1; friction finite (any sign); damping ratios 0 ≤ ζ
 an :class:`~brakegen.errors.InputError` with one line naming the file, the dotted key and what is
 allowed, e.g. ``brake.toml: lining.E = -3 must be a positive finite number (Pa)``.
 
+Limits (also errors), far beyond any brake, so that every valid value keeps the computation
+finite: moduli 1e-6 … 1e13 Pa, densities 1e-3 … 1e6 kg/m³, lengths 1e-6 … 1e3 m, areas 1e-12 … 1e6
+m², second moments 1e-24 … 1e12 m⁴ (:data:`_LIMITS`); arcs ≥ :data:`MIN_ARC`; |friction| ≤
+:data:`MAX_FRICTION`; ``model.order`` ≤ :data:`MAX_SHOE_ORDER`; at most :data:`MAX_DRUM_ORDERS`
+drum orders, each ≤ :data:`MAX_DRUM_ORDER`; a file at most :data:`MAX_FILE_BYTES`. Values each
+within their limits can still be absurd together (a drum 1e15 times heavier than the shoes):
+:func:`brakegen.assembly.assemble` refuses those, naming the keys.
+
+Plausibility (warnings, not errors — the model is defined there): :func:`plausibility` lists the
+values outside the range of real drum brakes, each with the likely unit slip ("an arc in
+radians?", "a modulus in MPa?"), and a shoe radius above the drum's braking radius or a contact
+radius neither the braking radius nor between shoes and drum; :func:`load` issues each as a
+:class:`~brakegen.errors.PlausibilityWarning` (the command line prints them one a line).
+
 Friction sign convention (SPEC.md §1): with ``rotation = "forward"`` the drum turns toward −φ and
 the friction force μR acts on the drum along +v and on the shoe along −v. ``"reverse"`` is exactly
 μ → −μ; :attr:`Model.signed_friction` is the μ the equations of motion use. A negative
 ``friction`` is allowed and means the same as the opposite rotation.
 
-Python API: :func:`load`, :func:`reference`, the frozen dataclasses :class:`Brake`, :class:`Ring`,
+Python API: :func:`load`, :func:`reference`, :func:`plausibility`, :func:`value_warning`, the frozen dataclasses :class:`Brake`, :class:`Ring`,
 :class:`Shoe`, :class:`Lining`, :class:`Model`, :class:`Damping`, :meth:`Brake.with_value` (a
 validated copy with one dotted key changed, for sweeps) and :data:`SWEEPABLE_KEYS`.
 """
 
 from __future__ import annotations
 
+import collections
 import difflib
 import functools
 import json
 import math
 import numbers
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from os import PathLike
 from typing import Any
 
-from brakegen.errors import InputError
+from brakegen.errors import InputError, PlausibilityWarning
 
 __all__ = [
     "Brake",
@@ -71,7 +87,9 @@ __all__ = [
     "SWEEPABLE_KEYS",
     "KEY_ALIASES",
     "load",
+    "plausibility",
     "reference",
+    "value_warning",
     "reference_text",
 ]
 
@@ -384,6 +402,29 @@ _ALLOWED = {
     "damping": "a table { drum = ζ, leading = ζ, trailing = ζ } of damping ratios 0 <= ζ < 1",
 }
 
+# Hard limits (errors), per unit of a "positive" key. They are far wider than any brake (the
+# plausible ranges below only warn) and exist so that every value that passes validation keeps
+# the computation finite: products such as E·I/(ρ·A·l⁴), the rectangular drum's wall³ and the
+# kernels' powers of the radii overflow or underflow to 0 (a singular mass matrix) beyond them.
+# tests/test_params.py runs modes and stability with each key at each limit.
+_LIMITS = {
+    "Pa": (1e-6, 1e13),
+    "kg/m³": (1e-3, 1e6),
+    "m": (1e-6, 1e3),
+    "m²": (1e-12, 1e6),
+    "m⁴": (1e-24, 1e12),
+}
+#: Narrowest shoe arc, degrees: λ1 ≈ 2.4/h grows without bound as the arc closes, and its powers
+#: overflow for arcs near 1e-300°.
+MIN_ARC = 1e-3
+#: |friction| limit (μ; a value of 38 is legal but warned about, 1e308 overflows μ·L).
+MAX_FRICTION = 1e3
+#: Largest shoe mode order (the characteristic values and kernels are tested up to it).
+MAX_SHOE_ORDER = 100
+#: Largest drum order S, and the most drum orders one brake may list.
+MAX_DRUM_ORDER = 1000
+MAX_DRUM_ORDERS = 100
+
 _SHOE_KEYS = {
     "E": ("positive", "Pa"),
     "rho": ("positive", "kg/m³"),
@@ -508,13 +549,14 @@ def _did_you_mean(word: str, choices) -> str:
     return f"; did you mean {close[0]}?" if close else ""
 
 
-def _bad(prefix: str, key: str, value: Any, allowed: str, unit: str = "", note: str = "") -> InputError:
+def _bad(prefix: str, key: str, value: Any, allowed: str, unit: str = "", note: str = "",
+         tail: str = "") -> InputError:
     shown = _toml_value(value)
     if len(shown) > 60:
         shown = shown[:57] + "..."
     kind = f" ({_type_name(value)})" if note == "type" else ""
     units = f" ({unit})" if unit and unit != "deg" else ""
-    return InputError(f"{prefix}{key} = {shown}{kind} must be {allowed}{units}")
+    return InputError(f"{prefix}{key} = {shown}{kind} must be {allowed}{units}{tail}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -540,8 +582,8 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
     if kind == "order":
         if not isinstance(value, int) or isinstance(value, bool):
             raise _bad(prefix, key, value, _ALLOWED[kind], note="type")
-        if value < 1:
-            raise _bad(prefix, key, value, _ALLOWED[kind])
+        if not 1 <= value <= MAX_SHOE_ORDER:
+            raise _bad(prefix, key, value, f"an integer >= 1 and <= {MAX_SHOE_ORDER}")
         return value
     if kind == "orders":
         allowed = _ALLOWED[kind]
@@ -549,6 +591,10 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
             raise _bad(prefix, key, value, allowed, note="type")
         if not value:
             raise _bad(prefix, key, value, allowed)
+        if len(value) > MAX_DRUM_ORDERS:
+            raise InputError(
+                f"{prefix}{key} lists {len(value)} drum orders; at most {MAX_DRUM_ORDERS} are allowed"
+            )
         for item in value:
             if not isinstance(item, int) or isinstance(item, bool):
                 raise InputError(
@@ -560,7 +606,13 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
                     f"{prefix}{key} = {_toml_value(value)}: {item} is below 2 (S = 0, 1 are rigid-body "
                     f"motions); {key} must be {allowed}"
                 )
-        duplicates = sorted({s for s in value if value.count(s) > 1})
+            if item > MAX_DRUM_ORDER:
+                raise InputError(
+                    f"{prefix}{key} = {_toml_value(value)}: {item} is above {MAX_DRUM_ORDER}; "
+                    f"{key} must be {allowed}, each at most {MAX_DRUM_ORDER}"
+                )
+        counts = collections.Counter(value)  # O(n): list.count per item was quadratic
+        duplicates = sorted(s for s, n in counts.items() if n > 1)
         if duplicates:
             raise InputError(
                 f"{prefix}{key} = {_toml_value(value)}: {', '.join(map(str, duplicates))} "
@@ -591,6 +643,17 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
     }[kind]()
     if not ok:
         raise _bad(prefix, key, value, allowed, unit)
+    if kind == "positive" and unit in _LIMITS:
+        lo, hi = _LIMITS[unit]
+        if not lo <= x <= hi:
+            raise _bad(prefix, key, value, f"between {lo:g} and {hi:g}", unit,
+                       tail="; outside that range the computation over- or underflows")
+    if kind == "arc" and x < MIN_ARC:
+        raise _bad(prefix, key, value, f"at least {MIN_ARC:g} degrees (and below 360)",
+                   tail="; narrower arcs overflow the characteristic values")
+    if kind == "finite" and abs(x) > MAX_FRICTION:
+        raise _bad(prefix, key, value, f"a finite number with |μ| <= {MAX_FRICTION:g}",
+                   tail="; larger values overflow the computation")
     return x
 
 
@@ -743,6 +806,105 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
 
 
 # --------------------------------------------------------------------------------------------
+# Plausibility: legal values that are probably a slip (warnings, never errors)
+# --------------------------------------------------------------------------------------------
+
+# field name (or dotted key) → (lo, hi, unit, slips): the range a drum brake's value lies in,
+# and unit slips as (factor, hint): a value whose value·factor falls inside the range was probably
+# written in that unit. Ranges are generous (from bicycle to truck brakes); see plausibility().
+_STEEL_IRON = (1e10, 5e11, "Pa", ((1e9, "a modulus in GPa?"), (1e6, "a modulus in MPa?")))
+_LENGTH_SLIPS = ((1e-3, "a length in mm?"), (1e-2, "a length in cm?"))
+_PLAUSIBLE: dict[str, tuple[float, float, str, tuple]] = {
+    "drum.E": _STEEL_IRON,
+    "shoe.E": _STEEL_IRON,
+    "lining.E": (1e7, 1e10, "Pa", ((1e6, "a modulus in MPa?"), (1e9, "a modulus in GPa?"), (1e3, "a modulus in kPa?"))),
+    "rho": (1000.0, 25000.0, "kg/m³", ((1e3, "a density in g/cm³?"),)),
+    "radius": (0.03, 1.0, "m", _LENGTH_SLIPS),
+    "braking_radius": (0.03, 1.0, "m", _LENGTH_SLIPS),
+    "contact_radius": (0.03, 1.0, "m", _LENGTH_SLIPS),
+    "wall": (0.002, 0.1, "m", _LENGTH_SLIPS),
+    "length": (0.01, 0.5, "m", _LENGTH_SLIPS),
+    "thickness": (0.001, 0.05, "m", _LENGTH_SLIPS),
+    "width": (0.01, 0.5, "m", _LENGTH_SLIPS),
+    "area": (1e-5, 0.05, "m²", ((1e-6, "an area in mm²?"), (1e-4, "an area in cm²?"))),
+    "inertia": (1e-12, 1e-4, "m⁴", ((1e-12, "a second moment in mm⁴?"), (1e-8, "a second moment in cm⁴?"))),
+    "arc": (30.0, 180.0, "degrees", ((180.0 / math.pi, "an arc in radians?"),)),
+    "model.friction": (-2.0, 2.0, "", ((1e-2, "a percentage?"),)),
+    "damping": (0.0, 0.2, "", ((1e-2, "a percentage?"),)),
+}
+
+
+def _plausible_range(key: str):
+    section, _, name = key.partition(".")
+    if key in _PLAUSIBLE:
+        return _PLAUSIBLE[key]
+    if section in ("leading", "trailing") and name == "E":
+        return _PLAUSIBLE["shoe.E"]
+    if key.startswith("model.damping."):
+        return _PLAUSIBLE["damping"]
+    return _PLAUSIBLE.get(name) if section != "model" else None
+
+
+def _outside(key: str, value: float, lo: float, hi: float, unit: str, hint: str) -> str:
+    units = f" {unit}" if unit else ""
+    return (f"{key} = {_toml_value(value)} is outside the plausible range [{lo:g}, {hi:g}]{units}"
+            + (f"; {hint}" if hint else ""))
+
+
+def value_warning(key: str, value: float) -> str | None:
+    """The plausibility warning of one value of a dotted key (alias allowed), or None.
+
+    Only the key's own range (:func:`plausibility` adds the checks between keys). The hint names
+    the likely unit slip when a conversion lands inside the range ("an arc in radians?").
+    """
+    key = KEY_ALIASES.get(key, key)
+    limits = _plausible_range(key)
+    if limits is None or not _is_number(value):
+        return None
+    lo, hi, unit, slips = limits
+    if lo <= value <= hi:
+        return None
+    hint = next((h for factor, h in slips if lo <= value * factor <= hi), "")
+    return _outside(key, value, lo, hi, unit, hint)
+
+
+def plausibility(brake: Brake) -> list[str]:
+    """One line per legal but implausible value of ``brake``, in file order (empty: all plausible).
+
+    Each value as written (``shoe.E`` or ``leading.E``) against a generous range for drum brakes,
+    with the likely unit slip; then the geometry: each shoe's neutral radius inside the drum's
+    braking radius (``drum.braking_radius``, or the neutral ``drum.radius`` of an explicit drum),
+    and the lining's contact radius between the shoes and the drum's neutral radius (the braking
+    radius is inside that interval). These are warnings: the model is defined for all of them.
+    """
+    out = []
+    for section, table in brake._doc.items():
+        for name, value in table.items():
+            if isinstance(value, dict):
+                out += [w for k, v in value.items() if (w := value_warning(f"{section}.{name}.{k}", v))]
+            elif (w := value_warning(f"{section}.{name}", value)) is not None:
+                out.append(w)
+    drum = brake.drum
+    braking = drum.braking_radius if drum.braking_radius is not None else drum.radius
+    for name in ("trailing", "leading"):  # X order; one line for a shared shoe.radius
+        key = f"{name}.radius" if "radius" in brake._doc.get(name, {}) else "shoe.radius"
+        r = getattr(brake, name).radius
+        if r > braking * (1 + 1e-9):
+            line = _outside(key, r, 0.5 * braking, braking, "m",
+                            f"a shoe's neutral radius lies inside the drum's braking radius ({braking:g} m)")
+            if line not in out:
+                out.append(line)
+    inner = max(brake.leading.radius, brake.trailing.radius)
+    lo, hi = (inner, drum.radius) if inner <= drum.radius else (braking, braking)
+    rc = brake.lining.contact_radius
+    if not lo * (1 - 1e-9) <= rc <= hi * (1 + 1e-9):
+        out.append(_outside("lining.contact_radius", rc, lo, hi, "m",
+                            f"the contact radius is the braking radius ({braking:g} m), between the "
+                            "shoes' and the drum's neutral radii"))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
 # Entry points
 # --------------------------------------------------------------------------------------------
 
@@ -758,12 +920,21 @@ def reference() -> Brake:
     return _build(tomllib.loads(reference_text()), source=REFERENCE_SOURCE, prefix=f"{REFERENCE_SOURCE}: ")
 
 
+#: Largest parameter file read (bytes). A brake is ~3 KiB of TOML; the cap keeps a wrong path
+#: (a log, /dev/zero, a FIFO) from being read into memory whole.
+MAX_FILE_BYTES = 1 << 20
+
+
 def loads(text: str, source: str = "<string>") -> Brake:
     """A Brake from TOML text; messages are prefixed with ``source``."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{source}: TOML syntax error: {exc}") from None
+    except RecursionError:
+        # tomllib parses nested arrays/inline tables recursively; a deep nest is not a brake.
+        raise InputError(f"{source}: TOML nested too deeply (arrays or inline tables); "
+                         "a parameter file nests at most a few levels") from None
     return _build(doc, source=source, prefix=f"{source}: ")
 
 
@@ -771,23 +942,32 @@ def load(path: str | PathLike | None = None) -> Brake:
     """The brake of a parameter file, or the embedded reference brake for ``None``.
 
     Raises :class:`InputError` with one line naming the file (and the key and what is allowed)
-    for a missing or unreadable file, a TOML syntax error or an invalid value; see the module
-    docstring for the schema and the partial-file policy.
+    for a missing or unreadable file (or one over :data:`MAX_FILE_BYTES`), a TOML syntax error or
+    an invalid value; see the module docstring for the schema and the partial-file policy. A
+    valid file's implausible values (:func:`plausibility`) are each issued as a
+    :class:`~brakegen.errors.PlausibilityWarning` (the command line prints them one a line).
     """
     if path is None:
         return reference()
     name = str(path)
     try:
         with open(path, "rb") as handle:
-            raw = handle.read()
+            # At most cap + 1 bytes, so a larger (or endless: /dev/zero) file is refused unread.
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise InputError(f"{name}: no such parameter file") from None
     except IsADirectoryError:
         raise InputError(f"{name}: is a directory, not a parameter file") from None
     except OSError as exc:
         raise InputError(f"{name}: cannot read the parameter file: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise InputError(f"{name}: larger than {MAX_FILE_BYTES // 1024} KiB; a parameter file is a few "
+                         "KiB of TOML (is this the right file?)")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(f"{name}: not UTF-8 text (byte {exc.start}); TOML files are UTF-8") from None
-    return loads(text, source=name)
+    brake = loads(text, source=name)
+    for line in plausibility(brake):
+        warnings.warn(line, PlausibilityWarning, stacklevel=2)
+    return brake

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 
 from brakegen.commands._args import add_params_flag, drum_orders, output_file
 
@@ -31,6 +32,12 @@ the format; others are refused) draws the stability map (two axes) or
 growth rate against the axis (one axis), largest growth rate over the drum orders; a sweep of
 friction alone draws the mode-coupling diagram instead (every branch of every drum order).
 A progress bar goes to stderr for runs longer than a few seconds (--quiet: off).
+
+Limits: at most 10000000 points (checked from the axis specs before anything is computed);
+every list value and every combination of the slow axes is validated as in a parameter file.
+Give the slow axes (anything but friction and lining.*) first: they are then evaluated chunk by
+chunk in bounded memory. After a fast axis they are held, at most 40000 combinations x orders.
+An axis whose end lies outside the plausible range of its key prints a warning line.
 """
 
 
@@ -96,11 +103,12 @@ def run(args) -> int:
     import numpy as np
 
     from brakegen import params, sweep
-    from brakegen.errors import InputError
+    from brakegen.cli import release_warnings
+    from brakegen.errors import InputError, PlausibilityWarning
     from brakegen.fileio import atomic_open
 
     brake = params.load(args.params)
-    axes = [sweep.parse_vary(text) for text in args.vary]
+    axes = sweep.parse_axes(args.vary)
     orders = args.orders or list(brake.model.drum_orders)
     fmt = "json" if args.json else args.format
     if fmt is None:
@@ -118,6 +126,14 @@ def run(args) -> int:
     total = sweep.grid_size(axes)
     progress = _Progress(total, args.quiet)
     chunks = sweep.run(brake, axes, orders, backend=args.backend, progress=progress.kernels)
+    # The input is valid (sweep.run validates before returning): warn about implausible axis
+    # ends, and show every warning now rather than after a long run.
+    for axis in axes:
+        for value in dict.fromkeys((float(axis.values.min()), float(axis.values.max()))):
+            line = params.value_warning(axis.key, value)
+            if line is not None:
+                warnings.warn(f"--vary {axis.key}: {line}", PlausibilityWarning, stacklevel=1)
+    release_warnings()
     keep = which = None
     if args.plot:
         keep = np.empty(total)
@@ -129,9 +145,14 @@ def run(args) -> int:
         else:
             import json
 
-            head = {"axes": [{"key": a.key, "values": a.values.tolist()} for a in axes],
-                    "drum_orders": orders, "columns": columns}
-            handle.write(json.dumps(head)[:-1] + ', "rows": [')
+            # json.dumps of the head, written piecewise: an axis may hold 1e7 values.
+            handle.write('{"axes": [')
+            for i, a in enumerate(axes):
+                handle.write(("" if i == 0 else ", ") + '{"key": ' + json.dumps(a.key) + ', "values": [')
+                for j in range(0, len(a.values), 65536):
+                    handle.write(("" if j == 0 else ", ") + ", ".join(map(_fmt, a.values[j:j + 65536].tolist())))
+                handle.write("]}")
+            handle.write(f'], "drum_orders": {json.dumps(orders)}, "columns": {json.dumps(columns)}, "rows": [')
         first = True
         for chunk in chunks:
             n = chunk.growth_rate.shape[1]
