@@ -1,0 +1,478 @@
+"""An independent in-plane finite-element model of a drum brake (written from SPEC.md §1, §5, §10).
+
+It shares no code with the Ritz model or the paper's kernels: it is their yardstick.
+
+Components (all concentric with the drum centre; polar components, SPEC §1):
+
+- **drum**: a closed ring of ``n_drum`` curved-beam elements (:mod:`.fe_elements`: exact static
+  shape functions, translational consistent mass, no rotary inertia — SPEC's energies omit it),
+  neutral radius ``brake.drum.radius``, extensible (its true E·A). Nodes at drum angles
+  φ_j = 2πj/n_drum. **Hub**: the ring's three rigid-body motions (x and y translation, rotation
+  about the centre) are removed by constraints: the admissible drum motions are those
+  mass-orthogonal to the three rigid-body vectors r (rᵀ M_drum q = 0 — the drum's centre of mass
+  and mean rotation are held), realised as q = T q_r with T an orthonormal null-space basis of
+  those three constraint rows (SPEC §10: "keep the mass-orthogonal complement").
+- **shoes**: each an arc of ``n_shoe`` elements from ``start`` to ``start + arc`` (drum angles),
+  free-free (all three rigid-body motions kept) unless ``supports`` say otherwise, neutral
+  radius, E, ρ, A, I of that shoe. Inextensible: by default exactly (``shoe_ea_factor =
+  math.inf``: the elements' shape functions are the inextensional arc's static solutions,
+  u = −∂v/∂ψ in every element, no membrane energy); a finite factor scales E·A instead
+  (tests show 1e4 agrees with ∞ to < 1e-6).
+- **supports** (SPEC §10, optional per shoe end): point springs to ground on the neutral-axis
+  radial (k_r) and tangential (k_t) displacement of the end node: ½k_r u² + ½k_t v².
+- **lining** (SPEC §5): Winkler layer over each shoe's arc, R = L (u_shoe − u_drum) per radian
+  at the same drum angle, potential V = (L/2) ∫ (u_s − u_d)² dφ, both displacements from their
+  own elements' shape functions (consistent interpolation; the meshes need not coincide: the
+  integral is split at every node of either mesh and done by Gauss–Legendre quadrature).
+- **friction** (SPEC §1, §10): F = μR per radian on the drum along +v and on the shoe along −v
+  (forward rotation); δW = ∫ μR (δv_d^c − δv_s^c) dφ with the tangential displacement at the
+  contact surface v^c = v + (e/R)(v − ∂u/∂φ) (``friction_at="surface"``; e = r_c − R, positive
+  for the shoe, negative for the drum) or at the neutral axis v^c = v (``"neutral"``).
+
+Equations of motion (SPEC §5 form), in the constrained coordinates q_r:
+
+    M q̈ + (K − L·A − μ·L·B) q = 0,   K including the supports,
+    A = −∫ (N_us − N_ud)ᵀ (N_us − N_ud) dφ         (symmetric, negative semidefinite; NOT × L)
+    B =  ∫ (N_vd^c − N_vs^c)ᵀ (N_us − N_ud) dφ      (non-symmetric; NOT × L)
+
+(N_x: the row of shape-function values giving the field x at drum angle φ), so that the paper's
+4 × 4 entries follow: b13 = ∫ sin Sφ Ψ (shoe row, drum column) and A ≤ 0. Use
+``brakegen.stability`` with K0 = K − L·A, K1 = −L·B (:meth:`FEModel.K0`, :meth:`FEModel.K1`).
+
+Node DOFs (u, v, β) per node, u outward (m), v counter-clockwise (m), β = (v − ∂u/∂φ)/R the
+counter-clockwise section rotation (rad). Full DOF vector: drum nodes, then leading, then
+trailing (``FEModel.slices``); the constrained coordinates are q_full = T q.
+
+SI units throughout, angles in radians in the API.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from brakegen.reference.fe_elements import MAX_HALF_ANGLE, ArcElement, arc_element
+
+__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "onsets", "Onset",
+           "mode_content", "DEFAULT_DRUM_ELEMENTS"]
+
+#: Default drum mesh: 3° elements (converged to < 1e-5 below 10 kHz on the reference brake).
+DEFAULT_DRUM_ELEMENTS = 120
+
+#: Gauss–Legendre points per lining sub-interval (integrand ≈ degree 10 in the local coordinate).
+_GAUSS = 8
+
+_COMPONENTS = ("drum", "leading", "trailing")
+
+
+@dataclass
+class FEModel:
+    """The assembled FE brake. Matrices in the constrained coordinates q (q_full = T q):
+
+    ``M`` (kg), ``K`` (N/m, supports included), ``K_sup`` (the supports' part of K), ``A``, ``B``
+    (lining and friction, dimensionless per unit L — multiply by ``L``), ``L`` (N/m per rad,
+    E_l b_l r_c / h_l). ``rslices``: component → slice of the constrained coordinates (drum
+    first, 3 fewer than its nodal DOFs; the shoes' are their nodal DOFs). ``T``: (n_full, n) null-space basis of the hub constraints. ``slices``:
+    component → slice of the full DOF vector; ``node_angles``: component → drum angles of its
+    nodes (rad); ``radius``: component → neutral radius (m). Full-coordinate matrices are kept
+    as ``M_full`` … ``B_full``.
+    """
+
+    M: np.ndarray
+    K: np.ndarray
+    K_sup: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    L: float
+    T: np.ndarray
+    slices: dict
+    node_angles: dict
+    radius: dict
+    friction_at: str
+    rslices: dict
+    M_full: np.ndarray = field(repr=False)
+    K_full: np.ndarray = field(repr=False)
+    A_full: np.ndarray = field(repr=False)
+    B_full: np.ndarray = field(repr=False)
+
+    @property
+    def K0(self) -> np.ndarray:
+        """K − L·A: the stiffness at μ = 0."""
+        return self.K - self.L * self.A
+
+    @property
+    def K1(self) -> np.ndarray:
+        """−L·B: the stiffness per unit μ (K(μ) = K0 + μ K1)."""
+        return -self.L * self.B
+
+    @property
+    def n(self) -> int:
+        return self.M.shape[0]
+
+
+# ------------------------------------------------------------------------------------------
+# Meshes
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Mesh:
+    """A component's mesh: node angles (rad), element size, closed ring or open arc."""
+
+    name: str
+    nodes: np.ndarray      # drum angles of the nodes (rad)
+    step: float            # element opening (rad)
+    closed: bool
+    element: ArcElement
+    offset: int            # first full DOF of this component
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.nodes) if self.closed else len(self.nodes) - 1
+
+    def element_dofs(self, e: np.ndarray) -> np.ndarray:
+        """Full DOF indices (…, 6) of elements e: left node then right node, (u, v, β) each."""
+        left = np.asarray(e)
+        right = (left + 1) % len(self.nodes) if self.closed else left + 1
+        base = np.stack([left, right], axis=-1)[..., :, None] * 3 + np.arange(3)
+        return self.offset + base.reshape(base.shape[:-2] + (6,))
+
+    def locate(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Element index and local coordinate t ∈ [−1, 1] of drum angles ``phi``."""
+        x = (phi - self.nodes[0]) / self.step
+        if self.closed:
+            x = np.mod(x, len(self.nodes))
+        e = np.clip(np.floor(x).astype(int), 0, self.n_elements - 1)
+        return e, 2.0 * (x - e) - 1.0
+
+
+def _check_mesh(n: int, arc: float, name: str) -> None:
+    if not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ValueError(f"{name}: number of elements must be a positive integer, got {n!r}")
+    if arc / n / 2 > MAX_HALF_ANGLE:
+        raise ValueError(f"{name}: {n} elements over {math.degrees(arc):g}° are longer than "
+                         f"{math.degrees(2 * MAX_HALF_ANGLE):g}°; use more")
+
+
+def _assemble(mesh: _Mesh, n_full: int, local: np.ndarray) -> np.ndarray:
+    out = np.zeros((n_full, n_full))
+    dofs = mesh.element_dofs(np.arange(mesh.n_elements))
+    for d in dofs:  # a few hundred 6 × 6 blocks
+        out[np.ix_(d, d)] += local
+    return out
+
+
+def _rigid_ring(mesh: _Mesh, n_full: int) -> np.ndarray:
+    """The drum's three rigid-body vectors in full DOFs: x, y translation and rotation (1 rad)."""
+    phi = mesh.nodes
+    r = np.zeros((n_full, 3))
+    sl = slice(mesh.offset, mesh.offset + 3 * len(phi))
+    blk = np.zeros((len(phi), 3, 3))
+    blk[:, 0, 0], blk[:, 1, 0] = np.cos(phi), -np.sin(phi)          # x: u = cos φ, v = −sin φ
+    blk[:, 0, 1], blk[:, 1, 1] = np.sin(phi), np.cos(phi)           # y: u = sin φ, v = cos φ
+    blk[:, 1, 2], blk[:, 2, 2] = mesh.element.radius, 1.0           # rotation: v = R, β = 1
+    r[sl] = blk.reshape(-1, 3)
+    return r
+
+
+# ------------------------------------------------------------------------------------------
+# The model
+# ------------------------------------------------------------------------------------------
+
+
+def model(brake, *, n_drum: int = DEFAULT_DRUM_ELEMENTS, n_shoe: int | None = None,
+          friction_at: str = "surface", supports: dict | None = None,
+          shoe_ea_factor: float = math.inf, drum_ea_factor: float = 1.0,
+          lining: bool = True) -> FEModel:
+    """Assemble the FE brake for a :class:`brakegen.params.Brake`.
+
+    ``n_drum``: elements of the drum ring. ``n_shoe``: elements per shoe (an int for both, or a
+    dict {"leading": n, "trailing": n}); default: the drum's element size, rounded
+    (max(2, round(arc/step))). ``friction_at``: "surface" or "neutral". ``supports``:
+    {"leading": {"start": {"radial": k_r, "tangential": k_t}, "end": {…}}, "trailing": …}
+    (N/m; any part optional; None = free shoes). ``shoe_ea_factor``: E·A multiplier of the
+    shoes (``math.inf`` = exactly inextensible). ``drum_ea_factor``: the same for the drum
+    (default 1: its true E·A; ``math.inf`` is the inextensible ring of the paper). ``lining=False`` drops the lining and friction
+    (A = B = 0: bare components).
+    """
+    if friction_at not in ("surface", "neutral"):
+        raise ValueError(f"friction_at must be 'surface' or 'neutral', got {friction_at!r}")
+    _check_mesh(n_drum, 2 * math.pi, "drum")
+    d = brake.drum
+    step_d = 2 * math.pi / n_drum
+    shoes = {"leading": brake.leading, "trailing": brake.trailing}
+    if n_shoe is None or isinstance(n_shoe, (int, np.integer)):
+        counts = {k: (n_shoe if n_shoe is not None else max(2, round(s.arc_rad / step_d)))
+                  for k, s in shoes.items()}
+    else:
+        counts = dict(n_shoe)
+    meshes: dict[str, _Mesh] = {}
+    drum_el = arc_element(step_d / 2, d.radius, d.E, d.rho, d.area, d.inertia, drum_ea_factor)
+    meshes["drum"] = _Mesh("drum", step_d * np.arange(n_drum), step_d, True, drum_el, 0)
+    offset = 3 * n_drum
+    cache: dict[tuple, ArcElement] = {}
+    for name, s in shoes.items():
+        n = counts[name]
+        _check_mesh(n, s.arc_rad, name)
+        step = s.arc_rad / n
+        key = (step, s.radius, s.E, s.rho, s.area, s.inertia)
+        if key not in cache:  # identical shoes share one element computation
+            cache[key] = arc_element(step / 2, s.radius, s.E, s.rho, s.area, s.inertia, shoe_ea_factor)
+        nodes = s.start_rad + step * np.arange(n + 1)
+        meshes[name] = _Mesh(name, nodes, step, False, cache[key], offset)
+        offset += 3 * (n + 1)
+    n_full = offset
+
+    M = sum(_assemble(m, n_full, m.element.mass) for m in meshes.values())
+    K = sum(_assemble(m, n_full, m.element.stiffness) for m in meshes.values())
+    K_sup = _supports(meshes, n_full, supports)
+    A = np.zeros((n_full, n_full))
+    B = np.zeros((n_full, n_full))
+    if lining:
+        r_c = brake.lining.contact_radius
+        for name in ("leading", "trailing"):
+            a, b = _lining(meshes["drum"], meshes[name], n_full, r_c, friction_at)
+            A += a
+            B += b
+
+    # Hub: q_full = T q with T spanning {q : rᵀ M q = 0} for the drum's three rigid vectors r.
+    # M is block-diagonal by component, so the constraints touch drum DOFs only and T is the
+    # identity on the shoes (their DOFs stay nodal).
+    nd = 3 * n_drum
+    G = (_rigid_ring(meshes["drum"], n_full).T @ M)[:, :nd]
+    _, sv, vt = np.linalg.svd(G)
+    if sv[-1] <= 1e-12 * sv[0]:  # pragma: no cover - the three rows are independent
+        raise RuntimeError("hub constraints are dependent")
+    T = np.zeros((n_full, n_full - 3))
+    T[:nd, : nd - 3] = vt[3:].T
+    T[nd:, nd - 3:] = np.eye(n_full - nd)
+
+    Td = T[:nd, : nd - 3]
+
+    def red(X):  # Tᵀ X T, using T = diag(T_drum, I)
+        out = np.empty((n_full - 3, n_full - 3))
+        out[: nd - 3, : nd - 3] = Td.T @ X[:nd, :nd] @ Td
+        out[: nd - 3, nd - 3:] = Td.T @ X[:nd, nd:]
+        out[nd - 3:, : nd - 3] = X[nd:, :nd] @ Td
+        out[nd - 3:, nd - 3:] = X[nd:, nd:]
+        return out
+
+    Kt = K + K_sup
+    Mr = red(M)
+    return FEModel(
+        M=0.5 * (Mr + Mr.T), K=red(Kt), K_sup=red(K_sup), A=red(A), B=red(B),
+        L=brake.lining.stiffness, T=T,
+        slices={k: slice(m.offset, m.offset + 3 * len(m.nodes)) for k, m in meshes.items()},
+        node_angles={k: m.nodes.copy() for k, m in meshes.items()},
+        radius={k: m.element.radius for k, m in meshes.items()},
+        friction_at=friction_at,
+        rslices={"drum": slice(0, nd - 3),
+                 **{k: slice(m.offset - 3, m.offset - 3 + 3 * len(m.nodes))
+                    for k, m in meshes.items() if k != "drum"}},
+        M_full=M, K_full=Kt, A_full=A, B_full=B,
+    )
+
+
+def _supports(meshes, n_full, supports) -> np.ndarray:
+    K = np.zeros((n_full, n_full))
+    if not supports:
+        return K
+    for name, ends in supports.items():
+        if name not in ("leading", "trailing"):
+            raise ValueError(f"supports: unknown shoe {name!r}")
+        m = meshes[name]
+        for end, springs in (ends or {}).items():
+            if end not in ("start", "end"):
+                raise ValueError(f"supports.{name}: unknown end {end!r} (start or end)")
+            node = 0 if end == "start" else len(m.nodes) - 1
+            for kind, k in (springs or {}).items():
+                comp = {"radial": 0, "tangential": 1}.get(kind)
+                if comp is None:
+                    raise ValueError(f"supports.{name}.{end}: unknown spring {kind!r}")
+                i = m.offset + 3 * node + comp
+                K[i, i] += float(k)
+    return K
+
+
+def _gauss_points(breaks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(_GAUSS)
+    a, b = breaks[:-1, None], breaks[1:, None]
+    return (0.5 * (a + b) + 0.5 * (b - a) * x).ravel(), (0.5 * (b - a) * w).ravel()
+
+
+def _rows(mesh: _Mesh, phi: np.ndarray, e_off: float | None):
+    """Values at drum angles ``phi`` of u and of the tangential displacement v^c, as
+    (DOF indices (len(phi), 6), u-weights, v-weights). ``e_off``: radial offset of the contact
+    surface from the neutral axis (None: the neutral axis itself)."""
+    el, t = mesh.locate(phi)
+    u, v, du = mesh.element.shapes(t)
+    if e_off is not None:
+        v = v + (e_off / mesh.element.radius) * (v - du)
+    return mesh.element_dofs(el), u, v
+
+
+def _lining(drum: _Mesh, shoe: _Mesh, n_full: int, r_c: float, friction_at: str):
+    a0, a1 = shoe.nodes[0], shoe.nodes[-1]
+    j = np.arange(math.floor(a0 / drum.step) - 1, math.ceil(a1 / drum.step) + 2)
+    inner = j * drum.step
+    inner = inner[(inner > a0 + 1e-12) & (inner < a1 - 1e-12)]
+    breaks = np.unique(np.concatenate([shoe.nodes, inner]))
+    breaks = breaks[np.concatenate([[True], np.diff(breaks) > 1e-12])]
+    phi, w = _gauss_points(breaks)
+    surface = friction_at == "surface"
+    ds, us, vs = _rows(shoe, phi, r_c - shoe.element.radius if surface else None)
+    dd, ud, vd = _rows(drum, phi, r_c - drum.element.radius if surface else None)
+    # Work on the DOFs the arc touches only, then scatter into the full matrices.
+    dofs, inv = np.unique(np.concatenate([ds, dd], axis=1), return_inverse=True)
+    inv = inv.reshape(len(phi), 12)
+    rows = np.arange(len(phi))[:, None]
+    D = np.zeros((len(phi), len(dofs)))   # relative radial displacement (shoe − drum)
+    V = np.zeros((len(phi), len(dofs)))   # δ of the friction work: drum +v, shoe −v
+    np.add.at(D, (rows, inv), np.concatenate([us, -ud], axis=1))
+    np.add.at(V, (rows, inv), np.concatenate([-vs, vd], axis=1))
+    A = np.zeros((n_full, n_full))
+    B = np.zeros((n_full, n_full))
+    A[np.ix_(dofs, dofs)] = -(D.T * w) @ D
+    B[np.ix_(dofs, dofs)] = (V.T * w) @ D
+    return 0.5 * (A + A.T), B
+
+
+# ------------------------------------------------------------------------------------------
+# Results
+# ------------------------------------------------------------------------------------------
+
+
+def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None = None) -> np.ndarray:
+    """Frequencies (Hz) at friction μ, ascending.
+
+    μ = 0: the symmetric problem (K0, M); a negative ω² (round-off of a zero mode) is returned
+    as −√|ω²|/2π; ``f_max_hz`` limits the solve to the modes below it. μ ≠ 0: √ of the complex
+    eigenvalues ω² of (K0 + μ K1, M), ordered by real part (all modes; ``f_max_hz`` filters).
+    """
+    import scipy.linalg
+
+    if mu == 0.0:
+        if f_max_hz is None:
+            lam = scipy.linalg.eigh(fm.K0, fm.M, eigvals_only=True)
+        else:
+            lam = scipy.linalg.eigh(fm.K0, fm.M, eigvals_only=True,
+                                    subset_by_value=(-np.inf, (2 * math.pi * f_max_hz) ** 2))
+        return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
+    lam = scipy.linalg.eigvals(fm.K0 + mu * fm.K1, fm.M)
+    lam = lam[np.argsort(lam.real)]
+    f = np.sqrt(lam.astype(complex)) / (2 * math.pi)
+    return f if f_max_hz is None else f[f.real < f_max_hz]
+
+
+def modal_basis(fm: FEModel, f_max_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """μ = 0 modes with f < ``f_max_hz``: (λ = ω² ascending, Φ mass-normalised, (n, m))."""
+    import scipy.linalg
+
+    return scipy.linalg.eigh(fm.K0, fm.M, subset_by_value=(-np.inf, (2 * math.pi * f_max_hz) ** 2))
+
+
+def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
+    """Kinetic-energy shares of a mode q (constrained coordinates; complex allowed) by component,
+    and the drum's radial-displacement shares by order S = 0 … ``orders`` (Fourier of u_d at the
+    nodes). For a shoe, ``"<shoe>_rigid"`` is the share of its kinetic energy in its best-fit
+    rigid-body motion (least squares on the nodal u, v)."""
+    qf = fm.T @ np.asarray(q)
+    out = {}
+    total = np.real(np.conj(qf) @ fm.M_full @ qf)
+    for name, sl in fm.slices.items():
+        x = np.zeros_like(qf)
+        x[sl] = qf[sl]
+        out[name] = float(np.real(np.conj(x) @ fm.M_full @ x) / total)
+    for name in ("leading", "trailing"):
+        phi = fm.node_angles[name]
+        R = fm.radius[name]
+        nodal = qf[fm.slices[name]].reshape(-1, 3)
+        # Rigid motions about the drum centre: x, y, rotation, on (u, v).
+        G = np.zeros((2 * len(phi), 3))
+        G[0::2, 0], G[1::2, 0] = np.cos(phi), -np.sin(phi)
+        G[0::2, 1], G[1::2, 1] = np.sin(phi), np.cos(phi)
+        G[1::2, 2] = R
+        y = nodal[:, :2].ravel()
+        c, *_ = np.linalg.lstsq(G, y, rcond=None)
+        fit = G @ c
+        out[name + "_rigid"] = float(np.real(np.vdot(fit, fit)) / max(np.real(np.vdot(y, y)), 1e-300))
+    ud = qf[fm.slices["drum"]].reshape(-1, 3)[:, 0]
+    spec = np.abs(np.fft.rfft(ud)) ** 2
+    spec = spec[: orders + 1] / max(spec.sum(), 1e-300)
+    out["drum_orders"] = {S: float(spec[S]) for S in range(min(orders + 1, len(spec)))}
+    return out
+
+
+@dataclass(frozen=True)
+class Onset:
+    """One branch becoming unstable: ``mu_c``, ``frequency_hz`` (at μ_c; 0 for divergence),
+    ``mechanism`` ("flutter" or "divergence"), ``modes`` (the μ = 0 frequencies, Hz, of the two
+    modal coordinates with the largest share in the unstable mode at μ_c)."""
+
+    mu_c: float
+    frequency_hz: float
+    mechanism: str
+    modes: tuple
+    vector: np.ndarray = field(repr=False, compare=False)
+
+
+def _unstable(lam: np.ndarray, tol: float) -> np.ndarray:
+    """Mask of growing roots λ = ω²: complex (|Im λ| > tol·scale) or negative real."""
+    scale = np.max(np.abs(lam))
+    cplx = np.abs(lam.imag) > tol * np.maximum(np.abs(lam), 1e-2 * scale)
+    neg = (~cplx) & (lam.real < -tol * scale)
+    return cplx & (lam.imag > 0) | neg
+
+
+def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 40e3, n_grid: int = 801,
+           sign: float = 1.0, tol: float = 1e-7) -> list[Onset]:
+    """Every μ in [0, ``mu_max``] (times ``sign``) at which one more branch becomes unstable.
+
+    Reduced on the μ = 0 modes below ``f_max_hz`` (modal truncation; check by raising it),
+    scanned on ``n_grid`` points, each increase of the count of growing roots λ = ω² (complex
+    with |Im λ| > ``tol``·|λ|, or negative real) bisected to 1e-10·mu_max. A window narrower
+    than the grid step between two grid points can be missed.
+    """
+    lam0, Phi = modal_basis(fm, f_max_hz)
+    K0 = np.diag(lam0)
+    K1 = Phi.T @ fm.K1 @ Phi
+
+    def count(mu):
+        lam = np.linalg.eigvals(K0 + sign * mu * K1)
+        return int(_unstable(lam, tol).sum()), lam
+
+    grid = np.linspace(0.0, mu_max, n_grid)
+    counts = [count(m)[0] for m in grid]
+    out = []
+    for i in range(1, n_grid):
+        if counts[i] <= counts[i - 1]:
+            continue
+        a, b = grid[i - 1], grid[i]
+        ca = counts[i - 1]
+        while b - a > 1e-10 * mu_max:
+            c = 0.5 * (a + b)
+            if count(c)[0] > ca:
+                b = c
+            else:
+                a = c
+        lam_a = np.linalg.eigvals(K0 + sign * a * K1)
+        lam_b, vec_b = np.linalg.eig(K0 + sign * b * K1)
+        grow = np.flatnonzero(_unstable(lam_b, tol))
+        # The new one: the growing root at b farthest from every growing root at a.
+        old = lam_a[_unstable(lam_a, tol)]
+        dist = [np.min(np.abs(old - lam_b[g])) if len(old) else np.inf for g in grow]
+        g = grow[int(np.argmax(dist))]
+        lam = lam_b[g]
+        mech = "divergence" if abs(lam.imag) <= tol * abs(lam) else "flutter"
+        x = vec_b[:, g]
+        top = np.argsort(-np.abs(x))[:2]
+        out.append(Onset(
+            mu_c=float(sign * 0.5 * (a + b)),
+            frequency_hz=0.0 if mech == "divergence" else float(np.sqrt(lam).real / (2 * math.pi)),
+            mechanism=mech,
+            modes=tuple(float(np.sqrt(max(lam0[j], 0.0)) / (2 * math.pi)) for j in sorted(top)),
+            vector=Phi @ x,
+        ))
+    return out

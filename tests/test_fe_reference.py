@@ -1,0 +1,245 @@
+"""The finite-element reference (brakegen.reference.fe) against closed forms and SPEC.md figures.
+
+References: the thin-ring 2 × 2 eigenproblem per order derived here with SymPy from SPEC §10's
+energies; the inextensible-ring formula of SPEC §3; SPEC §10's 6th-order inextensional arc values
+Ω = ω/K at 132.000°; SPEC §10's statement of another FE's S = 2 pair (952/1129 Hz) and its
+near-zero shoe-rotation modes; exact properties (A symmetric ≤ 0; mirror symmetry μ → −μ).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+import sympy as sp
+
+from brakegen.params import reference
+from brakegen.reference import fe
+
+BRAKE = reference()
+
+
+def _block_hz(fm, name, full=False):
+    """Frequencies (Hz) of one component alone (its diagonal block)."""
+    sl = fm.slices[name] if full else fm.rslices[name]
+    K = (fm.K_full if full else fm.K)[sl, sl]
+    M = (fm.M_full if full else fm.M)[sl, sl]
+    lam = scipy.linalg.eigh(K, M, eigvals_only=True)
+    return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
+
+
+def _ring_closed_form(E, rho, R, A, I, S):
+    """ω² (both roots) of the extensible ring for u = a cos Sφ, v = b sin Sφ, from SPEC §10:
+    T = ½ρAR∫(u̇²+v̇²), U = (EA/2R)∫(u+v')² + (EI/2R³)∫(v'−u'')² — integrated and
+    differentiated by SymPy here."""
+    a, b, phi = sp.symbols("a b phi", real=True)
+    s = sp.Integer(S)
+    u, v = a * sp.cos(s * phi), b * sp.sin(s * phi)
+    U = (sp.Float(E * A) / (2 * sp.Float(R)) * sp.integrate((u + sp.diff(v, phi)) ** 2, (phi, 0, 2 * sp.pi))
+         + sp.Float(E * I) / (2 * sp.Float(R) ** 3)
+         * sp.integrate((sp.diff(v, phi) - sp.diff(u, phi, 2)) ** 2, (phi, 0, 2 * sp.pi)))
+    T = sp.Float(rho * A * R) / 2 * sp.integrate(u**2 + v**2, (phi, 0, 2 * sp.pi))  # amplitudes as rates
+    K = np.array(sp.hessian(U, (a, b)).evalf(30), dtype=float)
+    M = np.array(sp.hessian(T, (a, b)).evalf(30), dtype=float)
+    return scipy.linalg.eigh(K, M, eigvals_only=True)
+
+
+# ------------------------------------------------------------------------------------------
+# 1. Bare ring
+# ------------------------------------------------------------------------------------------
+
+
+def test_bare_ring_matches_the_extensible_ring_closed_form():
+    d = BRAKE.drum
+    fm = fe.model(BRAKE, lining=False)
+    f = _block_hz(fm, "drum")
+    # Hub: the three rigid-body motions are gone (the first drum frequency is the S = 2 one).
+    assert f[0] > 100.0
+    for S in range(2, 7):
+        w2 = _ring_closed_form(d.E, d.rho, d.radius, d.area, d.inertia, S)
+        flexural, extensional = np.sqrt(w2) / (2 * math.pi)
+        # Each order is a doublet (cos/sin): the two nearest FE frequencies. Flexural to 1e-4
+        # (measured ≤ 3e-5 at the default 3° mesh, O(h²)).
+        near = f[np.argsort(np.abs(f - flexural))[:2]]
+        assert np.max(np.abs(near / flexural - 1)) < 1e-4, (S, flexural, near)
+        if S == 2:  # the extensional branch converges more slowly (5e-4 here): above 12 kHz
+            near = f[np.argsort(np.abs(f - extensional))[:2]]
+            assert np.max(np.abs(near / extensional - 1)) < 1e-3, (S, extensional, near)
+
+
+def test_breathing_and_s1_extensional_modes_are_kept_by_the_hub():
+    d = BRAKE.drum
+    f = _block_hz(fe.model(BRAKE, lining=False), "drum")
+    # S = 0 breathing: u = a, U = (EA/2R)·2π a², T = ½ρAR·2π ȧ² → ω² = E/(ρR²).
+    breathing = math.sqrt(d.E / d.rho) / d.radius / (2 * math.pi)
+    assert np.min(np.abs(f / breathing - 1)) < 1e-4
+    # S = 1: the 2 × 2's non-zero root (the zero root is the translation the hub removes).
+    w2 = _ring_closed_form(d.E, d.rho, d.radius, d.area, d.inertia, 1)
+    assert abs(w2[0]) < 1e-9 * w2[1]
+    s1 = math.sqrt(w2[1]) / (2 * math.pi)
+    near = f[np.argsort(np.abs(f - s1))[:2]]
+    assert np.max(np.abs(near / s1 - 1)) < 1e-3
+
+
+def test_inextensible_ring_limit():
+    d = BRAKE.drum
+    K2 = d.E * d.inertia / (d.rho * d.area * d.radius**4)
+    f_inf = _block_hz(fe.model(BRAKE, lining=False, drum_ea_factor=math.inf), "drum")
+    f_big = _block_hz(fe.model(BRAKE, lining=False, drum_ea_factor=1e6), "drum")
+    for S in range(2, 7):
+        exact = math.sqrt(K2 * S**2 * (S**2 - 1) ** 2 / (S**2 + 1)) / (2 * math.pi)
+        for f in (f_inf, f_big):
+            near = f[np.argsort(np.abs(f - exact))[:2]]
+            assert np.max(np.abs(near / exact - 1)) < 1e-4, (S, exact, near)
+
+
+# ------------------------------------------------------------------------------------------
+# 2. Shoe alone
+# ------------------------------------------------------------------------------------------
+
+# SPEC §10: the 6th-order inextensional free-free arc at 132.000°, Ω = ω/K.
+ARC_132 = (3.657702, 10.603575, 21.603327, 36.397161)
+
+
+@pytest.mark.parametrize("ea_factor", [math.inf, 1e4])
+def test_free_shoe_matches_the_inextensional_arc_values(ea_factor):
+    s = BRAKE.leading
+    assert s.arc == 132.0
+    K = math.sqrt(s.E * s.inertia / (s.rho * s.area * s.radius**4))
+    fm = fe.model(BRAKE, lining=False, shoe_ea_factor=ea_factor)
+    for name in ("leading", "trailing"):
+        omega = 2 * math.pi * _block_hz(fm, name)
+        # Three rigid-body zeros (round-off: |ω| ≪ K).
+        assert np.all(np.abs(omega[:3]) < 1e-2 * K)
+        got = omega[3:7] / K
+        assert np.max(np.abs(got / np.array(ARC_132) - 1)) < 5e-4, got
+    # E·A × 1e4 is the inextensible limit to 1e-5 (measured 2e-7).
+    f_inf = _block_hz(fe.model(BRAKE, lining=False), "leading")[3:7]
+    f_1e4 = _block_hz(fm, "leading")[3:7]
+    assert np.max(np.abs(f_1e4 / f_inf - 1)) < 1e-5
+
+
+# ------------------------------------------------------------------------------------------
+# 3. The reference brake
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def brake_fm():
+    return fe.model(BRAKE)
+
+
+def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
+    fm = brake_fm
+    lam, phi = fe.modal_basis(fm, 10e3)
+    f = np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
+    # SPEC §10 (another FE, free shoes): two near-zero shoe-rotation modes, the S = 2 pair
+    # near 952/1129 Hz. Here the rotation of a concentric shoe about the drum centre leaves
+    # u_shoe = 0, so a radial Winkler lining gives it no stiffness at all: the two lowest are
+    # zero to round-off (a few Hz at this mesh), well below the ≈ 18 Hz SPEC quotes.
+    assert np.all(np.abs(f[:2]) < 18.0 * 1.02)
+    for j in range(2):
+        c = fe.mode_content(fm, phi[:, j])
+        shoe = max(("leading", "trailing"), key=lambda k: c[k])
+        assert c[shoe] > 0.99 and c[shoe + "_rigid"] > 0.999
+    assert f[2] > 500.0
+    assert abs(f[2] / 952.0 - 1) < 0.02 and abs(f[3] / 1129.0 - 1) < 0.02
+    for j in (2, 3):
+        orders = fe.mode_content(fm, phi[:, j])["drum_orders"]
+        assert max(orders, key=orders.get) == 2
+
+
+def test_reference_brake_is_mesh_converged(brake_fm):
+    coarse = fe.natural_frequencies_hz(brake_fm, f_max_hz=10e3)
+    fine = fe.natural_frequencies_hz(fe.model(BRAKE, n_drum=2 * fe.DEFAULT_DRUM_ELEMENTS), f_max_hz=10e3)
+    assert len(coarse) == len(fine) >= 15
+    # The two zero modes are round-off (no converged value to compare); all others < 0.1 %
+    # (measured < 1e-4).
+    assert np.max(np.abs(fine[2:] / coarse[2:] - 1)) < 1e-3
+
+
+# ------------------------------------------------------------------------------------------
+# 4. Symmetries and signs
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("friction_at", ["surface", "neutral"])
+def test_lining_matrix_is_symmetric_negative_semidefinite(friction_at):
+    fm = fe.model(BRAKE, n_drum=60, friction_at=friction_at)
+    A = fm.A_full
+    assert np.array_equal(A, A.T)
+    w = np.linalg.eigvalsh(A)
+    assert w.max() <= 1e-12 * np.abs(w).max()
+    # The lining does not see a shoe's rotation about the drum centre (u = 0), nor does friction.
+    r = np.zeros(A.shape[0])
+    sl = fm.slices["leading"]
+    r[sl] = np.tile([0.0, fm.radius["leading"], 1.0], len(fm.node_angles["leading"]))
+    assert np.max(np.abs(A @ r)) < 1e-12 * np.abs(A).max() * fm.radius["leading"]
+    assert np.max(np.abs(fm.B_full @ r)) < 1e-12 * np.abs(fm.B_full).max() * fm.radius["leading"]
+
+
+def test_friction_sign_against_a_shoe_pressed_outward():
+    """SPEC §1: F = μR acts on the drum along +v and on the shoe along −v. Press the leading
+    shoe outward uniformly by δ with the inextensible field (u, v) = (δ, −δ(φ − φ_mid)) (so
+    R = Lδ per radian over its arc). The friction's generalised force is μ·L·B q; its work on a
+    rigid drum rotation (v = R_d per rad) is the torque δ·g·(R_d + e_d) — the drum is dragged
+    toward +φ — and on the shoe's rotation −δ·g·(R_s + e_s), with R + e = r_c at the surface
+    and R itself at the neutral axis."""
+    lead, r_c = BRAKE.leading, BRAKE.lining.contact_radius
+    delta = 1e-6
+    for friction_at in ("surface", "neutral"):
+        fm = fe.model(BRAKE, n_drum=60, friction_at=friction_at)
+        n = fm.A_full.shape[0]
+        phi = fm.node_angles["leading"]
+        Rs, Rd = fm.radius["leading"], fm.radius["drum"]
+        q = np.zeros(n)
+        v = -delta * (phi - lead.mid)
+        q[fm.slices["leading"]] = np.column_stack([np.full_like(phi, delta), v, v / Rs]).ravel()
+        # The lining sees exactly δ: V = (L/2)·δ²·g, i.e. qᵀ A q = −δ² g.
+        assert q @ fm.A_full @ q == pytest.approx(-delta**2 * lead.arc_rad, rel=1e-10)
+        rot_d, rot_s = np.zeros(n), np.zeros(n)
+        rot_d[fm.slices["drum"]] = np.tile([0.0, Rd, 1.0], len(fm.node_angles["drum"]))
+        rot_s[fm.slices["leading"]] = np.tile([0.0, Rs, 1.0], len(phi))
+        arm_d, arm_s = (r_c, r_c) if friction_at == "surface" else (Rd, Rs)
+        assert rot_d @ fm.B_full @ q == pytest.approx(delta * lead.arc_rad * arm_d, rel=1e-10)
+        assert rot_s @ fm.B_full @ q == pytest.approx(-delta * lead.arc_rad * arm_s, rel=1e-10)
+
+
+@pytest.mark.parametrize("friction_at", ["surface", "neutral"])
+def test_mirrored_brake_with_reversed_friction_has_the_same_eigenvalues(friction_at):
+    # The reference brake is its own mirror image (about the leading shoe's middle, 66°), so
+    # use unequal shoes: a 110° leading shoe from 10° (its nodes off the drum's, too).
+    base = BRAKE.with_value("leading.arc", 110.0).with_value("leading.start", 10.0)
+    lead, trail = base.leading, base.trailing
+    # φ → −φ: [start, start + arc] → [−start − arc, −start] (set both at once: one at a time
+    # would overlap the other shoe on the way).
+    mirrored = dataclasses.replace(
+        base, leading=dataclasses.replace(lead, start=-(lead.start + lead.arc)),
+        trailing=dataclasses.replace(trail, start=-(trail.start + trail.arc)))
+    # A coarse mesh (12° elements): the symmetry is exact on any mesh, and the coarse one keeps
+    # the eigen-solver's round-off (≈ ε·λ_max, λ_max ∝ h⁻⁴) far below the tolerance.
+    a = fe.model(base, n_drum=30, friction_at=friction_at)
+    b = fe.model(mirrored, n_drum=30, friction_at=friction_at)
+    cut = (2 * math.pi * 20e3) ** 2  # compare the roots below 20 kHz (the rest is mesh)
+
+    def roots(fm, mu):
+        lam = scipy.linalg.eigvals(fm.K0 + mu * fm.K1, fm.M)
+        lam = lam[np.abs(lam) < cut]
+        return lam[np.lexsort((np.abs(lam.imag), lam.real))]
+
+    for mu in (0.3, 1.1):
+        la, lb = roots(a, mu), roots(b, -mu)
+        assert len(la) == len(lb) > 10
+        # To the non-symmetric solver's round-off (measured ≤ 4e-7 of the floor (2π·1 kHz)²
+        # for the two zero modes, ≤ 1e-8 relative elsewhere).
+        scale = np.maximum(np.abs(la), (2 * math.pi * 1e3) ** 2)
+        assert np.max(np.abs(la.real - lb.real) / scale) < 1e-7
+        assert np.max(np.abs(np.abs(la.imag) - np.abs(lb.imag)) / scale) < 1e-7
+        assert np.max(np.abs(la.imag) / scale) > 1e-3  # some roots are complex: friction acts
+        # The same brake unmirrored with −μ is not the same (friction has a direction).
+        lc = roots(a, -mu)
+        differ = np.maximum(np.abs(la.real - lc.real), np.abs(np.abs(la.imag) - np.abs(lc.imag)))
+        assert np.max(differ / scale) > 1e-5
