@@ -52,10 +52,15 @@ def _ring_closed_form(E, rho, R, A, I, S):
 # ------------------------------------------------------------------------------------------
 
 
-def test_bare_ring_matches_the_extensible_ring_closed_form():
+@pytest.fixture(scope="module")
+def bare():
+    """The default mesh without lining: drum (with hub) and shoes uncoupled."""
+    return fe.model(BRAKE, lining=False)
+
+
+def test_bare_ring_matches_the_extensible_ring_closed_form(bare):
     d = BRAKE.drum
-    fm = fe.model(BRAKE, lining=False)
-    f = _block_hz(fm, "drum")
+    f = _block_hz(bare, "drum")
     # Hub: the three rigid-body motions are gone (the first drum frequency is the S = 2 one).
     assert f[0] > 100.0
     for S in range(2, 7):
@@ -70,9 +75,9 @@ def test_bare_ring_matches_the_extensible_ring_closed_form():
             assert np.max(np.abs(near / extensional - 1)) < 1e-3, (S, extensional, near)
 
 
-def test_breathing_and_s1_extensional_modes_are_kept_by_the_hub():
+def test_breathing_and_s1_extensional_modes_are_kept_by_the_hub(bare):
     d = BRAKE.drum
-    f = _block_hz(fe.model(BRAKE, lining=False), "drum")
+    f = _block_hz(bare, "drum")
     # S = 0 breathing: u = a, U = (EA/2R)·2π a², T = ½ρAR·2π ȧ² → ω² = E/(ρR²).
     breathing = math.sqrt(d.E / d.rho) / d.radius / (2 * math.pi)
     assert np.min(np.abs(f / breathing - 1)) < 1e-4
@@ -105,11 +110,11 @@ ARC_132 = (3.657702, 10.603575, 21.603327, 36.397161)
 
 
 @pytest.mark.parametrize("ea_factor", [math.inf, 1e4])
-def test_free_shoe_matches_the_inextensional_arc_values(ea_factor):
+def test_free_shoe_matches_the_inextensional_arc_values(ea_factor, bare):
     s = BRAKE.leading
     assert s.arc == 132.0
     K = math.sqrt(s.E * s.inertia / (s.rho * s.area * s.radius**4))
-    fm = fe.model(BRAKE, lining=False, shoe_ea_factor=ea_factor)
+    fm = bare if math.isinf(ea_factor) else fe.model(BRAKE, lining=False, shoe_ea_factor=ea_factor)
     for name in ("leading", "trailing"):
         omega = 2 * math.pi * _block_hz(fm, name)
         # Three rigid-body zeros (round-off: |ω| ≪ K).
@@ -117,7 +122,7 @@ def test_free_shoe_matches_the_inextensional_arc_values(ea_factor):
         got = omega[3:7] / K
         assert np.max(np.abs(got / np.array(ARC_132) - 1)) < 5e-4, got
     # E·A × 1e4 is the inextensible limit to 1e-5 (measured 2e-7).
-    f_inf = _block_hz(fe.model(BRAKE, lining=False), "leading")[3:7]
+    f_inf = _block_hz(bare, "leading")[3:7]
     f_1e4 = _block_hz(fm, "leading")[3:7]
     assert np.max(np.abs(f_1e4 / f_inf - 1)) < 1e-5
 
@@ -139,8 +144,10 @@ def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
     # SPEC §10 (another FE, free shoes): two near-zero shoe-rotation modes, the S = 2 pair
     # near 952/1129 Hz. Here the rotation of a concentric shoe about the drum centre leaves
     # u_shoe = 0, so a radial Winkler lining gives it no stiffness at all: the two lowest are
-    # zero to round-off (a few Hz at this mesh), well below the ≈ 18 Hz SPEC quotes.
-    assert np.all(np.abs(f[:2]) < 18.0 * 1.02)
+    # zero (measured ≤ 2e-3 Hz after modal_basis's refinement; the unrefined dense solve gives
+    # ε·λ_max ≈ 2 Hz at this mesh and ≈ 20 Hz at 1.5° elements — which is what the ≈ 18 Hz of
+    # SPEC §10 looks like).
+    assert np.all(np.abs(f[:2]) < 0.05)
     for j in range(2):
         c = fe.mode_content(fm, phi[:, j])
         shoe = max(("leading", "trailing"), key=lambda k: c[k])
@@ -153,11 +160,14 @@ def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
 
 
 def test_reference_brake_is_mesh_converged(brake_fm):
-    coarse = fe.natural_frequencies_hz(brake_fm, f_max_hz=10e3)
-    fine = fe.natural_frequencies_hz(fe.model(BRAKE, n_drum=2 * fe.DEFAULT_DRUM_ELEMENTS), f_max_hz=10e3)
+    """Halving the default mesh (6° elements) changes the frequencies below 10 kHz by < 0.1 %
+    (measured ≤ 3.2e-4); the error is O(h²) (the extensible drum's tangential field), so the
+    default's own error is ≈ 1/3 of that — the report's 120 → 240 doubling measures 8e-5."""
+    fine = fe.natural_frequencies_hz(brake_fm, f_max_hz=10e3)
+    coarse = fe.natural_frequencies_hz(fe.model(BRAKE, n_drum=fe.DEFAULT_DRUM_ELEMENTS // 2), f_max_hz=10e3)
     assert len(coarse) == len(fine) >= 15
-    # The two zero modes are round-off (no converged value to compare); all others < 0.1 %
-    # (measured < 1e-4).
+    # The two zero modes stay zero; all others agree to < 0.1 %.
+    assert np.all(np.abs(fine[:2]) < 0.05) and np.all(np.abs(coarse[:2]) < 0.05)
     assert np.max(np.abs(fine[2:] / coarse[2:] - 1)) < 1e-3
 
 
@@ -243,3 +253,73 @@ def test_mirrored_brake_with_reversed_friction_has_the_same_eigenvalues(friction
         lc = roots(a, -mu)
         differ = np.maximum(np.abs(la.real - lc.real), np.abs(np.abs(la.imag) - np.abs(lc.imag)))
         assert np.max(differ / scale) > 1e-5
+
+
+# ------------------------------------------------------------------------------------------
+# 5. Supports
+# ------------------------------------------------------------------------------------------
+
+
+def test_support_springs_add_their_point_energy():
+    """SPEC §10: ½k_r u(end)² + ½k_t v(end)² on the neutral-axis displacement of the end."""
+    sup = {"leading": {"start": {"radial": 3e6, "tangential": 5e6}},
+           "trailing": {"end": {"tangential": 7e6}}}
+    fm = fe.model(BRAKE, n_drum=30, supports=sup)
+    free = fe.model(BRAKE, n_drum=30)
+    rng = np.random.default_rng(1)
+    q = rng.standard_normal(fm.n)
+    qf = fm.T @ q
+    lead = qf[fm.slices["leading"]].reshape(-1, 3)
+    trail = qf[fm.slices["trailing"]].reshape(-1, 3)
+    expected = 3e6 * lead[0, 0] ** 2 + 5e6 * lead[0, 1] ** 2 + 7e6 * trail[-1, 1] ** 2
+    assert q @ fm.K_sup @ q == pytest.approx(expected, rel=1e-12)
+    assert np.allclose(fm.K - fm.K_sup, free.K, rtol=0, atol=1e-12 * np.abs(free.K).max())
+
+
+def test_tangential_support_stiffens_the_shoe_rotation():
+    """A free shoe's rotation about the drum centre has no lining stiffness; a tangential spring
+    k_t at one end gives it the Rayleigh quotient k_t R²/(m R²) = k_t/m with m = ρ A R g (its
+    coupling to the ≥ 950 Hz modes lowers it by < 1 % at 70 Hz)."""
+    s = BRAKE.leading
+    k_t = 1e5
+    fm = fe.model(BRAKE, n_drum=60, supports={"leading": {"end": {"tangential": k_t}}})
+    f = fe.natural_frequencies_hz(fm, f_max_hz=500.0)
+    rayleigh = math.sqrt(k_t / (s.rho * s.area * s.radius * s.arc_rad)) / (2 * math.pi)
+    assert len(f) == 2  # the trailing shoe's rotation (still ≈ 0) and the supported one
+    assert abs(f[0]) < 0.05
+    assert 0.99 * rayleigh < f[1] < rayleigh * (1 + 1e-6)
+
+
+# ------------------------------------------------------------------------------------------
+# 6. Onsets
+# ------------------------------------------------------------------------------------------
+
+
+def test_scan_onsets_on_the_two_mode_closed_form():
+    """q̈ + (diag(k1, k2) + μ c [[0, 1], [−1, 0]]) q = 0: λ = (k1+k2)/2 ± √(((k1−k2)/2)² − μ²c²),
+    flutter from μ_c = |k1 − k2|/(2c) at ω² = (k1+k2)/2."""
+    k1, k2, c = 4.0e6, 9.0e6, 3.0e6
+    found = fe.scan_onsets(np.array([k1, k2]), c * np.array([[0.0, 1.0], [-1.0, 0.0]]), 2.0)
+    assert len(found) == 1
+    assert found[0].mu_c == pytest.approx((k2 - k1) / (2 * c), rel=1e-8)
+    assert found[0].frequency_hz == pytest.approx(math.sqrt((k1 + k2) / 2) / (2 * math.pi), rel=1e-6)
+    assert found[0].mechanism == "flutter"
+
+
+def test_reference_brake_s5_onset_seen_by_the_unreduced_model(brake_fm):
+    """The first onset below 10 kHz (surface friction; the S = 5 pair at 8.4 kHz) from the
+    modal scan is where the full, unreduced FE gains a complex root: none just below μ_c
+    (−1 %), one just above (+1 %)."""
+    low = [o for o in fe.onsets(brake_fm, 0.2, n_grid=201) if 0 < o.frequency_hz < 10e3]
+    o = low[0]
+    assert 8.0e3 < o.frequency_hz < 8.8e3
+
+    def complex_roots_below_10k(mu):
+        lam = scipy.linalg.eigvals(brake_fm.K0 + mu * brake_fm.K1, brake_fm.M)
+        lam = lam[(np.abs(lam) < (2 * math.pi * 10e3) ** 2) & (lam.imag > 0)]
+        return lam[lam.imag > 1e-4 * np.abs(lam)]
+
+    assert len(complex_roots_below_10k(0.99 * o.mu_c)) == 0
+    above = complex_roots_below_10k(1.01 * o.mu_c)
+    assert len(above) == 1
+    assert np.sqrt(above[0]).real / (2 * math.pi) == pytest.approx(o.frequency_hz, rel=1e-3)

@@ -48,6 +48,7 @@ SI units throughout, angles in radians in the API.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -55,7 +56,7 @@ import numpy as np
 
 from brakegen.reference.fe_elements import MAX_HALF_ANGLE, ArcElement, arc_element
 
-__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "onsets", "Onset",
+__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "onsets", "scan_onsets", "Onset",
            "mode_content", "DEFAULT_DRUM_ELEMENTS"]
 
 #: Default drum mesh: 3° elements (converged to < 1e-5 below 10 kHz on the reference brake).
@@ -96,6 +97,23 @@ class FEModel:
     K_full: np.ndarray = field(repr=False)
     A_full: np.ndarray = field(repr=False)
     B_full: np.ndarray = field(repr=False)
+    # (strain factor (r, 6), element DOFs (n_el, 6)) per component: K_full without supports is
+    # Σ_e Pₑᵀ Gᵀ G Pₑ; used to form reduced stiffnesses with rigid-body energies O(ε²).
+    _factors: list = field(default_factory=list, repr=False)
+
+    def stiffness_in(self, Phi: np.ndarray) -> np.ndarray:
+        """Φᵀ K Φ for a basis Φ (n, m) of constrained coordinates, elastic part from the strain
+        factors (so a rigid-body vector's energy is O(ε²), not O(ε·‖K‖)), supports added."""
+        X = self.T @ Phi
+        out = Phi.T @ self.K_sup @ Phi
+        for G, dofs in self._factors:
+            Y = np.einsum("rk,ekm->erm", G, X[dofs])       # (n_el, r, m) strains of each column
+            out = out + np.einsum("erm,ern->mn", Y, Y)
+        return 0.5 * (out + out.T)
+
+    def K0_in(self, Phi: np.ndarray) -> np.ndarray:
+        """Φᵀ (K − L·A) Φ, the elastic part from the strain factors (see :meth:`stiffness_in`)."""
+        return self.stiffness_in(Phi) - self.L * (Phi.T @ self.A @ Phi)
 
     @property
     def K0(self) -> np.ndarray:
@@ -272,6 +290,7 @@ def model(brake, *, n_drum: int = DEFAULT_DRUM_ELEMENTS, n_shoe: int | None = No
                  **{k: slice(m.offset - 3, m.offset - 3 + 3 * len(m.nodes))
                     for k, m in meshes.items() if k != "drum"}},
         M_full=M, K_full=Kt, A_full=A, B_full=B,
+        _factors=[(m.element.strain, m.element_dofs(np.arange(m.n_elements))) for m in meshes.values()],
     )
 
 
@@ -348,7 +367,8 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
     """Frequencies (Hz) at friction μ, ascending.
 
     μ = 0: the symmetric problem (K0, M); a negative ω² (round-off of a zero mode) is returned
-    as −√|ω²|/2π; ``f_max_hz`` limits the solve to the modes below it. μ ≠ 0: √ of the complex
+    as −√|ω²|/2π; ``f_max_hz`` limits the solve to the modes below it and refines them
+    (:func:`modal_basis`: zero modes then come out at ~1e-3 Hz instead of ε·λ_max). μ ≠ 0: √ of the complex
     eigenvalues ω² of (K0 + μ K1, M), ordered by real part (all modes; ``f_max_hz`` filters).
     """
     import scipy.linalg
@@ -357,8 +377,7 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
         if f_max_hz is None:
             lam = scipy.linalg.eigh(fm.K0, fm.M, eigvals_only=True)
         else:
-            lam = scipy.linalg.eigh(fm.K0, fm.M, eigvals_only=True,
-                                    subset_by_value=(-np.inf, (2 * math.pi * f_max_hz) ** 2))
+            lam = modal_basis(fm, f_max_hz)[0]
         return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
     lam = scipy.linalg.eigvals(fm.K0 + mu * fm.K1, fm.M)
     lam = lam[np.argsort(lam.real)]
@@ -367,10 +386,23 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
 
 
 def modal_basis(fm: FEModel, f_max_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """μ = 0 modes with f < ``f_max_hz``: (λ = ω² ascending, Φ mass-normalised, (n, m))."""
+    """μ = 0 modes with f < ``f_max_hz``: (λ = ω² ascending, Φ mass-normalised, (n, m)).
+
+    Two steps: the dense symmetric solve of (K0, M), then a Rayleigh–Ritz re-solve in the
+    span of the modes found (plus a margin of 20 % in frequency) with the stiffness formed from
+    the strain factors (:meth:`FEModel.stiffness_in`). The first step's λ carry round-off
+    ε·λ_max (λ_max ∝ h⁻⁴: ~2 Hz on the zero-stiffness shoe rotations at 3° elements, ~20 Hz at
+    1.5°); the second resolves them to ~ε·λ_cut.
+    """
     import scipy.linalg
 
-    return scipy.linalg.eigh(fm.K0, fm.M, subset_by_value=(-np.inf, (2 * math.pi * f_max_hz) ** 2))
+    cut = (2 * math.pi * f_max_hz) ** 2
+    _, Phi = scipy.linalg.eigh(fm.K0, fm.M, subset_by_value=(-np.inf, 1.44 * cut))
+    Kr = fm.K0_in(Phi)
+    Mr = Phi.T @ fm.M @ Phi
+    lam, Y = scipy.linalg.eigh(Kr, 0.5 * (Mr + Mr.T))
+    keep = lam < cut
+    return lam[keep], Phi @ Y[:, keep]
 
 
 def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
@@ -399,8 +431,10 @@ def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
         fit = G @ c
         out[name + "_rigid"] = float(np.real(np.vdot(fit, fit)) / max(np.real(np.vdot(y, y)), 1e-300))
     ud = qf[fm.slices["drum"]].reshape(-1, 3)[:, 0]
-    spec = np.abs(np.fft.rfft(ud)) ** 2
-    spec = spec[: orders + 1] / max(spec.sum(), 1e-300)
+    F = np.abs(np.fft.fft(ud)) ** 2          # complex modes: orders ±S together
+    n = len(F)
+    spec = np.array([F[S] + (F[n - S] if 0 < S < n - S else 0.0) for S in range(n // 2 + 1)])
+    spec = spec[: orders + 1] / max(F.sum(), 1e-300)
     out["drum_orders"] = {S: float(spec[S]) for S in range(min(orders + 1, len(spec)))}
     return out
 
@@ -409,7 +443,7 @@ def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
 class Onset:
     """One branch becoming unstable: ``mu_c``, ``frequency_hz`` (at μ_c; 0 for divergence),
     ``mechanism`` ("flutter" or "divergence"), ``modes`` (the μ = 0 frequencies, Hz, of the two
-    modal coordinates with the largest share in the unstable mode at μ_c)."""
+    modal coordinates with the largest strain-energy share in the unstable mode at μ_c)."""
 
     mu_c: float
     frequency_hz: float
@@ -426,25 +460,35 @@ def _unstable(lam: np.ndarray, tol: float) -> np.ndarray:
     return cplx & (lam.imag > 0) | neg
 
 
-def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 40e3, n_grid: int = 801,
+def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 80e3, n_grid: int = 801,
            sign: float = 1.0, tol: float = 1e-7) -> list[Onset]:
     """Every μ in [0, ``mu_max``] (times ``sign``) at which one more branch becomes unstable.
 
-    Reduced on the μ = 0 modes below ``f_max_hz`` (modal truncation; check by raising it),
-    scanned on ``n_grid`` points, each increase of the count of growing roots λ = ω² (complex
-    with |Im λ| > ``tol``·|λ|, or negative real) bisected to 1e-10·mu_max. A window narrower
-    than the grid step between two grid points can be missed.
+    Reduced on the μ = 0 modes below ``f_max_hz`` (:func:`modal_basis`; modal truncation —
+    onsets well below the cut move by < 1e-3 between 40 and 80 kHz on the reference brake),
+    then :func:`scan_onsets`. ``Onset.vector`` is the unstable mode in constrained coordinates.
     """
     lam0, Phi = modal_basis(fm, f_max_hz)
+    found = scan_onsets(lam0, Phi.T @ fm.K1 @ Phi, mu_max, n_grid=n_grid, sign=sign, tol=tol)
+    return [dataclasses.replace(o, vector=Phi @ o.vector) for o in found]
+
+
+def scan_onsets(lam0: np.ndarray, K1: np.ndarray, mu_max: float = 2.0, *, n_grid: int = 801,
+                sign: float = 1.0, tol: float = 1e-7) -> list[Onset]:
+    """Onsets of q̈ + (diag(lam0) + μ·K1) q = 0 (modal coordinates, M = I) for μ = sign·[0, mu_max].
+
+    The count of growing roots λ = ω² (complex with |Im λ| > ``tol``·max(|λ|, 1e-2·max|λ|), or
+    real below −``tol``·max|λ|) on ``n_grid`` points; each increase bisected to 1e-10·mu_max.
+    A window narrower than the grid step between two grid points can be missed.
+    """
     K0 = np.diag(lam0)
-    K1 = Phi.T @ fm.K1 @ Phi
+    mu_max = float(mu_max)
 
     def count(mu):
-        lam = np.linalg.eigvals(K0 + sign * mu * K1)
-        return int(_unstable(lam, tol).sum()), lam
+        return int(_unstable(np.linalg.eigvals(K0 + sign * mu * K1), tol).sum())
 
     grid = np.linspace(0.0, mu_max, n_grid)
-    counts = [count(m)[0] for m in grid]
+    counts = [count(m) for m in grid]
     out = []
     for i in range(1, n_grid):
         if counts[i] <= counts[i - 1]:
@@ -453,7 +497,7 @@ def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 40e3, n_grid: 
         ca = counts[i - 1]
         while b - a > 1e-10 * mu_max:
             c = 0.5 * (a + b)
-            if count(c)[0] > ca:
+            if count(c) > ca:
                 b = c
             else:
                 a = c
@@ -467,12 +511,47 @@ def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 40e3, n_grid: 
         lam = lam_b[g]
         mech = "divergence" if abs(lam.imag) <= tol * abs(lam) else "flutter"
         x = vec_b[:, g]
-        top = np.argsort(-np.abs(x))[:2]
+        # Name it by the two μ = 0 modes storing most of its strain energy |x_j|²·λ_j (the
+        # kinetic weighting |x_j|² would name the zero-stiffness shoe rotations it drags along).
+        top = np.argsort(-(np.abs(x) ** 2 * np.maximum(lam0, 0.0)))[:2]
         out.append(Onset(
             mu_c=float(sign * 0.5 * (a + b)),
             frequency_hz=0.0 if mech == "divergence" else float(np.sqrt(lam).real / (2 * math.pi)),
             mechanism=mech,
             modes=tuple(float(np.sqrt(max(lam0[j], 0.0)) / (2 * math.pi)) for j in sorted(top)),
-            vector=Phi @ x,
+            vector=x,
         ))
     return out
+
+
+def _main(argv=None) -> None:
+    """``python -m brakegen.reference.fe [--friction-at surface|neutral] …``: the reference
+    brake's μ = 0 frequencies below 10 kHz and its onsets for 0 ≤ μ ≤ mu_max (those below
+    ``--band`` Hz printed)."""
+    import argparse
+
+    from brakegen.params import reference
+
+    p = argparse.ArgumentParser(prog="python -m brakegen.reference.fe", description=_main.__doc__)
+    p.add_argument("--friction-at", default="surface", choices=("surface", "neutral"))
+    p.add_argument("--n-drum", type=int, default=DEFAULT_DRUM_ELEMENTS)
+    p.add_argument("--f-max", type=float, default=80e3, help="modal truncation, Hz")
+    p.add_argument("--mu-max", type=float, default=2.0)
+    p.add_argument("--band", type=float, default=20e3, help="print onsets below this frequency, Hz")
+    a = p.parse_args(argv)
+    fm = model(reference(), n_drum=a.n_drum, friction_at=a.friction_at)
+    print(f"FE reference brake: {fm.n} DOFs, friction at the {a.friction_at}")
+    print("mu = 0, Hz:", " ".join(f"{f:.2f}" for f in natural_frequencies_hz(fm, f_max_hz=10e3)))
+    for o in onsets(fm, a.mu_max, f_max_hz=a.f_max):
+        if o.frequency_hz >= a.band:
+            continue
+        c = mode_content(fm, o.vector)
+        S = max(c["drum_orders"], key=c["drum_orders"].get)
+        print(f"mu_c = {o.mu_c:.5f}  {o.mechanism:10s} {o.frequency_hz:9.2f} Hz  from modes "
+              f"{' + '.join(f'{m:.1f}' for m in o.modes)} Hz  drum {c['drum']:.2f} (S = {S}: "
+              f"{c['drum_orders'][S]:.2f}), shoes {c['leading']:.2f}/{c['trailing']:.2f} "
+              f"(rigid {c['leading_rigid']:.2f}/{c['trailing_rigid']:.2f})")
+
+
+if __name__ == "__main__":
+    _main()

@@ -62,7 +62,10 @@ class ArcElement:
     ``half_angle`` h (rad), ``radius`` R (m). ``stiffness`` and ``mass`` are 6 × 6 (N/m, kg with
     β-rows in N·m/rad… as the DOFs' units make them). ``poly_u``, ``poly_v``, ``poly_du`` are
     (6, D+1) coefficient arrays in t (ascending powers): u_i(t), v_i(t) and ∂u_i/∂ψ (1/rad) of
-    shape function i.
+    shape function i. ``strain`` (r, 6) is a factor of the stiffness, ``stiffness ≈ strainᵀ
+    strain`` (the strain-energy densities at Gauss points, weighted): ``strain @ q`` of a
+    rigid-body q is O(ε), so energies formed from it are O(ε²) for rigid motion, where
+    qᵀ·stiffness·q carries round-off ε·‖stiffness‖ (large on short inextensible elements).
     """
 
     half_angle: float
@@ -72,6 +75,7 @@ class ArcElement:
     poly_u: np.ndarray
     poly_v: np.ndarray
     poly_du: np.ndarray
+    strain: np.ndarray
 
     def shapes(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u, v, ∂u/∂ψ) of the six shape functions at local coordinates ``t`` (any shape, in
@@ -207,4 +211,11 @@ def arc_element(half_angle: float, radius: float, E: float, rho: float, area: fl
         stiff = stiff + ea / R * (peps @ H @ peps.T)
     # Exact integrals of symmetric bilinear forms: symmetrise away the last-bit asymmetry.
     mass, stiff = 0.5 * (mass + mass.T), 0.5 * (stiff + stiff.T)
-    return ArcElement(h, R, stiff, mass, pu, pv, pdu)
+    # Factor: Gauss–Legendre (12 points: exact to degree 23 in t, the products' terms beyond
+    # that are below h^24/12!² relative) of the two energy densities.
+    x, wg = np.polynomial.legendre.leggauss(12)
+    powers = x[:, None] ** np.arange(_DEGREE + 1)
+    rows = [np.sqrt(wg * h * E * inertia / R**3)[:, None] * (powers @ pw.T)]
+    if not math.isinf(ea_factor):
+        rows.append(np.sqrt(wg * h * ea / R)[:, None] * (powers @ peps.T))
+    return ArcElement(h, R, stiff, mass, pu, pv, pdu, np.vstack(rows))
