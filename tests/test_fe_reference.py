@@ -121,7 +121,7 @@ def test_free_shoe_matches_the_inextensional_arc_values(ea_factor, bare):
         assert np.all(np.abs(omega[:3]) < 1e-2 * K)
         got = omega[3:7] / K
         assert np.max(np.abs(got / np.array(ARC_132) - 1)) < 5e-4, got
-    # E·A × 1e4 is the inextensible limit to 1e-5 (measured 2e-7).
+    # E·A × 1e4 is the inextensible limit to 1e-5 (measured ≤ 4e-6; the gap falls as 1/factor).
     f_inf = _block_hz(bare, "leading")[3:7]
     f_1e4 = _block_hz(fm, "leading")[3:7]
     assert np.max(np.abs(f_1e4 / f_inf - 1)) < 1e-5
@@ -323,3 +323,61 @@ def test_reference_brake_s5_onset_seen_by_the_unreduced_model(brake_fm):
     above = complex_roots_below_10k(1.01 * o.mu_c)
     assert len(above) == 1
     assert np.sqrt(above[0]).real / (2 * math.pi) == pytest.approx(o.frequency_hz, rel=1e-3)
+
+
+# ------------------------------------------------------------------------------------------
+# 7. The paper's 4 × 4 signs (SPEC §5 table)
+# ------------------------------------------------------------------------------------------
+
+
+def test_lining_and_friction_match_the_spec_table_on_the_paper_coordinates():
+    """Project the FE's A and B (neutral-axis friction, the paper's) on X = [q_ss, q_sp, q_d1,
+    q_d2] with the paper's fields — drum u = sin Sφ q_d1 − cos Sφ q_d2, v = (cos Sφ q_d1 +
+    sin Sφ q_d2)/S; shoe v = Ψ, u = −Ψ' — and compare every entry with SPEC §5's table,
+    integrated here by scipy.integrate.quad. Ψ(ψ) = ψ sin ψ (ψ from the arc middle) is an
+    inextensional field the shoe elements hold exactly; the table holds for any Ψ."""
+    from scipy.integrate import quad
+
+    fm = fe.model(BRAKE, friction_at="neutral")
+    S = 2
+    n = fm.A_full.shape[0]
+    X = np.zeros((n, 4))
+    for col, name in enumerate(("trailing", "leading")):
+        psi = fm.node_angles[name] - getattr(BRAKE, name).mid
+        nodal = np.column_stack([-(np.sin(psi) + psi * np.cos(psi)), psi * np.sin(psi),
+                                 2 * np.cos(psi) / fm.radius[name]])  # (u, v, β = (v − u')/R)
+        X[fm.slices[name], col] = nodal.ravel()
+    phi, Rd = fm.node_angles["drum"], fm.radius["drum"]
+    s, c = np.sin(S * phi), np.cos(S * phi)
+    X[fm.slices["drum"], 2] = np.column_stack([s, c / S, (c / S - S * c) / Rd]).ravel()
+    X[fm.slices["drum"], 3] = np.column_stack([-c, s / S, (s / S - S * s) / Rd]).ravel()
+    A4, B4 = X.T @ fm.A_full @ X, X.T @ fm.B_full @ X
+
+    shoes = (BRAKE.trailing, BRAKE.leading)
+
+    def arc(f, shoe):  # ∫ over the shoe's arc of f(φ, ψ) dφ
+        return quad(lambda p: f(p, p - shoe.mid), shoe.start_rad, shoe.start_rad + shoe.arc_rad,
+                    epsabs=1e-14, epsrel=1e-12, limit=200)[0]
+
+    Psi = lambda p, x: x * np.sin(x)                       # noqa: E731
+    dPsi = lambda p, x: np.sin(x) + x * np.cos(x)          # noqa: E731
+    a, b = np.zeros((4, 4)), np.zeros((4, 4))
+    for j, sh in enumerate(shoes):
+        a[j, j] = -arc(lambda p, x: dPsi(p, x) ** 2, sh)
+        a[j, 2] = a[2, j] = -arc(lambda p, x: np.sin(S * p) * dPsi(p, x), sh)
+        a[j, 3] = a[3, j] = arc(lambda p, x: np.cos(S * p) * dPsi(p, x), sh)
+        b[j, j] = (Psi(0, sh.half_arc) ** 2 - Psi(0, -sh.half_arc) ** 2) / 2  # ∫ΨΨ' = [Ψ²/2]
+        b[j, 2] = arc(lambda p, x: np.sin(S * p) * Psi(p, x), sh)
+        b[j, 3] = -arc(lambda p, x: np.cos(S * p) * Psi(p, x), sh)
+    a[2, 2] = -sum(arc(lambda p, x: np.sin(S * p) ** 2, sh) for sh in shoes)
+    a[2, 3] = a[3, 2] = sum(arc(lambda p, x: np.sin(S * p) * np.cos(S * p), sh) for sh in shoes)
+    a[3, 3] = -sum(arc(lambda p, x: np.cos(S * p) ** 2, sh) for sh in shoes)
+    for j in range(2):
+        b[2, j], b[3, j] = -a[j, 3] / S, a[j, 2] / S
+    b[2, 2], b[2, 3] = -a[2, 3] / S, -a[3, 3] / S
+    b[3, 2], b[3, 3] = a[2, 2] / S, a[2, 3] / S
+    # The drum's (sin 2φ, cos 2φ / 2) is interpolated by its elements (O(h²): measured 1.1e-5
+    # of the largest entry at the default mesh); the shoe field is exact. Signs: every entry.
+    assert np.max(np.abs(A4 - a)) < 1e-4 * np.abs(a).max()
+    assert np.max(np.abs(B4 - b)) < 1e-4 * np.abs(b).max()
+    assert abs(a[0, 2]) > 1e-2 * np.abs(a).max() and abs(b[1, 3]) > 1e-2 * np.abs(b).max()

@@ -17,7 +17,8 @@ Components (all concentric with the drum centre; polar components, SPEC §1):
   radius, E, ρ, A, I of that shoe. Inextensible: by default exactly (``shoe_ea_factor =
   math.inf``: the elements' shape functions are the inextensional arc's static solutions,
   u = −∂v/∂ψ in every element, no membrane energy); a finite factor scales E·A instead
-  (tests show 1e4 agrees with ∞ to < 1e-6).
+  (the difference falls as 1/factor: E·A × 1e4 agrees with ∞ to 2e-6 in the reference
+  brake's frequencies below 10 kHz).
 - **supports** (SPEC §10, optional per shoe end): point springs to ground on the neutral-axis
   radial (k_r) and tangential (k_t) displacement of the end node: ½k_r u² + ½k_t v².
 - **lining** (SPEC §5): Winkler layer over each shoe's arc, R = L (u_shoe − u_drum) per radian
@@ -59,7 +60,8 @@ from brakegen.reference.fe_elements import MAX_HALF_ANGLE, ArcElement, arc_eleme
 __all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "onsets", "scan_onsets", "Onset",
            "mode_content", "DEFAULT_DRUM_ELEMENTS"]
 
-#: Default drum mesh: 3° elements (converged to < 1e-5 below 10 kHz on the reference brake).
+#: Default drum mesh: 3° elements (doubling it changes the reference brake's frequencies below
+#: 10 kHz by < 1e-4; the error is O(h²), from the extensible drum's tangential field).
 DEFAULT_DRUM_ELEMENTS = 120
 
 #: Gauss–Legendre points per lining sub-interval (integrand ≈ degree 10 in the local coordinate).

@@ -59,8 +59,9 @@ MAX_HALF_ANGLE = math.pi / 8
 class ArcElement:
     """One element's matrices and shape-function polynomials (6 nodal DOFs, order above).
 
-    ``half_angle`` h (rad), ``radius`` R (m). ``stiffness`` and ``mass`` are 6 × 6 (N/m, kg with
-    β-rows in N·m/rad… as the DOFs' units make them). ``poly_u``, ``poly_v``, ``poly_du`` are
+    ``half_angle`` h (rad), ``radius`` R (m). ``stiffness`` and ``mass`` are 6 × 6 in the
+    nodal DOFs (SI: N/m, kg for the displacement entries; the β rows and columns carry the
+    corresponding factors of m/rad). ``poly_u``, ``poly_v``, ``poly_du`` are
     (6, D+1) coefficient arrays in t (ascending powers): u_i(t), v_i(t) and ∂u_i/∂ψ (1/rad) of
     shape function i. ``strain`` (r, 6) is a factor of the stiffness, ``stiffness ≈ strainᵀ
     strain`` (the strain-energy densities at Gauss points, weighted): ``strain @ q`` of a
