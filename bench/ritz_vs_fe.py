@@ -4,7 +4,8 @@ For each brake variant: the μ = 0 frequencies below 10 kHz of the Ritz system (
 assembly, :mod:`brakegen.ritz_quadrature`; drum orders 0…12 extensible, 6 flexural modes per
 family + rigid per shoe) against the FE model (:mod:`brakegen.reference.fe`, 3° curved-beam
 elements, written separately), and every onset below 10 kHz for 0 ≤ μ ≤ 2 — Ritz by
-:func:`brakegen.stability.flutter_onsets`, FE by its own grid scan on a modal basis to 80 kHz.
+:func:`brakegen.stability.flutter_onsets`, FE by its own 4001-point grid scan (bisected) on a
+modal basis to 80 kHz.
 
 Targets (issue 8): frequencies within 0.3 %, every onset μ_c within 2 % and none missing or
 extra, onset frequencies within 0.5 %.
@@ -72,7 +73,7 @@ def fe_results(brake, supports, friction_at):
 
     fm = fe.model(brake, friction_at=friction_at, supports=supports)
     f = fe.natural_frequencies_hz(fm, f_max_hz=F_MAX)
-    ons = fe.onsets(fm, MU_MAX, f_max_hz=80e3)
+    ons = fe.onsets(fm, MU_MAX, f_max_hz=80e3, n_grid=4001)  # 801 points miss a window (supported)
     return f, [(o.mu_c, o.frequency_hz) for o in ons if o.frequency_hz < F_MAX]
 
 
