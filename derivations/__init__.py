@@ -13,6 +13,9 @@ Read in this order, like the paper's sections they replace:
 
 Public entry points (consumed by ``brakegen.codegen``):
 
+- :func:`catalog` → the :class:`~brakegen.codegen.spec.Catalog` that ``make regenerate`` emits:
+  the package ``brakegen_kernels``, its ABI version and docs, the kernels and the appendix (all
+  that the generated files say about the brake comes from here, not from the code generator);
 - :func:`build_kernels` → four :class:`~brakegen.codegen.spec.Kernel` objects
   ``matrices_<field>_<family>``, each with the 24 contract arguments and outputs M, K, A, B;
 - :func:`build_appendix` → the :class:`~brakegen.codegen.spec.Appendix` of every entry.
@@ -23,13 +26,47 @@ out under any PYTHONHASHSEED.
 
 from __future__ import annotations
 
-from brakegen.codegen.spec import Appendix, Kernel, Output
+from brakegen.codegen.spec import Appendix, Catalog, Kernel, Output
 
 from .arc import FAMILIES, FIELDS
 from .coupled import MATRICES, closed_matrices
 from .symbols import ARGS
 
-__all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "kernel_name"]
+__all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "catalog", "kernel_name"]
+
+#: Name of the generated package (and of its C files); users import it.
+PACKAGE = "brakegen_kernels"
+
+#: Bump when the C entry points or the input/output layout change.
+ABI_VERSION = 1
+
+_TITLE = "closed-form drum-brake matrices M, K, A, B"
+
+#: The generated files' documentation (verbatim; see brakegen.codegen.spec.Catalog).
+_DOCS = {
+    "numpy": """\
+One function per shoe field and shape family, ``matrices_<field>_<family>(S, drum_E, …)``.
+Every argument is a float or an array; all arguments broadcast together (NumPy rules) and each
+output has shape ``broadcast_shape + (4, 4)``. Generalised coordinates
+X = [q_ss, q_sp, q_d1, q_d2] (trailing shoe, leading shoe, drum doublet). Equations of motion:
+M X'' + (K - L A - mu L B) X = 0, with L the lining stiffness per radian and mu the friction
+coefficient (A and B are given without L, B without mu).""",
+    "c": """\
+Generalised coordinates X = [q_ss, q_sp, q_d1, q_d2] (trailing shoe, leading shoe, drum
+doublet). Equations of motion: M X'' + (K - L A - mu L B) X = 0 with L the lining stiffness
+per radian and mu the friction coefficient (A and B are given without L, B without mu).""",
+    "appendix": """\
+# Appendix, derived: the entries of M, K, A and B
+
+Every entry of the matrices in M X'' + (K − L·A − μ·L·B) X = 0, for X = [q_ss, q_sp, q_d1, q_d2]
+(trailing shoe, leading shoe, drum doublet), as the derivations in `derivations/` find it: its
+integral definition, its closed form, and how it compares with the appendix printed in the paper.
+A and B are given without the lining stiffness L, B without the friction coefficient μ.
+`sinc(x) = sin(x)/x` (1 at x = 0) carries the resonant factor, so every form is exact at S = λ1.
+
+The same forms, as text, LaTeX, Python and C: `brakegen appendix [ENTRY …] --format text|latex|python|c
+--field paper|radial --family symmetric|antisymmetric`.""",
+}
 
 _OUTPUT_DOCS = {
     "M": "mass matrix, kg (diagonal: m_ss, m_sp, m_d, m_d)",
@@ -59,8 +96,23 @@ def build_kernels() -> list[Kernel]:
                 f"[q_ss, q_sp, q_d1, q_d2]; {_FIELD_DOCS[field]}, {family} shoe shapes."
             )
             outputs = tuple(Output(m, _OUTPUT_DOCS[m], mats[m]) for m in MATRICES)
-            out.append(Kernel(kernel_name(field, family), doc, ARGS, outputs))
+            key = (("field", field), ("family", family))
+            out.append(Kernel(kernel_name(field, family), doc, ARGS, outputs, key=key))
     return out
+
+
+def catalog() -> Catalog:
+    """The package ``make regenerate`` writes: the four kernels (one interface, 24 arguments in,
+    M, K, A, B out, each 4 × 4) and the appendix of their entries."""
+    return Catalog(
+        package=PACKAGE,
+        abi_version=ABI_VERSION,
+        title=_TITLE,
+        docs=dict(_DOCS),
+        kernels=tuple(build_kernels()),
+        appendix=build_appendix(),
+        shared_interface=True,
+    )
 
 
 def build_appendix() -> Appendix:

@@ -263,5 +263,5 @@ def appendix() -> Appendix:
                     note = verdicts.get(name, SAME) + " (drum-only: the same in both fields)"
                 else:
                     note = _RADIAL
-                entries.append(AppendixEntry(name, shoe_field, family, integrals[name], form, note))
-    return Appendix(tuple(entries), ARGS, GENERAL_ERRATA)
+                entries.append(AppendixEntry(name, (shoe_field, family), integrals[name], form, note))
+    return Appendix(tuple(entries), ARGS, GENERAL_ERRATA, levels=("field", "family"), json_key="fields")

@@ -1,4 +1,8 @@
-"""The emit stage: lowered kernels and the appendix → the text of every generated file.
+"""The emit stage: a catalog's lowered kernels and its appendix → the text of every generated file.
+
+The catalog (:class:`~brakegen.codegen.spec.Catalog`) says everything the files name: the
+package, the ABI version, the docs, each kernel's arguments and outputs (with their shapes).
+Nothing here knows what the kernels compute.
 
 Printers (:mod:`brakegen.codegen.printers`) print single expressions; the Jinja2 templates in
 ``templates/`` own the files. The environment is strict: an undefined variable is an error,
@@ -19,27 +23,30 @@ import jinja2
 import sympy as sp
 
 from brakegen.codegen import printers
-from brakegen.codegen.lower import LoweredKernel, split_calls
-from brakegen.codegen.spec import Appendix
+from brakegen.codegen.lower import LoweredKernel, multi_index, split_calls
+from brakegen.codegen.spec import Appendix, Catalog
 
-#: Name of the generated Python package (and of the C files inside it).
-PACKAGE = "brakegen_kernels"
-
-#: Bump when the C entry points or the input/output layout change.
-ABI_VERSION = 1
-
-#: generated file (relative to the output folder) → template (relative to templates/).
+#: generated file (relative to the output folder, ``{package}`` the catalog's) → template
+#: (relative to templates/).
 TEMPLATES = {
-    f"{PACKAGE}/__init__.py": "numpy_module.py.jinja",
-    f"{PACKAGE}/{PACKAGE}.h": "c_header.h.jinja",
-    f"{PACKAGE}/{PACKAGE}.c": "c_source.c.jinja",
+    "{package}/__init__.py": "numpy_module.py.jinja",
+    "{package}/{package}.h": "c_header.h.jinja",
+    "{package}/{package}.c": "c_source.c.jinja",
     "appendix.md": "appendix.md.jinja",
 }
 
 #: Data files written without a template (JSON has no comments: the preamble is a key).
-APPENDIX_JSON = f"{PACKAGE}/appendix.json"
+APPENDIX_JSON = "{package}/appendix.json"
 
-_KERNEL_NAME = re.compile(r"^matrices_(?P<field>[a-z]+)_(?P<family>[a-z]+)$")
+#: The documentation every catalog provides (:attr:`~brakegen.codegen.spec.Catalog.docs`).
+DOC_KINDS = ("numpy", "c", "appendix")
+
+_PACKAGE_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+def appendix_json_path(package: str) -> str:
+    """Where the appendix data of ``package`` is written (relative to the output folder)."""
+    return APPENDIX_JSON.format(package=package)
 
 
 class EmitError(ValueError):
@@ -76,10 +83,56 @@ def _check_doc(where: str, text: str) -> None:
             raise EmitError(f"{where}: documentation contains {bad!r}")
 
 
-def _kernel_context(k: LoweredKernel) -> dict:
-    m = _KERNEL_NAME.match(k.name)
-    if not m:
-        raise EmitError(f"kernel {k.name!r}: name must be matrices_<field>_<family>")
+def _shape_text(shape: tuple[int, ...]) -> str:
+    """``(4, 4)`` → ``4x4 matrix``, ``(3,)`` → ``3-vector``, ``(2, 3, 4)`` → ``2x3x4 array``."""
+    if len(shape) == 1:
+        return f"{shape[0]}-vector"
+    return "x".join(map(str, shape)) + (" matrix" if len(shape) == 2 else " array")
+
+
+def _index_text(name: str, shape: tuple[int, ...], offset: int) -> str:
+    """The C reading of a row-major output: ``M[i][j] = out[16 + 4*i + j]``."""
+    letters = "ijklmnop"[: len(shape)]
+    if len(shape) > len("ijklmnop"):
+        raise EmitError(f"output {name!r}: rank {len(shape)} is more than this printer indexes")
+    terms = []
+    for d, letter in enumerate(letters):
+        stride = 1
+        for n in shape[d + 1 :]:
+            stride *= n
+        terms.append(letter if stride == 1 else f"{stride}*{letter}")
+    return f"{name}{''.join(f'[{c}]' for c in letters)} = out[{offset} + {' + '.join(terms)}]"
+
+
+def _py_literal(key) -> str:
+    """A registry key as Python source with double quotes (``("a", "b")`` or ``"name"``)."""
+    if isinstance(key, str):
+        return json.dumps(key)
+    return "(" + ", ".join(json.dumps(v) for v in key) + ("," if len(key) == 1 else "") + ")"
+
+
+def _labels_text(key: tuple[tuple[str, str], ...]) -> str:
+    """``(("variant", "a"), ("order", "2"))`` → ``Variant "a", order "2"`` ('' for no key)."""
+    text = ", ".join(f"{label} {json.dumps(value)}" for label, value in key)
+    return text[:1].upper() + text[1:]
+
+
+def _interface(args: list[dict], outputs: list[dict]) -> dict:
+    """What the docs say about one argument list and output layout."""
+    shapes = [tuple(o["shape"]) for o in outputs]
+    return {
+        "args": args,
+        "outputs": outputs,
+        "n_inputs": len(args),
+        "n_outputs": sum(o["size"] for o in outputs),
+        # one shape for all outputs: the docs say it once
+        "same_shape": _shape_text(shapes[0]) if len(set(shapes)) == 1 else None,
+        "shape_py": repr(shapes[0]) if len(set(shapes)) == 1 else None,
+        "noun": {1: "vector", 2: "matrix"}.get(len(shapes[0]), "array") if len({len(s) for s in shapes}) == 1 else "array",
+    }
+
+
+def _kernel_context(k: LoweredKernel, package: str, shared: bool) -> dict:
     _check_doc(f"kernel {k.name!r}", k.doc)
     for a in k.args:
         _check_doc(f"kernel {k.name!r}, argument {a.name!r}", a.doc + a.unit)
@@ -94,15 +147,12 @@ def _kernel_context(k: LoweredKernel) -> dict:
     outputs = []
     offset = 0
     for o in k.outputs:
-        rows, cols = o.shape
         elements = []
         for idx, e in enumerate(o.elements):
-            i, j = divmod(idx, cols)
             zero = e == 0
             elements.append(
                 {
-                    "i": i,
-                    "j": j,
+                    "at": ", ".join(map(str, multi_index(idx, o.shape))),
                     "index": offset + idx,
                     "zero": zero,
                     "python": "0.0" if zero else printers.python_code(e),
@@ -110,23 +160,36 @@ def _kernel_context(k: LoweredKernel) -> dict:
                 }
             )
         outputs.append(
-            {"name": o.name, "doc": o.doc, "rows": rows, "cols": cols, "offset": offset,
-             "size": rows * cols, "elements": elements}
+            {"name": o.name, "doc": o.doc, "shape": list(o.shape), "shape_py": repr(tuple(o.shape)),
+             "shape_text": _shape_text(o.shape), "index_text": _index_text(o.name, o.shape, offset),
+             "offset": offset, "size": len(o.elements), "elements": elements}
         )
-        offset += rows * cols
+        offset += len(o.elements)
+    for label, value in k.key:
+        _check_doc(f"kernel {k.name!r}, key", label + value)
+    args = [
+        {"index": n, "name": a.name, "unit": a.unit, "doc": a.doc, "used": used}
+        for n, (a, used) in enumerate(zip(k.args, k.used))
+    ]
+    # C macros of the layout: the package's when all kernels share it, else the kernel's own
+    # (BRAKEGEN_<KERNEL>_N_INPUTS, _IN_<ARG>, …, which the header defines)
+    macro = f"BRAKEGEN_{k.name.upper()}"
+    stride = package.upper() if shared else macro
     return {
         "split": _split_context(k),
         "name": k.name,
-        "field": m["field"],
-        "family": m["family"],
+        "key": _py_literal(tuple(v for _, v in k.key) if k.key else k.name),
+        "labels": _labels_text(k.key),
+        "key_labels": ", ".join(label for label, _ in k.key),
         "doc": k.doc,
-        "args": [
-            {"index": n, "name": a.name, "unit": a.unit, "doc": a.doc, "used": used}
-            for n, (a, used) in enumerate(zip(k.args, k.used))
-        ],
+        "args": args,
         "unused": [a.name for a, used in zip(k.args, k.used) if not used],
         "temporaries": temporaries,
         "outputs": outputs,
+        "interface": _interface(args, outputs),
+        "macro": macro,
+        "n_inputs_macro": f"{stride}_N_INPUTS",
+        "n_outputs_macro": f"{stride}_N_OUTPUTS",
         "n_inputs": k.n_inputs,
         "n_outputs": k.n_outputs,
         "ops": k.ops,
@@ -167,16 +230,33 @@ def _split_context(k: LoweredKernel) -> dict | None:
     }
 
 
-def _check_common_interface(kernels: list[LoweredKernel]) -> None:
-    """All kernels share one argument list and one output layout (ARGUMENTS, the C ABI)."""
+def _check_catalog(catalog: Catalog, kernels: list[LoweredKernel]) -> None:
+    """Names unique (kernels, registry keys, C macros), docs present; with a shared interface,
+    every kernel's argument list and output layout are the first one's."""
     if not kernels:
         raise EmitError("no kernels to emit")
-    first = kernels[0]
-    names = set()
+    if not _PACKAGE_NAME.match(catalog.package):
+        raise EmitError(f"package name {catalog.package!r} is not a lower-case identifier")
+    for kind in DOC_KINDS:
+        if kind not in catalog.docs:
+            raise EmitError(f"the catalog has no {kind!r} documentation")
+        _check_doc(f"catalog docs {kind!r}", catalog.docs[kind])
+    _check_doc("catalog title", catalog.title)
+    names: set[str] = set()
+    keys: set[tuple] = set()
     for k in kernels:
-        if k.name in names:
+        if k.name in names or k.name.upper() in {n.upper() for n in names}:
             raise EmitError(f"kernel {k.name!r} is defined twice")
         names.add(k.name)
+    for k in kernels:
+        key = tuple(v for _, v in k.key) if k.key else k.name
+        if key in keys:
+            raise EmitError(f"kernel {k.name!r}: registry key {key!r} is used twice")
+        keys.add(key)
+    if not catalog.shared_interface:
+        return
+    first = kernels[0]
+    for k in kernels:
         if tuple(a.name for a in k.args) != tuple(a.name for a in first.args):
             raise EmitError(f"kernel {k.name!r}: arguments differ from those of {first.name!r}")
         if [(o.name, o.shape) for o in k.outputs] != [(o.name, o.shape) for o in first.outputs]:
@@ -189,8 +269,10 @@ def _tex_name(name: str) -> str:
     return f"{m[1]}_{{{m[2]}}}" if m else name
 
 
-def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
-    """The appendix as plain data: for each field/family/entry its text, latex, python, c forms.
+def appendix_data(appendix: Appendix, provenance: Provenance, package: str) -> dict:
+    """The appendix as plain data: for each group and entry its text, latex, python, c forms.
+
+    Entries nest under ``appendix.json_key``, one dictionary level per part of their group.
 
     Forms are printed with the kernel's argument names (``ss_lam1`` …); the LaTeX form keeps
     the derivation's own symbols. Validation: every free symbol of a form is a declared argument.
@@ -199,20 +281,22 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
         raise EmitError("the appendix declares no arguments")
     declared = {a.symbol: sp.Symbol(a.name, real=True) for a in appendix.args}
     tex_names = {a.symbol: a.latex for a in appendix.args if getattr(a, "latex", "")}
-    fields: dict[str, dict[str, dict[str, dict]]] = {}
+    tree: dict[str, dict] = {}
     names: list[str] = []
     for entry in appendix.entries:
+        where = f"appendix entry {entry.name} ({', '.join(entry.group)})"
+        if len(entry.group) != len(appendix.levels) or not entry.group:
+            raise EmitError(f"{where}: its group has {len(entry.group)} parts for levels {appendix.levels}")
         undeclared = sorted((s for s in sp.sympify(entry.form).free_symbols if s not in declared), key=str)
         if undeclared:
-            raise EmitError(
-                f"appendix entry {entry.name} ({entry.field}, {entry.family}): undeclared symbol(s) "
-                + ", ".join(map(str, undeclared))
-            )
-        family = fields.setdefault(entry.field, {}).setdefault(entry.family, {})
-        if entry.name in family:
-            raise EmitError(f"appendix entry {entry.name} ({entry.field}, {entry.family}) is listed twice")
+            raise EmitError(f"{where}: undeclared symbol(s) " + ", ".join(map(str, undeclared)))
+        group = tree
+        for part in entry.group:
+            group = group.setdefault(part, {})
+        if entry.name in group:
+            raise EmitError(f"{where} is listed twice")
         renamed = sp.sympify(entry.form).xreplace(declared)
-        family[entry.name] = {
+        group[entry.name] = {
             "tex_name": _tex_name(entry.name),
             "integral": entry.integral,
             "paper": entry.paper,
@@ -227,7 +311,7 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
         "comment": provenance.preamble("brakegen.codegen.emit"),
         "formats": ["text", "latex", "python", "c"],
         "helpers": {
-            "sinc": "sinc(x) = sin(x)/x with sinc(0) = 1 (python: brakegen_kernels.sinc; C: brakegen_sinc)"
+            "sinc": f"sinc(x) = sin(x)/x with sinc(0) = 1 (python: {package}.{printers.PY_SINC}; C: {printers.C_SINC})"
         },
         "arguments": [
             {"name": a.name, "latex": getattr(a, "latex", "") or printers.latex(a.symbol), "unit": a.unit, "doc": a.doc}
@@ -235,30 +319,56 @@ def appendix_data(appendix: Appendix, provenance: Provenance) -> dict:
         ],
         "names": names,
         "notes": list(getattr(appendix, "notes", ())),
-        "fields": fields,
+        appendix.json_key: tree,
     }
+
+
+def _appendix_groups(appendix: Appendix, data: dict) -> list[dict]:
+    """The appendix's groups in order, for the document: heading, anchor, entries."""
+    groups: list[dict] = []
+    seen: list[tuple[str, ...]] = []
+    for entry in appendix.entries:
+        if entry.group in seen:
+            continue
+        seen.append(entry.group)
+        node = data[appendix.json_key]
+        for part in entry.group:
+            node = node[part]
+        heading = ", ".join(f"{label} `{value}`" for label, value in zip(appendix.levels, entry.group))
+        groups.append(
+            {
+                "heading": heading[:1].upper() + heading[1:],
+                "anchor": "-".join(entry.group),
+                "label": ", ".join(entry.group),
+                "entries": node,
+            }
+        )
+    return groups
 
 
 def emit(
     kernels: list[LoweredKernel],
-    appendix: Appendix,
+    catalog: Catalog,
     provenance: Provenance,
     template_dir: str | Path,
 ) -> dict[str, str]:
-    """Render every generated file; returns {relative path: text}, in a fixed order."""
-    _check_common_interface(kernels)
+    """Render every generated file of ``catalog`` (its kernels lowered, in catalog order);
+    returns {relative path: text}, in a fixed order."""
+    _check_catalog(catalog, kernels)
     env = environment(template_dir)
-    contexts = [_kernel_context(k) for k in kernels]
-    data = appendix_data(appendix, provenance)
+    package = catalog.package
+    contexts = [_kernel_context(k, package, catalog.shared_interface) for k in kernels]
+    data = appendix_data(catalog.appendix, provenance, package)
     common = {
-        "package": PACKAGE,
-        "abi_version": ABI_VERSION,
+        "package": package,
+        "abi_version": catalog.abi_version,
+        "title": catalog.title,
+        "docs": catalog.docs,
         "kernels": contexts,
-        "args": contexts[0]["args"],
-        "outputs": contexts[0]["outputs"],
-        "n_inputs": contexts[0]["n_inputs"],
-        "n_outputs": contexts[0]["n_outputs"],
+        # the one interface of every kernel, or None (then each kernel documents its own)
+        "shared": contexts[0]["interface"] if catalog.shared_interface else None,
         "appendix": data,
+        "appendix_groups": _appendix_groups(catalog.appendix, data),
         "sinc_c": printers.C_SINC,
         "tanh_c": printers.C_TANH,
         "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
@@ -268,6 +378,6 @@ def emit(
     files: dict[str, str] = {}
     for path, template in TEMPLATES.items():
         text = env.get_template(template).render(preamble=provenance.preamble(f"templates/{template}"), **common)
-        files[path] = text
-    files[APPENDIX_JSON] = json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
+        files[path.format(package=package)] = text
+    files[appendix_json_path(package)] = json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
     return files

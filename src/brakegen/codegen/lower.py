@@ -62,7 +62,7 @@ _RESERVED_NAMES = frozenset(
         "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
         "brakegen_sinc", "brakegen_tanh", "brakegen_sincos_block",
         # names the generated Python uses
-        "numpy", "np", "sinc", "shape", "M", "K", "A", "B",
+        "numpy", "np", "sinc", "shape",
     }
 )
 
@@ -73,14 +73,16 @@ class LoweringError(ValueError):
 
 @dataclass(frozen=True)
 class LoweredOutput:
-    """One output matrix: its elements in row-major order, in terms of arguments and temporaries.
+    """One output array: its elements in row-major order, in terms of arguments and temporaries.
+
+    ``shape`` is the declared shape (any rank ≥ 1; see :class:`~brakegen.codegen.spec.Output`).
 
     A structurally zero element is ``sympy.S.Zero`` (``is_zero[k]`` is True).
     """
 
     name: str
     doc: str
-    shape: tuple[int, int]
+    shape: tuple[int, ...]
     elements: tuple[sp.Expr, ...]
 
     @property
@@ -95,7 +97,8 @@ class LoweredKernel:
     ``args`` keep the declared order; ``symbols[k]`` is the plain symbol named ``args[k].name``
     that the temporaries and outputs use. ``used[k]`` says whether argument k appears at all.
     ``ops`` counts (``sympy.count_ops``) the operations of what is emitted (temporaries + outputs,
-    after CSE); ``ops_raw`` those of the outputs as derived (no CSE).
+    after CSE); ``ops_raw`` those of the outputs as derived (no CSE). ``key`` is the kernel's
+    registry key, as declared (:class:`~brakegen.codegen.spec.Kernel`).
     """
 
     name: str
@@ -107,6 +110,7 @@ class LoweredKernel:
     outputs: tuple[LoweredOutput, ...]
     ops_raw: int
     ops: int
+    key: tuple[tuple[str, str], ...] = ()
 
     @property
     def n_inputs(self) -> int:
@@ -114,7 +118,7 @@ class LoweredKernel:
 
     @property
     def n_outputs(self) -> int:
-        return sum(o.shape[0] * o.shape[1] for o in self.outputs)
+        return sum(len(o.elements) for o in self.outputs)
 
 
 def validate(kernel: Kernel) -> None:
@@ -124,6 +128,9 @@ def validate(kernel: Kernel) -> None:
         raise LoweringError(f"{where}: the name is not an identifier")
     if not kernel.args:
         raise LoweringError(f"{where}: no arguments declared")
+    for pair in kernel.key:
+        if not (isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(x, str) and x for x in pair)):
+            raise LoweringError(f"{where}: key item {pair!r} is not a (label, value) pair of strings")
     seen_symbols: dict[sp.Symbol, str] = {}
     seen_names: set[str] = set()
     for arg in kernel.args:
@@ -149,17 +156,38 @@ def validate(kernel: Kernel) -> None:
         if not _IDENTIFIER.match(output.name) or output.name in output_names:
             raise LoweringError(f"{where}: output name {output.name!r} is not a unique identifier")
         output_names.add(output.name)
-        if output.name in seen_names or _TEMP_NAME.match(output.name):
-            raise LoweringError(f"{where}: output name {output.name!r} clashes with an argument or a temporary")
+        if output.name in seen_names or _TEMP_NAME.match(output.name) or output.name in _RESERVED_NAMES:
+            raise LoweringError(
+                f"{where}: output name {output.name!r} clashes with an argument, a temporary or a reserved name"
+            )
         if not isinstance(output.expr, sp.MatrixBase):
             raise LoweringError(f"{where}: output {output.name!r} is not a SymPy Matrix")
+        shape = output.dims
+        if not shape or not all(isinstance(n, int) and n >= 1 for n in shape):
+            raise LoweringError(f"{where}: output {output.name!r} has shape {shape!r} (positive integers, rank >= 1)")
+        size = 1
+        for n in shape:
+            size *= n
+        if size != len(output.expr):
+            raise LoweringError(
+                f"{where}: output {output.name!r} declares shape {shape} ({size} elements) "
+                f"for {len(output.expr)} expressions"
+            )
         for k, element in enumerate(output.expr):
-            _validate_element(where, output.name, output.expr.shape, k, sp.sympify(element), seen_symbols)
+            _validate_element(where, output.name, shape, k, sp.sympify(element), seen_symbols)
+
+
+def multi_index(k: int, shape: tuple[int, ...]) -> tuple[int, ...]:
+    """The row-major multi-index of flat element ``k`` of an array of ``shape``."""
+    index = []
+    for n in reversed(shape):
+        k, r = divmod(k, n)
+        index.append(r)
+    return tuple(reversed(index))
 
 
 def _validate_element(where, output_name, shape, k, element, declared) -> None:
-    i, j = divmod(k, shape[1])
-    at = f"{where}, {output_name}[{i},{j}]"
+    at = f"{where}, {output_name}[{','.join(map(str, multi_index(k, shape)))}]"
     undeclared = sorted((s for s in element.free_symbols if s not in declared), key=str)
     if undeclared:
         names = ", ".join(str(s) for s in undeclared)
@@ -253,7 +281,7 @@ def lower(kernel: Kernel) -> LoweredKernel:
         if not zero:
             elements[oi][k] = next(it)
     outputs = tuple(
-        LoweredOutput(o.name, o.doc, tuple(o.expr.shape), tuple(elements[oi]))
+        LoweredOutput(o.name, o.doc, o.dims, tuple(elements[oi]))
         for oi, o in enumerate(kernel.outputs)
     )
 
@@ -275,6 +303,7 @@ def lower(kernel: Kernel) -> LoweredKernel:
         outputs=outputs,
         ops_raw=ops_raw,
         ops=ops,
+        key=tuple(kernel.key),
     )
 
 

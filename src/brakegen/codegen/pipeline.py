@@ -3,7 +3,8 @@
 :func:`generate` returns the text of every generated file (manifest included) without touching
 the disk; ``python -m brakegen.codegen --out DIR`` writes it (see :mod:`brakegen.codegen.__main__`).
 Inputs are found from the imported packages, never from the current directory: the derivations
-package ``derivations`` (importable from the project root), and ``templates/`` next to it.
+package ``derivations`` (importable from the project root), whose ``catalog()`` returns the
+:class:`~brakegen.codegen.spec.Catalog` to emit, and ``templates/`` next to it.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 from brakegen.codegen import emit as emit_stage
 from brakegen.codegen import write as write_stage
 from brakegen.codegen.lower import LoweredKernel, lower
-from brakegen.codegen.spec import Appendix, Kernel
+from brakegen.codegen.spec import Catalog
 
 
 @dataclass
@@ -54,30 +55,30 @@ def inputs(template_dir: Path) -> dict[str, bytes]:
     return found
 
 
-def derive() -> tuple[list[Kernel], Appendix]:
-    derivations = importlib.import_module("derivations")
-    return list(derivations.build_kernels()), derivations.build_appendix()
+def derive() -> Catalog:
+    """The catalog of the derivations package: ``derivations.catalog()``."""
+    catalog = importlib.import_module("derivations").catalog()
+    if not isinstance(catalog, Catalog):
+        raise TypeError(f"derivations.catalog() returned {type(catalog).__name__}, not a Catalog")
+    return catalog
 
 
 def generate(
-    kernels: list[Kernel] | None = None,
-    appendix: Appendix | None = None,
+    catalog: Catalog | None = None,
     template_dir: str | Path | None = None,
     sources: dict[str, bytes] | None = None,
 ) -> Generation:
-    """Run every stage; by default on ``derivations.build_kernels()`` / ``build_appendix()``.
+    """Run every stage on ``catalog`` (by default ``derivations.catalog()``).
 
     ``sources`` (name → bytes) are the inputs the manifest records; by default :func:`inputs`.
     """
     seconds = {}
     t0 = time.perf_counter()
-    if kernels is None or appendix is None:
-        derived_kernels, derived_appendix = derive()
-        kernels = derived_kernels if kernels is None else kernels
-        appendix = derived_appendix if appendix is None else appendix
+    if catalog is None:
+        catalog = derive()
     t1 = time.perf_counter()
     seconds["derive"] = t1 - t0
-    lowered = [lower(k) for k in kernels]
+    lowered = [lower(k) for k in catalog.kernels]
     t2 = time.perf_counter()
     seconds["lower"] = t2 - t1
     template_dir = Path(template_dir) if template_dir is not None else default_template_dir()
@@ -85,7 +86,7 @@ def generate(
         sources = inputs(template_dir)
     derivation_names = tuple(n for n in sources if n.startswith("derivations/") and not n.endswith("__init__.py"))
     provenance = emit_stage.Provenance(derivations=derivation_names)
-    files = emit_stage.emit(lowered, appendix, provenance, template_dir)
+    files = emit_stage.emit(lowered, catalog, provenance, template_dir)
     files[write_stage.MANIFEST] = write_stage.manifest(
         files, sources, lowered, provenance.preamble("brakegen.codegen.write")
     )

@@ -1,13 +1,15 @@
-"""The plain data the derive stage hands to the lower stage.
+"""The plain data the derive stage hands to the lower stage: a :class:`Catalog` of kernels.
 
-A derivation (``derivations/``) returns :class:`Kernel` objects — named SymPy outputs plus
-their *ordered*, declared argument list — and an :class:`Appendix` of per-entry closed forms.
-Nothing here evaluates or prints anything; later stages consume these objects only.
+A derivation package returns one :class:`Catalog`: the generated package's name and ABI
+version, its documentation, its :class:`Kernel` objects and an :class:`Appendix`. Each kernel
+declares its own *ordered* :class:`Arg` list and its own named :class:`Output` arrays with
+their shapes; nothing in the code generator assumes what the kernels compute, how many
+arguments they take or what their outputs are called. Nothing here evaluates or prints
+anything; later stages consume these objects only.
 
 :class:`Sinc` is the one special function the closed forms use: ``Sinc(x) = sin(x)/x`` with
-``Sinc(0) = 1``. The resonant factor ``sin((λ1 − S) h)/(λ1 − S)`` is written ``h·Sinc((λ1 − S) h)``
-so kernels stay exact at and near ``S = λ1`` (SPEC §6); each backend prints it as a call to a
-small helper.
+``Sinc(0) = 1``. A resonant factor ``sin((a − b) h)/(a − b)`` is written ``h·Sinc((a − b) h)``
+so kernels stay exact at and near ``a = b``; each backend prints it as a call to a small helper.
 """
 
 from __future__ import annotations
@@ -61,35 +63,53 @@ class Arg:
 
 @dataclass(frozen=True)
 class Output:
-    """One output of a kernel: a SymPy matrix in the kernel's declared arguments only."""
+    """One output of a kernel: a SymPy matrix in the kernel's declared arguments only.
+
+    ``shape`` (optional) is the output's array shape, of any rank ≥ 1 (``(3,)``, ``(4, 4)``, …);
+    the elements of ``expr`` fill it in row-major order, so their number must be the product of
+    the shape. Default: the matrix's own shape (a column ``Matrix([a, b, c])`` is then
+    ``(3, 1)``; pass ``shape=(3,)`` for a vector).
+    """
 
     name: str
     doc: str
     expr: sp.Matrix
+    shape: tuple[int, ...] | None = None
+
+    @property
+    def dims(self) -> tuple[int, ...]:
+        """The declared shape, else the matrix's (see the class docstring)."""
+        return tuple(self.shape) if self.shape is not None else tuple(self.expr.shape)
 
 
 @dataclass(frozen=True)
 class Kernel:
-    """A function to emit: ordered arguments in, named matrices out."""
+    """A function to emit: ordered arguments in, named arrays out.
+
+    ``key`` (optional): labelled values under which the generated package's registry lists the
+    kernel, e.g. ``(("variant", "a"), ("order", "2"))`` → ``KERNELS[("a", "2")]``; its docs then
+    read "Variant "a", order "2"". Empty: the registry key is the kernel's name.
+    """
 
     name: str
     doc: str
     args: tuple[Arg, ...]
     outputs: tuple[Output, ...]
+    key: tuple[tuple[str, str], ...] = field(default=())
 
 
 @dataclass(frozen=True)
 class AppendixEntry:
-    """One matrix entry (m11 … b44) of one shoe field and shape family, as derived.
+    """One closed form of the appendix, as derived.
 
-    ``integral`` is the definition in LaTeX, ``form`` the closed form (SymPy, in the arguments of
-    the matching kernel), ``paper`` how it compares with the printed appendix ("same as printed"
-    or the erratum that applies).
+    ``group`` places it in the appendix (one value per :attr:`Appendix.levels`, e.g. a variant
+    and a sub-variant); ``integral`` is its definition in LaTeX, ``form`` the closed form (SymPy,
+    in the appendix's arguments), ``paper`` how it compares with a printed reference ("same as
+    printed", or what differs).
     """
 
     name: str
-    field: str
-    family: str
+    group: tuple[str, ...]
     integral: str
     form: sp.Expr
     paper: str
@@ -97,11 +117,41 @@ class AppendixEntry:
 
 @dataclass(frozen=True)
 class Appendix:
-    """Every entry for every (field, family), in a fixed order, plus the kernel arguments.
+    """Every entry of every group, in a fixed order, plus the arguments its forms use.
 
-    ``notes`` (optional): errata of the paper that concern all entries rather than one.
+    ``levels`` names the parts of each entry's ``group`` (headings read "Level `value`, …");
+    ``json_key`` is the key of ``appendix.json`` under which the entries nest, one level per part
+    of the group; ``notes`` (optional): remarks that concern all entries rather than one.
     """
 
     entries: tuple[AppendixEntry, ...]
     args: tuple[Arg, ...] = field(default=())
     notes: tuple[str, ...] = field(default=())
+    levels: tuple[str, ...] = field(default=())
+    json_key: str = "groups"
+
+
+@dataclass(frozen=True)
+class Catalog:
+    """Everything one generated package holds: kernels, appendix and the package's metadata.
+
+    ``package``: name of the generated Python package and of its C files (``<package>.h``,
+    ``<package>.c``); ``abi_version``: bumped whenever an entry point or a layout changes;
+    ``title``: one line, lower case, what the package holds; ``docs``: verbatim text per
+    generated file kind — ``"numpy"`` (the module docstring's body), ``"c"`` (the header comment's
+    body, without comment markers) and ``"appendix"`` (Markdown: the document's heading and
+    introduction).
+
+    ``shared_interface``: every kernel takes the same arguments and writes the same outputs; the
+    generated files then also document and export that one interface at package level
+    (``ARGUMENTS``, ``<PACKAGE>_N_INPUTS``, ``BRAKEGEN_IN_<ARG>``, …), and emit refuses a kernel
+    that differs. Otherwise every kernel's interface is exported under its own name.
+    """
+
+    package: str
+    abi_version: int
+    title: str
+    docs: dict[str, str]
+    kernels: tuple[Kernel, ...]
+    appendix: Appendix
+    shared_interface: bool = False
