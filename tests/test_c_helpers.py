@@ -147,7 +147,7 @@ def test_split_and_point_by_point_kernels_match_mpmath(tmp_path):
     """The toy kernels through the C template: three split into phases (sin/cos/sinc in blocks,
     cosh per point), one with a call inside a call's argument (emitted point by point)."""
     import sympy as sp
-    from test_codegen import TEMPLATES, assert_close_matrices, reference, toy_set
+    from test_codegen import TEMPLATES, assert_close_matrices, reference, toy_catalog, toy_set
     from test_codegen import random_points as toy_points
 
     from brakegen.codegen import lower, pipeline, spec, write
@@ -157,9 +157,9 @@ def test_split_and_point_by_point_kernels_match_mpmath(tmp_path):
     h = k.args[11].symbol
     M = k.outputs[0].expr.copy()
     M[0, 0] = M[0, 0] + sp.sin(sp.tanh(h)) * sp.cos(2 * sp.sin(h))
-    kernels[3] = spec.Kernel(k.name, k.doc, k.args, (spec.Output("M", "mass", M),) + k.outputs[1:])
+    kernels[3] = spec.Kernel(k.name, k.doc, k.args, (spec.Output("M", "mass", M),) + k.outputs[1:], key=k.key)
     assert [lower.split_calls(lower.lower(x)) is None for x in kernels] == [False, False, False, True]
-    g = pipeline.generate(kernels, appendix, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    g = pipeline.generate(toy_catalog(kernels, appendix), TEMPLATES, sources={"derivations/toy.py": b"toy"})
     write.write(g.files, tmp_path / "gen")
     folder = tmp_path / "gen" / "brakegen_kernels"
     lib = tmp_path / "toy.so"

@@ -20,7 +20,7 @@ import pytest
 import sympy as sp
 
 from brakegen.codegen import emit, lower, pipeline, printers, write
-from brakegen.codegen.spec import Appendix, AppendixEntry, Arg, Kernel, Output, Sinc
+from brakegen.codegen.spec import Appendix, AppendixEntry, Arg, Catalog, Kernel, Output, Sinc
 from conftest import ROOT
 
 TEMPLATES = ROOT / "templates"
@@ -64,7 +64,8 @@ def toy(field="paper", family="symmetric", *, reverse_symbol_names=False):
         A[2, 3] += sp.sin(2 * S * h) * sp.sin(2 * S * P) / (2 * S)
     A[3, 2] = A[2, 3]
     outputs = (Output("M", "mass", M), Output("K", "stiffness", K), Output("A", "lining", A), Output("B", "friction", B))
-    return Kernel(f"matrices_{field}_{family}", f"Toy kernel {field} {family}.", args, outputs)
+    return Kernel(f"matrices_{field}_{family}", f"Toy kernel {field} {family}.", args, outputs,
+                  key=(("field", field), ("family", family)))
 
 
 def toy_set(**kw):
@@ -75,9 +76,17 @@ def toy_set(**kw):
         for o in k.outputs:
             for i in range(4):
                 for j in range(4):
-                    entries.append(AppendixEntry(f"{o.name.lower()}{i + 1}{j + 1}", field, family,
+                    entries.append(AppendixEntry(f"{o.name.lower()}{i + 1}{j + 1}", (field, family),
                                                  r"\int_{-h}^{h} \Phi^{2}\,d\psi", o.expr[i, j], "same as printed"))
-    return kernels, Appendix(tuple(entries), kernels[0].args)
+    return kernels, Appendix(tuple(entries), kernels[0].args, levels=("field", "family"), json_key="fields")
+
+
+TOY_DOCS = {"numpy": "Toy kernels.", "c": "Toy kernels.", "appendix": "# Toy appendix"}
+
+
+def toy_catalog(kernels, appendix, **kw):
+    """The toy kernels as the package brakegen_kernels with one shared interface (like derivations/)."""
+    return Catalog("brakegen_kernels", 1, "toy matrices", TOY_DOCS, tuple(kernels), appendix, **{"shared_interface": True, **kw})
 
 
 def random_points(n, seed=1):
@@ -122,7 +131,7 @@ def generated(tmp_path_factory):
     """The toy kernel set emitted into a temporary folder, its package imported."""
     kernels, appendix = toy_set()
     out = tmp_path_factory.mktemp("gen")
-    g = pipeline.generate(kernels, appendix, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    g = pipeline.generate(toy_catalog(kernels, appendix), TEMPLATES, sources={"derivations/toy.py": b"toy"})
     write.write(g.files, out)
     spec = importlib.util.spec_from_file_location("toy_kernels", out / "brakegen_kernels" / "__init__.py")
     module = importlib.util.module_from_spec(spec)
@@ -333,14 +342,14 @@ def test_emit_refuses_kernels_with_different_arguments():
     k = kernels[1]
     shuffled = Kernel(k.name, k.doc, (k.args[1], k.args[0]) + k.args[2:], k.outputs)
     with pytest.raises(emit.EmitError, match="arguments differ"):
-        emit.emit([low[0], lower.lower(shuffled)], appendix, emit.Provenance(()), TEMPLATES)
+        emit.emit([low[0], lower.lower(shuffled)], toy_catalog(kernels, appendix), emit.Provenance(()), TEMPLATES)
 
 
 def test_appendix_forms_print_in_every_format(generated):
     kernels, g, _, module = generated
     import json
 
-    data = json.loads(g.files[emit.APPENDIX_JSON])
+    data = json.loads(g.files[emit.appendix_json_path("brakegen_kernels")])
     entry = data["fields"]["radial"]["symmetric"]["a13"]
     assert set(entry) == {"tex_name", "integral", "paper", "text", "latex", "python", "c"}
     X = random_points(3)
@@ -377,10 +386,11 @@ def test_small_powers_repeat_a_name_never_a_computation():
 
 def test_appendix_notes_are_listed_in_the_document():
     kernels, appendix = toy_set()
-    noted = Appendix(appendix.entries, appendix.args, notes=("eq. 2: the sign of B2 is wrong",))
-    g = pipeline.generate(kernels, noted, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    noted = Appendix(appendix.entries, appendix.args, notes=("eq. 2: the sign of B2 is wrong",),
+                     levels=appendix.levels, json_key=appendix.json_key)
+    g = pipeline.generate(toy_catalog(kernels, noted), TEMPLATES, sources={"derivations/toy.py": b"toy"})
     assert "- eq. 2: the sign of B2 is wrong\n" in g.files["appendix.md"]
-    plain = pipeline.generate(kernels, appendix, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    plain = pipeline.generate(toy_catalog(kernels, appendix), TEMPLATES, sources={"derivations/toy.py": b"toy"})
     assert "Errata that concern every entry" not in plain.files["appendix.md"]
 
 
@@ -389,4 +399,4 @@ def test_docs_that_would_break_the_files_are_refused():
     k = kernels[0]
     broken = Kernel(k.name, "ends the comment */ early", k.args, k.outputs)
     with pytest.raises(emit.EmitError, match="documentation"):
-        emit.emit([lower.lower(broken)], appendix, emit.Provenance(()), TEMPLATES)
+        emit.emit([lower.lower(broken)], toy_catalog([broken], appendix), emit.Provenance(()), TEMPLATES)

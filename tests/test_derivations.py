@@ -220,16 +220,16 @@ def test_comparison_with_the_print_can_fail(monkeypatch):
 def test_appendix_lists_every_entry_once_with_the_kernel_forms(kernels):
     a = derivations.build_appendix()
     assert tuple(x.name for x in a.args) == CONTRACT_ARGS
-    keys = [(e.field, e.family, e.name) for e in a.entries]
+    keys = [(*e.group, e.name) for e in a.entries]
     assert keys == [(f, fam, n) for f, fam in KEYS for n in app.ENTRY_NAMES]
     assert len(app.ENTRY_NAMES) == 34
     for e in a.entries:
-        k = kernels[f"matrices_{e.field}_{e.family}"]
+        k = kernels["matrices_{}_{}".format(*e.group)]
         m = {"m": 0, "k": 1, "a": 2, "b": 3}[e.name[0]]
         assert e.form == k.outputs[m].expr[int(e.name[1]) - 1, int(e.name[2]) - 1]
         assert e.integral.startswith(f"{e.name[0]}_{{{e.name[1:]}}} = ") and e.paper
     assert any("b_l r_c" in n for n in a.notes) and any("second 'M'" in n for n in a.notes)
-    radial = {e.name: e.paper for e in a.entries if e.field == "radial"}
+    radial = {e.name: e.paper for e in a.entries if e.group[0] == "radial"}
     assert "not in the paper" in radial["a13"] and "drum-only" in radial["a34"]
 
 
@@ -310,7 +310,7 @@ def _digest() -> str:
             h.update(o.name.encode() + sp.srepr(o.expr).encode())
     ap = derivations.build_appendix()
     for e in ap.entries:
-        h.update(repr((e.name, e.field, e.family, e.integral, e.paper)).encode() + sp.srepr(e.form).encode())
+        h.update(repr((e.name, *e.group, e.integral, e.paper)).encode() + sp.srepr(e.form).encode())
     h.update(repr(ap.notes).encode())
     return h.hexdigest()
 

@@ -91,7 +91,7 @@ def _shape_text(shape: tuple[int, ...]) -> str:
 
 
 def _index_text(name: str, shape: tuple[int, ...], offset: int) -> str:
-    """The C reading of a row-major output: ``M[i][j] = out[16 + 4*i + j]``."""
+    """The C reading of a row-major output: ``W[i][j] = out[16 + 4*i + j]``."""
     letters = "ijklmnop"[: len(shape)]
     if len(shape) > len("ijklmnop"):
         raise EmitError(f"output {name!r}: rank {len(shape)} is more than this printer indexes")
@@ -167,6 +167,10 @@ def _kernel_context(k: LoweredKernel, package: str, shared: bool) -> dict:
         offset += len(o.elements)
     for label, value in k.key:
         _check_doc(f"kernel {k.name!r}, key", label + value)
+    for what, names in (("argument", [a.name for a in k.args]), ("output", [o.name for o in k.outputs])):
+        upper = [n.upper() for n in names]
+        if len(set(upper)) != len(upper):  # the C macros (…_IN_<NAME>) are upper case
+            raise EmitError(f"kernel {k.name!r}: {what} names differ only in case: {', '.join(names)}")
     args = [
         {"index": n, "name": a.name, "unit": a.unit, "doc": a.doc, "used": used}
         for n, (a, used) in enumerate(zip(k.args, k.used))
@@ -274,7 +278,7 @@ def appendix_data(appendix: Appendix, provenance: Provenance, package: str) -> d
 
     Entries nest under ``appendix.json_key``, one dictionary level per part of their group.
 
-    Forms are printed with the kernel's argument names (``ss_lam1`` …); the LaTeX form keeps
+    Forms are printed with the declared argument names (``Arg.name``); the LaTeX form keeps
     the derivation's own symbols. Validation: every free symbol of a form is a declared argument.
     """
     if not appendix.args:

@@ -50,7 +50,7 @@ class Sinc(sp.Function):
 class Arg:
     """One scalar input of a kernel: its symbol, public name, unit and meaning.
 
-    ``latex`` (optional) is the symbol's name in formulas, e.g. ``h_{ss}`` for ``ss_half_arc``
+    ``latex`` (optional) is the symbol's name in formulas, e.g. ``h_{1}`` for ``half_arc_1``
     (for ``LatexPrinter(symbol_names=…)``); empty means "print the symbol's own name".
     """
 
