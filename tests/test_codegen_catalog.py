@@ -325,3 +325,28 @@ def test_names_that_collide_as_c_macros_are_refused():
     catalog = dataclasses.replace(toy_catalog(), kernels=(kernel,))
     with pytest.raises(emit.EmitError, match="differ only in case"):
         emit.emit([lower.lower(kernel)], catalog, emit.Provenance(()), TEMPLATES)
+
+
+@pytest.mark.skipif(CC is None, reason="needs a C compiler")
+def test_a_shared_interface_of_mixed_shapes_compiles_and_runs(tmp_path):
+    """With ``shared_interface`` the package-level macros address the same outputs."""
+    base = toy_catalog()
+    twin = dataclasses.replace(base.kernels[0], name="wave_twin")
+    catalog = dataclasses.replace(base, kernels=(base.kernels[0], twin), shared_interface=True)
+    g = pipeline.generate(catalog, TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    write.write(g.files, tmp_path)
+    header = g.files[f"{PACKAGE}/{PACKAGE}.h"]
+    assert "#define TOY_BLOCKS_N_INPUTS 2" in header and "#define BRAKEGEN_OUT_W 3" in header
+    assert "Every kernel takes the same 2 inputs" in header and "BRAKEGEN_WAVE_N_INPUTS" not in header
+    folder = tmp_path / PACKAGE
+    lib = tmp_path / "shared.so"
+    subprocess.run([CC, *STRICT, "-O2", "-fPIC", "-shared", "-ffp-contract=off", str(folder / f"{PACKAGE}.c"),
+                    "-o", str(lib), "-lm"], check=True)
+    dll = ctypes.CDLL(str(lib))
+    dp = ctypes.POINTER(ctypes.c_double)
+    X = np.ascontiguousarray(points(base.kernels[0], 70, seed=8))
+    got = np.full((len(X), 7), np.nan)
+    batch = dll.brakegen_wave_twin_batch
+    batch.restype, batch.argtypes = None, [ctypes.c_size_t, dp, dp]
+    batch(len(X), X.ctypes.data_as(dp), got.ctypes.data_as(dp))
+    assert_agree(got, reference(base.kernels[0], X))
