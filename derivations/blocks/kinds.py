@@ -1,0 +1,173 @@
+"""One symbolic derivation per block kind of the Ritz model (SPEC §10), by the table.
+
+Matrix entry (r, c) of the Ritz system is a sum over the arcs of *arc blocks* — integrals over
+one arc of products of a field of the row coordinate (slot i) and one of the column coordinate
+(slot j), :mod:`derivations.blocks.fields` — plus the drum's own *circle blocks* and the shoe
+supports' *point terms*. With g the lining gap per unit coordinate (u for a shoe coordinate,
+−u for a drum one) and w the friction slip (−v^c for a shoe, +v^c for the drum), the forms
+are those of :mod:`brakegen.ritz_quadrature` (SPEC §5, §10; ∫ over ψ ∈ [−h, h]):
+
+- ``arc_<ti>__<tj>`` (any two coordinate types on one arc, ordered: row type, column type):
+  ``A`` = −∫ g_i g_j (rad), ``B`` = ∫ w_i g_j (rad); when both are shoe coordinates also
+  ``M`` = ρAR ∫ (u_i u_j + v_i v_j) (kg) and ``K`` = (EI/R³) ∫ (u_i″+u_i)(u_j″+u_j) (N/m);
+- ``circle_<t>`` (one drum type and order S with itself: ring modes of different orders or
+  phases are orthogonal over the circle, so nothing else is nonzero): ``M`` = ρ_d A_d R_d ∫
+  (u_i u_j + v_i v_j), ``K_membrane`` = (E_d A_d/R_d) ∫ (u_i + v_i′)(u_j + v_j′) (absent for the
+  inextensible drum), ``K_bending`` = (E_d I_d/R_d³) ∫ (v_i′ − u_i″)(v_j′ − u_j″), over φ ∈ [0, 2π);
+- ``end_<t>`` (a shoe coordinate type): its u and v at ψ = −h ("start") and ψ = +h ("end");
+  a support of springs k_r, k_t at an end adds k_r u_i u_j + k_t v_i v_j to K_sup.
+
+Shoe flexural types are derived in each shoe field (``radial``, ``paper``); kinds without a
+flexural coordinate are field-free. Each kind's arguments are ordered: the arc's
+(:class:`~derivations.blocks.fields.ArcSymbols`, those used), then slot i's, then slot j's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import sympy as sp
+
+from derivations.symbols import psi
+
+from .fields import ARC, ARC_TYPES, DRUM_TYPES, SHOE_FIELDS, Field, Slot, drum, field_of
+from .table import at_point, integrate_arc
+
+I, J = Slot("i"), Slot("j")
+#: The drum ring's symbols for the circle blocks: ρ_d, A_d, E_d, I_d (R_d is ARC.R_d).
+RING = tuple(sp.Symbol(n, positive=True) for n in ("rho_d", "area_d", "E_d", "inertia_d"))
+SHOE_TYPES = tuple(t for t in ARC_TYPES if t not in DRUM_TYPES)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One block kind: named closed-form outputs in an ordered argument list."""
+
+    name: str
+    doc: str
+    args: tuple[sp.Symbol, ...]
+    outputs: tuple[tuple[str, sp.Expr], ...]
+
+    def __post_init__(self):
+        declared = set(self.args)
+        assert len(declared) == len(self.args), f"{self.name}: an argument twice"
+        for name, e in self.outputs:
+            missing = sorted(map(str, e.free_symbols - declared))
+            assert not missing, f"{self.name}.{name}: undeclared symbols {missing}"
+            assert not e.has(sp.Piecewise, sp.Integral), f"{self.name}.{name}"
+
+    def output(self, name: str) -> sp.Expr:
+        return dict(self.outputs)[name]
+
+
+def _args(exprs, head, fi: Field, fj: Field) -> tuple[sp.Symbol, ...]:
+    used = set().union(*(e.free_symbols for e in exprs))
+    order = list(head) + list(fi.args) + list(fj.args)
+    return tuple(s for s in order if s in used)
+
+
+def _gap(f: Field) -> sp.Expr:
+    return f.u if f.component == "shoe" else -f.u
+
+
+def _slip(f: Field) -> sp.Expr:
+    return -f.contact() if f.component == "shoe" else f.contact()
+
+
+def _kind_name(ti: str, tj: str, shoe_field: str) -> str:
+    flex = ti.startswith("flexural") or tj.startswith("flexural")
+    return f"arc_{ti}__{tj}" + (f"__{shoe_field}" if flex else "")
+
+
+def arc_kind(ti: str, tj: str, shoe_field: str = "radial") -> Kind:
+    """The arc block of row type ``ti`` against column type ``tj`` (module docstring)."""
+    fi, fj = field_of(ti, I, shoe_field), field_of(tj, J, shoe_field)
+    hyps = fi.hyps + fj.hyps
+    h = ARC.h
+
+    def integral(e):
+        return integrate_arc(e, h, hyps)
+
+    outs = []
+    if fi.component == fj.component == "shoe":
+        outs.append(("M", ARC.rho * ARC.area * ARC.R * integral(fi.u * fj.u + fi.v * fj.v)))
+        ki, kj = fi.du(2) + fi.u, fj.du(2) + fj.u
+        outs.append(("K", ARC.E * ARC.inertia / ARC.R**3 * integral(ki * kj)))
+    outs.append(("A", -integral(_gap(fi) * _gap(fj))))
+    outs.append(("B", integral(_slip(fi) * _gap(fj))))
+    doc = f"arc block, row {ti} (slot i), column {tj} (slot j)" + (
+        f", {shoe_field} shoe field" if "__" + shoe_field in _kind_name(ti, tj, shoe_field) else ""
+    )
+    return Kind(_kind_name(ti, tj, shoe_field), doc, _args([e for _, e in outs], ARC.ordered(), fi, fj),
+                tuple(outs))
+
+
+def circle_kind(t: str) -> Kind:
+    """The drum's own block of type ``t`` (one order S, slot i's amplitudes against slot j's)."""
+    # ∫₀^{2π} of a 2π-periodic integrand = ∫_{−π}^{π}: the table with h = π, P = 0; S = S′ is
+    # one symbol (integer), so sin(Sπ) and sin(2Sπ) vanish exactly.
+    S = sp.Symbol("S", integer=True, positive=True)
+    si, sj = Slot("i"), Slot("j")
+    fi = drum(t, si, ARC, at=psi)
+    fj = drum(t, sj, ARC, at=psi)
+    sub = {si.S: S, sj.S: S}
+    ui, vi, uj, vj = (x.xreplace(sub) for x in (fi.u, fi.v, fj.u, fj.v))
+    rho, area, E, inertia = RING
+    R = ARC.R_d
+
+    def integral(e):
+        return integrate_arc(e, sp.pi, ())
+
+    d = lambda e: e.diff(psi)  # noqa: E731
+    outs = (
+        ("M", rho * area * R * integral(ui * uj + vi * vj)),
+        ("K_membrane", E * area / R * integral((ui + d(vi)) * (uj + d(vj)))),
+        ("K_bending", E * inertia / R**3 * integral((d(vi) - d(d(ui))) * (d(vj) - d(d(uj))))),
+    )
+    head = (S,) + RING + (R,)
+    args = tuple(x for x in head + (si.X, si.Y, sj.X, sj.Y)
+                 if any(e.has(x) for _, e in outs))
+    return Kind(f"circle_{t}", f"drum over the circle, {t}, one order S", args, outs)
+
+
+def end_kind(t: str, shoe_field: str = "radial") -> Kind:
+    """u, v of a shoe coordinate type at its arc's ends ψ = −h (start) and +h (end)."""
+    f = field_of(t, I, shoe_field)
+    h = ARC.h
+    outs = []
+    for end, where in (("start", -h), ("end", h)):
+        outs.append((f"u_{end}", at_point(f.u, where, h, f.hyps)))
+        outs.append((f"v_{end}", at_point(f.v, where, h, f.hyps)))
+    name = f"end_{t}" + (f"__{shoe_field}" if t.startswith("flexural") else "")
+    empty = Field("", "shoe", sp.S.Zero, sp.S.Zero, ())
+    return Kind(name, f"end values of {t}", _args([e for _, e in outs], ARC.ordered(), f, empty), tuple(outs))
+
+
+@lru_cache(maxsize=None)
+def all_kinds() -> tuple[Kind, ...]:
+    """Every kind, in a fixed order: arc kinds (field-free ones once, flexural ones per field),
+    circle kinds, end kinds."""
+    out, seen = [], set()
+    for shoe_field in SHOE_FIELDS:
+        for ti in ARC_TYPES:
+            for tj in ARC_TYPES:
+                name = _kind_name(ti, tj, shoe_field)
+                if name not in seen:
+                    seen.add(name)
+                    out.append(arc_kind(ti, tj, shoe_field))
+    out += [circle_kind(t) for t in DRUM_TYPES]
+    for shoe_field in SHOE_FIELDS:
+        for t in SHOE_TYPES:
+            k = end_kind(t, shoe_field)
+            if k.name not in seen:
+                seen.add(k.name)
+                out.append(k)
+    return tuple(out)
+
+
+def kind(name: str) -> Kind:
+    for k in all_kinds():
+        if k.name == name:
+            return k
+    raise KeyError(name)
