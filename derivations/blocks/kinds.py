@@ -120,11 +120,13 @@ def circle_kind(t: str) -> Kind:
         return integrate_arc(e, sp.pi, ())
 
     d = lambda e: e.diff(psi)  # noqa: E731
-    outs = (
+    # Factored (small polynomials in X, Y, S): the expanded K_membrane, π(S²Y_iY_j − S X_iY_j
+    # − …), would cancel to the strain amplitude (X_i − S Y_i)(X_j − S Y_j) and lose digits.
+    outs = tuple((n, sp.factor(e)) for n, e in (
         ("M", rho * area * R * integral(ui * uj + vi * vj)),
         ("K_membrane", E * area / R * integral((ui + d(vi)) * (uj + d(vj)))),
         ("K_bending", E * inertia / R**3 * integral((d(vi) - d(d(ui))) * (d(vj) - d(d(uj))))),
-    )
+    ))
     head = (S,) + RING + (R,)
     args = tuple(x for x in head + (si.X, si.Y, sj.X, sj.Y)
                  if any(e.has(x) for _, e in outs))
