@@ -522,3 +522,73 @@ def test_derivation_cost():
     print(f"\n{len(ks)} kinds derived in {dt:.2f} s")
     assert len(ks) == 36 + 2 * 28 + 3 + 3 + 2 * 2
     assert dt < 20.0
+
+
+# --------------------------------------------------------------------------- the table itself
+
+
+def test_table_pairs_at_coincidences():
+    """Each pair of the two-frequency table (cos, sin, normalised cosh/sinh in either
+    normaliser, constant) = quadrature over [−h, h] at random a, b with a = b exactly and
+    1e-9 apart: the resonance-safe forms hold at and near a = b."""
+    import sympy as sp
+
+    from derivations.blocks.functions import NUMPY
+    from derivations.blocks.table import HypFreq, pair
+    from derivations.symbols import psi  # noqa: F401  (the table's variable)
+
+    a, b, h = sp.symbols("a b h", positive=True)
+    rng = np.random.default_rng(5)
+    n = 2000
+    av = rng.uniform(0.5, 14, n)
+    bv = rng.uniform(0.5, 14, n)
+    third = np.array_split(np.arange(n), 3)
+    bv[third[0]] = av[third[0]]
+    bv[third[1]] = av[third[1]] + DELTA
+    hv = rng.uniform(0.5, 1.6, n)
+    x, w = _gauss(_nodes_for(28 * hv))
+    X, W = hv[:, None] * x, hv[:, None] * w
+    kinds = [("cos", None), ("sin", None), ("cosh", "cosh"), ("sinh", "cosh"), ("cosh", "sinh"), ("sinh", "sinh")]
+
+    def values(kind, norm, freq, t):
+        if kind in ("cos", "sin"):
+            return getattr(np, kind)(freq[:, None] * t)
+        ch, sh, _ = _hyperbolic(freq[:, None], t, hv[:, None], norm)
+        return ch if kind == "cosh" else sh
+
+    order = (sp.cosh, sp.sinh, sp.cos, sp.sin)
+    for kf, nf in kinds:
+        for kg, ng in kinds + [("const", None)]:
+            f, g = getattr(sp, kf), (getattr(sp, kg) if kg != "const" else sp.cos)
+            if order.index(f) > order.index(g) and kg != "const":
+                continue  # the table takes hyperbolic first
+            hyps = {}
+            if nf:
+                hyps[a] = HypFreq.of(a, nf)
+            if ng:
+                hyps[b] = HypFreq.of(b, ng)
+            bb = sp.S.Zero if kg == "const" else b
+            e = pair(f, a, g, bb, h, hyps)
+            fn = sp.lambdify((a, b, h), e, modules=[NUMPY, "numpy"])
+            got = np.broadcast_to(fn(av, bv, hv), (n,))
+            fv = values(kf, nf, av, X) * (1.0 if kg == "const" else values(kg, ng, bv, X))
+            ref, l1 = (fv * W).sum(-1), (np.abs(fv) * W).sum(-1)
+            assert np.all(np.abs(got - ref) <= 1e-13 * l1), (kf, nf, kg, ng)
+
+
+def test_ring_circle_reduces_to_spec_inextensible_ring():
+    """With the inextensible doublet amplitudes (X = ±1, Y = 1/S) the circle kinds give
+    SPEC §3 exactly (symbolically): no membrane strain, m = π ρ A R (1 + 1/S²),
+    k = π E I (S² − 1)²/R³, for both phases."""
+    import sympy as sp
+
+    S = sp.Symbol("S", integer=True, positive=True)
+    rho, area, E, inertia = K.RING
+    R = sp.Symbol("R_d", positive=True)
+    for t, X in (("ring_sin", 1), ("ring_cos", -1)):
+        k = K.kind(f"circle_{t}")
+        sub = {sp.Symbol("X_i", real=True): X, sp.Symbol("X_j", real=True): X,
+               sp.Symbol("Y_i", real=True): 1 / S, sp.Symbol("Y_j", real=True): 1 / S}
+        assert sp.simplify(k.output("K_membrane").xreplace(sub)) == 0
+        assert sp.simplify(k.output("M").xreplace(sub) - sp.pi * rho * area * R * (1 + 1 / S**2)) == 0
+        assert sp.simplify(k.output("K_bending").xreplace(sub) - sp.pi * E * inertia * (S**2 - 1) ** 2 / R**3) == 0
