@@ -244,13 +244,14 @@ def _forms(fi, fj, p):
     return forms
 
 
-def _integrate(forms, p, wt, n):
-    """Per output: (quadrature value, ∫|f|, proved error bound 4h·A·(Ωh)^{2n}/(2n)!)."""
+def _integrate(forms, p, wt, n, panels=1):
+    """Per output: (quadrature value, ∫|f|, proved error bound 4h·A·(Ωh/m)^{2n}/(2n)!) for the
+    n-point rule on each of m = ``panels`` equal panels (m times the one-panel bound on h/m)."""
     out = {}
     for name, f in forms.items():
         val = np.broadcast_to(f.val, wt.shape)
         A = np.broadcast_to(f.A, wt.shape)[:, 0]
-        Omh = np.broadcast_to(f.Om, wt.shape)[:, 0] * p["h"]
+        Omh = np.broadcast_to(f.Om, wt.shape)[:, 0] * p["h"] / panels
         with np.errstate(divide="ignore"):
             logb = np.log(4 * p["h"] * A) + 2 * n * np.log(Omh) - gammaln(2 * n + 1)
         bound = np.where(A * Omh == 0, 0.0, np.exp(np.minimum(logb, 700)))
@@ -258,20 +259,24 @@ def _integrate(forms, p, wt, n):
     return out
 
 
-def _rule(p, n):
+def _rule(p, n, panels=1):
+    """n Gauss–Legendre nodes on each of ``panels`` equal panels of [−h, h]."""
     x, w = _gauss(n)
+    mids = -1 + (2 * np.arange(panels) + 1) / panels
+    x = (mids[:, None] + x[None, :] / panels).ravel()
+    w = np.tile(w / panels, panels)
     h = p["h"][:, None]
     return h * x, h * w
 
 
-def _reference(ti, tj, p, shoe_field, n):
-    psi, wt = _rule(p, n)
+def _reference(ti, tj, p, shoe_field, n, panels=1):
+    psi, wt = _rule(p, n, panels)
     fi = _fields(ti, "i", p, psi, (psi, wt), shoe_field)
     fj = _fields(tj, "j", p, psi, (psi, wt), shoe_field)
-    return _integrate(_forms(fi, fj, p), p, wt, n)
+    return _integrate(_forms(fi, fj, p), p, wt, n, panels)
 
 
-def _check_kind(k, ref, p, n):
+def _check_kind(k, ref, p, n, tol=1e-12):
     got = evaluate(k, **{a.name: p[a.name] for a in k.args})
     assert set(got) == set(ref), k.name
     worst = 0.0
@@ -280,7 +285,7 @@ def _check_kind(k, ref, p, n):
         # the closed form must then be exactly 0.)
         assert np.all((bound <= 1e-14 * l1) | (l1 == 0)), f"{k.name}.{name}: {n} nodes not proved enough"
         err = np.abs(got[name] - value)
-        bad = err > 1e-12 * l1
+        bad = err > tol * l1
         assert not bad.any(), (k.name, name, int(bad.sum()), {key: v[bad][:3] for key, v in p.items()},
                                got[name][bad][:3], value[bad][:3])
         worst = max(worst, float(np.max(err / np.where(l1 > 0, l1, 1.0))))
@@ -592,3 +597,40 @@ def test_ring_circle_reduces_to_spec_inextensible_ring():
         assert sp.simplify(k.output("K_membrane").xreplace(sub)) == 0
         assert sp.simplify(k.output("M").xreplace(sub) - sp.pi * rho * area * R * (1 + 1 / S**2)) == 0
         assert sp.simplify(k.output("K_bending").xreplace(sub) - sp.pi * E * inertia * (S**2 - 1) ** 2 / R**3) == 0
+
+
+def test_no_overflow_at_large_lambda3_h():
+    """The closed forms hold only sin, cos, tanh, Sinc, Tanhc (no cosh, sinh or exp that could
+    overflow), and at λ3 h up to 600 — where cosh(λ3 h)² overflows — the flexural pairs still
+    equal the quadrature to 1e-12 ∫|f| (floating-point errors raised, not ignored)."""
+    import sympy as sp
+
+    from derivations.blocks.functions import Sinc, Tanhc
+
+    allowed = {sp.sin, sp.cos, sp.tanh, Sinc, Tanhc}
+    for k in K.all_kinds():
+        for name, e in k.outputs:
+            assert {type(f) for f in e.atoms(sp.Function)} <= allowed, (k.name, name)
+    rng = np.random.default_rng(9)
+    p = _draw(rng, 20)
+    p["h"] = rng.uniform(1.0, 1.5, 20)
+    for s in "ij":
+        p[f"lam3_{s}"] = rng.uniform(300.0, 400.0, 20)
+    # (λ1 kept ≤ 14: trigonometric arguments of ~500 rad cost both sides ~1e-13 of their
+    # terms in sin/cos rounding, which is not what this test is about.)
+    p["lam3_j"][:5] = p["lam3_i"][:5]
+    # 16 panels: the boundary layers e^{−λ3(h − |ψ|)} are resolved by short panels (one
+    # 1600-node rule on the whole arc loses ~1e-10 in its end nodes and weights).
+    panels = 16
+    n = _nodes_for(800.0 * p["h"] / panels)
+    for shoe_field in SHOE_FIELDS:
+        for ti in ("flexural_symmetric", "flexural_antisymmetric"):
+            for tj in ("flexural_symmetric", "flexural_antisymmetric"):
+                k = K.kind(K._kind_name(ti, tj, shoe_field))
+                ref = _reference(ti, tj, p, shoe_field, n, panels)
+                _check_kind(k, ref, p, n)
+                got = evaluate(k, **{a.name: p[a.name] for a in k.args})
+                for m in range(0, 20, 7):
+                    mp = evaluate_mp(k, 50, **{a.name: repr(float(p[a.name][m])) for a in k.args})
+                    for name, (_, l1, _) in ref.items():
+                        assert abs(got[name][m] - float(mp[name])) <= 1e-13 * l1[m], (k.name, name, m)

@@ -18,8 +18,20 @@ are those of :mod:`brakegen.ritz_quadrature` (SPEC §5, §10; ∫ over ψ ∈ [�
   a support of springs k_r, k_t at an end adds k_r u_i u_j + k_t v_i v_j to K_sup.
 
 Shoe flexural types are derived in each shoe field (``radial``, ``paper``); kinds without a
-flexural coordinate are field-free. Each kind's arguments are ordered: the arc's
-(:class:`~derivations.blocks.fields.ArcSymbols`, those used), then slot i's, then slot j's.
+flexural coordinate are field-free (102 kinds in all, derived in about 1–2 s). Each kind's
+arguments are ordered: the arc's (:class:`~derivations.blocks.fields.ArcSymbols`, those used),
+then slot i's, then slot j's; a flexural slot takes λ1, λ3 *and* its shape coefficient c
+(:func:`~derivations.blocks.fields.shape_coefficient` gives c of the exact modes), so the forms
+hold for any λ's and stay finite at λ1 = 1 (rigid-motion resonance) where that c does not.
+
+Numerics (tests/test_blocks.py): every output is a rational function of sin, cos of a h, b h,
+tanh(λ3 h), Sinc((a − b)h) and Tanhc((a − b)h) — finite at every coincidence and for any λ3 h
+(no cosh, sinh or exp). Measured against quadrature of the definitions: ≤ 9e-13 of ∫|integrand|
+over λ3 h ≥ 0.5 (real modes have λ3 h ≥ 0.84 up to 229° arcs); the antisymmetric radial forms
+lose about (λ3 h)⁻² ulps as λ3 h → 0 (arcs near 255°, where λ3 stops being real), where the
+field itself is a small difference of O(1/λ3) terms.
+
+The generated kernels will need a ``Tanhc`` printer (:mod:`derivations.blocks.functions`).
 """
 
 from __future__ import annotations

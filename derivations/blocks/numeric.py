@@ -35,12 +35,18 @@ def evaluate(k: Kind, **values) -> dict[str, np.ndarray]:
     return {n: np.broadcast_to(np.asarray(v, dtype=float), shape) for (n, _), v in zip(k.outputs, out)}
 
 
+@lru_cache(maxsize=None)
+def _mpmath(name: str):
+    k = kind(name)
+    return sp.lambdify(k.args, [e for _, e in k.outputs], modules=[MPMATH, "mpmath"])
+
+
 def evaluate_mp(k: Kind, dps: int = 50, **values) -> dict[str, object]:
     """Every output of ``k`` at one point, in mpmath at ``dps`` digits (values: numbers or
     strings, converted to mpf at that precision)."""
     import mpmath
 
-    f = sp.lambdify(k.args, [e for _, e in k.outputs], modules=[MPMATH, "mpmath"])
+    f = _mpmath(k.name)
     with mpmath.workdps(dps):
         args = [mpmath.mpf(values[a.name]) for a in k.args]
         out = f(*args)
