@@ -540,7 +540,6 @@ def test_table_pairs_at_coincidences():
 
     from derivations.blocks.functions import NUMPY
     from derivations.blocks.table import HypFreq, pair
-    from derivations.symbols import psi  # noqa: F401  (the table's variable)
 
     a, b, h = sp.symbols("a b h", positive=True)
     rng = np.random.default_rng(5)
