@@ -18,9 +18,11 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(VENV)/bin/brakegen report --out $(OUT)
 
-## test: the whole test suite (includes the check that generated/ is up to date)
+## test: the whole test suite (includes the check that generated/ is up to date). One BLAS
+## thread: the suite solves many small eigenproblems, which threads only slow down (measured:
+## a 77-DOF onset scan 63 s with the default threads on this 2-core machine, 17 s with one).
 test: $(STAMP)
-	$(PY) -m pytest -q
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(PY) -m pytest -q --durations=15
 
 ## regenerate: derive, lower, emit and write generated/ (byte-identical on every run)
 regenerate: $(STAMP)
