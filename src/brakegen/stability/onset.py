@@ -390,7 +390,14 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list
         stack.append((a, m))
     for bracket in brackets:
         nodes_left = sorted(p for p in cache if p <= bracket[0])
-        found.append(_report_interior(prob, node, nodes_left, bracket, ref, unresolved))
+        onset = _report_interior(prob, node, nodes_left, bracket, ref, unresolved)
+        last = found[-1] if found else None
+        # at a coalescence the eigenvalues carry √ε errors, so the count may flicker across the
+        # band within ~1e-9 of the onset and the scan bracket the same event more than once
+        if last is not None and abs(onset.p - last.p) <= 1e-7 * max(onset.p, 1e-300) \
+                and abs(onset.omega - last.omega) <= 1e-6 * max(onset.omega, 1e-300):
+            continue
+        found.append(onset)
     return found
 
 

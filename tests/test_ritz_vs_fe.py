@@ -1,0 +1,52 @@
+"""The Ritz model (quadrature assembly) against the independent finite-element reference.
+
+bench/ritz_vs_fe.py holds the variants and the full comparison (converged Ritz basis: drum
+orders 0…12, 6 modes per family). Here a smaller basis (orders 0…8, 3 modes per family, 49 DOF)
+keeps the suite fast; on the reference brake it moves nothing below 10 kHz by more than 0.1 %.
+Targets (issue 8): μ = 0 frequencies below 10 kHz within 0.3 %; every onset below 10 kHz for
+0 ≤ μ ≤ 2 within 2 % in μ_c and 0.5 % in frequency, none missing or extra.
+"""
+
+import numpy as np
+import pytest
+
+from bench import ritz_vs_fe as rv
+
+VARIANTS = rv.brakes()
+
+
+def _ritz(name):
+    system = rv.ritz(*VARIANTS[name], orders=8, modes=3)
+    return rv.ritz_results(system)
+
+
+@pytest.mark.parametrize("name", ["reference, free, surface", "reference, free, neutral",
+                                  "reference, supported, surface"])
+def test_reference_brake_frequencies_and_every_onset(name):
+    fr, onr = _ritz(name)
+    ff, onf = rv.fe_results(*VARIANTS[name])
+    fr, ff = fr[fr > 1.0], ff[ff > 1.0]  # free shoes' rotations: exact zeros in both
+    assert len(fr) == len(ff) >= 15
+    np.testing.assert_allclose(fr, ff, rtol=3e-3)
+    assert len(onr) == len(onf) >= 4, (onr, onf)
+    for (mu_r, f_r), (mu_f, f_f) in zip(onr, onf):
+        assert mu_r == pytest.approx(mu_f, rel=0.02)
+        assert f_r == pytest.approx(f_f, rel=0.005)
+
+
+@pytest.mark.parametrize("name", ["unequal shoes, free, surface", "truck, free, surface"])
+def test_other_brakes_frequencies(name):
+    """Unequal shoes and a truck-size brake: the μ = 0 spectra below 10 kHz agree. (Their onset
+    lists differ by branches from pairs split by ~1 Hz at 8 kHz, whose μ_c needs both models
+    converged to that split — see the closing note of issue 8; not asserted here.)"""
+    from brakegen.reference import fe
+    import scipy.linalg as sl
+
+    system = rv.ritz(*VARIANTS[name])  # the converged basis: the truck has 33 modes below 10 kHz
+    w2 = sl.eigh(system.K0, system.M, eigvals_only=True)
+    fr = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
+    ff = fe.natural_frequencies_hz(fe.model(VARIANTS[name][0], friction_at="surface"), f_max_hz=rv.F_MAX)
+    fr, ff = fr[(fr > 1.0) & (fr < rv.F_MAX)], ff[ff > 1.0]
+    n = min(len(fr), len(ff))
+    assert n >= 15 and len(fr) == len(ff)
+    np.testing.assert_allclose(fr[:n], ff[:n], rtol=3e-3)
