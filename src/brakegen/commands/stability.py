@@ -63,8 +63,10 @@ def run(args) -> int:
         mu_c = f"{o.mu_critical:8.4f}" if o.mu_critical is not None else f"{'> ' + str(o.mu_max):>8}"
         f = f"{o.frequency_hz:10.1f}" if o.frequency_hz is not None else " " * 10
         merging = " + ".join(o.merging) if o.merging else "—"
-        fg = f"{o.growth_frequency_hz:9.1f}" if o.growth_frequency_hz is not None else f"{'—':>9}"
-        print(f"{o.S:>3} {mu_c} {f} {o.growth_rate:12.3f} {fg}  {merging}")
+        # the frequency of the fastest mode only where it grows (beyond the band): a decaying
+        # brake has no squeal frequency to name
+        fg = f"{o.growth_frequency_hz:9.1f}" if o.unstable else f"{'—':>9}"
+        print(f"{o.S:>3} {mu_c} {f} {o.growth_rate + 0.0:12.3f} {fg}  {merging}")
     print()
     print("\n".join(_modetable.lines(m.signed_friction, operating)))
     return 0
