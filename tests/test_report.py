@@ -414,3 +414,31 @@ def test_accuracy_section_states_this_brakes_own_numbers(report_dir, user_report
                   for o in analysis.natural_modes(brake)]
         assert f"{min(shifts):+.1f} % (S = " in text and f"{max(shifts):+.1f} % (S = " in text
         assert ("raises its drum-dominated frequencies" in text) == (min(shifts) > 0)
+
+
+def test_report_has_the_complex_mode_table_of_the_configured_mu(tmp_path):
+    """Issue 7 item 16: every mode at the configured μ with f, σ, ζ = −σ/|s| and −2σ/ω, from
+    eigenvalues computed here independently (state-space eigvals of the assembled system)."""
+    import numpy as np
+
+    from brakegen import params, report
+    from brakegen.assembly import assemble
+
+    brake = params.reference()
+    summary = report.build(brake, tmp_path / "r")
+    text = summary.path.read_text()
+    assert "effective damping" in text
+    rows = [line for line in text.splitlines() if line.startswith("| ") and line.count("|") == 11
+            and line.split("|")[2].strip().isdigit()]
+    mu = brake.model.signed_friction
+    for model in assemble(brake):
+        lam = np.linalg.eigvals(np.linalg.solve(model.M, model.stiffness(mu)))
+        s = 1j * np.sqrt(lam.astype(complex))
+        s = np.concatenate([s, -s])
+        s = np.sort_complex(s[s.imag > 0])
+        mine = [r for r in rows if r.split("|")[1].strip() == str(model.S)]
+        assert len(mine) == 4
+        f = sorted(float(r.split("|")[3]) for r in mine)
+        np.testing.assert_allclose(f, np.sort(s.imag) / (2 * np.pi), atol=0.05)
+        sig = max(float(r.split("|")[4]) for r in mine)
+        assert sig == pytest.approx(max(s.real), rel=1e-3, abs=1e-6)

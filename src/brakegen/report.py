@@ -238,23 +238,38 @@ def _stability_section(brake: Brake, out: list[str], mu_max: float):
         merging = " + ".join(o.merging) if o.merging else "—"
         out.append(f"| {o.S} | {mu_c} | {f} | {merging} | {o.growth_rate:.3f} |")
         lines.append(f"S = {o.S}: " + (f"mu_c = {mu_c} at {f} Hz" if o.mu_critical is not None else f"mu_c {mu_c}"))
-    growing = [o.S for o in onsets if o.growth_rate > _tol()]
+    growing = [o.S for o in onsets if o.unstable]
     verdict = (f"At the configured μ the brake squeals in S = {', '.join(map(str, growing))}." if growing
                else "At the configured μ no drum order grows.")
-    out += ["", f"σ > 0 is a growing (squealing) mode. {verdict} Per-S decoupling is the paper's "
-            "approximation (SPEC §5).", ""]
+    out += ["", f"σ > 5e-8·|s| is a growing (squealing) mode (the stated band above round-off, "
+            f"`brakegen.stability.band`). {verdict} Per-S decoupling is the paper's approximation "
+            "(SPEC §5).", ""]
+    out += _complex_modes_table(brake)
     return onsets, lines
+
+
+def _complex_modes_table(brake: Brake) -> list[str]:
+    """Every mode at the configured μ, as complex eigenvalue analysis prints it."""
+    mu = brake.model.signed_friction
+    out = [f"Complex modes at the configured μ (signed μ = {mu:g} in the equations of motion): "
+           "ζ = −σ/|s| is the damping ratio, the CEA \"effective damping\" is −2σ/ω (both negative "
+           "for a growing mode); content is the kinetic-energy share of drum, leading and trailing shoe.",
+           "",
+           "| S | mode | f [Hz] | σ [1/s] | ζ | effective damping | grows | drum | leading | trailing |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for order in analysis.operating_modes(brake):
+        for i, m in enumerate(order.modes):
+            z = "—" if m.damping_ratio is None else f"{m.damping_ratio:+.2e}"
+            e = "—" if m.effective_damping is None else f"{m.effective_damping:+.2e}"
+            out.append(f"| {order.S} | {i + 1} | {m.frequency_hz:.1f} | {m.growth_rate:.4g} | {z} | {e} | "
+                       f"{'yes' if m.unstable else ''} | {m.shares['drum']:.3f} | {m.shares['leading']:.3f} | "
+                       f"{m.shares['trailing']:.3f} |")
+    return out + [""]
 
 
 def _nan_if_none(value):
     """NaN for "no onset in the search range" (the diagram then says so), else the value."""
     return float("nan") if value is None else value
-
-
-def _tol() -> float:
-    from brakegen.plots import GROWTH_TOL
-
-    return GROWTH_TOL
 
 
 def _round_up(x: float) -> float:
