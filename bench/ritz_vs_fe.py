@@ -64,8 +64,8 @@ def ritz_results(system):
 
     w2 = sl.eigh(system.K0, system.M, eigvals_only=True)
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
-    ons = flutter_onsets(system.M, system.K0, system.K1, p_max=MU_MAX)
-    return f[f < F_MAX], [(o.p, o.frequency_hz) for o in ons if o.frequency_hz < F_MAX]
+    ons = flutter_onsets(system.M, system.K0, system.K1, p_max=MU_MAX, f_max_hz=F_MAX)
+    return f[f < F_MAX], [(o.p, o.frequency_hz) for o in ons]
 
 
 def fe_results(brake, supports, friction_at):

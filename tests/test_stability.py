@@ -515,3 +515,41 @@ def test_onsets_of_random_systems_match_the_dense_scan():
             assert o.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-3), trial
         several += len(got) > 1
     assert several >= 5  # the draw does exercise more than one onset per system
+
+
+def test_onsets_in_a_frequency_band_are_the_full_list_filtered():
+    """f_max_hz resolves only the branches in (1.2×) the band: the same onsets as the full scan
+    filtered to the band, on random 8-DOF systems whose frequencies spread over a decade."""
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(21)
+    compared = 0
+    for trial in range(12):
+        w = np.sort(rng.uniform(1.0, 10.0, 8))
+        K0 = np.diag(w**2)
+        F = rng.standard_normal((8, 8))
+        K1 = (F - F.T) * rng.uniform(0.5, 3.0)
+        C = np.diag(0.01 * w) if trial % 2 else None
+        f_max = float(w[4] / (2 * np.pi))
+        full = [o for o in flutter_onsets(np.eye(8), K0, K1, C, p_max=2.0) if o.frequency_hz <= f_max]
+        band = flutter_onsets(np.eye(8), K0, K1, C, p_max=2.0, f_max_hz=f_max)
+        assert [round(o.p, 9) for o in band] == [round(o.p, 9) for o in full], trial
+        compared += len(full)
+    assert compared >= 5
+
+
+def test_first_onset_in_a_band_is_the_first_of_the_band_list():
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(21)
+    for trial in range(12):
+        w = np.sort(rng.uniform(1.0, 10.0, 8))
+        F = rng.standard_normal((8, 8))
+        K1 = (F - F.T) * rng.uniform(0.5, 3.0)
+        f_max = float(w[4] / (2 * np.pi))
+        args = (np.eye(8), np.diag(w**2), K1)
+        first = flutter_onset(*args, p_max=2.0, f_max_hz=f_max)
+        every = flutter_onsets(*args, p_max=2.0, f_max_hz=f_max)
+        assert (first is None) == (not every), trial
+        if first is not None:
+            assert first.p == every[0].p, trial

@@ -70,9 +70,10 @@ class _Problem:
     not left to LAPACK alone.
     """
 
-    def __init__(self, M, K0, K1, C):
+    def __init__(self, M, K0, K1, C, band: float = math.inf):
         import scipy.linalg as sl
 
+        self.band = band  # |s| above it (rad/s) is outside the asked frequency band
         self.sl = sl
         self.damped = C is not None
         n = M.shape[0]
@@ -118,11 +119,17 @@ class _Problem:
         r = 1j * np.sqrt(vals.astype(complex))
         return np.concatenate([r, -r])
 
+    def in_band(self, vals, margin: float = 1.0) -> np.ndarray:
+        """Mask of tracked values whose |s| lies within ``margin`` × the band."""
+        mag = np.abs(vals) if self.damped else np.sqrt(np.abs(vals))
+        return mag <= margin * self.band
+
     def growth(self, p) -> tuple[float, complex]:
-        """Largest normalised growth g (:mod:`~brakegen.stability.band`) at p and its s."""
+        """Largest normalised growth g (:mod:`~brakegen.stability.band`) at p, among the modes in
+        the band, and its s."""
         w, _, _ = self.eig(p)
         s = self.s_of(w)
-        g = normalised_growth(s)
+        g = np.where(np.abs(s.imag) <= self.band, normalised_growth(s), -np.inf)
         k = int(np.argmax(g))
         return float(g[k]), complex(s[k])
 
@@ -133,9 +140,11 @@ class _Problem:
         nd.vals = w
         nd.scale = float(np.max(np.abs(w))) or 1.0
         nd.ders = _derivatives(w, vl, vr, self.A1, nd.scale)
-        g = normalised_growth(self.s_of(w))
+        s = self.s_of(w)
+        g = normalised_growth(s)
         nd.growth = float(np.max(g))
-        nd.count = int(np.count_nonzero(g > NEUTRAL))  # growing modes (one per complex λ pair)
+        # growing modes in the band (two s per complex λ pair of an undamped system)
+        nd.count = int(np.count_nonzero((g > NEUTRAL) & (np.abs(s.imag) <= self.band)))
         nd.unstable = nd.count > 0
         return nd
 
@@ -178,7 +187,7 @@ def _derivatives(w, vl, vr, A1, scale):
     return d
 
 
-def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> bool:
+def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25) -> bool:
     """Is [a, b] free of instability to first order? (see flutter_onset's docstring)
 
     1. every eigenvalue at m lies within η·(its gap) of the first-order predictions from both
@@ -188,34 +197,45 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
        circulatory coupling is a flutter window as narrow as the coupling;
     3. damped: as many branches are predicted (linearly, from either end) to be growing at m
        as are growing there.
+
+    With a frequency band, only eigenvalues within 1.2× the band (|s|) are checked.
     """
     from scipy.optimize import linear_sum_assignment
 
+    damped = prob.damped
     h = b.p - a.p
     floor = _CLUSTER * 10 * np.abs(m.vals) + 1e-13 * m.scale
     vm = m.vals
+    watch_m = prob.in_band(vm, 1.2)
     gaps = np.abs(vm[:, None] - vm[None, :])
     gaps[gaps <= floor[:, None]] = np.inf
     gap = np.min(gaps, axis=1)
     gap = np.where(np.isfinite(gap), gap, m.scale)
     tol = eta * np.maximum(gap, floor)
     for pred in (a.vals + 0.5 * h * a.ders, b.vals - 0.5 * h * b.ders):
-        if not np.all(np.isfinite(pred)):
+        watch_p = prob.in_band(np.where(np.isfinite(pred), pred, 0.0), 1.2) | ~np.isfinite(pred)
+        if not np.all(np.isfinite(pred[watch_p])):
             return False
+        pred = np.where(np.isfinite(pred), pred, 0.0)
         dist = np.abs(vm[:, None] - pred[None, :])
-        if np.any(np.min(dist, axis=1) > tol):
+        if np.any((np.min(dist, axis=1) > tol) & watch_m):
             return False
         # and each prediction must land on some eigenvalue
         j = np.argmin(dist, axis=0)
-        if np.any(dist[j, np.arange(len(pred))] > tol[j]):
+        if np.any((dist[j, np.arange(len(pred))] > tol[j]) & watch_p):
             return False
-        if damped and np.count_nonzero(normalised_growth(pred) > NEUTRAL) != m.count:
-            return False
+        if damped:
+            sp_ = pred
+            grows = (normalised_growth(sp_) > NEUTRAL) & (np.abs(sp_.imag) <= prob.band)
+            if np.count_nonzero(grows) != m.count:
+                return False
     # branches exchanging order: matched through the predictions over the whole interval
     fa = np.where(np.isfinite(a.ders), a.vals + h * a.ders, a.vals)
     bb = np.where(np.isfinite(b.ders), b.vals - h * b.ders, b.vals)
     cost = np.abs(fa[:, None] - b.vals[None, :]) + np.abs(a.vals[:, None] - bb[None, :])
     rows, cols = linear_sum_assignment(cost)
+    keep = prob.in_band(a.vals[rows], 1.2) | prob.in_band(b.vals[cols], 1.2)
+    rows, cols = rows[keep], cols[keep]
     sep = 1e3 * np.finfo(float).eps * max(a.scale, b.scale)  # noise level, not the floor
     if damped:  # order in ω among branches in the upper half plane at both ends
         keep = (a.vals[rows].imag > sep) & (b.vals[cols].imag > sep)
@@ -230,7 +250,8 @@ def _resolved(a: _Node, m: _Node, b: _Node, damped: bool, eta: float = 0.25) -> 
 
 
 def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
-                  min_width: float | None = None, max_evals: int = 4000) -> Onset | None:
+                  min_width: float | None = None, max_evals: int = 4000,
+                  f_max_hz: float | None = None) -> Onset | None:
     """The first p ≥ 0 at which ``M ẍ + C ẋ + (K0 + p K1) x = 0`` has a growing mode.
 
     Single system (M, K0, K1, C of shape (n, n); not batched). ``p`` is typically the friction
@@ -288,12 +309,13 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     random brakes (tests and ``make bench``). Costs: ~60–300 eigen-solves of size n
     (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake.
     """
-    onsets = _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only=True)
+    onsets = _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=True)
     return onsets[0] if onsets else None
 
 
 def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
-                   min_width: float | None = None, max_evals: int = 8000) -> list[Onset]:
+                   min_width: float | None = None, max_evals: int = 8000,
+                   f_max_hz: float | None = None) -> list[Onset]:
     """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending.
 
     The scan of :func:`flutter_onset` (same arguments, same guarantee), carried on past the first
@@ -303,11 +325,15 @@ def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     right end farthest from every eigenvalue growing at the left end). Restabilisations (a
     pair turning neutral again) are passed over. Modes growing already at p = 0 give one onset
     with start "already" (the fastest); a doublet start gives one with start "doublet".
+
+    ``f_max_hz`` (both functions): only modes with frequency |Im s|/2π ≤ f_max_hz count, and
+    only branches within 1.2× that band are resolved — the top of a Ritz basis is not
+    converged and goes unstable at tiny p, which would cost most of the scan's work.
     """
-    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only=False)
+    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=False)
 
 
-def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list[Onset]:
+def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only) -> list[Onset]:
     M = _square("M", M)
     n = M.shape[-1]
     if M.ndim != 2:
@@ -332,14 +358,17 @@ def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> li
     if len(free) == n:
         return []  # nothing holds any coordinate: pure drift, nothing grows
     M, K0, K1, C = _condense(M, K0, K1, C, free)
-    found = _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only)
+    if f_max_hz is not None and not (isinstance(f_max_hz, (int, float, np.floating)) and f_max_hz > 0):
+        raise InputError("f_max_hz: must be a number > 0 (Hz) or None")
+    band = math.inf if f_max_hz is None else 2 * math.pi * float(f_max_hz)
+    found = _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only)
     if len(free):  # the free drifts (ω = 0) sort first in complex_modes order
         found = [replace(o, modes=(o.modes[0] + len(free), o.modes[1] + len(free))) for o in found]
     return found
 
 
-def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list[Onset]:
-    prob = _Problem(M, K0, K1, C)
+def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -> list[Onset]:
+    prob = _Problem(M, K0, K1, C, band)
     cache: dict[float, _Node] = {}
 
     def node(p: float) -> _Node:
@@ -372,9 +401,13 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list
         if nb.count != na.count:
             if w <= max(1e-9 * b, min_width) or m in (a, b):
                 if nb.count > na.count and not (found and a == 0.0):
-                    brackets.append((a, b))
                     if first_only:
-                        break
+                        onset = _report_interior(prob, node, sorted(p for p in cache if p <= a),
+                                                 (a, b), ref, unresolved)
+                        if onset is not None:  # (a band entry is no onset: go on)
+                            return found + [onset]
+                        continue
+                    brackets.append((a, b))
                 continue  # a restabilisation, or the doublet/already start reported above
             stack.append((m, b))
             stack.append((a, m))
@@ -384,13 +417,15 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, first_only) -> list
             unresolved += 1 if exhausted and w > min_width else 0
             continue
         nm = node(m)
-        if nm.count == na.count and _resolved(na, nm, nb, prob.damped):
+        if nm.count == na.count and _resolved(na, nm, nb, prob):
             continue
         stack.append((m, b))
         stack.append((a, m))
     for bracket in brackets:
         nodes_left = sorted(p for p in cache if p <= bracket[0])
         onset = _report_interior(prob, node, nodes_left, bracket, ref, unresolved)
+        if onset is None:
+            continue
         last = found[-1] if found else None
         # at a coalescence the eigenvalues carry √ε errors, so the count may flicker across the
         # band within ~1e-9 of the onset and the scan bracket the same event more than once
@@ -468,10 +503,10 @@ def _doublet_split(prob: _Problem, n0: _Node, p_max: float):
 
 
 def _sigma_of(prob: _Problem, p: float) -> tuple[float, complex]:
-    """max Re s at p (1/s) and that eigenvalue."""
+    """max Re s at p (1/s) among the modes in the band, and that eigenvalue."""
     w, _, _ = prob.eig(p)
     s = prob.s_of(w)
-    k = int(np.argmax(s.real))
+    k = int(np.argmax(np.where(np.abs(s.imag) <= prob.band, s.real, -np.inf)))
     return float(s[k].real), complex(s[k])
 
 
@@ -530,9 +565,10 @@ def _new_growing(prob: _Problem, na: _Node, nb: _Node) -> complex:
     onset: the fastest growing at b)."""
     sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals)
     ga, gb = normalised_growth(sa), normalised_growth(sb)
-    grow_a, cand = sa[ga > NEUTRAL], np.flatnonzero(gb > NEUTRAL)
+    inb = np.abs(sb.imag) <= prob.band
+    grow_a, cand = sa[(ga > NEUTRAL) & (np.abs(sa.imag) <= prob.band)], np.flatnonzero((gb > NEUTRAL) & inb)
     if len(grow_a) == 0:
-        return complex(sb[int(np.argmax(gb))])
+        return complex(sb[int(np.argmax(np.where(inb, gb, -np.inf)))])
     dist = np.min(np.abs(sb[cand][:, None] - grow_a[None, :]), axis=1)
     return complex(sb[int(cand[int(np.argmax(dist))])])
 
@@ -559,10 +595,15 @@ def _brentq_back(f, a, b, positive_below):
     return None
 
 
-def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset:
+def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset | None:
     a, b = bracket
     s_b = _new_growing(prob, node(a), node(b))  # the mode that starts to grow in the bracket
     s_scale = float(np.max(np.abs(prob.s_of(node(b).vals))))
+    if math.isfinite(prob.band):
+        s_a = prob.s_of(node(a).vals)
+        k = int(np.argmin(np.abs(s_a - s_b)))
+        if normalised_growth(s_a)[k] > NEUTRAL:
+            return None  # a mode growing already, entering the band from above: not an onset
 
     def branch(p):
         """(g, s) of the crossing branch: the eigenvalue at p nearest to s_b."""
