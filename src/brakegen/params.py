@@ -76,6 +76,7 @@ from os import PathLike
 from typing import Any
 
 from brakegen.errors import InputError, PlausibilityWarning
+from brakegen.ritz_params import RitzModel, check_ritz, check_supports
 
 __all__ = [
     "Brake",
@@ -205,6 +206,9 @@ class Model:
     ``friction``: Coulomb μ as written in the file (any finite number).
     ``rotation``: "forward" or "reverse" (reverse is μ → −μ; see :attr:`signed_friction`).
     ``damping``: modal damping ratios (:class:`Damping`).
+    ``basis``: "paper" (the per-order 4-DOF model) or "ritz" (the whole-brake Ritz model, SPEC
+    §10); ``ritz``: its :class:`~brakegen.ritz_params.RitzModel` (None for "paper"). With "ritz"
+    the paper-only keys (family, order, method, drum_orders, field) are still validated but unused.
     """
 
     field: str
@@ -215,6 +219,8 @@ class Model:
     friction: float
     rotation: str
     damping: Damping
+    basis: str = "paper"
+    ritz: RitzModel | None = None
 
     @property
     def rotation_sign(self) -> float:
@@ -356,6 +362,12 @@ class Brake:
                 "drum_orders": list(m.drum_orders), "friction": m.friction, "rotation": m.rotation,
                 "signed_friction": m.signed_friction,
                 "damping": {"drum": m.damping.drum, "leading": m.damping.leading, "trailing": m.damping.trailing},
+                # basis and ritz only for a Ritz brake: a paper brake's JSON is as before
+                **({"basis": m.basis, "ritz": {
+                    "drum_orders": list(m.ritz.drum_orders), "drum": m.ritz.drum,
+                    "shoe_modes": m.ritz.shoe_modes, "friction_at": m.ritz.friction_at,
+                    "f_max": m.ritz.f_max, "supports": m.ritz.supports_dict,
+                }} if m.ritz is not None else {}),
             },
         }
 
@@ -438,6 +450,7 @@ _CHOICES = {
     "family": ("symmetric", "antisymmetric"),
     "method": ("exact", "improved", "okamura"),
     "rotation": ("forward", "reverse"),
+    "basis": ("paper", "ritz"),
 }
 
 _SCHEMA: dict[str, dict[str, tuple[str, str]]] = {
@@ -452,8 +465,8 @@ _SCHEMA: dict[str, dict[str, tuple[str, str]]] = {
         "length": ("positive", "m"),
     },
     "shoe": dict(_SHOE_KEYS),
-    "leading": dict(_PLACED_SHOE),
-    "trailing": dict(_PLACED_SHOE),
+    "leading": {**_PLACED_SHOE, "supports": ("supports", "")},
+    "trailing": {**_PLACED_SHOE, "supports": ("supports", "")},
     "lining": {
         "E": ("positive", "Pa"),
         "thickness": ("positive", "m"),
@@ -469,9 +482,13 @@ _SCHEMA: dict[str, dict[str, tuple[str, str]]] = {
         "friction": ("finite", ""),
         "rotation": ("choice", ""),
         "damping": ("damping", ""),
+        "basis": ("choice", ""),
+        "ritz": ("ritz", ""),
     },
 }
 _SECTIONS = tuple(_SCHEMA)
+# Keys that are tables of the Ritz model, not values: not sweepable, not read by Brake.value.
+_TABLE_KINDS = ("damping", "ritz", "supports")
 _DAMPING_KEYS = ("drum", "leading", "trailing")
 _DRUM_EXPLICIT = ("radius", "area", "inertia")
 _DRUM_RECTANGULAR = ("braking_radius", "wall", "length")
@@ -482,7 +499,8 @@ KEY_ALIASES = {"friction": "model.friction"}
 
 #: The numeric keys :meth:`Brake.with_value` accepts (plus the aliases of :data:`KEY_ALIASES`).
 SWEEPABLE_KEYS: tuple[str, ...] = tuple(
-    [f"{s}.{k}" for s in ("drum", "shoe", "leading", "trailing", "lining") for k in _SCHEMA[s]]
+    [f"{s}.{k}" for s in ("drum", "shoe", "leading", "trailing", "lining") for k in _SCHEMA[s]
+     if _SCHEMA[s][k][0] not in _TABLE_KINDS]
     + ["model.order", "model.friction"]
     + [f"model.damping.{k}" for k in _DAMPING_KEYS]
 )
@@ -495,11 +513,11 @@ def _split_key(key: str) -> tuple[str, ...]:
     parts = tuple(key.split("."))
     if parts[0] in _SCHEMA:
         keys = _SCHEMA[parts[0]]
-        if len(parts) == 2 and parts[1] in keys and not (parts[0] == "model" and parts[1] == "damping"):
+        if len(parts) == 2 and parts[1] in keys and keys[parts[1]][0] not in _TABLE_KINDS:
             return parts
         if parts[:2] == ("model", "damping") and len(parts) == 3 and parts[2] in _DAMPING_KEYS:
             return parts
-    every = [f"{s}.{k}" for s in _SECTIONS for k in _SCHEMA[s] if k != "damping"]
+    every = [f"{s}.{k}" for s in _SECTIONS for k in _SCHEMA[s] if _SCHEMA[s][k][0] not in _TABLE_KINDS]
     every += [f"model.damping.{k}" for k in _DAMPING_KEYS] + list(KEY_ALIASES)
     raise InputError(f"unknown parameter {key}{_did_you_mean(key, every)} (e.g. lining.E, leading.arc, friction)")
 
@@ -619,6 +637,10 @@ def _check(prefix: str, key: str, value: Any, kind: str, unit: str) -> Any:
                 f"listed more than once; {key} must be {allowed}"
             )
         return tuple(value)
+    if kind == "ritz":
+        return check_ritz(prefix, value)
+    if kind == "supports":
+        return check_supports(prefix, key.split(".")[0], value)
     if kind == "damping":
         if not isinstance(value, dict):
             raise _bad(prefix, key, value, _ALLOWED[kind], note="type")
@@ -792,6 +814,26 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
     for key in ("family", "order", "method", "drum_orders", "friction"):
         if key not in m:
             raise InputError(f"{prefix}missing key model.{key}")
+    basis = m.get("basis", "paper")
+    supports = values["leading"].get("supports", ()) + values["trailing"].get("supports", ())
+    ritz = None
+    if basis == "paper":
+        if "ritz" in m:
+            raise InputError(f'{prefix}[model.ritz] given with model.basis = "paper": it applies only to '
+                             f'basis = "ritz"')
+        for name in ("leading", "trailing"):
+            if "supports" in values[name]:
+                raise InputError(f'{prefix}[{name}.supports] given with model.basis = "paper": supports '
+                                 f'apply only to basis = "ritz"')
+    else:
+        if "ritz" not in m:
+            raise InputError(f'{prefix}missing section [model.ritz]: model.basis = "ritz" needs its basis '
+                             f'(drum_orders or drum_max_order)')
+        damping = m.get("damping", Damping())
+        if damping != Damping():
+            raise InputError(f'{prefix}model.damping: not yet supported with basis = "ritz" '
+                             f'(remove it or set every ratio to 0)')
+        ritz = RitzModel(**m["ritz"], supports=supports)
     model = Model(
         field=m.get("field", _MODEL_DEFAULTS["field"]),
         family=m["family"],
@@ -801,6 +843,8 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
         friction=m["friction"],
         rotation=m.get("rotation", _MODEL_DEFAULTS["rotation"]),
         damping=m.get("damping", Damping()),
+        basis=basis,
+        ritz=ritz,
     )
     return Brake(drum=drum, leading=lead, trailing=trail, lining=lining, model=model, source=source, _doc=doc)
 

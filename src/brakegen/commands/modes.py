@@ -23,6 +23,12 @@ content of every mode.
    "operating_point": {"mu": signed mu, "drum_orders": [{"S": int, "modes": [{"frequency_hz",
        "growth_rate", "damping_ratio", "effective_damping", "unstable",
        "content": {"drum", "leading", "trailing"}}]}]}}
+
+basis = "ritz" (the whole-brake Ritz model; no per-order table): the mu = 0 modes below
+model.ritz.f_max, each with its kinetic-energy content (drum, each shoe and its rigid/flexural
+parts, drum orders). --json: {"params", "basis": "ritz", "n", "f_max",
+  "modes": [{"frequency_hz", "content": {"drum", "leading", "trailing", "leading_rigid",
+  "leading_flexural", "trailing_rigid", "trailing_flexural", "drum_orders": {"S": share}}}]}
 """
 
 
@@ -37,6 +43,10 @@ def run(args) -> int:
     from brakegen.fileio import to_json
 
     brake = params.load(args.params)
+    if brake.model.basis == "ritz":
+        from brakegen.commands._ritz import run_modes
+
+        return run_modes(args, brake)
     orders = analysis.natural_modes(brake)
     shoes = analysis.shoe_frequencies(brake)
     operating = analysis.operating_modes(brake)

@@ -37,6 +37,16 @@ neutral-axis radius of that ring or shoe):
               rotation = "forward"|"reverse" (default "forward"; reverse is μ -> -μ),
               damping = { drum = ζ, leading = ζ, trailing = ζ } (modal damping ratios,
               0 <= ζ < 1, each default 0)
+              basis = "paper"|"ritz" (default "paper": the per-order 4-DOF model).
+              With "ritz" the paper-only keys family, order, method, drum_orders, field are
+              still required and validated but unused; damping must be 0 (not yet supported)
+  [model.ritz]  basis = "ritz" only: drum_orders = [0, 1, 2, …] (distinct integers >= 0) or
+              drum_max_order = N (orders 0 … N), exactly one; drum = "extensible"|"inextensible"
+              (default "extensible"); shoe_modes = { symmetric = N, antisymmetric = N,
+              rigid = true } (defaults 1, 1, true); friction_at = "surface"|"neutral" (default
+              "surface"); f_max (Hz, default 10000: modes and onsets are listed below it)
+  [leading.supports], [trailing.supports]  basis = "ritz" only: start = { radial = k,
+              tangential = k }, end = { … } (N/m, each default 0; an absent end is free)
 
 Partial files: a file is a complete description of one brake — nothing is filled in from the
 reference brake. Every section is required, and every key in it except the [model] defaults

@@ -25,6 +25,14 @@ forward and friction = 0.4 reverse are the same brake. Damping: model.damping (m
        "growth_rate", "damping_ratio", "effective_damping", "unstable",
        "content": {"drum", "leading", "trailing"}}]}]}}
 mu_critical is null when the order is stable for |mu| <= mu_max.
+
+basis = "ritz" (the whole-brake Ritz model, undamped): every onset for 0 <= |mu| <= mu_max in
+the direction of the signed friction with frequency below model.ritz.f_max, sorted by mu_c (|mu|
+at the onset), and the complex modes at the signed friction below f_max. --json:
+  {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
+   "onsets": [{"mu_c", "frequency_hz", "content", "mechanism"}],
+   "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate", "damping_ratio",
+       "effective_damping", "content"}]}}   (content as in `brakegen modes --help`)
 """
 
 
@@ -41,6 +49,10 @@ def run(args) -> int:
     from brakegen.fileio import to_json
 
     brake = params.load(args.params)
+    if brake.model.basis == "ritz":
+        from brakegen.commands._ritz import run_stability
+
+        return run_stability(args, brake)
     onsets = analysis.critical_friction(brake, mu_max=args.mu_max)
     operating = analysis.operating_modes(brake)
     m = brake.model

@@ -108,6 +108,9 @@ def run(args) -> int:
     from brakegen.fileio import atomic_open
 
     brake = params.load(args.params)
+    from brakegen.commands._ritz import refuse
+
+    refuse("sweep", brake)  # paper basis only, for now
     axes = sweep.parse_axes(args.vary)
     orders = args.orders or list(brake.model.drum_orders)
     fmt = "json" if args.json else args.format

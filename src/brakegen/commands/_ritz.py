@@ -1,0 +1,87 @@
+"""``modes`` and ``stability`` for a ``basis = "ritz"`` brake (:mod:`brakegen.ritz_analysis`).
+
+--json schemas (Hz, 1/s, signed μ; content: :mod:`brakegen.ritz_analysis`):
+  modes:     {"params", "basis": "ritz", "n": int, "f_max": Hz,
+              "modes": [{"frequency_hz", "content": {…}}]}
+  stability: {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
+              "onsets": [{"mu_c", "frequency_hz", "content", "mechanism"}],
+              "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate",
+                  "damping_ratio", "effective_damping", "content"}]}}
+"""
+
+from __future__ import annotations
+
+RITZ_HELP = """\
+basis = "ritz" ([model] basis, [model.ritz]): the whole-brake Ritz model (all drum orders in one
+system, shoe rigid motion, supports; no damping yet). Listed below model.ritz.f_max only.
+"""
+
+
+def _operating_lines(mu, modes) -> list[str]:
+    from brakegen import ritz_analysis as ra
+    from brakegen.commands._modetable import CONVENTIONS
+
+    out = [f"Complex modes at mu = {mu:g} (signed, as in the equations of motion)", f"  {CONVENTIONS}",
+           f"{'mode':>4} {'f [Hz]':>10} {'sigma [1/s]':>12} {'zeta':>10} {'eff':>10}  {ra.content_header()}"]
+    for i, m in enumerate(modes):
+        z = f"{m.damping_ratio:+10.2e}" if m.damping_ratio is not None else f"{'—':>10}"
+        e = f"{m.effective_damping:+10.2e}" if m.effective_damping is not None else f"{'—':>10}"
+        out.append(f"{i + 1:>4} {m.frequency_hz:10.2f} {m.growth_rate:12.4g} {z} {e}  {ra.content_cells(m.content)}")
+    return out
+
+
+def run_modes(args, brake) -> int:
+    from brakegen import ritz_analysis as ra
+    from brakegen.fileio import to_json
+
+    sys = ra.system(brake)
+    modes = ra.natural_modes(brake, sys)
+    r = brake.model.ritz
+    if args.json:
+        print(to_json({"params": args.params or "reference", "basis": "ritz", "n": sys.n, "f_max": r.f_max,
+                       "modes": [ra.mode_json(m, complex_=False) for m in modes]}), end="")
+        return 0
+    print(f"Natural frequencies at mu = 0 below {r.f_max:g} Hz — {args.params or 'reference brake'}; "
+          f"Ritz basis, n = {sys.n} ({r.drum} drum, friction at {r.friction_at})")
+    print(f"{'mode':>4} {'f [Hz]':>10}  {ra.content_header()}")
+    for i, m in enumerate(modes):
+        print(f"{i + 1:>4} {m.frequency_hz:10.2f}  {ra.content_cells(m.content)}")
+    return 0
+
+
+def run_stability(args, brake) -> int:
+    from brakegen import ritz_analysis as ra
+    from brakegen.fileio import to_json
+
+    sys = ra.system(brake)
+    ons = ra.onsets(brake, mu_max=args.mu_max, sys=sys)
+    operating = ra.operating_modes(brake, sys)
+    m, r = brake.model, brake.model.ritz
+    if args.json:
+        print(to_json({
+            "params": args.params or "reference", "basis": "ritz", "n": sys.n, "f_max": r.f_max,
+            "friction": m.friction, "rotation": m.rotation, "mu_max": args.mu_max,
+            "onsets": [{"mu_c": o.mu_c, "frequency_hz": o.frequency_hz, "content": o.content,
+                        "mechanism": o.mechanism} for o in ons],
+            "operating_point": {"mu": m.signed_friction,
+                                "modes": [ra.mode_json(md, complex_=True) for md in operating]},
+        }), end="")
+        return 0
+    print(f"Stability — {args.params or 'reference brake'}; mu = {m.friction} ({m.rotation} rotation); "
+          f"Ritz basis, n = {sys.n}; onsets for |mu| <= {args.mu_max:g} below {r.f_max:g} Hz")
+    print(f"{'mu_c':>8} {'onset Hz':>10} {'mechanism':>10}  {ra.content_header()}")
+    for o in ons:
+        print(f"{o.mu_c:8.4f} {o.frequency_hz:10.1f} {o.mechanism:>10}  {ra.content_cells(o.content)}")
+    if not ons:
+        print("  (none)")
+    print()
+    print("\n".join(_operating_lines(m.signed_friction, operating)))
+    return 0
+
+
+def refuse(command: str, brake) -> None:
+    """Raise the one-line InputError of a command that supports only basis = "paper"."""
+    from brakegen.errors import InputError
+
+    if brake.model.basis == "ritz":
+        raise InputError(f'{command}: basis = "ritz" is not supported yet; use modes or stability')

@@ -1,0 +1,172 @@
+"""What ``brakegen modes`` and ``brakegen stability`` compute for a ``basis = "ritz"`` brake.
+
+The system is :func:`brakegen.ritz_quadrature.assemble` of the brake on
+:meth:`DofLayout.ritz <brakegen.layout.DofLayout.ritz>` of its ``[model.ritz]`` (undamped: C is
+None). Frequencies in Hz, growth rates σ in 1/s, μ signed as in the equations of motion
+(SPEC §1; the stiffness at μ is K0 + μ·K1). Only modes and onsets below ``f_max`` are listed:
+a truncated basis's top modes are not converged.
+
+Content of a mode x (real or complex): kinetic-energy shares of groups of coordinates taken from
+the layout (no literal index) — each group g's x_gᴴ M_gg x_g over the sum of all groups'. The
+groups are the drum's orders and each shoe's rigid and flexural coordinates; cross terms between
+groups (a shoe's rigid and flexural coordinates are not M-orthogonal) are left out, so the shares
+are ≥ 0 and add to 1. Keys: "drum", "leading", "trailing" (the components), "leading_rigid",
+"leading_flexural", "trailing_rigid", "trailing_flexural" (adding to their shoe's share), and
+"drum_orders" {"S": share} (adding to the drum's share).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakegen.errors import InputError
+
+
+def _ritz(brake):
+    if brake.model.ritz is None:
+        raise InputError(f'{brake.source}: model.basis = "paper"; this needs basis = "ritz"')
+    return brake.model.ritz
+
+
+def system(brake):
+    """The :class:`~brakegen.system.System` of a Ritz brake (layout, M, K, K_sup, A, B; C None)."""
+    from brakegen.layout import DofLayout
+    from brakegen.ritz_quadrature import assemble
+
+    r = _ritz(brake)
+    layout = DofLayout.ritz(drum_orders=r.drum_orders, drum=r.drum, shoe_modes=r.shoe_modes)
+    if layout.size == 0:
+        raise InputError(f"{brake.source}: model.ritz gives an empty basis (no drum order with a coordinate, "
+                         f"no shoe mode)")
+    return assemble(brake, layout, friction_at=r.friction_at, supports=r.supports_dict or None)
+
+
+def _groups(layout) -> dict[tuple, np.ndarray]:
+    """{(component, part): indices}: part an S for the drum, "rigid"/"flexural" for a shoe."""
+    out: dict[tuple, list[int]] = {}
+    for i, dof in enumerate(layout):
+        part = dof.order if dof.component == "drum" else ("rigid" if dof.kind == "rigid" else "flexural")
+        out.setdefault((dof.component, part), []).append(i)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def content(M: np.ndarray, layout, x: np.ndarray) -> dict:
+    """The kinetic-energy shares of mode ``x`` (module docstring for the keys)."""
+    groups = _groups(layout)
+    e = {k: float(np.real(np.vdot(x[idx], M[np.ix_(idx, idx)] @ x[idx]))) for k, idx in groups.items()}
+    total = sum(e.values()) or 1.0
+    out = {name: 0.0 for name in ("drum", "leading", "trailing")}
+    for shoe in ("leading", "trailing"):
+        for part in ("rigid", "flexural"):
+            out[f"{shoe}_{part}"] = 0.0
+    orders = {}
+    for (comp, part), v in e.items():
+        share = v / total
+        out[comp] += share
+        if comp == "drum":
+            orders[str(part)] = share
+        else:
+            out[f"{comp}_{part}"] += share
+    out["drum_orders"] = {S: orders[S] for S in sorted(orders, key=int)}
+    return out
+
+
+@dataclass(frozen=True)
+class RitzMode:
+    """One mode: ``frequency_hz`` (Hz), ``growth_rate`` σ (1/s; 0 at μ = 0), ``content`` (shares)."""
+
+    frequency_hz: float
+    growth_rate: float
+    content: dict
+
+    @property
+    def damping_ratio(self) -> float | None:
+        """ζ = −σ/|s| (None for s = 0)."""
+        mag = math.hypot(self.growth_rate, 2 * math.pi * self.frequency_hz)
+        return -self.growth_rate / mag if mag > 0 else None
+
+    @property
+    def effective_damping(self) -> float | None:
+        """The CEA effective damping −2σ/ω (None for ω = 0)."""
+        w = 2 * math.pi * self.frequency_hz
+        return -2.0 * self.growth_rate / w if w > 0 else None
+
+
+def natural_modes(brake, sys=None) -> list[RitzMode]:
+    """The μ = 0 modes below f_max: ``scipy.linalg.eigh(K0, M)``, ω = √max(λ, 0), ascending."""
+    import scipy.linalg as sl
+
+    sys = sys or system(brake)
+    lam, vec = sl.eigh(sys.K0, sys.M)
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    return [RitzMode(float(f[k]) + 0.0, 0.0, content(sys.M, sys.layout, vec[:, k]))
+            for k in range(f.size) if f[k] < brake.model.ritz.f_max]
+
+
+def operating_modes(brake, sys=None) -> list[RitzMode]:
+    """The complex modes at the configured signed μ below f_max (``complex_modes`` order:
+    ω ascending)."""
+    from brakegen.stability import complex_modes
+
+    sys = sys or system(brake)
+    cm = complex_modes(sys.M, sys.stiffness(brake.model.signed_friction))
+    f = cm.frequency_hz
+    return [RitzMode(float(f[k]) + 0.0, float(cm.sigma[k]) + 0.0, content(sys.M, sys.layout, cm.shapes[:, k]))
+            for k in range(f.size) if f[k] < brake.model.ritz.f_max]
+
+
+@dataclass(frozen=True)
+class RitzOnset:
+    """One onset: ``mu_c`` = |μ| at which the branch starts to grow (in the configured friction
+    direction), ``frequency_hz`` there, ``mechanism`` ("flutter"|"divergence"), ``content`` of
+    the mode at the onset (the eigenvector at μ_c nearest in s to iω_c)."""
+
+    mu_c: float
+    frequency_hz: float
+    mechanism: str
+    content: dict
+
+
+def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
+    """Every onset for 0 ≤ |μ| ≤ mu_max in the direction ``brake.model.friction_direction``
+    (:func:`~brakegen.stability.flutter_onsets` on M, K0, sign·K1) below f_max, by mu_c."""
+    from brakegen.stability import complex_modes, flutter_onsets
+
+    sys = sys or system(brake)
+    sign = brake.model.friction_direction
+    K1 = sign * sys.K1
+    out = []
+    for o in flutter_onsets(sys.M, sys.K0, K1, p_max=mu_max):
+        if not o.frequency_hz < brake.model.ritz.f_max:
+            continue
+        cm = complex_modes(sys.M, sys.K0 + o.p * K1)
+        k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))
+        out.append(RitzOnset(float(o.p), float(o.frequency_hz), o.mechanism,
+                             content(sys.M, sys.layout, cm.shapes[:, k])))
+    return sorted(out, key=lambda o: o.mu_c)
+
+
+def mode_json(m: RitzMode, *, complex_: bool) -> dict:
+    """One mode as the ``--json`` schemas have it."""
+    if not complex_:
+        return {"frequency_hz": m.frequency_hz, "content": m.content}
+    return {"frequency_hz": m.frequency_hz, "growth_rate": m.growth_rate, "damping_ratio": m.damping_ratio,
+            "effective_damping": m.effective_damping, "content": m.content}
+
+
+def _top_orders(c: dict, n: int = 3) -> str:
+    best = sorted(c["drum_orders"].items(), key=lambda kv: -kv[1])[:n]
+    return " ".join(f"S{S}:{v:.2f}" for S, v in best if v >= 0.005) or "—"
+
+
+def content_header() -> str:
+    return f"{'drum':>5} {'lead':>5} {'(rig)':>5} {'trail':>5} {'(rig)':>5}  main drum orders"
+
+
+def content_cells(c: dict) -> str:
+    """The text table's content columns: drum, leading (its rigid part), trailing (rigid), orders."""
+    return (f"{c['drum']:5.3f} {c['leading']:5.3f} {c['leading_rigid']:5.3f} "
+            f"{c['trailing']:5.3f} {c['trailing_rigid']:5.3f}  {_top_orders(c)}")

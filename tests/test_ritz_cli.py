@@ -1,0 +1,229 @@
+"""`basis = "ritz"` parameter files and `brakegen modes` / `brakegen stability` on them.
+
+References: the onsets of an independent call of ``ritz_quadrature.assemble`` +
+``stability.flutter_onsets`` in the test; the FE reference values of the reference brake (free
+shoes, surface friction; bench/ritz_vs_fe.py, the FE of tests/test_ritz_vs_fe.py) within 2 %;
+``scipy.linalg.eigh(K0, M)`` for the μ = 0 frequencies; the paper output before the change (a
+file without ``basis``) for byte-identity.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+from conftest import assert_usage_error
+
+#: FE reference onsets μ_c of the reference brake, free shoes, friction at the contact surface
+#: (bench/ritz_vs_fe.py "reference, free, surface"; FE converged to < 0.1 %).
+FE_ONSETS = (0.0757, 0.4814, 0.6476, 1.4217)
+# A small basis (n = 41) that already has the first four onsets within 0.2 % of the FE values.
+ORDERS = list(range(8))
+MODES = {"symmetric": 2, "antisymmetric": 2, "rigid": True}
+PIN = {"start": {"radial": 1e9, "tangential": 1e9}, "end": {"tangential": 1e8}}
+RITZ = ('\n[model.ritz]\ndrum_orders = [0, 1, 2, 3, 4, 5, 6, 7]\n'
+        'shoe_modes = { symmetric = 2, antisymmetric = 2, rigid = true }\n')
+SUPPORTS = ('\n[leading.supports]\nstart = { radial = 1e9, tangential = 1e9 }\nend = { tangential = 1e8 }\n'
+            '\n[trailing.supports]\nstart = { radial = 1e9, tangential = 1e9 }\nend = { tangential = 1e8 }\n')
+
+
+def ritz_text(extra: str = RITZ, model_lines: str = 'basis = "ritz"', damping: str | None = None) -> str:
+    from brakegen import params
+
+    text = params.reference_text()
+    if damping is not None:
+        old = "damping  = { drum = 0.0, leading = 0.0, trailing = 0.0 }"
+        assert text.count(old) == 1
+        text = text.replace(old, damping)
+    assert text.count("\n[model]\n") == 1
+    return text.replace("\n[model]\n", f"\n[model]\n{model_lines}\n", 1) + extra
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ritz")
+    (d / "free.toml").write_text(ritz_text(), encoding="utf-8")
+    (d / "pinned.toml").write_text(ritz_text(RITZ + SUPPORTS), encoding="utf-8")
+    return d
+
+
+def direct(supports=None, orders=ORDERS, modes=MODES):
+    """The same brake assembled and solved here, not through params/commands."""
+    from brakegen import params
+    from brakegen.layout import DofLayout
+    from brakegen.ritz_quadrature import assemble
+
+    layout = DofLayout.ritz(drum_orders=orders, drum="extensible", shoe_modes=modes)
+    return assemble(params.reference(), layout, friction_at="surface", supports=supports)
+
+
+@pytest.fixture(scope="module")
+def free_system():
+    return direct()
+
+
+def expected_onsets(system, mu_max):
+    from brakegen.stability import flutter_onsets
+
+    # the reference brake turns forward with friction 0.4 > 0: onsets are searched at μ > 0
+    return [(o.p, o.frequency_hz) for o in flutter_onsets(system.M, system.K0, system.K1, p_max=mu_max)
+            if o.frequency_hz < 10_000.0]
+
+
+def test_stability_onsets_equal_flutter_onsets_and_the_fe_reference(cli, files, free_system):
+    out = cli("stability", "--params", files / "free.toml", "--json", "--mu-max", "1.5")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    got = [(o["mu_c"], o["frequency_hz"]) for o in data["onsets"]]
+    want = sorted(expected_onsets(free_system, 1.5))
+    assert len(got) == len(want) >= 4
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    # the physics: the first four onsets against the independent FE model, within 2 %
+    np.testing.assert_allclose([g[0] for g in got[:4]], FE_ONSETS, rtol=0.02)
+    for o in data["onsets"]:
+        assert o["mechanism"] == "flutter"
+        c = o["content"]
+        assert math.isclose(c["drum"] + c["leading"] + c["trailing"], 1.0, rel_tol=1e-12)
+        assert math.isclose(sum(c["drum_orders"].values()), c["drum"], rel_tol=1e-9, abs_tol=1e-12)
+    # operating point: the complex modes at μ = 0.4 below f_max, against eig of M⁻¹K(μ) here
+    op = data["operating_point"]
+    assert op["mu"] == 0.4
+    lam = np.linalg.eigvals(np.linalg.solve(free_system.M, free_system.K0 + 0.4 * free_system.K1))
+    s = 1j * np.sqrt(lam.astype(complex))
+    f = np.sort(s.imag / (2 * math.pi))
+    f = f[f < 10_000.0]
+    np.testing.assert_allclose([m["frequency_hz"] for m in op["modes"]], f, rtol=1e-9, atol=1e-6)
+    sigma = max(m["growth_rate"] for m in op["modes"])
+    assert math.isclose(sigma, np.max(np.abs(s.real)[s.imag / (2 * math.pi) < 10_000.0]), rel_tol=1e-8)
+    assert sigma > 0  # μ = 0.4 is past the S = 5 onset at 0.0757
+
+
+def test_modes_frequencies_equal_eigh(cli, files, free_system):
+    out = cli("modes", "--params", files / "free.toml", "--json")
+    assert out.status == 0, out.stderr
+    modes = json.loads(out.stdout)["modes"]
+    w2 = sl.eigh(free_system.K0, free_system.M, eigvals_only=True)
+    f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
+    f = f[f < 10_000.0]
+    # atol: the free shoes' rigid rotations are zero up to round-off (~1e-3 Hz)
+    np.testing.assert_allclose([m["frequency_hz"] for m in modes], f, rtol=1e-10, atol=1e-2)
+    for m in modes:
+        c = m["content"]
+        assert math.isclose(c["leading_rigid"] + c["leading_flexural"], c["leading"], abs_tol=1e-12)
+        assert math.isclose(c["drum"] + c["leading"] + c["trailing"], 1.0, rel_tol=1e-12)
+    # the free shoes' two rigid rotations are zero-frequency modes that live in one shoe each
+    assert [round(m["content"]["leading_rigid"] + m["content"]["trailing_rigid"], 6) for m in modes[:2]] == [1, 1]
+    text = cli("modes", "--params", files / "free.toml")
+    assert text.status == 0 and f"{f[2]:10.2f}" in text.stdout
+
+
+def test_supports_change_the_onsets(cli, files, free_system):
+    # |mu| <= 0.1 (the pinned S = 5 onset is at 0.051): the stiff pins make the scan slow
+    out = cli("stability", "--params", files / "pinned.toml", "--json", "--mu-max", "0.1")
+    assert out.status == 0, out.stderr
+    got = [(o["mu_c"], o["frequency_hz"]) for o in json.loads(out.stdout)["onsets"]]
+    want = sorted(expected_onsets(direct({"leading": PIN, "trailing": PIN}), 0.1))
+    assert len(got) == len(want) >= 1
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    free = sorted(expected_onsets(free_system, 0.1))
+    assert len(got) != len(free) or not np.allclose(got, free, rtol=1e-3)
+
+
+def test_text_stability_lists_onsets(cli, files):
+    out = cli("stability", "--params", files / "free.toml", "--mu-max", "0.1")
+    assert out.status == 0, out.stderr
+    assert "0.0757" in out.stdout and "8399.9" in out.stdout and "Complex modes at mu = 0.4" in out.stdout
+
+
+BAD = [
+    ('basis = "ritzz"', RITZ, "model.basis"),
+    ('basis = 1', RITZ, "model.basis"),
+    ('basis = "ritz"', "", "[model.ritz]"),
+    ('basis = "paper"', RITZ, "[model.ritz]"),
+    ('', RITZ, "[model.ritz]"),
+    ('basis = "paper"', SUPPORTS, "[leading.supports]"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_order = [0, 1]\n", "model.ritz.drum_order"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = [0, 1]\ndrum_max_order = 3\n", "drum_max_order"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = [0, 1.5]\n", "model.ritz.drum_orders"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = [2, 2]\n", "model.ritz.drum_orders"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = [-1]\n", "model.ritz.drum_orders"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = 3\n", "model.ritz.drum_orders"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = -1\n", "model.ritz.drum_max_order"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\ndrum = \"stiff\"\n", "model.ritz.drum"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nfriction_at = \"surfce\"\n", "model.ritz.friction_at"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nf_max = 0\n", "model.ritz.f_max"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nf_max = \"1e4\"\n", "model.ritz.f_max"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nshoe_modes = { symetric = 2 }\n",
+     "model.ritz.shoe_modes.symetric"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nshoe_modes = { symmetric = 2.0 }\n",
+     "model.ritz.shoe_modes.symmetric"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nshoe_modes = { rigid = 1 }\n",
+     "model.ritz.shoe_modes.rigid"),
+    ('basis = "ritz"', "\n[model.ritz]\ndrum_max_order = 4\nshoe_modes = 3\n", "model.ritz.shoe_modes"),
+    ('basis = "ritz"', RITZ + "\n[leading.supports]\nmiddle = { radial = 1.0 }\n", "leading.supports.middle"),
+    ('basis = "ritz"', RITZ + "\n[trailing.supports]\nstart = { radial = -1.0 }\n", "trailing.supports.start.radial"),
+    ('basis = "ritz"', RITZ + "\n[trailing.supports]\nstart = { axial = 1.0 }\n", "trailing.supports.start.axial"),
+    ('basis = "ritz"', RITZ + "\n[trailing.supports]\nend = { radial = true }\n", "trailing.supports.end.radial"),
+    ('basis = "ritz"', RITZ + "\n[trailing.supports]\nend = 5\n", "trailing.supports.end"),
+]
+
+
+@pytest.mark.parametrize("model_lines, extra, key", BAD, ids=[b[2] + str(i) for i, b in enumerate(BAD)])
+def test_bad_ritz_keys_are_one_line_errors(cli, tmp_path, model_lines, extra, key):
+    path = tmp_path / "bad.toml"
+    path.write_text(ritz_text(extra, model_lines), encoding="utf-8")
+    assert_usage_error(cli("stability", "--params", path), key)
+
+
+def test_unknown_ritz_key_suggests_the_nearest(cli, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(ritz_text("\n[model.ritz]\ndrum_max_order = 4\nfriction_ta = \"surface\"\n"), encoding="utf-8")
+    assert_usage_error(cli("modes", "--params", path), "model.ritz.friction_ta", "did you mean friction_at")
+
+
+def test_damping_message(cli, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(ritz_text(damping="damping = { drum = 0.01 }"), encoding="utf-8")
+    assert_usage_error(cli("modes", "--params", path), 'model.damping: not yet supported with basis = "ritz"')
+
+
+@pytest.mark.parametrize("command", ["report", "sweep"])
+def test_report_and_sweep_refuse_ritz(cli, files, tmp_path, command):
+    extra = ["--out", tmp_path / "out"] if command == "report" else ["--vary", "lining.E=1e8:2e8:2"]
+    assert_usage_error(cli(command, "--params", files / "free.toml", *extra),
+                       f'{command}: basis = "ritz" is not supported yet; use modes or stability')
+
+
+def test_paper_basis_is_byte_identical(cli, tmp_path, monkeypatch):
+    from brakegen import params
+
+    plain, explicit = tmp_path / "a", tmp_path / "b"
+    plain.mkdir()
+    explicit.mkdir()
+    (plain / "brake.toml").write_text(params.reference_text(), encoding="utf-8")
+    (explicit / "brake.toml").write_text(ritz_text("", 'basis = "paper"'), encoding="utf-8")
+    outs = []
+    for d in (plain, explicit):
+        monkeypatch.chdir(d)
+        outs.append([cli(c, "--params", "brake.toml", "--json") for c in ("stability", "modes")]
+                    + [cli("params", "--check", "brake.toml", "--json")])
+    for a, b in zip(*outs):
+        assert a.status == b.status == 0, (a.stderr, b.stderr)
+        assert a.stdout == b.stdout
+
+
+def test_drum_max_order_is_orders_zero_to_n():
+    from brakegen import params
+
+    a = params.loads(ritz_text("\n[model.ritz]\ndrum_max_order = 8\n"))
+    assert a.model.ritz.drum_orders == tuple(range(9))
+    assert a.model.ritz.shoe_modes == {"symmetric": 1, "antisymmetric": 1, "rigid": True}
+    b = params.loads(ritz_text(RITZ + SUPPORTS))
+    assert b.model.ritz.supports_dict == {"leading": PIN | {"end": {"radial": 0.0, "tangential": 1e8}},
+                                          "trailing": PIN | {"end": {"radial": 0.0, "tangential": 1e8}}}
+    # a round trip through to_toml keeps the Ritz tables
+    assert params.loads(b.to_toml()) == b
