@@ -19,6 +19,11 @@ start from. Sections:
     ``family``, ``order``, ``method``, ``drum_orders``, ``friction`` (required) and ``field``
     (default "radial"), ``rotation`` (default "forward"), ``damping`` (a table of modal damping
     ratios ``{drum, leading, trailing}``, each default 0).
+    ``basis`` (default "paper"): "ritz" selects the whole-brake Ritz model, configured by the
+    ``[model.ritz]`` table and the shoes' ``[leading.supports]`` / ``[trailing.supports]``
+    (:mod:`brakegen.ritz_params`; both refused with "paper"). With "ritz" the paper-only keys
+    (family, order, method, drum_orders, field) are still required and validated but unused,
+    and a non-zero damping is an error (not yet supported).
 
 Partial files — the policy. A file is a *complete description* of one brake; nothing is taken
 from the reference brake. Every section is required, and every key in it except the documented
