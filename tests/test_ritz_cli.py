@@ -227,3 +227,23 @@ def test_drum_max_order_is_orders_zero_to_n():
                                           "trailing": PIN | {"end": {"radial": 0.0, "tangential": 1e8}}}
     # a round trip through to_toml keeps the Ritz tables
     assert params.loads(b.to_toml()) == b
+
+
+def test_reverse_rotation_searches_negative_mu(cli, tmp_path, free_system):
+    from brakegen.stability import flutter_onsets
+
+    path = tmp_path / "reverse.toml"
+    text = ritz_text()
+    old = 'rotation = "forward"    #'
+    assert text.count(old) == 1
+    path.write_text(text.replace(old, 'rotation = "reverse"    #'), encoding="utf-8")
+    out = cli("stability", "--params", path, "--json", "--mu-max", "0.5")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    got = [(o["mu_c"], o["frequency_hz"]) for o in data["onsets"]]
+    # reverse rotation is μ → −μ (SPEC §1): the onsets of K0 − p·K1
+    want = sorted((o.p, o.frequency_hz) for o in flutter_onsets(free_system.M, free_system.K0, -free_system.K1,
+                                                                p_max=0.5) if o.frequency_hz < 10_000.0)
+    assert len(got) == len(want) >= 1
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert data["operating_point"]["mu"] == -0.4
