@@ -86,13 +86,13 @@ class RitzMode:
     def damping_ratio(self) -> float | None:
         """ζ = −σ/|s| (None for s = 0)."""
         mag = math.hypot(self.growth_rate, 2 * math.pi * self.frequency_hz)
-        return -self.growth_rate / mag if mag > 0 else None
+        return -self.growth_rate / mag + 0.0 if mag > 0 else None  # + 0.0: no −0
 
     @property
     def effective_damping(self) -> float | None:
         """The CEA effective damping −2σ/ω (None for ω = 0)."""
         w = 2 * math.pi * self.frequency_hz
-        return -2.0 * self.growth_rate / w if w > 0 else None
+        return -2.0 * self.growth_rate / w + 0.0 if w > 0 else None
 
 
 def natural_modes(brake, sys=None) -> list[RitzMode]:
