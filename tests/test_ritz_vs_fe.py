@@ -50,3 +50,20 @@ def test_other_brakes_frequencies(name):
     n = min(len(fr), len(ff))
     assert n >= 15 and len(fr) == len(ff)
     np.testing.assert_allclose(fr[:n], ff[:n], rtol=3e-3)
+
+
+def test_readme_ritz_example_prints_the_fe_onsets():
+    """The README's Python example of the Ritz model runs and prints the FE reference's onsets."""
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "DofLayout" in b)
+    out = subprocess.run([sys.executable, "-c", block], capture_output=True, text=True, check=True)
+    printed = [tuple(map(float, re.findall(r"[\d.]+", line))) for line in out.stdout.splitlines()]
+    _, onf = rv.fe_results(*VARIANTS["reference, free, surface"])
+    assert len(printed) == len(onf) == 4
+    for (mu, f), (mu_f, f_f) in zip(printed, onf):
+        assert mu == pytest.approx(mu_f, rel=0.02) and f == pytest.approx(f_f, rel=0.005)
