@@ -571,10 +571,13 @@ def _mode_shape_figure(brake: Brake, order: analysis.OrderModes, onset: analysis
     unstable, note = None, None
     if onset.mu_critical is not None:
         # the flutter mode where this brake has it: at the configured μ if it grows there, else just past μ_c
-        grows = onset.growth_rate > plots.GROWTH_TOL
+        grows = onset.unstable  # the stability table's verdict (the band), not a second tolerance
         mu = brake.model.friction if grows else 1.02 * onset.mu_critical
+        # the μ of the equations of motion: the configured one, or just past μ_c in the direction
+        # the onset was searched (friction_direction), whatever the sign of the configured value
+        signed = brake.model.signed_friction if grows else brake.model.friction_direction * mu
         model = assemble(brake, [order.S])[0]
-        mode = max(analysis.modes_at(model, brake.model.rotation_sign * mu), key=lambda md: md.growth_rate)
+        mode = max(analysis.modes_at(model, signed), key=lambda md: md.growth_rate)
         udrum, ushoes = _displacements(brake, order.S, _complex_shape(mode.shape), phi)
         unstable = dict(drum=udrum, shoes=ushoes, frequency_hz=mode.frequency_hz, growth_rate=mode.growth_rate, mu=mu)
         where = "the configured μ" if grows else "1.02 μ_c, just past the onset"
