@@ -208,3 +208,4 @@ def test_operating_point_table_against_eigenvalues():
             assert m.damping_ratio == pytest.approx(-m.s.real / abs(m.s))
             assert m.effective_damping == pytest.approx(-2 * m.s.real / m.s.imag)
             assert sum(m.shares.values()) == pytest.approx(1.0)
+

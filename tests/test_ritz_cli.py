@@ -185,10 +185,111 @@ def test_unknown_ritz_key_suggests_the_nearest(cli, tmp_path):
     assert_usage_error(cli("modes", "--params", path), "model.ritz.friction_ta", "did you mean friction_at")
 
 
-def test_damping_message(cli, tmp_path):
-    path = tmp_path / "bad.toml"
-    path.write_text(ritz_text(damping="damping = { drum = 0.01 }"), encoding="utf-8")
-    assert_usage_error(cli("modes", "--params", path), 'model.damping: not yet supported with basis = "ritz"')
+DAMPING = {"drum": 0.02, "leading": 0.05, "trailing": 0.01}
+DAMPING_LINE = "damping = { drum = 0.02, leading = 0.05, trailing = 0.01 }"
+
+
+def test_component_damping_gives_each_uncoupled_mode_its_ratio(tmp_path):
+    """Lining off (L = 0): the components are uncoupled, and the classical result for damping
+    proportional in each component's modes is s = −ζω ± iω√(1 − ζ²), i.e. −σ/|s| = ζ of the
+    component exactly, |s| = its undamped ω (eigh of the component alone)."""
+    import dataclasses
+
+    import scipy.linalg as sl
+
+    from brakegen import params, ritz_analysis
+    from brakegen.stability import complex_modes
+
+    path = tmp_path / "damped.toml"
+    path.write_text(ritz_text(RITZ + SUPPORTS, damping=DAMPING_LINE), encoding="utf-8")
+    brake = params.load(path)
+    sys = dataclasses.replace(ritz_analysis.system(brake), L=0.0)
+    assert sys.C is not None and np.allclose(sys.C, sys.C.T, rtol=0, atol=1e-12 * np.abs(sys.C).max())
+    cm = complex_modes(sys.M, sys.K0, sys.C)
+    groups = {c: np.array([i for i, d in enumerate(sys.layout) if d.component == c]) for c in DAMPING}
+    omegas = {}
+    for comp, idx in groups.items():
+        Kc = (sys.K + sys.K_sup)[np.ix_(idx, idx)]
+        omegas[comp] = np.sqrt(np.clip(sl.eigh(Kc, sys.M[np.ix_(idx, idx)], eigvals_only=True), 0, None))
+    checked = 0
+    for k in np.flatnonzero(np.abs(cm.s) > 1.0):
+        x = cm.shapes[:, k]
+        share = {c: np.linalg.norm(x[idx]) for c, idx in groups.items()}
+        comp = max(share, key=share.get)
+        assert share[comp] > (1 - 1e-9) * np.linalg.norm(x)  # uncoupled: one component per mode
+        wk = abs(cm.s[k])
+        assert np.min(np.abs(omegas[comp] - wk)) <= 1e-9 * wk
+        assert math.isclose(-cm.s[k].real / wk, DAMPING[comp], rel_tol=1e-7)
+        checked += 1
+    assert checked >= 20
+
+
+def test_damped_ritz_onsets_equal_the_dense_scan(cli, tmp_path):
+    """Damping reaches the onsets: `brakegen stability` on a damped Ritz brake against the
+    brute-force state-space scan (stability.dense) of the same M, C, K0, K1; damping raises the
+    first onset above the undamped one."""
+    from brakegen import params, ritz_analysis
+    from brakegen.stability.dense import dense_onsets
+
+    ritz = RITZ.replace("[0, 1, 2, 3, 4, 5, 6, 7]", "[0, 1, 2, 3, 4, 5, 6]")  # n = 39, for the scan
+    damped, undamped = tmp_path / "damped.toml", tmp_path / "undamped.toml"
+    damped.write_text(ritz_text(ritz, damping=DAMPING_LINE), encoding="utf-8")
+    undamped.write_text(ritz_text(ritz), encoding="utf-8")
+
+    def cli_onsets(path):
+        out = cli("stability", "--params", path, "--json", "--mu-max", "0.8")
+        assert out.status == 0, out.stderr
+        return [(o["mu_c"], o["frequency_hz"]) for o in json.loads(out.stdout)["onsets"]]
+
+    got = cli_onsets(damped)
+    sys = ritz_analysis.system(params.load(damped))
+    want = [(o.p, o.frequency_hz) for o in dense_onsets(sys.M, sys.K0, sys.K1, sys.C, p_max=0.8, n_grid=801)
+            if o.frequency_hz < 10_000.0]
+    assert len(got) == len(want) >= 1
+    np.testing.assert_allclose(got, want, rtol=1e-5)
+    # 1–5 % damping suppresses the weak S = 5 flutter at μ ≈ 0.076 (its growth is tiny)
+    assert got[0][0] > 5 * cli_onsets(undamped)[0][0]
+
+
+def test_max_evals_bounds_a_flickering_count(tmp_path, monkeypatch):
+    """A free shoe rotation that damping couples at round-off (C's rows for it 1e-16 of C, not
+    exactly 0, as block_damping once left them) is not condensed out; its drifting s ≈ 0 pair
+    (a Jordan block: ±√δ for a δ perturbation) makes the count of growing modes flicker. The
+    scan must stop bisecting at max_evals — it once ran 48 000 eigen-solves (minutes) on this
+    29-DOF brake — and flag what it could not resolve; with C as with_damping builds it (the
+    rotations' rows exactly 0) nothing is unresolved and the scan is short."""
+    from brakegen import params, ritz_analysis
+    from brakegen.stability import flutter_onsets
+    from brakegen.stability import onset as on
+
+    path = tmp_path / "damped.toml"
+    path.write_text(ritz_text(RITZ.replace("[0, 1, 2, 3, 4, 5, 6, 7]", "[0, 1, 2, 3, 4]"),
+                              damping=DAMPING_LINE), encoding="utf-8")
+    sys = ritz_analysis.system(params.load(path))
+    null = np.flatnonzero(~np.any(sys.C != 0, axis=0))
+    assert null.size == 6  # free shoes: C holds no rigid motion
+    null = [i for i in null if sys.layout[i].motion == "rotation"]
+    assert len(null) == 2  # the two rotations: held by nothing at all
+    calls = {"n": 0}
+    node = on._Problem.node
+
+    def counted(self, p):
+        calls["n"] += 1
+        return node(self, p)
+
+    monkeypatch.setattr(on._Problem, "node", counted)
+    exact = flutter_onsets(sys.M, sys.K0, sys.K1, sys.C, p_max=0.8, f_max_hz=1e4, max_evals=400)
+    assert exact and all(o.unresolved == 0 for o in exact) and calls["n"] < 400
+    C = sys.C.copy()
+    rng = np.random.default_rng(3)
+    noise = 1e-16 * np.abs(C).max() * rng.standard_normal((C.shape[0], len(null)))
+    C[:, null] += noise
+    C[null, :] += noise.T
+    calls["n"] = 0
+    got = flutter_onsets(sys.M, sys.K0, sys.K1, C, p_max=0.8, f_max_hz=1e4, max_evals=400)
+    assert calls["n"] <= 400 + 64 + 1  # the scan's nodes: max_evals, then the grid's own
+    assert any(o.start == "interior" for o in got)
+    assert all(o.unresolved > 0 for o in got if o.start == "interior")
 
 
 @pytest.mark.parametrize("command", ["report", "sweep"])

@@ -553,3 +553,29 @@ def test_first_onset_in_a_band_is_the_first_of_the_band_list():
         assert (first is None) == (not every), trial
         if first is not None:
             assert first.p == every[0].p, trial
+
+
+def test_block_damping_reduces_to_component_damping_and_annihilates_rigid_motion():
+    """One coordinate per group, diagonal M and K: the classical 2ζ√(km) (component_damping).
+    A coupled group with a rigid-body (null) direction e of K: C e = 0, exactly on the
+    coordinates whose K column is exactly zero."""
+    from brakegen.stability import block_damping, component_damping
+
+    rng = np.random.default_rng(11)
+    m, k, z = rng.uniform(1, 3, 4), rng.uniform(1e3, 1e5, 4), rng.uniform(0, 0.1, 4)
+    got = block_damping(np.diag(m), np.diag(k), [np.array([i]) for i in range(4)], z)
+    np.testing.assert_allclose(got, component_damping(np.diag(m), np.diag(k), z), rtol=1e-13, atol=0)
+    # a 3-coordinate component: coordinate 0 is free (K column 0), 1–2 a coupled pair
+    X = rng.standard_normal((3, 3))
+    M = X @ X.T + 3 * np.eye(3)
+    K = np.zeros((3, 3))
+    K[1:, 1:] = [[2e4, -5e3], [-5e3, 1e4]]
+    C = block_damping(M, K, [np.arange(3)], [0.03])
+    assert np.all(C[0] == 0) and np.all(C[:, 0] == 0)
+    # each elastic mode decays at exactly ζ: −σ/|s| = 0.03
+    from brakegen.stability import complex_modes
+
+    cm = complex_modes(M, K, C)
+    elastic = cm.s[np.abs(cm.s) > 1.0]
+    assert elastic.size == 2
+    np.testing.assert_allclose(-elastic.real / np.abs(elastic), 0.03, rtol=1e-10)

@@ -22,8 +22,8 @@ start from. Sections:
     ``basis`` (default "paper"): "ritz" selects the whole-brake Ritz model, configured by the
     ``[model.ritz]`` table and the shoes' ``[leading.supports]`` / ``[trailing.supports]``
     (:mod:`brakegen.ritz_params`; both refused with "paper"). With "ritz" the paper-only keys
-    (family, order, method, drum_orders, field) are still required and validated but unused,
-    and a non-zero damping is an error (not yet supported).
+    (family, order, method, drum_orders, field) are still required and validated but unused;
+    ``damping`` damps each component in its own modes (:func:`brakegen.ritz_analysis.with_damping`).
 
 Partial files — the policy. A file is a *complete description* of one brake; nothing is taken
 from the reference brake. Every section is required, and every key in it except the documented
@@ -834,10 +834,6 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
         if "ritz" not in m:
             raise InputError(f'{prefix}missing section [model.ritz]: model.basis = "ritz" needs its basis '
                              f'(drum_orders or drum_max_order)')
-        damping = m.get("damping", Damping())
-        if damping != Damping():
-            raise InputError(f'{prefix}model.damping: not yet supported with basis = "ritz" '
-                             f'(remove it or set every ratio to 0)')
         ritz = RitzModel(**m["ritz"], supports=supports)
     model = Model(
         field=m.get("field", _MODEL_DEFAULTS["field"]),

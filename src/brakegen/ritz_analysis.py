@@ -1,8 +1,9 @@
 """What ``brakegen modes`` and ``brakegen stability`` compute for a ``basis = "ritz"`` brake.
 
 The system is :func:`brakegen.ritz_quadrature.assemble` of the brake on
-:meth:`DofLayout.ritz <brakegen.layout.DofLayout.ritz>` of its ``[model.ritz]`` (undamped: C is
-None). Frequencies in Hz, growth rates σ in 1/s, μ signed as in the equations of motion
+:meth:`DofLayout.ritz <brakegen.layout.DofLayout.ritz>` of its ``[model.ritz]``, damped by
+``[model.damping]`` per component (:func:`with_damping`; C is None when undamped). ``modes``
+lists the undamped μ = 0 frequencies; the operating point and the onsets include C. Frequencies in Hz, growth rates σ in 1/s, μ signed as in the equations of motion
 (SPEC §1; the stiffness at μ is K0 + μ·K1). Only modes and onsets below ``f_max`` are listed:
 a truncated basis's top modes are not converged.
 
@@ -32,7 +33,8 @@ def _ritz(brake):
 
 
 def system(brake):
-    """The :class:`~brakegen.system.System` of a Ritz brake (layout, M, K, K_sup, A, B; C None)."""
+    """The :class:`~brakegen.system.System` of a Ritz brake (layout, M, K, K_sup, A, B; C from the
+    damping ratios, :func:`with_damping`)."""
     from brakegen.layout import DofLayout
     from brakegen.ritz_quadrature import assemble
 
@@ -41,7 +43,27 @@ def system(brake):
     if layout.size == 0:
         raise InputError(f"{brake.source}: model.ritz gives an empty basis (no drum order with a coordinate, "
                          f"no shoe mode)")
-    return assemble(brake, layout, friction_at=r.friction_at, supports=r.supports_dict or None)
+    sys = assemble(brake, layout, friction_at=r.friction_at, supports=r.supports_dict or None)
+    return with_damping(brake, sys)
+
+
+def with_damping(brake, sys):
+    """``sys`` with C from ``[model.damping]``: each component (drum, leading, trailing shoe —
+    groups of the layout) damped at its ratio ζ in its own modes
+    (:func:`~brakegen.stability.modes.block_damping`; a shoe's own modes are those of its strain
+    energy and supports, K + K_sup, without the lining). C stays None when every ratio is 0."""
+    import dataclasses
+
+    from brakegen.stability import block_damping
+
+    d = brake.model.damping
+    ratios = {"drum": d.drum, "leading": d.leading, "trailing": d.trailing}
+    if not any(ratios.values()):
+        return sys
+    names = list(ratios)
+    groups = [np.array([i for i, dof in enumerate(sys.layout) if dof.component == c], dtype=int) for c in names]
+    C = block_damping(sys.M, sys.K + sys.K_sup, groups, [ratios[c] for c in names])
+    return dataclasses.replace(sys, C=C)
 
 
 def _groups(layout) -> dict[tuple, np.ndarray]:
@@ -112,7 +134,7 @@ def operating_modes(brake, sys=None) -> list[RitzMode]:
     from brakegen.stability import complex_modes
 
     sys = sys or system(brake)
-    cm = complex_modes(sys.M, sys.stiffness(brake.model.signed_friction))
+    cm = complex_modes(sys.M, sys.stiffness(brake.model.signed_friction), sys.C)
     f = cm.frequency_hz
     return [RitzMode(float(f[k]) + 0.0, float(cm.sigma[k]) + 0.0, content(sys.M, sys.layout, cm.shapes[:, k]))
             for k in range(f.size) if f[k] < brake.model.ritz.f_max]
@@ -141,10 +163,10 @@ def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
     out = []
     # the band: only branches near it are resolved (the basis's unconverged top goes unstable
     # at tiny μ and would cost most of the scan)
-    for o in flutter_onsets(sys.M, sys.K0, K1, p_max=mu_max, f_max_hz=brake.model.ritz.f_max):
+    for o in flutter_onsets(sys.M, sys.K0, K1, sys.C, p_max=mu_max, f_max_hz=brake.model.ritz.f_max):
         if not o.frequency_hz < brake.model.ritz.f_max:
             continue
-        cm = complex_modes(sys.M, sys.K0 + o.p * K1)
+        cm = complex_modes(sys.M, sys.K0 + o.p * K1, sys.C)
         k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))
         out.append(RitzOnset(float(o.p), float(o.frequency_hz), o.mechanism,
                              content(sys.M, sys.layout, cm.shapes[:, k])))

@@ -39,7 +39,7 @@ neutral-axis radius of that ring or shoe):
               0 <= ζ < 1, each default 0)
               basis = "paper"|"ritz" (default "paper": the per-order 4-DOF model).
               With "ritz" the paper-only keys family, order, method, drum_orders, field are
-              still required and validated but unused; damping must be 0 (not yet supported)
+              still required and validated but unused; damping damps each component in its own modes
   [model.ritz]  basis = "ritz" only: drum_orders = [0, 1, 2, …] (distinct integers >= 0) or
               drum_max_order = N (orders 0 … N), exactly one; drum = "extensible"|"inextensible"
               (default "extensible"); shoe_modes = { symmetric = N, antisymmetric = N,

@@ -16,7 +16,7 @@ Functions:
 - :func:`complex_modes` — eigenvalues and displacement mode shapes, batched.
 - :func:`flutter_onset` — the first p ≥ 0 at which ``K0 + p K1`` has a growing mode.
 - :func:`growth_rates` — the largest growth rate per point, fast for undamped 4×4 sweeps.
-- :func:`damping_ratio`, :func:`component_damping` — small helpers.
+- :func:`damping_ratio`, :func:`component_damping`, :func:`block_damping` — small helpers.
 
 Modules: ``modes`` (complex modes, damping), ``growth`` (batched growth rates), ``onset``
 (flutter onset), ``_inputs`` (shared input checks). Only NumPy and SciPy (SciPy imported inside
@@ -24,7 +24,7 @@ functions that need it).
 """
 
 from brakegen.stability.growth import SIGMA_TOL, SPLIT_TOL, GrowthRates, growth_rates
-from brakegen.stability.modes import ComplexModes, complex_modes, component_damping, damping_ratio
+from brakegen.stability.modes import ComplexModes, block_damping, complex_modes, component_damping, damping_ratio
 from brakegen.stability.onset import Onset, flutter_onset, flutter_onsets
 
 __all__ = [
@@ -32,6 +32,7 @@ __all__ = [
     "complex_modes",
     "damping_ratio",
     "component_damping",
+    "block_damping",
     "Onset",
     "flutter_onset",
     "flutter_onsets",

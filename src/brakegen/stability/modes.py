@@ -152,3 +152,54 @@ def component_damping(M, K, ratios) -> np.ndarray:
         raise InputError("M, K: component masses must be > 0 and stiffnesses >= 0")
     c = 2.0 * z * np.sqrt(k * m)
     return c[..., :, None] * np.eye(n)
+
+
+def block_damping(M, K, groups, ratios) -> np.ndarray:
+    """Viscous damping from a damping ratio per *component*, for coupled coordinates.
+
+    The generalisation of :func:`component_damping` to components with several coordinates
+    (the Ritz model: a shoe's rigid and flexural coordinates are not M-orthogonal, an
+    extensible ring order has coupled amplitudes). For each group g of coordinate indices
+    (a component) with ratio ζ_g, the component on its own — M_gg, K_gg, no coupling to the
+    other groups — has modes Φ (mass-normalised, Φᵀ M_gg Φ = I) and circular frequencies ω_k;
+    its damping block is C_gg = M_gg Φ diag(2 ζ_g ω_k) Φᵀ M_gg, so each of its modes decays as
+    ``e^{−ζ_g ω_k t}`` (and −σ/|s| = ζ_g exactly, |s| = ω_k). Zero-frequency (rigid-body) modes
+    get no damping. Blocks between groups, and coordinates in no group, are zero.
+
+    M, K: (n, n) symmetric, K_gg ≥ 0 (the component's own stiffness: for a shoe, its strain
+    energy plus its supports, not the lining). Coordinates with an all-zero column of K_gg get
+    exactly zero rows and columns of C (they are null vectors of K_gg, which C annihilates
+    analytically). ``groups``: a sequence of index arrays;
+    ``ratios``: one ζ ≥ 0 per group. Returns C (n, n) in the units of M and K (N·s/m).
+    For diagonal M, K and one coordinate per group this is ``diag(2 ζ_i √(k_ii m_ii))``.
+    """
+    import scipy.linalg as sl
+
+    M = _square("M", M)
+    n = M.shape[-1]
+    K = _square("K", K, n)
+    if M.ndim != 2:
+        raise InputError("block_damping: one system at a time (M, K of shape (n, n))")
+    ratios = np.asarray(ratios, dtype=float)
+    if ratios.shape != (len(groups),) or not np.all(np.isfinite(ratios)) or np.any(ratios < 0):
+        raise InputError(f"ratios: need one finite damping ratio >= 0 per group ({len(groups)})")
+    C = np.zeros((n, n))
+    for idx, zeta in zip(groups, ratios):
+        idx = np.asarray(idx, dtype=int)
+        if zeta == 0 or idx.size == 0:
+            continue
+        Mg, Kg = M[np.ix_(idx, idx)], K[np.ix_(idx, idx)]
+        lam, phi = sl.eigh(0.5 * (Kg + Kg.T), 0.5 * (Mg + Mg.T))
+        # λ of a rigid-body mode is 0 to round-off (±1e-12·max λ): no damping for it
+        omega = np.sqrt(np.clip(lam, 0.0, None))
+        MP = Mg @ phi
+        Cg = (MP * (2.0 * zeta * omega)) @ MP.T
+        # A coordinate that the component's own stiffness does not hold at all (K_gg column
+        # exactly 0: a free shoe's rigid motions) is a null vector e of K_gg, and C e = 0
+        # exactly (e is M-orthogonal to every mode with ω > 0). Set it so, not to round-off:
+        # a rotation that nothing holds must stay recognisably free (stability's condensation).
+        null = ~np.any(Kg != 0, axis=0)
+        Cg[null, :] = 0.0
+        Cg[:, null] = 0.0
+        C[np.ix_(idx, idx)] = Cg
+    return C

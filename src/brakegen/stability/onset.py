@@ -399,7 +399,10 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         m = 0.5 * (a + b)
         exhausted = prob.count >= max_evals
         if nb.count != na.count:
-            if w <= max(1e-9 * b, min_width) or m in (a, b):
+            # past max_evals a flickering count (a defective or drifting mode at round-off)
+            # must not be bisected for ever: take the bracket as it is, and say so
+            unresolved += 1 if exhausted and w > max(1e-9 * b, min_width) else 0
+            if exhausted or w <= max(1e-9 * b, min_width) or m in (a, b):
                 if nb.count > na.count and not (found and a == 0.0):
                     if first_only:
                         onset = _report_interior(prob, node, sorted(p for p in cache if p <= a),
