@@ -292,11 +292,9 @@ def test_max_evals_bounds_a_flickering_count(tmp_path, monkeypatch):
     assert all(o.unresolved > 0 for o in got if o.start == "interior")
 
 
-@pytest.mark.parametrize("command", ["report", "sweep"])
-def test_report_and_sweep_refuse_ritz(cli, files, tmp_path, command):
-    extra = ["--out", tmp_path / "out"] if command == "report" else ["--vary", "lining.E=1e8:2e8:2"]
-    assert_usage_error(cli(command, "--params", files / "free.toml", *extra),
-                       f'{command}: basis = "ritz" is not supported yet; use modes or stability')
+def test_report_refuses_ritz(cli, files, tmp_path):
+    assert_usage_error(cli("report", "--params", files / "free.toml", "--out", tmp_path / "out"),
+                       'report: basis = "ritz" is not supported yet; use modes or stability')
 
 
 def test_paper_basis_is_byte_identical(cli, tmp_path, monkeypatch):

@@ -27,6 +27,10 @@ given (the last --vary varies fastest). Columns: the axes' keys, then for each d
   frequency_hz_S<S>  frequency of that eigenvalue, Hz (nan in CSV, null in JSON where the point
                      is undamped and stable: every mode has sigma = 0, so none is "largest")
 JSON: {"axes": [{"key", "values"}...], "drum_orders": [...], "columns": [...], "rows": [[...]...]}.
+A basis = "ritz" brake (all drum orders in one system) has the columns growth_rate and
+frequency_hz (largest sigma among the modes below model.ritz.f_max; undamped, sigma = 0 unless
+the mode grows) and "basis": "ritz" in place of "drum_orders"; each slow value re-assembles the
+whole system (about a second), friction and lining points cost one n x n eigenvalue problem.
 The file appears only when complete. --plot FILE.png (or .svg, .pdf: the extension decides
 the format; others are refused) draws the stability map (two axes) or
 growth rate against the axis (one axis), largest growth rate over the drum orders; a sweep of
@@ -46,7 +50,7 @@ def add_arguments(parser):
     parser.add_argument("--vary", action="append", metavar="NAME=START:STOP:COUNT", required=True,
                         help="an axis of the grid (repeatable)")
     parser.add_argument("--orders", metavar="S,…", type=drum_orders, default=None,
-                        help="drum orders (integers >= 2, e.g. 2-5); default: model.drum_orders")
+                        help="drum orders (integers >= 2, e.g. 2-5); default: model.drum_orders (paper basis only)")
     parser.add_argument("--out", metavar="FILE", type=output_file, default=None,
                         help="output file (default: stdout)")
     parser.add_argument("--format", choices=("csv", "json"), default=None,
@@ -108,11 +112,14 @@ def run(args) -> int:
     from brakegen.fileio import atomic_open
 
     brake = params.load(args.params)
-    from brakegen.commands._ritz import refuse
-
-    refuse("sweep", brake)  # paper basis only, for now
+    ritz = brake.model.basis == "ritz"
+    if ritz and args.orders:
+        raise InputError('--orders: a basis = "ritz" brake couples its drum orders in one system '
+                         '(set them in [model.ritz])')
+    if ritz and args.backend != "numpy":
+        raise InputError(f'--backend {args.backend}: a basis = "ritz" sweep has only the numpy backend')
     axes = sweep.parse_axes(args.vary)
-    orders = args.orders or list(brake.model.drum_orders)
+    orders = [] if ritz else (args.orders or list(brake.model.drum_orders))
     fmt = "json" if args.json else args.format
     if fmt is None:
         fmt = "json" if (args.out or "").endswith(".json") else "csv"
@@ -126,9 +133,16 @@ def run(args) -> int:
     columns = [a.key for a in axes]
     for S in orders:
         columns += [f"growth_rate_S{S}", f"frequency_hz_S{S}"]
+    if ritz:
+        columns += ["growth_rate", "frequency_hz"]
     total = sweep.grid_size(axes)
     progress = _Progress(total, args.quiet)
-    chunks = sweep.run(brake, axes, orders, backend=args.backend, progress=progress.kernels)
+    if ritz:
+        from brakegen import ritz_sweep
+
+        chunks = ritz_sweep.run(brake, axes, progress=progress.kernels)
+    else:
+        chunks = sweep.run(brake, axes, orders, backend=args.backend, progress=progress.kernels)
     # The input is valid (sweep.run validates before returning): warn about implausible axis
     # ends, and show every warning now rather than after a long run.
     for axis in axes:
@@ -155,12 +169,13 @@ def run(args) -> int:
                 for j in range(0, len(a.values), 65536):
                     handle.write(("" if j == 0 else ", ") + ", ".join(map(_fmt, a.values[j:j + 65536].tolist())))
                 handle.write("]}")
-            handle.write(f'], "drum_orders": {json.dumps(orders)}, "columns": {json.dumps(columns)}, "rows": [')
+            head = '"basis": "ritz"' if ritz else f'"drum_orders": {json.dumps(orders)}'
+            handle.write(f'], {head}, "columns": {json.dumps(columns)}, "rows": [')
         first = True
         for chunk in chunks:
             n = chunk.growth_rate.shape[1]
             cols = list(chunk.coords)
-            for k in range(len(orders)):
+            for k in range(chunk.growth_rate.shape[0]):
                 cols += [chunk.growth_rate[k], chunk.frequency_hz[k]]
             table = np.column_stack(cols)
             if fmt == "csv":
@@ -186,8 +201,30 @@ def run(args) -> int:
         progress.close()
 
     if args.plot:
-        draw_plot(args.plot, brake, axes, args.vary, orders, keep, which)
+        if ritz:
+            draw_ritz_plot(args.plot, brake, axes, args.vary, keep)
+        else:
+            draw_plot(args.plot, brake, axes, args.vary, orders, keep, which)
     return 0
+
+
+def draw_ritz_plot(path, brake, axes, vary, keep) -> None:
+    """--plot for a Ritz brake: the stability map (two axes) or the growth curve (one axis) of
+    the whole-brake system's largest growth rate below f_max."""
+    from brakegen import plots
+
+    log = [text.strip().endswith(":log") for text in vary]
+    labels = [plots.parameter_label(a.key) for a in axes]
+    configured = [_configured(brake, a.key) for a in axes]
+    title = f"largest growth rate below {brake.model.ritz.f_max:g} Hz (Ritz model, all drum orders coupled)"
+    if len(axes) == 2:
+        shape = (len(axes[0].values), len(axes[1].values))
+        plots.stability_map(path, axes[0].values, axes[1].values, keep.reshape(shape).T,
+                            xlabel=labels[0], ylabel=labels[1], title=title, log_x=log[0], log_y=log[1],
+                            marker=None if None in configured else (*configured, "configured brake"))
+    else:
+        marker = None if configured[0] is None else (configured[0], f"configured {axes[0].key} = {configured[0]:.4g}")
+        plots.growth_curve(path, axes[0].values, keep, xlabel=labels[0], title=title, log_x=log[0], marker=marker)
 
 
 def draw_plot(path, brake, axes, vary, orders, keep, which) -> None:
