@@ -338,6 +338,12 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
     m = brake.model
     reference, source = _source(brake, params_path)
     params_args = [] if params_path is None else ["--params", str(params_path)]
+    if m.basis == "ritz":
+        from brakegen import report_ritz
+
+        md = [REPORT_HEADING, "", f"{source} SI units.", "", "```", brake.summary(), "```", ""]
+        figures, lines, _ = report_ritz.write(brake, out_dir, shown_dir, params_path, mu_max, md)
+        return _finish(brake, out_dir, shown_dir, params_args, mu_max, md, figures, lines)
     md: list[str] = [
         REPORT_HEADING,
         "",
@@ -409,6 +415,11 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
 
     md += _damping_section(brake, onsets, mu_max)
     md += _accuracy_section(brake, orders, reference, params_path)
+    return _finish(brake, out_dir, shown_dir, params_args, mu_max, md, figures, lines)
+
+
+def _finish(brake: Brake, out_dir: Path, shown_dir, params_args, mu_max: float, md, figures, lines):
+    """The "Reproduce" line and the "Files" table; writes report.md into ``out_dir``."""
     command = ["brakegen", "report", *params_args, "--mu-max", repr(float(mu_max)), "--out", str(shown_dir)]
     md += [
         f"_Reproduce: `{_reproduce(command)}`._",

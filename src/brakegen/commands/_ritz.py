@@ -13,7 +13,7 @@ from __future__ import annotations
 
 RITZ_HELP = """\
 basis = "ritz" ([model] basis, [model.ritz]): the whole-brake Ritz model (all drum orders in one
-system, shoe rigid motion, supports; no damping yet). Listed below model.ritz.f_max only.
+system, shoe rigid motion, supports, component damping). Listed below model.ritz.f_max only.
 """
 
 

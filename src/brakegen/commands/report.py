@@ -50,9 +50,6 @@ def run(args) -> int:
 
     report.check_out_dir(args.out)  # refused before any work
     brake = params.load(args.params)
-    from brakegen.commands._ritz import refuse
-
-    refuse("report", brake)  # paper basis only, for now
     summary = report.build(brake, args.out, mu_max=args.mu_max, params_path=args.params)
     if args.json:
         print(to_json({"report": str(summary.path), "figures": [str(p) for p in summary.figures],

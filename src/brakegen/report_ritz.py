@@ -1,0 +1,206 @@
+"""The report of a ``basis = "ritz"`` brake: the whole-brake model's modes, onsets and maps.
+
+:func:`brakegen.report.build` calls :func:`write` for a Ritz brake (the folder, its atomic
+publication, the "Files" table and the brake id are report.py's). Sections:
+
+1. the model — basis size and make-up, drum kind, where friction acts, supports, damping, band;
+2. natural frequencies at μ = 0 below f_max, with kinetic-energy content (drum, each shoe and its
+   rigid share, main drum orders: :func:`brakegen.ritz_analysis.content`);
+3. every flutter/divergence onset for 0 ≤ |μ| ≤ μ_max, and the complex modes at the configured μ;
+4. the mode-coupling diagram — frequency and growth rate of every mode below f_max against μ;
+5. the stability map over friction × lining modulus (the code of ``brakegen sweep --plot``, so
+   the stated command redraws it).
+
+Every number comes from :mod:`brakegen.ritz_analysis` and :mod:`brakegen.ritz_sweep` (the
+same paths as ``brakegen modes/stability/sweep``); the tests check them against the FE
+reference and a dense eigenvalue scan.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from brakegen.params import Brake
+
+#: Friction values of the mode-coupling diagram.
+COUPLING_POINTS = 161
+
+
+def label(content: dict) -> str:
+    """A short name of a mode by its largest share: ``drum S=5``, ``leading rigid``, …"""
+    comp = max(("drum", "leading", "trailing"), key=lambda c: content[c])
+    if comp == "drum":
+        S = max(content["drum_orders"], key=content["drum_orders"].get)
+        return f"drum S={S}"
+    part = "rigid" if content[f"{comp}_rigid"] >= content[f"{comp}_flexural"] else "flexural"
+    return f"{comp} {part}"
+
+
+def _model_lines(brake: Brake, sys) -> list[str]:
+    r = brake.model.ritz
+    counts: dict[str, int] = {}
+    for dof in sys.layout:
+        key = dof.component if dof.component == "drum" else f"{dof.component} {'rigid' if dof.kind == 'rigid' else 'flexural'}"
+        counts[key] = counts.get(key, 0) + 1
+    make_up = ", ".join(f"{k} {v}" for k, v in counts.items())
+    supports = r.supports_dict or {}
+    if supports:
+        sup = "; ".join(
+            f"{shoe}: " + ", ".join(f"{end} (radial {v['radial']:.3g} N/m, tangential {v['tangential']:.3g} N/m)"
+                                    for end, v in ends.items())
+            for shoe, ends in supports.items())
+    else:
+        sup = "none — both shoes float free (their rotation about the drum centre is a free drift, s = 0)"
+    d = brake.model.damping
+    damping = ("undamped" if not (d.drum or d.leading or d.trailing) else
+               f"modal damping per component (drum ζ = {d.drum:g}, leading {d.leading:g}, trailing {d.trailing:g})")
+    return [
+        "## 1. Model",
+        "",
+        f"The whole-brake Ritz model (SPEC §10): one system of n = {sys.n} coordinates ({make_up}); drum orders "
+        f"{list(r.drum_orders)}, {r.drum} drum; shoe modes {dict(r.shoe_modes)}; friction acts at the "
+        f"{'contact surface' if r.friction_at == 'surface' else 'neutral axes (the paper kinematics)'}; {damping}. "
+        f"Supports: {sup}. Results are listed below f_max = {r.f_max:g} Hz (the truncated basis's top modes are "
+        "not converged).",
+        "",
+    ]
+
+
+def _modes_lines(modes) -> list[str]:
+    out = ["## 2. Natural frequencies at μ = 0", "",
+           "Undamped, below f_max; content = kinetic-energy shares (the rigid part of each shoe in brackets).", "",
+           "| mode | f [Hz] | name | drum | leading (rigid) | trailing (rigid) | main drum orders |",
+           "|---|---|---|---|---|---|---|"]
+    for i, m in enumerate(modes):
+        c = m.content
+        top = sorted(c["drum_orders"].items(), key=lambda kv: -kv[1])[:3]
+        orders = " ".join(f"S{S}:{v:.2f}" for S, v in top if v >= 0.005) or "—"
+        out.append(f"| {i + 1} | {m.frequency_hz:.1f} | {label(c)} | {c['drum']:.3f} | {c['leading']:.3f} "
+                   f"({c['leading_rigid']:.3f}) | {c['trailing']:.3f} ({c['trailing_rigid']:.3f}) | {orders} |")
+    return out + [""]
+
+
+def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) -> list[str]:
+    from brakegen.report import _reproduce
+
+    m = brake.model
+    out = ["## 3. Stability", "",
+           f"Every branch that becomes unstable for 0 ≤ |μ| ≤ {mu_max:g} in the configured friction direction "
+           f"({m.rotation} rotation), below f_max, by μ_c. Reproduce: "
+           f"`{_reproduce(['brakegen', 'stability', *params_args, '--mu-max', repr(float(mu_max))])}`.", ""]
+    if onsets:
+        out += ["| μ_c | onset f [Hz] | mechanism | name | drum | leading | trailing |", "|---|---|---|---|---|---|---|"]
+        for o in onsets:
+            c = o.content
+            out.append(f"| {o.mu_c:.4f} | {o.frequency_hz:.1f} | {o.mechanism} | {label(c)} | {c['drum']:.3f} | "
+                       f"{c['leading']:.3f} | {c['trailing']:.3f} |")
+    else:
+        out.append(f"No onset for |μ| ≤ {mu_max:g}: the brake is stable over the whole range.")
+    out += ["", f"Complex modes at the configured μ = {m.signed_friction:g} (σ > 0 grows; ζ = −σ/|s|; "
+            "eff = −2σ/ω, the CEA effective damping):", "",
+            "| mode | f [Hz] | σ [1/s] | ζ | eff | name |", "|---|---|---|---|---|---|"]
+    for i, md in enumerate(operating):
+        z = "—" if md.damping_ratio is None else f"{md.damping_ratio:+.2e}"
+        e = "—" if md.effective_damping is None else f"{md.effective_damping:+.2e}"
+        out.append(f"| {i + 1} | {md.frequency_hz:.1f} | {md.growth_rate:.4g} | {z} | {e} | {label(md.content)} |")
+    return out + [""]
+
+
+def _coupling(brake: Brake, sys, mu_hi: float):
+    """Frequencies (Hz) and growth rates (1/s) of the modes below f_max at each μ, (N, k) each
+    with k the count at μ = 0 (NaN where fewer lie in the band), frequency-sorted, and the
+    branches' names at μ = 0. The free shoes' s = 0 drift is left out."""
+    from brakegen import ritz_analysis as ra
+    from brakegen.stability import complex_modes
+
+    sign = brake.model.friction_direction
+    mu = np.linspace(0.0, mu_hi, COUPLING_POINTS)
+    f_max = brake.model.ritz.f_max
+    rows_f, rows_g, labels = [], [], []
+    for p in mu:
+        cm = complex_modes(sys.M, sys.K0 + sign * p * sys.K1, sys.C)
+        keep = (cm.frequency_hz < f_max) & (np.abs(cm.s) > 1e-6 * np.abs(cm.s).max())  # no free drift
+        rows_f.append(cm.frequency_hz[keep])
+        rows_g.append(cm.sigma[keep])
+        if not labels:  # the branches are named by their content at μ = 0
+            labels = [label(ra.content(sys.M, sys.layout, cm.shapes[:, j])) for j in np.flatnonzero(keep)]
+    k = len(rows_f[0])
+    F = np.full((mu.size, k), np.nan)
+    G = np.full((mu.size, k), np.nan)
+    for i, (f, g) in enumerate(zip(rows_f, rows_g)):
+        F[i, :min(k, f.size)] = f[:k]
+        G[i, :min(k, g.size)] = g[:k]
+    return mu, F, G, labels
+
+
+def _mu_hi(onsets, mu_max: float, friction: float) -> float:
+    """The diagrams' friction range: past the last onset shown and the configured μ, ≤ mu_max."""
+    want = max([abs(friction)] + [o.mu_c for o in onsets[:4]]) * 1.25
+    return float(min(mu_max, max(want, 0.1)))
+
+
+def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md: list[str]):
+    """Append the Ritz sections to ``md`` and write the figures into ``out_dir``; returns
+    (figures, summary lines, params args)."""
+    from brakegen import plots, ritz_analysis as ra
+    from brakegen.report import _reproduce
+
+    params_args = [] if params_path is None else ["--params", str(params_path)]
+    sys = ra.system(brake)
+    modes = ra.natural_modes(brake, sys)
+    onsets = ra.onsets(brake, mu_max=mu_max, sys=sys)
+    operating = ra.operating_modes(brake, sys)
+    md += _model_lines(brake, sys)
+    md += _modes_lines(modes)
+    md += _onset_lines(brake, onsets, operating, mu_max, params_args)
+    lines = [f"Ritz model, n = {sys.n}: {len(modes)} modes below {brake.model.ritz.f_max:g} Hz, "
+             f"{len(onsets)} onsets for |mu| <= {mu_max:g}"
+             + (f", the first at mu_c = {onsets[0].mu_c:.4f} ({onsets[0].frequency_hz:.0f} Hz, "
+                f"{label(onsets[0].content)})" if onsets else "")]
+
+    figures = []
+    hi = _mu_hi(onsets, mu_max, brake.model.friction)
+    mu, F, G, names = _coupling(brake, sys, hi)
+    path = out_dir / "mode_coupling.png"
+    first = onsets[0].mu_c if onsets else math.nan
+    plots.mode_coupling(path, mu, F, G, mu_critical=first, labels=names,
+                        title=f"Mode coupling (Ritz model, n = {sys.n}): every mode below "
+                              f"{brake.model.ritz.f_max:g} Hz against friction",
+                        focus=True, mu_configured=abs(brake.model.friction) if abs(brake.model.friction) <= hi else None)
+    figures.append(path)
+    md += ["## 4. Mode-coupling diagram", "",
+           f"Frequency and growth rate of every mode below f_max against |μ| from 0 to {hi:g} (zoomed on the "
+           "branches that flutter and their partners); dashed: the first μ_c; dotted: the configured μ.", "",
+           f"![mode coupling]({path.name})", ""]
+
+    path, sweep_args = _stability_map(brake, out_dir, hi)
+    figures.append(path)
+    md += ["## 5. Stability map", "",
+           f"Largest growth rate of the whole system (below f_max) against friction (0 to {hi:g}) and lining "
+           f"modulus (a decade around this brake's {brake.lining.E:.3g} Pa, log scale); the σ = 0 contour is the "
+           f"first μ_c as a function of the lining modulus. Reproduce: "
+           f"`{_reproduce(['brakegen', 'sweep', *params_args, *sweep_args])}`.", "",
+           f"![stability map]({path.name})", ""]
+    return figures, lines, params_args
+
+
+def _stability_map(brake: Brake, out_dir: Path, mu_hi: float):
+    from brakegen import ritz_sweep, sweep
+    from brakegen.commands.sweep import draw_ritz_plot
+
+    E = brake.lining.E
+    lo, hi = (float(f"{v:.3g}") for v in (E / np.sqrt(10.0), E * np.sqrt(10.0)))
+    vary = [f"friction=0:{mu_hi:g}:61", f"lining.E={lo:g}:{hi:g}:21:log"]
+    axes = [sweep.parse_vary(v) for v in vary]
+    n = sweep.grid_size(axes)
+    keep = np.empty(n)
+    for chunk in ritz_sweep.run(brake, axes):
+        k = chunk.growth_rate.shape[1]
+        keep[chunk.start:chunk.start + k] = chunk.growth_rate[0]
+    path = out_dir / "stability_map.png"
+    draw_ritz_plot(path, brake, axes, vary, keep)
+    args = [a for v in vary for a in ("--vary", v)] + ["--out", "stability_map.csv", "--plot", "stability_map.png"]
+    return path, args

@@ -1,0 +1,72 @@
+"""`brakegen report` of a basis = "ritz" brake (brakegen.report_ritz).
+
+References: the FE model's onsets of the reference brake (tests/test_ritz_cli.py FE_ONSETS,
+bench/ritz_vs_fe.py), the eigenvalues of the assembled system computed here with scipy, and
+the sweep command the report states (it must redraw the same figure).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shlex
+
+import numpy as np
+import pytest
+
+from test_ritz_cli import FE_ONSETS, RITZ, ritz_text
+
+
+@pytest.fixture(scope="module")
+def ritz_report(tmp_path_factory):
+    from brakegen.cli import main
+
+    d = tmp_path_factory.mktemp("ritz_report")
+    path = d / "ritz.toml"
+    path.write_text(ritz_text(RITZ), encoding="utf-8")
+    out = d / "report"
+    assert main(["report", "--params", str(path), "--out", str(out)]) == 0
+    return path, out, (out / "report.md").read_text(encoding="utf-8")
+
+
+def table(text: str, heading: str) -> list[list[str]]:
+    section = text.split(heading)[1].split("\n## ")[0]
+    rows = [ln for ln in section.splitlines() if ln.startswith("| ") and not ln.startswith("| mode |")
+            and not ln.startswith("| μ_c")]
+    return [[c.strip() for c in r.strip("|").split("|")] for r in rows]
+
+
+def test_onsets_are_the_fe_references(ritz_report):
+    _, _, text = ritz_report
+    onsets = [r for r in table(text, "## 3. Stability") if re.fullmatch(r"\d+\.\d{4}", r[0])]
+    mu = [float(r[0]) for r in onsets]
+    assert len(mu) >= 4
+    np.testing.assert_allclose(mu[:4], FE_ONSETS, rtol=0.02)
+    assert onsets[0][3] == "drum S=5"  # the S = 5 flutter comes first, as in the FE model
+
+
+def test_frequencies_are_the_eigenvalues_of_the_system(ritz_report):
+    import scipy.linalg as sl
+
+    from brakegen import params, ritz_analysis
+
+    path, _, text = ritz_report
+    sys = ritz_analysis.system(params.load(path))
+    lam = sl.eigh(sys.K0, sys.M, eigvals_only=True)
+    want = np.sqrt(np.clip(lam, 0, None)) / (2 * math.pi)
+    want = want[want < 10_000.0]
+    got = [float(r[1]) for r in table(text, "## 2. Natural frequencies at μ = 0")]
+    np.testing.assert_allclose(got, want, atol=0.051)  # printed to 0.1 Hz
+
+
+def test_stated_sweep_redraws_the_stability_map(ritz_report, cli, monkeypatch):
+    path, out, text = ritz_report
+    section = text.split("## 5. Stability map")[1].split("\n## ")[0]
+    (line,) = [ln for ln in section.splitlines() if "Reproduce: `brakegen sweep" in ln]
+    command = shlex.split(line.split("Reproduce: `")[1].split("`")[0])
+    assert command[:4] == ["brakegen", "sweep", "--params", str(path)]
+    monkeypatch.chdir(path.parent)
+    result = cli(*command[1:])
+    assert result.status == 0, result.stderr
+    assert (path.parent / "stability_map.png").read_bytes() == (out / "stability_map.png").read_bytes()
+    assert {p.name for p in out.iterdir()} >= {"report.md", "mode_coupling.png", "stability_map.png"}
