@@ -143,9 +143,10 @@ BAD = [
     ('basis = "ritzz"', RITZ, "model.basis"),
     ('basis = 1', RITZ, "model.basis"),
     ('basis = "ritz"', "", "[model.ritz]"),
-    ('basis = "paper"', RITZ, "[model.ritz]"),
     ('', RITZ, "[model.ritz]"),
-    ('basis = "paper"', SUPPORTS, "[leading.supports]"),
+    # the Ritz settings of a paper-basis file are validated (then unused)
+    ('basis = "paper"', "\n[model.ritz]\ndrum_order = [0, 1]\n", "model.ritz.drum_order"),
+    ('basis = "paper"', RITZ + "\n[trailing.supports]\nstart = { radial = -1.0 }\n", "trailing.supports.start.radial"),
     ('basis = "ritz"', "\n[model.ritz]\ndrum_order = [0, 1]\n", "model.ritz.drum_order"),
     ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = [0, 1]\ndrum_max_order = 3\n", "drum_max_order"),
     ('basis = "ritz"', "\n[model.ritz]\ndrum_orders = [0, 1.5]\n", "model.ritz.drum_orders"),
@@ -292,27 +293,26 @@ def test_max_evals_bounds_a_flickering_count(tmp_path, monkeypatch):
     assert all(o.unresolved > 0 for o in got if o.start == "interior")
 
 
-def test_report_refuses_ritz(cli, files, tmp_path):
-    assert_usage_error(cli("report", "--params", files / "free.toml", "--out", tmp_path / "out"),
-                       'report: basis = "ritz" is not supported yet; use modes or stability')
-
-
 def test_paper_basis_is_byte_identical(cli, tmp_path, monkeypatch):
     from brakegen import params
 
-    plain, explicit = tmp_path / "a", tmp_path / "b"
-    plain.mkdir()
-    explicit.mkdir()
+    plain, explicit, switched = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    for d in (plain, explicit, switched):
+        d.mkdir()
     (plain / "brake.toml").write_text(params.reference_text(), encoding="utf-8")
     (explicit / "brake.toml").write_text(ritz_text("", 'basis = "paper"'), encoding="utf-8")
+    # a Ritz file switched to the paper basis: its Ritz settings are unused
+    (switched / "brake.toml").write_text(ritz_text(RITZ + SUPPORTS, 'basis = "paper"'), encoding="utf-8")
     outs = []
-    for d in (plain, explicit):
+    for d in (plain, explicit, switched):
         monkeypatch.chdir(d)
         outs.append([cli(c, "--params", "brake.toml", "--json") for c in ("stability", "modes")]
                     + [cli("params", "--check", "brake.toml", "--json")])
-    for a, b in zip(*outs):
-        assert a.status == b.status == 0, (a.stderr, b.stderr)
+    for a, b, c in zip(*outs):
+        assert a.status == b.status == c.status == 0, (a.stderr, b.stderr, c.stderr)
         assert a.stdout == b.stdout
+        if '"ritz"' not in c.stdout:  # params --check --json shows the file's own tables
+            assert a.stdout == c.stdout
 
 
 def test_drum_max_order_is_orders_zero_to_n():

@@ -21,8 +21,10 @@ start from. Sections:
     ratios ``{drum, leading, trailing}``, each default 0).
     ``basis`` (default "paper"): "ritz" selects the whole-brake Ritz model, configured by the
     ``[model.ritz]`` table and the shoes' ``[leading.supports]`` / ``[trailing.supports]``
-    (:mod:`brakegen.ritz_params`; both refused with "paper"). With "ritz" the paper-only keys
-    (family, order, method, drum_orders, field) are still required and validated but unused;
+    (:mod:`brakegen.ritz_params`; with basis = "paper" written out both are validated but unused,
+    without a basis line they are an error). With "ritz" the
+    paper-only keys (family, order, method, drum_orders, field) are still required and validated
+    but unused;
     ``damping`` damps each component in its own modes (:func:`brakegen.ritz_analysis.with_damping`).
 
 Partial files — the policy. A file is a *complete description* of one brake; nothing is taken
@@ -823,13 +825,18 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
     supports = values["leading"].get("supports", ()) + values["trailing"].get("supports", ())
     ritz = None
     if basis == "paper":
+        # Ritz settings with basis = "paper" *written* are validated, then unused (as the
+        # paper-only keys are under "ritz"): switching the basis is a one-line edit. Without a
+        # basis line they are an error — a forgotten basis = "ritz" must not silently give
+        # the paper model.
+        if "basis" not in m:
+            given = "[model.ritz]" if "ritz" in m else next(
+                (f"[{n}.supports]" for n in ("leading", "trailing") if "supports" in values[n]), None)
+            if given is not None:
+                raise InputError(f'{prefix}{given} given without model.basis: write basis = "ritz" to use '
+                                 f'it (or basis = "paper" to keep the paper model)')
         if "ritz" in m:
-            raise InputError(f'{prefix}[model.ritz] given with model.basis = "paper": it applies only to '
-                             f'basis = "ritz"')
-        for name in ("leading", "trailing"):
-            if "supports" in values[name]:
-                raise InputError(f'{prefix}[{name}.supports] given with model.basis = "paper": supports '
-                                 f'apply only to basis = "ritz"')
+            RitzModel(**m["ritz"], supports=supports)
     else:
         if "ritz" not in m:
             raise InputError(f'{prefix}missing section [model.ritz]: model.basis = "ritz" needs its basis '

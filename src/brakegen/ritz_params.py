@@ -17,8 +17,8 @@ all drum orders at once, several modes per shoe, shoe rigid-body motion, support
     displacement at that end (each entry default 0; an absent end is free).
 
 The values are validated here (one-line :class:`~brakegen.errors.InputError` naming the dotted
-key); :mod:`brakegen.params` calls :func:`check_ritz` and :func:`check_supports` and refuses both
-tables with ``basis = "paper"``.
+key); :mod:`brakegen.params` calls :func:`check_ritz` and :func:`check_supports`; with
+``basis = "paper"`` both tables are validated but unused.
 """
 
 from __future__ import annotations

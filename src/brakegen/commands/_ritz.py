@@ -78,10 +78,3 @@ def run_stability(args, brake) -> int:
     print("\n".join(_operating_lines(m.signed_friction, operating)))
     return 0
 
-
-def refuse(command: str, brake) -> None:
-    """Raise the one-line InputError of a command that supports only basis = "paper"."""
-    from brakegen.errors import InputError
-
-    if brake.model.basis == "ritz":
-        raise InputError(f'{command}: basis = "ritz" is not supported yet; use modes or stability')
