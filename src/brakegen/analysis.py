@@ -174,13 +174,14 @@ def _describe(modes: list[Mode], index: int) -> str:
 def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy") -> list[Onset]:
     """μ_c per drum order: the first |μ| ≥ 0 (in the direction of the configured signed
     friction, :attr:`~brakegen.params.Model.friction_direction`) where one mode grows."""
-    from brakegen.stability import flutter_onset
+    from brakegen.stability import solvers
 
     sign = brake.model.friction_direction
     mu = brake.model.signed_friction
     result = []
     for model in assemble(brake, backend=backend):
-        onset = flutter_onset(model.M, model.lining_stiffness, sign * model.friction_stiffness, model.C, p_max=mu_max)
+        onset = solvers.get("tracking").first(model.M, model.lining_stiffness, sign * model.friction_stiffness,
+                                              model.C, p_max=mu_max)
         base = modes_at(model, 0.0)
         if onset is None:
             mu_c = freq = merging = None

@@ -132,8 +132,9 @@ class RitzOnset:
 
 def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
     """Every onset for 0 ≤ |μ| ≤ mu_max in the direction ``brake.model.friction_direction``
-    (:func:`~brakegen.stability.flutter_onsets` on M, K0, sign·K1, in the band f_max), by mu_c."""
-    from brakegen.stability import complex_modes, flutter_onsets
+    (the "tracking" solver of :mod:`brakegen.stability.solvers` on M, K0, sign·K1, in the band
+    f_max), by mu_c."""
+    from brakegen.stability import complex_modes, solvers
 
     sys = sys or system(brake)
     sign = brake.model.friction_direction
@@ -141,7 +142,7 @@ def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
     out = []
     # the band: only branches near it are resolved (the basis's unconverged top goes unstable
     # at tiny μ and would cost most of the scan)
-    for o in flutter_onsets(sys.M, sys.K0, K1, p_max=mu_max, f_max_hz=brake.model.ritz.f_max):
+    for o in solvers.get("tracking").onsets(sys.M, sys.K0, K1, p_max=mu_max, f_max_hz=brake.model.ritz.f_max):
         if not o.frequency_hz < brake.model.ritz.f_max:
             continue
         cm = complex_modes(sys.M, sys.K0 + o.p * K1)

@@ -92,7 +92,8 @@ def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
 
 def _bisect(M, K0, K1, C, lo, hi, before):
     """Bisect [lo, hi] for the p where more than ``before`` modes grow; (p, Hz, the number
-    growing there, solves)."""
+    growing there, solves). Undamped: the onset is the coalescence, which may lie a little
+    before the band's edge (``_coalescence``)."""
     # some mode clearly decaying at lo (damped): count modes with σ above the round-off of the
     # neutral ones (|g| ≤ NEUTRAL at lo, e.g. of an undamped component) — σ ∝ p − p_c crosses
     # zero at the onset, which the band's edge would miss by NEUTRAL/g′; all modes neutral
@@ -100,7 +101,9 @@ def _bisect(M, K0, K1, C, lo, hi, before):
     s_lo = _eigs(M, K0, K1, C, lo)[0]
     g_lo = normalised_growth(s_lo)
     neutral = np.abs(g_lo) <= NEUTRAL
-    on_sign = not np.all(neutral)
+    # (undamped, every mode is neutral but the mirrored pairs ±σ of those growing already:
+    # those are no sign to bisect on)
+    on_sign = C is not None and not np.all(neutral)
     noise = 10 * float(np.max(np.abs(s_lo.real[neutral]), initial=0.0)) + 1e-13 * np.abs(s_lo).max()
 
     def growing(s):
@@ -118,11 +121,64 @@ def _bisect(M, K0, K1, C, lo, hi, before):
             lo = mid
     s_hi = _eigs(M, K0, K1, C, hi)[0]
     s_lo = _eigs(M, K0, K1, C, lo)[0]
-    # the new one: growing at hi, farthest from every mode growing at lo
-    cand = s_hi[growing(s_hi)]
-    old = s_lo[growing(s_lo)]
+    used += 2
+    if not on_sign:
+        new = _new(s_hi[growing(s_hi)], s_lo[growing(s_lo)], s_hi)
+        if new.imag != 0:
+            p_c, omega, extra = _coalescence(M, K0, K1, C, lo, hi, new)
+            used += extra
+            if p_c < lo:  # a weak coupling: the pair merged before it grew beyond the band
+                return p_c, omega / (2 * math.pi), int(np.count_nonzero(growing(s_hi))), used
+    cand, old = s_hi[growing(s_hi)], s_lo[growing(s_lo)]
+    new = _new(cand, old, s_hi)
+    return hi, abs(new.imag) / (2 * math.pi), int(np.count_nonzero(growing(s_hi))), used
+
+
+def _new(cand, old, s_hi):
+    """The new growing eigenvalue: growing at hi (``cand``), farthest from every mode growing
+    at lo (``old``)."""
     if len(old):
-        new = cand[int(np.argmax(np.min(np.abs(cand[:, None] - old[None, :]), axis=1)))]
-    else:
-        new = cand[int(np.argmax(normalised_growth(cand)))] if len(cand) else s_hi[0]
-    return hi, abs(new.imag) / (2 * math.pi), int(np.count_nonzero(growing(s_hi))), used + 2
+        return cand[int(np.argmax(np.min(np.abs(cand[:, None] - old[None, :]), axis=1)))]
+    return cand[int(np.argmax(normalised_growth(cand)))] if len(cand) else s_hi[0]
+
+
+#: The coalescence of a pair is its onset when the pair grows beyond the band within this
+#: fraction of p past it; otherwise the band's edge is (as in the adaptive solver).
+WEAK = 1e-3
+
+
+def _coalescence(M, K0, K1, C, lo, hi, new):
+    """Where the undamped pair of ``new`` (growing at hi) merges: the sign change of
+    Re (s1 − s2)² of the two upper-half eigenvalues nearest it (−(√λ1 − √λ2)² < 0 while the
+    pair is real, 4 (Im √λ)² > 0 once it is complex; a symmetric function of the pair, O(ε)
+    accurate although each member carries √ε there), searched on [hi/(1 + WEAK), lo] and
+    bisected to 1e-13 relative. (p_c, the pair's ω there, solves)."""
+    target = 1j * abs(new.imag)
+
+    def pair(p):
+        s = _eigs(M, K0, K1, C, p)[0]
+        up = s[s.imag > 0]
+        k = np.argsort(np.abs(up - target))[:2]
+        d = up[k[0]] - up[k[1]]
+        return float((d * d).real), 1j * float(np.mean(up[k].imag))
+
+    used = 1
+    f_lo, t = pair(lo)
+    if f_lo <= 0:
+        return hi, abs(new.imag), used  # real at lo: the band's edge is the coalescence (~1e-14)
+    # the coalescence counts only within WEAK·p of the band's edge: a coupling weaker than that
+    # is no growth (σ/|s| ≤ NEUTRAL) until the edge
+    b, a = lo, max(hi / (1 + WEAK), 0.0)
+    if pair(a)[0] > 0:
+        return hi, abs(new.imag), used + 1
+    used += 1
+    while b - a > 1e-13 * b:
+        mid = 0.5 * (a + b)
+        if mid in (a, b):
+            break
+        used += 1
+        if pair(mid)[0] > 0:
+            b = mid
+        else:
+            a = mid
+    return b, abs(pair(b)[1].imag), used + 1

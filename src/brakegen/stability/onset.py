@@ -58,7 +58,7 @@ class Onset:
 
 
 class _Node:
-    __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale", "count")
+    __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale", "count", "partner", "grows")
 
 
 class _Problem:
@@ -109,8 +109,14 @@ class _Problem:
         self.count = 0
 
     def eig(self, p):
+        """Eigenvalues, left and right eigenvectors at p (for the derivatives of a node)."""
         self.count += 1
-        return self.sl.eig(self.A0 + p * self.A1, left=True, right=True)
+        return self.sl.eig(self.A0 + p * self.A1, left=True, right=True, check_finite=False)
+
+    def vals(self, p) -> np.ndarray:
+        """Eigenvalues only at p (refinement needs no vectors: ~1.5× cheaper)."""
+        self.count += 1
+        return self.sl.eigvals(self.A0 + p * self.A1, check_finite=False)
 
     def s_of(self, vals) -> np.ndarray:
         """All eigenvalues s of the second-order system from the tracked values."""
@@ -127,7 +133,7 @@ class _Problem:
     def growth(self, p) -> tuple[float, complex]:
         """Largest normalised growth g (:mod:`~brakegen.stability.band`) at p, among the modes in
         the band, and its s."""
-        w, _, _ = self.eig(p)
+        w = self.vals(p)
         s = self.s_of(w)
         g = np.where(np.abs(s.imag) <= self.band, normalised_growth(s), -np.inf)
         k = int(np.argmax(g))
@@ -146,24 +152,49 @@ class _Problem:
         # growing modes in the band (two s per complex λ pair of an undamped system)
         nd.count = int(np.count_nonzero((g > NEUTRAL) & (np.abs(s.imag) <= self.band)))
         nd.unstable = nd.count > 0
+        nd.grows = self.grows(w)
+        nd.partner = _partners(w, nd.ders, nd.scale)
         return nd
+
+    def grows(self, vals) -> np.ndarray:
+        """Per tracked value: does it give a growing mode in the band? (undamped: a complex λ
+        gives one growing s of its ±i√λ, a conjugate pair two; a negative λ one)."""
+        if self.damped:
+            s = vals
+            return (normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= self.band)
+        s = self.s_of(vals)
+        g = (normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= self.band)
+        n = len(vals)
+        return g[:n] | g[n:]
 
 
 def _clusters(w, scale):
     """Groups of indices of eigenvalues within _CLUSTER of each other relative to their own
     size (floor 1e-14 of ``scale``), by single linkage (connected components of "close")."""
-    from scipy.sparse.csgraph import connected_components
-
     mag = np.abs(w)
     tol = _CLUSTER * np.maximum(mag[:, None], mag[None, :]) + 1e-14 * scale
     close = np.abs(w[:, None] - w[None, :]) <= tol
     if np.count_nonzero(close) == len(w):  # the common case: all distinct
         return [[i] for i in range(len(w))]
-    _, label = connected_components(close, directed=False)
-    groups: dict[int, list[int]] = {}
-    for i, g in enumerate(label):
-        groups.setdefault(int(g), []).append(i)
-    return list(groups.values())
+    # only the members of some cluster (a few of ~100) are grouped: connected components of
+    # "close" by a flood fill over them
+    busy = [int(i) for i in np.flatnonzero(np.count_nonzero(close, axis=1) > 1)]
+    seen: set[int] = set()
+    groups = [[i] for i in range(len(w)) if i not in set(busy)]
+    for i in busy:
+        if i in seen:
+            continue
+        group, todo = [], [i]
+        seen.add(i)
+        while todo:
+            k = todo.pop()
+            group.append(k)
+            for j in np.flatnonzero(close[k]):
+                if int(j) not in seen:
+                    seen.add(int(j))
+                    todo.append(int(j))
+        groups.append(sorted(group))
+    return groups
 
 
 def _derivatives(w, vl, vr, A1, scale):
@@ -187,21 +218,109 @@ def _derivatives(w, vl, vr, A1, scale):
     return d
 
 
-def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25) -> bool:
-    """Is [a, b] free of instability to first order? (see flutter_onset's docstring)
+#: Two eigenvalues nearer each other than this fraction of their distance to any third are
+#: predicted as a pair (through their symmetric functions, below).
+_PAIR = 0.25
 
-    1. every eigenvalue at m lies within η·(its gap) of the first-order predictions from both
-       ends, and every prediction lies near an eigenvalue;
-    2. undamped: no two real branches exchange order between a and b (matched by the
-       predictions) — two real branches can only swap by meeting, and a meeting with any
-       circulatory coupling is a flutter window as narrow as the coupling;
+
+def _partners(w, ders, scale) -> np.ndarray:
+    """partner[i] = j when λ_i, λ_j are each other's nearest, within _PAIR of the distance to
+    any third, and not one cluster (a doublet splits at first order, a pair does not); −1
+    otherwise.
+
+    Why: near a coalescence λ_i, λ_j ≈ m ± ½√D with D = (λ_i − λ_j)² ∝ p − p_c — each branch has
+    a square-root singularity (first-order predictions useless, intervals halved without end),
+    while the mean m and D are analytic through it. Predicting a pair by m ± ½√D (first order
+    in m and D) follows it through the coalescence (D < 0: a conjugate pair) and out again."""
+    n = len(w)
+    partner = np.full(n, -1)
+    if n < 2:
+        return partner
+    dist = np.abs(w[:, None] - w[None, :])
+    np.fill_diagonal(dist, np.inf)
+    order = np.argsort(dist, axis=1)
+    nn = order[:, 0]
+    d1 = dist[np.arange(n), nn]
+    d2 = dist[np.arange(n), order[:, 1]] if n > 2 else np.full(n, np.inf)
+    tiny = _CLUSTER * np.abs(w) + 1e-14 * scale
+    fin = np.isfinite(ders)
+    for i in range(n):
+        j = int(nn[i])
+        if j > i and nn[j] == i and d1[i] > max(tiny[i], tiny[j]) and fin[i] and fin[j] \
+                and d1[i] <= _PAIR * min(d2[i], d2[j]):
+            partner[i], partner[j] = j, i
+    return partner
+
+
+def _predict(nd: _Node, dp: float, pairs: bool = True) -> np.ndarray:
+    """First-order predictions at nd.p + dp: λ + dp·λ′ (inf where λ′ is not finite: a
+    defective cluster), pairs (``pairs=True``) by mean ± ½√D, see _partners. Which is better
+    depends: a coalescence needs the pair form, two branches that cross without coupling the
+    single form (the pair form predicts a coalescence for every crossing)."""
+    v, d = nd.vals, nd.ders
+    pred = (v + dp * d).astype(complex)
+    i = np.flatnonzero(nd.partner > np.arange(len(v)))
+    if len(i) and pairs:
+        j = nd.partner[i]
+        mean = 0.5 * (v[i] + v[j]) + 0.5 * dp * (d[i] + d[j])
+        diff = v[i] - v[j]
+        # ½√D with D = diff²(1 + t) to first order, on the branch that is λ_i − m at dp = 0
+        t = 2 * dp * (d[i] - d[j]) / diff
+        r = 0.5 * diff * np.sqrt((1 + t).astype(complex))
+        pred[i], pred[j] = mean + r, mean - r
+    return pred
+
+
+def _dist(vals: np.ndarray, nd: _Node, dp: float) -> np.ndarray:
+    """|vals[r] − prediction of branch c of nd| (rows r, columns c), the better of the pair and
+    the single prediction (non-finite predictions: the value itself)."""
+    out = None
+    for pairs in (True, False):
+        pred = _predict(nd, dp, pairs)
+        pred = np.where(np.isfinite(pred), pred, nd.vals)
+        d = np.abs(vals[:, None] - pred[None, :])
+        out = d if out is None else np.minimum(out, d)
+    return out
+
+
+def _match(a: _Node, b: _Node) -> np.ndarray:
+    """perm[k] = index at b of the branch at index k of a (one-to-one), through the predictions
+    from both ends."""
+    from scipy.optimize import linear_sum_assignment
+
+    h = b.p - a.p
+    cost = _dist(b.vals, a, h).T + _dist(a.vals, b, -h)
+    rows, cols = linear_sum_assignment(cost)
+    perm = np.empty(len(a.vals), dtype=int)
+    perm[rows] = cols
+    return perm
+
+
+#: A pair's D = (λ_i − λ_j)² at the midpoint must lie within this fraction of its change
+#: (or of its size) of the first-order prediction: ≤ 0.1 makes a quadratic D monotone on the
+#: interval (at most one coalescence), so no window opens and closes between the nodes.
+_ETA_D = 0.1
+
+
+def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
+    """Is [a, b] resolved to first order? Returns (verdict, perm) with perm from :func:`_match`
+    (index at b of each branch at a; None when the verdict came before it). Rules (see
+    flutter_onset's docstring):
+
+    1. every eigenvalue at m lies within η·(its gap) of the first-order predictions
+       (:func:`_predict`) from both ends, and every prediction lies near an eigenvalue; for a
+       pair at m (:func:`_partners`) the gap is to the other eigenvalues, and its D = (λ_i −
+       λ_j)² lies within _ETA_D·max(|ΔD|, |D|) of the predicted D (plus the round-off of a
+       coalescence, (1e-7·λ)² — below the band's growth);
+    2. no two branches exchange order between a and b (undamped: real λ; damped: ω of the upper
+       half), matched by the predictions, unless they are a pair at an end — two real branches
+       can only swap by meeting, and a meeting with any circulatory coupling is a flutter
+       window as narrow as the coupling;
     3. damped: as many branches are predicted (linearly, from either end) to be growing at m
        as are growing there.
 
     With a frequency band, only eigenvalues within 1.2× the band (|s|) are checked.
     """
-    from scipy.optimize import linear_sum_assignment
-
     damped = prob.damped
     h = b.p - a.p
     floor = _CLUSTER * 10 * np.abs(m.vals) + 1e-13 * m.scale
@@ -209,44 +328,76 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25) -
     watch_m = prob.in_band(vm, 1.2)
     gaps = np.abs(vm[:, None] - vm[None, :])
     gaps[gaps <= floor[:, None]] = np.inf
+    pi = np.flatnonzero(m.partner > np.arange(len(vm)))  # pairs (i, partner) at m, i < partner
+    pj = m.partner[pi]
+    gaps[pi, pj] = gaps[pj, pi] = np.inf
     gap = np.min(gaps, axis=1)
     gap = np.where(np.isfinite(gap), gap, m.scale)
     tol = eta * np.maximum(gap, floor)
-    for pred in (a.vals + 0.5 * h * a.ders, b.vals - 0.5 * h * b.ders):
+    watch_pair = watch_m[pi] | watch_m[pj]
+    pi, pj = pi[watch_pair], pj[watch_pair]
+    Dm = (vm[pi] - vm[pj]) ** 2
+    d_floor = (1e-7 * 0.5 * np.abs(vm[pi] + vm[pj])) ** 2 + (1e-13 * m.scale) ** 2
+    strict = False  # rule 2 without the pair exemption
+    for end, dp in ((a, 0.5 * h), (b, -0.5 * h)):
+        pred = _predict(end, dp)
         watch_p = prob.in_band(np.where(np.isfinite(pred), pred, 0.0), 1.2) | ~np.isfinite(pred)
         if not np.all(np.isfinite(pred[watch_p])):
-            return False
+            return False, None
         pred = np.where(np.isfinite(pred), pred, 0.0)
         dist = np.abs(vm[:, None] - pred[None, :])
-        if np.any((np.min(dist, axis=1) > tol) & watch_m):
-            return False
+        near = np.minimum(dist, _dist(vm, end, dp))  # the single predictions too
+        if np.any((np.min(near, axis=1) > tol) & watch_m):
+            return False, None
         # and each prediction must land on some eigenvalue
-        j = np.argmin(dist, axis=0)
-        if np.any((dist[j, np.arange(len(pred))] > tol[j]) & watch_p):
-            return False
+        j = np.argmin(near, axis=0)
+        if np.any((near[j, np.arange(len(pred))] > tol[j]) & watch_p):
+            return False, None
+        if len(pi):
+            # the ends' branches of each pair at m: the predictions nearest its two members
+            k = np.argmin(dist[pi], axis=1)
+            dj = dist[pj].copy()
+            dj[np.arange(len(pj)), k] = np.inf
+            ll = np.argmin(dj, axis=1)
+            D_pred = (pred[k] - pred[ll]) ** 2
+            D_end = (end.vals[k] - end.vals[ll]) ** 2
+            tol_D = _ETA_D * np.maximum(np.abs(Dm - D_end), np.abs(Dm)) + d_floor
+            bad = np.abs(Dm - D_pred) > tol_D
+            if np.any(bad):
+                # not a resolved pair: resolved as two branches instead (the single predictions
+                # within η of their distance), and then they must not exchange order (rule 2
+                # without the pair exemption) — a veering, not a coalescence
+                single = np.abs(vm[:, None] - _predict(end, dp, pairs=False)[None, :])
+                own = eta * np.abs(vm[pi] - vm[pj])
+                if np.any(bad & ((np.min(single[pi], axis=1) > own) | (np.min(single[pj], axis=1) > own))):
+                    return False, None
+                strict = True
         if damped:
-            sp_ = pred
-            grows = (normalised_growth(sp_) > NEUTRAL) & (np.abs(sp_.imag) <= prob.band)
+            grows = (normalised_growth(pred) > NEUTRAL) & (np.abs(pred.imag) <= prob.band)
             if np.count_nonzero(grows) != m.count:
-                return False
+                return False, None
     # branches exchanging order: matched through the predictions over the whole interval
-    fa = np.where(np.isfinite(a.ders), a.vals + h * a.ders, a.vals)
-    bb = np.where(np.isfinite(b.ders), b.vals - h * b.ders, b.vals)
-    cost = np.abs(fa[:, None] - b.vals[None, :]) + np.abs(a.vals[:, None] - bb[None, :])
-    rows, cols = linear_sum_assignment(cost)
-    keep = prob.in_band(a.vals[rows], 1.2) | prob.in_band(b.vals[cols], 1.2)
-    rows, cols = rows[keep], cols[keep]
+    perm = _match(a, b)
+    rows = np.arange(len(perm))
+    keep = prob.in_band(a.vals, 1.2) | prob.in_band(b.vals[perm], 1.2)
+    rows = rows[keep]
+    cols = perm[rows]
     sep = 1e3 * np.finfo(float).eps * max(a.scale, b.scale)  # noise level, not the floor
     if damped:  # order in ω among branches in the upper half plane at both ends
-        keep = (a.vals[rows].imag > sep) & (b.vals[cols].imag > sep)
-        va, vb = a.vals[rows][keep].imag, b.vals[cols][keep].imag
+        up = (a.vals[rows].imag > sep) & (b.vals[cols].imag > sep)
+        rows, cols = rows[up], cols[up]
+        va, vb = a.vals[rows].imag, b.vals[cols].imag
     else:       # order of the real λ
         va, vb = a.vals[rows].real, b.vals[cols].real
     da = va[:, None] - va[None, :]
     db = vb[:, None] - vb[None, :]
-    if np.any((np.abs(da) > sep) & (np.abs(db) > sep) & (np.sign(da) != np.sign(db))):
-        return False
-    return True
+    # a pair at either end may swap: its members are interchangeable (m ± ½√D)
+    partners = (a.partner[rows][:, None] == rows[None, :]) | (b.partner[cols][:, None] == cols[None, :])
+    if strict:
+        partners[:] = False
+    if np.any((np.abs(da) > sep) & (np.abs(db) > sep) & (np.sign(da) != np.sign(db)) & ~partners):
+        return False, perm
+    return True, perm
 
 
 def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
@@ -390,40 +541,87 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
 
     grid = np.linspace(0.0, float(p_max), int(n_scan) + 1)
     stack = [(float(grid[i]), float(grid[i + 1])) for i in range(len(grid) - 2, -1, -1)]
-    brackets: list[tuple[float, float]] = []
+    # the chain of finished intervals, left to right: origin[p][k] = index at p = 0 of the
+    # branch at index k of the node at p (one matching per interval, composed as it grows)
+    chain: list[float] = [0.0]
+    origin: dict[float, np.ndarray] = {0.0: np.arange(len(n0.vals))}
+
+    def link(a: float, b: float, perm: np.ndarray | None = None) -> None:
+        if perm is None:
+            perm = _match(node(a), node(b))
+        o = np.empty_like(origin[a])
+        o[perm] = origin[a]
+        origin[b] = o
+        chain.append(b)
+
+    pending: list[tuple] = []  # ("pair", a, b, ka) or ("bracket", a, b), left to right
     unresolved = 0
+
+    def report(item) -> Onset | None:
+        if item[0] == "pair":
+            return _report_pair(prob, node, chain, origin, item[1], item[2], item[3], ref, unresolved)
+        a, b = item[1], item[2]
+        na = node(a)
+        # a damped crossing or a divergence: the band's edge bisected first (eigenvalues only)
+        # to the width the refinement expects (its search steps back at most 1e-3·b)
+        lo, hi = a, b
+        while hi - lo > max(1e-9 * hi, min_width):
+            mid = 0.5 * (lo + hi)
+            if mid in (lo, hi):
+                break
+            s = prob.s_of(prob.vals(mid))
+            c = int(np.count_nonzero((normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= prob.band)))
+            if c > na.count:
+                hi = mid
+            else:
+                lo = mid
+        o = origin[a] if lo == a else None
+        if o is None:
+            perm = _match(na, node(lo))
+            o = np.empty_like(origin[a])
+            o[perm] = origin[a]
+        return _report_interior(prob, node, o, (lo, hi), ref, unresolved)
+
     while stack:
         a, b = stack.pop()
         na, nb = node(a), node(b)
         w = b - a
         m = 0.5 * (a + b)
         exhausted = prob.count >= max_evals
-        if nb.count != na.count:
-            if w <= max(1e-9 * b, min_width) or m in (a, b):
-                if nb.count > na.count and not (found and a == 0.0):
-                    if first_only:
-                        onset = _report_interior(prob, node, sorted(p for p in cache if p <= a),
-                                                 (a, b), ref, unresolved)
-                        if onset is not None:  # (a band entry is no onset: go on)
-                            return found + [onset]
-                        continue
-                    brackets.append((a, b))
-                continue  # a restabilisation, or the doublet/already start reported above
-            stack.append((m, b))
-            stack.append((a, m))
-            continue
+        tiny = w <= max(1e-9 * b, min_width) or m in (a, b)
+        if nb.count != na.count and tiny:
+            link(a, b)
+            if nb.count > na.count and not (found and a == 0.0):
+                pending.append(("bracket", a, b))
+            if first_only and pending:
+                onset = report(pending.pop())
+                if onset is not None:  # (a band entry is no onset: go on)
+                    return found + [onset]
+            continue  # a restabilisation, or the doublet/already start reported above
         if exhausted or w <= min_width or m in (a, b):
             # at min_width: a genuine crossing or a defective point — accepted as such
             unresolved += 1 if exhausted and w > min_width else 0
+            link(a, b)
             continue
         nm = node(m)
-        if nm.count == na.count and _resolved(na, nm, nb, prob):
-            continue
+        ok, perm = _resolved(na, nm, nb, prob)
+        if ok and nm.count in (na.count, nb.count):
+            event = _event(prob, na, nb, perm)
+            if event is not None:
+                link(a, b, perm)
+                if event != "quiet" and not (found and a == 0.0):
+                    pending.append(event if event[0] == "bracket" else ("pair", a, b, event[1]))
+                    if first_only:
+                        onset = report(pending.pop())
+                        if onset is not None:
+                            return found + [onset]
+                continue
         stack.append((m, b))
         stack.append((a, m))
-    for bracket in brackets:
-        nodes_left = sorted(p for p in cache if p <= bracket[0])
-        onset = _report_interior(prob, node, nodes_left, bracket, ref, unresolved)
+    if first_only:
+        return found
+    for item in pending:
+        onset = report(item)
         if onset is None:
             continue
         last = found[-1] if found else None
@@ -434,6 +632,118 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             continue
         found.append(onset)
     return found
+
+
+def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
+    """What happens on a resolved interval [a, b], from the growing flags of the matched
+    branches: "quiet" (no branch starts or stops growing; also when some only stop — a
+    restabilisation), ("pair", ka) (one undamped pair, indices ka at a, turns into a growing
+    conjugate pair), ("bracket", a, b) (one damped branch with its conjugate, or one divergence
+    — refined by _report_interior), or None (more than one event: to be halved)."""
+    ga, gb = na.grows, nb.grows[perm]
+    new = np.flatnonzero(gb & ~ga)
+    if len(new) == 0:
+        return "quiet"
+    vb = nb.vals[perm[new]]
+    if len(new) == 2 and vb[0].imag != 0 and vb[0] == np.conj(vb[1]):
+        if prob.damped:
+            return ("bracket", na.p, nb.p)
+        return ("pair", new)
+    if len(new) == 1 and vb[0].imag == 0:
+        return ("bracket", na.p, nb.p)
+    return None
+
+
+#: A pair's coalescence is its onset when it grows beyond the band within this fraction of p
+#: past it (the dense check, :mod:`brakegen.stability.dense`, applies the same rule).
+_WEAK = 1e-3
+
+
+def _signed_D(l1: complex, l2: complex) -> float:
+    """(λ1 − λ2)² of a pair that is real (> 0) or a conjugate pair (< 0): analytic in p through
+    their coalescence (a symmetric function of the pair, accurate to O(ε) although each λ
+    there carries √ε)."""
+    d = l1 - l2
+    if l1.imag == 0 and l2.imag == 0:
+        return float(d.real * d.real)
+    if l1 == np.conj(l2):
+        return -float(abs(d) ** 2)
+    return float((d * d).real)
+
+
+def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset | None:
+    """The onset of an undamped pair (indices ka at a) that is a growing conjugate pair at b:
+    its coalescence, the root of D = (λ_i − λ_j)² (brentq, eigenvalues only). When the pair is
+    complex already at a (a weak coupling: σ below the band for a while past the coalescence)
+    the chain of finished nodes is walked back to the last node where it is real. None when
+    the pair was growing already at a (entering the band from above) or cannot be followed."""
+    from scipy.optimize import brentq
+
+    na = node(a)
+    g = normalised_growth(prob.s_of(na.vals))
+    if np.any(g[ka] > NEUTRAL) or np.any(g[ka + len(na.vals)] > NEUTRAL):
+        return None  # growing (outside the band) already at a
+    key = origin[a][ka]
+    pos = chain.index(a)
+    hi = b
+    lo = None
+    for q in reversed(chain[:pos + 1]):
+        nq = node(q)
+        k = np.flatnonzero(np.isin(origin[q], key))
+        if len(k) != 2:
+            return None
+        l1, l2 = nq.vals[k[0]], nq.vals[k[1]]
+        if not ((l1.imag == 0 and l2.imag == 0) or l1 == np.conj(l2)):
+            return None  # not one pair here: the tracking lost it
+        if _signed_D(l1, l2) > 0:
+            lo = q
+            break
+        hi = q
+    if lo is None:
+        return None
+    n_lo, n_hi = node(lo), node(hi)
+    k_lo = np.flatnonzero(np.isin(origin[lo], key))
+    k_hi = np.flatnonzero(np.isin(origin[hi], key)) if hi in origin else _match(na, n_hi)[ka]
+
+    def members(p, with_growth=False):
+        """The pair's two eigenvalues at p: those nearest the predictions from the nearer end
+        (and the pair's largest normalised growth g, with the spectrum's scale)."""
+        w = prob.vals(p)
+        nd, kk = (n_lo, k_lo) if p - lo <= hi - p else (n_hi, k_hi)
+        pred = _predict(nd, p - nd.p)[kk]
+        d = np.abs(w[:, None] - pred[None, :])
+        i = int(np.argmin(d[:, 0]))
+        d[i, 1] = np.inf
+        j = int(np.argmin(d[:, 1]))
+        if not with_growth:
+            return w[i], w[j]
+        g = normalised_growth(prob.s_of(w))
+        n = len(w)
+        return w[i], w[j], float(np.max(g[[i, j, i + n, j + n]]))
+
+    ends = {lo: _signed_D(*n_lo.vals[k_lo]), hi: _signed_D(*n_hi.vals[k_hi])}
+
+    def f(p):
+        return ends[p] if p in ends else _signed_D(*members(p))
+    if not ends[lo] > 0 or not ends[hi] < 0:
+        return None
+    pc = brentq(f, lo, hi, xtol=1e-15 * max(hi, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
+    # the coalescence is the onset when the pair grows beyond the band within 1e-3·pc of it;
+    # a coupling so weak that σ/|s| stays below NEUTRAL longer is no growth until the band's
+    # edge (module band), found as the root of the pair's g − NEUTRAL
+    q = pc * (1 + _WEAK)
+    if q < b and members(q, True)[2] <= NEUTRAL:
+        pc = brentq(lambda p: members(p, True)[2] - NEUTRAL, q, b, xtol=1e-15 * b,
+                    rtol=4 * np.finfo(float).eps, maxiter=200)
+    l1, l2 = members(pc)
+    omega = math.sqrt(max(0.5 * (l1 + l2).real, 0.0))
+    # growth just above onset: σ = |Im √λ| of the pair
+    dp = 1e-6 * max(pc, 1e-3 * (b if b > 0 else 1.0))
+    sig = float(np.max(np.abs(np.sqrt(np.asarray(members(pc + dp), dtype=complex)).imag)))
+    mm = _mode_map(prob, ref, node(0.0).vals)
+    i, j = (int(mm[k]) for k in key)
+    return Onset(float(pc), omega, omega / (2 * math.pi), tuple(sorted((i, j))), "flutter",
+                 "interior", "sqrt", sig / math.sqrt(dp), prob.count, unresolved)
 
 
 def _reference_order(prob: _Problem, n0: _Node):
@@ -504,7 +814,7 @@ def _doublet_split(prob: _Problem, n0: _Node, p_max: float):
 
 def _sigma_of(prob: _Problem, p: float) -> tuple[float, complex]:
     """max Re s at p (1/s) among the modes in the band, and that eigenvalue."""
-    w, _, _ = prob.eig(p)
+    w = prob.vals(p)
     s = prob.s_of(w)
     k = int(np.argmax(np.where(np.abs(s.imag) <= prob.band, s.real, -np.inf)))
     return float(s[k].real), complex(s[k])
@@ -543,23 +853,6 @@ def _report_zero(prob, n0, ref, start, split=None) -> Onset:
                  "linear", sig / dp, prob.count)
 
 
-def _track(prob: _Problem, nodes: list[_Node]) -> np.ndarray:
-    """perm[k] = index at nodes[0] (p = 0) of the branch found at index k of nodes[-1]."""
-    from scipy.optimize import linear_sum_assignment
-
-    cur = np.arange(len(nodes[0].vals))  # cur[k]: origin of branch at index k of current node
-    for x, y in zip(nodes[:-1], nodes[1:]):
-        h = y.p - x.p
-        fx = np.where(np.isfinite(x.ders), x.vals + h * x.ders, x.vals)
-        by = np.where(np.isfinite(y.ders), y.vals - h * y.ders, y.vals)
-        cost = np.abs(fx[:, None] - y.vals[None, :]) + np.abs(x.vals[:, None] - by[None, :])
-        rows, cols = linear_sum_assignment(cost)
-        nxt = np.empty_like(cur)
-        nxt[cols] = cur[rows]
-        cur = nxt
-    return cur
-
-
 def _new_growing(prob: _Problem, na: _Node, nb: _Node) -> complex:
     """The eigenvalue s growing at b that is farthest from every s growing at a (the first
     onset: the fastest growing at b)."""
@@ -595,7 +888,7 @@ def _brentq_back(f, a, b, positive_below):
     return None
 
 
-def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset | None:
+def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | None:
     a, b = bracket
     s_b = _new_growing(prob, node(a), node(b))  # the mode that starts to grow in the bracket
     s_scale = float(np.max(np.abs(prob.s_of(node(b).vals))))
@@ -607,7 +900,7 @@ def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset | 
 
     def branch(p):
         """(g, s) of the crossing branch: the eigenvalue at p nearest to s_b."""
-        w, _, _ = prob.eig(p)
+        w = prob.vals(p)
         s = prob.s_of(w)
         k = int(np.argmin(np.abs(s - s_b)))
         return float(normalised_growth(s)[k]), complex(s[k])
@@ -624,7 +917,7 @@ def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset | 
         target = (-(s_b * s_b)).real
 
         def pair(p):
-            w, _, _ = prob.eig(p)
+            w = prob.vals(p)
             kk = np.argsort(np.abs(w - target))[:2]
             d = w[kk[0]] - w[kk[1]]
             if abs(w[kk[0]].imag) > 0 and abs(w[kk[0]] - np.conj(w[kk[1]])) < abs(d):
@@ -633,7 +926,7 @@ def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset | 
         pc = _brentq_back(pair, a, b, positive_below=True)
     else:  # undamped divergence: the real λ nearest zero crosses it
         def lowest(p):
-            w, _, _ = prob.eig(p)
+            w = prob.vals(p)
             return float(w[int(np.argmin(np.abs(w)))].real)
         pc = _brentq_back(lowest, a, b, positive_below=True)
     if pc is None:  # no clean sign change: bisect the band
@@ -651,12 +944,9 @@ def _report_interior(prob, node, verified, bracket, ref, unresolved) -> Onset | 
     flutter = abs(s_b.imag) > 1e-9 * s_scale
     omega = abs(s_c.imag) if flutter else 0.0
     mech = "flutter" if flutter else "divergence"
-    # track branches from 0 to a (the verified nodes) and name the two that meet
-    pts = [p for p in verified if p <= a]
-    if pts[-1] != a:
-        pts.append(a)
-    chain = [node(p) for p in pts]
-    origin = _track(prob, chain)
+    # the branches at a, named by their origin at p = 0 (the scan's chain), and the two that meet
+    origin = origin_a
+    chain = [node(0.0), node(a)]
     va = chain[-1].vals
     if prob.damped:
         sb = s_b if s_b.imag >= 0 else np.conj(s_b)

@@ -1,0 +1,131 @@
+"""The onset solvers behind one protocol (:mod:`brakegen.stability.solvers`): the tracking solver
+against the dense state-space scan (random n×n systems, undamped and damped; a Ritz brake) and
+against closed forms (a 1e-4-wide instability window and the 2-DOF toy, hidden in a rotated
+20-DOF system among branches that cross them without coupling)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from brakegen.errors import InputError
+from brakegen.stability import solvers
+from brakegen.toy import ToyModel
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _same(got, ref, mu_tol=1e-6, rel_hz=1e-3, label=""):
+    assert len(got) == len(ref), (label, [o.p for o in got], [o.p for o in ref])
+    for o, r in zip(got, ref):
+        assert o.p == pytest.approx(r.p, abs=mu_tol), label
+        assert o.frequency_hz == pytest.approx(r.frequency_hz, rel=rel_hz, abs=1e-9), label
+
+
+def test_solvers_by_name_and_a_bad_name():
+    assert solvers.get("tracking").name == "tracking" and solvers.get("dense").name == "dense"
+    assert solvers.get().name == "tracking"
+    with pytest.raises(InputError, match=r'solver: .*"tracking", "dense"'):
+        solvers.get("newton")
+
+
+@pytest.mark.parametrize("n, damped", [(8, False), (8, True), (16, False), (16, True),
+                                       (24, False), (40, False), (32, True)])
+def test_tracking_equals_dense_on_random_systems(n, damped):
+    """Random n-DOF systems (SPD stiffness, circulatory + diagonal friction part, modal damping):
+    the tracking solver lists the same onsets as the dense scan (μ within 1e-6, frequency within
+    1e-3 relative), through both the protocol's ``onsets`` and ``first``."""
+    rng = np.random.default_rng(100 + n + damped)
+    m = rng.uniform(0.5, 2.0, n)
+    Q = rng.standard_normal((n, n))
+    K0 = Q @ Q.T / n + np.diag(rng.uniform(1, 10, n))
+    F = rng.standard_normal((n, n))
+    K1 = (F - F.T) * rng.uniform(0.1, 0.5) / math.sqrt(n) + 0.3 * np.diag(rng.standard_normal(n))
+    C = np.diag(rng.uniform(0, 0.05, n)) * np.sqrt(m * np.diag(K0)) if damped else None
+    args = (np.diag(m), K0, K1, C)
+    ref = solvers.get("dense").onsets(*args, p_max=2.0)
+    got = solvers.get("tracking").onsets(*args, p_max=2.0)
+    assert ref  # the draw exercises onsets
+    _same(got, ref, label=(n, damped))
+    first = solvers.get("tracking").first(*args, p_max=2.0)
+    assert first.p == pytest.approx(ref[0].p, abs=1e-6)
+
+
+def _hidden(q, pc, toy, rest, c=(0.0, 0.0, 0.0), seed=5):
+    """M = I, K0 + pK1 = Rᵀ diag(window, toy, rest) R with R a random rotation, C = Rᵀ diag(c₀I,
+    c₁I, c₂I) R: the window block (branches 1 + (p − pc) and 1, circulatory coupling q: complex
+    for |p − pc| < 2q), the toy's 2×2 block and a symmetric block (real branches only, crossing
+    the others without coupling), each with equal damping of its own — the spectrum is the
+    blocks', so the onsets are the closed forms."""
+    rng = np.random.default_rng(seed)
+    n = 4 + rest
+    K0 = np.zeros((n, n))
+    K1 = np.zeros((n, n))
+    K0[:2, :2] = [[1.0 - pc, q], [-q, 1.0]]
+    K1[:2, :2] = np.diag([1.0, 0.0])
+    M2, K0t, K1t, _ = toy.matrices()
+    K0[2:4, 2:4], K1[2:4, 2:4] = K0t / M2[0, 0], K1t / M2[0, 0]
+    S, _ = np.linalg.qr(rng.standard_normal((rest, rest)))
+    K0[4:, 4:] = S @ np.diag(np.linspace(0.25, 3.0, rest)) @ S.T
+    T, _ = np.linalg.qr(rng.standard_normal((rest, rest)))
+    K1[4:, 4:] = T @ np.diag(rng.uniform(-0.05, 0.6, rest)) @ T.T
+    R, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    C = None if not any(c) else R.T @ np.diag([c[0]] * 2 + [c[1]] * 2 + [c[2]] * rest) @ R
+    return np.eye(n), R.T @ K0 @ R, R.T @ K1 @ R, C
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_a_narrow_window_and_the_toy_hidden_in_a_rotated_system(damped):
+    """The window 0.7 ± 5e-5 (width 1e-4) and the toy's μ_c, hidden in a rotated 20-DOF system:
+    both onsets, at their closed forms (undamped: 0.7 − 2q and μ_c; damped, window c = 2γ: pc + d,
+    d = −4γ² − 2√(4γ⁴ − 4γ² + q²), toy c = 0.02: μ_c(c) = μ_c(0) + c²ω_c²/(k3 k12), toy.py) and
+    nothing else; the window's restabilisation is no onset. The dense scan agrees (its grid
+    step is 1e-3: it sees the window only because a grid point falls inside it)."""
+    q, pc = 2.5e-5, 0.7
+    gamma, c_toy = (q / 4, 0.02) if damped else (0.0, 0.0)
+    toy = ToyModel(m=1.0, k1=2.0, k2=1.2, k3=2.0, c=c_toy)
+    args = _hidden(q, pc, toy, 16, c=(2 * gamma, c_toy, 0.01 if damped else 0.0))
+    if damped:
+        d = -4 * gamma**2 - 2 * math.sqrt(4 * gamma**4 - 4 * gamma**2 + q**2)
+        window = pc + d
+        assert toy.critical_friction() - replace(toy, c=0.0).critical_friction() > 1e-3  # resolved
+    else:
+        window = pc - 2 * q
+    mu_toy = toy.critical_friction()  # μ_c(c), toy.py's closed form
+    got = solvers.get("tracking").onsets(*args, p_max=2.0)
+    assert [o.p for o in got] == [pytest.approx(mu_toy, rel=1e-9), pytest.approx(window, rel=1e-9)]
+    assert got[0].omega == pytest.approx(toy.onset_omega(), rel=1e-6)
+    assert got[1].omega == pytest.approx(1.0, rel=1e-4)
+    ref = solvers.get("dense").onsets(*args, p_max=2.0)
+    _same(got, ref)
+
+
+@pytest.fixture(scope="module")
+def small_ritz():
+    """The reference brake on a smaller Ritz basis (drum orders 0…6, 3 flexural modes per
+    family + rigid: 41 DOF) — the 77-DOF basis is in bench/onset_speed.py (its dense scan
+    takes ~30 s)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from ritz_vs_fe import ritz
+
+    from brakegen import params
+
+    return ritz(params.reference(), None, "surface", orders=6, modes=3)
+
+
+def test_tracking_equals_dense_on_a_ritz_brake(small_ritz):
+    """Every onset 0 ≤ μ ≤ 2 of the 41-DOF Ritz brake (the whole spectrum, to ~280 kHz: ten
+    onsets) and those below 10 kHz: tracking = dense, μ_c within 1e-6."""
+    s = small_ritz
+    ref = solvers.get("dense").onsets(s.M, s.K0, s.K1, p_max=2.0)
+    got = solvers.get("tracking").onsets(s.M, s.K0, s.K1, p_max=2.0)
+    assert len(ref) >= 5
+    _same(got, ref, rel_hz=1e-6)
+    band = solvers.get("tracking").onsets(s.M, s.K0, s.K1, p_max=2.0, f_max_hz=10e3)
+    _same(band, [o for o in ref if o.frequency_hz <= 10e3], rel_hz=1e-6)
+    assert len(band) >= 1
