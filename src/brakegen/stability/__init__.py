@@ -18,8 +18,12 @@ Functions:
 - :func:`growth_rates` — the largest growth rate per point, fast for undamped 4×4 sweeps.
 - :func:`damping_ratio`, :func:`component_damping` — small helpers.
 
+- :mod:`~brakegen.stability.solvers` — the onset solvers behind one protocol, by name:
+  ``solvers.get("tracking")`` (flutter_onsets) and ``solvers.get("dense")`` (the check).
+
 Modules: ``modes`` (complex modes, damping), ``growth`` (batched growth rates), ``onset``
-(flutter onset), ``_inputs`` (shared input checks). Only NumPy and SciPy (SciPy imported inside
+(flutter onset), ``dense`` (the brute-force scan), ``solvers`` (the protocol), ``band`` (what
+"growing" means), ``_inputs`` (shared input checks). Only NumPy and SciPy (SciPy imported inside
 functions that need it).
 """
 

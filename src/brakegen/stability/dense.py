@@ -8,11 +8,15 @@ normalisation, no eigenvalue derivatives, no branch tracking — the 2n × 2n st
 ``numpy.linalg.eigvals``, the first grid point with a growing mode, and bisection between it
 and the grid point before:
 
-- on σ against the round-off of the neutral modes when some mode decays clearly at the left
-  end (damped: σ ∝ p − p_c crosses zero at the onset, which the band's edge would miss by
-  NEUTRAL/g′);
+- on σ against the round-off of the neutral modes when the system is damped and some mode
+  decays clearly at the left end (σ ∝ p − p_c crosses zero at the onset, which the band's
+  edge would miss by NEUTRAL/g′);
 - on the band (σ > NEUTRAL·|s|) otherwise (undamped: a coalescence, σ ∝ √(p − p_c), so the
-  band's edge is the onset to ~(NEUTRAL/g′)², tiny unless the coupling is very weak).
+  band's edge is the onset to ~(NEUTRAL/g′)², tiny unless the coupling is very weak). When
+  the new growing pair is complex already at the band's edge (a weak coupling), its
+  coalescence — the sign change of Re (s₁ − s₂)² of the pair — is bisected too, and is the
+  onset if it lies within ``WEAK`` = 1e-3·p before the edge (the adaptive solver's rule: a
+  coupling weaker still is no growth until the band's edge).
 
 What it can miss: an instability window narrower than the grid step that lies between two
 grid points. Cost: ``n_grid`` eigenvalue problems of size 2n plus ~50 per onset for the

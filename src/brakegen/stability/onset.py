@@ -420,45 +420,66 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
       prediction is confirmed by solving at the p where it says g = 1000·NEUTRAL and at ten
       times that p → p = 0, start "doublet" (onset at 0+). Any other doublet (one friction does
       not split, or splits into neutral branches — two identical shoes) is left to the scan;
-    - otherwise the scan below finds a bracket [a, b] (a not growing, b growing), which is
-      refined: damped — ``brentq`` on the normalised growth g of the crossing branch (the
-      eigenvalue nearest the one growing at b), where g changes sign (the onset is where
-      σ = 0, not the band's edge); undamped (g ≥ 0 identically: real λ give g = 0 exactly)
-      — bisection on the band to 1e-13 relative, which the √-law of a coalescence puts within
-      ~1e-14 of the true onset.
+    - otherwise the scan below finds an interval [a, b] on which one branch starts to grow
+      (a not growing, b growing), which is refined with eigenvalues only (no vectors):
+      undamped — the coalescence of the pair, the root of D = (λ_i − λ_j)² (analytic through
+      it, positive while the pair is real, negative once it is complex), by ``brentq`` from a
+      bracket narrowed by the cubic Hermite interpolant of D (values and slopes at both ends),
+      to 1e-12 relative. When the pair is complex but not yet growing beyond the band at a (a
+      weak coupling) the chain of finished nodes is walked back to where it is real. The
+      coalescence is the onset when the pair grows beyond the band within 1e-3·p of it
+      (``_WEAK``; the dense check applies the same rule); a coupling weaker still is no growth
+      (σ/|s| ≤ 5e-8) until the band's edge, which is then the onset (root of the pair's
+      g − NEUTRAL). Damped — the band's edge bisected to 1e-9 relative, then ``brentq`` on the
+      normalised growth g of the crossing branch (the eigenvalue nearest the one growing at
+      b), where g changes sign (the onset is where σ = 0, not the band's edge). Undamped
+      divergence — ``brentq`` on the real λ nearest zero.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals, processed left to
     right (so the first instability is the one found). At each node the eigenvalues and their
     derivatives d/dp (from left and right eigenvectors; for a cluster of equal eigenvalues the
-    eigenvalues of the restricted operator) are computed. An interval is accepted (no
-    instability inside) when its midpoint is not growing and
+    eigenvalues of the restricted operator) are computed, and the first-order predictions at
+    other p: λ + Δp·λ′ for a single branch; for a *pair* (two eigenvalues each other's nearest,
+    within a quarter of the distance to any third, ``_partners``) mean ± ½√D with the mean and
+    D = (λ_i − λ_j)² to first order — both analytic through a coalescence, where each λ has a
+    square-root singularity (single predictions there would halve the intervals without end).
+    An interval is resolved when, from both ends,
 
     1. every eigenvalue at the midpoint lies within a quarter of its distance to the nearest
-       other eigenvalue of the first-order predictions from both ends (and every prediction
-       lands on an eigenvalue);
+       other eigenvalue (for a pair member: to the nearest non-member) of a prediction (pair or
+       single form), and every prediction lands on an eigenvalue;
+    1b. for each pair at the midpoint, D lies within 0.1·max(|ΔD|, |D|) (+ the round-off of a
+       coalescence, (1e-7·λ)², below the band) of its prediction — which makes D monotone on
+       the interval, so no window opens and closes between the nodes; failing that, both
+       members are resolved as single branches (rule 1 with their own distance) and the pair
+       loses its exemption from rule 2;
     2. no two branches exchange order between the ends (undamped: the real λ; damped: ω of the
-       upper-half branches), matched through the predictions — two real branches can swap only
-       by meeting, and a meeting with any circulatory coupling q is a flutter window of width
-       ~q, invisible to rule 1;
-    3. damped: no branch is predicted to be growing at the midpoint.
+       upper-half branches), matched through the predictions, except the two members of a pair
+       at an end — two real branches can swap only by meeting, and a meeting with any
+       circulatory coupling q is a flutter window of width ~q, invisible to rule 1;
+    3. damped: as many branches are predicted to be growing at the midpoint as are growing.
 
-    Otherwise it is halved, down to ``min_width`` (default 1e-12·p_max). Near a coalescence the
-    branch curvature grows like |p − p_c|^(−3/2) while the gap shrinks like |p − p_c|^(1/2), so
-    rule 1 shrinks the intervals in proportion to their distance from p_c and the instability is
-    reached, not stepped over; rule 2 bisects every branch crossing down to the point where a
-    window of width > 2·min_width must contain a node.
+    A resolved interval (growing count at the midpoint equal to one end's) is accepted when the
+    branches matched from a to b that start to grow there are none (quiet, or only
+    restabilisations) or one event (an undamped pair turning into a growing conjugate pair; a
+    damped branch with its conjugate; a divergence), which is refined as above. Otherwise it is
+    halved, down to ``min_width`` (default 1e-12·p_max; an interval whose growing count changes
+    is refined from 1e-9 relative). Rule 1b bisects a pair that does not coalesce (a veering,
+    or a crossing without coupling) until D's curvature is resolved down to (1e-7·λ)², where
+    a window wide enough to clear the band must contain a node.
 
-    What is and is not guaranteed: every accepted interval had non-growing ends and midpoint,
-    branches resolved to first order and no order exchange. Missed can be: a window narrower
-    than ``min_width``; an instability whose σ stays below the band (σ/|s| ≤ 5e-8 — e.g. a
-    crossing with coupling q < 1e-7·λ); an instability produced between nodes by a
-    near-approach in the complex plane without any order exchange and without showing in the
-    first-order predictions (not seen in tests); and anything after ``max_evals``
-    eigen-solves, after which intervals are accepted as they stand and counted in
+    What is and is not guaranteed: every accepted interval had its branches resolved to first
+    order, no unexplained order exchange and at most one onset, located on its own branch.
+    Missed can be: a window narrower than ``min_width``; an instability whose σ stays below
+    the band (σ/|s| ≤ 5e-8 — e.g. a crossing with coupling q < 1e-7·λ); an instability
+    produced between nodes by a near-approach in the complex plane without any order exchange
+    and without showing in the first-order predictions (not seen in tests); and anything after
+    ``max_evals`` eigen-solves, after which intervals are accepted as they stand and counted in
     ``Onset.unresolved`` (lost when the result is None — rerun with a larger ``n_scan`` if in
     doubt). The dense reference :func:`brakegen.stability.dense.dense_onset` checks it on
-    random brakes (tests and ``make bench``). Costs: ~60–300 eigen-solves of size n
-    (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake.
+    random brakes and systems (tests and ``make bench``). Costs: ~60–300 eigen-solves of size
+    n (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake; ~300 with vectors
+    and ~300 without for every onset of the 77-DOF Ritz brake (bench/onset_speed.py).
     """
     onsets = _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=True)
     return onsets[0] if onsets else None
@@ -470,11 +491,10 @@ def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending.
 
     The scan of :func:`flutter_onset` (same arguments, same guarantee), carried on past the first
-    onset: an interval is split until the number of growing modes is the same at its ends and
-    midpoint and its branches are resolved to first order; each interval where the number grows
-    is refined like the first onset, on the branch that is new (the growing eigenvalue at the
-    right end farthest from every eigenvalue growing at the left end). Restabilisations (a
-    pair turning neutral again) are passed over. Modes growing already at p = 0 give one onset
+    onset: an interval is split until its branches are resolved to first order and at most one
+    of them (with its partner or conjugate) starts to grow on it; each such event is refined
+    like the first onset, on its own branch. Restabilisations (a pair turning neutral again)
+    are passed over. Also behind :func:`brakegen.stability.solvers.get` ("tracking"). Modes growing already at p = 0 give one onset
     with start "already" (the fastest); a doublet start gives one with start "doublet".
 
     ``f_max_hz`` (both functions): only modes with frequency |Im s|/2π ≤ f_max_hz count, and
@@ -598,8 +618,9 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
                 if onset is not None:  # (a band entry is no onset: go on)
                     return found + [onset]
             continue  # a restabilisation, or the doublet/already start reported above
-        if exhausted or w <= min_width or m in (a, b):
-            # at min_width: a genuine crossing or a defective point — accepted as such
+        if (exhausted and nb.count == na.count) or w <= min_width or m in (a, b):
+            # at min_width: a genuine crossing or a defective point — accepted as such; past
+            # max_evals only intervals whose growing count changes are still halved
             unresolved += 1 if exhausted and w > min_width else 0
             link(a, b)
             continue
@@ -671,6 +692,44 @@ def _signed_D(l1: complex, l2: complex) -> float:
     return float((d * d).real)
 
 
+def _pair_slope(nd: _Node, kk) -> float:
+    """dD/dp of the pair kk at a node: Re 2(λ_i − λ_j)(λ_i′ − λ_j′) (finite through a
+    coalescence although each λ′ is not); NaN when a derivative is not finite."""
+    l, d = nd.vals[kk], nd.ders[kk]
+    if not np.all(np.isfinite(d)):
+        return math.nan
+    return float((2 * (l[0] - l[1]) * (d[0] - d[1])).real)
+
+
+def _tight_bracket(f, lo, hi, f_lo, f_hi, d_lo, d_hi):
+    """A bracket of the root of f (f_lo > 0 > f_hi) much narrower than [lo, hi], so that brentq
+    needs a few steps instead of ~15: the root of the cubic Hermite interpolant of f from the
+    values and slopes at both ends, then steps of 1e-7·(hi − lo), growing 30-fold, towards the
+    sign change. [lo, hi] itself when the slopes are not finite or the steps leave it."""
+    h = hi - lo
+    if not (math.isfinite(d_lo) and math.isfinite(d_hi)) or h <= 0:
+        return lo, hi
+    # H(t) = f_lo h00 + h d_lo h10 + f_hi h01 + h d_hi h11, t ∈ [0, 1]
+    m0, m1 = h * d_lo, h * d_hi
+    coef = [2 * f_lo + m0 - 2 * f_hi + m1, -3 * f_lo - 2 * m0 + 3 * f_hi - m1, m0, f_lo]
+    t = [r.real for r in np.roots(coef) if abs(r.imag) < 1e-12 and 0 <= r.real <= 1]
+    t_lin = f_lo / (f_lo - f_hi)
+    x = lo + h * (min(t, key=lambda r: abs(r - t_lin)) if t else t_lin)
+    fx = f(x)
+    if fx == 0:
+        return x, x
+    step = 1e-7 * h
+    while step < h:
+        y = x + step if fx > 0 else x - step
+        if not lo < y < hi:
+            break
+        fy = f(y)
+        if (fy > 0) != (fx > 0) or fy == 0:
+            return (x, y) if x < y else (y, x)
+        x, fx, step = y, fy, 30 * step
+    return (x, hi) if fx > 0 else (lo, x)
+
+
 def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset | None:
     """The onset of an undamped pair (indices ka at a) that is a growing conjugate pair at b:
     its coalescence, the root of D = (λ_i − λ_j)² (brentq, eigenvalues only). When the pair is
@@ -723,17 +782,22 @@ def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset 
 
     ends = {lo: _signed_D(*n_lo.vals[k_lo]), hi: _signed_D(*n_hi.vals[k_hi])}
 
-    def f(p):
-        return ends[p] if p in ends else _signed_D(*members(p))
+    def f(p):  # (cached: brentq evaluates the bracket's ends again)
+        if p not in ends:
+            ends[p] = _signed_D(*members(p))
+        return ends[p]
     if not ends[lo] > 0 or not ends[hi] < 0:
         return None
-    pc = brentq(f, lo, hi, xtol=1e-15 * max(hi, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
+    a_, b_ = _tight_bracket(f, lo, hi, ends[lo], ends[hi], _pair_slope(n_lo, k_lo), _pair_slope(n_hi, k_hi))
+    # to 1e-12 relative: D's round-off (O(ε) of the spectrum's scale) dominates it closer in,
+    # where brentq would only bisect noise
+    pc = brentq(f, a_, b_, xtol=1e-12 * max(hi, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
     # the coalescence is the onset when the pair grows beyond the band within 1e-3·pc of it;
     # a coupling so weak that σ/|s| stays below NEUTRAL longer is no growth until the band's
     # edge (module band), found as the root of the pair's g − NEUTRAL
     q = pc * (1 + _WEAK)
     if q < b and members(q, True)[2] <= NEUTRAL:
-        pc = brentq(lambda p: members(p, True)[2] - NEUTRAL, q, b, xtol=1e-15 * b,
+        pc = brentq(lambda p: members(p, True)[2] - NEUTRAL, q, b, xtol=1e-12 * b,
                     rtol=4 * np.finfo(float).eps, maxiter=200)
     l1, l2 = members(pc)
     omega = math.sqrt(max(0.5 * (l1 + l2).real, 0.0))
