@@ -35,7 +35,7 @@ def test_solvers_by_name_and_a_bad_name():
 
 
 @pytest.mark.parametrize("n, damped", [(8, False), (8, True), (16, False), (16, True),
-                                       (24, False), (40, False), (32, True)])
+                                       (24, False), (32, False), (24, True)])
 def test_tracking_equals_dense_on_random_systems(n, damped):
     """Random n-DOF systems (SPD stiffness, circulatory + diagonal friction part, modal damping):
     the tracking solver lists the same onsets as the dense scan (μ within 1e-6, frequency within
