@@ -105,6 +105,19 @@ def test_a_narrow_window_and_the_toy_hidden_in_a_rotated_system(damped):
     _same(got, ref)
 
 
+def test_a_pair_complex_from_zero_grows_at_the_band_edge():
+    """λ = 1 ± i(q + cp) (K0 = [[1, q], [−q, 1]], K1 = c·[[0, 1], [−1, 0]]): complex for every
+    p ≥ 0 but growing beyond the band (σ/|s| = (q + cp)/2 > 5e-8, to O(y²)) only from
+    p = (1e-7 − q)/c = 0.09 — there is no coalescence to walk back to; both solvers give the
+    band's edge."""
+    q, c = 1e-8, 1e-6
+    K0 = np.array([[1.0, q], [-q, 1.0]])
+    K1 = c * np.array([[0.0, 1.0], [-1.0, 0.0]])
+    for name in ("tracking", "dense"):
+        got = solvers.get(name).onsets(np.eye(2), K0, K1, p_max=2.0)
+        assert [o.p for o in got] == [pytest.approx((1e-7 - q) / c, rel=1e-8)], name
+
+
 @pytest.fixture(scope="module")
 def small_ritz():
     """The reference brake on a smaller Ritz basis (drum orders 0…6, 3 flexural modes per

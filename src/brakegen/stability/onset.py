@@ -579,7 +579,9 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
 
     def report(item) -> Onset | None:
         if item[0] == "pair":
-            return _report_pair(prob, node, chain, origin, item[1], item[2], item[3], ref, unresolved)
+            onset = _report_pair(prob, node, chain, origin, item[1], item[2], item[3], ref, unresolved)
+            if onset is not _LOST:
+                return onset
         a, b = item[1], item[2]
         na = node(a)
         # a damped crossing or a divergence: the band's edge bisected first (eigenvalues only)
@@ -680,6 +682,10 @@ def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
 _WEAK = 1e-3
 
 
+#: _report_pair could not follow the pair: the interval is refined by _report_interior instead.
+_LOST = object()
+
+
 def _signed_D(l1: complex, l2: complex) -> float:
     """(λ1 − λ2)² of a pair that is real (> 0) or a conjugate pair (< 0): analytic in p through
     their coalescence (a symmetric function of the pair, accurate to O(ε) although each λ
@@ -735,7 +741,9 @@ def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset 
     its coalescence, the root of D = (λ_i − λ_j)² (brentq, eigenvalues only). When the pair is
     complex already at a (a weak coupling: σ below the band for a while past the coalescence)
     the chain of finished nodes is walked back to the last node where it is real. None when
-    the pair was growing already at a (entering the band from above) or cannot be followed."""
+    the pair was growing already at a (entering the band from above); _LOST when it cannot be
+    followed or is complex back to p = 0 (then the band's edge in [a, b] is refined instead,
+    by _report_interior)."""
     from scipy.optimize import brentq
 
     na = node(a)
@@ -750,16 +758,16 @@ def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset 
         nq = node(q)
         k = np.flatnonzero(np.isin(origin[q], key))
         if len(k) != 2:
-            return None
+            return _LOST
         l1, l2 = nq.vals[k[0]], nq.vals[k[1]]
         if not ((l1.imag == 0 and l2.imag == 0) or l1 == np.conj(l2)):
-            return None  # not one pair here: the tracking lost it
+            return _LOST  # not one pair here: the tracking lost it
         if _signed_D(l1, l2) > 0:
             lo = q
             break
         hi = q
     if lo is None:
-        return None
+        return _LOST
     n_lo, n_hi = node(lo), node(hi)
     k_lo = np.flatnonzero(np.isin(origin[lo], key))
     k_hi = np.flatnonzero(np.isin(origin[hi], key)) if hi in origin else _match(na, n_hi)[ka]
@@ -787,7 +795,7 @@ def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset 
             ends[p] = _signed_D(*members(p))
         return ends[p]
     if not ends[lo] > 0 or not ends[hi] < 0:
-        return None
+        return _LOST
     a_, b_ = _tight_bracket(f, lo, hi, ends[lo], ends[hi], _pair_slope(n_lo, k_lo), _pair_slope(n_hi, k_hi))
     # to 1e-12 relative: D's round-off (O(ε) of the spectrum's scale) dominates it closer in,
     # where brentq would only bisect noise
