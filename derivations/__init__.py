@@ -13,8 +13,10 @@ Read in this order, like the paper's sections they replace:
 
 Public entry points (consumed by ``brakegen.codegen``):
 
-- :func:`catalog` → the :class:`~brakegen.codegen.spec.Catalog` that ``make regenerate`` emits:
-  the package ``brakegen_kernels``, its ABI version and docs, the kernels and the appendix (all
+- :func:`catalogs` → every :class:`~brakegen.codegen.spec.Catalog` that ``make regenerate``
+  emits, one generated package each: :func:`catalog` and the Ritz model's block kernels
+  (:func:`derivations.blocks.catalog`, the package ``brakegen_blocks``);
+- :func:`catalog` → the paper's package ``brakegen_kernels``, its ABI version and docs, the kernels and the appendix (all
   that the generated files say about the brake comes from here, not from the code generator);
 - :func:`build_kernels` → four :class:`~brakegen.codegen.spec.Kernel` objects
   ``matrices_<field>_<family>``, each with the 24 contract arguments and outputs M, K, A, B;
@@ -32,7 +34,7 @@ from .arc import FAMILIES, FIELDS
 from .coupled import MATRICES, closed_matrices
 from .symbols import ARGS
 
-__all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "catalog", "kernel_name"]
+__all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "catalog", "catalogs", "kernel_name"]
 
 #: Name of the generated package (and of its C files); users import it.
 PACKAGE = "brakegen_kernels"
@@ -113,6 +115,13 @@ def catalog() -> Catalog:
         appendix=build_appendix(),
         shared_interface=True,
     )
+
+
+def catalogs() -> list[Catalog]:
+    """Every package ``make regenerate`` writes, in order (add a catalog here to add a package)."""
+    from . import blocks
+
+    return [catalog(), blocks.catalog()]
 
 
 def build_appendix() -> Appendix:

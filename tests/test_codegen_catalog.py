@@ -350,3 +350,60 @@ def test_a_shared_interface_of_mixed_shapes_compiles_and_runs(tmp_path):
     batch.restype, batch.argtypes = None, [ctypes.c_size_t, dp, dp]
     batch(len(X), X.ctypes.data_as(dp), got.ctypes.data_as(dp))
     assert_agree(got, reference(base.kernels[0], X))
+
+
+# --------------------------------------------------------------------------- several catalogs
+
+
+def scalar_catalog(package: str = "toy_scalars") -> Catalog:
+    """No appendix; scalar outputs (shape ()), a one-argument kernel, Tanhc, a zero output."""
+    from brakegen.codegen.spec import Tanhc
+
+    one = Kernel("one", "One argument.", (Arg(x, "x", "m", "a length"),),
+                 (Output("f", "tanh(x)/x", sp.Matrix([Tanhc(x)]), shape=()),
+                  Output("z", "nothing", sp.Matrix([0]), shape=())))
+    two = Kernel("two", "Two arguments.", (Arg(a, "a", "1", "first"), Arg(b, "b", "1", "second")),
+                 (Output("g", "a sum", sp.Matrix([a * Tanhc(a - b) + Sinc(b)]), shape=()),))
+    docs = {"numpy": "Scalar toys.", "c": "Scalar toys.", "appendix": ""}
+    return Catalog(package, 1, "scalar toys", docs, (one, two), None)
+
+
+def test_several_catalogs_one_manifest_and_scalar_outputs(tmp_path):
+    """Two packages in one generation: each its own files, one manifest listing both, the
+    appendix only from the catalog that has one; scalar outputs broadcast; Tanhc against
+    SymPy's evalf at 50 digits (0 included), the one-argument kernel over an array."""
+    g = pipeline.generate([toy_catalog(), scalar_catalog()], TEMPLATES, sources={"derivations/toy.py": b"toy"})
+    assert sorted(n for n in g.files if n.startswith("toy_scalars/")) == [
+        "toy_scalars/__init__.py", "toy_scalars/toy_scalars.c", "toy_scalars/toy_scalars.h"]
+    assert "appendix.md" in g.files and f"{PACKAGE}/appendix.json" in g.files
+    manifest = __import__("json").loads(g.files[write.MANIFEST])
+    assert set(manifest["kernels"]) == {"wave", "pair", "one", "two"}
+    write.write(g.files, tmp_path)
+    spec = importlib.util.spec_from_file_location("toy_scalars", tmp_path / "toy_scalars" / "__init__.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.SIGNATURES["one"]["zero"] == ("z",) and module.SIGNATURES["two"]["zero"] == ()
+    xs = np.array([0.0, 1e-5, 0.7, -3.0, 40.0])
+    f, z = module.one(xs)
+    assert f.shape == z.shape == (5,) and not z.any()
+    want = [float(sp.tanh(sp.Float(v, 50)) / sp.Float(v, 50)) if v else 1.0 for v in xs]
+    np.testing.assert_allclose(f, want, rtol=2e-16, atol=0)
+    (gv,) = module.two(np.array([[0.3], [1.0]]), np.array([0.3, 2.0]))
+    assert gv.shape == (2, 2)
+    ref = [[float((sp.Float(av, 50) * (sp.tanh(sp.Float(av - bv, 50)) / sp.Float(av - bv, 50) if av != bv else 1)
+                   + sp.sin(sp.Float(bv, 50)) / sp.Float(bv, 50))) for bv in (0.3, 2.0)] for av in (0.3, 1.0)]
+    np.testing.assert_allclose(gv, ref, rtol=1e-15)
+    if CC is not None:
+        subprocess.run([CC, *STRICT, "-O2", "-c", str(tmp_path / "toy_scalars" / "toy_scalars.c"),
+                        "-o", str(tmp_path / "s.o")], check=True)
+
+
+def test_catalogs_that_collide_are_refused():
+    with pytest.raises(emit.EmitError, match="generated twice"):
+        pipeline.generate([scalar_catalog(), scalar_catalog()], TEMPLATES, sources={})
+    clash = dataclasses.replace(scalar_catalog("toy_other"), kernels=toy_catalog().kernels[:1])
+    with pytest.raises(emit.EmitError, match="'wave' is in both"):
+        pipeline.generate([toy_catalog(), clash], TEMPLATES, sources={})
+    with pytest.raises(emit.EmitError, match="more than one catalog has an appendix"):
+        pipeline.generate([toy_catalog(), dataclasses.replace(toy_catalog(), package="toy_again",
+                                                              kernels=scalar_catalog().kernels)], TEMPLATES, sources={})

@@ -75,9 +75,14 @@ def test_manifest_matches_the_files():
     for name, digest in manifest["inputs"].items():
         base = ROOT / "src" if name.startswith("brakegen/") else ROOT
         assert sha256((base / name).read_bytes()) == digest, f"{name} changed — run `make regenerate`"
+    from derivations.blocks.kinds import all_kinds
+
     assert set(manifest["kernels"]) == {
         f"matrices_{f}_{fam}" for f in ("paper", "radial") for fam in ("symmetric", "antisymmetric")
-    }
+    } | {k.name for k in all_kinds()}
+    for package in ("brakegen_kernels", "brakegen_blocks"):
+        for name in ("__init__.py", f"{package}.h", f"{package}.c"):
+            assert f"{package}/{name}" in manifest["outputs"], (package, name)
 
 
 def test_preamble_without_timestamps_paths_or_versions():
@@ -119,6 +124,9 @@ def test_generated_python_imports_with_sympy_blocked():
         M, K, A, B = brakegen_kernels.matrices_radial_symmetric(*point)
         assert M.shape == (4, 4)
         kernels.matrices("paper", "antisymmetric", point)
+        import brakegen_blocks
+        A, B = brakegen_blocks.arc_ring_sin__ring_cos(np.full(3, 1.1), 0.3, 0.12, 0.0, 2.0, 1.0, 0.5, 3.0, -1.0)
+        assert A.shape == (3,) and brakegen_blocks.tanhc(0.0) == 1.0
         assert "sympy" not in sys.modules
         print("ok")
         """
@@ -127,15 +135,18 @@ def test_generated_python_imports_with_sympy_blocked():
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr
 
 
-def test_generated_python_uses_no_sympy_in_its_source():
-    text = (PACKAGE / "__init__.py").read_text()
+@pytest.mark.parametrize("package", ["brakegen_kernels", "brakegen_blocks"])
+def test_generated_python_uses_no_sympy_in_its_source(package):
+    text = (GENERATED / package / "__init__.py").read_text()
     assert "sympy" not in text.replace("sympy.count_ops", "")
     assert "import numpy\n" in text
 
 
 @pytest.mark.skipif(CC is None, reason="needs a C compiler")
-def test_c_compiles_strictly_as_c99(tmp_path):
-    subprocess.run([CC, *STRICT, "-O2", "-c", str(PACKAGE / "brakegen_kernels.c"), "-o", str(tmp_path / "k.o")], check=True)
+@pytest.mark.parametrize("package", ["brakegen_kernels", "brakegen_blocks"])
+def test_c_compiles_strictly_as_c99(tmp_path, package):
+    subprocess.run([CC, *STRICT, "-O2", "-c", str(GENERATED / package / f"{package}.c"), "-o", str(tmp_path / "k.o")],
+                   check=True)
 
 
 @pytest.mark.skipif(shutil.which("g++") is None and shutil.which("c++") is None, reason="needs a C++ compiler")

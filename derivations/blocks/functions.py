@@ -2,57 +2,27 @@
 
 - ``Sinc(x) = sin(x)/x`` (1 at 0) is the codegen's own (:class:`brakegen.codegen.spec.Sinc`):
   the trigonometric difference-frequency factor sin((a − b)h)/(a − b) = h·Sinc((a − b)h).
-- ``Tanhc(x) = tanh(x)/x`` (1 at 0) is new here: the hyperbolic difference-frequency factor.
+- ``Tanhc(x) = tanh(x)/x`` (1 at 0), also the codegen's own (:class:`brakegen.codegen.spec.Tanhc`,
+  with NumPy and C printers): the hyperbolic difference-frequency factor.
   Two shoe modes i, j carry cosh(aψ)/N_a and cosh(bψ)/N_b (a = λ3 of i, b = λ3 of j, N the
   normaliser cosh or sinh at the arc end), and the product integrates to a term
   sinh((a − b)h)/((a − b) N_a N_b). With t = tanh, sinh((a − b)h)/(cosh ah cosh bh) =
   t(ah) − t(bh) = (1 − t(ah) t(bh))·tanh((a − b)h), so the term is
   h·(1 − t_a t_b)·Tanhc((a − b)h)·(C_a C_b/(N_a N_b)): exact at a = b (i = j or equal λ3), no
-  division by a − b, and nothing that grows with λ3 h. (The codegen catalog needs a printer
-  for it: ``tanh(x)/x`` with its series near 0, like its ``sinc``.)
+  division by a − b, and nothing that grows with λ3 h.
 
 ``NUMPY`` and ``MPMATH`` are the lambdify namespaces for these two functions (tests and the
-reference evaluator; the generated kernels come later from the codegen catalog).
+reference evaluator; the generated kernels ``brakegen_blocks`` use the codegen's printers).
 """
 
 from __future__ import annotations
 
 import mpmath
 import numpy as np
-import sympy as sp
 
-from brakegen.codegen.spec import Sinc
+from brakegen.codegen.spec import Sinc, Tanhc
 
 __all__ = ["Sinc", "Tanhc", "NUMPY", "MPMATH", "np_sinc", "np_tanhc"]
-
-
-class Tanhc(sp.Function):
-    """``tanh(x)/x``, 1 at 0 (even, bounded by 1 for real x)."""
-
-    nargs = 1
-
-    @classmethod
-    def eval(cls, x):
-        if x.is_zero:
-            return sp.S.One
-        if x.could_extract_minus_sign():
-            return cls(-x)
-        return None
-
-    def _eval_rewrite_as_tanh(self, x, **kwargs):
-        return sp.tanh(x) / x
-
-    def _eval_evalf(self, prec):
-        x = self.args[0]._eval_evalf(prec)
-        if x is None:
-            return None
-        if x.is_zero:
-            return sp.Float(1, prec)
-        return (sp.tanh(x) / x)._eval_evalf(prec)
-
-    def fdiff(self, argindex=1):
-        x = self.args[0]
-        return (1 - sp.tanh(x) ** 2 - Tanhc(x)) / x
 
 
 # Below |x| = 1e-3 the 4-term series is exact to < 1e-18 relative (next terms x⁶/5040, 17x⁶/315).

@@ -31,7 +31,7 @@ over λ3 h ≥ 0.5 (real modes have λ3 h ≥ 0.84 up to 229° arcs); the antisy
 lose about (λ3 h)⁻² ulps as λ3 h → 0 (arcs near 255°, where λ3 stops being real), where the
 field itself is a small difference of O(1/λ3) terms.
 
-The generated kernels will need a ``Tanhc`` printer (:mod:`derivations.blocks.functions`).
+The generated kernels are the package ``brakegen_blocks`` (:func:`derivations.blocks.catalog`).
 """
 
 from __future__ import annotations

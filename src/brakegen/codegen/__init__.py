@@ -1,7 +1,8 @@
 """Code generation: the lower, emit and write stages (DESIGN.md), for any catalog of kernels.
 
-The code generator knows nothing of what it emits. Its input is one
-:class:`~brakegen.codegen.spec.Catalog`, returned by ``derivations.catalog()``:
+The code generator knows nothing of what it emits. Its input is a list of
+:class:`~brakegen.codegen.spec.Catalog` objects, returned by ``derivations.catalogs()``, each one
+generated package (one manifest covers them all):
 
 - ``package``, ``abi_version``, ``title`` and ``docs`` (verbatim text for the NumPy module's
   docstring, the C header's comment and the appendix's introduction) — every word the generated
@@ -9,10 +10,10 @@ The code generator knows nothing of what it emits. Its input is one
 - ``kernels``: :class:`~brakegen.codegen.spec.Kernel` objects, each with its own ordered
   :class:`~brakegen.codegen.spec.Arg` list and its own named
   :class:`~brakegen.codegen.spec.Output` arrays of any shape (``Output("v", doc, expr,
-  shape=(3,))``; a matrix's own shape by default), and optionally a ``key`` under which the
+  shape=(3,))``; ``shape=()`` a scalar; a matrix's own shape by default), and optionally a ``key`` under which the
   generated registry ``KERNELS`` lists it (default: its name);
 - ``appendix``: the :class:`~brakegen.codegen.spec.Appendix` of closed forms, grouped by the
-  levels it declares;
+  levels it declares, or None (at most one catalog writes ``appendix.md``);
 - ``shared_interface``: when every kernel takes the same arguments and writes the same outputs,
   the files also export that one interface at package level (``ARGUMENTS``, ``UNITS``,
   ``OUTPUTS``; ``<PACKAGE>_N_INPUTS``, ``BRAKEGEN_IN_<ARG>``, ``BRAKEGEN_OUT_<OUTPUT>``) and a

@@ -24,7 +24,7 @@ import sympy as sp
 
 from brakegen.codegen import printers
 from brakegen.codegen.lower import LoweredKernel, multi_index, split_calls
-from brakegen.codegen.spec import Appendix, Catalog
+from brakegen.codegen.spec import Appendix, Catalog, Tanhc
 
 #: generated file (relative to the output folder, ``{package}`` the catalog's) → template
 #: (relative to templates/).
@@ -34,6 +34,9 @@ TEMPLATES = {
     "{package}/{package}.c": "c_source.c.jinja",
     "appendix.md": "appendix.md.jinja",
 }
+
+#: The files of :data:`TEMPLATES` that document the appendix (none for a catalog without one).
+APPENDIX_FILES = ("appendix.md",)
 
 #: Data files written without a template (JSON has no comments: the preamble is a key).
 APPENDIX_JSON = "{package}/appendix.json"
@@ -84,14 +87,19 @@ def _check_doc(where: str, text: str) -> None:
 
 
 def _shape_text(shape: tuple[int, ...]) -> str:
-    """``(4, 4)`` → ``4x4 matrix``, ``(3,)`` → ``3-vector``, ``(2, 3, 4)`` → ``2x3x4 array``."""
+    """``(4, 4)`` → ``4x4 matrix``, ``(3,)`` → ``3-vector``, ``(2, 3, 4)`` → ``2x3x4 array``,
+    ``()`` → ``scalar``."""
+    if not shape:
+        return "scalar"
     if len(shape) == 1:
         return f"{shape[0]}-vector"
     return "x".join(map(str, shape)) + (" matrix" if len(shape) == 2 else " array")
 
 
 def _index_text(name: str, shape: tuple[int, ...], offset: int) -> str:
-    """The C reading of a row-major output: ``W[i][j] = out[16 + 4*i + j]``."""
+    """The C reading of a row-major output: ``W[i][j] = out[16 + 4*i + j]`` (a scalar: ``W = out[16]``)."""
+    if not shape:
+        return f"{name} = out[{offset}]"
     letters = "ijklmnop"[: len(shape)]
     if len(shape) > len("ijklmnop"):
         raise EmitError(f"output {name!r}: rank {len(shape)} is more than this printer indexes")
@@ -162,7 +170,8 @@ def _kernel_context(k: LoweredKernel, package: str, shared: bool) -> dict:
         outputs.append(
             {"name": o.name, "doc": o.doc, "shape": list(o.shape), "shape_py": repr(tuple(o.shape)),
              "shape_text": _shape_text(o.shape), "index_text": _index_text(o.name, o.shape, offset),
-             "offset": offset, "size": len(o.elements), "elements": elements}
+             "offset": offset, "size": len(o.elements), "elements": elements,
+             "zero": all(e["zero"] for e in elements)}
         )
         offset += len(o.elements)
     for label, value in k.key:
@@ -362,7 +371,7 @@ def emit(
     env = environment(template_dir)
     package = catalog.package
     contexts = [_kernel_context(k, package, catalog.shared_interface) for k in kernels]
-    data = appendix_data(catalog.appendix, provenance, package)
+    data = appendix_data(catalog.appendix, provenance, package) if catalog.appendix is not None else None
     common = {
         "package": package,
         "abi_version": catalog.abi_version,
@@ -372,16 +381,31 @@ def emit(
         # the one interface of every kernel, or None (then each kernel documents its own)
         "shared": contexts[0]["interface"] if catalog.shared_interface else None,
         "appendix": data,
-        "appendix_groups": _appendix_groups(catalog.appendix, data),
+        "appendix_groups": _appendix_groups(catalog.appendix, data) if data is not None else None,
         "sinc_c": printers.C_SINC,
         "tanh_c": printers.C_TANH,
         "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
         "uses_tanh_block": any(c["split"] and c["split"]["tanh"] for c in contexts),
         "sinc_py": printers.PY_SINC,
+        # the tanhc helpers are written only into packages whose kernels call Tanhc
+        "uses_tanhc": any(isinstance(node, Tanhc) for k in kernels for e in _all_expressions(k)
+                          for node in sp.preorder_traversal(e)),
+        "tanhc_py": printers.PY_TANHC,
+        "tanhc_c": printers.C_TANHC,
     }
     files: dict[str, str] = {}
     for path, template in TEMPLATES.items():
+        if path in APPENDIX_FILES and data is None:
+            continue
         text = env.get_template(template).render(preamble=provenance.preamble(f"templates/{template}"), **common)
         files[path.format(package=package)] = text
-    files[appendix_json_path(package)] = json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
+    if data is not None:
+        files[appendix_json_path(package)] = json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
     return files
+
+
+def _all_expressions(k: LoweredKernel):
+    """Every temporary and element of ``k``, in order."""
+    yield from (e for _, e in k.temporaries)
+    for o in k.outputs:
+        yield from o.elements

@@ -7,9 +7,11 @@ their shapes; nothing in the code generator assumes what the kernels compute, ho
 arguments they take or what their outputs are called. Nothing here evaluates or prints
 anything; later stages consume these objects only.
 
-:class:`Sinc` is the one special function the closed forms use: ``Sinc(x) = sin(x)/x`` with
-``Sinc(0) = 1``. A resonant factor ``sin((a − b) h)/(a − b)`` is written ``h·Sinc((a − b) h)``
-so kernels stay exact at and near ``a = b``; each backend prints it as a call to a small helper.
+:class:`Sinc` and :class:`Tanhc` are the special functions the closed forms use:
+``Sinc(x) = sin(x)/x`` and ``Tanhc(x) = tanh(x)/x``, both 1 at 0. A resonant factor
+``sin((a − b) h)/(a − b)`` is written ``h·Sinc((a − b) h)`` (``tanh((a − b) h)/(a − b)`` is
+``h·Tanhc((a − b) h)``) so kernels stay exact at and near ``a = b``; each backend prints them as
+calls to small helpers that are exact at 0 and finite for every real x.
 """
 
 from __future__ import annotations
@@ -46,6 +48,35 @@ class Sinc(sp.Function):
         return (sp.cos(x) - Sinc(x)) / x
 
 
+class Tanhc(sp.Function):
+    """``tanh(x)/x``, 1 at 0 (even, in (0, 1] for real x): the hyperbolic twin of :class:`Sinc`."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, x):
+        if x.is_zero:
+            return sp.S.One
+        if x.could_extract_minus_sign():
+            return cls(-x)
+        return None
+
+    def _eval_rewrite_as_tanh(self, x, **kwargs):
+        return sp.tanh(x) / x
+
+    def _eval_evalf(self, prec):
+        x = self.args[0]._eval_evalf(prec)
+        if x is None:
+            return None
+        if x.is_zero:
+            return sp.Float(1, prec)
+        return (sp.tanh(x) / x)._eval_evalf(prec)
+
+    def fdiff(self, argindex=1):
+        x = self.args[0]
+        return (1 - sp.tanh(x) ** 2 - Tanhc(x)) / x
+
+
 @dataclass(frozen=True)
 class Arg:
     """One scalar input of a kernel: its symbol, public name, unit and meaning.
@@ -65,9 +96,9 @@ class Arg:
 class Output:
     """One output of a kernel: a SymPy matrix in the kernel's declared arguments only.
 
-    ``shape`` (optional) is the output's array shape, of any rank ≥ 1 (``(3,)``, ``(4, 4)``, …);
-    the elements of ``expr`` fill it in row-major order, so their number must be the product of
-    the shape. Default: the matrix's own shape (a column ``Matrix([a, b, c])`` is then
+    ``shape`` (optional) is the output's array shape, of any rank (``()`` a scalar, ``(3,)``,
+    ``(4, 4)``, …); the elements of ``expr`` fill it in row-major order, so their number must be
+    the product of the shape (1 for a scalar). Default: the matrix's own shape (a column ``Matrix([a, b, c])`` is then
     ``(3, 1)``; pass ``shape=(3,)`` for a vector).
     """
 
@@ -135,6 +166,9 @@ class Appendix:
 class Catalog:
     """Everything one generated package holds: kernels, appendix and the package's metadata.
 
+    ``appendix``: the closed forms the appendix documents, or None (the package then has no
+    ``appendix.json`` and writes no ``appendix.md``; at most one catalog of a generation has one).
+
     ``package``: name of the generated Python package and of its C files (``<package>.h``,
     ``<package>.c``); ``abi_version``: bumped whenever an entry point or a layout changes;
     ``title``: one line, lower case, what the package holds; ``docs``: verbatim text per
@@ -153,5 +187,5 @@ class Catalog:
     title: str
     docs: dict[str, str]
     kernels: tuple[Kernel, ...]
-    appendix: Appendix
+    appendix: Appendix | None
     shared_interface: bool = False

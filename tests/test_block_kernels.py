@@ -1,0 +1,180 @@
+"""The generated block kernels ``brakegen_blocks`` (NumPy and C) against independent references.
+
+References: 50-digit mpmath of the derivation's own SymPy closed forms
+(:func:`derivations.blocks.numeric.evaluate_mp`, no generated code involved) for every kind at
+random points that include the coincidences (equal λ's of two modes, S = S′, tiny λ3 differences
+that drive Tanhc near 0); 40-digit mpmath for the ``tanhc`` helpers of both back ends; the NumPy
+module for the numbers of the compiled C (every kind, batch and scalar entry).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+
+import mpmath
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+PACKAGE = ROOT / "generated" / "brakegen_blocks"
+CC = shutil.which("cc") or shutil.which("gcc")
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+
+
+def _tanhc_arguments():
+    x = [0.0, -0.0, 5e-324, 1e-300, 1e-12, 1e-6, 9.99e-4, 1e-3, 1.0001e-3, 0.01, 0.3, 0.5, 0.5000001, 1.0,
+         3.0, 19.0, 20.0, 40.0, 1e3, 1e100, 1.7e308]
+    x += list(np.geomspace(1e-8, 50.0, 400))
+    return np.array(x + [-v for v in x])
+
+
+def _tanhc_exact(x):
+    with mpmath.workdps(40):
+        return mpmath.mpf(1) if x == 0 else mpmath.tanh(mpmath.mpf(x)) / mpmath.mpf(x)
+
+
+def _ulps(got, exact):
+    return float(abs(mpmath.mpf(got) - exact) / math.ulp(float(exact)))
+
+
+def test_numpy_tanhc_against_mpmath():
+    """tanh(x)/x exact at 0, within 2 ulp everywhere (series side and tanh side of 1e-3), 1/|x|
+    for huge |x| (no overflow, no division or invalid warning)."""
+    import brakegen_blocks
+
+    x = _tanhc_arguments()
+    with np.errstate(over="raise", divide="raise", invalid="raise"):  # underflow of x² is harmless
+        got = brakegen_blocks.tanhc(x)
+    worst = max(_ulps(g, _tanhc_exact(v)) for g, v in zip(got, x))
+    assert worst <= 2.0, worst
+    assert brakegen_blocks.tanhc(0.0) == 1.0 and brakegen_blocks.tanhc(np.inf) == 0.0
+
+
+@pytest.fixture(scope="module")
+def blocks_lib(tmp_path_factory):
+    """brakegen_blocks.c compiled strictly (C99, -Werror) into a shared library, plus a helper
+    that exposes the static tanhc."""
+    if CC is None:
+        pytest.skip("needs a C compiler")
+    folder = tmp_path_factory.mktemp("blocks")
+    (folder / "driver.c").write_text('#include "brakegen_blocks.c"\n'
+                                     "double helper_tanhc(double x) { return brakegen_tanhc(x); }\n")
+    lib = folder / "blocks.so"
+    subprocess.run([CC, *STRICT, "-O2", "-ffp-contract=off", "-fPIC", "-shared", f"-I{PACKAGE}",
+                    str(folder / "driver.c"), "-o", str(lib), "-lm"], check=True)
+    return ctypes.CDLL(str(lib))
+
+
+def test_c_tanhc_against_mpmath(blocks_lib):
+    f = blocks_lib.helper_tanhc
+    f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double]
+    x = _tanhc_arguments()
+    worst = max(_ulps(f(float(v)), _tanhc_exact(v)) for v in x)
+    assert worst <= 2.0, worst
+
+
+# --------------------------------------------------------------------------- every kind
+
+
+def _points(names, n, seed):
+    """n points of the named arguments: realistic values, with coincidences in a third of them
+    (slot j's λ's, S, X, Y equal to slot i's, or λ3 1e-9 apart)."""
+    rng = np.random.default_rng(seed)
+    lam1_i = rng.uniform(2.0, 14.0, n)
+    lam1_j = np.where(np.arange(n) % 3 == 0, lam1_i, rng.uniform(2.0, 14.0, n))
+    lam3_i = np.sqrt(lam1_i**2 - 2.0)
+    lam3_j = np.where(np.arange(n) % 3 == 1, lam3_i + 1e-9, np.sqrt(lam1_j**2 - 2.0))
+    S_i = rng.integers(1, 13, n).astype(float)
+    S_j = np.where(np.arange(n) % 3 == 0, S_i, rng.integers(1, 13, n).astype(float))
+    base = {
+        "half_arc": rng.uniform(0.5, 1.4, n), "mid": rng.uniform(-3.2, 3.2, n), "radius": rng.uniform(0.08, 0.12, n),
+        "offset": rng.uniform(0.0, 0.02, n), "drum_radius": rng.uniform(0.1, 0.15, n),
+        "drum_offset": rng.uniform(-0.01, 0.0, n), "rho": rng.uniform(2e3, 8e3, n), "area": rng.uniform(1e-4, 1e-3, n),
+        "E": rng.uniform(7e10, 2.1e11, n), "inertia": rng.uniform(1e-9, 1e-7, n), "S": S_i,
+        "drum_rho": rng.uniform(7e3, 8e3, n), "drum_area": rng.uniform(5e-4, 2e-3, n),
+        "drum_E": rng.uniform(1e11, 2e11, n), "drum_inertia": rng.uniform(1e-9, 1e-8, n),
+        "lam1_i": lam1_i, "lam1_j": lam1_j, "lam3_i": lam3_i, "lam3_j": lam3_j,
+        "c_i": rng.uniform(-2.0, 2.0, n), "c_j": rng.uniform(-2.0, 2.0, n), "S_i": S_i, "S_j": S_j,
+        "X_i": rng.uniform(-1.0, 1.0, n), "Y_i": rng.uniform(-1.0, 1.0, n),
+        "X_j": rng.uniform(-1.0, 1.0, n), "Y_j": rng.uniform(-1.0, 1.0, n),
+    }
+    return {name: base[name] for name in names}
+
+
+def _kinds():
+    from derivations.blocks.kinds import all_kinds
+
+    return all_kinds()
+
+
+def test_the_package_has_one_kernel_per_kind_with_its_own_arguments():
+    import brakegen_blocks
+    from derivations.blocks import _arg
+
+    kinds = _kinds()
+    assert list(brakegen_blocks.KERNELS) == [k.name for k in kinds]
+    for k in kinds:
+        sig = brakegen_blocks.SIGNATURES[k.name]
+        assert sig["arguments"] == (tuple(_arg(s).name for s in k.args) or ("half_arc",)), k.name
+        assert tuple(sig["outputs"]) == tuple(n for n, _ in k.outputs), k.name
+        assert set(sig["zero"]) == {n for n, e in k.outputs if e == 0}, k.name
+
+
+def test_every_numpy_kernel_against_50_digit_mpmath():
+    """Each kind's generated NumPy function at 6 points (coincidences included) equals mpmath
+    of the closed forms as derived, to ≤ 1e-12 of the largest |value| of that output."""
+    import brakegen_blocks
+    from derivations.blocks import _arg
+    from derivations.blocks.numeric import evaluate_mp
+
+    n = 6
+    for k in _kinds():
+        names = brakegen_blocks.SIGNATURES[k.name]["arguments"]
+        pts = _points(names, n, seed=len(k.name))
+        got = brakegen_blocks.KERNELS[k.name](*(pts[a] for a in names))
+        public = {s.name: _arg(s).name for s in k.args}
+        exact = [evaluate_mp(k, dps=50, **{s: repr(float(pts[p][m])) for s, p in public.items()}) for m in range(n)]
+        for (name, _), values in zip(k.outputs, got):
+            want = np.array([float(e[name]) for e in exact])
+            assert values.shape == (n,), (k.name, name)
+            scale = max(np.abs(want).max(), 1e-300)
+            assert np.abs(values - want).max() <= 1e-12 * scale, (k.name, name, values, want)
+
+
+def test_every_c_kernel_equals_numpy(blocks_lib):
+    """Every kind's C batch and scalar entries give the NumPy module's numbers (≤ 1e-13 of the
+    largest |value|; the C uses its own block sin/cos/tanh, within 3 ulp)."""
+    import brakegen_blocks
+
+    n = 70  # more than one C block of 64 points
+    for name, f in brakegen_blocks.KERNELS.items():
+        sig = brakegen_blocks.SIGNATURES[name]
+        pts = _points(sig["arguments"], n, seed=7)
+        ref = np.stack(f(*(pts[a] for a in sig["arguments"])), axis=1)
+        x = np.ascontiguousarray(np.stack([pts[a] for a in sig["arguments"]], axis=1))
+        out = np.empty((n, len(sig["outputs"])))
+        batch = getattr(blocks_lib, f"brakegen_{name}_batch")
+        batch.restype = None
+        batch(ctypes.c_size_t(n), x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
+        one = np.empty(len(sig["outputs"]))
+        scalar = getattr(blocks_lib, f"brakegen_{name}")
+        scalar.restype = None
+        scalar(x[5].ctypes.data_as(ctypes.c_void_p), one.ctypes.data_as(ctypes.c_void_p))
+        scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
+        assert np.all(np.abs(out - ref) <= 1e-13 * scale), name
+        np.testing.assert_array_equal(one, out[5], err_msg=name)
+
+
+@pytest.mark.skipif(shutil.which("g++") is None and shutil.which("c++") is None, reason="needs a C++ compiler")
+def test_blocks_header_is_usable_from_cpp(tmp_path):
+    cxx = shutil.which("c++") or shutil.which("g++")
+    src = tmp_path / "use.cpp"
+    src.write_text('#include "brakegen_blocks.h"\nint main() { double i[BRAKEGEN_ARC_RIGID_X__RIGID_X_N_INPUTS] = {0}, '
+                   "o[BRAKEGEN_ARC_RIGID_X__RIGID_X_N_OUTPUTS]; brakegen_arc_rigid_x__rigid_x(i, o); "
+                   "return brakegen_blocks_abi_version() == BRAKEGEN_BLOCKS_ABI_VERSION ? 0 : 1; }\n")
+    subprocess.run([cxx, "-std=c++11", "-Wall", "-Wextra", "-Werror", f"-I{PACKAGE}", "-fsyntax-only", str(src)],
+                   check=True)
