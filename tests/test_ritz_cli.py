@@ -1,7 +1,8 @@
 """`basis = "ritz"` parameter files and `brakegen modes` / `brakegen stability` on them.
 
-References: the onsets of an independent call of ``ritz_quadrature.assemble`` +
-``stability.flutter_onsets`` in the test; the FE reference values of the reference brake (free
+References: the onsets of an independent call of ``ritz_quadrature.assemble`` (the quadrature
+reference; the commands assemble with the generated block kernels, ``ritz_assembly``) +
+``stability.flutter_onsets`` in the test (compared by :func:`assert_same_onsets`); the FE reference values of the reference brake (free
 shoes, surface friction; bench/ritz_vs_fe.py, the FE of tests/test_ritz_vs_fe.py) within 2 %;
 ``scipy.linalg.eigh(K0, M)`` for the μ = 0 frequencies; the paper output before the change (a
 file without ``basis``) for byte-identity.
@@ -74,6 +75,17 @@ def expected_onsets(system, mu_max):
             if o.frequency_hz < 10_000.0]
 
 
+def assert_same_onsets(got, want):
+    """Onsets (μ_c, f) of the command against the test's own: the two systems agree to ~1e-14
+    of each matrix's largest entry (tests/test_ritz_assembly.py), and at an onset — a branch
+    point of two eigenvalues — the frequency moves as the square root of such a difference
+    (√1e-14 ≈ 1e-7), μ_c (a root of the growth rate) linearly."""
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got[:, 0], want[:, 0], rtol=1e-11)
+    np.testing.assert_allclose(got[:, 1], want[:, 1], rtol=1e-6)
+
+
 def test_stability_onsets_equal_flutter_onsets_and_the_fe_reference(cli, files, free_system):
     out = cli("stability", "--params", files / "free.toml", "--json", "--mu-max", "1.5")
     assert out.status == 0, out.stderr
@@ -81,7 +93,7 @@ def test_stability_onsets_equal_flutter_onsets_and_the_fe_reference(cli, files, 
     got = [(o["mu_c"], o["frequency_hz"]) for o in data["onsets"]]
     want = sorted(expected_onsets(free_system, 1.5))
     assert len(got) == len(want) >= 4
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert_same_onsets(got, want)
     # the physics: the first four onsets against the independent FE model, within 2 %
     np.testing.assert_allclose([g[0] for g in got[:4]], FE_ONSETS, rtol=0.02)
     for o in data["onsets"]:
@@ -128,7 +140,7 @@ def test_supports_change_the_onsets(cli, files, free_system):
     got = [(o["mu_c"], o["frequency_hz"]) for o in json.loads(out.stdout)["onsets"]]
     want = sorted(expected_onsets(direct({"leading": PIN, "trailing": PIN}), 0.1))
     assert len(got) == len(want) >= 1
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert_same_onsets(got, want)
     free = sorted(expected_onsets(free_system, 0.1))
     assert len(got) != len(free) or not np.allclose(got, free, rtol=1e-3)
 
@@ -245,5 +257,5 @@ def test_reverse_rotation_searches_negative_mu(cli, tmp_path, free_system):
     want = sorted((o.p, o.frequency_hz) for o in flutter_onsets(free_system.M, free_system.K0, -free_system.K1,
                                                                 p_max=0.5) if o.frequency_hz < 10_000.0)
     assert len(got) == len(want) >= 1
-    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert_same_onsets(got, want)
     assert data["operating_point"]["mu"] == -0.4

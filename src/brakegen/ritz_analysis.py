@@ -1,6 +1,7 @@
 """What ``brakegen modes`` and ``brakegen stability`` compute for a ``basis = "ritz"`` brake.
 
-The system is :func:`brakegen.ritz_quadrature.assemble` of the brake on
+The system is :func:`brakegen.ritz_assembly.assemble` (the generated block kernels; equal to the
+reference quadrature :func:`brakegen.ritz_quadrature.assemble` to round-off) of the brake on
 :meth:`DofLayout.ritz <brakegen.layout.DofLayout.ritz>` of its ``[model.ritz]`` (undamped: C is
 None). Frequencies in Hz, growth rates σ in 1/s, μ signed as in the equations of motion
 (SPEC §1; the stiffness at μ is K0 + μ·K1). Only modes and onsets below ``f_max`` are listed:
@@ -34,7 +35,7 @@ def _ritz(brake):
 def system(brake):
     """The :class:`~brakegen.system.System` of a Ritz brake (layout, M, K, K_sup, A, B; C None)."""
     from brakegen.layout import DofLayout
-    from brakegen.ritz_quadrature import assemble
+    from brakegen.ritz_assembly import assemble
 
     r = _ritz(brake)
     layout = DofLayout.ritz(drum_orders=r.drum_orders, drum=r.drum, shoe_modes=r.shoe_modes)

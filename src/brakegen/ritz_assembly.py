@@ -1,0 +1,383 @@
+"""The Ritz :class:`~brakegen.system.System` from the generated block kernels, for one design or many.
+
+:func:`assemble` has the signature and the meaning of :func:`brakegen.ritz_quadrature.assemble`
+(the reference of record, which integrates the definitions by Gauss–Legendre quadrature);
+:func:`assemble_batch` does the same for N designs at once (:class:`Designs`: one array of N
+values per parameter) and returns a System whose matrices are (N, n, n) and whose L is (N,).
+
+How (SPEC §10; the block kinds are derived in ``derivations/blocks/kinds.py`` and emitted as the
+package ``brakegen_blocks``):
+
+- every coordinate of the layout has a *type* (``flexural_<family>``, ``rigid_x|y|rotation``,
+  ``ring_sin``, ``ring_cos``, ``breathing``) and slot values (shoe λ1, λ3 and the shape
+  coefficient c; drum order S and amplitudes X, Y), per design;
+- on each shoe's arc, every ordered pair (row i, column j) of the coordinates that move it (that
+  shoe's and the drum's) is one *arc block* of kind ``arc_<type i>__<type j>[__<shoe field>]``:
+  its A and B (and, for two shoe coordinates, M and K) add to entry (i, j);
+- the drum's own M and K are *circle blocks* ``circle_<type>`` between coordinates of one type and
+  order (others are orthogonal over the circle); K_membrane counts for the extensible drum only;
+- a support spring (k_r, k_t) at a shoe end adds k_r u_i u_j + k_t v_i v_j to K_sup, with u, v
+  at the end from the *end kinds* ``end_<type>[__<shoe field>]``.
+
+The pairs are grouped by kind — over both arcs and every design — and each kind's kernel is called
+once with arrays (a loop over kinds, none over entries); structurally zero outputs and kinds are
+skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every index comes from the layout, never a
+literal; the grouping of a layout is computed once and cached.
+
+Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised over the
+designs' arcs), the extensible drum's amplitudes from the same 2×2 eigenproblem as
+:func:`brakegen.ritz_quadrature.drum_amplitudes`, solved for all designs at once.
+
+Units and signs: those of :mod:`brakegen.system` (M q̈ + (K + K_sup − L A − μ L B) q = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Mapping, Sequence
+
+import numpy as np
+
+import brakegen_blocks
+from brakegen import shoe as shoe_beam
+from brakegen.errors import InputError
+from brakegen.layout import SHOES, Dof, DofLayout
+from brakegen.params import Brake
+from brakegen.ritz_quadrature import FRICTION_AT, _check_supports
+from brakegen.system import System
+
+#: The parameters of one design (:class:`Designs`), SI units, angles in radians.
+DRUM_KEYS = ("drum.E", "drum.rho", "drum.area", "drum.inertia", "drum.radius")
+SHOE_FIELDS = ("E", "rho", "area", "inertia", "radius", "half_arc", "mid")
+KEYS = DRUM_KEYS + tuple(f"{s}.{f}" for s in SHOES for f in SHOE_FIELDS) + (
+    "lining.contact_radius", "lining.stiffness")
+
+
+@dataclass(frozen=True)
+class Designs:
+    """N designs: ``values[key]`` a float array (N,) for every key of :data:`KEYS` — drum E (Pa),
+    rho (kg/m³), area (m²), inertia (m⁴), radius (m); per shoe the same plus half_arc and mid
+    (rad: half the opening angle, drum angle of the arc middle); the lining's contact radius r_c
+    (m) and stiffness L (N/m per rad) — and the characteristic-value ``method`` of all of them."""
+
+    values: Mapping[str, np.ndarray]
+    method: str = "exact"
+
+    def __post_init__(self):
+        missing = [k for k in KEYS if k not in self.values]
+        unknown = sorted(set(self.values) - set(KEYS))
+        if missing or unknown:
+            raise InputError(f"Designs: missing keys {missing}, unknown keys {unknown}; needed: {', '.join(KEYS)}")
+        arrays = {k: np.atleast_1d(np.asarray(self.values[k], dtype=float)) for k in KEYS}
+        sizes = {a.shape for a in arrays.values()}
+        if len(sizes) != 1 or len(next(iter(sizes))) != 1:
+            raise InputError(f"Designs: every value must be a 1-d array of one length N; got shapes {sorted(sizes)}")
+        for k, a in arrays.items():
+            if not np.all(np.isfinite(a)):
+                raise InputError(f"Designs: {k} has a non-finite value")
+        object.__setattr__(self, "values", arrays)
+
+    @property
+    def n(self) -> int:
+        """N, the number of designs."""
+        return self.values[KEYS[0]].size
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.values[key]
+
+    @classmethod
+    def from_brakes(cls, brakes: Sequence[Brake]) -> "Designs":
+        """The designs of ``brakes`` (all with the same ``model.method``)."""
+        brakes = list(brakes)
+        if not brakes:
+            raise InputError("Designs.from_brakes: no brake given")
+        methods = {b.model.method for b in brakes}
+        if len(methods) != 1:
+            raise InputError(f"Designs.from_brakes: the brakes mix characteristic-value methods {sorted(methods)}")
+
+        def get(b: Brake, key: str) -> float:
+            part, name = key.split(".")
+            if part == "lining":
+                return b.lining.contact_radius if name == "contact_radius" else b.lining.stiffness
+            return getattr(getattr(b, part), name)
+
+        return cls({k: np.array([get(b, k) for b in brakes]) for k in KEYS}, methods.pop())
+
+    def replace(self, **values) -> "Designs":
+        """A copy with some values replaced (keyword: the key with "." as "__", e.g.
+        ``lining__stiffness=array``); arrays broadcast to N."""
+        new = dict(self.values)
+        for name, v in values.items():
+            key = name.replace("__", ".")
+            if key not in KEYS:
+                raise InputError(f"Designs.replace: unknown key {key!r}; allowed: {', '.join(KEYS)}")
+            a = np.asarray(v, dtype=float)
+            if a.shape not in ((), (self.n,)):
+                raise InputError(f"Designs.replace: {key} has shape {a.shape}; every value must be a 1-d array of "
+                                 f"one length N = {self.n} (or one number)")
+            new[key] = np.broadcast_to(a, (self.n,)).copy()
+        return Designs(new, self.method)
+
+
+# --------------------------------------------------------------------------- the plan of a layout
+
+
+def coordinate_type(dof: Dof) -> str:
+    """The block-kind type of a coordinate (module docstring)."""
+    if dof.component == "drum":
+        return "breathing" if dof.kind == "breathing" else f"ring_{dof.phase}"
+    if dof.kind == "rigid":
+        return f"rigid_{dof.motion}"
+    return f"flexural_{dof.family}"
+
+
+def _flex(t: str) -> bool:
+    return t.startswith("flexural")
+
+
+def arc_kind_name(ti: str, tj: str, shoe_field: str) -> str:
+    """The kernel of the arc block of row type ``ti``, column type ``tj``."""
+    return f"arc_{ti}__{tj}" + (f"__{shoe_field}" if _flex(ti) or _flex(tj) else "")
+
+
+def end_kind_name(t: str, shoe_field: str) -> str:
+    return f"end_{t}" + (f"__{shoe_field}" if _flex(t) else "")
+
+
+@dataclass(frozen=True)
+class _Call:
+    """One kernel call: ``kind``, the pairs' arc (index into SHOES), row and column coordinates,
+    and per arc the slice of the pairs on it (pairs within one arc are distinct)."""
+
+    kind: str
+    arc: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    spans: tuple[tuple[int, int], ...]
+    outputs: tuple[str, ...]  # the outputs that are not structurally zero
+
+
+def _live_outputs(kind: str) -> tuple[str, ...]:
+    sig = brakegen_blocks.SIGNATURES[kind]
+    return tuple(o for o in sig["outputs"] if o not in sig["zero"])
+
+
+@lru_cache(maxsize=64)
+def _plan(layout: DofLayout) -> tuple[tuple[_Call, ...], tuple[_Call, ...], tuple[_Call, ...]]:
+    """(arc calls, circle calls, end calls) of ``layout``: the pairs of every kind."""
+    types = [coordinate_type(d) for d in layout]
+    drum = [int(i) for i in layout.indices(component="drum")]
+    arc_pairs: dict[str, list[list[tuple[int, int]]]] = {}
+    for a, name in enumerate(SHOES):
+        on_arc = [int(i) for i in layout.indices(component=name)] + drum
+        for i in on_arc:
+            for j in on_arc:
+                kind = arc_kind_name(types[i], types[j], layout.shoe_field)
+                arc_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((i, j))
+    arc_calls = []
+    for kind, per_arc in arc_pairs.items():
+        live = _live_outputs(kind)
+        if live:
+            arc_calls.append(_calls_of(kind, per_arc, live))
+    circle_pairs: dict[str, list[tuple[int, int]]] = {}
+    for i in drum:
+        for j in drum:
+            if types[i] == types[j] and layout[i].order == layout[j].order:
+                circle_pairs.setdefault(f"circle_{types[i]}", []).append((i, j))
+    circle_calls = tuple(_calls_of(k, [p], _live_outputs(k)) for k, p in circle_pairs.items())
+    end_pairs: dict[str, list[list[tuple[int, int]]]] = {}
+    for a, name in enumerate(SHOES):
+        for i in layout.indices(component=name):
+            kind = end_kind_name(types[int(i)], layout.shoe_field)
+            end_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((int(i), int(i)))
+    end_calls = tuple(_calls_of(k, p, _live_outputs(k)) for k, p in end_pairs.items())
+    return tuple(arc_calls), circle_calls, end_calls
+
+
+def _calls_of(kind: str, per_arc: list[list[tuple[int, int]]], live) -> _Call:
+    arcs, rows, cols, spans = [], [], [], []
+    start = 0
+    for a, pairs in enumerate(per_arc):
+        arcs += [a] * len(pairs)
+        rows += [p[0] for p in pairs]
+        cols += [p[1] for p in pairs]
+        spans.append((start, start + len(pairs)))
+        start += len(pairs)
+    as_int = lambda v: np.array(v, dtype=np.intp)  # noqa: E731
+    return _Call(kind, as_int(arcs), as_int(rows), as_int(cols), tuple(spans), tuple(live))
+
+
+# --------------------------------------------------------------------------- per-design values
+
+
+def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(X, Y), arrays (len(indices), N), of the drum coordinates ``indices`` of ``layout`` in
+    every design — the convention of :func:`brakegen.ritz_quadrature.drum_amplitudes`, whose
+    2×2 eigenproblem (extensible drum) is solved here for all coordinates and designs with one
+    batched ``eigh``."""
+    N = designs.n
+    dofs = [layout[int(i)] for i in indices]
+    X = np.empty((len(dofs), N))
+    Y = np.empty((len(dofs), N))
+    for r, d in enumerate(dofs):
+        if d.kind == "breathing":
+            X[r], Y[r] = 1.0, 0.0
+        elif layout.drum == "inextensible":
+            X[r], Y[r] = (1.0 if d.phase == "sin" else -1.0), 1.0 / d.order
+    ring = [r for r, d in enumerate(dofs) if d.kind != "breathing" and layout.drum == "extensible"]
+    if ring:
+        S = np.array([dofs[r].order for r in ring], dtype=float)[:, None]
+        sigma = np.array([1.0 if dofs[r].phase == "cos" else -1.0 for r in ring])[:, None]
+        R = designs["drum.radius"]
+        membrane = (designs["drum.E"] * designs["drum.area"] / R)[None, :]
+        bending = (designs["drum.E"] * designs["drum.inertia"] / R**3)[None, :] * S * S
+        k = np.empty((len(ring), N, 2, 2))
+        k[..., 0, 0] = membrane + bending * S * S
+        k[..., 0, 1] = k[..., 1, 0] = membrane * sigma * S + bending * sigma * S
+        k[..., 1, 1] = membrane * S * S + bending
+        _, vecs = np.linalg.eigh(k)
+        upper = np.array([dofs[r].kind != "flexural" for r in ring])[:, None, None]
+        vec = np.where(upper, vecs[..., 1], vecs[..., 0])  # (ring, N, 2): flexural the lower mode
+        vec = vec / np.abs(vec).max(axis=-1, keepdims=True)
+        want = np.array([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0
+                         for r in ring])[:, None]
+        vec = np.where((vec[..., 0] * want < 0)[..., None], -vec, vec)
+        X[ring], Y[ring] = vec[..., 0], vec[..., 1]
+    return X, Y
+
+
+@lru_cache(maxsize=4096)
+def _lambdas(arc: float, mode: int, family: str, method: str) -> tuple[float, float]:
+    return shoe_beam.characteristic_values(arc, mode, family=family, method=method)
+
+
+def characteristic_values(arc: np.ndarray, mode: int, family: str, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """(λ1, λ3) arrays of one shoe mode over the designs' arcs (rad): each distinct arc solved
+    once by :func:`brakegen.shoe.characteristic_values` (and remembered)."""
+    unique, where = np.unique(arc, return_inverse=True)
+    values = np.array([_lambdas(float(a), int(mode), family, method) for a in unique])
+    return values[where, 0], values[where, 1]
+
+
+def _tables(designs: Designs, layout: DofLayout, friction_at: str):
+    """Per-coordinate slot values {name: (n, N)}, per-arc values {name: (2, N)} and the drum's
+    {name: (1, N)} (coordinates or arcs first, designs last: gathers are contiguous rows)."""
+    N, n = designs.n, layout.size
+    coord = {name: np.zeros((n, N)) for name in ("lam1", "lam3", "c", "S", "X", "Y")}
+    drum_idx = layout.indices(component="drum")
+    if drum_idx.size:
+        coord["S"][drum_idx] = np.array([layout[int(i)].order for i in drum_idx], dtype=float)[:, None]
+        coord["X"][drum_idx], coord["Y"][drum_idx] = drum_amplitudes(designs, layout, drum_idx)
+    for i, d in enumerate(layout):
+        if d.component != "drum" and d.kind == "flexural":
+            h = designs[f"{d.component}.half_arc"]
+            lam1, lam3 = characteristic_values(2.0 * h, d.mode, d.family, designs.method)
+            coord["lam1"][i], coord["lam3"][i] = lam1, lam3
+            coord["c"][i] = shoe_beam.shape_coefficient(lam1, lam3, h, d.family)
+    surface = 1.0 if friction_at == "surface" else 0.0
+    r_c = designs["lining.contact_radius"]
+    arc = {name: np.stack([designs[f"{s}.{name}"] for s in SHOES])
+           for name in ("half_arc", "mid", "radius", "rho", "area", "E", "inertia")}
+    arc["offset"] = surface * (r_c[None, :] - arc["radius"])
+    arc["drum_radius"] = np.repeat(designs["drum.radius"][None, :], len(SHOES), axis=0)
+    arc["drum_offset"] = surface * (r_c[None, :] - arc["drum_radius"])
+    drum = {name: designs[f"drum.{name[5:]}"][None, :]
+            for name in ("drum_rho", "drum_area", "drum_E", "drum_inertia", "drum_radius")}
+    return coord, arc, drum
+
+
+def _arguments(call: _Call, coord, arc, drum) -> list[np.ndarray]:
+    """The kernel's arguments, in its declared order, as (pairs, N) arrays (or (1, N))."""
+    out = []
+    for name in brakegen_blocks.SIGNATURES[call.kind]["arguments"]:
+        stem, _, slot = name.rpartition("_")
+        if slot == "i" and stem in coord:
+            out.append(coord[stem][call.rows])
+        elif slot == "j" and stem in coord:
+            out.append(coord[stem][call.cols])
+        elif name in drum and call.kind.startswith("circle_"):
+            out.append(drum[name])
+        elif name == "S":
+            out.append(coord["S"][call.rows])
+        else:
+            out.append(arc[name][call.arc])
+    return out
+
+
+# --------------------------------------------------------------------------- assembly
+
+
+def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -> tuple[np.ndarray, ...]:
+    """M, K, K_sup, A, B of every design, each (N, n, n)."""
+    if friction_at not in FRICTION_AT:
+        raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
+    if not isinstance(layout, DofLayout):
+        raise InputError(f"layout {layout!r} is not a DofLayout")
+    springs = _check_supports(supports)
+    N, n = designs.n, layout.size
+    # entries first, designs last (n*n, N): each kind's values scatter as whole rows
+    mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
+    arc_calls, circle_calls, end_calls = _plan(layout)
+    coord, arc, drum = _tables(designs, layout, friction_at)
+    for call in arc_calls:
+        values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
+                          brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
+        flat = call.rows * n + call.cols
+        for name in call.outputs:
+            for lo, hi in call.spans:
+                if hi > lo:  # pairs within one arc are distinct: plain fancy-index addition
+                    mats[name][flat[lo:hi]] += values[name][lo:hi]
+    extensible = layout.drum == "extensible"
+    for call in circle_calls:
+        values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
+                          brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
+        flat = call.rows * n + call.cols
+        for name in call.outputs:
+            if name == "K_membrane" and not extensible:
+                continue
+            mats["M" if name == "M" else "K"][flat] += values[name]
+    out = {m: np.ascontiguousarray(v.T).reshape(N, n, n) for m, v in mats.items()}
+    if any(springs[s] for s in SHOES):
+        ends = {name: np.zeros((n, N)) for name in ("u_start", "v_start", "u_end", "v_end")}
+        for call in end_calls:
+            values = brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))
+            for name, v in zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"], values):
+                ends[name][call.rows] = v
+        for name in SHOES:
+            idx = layout.indices(component=name)
+            blk = (slice(None),) + np.ix_(idx, idx)
+            for end, k in springs[name].items():
+                u, v = ends[f"u_{end}"][idx].T, ends[f"v_{end}"][idx].T
+                out["K_sup"][blk] += (k["radial"] * u[:, :, None] * u[:, None, :]
+                                      + k["tangential"] * v[:, :, None] * v[:, None, :])
+    return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
+
+
+def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None) -> System:
+    """The :class:`System` of ``brake`` on ``layout`` from the generated block kernels: the same
+    arguments and the same matrices as :func:`brakegen.ritz_quadrature.assemble` (to round-off),
+    unbatched (n × n; L a float; C None)."""
+    M, K, K_sup, A, B = _assemble(Designs.from_brakes([brake]), layout, friction_at, supports)
+    return System(layout, M[0], K[0], K_sup[0], A[0], B[0], brake.lining.stiffness, None)
+
+
+def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, friction_at: str = "surface",
+                   supports=None) -> System:
+    """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
+    M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). Memory: about 5·N·n² doubles for the
+    matrices plus the largest kind's temporaries; batch 10⁴ designs of 77 coordinates in chunks
+    of a few hundred (``bench/ritz_assembly.py``)."""
+    if not isinstance(designs, Designs):
+        designs = Designs.from_brakes(designs)
+    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports)
+    return System(layout, M, K, K_sup, A, B, designs["lining.stiffness"].copy(), None)
+
+
+def design_count_bytes(n_designs: int, n: int) -> int:
+    """Bytes of the five (N, n, n) float64 matrices of a batch (to size chunks)."""
+    return 5 * 8 * n_designs * n * n
+
+
+__all__ = ["Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
+           "end_kind_name", "drum_amplitudes", "characteristic_values", "design_count_bytes"]
