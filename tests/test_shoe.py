@@ -278,3 +278,20 @@ def test_every_order_to_100_at_arcs_1_to_254_degrees():
         assert np.max(np.abs(r) / x) < 1e-12
         lo = (n - 0.5) * np.pi if family == "symmetric" else n * np.pi
         assert np.all((x > lo) & (x < lo + 0.5 * np.pi))
+
+
+def test_vectorised_newton_equals_brentq():
+    """The exact roots, solved for whole arrays at once (bracketed Newton), against the bracketed
+    scalar Brent solver (scipy.optimize.brentq) root by root: λ1 to 2e-15 relative and λ3² to
+    5e-15 of λ1² (λ3 = √(λ1² − 2) itself loses digits as λ3 → 0 at the wide-arc limit, in both
+    solvers alike), over arcs 1°…254° (and symmetric order 1 within 0.1° of its limit at
+    254.56°) and orders 1…40."""
+    arcs = np.radians(np.concatenate([np.linspace(1.0, 254.0, 37), [254.5]]))
+    orders = np.array([1, 2, 3, 7, 19, 40])[:, None]
+    for family in FAMILIES:
+        lam1, lam3 = shoe.characteristic_values(arcs, orders, family)
+        for i, n in enumerate(orders[:, 0]):
+            for j, a in enumerate(arcs):
+                ref1, ref3 = shoe._exact_scalar(a / 2, int(n), family)
+                assert abs(lam1[i, j] - ref1) <= 2e-15 * ref1, (family, n, a)
+                assert abs(lam3[i, j] ** 2 - ref3**2) <= 5e-15 * ref1**2, (family, n, a)

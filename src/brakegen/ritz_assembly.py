@@ -24,8 +24,9 @@ once with arrays (a loop over kinds, none over entries); structurally zero outpu
 skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every index comes from the layout, never a
 literal; the grouping of a layout is computed once and cached.
 
-Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised over the
-designs' arcs), the extensible drum's amplitudes from the same 2×2 eigenproblem as
+Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
+call per shoe and family for all its modes and the designs' distinct arcs), the extensible
+drum's amplitudes from the same 2×2 eigenproblem as
 :func:`brakegen.ritz_quadrature.drum_amplitudes`, solved for all designs at once.
 
 Units and signs: those of :mod:`brakegen.system` (M q̈ + (K + K_sup − L A − μ L B) q = 0).
@@ -42,7 +43,7 @@ import numpy as np
 import brakegen_blocks
 from brakegen import shoe as shoe_beam
 from brakegen.errors import InputError
-from brakegen.layout import SHOES, Dof, DofLayout
+from brakegen.layout import FAMILIES, SHOES, Dof, DofLayout
 from brakegen.params import Brake
 from brakegen.ritz_quadrature import FRICTION_AT, _check_supports
 from brakegen.system import System
@@ -163,14 +164,37 @@ def _live_outputs(kind: str) -> tuple[str, ...]:
     return tuple(o for o in sig["outputs"] if o not in sig["zero"])
 
 
+@dataclass(frozen=True)
+class _Plan:
+    """Everything :func:`_assemble` needs of a layout, computed once per layout (cached):
+
+    the kernel calls (``arcs``, ``circles``, ``ends``); ``scatter[m][a]``: the flat entries
+    (i·n + j) of matrix m that the arc calls' live outputs fill on arc a, in call order (distinct
+    within one arc, so one fancy-index addition per matrix and arc takes them all);
+    ``circle_scatter``: the same for the circle calls (each drum pair in one kind); the drum's
+    coordinates; per (shoe, family) the flexural coordinates and their mode numbers; each shoe's
+    coordinates."""
+
+    arcs: tuple[_Call, ...]
+    circles: tuple[_Call, ...]
+    ends: tuple[_Call, ...]
+    scatter: dict
+    circle_scatter: np.ndarray
+    drum: np.ndarray
+    flexural: tuple[tuple[str, str, np.ndarray, tuple[int, ...]], ...]
+    shoe: dict
+
+
 @lru_cache(maxsize=64)
-def _plan(layout: DofLayout) -> tuple[tuple[_Call, ...], tuple[_Call, ...], tuple[_Call, ...]]:
-    """(arc calls, circle calls, end calls) of ``layout``: the pairs of every kind."""
+def _plan(layout: DofLayout) -> _Plan:
+    """The :class:`_Plan` of ``layout``: the pairs of every kind, from the layout's lookups."""
+    n = layout.size
     types = [coordinate_type(d) for d in layout]
     drum = [int(i) for i in layout.indices(component="drum")]
+    shoe = {name: layout.indices(component=name) for name in SHOES}
     arc_pairs: dict[str, list[list[tuple[int, int]]]] = {}
     for a, name in enumerate(SHOES):
-        on_arc = [int(i) for i in layout.indices(component=name)] + drum
+        on_arc = [int(i) for i in shoe[name]] + drum
         for i in on_arc:
             for j in on_arc:
                 kind = arc_kind_name(types[i], types[j], layout.shoe_field)
@@ -180,19 +204,35 @@ def _plan(layout: DofLayout) -> tuple[tuple[_Call, ...], tuple[_Call, ...], tupl
         live = _live_outputs(kind)
         if live:
             arc_calls.append(_calls_of(kind, per_arc, live))
+    scatter: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in SHOES] for m in ("M", "K", "A", "B")}
+    for call in arc_calls:
+        for name in call.outputs:
+            for a, (lo, hi) in enumerate(call.spans):
+                scatter[name][a].append(call.rows[lo:hi] * n + call.cols[lo:hi])
+    scatter = {m: [np.concatenate(p) if p else np.zeros(0, np.intp) for p in per_arc]
+               for m, per_arc in scatter.items()}
     circle_pairs: dict[str, list[tuple[int, int]]] = {}
     for i in drum:
         for j in drum:
             if types[i] == types[j] and layout[i].order == layout[j].order:
                 circle_pairs.setdefault(f"circle_{types[i]}", []).append((i, j))
     circle_calls = tuple(_calls_of(k, [p], _live_outputs(k)) for k, p in circle_pairs.items())
+    circle_scatter = (np.concatenate([c.rows * n + c.cols for c in circle_calls]) if circle_calls
+                      else np.zeros(0, np.intp))
     end_pairs: dict[str, list[list[tuple[int, int]]]] = {}
     for a, name in enumerate(SHOES):
-        for i in layout.indices(component=name):
+        for i in shoe[name]:
             kind = end_kind_name(types[int(i)], layout.shoe_field)
             end_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((int(i), int(i)))
     end_calls = tuple(_calls_of(k, p, _live_outputs(k)) for k, p in end_pairs.items())
-    return tuple(arc_calls), circle_calls, end_calls
+    flexural = []
+    for name in SHOES:
+        for family in FAMILIES:
+            idx = layout.indices(component=name, kind="flexural", family=family)
+            if idx.size:
+                flexural.append((name, family, idx, tuple(layout[int(i)].mode for i in idx)))
+    return _Plan(tuple(arc_calls), circle_calls, end_calls, scatter, circle_scatter,
+                 np.array(drum, dtype=np.intp), tuple(flexural), shoe)
 
 
 def _calls_of(kind: str, per_arc: list[list[tuple[int, int]]], live) -> _Call:
@@ -247,34 +287,39 @@ def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) ->
     return X, Y
 
 
-@lru_cache(maxsize=4096)
-def _lambdas(arc: float, mode: int, family: str, method: str) -> tuple[float, float]:
-    return shoe_beam.characteristic_values(arc, mode, family=family, method=method)
-
-
-def characteristic_values(arc: np.ndarray, mode: int, family: str, method: str) -> tuple[np.ndarray, np.ndarray]:
-    """(λ1, λ3) arrays of one shoe mode over the designs' arcs (rad): each distinct arc solved
-    once by :func:`brakegen.shoe.characteristic_values` (and remembered)."""
+def characteristic_values(arc: np.ndarray, modes: Sequence[int], family: str, method: str
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """(λ1, λ3), arrays (len(modes), N), of one shoe's modes of one family over the designs'
+    arcs (rad): :func:`brakegen.shoe.characteristic_values` (vectorised) on the distinct arcs."""
     unique, where = np.unique(arc, return_inverse=True)
-    values = np.array([_lambdas(float(a), int(mode), family, method) for a in unique])
-    return values[where, 0], values[where, 1]
+    lam1, lam3 = shoe_beam.characteristic_values(unique[None, :], np.asarray(modes)[:, None],
+                                                 family=family, method=method)
+    return np.asarray(lam1)[:, where], np.asarray(lam3)[:, where]
 
 
 def _tables(designs: Designs, layout: DofLayout, friction_at: str):
     """Per-coordinate slot values {name: (n, N)}, per-arc values {name: (2, N)} and the drum's
     {name: (1, N)} (coordinates or arcs first, designs last: gathers are contiguous rows)."""
     N, n = designs.n, layout.size
+    plan = _plan(layout)
     coord = {name: np.zeros((n, N)) for name in ("lam1", "lam3", "c", "S", "X", "Y")}
-    drum_idx = layout.indices(component="drum")
+    drum_idx = plan.drum
     if drum_idx.size:
         coord["S"][drum_idx] = np.array([layout[int(i)].order for i in drum_idx], dtype=float)[:, None]
         coord["X"][drum_idx], coord["Y"][drum_idx] = drum_amplitudes(designs, layout, drum_idx)
-    for i, d in enumerate(layout):
-        if d.component != "drum" and d.kind == "flexural":
-            h = designs[f"{d.component}.half_arc"]
-            lam1, lam3 = characteristic_values(2.0 * h, d.mode, d.family, designs.method)
-            coord["lam1"][i], coord["lam3"][i] = lam1, lam3
-            coord["c"][i] = shoe_beam.shape_coefficient(lam1, lam3, h, d.family)
+    for family in FAMILIES:  # one solve per family: every mode of it, both shoes' arcs
+        groups = [(name, idx, modes) for name, fam, idx, modes in plan.flexural if fam == family]
+        if not groups:
+            continue
+        modes = sorted({m for _, _, ms in groups for m in ms})
+        h = np.concatenate([designs[f"{name}.half_arc"] for name, _, _ in groups])
+        lam1, lam3 = characteristic_values(2.0 * h, modes, family, designs.method)
+        c = shoe_beam.shape_coefficient(lam1, lam3, h[None, :], family)
+        for g, (name, idx, ms) in enumerate(groups):
+            rows = [modes.index(m) for m in ms]
+            cols = slice(g * N, (g + 1) * N)
+            coord["lam1"][idx], coord["lam3"][idx], coord["c"][idx] = (
+                lam1[rows, cols], lam3[rows, cols], c[rows, cols])
     surface = 1.0 if friction_at == "surface" else 0.0
     r_c = designs["lining.contact_radius"]
     arc = {name: np.stack([designs[f"{s}.{name}"] for s in SHOES])
@@ -318,34 +363,41 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
     N, n = designs.n, layout.size
     # entries first, designs last (n*n, N): each kind's values scatter as whole rows
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
-    arc_calls, circle_calls, end_calls = _plan(layout)
+    plan = _plan(layout)
     coord, arc, drum = _tables(designs, layout, friction_at)
-    for call in arc_calls:
+    pieces: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in SHOES] for m in plan.scatter}
+    for call in plan.arcs:
         values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
                           brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
-        flat = call.rows * n + call.cols
         for name in call.outputs:
-            for lo, hi in call.spans:
-                if hi > lo:  # pairs within one arc are distinct: plain fancy-index addition
-                    mats[name][flat[lo:hi]] += values[name][lo:hi]
+            for a, (lo, hi) in enumerate(call.spans):
+                pieces[name][a].append(values[name][lo:hi])
+    for name, per_arc in pieces.items():
+        for a, p in enumerate(per_arc):
+            if p:  # the plan's entries of this arc, in the same order: distinct, one addition
+                mats[name][plan.scatter[name][a]] += np.concatenate(p)
     extensible = layout.drum == "extensible"
-    for call in circle_calls:
+    m_parts, k_parts = [], []
+    for call in plan.circles:
         values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
                           brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
-        flat = call.rows * n + call.cols
-        for name in call.outputs:
-            if name == "K_membrane" and not extensible:
-                continue
-            mats["M" if name == "M" else "K"][flat] += values[name]
-    out = {m: np.ascontiguousarray(v.T).reshape(N, n, n) for m, v in mats.items()}
+        m_parts.append(values["M"])
+        k = values["K_bending"] + (values["K_membrane"] if extensible else 0.0)
+        k_parts.append(k)
+    if m_parts:
+        mats["M"][plan.circle_scatter] += np.concatenate(m_parts)
+        mats["K"][plan.circle_scatter] += np.concatenate(k_parts)
+    # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
+    # strided in memory; LAPACK copies what it needs anyway)
+    out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
     if any(springs[s] for s in SHOES):
         ends = {name: np.zeros((n, N)) for name in ("u_start", "v_start", "u_end", "v_end")}
-        for call in end_calls:
+        for call in plan.ends:
             values = brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))
             for name, v in zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"], values):
                 ends[name][call.rows] = v
         for name in SHOES:
-            idx = layout.indices(component=name)
+            idx = plan.shoe[name]
             blk = (slice(None),) + np.ix_(idx, idx)
             for end, k in springs[name].items():
                 u, v = ends[f"u_{end}"][idx].T, ends[f"v_{end}"][idx].T
@@ -365,7 +417,9 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
 def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, friction_at: str = "surface",
                    supports=None) -> System:
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
-    M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). Memory: about 5·N·n² doubles for the
+    M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). The matrices are views with the
+    designs innermost in memory (``np.ascontiguousarray(system.M[k])`` for one design's own
+    contiguous copy). Memory: about 5·N·n² doubles for the
     matrices plus the largest kind's temporaries; batch 10⁴ designs of 77 coordinates in chunks
     of a few hundred (``bench/ritz_assembly.py``)."""
     if not isinstance(designs, Designs):

@@ -195,6 +195,87 @@ def _exact_scalar(h: float, n: int, family: str) -> tuple[float, float]:
     return x / h, y / h
 
 
+def _residual_and_slope(x: np.ndarray, h: np.ndarray, family: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_residual` and its derivative in x, elementwise (y = λ3h ≥ 0 as there).
+
+    With y' = x/y: d(y tanh y)/dx = x (tanh(y)/y + sech² y) and d(y coth y)/dx =
+    x (coth y − y/sinh² y)/y, both finite at y = 0 (2x and 2x/3; series below y = 1e-3).
+    """
+    r = math.sqrt(2.0) * h
+    y = np.sqrt(np.maximum((x - r) * (x + r), 0.0))
+    small = y < 1e-3
+    ys = np.where(small, 1.0, y)
+    yc = np.minimum(ys, 300.0)  # sinh² stays finite; beyond, the terms it divides are 0
+    s, c = np.sin(x), np.cos(x)
+    t = np.tanh(ys)
+    if family == "symmetric":
+        g = np.where(small, y * y, y * t)
+        dg = np.where(small, 2.0 - (4.0 / 3.0) * y * y, t / ys + 1.0 / np.cosh(yc) ** 2)
+        return x * s + g * c, s + x * c + x * dg * c - g * s
+    q = np.where(small, 1.0 + y * y / 3.0, ys / t)
+    dq = np.where(small, 2.0 / 3.0 - (4.0 / 45.0) * y * y, (1.0 / t - np.where(ys < 300.0, ys / np.sinh(yc) ** 2, 0.0)) / ys)
+    return x * c - q * s, c - x * s - x * dq * s - q * c
+
+
+def _exact(h: np.ndarray, n: np.ndarray, family: str) -> tuple[np.ndarray, np.ndarray]:
+    """Exact (λ1, λ3) for arrays of half arcs h and orders n (broadcast), all at once.
+
+    The same bracket as :func:`_exact_scalar` per element (its docstring says why it holds the
+    one root of order n), then Newton's method on :func:`_residual` from the "improved" closed
+    form, kept inside the bracket: a step that leaves it is replaced by bisection, and every
+    residual's sign shrinks it. Stops when the Newton correction is below 4 ulp of x (quadratic
+    convergence: 3–6 residuals for real arcs; bisection bounds the worst case). The order whose root would need an imaginary λ3 is reported as
+    by :func:`_exact_scalar`.
+    """
+    h, n = np.broadcast_arrays(np.asarray(h, float), np.asarray(n, np.int64))
+    shape = h.shape
+    h, n = h.ravel().copy(), n.ravel().copy()
+    nf = n.astype(float)
+    if family == "symmetric":
+        lo, hi = (nf - 0.5) * math.pi, nf * math.pi
+        left = np.where(n % 2 == 1, 1.0, -1.0)  # (−1)^(n+1)
+    else:
+        lo, hi = nf * math.pi, (nf + 0.5) * math.pi
+        left = np.where(n % 2 == 0, 1.0, -1.0)  # (−1)^n
+    x_min = math.sqrt(2.0) * h
+    inside = x_min > lo
+    if np.any(inside):
+        r_min, _ = _residual_and_slope(np.where(inside, x_min, lo), h, family)
+        bad = inside & ((x_min >= hi) | (r_min * left <= 0.0))
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            _exact_scalar(float(h[k]), int(n[k]), family)  # raises the one-line InputError
+        lo = np.where(inside, x_min, lo)
+    # start from the "improved" closed form (within a few % of the root), else the middle
+    m = _quarter_period(nf, family)
+    delta = (2.0 * h) ** 2 / (8.0 * m)
+    guess = m - delta * (1.0 - 1.0 / m) + delta
+    x = np.where((guess > lo) & (guess < hi), guess, 0.5 * (lo + hi))
+    todo = np.arange(x.size)  # the elements still iterating (compressed as they converge)
+    for _ in range(200):
+        xt, lt, ht, st = x[todo], lo[todo], hi[todo], left[todo]
+        f, df = _residual_and_slope(xt, h[todo], family)
+        same = f * st > 0.0
+        lt = np.where(same, xt, lt)
+        ht = np.where(same | (f == 0.0), ht, xt)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            correction = f / df
+        step = xt - correction
+        # converged: the Newton correction is below the tolerance (x is then the root to a few
+        # ulp, whichever side of it x lies), an exact zero, or a bracket that small
+        tiny = (np.abs(correction) <= _RTOL * np.abs(xt)) | (f == 0.0) | (ht - lt <= _RTOL * np.abs(xt))
+        ok = np.isfinite(step) & (step > lt) & (step < ht)
+        new = np.where(tiny, np.where(ok, step, xt), np.where(ok, step, 0.5 * (lt + ht)))
+        done = tiny | (np.abs(new - xt) <= _RTOL * np.abs(xt))
+        x[todo], lo[todo], hi[todo] = new, lt, ht
+        todo = todo[~done]
+        if todo.size == 0:
+            break
+    r = math.sqrt(2.0) * h
+    y = np.sqrt(np.maximum((x - r) * (x + r), 0.0))
+    return (x / h).reshape(shape), (y / h).reshape(shape)
+
+
 def characteristic_values(arc, order, family: str = "symmetric", method: str = "exact"):
     """Characteristic values (λ1, λ3) of a free-free curved beam.
 
@@ -229,10 +310,7 @@ def characteristic_values(arc, order, family: str = "symmetric", method: str = "
     elif method == "okamura":
         lam1, lam3 = _okamura(a, o, family)
     else:
-        lam1 = np.empty(a.shape)
-        lam3 = np.empty(a.shape)
-        for idx in np.ndindex(a.shape):
-            lam1[idx], lam3[idx] = _exact_scalar(0.5 * float(a[idx]), int(o[idx]), family)
+        lam1, lam3 = _exact(0.5 * a, o, family)
     return _out(lam1, scalar), _out(lam3, scalar)
 
 

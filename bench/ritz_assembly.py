@@ -1,0 +1,196 @@
+"""Ritz assembly: the generated block kernels (brakegen.ritz_assembly) against the quadrature.
+
+Side by side, on the converged reference basis of bench/ritz_vs_fe.py (drum orders 0…12
+extensible, 6 flexural modes per family + rigid per shoe: 77 coordinates), reference brake, free
+shoes, surface friction:
+
+- ``ritz_quadrature.assemble`` — the reference of record (Gauss–Legendre of the definitions), what
+  a user would otherwise call: its first call (Legendre rules and λ's not yet cached) and the
+  median of warm calls;
+- ``ritz_assembly.assemble`` — one design, median of warm calls (target ≤ 1 ms);
+- ``ritz_assembly.assemble_batch`` — 10⁴ designs (drum E, shoe E and I, lining stiffness spread
+  ±10 %; arcs as the reference) in chunks of CHUNK designs (the five 77×77 matrices of 10⁴
+  designs are 2.4 GB), µs per design (target ≤ 50 µs), and 1000 designs whose arcs differ too
+  (every design's λ's solved);
+- the ratio against the warm quadrature (target ≥ 1000×), and where the batched time goes
+  (cProfile of one chunk, by module);
+- what a compiled back end would change: the same pairs of one chunk through the generated C
+  batch kernels of ``brakegen_blocks.c`` (compiled here with the flags of brakegen.kernels, if a
+  compiler is found) against the NumPy kernels — the kernels alone, no gather or scatter.
+
+Run alone: ``PYTHONPATH=. .venv/bin/python bench/ritz_assembly.py``. Shared machine: read the
+ratios, not the last digit.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import pstats
+import time
+
+import numpy as np
+
+from timing import median_and_best, median_time
+
+N_BATCH = 10_000
+CHUNK = 250
+N_ARCS = 1_000
+TARGETS = {"single_ms": 1.0, "batch_us": 50.0, "ratio": 1000.0}
+
+
+def _layout():
+    from brakegen.layout import DofLayout
+
+    return DofLayout.ritz(drum_orders=range(0, 13), shoe_modes={"symmetric": 6, "antisymmetric": 6, "rigid": True})
+
+
+def _designs(n: int, seed: int, arcs: bool = False):
+    from brakegen import params
+    from brakegen.ritz_assembly import Designs
+
+    base = Designs.from_brakes([params.reference()])
+    rng = np.random.default_rng(seed)
+    values = {k: np.repeat(v, n) for k, v in base.values.items()}
+    for key in ("drum.E", "leading.E", "trailing.E", "leading.inertia", "trailing.inertia", "lining.stiffness"):
+        values[key] = values[key] * rng.uniform(0.9, 1.1, n)
+    if arcs:
+        for shoe in ("leading", "trailing"):
+            values[f"{shoe}.half_arc"] = np.radians(rng.uniform(100.0, 160.0, n)) / 2
+    return Designs(values, base.method)
+
+
+def _chunks(designs, size):
+    from brakegen.ritz_assembly import Designs
+
+    for lo in range(0, designs.n, size):
+        yield Designs({k: v[lo:lo + size] for k, v in designs.values.items()}, designs.method)
+
+
+def _profile(fn) -> str:
+    """Shares of fn()'s time by where it is spent (own time per module)."""
+    prof = cProfile.Profile()
+    prof.enable()
+    fn()
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    groups = {"generated kernels": 0.0, "ritz_assembly (gather, scatter)": 0.0, "λ solves (shoe)": 0.0,
+              "numpy/other": 0.0}
+    for (filename, _, _), (_, _, tottime, _, _) in stats.items():
+        if "brakegen_blocks" in filename:
+            groups["generated kernels"] += tottime
+        elif filename.endswith("ritz_assembly.py"):
+            groups["ritz_assembly (gather, scatter)"] += tottime
+        elif filename.endswith("shoe.py") or "scipy" in filename:
+            groups["λ solves (shoe)"] += tottime
+        else:
+            groups["numpy/other"] += tottime
+    total = sum(groups.values()) or 1.0
+    return ", ".join(f"{k} {100 * v / total:.0f} %" for k, v in groups.items())
+
+
+def _c_versus_numpy(designs, layout) -> str:
+    """µs per design of the arc and circle kernels on one chunk's pairs: C batch entries vs NumPy."""
+    import ctypes
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    import brakegen_blocks
+
+    from brakegen import kernels
+    from brakegen import ritz_assembly as ra
+
+    compiler = kernels.find_compiler()
+    if compiler is None:
+        return "no C compiler: not measured"
+    source = Path(brakegen_blocks.__file__).with_name("brakegen_blocks.c")
+    with tempfile.TemporaryDirectory() as tmp:
+        lib_path = Path(tmp) / "blocks.so"
+        subprocess.run([*compiler, *kernels.C_FLAGS, str(source), "-o", str(lib_path), "-lm"], check=True)
+        lib = ctypes.CDLL(str(lib_path))
+        coord, arc, drum = ra._tables(designs, layout, "surface")
+        plan = ra._plan(layout)
+        t_c = t_np = 0.0
+        pairs = 0
+        for call in plan.arcs + plan.circles:
+            args = [np.broadcast_to(a, (call.rows.size, designs.n)) for a in ra._arguments(call, coord, arc, drum)]
+            x = np.ascontiguousarray(np.stack(args, axis=-1).reshape(-1, len(args)))
+            out = np.empty((len(x), len(brakegen_blocks.SIGNATURES[call.kind]["outputs"])))
+            batch = getattr(lib, f"brakegen_{call.kind}_batch")
+            pin, pout = x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p)
+            t_c += median_time(lambda: batch(ctypes.c_size_t(len(x)), pin, pout), repeat=3)
+            t_np += median_time(lambda: brakegen_blocks.KERNELS[call.kind](*args), repeat=3)
+            pairs += len(x)
+    n = designs.n
+    return (f"C {t_c / n * 1e6:.0f} us/design, NumPy {t_np / n * 1e6:.0f} us/design "
+            f"({pairs // n} pairs per design; C {t_c / pairs * 1e9:.0f} ns per pair)")
+
+
+def main() -> None:
+    from brakegen import params
+    from brakegen import ritz_assembly as ra
+    from brakegen import ritz_quadrature as rq
+
+    brake, layout = params.reference(), _layout()
+    print(f"  reference brake, {layout.size} coordinates (drum orders 0-12 extensible, 6+6 modes + rigid per shoe), "
+          f"free shoes, surface friction")
+
+    t0 = time.perf_counter()
+    ref = rq.assemble(brake, layout)
+    quad_cold = time.perf_counter() - t0
+    quad = median_time(lambda: rq.assemble(brake, layout), repeat=7)
+    new = ra.assemble(brake, layout)
+    err = max(np.abs(getattr(new, m) - getattr(ref, m)).max() / np.abs(getattr(ref, m)).max()
+              for m in ("M", "K", "A", "B"))
+    single, single_best = median_and_best(lambda: ra.assemble(brake, layout), repeat=21)
+
+    designs = _designs(N_BATCH, seed=1)
+    chunks = list(_chunks(designs, CHUNK))
+    ra.assemble_batch(chunks[0], layout)  # warm up (the plan of the layout)
+
+    def batch():
+        for c in chunks:
+            ra.assemble_batch(c, layout)
+
+    batched, batched_best = (t / N_BATCH for t in median_and_best(batch, repeat=3))
+    # the CPU time of this process too: on a shared, loaded machine the wall time overstates it
+    cpu0 = time.process_time()
+    batch()
+    batched_cpu = (time.process_time() - cpu0) / N_BATCH
+    cpu0 = time.process_time()
+    for _ in range(21):
+        ra.assemble(brake, layout)
+    single_cpu = (time.process_time() - cpu0) / 21
+    cpu0 = time.process_time()
+    for _ in range(7):
+        rq.assemble(brake, layout)
+    quad_cpu = (time.process_time() - cpu0) / 7
+    varied = _designs(N_ARCS, seed=2, arcs=True)
+    t0 = time.perf_counter()
+    for c in _chunks(varied, CHUNK):
+        ra.assemble_batch(c, layout)
+    arcs_varied = (time.perf_counter() - t0) / N_ARCS
+
+    print(f"  {'ritz_quadrature.assemble, first call':<52} {quad_cold * 1e3:10.1f} ms/design")
+    print(f"  {'ritz_quadrature.assemble, warm (median)':<52} {quad * 1e3:10.1f} ms/design {'1.0x':>10}")
+    print(f"  {'ritz_assembly.assemble, one design (median)':<52} {single * 1e3:10.2f} ms/design "
+          f"{quad / single:9.1f}x   (best {single_best * 1e3:.2f} ms; target <= {TARGETS['single_ms']:g} ms)")
+    print(f"  {f'ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK}':<52} {batched * 1e6:10.0f} us/design "
+          f"{quad / batched:9.1f}x   (best {batched_best * 1e6:.0f} us; target <= {TARGETS['batch_us']:g} us, "
+          f">= {TARGETS['ratio']:g}x)")
+    print(f"  {f'  the same, {N_ARCS} designs with their own arcs':<52} {arcs_varied * 1e6:10.0f} us/design "
+          f"{quad / arcs_varied:9.1f}x")
+    print(f"  CPU time of this process (mean): quadrature {quad_cpu * 1e3:.1f} ms, one design {single_cpu * 1e3:.2f} ms "
+          f"({quad_cpu / single_cpu:.1f}x), batched {batched_cpu * 1e6:.0f} us/design ({quad_cpu / batched_cpu:.1f}x)")
+    print(f"  generated = quadrature to {err:.1e} of each matrix's largest entry")
+    print(f"  where the batched time goes: {_profile(lambda: ra.assemble_batch(chunks[1], layout))}")
+    print(f"  arcs varied: {_profile(lambda: ra.assemble_batch(_designs(CHUNK, 3, True), layout))}")
+    print(f"  block kernels alone on one chunk: {_c_versus_numpy(chunks[2], layout)}")
+
+
+if __name__ == "__main__":
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    main()
