@@ -151,5 +151,8 @@ def test_bad_input():
         ra.assemble(params.reference(), layout, supports={"leading": {"start": {"radial": -1.0}}})
     with pytest.raises(InputError, match="missing keys"):
         ra.Designs({"drum.E": [1.0]})
+    good = ra.Designs.from_brakes([params.reference()])
+    with pytest.raises(InputError, match="drum.E = -1.0 must be > 0"):
+        good.replace(drum__E=-1.0)
     with pytest.raises(InputError, match="one length N"):
         ra.Designs.from_brakes([params.reference()]).replace(drum__E=[1.0, 2.0])

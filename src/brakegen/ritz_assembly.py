@@ -77,6 +77,8 @@ class Designs:
         for k, a in arrays.items():
             if not np.all(np.isfinite(a)):
                 raise InputError(f"Designs: {k} has a non-finite value")
+            if not k.endswith(".mid") and not np.all(a > 0.0):  # the arc middles are any angle
+                raise InputError(f"Designs: {k} = {float(a[~(a > 0.0)][0])!r} must be > 0")
         object.__setattr__(self, "values", arrays)
 
     @property
@@ -419,19 +421,14 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
     M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). The matrices are views with the
     designs innermost in memory (``np.ascontiguousarray(system.M[k])`` for one design's own
-    contiguous copy). Memory: about 5·N·n² doubles for the
-    matrices plus the largest kind's temporaries; batch 10⁴ designs of 77 coordinates in chunks
-    of a few hundred (``bench/ritz_assembly.py``)."""
+    contiguous copy). Memory: 5·N·n² doubles for the matrices plus the largest kind's arguments
+    and temporaries (pairs × N); assemble 10⁴ designs of 77 coordinates in chunks of a few
+    hundred (``bench/ritz_assembly.py``)."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
     M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports)
     return System(layout, M, K, K_sup, A, B, designs["lining.stiffness"].copy(), None)
 
 
-def design_count_bytes(n_designs: int, n: int) -> int:
-    """Bytes of the five (N, n, n) float64 matrices of a batch (to size chunks)."""
-    return 5 * 8 * n_designs * n * n
-
-
 __all__ = ["Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
-           "end_kind_name", "drum_amplitudes", "characteristic_values", "design_count_bytes"]
+           "end_kind_name", "drum_amplitudes", "characteristic_values"]
