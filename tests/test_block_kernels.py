@@ -178,3 +178,85 @@ def test_blocks_header_is_usable_from_cpp(tmp_path):
                    "return brakegen_blocks_abi_version() == BRAKEGEN_BLOCKS_ABI_VERSION ? 0 : 1; }\n")
     subprocess.run([cxx, "-std=c++11", "-Wall", "-Wextra", "-Werror", f"-I{PACKAGE}", "-fsyntax-only", str(src)],
                    check=True)
+
+
+SANITIZED = ("arc_flexural_symmetric__flexural_symmetric__radial", "arc_ring_sin__ring_cos",
+             "arc_rigid_x__rigid_rotation", "circle_ring_sin", "end_flexural_antisymmetric__paper")
+
+DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "brakegen_blocks.h"
+
+typedef void (*batch_fn)(size_t, const double *, double *);
+typedef void (*scalar_fn)(const double *, double *);
+
+/* per kind: reads n and n points of its inputs; prints the batch outputs, checks the scalar entry */
+static int run(batch_fn batch, scalar_fn scalar, size_t n_in, size_t n_out)
+{
+    size_t n, p, k;
+    double *in, *out, *one;
+    if (scanf("%zu", &n) != 1) return 3;
+    in = malloc(n * n_in * sizeof *in);  /* exact sizes: overruns are ASan errors */
+    out = malloc(n * n_out * sizeof *out);
+    one = malloc(n_out * sizeof *one);
+    if (!in || !out || !one) return 4;
+    for (k = 0; k < n * n_in; ++k)
+        if (scanf("%la", &in[k]) != 1) return 5;
+    batch(n, in, out);
+    for (p = 0; p < n; ++p) {
+        scalar(in + n_in * p, one);
+        for (k = 0; k < n_out; ++k) {
+            if (one[k] != out[n_out * p + k]) return 6;
+            printf("%a\n", one[k]);
+        }
+    }
+    free(in);
+    free(out);
+    free(one);
+    return 0;
+}
+
+int main(void)
+{
+    int status = 0;
+@CALLS@
+    return status;
+}
+"""
+
+
+@pytest.mark.skipif(CC is None, reason="needs a C compiler")
+def test_c_runs_clean_under_address_and_undefined_sanitizers(tmp_path):
+    """A few kinds (Tanhc, all-zero, circle, end) through a strict driver under ASan and UBSan,
+    70 points each (one block of 64 and a tail): no diagnostic, the NumPy numbers."""
+    import os
+
+    import brakegen_blocks
+
+    calls = "\n".join(
+        f"    if (!status) status = run(brakegen_{k}_batch, brakegen_{k}, BRAKEGEN_{k.upper()}_N_INPUTS, "
+        f"BRAKEGEN_{k.upper()}_N_OUTPUTS);" for k in SANITIZED)
+    (tmp_path / "driver.c").write_text(DRIVER.replace("@CALLS@", calls))
+    exe = tmp_path / "driver"
+    compiled = subprocess.run(
+        [CC, *STRICT, "-O0", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
+         "-fno-sanitize-recover=all", f"-I{PACKAGE}", str(tmp_path / "driver.c"), str(PACKAGE / "brakegen_blocks.c"),
+         "-lm", "-o", str(exe)], capture_output=True, text=True)
+    assert compiled.returncode == 0, compiled.stderr
+    stdin, inputs = "", {}
+    for k in SANITIZED:
+        sig = brakegen_blocks.SIGNATURES[k]
+        pts = _points(sig["arguments"], 70, seed=5)
+        inputs[k] = x = np.stack([pts[a] for a in sig["arguments"]], axis=1)
+        stdin += f"{len(x)}\n" + "\n".join(" ".join(float(v).hex() for v in row) for row in x) + "\n"
+    proc = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "ASAN_OPTIONS": "detect_leaks=1", "UBSAN_OPTIONS": "print_stacktrace=1"})
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr[-3000:]
+    values = iter(float.fromhex(v) for v in proc.stdout.split())
+    for k, x in inputs.items():
+        ref = np.stack(brakegen_blocks.KERNELS[k](*x.T), axis=1)
+        got = np.array([next(values) for _ in range(ref.size)]).reshape(ref.shape)
+        scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
+        assert np.all(np.abs(got - ref) <= 1e-13 * scale), k
+    assert next(values, None) is None
