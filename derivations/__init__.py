@@ -18,7 +18,10 @@ Public entry points (consumed by ``brakegen.codegen``):
   that the generated files say about the brake comes from here, not from the code generator);
 - :func:`build_kernels` → four :class:`~brakegen.codegen.spec.Kernel` objects
   ``matrices_<field>_<family>``, each with the 24 contract arguments and outputs M, K, A, B;
-- :func:`build_appendix` → the :class:`~brakegen.codegen.spec.Appendix` of every entry.
+- :func:`build_appendix` → the :class:`~brakegen.codegen.spec.Appendix` of every entry;
+- :func:`derivations.sensitivities.derivative_kernels` → four more kernels
+  ``derivatives_<field>_<family>`` (values and their derivatives by every argument but S), the
+  catalog's ``extra_kernels``.
 
 Everything is deterministic: no iteration over sets or ``free_symbols``; the same objects come
 out under any PYTHONHASHSEED.
@@ -30,6 +33,7 @@ from brakegen.codegen.spec import Appendix, Catalog, Kernel, Output
 
 from .arc import FAMILIES, FIELDS
 from .coupled import MATRICES, closed_matrices
+from .sensitivities import derivative_kernels
 from .symbols import ARGS
 
 __all__ = ["FIELDS", "FAMILIES", "build_kernels", "build_appendix", "catalog", "kernel_name"]
@@ -103,7 +107,8 @@ def build_kernels() -> list[Kernel]:
 
 def catalog() -> Catalog:
     """The package ``make regenerate`` writes: the four kernels (one interface, 24 arguments in,
-    M, K, A, B out, each 4 × 4) and the appendix of their entries."""
+    M, K, A, B out, each 4 × 4), the four derivative kernels (the same arguments; M, K, A, B and
+    dM, dK, dA, dB of shape (23, 4, 4)) and the appendix of the values' entries."""
     return Catalog(
         package=PACKAGE,
         abi_version=ABI_VERSION,
@@ -112,6 +117,8 @@ def catalog() -> Catalog:
         kernels=tuple(build_kernels()),
         appendix=build_appendix(),
         shared_interface=True,
+        # derivatives_<field>_<family>: values and derivatives, an interface of their own
+        extra_kernels=tuple(derivative_kernels()),
     )
 
 

@@ -76,7 +76,7 @@ def test_manifest_matches_the_files():
         base = ROOT / "src" if name.startswith("brakegen/") else ROOT
         assert sha256((base / name).read_bytes()) == digest, f"{name} changed — run `make regenerate`"
     assert set(manifest["kernels"]) == {
-        f"matrices_{f}_{fam}" for f in ("paper", "radial") for fam in ("symmetric", "antisymmetric")
+        f"{kind}_{f}_{fam}" for kind in ("matrices", "derivatives") for f in ("paper", "radial") for fam in ("symmetric", "antisymmetric")
     }
 
 

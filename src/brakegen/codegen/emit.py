@@ -24,7 +24,7 @@ import sympy as sp
 
 from brakegen.codegen import printers
 from brakegen.codegen.lower import LoweredKernel, multi_index, split_calls
-from brakegen.codegen.spec import Appendix, Catalog
+from brakegen.codegen.spec import Appendix, Catalog, DSinc
 
 #: generated file (relative to the output folder, ``{package}`` the catalog's) → template
 #: (relative to templates/).
@@ -34,6 +34,11 @@ TEMPLATES = {
     "{package}/{package}.c": "c_source.c.jinja",
     "appendix.md": "appendix.md.jinja",
 }
+
+#: The C source of a catalog's extra kernels (:attr:`~brakegen.codegen.spec.Catalog.extra_kernels`),
+#: from the C source template: a file of its own, so that building the main kernels does not
+#: pay for them (the header declares both).
+EXTRA_C_SOURCE = "{package}/{package}_extra.c"
 
 #: Data files written without a template (JSON has no comments: the preamble is a key).
 APPENDIX_JSON = "{package}/appendix.json"
@@ -133,6 +138,8 @@ def _interface(args: list[dict], outputs: list[dict]) -> dict:
 
 
 def _kernel_context(k: LoweredKernel, package: str, shared: bool) -> dict:
+    """The template context of one kernel; ``shared``: it uses the package's shared interface
+    (False: it documents and exports its own)."""
     _check_doc(f"kernel {k.name!r}", k.doc)
     for a in k.args:
         _check_doc(f"kernel {k.name!r}, argument {a.name!r}", a.doc + a.unit)
@@ -192,6 +199,8 @@ def _kernel_context(k: LoweredKernel, package: str, shared: bool) -> dict:
         "outputs": outputs,
         "interface": _interface(args, outputs),
         "macro": macro,
+        "own": not shared,
+        "uses_dsinc": any(e.has(DSinc) for e in [e for _, e in k.temporaries] + [e for o in k.outputs for e in o.elements]),
         "n_inputs_macro": f"{stride}_N_INPUTS",
         "n_outputs_macro": f"{stride}_N_OUTPUTS",
         "n_inputs": k.n_inputs,
@@ -260,7 +269,7 @@ def _check_catalog(catalog: Catalog, kernels: list[LoweredKernel]) -> None:
     if not catalog.shared_interface:
         return
     first = kernels[0]
-    for k in kernels:
+    for k in kernels[: len(catalog.kernels)]:  # the extra kernels keep their own interfaces
         if tuple(a.name for a in k.args) != tuple(a.name for a in first.args):
             raise EmitError(f"kernel {k.name!r}: arguments differ from those of {first.name!r}")
         if [(o.name, o.shape) for o in k.outputs] != [(o.name, o.shape) for o in first.outputs]:
@@ -350,6 +359,16 @@ def _appendix_groups(appendix: Appendix, data: dict) -> list[dict]:
     return groups
 
 
+def _c_source_context(contexts: list[dict]) -> dict:
+    """What one C source file holds: its kernels and the helpers they need."""
+    return {
+        "kernels": contexts,
+        "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
+        "uses_tanh_block": any(c["split"] and c["split"]["tanh"] for c in contexts),
+        "uses_dsinc": any(c["uses_dsinc"] for c in contexts),
+    }
+
+
 def emit(
     kernels: list[LoweredKernel],
     catalog: Catalog,
@@ -361,7 +380,12 @@ def emit(
     _check_catalog(catalog, kernels)
     env = environment(template_dir)
     package = catalog.package
-    contexts = [_kernel_context(k, package, catalog.shared_interface) for k in kernels]
+    n_shared = len(catalog.kernels) if catalog.shared_interface else 0
+    contexts = [_kernel_context(k, package, n < n_shared) for n, k in enumerate(kernels)]
+    for n, c in enumerate(contexts):
+        c["extra"] = n >= len(catalog.kernels)  # catalog.extra_kernels: not in the KERNELS registry
+        if c["extra"]:
+            c["split"] = None  # point by point in C: large kernels, compiled in a fraction of the time
     data = appendix_data(catalog.appendix, provenance, package)
     common = {
         "package": package,
@@ -378,10 +402,24 @@ def emit(
         "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
         "uses_tanh_block": any(c["split"] and c["split"]["tanh"] for c in contexts),
         "sinc_py": printers.PY_SINC,
+        "dsinc_c": printers.C_DSINC,
+        "dsinc_py": printers.PY_DSINC,
+        "uses_dsinc": any(c["uses_dsinc"] for c in contexts),
+        # kernels outside the shared interface (all of them when there is none)
+        "own_kernels": [c for c in contexts if c["own"]],
     }
     files: dict[str, str] = {}
+    main = [c for c in contexts if not c["extra"]]
+    extra = [c for c in contexts if c["extra"]]
     for path, template in TEMPLATES.items():
-        text = env.get_template(template).render(preamble=provenance.preamble(f"templates/{template}"), **common)
+        context = dict(common)
+        if template == "c_source.c.jinja":  # the main kernels here, the extra ones in a file of their own
+            context.update(_c_source_context(main), c_extra=False)
+        text = env.get_template(template).render(preamble=provenance.preamble(f"templates/{template}"), **context)
         files[path.format(package=package)] = text
+    if extra:
+        context = dict(common, **_c_source_context(extra), c_extra=True)
+        text = env.get_template("c_source.c.jinja").render(preamble=provenance.preamble("templates/c_source.c.jinja"), **context)
+        files[EXTRA_C_SOURCE.format(package=package)] = text
     files[appendix_json_path(package)] = json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n"
     return files

@@ -33,10 +33,10 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from brakegen.codegen.spec import Arg, Kernel, Sinc
+from brakegen.codegen.spec import Arg, DSinc, Kernel, Sinc
 
 #: Functions the printers know how to print (anything else in an output is refused).
-ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc)
+ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc, DSinc)
 
 #: Prefix of the CSE temporaries (``t0``, ``t1``, …); argument names may not look like them.
 TEMP_PREFIX = "t"
@@ -60,9 +60,9 @@ _RESERVED_NAMES = frozenset(
         "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "p",
         # <math.h> functions the printed C calls (a local of that name would shadow them)
         "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
-        "brakegen_sinc", "brakegen_tanh", "brakegen_sincos_block",
+        "brakegen_sinc", "brakegen_dsinc", "brakegen_tanh", "brakegen_sincos_block",
         # names the generated Python uses
-        "numpy", "np", "sinc", "shape",
+        "numpy", "np", "sinc", "dsinc", "shape",
     }
 )
 

@@ -78,7 +78,7 @@ def generate(
         catalog = derive()
     t1 = time.perf_counter()
     seconds["derive"] = t1 - t0
-    lowered = [lower(k) for k in catalog.kernels]
+    lowered = [lower(k) for k in catalog.all_kernels]
     t2 = time.perf_counter()
     seconds["lower"] = t2 - t1
     template_dir = Path(template_dir) if template_dir is not None else default_template_dir()

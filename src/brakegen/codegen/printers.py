@@ -4,7 +4,8 @@ Each printer turns one expression into one string; files are the templates' busi
 overrides are deliberately few:
 
 - ``Sinc(x)`` → the helper of each backend (``sinc`` in the Python package, ``brakegen_sinc`` in C,
-  ``\\operatorname{sinc}`` in LaTeX);
+  ``\\operatorname{sinc}`` in LaTeX); its derivative ``DSinc(x)`` likewise (``dsinc``,
+  ``brakegen_dsinc``, ``\\operatorname{sinc}'``);
 - powers: small integer powers print as products, ``x**3`` → ``(x*x*x)``, ``x**-2`` →
   ``(1.0/(x*x))`` (no ``pow`` call, no float exponent; the threshold is
   :data:`brakegen.codegen.lower.MAX_EXPANDED_POWER`);
@@ -35,6 +36,10 @@ from brakegen.codegen.lower import MAX_EXPANDED_POWER
 #: Name of the sinc helper in the generated Python package and in C.
 PY_SINC = "sinc"
 C_SINC = "brakegen_sinc"
+
+#: Name of the helper for d/dx sinc (0 at 0) in the generated Python package and in C.
+PY_DSINC = "dsinc"
+C_DSINC = "brakegen_dsinc"
 
 #: Name of the tanh helper of the C kernels (see :class:`KernelCPrinter`).
 C_TANH = "brakegen_tanh"
@@ -71,6 +76,9 @@ class PythonPrinter(NumPyPrinter):
     def _print_Sinc(self, expr):
         return f"{PY_SINC}({self._print(expr.args[0])})"
 
+    def _print_DSinc(self, expr):
+        return f"{PY_DSINC}({self._print(expr.args[0])})"
+
     def _print_Pow(self, expr, rational=False):
         printed = _small_power(self, expr)
         return printed if printed is not None else super()._print_Pow(expr, rational=rational)
@@ -84,6 +92,9 @@ class CPrinter(C99CodePrinter):
 
     def _print_Sinc(self, expr):
         return f"{C_SINC}({self._print(expr.args[0])})"
+
+    def _print_DSinc(self, expr):
+        return f"{C_DSINC}({self._print(expr.args[0])})"
 
     def _print_Pow(self, expr):
         printed = _small_power(self, expr)
@@ -109,6 +120,9 @@ class TextPrinter(StrPrinter):
     def _print_Sinc(self, expr):
         return f"sinc({self._print(expr.args[0])})"
 
+    def _print_DSinc(self, expr):
+        return f"dsinc({self._print(expr.args[0])})"
+
 
 class TexPrinter(LatexPrinter):
     """LaTeX, with ``\\operatorname{sinc}``."""
@@ -117,6 +131,12 @@ class TexPrinter(LatexPrinter):
         tex = rf"\operatorname{{sinc}}\left({self._print(expr.args[0])}\right)"
         if exp is not None:
             tex = rf"{tex}^{{{exp}}}"
+        return tex
+
+    def _print_DSinc(self, expr, exp=None):
+        tex = rf"\operatorname{{sinc}}'\left({self._print(expr.args[0])}\right)"
+        if exp is not None:
+            tex = rf"\left({tex}\right)^{{{exp}}}"
         return tex
 
 

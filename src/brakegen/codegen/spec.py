@@ -10,12 +10,15 @@ anything; later stages consume these objects only.
 :class:`Sinc` is the one special function the closed forms use: ``Sinc(x) = sin(x)/x`` with
 ``Sinc(0) = 1``. A resonant factor ``sin((a − b) h)/(a − b)`` is written ``h·Sinc((a − b) h)``
 so kernels stay exact at and near ``a = b``; each backend prints it as a call to a small helper.
+Its derivative :class:`DSinc` (``d/dx sinc``, 0 at 0) has helpers of its own, so that derivatives
+of those factors stay exact at the same coincidences.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import mpmath
 import sympy as sp
 
 
@@ -42,8 +45,40 @@ class Sinc(sp.Function):
         return (sp.sin(x) / x)._eval_evalf(prec)
 
     def fdiff(self, argindex=1):
-        x = self.args[0]
-        return (sp.cos(x) - Sinc(x)) / x
+        # not (cos x - sinc x)/x: that is 0/0 at the coincidences the Sinc is there for
+        return DSinc(self.args[0])
+
+
+class DSinc(sp.Function):
+    """``d/dx sinc(x) = (cos x − sinc x)/x``, 0 at 0 (odd; ≈ −x/3 near 0).
+
+    Printed as a helper that sums the Taylor series for small ``|x|`` (where the quotient
+    cancels) and the quotient elsewhere.
+    """
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, x):
+        if x.is_zero:
+            return sp.S.Zero
+        return None
+
+    def _eval_rewrite_as_sin(self, x, **kwargs):
+        return (sp.cos(x) - sp.sin(x) / x) / x
+
+    def _eval_evalf(self, prec):
+        x = self.args[0]._eval_evalf(prec)
+        if x is None or not x.is_real:
+            return None
+        if x.is_zero:
+            return sp.Float(0, prec)
+        # the quotient cancels like x^2/3: carry the digits it loses, plus a margin
+        with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
+            xm = mpmath.mpf(x._to_mpmath(prec))  # exact: the work precision only grows
+            value = (mpmath.cos(xm) - mpmath.sin(xm) / xm) / xm
+        return sp.Float._new(value._mpf_, prec)
+    # no fdiff: the second derivative's plain form is unsafe at 0, and nothing needs it
 
 
 @dataclass(frozen=True)
@@ -146,6 +181,12 @@ class Catalog:
     generated files then also document and export that one interface at package level
     (``ARGUMENTS``, ``<PACKAGE>_N_INPUTS``, ``BRAKEGEN_IN_<ARG>``, …), and emit refuses a kernel
     that differs. Otherwise every kernel's interface is exported under its own name.
+
+
+    ``extra_kernels`` (optional): kernels emitted after ``kernels`` into the same files, each
+    documenting and exporting its own interface (as in a catalog without a shared one), and kept
+    out of the shared check and of the ``KERNELS`` registry (``SIGNATURES`` lists them) — e.g.
+    derivative kernels beside the value kernels of one shared interface.
     """
 
     package: str
@@ -155,3 +196,9 @@ class Catalog:
     kernels: tuple[Kernel, ...]
     appendix: Appendix
     shared_interface: bool = False
+    extra_kernels: tuple[Kernel, ...] = field(default=())
+
+    @property
+    def all_kernels(self) -> tuple[Kernel, ...]:
+        """``kernels`` then ``extra_kernels``: everything lowered and emitted, in that order."""
+        return tuple(self.kernels) + tuple(self.extra_kernels)
