@@ -43,6 +43,8 @@ COMMANDS = (
     "modes",
     "stability",
     "sweep",
+    "sensitivity",
+    "fit",
 )
 
 EXIT_USAGE = 2

@@ -1,0 +1,108 @@
+"""``brakegen fit`` — model updating: fit free parameters to measured μ = 0 frequencies."""
+
+from __future__ import annotations
+
+from brakegen.commands._args import add_json_flag, add_params_flag, output_file
+
+HELP = "fit free parameters to measured mu = 0 frequencies (model updating)"
+DESCRIPTION = """\
+Model updating on the paper model: the free parameters (--free KEY[=LO:HI],..., keys as in
+parameter files and sweep axes, bounds in the file's units; default bounds start/100 .. start*100)
+are fitted so that the model's mu = 0 frequencies match the measured ones, by
+scipy.optimize.least_squares (trust region, within the bounds) on the relative residuals
+w*(f_model - f)/f with the analytic Jacobian (frequency derivatives from the generated
+derivative kernels).
+
+--measured F.csv: a header and one row per measured frequency; columns frequency_hz (Hz,
+required), weight (> 0, default 1), drum_order (S of the mode), component (drum, leading or
+trailing: the part with most of the mode's kinetic energy), label (echoed). Each row is paired
+with one model mode (one-to-one, least sum of |ln(f/f_model)|, within its drum order and
+component where given; re-paired at the fit until stable).
+
+Output: fitted values with standard errors (from the Jacobian: s^2 (J^T J)^-1, s^2 the residual
+variance; not given when there are as many frequencies as free parameters or the parameters are
+not identifiable), residuals per mode, the correlation of the free parameters, and the
+combinations of parameters the frequencies do not determine (e.g. shoe.E with shoe.inertia: only
+E*I enters), reported, not fixed. --out fitted.toml: the brake with the fitted values (a complete
+parameter file that `brakegen params --check` accepts). basis = "ritz": not supported yet.
+
+--json schema:
+  {"params": FILE|"reference", "fitted": [{"key", "start", "value", "std_error": float|null}],
+   "residuals_hz": [float], "pairs": [{"frequency_hz", "model_hz", "drum_order", "mode",
+   "component", "label"}], "correlation": [[float|null]], "unidentifiable": [{KEY: coefficient}],
+   "rms_relative": float, "evaluations": int}
+"""
+
+
+def add_arguments(parser):
+    add_params_flag(parser)
+    parser.add_argument("--measured", required=True, metavar="F.csv", help="measured frequencies (CSV)")
+    parser.add_argument("--free", required=True, metavar="KEY[=LO:HI],...", help="free parameters and bounds")
+    parser.add_argument("--out", type=output_file, default=None, metavar="fitted.toml",
+                        help="write the fitted parameter file")
+    add_json_flag(parser)
+
+
+def _num(x):
+    import math
+
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def run(args) -> int:
+    import math
+
+    import numpy as np
+
+    from brakegen import params
+    from brakegen.fileio import atomic_write, to_json
+    from brakegen.sensitivity import fit, onsets
+
+    brake = params.load(args.params)
+    onsets.provider_for(brake)
+    free = fit.parse_free(args.free, brake)
+    measured = fit.read_measured(args.measured)
+    result = fit.fit(brake, measured, free)
+    if args.out:
+        atomic_write(args.out, result.brake.to_toml())
+    rel = (result.model_hz - measured.frequency_hz) / measured.frequency_hz
+    rms = float(math.sqrt(np.mean(rel**2)))
+    if args.json:
+        print(to_json({
+            "params": args.params or "reference",
+            "fitted": [{"key": f.key, "start": f.start, "value": float(v), "std_error": e}
+                       for f, v, e in zip(free, result.values, result.std_errors)],
+            "residuals_hz": [float(r) for r in result.residuals_hz],
+            "pairs": [{"frequency_hz": float(fm), "model_hz": float(f), "drum_order": S, "mode": i + 1,
+                       "component": c, "label": lab}
+                      for fm, f, (S, i, c), lab in zip(measured.frequency_hz, result.model_hz, result.pairs, measured.label)],
+            "correlation": [[_num(x) for x in row] for row in result.correlation],
+            "unidentifiable": result.unidentifiable,
+            "rms_relative": rms,
+            "evaluations": result.nfev,
+        }), end="")
+        return 0
+    print(f"Fit to {args.measured} — {args.params or 'reference brake'}: {len(measured.frequency_hz)} "
+          f"frequencies, {len(free)} free parameters ({result.nfev} evaluations)")
+    print(f"  {'key':<22} {'start':>12} {'fitted':>12} {'std error':>11}  change")
+    for f, v, e in zip(free, result.values, result.std_errors):
+        err = f"{e:11.3g}" if e is not None else f"{'—':>11}"
+        print(f"  {f.key:<22} {f.start:12.6g} {v:12.6g} {err}  {100 * (v / f.start - 1):+.2f} %")
+    print()
+    print(f"  {'measured Hz':>12} {'model Hz':>10} {'residual':>9}  S  mode  component  label")
+    for fm, fmod, (S, i, c), lab in zip(measured.frequency_hz, result.model_hz, result.pairs, measured.label):
+        print(f"  {fm:12.2f} {fmod:10.2f} {100 * (fmod - fm) / fm:+8.2f}% {S:>2} {i + 1:>5}  {c:<9}  {lab}")
+    print(f"  rms relative residual {100 * rms:.3g} %")
+    if len(free) > 1 and not np.isnan(result.correlation).all():
+        print()
+        print("  correlation: " + "; ".join(
+            f"{free[a].key}~{free[b].key} {result.correlation[a, b]:+.3f}"
+            for a in range(len(free)) for b in range(a + 1, len(free))))
+    for combo in result.unidentifiable:
+        print("  unidentifiable: the frequencies do not determine the combination "
+              + " ".join(f"{c:+.3f}·ln({k})" for k, c in combo.items()) + " (standard errors not given)")
+    if all(e is None for e in result.std_errors) and not result.unidentifiable:
+        print("  standard errors not given: as many frequencies as free parameters (no residual to estimate the noise)")
+    if args.out:
+        print(f"  wrote {args.out}")
+    return 0

@@ -1,0 +1,173 @@
+"""``brakegen sensitivity`` and ``brakegen fit`` end to end.
+
+References: ``brakegen stability --json`` for the onsets the sensitivities belong to; central
+differences of μ_c through ``params`` + ``stability`` for one printed derivative; for the fit,
+frequencies computed from a brake with known changed parameters (synthetic recovery, noise-free
+and with 0.5 % noise: the ±1σ intervals must cover the truth about as often as 1σ should);
+the fact that only E·I of the shoe enters the model (an unidentifiable pair); ``params --check``
+for the written file.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from brakegen import params, stability
+from brakegen.sensitivity import fit, paper
+from conftest import assert_usage_error
+
+TRUE = {"lining.E": 0.3e9 * 1.3, "drum.E": 110e9 * 0.95, "shoe.inertia": 3.5135e-8 * 1.1}
+
+
+def _true_brake():
+    brake = params.reference()
+    for key, value in TRUE.items():
+        brake = brake.with_value(key, value)
+    return brake
+
+
+def _write_csv(path, freqs, extra=None):
+    lines = ["frequency_hz" + ("," + ",".join(extra[0]) if extra else "")]
+    for n, f in enumerate(freqs):
+        lines.append(repr(float(f)) + ("," + ",".join(extra[1][n]) if extra else ""))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
+    out = cli("sensitivity", "--json", "--wrt", "lining.E,drum.wall", "--plot", tmp_path / "t.png")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    stab = json.loads(cli("stability", "--json").stdout)
+    expected = [(f"S = {o['S']}", o["mu_critical"], o["onset_frequency_hz"]) for o in stab["drum_orders"] if o["mu_critical"]]
+    assert [o["label"] for o in data["onsets"]] == [e[0] for e in expected]
+    for o, (_, mu_c, f) in zip(data["onsets"], expected):
+        # the derivative kernels' values agree with the value kernels' to ~1e-15 (joint CSE);
+        # the onset frequency of a bisected coalescence is only good to ~1e-8
+        assert o["mu_c"] == pytest.approx(mu_c, rel=1e-12)
+        assert o["frequency_hz"] == pytest.approx(f, rel=1e-7)
+    for o in data["onsets"]:
+        assert {s["key"] for s in o["sensitivities"]} == {"lining.E", "drum.wall"}
+        for s in o["sensitivities"]:
+            assert set(s) == {"key", "value", "d_mu_c", "d_frequency_hz", "normalised"}
+            assert s["normalised"] == pytest.approx(s["value"] / o["mu_c"] * s["d_mu_c"], rel=1e-12)
+    # one printed derivative against a central difference of mu_c (S = 2, lining.E)
+    h = 0.3e9 * 1e-4
+    brake = params.reference()
+
+    def mu_c(E):
+        s = paper.systems(brake.with_value("lining.E", E), [])[0]
+        return stability.flutter_onset(s.M, s.K0, s.K1, p_max=2.0).p
+
+    fd = (mu_c(0.3e9 + h) - mu_c(0.3e9 - h)) / (2 * h)
+    d = next(s for s in data["onsets"][0]["sensitivities"] if s["key"] == "lining.E")["d_mu_c"]
+    assert d == pytest.approx(fd, rel=1e-5)
+    assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_sensitivity_text_ranks_by_normalised_effect(cli):
+    out = cli("sensitivity")
+    assert out.status == 0, out.stderr
+    assert "S = 2: mu_c = " in out.stdout and "mu_c +" in out.stdout
+    block = out.stdout.split("S = 2:")[1].split("S = 5:")[0]
+    values = [abs(float(line.split()[4])) for line in block.splitlines()[2:] if line.strip()]
+    assert len(values) == len(paper.default_keys(params.reference()))
+    assert values == sorted(values, reverse=True)
+
+
+@pytest.mark.parametrize("args,fragments", [
+    (["--wrt", "lining.Q"], ["lining.Q", "allowed"]),
+    (["--wrt", "friction"], ["friction", "not a physical parameter"]),
+    (["--wrt", "lining.E,lining.E"], ["given twice"]),
+    (["--wrt", "drum.radius"], ["drum.radius", "braking_radius"]),
+    (["--plot", "x.gif"], [".gif", ".png"]),
+    (["--wrt", ","], ["empty key"]),
+])
+def test_sensitivity_bad_input_exits_2(cli, args, fragments):
+    assert_usage_error(cli("sensitivity", *args), *fragments)
+
+
+def test_sensitivity_refuses_the_ritz_basis(cli, tmp_path):
+    text = params.reference_text()
+    text = text.replace('field    = "radial"', 'basis = "ritz"\nfield    = "radial"', 1)
+    path = tmp_path / "ritz.toml"
+    path.write_text(text + '\n[model.ritz]\ndrum_max_order = 3\nshoe_modes = { symmetric = 1, antisymmetric = 1, rigid = true }\n')
+    assert cli("params", "--check", path).status == 0
+    assert_usage_error(cli("sensitivity", "--params", path), "ritz", "paper")
+    measured = _write_csv(tmp_path / "m.csv", [1000.0, 2000.0])
+    assert_usage_error(cli("fit", "--params", path, "--measured", measured, "--free", "lining.E"), "ritz")
+
+
+def test_fit_recovers_known_parameters_noise_free(cli, tmp_path):
+    _, f, _ = fit.model_frequencies(_true_brake(), [])
+    measured = _write_csv(tmp_path / "m.csv", f)
+    out = cli("fit", "--measured", measured, "--free", "lining.E,drum.E=5e10:2e11,shoe.inertia",
+              "--json", "--out", tmp_path / "fitted.toml")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert [r["key"] for r in data["fitted"]] == list(TRUE)
+    for r in data["fitted"]:
+        assert r["value"] == pytest.approx(TRUE[r["key"]], rel=1e-6)
+        assert r["std_error"] is not None
+    assert max(abs(x) for x in data["residuals_hz"]) < 1e-6 * max(f)
+    assert len(data["correlation"]) == 3 and data["correlation"][0][0] == pytest.approx(1.0)
+    assert data["unidentifiable"] == []
+    assert cli("params", "--check", tmp_path / "fitted.toml").status == 0
+    back = params.load(tmp_path / "fitted.toml")
+    for key, value in TRUE.items():
+        assert back.value(key) == pytest.approx(value, rel=1e-6)
+
+
+def test_fit_with_noise_covers_the_truth_within_its_standard_errors():
+    """0.5 % noise on 16 frequencies, 20 seeds × 3 parameters: the ±1σ intervals should cover
+    the truth ~68 % of the time (binomial sd ~6 % over 60 intervals); bench/sensitivity.py runs 100."""
+    _, f, _ = fit.model_frequencies(_true_brake(), [])
+    brake = params.reference()
+    free = fit.parse_free("lining.E,drum.E,shoe.inertia", brake)
+    hits = []
+    for seed in range(20):
+        noisy = f * (1 + 0.005 * np.random.default_rng(seed).standard_normal(len(f)))
+        m = fit.Measured(noisy, np.ones(len(f)), [None] * len(f), [""] * len(f))
+        r = fit.fit(brake, m, free)
+        hits += [abs(v - TRUE[k.key]) <= e for k, v, e in zip(free, r.values, r.std_errors)]
+    assert 0.45 <= np.mean(hits) <= 0.9, np.mean(hits)
+
+
+def test_fit_reports_an_unidentifiable_combination(cli, tmp_path):
+    _, f, _ = fit.model_frequencies(_true_brake(), [])
+    out = cli("fit", "--measured", _write_csv(tmp_path / "m.csv", f), "--free", "shoe.E,shoe.inertia,lining.E", "--json")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    (combo,) = data["unidentifiable"]  # only E·I of the shoe enters: ln E − ln I is free
+    assert set(combo) == {"shoe.E", "shoe.inertia"}
+    assert combo["shoe.E"] == pytest.approx(-combo["shoe.inertia"], rel=1e-6)
+    assert all(r["std_error"] is None for r in data["fitted"])
+    text = cli("fit", "--measured", tmp_path / "m.csv", "--free", "shoe.E,shoe.inertia")
+    assert "unidentifiable" in text.stdout and "shoe.E" in text.stdout
+
+
+def test_fit_pairs_by_drum_order_and_component(tmp_path):
+    labels, f, _ = fit.model_frequencies(params.reference(), [])
+    S3 = [k for k, (S, _, c) in enumerate(labels) if S == 3 and c == "drum"]
+    m = fit.parse_measured(f"frequency_hz,drum_order,component\n{f[S3[0]] * 1.01},3,drum\n{f[S3[1]] * 0.99},3,drum\n")
+    chosen = fit.pair(m, labels, f)
+    assert chosen == S3
+
+
+@pytest.mark.parametrize("csv,free,fragments", [
+    ("frequency_hz\n1000\n2000\n", "lining.Q", ["lining.Q"]),
+    ("frequency_hz\n1000\n2000\n", "lining.E=5e8:1e8", ["bound order"]),
+    ("frequency_hz\n1000\n2000\n", "lining.E=1e9:2e9", ["outside"]),
+    ("freq\n1000\n2000\n", "lining.E", ["no frequency_hz column"]),
+    ("frequency_hz\n1000\n", "lining.E,drum.E", ["1 frequencies for 2 free parameters"]),
+    ("frequency_hz\n1700\n2300\n", "trailing.start", ["trailing.start", "moves none"]),
+    ("frequency_hz\nabc\n", "lining.E", ["line 2", "not a number"]),
+    ("frequency_hz,drum_order\n1000,9\n", "lining.E", ["drum_order 9"]),
+])
+def test_fit_bad_input_exits_2(cli, tmp_path, csv, free, fragments):
+    path = tmp_path / "m.csv"
+    path.write_text(csv)
+    assert_usage_error(cli("fit", "--measured", path, "--free", free), *fragments)
