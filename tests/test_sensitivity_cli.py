@@ -158,7 +158,8 @@ def test_fit_pairs_by_drum_order_and_component(tmp_path):
 
 
 @pytest.mark.parametrize("csv,free,fragments", [
-    ("frequency_hz\n1000\n2000\n", "lining.Q", ["lining.Q"]),
+    ("frequency_hz\n1000\n2000\n", "lining.Q", ["--free lining.Q", "allowed"]),
+    ("frequency_hz\n1000\n2000\n", "lining.E,lining.E", ["--free lining.E", "given twice"]),
     ("frequency_hz\n1000\n2000\n", "lining.E=5e8:1e8", ["bound order"]),
     ("frequency_hz\n1000\n2000\n", "lining.E=1e9:2e9", ["outside"]),
     ("freq\n1000\n2000\n", "lining.E", ["no frequency_hz column"]),

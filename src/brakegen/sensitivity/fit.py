@@ -155,7 +155,7 @@ def parse_free(text: str, brake: Brake) -> list[Free]:
             raise InputError(f"--free {text!r}: empty entry (give KEY[=LO:HI],... e.g. lining.E=1e8:1e9)")
         key, _, bounds = item.partition("=")
         key = key.strip()
-        onsets.check_keys(brake, [key])
+        onsets.check_keys(brake, [key], flag="--free")
         if key in [f.key for f in out]:
             raise InputError(f"--free {key}: given twice")
         start = float(brake.value(key))

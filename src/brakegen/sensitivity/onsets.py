@@ -58,9 +58,9 @@ def default_keys(brake: Brake) -> list[str]:
     return paper.default_keys(brake)
 
 
-def check_keys(brake: Brake, keys) -> list[str]:
+def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
     provider_for(brake)
-    return paper.check_keys(brake, keys)
+    return paper.check_keys(brake, keys, flag)
 
 
 def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0) -> list[OnsetSensitivity]:

@@ -67,22 +67,23 @@ def default_keys(brake: Brake) -> list[str]:
     return keys
 
 
-def check_keys(brake: Brake, keys) -> list[str]:
-    """Each key once, known, physical and applicable to this brake (InputError otherwise)."""
+def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
+    """Each key once, known, physical and applicable to this brake (InputError otherwise,
+    naming the key after ``flag``)."""
     allowed = set(_all_physical())
     out = []
     for key in keys:
         if key in out:
-            raise InputError(f"--wrt {key}: given twice")
+            raise InputError(f"{flag} {key}: given twice")
         if key not in allowed:
             raise InputError(
-                f"--wrt {key}: not a physical parameter of the paper model (allowed: {', '.join(_all_physical())})"
+                f"{flag} {key}: not a physical parameter of the paper model (allowed: {', '.join(_all_physical())})"
             )
         try:
             value = brake.value(key)
             brake.with_value(key, value)
         except InputError as exc:
-            raise InputError(f"--wrt {key}: {exc}") from None
+            raise InputError(f"{flag} {key}: {exc}") from None
         out.append(key)
     return out
 
