@@ -115,7 +115,7 @@ def argument_derivatives(brake: Brake, key: str, lams: dict) -> tuple[dict[str, 
         return {}, {"E": L / lining.E, "width": L / lining.width, "contact_radius": L / lining.contact_radius,
                     "thickness": -L / lining.thickness}[name]
     if section == "shoe":
-        probe = brake.with_value(key, 2.0 * brake.value(key))  # which shoes follow [shoe]?
+        probe = brake.with_value(key, 1.001 * brake.value(key))  # which shoes follow [shoe]?
         moved = [s for s in ("trailing", "leading") if getattr(getattr(probe, s), name) != getattr(getattr(brake, s), name)]
         return {f"{_PREFIX[s]}_{name}": 1.0 for s in moved}, 0.0
     prefix = _PREFIX[section]
