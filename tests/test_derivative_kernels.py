@@ -80,7 +80,7 @@ def value_forms():
     for k in derivations.build_kernels():
         symbols = [a.symbol for a in k.args]
         elements = [e for o in k.outputs for e in o.expr]
-        f = sp.lambdify(symbols, elements, modules=[{"Sinc": _complex_sinc}, "numpy"], cse=True)
+        f = sp.lambdify(symbols, elements, modules=[{"Sinc": _complex_sinc}, "numpy"], cse=False)
 
         def evaluate(X, f=f):
             n = len(X)
@@ -162,7 +162,7 @@ def c_library(tmp_path_factory):
         return None
     lib = tmp_path_factory.mktemp("cd") / "d.so"
     subprocess.run(
-        [CC, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1", "-fPIC", "-shared",
+        [CC, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O0", "-fPIC", "-shared",
          str(PACKAGE / "brakegen_kernels_extra.c"), "-o", str(lib), "-lm"],
         check=True,
     )

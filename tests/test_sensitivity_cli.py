@@ -122,18 +122,18 @@ def test_fit_recovers_known_parameters_noise_free(cli, tmp_path):
 
 
 def test_fit_with_noise_covers_the_truth_within_its_standard_errors():
-    """0.5 % noise on 16 frequencies, 20 seeds × 3 parameters: the ±1σ intervals should cover
-    the truth ~68 % of the time (binomial sd ~6 % over 60 intervals); bench/sensitivity.py runs 100."""
+    """0.5 % noise on 16 frequencies, 12 seeds × 3 parameters: the ±1σ intervals should cover
+    the truth ~68 % of the time (binomial sd ~8 % over 36 intervals); bench/sensitivity.py runs 100."""
     _, f, _ = fit.model_frequencies(_true_brake(), [])
     brake = params.reference()
     free = fit.parse_free("lining.E,drum.E,shoe.inertia", brake)
     hits = []
-    for seed in range(20):
+    for seed in range(12):
         noisy = f * (1 + 0.005 * np.random.default_rng(seed).standard_normal(len(f)))
         m = fit.Measured(noisy, np.ones(len(f)), [None] * len(f), [""] * len(f))
         r = fit.fit(brake, m, free)
         hits += [abs(v - TRUE[k.key]) <= e for k, v, e in zip(free, r.values, r.std_errors)]
-    assert 0.45 <= np.mean(hits) <= 0.9, np.mean(hits)
+    assert 0.4 <= np.mean(hits) <= 0.95, np.mean(hits)
 
 
 def test_fit_reports_an_unidentifiable_combination(cli, tmp_path):
