@@ -78,7 +78,8 @@ def test_manifest_matches_the_files():
     from derivations.blocks.kinds import all_kinds
 
     assert set(manifest["kernels"]) == {
-        f"matrices_{f}_{fam}" for f in ("paper", "radial") for fam in ("symmetric", "antisymmetric")
+        f"{kind}_{f}_{fam}" for kind in ("matrices", "derivatives") for f in ("paper", "radial")
+        for fam in ("symmetric", "antisymmetric")
     } | {k.name for k in all_kinds()}
     for package in ("brakegen_kernels", "brakegen_blocks"):
         for name in ("__init__.py", f"{package}.h", f"{package}.c"):

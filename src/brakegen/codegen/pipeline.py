@@ -91,7 +91,7 @@ def generate(
         catalogs = list(catalog)
     t1 = time.perf_counter()
     seconds["derive"] = t1 - t0
-    lowered_per = [[lower(k) for k in c.kernels] for c in catalogs]
+    lowered_per = [[lower(k) for k in c.all_kernels] for c in catalogs]
     t2 = time.perf_counter()
     seconds["lower"] = t2 - t1
     _check_distinct(catalogs, lowered_per)

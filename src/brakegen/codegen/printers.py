@@ -5,7 +5,9 @@ overrides are deliberately few:
 
 - ``Sinc(x)`` → the helper of each backend (``sinc`` in the Python package, ``brakegen_sinc`` in C,
   ``\\operatorname{sinc}`` in LaTeX); ``Tanhc(x)`` likewise (``tanhc``, ``brakegen_tanhc``,
-  ``\\operatorname{tanhc}``), emitted by the templates only into packages that use it;
+  ``\\operatorname{tanhc}``), emitted by the templates only into packages that use it; the
+  derivative ``DSinc(x)`` of Sinc likewise (``dsinc``, ``brakegen_dsinc``,
+  ``\\operatorname{sinc}'``);
 - powers: small integer powers print as products, ``x**3`` → ``(x*x*x)``, ``x**-2`` →
   ``(1.0/(x*x))`` (no ``pow`` call, no float exponent; the threshold is
   :data:`brakegen.codegen.lower.MAX_EXPANDED_POWER`);
@@ -40,6 +42,9 @@ C_SINC = "brakegen_sinc"
 #: Name of the tanhc (tanh(x)/x) helper in the generated Python package and in C.
 PY_TANHC = "tanhc"
 C_TANHC = "brakegen_tanhc"
+#: Name of the helper for d/dx sinc (0 at 0) in the generated Python package and in C.
+PY_DSINC = "dsinc"
+C_DSINC = "brakegen_dsinc"
 
 #: Name of the tanh helper of the C kernels (see :class:`KernelCPrinter`).
 C_TANH = "brakegen_tanh"
@@ -78,6 +83,8 @@ class PythonPrinter(NumPyPrinter):
 
     def _print_Tanhc(self, expr):
         return f"{PY_TANHC}({self._print(expr.args[0])})"
+    def _print_DSinc(self, expr):
+        return f"{PY_DSINC}({self._print(expr.args[0])})"
 
     def _print_Pow(self, expr, rational=False):
         printed = _small_power(self, expr)
@@ -95,6 +102,8 @@ class CPrinter(C99CodePrinter):
 
     def _print_Tanhc(self, expr):
         return f"{C_TANHC}({self._print(expr.args[0])})"
+    def _print_DSinc(self, expr):
+        return f"{C_DSINC}({self._print(expr.args[0])})"
 
     def _print_Pow(self, expr):
         printed = _small_power(self, expr)
@@ -122,6 +131,8 @@ class TextPrinter(StrPrinter):
 
     def _print_Tanhc(self, expr):
         return f"tanhc({self._print(expr.args[0])})"
+    def _print_DSinc(self, expr):
+        return f"dsinc({self._print(expr.args[0])})"
 
 
 class TexPrinter(LatexPrinter):
@@ -137,6 +148,12 @@ class TexPrinter(LatexPrinter):
         tex = rf"\operatorname{{tanhc}}\left({self._print(expr.args[0])}\right)"
         if exp is not None:
             tex = rf"{tex}^{{{exp}}}"
+        return tex
+
+    def _print_DSinc(self, expr, exp=None):
+        tex = rf"\operatorname{{sinc}}'\left({self._print(expr.args[0])}\right)"
+        if exp is not None:
+            tex = rf"\left({tex}\right)^{{{exp}}}"
         return tex
 
 
