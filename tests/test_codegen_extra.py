@@ -77,7 +77,7 @@ def test_the_shared_interface_stays_and_the_extra_kernel_has_its_own(toy):
     assert module.ARGUMENTS == ("x", "k") and module.OUTPUTS == ("y",)
     assert set(module.KERNELS) == {("f",), ("g",)}
     assert module.SIGNATURES == {"dy": {"arguments": ("x", "k"), "units": {"x": "m", "k": "1/m"},
-                                        "outputs": {"y": (2,), "dy": (2, 2)}}}
+                                        "outputs": {"y": (2,), "dy": (2, 2)}, "zero": ()}}
     header = gen.files[f"{PACKAGE}/{PACKAGE}.h"]
     assert "#define TOY_EXTRA_N_OUTPUTS 2" in header and "#define BRAKEGEN_DY_N_OUTPUTS 6" in header
     assert "#define BRAKEGEN_F_N_OUTPUTS" not in header
