@@ -42,6 +42,7 @@ COMMANDS = (
     "params",
     "modes",
     "stability",
+    "convergence",
     "sweep",
 )
 

@@ -1,0 +1,569 @@
+"""Model convergence of the Ritz basis, and the paper's basis against the converged Ritz model.
+
+**The ladder.** A brake is solved on a ladder of Ritz bases, rung k = (drum orders 0 … N_k,
+n_k flexural modes per shoe family) — by default N = 6, 9, 12, 15 with n = 2, 4, 6, 8 — all
+other basis choices (drum extensible or not, shoe rigid-body motion, friction_at, f_max,
+supports) as the Ritz brake has them. A brake of basis "paper" is run as a Ritz brake with the
+defaults of :mod:`brakegen.ritz_params` (:func:`ritz_variant`: extensible drum, shoe rigid-body
+motion, friction at the contact surface, f_max = 10 kHz, free shoes — a paper file has no
+supports — and undamped: the Ritz model has no damping yet). Every system comes from
+:func:`brakegen.ritz_analysis.system`, the one assembly entry point.
+
+Per rung: the μ = 0 natural frequencies below f_max (Hz) and every onset for 0 ≤ |μ| ≤ mu_max
+below f_max (μ_c, frequency in Hz, content), from :mod:`brakegen.ritz_analysis`.
+
+**Matching between rungs** is by frequency and content, never by index (a new rung adds modes
+anywhere in the spectrum): a mode of rung k and one of rung k − 1 may be the same when their
+frequencies differ by at most :data:`FREQ_WINDOW` (relative) and their contents — the
+kinetic-energy shares of drum, each shoe's rigid and flexural parts and each drum order — by at
+most :data:`CONTENT_WINDOW` (sum of absolute differences, 0 … 2); onsets in addition need μ_c
+within :data:`MU_WINDOW`. Among those candidates the pairing of least total cost (the three
+differences over their windows, summed) is chosen (``scipy.optimize.linear_sum_assignment``).
+Modes of rung k − 1 up to :data:`BAND_MARGIN` × f_max are candidates, so a mode that sits just
+below f_max on one rung and just above it on the other is still found.
+
+**Verdict.** The change of a quantity at rung k is |x_k / x_{k−1} − 1|; a mode or onset of the
+last rung is "converged" when it is matched on the last two rungs and its last change is below
+:data:`TOLERANCE` (0.1 %) — for an onset both μ_c and its frequency (a divergence, 0 Hz: μ_c
+alone). Modes below :data:`ZERO_HZ` (the free shoes' rotations about the drum centre: 0 Hz up
+to round-off) have no relative change and are not judged.
+
+**Paper model vs Ritz model** (:func:`paper_vs_ritz`): the paper's basis — one drum order at a
+time, one flexural mode per shoe (the brake's ``[model]`` field, family, order, method,
+drum_orders), no rigid-body shoe motion, inextensible drum, friction at the neutral axes —
+gives every onset per drum order (:func:`brakegen.stability.flutter_onsets` on each 4 × 4
+model, undamped like the Ritz model, below f_max). Each onset, paper or Ritz, has a kind
+(:func:`kind`): "drum" when the drum holds at least half of its kinetic energy, else "shoe
+rigid" or "shoe flexural" (whichever of the shoes' parts holds more; the paper's shoes are
+flexural only), and an order, the drum order holding the largest share of the drum's energy. A
+paper onset and a Ritz onset are the same instability when kind and order agree and the
+frequencies are within a factor :data:`PAPER_FREQ_FACTOR` (pairs taken nearest in frequency
+first). Unpaired Ritz onsets are "missed by the paper", unpaired paper onsets "invented by the
+paper".
+
+Units: Hz, 1/s; μ as :mod:`brakegen.ritz_analysis` (searched in the direction of the brake's
+signed friction, reported as |μ|).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakegen.errors import InputError
+
+#: The default ladder: drum orders 0 … N and flexural modes per shoe family, rung by rung.
+DEFAULT_DRUM_ORDERS = (6, 9, 12, 15)
+DEFAULT_SHOE_MODES = (2, 4, 6, 8)
+#: A quantity is converged when its change to the previous rung is below this (relative).
+TOLERANCE = 1e-3
+#: Modes below this (Hz) are rigid-body motions (0 Hz up to round-off): not judged.
+ZERO_HZ = 1.0
+#: Matching windows between rungs: relative frequency, content (L1 of the shares), relative μ_c.
+FREQ_WINDOW = 0.02
+CONTENT_WINDOW = 0.3
+MU_WINDOW = 0.2
+#: Modes of the previous rung up to this × f_max are match candidates.
+BAND_MARGIN = 1.2
+#: A paper onset and a Ritz onset of the same kind and order pair when their frequencies are
+#: within this factor of each other.
+PAPER_FREQ_FACTOR = 2.0
+#: A drum order named in a label holds at least this share of the drum's kinetic energy.
+LABEL_SHARE = 0.25
+
+
+# --------------------------------------------------------------------------------------------
+# content: labels and kinds
+
+
+def _orders(content: dict) -> list[tuple[int, float]]:
+    """(S, share of the mode's energy) by decreasing share."""
+    return sorted(((int(S), v) for S, v in content["drum_orders"].items()), key=lambda kv: (-kv[1], kv[0]))
+
+
+def _order_name(S: int) -> str:
+    return "S=0 (breathing)" if S == 0 else f"S={S}"
+
+
+def kind(content: dict) -> tuple[str, int | None]:
+    """(kind, order) of a Ritz mode's content (module docstring): kind "drum", "shoe rigid" or
+    "shoe flexural"; order the drum order with the largest share (None: no drum coordinate)."""
+    orders = _orders(content)
+    S = orders[0][0] if orders and orders[0][1] > 0 else None
+    if content["drum"] >= 0.5:
+        return "drum", S
+    rigid = content["leading_rigid"] + content["trailing_rigid"]
+    flexural = content["leading_flexural"] + content["trailing_flexural"]
+    return ("shoe rigid" if rigid >= flexural else "shoe flexural"), S
+
+
+def label(content: dict) -> str:
+    """A short name of a Ritz mode's content: "drum S=4 + S=0 (breathing)", "shoes rigid, drum
+    S=3", "leading shoe rigid" (drum orders with at least :data:`LABEL_SHARE` of the drum's
+    energy; a shoe named alone when it holds over twice the other's share)."""
+    drum = content["drum"]
+    main = [S for S, v in _orders(content) if drum > 0 and v >= LABEL_SHARE * drum]
+    orders = " + ".join(_order_name(S) for S in main)
+    if drum >= 0.5:
+        return f"drum {orders}"
+    k, _ = kind(content)
+    lead, trail = content["leading"], content["trailing"]
+    who = "leading shoe" if lead > 2 * trail else "trailing shoe" if trail > 2 * lead else "shoes"
+    text = f"{who} {k.split()[1]}"
+    return text + (f", drum {orders}" if drum >= 0.05 and orders else "")
+
+
+def _vector(content: dict, orders: list[str]) -> np.ndarray:
+    parts = [content[k] for k in ("drum", "leading_rigid", "leading_flexural", "trailing_rigid",
+                                  "trailing_flexural")]
+    return np.array(parts + [content["drum_orders"].get(S, 0.0) for S in orders])
+
+
+# --------------------------------------------------------------------------------------------
+# the ladder
+
+
+def ritz_variant(brake):
+    """(the brake as a Ritz brake, the sentence saying how). A Ritz brake is returned as it is;
+    a paper brake gets ``[model.ritz]`` with the defaults of :class:`~brakegen.ritz_params.RitzModel`
+    (drum orders are the ladder's), free shoes and no damping (module docstring)."""
+    from brakegen.params import Damping
+    from brakegen.ritz_params import RitzModel
+
+    m = brake.model
+    if m.basis == "ritz":
+        r = m.ritz
+        sup = "shoe supports as given" if r.supports else "free shoes (no supports given)"
+        return brake, (f"its [model.ritz]: {r.drum} drum, shoe rigid-body motion {'on' if r.rigid else 'off'}, "
+                       f"friction at the {r.friction_at}, f_max = {r.f_max:g} Hz, {sup}")
+    r = RitzModel(drum_orders=tuple(range(DEFAULT_DRUM_ORDERS[-1] + 1)))
+    damped = (m.damping.drum, m.damping.leading, m.damping.trailing) != (0.0, 0.0, 0.0)
+    # The values are a validated brake's and RitzModel's own defaults: nothing to re-validate.
+    # (The copy's TOML document is still the paper one's; it is never written.)
+    out = dataclasses.replace(brake, model=dataclasses.replace(m, basis="ritz", ritz=r, damping=Damping()))
+    return out, ("run as a Ritz brake with the defaults of `[model.ritz]`: "
+                 f"{r.drum} drum, shoe rigid-body motion on, friction at the contact {r.friction_at}, "
+                 f"f_max = {r.f_max:g} Hz, free shoes (no supports given)"
+                 + ("; undamped (the Ritz model has no damping yet; [model] damping is not used)" if damped else ""))
+
+
+def with_basis(ritz_brake, drum_max_order: int, shoe_modes: int):
+    """The Ritz brake on drum orders 0 … ``drum_max_order`` and ``shoe_modes`` flexural modes per
+    family (rigid-body motion, drum kind, friction_at, f_max and supports unchanged)."""
+    r = dataclasses.replace(ritz_brake.model.ritz, drum_orders=tuple(range(drum_max_order + 1)),
+                            symmetric=shoe_modes, antisymmetric=shoe_modes)
+    return dataclasses.replace(ritz_brake, model=dataclasses.replace(ritz_brake.model, ritz=r))
+
+
+def check_ladder(drum_orders, shoe_modes) -> list[tuple[int, int]]:
+    """The rungs [(N, n), …] of two lists (one of them may have a single entry: held fixed).
+
+    Each N an integer 0 … :data:`~brakegen.ritz_params.MAX_ORDER`, each n 0 …
+    :data:`~brakegen.ritz_params.MAX_SHOE_MODES`; both non-decreasing, consecutive rungs
+    different, at least two rungs. Raises the one-line InputError."""
+    from brakegen.ritz_params import MAX_ORDER, MAX_SHOE_MODES
+
+    drum_orders, shoe_modes = list(drum_orders), list(shoe_modes)
+    for name, values, hi in (("--drum-orders", drum_orders, MAX_ORDER), ("--shoe-modes", shoe_modes, MAX_SHOE_MODES)):
+        if not values:
+            raise InputError(f"{name}: an empty list; give integers 0 … {hi}, e.g. {_default(name)}")
+        for v in values:
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or not 0 <= v <= hi:
+                raise InputError(f"{name}: {v!r} must be an integer 0 … {hi}")
+        if any(b < a for a, b in zip(values, values[1:])):
+            raise InputError(f"{name} {','.join(map(str, values))}: must not decrease (a ladder of growing bases)")
+    if len(drum_orders) != len(shoe_modes) and 1 not in (len(drum_orders), len(shoe_modes)):
+        raise InputError(f"--drum-orders has {len(drum_orders)} rungs, --shoe-modes {len(shoe_modes)}: give "
+                         "lists of the same length (or one value to hold fixed)")
+    n = max(len(drum_orders), len(shoe_modes))
+    rungs = [(int(drum_orders[min(i, len(drum_orders) - 1)]), int(shoe_modes[min(i, len(shoe_modes) - 1)]))
+             for i in range(n)]
+    if n < 2:
+        raise InputError("--drum-orders, --shoe-modes: a ladder needs at least two rungs (e.g. 6,9 and 2,4)")
+    for a, b in zip(rungs, rungs[1:]):
+        if a == b:
+            raise InputError(f"rungs {a[0]}/{a[1]} repeat (drum orders/shoe modes): consecutive rungs must differ")
+    return rungs
+
+
+def _default(name: str) -> str:
+    return ",".join(map(str, DEFAULT_DRUM_ORDERS if name == "--drum-orders" else DEFAULT_SHOE_MODES))
+
+
+@dataclass(frozen=True)
+class Rung:
+    """One basis of the ladder: drum orders 0 … ``drum_max_order``, ``shoe_modes`` per family;
+    ``n`` coordinates; ``modes`` (μ = 0, below BAND_MARGIN × f_max) and ``onsets`` (below f_max)
+    of :mod:`brakegen.ritz_analysis`; ``seconds`` to assemble and solve it."""
+
+    drum_max_order: int
+    shoe_modes: int
+    n: int
+    modes: list
+    onsets: list
+    seconds: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.drum_max_order}/{self.shoe_modes}"
+
+
+@dataclass(frozen=True)
+class Track:
+    """One mode or onset of the last rung followed down the ladder.
+
+    ``values[k]``: (frequency_hz,) for a mode, (mu_c, frequency_hz) for an onset, at rung k
+    (None where unmatched: the chain stops there). ``changes[k]``: per value, |x_k/x_{k−1} − 1|
+    (None at the first rung, where unmatched, or for a 0 Hz value). ``content``: at the last
+    rung. ``converged``: the verdict (None: not judged, a rigid-body mode below ZERO_HZ)."""
+
+    label: str
+    content: dict
+    values: list
+    changes: list
+    converged: bool | None
+    mechanism: str | None = None
+
+
+@dataclass(frozen=True)
+class Study:
+    """The ladder's rungs, the tracked modes and onsets of the last rung, the settings."""
+
+    rungs: list[Rung]
+    modes: list[Track]
+    onsets: list[Track]
+    assumption: str
+    f_max: float
+    mu_max: float
+    tolerance: float
+    seconds: float
+    brake: object  # the Ritz brake of the last rung
+
+    @property
+    def converged(self) -> bool:
+        """Every judged mode and every onset of the last rung converged."""
+        return all(t.converged is not False for t in self.modes + self.onsets)
+
+
+def _rung(ritz_brake, N: int, n: int, mu_max: float) -> Rung:
+    from brakegen import ritz_analysis as ra
+
+    t0 = time.perf_counter()
+    rb = with_basis(ritz_brake, N, n)
+    sys = ra.system(rb)  # the one assembly entry point (generated kernels speed it up there)
+    wide = dataclasses.replace(rb, model=dataclasses.replace(
+        rb.model, ritz=dataclasses.replace(rb.model.ritz, f_max=BAND_MARGIN * rb.model.ritz.f_max)))
+    modes = ra.natural_modes(wide, sys)
+    ons = ra.onsets(rb, mu_max=mu_max, sys=sys)
+    return Rung(N, n, sys.n, modes, ons, time.perf_counter() - t0)
+
+
+def _change(a: float, b: float) -> float | None:
+    """|b/a − 1|, None when a is 0 (nothing relative to compare)."""
+    return abs(b / a - 1.0) if a != 0 else None
+
+
+def _match(prev: list, cur: list, onsets: bool) -> dict[int, int]:
+    """{index in cur: index in prev} of the least-cost pairing inside the windows."""
+    from scipy.optimize import linear_sum_assignment
+
+    if not prev or not cur:
+        return {}
+    orders = sorted({S for x in prev + cur for S in x.content["drum_orders"]}, key=int)
+    big = 1e6
+    cost = np.full((len(cur), len(prev)), big)
+    for i, a in enumerate(cur):
+        va = _vector(a.content, orders)
+        for j, b in enumerate(prev):
+            fa, fb = a.frequency_hz, b.frequency_hz
+            if max(fa, fb) < ZERO_HZ:
+                # two rigid-body modes (not judged): a double 0 Hz eigenvalue has no unique
+                # vectors, so its content is arbitrary within the pair
+                df = dc = 0.0
+            else:
+                df = abs(fa - fb) / max(fa, fb)
+                dc = float(np.abs(va - _vector(b.content, orders)).sum())
+            dm = abs(a.mu_c - b.mu_c) / max(a.mu_c, b.mu_c) if onsets else 0.0
+            if df <= FREQ_WINDOW and dc <= CONTENT_WINDOW and dm <= MU_WINDOW:
+                cost[i, j] = df / FREQ_WINDOW + dc / CONTENT_WINDOW + dm / MU_WINDOW
+    rows, cols = linear_sum_assignment(cost)
+    return {int(i): int(j) for i, j in zip(rows, cols) if cost[i, j] < big}
+
+
+def _tracks(rungs: list[Rung], attr: str, f_max: float) -> list[Track]:
+    onsets = attr == "onsets"
+    lists = [getattr(r, attr) for r in rungs]
+    links = [None] + [_match(lists[k - 1], lists[k], onsets) for k in range(1, len(rungs))]
+    out = []
+    for i, last in enumerate(lists[-1]):
+        if not onsets and not last.frequency_hz < f_max:
+            continue  # the margin above f_max is for matching only
+        chain = [None] * len(rungs)
+        chain[-1] = i
+        for k in range(len(rungs) - 1, 0, -1):
+            chain[k - 1] = links[k].get(chain[k]) if chain[k] is not None else None
+        values, changes = [], []
+        for k, j in enumerate(chain):
+            x = None if j is None else lists[k][j]
+            v = None if x is None else ((x.mu_c, x.frequency_hz) if onsets else (x.frequency_hz,))
+            values.append(v)
+            if v is None or k == 0 or values[k - 1] is None:
+                changes.append(None)
+            else:
+                # the frequency (the last value) of a 0 Hz mode or a divergence has no relative change
+                changes.append(tuple(None if n == len(v) - 1 and max(p, q) < ZERO_HZ else _change(p, q)
+                                     for n, (p, q) in enumerate(zip(values[k - 1], v))))
+        if not onsets and last.frequency_hz < ZERO_HZ:
+            verdict = None
+        else:
+            c = changes[-1]
+            verdict = c is not None and c[0] is not None and all(x is None or x < TOLERANCE for x in c)
+        out.append(Track(label(last.content), last.content, values, changes, verdict,
+                         getattr(last, "mechanism", None)))
+    return out
+
+
+def study(brake, drum_orders=DEFAULT_DRUM_ORDERS, shoe_modes=DEFAULT_SHOE_MODES, mu_max: float = 2.0) -> Study:
+    """The convergence study of ``brake`` (module docstring) on the ladder of ``drum_orders`` ×
+    ``shoe_modes`` (:func:`check_ladder`), onsets for 0 ≤ |μ| ≤ ``mu_max``."""
+    t0 = time.perf_counter()
+    rungs = check_ladder(drum_orders, shoe_modes)
+    rb, assumption = ritz_variant(brake)
+    solved = [_rung(rb, N, n, mu_max) for N, n in rungs]
+    f_max = rb.model.ritz.f_max
+    return Study(solved, _tracks(solved, "modes", f_max), _tracks(solved, "onsets", f_max), assumption,
+                 f_max, mu_max, TOLERANCE, time.perf_counter() - t0, with_basis(rb, *rungs[-1]))
+
+
+# --------------------------------------------------------------------------------------------
+# paper model vs Ritz model
+
+
+@dataclass(frozen=True)
+class PaperOnset:
+    """One onset of the paper's basis: drum order ``S``, ``mu_c`` (|μ|), ``frequency_hz``,
+    ``mechanism``, ``shares`` (kinetic energy: drum, leading, trailing) of the mode at μ_c."""
+
+    S: int
+    mu_c: float
+    frequency_hz: float
+    mechanism: str
+    shares: dict
+
+    @property
+    def kind(self) -> tuple[str, int]:
+        return ("drum" if self.shares["drum"] >= 0.5 else "shoe flexural"), self.S
+
+    @property
+    def label(self) -> str:
+        return f"drum S={self.S}" if self.kind[0] == "drum" else f"shoes flexural, drum S={self.S}"
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``matched``: [(PaperOnset, RitzOnset)]; ``missed``: Ritz onsets the paper's basis does
+    not have; ``invented``: paper onsets the Ritz model does not have (module docstring)."""
+
+    matched: list
+    missed: list
+    invented: list
+    paper_basis: str
+
+
+def paper_onsets(brake, mu_max: float, f_max: float) -> list[PaperOnset]:
+    """Every onset of the paper's per-order 4 × 4 models (undamped) for 0 ≤ |μ| ≤ mu_max, in the
+    direction of the brake's signed friction, with frequency below ``f_max``; by μ_c."""
+    from brakegen.analysis import modes_at
+    from brakegen.assembly import assemble
+    from brakegen.stability import flutter_onsets
+
+    sign = brake.model.friction_direction
+    out = []
+    for model in assemble(brake):
+        for o in flutter_onsets(model.M, model.lining_stiffness, sign * model.friction_stiffness, p_max=mu_max):
+            if not o.frequency_hz < f_max:
+                continue
+            undamped = dataclasses.replace(model, C=None)
+            m = min(modes_at(undamped, sign * o.p), key=lambda md: abs(md.frequency_hz - o.frequency_hz))
+            out.append(PaperOnset(model.S, float(o.p), float(o.frequency_hz), o.mechanism, dict(m.shares)))
+    return sorted(out, key=lambda o: o.mu_c)
+
+
+def paper_vs_ritz(brake, ritz_onsets: list, mu_max: float, f_max: float) -> Comparison:
+    """The paper's onsets of ``brake`` (its ``[model]`` keys) against ``ritz_onsets`` (module
+    docstring for the pairing rule)."""
+    paper = paper_onsets(brake, mu_max, f_max)
+    pairs = []
+    for i, p in enumerate(paper):
+        for j, r in enumerate(ritz_onsets):
+            if p.kind == kind(r.content) and p.frequency_hz > 0 and r.frequency_hz > 0:
+                ratio = abs(math.log(r.frequency_hz / p.frequency_hz))
+                if ratio <= math.log(PAPER_FREQ_FACTOR):
+                    pairs.append((ratio, i, j))
+    used_p, used_r, matched = set(), set(), []
+    for _, i, j in sorted(pairs):  # nearest in frequency first
+        if i not in used_p and j not in used_r:
+            used_p.add(i)
+            used_r.add(j)
+            matched.append((paper[i], ritz_onsets[j]))
+    m = brake.model
+    basis = (f"one drum order at a time (S = {', '.join(map(str, m.drum_orders))}), one {m.family} flexural "
+             f"mode of order {m.order} per shoe ({m.field} field, {m.method} characteristic values), no "
+             "rigid-body shoe motion, inextensible drum, friction at the neutral axes, undamped")
+    return Comparison(sorted(matched, key=lambda pr: pr[1].mu_c),
+                      [r for j, r in enumerate(ritz_onsets) if j not in used_r],
+                      [p for i, p in enumerate(paper) if i not in used_p], basis)
+
+
+# --------------------------------------------------------------------------------------------
+# output: JSON, text, figure
+
+
+def _ritz_onset_json(o) -> dict:
+    return {"mu_c": o.mu_c, "frequency_hz": o.frequency_hz, "mechanism": o.mechanism, "label": label(o.content),
+            "kind": kind(o.content)[0], "order": kind(o.content)[1], "content": o.content}
+
+
+def _paper_onset_json(p: PaperOnset) -> dict:
+    return {"S": p.S, "mu_c": p.mu_c, "frequency_hz": p.frequency_hz, "mechanism": p.mechanism,
+            "label": p.label, "kind": p.kind[0], "shares": p.shares}
+
+
+def to_json(s: Study, c: Comparison) -> dict:
+    """The ``brakegen convergence --json`` document (keys in :mod:`brakegen.commands.convergence`)."""
+    def track(t: Track, onset: bool) -> dict:
+        d = {"label": t.label, "converged": t.converged, "content": t.content}
+        if onset:
+            d["mechanism"] = t.mechanism
+            d["mu_c"] = [None if v is None else v[0] for v in t.values]
+            d["frequency_hz"] = [None if v is None else v[1] for v in t.values]
+            d["change_mu_c"] = [None if ch is None else ch[0] for ch in t.changes]
+            d["change_frequency"] = [None if ch is None else ch[1] for ch in t.changes]
+        else:
+            d["frequency_hz"] = [None if v is None else v[0] for v in t.values]
+            d["change"] = [None if ch is None else ch[0] for ch in t.changes]
+        return d
+
+    return {
+        "assumption": s.assumption, "f_max": s.f_max, "mu_max": s.mu_max, "tolerance": s.tolerance,
+        "rungs": [{"drum_max_order": r.drum_max_order, "shoe_modes": r.shoe_modes, "n": r.n,
+                   "seconds": r.seconds} for r in s.rungs],
+        "modes": [track(t, False) for t in s.modes],
+        "onsets": [track(t, True) for t in s.onsets],
+        "converged": s.converged,
+        "paper_vs_ritz": {
+            "paper_basis": c.paper_basis,
+            "matched": [{"paper": _paper_onset_json(p), "ritz": _ritz_onset_json(r)} for p, r in c.matched],
+            "missed_by_paper": [_ritz_onset_json(r) for r in c.missed],
+            "invented_by_paper": [_paper_onset_json(p) for p in c.invented],
+        },
+        "seconds": s.seconds,
+    }
+
+
+def verdict_text(t: Track) -> str:
+    if t.converged is None:
+        return "rigid body (0 Hz), not judged"
+    if t.converged:
+        return f"converged (< {100 * TOLERANCE:g} %)"
+    c = t.changes[-1]
+    if c is None or c[0] is None:
+        return "not converged (not found on the previous rung)"
+    return f"not converged ({100 * max(x for x in c if x is not None):.2g} %)"
+
+
+def _pct(x) -> str:
+    return "" if x is None else f"{100 * x:.3f}%"
+
+
+def _cells(t: Track, k: int, onset: bool) -> str:
+    v, ch = t.values[k], t.changes[k]
+    if v is None:
+        return "—"
+    main = f"{v[0]:.5f}" if onset else f"{v[0]:.2f}"
+    return main + (f" ({_pct(ch[0])})" if ch is not None and ch[0] is not None else "")
+
+
+def table_lines(s: Study, c: Comparison, source: str) -> list[str]:
+    """The text of ``brakegen convergence``."""
+    names = [r.name for r in s.rungs]
+    w = max(18, *(len(n) + 2 for n in names))
+    lw = max([len(t.label) for t in s.modes + s.onsets] + [10])
+    out = [f"Model convergence — {source}, {s.assumption}",
+           f"rungs (drum orders 0…N / flexural modes per shoe family); change to the previous rung in ( ); "
+           f"converged: last change < {100 * s.tolerance:g} %",
+           "  rung " + "".join(f"{n:>{w}}" for n in names),
+           "  DOF  " + "".join(f"{r.n:>{w}}" for r in s.rungs),
+           "  time " + "".join(f"{r.seconds:>{w - 2}.2f} s" for r in s.rungs),
+           "",
+           f"Natural frequencies at mu = 0 below {s.f_max:g} Hz [Hz]"]
+    for i, t in enumerate(s.modes):
+        out.append(f"{i + 1:>4}  {t.label:<{lw}}" + "".join(f"{_cells(t, k, False):>{w}}" for k in range(len(s.rungs)))
+                   + f"  {verdict_text(t)}")
+    out += ["", f"Onsets for |mu| <= {s.mu_max:g} below {s.f_max:g} Hz: mu_c per rung; f [Hz] at the last rung "
+            "(its change)"]
+    for i, t in enumerate(s.onsets):
+        f = t.values[-1][1]
+        fc = t.changes[-1][1] if t.changes[-1] is not None else None
+        out.append(f"{i + 1:>4}  {t.label:<{lw}}" + "".join(f"{_cells(t, k, True):>{w}}" for k in range(len(s.rungs)))
+                   + f"  {f:9.1f} Hz{' (' + _pct(fc) + ')' if fc is not None else ''}  {verdict_text(t)}")
+    if not s.onsets:
+        out.append("  (none)")
+    out += ["", f"{'converged' if s.converged else 'NOT converged'}: "
+            f"{sum(t.converged is True for t in s.modes)} of {sum(t.converged is not None for t in s.modes)} modes, "
+            f"{sum(t.converged is True for t in s.onsets)} of {len(s.onsets)} onsets; {s.seconds:.1f} s", ""]
+    out += paper_lines(c, s)
+    return out
+
+
+def paper_lines(c: Comparison, s: Study) -> list[str]:
+    last = s.rungs[-1]
+    out = [f"Paper model vs Ritz model (rung {last.name}, n = {last.n}); paper basis: {c.paper_basis}",
+           f"  {'paper':<28} {'mu_c':>8} {'f [Hz]':>9}   {'Ritz':<28} {'mu_c':>8} {'f [Hz]':>9}  verdict"]
+    rows = [(p, r, "matched") for p, r in c.matched] + [(None, r, "missed by the paper") for r in c.missed] \
+        + [(p, None, "invented by the paper") for p in c.invented]
+    rows.sort(key=lambda row: (row[1] or row[0]).mu_c)
+    for p, r, verdict in rows:
+        left = f"{p.label:<28} {p.mu_c:8.4f} {p.frequency_hz:9.1f}" if p else f"{'—':<28} {'':>8} {'':>9}"
+        right = f"{label(r.content)[:28]:<28} {r.mu_c:8.4f} {r.frequency_hz:9.1f}" if r else f"{'—':<28} {'':>8} {'':>9}"
+        out.append(f"  {left}   {right}  {verdict}")
+    if not rows:
+        out.append("  (no onsets in either model)")
+    return out
+
+
+def plot(s: Study, path) -> object:
+    """The change to the previous rung against the DOF count: every judged μ = 0 frequency
+    (grey) and every onset's μ_c (coloured), log scale, the tolerance dashed. Changes below 1e-9
+    are drawn at 1e-9."""
+    from brakegen import plots
+
+    dof = [r.n for r in s.rungs]
+    floor = 1e-9
+    with plots._style():
+        fig = plots._new_figure(6.4, 4.0)
+        ax = fig.add_subplot()
+        for i, t in enumerate(s.modes):
+            if t.converged is None:
+                continue
+            y = [floor if ch is None or ch[0] is None else max(ch[0], floor) for ch in t.changes[1:]]
+            ok = [ch is not None and ch[0] is not None for ch in t.changes[1:]]
+            ax.plot([d for d, k in zip(dof[1:], ok) if k], [v for v, k in zip(y, ok) if k], color="0.7", lw=0.8,
+                    marker=".", label="μ = 0 frequencies" if i == 2 or (i < 2 and not any(
+                        m.converged is None for m in s.modes)) else None)
+        for t in s.onsets:
+            pts = [(d, max(ch[0], floor)) for d, ch in zip(dof[1:], t.changes[1:]) if ch is not None and ch[0] is not None]
+            if pts:
+                ax.plot(*zip(*pts), marker="o", lw=1.4, label=f"μ_c {t.values[-1][0]:.4f}: {t.label}")
+        ax.axhline(s.tolerance, color="k", ls="--", lw=0.8, label=f"{100 * s.tolerance:g} %")
+        ax.set_yscale("log")
+        ax.set_xlabel("degrees of freedom of the Ritz basis")
+        ax.set_ylabel("change to the previous rung")
+        ax.set_xticks(dof[1:], [f"{r.n}\n({r.name})" for r in s.rungs[1:]])
+        ax.set_title("Model convergence: drum orders 0…N / shoe modes per family")
+        ax.legend(fontsize=7, loc="best")
+        return plots._write_figure(fig, path)
