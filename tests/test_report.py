@@ -26,7 +26,7 @@ def report_dir(tmp_path_factory):
 
 def test_report_files(report_dir):
     names = sorted(p.name for p in report_dir.iterdir())
-    assert names == ["mode_coupling.png", "mode_shapes_S2.png", "mode_shapes_S3.png", "mode_shapes_S4.png",
+    assert names == ["convergence.png", "mode_coupling.png", "mode_shapes_S2.png", "mode_shapes_S3.png", "mode_shapes_S4.png",
                      "mode_shapes_S5.png", "report.md", "stability_map.png"]
     for name in names:
         if name.endswith(".png"):
@@ -51,6 +51,33 @@ def test_report_frequencies_are_the_eigenvalues(report_dir):
         lam = scipy.linalg.eigh(model.lining_stiffness, model.M, eigvals_only=True)
         for f in np.sqrt(lam) / (2 * math.pi):
             assert f"| {f:.2f} |" in text
+
+
+def test_report_convergence_sections_against_the_fe_reference(report_dir):
+    """Sections 9 and 10 (brakegen.convergence): the last rung's onsets are the independent FE
+    model's (0.3 % in μ_c, 0.02 % in Hz) for μ ≤ the report's 1.5, and the paper's S = 2 onset
+    (analysis.critical_friction) is the one the table says the paper invents."""
+    import re
+
+    from brakegen import analysis
+    from brakegen.reference import fe
+
+    text = (report_dir / "report.md").read_text()
+    conv = text[text.index("## 9. Model convergence"):text.index("## 10. Paper model vs Ritz model")]
+    rows = [r.split("|")[1:-1] for r in conv.splitlines() if re.match(r"\| \d+ \| ", r) and " onset" not in r]
+    onsets = [r for r in rows if len(r) == 8]  # onset rows: index, content, 4 rungs, f, verdict
+    fm = fe.model(params.reference(), friction_at="surface")
+    want = [o for o in fe.onsets(fm, 1.5, f_max_hz=80e3) if o.frequency_hz < 10e3]
+    assert len(onsets) == len(want) == 4
+    for row, o in zip(onsets, want):
+        assert float(row[5].split()[0]) == pytest.approx(o.mu_c, rel=3e-3)
+        assert float(row[6].split()[0]) == pytest.approx(o.frequency_hz, rel=2e-4)
+        assert row[7].strip() == "converged (< 0.1 %)"
+    assert "![model convergence](convergence.png)" in conv
+    paper_part = text[text.index("## 10. Paper model vs Ritz model"):text.index("_Reproduce")]
+    S2 = next(o for o in analysis.critical_friction(params.reference(), mu_max=1.5) if o.S == 2)
+    assert f"| drum S=2 | {S2.mu_critical:.4f} | {S2.frequency_hz:.1f} | — | |  | invented by the paper |" in paper_part
+    assert paper_part.count("missed by the paper |") == 3 and paper_part.count("| matched |") == 1
 
 
 def test_modes_json_schema(cli):

@@ -547,14 +547,13 @@ def plot(s: Study, path) -> object:
     with plots._style():
         fig = plots._new_figure(6.4, 4.0)
         ax = fig.add_subplot()
-        for i, t in enumerate(s.modes):
-            if t.converged is None:
+        named = False
+        for t in s.modes:
+            pts = [(d, max(ch[0], floor)) for d, ch in zip(dof[1:], t.changes[1:]) if ch is not None and ch[0] is not None]
+            if t.converged is None or not pts:
                 continue
-            y = [floor if ch is None or ch[0] is None else max(ch[0], floor) for ch in t.changes[1:]]
-            ok = [ch is not None and ch[0] is not None for ch in t.changes[1:]]
-            ax.plot([d for d, k in zip(dof[1:], ok) if k], [v for v, k in zip(y, ok) if k], color="0.7", lw=0.8,
-                    marker=".", label="μ = 0 frequencies" if i == 2 or (i < 2 and not any(
-                        m.converged is None for m in s.modes)) else None)
+            ax.plot(*zip(*pts), color="0.7", lw=0.8, marker=".", label=None if named else "μ = 0 frequencies")
+            named = True
         for t in s.onsets:
             pts = [(d, max(ch[0], floor)) for d, ch in zip(dof[1:], t.changes[1:]) if ch is not None and ch[0] is not None]
             if pts:
@@ -567,3 +566,110 @@ def plot(s: Study, path) -> object:
         ax.set_title("Model convergence: drum orders 0…N / shoe modes per family")
         ax.legend(fontsize=7, loc="best")
         return plots._write_figure(fig, path)
+
+
+# --------------------------------------------------------------------------------------------
+# the report's two sections
+
+
+def _md_cell(t: Track, k: int, onset: bool) -> str:
+    return _cells(t, k, onset).replace("%", " %")
+
+
+def report_sections(brake, out_dir, mu_max: float, number: int, params_args: list[str]):
+    """Sections ``number`` ("Model convergence") and ``number + 1`` ("Paper model vs Ritz
+    model") of ``brakegen report`` for ``brake`` on the default ladder, the figure
+    ``convergence.png`` in ``out_dir``: (Markdown lines, figure path, summary lines)."""
+    import shlex
+
+    from pathlib import Path
+
+    s = study(brake, mu_max=mu_max)
+    c = paper_vs_ritz(brake, s.rungs[-1].onsets, mu_max, s.f_max)
+    path = plot(s, Path(out_dir) / "convergence.png")
+    names = [r.name for r in s.rungs]
+    command = " ".join(shlex.quote(a) for a in ["brakegen", "convergence", *params_args, "--mu-max", f"{mu_max:g}"])
+    judged = [t for t in s.modes if t.converged is not None]
+    n_modes = sum(t.converged is True for t in judged)
+    n_ons = sum(t.converged is True for t in s.onsets)
+    md = [
+        f"## {number}. Model convergence",
+        "",
+        "Sections 2–8 use the paper's basis. The whole-brake Ritz model (SPEC §10) couples all drum "
+        "orders, several flexural modes per shoe and the shoes' rigid-body motion in one system; here is "
+        f"how its answers move with the size of its basis, for this brake {s.assumption}. Rungs N/n: drum "
+        "orders 0…N, n flexural modes per shoe family. Modes and onsets are matched between rungs by "
+        "frequency and content (kinetic-energy shares of drum orders and of the shoes' rigid and flexural "
+        "parts), not by index; in parentheses the change to the previous rung; a quantity is converged "
+        f"when its last change is below {100 * s.tolerance:g} %. The free shoes' rotations about the drum "
+        f"centre (0 Hz) are not judged. Reproduce: `{command}`.",
+        "",
+        "| rung | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(names),
+        "| degrees of freedom | " + " | ".join(str(r.n) for r in s.rungs) + " |",
+        "",
+        f"Natural frequencies at μ = 0 below {s.f_max:g} Hz [Hz]:",
+        "",
+        "| mode | content | " + " | ".join(names) + " | verdict |",
+        "|---|---|" + "---|" * len(names) + "---|",
+    ]
+    for i, t in enumerate(s.modes):
+        md.append(f"| {i + 1} | {t.label} | " + " | ".join(_md_cell(t, k, False) for k in range(len(names)))
+                  + f" | {verdict_text(t)} |")
+    md += ["", f"Onsets for 0 ≤ |μ| ≤ {mu_max:g} below {s.f_max:g} Hz: μ_c per rung; frequency at the last rung:",
+           "", "| onset | content | " + " | ".join(names) + " | f [Hz] | verdict |",
+           "|---|---|" + "---|" * len(names) + "---|---|"]
+    for i, t in enumerate(s.onsets):
+        fc = t.changes[-1][1] if t.changes[-1] is not None else None
+        f = f"{t.values[-1][1]:.1f}" + (f" ({_pct(fc).replace('%', ' %')})" if fc is not None else "")
+        md.append(f"| {i + 1} | {t.label} | " + " | ".join(_md_cell(t, k, True) for k in range(len(names)))
+                  + f" | {f} | {verdict_text(t)} |")
+    if not s.onsets:
+        md.append("| — | no onset in the search range | " + " | ".join("—" for _ in names) + " | — | — |")
+    verdict = "converged" if s.converged else "not converged"
+    md += ["", f"Verdict on the last rung ({names[-1]}, {s.rungs[-1].n} degrees of freedom): {verdict} — "
+           f"{n_modes} of {len(judged)} judged modes and {n_ons} of {len(s.onsets)} onsets changed by less than "
+           f"{100 * s.tolerance:g} % from rung {names[-2]}. Its cost: {len(s.rungs)} systems assembled and "
+           "solved (the time is printed by `brakegen report` and `brakegen convergence`; report.md holds "
+           "none, so a rerun writes the same bytes).", "",
+           f"![model convergence]({path.name})", "",
+           "The change to the previous rung against the basis size: every judged μ = 0 frequency (grey) and "
+           "every onset's μ_c (coloured); dashed: the tolerance.", ""]
+
+    last = s.rungs[-1]
+    md += [f"## {number + 1}. Paper model vs Ritz model", "",
+           f"The onsets of the paper's basis — {c.paper_basis} (section 3's model, every onset per order below "
+           f"{s.f_max:g} Hz, not only the first) — beside the Ritz model's on rung {last.name} ({last.n} degrees "
+           "of freedom). An onset's kind is \"drum\" when the drum holds at least half of its kinetic energy, "
+           "else \"shoe rigid\" or \"shoe flexural\" by the larger of the shoes' parts (the paper's shoes are "
+           "flexural only), and its order is the drum order holding most of the drum's energy; a paper and a "
+           f"Ritz onset are the same instability when kind and order agree and their frequencies are within a "
+           f"factor {PAPER_FREQ_FACTOR:g}. The two models also differ in where friction acts (paper: neutral "
+           "axes; Ritz: " + ("contact surface" if s.brake.model.ritz.friction_at == "surface" else "neutral axes")
+           + "), which moves μ_c too.", "",
+           "| paper: content | μ_c | f [Hz] | Ritz: content | μ_c | f [Hz] | verdict |",
+           "|---|---|---|---|---|---|---|"]
+    rows = [(p, r, "matched") for p, r in c.matched] + [(None, r, "missed by the paper") for r in c.missed] \
+        + [(p, None, "invented by the paper") for p in c.invented]
+    rows.sort(key=lambda row: (row[1] or row[0]).mu_c)
+    for p, r, v in rows:
+        left = f"{p.label} | {p.mu_c:.4f} | {p.frequency_hz:.1f}" if p else "— | | "
+        right = f"{label(r.content)} | {r.mu_c:.4f} | {r.frequency_hz:.1f}" if r else "— | | "
+        md.append(f"| {left} | {right} | {v} |")
+    if not rows:
+        md.append("| — | | | — | | | no onset in either model |")
+    parts = [f"matches {len(c.matched)}"
+             + (" (" + "; ".join(f"{p.label}: μ_c {p.mu_c:.4f} against {r.mu_c:.4f}, "
+                                 f"{p.frequency_hz:.0f} against {r.frequency_hz:.0f} Hz" for p, r in c.matched) + ")"
+                if c.matched else ""),
+             f"misses {len(c.missed)}" + (" (" + ", ".join(f"{label(r.content)} at {r.frequency_hz:.0f} Hz"
+                                                            for r in c.missed) + ")" if c.missed else ""),
+             f"invents {len(c.invented)}" + (" (" + ", ".join(f"{p.label} at {p.frequency_hz:.0f} Hz"
+                                                             for p in c.invented) + ")" if c.invented else "")]
+    md += ["", f"Of the Ritz model's {len(s.onsets)} onsets the paper's basis " + "; ".join(parts) + ".", ""]
+    lines = [f"Ritz convergence ({names[0]} ... {names[-1]}): {verdict}, {n_modes}/{len(judged)} modes, "
+             f"{n_ons}/{len(s.onsets)} onsets within {100 * s.tolerance:g} % ({s.seconds:.1f} s: "
+             + ", ".join(f"{r.name} {r.n} DOF {r.seconds:.1f} s" for r in s.rungs) + ")",
+             f"paper vs Ritz onsets: {len(c.matched)} matched, {len(c.missed)} missed, {len(c.invented)} invented "
+             "by the paper"]
+    return md, path, lines

@@ -4,7 +4,8 @@ Sections: the parameters; Table 1 reproduced (three methods against the printed 
 coupled natural frequencies beside the paper's Table 2, with what can honestly be compared;
 the bare-ring ratios; the critical friction per drum order; the mode-coupling diagram; a
 stability map over friction and lining modulus; the coupled mode shapes (the paper's
-Figs. 2–5); damping; the model's known accuracy limits.
+Figs. 2–5); damping; the model's known accuracy limits; the Ritz model's convergence against
+basis size and the paper's basis against it (:mod:`brakegen.convergence`).
 
 Every sentence is computed from, or true of, the brake it is about: the reference brake's
 "assumptions" statement appears only for the reference brake, a user's file is named; every
@@ -47,7 +48,7 @@ REPORT_HEADING = "# brakegen report"
 
 #: Names a report folder holds: report.md and its figures. A folder with anything else in it
 #: is not replaced (its other files would be lost).
-_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png")
+_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png|convergence\.png")
 
 
 @dataclass(frozen=True)
@@ -409,6 +410,12 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
 
     md += _damping_section(brake, onsets, mu_max)
     md += _accuracy_section(brake, orders, reference, params_path)
+    from brakegen.convergence import report_sections
+
+    section, path, conv_lines = report_sections(brake, out_dir, mu_max, 9, params_args)
+    md += section
+    figures.append(path)
+    lines += conv_lines
     command = ["brakegen", "report", *params_args, "--mu-max", repr(float(mu_max)), "--out", str(shown_dir)]
     md += [
         f"_Reproduce: `{_reproduce(command)}`._",
@@ -600,7 +607,7 @@ def check_out_dir(out_dir: str | Path, name: str = "--out") -> Path:
 
     Allowed: a folder that does not exist yet, an empty folder, or a previous report — a folder
     whose entries are all files a report writes (``report.md``, ``mode_coupling.png``,
-    ``stability_map.png``, ``mode_shapes_S<S>.png``) and whose ``report.md`` starts with
+    ``stability_map.png``, ``mode_shapes_S<S>.png``, ``convergence.png``) and whose ``report.md`` starts with
     :data:`REPORT_HEADING`. Refused: a file, a symbolic link, or a folder holding anything else.
     """
     target = Path(os.path.abspath(out_dir))

@@ -16,6 +16,9 @@ reference brake, SPEC §8) and prints a short summary:
   - the mode-coupling diagram, a stability map (friction x lining modulus) and the mode shapes
     (with the unstable complex mode where an order has an onset), and the effect of damping: the
     configured [model] damping against none, or, when none is configured, a labelled example
+  - model convergence: the whole-brake Ritz model (the brake run as a Ritz brake: extensible
+    drum, shoe rigid-body motion, surface friction, free shoes, undamped) on a ladder of bases,
+    and the paper model's onsets against it (`brakegen convergence --help`; ~5-10 s more)
 
 Every statement is computed from the brake reported on: comparisons with the paper print the
 difference and say "agree" only within the stated tolerance (2 %). The diagrams span friction
@@ -24,7 +27,7 @@ of it when no order has an onset) and the lining modulus over a decade around th
 (log scale); the report's "Reproduce" lines repeat
 --params, --mu-max and --out as used.
 
-Figures: mode_coupling.png, stability_map.png, mode_shapes_S<S>.png. The folder is written as a
+Figures: mode_coupling.png, stability_map.png, mode_shapes_S<S>.png, convergence.png. The folder is written as a
 whole: built in a hidden sibling folder, then swapped in, so report.md and the figures always
 come from one run (report.md ends with the SHA-256 of each figure); an interrupted run leaves
 the old folder as it was. OUT may be new, empty, or a previous report (only report.md and the
