@@ -127,6 +127,9 @@ def _vector(content: dict, orders: list[str]) -> np.ndarray:
 # the ladder
 
 
+_WHERE = {"surface": "contact surface", "neutral": "neutral axes"}
+
+
 def ritz_variant(brake):
     """(the brake as a Ritz brake, the sentence saying how). A Ritz brake is returned as it is;
     a paper brake gets ``[model.ritz]`` with the defaults of :class:`~brakegen.ritz_params.RitzModel`
@@ -139,14 +142,14 @@ def ritz_variant(brake):
         r = m.ritz
         sup = "shoe supports as given" if r.supports else "free shoes (no supports given)"
         return brake, (f"its [model.ritz]: {r.drum} drum, shoe rigid-body motion {'on' if r.rigid else 'off'}, "
-                       f"friction at the {r.friction_at}, f_max = {r.f_max:g} Hz, {sup}")
+                       f"friction at the {_WHERE[r.friction_at]}, f_max = {r.f_max:g} Hz, {sup}")
     r = RitzModel(drum_orders=tuple(range(DEFAULT_DRUM_ORDERS[-1] + 1)))
     damped = (m.damping.drum, m.damping.leading, m.damping.trailing) != (0.0, 0.0, 0.0)
     # The values are a validated brake's and RitzModel's own defaults: nothing to re-validate.
     # (The copy's TOML document is still the paper one's; it is never written.)
     out = dataclasses.replace(brake, model=dataclasses.replace(m, basis="ritz", ritz=r, damping=Damping()))
     return out, ("run as a Ritz brake with the defaults of `[model.ritz]`: "
-                 f"{r.drum} drum, shoe rigid-body motion on, friction at the contact {r.friction_at}, "
+                 f"{r.drum} drum, shoe rigid-body motion on, friction at the {_WHERE[r.friction_at]}, "
                  f"f_max = {r.f_max:g} Hz, free shoes (no supports given)"
                  + ("; undamped (the Ritz model has no damping yet; [model] damping is not used)" if damped else ""))
 
@@ -522,14 +525,16 @@ def table_lines(s: Study, c: Comparison, source: str) -> list[str]:
 
 def paper_lines(c: Comparison, s: Study) -> list[str]:
     last = s.rungs[-1]
+    lp = max([len(p.label) for p, _ in c.matched] + [len(p.label) for p in c.invented] + [6])
+    lr = max([len(label(r.content)) for _, r in c.matched] + [len(label(r.content)) for r in c.missed] + [5])
     out = [f"Paper model vs Ritz model (rung {last.name}, n = {last.n}); paper basis: {c.paper_basis}",
-           f"  {'paper':<28} {'mu_c':>8} {'f [Hz]':>9}   {'Ritz':<28} {'mu_c':>8} {'f [Hz]':>9}  verdict"]
+           f"  {'paper':<{lp}} {'mu_c':>8} {'f [Hz]':>9}   {'Ritz':<{lr}} {'mu_c':>8} {'f [Hz]':>9}  verdict"]
     rows = [(p, r, "matched") for p, r in c.matched] + [(None, r, "missed by the paper") for r in c.missed] \
         + [(p, None, "invented by the paper") for p in c.invented]
     rows.sort(key=lambda row: (row[1] or row[0]).mu_c)
     for p, r, verdict in rows:
-        left = f"{p.label:<28} {p.mu_c:8.4f} {p.frequency_hz:9.1f}" if p else f"{'—':<28} {'':>8} {'':>9}"
-        right = f"{label(r.content)[:28]:<28} {r.mu_c:8.4f} {r.frequency_hz:9.1f}" if r else f"{'—':<28} {'':>8} {'':>9}"
+        left = f"{p.label:<{lp}} {p.mu_c:8.4f} {p.frequency_hz:9.1f}" if p else f"{'—':<{lp}} {'':>8} {'':>9}"
+        right = f"{label(r.content):<{lr}} {r.mu_c:8.4f} {r.frequency_hz:9.1f}" if r else f"{'—':<{lr}} {'':>8} {'':>9}"
         out.append(f"  {left}   {right}  {verdict}")
     if not rows:
         out.append("  (no onsets in either model)")
