@@ -49,10 +49,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import time
 from dataclasses import dataclass
-
-import numpy as np
 
 from brakegen.errors import InputError
 
@@ -117,7 +116,9 @@ def label(content: dict) -> str:
     return text + (f", drum {orders}" if drum >= 0.05 and orders else "")
 
 
-def _vector(content: dict, orders: list[str]) -> np.ndarray:
+def _vector(content: dict, orders: list[str]):
+    import numpy as np
+
     parts = [content[k] for k in ("drum", "leading_rigid", "leading_flexural", "trailing_rigid",
                                   "trailing_flexural")]
     return np.array(parts + [content["drum_orders"].get(S, 0.0) for S in orders])
@@ -175,7 +176,7 @@ def check_ladder(drum_orders, shoe_modes) -> list[tuple[int, int]]:
         if not values:
             raise InputError(f"{name}: an empty list; give integers 0 … {hi}, e.g. {_default(name)}")
         for v in values:
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or not 0 <= v <= hi:
+            if not isinstance(v, numbers.Integral) or isinstance(v, bool) or not 0 <= v <= hi:
                 raise InputError(f"{name}: {v!r} must be an integer 0 … {hi}")
         if any(b < a for a, b in zip(values, values[1:])):
             raise InputError(f"{name} {','.join(map(str, values))}: must not decrease (a ladder of growing bases)")
@@ -272,6 +273,7 @@ def _change(a: float, b: float) -> float | None:
 
 def _match(prev: list, cur: list, onsets: bool) -> dict[int, int]:
     """{index in cur: index in prev} of the least-cost pairing inside the windows."""
+    import numpy as np
     from scipy.optimize import linear_sum_assignment
 
     if not prev or not cur:
