@@ -285,12 +285,12 @@ def _match(prev: list, cur: list, onsets: bool) -> dict[int, int]:
         va = _vector(a.content, orders)
         for j, b in enumerate(prev):
             fa, fb = a.frequency_hz, b.frequency_hz
-            if max(fa, fb) < ZERO_HZ:
+            df = abs(fa - fb) / max(fa, fb) if max(fa, fb) >= ZERO_HZ else 0.0
+            if not onsets and max(fa, fb) < ZERO_HZ:
                 # two rigid-body modes (not judged): a double 0 Hz eigenvalue has no unique
                 # vectors, so its content is arbitrary within the pair
-                df = dc = 0.0
+                dc = 0.0
             else:
-                df = abs(fa - fb) / max(fa, fb)
                 dc = float(np.abs(va - _vector(b.content, orders)).sum())
             dm = abs(a.mu_c - b.mu_c) / max(a.mu_c, b.mu_c) if onsets else 0.0
             if df <= FREQ_WINDOW and dc <= CONTENT_WINDOW and dm <= MU_WINDOW:
