@@ -9,7 +9,9 @@ publication, the "Files" table and the brake id are report.py's). Sections:
 3. every flutter/divergence onset for 0 ≤ |μ| ≤ μ_max, and the complex modes at the configured μ;
 4. the mode-coupling diagram — frequency and growth rate of every mode below f_max against μ;
 5. the stability map over friction × lining modulus (the code of ``brakegen sweep --plot``, so
-   the stated command redraws it).
+   the stated command redraws it);
+6.–7. the basis's convergence and the paper model's onsets against it
+   (:func:`brakegen.convergence.report_sections`).
 
 Every number comes from :mod:`brakegen.ritz_analysis` and :mod:`brakegen.ritz_sweep` (the
 same paths as ``brakegen modes/stability/sweep``); the tests check them against the FE
@@ -23,20 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
+from brakegen.convergence import label
 from brakegen.params import Brake
 
 #: Friction values of the mode-coupling diagram.
 COUPLING_POINTS = 161
-
-
-def label(content: dict) -> str:
-    """A short name of a mode by its largest share: ``drum S=5``, ``leading rigid``, …"""
-    comp = max(("drum", "leading", "trailing"), key=lambda c: content[c])
-    if comp == "drum":
-        S = max(content["drum_orders"], key=content["drum_orders"].get)
-        return f"drum S={S}"
-    part = "rigid" if content[f"{comp}_rigid"] >= content[f"{comp}_flexural"] else "flexural"
-    return f"{comp} {part}"
 
 
 def _model_lines(brake: Brake, sys) -> list[str]:
@@ -184,6 +177,13 @@ def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md
            f"first μ_c as a function of the lining modulus. Reproduce: "
            f"`{_reproduce(['brakegen', 'sweep', *params_args, *sweep_args])}`.", "",
            f"![stability map]({path.name})", ""]
+
+    from brakegen.convergence import report_sections
+
+    section, path, conv_lines = report_sections(brake, out_dir, mu_max, 6, params_args)
+    md += section
+    figures.append(path)
+    lines += conv_lines
     return figures, lines, params_args
 
 
