@@ -22,7 +22,7 @@ def main(repeats: int = REPEATS) -> None:
     from brakegen import convergence as cv
     from brakegen import params, ritz_analysis as ra
 
-    rb, _ = cv.ritz_variant(params.reference())
+    rb, _ = cv.ritz_variant(params.reference("paper"))
     ra.system(cv.with_basis(rb, 2, 1))  # imports and first-call costs out of the timings
     total = 0.0
     for N, n in zip(cv.DEFAULT_DRUM_ORDERS, cv.DEFAULT_SHOE_MODES):
@@ -43,7 +43,7 @@ def main(repeats: int = REPEATS) -> None:
         print(f"rung {N}/{n}: n = {system.n:3d}  assembly {med['assembly']:.3f} s  modes {med['modes']:.3f} s  "
               f"onsets {med['onsets']:.2f} s")
     t0 = time.perf_counter()
-    cv.study(params.reference(), mu_max=1.5)
+    cv.study(params.reference("paper"), mu_max=1.5)
     print(f"ladder, sum of medians {total:.2f} s; the whole study once (matching included) "
           f"{time.perf_counter() - t0:.2f} s")
 

@@ -83,7 +83,7 @@ def brake_points(n: int, S: int = 5):
     (√n × √n): two near-equal shoe modes and a merging drum pair — the sweep's real data."""
     from brakegen import assembly, params
 
-    model = assembly.assemble(params.reference(), orders=[S])[0]
+    model = assembly.assemble(params.reference("paper"), orders=[S])[0]
     side = int(round(math.sqrt(n)))
     mu = np.linspace(0.0, 1.0, side)
     L = model.L * np.linspace(0.3, 3.0, side)

@@ -34,7 +34,7 @@ def points(n: int):
     """(field, family, (n, 24) inputs): the reference brake at S, arcs spread over 100°–160°."""
     from brakegen import kernels, params, shoe
 
-    brake = params.reference()
+    brake = params.reference("paper")
     distinct = np.radians(np.linspace(100.0, 160.0, 257))
     lam1, lam3 = shoe.characteristic_values(distinct, brake.model.order, brake.model.family)
     pick = np.arange(n) % len(distinct)

@@ -30,7 +30,7 @@ def draw(rng: np.random.Generator):
     """One random plausible brake (a validated :class:`~brakegen.params.Brake`)."""
     from brakegen import params
 
-    b = params.reference()
+    b = params.reference("paper")
     lead_arc, trail_arc = rng.uniform(90.0, 150.0, 2)
     lead_start = rng.uniform(0.0, 20.0)
     damped = rng.uniform() > 1 / 3

@@ -35,7 +35,7 @@ def system():
     from brakegen import params
     from ritz_vs_fe import ritz
 
-    return ritz(params.reference(), None, "surface")
+    return ritz(params.reference("paper"), None, "surface")
 
 
 def timed(fn, repeat):

@@ -48,7 +48,7 @@ def _designs(n: int, seed: int, arcs: bool = False):
     from brakegen import params
     from brakegen.ritz_assembly import Designs
 
-    base = Designs.from_brakes([params.reference()])
+    base = Designs.from_brakes([params.reference("paper")])
     rng = np.random.default_rng(seed)
     values = {k: np.repeat(v, n) for k, v in base.values.items()}
     for key in ("drum.E", "leading.E", "trailing.E", "leading.inertia", "trailing.inertia", "lining.stiffness"):
@@ -131,7 +131,7 @@ def main() -> None:
     from brakegen import ritz_assembly as ra
     from brakegen import ritz_quadrature as rq
 
-    brake, layout = params.reference(), _layout()
+    brake, layout = params.reference("paper"), _layout()
     print(f"  reference brake, {layout.size} coordinates (drum orders 0-12 extensible, 6+6 modes + rigid per shoe), "
           f"free shoes, surface friction")
 

@@ -86,7 +86,7 @@ def main(argv=None):
     ap.add_argument("--modes", type=int, default=6)
     ap.add_argument("--grid", type=int, default=2001)
     a = ap.parse_args(argv)
-    brake = params.reference()
+    brake = params.reference("paper")
     layout = DofLayout.ritz(drum_orders=range(0, a.orders + 1),
                             shoe_modes={"symmetric": a.modes, "antisymmetric": a.modes, "rigid": True})
     supports = None

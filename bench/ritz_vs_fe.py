@@ -30,7 +30,7 @@ def brakes():
     """{name: (brake, supports, friction_at)} of the compared variants."""
     from brakegen import params
 
-    ref = params.reference()
+    ref = params.reference("paper")
     unequal = (ref.with_value("leading.arc", 110.0).with_value("trailing.arc", 140.0)
                .with_value("trailing.start", 190.0))
     truck = ref

@@ -42,7 +42,7 @@ def main() -> None:
     from brakegen import params
     from brakegen.sensitivity import fit, onset_sensitivities, paper
 
-    brake = params.reference()
+    brake = params.reference("paper")
     keys = paper.default_keys(brake) + list(KEYS_EXTRA)
     onset_sensitivities(brake, keys)  # warm-up: imports, first kernel calls
 

@@ -87,7 +87,7 @@ def _peak_memory_1e7() -> tuple[float, float]:
         "from brakegen import params, sweep\n"
         "axes=[sweep.Axis('friction', np.linspace(0,1,10000)), sweep.Axis('lining.E', np.linspace(1e8,1e9,1000))]\n"
         "n=0\n"
-        "for c in sweep.run(params.reference(), axes, [2]): n += c.growth_rate.shape[1]\n"
+        "for c in sweep.run(params.reference("paper"), axes, [2]): n += c.growth_rate.shape[1]\n"
         "assert n == 10**7\n"
         # VmHWM, not ru_maxrss: after fork+exec Linux's ru_maxrss still counts the parent's pages.
         "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])\n"
@@ -116,7 +116,7 @@ def _cli_with_output(S: int) -> tuple[float, float]:
 def main() -> None:
     from brakegen import params
 
-    brake = params.reference()
+    brake = params.reference("paper")
     axes = _grid(brake)
     n = N_MU * N_E
     print(f"  grid: {N_MU} mu x {N_E} lining.E = {n} points per drum order, one thread")

@@ -12,6 +12,24 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+_PAPER: list[Path] = []
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _paper_file(tmp_path_factory):
+    """The reference brake for the paper model, as a file (the embedded one is a Ritz brake)."""
+    from brakegen import params
+
+    path = tmp_path_factory.mktemp("paper") / "paper.toml"
+    path.write_text(params.reference_text("paper"), encoding="utf-8")
+    _PAPER.append(path)
+    yield path
+
+
+def paper_params() -> Path:
+    """Path of the paper-model reference brake file (tests of the paper model's command line)."""
+    return _PAPER[0]
+
 
 @dataclass
 class CliResult:

@@ -20,7 +20,7 @@ from brakegen.assembly import assemble, kernel_args
 
 @pytest.fixture(scope="module")
 def reference():
-    return params.reference()
+    return params.reference("paper")
 
 
 def _frequencies(M, K):

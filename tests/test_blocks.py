@@ -503,7 +503,7 @@ def _closed_form_system(brake, layout, friction_at, supports):
 def test_closed_forms_assemble_to_ritz_quadrature(shoe_field, drum, friction_at):
     """A Ritz system (rigid + 2 modes per family per shoe, drum orders 0…6, supports) from the
     closed forms = ritz_quadrature.assemble, entry by entry, to 1e-12 of each matrix's largest."""
-    brake = params.reference()
+    brake = params.reference("paper")
     layout = DofLayout.ritz(range(0, 7), drum, {"symmetric": 2, "antisymmetric": 2, "rigid": True},
                             shoe_field=shoe_field)
     supports = {"leading": {"start": {"radial": 3e7, "tangential": 5e7}, "end": {"tangential": 1e6}},

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from conftest import assert_usage_error
+from conftest import assert_usage_error, paper_params
 
 LADDER = ((6, 9, 11), (2, 4, 5))  # 37, 57, 69 DOF: the last rung is converged to < 0.1 %
 F_MAX = 10_000.0
@@ -35,7 +35,7 @@ F_MAX = 10_000.0
 def reference_study():
     from brakegen import convergence, params
 
-    return convergence.study(params.reference(), *LADDER, mu_max=2.0)
+    return convergence.study(params.reference("paper"), *LADDER, mu_max=2.0)
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def fe_reference():
     from brakegen import params
     from brakegen.reference import fe
 
-    fm = fe.model(params.reference(), friction_at="surface")
+    fm = fe.model(params.reference("paper"), friction_at="surface")
     f = fe.natural_frequencies_hz(fm, f_max_hz=F_MAX)
     ons = [o for o in fe.onsets(fm, 2.0, f_max_hz=80e3) if o.frequency_hz < F_MAX]
     return f, [(o.mu_c, o.frequency_hz, fe.mode_content(fm, o.vector)) for o in ons]
@@ -59,7 +59,7 @@ def _direct(N, n):
 
     layout = DofLayout.ritz(drum_orders=range(N + 1), drum="extensible",
                             shoe_modes={"symmetric": n, "antisymmetric": n, "rigid": True})
-    s = assemble(params.reference(), layout, friction_at="surface")
+    s = assemble(params.reference("paper"), layout, friction_at="surface")
     w2 = sl.eigh(s.K0, s.M, eigvals_only=True)
     f = np.sqrt(np.clip(w2, 0, None)) / (2 * math.pi)
     ons = [(o.p, o.frequency_hz) for o in flutter_onsets(s.M, s.K0, s.K1, p_max=2.0, f_max_hz=F_MAX)
@@ -111,7 +111,7 @@ def test_paper_vs_ritz_on_the_reference_brake(reference_study, fe_reference):
     content of each Ritz onset (drum share, largest drum order, shoe rigid share)."""
     from brakegen import analysis, convergence, params
 
-    brake = params.reference()
+    brake = params.reference("paper")
     c = convergence.paper_vs_ritz(brake, reference_study.rungs[-1].onsets, 2.0, F_MAX)
     first = {o.S: o for o in analysis.critical_friction(brake, mu_max=2.0)}
     assert [(p.S, p.mu_c) for p in c.invented] == [(2, pytest.approx(first[2].mu_critical, rel=1e-9))]
@@ -145,12 +145,12 @@ def test_cli_json_shape_and_values(cli):
     from brakegen.assembly import assemble
     from brakegen.stability import flutter_onsets
 
-    out = cli("convergence", "--drum-orders", "4,6", "--shoe-modes", "1,2", "--mu-max", "0.5", "--json")
+    out = cli("convergence", "--params", paper_params(), "--drum-orders", "4,6", "--shoe-modes", "1,2", "--mu-max", "0.5", "--json")
     assert out.status == 0, out.stderr
     d = json.loads(out.stdout)
     assert set(d) == {"params", "assumption", "f_max", "mu_max", "tolerance", "rungs", "modes", "onsets",
                       "converged", "paper_vs_ritz", "seconds"}
-    assert d["params"] == "reference" and d["f_max"] == F_MAX and d["mu_max"] == 0.5 and d["tolerance"] == 1e-3
+    assert d["params"] == str(paper_params()) and d["f_max"] == F_MAX and d["mu_max"] == 0.5 and d["tolerance"] == 1e-3
     assert [(r["drum_max_order"], r["shoe_modes"]) for r in d["rungs"]] == [(4, 1), (6, 2)]
     assert [r["n"] for r in d["rungs"]] == [_direct(4, 1)[0], 37]
     n, f, ons = _direct(6, 2)
@@ -167,7 +167,7 @@ def test_cli_json_shape_and_values(cli):
     np.testing.assert_allclose([(o["mu_c"][-1], o["frequency_hz"][-1]) for o in d["onsets"]], ons, rtol=1e-10)
     pv = d["paper_vs_ritz"]
     assert set(pv) == {"paper_basis", "matched", "missed_by_paper", "invented_by_paper"}
-    paper = sorted((m.S, o.p) for m in assemble(params.reference())
+    paper = sorted((m.S, o.p) for m in assemble(params.reference("paper"))
                    for o in flutter_onsets(m.M, m.lining_stiffness, m.friction_stiffness, p_max=0.5))
     got = sorted([(x["paper"]["S"], x["paper"]["mu_c"]) for x in pv["matched"]]
                  + [(x["S"], x["mu_c"]) for x in pv["invented_by_paper"]])
@@ -176,7 +176,7 @@ def test_cli_json_shape_and_values(cli):
     assert len(pv["matched"]) + len(pv["missed_by_paper"]) == len(d["onsets"])
     assert {"mu_c", "frequency_hz", "mechanism", "label", "kind", "order", "content"} == set(pv["matched"][0]["ritz"])
 
-    text = cli("convergence", "--drum-orders", "4,6", "--shoe-modes", "1,2", "--mu-max", "0.5")
+    text = cli("convergence", "--params", paper_params(), "--drum-orders", "4,6", "--shoe-modes", "1,2", "--mu-max", "0.5")
     assert text.status == 0 and "Model convergence" in text.stdout and "Paper model vs Ritz model" in text.stdout
 
 
@@ -195,4 +195,4 @@ def test_cli_json_shape_and_values(cli):
     (["--params", "/nonexistent/brake.toml"], ("brake.toml",)),
 ])
 def test_bad_input_exits_2_with_one_line(cli, args, fragments):
-    assert_usage_error(cli("convergence", *args), *fragments)
+    assert_usage_error(cli("convergence", "--params", paper_params(), *args), *fragments)

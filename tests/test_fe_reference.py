@@ -19,7 +19,7 @@ import sympy as sp
 from brakegen.params import reference
 from brakegen.reference import fe
 
-BRAKE = reference()
+BRAKE = reference("paper")
 
 
 def _block_hz(fm, name, full=False):

@@ -23,7 +23,7 @@ import pytest
 
 from brakegen import fileio
 from brakegen.errors import InputError, OutputError
-from conftest import assert_usage_error
+from conftest import assert_usage_error, paper_params
 
 SMALL = ("sweep", "--vary", "friction=0:1:5")
 
@@ -165,7 +165,7 @@ def test_report_md_being_a_folder(cli, tmp_path):
     # the report folder is replaced whole (report.publish): a folder whose report.md is a folder
     # is no previous report, so it is refused before any work, and kept
     (tmp_path / "report.md").mkdir()
-    assert_usage_error(cli("report", "--out", tmp_path), "report.md", "not a brakegen report")
+    assert_usage_error(cli("report", "--params", paper_params(), "--out", tmp_path), "report.md", "not a brakegen report")
     assert (tmp_path / "report.md").is_dir()
 
 
@@ -186,7 +186,7 @@ def test_full_disk_keeps_the_old_file(cli, tmp_path):
     _mount_tmpfs(full, "size=64k")
     try:
         (full / "grid.csv").write_text("old\n")
-        result = cli("sweep", "--vary", "friction=0:1:20000", "--out", full / "grid.csv", "--quiet")
+        result = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1:20000", "--out", full / "grid.csv", "--quiet")
         assert_usage_error(result, "cannot write", "grid.csv", os.strerror(errno.ENOSPC))
         assert listing(full) == ["grid.csv"] and (full / "grid.csv").read_text() == "old\n"
     finally:
@@ -344,7 +344,7 @@ def test_report_folder_that_cannot_be_created(cli, tmp_path):
     ro = tmp_path / "ro"
     _mount_tmpfs(ro, "ro,size=1m")
     try:
-        assert_usage_error(cli("report", "--out", ro / "report"), "cannot create folder", "report",
+        assert_usage_error(cli("report", "--params", paper_params(), "--out", ro / "report"), "cannot create folder", "report",
                            os.strerror(errno.EROFS))
     finally:
         _umount(ro)

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, paper_params
 from test_kernels import CC
 
 pytestmark = pytest.mark.skipif(CC is None, reason="needs a C compiler")
@@ -189,7 +189,7 @@ def test_a_truncated_library_is_rebuilt_not_crashed_on(cache):
 def test_the_sweep_command_survives_a_truncated_library(cache, cli_subprocess):
     """The tester's run (exit 135 before): the C backend rebuilds and agrees with NumPy."""
     truncate_to_half(cached_library(cache))
-    sweep = ["sweep", "--vary", "friction=0:1:21", "--quiet"]
+    sweep = ["sweep", "--params", str(paper_params()), "--vary", "friction=0:1:21", "--quiet"]
     c = cli_subprocess(*sweep, "--backend", "c")  # BRAKEGEN_CACHE_DIR: the planted cache
     assert c.status == 0 and c.stderr == "", (c.status, c.stderr)
     assert_cache_is_sound(cache)

@@ -19,12 +19,12 @@ import pytest
 
 from brakegen import params, sweep
 from brakegen.errors import PlausibilityWarning
-from conftest import assert_usage_error
+from conftest import assert_usage_error, paper_params
 
 
 def brake_text(**changes) -> str:
     """The reference brake as a file with dotted keys changed (``leading__arc=…``), unvalidated."""
-    doc = tomllib.loads(params.reference().to_toml())
+    doc = tomllib.loads(params.reference("paper").to_toml())
     for key, value in changes.items():
         section, name = key.split("__", 1)
         doc[section][name] = value
@@ -61,7 +61,7 @@ def _finite_json(text: str):
     ("leading.arc=100,400,120", ("leading.arc", "400")),            # a slow axis
 ])
 def test_every_list_value_of_an_axis_is_validated(cli, vary, fragments):
-    result = cli("sweep", "--vary", vary, "--orders", "2")
+    result = cli("sweep", "--params", paper_params(), "--vary", vary, "--orders", "2")
     assert_usage_error(result, *fragments)
     assert result.stdout == ""
 
@@ -84,7 +84,7 @@ def test_count_is_checked_against_the_cap_before_any_array_exists():
 
 
 def test_a_huge_count_is_one_line(cli):
-    assert_usage_error(cli("sweep", "--vary", "friction=0:1:1000000000"), "COUNT", "10000000")
+    assert_usage_error(cli("sweep", "--params", paper_params(), "--vary", "friction=0:1:1000000000"), "COUNT", "10000000")
 
 
 def _peak_bytes(brake, axes) -> int:
@@ -101,7 +101,7 @@ def test_slow_axis_memory_does_not_grow_with_its_values(monkeypatch):
     """Leading slow axes are streamed: 16× the slow values, about the same peak (the old code held
     every value's matrices and OrderModels: 0.12 MB for 20 values, 1.2 MB for 320 here)."""
     monkeypatch.setattr(sweep, "SLOW_BLOCK", 4, raising=False)  # raising: also runs on the old code
-    brake = params.reference().with_value("model.method", "okamura")  # closed form: quick kernels
+    brake = params.reference("paper").with_value("model.method", "okamura")  # closed form: quick kernels
     friction = sweep.Axis("friction", np.linspace(0, 1, 3))
 
     def peak(n):
@@ -114,7 +114,7 @@ def test_slow_axis_memory_does_not_grow_with_its_values(monkeypatch):
 
 def test_streamed_and_held_slow_axes_give_identical_numbers():
     """Slow axis first (streamed) and last (held): the same points, bit for bit."""
-    brake = params.reference()
+    brake = params.reference("paper")
     arcs = sweep.Axis("leading.arc", np.array([110.0, 125.0, 140.0]))
     mu = sweep.Axis("friction", np.linspace(0, 1.2, 7))
     first = list(sweep.run(brake, [arcs, mu], [2, 5], chunk=4))
@@ -125,7 +125,7 @@ def test_streamed_and_held_slow_axes_give_identical_numbers():
 
 
 def test_many_held_slow_values_are_refused_with_advice(cli):
-    result = cli("sweep", "--vary", "friction=0:1:2", "--vary", "shoe.E=1e11:2e11:10001", "--orders", "2-5")
+    result = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1:2", "--vary", "shoe.E=1e11:2e11:10001", "--orders", "2-5")
     assert_usage_error(result, "shoe.E", "first")
 
 
@@ -136,7 +136,7 @@ def test_drum_orders_are_capped_and_checked_in_linear_time(cli, write):
     assert_usage_error(cli("params", "--check", path), "model.drum_orders", "20000", "at most 100")
     path = write(model__drum_orders=[2, 5000])
     assert_usage_error(cli("params", "--check", path), "model.drum_orders", "5000", "1000")
-    assert_usage_error(cli("sweep", "--vary", "friction=0,1", "--orders", "2-100000"), "--orders")
+    assert_usage_error(cli("sweep", "--params", paper_params(), "--vary", "friction=0,1", "--orders", "2-100000"), "--orders")
 
 
 def test_parameter_file_size_is_capped(cli, write):
@@ -195,7 +195,7 @@ def test_every_command_that_loads_a_brake_warns(cli, write):
 
 
 def test_sweep_warns_about_implausible_axis_ends(cli):
-    result = cli("sweep", "--vary", "lining.E=300,3e8", "--orders", "2")
+    result = cli("sweep", "--params", paper_params(), "--vary", "lining.E=300,3e8", "--orders", "2")
     assert result.status == 0
     (line,) = result.stderr.splitlines()
     assert line.startswith("brakegen sweep: warning: --vary lining.E: lining.E = 300.0 is outside")
@@ -210,7 +210,7 @@ def test_a_failing_command_prints_its_error_alone(cli, write):
 
 
 def test_plausibility_api():
-    assert params.plausibility(params.reference()) == []
+    assert params.plausibility(params.reference("paper")) == []
     assert params.value_warning("lining.E", 3e8) is None
     assert "GPa" in params.value_warning("drum.E", 110.0)
     assert "g/cm³" in params.value_warning("shoe.rho", 7.85)
@@ -297,7 +297,7 @@ def test_extreme_arguments_are_one_line_errors(cli, argv, fragments):
 
 def test_cc_with_an_unbalanced_quote_falls_back_to_numpy(cli_subprocess, monkeypatch):
     monkeypatch.setenv("CC", 'gcc "-O2')
-    result = cli_subprocess("sweep", "--vary", "friction=0,1", "--orders", "2", "--backend", "c")
+    result = cli_subprocess("sweep", "--params", paper_params(), "--vary", "friction=0,1", "--orders", "2", "--backend", "c")
     assert result.status == 0, result.stderr
     (line,) = result.stderr.splitlines()
     assert "cannot be parsed" in line and "NumPy" in line
@@ -319,4 +319,4 @@ def test_warnings_raised_before_an_input_error_are_not_printed(cli, monkeypatch)
     monkeypatch.setattr(warnings, "showwarning", lambda m, c, f, n, file=None, line=None:
                         sys.stderr.write(warnings.formatwarning(m, c, f, n)))
     warnings.simplefilter("always")
-    assert_usage_error(cli("modes"), "brakegen modes: error: lining.E = -1")
+    assert_usage_error(cli("modes", "--params", paper_params()), "brakegen modes: error: lining.E = -1")

@@ -15,6 +15,8 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from conftest import paper_params
+
 from brakegen import analysis, params
 from brakegen.assembly import assemble
 from brakegen.stability import flutter_onset
@@ -24,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _brake(**values):
-    b = params.reference()
+    b = params.reference("paper")
     for key, value in values.items():
         b = b.with_value(key.replace("__", "."), value)
     return b
@@ -74,7 +76,7 @@ def test_weak_coupling_onset_brackets_the_mpmath_coalescence(key, value, S):
     """Very soft linings couple the drum pair so weakly that σ/ω stays ~1e-8 for a while past the
     coalescence; the onset must still be the coalescence itself: real eigenvalues (at 40
     digits) just below μ_c, complex ones just above."""
-    brake = params.reference().with_value(key, value)
+    brake = params.reference("paper").with_value(key, value)
     model = next(m for m in assemble(brake) if m.S == S)
     o = next(o for o in analysis.critical_friction(brake) if o.S == S)
     assert o.mu_critical is not None and o.mu_critical > 0.1
@@ -99,7 +101,7 @@ def test_extreme_brakes_match_the_dense_scan(values):
 
 def test_vanishing_damping_gives_the_undamped_onsets():
     """ζ = 1e-308 used to report μ_c = 0 with a mode "merging" with itself."""
-    plain = analysis.critical_friction(params.reference())
+    plain = analysis.critical_friction(params.reference("paper"))
     tiny = analysis.critical_friction(_brake(model__damping__drum=1e-308,
                                              model__damping__leading=1e-308))
     for a, b in zip(plain, tiny):
@@ -124,7 +126,7 @@ def test_drum_damping_onsets_and_frequencies_match_the_dense_scan():
 
 def test_unstable_flag_is_beyond_the_band_not_round_off(tmp_path):
     """JSON "unstable" used to be true for σ = 1.3e-12 (round-off of a damped but stable point)."""
-    text = params.reference_text().replace("damping  = { drum = 0.0, leading = 0.0, trailing = 0.0 }",
+    text = params.reference_text("paper").replace("damping  = { drum = 0.0, leading = 0.0, trailing = 0.0 }",
                                            "damping  = { drum = 0.0, leading = 1e-12, trailing = 0.0 }")
     f = tmp_path / "b.toml"
     f.write_text(text)
@@ -163,7 +165,7 @@ def test_readme_python_example_keeps_damping(tmp_path):
     block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
     assert "C=model.C" in block
     f = tmp_path / "mybrake.toml"
-    f.write_text(params.reference_text().replace(
+    f.write_text(params.reference_text("paper").replace(
         "damping  = { drum = 0.0, leading = 0.0, trailing = 0.0 }",
         "damping  = { drum = 0.02, leading = 0.05, trailing = 0.05 }"))
     code = block.replace('"mybrake.toml"', repr(str(f)))
@@ -189,7 +191,7 @@ def test_operating_point_table_against_eigenvalues():
     """Every mode of the table is an eigenvalue of the assembled system at the configured μ, with
     ζ = −σ/|s| and effective damping −2σ/ω, on a damped brake."""
     brake = _brake(model__damping__drum=0.02)
-    out = subprocess.run([sys.executable, "-m", "brakegen", "modes", "--json"], capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "brakegen", "modes", "--params", str(paper_params()), "--json"], capture_output=True,
                          text=True, check=True)
     assert "operating_point" in json.loads(out.stdout)
     table = analysis.operating_modes(brake)

@@ -19,7 +19,7 @@ from brakegen import params
 from brakegen.errors import InputError
 from conftest import assert_usage_error
 
-REFERENCE_TEXT = params.reference_text()
+REFERENCE_TEXT = params.reference_text("paper")
 
 
 def edit(text: str, old: str, new: str) -> str:
@@ -50,7 +50,7 @@ def drop_section(section: str) -> str:
 
 
 def test_reference_drum_derived_values():
-    drum = params.reference().drum
+    drum = params.reference("paper").drum
     wall, length, braking = 0.024427, 0.055, 0.100
     assert drum.form == "rectangular"
     assert drum.E == 110e9 and drum.rho == 7200.0
@@ -63,7 +63,7 @@ def test_reference_drum_derived_values():
 
 def test_reference_bare_ring_s2_near_935_hz():
     # SPEC §8: the equivalent wall "puts the bare S = 2 mode near 935 Hz".
-    d = params.reference().drum
+    d = params.reference("paper").drum
 
     def f(S):
         return S * (S * S - 1) / math.sqrt(S * S + 1) * math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4)) / (2 * math.pi)
@@ -75,7 +75,7 @@ def test_reference_bare_ring_s2_near_935_hz():
 
 
 def test_reference_shoes_match_the_t_section():
-    brake = params.reference()
+    brake = params.reference("paper")
     # T-section 45 × 4 mm rim, 5 × 30 mm web (mm), rim face at y = 0.
     rim_a, web_a = 45 * 4, 5 * 30
     area = rim_a + web_a
@@ -93,7 +93,7 @@ def test_reference_shoes_match_the_t_section():
 
 
 def test_reference_radian_properties():
-    lead, trail = params.reference().leading, params.reference().trailing
+    lead, trail = params.reference("paper").leading, params.reference("paper").trailing
     assert lead.arc_rad == pytest.approx(132 * math.pi / 180, rel=1e-15)
     assert lead.half_arc == pytest.approx(66 * math.pi / 180, rel=1e-15)
     assert lead.start_rad == 0.0
@@ -103,18 +103,21 @@ def test_reference_radian_properties():
 
 
 def test_reference_lining_and_model():
-    brake = params.reference()
+    brake = params.reference("paper")
     assert brake.lining.stiffness == pytest.approx(0.3e9 * 0.045 * 0.100 / 0.005, rel=1e-14)  # 2.7e8
     m = brake.model
     assert (m.field, m.family, m.order, m.method) == ("radial", "symmetric", 1, "exact")
     assert m.drum_orders == (2, 3, 4, 5)
     assert m.friction == 0.4 and m.rotation == "forward" and m.signed_friction == 0.4
     assert m.damping == params.Damping(0.0, 0.0, 0.0)
-    assert params.load() == brake and params.load(None) is brake
+    # the embedded brake (what no --params means) is the same brake for the Ritz model
+    assert params.load() is params.load(None) is params.reference() and params.reference().model.basis == "ritz"
+    for part in ("drum", "leading", "trailing", "lining"):
+        assert getattr(params.reference(), part) == getattr(brake, part)
 
 
 def test_brake_is_frozen_and_hashable():
-    brake = params.reference()
+    brake = params.reference("paper")
     with pytest.raises(dataclasses.FrozenInstanceError):
         brake.lining.E = 1.0  # type: ignore[misc]
     assert hash(brake) == hash(params.loads(REFERENCE_TEXT))
@@ -128,7 +131,7 @@ def test_brake_is_frozen_and_hashable():
 def test_show_round_trip(cli, tmp_path):
     result = cli("params", "--show")
     assert result.status == 0 and result.stderr == ""
-    assert result.stdout == REFERENCE_TEXT
+    assert result.stdout == params.reference_text()
     assert "assumption" in result.stdout.lower()
     assert params.loads(result.stdout) == params.reference()
     path = tmp_path / "brake.toml"
@@ -136,6 +139,13 @@ def test_show_round_trip(cli, tmp_path):
     assert params.load(path) == params.reference()
     # no flag: the same file (documented)
     assert cli("params").stdout == result.stdout
+    # --basis paper: the file of the paper model, the same brake data without the Ritz tables
+    paper = cli("params", "--show", "--basis", "paper")
+    assert paper.status == 0 and paper.stdout == REFERENCE_TEXT
+    assert "[model.ritz]" not in paper.stdout and "supports" not in paper.stdout
+    assert params.loads(paper.stdout) == params.reference("paper")
+    assert params.loads(paper.stdout).model.basis == "paper"
+    assert_usage_error(cli("params", "--check", path, "--basis", "paper"), "--basis")
 
 
 def test_check_ok_one_line(cli, tmp_path):
@@ -188,7 +198,7 @@ def explicit_drum_text(radius=0.1122135, area=0.055 * 0.024427, inertia=0.055 * 
 
 def test_explicit_drum_form_equals_rectangular():
     explicit = params.loads(explicit_drum_text()).drum
-    rect = params.reference().drum
+    rect = params.reference("paper").drum
     assert explicit.form == "explicit" and explicit.wall is None
     for key in ("E", "rho", "radius", "area", "inertia"):
         assert getattr(explicit, key) == pytest.approx(getattr(rect, key), rel=1e-14)
@@ -206,14 +216,14 @@ def test_shoe_overrides_and_absent_shoe_section():
     text = head + "[leading]\n" + tail
     text = edit(text, "arc   = 132.0     # opening angle, degrees (assumption)", "arc = 132.0" + props)
     text = edit(text, "arc   = 132.0     # degrees (assumption)", "arc = 132.0" + props)
-    assert params.loads(text) == params.reference()
+    assert params.loads(text) == params.reference("paper")
 
 
 def test_model_defaults_and_integers_for_floats():
     text = REFERENCE_TEXT
     for line in ('field    = "radial"', 'rotation = "forward"', "damping  = {"):
         text = "\n".join(l for l in text.splitlines() if not l.startswith(line)) + "\n"
-    assert params.loads(text).model == params.reference().model
+    assert params.loads(text).model == params.reference("paper").model
     # integers where a float belongs are fine
     brake = params.loads(section_edit("drum", "rho = 7200.0", "rho = 7200"))
     assert brake.drum.rho == 7200.0 and isinstance(brake.drum.rho, float)
@@ -367,7 +377,7 @@ def test_bad_file_in_a_fresh_interpreter(cli_subprocess, tmp_path):
 
 
 def test_with_value_changes_one_key():
-    ref = params.reference()
+    ref = params.reference("paper")
     stiff = ref.with_value("lining.E", 0.6e9)
     assert stiff.lining.stiffness == pytest.approx(2 * ref.lining.stiffness, rel=1e-14)
     assert stiff.drum == ref.drum and stiff.model == ref.model and stiff != ref
@@ -388,9 +398,9 @@ def test_with_value_shoe_default_respects_overrides():
     changed = brake.with_value("shoe.E", 100e9)
     assert changed.trailing.E == 100e9
     assert changed.leading.E == 190e9  # overridden in [leading]
-    both = params.reference().with_value("shoe.E", 100e9)
+    both = params.reference("paper").with_value("shoe.E", 100e9)
     assert both.leading.E == both.trailing.E == 100e9
-    one = params.reference().with_value("trailing.E", 100e9)
+    one = params.reference("paper").with_value("trailing.E", 100e9)
     assert one.trailing.E == 100e9 and one.leading.E == 206e9
 
 
@@ -410,7 +420,7 @@ def test_with_value_shoe_default_respects_overrides():
 )
 def test_with_value_rejects(key, value, fragments):
     with pytest.raises(InputError) as info:
-        params.reference().with_value(key, value)
+        params.reference("paper").with_value(key, value)
     message = str(info.value)
     assert "\n" not in message
     for fragment in fragments:
@@ -425,7 +435,7 @@ def test_explicit_drum_has_no_wall():
 
 
 def test_every_sweepable_key_round_trips():
-    ref = params.reference()
+    ref = params.reference("paper")
     explicit = params.loads(explicit_drum_text())
     assert "friction" in params.KEY_ALIASES and "lining.E" in params.SWEEPABLE_KEYS
     for key in params.SWEEPABLE_KEYS + tuple(params.KEY_ALIASES):
@@ -439,9 +449,9 @@ def test_every_sweepable_key_round_trips():
 
 def test_to_toml_round_trip():
     for brake in (
-        params.reference(),
+        params.reference("paper"),
         params.loads(explicit_drum_text()),
-        params.reference().with_value("leading.E", 1.5e11).with_value("model.damping.drum", 0.02),
+        params.reference("paper").with_value("leading.E", 1.5e11).with_value("model.damping.drum", 0.02),
     ):
         text = brake.to_toml()
         tomllib.loads(text)  # valid TOML

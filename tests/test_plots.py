@@ -13,6 +13,8 @@ import os
 
 import numpy as np
 import pytest
+
+from conftest import paper_params
 from matplotlib.figure import Figure  # a declared dependency: missing it is a failure, not a skip
 from matplotlib.image import imread
 
@@ -535,7 +537,7 @@ def test_other_extensions_are_refused_before_drawing(tmp_path, name):
 @pytest.mark.parametrize("fmt", ["svg", "pdf"])
 def test_sweep_plot_format_follows_the_extension(cli, tmp_path, fmt):
     out = tmp_path / f"curve.{fmt}"
-    result = cli("sweep", "--vary", "lining.E=1e8,5e8", "--orders", "2", "--out", tmp_path / "g.csv", "--plot", out)
+    result = cli("sweep", "--params", paper_params(), "--vary", "lining.E=1e8,5e8", "--orders", "2", "--out", tmp_path / "g.csv", "--plot", out)
     assert result.status == 0, result.stderr
     assert out.read_bytes().startswith(MAGIC[fmt])
 
@@ -543,7 +545,7 @@ def test_sweep_plot_format_follows_the_extension(cli, tmp_path, fmt):
 def test_sweep_refuses_an_unknown_plot_format_before_any_work(cli, tmp_path):
     from conftest import assert_usage_error
 
-    result = cli("sweep", "--vary", "friction=0:1:3", "--out", tmp_path / "g.csv", "--plot", tmp_path / "map.gif")
+    result = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1:3", "--out", tmp_path / "g.csv", "--plot", tmp_path / "map.gif")
     assert_usage_error(result, "--plot", "map.gif", ".png, .svg, .pdf")
     assert only_file(tmp_path) == []
 
@@ -585,7 +587,7 @@ def gid_lines(ax, gid):
 def test_sweep_axes_are_named_with_units_and_log_axes_drawn_log(cli, tmp_path, captured, vary, xlabel, ylabel,
                                                                 xscale, yscale):
     args = [a for v in vary for a in ("--vary", v)]
-    result = cli("sweep", *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", tmp_path / "p.png")
+    result = cli("sweep", "--params", paper_params(), *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", tmp_path / "p.png")
     assert result.status == 0, result.stderr
     ax = captured[-1].axes[0]
     assert xlabel in ax.get_xlabel() and ylabel in ax.get_ylabel()
@@ -634,12 +636,12 @@ def test_sweep_mode_coupling_legend_names_modes_by_content(cli, tmp_path, captur
     from brakegen import params
     from brakegen.assembly import assemble
 
-    result = cli("sweep", "--vary", "friction=0:1.2:25", "--orders", "2,5", "--out", tmp_path / "g.csv",
+    result = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1.2:25", "--orders", "2,5", "--out", tmp_path / "g.csv",
                  "--plot", tmp_path / "mc.png")
     assert result.status == 0, result.stderr
     texts = legend_texts(captured[-1])
     assert not any(t.startswith("branch") for t in texts)
-    for model in assemble(params.reference(), [2, 5]):
+    for model in assemble(params.reference("paper"), [2, 5]):
         lam, vec = scipy.linalg.eigh(model.lining_stiffness, model.M)
         for f, x in zip(np.sqrt(lam) / (2 * np.pi), vec.T):
             drum_share = (x[2:] @ model.M[2:, 2:] @ x[2:]) / (x @ model.M @ x)

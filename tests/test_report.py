@@ -12,7 +12,7 @@ import scipy.linalg
 
 from brakegen import params, paper
 from brakegen.assembly import assemble
-from conftest import assert_usage_error
+from conftest import assert_usage_error, paper_params
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +20,7 @@ def report_dir(tmp_path_factory):
     from brakegen.cli import main
 
     out = tmp_path_factory.mktemp("report")
-    assert main(["report", "--out", str(out)]) == 0
+    assert main(["report", "--params", str(paper_params()), "--out", str(out)]) == 0
     return out
 
 
@@ -47,7 +47,7 @@ def test_report_reproduces_table1_and_quotes_table2(report_dir):
 def test_report_frequencies_are_the_eigenvalues(report_dir):
     """Every μ = 0 frequency in the report is √(eig(K − L·A, M))/2π of the assembled model."""
     text = (report_dir / "report.md").read_text()
-    for model in assemble(params.reference()):
+    for model in assemble(params.reference("paper")):
         lam = scipy.linalg.eigh(model.lining_stiffness, model.M, eigvals_only=True)
         for f in np.sqrt(lam) / (2 * math.pi):
             assert f"| {f:.2f} |" in text
@@ -66,7 +66,7 @@ def test_report_convergence_sections_against_the_fe_reference(report_dir):
     conv = text[text.index("## 9. Model convergence"):text.index("## 10. Paper model vs Ritz model")]
     rows = [r.split("|")[1:-1] for r in conv.splitlines() if re.match(r"\| \d+ \| ", r) and " onset" not in r]
     onsets = [r for r in rows if len(r) == 8]  # onset rows: index, content, 4 rungs, f, verdict
-    fm = fe.model(params.reference(), friction_at="surface")
+    fm = fe.model(params.reference("paper"), friction_at="surface")
     want = [o for o in fe.onsets(fm, 1.5, f_max_hz=80e3) if o.frequency_hz < 10e3]
     assert len(onsets) == len(want) == 4
     for row, o in zip(onsets, want):
@@ -75,17 +75,17 @@ def test_report_convergence_sections_against_the_fe_reference(report_dir):
         assert row[7].strip() == "converged (< 0.1 %)"
     assert "![model convergence](convergence.png)" in conv
     paper_part = text[text.index("## 10. Paper model vs Ritz model"):text.index("_Reproduce")]
-    S2 = next(o for o in analysis.critical_friction(params.reference(), mu_max=1.5) if o.S == 2)
+    S2 = next(o for o in analysis.critical_friction(params.reference("paper"), mu_max=1.5) if o.S == 2)
     assert f"| drum S=2 | {S2.mu_critical:.4f} | {S2.frequency_hz:.1f} | — | |  | invented by the paper |" in paper_part
     assert paper_part.count("missed by the paper |") == 3 and paper_part.count("| matched |") == 1
 
 
 def test_modes_json_schema(cli):
-    r = cli("modes", "--json")
+    r = cli("modes", "--params", paper_params(), "--json")
     assert r.status == 0
     data = json.loads(r.stdout)
     assert [o["S"] for o in data["drum_orders"]] == [2, 3, 4, 5]
-    d = params.reference().drum
+    d = params.reference("paper").drum
     for o in data["drum_orders"]:
         S = o["S"]
         ring = math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4) * S**2 * (S**2 - 1) ** 2 / (S**2 + 1)) / (2 * math.pi)
@@ -98,11 +98,11 @@ def test_modes_json_schema(cli):
 
 def test_stability_json_matches_onset_definition(cli):
     """At μ_c − ε every order is stable, at μ_c + ε it grows (LAPACK, independently assembled)."""
-    r = cli("stability", "--json")
+    r = cli("stability", "--params", paper_params(), "--json")
     assert r.status == 0
     data = json.loads(r.stdout)
     found = 0
-    for o, model in zip(data["drum_orders"], assemble(params.reference())):
+    for o, model in zip(data["drum_orders"], assemble(params.reference("paper"))):
         if o["mu_critical"] is None:
             continue
         found += 1
@@ -117,7 +117,7 @@ def test_stability_json_matches_onset_definition(cli):
 @pytest.mark.parametrize("command", ["report", "modes", "stability", "sweep"])
 def test_bad_parameter_file_exits_2_and_writes_nothing(cli, tmp_path, command):
     bad = tmp_path / "brake.toml"
-    bad.write_text(params.reference().to_toml().replace("E = 300000000.0", "E = -3.0"))
+    bad.write_text(params.reference("paper").to_toml().replace("E = 300000000.0", "E = -3.0"))
     out = tmp_path / "out"
     extra = {"report": ["--out", out], "sweep": ["--vary", "friction=0:1:3", "--out", out]}.get(command, [])
     result = cli(command, "--params", bad, *extra)
@@ -131,8 +131,8 @@ def test_missing_parameter_file(cli, tmp_path):
 
 
 def test_bad_mu_max(cli):
-    assert_usage_error(cli("stability", "--mu-max", "-1"), "--mu-max")
-    assert_usage_error(cli("report", "--mu-max", "abc"), "--mu-max")
+    assert_usage_error(cli("stability", "--params", paper_params(), "--mu-max", "-1"), "--mu-max")
+    assert_usage_error(cli("report", "--params", paper_params(), "--mu-max", "abc"), "--mu-max")
 
 
 @pytest.mark.parametrize(
@@ -183,7 +183,7 @@ def assert_one_runs_folder(folder):
 
 def soft_lining_file(tmp_path):
     path = tmp_path / "soft.toml"
-    path.write_text(params.reference().with_value("lining.E", 1.5e8).to_toml())
+    path.write_text(params.reference("paper").with_value("lining.E", 1.5e8).to_toml())
     return path
 
 
@@ -281,7 +281,7 @@ def test_a_folder_that_is_not_a_report_is_refused_and_kept(cli, tmp_path, conten
     out.mkdir()
     for name, text in content.items():
         (out / name).write_text(text)
-    result = cli("report", "--out", out)
+    result = cli("report", "--params", paper_params(), "--out", out)
     assert_usage_error(result, "--out", str(out), "not a brakegen report")
     assert result.stdout == ""
     assert {p.name: p.read_text() for p in out.iterdir()} == content
@@ -315,7 +315,7 @@ def user_report(tmp_path_factory):
     from brakegen.cli import main
 
     folder = tmp_path_factory.mktemp("user")
-    brake = (params.reference().with_value("lining.E", 1.5e8).with_value("model.friction", 0.5)
+    brake = (params.reference("paper").with_value("lining.E", 1.5e8).with_value("model.friction", 0.5)
              .with_value("model.damping.drum", 0.003).with_value("model.damping.leading", 0.02))
     path = folder / "my brake.toml"
     path.write_text(brake.to_toml())
@@ -340,9 +340,9 @@ def test_user_report_names_its_file_and_claims_no_assumptions(user_report):
 
 def test_reference_report_keeps_its_assumptions_and_computes_the_tuning_claim(report_dir):
     text = (report_dir / "report.md").read_text()
-    assert "Brake: the embedded reference brake (SPEC §8). Its values are assumptions" in text
+    assert "the embedded reference brake's (SPEC §8). Its values are assumptions" in text
     assert "The reference brake's values are assumptions (SPEC §8)" in text
-    d = params.reference().drum
+    d = params.reference("paper").drum
     ring = math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4) * 4 * 9 / 5) / (2 * math.pi)
     delta = 100 * (ring / paper.TABLE2["calculation"][0] - 1)
     assert f"its bare S = 2 ring mode lies near the paper's mode 1: {ring:.1f} Hz against 938.83 Hz " \
@@ -359,7 +359,7 @@ def test_every_agree_claim_is_the_printed_difference_within_the_stated_tolerance
     for delta, verdict in claims:
         assert (abs(delta) <= 2.0) == (verdict == "agree"), (delta, verdict)
     # and the printed differences are the report's own frequencies against the paper's calculation
-    d = params.reference().drum
+    d = params.reference("paper").drum
     for S, k in ((2, 0), (3, 1), (4, 3)):
         ring = math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4) * S**2 * (S**2 - 1) ** 2 / (S**2 + 1)) / (2 * math.pi)
         f = paper.TABLE2["calculation"][k]
@@ -429,7 +429,7 @@ def test_accuracy_section_states_this_brakes_own_numbers(report_dir, user_report
     """The eq. 12 error and the lining's frequency shift are this brake's, with the verdict they earn."""
     from brakegen import analysis
 
-    for brake, text in ((params.reference(), (report_dir / "report.md").read_text()),
+    for brake, text in ((params.reference("paper"), (report_dir / "report.md").read_text()),
                         (params.load(user_report[0]), user_report[2])):
         model = assemble(brake, [brake.model.drum_orders[0]])[0]
         rayleigh = math.sqrt(model.K[1, 1] / model.M[1, 1]) / (2 * math.pi)
@@ -451,7 +451,7 @@ def test_report_has_the_complex_mode_table_of_the_configured_mu(tmp_path):
     from brakegen import params, report
     from brakegen.assembly import assemble
 
-    brake = params.reference()
+    brake = params.reference("paper")
     summary = report.build(brake, tmp_path / "r")
     text = summary.path.read_text()
     assert "effective damping" in text

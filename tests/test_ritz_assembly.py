@@ -26,13 +26,13 @@ SUPPORTS = {"leading": PIN, "trailing": {"end": {"radial": 3e8, "tangential": 2e
 
 
 def _unequal():
-    b = params.reference()
+    b = params.reference("paper")
     b = b.with_value("leading.start", 10.0).with_value("leading.arc", 120.0)
     b = b.with_value("trailing.start", 195.0).with_value("trailing.arc", 105.0)
     return b.with_value("trailing.inertia", 2.9e-8).with_value("trailing.radius", 0.0862)
 
 
-BRAKES = {"reference": params.reference(), "unequal": _unequal()}
+BRAKES = {"reference": params.reference("paper"), "unequal": _unequal()}
 
 
 def _assert_close(new, ref, tol, what):
@@ -73,7 +73,7 @@ def test_equals_quadrature(brake, drum, shoe_field):
 def test_paper_layout_equals_todays_kernels(field, family):
     """One inextensible order, one flexural mode per shoe, neutral-axis friction: the 4×4 paper
     model of brakegen_kernels to ≤ 1e-13 relative, S = 2…5 (both fields and families)."""
-    brake = params.reference().with_value("model.field", field).with_value("model.family", family)
+    brake = params.reference("paper").with_value("model.field", field).with_value("model.family", family)
     for S in range(2, 6):
         old = assembly.assemble(brake, orders=[S])[0]
         new = ra.assemble(brake, DofLayout.paper(S, family=family, shoe_field=field), friction_at="neutral")
@@ -107,7 +107,7 @@ def test_swapping_the_shoes_in_the_layout_permutes_the_matrices():
 def test_batched_equals_single_assemblies():
     """N = 5 designs that differ in arcs, stiffnesses, radii and the lining: the batched System
     is the 5 single ones (L per design too); the first also equals the quadrature."""
-    ref = params.reference()
+    ref = params.reference("paper")
     brakes = [ref,
               ref.with_value("leading.arc", 110.0).with_value("trailing.arc", 140.0).with_value("trailing.start", 190.0),
               ref.with_value("drum.E", 1.5e11).with_value("lining.E", 6e8),
@@ -133,12 +133,12 @@ def test_batched_equals_single_assemblies():
 def test_designs_from_arrays_vary_one_parameter():
     """Designs.replace: the lining stiffness scales nothing but L; the drum modulus changes K."""
     layout = DofLayout.ritz(drum_orders=range(0, 4), shoe_modes={"symmetric": 1, "antisymmetric": 1, "rigid": True})
-    d = ra.Designs.from_brakes([params.reference()] * 3)
+    d = ra.Designs.from_brakes([params.reference("paper")] * 3)
     d = d.replace(lining__stiffness=[1e8, 2e8, 3e8], drum__E=[1e11, 1.5e11, 2e11])
     s = ra.assemble_batch(d, layout)
     np.testing.assert_array_equal(s.L, [1e8, 2e8, 3e8])
     np.testing.assert_array_equal(s.A[0], s.A[2])
-    b = params.reference().with_value("drum.E", 1.5e11)
+    b = params.reference("paper").with_value("drum.E", 1.5e11)
     _assert_close(ra.assemble(b, layout), rq.assemble(b, layout), 1e-12, "drum.E")
     np.testing.assert_allclose(s.K[1], ra.assemble(b, layout).K, rtol=0, atol=1e-14 * np.abs(s.K[1]).max())
 
@@ -146,13 +146,13 @@ def test_designs_from_arrays_vary_one_parameter():
 def test_bad_input():
     layout = DofLayout.paper(2)
     with pytest.raises(InputError, match="friction_at 'rim'"):
-        ra.assemble(params.reference(), layout, friction_at="rim")
+        ra.assemble(params.reference("paper"), layout, friction_at="rim")
     with pytest.raises(InputError, match="supports.leading.start.radial"):
-        ra.assemble(params.reference(), layout, supports={"leading": {"start": {"radial": -1.0}}})
+        ra.assemble(params.reference("paper"), layout, supports={"leading": {"start": {"radial": -1.0}}})
     with pytest.raises(InputError, match="missing keys"):
         ra.Designs({"drum.E": [1.0]})
-    good = ra.Designs.from_brakes([params.reference()])
+    good = ra.Designs.from_brakes([params.reference("paper")])
     with pytest.raises(InputError, match="drum.E = -1.0 must be > 0"):
         good.replace(drum__E=-1.0)
     with pytest.raises(InputError, match="one length N"):
-        ra.Designs.from_brakes([params.reference()]).replace(drum__E=[1.0, 2.0])
+        ra.Designs.from_brakes([params.reference("paper")]).replace(drum__E=[1.0, 2.0])

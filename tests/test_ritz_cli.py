@@ -35,7 +35,7 @@ SUPPORTS = ('\n[leading.supports]\nstart = { radial = 1e9, tangential = 1e9 }\ne
 def ritz_text(extra: str = RITZ, model_lines: str = 'basis = "ritz"', damping: str | None = None) -> str:
     from brakegen import params
 
-    text = params.reference_text()
+    text = params.reference_text("paper")
     if damping is not None:
         old = "damping  = { drum = 0.0, leading = 0.0, trailing = 0.0 }"
         assert text.count(old) == 1
@@ -59,7 +59,7 @@ def direct(supports=None, orders=ORDERS, modes=MODES):
     from brakegen.ritz_quadrature import assemble
 
     layout = DofLayout.ritz(drum_orders=orders, drum="extensible", shoe_modes=modes)
-    return assemble(params.reference(), layout, friction_at="surface", supports=supports)
+    return assemble(params.reference("paper"), layout, friction_at="surface", supports=supports)
 
 
 @pytest.fixture(scope="module")
@@ -311,7 +311,7 @@ def test_paper_basis_is_byte_identical(cli, tmp_path, monkeypatch):
     plain, explicit, switched = tmp_path / "a", tmp_path / "b", tmp_path / "c"
     for d in (plain, explicit, switched):
         d.mkdir()
-    (plain / "brake.toml").write_text(params.reference_text(), encoding="utf-8")
+    (plain / "brake.toml").write_text(params.reference_text("paper"), encoding="utf-8")
     (explicit / "brake.toml").write_text(ritz_text("", 'basis = "paper"'), encoding="utf-8")
     # a Ritz file switched to the paper basis: its Ritz settings are unused
     (switched / "brake.toml").write_text(ritz_text(RITZ + SUPPORTS, 'basis = "paper"'), encoding="utf-8")

@@ -28,13 +28,13 @@ def _rel(a, b):
 
 @pytest.fixture(scope="module")
 def reference():
-    return params.reference()
+    return params.reference("paper")
 
 
 @pytest.fixture(scope="module")
 def unequal():
     """A brake whose shoes differ (arc, start, stiffness), so that leading ≠ trailing."""
-    b = params.reference()
+    b = params.reference("paper")
     b = b.with_value("leading.start", 10.0).with_value("leading.arc", 120.0)
     b = b.with_value("trailing.start", 195.0).with_value("trailing.arc", 105.0)
     return b.with_value("trailing.inertia", 2.9e-8).with_value("trailing.radius", 0.0862)
@@ -303,7 +303,7 @@ def test_layout_lookups_and_checks():
     with pytest.raises(InputError):
         DofLayout(lay.dofs + lay.dofs[:1])
     with pytest.raises(InputError):
-        assemble(params.reference(), lay, friction_at="rim")
+        assemble(params.reference("paper"), lay, friction_at="rim")
 
 
 # --------------------------------------------------------------------------- 4. mirror

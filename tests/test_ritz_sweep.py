@@ -26,7 +26,7 @@ DAMPING = "damping = { drum = 0.01, leading = 0.02, trailing = 0.02 }"
 def ritz_file(tmp_path, name="ritz.toml", damping=None):
     from brakegen import params
 
-    text = params.reference_text()
+    text = params.reference_text("paper")
     if damping is not None:
         old = "damping  = { drum = 0.0, leading = 0.0, trailing = 0.0 }"
         assert text.count(old) == 1

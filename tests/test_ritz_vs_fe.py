@@ -67,3 +67,22 @@ def test_readme_ritz_example_prints_the_fe_onsets():
     assert len(printed) == len(onf) == 4
     for (mu, f), (mu_f, f_f) in zip(printed, onf):
         assert mu == pytest.approx(mu_f, rel=0.02) and f == pytest.approx(f_f, rel=0.005)
+
+
+def test_embedded_reference_brake_against_fe():
+    """The embedded reference brake as shipped (basis = "ritz": anchor pin and actuator per shoe,
+    its own basis of 109 coordinates) against the FE model of the same brake and supports: the
+    numbers `brakegen stability` prints are the FE's to the issue's tolerances."""
+    from brakegen import params, ritz_analysis
+
+    brake = params.reference()
+    r = brake.model.ritz
+    assert brake.model.basis == "ritz" and r.supports
+    fr, onr = rv.ritz_results(ritz_analysis.system(brake))
+    ff, onf = rv.fe_results(brake, r.supports_dict, r.friction_at)
+    assert len(fr) == len(ff) >= 15
+    np.testing.assert_allclose(fr, ff, rtol=3e-3)
+    assert len(onr) == len(onf) >= 8, (onr, onf)
+    for (mu_r, f_r), (mu_f, f_f) in zip(onr, onf):
+        assert mu_r == pytest.approx(mu_f, rel=0.02)
+        assert f_r == pytest.approx(f_f, rel=0.005)

@@ -52,7 +52,7 @@ DAMPED = {"model.damping.drum": 0.002, "model.damping.leading": 0.01, "model.dam
 
 
 def _brake(kind):
-    brake = params.reference()
+    brake = params.reference("paper")
     if kind == "damped":
         for key, value in DAMPED.items():
             brake = brake.with_value(key, value)
@@ -107,7 +107,7 @@ def test_onset_frequency_derivative_matches_central_differences(case):
 
 
 def test_normalised_sensitivities_and_ranking():
-    brake = params.reference()
+    brake = params.reference("paper")
     result = onsets.onset_sensitivities(brake, ["lining.E", "shoe.E", "shoe.inertia", "leading.start"])
     assert [o.label for o in result] == ["S = 2", "S = 5"]
     for o in result:
@@ -183,7 +183,7 @@ def test_mode_derivative_at_a_coalescence_is_reported_missing():
 def test_frequency_derivatives_match_central_differences():
     import scipy.linalg
 
-    brake = params.reference()
+    brake = params.reference("paper")
     keys = ["lining.E", "drum.wall", "shoe.inertia", "leading.arc", "trailing.start"]
     systems = paper.systems(brake, keys)
     for i, s in enumerate(systems):

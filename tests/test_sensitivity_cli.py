@@ -17,13 +17,13 @@ import pytest
 
 from brakegen import params, stability
 from brakegen.sensitivity import fit, paper
-from conftest import assert_usage_error
+from conftest import assert_usage_error, paper_params
 
 TRUE = {"lining.E": 0.3e9 * 1.3, "drum.E": 110e9 * 0.95, "shoe.inertia": 3.5135e-8 * 1.1}
 
 
 def _true_brake():
-    brake = params.reference()
+    brake = params.reference("paper")
     for key, value in TRUE.items():
         brake = brake.with_value(key, value)
     return brake
@@ -38,10 +38,10 @@ def _write_csv(path, freqs, extra=None):
 
 
 def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
-    out = cli("sensitivity", "--json", "--wrt", "lining.E,drum.wall", "--plot", tmp_path / "t.png")
+    out = cli("sensitivity", "--params", paper_params(), "--json", "--wrt", "lining.E,drum.wall", "--plot", tmp_path / "t.png")
     assert out.status == 0, out.stderr
     data = json.loads(out.stdout)
-    stab = json.loads(cli("stability", "--json").stdout)
+    stab = json.loads(cli("stability", "--params", paper_params(), "--json").stdout)
     expected = [(f"S = {o['S']}", o["mu_critical"], o["onset_frequency_hz"]) for o in stab["drum_orders"] if o["mu_critical"]]
     assert [o["label"] for o in data["onsets"]] == [e[0] for e in expected]
     for o, (_, mu_c, f) in zip(data["onsets"], expected):
@@ -56,7 +56,7 @@ def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
             assert s["normalised"] == pytest.approx(s["value"] / o["mu_c"] * s["d_mu_c"], rel=1e-12)
     # one printed derivative against a central difference of mu_c (S = 2, lining.E)
     h = 0.3e9 * 1e-4
-    brake = params.reference()
+    brake = params.reference("paper")
 
     def mu_c(E):
         s = paper.systems(brake.with_value("lining.E", E), [])[0]
@@ -69,12 +69,12 @@ def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
 
 
 def test_sensitivity_text_ranks_by_normalised_effect(cli):
-    out = cli("sensitivity")
+    out = cli("sensitivity", "--params", paper_params())
     assert out.status == 0, out.stderr
     assert "S = 2: mu_c = " in out.stdout and "mu_c +" in out.stdout
     block = out.stdout.split("S = 2:")[1].split("S = 5:")[0]
     values = [abs(float(line.split()[4])) for line in block.splitlines()[2:] if line.strip()]
-    assert len(values) == len(paper.default_keys(params.reference()))
+    assert len(values) == len(paper.default_keys(params.reference("paper")))
     assert values == sorted(values, reverse=True)
 
 
@@ -87,11 +87,11 @@ def test_sensitivity_text_ranks_by_normalised_effect(cli):
     (["--wrt", ","], ["empty key"]),
 ])
 def test_sensitivity_bad_input_exits_2(cli, args, fragments):
-    assert_usage_error(cli("sensitivity", *args), *fragments)
+    assert_usage_error(cli("sensitivity", "--params", paper_params(), *args), *fragments)
 
 
 def test_sensitivity_refuses_the_ritz_basis(cli, tmp_path):
-    text = params.reference_text()
+    text = params.reference_text("paper")
     text = text.replace('field    = "radial"', 'basis = "ritz"\nfield    = "radial"', 1)
     path = tmp_path / "ritz.toml"
     path.write_text(text + '\n[model.ritz]\ndrum_max_order = 3\nshoe_modes = { symmetric = 1, antisymmetric = 1, rigid = true }\n')
@@ -104,7 +104,7 @@ def test_sensitivity_refuses_the_ritz_basis(cli, tmp_path):
 def test_fit_recovers_known_parameters_noise_free(cli, tmp_path):
     _, f, _ = fit.model_frequencies(_true_brake(), [])
     measured = _write_csv(tmp_path / "m.csv", f)
-    out = cli("fit", "--measured", measured, "--free", "lining.E,drum.E=5e10:2e11,shoe.inertia",
+    out = cli("fit", "--params", paper_params(), "--measured", measured, "--free", "lining.E,drum.E=5e10:2e11,shoe.inertia",
               "--json", "--out", tmp_path / "fitted.toml")
     assert out.status == 0, out.stderr
     data = json.loads(out.stdout)
@@ -125,7 +125,7 @@ def test_fit_with_noise_covers_the_truth_within_its_standard_errors():
     """0.5 % noise on 16 frequencies, 12 seeds × 3 parameters: the ±1σ intervals should cover
     the truth ~68 % of the time (binomial sd ~8 % over 36 intervals); bench/sensitivity.py runs 100."""
     _, f, _ = fit.model_frequencies(_true_brake(), [])
-    brake = params.reference()
+    brake = params.reference("paper")
     free = fit.parse_free("lining.E,drum.E,shoe.inertia", brake)
     hits = []
     for seed in range(12):
@@ -138,19 +138,19 @@ def test_fit_with_noise_covers_the_truth_within_its_standard_errors():
 
 def test_fit_reports_an_unidentifiable_combination(cli, tmp_path):
     _, f, _ = fit.model_frequencies(_true_brake(), [])
-    out = cli("fit", "--measured", _write_csv(tmp_path / "m.csv", f), "--free", "shoe.E,shoe.inertia,lining.E", "--json")
+    out = cli("fit", "--params", paper_params(), "--measured", _write_csv(tmp_path / "m.csv", f), "--free", "shoe.E,shoe.inertia,lining.E", "--json")
     assert out.status == 0, out.stderr
     data = json.loads(out.stdout)
     (combo,) = data["unidentifiable"]  # only E·I of the shoe enters: ln E − ln I is free
     assert set(combo) == {"shoe.E", "shoe.inertia"}
     assert combo["shoe.E"] == pytest.approx(-combo["shoe.inertia"], rel=1e-6)
     assert all(r["std_error"] is None for r in data["fitted"])
-    text = cli("fit", "--measured", tmp_path / "m.csv", "--free", "shoe.E,shoe.inertia")
+    text = cli("fit", "--params", paper_params(), "--measured", tmp_path / "m.csv", "--free", "shoe.E,shoe.inertia")
     assert "unidentifiable" in text.stdout and "shoe.E" in text.stdout
 
 
 def test_fit_pairs_by_drum_order_and_component(tmp_path):
-    labels, f, _ = fit.model_frequencies(params.reference(), [])
+    labels, f, _ = fit.model_frequencies(params.reference("paper"), [])
     S3 = [k for k, (S, _, c) in enumerate(labels) if S == 3 and c == "drum"]
     m = fit.parse_measured(f"frequency_hz,drum_order,component\n{f[S3[0]] * 1.01},3,drum\n{f[S3[1]] * 0.99},3,drum\n")
     chosen = fit.pair(m, labels, f)
@@ -171,4 +171,4 @@ def test_fit_pairs_by_drum_order_and_component(tmp_path):
 def test_fit_bad_input_exits_2(cli, tmp_path, csv, free, fragments):
     path = tmp_path / "m.csv"
     path.write_text(csv)
-    assert_usage_error(cli("fit", "--measured", path, "--free", free), *fragments)
+    assert_usage_error(cli("fit", "--params", paper_params(), "--measured", path, "--free", free), *fragments)

@@ -128,7 +128,7 @@ def small_ritz():
 
     from brakegen import params
 
-    return ritz(params.reference(), None, "surface", orders=6, modes=3)
+    return ritz(params.reference("paper"), None, "surface", orders=6, modes=3)
 
 
 def test_tracking_equals_dense_on_a_ritz_brake(small_ritz):

@@ -385,7 +385,7 @@ def test_growth_rates_bad_input():
 def _reference_models():
     assembly = pytest.importorskip("brakegen.assembly")
     params = pytest.importorskip("brakegen.params")
-    return assembly.assemble(params.reference(), orders=[2, 5, 6])
+    return assembly.assemble(params.reference("paper"), orders=[2, 5, 6])
 
 
 @pytest.mark.parametrize("damped", [False, True])

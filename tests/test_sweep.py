@@ -11,14 +11,14 @@ import scipy.linalg
 
 from brakegen import params, sweep
 from brakegen.assembly import assemble
-from conftest import assert_usage_error
+from conftest import assert_usage_error, paper_params
 
 TOL = 1e-6  # 1/s: σ below this is "not growing" (undamped round-off band)
 
 
 @pytest.fixture(scope="module")
 def reference():
-    return params.reference()
+    return params.reference("paper")
 
 
 def _lapack_sigma(brake, S, mu, E_l=None, **values):
@@ -84,13 +84,13 @@ def test_parse_vary():
 
 def test_sweep_command_csv_and_json(cli, tmp_path):
     out = tmp_path / "grid.csv"
-    r = cli("sweep", "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--out", out)
+    r = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--out", out)
     assert r.status == 0, r.stderr
     rows = list(csv.reader(out.open()))
     assert rows[0] == ["friction", "lining.E", "growth_rate_S2", "frequency_hz_S2", "growth_rate_S5", "frequency_hz_S5"]
     assert len(rows) == 1 + 8
     assert [float(x) for x in rows[1 + 7][:2]] == [1.2, 6e8]  # the last axis varies fastest
-    r = cli("sweep", "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--json")
+    r = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--json")
     data = json.loads(r.stdout)
     assert data["columns"] == rows[0] and len(data["rows"]) == 8
     for row_csv, row_json in zip(rows[1:], data["rows"]):
@@ -112,7 +112,7 @@ def test_sweep_command_csv_and_json(cli, tmp_path):
 )
 def test_bad_axes_exit_2_and_write_nothing(cli, tmp_path, vary, fragments):
     out = tmp_path / "grid.csv"
-    result = cli("sweep", "--vary", vary, "--out", out)
+    result = cli("sweep", "--params", paper_params(), "--vary", vary, "--out", out)
     assert_usage_error(result, *fragments)
     assert list(tmp_path.iterdir()) == []
 
@@ -134,7 +134,7 @@ def test_a_failure_mid_sweep_leaves_no_half_written_file(cli, tmp_path, monkeypa
     monkeypatch.setattr(stability, "growth_rates", failing)
     monkeypatch.setattr(sweep, "run", lambda *a, **k: _real_run(*a, **{**k, "chunk": 5}))
     with pytest.raises(RuntimeError):
-        cli("sweep", "--vary", "friction=0:1:20", "--orders", "2", "--out", out, "--quiet")
+        cli("sweep", "--params", paper_params(), "--vary", "friction=0:1:20", "--orders", "2", "--out", out, "--quiet")
     assert out.read_text() == "old\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.csv"]
 
@@ -143,13 +143,13 @@ _real_run = sweep.run
 
 
 def test_too_large_grid_is_refused(cli):
-    result = cli("sweep", "--vary", "friction=0:1:10000", "--vary", "lining.E=1e8:1e9:1001")
+    result = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1:10000", "--vary", "lining.E=1e8:1e9:1001")
     assert_usage_error(result, "10010000", "10000000")
 
 
 def test_axes_that_only_together_overlap_the_shoes_fail_before_any_output(cli):
     """Each value alone is valid; one combination puts the shoes on top of each other."""
-    result = cli("sweep", "--vary", "leading.arc=132,175", "--vary", "trailing.start=180,170", "--orders", "2")
+    result = cli("sweep", "--params", paper_params(), "--vary", "leading.arc=132,175", "--vary", "trailing.start=180,170", "--orders", "2")
     assert_usage_error(result, "overlap")
     assert result.stdout == ""
 
@@ -177,6 +177,6 @@ def test_sweep_plots(cli, tmp_path, vary):
     """Friction alone: the mode-coupling diagram; one other axis: σ against it; two: the map."""
     png = tmp_path / "plot.png"
     args = [a for v in vary for a in ("--vary", v)]
-    result = cli("sweep", *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", png)
+    result = cli("sweep", "--params", paper_params(), *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", png)
     assert result.status == 0, result.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

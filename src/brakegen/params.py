@@ -961,15 +961,35 @@ def plausibility(brake: Brake) -> list[str]:
 # --------------------------------------------------------------------------------------------
 
 
-def reference_text() -> str:
-    """The embedded reference brake as the commented TOML file (what ``params --show`` prints)."""
-    return resources.files("brakegen").joinpath("data/reference.toml").read_text(encoding="utf-8")
+#: Where the embedded file's Ritz tables begin (everything after it is basis = "ritz" only).
+_RITZ_MARK = "\n# ---- The Ritz model (basis = \"ritz\")"
+_BASIS_LINE = 'basis    = "ritz"\n'
 
 
-@functools.lru_cache(maxsize=1)
-def reference() -> Brake:
-    """The embedded reference brake of SPEC.md §8 (every value an assumption; see the file)."""
-    return _build(tomllib.loads(reference_text()), source=REFERENCE_SOURCE, prefix=f"{REFERENCE_SOURCE}: ")
+def reference_text(basis: str | None = None) -> str:
+    """The embedded reference brake as the commented TOML file (what ``params --show`` prints).
+
+    ``basis``: None — the file as embedded (``basis = "ritz"``: the whole-brake Ritz model with
+    its supports); ``"paper"`` — the same brake for the source paper's model: the file without
+    its basis line (and the comment on it) and its Ritz tables — the same brake data, so it
+    reproduces every number of the paper model)."""
+    text = resources.files("brakegen").joinpath("data/reference.toml").read_text(encoding="utf-8")
+    if basis is None or basis == "ritz":
+        return text
+    if basis != "paper":
+        raise InputError(f'basis {basis!r}: the reference brake exists as "ritz" or "paper"')
+    assert text.count(_RITZ_MARK) == 1 and text.count(_BASIS_LINE) == 1, "reference.toml: the Ritz part moved"
+    lines = text[:text.index(_RITZ_MARK)].split("\n")
+    end = lines.index(_BASIS_LINE.rstrip("\n"))
+    start = max(i for i in range(end) if lines[i].startswith("# basis:"))  # its comment block
+    return "\n".join(lines[:start] + lines[end + 1:])
+
+
+@functools.lru_cache(maxsize=2)
+def reference(basis: str | None = None) -> Brake:
+    """The embedded reference brake of SPEC.md §8 (every value an assumption; see the file);
+    ``basis="paper"`` for the paper model of the same brake (:func:`reference_text`)."""
+    return _build(tomllib.loads(reference_text(basis)), source=REFERENCE_SOURCE, prefix=f"{REFERENCE_SOURCE}: ")
 
 
 #: Largest parameter file read (bytes). A brake is ~3 KiB of TOML; the cap keeps a wrong path

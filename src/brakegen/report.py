@@ -315,14 +315,15 @@ def _source(brake: Brake, params_path: str | None) -> tuple[bool, str]:
     """(is the reference brake, the sentence naming the brake)."""
     from brakegen.params import reference
 
-    same = brake == reference()
+    # the reference brake for either model (`brakegen params --show [--basis paper]`)
+    same = brake in (reference(), reference("paper"))
+    assumptions = ("Its values are assumptions — a plausible passenger-car drum brake, not the paper's "
+                   "brake (the paper gives no drum, shoe or lining data).")
     if params_path is not None:
-        return False, (f"Brake: the parameter file `{params_path}`, values as given there"
-                       + (" (they equal the embedded reference brake's)." if same else "."))
+        return same, (f"Brake: the parameter file `{params_path}`, values as given there"
+                      + (f": the embedded reference brake's (SPEC §8). {assumptions}" if same else "."))
     if same:
-        return True, ("Brake: the embedded reference brake (SPEC §8). Its values are assumptions — a "
-                      "plausible passenger-car drum brake, not the paper's brake (the paper gives no drum, "
-                      "shoe or lining data).")
+        return True, f"Brake: the embedded reference brake (SPEC §8). {assumptions}"
     return False, f"Brake: {brake.source}, changed in code (not the reference brake's values)."
 
 

@@ -99,6 +99,9 @@ def add_arguments(parser) -> None:
         help="print the embedded reference brake as a commented TOML file (the default)",
     )
     group.add_argument("--check", metavar="FILE", help="validate a parameter file and print a one-line summary")
+    parser.add_argument("--basis", choices=("ritz", "paper"), default=None,
+                        help='with --show: the reference brake for the Ritz model (as embedded) or for the '
+                             'paper model (without its Ritz tables)')
     add_json_flag(parser)
 
 
@@ -107,6 +110,10 @@ def run(args) -> int:
     from brakegen.fileio import to_json
 
     if args.check is not None:
+        if args.basis is not None:
+            from brakegen.errors import InputError
+
+            raise InputError("--basis: goes with --show (a checked file has its own model.basis)")
         brake = params.load(args.check)  # warns (on stderr, via the CLI) per implausible value
         if args.json:
             sys.stdout.write(to_json({**brake.to_dict(), "warnings": params.plausibility(brake)}))
@@ -114,8 +121,8 @@ def run(args) -> int:
             print(f"{args.check}: OK — {brake.summary()}")
         return 0
     if args.json:
-        brake = params.reference()
+        brake = params.reference(args.basis)
         sys.stdout.write(to_json({**brake.to_dict(), "warnings": params.plausibility(brake)}))
     else:
-        sys.stdout.write(params.reference_text())
+        sys.stdout.write(params.reference_text(args.basis))
     return 0
