@@ -43,6 +43,7 @@ COMMANDS = (
     "modes",
     "stability",
     "sweep",
+    "montecarlo",
 )
 
 EXIT_USAGE = 2

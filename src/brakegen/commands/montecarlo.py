@@ -1,0 +1,202 @@
+"""``brakegen montecarlo`` — squeal propensity under parameter scatter (Dask-scheduled chunks)."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from brakegen.commands._args import add_params_flag, mu_max, output_file
+
+HELP = "squeal propensity under manufacturing scatter: Monte-Carlo study in chunks on Dask"
+DESCRIPTION = """\
+How often does this brake squeal, and at which frequency, when its parameters scatter?
+
+  brakegen montecarlo --scatter lining.E=normal:3e8:10% --scatter shoe.E=uniform:2e11:2.1e11 \\
+      --mu normal:0.4:0.05 --samples 10000 --seed 1 --out designs.csv --plot study.png
+
+--scatter KEY=DIST (repeatable): KEY is a numeric key of the parameter file (drum.*, shoe.*,
+leading.*, trailing.*, lining.*, model.damping.drum|leading|trailing) or friction; --mu DIST is
+--scatter friction=DIST (the operating friction coefficient, signed by model.rotation). DIST, in
+the key's unit (SI, degrees): normal:MEAN:SD, normal:MEAN:SD% (SD a percentage of |MEAN|),
+lognormal:MEAN:SD[%] (mean and SD of the value, MEAN > 0), truncnormal:MEAN:SD[%]:LO:HI,
+uniform:LO:HI, triangular:LO:MODE:HI. Each distribution is sampled between its 1e-12 and
+1 - 1e-12 quantiles, and both ends are checked like a parameter file's values before any work;
+one with more mass than that outside the key's allowed range (a normal modulus that can go
+negative) is refused.
+
+--sampler random (default; plain Monte-Carlo), lhs (Latin hypercube per block of 256) or
+sobol (scrambled Sobol' points in the Saltelli design: N x (d + 2) evaluations for d keys,
+N a power of 2; adds first-order Sobol' indices). Points come from one SeedSequence(--seed),
+one child per block of 256 designs: the same --seed gives bit-identical results with any
+--scheduler, --workers or --chunk.
+
+Per design, as `brakegen stability` computes it for that design's parameter file: every
+onset (mu_c = |mu| at which a mode starts to grow, in the direction of the design's signed
+friction, searched up to --mu-max; paper model: one per drum order by a batched scan of 128
+intervals and bisection; Ritz: ritz_analysis.onsets below model.ritz.f_max), and at the
+design's own friction the largest growth rate and whether it grows (sigma > 5e-8 |s|).
+
+--scheduler synchronous | threads | processes (default; --workers processes, default one per
+core) | ADDRESS of a dask.distributed scheduler (tcp://HOST:PORT; checked before any work;
+its workers must have brakegen installed). --chunk designs per task (default 4096 paper,
+256 Ritz; rounded up to whole blocks of 256).
+
+--out FILE.csv: one row per design. Columns: each scattered key, mu_c (empty if none),
+unstable (0/1), growth_rate (1/s), frequency_hz (of the fastest-growing mode, empty if stable),
+onset<j>_mu_c, onset<j>_frequency_hz, onset<j>_family for every onset, and under sobol a column
+design (A, B, AB:<key>). Finished chunks go to FILE.csv.parts/ as they complete; after an
+interruption --resume continues from them (same study, checked), and the folder is removed
+once FILE.csv is written. Only CSV is written (Parquet and NetCDF would need pandas/xarray).
+
+--json prints the summary:
+  {"samples", "evaluations", "basis", "sampler", "seed", "mu_max", "scatter": [{"key", "dist"}],
+   "unstable", "propensity", "ci95": [lo, hi], "ci_method": "clopper-pearson",
+   "bands": [{"center_hz", "lower_hz", "upper_hz", "unstable", "propensity", "ci95"}],
+   "families": [{"family", "onsets", "fraction", "mu_c": {"mean", "sd", "min", "p05", "p50",
+                 "p95", "max"}, "histogram": {"edges", "counts"}}],
+   "mu_c": {"with_onset", "p05", "p50", "p95"},
+   "importance": [{"key", "rank_correlation", "sobol_first", "sobol_total"}]}
+propensity: fraction of the N designs unstable at their own friction, with the exact
+Clopper-Pearson 95 % interval; bands: base-ten 1/3-octave bands (IEC 61260-1) of the
+fastest-growing mode, each the fraction of all N designs squealing in it; importance: Spearman
+rank correlation of each key with the verdict, Sobol' indices (sobol only; else null).
+--plot FILE.png|.svg|.pdf: propensity by band, mu_c histograms, importance. Progress with an
+estimate of the time left goes to stderr for runs over 2 s (--quiet: off).
+"""
+
+
+def add_arguments(parser):
+    add_params_flag(parser)
+    parser.add_argument("--scatter", action="append", default=[], metavar="KEY=DIST",
+                        help="a scattered parameter and its distribution (repeatable)")
+    parser.add_argument("--mu", metavar="DIST", default=None,
+                        help="distribution of the operating friction coefficient (= --scatter friction=DIST)")
+    parser.add_argument("--samples", type=int, default=1000, metavar="N", help="designs (default 1000)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the study (default 0)")
+    parser.add_argument("--sampler", default="random", metavar="random|sobol|lhs", help="default random")
+    parser.add_argument("--scheduler", default="processes", metavar="synchronous|threads|processes|ADDRESS",
+                        help="Dask scheduler (default processes)")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="local workers (default: one per core)")
+    parser.add_argument("--chunk", type=int, default=None, metavar="N", help="designs per task")
+    parser.add_argument("--mu-max", type=mu_max, default=2.0, metavar="MU",
+                        help="search onsets in 0 <= |mu| <= MU (default 2)")
+    parser.add_argument("--out", type=output_file, default=None, metavar="FILE.csv", help="per-design table")
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted study from FILE.csv.parts/")
+    parser.add_argument("--plot", type=output_file, default=None, metavar="FILE.png", help="the study's figure")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+class _Progress:
+    """One line on stderr with the designs done and the time left, once a run takes > 2 s."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.t0 = time.perf_counter()
+        self.first = None  # (time, done) of the first report: resumed chunks do not count
+        self.shown = False
+
+    def __call__(self, done: int, total: int):
+        now = time.perf_counter()
+        if self.first is None:
+            self.first = (now, done)
+            return
+        if self.quiet or now - self.t0 < 2.0:
+            return
+        rate = (done - self.first[1]) / max(now - self.first[0], 1e-9)
+        eta = (total - done) / rate if rate > 0 else float("inf")
+        bar = "#" * int(30 * done / max(total, 1))
+        sys.stderr.write(f"\rmontecarlo [{bar:<30}] {100 * done / max(total, 1):5.1f}%  {done}/{total} "
+                         f"designs  {rate:8.1f}/s  eta {eta:7.1f} s ")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def run(args) -> int:
+    import shutil
+    from pathlib import Path
+
+    from brakegen import params
+    from brakegen.cli import release_warnings
+    from brakegen.errors import InputError
+    from brakegen.fileio import to_json
+    from brakegen.studies import montecarlo, summary, table
+
+    brake = params.load(args.params)
+    scatter = list(args.scatter)
+    if args.mu is not None:
+        if any(s.partition("=")[0].strip() in ("friction", "model.friction") for s in scatter):
+            raise InputError("--mu and --scatter friction=…: give the friction distribution once")
+        scatter.append(f"friction={args.mu}")
+    if args.out is not None and not args.out.lower().endswith(".csv"):
+        raise InputError(f"--out {args.out}: only .csv is written (Parquet and NetCDF need pandas/xarray, "
+                         f"which brakegen does not install)")
+    if args.resume and args.out is None:
+        raise InputError("--resume: needs --out FILE.csv (the finished chunks are kept in FILE.csv.parts/)")
+    if args.plot:
+        from brakegen.plots import figure_format
+
+        figure_format(args.plot, "--plot")
+    kind = montecarlo.scheduler_kind(args.scheduler)
+    if args.workers is not None:
+        if kind == "address":
+            raise InputError("--workers: applies to the local schedulers; a dask.distributed cluster has its own")
+        if args.workers < 1:
+            raise InputError(f"--workers {args.workers}: must be >= 1")
+    study = montecarlo.prepare(brake, scatter, args.samples, args.seed, args.sampler, args.mu_max, args.chunk)
+    client = montecarlo.connect(args.scheduler) if kind == "address" else None
+    release_warnings()
+    parts = Path(args.out + ".parts") if args.out else None
+    progress = _Progress(args.quiet)
+    try:
+        results = montecarlo.run(study, args.scheduler, args.workers, parts=parts, resume=args.resume,
+                                 progress=progress, client=client)
+    finally:
+        progress.close()
+        if client is not None:
+            client.close()
+    result = summary.summarise(study, results)
+    if args.out:
+        table.write_csv(args.out, study, results)
+        shutil.rmtree(parts, ignore_errors=True)
+    if args.plot:
+        from brakegen.studies.figures import study_figure
+
+        study_figure(args.plot, result, title=f"Monte-Carlo study — {args.params or 'reference brake'}")
+    if args.json:
+        print(to_json(result), end="")
+        return 0
+    print(_text(result, args.params or "reference brake"))
+    return 0
+
+
+def _text(s: dict, source: str) -> str:
+    lo, hi = s["ci95"]
+    lines = [f"Monte-Carlo study — {source}; {s['samples']} designs ({s['sampler']}, seed {s['seed']}), "
+             f"{s['basis']} model",
+             "scatter: " + ", ".join(f"{x['key']}={x['dist']}" for x in s["scatter"]),
+             f"squeal propensity {100 * s['propensity']:.2f} % ({s['unstable']} of {s['samples']}), "
+             f"95 % interval [{100 * lo:.2f}, {100 * hi:.2f}] % (Clopper-Pearson)", ""]
+    if s["bands"]:
+        lines.append(f"{'band Hz':>9} {'squeal %':>9} {'95 % interval':>17}")
+        for b in s["bands"]:
+            lines.append(f"{b['center_hz']:9.0f} {100 * b['propensity']:9.2f} "
+                         f"[{100 * b['ci95'][0]:6.2f}, {100 * b['ci95'][1]:6.2f}]")
+        lines.append("")
+    if s["families"]:
+        lines.append(f"{'onset family':<22} {'onsets':>7} {'mu_c p05':>9} {'p50':>8} {'p95':>8}")
+        for f in s["families"]:
+            m = f["mu_c"]
+            lines.append(f"{f['family']:<22} {f['onsets']:>7} {m['p05']:9.4f} {m['p50']:8.4f} {m['p95']:8.4f}")
+        lines.append("")
+    lines.append(f"{'key':<26} {'Spearman rho':>12} {'Sobol S1':>9}")
+    for r in s["importance"]:
+        rho = "—" if r["rank_correlation"] is None else f"{r['rank_correlation']:+.3f}"
+        s1 = "—" if r["sobol_first"] is None else f"{r['sobol_first']:.3f}"
+        lines.append(f"{r['key']:<26} {rho:>12} {s1:>9}")
+    return "\n".join(lines)

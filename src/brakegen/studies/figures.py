@@ -1,0 +1,62 @@
+"""The figure of a Monte-Carlo study, drawn from its JSON summary (brakegen.plots conventions:
+a matplotlib Figure without pyplot, rendered in memory, written atomically; .png/.svg/.pdf).
+
+Three panels: squeal propensity per 1/3-octave band with its 95 % interval; the μ_c histograms
+per onset family; the importance of each key (Spearman rank correlation with the squeal
+verdict, and the first-order Sobol' index under ``--sampler sobol``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def study_figure(path, summary: dict, title: str | None = None):
+    """Write the three-panel figure of ``summary`` (:func:`brakegen.studies.summary.summarise`)."""
+    from brakegen import plots
+
+    target = plots._check_path(path)
+    with plots._style():
+        fig = plots._new_figure(12.0, 4.2)
+        ax_b, ax_h, ax_i = fig.subplots(1, 3)
+        bands = summary["bands"]
+        if bands:
+            x = np.arange(len(bands))
+            p = np.array([b["propensity"] for b in bands])
+            lo = np.array([b["ci95"][0] for b in bands])
+            hi = np.array([b["ci95"][1] for b in bands])
+            ax_b.bar(x, 100 * p, color="tab:red", alpha=0.8)
+            ax_b.errorbar(x, 100 * p, yerr=100 * np.vstack([p - lo, hi - p]), fmt="none", ecolor="k", capsize=3)
+            ax_b.set_xticks(x, [f"{b['center_hz'] / 1000:.3g}" for b in bands], rotation=45)
+        else:
+            ax_b.text(0.5, 0.5, "no unstable design", ha="center", va="center", transform=ax_b.transAxes)
+        ax_b.set_xlabel("1/3-octave band centre (kHz)")
+        ax_b.set_ylabel("designs squealing in the band (%)")
+        lo, hi = summary["ci95"]
+        ax_b.set_title(f"propensity {100 * summary['propensity']:.1f} % "
+                       f"[{100 * lo:.1f}, {100 * hi:.1f}] of {summary['samples']}")
+        for fam in summary["families"]:
+            edges = np.array(fam["histogram"]["edges"])
+            ax_h.stairs(fam["histogram"]["counts"], edges, label=f"{fam['family']} ({fam['onsets']})")
+        ax_h.set_xlabel("critical friction μ_c (|μ| at the onset)")
+        ax_h.set_ylabel("designs")
+        ax_h.set_title("μ_c per onset family")
+        if summary["families"]:
+            ax_h.legend(fontsize="small")
+        imp = summary["importance"]
+        y = np.arange(len(imp))
+        rho = np.array([np.nan if r["rank_correlation"] is None else r["rank_correlation"] for r in imp])
+        sob = [r["sobol_first"] for r in imp]
+        has_sobol = any(v is not None for v in sob)
+        h = 0.4 if has_sobol else 0.8
+        ax_i.barh(y + (h / 2 if has_sobol else 0), np.nan_to_num(rho), height=h, label="Spearman ρ with squeal")
+        if has_sobol:
+            ax_i.barh(y - h / 2, [0.0 if v is None else v for v in sob], height=h, label="first-order Sobol' index")
+        ax_i.set_yticks(y, [r["key"] for r in imp])
+        ax_i.axvline(0.0, color="k", lw=0.8)
+        ax_i.set_xlabel("importance for the squeal verdict (dimensionless)")
+        ax_i.set_title("what drives instability")
+        ax_i.legend(fontsize="small")
+        if title:
+            fig.suptitle(title)
+        return plots._write_figure(fig, target)

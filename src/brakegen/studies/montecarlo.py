@@ -1,0 +1,344 @@
+"""Monte-Carlo studies of squeal under parameter scatter, evaluated in chunks scheduled by Dask.
+
+A :class:`Study` is a base brake, the scattered keys (:mod:`~brakegen.studies.distributions`),
+N base points, a seed and a sampler (:mod:`~brakegen.studies.samplers`). It is cut into chunks
+of whole seed blocks; :func:`evaluate_chunk` is a pure function of (study, chunk): it draws the
+chunk's points from the seed alone, turns them into parameter values and evaluates the brake
+model for all of them in one call (:func:`brakegen.studies.paper_batch.evaluate`, or
+:func:`brakegen.studies.ritz_batch.evaluate` for ``basis = "ritz"``). So the results — bit for
+bit — do not depend on the scheduler, the number of workers or the chunk size.
+
+:func:`run` schedules the chunks with Dask: ``"synchronous"``, ``"threads"`` or
+``"processes"`` (the local schedulers, ``num_workers`` = workers), or the address of a
+``dask.distributed`` scheduler (``tcp://HOST:PORT``; :func:`connect` checks that it answers
+before any work). With a parts folder each finished chunk is written there at once
+(atomically: a chunk file is complete or absent) beside a manifest of the study; a study that
+was interrupted is resumed from the chunks present, and the folder is removed once the outputs
+are written (by the command).
+
+Per row (a design): the scattered values, every onset (μ_c = |μ| in the design's friction
+direction, Hz, family label), μ_c = the smallest onset (NaN: none up to ``mu_max``), and at
+the design's own friction the largest growth rate σ (1/s), the frequency of that mode (NaN
+unless it grows) and whether it grows beyond the band of :mod:`brakegen.stability.band`.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from brakegen.errors import InputError
+from brakegen.studies import samplers
+from brakegen.studies.distributions import Scatter, check_support, parse_scatter
+
+#: Largest number of base points a study accepts.
+MAX_SAMPLES = 100_000_000
+#: Default base points per chunk: the paper model's batched path (≈ 0.4 ms per design, a few
+#: MB per thousand designs), the Ritz loop (seconds per design).
+DEFAULT_CHUNK = {"paper": 4096, "ritz": samplers.BLOCK}
+LOCAL_SCHEDULERS = ("synchronous", "threads", "processes")
+_GEOMETRY = ("leading.start", "leading.arc", "trailing.start", "trailing.arc")
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study (build it with :func:`prepare`). ``chunk``: base points per chunk, a
+    multiple of :data:`~brakegen.studies.samplers.BLOCK`."""
+
+    brake: object
+    scatters: tuple[Scatter, ...]
+    samples: int
+    seed: int
+    sampler: str = "random"
+    mu_max: float = 2.0
+    chunk: int = 4096
+    _texts: tuple[str, ...] = field(default=(), compare=False, repr=False)
+
+    @property
+    def keys(self) -> list[str]:
+        return [s.key for s in self.scatters]
+
+    @property
+    def basis(self) -> str:
+        return self.brake.model.basis
+
+    @property
+    def rows_per_point(self) -> int:
+        return samplers.rows_per_point(self.sampler, len(self.scatters))
+
+    @property
+    def rows(self) -> int:
+        return self.samples * self.rows_per_point
+
+    def chunks(self) -> list[tuple[int, int]]:
+        """(start, stop) base points of each chunk, in order."""
+        return [(a, min(a + self.chunk, self.samples)) for a in range(0, self.samples, self.chunk)]
+
+    def manifest(self) -> dict:
+        """What identifies the study's numbers (the parts folder's ``study.json``)."""
+        from brakegen import __version__
+
+        return {"brakegen": __version__, "params": self.brake.to_toml(), "basis": self.basis,
+                "scatter": [f"{s.key}={s.text}" for s in self.scatters], "samples": self.samples,
+                "seed": self.seed, "sampler": self.sampler, "mu_max": self.mu_max, "chunk": self.chunk,
+                "block": samplers.BLOCK}
+
+
+def _check_values(brake, scatters) -> None:
+    """Every sampled range's ends through the parameter file's checks (and, for the paper
+    model, the assembly's: characteristic values, matrix magnitudes); the shoe geometry at the
+    corners of its box (overlap is linear in start and arc, so the corners decide)."""
+    import itertools
+
+    from brakegen.assembly import assemble
+
+    for s in scatters:
+        try:
+            brake.value(s.key)
+        except InputError as exc:
+            raise InputError(f"--scatter {s.key}: {exc}") from None
+        for end in s.bounds:
+            try:
+                b = brake.with_value(s.key, end)
+                if brake.model.basis == "paper":
+                    assemble(b)
+            except InputError as exc:
+                raise InputError(f"--scatter {s.key}={s.text} (sampled range end {end:.6g}): {exc}") from None
+    geo = [s for s in scatters if s.key in _GEOMETRY]
+    if len(geo) > 1:
+        for corner in itertools.product(*(s.bounds for s in geo)):
+            b = brake
+            try:
+                for s, v in zip(geo, corner):
+                    b = b.with_value(s.key, v)
+            except InputError as exc:
+                where = ", ".join(f"{s.key}={v:.6g}" for s, v in zip(geo, corner))
+                raise InputError(f"--scatter at {where} (a corner of the sampled ranges): {exc}") from None
+
+
+def prepare(brake, scatter: list[str], samples: int, seed: int, sampler: str = "random",
+            mu_max: float = 2.0, chunk: int | None = None) -> Study:
+    """Parse and validate everything a study needs, before any work (InputError, one line)."""
+    if not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
+        raise InputError(f"--samples {samples}: must be an integer in 1 … {MAX_SAMPLES}")
+    if not isinstance(seed, int) or seed < 0:
+        raise InputError(f"--seed {seed}: must be an integer >= 0")
+    if not (isinstance(mu_max, (int, float)) and math.isfinite(mu_max) and mu_max > 0):
+        raise InputError(f"--mu-max {mu_max}: must be a finite number > 0")
+    parsed = [parse_scatter(t) for t in scatter]
+    seen = set()
+    for s in parsed:
+        if s.key in seen:
+            raise InputError(f"--scatter {s.key}: given twice")
+        seen.add(s.key)
+        check_support(s)
+    samplers.check(sampler, samples, len(parsed))
+    if brake.model.basis == "ritz" and any(s.key.startswith("model.damping.") for s in parsed):
+        raise InputError('--scatter model.damping.*: damping is not supported with basis = "ritz"')
+    _check_values(brake, parsed)
+    if chunk is None:
+        chunk = DEFAULT_CHUNK[brake.model.basis]
+    if not isinstance(chunk, int) or chunk < 1:
+        raise InputError(f"--chunk {chunk}: must be a positive integer")
+    chunk = -(-chunk // samplers.BLOCK) * samplers.BLOCK  # whole seed blocks
+    return Study(brake, tuple(parsed), samples, seed, sampler, float(mu_max), chunk, tuple(scatter))
+
+
+def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
+    """The rows of base points start … stop − 1: a pure function of its arguments.
+
+    Returns arrays: "start", "stop" (base points), "values" (rows, d), "design" (rows,) int8 —
+    0 for A (every row of random/lhs), 1 for B, 2 + i for AB^(i) of the Saltelli design —,
+    "onset_mu", "onset_hz", "onset_family" (rows, k), "mu_c", "growth_rate", "frequency_hz",
+    "unstable" (rows,).
+    """
+    d = len(study.scatters)
+    u = samplers.unit_points(study.sampler, study.seed, d, study.samples, start, stop)
+    X = np.empty_like(u)
+    for i, s in enumerate(study.scatters):
+        X[:, i] = s.sample(u[:, i])
+    if study.basis == "ritz":
+        from brakegen.studies import ritz_batch
+
+        out = ritz_batch.evaluate(study.brake, study.keys, X, study.mu_max)
+    else:
+        from brakegen.studies import paper_batch
+
+        out = paper_batch.evaluate(study.brake, study.keys, X, study.mu_max)
+    rpp = study.rows_per_point
+    out["design"] = np.tile(np.arange(rpp, dtype=np.int8), stop - start)
+    out["values"] = X
+    with np.errstate(all="ignore"):
+        mu = out["onset_mu"]
+        out["mu_c"] = np.where(np.all(np.isnan(mu), axis=1), np.nan,
+                               np.nanmin(np.where(np.isnan(mu), np.inf, mu), axis=1)) if mu.shape[1] else \
+            np.full(len(X), np.nan)
+    out["start"], out["stop"] = np.int64(start), np.int64(stop)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# parts folder: one file per finished chunk, a manifest, resume
+
+
+def _chunk_name(start: int, stop: int) -> str:
+    return f"chunk-{start:012d}-{stop:012d}.npz"
+
+
+def _save_chunk(folder: Path, result: dict) -> None:
+    from brakegen.fileio import atomic_write
+
+    buffer = io.BytesIO()
+    np.savez(buffer, **result)
+    atomic_write(folder / _chunk_name(int(result["start"]), int(result["stop"])), buffer.getvalue())
+
+
+def _load_chunk(path: Path) -> dict | None:
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            return {k: f[k] for k in f.files}
+    except (OSError, ValueError, EOFError, KeyError):  # unreadable: recomputed
+        return None
+
+
+def open_parts(folder, study: Study, resume: bool) -> dict[tuple[int, int], dict]:
+    """Prepare the parts folder; return the chunks already finished there (resume).
+
+    Without ``resume`` an existing folder is an error (an unfinished study is there); with it,
+    the folder's manifest must be this study's.
+    """
+    from brakegen.fileio import atomic_write, make_folder
+
+    folder = Path(folder)
+    manifest = folder / "study.json"
+    if folder.exists() and not resume:
+        raise InputError(f"{folder}: an unfinished study is there; pass --resume to continue it "
+                         f"(or remove the folder to start again)")
+    mine = study.manifest()
+    if folder.exists():
+        try:
+            theirs = json.loads(manifest.read_text())
+        except (OSError, ValueError):
+            raise InputError(f"{manifest}: missing or unreadable; not a study's parts folder") from None
+        for key in mine:
+            if theirs.get(key) != mine[key]:
+                raise InputError(f"--resume: the study in {folder} differs in {key} "
+                                 f"({theirs.get(key)!r} there, {mine[key]!r} now)")
+    else:
+        make_folder(folder)
+        atomic_write(manifest, json.dumps(mine, indent=1) + "\n")
+    done = {}
+    for a, b in study.chunks():
+        path = folder / _chunk_name(a, b)
+        if path.exists():
+            got = _load_chunk(path)
+            if got is not None:
+                done[(a, b)] = got
+    return done
+
+
+# ---------------------------------------------------------------------------------------------
+# scheduling
+
+
+def scheduler_kind(text: str) -> str:
+    """"synchronous" | "threads" | "processes" | "address" for a --scheduler value."""
+    if text in LOCAL_SCHEDULERS:
+        return text
+    if "://" in text or (":" in text and text.rsplit(":", 1)[1].isdigit()):
+        return "address"
+    raise InputError(f"--scheduler {text!r}: allowed: {', '.join(LOCAL_SCHEDULERS)} or the address of a "
+                     f"dask.distributed scheduler (tcp://HOST:PORT)")
+
+
+def connect(address: str, timeout: float = 10.0):
+    """A ``distributed.Client`` on the scheduler at ``address``; InputError if it does not answer."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=f"{timeout}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise InputError(f"--scheduler {address}: cannot reach a dask scheduler there ({reason[:160]})") from None
+
+
+def run(study: Study, scheduler: str = "processes", workers: int | None = None, parts=None,
+        resume: bool = False, progress=None, client=None) -> dict:
+    """Evaluate every chunk; return the concatenated results (:func:`assemble`).
+
+    ``scheduler``: a local scheduler's name or a dask.distributed address (``client``: an open
+    :func:`connect` client for it). ``parts``: folder for the finished chunks (resume).
+    ``progress(done_rows, total_rows)`` after each chunk.
+    """
+    import dask
+
+    kind = scheduler_kind(scheduler)
+    done = open_parts(parts, study, resume) if parts is not None else {}
+    todo = [c for c in study.chunks() if c not in done]
+    rows = study.rows_per_point
+    count = [sum((b - a) * rows for a, b in done)]
+
+    def finished(result):
+        key = (int(result["start"]), int(result["stop"]))
+        if parts is not None:
+            _save_chunk(Path(parts), result)
+        done[key] = result
+        count[0] += (key[1] - key[0]) * rows
+        if progress is not None:
+            progress(count[0], study.rows)
+
+    if progress is not None:
+        progress(count[0], study.rows)
+    if todo and kind == "address":
+        from distributed import as_completed
+
+        own = client is None
+        client = connect(scheduler) if own else client
+        try:
+            futures = [client.submit(evaluate_chunk, study, a, b, pure=False) for a, b in todo]
+            for future in as_completed(futures):
+                finished(future.result())
+        finally:
+            if own:
+                client.close()
+    elif todo:
+        from dask.callbacks import Callback
+
+        class _Saver(Callback):
+            def _posttask(self, key, result, dsk, state, worker_id):
+                if isinstance(result, dict) and "start" in result:
+                    finished(result)
+
+        tasks = [dask.delayed(evaluate_chunk, pure=False)(study, a, b) for a, b in todo]
+        options = {"scheduler": kind}
+        if kind != "synchronous":
+            options["num_workers"] = workers or os.cpu_count() or 1
+        with _Saver():
+            dask.compute(*tasks, **options)
+    return assemble([done[c] for c in study.chunks()])
+
+
+def assemble(parts: list[dict]) -> dict:
+    """Concatenate chunk results in order (onset columns padded to the widest chunk)."""
+    k = max((p["onset_mu"].shape[1] for p in parts), default=0)
+
+    def pad(a, fill):
+        if a.shape[1] == k:
+            return a
+        out = np.full((a.shape[0], k), fill, dtype=a.dtype)
+        out[:, :a.shape[1]] = a
+        return out
+
+    out = {name: np.concatenate([p[name] for p in parts]) for name in
+           ("values", "design", "mu_c", "growth_rate", "frequency_hz", "unstable")}
+    out["onset_mu"] = np.concatenate([pad(p["onset_mu"], np.nan) for p in parts])
+    out["onset_hz"] = np.concatenate([pad(p["onset_hz"], np.nan) for p in parts])
+    fam = [pad(p["onset_family"].astype("U32"), "") for p in parts]
+    out["onset_family"] = np.concatenate(fam) if fam else np.empty((0, k), dtype="U32")
+    return out

@@ -1,0 +1,237 @@
+"""The paper's per-order 4-DOF model for many designs at once: parameter rows → onsets.
+
+:func:`evaluate` takes a base brake, the scattered keys and an (n, d) array of their values
+(file units: SI, degrees) and returns, per design, every drum order's flutter onset and the
+growth rate at the design's own friction — with no per-design Python object:
+
+1. :func:`design_columns` resolves the rows into per-design arrays of the 24 kernel arguments
+   (the drum's rectangular form derived, ``shoe.*`` applied to both shoes unless a shoe
+   overrides the key, as a parameter file resolves it), the lining stiffness
+   L = E·b·r_c/h, the signed friction and the damping ratios;
+2. :func:`characteristic_values` solves eq. 15/16 for every arc at once with
+   ``scipy.optimize.elementwise.find_root`` (Chandrupatla's bracketing method on the branch
+   of order n, the bracket of :func:`brakegen.shoe._exact_scalar`) — "improved"/"okamura" are
+   closed forms;
+3. the generated kernels (:func:`brakegen.kernels.matrices`) evaluate M, K, A, B for all
+   (order, design) pairs in one call;
+4. :func:`onsets` finds the first growing |μ| of every system by a batched scan of
+   :data:`N_SCAN` intervals of [0, μ_max] with :func:`brakegen.stability.growth_rates`
+   (closed-form quartic, LAPACK where unsure), then bisection of the first bracket on the same
+   verdict (undamped) or on σ > 0 (damped: the onset is where σ crosses 0, as
+   :func:`~brakegen.stability.flutter_onset` refines it).
+
+"Growing" is the stated band of :mod:`brakegen.stability.band` on the fastest-growing mode:
+σ > 5e-8·|s|. What the scan does not guarantee and :func:`~brakegen.stability.flutter_onset`
+does (its adaptive first-order checks): a flutter window that opens and closes between two
+scan nodes (narrower than μ_max/N_SCAN) is missed. tests/test_montecarlo.py compares random
+designs with ``brakegen stability``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from brakegen import kernels
+from brakegen.stability.band import NEUTRAL
+
+#: Intervals of the onset scan on [0, μ_max] (flutter_onset starts from 64 and refines).
+N_SCAN = 128
+#: Bisection steps of a bracket: (μ_max/N_SCAN)·2⁻³² ≈ 4e-12 for μ_max = 2 (the band's own
+#: offset from the coalescence is ~1e-8 relative: flutter_onset refines on the pair's distance).
+N_BISECT = 32
+_SHOE_PROPS = ("E", "rho", "area", "inertia", "radius")
+
+
+def design_columns(brake, keys, X) -> dict:
+    """Per-design arrays (n,) of every input of the paper model (module docstring, step 1).
+
+    Returns {"args": {kernel argument (no S): array or float}, "L", "mu" (signed friction of
+    the equations of motion), "direction" (±1, the onset search direction as
+    :attr:`~brakegen.params.Model.friction_direction`), "zeta" (n, 4) or None, "arcs"
+    {shoe: degrees}}.
+    """
+    X = np.asarray(X, dtype=float)
+    n = X.shape[0]
+    col = {k: X[:, i] for i, k in enumerate(keys)}
+    d, m = brake.drum, brake.model
+
+    def get(key, default):
+        return col[key] if key in col else np.full(n, float(default))
+
+    args = {"drum_E": get("drum.E", d.E), "drum_rho": get("drum.rho", d.rho)}
+    if d.form == "rectangular":
+        br, wall, length = (get(f"drum.{k}", getattr(d, k)) for k in ("braking_radius", "wall", "length"))
+        args.update(drum_radius=br + wall / 2.0, drum_area=length * wall, drum_inertia=length * wall ** 3 / 12.0)
+    else:
+        args.update({f"drum_{k}": get(f"drum.{k}", getattr(d, k)) for k in ("radius", "area", "inertia")})
+    arcs = {}
+    for prefix, name in (("ss", "trailing"), ("sp", "leading")):
+        part = getattr(brake, name)
+        own = brake._doc.get(name, {})
+        for prop in _SHOE_PROPS:
+            if f"{name}.{prop}" in col:
+                args[f"{prefix}_{prop}"] = col[f"{name}.{prop}"]
+            elif prop not in own and f"shoe.{prop}" in col:
+                args[f"{prefix}_{prop}"] = col[f"shoe.{prop}"]
+            else:
+                args[f"{prefix}_{prop}"] = np.full(n, float(getattr(part, prop)))
+        start, arc = get(f"{name}.start", part.start), get(f"{name}.arc", part.arc)
+        args[f"{prefix}_half_arc"] = np.radians(arc) / 2.0
+        args[f"{prefix}_mid"] = np.radians(start + arc / 2.0)
+        arcs[name] = arc
+    ln = brake.lining
+    L = (get("lining.E", ln.E) * get("lining.width", ln.width) * get("lining.contact_radius", ln.contact_radius)
+         / get("lining.thickness", ln.thickness))
+    mu = m.rotation_sign * get("friction", m.friction)
+    direction = np.where(mu == 0, m.rotation_sign, np.sign(mu))
+    ratios = [get(f"model.damping.{k}", getattr(m.damping, k)) for k in ("trailing", "leading", "drum")]
+    zeta = None
+    if any(np.any(r != 0) for r in ratios):
+        zeta = np.stack([ratios[0], ratios[1], ratios[2], ratios[2]], axis=-1)
+    return {"args": args, "L": L, "mu": mu, "direction": direction, "zeta": zeta, "arcs": arcs}
+
+
+def _residual(x, h, family):
+    """Eq. 15/16 times cos x (sin x), as :func:`brakegen.shoe._residual`, elementwise."""
+    r = math.sqrt(2.0) * h
+    y = np.sqrt(np.maximum((x - r) * (x + r), 0.0))
+    if family == "symmetric":
+        return x * np.sin(x) + (y * np.tanh(y)) * np.cos(x)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ycothy = np.where(y > 0.0, y / np.tanh(y), 1.0)
+    return x * np.cos(x) - ycothy * np.sin(x)
+
+
+def characteristic_values(arc_deg, order: int, family: str, method: str):
+    """(λ1, λ3) per arc (degrees, any shape), batched; the same roots as
+    :func:`brakegen.shoe.characteristic_values` (which solves them one by one with brentq).
+    Arcs must have a real λ3 for this order (validated at the sampled range's ends)."""
+    from brakegen import shoe
+
+    arc = np.radians(np.asarray(arc_deg, dtype=float))
+    if method != "exact":
+        return shoe.characteristic_values(arc, order, family=family, method=method)
+    from scipy.optimize import elementwise
+
+    h = 0.5 * arc
+    n = int(order)
+    lo, hi = ((n - 0.5) * math.pi, n * math.pi) if family == "symmetric" else (n * math.pi, (n + 0.5) * math.pi)
+    lo = np.maximum(lo, math.sqrt(2.0) * h)
+    res = elementwise.find_root(lambda x, hh: _residual(x, hh, family), (lo, np.full_like(h, hi)), args=(h,),
+                                tolerances=dict(xatol=1e-300, xrtol=4 * np.finfo(float).eps, fatol=0.0, frtol=0.0))
+    x = res.x
+    r = math.sqrt(2.0) * h
+    y = np.sqrt(np.maximum((x - r) * (x + r), 0.0))
+    return x / h, y / h
+
+
+def _verdict(M, K, C):
+    """(growing, σ, ω) of the fastest-growing mode per system (band of stability.band)."""
+    from brakegen.stability import growth_rates
+
+    sigma, omega = growth_rates(M, K, C)
+    om = np.nan_to_num(omega)
+    grow = sigma > NEUTRAL * np.hypot(sigma, om)
+    return grow, sigma, om
+
+
+def onsets(M, K0, K1, C, direction, mu_max: float):
+    """First |μ| in [0, mu_max] with a growing mode of M ẍ + C ẋ + (K0 + μ·dir·K1) x = 0, per
+    system (arrays (n, 4, 4); C None or (n, 4, 4); ``direction`` (n,) ±1).
+
+    Returns (mu_c, frequency_hz), NaN where none is found (module docstring for the method)."""
+    n = K0.shape[0]
+    K1d = K1 * direction[:, None, None]
+    sub = (lambda a, idx: None if a is None else a[idx])
+    mu_c = np.full(n, np.nan)
+    freq = np.full(n, np.nan)
+    first = np.full(n, -1)
+    todo = np.arange(n)
+    Mt, K0t, K1t, Ct = M, K0, K1d, C
+    step = mu_max / N_SCAN
+    for k in range(N_SCAN + 1):
+        if todo.size == 0:
+            break
+        p = k * step
+        grow, _, om = _verdict(Mt, K0t + p * K1t, Ct)
+        if not np.any(grow):
+            continue
+        hit = todo[grow]
+        first[hit] = k
+        if k == 0:
+            mu_c[hit], freq[hit] = 0.0, om[grow] / (2 * math.pi)
+        keep = ~grow  # drop the systems found (compacted only when some are)
+        todo, Mt, K0t, K1t, Ct = todo[keep], Mt[keep], K0t[keep], K1t[keep], sub(Ct, keep)
+    idx = np.flatnonzero(first > 0)
+    if idx.size:
+        lo = (first[idx] - 1) * step
+        hi = first[idx] * step
+        Mi, K0i, K1i, Ci = M[idx], K0[idx], K1d[idx], sub(C, idx)
+        for _ in range(N_BISECT):
+            mid = 0.5 * (lo + hi)
+            grow, sigma, _ = _verdict(Mi, K0i + mid[:, None, None] * K1i, Ci)
+            up = (sigma > 0) if C is not None else grow
+            hi = np.where(up, mid, hi)
+            lo = np.where(up, lo, mid)
+        _, _, om = _verdict(Mi, K0i + hi[:, None, None] * K1i, Ci)
+        # a doublet split at once by friction (flutter_onset's start "doublet"): onset 0
+        mu_c[idx] = np.where(hi <= 1e-11 * mu_max, 0.0, hi)
+        freq[idx] = om / (2 * math.pi)
+    return mu_c, freq
+
+
+def evaluate(brake, keys, X, mu_max: float = 2.0, backend: str = "numpy") -> dict:
+    """Every drum order's onset and the operating point of each design (rows of X).
+
+    Returns arrays: "onset_mu" (n, orders) μ_c (NaN: none up to mu_max), "onset_hz" (n,
+    orders), "onset_family" (n, orders) labels "S=<S>" (in the paper model an onset family is a
+    drum order: its two merging modes are that order's), "growth_rate" (n,) the largest σ over
+    the orders at the design's signed friction (1/s), "frequency_hz" (n,) of that mode (NaN
+    unless it grows), "unstable" (n,) bool (beyond the band).
+    """
+    from brakegen.stability import component_damping
+
+    m = brake.model
+    orders = np.array(m.drum_orders, dtype=float)
+    cols = design_columns(brake, keys, X)
+    n = cols["L"].shape[0]
+    args = dict(cols["args"])
+    for prefix, name in (("ss", "trailing"), ("sp", "leading")):
+        arc = cols["arcs"][name]
+        if np.all(arc == arc[0]):  # not scattered: one root for all
+            l1, l3 = characteristic_values(arc[:1], m.order, m.family, m.method)
+            l1, l3 = np.full(n, l1[0]), np.full(n, l3[0])
+        else:
+            l1, l3 = characteristic_values(arc, m.order, m.family, m.method)
+        args[f"{prefix}_lam1"], args[f"{prefix}_lam3"] = l1, l3
+    full = {"S": orders[:, None]}
+    full.update({k: np.asarray(v)[None, :] for k, v in args.items()})
+    M, K, A, B = kernels.matrices(m.field, m.family, full, backend=backend)  # (orders, n, 4, 4)
+    no = len(orders)
+    L = cols["L"][None, :, None, None]
+    K0 = (K - L * A).reshape(-1, 4, 4)
+    K1 = (-L * B).reshape(-1, 4, 4)
+    Mf = M.reshape(-1, 4, 4)
+    C = None
+    if cols["zeta"] is not None:
+        C = component_damping(M, K, np.broadcast_to(cols["zeta"][None], (no, n, 4))).reshape(-1, 4, 4)
+    direction = np.tile(cols["direction"], no)
+    mu_c, f_c = onsets(Mf, K0, K1, C, direction, mu_max)
+    mu = np.tile(cols["mu"], no)
+    grow, sigma, om = _verdict(Mf, K0 + mu[:, None, None] * K1, C)
+    sigma, om, grow = (a.reshape(no, n) for a in (sigma, om, grow))
+    top = np.argmax(sigma, axis=0)
+    cols_n = np.arange(n)
+    g_top, w_top = sigma[top, cols_n], om[top, cols_n]
+    unstable = grow[top, cols_n]
+    labels = np.array([f"S={int(S)}" for S in orders])
+    return {
+        "onset_mu": mu_c.reshape(no, n).T.copy(),
+        "onset_hz": f_c.reshape(no, n).T.copy(),
+        "onset_family": np.broadcast_to(labels, (n, no)).copy(),
+        "growth_rate": g_top + 0.0,
+        "frequency_hz": np.where(unstable, w_top / (2 * math.pi), np.nan),
+        "unstable": unstable,
+    }
