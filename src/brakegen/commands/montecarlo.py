@@ -19,8 +19,8 @@ leading.*, trailing.*, lining.*, model.damping.drum|leading|trailing) or frictio
 --scatter friction=DIST (the operating friction coefficient, signed by model.rotation). DIST, in
 the key's unit (SI, degrees): normal:MEAN:SD, normal:MEAN:SD% (SD a percentage of |MEAN|),
 lognormal:MEAN:SD[%] (mean and SD of the value, MEAN > 0), truncnormal:MEAN:SD[%]:LO:HI,
-uniform:LO:HI, triangular:LO:MODE:HI. Each distribution is sampled between its 1e-12 and
-1 - 1e-12 quantiles, and both ends are checked like a parameter file's values before any work;
+uniform:LO:HI, triangular:LO:MODE:HI. Each distribution is sampled between its 1e-9 and
+1 - 1e-9 quantiles, and both ends are checked like a parameter file's values before any work;
 one with more mass than that outside the key's allowed range (a normal modulus that can go
 negative) is refused.
 

@@ -14,7 +14,8 @@ u is first clipped to [:data:`TAIL`, 1 − TAIL]: the sampled range is then fini
 before any work, so it is validated up front (each end through the parameter file's own
 checks, :meth:`~brakegen.params.Brake.with_value`) and a study never meets an invalid value
 half-way. A distribution whose mass outside the key's allowed range exceeds TAIL (a normal
-modulus with SD = MEAN/3 puts 0.13 % of the samples below zero) is refused, naming the key,
+modulus with SD = MEAN/3 puts 0.13 % of the samples below zero; 6 SD from the mean leave
+1e-9) is refused, naming the key,
 the fraction and what is allowed — use ``truncnormal`` or ``lognormal`` for such a key.
 Clipping moves at most a fraction 2·TAIL of the samples, each to its tail quantile.
 """
@@ -29,7 +30,7 @@ import numpy as np
 from brakegen.errors import InputError
 
 #: Tail mass clipped at either end of every distribution (see the module docstring).
-TAIL = 1e-12
+TAIL = 1e-9
 
 #: The scatterable keys beyond the parameter file's numeric keys: ``friction`` (the operating
 #: Coulomb coefficient, ``model.friction``) and the damping ratios (``model.damping.*``).

@@ -259,8 +259,17 @@ def scheduler_kind(text: str) -> str:
 
 def connect(address: str, timeout: float = 10.0):
     """A ``distributed.Client`` on the scheduler at ``address``; InputError if it does not answer."""
+    import socket
+    from urllib.parse import urlsplit
+
     from distributed import Client
 
+    where = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:  # a refused or unroutable address fails here at once, not after the client's retries
+        if where.hostname and where.port:
+            socket.create_connection((where.hostname, where.port), timeout=timeout).close()
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--scheduler {address}: cannot reach a dask scheduler there ({exc})") from None
     try:
         return Client(address, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -302,7 +311,7 @@ def run(study: Study, scheduler: str = "processes", workers: int | None = None, 
         client = connect(scheduler) if own else client
         try:
             futures = [client.submit(evaluate_chunk, study, a, b, pure=False) for a, b in todo]
-            for future in as_completed(futures):
+            for future in as_completed(futures, loop=client.loop):
                 finished(future.result())
         finally:
             if own:

@@ -141,45 +141,81 @@ def onsets(M, K0, K1, C, direction, mu_max: float):
     """First |μ| in [0, mu_max] with a growing mode of M ẍ + C ẋ + (K0 + μ·dir·K1) x = 0, per
     system (arrays (n, 4, 4); C None or (n, 4, 4); ``direction`` (n,) ±1).
 
-    Returns (mu_c, frequency_hz), NaN where none is found (module docstring for the method)."""
+    Returns (mu_c, frequency_hz), NaN where none is found (module docstring for the method).
+    Few systems are evaluated at many scan nodes per call (the work per call stays near
+    :data:`BATCH` points); each system meets the same μ values whatever its companions.
+    """
     n = K0.shape[0]
     K1d = K1 * direction[:, None, None]
-    sub = (lambda a, idx: None if a is None else a[idx])
     mu_c = np.full(n, np.nan)
     freq = np.full(n, np.nan)
     first = np.full(n, -1)
-    todo = np.arange(n)
-    Mt, K0t, K1t, Ct = M, K0, K1d, C
     step = mu_max / N_SCAN
-    for k in range(N_SCAN + 1):
-        if todo.size == 0:
-            break
-        p = k * step
-        grow, _, om = _verdict(Mt, K0t + p * K1t, Ct)
-        if not np.any(grow):
+    todo = np.arange(n)
+    Mt, K0t, K1t, Ct = M, K0, K1d, C  # the systems still scanned (compacted when some are found)
+    k0 = 0
+    while k0 <= N_SCAN and todo.size:
+        nodes = np.arange(k0, min(N_SCAN + 1, k0 + max(1, BATCH // todo.size)))
+        p = nodes * step
+        m = todo.size
+        if len(nodes) == 1:
+            grow, _, om = _verdict(Mt, K0t + p[0] * K1t, Ct)
+        else:  # (nodes, systems) points, node-major
+            grow, _, om = _verdict(_tile(Mt, len(nodes)), (K0t[None] + p[:, None, None, None] * K1t[None]).reshape(-1, 4, 4),
+                                   None if Ct is None else _tile(Ct, len(nodes)))
+        k0 = nodes[-1] + 1
+        grow, om = grow.reshape(len(nodes), m), om.reshape(len(nodes), m)
+        any_ = grow.any(axis=0)
+        if not any_.any():
             continue
-        hit = todo[grow]
-        first[hit] = k
-        if k == 0:
-            mu_c[hit], freq[hit] = 0.0, om[grow] / (2 * math.pi)
-        keep = ~grow  # drop the systems found (compacted only when some are)
-        todo, Mt, K0t, K1t, Ct = todo[keep], Mt[keep], K0t[keep], K1t[keep], sub(Ct, keep)
+        j = np.argmax(grow, axis=0)  # first growing node per system in this block
+        first[todo[any_]] = nodes[j[any_]]
+        at0 = any_ & (nodes[j] == 0)
+        mu_c[todo[at0]] = 0.0
+        freq[todo[at0]] = om[0, at0] / (2 * math.pi)
+        keep = ~any_
+        todo, Mt, K0t, K1t = todo[keep], Mt[keep], K0t[keep], K1t[keep]
+        Ct = None if Ct is None else Ct[keep]
     idx = np.flatnonzero(first > 0)
     if idx.size:
         lo = (first[idx] - 1) * step
         hi = first[idx] * step
-        Mi, K0i, K1i, Ci = M[idx], K0[idx], K1d[idx], sub(C, idx)
-        for _ in range(N_BISECT):
-            mid = 0.5 * (lo + hi)
-            grow, sigma, _ = _verdict(Mi, K0i + mid[:, None, None] * K1i, Ci)
-            up = (sigma > 0) if C is not None else grow
-            hi = np.where(up, mid, hi)
-            lo = np.where(up, lo, mid)
+        Mi, K0i, K1i, Ci = M[idx], K0[idx], K1d[idx], None if C is None else C[idx]
+        # plain bisection, whatever the batch: the points a system is evaluated at must not
+        # depend on which other systems share its chunk (bit-identical results)
+        k, steps = 1, N_BISECT
+        frac = np.arange(1, k + 1) / (k + 1)
+        for _ in range(steps):
+            pts = lo[None] + frac[:, None] * (hi - lo)[None]  # (k, m)
+            grow, sigma, _ = _verdict(_tile(Mi, k), (K0i[None] + pts[..., None, None] * K1i[None]).reshape(-1, 4, 4),
+                                      None if Ci is None else _tile(Ci, k))
+            up = ((sigma > 0) if C is not None else grow).reshape(k, -1)
+            # the first growing interior point bounds the onset from above, the one before from below
+            has = up.any(axis=0)
+            j = np.where(has, np.argmax(up, axis=0), k)
+            new_hi = np.where(has, pts[np.minimum(j, k - 1), np.arange(idx.size)], hi)
+            new_lo = np.where(j > 0, pts[np.maximum(j - 1, 0), np.arange(idx.size)], lo)
+            lo, hi = new_lo, new_hi
         _, _, om = _verdict(Mi, K0i + hi[:, None, None] * K1i, Ci)
         # a doublet split at once by friction (flutter_onset's start "doublet"): onset 0
         mu_c[idx] = np.where(hi <= 1e-11 * mu_max, 0.0, hi)
         freq[idx] = om / (2 * math.pi)
     return mu_c, freq
+
+
+#: Points per growth_rates call the scan aims at (≈ 10 MB of matrices).
+BATCH = 32768
+
+
+def _tile(A, k):
+    """A (m, 4, 4) repeated k times, node-major: (k·m, 4, 4)."""
+    return np.broadcast_to(A[None], (k,) + A.shape).reshape(-1, 4, 4)
+
+
+def _scalar_lams(arc_deg: float, m):
+    from brakegen import shoe
+
+    return shoe.characteristic_values(math.radians(arc_deg), m.order, family=m.family, method=m.method)
 
 
 def evaluate(brake, keys, X, mu_max: float = 2.0, backend: str = "numpy") -> dict:
@@ -190,37 +226,52 @@ def evaluate(brake, keys, X, mu_max: float = 2.0, backend: str = "numpy") -> dic
     drum order: its two merging modes are that order's), "growth_rate" (n,) the largest σ over
     the orders at the design's signed friction (1/s), "frequency_hz" (n,) of that mode (NaN
     unless it grows), "unstable" (n,) bool (beyond the band).
+
+    The friction changes no matrix: designs that differ only in it (a study of the operating
+    μ alone) share one assembly and one onset scan — rows are grouped by their other values
+    and their search direction.
     """
     from brakegen.stability import component_damping
 
+    X = np.asarray(X, dtype=float)
     m = brake.model
+    n = len(X)
+    mu = m.rotation_sign * (X[:, keys.index("friction")] if "friction" in keys else np.full(n, m.friction))
+    direction = np.where(mu == 0, m.rotation_sign, np.sign(mu))
+    other = [i for i, k in enumerate(keys) if k != "friction"]
+    _, first, inverse = np.unique(np.column_stack([X[:, other], direction]), axis=0,
+                                  return_index=True, return_inverse=True)
+    order = np.sort(first)  # one representative per distinct design, in order of appearance
+    pick = np.searchsorted(order, first[inverse.reshape(-1)])
+    Xu = X[order]
+    nu = len(order)
     orders = np.array(m.drum_orders, dtype=float)
-    cols = design_columns(brake, keys, X)
-    n = cols["L"].shape[0]
+    cols = design_columns(brake, keys, Xu)
     args = dict(cols["args"])
     for prefix, name in (("ss", "trailing"), ("sp", "leading")):
         arc = cols["arcs"][name]
         if np.all(arc == arc[0]):  # not scattered: one root for all
-            l1, l3 = characteristic_values(arc[:1], m.order, m.family, m.method)
-            l1, l3 = np.full(n, l1[0]), np.full(n, l3[0])
+            l1, l3 = _scalar_lams(float(arc[0]), m)
+            l1, l3 = np.full(nu, l1), np.full(nu, l3)
         else:
             l1, l3 = characteristic_values(arc, m.order, m.family, m.method)
         args[f"{prefix}_lam1"], args[f"{prefix}_lam3"] = l1, l3
     full = {"S": orders[:, None]}
     full.update({k: np.asarray(v)[None, :] for k, v in args.items()})
-    M, K, A, B = kernels.matrices(m.field, m.family, full, backend=backend)  # (orders, n, 4, 4)
+    M, K, A, B = kernels.matrices(m.field, m.family, full, backend=backend)  # (orders, nu, 4, 4)
     no = len(orders)
     L = cols["L"][None, :, None, None]
-    K0 = (K - L * A).reshape(-1, 4, 4)
-    K1 = (-L * B).reshape(-1, 4, 4)
-    Mf = M.reshape(-1, 4, 4)
+    K0, K1 = K - L * A, -L * B
     C = None
     if cols["zeta"] is not None:
-        C = component_damping(M, K, np.broadcast_to(cols["zeta"][None], (no, n, 4))).reshape(-1, 4, 4)
-    direction = np.tile(cols["direction"], no)
-    mu_c, f_c = onsets(Mf, K0, K1, C, direction, mu_max)
-    mu = np.tile(cols["mu"], no)
-    grow, sigma, om = _verdict(Mf, K0 + mu[:, None, None] * K1, C)
+        C = component_damping(M, K, np.broadcast_to(cols["zeta"][None], (no, nu, 4)))
+    flat = (lambda a: None if a is None else a.reshape(-1, 4, 4))
+    mu_c, f_c = onsets(flat(M), flat(K0), flat(K1), flat(C), np.tile(cols["direction"], no), mu_max)
+    # the operating point of every design, on its distinct design's matrices
+    Mo, K0o, K1o = M[:, pick], K0[:, pick], K1[:, pick]
+    Co = None if C is None else C[:, pick]
+    mu_o = np.broadcast_to(mu[None, :], (no, n))
+    grow, sigma, om = _verdict(flat(Mo), flat(K0o + mu_o[..., None, None] * K1o), flat(Co))
     sigma, om, grow = (a.reshape(no, n) for a in (sigma, om, grow))
     top = np.argmax(sigma, axis=0)
     cols_n = np.arange(n)
@@ -228,8 +279,8 @@ def evaluate(brake, keys, X, mu_max: float = 2.0, backend: str = "numpy") -> dic
     unstable = grow[top, cols_n]
     labels = np.array([f"S={int(S)}" for S in orders])
     return {
-        "onset_mu": mu_c.reshape(no, n).T.copy(),
-        "onset_hz": f_c.reshape(no, n).T.copy(),
+        "onset_mu": mu_c.reshape(no, nu).T[pick],
+        "onset_hz": f_c.reshape(no, nu).T[pick],
         "onset_family": np.broadcast_to(labels, (n, no)).copy(),
         "growth_rate": g_top + 0.0,
         "frequency_hz": np.where(unstable, w_top / (2 * math.pi), np.nan),

@@ -1,0 +1,313 @@
+"""brakegen montecarlo: reproducibility across schedulers, agreement with the single-brake path,
+propensity against closed forms, resume, bad input.
+
+References: ``brakegen stability --json`` on each design's own parameter file (flutter_onset's
+adaptive scan, one brake at a time — not the batched scan under test); the 2-DOF toy's
+closed-form threshold (brakegen.toy) and the normal CDF; the brentq roots of
+brakegen.shoe.characteristic_values; scipy.stats' own Saltelli layout.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from brakegen import params
+from brakegen.studies import montecarlo, samplers
+
+SCATTER = ["lining.E=normal:3e8:15%", "shoe.E=uniform:1.9e11:2.2e11", "leading.arc=triangular:120:132:140",
+           "drum.wall=lognormal:0.0244:3%", "friction=normal:0.35:0.1"]
+
+FIELDS = ("values", "design", "mu_c", "growth_rate", "frequency_hz", "unstable", "onset_mu", "onset_hz",
+          "onset_family")
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Bit-identical results (NaN in the same places)."""
+    return all(a[k].shape == b[k].shape and a[k].tobytes() == b[k].tobytes() for k in FIELDS)
+
+
+@pytest.fixture(scope="module")
+def study():
+    return montecarlo.prepare(params.reference(), SCATTER, samples=1024, seed=7, chunk=256)
+
+
+@pytest.fixture(scope="module")
+def reference_run(study):
+    return montecarlo.run(study, "synchronous")
+
+
+def test_same_seed_same_results_on_every_scheduler(study, reference_run):
+    from distributed import LocalCluster
+
+    for scheduler in ("threads", "processes"):
+        assert _same(reference_run, montecarlo.run(study, scheduler, workers=2)), scheduler
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      protocol="tcp", dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        assert _same(reference_run, montecarlo.run(study, cluster.scheduler_address))
+
+
+def test_results_do_not_depend_on_the_chunk_size(study, reference_run):
+    one = montecarlo.prepare(study.brake, SCATTER, samples=1024, seed=7, chunk=1024)
+    assert len(one.chunks()) == 1 and len(study.chunks()) == 4
+    assert _same(reference_run, montecarlo.run(one, "synchronous"))
+    other = montecarlo.run(montecarlo.prepare(study.brake, SCATTER, samples=1024, seed=8, chunk=256), "synchronous")
+    assert not np.array_equal(other["values"], reference_run["values"])
+
+
+def test_sampled_values_follow_their_distributions(reference_run):
+    from scipy import stats
+
+    X = reference_run["values"]
+    for i, text in enumerate(SCATTER):
+        s = montecarlo.parse_scatter(text)
+        assert stats.kstest(X[:, i], s.dist.cdf).pvalue > 1e-3, text
+
+
+def _stability_json(cli, tmp_path, brake, name):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(brake.to_toml(), encoding="utf-8")
+    r = cli("stability", "--params", path, "--json")
+    assert r.status == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_twenty_designs_match_brakegen_stability(cli, tmp_path, study, reference_run):
+    from brakegen.studies.ritz_batch import design_brake
+
+    rng = np.random.default_rng(3)
+    for i in rng.choice(study.rows, size=20, replace=False):
+        brake = design_brake(study.brake, study.keys, reference_run["values"][i])
+        ref = _stability_json(cli, tmp_path, brake, f"d{i}")
+        mu = [o["mu_critical"] for o in ref["drum_orders"]]
+        hz = [o["onset_frequency_hz"] for o in ref["drum_orders"]]
+        got_mu, got_hz = reference_run["onset_mu"][i], reference_run["onset_hz"][i]
+        for S, m, f, gm, gf in zip(brake.model.drum_orders, mu, hz, got_mu, got_hz):
+            if m is None:
+                assert math.isnan(gm), (i, S)
+            else:  # the batched scan bisects the band; flutter_onset refines the coalescence
+                assert gm == pytest.approx(m, rel=1e-7, abs=1e-12), (i, S)
+                assert gf == pytest.approx(f, rel=1e-6), (i, S)
+        assert reference_run["onset_family"][i].tolist() == [f"S={S}" for S in brake.model.drum_orders]
+        known = [m for m in mu if m is not None]
+        assert (reference_run["mu_c"][i] == pytest.approx(min(known), rel=1e-7)) if known \
+            else math.isnan(reference_run["mu_c"][i])
+        unstable = any(o["unstable"] for o in ref["drum_orders"])
+        assert bool(reference_run["unstable"][i]) == unstable
+        top = max(o["growth_rate"] for o in ref["drum_orders"])
+        assert reference_run["growth_rate"][i] == pytest.approx(top, rel=1e-6, abs=1e-6)
+        if unstable:
+            f_top = max(ref["drum_orders"], key=lambda o: o["growth_rate"])["growth_frequency_hz"]
+            assert reference_run["frequency_hz"][i] == pytest.approx(f_top, rel=1e-9)
+        else:
+            assert math.isnan(reference_run["frequency_hz"][i])
+
+
+def test_damped_designs_match_brakegen_stability(cli, tmp_path):
+    from brakegen.studies.ritz_batch import design_brake
+
+    scatter = ["model.damping.drum=uniform:0:0.01", "model.damping.leading=uniform:0:0.02",
+               "friction=uniform:-0.6:0.6"]
+    s = montecarlo.prepare(params.reference(), scatter, samples=6, seed=2)
+    res = montecarlo.run(s, "synchronous")
+    for i in range(6):
+        brake = design_brake(s.brake, s.keys, res["values"][i])
+        ref = _stability_json(cli, tmp_path, brake, f"damped{i}")
+        for o, gm in zip(ref["drum_orders"], res["onset_mu"][i]):
+            assert (math.isnan(gm) if o["mu_critical"] is None else gm == pytest.approx(o["mu_critical"], rel=1e-7))
+        assert bool(res["unstable"][i]) == any(o["unstable"] for o in ref["drum_orders"])
+
+
+def test_ritz_designs_match_brakegen_stability(cli, tmp_path):
+    from brakegen.studies.ritz_batch import design_brake
+
+    text = params.reference_text().replace("\n[model]\n", '\n[model]\nbasis = "ritz"\n', 1) + (
+        "\n[model.ritz]\ndrum_orders = [0, 1, 2, 3, 4]\n"
+        "shoe_modes = { symmetric = 1, antisymmetric = 1, rigid = true }\nf_max = 6000\n")
+    brake = params.loads(text)
+    s = montecarlo.prepare(brake, ["lining.E=uniform:2e8:4e8", "friction=uniform:0.2:0.5"], samples=2, seed=4)
+    res = montecarlo.run(s, "synchronous")
+    for i in range(2):
+        ref = _stability_json(cli, tmp_path, design_brake(brake, s.keys, res["values"][i]), f"ritz{i}")
+        mu = [o["mu_c"] for o in ref["onsets"]]
+        got = res["onset_mu"][i][~np.isnan(res["onset_mu"][i])]
+        np.testing.assert_allclose(got, mu, rtol=1e-12)
+        assert res["mu_c"][i] == (min(mu) if mu else res["mu_c"][i])
+        grows = [m for m in ref["operating_point"]["modes"] if m["growth_rate"] > 5e-8 * 2 * math.pi * m["frequency_hz"]]
+        assert bool(res["unstable"][i]) == bool(grows)
+
+
+def test_toy_propensity_within_its_interval_for_95_percent_of_seeds():
+    """The 2-DOF toy under μ ~ normal(m, sd): exactly 1 − Φ((μ_c − m)/sd) of the designs flutter
+    (μ_c in closed form). Each seed's verdicts go through the study's sampling, the batched
+    growth verdict and the Clopper–Pearson interval."""
+    from scipy import stats
+
+    from brakegen import toy
+    from brakegen.studies import summary
+    from brakegen.studies.distributions import parse_scatter
+    from brakegen.studies.paper_batch import _verdict
+
+    model = toy.REFERENCE
+    mu_c = model.critical_friction()
+    scatter = parse_scatter(f"friction=normal:{mu_c + 0.01}:0.04")
+    exact = float(stats.norm.sf(mu_c, loc=mu_c + 0.01, scale=0.04))
+    M, K0, K1, _ = model.matrices()
+    n, hits = 200, 0
+    for seed in range(200):
+        mu = scatter.sample(samplers.unit_points("random", seed, 1, n, 0, n)[:, 0])
+        grow, _, _ = _verdict(np.broadcast_to(M, (n, 2, 2)), K0 + mu[:, None, None] * K1, None)
+        lo, hi = summary.proportion_ci(int(grow.sum()), n)
+        hits += lo <= exact <= hi
+    assert hits >= 190, hits
+
+
+def test_brake_propensity_under_friction_scatter_matches_the_onset():
+    """Friction alone scattered on the reference brake: the designs squeal exactly when
+    μ > μ_c of drum order 5 (flutter_onset, one brake; checked unstable throughout the sampled
+    range), so the propensity is a normal tail; its interval must hold it for ≥ 95 % of seeds."""
+    from scipy import stats
+
+    from brakegen import analysis
+    from brakegen.studies import summary
+
+    brake = params.reference()
+    onsets = analysis.critical_friction(brake)
+    mu_c = min(o.mu_critical for o in onsets if o.mu_critical is not None)
+    mean, sd = mu_c + 0.01, 0.02  # sampled within mean ± 6.0 sd (the 1e-9 quantiles)
+    grid = np.linspace(mu_c * (1 + 1e-6), mean + 7.2 * sd, 400)
+    for c in analysis.mode_coupling(brake, grid):
+        if c.S == 5:
+            assert np.all(c.growth_rate.max(axis=1) > 1e-3)
+    exact = float(stats.norm.sf(mu_c, loc=mean, scale=sd))
+    hits = 0
+    for seed in range(200):
+        s = montecarlo.prepare(brake, [f"friction=normal:{mean}:{sd}"], samples=100, seed=seed)
+        res = montecarlo.run(s, "synchronous")
+        lo, hi = summary.summarise(s, res)["ci95"]
+        hits += lo <= exact <= hi
+    assert hits >= 190, hits
+
+
+def test_vectorised_characteristic_values_equal_the_brentq_roots():
+    from brakegen import shoe
+    from brakegen.studies.paper_batch import characteristic_values
+
+    arcs = np.linspace(20.0, 250.0, 37)
+    for family in ("symmetric", "antisymmetric"):
+        for order in (1, 2, 5):
+            got = characteristic_values(arcs, order, family, "exact")
+            for a, l1, l3 in zip(arcs, *got):
+                r1, r3 = shoe.characteristic_values(math.radians(a), order, family=family)
+                assert l1 == pytest.approx(r1, rel=1e-13) and l3 == pytest.approx(r3, rel=1e-12, abs=1e-13)
+
+
+def test_saltelli_rows_and_sobol_indices(cli, tmp_path):
+    """The sobol design's rows are scipy's (A, B from one 2d-dimensional scrambled Sobol'
+    sequence; AB_i = A with column i from B), and the summary's indices are scipy's
+    estimators on those evaluations: friction drives the verdict, lining.width barely."""
+    s = montecarlo.prepare(params.reference(), ["friction=uniform:0.25:0.4", "lining.width=uniform:0.044:0.046"],
+                           samples=256, seed=1, sampler="sobol")
+    res = montecarlo.run(s, "synchronous")
+    X = res["values"].reshape(256, 4, 2)
+    A, B = X[:, 0], X[:, 1]
+    np.testing.assert_array_equal(X[:, 2, 0], B[:, 0])
+    np.testing.assert_array_equal(X[:, 2, 1], A[:, 1])
+    np.testing.assert_array_equal(X[:, 3, 1], B[:, 1])
+    np.testing.assert_array_equal(X[:, 3, 0], A[:, 0])
+    from brakegen.studies import summary
+
+    out = summary.summarise(s, res)
+    imp = {r["key"]: r for r in out["importance"]}
+    assert imp["friction"]["sobol_first"] > 0.5 > abs(imp["lining.width"]["sobol_first"])
+    assert out["samples"] == 256 and out["evaluations"] == 1024
+
+
+def test_cli_table_json_resume(cli, tmp_path):
+    out = tmp_path / "designs.csv"
+    args = ["montecarlo", "--scatter", "lining.E=normal:3e8:10%", "--mu", "normal:0.33:0.03",
+            "--samples", "600", "--seed", "5", "--chunk", "256", "--scheduler", "synchronous", "--json"]
+    r = cli(*args, "--out", out, "--plot", tmp_path / "study.png")
+    assert r.status == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert set(summary) >= {"samples", "propensity", "ci95", "bands", "importance"}
+    assert summary["ci95"][0] <= summary["propensity"] <= summary["ci95"][1]
+    assert sum(b["unstable"] for b in summary["bands"]) == summary["unstable"]
+    assert [r["key"] for r in summary["importance"]] == ["lining.E", "friction"]
+    lines = out.read_text().splitlines()
+    head = lines[0].split(",")
+    assert head[:6] == ["lining.E", "friction", "mu_c", "unstable", "growth_rate", "frequency_hz"]
+    rows = [line.split(",") for line in lines[1:]]
+    assert len(rows) == 600
+    assert sum(int(r[3]) for r in rows) == summary["unstable"]
+    assert all((r[5] == "") == (r[3] == "0") for r in rows)
+    assert (tmp_path / "study.png").stat().st_size > 0
+    assert not (tmp_path / "designs.csv.parts").exists()
+
+    # interrupted after two of three chunks (Dask picks the order), then resumed: the same
+    # table, only the missing chunk computed
+    study = montecarlo.prepare(params.reference(), ["lining.E=normal:3e8:10%", "friction=normal:0.33:0.03"],
+                               samples=600, seed=5, chunk=256)
+    again = tmp_path / "again.csv"
+    parts = tmp_path / "again.csv.parts"
+
+    def stop_after_two(done, total):
+        if done >= 2 * 256 - 256 + 88 and len(list(parts.glob("chunk-*"))) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        montecarlo.run(study, "synchronous", parts=parts, progress=stop_after_two)
+    written = {p.name for p in parts.glob("chunk-*")}
+    every = {montecarlo._chunk_name(a, b) for a, b in study.chunks()}
+    assert len(written) == 2 and written < every
+    missing = [c for c in study.chunks() if montecarlo._chunk_name(*c) not in written]
+    r = cli(*args, "--out", again)
+    assert r.status == 2 and "--resume" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    counted = []
+    original = montecarlo.evaluate_chunk
+
+    def counting(study_, a, b):
+        counted.append((a, b))
+        return original(study_, a, b)
+
+    montecarlo.evaluate_chunk = counting
+    try:
+        r = cli(*args, "--out", again, "--resume")
+    finally:
+        montecarlo.evaluate_chunk = original
+    assert r.status == 0, r.stderr
+    assert counted == missing
+    assert again.read_text() == out.read_text()
+    assert not parts.exists()
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--scatter", "lining.E=gamma:1:2"], "unknown distribution"),
+    (["--scatter", "lining.E=normal:3e8:-1e7"], "SD must be > 0"),
+    (["--scatter", "lining.modulus=normal:3e8:1e7"], "not a scatterable key"),
+    (["--scatter", "lining.E=normal:3e8:50%"], "outside the allowed range"),
+    (["--scatter", "lining.E=uniform:5:1"], "LO < HI"),
+    (["--scatter", "drum.radius=uniform:0.1:0.2"], "drum.radius"),
+    (["--scatter", "leading.arc=uniform:100:200"], "overlap"),
+    (["--scatter", "friction=normal:0.3:0.01", "--mu", "normal:0.3:0.01"], "once"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--sampler", "sobol", "--samples", "1000"], "power of 2"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--sampler", "halton"], "--sampler"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--scheduler", "fast"], "--scheduler"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--scheduler", "tcp://127.0.0.1:9"], "cannot reach"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--resume"], "--resume"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--out", "x.parquet"], "only .csv"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--samples", "0"], "--samples"),
+])
+def test_bad_input_exits_2_with_one_line(cli, monkeypatch, tmp_path, extra, needle):
+    monkeypatch.chdir(tmp_path)
+    called = []
+    monkeypatch.setattr(montecarlo, "evaluate_chunk", lambda *a: called.append(a))
+    r = cli("montecarlo", "--scheduler", "synchronous", *extra)
+    assert r.status == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("brakegen montecarlo: error:") and needle in lines[0], r.stderr
+    assert not called
