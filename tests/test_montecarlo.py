@@ -311,3 +311,21 @@ def test_bad_input_exits_2_with_one_line(cli, monkeypatch, tmp_path, extra, need
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("brakegen montecarlo: error:") and needle in lines[0], r.stderr
     assert not called
+
+
+def test_report_section_states_what_its_reproduce_line_prints(cli, tmp_path):
+    import shlex
+
+    from brakegen.studies.report_section import section
+
+    md, figures = section(params.reference(), tmp_path, [], 1.5)
+    text = "\n".join(md)
+    line = [x for x in md if x.startswith("Reproduce: `brakegen montecarlo")][0]
+    command = shlex.split(line[len("Reproduce: `"):-2])
+    r = cli(*command[1:-2], "--scheduler", "synchronous", "--json")
+    assert r.status == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert f"**Squeal propensity {100 * s['propensity']:.1f} %** ({s['unstable']} of {s['samples']}" in text
+    for b in s["bands"]:
+        assert f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % |" in text
+    assert figures[0].name == "montecarlo.png" and figures[0].stat().st_size > 0

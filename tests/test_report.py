@@ -27,7 +27,7 @@ def report_dir(tmp_path_factory):
 def test_report_files(report_dir):
     names = sorted(p.name for p in report_dir.iterdir())
     assert names == ["mode_coupling.png", "mode_shapes_S2.png", "mode_shapes_S3.png", "mode_shapes_S4.png",
-                     "mode_shapes_S5.png", "report.md", "stability_map.png"]
+                     "mode_shapes_S5.png", "montecarlo.png", "report.md", "stability_map.png"]
     for name in names:
         if name.endswith(".png"):
             assert (report_dir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -47,7 +47,7 @@ REPORT_HEADING = "# brakegen report"
 
 #: Names a report folder holds: report.md and its figures. A folder with anything else in it
 #: is not replaced (its other files would be lost).
-_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png")
+_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png|montecarlo\.png")
 
 
 @dataclass(frozen=True)
@@ -409,6 +409,11 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
 
     md += _damping_section(brake, onsets, mu_max)
     md += _accuracy_section(brake, orders, reference, params_path)
+    from brakegen.studies.report_section import section as montecarlo_section
+
+    mc_lines, mc_figures = montecarlo_section(brake, out_dir, params_args, mu_max)
+    md += mc_lines
+    figures += mc_figures
     command = ["brakegen", "report", *params_args, "--mu-max", repr(float(mu_max)), "--out", str(shown_dir)]
     md += [
         f"_Reproduce: `{_reproduce(command)}`._",
@@ -600,7 +605,7 @@ def check_out_dir(out_dir: str | Path, name: str = "--out") -> Path:
 
     Allowed: a folder that does not exist yet, an empty folder, or a previous report — a folder
     whose entries are all files a report writes (``report.md``, ``mode_coupling.png``,
-    ``stability_map.png``, ``mode_shapes_S<S>.png``) and whose ``report.md`` starts with
+    ``stability_map.png``, ``mode_shapes_S<S>.png``, ``montecarlo.png``) and whose ``report.md`` starts with
     :data:`REPORT_HEADING`. Refused: a file, a symbolic link, or a folder holding anything else.
     """
     target = Path(os.path.abspath(out_dir))

@@ -1,0 +1,81 @@
+"""The report's Monte-Carlo section: a default small study of the report's brake.
+
+The scatter is stated relative to the brake's own values (an example of production scatter,
+not measured data): lining modulus ±10 % (normal), the shoes' modulus ±2 % where both shoes
+share it, each shoe's arc ±0.5° (normal, SD), and the operating friction ±10 % (normal) around
+the configured μ (uniform 0 … 0.1 if μ = 0). :data:`SAMPLES` random designs, seed 0,
+synchronous scheduler: a few seconds. A key the brake cannot take (e.g. arcs whose spread
+would make the shoes overlap) is left out and said so.
+"""
+
+from __future__ import annotations
+
+import shlex
+
+from brakegen.errors import InputError
+
+SAMPLES = 1000
+SEED = 0
+
+
+def default_scatter(brake) -> list[str]:
+    m = brake.model
+    out = [f"lining.E=normal:{brake.lining.E!r}:10%"]
+    try:
+        out.append(f"shoe.E=normal:{float(brake.value('shoe.E'))!r}:2%")
+    except InputError:
+        pass
+    out += [f"leading.arc=normal:{brake.leading.arc!r}:0.5", f"trailing.arc=normal:{brake.trailing.arc!r}:0.5"]
+    out.append(f"friction=normal:{m.friction!r}:10%" if m.friction != 0 else "friction=uniform:0:0.1")
+    return out
+
+
+def section(brake, out_dir, params_args: list[str], mu_max: float) -> tuple[list[str], list]:
+    """(markdown lines, figures written) of the section."""
+    from brakegen.studies import montecarlo, summary
+    from brakegen.studies.figures import study_figure
+
+    scatter, dropped = default_scatter(brake), []
+    while True:
+        try:
+            study = montecarlo.prepare(brake, scatter, SAMPLES, SEED, mu_max=mu_max)
+            break
+        except InputError as exc:
+            geo = [s for s in scatter if s.startswith(("leading.arc", "trailing.arc"))]
+            if not geo:
+                return [f"## 9. Squeal propensity under scatter (Monte-Carlo)", "",
+                        f"Not run for this brake: {exc}", ""], []
+            dropped += [s.partition("=")[0] for s in geo]
+            scatter = [s for s in scatter if s not in geo]
+    res = montecarlo.run(study, "synchronous")
+    s = summary.summarise(study, res)
+    path = out_dir / "montecarlo.png"
+    study_figure(path, s, title="Squeal propensity under scatter")
+    lo, hi = s["ci95"]
+    command = ["brakegen", "montecarlo", *params_args]
+    for text in scatter:
+        command += ["--scatter", text]
+    command += ["--samples", str(SAMPLES), "--seed", str(SEED), "--mu-max", repr(float(mu_max)), "--plot", "montecarlo.png"]
+    md = ["## 9. Squeal propensity under scatter (Monte-Carlo)", "",
+          f"An example of production scatter (not measured data): {', '.join(f'`{t}`' for t in scatter)} "
+          f"(normal SDs as stated; % of the brake's own value)"
+          + (f"; {', '.join(dropped)} left out (their spread is not a valid brake)" if dropped else "")
+          + f". {s['samples']} random designs (seed {SEED}), each analysed as `brakegen stability` "
+          f"analyses its parameter file, with onsets searched up to μ = {mu_max:g}.", "",
+          f"**Squeal propensity {100 * s['propensity']:.1f} %** ({s['unstable']} of {s['samples']} designs "
+          f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] % (Clopper–Pearson).", "",
+          "| 1/3-octave band (Hz) | squealing designs | 95 % interval |", "|---|---|---|"]
+    for b in s["bands"]:
+        md.append(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % | "
+                  f"[{100 * b['ci95'][0]:.1f}, {100 * b['ci95'][1]:.1f}] % |")
+    md += ["", "| onset family | designs with an onset | μ_c 5 % | median | 95 % |", "|---|---|---|---|---|"]
+    for f in s["families"]:
+        q = f["mu_c"]
+        md.append(f"| {f['family']} | {f['onsets']} | {q['p05']:.4f} | {q['p50']:.4f} | {q['p95']:.4f} |")
+    md += ["", "| key | Spearman ρ with squeal |", "|---|---|"]
+    for r in s["importance"]:
+        rho = "—" if r["rank_correlation"] is None else f"{r['rank_correlation']:+.3f}"
+        md.append(f"| `{r['key']}` | {rho} |")
+    md += ["", f"![squeal propensity]({path.name})", "",
+           f"Reproduce: `{' '.join(shlex.quote(c) for c in command)}`.", ""]
+    return md, [path]
