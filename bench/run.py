@@ -19,11 +19,12 @@ import eigen  # noqa: E402
 import onset_check  # noqa: E402
 import kernels  # noqa: E402
 import sweep  # noqa: E402
+import montecarlo  # noqa: E402
 
 
 def main() -> None:
     t0 = time.perf_counter()
-    for part in (kernels, eigen, onset_check, sweep):
+    for part in (kernels, eigen, onset_check, sweep, montecarlo):
         print(f"\n=== {part.__name__}: {part.__doc__.strip().splitlines()[0]}")
         part.main()
     print(f"\n(all benchmarks: {time.perf_counter() - t0:.0f} s)")

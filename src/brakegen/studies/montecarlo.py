@@ -155,8 +155,9 @@ def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
 
     Returns arrays: "start", "stop" (base points), "values" (rows, d), "design" (rows,) int8 —
     0 for A (every row of random/lhs), 1 for B, 2 + i for AB^(i) of the Saltelli design —,
-    "onset_mu", "onset_hz", "onset_family" (rows, k), "mu_c", "growth_rate", "frequency_hz",
-    "unstable" (rows,).
+    "onset_mu", "onset_hz" (rows, k), "onset_family" (rows, k) int16 codes into
+    "family_labels" (the distinct labels, sorted; code −1: no onset slot), "mu_c",
+    "growth_rate", "frequency_hz", "unstable" (rows,).
     """
     d = len(study.scatters)
     u = samplers.unit_points(study.sampler, study.seed, d, study.samples, start, stop)
@@ -171,6 +172,11 @@ def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
         from brakegen.studies import paper_batch
 
         out = paper_batch.evaluate(study.brake, study.keys, X, study.mu_max)
+    labels, codes = np.unique(out.pop("onset_family"), return_inverse=True)
+    codes = codes.reshape(out["onset_mu"].shape).astype(np.int16)
+    if labels.size and labels[0] == "":  # the padding of a Ritz chunk: no onset there
+        labels, codes = labels[1:], codes - 1
+    out["family_labels"], out["onset_family"] = labels.astype("U32"), codes
     rpp = study.rows_per_point
     out["design"] = np.tile(np.arange(rpp, dtype=np.int8), stop - start)
     out["values"] = X
@@ -348,6 +354,13 @@ def assemble(parts: list[dict]) -> dict:
            ("values", "design", "mu_c", "growth_rate", "frequency_hz", "unstable")}
     out["onset_mu"] = np.concatenate([pad(p["onset_mu"], np.nan) for p in parts])
     out["onset_hz"] = np.concatenate([pad(p["onset_hz"], np.nan) for p in parts])
-    fam = [pad(p["onset_family"].astype("U32"), "") for p in parts]
-    out["onset_family"] = np.concatenate(fam) if fam else np.empty((0, k), dtype="U32")
+    labels = sorted({str(x) for p in parts for x in p["family_labels"]})
+    index = {label: i for i, label in enumerate(labels)}
+    fam = []
+    for p in parts:  # each chunk's codes into the study's label list (−1 stays −1)
+        remap = np.array([index[str(x)] for x in p["family_labels"]] + [-1], dtype=np.int16)
+        fam.append(pad(remap[p["onset_family"]], -1))
+    out["onset_family"] = np.concatenate(fam) if fam else np.empty((0, k), dtype=np.int16)
+    out["family_labels"] = np.array(labels, dtype="U32")
     return out
+

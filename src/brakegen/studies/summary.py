@@ -94,9 +94,10 @@ def summarise(study, results: dict) -> dict:
     fam = results["onset_family"][base]
     edges = np.linspace(0.0, study.mu_max, HIST_BINS + 1)
     families = []
-    labels = sorted({str(x) for x in fam[~np.isnan(mu)].ravel()}, key=_family_order)
-    for label in labels:
-        vals = mu[(fam == label) & ~np.isnan(mu)]
+    names = [str(x) for x in results["family_labels"]]
+    present = np.unique(fam[~np.isnan(mu)])
+    for code, label in sorted(((int(c), names[c]) for c in present if c >= 0), key=lambda cl: _family_order(cl[1])):
+        vals = mu[(fam == code) & ~np.isnan(mu)]
         counts, _ = np.histogram(vals, bins=edges)
         families.append({
             "family": label, "onsets": int(vals.size), "fraction": vals.size / n,

@@ -27,11 +27,12 @@ def _num(a) -> list[str]:
     return ["" if x != x else repr(x) for x in np.asarray(a, dtype=float).tolist()]
 
 
-def write_csv(path, study, results, block: int = 65536) -> None:
+def write_csv(path, study, results, block: int = 16384) -> None:
     """The table to ``path`` (atomic: complete or absent)."""
     from brakegen.fileio import atomic_open
 
     names = ["A", "B"] + [f"AB:{k}" for k in study.keys]
+    labels = [str(x) for x in results["family_labels"]] + [""]  # code −1: no onset slot
     with atomic_open(path) as handle:
         handle.write(",".join(columns(study, results)) + "\n")
         total = results["design"].size
@@ -42,7 +43,7 @@ def write_csv(path, study, results, block: int = 65536) -> None:
                       _num(results["growth_rate"][sl]), _num(results["frequency_hz"][sl])]
             for j in range(results["onset_mu"].shape[1]):
                 cells += [_num(results["onset_mu"][sl, j]), _num(results["onset_hz"][sl, j]),
-                          results["onset_family"][sl, j].tolist()]
+                          [labels[c] for c in results["onset_family"][sl, j].tolist()]]
             if study.sampler == "sobol":
                 cells.append([names[int(x)] for x in results["design"][sl]])
             handle.write("".join(",".join(row) + "\n" for row in zip(*cells)))
