@@ -28,7 +28,7 @@ import io
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +58,6 @@ class Study:
     sampler: str = "random"
     mu_max: float = 2.0
     chunk: int = 4096
-    _texts: tuple[str, ...] = field(default=(), compare=False, repr=False)
 
     @property
     def keys(self) -> list[str]:
@@ -147,7 +146,7 @@ def prepare(brake, scatter: list[str], samples: int, seed: int, sampler: str = "
     if not isinstance(chunk, int) or chunk < 1:
         raise InputError(f"--chunk {chunk}: must be a positive integer")
     chunk = -(-chunk // samplers.BLOCK) * samplers.BLOCK  # whole seed blocks
-    return Study(brake, tuple(parsed), samples, seed, sampler, float(mu_max), chunk, tuple(scatter))
+    return Study(brake, tuple(parsed), samples, seed, sampler, float(mu_max), chunk)
 
 
 def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
