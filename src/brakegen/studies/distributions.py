@@ -71,6 +71,11 @@ def scatterable_keys() -> tuple[str, ...]:
     return ("friction",) + tuple(k for k in SWEEPABLE_KEYS if k not in EXCLUDED)
 
 
+def _where(option: str, text: str) -> str:
+    """How a message names the DIST: "--scatter lining.E=normal:1:2" or "--mu 'normal:1:2'"."""
+    return f"{option}{text}" if option.endswith("=") else f"{option} {text!r}"
+
+
 def _numbers(option: str, text: str, fields: list[str], percent_at: int | None = None):
     out, percent = [], False
     for i, f in enumerate(fields):
@@ -80,9 +85,9 @@ def _numbers(option: str, text: str, fields: list[str], percent_at: int | None =
         try:
             v = float(f)
         except ValueError:
-            raise InputError(f"{option} {text!r}: {f!r} is not a number") from None
+            raise InputError(f"{_where(option, text)}: {f!r} is not a number") from None
         if not math.isfinite(v):
-            raise InputError(f"{option} {text!r}: {f!r} is not finite")
+            raise InputError(f"{_where(option, text)}: {f!r} is not finite")
         out.append(v)
     return out, percent
 
@@ -94,41 +99,41 @@ def parse_dist(text: str, option: str = "--scatter") -> object:
     name, _, rest = text.partition(":")
     name = name.strip().lower()
     if name not in _FORMS:
-        raise InputError(f"{option} {text!r}: unknown distribution {name!r} "
+        raise InputError(f"{_where(option, text)}: unknown distribution {name!r} "
                          f"(allowed: {'; '.join(_FORMS.values())})")
     fields = rest.split(":") if rest else []
     wanted = {"normal": 2, "lognormal": 2, "truncnormal": 4, "uniform": 2, "triangular": 3}[name]
     if len(fields) != wanted:
-        raise InputError(f"{option} {text!r}: expected {_FORMS[name]}")
+        raise InputError(f"{_where(option, text)}: expected {_FORMS[name]}")
     if name in ("normal", "lognormal", "truncnormal"):
         (mean, sd, *bounds), percent = _numbers(option, text, fields, percent_at=1)
         if percent:
             sd = abs(mean) * sd / 100.0
         if not sd > 0:
-            raise InputError(f"{option} {text!r}: SD must be > 0 (got {fields[1].strip()})")
+            raise InputError(f"{_where(option, text)}: SD must be > 0 (got {fields[1].strip()})")
         if name == "normal":
             return stats.norm(loc=mean, scale=sd)
         if name == "lognormal":
             if not mean > 0:
-                raise InputError(f"{option} {text!r}: a lognormal needs MEAN > 0")
+                raise InputError(f"{_where(option, text)}: a lognormal needs MEAN > 0")
             s2 = math.log1p((sd / mean) ** 2)
             return stats.lognorm(s=math.sqrt(s2), scale=mean / math.sqrt(1.0 + (sd / mean) ** 2))
         lo, hi = bounds
         if not lo < hi:
-            raise InputError(f"{option} {text!r}: truncnormal needs LO < HI")
+            raise InputError(f"{_where(option, text)}: truncnormal needs LO < HI")
         a, b = (lo - mean) / sd, (hi - mean) / sd
         if stats.norm.cdf(b) - stats.norm.cdf(a) < 1e-12 and stats.norm.sf(a) - stats.norm.sf(b) < 1e-12:
-            raise InputError(f"{option} {text!r}: [LO, HI] holds no mass of normal(MEAN, SD)")
+            raise InputError(f"{_where(option, text)}: [LO, HI] holds no mass of normal(MEAN, SD)")
         return stats.truncnorm(a, b, loc=mean, scale=sd)
     values, _ = _numbers(option, text, fields)
     if name == "uniform":
         lo, hi = values
         if not lo < hi:
-            raise InputError(f"{option} {text!r}: uniform needs LO < HI")
+            raise InputError(f"{_where(option, text)}: uniform needs LO < HI")
         return stats.uniform(loc=lo, scale=hi - lo)
     lo, mode, hi = values
     if not (lo < hi and lo <= mode <= hi):
-        raise InputError(f"{option} {text!r}: triangular needs LO <= MODE <= HI and LO < HI")
+        raise InputError(f"{_where(option, text)}: triangular needs LO <= MODE <= HI and LO < HI")
     return stats.triang(c=(mode - lo) / (hi - lo), loc=lo, scale=hi - lo)
 
 
@@ -138,7 +143,7 @@ def parse_scatter(text: str, option: str = "--scatter") -> Scatter:
     key, sep, dist = text.partition("=")
     key = key.strip()
     if not sep or not key or not dist.strip():
-        raise InputError(f"{option} {text!r}: expected KEY=DIST, e.g. lining.E=normal:3e8:5%")
+        raise InputError(f"{_where(option, text)}: expected KEY=DIST, e.g. lining.E=normal:3e8:5%")
     if key == "model.friction":
         key = "friction"
     allowed = scatterable_keys()
