@@ -46,7 +46,8 @@ unstable (0/1), growth_rate (1/s), frequency_hz (of the fastest-growing mode, em
 onset<j>_mu_c, onset<j>_frequency_hz, onset<j>_family for every onset, and under sobol a column
 design (A, B, AB:<key>). Finished chunks go to FILE.csv.parts/ as they complete; after an
 interruption --resume continues from them (same study, checked), and the folder is removed
-once FILE.csv is written. Only CSV is written (Parquet and NetCDF would need pandas/xarray).
+once FILE.csv is written (a device or FIFO such as /dev/stdout is written directly, without
+parts). Only CSV is written (Parquet and NetCDF would need pandas/xarray).
 
 --json prints the summary:
   {"samples", "evaluations", "basis", "sampler", "seed", "mu_max", "scatter": [{"key", "dist"}],
@@ -133,7 +134,9 @@ def run(args) -> int:
         if any(s.partition("=")[0].strip() in ("friction", "model.friction") for s in scatter):
             raise InputError("--mu and --scatter friction=…: give the friction distribution once")
         scatter.append(f"friction={args.mu}")
-    if args.out is not None and not args.out.lower().endswith(".csv"):
+    # a device or FIFO (--out /dev/stdout) is written directly and keeps no parts folder
+    special = args.out is not None and Path(args.out).exists() and not Path(args.out).is_file()
+    if args.out is not None and not special and not args.out.lower().endswith(".csv"):
         raise InputError(f"--out {args.out}: only .csv is written (Parquet and NetCDF need pandas/xarray, "
                          f"which brakegen does not install)")
     if args.resume and args.out is None:
@@ -151,7 +154,9 @@ def run(args) -> int:
     study = montecarlo.prepare(brake, scatter, args.samples, args.seed, args.sampler, args.mu_max, args.chunk)
     client = montecarlo.connect(args.scheduler) if kind == "address" else None
     release_warnings()
-    parts = Path(args.out + ".parts") if args.out else None
+    if special and args.resume:
+        raise InputError(f"--resume: {args.out} is not a regular file; a resumable study needs --out FILE.csv")
+    parts = Path(args.out + ".parts") if args.out and not special else None
     progress = _Progress(args.quiet)
     try:
         results = montecarlo.run(study, args.scheduler, args.workers, parts=parts, resume=args.resume,
@@ -163,7 +168,8 @@ def run(args) -> int:
     result = summary.summarise(study, results)
     if args.out:
         table.write_csv(args.out, study, results)
-        shutil.rmtree(parts, ignore_errors=True)
+        if parts is not None:
+            shutil.rmtree(parts, ignore_errors=True)
     if args.plot:
         from brakegen.studies.figures import study_figure
 
