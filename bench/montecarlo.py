@@ -9,7 +9,9 @@ characteristic values and onset scan):
   evaluations (``Brake.with_value`` per key, ``analysis.critical_friction``: flutter_onset per
   drum order, one design at a time) — timed on a sample and per design;
 - 1 against 2 local worker processes (``--scheduler processes``) on 16 chunks, pool start-up
-  included (the machine's two cores are shared: read the ratio with the load average printed);
+  included; the machine's two cores are shared with other jobs, so beside it a control (a
+  fixed pure-Python loop alone and in two processes at once) says how many cores two
+  processes actually get — the speed-up cannot exceed that;
 - a large study in a child process (``brakegen montecarlo … --out``, 2 workers): wall time and
   peak resident memory of the parent and of its largest worker; 1e6 designs when
   BRAKEGEN_BENCH_MC_FULL=1, else 1e5 and the 1e6 time extrapolated linearly (stated so);
@@ -41,6 +43,27 @@ def _single(brake, keys, X):
         analysis.critical_friction(design_brake(brake, keys, row))
 
 
+def _burn(_=None) -> float:
+    """A fixed pure-Python loop: seconds it takes (the control of the worker speed-up)."""
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(10_000_000):
+        x += i
+    return time.perf_counter() - t0
+
+
+def _free_cores() -> float:
+    """How many cores two processes get now: 2 × (alone / side by side) of the control loop —
+    the machine is shared, and a speed-up beyond it cannot be measured."""
+    import multiprocessing as mp
+
+    alone = _burn()
+    with mp.get_context("spawn").Pool(2) as pool:
+        pool.map(_burn, [0, 0])  # start-up
+        both = max(pool.map(_burn, [0, 0]))
+    return 2 * alone / both
+
+
 def main() -> None:
     from brakegen import params
     from brakegen.studies import montecarlo
@@ -65,7 +88,8 @@ def main() -> None:
         print(f"  {big.samples} designs, {workers} worker process(es)  {times[workers]:7.1f} s "
               f"({big.samples / times[workers]:.0f} designs/s)")
     print(f"  speed-up 1 -> 2 workers            {times[1] / times[2]:10.2f}x "
-          f"(load average now {os.getloadavg()[0]:.1f})")
+          f"(load average now {os.getloadavg()[0]:.1f}; a control loop in two processes gets "
+          f"{_free_cores():.2f} cores now)")
 
     full = os.environ.get("BRAKEGEN_BENCH_MC_FULL") == "1"
     n = 1_000_000 if full else 100_000

@@ -333,6 +333,10 @@ def run(study: Study, scheduler: str = "processes", workers: int | None = None, 
         options = {"scheduler": kind}
         if kind != "synchronous":
             options["num_workers"] = workers or os.cpu_count() or 1
+        if kind == "processes":
+            # one chunk per hand-over (dask batches 6 by default): chunks are large already,
+            # and each is saved (and counted) the moment it returns
+            options["chunksize"] = 1
         with _Saver():
             dask.compute(*tasks, **options)
     return assemble([done[c] for c in study.chunks()])
