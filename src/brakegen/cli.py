@@ -46,6 +46,7 @@ COMMANDS = (
     "sweep",
     "sensitivity",
     "fit",
+    "montecarlo",
 )
 
 EXIT_USAGE = 2

@@ -11,7 +11,7 @@ publication, the "Files" table and the brake id are report.py's). Sections:
 5. the stability map over friction × lining modulus (the code of ``brakegen sweep --plot``, so
    the stated command redraws it);
 6.–7. the basis's convergence and the paper model's onsets against it
-   (:func:`brakegen.convergence.report_sections`).
+   (:func:`brakegen.convergence.report_sections`); 8. where to run a Monte-Carlo study.
 
 Every number comes from :mod:`brakegen.ritz_analysis` and :mod:`brakegen.ritz_sweep` (the
 same paths as ``brakegen modes/stability/sweep``); the tests check them against the FE
@@ -184,6 +184,12 @@ def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md
     md += section
     figures.append(path)
     lines += conv_lines
+    md += ["## 8. Squeal propensity under scatter", "",
+           f"Not run in the report for a Ritz brake: each design of a Monte-Carlo study costs a whole-brake "
+           f"onset scan (about a second at n = {sys.n}), so the report's default study of 1000 designs would take "
+           "a quarter of an hour. Run it with `brakegen montecarlo` (`--help` for the scatter syntax), "
+           "e.g. " f"`{_reproduce(['brakegen', 'montecarlo', *params_args, '--scatter', 'lining.E=normal:' + repr(brake.lining.E) + ':10%', '--samples', '100', '--seed', '0'])}`.",
+           ""]
     return figures, lines, params_args
 
 
