@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 
 ## run: the main job — the full report on the embedded reference brake, written to $(OUT)/
 run: $(STAMP)
-	$(VENV)/bin/brakegen report --out $(OUT)
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(VENV)/bin/brakegen report --out $(OUT)
 
 ## test: the whole test suite (includes the check that generated/ is up to date). One BLAS
 ## thread: the suite solves many small eigenproblems, which threads only slow down (measured:

@@ -30,7 +30,7 @@ import numpy as np
 
 from brakegen.errors import InputError
 from brakegen.params import Brake
-from brakegen.sweep import Axis, Chunk, _variant, check_axes
+from brakegen.sweep import Axis, Chunk, _variant, check_axes, fast_values
 
 #: Points solved per batched eigenvalue call.
 CHUNK = 256
@@ -118,19 +118,11 @@ def run(brake: Brake, axes: list[Axis], chunk: int = CHUNK, progress=None) -> It
 
 
 def _chunks(brake, axes, shape, slow, slow_shape, n_fast, stream, matrices, chunk) -> Iterator[Chunk]:
-    lining = brake.lining
-    sign = brake.model.rotation_sign
     band = 2 * math.pi * brake.model.ritz.f_max
     total = math.prod(shape)
     for start in range(0, total, chunk):
         flat = np.arange(start, min(start + chunk, total))
-        index = np.unravel_index(flat, shape) if shape else ()
-        coords = [axes[i].values[index[i]] for i in range(len(axes))]
-        values = {a.key: c for a, c in zip(axes, coords)}
-        mu = np.broadcast_to(sign * np.asarray(values.get("friction", brake.model.friction), dtype=float), flat.shape)
-        L = np.broadcast_to(np.asarray(values.get("lining.E", lining.E) * values.get("lining.width", lining.width)
-                                       * values.get("lining.contact_radius", lining.contact_radius)
-                                       / values.get("lining.thickness", lining.thickness), dtype=float), flat.shape)
+        index, coords, mu, L = fast_values(brake, axes, shape, flat)
         combo = (flat // n_fast if stream else
                  (np.ravel_multi_index(tuple(index[i] for i in slow), slow_shape) if slow else np.zeros_like(flat)))
         sigma = np.empty(flat.size)

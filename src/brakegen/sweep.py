@@ -271,25 +271,31 @@ def run(brake: Brake, axes: list[Axis], orders=None, chunk: int = 65536, backend
     return _chunks(brake, axes, len(orders), shape, slow, matrices, held, n_fast, chunk)
 
 
+def fast_values(brake: Brake, axes: list[Axis], shape: tuple[int, ...], flat: np.ndarray):
+    """For the grid points ``flat`` (C-order numbers): (their index per axis, each axis's value,
+    the signed friction μ, the lining stiffness L in N/m per rad), μ and L of shape flat.shape —
+    the axes' values where friction or a lining key is swept, the brake's own elsewhere."""
+    lining = brake.lining
+    index = np.unravel_index(flat, shape) if shape else ()
+    coords = [axes[i].values[index[i]] for i in range(len(axes))]
+    values = {a.key: c for a, c in zip(axes, coords)}
+    mu = brake.model.rotation_sign * np.asarray(values.get("friction", brake.model.friction), dtype=float)
+    E = values.get("lining.E", lining.E)
+    width = values.get("lining.width", lining.width)
+    radius = values.get("lining.contact_radius", lining.contact_radius)
+    thickness = values.get("lining.thickness", lining.thickness)
+    L = np.asarray(E * width * radius / thickness, dtype=float)
+    return index, coords, np.broadcast_to(mu, flat.shape), np.broadcast_to(L, flat.shape)
+
+
 def _chunks(brake, axes, n_orders, shape, slow, matrices, held, n_fast, chunk) -> Iterator[Chunk]:
     from brakegen.stability import growth_rates
 
     slow_shape = tuple(shape[i] for i in slow)
-    lining = brake.lining
-    sign = brake.model.rotation_sign
     total = math.prod(shape)
     for start in range(0, total, chunk):
         flat = np.arange(start, min(start + chunk, total))
-        index = np.unravel_index(flat, shape) if shape else ()
-        coords = [axes[i].values[index[i]] for i in range(len(axes))]
-        values = {a.key: c for a, c in zip(axes, coords)}
-        mu = sign * np.asarray(values.get("friction", brake.model.friction), dtype=float)
-        E = values.get("lining.E", lining.E)
-        width = values.get("lining.width", lining.width)
-        radius = values.get("lining.contact_radius", lining.contact_radius)
-        thickness = values.get("lining.thickness", lining.thickness)
-        L = np.broadcast_to(np.asarray(E * width * radius / thickness, dtype=float), flat.shape)
-        mu = np.broadcast_to(mu, flat.shape)
+        index, coords, mu, L = fast_values(brake, axes, shape, flat)
         if held is not None:
             M, K, A, B, C = held
             # Without slow axes every point shares one set of matrices: broadcast, don't gather.
