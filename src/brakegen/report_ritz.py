@@ -195,7 +195,7 @@ def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md
 
 def _stability_map(brake: Brake, out_dir: Path, mu_hi: float):
     from brakegen import ritz_sweep, sweep
-    from brakegen.commands.sweep import draw_ritz_plot
+    from brakegen.commands.sweep import draw_plot
 
     E = brake.lining.E
     lo, hi = (float(f"{v:.3g}") for v in (E / np.sqrt(10.0), E * np.sqrt(10.0)))
@@ -207,6 +207,6 @@ def _stability_map(brake: Brake, out_dir: Path, mu_hi: float):
         k = chunk.growth_rate.shape[1]
         keep[chunk.start:chunk.start + k] = chunk.growth_rate[0]
     path = out_dir / "stability_map.png"
-    draw_ritz_plot(path, brake, axes, vary, keep)
+    draw_plot(path, brake, axes, vary, None, keep, None)
     args = [a for v in vary for a in ("--vary", v)] + ["--out", "stability_map.csv", "--plot", "stability_map.png"]
     return path, args

@@ -201,36 +201,16 @@ def run(args) -> int:
         progress.close()
 
     if args.plot:
-        if ritz:
-            draw_ritz_plot(args.plot, brake, axes, args.vary, keep)
-        else:
-            draw_plot(args.plot, brake, axes, args.vary, orders, keep, which)
+        draw_plot(args.plot, brake, axes, args.vary, None if ritz else orders, keep, None if ritz else which)
     return 0
-
-
-def draw_ritz_plot(path, brake, axes, vary, keep) -> None:
-    """--plot for a Ritz brake: the stability map (two axes) or the growth curve (one axis) of
-    the whole-brake system's largest growth rate below f_max."""
-    from brakegen import plots
-
-    log = [text.strip().endswith(":log") for text in vary]
-    labels = [plots.parameter_label(a.key) for a in axes]
-    configured = [_configured(brake, a.key) for a in axes]
-    title = f"largest growth rate below {brake.model.ritz.f_max:g} Hz (Ritz model, all drum orders coupled)"
-    if len(axes) == 2:
-        shape = (len(axes[0].values), len(axes[1].values))
-        plots.stability_map(path, axes[0].values, axes[1].values, keep.reshape(shape).T,
-                            xlabel=labels[0], ylabel=labels[1], title=title, log_x=log[0], log_y=log[1],
-                            marker=None if None in configured else (*configured, "configured brake"))
-    else:
-        marker = None if configured[0] is None else (configured[0], f"configured {axes[0].key} = {configured[0]:.4g}")
-        plots.growth_curve(path, axes[0].values, keep, xlabel=labels[0], title=title, log_x=log[0], marker=marker)
 
 
 def draw_plot(path, brake, axes, vary, orders, keep, which) -> None:
     """--plot (also the report's stability map): axes named with units, log axes drawn log
     (``vary``: the --vary texts), the configured brake marked; ``keep``, ``which``: the largest
-    σ over the drum ``orders`` per grid point and the index of the order it belongs to."""
+    σ over the drum ``orders`` per grid point and the index of the order it belongs to.
+    A Ritz brake (``orders`` and ``which`` None): the whole system's largest σ below f_max, no
+    per-order regions, and a growth curve for friction alone."""
     import numpy as np
 
     from brakegen import analysis, plots
@@ -238,15 +218,17 @@ def draw_plot(path, brake, axes, vary, orders, keep, which) -> None:
     log = [text.strip().endswith(":log") for text in vary]
     labels = [plots.parameter_label(a.key) for a in axes]
     configured = [_configured(brake, a.key) for a in axes]
-    title = f"largest growth rate over drum orders {orders}"
+    ritz = orders is None
+    title = (f"largest growth rate below {brake.model.ritz.f_max:g} Hz (Ritz model, all drum orders coupled)"
+             if ritz else f"largest growth rate over drum orders {orders}")
     if len(axes) == 2:
         shape = (len(axes[0].values), len(axes[1].values))
         # stability_map wants growth[y, x]: put the first axis on x.
         plots.stability_map(path, axes[0].values, axes[1].values, keep.reshape(shape).T,
                             xlabel=labels[0], ylabel=labels[1], title=title, log_x=log[0], log_y=log[1],
-                            regions=([f"S = {S}" for S in orders], which.reshape(shape).T),
+                            regions=None if ritz else ([f"S = {S}" for S in orders], which.reshape(shape).T),
                             marker=None if None in configured else (*configured, "configured brake"))
-    elif axes[0].key in ("friction", "model.friction"):
+    elif not ritz and axes[0].key in ("friction", "model.friction"):
         # friction alone: the mode-coupling diagram, every branch of every order against μ
         selected = brake.with_value("model.drum_orders", orders)
         onsets = {o.S: o.mu_critical for o in analysis.critical_friction(
