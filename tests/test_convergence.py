@@ -148,8 +148,9 @@ def test_cli_json_shape_and_values(cli):
     out = cli("convergence", "--params", paper_params(), "--drum-orders", "4,6", "--shoe-modes", "1,2", "--mu-max", "0.5", "--json")
     assert out.status == 0, out.stderr
     d = json.loads(out.stdout)
-    assert set(d) == {"params", "assumption", "f_max", "mu_max", "tolerance", "rungs", "modes", "onsets",
-                      "converged", "paper_vs_ritz", "seconds"}
+    assert set(d) == {"params", "assumption", "f_max", "mu_max", "tolerance", "rungs", "own_rung", "modes",
+                      "onsets", "converged", "paper_vs_ritz", "seconds"}
+    assert d["own_rung"] is None  # a paper file has no Ritz basis of its own
     assert d["params"] == str(paper_params()) and d["f_max"] == F_MAX and d["mu_max"] == 0.5 and d["tolerance"] == 1e-3
     assert [(r["drum_max_order"], r["shoe_modes"]) for r in d["rungs"]] == [(4, 1), (6, 2)]
     assert [r["n"] for r in d["rungs"]] == [_direct(4, 1)[0], 37]
@@ -178,6 +179,35 @@ def test_cli_json_shape_and_values(cli):
 
     text = cli("convergence", "--params", paper_params(), "--drum-orders", "4,6", "--shoe-modes", "1,2", "--mu-max", "0.5")
     assert text.status == 0 and "Model convergence" in text.stdout and "Paper model vs Ritz model" in text.stdout
+
+
+def test_default_ladder_judges_the_brakes_own_basis(cli, tmp_path):
+    """A Ritz brake's default ladder holds its own basis and one larger rung, and the verdict is
+    the change between those two: per-rung onsets from independent solves (quadrature assembly of
+    a layout built here + flutter_onsets), their relative change recomputed here."""
+    from brakegen import convergence, params
+    from test_ritz_cli import ritz_text
+
+    assert convergence.default_ladder(params.reference()) == ([6, 9, 12, 15], [10, 12, 14, 16])  # its 12/14
+    assert convergence.default_ladder(params.reference("paper")) == ([6, 9, 12, 15], [2, 4, 6, 8])
+    path = tmp_path / "ritz.toml"
+    path.write_text(ritz_text(), encoding="utf-8")  # the reference brake on drum orders 0…7, 2 modes per family
+    out = cli("convergence", "--params", str(path), "--mu-max", "0.5", "--json")
+    assert out.status == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert [(r["drum_max_order"], r["shoe_modes"]) for r in d["rungs"]] == [(7, 2), (10, 4)]  # (4, 0) has no modes
+    assert d["own_rung"] == 0
+    own, big = (sorted(o for o in _direct(N, n)[2] if o[0] <= 0.5) for N, n in ((7, 2), (10, 4)))
+    assert len(d["onsets"]) == len(big) >= 2
+    for o, b in zip(d["onsets"], big):
+        assert o["mu_c"][1] == pytest.approx(b[0], rel=1e-8)
+        a = min(own, key=lambda x: abs(x[1] - b[1]))  # the same onset on the brake's own basis
+        assert o["mu_c"][0] == pytest.approx(a[0], rel=1e-8)
+        change = abs(b[0] / a[0] - 1.0)
+        assert o["change_mu_c"][1] == pytest.approx(change, rel=1e-6)
+        assert o["converged"] is (change < 1e-3 and o["change_frequency"][1] < 1e-3)
+    text = cli("convergence", "--params", str(path), "--mu-max", "0.5")
+    assert "the brake's own basis 7/2 against the larger rung 10/4" in text.stdout
 
 
 @pytest.mark.parametrize("args, fragments", [

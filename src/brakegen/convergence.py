@@ -1,13 +1,16 @@
 """Model convergence of the Ritz basis, and the paper's basis against the converged Ritz model.
 
 **The ladder.** A brake is solved on a ladder of Ritz bases, rung k = (drum orders 0 … N_k,
-n_k flexural modes per shoe family) — by default N = 6, 9, 12, 15 with n = 2, 4, 6, 8 — all
-other basis choices (drum extensible or not, shoe rigid-body motion, friction_at, f_max,
+n_k flexural modes per shoe family), all other basis choices (drum extensible or not, shoe rigid-body motion, friction_at, f_max,
 supports) as the Ritz brake has them. A brake of basis "paper" is run as a Ritz brake with the
 defaults of :mod:`brakegen.ritz_params` (:func:`ritz_variant`: extensible drum, shoe rigid-body
 motion, friction at the contact surface, f_max = 10 kHz, free shoes — a paper file has no
 supports — and undamped: the Ritz model has no damping yet). Every system comes from
-:func:`brakegen.ritz_analysis.system`, the one assembly entry point.
+:func:`brakegen.ritz_analysis.system`, the one assembly entry point. The default ladder
+(:func:`default_ladder`) is built around the basis whose answers the user reads: for a Ritz
+brake with drum orders 0 … N₀ and n₀ modes per family, rungs (N₀ + 3k, n₀ + 2k) for
+k = −2, −1, 0, 1 (those with N ≥ 2 and n ≥ 1), so the brake's own basis is judged against one
+larger rung; for a paper brake (no Ritz basis of its own) N = 6, 9, 12, 15 with n = 2, 4, 6, 8.
 
 Per rung: the μ = 0 natural frequencies below f_max (Hz) and every onset for 0 ≤ |μ| ≤ mu_max
 below f_max (μ_c, frequency in Hz, content), from :mod:`brakegen.ritz_analysis`.
@@ -24,7 +27,8 @@ below f_max on one rung and just above it on the other is still found.
 
 **Verdict.** The change of a quantity at rung k is |x_k / x_{k−1} − 1|; a mode or onset of the
 last rung is "converged" when it is matched on the last two rungs and its last change is below
-:data:`TOLERANCE` (0.1 %) — for an onset both μ_c and its frequency (a divergence, 0 Hz: μ_c
+:data:`TOLERANCE` (0.1 %) — with the default ladder of a Ritz brake that last change is the one
+from the brake's own basis to the next larger rung, an estimate of the error of its answers — for an onset both μ_c and its frequency (a divergence, 0 Hz: μ_c
 alone). Modes below :data:`ZERO_HZ` (the free shoes' rotations about the drum centre: 0 Hz up
 to round-off) have no relative change and are not judged.
 
@@ -55,9 +59,13 @@ from dataclasses import dataclass
 
 from brakegen.errors import InputError
 
-#: The default ladder: drum orders 0 … N and flexural modes per shoe family, rung by rung.
+#: The default ladder of a paper brake: drum orders 0 … N and flexural modes per shoe family.
 DEFAULT_DRUM_ORDERS = (6, 9, 12, 15)
 DEFAULT_SHOE_MODES = (2, 4, 6, 8)
+#: The default ladder of a Ritz brake: steps in drum order and in modes per family around its
+#: own basis, and the rungs taken (k = −2 … 1: two smaller, its own, one larger).
+ORDER_STEP, MODE_STEP = 3, 2
+AROUND = (-2, -1, 0, 1)
 #: A quantity is converged when its change to the previous rung is below this (relative).
 TOLERANCE = 1e-3
 #: Modes below this (Hz) are rigid-body motions (0 Hz up to round-off): not judged.
@@ -163,6 +171,37 @@ def with_basis(ritz_brake, drum_max_order: int, shoe_modes: int):
     return dataclasses.replace(ritz_brake, model=dataclasses.replace(ritz_brake.model, ritz=r))
 
 
+def own_basis(brake) -> tuple[int, int] | None:
+    """(N, n) of a Ritz brake whose basis is a ladder rung — drum orders exactly 0 … N and n
+    flexural modes in both families — else None (a paper brake, or e.g. drum orders 2, 3, 5)."""
+    if brake.model.basis != "ritz":
+        return None
+    r = brake.model.ritz
+    N = max(r.drum_orders)
+    if tuple(r.drum_orders) != tuple(range(N + 1)) or r.symmetric != r.antisymmetric:
+        return None
+    return N, r.symmetric
+
+
+def default_ladder(brake) -> tuple[list[int], list[int]]:
+    """The default (drum orders, shoe modes) lists of ``brake`` (module docstring): around its
+    own basis when it has one (:func:`own_basis`), else the fixed paper-brake ladder."""
+    from brakegen.ritz_params import MAX_ORDER, MAX_SHOE_MODES
+
+    own = own_basis(brake)
+    if own is None:
+        return list(DEFAULT_DRUM_ORDERS), list(DEFAULT_SHOE_MODES)
+    rungs = []
+    for k in AROUND:
+        N = min(own[0] + ORDER_STEP * k, MAX_ORDER)
+        n = min(own[1] + MODE_STEP * k, MAX_SHOE_MODES)
+        if N >= 2 and n >= 1 and (N, n) not in rungs:
+            rungs.append((N, n))
+    if len(rungs) < 2:  # a basis at the largest orders and modes: one smaller rung below it
+        rungs.insert(0, (max(own[0] - ORDER_STEP, 0), max(own[1] - MODE_STEP, 0)))
+    return [N for N, _ in rungs], [n for _, n in rungs]
+
+
 def check_ladder(drum_orders, shoe_modes) -> list[tuple[int, int]]:
     """The rungs [(N, n), …] of two lists (one of them may have a single entry: held fixed).
 
@@ -246,6 +285,17 @@ class Study:
     tolerance: float
     seconds: float
     brake: object  # the Ritz brake of the last rung
+    own: int | None = None  # index of the rung that is the brake's own basis (None: not a rung)
+
+    @property
+    def judged(self) -> str:
+        """What the verdict is about, in words ("the brake's basis 12/14 against 15/16")."""
+        names = [r.name for r in self.rungs]
+        if self.own is not None and self.own == len(names) - 2:
+            return f"the brake's own basis {names[-2]} against the larger rung {names[-1]}"
+        if self.own is not None and self.own == len(names) - 1:
+            return f"the brake's own basis {names[-1]} against the smaller rung {names[-2]}"
+        return f"rung {names[-1]} against rung {names[-2]}"
 
     @property
     def converged(self) -> bool:
@@ -332,16 +382,21 @@ def _tracks(rungs: list[Rung], attr: str, f_max: float) -> list[Track]:
     return out
 
 
-def study(brake, drum_orders=DEFAULT_DRUM_ORDERS, shoe_modes=DEFAULT_SHOE_MODES, mu_max: float = 2.0) -> Study:
+def study(brake, drum_orders=None, shoe_modes=None, mu_max: float = 2.0) -> Study:
     """The convergence study of ``brake`` (module docstring) on the ladder of ``drum_orders`` ×
-    ``shoe_modes`` (:func:`check_ladder`), onsets for 0 ≤ |μ| ≤ ``mu_max``."""
+    ``shoe_modes`` (:func:`check_ladder`; None: that list of :func:`default_ladder`), onsets for
+    0 ≤ |μ| ≤ ``mu_max``."""
     t0 = time.perf_counter()
-    rungs = check_ladder(drum_orders, shoe_modes)
+    default = default_ladder(brake)
+    rungs = check_ladder(default[0] if drum_orders is None else drum_orders,
+                         default[1] if shoe_modes is None else shoe_modes)
+    own = own_basis(brake)
     rb, assumption = ritz_variant(brake)
     solved = [_rung(rb, N, n, mu_max) for N, n in rungs]
     f_max = rb.model.ritz.f_max
     return Study(solved, _tracks(solved, "modes", f_max), _tracks(solved, "onsets", f_max), assumption,
-                 f_max, mu_max, TOLERANCE, time.perf_counter() - t0, with_basis(rb, *rungs[-1]))
+                 f_max, mu_max, TOLERANCE, time.perf_counter() - t0, with_basis(rb, *rungs[-1]),
+                 rungs.index(own) if own in rungs else None)
 
 
 # --------------------------------------------------------------------------------------------
@@ -457,6 +512,7 @@ def to_json(s: Study, c: Comparison) -> dict:
         "assumption": s.assumption, "f_max": s.f_max, "mu_max": s.mu_max, "tolerance": s.tolerance,
         "rungs": [{"drum_max_order": r.drum_max_order, "shoe_modes": r.shoe_modes, "n": r.n,
                    "seconds": r.seconds} for r in s.rungs],
+        "own_rung": s.own,
         "modes": [track(t, False) for t in s.modes],
         "onsets": [track(t, True) for t in s.onsets],
         "converged": s.converged,
@@ -518,9 +574,10 @@ def table_lines(s: Study, c: Comparison, source: str) -> list[str]:
                    + f"  {f:9.1f} Hz{' (' + _pct(fc) + ')' if fc is not None else ''}  {verdict_text(t)}")
     if not s.onsets:
         out.append("  (none)")
-    out += ["", f"{'converged' if s.converged else 'NOT converged'}: "
-            f"{sum(t.converged is True for t in s.modes)} of {sum(t.converged is not None for t in s.modes)} modes, "
-            f"{sum(t.converged is True for t in s.onsets)} of {len(s.onsets)} onsets; {s.seconds:.1f} s", ""]
+    out += ["", f"{'Converged' if s.converged else 'NOT converged'} ({s.judged}): "
+            f"{sum(t.converged is True for t in s.modes)} of {sum(t.converged is not None for t in s.modes)} modes and "
+            f"{sum(t.converged is True for t in s.onsets)} of {len(s.onsets)} onsets changed by less than "
+            f"{100 * s.tolerance:g} %; {s.seconds:.1f} s", ""]
     out += paper_lines(c, s)
     return out
 
@@ -635,9 +692,9 @@ def report_sections(brake, out_dir, mu_max: float, number: int, params_args: lis
     if not s.onsets:
         md.append("| — | no onset in the search range | " + " | ".join("—" for _ in names) + " | — | — |")
     verdict = "converged" if s.converged else "not converged"
-    md += ["", f"Verdict on the last rung ({names[-1]}, {s.rungs[-1].n} degrees of freedom): {verdict} — "
+    md += ["", f"Verdict ({s.judged}; {s.rungs[-1].n} degrees of freedom on the last rung): {verdict} — "
            f"{n_modes} of {len(judged)} judged modes and {n_ons} of {len(s.onsets)} onsets changed by less than "
-           f"{100 * s.tolerance:g} % from rung {names[-2]}. Its cost: {len(s.rungs)} systems assembled and "
+           f"{100 * s.tolerance:g} % between those rungs. Its cost: {len(s.rungs)} systems assembled and "
            "solved (the time is printed by `brakegen report` and `brakegen convergence`; report.md holds "
            "none, so a rerun writes the same bytes).", "",
            f"![model convergence]({path.name})", "",
