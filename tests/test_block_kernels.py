@@ -101,6 +101,9 @@ def _points(names, n, seed):
         "c_i": rng.uniform(-2.0, 2.0, n), "c_j": rng.uniform(-2.0, 2.0, n), "S_i": S_i, "S_j": S_j,
         "X_i": rng.uniform(-1.0, 1.0, n), "Y_i": rng.uniform(-1.0, 1.0, n),
         "X_j": rng.uniform(-1.0, 1.0, n), "Y_j": rng.uniform(-1.0, 1.0, n),
+        # the factored kinds: drum order 0 (the constant atom) and frequency 0 (S = S') included
+        "order": np.where(np.arange(n) % 3 == 0, 0.0, rng.integers(1, 13, n).astype(float)),
+        "frequency": np.where(np.arange(n) % 3 == 0, 0.0, rng.integers(1, 25, n).astype(float)),
     }
     return {name: base[name] for name in names}
 

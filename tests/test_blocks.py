@@ -525,7 +525,7 @@ def test_derivation_cost():
     ks = K.all_kinds()
     dt = time.perf_counter() - t0
     print(f"\n{len(ks)} kinds derived in {dt:.2f} s")
-    assert len(ks) == 36 + 2 * 28 + 3 + 3 + 2 * 2
+    assert len(ks) == 36 + 2 * 28 + 3 + 3 + 2 * 2 + (1 + 3 + 3 + 2 * 2)  # + the factored drum kinds
     assert dt < 20.0
 
 

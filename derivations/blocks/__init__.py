@@ -49,6 +49,8 @@ ARGUMENTS = {
     "S_": ("S", "-", "drum order (integer >= 1)"),
     "X": ("X", "-", "drum radial amplitude (u = X sin or cos S phi)"),
     "Y": ("Y", "-", "drum tangential amplitude (v = Y cos or sin S phi)"),
+    "order": ("order", "-", "drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)"),
+    "freq": ("frequency", "1/rad", "frequency k >= 0 of cos(k phi), sin(k phi) (phi = mid + psi)"),
 }
 
 _SLOT = {"i": "row coordinate", "j": "column coordinate"}
@@ -64,6 +66,16 @@ _OUTPUT_DOCS = {
     "v_start": "tangential displacement v at psi = -h (the start end), per unit coordinate",
     "u_end": "radial displacement u at psi = +h (the end end), per unit coordinate",
     "v_end": "tangential displacement v at psi = +h (the end end), per unit coordinate",
+    "int_cos": "int cos(k phi) dpsi over the arc (phi = mid + psi), rad",
+    "int_sin": "int sin(k phi) dpsi over the arc (phi = mid + psi), rad",
+    "gap_on_sin": "coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate",
+    "gap_on_cos": "coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate",
+    "slip_on_sin": "coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate",
+    "slip_on_cos": "coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate",
+    "gap_sin": "int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad",
+    "gap_cos": "int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad",
+    "slip_sin": "int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad",
+    "slip_cos": "int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad",
 }
 
 _TITLE = "closed-form block kernels of the whole-brake Ritz model"
@@ -73,13 +85,17 @@ _DOCS = {
 One function per block kind of the Ritz model (SPEC 10; derivations/blocks/kinds.py): arc_<row
 type>__<column type>[__<shoe field>] (an integral over one shoe's arc: M, K for two shoe
 coordinates, A and B for every pair), circle_<drum type> (the drum's own M, K_membrane, K_bending
-for one order S) and end_<shoe type>[__<shoe field>] (u, v at the arc's ends, for supports).
+for one order S) and end_<shoe type>[__<shoe field>] (u, v at the arc's ends, for supports);
+the factored drum kinds arc_trig_integral, drum_weights_<drum type> and moment_<shoe
+type>[__<shoe field>] give the same arc blocks with a drum coordinate as per-coordinate
+coefficients times integrals of trigonometric atoms (derivations/blocks/kinds.py).
 Each output is a scalar per point: call a function with arrays of its arguments (all broadcast
 together) to evaluate many blocks at once. brakegen.ritz_assembly assembles the Ritz System
 from them; SIGNATURES lists every function's arguments, outputs and structurally zero outputs.""",
     "c": """\
 One kernel per block kind of the Ritz model (SPEC 10): arc_<row type>__<column type>[__<field>],
-circle_<drum type> and end_<shoe type>[__<field>]; each output is one double per point.
+circle_<drum type>, end_<shoe type>[__<field>] and the factored drum kinds arc_trig_integral,
+drum_weights_<drum type>, moment_<shoe type>[__<field>]; each output is one double per point.
 brakegen.ritz_assembly (Python) assembles the Ritz System from the NumPy twins of these kernels.""",
     "appendix": "",
 }

@@ -18,7 +18,8 @@ are those of :mod:`brakegen.ritz_quadrature` (SPEC §5, §10; ∫ over ψ ∈ [�
   a support of springs k_r, k_t at an end adds k_r u_i u_j + k_t v_i v_j to K_sup.
 
 Shoe flexural types are derived in each shoe field (``radial``, ``paper``); kinds without a
-flexural coordinate are field-free (102 kinds in all, derived in about 1–2 s). Each kind's
+flexural coordinate are field-free (102 kinds, plus 11 factored drum kinds below: 113 in all, derived in
+about 2–3 s). Each kind's
 arguments are ordered: the arc's (:class:`~derivations.blocks.fields.ArcSymbols`, those used),
 then slot i's, then slot j's; a flexural slot takes λ1, λ3 *and* its shape coefficient c
 (:func:`~derivations.blocks.fields.shape_coefficient` gives c of the exact modes), so the forms
@@ -44,6 +45,7 @@ import sympy as sp
 from derivations.symbols import psi
 
 from .fields import ARC, ARC_TYPES, DRUM_TYPES, SHOE_FIELDS, Field, Slot, drum, field_of
+from .functions import Sinc
 from .table import at_point, integrate_arc
 
 I, J = Slot("i"), Slot("j")
@@ -158,10 +160,98 @@ def end_kind(t: str, shoe_field: str = "radial") -> Kind:
     return Kind(name, f"end values of {t}", _args([e for _, e in outs], ARC.ordered(), f, empty), tuple(outs))
 
 
+# --------------------------------------------------------------------------- factored drum kinds
+#
+# Every drum field on an arc is ONE trigonometric atom of the drum angle φ = P + ψ times a
+# coefficient: a ring coordinate of order S has gap g = −u = −X·f(Sφ) and slip w = v^c = W·f̃(Sφ)
+# (f, f̃ = sin, cos or cos, sin), the breathing one g = −1 = −cos(0φ), w = 0. So the arc blocks
+# with a drum coordinate factor into per-coordinate coefficients (``drum_weights_<t>``) times
+# integrals of atoms that no longer depend on the coordinate's amplitudes:
+#
+# - drum × drum: ∫ f(Sφ) f′(S′φ) over the arc, which the product-to-sum identities reduce to
+#   ∫ cos kφ and ∫ sin kφ at the integer frequencies k = |S ± S′| (``arc_trig_integral``:
+#   2h·Sinc(kh)·(cos kP, sin kP), exact at k = 0, i.e. S = S′);
+# - shoe × drum: ∫ g_i sin(Sφ), ∫ g_i cos(Sφ), ∫ w_i sin(Sφ), ∫ w_i cos(Sφ) of a shoe coordinate
+#   (``moment_<shoe type>[__<field>]``, by the same table, order S ≥ 0: S = 0 is the breathing
+#   atom, finite there by h·Sinc(Sh); λ1 = S exact as in every arc kind).
+#
+# The assembler (brakegen.ritz_assembly) then forms A = −∫ g g and B = ∫ w g of those pairs
+# from these few values instead of one full kernel per pair; tests/test_block_kernels.py
+# checks the factorisation against the arc kinds and against quadrature.
+
+ORDER = sp.Symbol("order", integer=True, nonnegative=True)
+FREQUENCY = sp.Symbol("freq", nonnegative=True)
+PHI = sp.Symbol("phi", real=True)
+ATOMS = (("sin", sp.sin), ("cos", sp.cos))
+
+
+def trig_integral_kind() -> Kind:
+    """∫_{−h}^{h} cos(k(P + ψ)) dψ and ∫ sin(k(P + ψ)) dψ for a frequency k ≥ 0 (1/rad)."""
+    k, h, P = FREQUENCY, ARC.h, ARC.P
+    outs = (("int_cos", 2 * h * Sinc(k * h) * sp.cos(k * P)), ("int_sin", 2 * h * Sinc(k * h) * sp.sin(k * P)))
+    # the table's forms for k > 0 (which divide by k) are the same functions
+    kp = sp.Symbol("kp", positive=True)
+    for (_, e), f in zip(outs, (sp.cos, sp.sin)):
+        table = integrate_arc(f(kp * (P + psi)), h)
+        mine = e.xreplace({k: kp}).replace(Sinc, lambda x: sp.sin(x) / x)
+        assert sp.simplify(sp.expand_trig(table - mine)) == 0
+    return Kind("arc_trig_integral", "integrals over an arc of cos and sin of k times the drum angle",
+                (h, P, k), outs)
+
+
+def drum_weights_kind(t: str) -> Kind:
+    """The coefficients of a drum coordinate's gap g = −u and slip w = v^c on sin(Sφ), cos(Sφ)."""
+    f = drum(t, I, ARC)
+    outs = []
+    for field, e in (("gap", -f.u), ("slip", f.contact())):
+        on_phi = sp.expand(e.xreplace({psi: PHI - ARC.P}))
+        S = I.S if t != "breathing" else sp.S.Zero
+        coeffs = {name: sp.expand(on_phi).coeff(fn(S * PHI)) if t != "breathing" else sp.S.Zero
+                  for name, fn in ATOMS}
+        if t == "breathing":
+            coeffs["cos"] = on_phi  # a constant: cos(0φ) = 1
+        rest = on_phi - sum(c * fn(S * PHI) for (name, fn), c in zip(ATOMS, coeffs.values()))
+        assert sp.simplify(rest) == 0, (t, field, rest)
+        assert not any(c.has(PHI, psi, ARC.P) for c in coeffs.values())
+        outs += [(f"{field}_on_{name}", coeffs[name]) for name, _ in ATOMS]
+    empty = Field("", "shoe", sp.S.Zero, sp.S.Zero, ())
+    head = (ARC.R_d, ARC.e_d)
+    return Kind(f"drum_weights_{t}", f"coefficients of the gap and slip of {t} on its atoms",
+                _args([e for _, e in outs], head, f, empty), tuple(outs))
+
+
+def moment_kind(t: str, shoe_field: str = "radial") -> Kind:
+    """∫ g_i·atom and ∫ w_i·atom over the arc for a shoe coordinate type ``t`` and the drum
+    atoms sin(Sφ), cos(Sφ) of order S ≥ 0 (φ = P + ψ)."""
+    f = field_of(t, I, shoe_field)
+    phi = ARC.P + psi
+    outs = []
+    for field, e in (("gap", _gap(f)), ("slip", _slip(f))):
+        for name, fn in ATOMS:
+            outs.append((f"{field}_{name}", integrate_arc(e * fn(ORDER * phi), ARC.h, f.hyps, zero_ok={ORDER})))
+    name = f"moment_{t}" + (f"__{shoe_field}" if t.startswith("flexural") else "")
+    empty = Field("", "drum", sp.S.Zero, sp.S.Zero, (ORDER,))
+    return Kind(name, f"moments of the gap and slip of {t} against the drum atoms of one order",
+                _args([e for _, e in outs], ARC.ordered(), f, empty), tuple(outs))
+
+
+def factored_kinds() -> tuple[Kind, ...]:
+    """The factored drum kinds (comment above), in a fixed order."""
+    out = [trig_integral_kind()] + [drum_weights_kind(t) for t in DRUM_TYPES]
+    seen = set()
+    for shoe_field in SHOE_FIELDS:
+        for t in SHOE_TYPES:
+            k = moment_kind(t, shoe_field)
+            if k.name not in seen:
+                seen.add(k.name)
+                out.append(k)
+    return tuple(out)
+
+
 @lru_cache(maxsize=None)
 def all_kinds() -> tuple[Kind, ...]:
     """Every kind, in a fixed order: arc kinds (field-free ones once, flexural ones per field),
-    circle kinds, end kinds."""
+    circle kinds, end kinds, then the factored drum kinds (:func:`factored_kinds`)."""
     out, seen = [], set()
     for shoe_field in SHOE_FIELDS:
         for ti in ARC_TYPES:
@@ -177,6 +267,7 @@ def all_kinds() -> tuple[Kind, ...]:
             if k.name not in seen:
                 seen.add(k.name)
                 out.append(k)
+    out += factored_kinds()
     return tuple(out)
 
 

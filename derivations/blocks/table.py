@@ -93,31 +93,40 @@ def _canonical(k: sp.Expr) -> sp.Expr:
     return -k if k.could_extract_minus_sign() else k
 
 
-def h_difference(a: sp.Expr, b: sp.Expr, h: sp.Expr) -> sp.Expr:
-    """sin((a − b)h)/(a − b) for frequencies a, b ≥ 0, exact at a = b: h·Sinc((a − b)h)."""
+def h_difference(a: sp.Expr, b: sp.Expr, h: sp.Expr, zero_ok=frozenset()) -> sp.Expr:
+    """sin((a − b)h)/(a − b) for frequencies a, b ≥ 0, exact at a = b: h·Sinc((a − b)h).
+
+    ``zero_ok``: frequency symbols that may take the value 0 (a drum order S ≥ 0 of the moment
+    kinds); against the constant (frequency 0) such a one gives h·Sinc(ah), finite at a = 0."""
     k = _canonical(a - b)
     if k == 0:
         return h
     if a == 0 or b == 0:
+        if k in zero_ok:
+            return h * Sinc(k * h)
         return sp.sin(k * h) / k  # the other is positive: no resonance
     return h * Sinc(k * h)
 
 
-def h_sum(a: sp.Expr, b: sp.Expr, h: sp.Expr) -> sp.Expr:
-    """sin((a + b)h)/(a + b) for a + b > 0, by the addition theorem (no new argument)."""
+def h_sum(a: sp.Expr, b: sp.Expr, h: sp.Expr, zero_ok=frozenset()) -> sp.Expr:
+    """sin((a + b)h)/(a + b) for a + b > 0, by the addition theorem (no new argument);
+    ``zero_ok`` as in :func:`h_difference`."""
     if a == 0 and b == 0:
         return h
     if b == 0 or a == 0:
         k = a + b
+        if k in zero_ok:
+            return h * Sinc(k * h)
         return sp.sin(k * h) / k
     if sp.expand(a - b) == 0:
         return sp.sin(a * h) * sp.cos(a * h) / a
     return (sp.sin(a * h) * sp.cos(b * h) + sp.cos(a * h) * sp.sin(b * h)) / (a + b)
 
 
-def pair(f, a, g, b, h, hyps: dict) -> sp.Expr:
+def pair(f, a, g, b, h, hyps: dict, zero_ok=frozenset()) -> sp.Expr:
     """∫_{−h}^{h} f(aψ) g(bψ) dψ for f, g in canonical order (hyperbolic first); a hyperbolic
-    factor stands for its normalised atom (divided by N of its frequency, from ``hyps``)."""
+    factor stands for its normalised atom (divided by N of its frequency, from ``hyps``);
+    ``zero_ok``: trigonometric frequencies that may be 0 (:func:`h_difference`)."""
     if (f in _EVEN) != (g in _EVEN):
         return sp.S.Zero  # odd integrand
     if f in _HYP:
@@ -138,8 +147,8 @@ def pair(f, a, g, b, h, hyps: dict) -> sp.Expr:
             return 2 * (a * rsa * sp.cos(b * h) + b * rca * sp.sin(b * h)) / (a**2 + b**2)
         return 2 * (a * rca * sp.sin(b * h) - b * rsa * sp.cos(b * h)) / (a**2 + b**2)
     if f is sp.cos:
-        return h_difference(a, b, h) + h_sum(a, b, h)
-    return h_difference(a, b, h) - h_sum(a, b, h)
+        return h_difference(a, b, h, zero_ok) + h_sum(a, b, h, zero_ok)
+    return h_difference(a, b, h, zero_ok) - h_sum(a, b, h, zero_ok)
 
 
 def _factors(dep: sp.Expr) -> list[tuple]:
@@ -153,14 +162,16 @@ def _factors(dep: sp.Expr) -> list[tuple]:
     return out
 
 
-def integrate_arc(integrand: sp.Expr, h: sp.Expr, hyps=(), *, bare: bool = False) -> sp.Expr:
+def integrate_arc(integrand: sp.Expr, h: sp.Expr, hyps=(), *, bare: bool = False, zero_ok=()) -> sp.Expr:
     """∫_{−h}^{h} ``integrand`` dψ by the table (module docstring).
 
     ``integrand``: a polynomial in the atoms (drum atoms may have arguments S(ψ + P)); its
     coefficients may hold any ψ-free symbols. ``hyps``: the :class:`HypFreq` of every
     hyperbolic frequency present. ``bare``: keep a leftover 1/N placeholder as its symbol
-    instead of refusing it.
+    instead of refusing it. ``zero_ok``: frequency symbols that may be 0 (their pair with the
+    constant is h·Sinc, :func:`h_difference`); empty for every arc, circle and end kind.
     """
+    zero_ok = frozenset(zero_ok)
     by_freq = {hf.a: hf for hf in hyps}
     total = []
     for term in sp.Add.make_args(sp.expand(shift_trig(integrand))):
@@ -189,7 +200,7 @@ def integrate_arc(integrand: sp.Expr, h: sp.Expr, hyps=(), *, bare: bool = False
             raise ValueError(f"more than two factors in {dep}")
         fs.sort(key=lambda kf: _ORDER.index(kf[0]))
         (f, a), (g, b) = fs
-        total.append(coeff * pair(f, a, g, b, h, by_freq))
+        total.append(coeff * pair(f, a, g, b, h, by_freq, zero_ok))
     return sp.Add(*total)
 
 

@@ -4,7 +4,10 @@ r"""Closed-form block kernels of the whole-brake Ritz model — NumPy only.
 One function per block kind of the Ritz model (SPEC 10; derivations/blocks/kinds.py): arc_<row
 type>__<column type>[__<shoe field>] (an integral over one shoe's arc: M, K for two shoe
 coordinates, A and B for every pair), circle_<drum type> (the drum's own M, K_membrane, K_bending
-for one order S) and end_<shoe type>[__<shoe field>] (u, v at the arc's ends, for supports).
+for one order S) and end_<shoe type>[__<shoe field>] (u, v at the arc's ends, for supports);
+the factored drum kinds arc_trig_integral, drum_weights_<drum type> and moment_<shoe
+type>[__<shoe field>] give the same arc blocks with a drum coordinate as per-coordinate
+coefficients times integrals of trigonometric atoms (derivations/blocks/kinds.py).
 Each output is a scalar per point: call a function with arrays of its arguments (all broadcast
 together) to evaluate many blocks at once. brakegen.ritz_assembly assembles the Ritz System
 from them; SIGNATURES lists every function's arguments, outputs and structurally zero outputs.
@@ -637,6 +640,72 @@ SIGNATURES = {
         "outputs": {"u_start": (), "v_start": (), "u_end": (), "v_end": ()},
         "zero": (),
     },
+    "arc_trig_integral": {
+        "arguments": ("half_arc", "mid", "frequency"),
+        "units": {"half_arc": "rad", "mid": "rad", "frequency": "1/rad"},
+        "outputs": {"int_cos": (), "int_sin": ()},
+        "zero": (),
+    },
+    "drum_weights_ring_sin": {
+        "arguments": ("drum_radius", "drum_offset", "S_i", "X_i", "Y_i"),
+        "units": {"drum_radius": "m", "drum_offset": "m", "S_i": "-", "X_i": "-", "Y_i": "-"},
+        "outputs": {"gap_on_sin": (), "gap_on_cos": (), "slip_on_sin": (), "slip_on_cos": ()},
+        "zero": ("gap_on_cos", "slip_on_sin", ),
+    },
+    "drum_weights_ring_cos": {
+        "arguments": ("drum_radius", "drum_offset", "S_i", "X_i", "Y_i"),
+        "units": {"drum_radius": "m", "drum_offset": "m", "S_i": "-", "X_i": "-", "Y_i": "-"},
+        "outputs": {"gap_on_sin": (), "gap_on_cos": (), "slip_on_sin": (), "slip_on_cos": ()},
+        "zero": ("gap_on_sin", "slip_on_cos", ),
+    },
+    "drum_weights_breathing": {
+        "arguments": ("half_arc",),
+        "units": {"half_arc": "rad"},
+        "outputs": {"gap_on_sin": (), "gap_on_cos": (), "slip_on_sin": (), "slip_on_cos": ()},
+        "zero": ("gap_on_sin", "slip_on_sin", "slip_on_cos", ),
+    },
+    "moment_flexural_symmetric__radial": {
+        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_flexural_antisymmetric__radial": {
+        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_rigid_x": {
+        "arguments": ("half_arc", "mid", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_rigid_y": {
+        "arguments": ("half_arc", "mid", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_rigid_rotation": {
+        "arguments": ("half_arc", "mid", "radius", "offset", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": ("gap_sin", "gap_cos", ),
+    },
+    "moment_flexural_symmetric__paper": {
+        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_flexural_antisymmetric__paper": {
+        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
+        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
 }
 
 #: Operations per point (sympy.count_ops): after CSE, and of the closed forms as derived.
@@ -743,6 +812,17 @@ OPERATION_COUNTS = {
     "end_rigid_rotation": {"emitted": 0, "derived": 0},
     "end_flexural_symmetric__paper": {"emitted": 12, "derived": 24},
     "end_flexural_antisymmetric__paper": {"emitted": 13, "derived": 27},
+    "arc_trig_integral": {"emitted": 9, "derived": 14},
+    "drum_weights_ring_sin": {"emitted": 7, "derived": 8},
+    "drum_weights_ring_cos": {"emitted": 7, "derived": 8},
+    "drum_weights_breathing": {"emitted": 1, "derived": 1},
+    "moment_flexural_symmetric__radial": {"emitted": 57, "derived": 368},
+    "moment_flexural_antisymmetric__radial": {"emitted": 70, "derived": 465},
+    "moment_rigid_x": {"emitted": 24, "derived": 77},
+    "moment_rigid_y": {"emitted": 26, "derived": 79},
+    "moment_rigid_rotation": {"emitted": 13, "derived": 36},
+    "moment_flexural_symmetric__paper": {"emitted": 60, "derived": 368},
+    "moment_flexural_antisymmetric__paper": {"emitted": 62, "derived": 370},
 }
 
 
@@ -6865,6 +6945,701 @@ def _end_flexural_antisymmetric__paper(
     return u_start, v_start, u_end, v_end
 
 
+def arc_trig_integral(
+    half_arc,
+    mid,
+    frequency,
+):
+    r"""integrals over an arc of cos and sin of k times the drum angle.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        frequency      [1/rad]   frequency k >= 0 of cos(k phi), sin(k phi) (phi = mid + psi)
+
+    Returns (int_cos, int_sin), each of the broadcast shape, float64:
+
+        int_cos  int cos(k phi) dpsi over the arc (phi = mid + psi), rad
+        int_sin  int sin(k phi) dpsi over the arc (phi = mid + psi), rad
+
+    Operations per point: 9 after common-subexpression elimination (14 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, frequency))
+    return _blockwise(_arc_trig_integral, arrays, shape)
+
+
+def _arc_trig_integral(
+    half_arc,
+    mid,
+    frequency,
+    shape,
+):
+    t0 = frequency*mid
+    t1 = 2*half_arc*sinc(frequency*half_arc)
+
+    int_cos = numpy.empty(shape + ())
+    int_cos[...] = t1*numpy.cos(t0)
+
+    int_sin = numpy.empty(shape + ())
+    int_sin[...] = t1*numpy.sin(t0)
+    return int_cos, int_sin
+
+
+def drum_weights_ring_sin(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+):
+    r"""coefficients of the gap and slip of ring_sin on its atoms.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        drum_radius    [m]       drum neutral radius
+        drum_offset    [m]       drum friction-fibre offset r_c - R_d (0: at the neutral axis)
+        S_i            [-]       drum order (integer >= 1), row coordinate (slot i)
+        X_i            [-]       drum radial amplitude (u = X sin or cos S phi), row coordinate (slot i)
+        Y_i            [-]       drum tangential amplitude (v = Y cos or sin S phi), row coordinate (slot i)
+
+    Returns (gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos), each of the broadcast shape, float64:
+
+        gap_on_sin  coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate
+        gap_on_cos  coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate (structurally zero)
+        slip_on_sin  coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+        slip_on_cos  coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate
+
+    Operations per point: 7 after common-subexpression elimination (8 as derived).
+    """
+    arrays, shape = _broadcast((drum_radius, drum_offset, S_i, X_i, Y_i))
+    return _blockwise(_drum_weights_ring_sin, arrays, shape)
+
+
+def _drum_weights_ring_sin(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+    shape,
+):
+    t0 = drum_offset/drum_radius
+
+    gap_on_sin = numpy.empty(shape + ())
+    gap_on_sin[...] = -X_i
+
+    gap_on_cos = numpy.empty(shape + ())
+    gap_on_cos[...] = 0.0
+
+    slip_on_sin = numpy.empty(shape + ())
+    slip_on_sin[...] = 0.0
+
+    slip_on_cos = numpy.empty(shape + ())
+    slip_on_cos[...] = -S_i*X_i*t0 + Y_i*t0 + Y_i
+    return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos
+
+
+def drum_weights_ring_cos(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+):
+    r"""coefficients of the gap and slip of ring_cos on its atoms.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        drum_radius    [m]       drum neutral radius
+        drum_offset    [m]       drum friction-fibre offset r_c - R_d (0: at the neutral axis)
+        S_i            [-]       drum order (integer >= 1), row coordinate (slot i)
+        X_i            [-]       drum radial amplitude (u = X sin or cos S phi), row coordinate (slot i)
+        Y_i            [-]       drum tangential amplitude (v = Y cos or sin S phi), row coordinate (slot i)
+
+    Returns (gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos), each of the broadcast shape, float64:
+
+        gap_on_sin  coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate (structurally zero)
+        gap_on_cos  coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate
+        slip_on_sin  coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate
+        slip_on_cos  coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+
+    Operations per point: 7 after common-subexpression elimination (8 as derived).
+    """
+    arrays, shape = _broadcast((drum_radius, drum_offset, S_i, X_i, Y_i))
+    return _blockwise(_drum_weights_ring_cos, arrays, shape)
+
+
+def _drum_weights_ring_cos(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+    shape,
+):
+    t0 = drum_offset/drum_radius
+
+    gap_on_sin = numpy.empty(shape + ())
+    gap_on_sin[...] = 0.0
+
+    gap_on_cos = numpy.empty(shape + ())
+    gap_on_cos[...] = -X_i
+
+    slip_on_sin = numpy.empty(shape + ())
+    slip_on_sin[...] = S_i*X_i*t0 + Y_i*t0 + Y_i
+
+    slip_on_cos = numpy.empty(shape + ())
+    slip_on_cos[...] = 0.0
+    return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos
+
+
+def drum_weights_breathing(
+    half_arc,
+):
+    r"""coefficients of the gap and slip of breathing on its atoms.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+
+    Returns (gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos), each of the broadcast shape, float64:
+
+        gap_on_sin  coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate (structurally zero)
+        gap_on_cos  coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate
+        slip_on_sin  coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+        slip_on_cos  coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+
+    Operations per point: 1 after common-subexpression elimination (1 as derived).
+    """
+    arrays, shape = _broadcast((half_arc,))
+    return _blockwise(_drum_weights_breathing, arrays, shape)
+
+
+def _drum_weights_breathing(
+    half_arc,
+    shape,
+):
+
+    gap_on_sin = numpy.empty(shape + ())
+    gap_on_sin[...] = 0.0
+
+    gap_on_cos = numpy.empty(shape + ())
+    gap_on_cos[...] = -1
+
+    slip_on_sin = numpy.empty(shape + ())
+    slip_on_sin[...] = 0.0
+
+    slip_on_cos = numpy.empty(shape + ())
+    slip_on_cos[...] = 0.0
+    return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos
+
+
+def moment_flexural_symmetric__radial(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+):
+    r"""moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 57 after common-subexpression elimination (368 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    return _blockwise(_moment_flexural_symmetric__radial, arrays, shape)
+
+
+def _moment_flexural_symmetric__radial(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = numpy.sin(t0)
+    t2 = half_arc*order
+    t3 = numpy.sin(t2)
+    t4 = numpy.cos(t2)
+    t5 = t4*numpy.tanh(half_arc*lam3_i)
+    t6 = 2/((lam3_i*lam3_i) + (order*order))
+    t7 = half_arc*sinc(half_arc*(lam1_i - order))
+    t8 = half_arc*lam1_i
+    t9 = (t3*numpy.cos(t8) + t4*numpy.sin(t8))/(lam1_i + order)
+    t10 = c_i*(t7 + t9) + t6*(lam3_i*t5 + order*t3)
+    t11 = numpy.cos(t0)
+    t12 = t6*(lam3_i*t3 - order*t5)
+    t13 = t12/lam3_i
+    t14 = offset/radius
+    t15 = c_i*(t7 - t9)
+    t16 = t15/lam1_i
+    t17 = -lam1_i*t14*t15 + lam3_i*t12*t14 + t13*t14 + t13 + t14*t16 + t16
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = t1*t10
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = t10*t11
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = t11*t17
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -t1*t17
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_flexural_antisymmetric__radial(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+):
+    r"""moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 70 after common-subexpression elimination (465 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    return _blockwise(_moment_flexural_antisymmetric__radial, arrays, shape)
+
+
+def _moment_flexural_antisymmetric__radial(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = numpy.cos(t0)
+    t2 = half_arc*order
+    t3 = numpy.cos(t2)
+    t4 = numpy.sin(t2)
+    t5 = t4/numpy.tanh(half_arc*lam3_i)
+    t6 = (lam3_i*lam3_i)
+    t7 = 2/((order*order) + t6)
+    t8 = half_arc*sinc(half_arc*(lam1_i - order))
+    t9 = half_arc*lam1_i
+    t10 = numpy.sin(t9)
+    t11 = (t10*t3 + t4*numpy.cos(t9))/(lam1_i + order)
+    t12 = c_i*(-t11 + t8) + t7*(lam3_i*t5 - order*t3)
+    t13 = numpy.sin(t0)
+    t14 = 2*sinc(t2)
+    t15 = t14/t6
+    t16 = offset/radius
+    t17 = c_i*t10*t14/(lam1_i*lam1_i)
+    t18 = t7*(lam3_i*t3 + order*t5)
+    t19 = t18/lam3_i
+    t20 = c_i*(t11 + t8)
+    t21 = t20/lam1_i
+    t22 = lam1_i*t16*t20 + lam3_i*t16*t18 - t15*t16 - t15 + t16*t17 + t16*t19 - t16*t21 + t17 + t19 - t21
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = t1*t12
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -t12*t13
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = t13*t22
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = t1*t22
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_rigid_x(
+    half_arc,
+    mid,
+    order,
+):
+    r"""moments of the gap and slip of rigid_x against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 24 after common-subexpression elimination (77 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, order))
+    return _blockwise(_moment_rigid_x, arrays, shape)
+
+
+def _moment_rigid_x(
+    half_arc,
+    mid,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = numpy.sin(t0)
+    t2 = half_arc*sinc(half_arc*(order - 1))
+    t3 = half_arc*order
+    t4 = (numpy.sin(half_arc)*numpy.cos(t3) + numpy.sin(t3)*numpy.cos(half_arc))/(order + 1)
+    t5 = t2 + t4
+    t6 = numpy.cos(t0)
+    t7 = t2 - t4
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = t1*t5
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = t5*t6
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = t6*t7
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -t1*t7
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_rigid_y(
+    half_arc,
+    mid,
+    order,
+):
+    r"""moments of the gap and slip of rigid_y against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 26 after common-subexpression elimination (79 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, order))
+    return _blockwise(_moment_rigid_y, arrays, shape)
+
+
+def _moment_rigid_y(
+    half_arc,
+    mid,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = numpy.cos(t0)
+    t2 = half_arc*sinc(half_arc*(order - 1))
+    t3 = half_arc*order
+    t4 = (numpy.sin(half_arc)*numpy.cos(t3) + numpy.sin(t3)*numpy.cos(half_arc))/(order + 1)
+    t5 = t2 - t4
+    t6 = numpy.sin(t0)
+    t7 = t2 + t4
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = t1*t5
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -t5*t6
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = -t6*t7
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -t1*t7
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_rigid_rotation(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    order,
+):
+    r"""moments of the gap and slip of rigid_rotation against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad (structurally zero)
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad (structurally zero)
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 13 after common-subexpression elimination (36 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, radius, offset, order))
+    return _blockwise(_moment_rigid_rotation, arrays, shape)
+
+
+def _moment_rigid_rotation(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = 2*half_arc*(offset + radius)*sinc(half_arc*order)
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = 0.0
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = 0.0
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = -t1*numpy.sin(t0)
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -t1*numpy.cos(t0)
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_flexural_symmetric__paper(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+):
+    r"""moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 60 after common-subexpression elimination (368 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    return _blockwise(_moment_flexural_symmetric__paper, arrays, shape)
+
+
+def _moment_flexural_symmetric__paper(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = numpy.cos(t0)
+    t2 = half_arc*order
+    t3 = numpy.sin(t2)
+    t4 = numpy.cos(t2)
+    t5 = t4*numpy.tanh(half_arc*lam3_i)
+    t6 = (lam3_i*lam3_i)
+    t7 = 2/((order*order) + t6)
+    t8 = half_arc*sinc(half_arc*(lam1_i - order))
+    t9 = half_arc*lam1_i
+    t10 = (t3*numpy.cos(t9) + t4*numpy.sin(t9))/(lam1_i + order)
+    t11 = c_i*lam1_i*(-t10 + t8) - lam3_i*t7*(lam3_i*t3 - order*t5)
+    t12 = numpy.sin(t0)
+    t13 = t7*(lam3_i*t5 + order*t3)
+    t14 = (1.0/radius)
+    t15 = offset*t14
+    t16 = t13*t15
+    t17 = t10 + t8
+    t18 = c_i*t17
+    t19 = c_i*(lam1_i*lam1_i)*offset*t14*t17 - t13 - t15*t18 - t16*t6 - t16 - t18
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = t1*t11
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -t11*t12
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = t12*t19
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = t1*t19
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_flexural_antisymmetric__paper(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+):
+    r"""moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 62 after common-subexpression elimination (370 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    return _blockwise(_moment_flexural_antisymmetric__paper, arrays, shape)
+
+
+def _moment_flexural_antisymmetric__paper(
+    half_arc,
+    mid,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    shape,
+):
+    t0 = mid*order
+    t1 = numpy.sin(t0)
+    t2 = half_arc*order
+    t3 = numpy.cos(t2)
+    t4 = numpy.sin(t2)
+    t5 = t4/numpy.tanh(half_arc*lam3_i)
+    t6 = (lam3_i*lam3_i)
+    t7 = 2/((order*order) + t6)
+    t8 = half_arc*sinc(half_arc*(lam1_i - order))
+    t9 = half_arc*lam1_i
+    t10 = (t3*numpy.sin(t9) + t4*numpy.cos(t9))/(lam1_i + order)
+    t11 = c_i*lam1_i*(t10 + t8) + lam3_i*t7*(lam3_i*t3 + order*t5)
+    t12 = numpy.cos(t0)
+    t13 = t7*(lam3_i*t5 - order*t3)
+    t14 = (1.0/radius)
+    t15 = offset*t14
+    t16 = t13*t15
+    t17 = -t10 + t8
+    t18 = c_i*t17
+    t19 = -c_i*(lam1_i*lam1_i)*offset*t14*t17 + t13 + t15*t18 + t16*t6 + t16 + t18
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = -t1*t11
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -t11*t12
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = -t12*t19
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = t1*t19
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
 #: name -> function.
 KERNELS = {
     "arc_flexural_symmetric__flexural_symmetric__radial": arc_flexural_symmetric__flexural_symmetric__radial,
@@ -6969,4 +7744,15 @@ KERNELS = {
     "end_rigid_rotation": end_rigid_rotation,
     "end_flexural_symmetric__paper": end_flexural_symmetric__paper,
     "end_flexural_antisymmetric__paper": end_flexural_antisymmetric__paper,
+    "arc_trig_integral": arc_trig_integral,
+    "drum_weights_ring_sin": drum_weights_ring_sin,
+    "drum_weights_ring_cos": drum_weights_ring_cos,
+    "drum_weights_breathing": drum_weights_breathing,
+    "moment_flexural_symmetric__radial": moment_flexural_symmetric__radial,
+    "moment_flexural_antisymmetric__radial": moment_flexural_antisymmetric__radial,
+    "moment_rigid_x": moment_rigid_x,
+    "moment_rigid_y": moment_rigid_y,
+    "moment_rigid_rotation": moment_rigid_rotation,
+    "moment_flexural_symmetric__paper": moment_flexural_symmetric__paper,
+    "moment_flexural_antisymmetric__paper": moment_flexural_antisymmetric__paper,
 }

@@ -6752,3 +6752,773 @@ void brakegen_end_flexural_antisymmetric__paper_batch(size_t n, const double *re
             in + BRAKEGEN_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p, out + BRAKEGEN_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p);
     }
 }
+
+/*
+ * arc_trig_integral: 9 operations after CSE (14 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void arc_trig_integral(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 1];
+        const double frequency = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 2];
+        const double t0 = frequency*mid;
+        trig_x0[p] = frequency*half_arc;
+        trig_x1[p] = t0;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_ARC_TRIG_INTEGRAL_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 0];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t1 = 2*half_arc*sinc_0;
+        /* int_cos */
+        out[0] = cos_1*t1;
+        /* int_sin */
+        out[1] = sin_1*t1;
+    }
+}
+
+void brakegen_arc_trig_integral(const double *restrict in, double *restrict out)
+{
+    arc_trig_integral(1, in, out);
+}
+
+void brakegen_arc_trig_integral_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        arc_trig_integral(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p, out + BRAKEGEN_ARC_TRIG_INTEGRAL_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * drum_weights_ring_sin: 7 operations after CSE (8 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void drum_weights_ring_sin(size_t n, const double *restrict in, double *restrict block_out)
+{
+    size_t p;
+    for (p = 0; p < n; ++p) {
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_OUTPUTS * p;
+        const double drum_radius = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 0];
+        const double drum_offset = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 1];
+        const double S_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 2];
+        const double X_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 3];
+        const double Y_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 4];
+        const double t0 = drum_offset/drum_radius;
+        /* gap_on_sin */
+        out[0] = -X_i;
+        /* gap_on_cos */
+        out[1] = 0.0;
+        /* slip_on_sin */
+        out[2] = 0.0;
+        /* slip_on_cos */
+        out[3] = -S_i*X_i*t0 + Y_i*t0 + Y_i;
+    }
+}
+
+void brakegen_drum_weights_ring_sin(const double *restrict in, double *restrict out)
+{
+    drum_weights_ring_sin(1, in, out);
+}
+
+void brakegen_drum_weights_ring_sin_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        drum_weights_ring_sin(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p, out + BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * drum_weights_ring_cos: 7 operations after CSE (8 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void drum_weights_ring_cos(size_t n, const double *restrict in, double *restrict block_out)
+{
+    size_t p;
+    for (p = 0; p < n; ++p) {
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_OUTPUTS * p;
+        const double drum_radius = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 0];
+        const double drum_offset = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 1];
+        const double S_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 2];
+        const double X_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 3];
+        const double Y_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 4];
+        const double t0 = drum_offset/drum_radius;
+        /* gap_on_sin */
+        out[0] = 0.0;
+        /* gap_on_cos */
+        out[1] = -X_i;
+        /* slip_on_sin */
+        out[2] = S_i*X_i*t0 + Y_i*t0 + Y_i;
+        /* slip_on_cos */
+        out[3] = 0.0;
+    }
+}
+
+void brakegen_drum_weights_ring_cos(const double *restrict in, double *restrict out)
+{
+    drum_weights_ring_cos(1, in, out);
+}
+
+void brakegen_drum_weights_ring_cos_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        drum_weights_ring_cos(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p, out + BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * drum_weights_breathing: 1 operations after CSE (1 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void drum_weights_breathing(size_t n, const double *restrict in, double *restrict block_out)
+{
+    size_t p;
+    (void)in; /* every output is zero */
+    for (p = 0; p < n; ++p) {
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_OUTPUTS * p;
+        /* gap_on_sin */
+        out[0] = 0.0;
+        /* gap_on_cos */
+        out[1] = -1;
+        /* slip_on_sin */
+        out[2] = 0.0;
+        /* slip_on_cos */
+        out[3] = 0.0;
+    }
+}
+
+void brakegen_drum_weights_breathing(const double *restrict in, double *restrict out)
+{
+    drum_weights_breathing(1, in, out);
+}
+
+void brakegen_drum_weights_breathing_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        drum_weights_breathing(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_INPUTS * p, out + BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_symmetric__radial: 57 operations after CSE (368 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_symmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 1];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double t0 = mid*order;
+        const double t2 = half_arc*order;
+        const double t8 = half_arc*lam1_i;
+        trig_x0[p] = t0;
+        trig_x1[p] = t2;
+        trig_x2[p] = half_arc*(lam1_i - order);
+        trig_x3[p] = t8;
+        tanh_x0[p] = half_arc*lam3_i;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 2];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double sin_0 = trig_s0[p];
+        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double tanh_0 = tanh_t0[p];
+        const double t1 = sin_0;
+        const double t3 = sin_1;
+        const double t4 = cos_1;
+        const double t5 = t4*tanh_0;
+        const double t6 = 2/((lam3_i*lam3_i) + (order*order));
+        const double t7 = half_arc*sinc_2;
+        const double t9 = (cos_3*t3 + sin_3*t4)/(lam1_i + order);
+        const double t10 = c_i*(t7 + t9) + t6*(lam3_i*t5 + order*t3);
+        const double t11 = cos_0;
+        const double t12 = t6*(lam3_i*t3 - order*t5);
+        const double t13 = t12/lam3_i;
+        const double t14 = offset/radius;
+        const double t15 = c_i*(t7 - t9);
+        const double t16 = t15/lam1_i;
+        const double t17 = -lam1_i*t14*t15 + lam3_i*t12*t14 + t13*t14 + t13 + t14*t16 + t16;
+        /* gap_sin */
+        out[0] = t1*t10;
+        /* gap_cos */
+        out[1] = t10*t11;
+        /* slip_sin */
+        out[2] = t11*t17;
+        /* slip_cos */
+        out[3] = -t1*t17;
+    }
+}
+
+void brakegen_moment_flexural_symmetric__radial(const double *restrict in, double *restrict out)
+{
+    moment_flexural_symmetric__radial(1, in, out);
+}
+
+void brakegen_moment_flexural_symmetric__radial_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_symmetric__radial(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_antisymmetric__radial: 70 operations after CSE (465 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_antisymmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 1];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double t0 = mid*order;
+        const double t2 = half_arc*order;
+        const double t9 = half_arc*lam1_i;
+        trig_x0[p] = t0;
+        trig_x1[p] = t2;
+        trig_x2[p] = half_arc*(lam1_i - order);
+        trig_x3[p] = t9;
+        tanh_x0[p] = half_arc*lam3_i;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 2];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double sin_0 = trig_s0[p];
+        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double tanh_0 = tanh_t0[p];
+        const double t1 = cos_0;
+        const double t3 = cos_1;
+        const double t4 = sin_1;
+        const double t5 = t4/tanh_0;
+        const double t6 = (lam3_i*lam3_i);
+        const double t7 = 2/((order*order) + t6);
+        const double t8 = half_arc*sinc_2;
+        const double t10 = sin_3;
+        const double t11 = (cos_3*t4 + t10*t3)/(lam1_i + order);
+        const double t12 = c_i*(-t11 + t8) + t7*(lam3_i*t5 - order*t3);
+        const double t13 = sin_0;
+        const double t14 = 2*sinc_1;
+        const double t15 = t14/t6;
+        const double t16 = offset/radius;
+        const double t17 = c_i*t10*t14/(lam1_i*lam1_i);
+        const double t18 = t7*(lam3_i*t3 + order*t5);
+        const double t19 = t18/lam3_i;
+        const double t20 = c_i*(t11 + t8);
+        const double t21 = t20/lam1_i;
+        const double t22 = lam1_i*t16*t20 + lam3_i*t16*t18 - t15*t16 - t15 + t16*t17 + t16*t19 - t16*t21 + t17 + t19 - t21;
+        /* gap_sin */
+        out[0] = t1*t12;
+        /* gap_cos */
+        out[1] = -t12*t13;
+        /* slip_sin */
+        out[2] = t13*t22;
+        /* slip_cos */
+        out[3] = t1*t22;
+    }
+}
+
+void brakegen_moment_flexural_antisymmetric__radial(const double *restrict in, double *restrict out)
+{
+    moment_flexural_antisymmetric__radial(1, in, out);
+}
+
+void brakegen_moment_flexural_antisymmetric__radial_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_antisymmetric__radial(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_rigid_x: 24 operations after CSE (77 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_rigid_x(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 1];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 2];
+        const double t0 = mid*order;
+        const double t3 = half_arc*order;
+        trig_x0[p] = t0;
+        trig_x1[p] = half_arc*(order - 1);
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t3;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 2];
+        const double sin_0 = trig_s0[p];
+        const double cos_0 = trig_c0[p];
+        const double sinc_1 = trig_sinc1[p];
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double t1 = sin_0;
+        const double t2 = half_arc*sinc_1;
+        const double t4 = (cos_2*sin_3 + cos_3*sin_2)/(order + 1);
+        const double t5 = t2 + t4;
+        const double t6 = cos_0;
+        const double t7 = t2 - t4;
+        /* gap_sin */
+        out[0] = t1*t5;
+        /* gap_cos */
+        out[1] = t5*t6;
+        /* slip_sin */
+        out[2] = t6*t7;
+        /* slip_cos */
+        out[3] = -t1*t7;
+    }
+}
+
+void brakegen_moment_rigid_x(const double *restrict in, double *restrict out)
+{
+    moment_rigid_x(1, in, out);
+}
+
+void brakegen_moment_rigid_x_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_rigid_x(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p, out + BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_rigid_y: 26 operations after CSE (79 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_rigid_y(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 1];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 2];
+        const double t0 = mid*order;
+        const double t3 = half_arc*order;
+        trig_x0[p] = t0;
+        trig_x1[p] = half_arc*(order - 1);
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t3;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 2];
+        const double sin_0 = trig_s0[p];
+        const double cos_0 = trig_c0[p];
+        const double sinc_1 = trig_sinc1[p];
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double t1 = cos_0;
+        const double t2 = half_arc*sinc_1;
+        const double t4 = (cos_2*sin_3 + cos_3*sin_2)/(order + 1);
+        const double t5 = t2 - t4;
+        const double t6 = sin_0;
+        const double t7 = t2 + t4;
+        /* gap_sin */
+        out[0] = t1*t5;
+        /* gap_cos */
+        out[1] = -t5*t6;
+        /* slip_sin */
+        out[2] = -t6*t7;
+        /* slip_cos */
+        out[3] = -t1*t7;
+    }
+}
+
+void brakegen_moment_rigid_y(const double *restrict in, double *restrict out)
+{
+    moment_rigid_y(1, in, out);
+}
+
+void brakegen_moment_rigid_y_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_rigid_y(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p, out + BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_rigid_rotation: 13 operations after CSE (36 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_rigid_rotation(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 1];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 4];
+        const double t0 = mid*order;
+        trig_x0[p] = half_arc*order;
+        trig_x1[p] = t0;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 2];
+        const double offset = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 3];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t1 = 2*half_arc*sinc_0*(offset + radius);
+        /* gap_sin */
+        out[0] = 0.0;
+        /* gap_cos */
+        out[1] = 0.0;
+        /* slip_sin */
+        out[2] = -sin_1*t1;
+        /* slip_cos */
+        out[3] = -cos_1*t1;
+    }
+}
+
+void brakegen_moment_rigid_rotation(const double *restrict in, double *restrict out)
+{
+    moment_rigid_rotation(1, in, out);
+}
+
+void brakegen_moment_rigid_rotation_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_rigid_rotation(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p, out + BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_symmetric__paper: 60 operations after CSE (368 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_symmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 1];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double t0 = mid*order;
+        const double t2 = half_arc*order;
+        const double t9 = half_arc*lam1_i;
+        trig_x0[p] = t0;
+        trig_x1[p] = t2;
+        trig_x2[p] = half_arc*(lam1_i - order);
+        trig_x3[p] = t9;
+        tanh_x0[p] = half_arc*lam3_i;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 2];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double sin_0 = trig_s0[p];
+        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double tanh_0 = tanh_t0[p];
+        const double t1 = cos_0;
+        const double t3 = sin_1;
+        const double t4 = cos_1;
+        const double t5 = t4*tanh_0;
+        const double t6 = (lam3_i*lam3_i);
+        const double t7 = 2/((order*order) + t6);
+        const double t8 = half_arc*sinc_2;
+        const double t10 = (cos_3*t3 + sin_3*t4)/(lam1_i + order);
+        const double t11 = c_i*lam1_i*(-t10 + t8) - lam3_i*t7*(lam3_i*t3 - order*t5);
+        const double t12 = sin_0;
+        const double t13 = t7*(lam3_i*t5 + order*t3);
+        const double t14 = (1.0/radius);
+        const double t15 = offset*t14;
+        const double t16 = t13*t15;
+        const double t17 = t10 + t8;
+        const double t18 = c_i*t17;
+        const double t19 = c_i*(lam1_i*lam1_i)*offset*t14*t17 - t13 - t15*t18 - t16*t6 - t16 - t18;
+        /* gap_sin */
+        out[0] = t1*t11;
+        /* gap_cos */
+        out[1] = -t11*t12;
+        /* slip_sin */
+        out[2] = t12*t19;
+        /* slip_cos */
+        out[3] = t1*t19;
+    }
+}
+
+void brakegen_moment_flexural_symmetric__paper(const double *restrict in, double *restrict out)
+{
+    moment_flexural_symmetric__paper(1, in, out);
+}
+
+void brakegen_moment_flexural_symmetric__paper_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_symmetric__paper(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_antisymmetric__paper: 62 operations after CSE (370 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_antisymmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 1];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double t0 = mid*order;
+        const double t2 = half_arc*order;
+        const double t9 = half_arc*lam1_i;
+        trig_x0[p] = t0;
+        trig_x1[p] = t2;
+        trig_x2[p] = half_arc*(lam1_i - order);
+        trig_x3[p] = t9;
+        tanh_x0[p] = half_arc*lam3_i;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 2];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double sin_0 = trig_s0[p];
+        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double tanh_0 = tanh_t0[p];
+        const double t1 = sin_0;
+        const double t3 = cos_1;
+        const double t4 = sin_1;
+        const double t5 = t4/tanh_0;
+        const double t6 = (lam3_i*lam3_i);
+        const double t7 = 2/((order*order) + t6);
+        const double t8 = half_arc*sinc_2;
+        const double t10 = (cos_3*t4 + sin_3*t3)/(lam1_i + order);
+        const double t11 = c_i*lam1_i*(t10 + t8) + lam3_i*t7*(lam3_i*t3 + order*t5);
+        const double t12 = cos_0;
+        const double t13 = t7*(lam3_i*t5 - order*t3);
+        const double t14 = (1.0/radius);
+        const double t15 = offset*t14;
+        const double t16 = t13*t15;
+        const double t17 = -t10 + t8;
+        const double t18 = c_i*t17;
+        const double t19 = -c_i*(lam1_i*lam1_i)*offset*t14*t17 + t13 + t15*t18 + t16*t6 + t16 + t18;
+        /* gap_sin */
+        out[0] = -t1*t11;
+        /* gap_cos */
+        out[1] = -t11*t12;
+        /* slip_sin */
+        out[2] = -t12*t19;
+        /* slip_cos */
+        out[3] = t1*t19;
+    }
+}
+
+void brakegen_moment_flexural_antisymmetric__paper(const double *restrict in, double *restrict out)
+{
+    moment_flexural_antisymmetric__paper(1, in, out);
+}
+
+void brakegen_moment_flexural_antisymmetric__paper_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_antisymmetric__paper(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p);
+    }
+}

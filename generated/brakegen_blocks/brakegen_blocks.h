@@ -3,7 +3,8 @@
  * brakegen_blocks: closed-form block kernels of the whole-brake Ritz model as C99 kernels.
  *
  * One kernel per block kind of the Ritz model (SPEC 10): arc_<row type>__<column type>[__<field>],
- * circle_<drum type> and end_<shoe type>[__<field>]; each output is one double per point.
+ * circle_<drum type>, end_<shoe type>[__<field>] and the factored drum kinds arc_trig_integral,
+ * drum_weights_<drum type>, moment_<shoe type>[__<field>]; each output is one double per point.
  * brakegen.ritz_assembly (Python) assembles the Ritz System from the NumPy twins of these kernels.
  *
  * Each kernel takes its own inputs and writes its own outputs, documented at its declaration
@@ -3145,6 +3146,347 @@ void brakegen_end_flexural_symmetric__paper_batch(size_t n, const double *BRAKEG
 #define BRAKEGEN_END_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_V_END 3
 void brakegen_end_flexural_antisymmetric__paper(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 void brakegen_end_flexural_antisymmetric__paper_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* integrals over an arc of cos and sin of k times the drum angle.
+ *
+ * Takes 3 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  frequency      [1/rad]   frequency k >= 0 of cos(k phi), sin(k phi) (phi = mid + psi)
+ *
+ * and writes 2 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  int_cos: int_cos = out[0]  (int cos(k phi) dpsi over the arc (phi = mid + psi), rad)
+ *   out[ 1 ..  1]  int_sin: int_sin = out[1]  (int sin(k phi) dpsi over the arc (phi = mid + psi), rad)
+ * 9 operations per point. */
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS 3
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_N_OUTPUTS 2
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_IN_HALF_ARC 0
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_IN_MID 1
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_IN_FREQUENCY 2
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_OUT_INT_COS 0
+#define BRAKEGEN_ARC_TRIG_INTEGRAL_OUT_INT_SIN 1
+void brakegen_arc_trig_integral(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_arc_trig_integral_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* coefficients of the gap and slip of ring_sin on its atoms.
+ *
+ * Takes 5 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  drum_radius    [m]       drum neutral radius
+ *   in[ 1]  drum_offset    [m]       drum friction-fibre offset r_c - R_d (0: at the neutral axis)
+ *   in[ 2]  S_i            [-]       drum order (integer >= 1), row coordinate (slot i)
+ *   in[ 3]  X_i            [-]       drum radial amplitude (u = X sin or cos S phi), row coordinate (slot i)
+ *   in[ 4]  Y_i            [-]       drum tangential amplitude (v = Y cos or sin S phi), row coordinate (slot i)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_on_sin: gap_on_sin = out[0]  (coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate)
+ *   out[ 1 ..  1]  gap_on_cos: gap_on_cos = out[1]  (coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate)
+ *   out[ 2 ..  2]  slip_on_sin: slip_on_sin = out[2]  (coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate)
+ *   out[ 3 ..  3]  slip_on_cos: slip_on_cos = out[3]  (coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate)
+ * 7 operations per point. */
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS 5
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_OUTPUTS 4
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_IN_DRUM_RADIUS 0
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_IN_DRUM_OFFSET 1
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_IN_S_I 2
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_IN_X_I 3
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_IN_Y_I 4
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_OUT_GAP_ON_SIN 0
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_OUT_GAP_ON_COS 1
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_OUT_SLIP_ON_SIN 2
+#define BRAKEGEN_DRUM_WEIGHTS_RING_SIN_OUT_SLIP_ON_COS 3
+void brakegen_drum_weights_ring_sin(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_drum_weights_ring_sin_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* coefficients of the gap and slip of ring_cos on its atoms.
+ *
+ * Takes 5 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  drum_radius    [m]       drum neutral radius
+ *   in[ 1]  drum_offset    [m]       drum friction-fibre offset r_c - R_d (0: at the neutral axis)
+ *   in[ 2]  S_i            [-]       drum order (integer >= 1), row coordinate (slot i)
+ *   in[ 3]  X_i            [-]       drum radial amplitude (u = X sin or cos S phi), row coordinate (slot i)
+ *   in[ 4]  Y_i            [-]       drum tangential amplitude (v = Y cos or sin S phi), row coordinate (slot i)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_on_sin: gap_on_sin = out[0]  (coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate)
+ *   out[ 1 ..  1]  gap_on_cos: gap_on_cos = out[1]  (coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate)
+ *   out[ 2 ..  2]  slip_on_sin: slip_on_sin = out[2]  (coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate)
+ *   out[ 3 ..  3]  slip_on_cos: slip_on_cos = out[3]  (coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate)
+ * 7 operations per point. */
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS 5
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_OUTPUTS 4
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_IN_DRUM_RADIUS 0
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_IN_DRUM_OFFSET 1
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_IN_S_I 2
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_IN_X_I 3
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_IN_Y_I 4
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_OUT_GAP_ON_SIN 0
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_OUT_GAP_ON_COS 1
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_OUT_SLIP_ON_SIN 2
+#define BRAKEGEN_DRUM_WEIGHTS_RING_COS_OUT_SLIP_ON_COS 3
+void brakegen_drum_weights_ring_cos(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_drum_weights_ring_cos_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* coefficients of the gap and slip of breathing on its atoms.
+ *
+ * Takes 1 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_on_sin: gap_on_sin = out[0]  (coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate)
+ *   out[ 1 ..  1]  gap_on_cos: gap_on_cos = out[1]  (coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate)
+ *   out[ 2 ..  2]  slip_on_sin: slip_on_sin = out[2]  (coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate)
+ *   out[ 3 ..  3]  slip_on_cos: slip_on_cos = out[3]  (coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate)
+ * 1 operations per point. */
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_INPUTS 1
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_OUTPUTS 4
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_IN_HALF_ARC 0
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_OUT_GAP_ON_SIN 0
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_OUT_GAP_ON_COS 1
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_OUT_SLIP_ON_SIN 2
+#define BRAKEGEN_DRUM_WEIGHTS_BREATHING_OUT_SLIP_ON_COS 3
+void brakegen_drum_weights_breathing(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_drum_weights_breathing_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
+ *
+ * Takes 8 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  radius         [m]       shoe neutral radius
+ *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 57 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 8
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_MID 1
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_RADIUS 2
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_OFFSET 3
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_LAM1_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_LAM3_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_C_I 6
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_SLIP_COS 3
+void brakegen_moment_flexural_symmetric__radial(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_flexural_symmetric__radial_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
+ *
+ * Takes 8 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  radius         [m]       shoe neutral radius
+ *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 70 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 8
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_MID 1
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_RADIUS 2
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_OFFSET 3
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_LAM1_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_LAM3_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_C_I 6
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_SLIP_COS 3
+void brakegen_moment_flexural_antisymmetric__radial(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_flexural_antisymmetric__radial_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of rigid_x against the drum atoms of one order.
+ *
+ * Takes 3 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 24 operations per point. */
+#define BRAKEGEN_MOMENT_RIGID_X_N_INPUTS 3
+#define BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_RIGID_X_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_RIGID_X_IN_MID 1
+#define BRAKEGEN_MOMENT_RIGID_X_IN_ORDER 2
+#define BRAKEGEN_MOMENT_RIGID_X_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_RIGID_X_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_RIGID_X_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_RIGID_X_OUT_SLIP_COS 3
+void brakegen_moment_rigid_x(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_rigid_x_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of rigid_y against the drum atoms of one order.
+ *
+ * Takes 3 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 26 operations per point. */
+#define BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS 3
+#define BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_MID 1
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_ORDER 2
+#define BRAKEGEN_MOMENT_RIGID_Y_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_RIGID_Y_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_RIGID_Y_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_RIGID_Y_OUT_SLIP_COS 3
+void brakegen_moment_rigid_y(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_rigid_y_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of rigid_rotation against the drum atoms of one order.
+ *
+ * Takes 5 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  radius         [m]       shoe neutral radius
+ *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 4]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 13 operations per point. */
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS 5
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_MID 1
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_RADIUS 2
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_OFFSET 3
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_ORDER 4
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_SLIP_COS 3
+void brakegen_moment_rigid_rotation(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_rigid_rotation_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
+ *
+ * Takes 8 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  radius         [m]       shoe neutral radius
+ *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 60 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 8
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_MID 1
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_RADIUS 2
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_OFFSET 3
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_LAM1_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_LAM3_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_C_I 6
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_SLIP_COS 3
+void brakegen_moment_flexural_symmetric__paper(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_flexural_symmetric__paper_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+
+/* moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
+ *
+ * Takes 8 inputs, in this order (double, SI units):
+ *
+ *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+ *   in[ 1]  mid            [rad]     drum angle of the arc middle
+ *   in[ 2]  radius         [m]       shoe neutral radius
+ *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *
+ * and writes 4 outputs, one double each, one after the other:
+ *
+ *   out[ 0 ..  0]  gap_sin: gap_sin = out[0]  (int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
+ *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
+ * 62 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 8
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 4
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_MID 1
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_RADIUS 2
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_OFFSET 3
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_LAM1_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_LAM3_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_C_I 6
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_GAP_SIN 0
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_GAP_COS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_SLIP_SIN 2
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_SLIP_COS 3
+void brakegen_moment_flexural_antisymmetric__paper(const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
+void brakegen_moment_flexural_antisymmetric__paper_batch(size_t n, const double *BRAKEGEN_RESTRICT in, double *BRAKEGEN_RESTRICT out);
 
 #ifdef __cplusplus
 }

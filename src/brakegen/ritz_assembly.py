@@ -167,24 +167,134 @@ def _live_outputs(kind: str) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
+class _Drum:
+    """The factored drum terms of a layout (``derivations/blocks/kinds.py``, factored kinds).
+
+    Atoms: sin(Sφ), cos(Sφ) for every drum order S of the layout, atom ``2·r + t`` for the r-th
+    order (t = 0 sin, 1 cos). Each drum coordinate's gap and slip are one atom times a
+    coefficient (``drum_weights_<type>``): ``weights`` lists per drum type its kernel, the
+    positions (into ``coords``) of its coordinates and the live outputs; ``gap_atom`` and
+    ``slip_atom`` the atom of each coordinate (``has_slip`` False for the breathing one).
+    ``frequencies``: the integer k = |S − S′| and S + S′ of every pair of orders; per atom pair
+    (flat a·n_atoms + b) the positions of its two frequencies and the signs of the
+    product-to-sum identities (``gram``). ``moments``: per shoe coordinate type its kernel, the
+    layout indices of its coordinates, their arcs and the live outputs; the shoe coordinates'
+    positions in the moment table are ``shoe_coords``."""
+
+    coords: np.ndarray
+    orders: np.ndarray
+    weights: tuple
+    gap_atom: np.ndarray
+    slip_atom: np.ndarray
+    has_slip: np.ndarray
+    frequencies: np.ndarray
+    gram: tuple
+    moments: tuple
+    shoe_coords: np.ndarray
+    shoe_arc: np.ndarray
+    # flat (i·n + j) targets and flat sources, in one order, for the gathers of _factored
+    dd_target: np.ndarray
+    dd_gap_gap: np.ndarray
+    dd_slip_gap: np.ndarray
+    sd_target: np.ndarray
+    ds_target: np.ndarray
+    sd_gap: np.ndarray
+    ds_slip: np.ndarray
+    sd_drum: np.ndarray
+
+
+@dataclass(frozen=True)
 class _Plan:
     """Everything :func:`_assemble` needs of a layout, computed once per layout (cached):
 
-    the kernel calls (``arcs``, ``circles``, ``ends``); ``scatter[m][a]``: the flat entries
-    (i·n + j) of matrix m that the arc calls' live outputs fill on arc a, in call order (distinct
-    within one arc, so one fancy-index addition per matrix and arc takes them all);
-    ``circle_scatter``: the same for the circle calls (each drum pair in one kind); the drum's
-    coordinates; per (shoe, family) the flexural coordinates and their mode numbers; each shoe's
-    coordinates."""
+    the kernel calls of the shoe × shoe arc blocks (``arcs``), ``circles`` and ``ends``;
+    ``scatter[m][a]``: the flat entries (i·n + j) of matrix m that the arc calls' live outputs
+    fill on arc a, in call order (distinct within one arc, so one fancy-index addition per
+    matrix and arc takes them all); ``circle_scatter``: the same for the circle calls (each drum
+    pair in one kind); ``factored``: the blocks with a drum coordinate (:class:`_Drum`); the
+    drum's coordinates; per (shoe, family) the flexural coordinates and their mode numbers;
+    each shoe's coordinates."""
 
     arcs: tuple[_Call, ...]
     circles: tuple[_Call, ...]
     ends: tuple[_Call, ...]
     scatter: dict
     circle_scatter: np.ndarray
+    factored: _Drum | None
     drum: np.ndarray
     flexural: tuple[tuple[str, str, np.ndarray, tuple[int, ...]], ...]
     shoe: dict
+
+
+_ATOMS = ("sin", "cos")
+
+
+def _live_one(kind: str, prefix: str) -> str | None:
+    """The one live output of ``kind`` named ``prefix`` + an atom (None if all are zero)."""
+    live = [o for o in _live_outputs(kind) if o.startswith(prefix)]
+    if len(live) > 1:
+        raise AssertionError(f"{kind}: more than one live {prefix}* output; the factored plan needs one")
+    return live[0] if live else None
+
+
+def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict) -> _Drum | None:
+    if not drum:
+        return None
+    n = layout.size
+    orders = np.array(sorted({layout[i].order for i in drum}), dtype=np.intp)
+    where = {int(S): r for r, S in enumerate(orders)}
+    n_atoms = 2 * orders.size
+    gap_atom = np.zeros(len(drum), np.intp)
+    slip_atom = np.zeros(len(drum), np.intp)
+    has_slip = np.zeros(len(drum), bool)
+    weights = []
+    for t in dict.fromkeys(types[i] for i in drum):
+        kind = f"drum_weights_{t}"
+        pos = np.array([p for p, i in enumerate(drum) if types[i] == t], dtype=np.intp)
+        gap, slip = _live_one(kind, "gap_on_"), _live_one(kind, "slip_on_")
+        for p in pos:
+            r = where[layout[drum[p]].order]
+            gap_atom[p] = 2 * r + _ATOMS.index(gap.rpartition("_")[2])
+            if slip is not None:
+                slip_atom[p] = 2 * r + _ATOMS.index(slip.rpartition("_")[2])
+                has_slip[p] = True
+        weights.append((kind, pos, gap, slip))
+    # product-to-sum: t(Sφ) t′(S′φ) = ½[c₋ f(k₋φ) + c₊ f(k₊φ)] with k∓ = S ∓ S′ (∫ sin of a
+    # negative k is −∫ sin of |k|): per atom pair (a, b) the two frequencies, which integral
+    # (cos or sin) and the signs
+    S_a = np.repeat(orders, 2)
+    t_a = np.tile(np.arange(2), orders.size)  # 0 sin, 1 cos
+    Sa, Sb = np.meshgrid(S_a, S_a, indexing="ij")
+    ta, tb = np.meshgrid(t_a, t_a, indexing="ij")
+    k_minus, k_plus = np.abs(Sa - Sb), Sa + Sb
+    frequencies = np.unique(np.concatenate([k_minus.ravel(), k_plus.ravel()]))
+    fm, fp = np.searchsorted(frequencies, k_minus), np.searchsorted(frequencies, k_plus)
+    sign = np.sign(Sa - Sb)
+    use_sin = ta != tb  # sin·cos and cos·sin integrate sin of k∓; sin·sin and cos·cos cos of k∓
+    c_minus = np.where(use_sin, np.where(ta == 0, sign, -sign), 1)
+    c_plus = np.where(use_sin, 1, np.where(ta == 0, -1, 1))
+    gram = (fm.ravel(), fp.ravel(), use_sin.ravel(), 0.5 * c_minus.ravel(), 0.5 * c_plus.ravel())
+    d = np.array(drum, dtype=np.intp)
+    dd_target = (d[:, None] * n + d[None, :]).ravel()
+    dd_gap_gap = (gap_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
+    dd_slip_gap = (slip_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
+    shoe_coords = np.concatenate([shoe[name] for name in SHOES]).astype(np.intp)
+    shoe_arc = np.concatenate([np.full(shoe[name].size, a, np.intp) for a, name in enumerate(SHOES)])
+    pos_of = {int(i): p for p, i in enumerate(shoe_coords)}
+    moments = []
+    for t in dict.fromkeys(types[int(i)] for i in shoe_coords):
+        kind = "moment_" + t + (f"__{layout.shoe_field}" if _flex(t) else "")
+        rows = np.array([i for i in shoe_coords if types[int(i)] == t], dtype=np.intp)
+        moments.append((kind, rows, np.array([pos_of[int(i)] for i in rows], np.intp), _live_outputs(kind)))
+    sp_, dp = np.meshgrid(np.arange(shoe_coords.size), np.arange(len(drum)), indexing="ij")
+    return _Drum(
+        coords=d, orders=orders, weights=tuple(weights), gap_atom=gap_atom, slip_atom=slip_atom,
+        has_slip=has_slip, frequencies=frequencies.astype(float), gram=gram, moments=tuple(moments),
+        shoe_coords=shoe_coords, shoe_arc=shoe_arc, dd_target=dd_target, dd_gap_gap=dd_gap_gap,
+        dd_slip_gap=dd_slip_gap,
+        sd_target=(shoe_coords[sp_] * n + d[dp]).ravel(), ds_target=(d[dp] * n + shoe_coords[sp_]).ravel(),
+        sd_gap=(sp_ * n_atoms + gap_atom[dp]).ravel(), ds_slip=(sp_ * n_atoms + slip_atom[dp]).ravel(),
+        sd_drum=dp.ravel())
 
 
 @lru_cache(maxsize=64)
@@ -196,7 +306,7 @@ def _plan(layout: DofLayout) -> _Plan:
     shoe = {name: layout.indices(component=name) for name in SHOES}
     arc_pairs: dict[str, list[list[tuple[int, int]]]] = {}
     for a, name in enumerate(SHOES):
-        on_arc = [int(i) for i in shoe[name]] + drum
+        on_arc = [int(i) for i in shoe[name]]  # pairs with a drum coordinate: the factored kinds
         for i in on_arc:
             for j in on_arc:
                 kind = arc_kind_name(types[i], types[j], layout.shoe_field)
@@ -234,7 +344,7 @@ def _plan(layout: DofLayout) -> _Plan:
             if idx.size:
                 flexural.append((name, family, idx, tuple(layout[int(i)].mode for i in idx)))
     return _Plan(tuple(arc_calls), circle_calls, end_calls, scatter, circle_scatter,
-                 np.array(drum, dtype=np.intp), tuple(flexural), shoe)
+                 _drum_plan(layout, types, drum, shoe), np.array(drum, dtype=np.intp), tuple(flexural), shoe)
 
 
 def _calls_of(kind: str, per_arc: list[list[tuple[int, int]]], live) -> _Call:
@@ -355,6 +465,69 @@ def _arguments(call: _Call, coord, arc, drum) -> list[np.ndarray]:
 # --------------------------------------------------------------------------- assembly
 
 
+def _factored(plan: _Drum, coord, arc, drum, N: int, flat: dict) -> None:
+    """A and B entries of every pair with a drum coordinate, added into ``flat`` ((n·n, N) per
+    matrix): A = −∫ g_i g_j and B = ∫ w_i g_j with each drum field one atom times its
+    coefficient (:class:`_Drum`)."""
+    K = brakegen_blocks.KERNELS
+    n_drum, n_atoms = plan.coords.size, 2 * plan.orders.size
+    gap = np.empty((n_drum, N))
+    slip = np.zeros((n_drum, N))
+    for kind, pos, g, w in plan.weights:
+        rows = plan.coords[pos]
+        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"],
+                          K[kind](*_factor_arguments(kind, rows, coord, arc, drum))))
+        gap[pos] = values[g]
+        if w is not None:
+            slip[pos] = values[w]
+    # ∫ cos kφ, ∫ sin kφ over both arcs (the drum's coefficients are the same on both)
+    ic, is_ = K["arc_trig_integral"](arc["half_arc"][:, None, :], arc["mid"][:, None, :],
+                                     plan.frequencies[None, :, None])
+    ic, is_ = ic.sum(axis=0), is_.sum(axis=0)
+    fm, fp, use_sin, c_minus, c_plus = plan.gram
+    gram = np.where(use_sin[:, None], c_minus[:, None] * is_[fm] + c_plus[:, None] * is_[fp],
+                    c_minus[:, None] * ic[fm] + c_plus[:, None] * ic[fp])
+    flat["A"][plan.dd_target] -= (gap[:, None, :] * gap[None, :, :]).reshape(-1, N) * gram[plan.dd_gap_gap]
+    flat["B"][plan.dd_target] += (slip[:, None, :] * gap[None, :, :]).reshape(-1, N) * gram[plan.dd_slip_gap]
+    if not plan.shoe_coords.size:
+        return
+    m_gap = np.zeros((plan.shoe_coords.size, n_atoms, N))
+    m_slip = np.zeros((plan.shoe_coords.size, n_atoms, N))
+    for kind, rows, pos, live in plan.moments:
+        arcs = plan.shoe_arc[pos]
+        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"],
+                          K[kind](*_factor_arguments(kind, rows, coord, arc, drum, arcs, plan.orders))))
+        for name in live:
+            field, _, atom = name.partition("_")
+            (m_gap if field == "gap" else m_slip)[pos, _ATOMS.index(atom)::2] = values[name]
+    m_gap, m_slip = m_gap.reshape(-1, N), m_slip.reshape(-1, N)
+    g_d = gap[plan.sd_drum]
+    a = -g_d * m_gap[plan.sd_gap]
+    flat["A"][plan.sd_target] += a
+    flat["A"][plan.ds_target] += a
+    flat["B"][plan.sd_target] += g_d * m_slip[plan.sd_gap]
+    flat["B"][plan.ds_target] += slip[plan.sd_drum] * m_gap[plan.ds_slip]
+
+
+def _factor_arguments(kind, rows, coord, arc, drum, arcs=None, orders=None) -> list[np.ndarray]:
+    """Arguments of a weights kernel (rows: drum coordinates, (rows, N)) or a moment kernel
+    (rows: shoe coordinates on ``arcs``, against every drum order: (rows, orders, N))."""
+    out = []
+    moment = arcs is not None
+    for name in brakegen_blocks.SIGNATURES[kind]["arguments"]:
+        stem, _, slot = name.rpartition("_")
+        if slot == "i" and stem in coord:
+            v = coord[stem][rows]
+            out.append(v[:, None, :] if moment else v)
+        elif name == "order":
+            out.append(orders.astype(float)[None, :, None])
+        elif moment:
+            out.append(arc[name][arcs][:, None, :])
+        else:  # drum_radius, drum_offset: the same on both arcs; half_arc of a kernel without arguments
+            out.append(arc[name][:1])
+    return out
+
+
 def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -> tuple[np.ndarray, ...]:
     """M, K, K_sup, A, B of every design, each (N, n, n)."""
     if friction_at not in FRICTION_AT:
@@ -378,6 +551,8 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
         for a, p in enumerate(per_arc):
             if p:  # the plan's entries of this arc, in the same order: distinct, one addition
                 mats[name][plan.scatter[name][a]] += np.concatenate(p)
+    if plan.factored is not None:
+        _factored(plan.factored, coord, arc, drum, N, mats)
     extensible = layout.drum == "extensible"
     m_parts, k_parts = [], []
     for call in plan.circles:
