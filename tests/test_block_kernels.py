@@ -105,6 +105,12 @@ def _points(names, n, seed):
         "order": np.where(np.arange(n) % 3 == 0, 0.0, rng.integers(1, 13, n).astype(float)),
         "frequency": np.where(np.arange(n) % 3 == 0, 0.0, rng.integers(1, 25, n).astype(float)),
     }
+    # the moment kinds' shared values, consistent with the values they stand for
+    h, order = base["half_arc"], base["order"]
+    base.update({"sin_lam1h_i": np.sin(lam1_i * h), "cos_lam1h_i": np.cos(lam1_i * h),
+                 "tanh_lam3h_i": np.tanh(lam3_i * h), "sin_order_h": np.sin(order * h),
+                 "cos_order_h": np.cos(order * h), "sin_order_mid": np.sin(order * base["mid"]),
+                 "cos_order_mid": np.cos(order * base["mid"])})
     return {name: base[name] for name in names}
 
 

@@ -50,6 +50,13 @@ ARGUMENTS = {
     "X": ("X", "-", "drum radial amplitude (u = X sin or cos S phi)"),
     "Y": ("Y", "-", "drum tangential amplitude (v = Y cos or sin S phi)"),
     "order": ("order", "-", "drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)"),
+    "sinl1h": ("sin_lam1h", "-", "sin(lam1 h) of the shoe coordinate"),
+    "cosl1h": ("cos_lam1h", "-", "cos(lam1 h) of the shoe coordinate"),
+    "tanhl3h": ("tanh_lam3h", "-", "tanh(lam3 h) of the shoe coordinate"),
+    "sinSh": ("sin_order_h", "-", "sin(order half_arc)"),
+    "cosSh": ("cos_order_h", "-", "cos(order half_arc)"),
+    "sinSP": ("sin_order_mid", "-", "sin(order mid)"),
+    "cosSP": ("cos_order_mid", "-", "cos(order mid)"),
     "freq": ("frequency", "1/rad", "frequency k >= 0 of cos(k phi), sin(k phi) (phi = mid + psi)"),
 }
 

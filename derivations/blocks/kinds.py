@@ -220,19 +220,48 @@ def drum_weights_kind(t: str) -> Kind:
                 _args([e for _, e in outs], head, f, empty), tuple(outs))
 
 
+#: The transcendental values a moment kind takes as arguments (computed once per coordinate or
+#: once per order and arc by the caller, shared by every pair): name → the value it stands for.
+SHARED = {
+    "sinl1h_i": sp.sin(I.lam1 * ARC.h), "cosl1h_i": sp.cos(I.lam1 * ARC.h), "tanhl3h_i": sp.tanh(I.lam3 * ARC.h),
+    "sinSh": sp.sin(ORDER * ARC.h), "cosSh": sp.cos(ORDER * ARC.h),
+    "sinSP": sp.sin(ORDER * ARC.P), "cosSP": sp.cos(ORDER * ARC.P),
+}
+SHARED_SYMBOLS = {name: sp.Symbol(name, real=True) for name in SHARED}
+
+
 def moment_kind(t: str, shoe_field: str = "radial") -> Kind:
     """∫ g_i·atom and ∫ w_i·atom over the arc for a shoe coordinate type ``t`` and the drum
-    atoms sin(Sφ), cos(Sφ) of order S ≥ 0 (φ = P + ψ)."""
+    atoms sin(Sφ), cos(Sφ) of order S ≥ 0 (φ = P + ψ).
+
+    The per-coordinate values sin λ1h, cos λ1h, tanh λ3h and the per-order sin Sh, cos Sh,
+    sin SP, cos SP are arguments (:data:`SHARED`): only Sinc((λ1 − S)h) — the one coincidence-
+    safe factor, λ1 = S — is left to compute per pair. ``shared_values=False`` keeps them as
+    functions (:func:`moment_kind_functions`, the form the tests compare with quadrature)."""
+    return _moment_kind(t, shoe_field, True)
+
+
+def _moment_kind(t: str, shoe_field: str, shared: bool) -> Kind:
     f = field_of(t, I, shoe_field)
     phi = ARC.P + psi
     outs = []
+    swap = {v: SHARED_SYMBOLS[k] for k, v in SHARED.items()} if shared else {}
     for field, e in (("gap", _gap(f)), ("slip", _slip(f))):
         for name, fn in ATOMS:
-            outs.append((f"{field}_{name}", integrate_arc(e * fn(ORDER * phi), ARC.h, f.hyps, zero_ok={ORDER})))
+            value = integrate_arc(e * fn(ORDER * phi), ARC.h, f.hyps, zero_ok={ORDER})
+            outs.append((f"{field}_{name}", value.xreplace(swap)))
+    if shared:
+        left = {g for _, e in outs for g in e.atoms(sp.sin, sp.cos, sp.tanh)} & set(SHARED.values())
+        assert not left, (t, left)
     name = f"moment_{t}" + (f"__{shoe_field}" if t.startswith("flexural") else "")
-    empty = Field("", "drum", sp.S.Zero, sp.S.Zero, (ORDER,))
+    empty = Field("", "drum", sp.S.Zero, sp.S.Zero, (ORDER,) + tuple(SHARED_SYMBOLS.values()))
     return Kind(name, f"moments of the gap and slip of {t} against the drum atoms of one order",
                 _args([e for _, e in outs], ARC.ordered(), f, empty), tuple(outs))
+
+
+def moment_kind_functions(t: str, shoe_field: str = "radial") -> Kind:
+    """:func:`moment_kind` with the shared values written as the functions they stand for."""
+    return _moment_kind(t, shoe_field, False)
 
 
 def factored_kinds() -> tuple[Kind, ...]:

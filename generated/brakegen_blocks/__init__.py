@@ -665,44 +665,44 @@ SIGNATURES = {
         "zero": ("gap_on_sin", "slip_on_sin", "slip_on_cos", ),
     },
     "moment_flexural_symmetric__radial": {
-        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": (),
     },
     "moment_flexural_antisymmetric__radial": {
-        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": (),
     },
     "moment_rigid_x": {
-        "arguments": ("half_arc", "mid", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "order": "-"},
+        "arguments": ("half_arc", "order", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "order": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": (),
     },
     "moment_rigid_y": {
-        "arguments": ("half_arc", "mid", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "order": "-"},
+        "arguments": ("half_arc", "order", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "order": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": (),
     },
     "moment_rigid_rotation": {
-        "arguments": ("half_arc", "mid", "radius", "offset", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "order": "-"},
+        "arguments": ("half_arc", "radius", "offset", "order", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "order": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": ("gap_sin", "gap_cos", ),
     },
     "moment_flexural_symmetric__paper": {
-        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": (),
     },
     "moment_flexural_antisymmetric__paper": {
-        "arguments": ("half_arc", "mid", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order"),
-        "units": {"half_arc": "rad", "mid": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-"},
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
         "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
         "zero": (),
     },
@@ -816,13 +816,13 @@ OPERATION_COUNTS = {
     "drum_weights_ring_sin": {"emitted": 7, "derived": 8},
     "drum_weights_ring_cos": {"emitted": 7, "derived": 8},
     "drum_weights_breathing": {"emitted": 1, "derived": 1},
-    "moment_flexural_symmetric__radial": {"emitted": 57, "derived": 368},
-    "moment_flexural_antisymmetric__radial": {"emitted": 70, "derived": 465},
-    "moment_rigid_x": {"emitted": 24, "derived": 77},
-    "moment_rigid_y": {"emitted": 26, "derived": 79},
-    "moment_rigid_rotation": {"emitted": 13, "derived": 36},
-    "moment_flexural_symmetric__paper": {"emitted": 60, "derived": 368},
-    "moment_flexural_antisymmetric__paper": {"emitted": 62, "derived": 370},
+    "moment_flexural_symmetric__radial": {"emitted": 52, "derived": 224},
+    "moment_flexural_antisymmetric__radial": {"emitted": 60, "derived": 297},
+    "moment_rigid_x": {"emitted": 18, "derived": 53},
+    "moment_rigid_y": {"emitted": 20, "derived": 55},
+    "moment_rigid_rotation": {"emitted": 10, "derived": 28},
+    "moment_flexural_symmetric__paper": {"emitted": 49, "derived": 224},
+    "moment_flexural_antisymmetric__paper": {"emitted": 47, "derived": 226},
 }
 
 
@@ -7141,13 +7141,19 @@ def _drum_weights_breathing(
 
 def moment_flexural_symmetric__radial(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
 
@@ -7155,13 +7161,19 @@ def moment_flexural_symmetric__radial(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         radius         [m]       shoe neutral radius
         offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
         lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
         lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
         c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7170,65 +7182,71 @@ def moment_flexural_symmetric__radial(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 57 after common-subexpression elimination (368 as derived).
+    Operations per point: 52 after common-subexpression elimination (224 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_flexural_symmetric__radial, arrays, shape)
 
 
 def _moment_flexural_symmetric__radial(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = numpy.sin(t0)
-    t2 = half_arc*order
-    t3 = numpy.sin(t2)
-    t4 = numpy.cos(t2)
-    t5 = t4*numpy.tanh(half_arc*lam3_i)
-    t6 = 2/((lam3_i*lam3_i) + (order*order))
-    t7 = half_arc*sinc(half_arc*(lam1_i - order))
-    t8 = half_arc*lam1_i
-    t9 = (t3*numpy.cos(t8) + t4*numpy.sin(t8))/(lam1_i + order)
-    t10 = c_i*(t7 + t9) + t6*(lam3_i*t5 + order*t3)
-    t11 = numpy.cos(t0)
-    t12 = t6*(lam3_i*t3 - order*t5)
-    t13 = t12/lam3_i
-    t14 = offset/radius
-    t15 = c_i*(t7 - t9)
-    t16 = t15/lam1_i
-    t17 = -lam1_i*t14*t15 + lam3_i*t12*t14 + t13*t14 + t13 + t14*t16 + t16
+    t0 = cos_order_h*tanh_lam3h_i
+    t1 = 2/((lam3_i*lam3_i) + (order*order))
+    t2 = half_arc*sinc(half_arc*(lam1_i - order))
+    t3 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t4 = c_i*(t2 + t3) + t1*(lam3_i*t0 + order*sin_order_h)
+    t5 = t1*(-lam3_i*sin_order_h + order*t0)
+    t6 = t5/lam3_i
+    t7 = (1.0/radius)
+    t8 = offset*t7
+    t9 = (1.0/lam1_i)
+    t10 = t2 - t3
+    t11 = c_i*lam1_i*t10*t8 - c_i*offset*t10*t7*t9 - c_i*t10*t9 + lam3_i*t5*t8 + t6*t8 + t6
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = t1*t10
+    gap_sin[...] = sin_order_mid*t4
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = t10*t11
+    gap_cos[...] = cos_order_mid*t4
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = t11*t17
+    slip_sin[...] = -cos_order_mid*t11
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -t1*t17
+    slip_cos[...] = sin_order_mid*t11
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 
 def moment_flexural_antisymmetric__radial(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
 
@@ -7236,13 +7254,19 @@ def moment_flexural_antisymmetric__radial(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         radius         [m]       shoe neutral radius
         offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
         lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
         lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
         c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7251,65 +7275,66 @@ def moment_flexural_antisymmetric__radial(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 70 after common-subexpression elimination (465 as derived).
+    Operations per point: 60 after common-subexpression elimination (297 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_flexural_antisymmetric__radial, arrays, shape)
 
 
 def _moment_flexural_antisymmetric__radial(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = numpy.cos(t0)
-    t2 = half_arc*order
-    t3 = numpy.cos(t2)
-    t4 = numpy.sin(t2)
-    t5 = t4/numpy.tanh(half_arc*lam3_i)
-    t6 = (lam3_i*lam3_i)
-    t7 = 2/((order*order) + t6)
-    t8 = half_arc*sinc(half_arc*(lam1_i - order))
-    t9 = half_arc*lam1_i
-    t10 = numpy.sin(t9)
-    t11 = (t10*t3 + t4*numpy.cos(t9))/(lam1_i + order)
-    t12 = c_i*(-t11 + t8) + t7*(lam3_i*t5 - order*t3)
-    t13 = numpy.sin(t0)
-    t14 = 2*sinc(t2)
-    t15 = t14/t6
-    t16 = offset/radius
-    t17 = c_i*t10*t14/(lam1_i*lam1_i)
-    t18 = t7*(lam3_i*t3 + order*t5)
-    t19 = t18/lam3_i
-    t20 = c_i*(t11 + t8)
-    t21 = t20/lam1_i
-    t22 = lam1_i*t16*t20 + lam3_i*t16*t18 - t15*t16 - t15 + t16*t17 + t16*t19 - t16*t21 + t17 + t19 - t21
+    t0 = sin_order_h/tanh_lam3h_i
+    t1 = (lam3_i*lam3_i)
+    t2 = 2/((order*order) + t1)
+    t3 = half_arc*sinc(half_arc*(lam1_i - order))
+    t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t5 = c_i*(t3 - t4) - t2*(cos_order_h*order - lam3_i*t0)
+    t6 = 2*sinc(half_arc*order)
+    t7 = t6/t1
+    t8 = c_i*sin_lam1h_i*t6/(lam1_i*lam1_i)
+    t9 = offset/radius
+    t10 = t2*(cos_order_h*lam3_i + order*t0)
+    t11 = t10/lam3_i
+    t12 = c_i*(t3 + t4)
+    t13 = t12/lam1_i
+    t14 = lam1_i*t12*t9 + lam3_i*t10*t9 + t11*t9 + t11 - t13*t9 - t13 - t7*t9 - t7 + t8*t9 + t8
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = t1*t12
+    gap_sin[...] = cos_order_mid*t5
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -t12*t13
+    gap_cos[...] = -sin_order_mid*t5
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = t13*t22
+    slip_sin[...] = sin_order_mid*t14
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = t1*t22
+    slip_cos[...] = cos_order_mid*t14
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 
 def moment_rigid_x(
     half_arc,
-    mid,
     order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of rigid_x against the drum atoms of one order.
 
@@ -7317,8 +7342,11 @@ def moment_rigid_x(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7327,45 +7355,47 @@ def moment_rigid_x(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 24 after common-subexpression elimination (77 as derived).
+    Operations per point: 18 after common-subexpression elimination (53 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, order))
+    arrays, shape = _broadcast((half_arc, order, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_rigid_x, arrays, shape)
 
 
 def _moment_rigid_x(
     half_arc,
-    mid,
     order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = numpy.sin(t0)
-    t2 = half_arc*sinc(half_arc*(order - 1))
-    t3 = half_arc*order
-    t4 = (numpy.sin(half_arc)*numpy.cos(t3) + numpy.sin(t3)*numpy.cos(half_arc))/(order + 1)
-    t5 = t2 + t4
-    t6 = numpy.cos(t0)
-    t7 = t2 - t4
+    t0 = half_arc*sinc(half_arc*(order - 1))
+    t1 = (cos_order_h*numpy.sin(half_arc) + sin_order_h*numpy.cos(half_arc))/(order + 1)
+    t2 = t0 + t1
+    t3 = t0 - t1
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = t1*t5
+    gap_sin[...] = sin_order_mid*t2
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = t5*t6
+    gap_cos[...] = cos_order_mid*t2
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = t6*t7
+    slip_sin[...] = cos_order_mid*t3
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -t1*t7
+    slip_cos[...] = -sin_order_mid*t3
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 
 def moment_rigid_y(
     half_arc,
-    mid,
     order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of rigid_y against the drum atoms of one order.
 
@@ -7373,8 +7403,11 @@ def moment_rigid_y(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7383,47 +7416,47 @@ def moment_rigid_y(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 26 after common-subexpression elimination (79 as derived).
+    Operations per point: 20 after common-subexpression elimination (55 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, order))
+    arrays, shape = _broadcast((half_arc, order, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_rigid_y, arrays, shape)
 
 
 def _moment_rigid_y(
     half_arc,
-    mid,
     order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = numpy.cos(t0)
-    t2 = half_arc*sinc(half_arc*(order - 1))
-    t3 = half_arc*order
-    t4 = (numpy.sin(half_arc)*numpy.cos(t3) + numpy.sin(t3)*numpy.cos(half_arc))/(order + 1)
-    t5 = t2 - t4
-    t6 = numpy.sin(t0)
-    t7 = t2 + t4
+    t0 = half_arc*sinc(half_arc*(order - 1))
+    t1 = (cos_order_h*numpy.sin(half_arc) + sin_order_h*numpy.cos(half_arc))/(order + 1)
+    t2 = t0 - t1
+    t3 = t0 + t1
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = t1*t5
+    gap_sin[...] = cos_order_mid*t2
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -t5*t6
+    gap_cos[...] = -sin_order_mid*t2
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = -t6*t7
+    slip_sin[...] = -sin_order_mid*t3
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -t1*t7
+    slip_cos[...] = -cos_order_mid*t3
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 
 def moment_rigid_rotation(
     half_arc,
-    mid,
     radius,
     offset,
     order,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of rigid_rotation against the drum atoms of one order.
 
@@ -7431,10 +7464,11 @@ def moment_rigid_rotation(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         radius         [m]       shoe neutral radius
         offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7443,22 +7477,22 @@ def moment_rigid_rotation(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 13 after common-subexpression elimination (36 as derived).
+    Operations per point: 10 after common-subexpression elimination (28 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, radius, offset, order))
+    arrays, shape = _broadcast((half_arc, radius, offset, order, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_rigid_rotation, arrays, shape)
 
 
 def _moment_rigid_rotation(
     half_arc,
-    mid,
     radius,
     offset,
     order,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = 2*half_arc*(offset + radius)*sinc(half_arc*order)
+    t0 = 2*half_arc*(offset + radius)*sinc(half_arc*order)
 
     gap_sin = numpy.empty(shape + ())
     gap_sin[...] = 0.0
@@ -7467,22 +7501,28 @@ def _moment_rigid_rotation(
     gap_cos[...] = 0.0
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = -t1*numpy.sin(t0)
+    slip_sin[...] = -sin_order_mid*t0
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -t1*numpy.cos(t0)
+    slip_cos[...] = -cos_order_mid*t0
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 
 def moment_flexural_symmetric__paper(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
 
@@ -7490,13 +7530,19 @@ def moment_flexural_symmetric__paper(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         radius         [m]       shoe neutral radius
         offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
         lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
         lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
         c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7505,67 +7551,72 @@ def moment_flexural_symmetric__paper(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 60 after common-subexpression elimination (368 as derived).
+    Operations per point: 49 after common-subexpression elimination (224 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_flexural_symmetric__paper, arrays, shape)
 
 
 def _moment_flexural_symmetric__paper(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = numpy.cos(t0)
-    t2 = half_arc*order
-    t3 = numpy.sin(t2)
-    t4 = numpy.cos(t2)
-    t5 = t4*numpy.tanh(half_arc*lam3_i)
-    t6 = (lam3_i*lam3_i)
-    t7 = 2/((order*order) + t6)
-    t8 = half_arc*sinc(half_arc*(lam1_i - order))
-    t9 = half_arc*lam1_i
-    t10 = (t3*numpy.cos(t9) + t4*numpy.sin(t9))/(lam1_i + order)
-    t11 = c_i*lam1_i*(-t10 + t8) - lam3_i*t7*(lam3_i*t3 - order*t5)
-    t12 = numpy.sin(t0)
-    t13 = t7*(lam3_i*t5 + order*t3)
-    t14 = (1.0/radius)
-    t15 = offset*t14
-    t16 = t13*t15
-    t17 = t10 + t8
-    t18 = c_i*t17
-    t19 = c_i*(lam1_i*lam1_i)*offset*t14*t17 - t13 - t15*t18 - t16*t6 - t16 - t18
+    t0 = cos_order_h*tanh_lam3h_i
+    t1 = (lam3_i*lam3_i)
+    t2 = 2/((order*order) + t1)
+    t3 = half_arc*sinc(half_arc*(lam1_i - order))
+    t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t5 = c_i*lam1_i*(t3 - t4) + lam3_i*t2*(-lam3_i*sin_order_h + order*t0)
+    t6 = t2*(lam3_i*t0 + order*sin_order_h)
+    t7 = (1.0/radius)
+    t8 = offset*t7
+    t9 = t6*t8
+    t10 = t3 + t4
+    t11 = c_i*t10
+    t12 = c_i*(lam1_i*lam1_i)*offset*t10*t7 - t1*t9 - t11*t8 - t11 - t6 - t9
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = t1*t11
+    gap_sin[...] = cos_order_mid*t5
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -t11*t12
+    gap_cos[...] = -sin_order_mid*t5
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = t12*t19
+    slip_sin[...] = sin_order_mid*t12
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = t1*t19
+    slip_cos[...] = cos_order_mid*t12
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 
 def moment_flexural_antisymmetric__paper(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
 ):
     r"""moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
 
@@ -7573,13 +7624,19 @@ def moment_flexural_antisymmetric__paper(
     broadcast together):
 
         half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
-        mid            [rad]     drum angle of the arc middle
         radius         [m]       shoe neutral radius
         offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
         lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
         lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
         c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
         order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
 
     Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
 
@@ -7588,55 +7645,53 @@ def moment_flexural_antisymmetric__paper(
         slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
         slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
 
-    Operations per point: 62 after common-subexpression elimination (370 as derived).
+    Operations per point: 47 after common-subexpression elimination (226 as derived).
     """
-    arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, order))
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_moment_flexural_antisymmetric__paper, arrays, shape)
 
 
 def _moment_flexural_antisymmetric__paper(
     half_arc,
-    mid,
     radius,
     offset,
     lam1_i,
     lam3_i,
     c_i,
     order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
     shape,
 ):
-    t0 = mid*order
-    t1 = numpy.sin(t0)
-    t2 = half_arc*order
-    t3 = numpy.cos(t2)
-    t4 = numpy.sin(t2)
-    t5 = t4/numpy.tanh(half_arc*lam3_i)
-    t6 = (lam3_i*lam3_i)
-    t7 = 2/((order*order) + t6)
-    t8 = half_arc*sinc(half_arc*(lam1_i - order))
-    t9 = half_arc*lam1_i
-    t10 = (t3*numpy.sin(t9) + t4*numpy.cos(t9))/(lam1_i + order)
-    t11 = c_i*lam1_i*(t10 + t8) + lam3_i*t7*(lam3_i*t3 + order*t5)
-    t12 = numpy.cos(t0)
-    t13 = t7*(lam3_i*t5 - order*t3)
-    t14 = (1.0/radius)
-    t15 = offset*t14
-    t16 = t13*t15
-    t17 = -t10 + t8
-    t18 = c_i*t17
-    t19 = -c_i*(lam1_i*lam1_i)*offset*t14*t17 + t13 + t15*t18 + t16*t6 + t16 + t18
+    t0 = sin_order_h/tanh_lam3h_i
+    t1 = (lam3_i*lam3_i)
+    t2 = 2/((order*order) + t1)
+    t3 = half_arc*sinc(half_arc*(lam1_i - order))
+    t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t5 = c_i*lam1_i*(t3 + t4) + lam3_i*t2*(cos_order_h*lam3_i + order*t0)
+    t6 = t2*(cos_order_h*order - lam3_i*t0)
+    t7 = offset/radius
+    t8 = t6*t7
+    t9 = c_i*(t3 - t4)
+    t10 = t7*t9
+    t11 = (lam1_i*lam1_i)*t10 + t1*t8 - t10 + t6 + t8 - t9
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = -t1*t11
+    gap_sin[...] = -sin_order_mid*t5
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -t11*t12
+    gap_cos[...] = -cos_order_mid*t5
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = -t12*t19
+    slip_sin[...] = cos_order_mid*t11
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = t1*t19
+    slip_cos[...] = -sin_order_mid*t11
     return gap_sin, gap_cos, slip_sin, slip_cos
 
 

@@ -6930,82 +6930,62 @@ void brakegen_drum_weights_breathing_batch(size_t n, const double *restrict in, 
 }
 
 /*
- * moment_flexural_symmetric__radial: 57 operations after CSE (368 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_flexural_symmetric__radial: 52 operations after CSE (224 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void moment_flexural_symmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
-    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
-    double trig_sinc2[BRAKEGEN_BLOCK];
-    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
-    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 1];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
-        const double t0 = mid*order;
-        const double t2 = half_arc*order;
-        const double t8 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc*(lam1_i - order);
-        trig_x3[p] = t8;
-        tanh_x0[p] = half_arc*lam3_i;
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
-    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
-    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
-    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
-    brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
-        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 2];
-        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
-        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
-        const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
-        const double tanh_0 = tanh_t0[p];
-        const double t1 = sin_0;
-        const double t3 = sin_1;
-        const double t4 = cos_1;
-        const double t5 = t4*tanh_0;
-        const double t6 = 2/((lam3_i*lam3_i) + (order*order));
-        const double t7 = half_arc*sinc_2;
-        const double t9 = (cos_3*t3 + sin_3*t4)/(lam1_i + order);
-        const double t10 = c_i*(t7 + t9) + t6*(lam3_i*t5 + order*t3);
-        const double t11 = cos_0;
-        const double t12 = t6*(lam3_i*t3 - order*t5);
-        const double t13 = t12/lam3_i;
-        const double t14 = offset/radius;
-        const double t15 = c_i*(t7 - t9);
-        const double t16 = t15/lam1_i;
-        const double t17 = -lam1_i*t14*t15 + lam3_i*t12*t14 + t13*t14 + t13 + t14*t16 + t16;
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = cos_order_h*tanh_lam3h_i;
+        const double t1 = 2/((lam3_i*lam3_i) + (order*order));
+        const double t2 = half_arc*sinc_0;
+        const double t3 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t4 = c_i*(t2 + t3) + t1*(lam3_i*t0 + order*sin_order_h);
+        const double t5 = t1*(-lam3_i*sin_order_h + order*t0);
+        const double t6 = t5/lam3_i;
+        const double t7 = (1.0/radius);
+        const double t8 = offset*t7;
+        const double t9 = (1.0/lam1_i);
+        const double t10 = t2 - t3;
+        const double t11 = c_i*lam1_i*t10*t8 - c_i*offset*t10*t7*t9 - c_i*t10*t9 + lam3_i*t5*t8 + t6*t8 + t6;
         /* gap_sin */
-        out[0] = t1*t10;
+        out[0] = sin_order_mid*t4;
         /* gap_cos */
-        out[1] = t10*t11;
+        out[1] = cos_order_mid*t4;
         /* slip_sin */
-        out[2] = t11*t17;
+        out[2] = -cos_order_mid*t11;
         /* slip_cos */
-        out[3] = -t1*t17;
+        out[3] = sin_order_mid*t11;
     }
 }
 
@@ -7024,92 +7004,73 @@ void brakegen_moment_flexural_symmetric__radial_batch(size_t n, const double *re
 }
 
 /*
- * moment_flexural_antisymmetric__radial: 70 operations after CSE (465 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_flexural_antisymmetric__radial: 60 operations after CSE (297 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void moment_flexural_antisymmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
-    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
-    double trig_sinc2[BRAKEGEN_BLOCK];
-    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
-    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 1];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
-        const double t0 = mid*order;
-        const double t2 = half_arc*order;
-        const double t9 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc*(lam1_i - order);
-        trig_x3[p] = t9;
-        tanh_x0[p] = half_arc*lam3_i;
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
+        trig_x1[p] = half_arc*order;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
-    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
-    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
-    brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
-        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 2];
-        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
-        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
-        const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
-        const double tanh_0 = tanh_t0[p];
-        const double t1 = cos_0;
-        const double t3 = cos_1;
-        const double t4 = sin_1;
-        const double t5 = t4/tanh_0;
-        const double t6 = (lam3_i*lam3_i);
-        const double t7 = 2/((order*order) + t6);
-        const double t8 = half_arc*sinc_2;
-        const double t10 = sin_3;
-        const double t11 = (cos_3*t4 + t10*t3)/(lam1_i + order);
-        const double t12 = c_i*(-t11 + t8) + t7*(lam3_i*t5 - order*t3);
-        const double t13 = sin_0;
-        const double t14 = 2*sinc_1;
-        const double t15 = t14/t6;
-        const double t16 = offset/radius;
-        const double t17 = c_i*t10*t14/(lam1_i*lam1_i);
-        const double t18 = t7*(lam3_i*t3 + order*t5);
-        const double t19 = t18/lam3_i;
-        const double t20 = c_i*(t11 + t8);
-        const double t21 = t20/lam1_i;
-        const double t22 = lam1_i*t16*t20 + lam3_i*t16*t18 - t15*t16 - t15 + t16*t17 + t16*t19 - t16*t21 + t17 + t19 - t21;
+        const double t0 = sin_order_h/tanh_lam3h_i;
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2/((order*order) + t1);
+        const double t3 = half_arc*sinc_0;
+        const double t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t5 = c_i*(t3 - t4) - t2*(cos_order_h*order - lam3_i*t0);
+        const double t6 = 2*sinc_1;
+        const double t7 = t6/t1;
+        const double t8 = c_i*sin_lam1h_i*t6/(lam1_i*lam1_i);
+        const double t9 = offset/radius;
+        const double t10 = t2*(cos_order_h*lam3_i + order*t0);
+        const double t11 = t10/lam3_i;
+        const double t12 = c_i*(t3 + t4);
+        const double t13 = t12/lam1_i;
+        const double t14 = lam1_i*t12*t9 + lam3_i*t10*t9 + t11*t9 + t11 - t13*t9 - t13 - t7*t9 - t7 + t8*t9 + t8;
         /* gap_sin */
-        out[0] = t1*t12;
+        out[0] = cos_order_mid*t5;
         /* gap_cos */
-        out[1] = -t12*t13;
+        out[1] = -sin_order_mid*t5;
         /* slip_sin */
-        out[2] = t13*t22;
+        out[2] = sin_order_mid*t14;
         /* slip_cos */
-        out[3] = t1*t22;
+        out[3] = cos_order_mid*t14;
     }
 }
 
@@ -7128,61 +7089,50 @@ void brakegen_moment_flexural_antisymmetric__radial_batch(size_t n, const double
 }
 
 /*
- * moment_rigid_x: 24 operations after CSE (77 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_rigid_x: 18 operations after CSE (53 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void moment_rigid_x(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
-    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
-    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 1];
-        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 2];
-        const double t0 = mid*order;
-        const double t3 = half_arc*order;
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc*(order - 1);
-        trig_x2[p] = half_arc;
-        trig_x3[p] = t3;
+        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 1];
+        trig_x0[p] = half_arc*(order - 1);
+        trig_x1[p] = half_arc;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
-    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
-    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 0];
-        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 2];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
-        const double sin_2 = trig_s2[p];
-        const double cos_2 = trig_c2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
-        const double t1 = sin_0;
-        const double t2 = half_arc*sinc_1;
-        const double t4 = (cos_2*sin_3 + cos_3*sin_2)/(order + 1);
-        const double t5 = t2 + t4;
-        const double t6 = cos_0;
-        const double t7 = t2 - t4;
+        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 1];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 2];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 3];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 4];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 5];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t0 = half_arc*sinc_0;
+        const double t1 = (cos_1*sin_order_h + cos_order_h*sin_1)/(order + 1);
+        const double t2 = t0 + t1;
+        const double t3 = t0 - t1;
         /* gap_sin */
-        out[0] = t1*t5;
+        out[0] = sin_order_mid*t2;
         /* gap_cos */
-        out[1] = t5*t6;
+        out[1] = cos_order_mid*t2;
         /* slip_sin */
-        out[2] = t6*t7;
+        out[2] = cos_order_mid*t3;
         /* slip_cos */
-        out[3] = -t1*t7;
+        out[3] = -sin_order_mid*t3;
     }
 }
 
@@ -7201,61 +7151,50 @@ void brakegen_moment_rigid_x_batch(size_t n, const double *restrict in, double *
 }
 
 /*
- * moment_rigid_y: 26 operations after CSE (79 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_rigid_y: 20 operations after CSE (55 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void moment_rigid_y(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
-    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
-    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 1];
-        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 2];
-        const double t0 = mid*order;
-        const double t3 = half_arc*order;
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc*(order - 1);
-        trig_x2[p] = half_arc;
-        trig_x3[p] = t3;
+        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 1];
+        trig_x0[p] = half_arc*(order - 1);
+        trig_x1[p] = half_arc;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
-    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
-    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 0];
-        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 2];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
-        const double sin_2 = trig_s2[p];
-        const double cos_2 = trig_c2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
-        const double t1 = cos_0;
-        const double t2 = half_arc*sinc_1;
-        const double t4 = (cos_2*sin_3 + cos_3*sin_2)/(order + 1);
-        const double t5 = t2 - t4;
-        const double t6 = sin_0;
-        const double t7 = t2 + t4;
+        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 1];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 2];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 3];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 4];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 5];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t0 = half_arc*sinc_0;
+        const double t1 = (cos_1*sin_order_h + cos_order_h*sin_1)/(order + 1);
+        const double t2 = t0 - t1;
+        const double t3 = t0 + t1;
         /* gap_sin */
-        out[0] = t1*t5;
+        out[0] = cos_order_mid*t2;
         /* gap_cos */
-        out[1] = -t5*t6;
+        out[1] = -sin_order_mid*t2;
         /* slip_sin */
-        out[2] = -t6*t7;
+        out[2] = -sin_order_mid*t3;
         /* slip_cos */
-        out[3] = -t1*t7;
+        out[3] = -cos_order_mid*t3;
     }
 }
 
@@ -7274,7 +7213,7 @@ void brakegen_moment_rigid_y_batch(size_t n, const double *restrict in, double *
 }
 
 /*
- * moment_rigid_rotation: 13 operations after CSE (36 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_rigid_rotation: 10 operations after CSE (28 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -7282,38 +7221,33 @@ static void moment_rigid_rotation(size_t n, const double *restrict in, double *r
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
-    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 1];
-        const double order = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 4];
-        const double t0 = mid*order;
+        const double order = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 3];
         trig_x0[p] = half_arc*order;
-        trig_x1[p] = t0;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
-    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
-        const double radius = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 2];
-        const double offset = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 3];
+        const double radius = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 2];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 4];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 5];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
-        const double t1 = 2*half_arc*sinc_0*(offset + radius);
+        const double t0 = 2*half_arc*sinc_0*(offset + radius);
         /* gap_sin */
         out[0] = 0.0;
         /* gap_cos */
         out[1] = 0.0;
         /* slip_sin */
-        out[2] = -sin_1*t1;
+        out[2] = -sin_order_mid*t0;
         /* slip_cos */
-        out[3] = -cos_1*t1;
+        out[3] = -cos_order_mid*t0;
     }
 }
 
@@ -7332,84 +7266,63 @@ void brakegen_moment_rigid_rotation_batch(size_t n, const double *restrict in, d
 }
 
 /*
- * moment_flexural_symmetric__paper: 60 operations after CSE (368 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_flexural_symmetric__paper: 49 operations after CSE (224 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void moment_flexural_symmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
-    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
-    double trig_sinc2[BRAKEGEN_BLOCK];
-    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
-    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 1];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
-        const double t0 = mid*order;
-        const double t2 = half_arc*order;
-        const double t9 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc*(lam1_i - order);
-        trig_x3[p] = t9;
-        tanh_x0[p] = half_arc*lam3_i;
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
-    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
-    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
-    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
-    brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
-        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 2];
-        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
-        const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
-        const double tanh_0 = tanh_t0[p];
-        const double t1 = cos_0;
-        const double t3 = sin_1;
-        const double t4 = cos_1;
-        const double t5 = t4*tanh_0;
-        const double t6 = (lam3_i*lam3_i);
-        const double t7 = 2/((order*order) + t6);
-        const double t8 = half_arc*sinc_2;
-        const double t10 = (cos_3*t3 + sin_3*t4)/(lam1_i + order);
-        const double t11 = c_i*lam1_i*(-t10 + t8) - lam3_i*t7*(lam3_i*t3 - order*t5);
-        const double t12 = sin_0;
-        const double t13 = t7*(lam3_i*t5 + order*t3);
-        const double t14 = (1.0/radius);
-        const double t15 = offset*t14;
-        const double t16 = t13*t15;
-        const double t17 = t10 + t8;
-        const double t18 = c_i*t17;
-        const double t19 = c_i*(lam1_i*lam1_i)*offset*t14*t17 - t13 - t15*t18 - t16*t6 - t16 - t18;
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = cos_order_h*tanh_lam3h_i;
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2/((order*order) + t1);
+        const double t3 = half_arc*sinc_0;
+        const double t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t5 = c_i*lam1_i*(t3 - t4) + lam3_i*t2*(-lam3_i*sin_order_h + order*t0);
+        const double t6 = t2*(lam3_i*t0 + order*sin_order_h);
+        const double t7 = (1.0/radius);
+        const double t8 = offset*t7;
+        const double t9 = t6*t8;
+        const double t10 = t3 + t4;
+        const double t11 = c_i*t10;
+        const double t12 = c_i*(lam1_i*lam1_i)*offset*t10*t7 - t1*t9 - t11*t8 - t11 - t6 - t9;
         /* gap_sin */
-        out[0] = t1*t11;
+        out[0] = cos_order_mid*t5;
         /* gap_cos */
-        out[1] = -t11*t12;
+        out[1] = -sin_order_mid*t5;
         /* slip_sin */
-        out[2] = t12*t19;
+        out[2] = sin_order_mid*t12;
         /* slip_cos */
-        out[3] = t1*t19;
+        out[3] = cos_order_mid*t12;
     }
 }
 
@@ -7428,84 +7341,62 @@ void brakegen_moment_flexural_symmetric__paper_batch(size_t n, const double *res
 }
 
 /*
- * moment_flexural_antisymmetric__paper: 62 operations after CSE (370 as derived), for n <= BRAKEGEN_BLOCK
+ * moment_flexural_antisymmetric__paper: 47 operations after CSE (226 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void moment_flexural_antisymmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
-    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
-    double trig_sinc2[BRAKEGEN_BLOCK];
-    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
-    double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
-        const double mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 1];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
-        const double t0 = mid*order;
-        const double t2 = half_arc*order;
-        const double t9 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc*(lam1_i - order);
-        trig_x3[p] = t9;
-        tanh_x0[p] = half_arc*lam3_i;
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
-    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
-    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
-    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
-    brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
-        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 2];
-        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
-        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
-        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
-        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
-        const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
-        const double tanh_0 = tanh_t0[p];
-        const double t1 = sin_0;
-        const double t3 = cos_1;
-        const double t4 = sin_1;
-        const double t5 = t4/tanh_0;
-        const double t6 = (lam3_i*lam3_i);
-        const double t7 = 2/((order*order) + t6);
-        const double t8 = half_arc*sinc_2;
-        const double t10 = (cos_3*t4 + sin_3*t3)/(lam1_i + order);
-        const double t11 = c_i*lam1_i*(t10 + t8) + lam3_i*t7*(lam3_i*t3 + order*t5);
-        const double t12 = cos_0;
-        const double t13 = t7*(lam3_i*t5 - order*t3);
-        const double t14 = (1.0/radius);
-        const double t15 = offset*t14;
-        const double t16 = t13*t15;
-        const double t17 = -t10 + t8;
-        const double t18 = c_i*t17;
-        const double t19 = -c_i*(lam1_i*lam1_i)*offset*t14*t17 + t13 + t15*t18 + t16*t6 + t16 + t18;
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = sin_order_h/tanh_lam3h_i;
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2/((order*order) + t1);
+        const double t3 = half_arc*sinc_0;
+        const double t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t5 = c_i*lam1_i*(t3 + t4) + lam3_i*t2*(cos_order_h*lam3_i + order*t0);
+        const double t6 = t2*(cos_order_h*order - lam3_i*t0);
+        const double t7 = offset/radius;
+        const double t8 = t6*t7;
+        const double t9 = c_i*(t3 - t4);
+        const double t10 = t7*t9;
+        const double t11 = (lam1_i*lam1_i)*t10 + t1*t8 - t10 + t6 + t8 - t9;
         /* gap_sin */
-        out[0] = -t1*t11;
+        out[0] = -sin_order_mid*t5;
         /* gap_cos */
-        out[1] = -t11*t12;
+        out[1] = -cos_order_mid*t5;
         /* slip_sin */
-        out[2] = -t12*t19;
+        out[2] = cos_order_mid*t11;
         /* slip_cos */
-        out[3] = t1*t19;
+        out[3] = -sin_order_mid*t11;
     }
 }
 

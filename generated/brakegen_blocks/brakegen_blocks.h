@@ -3257,16 +3257,22 @@ void brakegen_drum_weights_breathing_batch(size_t n, const double *BRAKEGEN_REST
 
 /* moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
  *
- * Takes 8 inputs, in this order (double, SI units):
+ * Takes 14 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  radius         [m]       shoe neutral radius
- *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
- *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
- *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
- *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
- *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  radius         [m]       shoe neutral radius
+ *   in[ 2]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 3]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 4]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 5]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 6]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 7]  sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 8]  cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 9]  tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[10]  sin_order_h    [-]       sin(order half_arc)
+ *   in[11]  cos_order_h    [-]       cos(order half_arc)
+ *   in[12]  sin_order_mid  [-]       sin(order mid)
+ *   in[13]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3274,17 +3280,23 @@ void brakegen_drum_weights_breathing_batch(size_t n, const double *BRAKEGEN_REST
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 57 operations per point. */
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 8
+ * 52 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 14
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_MID 1
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_RADIUS 2
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_OFFSET 3
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_LAM1_I 4
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_LAM3_I 5
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_C_I 6
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_RADIUS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_OFFSET 2
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_LAM1_I 3
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_LAM3_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_C_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_ORDER 6
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_SIN_LAM1H_I 7
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_COS_LAM1H_I 8
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_TANH_LAM3H_I 9
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_SIN_ORDER_H 10
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_COS_ORDER_H 11
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_SIN_ORDER_MID 12
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_COS_ORDER_MID 13
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_OUT_SLIP_SIN 2
@@ -3294,16 +3306,22 @@ void brakegen_moment_flexural_symmetric__radial_batch(size_t n, const double *BR
 
 /* moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
  *
- * Takes 8 inputs, in this order (double, SI units):
+ * Takes 14 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  radius         [m]       shoe neutral radius
- *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
- *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
- *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
- *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
- *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  radius         [m]       shoe neutral radius
+ *   in[ 2]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 3]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 4]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 5]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 6]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 7]  sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 8]  cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 9]  tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[10]  sin_order_h    [-]       sin(order half_arc)
+ *   in[11]  cos_order_h    [-]       cos(order half_arc)
+ *   in[12]  sin_order_mid  [-]       sin(order mid)
+ *   in[13]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3311,17 +3329,23 @@ void brakegen_moment_flexural_symmetric__radial_batch(size_t n, const double *BR
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 70 operations per point. */
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 8
+ * 60 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 14
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_MID 1
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_RADIUS 2
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_OFFSET 3
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_LAM1_I 4
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_LAM3_I 5
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_C_I 6
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_RADIUS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_OFFSET 2
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_LAM1_I 3
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_LAM3_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_C_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_ORDER 6
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_SIN_LAM1H_I 7
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_COS_LAM1H_I 8
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_TANH_LAM3H_I 9
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_SIN_ORDER_H 10
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_COS_ORDER_H 11
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_SIN_ORDER_MID 12
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_COS_ORDER_MID 13
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_OUT_SLIP_SIN 2
@@ -3331,11 +3355,14 @@ void brakegen_moment_flexural_antisymmetric__radial_batch(size_t n, const double
 
 /* moments of the gap and slip of rigid_x against the drum atoms of one order.
  *
- * Takes 3 inputs, in this order (double, SI units):
+ * Takes 6 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 2]  sin_order_h    [-]       sin(order half_arc)
+ *   in[ 3]  cos_order_h    [-]       cos(order half_arc)
+ *   in[ 4]  sin_order_mid  [-]       sin(order mid)
+ *   in[ 5]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3343,12 +3370,15 @@ void brakegen_moment_flexural_antisymmetric__radial_batch(size_t n, const double
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 24 operations per point. */
-#define BRAKEGEN_MOMENT_RIGID_X_N_INPUTS 3
+ * 18 operations per point. */
+#define BRAKEGEN_MOMENT_RIGID_X_N_INPUTS 6
 #define BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_RIGID_X_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_RIGID_X_IN_MID 1
-#define BRAKEGEN_MOMENT_RIGID_X_IN_ORDER 2
+#define BRAKEGEN_MOMENT_RIGID_X_IN_ORDER 1
+#define BRAKEGEN_MOMENT_RIGID_X_IN_SIN_ORDER_H 2
+#define BRAKEGEN_MOMENT_RIGID_X_IN_COS_ORDER_H 3
+#define BRAKEGEN_MOMENT_RIGID_X_IN_SIN_ORDER_MID 4
+#define BRAKEGEN_MOMENT_RIGID_X_IN_COS_ORDER_MID 5
 #define BRAKEGEN_MOMENT_RIGID_X_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_RIGID_X_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_RIGID_X_OUT_SLIP_SIN 2
@@ -3358,11 +3388,14 @@ void brakegen_moment_rigid_x_batch(size_t n, const double *BRAKEGEN_RESTRICT in,
 
 /* moments of the gap and slip of rigid_y against the drum atoms of one order.
  *
- * Takes 3 inputs, in this order (double, SI units):
+ * Takes 6 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 2]  sin_order_h    [-]       sin(order half_arc)
+ *   in[ 3]  cos_order_h    [-]       cos(order half_arc)
+ *   in[ 4]  sin_order_mid  [-]       sin(order mid)
+ *   in[ 5]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3370,12 +3403,15 @@ void brakegen_moment_rigid_x_batch(size_t n, const double *BRAKEGEN_RESTRICT in,
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 26 operations per point. */
-#define BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS 3
+ * 20 operations per point. */
+#define BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS 6
 #define BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_RIGID_Y_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_RIGID_Y_IN_MID 1
-#define BRAKEGEN_MOMENT_RIGID_Y_IN_ORDER 2
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_ORDER 1
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_SIN_ORDER_H 2
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_COS_ORDER_H 3
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_SIN_ORDER_MID 4
+#define BRAKEGEN_MOMENT_RIGID_Y_IN_COS_ORDER_MID 5
 #define BRAKEGEN_MOMENT_RIGID_Y_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_RIGID_Y_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_RIGID_Y_OUT_SLIP_SIN 2
@@ -3385,13 +3421,14 @@ void brakegen_moment_rigid_y_batch(size_t n, const double *BRAKEGEN_RESTRICT in,
 
 /* moments of the gap and slip of rigid_rotation against the drum atoms of one order.
  *
- * Takes 5 inputs, in this order (double, SI units):
+ * Takes 6 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  radius         [m]       shoe neutral radius
- *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
- *   in[ 4]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  radius         [m]       shoe neutral radius
+ *   in[ 2]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 3]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 4]  sin_order_mid  [-]       sin(order mid)
+ *   in[ 5]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3399,14 +3436,15 @@ void brakegen_moment_rigid_y_batch(size_t n, const double *BRAKEGEN_RESTRICT in,
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 13 operations per point. */
-#define BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS 5
+ * 10 operations per point. */
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS 6
 #define BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_MID 1
-#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_RADIUS 2
-#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_OFFSET 3
-#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_ORDER 4
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_RADIUS 1
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_OFFSET 2
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_ORDER 3
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_SIN_ORDER_MID 4
+#define BRAKEGEN_MOMENT_RIGID_ROTATION_IN_COS_ORDER_MID 5
 #define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_RIGID_ROTATION_OUT_SLIP_SIN 2
@@ -3416,16 +3454,22 @@ void brakegen_moment_rigid_rotation_batch(size_t n, const double *BRAKEGEN_RESTR
 
 /* moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
  *
- * Takes 8 inputs, in this order (double, SI units):
+ * Takes 14 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  radius         [m]       shoe neutral radius
- *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
- *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
- *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
- *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
- *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  radius         [m]       shoe neutral radius
+ *   in[ 2]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 3]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 4]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 5]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 6]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 7]  sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 8]  cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 9]  tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[10]  sin_order_h    [-]       sin(order half_arc)
+ *   in[11]  cos_order_h    [-]       cos(order half_arc)
+ *   in[12]  sin_order_mid  [-]       sin(order mid)
+ *   in[13]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3433,17 +3477,23 @@ void brakegen_moment_rigid_rotation_batch(size_t n, const double *BRAKEGEN_RESTR
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 60 operations per point. */
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 8
+ * 49 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 14
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_MID 1
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_RADIUS 2
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_OFFSET 3
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_LAM1_I 4
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_LAM3_I 5
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_C_I 6
-#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_RADIUS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_OFFSET 2
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_LAM1_I 3
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_LAM3_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_C_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_ORDER 6
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_SIN_LAM1H_I 7
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_COS_LAM1H_I 8
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_TANH_LAM3H_I 9
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_SIN_ORDER_H 10
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_COS_ORDER_H 11
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_SIN_ORDER_MID 12
+#define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_COS_ORDER_MID 13
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_OUT_SLIP_SIN 2
@@ -3453,16 +3503,22 @@ void brakegen_moment_flexural_symmetric__paper_batch(size_t n, const double *BRA
 
 /* moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
  *
- * Takes 8 inputs, in this order (double, SI units):
+ * Takes 14 inputs, in this order (double, SI units):
  *
  *   in[ 0]  half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
- *   in[ 1]  mid            [rad]     drum angle of the arc middle
- *   in[ 2]  radius         [m]       shoe neutral radius
- *   in[ 3]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
- *   in[ 4]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
- *   in[ 5]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
- *   in[ 6]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
- *   in[ 7]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 1]  radius         [m]       shoe neutral radius
+ *   in[ 2]  offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+ *   in[ 3]  lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+ *   in[ 4]  lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+ *   in[ 5]  c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+ *   in[ 6]  order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+ *   in[ 7]  sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 8]  cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[ 9]  tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+ *   in[10]  sin_order_h    [-]       sin(order half_arc)
+ *   in[11]  cos_order_h    [-]       cos(order half_arc)
+ *   in[12]  sin_order_mid  [-]       sin(order mid)
+ *   in[13]  cos_order_mid  [-]       cos(order mid)
  *
  * and writes 4 outputs, one double each, one after the other:
  *
@@ -3470,17 +3526,23 @@ void brakegen_moment_flexural_symmetric__paper_batch(size_t n, const double *BRA
  *   out[ 1 ..  1]  gap_cos: gap_cos = out[1]  (int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad)
  *   out[ 2 ..  2]  slip_sin: slip_sin = out[2]  (int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
  *   out[ 3 ..  3]  slip_cos: slip_cos = out[3]  (int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad)
- * 62 operations per point. */
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 8
+ * 47 operations per point. */
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 14
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 4
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_MID 1
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_RADIUS 2
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_OFFSET 3
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_LAM1_I 4
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_LAM3_I 5
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_C_I 6
-#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_ORDER 7
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_RADIUS 1
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_OFFSET 2
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_LAM1_I 3
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_LAM3_I 4
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_C_I 5
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_ORDER 6
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_SIN_LAM1H_I 7
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_COS_LAM1H_I 8
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_TANH_LAM3H_I 9
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_SIN_ORDER_H 10
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_COS_ORDER_H 11
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_SIN_ORDER_MID 12
+#define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_COS_ORDER_MID 13
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_GAP_SIN 0
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_GAP_COS 1
 #define BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_OUT_SLIP_SIN 2

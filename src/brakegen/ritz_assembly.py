@@ -175,9 +175,9 @@ class _Drum:
     coefficient (``drum_weights_<type>``): ``weights`` lists per drum type its kernel, the
     positions (into ``coords``) of its coordinates and the live outputs; ``gap_atom`` and
     ``slip_atom`` the atom of each coordinate (``has_slip`` False for the breathing one).
-    ``frequencies``: the integer k = |S − S′| and S + S′ of every pair of orders; per atom pair
-    (flat a·n_atoms + b) the positions of its two frequencies and the signs of the
-    product-to-sum identities (``gram``). ``moments``: per shoe coordinate type its kernel, the
+    ``frequencies``: the integer k = |S − S′| and S + S′ of every pair of orders; the integral
+    of a product of two atoms is ½(±∫ f(k₋φ) ± ∫ f(k₊φ)) (product to sum), two rows of a table
+    of the signed frequency integrals (``dd_*``). ``moments``: per shoe coordinate type its kernel, the
     layout indices of its coordinates, their arcs and the live outputs; the shoe coordinates'
     positions in the moment table are ``shoe_coords``."""
 
@@ -188,14 +188,17 @@ class _Drum:
     slip_atom: np.ndarray
     has_slip: np.ndarray
     frequencies: np.ndarray
-    gram: tuple
     moments: tuple
     shoe_coords: np.ndarray
     shoe_arc: np.ndarray
-    # flat (i·n + j) targets and flat sources, in one order, for the gathers of _factored
+    # flat (i·n + j) targets and rows of the integral table, in one order, for _factored's
+    # gathers: drum × drum A on i ≤ j (and its mirror), B on every pair
+    dd_upper: tuple
+    dd_upper_target: tuple
+    dd_mirror: np.ndarray
+    dd_gap_gap: tuple
     dd_target: np.ndarray
-    dd_gap_gap: np.ndarray
-    dd_slip_gap: np.ndarray
+    dd_slip_gap: tuple
     sd_target: np.ndarray
     ds_target: np.ndarray
     sd_gap: np.ndarray
@@ -207,15 +210,17 @@ class _Drum:
 class _Plan:
     """Everything :func:`_assemble` needs of a layout, computed once per layout (cached):
 
-    the kernel calls of the shoe × shoe arc blocks (``arcs``), ``circles`` and ``ends``;
-    ``scatter[m][a]``: the flat entries (i·n + j) of matrix m that the arc calls' live outputs
-    fill on arc a, in call order (distinct within one arc, so one fancy-index addition per
-    matrix and arc takes them all); ``circle_scatter``: the same for the circle calls (each drum
+    the kernel calls of the shoe × shoe arc blocks (``arcs``; per call ``mirrors``: per output
+    the pairs whose transposed entry takes the same value), ``circles`` and ``ends``;
+    ``scatter[m]``: the flat entries (i·n + j) of matrix m that the arc calls' live outputs
+    and their mirrors fill, in call order (all distinct, so one fancy-index assignment per
+    matrix takes them all); ``circle_scatter``: the same for the circle calls (each drum
     pair in one kind); ``factored``: the blocks with a drum coordinate (:class:`_Drum`); the
     drum's coordinates; per (shoe, family) the flexural coordinates and their mode numbers;
     each shoe's coordinates."""
 
     arcs: tuple[_Call, ...]
+    mirrors: tuple[dict, ...]
     circles: tuple[_Call, ...]
     ends: tuple[_Call, ...]
     scatter: dict
@@ -271,13 +276,19 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
     fm, fp = np.searchsorted(frequencies, k_minus), np.searchsorted(frequencies, k_plus)
     sign = np.sign(Sa - Sb)
     use_sin = ta != tb  # sin·cos and cos·sin integrate sin of k∓; sin·sin and cos·cos cos of k∓
-    c_minus = np.where(use_sin, np.where(ta == 0, sign, -sign), 1)
-    c_plus = np.where(use_sin, 1, np.where(ta == 0, -1, 1))
-    gram = (fm.ravel(), fp.ravel(), use_sin.ravel(), 0.5 * c_minus.ravel(), 0.5 * c_plus.ravel())
+    c_minus = np.where(use_sin, np.where(ta == 0, sign, -sign), 1).ravel()
+    c_plus = np.where(use_sin, 1, np.where(ta == 0, -1, 1)).ravel()
+    # as rows of the table [½∫cos; −½∫cos; ½∫sin; −½∫sin; 0] (5 blocks of the K frequencies,
+    # the last one row): an atom pair's integral is the sum of two rows
+    K = frequencies.size
+    base = np.where(use_sin.ravel(), 2 * K, 0)
+    first = np.where(c_minus == 0, 4 * K, base + fm.ravel() + np.where(c_minus < 0, K, 0))
+    second = base + fp.ravel() + np.where(c_plus < 0, K, 0)
     d = np.array(drum, dtype=np.intp)
-    dd_target = (d[:, None] * n + d[None, :]).ravel()
-    dd_gap_gap = (gap_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
-    dd_slip_gap = (slip_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
+    upper_i, upper_j = np.triu_indices(len(drum))
+    gap_gap = gap_atom[upper_i] * n_atoms + gap_atom[upper_j]
+    slip_gap = (slip_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
+    dd_upper = (d[upper_i] * n + d[upper_j], d[upper_j] * n + d[upper_i])
     shoe_coords = np.concatenate([shoe[name] for name in SHOES]).astype(np.intp)
     shoe_arc = np.concatenate([np.full(shoe[name].size, a, np.intp) for a, name in enumerate(SHOES)])
     pos_of = {int(i): p for p, i in enumerate(shoe_coords)}
@@ -289,9 +300,11 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
     sp_, dp = np.meshgrid(np.arange(shoe_coords.size), np.arange(len(drum)), indexing="ij")
     return _Drum(
         coords=d, orders=orders, weights=tuple(weights), gap_atom=gap_atom, slip_atom=slip_atom,
-        has_slip=has_slip, frequencies=frequencies.astype(float), gram=gram, moments=tuple(moments),
-        shoe_coords=shoe_coords, shoe_arc=shoe_arc, dd_target=dd_target, dd_gap_gap=dd_gap_gap,
-        dd_slip_gap=dd_slip_gap,
+        has_slip=has_slip, frequencies=frequencies.astype(float), moments=tuple(moments),
+        shoe_coords=shoe_coords, shoe_arc=shoe_arc, dd_upper=(upper_i, upper_j), dd_upper_target=dd_upper,
+        dd_mirror=np.flatnonzero(upper_i < upper_j),
+        dd_gap_gap=(first[gap_gap], second[gap_gap]), dd_target=(d[:, None] * n + d[None, :]).ravel(),
+        dd_slip_gap=(first[slip_gap], second[slip_gap]),
         sd_target=(shoe_coords[sp_] * n + d[dp]).ravel(), ds_target=(d[dp] * n + shoe_coords[sp_]).ravel(),
         sd_gap=(sp_ * n_atoms + gap_atom[dp]).ravel(), ds_slip=(sp_ * n_atoms + slip_atom[dp]).ravel(),
         sd_drum=dp.ravel())
@@ -311,18 +324,46 @@ def _plan(layout: DofLayout) -> _Plan:
             for j in on_arc:
                 kind = arc_kind_name(types[i], types[j], layout.shoe_field)
                 arc_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((i, j))
-    arc_calls = []
+    # M, K and A are symmetric (A = −∫ g g, over one arc): a kind whose live outputs are all
+    # symmetric is evaluated for i ≤ j only (same types) and its transpose kind not at all; the
+    # mirrored entries take the same values (``mirror``). B (∫ w g) is not symmetric.
+    symmetric = {"M", "K", "A"}
+    arc_calls, mirrors = [], []
     for kind, per_arc in arc_pairs.items():
         live = _live_outputs(kind)
-        if live:
-            arc_calls.append(_calls_of(kind, per_arc, live))
-    scatter: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in SHOES] for m in ("M", "K", "A", "B")}
-    for call in arc_calls:
+        if not live:
+            continue
+        ti, _, rest = kind[4:].partition("__")
+        tj = rest.partition("__")[0]
+        other = arc_kind_name(tj, ti, layout.shoe_field)
+        if ti != tj and other in arc_pairs and set(live) <= symmetric and set(live) <= set(_live_outputs(other)) \
+                and other < kind:
+            continue  # the transpose of `other`, which is evaluated (other < kind: one of the two)
+        mirror_kind = ti != tj and other in arc_pairs and set(_live_outputs(other)) <= symmetric \
+            and set(_live_outputs(other)) <= set(live) and kind < other
+        if ti == tj and set(live) <= symmetric:
+            per_arc = [[(i, j) for i, j in pairs if i <= j] for pairs in per_arc]
+        call = _calls_of(kind, per_arc, live)
+        arc_calls.append(call)
+        if ti == tj and set(live) <= symmetric:
+            sel = np.flatnonzero(call.rows < call.cols)
+            mirrors.append({name: sel for name in live})
+        elif mirror_kind:
+            mirrors.append({name: np.arange(call.rows.size) for name in _live_outputs(other)})
+        else:
+            mirrors.append({})
+    # flat targets (i·n + j) of every live output, then of its mirrored entries, in call order:
+    # all distinct (an entry is one pair on one arc), so one assignment per matrix fills them
+    scatter: dict[str, list[np.ndarray]] = {m: [] for m in ("M", "K", "A", "B")}
+    for call, mirror in zip(arc_calls, mirrors):
         for name in call.outputs:
-            for a, (lo, hi) in enumerate(call.spans):
-                scatter[name][a].append(call.rows[lo:hi] * n + call.cols[lo:hi])
-    scatter = {m: [np.concatenate(p) if p else np.zeros(0, np.intp) for p in per_arc]
-               for m, per_arc in scatter.items()}
+            scatter[name].append(call.rows * n + call.cols)
+            if name in mirror:
+                sel = mirror[name]
+                scatter[name].append(call.cols[sel] * n + call.rows[sel])
+    scatter = {m: np.concatenate(p) if p else np.zeros(0, np.intp) for m, p in scatter.items()}
+    for m, idx in scatter.items():
+        assert np.unique(idx).size == idx.size, f"{m}: an entry filled twice"
     circle_pairs: dict[str, list[tuple[int, int]]] = {}
     for i in drum:
         for j in drum:
@@ -343,7 +384,7 @@ def _plan(layout: DofLayout) -> _Plan:
             idx = layout.indices(component=name, kind="flexural", family=family)
             if idx.size:
                 flexural.append((name, family, idx, tuple(layout[int(i)].mode for i in idx)))
-    return _Plan(tuple(arc_calls), circle_calls, end_calls, scatter, circle_scatter,
+    return _Plan(tuple(arc_calls), tuple(mirrors), circle_calls, end_calls, scatter, circle_scatter,
                  _drum_plan(layout, types, drum, shoe), np.array(drum, dtype=np.intp), tuple(flexural), shoe)
 
 
@@ -483,40 +524,61 @@ def _factored(plan: _Drum, coord, arc, drum, N: int, flat: dict) -> None:
     # ∫ cos kφ, ∫ sin kφ over both arcs (the drum's coefficients are the same on both)
     ic, is_ = K["arc_trig_integral"](arc["half_arc"][:, None, :], arc["mid"][:, None, :],
                                      plan.frequencies[None, :, None])
-    ic, is_ = ic.sum(axis=0), is_.sum(axis=0)
-    fm, fp, use_sin, c_minus, c_plus = plan.gram
-    gram = np.where(use_sin[:, None], c_minus[:, None] * is_[fm] + c_plus[:, None] * is_[fp],
-                    c_minus[:, None] * ic[fm] + c_plus[:, None] * ic[fp])
-    flat["A"][plan.dd_target] -= (gap[:, None, :] * gap[None, :, :]).reshape(-1, N) * gram[plan.dd_gap_gap]
-    flat["B"][plan.dd_target] += (slip[:, None, :] * gap[None, :, :]).reshape(-1, N) * gram[plan.dd_slip_gap]
+    half = 0.5 * np.concatenate([ic.sum(axis=0), is_.sum(axis=0)])
+    table = np.concatenate([half[:plan.frequencies.size], -half[:plan.frequencies.size],
+                            half[plan.frequencies.size:], -half[plan.frequencies.size:], np.zeros((1, N))])
+    # (each entry below is filled here only: assignments, no read of the zeros)
+    i, j = plan.dd_upper
+    first, second = plan.dd_gap_gap
+    a = (gap[i] * -gap[j]) * (table[first] + table[second])  # A is symmetric: i ≤ j, then mirrored
+    flat["A"][plan.dd_upper_target[0]] = a
+    flat["A"][plan.dd_upper_target[1][plan.dd_mirror]] = a[plan.dd_mirror]
+    first, second = plan.dd_slip_gap
+    flat["B"][plan.dd_target] = (slip[:, None, :] * gap[None, :, :]).reshape(-1, N) * (table[first] + table[second])
     if not plan.shoe_coords.size:
         return
     m_gap = np.zeros((plan.shoe_coords.size, n_atoms, N))
     m_slip = np.zeros((plan.shoe_coords.size, n_atoms, N))
+    # the moments' shared values per order and arc (2, orders, N): computed once, not per pair
+    S = plan.orders.astype(float)[None, :, None]
+    Sh, SP = S * arc["half_arc"][:, None, :], S * arc["mid"][:, None, :]
+    per_order = {"sin_order_h": np.sin(Sh), "cos_order_h": np.cos(Sh),
+                 "sin_order_mid": np.sin(SP), "cos_order_mid": np.cos(SP)}
     for kind, rows, pos, live in plan.moments:
         arcs = plan.shoe_arc[pos]
-        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"],
-                          K[kind](*_factor_arguments(kind, rows, coord, arc, drum, arcs, plan.orders))))
+        args = _factor_arguments(kind, rows, coord, arc, drum, arcs, plan.orders, per_order)
+        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"], K[kind](*args)))
         for name in live:
             field, _, atom = name.partition("_")
             (m_gap if field == "gap" else m_slip)[pos, _ATOMS.index(atom)::2] = values[name]
     m_gap, m_slip = m_gap.reshape(-1, N), m_slip.reshape(-1, N)
     g_d = gap[plan.sd_drum]
     a = -g_d * m_gap[plan.sd_gap]
-    flat["A"][plan.sd_target] += a
-    flat["A"][plan.ds_target] += a
-    flat["B"][plan.sd_target] += g_d * m_slip[plan.sd_gap]
-    flat["B"][plan.ds_target] += slip[plan.sd_drum] * m_gap[plan.ds_slip]
+    flat["A"][plan.sd_target] = a
+    flat["A"][plan.ds_target] = a
+    flat["B"][plan.sd_target] = g_d * m_slip[plan.sd_gap]
+    flat["B"][plan.ds_target] = slip[plan.sd_drum] * m_gap[plan.ds_slip]
 
 
-def _factor_arguments(kind, rows, coord, arc, drum, arcs=None, orders=None) -> list[np.ndarray]:
+#: The moment kinds' per-coordinate shared values (derivations/blocks/kinds.py, SHARED): the
+#: function and the slot value whose product with the half arc it takes.
+_PER_COORDINATE = {"sin_lam1h_i": (np.sin, "lam1"), "cos_lam1h_i": (np.cos, "lam1"), "tanh_lam3h_i": (np.tanh, "lam3")}
+
+
+def _factor_arguments(kind, rows, coord, arc, drum, arcs=None, orders=None, per_order=None) -> list[np.ndarray]:
     """Arguments of a weights kernel (rows: drum coordinates, (rows, N)) or a moment kernel
-    (rows: shoe coordinates on ``arcs``, against every drum order: (rows, orders, N))."""
+    (rows: shoe coordinates on ``arcs``, against every drum order: (rows, orders, N); the
+    per-order shared values from ``per_order``, (2 arcs, orders, N))."""
     out = []
     moment = arcs is not None
     for name in brakegen_blocks.SIGNATURES[kind]["arguments"]:
         stem, _, slot = name.rpartition("_")
-        if slot == "i" and stem in coord:
+        if name in _PER_COORDINATE:
+            fn, value = _PER_COORDINATE[name]
+            out.append(fn(coord[value][rows] * arc["half_arc"][arcs])[:, None, :])
+        elif per_order is not None and name in per_order:
+            out.append(per_order[name][arcs])
+        elif slot == "i" and stem in coord:
             v = coord[stem][rows]
             out.append(v[:, None, :] if moment else v)
         elif name == "order":
@@ -540,17 +602,17 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
     plan = _plan(layout)
     coord, arc, drum = _tables(designs, layout, friction_at)
-    pieces: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in SHOES] for m in plan.scatter}
-    for call in plan.arcs:
+    pieces: dict[str, list[np.ndarray]] = {m: [] for m in plan.scatter}
+    for call, mirror in zip(plan.arcs, plan.mirrors):
         values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
                           brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
         for name in call.outputs:
-            for a, (lo, hi) in enumerate(call.spans):
-                pieces[name][a].append(values[name][lo:hi])
-    for name, per_arc in pieces.items():
-        for a, p in enumerate(per_arc):
-            if p:  # the plan's entries of this arc, in the same order: distinct, one addition
-                mats[name][plan.scatter[name][a]] += np.concatenate(p)
+            pieces[name].append(values[name])
+            if name in mirror:
+                pieces[name].append(values[name][mirror[name]])
+    for name, p in pieces.items():
+        if p:  # the plan's entries in the same order: distinct, untouched by anything else
+            mats[name][plan.scatter[name]] = np.concatenate(p)
     if plan.factored is not None:
         _factored(plan.factored, coord, arc, drum, N, mats)
     extensible = layout.drum == "extensible"
@@ -561,9 +623,9 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
         m_parts.append(values["M"])
         k = values["K_bending"] + (values["K_membrane"] if extensible else 0.0)
         k_parts.append(k)
-    if m_parts:
-        mats["M"][plan.circle_scatter] += np.concatenate(m_parts)
-        mats["K"][plan.circle_scatter] += np.concatenate(k_parts)
+    if m_parts:  # drum × drum entries: no arc kind fills M or K there
+        mats["M"][plan.circle_scatter] = np.concatenate(m_parts)
+        mats["K"][plan.circle_scatter] = np.concatenate(k_parts)
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
     out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
