@@ -105,7 +105,13 @@ class Designs:
                 return b.lining.contact_radius if name == "contact_radius" else b.lining.stiffness
             return getattr(getattr(b, part), name)
 
-        return cls({k: np.array([get(b, k) for b in brakes]) for k in KEYS}, methods.pop())
+        values = {k: np.array([float(get(b, k)) for b in brakes]) for k in KEYS}
+        if all(np.isfinite(v).all() and (k.endswith(".mid") or (v > 0.0).all()) for k, v in values.items()):
+            out = object.__new__(cls)  # the checks of __post_init__ hold: skip its copies
+            object.__setattr__(out, "values", values)
+            object.__setattr__(out, "method", methods.pop())
+            return out
+        return cls(values, methods.pop())  # its message names the bad value
 
     def replace(self, **values) -> "Designs":
         """A copy with some values replaced (keyword: the key with "." as "__", e.g.
@@ -310,8 +316,23 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
         sd_drum=dp.ravel())
 
 
-@lru_cache(maxsize=64)
+_LAST_PLAN: tuple = (None, None)  # (layout, plan) of the last call: no hash of the layout's Dofs
+
+
 def _plan(layout: DofLayout) -> _Plan:
+    """The :class:`_Plan` of ``layout`` (cached; the last one by identity, others by equality).
+    One tuple, read and replaced whole: safe when threads assemble different layouts."""
+    global _LAST_PLAN
+    last = _LAST_PLAN
+    if last[0] is layout:
+        return last[1]
+    plan = _plan_of(layout)
+    _LAST_PLAN = (layout, plan)
+    return plan
+
+
+@lru_cache(maxsize=64)
+def _plan_of(layout: DofLayout) -> _Plan:
     """The :class:`_Plan` of ``layout``: the pairs of every kind, from the layout's lookups."""
     n = layout.size
     types = [coordinate_type(d) for d in layout]
@@ -440,13 +461,32 @@ def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) ->
     return X, Y
 
 
+#: At most this many distinct arcs are solved through the cache of :func:`_solved` (one brake's
+#: or a few designs' arcs: the same arcs come back in sweeps and material studies).
+CACHED_ARCS = 8
+
+
+@lru_cache(maxsize=256)
+def _solved(arcs: tuple[float, ...], modes: tuple[int, ...], family: str, method: str):
+    lam1, lam3 = shoe_beam.characteristic_values(np.array(arcs)[None, :], np.asarray(modes)[:, None],
+                                                 family=family, method=method)
+    lam1, lam3 = np.asarray(lam1), np.asarray(lam3)
+    lam1.flags.writeable = lam3.flags.writeable = False  # shared by every caller of the cache
+    return lam1, lam3
+
+
 def characteristic_values(arc: np.ndarray, modes: Sequence[int], family: str, method: str
                           ) -> tuple[np.ndarray, np.ndarray]:
     """(λ1, λ3), arrays (len(modes), N), of one shoe's modes of one family over the designs'
-    arcs (rad): :func:`brakegen.shoe.characteristic_values` (vectorised) on the distinct arcs."""
+    arcs (rad): :func:`brakegen.shoe.characteristic_values` (vectorised) on the distinct arcs —
+    remembered for up to :data:`CACHED_ARCS` distinct arcs (a pure function of the arc, the
+    modes, the family and the method)."""
     unique, where = np.unique(arc, return_inverse=True)
-    lam1, lam3 = shoe_beam.characteristic_values(unique[None, :], np.asarray(modes)[:, None],
-                                                 family=family, method=method)
+    if unique.size <= CACHED_ARCS:
+        lam1, lam3 = _solved(tuple(unique.tolist()), tuple(int(m) for m in modes), family, method)
+    else:
+        lam1, lam3 = shoe_beam.characteristic_values(unique[None, :], np.asarray(modes)[:, None],
+                                                     family=family, method=method)
     return np.asarray(lam1)[:, where], np.asarray(lam3)[:, where]
 
 
