@@ -269,3 +269,97 @@ def test_c_runs_clean_under_address_and_undefined_sanitizers(tmp_path):
         scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
         assert np.all(np.abs(got - ref) <= 1e-13 * scale), k
     assert next(values, None) is None
+
+
+# --------------------------------------------------------------------------- the factored drum kinds
+
+
+def _kernel(name, **values):
+    import brakegen_blocks
+
+    sig = brakegen_blocks.SIGNATURES[name]
+    return dict(zip(sig["outputs"], brakegen_blocks.KERNELS[name](*(values[a] for a in sig["arguments"]))))
+
+
+@pytest.mark.parametrize("shoe_field", ["radial", "paper"])
+def test_factored_kinds_give_every_arc_block_with_a_drum_coordinate(shoe_field):
+    """The generated factored kernels — drum_weights_<t> (a drum coordinate's gap and slip on
+    sin Sφ, cos Sφ), arc_trig_integral (∫ cos kφ, ∫ sin kφ; atom products by product to sum)
+    and moment_<shoe type> (∫ g·atom, ∫ w·atom, their shared sin/cos/tanh passed in) — give
+    A = −∫ g_i g_j and B = ∫ w_i g_j of every arc kind with a drum coordinate (drum × drum,
+    shoe × drum, drum × shoe) = the proved-accurate Gauss–Legendre quadrature of the
+    definitions in tests/test_blocks.py (NumPy fields written from SPEC, not the derivation),
+    to 1e-12 ∫|f| (for B with the slip's terms in absolute value), at 10⁴ random points holding every coincidence (λ1 = S exactly and 1e-9
+    off, S = S′, breathing S = 0, λ1 = 1 against rigid motion)."""
+    from test_blocks import POINTS, _coincide, _draw, _fields, _forms, _integrate, _nodes_for, _rule
+
+    from derivations.blocks.fields import ARC_TYPES, DRUM_TYPES
+
+    rng = np.random.default_rng(20261217 + len(shoe_field))
+    p = _coincide(rng, _draw(rng, POINTS))
+    n = _nodes_for(2 * 17.0 * p["h"])
+    psi, wt = _rule(p, n)
+    fields = {(t, s): _fields(t, s, p, psi, (psi, wt), shoe_field) for t in ARC_TYPES for s in "ij"}
+    h = p["h"]
+
+    def order(t, s):
+        return np.zeros_like(h) if t == "breathing" else p[f"S_{s}"]
+
+    def weights(t, s):
+        w = _kernel(f"drum_weights_{t}", drum_radius=p["R_d"], drum_offset=p["e_d"], S_i=p[f"S_{s}"],
+                    X_i=p[f"X_{s}"], Y_i=p[f"Y_{s}"], half_arc=h)
+        return {f: {a: np.broadcast_to(w[f"{f}_on_{a}"], h.shape) for a in ("sin", "cos")} for f in ("gap", "slip")}
+
+    def trig(k):  # ∫ cos kφ, ∫ sin kφ over the arc for a signed integer k
+        t = _kernel("arc_trig_integral", half_arc=h, mid=p["P"], frequency=np.abs(k))
+        return t["int_cos"], np.sign(k) * t["int_sin"]
+
+    def product(a, Sa, b, Sb):  # ∫ a(Sa φ) b(Sb φ) over the arc
+        (cm, sm), (cp, sp_) = trig(Sa - Sb), trig(Sa + Sb)
+        return {("cos", "cos"): 0.5 * (cm + cp), ("sin", "sin"): 0.5 * (cm - cp),
+                ("sin", "cos"): 0.5 * (sp_ + sm), ("cos", "sin"): 0.5 * (sp_ - sm)}[a, b]
+
+    def moments(t, s, S):
+        name = "moment_" + t + (f"__{shoe_field}" if t.startswith("flexural") else "")
+        l1, l3 = p[f"lam1_{s}"], p[f"lam3_{s}"]
+        return _kernel(name, half_arc=h, mid=p["P"], radius=p["R"], offset=p["e"], lam1_i=l1, lam3_i=l3,
+                       c_i=p[f"c_{s}"], order=S, sin_lam1h_i=np.sin(l1 * h), cos_lam1h_i=np.cos(l1 * h),
+                       tanh_lam3h_i=np.tanh(l3 * h), sin_order_h=np.sin(S * h), cos_order_h=np.cos(S * h),
+                       sin_order_mid=np.sin(S * p["P"]), cos_order_mid=np.cos(S * p["P"]))
+
+    atoms = ("sin", "cos")
+    count = 0
+    for ti in ARC_TYPES:
+        for tj in ARC_TYPES:
+            if ti not in DRUM_TYPES and tj not in DRUM_TYPES:
+                continue
+            if ti in DRUM_TYPES and tj in DRUM_TYPES:
+                wi, wj, Si, Sj = weights(ti, "i"), weights(tj, "j"), order(ti, "i"), order(tj, "j")
+                A = -sum(wi["gap"][a] * wj["gap"][b] * product(a, Si, b, Sj) for a in atoms for b in atoms)
+                B = sum(wi["slip"][a] * wj["gap"][b] * product(a, Si, b, Sj) for a in atoms for b in atoms)
+            elif tj in DRUM_TYPES:
+                wj, m = weights(tj, "j"), moments(ti, "i", order(tj, "j"))
+                A = -sum(wj["gap"][b] * m[f"gap_{b}"] for b in atoms)
+                B = sum(wj["gap"][b] * m[f"slip_{b}"] for b in atoms)
+            else:
+                wi, m = weights(ti, "i"), moments(tj, "j", order(ti, "i"))
+                A = -sum(wi["gap"][a] * m[f"gap_{a}"] for a in atoms)
+                B = sum(wi["slip"][a] * m[f"gap_{a}"] for a in atoms)
+            fi, fj = fields[ti, "i"], fields[tj, "j"]
+            ref = _integrate(_forms(fi, fj, p), p, wt, n)
+            # the slip v + (e/R)(v − u′) of the row can itself be a small difference of its
+            # terms (at one point of these 10⁴ it is 7e-5 of them): B's scale takes them apart
+            eps = np.abs(p["e_d"] / p["R_d"] if ti in DRUM_TYPES else p["e"] / p["R"])[:, None]
+            terms = np.abs(fi["v"].val) * (1 + eps) + eps * np.abs(fi["u1"].val)
+            terms_l1 = (np.broadcast_to(terms * np.abs(fj["gap"].val), wt.shape) * wt).sum(-1)
+            for name, got in (("A", A), ("B", B)):
+                value, l1, bound = ref[name]
+                scale = l1 if name == "A" else np.maximum(l1, terms_l1)
+                assert np.all((bound <= 1e-14 * l1) | (l1 == 0)), (ti, tj, name, "nodes not proved enough")
+                err = np.abs(got - value)
+                w = int(np.argmax(err / np.maximum(scale, 1e-300)))
+                assert np.all(err <= 1e-12 * scale + 1e-300), (
+                    f"{ti} x {tj} {name}: {err[w] / scale[w]:.2e} of int|f| at "
+                    + ", ".join(f"{k}={v[w]!r}" for k, v in p.items()) + f"; {got[w]!r} vs {value[w]!r}")
+            count += 1
+    assert count == 2 * len(ARC_TYPES) * len(DRUM_TYPES) - len(DRUM_TYPES) ** 2

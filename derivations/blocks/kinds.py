@@ -236,32 +236,22 @@ def moment_kind(t: str, shoe_field: str = "radial") -> Kind:
 
     The per-coordinate values sin λ1h, cos λ1h, tanh λ3h and the per-order sin Sh, cos Sh,
     sin SP, cos SP are arguments (:data:`SHARED`): only Sinc((λ1 − S)h) — the one coincidence-
-    safe factor, λ1 = S — is left to compute per pair. ``shared_values=False`` keeps them as
-    functions (:func:`moment_kind_functions`, the form the tests compare with quadrature)."""
-    return _moment_kind(t, shoe_field, True)
-
-
-def _moment_kind(t: str, shoe_field: str, shared: bool) -> Kind:
+    safe factor, λ1 = S — is left to compute per pair (the caller passes consistent values:
+    tests/test_block_kernels.py checks the kernels so against quadrature)."""
     f = field_of(t, I, shoe_field)
     phi = ARC.P + psi
     outs = []
-    swap = {v: SHARED_SYMBOLS[k] for k, v in SHARED.items()} if shared else {}
+    swap = {v: SHARED_SYMBOLS[k] for k, v in SHARED.items()}
     for field, e in (("gap", _gap(f)), ("slip", _slip(f))):
         for name, fn in ATOMS:
             value = integrate_arc(e * fn(ORDER * phi), ARC.h, f.hyps, zero_ok={ORDER})
             outs.append((f"{field}_{name}", value.xreplace(swap)))
-    if shared:
-        left = {g for _, e in outs for g in e.atoms(sp.sin, sp.cos, sp.tanh)} & set(SHARED.values())
-        assert not left, (t, left)
+    left = {g for _, e in outs for g in e.atoms(sp.sin, sp.cos, sp.tanh)} & set(SHARED.values())
+    assert not left, (t, left)
     name = f"moment_{t}" + (f"__{shoe_field}" if t.startswith("flexural") else "")
     empty = Field("", "drum", sp.S.Zero, sp.S.Zero, (ORDER,) + tuple(SHARED_SYMBOLS.values()))
     return Kind(name, f"moments of the gap and slip of {t} against the drum atoms of one order",
                 _args([e for _, e in outs], ARC.ordered(), f, empty), tuple(outs))
-
-
-def moment_kind_functions(t: str, shoe_field: str = "radial") -> Kind:
-    """:func:`moment_kind` with the shared values written as the functions they stand for."""
-    return _moment_kind(t, shoe_field, False)
 
 
 def factored_kinds() -> tuple[Kind, ...]:
