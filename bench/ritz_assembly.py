@@ -4,22 +4,22 @@ Side by side, on the converged reference basis of bench/ritz_vs_fe.py (drum orde
 extensible, 6 flexural modes per family + rigid per shoe: 77 coordinates), reference brake, free
 shoes, surface friction:
 
-- ``ritz_quadrature.assemble`` — the reference of record (Gauss–Legendre of the definitions), what
-  a user would otherwise call: its first call (Legendre rules and λ's not yet cached) and the
-  median of warm calls;
-- ``ritz_assembly.assemble`` — one design, median of warm calls (target ≤ 1 ms);
+- ``ritz_quadrature.assemble`` — the reference of record (vectorised Gauss–Legendre of the
+  definitions), what a user would otherwise call: its first call (Legendre rules not yet
+  cached) and the median of warm calls — the baseline of every ratio;
+- ``ritz_assembly.assemble`` — one design (target ≤ 1 ms): the same brake again and again
+  (median; its shoes' λ's then come from the assembler's small cache) and 21 brakes whose arcs
+  all differ (median; every call solves its λ's);
 - ``ritz_assembly.assemble_batch`` — 10⁴ designs (drum E, shoe E and I, lining stiffness spread
   ±10 %; arcs as the reference) in chunks of CHUNK designs (the five 77×77 matrices of 10⁴
-  designs are 2.4 GB), µs per design (target ≤ 50 µs), and 1000 designs whose arcs differ too
-  (every design's λ's solved);
-- the ratio against the warm quadrature (target ≥ 1000×), and where the batched time goes
-  (cProfile of one chunk, by module);
-- what a compiled back end would change: the same pairs of one chunk through the generated C
-  batch kernels of ``brakegen_blocks.c`` (compiled here with the flags of brakegen.kernels, if a
-  compiler is found) against the NumPy kernels — the kernels alone, no gather or scatter.
+  designs are 2.4 GB), µs per design (target ≤ 50 µs, ≥ 1000× the quadrature), and 1000
+  designs whose arcs differ too (every design's λ's solved);
+- where the batched time goes (cProfile of one chunk, by module), the kernel points evaluated
+  per design, and a floor no assembler of this output avoids: allocating and writing the five
+  (n·n, N) matrices once (np.zeros + one full assignment).
 
-Run alone: ``PYTHONPATH=. .venv/bin/python bench/ritz_assembly.py``. Shared machine: read the
-ratios, not the last digit.
+Run alone: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_assembly.py``.
+Shared machine: read the ratios and the CPU times, not the last digit.
 """
 
 from __future__ import annotations
@@ -88,42 +88,40 @@ def _profile(fn) -> str:
     return ", ".join(f"{k} {100 * v / total:.0f} %" for k, v in groups.items())
 
 
-def _c_versus_numpy(designs, layout) -> str:
-    """µs per design of the arc and circle kernels on one chunk's pairs: C batch entries vs NumPy."""
-    import ctypes
-    import subprocess
-    import tempfile
-    from pathlib import Path
-
-    import brakegen_blocks
-
-    from brakegen import kernels
+def _kernel_points(layout) -> str:
+    """Kernel evaluations per design of the plan: shoe × shoe pairs, moments (shoe coordinate ×
+    drum order), frequency integrals, drum weights and circle pairs."""
     from brakegen import ritz_assembly as ra
 
-    compiler = kernels.find_compiler()
-    if compiler is None:
-        return "no C compiler: not measured"
-    source = Path(brakegen_blocks.__file__).with_name("brakegen_blocks.c")
-    with tempfile.TemporaryDirectory() as tmp:
-        lib_path = Path(tmp) / "blocks.so"
-        subprocess.run([*compiler, *kernels.C_FLAGS, str(source), "-o", str(lib_path), "-lm"], check=True)
-        lib = ctypes.CDLL(str(lib_path))
-        coord, arc, drum = ra._tables(designs, layout, "surface")
-        plan = ra._plan(layout)
-        t_c = t_np = 0.0
-        pairs = 0
-        for call in plan.arcs + plan.circles:
-            args = [np.broadcast_to(a, (call.rows.size, designs.n)) for a in ra._arguments(call, coord, arc, drum)]
-            x = np.ascontiguousarray(np.stack(args, axis=-1).reshape(-1, len(args)))
-            out = np.empty((len(x), len(brakegen_blocks.SIGNATURES[call.kind]["outputs"])))
-            batch = getattr(lib, f"brakegen_{call.kind}_batch")
-            pin, pout = x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p)
-            t_c += median_time(lambda: batch(ctypes.c_size_t(len(x)), pin, pout), repeat=3)
-            t_np += median_time(lambda: brakegen_blocks.KERNELS[call.kind](*args), repeat=3)
-            pairs += len(x)
-    n = designs.n
-    return (f"C {t_c / n * 1e6:.0f} us/design, NumPy {t_np / n * 1e6:.0f} us/design "
-            f"({pairs // n} pairs per design; C {t_c / pairs * 1e9:.0f} ns per pair)")
+    plan = ra._plan(layout)
+    f = plan.factored
+    shoe = sum(c.rows.size for c in plan.arcs)
+    moments = sum(rows.size for _, rows, _, _ in f.moments) * f.orders.size
+    circles = sum(c.rows.size for c in plan.circles)
+    total = shoe + moments + 2 * f.frequencies.size + f.coords.size + circles
+    return (f"{total} per design: {shoe} shoe x shoe pairs ({len(plan.arcs)} kinds), {moments} moments, "
+            f"{2 * f.frequencies.size} frequency integrals, {f.coords.size} drum weights, {circles} circle pairs "
+            f"(one kernel per block pair would be 7633)")
+
+
+def _output_floor(n: int, size: int) -> float:
+    """Seconds per design to allocate the five (n·n, size) matrices and write each entry once."""
+    def fill():
+        for _ in range(5):
+            m = np.zeros((n * n, size))
+            m[...] = 1.0
+
+    return median_time(fill, repeat=7) / size
+
+
+def _distinct_brakes(count: int, seed: int):
+    """``count`` reference brakes whose shoe arcs all differ (100°–160°)."""
+    from brakegen import params
+
+    rng = np.random.default_rng(seed)
+    base = params.reference("paper")
+    return [base.with_value("leading.arc", float(a)).with_value("trailing.arc", float(b))
+            for a, b in rng.uniform(100.0, 160.0, (count, 2))]
 
 
 def main() -> None:
@@ -142,7 +140,14 @@ def main() -> None:
     new = ra.assemble(brake, layout)
     err = max(np.abs(getattr(new, m) - getattr(ref, m)).max() / np.abs(getattr(ref, m)).max()
               for m in ("M", "K", "A", "B"))
-    single, single_best = median_and_best(lambda: ra.assemble(brake, layout), repeat=21)
+    single, single_best = median_and_best(lambda: ra.assemble(brake, layout), repeat=41)
+    others = _distinct_brakes(21, seed=4)
+    times = []
+    for b in others:
+        t0 = time.perf_counter()
+        ra.assemble(b, layout)
+        times.append(time.perf_counter() - t0)
+    single_new = float(np.median(times))
 
     designs = _designs(N_BATCH, seed=1)
     chunks = list(_chunks(designs, CHUNK))
@@ -158,9 +163,9 @@ def main() -> None:
     batch()
     batched_cpu = (time.process_time() - cpu0) / N_BATCH
     cpu0 = time.process_time()
-    for _ in range(21):
+    for _ in range(41):
         ra.assemble(brake, layout)
-    single_cpu = (time.process_time() - cpu0) / 21
+    single_cpu = (time.process_time() - cpu0) / 41
     cpu0 = time.process_time()
     for _ in range(7):
         rq.assemble(brake, layout)
@@ -170,22 +175,28 @@ def main() -> None:
     for c in _chunks(varied, CHUNK):
         ra.assemble_batch(c, layout)
     arcs_varied = (time.perf_counter() - t0) / N_ARCS
+    floor = _output_floor(layout.size, CHUNK)
 
     print(f"  {'ritz_quadrature.assemble, first call':<52} {quad_cold * 1e3:10.1f} ms/design")
     print(f"  {'ritz_quadrature.assemble, warm (median)':<52} {quad * 1e3:10.1f} ms/design {'1.0x':>10}")
     print(f"  {'ritz_assembly.assemble, one design (median)':<52} {single * 1e3:10.2f} ms/design "
           f"{quad / single:9.1f}x   (best {single_best * 1e3:.2f} ms; target <= {TARGETS['single_ms']:g} ms)")
+    print(f"  {'  the same, 21 brakes with their own arcs (median)':<52} {single_new * 1e3:10.2f} ms/design "
+          f"{quad / single_new:9.1f}x")
     print(f"  {f'ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK}':<52} {batched * 1e6:10.0f} us/design "
           f"{quad / batched:9.1f}x   (best {batched_best * 1e6:.0f} us; target <= {TARGETS['batch_us']:g} us, "
           f">= {TARGETS['ratio']:g}x)")
     print(f"  {f'  the same, {N_ARCS} designs with their own arcs':<52} {arcs_varied * 1e6:10.0f} us/design "
           f"{quad / arcs_varied:9.1f}x")
+    print(f"  {'  floor: zeros + one write of the 5 output matrices':<52} {floor * 1e6:10.0f} us/design "
+          f"{quad / floor:9.1f}x")
     print(f"  CPU time of this process (mean): quadrature {quad_cpu * 1e3:.1f} ms, one design {single_cpu * 1e3:.2f} ms "
           f"({quad_cpu / single_cpu:.1f}x), batched {batched_cpu * 1e6:.0f} us/design ({quad_cpu / batched_cpu:.1f}x)")
     print(f"  generated = quadrature to {err:.1e} of each matrix's largest entry")
+    print(f"  kernel points: {_kernel_points(layout)}")
     print(f"  where the batched time goes: {_profile(lambda: ra.assemble_batch(chunks[1], layout))}")
     print(f"  arcs varied: {_profile(lambda: ra.assemble_batch(_designs(CHUNK, 3, True), layout))}")
-    print(f"  block kernels alone on one chunk: {_c_versus_numpy(chunks[2], layout)}")
+    print(f"  one design: {_profile(lambda: [ra.assemble(b, layout) for b in others])}")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 References: the Gauss–Legendre assembler of the definitions (brakegen.ritz_quadrature, the
 reference of record) on the reference brake and on a brake with unequal shoes — free and
 supported shoes, extensible and inextensible drum, both shoe fields, surface and neutral-axis
-friction; today's paper kernels ``matrices_<field>_<family>`` (brakegen_kernels) for the paper
+friction, and partial layouts (no order 0 or 1, drum only, shoes only); today's paper kernels ``matrices_<field>_<family>`` (brakegen_kernels) for the paper
 layout; the layout's own permutation (a layout listing the shoes the other way round must give
 the same matrices, rows and columns permuted — a literal index would break it); N single
 assemblies for the batched form.
@@ -66,6 +66,20 @@ def test_equals_quadrature(brake, drum, shoe_field):
                 assert not new.K_sup.any()
             else:
                 assert new.K_sup.any()
+
+
+@pytest.mark.parametrize("kw", [
+    dict(drum_orders=range(3, 6), shoe_modes={"symmetric": 1, "antisymmetric": 0, "rigid": False}),
+    dict(drum_orders=[2, 7], drum="inextensible", shoe_modes={"symmetric": 0, "antisymmetric": 2, "rigid": True}),
+    dict(drum_orders=range(0, 4), shoe_modes={"symmetric": 0, "antisymmetric": 0, "rigid": False}),
+    dict(drum_orders=[], shoe_modes={"symmetric": 2, "antisymmetric": 1, "rigid": True}),
+], ids=["orders-3-5", "orders-2-7-inextensible", "drum-only", "shoes-only"])
+def test_partial_layouts_equal_quadrature(kw):
+    """Layouts the factored drum terms must not assume away — no order 0 or 1, gaps in the
+    orders, no shoe coordinate, no drum coordinate — = the quadrature to 1e-12, supported."""
+    b = BRAKES["unequal"]
+    layout = DofLayout.ritz(**kw)
+    _assert_close(ra.assemble(b, layout, supports=SUPPORTS), rq.assemble(b, layout, supports=SUPPORTS), 1e-12, kw)
 
 
 @pytest.mark.parametrize("field", ["radial", "paper"])

@@ -12,8 +12,21 @@ package ``brakegen_blocks``):
   ``ring_sin``, ``ring_cos``, ``breathing``) and slot values (shoe λ1, λ3 and the shape
   coefficient c; drum order S and amplitudes X, Y), per design;
 - on each shoe's arc, every ordered pair (row i, column j) of the coordinates that move it (that
-  shoe's and the drum's) is one *arc block* of kind ``arc_<type i>__<type j>[__<shoe field>]``:
-  its A and B (and, for two shoe coordinates, M and K) add to entry (i, j);
+  shoe's and the drum's) is one *arc block*: its A and B (and, for two shoe coordinates, M and
+  K) go to entry (i, j). Two shoe coordinates: the kind ``arc_<type i>__<type j>[__<shoe
+  field>]``; M, K and A are symmetric, so a kind with only those is evaluated for i ≤ j (and
+  its transposed kind not at all) and mirrored;
+- a pair with a drum coordinate is *factored* (the factored kinds of ``kinds.py``): a drum
+  coordinate's gap g = −u and slip w = v^c are one atom sin(Sφ) or cos(Sφ) times a coefficient
+  (``drum_weights_<type>``, per coordinate and design), so drum × drum A = −g_i g_j ∫ atom·atom
+  and B = w_i g_j ∫ atom·atom, where the atom products reduce (product to sum) to ∫ cos kφ and
+  ∫ sin kφ at the integer frequencies k = |S ± S′| (``arc_trig_integral``: 25 frequencies
+  instead of 47² pairs, summed over both arcs since the coefficients are the arcs' own);
+  shoe × drum A, B are the drum coefficient times a moment ∫ g_i·atom, ∫ w_i·atom of the shoe
+  coordinate at the drum order (``moment_<type>[__<field>]``, per shoe coordinate and order,
+  its sin/cos/tanh computed once per coordinate and per order and passed in). A kernel point
+  per (coordinate, order) or per frequency instead of one per pair: 904 points per design for
+  the 77-coordinate reference basis instead of 7633 (``bench/ritz_assembly.py``);
 - the drum's own M and K are *circle blocks* ``circle_<type>`` between coordinates of one type and
   order (others are orthogonal over the circle); K_membrane counts for the extensible drum only;
 - a support spring (k_r, k_t) at a shoe end adds k_r u_i u_j + k_t v_i v_j to K_sup, with u, v
@@ -21,11 +34,14 @@ package ``brakegen_blocks``):
 
 The pairs are grouped by kind — over both arcs and every design — and each kind's kernel is called
 once with arrays (a loop over kinds, none over entries); structurally zero outputs and kinds are
-skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every index comes from the layout, never a
-literal; the grouping of a layout is computed once and cached.
+skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every entry is filled by one assignment
+from precomputed flat indices (each is one pair on one arc: no addition, no ``np.add.at``).
+Every index comes from the layout, never a literal; the plan of a layout is computed once and
+cached (the last layout by identity).
 
 Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
-call per shoe and family for all its modes and the designs' distinct arcs), the extensible
+call per family for all its modes and the designs' distinct arcs; remembered for a few distinct
+arcs, :data:`CACHED_ARCS`), the extensible
 drum's amplitudes from the same 2×2 eigenproblem as
 :func:`brakegen.ritz_quadrature.drum_amplitudes`, solved for all designs at once.
 
@@ -698,9 +714,9 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
     M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). The matrices are views with the
     designs innermost in memory (``np.ascontiguousarray(system.M[k])`` for one design's own
-    contiguous copy). Memory: 5·N·n² doubles for the matrices plus the largest kind's arguments
-    and temporaries (pairs × N); assemble 10⁴ designs of 77 coordinates in chunks of a few
-    hundred (``bench/ritz_assembly.py``)."""
+    contiguous copy). Memory: 5·N·n² doubles for the matrices plus temporaries of about the
+    size of one (n², N) matrix (the drum × drum products); assemble 10⁴ designs of 77
+    coordinates in chunks of a few hundred (``bench/ritz_assembly.py``)."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
     M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports)
