@@ -30,7 +30,6 @@ import time
 
 import numpy as np
 
-from timing import median_and_best, median_time
 
 N_BATCH = 10_000
 CHUNK = 250
@@ -104,14 +103,11 @@ def _kernel_points(layout) -> str:
             f"(one kernel per block pair would be 7633)")
 
 
-def _output_floor(n: int, size: int) -> float:
-    """Seconds per design to allocate the five (n·n, size) matrices and write each entry once."""
-    def fill():
-        for _ in range(5):
-            m = np.zeros((n * n, size))
-            m[...] = 1.0
-
-    return median_time(fill, repeat=7) / size
+def _output_floor(n: int, size: int) -> None:
+    """Allocate the five (n·n, size) matrices of a chunk and write each entry once."""
+    for _ in range(5):
+        m = np.zeros((n * n, size))
+        m[...] = 1.0
 
 
 def _distinct_brakes(count: int, seed: int):
@@ -124,6 +120,19 @@ def _distinct_brakes(count: int, seed: int):
             for a, b in rng.uniform(100.0, 160.0, (count, 2))]
 
 
+def _both(fn, repeat: int, per: int = 1) -> tuple[float, float]:
+    """(median wall, median CPU) seconds of ``fn()`` over ``repeat`` runs, divided by ``per``.
+    On this shared machine other jobs inflate the wall time; the CPU time of this process is
+    the steadier figure (both are printed)."""
+    wall, cpu = [], []
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return float(np.median(wall)) / per, float(np.median(cpu)) / per
+
+
 def main() -> None:
     from brakegen import params
     from brakegen import ritz_assembly as ra
@@ -131,23 +140,20 @@ def main() -> None:
 
     brake, layout = params.reference("paper"), _layout()
     print(f"  reference brake, {layout.size} coordinates (drum orders 0-12 extensible, 6+6 modes + rigid per shoe), "
-          f"free shoes, surface friction")
+          f"free shoes, surface friction; wall and CPU time medians, ratios against the warm quadrature")
 
     t0 = time.perf_counter()
     ref = rq.assemble(brake, layout)
     quad_cold = time.perf_counter() - t0
-    quad = median_time(lambda: rq.assemble(brake, layout), repeat=7)
+    quad = _both(lambda: rq.assemble(brake, layout), repeat=7)
     new = ra.assemble(brake, layout)
     err = max(np.abs(getattr(new, m) - getattr(ref, m)).max() / np.abs(getattr(ref, m)).max()
               for m in ("M", "K", "A", "B"))
-    single, single_best = median_and_best(lambda: ra.assemble(brake, layout), repeat=41)
+    single = _both(lambda: ra.assemble(brake, layout), repeat=41)
     others = _distinct_brakes(21, seed=4)
-    times = []
-    for b in others:
-        t0 = time.perf_counter()
-        ra.assemble(b, layout)
-        times.append(time.perf_counter() - t0)
-    single_new = float(np.median(times))
+    it = iter(others * 2)
+    ra.assemble(next(it), layout)  # (every one of the 21 below is a first call for its arcs)
+    single_new = _both(lambda: ra.assemble(next(it), layout), repeat=20)
 
     designs = _designs(N_BATCH, seed=1)
     chunks = list(_chunks(designs, CHUNK))
@@ -157,41 +163,29 @@ def main() -> None:
         for c in chunks:
             ra.assemble_batch(c, layout)
 
-    batched, batched_best = (t / N_BATCH for t in median_and_best(batch, repeat=3))
-    # the CPU time of this process too: on a shared, loaded machine the wall time overstates it
-    cpu0 = time.process_time()
-    batch()
-    batched_cpu = (time.process_time() - cpu0) / N_BATCH
-    cpu0 = time.process_time()
-    for _ in range(41):
-        ra.assemble(brake, layout)
-    single_cpu = (time.process_time() - cpu0) / 41
-    cpu0 = time.process_time()
-    for _ in range(7):
-        rq.assemble(brake, layout)
-    quad_cpu = (time.process_time() - cpu0) / 7
-    varied = _designs(N_ARCS, seed=2, arcs=True)
-    t0 = time.perf_counter()
-    for c in _chunks(varied, CHUNK):
-        ra.assemble_batch(c, layout)
-    arcs_varied = (time.perf_counter() - t0) / N_ARCS
-    floor = _output_floor(layout.size, CHUNK)
+    batched = _both(batch, repeat=3, per=N_BATCH)
+    varied = list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK))
 
-    print(f"  {'ritz_quadrature.assemble, first call':<52} {quad_cold * 1e3:10.1f} ms/design")
-    print(f"  {'ritz_quadrature.assemble, warm (median)':<52} {quad * 1e3:10.1f} ms/design {'1.0x':>10}")
-    print(f"  {'ritz_assembly.assemble, one design (median)':<52} {single * 1e3:10.2f} ms/design "
-          f"{quad / single:9.1f}x   (best {single_best * 1e3:.2f} ms; target <= {TARGETS['single_ms']:g} ms)")
-    print(f"  {'  the same, 21 brakes with their own arcs (median)':<52} {single_new * 1e3:10.2f} ms/design "
-          f"{quad / single_new:9.1f}x")
-    print(f"  {f'ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK}':<52} {batched * 1e6:10.0f} us/design "
-          f"{quad / batched:9.1f}x   (best {batched_best * 1e6:.0f} us; target <= {TARGETS['batch_us']:g} us, "
-          f">= {TARGETS['ratio']:g}x)")
-    print(f"  {f'  the same, {N_ARCS} designs with their own arcs':<52} {arcs_varied * 1e6:10.0f} us/design "
-          f"{quad / arcs_varied:9.1f}x")
-    print(f"  {'  floor: zeros + one write of the 5 output matrices':<52} {floor * 1e6:10.0f} us/design "
-          f"{quad / floor:9.1f}x")
-    print(f"  CPU time of this process (mean): quadrature {quad_cpu * 1e3:.1f} ms, one design {single_cpu * 1e3:.2f} ms "
-          f"({quad_cpu / single_cpu:.1f}x), batched {batched_cpu * 1e6:.0f} us/design ({quad_cpu / batched_cpu:.1f}x)")
+    def batch_varied():
+        for c in varied:
+            ra.assemble_batch(c, layout)
+
+    arcs_varied = _both(batch_varied, repeat=3, per=N_ARCS)  # (250 distinct arcs a chunk: λ's not cached)
+    floor = _both(lambda: _output_floor(layout.size, CHUNK), repeat=3, per=CHUNK)
+
+    def line(label, t, unit, target=""):
+        scale = 1e3 if unit == "ms" else 1e6
+        print(f"  {label:<52} {t[0] * scale:9.2f} {unit} {quad[0] / t[0]:8.1f}x   CPU {t[1] * scale:9.2f} {unit} "
+              f"{quad[1] / t[1]:8.1f}x{target}")
+
+    print(f"  {'ritz_quadrature.assemble, first call':<52} {quad_cold * 1e3:9.2f} ms")
+    line("ritz_quadrature.assemble, warm", quad, "ms")
+    line("ritz_assembly.assemble, one design", single, "ms", f"   (target <= {TARGETS['single_ms']:g} ms)")
+    line("  the same, 20 brakes with their own arcs", single_new, "ms")
+    line(f"ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK}", batched, "us",
+         f"   (target <= {TARGETS['batch_us']:g} us, >= {TARGETS['ratio']:g}x)")
+    line(f"  the same, {N_ARCS} designs with their own arcs", arcs_varied, "us")
+    line("  floor: zeros + one write of the 5 output matrices", floor, "us")
     print(f"  generated = quadrature to {err:.1e} of each matrix's largest entry")
     print(f"  kernel points: {_kernel_points(layout)}")
     print(f"  where the batched time goes: {_profile(lambda: ra.assemble_batch(chunks[1], layout))}")
