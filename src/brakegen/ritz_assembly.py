@@ -172,14 +172,13 @@ def end_kind_name(t: str, shoe_field: str) -> str:
 
 @dataclass(frozen=True)
 class _Call:
-    """One kernel call: ``kind``, the pairs' arc (index into SHOES), row and column coordinates,
-    and per arc the slice of the pairs on it (pairs within one arc are distinct)."""
+    """One kernel call: ``kind``, the pairs' arc (index into SHOES), row and column coordinates
+    (pairs within one arc are distinct) and the live outputs."""
 
     kind: str
     arc: np.ndarray
     rows: np.ndarray
     cols: np.ndarray
-    spans: tuple[tuple[int, int], ...]
     outputs: tuple[str, ...]  # the outputs that are not structurally zero
 
 
@@ -196,7 +195,7 @@ class _Drum:
     order (t = 0 sin, 1 cos). Each drum coordinate's gap and slip are one atom times a
     coefficient (``drum_weights_<type>``): ``weights`` lists per drum type its kernel, the
     positions (into ``coords``) of its coordinates and the live outputs; ``gap_atom`` and
-    ``slip_atom`` the atom of each coordinate (``has_slip`` False for the breathing one).
+    ``slip_atom`` the atom of each coordinate (any for the breathing one, whose slip is 0).
     ``frequencies``: the integer k = |S − S′| and S + S′ of every pair of orders; the integral
     of a product of two atoms is ½(±∫ f(k₋φ) ± ∫ f(k₊φ)) (product to sum), two rows of a table
     of the signed frequency integrals (``dd_*``). ``moments``: per shoe coordinate type its kernel, the
@@ -208,7 +207,6 @@ class _Drum:
     weights: tuple
     gap_atom: np.ndarray
     slip_atom: np.ndarray
-    has_slip: np.ndarray
     frequencies: np.ndarray
     moments: tuple
     shoe_coords: np.ndarray
@@ -273,7 +271,6 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
     n_atoms = 2 * orders.size
     gap_atom = np.zeros(len(drum), np.intp)
     slip_atom = np.zeros(len(drum), np.intp)
-    has_slip = np.zeros(len(drum), bool)
     weights = []
     for t in dict.fromkeys(types[i] for i in drum):
         kind = f"drum_weights_{t}"
@@ -284,7 +281,6 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
             gap_atom[p] = 2 * r + _ATOMS.index(gap.rpartition("_")[2])
             if slip is not None:
                 slip_atom[p] = 2 * r + _ATOMS.index(slip.rpartition("_")[2])
-                has_slip[p] = True
         weights.append((kind, pos, gap, slip))
     # product-to-sum: t(Sφ) t′(S′φ) = ½[c₋ f(k₋φ) + c₊ f(k₊φ)] with k∓ = S ∓ S′ (∫ sin of a
     # negative k is −∫ sin of |k|): per atom pair (a, b) the two frequencies, which integral
@@ -322,7 +318,7 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
     sp_, dp = np.meshgrid(np.arange(shoe_coords.size), np.arange(len(drum)), indexing="ij")
     return _Drum(
         coords=d, orders=orders, weights=tuple(weights), gap_atom=gap_atom, slip_atom=slip_atom,
-        has_slip=has_slip, frequencies=frequencies.astype(float), moments=tuple(moments),
+        frequencies=frequencies.astype(float), moments=tuple(moments),
         shoe_coords=shoe_coords, shoe_arc=shoe_arc, dd_upper=(upper_i, upper_j), dd_upper_target=dd_upper,
         dd_mirror=np.flatnonzero(upper_i < upper_j),
         dd_gap_gap=(first[gap_gap], second[gap_gap]), dd_target=(d[:, None] * n + d[None, :]).ravel(),
@@ -426,16 +422,13 @@ def _plan_of(layout: DofLayout) -> _Plan:
 
 
 def _calls_of(kind: str, per_arc: list[list[tuple[int, int]]], live) -> _Call:
-    arcs, rows, cols, spans = [], [], [], []
-    start = 0
+    arcs, rows, cols = [], [], []
     for a, pairs in enumerate(per_arc):
         arcs += [a] * len(pairs)
         rows += [p[0] for p in pairs]
         cols += [p[1] for p in pairs]
-        spans.append((start, start + len(pairs)))
-        start += len(pairs)
     as_int = lambda v: np.array(v, dtype=np.intp)  # noqa: E731
-    return _Call(kind, as_int(arcs), as_int(rows), as_int(cols), tuple(spans), tuple(live))
+    return _Call(kind, as_int(arcs), as_int(rows), as_int(cols), tuple(live))
 
 
 # --------------------------------------------------------------------------- per-design values
