@@ -4,7 +4,10 @@ r"""Closed-form block kernels of the whole-brake Ritz model — NumPy only.
 One function per block kind of the Ritz model (SPEC 10; derivations/blocks/kinds.py): arc_<row
 type>__<column type>[__<shoe field>] (an integral over one shoe's arc: M, K for two shoe
 coordinates, A and B for every pair), circle_<drum type> (the drum's own M, K_membrane, K_bending
-for one order S) and end_<shoe type>[__<shoe field>] (u, v at the arc's ends, for supports).
+for one order S) and end_<shoe type>[__<shoe field>] (u, v at the arc's ends, for supports);
+the factored drum kinds arc_trig_integral, drum_weights_<drum type> and moment_<shoe
+type>[__<shoe field>] give the same arc blocks with a drum coordinate as per-coordinate
+coefficients times integrals of trigonometric atoms (derivations/blocks/kinds.py).
 Each output is a scalar per point: call a function with arrays of its arguments (all broadcast
 together) to evaluate many blocks at once. brakegen.ritz_assembly assembles the Ritz System
 from them; SIGNATURES lists every function's arguments, outputs and structurally zero outputs.
@@ -637,6 +640,72 @@ SIGNATURES = {
         "outputs": {"u_start": (), "v_start": (), "u_end": (), "v_end": ()},
         "zero": (),
     },
+    "arc_trig_integral": {
+        "arguments": ("half_arc", "mid", "frequency"),
+        "units": {"half_arc": "rad", "mid": "rad", "frequency": "1/rad"},
+        "outputs": {"int_cos": (), "int_sin": ()},
+        "zero": (),
+    },
+    "drum_weights_ring_sin": {
+        "arguments": ("drum_radius", "drum_offset", "S_i", "X_i", "Y_i"),
+        "units": {"drum_radius": "m", "drum_offset": "m", "S_i": "-", "X_i": "-", "Y_i": "-"},
+        "outputs": {"gap_on_sin": (), "gap_on_cos": (), "slip_on_sin": (), "slip_on_cos": ()},
+        "zero": ("gap_on_cos", "slip_on_sin", ),
+    },
+    "drum_weights_ring_cos": {
+        "arguments": ("drum_radius", "drum_offset", "S_i", "X_i", "Y_i"),
+        "units": {"drum_radius": "m", "drum_offset": "m", "S_i": "-", "X_i": "-", "Y_i": "-"},
+        "outputs": {"gap_on_sin": (), "gap_on_cos": (), "slip_on_sin": (), "slip_on_cos": ()},
+        "zero": ("gap_on_sin", "slip_on_cos", ),
+    },
+    "drum_weights_breathing": {
+        "arguments": ("half_arc",),
+        "units": {"half_arc": "rad"},
+        "outputs": {"gap_on_sin": (), "gap_on_cos": (), "slip_on_sin": (), "slip_on_cos": ()},
+        "zero": ("gap_on_sin", "slip_on_sin", "slip_on_cos", ),
+    },
+    "moment_flexural_symmetric__radial": {
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_flexural_antisymmetric__radial": {
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_rigid_x": {
+        "arguments": ("half_arc", "order", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "order": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_rigid_y": {
+        "arguments": ("half_arc", "order", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "order": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_rigid_rotation": {
+        "arguments": ("half_arc", "radius", "offset", "order", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "order": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": ("gap_sin", "gap_cos", ),
+    },
+    "moment_flexural_symmetric__paper": {
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
+    "moment_flexural_antisymmetric__paper": {
+        "arguments": ("half_arc", "radius", "offset", "lam1_i", "lam3_i", "c_i", "order", "sin_lam1h_i", "cos_lam1h_i", "tanh_lam3h_i", "sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid"),
+        "units": {"half_arc": "rad", "radius": "m", "offset": "m", "lam1_i": "1/rad", "lam3_i": "1/rad", "c_i": "-", "order": "-", "sin_lam1h_i": "-", "cos_lam1h_i": "-", "tanh_lam3h_i": "-", "sin_order_h": "-", "cos_order_h": "-", "sin_order_mid": "-", "cos_order_mid": "-"},
+        "outputs": {"gap_sin": (), "gap_cos": (), "slip_sin": (), "slip_cos": ()},
+        "zero": (),
+    },
 }
 
 #: Operations per point (sympy.count_ops): after CSE, and of the closed forms as derived.
@@ -743,6 +812,17 @@ OPERATION_COUNTS = {
     "end_rigid_rotation": {"emitted": 0, "derived": 0},
     "end_flexural_symmetric__paper": {"emitted": 12, "derived": 24},
     "end_flexural_antisymmetric__paper": {"emitted": 13, "derived": 27},
+    "arc_trig_integral": {"emitted": 9, "derived": 14},
+    "drum_weights_ring_sin": {"emitted": 7, "derived": 8},
+    "drum_weights_ring_cos": {"emitted": 7, "derived": 8},
+    "drum_weights_breathing": {"emitted": 1, "derived": 1},
+    "moment_flexural_symmetric__radial": {"emitted": 52, "derived": 224},
+    "moment_flexural_antisymmetric__radial": {"emitted": 60, "derived": 297},
+    "moment_rigid_x": {"emitted": 18, "derived": 53},
+    "moment_rigid_y": {"emitted": 20, "derived": 55},
+    "moment_rigid_rotation": {"emitted": 10, "derived": 28},
+    "moment_flexural_symmetric__paper": {"emitted": 49, "derived": 224},
+    "moment_flexural_antisymmetric__paper": {"emitted": 47, "derived": 226},
 }
 
 
@@ -6865,6 +6945,756 @@ def _end_flexural_antisymmetric__paper(
     return u_start, v_start, u_end, v_end
 
 
+def arc_trig_integral(
+    half_arc,
+    mid,
+    frequency,
+):
+    r"""integrals over an arc of cos and sin of k times the drum angle.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        mid            [rad]     drum angle of the arc middle
+        frequency      [1/rad]   frequency k >= 0 of cos(k phi), sin(k phi) (phi = mid + psi)
+
+    Returns (int_cos, int_sin), each of the broadcast shape, float64:
+
+        int_cos  int cos(k phi) dpsi over the arc (phi = mid + psi), rad
+        int_sin  int sin(k phi) dpsi over the arc (phi = mid + psi), rad
+
+    Operations per point: 9 after common-subexpression elimination (14 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, mid, frequency))
+    return _blockwise(_arc_trig_integral, arrays, shape)
+
+
+def _arc_trig_integral(
+    half_arc,
+    mid,
+    frequency,
+    shape,
+):
+    t0 = frequency*mid
+    t1 = 2*half_arc*sinc(frequency*half_arc)
+
+    int_cos = numpy.empty(shape + ())
+    int_cos[...] = t1*numpy.cos(t0)
+
+    int_sin = numpy.empty(shape + ())
+    int_sin[...] = t1*numpy.sin(t0)
+    return int_cos, int_sin
+
+
+def drum_weights_ring_sin(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+):
+    r"""coefficients of the gap and slip of ring_sin on its atoms.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        drum_radius    [m]       drum neutral radius
+        drum_offset    [m]       drum friction-fibre offset r_c - R_d (0: at the neutral axis)
+        S_i            [-]       drum order (integer >= 1), row coordinate (slot i)
+        X_i            [-]       drum radial amplitude (u = X sin or cos S phi), row coordinate (slot i)
+        Y_i            [-]       drum tangential amplitude (v = Y cos or sin S phi), row coordinate (slot i)
+
+    Returns (gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos), each of the broadcast shape, float64:
+
+        gap_on_sin  coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate
+        gap_on_cos  coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate (structurally zero)
+        slip_on_sin  coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+        slip_on_cos  coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate
+
+    Operations per point: 7 after common-subexpression elimination (8 as derived).
+    """
+    arrays, shape = _broadcast((drum_radius, drum_offset, S_i, X_i, Y_i))
+    return _blockwise(_drum_weights_ring_sin, arrays, shape)
+
+
+def _drum_weights_ring_sin(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+    shape,
+):
+    t0 = drum_offset/drum_radius
+
+    gap_on_sin = numpy.empty(shape + ())
+    gap_on_sin[...] = -X_i
+
+    gap_on_cos = numpy.empty(shape + ())
+    gap_on_cos[...] = 0.0
+
+    slip_on_sin = numpy.empty(shape + ())
+    slip_on_sin[...] = 0.0
+
+    slip_on_cos = numpy.empty(shape + ())
+    slip_on_cos[...] = -S_i*X_i*t0 + Y_i*t0 + Y_i
+    return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos
+
+
+def drum_weights_ring_cos(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+):
+    r"""coefficients of the gap and slip of ring_cos on its atoms.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        drum_radius    [m]       drum neutral radius
+        drum_offset    [m]       drum friction-fibre offset r_c - R_d (0: at the neutral axis)
+        S_i            [-]       drum order (integer >= 1), row coordinate (slot i)
+        X_i            [-]       drum radial amplitude (u = X sin or cos S phi), row coordinate (slot i)
+        Y_i            [-]       drum tangential amplitude (v = Y cos or sin S phi), row coordinate (slot i)
+
+    Returns (gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos), each of the broadcast shape, float64:
+
+        gap_on_sin  coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate (structurally zero)
+        gap_on_cos  coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate
+        slip_on_sin  coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate
+        slip_on_cos  coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+
+    Operations per point: 7 after common-subexpression elimination (8 as derived).
+    """
+    arrays, shape = _broadcast((drum_radius, drum_offset, S_i, X_i, Y_i))
+    return _blockwise(_drum_weights_ring_cos, arrays, shape)
+
+
+def _drum_weights_ring_cos(
+    drum_radius,
+    drum_offset,
+    S_i,
+    X_i,
+    Y_i,
+    shape,
+):
+    t0 = drum_offset/drum_radius
+
+    gap_on_sin = numpy.empty(shape + ())
+    gap_on_sin[...] = 0.0
+
+    gap_on_cos = numpy.empty(shape + ())
+    gap_on_cos[...] = -X_i
+
+    slip_on_sin = numpy.empty(shape + ())
+    slip_on_sin[...] = S_i*X_i*t0 + Y_i*t0 + Y_i
+
+    slip_on_cos = numpy.empty(shape + ())
+    slip_on_cos[...] = 0.0
+    return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos
+
+
+def drum_weights_breathing(
+    half_arc,
+):
+    r"""coefficients of the gap and slip of breathing on its atoms.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+
+    Returns (gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos), each of the broadcast shape, float64:
+
+        gap_on_sin  coefficient of sin(S phi) in the drum coordinate's gap g = -u, per unit coordinate (structurally zero)
+        gap_on_cos  coefficient of cos(S phi) in the drum coordinate's gap g = -u, per unit coordinate
+        slip_on_sin  coefficient of sin(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+        slip_on_cos  coefficient of cos(S phi) in the drum coordinate's slip w = v^c, per unit coordinate (structurally zero)
+
+    Operations per point: 1 after common-subexpression elimination (1 as derived).
+    """
+    arrays, shape = _broadcast((half_arc,))
+    return _blockwise(_drum_weights_breathing, arrays, shape)
+
+
+def _drum_weights_breathing(
+    half_arc,
+    shape,
+):
+
+    gap_on_sin = numpy.empty(shape + ())
+    gap_on_sin[...] = 0.0
+
+    gap_on_cos = numpy.empty(shape + ())
+    gap_on_cos[...] = -1
+
+    slip_on_sin = numpy.empty(shape + ())
+    slip_on_sin[...] = 0.0
+
+    slip_on_cos = numpy.empty(shape + ())
+    slip_on_cos[...] = 0.0
+    return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos
+
+
+def moment_flexural_symmetric__radial(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 52 after common-subexpression elimination (224 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_flexural_symmetric__radial, arrays, shape)
+
+
+def _moment_flexural_symmetric__radial(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = cos_order_h*tanh_lam3h_i
+    t1 = 2/((lam3_i*lam3_i) + (order*order))
+    t2 = half_arc*sinc(half_arc*(lam1_i - order))
+    t3 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t4 = c_i*(t2 + t3) + t1*(lam3_i*t0 + order*sin_order_h)
+    t5 = t1*(-lam3_i*sin_order_h + order*t0)
+    t6 = t5/lam3_i
+    t7 = (1.0/radius)
+    t8 = offset*t7
+    t9 = (1.0/lam1_i)
+    t10 = t2 - t3
+    t11 = c_i*lam1_i*t10*t8 - c_i*offset*t10*t7*t9 - c_i*t10*t9 + lam3_i*t5*t8 + t6*t8 + t6
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = sin_order_mid*t4
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = cos_order_mid*t4
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = -cos_order_mid*t11
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = sin_order_mid*t11
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_flexural_antisymmetric__radial(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 60 after common-subexpression elimination (297 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_flexural_antisymmetric__radial, arrays, shape)
+
+
+def _moment_flexural_antisymmetric__radial(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = sin_order_h/tanh_lam3h_i
+    t1 = (lam3_i*lam3_i)
+    t2 = 2/((order*order) + t1)
+    t3 = half_arc*sinc(half_arc*(lam1_i - order))
+    t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t5 = c_i*(t3 - t4) - t2*(cos_order_h*order - lam3_i*t0)
+    t6 = 2*sinc(half_arc*order)
+    t7 = t6/t1
+    t8 = c_i*sin_lam1h_i*t6/(lam1_i*lam1_i)
+    t9 = offset/radius
+    t10 = t2*(cos_order_h*lam3_i + order*t0)
+    t11 = t10/lam3_i
+    t12 = c_i*(t3 + t4)
+    t13 = t12/lam1_i
+    t14 = lam1_i*t12*t9 + lam3_i*t10*t9 + t11*t9 + t11 - t13*t9 - t13 - t7*t9 - t7 + t8*t9 + t8
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = cos_order_mid*t5
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -sin_order_mid*t5
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = sin_order_mid*t14
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = cos_order_mid*t14
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_rigid_x(
+    half_arc,
+    order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of rigid_x against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 18 after common-subexpression elimination (53 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, order, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_rigid_x, arrays, shape)
+
+
+def _moment_rigid_x(
+    half_arc,
+    order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = half_arc*sinc(half_arc*(order - 1))
+    t1 = (cos_order_h*numpy.sin(half_arc) + sin_order_h*numpy.cos(half_arc))/(order + 1)
+    t2 = t0 + t1
+    t3 = t0 - t1
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = sin_order_mid*t2
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = cos_order_mid*t2
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = cos_order_mid*t3
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -sin_order_mid*t3
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_rigid_y(
+    half_arc,
+    order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of rigid_y against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 20 after common-subexpression elimination (55 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, order, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_rigid_y, arrays, shape)
+
+
+def _moment_rigid_y(
+    half_arc,
+    order,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = half_arc*sinc(half_arc*(order - 1))
+    t1 = (cos_order_h*numpy.sin(half_arc) + sin_order_h*numpy.cos(half_arc))/(order + 1)
+    t2 = t0 - t1
+    t3 = t0 + t1
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = cos_order_mid*t2
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -sin_order_mid*t2
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = -sin_order_mid*t3
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -cos_order_mid*t3
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_rigid_rotation(
+    half_arc,
+    radius,
+    offset,
+    order,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of rigid_rotation against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad (structurally zero)
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad (structurally zero)
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 10 after common-subexpression elimination (28 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, radius, offset, order, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_rigid_rotation, arrays, shape)
+
+
+def _moment_rigid_rotation(
+    half_arc,
+    radius,
+    offset,
+    order,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = 2*half_arc*(offset + radius)*sinc(half_arc*order)
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = 0.0
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = 0.0
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = -sin_order_mid*t0
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -cos_order_mid*t0
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_flexural_symmetric__paper(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of flexural_symmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 49 after common-subexpression elimination (224 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_flexural_symmetric__paper, arrays, shape)
+
+
+def _moment_flexural_symmetric__paper(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = cos_order_h*tanh_lam3h_i
+    t1 = (lam3_i*lam3_i)
+    t2 = 2/((order*order) + t1)
+    t3 = half_arc*sinc(half_arc*(lam1_i - order))
+    t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t5 = c_i*lam1_i*(t3 - t4) + lam3_i*t2*(-lam3_i*sin_order_h + order*t0)
+    t6 = t2*(lam3_i*t0 + order*sin_order_h)
+    t7 = (1.0/radius)
+    t8 = offset*t7
+    t9 = t6*t8
+    t10 = t3 + t4
+    t11 = c_i*t10
+    t12 = c_i*(lam1_i*lam1_i)*offset*t10*t7 - t1*t9 - t11*t8 - t11 - t6 - t9
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = cos_order_mid*t5
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -sin_order_mid*t5
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = sin_order_mid*t12
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = cos_order_mid*t12
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
+def moment_flexural_antisymmetric__paper(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+):
+    r"""moments of the gap and slip of flexural_antisymmetric against the drum atoms of one order.
+
+    Arguments (in this order; all
+    broadcast together):
+
+        half_arc       [rad]     half the arc's opening angle (psi in [-h, h])
+        radius         [m]       shoe neutral radius
+        offset         [m]       shoe friction-fibre offset r_c - R (0: friction at the neutral axis)
+        lam1_i         [1/rad]   shoe characteristic value lambda1 (cos/sin part), row coordinate (slot i)
+        lam3_i         [1/rad]   shoe characteristic value lambda3 (cosh/sinh part), row coordinate (slot i)
+        c_i            [-]       shape coefficient of Phi (brakegen.shoe.shape_coefficient for exact modes), row coordinate (slot i)
+        order          [-]       drum order S of the atoms sin(S phi), cos(S phi) (integer >= 0; 0: the constant)
+        sin_lam1h_i    [-]       sin(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        cos_lam1h_i    [-]       cos(lam1 h) of the shoe coordinate, row coordinate (slot i)
+        tanh_lam3h_i   [-]       tanh(lam3 h) of the shoe coordinate, row coordinate (slot i)
+        sin_order_h    [-]       sin(order half_arc)
+        cos_order_h    [-]       cos(order half_arc)
+        sin_order_mid  [-]       sin(order mid)
+        cos_order_mid  [-]       cos(order mid)
+
+    Returns (gap_sin, gap_cos, slip_sin, slip_cos), each of the broadcast shape, float64:
+
+        gap_sin  int g_i sin(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        gap_cos  int g_i cos(S phi) over the arc (g_i = u the shoe coordinate's gap), rad
+        slip_sin  int w_i sin(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+        slip_cos  int w_i cos(S phi) over the arc (w_i = -v^c the shoe coordinate's slip), rad
+
+    Operations per point: 47 after common-subexpression elimination (226 as derived).
+    """
+    arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
+    return _blockwise(_moment_flexural_antisymmetric__paper, arrays, shape)
+
+
+def _moment_flexural_antisymmetric__paper(
+    half_arc,
+    radius,
+    offset,
+    lam1_i,
+    lam3_i,
+    c_i,
+    order,
+    sin_lam1h_i,
+    cos_lam1h_i,
+    tanh_lam3h_i,
+    sin_order_h,
+    cos_order_h,
+    sin_order_mid,
+    cos_order_mid,
+    shape,
+):
+    t0 = sin_order_h/tanh_lam3h_i
+    t1 = (lam3_i*lam3_i)
+    t2 = 2/((order*order) + t1)
+    t3 = half_arc*sinc(half_arc*(lam1_i - order))
+    t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t5 = c_i*lam1_i*(t3 + t4) + lam3_i*t2*(cos_order_h*lam3_i + order*t0)
+    t6 = t2*(cos_order_h*order - lam3_i*t0)
+    t7 = offset/radius
+    t8 = t6*t7
+    t9 = c_i*(t3 - t4)
+    t10 = t7*t9
+    t11 = (lam1_i*lam1_i)*t10 + t1*t8 - t10 + t6 + t8 - t9
+
+    gap_sin = numpy.empty(shape + ())
+    gap_sin[...] = -sin_order_mid*t5
+
+    gap_cos = numpy.empty(shape + ())
+    gap_cos[...] = -cos_order_mid*t5
+
+    slip_sin = numpy.empty(shape + ())
+    slip_sin[...] = cos_order_mid*t11
+
+    slip_cos = numpy.empty(shape + ())
+    slip_cos[...] = -sin_order_mid*t11
+    return gap_sin, gap_cos, slip_sin, slip_cos
+
+
 #: name -> function.
 KERNELS = {
     "arc_flexural_symmetric__flexural_symmetric__radial": arc_flexural_symmetric__flexural_symmetric__radial,
@@ -6969,4 +7799,15 @@ KERNELS = {
     "end_rigid_rotation": end_rigid_rotation,
     "end_flexural_symmetric__paper": end_flexural_symmetric__paper,
     "end_flexural_antisymmetric__paper": end_flexural_antisymmetric__paper,
+    "arc_trig_integral": arc_trig_integral,
+    "drum_weights_ring_sin": drum_weights_ring_sin,
+    "drum_weights_ring_cos": drum_weights_ring_cos,
+    "drum_weights_breathing": drum_weights_breathing,
+    "moment_flexural_symmetric__radial": moment_flexural_symmetric__radial,
+    "moment_flexural_antisymmetric__radial": moment_flexural_antisymmetric__radial,
+    "moment_rigid_x": moment_rigid_x,
+    "moment_rigid_y": moment_rigid_y,
+    "moment_rigid_rotation": moment_rigid_rotation,
+    "moment_flexural_symmetric__paper": moment_flexural_symmetric__paper,
+    "moment_flexural_antisymmetric__paper": moment_flexural_antisymmetric__paper,
 }

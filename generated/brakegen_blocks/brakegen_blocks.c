@@ -6752,3 +6752,664 @@ void brakegen_end_flexural_antisymmetric__paper_batch(size_t n, const double *re
             in + BRAKEGEN_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p, out + BRAKEGEN_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p);
     }
 }
+
+/*
+ * arc_trig_integral: 9 operations after CSE (14 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void arc_trig_integral(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 0];
+        const double mid = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 1];
+        const double frequency = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 2];
+        const double t0 = frequency*mid;
+        trig_x0[p] = frequency*half_arc;
+        trig_x1[p] = t0;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_ARC_TRIG_INTEGRAL_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p + 0];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t1 = 2*half_arc*sinc_0;
+        /* int_cos */
+        out[0] = cos_1*t1;
+        /* int_sin */
+        out[1] = sin_1*t1;
+    }
+}
+
+void brakegen_arc_trig_integral(const double *restrict in, double *restrict out)
+{
+    arc_trig_integral(1, in, out);
+}
+
+void brakegen_arc_trig_integral_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        arc_trig_integral(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_ARC_TRIG_INTEGRAL_N_INPUTS * p, out + BRAKEGEN_ARC_TRIG_INTEGRAL_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * drum_weights_ring_sin: 7 operations after CSE (8 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void drum_weights_ring_sin(size_t n, const double *restrict in, double *restrict block_out)
+{
+    size_t p;
+    for (p = 0; p < n; ++p) {
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_OUTPUTS * p;
+        const double drum_radius = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 0];
+        const double drum_offset = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 1];
+        const double S_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 2];
+        const double X_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 3];
+        const double Y_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 4];
+        const double t0 = drum_offset/drum_radius;
+        /* gap_on_sin */
+        out[0] = -X_i;
+        /* gap_on_cos */
+        out[1] = 0.0;
+        /* slip_on_sin */
+        out[2] = 0.0;
+        /* slip_on_cos */
+        out[3] = -S_i*X_i*t0 + Y_i*t0 + Y_i;
+    }
+}
+
+void brakegen_drum_weights_ring_sin(const double *restrict in, double *restrict out)
+{
+    drum_weights_ring_sin(1, in, out);
+}
+
+void brakegen_drum_weights_ring_sin_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        drum_weights_ring_sin(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p, out + BRAKEGEN_DRUM_WEIGHTS_RING_SIN_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * drum_weights_ring_cos: 7 operations after CSE (8 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void drum_weights_ring_cos(size_t n, const double *restrict in, double *restrict block_out)
+{
+    size_t p;
+    for (p = 0; p < n; ++p) {
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_OUTPUTS * p;
+        const double drum_radius = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 0];
+        const double drum_offset = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 1];
+        const double S_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 2];
+        const double X_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 3];
+        const double Y_i = in[BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 4];
+        const double t0 = drum_offset/drum_radius;
+        /* gap_on_sin */
+        out[0] = 0.0;
+        /* gap_on_cos */
+        out[1] = -X_i;
+        /* slip_on_sin */
+        out[2] = S_i*X_i*t0 + Y_i*t0 + Y_i;
+        /* slip_on_cos */
+        out[3] = 0.0;
+    }
+}
+
+void brakegen_drum_weights_ring_cos(const double *restrict in, double *restrict out)
+{
+    drum_weights_ring_cos(1, in, out);
+}
+
+void brakegen_drum_weights_ring_cos_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        drum_weights_ring_cos(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_INPUTS * p, out + BRAKEGEN_DRUM_WEIGHTS_RING_COS_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * drum_weights_breathing: 1 operations after CSE (1 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void drum_weights_breathing(size_t n, const double *restrict in, double *restrict block_out)
+{
+    size_t p;
+    (void)in; /* every output is zero */
+    for (p = 0; p < n; ++p) {
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_OUTPUTS * p;
+        /* gap_on_sin */
+        out[0] = 0.0;
+        /* gap_on_cos */
+        out[1] = -1;
+        /* slip_on_sin */
+        out[2] = 0.0;
+        /* slip_on_cos */
+        out[3] = 0.0;
+    }
+}
+
+void brakegen_drum_weights_breathing(const double *restrict in, double *restrict out)
+{
+    drum_weights_breathing(1, in, out);
+}
+
+void brakegen_drum_weights_breathing_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        drum_weights_breathing(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_INPUTS * p, out + BRAKEGEN_DRUM_WEIGHTS_BREATHING_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_symmetric__radial: 52 operations after CSE (224 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_symmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = cos_order_h*tanh_lam3h_i;
+        const double t1 = 2/((lam3_i*lam3_i) + (order*order));
+        const double t2 = half_arc*sinc_0;
+        const double t3 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t4 = c_i*(t2 + t3) + t1*(lam3_i*t0 + order*sin_order_h);
+        const double t5 = t1*(-lam3_i*sin_order_h + order*t0);
+        const double t6 = t5/lam3_i;
+        const double t7 = (1.0/radius);
+        const double t8 = offset*t7;
+        const double t9 = (1.0/lam1_i);
+        const double t10 = t2 - t3;
+        const double t11 = c_i*lam1_i*t10*t8 - c_i*offset*t10*t7*t9 - c_i*t10*t9 + lam3_i*t5*t8 + t6*t8 + t6;
+        /* gap_sin */
+        out[0] = sin_order_mid*t4;
+        /* gap_cos */
+        out[1] = cos_order_mid*t4;
+        /* slip_sin */
+        out[2] = -cos_order_mid*t11;
+        /* slip_cos */
+        out[3] = sin_order_mid*t11;
+    }
+}
+
+void brakegen_moment_flexural_symmetric__radial(const double *restrict in, double *restrict out)
+{
+    moment_flexural_symmetric__radial(1, in, out);
+}
+
+void brakegen_moment_flexural_symmetric__radial_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_symmetric__radial(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_antisymmetric__radial: 60 operations after CSE (297 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_antisymmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
+        trig_x1[p] = half_arc*order;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double sinc_1 = trig_sinc1[p];
+        const double t0 = sin_order_h/tanh_lam3h_i;
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2/((order*order) + t1);
+        const double t3 = half_arc*sinc_0;
+        const double t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t5 = c_i*(t3 - t4) - t2*(cos_order_h*order - lam3_i*t0);
+        const double t6 = 2*sinc_1;
+        const double t7 = t6/t1;
+        const double t8 = c_i*sin_lam1h_i*t6/(lam1_i*lam1_i);
+        const double t9 = offset/radius;
+        const double t10 = t2*(cos_order_h*lam3_i + order*t0);
+        const double t11 = t10/lam3_i;
+        const double t12 = c_i*(t3 + t4);
+        const double t13 = t12/lam1_i;
+        const double t14 = lam1_i*t12*t9 + lam3_i*t10*t9 + t11*t9 + t11 - t13*t9 - t13 - t7*t9 - t7 + t8*t9 + t8;
+        /* gap_sin */
+        out[0] = cos_order_mid*t5;
+        /* gap_cos */
+        out[1] = -sin_order_mid*t5;
+        /* slip_sin */
+        out[2] = sin_order_mid*t14;
+        /* slip_cos */
+        out[3] = cos_order_mid*t14;
+    }
+}
+
+void brakegen_moment_flexural_antisymmetric__radial(const double *restrict in, double *restrict out)
+{
+    moment_flexural_antisymmetric__radial(1, in, out);
+}
+
+void brakegen_moment_flexural_antisymmetric__radial_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_antisymmetric__radial(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_rigid_x: 18 operations after CSE (53 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_rigid_x(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 1];
+        trig_x0[p] = half_arc*(order - 1);
+        trig_x1[p] = half_arc;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 1];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 2];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 3];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 4];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p + 5];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t0 = half_arc*sinc_0;
+        const double t1 = (cos_1*sin_order_h + cos_order_h*sin_1)/(order + 1);
+        const double t2 = t0 + t1;
+        const double t3 = t0 - t1;
+        /* gap_sin */
+        out[0] = sin_order_mid*t2;
+        /* gap_cos */
+        out[1] = cos_order_mid*t2;
+        /* slip_sin */
+        out[2] = cos_order_mid*t3;
+        /* slip_cos */
+        out[3] = -sin_order_mid*t3;
+    }
+}
+
+void brakegen_moment_rigid_x(const double *restrict in, double *restrict out)
+{
+    moment_rigid_x(1, in, out);
+}
+
+void brakegen_moment_rigid_x_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_rigid_x(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_RIGID_X_N_INPUTS * p, out + BRAKEGEN_MOMENT_RIGID_X_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_rigid_y: 20 operations after CSE (55 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_rigid_y(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 1];
+        trig_x0[p] = half_arc*(order - 1);
+        trig_x1[p] = half_arc;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 1];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 2];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 3];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 4];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p + 5];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double t0 = half_arc*sinc_0;
+        const double t1 = (cos_1*sin_order_h + cos_order_h*sin_1)/(order + 1);
+        const double t2 = t0 - t1;
+        const double t3 = t0 + t1;
+        /* gap_sin */
+        out[0] = cos_order_mid*t2;
+        /* gap_cos */
+        out[1] = -sin_order_mid*t2;
+        /* slip_sin */
+        out[2] = -sin_order_mid*t3;
+        /* slip_cos */
+        out[3] = -cos_order_mid*t3;
+    }
+}
+
+void brakegen_moment_rigid_y(const double *restrict in, double *restrict out)
+{
+    moment_rigid_y(1, in, out);
+}
+
+void brakegen_moment_rigid_y_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_rigid_y(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_RIGID_Y_N_INPUTS * p, out + BRAKEGEN_MOMENT_RIGID_Y_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_rigid_rotation: 10 operations after CSE (28 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_rigid_rotation(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
+        const double order = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 3];
+        trig_x0[p] = half_arc*order;
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 2];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 4];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p + 5];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = 2*half_arc*sinc_0*(offset + radius);
+        /* gap_sin */
+        out[0] = 0.0;
+        /* gap_cos */
+        out[1] = 0.0;
+        /* slip_sin */
+        out[2] = -sin_order_mid*t0;
+        /* slip_cos */
+        out[3] = -cos_order_mid*t0;
+    }
+}
+
+void brakegen_moment_rigid_rotation(const double *restrict in, double *restrict out)
+{
+    moment_rigid_rotation(1, in, out);
+}
+
+void brakegen_moment_rigid_rotation_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_rigid_rotation(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_RIGID_ROTATION_N_INPUTS * p, out + BRAKEGEN_MOMENT_RIGID_ROTATION_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_symmetric__paper: 49 operations after CSE (224 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_symmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = cos_order_h*tanh_lam3h_i;
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2/((order*order) + t1);
+        const double t3 = half_arc*sinc_0;
+        const double t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t5 = c_i*lam1_i*(t3 - t4) + lam3_i*t2*(-lam3_i*sin_order_h + order*t0);
+        const double t6 = t2*(lam3_i*t0 + order*sin_order_h);
+        const double t7 = (1.0/radius);
+        const double t8 = offset*t7;
+        const double t9 = t6*t8;
+        const double t10 = t3 + t4;
+        const double t11 = c_i*t10;
+        const double t12 = c_i*(lam1_i*lam1_i)*offset*t10*t7 - t1*t9 - t11*t8 - t11 - t6 - t9;
+        /* gap_sin */
+        out[0] = cos_order_mid*t5;
+        /* gap_cos */
+        out[1] = -sin_order_mid*t5;
+        /* slip_sin */
+        out[2] = sin_order_mid*t12;
+        /* slip_cos */
+        out[3] = cos_order_mid*t12;
+    }
+}
+
+void brakegen_moment_flexural_symmetric__paper(const double *restrict in, double *restrict out)
+{
+    moment_flexural_symmetric__paper(1, in, out);
+}
+
+void brakegen_moment_flexural_symmetric__paper_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_symmetric__paper(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p);
+    }
+}
+
+/*
+ * moment_flexural_antisymmetric__paper: 47 operations after CSE (226 as derived), for n <= BRAKEGEN_BLOCK
+ * points: (1) per point, the arguments of the calls;
+ * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
+ */
+static void moment_flexural_antisymmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
+{
+    double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
+    size_t p;
+    for (p = 0; p < n; ++p) {
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
+        trig_x0[p] = half_arc*(lam1_i - order);
+    }
+    brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) {
+        double *restrict out = block_out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
+        const double half_arc = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
+        const double radius = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 1];
+        const double offset = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 2];
+        const double lam1_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
+        const double lam3_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
+        const double c_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
+        const double order = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
+        const double sin_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
+        const double cos_lam1h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 8];
+        const double tanh_lam3h_i = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 9];
+        const double sin_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 10];
+        const double cos_order_h = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 11];
+        const double sin_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 12];
+        const double cos_order_mid = in[BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 13];
+        const double sinc_0 = trig_sinc0[p];
+        const double t0 = sin_order_h/tanh_lam3h_i;
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2/((order*order) + t1);
+        const double t3 = half_arc*sinc_0;
+        const double t4 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t5 = c_i*lam1_i*(t3 + t4) + lam3_i*t2*(cos_order_h*lam3_i + order*t0);
+        const double t6 = t2*(cos_order_h*order - lam3_i*t0);
+        const double t7 = offset/radius;
+        const double t8 = t6*t7;
+        const double t9 = c_i*(t3 - t4);
+        const double t10 = t7*t9;
+        const double t11 = (lam1_i*lam1_i)*t10 + t1*t8 - t10 + t6 + t8 - t9;
+        /* gap_sin */
+        out[0] = -sin_order_mid*t5;
+        /* gap_cos */
+        out[1] = -cos_order_mid*t5;
+        /* slip_sin */
+        out[2] = cos_order_mid*t11;
+        /* slip_cos */
+        out[3] = -sin_order_mid*t11;
+    }
+}
+
+void brakegen_moment_flexural_antisymmetric__paper(const double *restrict in, double *restrict out)
+{
+    moment_flexural_antisymmetric__paper(1, in, out);
+}
+
+void brakegen_moment_flexural_antisymmetric__paper_batch(size_t n, const double *restrict in, double *restrict out)
+{
+    size_t p;
+    for (p = 0; p < n; p += BRAKEGEN_BLOCK) {
+        moment_flexural_antisymmetric__paper(n - p < BRAKEGEN_BLOCK ? n - p : BRAKEGEN_BLOCK,
+            in + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p, out + BRAKEGEN_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p);
+    }
+}

@@ -12,8 +12,21 @@ package ``brakegen_blocks``):
   ``ring_sin``, ``ring_cos``, ``breathing``) and slot values (shoe λ1, λ3 and the shape
   coefficient c; drum order S and amplitudes X, Y), per design;
 - on each shoe's arc, every ordered pair (row i, column j) of the coordinates that move it (that
-  shoe's and the drum's) is one *arc block* of kind ``arc_<type i>__<type j>[__<shoe field>]``:
-  its A and B (and, for two shoe coordinates, M and K) add to entry (i, j);
+  shoe's and the drum's) is one *arc block*: its A and B (and, for two shoe coordinates, M and
+  K) go to entry (i, j). Two shoe coordinates: the kind ``arc_<type i>__<type j>[__<shoe
+  field>]``; M, K and A are symmetric, so a kind with only those is evaluated for i ≤ j (and
+  its transposed kind not at all) and mirrored;
+- a pair with a drum coordinate is *factored* (the factored kinds of ``kinds.py``): a drum
+  coordinate's gap g = −u and slip w = v^c are one atom sin(Sφ) or cos(Sφ) times a coefficient
+  (``drum_weights_<type>``, per coordinate and design), so drum × drum A = −g_i g_j ∫ atom·atom
+  and B = w_i g_j ∫ atom·atom, where the atom products reduce (product to sum) to ∫ cos kφ and
+  ∫ sin kφ at the integer frequencies k = |S ± S′| (``arc_trig_integral``: 25 frequencies
+  instead of 47² pairs, summed over both arcs since the coefficients are the arcs' own);
+  shoe × drum A, B are the drum coefficient times a moment ∫ g_i·atom, ∫ w_i·atom of the shoe
+  coordinate at the drum order (``moment_<type>[__<field>]``, per shoe coordinate and order,
+  its sin/cos/tanh computed once per coordinate and per order and passed in). A kernel point
+  per (coordinate, order) or per frequency instead of one per pair: 904 points per design for
+  the 77-coordinate reference basis instead of 7633 (``bench/ritz_assembly.py``);
 - the drum's own M and K are *circle blocks* ``circle_<type>`` between coordinates of one type and
   order (others are orthogonal over the circle); K_membrane counts for the extensible drum only;
 - a support spring (k_r, k_t) at a shoe end adds k_r u_i u_j + k_t v_i v_j to K_sup, with u, v
@@ -21,11 +34,14 @@ package ``brakegen_blocks``):
 
 The pairs are grouped by kind — over both arcs and every design — and each kind's kernel is called
 once with arrays (a loop over kinds, none over entries); structurally zero outputs and kinds are
-skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every index comes from the layout, never a
-literal; the grouping of a layout is computed once and cached.
+skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every entry is filled by one assignment
+from precomputed flat indices (each is one pair on one arc: no addition, no ``np.add.at``).
+Every index comes from the layout, never a literal; the plan of a layout is computed once and
+cached (the last layout by identity).
 
 Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
-call per shoe and family for all its modes and the designs' distinct arcs), the extensible
+call per family for all its modes and the designs' distinct arcs; remembered for a few distinct
+arcs, :data:`CACHED_ARCS`), the extensible
 drum's amplitudes from the same 2×2 eigenproblem as
 :func:`brakegen.ritz_quadrature.drum_amplitudes`, solved for all designs at once.
 
@@ -105,7 +121,13 @@ class Designs:
                 return b.lining.contact_radius if name == "contact_radius" else b.lining.stiffness
             return getattr(getattr(b, part), name)
 
-        return cls({k: np.array([get(b, k) for b in brakes]) for k in KEYS}, methods.pop())
+        values = {k: np.array([float(get(b, k)) for b in brakes]) for k in KEYS}
+        if all(np.isfinite(v).all() and (k.endswith(".mid") or (v > 0.0).all()) for k, v in values.items()):
+            out = object.__new__(cls)  # the checks of __post_init__ hold: skip its copies
+            object.__setattr__(out, "values", values)
+            object.__setattr__(out, "method", methods.pop())
+            return out
+        return cls(values, methods.pop())  # its message names the bad value
 
     def replace(self, **values) -> "Designs":
         """A copy with some values replaced (keyword: the key with "." as "__", e.g.
@@ -150,14 +172,13 @@ def end_kind_name(t: str, shoe_field: str) -> str:
 
 @dataclass(frozen=True)
 class _Call:
-    """One kernel call: ``kind``, the pairs' arc (index into SHOES), row and column coordinates,
-    and per arc the slice of the pairs on it (pairs within one arc are distinct)."""
+    """One kernel call: ``kind``, the pairs' arc (index into SHOES), row and column coordinates
+    (pairs within one arc are distinct) and the live outputs."""
 
     kind: str
     arc: np.ndarray
     rows: np.ndarray
     cols: np.ndarray
-    spans: tuple[tuple[int, int], ...]
     outputs: tuple[str, ...]  # the outputs that are not structurally zero
 
 
@@ -167,28 +188,163 @@ def _live_outputs(kind: str) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
+class _Drum:
+    """The factored drum terms of a layout (``derivations/blocks/kinds.py``, factored kinds).
+
+    Atoms: sin(Sφ), cos(Sφ) for every drum order S of the layout, atom ``2·r + t`` for the r-th
+    order (t = 0 sin, 1 cos). Each drum coordinate's gap and slip are one atom times a
+    coefficient (``drum_weights_<type>``): ``weights`` lists per drum type its kernel, the
+    positions (into ``coords``) of its coordinates and the live outputs; ``gap_atom`` and
+    ``slip_atom`` the atom of each coordinate (any for the breathing one, whose slip is 0).
+    ``frequencies``: the integer k = |S − S′| and S + S′ of every pair of orders; the integral
+    of a product of two atoms is ½(±∫ f(k₋φ) ± ∫ f(k₊φ)) (product to sum), two rows of a table
+    of the signed frequency integrals (``dd_*``). ``moments``: per shoe coordinate type its kernel, the
+    layout indices of its coordinates, their arcs and the live outputs; the shoe coordinates'
+    positions in the moment table are ``shoe_coords``."""
+
+    coords: np.ndarray
+    orders: np.ndarray
+    weights: tuple
+    gap_atom: np.ndarray
+    slip_atom: np.ndarray
+    frequencies: np.ndarray
+    moments: tuple
+    shoe_coords: np.ndarray
+    shoe_arc: np.ndarray
+    # flat (i·n + j) targets and rows of the integral table, in one order, for _factored's
+    # gathers: drum × drum A on i ≤ j (and its mirror), B on every pair
+    dd_upper: tuple
+    dd_upper_target: tuple
+    dd_mirror: np.ndarray
+    dd_gap_gap: tuple
+    dd_target: np.ndarray
+    dd_slip_gap: tuple
+    sd_target: np.ndarray
+    ds_target: np.ndarray
+    sd_gap: np.ndarray
+    ds_slip: np.ndarray
+    sd_drum: np.ndarray
+
+
+@dataclass(frozen=True)
 class _Plan:
     """Everything :func:`_assemble` needs of a layout, computed once per layout (cached):
 
-    the kernel calls (``arcs``, ``circles``, ``ends``); ``scatter[m][a]``: the flat entries
-    (i·n + j) of matrix m that the arc calls' live outputs fill on arc a, in call order (distinct
-    within one arc, so one fancy-index addition per matrix and arc takes them all);
-    ``circle_scatter``: the same for the circle calls (each drum pair in one kind); the drum's
-    coordinates; per (shoe, family) the flexural coordinates and their mode numbers; each shoe's
-    coordinates."""
+    the kernel calls of the shoe × shoe arc blocks (``arcs``; per call ``mirrors``: per output
+    the pairs whose transposed entry takes the same value), ``circles`` and ``ends``;
+    ``scatter[m]``: the flat entries (i·n + j) of matrix m that the arc calls' live outputs
+    and their mirrors fill, in call order (all distinct, so one fancy-index assignment per
+    matrix takes them all); ``circle_scatter``: the same for the circle calls (each drum
+    pair in one kind); ``factored``: the blocks with a drum coordinate (:class:`_Drum`); the
+    drum's coordinates; per (shoe, family) the flexural coordinates and their mode numbers;
+    each shoe's coordinates."""
 
     arcs: tuple[_Call, ...]
+    mirrors: tuple[dict, ...]
     circles: tuple[_Call, ...]
     ends: tuple[_Call, ...]
     scatter: dict
     circle_scatter: np.ndarray
+    factored: _Drum | None
     drum: np.ndarray
     flexural: tuple[tuple[str, str, np.ndarray, tuple[int, ...]], ...]
     shoe: dict
 
 
-@lru_cache(maxsize=64)
+_ATOMS = ("sin", "cos")
+
+
+def _live_one(kind: str, prefix: str) -> str | None:
+    """The one live output of ``kind`` named ``prefix`` + an atom (None if all are zero)."""
+    live = [o for o in _live_outputs(kind) if o.startswith(prefix)]
+    if len(live) > 1:
+        raise AssertionError(f"{kind}: more than one live {prefix}* output; the factored plan needs one")
+    return live[0] if live else None
+
+
+def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict) -> _Drum | None:
+    if not drum:
+        return None
+    n = layout.size
+    orders = np.array(sorted({layout[i].order for i in drum}), dtype=np.intp)
+    where = {int(S): r for r, S in enumerate(orders)}
+    n_atoms = 2 * orders.size
+    gap_atom = np.zeros(len(drum), np.intp)
+    slip_atom = np.zeros(len(drum), np.intp)
+    weights = []
+    for t in dict.fromkeys(types[i] for i in drum):
+        kind = f"drum_weights_{t}"
+        pos = np.array([p for p, i in enumerate(drum) if types[i] == t], dtype=np.intp)
+        gap, slip = _live_one(kind, "gap_on_"), _live_one(kind, "slip_on_")
+        for p in pos:
+            r = where[layout[drum[p]].order]
+            gap_atom[p] = 2 * r + _ATOMS.index(gap.rpartition("_")[2])
+            if slip is not None:
+                slip_atom[p] = 2 * r + _ATOMS.index(slip.rpartition("_")[2])
+        weights.append((kind, pos, gap, slip))
+    # product-to-sum: t(Sφ) t′(S′φ) = ½[c₋ f(k₋φ) + c₊ f(k₊φ)] with k∓ = S ∓ S′ (∫ sin of a
+    # negative k is −∫ sin of |k|): per atom pair (a, b) the two frequencies, which integral
+    # (cos or sin) and the signs
+    S_a = np.repeat(orders, 2)
+    t_a = np.tile(np.arange(2), orders.size)  # 0 sin, 1 cos
+    Sa, Sb = np.meshgrid(S_a, S_a, indexing="ij")
+    ta, tb = np.meshgrid(t_a, t_a, indexing="ij")
+    k_minus, k_plus = np.abs(Sa - Sb), Sa + Sb
+    frequencies = np.unique(np.concatenate([k_minus.ravel(), k_plus.ravel()]))
+    fm, fp = np.searchsorted(frequencies, k_minus), np.searchsorted(frequencies, k_plus)
+    sign = np.sign(Sa - Sb)
+    use_sin = ta != tb  # sin·cos and cos·sin integrate sin of k∓; sin·sin and cos·cos cos of k∓
+    c_minus = np.where(use_sin, np.where(ta == 0, sign, -sign), 1).ravel()
+    c_plus = np.where(use_sin, 1, np.where(ta == 0, -1, 1)).ravel()
+    # as rows of the table [½∫cos; −½∫cos; ½∫sin; −½∫sin; 0] (5 blocks of the K frequencies,
+    # the last one row): an atom pair's integral is the sum of two rows
+    K = frequencies.size
+    base = np.where(use_sin.ravel(), 2 * K, 0)
+    first = np.where(c_minus == 0, 4 * K, base + fm.ravel() + np.where(c_minus < 0, K, 0))
+    second = base + fp.ravel() + np.where(c_plus < 0, K, 0)
+    d = np.array(drum, dtype=np.intp)
+    upper_i, upper_j = np.triu_indices(len(drum))
+    gap_gap = gap_atom[upper_i] * n_atoms + gap_atom[upper_j]
+    slip_gap = (slip_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
+    dd_upper = (d[upper_i] * n + d[upper_j], d[upper_j] * n + d[upper_i])
+    shoe_coords = np.concatenate([shoe[name] for name in SHOES]).astype(np.intp)
+    shoe_arc = np.concatenate([np.full(shoe[name].size, a, np.intp) for a, name in enumerate(SHOES)])
+    pos_of = {int(i): p for p, i in enumerate(shoe_coords)}
+    moments = []
+    for t in dict.fromkeys(types[int(i)] for i in shoe_coords):
+        kind = "moment_" + t + (f"__{layout.shoe_field}" if _flex(t) else "")
+        rows = np.array([i for i in shoe_coords if types[int(i)] == t], dtype=np.intp)
+        moments.append((kind, rows, np.array([pos_of[int(i)] for i in rows], np.intp), _live_outputs(kind)))
+    sp_, dp = np.meshgrid(np.arange(shoe_coords.size), np.arange(len(drum)), indexing="ij")
+    return _Drum(
+        coords=d, orders=orders, weights=tuple(weights), gap_atom=gap_atom, slip_atom=slip_atom,
+        frequencies=frequencies.astype(float), moments=tuple(moments),
+        shoe_coords=shoe_coords, shoe_arc=shoe_arc, dd_upper=(upper_i, upper_j), dd_upper_target=dd_upper,
+        dd_mirror=np.flatnonzero(upper_i < upper_j),
+        dd_gap_gap=(first[gap_gap], second[gap_gap]), dd_target=(d[:, None] * n + d[None, :]).ravel(),
+        dd_slip_gap=(first[slip_gap], second[slip_gap]),
+        sd_target=(shoe_coords[sp_] * n + d[dp]).ravel(), ds_target=(d[dp] * n + shoe_coords[sp_]).ravel(),
+        sd_gap=(sp_ * n_atoms + gap_atom[dp]).ravel(), ds_slip=(sp_ * n_atoms + slip_atom[dp]).ravel(),
+        sd_drum=dp.ravel())
+
+
+_LAST_PLAN: tuple = (None, None)  # (layout, plan) of the last call: no hash of the layout's Dofs
+
+
 def _plan(layout: DofLayout) -> _Plan:
+    """The :class:`_Plan` of ``layout`` (cached; the last one by identity, others by equality).
+    One tuple, read and replaced whole: safe when threads assemble different layouts."""
+    global _LAST_PLAN
+    last = _LAST_PLAN
+    if last[0] is layout:
+        return last[1]
+    plan = _plan_of(layout)
+    _LAST_PLAN = (layout, plan)
+    return plan
+
+
+@lru_cache(maxsize=64)
+def _plan_of(layout: DofLayout) -> _Plan:
     """The :class:`_Plan` of ``layout``: the pairs of every kind, from the layout's lookups."""
     n = layout.size
     types = [coordinate_type(d) for d in layout]
@@ -196,23 +352,51 @@ def _plan(layout: DofLayout) -> _Plan:
     shoe = {name: layout.indices(component=name) for name in SHOES}
     arc_pairs: dict[str, list[list[tuple[int, int]]]] = {}
     for a, name in enumerate(SHOES):
-        on_arc = [int(i) for i in shoe[name]] + drum
+        on_arc = [int(i) for i in shoe[name]]  # pairs with a drum coordinate: the factored kinds
         for i in on_arc:
             for j in on_arc:
                 kind = arc_kind_name(types[i], types[j], layout.shoe_field)
                 arc_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((i, j))
-    arc_calls = []
+    # M, K and A are symmetric (A = −∫ g g, over one arc): a kind whose live outputs are all
+    # symmetric is evaluated for i ≤ j only (same types) and its transpose kind not at all; the
+    # mirrored entries take the same values (``mirror``). B (∫ w g) is not symmetric.
+    symmetric = {"M", "K", "A"}
+    arc_calls, mirrors = [], []
     for kind, per_arc in arc_pairs.items():
         live = _live_outputs(kind)
-        if live:
-            arc_calls.append(_calls_of(kind, per_arc, live))
-    scatter: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in SHOES] for m in ("M", "K", "A", "B")}
-    for call in arc_calls:
+        if not live:
+            continue
+        ti, _, rest = kind[4:].partition("__")
+        tj = rest.partition("__")[0]
+        other = arc_kind_name(tj, ti, layout.shoe_field)
+        if ti != tj and other in arc_pairs and set(live) <= symmetric and set(live) <= set(_live_outputs(other)) \
+                and other < kind:
+            continue  # the transpose of `other`, which is evaluated (other < kind: one of the two)
+        mirror_kind = ti != tj and other in arc_pairs and set(_live_outputs(other)) <= symmetric \
+            and set(_live_outputs(other)) <= set(live) and kind < other
+        if ti == tj and set(live) <= symmetric:
+            per_arc = [[(i, j) for i, j in pairs if i <= j] for pairs in per_arc]
+        call = _calls_of(kind, per_arc, live)
+        arc_calls.append(call)
+        if ti == tj and set(live) <= symmetric:
+            sel = np.flatnonzero(call.rows < call.cols)
+            mirrors.append({name: sel for name in live})
+        elif mirror_kind:
+            mirrors.append({name: np.arange(call.rows.size) for name in _live_outputs(other)})
+        else:
+            mirrors.append({})
+    # flat targets (i·n + j) of every live output, then of its mirrored entries, in call order:
+    # all distinct (an entry is one pair on one arc), so one assignment per matrix fills them
+    scatter: dict[str, list[np.ndarray]] = {m: [] for m in ("M", "K", "A", "B")}
+    for call, mirror in zip(arc_calls, mirrors):
         for name in call.outputs:
-            for a, (lo, hi) in enumerate(call.spans):
-                scatter[name][a].append(call.rows[lo:hi] * n + call.cols[lo:hi])
-    scatter = {m: [np.concatenate(p) if p else np.zeros(0, np.intp) for p in per_arc]
-               for m, per_arc in scatter.items()}
+            scatter[name].append(call.rows * n + call.cols)
+            if name in mirror:
+                sel = mirror[name]
+                scatter[name].append(call.cols[sel] * n + call.rows[sel])
+    scatter = {m: np.concatenate(p) if p else np.zeros(0, np.intp) for m, p in scatter.items()}
+    for m, idx in scatter.items():
+        assert np.unique(idx).size == idx.size, f"{m}: an entry filled twice"
     circle_pairs: dict[str, list[tuple[int, int]]] = {}
     for i in drum:
         for j in drum:
@@ -233,21 +417,18 @@ def _plan(layout: DofLayout) -> _Plan:
             idx = layout.indices(component=name, kind="flexural", family=family)
             if idx.size:
                 flexural.append((name, family, idx, tuple(layout[int(i)].mode for i in idx)))
-    return _Plan(tuple(arc_calls), circle_calls, end_calls, scatter, circle_scatter,
-                 np.array(drum, dtype=np.intp), tuple(flexural), shoe)
+    return _Plan(tuple(arc_calls), tuple(mirrors), circle_calls, end_calls, scatter, circle_scatter,
+                 _drum_plan(layout, types, drum, shoe), np.array(drum, dtype=np.intp), tuple(flexural), shoe)
 
 
 def _calls_of(kind: str, per_arc: list[list[tuple[int, int]]], live) -> _Call:
-    arcs, rows, cols, spans = [], [], [], []
-    start = 0
+    arcs, rows, cols = [], [], []
     for a, pairs in enumerate(per_arc):
         arcs += [a] * len(pairs)
         rows += [p[0] for p in pairs]
         cols += [p[1] for p in pairs]
-        spans.append((start, start + len(pairs)))
-        start += len(pairs)
     as_int = lambda v: np.array(v, dtype=np.intp)  # noqa: E731
-    return _Call(kind, as_int(arcs), as_int(rows), as_int(cols), tuple(spans), tuple(live))
+    return _Call(kind, as_int(arcs), as_int(rows), as_int(cols), tuple(live))
 
 
 # --------------------------------------------------------------------------- per-design values
@@ -289,13 +470,32 @@ def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) ->
     return X, Y
 
 
+#: At most this many distinct arcs are solved through the cache of :func:`_solved` (one brake's
+#: or a few designs' arcs: the same arcs come back in sweeps and material studies).
+CACHED_ARCS = 8
+
+
+@lru_cache(maxsize=256)
+def _solved(arcs: tuple[float, ...], modes: tuple[int, ...], family: str, method: str):
+    lam1, lam3 = shoe_beam.characteristic_values(np.array(arcs)[None, :], np.asarray(modes)[:, None],
+                                                 family=family, method=method)
+    lam1, lam3 = np.asarray(lam1), np.asarray(lam3)
+    lam1.flags.writeable = lam3.flags.writeable = False  # shared by every caller of the cache
+    return lam1, lam3
+
+
 def characteristic_values(arc: np.ndarray, modes: Sequence[int], family: str, method: str
                           ) -> tuple[np.ndarray, np.ndarray]:
     """(λ1, λ3), arrays (len(modes), N), of one shoe's modes of one family over the designs'
-    arcs (rad): :func:`brakegen.shoe.characteristic_values` (vectorised) on the distinct arcs."""
+    arcs (rad): :func:`brakegen.shoe.characteristic_values` (vectorised) on the distinct arcs —
+    remembered for up to :data:`CACHED_ARCS` distinct arcs (a pure function of the arc, the
+    modes, the family and the method)."""
     unique, where = np.unique(arc, return_inverse=True)
-    lam1, lam3 = shoe_beam.characteristic_values(unique[None, :], np.asarray(modes)[:, None],
-                                                 family=family, method=method)
+    if unique.size <= CACHED_ARCS:
+        lam1, lam3 = _solved(tuple(unique.tolist()), tuple(int(m) for m in modes), family, method)
+    else:
+        lam1, lam3 = shoe_beam.characteristic_values(unique[None, :], np.asarray(modes)[:, None],
+                                                     family=family, method=method)
     return np.asarray(lam1)[:, where], np.asarray(lam3)[:, where]
 
 
@@ -355,6 +555,90 @@ def _arguments(call: _Call, coord, arc, drum) -> list[np.ndarray]:
 # --------------------------------------------------------------------------- assembly
 
 
+def _factored(plan: _Drum, coord, arc, drum, N: int, flat: dict) -> None:
+    """A and B entries of every pair with a drum coordinate, added into ``flat`` ((n·n, N) per
+    matrix): A = −∫ g_i g_j and B = ∫ w_i g_j with each drum field one atom times its
+    coefficient (:class:`_Drum`)."""
+    K = brakegen_blocks.KERNELS
+    n_drum, n_atoms = plan.coords.size, 2 * plan.orders.size
+    gap = np.empty((n_drum, N))
+    slip = np.zeros((n_drum, N))
+    for kind, pos, g, w in plan.weights:
+        rows = plan.coords[pos]
+        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"],
+                          K[kind](*_factor_arguments(kind, rows, coord, arc, drum))))
+        gap[pos] = values[g]
+        if w is not None:
+            slip[pos] = values[w]
+    # ∫ cos kφ, ∫ sin kφ over both arcs (the drum's coefficients are the same on both)
+    ic, is_ = K["arc_trig_integral"](arc["half_arc"][:, None, :], arc["mid"][:, None, :],
+                                     plan.frequencies[None, :, None])
+    half = 0.5 * np.concatenate([ic.sum(axis=0), is_.sum(axis=0)])
+    table = np.concatenate([half[:plan.frequencies.size], -half[:plan.frequencies.size],
+                            half[plan.frequencies.size:], -half[plan.frequencies.size:], np.zeros((1, N))])
+    # (each entry below is filled here only: assignments, no read of the zeros)
+    i, j = plan.dd_upper
+    first, second = plan.dd_gap_gap
+    a = (gap[i] * -gap[j]) * (table[first] + table[second])  # A is symmetric: i ≤ j, then mirrored
+    flat["A"][plan.dd_upper_target[0]] = a
+    flat["A"][plan.dd_upper_target[1][plan.dd_mirror]] = a[plan.dd_mirror]
+    first, second = plan.dd_slip_gap
+    flat["B"][plan.dd_target] = (slip[:, None, :] * gap[None, :, :]).reshape(-1, N) * (table[first] + table[second])
+    if not plan.shoe_coords.size:
+        return
+    m_gap = np.zeros((plan.shoe_coords.size, n_atoms, N))
+    m_slip = np.zeros((plan.shoe_coords.size, n_atoms, N))
+    # the moments' shared values per order and arc (2, orders, N): computed once, not per pair
+    S = plan.orders.astype(float)[None, :, None]
+    Sh, SP = S * arc["half_arc"][:, None, :], S * arc["mid"][:, None, :]
+    per_order = {"sin_order_h": np.sin(Sh), "cos_order_h": np.cos(Sh),
+                 "sin_order_mid": np.sin(SP), "cos_order_mid": np.cos(SP)}
+    for kind, rows, pos, live in plan.moments:
+        arcs = plan.shoe_arc[pos]
+        args = _factor_arguments(kind, rows, coord, arc, drum, arcs, plan.orders, per_order)
+        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"], K[kind](*args)))
+        for name in live:
+            field, _, atom = name.partition("_")
+            (m_gap if field == "gap" else m_slip)[pos, _ATOMS.index(atom)::2] = values[name]
+    m_gap, m_slip = m_gap.reshape(-1, N), m_slip.reshape(-1, N)
+    g_d = gap[plan.sd_drum]
+    a = -g_d * m_gap[plan.sd_gap]
+    flat["A"][plan.sd_target] = a
+    flat["A"][plan.ds_target] = a
+    flat["B"][plan.sd_target] = g_d * m_slip[plan.sd_gap]
+    flat["B"][plan.ds_target] = slip[plan.sd_drum] * m_gap[plan.ds_slip]
+
+
+#: The moment kinds' per-coordinate shared values (derivations/blocks/kinds.py, SHARED): the
+#: function and the slot value whose product with the half arc it takes.
+_PER_COORDINATE = {"sin_lam1h_i": (np.sin, "lam1"), "cos_lam1h_i": (np.cos, "lam1"), "tanh_lam3h_i": (np.tanh, "lam3")}
+
+
+def _factor_arguments(kind, rows, coord, arc, drum, arcs=None, orders=None, per_order=None) -> list[np.ndarray]:
+    """Arguments of a weights kernel (rows: drum coordinates, (rows, N)) or a moment kernel
+    (rows: shoe coordinates on ``arcs``, against every drum order: (rows, orders, N); the
+    per-order shared values from ``per_order``, (2 arcs, orders, N))."""
+    out = []
+    moment = arcs is not None
+    for name in brakegen_blocks.SIGNATURES[kind]["arguments"]:
+        stem, _, slot = name.rpartition("_")
+        if name in _PER_COORDINATE:
+            fn, value = _PER_COORDINATE[name]
+            out.append(fn(coord[value][rows] * arc["half_arc"][arcs])[:, None, :])
+        elif per_order is not None and name in per_order:
+            out.append(per_order[name][arcs])
+        elif slot == "i" and stem in coord:
+            v = coord[stem][rows]
+            out.append(v[:, None, :] if moment else v)
+        elif name == "order":
+            out.append(orders.astype(float)[None, :, None])
+        elif moment:
+            out.append(arc[name][arcs][:, None, :])
+        else:  # drum_radius, drum_offset: the same on both arcs; half_arc of a kernel without arguments
+            out.append(arc[name][:1])
+    return out
+
+
 def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -> tuple[np.ndarray, ...]:
     """M, K, K_sup, A, B of every design, each (N, n, n)."""
     if friction_at not in FRICTION_AT:
@@ -367,17 +651,19 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
     plan = _plan(layout)
     coord, arc, drum = _tables(designs, layout, friction_at)
-    pieces: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in SHOES] for m in plan.scatter}
-    for call in plan.arcs:
+    pieces: dict[str, list[np.ndarray]] = {m: [] for m in plan.scatter}
+    for call, mirror in zip(plan.arcs, plan.mirrors):
         values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
                           brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
         for name in call.outputs:
-            for a, (lo, hi) in enumerate(call.spans):
-                pieces[name][a].append(values[name][lo:hi])
-    for name, per_arc in pieces.items():
-        for a, p in enumerate(per_arc):
-            if p:  # the plan's entries of this arc, in the same order: distinct, one addition
-                mats[name][plan.scatter[name][a]] += np.concatenate(p)
+            pieces[name].append(values[name])
+            if name in mirror:
+                pieces[name].append(values[name][mirror[name]])
+    for name, p in pieces.items():
+        if p:  # the plan's entries in the same order: distinct, untouched by anything else
+            mats[name][plan.scatter[name]] = np.concatenate(p)
+    if plan.factored is not None:
+        _factored(plan.factored, coord, arc, drum, N, mats)
     extensible = layout.drum == "extensible"
     m_parts, k_parts = [], []
     for call in plan.circles:
@@ -386,9 +672,9 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
         m_parts.append(values["M"])
         k = values["K_bending"] + (values["K_membrane"] if extensible else 0.0)
         k_parts.append(k)
-    if m_parts:
-        mats["M"][plan.circle_scatter] += np.concatenate(m_parts)
-        mats["K"][plan.circle_scatter] += np.concatenate(k_parts)
+    if m_parts:  # drum × drum entries: no arc kind fills M or K there
+        mats["M"][plan.circle_scatter] = np.concatenate(m_parts)
+        mats["K"][plan.circle_scatter] = np.concatenate(k_parts)
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
     out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
@@ -421,9 +707,9 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
     M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). The matrices are views with the
     designs innermost in memory (``np.ascontiguousarray(system.M[k])`` for one design's own
-    contiguous copy). Memory: 5·N·n² doubles for the matrices plus the largest kind's arguments
-    and temporaries (pairs × N); assemble 10⁴ designs of 77 coordinates in chunks of a few
-    hundred (``bench/ritz_assembly.py``)."""
+    contiguous copy). Memory: 5·N·n² doubles for the matrices plus temporaries of about the
+    size of one (n², N) matrix (the drum × drum products); assemble 10⁴ designs of 77
+    coordinates in chunks of a few hundred (``bench/ritz_assembly.py``)."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
     M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports)
