@@ -6,25 +6,28 @@ from brakegen.commands._args import add_json_flag, add_params_flag, output_file
 
 HELP = "fit free parameters to measured mu = 0 frequencies (model updating)"
 DESCRIPTION = """\
-Model updating on the paper model: the free parameters (--free KEY[=LO:HI],..., keys as in
+Model updating (paper or Ritz basis): the free parameters (--free KEY[=LO:HI],..., keys as in
 parameter files and sweep axes, bounds in the file's units; default bounds start/100 .. start*100)
 are fitted so that the model's mu = 0 frequencies match the measured ones, by
 scipy.optimize.least_squares (trust region, within the bounds) on the relative residuals
-w*(f_model - f)/f with the analytic Jacobian (frequency derivatives from the generated
-derivative kernels).
+w*(f_model - f)/f with the Jacobian of the frequency derivatives (Hellmann-Feynman on the
+provider's matrix derivatives, as `brakegen sensitivity`).
 
 --measured F.csv: a header and one row per measured frequency; columns frequency_hz (Hz,
 required), weight (> 0, default 1), drum_order (S of the mode), component (drum, leading or
 trailing: the part with most of the mode's kinetic energy), label (echoed). Each row is paired
-with one model mode (one-to-one, least sum of |ln(f/f_model)|, within its drum order and
-component where given; re-paired at the fit until stable).
+with one model mode (one-to-one, least sum of |ln(f/f_model)| + 0.01*(1 - content affinity),
+within its drum order and component where given — Ritz basis: the mode's dominant ones; the
+content term breaks ties between modes within about 1 % of each other: the row's drum order and
+component shares at first, the content of the previously paired mode on re-pairing; re-paired
+at the fit until stable). Ritz basis: the modes below model.ritz.f_max.
 
 Output: fitted values with standard errors (from the Jacobian: s^2 (J^T J)^-1, s^2 the residual
 variance; not given when there are as many frequencies as free parameters or the parameters are
 not identifiable), residuals per mode, the correlation of the free parameters, and the
 combinations of parameters the frequencies do not determine (e.g. shoe.E with shoe.inertia: only
 E*I enters), reported, not fixed. --out fitted.toml: the brake with the fitted values (a complete
-parameter file that `brakegen params --check` accepts). basis = "ritz": not supported yet.
+parameter file that `brakegen params --check` accepts).
 
 --json schema:
   {"params": FILE|"reference", "fitted": [{"key", "start", "value", "std_error": float|null}],
@@ -91,7 +94,7 @@ def run(args) -> int:
     print()
     print(f"  {'measured Hz':>12} {'model Hz':>10} {'residual':>9}  S  mode  component  label")
     for fm, fmod, (S, i, c), lab in zip(measured.frequency_hz, result.model_hz, result.pairs, measured.label):
-        print(f"  {fm:12.2f} {fmod:10.2f} {100 * (fmod - fm) / fm:+8.2f}% {S:>2} {i + 1:>5}  {c:<9}  {lab}")
+        print(f"  {fm:12.2f} {fmod:10.2f} {100 * (fmod - fm) / fm:+8.2f}% {'-' if S is None else S:>2} {i + 1:>5}  {c:<9}  {lab}")
     print(f"  rms relative residual {100 * rms:.3g} %")
     if len(free) > 1 and not np.isnan(result.correlation).all():
         print()

@@ -6,25 +6,27 @@ from brakegen.commands._args import add_json_flag, add_params_flag, mu_max, outp
 
 HELP = "sensitivities of every onset (mu_c, frequency) to the parameters, ranked; tornado chart"
 DESCRIPTION = """\
-For every drum order with an onset in 0 <= |mu| <= --mu-max (as `brakegen stability` finds it),
-the derivatives of the critical friction coefficient mu_c and of the onset frequency with
+For every onset in 0 <= |mu| <= --mu-max (as `brakegen stability` finds it: paper basis, the
+first onset of every drum order; Ritz basis, every onset of the whole brake below f_max, labelled
+by its content), the derivatives of the critical friction coefficient mu_c and of the onset frequency with
 respect to each parameter key (as in parameter files and sweep axes: lining.E, leading.arc,
 shoe.E, drum.wall, ...), and the normalised sensitivity (p/mu_c)*dmu_c/dp — the percentage
 change of mu_c per percent of p, so that parameters of different units compare ("raise
 lining.E 10 % -> mu_c +x %", linearised). Ranked by |normalised|, largest first.
 
-Derivatives are analytic: generated derivative kernels of M, K, A, B, the chain rule to the
-keys (lambda1, lambda3 by implicit differentiation of the characteristic equation) and the
-implicit function theorem on the onset (undamped: the discriminant of the merging pair;
-damped: Re s = 0). Units: per unit of the key as written in the file (per degree for start and
+Paper basis: generated derivative kernels of M, K, A, B and the chain rule to the keys
+(lambda1, lambda3 by implicit differentiation of the characteristic equation). Ritz basis: the
+exact chain from the keys to the assembler's design values, and the derivative of the assembled
+whole-brake matrices along it by a fourth-order central difference of the batched assembler
+(relative step 1e-4; brakegen.sensitivity.ritz). Both: the implicit function theorem on the
+onset (undamped: the discriminant of the merging pair; damped: Re s = 0). Units: per unit of the key as written in the file (per degree for start and
 arc; Hz per unit for the frequency). An onset at mu = 0 (unstable already) has no derivative
 and is listed with a note. --wrt KEY,...: only these keys (default: drum.*, shoe.*, both shoes'
 start and arc, lining.*). --plot FILE.png|svg|pdf: a tornado chart per onset.
-basis = "ritz" is not supported yet (exit 2).
 
 --json schema:
   {"params": FILE|"reference", "mu_max": float,
-   "onsets": [{"label": "S = 2", "mu_c": float, "frequency_hz": Hz, "note": str,
+   "onsets": [{"label": "S = 2" | "drum S=3" (Ritz: the content), "mu_c": float, "frequency_hz": Hz, "note": str,
                "sensitivities": [{"key", "value", "d_mu_c", "d_frequency_hz", "normalised"}]}]}
 """
 

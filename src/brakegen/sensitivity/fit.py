@@ -3,18 +3,19 @@
 Measured: a CSV with a ``frequency_hz`` column (Hz, > 0) and optionally ``weight`` (> 0,
 default 1), ``drum_order`` (the S the mode belongs to), ``component`` (``drum``, ``leading`` or
 ``trailing``: the part holding most of the mode's kinetic energy) and ``label`` (free text,
-echoed). Each measured frequency is paired with one model mode (μ = 0 frequencies of every drum
-order of the model, paper basis): one-to-one, minimising Σ |ln(f_measured / f_model)|
-(``scipy.optimize.linear_sum_assignment``), among the modes of the given drum order and
-component where they are given;
-the pairing is made on the starting model, and again on the fitted one until it no longer
-changes (at most 5 rounds).
+echoed). Each measured frequency is paired with one model mode (paper basis: the μ = 0
+frequencies of every drum order of the model; Ritz basis: the whole brake's μ = 0 frequencies
+below f_max): one-to-one, minimising Σ |ln(f_measured / f_model)| plus a content tie-break
+(:func:`pair`; ``scipy.optimize.linear_sum_assignment``), among the modes of the given
+(dominant) drum order and component where they are given; the pairing is made on the starting
+model, and again on the fitted one — each row preferring, among modes of close frequency, the
+content of the mode it had — until it no longer changes (at most 5 rounds).
 
 Residuals r_i = w_i (f_model,i − f_i)/f_i (relative, so modes of every frequency weigh alike);
 unknowns x_k = p_k/p_k,start; ``scipy.optimize.least_squares`` (trust region reflective, within
 the bounds) with the analytic Jacobian J_ik = w_i x-scaled df_i/dp_k / f_i (frequency
-derivatives of :func:`brakegen.sensitivity.eigen.frequency_derivatives` from the derivative
-kernels). Covariance of p: s² (JᵀJ)⁻¹ in x, s² = Σ r²/(m − n) (m measured, n free; with
+derivatives of :func:`brakegen.sensitivity.eigen.frequency_derivatives` from the provider's
+matrix derivatives, :mod:`brakegen.sensitivity.paper` or :mod:`brakegen.sensitivity.ritz`). Covariance of p: s² (JᵀJ)⁻¹ in x, s² = Σ r²/(m − n) (m measured, n free; with
 m = n there is no residual to estimate s from, and the standard errors are not given);
 correlation from it. Identifiability: the singular values of the column-normalised J; a
 direction with σ/σ_max < :data:`UNIDENTIFIABLE` is a combination of parameters the frequencies
@@ -42,6 +43,10 @@ UNIDENTIFIABLE = 1e-6
 #: A free parameter whose normalised effect (p/f)·df/dp on every paired frequency is below this
 #: moves no frequency (bad input).
 NO_EFFECT = 1e-9
+
+#: Weight of the content tie-break in the pairing cost (:func:`pair`): a content mismatch costs
+#: as much as a frequency 1 % off, so content decides between modes of close frequency only.
+TIE = 0.01
 
 COLUMNS = ("frequency_hz", "weight", "drum_order", "component", "label")
 COMPONENTS = ("trailing", "leading", "drum")
@@ -192,11 +197,17 @@ def _model(brake: Brake, free: list[Free], values):
     return brake
 
 
-def model_frequencies(brake: Brake, keys) -> tuple[list, np.ndarray, dict]:
-    """μ = 0 frequencies (Hz) of every drum order: (labels [(S, i, dominant component)],
-    f (n,), {key: df (n,)})."""
+def model_frequencies(brake: Brake, keys, contents: list | None = None) -> tuple[list, np.ndarray, dict]:
+    """μ = 0 frequencies (Hz) of the model: (labels [(S, i, dominant component)], f (n,),
+    {key: df (n,)}). Paper basis: every mode of every drum order (i: the mode within its order);
+    Ritz basis: the whole brake's modes below f_max (i: the index among them, S the drum order
+    holding most of the drum's energy). ``contents``: if a list, it receives each mode's content
+    (kinetic-energy shares by name, adding to 1: per drum order and component for the paper
+    basis, per drum order and shoe rigid/flexural part for the Ritz basis) in the same order."""
     import scipy.linalg
 
+    if brake.model.basis == "ritz":
+        return _ritz_frequencies(brake, keys, contents)
     from brakegen.assembly import energy_shares
 
     systems = paper.systems(brake, keys)
@@ -206,26 +217,84 @@ def model_frequencies(brake: Brake, keys) -> tuple[list, np.ndarray, dict]:
         shares = energy_shares(s.M, scipy.linalg.eigh(s.K0, s.M)[1])
         for i in range(len(omega)):
             labels.append((int(S), i, COMPONENTS[int(np.argmax(shares[:, i]))]))
+            if contents is not None:
+                contents.append({f"S={S} {c}": float(shares[k, i]) for k, c in enumerate(COMPONENTS)})
         f.append(omega / (2 * math.pi))
         for k in keys:
             df[k].append(dw[k] / (2 * math.pi))
     return labels, np.concatenate(f), {k: np.concatenate(v) for k, v in df.items()}
 
 
-def pair(measured: Measured, labels, f_model) -> list[int]:
-    """Model mode index for each measured row (one-to-one, least Σ |ln ratio|)."""
+def _ritz_frequencies(brake: Brake, keys, contents):
+    import scipy.linalg
+
+    from brakegen import ritz_analysis
+    from brakegen.sensitivity import ritz
+
+    sys = ritz_analysis.system(brake)
+    [s] = ritz.systems(brake, keys, sys=sys)
+    omega, dw = eigen.frequency_derivatives(s.M, s.K0, {k: (d[0], d[1]) for k, d in s.derivatives.items()})
+    f = omega / (2 * math.pi)
+    keep = np.nonzero(f < brake.model.ritz.f_max)[0]
+    _, X = scipy.linalg.eigh(s.K0, s.M)
+    labels = []
+    for n, k in enumerate(keep):
+        c = ritz_analysis.content(s.M, sys.layout, X[:, k])
+        S = max(c["drum_orders"], key=lambda o: c["drum_orders"][o]) if c["drum_orders"] else None
+        labels.append((None if S is None else int(S), n, max(COMPONENTS, key=lambda p: c[p])))
+        if contents is not None:
+            contents.append({**{f"drum S={o}": v for o, v in c["drum_orders"].items()},
+                             **{f"{sh}_{part}": c[f"{sh}_{part}"] for sh in ("leading", "trailing")
+                                for part in ("rigid", "flexural")}})
+    return labels, f[keep], {k: dw[k][keep] / (2 * math.pi) for k in keys}
+
+
+def _overlap(a: dict, b: dict) -> float:
+    """Σ min(a_k, b_k): 1 for two modes with the same energy shares, 0 for disjoint ones."""
+    return float(sum(min(v, b.get(k, 0.0)) for k, v in a.items()))
+
+
+def _affinity(S, part, content: dict) -> float:
+    """How well a mode's content fits a measured row's drum order and component (0 … 1; the
+    mean of the drum order's share and the component's share over the ones given)."""
+    got = []
+    if S is not None:
+        got.append(sum(v for k, v in content.items() if k == f"drum S={S}" or k.startswith(f"S={S} ")))
+    if part is not None:
+        got.append(sum(v for k, v in content.items() if k.startswith(f"{part}_") or k.endswith(f" {part}")
+                       or (part == "drum" and k.startswith("drum S="))))
+    return float(np.mean(got)) if got else 1.0
+
+
+def pair(measured: Measured, labels, f_model, contents=None, previous=None) -> list[int]:
+    """Model mode index for each measured row: one-to-one, least Σ cost with
+    cost = |ln(f/f_model)| + :data:`TIE`·(1 − content affinity).
+
+    The affinity breaks ties between modes of close frequency (within about TIE relative): on
+    the first pairing it is how much of the mode's energy is in the row's drum order and
+    component (where the CSV gives them; 1 otherwise), on a re-pairing the overlap of the mode's
+    content with that of the mode the row was paired with before (``previous``: its content per
+    row) — a mode followed through the fit by its content, as a MAC would follow its shape.
+    Where the CSV gives a drum order or component, modes of another dominant one are excluded."""
     from scipy.optimize import linear_sum_assignment
 
     m = len(measured.frequency_hz)
     if m > len(f_model):
         raise InputError(f"--measured: {m} frequencies but the model has only {len(f_model)} modes "
-                         f"(drum orders {sorted({s for s, _, _ in labels})}; add model.drum_orders)")
+                         f"(drum orders {sorted({s for s, _, _ in labels if s is not None})}; "
+                         "add drum orders or modes to the model)")
     cost = np.abs(np.log(measured.frequency_hz[:, None] / np.maximum(f_model[None, :], 1e-300)))
     parts = measured.component or [None] * m
+    if contents is not None:
+        for r in range(m):
+            for c in range(len(f_model)):
+                aff = (_overlap(previous[r], contents[c]) if previous is not None
+                       else _affinity(measured.drum_order[r], parts[r], contents[c]))
+                cost[r, c] += TIE * (1.0 - aff)
     for r, (S, part) in enumerate(zip(measured.drum_order, parts)):
         if S is not None:
             if S not in {s for s, _, _ in labels}:
-                raise InputError(f"--measured row {r + 1}: drum_order {S} is not among model.drum_orders")
+                raise InputError(f"--measured row {r + 1}: drum_order {S} is not among the model's drum orders")
             cost[r, [s != S for s, _, _ in labels]] = 1e6
         if part is not None:
             cost[r, [c != part for _, _, c in labels]] = 1e6
@@ -250,8 +319,9 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
     keys = [f.key for f in free]
     fm, w = measured.frequency_hz, measured.weight
     scale = np.array([f.start for f in free])
-    labels, f0, df0 = model_frequencies(brake, keys)
-    chosen = pair(measured, labels, f0)
+    contents: list = []
+    labels, f0, df0 = model_frequencies(brake, keys, contents)
+    chosen = pair(measured, labels, f0, contents)
     for f in free:
         effect = np.abs(df0[f.key][chosen] * f.start / f0[chosen])
         if not np.any(effect > NO_EFFECT):
@@ -282,8 +352,10 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
         sol = least_squares(residuals, x, jac=jacobian, bounds=(lo, hi), method="trf",
                             xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=200 * n)
         x, nfev = sol.x, nfev + sol.nfev
-        labels, f_fit, _ = evaluate(x)
-        again = pair(measured, labels, f_fit)
+        previous = [contents[c] for c in chosen]
+        contents = []
+        labels, f_fit, _ = model_frequencies(_model(brake, free, x * scale), keys, contents)
+        again = pair(measured, labels, f_fit, contents, previous)
         if again == chosen:
             break
         chosen = again

@@ -1,10 +1,11 @@
 """Sensitivities of every onset of a brake: dμ_c/dp, df_onset/dp and (p/μ_c)·dμ_c/dp per key.
 
 The systems and their derivatives come from a provider (:func:`provider_for`): the paper model's
-(:mod:`brakegen.sensitivity.paper`) for ``basis = "paper"``. A provider is any function
-``(brake, keys) -> list[System]`` (:class:`~brakegen.sensitivity.paper.System`: M, K0, K1, C and
-{key: (dM, dK0, dK1, dC)}); the Ritz model's, from derivative kernels of its blocks, is to come
-(``basis = "ritz"`` is refused until then).
+(:mod:`brakegen.sensitivity.paper`, one 4-DOF system per drum order) for ``basis = "paper"``, the
+Ritz model's (:mod:`brakegen.sensitivity.ritz`, one whole-brake system) for ``basis = "ritz"``.
+A provider is a module with ``systems(brake, keys) -> list[System]``
+(:class:`~brakegen.sensitivity.paper.System`: M, K0, K1, C and {key: (dM, dK0, dK1, dC)}),
+``default_keys`` and ``check_keys``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from brakegen.errors import InputError
 from brakegen.params import Brake
 from brakegen.sensitivity import eigen, paper
 
@@ -46,48 +46,74 @@ class OnsetSensitivity:
 
 
 def provider_for(brake: Brake):
-    if brake.model.basis != "paper":
-        raise InputError(
-            f'model.basis = "{brake.model.basis}": sensitivities exist for the paper model only so far '
-            '(the Ritz model needs derivative kernels of its blocks; allowed: "paper")'
-        )
-    return paper.systems
+    """The provider module of the brake's basis: :mod:`~brakegen.sensitivity.paper` or
+    :mod:`~brakegen.sensitivity.ritz` (each with ``systems``, ``default_keys``, ``check_keys``)."""
+    from brakegen.sensitivity import ritz
+
+    if brake.model.basis == "ritz":
+        return ritz
+    return paper
 
 
 def default_keys(brake: Brake) -> list[str]:
-    return paper.default_keys(brake)
+    return provider_for(brake).default_keys(brake)
 
 
 def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
-    provider_for(brake)
-    return paper.check_keys(brake, keys, flag)
+    return provider_for(brake).check_keys(brake, keys, flag)
+
+
+def _found(brake: Brake, keys, mu_max: float):
+    """[(label, μ_c, ω_c, f_c, start)] of every onset and the System (with derivatives) it is on."""
+    import math as _m
+
+    if brake.model.basis == "ritz":
+        from brakegen import ritz_analysis
+        from brakegen.convergence import label
+        from brakegen.sensitivity import ritz
+
+        sys = ritz_analysis.system(brake)
+        [system] = ritz.systems(brake, keys, sys=sys)
+        return [(system, [(label(o.content), float(o.mu_c), 2 * _m.pi * o.frequency_hz, float(o.frequency_hz),
+                           "interior") for o in ritz_analysis.onsets(brake, mu_max, sys=sys)])]
+    from brakegen.stability import flutter_onset
+
+    out = []
+    for system in paper.systems(brake, keys):
+        onset = flutter_onset(system.M, system.K0, system.K1, C=system.C, p_max=mu_max)
+        if onset is not None:
+            out.append((system, [(system.label, float(onset.p), float(onset.omega), float(onset.frequency_hz),
+                                  onset.start)]))
+    return out
 
 
 def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0) -> list[OnsetSensitivity]:
-    """Every drum order's onset in 0 ≤ μ ≤ mu_max (in the configured direction), with the
-    sensitivities to ``keys`` (default :func:`default_keys`). Orders without an onset are left out."""
-    from brakegen.stability import flutter_onset
-
-    provider = provider_for(brake)
+    """Every onset in 0 ≤ μ ≤ mu_max (in the configured direction) with the sensitivities to
+    ``keys`` (default :func:`default_keys`): paper basis, the first onset of every drum order
+    (orders without one are left out); Ritz basis, every onset of the whole brake below f_max
+    (:func:`brakegen.ritz_analysis.onsets`, labelled by content, :func:`brakegen.convergence.label`),
+    by μ_c."""
     keys = default_keys(brake) if keys is None else check_keys(brake, keys)
     out = []
-    for system in provider(brake, keys):
-        onset = flutter_onset(system.M, system.K0, system.K1, C=system.C, p_max=mu_max)
-        if onset is None:
-            continue
-        mu_c, f = float(onset.p), float(onset.frequency_hz)
-        if onset.start != "interior" or mu_c == 0.0:
-            out.append(OnsetSensitivity(system.label, mu_c, f, [], note=(
-                f"unstable from mu = 0 ({onset.start}): mu_c stays 0 under small changes, no derivative")))
-            continue
-        ders = eigen.onset_derivatives(system.M, system.K0, system.K1, system.C, mu_c, onset.omega, system.derivatives)
-        rows = []
-        for key in keys:
-            value = float(brake.value(key))
-            dmu, dfreq = ders[key]
-            rows.append(ParameterSensitivity(key, value, float(dmu), float(dfreq), float(value / mu_c * dmu)))
-        rows.sort(key=lambda r: (-abs(r.normalised), r.key))
-        out.append(OnsetSensitivity(system.label, mu_c, f, rows))
+    for system, found in _found(brake, keys, mu_max):
+        for label, mu_c, omega, f, start in found:
+            if start != "interior" or mu_c == 0.0:
+                out.append(OnsetSensitivity(label, mu_c, f, [], note=(
+                    f"unstable from mu = 0 ({start}): mu_c stays 0 under small changes, no derivative")))
+                continue
+            try:
+                ders = eigen.onset_derivatives(system.M, system.K0, system.K1, system.C, mu_c, omega,
+                                               system.derivatives)
+            except ValueError as exc:  # a coalescence the pair cannot be isolated at
+                out.append(OnsetSensitivity(label, mu_c, f, [], note=f"no derivative: {exc}"))
+                continue
+            rows = []
+            for key in keys:
+                value = float(brake.value(key))
+                dmu, dfreq = ders[key]
+                rows.append(ParameterSensitivity(key, value, float(dmu), float(dfreq), float(value / mu_c * dmu)))
+            rows.sort(key=lambda r: (-abs(r.normalised), r.key))
+            out.append(OnsetSensitivity(label, mu_c, f, rows))
     return out
 
 

@@ -67,9 +67,9 @@ def default_keys(brake: Brake) -> list[str]:
     return keys
 
 
-def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
+def check_keys(brake: Brake, keys, flag: str = "--wrt", model: str = "the paper model") -> list[str]:
     """Each key once, known, physical and applicable to this brake (InputError otherwise,
-    naming the key after ``flag``)."""
+    naming the key after ``flag``; ``model`` names the model in the message)."""
     allowed = set(_all_physical())
     out = []
     for key in keys:
@@ -77,7 +77,7 @@ def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
             raise InputError(f"{flag} {key}: given twice")
         if key not in allowed:
             raise InputError(
-                f"{flag} {key}: not a physical parameter of the paper model (allowed: {', '.join(_all_physical())})"
+                f"{flag} {key}: not a physical parameter of {model} (allowed: {', '.join(_all_physical())})"
             )
         try:
             value = brake.value(key)
