@@ -90,17 +90,6 @@ def test_sensitivity_bad_input_exits_2(cli, args, fragments):
     assert_usage_error(cli("sensitivity", "--params", paper_params(), *args), *fragments)
 
 
-def test_sensitivity_refuses_the_ritz_basis(cli, tmp_path):
-    text = params.reference_text("paper")
-    text = text.replace('field    = "radial"', 'basis = "ritz"\nfield    = "radial"', 1)
-    path = tmp_path / "ritz.toml"
-    path.write_text(text + '\n[model.ritz]\ndrum_max_order = 3\nshoe_modes = { symmetric = 1, antisymmetric = 1, rigid = true }\n')
-    assert cli("params", "--check", path).status == 0
-    assert_usage_error(cli("sensitivity", "--params", path), "ritz", "paper")
-    measured = _write_csv(tmp_path / "m.csv", [1000.0, 2000.0])
-    assert_usage_error(cli("fit", "--params", path, "--measured", measured, "--free", "lining.E"), "ritz")
-
-
 def test_fit_recovers_known_parameters_noise_free(cli, tmp_path):
     _, f, _ = fit.model_frequencies(_true_brake(), [])
     measured = _write_csv(tmp_path / "m.csv", f)

@@ -18,9 +18,9 @@ required), weight (> 0, default 1), drum_order (S of the mode), component (drum,
 trailing: the part with most of the mode's kinetic energy), label (echoed). Each row is paired
 with one model mode (one-to-one, least sum of |ln(f/f_model)| + 0.01*(1 - content affinity),
 within its drum order and component where given — Ritz basis: the mode's dominant ones; the
-content term breaks ties between modes within about 1 % of each other: the row's drum order and
-component shares at first, the content of the previously paired mode on re-pairing; re-paired
-at the fit until stable). Ritz basis: the modes below model.ritz.f_max.
+content term, for rows that give a drum order or component, breaks ties between modes within
+about 1 % of each other by the mode's energy share in that order and component; re-paired at
+the fit until stable). Ritz basis: the modes below model.ritz.f_max.
 
 Output: fitted values with standard errors (from the Jacobian: s^2 (J^T J)^-1, s^2 the residual
 variance; not given when there are as many frequencies as free parameters or the parameters are

@@ -6,10 +6,10 @@ default 1), ``drum_order`` (the S the mode belongs to), ``component`` (``drum``,
 echoed). Each measured frequency is paired with one model mode (paper basis: the μ = 0
 frequencies of every drum order of the model; Ritz basis: the whole brake's μ = 0 frequencies
 below f_max): one-to-one, minimising Σ |ln(f_measured / f_model)| plus a content tie-break
-(:func:`pair`; ``scipy.optimize.linear_sum_assignment``), among the modes of the given
-(dominant) drum order and component where they are given; the pairing is made on the starting
-model, and again on the fitted one — each row preferring, among modes of close frequency, the
-content of the mode it had — until it no longer changes (at most 5 rounds).
+where a row gives its drum order or component (:func:`pair`;
+``scipy.optimize.linear_sum_assignment``), among the modes of the given (dominant) drum order
+and component where they are given; the pairing is made on the starting model, and again on the
+fitted one until it no longer changes (at most 5 rounds).
 
 Residuals r_i = w_i (f_model,i − f_i)/f_i (relative, so modes of every frequency weigh alike);
 unknowns x_k = p_k/p_k,start; ``scipy.optimize.least_squares`` (trust region reflective, within
@@ -249,11 +249,6 @@ def _ritz_frequencies(brake: Brake, keys, contents):
     return labels, f[keep], {k: dw[k][keep] / (2 * math.pi) for k in keys}
 
 
-def _overlap(a: dict, b: dict) -> float:
-    """Σ min(a_k, b_k): 1 for two modes with the same energy shares, 0 for disjoint ones."""
-    return float(sum(min(v, b.get(k, 0.0)) for k, v in a.items()))
-
-
 def _affinity(S, part, content: dict) -> float:
     """How well a mode's content fits a measured row's drum order and component (0 … 1; the
     mean of the drum order's share and the component's share over the ones given)."""
@@ -266,16 +261,17 @@ def _affinity(S, part, content: dict) -> float:
     return float(np.mean(got)) if got else 1.0
 
 
-def pair(measured: Measured, labels, f_model, contents=None, previous=None) -> list[int]:
+def pair(measured: Measured, labels, f_model, contents=None) -> list[int]:
     """Model mode index for each measured row: one-to-one, least Σ cost with
-    cost = |ln(f/f_model)| + :data:`TIE`·(1 − content affinity).
+    cost = |ln(f/f_model)| + :data:`TIE`·(1 − affinity).
 
-    The affinity breaks ties between modes of close frequency (within about TIE relative): on
-    the first pairing it is how much of the mode's energy is in the row's drum order and
-    component (where the CSV gives them; 1 otherwise), on a re-pairing the overlap of the mode's
-    content with that of the mode the row was paired with before (``previous``: its content per
-    row) — a mode followed through the fit by its content, as a MAC would follow its shape.
-    Where the CSV gives a drum order or component, modes of another dominant one are excluded."""
+    The affinity (``contents`` given: each model mode's content) is how much of the mode's
+    kinetic energy is in the row's drum order and component, where the CSV gives them (1
+    otherwise: a row without labels is paired by frequency alone). It breaks ties between modes
+    of close frequency (within about TIE relative) — on the Ritz basis, where every mode mixes
+    drum orders and components, the mode with most of the row's order wins over a neighbour that
+    merely has it as its largest share. Modes whose dominant drum order or component is not the
+    row's are excluded."""
     from scipy.optimize import linear_sum_assignment
 
     m = len(measured.frequency_hz)
@@ -287,10 +283,8 @@ def pair(measured: Measured, labels, f_model, contents=None, previous=None) -> l
     parts = measured.component or [None] * m
     if contents is not None:
         for r in range(m):
-            for c in range(len(f_model)):
-                aff = (_overlap(previous[r], contents[c]) if previous is not None
-                       else _affinity(measured.drum_order[r], parts[r], contents[c]))
-                cost[r, c] += TIE * (1.0 - aff)
+            if measured.drum_order[r] is not None or parts[r] is not None:
+                cost[r] += [TIE * (1.0 - _affinity(measured.drum_order[r], parts[r], c)) for c in contents]
     for r, (S, part) in enumerate(zip(measured.drum_order, parts)):
         if S is not None:
             if S not in {s for s, _, _ in labels}:
@@ -352,10 +346,9 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
         sol = least_squares(residuals, x, jac=jacobian, bounds=(lo, hi), method="trf",
                             xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=200 * n)
         x, nfev = sol.x, nfev + sol.nfev
-        previous = [contents[c] for c in chosen]
         contents = []
         labels, f_fit, _ = model_frequencies(_model(brake, free, x * scale), keys, contents)
-        again = pair(measured, labels, f_fit, contents, previous)
+        again = pair(measured, labels, f_fit, contents)
         if again == chosen:
             break
         chosen = again
