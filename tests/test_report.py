@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from brakegen import params, paper
+from brakegen import params, paper, stability
 from brakegen.assembly import assemble
 from conftest import assert_usage_error, paper_params
 
@@ -27,7 +27,8 @@ def report_dir(tmp_path_factory):
 def test_report_files(report_dir):
     names = sorted(p.name for p in report_dir.iterdir())
     assert names == ["convergence.png", "mode_coupling.png", "mode_shapes_S2.png", "mode_shapes_S3.png",
-                     "mode_shapes_S4.png", "mode_shapes_S5.png", "montecarlo.png", "report.md", "stability_map.png"]
+                     "mode_shapes_S4.png", "mode_shapes_S5.png", "montecarlo.png", "report.md", "sensitivity_tornado.png",
+                     "stability_map.png"]
     for name in names:
         if name.endswith(".png"):
             assert (report_dir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -469,3 +470,24 @@ def test_report_has_the_complex_mode_table_of_the_configured_mu(tmp_path):
         np.testing.assert_allclose(f, np.sort(s.imag) / (2 * np.pi), atol=0.05)
         sig = max(float(r.split("|")[4]) for r in mine)
         assert sig == pytest.approx(max(s.real), rel=1e-3, abs=1e-6)
+
+
+def test_what_raises_mu_c_sentences_against_central_differences(report_dir):
+    """Section 12: each onset's sentence ("raise KEY x % → μ_c +y %") against central
+    differences of μ_c from the per-order paper models (assembly.assemble + flutter_onset)."""
+    from advice_check import check, nearest
+
+    brake = params.load(paper_params())
+
+    def mu_c_of(b, f, mu):
+        sign = b.model.friction_direction
+        found = []
+        for model in assemble(b):
+            o = stability.flutter_onset(model.M, model.lining_stiffness, sign * model.friction_stiffness, p_max=2.0)
+            if o is not None:
+                found.append((o.p, o.frequency_hz))
+        return nearest(found, f, mu)
+
+    text = (report_dir / "report.md").read_text(encoding="utf-8")
+    assert check(text, "## 12. What raises μ_c", brake, mu_c_of) >= 2
+    assert "![what raises mu_c](sensitivity_tornado.png)" in text

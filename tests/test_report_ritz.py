@@ -70,3 +70,21 @@ def test_stated_sweep_redraws_the_stability_map(ritz_report, cli, monkeypatch):
     assert result.status == 0, result.stderr
     assert (path.parent / "stability_map.png").read_bytes() == (out / "stability_map.png").read_bytes()
     assert {p.name for p in out.iterdir()} >= {"report.md", "mode_coupling.png", "stability_map.png"}
+
+
+def test_what_raises_mu_c_sentences_against_central_differences(ritz_report):
+    """Section 9: one sentence per onset, each stated change of μ_c against central differences
+    of μ_c of the onsets ``ritz_analysis.onsets`` finds on the changed brakes."""
+    from advice_check import check, nearest
+
+    from brakegen import params, ritz_analysis
+
+    path, out, text = ritz_report
+    brake = params.load(str(path))
+
+    def mu_c_of(b, f, mu):
+        return nearest([(o.mu_c, o.frequency_hz) for o in ritz_analysis.onsets(b, 1.5)], f, mu)
+
+    n = check(text, "## 9. What raises μ_c", brake, mu_c_of)
+    assert n == len(ritz_analysis.onsets(brake, 1.5))
+    assert (out / "sensitivity_tornado.png").exists()

@@ -5,7 +5,8 @@ coupled natural frequencies beside the paper's Table 2, with what can honestly b
 the bare-ring ratios; the critical friction per drum order; the mode-coupling diagram; a
 stability map over friction and lining modulus; the coupled mode shapes (the paper's
 Figs. 2–5); damping; the model's known accuracy limits; the Ritz model's convergence against
-basis size and the paper's basis against it (:mod:`brakegen.convergence`).
+basis size and the paper's basis against it (:mod:`brakegen.convergence`); a Monte-Carlo study;
+what raises μ_c (:mod:`brakegen.sensitivity.report_section`).
 
 Every sentence is computed from, or true of, the brake it is about: the reference brake's
 "assumptions" statement appears only for the reference brake, a user's file is named; every
@@ -48,7 +49,7 @@ REPORT_HEADING = "# brakegen report"
 
 #: Names a report folder holds: report.md and its figures. A folder with anything else in it
 #: is not replaced (its other files would be lost).
-_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png|convergence\.png|montecarlo\.png")
+_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png|convergence\.png|montecarlo\.png|sensitivity_tornado\.png")
 
 
 @dataclass(frozen=True)
@@ -427,6 +428,11 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
     mc_lines, mc_figures = montecarlo_section(brake, out_dir, params_args, mu_max, 11)
     md += mc_lines
     figures += mc_figures
+    from brakegen.sensitivity.report_section import section as sensitivity_section
+
+    sens_lines, sens_figures = sensitivity_section(brake, out_dir, params_args, mu_max, 12)
+    md += sens_lines
+    figures += sens_figures
     return _finish(brake, out_dir, shown_dir, params_args, mu_max, md, figures, lines)
 
 
@@ -623,7 +629,7 @@ def check_out_dir(out_dir: str | Path, name: str = "--out") -> Path:
 
     Allowed: a folder that does not exist yet, an empty folder, or a previous report — a folder
     whose entries are all files a report writes (``report.md``, ``mode_coupling.png``,
-    ``stability_map.png``, ``mode_shapes_S<S>.png``, ``convergence.png``, ``montecarlo.png``) and whose ``report.md`` starts with
+    ``stability_map.png``, ``mode_shapes_S<S>.png``, ``convergence.png``, ``montecarlo.png``, ``sensitivity_tornado.png``) and whose ``report.md`` starts with
     :data:`REPORT_HEADING`. Refused: a file, a symbolic link, or a folder holding anything else.
     """
     target = Path(os.path.abspath(out_dir))
