@@ -11,6 +11,17 @@ Side by side on the reference brake (paper model, drum orders 2-5; onsets at S =
   (0.5 % noise), and the coverage of the reported +-1 sigma intervals over 100 noise seeds
   (16 frequencies).
 
+Then the same on the converged reference Ritz brake (the embedded default, 109 DOF, 8 onsets
+below 10 kHz; basis = "ritz"):
+
+- one mu_c evaluation: assemble the whole brake and find every onset in the band
+  (ritz_analysis.onsets, the tracking solver), as `brakegen stability` does;
+- analytic: the same onsets plus dmu_c/dp and df_onset/dp for 20 keys (the Ritz provider: exact
+  chain to the design values, one batched assembly of 4 x 20 designs for the matrix derivatives,
+  the implicit function theorem per onset);
+- central differences: 2 x 20 more whole-brake onset scans on rebuilt brakes (one run: ~2 min);
+- the fit of 3 free parameters to 8 synthetic frequencies (0.5 % noise) of the whole brake.
+
 Run: PYTHONPATH=. .venv/bin/python bench/sensitivity.py
 """
 
@@ -85,6 +96,47 @@ def main() -> None:
     cover = np.mean(hits, axis=0)
     print("  0.5 % noise, 100 seeds: +-1 sigma covers the truth "
           + ", ".join(f"{fr.key} {100 * c:.0f} %" for fr, c in zip(free, cover)) + " (1 sigma: 68 %)")
+    ritz_main()
+
+
+def ritz_main() -> None:
+    from brakegen import params, ritz_analysis
+    from brakegen.sensitivity import fit, onset_sensitivities, ritz
+
+    brake = params.reference()
+    keys = ritz.default_keys(brake) + list(KEYS_EXTRA)
+    print(f"\n  Ritz basis: the reference brake, n = {ritz_analysis.system(brake).n}")
+    onset_sensitivities(brake, keys)  # warm-up
+    one = median_time(lambda: ritz_analysis.onsets(brake), repeat=3)
+    analytic = median_time(lambda: onset_sensitivities(brake, keys), repeat=3)
+
+    def central():
+        for key in keys:
+            v = float(brake.value(key))
+            h = 1e-4 * abs(v) if v else 0.01
+            ritz_analysis.onsets(brake.with_value(key, v + h))
+            ritz_analysis.onsets(brake.with_value(key, v - h))
+
+    fd = median_time(central, repeat=1)
+    print(f"  {len(keys)} parameter keys, {len(ritz_analysis.onsets(brake))} onsets")
+    print(f"  one mu_c evaluation (whole-brake onset scan)  {1e3 * one:9.1f} ms")
+    print(f"  analytic: onsets + all dmu_c/dp, df/dp        {1e3 * analytic:9.1f} ms  = {analytic / one:5.2f}x one evaluation (target <= 3x)")
+    print(f"  central differences (2 x {len(keys)} evaluations)       {1e3 * fd:9.1f} ms  = {fd / analytic:5.1f}x the analytic (target >= 10x)")
+
+    truth = brake
+    for k, v in TRUE.items():
+        truth = truth.with_value(k, v)
+    _, f, _ = fit.model_frequencies(truth, [])
+    free = fit.parse_free(",".join(TRUE), brake)
+    idx = np.arange(1, 9)  # the 8 lowest elastic modes (the lowest is the shoes' rigid motion on the lining)
+    noisy8 = f[idx] * (1 + 0.005 * np.random.default_rng(0).standard_normal(8))
+    m8 = fit.Measured(noisy8, np.ones(8), [None] * 8, [""] * 8)
+    t_fit = median_time(lambda: fit.fit(brake, m8, free), repeat=3)
+    r = fit.fit(brake, m8, free)
+    print(f"  fit of 3 parameters to 8 frequencies           {1e3 * t_fit:9.1f} ms  ({r.nfev} evaluations; target <= 2 s)")
+    exact = fit.fit(brake, fit.Measured(f[idx].copy(), np.ones(8), [None] * 8, [""] * 8), free)
+    worst = max(abs(v / TRUE[fr.key] - 1) for fr, v in zip(free, exact.values))
+    print(f"  noise-free recovery (8 frequencies): worst relative error {worst:.1e}")
 
 
 if __name__ == "__main__":
