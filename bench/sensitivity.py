@@ -110,18 +110,35 @@ def ritz_main() -> None:
     one = median_time(lambda: ritz_analysis.onsets(brake), repeat=3)
     analytic = median_time(lambda: onset_sensitivities(brake, keys), repeat=3)
 
+    differences = {}
+
     def central():
         for key in keys:
             v = float(brake.value(key))
             h = 1e-4 * abs(v) if v else 0.01
-            ritz_analysis.onsets(brake.with_value(key, v + h))
-            ritz_analysis.onsets(brake.with_value(key, v - h))
+            differences[key] = (h, ritz_analysis.onsets(brake.with_value(key, v + h)),
+                                ritz_analysis.onsets(brake.with_value(key, v - h)))
 
     fd = median_time(central, repeat=1)
     print(f"  {len(keys)} parameter keys, {len(ritz_analysis.onsets(brake))} onsets")
     print(f"  one mu_c evaluation (whole-brake onset scan)  {1e3 * one:9.1f} ms")
     print(f"  analytic: onsets + all dmu_c/dp, df/dp        {1e3 * analytic:9.1f} ms  = {analytic / one:5.2f}x one evaluation (target <= 3x)")
     print(f"  central differences (2 x {len(keys)} evaluations)       {1e3 * fd:9.1f} ms  = {fd / analytic:5.1f}x the analytic (target >= 10x)")
+    # agreement with those differences (one step, 1e-4 relative: too coarse where a 1e-4 change
+    # moves mu_c by more than ~1 %, so those pairs are counted apart)
+    rel, coarse = [], 0
+    for r in onset_sensitivities(brake, keys):
+        for row in r.sensitivities:
+            h, up, down = differences[row.key]
+            near = [min(o, key=lambda x: abs(np.log(x.frequency_hz / r.frequency_hz)) + abs(x.mu_c - r.mu_c))
+                    for o in (up, down)]
+            if abs(near[0].mu_c - near[1].mu_c) > 0.02 * r.mu_c:
+                coarse += 1
+                continue
+            d = (near[0].mu_c - near[1].mu_c) / (2 * h)
+            rel.append(abs(row.d_mu_c - d) / max(abs(d), 1e-3 * r.mu_c / max(abs(row.value), h)))
+    print(f"  dmu_c/dp vs those differences: median relative difference {np.median(rel):.1e}, worst "
+          f"{np.max(rel):.1e} over {len(rel)} (onset, key) pairs; {coarse} pairs where the step moves mu_c by > 2 % left out")
 
     truth = brake
     for k, v in TRUE.items():

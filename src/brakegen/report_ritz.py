@@ -193,7 +193,7 @@ def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md
            ""]
     from brakegen.sensitivity.report_section import section as sensitivity_section
 
-    sens_lines, sens_figures = sensitivity_section(brake, out_dir, params_args, mu_max, 9)
+    sens_lines, sens_figures = sensitivity_section(brake, out_dir, params_args, mu_max, 9, ritz_onsets=(sys, onsets))
     md += sens_lines
     figures += sens_figures
     return figures, lines, params_args

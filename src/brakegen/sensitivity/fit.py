@@ -197,17 +197,18 @@ def _model(brake: Brake, free: list[Free], values):
     return brake
 
 
-def model_frequencies(brake: Brake, keys, contents: list | None = None) -> tuple[list, np.ndarray, dict]:
+def model_frequencies(brake: Brake, keys, contents: list | None = None, sys=None) -> tuple[list, np.ndarray, dict]:
     """μ = 0 frequencies (Hz) of the model: (labels [(S, i, dominant component)], f (n,),
     {key: df (n,)}). Paper basis: every mode of every drum order (i: the mode within its order);
     Ritz basis: the whole brake's modes below f_max (i: the index among them, S the drum order
     holding most of the drum's energy). ``contents``: if a list, it receives each mode's content
     (kinetic-energy shares by name, adding to 1: per drum order and component for the paper
-    basis, per drum order and shoe rigid/flexural part for the Ritz basis) in the same order."""
+    basis, per drum order and shoe rigid/flexural part for the Ritz basis) in the same order.
+    ``sys``: the Ritz brake's system if already assembled (:func:`brakegen.ritz_analysis.system`)."""
     import scipy.linalg
 
     if brake.model.basis == "ritz":
-        return _ritz_frequencies(brake, keys, contents)
+        return _ritz_frequencies(brake, keys, contents, sys)
     from brakegen.assembly import energy_shares
 
     systems = paper.systems(brake, keys)
@@ -225,13 +226,30 @@ def model_frequencies(brake: Brake, keys, contents: list | None = None) -> tuple
     return labels, np.concatenate(f), {k: np.concatenate(v) for k, v in df.items()}
 
 
-def _ritz_frequencies(brake: Brake, keys, contents):
+def frequencies(brake: Brake, sys=None) -> np.ndarray:
+    """The model frequencies (Hz) of :func:`model_frequencies`, in its order, without labels or
+    derivatives (the Ritz basis: one assembly — none if ``sys`` is given — and one symmetric
+    eigenvalue solve)."""
+    if brake.model.basis != "ritz":
+        return model_frequencies(brake, [])[1]
+    import scipy.linalg
+
+    from brakegen import ritz_analysis
+
+    sys = ritz_analysis.system(brake) if sys is None else sys
+    # the same solve and arithmetic as frequency_derivatives: the residuals and the Jacobian
+    # see bitwise the same frequencies
+    f = np.sqrt(np.maximum(scipy.linalg.eigh(sys.K0, sys.M)[0], 0.0)) / (2 * math.pi)
+    return f[f < brake.model.ritz.f_max]
+
+
+def _ritz_frequencies(brake: Brake, keys, contents, sys=None):
     import scipy.linalg
 
     from brakegen import ritz_analysis
     from brakegen.sensitivity import ritz
 
-    sys = ritz_analysis.system(brake)
+    sys = ritz_analysis.system(brake) if sys is None else sys
     [s] = ritz.systems(brake, keys, sys=sys)
     omega, dw = eigen.frequency_derivatives(s.M, s.K0, {k: (d[0], d[1]) for k, d in s.derivatives.items()})
     f = omega / (2 * math.pi)
@@ -323,19 +341,29 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
                              f"(largest (p/f)·df/dp {effect.max():.1e}); it cannot be fitted from them")
     cache: dict = {}
 
-    def evaluate(x):
+    def evaluate(x, derivatives: bool = True):
+        # the residuals need the frequencies only: their derivatives (a batched assembly per
+        # key) are made when the Jacobian is asked for at that point
         k = tuple(np.asarray(x, dtype=float))
-        if k not in cache:
+        if k not in cache or (derivatives and cache[k][1] is None):
+            model, sys = cache.pop(k, (None, None, _model(brake, free, x * scale), None))[2:]
             cache.clear()
-            cache[k] = model_frequencies(_model(brake, free, x * scale), keys)
-        return cache[k]
+            if brake.model.basis == "ritz" and sys is None:
+                from brakegen import ritz_analysis
+
+                sys = ritz_analysis.system(model)  # kept: the Jacobian at this point reuses it
+            if derivatives:
+                cache[k] = (*model_frequencies(model, keys, sys=sys)[1:], model, sys)
+            else:
+                cache[k] = (frequencies(model, sys), None, model, sys)
+        return cache[k][:2]
 
     def residuals(x):
-        _, f, _ = evaluate(x)
+        f, _ = evaluate(x, derivatives=False)
         return w * (f[chosen] - fm) / fm
 
     def jacobian(x):
-        _, _, df = evaluate(x)
+        _, df = evaluate(x)
         return np.stack([w * df[k][chosen] * s / fm for k, s in zip(keys, scale)], axis=1)
 
     x = np.ones(n)

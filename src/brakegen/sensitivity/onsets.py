@@ -63,8 +63,8 @@ def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
     return provider_for(brake).check_keys(brake, keys, flag)
 
 
-def _found(brake: Brake, keys, mu_max: float):
-    """[(label, μ_c, ω_c, f_c, start)] of every onset and the System (with derivatives) it is on."""
+def _found(brake: Brake, keys, mu_max: float, ritz_onsets=None):
+    """[(System with derivatives, [(label, μ_c, ω_c, f_c, start)] of its onsets)]."""
     import math as _m
 
     if brake.model.basis == "ritz":
@@ -72,10 +72,12 @@ def _found(brake: Brake, keys, mu_max: float):
         from brakegen.convergence import label
         from brakegen.sensitivity import ritz
 
-        sys = ritz_analysis.system(brake)
+        sys, found = ritz_onsets if ritz_onsets is not None else (ritz_analysis.system(brake), None)
+        if found is None:
+            found = ritz_analysis.onsets(brake, mu_max, sys=sys)
         [system] = ritz.systems(brake, keys, sys=sys)
         return [(system, [(label(o.content), float(o.mu_c), 2 * _m.pi * o.frequency_hz, float(o.frequency_hz),
-                           "interior") for o in ritz_analysis.onsets(brake, mu_max, sys=sys)])]
+                           "interior") for o in found])]
     from brakegen.stability import flutter_onset
 
     out = []
@@ -87,15 +89,16 @@ def _found(brake: Brake, keys, mu_max: float):
     return out
 
 
-def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0) -> list[OnsetSensitivity]:
+def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0, ritz_onsets=None) -> list[OnsetSensitivity]:
     """Every onset in 0 ≤ μ ≤ mu_max (in the configured direction) with the sensitivities to
     ``keys`` (default :func:`default_keys`): paper basis, the first onset of every drum order
     (orders without one are left out); Ritz basis, every onset of the whole brake below f_max
     (:func:`brakegen.ritz_analysis.onsets`, labelled by content, :func:`brakegen.convergence.label`),
-    by μ_c."""
+    by μ_c. ``ritz_onsets``: (system, onsets) of :mod:`brakegen.ritz_analysis` for this brake and
+    ``mu_max`` when already computed (the report), so the scan is not repeated."""
     keys = default_keys(brake) if keys is None else check_keys(brake, keys)
     out = []
-    for system, found in _found(brake, keys, mu_max):
+    for system, found in _found(brake, keys, mu_max, ritz_onsets):
         for label, mu_c, omega, f, start in found:
             if start != "interior" or mu_c == 0.0:
                 out.append(OnsetSensitivity(label, mu_c, f, [], note=(

@@ -54,13 +54,15 @@ def _sentence(r: OnsetSensitivity) -> str:
             "(linearised; the key of largest normalised sensitivity).")
 
 
-def section(brake, out_dir, params_args: list[str], mu_max: float, number: int) -> tuple[list[str], list]:
-    """(markdown lines, figures written) of the section, numbered ``number``."""
+def section(brake, out_dir, params_args: list[str], mu_max: float, number: int, ritz_onsets=None
+            ) -> tuple[list[str], list]:
+    """(markdown lines, figures written) of the section, numbered ``number`` (``ritz_onsets``: as
+    for :func:`~brakegen.sensitivity.onsets.onset_sensitivities`)."""
     from brakegen.report import _reproduce
     from brakegen.sensitivity.onsets import onset_sensitivities
     from brakegen.sensitivity.plot import tornado
 
-    results = onset_sensitivities(brake, mu_max=mu_max)
+    results = onset_sensitivities(brake, mu_max=mu_max, ritz_onsets=ritz_onsets)
     command = _reproduce(["brakegen", "sensitivity", *params_args, "--mu-max", repr(float(mu_max))])
     md = [f"## {number}. What raises μ_c", "",
           "For every onset, the normalised sensitivity (p/μ_c)·dμ_c/dp of each parameter key — the percentage "
