@@ -40,9 +40,24 @@ def _step(brake, key, rel):
     return p, (rel * abs(p) if p else rel * 100.0)
 
 
-def test_matrix_derivatives_match_differences_of_the_quadrature_reference():
-    brake, _ = small(3, 2, "{ drum = 0.01, leading = 0.02, trailing = 0.03 }")
+def _explicit_drum_and_own_shoes(text: str) -> str:
+    """The same brake with an explicit drum (radius, area, inertia) and the leading shoe's own E."""
+    text = re.sub(r"\nbraking_radius\s*=.*\nwall\s*=.*\n.*\nlength\s*=.*\n",
+                  "\nradius = 0.1122135\narea = 0.001343485\ninertia = 6.68023654030471e-08\n", text)
+    return text.replace("[leading]\n", "[leading]\nE = 2.0e11\n", 1)
+
+
+@pytest.mark.parametrize("variant", ["default keys, damped", "explicit drum, per-shoe keys"])
+def test_matrix_derivatives_match_differences_of_the_quadrature_reference(variant):
+    """dM, dK0, dK1, dC by every key against Richardson central differences of the Gauss–Legendre
+    reference assembler (with_damping on it) on brakes changed by ``with_value``."""
+    brake, text = small(3, 2, "{ drum = 0.01, leading = 0.02, trailing = 0.03 }")
     keys = onsets.default_keys(brake)
+    if variant.startswith("explicit"):
+        brake = params.loads(_explicit_drum_and_own_shoes(text))
+        assert brake.drum.form == "explicit" and brake.leading.E == 2.0e11 != brake.trailing.E
+        keys = ["drum.radius", "drum.area", "drum.inertia", "leading.E", "trailing.E", "leading.rho",
+                "trailing.radius", "shoe.rho"]
     [system] = ritz.systems(brake, keys)
     layout = ritz_analysis.system(brake).layout
     r = brake.model.ritz
