@@ -11,7 +11,7 @@ Components (all concentric with the drum centre; polar components, SPEC §1):
   about the centre) are removed by constraints: the admissible drum motions are those
   mass-orthogonal to the three rigid-body vectors r (rᵀ M_drum q = 0 — the drum's centre of mass
   and mean rotation are held), realised as q = T q_r with T an orthonormal null-space basis of
-  those three constraint rows (SPEC §10: "keep the mass-orthogonal complement").
+  those three constraint rows (Householder QR; SPEC §10: "keep the mass-orthogonal complement").
 - **shoes**: each an arc of ``n_shoe`` elements from ``start`` to ``start + arc`` (drum angles),
   free-free (all three rigid-body motions kept) unless ``supports`` say otherwise, neutral
   radius, E, ρ, A, I of that shoe. Inextensible: by default exactly (``shoe_ea_factor =
@@ -197,6 +197,52 @@ def _rigid_ring(mesh: _Mesh, n_full: int) -> np.ndarray:
     return r
 
 
+class _Householder:
+    """The orthogonal Q = H₀H₁H₂ of a QR factorisation Gᵀ = Q R of the three hub-constraint
+    rows G (3 × n_d), kept as its three Householder reflectors H = I − 2wwᵀ: Q[:, 3:] is an
+    orthonormal basis of {q : G q = 0}. Applying the reflectors costs O(n_d²) per matrix where
+    forming Tᵀ X T with an explicit dense T costs O(n_d³) (3.7 s of 5.8 s at 0.75° elements)."""
+
+    def __init__(self, Gt: np.ndarray):
+        A = np.array(Gt, dtype=float)
+        n, k = A.shape
+        self.w = []
+        for j in range(k):
+            x = A[j:, j]
+            w = x.copy()
+            w[0] += math.copysign(np.linalg.norm(x), x[0])
+            w /= np.linalg.norm(w)
+            A[j:, :] -= 2.0 * np.outer(w, w @ A[j:, :])
+            self.w.append(w)
+        diag = np.abs(np.diag(A[:k, :k]))
+        if diag.min() <= 1e-12 * diag.max():  # pragma: no cover - the three rows are independent
+            raise RuntimeError("hub constraints are dependent")
+        self.n = n
+
+    def apply_t(self, X: np.ndarray) -> np.ndarray:
+        """Qᵀ X (X: (n_d, m)) = H₂H₁H₀ X."""
+        X = np.array(X, dtype=float)
+        for j, w in enumerate(self.w):
+            X[j:] -= 2.0 * np.outer(w, w @ X[j:])
+        return X
+
+    def congruence(self, X: np.ndarray) -> np.ndarray:
+        """(Qᵀ X Q)[3:, 3:] for a square X (n_d, n_d)."""
+        Y = self.apply_t(X)            # Qᵀ X
+        Y = self.apply_t(Y.T).T        # (Qᵀ (Qᵀ X)ᵀ)ᵀ = Qᵀ X Q
+        k = len(self.w)
+        return Y[k:, k:]
+
+    def null_basis(self) -> np.ndarray:
+        """Q[:, 3:] (n_d, n_d − 3), orthonormal columns spanning the constraints' null space."""
+        k = len(self.w)
+        E = np.zeros((self.n, self.n - k))
+        E[k:] = np.eye(self.n - k)
+        for j, w in reversed(list(enumerate(self.w))):   # Q E = H₀(H₁(H₂ E))
+            E[j:] -= 2.0 * np.outer(w, w @ E[j:])
+        return E
+
+
 # ------------------------------------------------------------------------------------------
 # The model
 # ------------------------------------------------------------------------------------------
@@ -262,20 +308,16 @@ def model(brake, *, n_drum: int = DEFAULT_DRUM_ELEMENTS, n_shoe: int | None = No
     # identity on the shoes (their DOFs stay nodal).
     nd = 3 * n_drum
     G = (_rigid_ring(meshes["drum"], n_full).T @ M)[:, :nd]
-    _, sv, vt = np.linalg.svd(G)
-    if sv[-1] <= 1e-12 * sv[0]:  # pragma: no cover - the three rows are independent
-        raise RuntimeError("hub constraints are dependent")
+    hub = _Householder(G.T)
     T = np.zeros((n_full, n_full - 3))
-    T[:nd, : nd - 3] = vt[3:].T
+    T[:nd, : nd - 3] = hub.null_basis()
     T[nd:, nd - 3:] = np.eye(n_full - nd)
 
-    Td = T[:nd, : nd - 3]
-
-    def red(X):  # Tᵀ X T, using T = diag(T_drum, I)
+    def red(X):  # Tᵀ X T, using T = diag(T_drum, I) and T_drum = Q[:, 3:] (Q = H₀H₁H₂)
         out = np.empty((n_full - 3, n_full - 3))
-        out[: nd - 3, : nd - 3] = Td.T @ X[:nd, :nd] @ Td
-        out[: nd - 3, nd - 3:] = Td.T @ X[:nd, nd:]
-        out[nd - 3:, : nd - 3] = X[nd:, :nd] @ Td
+        out[: nd - 3, : nd - 3] = hub.congruence(X[:nd, :nd])
+        out[: nd - 3, nd - 3:] = hub.apply_t(X[:nd, nd:])[3:]
+        out[nd - 3:, : nd - 3] = hub.apply_t(X[nd:, :nd].T)[3:].T
         out[nd - 3:, nd - 3:] = X[nd:, nd:]
         return out
 
