@@ -1,16 +1,30 @@
 """The Ritz model against the independent finite-element reference (issue 8, item 6).
 
-For each brake variant: the μ = 0 frequencies below 10 kHz of the Ritz system (quadrature
-assembly, :mod:`brakegen.ritz_quadrature`; drum orders 0…12 extensible, 6 flexural modes per
-family + rigid per shoe) against the FE model (:mod:`brakegen.reference.fe`, 3° curved-beam
-elements, written separately), and every onset below 10 kHz for 0 ≤ μ ≤ 2 — Ritz by
-:func:`brakegen.stability.flutter_onsets`, FE by its own 4001-point grid scan (bisected) on a
-modal basis to 80 kHz.
+For each brake variant — {reference, truck, unequal shoes} × {free, supported (PIN)} ×
+{friction at the contact surface, at the neutral axes} — the μ = 0 frequencies below 10 kHz
+and every onset below 10 kHz for 0 ≤ μ ≤ 2, side by side:
+
+- **Ritz** (quadrature assembly, :mod:`brakegen.ritz_quadrature`; drum orders 0…24 extensible,
+  6 flexural modes per family + rigid per shoe, 14 per family with supports; onsets by
+  :func:`brakegen.stability.flutter_onsets`), and its change from a smaller basis (orders
+  0…18, same modes) and from more shoe modes (+4 per family) as its convergence check;
+- **FE** (:mod:`brakegen.reference.fe`, curved-beam elements, written separately) on the mesh
+  sequence 3°, 1.5°, 0.75° (drum and shoes refined together), onsets by its own 4001-point grid
+  scan (bisected) on its μ = 0 modes to 80 kHz, and the Richardson extrapolation of each
+  frequency and onset from the two finest meshes with the FE's order p = 2 — the order
+  observed on the three meshes is printed per onset (log₂ of the ratio of successive changes).
+
+Why the extrapolation: an onset born of a near-degenerate pair (two modes split by δf ≈ 1 Hz
+at 8 kHz) has μ_c ∝ δf, so its relative error is the split's, f/δf ≈ 6000 times the relative
+error of the frequencies themselves: the 3° mesh, whose frequencies are within 2e-5 of
+converged, is 90 % off in that μ_c. Both models must be converged to the split; the printout
+shows they then agree.
 
 Targets (issue 8): frequencies within 0.3 %, every onset μ_c within 2 % and none missing or
 extra, onset frequencies within 0.5 %.
 
-Run: ``PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [VARIANT …]``.
+Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [VARIANT …]``
+(VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``; ≈ 30 s each).
 """
 
 from __future__ import annotations
@@ -24,28 +38,38 @@ import numpy as np
 F_MAX = 10_000.0
 MU_MAX = 2.0
 PIN = {"start": {"radial": 1e9, "tangential": 1e9}, "end": {"tangential": 1e8}}
+#: FE mesh sequence: drum elements (3°, 1.5°, 0.75°); the shoes get the same element size.
+FE_MESHES = (120, 240, 480)
+#: The FE's order of convergence in h (O(h²): the extensible drum's tangential field).
+FE_ORDER = 2.0
+#: Converged Ritz basis: drum orders 0…RITZ_ORDERS, shoe modes per family (free, supported).
+RITZ_ORDERS = 24
+RITZ_MODES = {"free": 6, "supported": 14}
 
 
-def brakes():
-    """{name: (brake, supports, friction_at)} of the compared variants."""
-    from brakegen import params
-
-    ref = params.reference("paper")
-    unequal = (ref.with_value("leading.arc", 110.0).with_value("trailing.arc", 140.0)
-               .with_value("trailing.start", 190.0))
+def _truck(ref):
     truck = ref
     for key, value in (("drum.braking_radius", 0.2), ("drum.wall", 0.03), ("drum.length", 0.15),
                        ("shoe.radius", 0.2 - 0.008 - 0.012), ("shoe.area", 1.2e-3),
                        ("shoe.inertia", 2.4e-7), ("lining.thickness", 0.008), ("lining.width", 0.15),
                        ("lining.contact_radius", 0.2)):
         truck = truck.with_value(key, value)
-    return {
-        "reference, free, surface": (ref, None, "surface"),
-        "reference, free, neutral": (ref, None, "neutral"),
-        "reference, supported, surface": (ref, {"leading": PIN, "trailing": PIN}, "surface"),
-        "unequal shoes, free, surface": (unequal, None, "surface"),
-        "truck, free, surface": (truck, None, "surface"),
-    }
+    return truck
+
+
+def brakes():
+    """{"<brake>, <free|supported>, <surface|neutral>": (brake, supports, friction_at)}."""
+    from brakegen import params
+
+    ref = params.reference("paper")
+    unequal = (ref.with_value("leading.arc", 110.0).with_value("trailing.arc", 140.0)
+               .with_value("trailing.start", 190.0))
+    out = {}
+    for name, brake in (("reference", ref), ("truck", _truck(ref)), ("unequal shoes", unequal)):
+        for sup, supports in (("free", None), ("supported", {"leading": PIN, "trailing": PIN})):
+            for at in ("surface", "neutral"):
+                out[f"{name}, {sup}, {at}"] = (brake, supports, at)
+    return out
 
 
 def ritz(brake, supports, friction_at, orders=12, modes=6):
@@ -57,59 +81,197 @@ def ritz(brake, supports, friction_at, orders=12, modes=6):
     return assemble(brake, layout, friction_at=friction_at, supports=supports)
 
 
-def ritz_results(system):
+def ritz_results(system, f_max=F_MAX):
+    """(μ = 0 frequencies below ``f_max`` (Hz), [(μ_c, onset frequency Hz)] below ``f_max``)."""
     import scipy.linalg as sl
 
     from brakegen.stability import flutter_onsets
 
     w2 = sl.eigh(system.K0, system.M, eigvals_only=True)
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
-    ons = flutter_onsets(system.M, system.K0, system.K1, p_max=MU_MAX, f_max_hz=F_MAX)
-    return f[f < F_MAX], [(o.p, o.frequency_hz) for o in ons]
+    ons = flutter_onsets(system.M, system.K0, system.K1, p_max=MU_MAX, f_max_hz=f_max)
+    return f[f < f_max], [(o.p, o.frequency_hz) for o in ons]
 
 
-def fe_results(brake, supports, friction_at):
+def fe_results(brake, supports, friction_at, n_drum=None, *, modal_f_max=80e3, n_grid=4001,
+               f_max=F_MAX):
+    """FE (μ = 0 frequencies below ``f_max``, [(μ_c, onset frequency)] below ``f_max``) on a
+    drum of ``n_drum`` elements (default 3°), shoes at the same element size; onsets by the
+    FE's own grid scan of ``n_grid`` points on its modes below ``modal_f_max``."""
     from brakegen.reference import fe
 
-    fm = fe.model(brake, friction_at=friction_at, supports=supports)
-    f = fe.natural_frequencies_hz(fm, f_max_hz=F_MAX)
-    ons = fe.onsets(fm, MU_MAX, f_max_hz=80e3, n_grid=4001)  # 801 points miss a window (supported)
-    return f, [(o.mu_c, o.frequency_hz) for o in ons if o.frequency_hz < F_MAX]
+    fm = fe.model(brake, friction_at=friction_at, supports=supports,
+                  n_drum=n_drum or fe.DEFAULT_DRUM_ELEMENTS)
+    lam, Phi = fe.modal_basis(fm, modal_f_max)
+    f = np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
+    ons = fe.scan_onsets(lam, Phi.T @ fm.K1 @ Phi, MU_MAX, n_grid=n_grid)  # 801 points miss a window (supported)
+    return f[f < f_max], [(o.mu_c, o.frequency_hz) for o in ons if o.frequency_hz < f_max]
+
+
+def elastic(f):
+    """Drop the zero modes (free shoes' rigid rotations, exact zeros in both models)."""
+    f = np.asarray(f)
+    return f[f > 1.0]
+
+
+def match(a, b):
+    """Pair two onset lists [(μ_c, f)] of equal length by least total relative distance (an
+    onset list is sorted by μ_c; two onsets may swap order between models or meshes)."""
+    from scipy.optimize import linear_sum_assignment
+
+    if len(a) != len(b):
+        raise ValueError(f"different onset counts {len(a)} and {len(b)}")
+    if not a:
+        return []
+    cost = np.array([[abs(x[0] - y[0]) / y[0] + 10 * abs(x[1] - y[1]) / max(y[1], 1.0) for y in b]
+                     for x in a])
+    i, j = linear_sum_assignment(cost)
+    return [(a[r], b[c]) for r, c in sorted(zip(i, j), key=lambda rc: b[rc[1]][0])]
+
+
+def richardson(coarse, fine, p=FE_ORDER):
+    """Extrapolate a quantity computed at h and h/2 with error C·hᵖ: fine + (fine − coarse)/(2ᵖ − 1)."""
+    return fine + (fine - coarse) / (2.0 ** p - 1.0)
+
+
+def observed_order(a1, a2, a3, floor=1e-4):
+    """log₂((a1 − a2)/(a2 − a3)) on meshes h, h/2, h/4; None when the quantity is converged
+    already on the coarsest mesh (|a1 − a3| < ``floor``·|a3|; 1e-4 for an onset: its changes are
+    then at the level of the scan's and the modal truncation's own noise, their ratio
+    meaningless); NaN when the changes have opposite signs (not in the asymptotic range)."""
+    d1, d2 = a1 - a2, a2 - a3
+    if abs(a1 - a3) < floor * abs(a3):
+        return None
+    if d1 * d2 <= 0:
+        return math.nan
+    return math.log2(d1 / d2)
+
+
+def fe_sequence(brake, supports, friction_at, meshes=FE_MESHES, **kw):
+    """The FE on a mesh sequence and extrapolated: {"levels": [(n_drum, freqs, onsets, s)],
+    "freqs": extrapolated frequencies, "onsets": [(μ_c, f) extrapolated], "order": [observed p
+    per onset or None], "order_f": median observed p of the frequencies that move}."""
+    levels = []
+    for n in meshes:
+        t0 = time.perf_counter()
+        f, ons = fe_results(brake, supports, friction_at, n, **kw)
+        levels.append((n, elastic(f), ons, time.perf_counter() - t0))
+    fs = [lv[1] for lv in levels]
+    if len({len(f) for f in fs}) != 1:
+        raise RuntimeError(f"mode counts below {F_MAX:g} Hz differ between meshes: {[len(f) for f in fs]}")
+    fine = levels[-1][2]
+    ons = []
+    for n, _, level, _ in levels:  # each mesh's onsets in the finest mesh's order
+        if len(level) != len(fine):
+            raise RuntimeError(f"{len(level)} onsets at {360 / n:g}°, {len(fine)} at the finest mesh")
+        ons.append([a for a, _ in match(level, fine)])
+    ext_f = richardson(fs[-2], fs[-1])
+    ext_on = [(richardson(a[0], b[0]), richardson(a[1], b[1])) for a, b in zip(ons[-2], ons[-1])]
+    order = [observed_order(*(o[k][0] for o in ons)) if len(ons) >= 3 else None
+             for k in range(len(ons[-1]))]
+    p_f = [observed_order(*(f[k] for f in fs), floor=1e-8) for k in range(len(fs[-1]))] if len(fs) >= 3 else []
+    p_f = [p for p in p_f if p is not None and not math.isnan(p)]
+    return {"levels": levels, "onsets_by_level": ons, "freqs": ext_f, "onsets": ext_on,
+            "order": order, "order_f": float(np.median(p_f)) if p_f else None}
+
+
+def ritz_converged(brake, supports, friction_at, orders=RITZ_ORDERS, modes=None):
+    """Ritz at the converged basis and its changes: {"n", "freqs", "onsets", "t",
+    "d_orders": max relative change of μ_c from orders 0…orders−6, "d_modes": from 4 more
+    shoe modes per family}."""
+    modes = modes or RITZ_MODES["supported" if supports else "free"]
+    t0 = time.perf_counter()
+    system = ritz(brake, supports, friction_at, orders=orders, modes=modes)
+    f, ons = ritz_results(system)
+    t = time.perf_counter() - t0
+    out = {"n": system.layout.size, "freqs": elastic(f), "onsets": ons, "t": t}
+    for key, (o, m) in (("d_orders", (orders - 6, modes)), ("d_modes", (orders, modes + 4))):
+        _, other = ritz_results(ritz(brake, supports, friction_at, orders=o, modes=m))
+        try:
+            out[key] = max((abs(x[0] - y[0]) / y[0] for x, y in match(other, ons)), default=0.0)
+        except ValueError:
+            out[key] = math.inf
+    return out
+
+
+def deviations(freqs_r, ons_r, freqs_f, ons_f):
+    """(max |Δf|/f of the μ = 0 frequencies, max |Δμ_c|/μ_c, max |Δf|/f of the onsets) — the
+    onset entries None when the counts differ (an onset missing or extra)."""
+    n = min(len(freqs_r), len(freqs_f))
+    df = float(np.max(np.abs(freqs_r[:n] - freqs_f[:n]) / freqs_f[:n])) if n else 0.0
+    if len(ons_r) != len(ons_f) or len(freqs_r) != len(freqs_f):
+        return df, None, None
+    pairs = match(ons_r, ons_f)
+    dmu = max((abs(a[0] - b[0]) / b[0] for a, b in pairs), default=0.0)
+    dhz = max((abs(a[1] - b[1]) / b[1] for a, b in pairs), default=0.0)
+    return df, dmu, dhz
 
 
 def compare(name, brake, supports, friction_at):
-    t0 = time.perf_counter()
-    system = ritz(brake, supports, friction_at)
-    fr, onr = ritz_results(system)
-    t1 = time.perf_counter()
-    ff, onf = fe_results(brake, supports, friction_at)
-    t2 = time.perf_counter()
-    # rigid rotations of free shoes are exact zeros in both: compare the modes above 1 Hz
-    fr, ff = fr[fr > 1.0], ff[ff > 1.0]
-    n = min(len(fr), len(ff))
-    df = np.max(np.abs(fr[:n] - ff[:n]) / ff[:n]) if n else 0.0
-    out = {"name": name, "n_ritz": system.layout.size, "freqs": (len(fr), len(ff)), "max_df": df,
-           "onsets": (onr, onf), "t": (t1 - t0, t2 - t1)}
-    if len(onr) == len(onf):
-        out["max_dmu"] = max((abs(a[0] - b[0]) / b[0] for a, b in zip(onr, onf)), default=0.0)
-        out["max_dhz"] = max((abs(a[1] - b[1]) / b[1] for a, b in zip(onr, onf)), default=0.0)
+    r = ritz_converged(brake, supports, friction_at)
+    s = fe_sequence(brake, supports, friction_at)
+    out = {"name": name, "ritz": r, "fe": s}
+    out["dev"] = deviations(r["freqs"], r["onsets"], s["freqs"], s["onsets"])
+    fe3 = s["levels"][0]
+    out["dev_3deg"] = deviations(r["freqs"], r["onsets"], fe3[1], fe3[2])
     return out
+
+
+def _pct(x):
+    return "—" if x is None else ("∞" if x == math.inf else f"{100 * x:.4f} %")
+
+
+def _order(p):
+    return "conv." if p is None else ("—" if math.isnan(p) else f"{p:.2f}")
+
+
+def report(c) -> list[str]:
+    r, s = c["ritz"], c["fe"]
+    mesh = ", ".join(f"{360 / n:g}° {t:.1f} s" for n, _, _, t in s["levels"])
+    df, dmu, dhz = c["dev"]
+    lines = [
+        f"{c['name']}: Ritz {r['n']} DOF ({r['t']:.1f} s; μ_c change from orders −6: "
+        f"{_pct(r['d_orders'])}, from modes +4: {_pct(r['d_modes'])}); FE {mesh}",
+        f"  modes < 10 kHz: Ritz {len(r['freqs'])}, FE {len(s['freqs'])}; max |Δf|/f = {_pct(df)}"
+        f" (FE observed order {s['order_f'] if s['order_f'] is None else round(s['order_f'], 2)})",
+        f"  onsets < 10 kHz: Ritz {len(r['onsets'])}, FE {len(s['onsets'])}; "
+        + (f"max |Δμ_c|/μ_c = {_pct(dmu)}, max |Δf|/f = {_pct(dhz)}" if dmu is not None
+           else "DIFFERENT COUNTS")
+        + f"   [FE at 3° alone: {_pct(c['dev_3deg'][1])}, {_pct(c['dev_3deg'][2])}]",
+        "      Ritz μ_c @ Hz          FE extrapolated    Δμ_c/μ_c | FE μ_c at "
+        + " / ".join(f"{360 / n:g}°" for n, *_ in s["levels"]) + "   order",
+    ]
+    by_level = s["onsets_by_level"]
+    try:
+        pairs = match(r["onsets"], s["onsets"])
+        idx = [s["onsets"].index(b) for _, b in pairs]
+    except ValueError:
+        pairs = [(a, None) for a in r["onsets"]] + [(None, b) for b in s["onsets"]]
+        idx = [None] * len(r["onsets"]) + list(range(len(s["onsets"])))
+    for (a, b), k in zip(pairs, idx):
+        fa = f"{a[0]:.5f} @ {a[1]:7.1f}" if a else "—"
+        fb = f"{b[0]:.5f} @ {b[1]:7.1f}" if b else "—"
+        d = f"{100 * (a[0] - b[0]) / b[0]:+7.2f} %" if a and b else ""
+        seq = " / ".join(f"{lv[k][0]:.5f}" for lv in by_level) if k is not None else ""
+        p = s["order"][k] if k is not None else None
+        lines.append(f"    {fa:>20}   {fb:>20}   {d:>9} | {seq}   {_order(p)}")
+    return lines
 
 
 def main(names=()):
     variants = brakes()
-    for name in names or variants:
-        r = compare(name, *variants[name])
-        print(f"{name}: Ritz n = {r['n_ritz']} ({r['t'][0]:.1f} s), FE ({r['t'][1]:.1f} s)")
-        print(f"  modes < 10 kHz: Ritz {r['freqs'][0]}, FE {r['freqs'][1]}; max |Δf|/f = {100 * r['max_df']:.3f} %")
-        onr, onf = r["onsets"]
-        print(f"  onsets < 10 kHz: Ritz {len(onr)}, FE {len(onf)}"
-              + (f"; max |Δμ_c|/μ_c = {100 * r['max_dmu']:.2f} %, max |Δf|/f = {100 * r['max_dhz']:.3f} %"
-                 if "max_dmu" in r else " — DIFFERENT COUNTS"))
-        for a, b in zip(onr + [None] * (len(onf) - len(onr)), onf + [None] * (len(onr) - len(onf))):
-            fa = f"{a[0]:.5f} @ {a[1]:8.1f} Hz" if a else "—"
-            fb = f"{b[0]:.5f} @ {b[1]:8.1f} Hz" if b else "—"
-            print(f"    Ritz {fa:>24}   FE {fb:>24}")
+    chosen = [n for n in variants if not names or any(x in n for x in names)]
+    if not chosen:
+        raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
+    summary = []
+    for name in chosen:
+        c = compare(name, *variants[name])
+        print("\n".join(report(c)), flush=True)
+        summary.append((name, len(c["ritz"]["onsets"]), len(c["fe"]["onsets"]), *c["dev"], c["dev_3deg"][1]))
+    print("\nSummary (Ritz vs FE extrapolated; targets 0.3 % / 2 % / 0.5 %):")
+    print(f"  {'variant':34s} {'onsets R/FE':>11} {'max Δf':>10} {'max Δμ_c':>10} {'max Δf_c':>10}  {'Δμ_c vs FE 3°':>13}")
+    for name, nr, nf, df, dmu, dhz, dmu3 in summary:
+        print(f"  {name:34s} {nr:>5}/{nf:<5} {_pct(df):>10} {_pct(dmu):>10} {_pct(dhz):>10}  {_pct(dmu3):>13}")
 
 
 if __name__ == "__main__":

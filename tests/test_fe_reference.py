@@ -159,6 +159,26 @@ def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
         assert max(orders, key=orders.get) == 2
 
 
+def test_modal_basis_zero_modes_are_the_exact_free_shoe_rotations(brake_fm):
+    """The free shoes' rotations about the drum centre are exact zero modes (K0 r = 0, and the
+    friction's B has a zero column for them), so in the modal basis their λ is 0 and their K1
+    column vanishes. Taken from the dense eigensolver, their eigenvectors carried errors that
+    leaked into K1 (8.8e-10 of ‖K1‖ here at 3°, 3.3e-8 at 1.5°, 2e-7 at 0.75° — where the
+    unequal-shoe brake then showed a spurious flutter onset at 1.5 Hz)."""
+    lam, Phi = fe.modal_basis(brake_fm, 10e3)
+    R = fe.free_rotations(brake_fm)
+    assert R.shape[1] == 2 and np.all(lam[:2] == 0.0)
+    np.testing.assert_allclose(R.T @ brake_fm.M @ R, np.eye(2), atol=1e-12)
+    # Φ's first two columns span the exact rotations; the rest is M-orthogonal to them.
+    assert np.max(np.abs(R.T @ brake_fm.M @ Phi[:, 2:])) < 1e-12
+    K1 = Phi.T @ brake_fm.K1 @ Phi
+    assert np.max(np.abs(K1[:, :2])) < 1e-12 * np.max(np.abs(K1))
+    # A tangential support takes its shoe's rotation out of the free set.
+    held = fe.model(BRAKE, n_drum=30, supports={"leading": {"end": {"tangential": 1e5}}})
+    r = fe.free_rotations(held)
+    assert r.shape[1] == 1 and np.all(r[held.rslices["leading"]] == 0.0)
+
+
 def test_reference_brake_is_mesh_converged(brake_fm):
     """Halving the default mesh (6° elements) changes the frequencies below 10 kHz by < 0.1 %
     (measured ≤ 3.2e-4); the error is O(h²) (the extensible drum's tangential field), so the

@@ -1,8 +1,10 @@
 """The Ritz model (quadrature assembly) against the independent finite-element reference.
 
 bench/ritz_vs_fe.py holds the variants and the full comparison (converged Ritz basis: drum
-orders 0…12, 6 modes per family). Here a smaller basis (orders 0…8, 3 modes per family, 49 DOF)
-keeps the suite fast; on the reference brake it moves nothing below 10 kHz by more than 0.1 %.
+orders 0…24, 6 modes per family, 14 with supports; FE on 3°/1.5°/0.75° meshes, extrapolated).
+Here smaller bases keep the suite fast: on the reference brake orders 0…8, 3 modes per family
+(49 DOF) against the 3° FE — it moves nothing below 10 kHz by more than 0.1 %; on the truck and
+unequal-shoe brakes the bases of ``OTHER_BRAKES`` against the FE extrapolated from 3° and 1.5°.
 Targets (issue 8): μ = 0 frequencies below 10 kHz within 0.3 %; every onset below 10 kHz for
 0 ≤ μ ≤ 2 within 2 % in μ_c and 0.5 % in frequency, none missing or extra.
 """
@@ -34,22 +36,53 @@ def test_reference_brake_frequencies_and_every_onset(name):
         assert f_r == pytest.approx(f_f, rel=0.005)
 
 
-@pytest.mark.parametrize("name", ["unequal shoes, free, surface", "truck, free, surface"])
-def test_other_brakes_frequencies(name):
-    """Unequal shoes and a truck-size brake: the μ = 0 spectra below 10 kHz agree. (Their onset
-    lists differ by branches from pairs split by ~1 Hz at 8 kHz, whose μ_c needs both models
-    converged to that split — see the closing note of issue 8; not asserted here.)"""
-    from brakegen.reference import fe
-    import scipy.linalg as sl
+#: Truck-size and unequal-shoe brakes: (Ritz drum orders 0…N, shoe modes per family), FE drum
+#: meshes. Each Ritz basis is within 0.7 % in every μ_c of the bench's converged one (orders 24,
+#: 6 modes free / 14 supported); the unequal shoes' first onset needs orders ≥ 21 (12: −4 %).
+OTHER_BRAKES = {
+    "unequal shoes, free, surface": ((21, 3), (120, 240, 480)),
+    "unequal shoes, free, neutral": ((21, 3), (120, 240)),
+    "unequal shoes, supported, surface": ((15, 10), (120, 240)),
+    "truck, free, surface": ((15, 4), (120, 240)),
+    "truck, supported, surface": ((15, 10), (120, 240)),
+}
 
-    system = rv.ritz(*VARIANTS[name])  # the converged basis: the truck has 33 modes below 10 kHz
-    w2 = sl.eigh(system.K0, system.M, eigvals_only=True)
-    fr = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
-    ff = fe.natural_frequencies_hz(fe.model(VARIANTS[name][0], friction_at="surface"), f_max_hz=rv.F_MAX)
-    fr, ff = fr[(fr > 1.0) & (fr < rv.F_MAX)], ff[ff > 1.0]
-    n = min(len(fr), len(ff))
-    assert n >= 15 and len(fr) == len(ff)
-    np.testing.assert_allclose(fr[:n], ff[:n], rtol=3e-3)
+#: FE modal truncation and scan grid in these tests (bench: 80 kHz, 4001 points). Measured on
+#: the truck at 3°: onsets below 10 kHz move ≤ 0.16 % between 20 and 80 kHz. A window the
+#: coarser grid missed would show as an onset missing against the Ritz solver's.
+FE_MODAL_F_MAX = 20e3
+FE_GRID = 2001
+
+
+@pytest.mark.parametrize("name", OTHER_BRAKES)
+def test_other_brakes_frequencies_and_every_onset(name):
+    """A truck-size brake and one with unequal shoes, free and supported: the μ = 0 spectrum
+    below 10 kHz and every onset below 10 kHz for 0 ≤ μ ≤ 2 against the FE extrapolated
+    (Richardson, its order 2) from its two finest meshes (3° and 1.5° elements; 1.5° and 0.75°
+    where three are run). The unequal shoes' first onset (a pair split by 1.3 Hz at 8.1 kHz:
+    μ_c ∝ the split) is 93 % off on the 3° FE mesh alone, whose frequencies are within 2e-5;
+    on three meshes the FE shows its order, 2 — and, before the FE's modal basis took the free
+    shoes' rotations exactly, the 0.75° mesh showed a spurious onset at 1.5 Hz here."""
+    (orders, modes), meshes = OTHER_BRAKES[name]
+    brake, supports, friction_at = VARIANTS[name]
+    fr, onr = rv.ritz_results(rv.ritz(brake, supports, friction_at, orders=orders, modes=modes))
+    fe = rv.fe_sequence(brake, supports, friction_at, meshes=meshes, modal_f_max=FE_MODAL_F_MAX,
+                        n_grid=FE_GRID)
+    fr = rv.elastic(fr)
+    assert len(fr) == len(fe["freqs"]) >= 15
+    np.testing.assert_allclose(fr, fe["freqs"], rtol=3e-3)
+    assert len(onr) == len(fe["onsets"]) >= 6, (onr, fe["onsets"])
+    for (mu_r, f_r), (mu_f, f_f) in rv.match(onr, fe["onsets"]):
+        assert mu_r == pytest.approx(mu_f, rel=0.02), (mu_r, mu_f, f_f)
+        assert f_r == pytest.approx(f_f, rel=0.005)
+    if len(meshes) == 3:
+        # Richardson needs the asymptotic range: every onset that moves by more than 1 % over
+        # the meshes converges at the FE's order 2 (measured 2.04).
+        moved = [k for k, p in enumerate(fe["order"])
+                 if abs(fe["onsets_by_level"][0][k][0] / fe["onsets_by_level"][-1][k][0] - 1) > 0.01]
+        assert moved, "no ill-conditioned onset here any more: the order check is void"
+        for k in moved:
+            assert 1.8 <= fe["order"][k] <= 2.3, fe["order"]
 
 
 def test_readme_ritz_example_prints_the_fe_onsets():

@@ -57,7 +57,7 @@ import numpy as np
 
 from brakegen.reference.fe_elements import MAX_HALF_ANGLE, ArcElement, arc_element
 
-__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "onsets", "scan_onsets", "Onset",
+__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "free_rotations", "onsets", "scan_onsets", "Onset",
            "mode_content", "DEFAULT_DRUM_ELEMENTS"]
 
 #: Default drum mesh: 3° elements (doubling it changes the reference brake's frequencies below
@@ -412,7 +412,7 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
 
     μ = 0: the symmetric problem (K0, M); a negative ω² (round-off of a zero mode) is returned
     as −√|ω²|/2π; ``f_max_hz`` limits the solve to the modes below it and refines them
-    (:func:`modal_basis`: zero modes then come out at ~1e-3 Hz instead of ε·λ_max). μ ≠ 0: √ of the complex
+    (:func:`modal_basis`: zero modes then come out exactly 0 instead of at ε·λ_max). μ ≠ 0: √ of the complex
     eigenvalues ω² of (K0 + μ K1, M), ordered by real part (all modes; ``f_max_hz`` filters).
     """
     import scipy.linalg
@@ -432,21 +432,55 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
 def modal_basis(fm: FEModel, f_max_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """μ = 0 modes with f < ``f_max_hz``: (λ = ω² ascending, Φ mass-normalised, (n, m)).
 
-    Two steps: the dense symmetric solve of (K0, M), then a Rayleigh–Ritz re-solve in the
-    span of the modes found (plus a margin of 20 % in frequency) with the stiffness formed from
-    the strain factors (:meth:`FEModel.stiffness_in`). The first step's λ carry round-off
-    ε·λ_max (λ_max ∝ h⁻⁴: ~2 Hz on the zero-stiffness shoe rotations at 3° elements, ~20 Hz at
-    1.5°); the second resolves them to ~ε·λ_cut.
+    The zero modes — the rigid rotation about the drum centre of each shoe no tangential support
+    holds (:func:`free_rotations`) — are put in exactly, λ = 0: the lining and the elements
+    store no energy in them (K0 r = 0), so they are exact eigenvectors. The others: the dense
+    symmetric solve of (K0, M), then a Rayleigh–Ritz re-solve in the span of the modes found
+    (plus a margin of 20 % in frequency), made M-orthogonal to the exact rotations, with the
+    stiffness formed from the strain factors (:meth:`FEModel.stiffness_in`). The first step's
+    λ carry round-off ε·λ_max (λ_max ∝ h⁻⁴: ~2 Hz on the zero-stiffness shoe rotations at 3°
+    elements, ~20 Hz at 1.5°), and its eigenvectors of the zero modes errors that grow with
+    it: used as they come, at 0.75° they gave friction (K1) columns 2e-7 of ‖K1‖ where exact
+    rotations give 0, and a spurious flutter onset at 1.5 Hz (μ = 1.57, unequal shoes, modes
+    to 20 kHz). The second step resolves the rest to ~ε·λ_cut.
     """
     import scipy.linalg
 
     cut = (2 * math.pi * f_max_hz) ** 2
     _, Phi = scipy.linalg.eigh(fm.K0, fm.M, subset_by_value=(-np.inf, 1.44 * cut))
+    R = free_rotations(fm)
+    if R.shape[1]:
+        # The complement of the exact rotations in the span found: project, then keep an
+        # M-orthonormal basis of what is left — all but the k directions the approximate zero
+        # modes leave (they project to ~nothing: measured ≤ 1e-12 of the rest at 0.75°).
+        k = R.shape[1]
+        Phi = Phi - R @ (R.T @ (fm.M @ Phi))
+        g, V = scipy.linalg.eigh(Phi.T @ fm.M @ Phi)
+        if g[k - 1] > 1e-6 * g[-1]:  # pragma: no cover - the dense solve found the zero modes
+            raise RuntimeError("the modes found do not contain the free shoes' rotations")
+        Phi = Phi @ (V[:, k:] / np.sqrt(g[k:]))
     Kr = fm.K0_in(Phi)
     Mr = Phi.T @ fm.M @ Phi
     lam, Y = scipy.linalg.eigh(Kr, 0.5 * (Mr + Mr.T))
     keep = lam < cut
-    return lam[keep], Phi @ Y[:, keep]
+    lam, Phi = lam[keep], Phi @ Y[:, keep]
+    return np.concatenate([np.zeros(R.shape[1]), lam]), np.hstack([R, Phi])
+
+
+def free_rotations(fm: FEModel) -> np.ndarray:
+    """The rigid rotations about the drum centre (u = 0, v = R, β = 1 at every node; 1 rad) of
+    the shoes whose supports do not resist them, M-normalised: (n, k), constrained coordinates,
+    k = 0, 1 or 2. Exact zero modes: each is one of the elements' own static solutions (zero
+    strain), and leaves u_shoe = 0, so the lining's A and the friction's B have zero columns
+    for it; only a tangential support spring gives it energy."""
+    cols = []
+    for name in ("leading", "trailing"):
+        r = np.zeros(fm.n)
+        r[fm.rslices[name]] = np.tile([0.0, fm.radius[name], 1.0], len(fm.node_angles[name]))
+        if np.any(fm.K_sup @ r):
+            continue
+        cols.append(r / math.sqrt(r @ fm.M @ r))
+    return np.column_stack(cols) if cols else np.zeros((fm.n, 0))
 
 
 def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
