@@ -144,7 +144,7 @@ def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
     # SPEC §10 (another FE, free shoes): two near-zero shoe-rotation modes, the S = 2 pair
     # near 952/1129 Hz. Here the rotation of a concentric shoe about the drum centre leaves
     # u_shoe = 0, so a radial Winkler lining gives it no stiffness at all: the two lowest are
-    # zero (measured ≤ 2e-3 Hz after modal_basis's refinement; the unrefined dense solve gives
+    # zero (modal_basis puts them in exactly, 0 Hz — before, ≤ 2e-3 Hz; the dense solve gives
     # ε·λ_max ≈ 2 Hz at this mesh and ≈ 20 Hz at 1.5° elements — which is what the ≈ 18 Hz of
     # SPEC §10 looks like).
     assert np.all(np.abs(f[:2]) < 0.05)
