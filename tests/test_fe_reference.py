@@ -144,7 +144,7 @@ def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
     # SPEC §10 (another FE, free shoes): two near-zero shoe-rotation modes, the S = 2 pair
     # near 952/1129 Hz. Here the rotation of a concentric shoe about the drum centre leaves
     # u_shoe = 0, so a radial Winkler lining gives it no stiffness at all: the two lowest are
-    # zero (measured ≤ 2e-3 Hz after modal_basis's refinement; the unrefined dense solve gives
+    # zero (modal_basis puts them in exactly, 0 Hz — before, ≤ 2e-3 Hz; the dense solve gives
     # ε·λ_max ≈ 2 Hz at this mesh and ≈ 20 Hz at 1.5° elements — which is what the ≈ 18 Hz of
     # SPEC §10 looks like).
     assert np.all(np.abs(f[:2]) < 0.05)
@@ -157,6 +157,26 @@ def test_reference_brake_s2_pair_and_near_zero_shoe_rotations(brake_fm):
     for j in (2, 3):
         orders = fe.mode_content(fm, phi[:, j])["drum_orders"]
         assert max(orders, key=orders.get) == 2
+
+
+def test_modal_basis_zero_modes_are_the_exact_free_shoe_rotations(brake_fm):
+    """The free shoes' rotations about the drum centre are exact zero modes (K0 r = 0, and the
+    friction's B has a zero column for them), so in the modal basis their λ is 0 and their K1
+    column vanishes. Taken from the dense eigensolver, their eigenvectors carried errors that
+    leaked into K1 (8.8e-10 of ‖K1‖ here at 3°, 3.3e-8 at 1.5°, 2e-7 at 0.75° — where the
+    unequal-shoe brake then showed a spurious flutter onset at 1.5 Hz)."""
+    lam, Phi = fe.modal_basis(brake_fm, 10e3)
+    R = fe.free_rotations(brake_fm)
+    assert R.shape[1] == 2 and np.all(lam[:2] == 0.0)
+    np.testing.assert_allclose(R.T @ brake_fm.M @ R, np.eye(2), atol=1e-12)
+    # Φ's first two columns span the exact rotations; the rest is M-orthogonal to them.
+    assert np.max(np.abs(R.T @ brake_fm.M @ Phi[:, 2:])) < 1e-12
+    K1 = Phi.T @ brake_fm.K1 @ Phi
+    assert np.max(np.abs(K1[:, :2])) < 1e-12 * np.max(np.abs(K1))
+    # A tangential support takes its shoe's rotation out of the free set.
+    held = fe.model(BRAKE, n_drum=30, supports={"leading": {"end": {"tangential": 1e5}}})
+    r = fe.free_rotations(held)
+    assert r.shape[1] == 1 and np.all(r[held.rslices["leading"]] == 0.0)
 
 
 def test_reference_brake_is_mesh_converged(brake_fm):

@@ -11,7 +11,7 @@ Components (all concentric with the drum centre; polar components, SPEC §1):
   about the centre) are removed by constraints: the admissible drum motions are those
   mass-orthogonal to the three rigid-body vectors r (rᵀ M_drum q = 0 — the drum's centre of mass
   and mean rotation are held), realised as q = T q_r with T an orthonormal null-space basis of
-  those three constraint rows (SPEC §10: "keep the mass-orthogonal complement").
+  those three constraint rows (Householder QR; SPEC §10: "keep the mass-orthogonal complement").
 - **shoes**: each an arc of ``n_shoe`` elements from ``start`` to ``start + arc`` (drum angles),
   free-free (all three rigid-body motions kept) unless ``supports`` say otherwise, neutral
   radius, E, ρ, A, I of that shoe. Inextensible: by default exactly (``shoe_ea_factor =
@@ -57,7 +57,7 @@ import numpy as np
 
 from brakegen.reference.fe_elements import MAX_HALF_ANGLE, ArcElement, arc_element
 
-__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "onsets", "scan_onsets", "Onset",
+__all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "free_rotations", "onsets", "scan_onsets", "Onset",
            "mode_content", "DEFAULT_DRUM_ELEMENTS"]
 
 #: Default drum mesh: 3° elements (doubling it changes the reference brake's frequencies below
@@ -197,6 +197,52 @@ def _rigid_ring(mesh: _Mesh, n_full: int) -> np.ndarray:
     return r
 
 
+class _Householder:
+    """The orthogonal Q = H₀H₁H₂ of a QR factorisation Gᵀ = Q R of the three hub-constraint
+    rows G (3 × n_d), kept as its three Householder reflectors H = I − 2wwᵀ: Q[:, 3:] is an
+    orthonormal basis of {q : G q = 0}. Applying the reflectors costs O(n_d²) per matrix where
+    forming Tᵀ X T with an explicit dense T costs O(n_d³) (3.7 s of 5.8 s at 0.75° elements)."""
+
+    def __init__(self, Gt: np.ndarray):
+        A = np.array(Gt, dtype=float)
+        n, k = A.shape
+        self.w = []
+        for j in range(k):
+            x = A[j:, j]
+            w = x.copy()
+            w[0] += math.copysign(np.linalg.norm(x), x[0])
+            w /= np.linalg.norm(w)
+            A[j:, :] -= 2.0 * np.outer(w, w @ A[j:, :])
+            self.w.append(w)
+        diag = np.abs(np.diag(A[:k, :k]))
+        if diag.min() <= 1e-12 * diag.max():  # pragma: no cover - the three rows are independent
+            raise RuntimeError("hub constraints are dependent")
+        self.n = n
+
+    def apply_t(self, X: np.ndarray) -> np.ndarray:
+        """Qᵀ X (X: (n_d, m)) = H₂H₁H₀ X."""
+        X = np.array(X, dtype=float)
+        for j, w in enumerate(self.w):
+            X[j:] -= 2.0 * np.outer(w, w @ X[j:])
+        return X
+
+    def congruence(self, X: np.ndarray) -> np.ndarray:
+        """(Qᵀ X Q)[3:, 3:] for a square X (n_d, n_d)."""
+        Y = self.apply_t(X)            # Qᵀ X
+        Y = self.apply_t(Y.T).T        # (Qᵀ (Qᵀ X)ᵀ)ᵀ = Qᵀ X Q
+        k = len(self.w)
+        return Y[k:, k:]
+
+    def null_basis(self) -> np.ndarray:
+        """Q[:, 3:] (n_d, n_d − 3), orthonormal columns spanning the constraints' null space."""
+        k = len(self.w)
+        E = np.zeros((self.n, self.n - k))
+        E[k:] = np.eye(self.n - k)
+        for j, w in reversed(list(enumerate(self.w))):   # Q E = H₀(H₁(H₂ E))
+            E[j:] -= 2.0 * np.outer(w, w @ E[j:])
+        return E
+
+
 # ------------------------------------------------------------------------------------------
 # The model
 # ------------------------------------------------------------------------------------------
@@ -262,20 +308,16 @@ def model(brake, *, n_drum: int = DEFAULT_DRUM_ELEMENTS, n_shoe: int | None = No
     # identity on the shoes (their DOFs stay nodal).
     nd = 3 * n_drum
     G = (_rigid_ring(meshes["drum"], n_full).T @ M)[:, :nd]
-    _, sv, vt = np.linalg.svd(G)
-    if sv[-1] <= 1e-12 * sv[0]:  # pragma: no cover - the three rows are independent
-        raise RuntimeError("hub constraints are dependent")
+    hub = _Householder(G.T)
     T = np.zeros((n_full, n_full - 3))
-    T[:nd, : nd - 3] = vt[3:].T
+    T[:nd, : nd - 3] = hub.null_basis()
     T[nd:, nd - 3:] = np.eye(n_full - nd)
 
-    Td = T[:nd, : nd - 3]
-
-    def red(X):  # Tᵀ X T, using T = diag(T_drum, I)
+    def red(X):  # Tᵀ X T, using T = diag(T_drum, I) and T_drum = Q[:, 3:] (Q = H₀H₁H₂)
         out = np.empty((n_full - 3, n_full - 3))
-        out[: nd - 3, : nd - 3] = Td.T @ X[:nd, :nd] @ Td
-        out[: nd - 3, nd - 3:] = Td.T @ X[:nd, nd:]
-        out[nd - 3:, : nd - 3] = X[nd:, :nd] @ Td
+        out[: nd - 3, : nd - 3] = hub.congruence(X[:nd, :nd])
+        out[: nd - 3, nd - 3:] = hub.apply_t(X[:nd, nd:])[3:]
+        out[nd - 3:, : nd - 3] = hub.apply_t(X[nd:, :nd].T)[3:].T
         out[nd - 3:, nd - 3:] = X[nd:, nd:]
         return out
 
@@ -370,7 +412,7 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
 
     μ = 0: the symmetric problem (K0, M); a negative ω² (round-off of a zero mode) is returned
     as −√|ω²|/2π; ``f_max_hz`` limits the solve to the modes below it and refines them
-    (:func:`modal_basis`: zero modes then come out at ~1e-3 Hz instead of ε·λ_max). μ ≠ 0: √ of the complex
+    (:func:`modal_basis`: zero modes then come out exactly 0 instead of at ε·λ_max). μ ≠ 0: √ of the complex
     eigenvalues ω² of (K0 + μ K1, M), ordered by real part (all modes; ``f_max_hz`` filters).
     """
     import scipy.linalg
@@ -390,21 +432,55 @@ def natural_frequencies_hz(fm: FEModel, mu: float = 0.0, f_max_hz: float | None 
 def modal_basis(fm: FEModel, f_max_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """μ = 0 modes with f < ``f_max_hz``: (λ = ω² ascending, Φ mass-normalised, (n, m)).
 
-    Two steps: the dense symmetric solve of (K0, M), then a Rayleigh–Ritz re-solve in the
-    span of the modes found (plus a margin of 20 % in frequency) with the stiffness formed from
-    the strain factors (:meth:`FEModel.stiffness_in`). The first step's λ carry round-off
-    ε·λ_max (λ_max ∝ h⁻⁴: ~2 Hz on the zero-stiffness shoe rotations at 3° elements, ~20 Hz at
-    1.5°); the second resolves them to ~ε·λ_cut.
+    The zero modes — the rigid rotation about the drum centre of each shoe no tangential support
+    holds (:func:`free_rotations`) — are put in exactly, λ = 0: the lining and the elements
+    store no energy in them (K0 r = 0), so they are exact eigenvectors. The others: the dense
+    symmetric solve of (K0, M), then a Rayleigh–Ritz re-solve in the span of the modes found
+    (plus a margin of 20 % in frequency), made M-orthogonal to the exact rotations, with the
+    stiffness formed from the strain factors (:meth:`FEModel.stiffness_in`). The first step's
+    λ carry round-off ε·λ_max (λ_max ∝ h⁻⁴: ~2 Hz on the zero-stiffness shoe rotations at 3°
+    elements, ~20 Hz at 1.5°), and its eigenvectors of the zero modes errors that grow with
+    it: used as they come, at 0.75° they gave friction (K1) columns 2e-7 of ‖K1‖ where exact
+    rotations give 0, and a spurious flutter onset at 1.5 Hz (μ = 1.57, unequal shoes, modes
+    to 20 kHz). The second step resolves the rest to ~ε·λ_cut.
     """
     import scipy.linalg
 
     cut = (2 * math.pi * f_max_hz) ** 2
     _, Phi = scipy.linalg.eigh(fm.K0, fm.M, subset_by_value=(-np.inf, 1.44 * cut))
+    R = free_rotations(fm)
+    if R.shape[1]:
+        # The complement of the exact rotations in the span found: project, then keep an
+        # M-orthonormal basis of what is left — all but the k directions the approximate zero
+        # modes leave (they project to ~nothing: measured ≤ 1e-12 of the rest at 0.75°).
+        k = R.shape[1]
+        Phi = Phi - R @ (R.T @ (fm.M @ Phi))
+        g, V = scipy.linalg.eigh(Phi.T @ fm.M @ Phi)
+        if g[k - 1] > 1e-6 * g[-1]:  # pragma: no cover - the dense solve found the zero modes
+            raise RuntimeError("the modes found do not contain the free shoes' rotations")
+        Phi = Phi @ (V[:, k:] / np.sqrt(g[k:]))
     Kr = fm.K0_in(Phi)
     Mr = Phi.T @ fm.M @ Phi
     lam, Y = scipy.linalg.eigh(Kr, 0.5 * (Mr + Mr.T))
     keep = lam < cut
-    return lam[keep], Phi @ Y[:, keep]
+    lam, Phi = lam[keep], Phi @ Y[:, keep]
+    return np.concatenate([np.zeros(R.shape[1]), lam]), np.hstack([R, Phi])
+
+
+def free_rotations(fm: FEModel) -> np.ndarray:
+    """The rigid rotations about the drum centre (u = 0, v = R, β = 1 at every node; 1 rad) of
+    the shoes whose supports do not resist them, M-normalised: (n, k), constrained coordinates,
+    k = 0, 1 or 2. Exact zero modes: each is one of the elements' own static solutions (zero
+    strain), and leaves u_shoe = 0, so the lining's A and the friction's B have zero columns
+    for it; only a tangential support spring gives it energy."""
+    cols = []
+    for name in ("leading", "trailing"):
+        r = np.zeros(fm.n)
+        r[fm.rslices[name]] = np.tile([0.0, fm.radius[name], 1.0], len(fm.node_angles[name]))
+        if np.any(fm.K_sup @ r):
+            continue
+        cols.append(r / math.sqrt(r @ fm.M @ r))
+    return np.column_stack(cols) if cols else np.zeros((fm.n, 0))
 
 
 def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
