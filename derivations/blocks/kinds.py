@@ -254,17 +254,23 @@ def moment_kind(t: str, shoe_field: str = "radial") -> Kind:
                 _args([e for _, e in outs], ARC.ordered(), f, empty), tuple(outs))
 
 
-def factored_kinds() -> tuple[Kind, ...]:
-    """The factored drum kinds (comment above), in a fixed order."""
-    out = [trig_integral_kind()] + [drum_weights_kind(t) for t in DRUM_TYPES]
-    seen = set()
+def _per_shoe_type(make, seen: set) -> list[Kind]:
+    """``make(t, shoe_field)`` for every shoe type and field, each kind once (a kind without a
+    flexural coordinate is the same in both fields); ``seen`` holds the names taken so far."""
+    out = []
     for shoe_field in SHOE_FIELDS:
         for t in SHOE_TYPES:
-            k = moment_kind(t, shoe_field)
+            k = make(t, shoe_field)
             if k.name not in seen:
                 seen.add(k.name)
                 out.append(k)
-    return tuple(out)
+    return out
+
+
+def factored_kinds() -> tuple[Kind, ...]:
+    """The factored drum kinds (comment above), in a fixed order."""
+    return tuple([trig_integral_kind()] + [drum_weights_kind(t) for t in DRUM_TYPES]
+                 + _per_shoe_type(moment_kind, set()))
 
 
 @lru_cache(maxsize=None)
@@ -280,12 +286,7 @@ def all_kinds() -> tuple[Kind, ...]:
                     seen.add(name)
                     out.append(arc_kind(ti, tj, shoe_field))
     out += [circle_kind(t) for t in DRUM_TYPES]
-    for shoe_field in SHOE_FIELDS:
-        for t in SHOE_TYPES:
-            k = end_kind(t, shoe_field)
-            if k.name not in seen:
-                seen.add(k.name)
-                out.append(k)
+    out += _per_shoe_type(end_kind, seen)
     out += factored_kinds()
     return tuple(out)
 
