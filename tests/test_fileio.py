@@ -256,10 +256,28 @@ LONG = ("sweep", "--vary", "friction=0:1:2000000", "--vary", "lining.E=1e8:1e9:5
         "--quiet")
 
 
+_STARTED: list[subprocess.Popen] = []
+
+
+@pytest.fixture(autouse=True)
+def _no_sweep_outlives_its_test():
+    """A failing test must not leave its sweep running (10 million points: about a minute on
+    the paper brake, hours on the embedded Ritz brake — hence --params)."""
+    yield
+    while _STARTED:
+        proc = _STARTED.pop()
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
+
+
 def _start_long_sweep(folder: Path, **kwargs) -> subprocess.Popen:
+    from conftest import paper_params
+
     env = dict(os.environ, BRAKEGEN_CACHE_DIR=str(folder / "cache"))
-    proc = subprocess.Popen([sys.executable, "-m", "brakegen", *LONG], cwd=folder, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+    proc = subprocess.Popen([sys.executable, "-m", "brakegen", *LONG, "--params", str(paper_params())], cwd=folder,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+    _STARTED.append(proc)
     deadline = time.monotonic() + 60
     while not temporaries(folder):
         assert proc.poll() is None, proc.communicate()
