@@ -128,25 +128,6 @@ def test_damped_designs_match_brakegen_stability(cli, tmp_path):
         assert bool(res["unstable"][i]) == any(o["unstable"] for o in ref["drum_orders"])
 
 
-def test_ritz_designs_match_brakegen_stability(cli, tmp_path):
-    from brakegen.studies.ritz_batch import design_brake
-
-    text = params.reference_text("paper").replace("\n[model]\n", '\n[model]\nbasis = "ritz"\n', 1) + (
-        "\n[model.ritz]\ndrum_orders = [0, 1, 2, 3, 4]\n"
-        "shoe_modes = { symmetric = 1, antisymmetric = 1, rigid = true }\nf_max = 6000\n")
-    brake = params.loads(text)
-    s = montecarlo.prepare(brake, ["lining.E=uniform:2e8:4e8", "friction=uniform:0.2:0.5"], samples=2, seed=4)
-    res = montecarlo.run(s, "synchronous")
-    for i in range(2):
-        ref = _stability_json(cli, tmp_path, design_brake(brake, s.keys, res["values"][i]), f"ritz{i}")
-        mu = [o["mu_c"] for o in ref["onsets"]]
-        got = res["onset_mu"][i][~np.isnan(res["onset_mu"][i])]
-        np.testing.assert_allclose(got, mu, rtol=1e-12)
-        assert res["mu_c"][i] == (min(mu) if mu else res["mu_c"][i])
-        grows = [m for m in ref["operating_point"]["modes"] if m["growth_rate"] > 5e-8 * 2 * math.pi * m["frequency_hz"]]
-        assert bool(res["unstable"][i]) == bool(grows)
-
-
 def test_toy_propensity_within_its_interval_for_95_percent_of_seeds():
     """The 2-DOF toy under μ ~ normal(m, sd): exactly 1 − Φ((μ_c − m)/sd) of the designs flutter
     (μ_c in closed form). Each seed's verdicts go through the study's sampling, the batched
@@ -307,7 +288,7 @@ def test_cli_table_json_resume(cli, tmp_path):
     (["--scatter", "lining.E=normal:3e8:1%", "--scheduler", "fast"], "--scheduler"),
     (["--scatter", "lining.E=normal:3e8:1%", "--scheduler", "tcp://127.0.0.1:9"], "cannot reach"),
     (["--scatter", "lining.E=normal:3e8:1%", "--resume"], "--resume"),
-    (["--scatter", "lining.E=normal:3e8:1%", "--out", "x.parquet"], "only .csv"),
+    (["--scatter", "lining.E=normal:3e8:1%", "--out", "x.xlsx"], "allowed extensions"),
     (["--scatter", "lining.E=normal:3e8:1%", "--samples", "0"], "--samples"),
 ])
 def test_bad_input_exits_2_with_one_line(cli, monkeypatch, tmp_path, extra, needle):

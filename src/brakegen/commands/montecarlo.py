@@ -33,21 +33,30 @@ one child per block of 256 designs: the same --seed gives bit-identical results 
 Per design, as `brakegen stability` computes it for that design's parameter file: every
 onset (mu_c = |mu| at which a mode starts to grow, in the direction of the design's signed
 friction, searched up to --mu-max; paper model: one per drum order by a batched scan of 128
-intervals and bisection; Ritz: ritz_analysis.onsets below model.ritz.f_max), and at the
-design's own friction the largest growth rate and whether it grows (sigma > 5e-8 |s|).
+intervals and bisection; Ritz: one assemble_batch per chunk, then per design the tracking
+solver below model.ritz.f_max, equal to `brakegen stability --mu-max` to round-off), and at the
+design's own friction the largest growth rate and whether it grows (sigma > 5e-8 |s|). The Ritz
+model's cost is its onset scan (~1 s per design for |mu| <= 0.64 on the reference brake): set
+--mu-max to the largest |mu| the study needs (the sampled friction's upper end) — that changes
+no onset below it.
 
 --scheduler synchronous | threads | processes (default; --workers processes, default one per
 core) | ADDRESS of a dask.distributed scheduler (tcp://HOST:PORT; checked before any work;
 its workers must have brakegen installed). --chunk designs per task (default 4096 paper,
 256 Ritz; rounded up to whole blocks of 256).
 
---out FILE.csv: one row per design. Columns: each scattered key, mu_c (empty if none),
-unstable (0/1), growth_rate (1/s), frequency_hz (of the fastest-growing mode, empty if stable),
-onset<j>_mu_c, onset<j>_frequency_hz, onset<j>_family for every onset, and under sobol a column
-design (A, B, AB:<key>). Finished chunks go to FILE.csv.parts/ as they complete; after an
-interruption --resume continues from them (same study, checked), and the folder is removed
-once FILE.csv is written (a device or FIFO such as /dev/stdout is written directly, without
-parts). Only CSV is written (Parquet and NetCDF would need pandas/xarray).
+--out FILE.csv | FILE.parquet | FILE.nc: one row per design. Columns: each scattered key,
+mu_c (empty if none), unstable (0/1), growth_rate (1/s), frequency_hz (of the fastest-growing
+mode, empty if stable), onset<j>_mu_c, onset<j>_frequency_hz, onset<j>_family for every onset,
+and under sobol a column design (A, B, AB:<key>). Parquet (pandas + pyarrow) and NetCDF
+(xarray, classic format by scipy, dimension "row") need the optional extra brakegen[tables]
+(pip install 'brakegen[tables]'); without it, exit 2 naming the missing package. Finished
+chunks go to FILE.parts/ as they complete and leave memory at once (the summary and the table
+are read back from there, so the parent's memory does not grow with the study; NetCDF builds
+its table in memory); after an interruption --resume continues from them (the same study:
+parameter values by their SHA-256, whatever file path they are given by; scatter, samples,
+seed, sampler, mu-max, chunk), and the folder is removed once FILE is written (a device or FIFO
+such as /dev/stdout is written directly as CSV, its parts in a temporary folder).
 
 --json prints the summary:
   {"samples", "evaluations", "basis", "sampler", "seed", "mu_max", "scatter": [{"key", "dist"}],
@@ -82,8 +91,9 @@ def add_arguments(parser):
     parser.add_argument("--chunk", type=int, default=None, metavar="N", help="designs per task")
     parser.add_argument("--mu-max", type=mu_max, default=2.0, metavar="MU",
                         help="search onsets in 0 <= |mu| <= MU (default 2)")
-    parser.add_argument("--out", type=output_file, default=None, metavar="FILE.csv", help="per-design table")
-    parser.add_argument("--resume", action="store_true", help="continue an interrupted study from FILE.csv.parts/")
+    parser.add_argument("--out", type=output_file, default=None, metavar="FILE.csv|.parquet|.nc",
+                        help="per-design table")
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted study from FILE.parts/")
     parser.add_argument("--plot", type=output_file, default=None, metavar="FILE.png", help="the study's figure")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
@@ -120,6 +130,7 @@ class _Progress:
 
 def run(args) -> int:
     import shutil
+    import tempfile
     from pathlib import Path
 
     from brakegen import params
@@ -134,13 +145,12 @@ def run(args) -> int:
         if any(s.partition("=")[0].strip() in ("friction", "model.friction") for s in scatter):
             raise InputError("--mu and --scatter friction=…: give the friction distribution once")
         scatter.append(f"friction={args.mu}")
-    # a device or FIFO (--out /dev/stdout) is written directly and keeps no parts folder
+    # a device or FIFO (--out /dev/stdout) is written directly (as CSV); its parts are temporary
     special = args.out is not None and Path(args.out).exists() and not Path(args.out).is_file()
-    if args.out is not None and not special and not args.out.lower().endswith(".csv"):
-        raise InputError(f"--out {args.out}: only .csv is written (Parquet and NetCDF need pandas/xarray, "
-                         f"which brakegen does not install)")
+    if args.out is not None and not special:
+        table.table_format(args.out)  # the extension, and its library installed
     if args.resume and args.out is None:
-        raise InputError("--resume: needs --out FILE.csv (the finished chunks are kept in FILE.csv.parts/)")
+        raise InputError("--resume: needs --out FILE (the finished chunks are kept in FILE.parts/)")
     if args.plot:
         from brakegen.plots import figure_format
 
@@ -156,20 +166,31 @@ def run(args) -> int:
     release_warnings()
     if special and args.resume:
         raise InputError(f"--resume: {args.out} is not a regular file; a resumable study needs --out FILE.csv")
-    parts = Path(args.out + ".parts") if args.out and not special else None
+    # every finished chunk goes to a parts folder and leaves memory at once; the summary and the
+    # table are read back from it a few columns / one chunk at a time (memory bounded)
+    scratch = None
+    if args.out and not special:
+        parts = Path(args.out + ".parts")
+    else:
+        scratch = tempfile.mkdtemp(prefix="brakegen-montecarlo-")
+        parts = Path(scratch) / "parts"
     progress = _Progress(args.quiet)
     try:
-        results = montecarlo.run(study, args.scheduler, args.workers, parts=parts, resume=args.resume,
-                                 progress=progress, client=client)
-    finally:
-        progress.close()
-        if client is not None:
-            client.close()
-    result = summary.summarise(study, results)
-    if args.out:
-        table.write_csv(args.out, study, results)
-        if parts is not None:
+        try:
+            montecarlo.run(study, args.scheduler, args.workers, parts=parts, resume=args.resume,
+                           progress=progress, client=client, collect=False)
+        finally:
+            progress.close()
+            if client is not None:
+                client.close()
+        results = montecarlo.Parts(parts, study)
+        result = summary.summarise(study, results)
+        if args.out:
+            table.write(args.out, study, results)
             shutil.rmtree(parts, ignore_errors=True)
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
     if args.plot:
         from brakegen.studies.figures import study_figure
 

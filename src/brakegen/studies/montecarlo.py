@@ -14,7 +14,9 @@ bit — do not depend on the scheduler, the number of workers or the chunk size.
 before any work). With a parts folder each finished chunk is written there at once
 (atomically: a chunk file is complete or absent) beside a manifest of the study; a study that
 was interrupted is resumed from the chunks present, and the folder is removed once the outputs
-are written (by the command).
+are written (by the command). With ``collect=False`` no chunk stays in the parent's memory:
+the summary and the table are read back from the folder (:class:`Parts`), a few columns or one
+chunk at a time.
 
 Per row (a design): the scattered values, every onset (μ_c = |μ| in the design's friction
 direction, Hz, family label), μ_c = the smallest onset (NaN: none up to ``mu_max``), and at
@@ -40,7 +42,7 @@ from brakegen.studies.distributions import Scatter, check_support, parse_scatter
 #: Largest number of base points a study accepts.
 MAX_SAMPLES = 100_000_000
 #: Default base points per chunk: the paper model's batched path (≈ 0.4 ms per design, a few
-#: MB per thousand designs), the Ritz loop (seconds per design).
+#: MB per thousand designs), the Ritz path (≈ 1 s per design, assembled 32 at a time).
 DEFAULT_CHUNK = {"paper": 4096, "ritz": samplers.BLOCK}
 LOCAL_SCHEDULERS = ("synchronous", "threads", "processes")
 _GEOMETRY = ("leading.start", "leading.arc", "trailing.start", "trailing.arc")
@@ -83,10 +85,21 @@ class Study:
         """What identifies the study's numbers (the parts folder's ``study.json``)."""
         from brakegen import __version__
 
-        return {"brakegen": __version__, "params": self.brake.to_toml(), "basis": self.basis,
+        return {"brakegen": __version__, "params_sha256": params_digest(self.brake), "basis": self.basis,
                 "scatter": [f"{s.key}={s.text}" for s in self.scatters], "samples": self.samples,
-                "seed": self.seed, "sampler": self.sampler, "mu_max": self.mu_max, "chunk": self.chunk,
-                "block": samplers.BLOCK}
+                "seed": self.seed, "sampler": self.sampler, "mu_max": self.mu_max, "chunk": self.chunk, "block": samplers.BLOCK}
+
+
+def params_digest(brake) -> str:
+    """SHA-256 (hex) of the brake's parameters: its file as :meth:`~brakegen.params.Brake.to_toml`
+    writes it, without the comment lines (which name the file it came from). The study is
+    identified by its numbers, not by the path they were given by: the same file under another
+    name (or a copy, or other comments) is the same study; one changed value is not."""
+    import hashlib
+
+    lines = brake.to_toml().splitlines()
+    body = "\n".join(line for line in lines if not line.lstrip().startswith("#"))
+    return hashlib.sha256(body.encode("utf-8")).hexdigest()
 
 
 def _check_values(brake, scatters) -> None:
@@ -212,11 +225,13 @@ def _load_chunk(path: Path) -> dict | None:
         return None
 
 
-def open_parts(folder, study: Study, resume: bool) -> dict[tuple[int, int], dict]:
-    """Prepare the parts folder; return the chunks already finished there (resume).
+def open_parts(folder, study: Study, resume: bool, load: bool = True) -> dict[tuple[int, int], dict | None]:
+    """Prepare the parts folder; return the chunks already finished there (resume): {(start,
+    stop): the chunk's results (``load``) or None (only checked readable)}.
 
     Without ``resume`` an existing folder is an error (an unfinished study is there); with it,
-    the folder's manifest must be this study's.
+    the folder's manifest must be this study's (the parameters by their digest, not the path
+    of the file they came from: :func:`params_digest`).
     """
     from brakegen.fileio import atomic_write, make_folder
 
@@ -233,7 +248,8 @@ def open_parts(folder, study: Study, resume: bool) -> dict[tuple[int, int], dict
             raise InputError(f"{manifest}: missing or unreadable; not a study's parts folder") from None
         for key in mine:
             if theirs.get(key) != mine[key]:
-                raise InputError(f"--resume: the study in {folder} differs in {key} "
+                what = "the parameter values (SHA-256 of the file without comments)" if key == "params_sha256" else key
+                raise InputError(f"--resume: the study in {folder} differs in {what} "
                                  f"({theirs.get(key)!r} there, {mine[key]!r} now)")
     else:
         make_folder(folder)
@@ -244,8 +260,51 @@ def open_parts(folder, study: Study, resume: bool) -> dict[tuple[int, int], dict
         if path.exists():
             got = _load_chunk(path)
             if got is not None:
-                done[(a, b)] = got
+                done[(a, b)] = got if load else None
     return done
+
+
+class Parts:
+    """The finished chunks of a study in its parts folder, read back a few arrays at a time
+    (the parent's memory holds one chunk, or one column of the study, never the whole table).
+
+    ``each(*names)`` yields, chunk by chunk in order, {name: array} of those fields
+    (:func:`evaluate_chunk`'s); ``width`` (the most onsets of any design) and ``labels`` (every
+    onset family, sorted) come from one pass over the files."""
+
+    def __init__(self, folder, study: Study):
+        self.folder = Path(folder)
+        self.paths = [self.folder / _chunk_name(a, b) for a, b in study.chunks()]
+        missing = [p.name for p in self.paths if not p.exists()]
+        if missing:
+            raise InputError(f"{self.folder}: chunks missing ({', '.join(missing[:3])}…); run the study (--resume)")
+        self.width, labels = 0, set()
+        for part in self.each("onset_mu", "family_labels"):
+            self.width = max(self.width, part["onset_mu"].shape[1])
+            labels.update(str(x) for x in part["family_labels"])
+        self.labels = sorted(labels)
+
+    def each(self, *names):
+        for path in self.paths:
+            with np.load(path, allow_pickle=False) as f:
+                yield {name: f[name] for name in names}
+
+
+class InMemory:
+    """:class:`Parts`' interface over results already in memory (:func:`run`, :func:`assemble`)."""
+
+    def __init__(self, results: dict):
+        self.results = results
+        self.width = results["onset_mu"].shape[1]
+        self.labels = [str(x) for x in results["family_labels"]]
+
+    def each(self, *names):
+        yield {name: self.results[name] for name in names}
+
+
+def source(results) -> "Parts | InMemory":
+    """``results`` (a :class:`Parts` or the dict :func:`run` returns) as a chunk source."""
+    return results if isinstance(results, (Parts, InMemory)) else InMemory(results)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -283,17 +342,22 @@ def connect(address: str, timeout: float = 10.0):
 
 
 def run(study: Study, scheduler: str = "processes", workers: int | None = None, parts=None,
-        resume: bool = False, progress=None, client=None) -> dict:
+        resume: bool = False, progress=None, client=None, collect: bool = True) -> dict | None:
     """Evaluate every chunk; return the concatenated results (:func:`assemble`).
 
     ``scheduler``: a local scheduler's name or a dask.distributed address (``client``: an open
     :func:`connect` client for it). ``parts``: folder for the finished chunks (resume).
-    ``progress(done_rows, total_rows)`` after each chunk.
+    ``progress(done_rows, total_rows)`` after each chunk. ``collect=False`` (needs ``parts``):
+    keep no chunk in memory — each is written to ``parts`` the moment it arrives and dropped —
+    and return None; read the study back with :class:`Parts`. The parent's memory then does not
+    grow with the study.
     """
     import dask
 
+    if not collect and parts is None:
+        raise ValueError("run(collect=False) needs a parts folder")
     kind = scheduler_kind(scheduler)
-    done = open_parts(parts, study, resume) if parts is not None else {}
+    done = open_parts(parts, study, resume, load=collect) if parts is not None else {}
     todo = [c for c in study.chunks() if c not in done]
     rows = study.rows_per_point
     count = [sum((b - a) * rows for a, b in done)]
@@ -302,7 +366,7 @@ def run(study: Study, scheduler: str = "processes", workers: int | None = None, 
         key = (int(result["start"]), int(result["stop"]))
         if parts is not None:
             _save_chunk(Path(parts), result)
-        done[key] = result
+        done[key] = result if collect else None
         count[0] += (key[1] - key[0]) * rows
         if progress is not None:
             progress(count[0], study.rows)
@@ -315,9 +379,13 @@ def run(study: Study, scheduler: str = "processes", workers: int | None = None, 
         own = client is None
         client = connect(scheduler) if own else client
         try:
-            futures = [client.submit(evaluate_chunk, study, a, b, pure=False) for a, b in todo]
-            for future in as_completed(futures, loop=client.loop):
+            # no list of the futures is kept: each is released (on the cluster too) once handled
+            pending = as_completed([client.submit(evaluate_chunk, study, a, b, pure=False) for a, b in todo],
+                                   loop=client.loop)
+            for future in pending:
                 finished(future.result())
+                future.release()
+                del future
         finally:
             if own:
                 client.close()
@@ -328,6 +396,10 @@ def run(study: Study, scheduler: str = "processes", workers: int | None = None, 
             def _posttask(self, key, result, dsk, state, worker_id):
                 if isinstance(result, dict) and "start" in result:
                     finished(result)
+                    if not collect:
+                        # handed over (written): emptied in place, or dask's cache would hold
+                        # every chunk until compute returns
+                        result.clear()
 
         tasks = [dask.delayed(evaluate_chunk, pure=False)(study, a, b) for a, b in todo]
         options = {"scheduler": kind}
@@ -339,6 +411,8 @@ def run(study: Study, scheduler: str = "processes", workers: int | None = None, 
             options["chunksize"] = 1
         with _Saver():
             dask.compute(*tasks, **options)
+    if not collect:
+        return None
     return assemble([done[c] for c in study.chunks()])
 
 

@@ -63,7 +63,10 @@ def design_columns(brake, keys, X) -> dict:
     args = {"drum_E": get("drum.E", d.E), "drum_rho": get("drum.rho", d.rho)}
     if d.form == "rectangular":
         br, wall, length = (get(f"drum.{k}", getattr(d, k)) for k in ("braking_radius", "wall", "length"))
-        args.update(drum_radius=br + wall / 2.0, drum_area=length * wall, drum_inertia=length * wall ** 3 / 12.0)
+        # float_power is C pow, as the parameter file's wall ** 3 on a float; numpy's ** 3
+        # multiplies (1 ulp apart for ~5 % of walls)
+        args.update(drum_radius=br + wall / 2.0, drum_area=length * wall,
+                    drum_inertia=length * np.float_power(wall, 3.0) / 12.0)
     else:
         args.update({f"drum_{k}": get(f"drum.{k}", getattr(d, k)) for k in ("radius", "area", "inertia")})
     arcs = {}

@@ -1,13 +1,32 @@
 """The whole-brake Ritz model (SPEC §10) for a chunk of designs: parameter rows → onsets.
 
 :func:`evaluate` is the one call per chunk for ``basis = "ritz"`` (same outputs as
-:func:`brakegen.studies.paper_batch.evaluate`). Today it loops over the designs: each row
-becomes a validated :class:`~brakegen.params.Brake` (:func:`design_brake`) whose system is
-assembled by :func:`brakegen.ritz_analysis.system` (Gauss–Legendre quadrature, ~0.8 s for the
-77-DOF reference layout) and analysed by :func:`brakegen.ritz_analysis.onsets` and
-:func:`~brakegen.ritz_analysis.operating_modes` — exactly what ``brakegen stability`` does for
-that file. A batched assembler (generated block kernels) replaces the loop here without
-changing anything around it.
+:func:`brakegen.studies.paper_batch.evaluate`), with no per-design parameter object:
+
+1. :func:`designs` resolves the rows into a :class:`~brakegen.ritz_assembly.Designs` (one array
+   per kernel parameter: the drum's rectangular form derived, ``shoe.*`` applied to both shoes
+   unless a shoe overrides the key, L = E·b·r_c/h — :func:`brakegen.studies.paper_batch.design_columns`,
+   the same resolution as a parameter file's) and the signed friction of each design;
+2. :func:`brakegen.ritz_assembly.assemble_batch` builds every design's M, K, K_sup, A, B at once
+   (generated block kernels; characteristic values solved vectorised), in sub-batches of
+   :data:`ASSEMBLY_BATCH` designs (memory: 5·batch·n² doubles);
+3. per design, what ``brakegen stability`` does for that design's file
+   (:func:`brakegen.ritz_analysis.onsets` / :func:`~brakegen.ritz_analysis.operating_modes`, of
+   which this is the same computation on the batch's matrices): C of the base brake's
+   ``[model.damping]`` (:func:`~brakegen.ritz_analysis.with_damping`), every onset in
+   0 ≤ |μ| ≤ μ_max in the design's friction direction below ``model.ritz.f_max`` (the
+   "tracking" solver of :mod:`brakegen.stability.solvers`), the content of the mode at each
+   onset, and the complex modes at the design's own friction.
+
+Where the time goes (reference brake, 109 coordinates, one core, OPENBLAS_NUM_THREADS=1):
+assembly ≈ 0.09 s per design alone, ≈ 3 ms in a batch; the onset scan ≈ 2.3 s for
+μ_max = 2 (≈ 300 LAPACK ``eig``/``eigvals`` of the 109 × 109 state matrix, 90 % of the time),
+≈ 1.0 s for μ_max = 0.64; the operating point ≈ 25 ms. So a study's cost is the onset scan:
+``--mu-max`` the largest |μ| the study needs (the sampled friction's upper end) is the
+lever that changes no answer (each onset below it is the one ``brakegen stability --mu-max``
+gives). A modal truncation (the μ = 0 modes below a few f_max) was tried and not kept: on the
+reference brake 7× faster with μ_c within 1e-3, but on a small basis (drum orders 0…4, one
+shoe mode per family) it produced hundreds of spurious onsets.
 
 Onset families are the mode content at the onset, labelled by its largest kinetic-energy group:
 "drum S=<S>", "<shoe> rigid" or "<shoe> flexural" (shoe: leading, trailing).
@@ -15,7 +34,12 @@ Onset families are the mode content at the onset, labelled by its largest kineti
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+#: Designs assembled per assemble_batch call (5·batch·n² doubles: 24 MB for n = 109).
+ASSEMBLY_BATCH = 32
 
 
 def design_brake(brake, keys, row):
@@ -32,33 +56,87 @@ def family(content: dict) -> str:
     return max(groups, key=groups.get)
 
 
+def designs(brake, keys, X):
+    """(Designs, signed μ (n,), search direction (n,) ±1) of the rows of X (file units)."""
+    from brakegen.layout import SHOES
+    from brakegen.ritz_assembly import SHOE_FIELDS, Designs
+    from brakegen.studies.paper_batch import design_columns
+
+    X = np.asarray(X, dtype=float)
+    cols = design_columns(brake, keys, X)
+    a = cols["args"]
+    values = {f"drum.{k}": a[f"drum_{k}"] for k in ("E", "rho", "area", "inertia", "radius")}
+    prefix = {"trailing": "ss", "leading": "sp"}
+    for shoe in SHOES:
+        for f in SHOE_FIELDS:
+            values[f"{shoe}.{f}"] = a[f"{prefix[shoe]}_{f}"]
+    i = keys.index("lining.contact_radius") if "lining.contact_radius" in keys else None
+    values["lining.contact_radius"] = X[:, i] if i is not None else np.full(len(X), brake.lining.contact_radius)
+    values["lining.stiffness"] = cols["L"]
+    return Designs(values, brake.model.method), cols["mu"], cols["direction"]
+
+
+def _one(brake, sys, mu, direction, mu_max, f_max):
+    """(onsets [(μ_c, Hz, family)], σ_top, f_top, grows) of one design's system."""
+    from brakegen import ritz_analysis
+    from brakegen.stability import complex_modes, solvers
+    from brakegen.stability.band import NEUTRAL
+
+    sys = ritz_analysis.with_damping(brake, sys)
+    M, K0, K1, C = sys.M, sys.K0, direction * sys.K1, sys.C
+    found = []
+    for o in solvers.get("tracking").onsets(M, K0, K1, C, p_max=mu_max, f_max_hz=f_max):
+        if not o.frequency_hz < f_max:
+            continue
+        cm = complex_modes(M, K0 + o.p * K1, C)
+        k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))
+        found.append((float(o.p), float(o.frequency_hz),
+                      family(ritz_analysis.content(M, sys.layout, cm.shapes[:, k]))))
+    found.sort(key=lambda t: t[0])
+    # the operating point: the complex modes at the design's signed friction below f_max
+    cm = complex_modes(M, sys.stiffness(mu), C)
+    keep = cm.frequency_hz < f_max
+    if not keep.any():
+        return found, 0.0, math.nan, False
+    f, sigma = cm.frequency_hz[keep], cm.sigma[keep]
+    top = int(np.argmax(sigma))  # (the first of equal growth rates, as max() over the modes)
+    g = float(sigma[top]) + 0.0
+    grows = bool(g > NEUTRAL * np.hypot(g, 2 * np.pi * float(f[top])))
+    return found, g, float(f[top]), grows
+
+
 def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
     """Onsets and operating point of each design (rows of X); see paper_batch.evaluate. The
     onset columns are as many as the design with the most onsets has (NaN / "" padding)."""
     from brakegen import ritz_analysis
-    from brakegen.stability.band import NEUTRAL
+    from brakegen.layout import DofLayout
+    from brakegen.ritz_assembly import Designs, assemble_batch
+    from brakegen.system import System
 
     X = np.asarray(X, dtype=float)
-    per, growth, freq, unstable = [], [], [], []
-    for row in X:
-        b = design_brake(brake, keys, row)
-        sys = ritz_analysis.system(b)
-        per.append(ritz_analysis.onsets(b, mu_max=mu_max, sys=sys))
-        modes = ritz_analysis.operating_modes(b, sys)
-        top = max(modes, key=lambda m: m.growth_rate) if modes else None
-        g = top.growth_rate if top else 0.0
-        grows = bool(top and g > NEUTRAL * np.hypot(g, 2 * np.pi * top.frequency_hz))
-        growth.append(g)
-        unstable.append(grows)
-        freq.append(top.frequency_hz if grows else np.nan)
-    k = max([len(p) for p in per], default=0)
     n = len(X)
-    mu = np.full((n, k), np.nan)
-    hz = np.full((n, k), np.nan)
+    r = ritz_analysis._ritz(brake)
+    layout = DofLayout.ritz(drum_orders=r.drum_orders, drum=r.drum, shoe_modes=r.shoe_modes)
+    D, mu, direction = designs(brake, keys, X)
+    per, growth, freq, unstable = [], np.zeros(n), np.full(n, np.nan), np.zeros(n, dtype=bool)
+    for lo in range(0, n, ASSEMBLY_BATCH):
+        hi = min(lo + ASSEMBLY_BATCH, n)
+        part = Designs({k: v[lo:hi] for k, v in D.values.items()}, D.method)
+        batch = assemble_batch(part, layout, friction_at=r.friction_at, supports=r.supports_dict or None)
+        for j in range(hi - lo):
+            own = [np.ascontiguousarray(getattr(batch, m)[j]) for m in ("M", "K", "K_sup", "A", "B")]
+            sys = System(layout, *own, float(batch.L[j]), None)
+            i = lo + j
+            ons, g, f, grows = _one(brake, sys, float(mu[i]), float(direction[i]), mu_max, r.f_max)
+            per.append(ons)
+            growth[i], unstable[i] = g, grows
+            freq[i] = f if grows else np.nan
+    k = max([len(p) for p in per], default=0)
+    on_mu = np.full((n, k), np.nan)
+    on_hz = np.full((n, k), np.nan)
     fam = np.full((n, k), "", dtype="U32")
     for i, ons in enumerate(per):
-        for j, o in enumerate(ons):
-            mu[i, j], hz[i, j], fam[i, j] = o.mu_c, o.frequency_hz, family(o.content)
-    return {"onset_mu": mu, "onset_hz": hz, "onset_family": fam,
-            "growth_rate": np.array(growth, dtype=float) + 0.0, "frequency_hz": np.array(freq, dtype=float),
-            "unstable": np.array(unstable, dtype=bool)}
+        for j, (m, f, label) in enumerate(ons):
+            on_mu[i, j], on_hz[i, j], fam[i, j] = m, f, label
+    return {"onset_mu": on_mu, "onset_hz": on_hz, "onset_family": fam,
+            "growth_rate": growth + 0.0, "frequency_hz": freq, "unstable": unstable}

@@ -56,19 +56,35 @@ def _clean(x):
     return x if math.isfinite(x) else None
 
 
-def summarise(study, results: dict) -> dict:
-    """The JSON summary of a study (module docstring; schema in ``brakegen montecarlo --help``)."""
+def summarise(study, results) -> dict:
+    """The JSON summary of a study (module docstring; schema in ``brakegen montecarlo --help``).
+
+    ``results``: the dict :func:`~brakegen.studies.montecarlo.run` returns, or the study's
+    :class:`~brakegen.studies.montecarlo.Parts` — read a few fields at a time, so that the
+    memory it needs is a few columns of the study (≈ 8 bytes per design each: the verdicts, one
+    key's values, one family's μ_c), never the whole table."""
     from scipy import stats
 
-    design = results["design"]
-    base = design == 0
-    unstable = results["unstable"][base].astype(bool)
-    n = int(base.sum())
+    from brakegen.studies.montecarlo import source
+
+    src = source(results)
+
+    def column(name, rows=None):
+        """One field over the whole study (the base rows only, or ``rows(part)`` of each)."""
+        picked = []
+        for part in src.each(name, "design"):
+            keep = part["design"] == 0 if rows is None else rows(part)
+            picked.append(part[name][keep])
+        return np.concatenate(picked)
+
+    evaluations = sum(p["design"].size for p in src.each("design"))
+    unstable = column("unstable").astype(bool)
+    n = int(unstable.size)
     k = int(unstable.sum())
     lo, hi = proportion_ci(k, n)
     out = {
         "samples": n,
-        "evaluations": int(design.size),
+        "evaluations": int(evaluations),
         "basis": study.basis,
         "sampler": study.sampler,
         "seed": study.seed,
@@ -79,7 +95,10 @@ def summarise(study, results: dict) -> dict:
         "ci95": [lo, hi],
         "ci_method": "clopper-pearson",
     }
-    f = results["frequency_hz"][base][unstable]
+    f = []
+    for part in src.each("frequency_hz", "unstable", "design"):
+        f.append(part["frequency_hz"][(part["design"] == 0) & part["unstable"].astype(bool)])
+    f = np.concatenate(f)
     bands = []
     if f.size:
         idx = band_index(f)
@@ -90,14 +109,20 @@ def summarise(study, results: dict) -> dict:
             bands.append({"center_hz": center, "lower_hz": center * 10 ** (-1 / 20), "upper_hz": center * 10 ** (1 / 20),
                           "unstable": c, "propensity": c / n, "ci95": [blo, bhi]})
     out["bands"] = bands
-    mu = results["onset_mu"][base]
-    fam = results["onset_family"][base]
     edges = np.linspace(0.0, study.mu_max, HIST_BINS + 1)
     families = []
-    names = [str(x) for x in results["family_labels"]]
-    present = np.unique(fam[~np.isnan(mu)])
-    for code, label in sorted(((int(c), names[c]) for c in present if c >= 0), key=lambda cl: _family_order(cl[1])):
-        vals = mu[(fam == code) & ~np.isnan(mu)]
+    for label in sorted(src.labels, key=_family_order):  # one family's μ_c in memory at a time
+        vals = []
+        for part in src.each("onset_mu", "onset_family", "family_labels", "design"):
+            codes = [i for i, x in enumerate(part["family_labels"]) if str(x) == label]
+            if not codes:
+                continue
+            mu = part["onset_mu"][part["design"] == 0]
+            fam = part["onset_family"][part["design"] == 0]
+            vals.append(mu[(fam == codes[0]) & ~np.isnan(mu)])
+        vals = np.concatenate(vals) if vals else np.zeros(0)
+        if not vals.size:
+            continue
         counts, _ = np.histogram(vals, bins=edges)
         families.append({
             "family": label, "onsets": int(vals.size), "fraction": vals.size / n,
@@ -108,19 +133,21 @@ def summarise(study, results: dict) -> dict:
             "histogram": {"edges": edges.tolist(), "counts": counts.tolist()},
         })
     out["families"] = families
-    mu_c = results["mu_c"][base]
+    mu_c = column("mu_c")
     has = ~np.isnan(mu_c)
     out["mu_c"] = {"with_onset": int(has.sum()),
                    "p05": _clean(np.quantile(mu_c[has], 0.05)) if has.any() else None,
                    "p50": _clean(np.quantile(mu_c[has], 0.5)) if has.any() else None,
                    "p95": _clean(np.quantile(mu_c[has], 0.95)) if has.any() else None}
-    X = results["values"][base]
-    sobol = _sobol(study, results) if study.sampler == "sobol" else None
+    del mu_c, has
+    sobol = _sobol(study, column("unstable", rows=lambda p: slice(None))) if study.sampler == "sobol" else None
     importance = []
     for i, s in enumerate(study.scatters):
         rho = None
-        if n > 2 and np.ptp(X[:, i]) > 0 and 0 < k < n:
-            rho = _clean(stats.spearmanr(X[:, i], unstable.astype(float)).statistic)
+        if n > 2 and 0 < k < n:
+            x = np.concatenate([p["values"][p["design"] == 0, i] for p in src.each("values", "design")])
+            if np.ptp(x) > 0:
+                rho = _clean(stats.spearmanr(x, unstable.astype(float)).statistic)
         importance.append({"key": s.key, "rank_correlation": rho,
                            "sobol_first": None if sobol is None else _clean(sobol[0][i]),
                            "sobol_total": None if sobol is None else _clean(sobol[1][i])})
@@ -135,13 +162,13 @@ def _family_order(label: str):
     return (1, 0, label)
 
 
-def _sobol(study, results):
-    """(first, total) Sobol' indices of the verdict from the Saltelli rows, or None if the
-    verdict is constant (zero variance)."""
+def _sobol(study, unstable):
+    """(first, total) Sobol' indices of the verdict (every row's, in order) from the Saltelli
+    rows, or None if the verdict is constant (zero variance)."""
     from scipy.stats import sobol_indices
 
     d = len(study.scatters)
-    f = results["unstable"].astype(float).reshape(study.samples, d + 2)
+    f = unstable.astype(float).reshape(study.samples, d + 2)
     if np.ptp(f[:, :2]) == 0:
         return None
     f_A, f_B = f[:, 0][None, :], f[:, 1][None, :]
