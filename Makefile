@@ -11,7 +11,7 @@ OUT     ?= report
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,tables]'
 	touch $(STAMP)
 
 ## run: the main job — the full report on the embedded reference brake, written to $(OUT)/
