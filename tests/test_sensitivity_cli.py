@@ -78,6 +78,35 @@ def test_sensitivity_text_ranks_by_normalised_effect(cli):
     assert values == sorted(values, reverse=True)
 
 
+def test_sensitivity_text_states_an_effect_the_brake_shows(cli):
+    """The last column's linearised change of μ_c for the stated step of p is the change of μ_c
+    the brake shows when p is changed by that step (the S = 2 onset of the paper brake,
+    recomputed with ``stability.flutter_onset`` on the changed brake); every stated effect stays
+    within the 50 % of μ_c the step rule allows."""
+    from brakegen.assembly import assemble
+
+    out = cli("sensitivity", "--params", paper_params(), "--wrt", "lining.E,leading.arc,shoe.radius")
+    assert out.status == 0, out.stderr
+    block = out.stdout.split("S = 2:")[1].split("S = 5:")[0]
+    lines = [line for line in block.splitlines()[2:] if line.strip()]
+    assert sorted(line.split()[0] for line in lines) == ["leading.arc", "lining.E", "shoe.radius"]
+
+    def mu_c(brake):
+        m = next(m for m in assemble(brake) if m.S == 2)
+        return stability.flutter_onset(m.M, m.lining_stiffness, m.friction_stiffness, p_max=2.0).p
+
+    base = params.reference("paper")
+    for line in lines:
+        key, value = line.split()[0], float(line.split()[1])
+        step, effect = line.rsplit("  ", 1)[1].split(": mu_c ")  # "+10 %", "+1.38 %"
+        stated = float(effect.rstrip(" %")) / 100
+        assert abs(stated) <= 0.5
+        changed = (value + float(step.rstrip("°")) if step.endswith("°")
+                   else value * (1 + float(step.rstrip(" %")) / 100))
+        actual = mu_c(base.with_value(key, changed)) / mu_c(base) - 1
+        assert actual == pytest.approx(stated, abs=max(0.1 * abs(stated), 2e-3)), (key, step, stated, actual)
+
+
 @pytest.mark.parametrize("args,fragments", [
     (["--wrt", "lining.Q"], ["lining.Q", "allowed"]),
     (["--wrt", "friction"], ["friction", "not a physical parameter"]),

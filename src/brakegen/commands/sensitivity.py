@@ -12,7 +12,10 @@ by its content), the derivatives of the critical friction coefficient mu_c and o
 respect to each parameter key (as in parameter files and sweep axes: lining.E, leading.arc,
 shoe.E, drum.wall, ...), and the normalised sensitivity (p/mu_c)*dmu_c/dp — the percentage
 change of mu_c per percent of p, so that parameters of different units compare ("raise
-lining.E 10 % -> mu_c +x %", linearised). Ranked by |normalised|, largest first.
+lining.E 10 % -> mu_c +x %", linearised). Ranked by |normalised|, largest first. The last
+column of the table: the linearised change of mu_c for raising p by 10 %, or by 1 % or 0.1 %
+when the larger step would move mu_c by more than 50 % (angles: 1, 0.1 or 0.01 degree) — a
+linear estimate far outside its range says nothing.
 
 Paper basis: generated derivative kernels of M, K, A, B and the chain rule to the keys
 (lambda1, lambda3 by implicit differentiation of the characteristic equation). Ritz basis: the
@@ -55,6 +58,7 @@ def run(args) -> int:
     from brakegen import params
     from brakegen.fileio import to_json
     from brakegen.sensitivity import onsets as sens
+    from brakegen.sensitivity.report_section import step_effect
 
     if args.plot:
         from brakegen.plots import figure_format
@@ -89,8 +93,9 @@ def run(args) -> int:
         if r.note:
             print(f"  {r.note}")
             continue
-        print(f"  {'key':<22} {'value':>12} {'dmu_c/dp':>12} {'df/dp [Hz]':>12} {'(p/mu_c)dmu_c/dp':>17}  +10 % of p")
+        print(f"  {'key':<22} {'value':>12} {'dmu_c/dp':>12} {'df/dp [Hz]':>12} {'(p/mu_c)dmu_c/dp':>17}  "
+              "linearised: raise p by")
         for s in r.sensitivities:
-            effect = f"mu_c {10 * s.normalised:+.3g} %" if s.value != 0 else "(value 0)"
-            print(f"  {s.key:<22} {s.value:12.6g} {s.d_mu_c:12.4e} {s.d_frequency_hz:12.4e} {s.normalised:17.4f}  {effect}")
+            print(f"  {s.key:<22} {s.value:12.6g} {s.d_mu_c:12.4e} {s.d_frequency_hz:12.4e} {s.normalised:17.4f}  "
+                  f"{step_effect(s, r.mu_c)}")
     return 0

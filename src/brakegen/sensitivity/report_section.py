@@ -47,6 +47,22 @@ def advice(row: ParameterSensitivity, mu_c: float) -> tuple[str, float, float]:
     return f"{verb} {row.key} {100 * step:g} % → μ_c {100 * effect:+.3g} %", change, effect
 
 
+def step_effect(row: ParameterSensitivity, mu_c: float) -> str:
+    """The linearised effect of raising ``row.key`` by the largest step of :data:`STEPS` (angles:
+    degrees × 10) that moves μ_c by at most :data:`LINEAR` ("+10 %: μ_c +4.1 %",
+    "+0.01°: μ_c −12 %"); a key whose value is 0 has no relative step ("(value 0)")."""
+    for step in STEPS:
+        if _angle(row.key):
+            change, effect = f"+{10 * step:g}°", row.d_mu_c * 10.0 * step / mu_c
+        elif row.value == 0:
+            return "(value 0)"
+        else:
+            change, effect = f"+{100 * step:g} %", row.normalised * step
+        if abs(effect) <= LINEAR:
+            break
+    return f"{change}: mu_c {100 * effect:+.3g} %"
+
+
 def _sentence(r: OnsetSensitivity) -> str:
     best = r.sensitivities[0]
     text, _, _ = advice(best, r.mu_c)
