@@ -84,7 +84,7 @@ def main() -> None:
     print(f"  loop of single evaluations         {1 / t_single:10.1f} designs/s ({1e3 * t_single:.1f} ms each)")
     print(f"  ratio (one core)                   {t_single / t_batch:10.0f}x")
 
-    big = montecarlo.prepare(brake, SCATTER, samples=8 * 4096, seed=1, chunk=4096)
+    big = montecarlo.prepare(brake, SCATTER, samples=32 * 4096, seed=1, chunk=4096)  # ~40 s: start-up amortised
     runs = {1: [], 2: []}
     for _ in range(3):  # alternated, so that a change of the machine's load hits both alike
         for workers in (1, 2):
