@@ -22,18 +22,25 @@ def _ritz(name):
     return rv.ritz_results(system)
 
 
+def _assert_agrees(fr, ff, onr, onf, n_onsets: int, pairs=zip):
+    """Ritz against FE to the issue's tolerances: the same μ = 0 spectrum below 10 kHz (0.3 %),
+    the same number of onsets (at least ``n_onsets``: none missing or extra), every μ_c within
+    2 % and onset frequency within 0.5 % (``pairs``: how onsets are paired, by order or rv.match)."""
+    assert len(fr) == len(ff) >= 15
+    np.testing.assert_allclose(fr, ff, rtol=3e-3)
+    assert len(onr) == len(onf) >= n_onsets, (onr, onf)
+    for (mu_r, f_r), (mu_f, f_f) in pairs(onr, onf):
+        assert mu_r == pytest.approx(mu_f, rel=0.02), (mu_r, mu_f, f_f)
+        assert f_r == pytest.approx(f_f, rel=0.005)
+
+
 @pytest.mark.parametrize("name", ["reference, free, surface", "reference, free, neutral",
                                   "reference, supported, surface"])
 def test_reference_brake_frequencies_and_every_onset(name):
     fr, onr = _ritz(name)
     ff, onf = rv.fe_results(*VARIANTS[name])
     fr, ff = fr[fr > 1.0], ff[ff > 1.0]  # free shoes' rotations: exact zeros in both
-    assert len(fr) == len(ff) >= 15
-    np.testing.assert_allclose(fr, ff, rtol=3e-3)
-    assert len(onr) == len(onf) >= 4, (onr, onf)
-    for (mu_r, f_r), (mu_f, f_f) in zip(onr, onf):
-        assert mu_r == pytest.approx(mu_f, rel=0.02)
-        assert f_r == pytest.approx(f_f, rel=0.005)
+    _assert_agrees(fr, ff, onr, onf, 4)
 
 
 #: Truck-size and unequal-shoe brakes: (Ritz drum orders 0…N, shoe modes per family), FE drum
@@ -68,13 +75,7 @@ def test_other_brakes_frequencies_and_every_onset(name):
     fr, onr = rv.ritz_results(rv.ritz(brake, supports, friction_at, orders=orders, modes=modes))
     fe = rv.fe_sequence(brake, supports, friction_at, meshes=meshes, modal_f_max=FE_MODAL_F_MAX,
                         n_grid=FE_GRID)
-    fr = rv.elastic(fr)
-    assert len(fr) == len(fe["freqs"]) >= 15
-    np.testing.assert_allclose(fr, fe["freqs"], rtol=3e-3)
-    assert len(onr) == len(fe["onsets"]) >= 6, (onr, fe["onsets"])
-    for (mu_r, f_r), (mu_f, f_f) in rv.match(onr, fe["onsets"]):
-        assert mu_r == pytest.approx(mu_f, rel=0.02), (mu_r, mu_f, f_f)
-        assert f_r == pytest.approx(f_f, rel=0.005)
+    _assert_agrees(rv.elastic(fr), fe["freqs"], onr, fe["onsets"], 6, pairs=rv.match)
     if len(meshes) == 3:
         # Richardson needs the asymptotic range: every onset that moves by more than 1 % over
         # the meshes converges at the FE's order 2 (measured 2.04).
@@ -113,9 +114,4 @@ def test_embedded_reference_brake_against_fe():
     assert brake.model.basis == "ritz" and r.supports
     fr, onr = rv.ritz_results(ritz_analysis.system(brake))
     ff, onf = rv.fe_results(brake, r.supports_dict, r.friction_at)
-    assert len(fr) == len(ff) >= 15
-    np.testing.assert_allclose(fr, ff, rtol=3e-3)
-    assert len(onr) == len(onf) >= 8, (onr, onf)
-    for (mu_r, f_r), (mu_f, f_f) in zip(onr, onf):
-        assert mu_r == pytest.approx(mu_f, rel=0.02)
-        assert f_r == pytest.approx(f_f, rel=0.005)
+    _assert_agrees(fr, ff, onr, onf, 8)
