@@ -158,16 +158,21 @@ def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
     """Every onset for 0 ≤ |μ| ≤ mu_max in the direction ``brake.model.friction_direction``
     (the "tracking" solver of :mod:`brakegen.stability.solvers` on M, K0, sign·K1, in the band
     f_max), by mu_c."""
+    sys = sys or system(brake)
+    return system_onsets(sys, brake.model.friction_direction, mu_max, brake.model.ritz.f_max)
+
+
+def system_onsets(sys, sign: float, mu_max: float, f_max: float) -> list[RitzOnset]:
+    """:func:`onsets` of an assembled system: friction direction ``sign`` (±1), 0 ≤ |μ| ≤
+    ``mu_max``, the band ``f_max`` (Hz) — for callers with many designs and no Brake each."""
     from brakegen.stability import complex_modes, solvers
 
-    sys = sys or system(brake)
-    sign = brake.model.friction_direction
     K1 = sign * sys.K1
     out = []
     # the band: only branches near it are resolved (the basis's unconverged top goes unstable
     # at tiny μ and would cost most of the scan)
-    for o in solvers.get("tracking").onsets(sys.M, sys.K0, K1, sys.C, p_max=mu_max, f_max_hz=brake.model.ritz.f_max):
-        if not o.frequency_hz < brake.model.ritz.f_max:
+    for o in solvers.get("tracking").onsets(sys.M, sys.K0, K1, sys.C, p_max=mu_max, f_max_hz=f_max):
+        if not o.frequency_hz < f_max:
             continue
         cm = complex_modes(sys.M, sys.K0 + o.p * K1, sys.C)
         k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))

@@ -79,22 +79,14 @@ def designs(brake, keys, X):
 def _one(brake, sys, mu, direction, mu_max, f_max):
     """(onsets [(μ_c, Hz, family)], σ_top, f_top, grows) of one design's system."""
     from brakegen import ritz_analysis
-    from brakegen.stability import complex_modes, solvers
+    from brakegen.stability import complex_modes
     from brakegen.stability.band import NEUTRAL
 
     sys = ritz_analysis.with_damping(brake, sys)
-    M, K0, K1, C = sys.M, sys.K0, direction * sys.K1, sys.C
-    found = []
-    for o in solvers.get("tracking").onsets(M, K0, K1, C, p_max=mu_max, f_max_hz=f_max):
-        if not o.frequency_hz < f_max:
-            continue
-        cm = complex_modes(M, K0 + o.p * K1, C)
-        k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))
-        found.append((float(o.p), float(o.frequency_hz),
-                      family(ritz_analysis.content(M, sys.layout, cm.shapes[:, k]))))
-    found.sort(key=lambda t: t[0])
+    found = [(o.mu_c, o.frequency_hz, family(o.content))
+             for o in ritz_analysis.system_onsets(sys, direction, mu_max, f_max)]
     # the operating point: the complex modes at the design's signed friction below f_max
-    cm = complex_modes(M, sys.stiffness(mu), C)
+    cm = complex_modes(sys.M, sys.stiffness(mu), sys.C)
     keep = cm.frequency_hz < f_max
     if not keep.any():
         return found, 0.0, math.nan, False
