@@ -105,6 +105,89 @@ def test_a_narrow_window_and_the_toy_hidden_in_a_rotated_system(damped):
     _same(got, ref)
 
 
+@pytest.mark.parametrize("p_max, n_scan", [(4.0, None), (8.0, None), (2.0, 8)])
+def test_the_narrow_window_whatever_the_first_grid(p_max, n_scan):
+    """The undamped 1e-4 window of the test above on first-grid intervals of 1/16 to 1/4: a pair
+    at one end of an interval and no pair at its midpoint (a third branch near) was exempt from
+    the order-exchange rule without its D being checked, and the window between the nodes was
+    passed over (found only for intervals ≤ 1/32). Both onsets at their closed forms."""
+    q, pc = 2.5e-5, 0.7
+    toy = ToyModel(m=1.0, k1=2.0, k2=1.2, k3=2.0, c=0.0)
+    args = _hidden(q, pc, toy, 16)
+    kw = {} if n_scan is None else {"n_scan": n_scan}
+    from brakegen.stability import flutter_onsets
+
+    got = flutter_onsets(*args, p_max=p_max, **kw)
+    assert [o.p for o in got] == [pytest.approx(toy.critical_friction(), rel=1e-9), pytest.approx(pc - 2 * q, rel=1e-9)]
+
+
+def test_a_damped_ritz_brake_whose_onset_shares_its_interval_with_a_restabilisation():
+    """A random damped Ritz brake (55 DOF; bench/ritz_onset_check.py, seed 12, brake 53) on a
+    coarse first grid (16 intervals): the onset at μ ≈ 0.8312 (2817 Hz) lies in an interval in
+    which another mode restabilises, so the count of growing modes does not rise across it; the
+    bracket was bisected on that count and the onset lost. Tracking = the dense scan (every onset,
+    μ_c within 1e-6, 0.1 Hz)."""
+    import re
+
+    from brakegen import params, ritz_analysis
+
+    text = params.reference_text()
+    for pattern, repl in ((r"drum_max_order = 12", "drum_max_order = 7"),
+                          (r"symmetric = 14, antisymmetric = 14", "symmetric = 6, antisymmetric = 5"),
+                          (r'friction_at    = "surface"', 'friction_at = "neutral"')):
+        text, n = re.subn(pattern, repl, text)
+        assert n == 1
+    brake = params.loads(text)
+    for key, value in {"leading.arc": 127.14542083085404, "leading.start": 13.51549764659216,
+                       "trailing.arc": 103.36464367574953, "trailing.start": 197.66589639452758,
+                       "drum.E": 101592522911.04712, "lining.E": 376939315.49444383,
+                       "lining.thickness": 0.006649704924173225, "model.damping.drum": 0.001409407967576699,
+                       "model.damping.leading": 0.005888462642901336,
+                       "model.damping.trailing": 0.018033974637131456}.items():
+        brake = brake.with_value(key, value)
+    s = ritz_analysis.system(brake)
+    assert s.C is not None and s.M.shape == (55, 55)
+    from brakegen.stability import flutter_onsets
+
+    got = flutter_onsets(s.M, s.K0, s.K1, s.C, p_max=1.0, f_max_hz=1e4, n_scan=16)
+    ref = solvers.get("dense").onsets(s.M, s.K0, s.K1, s.C, p_max=1.0, f_max_hz=1e4)
+    assert any(abs(o.p - 0.8312) < 1e-3 for o in ref)
+    _same(got, ref, rel_hz=1e-4)
+
+
+def test_a_handoff_in_one_cell_of_the_dense_grid():
+    """One window closes and another opens inside the same cell of the dense scan's grid (step
+    1e-3): the count of growing modes is the same at both grid points, so the new window shows
+    only in the frequencies of the growing modes. Two circulatory blocks (branches λ0 + (p − pc)
+    and λ0, coupling q: complex for |p − pc| < 2q) at λ0 = 1 and 2, rotated into 12 DOF among
+    uncoupled real branches: onsets at the closed forms pc − 2q = 0.4997 and 0.6006, nothing else
+    (the first window's end at 0.6003 is no onset), from both solvers."""
+    rng = np.random.default_rng(3)
+    blocks = [(1.0, 0.55, 0.02515), (2.0, 0.70, 0.0497)]  # (λ0, pc, q)
+    n = 12
+    K0, K1 = np.zeros((n, n)), np.zeros((n, n))
+    for b, (lam, pc, q) in enumerate(blocks):
+        i = slice(2 * b, 2 * b + 2)
+        K0[i, i] = [[lam - pc, q], [-q, lam]]
+        K1[i, i] = np.diag([1.0, 0.0])
+    K0[4:, 4:] = np.diag(np.linspace(0.3, 3.0, n - 4))
+    K1[4:, 4:] = np.diag(rng.uniform(-0.2, 0.5, n - 4))
+    R, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    args = (np.eye(n), R.T @ K0 @ R, R.T @ K1 @ R)
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+    from brakegen.stability.dense import _eigs
+
+    cell = _eigs(*args, None, [0.600, 0.601])
+    assert np.count_nonzero(normalised_growth(cell[0]) > NEUTRAL) == np.count_nonzero(normalised_growth(cell[1]) > NEUTRAL) > 0
+    want = [pc - 2 * q for _, pc, q in blocks]
+    got = solvers.get("tracking").onsets(*args, p_max=2.0)
+    assert [o.p for o in got] == [pytest.approx(w, rel=1e-9) for w in want]
+    ref = solvers.get("dense").onsets(*args, p_max=2.0)
+    assert [o.p for o in ref] == [pytest.approx(w, abs=1e-9) for w in want]
+    assert [o.omega for o in got] == [pytest.approx(math.sqrt(lam + 0.5 * (w - pc)), rel=1e-6)
+                                      for (lam, pc, _), w in zip(blocks, want)]
+
+
 def test_a_pair_complex_from_zero_grows_at_the_band_edge():
     """λ = 1 ± i(q + cp) (K0 = [[1, q], [−q, 1]], K1 = c·[[0, 1], [−1, 0]]): complex for every
     p ≥ 0 but growing beyond the band (σ/|s| = (q + cp)/2 > 5e-8, to O(y²)) only from

@@ -19,7 +19,10 @@ and the grid point before:
   coupling weaker still is no growth until the band's edge).
 
 What it can miss: an instability window narrower than the grid step that lies between two
-grid points. Cost: ``n_grid`` eigenvalue problems of size 2n plus ~50 per onset for the
+grid points. (A mode restabilising in the same cell as another starts to grow leaves the count
+of growing modes unchanged; such a cell is found by the frequencies of the growing modes and
+re-scanned finer — until that, a random Ritz brake's onset went unseen by this check while the
+tracking solver had it right.) Cost: ``n_grid`` eigenvalue problems of size 2n plus ~50 per onset for the
 bisection. :func:`dense_onsets` lists every onset (each grid cell where the number of growing
 modes rises, each rise bisected until all of it is found), the check of :func:`~brakegen.stability.flutter_onsets`.
 """
@@ -68,30 +71,75 @@ def dense_onset(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001) -> De
 
 
 def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
-                 first_only: bool = False) -> list[DenseOnset]:
-    """Every grid cell where the number of growing modes rises, each bisected to 1e-13
-    relative (p = 0 when modes grow already at the first grid point)."""
+                 first_only: bool = False, f_max_hz: float | None = None) -> list[DenseOnset]:
+    """Every grid cell where a mode starts to grow, each onset bisected to 1e-13 relative (p = 0
+    when modes grow already at the first grid point).
+
+    A cell is searched when the number of growing modes rises across it, or — a *handoff*, one
+    mode restabilising and another starting to grow in the same cell, which leaves the count
+    unchanged — when a mode growing at its right end has no growing mode at its left end within
+    :data:`HANDOFF` of its frequency. A handoff cell is re-scanned on a sub-grid of
+    :data:`SUB_GRID` points (twice at most), where the two events fall in different cells.
+    ``f_max_hz`` (Hz): only growing modes below 1.2 × it are looked at for handoffs (the top of
+    a Ritz basis grows and moves fast and would send every cell to the sub-grid); rises of the
+    count are searched at every frequency, as before."""
     M, K0, K1 = (np.asarray(a, dtype=float) for a in (M, K0, K1))
     C = None if C is None else np.asarray(C, dtype=float)
     # coordinates nothing holds (a free shoe's rotation) drift without growing: condensed out
     M, K0, K1, C = _condense(M, K0, K1, C, _free_coordinates(K0, K1, C))
+    band = math.inf if f_max_hz is None else 1.2 * 2 * math.pi * float(f_max_hz)
     grid = np.linspace(0.0, float(p_max), int(n_grid))
-    g = normalised_growth(_eigs(M, K0, K1, C, grid))
-    count = np.count_nonzero(g > NEUTRAL, axis=-1)
-    evaluations = len(grid)
+    s = _eigs(M, K0, K1, C, grid)
+    count = np.count_nonzero(normalised_growth(s) > NEUTRAL, axis=-1)
+    used = [len(grid)]
     out: list[DenseOnset] = []
     if count[0] > 0:
-        s = _eigs(M, K0, K1, C, 0.0)[0]
-        out.append(DenseOnset(0.0, abs(s[int(np.argmax(normalised_growth(s)))].imag) / (2 * math.pi),
-                              evaluations))
-    for k in np.flatnonzero(count[1:] > count[:-1]) + 1:
-        lo, before = float(grid[k - 1]), int(count[k - 1])
-        while before < count[k] and not (first_only and out):  # several onsets in one cell
-            p, f, after, used = _bisect(M, K0, K1, C, lo, float(grid[k]), before)
-            evaluations += used
-            out.append(DenseOnset(p, f, evaluations))
-            lo, before = p, after
+        s0 = s[0]
+        out.append(DenseOnset(0.0, abs(s0[int(np.argmax(normalised_growth(s0)))].imag) / (2 * math.pi),
+                              used[0]))
+
+    def scan(grid, s, count, depth):
+        for k in range(1, len(grid)):
+            if first_only and out:
+                return
+            if count[k] > count[k - 1]:
+                lo, before = float(grid[k - 1]), int(count[k - 1])
+                while before < count[k] and not (first_only and out):  # several onsets in one cell
+                    p, f, after, n = _bisect(M, K0, K1, C, lo, float(grid[k]), before)
+                    used[0] += n
+                    out.append(DenseOnset(p, f, used[0]))
+                    lo, before = p, after
+            elif depth < 2 and _handoff(s[k - 1], s[k], band):
+                sub = np.linspace(float(grid[k - 1]), float(grid[k]), SUB_GRID)
+                s_sub = _eigs(M, K0, K1, C, sub)
+                used[0] += SUB_GRID - 2
+                scan(sub, s_sub, np.count_nonzero(normalised_growth(s_sub) > NEUTRAL, axis=-1), depth + 1)
+
+    scan(grid, s, count, 0)
     return out
+
+
+#: A mode growing at a cell's right end with no mode growing at its left end within this
+#: relative frequency is a new one (a growing branch moves ~1e-4 per cell of the 2001-point grid).
+HANDOFF = 2e-3
+#: Points of the sub-grid a handoff cell is re-scanned on.
+SUB_GRID = 17
+
+
+def _handoff(s_lo, s_hi, band) -> bool:
+    """Some mode below ``band`` (rad/s) grows at hi with no growing mode at lo near its
+    frequency (upper half-plane; a divergence at ω = 0)."""
+    def growing(s):
+        w = np.abs(s[(normalised_growth(s) > NEUTRAL) & (s.imag >= 0)].imag)
+        return w[w <= band]
+
+    hi, lo = growing(s_hi), growing(s_lo)
+    if not len(hi):
+        return False
+    if not len(lo):
+        return True
+    gap = np.min(np.abs(hi[:, None] - lo[None, :]), axis=1)
+    return bool(np.any(gap > HANDOFF * np.maximum(hi, 1e-300)))
 
 
 def _bisect(M, K0, K1, C, lo, hi, before):

@@ -372,6 +372,26 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
                 if np.any(bad & ((np.min(single[pi], axis=1) > own) | (np.min(single[pj], axis=1) > own))):
                     return False, None
                 strict = True
+        # a pair at this end that is no pair at m (a third branch came near) is not checked
+        # above, yet rule 2 lets its members swap: check its D too, on the two eigenvalues at m
+        # nearest its predictions — without this, a window between two nodes was passed over
+        # whenever its pair was a pair at one end only (the 1e-4 window of the tests was missed
+        # for p_max ≥ 4 with the default grid)
+        ei = np.flatnonzero(end.partner > np.arange(len(end.vals)))
+        ei = ei[prob.in_band(end.vals[ei], 1.2) | prob.in_band(end.vals[end.partner[ei]], 1.2)]
+        if len(ei) and not strict:
+            ej = end.partner[ei]
+            mk = np.argmin(dist[:, ei], axis=0)
+            dl = dist[:, ej].copy()
+            dl[mk, np.arange(len(ej))] = np.inf
+            ml = np.argmin(dl, axis=0)
+            Dm_e = (vm[mk] - vm[ml]) ** 2
+            D_pred = (pred[ei] - pred[ej]) ** 2
+            D_end = (end.vals[ei] - end.vals[ej]) ** 2
+            tol_D = (_ETA_D * np.maximum(np.abs(Dm_e - D_end), np.abs(Dm_e))
+                     + (1e-7 * 0.5 * np.abs(vm[mk] + vm[ml])) ** 2 + (1e-13 * m.scale) ** 2)
+            if np.any(np.abs(Dm_e - D_pred) > tol_D):
+                strict = True
         if damped:
             grows = (normalised_growth(pred) > NEUTRAL) & (np.abs(pred.imag) <= prob.band)
             if np.count_nonzero(grows) != m.count:
@@ -585,15 +605,33 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         a, b = item[1], item[2]
         na = node(a)
         # a damped crossing or a divergence: the band's edge bisected first (eigenvalues only)
-        # to the width the refinement expects (its search steps back at most 1e-3·b)
+        # to the width the refinement expects (its search steps back at most 1e-3·b). Counted
+        # near the new mode's frequency (within half its distance to the modes growing at a, at
+        # most 5 %): another mode restabilising in the same interval (a handoff) leaves the
+        # total count unchanged, and the event was lost
+        s_new = _new_growing(prob, na, node(b))
+        w_new = abs(s_new.imag)
+
+        def growing(p_or_s):
+            s = prob.s_of(na.vals if p_or_s is None else p_or_s)
+            return s[(normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= prob.band)]
+
+        grow_a = growing(None)
+        gap = float(np.min(np.abs(np.abs(grow_a.imag) - w_new))) if len(grow_a) else math.inf
+        r = min(0.05 * w_new, 0.5 * gap)
+
+        def near(s):
+            return int(np.count_nonzero(np.abs(np.abs(s.imag) - w_new) <= r))
+
+        c_a = near(grow_a)
+        windowed = near(growing(node(b).vals)) > c_a
         lo, hi = a, b
         while hi - lo > max(1e-9 * hi, min_width):
             mid = 0.5 * (lo + hi)
             if mid in (lo, hi):
                 break
-            s = prob.s_of(prob.vals(mid))
-            c = int(np.count_nonzero((normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= prob.band)))
-            if c > na.count:
+            s = growing(prob.vals(mid))
+            if (near(s) > c_a) if windowed else (len(s) > na.count):
                 hi = mid
             else:
                 lo = mid

@@ -64,7 +64,8 @@ class Dense:
     def _run(self, M, K0, K1, C, p_max, f_max_hz, first_only) -> list[Onset]:
         from brakegen.stability.dense import dense_onsets
 
-        found = dense_onsets(M, K0, K1, C, p_max, self.n_grid, first_only=first_only and f_max_hz is None)
+        found = dense_onsets(M, K0, K1, C, p_max, self.n_grid, first_only=first_only and f_max_hz is None,
+                             f_max_hz=f_max_hz)
         out = []
         for d in found:
             if f_max_hz is not None and not d.frequency_hz <= f_max_hz:
