@@ -57,6 +57,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 import brakegen_blocks
+from brakegen import block_library
 from brakegen import shoe as shoe_beam
 from brakegen.errors import InputError
 from brakegen.layout import FAMILIES, SHOES, Dof, DofLayout
@@ -69,6 +70,9 @@ DRUM_KEYS = ("drum.E", "drum.rho", "drum.area", "drum.inertia", "drum.radius")
 SHOE_FIELDS = ("E", "rho", "area", "inertia", "radius", "half_arc", "mid")
 KEYS = DRUM_KEYS + tuple(f"{s}.{f}" for s in SHOES for f in SHOE_FIELDS) + (
     "lining.contact_radius", "lining.stiffness")
+
+
+_POSITIVE = np.array([not k.endswith(".mid") for k in KEYS])  # the arc middles are any angle
 
 
 @dataclass(frozen=True)
@@ -121,11 +125,14 @@ class Designs:
                 return b.lining.contact_radius if name == "contact_radius" else b.lining.stiffness
             return getattr(getattr(b, part), name)
 
-        values = {k: np.array([float(get(b, k)) for b in brakes]) for k in KEYS}
-        if all(np.isfinite(v).all() and (k.endswith(".mid") or (v > 0.0).all()) for k, v in values.items()):
+        stacked = np.array([[float(get(b, k)) for b in brakes] for k in KEYS])  # (keys, N)
+        rows = tuple(stacked)  # views
+        values = dict(zip(KEYS, rows))
+        if np.isfinite(stacked).all() and (stacked[_POSITIVE] > 0.0).all():
             out = object.__new__(cls)  # the checks of __post_init__ hold: skip its copies
             object.__setattr__(out, "values", values)
             object.__setattr__(out, "method", methods.pop())
+            object.__setattr__(out, "_stacked", (stacked, rows))  # the values as one array, for _values
             return out
         return cls(values, methods.pop())  # its message names the bad value
 
@@ -170,21 +177,116 @@ def end_kind_name(t: str, shoe_field: str) -> str:
     return f"end_{t}" + (f"__{shoe_field}" if _flex(t) else "")
 
 
-@dataclass(frozen=True)
-class _Call:
-    """One kernel call: ``kind``, the pairs' arc (index into SHOES), row and column coordinates
-    (pairs within one arc are distinct) and the live outputs."""
-
-    kind: str
-    arc: np.ndarray
-    rows: np.ndarray
-    cols: np.ndarray
-    outputs: tuple[str, ...]  # the outputs that are not structurally zero
-
-
 def _live_outputs(kind: str) -> tuple[str, ...]:
     sig = brakegen_blocks.SIGNATURES[kind]
     return tuple(o for o in sig["outputs"] if o not in sig["zero"])
+
+
+def _position(kind: str, output: str) -> int:
+    """Where ``output`` comes in the kernel's outputs."""
+    return tuple(brakegen_blocks.SIGNATURES[kind]["outputs"]).index(output)
+
+
+#: The rows of the per-design value table V (rows, N) that every kernel argument is gathered
+#: from (:class:`_Rows`): per coordinate (its slots; the moments' shared sin(λ1 h), cos(λ1 h),
+#: tanh(λ3 h) of a shoe coordinate on its arc), per arc, the drum's, per (arc, drum order).
+COORD_SLOTS = ("lam1", "lam3", "c", "S", "X", "Y", "sin_lam1h", "cos_lam1h", "tanh_lam3h")
+ARC_VALUES = ("half_arc", "mid", "radius", "rho", "area", "E", "inertia", "offset", "drum_radius", "drum_offset")
+DRUM_VALUES = ("drum_rho", "drum_area", "drum_E", "drum_inertia", "drum_radius")
+ORDER_VALUES = ("sin_order_h", "cos_order_h", "sin_order_mid", "cos_order_mid")
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """Row numbers of the value table V (rows, N) of one layout: COORD_SLOTS (n rows each, the
+    row of coordinate i), ARC_VALUES (one row per arc, index into SHOES), DRUM_VALUES (one
+    row each), ORDER_VALUES (per arc, then per drum order of the layout), the orders and the
+    frequencies of the factored drum terms (constants)."""
+
+    n: int
+    n_orders: int
+    n_frequencies: int
+
+    def coord(self, name, i):
+        return COORD_SLOTS.index(name) * self.n + np.asarray(i)
+
+    def arc(self, name, a):
+        return len(COORD_SLOTS) * self.n + 2 * ARC_VALUES.index(name) + np.asarray(a)
+
+    def drum(self, name):
+        return len(COORD_SLOTS) * self.n + 2 * len(ARC_VALUES) + DRUM_VALUES.index(name)
+
+    def order_value(self, name, a, r):
+        base = len(COORD_SLOTS) * self.n + 2 * len(ARC_VALUES) + len(DRUM_VALUES)
+        return base + (2 * ORDER_VALUES.index(name) + np.asarray(a)) * self.n_orders + np.asarray(r)
+
+    def order(self, r):
+        return self.order_value(ORDER_VALUES[0], 2 * len(ORDER_VALUES), 0) + np.asarray(r)
+
+    def frequency(self, f):
+        return self.order(self.n_orders) + np.asarray(f)
+
+    @property
+    def size(self) -> int:
+        return int(self.frequency(self.n_frequencies))
+
+
+@dataclass(frozen=True)
+class _Call:
+    """One kernel call: ``kind`` and, per argument (its declared order) and point, the row of
+    the value table it is gathered from (``index``, (arguments, points))."""
+
+    kind: str
+    index: np.ndarray
+
+    @property
+    def points(self) -> int:
+        return self.index.shape[1]
+
+
+def _call(rows: _Rows, kind: str, i=0, j=0, a=0, r=0, f=0) -> _Call:
+    """The :class:`_Call` of ``kind`` at the points given by arrays (or numbers) of the row
+    coordinate ``i``, column coordinate ``j``, arc ``a``, drum order ``r`` (its position in
+    the layout's orders) and frequency ``f``."""
+    circle = kind.startswith("circle_")
+    cols = []
+    for name in brakegen_blocks.SIGNATURES[kind]["arguments"]:
+        stem, _, slot = name.rpartition("_")
+        if slot in ("i", "j") and stem in COORD_SLOTS:
+            cols.append(rows.coord(stem, i if slot == "i" else j))
+        elif name == "S":
+            cols.append(rows.coord("S", i))
+        elif circle and name in DRUM_VALUES:
+            cols.append(rows.drum(name))
+        elif name in ORDER_VALUES:
+            cols.append(rows.order_value(name, a, r))
+        elif name == "order":
+            cols.append(rows.order(r))
+        elif name == "frequency":
+            cols.append(rows.frequency(f))
+        elif name in ARC_VALUES:  # (drum_radius, drum_offset: the same on both arcs)
+            cols.append(rows.arc(name, a))
+        else:
+            raise AssertionError(f"{kind}: no row of the value table for its argument {name!r}")
+    index = np.stack(np.broadcast_arrays(*cols, np.asarray(i), np.asarray(j), np.asarray(a))[:len(cols)])
+    return _Call(kind, np.ascontiguousarray(index.reshape(len(cols), -1), dtype=np.intp))
+
+
+def _block(rows: np.ndarray, cols: np.ndarray) -> tuple:
+    """The index of the sub-block (rows × cols) of an (n, n, N) array: slices where the
+    coordinates are consecutive (an assignment is then a block copy), else index arrays."""
+    def one(idx):
+        idx = np.asarray(idx, dtype=np.intp)
+        if idx.size and (np.diff(idx) == 1).all():
+            return slice(int(idx[0]), int(idx[-1]) + 1)
+        return idx
+    r, c = one(rows), one(cols)
+    if isinstance(r, np.ndarray) and isinstance(c, np.ndarray):
+        return np.ix_(r, c)
+    return r, c
+
+
+_ATOMS = ("sin", "cos")
 
 
 @dataclass(frozen=True)
@@ -193,65 +295,34 @@ class _Drum:
 
     Atoms: sin(Sφ), cos(Sφ) for every drum order S of the layout, atom ``2·r + t`` for the r-th
     order (t = 0 sin, 1 cos). Each drum coordinate's gap and slip are one atom times a
-    coefficient (``drum_weights_<type>``): ``weights`` lists per drum type its kernel, the
-    positions (into ``coords``) of its coordinates and the live outputs; ``gap_atom`` and
-    ``slip_atom`` the atom of each coordinate (any for the breathing one, whose slip is 0).
-    ``frequencies``: the integer k = |S − S′| and S + S′ of every pair of orders; the integral
-    of a product of two atoms is ½(±∫ f(k₋φ) ± ∫ f(k₊φ)) (product to sum), two rows of a table
-    of the signed frequency integrals (``dd_*``). ``moments``: per shoe coordinate type its kernel, the
-    layout indices of its coordinates, their arcs and the live outputs; the shoe coordinates'
-    positions in the moment table are ``shoe_coords``."""
+    coefficient (``drum_weights_<type>``): ``weights`` lists per drum type its call, the
+    positions (into ``coords``) of its coordinates and the positions of its live gap and slip
+    outputs (slip None: the breathing coordinate's slip is 0); ``gap_atom``, ``slip_atom``
+    the atom of each coordinate. ``trig``: ∫ cos kφ and ∫ sin kφ on both arcs at the integer
+    frequencies k = |S − S′|, S + S′ of every pair of orders; the integral of a product of two
+    atoms is ½(±∫ f(k₋φ) ± ∫ f(k₊φ)) (product to sum), the sum of rows ``pair_rows`` of the
+    table [½∫cos; −½∫cos; ½∫sin; −½∫sin; 0] (per atom pair a·n_atoms + b). ``dd_gap``,
+    ``dd_slip_gap``: the atom pair of every drum × drum entry of A (gap × gap, the same pair
+    for (p, q) and (q, p): A is exactly symmetric) and B (slip × gap). ``moments``: per shoe
+    coordinate type its call (points: its coordinates × the orders), the positions of its
+    coordinates among ``shoe_coords`` and its live outputs as (gap?, atom t, output position).
+    ``dd``, ``sd``, ``ds``: the (drum, drum), (shoe, drum), (drum, shoe) blocks (:func:`_block`)."""
 
     coords: np.ndarray
     orders: np.ndarray
+    frequencies: np.ndarray
     weights: tuple
     gap_atom: np.ndarray
     slip_atom: np.ndarray
-    frequencies: np.ndarray
+    trig: _Call
+    pair_rows: tuple[np.ndarray, np.ndarray]
+    dd_gap: np.ndarray
+    dd_slip_gap: np.ndarray
     moments: tuple
     shoe_coords: np.ndarray
-    shoe_arc: np.ndarray
-    # flat (i·n + j) targets and rows of the integral table, in one order, for _factored's
-    # gathers: drum × drum A on i ≤ j (and its mirror), B on every pair
-    dd_upper: tuple
-    dd_upper_target: tuple
-    dd_mirror: np.ndarray
-    dd_gap_gap: tuple
-    dd_target: np.ndarray
-    dd_slip_gap: tuple
-    sd_target: np.ndarray
-    ds_target: np.ndarray
-    sd_gap: np.ndarray
-    ds_slip: np.ndarray
-    sd_drum: np.ndarray
-
-
-@dataclass(frozen=True)
-class _Plan:
-    """Everything :func:`_assemble` needs of a layout, computed once per layout (cached):
-
-    the kernel calls of the shoe × shoe arc blocks (``arcs``; per call ``mirrors``: per output
-    the pairs whose transposed entry takes the same value), ``circles`` and ``ends``;
-    ``scatter[m]``: the flat entries (i·n + j) of matrix m that the arc calls' live outputs
-    and their mirrors fill, in call order (all distinct, so one fancy-index assignment per
-    matrix takes them all); ``circle_scatter``: the same for the circle calls (each drum
-    pair in one kind); ``factored``: the blocks with a drum coordinate (:class:`_Drum`); the
-    drum's coordinates; per (shoe, family) the flexural coordinates and their mode numbers;
-    each shoe's coordinates."""
-
-    arcs: tuple[_Call, ...]
-    mirrors: tuple[dict, ...]
-    circles: tuple[_Call, ...]
-    ends: tuple[_Call, ...]
-    scatter: dict
-    circle_scatter: np.ndarray
-    factored: _Drum | None
-    drum: np.ndarray
-    flexural: tuple[tuple[str, str, np.ndarray, tuple[int, ...]], ...]
-    shoe: dict
-
-
-_ATOMS = ("sin", "cos")
+    dd: tuple
+    sd: tuple
+    ds: tuple
 
 
 def _live_one(kind: str, prefix: str) -> str | None:
@@ -262,11 +333,15 @@ def _live_one(kind: str, prefix: str) -> str | None:
     return live[0] if live else None
 
 
-def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict) -> _Drum | None:
+def _frequencies(orders: np.ndarray) -> np.ndarray:
+    return np.unique(np.concatenate([np.abs(orders[:, None] - orders[None, :]).ravel(),
+                                     (orders[:, None] + orders[None, :]).ravel()]))
+
+
+def _drum_plan(layout: DofLayout, rows: _Rows, types: list[str], drum: list[int], shoe: dict,
+               orders: np.ndarray) -> _Drum | None:
     if not drum:
         return None
-    n = layout.size
-    orders = np.array(sorted({layout[i].order for i in drum}), dtype=np.intp)
     where = {int(S): r for r, S in enumerate(orders)}
     n_atoms = 2 * orders.size
     gap_atom = np.zeros(len(drum), np.intp)
@@ -281,7 +356,8 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
             gap_atom[p] = 2 * r + _ATOMS.index(gap.rpartition("_")[2])
             if slip is not None:
                 slip_atom[p] = 2 * r + _ATOMS.index(slip.rpartition("_")[2])
-        weights.append((kind, pos, gap, slip))
+        weights.append((_call(rows, kind, i=np.array(drum)[pos]), pos, _position(kind, gap),
+                        None if slip is None else _position(kind, slip)))
     # product-to-sum: t(Sφ) t′(S′φ) = ½[c₋ f(k₋φ) + c₊ f(k₊φ)] with k∓ = S ∓ S′ (∫ sin of a
     # negative k is −∫ sin of |k|): per atom pair (a, b) the two frequencies, which integral
     # (cos or sin) and the signs
@@ -290,7 +366,7 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
     Sa, Sb = np.meshgrid(S_a, S_a, indexing="ij")
     ta, tb = np.meshgrid(t_a, t_a, indexing="ij")
     k_minus, k_plus = np.abs(Sa - Sb), Sa + Sb
-    frequencies = np.unique(np.concatenate([k_minus.ravel(), k_plus.ravel()]))
+    frequencies = _frequencies(orders)
     fm, fp = np.searchsorted(frequencies, k_minus), np.searchsorted(frequencies, k_plus)
     sign = np.sign(Sa - Sb)
     use_sin = ta != tb  # sin·cos and cos·sin integrate sin of k∓; sin·sin and cos·cos cos of k∓
@@ -303,29 +379,69 @@ def _drum_plan(layout: DofLayout, types: list[str], drum: list[int], shoe: dict)
     first = np.where(c_minus == 0, 4 * K, base + fm.ravel() + np.where(c_minus < 0, K, 0))
     second = base + fp.ravel() + np.where(c_plus < 0, K, 0)
     d = np.array(drum, dtype=np.intp)
-    upper_i, upper_j = np.triu_indices(len(drum))
-    gap_gap = gap_atom[upper_i] * n_atoms + gap_atom[upper_j]
-    slip_gap = (slip_atom[:, None] * n_atoms + gap_atom[None, :]).ravel()
-    dd_upper = (d[upper_i] * n + d[upper_j], d[upper_j] * n + d[upper_i])
+    p, q = np.meshgrid(np.arange(d.size), np.arange(d.size), indexing="ij")
+    lo, hi = np.minimum(p, q), np.maximum(p, q)  # A's entry (p, q) from the pair (min, max): symmetric
     shoe_coords = np.concatenate([shoe[name] for name in SHOES]).astype(np.intp)
     shoe_arc = np.concatenate([np.full(shoe[name].size, a, np.intp) for a, name in enumerate(SHOES)])
     pos_of = {int(i): p for p, i in enumerate(shoe_coords)}
     moments = []
     for t in dict.fromkeys(types[int(i)] for i in shoe_coords):
         kind = "moment_" + t + (f"__{layout.shoe_field}" if _flex(t) else "")
-        rows = np.array([i for i in shoe_coords if types[int(i)] == t], dtype=np.intp)
-        moments.append((kind, rows, np.array([pos_of[int(i)] for i in rows], np.intp), _live_outputs(kind)))
-    sp_, dp = np.meshgrid(np.arange(shoe_coords.size), np.arange(len(drum)), indexing="ij")
+        coords = np.array([i for i in shoe_coords if types[int(i)] == t], dtype=np.intp)
+        pos = np.array([pos_of[int(i)] for i in coords], np.intp)
+        call = _call(rows, kind, i=np.repeat(coords, orders.size), a=np.repeat(shoe_arc[pos], orders.size),
+                     r=np.tile(np.arange(orders.size), coords.size))
+        live = tuple((name.startswith("gap"), _ATOMS.index(name.rpartition("_")[2]), _position(kind, name))
+                     for name in _live_outputs(kind))
+        moments.append((call, pos, live))
+    arcs = np.arange(len(SHOES))
+    trig = _call(rows, "arc_trig_integral", a=np.repeat(arcs, K), f=np.tile(np.arange(K), arcs.size))
     return _Drum(
-        coords=d, orders=orders, weights=tuple(weights), gap_atom=gap_atom, slip_atom=slip_atom,
-        frequencies=frequencies.astype(float), moments=tuple(moments),
-        shoe_coords=shoe_coords, shoe_arc=shoe_arc, dd_upper=(upper_i, upper_j), dd_upper_target=dd_upper,
-        dd_mirror=np.flatnonzero(upper_i < upper_j),
-        dd_gap_gap=(first[gap_gap], second[gap_gap]), dd_target=(d[:, None] * n + d[None, :]).ravel(),
-        dd_slip_gap=(first[slip_gap], second[slip_gap]),
-        sd_target=(shoe_coords[sp_] * n + d[dp]).ravel(), ds_target=(d[dp] * n + shoe_coords[sp_]).ravel(),
-        sd_gap=(sp_ * n_atoms + gap_atom[dp]).ravel(), ds_slip=(sp_ * n_atoms + slip_atom[dp]).ravel(),
-        sd_drum=dp.ravel())
+        coords=d, orders=orders, frequencies=frequencies.astype(float), weights=tuple(weights),
+        gap_atom=gap_atom, slip_atom=slip_atom, trig=trig, pair_rows=(first, second),
+        dd_gap=gap_atom[lo] * n_atoms + gap_atom[hi], dd_slip_gap=slip_atom[p] * n_atoms + gap_atom[q],
+        moments=tuple(moments), shoe_coords=shoe_coords,
+        dd=_block(d, d), sd=_block(shoe_coords, d), ds=_block(d, shoe_coords))
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Everything :func:`_assemble` needs of a layout, computed once per layout (cached):
+
+    ``rows``, the value table's rows (:class:`_Rows`); ``arcs``: per shoe × shoe kind its call
+    and where its live outputs go — (matrix, output position, flat targets i·n + j, and for
+    the symmetric ones the points whose transposed entry takes the same value and those
+    entries' targets, else None); every entry is filled by exactly one of them (asserted);
+    ``circles``: per drum type its call and targets (M, and K from K_bending [+ K_membrane]);
+    ``ends``: per shoe type its call and coordinates; ``factored``: the blocks with a drum
+    coordinate (:class:`_Drum`); ``direct``: value-table rows copied from the Designs' stacked
+    :data:`KEYS` (dst, src); the drum's coordinates; per (shoe, family) the flexural
+    coordinates and their mode numbers; each shoe's coordinates, all of them with their arcs."""
+
+    rows: _Rows
+    arcs: tuple
+    circles: tuple
+    ends: tuple
+    factored: _Drum | None
+    direct: tuple[np.ndarray, np.ndarray]
+    drum: np.ndarray
+    flexural: tuple[tuple[str, str, np.ndarray, tuple[int, ...]], ...]
+    shoe: dict
+    shoe_coords: np.ndarray
+    shoe_arc: np.ndarray
+    drum_modes: _DrumModes
+    families: tuple
+    value_rows: dict
+
+    def points(self) -> dict[str, int]:
+        """Kernel points per design, by group (``bench/ritz_assembly.py``)."""
+        f = self.factored
+        out = {"shoe x shoe pairs": sum(c.points for c, _ in self.arcs),
+               "circle pairs": sum(c.points for c, _ in self.circles)}
+        if f is not None:
+            out.update({"moments": sum(c.points for c, _, _ in f.moments), "frequency integrals": f.trig.points,
+                        "drum weights": sum(c.points for c, _, _, _ in f.weights)})
+        return out
 
 
 _LAST_PLAN: tuple = (None, None)  # (layout, plan) of the last call: no hash of the layout's Dofs
@@ -350,6 +466,8 @@ def _plan_of(layout: DofLayout) -> _Plan:
     types = [coordinate_type(d) for d in layout]
     drum = [int(i) for i in layout.indices(component="drum")]
     shoe = {name: layout.indices(component=name) for name in SHOES}
+    orders = np.array(sorted({layout[i].order for i in drum}), dtype=np.intp)
+    rows = _Rows(n, orders.size, _frequencies(orders).size if drum else 0)
     arc_pairs: dict[str, list[list[tuple[int, int]]]] = {}
     for a, name in enumerate(SHOES):
         on_arc = [int(i) for i in shoe[name]]  # pairs with a drum coordinate: the factored kinds
@@ -359,9 +477,10 @@ def _plan_of(layout: DofLayout) -> _Plan:
                 arc_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((i, j))
     # M, K and A are symmetric (A = −∫ g g, over one arc): a kind whose live outputs are all
     # symmetric is evaluated for i ≤ j only (same types) and its transpose kind not at all; the
-    # mirrored entries take the same values (``mirror``). B (∫ w g) is not symmetric.
+    # mirrored entries take the same values. B (∫ w g) is not symmetric.
     symmetric = {"M", "K", "A"}
-    arc_calls, mirrors = [], []
+    arc_calls = []
+    filled: dict[str, list[np.ndarray]] = {m: [] for m in ("M", "K", "A", "B")}
     for kind, per_arc in arc_pairs.items():
         live = _live_outputs(kind)
         if not live:
@@ -376,97 +495,147 @@ def _plan_of(layout: DofLayout) -> _Plan:
             and set(_live_outputs(other)) <= set(live) and kind < other
         if ti == tj and set(live) <= symmetric:
             per_arc = [[(i, j) for i, j in pairs if i <= j] for pairs in per_arc]
-        call = _calls_of(kind, per_arc, live)
-        arc_calls.append(call)
+        a = np.array([k for k, pairs in enumerate(per_arc) for _ in pairs], dtype=np.intp)
+        i = np.array([p[0] for pairs in per_arc for p in pairs], dtype=np.intp)
+        j = np.array([p[1] for pairs in per_arc for p in pairs], dtype=np.intp)
         if ti == tj and set(live) <= symmetric:
-            sel = np.flatnonzero(call.rows < call.cols)
-            mirrors.append({name: sel for name in live})
+            mirror = {name: np.flatnonzero(i < j) for name in live}
         elif mirror_kind:
-            mirrors.append({name: np.arange(call.rows.size) for name in _live_outputs(other)})
+            mirror = {name: np.arange(i.size) for name in _live_outputs(other)}
         else:
-            mirrors.append({})
-    # flat targets (i·n + j) of every live output, then of its mirrored entries, in call order:
-    # all distinct (an entry is one pair on one arc), so one assignment per matrix fills them
-    scatter: dict[str, list[np.ndarray]] = {m: [] for m in ("M", "K", "A", "B")}
-    for call, mirror in zip(arc_calls, mirrors):
-        for name in call.outputs:
-            scatter[name].append(call.rows * n + call.cols)
-            if name in mirror:
-                sel = mirror[name]
-                scatter[name].append(call.cols[sel] * n + call.rows[sel])
-    scatter = {m: np.concatenate(p) if p else np.zeros(0, np.intp) for m, p in scatter.items()}
-    for m, idx in scatter.items():
+            mirror = {}
+        routes = []
+        for name in live:
+            sel = mirror.get(name)
+            routes.append((name, _position(kind, name), i * n + j, sel,
+                           None if sel is None else j[sel] * n + i[sel]))
+            filled[name] += [i * n + j] + ([] if sel is None else [j[sel] * n + i[sel]])
+        arc_calls.append((_call(rows, kind, i=i, j=j, a=a), tuple(routes)))
+    for m, parts in filled.items():
+        idx = np.concatenate(parts) if parts else np.zeros(0, np.intp)
         assert np.unique(idx).size == idx.size, f"{m}: an entry filled twice"
     circle_pairs: dict[str, list[tuple[int, int]]] = {}
     for i in drum:
         for j in drum:
             if types[i] == types[j] and layout[i].order == layout[j].order:
                 circle_pairs.setdefault(f"circle_{types[i]}", []).append((i, j))
-    circle_calls = tuple(_calls_of(k, [p], _live_outputs(k)) for k, p in circle_pairs.items())
-    circle_scatter = (np.concatenate([c.rows * n + c.cols for c in circle_calls]) if circle_calls
-                      else np.zeros(0, np.intp))
-    end_pairs: dict[str, list[list[tuple[int, int]]]] = {}
+    circle_calls = []
+    for kind, pairs in circle_pairs.items():
+        i, j = (np.array(v, dtype=np.intp) for v in zip(*pairs))
+        circle_calls.append((_call(rows, kind, i=i, j=j), i * n + j))
+    end_coords: dict[str, list[tuple[int, int]]] = {}
     for a, name in enumerate(SHOES):
         for i in shoe[name]:
-            kind = end_kind_name(types[int(i)], layout.shoe_field)
-            end_pairs.setdefault(kind, [[] for _ in SHOES])[a].append((int(i), int(i)))
-    end_calls = tuple(_calls_of(k, p, _live_outputs(k)) for k, p in end_pairs.items())
+            end_coords.setdefault(end_kind_name(types[int(i)], layout.shoe_field), []).append((int(i), a))
+    end_calls = []
+    for kind, coords in end_coords.items():
+        i, a = (np.array(v, dtype=np.intp) for v in zip(*coords))
+        end_calls.append((_call(rows, kind, i=i, a=a), i))
     flexural = []
     for name in SHOES:
         for family in FAMILIES:
             idx = layout.indices(component=name, kind="flexural", family=family)
             if idx.size:
                 flexural.append((name, family, idx, tuple(layout[int(i)].mode for i in idx)))
-    return _Plan(tuple(arc_calls), tuple(mirrors), circle_calls, end_calls, scatter, circle_scatter,
-                 _drum_plan(layout, types, drum, shoe), np.array(drum, dtype=np.intp), tuple(flexural), shoe)
-
-
-def _calls_of(kind: str, per_arc: list[list[tuple[int, int]]], live) -> _Call:
-    arcs, rows, cols = [], [], []
-    for a, pairs in enumerate(per_arc):
-        arcs += [a] * len(pairs)
-        rows += [p[0] for p in pairs]
-        cols += [p[1] for p in pairs]
-    as_int = lambda v: np.array(v, dtype=np.intp)  # noqa: E731
-    return _Call(kind, as_int(arcs), as_int(rows), as_int(cols), tuple(live))
+    dst, src = [], []
+    for a, name in enumerate(SHOES):
+        for value in ("half_arc", "mid", "radius", "rho", "area", "E", "inertia"):
+            dst.append(rows.arc(value, a))
+            src.append(KEYS.index(f"{name}.{value}"))
+        dst.append(rows.arc("drum_radius", a))
+        src.append(KEYS.index("drum.radius"))
+    for value in DRUM_VALUES:
+        dst.append(rows.drum(value))
+        src.append(KEYS.index(f"drum.{value[5:]}"))
+    shoe_coords = np.concatenate([shoe[name] for name in SHOES]).astype(np.intp)
+    shoe_arc = np.concatenate([np.full(shoe[name].size, a, np.intp) for a, name in enumerate(SHOES)])
+    families = []  # per family: its (shoe, value-table rows of λ1, λ3, c, modes' positions) and modes
+    for family in FAMILIES:
+        groups = [(name, idx, ms) for name, fam, idx, ms in flexural if fam == family]
+        if groups:
+            modes = sorted({m for _, _, ms in groups for m in ms})
+            families.append((family, tuple((name, tuple(rows.coord(v, idx) for v in ("lam1", "lam3", "c")),
+                                            [modes.index(m) for m in ms]) for name, idx, ms in groups), modes))
+    d = np.array(drum, dtype=np.intp)
+    return _Plan(rows, tuple(arc_calls), tuple(circle_calls), tuple(end_calls),
+                 _drum_plan(layout, rows, types, drum, shoe, orders),
+                 (np.array(dst, dtype=np.intp), np.array(src, dtype=np.intp)),
+                 d, tuple(flexural), shoe, shoe_coords, shoe_arc, _drum_modes(layout, d), tuple(families),
+                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders))
 
 
 # --------------------------------------------------------------------------- per-design values
 
 
+@dataclass(frozen=True)
+class _DrumModes:
+    """What :func:`drum_amplitudes` needs of the layout: the fixed (X, Y) of the breathing and
+    the inextensible coordinates (positions ``fixed``), and for the extensible ring's ones
+    (positions ``ring``) the order S, σ (+1 "cos", −1 "sin"), whether the mode is the upper
+    ("extensional") one and the sign X must have (``want``)."""
+
+    fixed: np.ndarray
+    fixed_X: np.ndarray
+    fixed_Y: np.ndarray
+    ring: np.ndarray
+    S: np.ndarray
+    sigma: np.ndarray
+    upper: np.ndarray
+    want: np.ndarray
+
+
+def _drum_modes(layout: DofLayout, indices) -> _DrumModes:
+    dofs = [layout[int(i)] for i in indices]
+    fixed, fx, fy = [], [], []
+    for r, d in enumerate(dofs):
+        if d.kind == "breathing":
+            fixed.append(r), fx.append(1.0), fy.append(0.0)
+        elif layout.drum == "inextensible":
+            fixed.append(r), fx.append(1.0 if d.phase == "sin" else -1.0), fy.append(1.0 / d.order)
+    ring = [r for r, d in enumerate(dofs) if d.kind != "breathing" and layout.drum == "extensible"]
+    col = lambda v: np.array(v, dtype=float)[:, None]  # noqa: E731
+    return _DrumModes(
+        np.array(fixed, dtype=np.intp), col(fx), col(fy), np.array(ring, dtype=np.intp),
+        col([dofs[r].order for r in ring]), col([1.0 if dofs[r].phase == "cos" else -1.0 for r in ring]),
+        np.array([dofs[r].kind != "flexural" for r in ring], dtype=bool)[:, None],
+        col([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0 for r in ring]))
+
+
 def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(X, Y), arrays (len(indices), N), of the drum coordinates ``indices`` of ``layout`` in
     every design — the convention of :func:`brakegen.ritz_quadrature.drum_amplitudes`, whose
-    2×2 eigenproblem (extensible drum) is solved here for all coordinates and designs with one
-    batched ``eigh``."""
+    2×2 eigenproblem (extensible drum) is solved here in closed form for all coordinates and
+    designs at once (the same vectors to round-off; LAPACK's ``eigh`` per 2×2 cost more than
+    the rest of the drum's values)."""
+    return _amplitudes(_drum_modes(layout, indices), designs)
+
+
+def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.ndarray]:
     N = designs.n
-    dofs = [layout[int(i)] for i in indices]
-    X = np.empty((len(dofs), N))
-    Y = np.empty((len(dofs), N))
-    for r, d in enumerate(dofs):
-        if d.kind == "breathing":
-            X[r], Y[r] = 1.0, 0.0
-        elif layout.drum == "inextensible":
-            X[r], Y[r] = (1.0 if d.phase == "sin" else -1.0), 1.0 / d.order
-    ring = [r for r, d in enumerate(dofs) if d.kind != "breathing" and layout.drum == "extensible"]
-    if ring:
-        S = np.array([dofs[r].order for r in ring], dtype=float)[:, None]
-        sigma = np.array([1.0 if dofs[r].phase == "cos" else -1.0 for r in ring])[:, None]
+    n = modes.fixed.size + modes.ring.size
+    X = np.empty((n, N))
+    Y = np.empty((n, N))
+    X[modes.fixed], Y[modes.fixed] = modes.fixed_X, modes.fixed_Y
+    if modes.ring.size:
+        S, sigma = modes.S, modes.sigma
         R = designs["drum.radius"]
         membrane = (designs["drum.E"] * designs["drum.area"] / R)[None, :]
         bending = (designs["drum.E"] * designs["drum.inertia"] / R**3)[None, :] * S * S
-        k = np.empty((len(ring), N, 2, 2))
-        k[..., 0, 0] = membrane + bending * S * S
-        k[..., 0, 1] = k[..., 1, 0] = membrane * sigma * S + bending * sigma * S
-        k[..., 1, 1] = membrane * S * S + bending
-        _, vecs = np.linalg.eigh(k)
-        upper = np.array([dofs[r].kind != "flexural" for r in ring])[:, None, None]
-        vec = np.where(upper, vecs[..., 1], vecs[..., 0])  # (ring, N, 2): flexural the lower mode
-        vec = vec / np.abs(vec).max(axis=-1, keepdims=True)
-        want = np.array([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0
-                         for r in ring])[:, None]
-        vec = np.where((vec[..., 0] * want < 0)[..., None], -vec, vec)
-        X[ring], Y[ring] = vec[..., 0], vec[..., 1]
+        k00 = membrane + bending * S * S
+        k01 = membrane * sigma * S + bending * sigma * S
+        k11 = membrane * S * S + bending
+        # eigenvectors of [[k00, k01], [k01, k11]] with t = (k00 − k11)/2, r = √(t² + k01²):
+        # the upper (λ = mean + r) along (r + t, k01) or (k01, r − t), the lower along
+        # (k01, −(r + t)) or (t − r, k01) — of each pair the one without cancellation (t ≥ 0:
+        # the first, else the second); only the direction matters (scaled and signed below)
+        t = 0.5 * (k00 - k11)
+        r = np.hypot(t, k01)
+        pos = t >= 0.0
+        x = np.where(modes.upper, np.where(pos, r + t, k01), np.where(pos, k01, t - r))
+        y = np.where(modes.upper, np.where(pos, k01, r - t), np.where(pos, -(r + t), k01))
+        scale = np.maximum(np.abs(x), np.abs(y))
+        flip = np.where(x * modes.want < 0, -1.0, 1.0) / scale
+        X[modes.ring], Y[modes.ring] = x * flip, y * flip
     return X, Y
 
 
@@ -499,191 +668,171 @@ def characteristic_values(arc: np.ndarray, modes: Sequence[int], family: str, me
     return np.asarray(lam1)[:, where], np.asarray(lam3)[:, where]
 
 
-def _tables(designs: Designs, layout: DofLayout, friction_at: str):
-    """Per-coordinate slot values {name: (n, N)}, per-arc values {name: (2, N)} and the drum's
-    {name: (1, N)} (coordinates or arcs first, designs last: gathers are contiguous rows)."""
-    N, n = designs.n, layout.size
-    plan = _plan(layout)
-    coord = {name: np.zeros((n, N)) for name in ("lam1", "lam3", "c", "S", "X", "Y")}
-    drum_idx = plan.drum
-    if drum_idx.size:
-        coord["S"][drum_idx] = np.array([layout[int(i)].order for i in drum_idx], dtype=float)[:, None]
-        coord["X"][drum_idx], coord["Y"][drum_idx] = drum_amplitudes(designs, layout, drum_idx)
-    for family in FAMILIES:  # one solve per family: every mode of it, both shoes' arcs
-        groups = [(name, idx, modes) for name, fam, idx, modes in plan.flexural if fam == family]
-        if not groups:
-            continue
-        modes = sorted({m for _, _, ms in groups for m in ms})
+def _value_rows(layout: DofLayout, rows: _Rows, drum: np.ndarray, shoe_coords: np.ndarray,
+                shoe_arc: np.ndarray, orders: np.ndarray) -> dict:
+    """The row sets :func:`_values` writes, per layout (computed once, in the plan)."""
+    arcs = np.arange(len(SHOES))
+    out = {name: rows.arc(name, arcs) for name in ("offset", "radius", "drum_offset", "drum_radius", "half_arc", "mid")}
+    out.update({name: rows.coord(name, drum) for name in ("S", "X", "Y")})
+    out["S_values"] = np.array([layout[int(i)].order for i in drum], dtype=float)[:, None]
+    out["order_blocks"] = tuple((name, int(rows.order_value(name, 0, 0))) for name in ORDER_VALUES)
+    out["order"] = rows.order(np.arange(orders.size))
+    out["frequency"] = rows.frequency(np.arange(rows.n_frequencies))
+    out.update({f"shoe_{name}": rows.coord(name, shoe_coords) for name in ("lam1", "lam3", "sin_lam1h", "cos_lam1h",
+                                                                            "tanh_lam3h")})
+    out["shoe_half_arc"] = rows.arc("half_arc", shoe_arc)
+    return out
+
+
+def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
+    """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design."""
+    N, rows, at = designs.n, plan.rows, plan.value_rows
+    V = np.zeros((rows.size, N))
+    dst, src = plan.direct
+    stacked, views = designs.__dict__.get("_stacked", (None, ()))  # (from_brakes: valid while each value is its row)
+    if stacked is None or not all(designs.values[k] is row for k, row in zip(KEYS, views)):
+        stacked = np.stack([designs.values[k] for k in KEYS])
+    V[dst] = stacked[src]
+    surface = 1.0 if friction_at == "surface" else 0.0
+    r_c = designs["lining.contact_radius"]
+    V[at["offset"]] = surface * (r_c[None, :] - V[at["radius"]])
+    V[at["drum_offset"]] = surface * (r_c[None, :] - V[at["drum_radius"]])
+    if plan.drum.size:
+        V[at["S"]] = at["S_values"]
+        V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, designs)
+        S = plan.factored.orders.astype(float)
+        h, mid = V[at["half_arc"]], V[at["mid"]]
+        for name, lo in at["order_blocks"]:
+            block = V[lo:lo + 2 * S.size].reshape(2, S.size, N)
+            fn = np.sin if name.startswith("sin") else np.cos
+            fn(np.multiply(S[None, :, None], (h if name.endswith("_h") else mid)[:, None, :], out=block), out=block)
+        V[at["order"]] = S[:, None]
+        V[at["frequency"]] = plan.factored.frequencies[:, None]
+    for family, groups, modes in plan.families:  # one solve per family: every mode of it, both shoes' arcs
         h = np.concatenate([designs[f"{name}.half_arc"] for name, _, _ in groups])
         lam1, lam3 = characteristic_values(2.0 * h, modes, family, designs.method)
         c = shoe_beam.shape_coefficient(lam1, lam3, h[None, :], family)
-        for g, (name, idx, ms) in enumerate(groups):
-            rows = [modes.index(m) for m in ms]
+        for g, (_, targets, sel) in enumerate(groups):
             cols = slice(g * N, (g + 1) * N)
-            coord["lam1"][idx], coord["lam3"][idx], coord["c"][idx] = (
-                lam1[rows, cols], lam3[rows, cols], c[rows, cols])
-    surface = 1.0 if friction_at == "surface" else 0.0
-    r_c = designs["lining.contact_radius"]
-    arc = {name: np.stack([designs[f"{s}.{name}"] for s in SHOES])
-           for name in ("half_arc", "mid", "radius", "rho", "area", "E", "inertia")}
-    arc["offset"] = surface * (r_c[None, :] - arc["radius"])
-    arc["drum_radius"] = np.repeat(designs["drum.radius"][None, :], len(SHOES), axis=0)
-    arc["drum_offset"] = surface * (r_c[None, :] - arc["drum_radius"])
-    drum = {name: designs[f"drum.{name[5:]}"][None, :]
-            for name in ("drum_rho", "drum_area", "drum_E", "drum_inertia", "drum_radius")}
-    return coord, arc, drum
+            V[targets[0]], V[targets[1]], V[targets[2]] = lam1[sel, cols], lam3[sel, cols], c[sel, cols]
+    if plan.shoe_coords.size:  # the moments' per-coordinate values (kinds.py, SHARED): each coordinate on its arc
+        h = V[at["shoe_half_arc"]]
+        V[at["shoe_sin_lam1h"]] = np.sin(V[at["shoe_lam1"]] * h)
+        V[at["shoe_cos_lam1h"]] = np.cos(V[at["shoe_lam1"]] * h)
+        V[at["shoe_tanh_lam3h"]] = np.tanh(V[at["shoe_lam3"]] * h)
+    return V
 
 
-def _arguments(call: _Call, coord, arc, drum) -> list[np.ndarray]:
-    """The kernel's arguments, in its declared order, as (pairs, N) arrays (or (1, N))."""
-    out = []
-    for name in brakegen_blocks.SIGNATURES[call.kind]["arguments"]:
-        stem, _, slot = name.rpartition("_")
-        if slot == "i" and stem in coord:
-            out.append(coord[stem][call.rows])
-        elif slot == "j" and stem in coord:
-            out.append(coord[stem][call.cols])
-        elif name in drum and call.kind.startswith("circle_"):
-            out.append(drum[name])
-        elif name == "S":
-            out.append(coord["S"][call.rows])
-        else:
-            out.append(arc[name][call.arc])
-    return out
+def _evaluate(call: _Call, V: np.ndarray, lib) -> tuple[np.ndarray, ...]:
+    """The kernel's outputs (all of them, in its order), each (points, N): the NumPy kernel on
+    the gathered arguments, or the compiled one (``lib``, :mod:`brakegen.block_library`)."""
+    if lib is not None:
+        return lib.evaluate(call.kind, V, call.index)
+    return brakegen_blocks.KERNELS[call.kind](*V[call.index])
+
+
+#: The kernels' back ends: "numpy" (generated/brakegen_blocks), "c" (its compiled twin,
+#: :mod:`brakegen.block_library`; ``make blocks``), "auto" (the compiled one if it is built and
+#: passes its checks, else NumPy). The matrices are the same to round-off.
+BACKENDS = ("auto", "numpy", "c")
+
+
+def _library(backend: str):
+    if backend not in BACKENDS:
+        raise InputError(f"backend {backend!r} is not allowed; allowed: {', '.join(BACKENDS)}")
+    if backend == "numpy":
+        return None
+    lib = block_library.library()
+    if lib is None and backend == "c":
+        raise InputError(f"backend 'c': the compiled block kernels are not available: {block_library.reason()}")
+    return lib
 
 
 # --------------------------------------------------------------------------- assembly
 
 
-def _factored(plan: _Drum, coord, arc, drum, N: int, flat: dict) -> None:
-    """A and B entries of every pair with a drum coordinate, added into ``flat`` ((n·n, N) per
-    matrix): A = −∫ g_i g_j and B = ∫ w_i g_j with each drum field one atom times its
-    coefficient (:class:`_Drum`)."""
-    K = brakegen_blocks.KERNELS
+def _factored(plan: _Drum, V: np.ndarray, N: int, out: dict, lib) -> None:
+    """A and B entries of every pair with a drum coordinate, written into ``out`` ((n, n, N)
+    views of the matrices): A = −∫ g_i g_j and B = ∫ w_i g_j with each drum field one atom
+    times its coefficient (:class:`_Drum`)."""
     n_drum, n_atoms = plan.coords.size, 2 * plan.orders.size
     gap = np.empty((n_drum, N))
     slip = np.zeros((n_drum, N))
-    for kind, pos, g, w in plan.weights:
-        rows = plan.coords[pos]
-        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"],
-                          K[kind](*_factor_arguments(kind, rows, coord, arc, drum))))
+    for call, pos, g, w in plan.weights:
+        values = _evaluate(call, V, lib)
         gap[pos] = values[g]
         if w is not None:
             slip[pos] = values[w]
-    # ∫ cos kφ, ∫ sin kφ over both arcs (the drum's coefficients are the same on both)
-    ic, is_ = K["arc_trig_integral"](arc["half_arc"][:, None, :], arc["mid"][:, None, :],
-                                     plan.frequencies[None, :, None])
-    half = 0.5 * np.concatenate([ic.sum(axis=0), is_.sum(axis=0)])
-    table = np.concatenate([half[:plan.frequencies.size], -half[:plan.frequencies.size],
-                            half[plan.frequencies.size:], -half[plan.frequencies.size:], np.zeros((1, N))])
+    # ∫ cos kφ, ∫ sin kφ summed over both arcs (the drum's coefficients are the same on both)
+    K = plan.frequencies.size
+    ic, is_ = _evaluate(plan.trig, V, lib)
+    half = 0.5 * np.concatenate([ic.reshape(-1, K, N).sum(axis=0), is_.reshape(-1, K, N).sum(axis=0)])
+    table = np.concatenate([half[:K], -half[:K], half[K:], -half[K:], np.zeros((1, N))])
+    first, second = plan.pair_rows
+    pair = table[first]
+    pair += table[second]  # ∫ atom_a atom_b over both arcs, per atom pair a·n_atoms + b
     # (each entry below is filled here only: assignments, no read of the zeros)
-    i, j = plan.dd_upper
-    first, second = plan.dd_gap_gap
-    a = (gap[i] * -gap[j]) * (table[first] + table[second])  # A is symmetric: i ≤ j, then mirrored
-    flat["A"][plan.dd_upper_target[0]] = a
-    flat["A"][plan.dd_upper_target[1][plan.dd_mirror]] = a[plan.dd_mirror]
-    first, second = plan.dd_slip_gap
-    flat["B"][plan.dd_target] = (slip[:, None, :] * gap[None, :, :]).reshape(-1, N) * (table[first] + table[second])
+    neg_gap = -gap
+    a = gap[:, None, :] * neg_gap[None, :, :]
+    a *= pair[plan.dd_gap]
+    out["A"][plan.dd] = a
+    b = slip[:, None, :] * gap[None, :, :]
+    b *= pair[plan.dd_slip_gap]
+    out["B"][plan.dd] = b
     if not plan.shoe_coords.size:
         return
     m_gap = np.zeros((plan.shoe_coords.size, n_atoms, N))
     m_slip = np.zeros((plan.shoe_coords.size, n_atoms, N))
-    # the moments' shared values per order and arc (2, orders, N): computed once, not per pair
-    S = plan.orders.astype(float)[None, :, None]
-    Sh, SP = S * arc["half_arc"][:, None, :], S * arc["mid"][:, None, :]
-    per_order = {"sin_order_h": np.sin(Sh), "cos_order_h": np.cos(Sh),
-                 "sin_order_mid": np.sin(SP), "cos_order_mid": np.cos(SP)}
-    for kind, rows, pos, live in plan.moments:
-        arcs = plan.shoe_arc[pos]
-        args = _factor_arguments(kind, rows, coord, arc, drum, arcs, plan.orders, per_order)
-        values = dict(zip(brakegen_blocks.SIGNATURES[kind]["outputs"], K[kind](*args)))
-        for name in live:
-            field, _, atom = name.partition("_")
-            (m_gap if field == "gap" else m_slip)[pos, _ATOMS.index(atom)::2] = values[name]
-    m_gap, m_slip = m_gap.reshape(-1, N), m_slip.reshape(-1, N)
-    g_d = gap[plan.sd_drum]
-    a = -g_d * m_gap[plan.sd_gap]
-    flat["A"][plan.sd_target] = a
-    flat["A"][plan.ds_target] = a
-    flat["B"][plan.sd_target] = g_d * m_slip[plan.sd_gap]
-    flat["B"][plan.ds_target] = slip[plan.sd_drum] * m_gap[plan.ds_slip]
+    n_orders = plan.orders.size
+    for call, pos, live in plan.moments:
+        values = _evaluate(call, V, lib)
+        for is_gap, atom, k in live:
+            (m_gap if is_gap else m_slip)[pos, atom::2] = values[k].reshape(pos.size, n_orders, N)
+    a = neg_gap[None, :, :] * m_gap[:, plan.gap_atom]
+    out["A"][plan.sd] = a
+    out["A"][plan.ds] = a.transpose(1, 0, 2)
+    out["B"][plan.sd] = gap[None, :, :] * m_slip[:, plan.gap_atom]
+    out["B"][plan.ds] = (slip[None, :, :] * m_gap[:, plan.slip_atom]).transpose(1, 0, 2)
 
 
-#: The moment kinds' per-coordinate shared values (derivations/blocks/kinds.py, SHARED): the
-#: function and the slot value whose product with the half arc it takes.
-_PER_COORDINATE = {"sin_lam1h_i": (np.sin, "lam1"), "cos_lam1h_i": (np.cos, "lam1"), "tanh_lam3h_i": (np.tanh, "lam3")}
-
-
-def _factor_arguments(kind, rows, coord, arc, drum, arcs=None, orders=None, per_order=None) -> list[np.ndarray]:
-    """Arguments of a weights kernel (rows: drum coordinates, (rows, N)) or a moment kernel
-    (rows: shoe coordinates on ``arcs``, against every drum order: (rows, orders, N); the
-    per-order shared values from ``per_order``, (2 arcs, orders, N))."""
-    out = []
-    moment = arcs is not None
-    for name in brakegen_blocks.SIGNATURES[kind]["arguments"]:
-        stem, _, slot = name.rpartition("_")
-        if name in _PER_COORDINATE:
-            fn, value = _PER_COORDINATE[name]
-            out.append(fn(coord[value][rows] * arc["half_arc"][arcs])[:, None, :])
-        elif per_order is not None and name in per_order:
-            out.append(per_order[name][arcs])
-        elif slot == "i" and stem in coord:
-            v = coord[stem][rows]
-            out.append(v[:, None, :] if moment else v)
-        elif name == "order":
-            out.append(orders.astype(float)[None, :, None])
-        elif moment:
-            out.append(arc[name][arcs][:, None, :])
-        else:  # drum_radius, drum_offset: the same on both arcs; half_arc of a kernel without arguments
-            out.append(arc[name][:1])
-    return out
-
-
-def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -> tuple[np.ndarray, ...]:
+def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, backend: str = "auto"
+              ) -> tuple[np.ndarray, ...]:
     """M, K, K_sup, A, B of every design, each (N, n, n)."""
     if friction_at not in FRICTION_AT:
         raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
     if not isinstance(layout, DofLayout):
         raise InputError(f"layout {layout!r} is not a DofLayout")
     springs = _check_supports(supports)
+    lib = _library(backend)
     N, n = designs.n, layout.size
-    # entries first, designs last (n*n, N): each kind's values scatter as whole rows
+    # entries first, designs last (n*n, N): each kind's values scatter as whole rows; zeros
+    # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
+    # K_sup without supports) are never touched
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
     plan = _plan(layout)
-    coord, arc, drum = _tables(designs, layout, friction_at)
-    pieces: dict[str, list[np.ndarray]] = {m: [] for m in plan.scatter}
-    for call, mirror in zip(plan.arcs, plan.mirrors):
-        values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
-                          brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
-        for name in call.outputs:
-            pieces[name].append(values[name])
-            if name in mirror:
-                pieces[name].append(values[name][mirror[name]])
-    for name, p in pieces.items():
-        if p:  # the plan's entries in the same order: distinct, untouched by anything else
-            mats[name][plan.scatter[name]] = np.concatenate(p)
+    V = _values(designs, plan, friction_at)
+    for call, routes in plan.arcs:
+        values = _evaluate(call, V, lib)
+        for name, k, target, sel, mirror in routes:
+            mats[name][target] = values[k]
+            if sel is not None:  # (the plan's entries: distinct, untouched by anything else)
+                mats[name][mirror] = values[k][sel]
     if plan.factored is not None:
-        _factored(plan.factored, coord, arc, drum, N, mats)
+        _factored(plan.factored, V, N, {m: mats[m].reshape(n, n, N) for m in ("A", "B")}, lib)
     extensible = layout.drum == "extensible"
-    m_parts, k_parts = [], []
-    for call in plan.circles:
-        values = dict(zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"],
-                          brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))))
-        m_parts.append(values["M"])
-        k = values["K_bending"] + (values["K_membrane"] if extensible else 0.0)
-        k_parts.append(k)
-    if m_parts:  # drum × drum entries: no arc kind fills M or K there
-        mats["M"][plan.circle_scatter] = np.concatenate(m_parts)
-        mats["K"][plan.circle_scatter] = np.concatenate(k_parts)
+    for call, target in plan.circles:  # drum × drum entries: no arc kind fills M or K there
+        m, k_membrane, k_bending = _evaluate(call, V, lib)
+        mats["M"][target] = m
+        mats["K"][target] = k_bending + k_membrane if extensible else k_bending
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
     out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
     if any(springs[s] for s in SHOES):
         ends = {name: np.zeros((n, N)) for name in ("u_start", "v_start", "u_end", "v_end")}
-        for call in plan.ends:
-            values = brakegen_blocks.KERNELS[call.kind](*_arguments(call, coord, arc, drum))
+        for call, coords in plan.ends:
+            values = _evaluate(call, V, lib)
             for name, v in zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"], values):
-                ends[name][call.rows] = v
+                ends[name][coords] = v
         for name in SHOES:
             idx = plan.shoe[name]
             blk = (slice(None),) + np.ix_(idx, idx)
@@ -694,27 +843,29 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports) -
     return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
 
 
-def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None) -> System:
+def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,
+             backend: str = "auto") -> System:
     """The :class:`System` of ``brake`` on ``layout`` from the generated block kernels: the same
     arguments and the same matrices as :func:`brakegen.ritz_quadrature.assemble` (to round-off),
-    unbatched (n × n; L a float; C None)."""
-    M, K, K_sup, A, B = _assemble(Designs.from_brakes([brake]), layout, friction_at, supports)
+    unbatched (n × n; L a float; C None). ``backend``: :data:`BACKENDS`."""
+    M, K, K_sup, A, B = _assemble(Designs.from_brakes([brake]), layout, friction_at, supports, backend)
     return System(layout, M[0], K[0], K_sup[0], A[0], B[0], brake.lining.stiffness, None)
 
 
 def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, friction_at: str = "surface",
-                   supports=None) -> System:
+                   supports=None, backend: str = "auto") -> System:
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
     M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). The matrices are views with the
     designs innermost in memory (``np.ascontiguousarray(system.M[k])`` for one design's own
     contiguous copy). Memory: 5·N·n² doubles for the matrices plus temporaries of about the
     size of one (n², N) matrix (the drum × drum products); assemble 10⁴ designs of 77
-    coordinates in chunks of a few hundred (``bench/ritz_assembly.py``)."""
+    coordinates in chunks of a few hundred (``bench/ritz_assembly.py``). ``backend``:
+    :data:`BACKENDS`."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
-    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports)
+    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports, backend)
     return System(layout, M, K, K_sup, A, B, designs["lining.stiffness"].copy(), None)
 
 
-__all__ = ["Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
+__all__ = ["BACKENDS", "Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
            "end_kind_name", "drum_amplitudes", "characteristic_values"]
