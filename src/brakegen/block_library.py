@@ -84,7 +84,7 @@ def build(target: Path, compiler: str | None = None) -> Path:
 
 
 class _Library:
-    """The loaded library: ``evaluate(kind, V, index)`` as :func:`brakegen.ritz_assembly._evaluate`."""
+    """The loaded library: :meth:`evaluate` for :func:`brakegen.ritz_assembly._evaluate`."""
 
     def __init__(self, path: Path):
         self.path = path
@@ -102,17 +102,18 @@ class _Library:
             fn.restype, fn.argtypes = None, [_SIZE, _PTR, _PTR]
             self.entries[kind] = (fn, len(sig["outputs"]))
 
-    def evaluate(self, kind: str, V: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, ...]:
+    def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> tuple[np.ndarray, ...]:
         """Every output of ``kind`` (its order), each (points, N), at the points whose
-        arguments are the rows ``index`` ((arguments, points)) of ``V`` ((rows, N)): one C
-        call over the points × designs, inputs gathered point by point (the batch entry's
-        layout, in[point][argument]), outputs views of its out[point][output]."""
+        arguments are the rows ``index_t`` ((points, arguments)) of the value table ``VT``
+        ((N, rows): designs first): one C call over designs × points, the inputs one gather
+        (the batch entry's layout, in[point][argument]), the outputs views of its
+        out[point][output]."""
         fn, n_out = self.entries[kind]
-        P, N = index.shape[1], V.shape[1]
-        inp = np.ascontiguousarray(V[index.T].transpose(0, 2, 1))  # (P, N, arguments); N = 1: no copy
-        out = np.empty((P, N, n_out))
-        fn(P * N, inp.ctypes.data, out.ctypes.data)
-        return tuple(out[:, :, k] for k in range(n_out))
+        N, P = VT.shape[0], index_t.shape[0]
+        inp = np.take(VT, index_t, axis=1)  # (N, P, arguments), contiguous (VT[:, index_t] is not)
+        out = np.empty((N, P, n_out))
+        fn(N * P, inp.ctypes.data, out.ctypes.data)
+        return tuple(out[:, :, k].T for k in range(n_out))
 
 
 def _check_points(kind: str, n: int = 7) -> np.ndarray:
@@ -143,8 +144,8 @@ def _self_check(library: _Library) -> None:
     for kind in brakegen_blocks.SIGNATURES:
         args = _check_points(kind)
         n_args, n = args.shape
-        index = np.arange(n_args)[:, None] * n + np.arange(n)[None, :]  # rows of the flat table
-        got = library.evaluate(kind, args.reshape(-1, 1), index)
+        index = np.arange(n_args)[None, :] * n + np.arange(n)[:, None]  # rows of the flat table
+        got = library.evaluate(kind, args.reshape(1, -1), index)
         want = brakegen_blocks.KERNELS[kind](*args)
         for name, g, w in zip(brakegen_blocks.SIGNATURES[kind]["outputs"], got, want):
             w = np.broadcast_to(w, (n,))

@@ -238,6 +238,7 @@ class _Call:
 
     kind: str
     index: np.ndarray
+    index_t: np.ndarray  # the same, (points, arguments) contiguous: the compiled kernels' gather
 
     @property
     def points(self) -> int:
@@ -269,7 +270,8 @@ def _call(rows: _Rows, kind: str, i=0, j=0, a=0, r=0, f=0) -> _Call:
         else:
             raise AssertionError(f"{kind}: no row of the value table for its argument {name!r}")
     index = np.stack(np.broadcast_arrays(*cols, np.asarray(i), np.asarray(j), np.asarray(a))[:len(cols)])
-    return _Call(kind, np.ascontiguousarray(index.reshape(len(cols), -1), dtype=np.intp))
+    index = np.ascontiguousarray(index.reshape(len(cols), -1), dtype=np.intp)
+    return _Call(kind, index, np.ascontiguousarray(index.T))
 
 
 def _block(rows: np.ndarray, cols: np.ndarray) -> tuple:
@@ -723,12 +725,13 @@ def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
     return V
 
 
-def _evaluate(call: _Call, V: np.ndarray, lib) -> tuple[np.ndarray, ...]:
+def _evaluate(call: _Call, table: np.ndarray, lib) -> tuple[np.ndarray, ...]:
     """The kernel's outputs (all of them, in its order), each (points, N): the NumPy kernel on
-    the gathered arguments, or the compiled one (``lib``, :mod:`brakegen.block_library`)."""
+    the arguments gathered from ``table`` = V (rows, N), or (``lib``,
+    :mod:`brakegen.block_library`) the compiled one from ``table`` = V.T (N, rows)."""
     if lib is not None:
-        return lib.evaluate(call.kind, V, call.index)
-    return brakegen_blocks.KERNELS[call.kind](*V[call.index])
+        return lib.evaluate(call.kind, table, call.index_t)
+    return brakegen_blocks.KERNELS[call.kind](*table[call.index])
 
 
 #: The kernels' back ends: "numpy" (generated/brakegen_blocks), "c" (its compiled twin,
@@ -773,12 +776,8 @@ def _factored(plan: _Drum, V: np.ndarray, N: int, out: dict, lib) -> None:
     pair += table[second]  # ∫ atom_a atom_b over both arcs, per atom pair a·n_atoms + b
     # (each entry below is filled here only: assignments, no read of the zeros)
     neg_gap = -gap
-    a = gap[:, None, :] * neg_gap[None, :, :]
-    a *= pair[plan.dd_gap]
-    out["A"][plan.dd] = a
-    b = slip[:, None, :] * gap[None, :, :]
-    b *= pair[plan.dd_slip_gap]
-    out["B"][plan.dd] = b
+    _product(out["A"], plan.dd, gap[:, None, :], neg_gap[None, :, :], pair[plan.dd_gap])
+    _product(out["B"], plan.dd, slip[:, None, :], gap[None, :, :], pair[plan.dd_slip_gap])
     if not plan.shoe_coords.size:
         return
     m_gap = np.zeros((plan.shoe_coords.size, n_atoms, N))
@@ -788,11 +787,27 @@ def _factored(plan: _Drum, V: np.ndarray, N: int, out: dict, lib) -> None:
         values = _evaluate(call, V, lib)
         for is_gap, atom, k in live:
             (m_gap if is_gap else m_slip)[pos, atom::2] = values[k].reshape(pos.size, n_orders, N)
-    a = neg_gap[None, :, :] * m_gap[:, plan.gap_atom]
-    out["A"][plan.sd] = a
+    a = _product(out["A"], plan.sd, neg_gap[None, :, :], m_gap[:, plan.gap_atom])
     out["A"][plan.ds] = a.transpose(1, 0, 2)
-    out["B"][plan.sd] = gap[None, :, :] * m_slip[:, plan.gap_atom]
+    _product(out["B"], plan.sd, gap[None, :, :], m_slip[:, plan.gap_atom])
     out["B"][plan.ds] = (slip[None, :, :] * m_gap[:, plan.slip_atom]).transpose(1, 0, 2)
+
+
+def _product(out: np.ndarray, block: tuple, x: np.ndarray, y: np.ndarray, z: np.ndarray | None = None
+             ) -> np.ndarray:
+    """``out[block] = x * y [* z]`` (NumPy broadcasting), computed in place where the block is
+    a view of ``out`` (consecutive coordinates, :func:`_block`): no temporary of its size and
+    no second pass to copy it. Returns the block's values."""
+    if isinstance(block[0], slice) and isinstance(block[1], slice):
+        value = np.multiply(x, y, out=out[block])
+        if z is not None:
+            value *= z
+        return value
+    value = x * y
+    if z is not None:
+        value *= z
+    out[block] = value
+    return value
 
 
 def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, backend: str = "auto"
@@ -809,8 +824,22 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
     # K_sup without supports) are never touched
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
-    plan = _plan(layout)
+    _fill(mats, designs, layout, _plan(layout), friction_at, springs, lib)
+    # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
+    # strided in memory; LAPACK copies what it needs anyway)
+    out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
+    return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
+
+
+def _fill(mats: dict, designs: Designs, layout: DofLayout, plan: _Plan, friction_at: str, springs: dict, lib
+          ) -> None:
+    """Write the matrices of ``designs`` into ``mats`` ((n·n, N) arrays or views, zero where
+    nothing is written)."""
+    N, n = designs.n, layout.size
+    cube = {m: _cube(v, n) for m, v in mats.items()}  # (n, n, N) views
     V = _values(designs, plan, friction_at)
+    if lib is not None:  # designs first: each compiled call's arguments are one contiguous gather
+        V = np.ascontiguousarray(V.T)
     for call, routes in plan.arcs:
         values = _evaluate(call, V, lib)
         for name, k, target, sel, mirror in routes:
@@ -818,15 +847,12 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
             if sel is not None:  # (the plan's entries: distinct, untouched by anything else)
                 mats[name][mirror] = values[k][sel]
     if plan.factored is not None:
-        _factored(plan.factored, V, N, {m: mats[m].reshape(n, n, N) for m in ("A", "B")}, lib)
+        _factored(plan.factored, V, N, cube, lib)
     extensible = layout.drum == "extensible"
     for call, target in plan.circles:  # drum × drum entries: no arc kind fills M or K there
         m, k_membrane, k_bending = _evaluate(call, V, lib)
         mats["M"][target] = m
         mats["K"][target] = k_bending + k_membrane if extensible else k_bending
-    # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
-    # strided in memory; LAPACK copies what it needs anyway)
-    out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
     if any(springs[s] for s in SHOES):
         ends = {name: np.zeros((n, N)) for name in ("u_start", "v_start", "u_end", "v_end")}
         for call, coords in plan.ends:
@@ -835,12 +861,17 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
                 ends[name][coords] = v
         for name in SHOES:
             idx = plan.shoe[name]
-            blk = (slice(None),) + np.ix_(idx, idx)
+            blk = np.ix_(idx, idx)
             for end, k in springs[name].items():
-                u, v = ends[f"u_{end}"][idx].T, ends[f"v_{end}"][idx].T
-                out["K_sup"][blk] += (k["radial"] * u[:, :, None] * u[:, None, :]
-                                      + k["tangential"] * v[:, :, None] * v[:, None, :])
-    return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
+                u, v = ends[f"u_{end}"][idx], ends[f"v_{end}"][idx]
+                cube["K_sup"][blk] += (k["radial"] * u[:, None, :] * u[None, :, :]
+                                       + k["tangential"] * v[:, None, :] * v[None, :, :])
+
+
+def _cube(flat: np.ndarray, n: int) -> np.ndarray:
+    """The (n, n, N) view of an (n·n, N) array or column block (never a copy: writes go through)."""
+    s0, s1 = flat.strides
+    return np.lib.stride_tricks.as_strided(flat, (n, n, flat.shape[1]), (n * s0, s0, s1))
 
 
 def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,
