@@ -6,7 +6,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 OUT     ?= report
 
-.PHONY: run test regenerate bench clean
+.PHONY: run test regenerate bench blocks clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,8 +28,17 @@ test: $(STAMP)
 regenerate: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m brakegen.codegen --out generated
 
+## blocks: the optional compiled block kernels build/brakegen_blocks.so (flags of the C tests,
+## never fast-math) that brakegen.ritz_assembly uses when present (brakegen/block_library.py)
+BLOCKS_C := generated/brakegen_blocks/brakegen_blocks.c
+blocks: build/brakegen_blocks.so
+build/brakegen_blocks.so: $(BLOCKS_C) generated/brakegen_blocks/brakegen_blocks.h
+	mkdir -p build
+	$${CC:-cc} -std=c99 -Wall -Wextra -Werror -pedantic -O2 -ffp-contract=off -fPIC -shared \
+		-Igenerated/brakegen_blocks $(BLOCKS_C) -o $@.tmp -lm && mv $@.tmp $@
+
 ## bench: side-by-side timings against the baselines a user would otherwise use
-bench: $(STAMP)
+bench: $(STAMP) blocks
 	PYTHONPATH=$(CURDIR) $(PY) bench/run.py
 
 clean:
