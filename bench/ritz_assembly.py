@@ -7,16 +7,22 @@ shoes, surface friction:
 - ``ritz_quadrature.assemble`` — the reference of record (vectorised Gauss–Legendre of the
   definitions), what a user would otherwise call: its first call (Legendre rules not yet
   cached) and the median of warm calls — the baseline of every ratio;
-- ``ritz_assembly.assemble`` — one design (target ≤ 1 ms): the same brake again and again
-  (median; its shoes' λ's then come from the assembler's small cache) and 21 brakes whose arcs
-  all differ (median; every call solves its λ's);
-- ``ritz_assembly.assemble_batch`` — 10⁴ designs (drum E, shoe E and I, lining stiffness spread
-  ±10 %; arcs as the reference) in chunks of CHUNK designs (the five 77×77 matrices of 10⁴
-  designs are 2.4 GB), µs per design (target ≤ 50 µs, ≥ 1000× the quadrature), and 1000
-  designs whose arcs differ too (every design's λ's solved);
+- ``ritz_assembly.assemble`` with each kernel back end (``backend="numpy"``, the generated
+  NumPy module; ``"c"``, its compiled twin from ``make blocks``, if built) — one design (target
+  ≤ 1 ms): the same brake again and again (median; its shoes' λ's then come from the
+  assembler's small cache) and 21 brakes whose arcs all differ (median; every call solves its
+  λ's);
+- ``ritz_assembly.assemble_batch`` per back end — 10⁴ designs (drum E, shoe E and I, lining
+  stiffness spread ±10 %; arcs as the reference) in chunks of CHUNK designs (the five 77×77
+  matrices of 10⁴ designs are 2.4 GB), µs per design (target ≤ 50 µs, ≥ 1000× the
+  quadrature), the same in chunks of SMALL_CHUNK (outputs and temporaries stay in cache), and
+  1000 designs whose arcs differ too (every design's λ's solved);
+- what no assembler of this output avoids, per design: allocating and writing the five (n·n, N)
+  matrices (np.zeros + one full assignment, as the assembler allocates them; np.empty + one
+  assignment, a single pass), and the kernels alone (every kernel call of the layout's plan on
+  a ready value table: no gathers into the matrices, no products, no scatter);
 - where the batched time goes (cProfile of one chunk, by module), the kernel points evaluated
-  per design, and a floor no assembler of this output avoids: allocating and writing the five
-  (n·n, N) matrices once (np.zeros + one full assignment).
+  per design.
 
 Run alone: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_assembly.py``.
 Shared machine: read the ratios and the CPU times, not the last digit.
@@ -33,6 +39,7 @@ import numpy as np
 
 N_BATCH = 10_000
 CHUNK = 250
+SMALL_CHUNK = 50
 N_ARCS = 1_000
 TARGETS = {"single_ms": 1.0, "batch_us": 50.0, "ratio": 1000.0}
 
@@ -72,42 +79,55 @@ def _profile(fn) -> str:
     fn()
     prof.disable()
     stats = pstats.Stats(prof).stats
-    groups = {"generated kernels": 0.0, "ritz_assembly (gather, scatter)": 0.0, "λ solves (shoe)": 0.0,
-              "numpy/other": 0.0}
+    groups = {"generated kernels": 0.0, "compiled kernels + their gathers": 0.0,
+              "ritz_assembly (gather, products, scatter)": 0.0, "λ solves (shoe)": 0.0, "numpy/other": 0.0}
     for (filename, _, _), (_, _, tottime, _, _) in stats.items():
         if "brakegen_blocks" in filename:
             groups["generated kernels"] += tottime
+        elif filename.endswith("block_library.py"):
+            groups["compiled kernels + their gathers"] += tottime
         elif filename.endswith("ritz_assembly.py"):
-            groups["ritz_assembly (gather, scatter)"] += tottime
+            groups["ritz_assembly (gather, products, scatter)"] += tottime
         elif filename.endswith("shoe.py") or "scipy" in filename:
             groups["λ solves (shoe)"] += tottime
         else:
             groups["numpy/other"] += tottime
     total = sum(groups.values()) or 1.0
-    return ", ".join(f"{k} {100 * v / total:.0f} %" for k, v in groups.items())
+    return ", ".join(f"{k} {100 * v / total:.0f} %" for k, v in groups.items() if v)
 
 
 def _kernel_points(layout) -> str:
-    """Kernel evaluations per design of the plan: shoe × shoe pairs, moments (shoe coordinate ×
-    drum order), frequency integrals, drum weights and circle pairs."""
+    """Kernel evaluations per design of the plan, by group."""
     from brakegen import ritz_assembly as ra
 
-    plan = ra._plan(layout)
-    f = plan.factored
-    shoe = sum(c.rows.size for c in plan.arcs)
-    moments = sum(rows.size for _, rows, _, _ in f.moments) * f.orders.size
-    circles = sum(c.rows.size for c in plan.circles)
-    total = shoe + moments + 2 * f.frequencies.size + f.coords.size + circles
-    return (f"{total} per design: {shoe} shoe x shoe pairs ({len(plan.arcs)} kinds), {moments} moments, "
-            f"{2 * f.frequencies.size} frequency integrals, {f.coords.size} drum weights, {circles} circle pairs "
-            f"(one kernel per block pair would be 7633)")
+    points = ra._plan(layout).points()
+    return (f"{sum(points.values())} per design: " + ", ".join(f"{v} {k}" for k, v in points.items())
+            + " (one kernel per block pair would be 7633)")
 
 
-def _output_floor(n: int, size: int) -> None:
+def _output_floor(n: int, size: int, alloc=np.zeros) -> None:
     """Allocate the five (n·n, size) matrices of a chunk and write each entry once."""
     for _ in range(5):
-        m = np.zeros((n * n, size))
+        m = alloc((n * n, size))
         m[...] = 1.0
+
+
+def _kernels_alone(layout, designs, backend: str):
+    """fn() evaluating every kernel call of the layout's plan on a ready value table."""
+    from brakegen import ritz_assembly as ra
+
+    plan, lib = ra._plan(layout), ra._library(backend)
+    V = ra._values(designs, plan, "surface")
+    if lib is not None:
+        V = np.ascontiguousarray(V.T)
+    f = plan.factored
+    calls = ([c for c, _ in plan.arcs] + [c for c, _ in plan.circles] + [c for c, _, _, _ in f.weights]
+             + [f.trig] + [c for c, _, _ in f.moments])
+
+    def run():
+        for call in calls:
+            ra._evaluate(call, V, lib)
+    return run
 
 
 def _distinct_brakes(count: int, seed: int):
@@ -134,63 +154,75 @@ def _both(fn, repeat: int, per: int = 1) -> tuple[float, float]:
 
 
 def main() -> None:
-    from brakegen import params
+    from brakegen import block_library, params
     from brakegen import ritz_assembly as ra
     from brakegen import ritz_quadrature as rq
 
     brake, layout = params.reference("paper"), _layout()
+    backends = ["numpy"] + (["c"] if block_library.library() is not None else [])
     print(f"  reference brake, {layout.size} coordinates (drum orders 0-12 extensible, 6+6 modes + rigid per shoe), "
           f"free shoes, surface friction; wall and CPU time medians, ratios against the warm quadrature")
+    if "c" not in backends:
+        print(f"  compiled block kernels: not used ({block_library.reason()})")
 
     t0 = time.perf_counter()
     ref = rq.assemble(brake, layout)
     quad_cold = time.perf_counter() - t0
     quad = _both(lambda: rq.assemble(brake, layout), repeat=7)
-    new = ra.assemble(brake, layout)
-    err = max(np.abs(getattr(new, m) - getattr(ref, m)).max() / np.abs(getattr(ref, m)).max()
-              for m in ("M", "K", "A", "B"))
-    single = _both(lambda: ra.assemble(brake, layout), repeat=41)
-    others = _distinct_brakes(21, seed=4)
-    it = iter(others * 2)
-    ra.assemble(next(it), layout)  # (every one of the 21 below is a first call for its arcs)
-    single_new = _both(lambda: ra.assemble(next(it), layout), repeat=20)
-
-    designs = _designs(N_BATCH, seed=1)
-    chunks = list(_chunks(designs, CHUNK))
-    ra.assemble_batch(chunks[0], layout)  # warm up (the plan of the layout)
-
-    def batch():
-        for c in chunks:
-            ra.assemble_batch(c, layout)
-
-    batched = _both(batch, repeat=3, per=N_BATCH)
-    varied = list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK))
-
-    def batch_varied():
-        for c in varied:
-            ra.assemble_batch(c, layout)
-
-    arcs_varied = _both(batch_varied, repeat=3, per=N_ARCS)  # (250 distinct arcs a chunk: λ's not cached)
-    floor = _both(lambda: _output_floor(layout.size, CHUNK), repeat=3, per=CHUNK)
 
     def line(label, t, unit, target=""):
         scale = 1e3 if unit == "ms" else 1e6
-        print(f"  {label:<52} {t[0] * scale:9.2f} {unit} {quad[0] / t[0]:8.1f}x   CPU {t[1] * scale:9.2f} {unit} "
+        print(f"  {label:<58} {t[0] * scale:9.2f} {unit} {quad[0] / t[0]:8.1f}x   CPU {t[1] * scale:9.2f} {unit} "
               f"{quad[1] / t[1]:8.1f}x{target}")
 
-    print(f"  {'ritz_quadrature.assemble, first call':<52} {quad_cold * 1e3:9.2f} ms")
+    print(f"  {'ritz_quadrature.assemble, first call':<58} {quad_cold * 1e3:9.2f} ms")
     line("ritz_quadrature.assemble, warm", quad, "ms")
-    line("ritz_assembly.assemble, one design", single, "ms", f"   (target <= {TARGETS['single_ms']:g} ms)")
-    line("  the same, 20 brakes with their own arcs", single_new, "ms")
-    line(f"ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK}", batched, "us",
-         f"   (target <= {TARGETS['batch_us']:g} us, >= {TARGETS['ratio']:g}x)")
-    line(f"  the same, {N_ARCS} designs with their own arcs", arcs_varied, "us")
-    line("  floor: zeros + one write of the 5 output matrices", floor, "us")
-    print(f"  generated = quadrature to {err:.1e} of each matrix's largest entry")
+    designs = _designs(N_BATCH, seed=1)
+    chunks = list(_chunks(designs, CHUNK))
+    small = list(_chunks(_designs(10 * SMALL_CHUNK * 4, seed=5), SMALL_CHUNK))
+    varied = list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK))
+    others = _distinct_brakes(21, seed=4)
+    errors = {}
+    for backend in backends:
+        new = ra.assemble(brake, layout, backend=backend)
+        errors[backend] = max(np.abs(getattr(new, m) - getattr(ref, m)).max() / np.abs(getattr(ref, m)).max()
+                              for m in ("M", "K", "A", "B"))
+        single = _both(lambda: ra.assemble(brake, layout, backend=backend), repeat=41)
+        it = iter(others * 2)
+        ra.assemble(next(it), layout, backend=backend)  # (every one of the 21 below is a first call for its arcs)
+        single_new = _both(lambda: ra.assemble(next(it), layout, backend=backend), repeat=20)
+        ra.assemble_batch(chunks[0], layout, backend=backend)  # warm up (the plan of the layout)
+
+        def run(parts):
+            def go():
+                for c in parts:
+                    ra.assemble_batch(c, layout, backend=backend)
+            return go
+
+        batched = _both(run(chunks), repeat=3, per=N_BATCH)
+        in_cache = _both(run(small), repeat=3, per=len(small) * SMALL_CHUNK)
+        arcs_varied = _both(run(varied), repeat=3, per=N_ARCS)  # (250 distinct arcs a chunk: λ's not cached)
+        alone = _both(_kernels_alone(layout, chunks[0], backend), repeat=5, per=CHUNK)
+        alone_one = _both(_kernels_alone(layout, ra.Designs.from_brakes([brake]), backend), repeat=41)
+        line(f"ritz_assembly.assemble, one design [{backend}]", single, "ms", f"   (target <= {TARGETS['single_ms']:g} ms)")
+        line("  the same, 20 brakes with their own arcs", single_new, "ms")
+        line("  its kernel calls alone", alone_one, "ms")
+        line(f"ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK} [{backend}]", batched, "us",
+             f"   (target <= {TARGETS['batch_us']:g} us, >= {TARGETS['ratio']:g}x)")
+        line(f"  the same in chunks of {SMALL_CHUNK}", in_cache, "us")
+        line(f"  the same, {N_ARCS} designs with their own arcs", arcs_varied, "us")
+        line(f"  its kernel calls alone (chunk of {CHUNK})", alone, "us")
+    floor = _both(lambda: _output_floor(layout.size, CHUNK), repeat=5, per=CHUNK)
+    single_pass = _both(lambda: _output_floor(layout.size, CHUNK, np.empty), repeat=5, per=CHUNK)
+    line("floor: np.zeros + one write of the 5 output matrices", floor, "us")
+    line("floor: np.empty + one write of the 5 output matrices", single_pass, "us")
+    print("  generated = quadrature to " + ", ".join(f"{e:.1e} [{b}]" for b, e in errors.items())
+          + " of each matrix's largest entry")
     print(f"  kernel points: {_kernel_points(layout)}")
-    print(f"  where the batched time goes: {_profile(lambda: ra.assemble_batch(chunks[1], layout))}")
-    print(f"  arcs varied: {_profile(lambda: ra.assemble_batch(_designs(CHUNK, 3, True), layout))}")
-    print(f"  one design: {_profile(lambda: [ra.assemble(b, layout) for b in others])}")
+    for backend in backends:
+        print(f"  where the batched time goes [{backend}]: "
+              f"{_profile(lambda: ra.assemble_batch(chunks[1], layout, backend=backend))}")
+        print(f"  one design [{backend}]: {_profile(lambda: [ra.assemble(b, layout, backend=backend) for b in others])}")
 
 
 if __name__ == "__main__":

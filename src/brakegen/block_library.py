@@ -103,17 +103,17 @@ class _Library:
             self.entries[kind] = (fn, len(sig["outputs"]))
 
     def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Every output of ``kind`` (its order), each (points, N), at the points whose
+        """Every output of ``kind`` (its order; an array (outputs, points, N)), at the points whose
         arguments are the rows ``index_t`` ((points, arguments)) of the value table ``VT``
         ((N, rows): designs first): one C call over designs × points, the inputs one gather
         (the batch entry's layout, in[point][argument]), the outputs views of its
         out[point][output]."""
         fn, n_out = self.entries[kind]
         N, P = VT.shape[0], index_t.shape[0]
-        inp = np.take(VT, index_t, axis=1)  # (N, P, arguments), contiguous (VT[:, index_t] is not)
+        inp = VT.take(index_t, axis=1)  # (N, P, arguments), contiguous (VT[:, index_t] is not)
         out = np.empty((N, P, n_out))
         fn(N * P, inp.ctypes.data, out.ctypes.data)
-        return tuple(out[:, :, k].T for k in range(n_out))
+        return out.T  # (outputs, P, N): out.T[k] is output k
 
 
 def _check_points(kind: str, n: int = 7) -> np.ndarray:

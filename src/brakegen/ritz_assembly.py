@@ -414,6 +414,7 @@ class _Plan:
     and where its live outputs go — (matrix, output position, flat targets i·n + j, and for
     the symmetric ones the points whose transposed entry takes the same value and those
     entries' targets, else None); every entry is filled by exactly one of them (asserted);
+    ``scatter``: per matrix the targets of all of them in that order (outputs, then mirrors);
     ``circles``: per drum type its call and targets (M, and K from K_bending [+ K_membrane]);
     ``ends``: per shoe type its call and coordinates; ``factored``: the blocks with a drum
     coordinate (:class:`_Drum`); ``direct``: value-table rows copied from the Designs' stacked
@@ -422,6 +423,7 @@ class _Plan:
 
     rows: _Rows
     arcs: tuple
+    scatter: dict
     circles: tuple
     ends: tuple
     factored: _Drum | None
@@ -513,8 +515,9 @@ def _plan_of(layout: DofLayout) -> _Plan:
                            None if sel is None else j[sel] * n + i[sel]))
             filled[name] += [i * n + j] + ([] if sel is None else [j[sel] * n + i[sel]])
         arc_calls.append((_call(rows, kind, i=i, j=j, a=a), tuple(routes)))
+    scatter = {}
     for m, parts in filled.items():
-        idx = np.concatenate(parts) if parts else np.zeros(0, np.intp)
+        scatter[m] = idx = np.concatenate(parts) if parts else np.zeros(0, np.intp)
         assert np.unique(idx).size == idx.size, f"{m}: an entry filled twice"
     circle_pairs: dict[str, list[tuple[int, int]]] = {}
     for i in drum:
@@ -551,15 +554,20 @@ def _plan_of(layout: DofLayout) -> _Plan:
         src.append(KEYS.index(f"drum.{value[5:]}"))
     shoe_coords = np.concatenate([shoe[name] for name in SHOES]).astype(np.intp)
     shoe_arc = np.concatenate([np.full(shoe[name].size, a, np.intp) for a, name in enumerate(SHOES)])
-    families = []  # per family: its (shoe, value-table rows of λ1, λ3, c, modes' positions) and modes
+    families = []  # per family: its shoes, modes, the value-table rows of λ1, λ3, c and where they come from
     for family in FAMILIES:
         groups = [(name, idx, ms) for name, fam, idx, ms in flexural if fam == family]
         if groups:
             modes = sorted({m for _, _, ms in groups for m in ms})
-            families.append((family, tuple((name, tuple(rows.coord(v, idx) for v in ("lam1", "lam3", "c")),
-                                            [modes.index(m) for m in ms]) for name, idx, ms in groups), modes))
+            targets, pick = [], []
+            for g, (_, idx, ms) in enumerate(groups):
+                for v, value in enumerate(("lam1", "lam3", "c")):
+                    targets += list(rows.coord(value, idx))
+                    pick += [(v, modes.index(m), g) for m in ms]
+            families.append((family, tuple(name for name, _, _ in groups), modes, np.array(targets, dtype=np.intp),
+                             tuple(np.array(k, dtype=np.intp) for k in zip(*pick))))
     d = np.array(drum, dtype=np.intp)
-    return _Plan(rows, tuple(arc_calls), tuple(circle_calls), tuple(end_calls),
+    return _Plan(rows, tuple(arc_calls), scatter, tuple(circle_calls), tuple(end_calls),
                  _drum_plan(layout, rows, types, drum, shoe, orders),
                  (np.array(dst, dtype=np.intp), np.array(src, dtype=np.intp)),
                  d, tuple(flexural), shoe, shoe_coords, shoe_arc, _drum_modes(layout, d), tuple(families),
@@ -710,13 +718,12 @@ def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
             fn(np.multiply(S[None, :, None], (h if name.endswith("_h") else mid)[:, None, :], out=block), out=block)
         V[at["order"]] = S[:, None]
         V[at["frequency"]] = plan.factored.frequencies[:, None]
-    for family, groups, modes in plan.families:  # one solve per family: every mode of it, both shoes' arcs
-        h = np.concatenate([designs[f"{name}.half_arc"] for name, _, _ in groups])
+    for family, shoes, modes, targets, pick in plan.families:  # one solve per family: all its modes, both arcs
+        h = np.concatenate([designs[f"{name}.half_arc"] for name in shoes])
         lam1, lam3 = characteristic_values(2.0 * h, modes, family, designs.method)
         c = shoe_beam.shape_coefficient(lam1, lam3, h[None, :], family)
-        for g, (_, targets, sel) in enumerate(groups):
-            cols = slice(g * N, (g + 1) * N)
-            V[targets[0]], V[targets[1]], V[targets[2]] = lam1[sel, cols], lam3[sel, cols], c[sel, cols]
+        # (λ1, λ3, c) × modes × shoes × designs: each coordinate's values, one gather and one write
+        V[targets] = np.stack([lam1, lam3, c]).reshape(3, len(modes), len(shoes), N)[pick]
     if plan.shoe_coords.size:  # the moments' per-coordinate values (kinds.py, SHARED): each coordinate on its arc
         h = V[at["shoe_half_arc"]]
         V[at["shoe_sin_lam1h"]] = np.sin(V[at["shoe_lam1"]] * h)
@@ -726,7 +733,7 @@ def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
 
 
 def _evaluate(call: _Call, table: np.ndarray, lib) -> tuple[np.ndarray, ...]:
-    """The kernel's outputs (all of them, in its order), each (points, N): the NumPy kernel on
+    """The kernel's outputs (all of them, in its order; a sequence of (points, N)): the NumPy kernel on
     the arguments gathered from ``table`` = V (rows, N), or (``lib``,
     :mod:`brakegen.block_library`) the compiled one from ``table`` = V.T (N, rows)."""
     if lib is not None:
@@ -831,21 +838,36 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
 
 
+_JOIN_BELOW = 16  # designs
+
+
 def _fill(mats: dict, designs: Designs, layout: DofLayout, plan: _Plan, friction_at: str, springs: dict, lib
           ) -> None:
-    """Write the matrices of ``designs`` into ``mats`` ((n·n, N) arrays or views, zero where
+    """Write the matrices of ``designs`` into ``mats`` ((n·n, N) contiguous arrays, zero where
     nothing is written)."""
     N, n = designs.n, layout.size
-    cube = {m: _cube(v, n) for m, v in mats.items()}  # (n, n, N) views
+    cube = {m: v.reshape(n, n, N) for m, v in mats.items()}  # (n, n, N) views (mats are contiguous)
     V = _values(designs, plan, friction_at)
     if lib is not None:  # designs first: each compiled call's arguments are one contiguous gather
         V = np.ascontiguousarray(V.T)
+    # (the plan's entries: distinct, untouched by anything else). Few designs: the values of
+    # every call joined and one assignment per matrix (a fancy assignment costs ~1 µs however
+    # small); many: each call's straight into the matrix (no copy through a joined array)
+    pieces = {m: [] for m in plan.scatter} if N <= _JOIN_BELOW else None
     for call, routes in plan.arcs:
         values = _evaluate(call, V, lib)
         for name, k, target, sel, mirror in routes:
+            if pieces is not None:
+                pieces[name].append(values[k])
+                if sel is not None:
+                    pieces[name].append(values[k][sel])
+                continue
             mats[name][target] = values[k]
-            if sel is not None:  # (the plan's entries: distinct, untouched by anything else)
+            if sel is not None:
                 mats[name][mirror] = values[k][sel]
+    for name, p in (pieces or {}).items():
+        if p:
+            mats[name][plan.scatter[name]] = np.concatenate(p)
     if plan.factored is not None:
         _factored(plan.factored, V, N, cube, lib)
     extensible = layout.drum == "extensible"
@@ -866,12 +888,6 @@ def _fill(mats: dict, designs: Designs, layout: DofLayout, plan: _Plan, friction
                 u, v = ends[f"u_{end}"][idx], ends[f"v_{end}"][idx]
                 cube["K_sup"][blk] += (k["radial"] * u[:, None, :] * u[None, :, :]
                                        + k["tangential"] * v[:, None, :] * v[None, :, :])
-
-
-def _cube(flat: np.ndarray, n: int) -> np.ndarray:
-    """The (n, n, N) view of an (n·n, N) array or column block (never a copy: writes go through)."""
-    s0, s1 = flat.strides
-    return np.lib.stride_tricks.as_strided(flat, (n, n, flat.shape[1]), (n * s0, s0, s1))
 
 
 def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,
