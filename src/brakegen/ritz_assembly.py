@@ -51,7 +51,7 @@ Units and signs: those of :mod:`brakegen.system` (M q̈ + (K + K_sup − L A −
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -226,7 +226,7 @@ class _Rows:
     def frequency(self, f):
         return self.order(self.n_orders) + np.asarray(f)
 
-    @property
+    @cached_property
     def size(self) -> int:
         return int(self.frequency(self.n_frequencies))
 
@@ -306,8 +306,8 @@ class _Drum:
     table [½∫cos; −½∫cos; ½∫sin; −½∫sin; 0] (per atom pair a·n_atoms + b). ``dd_gap``,
     ``dd_slip_gap``: the atom pair of every drum × drum entry of A (gap × gap, the same pair
     for (p, q) and (q, p): A is exactly symmetric) and B (slip × gap). ``moments``: per shoe
-    coordinate type its call (points: its coordinates × the orders), the positions of its
-    coordinates among ``shoe_coords`` and its live outputs as (gap?, atom t, output position).
+    coordinate type its call (points: its coordinates × the orders), the positions of its live
+    outputs and the rows of the moment table (gap/slip × ``shoe_coords`` × atom) they fill.
     ``dd``, ``sd``, ``ds``: the (drum, drum), (shoe, drum), (drum, shoe) blocks (:func:`_block`)."""
 
     coords: np.ndarray
@@ -393,9 +393,15 @@ def _drum_plan(layout: DofLayout, rows: _Rows, types: list[str], drum: list[int]
         pos = np.array([pos_of[int(i)] for i in coords], np.intp)
         call = _call(rows, kind, i=np.repeat(coords, orders.size), a=np.repeat(shoe_arc[pos], orders.size),
                      r=np.tile(np.arange(orders.size), coords.size))
-        live = tuple((name.startswith("gap"), _ATOMS.index(name.rpartition("_")[2]), _position(kind, name))
-                     for name in _live_outputs(kind))
-        moments.append((call, pos, live))
+        # rows of the moment table (gap/slip, shoe coordinate, order, atom t) that its live
+        # outputs fill, output-major then point (coordinate-major, then order) as it returns them
+        live = _live_outputs(kind)
+        field = np.array([0 if name.startswith("gap") else 1 for name in live])[:, None, None]
+        atom = np.array([_ATOMS.index(name.rpartition("_")[2]) for name in live])[:, None, None]
+        rows_of = ((field * shoe_coords.size + pos[None, :, None]) * orders.size
+                   + np.arange(orders.size)[None, None, :]) * 2 + atom
+        moments.append((call, np.array([_position(kind, name) for name in live], dtype=np.intp),
+                        rows_of.reshape(-1)))
     arcs = np.arange(len(SHOES))
     trig = _call(rows, "arc_trig_integral", a=np.repeat(arcs, K), f=np.tile(np.arange(K), arcs.size))
     return _Drum(
@@ -436,6 +442,7 @@ class _Plan:
     drum_modes: _DrumModes
     families: tuple
     value_rows: dict
+    memo: dict  # one design's drum amplitudes by (E, A, I, R) of the drum (_values)
 
     def points(self) -> dict[str, int]:
         """Kernel points per design, by group (``bench/ritz_assembly.py``)."""
@@ -571,7 +578,7 @@ def _plan_of(layout: DofLayout) -> _Plan:
                  _drum_plan(layout, rows, types, drum, shoe, orders),
                  (np.array(dst, dtype=np.intp), np.array(src, dtype=np.intp)),
                  d, tuple(flexural), shoe, shoe_coords, shoe_arc, _drum_modes(layout, d), tuple(families),
-                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders))
+                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders), {})
 
 
 # --------------------------------------------------------------------------- per-design values
@@ -669,7 +676,14 @@ def characteristic_values(arc: np.ndarray, modes: Sequence[int], family: str, me
     arcs (rad): :func:`brakegen.shoe.characteristic_values` (vectorised) on the distinct arcs —
     remembered for up to :data:`CACHED_ARCS` distinct arcs (a pure function of the arc, the
     modes, the family and the method)."""
-    unique, where = np.unique(arc, return_inverse=True)
+    if arc.size <= 64:  # (np.unique's sort costs more than a set of a few floats)
+        values = arc.tolist()
+        ordered = sorted(set(values))
+        unique = np.array(ordered)
+        position = {v: k for k, v in enumerate(ordered)}
+        where = np.array([position[v] for v in values], dtype=np.intp)
+    else:
+        unique, where = np.unique(arc, return_inverse=True)
     if unique.size <= CACHED_ARCS:
         lam1, lam3 = _solved(tuple(unique.tolist()), tuple(int(m) for m in modes), family, method)
     else:
@@ -709,7 +723,16 @@ def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
     V[at["drum_offset"]] = surface * (r_c[None, :] - V[at["drum_radius"]])
     if plan.drum.size:
         V[at["S"]] = at["S_values"]
-        V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, designs)
+        if N == 1:  # one design: its drum's modes remembered (a pure function of E, A, I, R; sweeps repeat them)
+            key = tuple(float(designs[f"drum.{k}"][0]) for k in ("E", "area", "inertia", "radius"))
+            XY = plan.memo.get(key)
+            if XY is None:
+                if len(plan.memo) >= 16:
+                    plan.memo.clear()
+                XY = plan.memo[key] = _amplitudes(plan.drum_modes, designs)
+            V[at["X"]], V[at["Y"]] = XY
+        else:
+            V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, designs)
         S = plan.factored.orders.astype(float)
         h, mid = V[at["half_arc"]], V[at["mid"]]
         for name, lo in at["order_blocks"]:
@@ -787,13 +810,12 @@ def _factored(plan: _Drum, V: np.ndarray, N: int, out: dict, lib) -> None:
     _product(out["B"], plan.dd, slip[:, None, :], gap[None, :, :], pair[plan.dd_slip_gap])
     if not plan.shoe_coords.size:
         return
-    m_gap = np.zeros((plan.shoe_coords.size, n_atoms, N))
-    m_slip = np.zeros((plan.shoe_coords.size, n_atoms, N))
-    n_orders = plan.orders.size
-    for call, pos, live in plan.moments:
+    table = np.zeros((2 * plan.shoe_coords.size * n_atoms, N))  # the moments ∫ g_i·atom, ∫ w_i·atom
+    for call, live, rows in plan.moments:
         values = _evaluate(call, V, lib)
-        for is_gap, atom, k in live:
-            (m_gap if is_gap else m_slip)[pos, atom::2] = values[k].reshape(pos.size, n_orders, N)
+        table[rows] = (values[live] if isinstance(values, np.ndarray) else np.stack([values[k] for k in live])
+                       ).reshape(-1, N)
+    m_gap, m_slip = table.reshape(2, plan.shoe_coords.size, n_atoms, N)
     a = _product(out["A"], plan.sd, neg_gap[None, :, :], m_gap[:, plan.gap_atom])
     out["A"][plan.ds] = a.transpose(1, 0, 2)
     _product(out["B"], plan.sd, gap[None, :, :], m_slip[:, plan.gap_atom])
