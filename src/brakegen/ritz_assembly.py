@@ -34,16 +34,26 @@ package ``brakegen_blocks``):
 
 The pairs are grouped by kind — over both arcs and every design — and each kind's kernel is called
 once with arrays (a loop over kinds, none over entries); structurally zero outputs and kinds are
-skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every entry is filled by one assignment
-from precomputed flat indices (each is one pair on one arc: no addition, no ``np.add.at``).
-Every index comes from the layout, never a literal; the plan of a layout is computed once and
-cached (the last layout by identity).
+skipped (``brakegen_blocks.SIGNATURES[kind]["zero"]``). Every argument of every call is gathered
+from one per-design *value table* V (rows, N) — each coordinate's slot values, each arc's and
+the drum's values, the per-order sin/cos — by an index computed once per layout (the *plan*,
+cached: the last layout by identity, others by equality), so a call costs one gather. Every
+entry is filled by one assignment from precomputed flat indices (each is one pair on one arc:
+no addition, no ``np.add.at``; for a few designs the arc entries of each matrix are joined and
+written at once); the drum × drum and shoe × drum products are computed in place in their
+blocks of the matrices where the coordinates are consecutive. Every index comes from the
+layout, never a literal.
+
+Kernel back ends (``backend``, :data:`BACKENDS`): the generated NumPy module (always there) or
+its compiled twin (:mod:`brakegen.block_library`, ``make blocks``; "auto" takes it when it is
+built and passes its checks). The numbers are the same to round-off; the compiled kernels
+remove NumPy's per-operation overhead, which is most of one small design's time.
 
 Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
 call per family for all its modes and the designs' distinct arcs; remembered for a few distinct
-arcs, :data:`CACHED_ARCS`), the extensible
-drum's amplitudes from the same 2×2 eigenproblem as
-:func:`brakegen.ritz_quadrature.drum_amplitudes`, solved for all designs at once.
+arcs, :data:`CACHED_ARCS`), the extensible drum's amplitudes from the 2×2 eigenproblem of
+:func:`brakegen.ritz_quadrature.drum_amplitudes`, solved in closed form for all designs at once
+(one design's remembered by the drum's E, A, I and R).
 
 Units and signs: those of :mod:`brakegen.system` (M q̈ + (K + K_sup − L A − μ L B) q = 0).
 """
