@@ -116,8 +116,8 @@ def test_auto_uses_the_library_and_falls_back_to_numpy(compiled, monkeypatch):
 @needs_cc
 def test_a_library_with_other_numbers_or_kernels_is_refused(built, tmp_path, monkeypatch, capsys):
     """Built with tanh perturbed by 1e-9 (a kernel whose numbers differ), or with the ABI
-    function alone (a build of another catalog), or writable by others: not loaded (one
-    notice), "auto" assembles with NumPy, "c" is an error."""
+    function alone (a build of another catalog), or writable by others (the file, or its
+    folder): not loaded (one notice), "auto" assembles with NumPy, "c" is an error."""
     src = block_library.source()
     wrong = tmp_path / "wrong.c"
     wrong.write_text("#include <math.h>\n#define tanh(x) ((1.0 + 1e-9) * tanh(x))\n"
@@ -132,11 +132,16 @@ def test_a_library_with_other_numbers_or_kernels_is_refused(built, tmp_path, mon
     shared = tmp_path / "shared.so"
     shutil.copy(built, shared)
     os.chmod(shared, 0o666)
+    open_folder = tmp_path / "open"
+    open_folder.mkdir()
+    in_open = open_folder / "brakegen_blocks.so"
+    shutil.copy(built, in_open)
+    os.chmod(open_folder, 0o777)
     layout = DofLayout.ritz(drum_orders=range(0, 3), shoe_modes={"symmetric": 1, "antisymmetric": 1, "rigid": True})
     b = params.reference("paper")
     want = ra.assemble(b, layout, backend="numpy")
     for path, why in ((libs["wrong"], "differs from the NumPy kernel"), (libs["stale"], "built from an older catalog"),
-                      (shared, "writable by others")):
+                      (shared, "writable by others"), (in_open, "writable by others")):
         monkeypatch.setenv(block_library.LIBRARY_ENV, str(path))
         block_library._state.clear()
         capsys.readouterr()

@@ -13,8 +13,8 @@ the C tests (:data:`FLAGS`: C99, -O2, ``-ffp-contract=off``; never fast-math), o
 process before it is used, since a shared library runs code when it is opened and a stale
 build would give other numbers:
 
-- it must be a regular file of this user that nobody else can write (as for the cached paper
-  kernels, :mod:`brakegen.kernels`);
+- it must be a regular file of this user that nobody else can write, in a folder of this user
+  that nobody else can write (as for the cached paper kernels, :mod:`brakegen.kernels`);
 - its ABI version must be :data:`brakegen_blocks.ABI_VERSION` and it must have every kernel of
   :data:`brakegen_blocks.SIGNATURES` (a build of an older catalog lacks some);
 - every kernel, at fixed points, must equal the NumPy kernel to :data:`CHECK_RTOL` of each
@@ -168,10 +168,13 @@ def library(path: Path | None = None) -> _Library | None:
         lib = None
         if path.exists() or os.environ.get(LIBRARY_ENV):
             try:
-                from brakegen.kernels import _private_file
+                from brakegen.kernels import _euid, _private_file
 
-                if not _private_file(path):
-                    raise RuntimeError("not a regular file of this user, or writable by others")
+                folder = os.stat(path.parent)
+                if not _private_file(path) or (_euid() is not None and (folder.st_uid != _euid()
+                                                                         or folder.st_mode & 0o022)):
+                    raise RuntimeError("not a regular file of this user in a folder of this user, "
+                                       "or writable by others")
                 lib = _Library(path)
                 _self_check(lib)
             except (OSError, RuntimeError) as exc:
