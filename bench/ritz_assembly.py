@@ -204,7 +204,8 @@ def main() -> None:
         arcs_varied = _both(run(varied), repeat=3, per=N_ARCS)  # (250 distinct arcs a chunk: λ's not cached)
         alone = _both(_kernels_alone(layout, chunks[0], backend), repeat=5, per=CHUNK)
         alone_one = _both(_kernels_alone(layout, ra.Designs.from_brakes([brake]), backend), repeat=41)
-        line(f"ritz_assembly.assemble, one design [{backend}]", single, "ms", f"   (target <= {TARGETS['single_ms']:g} ms)")
+        line(f"ritz_assembly.assemble, one design [{backend}]", single, "ms",
+             f"   (target <= {TARGETS['single_ms']:g} ms)")
         line("  the same, 20 brakes with their own arcs", single_new, "ms")
         line("  its kernel calls alone", alone_one, "ms")
         line(f"ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK} [{backend}]", batched, "us",
@@ -222,7 +223,8 @@ def main() -> None:
     for backend in backends:
         print(f"  where the batched time goes [{backend}]: "
               f"{_profile(lambda: ra.assemble_batch(chunks[1], layout, backend=backend))}")
-        print(f"  one design [{backend}]: {_profile(lambda: [ra.assemble(b, layout, backend=backend) for b in others])}")
+        one = _profile(lambda: [ra.assemble(b, layout, backend=backend) for b in others])
+        print(f"  one design [{backend}]: {one}")
 
 
 if __name__ == "__main__":

@@ -202,7 +202,8 @@ def test_closed_form_drum_modes_equal_lapack():
     X, Y = ra.drum_amplitudes(designs, layout, idx)
     branches = set()
     for k in range(16):
-        ring = SimpleNamespace(E=designs["drum.E"][k], area=area[k], inertia=inertia[k], radius=designs["drum.radius"][k])
+        ring = SimpleNamespace(E=designs["drum.E"][k], area=area[k], inertia=inertia[k],
+                               radius=designs["drum.radius"][k])
         for r, i in enumerate(idx):
             dof = layout[int(i)]
             x, y = rq.drum_amplitudes(SimpleNamespace(drum=ring), dof, "extensible")
