@@ -211,3 +211,31 @@ def test_closed_form_drum_modes_equal_lapack():
             if dof.order > 1:
                 branches.add(ring.inertia * dof.order**2 >= ring.area * ring.radius**2)  # sign of t
     assert branches == {True, False}
+
+
+def test_designs_changed_after_from_brakes_assemble_what_they_hold():
+    """Designs.from_brakes keeps its values as one array for the value table; a value changed in
+    place, replaced in the mapping, or changed after a pickle round trip is still what is
+    assembled (= the quadrature of the brake with that value)."""
+    import pickle
+
+    layout = DofLayout.ritz(drum_orders=range(0, 4), shoe_modes={"symmetric": 1, "antisymmetric": 1, "rigid": True})
+    b = params.reference("paper")
+    want = rq.assemble(b.with_value("drum.E", 1.5 * b.drum.E), layout)
+    in_place = ra.Designs.from_brakes([b])
+    in_place.values["drum.E"][0] *= 1.5
+    replaced = ra.Designs.from_brakes([b])
+    replaced.values["drum.E"] = np.array([1.5 * b.drum.E])
+    pickled = pickle.loads(pickle.dumps(ra.Designs.from_brakes([b])))
+    pickled.values["drum.E"][0] *= 1.5
+    for designs in (in_place, replaced, pickled):
+        got = ra.assemble_batch(designs, layout, backend="numpy")
+        assert _worst(SimpleSystem(got), want) <= 1e-12
+
+
+class SimpleSystem:
+    """The first design of a batched System, as an unbatched one for _worst."""
+
+    def __init__(self, batch):
+        for m in MATRICES:
+            setattr(self, m, getattr(batch, m)[0])

@@ -723,8 +723,10 @@ def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
     N, rows, at = designs.n, plan.rows, plan.value_rows
     V = np.zeros((rows.size, N))
     dst, src = plan.direct
-    stacked, views = designs.__dict__.get("_stacked", (None, ()))  # (from_brakes: valid while each value is its row)
-    if stacked is None or not all(designs.values[k] is row for k, row in zip(KEYS, views)):
+    # (from_brakes: valid while each value is its row, a view of it — not after a copy or a pickle)
+    stacked, views = designs.__dict__.get("_stacked", (None, ()))
+    if stacked is None or views[0].base is not stacked or not all(
+            designs.values[k] is row for k, row in zip(KEYS, views)):
         stacked = np.stack([designs.values[k] for k in KEYS])
     V[dst] = stacked[src]
     surface = 1.0 if friction_at == "surface" else 0.0
