@@ -62,6 +62,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
+from operator import attrgetter
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -83,6 +84,7 @@ KEYS = DRUM_KEYS + tuple(f"{s}.{f}" for s in SHOES for f in SHOE_FIELDS) + (
 
 
 _POSITIVE = np.array([not k.endswith(".mid") for k in KEYS])  # the arc middles are any angle
+_GETTERS = tuple(attrgetter(k) for k in KEYS)  # each key is its Brake attribute path
 
 
 @dataclass(frozen=True)
@@ -129,13 +131,7 @@ class Designs:
         if len(methods) != 1:
             raise InputError(f"Designs.from_brakes: the brakes mix characteristic-value methods {sorted(methods)}")
 
-        def get(b: Brake, key: str) -> float:
-            part, name = key.split(".")
-            if part == "lining":
-                return b.lining.contact_radius if name == "contact_radius" else b.lining.stiffness
-            return getattr(getattr(b, part), name)
-
-        stacked = np.array([[float(get(b, k)) for b in brakes] for k in KEYS])  # (keys, N)
+        stacked = np.array([[float(get(b)) for b in brakes] for get in _GETTERS])  # (keys, N)
         rows = tuple(stacked)  # views
         values = dict(zip(KEYS, rows))
         if np.isfinite(stacked).all() and (stacked[_POSITIVE] > 0.0).all():
