@@ -23,6 +23,17 @@ _CLUSTER = 1e-9
 _SPLIT = 1e-8
 
 
+#: The scan's first grid (intervals of [0, p_max]) by default. Its nodes are where the work
+#: starts; the rules below decide where it is refined. Undamped, a window opens only where two
+#: real branches meet, which rules 1b and 2 see on an interval of any width: 16 intervals (the
+#: undamped 109-DOF reference brake: 2.4x fewer solves than 64, the same onsets; 64 and 16 agree
+#: on every onset of 110 random Ritz brakes, bench/ritz_onset_check.py draws). Damped, a branch
+#: can cross σ = 0 and back between nodes with no order exchange, seen by the midpoint count
+#: (rule 3) only: 64 (a coarser grid saves ~15 % there, so the margin is kept).
+N_SCAN_UNDAMPED = 16
+N_SCAN_DAMPED = 64
+
+
 @dataclass(frozen=True)
 class Onset:
     """Result of :func:`flutter_onset`.
@@ -420,7 +431,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
     return True, perm
 
 
-def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
+def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None = None,
                   min_width: float | None = None, max_evals: int = 4000,
                   f_max_hz: float | None = None) -> Onset | None:
     """The first p ≥ 0 at which ``M ẍ + C ẋ + (K0 + p K1) x = 0`` has a growing mode.
@@ -455,7 +466,8 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
       b), where g changes sign (the onset is where σ = 0, not the band's edge). Undamped
       divergence — ``brentq`` on the real λ nearest zero.
 
-    Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals, processed left to
+    Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals (default
+    :data:`N_SCAN_UNDAMPED` = 16 without C, :data:`N_SCAN_DAMPED` = 64 with it), processed left to
     right (so the first instability is the one found). At each node the eigenvalues and their
     derivatives d/dp (from left and right eigenvectors; for a cluster of equal eigenvalues the
     eigenvalues of the restricted operator) are computed, and the first-order predictions at
@@ -505,7 +517,7 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
     return onsets[0] if onsets else None
 
 
-def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int = 64,
+def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None = None,
                    min_width: float | None = None, max_evals: int = 8000,
                    f_max_hz: float | None = None) -> list[Onset]:
     """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending.
@@ -539,6 +551,8 @@ def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_o
             raise InputError("C: flutter_onset takes a single system, shape (n, n)")
     if not (isinstance(p_max, (int, float, np.floating)) and math.isfinite(p_max) and p_max > 0):
         raise InputError("p_max: must be a finite number > 0")
+    if n_scan is None:
+        n_scan = N_SCAN_UNDAMPED if C is None else N_SCAN_DAMPED
     if not (isinstance(n_scan, (int, np.integer)) and n_scan >= 1):
         raise InputError("n_scan: must be an integer >= 1")
     if abs(np.linalg.det(M)) == 0 or np.linalg.cond(M) > 1e14:
