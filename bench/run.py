@@ -18,6 +18,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import eigen  # noqa: E402
 import onset_check  # noqa: E402
 import onset_speed  # noqa: E402
+import ritz_onset_check  # noqa: E402
 import ritz_assembly  # noqa: E402
 import sensitivity  # noqa: E402
 import kernels  # noqa: E402
@@ -27,7 +28,7 @@ import montecarlo  # noqa: E402
 
 def main() -> None:
     t0 = time.perf_counter()
-    for part in (kernels, eigen, onset_check, onset_speed, sweep, ritz_assembly, sensitivity, montecarlo):
+    for part in (kernels, eigen, onset_check, ritz_onset_check, onset_speed, sweep, ritz_assembly, sensitivity, montecarlo):
         print(f"\n=== {part.__name__}: {part.__doc__.strip().splitlines()[0]}")
         part.main()
     print(f"\n(all benchmarks: {time.perf_counter() - t0:.0f} s)")
