@@ -20,7 +20,8 @@ below 10 kHz; basis = "ritz"):
   chain to the design values, one batched assembly of 4 x 20 designs for the matrix derivatives,
   the implicit function theorem per onset);
 - central differences: 2 x 20 more whole-brake onset scans on rebuilt brakes (one run: ~2 min);
-- the fit of 3 free parameters to 8 synthetic frequencies (0.5 % noise) of the whole brake.
+- the fit of 3 free parameters to 8 synthetic frequencies (0.5 % noise) of the whole brake,
+  and the coverage of the reported +-1 sigma intervals over 100 noise seeds (16 frequencies).
 
 Run: PYTHONPATH=. .venv/bin/python bench/sensitivity.py
 """
@@ -88,15 +89,24 @@ def main() -> None:
     exact = fit.fit(brake, fit.Measured(f.copy(), np.ones(len(f)), [None] * len(f), [""] * len(f)), free)
     worst = max(abs(v / TRUE[fr.key] - 1) for fr, v in zip(free, exact.values))
     print(f"  noise-free recovery (16 frequencies): worst relative error {worst:.1e}")
+    coverage(brake, f, free)
+    ritz_main()
+
+
+def coverage(brake, f, free, seeds: int = 100) -> np.ndarray:
+    """The fraction of ``seeds`` fits to ``f`` with 0.5 % noise whose reported ±1σ interval
+    covers the true value (TRUE), per free parameter; printed."""
+    from brakegen.sensitivity import fit
+
     hits = []
-    for seed in range(100):
+    for seed in range(seeds):
         noisy = f * (1 + 0.005 * np.random.default_rng(seed).standard_normal(len(f)))
         rr = fit.fit(brake, fit.Measured(noisy, np.ones(len(f)), [None] * len(f), [""] * len(f)), free)
         hits.append([abs(v - TRUE[fr.key]) <= e for fr, v, e in zip(free, rr.values, rr.std_errors)])
     cover = np.mean(hits, axis=0)
-    print("  0.5 % noise, 100 seeds: +-1 sigma covers the truth "
+    print(f"  0.5 % noise, {seeds} seeds, {len(f)} frequencies: +-1 sigma covers the truth "
           + ", ".join(f"{fr.key} {100 * c:.0f} %" for fr, c in zip(free, cover)) + " (1 sigma: 68 %)")
-    ritz_main()
+    return cover
 
 
 def ritz_main() -> None:
@@ -154,6 +164,7 @@ def ritz_main() -> None:
     exact = fit.fit(brake, fit.Measured(f[idx].copy(), np.ones(8), [None] * 8, [""] * 8), free)
     worst = max(abs(v / TRUE[fr.key] - 1) for fr, v in zip(free, exact.values))
     print(f"  noise-free recovery (8 frequencies): worst relative error {worst:.1e}")
+    coverage(brake, f[1:], free)  # the 16 elastic modes below f_max (~1 s per fit)
 
 
 if __name__ == "__main__":
