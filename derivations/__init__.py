@@ -15,7 +15,8 @@ Public entry points (consumed by ``brakegen.codegen``):
 
 - :func:`catalogs` → every :class:`~brakegen.codegen.spec.Catalog` that ``make regenerate``
   emits, one generated package each: :func:`catalog` and the Ritz model's block kernels
-  (:func:`derivations.blocks.catalog`, the package ``brakegen_blocks``);
+  (:func:`derivations.blocks.catalog`, the package ``brakegen_blocks``) and their derivatives
+  (:func:`derivations.blocks.derivatives.catalog`, the package ``brakegen_block_derivatives``);
 - :func:`catalog` → the paper's package ``brakegen_kernels``, its ABI version and docs, the kernels and the appendix (all
   that the generated files say about the brake comes from here, not from the code generator);
 - :func:`build_kernels` → four :class:`~brakegen.codegen.spec.Kernel` objects
@@ -127,8 +128,9 @@ def catalog() -> Catalog:
 def catalogs() -> list[Catalog]:
     """Every package ``make regenerate`` writes, in order (add a catalog here to add a package)."""
     from . import blocks
+    from .blocks import derivatives
 
-    return [catalog(), blocks.catalog()]
+    return [catalog(), blocks.catalog(), derivatives.catalog()]
 
 
 def build_appendix() -> Appendix:

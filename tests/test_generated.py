@@ -80,8 +80,8 @@ def test_manifest_matches_the_files():
     assert set(manifest["kernels"]) == {
         f"{kind}_{f}_{fam}" for kind in ("matrices", "derivatives") for f in ("paper", "radial")
         for fam in ("symmetric", "antisymmetric")
-    } | {k.name for k in all_kinds()}
-    for package in ("brakegen_kernels", "brakegen_blocks"):
+    } | {k.name for k in all_kinds()} | {f"derivatives_{k.name}" for k in all_kinds()}
+    for package in ("brakegen_kernels", "brakegen_blocks", "brakegen_block_derivatives"):
         for name in ("__init__.py", f"{package}.h", f"{package}.c"):
             assert f"{package}/{name}" in manifest["outputs"], (package, name)
 
@@ -128,6 +128,9 @@ def test_generated_python_imports_with_sympy_blocked():
         import brakegen_blocks
         A, B = brakegen_blocks.arc_ring_sin__ring_cos(np.full(3, 1.1), 0.3, 0.12, 0.0, 2.0, 1.0, 0.5, 3.0, -1.0)
         assert A.shape == (3,) and brakegen_blocks.tanhc(0.0) == 1.0
+        import brakegen_block_derivatives as bd
+        out = bd.derivatives_arc_ring_sin__ring_cos(np.full(3, 1.1), 0.3, 0.12, 0.0, 2.0, 1.0, 0.5, 3.0, -1.0)
+        assert out[0].shape == (3,) and bd.dtanhc(0.0) == 0.0
         assert "sympy" not in sys.modules
         print("ok")
         """
@@ -136,7 +139,7 @@ def test_generated_python_imports_with_sympy_blocked():
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr
 
 
-@pytest.mark.parametrize("package", ["brakegen_kernels", "brakegen_blocks"])
+@pytest.mark.parametrize("package", ["brakegen_kernels", "brakegen_blocks", "brakegen_block_derivatives"])
 def test_generated_python_uses_no_sympy_in_its_source(package):
     text = (GENERATED / package / "__init__.py").read_text()
     assert "sympy" not in text.replace("sympy.count_ops", "")
@@ -144,7 +147,7 @@ def test_generated_python_uses_no_sympy_in_its_source(package):
 
 
 @pytest.mark.skipif(CC is None, reason="needs a C compiler")
-@pytest.mark.parametrize("package", ["brakegen_kernels", "brakegen_blocks"])
+@pytest.mark.parametrize("package", ["brakegen_kernels", "brakegen_blocks", "brakegen_block_derivatives"])
 def test_c_compiles_strictly_as_c99(tmp_path, package):
     subprocess.run([CC, *STRICT, "-O2", "-c", str(GENERATED / package / f"{package}.c"), "-o", str(tmp_path / "k.o")],
                    check=True)

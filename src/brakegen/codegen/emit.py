@@ -24,7 +24,7 @@ import sympy as sp
 
 from brakegen.codegen import printers
 from brakegen.codegen.lower import LoweredKernel, multi_index, split_calls
-from brakegen.codegen.spec import Appendix, Catalog, DSinc, Tanhc
+from brakegen.codegen.spec import Appendix, Catalog, DSinc, DTanhc, Tanhc
 
 #: generated file (relative to the output folder, ``{package}`` the catalog's) → template
 #: (relative to templates/).
@@ -209,6 +209,7 @@ def _kernel_context(k: LoweredKernel, package: str, shared: bool) -> dict:
         "macro": macro,
         "own": not shared,
         "uses_dsinc": any(e.has(DSinc) for e in [e for _, e in k.temporaries] + [e for o in k.outputs for e in o.elements]),
+        "uses_dtanhc": any(e.has(DTanhc) for e in [e for _, e in k.temporaries] + [e for o in k.outputs for e in o.elements]),
         "n_inputs_macro": f"{stride}_N_INPUTS",
         "n_outputs_macro": f"{stride}_N_OUTPUTS",
         "n_inputs": k.n_inputs,
@@ -374,6 +375,7 @@ def _c_source_context(contexts: list[dict]) -> dict:
         "uses_trig": any(c["split"] and c["split"]["trig"] for c in contexts),
         "uses_tanh_block": any(c["split"] and c["split"]["tanh"] for c in contexts),
         "uses_dsinc": any(c["uses_dsinc"] for c in contexts),
+        "uses_dtanhc": any(c["uses_dtanhc"] for c in contexts),
     }
 
 
@@ -418,6 +420,9 @@ def emit(
         "dsinc_c": printers.C_DSINC,
         "dsinc_py": printers.PY_DSINC,
         "uses_dsinc": any(c["uses_dsinc"] for c in contexts),
+        "dtanhc_c": printers.C_DTANHC,
+        "dtanhc_py": printers.PY_DTANHC,
+        "uses_dtanhc": any(c["uses_dtanhc"] for c in contexts),
         # kernels outside the shared interface (all of them when there is none)
         "own_kernels": [c for c in contexts if c["own"]],
     }

@@ -9,7 +9,8 @@ What lowering does, in order (each step a plain function of the previous one's r
 2. **rename** each argument symbol to a plain symbol carrying its public name, so printers
    print argument names (the derivation may use LaTeX-ish symbol names).
 3. **joint CSE** over all output elements of the kernel (``sympy.cse`` with a numbered,
-   deterministic symbol generator, fixed ``"basic"`` optimisations, canonical order).
+   deterministic symbol generator, fixed ``"basic"`` optimisations — or none, as the kernel's
+   ``cse`` says — canonical order).
    Structurally zero elements are kept out of the CSE and recorded as zeros.
 4. **safe rewrites**: small integer powers ``x**n`` (2 ≤ |n| ≤ :data:`MAX_EXPANDED_POWER`) are
    expanded into repeated products (``x*x``, ``1.0/(x*x)``), never ``pow``. Lower makes every
@@ -33,10 +34,10 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from brakegen.codegen.spec import Arg, DSinc, Kernel, Sinc, Tanhc
+from brakegen.codegen.spec import Arg, DSinc, DTanhc, Kernel, Sinc, Tanhc
 
 #: Functions the printers know how to print (anything else in an output is refused).
-ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc, Tanhc, DSinc)
+ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc, Tanhc, DSinc, DTanhc)
 
 #: Prefix of the CSE temporaries (``t0``, ``t1``, …); argument names may not look like them.
 TEMP_PREFIX = "t"
@@ -46,6 +47,9 @@ MAX_EXPANDED_POWER = 8
 
 #: The CSE optimisations, fixed so that output never depends on SymPy's default choice.
 CSE_OPTIMIZATIONS = "basic"
+
+#: ``Kernel.cse`` → the ``optimizations`` of ``sympy.cse`` (``"none"``: no pre-optimisation).
+_CSE_CHOICES = {"basic": CSE_OPTIMIZATIONS, "none": None}
 
 _IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _TEMP_NAME = re.compile(rf"^{TEMP_PREFIX}[0-9]+$")
@@ -60,9 +64,9 @@ _RESERVED_NAMES = frozenset(
         "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "p",
         # <math.h> functions the printed C calls (a local of that name would shadow them)
         "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
-        "brakegen_sinc", "brakegen_dsinc", "brakegen_tanh", "brakegen_tanhc", "brakegen_sincos_block",
+        "brakegen_sinc", "brakegen_dsinc", "brakegen_tanh", "brakegen_tanhc", "brakegen_dtanhc", "brakegen_sincos_block",
         # names the generated Python uses
-        "numpy", "np", "sinc", "dsinc", "tanhc", "shape",
+        "numpy", "np", "sinc", "dsinc", "tanhc", "dtanhc", "shape",
     }
 )
 
@@ -128,6 +132,8 @@ def validate(kernel: Kernel) -> None:
         raise LoweringError(f"{where}: the name is not an identifier")
     if not kernel.args:
         raise LoweringError(f"{where}: no arguments declared")
+    if kernel.cse not in _CSE_CHOICES:
+        raise LoweringError(f"{where}: cse {kernel.cse!r} is not one of {', '.join(_CSE_CHOICES)}")
     for pair in kernel.key:
         if not (isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(x, str) and x for x in pair)):
             raise LoweringError(f"{where}: key item {pair!r} is not a (label, value) pair of strings")
@@ -271,7 +277,7 @@ def lower(kernel: Kernel) -> LoweredKernel:
 
     ops_raw = sum(int(sp.count_ops(e)) for e in flat)
     replacements, reduced = sp.cse(
-        flat, symbols=_temp_symbols(), optimizations=CSE_OPTIMIZATIONS, order="canonical", list=True
+        flat, symbols=_temp_symbols(), optimizations=_CSE_CHOICES[kernel.cse], order="canonical", list=True
     )
     temporaries, reduced = _name_power_bases(replacements, reduced)
 

@@ -7,7 +7,8 @@ overrides are deliberately few:
   ``\\operatorname{sinc}`` in LaTeX); ``Tanhc(x)`` likewise (``tanhc``, ``brakegen_tanhc``,
   ``\\operatorname{tanhc}``), emitted by the templates only into packages that use it; the
   derivative ``DSinc(x)`` of Sinc likewise (``dsinc``, ``brakegen_dsinc``,
-  ``\\operatorname{sinc}'``);
+  ``\\operatorname{sinc}'``), and ``DTanhc(x)`` of Tanhc (``dtanhc``, ``brakegen_dtanhc``,
+  ``\\operatorname{tanhc}'``);
 - powers: small integer powers print as products, ``x**3`` → ``(x*x*x)``, ``x**-2`` →
   ``(1.0/(x*x))`` (no ``pow`` call, no float exponent; the threshold is
   :data:`brakegen.codegen.lower.MAX_EXPANDED_POWER`);
@@ -45,6 +46,9 @@ C_TANHC = "brakegen_tanhc"
 #: Name of the helper for d/dx sinc (0 at 0) in the generated Python package and in C.
 PY_DSINC = "dsinc"
 C_DSINC = "brakegen_dsinc"
+#: Name of the helper for d/dx tanhc (0 at 0) in the generated Python package and in C.
+PY_DTANHC = "dtanhc"
+C_DTANHC = "brakegen_dtanhc"
 
 #: Name of the tanh helper of the C kernels (see :class:`KernelCPrinter`).
 C_TANH = "brakegen_tanh"
@@ -86,6 +90,9 @@ class PythonPrinter(NumPyPrinter):
     def _print_DSinc(self, expr):
         return f"{PY_DSINC}({self._print(expr.args[0])})"
 
+    def _print_DTanhc(self, expr):
+        return f"{PY_DTANHC}({self._print(expr.args[0])})"
+
     def _print_Pow(self, expr, rational=False):
         printed = _small_power(self, expr)
         return printed if printed is not None else super()._print_Pow(expr, rational=rational)
@@ -104,6 +111,9 @@ class CPrinter(C99CodePrinter):
         return f"{C_TANHC}({self._print(expr.args[0])})"
     def _print_DSinc(self, expr):
         return f"{C_DSINC}({self._print(expr.args[0])})"
+
+    def _print_DTanhc(self, expr):
+        return f"{C_DTANHC}({self._print(expr.args[0])})"
 
     def _print_Pow(self, expr):
         printed = _small_power(self, expr)
@@ -134,6 +144,9 @@ class TextPrinter(StrPrinter):
     def _print_DSinc(self, expr):
         return f"dsinc({self._print(expr.args[0])})"
 
+    def _print_DTanhc(self, expr):
+        return f"dtanhc({self._print(expr.args[0])})"
+
 
 class TexPrinter(LatexPrinter):
     """LaTeX, with ``\\operatorname{sinc}`` and ``\\operatorname{tanhc}``."""
@@ -152,6 +165,12 @@ class TexPrinter(LatexPrinter):
 
     def _print_DSinc(self, expr, exp=None):
         tex = rf"\operatorname{{sinc}}'\left({self._print(expr.args[0])}\right)"
+        if exp is not None:
+            tex = rf"\left({tex}\right)^{{{exp}}}"
+        return tex
+
+    def _print_DTanhc(self, expr, exp=None):
+        tex = rf"\operatorname{{tanhc}}'\left({self._print(expr.args[0])}\right)"
         if exp is not None:
             tex = rf"\left({tex}\right)^{{{exp}}}"
         return tex

@@ -13,7 +13,8 @@ anything; later stages consume these objects only.
 ``h·Tanhc((a − b) h)``) so kernels stay exact at and near ``a = b``; each backend prints them as
 calls to small helpers that are exact at 0 and finite for every real x. The derivative
 :class:`DSinc` of Sinc (``d/dx sinc``, 0 at 0) has helpers of its own, so that derivatives of
-those factors stay exact at the same coincidences.
+those factors stay exact at the same coincidences; so has the derivative :class:`DTanhc` of
+Tanhc (``d/dx tanhc``, 0 at 0).
 """
 
 from __future__ import annotations
@@ -108,8 +109,43 @@ class Tanhc(sp.Function):
         return (sp.tanh(x) / x)._eval_evalf(prec)
 
     def fdiff(self, argindex=1):
-        x = self.args[0]
-        return (1 - sp.tanh(x) ** 2 - Tanhc(x)) / x
+        # not (1 - tanh(x)**2 - tanhc x)/x: that is 0/0 at the coincidences the Tanhc is there for
+        return DTanhc(self.args[0])
+
+
+class DTanhc(sp.Function):
+    """``d/dx tanhc(x) = (1 − tanh²x − tanhc x)/x``, 0 at 0 (odd; ≈ −2x/3 near 0).
+
+    Printed as a helper that sums the Taylor series for small ``|x|`` (where the quotient
+    cancels) and the quotient elsewhere; finite for every real x (tanh saturates).
+    """
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, x):
+        if x.is_zero:
+            return sp.S.Zero
+        if x.could_extract_minus_sign():
+            return -cls(-x)
+        return None
+
+    def _eval_rewrite_as_tanh(self, x, **kwargs):
+        return (1 - sp.tanh(x) ** 2 - sp.tanh(x) / x) / x
+
+    def _eval_evalf(self, prec):
+        x = self.args[0]._eval_evalf(prec)
+        if x is None or not x.is_real:
+            return None
+        if x.is_zero:
+            return sp.Float(0, prec)
+        # the quotient cancels like 2x^2/3: carry the digits it loses, plus a margin
+        with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
+            xm = mpmath.mpf(x._to_mpmath(prec))
+            t = mpmath.tanh(xm)
+            value = (1 - t * t - t / xm) / xm
+        return sp.Float._new(value._mpf_, prec)
+    # no fdiff: nothing needs the second derivative
 
 
 @dataclass(frozen=True)
@@ -155,6 +191,11 @@ class Kernel:
     ``key`` (optional): labelled values under which the generated package's registry lists the
     kernel, e.g. ``(("variant", "a"), ("order", "2"))`` → ``KERNELS[("a", "2")]``; its docs then
     read "Variant "a", order "2"". Empty: the registry key is the kernel's name.
+
+    ``cse``: the pre-optimisations of the joint CSE (:mod:`brakegen.codegen.lower`), ``"basic"``
+    (the default: SymPy's factor-terms and negation passes, fewest operations) or ``"none"``
+    (the common subexpressions as they stand: about 3x faster to lower for large derivative
+    kernels, ~15 % more operations).
     """
 
     name: str
@@ -162,6 +203,7 @@ class Kernel:
     args: tuple[Arg, ...]
     outputs: tuple[Output, ...]
     key: tuple[tuple[str, str], ...] = field(default=())
+    cse: str = "basic"
 
 
 @dataclass(frozen=True)

@@ -20,14 +20,16 @@ How the derivatives are made, per key:
   (degrees) the half arc and the middle; ``lining.E``, ``width``, ``thickness`` move
   L = E·b·r_c/h_l only (exact: dK0 = −dL·A, dK1 = −d·dL·B), ``lining.contact_radius`` moves L
   and the friction-fibre offsets;
-- the derivative of the assembled matrices along that direction of the design values is the
-  fourth-order central difference (p ± h, p ± 2h; error O(h⁴) and round-off O(ε/h)) of the
-  batched assembler :func:`brakegen.ritz_assembly.assemble_batch` — all keys' 4 designs in one
-  call. With the relative step :data:`STEP` = 1e-4 the truncation of the top shoe modes
-  (λ1·h up to ~45 rad of phase) is ~(45·1e-4)⁴/30 ≈ 1e-11 relative and the round-off ~1e-12;
-  matrices that are linear in a key (E, rho, shoe area and inertia) are differenced exactly
-  up to round-off. Generated derivative kernels of the blocks (issue 9 item 1) are to replace
-  this step; the implicit function theorem on the onset is the same either way
+- the derivatives of the assembled matrices along those directions — every key at once — come
+  from the generated derivative kernels of the blocks (``brakegen_block_derivatives``, issue 9
+  item 1) through :func:`brakegen.ritz_tangents.tangents`: exact to round-off, λ1, λ3 and the
+  shape coefficients by implicit differentiation of the characteristic equation, the drum's
+  amplitudes by the eigenvector derivative (no differences). Only a damped brake's dC — C a
+  matrix function of M and K (:func:`brakegen.stability.block_damping`) — is a fourth-order
+  central difference of that function along the exact (dM, dK). The fourth-order central
+  difference of the batched assembler (:func:`tangents_by_difference`, the relative step
+  :data:`STEP` = 1e-4: truncation ~1e-11, round-off ~1e-12) is kept as the tests' reference;
+  the implicit function theorem on the onset is the same either way
   (:mod:`brakegen.sensitivity.eigen`).
 
 Units: per unit of the key as written in the file (per degree for start and arc).
@@ -118,12 +120,71 @@ def _damping(brake: Brake, layout, M, K):
     return np.stack([block_damping(M[k], K[k], groups, list(ratios.values())) for k in range(M.shape[0])])
 
 
+def _directions(keys, directions) -> dict[str, np.ndarray]:
+    """{design key: (len(keys),) array}: column m the design direction of ``keys[m]``."""
+    out: dict[str, np.ndarray] = {}
+    for m, key in enumerate(keys):
+        for dkey, coef in directions[key][0].items():
+            out.setdefault(dkey, np.zeros(len(keys)))[m] += coef
+    return out
+
+
 def tangents(brake: Brake, keys, sys=None) -> tuple[object, dict]:
     """The brake's :class:`~brakegen.system.System` (undamped; C separately) and, per key,
     (dM, dK + dK_sup, dA, dB, dL, dC) — matrices (n, n), dL a float, dC None when undamped.
 
-    One batched assembly of 4 designs per key that moves a design value (module docstring);
+    The matrices' derivatives along every key's design direction at once from the generated
+    derivative kernels (:func:`brakegen.ritz_tangents.tangents`); the damping's (a function of
+    M and K) by the fourth-order difference of :func:`_damping` along (dM, dK);
     ``sys``: the brake's system if already assembled (:func:`brakegen.ritz_analysis.system`)."""
+    from brakegen.ritz_analysis import system as ritz_system
+    from brakegen.ritz_assembly import Designs
+    from brakegen.ritz_tangents import tangents as matrix_tangents
+
+    sys = ritz_system(brake) if sys is None else sys
+    layout = sys.layout
+    r = brake.model.ritz
+    directions = {k: design_direction(brake, k) for k in keys}
+    moving = [k for k in keys if directions[k][0]]
+    out = {}
+    n = layout.size
+    if moving:
+        T = matrix_tangents(Designs.from_brakes([brake]), layout, _directions(moving, directions),
+                            friction_at=r.friction_at, supports=r.supports_dict or None)
+        dK_all = T["K"] + T["K_sup"]
+        dC = _damping_tangents(brake, layout, sys, T["M"], dK_all, [_step(brake, k) for k in moving])
+        for m, key in enumerate(moving):
+            out[key] = (T["M"][m], dK_all[m], T["A"][m], T["B"][m], directions[key][1],
+                        None if dC is None else dC[m])
+    zero = np.zeros((n, n))
+    for key in keys:
+        if key not in out:  # moves L only
+            out[key] = (zero, zero, zero, zero, directions[key][1], None if sys.C is None else zero)
+    return sys, out
+
+
+def _damping_tangents(brake: Brake, layout, sys, dM, dK, steps) -> np.ndarray | None:
+    """dC (K, n, n) along (dM, dK), or None when undamped: C = block_damping(M, K) is a matrix
+    function of M and K (per component, M Φ diag(2ζω) Φᵀ M), differenced to fourth order along
+    the exact tangents with the key's step (a few small eigenproblems, no assembly)."""
+    d = brake.model.damping
+    if not any((d.drum, d.leading, d.trailing)):
+        return None
+    K0 = sys.K + sys.K_sup
+    t = np.array([[k * h for k, _ in _STENCIL] for h in steps])  # (keys, 4)
+    Ms = sys.M[None, None] + t[:, :, None, None] * dM[:, None]
+    Ks = K0[None, None] + t[:, :, None, None] * dK[:, None]
+    nk, n = dM.shape[0], dM.shape[1]
+    C = _damping(brake, layout, Ms.reshape(-1, n, n), Ks.reshape(-1, n, n)).reshape(nk, 4, n, n)
+    w = np.array([wt for _, wt in _STENCIL])
+    return np.einsum("s,ksij->kij", w, C) / np.asarray(steps)[:, None, None]
+
+
+def tangents_by_difference(brake: Brake, keys, sys=None) -> tuple[object, dict]:
+    """As :func:`tangents`, with every derivative the fourth-order central difference (p ± h,
+    p ± 2h, :data:`STEP`) of the batched assembler :func:`brakegen.ritz_assembly.assemble_batch`
+    — all keys' 4 designs in one call. The reference the generated path is tested against
+    (tests/test_sensitivity_ritz.py), not used by the commands."""
     from brakegen.ritz_analysis import system as ritz_system
     from brakegen.ritz_assembly import Designs, assemble_batch
 
@@ -150,9 +211,9 @@ def tangents(brake: Brake, keys, sys=None) -> tuple[object, dict]:
         C_all = _damping(brake, layout, batch.M, K_all)
         for m, key in enumerate(moving):
             h = steps[key]
-            w = np.array([wt for _, wt in _STENCIL])[:, None, None] / h
+            w = np.array([wt for _, wt in _STENCIL]) / h
             sl = slice(4 * m, 4 * m + 4)
-            diff = lambda a: np.einsum("s,sij->ij", w[:, 0, 0], np.ascontiguousarray(a[sl]))  # noqa: E731
+            diff = lambda a: np.einsum("s,sij->ij", w, np.ascontiguousarray(a[sl]))  # noqa: E731
             out[key] = (diff(batch.M), diff(K_all), diff(batch.A), diff(batch.B), directions[key][1],
                         None if C_all is None else diff(C_all))
     zero = np.zeros((n, n))
@@ -176,4 +237,4 @@ def systems(brake: Brake, keys, sys=None) -> list[System]:
     return [System("whole brake", sys.M, sys.K0, sign * sys.K1, sys.C, out)]
 
 
-__all__ = ["STEP", "check_keys", "default_keys", "design_direction", "systems", "tangents"]
+__all__ = ["STEP", "check_keys", "default_keys", "design_direction", "systems", "tangents", "tangents_by_difference"]
