@@ -93,6 +93,7 @@ __all__ = [
     "Ring",
     "Shoe",
     "SWEEPABLE_KEYS",
+    "SUPPORT_KEYS",
     "KEY_ALIASES",
     "load",
     "plausibility",
@@ -308,6 +309,9 @@ class Brake:
                     f"{', '.join('drum.' + k for k in other)}"
                     + (" (radius, area and inertia are derived from them)" if other is _DRUM_RECTANGULAR else "")
                 )
+        if len(path) == 4 and isinstance(doc.get(path[0], {}).get("supports"), dict):  # a support spring
+            doc[path[0]]["supports"] = {e: (dict(v) if isinstance(v, dict) else v)
+                                        for e, v in doc[path[0]]["supports"].items()}
         target = doc
         for part in path[:-1]:
             target = target.setdefault(part, {})
@@ -322,6 +326,9 @@ class Brake:
         key = KEY_ALIASES.get(key, key)
         path = _split_key(key)
         section = path[0]
+        if len(path) == 4:  # a support spring (SUPPORT_KEYS); absent: 0, a free end
+            springs = self._doc.get(section, {}).get("supports", {}).get(path[2], {})
+            return float(springs.get(path[3], 0.0)) if isinstance(springs, dict) else 0.0
         if section in ("leading", "trailing"):
             return getattr(getattr(self, section), path[1])
         if section == "shoe":
@@ -513,11 +520,21 @@ SWEEPABLE_KEYS: tuple[str, ...] = tuple(
 )
 
 
+#: The Ritz model's support springs as dotted keys, ``<shoe>.supports.<end>.<direction>`` (N/m;
+#: an entry absent from ``[<shoe>.supports]`` is 0, a free end): :meth:`Brake.value` and
+#: :meth:`Brake.with_value` read and edit them (a Ritz-model sweep axis or sensitivity key; not
+#: in :data:`SWEEPABLE_KEYS`, which the paper model's batched paths also take).
+SUPPORT_KEYS: tuple[str, ...] = tuple(f"{s}.supports.{e}.{d}" for s in ("leading", "trailing")
+                                      for e in ("start", "end") for d in ("radial", "tangential"))
+
+
 def _split_key(key: str) -> tuple[str, ...]:
     """Validate a dotted key against the schema; return its parts."""
     if not isinstance(key, str):
         raise InputError(f"parameter key {key!r} must be a dotted string such as lining.E")
     parts = tuple(key.split("."))
+    if key in SUPPORT_KEYS:
+        return parts
     if parts[0] in _SCHEMA:
         keys = _SCHEMA[parts[0]]
         if len(parts) == 2 and parts[1] in keys and keys[parts[1]][0] not in _TABLE_KINDS:

@@ -143,12 +143,15 @@ def _shown(value: float) -> str:
 def check_axes(brake: Brake, axes: list[Axis]) -> None:
     """Validate keys, the grid size and values before any computation (each through
     ``with_value``, the parameter file's own checks; see the module docstring for which)."""
-    from brakegen.params import SWEEPABLE_KEYS
+    from brakegen.params import SUPPORT_KEYS, SWEEPABLE_KEYS
 
     seen = set()
     for axis in axes:
-        if axis.key != "friction" and axis.key not in SWEEPABLE_KEYS:
-            allowed = ", ".join(["friction", *SWEEPABLE_KEYS])
+        if axis.key in SUPPORT_KEYS and brake.model.ritz is None:
+            raise InputError(f'--vary {axis.key}: a support spring of the Ritz model (model.basis = "ritz"); '
+                             f"the paper model has no supports")
+        if axis.key != "friction" and axis.key not in SWEEPABLE_KEYS + SUPPORT_KEYS:
+            allowed = ", ".join(["friction", *SWEEPABLE_KEYS, *SUPPORT_KEYS])
             raise InputError(f"--vary {axis.key}: not a sweepable key (allowed: {allowed})")
         if axis.key in seen:
             raise InputError(f"--vary {axis.key}: given twice")

@@ -9,8 +9,8 @@ Keys are those of parameter files and sweep axes, as for the paper model
 (:mod:`brakegen.sensitivity.paper`): ``drum.*`` (E, rho, and the radius/area/inertia of an
 explicit drum or braking_radius/wall/length of a rectangular one), ``shoe.*`` (the shoes that
 do not override it), ``leading.*``/``trailing.*`` (E, rho, radius, area, inertia, start, arc),
-``lining.*``. The supports' spring stiffnesses are not keys of a parameter file (they are
-table entries, not values ``Brake.with_value`` edits) and have no derivative here.
+``lining.*``, and the supports' springs ``leading.supports.start.radial`` …
+(:data:`brakegen.params.SUPPORT_KEYS`, N/m; not in the default table: ``--wrt`` names them).
 
 How the derivatives are made, per key:
 
@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from brakegen.errors import InputError
-from brakegen.params import Brake
+from brakegen.params import SUPPORT_KEYS, Brake
 from brakegen.sensitivity.paper import System, argument_derivatives  # noqa: F401  (System re-exported)
 
 #: Relative step of the fourth-order central difference of the assembled matrices (of the key's
@@ -59,6 +59,8 @@ def design_direction(brake: Brake, key: str) -> tuple[dict[str, float], float]:
     """({design key: d(design value)/d(key)}, dL/d(key)) — the exact chain from a file key to the
     assembler's design values (:data:`brakegen.ritz_assembly.KEYS`, SI and radians) and the
     lining stiffness L."""
+    if key in SUPPORT_KEYS:  # a spring of K_sup: the assembler's own direction
+        return {"supports." + key.replace(".supports.", "."): 1.0}, 0.0
     section, name = key.split(".")
     if section == "lining":
         lining = brake.lining
@@ -90,14 +92,28 @@ def default_keys(brake: Brake) -> list[str]:
 
 
 def check_keys(brake: Brake, keys, flag: str = "--wrt") -> list[str]:
-    """As :func:`brakegen.sensitivity.paper.check_keys` (the same physical keys)."""
+    """As :func:`brakegen.sensitivity.paper.check_keys` (the same physical keys), plus the
+    support springs of :data:`brakegen.params.SUPPORT_KEYS`."""
     from brakegen.sensitivity import paper
 
-    return paper.check_keys(brake, keys, flag, model="the Ritz model")
+    keys = list(keys)
+    springs = [k for k in keys if k in SUPPORT_KEYS]
+    for key in springs:
+        if keys.count(key) > 1:
+            raise InputError(f"{flag} {key}: given twice")
+        brake.with_value(key, brake.value(key))
+    checked = iter(paper.check_keys(brake, [k for k in keys if k not in SUPPORT_KEYS], flag, model="the Ritz model"))
+    return [k if k in SUPPORT_KEYS else next(checked) for k in keys]
+
+
+#: The step scale of a support spring that is 0 (a free end), N/m: a stiff spring's order.
+_SPRING_SCALE = 1e8
 
 
 def _step(brake: Brake, key: str) -> float:
     value = float(brake.value(key))
+    if key in SUPPORT_KEYS and value == 0.0:
+        return STEP * _SPRING_SCALE
     return STEP * abs(value) if value != 0.0 else STEP * 180.0 / math.pi
 
 
@@ -193,9 +209,17 @@ def tangents_by_difference(brake: Brake, keys, sys=None) -> tuple[object, dict]:
     r = brake.model.ritz
     base = Designs.from_brakes([brake])
     directions = {k: design_direction(brake, k) for k in keys}
-    moving = [k for k in keys if directions[k][0]]
+    moving = [k for k in keys if directions[k][0] and k not in SUPPORT_KEYS]
     out = {}
     n = layout.size
+    for key in keys:
+        if key in SUPPORT_KEYS:  # K_sup is linear in the spring: a central difference of K_sup alone
+            h = _step(brake, key)
+            K_sup = [ritz_system(brake.with_value(key, brake.value(key) + t)).K_sup for t in (h, 0.0)]
+            zero = np.zeros((n, n))
+            dK = (K_sup[0] - K_sup[1]) / h
+            dC = _damping_tangents(brake, layout, sys, zero[None], dK[None], [h])
+            out[key] = (zero, dK, zero, zero, 0.0, None if dC is None else dC[0])
     if moving:
         values = {k: np.repeat(v, 4 * len(moving)) for k, v in base.values.items()}
         steps = {}
