@@ -14,8 +14,8 @@ is the runtime's chain rule (:mod:`brakegen.sensitivity`).
 
 The derivatives are SymPy's of the closed forms of :func:`derivations.coupled.closed_matrices`,
 with one joint CSE per kernel over values and derivatives (the derivatives reuse the values'
-sin, cos, tanh and Sinc). ``Sinc`` differentiates to :class:`~brakegen.codegen.spec.DSinc`
-(``d/dx sinc``, 0 at 0), printed as a helper that is exact at the coincidence S = λ1, like the
+sin, cos, tanh and Sinc; without SymPy's pre-optimisations, ``Kernel.cse = "none"``). ``Sinc``
+differentiates to :class:`~brakegen.codegen.spec.DSinc` (``d/dx sinc``, 0 at 0), printed as a helper that is exact at the coincidence S = λ1, like the
 values.
 """
 
@@ -72,5 +72,8 @@ def derivative_kernels() -> list[Kernel]:
                 f"M, K, A, B of {field} field, {family} shoe shapes (the values of matrices_{field}_{family}) "
                 f"and their derivatives by each argument but S ({wrt}), in the arguments' units."
             )
-            out.append(Kernel(derivative_kernel_name(field, family), doc, ARGS, tuple(outputs)))
+            # no CSE pre-optimisation (Kernel.cse): a third of the lowering time of these 4 × 368
+            # derivative elements (~8 s of make regenerate), for ~50 % more operations (about
+            # 2 200 instead of 1 500 per point) in kernels that cost microseconds per brake
+            out.append(Kernel(derivative_kernel_name(field, family), doc, ARGS, tuple(outputs), cse="none"))
     return out

@@ -6,7 +6,8 @@ takes the kind's own arguments (the same public names, units and order as the va
 
 - the kind's outputs (``M``, ``K``, ``A``, ``B``, ``u_start``, …), the same values, and
 - for each output ``o`` and each real argument ``a`` of :func:`wrt`, ``d<o>__<a>`` = ∂o/∂a
-  (per unit of the argument: per m, per rad, per Pa, per unit λ, …).
+  (per unit of the argument: per m, per rad, per Pa, per unit λ, …), taken by the code
+  generator's lower stage (:attr:`brakegen.codegen.spec.Kernel.derivatives`).
 
 The arguments held fixed are the integers: the drum orders ``S``, ``S_i``, ``S_j``, ``order``
 and the atom ``frequency``. Everything else is differentiated, as an independent argument: the
@@ -70,11 +71,6 @@ def wrt(args) -> tuple[sp.Symbol, ...]:
     return tuple(a for a in args if a.name not in INTEGER_ARGUMENTS)
 
 
-def output_name(output: str, argument: str) -> str:
-    """``d<output>__<argument public name>``, e.g. ``dA__half_arc``, ``dM__lam1_i``."""
-    return f"d{output}__{argument}"
-
-
 def kernel_name(kind: str) -> str:
     return f"derivatives_{kind}"
 
@@ -88,17 +84,15 @@ def kernels() -> tuple[Kernel, ...]:
 
     out = []
     for k in all_kinds():
-        args = tuple(_arg(s) for s in (k.args or (ARC.h,)))
-        by = [(a, s) for a, s in zip(args, k.args or (ARC.h,)) if s in wrt(k.args or (ARC.h,))]
-        outputs = [Output(n, _OUTPUT_DOCS[n], sp.Matrix([e]), shape=()) for n, e in k.outputs]
-        for n, e in k.outputs:
-            for a, s in by:
-                doc = f"d {n}/d {a.name}, per {a.unit if a.unit != '-' else 'unit'}"
-                outputs.append(Output(output_name(n, a.name), doc, sp.Matrix([e.diff(s)]), shape=()))
-        names = ", ".join(a.name for a, _ in by)
+        declared = k.args or (ARC.h,)
+        args = tuple(_arg(s) for s in declared)
+        outputs = tuple(Output(n, _OUTPUT_DOCS[n], sp.Matrix([e]), shape=()) for n, e in k.outputs)
+        by = wrt(declared)
+        names = ", ".join(a.name for a, s in zip(args, declared) if s in by)
         doc = f"{k.doc}: the outputs and their derivatives by {names}."
-        # no CSE pre-optimisation: a third of the lowering time, ~15 % more operations
-        out.append(Kernel(kernel_name(k.name), doc, args, tuple(outputs), cse="none"))
+        # the derivatives are taken at lowering (Kernel.derivatives: in the pipeline's worker
+        # processes); no CSE pre-optimisation: a third of the lowering time, ~15 % more operations
+        out.append(Kernel(kernel_name(k.name), doc, args, outputs, cse="none", derivatives=by))
     return tuple(out)
 
 

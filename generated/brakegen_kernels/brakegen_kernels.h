@@ -171,7 +171,7 @@ void brakegen_matrices_radial_antisymmetric_batch(size_t n, const double *BRAKEG
  *   out[432 .. 799]  dK: dK[i][j][k] = out[432 + 16*i + 4*j + k]  (dK[k] = dK/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[800 .. 1167]  dA: dA[i][j][k] = out[800 + 16*i + 4*j + k]  (dA[k] = dA/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[1168 .. 1535]  dB: dB[i][j][k] = out[1168 + 16*i + 4*j + k]  (dB[k] = dB/d(argument k+1), k = 0..22 (every argument after S, in order))
- * 1518 operations per point. */
+ * 2285 operations per point. */
 #define BRAKEGEN_DERIVATIVES_PAPER_SYMMETRIC_N_INPUTS 24
 #define BRAKEGEN_DERIVATIVES_PAPER_SYMMETRIC_N_OUTPUTS 1536
 #define BRAKEGEN_DERIVATIVES_PAPER_SYMMETRIC_IN_S 0
@@ -252,7 +252,7 @@ void brakegen_derivatives_paper_symmetric_batch(size_t n, const double *BRAKEGEN
  *   out[432 .. 799]  dK: dK[i][j][k] = out[432 + 16*i + 4*j + k]  (dK[k] = dK/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[800 .. 1167]  dA: dA[i][j][k] = out[800 + 16*i + 4*j + k]  (dA[k] = dA/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[1168 .. 1535]  dB: dB[i][j][k] = out[1168 + 16*i + 4*j + k]  (dB[k] = dB/d(argument k+1), k = 0..22 (every argument after S, in order))
- * 1573 operations per point. */
+ * 2157 operations per point. */
 #define BRAKEGEN_DERIVATIVES_PAPER_ANTISYMMETRIC_N_INPUTS 24
 #define BRAKEGEN_DERIVATIVES_PAPER_ANTISYMMETRIC_N_OUTPUTS 1536
 #define BRAKEGEN_DERIVATIVES_PAPER_ANTISYMMETRIC_IN_S 0
@@ -333,7 +333,7 @@ void brakegen_derivatives_paper_antisymmetric_batch(size_t n, const double *BRAK
  *   out[432 .. 799]  dK: dK[i][j][k] = out[432 + 16*i + 4*j + k]  (dK[k] = dK/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[800 .. 1167]  dA: dA[i][j][k] = out[800 + 16*i + 4*j + k]  (dA[k] = dA/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[1168 .. 1535]  dB: dB[i][j][k] = out[1168 + 16*i + 4*j + k]  (dB[k] = dB/d(argument k+1), k = 0..22 (every argument after S, in order))
- * 1549 operations per point. */
+ * 2191 operations per point. */
 #define BRAKEGEN_DERIVATIVES_RADIAL_SYMMETRIC_N_INPUTS 24
 #define BRAKEGEN_DERIVATIVES_RADIAL_SYMMETRIC_N_OUTPUTS 1536
 #define BRAKEGEN_DERIVATIVES_RADIAL_SYMMETRIC_IN_S 0
@@ -414,7 +414,7 @@ void brakegen_derivatives_radial_symmetric_batch(size_t n, const double *BRAKEGE
  *   out[432 .. 799]  dK: dK[i][j][k] = out[432 + 16*i + 4*j + k]  (dK[k] = dK/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[800 .. 1167]  dA: dA[i][j][k] = out[800 + 16*i + 4*j + k]  (dA[k] = dA/d(argument k+1), k = 0..22 (every argument after S, in order))
  *   out[1168 .. 1535]  dB: dB[i][j][k] = out[1168 + 16*i + 4*j + k]  (dB[k] = dB/d(argument k+1), k = 0..22 (every argument after S, in order))
- * 1901 operations per point. */
+ * 2637 operations per point. */
 #define BRAKEGEN_DERIVATIVES_RADIAL_ANTISYMMETRIC_N_INPUTS 24
 #define BRAKEGEN_DERIVATIVES_RADIAL_ANTISYMMETRIC_N_OUTPUTS 1536
 #define BRAKEGEN_DERIVATIVES_RADIAL_ANTISYMMETRIC_IN_S 0

@@ -379,19 +379,30 @@ def _c_source_context(contexts: list[dict]) -> dict:
     }
 
 
+def kernel_context(k: LoweredKernel, catalog: Catalog, n: int) -> dict:
+    """The template context of kernel ``k``, the ``n``-th of ``catalog.all_kernels`` (what
+    :func:`emit` computes per kernel: the printed temporaries and outputs; a pure function of
+    its arguments, so a worker process may compute it, :mod:`brakegen.codegen.pipeline`)."""
+    n_shared = len(catalog.kernels) if catalog.shared_interface else 0
+    return _kernel_context(k, catalog.package, n < n_shared)
+
+
 def emit(
     kernels: list[LoweredKernel],
     catalog: Catalog,
     provenance: Provenance,
     template_dir: str | Path,
+    contexts: list[dict] | None = None,
 ) -> dict[str, str]:
     """Render every generated file of ``catalog`` (its kernels lowered, in catalog order);
-    returns {relative path: text}, in a fixed order."""
+    returns {relative path: text}, in a fixed order. ``contexts``: the kernels'
+    :func:`kernel_context` if already computed (else computed here)."""
     _check_catalog(catalog, kernels)
     env = environment(template_dir)
     package = catalog.package
-    n_shared = len(catalog.kernels) if catalog.shared_interface else 0
-    contexts = [_kernel_context(k, package, n < n_shared) for n, k in enumerate(kernels)]
+    if contexts is None:
+        contexts = [kernel_context(k, catalog, n) for n, k in enumerate(kernels)]
+    contexts = [dict(c) for c in contexts]
     for n, c in enumerate(contexts):
         c["extra"] = n >= len(catalog.kernels)  # catalog.extra_kernels: not in the KERNELS registry
         if c["extra"]:

@@ -30,11 +30,11 @@ from __future__ import annotations
 
 import keyword
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import sympy as sp
 
-from brakegen.codegen.spec import Arg, DSinc, DTanhc, Kernel, Sinc, Tanhc
+from brakegen.codegen.spec import Arg, DSinc, DTanhc, Kernel, Output, Sinc, Tanhc
 
 #: Functions the printers know how to print (anything else in an output is refused).
 ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc, Tanhc, DSinc, DTanhc)
@@ -259,9 +259,53 @@ def _temp_symbols(start: int = 0):
         k += 1
 
 
+def derivative_output_name(output: str, argument: str) -> str:
+    """The name of ∂output/∂argument among a kernel's :attr:`~brakegen.codegen.spec.Kernel.derivatives`."""
+    return f"d{output}__{argument}"
+
+
+def with_derivatives(kernel: Kernel) -> Kernel:
+    """``kernel`` with its :attr:`~brakegen.codegen.spec.Kernel.derivatives` as declared outputs
+    (``d<o>__<a>``, ∂o/∂a elementwise, after the declared outputs); unchanged without any."""
+    if not kernel.derivatives:
+        return kernel
+    where = f"kernel {kernel.name!r}"
+    args = {a.symbol: a for a in kernel.args}
+    if len(set(kernel.derivatives)) != len(kernel.derivatives):
+        raise LoweringError(f"{where}: an argument is listed twice in derivatives")
+    for s in kernel.derivatives:
+        if s not in args:
+            raise LoweringError(f"{where}: derivatives by {s}, which is not a declared argument")
+    outputs = list(kernel.outputs)
+    for o in kernel.outputs:
+        for s in kernel.derivatives:
+            a = args[s]
+            doc = f"d {o.name}/d {a.name}, per {a.unit if a.unit != '-' else 'unit'}"
+            outputs.append(Output(derivative_output_name(o.name, a.name), doc, o.expr.diff(s), shape=o.dims))
+    names = [o.name for o in outputs]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        raise LoweringError(f"{where}: derivative output names clash with declared ones: {', '.join(clash)}")
+    return replace(kernel, outputs=tuple(outputs), derivatives=())
+
+
+def _check_derived(where: str, exprs) -> None:
+    """The derivatives, as lowered, hold only functions the printers know (a derivative SymPy
+    cannot take stays an unevaluated Derivative, refused here, after the CSE: cheap)."""
+    for e in exprs:
+        for node in sp.preorder_traversal(e):
+            if isinstance(node, (sp.Derivative, sp.Subs, sp.Piecewise, sp.Integral)):
+                raise LoweringError(f"{where}: a derivative contains an unevaluated {type(node).__name__}")
+            if isinstance(node, sp.Function) and not isinstance(node, ALLOWED_FUNCTIONS):
+                raise LoweringError(f"{where}: a derivative holds function {node.func}, which has no printer")
+
+
 def lower(kernel: Kernel) -> LoweredKernel:
-    """Validate, rename, CSE, expand small powers and count operations (see the module docstring)."""
+    """Validate, differentiate (:func:`with_derivatives`), rename, CSE, expand small powers and
+    count operations (see the module docstring)."""
     validate(kernel)
+    derived = bool(kernel.derivatives)
+    kernel = with_derivatives(kernel)
     symbols = tuple(sp.Symbol(a.name, real=True) for a in kernel.args)
     rename = {a.symbol: s for a, s in zip(kernel.args, symbols)}
 
@@ -280,6 +324,8 @@ def lower(kernel: Kernel) -> LoweredKernel:
         flat, symbols=_temp_symbols(), optimizations=_CSE_CHOICES[kernel.cse], order="canonical", list=True
     )
     temporaries, reduced = _name_power_bases(replacements, reduced)
+    if derived:
+        _check_derived(f"kernel {kernel.name!r}", [e for _, e in temporaries] + list(reduced))
 
     elements: list[list[sp.Expr]] = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
     it = iter(reduced)

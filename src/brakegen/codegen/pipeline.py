@@ -11,6 +11,8 @@ package is adding a catalog to that list), and ``templates/`` next to it.
 from __future__ import annotations
 
 import importlib
+import multiprocessing
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,7 +93,7 @@ def generate(
         catalogs = list(catalog)
     t1 = time.perf_counter()
     seconds["derive"] = t1 - t0
-    lowered_per = [[lower(k) for k in c.all_kernels] for c in catalogs]
+    lowered_per, contexts_per = _lower_all(catalogs)
     t2 = time.perf_counter()
     seconds["lower"] = t2 - t1
     _check_distinct(catalogs, lowered_per)
@@ -101,8 +103,8 @@ def generate(
     derivation_names = tuple(n for n in sources if n.startswith("derivations/") and not n.endswith("__init__.py"))
     provenance = emit_stage.Provenance(derivations=derivation_names)
     files: dict[str, str] = {}
-    for c, lowered in zip(catalogs, lowered_per):
-        for name, text in emit_stage.emit(lowered, c, provenance, template_dir).items():
+    for c, lowered, contexts in zip(catalogs, lowered_per, contexts_per):
+        for name, text in emit_stage.emit(lowered, c, provenance, template_dir, contexts).items():
             if name in files:
                 raise emit_stage.EmitError(f"package {c.package!r}: {name} is written by another catalog too")
             files[name] = text
@@ -112,6 +114,49 @@ def generate(
     )
     seconds["emit"] = time.perf_counter() - t2
     return Generation(files=files, kernels=every, seconds=seconds)
+
+
+#: Worker processes of the lower stage (lowering and printing each kernel is independent of the
+#: others; results are joined in catalog order, so the output does not depend on the number).
+WORKERS = 2
+
+# The kernels of the generation being lowered, for forked workers (inherited, not pickled).
+_JOBS: list[tuple[Catalog, int]] = []
+
+
+def _lower_job(index: int) -> tuple[LoweredKernel, dict]:
+    catalog, n = _JOBS[index]
+    k = lower(catalog.all_kernels[n])
+    return k, emit_stage.kernel_context(k, catalog, n)
+
+
+def _lower_all(catalogs: list[Catalog]) -> tuple[list[list[LoweredKernel]], list[list[dict]]]:
+    """Every kernel lowered, with its printed template context, per catalog in order: in
+    :data:`WORKERS` forked processes (each kernel one task, the results in task order), or in
+    this process where ``fork`` is unavailable."""
+    global _JOBS
+    jobs = [(c, n) for c in catalogs for n in range(len(c.all_kernels))]
+    workers = min(WORKERS, os.cpu_count() or 1, len(jobs))
+    if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
+        _JOBS = jobs
+        try:
+            with multiprocessing.get_context("fork").Pool(workers) as pool:
+                results = pool.map(_lower_job, range(len(jobs)), chunksize=1)
+        finally:
+            _JOBS = []
+    else:
+        _JOBS = jobs
+        try:
+            results = [_lower_job(i) for i in range(len(jobs))]
+        finally:
+            _JOBS = []
+    out_k: list[list[LoweredKernel]] = [[] for _ in catalogs]
+    out_c: list[list[dict]] = [[] for _ in catalogs]
+    where = {id(c): i for i, c in enumerate(catalogs)}
+    for (c, _), (k, context) in zip(jobs, results):
+        out_k[where[id(c)]].append(k)
+        out_c[where[id(c)]].append(context)
+    return out_k, out_c
 
 
 def _check_distinct(catalogs: list[Catalog], lowered_per: list[list[LoweredKernel]]) -> None:

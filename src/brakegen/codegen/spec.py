@@ -195,7 +195,14 @@ class Kernel:
     ``cse``: the pre-optimisations of the joint CSE (:mod:`brakegen.codegen.lower`), ``"basic"``
     (the default: SymPy's factor-terms and negation passes, fewest operations) or ``"none"``
     (the common subexpressions as they stand: about 3x faster to lower for large derivative
-    kernels, ~15 % more operations).
+    kernels, 15–50 % more operations).
+
+    ``derivatives`` (optional): symbols of declared arguments to differentiate every output by.
+    Lowering then appends, after the declared outputs, for each output ``o`` and each of these
+    arguments ``a`` (in that order) the output ``d<o>__<a's name>`` of ``o``'s shape: the
+    elementwise ∂o/∂a (SymPy's ``diff``), in the same joint CSE as the values. Done at lowering
+    (not in the derivation) so that the differentiation runs where the kernels are lowered, in
+    parallel (:mod:`brakegen.codegen.pipeline`).
     """
 
     name: str
@@ -204,6 +211,7 @@ class Kernel:
     outputs: tuple[Output, ...]
     key: tuple[tuple[str, str], ...] = field(default=())
     cse: str = "basic"
+    derivatives: tuple[sp.Symbol, ...] = field(default=())
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,11 @@ linear estimate far outside its range says nothing.
 
 Paper basis: generated derivative kernels of M, K, A, B and the chain rule to the keys
 (lambda1, lambda3 by implicit differentiation of the characteristic equation). Ritz basis: the
-exact chain from the keys to the assembler's design values, and the derivative of the assembled
-whole-brake matrices along it by a fourth-order central difference of the batched assembler
-(relative step 1e-4; brakegen.sensitivity.ritz). Both: the implicit function theorem on the
+exact chain from the keys to the assembler's design values, and the derivatives of the assembled
+whole-brake matrices along it from the generated derivative kernels of the blocks
+(brakegen_block_derivatives; lambda1, lambda3 and the shape coefficients by implicit
+differentiation; brakegen.sensitivity.ritz); the support springs are keys too
+(leading.supports.start.radial, ..., N/m). Both: the implicit function theorem on the
 onset (undamped: the discriminant of the merging pair; damped: Re s = 0). Units: per unit of the key as written in the file (per degree for start and
 arc; Hz per unit for the frequency). An onset at mu = 0 (unstable already) has no derivative
 and is listed with a note. --wrt KEY,...: only these keys (default: drum.*, shoe.*, both shoes'
