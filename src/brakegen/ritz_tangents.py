@@ -35,8 +35,7 @@ import brakegen_block_derivatives as bd
 import brakegen_blocks
 from brakegen.errors import InputError
 from brakegen.layout import SHOES, DofLayout
-from brakegen.ritz_assembly import (KEYS, Designs, _arguments, _factor_arguments, _plan, _tables,
-                                    coordinate_type)
+from brakegen.ritz_assembly import KEYS, Designs, _arguments, _factor_arguments, _plan, _tables
 from brakegen.ritz_quadrature import FRICTION_AT, _check_supports
 
 #: Support spring keys of a direction: ``supports.<shoe>.<start|end>.<radial|tangential>`` (N/m).
@@ -171,7 +170,7 @@ def _factor_tangents(kind, rows, coord, arc, dcoord, darc, arcs=None, orders=Non
     return out
 
 
-def _factored(plan, coord, arc, drum, dcoord, darc, ddrum, K: int, flat: dict) -> None:
+def _factored(plan, coord, arc, drum, dcoord, darc, K: int, flat: dict) -> None:
     """The tangents of :func:`brakegen.ritz_assembly._factored`'s entries, into ``flat``
     ((n·n, K) per matrix), by the product rule."""
     n_drum, n_atoms = plan.coords.size, 2 * plan.orders.size
@@ -285,7 +284,7 @@ def tangents(designs: Designs, layout: DofLayout, directions: Mapping[str, objec
         if p:
             flat[name][plan.scatter[name]] = np.concatenate(p)
     if plan.factored is not None:
-        _factored(plan.factored, coord, arc, drum, dcoord, darc, ddrum, K, flat)
+        _factored(plan.factored, coord, arc, drum, dcoord, darc, K, flat)
     extensible = layout.drum == "extensible"
     m_parts, k_parts = [], []
     for call in plan.circles:
