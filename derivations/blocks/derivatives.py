@@ -17,8 +17,9 @@ How λ1, λ3, c move with the arc (implicit differentiation of the characteristi
 how the shared values move with their λ and the arc is the caller's chain rule
 (:mod:`brakegen.ritz_tangents`); so the kernels stay the closed forms' own derivatives.
 
-The derivatives are SymPy's of the same closed forms, lowered with ONE joint CSE per kernel over
-values and derivatives (the derivatives reuse the values' sin, cos, tanh, Sinc and Tanhc).
+The derivatives are those of the same closed forms, taken by the lower stage on the kernel's CSE'd
+value program (forward mode; ``Kernel.derivatives``): one program per kernel for values and
+derivatives (the derivatives reuse the values' sin, cos, tanh, Sinc and Tanhc).
 ``Sinc`` differentiates to :class:`~brakegen.codegen.spec.DSinc` and ``Tanhc`` to
 :class:`~brakegen.codegen.spec.DTanhc`, both printed as helpers that are exact at 0 (series
 below a threshold, quotient above): the derivatives stay finite and accurate at the

@@ -708,119 +708,119 @@ SIGNATURES = {
 
 #: Operations per point (sympy.count_ops): after CSE, and of the closed forms as derived.
 OPERATION_COUNTS = {
-    "derivatives_arc_flexural_symmetric__flexural_symmetric__radial": {"emitted": 618, "derived": 6953},
-    "derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial": {"emitted": 429, "derived": 3065},
-    "derivatives_arc_flexural_symmetric__rigid_x__radial": {"emitted": 129, "derived": 767},
-    "derivatives_arc_flexural_symmetric__rigid_y__radial": {"emitted": 167, "derived": 814},
+    "derivatives_arc_flexural_symmetric__flexural_symmetric__radial": {"emitted": 630, "derived": 1708},
+    "derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial": {"emitted": 400, "derived": 834},
+    "derivatives_arc_flexural_symmetric__rigid_x__radial": {"emitted": 168, "derived": 319},
+    "derivatives_arc_flexural_symmetric__rigid_y__radial": {"emitted": 158, "derived": 285},
     "derivatives_arc_flexural_symmetric__rigid_rotation__radial": {"emitted": 0, "derived": 0},
-    "derivatives_arc_flexural_symmetric__ring_sin__radial": {"emitted": 265, "derived": 1730},
-    "derivatives_arc_flexural_symmetric__ring_cos__radial": {"emitted": 275, "derived": 1731},
-    "derivatives_arc_flexural_symmetric__breathing__radial": {"emitted": 32, "derived": 50},
-    "derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial": {"emitted": 653, "derived": 3927},
-    "derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial": {"emitted": 763, "derived": 8785},
-    "derivatives_arc_flexural_antisymmetric__rigid_x__radial": {"emitted": 232, "derived": 1086},
-    "derivatives_arc_flexural_antisymmetric__rigid_y__radial": {"emitted": 176, "derived": 931},
+    "derivatives_arc_flexural_symmetric__ring_sin__radial": {"emitted": 263, "derived": 505},
+    "derivatives_arc_flexural_symmetric__ring_cos__radial": {"emitted": 250, "derived": 467},
+    "derivatives_arc_flexural_symmetric__breathing__radial": {"emitted": 38, "derived": 50},
+    "derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial": {"emitted": 525, "derived": 1036},
+    "derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial": {"emitted": 785, "derived": 2073},
+    "derivatives_arc_flexural_antisymmetric__rigid_x__radial": {"emitted": 210, "derived": 379},
+    "derivatives_arc_flexural_antisymmetric__rigid_y__radial": {"emitted": 219, "derived": 411},
     "derivatives_arc_flexural_antisymmetric__rigid_rotation__radial": {"emitted": 0, "derived": 0},
-    "derivatives_arc_flexural_antisymmetric__ring_sin__radial": {"emitted": 502, "derived": 2275},
-    "derivatives_arc_flexural_antisymmetric__ring_cos__radial": {"emitted": 486, "derived": 2280},
-    "derivatives_arc_flexural_antisymmetric__breathing__radial": {"emitted": 25, "derived": 51},
-    "derivatives_arc_rigid_x__flexural_symmetric__radial": {"emitted": 129, "derived": 767},
-    "derivatives_arc_rigid_x__flexural_antisymmetric__radial": {"emitted": 77, "derived": 179},
-    "derivatives_arc_rigid_x__rigid_x": {"emitted": 18, "derived": 27},
-    "derivatives_arc_rigid_x__rigid_y": {"emitted": 8, "derived": 10},
+    "derivatives_arc_flexural_antisymmetric__ring_sin__radial": {"emitted": 392, "derived": 773},
+    "derivatives_arc_flexural_antisymmetric__ring_cos__radial": {"emitted": 399, "derived": 778},
+    "derivatives_arc_flexural_antisymmetric__breathing__radial": {"emitted": 29, "derived": 43},
+    "derivatives_arc_rigid_x__flexural_symmetric__radial": {"emitted": 168, "derived": 319},
+    "derivatives_arc_rigid_x__flexural_antisymmetric__radial": {"emitted": 103, "derived": 165},
+    "derivatives_arc_rigid_x__rigid_x": {"emitted": 23, "derived": 27},
+    "derivatives_arc_rigid_x__rigid_y": {"emitted": 10, "derived": 10},
     "derivatives_arc_rigid_x__rigid_rotation": {"emitted": 0, "derived": 0},
-    "derivatives_arc_rigid_x__ring_sin": {"emitted": 49, "derived": 199},
-    "derivatives_arc_rigid_x__ring_cos": {"emitted": 47, "derived": 197},
+    "derivatives_arc_rigid_x__ring_sin": {"emitted": 61, "derived": 102},
+    "derivatives_arc_rigid_x__ring_cos": {"emitted": 59, "derived": 101},
     "derivatives_arc_rigid_x__breathing": {"emitted": 4, "derived": 4},
-    "derivatives_arc_rigid_y__flexural_symmetric__radial": {"emitted": 77, "derived": 175},
-    "derivatives_arc_rigid_y__flexural_antisymmetric__radial": {"emitted": 176, "derived": 931},
-    "derivatives_arc_rigid_y__rigid_x": {"emitted": 9, "derived": 11},
-    "derivatives_arc_rigid_y__rigid_y": {"emitted": 17, "derived": 26},
-    "derivatives_arc_rigid_y__rigid_rotation": {"emitted": 14, "derived": 27},
-    "derivatives_arc_rigid_y__ring_sin": {"emitted": 47, "derived": 197},
-    "derivatives_arc_rigid_y__ring_cos": {"emitted": 51, "derived": 201},
+    "derivatives_arc_rigid_y__flexural_symmetric__radial": {"emitted": 102, "derived": 161},
+    "derivatives_arc_rigid_y__flexural_antisymmetric__radial": {"emitted": 219, "derived": 411},
+    "derivatives_arc_rigid_y__rigid_x": {"emitted": 11, "derived": 11},
+    "derivatives_arc_rigid_y__rigid_y": {"emitted": 22, "derived": 26},
+    "derivatives_arc_rigid_y__rigid_rotation": {"emitted": 19, "derived": 27},
+    "derivatives_arc_rigid_y__ring_sin": {"emitted": 59, "derived": 101},
+    "derivatives_arc_rigid_y__ring_cos": {"emitted": 63, "derived": 104},
     "derivatives_arc_rigid_y__breathing": {"emitted": 4, "derived": 4},
-    "derivatives_arc_rigid_rotation__flexural_symmetric__radial": {"emitted": 69, "derived": 148},
+    "derivatives_arc_rigid_rotation__flexural_symmetric__radial": {"emitted": 50, "derived": 80},
     "derivatives_arc_rigid_rotation__flexural_antisymmetric__radial": {"emitted": 0, "derived": 0},
-    "derivatives_arc_rigid_rotation__rigid_x": {"emitted": 13, "derived": 22},
-    "derivatives_arc_rigid_rotation__rigid_y": {"emitted": 14, "derived": 27},
-    "derivatives_arc_rigid_rotation__rigid_rotation": {"emitted": 12, "derived": 22},
-    "derivatives_arc_rigid_rotation__ring_sin": {"emitted": 27, "derived": 86},
-    "derivatives_arc_rigid_rotation__ring_cos": {"emitted": 28, "derived": 87},
-    "derivatives_arc_rigid_rotation__breathing": {"emitted": 7, "derived": 10},
-    "derivatives_arc_ring_sin__flexural_symmetric__radial": {"emitted": 207, "derived": 1564},
-    "derivatives_arc_ring_sin__flexural_antisymmetric__radial": {"emitted": 258, "derived": 1597},
-    "derivatives_arc_ring_sin__rigid_x": {"emitted": 80, "derived": 512},
-    "derivatives_arc_ring_sin__rigid_y": {"emitted": 88, "derived": 513},
+    "derivatives_arc_rigid_rotation__rigid_x": {"emitted": 12, "derived": 15},
+    "derivatives_arc_rigid_rotation__rigid_y": {"emitted": 19, "derived": 27},
+    "derivatives_arc_rigid_rotation__rigid_rotation": {"emitted": 16, "derived": 22},
+    "derivatives_arc_rigid_rotation__ring_sin": {"emitted": 29, "derived": 46},
+    "derivatives_arc_rigid_rotation__ring_cos": {"emitted": 30, "derived": 47},
+    "derivatives_arc_rigid_rotation__breathing": {"emitted": 6, "derived": 7},
+    "derivatives_arc_ring_sin__flexural_symmetric__radial": {"emitted": 198, "derived": 417},
+    "derivatives_arc_ring_sin__flexural_antisymmetric__radial": {"emitted": 217, "derived": 452},
+    "derivatives_arc_ring_sin__rigid_x": {"emitted": 80, "derived": 163},
+    "derivatives_arc_ring_sin__rigid_y": {"emitted": 87, "derived": 178},
     "derivatives_arc_ring_sin__rigid_rotation": {"emitted": 0, "derived": 0},
-    "derivatives_arc_ring_sin__ring_sin": {"emitted": 261, "derived": 1759},
-    "derivatives_arc_ring_sin__ring_cos": {"emitted": 225, "derived": 1756},
-    "derivatives_arc_ring_sin__breathing": {"emitted": 70, "derived": 184},
-    "derivatives_arc_ring_cos__flexural_symmetric__radial": {"emitted": 202, "derived": 1565},
-    "derivatives_arc_ring_cos__flexural_antisymmetric__radial": {"emitted": 211, "derived": 1603},
-    "derivatives_arc_ring_cos__rigid_x": {"emitted": 75, "derived": 513},
-    "derivatives_arc_ring_cos__rigid_y": {"emitted": 79, "derived": 517},
+    "derivatives_arc_ring_sin__ring_sin": {"emitted": 219, "derived": 475},
+    "derivatives_arc_ring_sin__ring_cos": {"emitted": 198, "derived": 457},
+    "derivatives_arc_ring_sin__breathing": {"emitted": 70, "derived": 106},
+    "derivatives_arc_ring_cos__flexural_symmetric__radial": {"emitted": 197, "derived": 413},
+    "derivatives_arc_ring_cos__flexural_antisymmetric__radial": {"emitted": 207, "derived": 427},
+    "derivatives_arc_ring_cos__rigid_x": {"emitted": 79, "derived": 162},
+    "derivatives_arc_ring_cos__rigid_y": {"emitted": 84, "derived": 166},
     "derivatives_arc_ring_cos__rigid_rotation": {"emitted": 0, "derived": 0},
-    "derivatives_arc_ring_cos__ring_sin": {"emitted": 181, "derived": 1761},
-    "derivatives_arc_ring_cos__ring_cos": {"emitted": 228, "derived": 1759},
-    "derivatives_arc_ring_cos__breathing": {"emitted": 60, "derived": 188},
-    "derivatives_arc_breathing__flexural_symmetric__radial": {"emitted": 32, "derived": 50},
+    "derivatives_arc_ring_cos__ring_sin": {"emitted": 183, "derived": 405},
+    "derivatives_arc_ring_cos__ring_cos": {"emitted": 185, "derived": 400},
+    "derivatives_arc_ring_cos__breathing": {"emitted": 65, "derived": 100},
+    "derivatives_arc_breathing__flexural_symmetric__radial": {"emitted": 38, "derived": 50},
     "derivatives_arc_breathing__flexural_antisymmetric__radial": {"emitted": 0, "derived": 0},
     "derivatives_arc_breathing__rigid_x": {"emitted": 4, "derived": 4},
     "derivatives_arc_breathing__rigid_y": {"emitted": 0, "derived": 0},
     "derivatives_arc_breathing__rigid_rotation": {"emitted": 0, "derived": 0},
-    "derivatives_arc_breathing__ring_sin": {"emitted": 19, "derived": 33},
-    "derivatives_arc_breathing__ring_cos": {"emitted": 18, "derived": 32},
+    "derivatives_arc_breathing__ring_sin": {"emitted": 26, "derived": 33},
+    "derivatives_arc_breathing__ring_cos": {"emitted": 25, "derived": 32},
     "derivatives_arc_breathing__breathing": {"emitted": 3, "derived": 3},
-    "derivatives_arc_flexural_symmetric__flexural_symmetric__paper": {"emitted": 612, "derived": 7651},
-    "derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper": {"emitted": 426, "derived": 3231},
-    "derivatives_arc_flexural_symmetric__rigid_x__paper": {"emitted": 150, "derived": 755},
-    "derivatives_arc_flexural_symmetric__rigid_y__paper": {"emitted": 124, "derived": 798},
-    "derivatives_arc_flexural_symmetric__rigid_rotation__paper": {"emitted": 51, "derived": 130},
-    "derivatives_arc_flexural_symmetric__ring_sin__paper": {"emitted": 246, "derived": 1686},
-    "derivatives_arc_flexural_symmetric__ring_cos__paper": {"emitted": 258, "derived": 1688},
-    "derivatives_arc_flexural_symmetric__breathing__paper": {"emitted": 102, "derived": 254},
-    "derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper": {"emitted": 476, "derived": 3228},
-    "derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper": {"emitted": 647, "derived": 9126},
-    "derivatives_arc_flexural_antisymmetric__rigid_x__paper": {"emitted": 132, "derived": 826},
-    "derivatives_arc_flexural_antisymmetric__rigid_y__paper": {"emitted": 154, "derived": 779},
+    "derivatives_arc_flexural_symmetric__flexural_symmetric__paper": {"emitted": 650, "derived": 1670},
+    "derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper": {"emitted": 385, "derived": 905},
+    "derivatives_arc_flexural_symmetric__rigid_x__paper": {"emitted": 155, "derived": 281},
+    "derivatives_arc_flexural_symmetric__rigid_y__paper": {"emitted": 164, "derived": 309},
+    "derivatives_arc_flexural_symmetric__rigid_rotation__paper": {"emitted": 60, "derived": 116},
+    "derivatives_arc_flexural_symmetric__ring_sin__paper": {"emitted": 245, "derived": 476},
+    "derivatives_arc_flexural_symmetric__ring_cos__paper": {"emitted": 259, "derived": 491},
+    "derivatives_arc_flexural_symmetric__breathing__paper": {"emitted": 83, "derived": 122},
+    "derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper": {"emitted": 409, "derived": 910},
+    "derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper": {"emitted": 690, "derived": 1838},
+    "derivatives_arc_flexural_antisymmetric__rigid_x__paper": {"emitted": 176, "derived": 318},
+    "derivatives_arc_flexural_antisymmetric__rigid_y__paper": {"emitted": 159, "derived": 289},
     "derivatives_arc_flexural_antisymmetric__rigid_rotation__paper": {"emitted": 0, "derived": 0},
-    "derivatives_arc_flexural_antisymmetric__ring_sin__paper": {"emitted": 260, "derived": 1724},
-    "derivatives_arc_flexural_antisymmetric__ring_cos__paper": {"emitted": 279, "derived": 1723},
-    "derivatives_arc_flexural_antisymmetric__breathing__paper": {"emitted": 14, "derived": 22},
-    "derivatives_arc_rigid_x__flexural_symmetric__paper": {"emitted": 81, "derived": 205},
-    "derivatives_arc_rigid_x__flexural_antisymmetric__paper": {"emitted": 132, "derived": 826},
-    "derivatives_arc_rigid_y__flexural_symmetric__paper": {"emitted": 124, "derived": 798},
-    "derivatives_arc_rigid_y__flexural_antisymmetric__paper": {"emitted": 84, "derived": 213},
-    "derivatives_arc_rigid_rotation__flexural_symmetric__paper": {"emitted": 51, "derived": 130},
-    "derivatives_arc_rigid_rotation__flexural_antisymmetric__paper": {"emitted": 25, "derived": 60},
-    "derivatives_arc_ring_sin__flexural_symmetric__paper": {"emitted": 258, "derived": 1797},
-    "derivatives_arc_ring_sin__flexural_antisymmetric__paper": {"emitted": 296, "derived": 1836},
-    "derivatives_arc_ring_cos__flexural_symmetric__paper": {"emitted": 273, "derived": 1799},
-    "derivatives_arc_ring_cos__flexural_antisymmetric__paper": {"emitted": 246, "derived": 1842},
+    "derivatives_arc_flexural_antisymmetric__ring_sin__paper": {"emitted": 259, "derived": 514},
+    "derivatives_arc_flexural_antisymmetric__ring_cos__paper": {"emitted": 277, "derived": 554},
+    "derivatives_arc_flexural_antisymmetric__breathing__paper": {"emitted": 17, "derived": 22},
+    "derivatives_arc_rigid_x__flexural_symmetric__paper": {"emitted": 112, "derived": 191},
+    "derivatives_arc_rigid_x__flexural_antisymmetric__paper": {"emitted": 176, "derived": 318},
+    "derivatives_arc_rigid_y__flexural_symmetric__paper": {"emitted": 164, "derived": 309},
+    "derivatives_arc_rigid_y__flexural_antisymmetric__paper": {"emitted": 112, "derived": 198},
+    "derivatives_arc_rigid_rotation__flexural_symmetric__paper": {"emitted": 60, "derived": 116},
+    "derivatives_arc_rigid_rotation__flexural_antisymmetric__paper": {"emitted": 23, "derived": 35},
+    "derivatives_arc_ring_sin__flexural_symmetric__paper": {"emitted": 214, "derived": 462},
+    "derivatives_arc_ring_sin__flexural_antisymmetric__paper": {"emitted": 237, "derived": 502},
+    "derivatives_arc_ring_cos__flexural_symmetric__paper": {"emitted": 223, "derived": 450},
+    "derivatives_arc_ring_cos__flexural_antisymmetric__paper": {"emitted": 219, "derived": 488},
     "derivatives_arc_breathing__flexural_symmetric__paper": {"emitted": 0, "derived": 0},
-    "derivatives_arc_breathing__flexural_antisymmetric__paper": {"emitted": 14, "derived": 22},
-    "derivatives_circle_ring_sin": {"emitted": 74, "derived": 191},
-    "derivatives_circle_ring_cos": {"emitted": 70, "derived": 187},
-    "derivatives_circle_breathing": {"emitted": 16, "derived": 29},
-    "derivatives_end_flexural_symmetric__radial": {"emitted": 36, "derived": 116},
-    "derivatives_end_flexural_antisymmetric__radial": {"emitted": 68, "derived": 232},
-    "derivatives_end_rigid_x": {"emitted": 4, "derived": 12},
-    "derivatives_end_rigid_y": {"emitted": 4, "derived": 12},
+    "derivatives_arc_breathing__flexural_antisymmetric__paper": {"emitted": 17, "derived": 22},
+    "derivatives_circle_ring_sin": {"emitted": 99, "derived": 179},
+    "derivatives_circle_ring_cos": {"emitted": 95, "derived": 175},
+    "derivatives_circle_breathing": {"emitted": 19, "derived": 20},
+    "derivatives_end_flexural_symmetric__radial": {"emitted": 42, "derived": 67},
+    "derivatives_end_flexural_antisymmetric__radial": {"emitted": 75, "derived": 128},
+    "derivatives_end_rigid_x": {"emitted": 6, "derived": 8},
+    "derivatives_end_rigid_y": {"emitted": 6, "derived": 8},
     "derivatives_end_rigid_rotation": {"emitted": 0, "derived": 0},
-    "derivatives_end_flexural_symmetric__paper": {"emitted": 31, "derived": 117},
-    "derivatives_end_flexural_antisymmetric__paper": {"emitted": 32, "derived": 136},
-    "derivatives_arc_trig_integral": {"emitted": 20, "derived": 61},
-    "derivatives_drum_weights_ring_sin": {"emitted": 21, "derived": 26},
-    "derivatives_drum_weights_ring_cos": {"emitted": 20, "derived": 26},
+    "derivatives_end_flexural_symmetric__paper": {"emitted": 40, "derived": 67},
+    "derivatives_end_flexural_antisymmetric__paper": {"emitted": 40, "derived": 76},
+    "derivatives_arc_trig_integral": {"emitted": 24, "derived": 34},
+    "derivatives_drum_weights_ring_sin": {"emitted": 19, "derived": 22},
+    "derivatives_drum_weights_ring_cos": {"emitted": 18, "derived": 21},
     "derivatives_drum_weights_breathing": {"emitted": 1, "derived": 1},
-    "derivatives_moment_flexural_symmetric__radial": {"emitted": 402, "derived": 1817},
-    "derivatives_moment_flexural_antisymmetric__radial": {"emitted": 525, "derived": 2283},
-    "derivatives_moment_rigid_x": {"emitted": 42, "derived": 212},
-    "derivatives_moment_rigid_y": {"emitted": 49, "derived": 222},
-    "derivatives_moment_rigid_rotation": {"emitted": 43, "derived": 132},
-    "derivatives_moment_flexural_symmetric__paper": {"emitted": 430, "derived": 1773},
-    "derivatives_moment_flexural_antisymmetric__paper": {"emitted": 407, "derived": 1799},
+    "derivatives_moment_flexural_symmetric__radial": {"emitted": 336, "derived": 594},
+    "derivatives_moment_flexural_antisymmetric__radial": {"emitted": 430, "derived": 744},
+    "derivatives_moment_rigid_x": {"emitted": 54, "derived": 96},
+    "derivatives_moment_rigid_y": {"emitted": 63, "derived": 106},
+    "derivatives_moment_rigid_rotation": {"emitted": 30, "derived": 55},
+    "derivatives_moment_flexural_symmetric__paper": {"emitted": 347, "derived": 666},
+    "derivatives_moment_flexural_antisymmetric__paper": {"emitted": 350, "derived": 621},
 }
 
 
@@ -1001,7 +1001,7 @@ def derivatives_arc_flexural_symmetric__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 618 after common-subexpression elimination (6953 as derived).
+    Operations per point: 630 after common-subexpression elimination (1708 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, E, inertia, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__flexural_symmetric__radial, arrays, shape)
@@ -1022,227 +1022,248 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__radial(
     c_j,
     shape,
 ):
-    t0 = lam3_i + lam3_j
-    t1 = (1.0/t0)
-    t2 = half_arc*lam3_i
-    t3 = numpy.tanh(t2)
-    t4 = half_arc*lam3_j
-    t5 = numpy.tanh(t4)
-    t6 = t3 + t5
-    t7 = t1*t6
-    t8 = half_arc*(lam3_i - lam3_j)
-    t9 = tanhc(t8)
-    t10 = -t3*t5 + 1
-    t11 = t10*t9
-    t12 = half_arc*t11
-    t13 = -t12 + t7
-    t14 = (1.0/lam3_i)
-    t15 = (1.0/lam3_j)
-    t16 = t14*t15
-    t17 = c_i*c_j
-    t18 = half_arc*(lam1_i - lam1_j)
-    t19 = sinc(t18)
-    t20 = half_arc*t19
-    t21 = lam1_i + lam1_j
-    t22 = (1.0/t21)
-    t23 = half_arc*lam1_i
-    t24 = numpy.sin(t23)
-    t25 = half_arc*lam1_j
-    t26 = numpy.cos(t25)
-    t27 = numpy.sin(t25)
-    t28 = numpy.cos(t23)
-    t29 = t24*t26 + t27*t28
-    t30 = t22*t29
-    t31 = t20 - t30
-    t32 = (1.0/lam1_i)
-    t33 = (1.0/lam1_j)
-    t34 = t32*t33
-    t35 = t31*t34
-    t36 = (lam1_i*lam1_i)
-    t37 = (lam3_j*lam3_j)
-    t38 = t36 + t37
-    t39 = (1.0/t38)
-    t40 = c_i*t39
-    t41 = 2*t28
-    t42 = t41*t5
-    t43 = -lam1_i*t42 + 2*lam3_j*t24
-    t44 = t15*t32
-    t45 = t43*t44
-    t46 = (lam1_j*lam1_j)
-    t47 = (lam3_i*lam3_i)
-    t48 = t46 + t47
-    t49 = (1.0/t48)
-    t50 = c_j*t49
-    t51 = 2*t26
-    t52 = t3*t51
-    t53 = -lam1_j*t52 + 2*lam3_i*t27
-    t54 = t14*t33
-    t55 = t53*t54
-    t56 = t20 + t30
-    t57 = c_j*t56
-    t58 = c_i*t57
-    t59 = 2*t24
-    t60 = lam1_i*t59
-    t61 = lam3_j*t42 + t60
-    t62 = t39*t61
-    t63 = c_i*t62
-    t64 = 2*t27
-    t65 = lam1_j*t64
-    t66 = lam3_i*t52 + t65
-    t67 = t49*t66
-    t68 = c_j*t67
-    t69 = t12 + t7
-    t70 = t58 + t63 + t68 + t69
-    t71 = t13*t16 + t17*t35 + t40*t45 + t50*t55 + t70
-    t72 = area*t71
-    t73 = rho*t72
-    t74 = (1.0/(radius*radius*radius))
-    t75 = t47*t69
-    t76 = t37*t69
-    t77 = t37*t63
-    t78 = t47*t68
-    t79 = t36*t58
-    t80 = t36*t63
-    t81 = t46*t68
-    t82 = -t36*t77 + t37*t75 - t46*t58 - t46*t78 + t46*t79 + t70 + t75 + t76 + t77 + t78 - t79 - t80 - t81
-    t83 = t74*t82
-    t84 = inertia*t83
-    t85 = 1 - (t3*t3)
-    t86 = lam3_i*t85
-    t87 = 1 - (t5*t5)
-    t88 = lam3_j*t87
-    t89 = t1*(t86 + t88)
-    t90 = t10*dtanhc(t8)
-    t91 = half_arc*t9*(-t3*t88 - t5*t86) + t11 + t8*t90
-    t92 = t24*t27
-    t93 = t22*(lam1_i*t26*t28 - lam1_i*t92 + lam1_j*t26*t28 - lam1_j*t92)
-    t94 = dsinc(t18)
-    t95 = t18*t94 + t19
-    t96 = t17*t34
-    t97 = lam1_i*t41
-    t98 = t5*t59
-    t99 = t40*t44
-    t100 = lam1_j*t51
-    t101 = t3*t64
-    t102 = t50*t54
-    t103 = t17*(t93 + t95)
-    t104 = t41*t87
-    t105 = t40*(-lam3_j*t5*t60 + t104*t37 + t36*t41)
-    t106 = t51*t85
-    t107 = t50*(-lam3_i*t3*t65 + t106*t47 + t46*t51)
-    t108 = t89 + t91
-    t109 = t103 + t105 + t107 + t108
-    t110 = radius*rho
-    t111 = area*t110
-    t112 = t15*t43
-    t113 = (1.0/(t38*t38))
-    t114 = c_i*t113
-    t115 = 2*t114
-    t116 = (half_arc*half_arc)
-    t117 = t116*t94
-    t118 = t29/(t21*t21)
-    t119 = t22*(half_arc*t26*t28 - half_arc*t92)
-    t120 = t117 + t118 - t119
-    t121 = (1.0/t36)
-    t122 = t17*t31
-    t123 = 2*lam1_i
-    t124 = t114*t61
-    t125 = t123*t124
-    t126 = t23*t41 - t4*t98 + t59
-    t127 = t126*t40
-    t128 = t117 - t118 + t119
-    t129 = t128*t17
-    t130 = -t125 + t127 + t129
-    t131 = (1.0/t47)
-    t132 = t116*t90
-    t133 = -t132
-    t134 = t116*t9
-    t135 = t134*t5*t85
-    t136 = t133 + t135
-    t137 = t6/(t0*t0)
-    t138 = -t137
-    t139 = half_arc*t1
-    t140 = t139*t85
-    t141 = t138 + t140
-    t142 = t33*t53
-    t143 = (1.0/(t48*t48))
-    t144 = c_j*t143
-    t145 = 2*t144
-    t146 = t50*(t106*t2 + t52)
-    t147 = 2*lam3_i
-    t148 = t144*t66
-    t149 = t147*t148
-    t150 = t136 + t137 - t140
-    t151 = -t146 + t149 + t150
-    t152 = t57 + t62
-    t153 = t14*t53
-    t154 = (1.0/t46)
-    t155 = 2*t148
-    t156 = lam1_j*t155
-    t157 = -t101*t2 + t25*t51 + t64
-    t158 = t157*t50
-    t159 = -t120
-    t160 = t159*t17
-    t161 = -t156 + t158 + t160
-    t162 = (1.0/t37)
-    t163 = t134*t3*t87
-    t164 = t132 + t163
-    t165 = t139*t87
-    t166 = t138 + t165
-    t167 = t32*t43
-    t168 = t40*(t104*t4 + t42)
-    t169 = 2*lam3_j
-    t170 = t124*t169
-    t171 = t137 + t164 - t165
-    t172 = -t168 + t170 + t171
-    t173 = c_i*t56
-    t174 = t173 + t67
-    t175 = t108*t47
-    t176 = t105*t37
-    t177 = t107*t47
-    t178 = t103*t36
-    t179 = E*inertia
-    t180 = t179*t74
-    t181 = (lam1_i*lam1_i*lam1_i)
-    t182 = -t150
-    t183 = t182*t47
-    t184 = 2*t69
-    t185 = t146*t47
-    t186 = (lam3_i*lam3_i*lam3_i)*t155
-    t187 = t37*t62
-    t188 = t36*t57
-    t189 = 2*lam1_j
-    t190 = (lam1_j*lam1_j*lam1_j)
-    t191 = -t171
-    t192 = t191*t47
-    t193 = t168*t37
-    t194 = 2*(lam3_j*lam3_j*lam3_j)*t124
-    t195 = t47*t67
-    t196 = t173*t36
+    t0 = (1.0/lam3_i)
+    t1 = -1/(lam3_i*lam3_i)
+    t2 = (1.0/lam3_j)
+    t3 = -1/(lam3_j*lam3_j)
+    t4 = numpy.tanh(half_arc*lam3_i)
+    t5 = 1 - (t4*t4)
+    t6 = lam3_i*t5
+    t7 = half_arc*t5
+    t8 = numpy.tanh(half_arc*lam3_j)
+    t9 = 1 - (t8*t8)
+    t10 = lam3_j*t9
+    t11 = half_arc*t9
+    t12 = (t4 + t8)/(lam3_i + lam3_j)
+    t13 = lam3_i + lam3_j
+    t14 = (1.0/t13)
+    t15 = t10*t14 + t14*t6
+    t16 = -(t4 + t8)/(t13*t13)
+    t17 = t14*t7 + t16
+    t18 = t11*t14 + t16
+    t19 = half_arc*(-t4*t8 + 1)*tanhc(half_arc*(lam3_i - lam3_j))
+    t20 = lam3_i - lam3_j
+    t21 = half_arc*t20
+    t22 = tanhc(t21)
+    t23 = half_arc*t22
+    t24 = t23*t8
+    t25 = t23*t4
+    t26 = -t4*t8 + 1
+    t27 = dtanhc(t21)
+    t28 = half_arc*t20*t26*t27 - t10*t25 + t22*t26 - t24*t6
+    t29 = (half_arc*half_arc)
+    t30 = t26*t27*t29
+    t31 = -t24*t7 + t30
+    t32 = -t11*t25 - t30
+    t33 = (1.0/lam1_i)
+    t34 = -1/(lam1_i*lam1_i)
+    t35 = (1.0/lam1_j)
+    t36 = -1/(lam1_j*lam1_j)
+    t37 = half_arc*sinc(half_arc*(lam1_i - lam1_j))
+    t38 = half_arc*(lam1_i - lam1_j)
+    t39 = dsinc(t38)
+    t40 = t38*t39 + sinc(t38)
+    t41 = t29*t39
+    t42 = t41
+    t43 = -t41
+    t44 = half_arc*lam1_i
+    t45 = numpy.sin(t44)
+    t46 = numpy.cos(t44)
+    t47 = lam1_i*t46
+    t48 = half_arc*t46
+    t49 = half_arc*lam1_j
+    t50 = numpy.cos(t49)
+    t51 = numpy.sin(t49)
+    t52 = -lam1_j*t51
+    t53 = -half_arc*t51
+    t54 = numpy.sin(t49)
+    t55 = lam1_j*t50
+    t56 = half_arc*t50
+    t57 = numpy.cos(t44)
+    t58 = lam1_i*t45
+    t59 = -t58
+    t60 = -half_arc*t45
+    t61 = (t45*t50 + t54*t57)/(lam1_i + lam1_j)
+    t62 = lam1_i + lam1_j
+    t63 = (1.0/t62)
+    t64 = t50*t63
+    t65 = t45*t63
+    t66 = t57*t63
+    t67 = t54*t63
+    t68 = t47*t64 + t52*t65 + t55*t66 + t59*t67
+    t69 = -(t45*t50 + t54*t57)/(t62*t62)
+    t70 = t48*t64 + t60*t67 + t69
+    t71 = t53*t65 + t56*t66 + t69
+    t72 = c_i*c_j
+    t73 = 2*t57*t8
+    t74 = 2*t8
+    t75 = 2*t57
+    t76 = t10*t75 + t59*t74
+    t77 = t60*t74
+    t78 = t11*t75
+    t79 = (lam1_i*lam1_i)
+    t80 = 2*lam1_i
+    t81 = t80
+    t82 = (lam3_j*lam3_j)
+    t83 = 2*lam3_j
+    t84 = t83
+    t85 = c_i/(t79 + t82)
+    t86 = t79 + t82
+    t87 = c_i/(t86*t86)
+    t88 = -t81*t87
+    t89 = (1.0/t86)
+    t90 = -t84*t87
+    t91 = 2*t4*t50
+    t92 = 2*t4
+    t93 = 2*t50
+    t94 = t52*t92 + t6*t93
+    t95 = t7*t93
+    t96 = t53*t92
+    t97 = (lam1_j*lam1_j)
+    t98 = 2*lam1_j
+    t99 = t98
+    t100 = (lam3_i*lam3_i)
+    t101 = 2*lam3_i
+    t102 = t101
+    t103 = c_j/(t100 + t97)
+    t104 = t100 + t97
+    t105 = c_j/(t104*t104)
+    t106 = -t102*t105
+    t107 = -t105*t99
+    t108 = (1.0/t104)
+    t109 = t72*(t37 + t61)
+    t110 = t40*t72
+    t111 = t68*t72
+    t112 = t110 + t111
+    t113 = t42*t72
+    t114 = t70*t72
+    t115 = t113 + t114
+    t116 = t37 + t61
+    t117 = c_j*t116
+    t118 = t43*t72
+    t119 = t71*t72
+    t120 = t118 + t119
+    t121 = c_i*t116
+    t122 = t85*(2*lam1_i*t45 + lam3_j*t73)
+    t123 = lam3_j*t85
+    t124 = t80*t85
+    t125 = t123*t76 + t124*t47
+    t126 = 2*t45*t85
+    t127 = lam3_j*t73 + 2*t58
+    t128 = t123*t77 + t124*t48 + t126 + t127*t88
+    t129 = t127*t89
+    t130 = t73*t85
+    t131 = t123*t78 + t127*t90 + t130
+    t132 = t103*(2*lam1_j*t54 + lam3_i*t91)
+    t133 = lam3_i*t103
+    t134 = t103*t98
+    t135 = t133*t94 + t134*t55
+    t136 = t103*t91
+    t137 = lam3_i*t91 + t54*t98
+    t138 = t106*t137 + t133*t95 + t136
+    t139 = 2*t103*t54
+    t140 = t107*t137 + t133*t96 + t134*t56 + t139
+    t141 = t108*t137
+    t142 = t12 + t19
+    t143 = t15 + t28
+    t144 = t17 + t31
+    t145 = t18 + t32
+    t146 = t109 + t122 + t132 + t142
+    t147 = t112 + t125 + t135 + t143
+    t148 = t115 + t128
+    t149 = t138 + t144
+    t150 = t117 + t129
+    t151 = t120 + t140
+    t152 = t131 + t145
+    t153 = t121 + t141
+    t154 = t100*t142
+    t155 = t100*t143
+    t156 = t100*t144 + t102*t142
+    t157 = t100*t145
+    t158 = t122*t82
+    t159 = t125*t82
+    t160 = t128*t82
+    t161 = t129*t82
+    t162 = t122*t84 + t131*t82
+    t163 = t100*t132
+    t164 = t100*t135
+    t165 = t100*t138 + t102*t132
+    t166 = t100*t140
+    t167 = t100*t141
+    t168 = t109*t79
+    t169 = t112*t79
+    t170 = t109*t81 + t115*t79
+    t171 = t117*t79
+    t172 = t120*t79
+    t173 = t121*t79
+    t174 = radius*rho
+    t175 = area*t174
+    t176 = t175*t2
+    t177 = t0*t176
+    t178 = t175*t35
+    t179 = t178*t33
+    t180 = t176*t33
+    t181 = t180*t85
+    t182 = t181*t83
+    t183 = t0*t178
+    t184 = t103*t183
+    t185 = t101*t184
+    t186 = lam1_i*t181
+    t187 = lam1_j*t184
+    t188 = t12 - t19
+    t189 = t188*t2
+    t190 = t37 - t61
+    t191 = t190*t72
+    t192 = t191*t35
+    t193 = -lam1_j*t91 + 2*lam3_i*t54
+    t194 = t103*t193
+    t195 = t194*t35
+    t196 = -lam1_i*t73 + 2*lam3_j*t45
+    t197 = t196*t85
+    t198 = t197*t2
+    t199 = t0*t189 + t0*t195 + t146 + t192*t33 + t198*t33
+    t200 = area*t199
+    t201 = t180*t196
+    t202 = t183*t193
+    t203 = t179*t190
+    t204 = (1.0/(radius*radius*radius))
+    t205 = E*inertia
+    t206 = t204*t205
+    t207 = t206*t82
+    t208 = t206*t97
+    t209 = t206*t79
+    t210 = t206*(t82 + 1)
+    t211 = t97 - 1
+    t212 = t206*t211
+    t213 = t206*(1 - t79)
+    t214 = -t206*t211
+    t215 = t163 - t168
+    t216 = -t109*t97 - t122*t79 - t132*t97 + t142*t82 + t146 + t154*t82 + t154 - t158*t79 + t158 - t163*t97 + t168*t97 + t215
+    t217 = t204*t216
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t73
+    M[...] = area*radius*rho*(t0*t103*t35*(-lam1_j*t91 + 2*lam3_i*t54) + t0*t2*(t12 - t19) + t146 + t2*t33*t85*(-lam1_i*t73 + 2*lam3_j*t45) + t33*t35*t72*(t37 - t61))
 
     K = numpy.empty(shape + ())
-    K[...] = E*t84
+    K[...] = E*inertia*(-t109*t97 - t122*t79 - t132*t97 + t142*t82 + t146 + t154*t82 + t154 - t158*t79 + t158 - t163*t97 + t163 + t168*t97 - t168)/(radius*radius*radius)
 
     A = numpy.empty(shape + ())
-    A[...] = -t70
+    A[...] = -t146
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t111*(t102*(lam3_i*t100 - t100*t86 + t101*t46) + t109 + t16*(t89 - t91) + t96*(-t93 + t95) + t99*(lam3_j*t97 + t36*t98 - t88*t97))
+    dM__half_arc[...] = t110*t179 - t111*t179 + t147*t175 + t15*t177 - t177*t28 + t182*t47 + t185*t55 - t186*t76 - t187*t94
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t73
+    dM__radius[...] = rho*t200
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t72
+    dM__rho[...] = radius*t200
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t110*t71
+    dM__area[...] = t174*t199
 
     dM__E = numpy.empty(shape + ())
     dM__E[...] = 0.0
@@ -1251,28 +1272,28 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__radial(
     dM__inertia[...] = 0.0
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t111*(-t112*t115 - t112*t121*t40 + t120*t96 - t121*t122*t33 + t130 + t99*(t23*t98 + t4*t41 - t42))
+    dM__lam1_i[...] = t113*t179 - t114*t179 - t130*t180 + t148*t175 + t175*t34*(t192 + t198) + t182*t48 - t186*t77 + t201*t88
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t111*(c_j*t14*t33*t49*(-t106*t25 + 2*t27) - t13*t131*t15 - t131*t142*t50 + t14*t15*(t136 + t141) - t142*t145 - t151)
+    dM__lam3_i[...] = t1*t175*(t189 + t195) + t106*t202 + t139*t183 + t149*t175 + t17*t177 - t177*t31 - t187*t95
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t111*(c_j*t35 + t152 + t39*t45)
+    dM__c_i[...] = c_j*t203 + t150*t175 + t201*t89
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t111*(t102*(t101*t25 + t2*t51 - t52) - t122*t154*t32 - t128*t96 - t145*t153 - t153*t154*t50 + t161)
+    dM__lam1_j[...] = t107*t202 + t118*t179 - t119*t179 - t136*t183 + t151*t175 + t175*t36*(t0*t194 + t191*t33) + t185*t56 - t187*t96
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t111*(c_i*t15*t32*t39*(-t104*t23 + 2*t24) - t115*t167 - t13*t14*t162 + t14*t15*(t164 + t166) - t162*t167*t40 - t172)
+    dM__lam3_j[...] = t126*t180 + t152*t175 + t175*t3*(t0*t188 + t197*t33) + t177*t18 - t177*t32 - t186*t78 + t201*t90
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t111*(c_i*t35 + t174 + t49*t55)
+    dM__c_j[...] = c_i*t203 + t108*t202 + t153*t175
 
     dK__half_arc = numpy.empty(shape + ())
-    dK__half_arc[...] = t180*(-t103*t46 - t105*t36 - t107*t46 + t108*t37 + t109 + t175*t37 + t175 - t176*t36 + t176 - t177*t46 + t177 + t178*t46 - t178)
+    dK__half_arc[...] = -t112*t208 - t125*t209 - t135*t208 + t143*t207 + t147*t206 + t155*t210 + t159*t213 + t164*t214 + t169*t212
 
     dK__radius = numpy.empty(shape + ())
-    dK__radius[...] = -3*t179*t82/(radius*radius*radius*radius)
+    dK__radius[...] = -3*t205*t216/(radius*radius*radius*radius)
 
     dK__rho = numpy.empty(shape + ())
     dK__rho[...] = 0.0
@@ -1281,31 +1302,31 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__radial(
     dK__area[...] = 0.0
 
     dK__E = numpy.empty(shape + ())
-    dK__E[...] = t84
+    dK__E[...] = inertia*t217
 
     dK__inertia = numpy.empty(shape + ())
-    dK__inertia[...] = E*t83
+    dK__inertia[...] = E*t217
 
     dK__lam1_i = numpy.empty(shape + ())
-    dK__lam1_i[...] = t180*(2*c_i*c_j*lam1_i*t46*t56 + c_i*c_j*t128*t36*t46 + 2*c_i*t113*t181*t37*t61 + 2*c_i*t113*t181*t61 + c_i*t126*t37*t39 - t123*t58 - t123*t63 - t123*t77 - t125*t37 - t125 - t127*t36*t37 - t127*t36 + t127 - t129*t36 - t129*t46 + t129)
+    dK__lam1_i[...] = -t115*t208 - t128*t209 + t148*t206 + t160*t213 + t170*t212 + t206*t81*(-t122 - t158)
 
     dK__lam3_i = numpy.empty(shape + ())
-    dK__lam3_i[...] = t180*(lam3_i*t184 + t132 - t135 + t141 - t146*t46 + t146 + t147*t68 + t147*t76 - t147*t81 + t149*t46 - t149 + t182*t37 + t183*t37 + t183 - t185*t46 + t185 + t186*t46 - t186)
+    dK__lam3_i[...] = -t138*t208 + t144*t207 + t149*t206 + t156*t210 + t165*t214
 
     dK__c_i = numpy.empty(shape + ())
-    dK__c_i[...] = t180*(t152 - t187*t36 + t187 + t188*t46 - t188 - t36*t62 - t46*t57)
+    dK__c_i[...] = -t117*t208 - t129*t209 + t150*t206 + t161*t213 + t171*t212
 
     dK__lam1_j = numpy.empty(shape + ())
-    dK__lam1_j[...] = t180*(2*c_i*c_j*lam1_j*t36*t56 + c_i*c_j*t159*t36*t46 + 2*c_j*t143*t190*t47*t66 + 2*c_j*t143*t190*t66 + c_j*t157*t47*t49 - t156*t47 - t156 - t158*t46*t47 - t158*t46 + t158 - t160*t36 - t160*t46 + t160 - t189*t58 - t189*t68 - t189*t78)
+    dK__lam1_j[...] = -t120*t208 - t140*t208 + t151*t206 + t166*t214 + t172*t212 + t206*t99*(-t109 - t132 - t215)
 
     dK__lam3_j = numpy.empty(shape + ())
-    dK__lam3_j[...] = t180*(lam3_j*t184 + t133 - t163 + t166 - t168*t36 + t168 + t169*t63 + t169*t75 - t169*t80 + t170*t36 - t170 + t191*t37 + t192*t37 + t192 - t193*t36 + t193 + t194*t36 - t194)
+    dK__lam3_j[...] = -t131*t209 + t145*t207 + t152*t206 + t157*t210 + t162*t213 + t206*t84*(t142 + t154)
 
     dK__c_j = numpy.empty(shape + ())
-    dK__c_j[...] = t180*(-t173*t46 + t174 - t195*t46 + t195 + t196*t46 - t196 - t46*t67)
+    dK__c_j[...] = -t121*t208 - t141*t208 + t153*t206 + t167*t214 + t173*t212
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t109
+    dA__half_arc[...] = -t147
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -1323,22 +1344,22 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__radial(
     dA__inertia[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t130
+    dA__lam1_i[...] = -t148
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = t151
+    dA__lam3_i[...] = -t149
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t152
+    dA__c_i[...] = -t150
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t161
+    dA__lam1_j[...] = -t151
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = t172
+    dA__lam3_j[...] = -t152
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t174
+    dA__c_j[...] = -t153
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -1449,7 +1470,7 @@ def derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 429 after common-subexpression elimination (3065 as derived).
+    Operations per point: 400 after common-subexpression elimination (834 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial, arrays, shape)
@@ -1467,146 +1488,142 @@ def _derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(
     c_j,
     shape,
 ):
-    t0 = half_arc*lam1_j
-    t1 = numpy.sin(t0)
-    t2 = half_arc*lam3_i
-    t3 = numpy.tanh(t2)
-    t4 = numpy.cos(t0)
-    t5 = 2*t4
-    t6 = t3*t5
-    t7 = -lam1_j*t6 + 2*lam3_i*t1
-    t8 = (1.0/lam3_i)
-    t9 = (lam1_j*lam1_j)
-    t10 = (lam3_i*lam3_i)
-    t11 = t10 + t9
-    t12 = (1.0/t11)
-    t13 = t12*t8
-    t14 = t13*t7
-    t15 = c_j*t14
-    t16 = half_arc*lam1_i
-    t17 = numpy.cos(t16)
-    t18 = 2*t17
-    t19 = lam1_i*t18
-    t20 = numpy.sin(t16)
-    t21 = half_arc*lam3_j
-    t22 = numpy.tanh(t21)
-    t23 = (1.0/t22)
-    t24 = 2*lam3_j*t20*t23 - t19
-    t25 = (1.0/lam1_i)
-    t26 = (lam1_i*lam1_i)
-    t27 = (lam3_j*lam3_j)
-    t28 = t26 + t27
-    t29 = (1.0/t28)
-    t30 = t25*t29
-    t31 = t24*t30
-    t32 = c_i*t31
-    t33 = (1.0/radius)
-    t34 = offset*t33
-    t35 = lam3_i*t34
-    t36 = c_j*t7
-    t37 = t12*t36
-    t38 = c_i*t24
-    t39 = t29*t38
-    t40 = t34*t39
-    t41 = half_arc*(lam1_i - lam1_j)
-    t42 = sinc(t41)
-    t43 = lam1_i + lam1_j
-    t44 = (1.0/t43)
-    t45 = t1*t17 + t20*t4
-    t46 = half_arc*t42 - t44*t45
-    t47 = t25*t46
-    t48 = c_j*t47
-    t49 = c_i*t48
-    t50 = c_i*c_j
-    t51 = t46*t50
-    t52 = t34*t51
-    t53 = lam3_i + lam3_j
-    t54 = (1.0/t53)
-    t55 = t23*t3
-    t56 = t55 + 1
-    t57 = -t22*t3 + 1
-    t58 = half_arc*(lam3_i - lam3_j)
-    t59 = tanhc(t58)
-    t60 = t23*t59
-    t61 = t57*t60
-    t62 = -half_arc*t61 + t54*t56
-    t63 = t62*t8
-    t64 = t33*t62
-    t65 = lam3_i*t64
-    t66 = t33*t63
-    t67 = lam1_j*t5
-    t68 = 2*t1*t3
-    t69 = 1 - (t3*t3)
-    t70 = lam3_i*t69
-    t71 = lam3_i*t67 - t67*t70 + t68*t9
-    t72 = c_j*t13
-    t73 = t71*t72
-    t74 = t12*t35
-    t75 = c_j*t74
-    t76 = 2*t20
-    t77 = (t22*t22)
-    t78 = 1 - t77
-    t79 = (1.0/t77)
-    t80 = t78*t79
-    t81 = t76*t80
-    t82 = lam3_j*t19*t23 + t26*t76 - t27*t81
-    t83 = c_i*t30
-    t84 = t82*t83
-    t85 = lam1_i*t34
-    t86 = t29*t85
-    t87 = c_i*t86
-    t88 = dsinc(t41)
-    t89 = t1*t20
-    t90 = t41*t88 + t42 - t44*(lam1_i*t17*t4 - lam1_i*t89 + lam1_j*t17*t4 - lam1_j*t89)
-    t91 = t25*t50
-    t92 = t90*t91
-    t93 = t50*t85
-    t94 = t23*t57*dtanhc(t58)
-    t95 = t3*t78
-    t96 = lam3_j*t95
-    t97 = half_arc*lam3_j*t57*t59*t78*t79 - half_arc*t60*(-t22*t70 - t96) + t54*(t23*t70 - t79*t96) - t58*t94 - t61
-    t98 = t8*t97
-    t99 = (1.0/(radius*radius))
-    t100 = offset*t99
-    t101 = lam3_i*t100
-    t102 = lam1_i*t33
-    t103 = (1.0/(t28*t28))
-    t104 = 2*t103*t38
-    t105 = (1.0/t26)
-    t106 = t105*t39
-    t107 = t104*t34
-    t108 = t105*t51
-    t109 = t16*t76 + t18*t21*t23 - t18
-    t110 = (half_arc*half_arc)
-    t111 = t110*t88
-    t112 = (1.0/(t43*t43))
-    t113 = t44*(half_arc*t17*t4 - half_arc*t89)
-    t114 = t111 + t112*t45 - t113
-    t115 = 2*t36/(t11*t11)
-    t116 = (1.0/t10)
-    t117 = t116*t37
-    t118 = t115*t34
-    t119 = -t0*t5*t69 + 2*t1
-    t120 = t119*t72
-    t121 = t116*t62
-    t122 = -t56/(t53*t53)
-    t123 = t110*t59
-    t124 = half_arc*t54
-    t125 = t110*t94
-    t126 = t122 + t123*t69 + t124*t23*t69 - t125
-    t127 = t126*t8
-    t128 = t46*t85
-    t129 = lam1_j*t115
-    t130 = t0*t68 + t2*t5 - t6
-    t131 = t130*t72
-    t132 = -t111 + t112*t45 - t113
-    t133 = t132*t91
-    t134 = lam3_j*t25
-    t135 = 2*t20*t23 - t21*t81
-    t136 = t135*t83
-    t137 = t122 + t123*t55*t78 + t123*t57*t80 - t124*t79*t95 + t125
-    t138 = t137*t8
-    t139 = c_i*t47
+    t0 = (1.0/lam3_i)
+    t1 = (lam3_i*lam3_i)
+    t2 = -1/t1
+    t3 = half_arc*lam1_j
+    t4 = numpy.sin(t3)
+    t5 = numpy.cos(t3)
+    t6 = lam1_j*t5
+    t7 = half_arc*t5
+    t8 = numpy.cos(t3)
+    t9 = -lam1_j*t4
+    t10 = -half_arc*t4
+    t11 = numpy.tanh(half_arc*lam3_i)
+    t12 = 1 - (t11*t11)
+    t13 = lam3_i*t12
+    t14 = half_arc*t12
+    t15 = c_j*(-2*lam1_j*t11*t8 + 2*lam3_i*t4)/((lam1_j*lam1_j) + (lam3_i*lam3_i))
+    t16 = (lam1_j*lam1_j) + t1
+    t17 = (1.0/t16)
+    t18 = c_j*t17
+    t19 = 2*lam1_j
+    t20 = t18*t19
+    t21 = t11*t20
+    t22 = t20*t8
+    t23 = 2*c_j*lam3_i*t17*t6 - t13*t22 - t21*t9
+    t24 = t11*t8
+    t25 = 2*lam3_i*t4 - t19*t24
+    t26 = c_j*t25/(t16*t16)
+    t27 = 2*c_j*t17*t4 - 2*lam3_i*t26 - t14*t22
+    t28 = 2*c_j*lam3_i*t17*t7 - t10*t21 - 2*t18*t24 - t19*t26
+    t29 = t17*t25
+    t30 = t0*t15
+    t31 = t0*t23
+    t32 = t0*t27 + t15*t2
+    t33 = t0*t28
+    t34 = t0*t29
+    t35 = c_i/lam1_i
+    t36 = (lam1_i*lam1_i)
+    t37 = -c_i/t36
+    t38 = (1.0/lam1_i)
+    t39 = half_arc*lam1_i
+    t40 = numpy.cos(t39)
+    t41 = numpy.sin(t39)
+    t42 = -lam1_i*t41
+    t43 = -half_arc*t41
+    t44 = numpy.sin(t39)
+    t45 = lam1_i*t40
+    t46 = t45
+    t47 = half_arc*t40
+    t48 = numpy.tanh(half_arc*lam3_j)
+    t49 = (t48*t48)
+    t50 = 1 - t49
+    t51 = lam3_j*t50
+    t52 = half_arc*t50
+    t53 = (1.0/t48)
+    t54 = (1.0/t49)
+    t55 = -t51*t54
+    t56 = -t52*t54
+    t57 = (-2*lam1_i*t40 + 2*lam3_j*t44*t53)/((lam1_i*lam1_i) + (lam3_j*lam3_j))
+    t58 = (lam3_j*lam3_j) + t36
+    t59 = (1.0/t58)
+    t60 = 2*t59
+    t61 = lam1_i*t60
+    t62 = lam3_j*t60
+    t63 = t44*t62
+    t64 = -t42*t61 + t46*t53*t62 + t55*t63
+    t65 = (2*lam3_j*t44*t53 - 2*t45)/(t58*t58)
+    t66 = -2*lam1_i*t65 + 2*lam3_j*t47*t53*t59 - t40*t60 - t43*t61
+    t67 = -2*lam3_j*t65 + t44*t53*t60 + t56*t63
+    t68 = t35*t57
+    t69 = t35*t64
+    t70 = t35*t66 + t37*t57
+    t71 = t38*t57
+    t72 = t35*t67
+    t73 = offset/radius
+    t74 = -offset/(radius*radius)
+    t75 = (1.0/radius)
+    t76 = lam3_i*t73
+    t77 = lam3_i*t74
+    t78 = lam3_i*t75
+    t79 = c_i*lam1_i*t73
+    t80 = c_i*lam1_i
+    t81 = t74*t80
+    t82 = t75*t80
+    t83 = c_i*t73
+    t84 = lam1_i*t73
+    t85 = c_j*(half_arc*sinc(half_arc*(lam1_i - lam1_j)) - (t4*t40 + t44*t8)/(lam1_i + lam1_j))
+    t86 = lam1_i + lam1_j
+    t87 = (1.0/t86)
+    t88 = c_j*t87
+    t89 = t40*t88
+    t90 = t4*t88
+    t91 = t8*t88
+    t92 = t44*t88
+    t93 = half_arc*(lam1_i - lam1_j)
+    t94 = sinc(t93)
+    t95 = dsinc(t93)
+    t96 = c_j*(t93*t95 + t94) - t42*t90 - t46*t91 - t6*t89 - t9*t92
+    t97 = (half_arc*half_arc)
+    t98 = t95*t97
+    t99 = (1.0/(t86*t86))
+    t100 = t4*t40 + t44*t8
+    t101 = c_j*(t100*t99 + t98) - t43*t90 - t47*t91
+    t102 = c_j*(t100*t99 - t98) - t10*t92 - t7*t89
+    t103 = half_arc*t94 - t100*t87
+    t104 = t35*t85
+    t105 = t35*t96
+    t106 = t101*t35 + t37*t85
+    t107 = t38*t85
+    t108 = t102*t35
+    t109 = t103*t35
+    t110 = -half_arc*t53*(-t11*t48 + 1)*tanhc(half_arc*(lam3_i - lam3_j)) + (t11*t53 + 1)/(lam3_i + lam3_j)
+    t111 = half_arc*(lam3_i - lam3_j)
+    t112 = t11*t53
+    t113 = tanhc(t111)
+    t114 = half_arc*t113
+    t115 = t112*t114
+    t116 = -t11*t48 + 1
+    t117 = t113*t116
+    t118 = lam3_i + lam3_j
+    t119 = (1.0/t118)
+    t120 = t114*t48*t53 + t119*t53
+    t121 = t116*t53*dtanhc(t111)
+    t122 = -half_arc*t117 + t11*t119
+    t123 = -t111*t121 + t115*t51 - t117*t53 + t120*t13 + t122*t55
+    t124 = (t112 + 1)/(t118*t118)
+    t125 = t121*t97
+    t126 = t120*t14 - t124 - t125
+    t127 = t115*t52 + t122*t56 - t124 + t125
+    t128 = t0*t110
+    t129 = t0*t123
+    t130 = t0*t126 + t110*t2
+    t131 = t0*t127
+    t132 = t73 + 1
+    t133 = t110 + t15
+    t134 = t104 + t128 + t30 + t68
+    t135 = -t57 - t85
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -1618,7 +1635,7 @@ def _derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = -lam1_i*t40 - lam1_i*t52 + offset*t65 + offset*t66 + t15*t34 + t15 + t32*t34 + t32 + t34*t49 + t35*t37 + t49 + t63
+    B[...] = t104*t73 + t104 + t110*t76 + t128*t73 + t128 + t15*t76 + t30*t73 + t30 - t57*t79 + t68*t73 + t68 - t79*t85
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -1702,31 +1719,31 @@ def _derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t34*t73 + t34*t84 + t34*t92 + t34*t98 + t35*t97 + t71*t75 + t73 - t82*t87 + t84 - t90*t93 + t92 + t98
+    dB__half_arc[...] = t105*t132 + t123*t76 + t129*t132 + t132*t31 + t132*t69 + t23*t76 - t64*t79 - t79*t96
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = c_i*c_j*lam1_i*offset*t46*t99 + c_i*lam1_i*offset*t24*t29*t99 - t100*t15 - t100*t32 - t100*t49 - t100*t63 - t101*t37 - t101*t62
+    dB__radius[...] = t133*t77 + t134*t74 + t135*t81
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = lam3_i*t33*t37 - t102*t39 - t102*t51 + t15*t33 + t32*t33 + t33*t49 + t65 + t66
+    dB__offset[...] = t133*t78 + t134*t75 + t135*t82
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = c_i*c_j*offset*t114*t25*t33 + c_i*c_j*t114*t25 + 2*c_i*offset*t103*t24*t26*t33 + c_i*offset*t109*t25*t29*t33 + c_i*t109*t25*t29 - t104 - t106*t34 - t106 - t107 - t108*t34 - t108 - t109*t87 - t114*t93 - t40 - t52
+    dB__lam1_i[...] = -t101*t79 + t106*t132 + t132*t70 + t135*t83 - t66*t79
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = offset*t64 - t10*t118 - t115 - t117*t34 - t117 - t118 + t119*t75 + t120*t34 + t120 - t121*t34 - t121 + t126*t35 + t127*t34 + t127 + t34*t37
+    dB__lam3_i[...] = t126*t76 + t130*t132 + t132*t32 + t133*t73 + t27*t76
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -c_j*t128 - t24*t86 + t31*t34 + t31 + t34*t48 + t48
+    dB__c_i[...] = t107*t132 + t132*t71 + t135*t84
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = -lam1_j*t118*t8 - t129*t35 - t129*t8 + t130*t75 + t131*t34 + t131 - t132*t93 + t133*t34 + t133
+    dB__lam1_j[...] = -t102*t79 + t108*t132 + t132*t33 + t28*t76
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = lam3_j*t104*t85 - t104*t134 - t107*t134 - t135*t87 + t136*t34 + t136 + t137*t35 + t138*t34 + t138
+    dB__lam3_j[...] = t127*t76 + t131*t132 + t132*t72 - t67*t79
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = -c_i*t128 + t139*t34 + t139 + t14*t34 + t14 + t7*t74
+    dB__c_j[...] = -t103*t79 + t109*t132 + t132*t34 + t29*t76
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -1788,7 +1805,7 @@ def derivatives_arc_flexural_symmetric__rigid_x__radial(
         dB__lam3_i  d B/d lam3_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 129 after common-subexpression elimination (767 as derived).
+    Operations per point: 168 after common-subexpression elimination (319 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__rigid_x__radial, arrays, shape)
@@ -1804,89 +1821,92 @@ def _derivatives_arc_flexural_symmetric__rigid_x__radial(
     c_i,
     shape,
 ):
-    t0 = (1.0/lam1_i)
+    t0 = half_arc*sinc(half_arc*(lam1_i - 1))
     t1 = half_arc*(lam1_i - 1)
-    t2 = sinc(t1)
-    t3 = half_arc*t2
-    t4 = lam1_i + 1
-    t5 = (1.0/t4)
-    t6 = numpy.sin(half_arc)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)*t2
+    t5 = numpy.sin(half_arc)
+    t6 = numpy.cos(half_arc)
     t7 = half_arc*lam1_i
-    t8 = numpy.cos(t7)
-    t9 = numpy.cos(half_arc)
-    t10 = numpy.sin(t7)
-    t11 = t10*t9 + t6*t8
-    t12 = t11*t5
-    t13 = -t12 + t3
-    t14 = t0*t13
-    t15 = 2*t6
-    t16 = lam3_i*t15
-    t17 = half_arc*lam3_i
-    t18 = numpy.tanh(t17)
-    t19 = 2*t9
-    t20 = t18*t19
-    t21 = t16 - t20
-    t22 = (lam3_i*lam3_i)
-    t23 = t22 + 1
-    t24 = (1.0/t23)
-    t25 = (1.0/lam3_i)
-    t26 = t24*t25
-    t27 = lam3_i*t20 + t15
-    t28 = t12 + t3
-    t29 = c_i*t28 + t24*t27
-    t30 = c_i*t14 + t21*t26 + t29
-    t31 = area*t30
-    t32 = rho*t31
-    t33 = t10*t6
-    t34 = t5*(-lam1_i*t33 + lam1_i*t8*t9 - t33 + t8*t9)
-    t35 = dsinc(t1)
-    t36 = t1*t35 + t2
-    t37 = c_i*t0
-    t38 = lam3_i*t19
-    t39 = 1 - (t18*t18)
-    t40 = t19*t39
-    t41 = c_i*(t34 + t36) + t24*(-t16*t18 + t19 + t22*t40)
-    t42 = radius*rho
-    t43 = area*t42
-    t44 = (half_arc*half_arc)*t35
-    t45 = t11/(t4*t4)
-    t46 = t5*(-half_arc*t33 + half_arc*t8*t9)
-    t47 = c_i*(t44 - t45 + t46)
-    t48 = 2/(t23*t23)
-    t49 = lam3_i*t27*t48 - t24*(t17*t40 + t20)
+    t8 = numpy.cos(half_arc)
+    t9 = -t5
+    t10 = (t5*numpy.cos(t7) + t8*numpy.sin(t7))/(lam1_i + 1)
+    t11 = numpy.cos(t7)
+    t12 = lam1_i + 1
+    t13 = (1.0/t12)
+    t14 = numpy.sin(t7)
+    t15 = t13*(t11*t8 - t14*t5)
+    t16 = lam1_i*t15 + t11*t13*t6 + t13*t14*t9
+    t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12)
+    t18 = (1.0/((lam3_i*lam3_i) + 1))
+    t19 = (lam3_i*lam3_i)
+    t20 = 2*lam3_i
+    t21 = t19 + 1
+    t22 = -t20/(t21*t21)
+    t23 = 2*t5
+    t24 = 2*t6
+    t25 = 2*t8*numpy.tanh(half_arc*lam3_i)
+    t26 = numpy.tanh(half_arc*lam3_i)
+    t27 = t8*(1 - (t26*t26))
+    t28 = t20*t27 + 2*t26*t9
+    t29 = 2*half_arc*t27
+    t30 = c_i*(t0 + t10) + t18*(lam3_i*t25 + t23)
+    t31 = c_i*t3
+    t32 = c_i*t16
+    t33 = t18*t24
+    t34 = lam3_i*t18
+    t35 = t28*t34 + t31 + t32 + t33
+    t36 = c_i*t4
+    t37 = c_i*t17
+    t38 = t36 + t37
+    t39 = t18*t25 + t22*(lam3_i*t25 + t23) + t29*t34
+    t40 = t0 + t10
+    t41 = radius*rho
+    t42 = area*t41
+    t43 = (1.0/lam1_i)
+    t44 = t42*t43
+    t45 = (1.0/lam3_i)
+    t46 = t18*t45
+    t47 = t42*t46
+    t48 = t0 - t10
+    t49 = t43*t48
+    t50 = lam3_i*t23 - t25
+    t51 = c_i*t49 + t30 + t46*t50
+    t52 = area*t51
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t32
+    M[...] = area*radius*rho*(c_i*(t0 - t10)/lam1_i + t30 + t18*(lam3_i*t23 - t25)/lam3_i)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -t29
+    A[...] = -t30
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t43*(t26*(t15*t18 - t38*t39 + t38) + t37*(-t34 + t36) + t41)
+    dM__half_arc[...] = -t28*t47 + t31*t44 - t32*t44 + t33*t42 + t35*t42
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t32
+    dM__radius[...] = rho*t52
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t31
+    dM__rho[...] = radius*t52
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t30*t42
+    dM__area[...] = t41*t51
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t43*(-c_i*t13/(lam1_i*lam1_i) + t37*(t44 + t45 - t46) + t47)
+    dM__lam1_i[...] = -c_i*t42*t48/(lam1_i*lam1_i) + t36*t44 - t37*t44 + t38*t42
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t43*(-t21*t48 - t21*t24/t22 + t24*t25*(-half_arc*t40 + 2*t6) - t49)
+    dM__lam3_i[...] = t22*t42*t45*t50 - t29*t47 + t39*t42 + t42*(-t18*t50/t19 + t23*t46)
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t43*(t14 + t28)
+    dM__c_i[...] = t40*t42 + t42*t49
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -1910,7 +1930,7 @@ def _derivatives_arc_flexural_symmetric__rigid_x__radial(
     dK__c_i[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t41
+    dA__half_arc[...] = -t35
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -1922,13 +1942,13 @@ def _derivatives_arc_flexural_symmetric__rigid_x__radial(
     dA__area[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t47
+    dA__lam1_i[...] = -t38
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = t49
+    dA__lam3_i[...] = -t39
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t28
+    dA__c_i[...] = -t40
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -2005,7 +2025,7 @@ def derivatives_arc_flexural_symmetric__rigid_y__radial(
         dB__lam3_i  d B/d lam3_i, per 1/rad
         dB__c_i  d B/d c_i, per unit
 
-    Operations per point: 167 after common-subexpression elimination (814 as derived).
+    Operations per point: 158 after common-subexpression elimination (285 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__rigid_y__radial, arrays, shape)
@@ -2021,56 +2041,50 @@ def _derivatives_arc_flexural_symmetric__rigid_y__radial(
     shape,
 ):
     t0 = numpy.sin(half_arc)
-    t1 = 2*t0
-    t2 = numpy.tanh(half_arc*lam3_i)
-    t3 = numpy.cos(half_arc)
-    t4 = 2*t3
-    t5 = lam3_i*t1 - t2*t4
-    t6 = (1.0/lam3_i)
-    t7 = (lam3_i*lam3_i)
-    t8 = t7 + 1
-    t9 = (1.0/t8)
-    t10 = t6*t9
-    t11 = t10*t5
-    t12 = (1.0/radius)
-    t13 = t5*t9
-    t14 = lam3_i*t12*t13
-    t15 = t11*t12
-    t16 = (1.0/lam1_i)
-    t17 = half_arc*(lam1_i - 1)
-    t18 = sinc(t17)
-    t19 = lam1_i + 1
-    t20 = (1.0/t19)
+    t1 = numpy.cos(half_arc)
+    t2 = numpy.cos(half_arc)
+    t3 = -t0
+    t4 = (2*lam3_i*t0 - 2*t2*numpy.tanh(half_arc*lam3_i))/((lam3_i*lam3_i) + 1)
+    t5 = (lam3_i*lam3_i)
+    t6 = t5 + 1
+    t7 = (1.0/t6)
+    t8 = numpy.tanh(half_arc*lam3_i)
+    t9 = 2*t8
+    t10 = 2*lam3_i
+    t11 = t2*(1 - (t8*t8))
+    t12 = 2*lam3_i*t1*t7 - t10*t11*t7 - t3*t7*t9
+    t13 = -t10*(2*lam3_i*t0 - t2*t9)/(t6*t6) + t7*(-2*half_arc*t11 + 2*t0)
+    t14 = t4/lam3_i
+    t15 = (1.0/lam3_i)
+    t16 = t12*t15
+    t17 = t13*t15 - t4/t5
+    t18 = offset/radius
+    t19 = -offset/(radius*radius)
+    t20 = (1.0/radius)
     t21 = half_arc*lam1_i
-    t22 = numpy.cos(t21)
-    t23 = numpy.sin(t21)
-    t24 = t0*t22 + t23*t3
-    t25 = half_arc*t18 - t20*t24
-    t26 = t16*t25
-    t27 = c_i*t26
-    t28 = c_i*t25
-    t29 = t12*t28
-    t30 = lam1_i*t29
-    t31 = t12*t27
-    t32 = lam3_i*t4
-    t33 = 1 - (t2*t2)
-    t34 = t1*t2 - t32*t33 + t32
-    t35 = t10*t34
-    t36 = offset*t12
-    t37 = dsinc(t17)
-    t38 = t0*t23
-    t39 = t17*t37 + t18 - t20*(lam1_i*t22*t3 - lam1_i*t38 + t22*t3 - t38)
-    t40 = c_i*t16*t39
-    t41 = lam1_i*t36
-    t42 = c_i*t41
-    t43 = (1.0/(radius*radius))
-    t44 = offset*t43
-    t45 = t28/(lam1_i*lam1_i)
-    t46 = (half_arc*half_arc)*t37 - t20*(half_arc*t22*t3 - half_arc*t38) + t24/(t19*t19)
-    t47 = 2*t5/(t8*t8)
-    t48 = t13/t7
-    t49 = t36*t47
-    t50 = -half_arc*t33*t4 + 2*t0
+    t22 = c_i*(half_arc*sinc(half_arc*(lam1_i - 1)) - (t0*numpy.cos(t21) + t2*numpy.sin(t21))/(lam1_i + 1))
+    t23 = numpy.cos(t21)
+    t24 = lam1_i + 1
+    t25 = (1.0/t24)
+    t26 = c_i*t25
+    t27 = numpy.sin(t21)
+    t28 = t26*(-t0*t27 + t2*t23)
+    t29 = half_arc*(lam1_i - 1)
+    t30 = sinc(t29)
+    t31 = dsinc(t29)
+    t32 = c_i*(t29*t31 + t30) - lam1_i*t28 - t1*t23*t26 - t26*t27*t3
+    t33 = t0*t23 + t2*t27
+    t34 = c_i*((half_arc*half_arc)*t31 + t33/(t24*t24)) - half_arc*t28
+    t35 = half_arc*t30 - t25*t33
+    t36 = t22/lam1_i
+    t37 = (1.0/lam1_i)
+    t38 = t32*t37
+    t39 = t34*t37 - t22/(lam1_i*lam1_i)
+    t40 = t35*t37
+    t41 = lam3_i*t18
+    t42 = t18 + 1
+    t43 = lam1_i*t18
+    t44 = -lam1_i*t22 + lam3_i*t4 + t14 + t36
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -2082,7 +2096,7 @@ def _derivatives_arc_flexural_symmetric__rigid_y__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = offset*t14 + offset*t15 - offset*t30 + offset*t31 + t11 + t27
+    B[...] = -lam1_i*t18*t22 + lam3_i*t18*t4 + t14*t18 + t14 + t18*t36 + t36
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -2139,22 +2153,22 @@ def _derivatives_arc_flexural_symmetric__rigid_y__radial(
     dA__c_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = lam3_i*t34*t36*t9 + t35*t36 + t35 + t36*t40 - t39*t42 + t40
+    dB__half_arc[...] = t12*t41 + t16*t42 - t32*t43 + t38*t42
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = c_i*lam1_i*offset*t25*t43 - lam3_i*t13*t44 - t11*t44 - t27*t44
+    dB__radius[...] = t19*t44
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t14 + t15 - t30 + t31
+    dB__offset[...] = t20*t44
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = c_i*offset*t12*t16*t46 + c_i*t16*t46 - offset*t29 - t36*t45 - t42*t46 - t45
+    dB__lam1_i[...] = -t18*t22 - t34*t43 + t39*t42
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = lam3_i*offset*t12*t50*t9 + offset*t12*t5*t9 + offset*t12*t50*t6*t9 - t36*t48 - t47 - t48 - t49*t7 - t49 + t50*t6*t9
+    dB__lam3_i[...] = t13*t41 + t17*t42 + t18*t4
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -t25*t41 + t26*t36 + t26
+    dB__c_i[...] = -t35*t43 + t40*t42
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i
 
 
@@ -2265,7 +2279,7 @@ def derivatives_arc_flexural_symmetric__ring_sin__radial(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 265 after common-subexpression elimination (1730 as derived).
+    Operations per point: 263 after common-subexpression elimination (505 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__ring_sin__radial, arrays, shape)
@@ -2283,109 +2297,108 @@ def _derivatives_arc_flexural_symmetric__ring_sin__radial(
     X_j,
     shape,
 ):
-    t0 = S_j*half_arc
-    t1 = numpy.sin(t0)
-    t2 = 2*t1
-    t3 = S_j*t2
-    t4 = half_arc*lam3_i
-    t5 = numpy.tanh(t4)
-    t6 = numpy.cos(t0)
-    t7 = 2*t6
-    t8 = t5*t7
-    t9 = lam3_i*t8 + t3
-    t10 = S_j*mid
-    t11 = numpy.sin(t10)
-    t12 = (S_j*S_j)
-    t13 = (lam3_i*lam3_i)
-    t14 = t12 + t13
-    t15 = (1.0/t14)
-    t16 = t11*t15
-    t17 = t16*t9
-    t18 = half_arc*(S_j - lam1_i)
-    t19 = sinc(t18)
-    t20 = half_arc*t19
-    t21 = S_j + lam1_i
-    t22 = (1.0/t21)
-    t23 = half_arc*lam1_i
-    t24 = numpy.cos(t23)
-    t25 = numpy.sin(t23)
-    t26 = t1*t24 + t25*t6
-    t27 = t22*t26
-    t28 = t20 + t27
-    t29 = t11*t28
-    t30 = X_j*t29
-    t31 = numpy.cos(t10)
-    t32 = X_j*t31
-    t33 = -S_j*t8 + 2*lam3_i*t1
-    t34 = (1.0/lam3_i)
-    t35 = t15*t34
-    t36 = t33*t35
-    t37 = t32*t36
-    t38 = (1.0/radius)
-    t39 = t15*t32
-    t40 = t33*t39
-    t41 = t38*t40
-    t42 = lam3_i*t41
-    t43 = t37*t38
-    t44 = X_j*c_i
-    t45 = (1.0/lam1_i)
-    t46 = t20 - t27
-    t47 = t45*t46
-    t48 = t31*t47
-    t49 = t44*t48
-    t50 = t38*t49
-    t51 = t7*(1 - (t5*t5))
-    t52 = X_j*t16
-    t53 = t1*t25
-    t54 = t22*(S_j*t24*t6 - S_j*t53 + lam1_i*t24*t6 - lam1_i*t53)
-    t55 = dsinc(t18)
-    t56 = t18*t55 + t19
-    t57 = t11*t44
-    t58 = t31*t44
-    t59 = (half_arc*half_arc)*t55
-    t60 = t26/(t21*t21)
-    t61 = t22*(half_arc*t24*t6 - half_arc*t53)
-    t62 = 2/(t14*t14)
-    t63 = S_j*lam3_i
-    t64 = t12*t2*t5 - t51*t63 + t63*t7
-    t65 = t32*t35
-    t66 = t64*t65
-    t67 = offset*t38
-    t68 = lam3_i*t67
-    t69 = t39*t68
-    t70 = -t54 + t56
-    t71 = t45*t58
-    t72 = t70*t71
-    t73 = t33*t52
-    t74 = S_j*t34*t73
-    t75 = S_j*t57
-    t76 = t47*t75
-    t77 = lam1_i*t67
-    t78 = offset/(radius*radius)
-    t79 = t46*t58
-    t80 = t79/(lam1_i*lam1_i)
-    t81 = -t59 + t60 - t61
-    t82 = t71*t81
-    t83 = t32*t33*t62
-    t84 = t40/t13
-    t85 = t67*t83
-    t86 = -t0*t51 + 2*t1
-    t87 = t65*t86
-    t88 = t32*t47
-    t89 = t31*t36
-    t90 = c_i*t48
+    t0 = (1.0/((S_j*S_j) + (lam3_i*lam3_i)))
+    t1 = (lam3_i*lam3_i)
+    t2 = 2*lam3_i
+    t3 = (S_j*S_j) + t1
+    t4 = -t2/(t3*t3)
+    t5 = S_j*half_arc
+    t6 = numpy.sin(t5)
+    t7 = S_j*numpy.cos(t5)
+    t8 = numpy.cos(t5)
+    t9 = S_j*t6
+    t10 = -t9
+    t11 = 2*t8*numpy.tanh(half_arc*lam3_i)
+    t12 = numpy.tanh(half_arc*lam3_i)
+    t13 = t8*(1 - (t12*t12))
+    t14 = 2*t10*t12 + t13*t2
+    t15 = 2*half_arc*t13
+    t16 = S_j*mid
+    t17 = X_j*numpy.sin(t16)
+    t18 = S_j*X_j*numpy.cos(t16)
+    t19 = numpy.sin(t16)
+    t20 = t19
+    t21 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t22 = half_arc*(S_j - lam1_i)
+    t23 = dsinc(t22)
+    t24 = t22*t23 + sinc(t22)
+    t25 = -(half_arc*half_arc)*t23
+    t26 = half_arc*lam1_i
+    t27 = (t6*numpy.cos(t26) + t8*numpy.sin(t26))/(S_j + lam1_i)
+    t28 = numpy.cos(t26)
+    t29 = S_j + lam1_i
+    t30 = (1.0/t29)
+    t31 = numpy.sin(t26)
+    t32 = t30*(t28*t8 - t31*t6)
+    t33 = lam1_i*t32 + t10*t30*t31 + t28*t30*t7
+    t34 = half_arc*t32 - (t28*t6 + t31*t8)/(t29*t29)
+    t35 = numpy.cos(t16)
+    t36 = -S_j*t19
+    t37 = X_j*t35
+    t38 = X_j*t36
+    t39 = t38
+    t40 = t0*t37*(-S_j*t11 + 2*lam3_i*t6)
+    t41 = t0*t37
+    t42 = S_j*t41
+    t43 = 2*lam3_i*t0*t37*t7 - t14*t42
+    t44 = -S_j*t11 + 2*lam3_i*t6
+    t45 = t0*t44
+    t46 = t39*t45
+    t47 = -t15*t42 + t37*t4*t44 + 2*t41*t6
+    t48 = t35*t45
+    t49 = t40/lam3_i
+    t50 = (1.0/lam3_i)
+    t51 = t43*t50
+    t52 = t46*t50
+    t53 = t47*t50 - t40/t1
+    t54 = t48*t50
+    t55 = (1.0/radius)
+    t56 = -1/(radius*radius)
+    t57 = offset*t55
+    t58 = offset*t56
+    t59 = t58
+    t60 = t21 - t27
+    t61 = t24 - t33
+    t62 = t25 - t34
+    t63 = c_i*t37*t60/lam1_i
+    t64 = (1.0/lam1_i)
+    t65 = t37*t64
+    t66 = c_i*t65
+    t67 = t61*t66
+    t68 = c_i*t60
+    t69 = t64*t68
+    t70 = t39*t69
+    t71 = t62*t66 - t37*t68/(lam1_i*lam1_i)
+    t72 = t60*t65
+    t73 = t35*t69
+    t74 = c_i*t17
+    t75 = t0*t17
+    t76 = lam3_i*t75
+    t77 = t21 + t27
+    t78 = lam3_i*t11 + 2*t9
+    t79 = c_i*t77 + t0*t78
+    t80 = lam3_i*t57
+    t81 = -t57 - 1
+    t82 = X_j*t35
+    t83 = offset*t55
+    t84 = lam1_i*t82*t83
+    t85 = c_i*t84
+    t86 = lam1_i*t55*t68
+    t87 = offset*t86
+    t88 = t68*t82
+    t89 = -lam3_i*t40 - t49 - t63
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*t17 + c_i*t30
+    A[...] = c_i*t17*(t21 + t27) + t0*t17*(2*S_j*t6 + lam3_i*t11)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*c_i*lam1_i*offset*t31*t38*t46 - offset*t42 - offset*t43 - offset*t50 - t37 - t49
+    B[...] = X_j*c_i*lam1_i*offset*t35*t55*t60 - lam3_i*t40*t57 - t49*t57 - t49 - t57*t63 - t63
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t52*(-lam3_i*t3*t5 + t12*t7 + t13*t51) + t57*(t54 + t56)
+    dA__half_arc[...] = 2*S_j*t7*t75 + t14*t76 + t24*t74 + t33*t74
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_j*t28*t58 + S_j*t39*t9
+    dA__mid[...] = t18*t79
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -2394,40 +2407,40 @@ def _derivatives_arc_flexural_symmetric__ring_sin__radial(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = t57*(-t59 - t60 + t61)
+    dA__lam1_i[...] = t25*t74 + t34*t74
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = -X_j*lam3_i*t11*t62*t9 + X_j*t11*t15*(t4*t51 + t8)
+    dA__lam3_i[...] = t11*t75 + t15*t76 + t17*t4*t78
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = t30
+    dA__c_i[...] = t17*t77
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = c_i*t29 + t17
+    dA__X_j[...] = t20*t79
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = X_j*c_i*lam1_i*offset*t31*t38*t70 - t64*t69 - t66*t67 - t66 - t67*t72 - t72
+    dB__half_arc[...] = -t43*t80 + t51*t81 + t61*t85 + t67*t81
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t46*t75*t77 + t63*t67*t73 + t67*t74 + t67*t76 + t74 + t76
+    dB__mid[...] = t38*t87 - t46*t80 + t52*t81 + t70*t81
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = -lam1_i*t78*t79 + lam3_i*t40*t78 + t37*t78 + t49*t78
+    dB__radius[...] = lam1_i*t58*t88 + t59*t89
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = X_j*c_i*lam1_i*t31*t38*t46 - t42 - t43 - t50
+    dB__offset[...] = t55*t89 + t82*t86
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = offset*t38*t79 + t58*t77*t81 + t67*t80 - t67*t82 + t80 - t82
+    dB__lam1_i[...] = t62*t85 + t71*t81 + t83*t88
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = -offset*t41 + t13*t85 + t67*t84 - t67*t87 - t69*t86 + t83 + t84 + t85 - t87
+    dB__lam3_i[...] = -t40*t57 - t47*t80 + t53*t81
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = X_j*lam1_i*offset*t31*t38*t46 - t67*t88 - t88
+    dB__c_i[...] = t60*t84 + t72*t81
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = c_i*lam1_i*offset*t31*t38*t46 - t15*t31*t33*t68 - t67*t89 - t67*t90 - t89 - t90
+    dB__X_j[...] = t35*t87 - t48*t80 + t54*t81 + t73*t81
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -2479,7 +2492,7 @@ def derivatives_arc_flexural_symmetric__ring_cos__radial(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 275 after common-subexpression elimination (1731 as derived).
+    Operations per point: 250 after common-subexpression elimination (467 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__ring_cos__radial, arrays, shape)
@@ -2497,108 +2510,101 @@ def _derivatives_arc_flexural_symmetric__ring_cos__radial(
     X_j,
     shape,
 ):
-    t0 = S_j*half_arc
-    t1 = numpy.sin(t0)
-    t2 = 2*t1
-    t3 = S_j*t2
-    t4 = half_arc*lam3_i
-    t5 = numpy.tanh(t4)
-    t6 = numpy.cos(t0)
-    t7 = 2*t6
-    t8 = t5*t7
-    t9 = lam3_i*t8 + t3
-    t10 = S_j*mid
-    t11 = numpy.cos(t10)
-    t12 = (S_j*S_j)
-    t13 = (lam3_i*lam3_i)
-    t14 = t12 + t13
-    t15 = (1.0/t14)
-    t16 = t11*t15
-    t17 = t16*t9
-    t18 = half_arc*(S_j - lam1_i)
-    t19 = sinc(t18)
-    t20 = half_arc*t19
-    t21 = S_j + lam1_i
-    t22 = (1.0/t21)
-    t23 = half_arc*lam1_i
-    t24 = numpy.cos(t23)
-    t25 = numpy.sin(t23)
-    t26 = t1*t24 + t25*t6
-    t27 = t22*t26
-    t28 = t20 + t27
-    t29 = t11*t28
-    t30 = X_j*t29
-    t31 = numpy.sin(t10)
-    t32 = X_j*t31
-    t33 = -S_j*t8 + 2*lam3_i*t1
-    t34 = (1.0/lam3_i)
-    t35 = t15*t34
-    t36 = t33*t35
-    t37 = t32*t36
-    t38 = (1.0/radius)
-    t39 = t15*t32
-    t40 = t33*t39
-    t41 = lam3_i*t38*t40
-    t42 = t37*t38
-    t43 = X_j*c_i
-    t44 = (1.0/lam1_i)
-    t45 = t20 - t27
-    t46 = t44*t45
-    t47 = t31*t46
-    t48 = t43*t47
-    t49 = t31*t43
-    t50 = t45*t49
-    t51 = t38*t50
-    t52 = lam1_i*t51
-    t53 = t38*t48
-    t54 = t7*(1 - (t5*t5))
-    t55 = X_j*t16
-    t56 = t1*t25
-    t57 = t22*(S_j*t24*t6 - S_j*t56 + lam1_i*t24*t6 - lam1_i*t56)
-    t58 = dsinc(t18)
-    t59 = t18*t58 + t19
-    t60 = t11*t43
-    t61 = (half_arc*half_arc)*t58
-    t62 = t26/(t21*t21)
-    t63 = t22*(half_arc*t24*t6 - half_arc*t56)
-    t64 = 2/(t14*t14)
-    t65 = S_j*lam3_i
-    t66 = t12*t2*t5 - t54*t65 + t65*t7
-    t67 = t32*t35*t66
-    t68 = offset*t38
-    t69 = lam3_i*t68
-    t70 = -t57 + t59
-    t71 = t44*t49*t70
-    t72 = lam1_i*t68
-    t73 = t49*t72
-    t74 = t33*t55
-    t75 = S_j*t34*t74
-    t76 = S_j*t60
-    t77 = t46*t76
-    t78 = t45*t72
-    t79 = (1.0/(radius*radius))
-    t80 = offset*t79
-    t81 = t50/(lam1_i*lam1_i)
-    t82 = -t61 + t62 - t63
-    t83 = t32*t33*t64
-    t84 = t40/t13
-    t85 = t68*t83
-    t86 = -t0*t54 + 2*t1
-    t87 = t32*t46
-    t88 = t31*t36
-    t89 = c_i*t47
+    t0 = (1.0/((S_j*S_j) + (lam3_i*lam3_i)))
+    t1 = (lam3_i*lam3_i)
+    t2 = 2*lam3_i
+    t3 = (S_j*S_j) + t1
+    t4 = -t2/(t3*t3)
+    t5 = S_j*half_arc
+    t6 = numpy.sin(t5)
+    t7 = S_j*numpy.cos(t5)
+    t8 = numpy.cos(t5)
+    t9 = S_j*t6
+    t10 = -t9
+    t11 = 2*t8*numpy.tanh(half_arc*lam3_i)
+    t12 = numpy.tanh(half_arc*lam3_i)
+    t13 = t8*(1 - (t12*t12))
+    t14 = 2*t10*t12 + t13*t2
+    t15 = 2*half_arc*t13
+    t16 = S_j*mid
+    t17 = X_j*numpy.cos(t16)
+    t18 = numpy.sin(t16)
+    t19 = -S_j*X_j*t18
+    t20 = numpy.cos(t16)
+    t21 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t22 = half_arc*(S_j - lam1_i)
+    t23 = dsinc(t22)
+    t24 = t22*t23 + sinc(t22)
+    t25 = -(half_arc*half_arc)*t23
+    t26 = half_arc*lam1_i
+    t27 = (t6*numpy.cos(t26) + t8*numpy.sin(t26))/(S_j + lam1_i)
+    t28 = numpy.cos(t26)
+    t29 = S_j + lam1_i
+    t30 = (1.0/t29)
+    t31 = numpy.sin(t26)
+    t32 = t30*(t28*t8 - t31*t6)
+    t33 = lam1_i*t32 + t10*t30*t31 + t28*t30*t7
+    t34 = half_arc*t32 - (t28*t6 + t31*t8)/(t29*t29)
+    t35 = X_j*numpy.sin(t16)
+    t36 = S_j*t17
+    t37 = t36
+    t38 = t18
+    t39 = t0*t35*(-S_j*t11 + 2*lam3_i*t6)
+    t40 = t0*t35
+    t41 = S_j*t40
+    t42 = 2*lam3_i*t0*t35*t7 - t14*t41
+    t43 = -S_j*t11 + 2*lam3_i*t6
+    t44 = t0*t43
+    t45 = t37*t44
+    t46 = -t15*t41 + t35*t4*t43 + 2*t40*t6
+    t47 = t38*t44
+    t48 = t39/lam3_i
+    t49 = (1.0/lam3_i)
+    t50 = t42*t49
+    t51 = t45*t49
+    t52 = t46*t49 - t39/t1
+    t53 = t47*t49
+    t54 = offset/radius
+    t55 = -offset/(radius*radius)
+    t56 = (1.0/radius)
+    t57 = c_i*t35*(t21 - t27)
+    t58 = c_i*t35
+    t59 = t24*t58 - t33*t58
+    t60 = t21 - t27
+    t61 = c_i*t60
+    t62 = t37*t61
+    t63 = c_i*t25*t35 - t34*t58
+    t64 = t35*t60
+    t65 = t38*t61
+    t66 = t57/lam1_i
+    t67 = (1.0/lam1_i)
+    t68 = t59*t67
+    t69 = t62*t67
+    t70 = t63*t67 - t57/(lam1_i*lam1_i)
+    t71 = t64*t67
+    t72 = t65*t67
+    t73 = c_i*t17
+    t74 = t0*t17
+    t75 = lam3_i*t74
+    t76 = t21 + t27
+    t77 = lam3_i*t11 + 2*t9
+    t78 = c_i*t76 + t0*t77
+    t79 = lam3_i*t54
+    t80 = t54 + 1
+    t81 = lam1_i*t54
+    t82 = -lam1_i*t57 + lam3_i*t39 + t48 + t66
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*t17 + c_i*t30
+    A[...] = c_i*t17*(t21 + t27) + t0*t17*(2*S_j*t6 + lam3_i*t11)
 
     B = numpy.empty(shape + ())
-    B[...] = offset*t41 + offset*t42 - offset*t52 + offset*t53 + t37 + t48
+    B[...] = -lam1_i*t54*t57 + lam3_i*t39*t54 + t48*t54 + t48 + t54*t66 + t66
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t55*(-lam3_i*t3*t5 + t12*t7 + t13*t54) + t60*(t57 + t59)
+    dA__half_arc[...] = 2*t0*t36*t7 + t14*t75 + t24*t73 + t33*t73
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t28*t49 - S_j*t39*t9
+    dA__mid[...] = t19*t78
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -2607,40 +2613,40 @@ def _derivatives_arc_flexural_symmetric__ring_cos__radial(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = t60*(-t61 - t62 + t63)
+    dA__lam1_i[...] = t25*t73 + t34*t73
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = -X_j*lam3_i*t11*t64*t9 + X_j*t11*t15*(t4*t54 + t8)
+    dA__lam3_i[...] = t11*t74 + t15*t75 + t17*t4*t77
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = t30
+    dA__c_i[...] = t17*t76
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = c_i*t29 + t17
+    dA__X_j[...] = t20*t78
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t39*t66*t69 + t67*t68 + t67 + t68*t71 - t70*t73 + t71
+    dB__half_arc[...] = t42*t79 + t50*t80 - t59*t81 + t68*t80
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = t65*t68*t74 + t68*t75 + t68*t77 + t75 - t76*t78 + t77
+    dB__mid[...] = t45*t79 + t51*t80 - t62*t81 + t69*t80
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = X_j*c_i*lam1_i*offset*t31*t45*t79 - lam3_i*t40*t80 - t37*t80 - t48*t80
+    dB__radius[...] = t55*t82
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t41 + t42 - t52 + t53
+    dB__offset[...] = t56*t82
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = X_j*c_i*offset*t31*t38*t44*t82 + X_j*c_i*t31*t44*t82 - offset*t51 - t68*t81 - t73*t82 - t81
+    dB__lam1_i[...] = -t54*t57 - t63*t81 + t70*t80
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = X_j*lam3_i*offset*t15*t31*t38*t86 + X_j*offset*t15*t31*t33*t38 + X_j*offset*t15*t31*t34*t38*t86 + X_j*t15*t31*t34*t86 - t13*t85 - t68*t84 - t83 - t84 - t85
+    dB__lam3_i[...] = t39*t54 + t46*t79 + t52*t80
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -t32*t78 + t68*t87 + t87
+    dB__c_i[...] = -t64*t81 + t71*t80
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = -c_i*t31*t78 + t15*t31*t33*t69 + t68*t88 + t68*t89 + t88 + t89
+    dB__X_j[...] = t47*t79 + t53*t80 - t65*t81 + t72*t80
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -2674,7 +2680,7 @@ def derivatives_arc_flexural_symmetric__breathing__radial(
         dB__lam3_i  d B/d lam3_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 32 after common-subexpression elimination (50 as derived).
+    Operations per point: 38 after common-subexpression elimination (50 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__breathing__radial, arrays, shape)
@@ -2687,34 +2693,31 @@ def _derivatives_arc_flexural_symmetric__breathing__radial(
     c_i,
     shape,
 ):
-    t0 = (1.0/lam3_i)
-    t1 = numpy.tanh(half_arc*lam3_i)
-    t2 = 2*t1
-    t3 = 2*c_i
-    t4 = (1.0/lam1_i)
-    t5 = half_arc*lam1_i
-    t6 = numpy.sin(t5)
-    t7 = t4*t6
-    t8 = t3*numpy.cos(t5)
-    t9 = (t1*t1)
+    t0 = half_arc*lam1_i
+    t1 = 2*c_i
+    t2 = t1*numpy.cos(t0)
+    t3 = numpy.tanh(half_arc*lam3_i)
+    t4 = (t3*t3)
+    t5 = numpy.sin(t0)
+    t6 = (1.0/lam1_i)
 
     A = numpy.empty(shape + ())
-    A[...] = t0*t2 + t3*t7
+    A[...] = 2*c_i*numpy.sin(half_arc*lam1_i)/lam1_i + 2*numpy.tanh(half_arc*lam3_i)/lam3_i
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t8 - 2*t9 + 2
+    dA__half_arc[...] = t2 - 2*t4 + 2
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = half_arc*t4*t8 - t3*t6/(lam1_i*lam1_i)
+    dA__lam1_i[...] = half_arc*t2*t6 - t1*t5/(lam1_i*lam1_i)
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = 2*half_arc*t0*(1 - t9) - t2/(lam3_i*lam3_i)
+    dA__lam3_i[...] = 2*half_arc*(1 - t4)/lam3_i - 2*t3/(lam3_i*lam3_i)
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = 2*t7
+    dA__c_i[...] = 2*t5*t6
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -2801,7 +2804,7 @@ def derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 653 after common-subexpression elimination (3927 as derived).
+    Operations per point: 525 after common-subexpression elimination (1036 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial, arrays, shape)
@@ -2820,208 +2823,203 @@ def _derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(
     shape,
 ):
     t0 = (1.0/lam3_j)
-    t1 = (lam3_i*lam3_i)
-    t2 = (1.0/t1)
-    t3 = (1.0/half_arc)
-    t4 = t2*t3
-    t5 = half_arc*lam3_j
-    t6 = numpy.tanh(t5)
-    t7 = 2*t6
-    t8 = t4*t7
-    t9 = t0*t8
-    t10 = (1.0/lam1_j)
-    t11 = half_arc*lam1_j
-    t12 = numpy.sin(t11)
-    t13 = 2*t12
-    t14 = t10*t13*t4
-    t15 = c_j*t14
-    t16 = (1.0/radius)
-    t17 = offset*t16
-    t18 = (lam1_i*lam1_i)
-    t19 = (1.0/t18)
-    t20 = c_i*t19
-    t21 = half_arc*lam1_i
-    t22 = numpy.sin(t21)
-    t23 = 2*t22
-    t24 = t23*t6
-    t25 = t0*t3
-    t26 = t24*t25
-    t27 = t20*t26
-    t28 = c_i*c_j
-    t29 = t19*t28
-    t30 = t23*t3
-    t31 = t10*t12
-    t32 = t30*t31
-    t33 = t29*t32
-    t34 = lam1_i*t23
-    t35 = numpy.cos(t21)
-    t36 = 2*t35
-    t37 = t36*t6
-    t38 = lam3_j*t37 + t34
-    t39 = (1.0/lam1_i)
-    t40 = (lam3_j*lam3_j)
-    t41 = t18 + t40
-    t42 = (1.0/t41)
-    t43 = t39*t42
-    t44 = t38*t43
-    t45 = c_i*t44
-    t46 = numpy.cos(t11)
-    t47 = 2*t46
-    t48 = half_arc*lam3_i
-    t49 = numpy.tanh(t48)
-    t50 = (1.0/t49)
-    t51 = t13*t50
-    t52 = lam1_j*t51 + lam3_i*t47
-    t53 = (1.0/lam3_i)
-    t54 = (lam1_j*lam1_j)
-    t55 = t1 + t54
-    t56 = (1.0/t55)
-    t57 = t53*t56
-    t58 = t52*t57
-    t59 = c_j*t58
-    t60 = c_i*t38
-    t61 = t42*t60
-    t62 = t17*t61
-    t63 = lam3_i*t17
-    t64 = c_j*t52
-    t65 = t56*t64
-    t66 = half_arc*(lam1_i - lam1_j)
-    t67 = sinc(t66)
-    t68 = lam1_i + lam1_j
-    t69 = (1.0/t68)
-    t70 = t22*t46
-    t71 = t12*t35
-    t72 = t70 + t71
-    t73 = half_arc*t67 + t69*t72
-    t74 = t39*t73
-    t75 = c_j*t74
-    t76 = c_i*t75
-    t77 = t28*t73
-    t78 = t17*t77
-    t79 = lam3_i + lam3_j
-    t80 = (1.0/t79)
-    t81 = t50*t6
-    t82 = t81 + 1
-    t83 = -t49*t6 + 1
-    t84 = half_arc*(lam3_i - lam3_j)
-    t85 = tanhc(t84)
-    t86 = t50*t85
-    t87 = t83*t86
-    t88 = half_arc*t87 + t80*t82
-    t89 = t53*t88
-    t90 = t16*t88
-    t91 = lam3_i*t90
-    t92 = t16*t89
-    t93 = c_j*t47
-    t94 = t4*t93
-    t95 = (half_arc*half_arc)
-    t96 = (1.0/t95)
-    t97 = t0*t2
-    t98 = t7*t96*t97
-    t99 = t10*t2
-    t100 = c_j*t13*t96*t99
-    t101 = 1 - (t6*t6)
-    t102 = 2*t101
-    t103 = t102*t4
-    t104 = 2*t3
-    t105 = t104*t29*t70
-    t106 = t0*t20
-    t107 = t106*t24*t96
-    t108 = c_i*t25*t37*t39
-    t109 = t23*t29*t31*t96
-    t110 = t28*t39
-    t111 = t10*t104*t110*t71
-    t112 = t101*t20
-    t113 = t112*t30
-    t114 = t101*t36
-    t115 = -lam3_j*t34*t6 + t114*t40 + t18*t36
-    t116 = c_i*t43
-    t117 = t115*t116
-    t118 = lam1_i*t17
-    t119 = t118*t42
-    t120 = c_i*t119
-    t121 = lam1_j*lam3_i
-    t122 = t121*t13
-    t123 = (t49*t49)
-    t124 = 1 - t123
-    t125 = (1.0/t123)
-    t126 = t124*t125
-    t127 = -t122*t126 - t122 + 2*t46*t50*t54
-    t128 = c_j*t57
-    t129 = t127*t128
-    t130 = t56*t63
-    t131 = c_j*t130
-    t132 = dsinc(t66)
-    t133 = t12*t22
-    t134 = t132*t66 + t67 + t69*(-lam1_i*t133 + lam1_i*t35*t46 - lam1_j*t133 + lam1_j*t35*t46)
-    t135 = t110*t134
-    t136 = t118*t28
-    t137 = t50*t83*dtanhc(t84)
-    t138 = t125*t83
-    t139 = t124*t6
-    t140 = lam3_i*t139
-    t141 = half_arc*t86*(-lam3_j*t101*t49 - t140) - t124*t138*t48*t85 + t137*t84 + t80*(lam3_j*t101*t50 - t125*t140) + t87
-    t142 = t141*t53
-    t143 = (1.0/(radius*radius))
-    t144 = offset*t143
-    t145 = lam1_i*t144
-    t146 = lam3_i*t144
-    t147 = lam1_i*t16
-    t148 = t106*t37
-    t149 = 2*t10*t29*t71
-    t150 = t25*t6
-    t151 = 4/(lam1_i*lam1_i*lam1_i)
-    t152 = c_i*t150*t151*t22
-    t153 = t10*t133*t151*t28*t3
-    t154 = 2*t60/(t41*t41)
-    t155 = t19*t61
-    t156 = t154*t17
-    t157 = t19*t77
-    t158 = t21*t36 + t23 - t24*t5
-    t159 = t116*t158
-    t160 = t132*t95
-    t161 = t72/(t68*t68)
-    t162 = -half_arc*t133 + half_arc*t35*t46
-    t163 = t160 - t161 + t162*t69
-    t164 = t110*t163
-    t165 = 4/(lam3_i*lam3_i*lam3_i)
-    t166 = t150*t165
-    t167 = c_j*t31
-    t168 = t165*t167*t3
-    t169 = 2*t64/(t55*t55)
-    t170 = t2*t65
-    t171 = t169*t17
-    t172 = -t11*t126*t13 + 2*t46
-    t173 = t128*t172
-    t174 = t2*t88
-    t175 = t82/(t79*t79)
-    t176 = t137*t95
-    t177 = t85*t95
-    t178 = t124*t177
-    t179 = -half_arc*t125*t139*t80 - t138*t178 - t175 + t176 - t178*t81
-    t180 = t179*t53
-    t181 = t19*t26
-    t182 = t167*t19*t30
-    t183 = t118*t73
-    t184 = t93*t99
-    t185 = (1.0/t54)
-    t186 = t12*t185*t29*t30
-    t187 = lam1_j*t53
-    t188 = t11*t47*t50 - t13*t48 + t51
-    t189 = -t160 - t161 + t162*t69
-    t190 = t110*t189
-    t191 = (1.0/t40)
-    t192 = t191*t8
-    t193 = t102*t97
-    t194 = t191*t20*t24*t3
-    t195 = t0*t112*t23
-    t196 = lam3_j*t154
-    t197 = t114*t5 + t37
-    t198 = t116*t197
-    t199 = half_arc*t101*t50*t80 - t101*t177 - t175 - t176
-    t200 = t199*t53
-    t201 = t20*t32
-    t202 = c_i*t74
+    t1 = (lam3_j*lam3_j)
+    t2 = -1/t1
+    t3 = numpy.tanh(half_arc*lam3_j)
+    t4 = 1 - (t3*t3)
+    t5 = lam3_j*t4
+    t6 = half_arc*t4
+    t7 = 2*t3
+    t8 = 2*t5
+    t9 = 2*t6
+    t10 = (1.0/half_arc)
+    t11 = (half_arc*half_arc)
+    t12 = -1/t11
+    t13 = (lam3_i*lam3_i)
+    t14 = 2*lam3_i
+    t15 = t14
+    t16 = t10/t13
+    t17 = t12/t13
+    t18 = -t10*t15/(t13*t13)
+    t19 = t0*t16*t7
+    t20 = t0*t16
+    t21 = t0*t7
+    t22 = t17*t21 + t20*t8
+    t23 = t18*t21
+    t24 = t16*t2*t7 + t20*t9
+    t25 = half_arc*lam1_j
+    t26 = numpy.sin(t25)
+    t27 = numpy.cos(t25)
+    t28 = lam1_j*t27
+    t29 = half_arc*t27
+    t30 = 2*t26
+    t31 = 2*t28
+    t32 = 2*t29
+    t33 = c_j/lam1_j
+    t34 = (lam1_j*lam1_j)
+    t35 = -c_j/t34
+    t36 = (1.0/lam1_j)
+    t37 = t16*t30*t33
+    t38 = t16*t33
+    t39 = t30*t33
+    t40 = t17*t39 + t31*t38
+    t41 = t18*t39
+    t42 = t16*t30
+    t43 = t32*t38 + t35*t42
+    t44 = t36*t42
+    t45 = offset/radius
+    t46 = -offset/(radius*radius)
+    t47 = (1.0/radius)
+    t48 = (lam1_i*lam1_i)
+    t49 = 2*lam1_i
+    t50 = half_arc*lam1_i
+    t51 = numpy.sin(t50)
+    t52 = numpy.cos(t50)
+    t53 = lam1_i*t52
+    t54 = half_arc*t52
+    t55 = 2*t51
+    t56 = 2*t53
+    t57 = 2*t54
+    t58 = t10*t55/t48
+    t59 = (1.0/t48)
+    t60 = t10*t56*t59 + t12*t55*t59
+    t61 = t10*t57*t59 - t10*t49*t55/(t48*t48)
+    t62 = c_i*t58
+    t63 = c_i*t60
+    t64 = c_i*t61
+    t65 = t0*t3
+    t66 = t0*t5
+    t67 = t0*t6 + t2*t3
+    t68 = t26*t33
+    t69 = t28*t33
+    t70 = t26*t35 + t29*t33
+    t71 = t26*t36
+    t72 = c_i*t45
+    t73 = c_i*t46
+    t74 = c_i*t47
+    t75 = t58*t72
+    t76 = t60*t72
+    t77 = t58*t73
+    t78 = t58*t74
+    t79 = t61*t72
+    t80 = t45*t58
+    t81 = c_i/lam1_i
+    t82 = -c_i/(lam1_i*lam1_i)
+    t83 = (1.0/lam1_i)
+    t84 = numpy.cos(t50)
+    t85 = -lam1_i*t51
+    t86 = -half_arc*t51
+    t87 = (lam1_i*t55 + lam3_j*t7*t84)/((lam3_j*lam3_j) + t48)
+    t88 = t1 + t48
+    t89 = (1.0/t88)
+    t90 = lam1_i*t89
+    t91 = lam3_j*t89
+    t92 = t84*t91
+    t93 = t7*t91
+    t94 = t56*t90 + t8*t92 + t85*t93
+    t95 = t7*t84
+    t96 = (lam1_i*t55 + lam3_j*t95)/(t88*t88)
+    t97 = -t49*t96 + t55*t89 + t57*t90 + t86*t93
+    t98 = -2*lam3_j*t96 + t89*t95 + t9*t92
+    t99 = t81*t87
+    t100 = t81*t94
+    t101 = t81*t97 + t82*t87
+    t102 = t83*t87
+    t103 = t81*t98
+    t104 = (1.0/lam3_i)
+    t105 = -1/(lam3_i*lam3_i)
+    t106 = numpy.cos(t25)
+    t107 = -lam1_j*t26
+    t108 = -half_arc*t26
+    t109 = numpy.tanh(half_arc*lam3_i)
+    t110 = (t109*t109)
+    t111 = 1 - t110
+    t112 = lam3_i*t111
+    t113 = half_arc*t111
+    t114 = (1.0/t109)
+    t115 = (1.0/t110)
+    t116 = -t112*t115
+    t117 = -t113*t115
+    t118 = c_j*(lam1_j*t114*t30 + 2*lam3_i*t106)/((lam1_j*lam1_j) + t13)
+    t119 = t13 + t34
+    t120 = (1.0/t119)
+    t121 = c_j*t120
+    t122 = t121*t14
+    t123 = lam1_j*t121
+    t124 = t114*t123
+    t125 = t123*t30
+    t126 = t107*t122 + t116*t125 + t124*t31
+    t127 = t114*t30
+    t128 = lam1_j*t127 + t106*t14
+    t129 = c_j*t128/(t119*t119)
+    t130 = 2*t106*t121 + t117*t125 - t129*t15
+    t131 = -2*lam1_j*t129 + t108*t122 + t121*t127 + t124*t32
+    t132 = t120*t128
+    t133 = t104*t118
+    t134 = t104*t126
+    t135 = t104*t130 + t105*t118
+    t136 = t104*t131
+    t137 = t104*t132
+    t138 = lam1_i*t72
+    t139 = lam1_i*t73
+    t140 = lam1_i*t74
+    t141 = lam1_i*t45
+    t142 = lam3_i*t45
+    t143 = lam3_i*t46
+    t144 = lam3_i*t47
+    t145 = c_j*(half_arc*sinc(half_arc*(lam1_i - lam1_j)) + (t106*t51 + t26*t84)/(lam1_i + lam1_j))
+    t146 = lam1_i + lam1_j
+    t147 = (1.0/t146)
+    t148 = c_j*t147
+    t149 = t148*t84
+    t150 = t106*t148
+    t151 = t148*t26
+    t152 = t148*t51
+    t153 = half_arc*(lam1_i - lam1_j)
+    t154 = sinc(t153)
+    t155 = dsinc(t153)
+    t156 = c_j*(t153*t155 + t154) + t107*t152 + t149*t28 + t150*t53 + t151*t85
+    t157 = t11*t155
+    t158 = t106*t51 + t26*t84
+    t159 = t158/(t146*t146)
+    t160 = c_j*(t157 - t159) + t150*t54 + t151*t86
+    t161 = c_j*(-t157 - t159) + t108*t152 + t149*t29
+    t162 = half_arc*t154 + t147*t158
+    t163 = t145*t81
+    t164 = t156*t81
+    t165 = t145*t82 + t160*t81
+    t166 = t145*t83
+    t167 = t161*t81
+    t168 = t162*t81
+    t169 = half_arc*t114*(-t109*t3 + 1)*tanhc(half_arc*(lam3_i - lam3_j)) + (t114*t3 + 1)/(lam3_i + lam3_j)
+    t170 = half_arc*(lam3_i - lam3_j)
+    t171 = t114*t3
+    t172 = tanhc(t170)
+    t173 = half_arc*t172
+    t174 = t171*t173
+    t175 = -t109*t3 + 1
+    t176 = t172*t175
+    t177 = t114*t175*dtanhc(t170)
+    t178 = lam3_i + lam3_j
+    t179 = (1.0/t178)
+    t180 = -t109*t114*t173 + t114*t179
+    t181 = half_arc*t176 + t179*t3
+    t182 = -t112*t174 + t114*t176 + t116*t181 + t170*t177 + t180*t5
+    t183 = (t171 + 1)/(t178*t178)
+    t184 = t11*t177
+    t185 = -t113*t174 + t117*t181 - t183 + t184
+    t186 = t180*t6 - t183 - t184
+    t187 = t104*t169
+    t188 = t104*t182
+    t189 = t104*t185 + t105*t169
+    t190 = t104*t186
+    t191 = t65 + t68
+    t192 = t62 + t75
+    t193 = t45 + 1
+    t194 = -t193
+    t195 = t145 + t87
+    t196 = t118 + t169
+    t197 = t133 - t163 + t187 - t19 - t37 - t99
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -3033,7 +3031,7 @@ def _derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = lam1_i*t62 + lam1_i*t78 + offset*t91 + offset*t92 - t15*t17 - t15 + t17*t27 + t17*t33 - t17*t45 + t17*t59 - t17*t76 - t17*t9 + t27 + t33 - t45 + t59 + t63*t65 - t76 + t89 - t9
+    B[...] = t118*t142 + t133*t45 + t133 + t138*t145 + t138*t87 + t142*t169 - t163*t45 - t163 + t187*t45 + t187 - t19*t45 - t19 - t37*t45 - t37 - t45*t99 + t62*t65 + t62*t68 + t65*t75 + t68*t75 - t99
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -3117,31 +3115,31 @@ def _derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t100*t17 + t100 - t103*t17 - t103 + t105*t17 + t105 - t107*t17 - t107 + t108*t17 + t108 - t109*t17 - t109 + t111*t17 + t111 + t113*t17 + t113 + t115*t120 - t117*t17 - t117 + t127*t131 + t129*t17 + t129 + t134*t136 - t135*t17 - t135 + t141*t63 + t142*t17 + t142 - t17*t94 + t17*t98 - t94 + t98
+    dB__half_arc[...] = t100*t194 + t126*t142 + t134*t193 + t138*t156 + t138*t94 + t142*t182 + t164*t194 + t188*t193 + t191*t63 + t191*t76 + t192*t66 + t192*t69 + t194*t22 + t194*t40
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = c_i*c_j*offset*t143*t39*t73 + c_i*offset*t143*t38*t39*t42 + 2*c_j*offset*t10*t12*t143*t2*t3 + 2*offset*t0*t143*t2*t3*t6 - t144*t27 - t144*t33 - t144*t59 - t144*t89 - t145*t61 - t145*t77 - t146*t65 - t146*t88
+    dB__radius[...] = t139*t195 + t143*t196 + t191*t77 + t197*t46
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = lam3_i*t16*t65 + t147*t61 + t147*t77 - t15*t16 + t16*t27 + t16*t33 - t16*t45 + t16*t59 - t16*t76 - t16*t9 + t91 + t92
+    dB__offset[...] = t140*t195 + t144*t196 + t191*t78 + t197*t47
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = t120*t158 + t136*t163 + t148*t17 + t148 + t149*t17 + t149 - t152*t17 - t152 - t153*t17 - t153 + t154 + t155*t17 + t155 - t156*t18 + t156 + t157*t17 + t157 - t159*t17 - t159 - t164*t17 - t164 + t62 + t78
+    dB__lam1_i[...] = t101*t194 + t138*t160 + t138*t97 + t165*t194 + t191*t64 + t191*t79 + t195*t72
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = offset*t90 - t1*t171 + t131*t172 + t166*t17 + t166 + t168*t17 + t168 - t169 - t17*t170 + t17*t173 - t17*t174 + t17*t180 + t17*t65 - t170 - t171 + t173 - t174 + t179*t63 + t180
+    dB__lam3_i[...] = t130*t142 + t135*t193 + t142*t185 + t189*t193 + t194*t23 + t194*t41 + t196*t45
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = c_j*t183 + t119*t38 + t17*t181 + t17*t182 - t17*t44 - t17*t75 + t181 + t182 - t44 - t75
+    dB__c_i[...] = t102*t194 + t141*t195 + t166*t194 + t191*t58 + t191*t80
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = c_i*c_j*lam1_i*offset*t16*t189 + 2*c_i*c_j*offset*t10*t16*t19*t22*t46 + 2*c_i*c_j*t10*t19*t22*t46 + c_j*lam3_i*offset*t16*t188*t56 + 2*c_j*offset*t12*t16*t185*t2*t3 + c_j*offset*t16*t188*t53*t56 + 2*c_j*t12*t185*t2*t3 + c_j*t188*t53*t56 - t121*t171 - t169*t187 - t17*t184 - t17*t186 - t17*t190 - t171*t187 - t184 - t186 - t190
+    dB__lam1_j[...] = t131*t142 + t136*t193 + t138*t161 + t167*t194 + t192*t70 + t194*t43
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = lam3_j*t156*t39 - t118*t196 + t120*t197 + t17*t192 - t17*t193 - t17*t194 + t17*t195 - t17*t198 + t17*t200 + t192 - t193 - t194 + t195 + t196*t39 - t198 + t199*t63 + t200
+    dB__lam3_j[...] = t103*t194 + t138*t98 + t142*t186 + t190*t193 + t192*t67 + t194*t24
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = c_i*t183 + t130*t52 - t14*t17 - t14 + t17*t201 - t17*t202 + t17*t58 + t201 - t202 + t58
+    dB__c_j[...] = t132*t142 + t137*t193 + t138*t162 + t168*t194 + t192*t71 + t194*t44
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -3234,7 +3232,7 @@ def derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 763 after common-subexpression elimination (8785 as derived).
+    Operations per point: 785 after common-subexpression elimination (2073 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, E, inertia, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial, arrays, shape)
@@ -3255,274 +3253,294 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial(
     c_j,
     shape,
 ):
-    t0 = lam3_i + lam3_j
-    t1 = (1.0/t0)
-    t2 = half_arc*lam3_i
-    t3 = numpy.tanh(t2)
-    t4 = (1.0/t3)
-    t5 = half_arc*lam3_j
-    t6 = numpy.tanh(t5)
-    t7 = (1.0/t6)
-    t8 = t4 + t7
-    t9 = t1*t8
-    t10 = -t3*t6 + 1
-    t11 = half_arc*(lam3_i - lam3_j)
-    t12 = tanhc(t11)
-    t13 = t12*t4
-    t14 = t13*t7
-    t15 = t10*t14
-    t16 = half_arc*t15
-    t17 = t16 + t9
-    t18 = (1.0/lam3_i)
-    t19 = (1.0/lam3_j)
-    t20 = t18*t19
-    t21 = (lam3_j*lam3_j)
-    t22 = (1.0/t21)
-    t23 = (1.0/half_arc)
-    t24 = t22*t23
-    t25 = (lam3_i*lam3_i)
-    t26 = (1.0/t25)
-    t27 = 2*t26
-    t28 = c_i*c_j
-    t29 = half_arc*(lam1_i - lam1_j)
-    t30 = sinc(t29)
-    t31 = half_arc*t30
-    t32 = lam1_i + lam1_j
-    t33 = (1.0/t32)
-    t34 = half_arc*lam1_i
-    t35 = numpy.sin(t34)
-    t36 = half_arc*lam1_j
-    t37 = numpy.cos(t36)
-    t38 = t35*t37
-    t39 = numpy.sin(t36)
-    t40 = numpy.cos(t34)
-    t41 = t39*t40
-    t42 = t38 + t41
-    t43 = t33*t42
-    t44 = t31 + t43
-    t45 = (1.0/lam1_i)
-    t46 = (1.0/lam1_j)
-    t47 = t45*t46
-    t48 = t44*t47
-    t49 = (lam1_i*lam1_i)
-    t50 = t21 + t49
-    t51 = (1.0/t50)
-    t52 = c_i*t51
-    t53 = 2*t40
-    t54 = 2*t35
-    t55 = t54*t7
-    t56 = lam1_i*t55 + lam3_j*t53
-    t57 = t19*t45
-    t58 = t56*t57
-    t59 = (lam1_j*lam1_j)
-    t60 = t25 + t59
-    t61 = (1.0/t60)
-    t62 = c_j*t61
-    t63 = 2*t37
-    t64 = 2*t39
-    t65 = t4*t64
-    t66 = lam1_j*t65 + lam3_i*t63
-    t67 = t18*t46
-    t68 = t66*t67
-    t69 = (1.0/t49)
-    t70 = c_i*t69
-    t71 = t24*t54
-    t72 = (1.0/t59)
-    t73 = c_j*t72
-    t74 = t23*t26
-    t75 = t64*t74
-    t76 = 2*t69
-    t77 = t28*t72
-    t78 = t76*t77
-    t79 = t35*t39
-    t80 = t23*t79
-    t81 = lam1_i*t53
-    t82 = 2*lam3_j*t35*t7 - t81
-    t83 = t51*t82
-    t84 = c_i*t83
-    t85 = lam1_j*t63
-    t86 = 2*lam3_i*t39*t4 - t85
-    t87 = t61*t86
-    t88 = c_j*t87
-    t89 = t31 - t43
-    t90 = c_j*t89
-    t91 = c_i*t90
-    t92 = -t16 + t84 + t88 + t9 + t91
-    t93 = t17*t20 - t24*t27 + t28*t48 - t52*t58 - t62*t68 + t70*t71 + t73*t75 - t78*t80 + t92
-    t94 = area*t93
-    t95 = rho*t94
-    t96 = (1.0/(radius*radius*radius))
-    t97 = -t16 + t9
-    t98 = t25*t97
-    t99 = t21*t97
-    t100 = t21*t84
-    t101 = t25*t88
-    t102 = t49*t91
-    t103 = t49*t84
-    t104 = t59*t88
-    t105 = -t100*t49 + t100 - t101*t59 + t101 + t102*t59 - t102 - t103 - t104 + t21*t98 - t59*t91 + t92 + t98 + t99
-    t106 = t105*t96
-    t107 = inertia*t106
-    t108 = t10*t4*dtanhc(t11)
-    t109 = t108*t11*t7
-    t110 = (t3*t3)
-    t111 = (1.0/t110)
-    t112 = 1 - t110
-    t113 = lam3_i*t112
-    t114 = t111*t113
-    t115 = (t6*t6)
-    t116 = (1.0/t115)
-    t117 = 1 - t115
-    t118 = lam3_j*t117
-    t119 = t116*t118
-    t120 = t1*(-t114 - t119)
-    t121 = t111*t112
-    t122 = t10*t121
-    t123 = t12*t122*t2*t7
-    t124 = t116*t117
-    t125 = t10*t124
-    t126 = t125*t13*t5
-    t127 = half_arc*t14*(-t113*t6 - t118*t3)
-    t128 = (half_arc*half_arc)
-    t129 = (1.0/t128)
-    t130 = t129*t22
-    t131 = t33*(lam1_i*t37*t40 - lam1_i*t79 + lam1_j*t37*t40 - lam1_j*t79)
-    t132 = dsinc(t29)
-    t133 = t132*t29 + t30
-    t134 = t28*t47
-    t135 = lam1_i*t54
-    t136 = t52*t57
-    t137 = lam1_j*t64
-    t138 = t62*t67
-    t139 = t26*t73
-    t140 = t45*t72
-    t141 = 2*t23*t28
-    t142 = t46*t69
-    t143 = t28*(-t131 + t133)
-    t144 = t52*(lam3_j*t7*t81 - t124*t21*t54 + t49*t54)
-    t145 = t62*(lam3_i*t4*t85 - t121*t25*t64 + t59*t64)
-    t146 = -t109 + t120 + t123 + t126 - t127 - t15
-    t147 = t143 + t144 + t145 + t146
-    t148 = radius*rho
-    t149 = area*t148
-    t150 = t19*t56
-    t151 = (1.0/(t50*t50))
-    t152 = c_i*t151
-    t153 = 2*t152
-    t154 = t128*t132
-    t155 = t42/(t32*t32)
-    t156 = t33*(half_arc*t37*t40 - half_arc*t79)
-    t157 = t154 - t155 + t156
-    t158 = t28*t44
-    t159 = t5*t54
-    t160 = t53*t7
-    t161 = (lam1_i*lam1_i*lam1_i)
-    t162 = (1.0/t161)
-    t163 = 4*t23
-    t164 = t163*t79
-    t165 = 2*lam1_i
-    t166 = t152*t82
-    t167 = t165*t166
-    t168 = -t53
-    t169 = t34*t54
-    t170 = t160*t5 + t168 + t169
-    t171 = t170*t52
-    t172 = t154 + t155 - t156
-    t173 = t172*t28
-    t174 = -t167 + t171 + t173
-    t175 = t8/(t0*t0)
-    t176 = half_arc*t1
-    t177 = t121*t176
-    t178 = t175 + t177
-    t179 = t128*t13
-    t180 = t112*t179
-    t181 = t128*t7
-    t182 = t108*t181
-    t183 = t12*t181
-    t184 = t122*t183
-    t185 = t180 - t182 + t184
-    t186 = (lam3_i*lam3_i*lam3_i)
-    t187 = (1.0/t186)
-    t188 = (1.0/(t60*t60))
-    t189 = -t63
-    t190 = t36*t64
-    t191 = t2*t64
-    t192 = t62*(-t121*t191 + 2*t39*t4)
-    t193 = 2*lam3_i
-    t194 = c_j*t188
-    t195 = t194*t86
-    t196 = t193*t195
-    t197 = t178 - t180 + t182 - t184
-    t198 = -t192 + t196 + t197
-    t199 = t83 + t90
-    t200 = t18*t66
-    t201 = t4*t63
-    t202 = (lam1_j*lam1_j*lam1_j)
-    t203 = (1.0/t202)
-    t204 = 4*t74
-    t205 = 2*t195
-    t206 = lam1_j*t205
-    t207 = t189 + t190 + t2*t201
-    t208 = t207*t62
-    t209 = -t157
-    t210 = t209*t28
-    t211 = -t206 + t208 + t210
-    t212 = t124*t176
-    t213 = t117*t183 + t125*t179 + t182
-    t214 = (lam3_j*lam3_j*lam3_j)
-    t215 = (1.0/t214)
-    t216 = t45*t56
-    t217 = t52*(-t124*t159 + 2*t35*t7)
-    t218 = 2*lam3_j
-    t219 = t166*t218
-    t220 = -t175
-    t221 = -t212 + t213 + t220
-    t222 = t217 - t219 + t221
-    t223 = c_i*t89
-    t224 = t223 + t87
-    t225 = t146*t25
-    t226 = t144*t21
-    t227 = t145*t25
-    t228 = t143*t49
-    t229 = E*inertia
-    t230 = t229*t96
-    t231 = -t197
-    t232 = t231*t25
-    t233 = 2*t97
-    t234 = t192*t25
-    t235 = t186*t205
-    t236 = t21*t83
-    t237 = t49*t90
-    t238 = 2*lam1_j
-    t239 = t221*t25
-    t240 = t21*t217
-    t241 = 2*t166*t214
-    t242 = t25*t87
-    t243 = t223*t49
+    t0 = (1.0/lam3_i)
+    t1 = -1/(lam3_i*lam3_i)
+    t2 = (1.0/lam3_j)
+    t3 = -1/(lam3_j*lam3_j)
+    t4 = numpy.tanh(half_arc*lam3_i)
+    t5 = (t4*t4)
+    t6 = 1 - t5
+    t7 = lam3_i*t6
+    t8 = half_arc*t6
+    t9 = (1.0/t4)
+    t10 = (1.0/t5)
+    t11 = -t10*t7
+    t12 = -t10*t8
+    t13 = numpy.tanh(half_arc*lam3_j)
+    t14 = (t13*t13)
+    t15 = 1 - t14
+    t16 = lam3_j*t15
+    t17 = half_arc*t15
+    t18 = (1.0/t13)
+    t19 = (1.0/t14)
+    t20 = -t16*t19
+    t21 = -t17*t19
+    t22 = (t18 + t9)/(lam3_i + lam3_j)
+    t23 = lam3_i + lam3_j
+    t24 = (1.0/t23)
+    t25 = t11*t24 + t20*t24
+    t26 = -(t18 + t9)/(t23*t23)
+    t27 = t12*t24 + t26
+    t28 = t21*t24 + t26
+    t29 = half_arc*t18*t9*(-t13*t4 + 1)*tanhc(half_arc*(lam3_i - lam3_j))
+    t30 = half_arc*(lam3_i - lam3_j)
+    t31 = tanhc(t30)
+    t32 = half_arc*t31
+    t33 = t18*t32*t9
+    t34 = t13*t33
+    t35 = t33*t4
+    t36 = -t13*t4 + 1
+    t37 = t18*t31*t36
+    t38 = half_arc*t37
+    t39 = t36*t9
+    t40 = t18*t39*dtanhc(t30)
+    t41 = t11*t38 - t16*t35 + t20*t32*t39 + t30*t40 - t34*t7 + t37*t9
+    t42 = (half_arc*half_arc)
+    t43 = t40*t42
+    t44 = t12*t38 - t34*t8 + t43
+    t45 = half_arc*t21*t31*t36*t9 - t17*t35 - t43
+    t46 = (lam3_i*lam3_i)
+    t47 = 2*lam3_i
+    t48 = t47
+    t49 = (1.0/t46)
+    t50 = -t48/(t46*t46)
+    t51 = (1.0/half_arc)
+    t52 = -1/t42
+    t53 = (lam3_j*lam3_j)
+    t54 = 2*lam3_j
+    t55 = t54
+    t56 = t51/t53
+    t57 = t52/t53
+    t58 = -t51*t55/(t53*t53)
+    t59 = (1.0/lam1_i)
+    t60 = -1/(lam1_i*lam1_i)
+    t61 = (1.0/lam1_j)
+    t62 = -1/(lam1_j*lam1_j)
+    t63 = half_arc*sinc(half_arc*(lam1_i - lam1_j))
+    t64 = half_arc*(lam1_i - lam1_j)
+    t65 = dsinc(t64)
+    t66 = t64*t65 + sinc(t64)
+    t67 = t42*t65
+    t68 = t67
+    t69 = -t67
+    t70 = half_arc*lam1_i
+    t71 = numpy.sin(t70)
+    t72 = numpy.cos(t70)
+    t73 = lam1_i*t72
+    t74 = half_arc*t72
+    t75 = half_arc*lam1_j
+    t76 = numpy.cos(t75)
+    t77 = numpy.sin(t75)
+    t78 = -lam1_j*t77
+    t79 = -half_arc*t77
+    t80 = numpy.sin(t75)
+    t81 = lam1_j*t76
+    t82 = half_arc*t76
+    t83 = numpy.cos(t70)
+    t84 = -lam1_i*t71
+    t85 = -half_arc*t71
+    t86 = (t71*t76 + t80*t83)/(lam1_i + lam1_j)
+    t87 = lam1_i + lam1_j
+    t88 = (1.0/t87)
+    t89 = t76*t88
+    t90 = t71*t88
+    t91 = t83*t88
+    t92 = t80*t88
+    t93 = t73*t89 + t78*t90 + t81*t91 + t84*t92
+    t94 = -(t71*t76 + t80*t83)/(t87*t87)
+    t95 = t74*t89 + t85*t92 + t94
+    t96 = t79*t90 + t82*t91 + t94
+    t97 = c_i*c_j
+    t98 = 2*t83
+    t99 = 2*t84
+    t100 = 2*t85
+    t101 = 2*t71
+    t102 = 2*t73
+    t103 = 2*t74
+    t104 = (lam1_i*lam1_i)
+    t105 = 2*lam1_i
+    t106 = c_i/(t104 + t53)
+    t107 = t104 + t53
+    t108 = c_i/(t107*t107)
+    t109 = -t105*t108
+    t110 = (1.0/t107)
+    t111 = -t108*t55
+    t112 = 2*t76
+    t113 = 2*t78
+    t114 = 2*t79
+    t115 = 2*t80
+    t116 = 2*t81
+    t117 = 2*t82
+    t118 = (lam1_j*lam1_j)
+    t119 = 2*lam1_j
+    t120 = c_j/(t118 + t46)
+    t121 = t118 + t46
+    t122 = c_j/(t121*t121)
+    t123 = -t122*t48
+    t124 = -t119*t122
+    t125 = (1.0/t121)
+    t126 = t101/t104
+    t127 = (1.0/t104)
+    t128 = t102*t127
+    t129 = -t101*t105/(t104*t104) + t103*t127
+    t130 = t51/t118
+    t131 = t52/t118
+    t132 = -t119*t51/(t118*t118)
+    t133 = t106*(-lam1_i*t98 + 2*lam3_j*t18*t71)
+    t134 = lam1_i*t106
+    t135 = t106*t54
+    t136 = t135*t18
+    t137 = t135*t71
+    t138 = -t134*t99 + t136*t73 + t137*t20
+    t139 = t106*t98
+    t140 = -lam1_i*t98 + 2*lam3_j*t18*t71
+    t141 = -t100*t134 + t109*t140 + t136*t74 - t139
+    t142 = t110*t140
+    t143 = 2*t106*t18*t71 + t111*t140 + t137*t21
+    t144 = t120*(-lam1_j*t112 + 2*lam3_i*t80*t9)
+    t145 = lam1_j*t120
+    t146 = t120*t47
+    t147 = t146*t9
+    t148 = t146*t80
+    t149 = t11*t148 - t113*t145 + t147*t81
+    t150 = -lam1_j*t112 + 2*lam3_i*t80*t9
+    t151 = t12*t148 + 2*t120*t80*t9 + t123*t150
+    t152 = t112*t120
+    t153 = -t114*t145 + t124*t150 + t147*t82 - t152
+    t154 = t125*t150
+    t155 = t97*(t63 - t86)
+    t156 = t66*t97
+    t157 = t93*t97
+    t158 = t156 - t157
+    t159 = t68*t97
+    t160 = t95*t97
+    t161 = t159 - t160
+    t162 = t63 - t86
+    t163 = c_j*t162
+    t164 = t69*t97
+    t165 = t96*t97
+    t166 = t164 - t165
+    t167 = c_i*t162
+    t168 = t133 + t144 + t155 + t22 - t29
+    t169 = t25 - t41
+    t170 = t138 + t149 + t158 + t169
+    t171 = t141 + t161
+    t172 = t27 - t44
+    t173 = t151 + t172
+    t174 = t142 + t163
+    t175 = t153 + t166
+    t176 = t28 - t45
+    t177 = t143 + t176
+    t178 = t154 + t167
+    t179 = t22 - t29
+    t180 = t169
+    t181 = t172
+    t182 = t176
+    t183 = t179*t46
+    t184 = t180*t46
+    t185 = t179*t48 + t181*t46
+    t186 = t182*t46
+    t187 = t133*t53
+    t188 = t138*t53
+    t189 = t141*t53
+    t190 = t142*t53
+    t191 = t133*t55 + t143*t53
+    t192 = t144*t46
+    t193 = t149*t46
+    t194 = t144*t48 + t151*t46
+    t195 = t153*t46
+    t196 = t154*t46
+    t197 = t104*t155
+    t198 = t104*t158
+    t199 = t104*t161 + t105*t155
+    t200 = t104*t163
+    t201 = t104*t166
+    t202 = t104*t167
+    t203 = radius*rho
+    t204 = area*t203
+    t205 = t2*t204
+    t206 = t0*t205
+    t207 = t204*t59*t61
+    t208 = t126*t130
+    t209 = t204*t208*t97
+    t210 = t205*t59
+    t211 = t106*t210
+    t212 = lam3_j*t211
+    t213 = t0*t61
+    t214 = t204*t213
+    t215 = t120*t214
+    t216 = lam3_i*t215
+    t217 = t145*t213
+    t218 = t115*t204*t217
+    t219 = t134*t210
+    t220 = t18*t219
+    t221 = t101*t219
+    t222 = 2*t49
+    t223 = c_i*t126
+    t224 = t204*(-t222 + t223)
+    t225 = t80*t97
+    t226 = t130*t225
+    t227 = t204*(c_i*t56 - t226)
+    t228 = c_j*t49
+    t229 = t204*(t115*t228 - t126*t225)
+    t230 = t130*t228
+    t231 = t204*(-t217*t9 + t230)
+    t232 = t22 + t29
+    t233 = t2*t232
+    t234 = t63 + t86
+    t235 = t234*t61
+    t236 = t115*t9
+    t237 = lam1_j*t236 + lam3_i*t112
+    t238 = t120*t237
+    t239 = t238*t61
+    t240 = t101*t18
+    t241 = lam1_i*t240 + lam3_j*t98
+    t242 = t106*t241
+    t243 = t2*t242
+    t244 = t0*t233 - t0*t239 + t115*t230 - t126*t226 + t168 - t222*t56 + t223*t56 + t235*t59*t97 - t243*t59
+    t245 = area*t244
+    t246 = t210*t241
+    t247 = t115*t130
+    t248 = t214*t237
+    t249 = t204*(-t208*t80 + t235*t59)
+    t250 = (1.0/(radius*radius*radius))
+    t251 = E*inertia
+    t252 = t250*t251
+    t253 = t252*t53
+    t254 = t104*t252
+    t255 = t118*t252
+    t256 = t252*(t53 + 1)
+    t257 = t118 - 1
+    t258 = t252*t257
+    t259 = t252*(1 - t104)
+    t260 = -t252*t257
+    t261 = t192 - t197
+    t262 = -t104*t133 - t104*t187 - t118*t144 - t118*t155 - t118*t192 + t118*t197 + t168 + t179*t53 + t183*t53 + t183 + t187 + t261
+    t263 = t250*t262
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t95
+    M[...] = area*radius*rho*(c_i*t126*t56 + c_j*t115*t130*t49 - t0*t120*t61*(lam1_j*t115*t9 + lam3_i*t112) + t0*t2*(t22 + t29) - t106*t2*t59*(lam1_i*t101*t18 + lam3_j*t98) - t126*t130*t80*t97 + t168 - 2*t49*t56 + t59*t61*t97*(t63 + t86))
 
     K = numpy.empty(shape + ())
-    K[...] = E*t107
+    K[...] = E*inertia*(-t104*t133 - t104*t187 - t118*t144 - t118*t155 - t118*t192 + t118*t197 + t168 + t179*t53 + t183*t53 + t183 + t187 + t192 - t197)/(radius*radius*radius)
 
     A = numpy.empty(shape + ())
-    A[...] = -t92
+    A[...] = -t168
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t149*(c_i*t24*t45*t53 + c_j*t46*t63*t74 - t129*t139*t64 + t129*t78*t79 + t130*t27 - t130*t54*t70 + t134*(t131 + t133) - t136*(-lam3_j*t135 - t119*t135 + 2*t40*t49*t7) - t138*(-lam3_i*t137 - t114*t137 + 2*t37*t4*t59) - t140*t141*t41 - t141*t142*t38 + t147 + t20*(t109 + t120 - t123 - t126 + t127 + t15))
+    dM__half_arc[...] = -t102*t220 - t11*t218 - t113*t216 + t116*t231 + t128*t227 + t131*t229 + t156*t207 + t157*t207 + t170*t204 - t20*t221 + t206*t25 + t206*t41 - t209*t81 - t212*t99 + t224*t57
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t95
+    dM__radius[...] = rho*t245
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t94
+    dM__rho[...] = radius*t245
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t148*t93
+    dM__area[...] = t203*t244
 
     dM__E = numpy.empty(shape + ())
     dM__E[...] = 0.0
@@ -3531,28 +3549,28 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial(
     dM__inertia[...] = 0.0
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t149*(-4*c_i*t162*t24*t35 + t134*t157 - t136*(-t159 + t160*t34 + t55) - t142*t158 + t150*t153 + t150*t52*t69 + t162*t164*t77 + t174 + t22*t53*t70 - t41*t78)
+    dM__lam1_i[...] = -t100*t212 - t103*t220 - t109*t246 + t129*t227 + t159*t207 + t160*t207 + t171*t204 + t204*t60*(t234*t61*t97 - t243) - t211*t240
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t149*(2*c_j*t188*t46*t66 + c_j*t26*t46*t61*t66 - t138*(-t121*t190 - t189) - t163*t187*t39*t73 - t17*t19*t26 + t18*t19*(-t178 - t185) + 4*t187*t22*t23 - t198)
+    dM__lam3_i[...] = t1*t204*(t233 - t239) - t12*t218 - t123*t248 - t152*t214 + t173*t204 + t204*t50*(c_j*t247 - 2*t56) + t206*t27 + t206*t44
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t149*(c_j*t48 + t199 - t51*t58 + t69*t71 - t73*t76*t80)
+    dM__c_i[...] = c_j*t249 - t110*t246 + t126*t204*t56 + t174*t204
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t149*(-c_j*t203*t204*t39 - t134*t172 - t138*(-t191 + t201*t36 + t65) + t139*t63 - t140*t158 + t164*t203*t28*t69 + 2*t194*t200 + t200*t62*t72 + t211 - t38*t78)
+    dM__lam1_j[...] = -t114*t216 + t117*t231 - t124*t248 + t132*t229 + t164*t207 + t165*t207 + t175*t204 + t204*t62*(-t0*t238 + t234*t59*t97) - t209*t82 - t215*t236
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t149*(-t136*(-t124*t169 - t168) + t153*t216 - t163*t215*t35*t70 - t17*t18*t22 + t20*(-t175 - t212 - t213) + t204*t215 + t216*t22*t52 + t222)
+    dM__lam3_j[...] = -t111*t246 - t139*t210 + t177*t204 + t204*t3*(t0*t232 - t242*t59) + t206*t28 + t206*t45 - t21*t221 + t224*t58
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t149*(c_i*t48 + t224 - t61*t68 - 2*t70*t72*t80 + t72*t75)
+    dM__c_j[...] = c_i*t249 - t125*t248 + t178*t204 + t204*t247*t49
 
     dK__half_arc = numpy.empty(shape + ())
-    dK__half_arc[...] = t230*(-t143*t59 - t144*t49 - t145*t59 + t146*t21 + t147 + t21*t225 + t225 - t226*t49 + t226 - t227*t59 + t227 + t228*t59 - t228)
+    dK__half_arc[...] = -t138*t254 - t149*t255 - t158*t255 + t170*t252 + t180*t253 + t184*t256 + t188*t259 + t193*t260 + t198*t258
 
     dK__radius = numpy.empty(shape + ())
-    dK__radius[...] = -3*t105*t229/(radius*radius*radius*radius)
+    dK__radius[...] = -3*t251*t262/(radius*radius*radius*radius)
 
     dK__rho = numpy.empty(shape + ())
     dK__rho[...] = 0.0
@@ -3561,31 +3579,31 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial(
     dK__area[...] = 0.0
 
     dK__E = numpy.empty(shape + ())
-    dK__E[...] = t107
+    dK__E[...] = inertia*t263
 
     dK__inertia = numpy.empty(shape + ())
-    dK__inertia[...] = E*t106
+    dK__inertia[...] = E*t263
 
     dK__lam1_i = numpy.empty(shape + ())
-    dK__lam1_i[...] = t230*(2*c_i*c_j*lam1_i*t59*t89 + c_i*c_j*t172*t49*t59 + 2*c_i*t151*t161*t21*t82 + 2*c_i*t151*t161*t82 + c_i*t170*t21*t51 - t100*t165 - t165*t84 - t165*t91 - t167*t21 - t167 - t171*t21*t49 - t171*t49 + t171 - t173*t49 - t173*t59 + t173)
+    dK__lam1_i[...] = t105*t252*(-t133 - t187) - t141*t254 - t161*t255 + t171*t252 + t189*t259 + t199*t258
 
     dK__lam3_i = numpy.empty(shape + ())
-    dK__lam3_i[...] = t230*(lam3_i*t233 - t104*t193 - t177 + t185 - t192*t59 + t192 + t193*t88 + t193*t99 + t196*t59 - t196 + t21*t231 + t21*t232 + t220 + t232 - t234*t59 + t234 + t235*t59 - t235)
+    dK__lam3_i[...] = -t151*t255 + t173*t252 + t181*t253 + t185*t256 + t194*t260
 
     dK__c_i = numpy.empty(shape + ())
-    dK__c_i[...] = t230*(t199 - t236*t49 + t236 + t237*t59 - t237 - t49*t83 - t59*t90)
+    dK__c_i[...] = -t142*t254 - t163*t255 + t174*t252 + t190*t259 + t200*t258
 
     dK__lam1_j = numpy.empty(shape + ())
-    dK__lam1_j[...] = t230*(2*c_i*c_j*lam1_j*t49*t89 + c_i*c_j*t209*t49*t59 + 2*c_j*t188*t202*t25*t86 + 2*c_j*t188*t202*t86 + c_j*t207*t25*t61 - t101*t238 - t206*t25 - t206 - t208*t25*t59 - t208*t59 + t208 - t210*t49 - t210*t59 + t210 - t238*t88 - t238*t91)
+    dK__lam1_j[...] = t119*t252*(-t144 - t155 - t261) - t153*t255 - t166*t255 + t175*t252 + t195*t260 + t201*t258
 
     dK__lam3_j = numpy.empty(shape + ())
-    dK__lam3_j[...] = t230*(lam3_j*t233 - t103*t218 + t21*t221 + t21*t239 - t217*t49 + t218*t84 + t218*t98 + t219*t49 + t222 + t239 - t240*t49 + t240 + t241*t49 - t241)
+    dK__lam3_j[...] = -t143*t254 + t177*t252 + t182*t253 + t186*t256 + t191*t259 + t252*t55*(t179 + t183)
 
     dK__c_j = numpy.empty(shape + ())
-    dK__c_j[...] = t230*(-t223*t59 + t224 - t242*t59 + t242 + t243*t59 - t243 - t59*t87)
+    dK__c_j[...] = -t154*t255 - t167*t255 + t178*t252 + t196*t260 + t202*t258
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t147
+    dA__half_arc[...] = -t170
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -3603,22 +3621,22 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial(
     dA__inertia[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t174
+    dA__lam1_i[...] = -t171
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = t198
+    dA__lam3_i[...] = -t173
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t199
+    dA__c_i[...] = -t174
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t211
+    dA__lam1_j[...] = -t175
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = -t222
+    dA__lam3_j[...] = -t177
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t224
+    dA__c_j[...] = -t178
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -3710,7 +3728,7 @@ def derivatives_arc_flexural_antisymmetric__rigid_x__radial(
         dB__lam3_i  d B/d lam3_i, per 1/rad
         dB__c_i  d B/d c_i, per unit
 
-    Operations per point: 232 after common-subexpression elimination (1086 as derived).
+    Operations per point: 210 after common-subexpression elimination (379 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__rigid_x__radial, arrays, shape)
@@ -3725,86 +3743,75 @@ def _derivatives_arc_flexural_antisymmetric__rigid_x__radial(
     c_i,
     shape,
 ):
-    t0 = numpy.sin(half_arc)
-    t1 = 2*t0
-    t2 = (lam3_i*lam3_i)
-    t3 = (1.0/t2)
-    t4 = (1.0/half_arc)
-    t5 = t3*t4
-    t6 = t1*t5
-    t7 = (1.0/radius)
-    t8 = offset*t7
-    t9 = (1.0/(lam1_i*lam1_i))
-    t10 = 2*t9
-    t11 = c_i*t10
-    t12 = half_arc*lam1_i
-    t13 = numpy.sin(t12)
-    t14 = t0*t13
-    t15 = t14*t4
-    t16 = t11*t15
-    t17 = numpy.cos(half_arc)
-    t18 = 2*t17
-    t19 = numpy.tanh(half_arc*lam3_i)
-    t20 = (1.0/t19)
-    t21 = lam3_i*t18 + t1*t20
-    t22 = t2 + 1
-    t23 = (1.0/t22)
-    t24 = t23/lam3_i
-    t25 = t21*t24
-    t26 = t21*t23
-    t27 = t26*t7
-    t28 = lam3_i*t27
-    t29 = t25*t7
-    t30 = (1.0/lam1_i)
-    t31 = half_arc*(lam1_i - 1)
-    t32 = sinc(t31)
-    t33 = lam1_i + 1
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = numpy.sin(half_arc)
+    t4 = numpy.cos(half_arc)
+    t5 = 2*t3
+    t6 = 2*t4
+    t7 = t5/half_arc
+    t8 = (half_arc*half_arc)
+    t9 = -t5/t8 + t6/half_arc
+    t10 = t7/t0
+    t11 = t9/t0
+    t12 = -t2*t7/(t0*t0)
+    t13 = offset/radius
+    t14 = -offset/(radius*radius)
+    t15 = (1.0/radius)
+    t16 = half_arc*lam1_i
+    t17 = numpy.sin(t16)
+    t18 = numpy.cos(t16)
+    t19 = lam1_i*t18
+    t20 = half_arc*t18
+    t21 = c_i*t17*t7/(lam1_i*lam1_i)
+    t22 = (1.0/(lam1_i*lam1_i))
+    t23 = t17*t22
+    t24 = c_i*t19
+    t25 = t22*t7
+    t26 = c_i*t23*t9 + t24*t25
+    t27 = c_i*t20
+    t28 = -2*c_i*t17*t7/(lam1_i*lam1_i*lam1_i) + t25*t27
+    t29 = t23*t7
+    t30 = numpy.cos(half_arc)
+    t31 = -t3
+    t32 = (2*lam3_i*t30 + t5/numpy.tanh(half_arc*lam3_i))/(t0 + 1)
+    t33 = t0 + 1
     t34 = (1.0/t33)
-    t35 = numpy.cos(t12)
-    t36 = t0*t35
-    t37 = t13*t17
-    t38 = t36 + t37
-    t39 = half_arc*t32 + t34*t38
-    t40 = t30*t39
-    t41 = c_i*t40
-    t42 = c_i*t39
-    t43 = t42*t7
-    t44 = lam1_i*t43
-    t45 = t41*t7
-    t46 = (half_arc*half_arc)
+    t35 = numpy.tanh(half_arc*lam3_i)
+    t36 = (1.0/t35)
+    t37 = (t35*t35)
+    t38 = t5*(1 - t37)/t37
+    t39 = -lam3_i*t34*t38 + t1*t31*t34 + t34*t36*t6
+    t40 = -t2*(t1*t30 + t36*t5)/(t33*t33) + t34*(-half_arc*t38 + 2*t30)
+    t41 = t32/lam3_i
+    t42 = (1.0/lam3_i)
+    t43 = t39*t42
+    t44 = t40*t42 - t32/(lam3_i*lam3_i)
+    t45 = c_i*(half_arc*sinc(half_arc*(lam1_i - 1)) + (t17*t30 + t3*numpy.cos(t16))/(lam1_i + 1))
+    t46 = lam1_i + 1
     t47 = (1.0/t46)
-    t48 = t1*t3*t47
-    t49 = t18*t5
-    t50 = t11*t14*t47
-    t51 = t11*t37*t4
-    t52 = c_i*t30
-    t53 = 2*t36*t4*t52
-    t54 = lam3_i*t1
-    t55 = (t19*t19)
-    t56 = (1 - t55)/t55
-    t57 = 2*t17*t20 - t54*t56 - t54
-    t58 = t24*t57
-    t59 = lam3_i*t23*t8
-    t60 = dsinc(t31)
-    t61 = t31*t60 + t32 + t34*(-lam1_i*t14 + lam1_i*t17*t35 - t14 + t17*t35)
-    t62 = t52*t61
-    t63 = lam1_i*t8
-    t64 = c_i*t63
-    t65 = (1.0/(radius*radius))
-    t66 = offset*t65
-    t67 = t11*t36
-    t68 = 4*t4
-    t69 = c_i*t14*t68/(lam1_i*lam1_i*lam1_i)
-    t70 = t42*t9
-    t71 = t34*(-half_arc*t14 + half_arc*t17*t35) + t46*t60 - t38/(t33*t33)
-    t72 = t52*t71
-    t73 = t0*t68/(lam3_i*lam3_i*lam3_i)
-    t74 = 2*t21/(t22*t22)
-    t75 = t26*t3
-    t76 = t74*t8
-    t77 = -half_arc*t1*t56 + 2*t17
-    t78 = t24*t77
-    t79 = t10*t15
+    t48 = c_i*t47
+    t49 = t17*t48
+    t50 = t30*t47
+    t51 = t3*t49
+    t52 = half_arc*(lam1_i - 1)
+    t53 = sinc(t52)
+    t54 = dsinc(t52)
+    t55 = c_i*(t52*t54 + t53) - lam1_i*t51 + t18*t4*t48 + t24*t50 + t31*t49
+    t56 = t17*t30 + t18*t3
+    t57 = c_i*(t54*t8 - t56/(t46*t46)) - half_arc*t51 + t27*t50
+    t58 = half_arc*t53 + t47*t56
+    t59 = t45/lam1_i
+    t60 = (1.0/lam1_i)
+    t61 = t55*t60
+    t62 = -t22*t45 + t57*t60
+    t63 = t58*t60
+    t64 = lam3_i*t13
+    t65 = lam1_i*t13
+    t66 = t13 + 1
+    t67 = -t66
+    t68 = lam1_i*t45 + lam3_i*t32 - t10 + t21 + t41 - t59
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -3816,7 +3823,7 @@ def _derivatives_arc_flexural_antisymmetric__rigid_x__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = offset*t28 + offset*t29 + offset*t44 - offset*t45 + t16*t8 + t16 + t25 - t41 - t6*t8 - t6
+    B[...] = lam1_i*t13*t45 + lam3_i*t13*t32 - t10*t13 - t10 + t13*t21 + t13*t41 - t13*t59 + t21 + t41 - t59
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -3873,22 +3880,22 @@ def _derivatives_arc_flexural_antisymmetric__rigid_x__radial(
     dA__c_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t48*t8 + t48 - t49*t8 - t49 - t50*t8 - t50 + t51*t8 + t51 + t53*t8 + t53 + t57*t59 + t58*t8 + t58 + t61*t64 - t62*t8 - t62
+    dB__half_arc[...] = t11*t67 + t26*t66 + t39*t64 + t43*t66 + t55*t65 + t61*t67
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = c_i*offset*t30*t39*t65 - lam1_i*t42*t66 - lam3_i*t26*t66 + 2*offset*t0*t3*t4*t65 - t16*t66 - t25*t66
+    dB__radius[...] = t14*t68
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t16*t7 + t28 + t29 + t44 - t45 - t6*t7
+    dB__offset[...] = t15*t68
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = offset*t43 + t64*t71 + t67*t8 + t67 - t69*t8 - t69 + t70*t8 + t70 - t72*t8 - t72
+    dB__lam1_i[...] = t13*t45 + t28*t66 + t57*t65 + t62*t67
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = offset*t27 - t2*t76 + t59*t77 + t73*t8 + t73 - t74 - t75*t8 - t75 - t76 + t78*t8 + t78
+    dB__lam3_i[...] = t12*t67 + t13*t32 + t40*t64 + t44*t66
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = t39*t63 - t40*t8 - t40 + t79*t8 + t79
+    dB__c_i[...] = t29*t66 + t58*t65 + t63*t67
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i
 
 
@@ -3950,7 +3957,7 @@ def derivatives_arc_flexural_antisymmetric__rigid_y__radial(
         dB__lam3_i  d B/d lam3_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 176 after common-subexpression elimination (931 as derived).
+    Operations per point: 219 after common-subexpression elimination (411 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__rigid_y__radial, arrays, shape)
@@ -3966,103 +3973,107 @@ def _derivatives_arc_flexural_antisymmetric__rigid_y__radial(
     c_i,
     shape,
 ):
-    t0 = (1.0/lam1_i)
+    t0 = half_arc*sinc(half_arc*(lam1_i - 1))
     t1 = half_arc*(lam1_i - 1)
-    t2 = sinc(t1)
-    t3 = half_arc*t2
-    t4 = lam1_i + 1
-    t5 = (1.0/t4)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)
+    t5 = t2*t4
     t6 = numpy.sin(half_arc)
-    t7 = half_arc*lam1_i
-    t8 = numpy.cos(t7)
-    t9 = t6*t8
-    t10 = numpy.cos(half_arc)
-    t11 = numpy.sin(t7)
-    t12 = t10*t11
-    t13 = t12 + t9
-    t14 = t13*t5
-    t15 = t14 + t3
-    t16 = t0*t15
-    t17 = 2*t10
-    t18 = lam3_i*t17
-    t19 = half_arc*lam3_i
-    t20 = numpy.tanh(t19)
-    t21 = (1.0/t20)
-    t22 = 2*t6
-    t23 = t21*t22
-    t24 = t18 + t23
-    t25 = (lam3_i*lam3_i)
-    t26 = t25 + 1
-    t27 = (1.0/t26)
-    t28 = t27/lam3_i
-    t29 = (1.0/half_arc)
-    t30 = (1.0/t25)
-    t31 = t22*t30
-    t32 = (1.0/(lam1_i*lam1_i))
-    t33 = c_i*t32
-    t34 = 2*t33
-    t35 = t11*t6
-    t36 = t29*t35
-    t37 = -t17
-    t38 = lam3_i*t23 + t37
-    t39 = -t14 + t3
-    t40 = c_i*t39 + t27*t38
-    t41 = c_i*t16 - t24*t28 + t29*t31 - t34*t36 + t40
-    t42 = area*t41
-    t43 = rho*t42
-    t44 = t5*(lam1_i*t10*t8 - lam1_i*t35 + t10*t8 - t35)
-    t45 = dsinc(t1)
-    t46 = t1*t45 + t2
-    t47 = c_i*t0
-    t48 = lam3_i*t22
-    t49 = (t20*t20)
-    t50 = (1 - t49)/t49
-    t51 = (half_arc*half_arc)
-    t52 = (1.0/t51)
-    t53 = t22*t50
-    t54 = c_i*(-t44 + t46) + t27*(t18*t21 + t22 - t25*t53)
-    t55 = radius*rho
-    t56 = area*t55
-    t57 = 4*t29
-    t58 = t45*t51
-    t59 = t13/(t4*t4)
-    t60 = t5*(half_arc*t10*t8 - half_arc*t35)
-    t61 = c_i*(t58 + t59 - t60)
-    t62 = (1.0/(t26*t26))
-    t63 = 2*lam3_i*t38*t62 - t27*(-t19*t53 + 2*t21*t6)
+    t7 = numpy.cos(half_arc)
+    t8 = half_arc*lam1_i
+    t9 = numpy.cos(half_arc)
+    t10 = -t6
+    t11 = numpy.sin(t8)
+    t12 = numpy.cos(t8)
+    t13 = lam1_i*t12
+    t14 = half_arc*t12
+    t15 = (t11*t9 + t6*numpy.cos(t8))/(lam1_i + 1)
+    t16 = lam1_i + 1
+    t17 = (1.0/t16)
+    t18 = t11*t17
+    t19 = t18*t6
+    t20 = -lam1_i*t19 + t10*t18 + t12*t17*t7 + t13*t17*t9
+    t21 = -half_arc*t19 + t14*t17*t9 - (t11*t9 + t12*t6)/(t16*t16)
+    t22 = (lam3_i*lam3_i)
+    t23 = 2*lam3_i
+    t24 = (1.0/(t22 + 1))
+    t25 = t22 + 1
+    t26 = -t23/(t25*t25)
+    t27 = 2*t9
+    t28 = 2*t10
+    t29 = 2*t6
+    t30 = 2*t7
+    t31 = t29/numpy.tanh(half_arc*lam3_i)
+    t32 = numpy.tanh(half_arc*lam3_i)
+    t33 = (t32*t32)
+    t34 = t29*(1 - t33)/t33
+    t35 = -lam3_i*t34 + t30/t32
+    t36 = -half_arc*t34
+    t37 = t29/half_arc
+    t38 = -t29/t4 + t30/half_arc
+    t39 = c_i*(t0 - t15) + t24*(lam3_i*t31 - t27)
+    t40 = c_i*t3
+    t41 = t24*t28
+    t42 = c_i*t20
+    t43 = lam3_i*t24
+    t44 = t35*t43 + t40 - t41 - t42
+    t45 = c_i*t5
+    t46 = c_i*t21
+    t47 = t45 - t46
+    t48 = t24*t31 + t26*(lam3_i*t31 - t27) + t36*t43
+    t49 = t0 - t15
+    t50 = radius*rho
+    t51 = area*t50
+    t52 = (1.0/lam1_i)
+    t53 = t51*t52
+    t54 = (1.0/lam3_i)
+    t55 = t24*t54
+    t56 = t51*t55
+    t57 = (1.0/(lam1_i*lam1_i))
+    t58 = c_i*t57
+    t59 = t37*t51
+    t60 = t58*t59
+    t61 = (1.0/t22)
+    t62 = t11*t58
+    t63 = t0 + t15
+    t64 = t52*t63
+    t65 = lam3_i*t27 + t31
+    t66 = c_i*t64 - t24*t54*t65 + t37*t61 - t37*t62 + t39
+    t67 = area*t66
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t43
+    M[...] = area*radius*rho*(c_i*(t0 + t15)/lam1_i - c_i*t11*t37/(lam1_i*lam1_i) + t39 + t37/t22 - t24*(lam3_i*t27 + t31)/lam3_i)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -t40
+    A[...] = -t39
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t56*(-t12*t29*t34 + t17*t29*t30 - t28*(2*t10*t21 - t48*t50 - t48) - 2*t29*t47*t9 - t31*t52 + t34*t35*t52 + t47*(t44 + t46) + t54)
+    dM__half_arc[...] = -t13*t60 - t35*t56 + t38*t51*(t61 - t62) + t40*t53 - t41*t51 + t42*t53 + t44*t51
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t43
+    dM__radius[...] = rho*t67
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t42
+    dM__rho[...] = radius*t67
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t41*t55
+    dM__area[...] = t50*t66
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t56*(c_i*t35*t57/(lam1_i*lam1_i*lam1_i) - t15*t33 - t34*t9 + t47*(t58 - t59 + t60) + t61)
+    dM__lam1_i[...] = -t14*t60 + t45*t53 + t46*t53 + t47*t51 + t51*(2*c_i*t11*t37/(lam1_i*lam1_i*lam1_i) - t58*t63)
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t56*(t24*t27*t30 + 2*t24*t62 - t28*(-half_arc*t53 - t37) - t63 - t57*t6/(lam3_i*lam3_i*lam3_i))
+    dM__lam3_i[...] = area*radius*rho*t48 + area*radius*rho*(-t27*t55 + t24*t65/(lam3_i*lam3_i)) - t26*t51*t54*t65 - t36*t56 - t23*t59/(t22*t22)
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t56*(t16 - 2*t32*t36 + t39)
+    dM__c_i[...] = t49*t51 + t51*(-t11*t37*t57 + t64)
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -4086,7 +4097,7 @@ def _derivatives_arc_flexural_antisymmetric__rigid_y__radial(
     dK__c_i[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t54
+    dA__half_arc[...] = -t44
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -4098,13 +4109,13 @@ def _derivatives_arc_flexural_antisymmetric__rigid_y__radial(
     dA__area[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t61
+    dA__lam1_i[...] = -t47
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = t63
+    dA__lam3_i[...] = -t48
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t39
+    dA__c_i[...] = -t49
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -4237,7 +4248,7 @@ def derivatives_arc_flexural_antisymmetric__ring_sin__radial(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 502 after common-subexpression elimination (2275 as derived).
+    Operations per point: 392 after common-subexpression elimination (773 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__ring_sin__radial, arrays, shape)
@@ -4255,127 +4266,146 @@ def _derivatives_arc_flexural_antisymmetric__ring_sin__radial(
     X_j,
     shape,
 ):
-    t0 = S_j*half_arc
-    t1 = numpy.cos(t0)
-    t2 = 2*t1
-    t3 = S_j*t2
-    t4 = numpy.sin(t0)
-    t5 = half_arc*lam3_i
-    t6 = numpy.tanh(t5)
-    t7 = (1.0/t6)
-    t8 = 2*lam3_i*t4*t7 - t3
-    t9 = S_j*mid
-    t10 = numpy.cos(t9)
-    t11 = (S_j*S_j)
-    t12 = (lam3_i*lam3_i)
-    t13 = t11 + t12
-    t14 = (1.0/t13)
-    t15 = t10*t14
-    t16 = t15*t8
-    t17 = half_arc*(S_j - lam1_i)
-    t18 = sinc(t17)
-    t19 = half_arc*t18
-    t20 = S_j + lam1_i
-    t21 = (1.0/t20)
-    t22 = half_arc*lam1_i
-    t23 = numpy.cos(t22)
-    t24 = t23*t4
-    t25 = numpy.sin(t22)
-    t26 = t1*t25
-    t27 = t24 + t26
-    t28 = t21*t27
-    t29 = t19 - t28
-    t30 = t10*t29
-    t31 = X_j*t30
-    t32 = (1.0/S_j)
-    t33 = (1.0/half_arc)
-    t34 = (1.0/t12)
-    t35 = numpy.sin(t9)
-    t36 = (1.0/radius)
-    t37 = X_j*c_i
-    t38 = t35*t37
-    t39 = (1.0/(lam1_i*lam1_i))
-    t40 = 2*t39
-    t41 = t38*t40
-    t42 = t25*t4
-    t43 = t32*t33
-    t44 = t41*t42*t43
-    t45 = offset*t36
-    t46 = X_j*t35
-    t47 = 2*t4
-    t48 = S_j*t47*t7 + lam3_i*t2
-    t49 = (1.0/lam3_i)
-    t50 = t14*t49
-    t51 = t48*t50
-    t52 = t46*t51
-    t53 = t14*t46
-    t54 = t48*t53
-    t55 = t36*t54
-    t56 = lam3_i*t55
-    t57 = t36*t52
-    t58 = (1.0/lam1_i)
-    t59 = t19 + t28
-    t60 = t38*t59
-    t61 = t36*t60
-    t62 = lam1_i*t61
-    t63 = (t6*t6)
-    t64 = (1 - t63)/t63
-    t65 = t47*t64
-    t66 = X_j*t15
-    t67 = t21*(S_j*t1*t23 - S_j*t42 + lam1_i*t1*t23 - lam1_i*t42)
-    t68 = dsinc(t17)
-    t69 = t17*t68 + t18
-    t70 = t10*t37
-    t71 = (half_arc*half_arc)
-    t72 = t68*t71
-    t73 = t27/(t20*t20)
-    t74 = t21*(half_arc*t1*t23 - half_arc*t42)
-    t75 = (1.0/(t13*t13))
-    t76 = (1.0/t71)
-    t77 = t32*t47
-    t78 = t34*t46*t76*t77
-    t79 = t33*t40
-    t80 = t26*t38*t79
-    t81 = 2*t24*t38*t43*t58
-    t82 = S_j*lam3_i
-    t83 = t47*t82
-    t84 = 2*t1*t11*t7 - t64*t83 - t83
-    t85 = t46*t50
-    t86 = t84*t85
-    t87 = lam3_i*t45
-    t88 = t53*t87
-    t89 = t67 + t69
-    t90 = lam1_i*t45
-    t91 = t38*t90
-    t92 = t42*t79
-    t93 = t70*t92
-    t94 = t48*t66
-    t95 = S_j*t49*t94
-    t96 = t59*t90
-    t97 = offset/(radius*radius)
-    t98 = t24*t32*t41
-    t99 = (1.0/(lam1_i*lam1_i*lam1_i))
-    t100 = t39*t60
-    t101 = -t72 - t73 + t74
-    t102 = t43*t46
-    t103 = 4*t102*t4/(lam3_i*lam3_i*lam3_i)
-    t104 = -t0*t65 + 2*t1
-    t105 = t104*t85
-    t106 = t102*t40*t42
-    t107 = c_i*t32*t35*t92
-    t108 = t35*t51
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((S_j*S_j) + t0))
+    t4 = (S_j*S_j) + t0
+    t5 = -t2/(t4*t4)
+    t6 = S_j*half_arc
+    t7 = numpy.cos(t6)
+    t8 = -S_j*numpy.sin(t6)
+    t9 = 2*t7
+    t10 = 2*t8
+    t11 = numpy.sin(t6)
+    t12 = S_j*t7
+    t13 = (1.0/numpy.tanh(half_arc*lam3_i))
+    t14 = numpy.tanh(half_arc*lam3_i)
+    t15 = (t14*t14)
+    t16 = (1 - t15)/t15
+    t17 = -lam3_i*t16
+    t18 = -half_arc*t16
+    t19 = S_j*mid
+    t20 = X_j*numpy.cos(t19)
+    t21 = -S_j*X_j*numpy.sin(t19)
+    t22 = numpy.cos(t19)
+    t23 = t22
+    t24 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t25 = half_arc*(S_j - lam1_i)
+    t26 = dsinc(t25)
+    t27 = t25*t26 + sinc(t25)
+    t28 = (half_arc*half_arc)
+    t29 = -t26*t28
+    t30 = half_arc*lam1_i
+    t31 = numpy.sin(t30)
+    t32 = numpy.cos(t30)
+    t33 = lam1_i*t32
+    t34 = half_arc*t32
+    t35 = (t11*numpy.cos(t30) + t31*t7)/(S_j + lam1_i)
+    t36 = S_j + lam1_i
+    t37 = (1.0/t36)
+    t38 = t31*t37
+    t39 = t11*t38
+    t40 = -lam1_i*t39 + t12*t32*t37 + t33*t37*t7 + t38*t8
+    t41 = -half_arc*t39 + t34*t37*t7 - (t11*t32 + t31*t7)/(t36*t36)
+    t42 = (1.0/S_j)
+    t43 = (1.0/half_arc)
+    t44 = -1/t28
+    t45 = (1.0/t0)
+    t46 = -t2/(t0*t0)
+    t47 = numpy.sin(t19)
+    t48 = S_j*t22
+    t49 = (1.0/radius)
+    t50 = -1/(radius*radius)
+    t51 = X_j*t47
+    t52 = X_j*t48
+    t53 = c_i*t51
+    t54 = c_i*t52
+    t55 = c_i*t47
+    t56 = t55
+    t57 = 2*t11
+    t58 = 2*t12
+    t59 = t31*t42*t43*t53*t57/(lam1_i*lam1_i)
+    t60 = (1.0/(lam1_i*lam1_i))
+    t61 = t53*t57*t60
+    t62 = t42*t43
+    t63 = t61*t62
+    t64 = t31*t60*t62
+    t65 = t31*t42*t44*t61 + t33*t63 + t53*t58*t64
+    t66 = t57*t64
+    t67 = t54*t66
+    t68 = 2*t62
+    t69 = t34*t63 - t31*t53*t57*t68/(lam1_i*lam1_i*lam1_i)
+    t70 = t51*t66
+    t71 = t56*t66
+    t72 = offset*t49
+    t73 = offset*t50
+    t74 = t3*t51*(S_j*t13*t57 + lam3_i*t9)
+    t75 = t3*t51
+    t76 = S_j*t13
+    t77 = S_j*t57*t75
+    t78 = lam3_i*t10*t75 + t17*t77 + t58*t75*t76
+    t79 = lam3_i*t9 + t57*t76
+    t80 = t3*t79
+    t81 = t52*t80
+    t82 = t18*t77 + t5*t51*t79 + t75*t9
+    t83 = t47*t80
+    t84 = t74/lam3_i
+    t85 = (1.0/lam3_i)
+    t86 = t78*t85
+    t87 = t81*t85
+    t88 = t82*t85 - t74/(lam3_i*lam3_i)
+    t89 = t83*t85
+    t90 = (1.0/lam1_i)
+    t91 = -t60
+    t92 = t24 + t35
+    t93 = t27 + t40
+    t94 = t29 + t41
+    t95 = c_i*t20
+    t96 = t20*t3
+    t97 = t1*t96
+    t98 = t11*t97
+    t99 = t24 - t35
+    t100 = -S_j*t9 + 2*lam3_i*t11*t13
+    t101 = c_i*t99 + t100*t3
+    t102 = lam3_i*t72
+    t103 = -t72 - 1
+    t104 = 2*X_j*t45*t47
+    t105 = t104*t11
+    t106 = t105*t42
+    t107 = offset*t49
+    t108 = t104*t62
+    t109 = lam1_i*t53
+    t110 = X_j*t90
+    t111 = t110*t55
+    t112 = t107*t111 - t109*t72 + t111
+    t113 = t72*t92
+    t114 = lam1_i*t113
+    t115 = t110*t92
+    t116 = c_i*t115
+    t117 = X_j*t11*t68
+    t118 = t117*t45
+    t119 = -lam3_i*t74 - t109*t92 - t59 - t84
+    t120 = t111*t92
+    t121 = t105*t62
+    t122 = t55*t92
+    t123 = X_j*t122
+    t124 = t117*t47
+    t125 = t115*t47
+    t126 = t122*t90
+    t127 = t11*t45*t47*t68
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*t16 + c_i*t31
+    A[...] = c_i*t20*(t24 - t35) + t20*t3*(-S_j*t9 + 2*lam3_i*t11*t13)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*c_i*offset*t35*t36*t58*t59 + X_j*c_i*t35*t58*t59 + 2*X_j*offset*t32*t33*t34*t35*t36*t4 + 2*X_j*t32*t33*t34*t35*t4 - offset*t56 - offset*t57 - offset*t62 - t44*t45 - t44 - t52
+    B[...] = X_j*c_i*offset*t47*t49*t90*t92 + X_j*c_i*t47*t90*t92 + 2*X_j*offset*t11*t42*t43*t45*t47*t49 + 2*X_j*t11*t42*t43*t45*t47 - lam1_i*t53*t72*t92 - lam3_i*t72*t74 - t59*t72 - t59 - t72*t84 - t84
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t66*(lam3_i*t3*t7 + t11*t47 - t12*t65) + t70*(-t67 + t69)
+    dA__half_arc[...] = -S_j*t10*t96 + t12*t13*t97 + t17*t98 + t27*t95 - t40*t95
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t29*t38 - S_j*t53*t8
+    dA__mid[...] = t101*t21
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -4384,40 +4414,40 @@ def _derivatives_arc_flexural_antisymmetric__ring_sin__radial(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = t70*(-t72 + t73 - t74)
+    dA__lam1_i[...] = t29*t95 - t41*t95
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = -2*X_j*lam3_i*t10*t75*t8 + X_j*t10*t14*(2*t4*t7 - t5*t65)
+    dA__lam3_i[...] = t100*t20*t5 + 2*t11*t13*t96 + t18*t98
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = t31
+    dA__c_i[...] = t20*t99
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = c_i*t30 + t16
+    dA__X_j[...] = t101*t23
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = 2*X_j*c_i*offset*t25*t32*t35*t36*t39*t4*t76 + X_j*c_i*offset*t35*t36*t58*t89 + 2*X_j*c_i*t25*t32*t35*t39*t4*t76 + X_j*c_i*t35*t58*t89 + 2*X_j*offset*t1*t33*t34*t35*t36 + 2*X_j*t1*t33*t34*t35 - t45*t78 - t45*t80 - t45*t81 - t45*t86 - t78 - t80 - t81 - t84*t88 - t86 - t89*t91
+    dB__half_arc[...] = -t102*t78 + t103*t65 + t103*t86 + t112*t93 + t12*(t107*t108 + t108) + t44*(t106*t107 + t106)
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*X_j*c_i*offset*t10*t36*t58*t59 + S_j*X_j*c_i*t10*t58*t59 - S_j*t70*t96 + 2*X_j*offset*t10*t33*t34*t36*t4 + 2*X_j*t10*t33*t34*t4 - t45*t82*t94 - t45*t93 - t45*t95 - t93 - t95
+    dB__mid[...] = -t102*t81 + t103*t67 + t103*t87 - t114*t54 + t48*(t107*t116 + t107*t118 + t116 + t118)
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = lam1_i*t60*t97 + lam3_i*t54*t97 - t33*t34*t46*t77*t97 - t35*t37*t58*t59*t97 + t44*t97 + t52*t97
+    dB__radius[...] = t119*t73 + t50*(offset*t120 + offset*t121)
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = X_j*c_i*t35*t36*t58*t59 + 2*X_j*t32*t33*t34*t35*t36*t4 - t36*t44 - t56 - t57 - t62
+    dB__offset[...] = t119*t49 + t120*t49 + t121*t49
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = X_j*c_i*offset*t101*t35*t36*t58 + 4*X_j*c_i*offset*t25*t32*t33*t35*t36*t4*t99 + X_j*c_i*t101*t35*t58 + 4*X_j*c_i*t25*t32*t33*t35*t4*t99 - offset*t61 - t100*t45 - t100 - t101*t91 - t45*t98 - t98
+    dB__lam1_i[...] = t103*t69 + t112*t94 - t113*t53 + t91*(t107*t123 + t123)
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = 2*X_j*offset*t12*t35*t36*t48*t75 + X_j*offset*t14*t34*t35*t36*t48 + 2*X_j*offset*t35*t36*t48*t75 + X_j*t14*t34*t35*t48 + 2*X_j*t35*t48*t75 - offset*t55 - t103*t45 - t103 - t104*t88 - t105*t45 - t105
+    dB__lam3_i[...] = -t102*t82 + t103*t88 + t46*(t107*t124 + t124) - t72*t74
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = X_j*offset*t35*t36*t58*t59 + X_j*t35*t58*t59 - t106*t45 - t106 - t46*t96
+    dB__c_i[...] = t103*t70 + t107*t125 - t114*t51 + t125
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = c_i*offset*t35*t36*t58*t59 + c_i*t35*t58*t59 - c_i*t35*t96 + 2*offset*t32*t33*t34*t35*t36*t4 - t107*t45 - t107 - t108*t45 - t108 - t14*t35*t48*t87 + 2*t32*t33*t34*t35*t4
+    dB__X_j[...] = -t102*t83 + t103*t71 + t103*t89 + t107*t126 + t107*t127 - t114*t56 + t126 + t127
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -4470,7 +4500,7 @@ def derivatives_arc_flexural_antisymmetric__ring_cos__radial(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 486 after common-subexpression elimination (2280 as derived).
+    Operations per point: 399 after common-subexpression elimination (778 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__ring_cos__radial, arrays, shape)
@@ -4488,133 +4518,146 @@ def _derivatives_arc_flexural_antisymmetric__ring_cos__radial(
     X_j,
     shape,
 ):
-    t0 = S_j*half_arc
-    t1 = numpy.cos(t0)
-    t2 = 2*t1
-    t3 = S_j*t2
-    t4 = numpy.sin(t0)
-    t5 = half_arc*lam3_i
-    t6 = numpy.tanh(t5)
-    t7 = (1.0/t6)
-    t8 = 2*lam3_i*t4*t7 - t3
-    t9 = S_j*mid
-    t10 = numpy.sin(t9)
-    t11 = (S_j*S_j)
-    t12 = (lam3_i*lam3_i)
-    t13 = t11 + t12
-    t14 = (1.0/t13)
-    t15 = t10*t14
-    t16 = t15*t8
-    t17 = half_arc*(S_j - lam1_i)
-    t18 = sinc(t17)
-    t19 = half_arc*t18
-    t20 = S_j + lam1_i
-    t21 = (1.0/t20)
-    t22 = half_arc*lam1_i
-    t23 = numpy.cos(t22)
-    t24 = t23*t4
-    t25 = numpy.sin(t22)
-    t26 = t1*t25
-    t27 = t24 + t26
-    t28 = t21*t27
-    t29 = t19 - t28
-    t30 = t10*t29
-    t31 = X_j*t30
-    t32 = (1.0/S_j)
-    t33 = (1.0/half_arc)
-    t34 = (1.0/t12)
-    t35 = numpy.cos(t9)
-    t36 = (1.0/radius)
-    t37 = X_j*c_i
-    t38 = t35*t37
-    t39 = (1.0/(lam1_i*lam1_i))
-    t40 = 2*t39
-    t41 = t38*t40
-    t42 = t25*t4
-    t43 = t32*t33
-    t44 = t41*t42*t43
-    t45 = offset*t36
-    t46 = X_j*t35
-    t47 = 2*t4
-    t48 = S_j*t47*t7 + lam3_i*t2
-    t49 = (1.0/lam3_i)
-    t50 = t14*t49
-    t51 = t48*t50
-    t52 = t46*t51
-    t53 = t14*t46
-    t54 = t48*t53
-    t55 = t36*t54
-    t56 = lam3_i*t55
-    t57 = t36*t52
-    t58 = (1.0/lam1_i)
-    t59 = t19 + t28
-    t60 = t38*t59
-    t61 = t36*t60
-    t62 = lam1_i*t61
-    t63 = (t6*t6)
-    t64 = (1 - t63)/t63
-    t65 = t47*t64
-    t66 = X_j*t15
-    t67 = t21*(S_j*t1*t23 - S_j*t42 + lam1_i*t1*t23 - lam1_i*t42)
-    t68 = dsinc(t17)
-    t69 = t17*t68 + t18
-    t70 = t10*t37
-    t71 = (half_arc*half_arc)
-    t72 = t68*t71
-    t73 = t27/(t20*t20)
-    t74 = t21*(half_arc*t1*t23 - half_arc*t42)
-    t75 = (1.0/(t13*t13))
-    t76 = X_j*t10
-    t77 = (1.0/t71)
-    t78 = t32*t47
-    t79 = t34*t46*t77*t78
-    t80 = t33*t40
-    t81 = t26*t38*t80
-    t82 = 2*t24*t38*t43*t58
-    t83 = S_j*lam3_i
-    t84 = t47*t83
-    t85 = 2*t1*t11*t7 - t64*t84 - t84
-    t86 = t46*t50
-    t87 = t85*t86
-    t88 = lam3_i*t45
-    t89 = t53*t88
-    t90 = t67 + t69
-    t91 = lam1_i*t45
-    t92 = t38*t91
-    t93 = t33*t34
-    t94 = t47*t76*t93
-    t95 = t42*t80
-    t96 = t70*t95
-    t97 = t48*t66
-    t98 = S_j*t49*t97
-    t99 = t58*t59
-    t100 = S_j*t70
-    t101 = t100*t99
-    t102 = t59*t91
-    t103 = offset/(radius*radius)
-    t104 = t24*t32*t41
-    t105 = (1.0/(lam1_i*lam1_i*lam1_i))
-    t106 = t39*t60
-    t107 = -t72 - t73 + t74
-    t108 = t43*t46
-    t109 = 4*t108*t4/(lam3_i*lam3_i*lam3_i)
-    t110 = -t0*t65 + 2*t1
-    t111 = t110*t86
-    t112 = t108*t40*t42
-    t113 = c_i*t32*t35*t95
-    t114 = t35*t51
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((S_j*S_j) + t0))
+    t4 = (S_j*S_j) + t0
+    t5 = -t2/(t4*t4)
+    t6 = S_j*half_arc
+    t7 = numpy.cos(t6)
+    t8 = -S_j*numpy.sin(t6)
+    t9 = 2*t7
+    t10 = 2*t8
+    t11 = numpy.sin(t6)
+    t12 = S_j*t7
+    t13 = (1.0/numpy.tanh(half_arc*lam3_i))
+    t14 = numpy.tanh(half_arc*lam3_i)
+    t15 = (t14*t14)
+    t16 = (1 - t15)/t15
+    t17 = -lam3_i*t16
+    t18 = -half_arc*t16
+    t19 = S_j*mid
+    t20 = X_j*numpy.sin(t19)
+    t21 = S_j*X_j*numpy.cos(t19)
+    t22 = numpy.sin(t19)
+    t23 = t22
+    t24 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t25 = half_arc*(S_j - lam1_i)
+    t26 = dsinc(t25)
+    t27 = t25*t26 + sinc(t25)
+    t28 = (half_arc*half_arc)
+    t29 = -t26*t28
+    t30 = half_arc*lam1_i
+    t31 = numpy.sin(t30)
+    t32 = numpy.cos(t30)
+    t33 = lam1_i*t32
+    t34 = half_arc*t32
+    t35 = (t11*numpy.cos(t30) + t31*t7)/(S_j + lam1_i)
+    t36 = S_j + lam1_i
+    t37 = (1.0/t36)
+    t38 = t31*t37
+    t39 = t11*t38
+    t40 = -lam1_i*t39 + t12*t32*t37 + t33*t37*t7 + t38*t8
+    t41 = -half_arc*t39 + t34*t37*t7 - (t11*t32 + t31*t7)/(t36*t36)
+    t42 = (1.0/S_j)
+    t43 = (1.0/half_arc)
+    t44 = -1/t28
+    t45 = (1.0/t0)
+    t46 = -t2/(t0*t0)
+    t47 = numpy.cos(t19)
+    t48 = -S_j*t22
+    t49 = (1.0/radius)
+    t50 = -1/(radius*radius)
+    t51 = X_j*t47
+    t52 = X_j*t48
+    t53 = c_i*t51
+    t54 = c_i*t52
+    t55 = c_i*t47
+    t56 = t55
+    t57 = 2*t11
+    t58 = 2*t12
+    t59 = t31*t42*t43*t53*t57/(lam1_i*lam1_i)
+    t60 = (1.0/(lam1_i*lam1_i))
+    t61 = t53*t57*t60
+    t62 = t42*t43
+    t63 = t61*t62
+    t64 = t31*t60*t62
+    t65 = t31*t42*t44*t61 + t33*t63 + t53*t58*t64
+    t66 = t57*t64
+    t67 = t54*t66
+    t68 = 2*t62
+    t69 = t34*t63 - t31*t53*t57*t68/(lam1_i*lam1_i*lam1_i)
+    t70 = t51*t66
+    t71 = t56*t66
+    t72 = offset*t49
+    t73 = offset*t50
+    t74 = t3*t51*(S_j*t13*t57 + lam3_i*t9)
+    t75 = t3*t51
+    t76 = S_j*t13
+    t77 = S_j*t57*t75
+    t78 = lam3_i*t10*t75 + t17*t77 + t58*t75*t76
+    t79 = lam3_i*t9 + t57*t76
+    t80 = t3*t79
+    t81 = t52*t80
+    t82 = t18*t77 + t5*t51*t79 + t75*t9
+    t83 = t47*t80
+    t84 = t74/lam3_i
+    t85 = (1.0/lam3_i)
+    t86 = t78*t85
+    t87 = t81*t85
+    t88 = t82*t85 - t74/(lam3_i*lam3_i)
+    t89 = t83*t85
+    t90 = (1.0/lam1_i)
+    t91 = -t60
+    t92 = t24 + t35
+    t93 = t27 + t40
+    t94 = t29 + t41
+    t95 = c_i*t20
+    t96 = t20*t3
+    t97 = t1*t96
+    t98 = t11*t97
+    t99 = t24 - t35
+    t100 = -S_j*t9 + 2*lam3_i*t11*t13
+    t101 = -c_i*t99 - t100*t3
+    t102 = lam3_i*t72
+    t103 = -t72 - 1
+    t104 = 2*X_j*t45*t47
+    t105 = t104*t11
+    t106 = t105*t42
+    t107 = offset*t49
+    t108 = t104*t62
+    t109 = lam1_i*t53
+    t110 = X_j*t90
+    t111 = t110*t55
+    t112 = t107*t111 - t109*t72 + t111
+    t113 = t72*t92
+    t114 = lam1_i*t113
+    t115 = t110*t92
+    t116 = c_i*t115
+    t117 = X_j*t11*t68
+    t118 = t117*t45
+    t119 = -lam3_i*t74 - t109*t92 - t59 - t84
+    t120 = t111*t92
+    t121 = t105*t62
+    t122 = t55*t92
+    t123 = X_j*t122
+    t124 = t117*t47
+    t125 = t115*t47
+    t126 = t122*t90
+    t127 = t11*t45*t47*t68
 
     A = numpy.empty(shape + ())
-    A[...] = -X_j*t16 - c_i*t31
+    A[...] = -c_i*t20*(t24 - t35) - t20*t3*(-S_j*t9 + 2*lam3_i*t11*t13)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*c_i*offset*t35*t36*t58*t59 + X_j*c_i*t35*t58*t59 + 2*X_j*offset*t32*t33*t34*t35*t36*t4 + 2*X_j*t32*t33*t34*t35*t4 - offset*t56 - offset*t57 - offset*t62 - t44*t45 - t44 - t52
+    B[...] = X_j*c_i*offset*t47*t49*t90*t92 + X_j*c_i*t47*t90*t92 + 2*X_j*offset*t11*t42*t43*t45*t47*t49 + 2*X_j*t11*t42*t43*t45*t47 - lam1_i*t53*t72*t92 - lam3_i*t72*t74 - t59*t72 - t59 - t72*t84 - t84
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t66*(lam3_i*t3*t7 + t11*t47 - t12*t65) - t70*(-t67 + t69)
+    dA__half_arc[...] = S_j*t10*t20*t3 + c_i*t20*t40 - t12*t13*t97 - t17*t98 - t27*t95
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t29*t38 - S_j*t53*t8
+    dA__mid[...] = t101*t21
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -4623,40 +4666,40 @@ def _derivatives_arc_flexural_antisymmetric__ring_cos__radial(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t70*(-t72 + t73 - t74)
+    dA__lam1_i[...] = c_i*t20*t41 - t29*t95
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = 2*lam3_i*t75*t76*t8 - t66*(2*t4*t7 - t5*t65)
+    dA__lam3_i[...] = -t100*t20*t5 - 2*t11*t13*t96 - t18*t98
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t31
+    dA__c_i[...] = -t20*t99
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -c_i*t30 - t16
+    dA__X_j[...] = t101*t23
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = 2*X_j*c_i*offset*t25*t32*t35*t36*t39*t4*t77 + X_j*c_i*offset*t35*t36*t58*t90 + 2*X_j*c_i*t25*t32*t35*t39*t4*t77 + X_j*c_i*t35*t58*t90 + 2*X_j*offset*t1*t33*t34*t35*t36 + 2*X_j*t1*t33*t34*t35 - t45*t79 - t45*t81 - t45*t82 - t45*t87 - t79 - t81 - t82 - t85*t89 - t87 - t90*t92
+    dB__half_arc[...] = -t102*t78 + t103*t65 + t103*t86 + t112*t93 + t12*(t107*t108 + t108) + t44*(t106*t107 + t106)
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = t100*t102 - t101*t45 - t101 + t45*t83*t97 - t45*t94 + t45*t96 + t45*t98 - t94 + t96 + t98
+    dB__mid[...] = -t102*t81 + t103*t67 + t103*t87 - t114*t54 + t48*(t107*t116 + t107*t118 + t116 + t118)
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = lam1_i*t103*t60 + lam3_i*t103*t54 - t103*t35*t37*t99 + t103*t44 - t103*t46*t78*t93 + t103*t52
+    dB__radius[...] = t119*t73 + t50*(offset*t120 + offset*t121)
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = X_j*c_i*t35*t36*t58*t59 + 2*X_j*t32*t33*t34*t35*t36*t4 - t36*t44 - t56 - t57 - t62
+    dB__offset[...] = t119*t49 + t120*t49 + t121*t49
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = 4*X_j*c_i*offset*t105*t25*t32*t33*t35*t36*t4 + X_j*c_i*offset*t107*t35*t36*t58 + 4*X_j*c_i*t105*t25*t32*t33*t35*t4 + X_j*c_i*t107*t35*t58 - offset*t61 - t104*t45 - t104 - t106*t45 - t106 - t107*t92
+    dB__lam1_i[...] = t103*t69 + t112*t94 - t113*t53 + t91*(t107*t123 + t123)
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = 2*X_j*offset*t12*t35*t36*t48*t75 + X_j*offset*t14*t34*t35*t36*t48 + 2*X_j*offset*t35*t36*t48*t75 + X_j*t14*t34*t35*t48 + 2*X_j*t35*t48*t75 - offset*t55 - t109*t45 - t109 - t110*t89 - t111*t45 - t111
+    dB__lam3_i[...] = -t102*t82 + t103*t88 + t46*(t107*t124 + t124) - t72*t74
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = X_j*offset*t35*t36*t58*t59 + X_j*t35*t58*t59 - t102*t46 - t112*t45 - t112
+    dB__c_i[...] = t103*t70 + t107*t125 - t114*t51 + t125
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = c_i*offset*t35*t36*t58*t59 - c_i*t102*t35 + c_i*t35*t58*t59 + 2*offset*t32*t33*t34*t35*t36*t4 - t113*t45 - t113 - t114*t45 - t114 - t14*t35*t48*t88 + 2*t32*t33*t34*t35*t4
+    dB__X_j[...] = -t102*t83 + t103*t71 + t103*t89 + t107*t126 + t107*t127 - t114*t56 + t126 + t127
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -4694,7 +4737,7 @@ def derivatives_arc_flexural_antisymmetric__breathing__radial(
         dB__lam1_i  d B/d lam1_i, per 1/rad
         dB__c_i  d B/d c_i, per unit
 
-    Operations per point: 25 after common-subexpression elimination (51 as derived).
+    Operations per point: 29 after common-subexpression elimination (43 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, c_i))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__breathing__radial, arrays, shape)
@@ -4708,19 +4751,19 @@ def _derivatives_arc_flexural_antisymmetric__breathing__radial(
     c_i,
     shape,
 ):
-    t0 = 2/radius
-    t1 = offset*t0
-    t2 = half_arc*lam1_i
-    t3 = numpy.sin(t2)
-    t4 = c_i*t3
-    t5 = c_i*t1*numpy.cos(t2)
-    t6 = 2*offset/(radius*radius)
+    t0 = 2*offset/radius
+    t1 = -2*offset/(radius*radius)
+    t2 = 2/radius
+    t3 = half_arc*lam1_i
+    t4 = c_i*t0*numpy.cos(t3)
+    t5 = numpy.sin(t3)
+    t6 = -c_i*t5 - 1
 
     A = numpy.empty(shape + ())
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = -t1*t4 - t1
+    B[...] = -c_i*t0*numpy.sin(half_arc*lam1_i) - t0
 
     dA__half_arc = numpy.empty(shape + ())
     dA__half_arc[...] = 0.0
@@ -4738,19 +4781,19 @@ def _derivatives_arc_flexural_antisymmetric__breathing__radial(
     dA__c_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -lam1_i*t5
+    dB__half_arc[...] = -lam1_i*t4
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t4*t6 + t6
+    dB__radius[...] = t1*t6
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = -t0*t4 - t0
+    dB__offset[...] = t2*t6
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = -half_arc*t5
+    dB__lam1_i[...] = -half_arc*t4
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -t1*t3
+    dB__c_i[...] = -t0*t5
     return A, B, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__c_i, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__c_i
 
 
@@ -4812,7 +4855,7 @@ def derivatives_arc_rigid_x__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 129 after common-subexpression elimination (767 as derived).
+    Operations per point: 168 after common-subexpression elimination (319 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_x__flexural_symmetric__radial, arrays, shape)
@@ -4828,89 +4871,92 @@ def _derivatives_arc_rigid_x__flexural_symmetric__radial(
     c_j,
     shape,
 ):
-    t0 = (1.0/lam1_j)
+    t0 = half_arc*sinc(half_arc*(lam1_j - 1))
     t1 = half_arc*(lam1_j - 1)
-    t2 = sinc(t1)
-    t3 = half_arc*t2
-    t4 = lam1_j + 1
-    t5 = (1.0/t4)
-    t6 = numpy.sin(half_arc)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)*t2
+    t5 = numpy.sin(half_arc)
+    t6 = numpy.cos(half_arc)
     t7 = half_arc*lam1_j
-    t8 = numpy.cos(t7)
-    t9 = numpy.cos(half_arc)
-    t10 = numpy.sin(t7)
-    t11 = t10*t9 + t6*t8
-    t12 = t11*t5
-    t13 = -t12 + t3
-    t14 = t0*t13
-    t15 = 2*t6
-    t16 = lam3_j*t15
-    t17 = half_arc*lam3_j
-    t18 = numpy.tanh(t17)
-    t19 = 2*t9
-    t20 = t18*t19
-    t21 = t16 - t20
-    t22 = (lam3_j*lam3_j)
-    t23 = t22 + 1
-    t24 = (1.0/t23)
-    t25 = (1.0/lam3_j)
-    t26 = t24*t25
-    t27 = lam3_j*t20 + t15
-    t28 = t12 + t3
-    t29 = c_j*t28 + t24*t27
-    t30 = c_j*t14 + t21*t26 + t29
-    t31 = area*t30
-    t32 = rho*t31
-    t33 = t10*t6
-    t34 = t5*(-lam1_j*t33 + lam1_j*t8*t9 - t33 + t8*t9)
-    t35 = dsinc(t1)
-    t36 = t1*t35 + t2
-    t37 = c_j*t0
-    t38 = lam3_j*t19
-    t39 = 1 - (t18*t18)
-    t40 = t19*t39
-    t41 = c_j*(t34 + t36) + t24*(-t16*t18 + t19 + t22*t40)
-    t42 = radius*rho
-    t43 = area*t42
-    t44 = (half_arc*half_arc)*t35
-    t45 = t11/(t4*t4)
-    t46 = t5*(-half_arc*t33 + half_arc*t8*t9)
-    t47 = c_j*(t44 - t45 + t46)
-    t48 = 2/(t23*t23)
-    t49 = lam3_j*t27*t48 - t24*(t17*t40 + t20)
+    t8 = numpy.cos(half_arc)
+    t9 = -t5
+    t10 = (t5*numpy.cos(t7) + t8*numpy.sin(t7))/(lam1_j + 1)
+    t11 = numpy.cos(t7)
+    t12 = lam1_j + 1
+    t13 = (1.0/t12)
+    t14 = numpy.sin(t7)
+    t15 = t13*(t11*t8 - t14*t5)
+    t16 = lam1_j*t15 + t11*t13*t6 + t13*t14*t9
+    t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12)
+    t18 = (1.0/((lam3_j*lam3_j) + 1))
+    t19 = (lam3_j*lam3_j)
+    t20 = 2*lam3_j
+    t21 = t19 + 1
+    t22 = -t20/(t21*t21)
+    t23 = 2*t5
+    t24 = 2*t6
+    t25 = 2*t8*numpy.tanh(half_arc*lam3_j)
+    t26 = numpy.tanh(half_arc*lam3_j)
+    t27 = t8*(1 - (t26*t26))
+    t28 = t20*t27 + 2*t26*t9
+    t29 = 2*half_arc*t27
+    t30 = c_j*(t0 + t10) + t18*(lam3_j*t25 + t23)
+    t31 = c_j*t3
+    t32 = c_j*t16
+    t33 = t18*t24
+    t34 = lam3_j*t18
+    t35 = t28*t34 + t31 + t32 + t33
+    t36 = c_j*t4
+    t37 = c_j*t17
+    t38 = t36 + t37
+    t39 = t18*t25 + t22*(lam3_j*t25 + t23) + t29*t34
+    t40 = t0 + t10
+    t41 = radius*rho
+    t42 = area*t41
+    t43 = (1.0/lam1_j)
+    t44 = t42*t43
+    t45 = (1.0/lam3_j)
+    t46 = t18*t45
+    t47 = t42*t46
+    t48 = t0 - t10
+    t49 = t43*t48
+    t50 = lam3_j*t23 - t25
+    t51 = c_j*t49 + t30 + t46*t50
+    t52 = area*t51
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t32
+    M[...] = area*radius*rho*(c_j*(t0 - t10)/lam1_j + t30 + t18*(lam3_j*t23 - t25)/lam3_j)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -t29
+    A[...] = -t30
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t43*(t26*(t15*t18 - t38*t39 + t38) + t37*(-t34 + t36) + t41)
+    dM__half_arc[...] = -t28*t47 + t31*t44 - t32*t44 + t33*t42 + t35*t42
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t32
+    dM__radius[...] = rho*t52
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t31
+    dM__rho[...] = radius*t52
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t30*t42
+    dM__area[...] = t41*t51
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t43*(-c_j*t13/(lam1_j*lam1_j) + t37*(t44 + t45 - t46) + t47)
+    dM__lam1_j[...] = -c_j*t42*t48/(lam1_j*lam1_j) + t36*t44 - t37*t44 + t38*t42
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t43*(-t21*t48 - t21*t24/t22 + t24*t25*(-half_arc*t40 + 2*t6) - t49)
+    dM__lam3_j[...] = t22*t42*t45*t50 - t29*t47 + t39*t42 + t42*(-t18*t50/t19 + t23*t46)
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t43*(t14 + t28)
+    dM__c_j[...] = t40*t42 + t42*t49
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -4934,7 +4980,7 @@ def _derivatives_arc_rigid_x__flexural_symmetric__radial(
     dK__c_j[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t41
+    dA__half_arc[...] = -t35
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -4946,13 +4992,13 @@ def _derivatives_arc_rigid_x__flexural_symmetric__radial(
     dA__area[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t47
+    dA__lam1_j[...] = -t38
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = t49
+    dA__lam3_j[...] = -t39
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t28
+    dA__c_j[...] = -t40
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -5017,7 +5063,7 @@ def derivatives_arc_rigid_x__flexural_antisymmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 77 after common-subexpression elimination (179 as derived).
+    Operations per point: 103 after common-subexpression elimination (165 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_x__flexural_antisymmetric__radial, arrays, shape)
@@ -5030,30 +5076,30 @@ def _derivatives_arc_rigid_x__flexural_antisymmetric__radial(
     c_j,
     shape,
 ):
-    t0 = (lam3_j*lam3_j)
-    t1 = t0 + 1
-    t2 = (1.0/t1)
-    t3 = numpy.cos(half_arc)
-    t4 = 2*t3
-    t5 = half_arc*lam3_j
-    t6 = numpy.tanh(t5)
+    t0 = numpy.cos(half_arc)
+    t1 = -numpy.sin(half_arc)
+    t2 = numpy.sin(half_arc)
+    t3 = half_arc*lam1_j
+    t4 = numpy.cos(t3)
+    t5 = numpy.sin(t3)
+    t6 = lam1_j + 1
     t7 = (1.0/t6)
-    t8 = numpy.sin(half_arc)
-    t9 = 2*t8
-    t10 = lam3_j*t7*t9 - t4
-    t11 = half_arc*(lam1_j - 1)
-    t12 = sinc(t11)
-    t13 = lam1_j + 1
-    t14 = (1.0/t13)
-    t15 = half_arc*lam1_j
-    t16 = numpy.cos(t15)
-    t17 = numpy.sin(t15)
-    t18 = t16*t8 + t17*t3
-    t19 = half_arc*t12 - t14*t18
-    t20 = (t6*t6)
-    t21 = t9*(1 - t20)/t20
-    t22 = dsinc(t11)
-    t23 = t17*t8
+    t8 = c_j*t7
+    t9 = t8*(t0*t4 - t2*t5)
+    t10 = half_arc*(lam1_j - 1)
+    t11 = sinc(t10)
+    t12 = dsinc(t10)
+    t13 = (lam3_j*lam3_j)
+    t14 = t13 + 1
+    t15 = (1.0/t14)
+    t16 = 2*t15
+    t17 = half_arc*lam3_j
+    t18 = numpy.tanh(t17)
+    t19 = (1.0/t18)
+    t20 = (t18*t18)
+    t21 = (1 - t20)/t20
+    t22 = t0*t5 + t2*t4
+    t23 = 2*t2
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -5065,7 +5111,7 @@ def _derivatives_arc_rigid_x__flexural_antisymmetric__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = c_j*t19 + t10*t2
+    B[...] = c_j*(half_arc*sinc(half_arc*(lam1_j - 1)) - (t0*numpy.sin(t3) + t2*numpy.cos(t3))/(lam1_j + 1)) + (2*lam3_j*t2/numpy.tanh(half_arc*lam3_j) - 2*t0)/((lam3_j*lam3_j) + 1)
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -5104,16 +5150,16 @@ def _derivatives_arc_rigid_x__flexural_antisymmetric__radial(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = c_j*(t11*t22 + t12 - t14*(lam1_j*t16*t3 - lam1_j*t23 + t16*t3 - t23)) + t2*(lam3_j*t4*t7 - t0*t21 + t9)
+    dB__half_arc[...] = c_j*(t10*t12 + t11) - lam1_j*t9 + t0*(2*lam3_j*t15*t19 - t4*t8) + t1*(-t16 - t5*t8) - t13*t16*t2*t21
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = c_j*((half_arc*half_arc)*t22 - t14*(half_arc*t16*t3 - half_arc*t23) + t18/(t13*t13))
+    dB__lam1_j[...] = c_j*((half_arc*half_arc)*t12 + t22/(t6*t6)) - half_arc*t9
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = -2*lam3_j*t10/(t1*t1) + t2*(-t21*t5 + 2*t7*t8)
+    dB__lam3_j[...] = -2*lam3_j*(lam3_j*t19*t23 - 2*t0)/(t14*t14) + t15*(-t17*t21*t23 + 2*t19*t2)
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t19
+    dB__c_j[...] = half_arc*t11 - t22*t7
     return M, K, A, B, dM__half_arc, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -5157,7 +5203,7 @@ def derivatives_arc_rigid_x__rigid_x(
         dB__rho  d B/d rho, per kg/m^3 (structurally zero)
         dB__area  d B/d area, per m^2 (structurally zero)
 
-    Operations per point: 18 after common-subexpression elimination (27 as derived).
+    Operations per point: 23 after common-subexpression elimination (27 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area))
     return _blockwise(_derivatives_arc_rigid_x__rigid_x, arrays, shape)
@@ -5171,34 +5217,33 @@ def _derivatives_arc_rigid_x__rigid_x(
     shape,
 ):
     t0 = 2*area*rho
-    t1 = radius*t0
+    t1 = 2*half_arc*radius
     t2 = numpy.sin(half_arc)
     t3 = numpy.cos(half_arc)
-    t4 = 2*half_arc*radius
 
     M = numpy.empty(shape + ())
-    M[...] = half_arc*t1
+    M[...] = 2*area*half_arc*radius*rho
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -half_arc - t2*t3
+    A[...] = -half_arc - numpy.sin(half_arc)*numpy.cos(half_arc)
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t1
+    dM__half_arc[...] = radius*t0
 
     dM__radius = numpy.empty(shape + ())
     dM__radius[...] = half_arc*t0
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = area*t4
+    dM__rho[...] = area*t1
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = rho*t4
+    dM__area[...] = rho*t1
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -5260,7 +5305,7 @@ def derivatives_arc_rigid_x__rigid_y(
         dA__half_arc  d A/d half_arc, per rad (structurally zero)
         dB__half_arc  d B/d half_arc, per rad
 
-    Operations per point: 8 after common-subexpression elimination (10 as derived).
+    Operations per point: 10 after common-subexpression elimination (10 as derived).
     """
     arrays, shape = _broadcast((half_arc,))
     return _blockwise(_derivatives_arc_rigid_x__rigid_y, arrays, shape)
@@ -5283,7 +5328,7 @@ def _derivatives_arc_rigid_x__rigid_y(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = half_arc - t0*t1
+    B[...] = half_arc - numpy.sin(half_arc)*numpy.cos(half_arc)
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -5386,7 +5431,7 @@ def derivatives_arc_rigid_x__ring_sin(
         dB__mid  d B/d mid, per rad
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 49 after common-subexpression elimination (199 as derived).
+    Operations per point: 61 after common-subexpression elimination (102 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, S_j, X_j))
     return _blockwise(_derivatives_arc_rigid_x__ring_sin, arrays, shape)
@@ -5400,51 +5445,43 @@ def _derivatives_arc_rigid_x__ring_sin(
     shape,
 ):
     t0 = S_j*mid
-    t1 = numpy.sin(t0)
+    t1 = half_arc*sinc(half_arc*(S_j - 1))
     t2 = half_arc*(S_j - 1)
-    t3 = sinc(t2)
-    t4 = half_arc*t3
-    t5 = (1.0/(S_j + 1))
-    t6 = numpy.sin(half_arc)
-    t7 = S_j*half_arc
-    t8 = numpy.cos(t7)
-    t9 = numpy.cos(half_arc)
-    t10 = numpy.sin(t7)
-    t11 = t5*(t10*t9 + t6*t8)
-    t12 = t11 + t4
-    t13 = t1*t12
-    t14 = numpy.cos(t0)
-    t15 = -t11 + t4
-    t16 = t14*t15
-    t17 = t10*t6
-    t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9)
-    t19 = t2*dsinc(t2) + t3
-    t20 = X_j*t1
-    t21 = X_j*t14
+    t3 = t2*dsinc(t2) + sinc(t2)
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(half_arc)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(half_arc))/(S_j + 1)
+    t6 = (-numpy.sin(half_arc)*numpy.sin(t4) + numpy.cos(half_arc)*numpy.cos(t4))/(S_j + 1)
+    t7 = S_j*t6 + t6
+    t8 = numpy.sin(t0)
+    t9 = X_j*t8
+    t10 = t1 + t5
+    t11 = numpy.cos(t0)
+    t12 = X_j*t11
+    t13 = t1 - t5
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*t13
+    A[...] = X_j*(t1 + t5)*numpy.sin(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = -X_j*t16
+    B[...] = -X_j*(t1 - t5)*numpy.cos(t0)
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t20*(t18 + t19)
+    dA__half_arc[...] = t3*t9 + t7*t9
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_j*t12*t21
+    dA__mid[...] = S_j*t10*t12
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = t13
+    dA__X_j[...] = t10*t8
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t21*(-t18 + t19)
+    dB__half_arc[...] = X_j*t11*t7 - t12*t3
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*t15*t20
+    dB__mid[...] = S_j*t13*t9
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = -t16
+    dB__X_j[...] = -t11*t13
     return A, B, dA__half_arc, dA__mid, dA__X_j, dB__half_arc, dB__mid, dB__X_j
 
 
@@ -5476,7 +5513,7 @@ def derivatives_arc_rigid_x__ring_cos(
         dB__mid  d B/d mid, per rad
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 47 after common-subexpression elimination (197 as derived).
+    Operations per point: 59 after common-subexpression elimination (101 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, S_j, X_j))
     return _blockwise(_derivatives_arc_rigid_x__ring_cos, arrays, shape)
@@ -5490,51 +5527,43 @@ def _derivatives_arc_rigid_x__ring_cos(
     shape,
 ):
     t0 = S_j*mid
-    t1 = numpy.cos(t0)
+    t1 = half_arc*sinc(half_arc*(S_j - 1))
     t2 = half_arc*(S_j - 1)
-    t3 = sinc(t2)
-    t4 = half_arc*t3
-    t5 = (1.0/(S_j + 1))
-    t6 = numpy.sin(half_arc)
-    t7 = S_j*half_arc
-    t8 = numpy.cos(t7)
-    t9 = numpy.cos(half_arc)
-    t10 = numpy.sin(t7)
-    t11 = t5*(t10*t9 + t6*t8)
-    t12 = t11 + t4
-    t13 = t1*t12
-    t14 = numpy.sin(t0)
-    t15 = -t11 + t4
-    t16 = t14*t15
-    t17 = t10*t6
-    t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9)
-    t19 = t2*dsinc(t2) + t3
-    t20 = X_j*t1
-    t21 = X_j*t14
+    t3 = t2*dsinc(t2) + sinc(t2)
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(half_arc)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(half_arc))/(S_j + 1)
+    t6 = (-numpy.sin(half_arc)*numpy.sin(t4) + numpy.cos(half_arc)*numpy.cos(t4))/(S_j + 1)
+    t7 = S_j*t6 + t6
+    t8 = numpy.cos(t0)
+    t9 = X_j*t8
+    t10 = t1 + t5
+    t11 = numpy.sin(t0)
+    t12 = X_j*t11
+    t13 = t1 - t5
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*t13
+    A[...] = X_j*(t1 + t5)*numpy.cos(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*t16
+    B[...] = X_j*(t1 - t5)*numpy.sin(t0)
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t20*(t18 + t19)
+    dA__half_arc[...] = t3*t9 + t7*t9
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t12*t21
+    dA__mid[...] = -S_j*t10*t12
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = t13
+    dA__X_j[...] = t10*t8
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t21*(-t18 + t19)
+    dB__half_arc[...] = t12*t3 - t12*t7
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*t15*t20
+    dB__mid[...] = S_j*t13*t9
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t16
+    dB__X_j[...] = t11*t13
     return A, B, dA__half_arc, dA__mid, dA__X_j, dB__half_arc, dB__mid, dB__X_j
 
 
@@ -5621,7 +5650,7 @@ def derivatives_arc_rigid_y__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 77 after common-subexpression elimination (175 as derived).
+    Operations per point: 102 after common-subexpression elimination (161 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_y__flexural_symmetric__radial, arrays, shape)
@@ -5634,29 +5663,30 @@ def _derivatives_arc_rigid_y__flexural_symmetric__radial(
     c_j,
     shape,
 ):
-    t0 = (lam3_j*lam3_j)
-    t1 = t0 + 1
-    t2 = (1.0/t1)
-    t3 = numpy.sin(half_arc)
-    t4 = 2*t3
-    t5 = half_arc*lam3_j
-    t6 = numpy.tanh(t5)
-    t7 = numpy.cos(half_arc)
-    t8 = 2*t7
-    t9 = t6*t8
-    t10 = lam3_j*t9 + t4
+    t0 = numpy.sin(half_arc)
+    t1 = numpy.cos(half_arc)
+    t2 = numpy.cos(half_arc)
+    t3 = -t0
+    t4 = half_arc*lam1_j
+    t5 = numpy.sin(t4)
+    t6 = numpy.cos(t4)
+    t7 = lam1_j + 1
+    t8 = (1.0/t7)
+    t9 = c_j*t8
+    t10 = t9*(-t0*t5 + t2*t6)
     t11 = half_arc*(lam1_j - 1)
     t12 = sinc(t11)
-    t13 = lam1_j + 1
-    t14 = (1.0/t13)
-    t15 = half_arc*lam1_j
-    t16 = numpy.cos(t15)
-    t17 = numpy.sin(t15)
-    t18 = t16*t3 + t17*t7
-    t19 = half_arc*t12 + t14*t18
-    t20 = t8*(1 - (t6*t6))
-    t21 = dsinc(t11)
-    t22 = t17*t3
+    t13 = dsinc(t11)
+    t14 = (lam3_j*lam3_j)
+    t15 = t14 + 1
+    t16 = (1.0/t15)
+    t17 = 2*t16
+    t18 = half_arc*lam3_j
+    t19 = numpy.tanh(t18)
+    t20 = 1 - (t19*t19)
+    t21 = t0*t6 + t2*t5
+    t22 = 2*t2
+    t23 = t19*t22
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -5668,7 +5698,7 @@ def _derivatives_arc_rigid_y__flexural_symmetric__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = -c_j*t19 - t10*t2
+    B[...] = -c_j*(half_arc*sinc(half_arc*(lam1_j - 1)) + (t0*numpy.cos(t4) + t2*numpy.sin(t4))/(lam1_j + 1)) - (2*lam3_j*t2*numpy.tanh(half_arc*lam3_j) + 2*t0)/((lam3_j*lam3_j) + 1)
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -5707,16 +5737,16 @@ def _derivatives_arc_rigid_y__flexural_symmetric__radial(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -c_j*(t11*t21 + t12 + t14*(lam1_j*t16*t7 - lam1_j*t22 + t16*t7 - t22)) - t2*(-lam3_j*t4*t6 + t0*t20 + t8)
+    dB__half_arc[...] = -c_j*(t11*t13 + t12) - lam1_j*t10 + t1*(-t17 - t6*t9) - t14*t17*t2*t20 + t3*(-lam3_j*t17*t19 - t5*t9)
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = -c_j*((half_arc*half_arc)*t21 + t14*(half_arc*t16*t7 - half_arc*t22) - t18/(t13*t13))
+    dB__lam1_j[...] = -c_j*((half_arc*half_arc)*t13 - t21/(t7*t7)) - half_arc*t10
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = 2*lam3_j*t10/(t1*t1) - t2*(t20*t5 + t9)
+    dB__lam3_j[...] = 2*lam3_j*(lam3_j*t23 + 2*t0)/(t15*t15) - t16*(t18*t20*t22 + t23)
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = -t19
+    dB__c_j[...] = -half_arc*t12 - t21*t8
     return M, K, A, B, dM__half_arc, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -5778,7 +5808,7 @@ def derivatives_arc_rigid_y__flexural_antisymmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 176 after common-subexpression elimination (931 as derived).
+    Operations per point: 219 after common-subexpression elimination (411 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_y__flexural_antisymmetric__radial, arrays, shape)
@@ -5794,103 +5824,107 @@ def _derivatives_arc_rigid_y__flexural_antisymmetric__radial(
     c_j,
     shape,
 ):
-    t0 = (1.0/lam1_j)
+    t0 = half_arc*sinc(half_arc*(lam1_j - 1))
     t1 = half_arc*(lam1_j - 1)
-    t2 = sinc(t1)
-    t3 = half_arc*t2
-    t4 = lam1_j + 1
-    t5 = (1.0/t4)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)
+    t5 = t2*t4
     t6 = numpy.sin(half_arc)
-    t7 = half_arc*lam1_j
-    t8 = numpy.cos(t7)
-    t9 = t6*t8
-    t10 = numpy.cos(half_arc)
-    t11 = numpy.sin(t7)
-    t12 = t10*t11
-    t13 = t12 + t9
-    t14 = t13*t5
-    t15 = t14 + t3
-    t16 = t0*t15
-    t17 = 2*t10
-    t18 = lam3_j*t17
-    t19 = half_arc*lam3_j
-    t20 = numpy.tanh(t19)
-    t21 = (1.0/t20)
-    t22 = 2*t6
-    t23 = t21*t22
-    t24 = t18 + t23
-    t25 = (lam3_j*lam3_j)
-    t26 = t25 + 1
-    t27 = (1.0/t26)
-    t28 = t27/lam3_j
-    t29 = (1.0/half_arc)
-    t30 = (1.0/t25)
-    t31 = t22*t30
-    t32 = (1.0/(lam1_j*lam1_j))
-    t33 = c_j*t32
-    t34 = 2*t33
-    t35 = t11*t6
-    t36 = t29*t35
-    t37 = -t17
-    t38 = lam3_j*t23 + t37
-    t39 = -t14 + t3
-    t40 = c_j*t39 + t27*t38
-    t41 = c_j*t16 - t24*t28 + t29*t31 - t34*t36 + t40
-    t42 = area*t41
-    t43 = rho*t42
-    t44 = t5*(lam1_j*t10*t8 - lam1_j*t35 + t10*t8 - t35)
-    t45 = dsinc(t1)
-    t46 = t1*t45 + t2
-    t47 = c_j*t0
-    t48 = lam3_j*t22
-    t49 = (t20*t20)
-    t50 = (1 - t49)/t49
-    t51 = (half_arc*half_arc)
-    t52 = (1.0/t51)
-    t53 = t22*t50
-    t54 = c_j*(-t44 + t46) + t27*(t18*t21 + t22 - t25*t53)
-    t55 = radius*rho
-    t56 = area*t55
-    t57 = 4*t29
-    t58 = t45*t51
-    t59 = t13/(t4*t4)
-    t60 = t5*(half_arc*t10*t8 - half_arc*t35)
-    t61 = c_j*(t58 + t59 - t60)
-    t62 = (1.0/(t26*t26))
-    t63 = 2*lam3_j*t38*t62 - t27*(-t19*t53 + 2*t21*t6)
+    t7 = numpy.cos(half_arc)
+    t8 = half_arc*lam1_j
+    t9 = numpy.cos(half_arc)
+    t10 = -t6
+    t11 = numpy.sin(t8)
+    t12 = numpy.cos(t8)
+    t13 = lam1_j*t12
+    t14 = half_arc*t12
+    t15 = (t11*t9 + t6*numpy.cos(t8))/(lam1_j + 1)
+    t16 = lam1_j + 1
+    t17 = (1.0/t16)
+    t18 = t11*t17
+    t19 = t18*t6
+    t20 = -lam1_j*t19 + t10*t18 + t12*t17*t7 + t13*t17*t9
+    t21 = -half_arc*t19 + t14*t17*t9 - (t11*t9 + t12*t6)/(t16*t16)
+    t22 = (lam3_j*lam3_j)
+    t23 = 2*lam3_j
+    t24 = (1.0/(t22 + 1))
+    t25 = t22 + 1
+    t26 = -t23/(t25*t25)
+    t27 = 2*t9
+    t28 = 2*t10
+    t29 = 2*t6
+    t30 = 2*t7
+    t31 = t29/numpy.tanh(half_arc*lam3_j)
+    t32 = numpy.tanh(half_arc*lam3_j)
+    t33 = (t32*t32)
+    t34 = t29*(1 - t33)/t33
+    t35 = -lam3_j*t34 + t30/t32
+    t36 = -half_arc*t34
+    t37 = t29/half_arc
+    t38 = -t29/t4 + t30/half_arc
+    t39 = c_j*(t0 - t15) + t24*(lam3_j*t31 - t27)
+    t40 = c_j*t3
+    t41 = t24*t28
+    t42 = c_j*t20
+    t43 = lam3_j*t24
+    t44 = t35*t43 + t40 - t41 - t42
+    t45 = c_j*t5
+    t46 = c_j*t21
+    t47 = t45 - t46
+    t48 = t24*t31 + t26*(lam3_j*t31 - t27) + t36*t43
+    t49 = t0 - t15
+    t50 = radius*rho
+    t51 = area*t50
+    t52 = (1.0/lam1_j)
+    t53 = t51*t52
+    t54 = (1.0/lam3_j)
+    t55 = t24*t54
+    t56 = t51*t55
+    t57 = (1.0/(lam1_j*lam1_j))
+    t58 = c_j*t57
+    t59 = t37*t51
+    t60 = t58*t59
+    t61 = (1.0/t22)
+    t62 = t11*t58
+    t63 = t0 + t15
+    t64 = t52*t63
+    t65 = lam3_j*t27 + t31
+    t66 = c_j*t64 - t24*t54*t65 + t37*t61 - t37*t62 + t39
+    t67 = area*t66
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t43
+    M[...] = area*radius*rho*(c_j*(t0 + t15)/lam1_j - c_j*t11*t37/(lam1_j*lam1_j) + t39 + t37/t22 - t24*(lam3_j*t27 + t31)/lam3_j)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -t40
+    A[...] = -t39
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t56*(-t12*t29*t34 + t17*t29*t30 - t28*(2*t10*t21 - t48*t50 - t48) - 2*t29*t47*t9 - t31*t52 + t34*t35*t52 + t47*(t44 + t46) + t54)
+    dM__half_arc[...] = -t13*t60 - t35*t56 + t38*t51*(t61 - t62) + t40*t53 - t41*t51 + t42*t53 + t44*t51
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t43
+    dM__radius[...] = rho*t67
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t42
+    dM__rho[...] = radius*t67
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t41*t55
+    dM__area[...] = t50*t66
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t56*(c_j*t35*t57/(lam1_j*lam1_j*lam1_j) - t15*t33 - t34*t9 + t47*(t58 - t59 + t60) + t61)
+    dM__lam1_j[...] = -t14*t60 + t45*t53 + t46*t53 + t47*t51 + t51*(2*c_j*t11*t37/(lam1_j*lam1_j*lam1_j) - t58*t63)
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t56*(t24*t27*t30 + 2*t24*t62 - t28*(-half_arc*t53 - t37) - t63 - t57*t6/(lam3_j*lam3_j*lam3_j))
+    dM__lam3_j[...] = area*radius*rho*t48 + area*radius*rho*(-t27*t55 + t24*t65/(lam3_j*lam3_j)) - t26*t51*t54*t65 - t36*t56 - t23*t59/(t22*t22)
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t56*(t16 - 2*t32*t36 + t39)
+    dM__c_j[...] = t49*t51 + t51*(-t11*t37*t57 + t64)
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -5914,7 +5948,7 @@ def _derivatives_arc_rigid_y__flexural_antisymmetric__radial(
     dK__c_j[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t54
+    dA__half_arc[...] = -t44
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -5926,13 +5960,13 @@ def _derivatives_arc_rigid_y__flexural_antisymmetric__radial(
     dA__area[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t61
+    dA__lam1_j[...] = -t47
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = t63
+    dA__lam3_j[...] = -t48
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t39
+    dA__c_j[...] = -t49
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -5979,7 +6013,7 @@ def derivatives_arc_rigid_y__rigid_x(
         dA__half_arc  d A/d half_arc, per rad (structurally zero)
         dB__half_arc  d B/d half_arc, per rad
 
-    Operations per point: 9 after common-subexpression elimination (11 as derived).
+    Operations per point: 11 after common-subexpression elimination (11 as derived).
     """
     arrays, shape = _broadcast((half_arc,))
     return _blockwise(_derivatives_arc_rigid_y__rigid_x, arrays, shape)
@@ -6002,7 +6036,7 @@ def _derivatives_arc_rigid_y__rigid_x(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = -half_arc - t0*t1
+    B[...] = -half_arc - numpy.sin(half_arc)*numpy.cos(half_arc)
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -6058,7 +6092,7 @@ def derivatives_arc_rigid_y__rigid_y(
         dB__rho  d B/d rho, per kg/m^3 (structurally zero)
         dB__area  d B/d area, per m^2 (structurally zero)
 
-    Operations per point: 17 after common-subexpression elimination (26 as derived).
+    Operations per point: 22 after common-subexpression elimination (26 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area))
     return _blockwise(_derivatives_arc_rigid_y__rigid_y, arrays, shape)
@@ -6072,34 +6106,33 @@ def _derivatives_arc_rigid_y__rigid_y(
     shape,
 ):
     t0 = 2*area*rho
-    t1 = radius*t0
-    t2 = numpy.sin(half_arc)
-    t3 = numpy.cos(half_arc)
-    t4 = 2*half_arc*radius
+    t1 = 2*half_arc*radius
+    t2 = numpy.cos(half_arc)
+    t3 = numpy.sin(half_arc)
 
     M = numpy.empty(shape + ())
-    M[...] = half_arc*t1
+    M[...] = 2*area*half_arc*radius*rho
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -half_arc + t2*t3
+    A[...] = -half_arc + numpy.sin(half_arc)*numpy.cos(half_arc)
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t1
+    dM__half_arc[...] = radius*t0
 
     dM__radius = numpy.empty(shape + ())
     dM__radius[...] = half_arc*t0
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = area*t4
+    dM__rho[...] = area*t1
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = rho*t4
+    dM__area[...] = rho*t1
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -6114,7 +6147,7 @@ def _derivatives_arc_rigid_y__rigid_y(
     dK__area[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -(t2*t2) + (t3*t3) - 1
+    dA__half_arc[...] = (t2*t2) - (t3*t3) - 1
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -6179,7 +6212,7 @@ def derivatives_arc_rigid_y__rigid_rotation(
         dB__rho  d B/d rho, per kg/m^3 (structurally zero)
         dB__area  d B/d area, per m^2 (structurally zero)
 
-    Operations per point: 14 after common-subexpression elimination (27 as derived).
+    Operations per point: 19 after common-subexpression elimination (27 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area))
     return _blockwise(_derivatives_arc_rigid_y__rigid_rotation, arrays, shape)
@@ -6192,14 +6225,13 @@ def _derivatives_arc_rigid_y__rigid_rotation(
     area,
     shape,
 ):
-    t0 = numpy.sin(half_arc)
-    t1 = area*t0
-    t2 = 2*(radius*radius)
-    t3 = t1*t2
-    t4 = rho*t2
+    t0 = 2*(radius*radius)
+    t1 = rho*t0
+    t2 = numpy.sin(half_arc)
+    t3 = area*t2
 
     M = numpy.empty(shape + ())
-    M[...] = rho*t3
+    M[...] = 2*area*(radius*radius)*rho*numpy.sin(half_arc)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
@@ -6211,16 +6243,16 @@ def _derivatives_arc_rigid_y__rigid_rotation(
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = area*t4*numpy.cos(half_arc)
+    dM__half_arc[...] = area*t1*numpy.cos(half_arc)
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = 4*radius*rho*t1
+    dM__radius[...] = 4*radius*rho*t3
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = t3
+    dM__rho[...] = t0*t3
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t0*t4
+    dM__area[...] = t1*t2
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -6288,7 +6320,7 @@ def derivatives_arc_rigid_y__ring_sin(
         dB__mid  d B/d mid, per rad
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 47 after common-subexpression elimination (197 as derived).
+    Operations per point: 59 after common-subexpression elimination (101 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, S_j, X_j))
     return _blockwise(_derivatives_arc_rigid_y__ring_sin, arrays, shape)
@@ -6302,51 +6334,43 @@ def _derivatives_arc_rigid_y__ring_sin(
     shape,
 ):
     t0 = S_j*mid
-    t1 = numpy.cos(t0)
+    t1 = half_arc*sinc(half_arc*(S_j - 1))
     t2 = half_arc*(S_j - 1)
-    t3 = sinc(t2)
-    t4 = half_arc*t3
-    t5 = (1.0/(S_j + 1))
-    t6 = numpy.sin(half_arc)
-    t7 = S_j*half_arc
-    t8 = numpy.cos(t7)
-    t9 = numpy.cos(half_arc)
-    t10 = numpy.sin(t7)
-    t11 = t5*(t10*t9 + t6*t8)
-    t12 = -t11 + t4
-    t13 = t1*t12
-    t14 = numpy.sin(t0)
-    t15 = t11 + t4
-    t16 = t14*t15
-    t17 = t10*t6
-    t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9)
-    t19 = t2*dsinc(t2) + t3
-    t20 = X_j*t1
-    t21 = X_j*t14
+    t3 = t2*dsinc(t2) + sinc(t2)
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(half_arc)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(half_arc))/(S_j + 1)
+    t6 = (-numpy.sin(half_arc)*numpy.sin(t4) + numpy.cos(half_arc)*numpy.cos(t4))/(S_j + 1)
+    t7 = S_j*t6 + t6
+    t8 = numpy.cos(t0)
+    t9 = X_j*t8
+    t10 = t1 - t5
+    t11 = numpy.sin(t0)
+    t12 = X_j*t11
+    t13 = t1 + t5
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*t13
+    A[...] = X_j*(t1 - t5)*numpy.cos(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*t16
+    B[...] = X_j*(t1 + t5)*numpy.sin(t0)
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t20*(-t18 + t19)
+    dA__half_arc[...] = t3*t9 - t7*t9
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t12*t21
+    dA__mid[...] = -S_j*t10*t12
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = t13
+    dA__X_j[...] = t10*t8
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t21*(t18 + t19)
+    dB__half_arc[...] = t12*t3 + t12*t7
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*t15*t20
+    dB__mid[...] = S_j*t13*t9
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t16
+    dB__X_j[...] = t11*t13
     return A, B, dA__half_arc, dA__mid, dA__X_j, dB__half_arc, dB__mid, dB__X_j
 
 
@@ -6378,7 +6402,7 @@ def derivatives_arc_rigid_y__ring_cos(
         dB__mid  d B/d mid, per rad
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 51 after common-subexpression elimination (201 as derived).
+    Operations per point: 63 after common-subexpression elimination (104 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, S_j, X_j))
     return _blockwise(_derivatives_arc_rigid_y__ring_cos, arrays, shape)
@@ -6392,51 +6416,43 @@ def _derivatives_arc_rigid_y__ring_cos(
     shape,
 ):
     t0 = S_j*mid
-    t1 = numpy.sin(t0)
+    t1 = half_arc*sinc(half_arc*(S_j - 1))
     t2 = half_arc*(S_j - 1)
-    t3 = sinc(t2)
-    t4 = half_arc*t3
-    t5 = (1.0/(S_j + 1))
-    t6 = numpy.sin(half_arc)
-    t7 = S_j*half_arc
-    t8 = numpy.cos(t7)
-    t9 = numpy.cos(half_arc)
-    t10 = numpy.sin(t7)
-    t11 = t5*(t10*t9 + t6*t8)
-    t12 = -t11 + t4
-    t13 = t1*t12
-    t14 = numpy.cos(t0)
-    t15 = t11 + t4
-    t16 = t14*t15
-    t17 = t10*t6
-    t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9)
-    t19 = t2*dsinc(t2) + t3
-    t20 = X_j*t1
-    t21 = X_j*t14
+    t3 = t2*dsinc(t2) + sinc(t2)
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(half_arc)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(half_arc))/(S_j + 1)
+    t6 = (-numpy.sin(half_arc)*numpy.sin(t4) + numpy.cos(half_arc)*numpy.cos(t4))/(S_j + 1)
+    t7 = S_j*t6 + t6
+    t8 = numpy.sin(t0)
+    t9 = X_j*t8
+    t10 = t1 - t5
+    t11 = numpy.cos(t0)
+    t12 = X_j*t11
+    t13 = t1 + t5
 
     A = numpy.empty(shape + ())
-    A[...] = -X_j*t13
+    A[...] = -X_j*(t1 - t5)*numpy.sin(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*t16
+    B[...] = X_j*(t1 + t5)*numpy.cos(t0)
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t20*(-t18 + t19)
+    dA__half_arc[...] = X_j*t7*t8 - t3*t9
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t12*t21
+    dA__mid[...] = -S_j*t10*t12
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -t13
+    dA__X_j[...] = -t10*t8
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t21*(t18 + t19)
+    dB__half_arc[...] = t12*t3 + t12*t7
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -S_j*t15*t20
+    dB__mid[...] = -S_j*t13*t9
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t16
+    dB__X_j[...] = t11*t13
     return A, B, dA__half_arc, dA__mid, dA__X_j, dB__half_arc, dB__mid, dB__X_j
 
 
@@ -6535,7 +6551,7 @@ def derivatives_arc_rigid_rotation__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 69 after common-subexpression elimination (148 as derived).
+    Operations per point: 50 after common-subexpression elimination (80 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_rotation__flexural_symmetric__radial, arrays, shape)
@@ -6550,27 +6566,25 @@ def _derivatives_arc_rigid_rotation__flexural_symmetric__radial(
     c_j,
     shape,
 ):
-    t0 = (1.0/lam3_j)
-    t1 = numpy.tanh(half_arc*lam3_j)
-    t2 = 2*t0*t1
-    t3 = 2*c_j
-    t4 = (1.0/lam1_j)
-    t5 = half_arc*lam1_j
-    t6 = numpy.sin(t5)
-    t7 = t4*t6
-    t8 = t3*t7
-    t9 = t3*numpy.cos(t5)
-    t10 = offset*t9
-    t11 = radius*t9
-    t12 = 2 - 2*(t1*t1)
-    t13 = offset*t12
-    t14 = radius*t12
-    t15 = -t2 - t8
-    t16 = (1.0/(lam1_j*lam1_j))
-    t17 = half_arc*t4
-    t18 = (1.0/(lam3_j*lam3_j))
-    t19 = half_arc*t0
-    t20 = 2*t7
+    t0 = 2*offset
+    t1 = 2
+    t2 = numpy.tanh(half_arc*lam3_j)/lam3_j
+    t3 = numpy.tanh(half_arc*lam3_j)
+    t4 = 1 - (t3*t3)
+    t5 = t4
+    t6 = half_arc*t4/lam3_j - t3/(lam3_j*lam3_j)
+    t7 = 2*radius
+    t8 = 2
+    t9 = c_j*numpy.sin(half_arc*lam1_j)/lam1_j
+    t10 = half_arc*lam1_j
+    t11 = c_j*numpy.cos(t10)
+    t12 = t11
+    t13 = numpy.sin(t10)
+    t14 = (1.0/lam1_j)
+    t15 = -c_j*t13/(lam1_j*lam1_j) + half_arc*t11*t14
+    t16 = t13*t14
+    t17 = -t0 - t7
+    t18 = -t2 - t9
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -6582,7 +6596,7 @@ def _derivatives_arc_rigid_rotation__flexural_symmetric__radial(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = -offset*t2 - offset*t8 - radius*t2 - radius*t8
+    B[...] = -t0*t2 - t0*t9 - t2*t7 - t7*t9
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -6639,22 +6653,22 @@ def _derivatives_arc_rigid_rotation__flexural_symmetric__radial(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t10 - t11 - t13 - t14
+    dB__half_arc[...] = t12*t17 + t17*t5
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t15
+    dB__radius[...] = t18*t8
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t15
+    dB__offset[...] = t1*t18
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = 2*c_j*offset*t16*t6 + 2*c_j*radius*t16*t6 - t10*t17 - t11*t17
+    dB__lam1_j[...] = t15*t17
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = 2*offset*t1*t18 + 2*radius*t1*t18 - t13*t19 - t14*t19
+    dB__lam3_j[...] = t17*t6
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = -offset*t20 - radius*t20
+    dB__c_j[...] = t16*t17
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__radius, dK__offset, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__radius, dA__offset, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__radius, dB__offset, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -6751,7 +6765,7 @@ def derivatives_arc_rigid_rotation__rigid_x(
         dB__radius  d B/d radius, per m
         dB__offset  d B/d offset, per m
 
-    Operations per point: 13 after common-subexpression elimination (22 as derived).
+    Operations per point: 12 after common-subexpression elimination (15 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset))
     return _blockwise(_derivatives_arc_rigid_rotation__rigid_x, arrays, shape)
@@ -6807,7 +6821,7 @@ def _derivatives_arc_rigid_rotation__rigid_x(
     dA__offset[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -offset*t1 - radius*t1
+    dB__half_arc[...] = t1*(-offset - radius)
 
     dB__radius = numpy.empty(shape + ())
     dB__radius[...] = t2
@@ -6857,7 +6871,7 @@ def derivatives_arc_rigid_rotation__rigid_y(
         dB__rho  d B/d rho, per kg/m^3 (structurally zero)
         dB__area  d B/d area, per m^2 (structurally zero)
 
-    Operations per point: 14 after common-subexpression elimination (27 as derived).
+    Operations per point: 19 after common-subexpression elimination (27 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area))
     return _blockwise(_derivatives_arc_rigid_rotation__rigid_y, arrays, shape)
@@ -6870,14 +6884,13 @@ def _derivatives_arc_rigid_rotation__rigid_y(
     area,
     shape,
 ):
-    t0 = numpy.sin(half_arc)
-    t1 = area*t0
-    t2 = 2*(radius*radius)
-    t3 = t1*t2
-    t4 = rho*t2
+    t0 = 2*(radius*radius)
+    t1 = rho*t0
+    t2 = numpy.sin(half_arc)
+    t3 = area*t2
 
     M = numpy.empty(shape + ())
-    M[...] = rho*t3
+    M[...] = 2*area*(radius*radius)*rho*numpy.sin(half_arc)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
@@ -6889,16 +6902,16 @@ def _derivatives_arc_rigid_rotation__rigid_y(
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = area*t4*numpy.cos(half_arc)
+    dM__half_arc[...] = area*t1*numpy.cos(half_arc)
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = 4*radius*rho*t1
+    dM__radius[...] = 4*radius*rho*t3
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = t3
+    dM__rho[...] = t0*t3
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t0*t4
+    dM__area[...] = t1*t2
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -6978,7 +6991,7 @@ def derivatives_arc_rigid_rotation__rigid_rotation(
         dB__rho  d B/d rho, per kg/m^3 (structurally zero)
         dB__area  d B/d area, per m^2 (structurally zero)
 
-    Operations per point: 12 after common-subexpression elimination (22 as derived).
+    Operations per point: 16 after common-subexpression elimination (22 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area))
     return _blockwise(_derivatives_arc_rigid_rotation__rigid_rotation, arrays, shape)
@@ -6993,11 +7006,10 @@ def _derivatives_arc_rigid_rotation__rigid_rotation(
 ):
     t0 = area*rho
     t1 = 2*(radius*radius*radius)
-    t2 = t0*t1
-    t3 = half_arc*t1
+    t2 = half_arc*t1
 
     M = numpy.empty(shape + ())
-    M[...] = half_arc*t2
+    M[...] = 2*area*half_arc*(radius*radius*radius)*rho
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
@@ -7009,16 +7021,16 @@ def _derivatives_arc_rigid_rotation__rigid_rotation(
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t2
+    dM__half_arc[...] = t0*t1
 
     dM__radius = numpy.empty(shape + ())
     dM__radius[...] = 6*half_arc*(radius*radius)*t0
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = area*t3
+    dM__rho[...] = area*t2
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = rho*t3
+    dM__area[...] = rho*t2
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -7094,7 +7106,7 @@ def derivatives_arc_rigid_rotation__ring_sin(
         dB__offset  d B/d offset, per m
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 27 after common-subexpression elimination (86 as derived).
+    Operations per point: 29 after common-subexpression elimination (46 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, S_j, X_j))
     return _blockwise(_derivatives_arc_rigid_rotation__ring_sin, arrays, shape)
@@ -7109,24 +7121,22 @@ def _derivatives_arc_rigid_rotation__ring_sin(
     X_j,
     shape,
 ):
-    t0 = 2*X_j
-    t1 = offset*t0
+    t0 = 2*X_j*numpy.sin(S_j*half_arc)*numpy.sin(S_j*mid)/S_j
+    t1 = S_j*half_arc
     t2 = S_j*mid
     t3 = numpy.sin(t2)
-    t4 = S_j*half_arc
-    t5 = numpy.sin(t4)
-    t6 = t3*t5/S_j
-    t7 = radius*t0
-    t8 = t3*numpy.cos(t4)
-    t9 = t5*numpy.cos(t2)
-    t10 = t0*t6
-    t11 = 2*t6
+    t4 = 2*X_j
+    t5 = t3*t4*numpy.cos(t1)
+    t6 = numpy.sin(t1)
+    t7 = t4*t6*numpy.cos(t2)
+    t8 = 2*t3*t6/S_j
+    t9 = offset + radius
 
     A = numpy.empty(shape + ())
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = t1*t6 + t6*t7
+    B[...] = offset*t0 + radius*t0
 
     dA__half_arc = numpy.empty(shape + ())
     dA__half_arc[...] = 0.0
@@ -7144,19 +7154,19 @@ def _derivatives_arc_rigid_rotation__ring_sin(
     dA__X_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t1*t8 + t7*t8
+    dB__half_arc[...] = t5*t9
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = t1*t9 + t7*t9
+    dB__mid[...] = t7*t9
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t10
+    dB__radius[...] = t0
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t10
+    dB__offset[...] = t0
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = offset*t11 + radius*t11
+    dB__X_j[...] = t8*t9
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__X_j
 
 
@@ -7196,7 +7206,7 @@ def derivatives_arc_rigid_rotation__ring_cos(
         dB__offset  d B/d offset, per m
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 28 after common-subexpression elimination (87 as derived).
+    Operations per point: 30 after common-subexpression elimination (47 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, S_j, X_j))
     return _blockwise(_derivatives_arc_rigid_rotation__ring_cos, arrays, shape)
@@ -7211,24 +7221,22 @@ def _derivatives_arc_rigid_rotation__ring_cos(
     X_j,
     shape,
 ):
-    t0 = 2*X_j
-    t1 = offset*t0
+    t0 = 2*X_j*numpy.sin(S_j*half_arc)*numpy.cos(S_j*mid)/S_j
+    t1 = S_j*half_arc
     t2 = S_j*mid
     t3 = numpy.cos(t2)
-    t4 = S_j*half_arc
-    t5 = numpy.sin(t4)
-    t6 = t3*t5/S_j
-    t7 = radius*t0
-    t8 = t3*numpy.cos(t4)
-    t9 = t5*numpy.sin(t2)
-    t10 = t0*t6
-    t11 = 2*t6
+    t4 = 2*X_j
+    t5 = t3*t4*numpy.cos(t1)
+    t6 = numpy.sin(t1)
+    t7 = -t4*t6*numpy.sin(t2)
+    t8 = 2*t3*t6/S_j
+    t9 = offset + radius
 
     A = numpy.empty(shape + ())
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = t1*t6 + t6*t7
+    B[...] = offset*t0 + radius*t0
 
     dA__half_arc = numpy.empty(shape + ())
     dA__half_arc[...] = 0.0
@@ -7246,19 +7254,19 @@ def _derivatives_arc_rigid_rotation__ring_cos(
     dA__X_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t1*t8 + t7*t8
+    dB__half_arc[...] = t5*t9
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t1*t9 - t7*t9
+    dB__mid[...] = t7*t9
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t10
+    dB__radius[...] = t0
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t10
+    dB__offset[...] = t0
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = offset*t11 + radius*t11
+    dB__X_j[...] = t8*t9
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__X_j
 
 
@@ -7288,7 +7296,7 @@ def derivatives_arc_rigid_rotation__breathing(
         dB__radius  d B/d radius, per m
         dB__offset  d B/d offset, per m
 
-    Operations per point: 7 after common-subexpression elimination (10 as derived).
+    Operations per point: 6 after common-subexpression elimination (7 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset))
     return _blockwise(_derivatives_arc_rigid_rotation__breathing, arrays, shape)
@@ -7300,15 +7308,14 @@ def _derivatives_arc_rigid_rotation__breathing(
     offset,
     shape,
 ):
-    t0 = 2*offset
-    t1 = 2*radius
-    t2 = 2*half_arc
+    t0 = 2*half_arc
+    t1 = 2
 
     A = numpy.empty(shape + ())
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = half_arc*t0 + half_arc*t1
+    B[...] = offset*t0 + radius*t0
 
     dA__half_arc = numpy.empty(shape + ())
     dA__half_arc[...] = 0.0
@@ -7320,13 +7327,13 @@ def _derivatives_arc_rigid_rotation__breathing(
     dA__offset[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t0 + t1
+    dB__half_arc[...] = t1*(offset + radius)
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t2
+    dB__radius[...] = t0
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t2
+    dB__offset[...] = t0
     return A, B, dA__half_arc, dA__radius, dA__offset, dB__half_arc, dB__radius, dB__offset
 
 
@@ -7383,7 +7390,7 @@ def derivatives_arc_ring_sin__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 207 after common-subexpression elimination (1564 as derived).
+    Operations per point: 198 after common-subexpression elimination (417 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_sin__flexural_symmetric__radial, arrays, shape)
@@ -7403,83 +7410,84 @@ def _derivatives_arc_ring_sin__flexural_symmetric__radial(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
+    t1 = X_i*numpy.sin(t0)
+    t2 = S_i*X_i
+    t3 = t2*numpy.cos(t0)
+    t4 = numpy.sin(t0)
+    t5 = t4
     t6 = S_i*half_arc
     t7 = numpy.sin(t6)
-    t8 = S_i*t7
-    t9 = 2*t8
-    t10 = half_arc*lam3_j
-    t11 = numpy.tanh(t10)
-    t12 = numpy.cos(t6)
-    t13 = 2*t12
-    t14 = t11*t13
-    t15 = lam3_j*t14 + t9
-    t16 = t15*t5
-    t17 = t1*t16
-    t18 = half_arc*(S_i - lam1_j)
-    t19 = sinc(t18)
-    t20 = S_i + lam1_j
-    t21 = (1.0/t20)
-    t22 = half_arc*lam1_j
-    t23 = numpy.cos(t22)
-    t24 = numpy.sin(t22)
-    t25 = t12*t24 + t23*t7
-    t26 = half_arc*t19 + t21*t25
-    t27 = t1*t26
-    t28 = c_j*t27
-    t29 = numpy.cos(t0)
-    t30 = t16*t29
-    t31 = Y_i*t30
-    t32 = (1.0/drum_radius)
-    t33 = S_i*X_i
-    t34 = t30*t33
-    t35 = drum_offset*t32
-    t36 = t26*t29
-    t37 = c_j*t36
-    t38 = Y_i*t37
-    t39 = t33*t37
-    t40 = t13*(1 - (t11*t11))
-    t41 = -lam3_j*t11*t9 + t13*t2 + t3*t40
-    t42 = X_i*t1
-    t43 = dsinc(t18)
-    t44 = t24*t7
-    t45 = c_j*(t18*t43 + t19 + t21*(S_i*t12*t23 + lam1_j*t12*t23 - lam1_j*t44 - t24*t8))
-    t46 = c_j*(-(half_arc*half_arc)*t43 + t21*(half_arc*t12*t23 - half_arc*t44) - t25/(t20*t20))
-    t47 = 2*lam3_j*t15/(t4*t4)
-    t48 = t10*t40 + t14
-    t49 = Y_i*t29
-    t50 = t49*t5
-    t51 = t41*t50
-    t52 = t33*t35
-    t53 = t29*t52
-    t54 = t5*t53
-    t55 = t45*t49
-    t56 = S_i*Y_i
-    t57 = t17*t56
-    t58 = t28*t56
-    t59 = drum_offset/(drum_radius*drum_radius)
-    t60 = t30*t35
-    t61 = t35*t37
-    t62 = t46*t49
-    t63 = t47*t49
-    t64 = t48*t50
-    t65 = Y_i*t36
+    t8 = S_i*numpy.cos(t6)
+    t9 = numpy.cos(t6)
+    t10 = S_i*t7
+    t11 = -t10
+    t12 = (2*S_i*t7 + 2*lam3_j*t9*numpy.tanh(half_arc*lam3_j))/((S_i*S_i) + (lam3_j*lam3_j))
+    t13 = (lam3_j*lam3_j)
+    t14 = (S_i*S_i) + t13
+    t15 = (1.0/t14)
+    t16 = 2*t15
+    t17 = half_arc*lam3_j
+    t18 = numpy.tanh(t17)
+    t19 = 2*t18
+    t20 = t9*(1 - (t18*t18))
+    t21 = S_i*t16*t8 + lam3_j*t11*t15*t19 + t13*t16*t20
+    t22 = t19*t9
+    t23 = -2*lam3_j*(lam3_j*t22 + 2*t10)/(t14*t14) + t15*(2*t17*t20 + t22)
+    t24 = half_arc*lam1_j
+    t25 = c_j*(half_arc*sinc(half_arc*(S_i - lam1_j)) + (t7*numpy.cos(t24) + t9*numpy.sin(t24))/(S_i + lam1_j))
+    t26 = numpy.cos(t24)
+    t27 = S_i + lam1_j
+    t28 = (1.0/t27)
+    t29 = c_j*t28
+    t30 = numpy.sin(t24)
+    t31 = t29*(t26*t9 - t30*t7)
+    t32 = half_arc*(S_i - lam1_j)
+    t33 = sinc(t32)
+    t34 = dsinc(t32)
+    t35 = c_j*(t32*t34 + t33) + lam1_j*t31 + t11*t29*t30 + t26*t29*t8
+    t36 = t26*t7 + t30*t9
+    t37 = c_j*(-(half_arc*half_arc)*t34 - t36/(t27*t27)) + half_arc*t31
+    t38 = half_arc*t33 + t28*t36
+    t39 = numpy.cos(t0)
+    t40 = -S_i*t4
+    t41 = Y_i*t39
+    t42 = Y_i*t40
+    t43 = t12*t41
+    t44 = t21*t41
+    t45 = t12*t42
+    t46 = t12*t39
+    t47 = t23*t41
+    t48 = drum_offset/drum_radius
+    t49 = -drum_offset/(drum_radius*drum_radius)
+    t50 = (1.0/drum_radius)
+    t51 = S_i*X_i*t39*t48
+    t52 = t2*t40*t48
+    t53 = t2*t39
+    t54 = t49*t53
+    t55 = t50*t53
+    t56 = S_i*t39*t48
+    t57 = t25*t41
+    t58 = t35*t41
+    t59 = t25*t42
+    t60 = t25*t39
+    t61 = t37*t41
+    t62 = t38*t41
+    t63 = t12 + t25
+    t64 = t48 + 1
+    t65 = -t63
+    t66 = t43 + t57
 
     A = numpy.empty(shape + ())
-    A[...] = X_i*t17 + X_i*t28
+    A[...] = t1*t12 + t1*t25
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t31*t32 + drum_offset*t32*t38 + t31 - t34*t35 - t35*t39 + t38
+    B[...] = -t12*t51 - t25*t51 + t43*t48 + t43 + t48*t57 + t57
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t41*t42*t5 + t42*t45
+    dA__half_arc[...] = t1*t21 + t1*t35
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = t34 + t39
+    dA__mid[...] = t3*t63
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -7488,46 +7496,46 @@ def _derivatives_arc_ring_sin__flexural_symmetric__radial(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t17 + t28
+    dA__X_i[...] = t5*t63
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = t42*t46
+    dA__lam1_j[...] = t1*t37
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = X_i*t1*t48*t5 - t42*t47
+    dA__lam3_j[...] = t1*t23
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = X_i*t27
+    dA__c_j[...] = t1*t38
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t35*t51 + t35*t55 - t41*t54 - t45*t53 + t51 + t55
+    dB__half_arc[...] = -t21*t51 - t35*t51 + t44*t64 + t58*t64
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = X_i*c_j*drum_offset*t1*t2*t26*t32 + X_i*drum_offset*t1*t15*t2*t32*t5 - t35*t57 - t35*t58 - t57 - t58
+    dB__mid[...] = t45*t64 + t52*t65 + t59*t64
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -t31*t59 + t34*t59 - t38*t59 + t39*t59
+    dB__drum_radius[...] = t49*t66 + t54*t65
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = Y_i*c_j*t26*t29*t32 + Y_i*t15*t29*t32*t5 - t32*t34 - t32*t39
+    dB__drum_offset[...] = t50*t66 + t55*t65
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -S_i*t60 - S_i*t61
+    dB__X_i[...] = t56*t65
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t30 + t37 + t60 + t61
+    dB__Y_i[...] = t46*t64 + t60*t64
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t35*t62 - t46*t53 + t62
+    dB__lam1_j[...] = -t37*t51 + t61*t64
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = -t35*t63 + t35*t64 + t47*t53 - t48*t54 - t63 + t64
+    dB__lam3_j[...] = -t23*t51 + t47*t64
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t35*t65 - t36*t52 + t65
+    dB__c_j[...] = -t38*t51 + t62*t64
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -7584,7 +7592,7 @@ def derivatives_arc_ring_sin__flexural_antisymmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 258 after common-subexpression elimination (1597 as derived).
+    Operations per point: 217 after common-subexpression elimination (452 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_sin__flexural_antisymmetric__radial, arrays, shape)
@@ -7604,85 +7612,94 @@ def _derivatives_arc_ring_sin__flexural_antisymmetric__radial(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
-    t6 = S_i*half_arc
-    t7 = numpy.cos(t6)
-    t8 = 2*S_i*t7
-    t9 = numpy.sin(t6)
-    t10 = half_arc*lam3_j
-    t11 = numpy.tanh(t10)
-    t12 = (1.0/t11)
-    t13 = 2*lam3_j*t12*t9 - t8
-    t14 = t13*t5
-    t15 = t1*t14
-    t16 = half_arc*(S_i - lam1_j)
-    t17 = sinc(t16)
-    t18 = S_i + lam1_j
-    t19 = (1.0/t18)
-    t20 = half_arc*lam1_j
-    t21 = numpy.cos(t20)
-    t22 = numpy.sin(t20)
-    t23 = t21*t9 + t22*t7
-    t24 = half_arc*t17 - t19*t23
-    t25 = t1*t24
-    t26 = c_j*t25
-    t27 = numpy.sin(t0)
-    t28 = t14*t27
-    t29 = Y_i*t28
-    t30 = (1.0/drum_radius)
-    t31 = t29*t30
-    t32 = t24*t27
-    t33 = c_j*t32
-    t34 = Y_i*t33
-    t35 = t30*t34
-    t36 = 2*t9
-    t37 = (t11*t11)
-    t38 = t36*(1 - t37)/t37
-    t39 = lam3_j*t12*t8 + t2*t36 - t3*t38
-    t40 = X_i*t1
-    t41 = dsinc(t16)
-    t42 = t22*t9
-    t43 = t16*t41 + t17 - t19*(S_i*t21*t7 - S_i*t42 + lam1_j*t21*t7 - lam1_j*t42)
-    t44 = c_j*t43
-    t45 = S_i*X_i
-    t46 = t28*t45
-    t47 = t33*t45
-    t48 = -(half_arc*half_arc)*t41 - t19*(half_arc*t21*t7 - half_arc*t42) + t23/(t18*t18)
-    t49 = c_j*t48
-    t50 = (1.0/(t4*t4))
-    t51 = 2*lam3_j*t13*t50
-    t52 = -t10*t38 + 2*t12*t9
-    t53 = Y_i*t27
-    t54 = t5*t53
-    t55 = t39*t54
-    t56 = drum_offset*t30
-    t57 = t44*t53
-    t58 = S_i*Y_i
-    t59 = t15*t58
-    t60 = t26*t58
-    t61 = (1.0/(drum_radius*drum_radius))
-    t62 = drum_offset*t61
-    t63 = t28*t56
-    t64 = t33*t56
-    t65 = t49*t53
-    t66 = t52*t54
-    t67 = Y_i*t32
+    t1 = X_i*numpy.cos(t0)
+    t2 = S_i*X_i
+    t3 = -t2*numpy.sin(t0)
+    t4 = numpy.cos(t0)
+    t5 = t4
+    t6 = (1.0/((S_i*S_i) + (lam3_j*lam3_j)))
+    t7 = (lam3_j*lam3_j)
+    t8 = (S_i*S_i) + t7
+    t9 = -2*lam3_j/(t8*t8)
+    t10 = S_i*half_arc
+    t11 = numpy.cos(t10)
+    t12 = -S_i*numpy.sin(t10)
+    t13 = numpy.sin(t10)
+    t14 = S_i*t11
+    t15 = -2*S_i*t11 + 2*lam3_j*t13/numpy.tanh(half_arc*lam3_j)
+    t16 = half_arc*lam3_j
+    t17 = numpy.tanh(t16)
+    t18 = (1.0/t17)
+    t19 = (t17*t17)
+    t20 = 2*t13*(1 - t19)/t19
+    t21 = -2*S_i*t12 + 2*lam3_j*t14*t18 - t20*t7
+    t22 = 2*t13*t18 - t16*t20
+    t23 = t15*t6
+    t24 = t21*t6
+    t25 = t24
+    t26 = t15*t9
+    t27 = t22*t6
+    t28 = t26 + t27
+    t29 = half_arc*lam1_j
+    t30 = half_arc*sinc(half_arc*(S_i - lam1_j)) - (t11*numpy.sin(t29) + t13*numpy.cos(t29))/(S_i + lam1_j)
+    t31 = numpy.sin(t29)
+    t32 = S_i + lam1_j
+    t33 = (1.0/t32)
+    t34 = numpy.cos(t29)
+    t35 = S_i - lam1_j
+    t36 = half_arc*t35
+    t37 = dsinc(t36)
+    t38 = t33*(t11*t34 - t13*t31)
+    t39 = half_arc*t35*t37 - lam1_j*t38 - t12*t31*t33 - t14*t33*t34 + sinc(t36)
+    t40 = -(half_arc*half_arc)*t37 - half_arc*t38 + (t11*t31 + t13*t34)/(t32*t32)
+    t41 = c_j*t30
+    t42 = c_j*t39
+    t43 = t42
+    t44 = c_j*t40
+    t45 = t44
+    t46 = numpy.sin(t0)
+    t47 = S_i*t4
+    t48 = Y_i*t46
+    t49 = Y_i*t47
+    t50 = t23*t48
+    t51 = t25*t48
+    t52 = t23*t49
+    t53 = t23*t46
+    t54 = t28*t48
+    t55 = (1.0/drum_radius)
+    t56 = -1/(drum_radius*drum_radius)
+    t57 = drum_offset*t55
+    t58 = drum_offset*t56
+    t59 = t41*t48
+    t60 = t43*t48
+    t61 = t41*t49
+    t62 = t41*t46
+    t63 = t45*t48
+    t64 = t30*t48
+    t65 = t23 + t41
+    t66 = -t57 - 1
+    t67 = drum_offset*t2
+    t68 = t55*t67
+    t69 = t46*t68
+    t70 = c_j*t30
+    t71 = t15*t6
+    t72 = -t50 - t59
+    t73 = t46*t67
+    t74 = t46*t55
+    t75 = t2*t74
+    t76 = S_i*drum_offset*t74
 
     A = numpy.empty(shape + ())
-    A[...] = X_i*t15 + X_i*t26
+    A[...] = t1*t23 + t1*t41
 
     B = numpy.empty(shape + ())
-    B[...] = S_i*X_i*c_j*drum_offset*t24*t27*t30 + S_i*X_i*drum_offset*t13*t27*t30*t5 - drum_offset*t31 - drum_offset*t35 - t29 - t34
+    B[...] = S_i*X_i*c_j*drum_offset*t30*t46*t55 + S_i*X_i*drum_offset*t15*t46*t55*t6 - t50*t57 - t50 - t57*t59 - t59
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t39*t40*t5 + t40*t44
+    dA__half_arc[...] = t1*t25 + t1*t43
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t46 - t47
+    dA__mid[...] = t3*t65
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -7691,46 +7708,46 @@ def _derivatives_arc_ring_sin__flexural_antisymmetric__radial(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t15 + t26
+    dA__X_i[...] = t5*t65
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = t40*t49
+    dA__lam1_j[...] = t1*t45
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = X_i*t1*t5*t52 - t40*t51
+    dA__lam3_j[...] = t1*t28
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = X_i*t25
+    dA__c_j[...] = t1*t30
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*X_i*c_j*drum_offset*t27*t30*t43 + S_i*X_i*drum_offset*t27*t30*t39*t5 - t55*t56 - t55 - t56*t57 - t57
+    dB__half_arc[...] = t24*t69 + t42*t69 + t51*t66 + t60*t66
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = X_i*c_j*drum_offset*t1*t2*t24*t30 + X_i*drum_offset*t1*t13*t2*t30*t5 - t56*t59 - t56*t60 - t59 - t60
+    dB__mid[...] = t47*(t68*t70 + t68*t71) + t52*t66 + t61*t66
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = Y_i*c_j*drum_offset*t24*t27*t61 + Y_i*drum_offset*t13*t27*t5*t61 - t46*t62 - t47*t62
+    dB__drum_radius[...] = t56*(t70*t73 + t71*t73) + t58*t72
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t30*t46 + t30*t47 - t31 - t35
+    dB__drum_offset[...] = t55*t72 + t70*t75 + t71*t75
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*t63 + S_i*t64
+    dB__X_i[...] = t70*t76 + t71*t76
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t28 - t33 - t63 - t64
+    dB__Y_i[...] = t53*t66 + t62*t66
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = S_i*X_i*c_j*drum_offset*t27*t30*t48 - t56*t65 - t65
+    dB__lam1_j[...] = t44*t69 + t63*t66
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = S_i*X_i*drum_offset*t27*t30*t5*t52 + 2*Y_i*drum_offset*lam3_j*t13*t27*t30*t50 + 2*Y_i*lam3_j*t13*t27*t50 - t27*t45*t51*t56 - t56*t66 - t66
+    dB__lam3_j[...] = t26*t69 + t27*t69 + t54*t66
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = S_i*X_i*drum_offset*t24*t27*t30 - t56*t67 - t67
+    dB__c_j[...] = t30*t69 + t64*t66
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -7774,7 +7791,7 @@ def derivatives_arc_ring_sin__rigid_x(
         dB__X_i  d B/d X_i, per unit
         dB__Y_i  d B/d Y_i, per unit
 
-    Operations per point: 80 after common-subexpression elimination (512 as derived).
+    Operations per point: 80 after common-subexpression elimination (163 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_arc_ring_sin__rigid_x, arrays, shape)
@@ -7791,42 +7808,41 @@ def _derivatives_arc_ring_sin__rigid_x(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = half_arc*(S_i - 1)
-    t3 = sinc(t2)
-    t4 = (1.0/(S_i + 1))
-    t5 = numpy.sin(half_arc)
-    t6 = S_i*half_arc
-    t7 = numpy.cos(t6)
-    t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = half_arc*t3 + t4*(t5*t7 + t8*t9)
-    t11 = t1*t10
-    t12 = numpy.cos(t0)
-    t13 = t10*t12
-    t14 = Y_i*t13
-    t15 = (1.0/drum_radius)
-    t16 = S_i*t13
-    t17 = X_i*t16
-    t18 = drum_offset*t15
-    t19 = t5*t9
-    t20 = t2*dsinc(t2) + t3 + t4*(-S_i*t19 + S_i*t7*t8 - t19 + t7*t8)
-    t21 = X_i*t20
-    t22 = Y_i*t12*t20
-    t23 = S_i*Y_i*t11
-    t24 = drum_offset/(drum_radius*drum_radius)
+    t1 = S_i*half_arc
+    t2 = half_arc*sinc(half_arc*(S_i - 1)) + (numpy.sin(half_arc)*numpy.cos(t1) + numpy.sin(t1)*numpy.cos(half_arc))/(S_i + 1)
+    t3 = half_arc*(S_i - 1)
+    t4 = (-numpy.sin(half_arc)*numpy.sin(t1) + numpy.cos(half_arc)*numpy.cos(t1))/(S_i + 1)
+    t5 = S_i*t4 + t3*dsinc(t3) + t4 + sinc(t3)
+    t6 = X_i*t2
+    t7 = X_i*t5
+    t8 = numpy.cos(t0)
+    t9 = numpy.sin(t0)
+    t10 = -S_i*t9
+    t11 = Y_i*t2*t8
+    t12 = Y_i*t5*t8
+    t13 = Y_i*t10*t2
+    t14 = t2*t8
+    t15 = t14
+    t16 = drum_offset/drum_radius
+    t17 = -drum_offset/(drum_radius*drum_radius)
+    t18 = (1.0/drum_radius)
+    t19 = S_i*t8
+    t20 = t19*t6
+    t21 = t16 + 1
+    t22 = S_i*t16
+    t23 = t11 - t20
 
     A = numpy.empty(shape + ())
-    A[...] = X_i*t11
+    A[...] = t6*numpy.sin(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t14*t15 + t14 - t17*t18
+    B[...] = -S_i*t16*t6*t8 + t11*t16 + t11
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t1*t21
+    dA__half_arc[...] = t7*t9
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = t17
+    dA__mid[...] = t20
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -7835,28 +7851,28 @@ def _derivatives_arc_ring_sin__rigid_x(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t11
+    dA__X_i[...] = t2*t9
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -S_i*t12*t18*t21 + t18*t22 + t22
+    dB__half_arc[...] = t12*t21 - t16*t19*t7
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = (S_i*S_i)*X_i*drum_offset*t1*t10*t15 - t18*t23 - t23
+    dB__mid[...] = -t10*t22*t6 + t13*t21
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -t14*t24 + t17*t24
+    dB__drum_radius[...] = t17*t23
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = Y_i*t10*t12*t15 - t15*t17
+    dB__drum_offset[...] = t18*t23
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -t16*t18
+    dB__X_i[...] = -t14*t22
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t13*t18 + t13
+    dB__Y_i[...] = t15*t21
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i
 
 
@@ -7900,7 +7916,7 @@ def derivatives_arc_ring_sin__rigid_y(
         dB__X_i  d B/d X_i, per unit
         dB__Y_i  d B/d Y_i, per unit
 
-    Operations per point: 88 after common-subexpression elimination (513 as derived).
+    Operations per point: 87 after common-subexpression elimination (178 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_arc_ring_sin__rigid_y, arrays, shape)
@@ -7917,39 +7933,38 @@ def _derivatives_arc_ring_sin__rigid_y(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = half_arc*(S_i - 1)
-    t3 = sinc(t2)
-    t4 = (1.0/(S_i + 1))
-    t5 = numpy.sin(half_arc)
-    t6 = S_i*half_arc
-    t7 = numpy.cos(t6)
-    t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = half_arc*t3 - t4*(t5*t7 + t8*t9)
-    t11 = t1*t10
-    t12 = numpy.sin(t0)
-    t13 = t10*t12
+    t1 = S_i*half_arc
+    t2 = half_arc*sinc(half_arc*(S_i - 1)) - (numpy.sin(half_arc)*numpy.cos(t1) + numpy.sin(t1)*numpy.cos(half_arc))/(S_i + 1)
+    t3 = S_i - 1
+    t4 = half_arc*t3
+    t5 = (-numpy.sin(half_arc)*numpy.sin(t1) + numpy.cos(half_arc)*numpy.cos(t1))/(S_i + 1)
+    t6 = -S_i*t5 + half_arc*t3*dsinc(t4) - t5 + sinc(t4)
+    t7 = numpy.sin(t0)
+    t8 = numpy.cos(t0)
+    t9 = S_i*t8
+    t10 = Y_i*t2*t7
+    t11 = t6*t7
+    t12 = Y_i*t11
+    t13 = t2*t9
     t14 = Y_i*t13
-    t15 = (1.0/drum_radius)
-    t16 = t14*t15
-    t17 = t5*t9
-    t18 = t2*dsinc(t2) + t3 - t4*(-S_i*t17 + S_i*t7*t8 - t17 + t7*t8)
-    t19 = S_i*t13
+    t15 = t2*t7
+    t16 = t15
+    t17 = (1.0/drum_radius)
+    t18 = -1/(drum_radius*drum_radius)
+    t19 = S_i*t15
     t20 = X_i*t19
-    t21 = Y_i*t12*t18
-    t22 = drum_offset*t15
-    t23 = S_i*Y_i*t11
-    t24 = (1.0/(drum_radius*drum_radius))
+    t21 = drum_offset*t17
+    t22 = S_i*X_i*t21
+    t23 = -t21 - 1
 
     A = numpy.empty(shape + ())
-    A[...] = X_i*t11
+    A[...] = X_i*t2*numpy.cos(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = S_i*X_i*drum_offset*t10*t12*t15 - drum_offset*t16 - t14
+    B[...] = S_i*X_i*drum_offset*t17*t2*t7 - drum_offset*t10*t17 - t10
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = X_i*t1*t18
+    dA__half_arc[...] = X_i*t6*t8
 
     dA__mid = numpy.empty(shape + ())
     dA__mid[...] = -t20
@@ -7961,28 +7976,28 @@ def _derivatives_arc_ring_sin__rigid_y(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t11
+    dA__X_i[...] = t2*t8
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*X_i*drum_offset*t12*t15*t18 - t21*t22 - t21
+    dB__half_arc[...] = t11*t22 + t12*t23
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = (S_i*S_i)*X_i*drum_offset*t1*t10*t15 - t22*t23 - t23
+    dB__mid[...] = t13*t22 + t14*t23
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = Y_i*drum_offset*t10*t12*t24 - drum_offset*t20*t24
+    dB__drum_radius[...] = t18*(-drum_offset*t10 + drum_offset*t20)
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t15*t20 - t16
+    dB__drum_offset[...] = -t10*t17 + t17*t20
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = t19*t22
+    dB__X_i[...] = t19*t21
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t13*t22 - t13
+    dB__Y_i[...] = t16*t23
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i
 
 
@@ -8075,7 +8090,7 @@ def derivatives_arc_ring_sin__ring_sin(
         dB__Y_i  d B/d Y_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 261 after common-subexpression elimination (1759 as derived).
+    Operations per point: 219 after common-subexpression elimination (475 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, S_j, X_j))
     return _blockwise(_derivatives_arc_ring_sin__ring_sin, arrays, shape)
@@ -8093,75 +8108,87 @@ def _derivatives_arc_ring_sin__ring_sin(
     X_j,
     shape,
 ):
-    t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = X_j*t1
-    t3 = half_arc*(S_i - S_j)
-    t4 = sinc(t3)
-    t5 = half_arc*t4
-    t6 = (1.0/(S_i + S_j))
-    t7 = S_i*half_arc
-    t8 = numpy.sin(t7)
-    t9 = S_j*half_arc
-    t10 = numpy.cos(t9)
-    t11 = numpy.sin(t9)
-    t12 = numpy.cos(t7)
-    t13 = t6*(t10*t8 + t11*t12)
-    t14 = t13 + t5
-    t15 = S_j*mid
-    t16 = numpy.sin(t15)
-    t17 = t14*t16
-    t18 = t17*t2
-    t19 = X_i*t18
-    t20 = -t13 + t5
-    t21 = numpy.cos(t15)
-    t22 = t20*t21
-    t23 = numpy.cos(t0)
-    t24 = X_j*t23
-    t25 = t22*t24
-    t26 = X_i*t25
-    t27 = t17*t24
-    t28 = Y_i*t27
-    t29 = (1.0/drum_radius)
-    t30 = t28*t29
-    t31 = X_i*t22
-    t32 = S_i*t31
-    t33 = t2*t32
-    t34 = drum_offset*t29
-    t35 = t11*t8
-    t36 = t6*(S_i*t10*t12 - S_i*t35 + S_j*t10*t12 - S_j*t35)
-    t37 = t3*dsinc(t3) + t4
-    t38 = t36 + t37
-    t39 = t16*t38
-    t40 = X_i*t2
-    t41 = -t36 + t37
-    t42 = t21*t41
-    t43 = X_i*t24
-    t44 = X_i*t17
-    t45 = S_i*t24*t44
-    t46 = t16*t20
-    t47 = t14*t21
-    t48 = Y_i*t24
-    t49 = t39*t48
-    t50 = S_j*t47*t48
-    t51 = S_j*Y_i*t2*t46
-    t52 = (S_i*S_i)*t34
-    t53 = drum_offset/(drum_radius*drum_radius)
-    t54 = t2*t22
-    t55 = t34*t54
-    t56 = Y_i*t17*t23
+    t0 = half_arc*sinc(half_arc*(S_i - S_j))
+    t1 = half_arc*(S_i - S_j)
+    t2 = t1*dsinc(t1) + sinc(t1)
+    t3 = S_i*half_arc
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(t3)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(t3))/(S_i + S_j)
+    t6 = (-numpy.sin(t3)*numpy.sin(t4) + numpy.cos(t3)*numpy.cos(t4))/(S_i + S_j)
+    t7 = S_i*t6 + S_j*t6
+    t8 = t0 + t5
+    t9 = t2 + t7
+    t10 = S_j*mid
+    t11 = numpy.sin(t10)
+    t12 = S_j*numpy.cos(t10)
+    t13 = t11*t8
+    t14 = t11*t9
+    t15 = t14
+    t16 = t12*t8
+    t17 = t16
+    t18 = S_i*mid
+    t19 = numpy.sin(t18)
+    t20 = S_i*numpy.cos(t18)
+    t21 = X_i*X_j
+    t22 = t19*t21
+    t23 = t20*t21
+    t24 = X_j*t19
+    t25 = t24
+    t26 = X_i*t19
+    t27 = t0 - t5
+    t28 = t2 - t7
+    t29 = numpy.cos(t10)
+    t30 = -S_j*t11
+    t31 = t27*t29
+    t32 = t28*t29
+    t33 = t27*t30
+    t34 = numpy.cos(t18)
+    t35 = -S_i*t19
+    t36 = X_j*Y_i*t13*t34
+    t37 = X_j*Y_i
+    t38 = t34*t37
+    t39 = t15*t38
+    t40 = t13*t35*t37 + t17*t38
+    t41 = t13*t34
+    t42 = X_j*t41
+    t43 = Y_i*t41
+    t44 = (1.0/drum_radius)
+    t45 = -1/(drum_radius*drum_radius)
+    t46 = drum_offset*t44
+    t47 = drum_offset*t45
+    t48 = t21*t34
+    t49 = t31*t34
+    t50 = S_i*t22
+    t51 = t46*t50
+    t52 = -t46 - 1
+    t53 = drum_offset*t44
+    t54 = S_i*X_i*X_j*t34
+    t55 = t53*t54
+    t56 = Y_i*t24
+    t57 = t29*t56
+    t58 = S_i*t31*t46
+    t59 = t11*t8
+    t60 = t27*t56
+    t61 = t27*t29
+    t62 = t37*t61
+    t63 = -t31*t50 - t36
+    t64 = t27*t57
+    t65 = t54*t59
+    t66 = S_i*t34*t53*t59
+    t67 = t24*t61
+    t68 = Y_i*t19*t61
 
     A = numpy.empty(shape + ())
-    A[...] = -t19 - t26
+    A[...] = -t13*t22 - t21*t31*t34
 
     B = numpy.empty(shape + ())
-    B[...] = S_i*X_i*X_j*drum_offset*t14*t16*t23*t29 + X_j*Y_i*drum_offset*t1*t20*t21*t29 + X_j*Y_i*t1*t20*t21 - drum_offset*t30 - t28 - t33*t34
+    B[...] = S_i*X_i*X_j*drum_offset*t11*t34*t44*t8 - S_i*t22*t31*t46 + X_j*Y_i*drum_offset*t19*t27*t29*t44 + X_j*Y_i*t19*t27*t29 - t36*t46 - t36
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t39*t40 - t42*t43
+    dA__half_arc[...] = -t15*t22 - t32*t48
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t40*t47 + S_j*t43*t46 + t33 - t45
+    dA__mid[...] = -t13*t23 - t17*t22 - t21*t31*t35 - t33*t48
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -8170,34 +8197,34 @@ def _derivatives_arc_ring_sin__ring_sin(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t18 - t25
+    dA__X_i[...] = -X_j*t49 - t13*t25
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -t1*t44 - t23*t31
+    dA__X_j[...] = -X_i*t49 - t13*t26
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*X_i*X_j*drum_offset*t16*t23*t29*t38 - S_i*t34*t40*t42 + X_j*Y_i*drum_offset*t1*t21*t29*t41 + X_j*Y_i*t1*t21*t41 - t34*t49 - t49
+    dB__half_arc[...] = t14*t55 + t28*(t53*t57 + t57) - t32*t51 + t39*t52
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_i*S_j*X_i*X_j*drum_offset*t1*t16*t20*t29 + S_i*S_j*X_i*X_j*drum_offset*t14*t21*t23*t29 + S_i*X_j*Y_i*drum_offset*t1*t14*t16*t29 + S_i*X_j*Y_i*drum_offset*t20*t21*t23*t29 + S_i*X_j*Y_i*t1*t14*t16 + S_i*X_j*Y_i*t20*t21*t23 - t19*t52 - t26*t52 - t34*t50 - t34*t51 - t50 - t51
+    dB__mid[...] = S_i*X_i*X_j*t35*t53*t59 + t16*t55 + t20*(t53*t62 + t62) - t23*t58 + t30*(t53*t60 + t60) - t33*t51 + t40*t52
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -Y_i*t53*t54 + t28*t53 + t33*t53 - t45*t53
+    dB__drum_radius[...] = t45*(drum_offset*t64 + drum_offset*t65) + t47*t63
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = S_i*X_i*X_j*t14*t16*t23*t29 + X_j*Y_i*t1*t20*t21*t29 - t29*t33 - t30
+    dB__drum_offset[...] = t44*t63 + t44*t64 + t44*t65
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*X_j*drum_offset*t14*t16*t23*t29 - S_i*t55
+    dB__X_i[...] = X_j*t66 - t25*t58
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t27*t34 - t27 + t54 + t55
+    dB__Y_i[...] = t42*t52 + t53*t67 + t67
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = S_i*X_i*drum_offset*t14*t16*t23*t29 + Y_i*drum_offset*t1*t20*t21*t29 + Y_i*t1*t20*t21 - t1*t32*t34 - t34*t56 - t56
+    dB__X_j[...] = X_i*t66 - t26*t58 + t43*t52 + t53*t68 + t68
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__X_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__X_j
 
 
@@ -8247,7 +8274,7 @@ def derivatives_arc_ring_sin__ring_cos(
         dB__Y_i  d B/d Y_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 225 after common-subexpression elimination (1756 as derived).
+    Operations per point: 198 after common-subexpression elimination (457 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, S_j, X_j))
     return _blockwise(_derivatives_arc_ring_sin__ring_cos, arrays, shape)
@@ -8265,85 +8292,91 @@ def _derivatives_arc_ring_sin__ring_cos(
     X_j,
     shape,
 ):
-    t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = X_j*t1
-    t3 = half_arc*(S_i - S_j)
-    t4 = sinc(t3)
-    t5 = half_arc*t4
-    t6 = (1.0/(S_i + S_j))
-    t7 = S_i*half_arc
-    t8 = numpy.sin(t7)
-    t9 = S_j*half_arc
-    t10 = numpy.cos(t9)
-    t11 = numpy.sin(t9)
-    t12 = numpy.cos(t7)
-    t13 = t6*(t10*t8 + t11*t12)
-    t14 = -t13 + t5
-    t15 = S_j*mid
-    t16 = numpy.sin(t15)
-    t17 = t14*t16
-    t18 = t17*t2
-    t19 = X_i*t18
-    t20 = t13 + t5
-    t21 = numpy.cos(t15)
-    t22 = t20*t21
-    t23 = numpy.sin(t0)
-    t24 = X_j*t23
-    t25 = t22*t24
-    t26 = X_i*t25
-    t27 = t2*t22
-    t28 = Y_i*t27
-    t29 = t17*t24
-    t30 = Y_i*t29
-    t31 = (1.0/drum_radius)
-    t32 = t28*t31
-    t33 = t30*t31
-    t34 = t11*t8
-    t35 = t6*(S_i*t10*t12 - S_i*t34 + S_j*t10*t12 - S_j*t34)
-    t36 = t3*dsinc(t3) + t4
-    t37 = -t35 + t36
-    t38 = t16*t37
-    t39 = X_i*t2
-    t40 = t35 + t36
-    t41 = t21*t40
-    t42 = X_i*t24
-    t43 = X_i*t22
-    t44 = S_i*t2*t43
-    t45 = X_i*t17
-    t46 = S_i*t24*t45
-    t47 = Y_i*t2
-    t48 = t41*t47
-    t49 = Y_i*t24
-    t50 = t38*t49
-    t51 = drum_offset*t31
-    t52 = S_i*Y_i
-    t53 = t25*t52
-    t54 = t16*t20
-    t55 = S_j*t47*t54
-    t56 = t18*t52
-    t57 = t14*t21
-    t58 = S_j*t49*t57
-    t59 = S_i*t51
-    t60 = (S_i*S_i)*t51
-    t61 = (1.0/(drum_radius*drum_radius))
-    t62 = drum_offset*t61
-    t63 = t27*t51
-    t64 = t29*t51
-    t65 = Y_i*t1*t22
-    t66 = Y_i*t17*t23
+    t0 = half_arc*sinc(half_arc*(S_i - S_j))
+    t1 = half_arc*(S_i - S_j)
+    t2 = t1*dsinc(t1) + sinc(t1)
+    t3 = S_i*half_arc
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(t3)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(t3))/(S_i + S_j)
+    t6 = (-numpy.sin(t3)*numpy.sin(t4) + numpy.cos(t3)*numpy.cos(t4))/(S_i + S_j)
+    t7 = S_i*t6 + S_j*t6
+    t8 = t0 - t5
+    t9 = t2 - t7
+    t10 = S_j*mid
+    t11 = numpy.sin(t10)
+    t12 = S_j*numpy.cos(t10)
+    t13 = t11*t8
+    t14 = t11*t9
+    t15 = t14
+    t16 = t12*t8
+    t17 = t16
+    t18 = S_i*mid
+    t19 = numpy.cos(t18)
+    t20 = -S_i*numpy.sin(t18)
+    t21 = X_i*X_j
+    t22 = t0 + t5
+    t23 = t2 + t7
+    t24 = numpy.cos(t10)
+    t25 = -S_j*t11
+    t26 = t22*t24
+    t27 = t23*t24
+    t28 = t27
+    t29 = t22*t25
+    t30 = t29
+    t31 = numpy.sin(t18)
+    t32 = S_i*t19
+    t33 = t32
+    t34 = X_j*Y_i
+    t35 = t19*t26*t34
+    t36 = t19*t34
+    t37 = t28*t36
+    t38 = t20*t26*t34 + t30*t36
+    t39 = t19*t26
+    t40 = X_j*t39
+    t41 = Y_i*t39
+    t42 = t13*t31*t34
+    t43 = t31*t34
+    t44 = t15*t43
+    t45 = t13*t33*t34 + t17*t43
+    t46 = t13*t31
+    t47 = X_j*t46
+    t48 = Y_i*t46
+    t49 = (1.0/drum_radius)
+    t50 = -1/(drum_radius*drum_radius)
+    t51 = drum_offset*t49
+    t52 = drum_offset*t50
+    t53 = t21*t31
+    t54 = t13*t19 - t26*t31
+    t55 = -t51 - 1
+    t56 = X_i*X_j
+    t57 = drum_offset*t56
+    t58 = S_i*t57
+    t59 = t31*t58
+    t60 = t49*t59
+    t61 = t32*t57
+    t62 = t49*t61
+    t63 = t11*t8
+    t64 = t49*t58
+    t65 = t22*t24
+    t66 = -t35 - t42
+    t67 = t49*t56
+    t68 = t32*t65
+    t69 = S_i*t31*t63
+    t70 = drum_offset*t49
+    t71 = X_j*t70
+    t72 = X_i*t70
 
     A = numpy.empty(shape + ())
-    A[...] = t19 - t26
+    A[...] = t13*t19*t21 - t21*t26*t31
 
     B = numpy.empty(shape + ())
-    B[...] = S_i*X_i*X_j*drum_offset*t1*t20*t21*t31 + S_i*X_i*X_j*drum_offset*t14*t16*t23*t31 - drum_offset*t32 - drum_offset*t33 - t28 - t30
+    B[...] = S_i*X_i*X_j*drum_offset*t11*t31*t49*t8 + S_i*X_i*X_j*drum_offset*t19*t22*t24*t49 - t35*t51 - t35 - t42*t51 - t42
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t38*t39 - t41*t42
+    dA__half_arc[...] = t15*t19*t21 - t28*t53
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_j*X_i*X_j*t1*t14*t21 + S_j*X_i*X_j*t16*t20*t23 - t44 - t46
+    dA__mid[...] = t13*t20*t21 + t17*t19*t21 - t21*t26*t33 - t30*t53
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -8352,34 +8385,34 @@ def _derivatives_arc_ring_sin__ring_cos(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t18 - t25
+    dA__X_i[...] = X_j*t54
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = t1*t45 - t23*t43
+    dA__X_j[...] = X_i*t54
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*X_i*X_j*drum_offset*t1*t21*t31*t40 + S_i*X_i*X_j*drum_offset*t16*t23*t31*t37 - t48*t51 - t48 - t50*t51 - t50
+    dB__half_arc[...] = t14*t60 + t27*t62 + t37*t55 + t44*t55
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -S_j*t39*t54*t59 + S_j*t42*t57*t59 + t19*t60 - t26*t60 + t51*t53 + t51*t55 - t51*t56 - t51*t58 + t53 + t55 - t56 - t58
+    dB__mid[...] = t16*t60 + t20*t64*t65 + t29*t62 + t33*t63*t64 + t38*t55 + t45*t55
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = X_j*Y_i*drum_offset*t1*t20*t21*t61 + X_j*Y_i*drum_offset*t14*t16*t23*t61 - t44*t62 - t46*t62
+    dB__drum_radius[...] = t50*(t59*t63 + t61*t65) + t52*t66
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t31*t44 + t31*t46 - t32 - t33
+    dB__drum_offset[...] = t49*t66 + t67*t68 + t67*t69
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*t63 + S_i*t64
+    dB__X_i[...] = t68*t71 + t69*t71
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t27 - t29 - t63 - t64
+    dB__Y_i[...] = t40*t55 + t47*t55
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = S_i*X_i*drum_offset*t1*t20*t21*t31 + S_i*X_i*drum_offset*t14*t16*t23*t31 - t51*t65 - t51*t66 - t65 - t66
+    dB__X_j[...] = t41*t55 + t48*t55 + t68*t72 + t69*t72
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__X_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__X_j
 
 
@@ -8423,7 +8456,7 @@ def derivatives_arc_ring_sin__breathing(
         dB__X_i  d B/d X_i, per unit
         dB__Y_i  d B/d Y_i, per unit
 
-    Operations per point: 70 after common-subexpression elimination (184 as derived).
+    Operations per point: 70 after common-subexpression elimination (106 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_arc_ring_sin__breathing, arrays, shape)
@@ -8439,40 +8472,40 @@ def _derivatives_arc_ring_sin__breathing(
     Y_i,
     shape,
 ):
-    t0 = (1.0/S_i)
-    t1 = S_i*half_arc
-    t2 = numpy.sin(t1)
-    t3 = S_i*mid
-    t4 = numpy.sin(t3)
-    t5 = 2*X_i
-    t6 = t4*t5
-    t7 = t2*t6
-    t8 = numpy.cos(t3)
-    t9 = t2*t8
-    t10 = 2*t0
-    t11 = t10*t9
-    t12 = Y_i*t11
-    t13 = (1.0/drum_radius)
-    t14 = drum_offset*t13
-    t15 = numpy.cos(t1)
-    t16 = t5*t9
-    t17 = t2*t4
-    t18 = 2*Y_i
-    t19 = t15*t18*t8
-    t20 = t17*t18
-    t21 = (1.0/(drum_radius*drum_radius))
+    t0 = S_i*mid
+    t1 = numpy.sin(S_i*half_arc)
+    t2 = S_i*numpy.cos(S_i*half_arc)
+    t3 = 2*t1/S_i
+    t4 = 2*t2
+    t5 = t4/S_i
+    t6 = numpy.cos(t0)
+    t7 = numpy.sin(t0)
+    t8 = -S_i*t7
+    t9 = Y_i*t3*t6
+    t10 = Y_i*t5*t6
+    t11 = Y_i*t3*t8
+    t12 = t3*t6
+    t13 = t12
+    t14 = (1.0/drum_radius)
+    t15 = -1/(drum_radius*drum_radius)
+    t16 = drum_offset*t14
+    t17 = X_i*t6
+    t18 = -t16 - 1
+    t19 = 2*t1
+    t20 = t16*t19
+    t21 = t17*t19
 
     A = numpy.empty(shape + ())
-    A[...] = -t0*t7
+    A[...] = -X_i*t3*numpy.sin(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = 2*X_i*drum_offset*t13*t2*t8 - t12*t14 - t12
+    B[...] = 2*X_i*drum_offset*t1*t14*t6 - drum_offset*t14*t9 - t9
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t15*t6
+    dA__half_arc[...] = -X_i*t5*t7
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t16
+    dA__mid[...] = -S_i*X_i*t12
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -8481,28 +8514,28 @@ def _derivatives_arc_ring_sin__breathing(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t10*t17
+    dA__X_i[...] = -t3*t7
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = 2*S_i*X_i*drum_offset*t13*t15*t8 - t14*t19 - t19
+    dB__half_arc[...] = t10*t18 + t16*t17*t4
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -S_i*t14*t7 + t14*t20 + t20
+    dB__mid[...] = X_i*t20*t8 + t11*t18
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = 2*Y_i*drum_offset*t0*t2*t21*t8 - drum_offset*t16*t21
+    dB__drum_radius[...] = t15*(drum_offset*t21 - drum_offset*t9)
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = -t12*t13 + t13*t16
+    dB__drum_offset[...] = t14*t21 - t14*t9
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = 2*t14*t9
+    dB__X_i[...] = t20*t6
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t11*t14 - t11
+    dB__Y_i[...] = t13*t18
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i
 
 
@@ -8559,7 +8592,7 @@ def derivatives_arc_ring_cos__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 202 after common-subexpression elimination (1565 as derived).
+    Operations per point: 197 after common-subexpression elimination (413 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_cos__flexural_symmetric__radial, arrays, shape)
@@ -8579,85 +8612,83 @@ def _derivatives_arc_ring_cos__flexural_symmetric__radial(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
+    t1 = X_i*numpy.cos(t0)
+    t2 = S_i*X_i
+    t3 = -t2*numpy.sin(t0)
+    t4 = numpy.cos(t0)
+    t5 = t4
     t6 = S_i*half_arc
     t7 = numpy.sin(t6)
-    t8 = S_i*t7
-    t9 = 2*t8
-    t10 = half_arc*lam3_j
-    t11 = numpy.tanh(t10)
-    t12 = numpy.cos(t6)
-    t13 = 2*t12
-    t14 = t11*t13
-    t15 = lam3_j*t14 + t9
-    t16 = t15*t5
-    t17 = t1*t16
-    t18 = X_i*t17
-    t19 = half_arc*(S_i - lam1_j)
-    t20 = sinc(t19)
-    t21 = S_i + lam1_j
-    t22 = (1.0/t21)
-    t23 = half_arc*lam1_j
-    t24 = numpy.cos(t23)
-    t25 = numpy.sin(t23)
-    t26 = t12*t25 + t24*t7
-    t27 = half_arc*t20 + t22*t26
-    t28 = t1*t27
+    t8 = S_i*numpy.cos(t6)
+    t9 = numpy.cos(t6)
+    t10 = S_i*t7
+    t11 = -t10
+    t12 = (2*S_i*t7 + 2*lam3_j*t9*numpy.tanh(half_arc*lam3_j))/((S_i*S_i) + (lam3_j*lam3_j))
+    t13 = (lam3_j*lam3_j)
+    t14 = (S_i*S_i) + t13
+    t15 = (1.0/t14)
+    t16 = 2*t15
+    t17 = half_arc*lam3_j
+    t18 = numpy.tanh(t17)
+    t19 = 2*t18
+    t20 = t9*(1 - (t18*t18))
+    t21 = S_i*t16*t8 + lam3_j*t11*t15*t19 + t13*t16*t20
+    t22 = t19*t9
+    t23 = -2*lam3_j*(lam3_j*t22 + 2*t10)/(t14*t14) + t15*(2*t17*t20 + t22)
+    t24 = half_arc*lam1_j
+    t25 = c_j*(half_arc*sinc(half_arc*(S_i - lam1_j)) + (t7*numpy.cos(t24) + t9*numpy.sin(t24))/(S_i + lam1_j))
+    t26 = numpy.cos(t24)
+    t27 = S_i + lam1_j
+    t28 = (1.0/t27)
     t29 = c_j*t28
-    t30 = X_i*t29
-    t31 = numpy.sin(t0)
-    t32 = t16*t31
-    t33 = Y_i*t32
-    t34 = (1.0/drum_radius)
-    t35 = t33*t34
-    t36 = S_i*X_i
-    t37 = t32*t36
-    t38 = drum_offset*t34
-    t39 = t27*t31
-    t40 = c_j*t39
-    t41 = Y_i*t40
-    t42 = t34*t41
-    t43 = t36*t40
-    t44 = t13*(1 - (t11*t11))
-    t45 = -lam3_j*t11*t9 + t13*t2 + t3*t44
-    t46 = X_i*t1
-    t47 = dsinc(t19)
-    t48 = t25*t7
-    t49 = c_j*(t19*t47 + t20 + t22*(S_i*t12*t24 + lam1_j*t12*t24 - lam1_j*t48 - t25*t8))
-    t50 = c_j*(-(half_arc*half_arc)*t47 + t22*(half_arc*t12*t24 - half_arc*t48) - t26/(t21*t21))
-    t51 = 2*lam3_j*t15/(t4*t4)
-    t52 = t10*t44 + t14
-    t53 = Y_i*t31
-    t54 = t45*t5*t53
-    t55 = t36*t38
-    t56 = t31*t55
-    t57 = t49*t53
-    t58 = S_i*Y_i
-    t59 = t17*t58
-    t60 = t2*t38
-    t61 = t29*t58
-    t62 = drum_offset/(drum_radius*drum_radius)
-    t63 = t32*t38
-    t64 = t38*t40
-    t65 = t50*t53
-    t66 = t51*t53
-    t67 = Y_i*t39
+    t30 = numpy.sin(t24)
+    t31 = t29*(t26*t9 - t30*t7)
+    t32 = half_arc*(S_i - lam1_j)
+    t33 = sinc(t32)
+    t34 = dsinc(t32)
+    t35 = c_j*(t32*t34 + t33) + lam1_j*t31 + t11*t29*t30 + t26*t29*t8
+    t36 = t26*t7 + t30*t9
+    t37 = c_j*(-(half_arc*half_arc)*t34 - t36/(t27*t27)) + half_arc*t31
+    t38 = half_arc*t33 + t28*t36
+    t39 = numpy.sin(t0)
+    t40 = S_i*t4
+    t41 = Y_i*t39
+    t42 = Y_i*t40
+    t43 = t12*t41
+    t44 = t21*t41
+    t45 = t12*t42
+    t46 = t12*t39
+    t47 = t23*t41
+    t48 = drum_offset/drum_radius
+    t49 = -drum_offset/(drum_radius*drum_radius)
+    t50 = (1.0/drum_radius)
+    t51 = S_i*X_i*t39*t48
+    t52 = t2*t40*t48
+    t53 = t2*t39
+    t54 = t49*t53
+    t55 = t50*t53
+    t56 = S_i*t39*t48
+    t57 = t25*t41
+    t58 = t35*t41
+    t59 = t25*t42
+    t60 = t25*t39
+    t61 = t37*t41
+    t62 = t38*t41
+    t63 = t12 + t25
+    t64 = t48 + 1
+    t65 = t43 + t57
 
     A = numpy.empty(shape + ())
-    A[...] = t18 + t30
+    A[...] = t1*t12 + t1*t25
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t35 + drum_offset*t42 + t33 + t37*t38 + t38*t43 + t41
+    B[...] = t12*t51 + t25*t51 + t43*t48 + t43 + t48*t57 + t57
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t45*t46*t5 + t46*t49
+    dA__half_arc[...] = t1*t21 + t1*t35
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t37 - t43
+    dA__mid[...] = t3*t63
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -8666,46 +8697,46 @@ def _derivatives_arc_ring_cos__flexural_symmetric__radial(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t17 + t29
+    dA__X_i[...] = t5*t63
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = t46*t50
+    dA__lam1_j[...] = t1*t37
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = X_i*t1*t5*t52 - t46*t51
+    dA__lam3_j[...] = t1*t23
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = X_i*t28
+    dA__c_j[...] = t1*t38
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t38*t54 + t38*t57 + t45*t5*t56 + t49*t56 + t54 + t57
+    dB__half_arc[...] = t21*t51 + t35*t51 + t44*t64 + t58*t64
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = t18*t60 + t30*t60 + t38*t59 + t38*t61 + t59 + t61
+    dB__mid[...] = t45*t64 + t52*t63 + t59*t64
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -t33*t62 - t37*t62 - t41*t62 - t43*t62
+    dB__drum_radius[...] = t49*t65 + t54*t63
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t34*t37 + t34*t43 + t35 + t42
+    dB__drum_offset[...] = t50*t65 + t55*t63
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*t63 + S_i*t64
+    dB__X_i[...] = t56*t63
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t32 + t40 + t63 + t64
+    dB__Y_i[...] = t46*t64 + t60*t64
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t38*t65 + t50*t56 + t65
+    dB__lam1_j[...] = t37*t51 + t61*t64
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = S_i*X_i*drum_offset*t31*t34*t5*t52 + Y_i*drum_offset*t31*t34*t5*t52 + Y_i*t31*t5*t52 - t38*t66 - t51*t56 - t66
+    dB__lam3_j[...] = t23*t51 + t47*t64
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t38*t67 + t39*t55 + t67
+    dB__c_j[...] = t38*t51 + t62*t64
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -8762,7 +8793,7 @@ def derivatives_arc_ring_cos__flexural_antisymmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 211 after common-subexpression elimination (1603 as derived).
+    Operations per point: 207 after common-subexpression elimination (427 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_cos__flexural_antisymmetric__radial, arrays, shape)
@@ -8782,86 +8813,84 @@ def _derivatives_arc_ring_cos__flexural_antisymmetric__radial(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
+    t1 = X_i*numpy.sin(t0)
+    t2 = S_i*X_i
+    t3 = t2*numpy.cos(t0)
+    t4 = numpy.sin(t0)
+    t5 = t4
     t6 = S_i*half_arc
     t7 = numpy.cos(t6)
-    t8 = 2*S_i*t7
+    t8 = -S_i*numpy.sin(t6)
     t9 = numpy.sin(t6)
-    t10 = half_arc*lam3_j
-    t11 = numpy.tanh(t10)
-    t12 = (1.0/t11)
-    t13 = 2*lam3_j*t12*t9 - t8
-    t14 = t13*t5
-    t15 = t1*t14
-    t16 = X_i*t15
-    t17 = half_arc*(S_i - lam1_j)
-    t18 = sinc(t17)
-    t19 = S_i + lam1_j
-    t20 = (1.0/t19)
-    t21 = half_arc*lam1_j
-    t22 = numpy.cos(t21)
-    t23 = numpy.sin(t21)
-    t24 = t22*t9 + t23*t7
-    t25 = half_arc*t18 - t20*t24
-    t26 = t1*t25
-    t27 = c_j*t26
-    t28 = X_i*t27
-    t29 = numpy.cos(t0)
-    t30 = t14*t29
-    t31 = Y_i*t30
-    t32 = (1.0/drum_radius)
-    t33 = t31*t32
-    t34 = S_i*X_i
-    t35 = t30*t34
-    t36 = drum_offset*t32
-    t37 = t25*t29
-    t38 = c_j*t37
-    t39 = Y_i*t38
-    t40 = t32*t39
-    t41 = t34*t38
-    t42 = 2*t9
-    t43 = (t11*t11)
-    t44 = t42*(1 - t43)/t43
-    t45 = lam3_j*t12*t8 + t2*t42 - t3*t44
-    t46 = X_i*t1
-    t47 = t46*t5
-    t48 = dsinc(t17)
-    t49 = t23*t9
-    t50 = c_j*(t17*t48 + t18 - t20*(S_i*t22*t7 - S_i*t49 + lam1_j*t22*t7 - lam1_j*t49))
-    t51 = c_j*(-(half_arc*half_arc)*t48 - t20*(half_arc*t22*t7 - half_arc*t49) + t24/(t19*t19))
-    t52 = 2*lam3_j*t13/(t4*t4)
-    t53 = -t10*t44 + 2*t12*t9
-    t54 = Y_i*t29
-    t55 = t45*t5*t54
-    t56 = t34*t36
-    t57 = t29*t56
-    t58 = t50*t54
-    t59 = S_i*Y_i
-    t60 = t15*t59
-    t61 = t2*t36
-    t62 = t27*t59
-    t63 = drum_offset/(drum_radius*drum_radius)
-    t64 = t30*t36
-    t65 = t36*t38
-    t66 = t51*t54
-    t67 = t52*t54
-    t68 = Y_i*t37
+    t10 = S_i*t7
+    t11 = t10
+    t12 = (-2*S_i*t7 + 2*lam3_j*t9/numpy.tanh(half_arc*lam3_j))/((S_i*S_i) + (lam3_j*lam3_j))
+    t13 = (lam3_j*lam3_j)
+    t14 = (S_i*S_i) + t13
+    t15 = (1.0/t14)
+    t16 = 2*t15
+    t17 = half_arc*lam3_j
+    t18 = numpy.tanh(t17)
+    t19 = (1.0/t18)
+    t20 = (t18*t18)
+    t21 = t9*(1 - t20)/t20
+    t22 = -S_i*t16*t8 + 2*lam3_j*t11*t15*t19 - t13*t16*t21
+    t23 = -2*lam3_j*(2*lam3_j*t19*t9 - 2*t10)/(t14*t14) + t15*(-2*t17*t21 + 2*t19*t9)
+    t24 = half_arc*lam1_j
+    t25 = c_j*(half_arc*sinc(half_arc*(S_i - lam1_j)) - (t7*numpy.sin(t24) + t9*numpy.cos(t24))/(S_i + lam1_j))
+    t26 = numpy.sin(t24)
+    t27 = S_i + lam1_j
+    t28 = (1.0/t27)
+    t29 = c_j*t28
+    t30 = numpy.cos(t24)
+    t31 = t29*(-t26*t9 + t30*t7)
+    t32 = half_arc*(S_i - lam1_j)
+    t33 = sinc(t32)
+    t34 = dsinc(t32)
+    t35 = c_j*(t32*t34 + t33) - lam1_j*t31 - t11*t29*t30 - t26*t29*t8
+    t36 = t26*t7 + t30*t9
+    t37 = c_j*(-(half_arc*half_arc)*t34 + t36/(t27*t27)) - half_arc*t31
+    t38 = half_arc*t33 - t28*t36
+    t39 = numpy.cos(t0)
+    t40 = -S_i*t4
+    t41 = Y_i*t39
+    t42 = Y_i*t40
+    t43 = t12*t41
+    t44 = t22*t41
+    t45 = t12*t42
+    t46 = t12*t39
+    t47 = t23*t41
+    t48 = drum_offset/drum_radius
+    t49 = -drum_offset/(drum_radius*drum_radius)
+    t50 = (1.0/drum_radius)
+    t51 = S_i*X_i*t39*t48
+    t52 = t2*t40*t48
+    t53 = t2*t39
+    t54 = t49*t53
+    t55 = t50*t53
+    t56 = S_i*t39*t48
+    t57 = t25*t41
+    t58 = t35*t41
+    t59 = t25*t42
+    t60 = t25*t39
+    t61 = t37*t41
+    t62 = t38*t41
+    t63 = t12 + t25
+    t64 = -t63
+    t65 = t48 + 1
+    t66 = t43 + t57
 
     A = numpy.empty(shape + ())
-    A[...] = -t16 - t28
+    A[...] = -t1*t12 - t1*t25
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t33 + drum_offset*t40 + t31 + t35*t36 + t36*t41 + t39
+    B[...] = t12*t51 + t25*t51 + t43*t48 + t43 + t48*t57 + t57
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t45*t47 - t46*t50
+    dA__half_arc[...] = -t1*t22 - t1*t35
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t35 - t41
+    dA__mid[...] = t3*t64
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -8870,46 +8899,46 @@ def _derivatives_arc_ring_cos__flexural_antisymmetric__radial(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t15 - t27
+    dA__X_i[...] = t5*t64
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t46*t51
+    dA__lam1_j[...] = -t1*t37
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = t46*t52 - t47*t53
+    dA__lam3_j[...] = -t1*t23
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -X_i*t26
+    dA__c_j[...] = -t1*t38
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t36*t55 + t36*t58 + t45*t5*t57 + t50*t57 + t55 + t58
+    dB__half_arc[...] = t22*t51 + t35*t51 + t44*t65 + t58*t65
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t16*t61 - t28*t61 - t36*t60 - t36*t62 - t60 - t62
+    dB__mid[...] = t45*t65 + t52*t63 + t59*t65
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -t31*t63 - t35*t63 - t39*t63 - t41*t63
+    dB__drum_radius[...] = t49*t66 + t54*t63
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t32*t35 + t32*t41 + t33 + t40
+    dB__drum_offset[...] = t50*t66 + t55*t63
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*t64 + S_i*t65
+    dB__X_i[...] = t56*t63
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t30 + t38 + t64 + t65
+    dB__Y_i[...] = t46*t65 + t60*t65
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t36*t66 + t51*t57 + t66
+    dB__lam1_j[...] = t37*t51 + t61*t65
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = S_i*X_i*drum_offset*t29*t32*t5*t53 + Y_i*drum_offset*t29*t32*t5*t53 + Y_i*t29*t5*t53 - t36*t67 - t52*t57 - t67
+    dB__lam3_j[...] = t23*t51 + t47*t65
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t36*t68 + t37*t56 + t68
+    dB__c_j[...] = t38*t51 + t62*t65
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -8953,7 +8982,7 @@ def derivatives_arc_ring_cos__rigid_x(
         dB__X_i  d B/d X_i, per unit
         dB__Y_i  d B/d Y_i, per unit
 
-    Operations per point: 75 after common-subexpression elimination (513 as derived).
+    Operations per point: 79 after common-subexpression elimination (162 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_arc_ring_cos__rigid_x, arrays, shape)
@@ -8970,44 +8999,41 @@ def _derivatives_arc_ring_cos__rigid_x(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = half_arc*(S_i - 1)
-    t3 = sinc(t2)
-    t4 = (1.0/(S_i + 1))
-    t5 = numpy.sin(half_arc)
-    t6 = S_i*half_arc
-    t7 = numpy.cos(t6)
-    t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = half_arc*t3 + t4*(t5*t7 + t8*t9)
-    t11 = t1*t10
-    t12 = X_i*t11
-    t13 = numpy.sin(t0)
-    t14 = t10*t13
-    t15 = Y_i*t14
-    t16 = (1.0/drum_radius)
-    t17 = t15*t16
-    t18 = S_i*t14
-    t19 = X_i*t18
-    t20 = drum_offset*t16
-    t21 = t5*t9
-    t22 = t2*dsinc(t2) + t3 + t4*(-S_i*t21 + S_i*t7*t8 - t21 + t7*t8)
-    t23 = X_i*t22
-    t24 = Y_i*t13*t22
-    t25 = S_i*Y_i*t11
-    t26 = drum_offset/(drum_radius*drum_radius)
+    t1 = S_i*half_arc
+    t2 = half_arc*sinc(half_arc*(S_i - 1)) + (numpy.sin(half_arc)*numpy.cos(t1) + numpy.sin(t1)*numpy.cos(half_arc))/(S_i + 1)
+    t3 = half_arc*(S_i - 1)
+    t4 = (-numpy.sin(half_arc)*numpy.sin(t1) + numpy.cos(half_arc)*numpy.cos(t1))/(S_i + 1)
+    t5 = S_i*t4 + t3*dsinc(t3) + t4 + sinc(t3)
+    t6 = X_i*t2
+    t7 = X_i*t5
+    t8 = numpy.sin(t0)
+    t9 = numpy.cos(t0)
+    t10 = S_i*t9
+    t11 = Y_i*t2*t8
+    t12 = Y_i*t5*t8
+    t13 = Y_i*t10*t2
+    t14 = t2*t8
+    t15 = t14
+    t16 = drum_offset/drum_radius
+    t17 = -drum_offset/(drum_radius*drum_radius)
+    t18 = (1.0/drum_radius)
+    t19 = S_i*t8
+    t20 = t19*t6
+    t21 = t16 + 1
+    t22 = S_i*t16
+    t23 = t11 + t20
 
     A = numpy.empty(shape + ())
-    A[...] = t12
+    A[...] = t6*numpy.cos(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t17 + t15 + t19*t20
+    B[...] = S_i*t16*t6*t8 + t11*t16 + t11
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t1*t23
+    dA__half_arc[...] = t7*t9
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t19
+    dA__mid[...] = -t20
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -9016,28 +9042,28 @@ def _derivatives_arc_ring_cos__rigid_x(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t11
+    dA__X_i[...] = t2*t9
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*t13*t20*t23 + t20*t24 + t24
+    dB__half_arc[...] = t12*t21 + t16*t19*t7
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = (S_i*S_i)*t12*t20 + t20*t25 + t25
+    dB__mid[...] = t10*t22*t6 + t13*t21
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -t15*t26 - t19*t26
+    dB__drum_radius[...] = t17*t23
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t16*t19 + t17
+    dB__drum_offset[...] = t18*t23
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = t18*t20
+    dB__X_i[...] = t14*t22
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t14*t20 + t14
+    dB__Y_i[...] = t15*t21
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i
 
 
@@ -9081,7 +9107,7 @@ def derivatives_arc_ring_cos__rigid_y(
         dB__X_i  d B/d X_i, per unit
         dB__Y_i  d B/d Y_i, per unit
 
-    Operations per point: 79 after common-subexpression elimination (517 as derived).
+    Operations per point: 84 after common-subexpression elimination (166 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_arc_ring_cos__rigid_y, arrays, shape)
@@ -9098,44 +9124,42 @@ def _derivatives_arc_ring_cos__rigid_y(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = half_arc*(S_i - 1)
-    t3 = sinc(t2)
-    t4 = (1.0/(S_i + 1))
-    t5 = numpy.sin(half_arc)
-    t6 = S_i*half_arc
-    t7 = numpy.cos(t6)
-    t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = half_arc*t3 - t4*(t5*t7 + t8*t9)
-    t11 = t1*t10
-    t12 = X_i*t11
-    t13 = numpy.cos(t0)
-    t14 = t10*t13
-    t15 = Y_i*t14
-    t16 = (1.0/drum_radius)
-    t17 = t15*t16
-    t18 = S_i*t14
-    t19 = X_i*t18
-    t20 = drum_offset*t16
-    t21 = t5*t9
-    t22 = t2*dsinc(t2) + t3 - t4*(-S_i*t21 + S_i*t7*t8 - t21 + t7*t8)
-    t23 = X_i*t22
-    t24 = Y_i*t13*t22
-    t25 = S_i*Y_i*t11
-    t26 = drum_offset/(drum_radius*drum_radius)
+    t1 = S_i*half_arc
+    t2 = half_arc*sinc(half_arc*(S_i - 1)) - (numpy.sin(half_arc)*numpy.cos(t1) + numpy.sin(t1)*numpy.cos(half_arc))/(S_i + 1)
+    t3 = S_i - 1
+    t4 = half_arc*t3
+    t5 = (-numpy.sin(half_arc)*numpy.sin(t1) + numpy.cos(half_arc)*numpy.cos(t1))/(S_i + 1)
+    t6 = -S_i*t5 + half_arc*t3*dsinc(t4) - t5 + sinc(t4)
+    t7 = X_i*t2
+    t8 = X_i*t6
+    t9 = numpy.cos(t0)
+    t10 = numpy.sin(t0)
+    t11 = -S_i*t10
+    t12 = Y_i*t2*t9
+    t13 = Y_i*t6*t9
+    t14 = Y_i*t11*t2
+    t15 = t2*t9
+    t16 = t15
+    t17 = drum_offset/drum_radius
+    t18 = -drum_offset/(drum_radius*drum_radius)
+    t19 = (1.0/drum_radius)
+    t20 = S_i*t9
+    t21 = t20*t7
+    t22 = t17 + 1
+    t23 = S_i*t17
+    t24 = t12 + t21
 
     A = numpy.empty(shape + ())
-    A[...] = -t12
+    A[...] = -t7*numpy.sin(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t17 + t15 + t19*t20
+    B[...] = S_i*t17*t7*t9 + t12*t17 + t12
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t1*t23
+    dA__half_arc[...] = -t10*t8
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t19
+    dA__mid[...] = -t21
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -9144,28 +9168,28 @@ def _derivatives_arc_ring_cos__rigid_y(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t11
+    dA__X_i[...] = -t10*t2
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*t13*t20*t23 + t20*t24 + t24
+    dB__half_arc[...] = t13*t22 + t17*t20*t8
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -(S_i*S_i)*t12*t20 - t20*t25 - t25
+    dB__mid[...] = t11*t23*t7 + t14*t22
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = -t15*t26 - t19*t26
+    dB__drum_radius[...] = t18*t24
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t16*t19 + t17
+    dB__drum_offset[...] = t19*t24
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = t18*t20
+    dB__X_i[...] = t15*t23
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t14*t20 + t14
+    dB__Y_i[...] = t16*t22
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i
 
 
@@ -9258,7 +9282,7 @@ def derivatives_arc_ring_cos__ring_sin(
         dB__Y_i  d B/d Y_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 181 after common-subexpression elimination (1761 as derived).
+    Operations per point: 183 after common-subexpression elimination (405 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, S_j, X_j))
     return _blockwise(_derivatives_arc_ring_cos__ring_sin, arrays, shape)
@@ -9276,86 +9300,77 @@ def _derivatives_arc_ring_cos__ring_sin(
     X_j,
     shape,
 ):
-    t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = X_j*t1
-    t3 = half_arc*(S_i - S_j)
-    t4 = sinc(t3)
-    t5 = half_arc*t4
-    t6 = (1.0/(S_i + S_j))
-    t7 = S_i*half_arc
-    t8 = numpy.sin(t7)
-    t9 = S_j*half_arc
-    t10 = numpy.cos(t9)
-    t11 = numpy.sin(t9)
-    t12 = numpy.cos(t7)
-    t13 = t6*(t10*t8 + t11*t12)
-    t14 = -t13 + t5
-    t15 = S_j*mid
-    t16 = numpy.cos(t15)
-    t17 = t14*t16
-    t18 = t17*t2
-    t19 = X_i*t18
-    t20 = t13 + t5
-    t21 = numpy.sin(t15)
-    t22 = t20*t21
-    t23 = numpy.cos(t0)
-    t24 = X_j*t23
-    t25 = t22*t24
-    t26 = X_i*t25
-    t27 = t2*t22
-    t28 = Y_i*t27
-    t29 = t17*t24
-    t30 = Y_i*t29
-    t31 = (1.0/drum_radius)
-    t32 = t28*t31
-    t33 = t30*t31
-    t34 = X_i*t22
-    t35 = S_i*t34
-    t36 = t2*t35
-    t37 = drum_offset*t31
-    t38 = X_i*t17
-    t39 = S_i*t38
-    t40 = t24*t39
-    t41 = t11*t8
-    t42 = t6*(S_i*t10*t12 - S_i*t41 + S_j*t10*t12 - S_j*t41)
-    t43 = t3*dsinc(t3) + t4
-    t44 = t16*(-t42 + t43)
-    t45 = X_i*t2
-    t46 = t21*(t42 + t43)
-    t47 = X_i*t24
-    t48 = S_j*t47
-    t49 = t16*t20
-    t50 = t14*t21
-    t51 = S_j*t45
-    t52 = Y_i*t2
-    t53 = t46*t52
-    t54 = Y_i*t24
-    t55 = t44*t54
-    t56 = S_i*t37
-    t57 = S_i*Y_i
-    t58 = t18*t57
-    t59 = t25*t57
-    t60 = S_j*t50*t54
-    t61 = S_j*t49*t52
-    t62 = (S_i*S_i)*t37
-    t63 = drum_offset/(drum_radius*drum_radius)
-    t64 = t27*t37
-    t65 = t29*t37
-    t66 = Y_i*t1*t22
-    t67 = Y_i*t17*t23
+    t0 = half_arc*sinc(half_arc*(S_i - S_j))
+    t1 = half_arc*(S_i - S_j)
+    t2 = t1*dsinc(t1) + sinc(t1)
+    t3 = S_i*half_arc
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(t3)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(t3))/(S_i + S_j)
+    t6 = (-numpy.sin(t3)*numpy.sin(t4) + numpy.cos(t3)*numpy.cos(t4))/(S_i + S_j)
+    t7 = S_i*t6 + S_j*t6
+    t8 = S_j*mid
+    t9 = (t0 - t5)*numpy.cos(t8)
+    t10 = numpy.cos(t8)
+    t11 = t10*t2 - t10*t7
+    t12 = numpy.sin(t8)
+    t13 = -S_j*t12*(t0 - t5)
+    t14 = S_i*mid
+    t15 = numpy.sin(t14)
+    t16 = S_i*numpy.cos(t14)
+    t17 = X_i*X_j
+    t18 = t15*t17
+    t19 = t16*t17
+    t20 = X_j*t15
+    t21 = t20
+    t22 = X_i*t15
+    t23 = (t0 + t5)*numpy.sin(t8)
+    t24 = t12*t2 + t12*t7
+    t25 = S_j*t10*(t0 + t5)
+    t26 = numpy.cos(t14)
+    t27 = -S_i*t15
+    t28 = t17*t26
+    t29 = t17*t27
+    t30 = X_j*t26
+    t31 = t30
+    t32 = X_i*t26
+    t33 = X_j*Y_i
+    t34 = t15*t23*t33
+    t35 = t15*t33
+    t36 = t24*t35
+    t37 = t16*t23*t33 + t25*t35
+    t38 = t20*t23
+    t39 = Y_i*t15*t23
+    t40 = t26*t33*t9
+    t41 = t26*t33
+    t42 = t11*t41
+    t43 = t13*t41 + t27*t33*t9
+    t44 = t30*t9
+    t45 = Y_i*t26*t9
+    t46 = drum_offset/drum_radius
+    t47 = -drum_offset/(drum_radius*drum_radius)
+    t48 = (1.0/drum_radius)
+    t49 = S_i*t46
+    t50 = S_i*t47
+    t51 = S_i*t48
+    t52 = t28*t49
+    t53 = t18*t49
+    t54 = -t46 - 1
+    t55 = t49*t9
+    t56 = t23*t49
+    t57 = -t34 - t40
+    t58 = -t18*t23 - t28*t9
 
     A = numpy.empty(shape + ())
-    A[...] = t19 - t26
+    A[...] = t18*t9 - t23*t28
 
     B = numpy.empty(shape + ())
-    B[...] = -drum_offset*t32 - drum_offset*t33 - t28 - t30 - t36*t37 - t37*t40
+    B[...] = -t18*t23*t49 - t28*t49*t9 - t34*t46 - t34 - t40*t46 - t40
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t44*t45 - t46*t47
+    dA__half_arc[...] = t11*t18 - t24*t28
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = t36 + t40 - t48*t49 - t50*t51
+    dA__mid[...] = t13*t18 + t19*t9 - t23*t29 - t25*t28
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -9364,34 +9379,34 @@ def _derivatives_arc_ring_cos__ring_sin(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = t18 - t25
+    dA__X_i[...] = t21*t9 - t23*t31
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = t1*t38 - t23*t34
+    dA__X_j[...] = t22*t9 - t23*t32
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t37*t53 - t37*t55 - t44*t47*t56 - t45*t46*t56 - t53 - t55
+    dB__half_arc[...] = -t11*t52 - t24*t53 + t36*t54 + t42*t54
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = t19*t62 - t26*t62 + t37*t58 - t37*t59 + t37*t60 - t37*t61 + t48*t50*t56 - t49*t51*t56 + t58 - t59 + t60 - t61
+    dB__mid[...] = -t13*t52 - t19*t56 - t25*t53 - t29*t55 + t37*t54 + t43*t54
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = t28*t63 + t30*t63 + t36*t63 + t40*t63
+    dB__drum_radius[...] = t47*t57 + t50*t58
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = -t31*t36 - t31*t40 - t32 - t33
+    dB__drum_offset[...] = t48*t57 + t51*t58
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -S_i*t64 - S_i*t65
+    dB__X_i[...] = -t21*t56 - t31*t55
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t27 - t29 - t64 - t65
+    dB__Y_i[...] = t38*t54 + t44*t54
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = -t1*t35*t37 - t23*t37*t39 - t37*t66 - t37*t67 - t66 - t67
+    dB__X_j[...] = -t22*t56 - t32*t55 + t39*t54 + t45*t54
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__X_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__X_j
 
 
@@ -9441,7 +9456,7 @@ def derivatives_arc_ring_cos__ring_cos(
         dB__Y_i  d B/d Y_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 228 after common-subexpression elimination (1759 as derived).
+    Operations per point: 185 after common-subexpression elimination (400 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, S_j, X_j))
     return _blockwise(_derivatives_arc_ring_cos__ring_cos, arrays, shape)
@@ -9459,79 +9474,78 @@ def _derivatives_arc_ring_cos__ring_cos(
     X_j,
     shape,
 ):
-    t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = X_j*t1
-    t3 = half_arc*(S_i - S_j)
-    t4 = sinc(t3)
-    t5 = half_arc*t4
-    t6 = (1.0/(S_i + S_j))
-    t7 = S_i*half_arc
-    t8 = numpy.sin(t7)
-    t9 = S_j*half_arc
-    t10 = numpy.cos(t9)
-    t11 = numpy.sin(t9)
-    t12 = numpy.cos(t7)
-    t13 = t6*(t10*t8 + t11*t12)
-    t14 = t13 + t5
-    t15 = S_j*mid
-    t16 = numpy.cos(t15)
-    t17 = t14*t16
-    t18 = t17*t2
-    t19 = X_i*t18
-    t20 = -t13 + t5
-    t21 = numpy.sin(t15)
-    t22 = t20*t21
-    t23 = numpy.sin(t0)
-    t24 = X_j*t23
-    t25 = t22*t24
-    t26 = X_i*t25
-    t27 = t2*t22
-    t28 = Y_i*t27
-    t29 = t17*t24
-    t30 = Y_i*t29
-    t31 = (1.0/drum_radius)
-    t32 = t28*t31
-    t33 = t30*t31
-    t34 = X_i*t22
-    t35 = S_i*t34
-    t36 = t2*t35
-    t37 = drum_offset*t31
-    t38 = X_i*t17
-    t39 = S_i*t38
-    t40 = t24*t39
-    t41 = t11*t8
-    t42 = t6*(S_i*t10*t12 - S_i*t41 + S_j*t10*t12 - S_j*t41)
-    t43 = t3*dsinc(t3) + t4
-    t44 = t16*(t42 + t43)
-    t45 = X_i*t2
-    t46 = t21*(-t42 + t43)
-    t47 = X_i*t24
-    t48 = Y_i*t2*t46
-    t49 = Y_i*t24*t44
-    t50 = S_i*t37
-    t51 = S_i*Y_i
-    t52 = t18*t51
-    t53 = t25*t51
-    t54 = (S_i*S_i)*t37
-    t55 = (1.0/(drum_radius*drum_radius))
-    t56 = drum_offset*t55
-    t57 = t27*t37
-    t58 = t29*t37
-    t59 = Y_i*t1*t22
-    t60 = Y_i*t17*t23
+    t0 = half_arc*sinc(half_arc*(S_i - S_j))
+    t1 = half_arc*(S_i - S_j)
+    t2 = t1*dsinc(t1) + sinc(t1)
+    t3 = S_i*half_arc
+    t4 = S_j*half_arc
+    t5 = (numpy.sin(t3)*numpy.cos(t4) + numpy.sin(t4)*numpy.cos(t3))/(S_i + S_j)
+    t6 = (-numpy.sin(t3)*numpy.sin(t4) + numpy.cos(t3)*numpy.cos(t4))/(S_i + S_j)
+    t7 = S_i*t6 + S_j*t6
+    t8 = S_j*mid
+    t9 = (t0 + t5)*numpy.cos(t8)
+    t10 = numpy.cos(t8)
+    t11 = t10*t2 + t10*t7
+    t12 = numpy.sin(t8)
+    t13 = -S_j*t12*(t0 + t5)
+    t14 = S_i*mid
+    t15 = numpy.cos(t14)
+    t16 = -S_i*numpy.sin(t14)
+    t17 = X_i*X_j
+    t18 = t15*t17
+    t19 = t16*t17
+    t20 = X_j*t15
+    t21 = t20
+    t22 = X_i*t15
+    t23 = (t0 - t5)*numpy.sin(t8)
+    t24 = t12*t2 - t12*t7
+    t25 = S_j*t10*(t0 - t5)
+    t26 = numpy.sin(t14)
+    t27 = S_i*t15
+    t28 = t17*t26
+    t29 = t17*t27
+    t30 = X_j*t26
+    t31 = t30
+    t32 = X_i*t26
+    t33 = X_j*Y_i
+    t34 = t15*t23*t33
+    t35 = t15*t33
+    t36 = t24*t35
+    t37 = t16*t23*t33 + t25*t35
+    t38 = t20*t23
+    t39 = Y_i*t15*t23
+    t40 = t26*t33*t9
+    t41 = t26*t33
+    t42 = t11*t41
+    t43 = t13*t41 + t27*t33*t9
+    t44 = t30*t9
+    t45 = Y_i*t26*t9
+    t46 = drum_offset/drum_radius
+    t47 = -drum_offset/(drum_radius*drum_radius)
+    t48 = (1.0/drum_radius)
+    t49 = S_i*t46
+    t50 = S_i*t47
+    t51 = S_i*t48
+    t52 = t18*t49
+    t53 = t46 + 1
+    t54 = t28*t49
+    t55 = -t53
+    t56 = t23*t49
+    t57 = t49*t9
+    t58 = t34 - t40
+    t59 = t18*t23 - t28*t9
 
     A = numpy.empty(shape + ())
-    A[...] = -t19 - t26
+    A[...] = -t18*t9 - t23*t28
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t32 - drum_offset*t33 + t28 - t30 + t36*t37 - t37*t40
+    B[...] = t18*t23*t49 - t28*t49*t9 + t34*t46 + t34 - t40*t46 - t40
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t44*t45 - t46*t47
+    dA__half_arc[...] = -t11*t18 - t24*t28
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_i*X_i*X_j*t14*t16*t23 + S_j*X_i*X_j*t1*t14*t21 - S_j*t16*t20*t47 - t36
+    dA__mid[...] = -t13*t18 - t19*t9 - t23*t29 - t25*t28
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -9540,34 +9554,34 @@ def _derivatives_arc_ring_cos__ring_cos(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t18 - t25
+    dA__X_i[...] = -t21*t9 - t23*t31
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -t1*t38 - t23*t34
+    dA__X_j[...] = -t22*t9 - t23*t32
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t37*t48 - t37*t49 - t44*t47*t50 + t45*t46*t50 + t48 - t49
+    dB__half_arc[...] = -t11*t54 + t24*t52 + t36*t53 + t42*t55
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_i*S_j*X_i*X_j*drum_offset*t1*t16*t20*t31 + S_i*S_j*X_i*X_j*drum_offset*t14*t21*t23*t31 + S_j*X_j*Y_i*drum_offset*t1*t16*t20*t31 + S_j*X_j*Y_i*drum_offset*t14*t21*t23*t31 + S_j*X_j*Y_i*t1*t16*t20 + S_j*X_j*Y_i*t14*t21*t23 - t19*t54 - t26*t54 - t37*t52 - t37*t53 - t52 - t53
+    dB__mid[...] = -t13*t54 + t19*t56 + t25*t52 - t29*t57 + t37*t53 + t43*t55
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = S_i*X_i*X_j*drum_offset*t14*t16*t23*t55 + X_j*Y_i*drum_offset*t14*t16*t23*t55 - t28*t56 - t36*t56
+    dB__drum_radius[...] = t47*t58 + t50*t59
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t31*t36 - t31*t40 + t32 - t33
+    dB__drum_offset[...] = t48*t58 + t51*t59
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*t57 - S_i*t58
+    dB__X_i[...] = t21*t23*t49 - t31*t57
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = t27 - t29 + t57 - t58
+    dB__Y_i[...] = t38*t53 + t44*t55
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t1*t35*t37 - t23*t37*t39 + t37*t59 - t37*t60 + t59 - t60
+    dB__X_j[...] = t22*t56 - t32*t57 + t39*t53 + t45*t55
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__X_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__X_j
 
 
@@ -9611,7 +9625,7 @@ def derivatives_arc_ring_cos__breathing(
         dB__X_i  d B/d X_i, per unit
         dB__Y_i  d B/d Y_i, per unit
 
-    Operations per point: 60 after common-subexpression elimination (188 as derived).
+    Operations per point: 65 after common-subexpression elimination (100 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_arc_ring_cos__breathing, arrays, shape)
@@ -9627,43 +9641,40 @@ def _derivatives_arc_ring_cos__breathing(
     Y_i,
     shape,
 ):
-    t0 = (1.0/S_i)
-    t1 = S_i*half_arc
-    t2 = numpy.sin(t1)
-    t3 = S_i*mid
-    t4 = numpy.cos(t3)
-    t5 = 2*X_i
-    t6 = t4*t5
-    t7 = t2*t6
-    t8 = numpy.sin(t3)
-    t9 = t2*t8
-    t10 = 2*t0
-    t11 = t10*t9
-    t12 = Y_i*t11
-    t13 = (1.0/drum_radius)
-    t14 = t5*t9
-    t15 = t13*t14
-    t16 = drum_offset*t13
-    t17 = numpy.cos(t1)
-    t18 = t2*t4
-    t19 = 2*Y_i
-    t20 = t17*t8
-    t21 = t19*t20
-    t22 = S_i*t16
-    t23 = t18*t19
-    t24 = drum_offset/(drum_radius*drum_radius)
+    t0 = S_i*mid
+    t1 = numpy.sin(S_i*half_arc)
+    t2 = S_i*numpy.cos(S_i*half_arc)
+    t3 = 2*t1/S_i
+    t4 = 2*t2
+    t5 = t4/S_i
+    t6 = numpy.sin(t0)
+    t7 = numpy.cos(t0)
+    t8 = S_i*t7
+    t9 = Y_i*t3*t6
+    t10 = Y_i*t5*t6
+    t11 = Y_i*t3*t8
+    t12 = t3*t6
+    t13 = t12
+    t14 = drum_offset/drum_radius
+    t15 = -drum_offset/(drum_radius*drum_radius)
+    t16 = (1.0/drum_radius)
+    t17 = X_i*t6
+    t18 = -t14 - 1
+    t19 = 2*t1
+    t20 = t14*t19
+    t21 = -t17*t19 - t9
 
     A = numpy.empty(shape + ())
-    A[...] = -t0*t7
+    A[...] = -X_i*t3*numpy.cos(t0)
 
     B = numpy.empty(shape + ())
-    B[...] = -drum_offset*t15 - t12*t16 - t12
+    B[...] = -2*X_i*t1*t14*t6 - t14*t9 - t9
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t17*t6
+    dA__half_arc[...] = -X_i*t5*t7
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = t14
+    dA__mid[...] = S_i*X_i*t12
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -9672,28 +9683,28 @@ def _derivatives_arc_ring_cos__breathing(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t10*t18
+    dA__X_i[...] = -t3*t7
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t16*t21 - t20*t22*t5 - t21
+    dB__half_arc[...] = t10*t18 - t14*t17*t4
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t16*t23 - t22*t7 - t23
+    dB__mid[...] = -X_i*t20*t8 + t11*t18
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = t12*t24 + t14*t24
+    dB__drum_radius[...] = t15*t21
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = -t12*t13 - t15
+    dB__drum_offset[...] = t16*t21
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -2*t16*t9
+    dB__X_i[...] = -t20*t6
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t11*t16 - t11
+    dB__Y_i[...] = t13*t18
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i
 
 
@@ -9727,7 +9738,7 @@ def derivatives_arc_breathing__flexural_symmetric__radial(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 32 after common-subexpression elimination (50 as derived).
+    Operations per point: 38 after common-subexpression elimination (50 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_breathing__flexural_symmetric__radial, arrays, shape)
@@ -9740,34 +9751,31 @@ def _derivatives_arc_breathing__flexural_symmetric__radial(
     c_j,
     shape,
 ):
-    t0 = (1.0/lam3_j)
-    t1 = numpy.tanh(half_arc*lam3_j)
-    t2 = 2*t1
-    t3 = 2*c_j
-    t4 = (1.0/lam1_j)
-    t5 = half_arc*lam1_j
-    t6 = numpy.sin(t5)
-    t7 = t4*t6
-    t8 = t3*numpy.cos(t5)
-    t9 = (t1*t1)
+    t0 = half_arc*lam1_j
+    t1 = 2*c_j
+    t2 = t1*numpy.cos(t0)
+    t3 = numpy.tanh(half_arc*lam3_j)
+    t4 = (t3*t3)
+    t5 = numpy.sin(t0)
+    t6 = (1.0/lam1_j)
 
     A = numpy.empty(shape + ())
-    A[...] = t0*t2 + t3*t7
+    A[...] = 2*c_j*numpy.sin(half_arc*lam1_j)/lam1_j + 2*numpy.tanh(half_arc*lam3_j)/lam3_j
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t8 - 2*t9 + 2
+    dA__half_arc[...] = t2 - 2*t4 + 2
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = half_arc*t4*t8 - t3*t6/(lam1_j*lam1_j)
+    dA__lam1_j[...] = half_arc*t2*t6 - t1*t5/(lam1_j*lam1_j)
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = 2*half_arc*t0*(1 - t9) - t2/(lam3_j*lam3_j)
+    dA__lam3_j[...] = 2*half_arc*(1 - t4)/lam3_j - 2*t3/(lam3_j*lam3_j)
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = 2*t7
+    dA__c_j[...] = 2*t5*t6
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -9983,7 +9991,7 @@ def derivatives_arc_breathing__ring_sin(
         dB__mid  d B/d mid, per rad (structurally zero)
         dB__X_j  d B/d X_j, per unit (structurally zero)
 
-    Operations per point: 19 after common-subexpression elimination (33 as derived).
+    Operations per point: 26 after common-subexpression elimination (33 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, S_j, X_j))
     return _blockwise(_derivatives_arc_breathing__ring_sin, arrays, shape)
@@ -9996,28 +10004,26 @@ def _derivatives_arc_breathing__ring_sin(
     X_j,
     shape,
 ):
-    t0 = S_j*mid
-    t1 = numpy.sin(t0)
-    t2 = 2*X_j
-    t3 = t1*t2
-    t4 = S_j*half_arc
-    t5 = numpy.sin(t4)
-    t6 = t5/S_j
+    t0 = S_j*half_arc
+    t1 = S_j*mid
+    t2 = numpy.sin(t1)
+    t3 = 2*X_j
+    t4 = numpy.sin(t0)
 
     A = numpy.empty(shape + ())
-    A[...] = -t3*t6
+    A[...] = -2*X_j*numpy.sin(S_j*half_arc)*numpy.sin(S_j*mid)/S_j
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t3*numpy.cos(t4)
+    dA__half_arc[...] = -t2*t3*numpy.cos(t0)
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t2*t5*numpy.cos(t0)
+    dA__mid[...] = -t3*t4*numpy.cos(t1)
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -2*t1*t6
+    dA__X_j[...] = -2*t2*t4/S_j
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -10058,7 +10064,7 @@ def derivatives_arc_breathing__ring_cos(
         dB__mid  d B/d mid, per rad (structurally zero)
         dB__X_j  d B/d X_j, per unit (structurally zero)
 
-    Operations per point: 18 after common-subexpression elimination (32 as derived).
+    Operations per point: 25 after common-subexpression elimination (32 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, S_j, X_j))
     return _blockwise(_derivatives_arc_breathing__ring_cos, arrays, shape)
@@ -10071,28 +10077,26 @@ def _derivatives_arc_breathing__ring_cos(
     X_j,
     shape,
 ):
-    t0 = S_j*mid
-    t1 = numpy.cos(t0)
-    t2 = 2*X_j
-    t3 = t1*t2
-    t4 = S_j*half_arc
-    t5 = numpy.sin(t4)
-    t6 = t5/S_j
+    t0 = S_j*half_arc
+    t1 = S_j*mid
+    t2 = numpy.cos(t1)
+    t3 = 2*X_j
+    t4 = numpy.sin(t0)
 
     A = numpy.empty(shape + ())
-    A[...] = -t3*t6
+    A[...] = -2*X_j*numpy.sin(S_j*half_arc)*numpy.cos(S_j*mid)/S_j
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t3*numpy.cos(t4)
+    dA__half_arc[...] = -t2*t3*numpy.cos(t0)
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = t2*t5*numpy.sin(t0)
+    dA__mid[...] = t3*t4*numpy.sin(t1)
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -2*t1*t6
+    dA__X_j[...] = -2*t2*t4/S_j
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -10237,7 +10241,7 @@ def derivatives_arc_flexural_symmetric__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 612 after common-subexpression elimination (7651 as derived).
+    Operations per point: 650 after common-subexpression elimination (1670 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, E, inertia, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__flexural_symmetric__paper, arrays, shape)
@@ -10258,232 +10262,251 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__paper(
     c_j,
     shape,
 ):
-    t0 = half_arc*(lam3_i - lam3_j)
-    t1 = tanhc(t0)
-    t2 = half_arc*lam3_i
-    t3 = numpy.tanh(t2)
-    t4 = half_arc*lam3_j
-    t5 = numpy.tanh(t4)
-    t6 = -t3*t5 + 1
-    t7 = t1*t6
-    t8 = half_arc*t7
-    t9 = lam3_i + lam3_j
-    t10 = (1.0/t9)
-    t11 = t3 + t5
-    t12 = half_arc*(lam1_i - lam1_j)
-    t13 = sinc(t12)
-    t14 = half_arc*t13
-    t15 = lam1_i + lam1_j
-    t16 = (1.0/t15)
-    t17 = half_arc*lam1_i
-    t18 = numpy.sin(t17)
-    t19 = half_arc*lam1_j
-    t20 = numpy.cos(t19)
-    t21 = numpy.sin(t19)
-    t22 = numpy.cos(t17)
-    t23 = t18*t20 + t21*t22
-    t24 = t16*t23
-    t25 = t14 + t24
-    t26 = c_j*t25
-    t27 = (lam1_i*lam1_i)
-    t28 = (lam3_j*lam3_j)
-    t29 = t27 + t28
-    t30 = (1.0/t29)
-    t31 = 2*t18
-    t32 = lam1_i*t31
-    t33 = 2*t22
-    t34 = t33*t5
-    t35 = lam3_j*t34 + t32
-    t36 = t30*t35
-    t37 = (lam1_j*lam1_j)
-    t38 = (lam3_i*lam3_i)
-    t39 = t37 + t38
-    t40 = (1.0/t39)
-    t41 = 2*t21
-    t42 = lam1_j*t41
-    t43 = 2*t20
-    t44 = t3*t43
-    t45 = lam3_i*t44 + t42
-    t46 = t40*t45
-    t47 = lam1_i*lam3_j
-    t48 = -lam1_i*t34 + 2*lam3_j*t18
-    t49 = c_i*t30
-    t50 = t48*t49
-    t51 = lam1_j*lam3_i
-    t52 = -lam1_j*t44 + 2*lam3_i*t21
-    t53 = c_j*t40
-    t54 = t52*t53
-    t55 = t10*t11 - t8
-    t56 = lam3_j*t55
-    t57 = c_i*c_j
-    t58 = t14 - t24
-    t59 = lam1_j*t58
-    t60 = t57*t59
-    t61 = lam1_i*t60 + lam3_i*t56 - t47*t50 - t51*t54
-    t62 = c_i*t26 + c_i*t36 + c_j*t46 + t10*t11 + t61 + t8
-    t63 = area*t62
-    t64 = rho*t63
-    t65 = (1.0/(radius*radius*radius))
-    t66 = (lam3_j*lam3_j*lam3_j)
-    t67 = lam3_i*t55
-    t68 = (lam3_i*lam3_i*lam3_i)
-    t69 = t55*t66
-    t70 = (lam1_i*lam1_i*lam1_i)
-    t71 = (lam1_j*lam1_j*lam1_j)
-    t72 = t57*t58
-    t73 = t71*t72
-    t74 = lam3_j*t50
-    t75 = t50*t66
-    t76 = lam3_i*t54
-    t77 = t54*t71
-    t78 = lam1_i*t72
-    t79 = lam1_i*t50
-    t80 = lam1_j*t54
-    t81 = t56*t68 - t60*t70 + t61 + t66*t67 - t66*t79 + t68*t69 + t68*t77 - t68*t80 + t70*t73 + t70*t74 + t70*t75 + t71*t76 - t71*t78
-    t82 = t65*t81
-    t83 = inertia*t82
-    t84 = 1 - (t3*t3)
-    t85 = lam3_i*t84
-    t86 = 1 - (t5*t5)
-    t87 = lam3_j*t86
-    t88 = t85 + t87
-    t89 = t18*t21
-    t90 = t16*(lam1_i*t20*t22 - lam1_i*t89 + lam1_j*t20*t22 - lam1_j*t89)
-    t91 = dsinc(t12)
-    t92 = t12*t91 + t13
-    t93 = t33*t86
-    t94 = t43*t84
-    t95 = t6*dtanhc(t0)
-    t96 = half_arc*t1*(-t3*t87 - t5*t85) + t0*t95 + t7
-    t97 = t31*t5
-    t98 = -lam1_i*t33*t87 + t27*t97 + t33*t47
-    t99 = t47*t49
-    t100 = t3*t41
-    t101 = -lam1_j*t43*t85 + t100*t37 + t43*t51
-    t102 = t51*t53
-    t103 = t57*(-t90 + t92)
-    t104 = lam1_i*lam1_j
-    t105 = t10*t88 - t96
-    t106 = lam3_i*lam3_j
-    t107 = -t101*t102 + t103*t104 + t105*t106 - t98*t99
-    t108 = radius*rho
-    t109 = area*t108
-    t110 = (half_arc*half_arc)
-    t111 = t110*t91
-    t112 = t23/(t15*t15)
-    t113 = t16*(half_arc*t20*t22 - half_arc*t89)
-    t114 = t111 - t112 + t113
-    t115 = 2/(t29*t29)
-    t116 = c_i*t115
-    t117 = t116*t35
-    t118 = t116*t48
-    t119 = lam3_j*t118
-    t120 = t17*t97 + t33*t4 - t34
-    t121 = t111 + t112 - t113
-    t122 = t104*t57
-    t123 = t119*t27 - t120*t99 + t121*t122 + t60 - t74
-    t124 = t110*t95
-    t125 = t1*t110
-    t126 = t125*t5*t84
-    t127 = 2*c_j/(t39*t39)
-    t128 = t127*t45
-    t129 = t11/(t9*t9)
-    t130 = -t129
-    t131 = half_arc*t10
-    t132 = t130 + t131*t84
-    t133 = t127*t52
-    t134 = t133*t38
-    t135 = -t19*t94 + 2*t21
-    t136 = -t124 + t126 + t132
-    t137 = lam1_j*t134 - t102*t135 + t106*t136 + t56 - t80
-    t138 = t30*t48
-    t139 = lam1_i*t59
-    t140 = c_j*t139 - t138*t47
-    t141 = lam3_i*t133
-    t142 = t100*t19 + t2*t43 - t44
-    t143 = -t114
-    t144 = -t102*t142 + t122*t143 + t141*t37 - t76 + t78
-    t145 = t124 + t125*t3*t86
-    t146 = t130 + t131*t86 + t145
-    t147 = t106*t146
-    t148 = -t17*t93 + 2*t18
-    t149 = t148*t99
-    t150 = lam1_i*t118
-    t151 = t150*t28
-    t152 = t40*t52
-    t153 = c_i*t139 - t152*t51
-    t154 = t105*t66
-    t155 = lam3_j*t68
-    t156 = t103*t71
-    t157 = t49*t98
-    t158 = t157*t70
-    t159 = t101*t53
-    t160 = t159*t71
-    t161 = lam1_j*t70
-    t162 = lam1_i*t66
-    t163 = lam1_j*t68
-    t164 = E*inertia
-    t165 = t164*t65
-    t166 = t121*t57
-    t167 = t166*t71
-    t168 = t120*t49
-    t169 = t168*t70
-    t170 = 3*t27
-    t171 = (lam1_i*lam1_i*lam1_i*lam1_i)
-    t172 = t118*t66
-    t173 = t136*t66
-    t174 = 3*t38
-    t175 = t135*t53
-    t176 = t175*t71
-    t177 = (lam3_i*lam3_i*lam3_i*lam3_i)*t133
-    t178 = c_j*t70
-    t179 = t58*t71
-    t180 = t138*t70
-    t181 = lam1_i*t179
-    t182 = t70*t72
-    t183 = t54*t68
-    t184 = t143*t57
-    t185 = t184*t71
-    t186 = t142*t53
-    t187 = t186*t71
-    t188 = 3*t37
-    t189 = (lam1_j*lam1_j*lam1_j*lam1_j)
-    t190 = t133*t68
-    t191 = t55*t68
-    t192 = t146*t66
-    t193 = 3*t28
-    t194 = t50*t70
-    t195 = t148*t49
-    t196 = t195*t70
-    t197 = c_i*t70
-    t198 = t115*t197*t48
-    t199 = (lam3_j*lam3_j*lam3_j*lam3_j)
-    t200 = t147 - t149 + t151 + t67 - t79
-    t201 = t152*t71
+    t0 = numpy.tanh(half_arc*lam3_i)
+    t1 = 1 - (t0*t0)
+    t2 = lam3_i*t1
+    t3 = half_arc*t1
+    t4 = numpy.tanh(half_arc*lam3_j)
+    t5 = 1 - (t4*t4)
+    t6 = lam3_j*t5
+    t7 = half_arc*t5
+    t8 = half_arc*(-t0*t4 + 1)*tanhc(half_arc*(lam3_i - lam3_j))
+    t9 = lam3_i - lam3_j
+    t10 = half_arc*t9
+    t11 = tanhc(t10)
+    t12 = half_arc*t11
+    t13 = t12*t4
+    t14 = t0*t12
+    t15 = -t0*t4 + 1
+    t16 = dtanhc(t10)
+    t17 = half_arc*t15*t16*t9 + t11*t15 - t13*t2 - t14*t6
+    t18 = (half_arc*half_arc)
+    t19 = t15*t16*t18
+    t20 = -t13*t3 + t19
+    t21 = -t14*t7 - t19
+    t22 = (1.0/(lam3_i + lam3_j))
+    t23 = lam3_i + lam3_j
+    t24 = -1/(t23*t23)
+    t25 = t24
+    t26 = t24
+    t27 = t0 + t4
+    t28 = t2 + t6
+    t29 = half_arc*sinc(half_arc*(lam1_i - lam1_j))
+    t30 = half_arc*(lam1_i - lam1_j)
+    t31 = dsinc(t30)
+    t32 = t30*t31 + sinc(t30)
+    t33 = t18*t31
+    t34 = t33
+    t35 = -t33
+    t36 = half_arc*lam1_i
+    t37 = numpy.sin(t36)
+    t38 = numpy.cos(t36)
+    t39 = lam1_i*t38
+    t40 = half_arc*t38
+    t41 = half_arc*lam1_j
+    t42 = numpy.cos(t41)
+    t43 = numpy.sin(t41)
+    t44 = -lam1_j*t43
+    t45 = -half_arc*t43
+    t46 = numpy.sin(t41)
+    t47 = lam1_j*t42
+    t48 = half_arc*t42
+    t49 = numpy.cos(t36)
+    t50 = lam1_i*t37
+    t51 = -t50
+    t52 = -half_arc*t37
+    t53 = (t37*t42 + t46*t49)/(lam1_i + lam1_j)
+    t54 = lam1_i + lam1_j
+    t55 = (1.0/t54)
+    t56 = t42*t55
+    t57 = t37*t55
+    t58 = t49*t55
+    t59 = t46*t55
+    t60 = t39*t56 + t44*t57 + t47*t58 + t51*t59
+    t61 = -(t37*t42 + t46*t49)/(t54*t54)
+    t62 = t40*t56 + t52*t59 + t61
+    t63 = t45*t57 + t48*t58 + t61
+    t64 = c_i*c_j
+    t65 = 2*t4*t49
+    t66 = 2*t4
+    t67 = 2*t49
+    t68 = t51*t66 + t6*t67
+    t69 = t52*t66
+    t70 = t67*t7
+    t71 = c_i/((lam1_i*lam1_i) + (lam3_j*lam3_j))
+    t72 = (lam1_i*lam1_i)
+    t73 = (lam3_j*lam3_j)
+    t74 = t72 + t73
+    t75 = 2*c_i/(t74*t74)
+    t76 = -lam1_i*t75
+    t77 = (1.0/t74)
+    t78 = -lam3_j*t75
+    t79 = 2*t0*t42
+    t80 = 2*t42
+    t81 = 2*t0
+    t82 = t2*t80 + t44*t81
+    t83 = t3*t80
+    t84 = t45*t81
+    t85 = c_j/((lam1_j*lam1_j) + (lam3_i*lam3_i))
+    t86 = 2*lam3_i
+    t87 = (lam1_j*lam1_j)
+    t88 = (lam3_i*lam3_i)
+    t89 = t87 + t88
+    t90 = c_j/(t89*t89)
+    t91 = -t86*t90
+    t92 = -2*lam1_j*t90
+    t93 = (1.0/t89)
+    t94 = t71*(-lam1_i*t65 + 2*lam3_j*t37)
+    t95 = lam3_j*t71
+    t96 = 2*t39
+    t97 = lam1_i*t71
+    t98 = -t68*t97 + t95*t96
+    t99 = t65*t71
+    t100 = 2*t40
+    t101 = -lam1_i*t65 + 2*lam3_j*t37
+    t102 = t100*t95 + t101*t76 - t69*t97 - t99
+    t103 = t101*t77
+    t104 = 2*t37*t71
+    t105 = t101*t78 + t104 - t70*t97
+    t106 = lam3_j*t94
+    t107 = lam3_j*t98
+    t108 = lam3_j*t102
+    t109 = lam3_j*t103
+    t110 = lam3_j*t105 + t94
+    t111 = t85*(-lam1_j*t79 + 2*lam3_i*t46)
+    t112 = t85*t86
+    t113 = lam1_j*t85
+    t114 = t112*t47 - t113*t82
+    t115 = 2*t46
+    t116 = t115*t85
+    t117 = -lam1_j*t79 + 2*lam3_i*t46
+    t118 = -t113*t83 + t116 + t117*t91
+    t119 = t79*t85
+    t120 = t112*t48 - t113*t84 + t117*t92 - t119
+    t121 = t117*t93
+    t122 = lam3_i*t111
+    t123 = lam3_i*t114
+    t124 = lam3_i*t118 + t111
+    t125 = lam3_i*t120
+    t126 = lam3_i*t121
+    t127 = t22*t27 - t8
+    t128 = -t17 + t22*t28
+    t129 = t22*t3
+    t130 = t25*t27
+    t131 = t129 + t130 - t20
+    t132 = t22*t7
+    t133 = t26*t27
+    t134 = t132 + t133 - t21
+    t135 = lam3_i*t127
+    t136 = lam3_i*t128
+    t137 = lam3_i*t131 + t127
+    t138 = lam3_i*t134
+    t139 = t64*(t29 - t53)
+    t140 = t32*t64
+    t141 = t60*t64
+    t142 = t140 - t141
+    t143 = t34*t64
+    t144 = t62*t64
+    t145 = t143 - t144
+    t146 = t29 - t53
+    t147 = c_j*t146
+    t148 = t35*t64
+    t149 = t63*t64
+    t150 = t148 - t149
+    t151 = c_i*t146
+    t152 = lam1_i*t139
+    t153 = lam1_i*t142
+    t154 = lam1_i*t145 + t139
+    t155 = lam1_i*t147
+    t156 = lam1_i*t150
+    t157 = lam1_i*t151
+    t158 = -lam1_i*t106 - lam1_j*t122 + lam1_j*t152 + lam3_j*t135
+    t159 = -lam1_i*t107 - lam1_j*t123 + lam1_j*t153 + lam3_j*t136
+    t160 = -lam1_i*t108 + lam1_j*t154 - t106
+    t161 = -lam1_j*t124 + lam3_j*t137
+    t162 = -lam1_i*t109 + lam1_j*t155
+    t163 = t122 - t152
+    t164 = -lam1_j*t125 + lam1_j*t156 - t163
+    t165 = -lam1_i*t110 + lam3_j*t138 + t135
+    t166 = -lam1_j*t126 + lam1_j*t157
+    t167 = (lam3_j*lam3_j*lam3_j)
+    t168 = 3*t73
+    t169 = (lam3_i*lam3_i*lam3_i)
+    t170 = 3*t88
+    t171 = t127*t169
+    t172 = t128*t169
+    t173 = t127*t170 + t131*t169
+    t174 = t134*t169
+    t175 = (lam1_j*lam1_j*lam1_j)
+    t176 = 3*t87
+    t177 = (lam1_i*lam1_i*lam1_i)
+    t178 = 3*t72
+    t179 = t139*t177
+    t180 = t142*t177
+    t181 = t139*t178 + t145*t177
+    t182 = t147*t177
+    t183 = t150*t177
+    t184 = t151*t177
+    t185 = t167*t94
+    t186 = t167*t98
+    t187 = t102*t167
+    t188 = t103*t167
+    t189 = t105*t167 + t168*t94
+    t190 = t111*t169
+    t191 = t114*t169
+    t192 = t111*t170 + t118*t169
+    t193 = t120*t169
+    t194 = t121*t169
+    t195 = radius*rho
+    t196 = area*t195
+    t197 = t196*t95
+    t198 = lam3_i*t196*t85
+    t199 = t196*t97
+    t200 = 2*t113*t196
+    t201 = t29 + t53
+    t202 = lam3_j*t65 + 2*t50
+    t203 = lam1_j*t115 + lam3_i*t79
+    t204 = t158 + t201*t64 + t202*t71 + t203*t85 + t22*t27 + t8
+    t205 = area*t204
+    t206 = t196*t202
+    t207 = t196*t203
+    t208 = t196*t201
+    t209 = (1.0/(radius*radius*radius))
+    t210 = E*inertia
+    t211 = t209*t210
+    t212 = t177*t211
+    t213 = t175*t211
+    t214 = t167*t211
+    t215 = t211*(lam3_j + t167)
+    t216 = t211*(-lam1_j + t175)
+    t217 = t211*(-lam1_i + t177)
+    t218 = -lam1_i*t185 - lam1_j*t179 - lam1_j*t190 + lam3_j*t171 + t106*t177 + t122*t175 + t135*t167 - t152*t175 + t158 + t167*t171 + t175*t179 + t175*t190 + t177*t185
+    t219 = t209*t218
+    t220 = t179 + t190
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t64
+    M[...] = area*radius*rho*(t158 + t22*t27 + t64*(t29 + t53) + t71*(2*lam1_i*t37 + lam3_j*t65) + t8 + t85*(2*lam1_j*t46 + lam3_i*t79))
 
     K = numpy.empty(shape + ())
-    K[...] = E*t83
+    K[...] = E*inertia*(-lam1_i*t185 - lam1_j*t179 - lam1_j*t190 + lam3_j*t171 + t106*t177 + t122*t175 + t135*t167 - t152*t175 + t158 + t167*t171 + t175*t179 + t175*t190 + t177*t185)/(radius*radius*radius)
 
     A = numpy.empty(shape + ())
-    A[...] = -t61
+    A[...] = -t158
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t109*(t10*t88 + t107 + t49*(-lam3_j*t32*t5 + t27*t33 + t28*t93) + t53*(-lam3_i*t3*t42 + t37*t43 + t38*t94) + t57*(t90 + t92) + t96)
+    dM__half_arc[...] = t140*t196 + t141*t196 + t159*t196 + t17*t196 + t196*t22*t28 + t197*t68 + t198*t82 + t199*t96 + t200*t47
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t64
+    dM__radius[...] = rho*t205
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t63
+    dM__rho[...] = radius*t205
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t108*t62
+    dM__area[...] = t195*t204
 
     dM__E = numpy.empty(shape + ())
     dM__E[...] = 0.0
@@ -10492,28 +10515,28 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__paper(
     dM__inertia[...] = 0.0
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t109*(-lam1_i*t117 + t114*t57 + t123 + t49*(t17*t33 + t31 - t4*t97))
+    dM__lam1_i[...] = t100*t199 + t104*t196 + t143*t196 + t144*t196 + t160*t196 + t197*t69 + t206*t76
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t109*(-lam3_i*t128 + t124 - t126 + t132 + t137 + t53*(t2*t94 + t44))
+    dM__lam3_i[...] = t119*t196 + t129*t196 + t130*t196 + t161*t196 + t196*t20 + t198*t83 + t207*t91
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t109*(t140 + t26 + t36)
+    dM__c_i[...] = c_j*t208 + t162*t196 + t206*t77
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t109*(-lam1_j*t128 - t121*t57 + t144 + t53*(-t100*t2 + t19*t43 + t41))
+    dM__lam1_j[...] = t116*t196 + t148*t196 + t149*t196 + t164*t196 + t198*t84 + t200*t48 + t207*t92
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t109*(c_i*t30*(t34 + t4*t93) + half_arc*t10*t86 - lam3_j*t117 - t129 - t145 + t147 - t149 + t151 + t67 - t79)
+    dM__lam3_j[...] = t132*t196 + t133*t196 + t165*t196 + t196*t21 + t196*t99 + t197*t70 + t206*t78
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t109*(c_i*t25 + t153 + t46)
+    dM__c_j[...] = c_i*t208 + t166*t196 + t207*t93
 
     dK__half_arc = numpy.empty(shape + ())
-    dK__half_arc[...] = t165*(-lam1_i*t156 + lam3_i*t154 + lam3_i*t160 + lam3_j*t158 - t103*t161 + t105*t155 + t107 + t154*t68 + t156*t70 - t157*t162 + t158*t66 - t159*t163 + t160*t68)
+    dK__half_arc[...] = t107*t212 + t123*t213 + t136*t214 - t153*t213 + t159*t211 + t172*t215 + t180*t216 + t186*t217 + t191*t216
 
     dK__radius = numpy.empty(shape + ())
-    dK__radius[...] = -3*t164*t81/(radius*radius*radius*radius)
+    dK__radius[...] = -3*t210*t218/(radius*radius*radius*radius)
 
     dK__rho = numpy.empty(shape + ())
     dK__rho[...] = 0.0
@@ -10522,31 +10545,31 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__paper(
     dK__area[...] = 0.0
 
     dK__E = numpy.empty(shape + ())
-    dK__E[...] = t83
+    dK__E[...] = inertia*t219
 
     dK__inertia = numpy.empty(shape + ())
-    dK__inertia[...] = E*t82
+    dK__inertia[...] = E*t219
 
     dK__lam1_i = numpy.empty(shape + ())
-    dK__lam1_i[...] = t165*(-lam1_i*t167 + lam3_j*t169 - t119*t171 + t123 - t161*t166 - t162*t168 + t167*t70 + t169*t66 - t170*t60 + t170*t73 + t170*t74 + t170*t75 - t171*t172 + t172*t27 - t73 - t75)
+    dK__lam1_i[...] = t108*t212 - t154*t213 + t160*t211 + t178*t211*(t106 + t185) + t181*t216 - t185*t211 + t187*t217
 
     dK__lam3_i = numpy.empty(shape + ())
-    dK__lam3_i[...] = t165*(lam1_j*t177 + lam3_i*t173 + lam3_i*t176 - t134*t71 + t136*t155 + t137 - t163*t175 + t173*t68 + t174*t56 + t174*t69 + t174*t77 - t174*t80 + t176*t68 - t177*t71 + t69 + t77)
+    dK__lam3_i[...] = t124*t213 + t137*t214 + t161*t211 + t173*t215 + t192*t216
 
     dK__c_i = numpy.empty(shape + ())
-    dK__c_i[...] = t165*(-c_j*t181 + lam3_j*t180 - t138*t162 + t140 + t178*t179 - t178*t59 + t180*t66)
+    dK__c_i[...] = t109*t212 - t155*t213 + t162*t211 + t182*t216 + t188*t217
 
     dK__lam1_j = numpy.empty(shape + ())
-    dK__lam1_j[...] = t165*(-lam1_i*t185 + lam3_i*t187 - t141*t189 + t144 - t161*t184 - t163*t186 + t182*t188 - t182 + t183*t188 - t183 + t185*t70 + t187*t68 + t188*t76 - t188*t78 - t189*t190 + t190*t37)
+    dK__lam1_j[...] = t125*t213 - t156*t213 + t164*t211 + t176*t211*(t163 + t220) + t183*t216 + t193*t216 - t211*t220
 
     dK__lam3_j = numpy.empty(shape + ())
-    dK__lam3_j[...] = t165*(lam3_i*t192 + lam3_j*t196 + t146*t155 + t150*t199 - t162*t195 + t191*t193 + t191 + t192*t68 + t193*t194 + t193*t67 - t193*t79 + t194 + t196*t66 - t198*t199 - t198*t28 + t200)
+    dK__lam3_j[...] = t110*t212 + t138*t214 + t165*t211 + t168*t211*(t135 + t171) + t171*t211 + t174*t215 + t189*t217
 
     dK__c_j = numpy.empty(shape + ())
-    dK__c_j[...] = t165*(-c_i*t181 + lam3_i*t201 - t152*t163 + t153 + t179*t197 - t197*t59 + t201*t68)
+    dK__c_j[...] = t126*t213 - t157*t213 + t166*t211 + t184*t216 + t194*t216
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t107
+    dA__half_arc[...] = -t159
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -10564,22 +10587,22 @@ def _derivatives_arc_flexural_symmetric__flexural_symmetric__paper(
     dA__inertia[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t123
+    dA__lam1_i[...] = -t160
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = -t137
+    dA__lam3_i[...] = -t161
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t140
+    dA__c_i[...] = -t162
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t144
+    dA__lam1_j[...] = -t164
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = -t200
+    dA__lam3_j[...] = -t165
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t153
+    dA__c_j[...] = -t166
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -10690,7 +10713,7 @@ def derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 426 after common-subexpression elimination (3231 as derived).
+    Operations per point: 385 after common-subexpression elimination (905 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper, arrays, shape)
@@ -10708,148 +10731,156 @@ def _derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(
     c_j,
     shape,
 ):
-    t0 = (lam1_j*lam1_j)
-    t1 = (lam3_i*lam3_i)
-    t2 = t0 + t1
-    t3 = (1.0/t2)
-    t4 = half_arc*lam1_j
-    t5 = numpy.sin(t4)
-    t6 = 2*t5
-    t7 = lam1_j*t6
-    t8 = half_arc*lam3_i
-    t9 = numpy.tanh(t8)
-    t10 = numpy.cos(t4)
-    t11 = 2*t10
-    t12 = t11*t9
-    t13 = lam3_i*t12 + t7
-    t14 = t13*t3
-    t15 = c_j*t14
-    t16 = lam1_j*t15
-    t17 = (lam1_i*lam1_i)
-    t18 = (lam3_j*lam3_j)
-    t19 = t17 + t18
-    t20 = (1.0/t19)
-    t21 = half_arc*lam1_i
-    t22 = numpy.cos(t21)
-    t23 = 2*t22
-    t24 = half_arc*lam3_j
-    t25 = numpy.tanh(t24)
-    t26 = (1.0/t25)
-    t27 = numpy.sin(t21)
-    t28 = 2*t27
-    t29 = t26*t28
-    t30 = lam1_i*t29 + lam3_j*t23
-    t31 = t20*t30
-    t32 = lam3_j*t31
-    t33 = c_i*t32
-    t34 = (1.0/radius)
-    t35 = offset*t34
-    t36 = t16*t35
-    t37 = t33*t35
-    t38 = half_arc*(lam1_i - lam1_j)
-    t39 = sinc(t38)
-    t40 = lam1_i + lam1_j
-    t41 = (1.0/t40)
-    t42 = t10*t27 + t22*t5
-    t43 = half_arc*t39 + t41*t42
-    t44 = c_j*t43
-    t45 = lam1_j*t44
-    t46 = c_i*t45
-    t47 = t35*t46
-    t48 = lam3_i + lam3_j
-    t49 = (1.0/t48)
-    t50 = t26*t9
-    t51 = t50 + 1
-    t52 = -t25*t9 + 1
-    t53 = half_arc*(lam3_i - lam3_j)
-    t54 = tanhc(t53)
-    t55 = t26*t54
-    t56 = t52*t55
-    t57 = half_arc*t56 + t49*t51
-    t58 = lam3_j*t57
-    t59 = t34*t58
-    t60 = offset*t59
-    t61 = 1 - (t9*t9)
-    t62 = t11*t61
-    t63 = c_j*lam1_j
-    t64 = t3*t63
-    t65 = t64*(-lam3_i*t7*t9 + t0*t11 + t1*t62)
-    t66 = t35*t65
-    t67 = lam1_i*lam3_j
-    t68 = t28*t67
-    t69 = (t25*t25)
-    t70 = 1 - t69
-    t71 = (1.0/t69)
-    t72 = t70*t71
-    t73 = c_i*lam3_j*t20
-    t74 = t73*(2*t17*t22*t26 - t68*t72 - t68)
-    t75 = t35*t74
-    t76 = dsinc(t38)
-    t77 = t27*t5
-    t78 = c_i*lam1_j
-    t79 = c_j*t78
-    t80 = t79*(t38*t76 + t39 + t41*(lam1_i*t10*t22 - lam1_i*t77 + lam1_j*t10*t22 - lam1_j*t77))
-    t81 = t35*t80
-    t82 = t26*t52*dtanhc(t53)
-    t83 = t52*t71
-    t84 = lam3_i*t61
-    t85 = t70*t9
-    t86 = lam3_j*t85
-    t87 = lam3_j*(half_arc*t55*(-t25*t84 - t86) - t24*t54*t70*t83 + t49*(t26*t84 - t71*t86) + t53*t82 + t56)
-    t88 = t35*t87
-    t89 = (1.0/(radius*radius))
-    t90 = offset*t89
-    t91 = t16*t90
-    t92 = t58*t90
-    t93 = t16*t34
-    t94 = t33*t34
-    t95 = t34*t46
-    t96 = (1.0/(t19*t19))
-    t97 = 2*c_i*t30*t96
-    t98 = t67*t97
-    t99 = 2*lam1_i
-    t100 = t21*t23*t26 - t24*t28 + t29
-    t101 = (half_arc*half_arc)
-    t102 = t101*t76
-    t103 = t42/(t40*t40)
-    t104 = half_arc*t10*t22 - half_arc*t77
-    t105 = t102 - t103 + t104*t41
-    t106 = 2*t13/(t2*t2)
-    t107 = t106*t63
-    t108 = lam3_i*t107
-    t109 = 2*lam3_i
-    t110 = t64*(t12 + t62*t8)
-    t111 = t110*t35
-    t112 = t51/(t48*t48)
-    t113 = t101*t54
-    t114 = t101*t82
-    t115 = lam3_j*(half_arc*t26*t49*t61 - t112 - t113*t61 + t114)
-    t116 = t115*t35
-    t117 = t32*t35
-    t118 = t35*t45
-    t119 = c_j*t0*t106
-    t120 = t15*t35
-    t121 = t119*t35
-    t122 = c_i*t44
-    t123 = t64*(t11*t4 - t6*t8*t9 + t6)
-    t124 = t122*t35
-    t125 = t123*t35
-    t126 = t79*(-t102 - t103 + t104*t41)
-    t127 = t126*t35
-    t128 = t113*t70
-    t129 = lam3_j*(-half_arc*t49*t71*t85 - t112 - t114 - t128*t50 - t128*t83)
-    t130 = c_i*t31
-    t131 = t35*t57
-    t132 = t73*(-t21*t28*t72 + 2*t22)
-    t133 = t129*t35
-    t134 = t18*t97
-    t135 = t130*t35
-    t136 = t132*t35
-    t137 = t134*t35
-    t138 = lam1_j*t14
-    t139 = t138*t35
-    t140 = t43*t78
-    t141 = t140*t35
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = half_arc*lam1_j
+    t4 = numpy.sin(t3)
+    t5 = numpy.cos(t3)
+    t6 = lam1_j*t5
+    t7 = half_arc*t5
+    t8 = numpy.cos(t3)
+    t9 = lam1_j*t4
+    t10 = -t9
+    t11 = -half_arc*t4
+    t12 = numpy.tanh(half_arc*lam3_i)
+    t13 = 1 - (t12*t12)
+    t14 = lam3_i*t13
+    t15 = half_arc*t13
+    t16 = c_j*lam1_j
+    t17 = t16*(2*lam1_j*t4 + 2*lam3_i*t12*t8)/((lam1_j*lam1_j) + t0)
+    t18 = (lam1_j*lam1_j) + t0
+    t19 = (1.0/t18)
+    t20 = t16*t19
+    t21 = 2*t20
+    t22 = lam1_j*t21
+    t23 = t1*t20
+    t24 = t12*t23
+    t25 = t23*t8
+    t26 = t10*t24 + t14*t25 + t22*t6
+    t27 = t12*t8
+    t28 = t1*t27 + 2*t9
+    t29 = t16*t28/(t18*t18)
+    t30 = t15*t25 - t2*t29 + t21*t27
+    t31 = t19*t28
+    t32 = c_j*t31 - 2*lam1_j*t29 + t11*t24 + t21*t4 + t22*t7
+    t33 = lam1_j*t31
+    t34 = (lam1_i*lam1_i)
+    t35 = 2*lam1_i
+    t36 = t35
+    t37 = half_arc*lam1_i
+    t38 = numpy.cos(t37)
+    t39 = numpy.sin(t37)
+    t40 = -lam1_i*t39
+    t41 = -half_arc*t39
+    t42 = numpy.sin(t37)
+    t43 = lam1_i*t38
+    t44 = half_arc*t38
+    t45 = numpy.tanh(half_arc*lam3_j)
+    t46 = (t45*t45)
+    t47 = 1 - t46
+    t48 = lam3_j*t47
+    t49 = half_arc*t47
+    t50 = (1.0/t45)
+    t51 = (1.0/t46)
+    t52 = -t48*t51
+    t53 = -t49*t51
+    t54 = c_i*lam3_j*(2*lam1_i*t42*t50 + 2*lam3_j*t38)/((lam3_j*lam3_j) + t34)
+    t55 = (lam3_j*lam3_j)
+    t56 = t34 + t55
+    t57 = (1.0/t56)
+    t58 = c_i*t57
+    t59 = 2*t55
+    t60 = t58*t59
+    t61 = lam3_j*t35*t58
+    t62 = t50*t61
+    t63 = t42*t61
+    t64 = t40*t60 + t43*t62 + t52*t63
+    t65 = 2*lam3_j
+    t66 = t42*t50
+    t67 = t38*t65
+    t68 = t35*t66 + t67
+    t69 = c_i*t68/(t56*t56)
+    t70 = -lam3_j*t36*t69 + t41*t60 + t44*t62 + t58*t65*t66
+    t71 = t57*t68
+    t72 = lam3_j*t71
+    t73 = c_i*t71 + t53*t63 + t58*t67 - t59*t69
+    t74 = offset/radius
+    t75 = -offset/(radius*radius)
+    t76 = (1.0/radius)
+    t77 = t17*t74
+    t78 = t26*t74
+    t79 = t17*t75
+    t80 = t17*t76
+    t81 = t30*t74
+    t82 = t32*t74
+    t83 = t33*t74
+    t84 = t54*t74
+    t85 = t64*t74
+    t86 = t54*t75
+    t87 = t54*t76
+    t88 = t70*t74
+    t89 = t72*t74
+    t90 = t73*t74
+    t91 = c_i*t16*(half_arc*sinc(half_arc*(lam1_i - lam1_j)) + (t38*t4 + t42*t8)/(lam1_i + lam1_j))
+    t92 = c_i*t16
+    t93 = lam1_i + lam1_j
+    t94 = (1.0/t93)
+    t95 = t92*t94
+    t96 = t38*t95
+    t97 = t4*t95
+    t98 = t8*t95
+    t99 = t42*t95
+    t100 = half_arc*(lam1_i - lam1_j)
+    t101 = sinc(t100)
+    t102 = dsinc(t100)
+    t103 = t10*t99 + t40*t97 + t43*t98 + t6*t96 + t92*(t100*t102 + t101)
+    t104 = (half_arc*half_arc)
+    t105 = t102*t104
+    t106 = t38*t4 + t42*t8
+    t107 = t106/(t93*t93)
+    t108 = t41*t97 + t44*t98 + t92*(t105 - t107)
+    t109 = half_arc*t101 + t106*t94
+    t110 = t109*t16
+    t111 = c_i*t109
+    t112 = c_j*t111 + t11*t99 + t7*t96 + t92*(-t105 - t107)
+    t113 = lam1_j*t111
+    t114 = t74*t91
+    t115 = t103*t74
+    t116 = t75*t91
+    t117 = t76*t91
+    t118 = t108*t74
+    t119 = t110*t74
+    t120 = t112*t74
+    t121 = t113*t74
+    t122 = lam3_j*(half_arc*t50*(-t12*t45 + 1)*tanhc(half_arc*(lam3_i - lam3_j)) + (t12*t50 + 1)/(lam3_i + lam3_j))
+    t123 = half_arc*(lam3_i - lam3_j)
+    t124 = t12*t50
+    t125 = tanhc(t123)
+    t126 = half_arc*t125
+    t127 = lam3_j*t124*t126
+    t128 = lam3_i + lam3_j
+    t129 = (1.0/t128)
+    t130 = lam3_j*(-t126*t45*t50 + t129*t50)
+    t131 = -t12*t45 + 1
+    t132 = t125*t131
+    t133 = lam3_j*(half_arc*t132 + t12*t129)
+    t134 = t132*t50
+    t135 = t131*t50*dtanhc(t123)
+    t136 = lam3_j*(t123*t135 + t134) - t127*t48 + t130*t14 + t133*t52
+    t137 = t124 + 1
+    t138 = t137/(t128*t128)
+    t139 = t104*t135
+    t140 = lam3_j*(-t138 + t139) + t130*t15
+    t141 = half_arc*t134 + lam3_j*(-t138 - t139) - t127*t49 + t129*t137 + t133*t53
+    t142 = t122*t74
+    t143 = t136*t74
+    t144 = t122*t75
+    t145 = t122*t76
+    t146 = t140*t74
+    t147 = t141*t74
+    t148 = t0 + 1
+    t149 = 1 - t34
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -10861,7 +10892,7 @@ def _derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = t1*t36 + t1*t60 + t16 - t17*t37 - t17*t47 + t33 + t36 + t37 + t46 + t47 + t58 + t60
+    B[...] = t0*t142 + t0*t77 - t114*t34 + t114 + t122 + t142 + t17 - t34*t84 + t54 + t77 + t84 + t91
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -10945,31 +10976,31 @@ def _derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t1*t66 + t1*t88 - t17*t75 - t17*t81 + t65 + t66 + t74 + t75 + t80 + t81 + t87 + t88
+    dB__half_arc[...] = t103 + t115*t149 + t136 + t143*t148 + t148*t78 + t149*t85 + t26 + t64
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = c_i*c_j*lam1_j*offset*t17*t43*t89 + c_i*lam3_j*offset*t17*t20*t30*t89 - t1*t91 - t1*t92 - t33*t90 - t46*t90 - t91 - t92
+    dB__radius[...] = t116*t149 + t144*t148 + t148*t79 + t149*t86
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t1*t59 + t1*t93 - t17*t94 - t17*t95 + t59 + t93 + t94 + t95
+    dB__offset[...] = t117*t149 + t145*t148 + t148*t80 + t149*t87
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = c_i*c_j*lam1_j*offset*t105*t34 + c_i*c_j*lam1_j*t105 + 2*c_i*(lam1_i*lam1_i*lam1_i)*lam3_j*offset*t30*t34*t96 + c_i*lam3_j*offset*t100*t20*t34 + c_i*lam3_j*t100*t20 - t100*t17*t35*t73 - t105*t17*t35*t79 - t35*t98 - t37*t99 - t47*t99 - t98
+    dB__lam1_i[...] = t108 + t118*t149 + t149*t88 + t36*(-t114 - t84) + t70
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = -(lam3_i*lam3_i*lam3_i)*t107*t35 + t1*t111 + t1*t116 - t108*t35 - t108 + t109*t36 + t109*t60 + t110 + t111 + t115 + t116
+    dB__lam3_i[...] = t140 + t146*t148 + t148*t81 + t2*(t142 + t77) + t30
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -t117*t17 + t117 - t118*t17 + t118 + t32 + t45
+    dB__c_i[...] = t110 + t119*t149 + t149*t89 + t72
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t1*t120 - t1*t121 + t1*t125 - t119 + t120 - t121 + t122 + t123 - t124*t17 + t124 + t125 + t126 - t127*t17 + t127 + t15
+    dB__lam1_j[...] = t112 + t120*t149 + t148*t82 + t32
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = t1*t131 + t1*t133 + t129 + t130 + t131 + t132 + t133 - t134 - t135*t17 + t135 - t136*t17 + t136 + t137*t17 - t137 + t57
+    dB__lam3_j[...] = t141 + t147*t148 + t149*t90 + t73
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t1*t139 + t138 + t139 + t140 - t141*t17 + t141
+    dB__c_j[...] = t113 + t121*t149 + t148*t83 + t33
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -11025,7 +11056,7 @@ def derivatives_arc_flexural_symmetric__rigid_x__paper(
         dB__lam3_i  d B/d lam3_i, per 1/rad
         dB__c_i  d B/d c_i, per unit
 
-    Operations per point: 150 after common-subexpression elimination (755 as derived).
+    Operations per point: 155 after common-subexpression elimination (281 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__rigid_x__paper, arrays, shape)
@@ -11041,49 +11072,54 @@ def _derivatives_arc_flexural_symmetric__rigid_x__paper(
     shape,
 ):
     t0 = (lam3_i*lam3_i)
-    t1 = t0 + 1
-    t2 = (1.0/t1)
+    t1 = 2*lam3_i
+    t2 = t1
     t3 = numpy.sin(half_arc)
-    t4 = 2*t3
-    t5 = half_arc*lam3_i
-    t6 = numpy.tanh(t5)
-    t7 = numpy.cos(half_arc)
-    t8 = 2*t7
-    t9 = t6*t8
-    t10 = lam3_i*t9 + t4
-    t11 = t10*t2
-    t12 = (1.0/radius)
-    t13 = t11*t12
-    t14 = offset*t13
-    t15 = half_arc*(lam1_i - 1)
-    t16 = sinc(t15)
-    t17 = lam1_i + 1
-    t18 = (1.0/t17)
-    t19 = half_arc*lam1_i
-    t20 = numpy.cos(t19)
-    t21 = numpy.sin(t19)
-    t22 = t20*t3 + t21*t7
-    t23 = half_arc*t16 + t18*t22
-    t24 = c_i*t23
-    t25 = t12*t24
-    t26 = offset*t25
-    t27 = (lam1_i*lam1_i)
-    t28 = t8*(1 - (t6*t6))
-    t29 = t2*(-lam3_i*t4*t6 + t0*t28 + t8)
-    t30 = offset*t12
-    t31 = t29*t30
-    t32 = dsinc(t15)
-    t33 = t21*t3
-    t34 = t15*t32 + t16 + t18*(lam1_i*t20*t7 - lam1_i*t33 + t20*t7 - t33)
-    t35 = c_i*t34
-    t36 = offset/(radius*radius)
-    t37 = t11*t36
-    t38 = t24*t36
-    t39 = c_i*((half_arc*half_arc)*t32 + t18*(half_arc*t20*t7 - half_arc*t33) - t22/(t17*t17))
-    t40 = t30*t39
-    t41 = (1.0/(t1*t1))
-    t42 = t2*(t28*t5 + t9)
-    t43 = t30*t42
+    t4 = numpy.cos(half_arc)
+    t5 = numpy.cos(half_arc)
+    t6 = -t3
+    t7 = (2*lam3_i*t5*numpy.tanh(half_arc*lam3_i) + 2*t3)/(t0 + 1)
+    t8 = t0 + 1
+    t9 = (1.0/t8)
+    t10 = 2*t9
+    t11 = numpy.tanh(half_arc*lam3_i)
+    t12 = t5*(1 - (t11*t11))
+    t13 = t0*t10*t12 + t1*t11*t6*t9 + t10*t4
+    t14 = t11*t5
+    t15 = -t2*(t1*t14 + 2*t3)/(t8*t8) + t9*(half_arc*t1*t12 + 2*t14)
+    t16 = (1.0/radius)
+    t17 = -1/(radius*radius)
+    t18 = offset*t16
+    t19 = offset*t17
+    t20 = t19
+    t21 = t18*t7
+    t22 = t13*t18
+    t23 = t20*t7
+    t24 = t16*t7
+    t25 = t15*t18
+    t26 = half_arc*lam1_i
+    t27 = half_arc*sinc(half_arc*(lam1_i - 1)) + (t3*numpy.cos(t26) + t5*numpy.sin(t26))/(lam1_i + 1)
+    t28 = half_arc*(lam1_i - 1)
+    t29 = numpy.cos(t26)
+    t30 = lam1_i + 1
+    t31 = (1.0/t30)
+    t32 = numpy.sin(t26)
+    t33 = dsinc(t28)
+    t34 = t31*(t29*t5 - t3*t32)
+    t35 = lam1_i*t34 + t28*t33 + t29*t31*t4 + t31*t32*t6 + sinc(t28)
+    t36 = (half_arc*half_arc)*t33 + half_arc*t34 - (t29*t3 + t32*t5)/(t30*t30)
+    t37 = c_i*t27
+    t38 = c_i*t35
+    t39 = t38
+    t40 = c_i*t36
+    t41 = t40
+    t42 = -t18 - 1
+    t43 = -t8
+    t44 = (lam1_i*lam1_i)
+    t45 = t16*t44
+    t46 = offset*t45
+    t47 = c_i*t27
+    t48 = t27*t45
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -11095,7 +11131,7 @@ def _derivatives_arc_flexural_symmetric__rigid_x__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = c_i*offset*t12*t23*t27 - t0*t14 - t11 - t14 - t24 - t26
+    B[...] = c_i*(lam1_i*lam1_i)*offset*t16*t27 - t0*t21 - t18*t37 - t21 - t37 - t7
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -11152,22 +11188,22 @@ def _derivatives_arc_flexural_symmetric__rigid_x__paper(
     dA__c_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = c_i*offset*t12*t27*t34 - t0*t31 - t29 - t30*t35 - t31 - t35
+    dB__half_arc[...] = -t13 + t22*t43 + t38*t46 + t39*t42
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t0*t37 - t27*t38 + t37 + t38
+    dB__radius[...] = t19*t44*t47 - t20*t37 + t23*t43
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = c_i*t12*t23*t27 - t0*t13 - t13 - t25
+    dB__offset[...] = c_i*t48 - t16*t37 + t24*t43
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = 2*lam1_i*t26 + t27*t40 - t39 - t40
+    dB__lam1_i[...] = 2*lam1_i*offset*t16*t47 + t40*t46 + t41*t42
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = 2*(lam3_i*lam3_i*lam3_i)*offset*t10*t12*t41 + 2*lam3_i*offset*t10*t12*t41 + 2*lam3_i*t10*t41 - 2*lam3_i*t14 - t0*t43 - t42 - t43
+    dB__lam3_i[...] = -t15 - t2*t21 + t25*t43
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = offset*t12*t23*t27 - t23*t30 - t23
+    dB__c_i[...] = offset*t48 + t27*t42
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i
 
 
@@ -11229,7 +11265,7 @@ def derivatives_arc_flexural_symmetric__rigid_y__paper(
         dB__lam3_i  d B/d lam3_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 124 after common-subexpression elimination (798 as derived).
+    Operations per point: 164 after common-subexpression elimination (309 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__rigid_y__paper, arrays, shape)
@@ -11245,89 +11281,88 @@ def _derivatives_arc_flexural_symmetric__rigid_y__paper(
     c_i,
     shape,
 ):
-    t0 = half_arc*(lam1_i - 1)
-    t1 = sinc(t0)
-    t2 = half_arc*t1
-    t3 = lam1_i + 1
-    t4 = (1.0/t3)
+    t0 = half_arc*sinc(half_arc*(lam1_i - 1))
+    t1 = half_arc*(lam1_i - 1)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)*t2
     t5 = numpy.sin(half_arc)
-    t6 = half_arc*lam1_i
-    t7 = numpy.cos(t6)
+    t6 = numpy.cos(half_arc)
+    t7 = half_arc*lam1_i
     t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = t5*t7 + t8*t9
-    t11 = t10*t4
-    t12 = t11 + t2
-    t13 = (lam3_i*lam3_i)
-    t14 = t13 + 1
-    t15 = (1.0/t14)
-    t16 = 2*t5
-    t17 = half_arc*lam3_i
-    t18 = numpy.tanh(t17)
-    t19 = 2*t8
-    t20 = t18*t19
-    t21 = lam3_i*t20 + t16
-    t22 = lam3_i*t16
-    t23 = -t20 + t22
-    t24 = t15*t23
-    t25 = -t11 + t2
-    t26 = c_i*t25
-    t27 = lam1_i*t26 - lam3_i*t24
-    t28 = c_i*t12 + t15*t21 + t27
-    t29 = area*t28
-    t30 = rho*t29
-    t31 = t5*t9
-    t32 = t4*(-lam1_i*t31 + lam1_i*t7*t8 - t31 + t7*t8)
-    t33 = dsinc(t0)
-    t34 = t0*t33 + t1
-    t35 = 1 - (t18*t18)
-    t36 = t19*t35
-    t37 = lam3_i*t19
-    t38 = lam3_i*t15
-    t39 = c_i*lam1_i
-    t40 = -t38*(t16*t18 - t35*t37 + t37) + t39*(-t32 + t34)
-    t41 = radius*rho
-    t42 = area*t41
-    t43 = (half_arc*half_arc)*t33
-    t44 = t10/(t3*t3)
-    t45 = t4*(-half_arc*t31 + half_arc*t7*t8)
-    t46 = t26 + t39*(t43 + t44 - t45)
-    t47 = 2/(t14*t14)
-    t48 = -t13*t23*t47 + t24 + t38*(-half_arc*t36 + 2*t5)
-    t49 = lam1_i*t25
+    t9 = -t5
+    t10 = (t5*numpy.cos(t7) + t8*numpy.sin(t7))/(lam1_i + 1)
+    t11 = numpy.cos(t7)
+    t12 = lam1_i + 1
+    t13 = (1.0/t12)
+    t14 = numpy.sin(t7)
+    t15 = t13*(t11*t8 - t14*t5)
+    t16 = lam1_i*t15 + t11*t13*t6 + t13*t14*t9
+    t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12)
+    t18 = (1.0/((lam3_i*lam3_i) + 1))
+    t19 = (lam3_i*lam3_i)
+    t20 = 2*lam3_i
+    t21 = t19 + 1
+    t22 = -t20/(t21*t21)
+    t23 = 2*t5
+    t24 = 2*t6
+    t25 = 2*t8*numpy.tanh(half_arc*lam3_i)
+    t26 = numpy.tanh(half_arc*lam3_i)
+    t27 = t8*(1 - (t26*t26))
+    t28 = t20*t27 + 2*t26*t9
+    t29 = 2*half_arc*t27
+    t30 = c_i*lam1_i*(t0 - t10) - lam3_i*t18*(lam3_i*t23 - t25)
+    t31 = c_i*lam1_i
+    t32 = lam3_i*t18
+    t33 = t28*t32
+    t34 = t18*t24
+    t35 = -t16*t31 - t19*t34 + t3*t31 + t33
+    t36 = t0 - t10
+    t37 = c_i*t36 - t17*t31 + t31*t4
+    t38 = lam3_i*t23
+    t39 = -t25 + t38
+    t40 = lam3_i*t18*t29 - lam3_i*t22*t39 - t18*t38 - t18*t39
+    t41 = lam1_i*t36
+    t42 = radius*rho
+    t43 = area*t42
+    t44 = c_i*t43
+    t45 = t0 + t10
+    t46 = lam3_i*t25 + t23
+    t47 = c_i*t45 + t18*t46 + t30
+    t48 = area*t47
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t30
+    M[...] = area*radius*rho*(c_i*(t0 + t10) + t18*(lam3_i*t25 + t23) + t30)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -t27
+    A[...] = -t30
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t42*(c_i*(t32 + t34) + t15*(t13*t36 - t18*t22 + t19) + t40)
+    dM__half_arc[...] = t16*t44 + t3*t44 + t33*t43 + t34*t43 + t35*t43
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t30
+    dM__radius[...] = rho*t48
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t29
+    dM__rho[...] = radius*t48
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t28*t41
+    dM__area[...] = t42*t47
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t42*(c_i*(t43 - t44 + t45) + t46)
+    dM__lam1_i[...] = t17*t44 + t37*t43 + t4*t44
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t42*(-lam3_i*t21*t47 + t15*(t17*t36 + t20) - t48)
+    dM__lam3_i[...] = t18*t25*t43 + t22*t43*t46 + t29*t32*t43 + t40*t43
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t42*(t12 + t49)
+    dM__c_i[...] = t41*t43 + t43*t45
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -11351,7 +11386,7 @@ def _derivatives_arc_flexural_symmetric__rigid_y__paper(
     dK__c_i[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t40
+    dA__half_arc[...] = -t35
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -11363,13 +11398,13 @@ def _derivatives_arc_flexural_symmetric__rigid_y__paper(
     dA__area[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t46
+    dA__lam1_i[...] = -t37
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = t48
+    dA__lam3_i[...] = -t40
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t49
+    dA__c_i[...] = -t41
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -11453,7 +11488,7 @@ def derivatives_arc_flexural_symmetric__rigid_rotation__paper(
         dB__lam3_i  d B/d lam3_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 51 after common-subexpression elimination (130 as derived).
+    Operations per point: 60 after common-subexpression elimination (116 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__rigid_rotation__paper, arrays, shape)
@@ -11470,25 +11505,24 @@ def _derivatives_arc_flexural_symmetric__rigid_rotation__paper(
     shape,
 ):
     t0 = 2*radius
-    t1 = (1.0/lam3_i)
-    t2 = numpy.tanh(half_arc*lam3_i)
-    t3 = t1*t2
-    t4 = c_i*t0
-    t5 = (1.0/lam1_i)
-    t6 = half_arc*lam1_i
-    t7 = numpy.sin(t6)
-    t8 = t5*t7
-    t9 = t0*t3 + t4*t8
-    t10 = area*t9
-    t11 = rho*t10
-    t12 = t4*numpy.cos(t6)
-    t13 = t0*(1 - (t2*t2))
-    t14 = radius*rho
+    t1 = 2
+    t2 = half_arc*lam1_i
+    t3 = c_i*t0
+    t4 = t3*numpy.cos(t2)
+    t5 = numpy.tanh(half_arc*lam3_i)
+    t6 = t0*(1 - (t5*t5))
+    t7 = radius*rho
+    t8 = area*t7
+    t9 = (1.0/lam3_i)
+    t10 = t5*t9
+    t11 = (1.0/lam1_i)
+    t12 = numpy.sin(t2)
+    t13 = t11*t12
+    t14 = t0*t10 + t13*t3
     t15 = area*t14
-    t16 = 2*t8
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t11
+    M[...] = area*radius*rho*(c_i*t0*numpy.sin(half_arc*lam1_i)/lam1_i + t0*numpy.tanh(half_arc*lam3_i)/lam3_i)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
@@ -11500,25 +11534,25 @@ def _derivatives_arc_flexural_symmetric__rigid_rotation__paper(
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t15*(t12 + t13)
+    dM__half_arc[...] = t8*(t4 + t6)
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t11 + t15*(c_i*t16 + 2*t3)
+    dM__radius[...] = rho*t15 + t1*t8*(c_i*t13 + t10)
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t10
+    dM__rho[...] = radius*t15
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t14*t9
+    dM__area[...] = t14*t7
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t15*(half_arc*t12*t5 - t4*t7/(lam1_i*lam1_i))
+    dM__lam1_i[...] = t8*(half_arc*t11*t4 - t12*t3/(lam1_i*lam1_i))
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t15*(half_arc*t1*t13 - t0*t2/(lam3_i*lam3_i))
+    dM__lam3_i[...] = t8*(half_arc*t6*t9 - t0*t5/(lam3_i*lam3_i))
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = area*(radius*radius)*rho*t16
+    dM__c_i[...] = t0*t13*t8
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -11633,7 +11667,7 @@ def derivatives_arc_flexural_symmetric__ring_sin__paper(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 246 after common-subexpression elimination (1686 as derived).
+    Operations per point: 245 after common-subexpression elimination (476 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__ring_sin__paper, arrays, shape)
@@ -11651,104 +11685,105 @@ def _derivatives_arc_flexural_symmetric__ring_sin__paper(
     X_j,
     shape,
 ):
-    t0 = S_j*mid
-    t1 = numpy.cos(t0)
-    t2 = X_j*t1
-    t3 = (S_j*S_j)
-    t4 = (lam3_i*lam3_i)
-    t5 = t3 + t4
-    t6 = (1.0/t5)
-    t7 = S_j*half_arc
-    t8 = numpy.sin(t7)
-    t9 = half_arc*lam3_i
-    t10 = numpy.tanh(t9)
-    t11 = numpy.cos(t7)
-    t12 = 2*t11
-    t13 = t10*t12
-    t14 = -S_j*t13 + 2*lam3_i*t8
-    t15 = t14*t6
-    t16 = t15*t2
-    t17 = half_arc*(S_j - lam1_i)
-    t18 = sinc(t17)
-    t19 = half_arc*t18
-    t20 = S_j + lam1_i
-    t21 = (1.0/t20)
-    t22 = half_arc*lam1_i
-    t23 = numpy.cos(t22)
-    t24 = numpy.sin(t22)
-    t25 = t11*t24 + t23*t8
-    t26 = t21*t25
-    t27 = t19 - t26
-    t28 = t2*t27
-    t29 = c_i*t28
-    t30 = 2*t8
-    t31 = S_j*t30 + lam3_i*t13
-    t32 = numpy.sin(t0)
-    t33 = t32*t6
-    t34 = t31*t33
-    t35 = X_j*t34
-    t36 = (1.0/radius)
-    t37 = t35*t36
-    t38 = offset*t37
-    t39 = t19 + t26
-    t40 = t32*t39
-    t41 = X_j*t40
-    t42 = c_i*t41
-    t43 = t36*t42
-    t44 = offset*t43
-    t45 = (lam1_i*lam1_i)
-    t46 = S_j*lam3_i*t12
-    t47 = 1 - (t10*t10)
-    t48 = t2*t6
-    t49 = lam3_i*t48
-    t50 = t24*t8
-    t51 = t21*(S_j*t11*t23 - S_j*t50 + lam1_i*t11*t23 - lam1_i*t50)
-    t52 = dsinc(t17)
-    t53 = t17*t52 + t18
-    t54 = c_i*lam1_i
-    t55 = t2*t54
-    t56 = t27*t54
-    t57 = X_j*t32
-    t58 = (half_arc*half_arc)*t52
-    t59 = t25/(t20*t20)
-    t60 = t21*(half_arc*t11*t23 - half_arc*t50)
-    t61 = (1.0/(t5*t5))
-    t62 = t12*t47
-    t63 = X_j*t33
-    t64 = t63*(-S_j*lam3_i*t10*t30 + t12*t3 + t4*t62)
-    t65 = offset*t36
-    t66 = t64*t65
-    t67 = c_i*t57
-    t68 = t67*(t51 + t53)
-    t69 = t65*t68
-    t70 = S_j*t31*t48
-    t71 = t65*t70
-    t72 = S_j*c_i*t2*t39
-    t73 = t65*t72
-    t74 = (1.0/(radius*radius))
-    t75 = offset*t74
-    t76 = t35*t75
-    t77 = -t58 - t59 + t60
-    t78 = 2*t31*t57*t61
-    t79 = lam3_i*t78
-    t80 = t63*(t13 + t62*t9)
-    t81 = t65*t80
-    t82 = t41*t65
-    t83 = t34*t65
-    t84 = c_i*t40
-    t85 = t65*t84
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((S_j*S_j) + t0))
+    t4 = (S_j*S_j) + t0
+    t5 = -t2/(t4*t4)
+    t6 = S_j*half_arc
+    t7 = numpy.sin(t6)
+    t8 = S_j*numpy.cos(t6)
+    t9 = numpy.cos(t6)
+    t10 = S_j*t7
+    t11 = -t10
+    t12 = 2*t9*numpy.tanh(half_arc*lam3_i)
+    t13 = numpy.tanh(half_arc*lam3_i)
+    t14 = t9*(1 - (t13*t13))
+    t15 = t1*t14 + 2*t11*t13
+    t16 = 2*half_arc*t14
+    t17 = S_j*mid
+    t18 = X_j*numpy.cos(t17)
+    t19 = numpy.sin(t17)
+    t20 = -S_j*X_j*t19
+    t21 = numpy.cos(t17)
+    t22 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t23 = half_arc*(S_j - lam1_i)
+    t24 = dsinc(t23)
+    t25 = t23*t24 + sinc(t23)
+    t26 = -(half_arc*half_arc)*t24
+    t27 = half_arc*lam1_i
+    t28 = (t7*numpy.cos(t27) + t9*numpy.sin(t27))/(S_j + lam1_i)
+    t29 = numpy.cos(t27)
+    t30 = S_j + lam1_i
+    t31 = (1.0/t30)
+    t32 = numpy.sin(t27)
+    t33 = t31*(t29*t9 - t32*t7)
+    t34 = lam1_i*t33 + t11*t31*t32 + t29*t31*t8
+    t35 = half_arc*t33 - (t29*t7 + t32*t9)/(t30*t30)
+    t36 = X_j*numpy.sin(t17)
+    t37 = S_j*t18
+    t38 = t37
+    t39 = t19
+    t40 = t3*t36*(2*S_j*t7 + lam3_i*t12)
+    t41 = t3*t36
+    t42 = lam3_i*t41
+    t43 = 2*t8
+    t44 = S_j*t41*t43 + t15*t42
+    t45 = lam3_i*t12 + 2*t10
+    t46 = t3*t45
+    t47 = t38*t46
+    t48 = t12*t41 + t16*t42 + t36*t45*t5
+    t49 = t39*t46
+    t50 = offset/radius
+    t51 = -offset/(radius*radius)
+    t52 = (1.0/radius)
+    t53 = t40*t50
+    t54 = t44*t50
+    t55 = t47*t50
+    t56 = t40*t51
+    t57 = t40*t52
+    t58 = t48*t50
+    t59 = t49*t50
+    t60 = c_i*t36*(t22 + t28)
+    t61 = c_i*t36
+    t62 = t25*t61 + t34*t61
+    t63 = t22 + t28
+    t64 = c_i*t63
+    t65 = t38*t64
+    t66 = t26*t61 + t35*t61
+    t67 = t36*t63
+    t68 = t39*t64
+    t69 = t50*t60
+    t70 = t50*t62
+    t71 = t50*t65
+    t72 = t51*t60
+    t73 = t52*t60
+    t74 = t50*t66
+    t75 = t50*t67
+    t76 = t50*t68
+    t77 = lam1_i*t18
+    t78 = c_i*t77
+    t79 = t18*t3
+    t80 = t22 - t28
+    t81 = c_i*t80
+    t82 = -S_j*t12 + 2*lam3_i*t7
+    t83 = t3*t82
+    t84 = lam1_i*t81 - lam3_i*t83
+    t85 = t0 + 1
+    t86 = 1 - (lam1_i*lam1_i)
 
     A = numpy.empty(shape + ())
-    A[...] = lam1_i*t29 - lam3_i*t16
+    A[...] = c_i*lam1_i*t18*(t22 - t28) - lam3_i*t18*t3*(-S_j*t12 + 2*lam3_i*t7)
 
     B = numpy.empty(shape + ())
-    B[...] = t35 + t38*t4 + t38 + t42 - t44*t45 + t44
+    B[...] = -(lam1_i*lam1_i)*t69 + t0*t53 + t40 + t53 + t60 + t69
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t49*(t10*t3*t30 - t46*t47 + t46) + t55*(-t51 + t53)
+    dA__half_arc[...] = lam3_i*t15*t3*t37 - t0*t43*t79 + t25*t78 - t34*t78
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_j*X_j*lam3_i*t14*t32*t6 - S_j*t56*t57
+    dA__mid[...] = t20*t84
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -11757,40 +11792,40 @@ def _derivatives_arc_flexural_symmetric__ring_sin__paper(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = t29 + t55*(-t58 + t59 - t60)
+    dA__lam1_i[...] = t18*t81 + t26*t78 - t35*t78
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = 2*X_j*t1*t14*t4*t61 - t16 - t49*(-t62*t7 + 2*t8)
+    dA__lam3_i[...] = S_j*lam3_i*t16*t18*t3 - lam3_i*t18*t5*t82 - t1*t7*t79 - t18*t83
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = lam1_i*t28
+    dA__c_i[...] = t77*t80
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -lam3_i*t1*t15 + t1*t56
+    dA__X_j[...] = t21*t84
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t4*t66 - t45*t69 + t64 + t66 + t68 + t69
+    dB__half_arc[...] = t44 + t54*t85 + t62 + t70*t86
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = t4*t71 - t45*t73 + t70 + t71 + t72 + t73
+    dB__mid[...] = t47 + t55*t85 + t65 + t71*t86
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = X_j*c_i*offset*t32*t39*t45*t74 - t4*t76 - t42*t75 - t76
+    dB__radius[...] = t56*t85 + t72*t86
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t37*t4 + t37 - t43*t45 + t43
+    dB__offset[...] = t57*t85 + t73*t86
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = X_j*c_i*offset*t32*t36*t77 + X_j*c_i*t32*t77 - 2*lam1_i*t44 - t45*t65*t67*t77
+    dB__lam1_i[...] = -2*lam1_i*t69 + t66 + t74*t86
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = -(lam3_i*lam3_i*lam3_i)*t65*t78 + 2*lam3_i*t38 + t4*t81 - t65*t79 - t79 + t80 + t81
+    dB__lam3_i[...] = t2*t53 + t48 + t58*t85
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = t41 - t45*t82 + t82
+    dB__c_i[...] = t67 + t75*t86
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t34 + t4*t83 - t45*t85 + t83 + t84 + t85
+    dB__X_j[...] = t49 + t59*t85 + t68 + t76*t86
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -11842,7 +11877,7 @@ def derivatives_arc_flexural_symmetric__ring_cos__paper(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 258 after common-subexpression elimination (1688 as derived).
+    Operations per point: 259 after common-subexpression elimination (491 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_symmetric__ring_cos__paper, arrays, shape)
@@ -11862,98 +11897,101 @@ def _derivatives_arc_flexural_symmetric__ring_cos__paper(
 ):
     t0 = S_j*mid
     t1 = numpy.sin(t0)
-    t2 = (S_j*S_j)
-    t3 = (lam3_i*lam3_i)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
-    t6 = S_j*half_arc
-    t7 = numpy.sin(t6)
-    t8 = half_arc*lam3_i
-    t9 = numpy.tanh(t8)
-    t10 = numpy.cos(t6)
-    t11 = 2*t10
-    t12 = t11*t9
-    t13 = -S_j*t12 + 2*lam3_i*t7
-    t14 = half_arc*(S_j - lam1_i)
-    t15 = sinc(t14)
-    t16 = half_arc*t15
-    t17 = S_j + lam1_i
-    t18 = (1.0/t17)
-    t19 = half_arc*lam1_i
-    t20 = numpy.cos(t19)
-    t21 = numpy.sin(t19)
-    t22 = t10*t21 + t20*t7
-    t23 = t18*t22
-    t24 = t16 - t23
-    t25 = X_j*t1
-    t26 = t24*t25
-    t27 = c_i*t26
-    t28 = 2*t7
-    t29 = S_j*t28 + lam3_i*t12
-    t30 = numpy.cos(t0)
-    t31 = t30*t5
-    t32 = t29*t31
-    t33 = X_j*t32
-    t34 = (1.0/radius)
-    t35 = t33*t34
-    t36 = offset*t35
-    t37 = t16 + t23
-    t38 = t30*t37
-    t39 = X_j*t38
-    t40 = c_i*t39
-    t41 = t34*t40
-    t42 = offset*t41
-    t43 = (lam1_i*lam1_i)
-    t44 = S_j*lam3_i*t11
-    t45 = 1 - (t9*t9)
-    t46 = t21*t7
-    t47 = t18*(S_j*t10*t20 - S_j*t46 + lam1_i*t10*t20 - lam1_i*t46)
-    t48 = dsinc(t14)
-    t49 = t14*t48 + t15
-    t50 = c_i*lam1_i
-    t51 = t25*t50
-    t52 = t24*t50
-    t53 = X_j*t30
-    t54 = (half_arc*half_arc)*t48
-    t55 = t22/(t17*t17)
-    t56 = t18*(half_arc*t10*t20 - half_arc*t46)
-    t57 = 2/(t4*t4)
-    t58 = t11*t45
-    t59 = t25*t5
-    t60 = X_j*t31
-    t61 = t60*(-S_j*lam3_i*t28*t9 + t11*t2 + t3*t58)
-    t62 = offset*t34
-    t63 = t61*t62
-    t64 = c_i*t53
-    t65 = t64*(t47 + t49)
-    t66 = t62*t65
-    t67 = S_j*t29*t59
-    t68 = t62*t67
-    t69 = S_j*c_i*t25*t37
-    t70 = (1.0/(radius*radius))
-    t71 = offset*t70
-    t72 = t33*t71
-    t73 = -t54 - t55 + t56
-    t74 = t29*t53*t57
-    t75 = lam3_i*t74
-    t76 = t60*(t12 + t58*t8)
-    t77 = t62*t76
-    t78 = t39*t62
-    t79 = t32*t62
-    t80 = c_i*t38
-    t81 = t62*t80
+    t2 = numpy.cos(t0)
+    t3 = S_j*t2
+    t4 = (lam3_i*lam3_i)
+    t5 = 2*lam3_i
+    t6 = t5
+    t7 = (1.0/((S_j*S_j) + t4))
+    t8 = (S_j*S_j) + t4
+    t9 = -t6/(t8*t8)
+    t10 = S_j*half_arc
+    t11 = numpy.sin(t10)
+    t12 = S_j*numpy.cos(t10)
+    t13 = numpy.cos(t10)
+    t14 = S_j*t11
+    t15 = -t14
+    t16 = 2*t13*numpy.tanh(half_arc*lam3_i)
+    t17 = numpy.tanh(half_arc*lam3_i)
+    t18 = t13*(1 - (t17*t17))
+    t19 = 2*t15*t17 + t18*t5
+    t20 = 2*half_arc*t18
+    t21 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t22 = half_arc*(S_j - lam1_i)
+    t23 = dsinc(t22)
+    t24 = t22*t23 + sinc(t22)
+    t25 = -(half_arc*half_arc)*t23
+    t26 = half_arc*lam1_i
+    t27 = (t11*numpy.cos(t26) + t13*numpy.sin(t26))/(S_j + lam1_i)
+    t28 = numpy.cos(t26)
+    t29 = S_j + lam1_i
+    t30 = (1.0/t29)
+    t31 = numpy.sin(t26)
+    t32 = t30*(-t11*t31 + t13*t28)
+    t33 = lam1_i*t32 + t12*t28*t30 + t15*t30*t31
+    t34 = half_arc*t32 - (t11*t28 + t13*t31)/(t29*t29)
+    t35 = X_j*numpy.cos(t0)
+    t36 = X_j*t1
+    t37 = S_j*t36
+    t38 = -t37
+    t39 = t2
+    t40 = t35*t7*(2*S_j*t11 + lam3_i*t16)
+    t41 = t35*t7
+    t42 = lam3_i*t41
+    t43 = 2*S_j*t12*t41 + t19*t42
+    t44 = lam3_i*t16 + 2*t14
+    t45 = t44*t7
+    t46 = t38*t45
+    t47 = t16*t41 + t20*t42 + t35*t44*t9
+    t48 = t39*t45
+    t49 = offset/radius
+    t50 = -offset/(radius*radius)
+    t51 = (1.0/radius)
+    t52 = t40*t49
+    t53 = t43*t49
+    t54 = t46*t49
+    t55 = t40*t50
+    t56 = t40*t51
+    t57 = t47*t49
+    t58 = t48*t49
+    t59 = c_i*t35*(t21 + t27)
+    t60 = c_i*t35
+    t61 = t24*t60 + t33*t60
+    t62 = t21 + t27
+    t63 = c_i*t62
+    t64 = t38*t63
+    t65 = t25*t60 + t34*t60
+    t66 = t35*t62
+    t67 = t39*t63
+    t68 = t49*t59
+    t69 = t49*t61
+    t70 = t49*t64
+    t71 = t50*t59
+    t72 = t51*t59
+    t73 = t49*t65
+    t74 = t49*t66
+    t75 = t49*t67
+    t76 = lam1_i*t36
+    t77 = c_i*t76
+    t78 = lam3_i*t37*t7
+    t79 = t21 - t27
+    t80 = c_i*t79
+    t81 = lam1_i*t80
+    t82 = -S_j*t16 + 2*lam3_i*t11
+    t83 = t4 + 1
+    t84 = 1 - (lam1_i*lam1_i)
 
     A = numpy.empty(shape + ())
-    A[...] = X_j*lam3_i*t1*t13*t5 - lam1_i*t27
+    A[...] = -X_j*c_i*lam1_i*t1*(t21 - t27) + X_j*lam3_i*t1*t7*(-S_j*t16 + 2*lam3_i*t11)
 
     B = numpy.empty(shape + ())
-    B[...] = t3*t36 + t33 + t36 + t40 - t42*t43 + t42
+    B[...] = -(lam1_i*lam1_i)*t68 + t4*t52 + t40 + t52 + t59 + t68
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = X_j*lam3_i*t1*t5*(t2*t28*t9 - t44*t45 + t44) - t51*(-t47 + t49)
+    dA__half_arc[...] = X_j*c_i*lam1_i*t1*t33 + 2*X_j*t1*t12*t4*t7 - t19*t78 - t24*t77
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_j*X_j*lam3_i*t13*t30*t5 - S_j*t52*t53
+    dA__mid[...] = t3*(X_j*lam3_i*t7*t82 - X_j*t81)
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -11962,40 +12000,40 @@ def _derivatives_arc_flexural_symmetric__ring_cos__paper(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t27 - t51*(-t54 + t55 - t56)
+    dA__lam1_i[...] = X_j*c_i*lam1_i*t1*t34 - t25*t77 - t36*t80
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = lam3_i*t59*(-t58*t6 + 2*t7) - t13*t25*t3*t57 + t13*t25*t5
+    dA__lam3_i[...] = lam3_i*t36*t82*t9 + t11*t36*t5*t7 - t20*t78 + t36*t7*t82
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -lam1_i*t26
+    dA__c_i[...] = -t76*t79
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = lam3_i*t1*t13*t5 - t1*t52
+    dA__X_j[...] = lam3_i*t1*t7*t82 - t1*t81
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t3*t63 - t43*t66 + t61 + t63 + t65 + t66
+    dB__half_arc[...] = t43 + t53*t83 + t61 + t69*t84
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*X_j*c_i*offset*t1*t34*t37*t43 - t3*t68 - t62*t69 - t67 - t68 - t69
+    dB__mid[...] = t46 + t54*t83 + t64 + t70*t84
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = X_j*c_i*offset*t30*t37*t43*t70 - t3*t72 - t40*t71 - t72
+    dB__radius[...] = t55*t83 + t71*t84
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t3*t35 + t35 - t41*t43 + t41
+    dB__offset[...] = t56*t83 + t72*t84
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = X_j*c_i*offset*t30*t34*t73 + X_j*c_i*t30*t73 - 2*lam1_i*t42 - t43*t62*t64*t73
+    dB__lam1_i[...] = -2*lam1_i*t68 + t65 + t73*t84
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = -(lam3_i*lam3_i*lam3_i)*t62*t74 + 2*lam3_i*t36 + t3*t77 - t62*t75 - t75 + t76 + t77
+    dB__lam3_i[...] = t47 + t52*t6 + t57*t83
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = t39 - t43*t78 + t78
+    dB__c_i[...] = t66 + t74*t84
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t3*t79 + t32 - t43*t81 + t79 + t80 + t81
+    dB__X_j[...] = t48 + t58*t83 + t67 + t75*t84
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -12037,7 +12075,7 @@ def derivatives_arc_flexural_symmetric__breathing__paper(
         dB__lam3_i  d B/d lam3_i, per 1/rad
         dB__c_i  d B/d c_i, per unit
 
-    Operations per point: 102 after common-subexpression elimination (254 as derived).
+    Operations per point: 83 after common-subexpression elimination (122 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_symmetric__breathing__paper, arrays, shape)
@@ -12052,42 +12090,39 @@ def _derivatives_arc_flexural_symmetric__breathing__paper(
     c_i,
     shape,
 ):
-    t0 = (1.0/lam3_i)
-    t1 = half_arc*lam3_i
-    t2 = numpy.tanh(t1)
-    t3 = 2*t2
-    t4 = t0*t3
-    t5 = 2*c_i
-    t6 = (1.0/lam1_i)
-    t7 = half_arc*lam1_i
-    t8 = numpy.sin(t7)
-    t9 = t6*t8
-    t10 = t5*t9
-    t11 = (1.0/radius)
-    t12 = offset*t11
-    t13 = lam3_i*t3
-    t14 = t5*t8
-    t15 = lam1_i*t14
-    t16 = numpy.cos(t7)
-    t17 = t16*t5
-    t18 = (t2*t2)
-    t19 = t12*t17
-    t20 = (lam1_i*lam1_i)
-    t21 = 2 - 2*t18
-    t22 = t12*t21
-    t23 = (lam3_i*lam3_i)
-    t24 = (1.0/(radius*radius))
-    t25 = offset*t24
-    t26 = t14/t20
-    t27 = t3/t23
-    t28 = half_arc*t0
-    t29 = 2*t9
+    t0 = 2*numpy.tanh(half_arc*lam3_i)
+    t1 = numpy.tanh(half_arc*lam3_i)
+    t2 = 2 - 2*(t1*t1)
+    t3 = lam3_i*t2
+    t4 = half_arc*t2
+    t5 = t0/lam3_i
+    t6 = (1.0/lam3_i)
+    t7 = t3*t6
+    t8 = t4*t6 - t0/(lam3_i*lam3_i)
+    t9 = 2*c_i*numpy.sin(half_arc*lam1_i)
+    t10 = half_arc*lam1_i
+    t11 = 2*c_i*numpy.cos(t10)
+    t12 = lam1_i*t11
+    t13 = half_arc*t11
+    t14 = 2*numpy.sin(t10)
+    t15 = t9/lam1_i
+    t16 = (1.0/lam1_i)
+    t17 = t12*t16
+    t18 = t13*t16 - t9/(lam1_i*lam1_i)
+    t19 = t14*t16
+    t20 = offset/radius
+    t21 = -offset/(radius*radius)
+    t22 = (1.0/radius)
+    t23 = lam3_i*t20
+    t24 = t20 + 1
+    t25 = lam1_i*t20
+    t26 = -lam1_i*t9 + lam3_i*t0 + t15 + t5
 
     A = numpy.empty(shape + ())
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = t10*t12 + t10 + t12*t13 - t12*t15 + t12*t4 + t4
+    B[...] = -lam1_i*t20*t9 + lam3_i*t0*t20 + t15*t20 + t15 + t20*t5 + t5
 
     dA__half_arc = numpy.empty(shape + ())
     dA__half_arc[...] = 0.0
@@ -12108,22 +12143,22 @@ def _derivatives_arc_flexural_symmetric__breathing__paper(
     dA__c_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t17 - 2*t18 - t19*t20 + t19 + t22*t23 + t22 + 2
+    dB__half_arc[...] = -t12*t25 + t17*t24 + t23*t3 + t24*t7
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = 2*c_i*lam1_i*offset*t24*t8 - t10*t25 - t13*t25 - t25*t4
+    dB__radius[...] = t21*t26
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t10*t11 + t11*t13 - t11*t15 + t11*t4
+    dB__offset[...] = t22*t26
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = 2*c_i*half_arc*offset*t11*t16*t6 + 2*c_i*half_arc*t16*t6 - t12*t14 - t12*t26 - t19*t7 - t26
+    dB__lam1_i[...] = -t13*t25 + t18*t24 - t20*t9
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = t1*t22 - t12*t27 + t12*t3 + t21*t28 + t22*t28 - t27
+    dB__lam3_i[...] = t0*t20 + t23*t4 + t24*t8
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -2*lam1_i*t12*t8 + t12*t29 + t29
+    dB__c_i[...] = -t14*t25 + t19*t24
     return A, B, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i
 
 
@@ -12198,7 +12233,7 @@ def derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 476 after common-subexpression elimination (3228 as derived).
+    Operations per point: 409 after common-subexpression elimination (910 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper, arrays, shape)
@@ -12217,138 +12252,147 @@ def _derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(
     shape,
 ):
     t0 = (lam1_i*lam1_i)
-    t1 = (lam3_j*lam3_j)
-    t2 = t0 + t1
-    t3 = (1.0/t2)
-    t4 = half_arc*lam1_i
-    t5 = numpy.sin(t4)
-    t6 = half_arc*lam3_j
-    t7 = numpy.tanh(t6)
-    t8 = numpy.cos(t4)
-    t9 = 2*t8
-    t10 = t7*t9
-    t11 = -lam1_i*t10 + 2*lam3_j*t5
-    t12 = t11*t3
+    t1 = 2*lam1_i
+    t2 = t1
+    t3 = half_arc*lam1_i
+    t4 = numpy.sin(t3)
+    t5 = numpy.cos(t3)
+    t6 = lam1_i*t5
+    t7 = half_arc*t5
+    t8 = numpy.cos(t3)
+    t9 = -lam1_i*t4
+    t10 = -half_arc*t4
+    t11 = numpy.tanh(half_arc*lam3_j)
+    t12 = 1 - (t11*t11)
     t13 = lam3_j*t12
-    t14 = c_i*t13
-    t15 = (lam1_j*lam1_j)
-    t16 = (lam3_i*lam3_i)
-    t17 = t15 + t16
+    t14 = half_arc*t12
+    t15 = c_i*lam3_j*(-2*lam1_i*t11*t8 + 2*lam3_j*t4)/((lam3_j*lam3_j) + t0)
+    t16 = (lam3_j*lam3_j)
+    t17 = t0 + t16
     t18 = (1.0/t17)
-    t19 = half_arc*lam1_j
-    t20 = numpy.cos(t19)
-    t21 = 2*t20
-    t22 = lam1_j*t21
-    t23 = numpy.sin(t19)
-    t24 = half_arc*lam3_i
-    t25 = numpy.tanh(t24)
-    t26 = (1.0/t25)
-    t27 = 2*lam3_i*t23*t26 - t22
-    t28 = t18*t27
-    t29 = c_j*t28
-    t30 = lam1_j*t29
-    t31 = (1.0/radius)
-    t32 = offset*t31
-    t33 = t14*t32
-    t34 = t30*t32
-    t35 = half_arc*(lam1_i - lam1_j)
-    t36 = sinc(t35)
-    t37 = lam1_i + lam1_j
-    t38 = (1.0/t37)
-    t39 = t20*t5 + t23*t8
-    t40 = half_arc*t36 - t38*t39
-    t41 = c_j*t40
-    t42 = lam1_j*t41
-    t43 = c_i*t42
-    t44 = t32*t43
-    t45 = lam3_i + lam3_j
-    t46 = (1.0/t45)
-    t47 = t26*t7 + 1
-    t48 = -t25*t7 + 1
-    t49 = half_arc*(lam3_i - lam3_j)
-    t50 = tanhc(t49)
-    t51 = t26*t50
-    t52 = t48*t51
-    t53 = half_arc*t52
-    t54 = t46*t47 - t53
-    t55 = lam3_j*t54
-    t56 = t31*t55
-    t57 = offset*t56
-    t58 = lam1_i*t9
-    t59 = 2*t5*t7
-    t60 = 1 - (t7*t7)
-    t61 = lam3_j*t60
-    t62 = c_i*lam3_j
-    t63 = t3*t62
-    t64 = t63*(lam3_j*t58 + t0*t59 - t58*t61)
-    t65 = t32*t64
-    t66 = 2*t23
-    t67 = (t25*t25)
-    t68 = 1 - t67
-    t69 = (1.0/t67)
-    t70 = t66*t68*t69
-    t71 = c_j*lam1_j
-    t72 = t18*t71
-    t73 = t72*(lam3_i*t22*t26 + t15*t66 - t16*t70)
-    t74 = t32*t73
-    t75 = dsinc(t35)
-    t76 = t23*t5
-    t77 = c_i*lam1_j
-    t78 = c_j*t77
-    t79 = t78*(t35*t75 + t36 - t38*(lam1_i*t20*t8 - lam1_i*t76 + lam1_j*t20*t8 - lam1_j*t76))
-    t80 = t32*t79
-    t81 = t26*t48*dtanhc(t49)
-    t82 = t68*t7
-    t83 = lam3_i*t82
-    t84 = lam3_j*(half_arc*lam3_i*t48*t50*t68*t69 - half_arc*t51*(-t25*t61 - t83) + t46*(lam3_j*t26*t60 - t69*t83) - t49*t81 - t52)
-    t85 = t32*t84
-    t86 = (1.0/(radius*radius))
-    t87 = offset*t86
-    t88 = t55*t87
-    t89 = t14*t31
-    t90 = t30*t31
-    t91 = t31*t43
-    t92 = (1.0/(t2*t2))
-    t93 = 2*t11*t92
-    t94 = lam1_i*t62*t93
-    t95 = -t10 + t4*t59 + t6*t9
-    t96 = (half_arc*half_arc)
-    t97 = t75*t96
-    t98 = (1.0/(t37*t37))
-    t99 = t38*(half_arc*t20*t8 - half_arc*t76)
-    t100 = t39*t98 + t97 - t99
-    t101 = t100*t78
-    t102 = (1.0/(t17*t17))
-    t103 = 2*t102*t27*t71
-    t104 = lam3_i*t103
-    t105 = 2*lam3_i
-    t106 = t72*(2*t23*t26 - t24*t70)
-    t107 = t106*t32
-    t108 = t47/(t45*t45)
-    t109 = half_arc*t46
-    t110 = t81*t96
-    t111 = lam3_j*(-t108 - t109*t69*t82 - t110 + t26*t50*t68*t7*t96 + t48*t50*t68*t69*t96)
-    t112 = t111*t32
-    t113 = t13*t32
-    t114 = t32*t42
-    t115 = t29*t32
-    t116 = c_i*t41
-    t117 = t72*(t19*t66 + t21*t24*t26 - t21)
-    t118 = t117*t32
-    t119 = t39*t98 - t97 - t99
-    t120 = t119*t78
-    t121 = c_i*t12
-    t122 = c_i*t1*t93
-    t123 = t121*t32
-    t124 = t63*(-t4*t60*t9 + 2*t5)
-    t125 = t122*t32
-    t126 = t124*t32
-    t127 = t32*t54
-    t128 = lam3_j*(-t108 + t109*t26*t60 + t110 + t50*t60*t96)
-    t129 = t128*t32
-    t130 = lam1_j*t28
-    t131 = t130*t32
-    t132 = t40*t77
+    t19 = c_i*t18
+    t20 = lam3_j*t1*t19
+    t21 = t11*t20
+    t22 = t20*t8
+    t23 = 2*c_i*t16*t18*t6 - t13*t22 - t21*t9
+    t24 = t11*t8
+    t25 = 2*lam3_j*t4 - t1*t24
+    t26 = c_i*t25/(t17*t17)
+    t27 = 2*c_i*t16*t18*t7 - 2*lam3_j*t19*t24 - lam3_j*t2*t26 - t10*t21
+    t28 = lam3_j*t18*t25
+    t29 = 2*c_i*lam3_j*t18*t4 + c_i*t18*t25 - t14*t22 - 2*t16*t26
+    t30 = (lam3_i*lam3_i)
+    t31 = 2*lam3_i
+    t32 = t31
+    t33 = half_arc*lam1_j
+    t34 = numpy.cos(t33)
+    t35 = numpy.sin(t33)
+    t36 = -lam1_j*t35
+    t37 = -half_arc*t35
+    t38 = numpy.sin(t33)
+    t39 = lam1_j*t34
+    t40 = t39
+    t41 = half_arc*t34
+    t42 = numpy.tanh(half_arc*lam3_i)
+    t43 = (t42*t42)
+    t44 = 1 - t43
+    t45 = lam3_i*t44
+    t46 = half_arc*t44
+    t47 = (1.0/t42)
+    t48 = (1.0/t43)
+    t49 = -t45*t48
+    t50 = -t46*t48
+    t51 = c_j*lam1_j
+    t52 = t51*(-2*lam1_j*t34 + 2*lam3_i*t38*t47)/((lam1_j*lam1_j) + t30)
+    t53 = (lam1_j*lam1_j) + t30
+    t54 = (1.0/t53)
+    t55 = t51*t54
+    t56 = 2*t55
+    t57 = lam1_j*t56
+    t58 = t31*t55
+    t59 = t38*t58
+    t60 = -t36*t57 + t40*t47*t58 + t49*t59
+    t61 = 2*lam3_i*t38*t47 - 2*t39
+    t62 = t51*t61/(t53*t53)
+    t63 = -t32*t62 + t38*t47*t56 + t50*t59
+    t64 = c_j*t54*t61 - 2*lam1_j*t62 + 2*lam3_i*t41*t47*t51*t54 - t34*t56 - t37*t57
+    t65 = lam1_j*t54*t61
+    t66 = offset/radius
+    t67 = -offset/(radius*radius)
+    t68 = (1.0/radius)
+    t69 = t15*t66
+    t70 = t23*t66
+    t71 = t15*t67
+    t72 = t15*t68
+    t73 = t27*t66
+    t74 = t28*t66
+    t75 = t29*t66
+    t76 = t52*t66
+    t77 = t60*t66
+    t78 = t52*t67
+    t79 = t52*t68
+    t80 = t63*t66
+    t81 = t64*t66
+    t82 = t65*t66
+    t83 = c_i*t51*(half_arc*sinc(half_arc*(lam1_i - lam1_j)) - (t34*t4 + t38*t8)/(lam1_i + lam1_j))
+    t84 = lam1_i + lam1_j
+    t85 = (1.0/t84)
+    t86 = c_i*t51*t85
+    t87 = t34*t86
+    t88 = t4*t86
+    t89 = t8*t86
+    t90 = t38*t86
+    t91 = half_arc*(lam1_i - lam1_j)
+    t92 = sinc(t91)
+    t93 = dsinc(t91)
+    t94 = c_i*t51*(t91*t93 + t92) - t36*t88 - t40*t89 - t6*t87 - t9*t90
+    t95 = (half_arc*half_arc)
+    t96 = t93*t95
+    t97 = (1.0/(t84*t84))
+    t98 = t34*t4 + t38*t8
+    t99 = c_i*t51*(t96 + t97*t98) - t10*t90 - t7*t87
+    t100 = half_arc*t92 - t85*t98
+    t101 = t100*t51
+    t102 = c_i*c_j*t100 + c_i*t51*(-t96 + t97*t98) - t37*t88 - t41*t89
+    t103 = c_i*lam1_j*t100
+    t104 = t66*t83
+    t105 = t66*t94
+    t106 = t67*t83
+    t107 = t68*t83
+    t108 = t66*t99
+    t109 = t101*t66
+    t110 = t102*t66
+    t111 = t103*t66
+    t112 = lam3_j*(-half_arc*t47*(-t11*t42 + 1)*tanhc(half_arc*(lam3_i - lam3_j)) + (t11*t47 + 1)/(lam3_i + lam3_j))
+    t113 = half_arc*(lam3_i - lam3_j)
+    t114 = t11*t47
+    t115 = tanhc(t113)
+    t116 = half_arc*t115
+    t117 = lam3_j*t114*t116
+    t118 = lam3_i + lam3_j
+    t119 = (1.0/t118)
+    t120 = lam3_j*(t116*t42*t47 + t119*t47)
+    t121 = -t11*t42 + 1
+    t122 = t115*t121
+    t123 = lam3_j*(-half_arc*t122 + t11*t119)
+    t124 = t122*t47
+    t125 = t121*t47*dtanhc(t113)
+    t126 = lam3_j*(-t113*t125 - t124) + t117*t45 + t120*t13 + t123*t49
+    t127 = t114 + 1
+    t128 = t127/(t118*t118)
+    t129 = t125*t95
+    t130 = lam3_j*(-t128 - t129) + t117*t46 + t123*t50
+    t131 = -half_arc*t124 + lam3_j*(-t128 + t129) + t119*t127 + t120*t14
+    t132 = t112*t66
+    t133 = t126*t66
+    t134 = t112*t67
+    t135 = t112*t68
+    t136 = t130*t66
+    t137 = t131*t66
+    t138 = t0 - 1
+    t139 = t30 + 1
+    t140 = -t138
+    t141 = -t139
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -12360,7 +12404,7 @@ def _derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = -t0*t33 + t0*t44 + t14 - t16*t34 + t16*t57 - t30 + t33 - t34 - t43 - t44 + t55 + t57
+    B[...] = t0*t104 - t0*t69 - t104 + t112 + t132*t30 + t132 + t15 - t30*t76 - t52 + t69 - t76 - t83
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -12444,31 +12488,31 @@ def _derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t0*t65 + t0*t80 - t16*t74 + t16*t85 + t64 + t65 - t73 - t74 - t79 - t80 + t84 + t85
+    dB__half_arc[...] = t105*t138 + t126 + t133*t139 + t140*t70 + t141*t77 + t23 - t60 - t94
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = c_i*c_j*lam1_j*offset*t40*t86 + c_i*lam3_j*offset*t0*t11*t3*t86 + c_j*lam1_j*offset*t16*t18*t27*t86 + c_j*lam1_j*offset*t18*t27*t86 - t0*t43*t87 - t14*t87 - t16*t88 - t88
+    dB__radius[...] = t106*t138 + t134*t139 + t140*t71 + t141*t78
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = -t0*t89 + t0*t91 + t16*t56 - t16*t90 + t56 + t89 - t90 - t91
+    dB__offset[...] = t107*t138 + t135*t139 + t140*t72 + t141*t79
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = 2*c_i*c_j*lam1_i*lam1_j*offset*t31*t40 + c_i*c_j*lam1_j*offset*t0*t100*t31 + 2*c_i*(lam1_i*lam1_i*lam1_i)*lam3_j*offset*t11*t31*t92 + c_i*lam3_j*offset*t3*t31*t95 + c_i*lam3_j*t3*t95 - 2*lam1_i*t33 - t0*t32*t63*t95 - t101*t32 - t101 - t32*t94 - t94
+    dB__lam1_i[...] = t108*t138 + t140*t73 + t2*(t104 - t69) + t27 - t99
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = (lam3_i*lam3_i*lam3_i)*t103*t32 + t104*t32 + t104 - t105*t34 + t105*t57 - t106 - t107*t16 - t107 + t111 + t112*t16 + t112
+    dB__lam3_i[...] = t130 + t136*t139 + t141*t80 + t32*(t132 - t76) - t63
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = -t0*t113 + t0*t114 + t113 - t114 + t13 - t42
+    dB__c_i[...] = -t101 + t109*t138 + t140*t74 + t28
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = c_i*c_j*lam1_j*offset*t0*t119*t31 + c_i*c_j*offset*t0*t31*t40 + 2*c_j*offset*t102*t15*t16*t27*t31 + 2*c_j*offset*t102*t15*t27*t31 + 2*c_j*t102*t15*t27 - t115*t16 - t115 - t116*t32 - t116 - t117 - t118*t16 - t118 - t120*t32 - t120 - t29
+    dB__lam1_j[...] = -t102 + t110*t138 + t141*t81 - t64
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = -t0*t123 + t0*t125 - t0*t126 + t121 - t122 + t123 + t124 - t125 + t126 + t127*t16 + t127 + t128 + t129*t16 + t129 + t46*t47 - t53
+    dB__lam3_j[...] = t131 + t137*t139 + t140*t75 + t29
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = c_i*lam1_j*offset*t0*t31*t40 - t130 - t131*t16 - t131 - t132*t32 - t132
+    dB__c_j[...] = -t103 + t111*t138 + t141*t82 - t65
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -12561,7 +12605,7 @@ def derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 647 after common-subexpression elimination (9126 as derived).
+    Operations per point: 690 after common-subexpression elimination (1838 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, E, inertia, lam1_i, lam3_i, c_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper, arrays, shape)
@@ -12582,253 +12626,265 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper(
     c_j,
     shape,
 ):
-    t0 = lam3_i + lam3_j
-    t1 = (1.0/t0)
-    t2 = half_arc*lam3_i
-    t3 = numpy.tanh(t2)
-    t4 = (1.0/t3)
-    t5 = half_arc*lam3_j
-    t6 = numpy.tanh(t5)
-    t7 = (1.0/t6)
-    t8 = t4 + t7
-    t9 = t1*t8
-    t10 = half_arc*(lam1_i - lam1_j)
-    t11 = sinc(t10)
-    t12 = half_arc*t11
-    t13 = lam1_i + lam1_j
-    t14 = (1.0/t13)
-    t15 = half_arc*lam1_i
-    t16 = numpy.sin(t15)
-    t17 = half_arc*lam1_j
-    t18 = numpy.cos(t17)
-    t19 = numpy.sin(t17)
-    t20 = numpy.cos(t15)
-    t21 = t16*t18 + t19*t20
-    t22 = t14*t21
-    t23 = t12 - t22
-    t24 = c_j*t23
-    t25 = (lam1_i*lam1_i)
-    t26 = (lam3_j*lam3_j)
-    t27 = t25 + t26
-    t28 = (1.0/t27)
-    t29 = 2*t20
-    t30 = lam1_i*t29
-    t31 = 2*lam3_j*t16*t7 - t30
-    t32 = t28*t31
-    t33 = (lam1_j*lam1_j)
-    t34 = (lam3_i*lam3_i)
-    t35 = t33 + t34
-    t36 = (1.0/t35)
-    t37 = 2*t18
-    t38 = lam1_j*t37
-    t39 = 2*lam3_i*t19*t4 - t38
-    t40 = t36*t39
-    t41 = -t3*t6 + 1
-    t42 = half_arc*(lam3_i - lam3_j)
-    t43 = tanhc(t42)
-    t44 = t4*t43
-    t45 = t44*t7
-    t46 = t41*t45
-    t47 = half_arc*t46
-    t48 = lam1_i*lam3_j
-    t49 = 2*t16
-    t50 = t49*t7
-    t51 = lam1_i*t50 + lam3_j*t29
-    t52 = c_i*t28
-    t53 = t51*t52
-    t54 = lam1_j*lam3_i
-    t55 = 2*t19
-    t56 = t4*t55
-    t57 = lam1_j*t56 + lam3_i*t37
-    t58 = c_j*t36
-    t59 = t57*t58
-    t60 = c_i*c_j
-    t61 = t12 + t22
-    t62 = lam1_j*t61
-    t63 = t60*t62
-    t64 = t47 + t9
-    t65 = lam3_j*t64
-    t66 = lam1_i*t63 + lam3_i*t65 + t48*t53 + t54*t59
-    t67 = c_i*t24 + c_i*t32 + c_j*t40 - t47 + t66 + t9
-    t68 = area*t67
-    t69 = rho*t68
-    t70 = (1.0/(radius*radius*radius))
-    t71 = (lam3_j*lam3_j*lam3_j)
-    t72 = lam3_i*t64
-    t73 = (lam3_i*lam3_i*lam3_i)
-    t74 = t64*t71
-    t75 = (lam1_i*lam1_i*lam1_i)
-    t76 = (lam1_j*lam1_j*lam1_j)
-    t77 = t60*t61
-    t78 = t76*t77
-    t79 = lam1_i*t53
-    t80 = lam1_j*t59
-    t81 = lam1_i*t77
-    t82 = lam3_j*t53
-    t83 = t53*t71
-    t84 = lam3_i*t59
-    t85 = t59*t76
-    t86 = -t63*t75 + t65*t73 + t66 + t71*t72 + t71*t79 + t73*t74 + t73*t80 - t73*t85 + t75*t78 - t75*t82 - t75*t83 - t76*t81 - t76*t84
-    t87 = t70*t86
-    t88 = inertia*t87
-    t89 = (t3*t3)
-    t90 = (1.0/t89)
-    t91 = 1 - t89
-    t92 = lam3_i*t91
-    t93 = t90*t92
-    t94 = (t6*t6)
-    t95 = (1.0/t94)
-    t96 = 1 - t94
-    t97 = lam3_j*t96
-    t98 = t95*t97
-    t99 = t1*(-t93 - t98)
-    t100 = t16*t19
-    t101 = t14*(-lam1_i*t100 + lam1_i*t18*t20 - lam1_j*t100 + lam1_j*t18*t20)
-    t102 = dsinc(t10)
-    t103 = t10*t102 + t11
-    t104 = t95*t96
-    t105 = t90*t91
-    t106 = half_arc*t45*(-t3*t97 - t6*t92)
-    t107 = t4*t41*dtanhc(t42)
-    t108 = t107*t42*t7
-    t109 = t105*t41
-    t110 = t109*t2*t43*t7
-    t111 = t104*t41
-    t112 = t111*t44*t5
-    t113 = -lam1_i*t49*t98 + 2*t20*t25*t7 - t48*t49
-    t114 = t48*t52
-    t115 = -lam1_j*t55*t93 + 2*t18*t33*t4 - t54*t55
-    t116 = t54*t58
-    t117 = t60*(t101 + t103)
-    t118 = lam1_i*lam1_j
-    t119 = t106 + t108 - t110 - t112 + t46 + t99
-    t120 = lam3_i*lam3_j
-    t121 = t113*t114 + t115*t116 + t117*t118 + t119*t120
-    t122 = radius*rho
-    t123 = area*t122
-    t124 = (half_arc*half_arc)
-    t125 = t102*t124
-    t126 = t21/(t13*t13)
-    t127 = t14*(-half_arc*t100 + half_arc*t18*t20)
-    t128 = t125 + t126 - t127
-    t129 = -t29
-    t130 = t15*t49
-    t131 = t29*t7
-    t132 = 2/(t27*t27)
-    t133 = c_i*t132
-    t134 = t133*t31
-    t135 = t133*t51
-    t136 = t135*t25
-    t137 = t49*t5
-    t138 = t131*t15 - t137 + t50
-    t139 = t125 - t126 + t127
-    t140 = t118*t60
-    t141 = -lam3_j*t136 + t114*t138 + t139*t140 + t63 + t82
-    t142 = t8/(t0*t0)
-    t143 = -t142
-    t144 = t2*t55
-    t145 = half_arc*t1
-    t146 = t105*t145
-    t147 = 2*c_j/(t35*t35)
-    t148 = t147*t39
-    t149 = t124*t44
-    t150 = t124*t7
-    t151 = t107*t150
-    t152 = t150*t43
-    t153 = t109*t152 + t149*t91 - t151
-    t154 = t147*t57
-    t155 = lam1_j*t154
-    t156 = -t37
-    t157 = t17*t55
-    t158 = -t105*t157 - t156
-    t159 = -t142 - t146 - t153
-    t160 = t116*t158 + t120*t159 - t155*t34 + t65 + t80
-    t161 = t28*t51
-    t162 = lam1_i*t62
-    t163 = c_j*t162 + t161*t48
-    t164 = t37*t4
-    t165 = t154*t33
-    t166 = -t144 + t164*t17 + t56
-    t167 = -t128
-    t168 = -lam3_i*t165 + t116*t166 + t140*t167 + t81 + t84
-    t169 = t104*t145
-    t170 = t111*t149 + t151 + t152*t96
-    t171 = lam1_i*t135
-    t172 = -t104*t130 - t129
-    t173 = -t142 - t169 - t170
-    t174 = t114*t172 + t120*t173 - t171*t26 + t72 + t79
-    t175 = t36*t57
-    t176 = c_i*t162 + t175*t54
-    t177 = t119*t71
-    t178 = lam3_j*t73
-    t179 = t117*t76
-    t180 = t113*t52
-    t181 = t180*t71
-    t182 = t115*t58
-    t183 = t182*t73
-    t184 = lam1_j*t75
-    t185 = lam3_j*t75
-    t186 = lam3_i*t76
-    t187 = E*inertia
-    t188 = t187*t70
-    t189 = t139*t60
-    t190 = t189*t76
-    t191 = t138*t52
-    t192 = t191*t71
-    t193 = 3*t25
-    t194 = (lam1_i*lam1_i*lam1_i*lam1_i)*t135
-    t195 = t159*t71
-    t196 = 3*t34
-    t197 = t158*t58
-    t198 = t197*t73
-    t199 = (lam3_i*lam3_i*lam3_i*lam3_i)
-    t200 = t154*t76
-    t201 = c_j*t75
-    t202 = t61*t76
-    t203 = t161*t71
-    t204 = lam1_i*t202
-    t205 = t59*t73
-    t206 = t75*t77
-    t207 = t167*t60
-    t208 = t207*t76
-    t209 = t166*t58
-    t210 = t209*t73
-    t211 = 3*t33
-    t212 = (lam1_j*lam1_j*lam1_j*lam1_j)*t154
-    t213 = t64*t73
-    t214 = t173*t71
-    t215 = 3*t26
-    t216 = t53*t75
-    t217 = t172*t52
-    t218 = t217*t71
-    t219 = (lam3_j*lam3_j*lam3_j*lam3_j)
-    t220 = c_i*t75
-    t221 = t132*t220*t51
-    t222 = t175*t73
+    t0 = numpy.tanh(half_arc*lam3_i)
+    t1 = (t0*t0)
+    t2 = 1 - t1
+    t3 = lam3_i*t2
+    t4 = half_arc*t2
+    t5 = (1.0/t0)
+    t6 = (1.0/t1)
+    t7 = -t3*t6
+    t8 = -t4*t6
+    t9 = numpy.tanh(half_arc*lam3_j)
+    t10 = (t9*t9)
+    t11 = 1 - t10
+    t12 = lam3_j*t11
+    t13 = half_arc*t11
+    t14 = (1.0/t9)
+    t15 = (1.0/t10)
+    t16 = -t12*t15
+    t17 = -t13*t15
+    t18 = (t14 + t5)/(lam3_i + lam3_j)
+    t19 = lam3_i + lam3_j
+    t20 = (1.0/t19)
+    t21 = t16*t20 + t20*t7
+    t22 = -(t14 + t5)/(t19*t19)
+    t23 = t20*t8 + t22
+    t24 = t17*t20 + t22
+    t25 = half_arc*sinc(half_arc*(lam1_i - lam1_j))
+    t26 = half_arc*(lam1_i - lam1_j)
+    t27 = dsinc(t26)
+    t28 = t26*t27 + sinc(t26)
+    t29 = (half_arc*half_arc)
+    t30 = t27*t29
+    t31 = t30
+    t32 = -t30
+    t33 = half_arc*lam1_i
+    t34 = numpy.sin(t33)
+    t35 = numpy.cos(t33)
+    t36 = lam1_i*t35
+    t37 = half_arc*t35
+    t38 = half_arc*lam1_j
+    t39 = numpy.cos(t38)
+    t40 = numpy.sin(t38)
+    t41 = -lam1_j*t40
+    t42 = -half_arc*t40
+    t43 = numpy.sin(t38)
+    t44 = lam1_j*t39
+    t45 = half_arc*t39
+    t46 = numpy.cos(t33)
+    t47 = lam1_i*t34
+    t48 = -t47
+    t49 = -half_arc*t34
+    t50 = (t34*t39 + t43*t46)/(lam1_i + lam1_j)
+    t51 = lam1_i + lam1_j
+    t52 = (1.0/t51)
+    t53 = t39*t52
+    t54 = t34*t52
+    t55 = t46*t52
+    t56 = t43*t52
+    t57 = t36*t53 + t41*t54 + t44*t55 + t48*t56
+    t58 = -(t34*t39 + t43*t46)/(t51*t51)
+    t59 = t37*t53 + t49*t56 + t58
+    t60 = t42*t54 + t45*t55 + t58
+    t61 = c_i*c_j
+    t62 = 2*t46
+    t63 = 2*t48
+    t64 = 2*t49
+    t65 = c_i/((lam1_i*lam1_i) + (lam3_j*lam3_j))
+    t66 = 2*lam1_i
+    t67 = (lam1_i*lam1_i)
+    t68 = (lam3_j*lam3_j)
+    t69 = t67 + t68
+    t70 = c_i/(t69*t69)
+    t71 = -t66*t70
+    t72 = (1.0/t69)
+    t73 = -2*lam3_j*t70
+    t74 = 2*t39
+    t75 = 2*t41
+    t76 = 2*t42
+    t77 = c_j/((lam1_j*lam1_j) + (lam3_i*lam3_i))
+    t78 = (lam1_j*lam1_j)
+    t79 = (lam3_i*lam3_i)
+    t80 = t78 + t79
+    t81 = c_j/(t80*t80)
+    t82 = -2*lam3_i*t81
+    t83 = 2*lam1_j
+    t84 = -t81*t83
+    t85 = (1.0/t80)
+    t86 = half_arc*t14*t5*(-t0*t9 + 1)*tanhc(half_arc*(lam3_i - lam3_j))
+    t87 = half_arc*(lam3_i - lam3_j)
+    t88 = tanhc(t87)
+    t89 = half_arc*t88
+    t90 = t14*t5*t89
+    t91 = t9*t90
+    t92 = t0*t90
+    t93 = -t0*t9 + 1
+    t94 = t14*t88*t93
+    t95 = half_arc*t94
+    t96 = t5*t93
+    t97 = t14*t96*dtanhc(t87)
+    t98 = -t12*t92 + t16*t89*t96 - t3*t91 + t5*t94 + t7*t95 + t87*t97
+    t99 = t29*t97
+    t100 = -t4*t91 + t8*t95 + t99
+    t101 = half_arc*t17*t5*t88*t93 - t13*t92 - t99
+    t102 = t65*(2*lam1_i*t14*t34 + lam3_j*t62)
+    t103 = lam3_j*t65
+    t104 = t14*t65*t66
+    t105 = 2*t16
+    t106 = t47*t65
+    t107 = t103*t63 + t104*t36 + t105*t106
+    t108 = 2*t14
+    t109 = t108*t34*t65
+    t110 = lam3_j*t62 + t108*t47
+    t111 = t103*t64 + t104*t37 + t109 + t110*t71
+    t112 = t110*t72
+    t113 = t62*t65
+    t114 = 2*t17
+    t115 = t106*t114 + t110*t73 + t113
+    t116 = lam1_i*t102
+    t117 = lam1_i*t107
+    t118 = lam1_i*t111 + t102
+    t119 = lam1_i*t112
+    t120 = lam1_i*t115
+    t121 = t77*(2*lam1_j*t43*t5 + lam3_i*t74)
+    t122 = lam3_i*t77
+    t123 = t77*t83
+    t124 = t44*t5
+    t125 = t123*t43
+    t126 = t122*t75 + t123*t124 + t125*t7
+    t127 = t74*t77
+    t128 = t43*t5
+    t129 = lam3_i*t74 + t128*t83
+    t130 = t125*t8 + t127 + t129*t82
+    t131 = 2*t128*t77
+    t132 = t45*t5
+    t133 = t122*t76 + t123*t132 + t129*t84 + t131
+    t134 = t129*t85
+    t135 = lam1_j*t121
+    t136 = lam1_j*t126
+    t137 = lam1_j*t130
+    t138 = lam1_j*t133 + t121
+    t139 = lam1_j*t134
+    t140 = t61*(t25 + t50)
+    t141 = t28*t61
+    t142 = t57*t61
+    t143 = t141 + t142
+    t144 = t31*t61
+    t145 = t59*t61
+    t146 = t144 + t145
+    t147 = t25 + t50
+    t148 = c_j*t147
+    t149 = t32*t61
+    t150 = t60*t61
+    t151 = t149 + t150
+    t152 = c_i*t147
+    t153 = lam1_i*t140
+    t154 = lam1_i*t143
+    t155 = lam1_i*t146 + t140
+    t156 = lam1_i*t148
+    t157 = lam1_i*t151
+    t158 = lam1_i*t152
+    t159 = t18 + t86
+    t160 = t21 + t98
+    t161 = t100 + t23
+    t162 = t101 + t24
+    t163 = lam3_i*t159
+    t164 = lam3_i*t160
+    t165 = lam3_i*t161 + t159
+    t166 = lam3_i*t162
+    t167 = lam1_j*t153 + lam3_i*t135 + lam3_j*t116 + lam3_j*t163
+    t168 = lam1_j*t154 + lam3_i*t136 + lam3_j*t117 + lam3_j*t164
+    t169 = lam1_j*t155 + lam3_j*t118
+    t170 = lam3_i*t137 + lam3_j*t165 + t135
+    t171 = lam1_j*t156 + lam3_j*t119
+    t172 = lam1_j*t157 + lam3_i*t138 + t153
+    t173 = t116 + t163
+    t174 = lam3_j*t120 + lam3_j*t166 + t173
+    t175 = lam1_j*t158 + lam3_i*t139
+    t176 = (lam3_j*lam3_j*lam3_j)
+    t177 = 3*t68
+    t178 = (lam3_i*lam3_i*lam3_i)
+    t179 = 3*t79
+    t180 = t159*t178
+    t181 = t160*t178
+    t182 = t159*t179 + t161*t178
+    t183 = t162*t178
+    t184 = (lam1_j*lam1_j*lam1_j)
+    t185 = 3*t78
+    t186 = (lam1_i*lam1_i*lam1_i)
+    t187 = 3*t67
+    t188 = t140*t186
+    t189 = t143*t186
+    t190 = t140*t187 + t146*t186
+    t191 = t148*t186
+    t192 = t151*t186
+    t193 = t152*t186
+    t194 = t102*t186
+    t195 = t107*t186
+    t196 = t102*t187 + t111*t186
+    t197 = t112*t186
+    t198 = t115*t186
+    t199 = t121*t184
+    t200 = t126*t184
+    t201 = t130*t184
+    t202 = t121*t185 + t133*t184
+    t203 = t134*t184
+    t204 = radius*rho
+    t205 = area*t204
+    t206 = lam1_i*t205*t65
+    t207 = lam1_j*t205*t77
+    t208 = t103*t205
+    t209 = t108*t208
+    t210 = 2*t122*t205
+    t211 = t210*t43
+    t212 = t208*t34
+    t213 = t25 - t50
+    t214 = -lam1_i*t62 + 2*lam3_j*t14*t34
+    t215 = -lam1_j*t74 + 2*lam3_i*t43*t5
+    t216 = t167 + t18 + t213*t61 + t214*t65 + t215*t77 - t86
+    t217 = area*t216
+    t218 = t205*t214
+    t219 = t205*t215
+    t220 = t205*t213
+    t221 = (1.0/(radius*radius*radius))
+    t222 = E*inertia
+    t223 = t221*t222
+    t224 = t176*t223
+    t225 = t178*t223
+    t226 = t184*t223
+    t227 = lam3_j + t176
+    t228 = t223*t227
+    t229 = t223*(-lam1_j + t184)
+    t230 = -t223*t227
+    t231 = t223*(-lam3_i - t178)
+    t232 = -lam1_j*t188 - lam3_i*t199 + lam3_j*t180 - lam3_j*t194 + t116*t176 + t135*t178 - t153*t184 + t163*t176 + t167 + t176*t180 - t176*t194 - t178*t199 + t184*t188
+    t233 = t221*t232
+    t234 = t180 - t194
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t69
+    M[...] = area*radius*rho*(t167 + t18 + t61*(t25 - t50) + t65*(-lam1_i*t62 + 2*lam3_j*t14*t34) + t77*(-lam1_j*t74 + 2*lam3_i*t43*t5) - t86)
 
     K = numpy.empty(shape + ())
-    K[...] = E*t88
+    K[...] = E*inertia*(-lam1_j*t188 - lam3_i*t199 + lam3_j*t180 - lam3_j*t194 + t116*t176 + t135*t178 - t153*t184 + t163*t176 + t167 + t176*t180 - t176*t194 - t178*t199 + t184*t188)/(radius*radius*radius)
 
     A = numpy.empty(shape + ())
-    A[...] = -t66
+    A[...] = -t167
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t123*(-t106 - t108 + t110 + t112 + t121 - t46 + t52*(lam3_j*t30*t7 - t104*t26*t49 + t25*t49) + t58*(lam3_i*t38*t4 - t105*t34*t55 + t33*t55) + t60*(-t101 + t103) + t99)
+    dM__half_arc[...] = t105*t212 + t124*t210 + t141*t205 - t142*t205 + t168*t205 + t205*t21 - t205*t98 - t206*t63 - t207*t75 + t209*t36 + t211*t7
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t69
+    dM__radius[...] = rho*t217
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t68
+    dM__rho[...] = radius*t217
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t122*t67
+    dM__area[...] = t204*t216
 
     dM__E = numpy.empty(shape + ())
     dM__E[...] = 0.0
@@ -12837,28 +12893,28 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper(
     dM__inertia[...] = 0.0
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t123*(-lam1_i*t134 + t128*t60 + t141 + t52*(t129 + t130 + t131*t5))
+    dM__lam1_i[...] = -t113*t205 + t144*t205 - t145*t205 + t169*t205 - t206*t64 + t209*t37 + t218*t71
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t123*(-lam3_i*t148 + t143 - t146 + t153 + t160 + t58*(-t105*t144 + 2*t19*t4))
+    dM__lam3_i[...] = -t100*t205 + t131*t205 + t170*t205 + t205*t23 + t211*t8 + t219*t82
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t123*(t163 + t24 + t32)
+    dM__c_i[...] = c_j*t220 + t171*t205 + t218*t72
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t123*(-lam1_j*t148 - t139*t60 + t168 + t58*(t156 + t157 + t164*t2))
+    dM__lam1_j[...] = -t127*t205 + t132*t210 + t149*t205 - t150*t205 + t172*t205 - t207*t76 + t219*t84
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t123*(-lam3_j*t134 + t143 - t169 + t170 + t174 + t52*(-t104*t137 + 2*t16*t7))
+    dM__lam3_j[...] = -t101*t205 + t109*t205 + t114*t212 + t174*t205 + t205*t24 + t218*t73
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t123*(c_i*t23 + t176 + t40)
+    dM__c_j[...] = c_i*t220 + t175*t205 + t219*t85
 
     dK__half_arc = numpy.empty(shape + ())
-    dK__half_arc[...] = t188*(-lam1_i*t179 + lam1_i*t181 + lam1_j*t183 + lam3_i*t177 - t117*t184 + t119*t178 + t121 + t177*t73 + t179*t75 - t180*t185 - t181*t75 - t182*t186 - t183*t76)
+    dK__half_arc[...] = t117*t224 + t136*t225 - t154*t226 + t164*t224 + t168*t223 + t181*t228 + t189*t229 + t195*t230 + t200*t231
 
     dK__radius = numpy.empty(shape + ())
-    dK__radius[...] = -3*t187*t86/(radius*radius*radius*radius)
+    dK__radius[...] = -3*t222*t232/(radius*radius*radius*radius)
 
     dK__rho = numpy.empty(shape + ())
     dK__rho[...] = 0.0
@@ -12867,31 +12923,31 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper(
     dK__area[...] = 0.0
 
     dK__E = numpy.empty(shape + ())
-    dK__E[...] = t88
+    dK__E[...] = inertia*t233
 
     dK__inertia = numpy.empty(shape + ())
-    dK__inertia[...] = E*t87
+    dK__inertia[...] = E*t233
 
     dK__lam1_i = numpy.empty(shape + ())
-    dK__lam1_i[...] = t188*(-lam1_i*t190 + lam1_i*t192 + lam3_j*t194 - t136*t71 + t141 - t184*t189 - t185*t191 + t190*t75 - t192*t75 - t193*t63 + t193*t78 - t193*t82 - t193*t83 + t194*t71 - t78 + t83)
+    dK__lam1_i[...] = t118*t224 - t155*t226 + t169*t223 + t190*t229 + t196*t230
 
     dK__lam3_i = numpy.empty(shape + ())
-    dK__lam3_i[...] = t188*(lam1_j*t198 + lam3_i*t195 - t155*t199 + t159*t178 + t160 - t186*t197 + t195*t73 + t196*t65 + t196*t74 + t196*t80 - t196*t85 - t198*t76 + t199*t200 + t200*t34 + t74 - t85)
+    dK__lam3_i[...] = t137*t225 + t165*t224 + t170*t223 + t179*t223*(t135 - t199) + t182*t228 - t199*t223 + t201*t231
 
     dK__c_i = numpy.empty(shape + ())
-    dK__c_i[...] = t188*(-c_j*t204 + lam1_i*t203 - t161*t185 + t163 + t201*t202 - t201*t62 - t203*t75)
+    dK__c_i[...] = t119*t224 - t156*t226 + t171*t223 + t191*t229 + t197*t230
 
     dK__lam1_j = numpy.empty(shape + ())
-    dK__lam1_j[...] = t188*(-lam1_i*t208 + lam1_j*t210 + lam3_i*t212 - t165*t73 + t168 - t184*t207 - t186*t209 - t205*t211 + t205 + t206*t211 - t206 + t208*t75 - t210*t76 - t211*t81 - t211*t84 + t212*t73)
+    dK__lam1_j[...] = t138*t225 - t157*t226 + t172*t223 + t185*t223*(-t153 + t188) - t188*t223 + t192*t229 + t202*t231
 
     dK__lam3_j = numpy.empty(shape + ())
-    dK__lam3_j[...] = t188*(lam1_i*t218 + lam3_i*t214 - t171*t219 + t173*t178 + t174 - t185*t217 + t213*t215 + t213 + t214*t73 - t215*t216 + t215*t72 + t215*t79 - t216 - t218*t75 + t219*t221 + t221*t26)
+    dK__lam3_j[...] = t120*t224 + t166*t224 + t174*t223 + t177*t223*(t173 + t234) + t183*t228 + t198*t230 + t223*t234
 
     dK__c_j = numpy.empty(shape + ())
-    dK__c_j[...] = t188*(-c_i*t204 + lam1_j*t222 - t175*t186 + t176 + t202*t220 - t220*t62 - t222*t76)
+    dK__c_j[...] = t139*t225 - t158*t226 + t175*t223 + t193*t229 + t203*t231
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t121
+    dA__half_arc[...] = -t168
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -12909,22 +12965,22 @@ def _derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper(
     dA__inertia[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t141
+    dA__lam1_i[...] = -t169
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = -t160
+    dA__lam3_i[...] = -t170
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t163
+    dA__c_i[...] = -t171
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t168
+    dA__lam1_j[...] = -t172
 
     dA__lam3_j = numpy.empty(shape + ())
     dA__lam3_j[...] = -t174
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t176
+    dA__c_j[...] = -t175
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -13022,7 +13078,7 @@ def derivatives_arc_flexural_antisymmetric__rigid_x__paper(
         dB__lam3_i  d B/d lam3_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 132 after common-subexpression elimination (826 as derived).
+    Operations per point: 176 after common-subexpression elimination (318 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__rigid_x__paper, arrays, shape)
@@ -13038,92 +13094,89 @@ def _derivatives_arc_flexural_antisymmetric__rigid_x__paper(
     c_i,
     shape,
 ):
-    t0 = half_arc*(lam1_i - 1)
-    t1 = sinc(t0)
-    t2 = half_arc*t1
-    t3 = lam1_i + 1
-    t4 = (1.0/t3)
+    t0 = half_arc*sinc(half_arc*(lam1_i - 1))
+    t1 = half_arc*(lam1_i - 1)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)*t2
     t5 = numpy.sin(half_arc)
-    t6 = half_arc*lam1_i
-    t7 = numpy.cos(t6)
+    t6 = numpy.cos(half_arc)
+    t7 = half_arc*lam1_i
     t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = t5*t7 + t8*t9
-    t11 = t10*t4
-    t12 = -t11 + t2
-    t13 = (lam3_i*lam3_i)
-    t14 = t13 + 1
-    t15 = (1.0/t14)
-    t16 = 2*t8
-    t17 = -t16
-    t18 = half_arc*lam3_i
-    t19 = numpy.tanh(t18)
-    t20 = (1.0/t19)
-    t21 = 2*t5
-    t22 = t20*t21
-    t23 = lam3_i*t22 + t17
-    t24 = lam3_i*t16
-    t25 = t22 + t24
-    t26 = t15*t25
-    t27 = t11 + t2
-    t28 = c_i*t27
-    t29 = lam1_i*t28 + lam3_i*t26
-    t30 = -c_i*t12 - t15*t23 - t29
-    t31 = area*t30
-    t32 = rho*t31
-    t33 = t5*t9
-    t34 = t4*(-lam1_i*t33 + lam1_i*t7*t8 - t33 + t7*t8)
-    t35 = dsinc(t0)
-    t36 = t0*t35 + t1
-    t37 = (t19*t19)
-    t38 = (1 - t37)/t37
-    t39 = t21*t38
-    t40 = lam3_i*t21
-    t41 = lam3_i*t15
-    t42 = c_i*lam1_i
-    t43 = t41*(2*t20*t8 - t38*t40 - t40) + t42*(t34 + t36)
-    t44 = radius*rho
-    t45 = area*t44
-    t46 = (half_arc*half_arc)*t35
-    t47 = t10/(t3*t3)
-    t48 = t4*(-half_arc*t33 + half_arc*t7*t8)
-    t49 = t28 + t42*(t46 - t47 + t48)
-    t50 = (1.0/(t14*t14))
-    t51 = -2*t13*t25*t50 + t26 + t41*(-half_arc*t39 - t17)
-    t52 = lam1_i*t27
+    t9 = -t5
+    t10 = (t5*numpy.cos(t7) + t8*numpy.sin(t7))/(lam1_i + 1)
+    t11 = numpy.cos(t7)
+    t12 = lam1_i + 1
+    t13 = (1.0/t12)
+    t14 = numpy.sin(t7)
+    t15 = t13*(t11*t8 - t14*t5)
+    t16 = lam1_i*t15 + t11*t13*t6 + t13*t14*t9
+    t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12)
+    t18 = (1.0/((lam3_i*lam3_i) + 1))
+    t19 = (lam3_i*lam3_i)
+    t20 = 2*lam3_i
+    t21 = t19 + 1
+    t22 = -t20/(t21*t21)
+    t23 = 2*t8
+    t24 = 2*t9
+    t25 = 2*t5/numpy.tanh(half_arc*lam3_i)
+    t26 = numpy.tanh(half_arc*lam3_i)
+    t27 = (t26*t26)
+    t28 = t5*(1 - t27)/t27
+    t29 = -t20*t28 + 2*t6/t26
+    t30 = -2*half_arc*t28
+    t31 = c_i*lam1_i*(t0 + t10) + lam3_i*t18*(lam3_i*t23 + t25)
+    t32 = c_i*lam1_i
+    t33 = lam3_i*t18
+    t34 = t29*t33
+    t35 = t16*t32 + t18*t19*t24 + t3*t32 + t34
+    t36 = t0 + t10
+    t37 = c_i*t36 + t17*t32 + t32*t4
+    t38 = t30*t33
+    t39 = lam3_i*t23
+    t40 = t25 + t39
+    t41 = lam3_i*t22*t40 + t18*t39 + t18*t40 + t38
+    t42 = lam1_i*t36
+    t43 = radius*rho
+    t44 = area*t43
+    t45 = c_i*t44
+    t46 = t0 - t10
+    t47 = lam3_i*t25 - t23
+    t48 = -c_i*t46 - t18*t47 - t31
+    t49 = area*t48
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t32
+    M[...] = area*radius*rho*(-c_i*(t0 - t10) - t18*(lam3_i*t25 - t23) - t31)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = t29
+    A[...] = t31
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t45*(-c_i*(-t34 + t36) - t15*(-t13*t39 + t20*t24 + t21) - t43)
+    dM__half_arc[...] = area*c_i*radius*rho*t16 + area*radius*rho*t18*t24 - t3*t45 - t34*t44 - t35*t44
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t32
+    dM__radius[...] = rho*t49
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t31
+    dM__rho[...] = radius*t49
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t30*t44
+    dM__area[...] = t43*t48
 
     dM__lam1_i = numpy.empty(shape + ())
-    dM__lam1_i[...] = t45*(-c_i*(t46 + t47 - t48) - t49)
+    dM__lam1_i[...] = area*c_i*radius*rho*t17 - t37*t44 - t4*t45
 
     dM__lam3_i = numpy.empty(shape + ())
-    dM__lam3_i[...] = t45*(2*lam3_i*t23*t50 - t15*(-t18*t39 + 2*t20*t5) - t51)
+    dM__lam3_i[...] = -area*radius*rho*t22*t47 - t18*t25*t44 - t38*t44 - t41*t44
 
     dM__c_i = numpy.empty(shape + ())
-    dM__c_i[...] = t45*(-t12 - t52)
+    dM__c_i[...] = -area*radius*rho*t46 - t42*t44
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -13147,7 +13200,7 @@ def _derivatives_arc_flexural_antisymmetric__rigid_x__paper(
     dK__c_i[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t43
+    dA__half_arc[...] = t35
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -13159,13 +13212,13 @@ def _derivatives_arc_flexural_antisymmetric__rigid_x__paper(
     dA__area[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = t49
+    dA__lam1_i[...] = t37
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = t51
+    dA__lam3_i[...] = t41
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = t52
+    dA__c_i[...] = t42
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -13242,7 +13295,7 @@ def derivatives_arc_flexural_antisymmetric__rigid_y__paper(
         dB__lam3_i  d B/d lam3_i, per 1/rad
         dB__c_i  d B/d c_i, per unit
 
-    Operations per point: 154 after common-subexpression elimination (779 as derived).
+    Operations per point: 159 after common-subexpression elimination (289 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__rigid_y__paper, arrays, shape)
@@ -13258,50 +13311,56 @@ def _derivatives_arc_flexural_antisymmetric__rigid_y__paper(
     shape,
 ):
     t0 = (lam3_i*lam3_i)
-    t1 = t0 + 1
-    t2 = (1.0/t1)
+    t1 = 2*lam3_i
+    t2 = t1
     t3 = numpy.cos(half_arc)
-    t4 = 2*t3
-    t5 = half_arc*lam3_i
-    t6 = numpy.tanh(t5)
-    t7 = (1.0/t6)
-    t8 = numpy.sin(half_arc)
+    t4 = -numpy.sin(half_arc)
+    t5 = numpy.sin(half_arc)
+    t6 = (2*lam3_i*t5/numpy.tanh(half_arc*lam3_i) - 2*t3)/(t0 + 1)
+    t7 = t0 + 1
+    t8 = (1.0/t7)
     t9 = 2*t8
-    t10 = lam3_i*t7*t9 - t4
-    t11 = t10*t2
-    t12 = (1.0/radius)
-    t13 = t11*t12
-    t14 = offset*t13
-    t15 = half_arc*(lam1_i - 1)
-    t16 = sinc(t15)
-    t17 = lam1_i + 1
-    t18 = (1.0/t17)
-    t19 = half_arc*lam1_i
-    t20 = numpy.cos(t19)
-    t21 = numpy.sin(t19)
-    t22 = t20*t8 + t21*t3
-    t23 = half_arc*t16 - t18*t22
-    t24 = c_i*t23
-    t25 = t12*t24
-    t26 = offset*t25
-    t27 = (lam1_i*lam1_i)
-    t28 = (t6*t6)
-    t29 = t9*(1 - t28)/t28
-    t30 = t2*(lam3_i*t4*t7 - t0*t29 + t9)
-    t31 = offset*t12
-    t32 = t30*t31
-    t33 = dsinc(t15)
-    t34 = t21*t8
-    t35 = t15*t33 + t16 - t18*(lam1_i*t20*t3 - lam1_i*t34 + t20*t3 - t34)
-    t36 = c_i*t35
-    t37 = offset/(radius*radius)
-    t38 = t11*t37
-    t39 = t24*t37
-    t40 = c_i*((half_arc*half_arc)*t33 - t18*(half_arc*t20*t3 - half_arc*t34) + t22/(t17*t17))
-    t41 = t31*t40
-    t42 = (1.0/(t1*t1))
-    t43 = t2*(-t29*t5 + 2*t7*t8)
-    t44 = t31*t43
+    t10 = numpy.tanh(half_arc*lam3_i)
+    t11 = (1.0/t10)
+    t12 = (t10*t10)
+    t13 = t5*(1 - t12)/t12
+    t14 = 2*lam3_i*t11*t3*t8 - t0*t13*t9 - t4*t9
+    t15 = -t2*(t1*t11*t5 - 2*t3)/(t7*t7) + t8*(-half_arc*t1*t13 + 2*t11*t5)
+    t16 = (1.0/radius)
+    t17 = -1/(radius*radius)
+    t18 = offset*t16
+    t19 = offset*t17
+    t20 = t19
+    t21 = t18*t6
+    t22 = t14*t18
+    t23 = t20*t6
+    t24 = t16*t6
+    t25 = t15*t18
+    t26 = half_arc*lam1_i
+    t27 = half_arc*sinc(half_arc*(lam1_i - 1)) - (t3*numpy.sin(t26) + t5*numpy.cos(t26))/(lam1_i + 1)
+    t28 = lam1_i - 1
+    t29 = half_arc*t28
+    t30 = numpy.sin(t26)
+    t31 = lam1_i + 1
+    t32 = (1.0/t31)
+    t33 = numpy.cos(t26)
+    t34 = t3*t33
+    t35 = dsinc(t29)
+    t36 = t32*(-t30*t5 + t34)
+    t37 = half_arc*t28*t35 - lam1_i*t36 - t30*t32*t4 - t32*t34 + sinc(t29)
+    t38 = (half_arc*half_arc)*t35 - half_arc*t36 + (t3*t30 + t33*t5)/(t31*t31)
+    t39 = c_i*t27
+    t40 = c_i*t37
+    t41 = t40
+    t42 = c_i*t38
+    t43 = t42
+    t44 = -t18 - 1
+    t45 = -t7
+    t46 = (lam1_i*lam1_i)
+    t47 = t16*t46
+    t48 = offset*t47
+    t49 = c_i*t27
+    t50 = t27*t47
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -13313,7 +13372,7 @@ def _derivatives_arc_flexural_antisymmetric__rigid_y__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = c_i*offset*t12*t23*t27 - t0*t14 - t11 - t14 - t24 - t26
+    B[...] = c_i*(lam1_i*lam1_i)*offset*t16*t27 - t0*t21 - t18*t39 - t21 - t39 - t6
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -13370,22 +13429,22 @@ def _derivatives_arc_flexural_antisymmetric__rigid_y__paper(
     dA__c_i[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = c_i*offset*t12*t27*t35 - t0*t32 - t30 - t31*t36 - t32 - t36
+    dB__half_arc[...] = -t14 + t22*t45 + t40*t48 + t41*t44
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t0*t38 - t27*t39 + t38 + t39
+    dB__radius[...] = t19*t46*t49 - t20*t39 + t23*t45
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = c_i*t12*t23*t27 - t0*t13 - t13 - t25
+    dB__offset[...] = c_i*t50 - t16*t39 + t24*t45
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = 2*lam1_i*t26 + t27*t41 - t40 - t41
+    dB__lam1_i[...] = 2*lam1_i*offset*t16*t49 + t42*t48 + t43*t44
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = 2*(lam3_i*lam3_i*lam3_i)*offset*t10*t12*t42 + 2*lam3_i*offset*t10*t12*t42 + 2*lam3_i*t10*t42 - 2*lam3_i*t14 - t0*t44 - t43 - t44
+    dB__lam3_i[...] = -t15 - t2*t21 + t25*t45
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = offset*t12*t23*t27 - t23*t31 - t23
+    dB__c_i[...] = offset*t50 + t27*t44
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_i, dM__lam3_i, dM__c_i, dK__half_arc, dK__radius, dK__offset, dK__lam1_i, dK__lam3_i, dK__c_i, dA__half_arc, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dB__half_arc, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i
 
 
@@ -13497,7 +13556,7 @@ def derivatives_arc_flexural_antisymmetric__ring_sin__paper(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 260 after common-subexpression elimination (1724 as derived).
+    Operations per point: 259 after common-subexpression elimination (514 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__ring_sin__paper, arrays, shape)
@@ -13515,106 +13574,114 @@ def _derivatives_arc_flexural_antisymmetric__ring_sin__paper(
     X_j,
     shape,
 ):
-    t0 = S_j*mid
-    t1 = numpy.sin(t0)
-    t2 = X_j*t1
-    t3 = (S_j*S_j)
-    t4 = (lam3_i*lam3_i)
-    t5 = t3 + t4
-    t6 = (1.0/t5)
-    t7 = S_j*half_arc
-    t8 = numpy.cos(t7)
-    t9 = 2*t8
-    t10 = lam3_i*t9
-    t11 = half_arc*lam3_i
-    t12 = numpy.tanh(t11)
-    t13 = (1.0/t12)
-    t14 = numpy.sin(t7)
-    t15 = 2*t14
-    t16 = S_j*t13*t15 + t10
-    t17 = t16*t6
-    t18 = t17*t2
-    t19 = half_arc*(S_j - lam1_i)
-    t20 = sinc(t19)
-    t21 = half_arc*t20
-    t22 = S_j + lam1_i
-    t23 = (1.0/t22)
-    t24 = half_arc*lam1_i
-    t25 = numpy.cos(t24)
-    t26 = numpy.sin(t24)
-    t27 = t14*t25 + t26*t8
-    t28 = t23*t27
-    t29 = t21 + t28
-    t30 = t2*t29
-    t31 = c_i*t30
-    t32 = -S_j*t9 + 2*lam3_i*t13*t14
-    t33 = numpy.cos(t0)
-    t34 = t33*t6
-    t35 = t32*t34
-    t36 = X_j*t35
-    t37 = (1.0/radius)
-    t38 = t36*t37
-    t39 = offset*t38
-    t40 = t21 - t28
-    t41 = t33*t40
-    t42 = X_j*t41
-    t43 = c_i*t42
-    t44 = t37*t43
-    t45 = offset*t44
-    t46 = (lam1_i*lam1_i)
-    t47 = S_j*lam3_i
-    t48 = t15*t47
-    t49 = (t12*t12)
-    t50 = (1 - t49)/t49
-    t51 = t2*t6
-    t52 = lam3_i*t51
-    t53 = t14*t26
-    t54 = t23*(S_j*t25*t8 - S_j*t53 + lam1_i*t25*t8 - lam1_i*t53)
-    t55 = dsinc(t19)
-    t56 = t19*t55 + t20
-    t57 = c_i*lam1_i
-    t58 = t2*t57
-    t59 = X_j*t34
-    t60 = t29*t57
-    t61 = X_j*t33
-    t62 = (half_arc*half_arc)*t55
-    t63 = t27/(t22*t22)
-    t64 = t23*(half_arc*t25*t8 - half_arc*t53)
-    t65 = (1.0/(t5*t5))
-    t66 = t15*t50
-    t67 = t59*(S_j*t10*t13 + t15*t3 - t4*t66)
-    t68 = offset*t37
-    t69 = t67*t68
-    t70 = c_i*t61
-    t71 = t70*(-t54 + t56)
-    t72 = t68*t71
-    t73 = S_j*t32*t51
-    t74 = t68*t73
-    t75 = S_j*c_i*t2*t40
-    t76 = (1.0/(radius*radius))
-    t77 = offset*t76
-    t78 = t36*t77
-    t79 = -t62 + t63 - t64
-    t80 = 2*t32*t61*t65
-    t81 = lam3_i*t80
-    t82 = t59*(-t11*t66 + 2*t13*t14)
-    t83 = t68*t82
-    t84 = t42*t68
-    t85 = t35*t68
-    t86 = c_i*t41
-    t87 = t68*t86
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((S_j*S_j) + t0))
+    t4 = (S_j*S_j) + t0
+    t5 = -t2/(t4*t4)
+    t6 = S_j*half_arc
+    t7 = numpy.cos(t6)
+    t8 = -S_j*numpy.sin(t6)
+    t9 = 2*t7
+    t10 = 2*t8
+    t11 = numpy.sin(t6)
+    t12 = S_j*t7
+    t13 = (1.0/numpy.tanh(half_arc*lam3_i))
+    t14 = numpy.tanh(half_arc*lam3_i)
+    t15 = (t14*t14)
+    t16 = (1 - t15)/t15
+    t17 = -lam3_i*t16
+    t18 = -half_arc*t16
+    t19 = S_j*mid
+    t20 = X_j*numpy.sin(t19)
+    t21 = numpy.cos(t19)
+    t22 = S_j*X_j
+    t23 = t21*t22
+    t24 = numpy.sin(t19)
+    t25 = t24
+    t26 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t27 = half_arc*(S_j - lam1_i)
+    t28 = dsinc(t27)
+    t29 = t27*t28 + sinc(t27)
+    t30 = -(half_arc*half_arc)*t28
+    t31 = half_arc*lam1_i
+    t32 = (t11*numpy.cos(t31) + t7*numpy.sin(t31))/(S_j + lam1_i)
+    t33 = numpy.sin(t31)
+    t34 = S_j + lam1_i
+    t35 = (1.0/t34)
+    t36 = numpy.cos(t31)
+    t37 = t35*(-t11*t33 + t36*t7)
+    t38 = lam1_i*t37 + t12*t35*t36 + t33*t35*t8
+    t39 = half_arc*t37 - (t11*t36 + t33*t7)/(t34*t34)
+    t40 = X_j*numpy.cos(t19)
+    t41 = -t22*t24
+    t42 = t21
+    t43 = t3*t40*(-S_j*t9 + 2*lam3_i*t11*t13)
+    t44 = t10*t3
+    t45 = t3*t40
+    t46 = t1*t45
+    t47 = t12*t13
+    t48 = t11*t46
+    t49 = -S_j*t40*t44 + t17*t48 + t46*t47
+    t50 = -S_j*t9 + 2*lam3_i*t11*t13
+    t51 = t3*t50
+    t52 = t41*t51
+    t53 = 2*t11*t13
+    t54 = t18*t48 + t40*t5*t50 + t45*t53
+    t55 = t42*t51
+    t56 = offset/radius
+    t57 = -offset/(radius*radius)
+    t58 = (1.0/radius)
+    t59 = t43*t56
+    t60 = t49*t56
+    t61 = t52*t56
+    t62 = t43*t57
+    t63 = t43*t58
+    t64 = t54*t56
+    t65 = t55*t56
+    t66 = c_i*t40*(t26 - t32)
+    t67 = c_i*t40
+    t68 = c_i*t29*t40 - t38*t67
+    t69 = t26 - t32
+    t70 = c_i*t69
+    t71 = t41*t70
+    t72 = t30*t67 - t39*t67
+    t73 = t40*t69
+    t74 = t42*t70
+    t75 = t56*t66
+    t76 = t56*t68
+    t77 = t56*t71
+    t78 = t57*t66
+    t79 = t58*t66
+    t80 = t56*t72
+    t81 = t56*t73
+    t82 = t56*t74
+    t83 = lam1_i*t20
+    t84 = c_i*t83
+    t85 = t20*t3
+    t86 = S_j*t1*t85
+    t87 = t11*t86
+    t88 = t26 + t32
+    t89 = c_i*t88
+    t90 = lam3_i*t9
+    t91 = S_j*t53 + t90
+    t92 = t3*t91
+    t93 = -lam1_i*t89 - lam3_i*t92
+    t94 = t0 + 1
+    t95 = 1 - (lam1_i*lam1_i)
 
     A = numpy.empty(shape + ())
-    A[...] = -lam1_i*t31 - lam3_i*t18
+    A[...] = -c_i*lam1_i*t20*(t26 + t32) - lam3_i*t20*t3*(2*S_j*t11*t13 + lam3_i*t9)
 
     B = numpy.empty(shape + ())
-    B[...] = t36 + t39*t4 + t39 + t43 - t45*t46 + t45
+    B[...] = -(lam1_i*lam1_i)*t75 + t0*t59 + t43 + t59 + t66 + t75
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t52*(2*t13*t3*t8 - t48*t50 - t48) - t58*(t54 + t56)
+    dA__half_arc[...] = -t0*t20*t44 - t17*t87 - t29*t84 - t38*t84 - t47*t86
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -S_j*t60*t61 - t16*t47*t59
+    dA__mid[...] = t23*t93
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -13623,40 +13690,40 @@ def _derivatives_arc_flexural_antisymmetric__ring_sin__paper(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t31 - t58*(-t62 - t63 + t64)
+    dA__lam1_i[...] = -t20*t89 - t30*t84 - t39*t84
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = 2*X_j*t1*t16*t4*t65 - t18 - t52*(-t66*t7 + 2*t8)
+    dA__lam3_i[...] = -lam3_i*t20*t5*t91 - t18*t87 - t20*t92 - t85*t90
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -lam1_i*t30
+    dA__c_i[...] = -t83*t88
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -lam3_i*t1*t17 - t1*t60
+    dA__X_j[...] = t25*t93
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t4*t69 - t46*t72 + t67 + t69 + t71 + t72
+    dB__half_arc[...] = t49 + t60*t94 + t68 + t76*t95
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*X_j*c_i*offset*t1*t37*t40*t46 - t4*t74 - t68*t75 - t73 - t74 - t75
+    dB__mid[...] = t52 + t61*t94 + t71 + t77*t95
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = X_j*c_i*offset*t33*t40*t46*t76 - t4*t78 - t43*t77 - t78
+    dB__radius[...] = t62*t94 + t78*t95
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t38*t4 + t38 - t44*t46 + t44
+    dB__offset[...] = t63*t94 + t79*t95
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = X_j*c_i*offset*t33*t37*t79 + X_j*c_i*t33*t79 - 2*lam1_i*t45 - t46*t68*t70*t79
+    dB__lam1_i[...] = -2*lam1_i*t75 + t72 + t80*t95
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = -(lam3_i*lam3_i*lam3_i)*t68*t80 + 2*lam3_i*t39 + t4*t83 - t68*t81 - t81 + t82 + t83
+    dB__lam3_i[...] = t2*t59 + t54 + t64*t94
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = t42 - t46*t84 + t84
+    dB__c_i[...] = t73 + t81*t95
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = t35 + t4*t85 - t46*t87 + t85 + t86 + t87
+    dB__X_j[...] = t55 + t65*t94 + t74 + t82*t95
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -13709,7 +13776,7 @@ def derivatives_arc_flexural_antisymmetric__ring_cos__paper(
         dB__c_i  d B/d c_i, per unit
         dB__X_j  d B/d X_j, per unit
 
-    Operations per point: 279 after common-subexpression elimination (1723 as derived).
+    Operations per point: 277 after common-subexpression elimination (554 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, radius, offset, lam1_i, lam3_i, c_i, S_j, X_j))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__ring_cos__paper, arrays, shape)
@@ -13727,103 +13794,118 @@ def _derivatives_arc_flexural_antisymmetric__ring_cos__paper(
     X_j,
     shape,
 ):
-    t0 = S_j*mid
-    t1 = numpy.cos(t0)
-    t2 = X_j*t1
-    t3 = (S_j*S_j)
-    t4 = (lam3_i*lam3_i)
-    t5 = t3 + t4
-    t6 = (1.0/t5)
-    t7 = S_j*half_arc
-    t8 = numpy.cos(t7)
-    t9 = 2*t8
-    t10 = lam3_i*t9
-    t11 = half_arc*lam3_i
-    t12 = numpy.tanh(t11)
-    t13 = (1.0/t12)
-    t14 = numpy.sin(t7)
-    t15 = 2*t14
-    t16 = S_j*t13*t15 + t10
-    t17 = t16*t6
-    t18 = t17*t2
-    t19 = half_arc*(S_j - lam1_i)
-    t20 = sinc(t19)
-    t21 = half_arc*t20
-    t22 = S_j + lam1_i
-    t23 = (1.0/t22)
-    t24 = half_arc*lam1_i
-    t25 = numpy.cos(t24)
-    t26 = numpy.sin(t24)
-    t27 = t14*t25 + t26*t8
-    t28 = t23*t27
-    t29 = t21 + t28
-    t30 = t2*t29
-    t31 = c_i*t30
-    t32 = -S_j*t9 + 2*lam3_i*t13*t14
-    t33 = numpy.sin(t0)
-    t34 = t33*t6
-    t35 = t32*t34
-    t36 = X_j*t35
-    t37 = (1.0/radius)
-    t38 = t36*t37
-    t39 = offset*t38
-    t40 = t21 - t28
-    t41 = t33*t40
-    t42 = X_j*t41
-    t43 = c_i*t42
-    t44 = t37*t43
-    t45 = offset*t44
-    t46 = (lam1_i*lam1_i)
-    t47 = S_j*lam3_i
-    t48 = t15*t47
-    t49 = (t12*t12)
-    t50 = (1 - t49)/t49
-    t51 = t2*t6
-    t52 = lam3_i*t51
-    t53 = t14*t26
-    t54 = t23*(S_j*t25*t8 - S_j*t53 + lam1_i*t25*t8 - lam1_i*t53)
-    t55 = dsinc(t19)
-    t56 = t19*t55 + t20
-    t57 = c_i*lam1_i
-    t58 = t2*t57
-    t59 = X_j*t34
-    t60 = t29*t57
-    t61 = X_j*t33
-    t62 = (half_arc*half_arc)*t55
-    t63 = t27/(t22*t22)
-    t64 = t23*(half_arc*t25*t8 - half_arc*t53)
-    t65 = (1.0/(t5*t5))
-    t66 = t15*t50
-    t67 = t59*(S_j*t10*t13 + t15*t3 - t4*t66)
-    t68 = offset*t37
-    t69 = t67*t68
-    t70 = -t54 + t56
-    t71 = c_i*t61
-    t72 = t70*t71
-    t73 = S_j*t32*t51
-    t74 = t68*t73
-    t75 = S_j*c_i*t2*t40
-    t76 = offset/(radius*radius)
-    t77 = t36*t76
-    t78 = t43*t76
-    t79 = t71*(-t62 + t63 - t64)
-    t80 = t68*t79
-    t81 = t59*(-t11*t66 + 2*t13*t14)
-    t82 = t68*t81
-    t83 = t35*t68
-    t84 = c_i*t41
+    t0 = (lam3_i*lam3_i)
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((S_j*S_j) + t0))
+    t4 = (S_j*S_j) + t0
+    t5 = -t2/(t4*t4)
+    t6 = S_j*half_arc
+    t7 = numpy.cos(t6)
+    t8 = -S_j*numpy.sin(t6)
+    t9 = 2*t7
+    t10 = 2*t8
+    t11 = numpy.sin(t6)
+    t12 = S_j*t7
+    t13 = (1.0/numpy.tanh(half_arc*lam3_i))
+    t14 = numpy.tanh(half_arc*lam3_i)
+    t15 = (t14*t14)
+    t16 = (1 - t15)/t15
+    t17 = -lam3_i*t16
+    t18 = -half_arc*t16
+    t19 = S_j*mid
+    t20 = X_j*numpy.cos(t19)
+    t21 = -S_j*X_j*numpy.sin(t19)
+    t22 = numpy.cos(t19)
+    t23 = t22
+    t24 = half_arc*sinc(half_arc*(S_j - lam1_i))
+    t25 = half_arc*(S_j - lam1_i)
+    t26 = dsinc(t25)
+    t27 = t25*t26 + sinc(t25)
+    t28 = -(half_arc*half_arc)*t26
+    t29 = half_arc*lam1_i
+    t30 = (t11*numpy.cos(t29) + t7*numpy.sin(t29))/(S_j + lam1_i)
+    t31 = numpy.sin(t29)
+    t32 = S_j + lam1_i
+    t33 = (1.0/t32)
+    t34 = numpy.cos(t29)
+    t35 = t33*(-t11*t31 + t34*t7)
+    t36 = lam1_i*t35 + t12*t33*t34 + t31*t33*t8
+    t37 = half_arc*t35 - (t11*t34 + t31*t7)/(t32*t32)
+    t38 = numpy.sin(t19)
+    t39 = S_j*t22
+    t40 = X_j*t38
+    t41 = X_j*t39
+    t42 = t41
+    t43 = t3*t40*(-S_j*t9 + 2*lam3_i*t11*t13)
+    t44 = t10*t3
+    t45 = t3*t40
+    t46 = t1*t45
+    t47 = t12*t13
+    t48 = t11*t46
+    t49 = -S_j*t40*t44 + t17*t48 + t46*t47
+    t50 = -S_j*t9 + 2*lam3_i*t11*t13
+    t51 = t3*t50
+    t52 = t42*t51
+    t53 = 2*t11*t13
+    t54 = t18*t48 + t40*t5*t50 + t45*t53
+    t55 = t38*t51
+    t56 = (1.0/radius)
+    t57 = -1/(radius*radius)
+    t58 = offset*t56
+    t59 = offset*t57
+    t60 = t59
+    t61 = t43*t58
+    t62 = t49*t58
+    t63 = t52*t58
+    t64 = t43*t60
+    t65 = t43*t56
+    t66 = t54*t58
+    t67 = t55*t58
+    t68 = t24 - t30
+    t69 = t27 - t36
+    t70 = t28 - t37
+    t71 = c_i*t40*t68
+    t72 = c_i*t40
+    t73 = t69*t72
+    t74 = c_i*t68
+    t75 = t42*t74
+    t76 = t70*t72
+    t77 = t40*t68
+    t78 = t38*t74
+    t79 = t78
+    t80 = lam1_i*t20
+    t81 = c_i*t80
+    t82 = t20*t3
+    t83 = S_j*t1*t82
+    t84 = t11*t83
+    t85 = t24 + t30
+    t86 = c_i*t85
+    t87 = lam3_i*t9
+    t88 = S_j*t53 + t87
+    t89 = t3*t88
+    t90 = -lam1_i*t86 - lam3_i*t89
+    t91 = -t0 - 1
+    t92 = -t58 - 1
+    t93 = (lam1_i*lam1_i)
+    t94 = t56*t93
+    t95 = X_j*t94
+    t96 = offset*t38*t95
+    t97 = c_i*t96
+    t98 = offset*t94
+    t99 = X_j*t78
 
     A = numpy.empty(shape + ())
-    A[...] = -lam1_i*t31 - lam3_i*t18
+    A[...] = -c_i*lam1_i*t20*(t24 + t30) - lam3_i*t20*t3*(2*S_j*t11*t13 + lam3_i*t9)
 
     B = numpy.empty(shape + ())
-    B[...] = X_j*c_i*offset*t33*t37*t40*t46 - t36 - t39*t4 - t39 - t43 - t45
+    B[...] = X_j*c_i*(lam1_i*lam1_i)*offset*t38*t56*t68 - t0*t61 - t43 - t58*t71 - t61 - t71
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t52*(2*t13*t3*t8 - t48*t50 - t48) - t58*(t54 + t56)
+    dA__half_arc[...] = -t0*t20*t44 - t17*t84 - t27*t81 - t36*t81 - t47*t83
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_j*t60*t61 + t16*t47*t59
+    dA__mid[...] = t21*t90
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -13832,40 +13914,40 @@ def _derivatives_arc_flexural_antisymmetric__ring_cos__paper(
     dA__offset[...] = 0.0
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -t31 - t58*(-t62 - t63 + t64)
+    dA__lam1_i[...] = -t20*t86 - t28*t81 - t37*t81
 
     dA__lam3_i = numpy.empty(shape + ())
-    dA__lam3_i[...] = 2*X_j*t1*t16*t4*t65 - t18 - t52*(-t66*t7 + 2*t8)
+    dA__lam3_i[...] = -lam3_i*t20*t5*t88 - t18*t84 - t20*t89 - t82*t87
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -lam1_i*t30
+    dA__c_i[...] = -t80*t85
 
     dA__X_j = numpy.empty(shape + ())
-    dA__X_j[...] = -lam3_i*t1*t17 - t1*t60
+    dA__X_j[...] = t23*t90
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = X_j*c_i*offset*t33*t37*t46*t70 - t4*t69 - t67 - t68*t72 - t69 - t72
+    dB__half_arc[...] = -t49 + t62*t91 + t69*t97 + t73*t92
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_j*X_j*c_i*offset*t1*t37*t40*t46 - t4*t74 - t68*t75 - t73 - t74 - t75
+    dB__mid[...] = t41*t74*t98 - t52 + t63*t91 + t75*t92
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t4*t77 - t46*t78 + t77 + t78
+    dB__radius[...] = t59*t93*t99 - t60*t71 + t64*t91
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = X_j*c_i*t33*t37*t40*t46 - t38*t4 - t38 - t44
+    dB__offset[...] = -t56*t71 + t65*t91 + t78*t95
 
     dB__lam1_i = numpy.empty(shape + ())
-    dB__lam1_i[...] = 2*lam1_i*t45 + t46*t80 - t79 - t80
+    dB__lam1_i[...] = 2*lam1_i*offset*t56*t99 + t70*t97 + t76*t92
 
     dB__lam3_i = numpy.empty(shape + ())
-    dB__lam3_i[...] = 2*X_j*(lam3_i*lam3_i*lam3_i)*offset*t32*t33*t37*t65 + 2*X_j*lam3_i*offset*t32*t33*t37*t65 + 2*X_j*lam3_i*t32*t33*t65 - 2*lam3_i*t39 - t4*t82 - t81 - t82
+    dB__lam3_i[...] = -t2*t61 - t54 + t66*t91
 
     dB__c_i = numpy.empty(shape + ())
-    dB__c_i[...] = X_j*offset*t33*t37*t40*t46 - t42*t68 - t42
+    dB__c_i[...] = t68*t96 + t77*t92
 
     dB__X_j = numpy.empty(shape + ())
-    dB__X_j[...] = c_i*offset*t33*t37*t40*t46 - t35 - t4*t83 - t68*t84 - t83 - t84
+    dB__X_j[...] = -t55 + t67*t91 + t78*t98 + t79*t92
     return A, B, dA__half_arc, dA__mid, dA__radius, dA__offset, dA__lam1_i, dA__lam3_i, dA__c_i, dA__X_j, dB__half_arc, dB__mid, dB__radius, dB__offset, dB__lam1_i, dB__lam3_i, dB__c_i, dB__X_j
 
 
@@ -13895,7 +13977,7 @@ def derivatives_arc_flexural_antisymmetric__breathing__paper(
         dB__lam1_i  d B/d lam1_i, per 1/rad (structurally zero)
         dB__c_i  d B/d c_i, per unit (structurally zero)
 
-    Operations per point: 14 after common-subexpression elimination (22 as derived).
+    Operations per point: 17 after common-subexpression elimination (22 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_i, c_i))
     return _blockwise(_derivatives_arc_flexural_antisymmetric__breathing__paper, arrays, shape)
@@ -13908,23 +13990,22 @@ def _derivatives_arc_flexural_antisymmetric__breathing__paper(
     shape,
 ):
     t0 = half_arc*lam1_i
-    t1 = 2*numpy.sin(t0)
-    t2 = 2*c_i*numpy.cos(t0)
+    t1 = 2*c_i*numpy.cos(t0)
 
     A = numpy.empty(shape + ())
-    A[...] = -c_i*t1 - 2
+    A[...] = -2*c_i*numpy.sin(half_arc*lam1_i) - 2
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -lam1_i*t2
+    dA__half_arc[...] = -lam1_i*t1
 
     dA__lam1_i = numpy.empty(shape + ())
-    dA__lam1_i[...] = -half_arc*t2
+    dA__lam1_i[...] = -half_arc*t1
 
     dA__c_i = numpy.empty(shape + ())
-    dA__c_i[...] = -t1
+    dA__c_i[...] = -2*numpy.sin(t0)
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -13977,7 +14058,7 @@ def derivatives_arc_rigid_x__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 81 after common-subexpression elimination (205 as derived).
+    Operations per point: 112 after common-subexpression elimination (191 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_x__flexural_symmetric__paper, arrays, shape)
@@ -13990,32 +14071,31 @@ def _derivatives_arc_rigid_x__flexural_symmetric__paper(
     c_j,
     shape,
 ):
-    t0 = (lam3_j*lam3_j)
-    t1 = t0 + 1
-    t2 = (1.0/t1)
-    t3 = numpy.sin(half_arc)
-    t4 = 2*t3
-    t5 = numpy.tanh(half_arc*lam3_j)
-    t6 = numpy.cos(half_arc)
-    t7 = 2*t6
-    t8 = lam3_j*t4 - t5*t7
-    t9 = t2*t8
-    t10 = half_arc*(lam1_j - 1)
-    t11 = sinc(t10)
-    t12 = lam1_j + 1
-    t13 = (1.0/t12)
-    t14 = half_arc*lam1_j
-    t15 = numpy.cos(t14)
-    t16 = numpy.sin(t14)
-    t17 = t15*t3 + t16*t6
-    t18 = half_arc*t11 - t13*t17
-    t19 = c_j*t18
-    t20 = lam3_j*t7
-    t21 = 1 - (t5*t5)
-    t22 = lam3_j*t2
-    t23 = dsinc(t10)
-    t24 = t16*t3
-    t25 = c_j*lam1_j
+    t0 = numpy.sin(half_arc)
+    t1 = numpy.cos(half_arc)
+    t2 = numpy.cos(half_arc)
+    t3 = -t0
+    t4 = half_arc*lam1_j
+    t5 = half_arc*(lam1_j - 1)
+    t6 = sinc(t5)
+    t7 = dsinc(t5)
+    t8 = c_j*lam1_j
+    t9 = lam1_j + 1
+    t10 = (1.0/t9)
+    t11 = numpy.sin(t4)
+    t12 = numpy.cos(t4)
+    t13 = -t0*t11 + t12*t2
+    t14 = numpy.tanh(half_arc*lam3_j)
+    t15 = 1 - (t14*t14)
+    t16 = (lam3_j*lam3_j)
+    t17 = t16 + 1
+    t18 = (1.0/t17)
+    t19 = 2*t16*t18
+    t20 = t10*t8
+    t21 = t0*t12 + t11*t2
+    t22 = half_arc*t6 - t10*t21
+    t23 = 2*t2
+    t24 = 2*lam3_j*t0 - t14*t23
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -14027,7 +14107,7 @@ def _derivatives_arc_rigid_x__flexural_symmetric__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = lam1_j*t19 - lam3_j*t9
+    B[...] = c_j*lam1_j*(half_arc*sinc(half_arc*(lam1_j - 1)) - (t0*numpy.cos(t4) + t2*numpy.sin(t4))/(lam1_j + 1)) - lam3_j*(2*lam3_j*t0 - 2*t2*numpy.tanh(half_arc*lam3_j))/((lam3_j*lam3_j) + 1)
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -14066,16 +14146,16 @@ def _derivatives_arc_rigid_x__flexural_symmetric__paper(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t22*(-t20*t21 + t20 + t4*t5) + t25*(t10*t23 + t11 - t13*(lam1_j*t15*t6 - lam1_j*t24 + t15*t6 - t24))
+    dB__half_arc[...] = -c_j*(lam1_j*lam1_j)*t10*t13 + t1*(-t12*t20 - t19) + t15*t19*t2 + t3*(2*lam3_j*t14*t18 - t11*t20) + t8*(t5*t7 + t6)
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t19 + t25*((half_arc*half_arc)*t23 - t13*(half_arc*t15*t6 - half_arc*t24) + t17/(t12*t12))
+    dB__lam1_j[...] = c_j*t22 - half_arc*t13*t20 + t8*((half_arc*half_arc)*t7 + t21/(t9*t9))
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = 2*t0*t8/(t1*t1) - t22*(-half_arc*t21*t7 + 2*t3) - t9
+    dB__lam3_j[...] = -lam3_j*t18*(-half_arc*t15*t23 + 2*t0) + 2*t16*t24/(t17*t17) - t18*t24
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = lam1_j*t18
+    dB__c_j[...] = lam1_j*t22
     return M, K, A, B, dM__half_arc, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -14137,7 +14217,7 @@ def derivatives_arc_rigid_x__flexural_antisymmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 132 after common-subexpression elimination (826 as derived).
+    Operations per point: 176 after common-subexpression elimination (318 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_x__flexural_antisymmetric__paper, arrays, shape)
@@ -14153,92 +14233,89 @@ def _derivatives_arc_rigid_x__flexural_antisymmetric__paper(
     c_j,
     shape,
 ):
-    t0 = half_arc*(lam1_j - 1)
-    t1 = sinc(t0)
-    t2 = half_arc*t1
-    t3 = lam1_j + 1
-    t4 = (1.0/t3)
+    t0 = half_arc*sinc(half_arc*(lam1_j - 1))
+    t1 = half_arc*(lam1_j - 1)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)*t2
     t5 = numpy.sin(half_arc)
-    t6 = half_arc*lam1_j
-    t7 = numpy.cos(t6)
+    t6 = numpy.cos(half_arc)
+    t7 = half_arc*lam1_j
     t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = t5*t7 + t8*t9
-    t11 = t10*t4
-    t12 = -t11 + t2
-    t13 = (lam3_j*lam3_j)
-    t14 = t13 + 1
-    t15 = (1.0/t14)
-    t16 = 2*t8
-    t17 = -t16
-    t18 = half_arc*lam3_j
-    t19 = numpy.tanh(t18)
-    t20 = (1.0/t19)
-    t21 = 2*t5
-    t22 = t20*t21
-    t23 = lam3_j*t22 + t17
-    t24 = lam3_j*t16
-    t25 = t22 + t24
-    t26 = t15*t25
-    t27 = t11 + t2
-    t28 = c_j*t27
-    t29 = lam1_j*t28 + lam3_j*t26
-    t30 = -c_j*t12 - t15*t23 - t29
-    t31 = area*t30
-    t32 = rho*t31
-    t33 = t5*t9
-    t34 = t4*(-lam1_j*t33 + lam1_j*t7*t8 - t33 + t7*t8)
-    t35 = dsinc(t0)
-    t36 = t0*t35 + t1
-    t37 = (t19*t19)
-    t38 = (1 - t37)/t37
-    t39 = t21*t38
-    t40 = lam3_j*t21
-    t41 = lam3_j*t15
-    t42 = c_j*lam1_j
-    t43 = t41*(2*t20*t8 - t38*t40 - t40) + t42*(t34 + t36)
-    t44 = radius*rho
-    t45 = area*t44
-    t46 = (half_arc*half_arc)*t35
-    t47 = t10/(t3*t3)
-    t48 = t4*(-half_arc*t33 + half_arc*t7*t8)
-    t49 = t28 + t42*(t46 - t47 + t48)
-    t50 = (1.0/(t14*t14))
-    t51 = -2*t13*t25*t50 + t26 + t41*(-half_arc*t39 - t17)
-    t52 = lam1_j*t27
+    t9 = -t5
+    t10 = (t5*numpy.cos(t7) + t8*numpy.sin(t7))/(lam1_j + 1)
+    t11 = numpy.cos(t7)
+    t12 = lam1_j + 1
+    t13 = (1.0/t12)
+    t14 = numpy.sin(t7)
+    t15 = t13*(t11*t8 - t14*t5)
+    t16 = lam1_j*t15 + t11*t13*t6 + t13*t14*t9
+    t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12)
+    t18 = (1.0/((lam3_j*lam3_j) + 1))
+    t19 = (lam3_j*lam3_j)
+    t20 = 2*lam3_j
+    t21 = t19 + 1
+    t22 = -t20/(t21*t21)
+    t23 = 2*t8
+    t24 = 2*t9
+    t25 = 2*t5/numpy.tanh(half_arc*lam3_j)
+    t26 = numpy.tanh(half_arc*lam3_j)
+    t27 = (t26*t26)
+    t28 = t5*(1 - t27)/t27
+    t29 = -t20*t28 + 2*t6/t26
+    t30 = -2*half_arc*t28
+    t31 = c_j*lam1_j*(t0 + t10) + lam3_j*t18*(lam3_j*t23 + t25)
+    t32 = c_j*lam1_j
+    t33 = lam3_j*t18
+    t34 = t29*t33
+    t35 = t16*t32 + t18*t19*t24 + t3*t32 + t34
+    t36 = t0 + t10
+    t37 = c_j*t36 + t17*t32 + t32*t4
+    t38 = t30*t33
+    t39 = lam3_j*t23
+    t40 = t25 + t39
+    t41 = lam3_j*t22*t40 + t18*t39 + t18*t40 + t38
+    t42 = lam1_j*t36
+    t43 = radius*rho
+    t44 = area*t43
+    t45 = c_j*t44
+    t46 = t0 - t10
+    t47 = lam3_j*t25 - t23
+    t48 = -c_j*t46 - t18*t47 - t31
+    t49 = area*t48
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t32
+    M[...] = area*radius*rho*(-c_j*(t0 - t10) - t18*(lam3_j*t25 - t23) - t31)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = t29
+    A[...] = t31
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t45*(-c_j*(-t34 + t36) - t15*(-t13*t39 + t20*t24 + t21) - t43)
+    dM__half_arc[...] = area*c_j*radius*rho*t16 + area*radius*rho*t18*t24 - t3*t45 - t34*t44 - t35*t44
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t32
+    dM__radius[...] = rho*t49
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t31
+    dM__rho[...] = radius*t49
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t30*t44
+    dM__area[...] = t43*t48
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t45*(-c_j*(t46 + t47 - t48) - t49)
+    dM__lam1_j[...] = area*c_j*radius*rho*t17 - t37*t44 - t4*t45
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t45*(2*lam3_j*t23*t50 - t15*(-t18*t39 + 2*t20*t5) - t51)
+    dM__lam3_j[...] = -area*radius*rho*t22*t47 - t18*t25*t44 - t38*t44 - t41*t44
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t45*(-t12 - t52)
+    dM__c_j[...] = -area*radius*rho*t46 - t42*t44
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -14262,7 +14339,7 @@ def _derivatives_arc_rigid_x__flexural_antisymmetric__paper(
     dK__c_j[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = t43
+    dA__half_arc[...] = t35
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -14274,13 +14351,13 @@ def _derivatives_arc_rigid_x__flexural_antisymmetric__paper(
     dA__area[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = t49
+    dA__lam1_j[...] = t37
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = t51
+    dA__lam3_j[...] = t41
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = t52
+    dA__c_j[...] = t42
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -14363,7 +14440,7 @@ def derivatives_arc_rigid_y__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 124 after common-subexpression elimination (798 as derived).
+    Operations per point: 164 after common-subexpression elimination (309 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_y__flexural_symmetric__paper, arrays, shape)
@@ -14379,89 +14456,88 @@ def _derivatives_arc_rigid_y__flexural_symmetric__paper(
     c_j,
     shape,
 ):
-    t0 = half_arc*(lam1_j - 1)
-    t1 = sinc(t0)
-    t2 = half_arc*t1
-    t3 = lam1_j + 1
-    t4 = (1.0/t3)
+    t0 = half_arc*sinc(half_arc*(lam1_j - 1))
+    t1 = half_arc*(lam1_j - 1)
+    t2 = dsinc(t1)
+    t3 = t1*t2 + sinc(t1)
+    t4 = (half_arc*half_arc)*t2
     t5 = numpy.sin(half_arc)
-    t6 = half_arc*lam1_j
-    t7 = numpy.cos(t6)
+    t6 = numpy.cos(half_arc)
+    t7 = half_arc*lam1_j
     t8 = numpy.cos(half_arc)
-    t9 = numpy.sin(t6)
-    t10 = t5*t7 + t8*t9
-    t11 = t10*t4
-    t12 = t11 + t2
-    t13 = (lam3_j*lam3_j)
-    t14 = t13 + 1
-    t15 = (1.0/t14)
-    t16 = 2*t5
-    t17 = half_arc*lam3_j
-    t18 = numpy.tanh(t17)
-    t19 = 2*t8
-    t20 = t18*t19
-    t21 = lam3_j*t20 + t16
-    t22 = lam3_j*t16
-    t23 = -t20 + t22
-    t24 = t15*t23
-    t25 = -t11 + t2
-    t26 = c_j*t25
-    t27 = lam1_j*t26 - lam3_j*t24
-    t28 = c_j*t12 + t15*t21 + t27
-    t29 = area*t28
-    t30 = rho*t29
-    t31 = t5*t9
-    t32 = t4*(-lam1_j*t31 + lam1_j*t7*t8 - t31 + t7*t8)
-    t33 = dsinc(t0)
-    t34 = t0*t33 + t1
-    t35 = 1 - (t18*t18)
-    t36 = t19*t35
-    t37 = lam3_j*t19
-    t38 = lam3_j*t15
-    t39 = c_j*lam1_j
-    t40 = -t38*(t16*t18 - t35*t37 + t37) + t39*(-t32 + t34)
-    t41 = radius*rho
-    t42 = area*t41
-    t43 = (half_arc*half_arc)*t33
-    t44 = t10/(t3*t3)
-    t45 = t4*(-half_arc*t31 + half_arc*t7*t8)
-    t46 = t26 + t39*(t43 + t44 - t45)
-    t47 = 2/(t14*t14)
-    t48 = -t13*t23*t47 + t24 + t38*(-half_arc*t36 + 2*t5)
-    t49 = lam1_j*t25
+    t9 = -t5
+    t10 = (t5*numpy.cos(t7) + t8*numpy.sin(t7))/(lam1_j + 1)
+    t11 = numpy.cos(t7)
+    t12 = lam1_j + 1
+    t13 = (1.0/t12)
+    t14 = numpy.sin(t7)
+    t15 = t13*(t11*t8 - t14*t5)
+    t16 = lam1_j*t15 + t11*t13*t6 + t13*t14*t9
+    t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12)
+    t18 = (1.0/((lam3_j*lam3_j) + 1))
+    t19 = (lam3_j*lam3_j)
+    t20 = 2*lam3_j
+    t21 = t19 + 1
+    t22 = -t20/(t21*t21)
+    t23 = 2*t5
+    t24 = 2*t6
+    t25 = 2*t8*numpy.tanh(half_arc*lam3_j)
+    t26 = numpy.tanh(half_arc*lam3_j)
+    t27 = t8*(1 - (t26*t26))
+    t28 = t20*t27 + 2*t26*t9
+    t29 = 2*half_arc*t27
+    t30 = c_j*lam1_j*(t0 - t10) - lam3_j*t18*(lam3_j*t23 - t25)
+    t31 = c_j*lam1_j
+    t32 = lam3_j*t18
+    t33 = t28*t32
+    t34 = t18*t24
+    t35 = -t16*t31 - t19*t34 + t3*t31 + t33
+    t36 = t0 - t10
+    t37 = c_j*t36 - t17*t31 + t31*t4
+    t38 = lam3_j*t23
+    t39 = -t25 + t38
+    t40 = lam3_j*t18*t29 - lam3_j*t22*t39 - t18*t38 - t18*t39
+    t41 = lam1_j*t36
+    t42 = radius*rho
+    t43 = area*t42
+    t44 = c_j*t43
+    t45 = t0 + t10
+    t46 = lam3_j*t25 + t23
+    t47 = c_j*t45 + t18*t46 + t30
+    t48 = area*t47
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t30
+    M[...] = area*radius*rho*(c_j*(t0 + t10) + t18*(lam3_j*t25 + t23) + t30)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
 
     A = numpy.empty(shape + ())
-    A[...] = -t27
+    A[...] = -t30
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t42*(c_j*(t32 + t34) + t15*(t13*t36 - t18*t22 + t19) + t40)
+    dM__half_arc[...] = t16*t44 + t3*t44 + t33*t43 + t34*t43 + t35*t43
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t30
+    dM__radius[...] = rho*t48
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t29
+    dM__rho[...] = radius*t48
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t28*t41
+    dM__area[...] = t42*t47
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t42*(c_j*(t43 - t44 + t45) + t46)
+    dM__lam1_j[...] = t17*t44 + t37*t43 + t4*t44
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t42*(-lam3_j*t21*t47 + t15*(t17*t36 + t20) - t48)
+    dM__lam3_j[...] = t18*t25*t43 + t22*t43*t46 + t29*t32*t43 + t40*t43
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = t42*(t12 + t49)
+    dM__c_j[...] = t41*t43 + t43*t45
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -14485,7 +14561,7 @@ def _derivatives_arc_rigid_y__flexural_symmetric__paper(
     dK__c_j[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t40
+    dA__half_arc[...] = -t35
 
     dA__radius = numpy.empty(shape + ())
     dA__radius[...] = 0.0
@@ -14497,13 +14573,13 @@ def _derivatives_arc_rigid_y__flexural_symmetric__paper(
     dA__area[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -t46
+    dA__lam1_j[...] = -t37
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = t48
+    dA__lam3_j[...] = -t40
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t49
+    dA__c_j[...] = -t41
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -14568,7 +14644,7 @@ def derivatives_arc_rigid_y__flexural_antisymmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 84 after common-subexpression elimination (213 as derived).
+    Operations per point: 112 after common-subexpression elimination (198 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_y__flexural_antisymmetric__paper, arrays, shape)
@@ -14581,33 +14657,33 @@ def _derivatives_arc_rigid_y__flexural_antisymmetric__paper(
     c_j,
     shape,
 ):
-    t0 = (lam3_j*lam3_j)
-    t1 = t0 + 1
-    t2 = (1.0/t1)
-    t3 = numpy.cos(half_arc)
-    t4 = numpy.tanh(half_arc*lam3_j)
+    t0 = numpy.cos(half_arc)
+    t1 = -numpy.sin(half_arc)
+    t2 = numpy.sin(half_arc)
+    t3 = half_arc*lam1_j
+    t4 = lam1_j + 1
     t5 = (1.0/t4)
-    t6 = numpy.sin(half_arc)
-    t7 = 2*t6
-    t8 = 2*lam3_j*t3 + t5*t7
-    t9 = t2*t8
-    t10 = half_arc*(lam1_j - 1)
-    t11 = sinc(t10)
-    t12 = lam1_j + 1
-    t13 = (1.0/t12)
-    t14 = half_arc*lam1_j
-    t15 = numpy.cos(t14)
-    t16 = numpy.sin(t14)
-    t17 = t15*t6 + t16*t3
-    t18 = half_arc*t11 + t13*t17
-    t19 = c_j*t18
-    t20 = lam3_j*t7
-    t21 = (t4*t4)
+    t6 = numpy.cos(t3)
+    t7 = numpy.sin(t3)
+    t8 = t0*t6 - t2*t7
+    t9 = half_arc*(lam1_j - 1)
+    t10 = sinc(t9)
+    t11 = dsinc(t9)
+    t12 = c_j*lam1_j
+    t13 = t12*t5
+    t14 = (lam3_j*lam3_j)
+    t15 = t14 + 1
+    t16 = (1.0/t15)
+    t17 = 2*t16
+    t18 = t14*t17
+    t19 = numpy.tanh(half_arc*lam3_j)
+    t20 = (1.0/t19)
+    t21 = (t19*t19)
     t22 = (1 - t21)/t21
-    t23 = lam3_j*t2
-    t24 = dsinc(t10)
-    t25 = t16*t6
-    t26 = c_j*lam1_j
+    t23 = t0*t7 + t2*t6
+    t24 = half_arc*t10 + t23*t5
+    t25 = 2*t2
+    t26 = 2*lam3_j*t0 + t20*t25
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -14619,7 +14695,7 @@ def _derivatives_arc_rigid_y__flexural_antisymmetric__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = lam1_j*t19 + lam3_j*t9
+    B[...] = c_j*lam1_j*(half_arc*sinc(half_arc*(lam1_j - 1)) + (t0*numpy.sin(t3) + t2*numpy.cos(t3))/(lam1_j + 1)) + lam3_j*(2*lam3_j*t0 + 2*t2/numpy.tanh(half_arc*lam3_j))/((lam3_j*lam3_j) + 1)
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -14658,16 +14734,16 @@ def _derivatives_arc_rigid_y__flexural_antisymmetric__paper(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t23*(-t20*t22 - t20 + 2*t3*t5) + t26*(t10*t24 + t11 + t13*(lam1_j*t15*t3 - lam1_j*t25 + t15*t3 - t25))
+    dB__half_arc[...] = c_j*(lam1_j*lam1_j)*t5*t8 + t0*(lam3_j*t17*t20 + t13*t6) + t1*(t13*t7 + t18) + t12*(t10 + t11*t9) - t18*t2*t22
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t19 + t26*((half_arc*half_arc)*t24 + t13*(half_arc*t15*t3 - half_arc*t25) - t17/(t12*t12))
+    dB__lam1_j[...] = c_j*t24 + half_arc*t13*t8 + t12*((half_arc*half_arc)*t11 - t23/(t4*t4))
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = -2*t0*t8/(t1*t1) + t23*(-half_arc*t22*t7 + 2*t3) + t9
+    dB__lam3_j[...] = lam3_j*t16*(-half_arc*t22*t25 + 2*t0) - 2*t14*t26/(t15*t15) + t16*t26
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = lam1_j*t18
+    dB__c_j[...] = lam1_j*t24
     return M, K, A, B, dM__half_arc, dM__lam1_j, dM__lam3_j, dM__c_j, dK__half_arc, dK__lam1_j, dK__lam3_j, dK__c_j, dA__half_arc, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -14730,7 +14806,7 @@ def derivatives_arc_rigid_rotation__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 51 after common-subexpression elimination (130 as derived).
+    Operations per point: 60 after common-subexpression elimination (116 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, rho, area, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_rigid_rotation__flexural_symmetric__paper, arrays, shape)
@@ -14747,25 +14823,24 @@ def _derivatives_arc_rigid_rotation__flexural_symmetric__paper(
     shape,
 ):
     t0 = 2*radius
-    t1 = (1.0/lam3_j)
-    t2 = numpy.tanh(half_arc*lam3_j)
-    t3 = t1*t2
-    t4 = c_j*t0
-    t5 = (1.0/lam1_j)
-    t6 = half_arc*lam1_j
-    t7 = numpy.sin(t6)
-    t8 = t5*t7
-    t9 = t0*t3 + t4*t8
-    t10 = area*t9
-    t11 = rho*t10
-    t12 = t4*numpy.cos(t6)
-    t13 = t0*(1 - (t2*t2))
-    t14 = radius*rho
+    t1 = 2
+    t2 = half_arc*lam1_j
+    t3 = c_j*t0
+    t4 = t3*numpy.cos(t2)
+    t5 = numpy.tanh(half_arc*lam3_j)
+    t6 = t0*(1 - (t5*t5))
+    t7 = radius*rho
+    t8 = area*t7
+    t9 = (1.0/lam3_j)
+    t10 = t5*t9
+    t11 = (1.0/lam1_j)
+    t12 = numpy.sin(t2)
+    t13 = t11*t12
+    t14 = t0*t10 + t13*t3
     t15 = area*t14
-    t16 = 2*t8
 
     M = numpy.empty(shape + ())
-    M[...] = radius*t11
+    M[...] = area*radius*rho*(c_j*t0*numpy.sin(half_arc*lam1_j)/lam1_j + t0*numpy.tanh(half_arc*lam3_j)/lam3_j)
 
     K = numpy.empty(shape + ())
     K[...] = 0.0
@@ -14777,25 +14852,25 @@ def _derivatives_arc_rigid_rotation__flexural_symmetric__paper(
     B[...] = 0.0
 
     dM__half_arc = numpy.empty(shape + ())
-    dM__half_arc[...] = t15*(t12 + t13)
+    dM__half_arc[...] = t8*(t4 + t6)
 
     dM__radius = numpy.empty(shape + ())
-    dM__radius[...] = t11 + t15*(c_j*t16 + 2*t3)
+    dM__radius[...] = rho*t15 + t1*t8*(c_j*t13 + t10)
 
     dM__rho = numpy.empty(shape + ())
-    dM__rho[...] = radius*t10
+    dM__rho[...] = radius*t15
 
     dM__area = numpy.empty(shape + ())
-    dM__area[...] = t14*t9
+    dM__area[...] = t14*t7
 
     dM__lam1_j = numpy.empty(shape + ())
-    dM__lam1_j[...] = t15*(half_arc*t12*t5 - t4*t7/(lam1_j*lam1_j))
+    dM__lam1_j[...] = t8*(half_arc*t11*t4 - t12*t3/(lam1_j*lam1_j))
 
     dM__lam3_j = numpy.empty(shape + ())
-    dM__lam3_j[...] = t15*(half_arc*t1*t13 - t0*t2/(lam3_j*lam3_j))
+    dM__lam3_j[...] = t8*(half_arc*t6*t9 - t0*t5/(lam3_j*lam3_j))
 
     dM__c_j = numpy.empty(shape + ())
-    dM__c_j[...] = area*(radius*radius)*rho*t16
+    dM__c_j[...] = t0*t13*t8
 
     dK__half_arc = numpy.empty(shape + ())
     dK__half_arc[...] = 0.0
@@ -14908,7 +14983,7 @@ def derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(
         dB__lam1_j  d B/d lam1_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 25 after common-subexpression elimination (60 as derived).
+    Operations per point: 23 after common-subexpression elimination (35 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_j, c_j))
     return _blockwise(_derivatives_arc_rigid_rotation__flexural_antisymmetric__paper, arrays, shape)
@@ -14923,14 +14998,17 @@ def _derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(
     shape,
 ):
     t0 = 2*offset
-    t1 = 2*radius
-    t2 = half_arc*lam1_j
-    t3 = numpy.sin(t2)
-    t4 = c_j*t3
-    t5 = c_j*numpy.cos(t2)
-    t6 = lam1_j*t5
-    t7 = 2*t4 + 2
-    t8 = half_arc*t5
+    t1 = 2
+    t2 = 2*radius
+    t3 = 2
+    t4 = c_j*numpy.sin(half_arc*lam1_j)
+    t5 = half_arc*lam1_j
+    t6 = c_j*numpy.cos(t5)
+    t7 = lam1_j*t6
+    t8 = half_arc*t6
+    t9 = numpy.sin(t5)
+    t10 = t0 + t2
+    t11 = t4 + 1
 
     M = numpy.empty(shape + ())
     M[...] = 0.0
@@ -14942,7 +15020,7 @@ def _derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(
     A[...] = 0.0
 
     B = numpy.empty(shape + ())
-    B[...] = t0*t4 + t0 + t1*t4 + t1
+    B[...] = t0*t4 + t0 + t2*t4 + t2
 
     dM__half_arc = numpy.empty(shape + ())
     dM__half_arc[...] = 0.0
@@ -14990,19 +15068,19 @@ def _derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(
     dA__c_j[...] = 0.0
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t0*t6 + t1*t6
+    dB__half_arc[...] = t10*t7
 
     dB__radius = numpy.empty(shape + ())
-    dB__radius[...] = t7
+    dB__radius[...] = t11*t3
 
     dB__offset = numpy.empty(shape + ())
-    dB__offset[...] = t7
+    dB__offset[...] = t1*t11
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t0*t8 + t1*t8
+    dB__lam1_j[...] = t10*t8
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t0*t3 + t1*t3
+    dB__c_j[...] = t10*t9
     return M, K, A, B, dM__half_arc, dM__radius, dM__offset, dM__lam1_j, dM__c_j, dK__half_arc, dK__radius, dK__offset, dK__lam1_j, dK__c_j, dA__half_arc, dA__radius, dA__offset, dA__lam1_j, dA__c_j, dB__half_arc, dB__radius, dB__offset, dB__lam1_j, dB__c_j
 
 
@@ -15059,7 +15137,7 @@ def derivatives_arc_ring_sin__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 258 after common-subexpression elimination (1797 as derived).
+    Operations per point: 214 after common-subexpression elimination (462 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_sin__flexural_symmetric__paper, arrays, shape)
@@ -15079,98 +15157,86 @@ def _derivatives_arc_ring_sin__flexural_symmetric__paper(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
+    t1 = X_i*numpy.cos(t0)
+    t2 = S_i*X_i
+    t3 = -t2*numpy.sin(t0)
+    t4 = numpy.cos(t0)
+    t5 = t4
     t6 = S_i*half_arc
     t7 = numpy.sin(t6)
-    t8 = numpy.tanh(half_arc*lam3_j)
+    t8 = S_i*numpy.cos(t6)
     t9 = numpy.cos(t6)
-    t10 = 2*t9
-    t11 = S_i*t10
-    t12 = 2*lam3_j*t7 - t11*t8
-    t13 = t12*t5
-    t14 = t1*t13
-    t15 = lam3_j*t14
-    t16 = X_i*t15
-    t17 = half_arc*(S_i - lam1_j)
-    t18 = sinc(t17)
-    t19 = S_i + lam1_j
-    t20 = (1.0/t19)
-    t21 = half_arc*lam1_j
-    t22 = numpy.cos(t21)
-    t23 = numpy.sin(t21)
-    t24 = t22*t7 + t23*t9
-    t25 = half_arc*t18 - t20*t24
-    t26 = c_j*t25
-    t27 = t1*t26
-    t28 = lam1_j*t27
-    t29 = X_i*t28
-    t30 = numpy.sin(t0)
-    t31 = t13*t30
-    t32 = lam3_j*t31
-    t33 = Y_i*t32
-    t34 = (1.0/drum_radius)
-    t35 = t33*t34
-    t36 = S_i*X_i
-    t37 = t32*t36
-    t38 = drum_offset*t34
-    t39 = t26*t30
-    t40 = lam1_j*t39
-    t41 = Y_i*t40
-    t42 = t34*t41
-    t43 = t36*t40
-    t44 = lam3_j*t11
-    t45 = 1 - (t8*t8)
-    t46 = 2*t2*t7*t8 - t44*t45 + t44
-    t47 = X_i*t1
-    t48 = lam3_j*t5
-    t49 = t47*t48
-    t50 = dsinc(t17)
-    t51 = t23*t7
-    t52 = t17*t50 + t18 - t20*(S_i*t22*t9 - S_i*t51 + lam1_j*t22*t9 - lam1_j*t51)
-    t53 = c_j*lam1_j
-    t54 = t47*t53
-    t55 = -(half_arc*half_arc)*t50 - t20*(half_arc*t22*t9 - half_arc*t51) + t24/(t19*t19)
-    t56 = (1.0/(t4*t4))
-    t57 = -t10*t45*t6 + 2*t7
-    t58 = lam1_j*t25
-    t59 = Y_i*t30
-    t60 = t48*t59
-    t61 = t46*t60
-    t62 = t36*t38
-    t63 = t30*t62
-    t64 = t48*t63
-    t65 = t53*t59
-    t66 = t52*t65
-    t67 = S_i*Y_i
-    t68 = t15*t67
-    t69 = t2*t38
-    t70 = t28*t67
-    t71 = (1.0/(drum_radius*drum_radius))
-    t72 = drum_offset*t71
-    t73 = t38*t40
-    t74 = Y_i*t39
-    t75 = t55*t65
-    t76 = Y_i*t31
-    t77 = 2*t12*t3*t56
-    t78 = t59*t77
-    t79 = t57*t60
-    t80 = t58*t59
+    t10 = -S_i*t7
+    t11 = lam3_j*(-2*S_i*t9*numpy.tanh(half_arc*lam3_j) + 2*lam3_j*t7)/((S_i*S_i) + (lam3_j*lam3_j))
+    t12 = (lam3_j*lam3_j)
+    t13 = (S_i*S_i) + t12
+    t14 = (1.0/t13)
+    t15 = numpy.tanh(half_arc*lam3_j)
+    t16 = lam3_j*t14
+    t17 = 1 - (t15*t15)
+    t18 = 2*t12
+    t19 = S_i*t9
+    t20 = -2*S_i*t10*t15*t16 + 2*t12*t14*t8 - t14*t17*t18*t19
+    t21 = 2*t19
+    t22 = 2*lam3_j*t7 - t15*t21
+    t23 = t14*t22 + t16*(-half_arc*t17*t21 + 2*t7) - t18*t22/(t13*t13)
+    t24 = half_arc*lam1_j
+    t25 = c_j*lam1_j*(half_arc*sinc(half_arc*(S_i - lam1_j)) - (t7*numpy.cos(t24) + t9*numpy.sin(t24))/(S_i + lam1_j))
+    t26 = numpy.cos(t24)
+    t27 = S_i + lam1_j
+    t28 = (1.0/t27)
+    t29 = c_j*lam1_j
+    t30 = t28*t29
+    t31 = numpy.sin(t24)
+    t32 = t28*(t26*t9 - t31*t7)
+    t33 = half_arc*(S_i - lam1_j)
+    t34 = sinc(t33)
+    t35 = dsinc(t33)
+    t36 = -c_j*(lam1_j*lam1_j)*t32 + c_j*lam1_j*(t33*t35 + t34) - t10*t30*t31 - t26*t30*t8
+    t37 = t26*t7 + t31*t9
+    t38 = half_arc*t34 - t28*t37
+    t39 = c_j*t38 - half_arc*t29*t32 + t29*(-(half_arc*half_arc)*t35 + t37/(t27*t27))
+    t40 = lam1_j*t38
+    t41 = numpy.sin(t0)
+    t42 = S_i*t4
+    t43 = Y_i*t41
+    t44 = Y_i*t42
+    t45 = t11*t43
+    t46 = t20*t43
+    t47 = t11*t44
+    t48 = t11*t41
+    t49 = t23*t43
+    t50 = drum_offset/drum_radius
+    t51 = -drum_offset/(drum_radius*drum_radius)
+    t52 = (1.0/drum_radius)
+    t53 = S_i*X_i*t41*t50
+    t54 = t2*t42*t50
+    t55 = t2*t41
+    t56 = t51*t55
+    t57 = t52*t55
+    t58 = S_i*t41*t50
+    t59 = t25*t43
+    t60 = t36*t43
+    t61 = t25*t44
+    t62 = t25*t41
+    t63 = t39*t43
+    t64 = t40*t43
+    t65 = -t11 + t25
+    t66 = t50 + 1
+    t67 = -t66
+    t68 = t45 - t59
 
     A = numpy.empty(shape + ())
-    A[...] = -t16 + t29
+    A[...] = -t1*t11 + t1*t25
 
     B = numpy.empty(shape + ())
-    B[...] = drum_offset*t35 - drum_offset*t42 + t33 - t37*t38 + t38*t43 - t41
+    B[...] = -t11*t53 + t25*t53 + t45*t50 + t45 - t50*t59 - t59
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t46*t49 + t52*t54
+    dA__half_arc[...] = -t1*t20 + t1*t36
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_i*X_i*lam3_j*t12*t30*t5 - t43
+    dA__mid[...] = t3*t65
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -15179,46 +15245,46 @@ def _derivatives_arc_ring_sin__flexural_symmetric__paper(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t15 + t28
+    dA__X_i[...] = t5*t65
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = X_i*t27 + t54*t55
+    dA__lam1_j[...] = t1*t39
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = 2*X_i*t1*t12*t3*t56 - X_i*t14 - t49*t57
+    dA__lam3_j[...] = -t1*t23
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = t47*t58
+    dA__c_j[...] = t1*t40
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = t38*t61 - t38*t66 - t46*t64 + t52*t53*t63 + t61 - t66
+    dB__half_arc[...] = -t20*t53 + t36*t53 + t46*t66 + t60*t67
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t16*t69 + t29*t69 + t38*t68 - t38*t70 + t68 - t70
+    dB__mid[...] = t47*t66 + t54*t65 + t61*t67
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = S_i*X_i*drum_offset*lam3_j*t12*t30*t5*t71 + Y_i*c_j*drum_offset*lam1_j*t25*t30*t71 - t33*t72 - t43*t72
+    dB__drum_radius[...] = t51*t68 + t56*t65
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = -t34*t37 + t34*t43 + t35 - t42
+    dB__drum_offset[...] = t52*t68 + t57*t65
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -S_i*t32*t38 + S_i*t73
+    dB__X_i[...] = t58*t65
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = drum_offset*lam3_j*t12*t30*t34*t5 + lam3_j*t12*t30*t5 - t40 - t73
+    dB__Y_i[...] = t48*t66 + t62*t67
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = S_i*X_i*c_j*drum_offset*lam1_j*t30*t34*t55 + S_i*X_i*c_j*drum_offset*t25*t30*t34 - t38*t74 - t38*t75 - t74 - t75
+    dB__lam1_j[...] = t39*t53 + t63*t67
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = -t31*t62 + t38*t76 - t38*t78 + t38*t79 - t57*t64 + t63*t77 + t76 - t78 + t79
+    dB__lam3_j[...] = -t23*t53 + t49*t66
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = S_i*X_i*drum_offset*lam1_j*t25*t30*t34 - t38*t80 - t80
+    dB__c_j[...] = t40*t53 + t64*t67
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -15275,7 +15341,7 @@ def derivatives_arc_ring_sin__flexural_antisymmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 296 after common-subexpression elimination (1836 as derived).
+    Operations per point: 237 after common-subexpression elimination (502 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_sin__flexural_antisymmetric__paper, arrays, shape)
@@ -15295,96 +15361,98 @@ def _derivatives_arc_ring_sin__flexural_antisymmetric__paper(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.sin(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
-    t6 = S_i*half_arc
-    t7 = numpy.cos(t6)
-    t8 = numpy.tanh(half_arc*lam3_j)
-    t9 = (1.0/t8)
-    t10 = numpy.sin(t6)
-    t11 = 2*t10
-    t12 = S_i*t11
-    t13 = 2*lam3_j*t7 + t12*t9
-    t14 = t13*t5
-    t15 = t1*t14
-    t16 = lam3_j*t15
-    t17 = X_i*t16
-    t18 = half_arc*(S_i - lam1_j)
-    t19 = sinc(t18)
-    t20 = S_i + lam1_j
-    t21 = (1.0/t20)
-    t22 = half_arc*lam1_j
-    t23 = numpy.cos(t22)
-    t24 = numpy.sin(t22)
-    t25 = t10*t23 + t24*t7
-    t26 = half_arc*t19 + t21*t25
-    t27 = c_j*t26
-    t28 = t1*t27
-    t29 = lam1_j*t28
-    t30 = X_i*t29
-    t31 = numpy.cos(t0)
-    t32 = t14*t31
-    t33 = lam3_j*t32
-    t34 = Y_i*t33
-    t35 = (1.0/drum_radius)
-    t36 = t34*t35
-    t37 = t27*t31
-    t38 = lam1_j*t37
-    t39 = Y_i*t38
-    t40 = t35*t39
-    t41 = lam3_j*t12
-    t42 = (t8*t8)
-    t43 = (1 - t42)/t42
-    t44 = 2*t2*t7*t9 - t41*t43 - t41
-    t45 = X_i*t1
-    t46 = lam3_j*t5
-    t47 = t45*t46
-    t48 = dsinc(t18)
-    t49 = t10*t24
-    t50 = t18*t48 + t19 + t21*(S_i*t23*t7 - S_i*t49 + lam1_j*t23*t7 - lam1_j*t49)
-    t51 = c_j*lam1_j
-    t52 = t45*t51
-    t53 = S_i*X_i
-    t54 = t33*t53
-    t55 = t38*t53
-    t56 = -(half_arc*half_arc)*t48 + t21*(half_arc*t23*t7 - half_arc*t49) - t25/(t20*t20)
-    t57 = (1.0/(t4*t4))
-    t58 = -t11*t43*t6 + 2*t7
-    t59 = lam1_j*t26
-    t60 = Y_i*t31
-    t61 = t46*t60
-    t62 = t44*t61
-    t63 = drum_offset*t35
-    t64 = t51*t60
-    t65 = t50*t64
-    t66 = S_i*Y_i
-    t67 = t16*t66
-    t68 = t29*t66
-    t69 = t2*t63
-    t70 = (1.0/(drum_radius*drum_radius))
-    t71 = drum_offset*t70
-    t72 = t33*t63
-    t73 = t38*t63
-    t74 = Y_i*t37
-    t75 = t56*t64
-    t76 = Y_i*t32
-    t77 = t58*t61
-    t78 = t59*t60
+    t1 = X_i*numpy.sin(t0)
+    t2 = S_i*X_i
+    t3 = t2*numpy.cos(t0)
+    t4 = numpy.sin(t0)
+    t5 = t4
+    t6 = (1.0/((S_i*S_i) + (lam3_j*lam3_j)))
+    t7 = 2*lam3_j
+    t8 = (S_i*S_i) + (lam3_j*lam3_j)
+    t9 = -t7/(t8*t8)
+    t10 = S_i*half_arc
+    t11 = numpy.cos(t10)
+    t12 = -S_i*numpy.sin(t10)
+    t13 = numpy.sin(t10)
+    t14 = S_i*t11
+    t15 = 2*S_i*t13/numpy.tanh(half_arc*lam3_j) + 2*lam3_j*t11
+    t16 = numpy.tanh(half_arc*lam3_j)
+    t17 = 2*S_i
+    t18 = (t16*t16)
+    t19 = t13*(1 - t18)/t18
+    t20 = -S_i*t19*t7 + t12*t7 + t14*t17/t16
+    t21 = -half_arc*t17*t19 + 2*t11
+    t22 = lam3_j*t15*t6
+    t23 = lam3_j*t6
+    t24 = t20*t23
+    t25 = t24
+    t26 = t15*t6
+    t27 = lam3_j*t15*t9
+    t28 = t21*t23
+    t29 = t26 + t27 + t28
+    t30 = half_arc*lam1_j
+    t31 = half_arc*sinc(half_arc*(S_i - lam1_j)) + (t11*numpy.sin(t30) + t13*numpy.cos(t30))/(S_i + lam1_j)
+    t32 = half_arc*(S_i - lam1_j)
+    t33 = numpy.sin(t30)
+    t34 = S_i + lam1_j
+    t35 = (1.0/t34)
+    t36 = numpy.cos(t30)
+    t37 = dsinc(t32)
+    t38 = t11*t36 - t13*t33
+    t39 = lam1_j*t35*t38 + t12*t33*t35 + t14*t35*t36 + t32*t37 + sinc(t32)
+    t40 = -(half_arc*half_arc)*t37 + half_arc*t35*t38 - (t11*t33 + t13*t36)/(t34*t34)
+    t41 = c_j*lam1_j*t31
+    t42 = c_j*lam1_j
+    t43 = t39*t42
+    t44 = t43
+    t45 = c_j*t31
+    t46 = t40*t42
+    t47 = t45 + t46
+    t48 = lam1_j*t31
+    t49 = t48
+    t50 = numpy.cos(t0)
+    t51 = -S_i*t4
+    t52 = Y_i*t50
+    t53 = Y_i*t51
+    t54 = t22*t52
+    t55 = t25*t52
+    t56 = t22*t53
+    t57 = t22*t50
+    t58 = t29*t52
+    t59 = (1.0/drum_radius)
+    t60 = -1/(drum_radius*drum_radius)
+    t61 = drum_offset*t59
+    t62 = drum_offset*t60
+    t63 = t41*t52
+    t64 = t44*t52
+    t65 = t41*t53
+    t66 = t41*t50
+    t67 = t47*t52
+    t68 = t49*t52
+    t69 = -t22 - t41
+    t70 = -t61 - 1
+    t71 = drum_offset*t2
+    t72 = t59*t71
+    t73 = t50*t72
+    t74 = lam1_j*t45
+    t75 = lam3_j*t26
+    t76 = -t54 - t63
+    t77 = t50*t71
+    t78 = t50*t59
+    t79 = t2*t78
+    t80 = S_i*drum_offset*t78
 
     A = numpy.empty(shape + ())
-    A[...] = -t17 - t30
+    A[...] = -t1*t22 - t1*t41
 
     B = numpy.empty(shape + ())
-    B[...] = S_i*X_i*c_j*drum_offset*lam1_j*t26*t31*t35 + S_i*X_i*drum_offset*lam3_j*t13*t31*t35*t5 - drum_offset*t36 - drum_offset*t40 - t34 - t39
+    B[...] = S_i*X_i*c_j*drum_offset*lam1_j*t31*t50*t59 + S_i*X_i*drum_offset*lam3_j*t15*t50*t59*t6 - t54*t61 - t54 - t61*t63 - t63
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t44*t47 - t50*t52
+    dA__half_arc[...] = -t1*t25 - t1*t44
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = -t54 - t55
+    dA__mid[...] = t3*t69
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -15393,46 +15461,46 @@ def _derivatives_arc_ring_sin__flexural_antisymmetric__paper(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t16 - t29
+    dA__X_i[...] = t5*t69
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -X_i*t28 - t52*t56
+    dA__lam1_j[...] = -t1*t47
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = 2*X_i*t1*t13*t3*t57 - X_i*t15 - t47*t58
+    dA__lam3_j[...] = -t1*t29
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t45*t59
+    dA__c_j[...] = -t1*t49
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = S_i*X_i*c_j*drum_offset*lam1_j*t31*t35*t50 + S_i*X_i*drum_offset*lam3_j*t31*t35*t44*t5 - t62*t63 - t62 - t63*t65 - t65
+    dB__half_arc[...] = t24*t73 + t43*t73 + t55*t70 + t64*t70
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t17*t69 - t30*t69 + t63*t67 + t63*t68 + t67 + t68
+    dB__mid[...] = t51*(t72*t74 + t72*t75) + t56*t70 + t65*t70
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = Y_i*c_j*drum_offset*lam1_j*t26*t31*t70 + Y_i*drum_offset*lam3_j*t13*t31*t5*t70 - t54*t71 - t55*t71
+    dB__drum_radius[...] = t60*(t74*t77 + t75*t77) + t62*t76
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = t35*t54 + t35*t55 - t36 - t40
+    dB__drum_offset[...] = t59*t76 + t74*t79 + t75*t79
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = S_i*t72 + S_i*t73
+    dB__X_i[...] = t74*t80 + t75*t80
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t33 - t38 - t72 - t73
+    dB__Y_i[...] = t57*t70 + t66*t70
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = S_i*X_i*c_j*drum_offset*lam1_j*t31*t35*t56 + S_i*X_i*c_j*drum_offset*t26*t31*t35 - t63*t74 - t63*t75 - t74 - t75
+    dB__lam1_j[...] = t45*t73 + t46*t73 + t67*t70
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = S_i*X_i*drum_offset*lam3_j*t31*t35*t5*t58 + S_i*X_i*drum_offset*t13*t31*t35*t5 + 2*Y_i*drum_offset*t13*t3*t31*t35*t57 + 2*Y_i*t13*t3*t31*t57 - 2*t13*t3*t31*t53*t57*t63 - t63*t76 - t63*t77 - t76 - t77
+    dB__lam3_j[...] = t26*t73 + t27*t73 + t28*t73 + t58*t70
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = S_i*X_i*drum_offset*lam1_j*t26*t31*t35 - t63*t78 - t78
+    dB__c_j[...] = t48*t73 + t68*t70
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -15489,7 +15557,7 @@ def derivatives_arc_ring_cos__flexural_symmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 273 after common-subexpression elimination (1799 as derived).
+    Operations per point: 223 after common-subexpression elimination (450 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_cos__flexural_symmetric__paper, arrays, shape)
@@ -15510,90 +15578,90 @@ def _derivatives_arc_ring_cos__flexural_symmetric__paper(
 ):
     t0 = S_i*mid
     t1 = numpy.sin(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
-    t6 = S_i*half_arc
-    t7 = numpy.sin(t6)
-    t8 = numpy.tanh(half_arc*lam3_j)
-    t9 = numpy.cos(t6)
-    t10 = 2*t9
-    t11 = S_i*t10
-    t12 = 2*lam3_j*t7 - t11*t8
-    t13 = half_arc*(S_i - lam1_j)
-    t14 = sinc(t13)
-    t15 = S_i + lam1_j
-    t16 = (1.0/t15)
-    t17 = half_arc*lam1_j
-    t18 = numpy.cos(t17)
-    t19 = numpy.sin(t17)
-    t20 = t18*t7 + t19*t9
-    t21 = half_arc*t14 - t16*t20
-    t22 = c_j*t21
-    t23 = t1*t22
-    t24 = lam1_j*t23
-    t25 = X_i*t24
-    t26 = numpy.cos(t0)
-    t27 = t12*t5
-    t28 = t26*t27
-    t29 = lam3_j*t28
-    t30 = Y_i*t29
-    t31 = (1.0/drum_radius)
-    t32 = t30*t31
-    t33 = S_i*X_i
-    t34 = t29*t33
-    t35 = drum_offset*t31
-    t36 = t22*t26
-    t37 = lam1_j*t36
-    t38 = Y_i*t37
-    t39 = t31*t38
-    t40 = t33*t37
-    t41 = lam3_j*t11
-    t42 = 1 - (t8*t8)
-    t43 = 2*t2*t7*t8 - t41*t42 + t41
-    t44 = dsinc(t13)
-    t45 = t19*t7
-    t46 = t13*t44 + t14 - t16*(S_i*t18*t9 - S_i*t45 + lam1_j*t18*t9 - lam1_j*t45)
-    t47 = X_i*t1
-    t48 = c_j*lam1_j
-    t49 = t47*t48
-    t50 = -(half_arc*half_arc)*t44 - t16*(half_arc*t18*t9 - half_arc*t45) + t20/(t15*t15)
-    t51 = (1.0/(t4*t4))
-    t52 = -t10*t42*t6 + 2*t7
-    t53 = lam3_j*t5
-    t54 = lam1_j*t21
-    t55 = Y_i*t26
-    t56 = t53*t55
-    t57 = t43*t56
-    t58 = t33*t35
-    t59 = t26*t58
-    t60 = t53*t59
-    t61 = t48*t55
-    t62 = t46*t61
-    t63 = t48*t59
-    t64 = S_i*Y_i*t24
-    t65 = (1.0/(drum_radius*drum_radius))
-    t66 = drum_offset*t65
-    t67 = t29*t35
-    t68 = t35*t37
-    t69 = Y_i*t36
-    t70 = t50*t61
-    t71 = Y_i*t28
-    t72 = t52*t56
-    t73 = t54*t55
+    t2 = S_i*numpy.cos(t0)
+    t3 = (1.0/((S_i*S_i) + (lam3_j*lam3_j)))
+    t4 = 2*lam3_j
+    t5 = (S_i*S_i) + (lam3_j*lam3_j)
+    t6 = -t4/(t5*t5)
+    t7 = S_i*half_arc
+    t8 = numpy.sin(t7)
+    t9 = S_i*numpy.cos(t7)
+    t10 = numpy.cos(t7)
+    t11 = -S_i*t8
+    t12 = -2*S_i*t10*numpy.tanh(half_arc*lam3_j) + 2*lam3_j*t8
+    t13 = numpy.tanh(half_arc*lam3_j)
+    t14 = 2*S_i
+    t15 = t10*(1 - (t13*t13))
+    t16 = -S_i*t15*t4 + 2*lam3_j*t9 - t11*t13*t14
+    t17 = -half_arc*t14*t15 + 2*t8
+    t18 = half_arc*lam1_j
+    t19 = c_j*lam1_j*(half_arc*sinc(half_arc*(S_i - lam1_j)) - (t10*numpy.sin(t18) + t8*numpy.cos(t18))/(S_i + lam1_j))
+    t20 = numpy.cos(t18)
+    t21 = S_i + lam1_j
+    t22 = (1.0/t21)
+    t23 = c_j*lam1_j
+    t24 = t22*t23
+    t25 = numpy.sin(t18)
+    t26 = t22*(t10*t20 - t25*t8)
+    t27 = half_arc*(S_i - lam1_j)
+    t28 = sinc(t27)
+    t29 = dsinc(t27)
+    t30 = -c_j*(lam1_j*lam1_j)*t26 + c_j*lam1_j*(t27*t29 + t28) - t11*t24*t25 - t20*t24*t9
+    t31 = t10*t25 + t20*t8
+    t32 = half_arc*t28 - t22*t31
+    t33 = c_j*t32 - half_arc*t23*t26 + t23*(-(half_arc*half_arc)*t29 + t31/(t21*t21))
+    t34 = lam1_j*t32
+    t35 = lam3_j*t12*t3
+    t36 = lam3_j*t3
+    t37 = t16*t36
+    t38 = t37
+    t39 = t12*t3
+    t40 = lam3_j*t12*t6
+    t41 = t17*t36
+    t42 = t39 + t40 + t41
+    t43 = numpy.cos(t0)
+    t44 = -S_i*t1
+    t45 = Y_i*t43
+    t46 = Y_i*t44
+    t47 = t35*t45
+    t48 = t38*t45
+    t49 = t35*t46
+    t50 = t35*t43
+    t51 = t42*t45
+    t52 = drum_offset/drum_radius
+    t53 = -drum_offset/(drum_radius*drum_radius)
+    t54 = (1.0/drum_radius)
+    t55 = S_i*X_i*t43*t52
+    t56 = S_i*t52
+    t57 = X_i*t44*t56
+    t58 = S_i*X_i*t43
+    t59 = t53*t58
+    t60 = t54*t58
+    t61 = t43*t56
+    t62 = t19*t45
+    t63 = t30*t45
+    t64 = t19*t46
+    t65 = t19*t43
+    t66 = t33*t45
+    t67 = t34*t45
+    t68 = X_i*t1
+    t69 = lam3_j*t39
+    t70 = t52 + 1
+    t71 = -t70
+    t72 = t19 - t35
+    t73 = -t47 + t62
 
     A = numpy.empty(shape + ())
-    A[...] = X_i*lam3_j*t1*t12*t5 - t25
+    A[...] = X_i*lam3_j*t1*t12*t3 - X_i*t1*t19
 
     B = numpy.empty(shape + ())
-    B[...] = -drum_offset*t32 + drum_offset*t39 - t30 - t34*t35 + t35*t40 + t38
+    B[...] = t19*t55 - t35*t55 - t47*t52 - t47 + t52*t62 + t62
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = X_i*lam3_j*t1*t43*t5 - t46*t49
+    dA__half_arc[...] = -t30*t68 + t37*t68
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = S_i*X_i*lam3_j*t12*t26*t5 - t40
+    dA__mid[...] = t2*(-X_i*t19 + X_i*t69)
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -15602,46 +15670,46 @@ def _derivatives_arc_ring_cos__flexural_symmetric__paper(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = lam3_j*t1*t12*t5 - t24
+    dA__X_i[...] = -t1*t19 + t1*t69
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -X_i*t23 - t49*t50
+    dA__lam1_j[...] = -t33*t68
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = X_i*t1*t27 - 2*t12*t3*t47*t51 + t47*t52*t53
+    dA__lam3_j[...] = t39*t68 + t40*t68 + t41*t68
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t47*t54
+    dA__c_j[...] = -t34*t68
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t35*t57 + t35*t62 - t43*t60 + t46*t63 - t57 + t62
+    dB__half_arc[...] = t30*t55 - t38*t55 + t48*t71 + t63*t70
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = S_i*Y_i*drum_offset*lam3_j*t1*t12*t31*t5 + S_i*Y_i*lam3_j*t1*t12*t5 + X_i*drum_offset*lam3_j*t1*t12*t2*t31*t5 - t2*t25*t35 - t35*t64 - t64
+    dB__mid[...] = t49*t71 + t57*t72 + t64*t70
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = S_i*X_i*drum_offset*lam3_j*t12*t26*t5*t65 + Y_i*drum_offset*lam3_j*t12*t26*t5*t65 - t38*t66 - t40*t66
+    dB__drum_radius[...] = t53*t73 + t59*t72
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = -t31*t34 + t31*t40 - t32 + t39
+    dB__drum_offset[...] = t54*t73 + t60*t72
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -S_i*t67 + S_i*t68
+    dB__X_i[...] = t61*t72
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t29 + t37 - t67 + t68
+    dB__Y_i[...] = t50*t71 + t65*t70
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = t35*t69 + t35*t70 + t36*t58 + t50*t63 + t69 + t70
+    dB__lam1_j[...] = t33*t55 + t66*t70
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = 2*S_i*X_i*drum_offset*t12*t26*t3*t31*t51 + 2*Y_i*drum_offset*t12*t26*t3*t31*t51 + 2*Y_i*t12*t26*t3*t51 - t28*t58 - t35*t71 - t35*t72 - t52*t60 - t71 - t72
+    dB__lam3_j[...] = -t42*t55 + t51*t71
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = t35*t73 + t54*t59 + t73
+    dB__c_j[...] = t34*t55 + t67*t70
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -15698,7 +15766,7 @@ def derivatives_arc_ring_cos__flexural_antisymmetric__paper(
         dB__lam3_j  d B/d lam3_j, per 1/rad
         dB__c_j  d B/d c_j, per unit
 
-    Operations per point: 246 after common-subexpression elimination (1842 as derived).
+    Operations per point: 219 after common-subexpression elimination (488 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, drum_radius, drum_offset, S_i, X_i, Y_i, lam1_j, lam3_j, c_j))
     return _blockwise(_derivatives_arc_ring_cos__flexural_antisymmetric__paper, arrays, shape)
@@ -15718,99 +15786,87 @@ def _derivatives_arc_ring_cos__flexural_antisymmetric__paper(
     shape,
 ):
     t0 = S_i*mid
-    t1 = numpy.cos(t0)
-    t2 = (S_i*S_i)
-    t3 = (lam3_j*lam3_j)
-    t4 = t2 + t3
-    t5 = (1.0/t4)
+    t1 = X_i*numpy.cos(t0)
+    t2 = S_i*X_i
+    t3 = -t2*numpy.sin(t0)
+    t4 = numpy.cos(t0)
+    t5 = t4
     t6 = S_i*half_arc
     t7 = numpy.cos(t6)
-    t8 = numpy.tanh(half_arc*lam3_j)
-    t9 = (1.0/t8)
-    t10 = numpy.sin(t6)
-    t11 = 2*t10
-    t12 = S_i*t11
-    t13 = 2*lam3_j*t7 + t12*t9
-    t14 = t13*t5
-    t15 = t1*t14
-    t16 = lam3_j*t15
-    t17 = X_i*t16
-    t18 = half_arc*(S_i - lam1_j)
-    t19 = sinc(t18)
-    t20 = S_i + lam1_j
-    t21 = (1.0/t20)
-    t22 = half_arc*lam1_j
-    t23 = numpy.cos(t22)
-    t24 = numpy.sin(t22)
-    t25 = t10*t23 + t24*t7
-    t26 = half_arc*t19 + t21*t25
-    t27 = c_j*t26
-    t28 = t1*t27
-    t29 = lam1_j*t28
-    t30 = X_i*t29
-    t31 = numpy.sin(t0)
-    t32 = t14*t31
-    t33 = lam3_j*t32
-    t34 = Y_i*t33
-    t35 = (1.0/drum_radius)
-    t36 = t34*t35
-    t37 = S_i*X_i
-    t38 = t33*t37
-    t39 = drum_offset*t35
-    t40 = t27*t31
-    t41 = lam1_j*t40
-    t42 = Y_i*t41
-    t43 = t35*t42
-    t44 = t37*t41
-    t45 = lam3_j*t12
-    t46 = (t8*t8)
-    t47 = (1 - t46)/t46
-    t48 = 2*t2*t7*t9 - t45*t47 - t45
-    t49 = X_i*t1
-    t50 = lam3_j*t5
-    t51 = t49*t50
-    t52 = dsinc(t18)
-    t53 = t10*t24
-    t54 = t18*t52 + t19 + t21*(S_i*t23*t7 - S_i*t53 + lam1_j*t23*t7 - lam1_j*t53)
-    t55 = c_j*lam1_j
-    t56 = t49*t55
-    t57 = -(half_arc*half_arc)*t52 + t21*(half_arc*t23*t7 - half_arc*t53) - t25/(t20*t20)
-    t58 = (1.0/(t4*t4))
-    t59 = -t11*t47*t6 + 2*t7
-    t60 = lam1_j*t26
-    t61 = Y_i*t31
-    t62 = t50*t61
-    t63 = t48*t62
-    t64 = t37*t39
-    t65 = t31*t64
-    t66 = t50*t65
-    t67 = t55*t61
-    t68 = t54*t67
-    t69 = t55*t65
-    t70 = S_i*Y_i
-    t71 = t16*t70
-    t72 = t2*t39
-    t73 = t29*t70
-    t74 = drum_offset/(drum_radius*drum_radius)
-    t75 = t33*t39
-    t76 = t39*t41
-    t77 = Y_i*t40
-    t78 = t57*t67
-    t79 = Y_i*t32
-    t80 = t59*t62
-    t81 = t60*t61
+    t8 = -S_i*numpy.sin(t6)
+    t9 = numpy.sin(t6)
+    t10 = S_i*t7
+    t11 = lam3_j*(2*S_i*t9/numpy.tanh(half_arc*lam3_j) + 2*lam3_j*t7)/((S_i*S_i) + (lam3_j*lam3_j))
+    t12 = (lam3_j*lam3_j)
+    t13 = (S_i*S_i) + t12
+    t14 = (1.0/t13)
+    t15 = 2*t12
+    t16 = t14*t15
+    t17 = lam3_j*t14
+    t18 = numpy.tanh(half_arc*lam3_j)
+    t19 = 2/t18
+    t20 = (t18*t18)
+    t21 = S_i*t9
+    t22 = t21*(1 - t20)/t20
+    t23 = S_i*t10*t17*t19 - t16*t22 + t16*t8
+    t24 = 2*lam3_j*t7 + t19*t21
+    t25 = t14*t24 + t17*(-2*half_arc*t22 + 2*t7) - t15*t24/(t13*t13)
+    t26 = half_arc*lam1_j
+    t27 = c_j*lam1_j*(half_arc*sinc(half_arc*(S_i - lam1_j)) + (t7*numpy.sin(t26) + t9*numpy.cos(t26))/(S_i + lam1_j))
+    t28 = numpy.sin(t26)
+    t29 = c_j*lam1_j
+    t30 = S_i + lam1_j
+    t31 = (1.0/t30)
+    t32 = t29*t31
+    t33 = numpy.cos(t26)
+    t34 = t31*(-t28*t9 + t33*t7)
+    t35 = half_arc*(S_i - lam1_j)
+    t36 = sinc(t35)
+    t37 = dsinc(t35)
+    t38 = c_j*(lam1_j*lam1_j)*t34 + t10*t32*t33 + t28*t32*t8 + t29*(t35*t37 + t36)
+    t39 = t28*t7 + t33*t9
+    t40 = half_arc*t36 + t31*t39
+    t41 = c_j*t40 + half_arc*t29*t34 + t29*(-(half_arc*half_arc)*t37 - t39/(t30*t30))
+    t42 = lam1_j*t40
+    t43 = numpy.sin(t0)
+    t44 = S_i*t4
+    t45 = Y_i*t43
+    t46 = Y_i*t44
+    t47 = t11*t45
+    t48 = t23*t45
+    t49 = t11*t46
+    t50 = t11*t43
+    t51 = t25*t45
+    t52 = drum_offset/drum_radius
+    t53 = -drum_offset/(drum_radius*drum_radius)
+    t54 = (1.0/drum_radius)
+    t55 = S_i*X_i*t43*t52
+    t56 = t2*t44*t52
+    t57 = t2*t43
+    t58 = t53*t57
+    t59 = t54*t57
+    t60 = S_i*t43*t52
+    t61 = t27*t45
+    t62 = t38*t45
+    t63 = t27*t46
+    t64 = t27*t43
+    t65 = t41*t45
+    t66 = t42*t45
+    t67 = -t11 - t27
+    t68 = -t52 - 1
+    t69 = -t47 - t61
 
     A = numpy.empty(shape + ())
-    A[...] = -t17 - t30
+    A[...] = -t1*t11 - t1*t27
 
     B = numpy.empty(shape + ())
-    B[...] = -drum_offset*t36 - drum_offset*t43 - t34 - t38*t39 - t39*t44 - t42
+    B[...] = -t11*t55 - t27*t55 - t47*t52 - t47 - t52*t61 - t61
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -t48*t51 - t54*t56
+    dA__half_arc[...] = -t1*t23 - t1*t38
 
     dA__mid = numpy.empty(shape + ())
-    dA__mid[...] = t38 + t44
+    dA__mid[...] = t3*t67
 
     dA__drum_radius = numpy.empty(shape + ())
     dA__drum_radius[...] = 0.0
@@ -15819,46 +15875,46 @@ def _derivatives_arc_ring_cos__flexural_antisymmetric__paper(
     dA__drum_offset[...] = 0.0
 
     dA__X_i = numpy.empty(shape + ())
-    dA__X_i[...] = -t16 - t29
+    dA__X_i[...] = t5*t67
 
     dA__Y_i = numpy.empty(shape + ())
     dA__Y_i[...] = 0.0
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -X_i*t28 - t56*t57
+    dA__lam1_j[...] = -t1*t41
 
     dA__lam3_j = numpy.empty(shape + ())
-    dA__lam3_j[...] = 2*X_i*t1*t13*t3*t58 - X_i*t15 - t51*t59
+    dA__lam3_j[...] = -t1*t25
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t49*t60
+    dA__c_j[...] = -t1*t42
 
     dB__half_arc = numpy.empty(shape + ())
-    dB__half_arc[...] = -t39*t63 - t39*t68 - t48*t66 - t54*t69 - t63 - t68
+    dB__half_arc[...] = -t23*t55 - t38*t55 + t48*t68 + t62*t68
 
     dB__mid = numpy.empty(shape + ())
-    dB__mid[...] = -t17*t72 - t30*t72 - t39*t71 - t39*t73 - t71 - t73
+    dB__mid[...] = t49*t68 + t56*t67 + t63*t68
 
     dB__drum_radius = numpy.empty(shape + ())
-    dB__drum_radius[...] = t34*t74 + t38*t74 + t42*t74 + t44*t74
+    dB__drum_radius[...] = t53*t69 + t58*t67
 
     dB__drum_offset = numpy.empty(shape + ())
-    dB__drum_offset[...] = -t35*t38 - t35*t44 - t36 - t43
+    dB__drum_offset[...] = t54*t69 + t59*t67
 
     dB__X_i = numpy.empty(shape + ())
-    dB__X_i[...] = -S_i*t75 - S_i*t76
+    dB__X_i[...] = t60*t67
 
     dB__Y_i = numpy.empty(shape + ())
-    dB__Y_i[...] = -t33 - t41 - t75 - t76
+    dB__Y_i[...] = t50*t68 + t64*t68
 
     dB__lam1_j = numpy.empty(shape + ())
-    dB__lam1_j[...] = -t39*t77 - t39*t78 - t40*t64 - t57*t69 - t77 - t78
+    dB__lam1_j[...] = -t41*t55 + t65*t68
 
     dB__lam3_j = numpy.empty(shape + ())
-    dB__lam3_j[...] = 2*S_i*X_i*drum_offset*t13*t3*t31*t35*t58 + 2*Y_i*drum_offset*t13*t3*t31*t35*t58 + 2*Y_i*t13*t3*t31*t58 - t32*t64 - t39*t79 - t39*t80 - t59*t66 - t79 - t80
+    dB__lam3_j[...] = -t25*t55 + t51*t68
 
     dB__c_j = numpy.empty(shape + ())
-    dB__c_j[...] = -t39*t81 - t60*t65 - t81
+    dB__c_j[...] = -t42*t55 + t66*t68
     return A, B, dA__half_arc, dA__mid, dA__drum_radius, dA__drum_offset, dA__X_i, dA__Y_i, dA__lam1_j, dA__lam3_j, dA__c_j, dB__half_arc, dB__mid, dB__drum_radius, dB__drum_offset, dB__X_i, dB__Y_i, dB__lam1_j, dB__lam3_j, dB__c_j
 
 
@@ -15931,7 +15987,7 @@ def derivatives_arc_breathing__flexural_antisymmetric__paper(
         dB__lam1_j  d B/d lam1_j, per 1/rad (structurally zero)
         dB__c_j  d B/d c_j, per unit (structurally zero)
 
-    Operations per point: 14 after common-subexpression elimination (22 as derived).
+    Operations per point: 17 after common-subexpression elimination (22 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_j, c_j))
     return _blockwise(_derivatives_arc_breathing__flexural_antisymmetric__paper, arrays, shape)
@@ -15944,23 +16000,22 @@ def _derivatives_arc_breathing__flexural_antisymmetric__paper(
     shape,
 ):
     t0 = half_arc*lam1_j
-    t1 = 2*numpy.sin(t0)
-    t2 = 2*c_j*numpy.cos(t0)
+    t1 = 2*c_j*numpy.cos(t0)
 
     A = numpy.empty(shape + ())
-    A[...] = -c_j*t1 - 2
+    A[...] = -2*c_j*numpy.sin(half_arc*lam1_j) - 2
 
     B = numpy.empty(shape + ())
     B[...] = 0.0
 
     dA__half_arc = numpy.empty(shape + ())
-    dA__half_arc[...] = -lam1_j*t2
+    dA__half_arc[...] = -lam1_j*t1
 
     dA__lam1_j = numpy.empty(shape + ())
-    dA__lam1_j[...] = -half_arc*t2
+    dA__lam1_j[...] = -half_arc*t1
 
     dA__c_j = numpy.empty(shape + ())
-    dA__c_j[...] = -t1
+    dA__c_j[...] = -2*numpy.sin(t0)
 
     dB__half_arc = numpy.empty(shape + ())
     dB__half_arc[...] = 0.0
@@ -16035,7 +16090,7 @@ def derivatives_circle_ring_sin(
         dK_bending__X_j  d K_bending/d X_j, per unit
         dK_bending__Y_j  d K_bending/d Y_j, per unit
 
-    Operations per point: 74 after common-subexpression elimination (191 as derived).
+    Operations per point: 99 after common-subexpression elimination (179 as derived).
     """
     arrays, shape = _broadcast((S, drum_rho, drum_area, drum_E, drum_inertia, drum_radius, X_i, Y_i, X_j, Y_j))
     return _blockwise(_derivatives_circle_ring_sin, arrays, shape)
@@ -16055,46 +16110,43 @@ def _derivatives_circle_ring_sin(
     shape,
 ):
     t0 = numpy.pi*drum_area
-    t1 = X_i*X_j + Y_i*Y_j
-    t2 = drum_radius*t1
+    t1 = numpy.pi
+    t2 = X_i*X_j + Y_i*Y_j
     t3 = t0*t2
-    t4 = (1.0/drum_radius)
-    t5 = S*Y_i - X_i
+    t4 = drum_radius*drum_rho
+    t5 = t0*t4
     t6 = S*Y_j - X_j
-    t7 = t4*t5*t6
-    t8 = t0*t7
-    t9 = numpy.pi*drum_E
-    t10 = (1.0/(drum_radius*drum_radius*drum_radius))
-    t11 = S*X_j - Y_j
-    t12 = drum_inertia*t10*t11
-    t13 = (S*S)
-    t14 = S*X_i - Y_i
-    t15 = t13*t14
-    t16 = t12*t15
-    t17 = drum_rho*t0
-    t18 = drum_radius*t17
-    t19 = drum_E*t0*t4
-    t20 = t19*t6
-    t21 = t19*t5
-    t22 = t10*t9
-    t23 = t15*t22
-    t24 = (S*S*S)
-    t25 = t12*t9
+    t7 = (1.0/drum_radius)
+    t8 = S*Y_i - X_i
+    t9 = drum_E*t7*t8
+    t10 = t0*t6*t7
+    t11 = drum_E*t10
+    t12 = t0*t9
+    t13 = (1.0/(drum_radius*drum_radius*drum_radius))
+    t14 = S*X_j - Y_j
+    t15 = numpy.pi*drum_inertia*t13*t14
+    t16 = (S*S)
+    t17 = S*X_i - Y_i
+    t18 = t16*t17
+    t19 = numpy.pi*drum_E*t13
+    t20 = t18*t19
+    t21 = (S*S*S)
+    t22 = drum_E*t15
 
     M = numpy.empty(shape + ())
-    M[...] = drum_rho*t3
+    M[...] = drum_radius*drum_rho*t0*(X_i*X_j + Y_i*Y_j)
 
     K_membrane = numpy.empty(shape + ())
-    K_membrane[...] = drum_E*t8
+    K_membrane[...] = drum_E*t0*(S*Y_i - X_i)*(S*Y_j - X_j)/drum_radius
 
     K_bending = numpy.empty(shape + ())
-    K_bending[...] = t16*t9
+    K_bending[...] = numpy.pi*(S*S)*drum_E*drum_inertia*(S*X_i - Y_i)*(S*X_j - Y_j)/(drum_radius*drum_radius*drum_radius)
 
     dM__drum_rho = numpy.empty(shape + ())
-    dM__drum_rho[...] = t3
+    dM__drum_rho[...] = drum_radius*t3
 
     dM__drum_area = numpy.empty(shape + ())
-    dM__drum_area[...] = numpy.pi*drum_rho*t2
+    dM__drum_area[...] = t1*t2*t4
 
     dM__drum_E = numpy.empty(shape + ())
     dM__drum_E[...] = 0.0
@@ -16103,46 +16155,46 @@ def _derivatives_circle_ring_sin(
     dM__drum_inertia[...] = 0.0
 
     dM__drum_radius = numpy.empty(shape + ())
-    dM__drum_radius[...] = t1*t17
+    dM__drum_radius[...] = drum_rho*t3
 
     dM__X_i = numpy.empty(shape + ())
-    dM__X_i[...] = X_j*t18
+    dM__X_i[...] = X_j*t5
 
     dM__Y_i = numpy.empty(shape + ())
-    dM__Y_i[...] = Y_j*t18
+    dM__Y_i[...] = Y_j*t5
 
     dM__X_j = numpy.empty(shape + ())
-    dM__X_j[...] = X_i*t18
+    dM__X_j[...] = X_i*t5
 
     dM__Y_j = numpy.empty(shape + ())
-    dM__Y_j[...] = Y_i*t18
+    dM__Y_j[...] = Y_i*t5
 
     dK_membrane__drum_rho = numpy.empty(shape + ())
     dK_membrane__drum_rho[...] = 0.0
 
     dK_membrane__drum_area = numpy.empty(shape + ())
-    dK_membrane__drum_area[...] = t7*t9
+    dK_membrane__drum_area[...] = t1*t6*t9
 
     dK_membrane__drum_E = numpy.empty(shape + ())
-    dK_membrane__drum_E[...] = t8
+    dK_membrane__drum_E[...] = t10*t8
 
     dK_membrane__drum_inertia = numpy.empty(shape + ())
     dK_membrane__drum_inertia[...] = 0.0
 
     dK_membrane__drum_radius = numpy.empty(shape + ())
-    dK_membrane__drum_radius[...] = -drum_E*t0*t5*t6/(drum_radius*drum_radius)
+    dK_membrane__drum_radius[...] = -drum_E*t0*t6*t8/(drum_radius*drum_radius)
 
     dK_membrane__X_i = numpy.empty(shape + ())
-    dK_membrane__X_i[...] = -t20
+    dK_membrane__X_i[...] = -t11
 
     dK_membrane__Y_i = numpy.empty(shape + ())
-    dK_membrane__Y_i[...] = S*t20
+    dK_membrane__Y_i[...] = S*t11
 
     dK_membrane__X_j = numpy.empty(shape + ())
-    dK_membrane__X_j[...] = -t21
+    dK_membrane__X_j[...] = -t12
 
     dK_membrane__Y_j = numpy.empty(shape + ())
-    dK_membrane__Y_j[...] = S*t21
+    dK_membrane__Y_j[...] = S*t12
 
     dK_bending__drum_rho = numpy.empty(shape + ())
     dK_bending__drum_rho[...] = 0.0
@@ -16151,25 +16203,25 @@ def _derivatives_circle_ring_sin(
     dK_bending__drum_area[...] = 0.0
 
     dK_bending__drum_E = numpy.empty(shape + ())
-    dK_bending__drum_E[...] = numpy.pi*t16
+    dK_bending__drum_E[...] = t15*t18
 
     dK_bending__drum_inertia = numpy.empty(shape + ())
-    dK_bending__drum_inertia[...] = t11*t23
+    dK_bending__drum_inertia[...] = t14*t20
 
     dK_bending__drum_radius = numpy.empty(shape + ())
-    dK_bending__drum_radius[...] = -3*drum_inertia*t11*t15*t9/(drum_radius*drum_radius*drum_radius*drum_radius)
+    dK_bending__drum_radius[...] = -3*numpy.pi*drum_E*drum_inertia*t14*t18/(drum_radius*drum_radius*drum_radius*drum_radius)
 
     dK_bending__X_i = numpy.empty(shape + ())
-    dK_bending__X_i[...] = t24*t25
+    dK_bending__X_i[...] = t21*t22
 
     dK_bending__Y_i = numpy.empty(shape + ())
-    dK_bending__Y_i[...] = -t13*t25
+    dK_bending__Y_i[...] = -t16*t22
 
     dK_bending__X_j = numpy.empty(shape + ())
-    dK_bending__X_j[...] = drum_inertia*t14*t22*t24
+    dK_bending__X_j[...] = drum_inertia*t17*t19*t21
 
     dK_bending__Y_j = numpy.empty(shape + ())
-    dK_bending__Y_j[...] = -drum_inertia*t23
+    dK_bending__Y_j[...] = -drum_inertia*t20
     return M, K_membrane, K_bending, dM__drum_rho, dM__drum_area, dM__drum_E, dM__drum_inertia, dM__drum_radius, dM__X_i, dM__Y_i, dM__X_j, dM__Y_j, dK_membrane__drum_rho, dK_membrane__drum_area, dK_membrane__drum_E, dK_membrane__drum_inertia, dK_membrane__drum_radius, dK_membrane__X_i, dK_membrane__Y_i, dK_membrane__X_j, dK_membrane__Y_j, dK_bending__drum_rho, dK_bending__drum_area, dK_bending__drum_E, dK_bending__drum_inertia, dK_bending__drum_radius, dK_bending__X_i, dK_bending__Y_i, dK_bending__X_j, dK_bending__Y_j
 
 
@@ -16235,7 +16287,7 @@ def derivatives_circle_ring_cos(
         dK_bending__X_j  d K_bending/d X_j, per unit
         dK_bending__Y_j  d K_bending/d Y_j, per unit
 
-    Operations per point: 70 after common-subexpression elimination (187 as derived).
+    Operations per point: 95 after common-subexpression elimination (175 as derived).
     """
     arrays, shape = _broadcast((S, drum_rho, drum_area, drum_E, drum_inertia, drum_radius, X_i, Y_i, X_j, Y_j))
     return _blockwise(_derivatives_circle_ring_cos, arrays, shape)
@@ -16255,46 +16307,43 @@ def _derivatives_circle_ring_cos(
     shape,
 ):
     t0 = numpy.pi*drum_area
-    t1 = X_i*X_j + Y_i*Y_j
-    t2 = drum_radius*t1
+    t1 = numpy.pi
+    t2 = X_i*X_j + Y_i*Y_j
     t3 = t0*t2
-    t4 = (1.0/drum_radius)
-    t5 = S*Y_i + X_i
+    t4 = drum_radius*drum_rho
+    t5 = t0*t4
     t6 = S*Y_j + X_j
-    t7 = t4*t5*t6
-    t8 = t0*t7
-    t9 = numpy.pi*drum_E
-    t10 = (1.0/(drum_radius*drum_radius*drum_radius))
-    t11 = S*X_j + Y_j
-    t12 = drum_inertia*t10*t11
-    t13 = (S*S)
-    t14 = S*X_i + Y_i
-    t15 = t13*t14
-    t16 = t12*t15
-    t17 = drum_rho*t0
-    t18 = drum_radius*t17
-    t19 = drum_E*t0*t4
-    t20 = t19*t6
-    t21 = t19*t5
-    t22 = t10*t9
-    t23 = t15*t22
-    t24 = (S*S*S)
-    t25 = t12*t9
+    t7 = (1.0/drum_radius)
+    t8 = S*Y_i + X_i
+    t9 = drum_E*t7*t8
+    t10 = t0*t6*t7
+    t11 = drum_E*t10
+    t12 = t0*t9
+    t13 = (1.0/(drum_radius*drum_radius*drum_radius))
+    t14 = S*X_j + Y_j
+    t15 = numpy.pi*drum_inertia*t13*t14
+    t16 = (S*S)
+    t17 = S*X_i + Y_i
+    t18 = t16*t17
+    t19 = numpy.pi*drum_E*t13
+    t20 = t18*t19
+    t21 = (S*S*S)
+    t22 = drum_E*t15
 
     M = numpy.empty(shape + ())
-    M[...] = drum_rho*t3
+    M[...] = drum_radius*drum_rho*t0*(X_i*X_j + Y_i*Y_j)
 
     K_membrane = numpy.empty(shape + ())
-    K_membrane[...] = drum_E*t8
+    K_membrane[...] = drum_E*t0*(S*Y_i + X_i)*(S*Y_j + X_j)/drum_radius
 
     K_bending = numpy.empty(shape + ())
-    K_bending[...] = t16*t9
+    K_bending[...] = numpy.pi*(S*S)*drum_E*drum_inertia*(S*X_i + Y_i)*(S*X_j + Y_j)/(drum_radius*drum_radius*drum_radius)
 
     dM__drum_rho = numpy.empty(shape + ())
-    dM__drum_rho[...] = t3
+    dM__drum_rho[...] = drum_radius*t3
 
     dM__drum_area = numpy.empty(shape + ())
-    dM__drum_area[...] = numpy.pi*drum_rho*t2
+    dM__drum_area[...] = t1*t2*t4
 
     dM__drum_E = numpy.empty(shape + ())
     dM__drum_E[...] = 0.0
@@ -16303,46 +16352,46 @@ def _derivatives_circle_ring_cos(
     dM__drum_inertia[...] = 0.0
 
     dM__drum_radius = numpy.empty(shape + ())
-    dM__drum_radius[...] = t1*t17
+    dM__drum_radius[...] = drum_rho*t3
 
     dM__X_i = numpy.empty(shape + ())
-    dM__X_i[...] = X_j*t18
+    dM__X_i[...] = X_j*t5
 
     dM__Y_i = numpy.empty(shape + ())
-    dM__Y_i[...] = Y_j*t18
+    dM__Y_i[...] = Y_j*t5
 
     dM__X_j = numpy.empty(shape + ())
-    dM__X_j[...] = X_i*t18
+    dM__X_j[...] = X_i*t5
 
     dM__Y_j = numpy.empty(shape + ())
-    dM__Y_j[...] = Y_i*t18
+    dM__Y_j[...] = Y_i*t5
 
     dK_membrane__drum_rho = numpy.empty(shape + ())
     dK_membrane__drum_rho[...] = 0.0
 
     dK_membrane__drum_area = numpy.empty(shape + ())
-    dK_membrane__drum_area[...] = t7*t9
+    dK_membrane__drum_area[...] = t1*t6*t9
 
     dK_membrane__drum_E = numpy.empty(shape + ())
-    dK_membrane__drum_E[...] = t8
+    dK_membrane__drum_E[...] = t10*t8
 
     dK_membrane__drum_inertia = numpy.empty(shape + ())
     dK_membrane__drum_inertia[...] = 0.0
 
     dK_membrane__drum_radius = numpy.empty(shape + ())
-    dK_membrane__drum_radius[...] = -drum_E*t0*t5*t6/(drum_radius*drum_radius)
+    dK_membrane__drum_radius[...] = -drum_E*t0*t6*t8/(drum_radius*drum_radius)
 
     dK_membrane__X_i = numpy.empty(shape + ())
-    dK_membrane__X_i[...] = t20
+    dK_membrane__X_i[...] = t11
 
     dK_membrane__Y_i = numpy.empty(shape + ())
-    dK_membrane__Y_i[...] = S*t20
+    dK_membrane__Y_i[...] = S*t11
 
     dK_membrane__X_j = numpy.empty(shape + ())
-    dK_membrane__X_j[...] = t21
+    dK_membrane__X_j[...] = t12
 
     dK_membrane__Y_j = numpy.empty(shape + ())
-    dK_membrane__Y_j[...] = S*t21
+    dK_membrane__Y_j[...] = S*t12
 
     dK_bending__drum_rho = numpy.empty(shape + ())
     dK_bending__drum_rho[...] = 0.0
@@ -16351,25 +16400,25 @@ def _derivatives_circle_ring_cos(
     dK_bending__drum_area[...] = 0.0
 
     dK_bending__drum_E = numpy.empty(shape + ())
-    dK_bending__drum_E[...] = numpy.pi*t16
+    dK_bending__drum_E[...] = t15*t18
 
     dK_bending__drum_inertia = numpy.empty(shape + ())
-    dK_bending__drum_inertia[...] = t11*t23
+    dK_bending__drum_inertia[...] = t14*t20
 
     dK_bending__drum_radius = numpy.empty(shape + ())
-    dK_bending__drum_radius[...] = -3*drum_inertia*t11*t15*t9/(drum_radius*drum_radius*drum_radius*drum_radius)
+    dK_bending__drum_radius[...] = -3*numpy.pi*drum_E*drum_inertia*t14*t18/(drum_radius*drum_radius*drum_radius*drum_radius)
 
     dK_bending__X_i = numpy.empty(shape + ())
-    dK_bending__X_i[...] = t24*t25
+    dK_bending__X_i[...] = t21*t22
 
     dK_bending__Y_i = numpy.empty(shape + ())
-    dK_bending__Y_i[...] = t13*t25
+    dK_bending__Y_i[...] = t16*t22
 
     dK_bending__X_j = numpy.empty(shape + ())
-    dK_bending__X_j[...] = drum_inertia*t14*t22*t24
+    dK_bending__X_j[...] = drum_inertia*t17*t19*t21
 
     dK_bending__Y_j = numpy.empty(shape + ())
-    dK_bending__Y_j[...] = drum_inertia*t23
+    dK_bending__Y_j[...] = drum_inertia*t20
     return M, K_membrane, K_bending, dM__drum_rho, dM__drum_area, dM__drum_E, dM__drum_inertia, dM__drum_radius, dM__X_i, dM__Y_i, dM__X_j, dM__Y_j, dK_membrane__drum_rho, dK_membrane__drum_area, dK_membrane__drum_E, dK_membrane__drum_inertia, dK_membrane__drum_radius, dK_membrane__X_i, dK_membrane__Y_i, dK_membrane__X_j, dK_membrane__Y_j, dK_bending__drum_rho, dK_bending__drum_area, dK_bending__drum_E, dK_bending__drum_inertia, dK_bending__drum_radius, dK_bending__X_i, dK_bending__Y_i, dK_bending__X_j, dK_bending__Y_j
 
 
@@ -16408,7 +16457,7 @@ def derivatives_circle_breathing(
         dK_bending__drum_E  d K_bending/d drum_E, per Pa (structurally zero)
         dK_bending__drum_radius  d K_bending/d drum_radius, per m (structurally zero)
 
-    Operations per point: 16 after common-subexpression elimination (29 as derived).
+    Operations per point: 19 after common-subexpression elimination (20 as derived).
     """
     arrays, shape = _broadcast((drum_rho, drum_area, drum_E, drum_radius))
     return _blockwise(_derivatives_circle_breathing, arrays, shape)
@@ -16421,45 +16470,42 @@ def _derivatives_circle_breathing(
     drum_radius,
     shape,
 ):
-    t0 = 2*numpy.pi
-    t1 = drum_radius*t0
-    t2 = drum_area*t1
-    t3 = drum_area*t0
-    t4 = (1.0/drum_radius)
-    t5 = drum_E*t4
+    t0 = 2*numpy.pi*drum_area
+    t1 = 2*numpy.pi
+    t2 = (1.0/drum_radius)
 
     M = numpy.empty(shape + ())
-    M[...] = drum_rho*t2
+    M[...] = drum_radius*drum_rho*t0
 
     K_membrane = numpy.empty(shape + ())
-    K_membrane[...] = t3*t5
+    K_membrane[...] = drum_E*t0/drum_radius
 
     K_bending = numpy.empty(shape + ())
     K_bending[...] = 0.0
 
     dM__drum_rho = numpy.empty(shape + ())
-    dM__drum_rho[...] = t2
+    dM__drum_rho[...] = drum_radius*t0
 
     dM__drum_area = numpy.empty(shape + ())
-    dM__drum_area[...] = drum_rho*t1
+    dM__drum_area[...] = drum_radius*drum_rho*t1
 
     dM__drum_E = numpy.empty(shape + ())
     dM__drum_E[...] = 0.0
 
     dM__drum_radius = numpy.empty(shape + ())
-    dM__drum_radius[...] = drum_rho*t3
+    dM__drum_radius[...] = drum_rho*t0
 
     dK_membrane__drum_rho = numpy.empty(shape + ())
     dK_membrane__drum_rho[...] = 0.0
 
     dK_membrane__drum_area = numpy.empty(shape + ())
-    dK_membrane__drum_area[...] = t0*t5
+    dK_membrane__drum_area[...] = drum_E*t1*t2
 
     dK_membrane__drum_E = numpy.empty(shape + ())
-    dK_membrane__drum_E[...] = t3*t4
+    dK_membrane__drum_E[...] = t0*t2
 
     dK_membrane__drum_radius = numpy.empty(shape + ())
-    dK_membrane__drum_radius[...] = -drum_E*t3/(drum_radius*drum_radius)
+    dK_membrane__drum_radius[...] = -drum_E*t0/(drum_radius*drum_radius)
 
     dK_bending__drum_rho = numpy.empty(shape + ())
     dK_bending__drum_rho[...] = 0.0
@@ -16515,7 +16561,7 @@ def derivatives_end_flexural_symmetric__radial(
         dv_end__lam3_i  d v_end/d lam3_i, per 1/rad
         dv_end__c_i  d v_end/d c_i, per unit
 
-    Operations per point: 36 after common-subexpression elimination (116 as derived).
+    Operations per point: 42 after common-subexpression elimination (67 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_end_flexural_symmetric__radial, arrays, shape)
@@ -16529,82 +16575,82 @@ def _derivatives_end_flexural_symmetric__radial(
     shape,
 ):
     t0 = half_arc*lam1_i
-    t1 = numpy.cos(t0)
-    t2 = c_i*t1
-    t3 = t2 + 1
-    t4 = (1.0/lam3_i)
-    t5 = numpy.tanh(half_arc*lam3_i)
-    t6 = (1.0/lam1_i)
-    t7 = numpy.sin(t0)
-    t8 = t6*t7
-    t9 = c_i*t8 + t4*t5
-    t10 = c_i*t7
-    t11 = -lam1_i*t10
-    t12 = -half_arc*t10
-    t13 = (t5*t5)
-    t14 = -t13 + t3
-    t15 = half_arc*t2*t6 - t10/(lam1_i*lam1_i)
-    t16 = half_arc*t4*(1 - t13) - t5/(lam3_i*lam3_i)
+    t1 = c_i*numpy.cos(t0) + 1
+    t2 = numpy.sin(t0)
+    t3 = c_i*t2
+    t4 = -lam1_i*t3
+    t5 = -half_arc*t3
+    t6 = numpy.cos(t0)
+    t7 = t6
+    t8 = c_i*numpy.sin(t0)/lam1_i + numpy.tanh(half_arc*lam3_i)/lam3_i
+    t9 = c_i*t6
+    t10 = numpy.tanh(half_arc*lam3_i)
+    t11 = (t10*t10)
+    t12 = -t11 + t9 + 1
+    t13 = (1.0/lam1_i)
+    t14 = half_arc*t13*t9 - t3/(lam1_i*lam1_i)
+    t15 = half_arc*(1 - t11)/lam3_i - t10/(lam3_i*lam3_i)
+    t16 = t13*t2
 
     u_start = numpy.empty(shape + ())
-    u_start[...] = t3
+    u_start[...] = t1
 
     v_start = numpy.empty(shape + ())
-    v_start[...] = t9
+    v_start[...] = t8
 
     u_end = numpy.empty(shape + ())
-    u_end[...] = t3
+    u_end[...] = t1
 
     v_end = numpy.empty(shape + ())
-    v_end[...] = -t9
+    v_end[...] = -t8
 
     du_start__half_arc = numpy.empty(shape + ())
-    du_start__half_arc[...] = t11
+    du_start__half_arc[...] = t4
 
     du_start__lam1_i = numpy.empty(shape + ())
-    du_start__lam1_i[...] = t12
+    du_start__lam1_i[...] = t5
 
     du_start__lam3_i = numpy.empty(shape + ())
     du_start__lam3_i[...] = 0.0
 
     du_start__c_i = numpy.empty(shape + ())
-    du_start__c_i[...] = t1
+    du_start__c_i[...] = t7
 
     dv_start__half_arc = numpy.empty(shape + ())
-    dv_start__half_arc[...] = t14
+    dv_start__half_arc[...] = t12
 
     dv_start__lam1_i = numpy.empty(shape + ())
-    dv_start__lam1_i[...] = t15
+    dv_start__lam1_i[...] = t14
 
     dv_start__lam3_i = numpy.empty(shape + ())
-    dv_start__lam3_i[...] = t16
+    dv_start__lam3_i[...] = t15
 
     dv_start__c_i = numpy.empty(shape + ())
-    dv_start__c_i[...] = t8
+    dv_start__c_i[...] = t16
 
     du_end__half_arc = numpy.empty(shape + ())
-    du_end__half_arc[...] = t11
+    du_end__half_arc[...] = t4
 
     du_end__lam1_i = numpy.empty(shape + ())
-    du_end__lam1_i[...] = t12
+    du_end__lam1_i[...] = t5
 
     du_end__lam3_i = numpy.empty(shape + ())
     du_end__lam3_i[...] = 0.0
 
     du_end__c_i = numpy.empty(shape + ())
-    du_end__c_i[...] = t1
+    du_end__c_i[...] = t7
 
     dv_end__half_arc = numpy.empty(shape + ())
-    dv_end__half_arc[...] = -t14
+    dv_end__half_arc[...] = -t12
 
     dv_end__lam1_i = numpy.empty(shape + ())
-    dv_end__lam1_i[...] = -t15
+    dv_end__lam1_i[...] = -t14
 
     dv_end__lam3_i = numpy.empty(shape + ())
-    dv_end__lam3_i[...] = -t16
+    dv_end__lam3_i[...] = -t15
 
     dv_end__c_i = numpy.empty(shape + ())
-    dv_end__c_i[...] = -t8
+    dv_end__c_i[...] = -t16
     return u_start, v_start, u_end, v_end, du_start__half_arc, du_start__lam1_i, du_start__lam3_i, du_start__c_i, dv_start__half_arc, dv_start__lam1_i, dv_start__lam3_i, dv_start__c_i, du_end__half_arc, du_end__lam1_i, du_end__lam3_i, du_end__c_i, dv_end__half_arc, dv_end__lam1_i, dv_end__lam3_i, dv_end__c_i
 
 
@@ -16648,7 +16694,7 @@ def derivatives_end_flexural_antisymmetric__radial(
         dv_end__lam3_i  d v_end/d lam3_i, per 1/rad
         dv_end__c_i  d v_end/d c_i, per unit
 
-    Operations per point: 68 after common-subexpression elimination (232 as derived).
+    Operations per point: 75 after common-subexpression elimination (128 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_end_flexural_antisymmetric__radial, arrays, shape)
@@ -16662,92 +16708,90 @@ def _derivatives_end_flexural_antisymmetric__radial(
     shape,
 ):
     t0 = half_arc*lam1_i
-    t1 = numpy.sin(t0)
-    t2 = c_i*t1
-    t3 = t2 + 1
-    t4 = (1.0/half_arc)
-    t5 = (1.0/(lam3_i*lam3_i))
-    t6 = (1.0/lam1_i)
-    t7 = numpy.cos(t0)
-    t8 = t6*t7
-    t9 = c_i*t8
-    t10 = (1.0/lam3_i)
-    t11 = numpy.tanh(half_arc*lam3_i)
-    t12 = (1.0/t11)
+    t1 = c_i*numpy.sin(t0)
+    t2 = numpy.cos(t0)
+    t3 = c_i*t2
+    t4 = lam1_i*t3
+    t5 = half_arc*t3
+    t6 = numpy.sin(t0)
+    t7 = t6
+    t8 = t1 + 1
+    t9 = (1.0/half_arc)
+    t10 = -1/(half_arc*half_arc)
+    t11 = c_i*numpy.cos(t0)/lam1_i - 1/(lam3_i*numpy.tanh(half_arc*lam3_i)) + t9/(lam3_i*lam3_i) - t1*t9/(lam1_i*lam1_i)
+    t12 = c_i*t6
     t13 = (1.0/(lam1_i*lam1_i))
-    t14 = t13*t4
-    t15 = -t10*t12 - t14*t2 + t4*t5 + t9
-    t16 = c_i*t7
-    t17 = lam1_i*t16
-    t18 = half_arc*t16
-    t19 = (1.0/(half_arc*half_arc))
-    t20 = (t11*t11)
-    t21 = (1.0/t20)
-    t22 = 1 - t20
-    t23 = c_i*t1*t13*t19 - t19*t5 - t2 + t21*t22 - t4*t9
-    t24 = 2*c_i*t1*t4/(lam1_i*lam1_i*lam1_i) - half_arc*t2*t6 - 2*t13*t16
-    t25 = half_arc*t10*t21*t22 + t12*t5 - 2*t4/(lam3_i*lam3_i*lam3_i)
-    t26 = -t1*t14 + t8
+    t14 = t13*t9
+    t15 = (1.0/(lam3_i*lam3_i))
+    t16 = numpy.tanh(half_arc*lam3_i)
+    t17 = (t16*t16)
+    t18 = (1.0/t17)
+    t19 = 1 - t17
+    t20 = t10*(-t1*t13 + t15) - t12 - t14*t4 + t18*t19
+    t21 = (1.0/lam1_i)
+    t22 = -half_arc*t12*t21 - t13*t3 - t14*t5 + 2*t1*t9/(lam1_i*lam1_i*lam1_i)
+    t23 = half_arc*t18*t19/lam3_i + t15/t16 - 2*t9/(lam3_i*lam3_i*lam3_i)
+    t24 = -t14*t7 + t2*t21
 
     u_start = numpy.empty(shape + ())
-    u_start[...] = -t3
+    u_start[...] = -t8
 
     v_start = numpy.empty(shape + ())
-    v_start[...] = t15
+    v_start[...] = t11
 
     u_end = numpy.empty(shape + ())
-    u_end[...] = t3
+    u_end[...] = t8
 
     v_end = numpy.empty(shape + ())
-    v_end[...] = t15
+    v_end[...] = t11
 
     du_start__half_arc = numpy.empty(shape + ())
-    du_start__half_arc[...] = -t17
+    du_start__half_arc[...] = -t4
 
     du_start__lam1_i = numpy.empty(shape + ())
-    du_start__lam1_i[...] = -t18
+    du_start__lam1_i[...] = -t5
 
     du_start__lam3_i = numpy.empty(shape + ())
     du_start__lam3_i[...] = 0.0
 
     du_start__c_i = numpy.empty(shape + ())
-    du_start__c_i[...] = -t1
+    du_start__c_i[...] = -t7
 
     dv_start__half_arc = numpy.empty(shape + ())
-    dv_start__half_arc[...] = t23
+    dv_start__half_arc[...] = t20
 
     dv_start__lam1_i = numpy.empty(shape + ())
-    dv_start__lam1_i[...] = t24
+    dv_start__lam1_i[...] = t22
 
     dv_start__lam3_i = numpy.empty(shape + ())
-    dv_start__lam3_i[...] = t25
+    dv_start__lam3_i[...] = t23
 
     dv_start__c_i = numpy.empty(shape + ())
-    dv_start__c_i[...] = t26
+    dv_start__c_i[...] = t24
 
     du_end__half_arc = numpy.empty(shape + ())
-    du_end__half_arc[...] = t17
+    du_end__half_arc[...] = t4
 
     du_end__lam1_i = numpy.empty(shape + ())
-    du_end__lam1_i[...] = t18
+    du_end__lam1_i[...] = t5
 
     du_end__lam3_i = numpy.empty(shape + ())
     du_end__lam3_i[...] = 0.0
 
     du_end__c_i = numpy.empty(shape + ())
-    du_end__c_i[...] = t1
+    du_end__c_i[...] = t7
 
     dv_end__half_arc = numpy.empty(shape + ())
-    dv_end__half_arc[...] = t23
+    dv_end__half_arc[...] = t20
 
     dv_end__lam1_i = numpy.empty(shape + ())
-    dv_end__lam1_i[...] = t24
+    dv_end__lam1_i[...] = t22
 
     dv_end__lam3_i = numpy.empty(shape + ())
-    dv_end__lam3_i[...] = t25
+    dv_end__lam3_i[...] = t23
 
     dv_end__c_i = numpy.empty(shape + ())
-    dv_end__c_i[...] = t26
+    dv_end__c_i[...] = t24
     return u_start, v_start, u_end, v_end, du_start__half_arc, du_start__lam1_i, du_start__lam3_i, du_start__c_i, dv_start__half_arc, dv_start__lam1_i, dv_start__lam3_i, dv_start__c_i, du_end__half_arc, du_end__lam1_i, du_end__lam3_i, du_end__c_i, dv_end__half_arc, dv_end__lam1_i, dv_end__lam3_i, dv_end__c_i
 
 
@@ -16772,7 +16816,7 @@ def derivatives_end_rigid_x(
         du_end__half_arc  d u_end/d half_arc, per rad
         dv_end__half_arc  d v_end/d half_arc, per rad
 
-    Operations per point: 4 after common-subexpression elimination (12 as derived).
+    Operations per point: 6 after common-subexpression elimination (8 as derived).
     """
     arrays, shape = _broadcast((half_arc,))
     return _blockwise(_derivatives_end_rigid_x, arrays, shape)
@@ -16783,29 +16827,29 @@ def _derivatives_end_rigid_x(
     shape,
 ):
     t0 = numpy.cos(half_arc)
-    t1 = numpy.sin(half_arc)
-    t2 = -t1
+    t1 = -numpy.sin(half_arc)
+    t2 = numpy.sin(half_arc)
 
     u_start = numpy.empty(shape + ())
     u_start[...] = t0
 
     v_start = numpy.empty(shape + ())
-    v_start[...] = t1
+    v_start[...] = t2
 
     u_end = numpy.empty(shape + ())
     u_end[...] = t0
 
     v_end = numpy.empty(shape + ())
-    v_end[...] = t2
+    v_end[...] = -t2
 
     du_start__half_arc = numpy.empty(shape + ())
-    du_start__half_arc[...] = t2
+    du_start__half_arc[...] = t1
 
     dv_start__half_arc = numpy.empty(shape + ())
     dv_start__half_arc[...] = t0
 
     du_end__half_arc = numpy.empty(shape + ())
-    du_end__half_arc[...] = t2
+    du_end__half_arc[...] = t1
 
     dv_end__half_arc = numpy.empty(shape + ())
     dv_end__half_arc[...] = -t0
@@ -16833,7 +16877,7 @@ def derivatives_end_rigid_y(
         du_end__half_arc  d u_end/d half_arc, per rad
         dv_end__half_arc  d v_end/d half_arc, per rad
 
-    Operations per point: 4 after common-subexpression elimination (12 as derived).
+    Operations per point: 6 after common-subexpression elimination (8 as derived).
     """
     arrays, shape = _broadcast((half_arc,))
     return _blockwise(_derivatives_end_rigid_y, arrays, shape)
@@ -16844,11 +16888,12 @@ def _derivatives_end_rigid_y(
     shape,
 ):
     t0 = numpy.sin(half_arc)
-    t1 = -t0
+    t1 = numpy.cos(half_arc)
     t2 = numpy.cos(half_arc)
+    t3 = -t0
 
     u_start = numpy.empty(shape + ())
-    u_start[...] = t1
+    u_start[...] = -t0
 
     v_start = numpy.empty(shape + ())
     v_start[...] = t2
@@ -16860,16 +16905,16 @@ def _derivatives_end_rigid_y(
     v_end[...] = t2
 
     du_start__half_arc = numpy.empty(shape + ())
-    du_start__half_arc[...] = -t2
+    du_start__half_arc[...] = -t1
 
     dv_start__half_arc = numpy.empty(shape + ())
-    dv_start__half_arc[...] = t1
+    dv_start__half_arc[...] = t3
 
     du_end__half_arc = numpy.empty(shape + ())
-    du_end__half_arc[...] = t2
+    du_end__half_arc[...] = t1
 
     dv_end__half_arc = numpy.empty(shape + ())
-    dv_end__half_arc[...] = t1
+    dv_end__half_arc[...] = t3
     return u_start, v_start, u_end, v_end, du_start__half_arc, dv_start__half_arc, du_end__half_arc, dv_end__half_arc
 
 
@@ -16971,7 +17016,7 @@ def derivatives_end_flexural_symmetric__paper(
         dv_end__lam3_i  d v_end/d lam3_i, per 1/rad (structurally zero)
         dv_end__c_i  d v_end/d c_i, per unit
 
-    Operations per point: 31 after common-subexpression elimination (117 as derived).
+    Operations per point: 40 after common-subexpression elimination (67 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_end_flexural_symmetric__paper, arrays, shape)
@@ -16984,83 +17029,83 @@ def _derivatives_end_flexural_symmetric__paper(
     c_i,
     shape,
 ):
-    t0 = half_arc*lam3_i
-    t1 = numpy.tanh(t0)
-    t2 = half_arc*lam1_i
-    t3 = numpy.sin(t2)
-    t4 = c_i*t3
-    t5 = lam1_i*t4
-    t6 = -lam3_i*t1 + t5
-    t7 = numpy.cos(t2)
-    t8 = c_i*t7
-    t9 = t8 + 1
-    t10 = 1 - (t1*t1)
-    t11 = (lam1_i*lam1_i)*t8 - (lam3_i*lam3_i)*t10
-    t12 = t2*t8 + t4
-    t13 = t0*t10 + t1
-    t14 = lam1_i*t3
-    t15 = -t5
-    t16 = -half_arc*t4
+    t0 = half_arc*lam1_i
+    t1 = c_i*lam1_i*numpy.sin(t0) - lam3_i*numpy.tanh(half_arc*lam3_i)
+    t2 = numpy.cos(t0)
+    t3 = c_i*t2
+    t4 = half_arc*lam3_i
+    t5 = numpy.tanh(t4)
+    t6 = 1 - (t5*t5)
+    t7 = (lam1_i*lam1_i)*t3 - (lam3_i*lam3_i)*t6
+    t8 = numpy.sin(t0)
+    t9 = c_i*t8
+    t10 = half_arc*lam1_i*t3 + t9
+    t11 = -t4*t6 - t5
+    t12 = lam1_i*t8
+    t13 = c_i*numpy.cos(t0) + 1
+    t14 = -lam1_i*t9
+    t15 = -half_arc*t9
+    t16 = t2
 
     u_start = numpy.empty(shape + ())
-    u_start[...] = -t6
+    u_start[...] = -t1
 
     v_start = numpy.empty(shape + ())
-    v_start[...] = t9
+    v_start[...] = t13
 
     u_end = numpy.empty(shape + ())
-    u_end[...] = t6
+    u_end[...] = t1
 
     v_end = numpy.empty(shape + ())
-    v_end[...] = t9
+    v_end[...] = t13
 
     du_start__half_arc = numpy.empty(shape + ())
-    du_start__half_arc[...] = -t11
+    du_start__half_arc[...] = -t7
 
     du_start__lam1_i = numpy.empty(shape + ())
-    du_start__lam1_i[...] = -t12
+    du_start__lam1_i[...] = -t10
 
     du_start__lam3_i = numpy.empty(shape + ())
-    du_start__lam3_i[...] = t13
+    du_start__lam3_i[...] = -t11
 
     du_start__c_i = numpy.empty(shape + ())
-    du_start__c_i[...] = -t14
+    du_start__c_i[...] = -t12
 
     dv_start__half_arc = numpy.empty(shape + ())
-    dv_start__half_arc[...] = t15
+    dv_start__half_arc[...] = t14
 
     dv_start__lam1_i = numpy.empty(shape + ())
-    dv_start__lam1_i[...] = t16
+    dv_start__lam1_i[...] = t15
 
     dv_start__lam3_i = numpy.empty(shape + ())
     dv_start__lam3_i[...] = 0.0
 
     dv_start__c_i = numpy.empty(shape + ())
-    dv_start__c_i[...] = t7
+    dv_start__c_i[...] = t16
 
     du_end__half_arc = numpy.empty(shape + ())
-    du_end__half_arc[...] = t11
+    du_end__half_arc[...] = t7
 
     du_end__lam1_i = numpy.empty(shape + ())
-    du_end__lam1_i[...] = t12
+    du_end__lam1_i[...] = t10
 
     du_end__lam3_i = numpy.empty(shape + ())
-    du_end__lam3_i[...] = -t13
+    du_end__lam3_i[...] = t11
 
     du_end__c_i = numpy.empty(shape + ())
-    du_end__c_i[...] = t14
+    du_end__c_i[...] = t12
 
     dv_end__half_arc = numpy.empty(shape + ())
-    dv_end__half_arc[...] = t15
+    dv_end__half_arc[...] = t14
 
     dv_end__lam1_i = numpy.empty(shape + ())
-    dv_end__lam1_i[...] = t16
+    dv_end__lam1_i[...] = t15
 
     dv_end__lam3_i = numpy.empty(shape + ())
     dv_end__lam3_i[...] = 0.0
 
     dv_end__c_i = numpy.empty(shape + ())
-    dv_end__c_i[...] = t7
+    dv_end__c_i[...] = t16
     return u_start, v_start, u_end, v_end, du_start__half_arc, du_start__lam1_i, du_start__lam3_i, du_start__c_i, dv_start__half_arc, dv_start__lam1_i, dv_start__lam3_i, dv_start__c_i, du_end__half_arc, du_end__lam1_i, du_end__lam3_i, du_end__c_i, dv_end__half_arc, dv_end__lam1_i, dv_end__lam3_i, dv_end__c_i
 
 
@@ -17104,7 +17149,7 @@ def derivatives_end_flexural_antisymmetric__paper(
         dv_end__lam3_i  d v_end/d lam3_i, per 1/rad (structurally zero)
         dv_end__c_i  d v_end/d c_i, per unit
 
-    Operations per point: 32 after common-subexpression elimination (136 as derived).
+    Operations per point: 40 after common-subexpression elimination (76 as derived).
     """
     arrays, shape = _broadcast((half_arc, lam1_i, lam3_i, c_i))
     return _blockwise(_derivatives_end_flexural_antisymmetric__paper, arrays, shape)
@@ -17118,83 +17163,83 @@ def _derivatives_end_flexural_antisymmetric__paper(
     shape,
 ):
     t0 = half_arc*lam1_i
-    t1 = numpy.cos(t0)
-    t2 = c_i*t1
-    t3 = lam1_i*t2
+    t1 = -c_i*lam1_i*numpy.cos(t0) - lam3_i/numpy.tanh(half_arc*lam3_i)
+    t2 = numpy.sin(t0)
+    t3 = c_i*t2
     t4 = half_arc*lam3_i
     t5 = numpy.tanh(t4)
-    t6 = (1.0/t5)
-    t7 = -lam3_i*t6 - t3
-    t8 = numpy.sin(t0)
-    t9 = c_i*t8
-    t10 = t9 + 1
-    t11 = (t5*t5)
-    t12 = (1 - t11)/t11
-    t13 = (lam1_i*lam1_i)*t9 + (lam3_i*lam3_i)*t12
-    t14 = t0*t9 - t2
-    t15 = t12*t4 - t6
-    t16 = -lam1_i*t1
-    t17 = half_arc*t2
+    t6 = (t5*t5)
+    t7 = (1 - t6)/t6
+    t8 = (lam1_i*lam1_i)*t3 + (lam3_i*lam3_i)*t7
+    t9 = numpy.cos(t0)
+    t10 = c_i*t9
+    t11 = half_arc*lam1_i*t3 - t10
+    t12 = t4*t7 - 1/t5
+    t13 = -lam1_i*t9
+    t14 = c_i*numpy.sin(t0) + 1
+    t15 = lam1_i*t10
+    t16 = half_arc*t10
+    t17 = t2
 
     u_start = numpy.empty(shape + ())
-    u_start[...] = t7
+    u_start[...] = t1
 
     v_start = numpy.empty(shape + ())
-    v_start[...] = -t10
+    v_start[...] = -t14
 
     u_end = numpy.empty(shape + ())
-    u_end[...] = t7
+    u_end[...] = t1
 
     v_end = numpy.empty(shape + ())
-    v_end[...] = t10
+    v_end[...] = t14
 
     du_start__half_arc = numpy.empty(shape + ())
-    du_start__half_arc[...] = t13
+    du_start__half_arc[...] = t8
 
     du_start__lam1_i = numpy.empty(shape + ())
-    du_start__lam1_i[...] = t14
+    du_start__lam1_i[...] = t11
 
     du_start__lam3_i = numpy.empty(shape + ())
-    du_start__lam3_i[...] = t15
+    du_start__lam3_i[...] = t12
 
     du_start__c_i = numpy.empty(shape + ())
-    du_start__c_i[...] = t16
+    du_start__c_i[...] = t13
 
     dv_start__half_arc = numpy.empty(shape + ())
-    dv_start__half_arc[...] = -t3
+    dv_start__half_arc[...] = -t15
 
     dv_start__lam1_i = numpy.empty(shape + ())
-    dv_start__lam1_i[...] = -t17
+    dv_start__lam1_i[...] = -t16
 
     dv_start__lam3_i = numpy.empty(shape + ())
     dv_start__lam3_i[...] = 0.0
 
     dv_start__c_i = numpy.empty(shape + ())
-    dv_start__c_i[...] = -t8
+    dv_start__c_i[...] = -t17
 
     du_end__half_arc = numpy.empty(shape + ())
-    du_end__half_arc[...] = t13
+    du_end__half_arc[...] = t8
 
     du_end__lam1_i = numpy.empty(shape + ())
-    du_end__lam1_i[...] = t14
+    du_end__lam1_i[...] = t11
 
     du_end__lam3_i = numpy.empty(shape + ())
-    du_end__lam3_i[...] = t15
+    du_end__lam3_i[...] = t12
 
     du_end__c_i = numpy.empty(shape + ())
-    du_end__c_i[...] = t16
+    du_end__c_i[...] = t13
 
     dv_end__half_arc = numpy.empty(shape + ())
-    dv_end__half_arc[...] = t3
+    dv_end__half_arc[...] = t15
 
     dv_end__lam1_i = numpy.empty(shape + ())
-    dv_end__lam1_i[...] = t17
+    dv_end__lam1_i[...] = t16
 
     dv_end__lam3_i = numpy.empty(shape + ())
     dv_end__lam3_i[...] = 0.0
 
     dv_end__c_i = numpy.empty(shape + ())
-    dv_end__c_i[...] = t8
+    dv_end__c_i[...] = t17
     return u_start, v_start, u_end, v_end, du_start__half_arc, du_start__lam1_i, du_start__lam3_i, du_start__c_i, dv_start__half_arc, dv_start__lam1_i, dv_start__lam3_i, dv_start__c_i, du_end__half_arc, du_end__lam1_i, du_end__lam3_i, du_end__c_i, dv_end__half_arc, dv_end__lam1_i, dv_end__lam3_i, dv_end__c_i
 
 
@@ -17222,7 +17267,7 @@ def derivatives_arc_trig_integral(
         dint_sin__half_arc  d int_sin/d half_arc, per rad
         dint_sin__mid  d int_sin/d mid, per rad
 
-    Operations per point: 20 after common-subexpression elimination (61 as derived).
+    Operations per point: 24 after common-subexpression elimination (34 as derived).
     """
     arrays, shape = _broadcast((half_arc, mid, frequency))
     return _blockwise(_derivatives_arc_trig_integral, arrays, shape)
@@ -17235,31 +17280,30 @@ def _derivatives_arc_trig_integral(
     shape,
 ):
     t0 = frequency*mid
-    t1 = numpy.cos(t0)
+    t1 = 2*half_arc*sinc(frequency*half_arc)
     t2 = frequency*half_arc
-    t3 = 2*sinc(t2)
-    t4 = t1*t3
+    t3 = 2*t2*dsinc(t2) + 2*sinc(t2)
+    t4 = numpy.cos(t0)
     t5 = numpy.sin(t0)
-    t6 = t3*t5
-    t7 = 2*t2*dsinc(t2)
+    t6 = frequency*t1
 
     int_cos = numpy.empty(shape + ())
-    int_cos[...] = half_arc*t4
+    int_cos[...] = t1*numpy.cos(t0)
 
     int_sin = numpy.empty(shape + ())
-    int_sin[...] = half_arc*t6
+    int_sin[...] = t1*numpy.sin(t0)
 
     dint_cos__half_arc = numpy.empty(shape + ())
-    dint_cos__half_arc[...] = t1*t7 + t4
+    dint_cos__half_arc[...] = t3*t4
 
     dint_cos__mid = numpy.empty(shape + ())
-    dint_cos__mid[...] = -t2*t6
+    dint_cos__mid[...] = -t5*t6
 
     dint_sin__half_arc = numpy.empty(shape + ())
-    dint_sin__half_arc[...] = t5*t7 + t6
+    dint_sin__half_arc[...] = t3*t5
 
     dint_sin__mid = numpy.empty(shape + ())
-    dint_sin__mid[...] = t2*t4
+    dint_sin__mid[...] = t4*t6
     return int_cos, int_sin, dint_cos__half_arc, dint_cos__mid, dint_sin__half_arc, dint_sin__mid
 
 
@@ -17305,7 +17349,7 @@ def derivatives_drum_weights_ring_sin(
         dslip_on_cos__X_i  d slip_on_cos/d X_i, per unit
         dslip_on_cos__Y_i  d slip_on_cos/d Y_i, per unit
 
-    Operations per point: 21 after common-subexpression elimination (26 as derived).
+    Operations per point: 19 after common-subexpression elimination (22 as derived).
     """
     arrays, shape = _broadcast((drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_drum_weights_ring_sin, arrays, shape)
@@ -17319,10 +17363,10 @@ def _derivatives_drum_weights_ring_sin(
     Y_i,
     shape,
 ):
-    t0 = (1.0/drum_radius)
-    t1 = drum_offset*t0
-    t2 = S_i*X_i
-    t3 = drum_offset/(drum_radius*drum_radius)
+    t0 = drum_offset/drum_radius
+    t1 = -drum_offset/(drum_radius*drum_radius)
+    t2 = (1.0/drum_radius)
+    t3 = -S_i*X_i + Y_i
 
     gap_on_sin = numpy.empty(shape + ())
     gap_on_sin[...] = -X_i
@@ -17334,7 +17378,7 @@ def _derivatives_drum_weights_ring_sin(
     slip_on_sin[...] = 0.0
 
     slip_on_cos = numpy.empty(shape + ())
-    slip_on_cos[...] = Y_i*drum_offset*t0 + Y_i - t1*t2
+    slip_on_cos[...] = -S_i*X_i*t0 + Y_i*t0 + Y_i
 
     dgap_on_sin__drum_radius = numpy.empty(shape + ())
     dgap_on_sin__drum_radius[...] = 0.0
@@ -17373,16 +17417,16 @@ def _derivatives_drum_weights_ring_sin(
     dslip_on_sin__Y_i[...] = 0.0
 
     dslip_on_cos__drum_radius = numpy.empty(shape + ())
-    dslip_on_cos__drum_radius[...] = -Y_i*t3 + t2*t3
+    dslip_on_cos__drum_radius[...] = t1*t3
 
     dslip_on_cos__drum_offset = numpy.empty(shape + ())
-    dslip_on_cos__drum_offset[...] = Y_i*t0 - t0*t2
+    dslip_on_cos__drum_offset[...] = t2*t3
 
     dslip_on_cos__X_i = numpy.empty(shape + ())
-    dslip_on_cos__X_i[...] = -S_i*t1
+    dslip_on_cos__X_i[...] = -S_i*t0
 
     dslip_on_cos__Y_i = numpy.empty(shape + ())
-    dslip_on_cos__Y_i[...] = t1 + 1
+    dslip_on_cos__Y_i[...] = t0 + 1
     return gap_on_sin, gap_on_cos, slip_on_sin, slip_on_cos, dgap_on_sin__drum_radius, dgap_on_sin__drum_offset, dgap_on_sin__X_i, dgap_on_sin__Y_i, dgap_on_cos__drum_radius, dgap_on_cos__drum_offset, dgap_on_cos__X_i, dgap_on_cos__Y_i, dslip_on_sin__drum_radius, dslip_on_sin__drum_offset, dslip_on_sin__X_i, dslip_on_sin__Y_i, dslip_on_cos__drum_radius, dslip_on_cos__drum_offset, dslip_on_cos__X_i, dslip_on_cos__Y_i
 
 
@@ -17428,7 +17472,7 @@ def derivatives_drum_weights_ring_cos(
         dslip_on_cos__X_i  d slip_on_cos/d X_i, per unit (structurally zero)
         dslip_on_cos__Y_i  d slip_on_cos/d Y_i, per unit (structurally zero)
 
-    Operations per point: 20 after common-subexpression elimination (26 as derived).
+    Operations per point: 18 after common-subexpression elimination (21 as derived).
     """
     arrays, shape = _broadcast((drum_radius, drum_offset, S_i, X_i, Y_i))
     return _blockwise(_derivatives_drum_weights_ring_cos, arrays, shape)
@@ -17442,11 +17486,10 @@ def _derivatives_drum_weights_ring_cos(
     Y_i,
     shape,
 ):
-    t0 = (1.0/drum_radius)
-    t1 = Y_i*t0
-    t2 = drum_offset*t0
-    t3 = S_i*X_i
-    t4 = drum_offset/(drum_radius*drum_radius)
+    t0 = drum_offset/drum_radius
+    t1 = -drum_offset/(drum_radius*drum_radius)
+    t2 = (1.0/drum_radius)
+    t3 = S_i*X_i + Y_i
 
     gap_on_sin = numpy.empty(shape + ())
     gap_on_sin[...] = 0.0
@@ -17455,7 +17498,7 @@ def _derivatives_drum_weights_ring_cos(
     gap_on_cos[...] = -X_i
 
     slip_on_sin = numpy.empty(shape + ())
-    slip_on_sin[...] = Y_i + drum_offset*t1 + t2*t3
+    slip_on_sin[...] = S_i*X_i*t0 + Y_i*t0 + Y_i
 
     slip_on_cos = numpy.empty(shape + ())
     slip_on_cos[...] = 0.0
@@ -17485,16 +17528,16 @@ def _derivatives_drum_weights_ring_cos(
     dgap_on_cos__Y_i[...] = 0.0
 
     dslip_on_sin__drum_radius = numpy.empty(shape + ())
-    dslip_on_sin__drum_radius[...] = -Y_i*t4 - t3*t4
+    dslip_on_sin__drum_radius[...] = t1*t3
 
     dslip_on_sin__drum_offset = numpy.empty(shape + ())
-    dslip_on_sin__drum_offset[...] = t0*t3 + t1
+    dslip_on_sin__drum_offset[...] = t2*t3
 
     dslip_on_sin__X_i = numpy.empty(shape + ())
-    dslip_on_sin__X_i[...] = S_i*t2
+    dslip_on_sin__X_i[...] = S_i*t0
 
     dslip_on_sin__Y_i = numpy.empty(shape + ())
-    dslip_on_sin__Y_i[...] = t2 + 1
+    dslip_on_sin__Y_i[...] = t0 + 1
 
     dslip_on_cos__drum_radius = numpy.empty(shape + ())
     dslip_on_cos__drum_radius[...] = 0.0
@@ -17666,7 +17709,7 @@ def derivatives_moment_flexural_symmetric__radial(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit (structurally zero)
 
-    Operations per point: 402 after common-subexpression elimination (1817 as derived).
+    Operations per point: 336 after common-subexpression elimination (594 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_flexural_symmetric__radial, arrays, shape)
@@ -17689,136 +17732,149 @@ def _derivatives_moment_flexural_symmetric__radial(
     cos_order_mid,
     shape,
 ):
-    t0 = (lam3_i*lam3_i)
-    t1 = (order*order) + t0
-    t2 = (1.0/t1)
-    t3 = 2*sin_order_h
-    t4 = 2*lam3_i
-    t5 = cos_order_h*tanh_lam3h_i
-    t6 = order*t3 + t4*t5
-    t7 = t2*t6
-    t8 = half_arc*(lam1_i - order)
-    t9 = sinc(t8)
-    t10 = half_arc*t9
-    t11 = lam1_i + order
-    t12 = (1.0/t11)
-    t13 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i
-    t14 = t12*t13
-    t15 = t10 + t14
-    t16 = sin_order_mid*t15
-    t17 = c_i*t15
-    t18 = (1.0/lam3_i)
-    t19 = 2*lam3_i*sin_order_h - 2*order*t5
-    t20 = t19*t2
-    t21 = t18*t20
-    t22 = cos_order_mid*t21
-    t23 = (1.0/radius)
-    t24 = cos_order_mid*t23
-    t25 = lam3_i*t20
-    t26 = t24*t25
-    t27 = t22*t23
-    t28 = c_i*cos_order_mid
-    t29 = (1.0/lam1_i)
-    t30 = t10 - t14
-    t31 = t29*t30
-    t32 = t28*t31
-    t33 = lam1_i*t30
-    t34 = t23*t28
-    t35 = t33*t34
-    t36 = t23*t32
-    t37 = sin_order_mid*t21
-    t38 = offset*t23
-    t39 = t25*t38
-    t40 = c_i*sin_order_mid
-    t41 = t31*t40
-    t42 = dsinc(t8)
-    t43 = t42*t8 + t9
-    t44 = t40*t43
-    t45 = (half_arc*half_arc)*t42
-    t46 = t13/(t11*t11)
-    t47 = t45 - t46
-    t48 = 2*t2
-    t49 = sin_order_mid*t48
-    t50 = (1.0/(t1*t1))
-    t51 = sin_order_mid*t50
-    t52 = t4*t6
-    t53 = t12*t40
-    t54 = cos_order_h*t53
-    t55 = sin_order_h*t53
-    t56 = lam3_i*t49
-    t57 = cos_lam1h_i*t53
-    t58 = order*t49
-    t59 = sin_lam1h_i*t53
-    t60 = t17 + t7
-    t61 = t28*t43
-    t62 = cos_order_mid*t48
-    t63 = cos_order_mid*t50
-    t64 = t12*t28
-    t65 = cos_order_h*t64
-    t66 = sin_order_h*t64
-    t67 = lam3_i*t62
-    t68 = cos_lam1h_i*t64
-    t69 = order*t62
-    t70 = sin_lam1h_i*t64
-    t71 = t29*t61
-    t72 = lam1_i*t38
-    t73 = (1.0/(radius*radius))
-    t74 = offset*t73
-    t75 = t30/(lam1_i*lam1_i)
-    t76 = t28*t75
-    t77 = offset*t30
-    t78 = t45 + t46
-    t79 = 2*t19
-    t80 = t63*t79
-    t81 = t20/t0
-    t82 = cos_order_mid*t81
-    t83 = t38*t80
-    t84 = cos_order_mid*t31
-    t85 = t29*t65
-    t86 = t29*t66
-    t87 = t18*t69
-    t88 = cos_order_h*t87
-    t89 = lam3_i*t38
-    t90 = t69*t89
-    t91 = t29*t68
-    t92 = t38*t62
-    t93 = t29*t70
-    t94 = t87*tanh_lam3h_i
-    t95 = c_i*t31
-    t96 = -c_i*t33*t38 + t21*t38 + t21 + t38*t95 + t39 + t95
-    t97 = t29*t44
-    t98 = sin_order_mid*t25
-    t99 = t40*t75
-    t100 = t29*t40*t78
-    t101 = sin_order_mid*t18*t2*t3
-    t102 = sin_order_mid*t38
-    t103 = t51*t79
-    t104 = sin_order_mid*t81
-    t105 = t103*t38
-    t106 = sin_order_mid*t31
-    t107 = t29*t54
-    t108 = t29*t55
-    t109 = t18*t58
-    t110 = cos_order_h*t109
-    t111 = t58*t89
-    t112 = t38*t49
-    t113 = t29*t59
-    t114 = t109*tanh_lam3h_i
+    t0 = (1.0/((lam3_i*lam3_i) + (order*order)))
+    t1 = (lam3_i*lam3_i)
+    t2 = 2*lam3_i
+    t3 = (order*order) + t1
+    t4 = -t2/(t3*t3)
+    t5 = 2*cos_order_h*tanh_lam3h_i
+    t6 = 2*cos_order_h
+    t7 = 2*tanh_lam3h_i
+    t8 = t0*(lam3_i*t5 + 2*order*sin_order_h)
+    t9 = 2*order
+    t10 = t0*t5 + t4*(lam3_i*t5 + sin_order_h*t9)
+    t11 = lam3_i*t0
+    t12 = t11*t6
+    t13 = t0*t9
+    t14 = t11*t7
+    t15 = half_arc*sinc(half_arc*(lam1_i - order))
+    t16 = half_arc*(lam1_i - order)
+    t17 = dsinc(t16)
+    t18 = t16*t17 + sinc(t16)
+    t19 = (half_arc*half_arc)*t17
+    t20 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t21 = lam1_i + order
+    t22 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t21*t21)
+    t23 = (1.0/t21)
+    t24 = cos_order_h*t23
+    t25 = sin_order_h*t23
+    t26 = cos_lam1h_i*t23
+    t27 = sin_lam1h_i*t23
+    t28 = c_i*(t15 + t20)
+    t29 = c_i*t18
+    t30 = t29
+    t31 = c_i*t19 + c_i*t22
+    t32 = t15 + t20
+    t33 = c_i*t24
+    t34 = c_i*t25
+    t35 = c_i*t26
+    t36 = c_i*t27
+    t37 = t0*(2*lam3_i*sin_order_h - order*t5)
+    t38 = 2*sin_order_h*t0 + t4*(-order*t5 + sin_order_h*t2)
+    t39 = order*t0
+    t40 = -t39*t6
+    t41 = t0*t2
+    t42 = -t39*t7
+    t43 = t37/lam3_i
+    t44 = (1.0/lam3_i)
+    t45 = t38*t44 - t37/t1
+    t46 = t40*t44
+    t47 = t41*t44
+    t48 = t42*t44
+    t49 = cos_order_mid*t43
+    t50 = cos_order_mid*t45
+    t51 = cos_order_mid*t46
+    t52 = cos_order_mid*t47
+    t53 = cos_order_mid*t48
+    t54 = (1.0/radius)
+    t55 = -1/(radius*radius)
+    t56 = offset*t54
+    t57 = offset*t55
+    t58 = t57
+    t59 = cos_order_mid*t56
+    t60 = cos_order_mid*t58
+    t61 = cos_order_mid*t54
+    t62 = lam3_i*t37
+    t63 = lam3_i*t38 + t37
+    t64 = lam3_i*t40
+    t65 = lam3_i*t41
+    t66 = lam3_i*t42
+    t67 = t15 - t20
+    t68 = t19 - t22
+    t69 = -t24
+    t70 = -t25
+    t71 = -t26
+    t72 = -t27
+    t73 = c_i*t67
+    t74 = t29
+    t75 = c_i*t68
+    t76 = t75
+    t77 = c_i*t69
+    t78 = t77
+    t79 = c_i*t70
+    t80 = t79
+    t81 = c_i*t71
+    t82 = t81
+    t83 = c_i*t72
+    t84 = t83
+    t85 = t73/lam1_i
+    t86 = (1.0/lam1_i)
+    t87 = t74*t86
+    t88 = t76*t86 - t73/(lam1_i*lam1_i)
+    t89 = t67*t86
+    t90 = t78*t86
+    t91 = t80*t86
+    t92 = t82*t86
+    t93 = t84*t86
+    t94 = cos_order_mid*t85
+    t95 = cos_order_mid*t87
+    t96 = cos_order_mid*t88
+    t97 = cos_order_mid*t89
+    t98 = cos_order_mid*t90
+    t99 = cos_order_mid*t91
+    t100 = cos_order_mid*t92
+    t101 = cos_order_mid*t93
+    t102 = sin_order_mid*t43
+    t103 = sin_order_mid*t45
+    t104 = sin_order_mid*t46
+    t105 = sin_order_mid*t47
+    t106 = sin_order_mid*t48
+    t107 = sin_order_mid*t85
+    t108 = sin_order_mid*t87
+    t109 = sin_order_mid*t88
+    t110 = sin_order_mid*t89
+    t111 = sin_order_mid*t90
+    t112 = sin_order_mid*t91
+    t113 = sin_order_mid*t92
+    t114 = sin_order_mid*t93
+    t115 = t28 + t8
+    t116 = lam1_i*t59
+    t117 = t56 + 1
+    t118 = t49 + t94
+    t119 = -lam1_i*t73 + t62
+    t120 = -t117
+    t121 = lam1_i*sin_order_mid*t54
+    t122 = offset*t121
+    t123 = c_i*t67
+    t124 = sin_order_mid*t123
+    t125 = -sin_order_mid*t62 - t102 - t107
+    t126 = offset*t54
+    t127 = sin_order_mid*t56
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = c_i*t16 + sin_order_mid*t7
+    gap_sin[...] = sin_order_mid*t28 + sin_order_mid*t8
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = cos_order_mid*t17 + cos_order_mid*t7
+    gap_cos[...] = cos_order_mid*t28 + cos_order_mid*t8
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = offset*t26 + offset*t27 - offset*t35 + offset*t36 + t22 + t32
+    slip_sin[...] = -lam1_i*t59*t73 + t49*t56 + t49 + t56*t94 + t59*t62 + t94
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = c_i*lam1_i*offset*sin_order_mid*t23*t30 - sin_order_mid*t39 - t37*t38 - t37 - t38*t41 - t41
+    slip_cos[...] = c_i*lam1_i*offset*sin_order_mid*t54*t67 - sin_order_mid*t56*t62 - t102*t56 - t102 - t107*t56 - t107
 
     dgap_sin__half_arc = numpy.empty(shape + ())
-    dgap_sin__half_arc[...] = t44
+    dgap_sin__half_arc[...] = sin_order_mid*t30
 
     dgap_sin__radius = numpy.empty(shape + ())
     dgap_sin__radius[...] = 0.0
@@ -17827,37 +17883,37 @@ def _derivatives_moment_flexural_symmetric__radial(
     dgap_sin__offset[...] = 0.0
 
     dgap_sin__lam1_i = numpy.empty(shape + ())
-    dgap_sin__lam1_i[...] = t40*t47
+    dgap_sin__lam1_i[...] = sin_order_mid*t31
 
     dgap_sin__lam3_i = numpy.empty(shape + ())
-    dgap_sin__lam3_i[...] = t49*t5 - t51*t52
+    dgap_sin__lam3_i[...] = sin_order_mid*t10
 
     dgap_sin__c_i = numpy.empty(shape + ())
-    dgap_sin__c_i[...] = t16
+    dgap_sin__c_i[...] = sin_order_mid*t32
 
     dgap_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__sin_lam1h_i[...] = t54
+    dgap_sin__sin_lam1h_i[...] = sin_order_mid*t33
 
     dgap_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__cos_lam1h_i[...] = t55
+    dgap_sin__cos_lam1h_i[...] = sin_order_mid*t34
 
     dgap_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_sin__tanh_lam3h_i[...] = cos_order_h*t56
+    dgap_sin__tanh_lam3h_i[...] = sin_order_mid*t12
 
     dgap_sin__sin_order_h = numpy.empty(shape + ())
-    dgap_sin__sin_order_h[...] = t57 + t58
+    dgap_sin__sin_order_h[...] = sin_order_mid*t13 + sin_order_mid*t35
 
     dgap_sin__cos_order_h = numpy.empty(shape + ())
-    dgap_sin__cos_order_h[...] = t56*tanh_lam3h_i + t59
+    dgap_sin__cos_order_h[...] = sin_order_mid*t14 + sin_order_mid*t36
 
     dgap_sin__sin_order_mid = numpy.empty(shape + ())
-    dgap_sin__sin_order_mid[...] = t60
+    dgap_sin__sin_order_mid[...] = t115
 
     dgap_sin__cos_order_mid = numpy.empty(shape + ())
     dgap_sin__cos_order_mid[...] = 0.0
 
     dgap_cos__half_arc = numpy.empty(shape + ())
-    dgap_cos__half_arc[...] = t61
+    dgap_cos__half_arc[...] = cos_order_mid*t30
 
     dgap_cos__radius = numpy.empty(shape + ())
     dgap_cos__radius[...] = 0.0
@@ -17866,109 +17922,109 @@ def _derivatives_moment_flexural_symmetric__radial(
     dgap_cos__offset[...] = 0.0
 
     dgap_cos__lam1_i = numpy.empty(shape + ())
-    dgap_cos__lam1_i[...] = t28*t47
+    dgap_cos__lam1_i[...] = cos_order_mid*t31
 
     dgap_cos__lam3_i = numpy.empty(shape + ())
-    dgap_cos__lam3_i[...] = t5*t62 - t52*t63
+    dgap_cos__lam3_i[...] = cos_order_mid*t10
 
     dgap_cos__c_i = numpy.empty(shape + ())
-    dgap_cos__c_i[...] = cos_order_mid*t15
+    dgap_cos__c_i[...] = cos_order_mid*t32
 
     dgap_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__sin_lam1h_i[...] = t65
+    dgap_cos__sin_lam1h_i[...] = cos_order_mid*t33
 
     dgap_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__cos_lam1h_i[...] = t66
+    dgap_cos__cos_lam1h_i[...] = cos_order_mid*t34
 
     dgap_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_cos__tanh_lam3h_i[...] = cos_order_h*t67
+    dgap_cos__tanh_lam3h_i[...] = cos_order_mid*t12
 
     dgap_cos__sin_order_h = numpy.empty(shape + ())
-    dgap_cos__sin_order_h[...] = t68 + t69
+    dgap_cos__sin_order_h[...] = cos_order_mid*t13 + cos_order_mid*t35
 
     dgap_cos__cos_order_h = numpy.empty(shape + ())
-    dgap_cos__cos_order_h[...] = t67*tanh_lam3h_i + t70
+    dgap_cos__cos_order_h[...] = cos_order_mid*t14 + cos_order_mid*t36
 
     dgap_cos__sin_order_mid = numpy.empty(shape + ())
     dgap_cos__sin_order_mid[...] = 0.0
 
     dgap_cos__cos_order_mid = numpy.empty(shape + ())
-    dgap_cos__cos_order_mid[...] = t60
+    dgap_cos__cos_order_mid[...] = t115
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = t38*t71 - t61*t72 + t71
+    dslip_sin__half_arc[...] = -t116*t74 + t117*t95
 
     dslip_sin__radius = numpy.empty(shape + ())
-    dslip_sin__radius[...] = c_i*cos_order_mid*lam1_i*offset*t30*t73 - cos_order_mid*t25*t74 - t22*t74 - t32*t74
+    dslip_sin__radius[...] = t118*t58 + t119*t60
 
     dslip_sin__offset = numpy.empty(shape + ())
-    dslip_sin__offset[...] = t26 + t27 - t35 + t36
+    dslip_sin__offset[...] = t118*t54 + t119*t61
 
     dslip_sin__lam1_i = numpy.empty(shape + ())
-    dslip_sin__lam1_i[...] = c_i*cos_order_mid*offset*t23*t29*t78 + c_i*cos_order_mid*t29*t78 - lam1_i*offset*t34*t78 - t34*t77 - t38*t76 - t76
+    dslip_sin__lam1_i[...] = -t116*t76 + t117*t96 - t59*t73
 
     dslip_sin__lam3_i = numpy.empty(shape + ())
-    dslip_sin__lam3_i[...] = 2*cos_order_mid*lam3_i*offset*sin_order_h*t2*t23 + 2*cos_order_mid*offset*sin_order_h*t18*t2*t23 + cos_order_mid*offset*t19*t2*t23 + 2*cos_order_mid*sin_order_h*t18*t2 - t0*t83 - t38*t82 - t80 - t82 - t83
+    dslip_sin__lam3_i[...] = t117*t50 + t59*t63
 
     dslip_sin__c_i = numpy.empty(shape + ())
-    dslip_sin__c_i[...] = -offset*t24*t33 + t38*t84 + t84
+    dslip_sin__c_i[...] = -t116*t67 + t117*t97
 
     dslip_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__sin_lam1h_i[...] = c_i*cos_order_h*cos_order_mid*lam1_i*offset*t12*t23 - t38*t85 - t85
+    dslip_sin__sin_lam1h_i[...] = -t116*t78 + t117*t98
 
     dslip_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__cos_lam1h_i[...] = c_i*cos_order_mid*lam1_i*offset*sin_order_h*t12*t23 - t38*t86 - t86
+    dslip_sin__cos_lam1h_i[...] = -t116*t80 + t117*t99
 
     dslip_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_sin__tanh_lam3h_i[...] = -cos_order_h*t90 - t38*t88 - t88
+    dslip_sin__tanh_lam3h_i[...] = t117*t51 + t59*t64
 
     dslip_sin__sin_order_h = numpy.empty(shape + ())
-    dslip_sin__sin_order_h[...] = t0*t92 - t38*t91 + t62 + t68*t72 - t91 + t92
+    dslip_sin__sin_order_h[...] = t100*t117 - t116*t82 + t117*t52 + t59*t65
 
     dslip_sin__cos_order_h = numpy.empty(shape + ())
-    dslip_sin__cos_order_h[...] = c_i*cos_order_mid*lam1_i*offset*sin_lam1h_i*t12*t23 - t38*t93 - t38*t94 - t90*tanh_lam3h_i - t93 - t94
+    dslip_sin__cos_order_h[...] = t101*t117 - t116*t84 + t117*t53 + t59*t66
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
     dslip_sin__sin_order_mid[...] = 0.0
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
-    dslip_sin__cos_order_mid[...] = t96
+    dslip_sin__cos_order_mid[...] = t117*t43 + t117*t85 + t119*t56
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = c_i*lam1_i*offset*sin_order_mid*t23*t43 - t38*t97 - t97
+    dslip_cos__half_arc[...] = t108*t120 + t122*t29
 
     dslip_cos__radius = numpy.empty(shape + ())
-    dslip_cos__radius[...] = -t33*t40*t74 + t37*t74 + t41*t74 + t74*t98
+    dslip_cos__radius[...] = lam1_i*t124*t57 + t125*t58
 
     dslip_cos__offset = numpy.empty(shape + ())
-    dslip_cos__offset[...] = c_i*lam1_i*sin_order_mid*t23*t30 - t23*t37 - t23*t41 - t23*t98
+    dslip_cos__offset[...] = t121*t123 + t125*t54
 
     dslip_cos__lam1_i = numpy.empty(shape + ())
-    dslip_cos__lam1_i[...] = -t100*t38 - t100 + t23*t40*t77 + t38*t99 + t40*t72*t78 + t99
+    dslip_cos__lam1_i[...] = t109*t120 + t122*t75 + t124*t126
 
     dslip_cos__lam3_i = numpy.empty(shape + ())
-    dslip_cos__lam3_i[...] = -lam3_i*t102*t2*t3 + t0*t105 - t101*t38 - t101 - t102*t20 + t103 + t104*t38 + t104 + t105
+    dslip_cos__lam3_i[...] = t103*t120 - t127*t63
 
     dslip_cos__c_i = numpy.empty(shape + ())
-    dslip_cos__c_i[...] = lam1_i*offset*sin_order_mid*t23*t30 - t106*t38 - t106
+    dslip_cos__c_i[...] = t110*t120 + t122*t67
 
     dslip_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__sin_lam1h_i[...] = t107*t38 + t107 - t54*t72
+    dslip_cos__sin_lam1h_i[...] = t111*t120 + t122*t77
 
     dslip_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__cos_lam1h_i[...] = t108*t38 + t108 - t55*t72
+    dslip_cos__cos_lam1h_i[...] = t112*t120 + t122*t79
 
     dslip_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_cos__tanh_lam3h_i[...] = cos_order_h*t111 + t110*t38 + t110
+    dslip_cos__tanh_lam3h_i[...] = t104*t120 - t127*t64
 
     dslip_cos__sin_order_h = numpy.empty(shape + ())
-    dslip_cos__sin_order_h[...] = c_i*cos_lam1h_i*offset*sin_order_mid*t12*t23*t29 + c_i*cos_lam1h_i*sin_order_mid*t12*t29 - t0*t112 - t112 - t49 - t57*t72
+    dslip_cos__sin_order_h[...] = t105*t120 + t113*t120 + t122*t81 - t127*t65
 
     dslip_cos__cos_order_h = numpy.empty(shape + ())
-    dslip_cos__cos_order_h[...] = t111*tanh_lam3h_i + t113*t38 + t113 + t114*t38 + t114 - t59*t72
+    dslip_cos__cos_order_h[...] = t106*t120 + t114*t120 + t122*t83 - t127*t66
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
-    dslip_cos__sin_order_mid[...] = -t96
+    dslip_cos__sin_order_mid[...] = lam1_i*t123*t126 + t120*t43 + t120*t85 - t56*t62
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
     dslip_cos__cos_order_mid[...] = 0.0
@@ -18073,7 +18129,7 @@ def derivatives_moment_flexural_antisymmetric__radial(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit (structurally zero)
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit
 
-    Operations per point: 525 after common-subexpression elimination (2283 as derived).
+    Operations per point: 430 after common-subexpression elimination (744 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_flexural_antisymmetric__radial, arrays, shape)
@@ -18097,183 +18153,171 @@ def _derivatives_moment_flexural_antisymmetric__radial(
     shape,
 ):
     t0 = (lam3_i*lam3_i)
-    t1 = (order*order) + t0
-    t2 = (1.0/t1)
-    t3 = 2*cos_order_h
-    t4 = (1.0/tanh_lam3h_i)
-    t5 = 2*lam3_i*sin_order_h*t4 - order*t3
-    t6 = t2*t5
-    t7 = half_arc*(lam1_i - order)
-    t8 = sinc(t7)
-    t9 = half_arc*t8
-    t10 = lam1_i + order
-    t11 = (1.0/t10)
-    t12 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i
-    t13 = t11*t12
-    t14 = -t13 + t9
-    t15 = cos_order_mid*t14
-    t16 = c_i*t14
-    t17 = half_arc*order
-    t18 = sinc(t17)
-    t19 = (1.0/t0)
-    t20 = 2*t19
-    t21 = t18*t20
-    t22 = sin_order_mid*t21
-    t23 = c_i*sin_order_mid
-    t24 = (1.0/(lam1_i*lam1_i))
-    t25 = 2*t24
-    t26 = sin_lam1h_i*t25
-    t27 = t18*t26
-    t28 = t23*t27
-    t29 = (1.0/radius)
-    t30 = t22*t29
-    t31 = offset*t29
-    t32 = (1.0/lam3_i)
-    t33 = lam3_i*t3
-    t34 = sin_order_h*t4
-    t35 = 2*order*t34 + t33
-    t36 = t2*t35
-    t37 = t32*t36
-    t38 = sin_order_mid*t37
-    t39 = t29*t36
-    t40 = sin_order_mid*t39
-    t41 = lam3_i*t40
-    t42 = t29*t38
-    t43 = (1.0/lam1_i)
-    t44 = t13 + t9
-    t45 = t43*t44
-    t46 = t23*t45
-    t47 = t29*t44
-    t48 = t23*t47
-    t49 = lam1_i*t48
-    t50 = t29*t46
-    t51 = cos_order_mid*t21
-    t52 = c_i*cos_order_mid
-    t53 = t27*t52
-    t54 = cos_order_mid*t37
-    t55 = lam3_i*t39
-    t56 = offset*t55
-    t57 = t45*t52
-    t58 = lam1_i*t47
-    t59 = offset*t58
-    t60 = dsinc(t7)
-    t61 = t60*t7 + t8
-    t62 = t52*t61
-    t63 = (half_arc*half_arc)*t60
-    t64 = t12/(t10*t10)
-    t65 = t63 + t64
-    t66 = (1.0/(t1*t1))
-    t67 = cos_order_mid*t66
-    t68 = 2*lam3_i*t5
-    t69 = t11*t52
-    t70 = cos_order_h*t69
-    t71 = sin_order_h*t69
-    t72 = 2*t2
-    t73 = cos_order_mid*t72
-    t74 = sin_order_h/(tanh_lam3h_i*tanh_lam3h_i)
-    t75 = lam3_i*t74
-    t76 = cos_lam1h_i*t69
-    t77 = sin_lam1h_i*t69
-    t78 = order*t73
-    t79 = t16 + t6
-    t80 = t23*t61
-    t81 = sin_order_mid*t72
-    t82 = sin_order_mid*t66
-    t83 = t11*t23
-    t84 = cos_order_h*t83
-    t85 = sin_order_h*t83
-    t86 = cos_lam1h_i*t83
-    t87 = lam3_i*t4
-    t88 = sin_lam1h_i*t83
-    t89 = order*t81
-    t90 = dsinc(t17)
-    t91 = order*t20*t90
-    t92 = sin_order_mid*t91
-    t93 = t43*t80
-    t94 = (1.0/(radius*radius))
-    t95 = offset*t94
-    t96 = offset*sin_order_mid
-    t97 = lam3_i*t36*t94
-    t98 = lam1_i*t44
-    t99 = 4*t18/(lam1_i*lam1_i*lam1_i)
-    t100 = sin_lam1h_i*t23*t99
-    t101 = t24*t44
-    t102 = t101*t23
-    t103 = t63 - t64
-    t104 = t103*t43
-    t105 = t104*t23
-    t106 = lam1_i*t31
-    t107 = t103*t106
-    t108 = sin_order_mid*t18
-    t109 = 4/(lam3_i*lam3_i*lam3_i)
-    t110 = t108*t109
-    t111 = sin_order_mid*t2
-    t112 = t3*t32
-    t113 = t111*t112
-    t114 = t31*t33
-    t115 = 2*t35
-    t116 = t115*t82
-    t117 = t19*t36
-    t118 = sin_order_mid*t117
-    t119 = t116*t31
-    t120 = t108*t26
-    t121 = sin_order_mid*t45
-    t122 = t18*t25
-    t123 = t122*t23
-    t124 = t43*t84
-    t125 = t43*t85
-    t126 = t32*t74
-    t127 = t126*t89
-    t128 = t31*t75
-    t129 = t43*t86
-    t130 = t32*t4
-    t131 = t130*t89
-    t132 = t31*t87
-    t133 = t43*t88
-    t134 = t31*t81
-    t135 = c_i*t27
-    t136 = c_i*t45
-    t137 = c_i*t59 + t135*t31 + t135 - t136*t31 - t136 - t21*t31 - t21 + t31*t37 + t37 + t56
-    t138 = cos_order_mid*t91
-    t139 = t43*t62
-    t140 = offset*t52
-    t141 = t140*t94
-    t142 = cos_order_mid*offset
-    t143 = sin_lam1h_i*t52*t99
-    t144 = t101*t52
-    t145 = t104*t52
-    t146 = cos_order_mid*t18
-    t147 = t109*t146
-    t148 = cos_order_mid*t2
-    t149 = t112*t148
-    t150 = t115*t67
-    t151 = cos_order_mid*t117
-    t152 = t150*t31
-    t153 = t146*t26
-    t154 = cos_order_mid*t45
-    t155 = t122*t52
-    t156 = t43*t70
-    t157 = t43*t71
-    t158 = t126*t78
-    t159 = t43*t76
-    t160 = t130*t78
-    t161 = t43*t77
-    t162 = t31*t73
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((order*order) + t0))
+    t4 = (order*order) + t0
+    t5 = -t2/(t4*t4)
+    t6 = 2*cos_order_h
+    t7 = 2
+    t8 = (1.0/tanh_lam3h_i)
+    t9 = -1/(tanh_lam3h_i*tanh_lam3h_i)
+    t10 = t3*(2*lam3_i*sin_order_h*t8 - order*t6)
+    t11 = sin_order_h*t8
+    t12 = 2*t11*t3 + t5*(-order*t6 + t1*t11)
+    t13 = sin_order_h*t3*t9
+    t14 = t1*t13
+    t15 = t3*t8
+    t16 = t1*t15
+    t17 = t3*t7
+    t18 = -order*t17
+    t19 = half_arc*sinc(half_arc*(lam1_i - order))
+    t20 = half_arc*(lam1_i - order)
+    t21 = dsinc(t20)
+    t22 = t20*t21 + sinc(t20)
+    t23 = (half_arc*half_arc)*t21
+    t24 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t25 = lam1_i + order
+    t26 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t25*t25)
+    t27 = (1.0/t25)
+    t28 = cos_order_h*t27
+    t29 = sin_order_h*t27
+    t30 = cos_lam1h_i*t27
+    t31 = sin_lam1h_i*t27
+    t32 = c_i*(t19 - t24)
+    t33 = c_i*t22
+    t34 = c_i*t23 - c_i*t26
+    t35 = t19 - t24
+    t36 = -c_i*t28
+    t37 = -c_i*t29
+    t38 = -c_i*t30
+    t39 = -c_i*t31
+    t40 = 2*sinc(half_arc*order)
+    t41 = 2*order
+    t42 = t41*dsinc(half_arc*order)
+    t43 = t40/t0
+    t44 = t42/t0
+    t45 = -t2*t40/(t0*t0)
+    t46 = sin_order_mid*t43
+    t47 = sin_order_mid*t44
+    t48 = sin_order_mid*t45
+    t49 = c_i*sin_order_mid
+    t50 = sin_lam1h_i*t40/(lam1_i*lam1_i)
+    t51 = (1.0/(lam1_i*lam1_i))
+    t52 = sin_lam1h_i*t42*t51
+    t53 = -2*sin_lam1h_i*t40/(lam1_i*lam1_i*lam1_i)
+    t54 = t40*t51
+    t55 = t49*t50
+    t56 = t49*t52
+    t57 = t49*t53
+    t58 = sin_order_mid*t50
+    t59 = t49*t54
+    t60 = c_i*t50
+    t61 = t60
+    t62 = offset/radius
+    t63 = -offset/(radius*radius)
+    t64 = (1.0/radius)
+    t65 = t3*(lam3_i*t6 + 2*order*sin_order_h*t8)
+    t66 = t3*t6 + t5*(lam3_i*t6 + t11*t41)
+    t67 = t13*t41
+    t68 = t15*t41
+    t69 = lam3_i*t17
+    t70 = t65/lam3_i
+    t71 = (1.0/lam3_i)
+    t72 = t66*t71 - t65/(lam3_i*lam3_i)
+    t73 = t67*t71
+    t74 = t68*t71
+    t75 = t69*t71
+    t76 = sin_order_mid*t70
+    t77 = sin_order_mid*t72
+    t78 = sin_order_mid*t73
+    t79 = sin_order_mid*t74
+    t80 = sin_order_mid*t75
+    t81 = lam3_i*t62*t65
+    t82 = lam3_i*t65
+    t83 = t63*t82
+    t84 = t64*t82
+    t85 = lam3_i*t62
+    t86 = t62*t65 + t66*t85
+    t87 = t67*t85
+    t88 = t68*t85
+    t89 = t69*t85
+    t90 = t19 + t24
+    t91 = t23 + t26
+    t92 = t90/lam1_i
+    t93 = (1.0/lam1_i)
+    t94 = t22*t93
+    t95 = -t51*t90 + t91*t93
+    t96 = t28*t93
+    t97 = t29*t93
+    t98 = t30*t93
+    t99 = t31*t93
+    t100 = t49*t92
+    t101 = t49*t94
+    t102 = t49*t95
+    t103 = sin_order_mid*t92
+    t104 = t49*t96
+    t105 = t49*t97
+    t106 = t49*t98
+    t107 = t49*t99
+    t108 = c_i*t92
+    t109 = t108
+    t110 = lam1_i*t62*t90
+    t111 = lam1_i*t62
+    t112 = t111*t22
+    t113 = lam1_i*t90
+    t114 = t113*t63
+    t115 = t113*t64
+    t116 = t111*t91 + t62*t90
+    t117 = t111*t28
+    t118 = t111*t29
+    t119 = t111*t30
+    t120 = t111*t31
+    t121 = cos_order_mid*t43
+    t122 = cos_order_mid*t44
+    t123 = cos_order_mid*t45
+    t124 = c_i*cos_order_mid
+    t125 = t124*t50
+    t126 = t124*t52
+    t127 = t124*t53
+    t128 = cos_order_mid*t50
+    t129 = t124*t54
+    t130 = t60
+    t131 = cos_order_mid*t70
+    t132 = cos_order_mid*t72
+    t133 = cos_order_mid*t73
+    t134 = cos_order_mid*t74
+    t135 = cos_order_mid*t75
+    t136 = t124*t92
+    t137 = t124*t94
+    t138 = t124*t95
+    t139 = cos_order_mid*t92
+    t140 = t124*t96
+    t141 = t124*t97
+    t142 = t124*t98
+    t143 = t124*t99
+    t144 = t108
+    t145 = t10 + t32
+    t146 = t62 + 1
+    t147 = -t146
+    t148 = -t100 - t46 + t55 + t76
+    t149 = c_i*t110 + t146*t70 + t147*t43 + t81
+    t150 = -t121 + t125 + t131 - t136
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = c_i*t15 + cos_order_mid*t6
+    gap_sin[...] = cos_order_mid*t10 + cos_order_mid*t32
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -sin_order_mid*t16 - sin_order_mid*t6
+    gap_cos[...] = -sin_order_mid*t10 - sin_order_mid*t32
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = -offset*t30 + offset*t41 + offset*t42 + offset*t49 - offset*t50 - t22 + t28*t31 + t28 + t38 - t46
+    slip_sin[...] = sin_order_mid*t81 - t100*t62 - t100 + t110*t49 - t46*t62 - t46 + t55*t62 + t55 + t62*t76 + t76
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = cos_order_mid*t56 - t31*t51 + t31*t53 + t31*t54 - t31*t57 - t51 + t52*t59 + t53 + t54 - t57
+    slip_cos[...] = cos_order_mid*t81 + t110*t124 - t121*t62 - t121 + t125*t62 + t125 + t131*t62 + t131 - t136*t62 - t136
 
     dgap_sin__half_arc = numpy.empty(shape + ())
-    dgap_sin__half_arc[...] = t62
+    dgap_sin__half_arc[...] = cos_order_mid*t33
 
     dgap_sin__radius = numpy.empty(shape + ())
     dgap_sin__radius[...] = 0.0
@@ -18282,37 +18326,37 @@ def _derivatives_moment_flexural_antisymmetric__radial(
     dgap_sin__offset[...] = 0.0
 
     dgap_sin__lam1_i = numpy.empty(shape + ())
-    dgap_sin__lam1_i[...] = t52*t65
+    dgap_sin__lam1_i[...] = cos_order_mid*t34
 
     dgap_sin__lam3_i = numpy.empty(shape + ())
-    dgap_sin__lam3_i[...] = 2*cos_order_mid*sin_order_h*t2*t4 - t67*t68
+    dgap_sin__lam3_i[...] = cos_order_mid*t12
 
     dgap_sin__c_i = numpy.empty(shape + ())
-    dgap_sin__c_i[...] = t15
+    dgap_sin__c_i[...] = cos_order_mid*t35
 
     dgap_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__sin_lam1h_i[...] = -t70
+    dgap_sin__sin_lam1h_i[...] = cos_order_mid*t36
 
     dgap_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__cos_lam1h_i[...] = -t71
+    dgap_sin__cos_lam1h_i[...] = cos_order_mid*t37
 
     dgap_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_sin__tanh_lam3h_i[...] = -t73*t75
+    dgap_sin__tanh_lam3h_i[...] = cos_order_mid*t14
 
     dgap_sin__sin_order_h = numpy.empty(shape + ())
-    dgap_sin__sin_order_h[...] = 2*cos_order_mid*lam3_i*t2*t4 - t76
+    dgap_sin__sin_order_h[...] = cos_order_mid*t16 + cos_order_mid*t38
 
     dgap_sin__cos_order_h = numpy.empty(shape + ())
-    dgap_sin__cos_order_h[...] = -t77 - t78
+    dgap_sin__cos_order_h[...] = cos_order_mid*t18 + cos_order_mid*t39
 
     dgap_sin__sin_order_mid = numpy.empty(shape + ())
     dgap_sin__sin_order_mid[...] = 0.0
 
     dgap_sin__cos_order_mid = numpy.empty(shape + ())
-    dgap_sin__cos_order_mid[...] = t79
+    dgap_sin__cos_order_mid[...] = t145
 
     dgap_cos__half_arc = numpy.empty(shape + ())
-    dgap_cos__half_arc[...] = -t80
+    dgap_cos__half_arc[...] = -sin_order_mid*t33
 
     dgap_cos__radius = numpy.empty(shape + ())
     dgap_cos__radius[...] = 0.0
@@ -18321,112 +18365,112 @@ def _derivatives_moment_flexural_antisymmetric__radial(
     dgap_cos__offset[...] = 0.0
 
     dgap_cos__lam1_i = numpy.empty(shape + ())
-    dgap_cos__lam1_i[...] = -t23*t65
+    dgap_cos__lam1_i[...] = -sin_order_mid*t34
 
     dgap_cos__lam3_i = numpy.empty(shape + ())
-    dgap_cos__lam3_i[...] = -t34*t81 + t68*t82
+    dgap_cos__lam3_i[...] = -sin_order_mid*t12
 
     dgap_cos__c_i = numpy.empty(shape + ())
-    dgap_cos__c_i[...] = -sin_order_mid*t14
+    dgap_cos__c_i[...] = -sin_order_mid*t35
 
     dgap_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__sin_lam1h_i[...] = t84
+    dgap_cos__sin_lam1h_i[...] = -sin_order_mid*t36
 
     dgap_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__cos_lam1h_i[...] = t85
+    dgap_cos__cos_lam1h_i[...] = -sin_order_mid*t37
 
     dgap_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_cos__tanh_lam3h_i[...] = t75*t81
+    dgap_cos__tanh_lam3h_i[...] = -sin_order_mid*t14
 
     dgap_cos__sin_order_h = numpy.empty(shape + ())
-    dgap_cos__sin_order_h[...] = -t81*t87 + t86
+    dgap_cos__sin_order_h[...] = -sin_order_mid*t16 - sin_order_mid*t38
 
     dgap_cos__cos_order_h = numpy.empty(shape + ())
-    dgap_cos__cos_order_h[...] = t88 + t89
+    dgap_cos__cos_order_h[...] = -sin_order_mid*t18 - sin_order_mid*t39
 
     dgap_cos__sin_order_mid = numpy.empty(shape + ())
-    dgap_cos__sin_order_mid[...] = -t79
+    dgap_cos__sin_order_mid[...] = -t145
 
     dgap_cos__cos_order_mid = numpy.empty(shape + ())
     dgap_cos__cos_order_mid[...] = 0.0
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = c_i*lam1_i*offset*sin_order_mid*t29*t61 + 2*c_i*offset*order*sin_lam1h_i*sin_order_mid*t24*t29*t90 + 2*c_i*order*sin_lam1h_i*sin_order_mid*t24*t90 - t31*t92 - t31*t93 - t92 - t93
+    dslip_sin__half_arc[...] = t101*t147 + t112*t49 + t146*t56 + t147*t47
 
     dslip_sin__radius = numpy.empty(shape + ())
-    dslip_sin__radius[...] = c_i*offset*sin_order_mid*t43*t44*t94 + 2*offset*sin_order_mid*t18*t19*t94 - t23*t95*t98 - t28*t95 - t38*t95 - t96*t97
+    dslip_sin__radius[...] = sin_order_mid*t83 + t114*t49 + t148*t63
 
     dslip_sin__offset = numpy.empty(shape + ())
-    dslip_sin__offset[...] = t28*t29 - t30 + t41 + t42 + t49 - t50
+    dslip_sin__offset[...] = sin_order_mid*t84 + t115*t49 + t148*t64
 
     dslip_sin__lam1_i = numpy.empty(shape + ())
-    dslip_sin__lam1_i[...] = offset*t48 - t100*t31 - t100 + t102*t31 + t102 - t105*t31 - t105 + t107*t23
+    dslip_sin__lam1_i[...] = t102*t147 + t116*t49 + t146*t57
 
     dslip_sin__lam3_i = numpy.empty(shape + ())
-    dslip_sin__lam3_i[...] = offset*t40 - t0*t119 + t110*t31 + t110 + t111*t114 + t113*t31 + t113 - t116 - t118*t31 - t118 - t119
+    dslip_sin__lam3_i[...] = sin_order_mid*t86 + t146*t77 + t147*t48
 
     dslip_sin__c_i = numpy.empty(shape + ())
-    dslip_sin__c_i[...] = t120*t31 + t120 - t121*t31 - t121 + t58*t96
+    dslip_sin__c_i[...] = sin_order_mid*t110 + t103*t147 + t146*t58
 
     dslip_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__sin_lam1h_i[...] = t106*t84 + t123*t31 + t123 - t124*t31 - t124
+    dslip_sin__sin_lam1h_i[...] = t104*t147 + t117*t49 + t146*t59
 
     dslip_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__cos_lam1h_i[...] = c_i*lam1_i*offset*sin_order_h*sin_order_mid*t11*t29 - t125*t31 - t125
+    dslip_sin__cos_lam1h_i[...] = t105*t147 + t118*t49
 
     dslip_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_sin__tanh_lam3h_i[...] = -t127*t31 - t127 - t128*t89
+    dslip_sin__tanh_lam3h_i[...] = sin_order_mid*t87 + t146*t78
 
     dslip_sin__sin_order_h = numpy.empty(shape + ())
-    dslip_sin__sin_order_h[...] = t106*t86 - t129*t31 - t129 + t131*t31 + t131 + t132*t89
+    dslip_sin__sin_order_h[...] = sin_order_mid*t88 + t106*t147 + t119*t49 + t146*t79
 
     dslip_sin__cos_order_h = numpy.empty(shape + ())
-    dslip_sin__cos_order_h[...] = t0*t134 + t106*t88 - t133*t31 - t133 + t134 + t81
+    dslip_sin__cos_order_h[...] = sin_order_mid*t89 + t107*t147 + t120*t49 + t146*t80
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
-    dslip_sin__sin_order_mid[...] = t137
+    dslip_sin__sin_order_mid[...] = t109*t147 + t146*t61 + t149
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
     dslip_sin__cos_order_mid[...] = 0.0
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = c_i*cos_order_mid*lam1_i*offset*t29*t61 + 2*c_i*cos_order_mid*offset*order*sin_lam1h_i*t24*t29*t90 + 2*c_i*cos_order_mid*order*sin_lam1h_i*t24*t90 - t138*t31 - t138 - t139*t31 - t139
+    dslip_cos__half_arc[...] = t112*t124 + t122*t147 + t126*t146 + t137*t147
 
     dslip_cos__radius = numpy.empty(shape + ())
-    dslip_cos__radius[...] = c_i*cos_order_mid*offset*t43*t44*t94 + 2*cos_order_mid*offset*t18*t19*t94 - t141*t27 - t141*t98 - t142*t97 - t54*t95
+    dslip_cos__radius[...] = cos_order_mid*t83 + t114*t124 + t150*t63
 
     dslip_cos__offset = numpy.empty(shape + ())
-    dslip_cos__offset[...] = cos_order_mid*t55 - t29*t51 + t29*t53 + t29*t54 - t29*t57 + t52*t58
+    dslip_cos__offset[...] = cos_order_mid*t84 + t115*t124 + t150*t64
 
     dslip_cos__lam1_i = numpy.empty(shape + ())
-    dslip_cos__lam1_i[...] = t107*t52 + t140*t47 - t143*t31 - t143 + t144*t31 + t144 - t145*t31 - t145
+    dslip_cos__lam1_i[...] = t116*t124 + t127*t146 + t138*t147
 
     dslip_cos__lam3_i = numpy.empty(shape + ())
-    dslip_cos__lam3_i[...] = -t0*t152 + t114*t148 + t142*t39 + t147*t31 + t147 + t149*t31 + t149 - t150 - t151*t31 - t151 - t152
+    dslip_cos__lam3_i[...] = cos_order_mid*t86 + t123*t147 + t132*t146
 
     dslip_cos__c_i = numpy.empty(shape + ())
-    dslip_cos__c_i[...] = cos_order_mid*t59 + t153*t31 + t153 - t154*t31 - t154
+    dslip_cos__c_i[...] = cos_order_mid*t110 + t128*t146 + t139*t147
 
     dslip_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__sin_lam1h_i[...] = t106*t70 + t155*t31 + t155 - t156*t31 - t156
+    dslip_cos__sin_lam1h_i[...] = t117*t124 + t129*t146 + t140*t147
 
     dslip_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__cos_lam1h_i[...] = c_i*cos_order_mid*lam1_i*offset*sin_order_h*t11*t29 - t157*t31 - t157
+    dslip_cos__cos_lam1h_i[...] = t118*t124 + t141*t147
 
     dslip_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_cos__tanh_lam3h_i[...] = -t128*t78 - t158*t31 - t158
+    dslip_cos__tanh_lam3h_i[...] = cos_order_mid*t87 + t133*t146
 
     dslip_cos__sin_order_h = numpy.empty(shape + ())
-    dslip_cos__sin_order_h[...] = t106*t76 + t132*t78 - t159*t31 - t159 + t160*t31 + t160
+    dslip_cos__sin_order_h[...] = cos_order_mid*t88 + t119*t124 + t134*t146 + t142*t147
 
     dslip_cos__cos_order_h = numpy.empty(shape + ())
-    dslip_cos__cos_order_h[...] = t0*t162 + t106*t77 - t161*t31 - t161 + t162 + t73
+    dslip_cos__cos_order_h[...] = cos_order_mid*t89 + t120*t124 + t135*t146 + t143*t147
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
     dslip_cos__sin_order_mid[...] = 0.0
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
-    dslip_cos__cos_order_mid[...] = t137
+    dslip_cos__cos_order_mid[...] = t130*t146 + t144*t147 + t149
     return gap_sin, gap_cos, slip_sin, slip_cos, dgap_sin__half_arc, dgap_sin__radius, dgap_sin__offset, dgap_sin__lam1_i, dgap_sin__lam3_i, dgap_sin__c_i, dgap_sin__sin_lam1h_i, dgap_sin__cos_lam1h_i, dgap_sin__tanh_lam3h_i, dgap_sin__sin_order_h, dgap_sin__cos_order_h, dgap_sin__sin_order_mid, dgap_sin__cos_order_mid, dgap_cos__half_arc, dgap_cos__radius, dgap_cos__offset, dgap_cos__lam1_i, dgap_cos__lam3_i, dgap_cos__c_i, dgap_cos__sin_lam1h_i, dgap_cos__cos_lam1h_i, dgap_cos__tanh_lam3h_i, dgap_cos__sin_order_h, dgap_cos__cos_order_h, dgap_cos__sin_order_mid, dgap_cos__cos_order_mid, dslip_sin__half_arc, dslip_sin__radius, dslip_sin__offset, dslip_sin__lam1_i, dslip_sin__lam3_i, dslip_sin__c_i, dslip_sin__sin_lam1h_i, dslip_sin__cos_lam1h_i, dslip_sin__tanh_lam3h_i, dslip_sin__sin_order_h, dslip_sin__cos_order_h, dslip_sin__sin_order_mid, dslip_sin__cos_order_mid, dslip_cos__half_arc, dslip_cos__radius, dslip_cos__offset, dslip_cos__lam1_i, dslip_cos__lam3_i, dslip_cos__c_i, dslip_cos__sin_lam1h_i, dslip_cos__cos_lam1h_i, dslip_cos__tanh_lam3h_i, dslip_cos__sin_order_h, dslip_cos__cos_order_h, dslip_cos__sin_order_mid, dslip_cos__cos_order_mid
 
 
@@ -18478,7 +18522,7 @@ def derivatives_moment_rigid_x(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit (structurally zero)
 
-    Operations per point: 42 after common-subexpression elimination (212 as derived).
+    Operations per point: 54 after common-subexpression elimination (96 as derived).
     """
     arrays, shape = _broadcast((half_arc, order, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_rigid_x, arrays, shape)
@@ -18493,49 +18537,46 @@ def _derivatives_moment_rigid_x(
     cos_order_mid,
     shape,
 ):
-    t0 = half_arc*(order - 1)
-    t1 = sinc(t0)
-    t2 = half_arc*t1
-    t3 = (1.0/(order + 1))
-    t4 = numpy.sin(half_arc)
+    t0 = half_arc*sinc(half_arc*(order - 1))
+    t1 = half_arc*(order - 1)
+    t2 = t1*dsinc(t1) + sinc(t1)
+    t3 = (cos_order_h*numpy.sin(half_arc) + sin_order_h*numpy.cos(half_arc))/(order + 1)
+    t4 = (1.0/(order + 1))
     t5 = numpy.cos(half_arc)
-    t6 = t3*(cos_order_h*t4 + sin_order_h*t5)
-    t7 = t2 + t6
-    t8 = t2 - t6
-    t9 = t3*(cos_order_h*t5 - sin_order_h*t4)
-    t10 = t0*dsinc(t0) + t1
-    t11 = t10 + t9
-    t12 = sin_order_mid*t3
-    t13 = t12*t5
-    t14 = t12*t4
-    t15 = cos_order_mid*t3
-    t16 = t15*t5
-    t17 = t15*t4
-    t18 = t10 - t9
+    t6 = numpy.sin(half_arc)
+    t7 = t4*(cos_order_h*t5 - sin_order_h*t6)
+    t8 = t4*t5
+    t9 = t4*t6
+    t10 = t0 + t3
+    t11 = t2 + t7
+    t12 = t0 - t3
+    t13 = t2 - t7
+    t14 = -t8
+    t15 = -t9
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = sin_order_mid*t7
+    gap_sin[...] = sin_order_mid*t10
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = cos_order_mid*t7
+    gap_cos[...] = cos_order_mid*t10
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = cos_order_mid*t8
+    slip_sin[...] = cos_order_mid*t12
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -sin_order_mid*t8
+    slip_cos[...] = -sin_order_mid*t12
 
     dgap_sin__half_arc = numpy.empty(shape + ())
     dgap_sin__half_arc[...] = sin_order_mid*t11
 
     dgap_sin__sin_order_h = numpy.empty(shape + ())
-    dgap_sin__sin_order_h[...] = t13
+    dgap_sin__sin_order_h[...] = sin_order_mid*t8
 
     dgap_sin__cos_order_h = numpy.empty(shape + ())
-    dgap_sin__cos_order_h[...] = t14
+    dgap_sin__cos_order_h[...] = sin_order_mid*t9
 
     dgap_sin__sin_order_mid = numpy.empty(shape + ())
-    dgap_sin__sin_order_mid[...] = t7
+    dgap_sin__sin_order_mid[...] = t10
 
     dgap_sin__cos_order_mid = numpy.empty(shape + ())
     dgap_sin__cos_order_mid[...] = 0.0
@@ -18544,43 +18585,43 @@ def _derivatives_moment_rigid_x(
     dgap_cos__half_arc[...] = cos_order_mid*t11
 
     dgap_cos__sin_order_h = numpy.empty(shape + ())
-    dgap_cos__sin_order_h[...] = t16
+    dgap_cos__sin_order_h[...] = cos_order_mid*t8
 
     dgap_cos__cos_order_h = numpy.empty(shape + ())
-    dgap_cos__cos_order_h[...] = t17
+    dgap_cos__cos_order_h[...] = cos_order_mid*t9
 
     dgap_cos__sin_order_mid = numpy.empty(shape + ())
     dgap_cos__sin_order_mid[...] = 0.0
 
     dgap_cos__cos_order_mid = numpy.empty(shape + ())
-    dgap_cos__cos_order_mid[...] = t7
+    dgap_cos__cos_order_mid[...] = t10
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = cos_order_mid*t18
+    dslip_sin__half_arc[...] = cos_order_mid*t13
 
     dslip_sin__sin_order_h = numpy.empty(shape + ())
-    dslip_sin__sin_order_h[...] = -t16
+    dslip_sin__sin_order_h[...] = cos_order_mid*t14
 
     dslip_sin__cos_order_h = numpy.empty(shape + ())
-    dslip_sin__cos_order_h[...] = -t17
+    dslip_sin__cos_order_h[...] = cos_order_mid*t15
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
     dslip_sin__sin_order_mid[...] = 0.0
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
-    dslip_sin__cos_order_mid[...] = t8
+    dslip_sin__cos_order_mid[...] = t12
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = -sin_order_mid*t18
+    dslip_cos__half_arc[...] = -sin_order_mid*t13
 
     dslip_cos__sin_order_h = numpy.empty(shape + ())
-    dslip_cos__sin_order_h[...] = t13
+    dslip_cos__sin_order_h[...] = -sin_order_mid*t14
 
     dslip_cos__cos_order_h = numpy.empty(shape + ())
-    dslip_cos__cos_order_h[...] = t14
+    dslip_cos__cos_order_h[...] = -sin_order_mid*t15
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
-    dslip_cos__sin_order_mid[...] = -t8
+    dslip_cos__sin_order_mid[...] = -t12
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
     dslip_cos__cos_order_mid[...] = 0.0
@@ -18635,7 +18676,7 @@ def derivatives_moment_rigid_y(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit (structurally zero)
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit
 
-    Operations per point: 49 after common-subexpression elimination (222 as derived).
+    Operations per point: 63 after common-subexpression elimination (106 as derived).
     """
     arrays, shape = _broadcast((half_arc, order, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_rigid_y, arrays, shape)
@@ -18650,98 +18691,95 @@ def _derivatives_moment_rigid_y(
     cos_order_mid,
     shape,
 ):
-    t0 = half_arc*(order - 1)
-    t1 = sinc(t0)
-    t2 = half_arc*t1
-    t3 = (1.0/(order + 1))
-    t4 = numpy.sin(half_arc)
+    t0 = half_arc*sinc(half_arc*(order - 1))
+    t1 = half_arc*(order - 1)
+    t2 = t1*dsinc(t1) + sinc(t1)
+    t3 = (cos_order_h*numpy.sin(half_arc) + sin_order_h*numpy.cos(half_arc))/(order + 1)
+    t4 = (1.0/(order + 1))
     t5 = numpy.cos(half_arc)
-    t6 = t3*(cos_order_h*t4 + sin_order_h*t5)
-    t7 = t2 - t6
-    t8 = t2 + t6
-    t9 = t3*(cos_order_h*t5 - sin_order_h*t4)
-    t10 = t0*dsinc(t0) + t1
-    t11 = t10 - t9
-    t12 = cos_order_mid*t3
-    t13 = -t12*t5
-    t14 = -t12*t4
-    t15 = sin_order_mid*t3
-    t16 = t15*t5
-    t17 = t15*t4
-    t18 = t10 + t9
-    t19 = -t8
+    t6 = numpy.sin(half_arc)
+    t7 = t4*(cos_order_h*t5 - sin_order_h*t6)
+    t8 = t4*t5
+    t9 = t4*t6
+    t10 = t0 - t3
+    t11 = t2 - t7
+    t12 = -t8
+    t13 = -t9
+    t14 = t0 + t3
+    t15 = t2 + t7
+    t16 = -t14
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = cos_order_mid*t7
+    gap_sin[...] = cos_order_mid*t10
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -sin_order_mid*t7
+    gap_cos[...] = -sin_order_mid*t10
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = -sin_order_mid*t8
+    slip_sin[...] = -sin_order_mid*t14
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -cos_order_mid*t8
+    slip_cos[...] = -cos_order_mid*t14
 
     dgap_sin__half_arc = numpy.empty(shape + ())
     dgap_sin__half_arc[...] = cos_order_mid*t11
 
     dgap_sin__sin_order_h = numpy.empty(shape + ())
-    dgap_sin__sin_order_h[...] = t13
+    dgap_sin__sin_order_h[...] = cos_order_mid*t12
 
     dgap_sin__cos_order_h = numpy.empty(shape + ())
-    dgap_sin__cos_order_h[...] = t14
+    dgap_sin__cos_order_h[...] = cos_order_mid*t13
 
     dgap_sin__sin_order_mid = numpy.empty(shape + ())
     dgap_sin__sin_order_mid[...] = 0.0
 
     dgap_sin__cos_order_mid = numpy.empty(shape + ())
-    dgap_sin__cos_order_mid[...] = t7
+    dgap_sin__cos_order_mid[...] = t10
 
     dgap_cos__half_arc = numpy.empty(shape + ())
     dgap_cos__half_arc[...] = -sin_order_mid*t11
 
     dgap_cos__sin_order_h = numpy.empty(shape + ())
-    dgap_cos__sin_order_h[...] = t16
+    dgap_cos__sin_order_h[...] = -sin_order_mid*t12
 
     dgap_cos__cos_order_h = numpy.empty(shape + ())
-    dgap_cos__cos_order_h[...] = t17
+    dgap_cos__cos_order_h[...] = -sin_order_mid*t13
 
     dgap_cos__sin_order_mid = numpy.empty(shape + ())
-    dgap_cos__sin_order_mid[...] = -t7
+    dgap_cos__sin_order_mid[...] = -t10
 
     dgap_cos__cos_order_mid = numpy.empty(shape + ())
     dgap_cos__cos_order_mid[...] = 0.0
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = -sin_order_mid*t18
+    dslip_sin__half_arc[...] = -sin_order_mid*t15
 
     dslip_sin__sin_order_h = numpy.empty(shape + ())
-    dslip_sin__sin_order_h[...] = -t16
+    dslip_sin__sin_order_h[...] = -sin_order_mid*t8
 
     dslip_sin__cos_order_h = numpy.empty(shape + ())
-    dslip_sin__cos_order_h[...] = -t17
+    dslip_sin__cos_order_h[...] = -sin_order_mid*t9
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
-    dslip_sin__sin_order_mid[...] = t19
+    dslip_sin__sin_order_mid[...] = t16
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
     dslip_sin__cos_order_mid[...] = 0.0
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = -cos_order_mid*t18
+    dslip_cos__half_arc[...] = -cos_order_mid*t15
 
     dslip_cos__sin_order_h = numpy.empty(shape + ())
-    dslip_cos__sin_order_h[...] = t13
+    dslip_cos__sin_order_h[...] = -cos_order_mid*t8
 
     dslip_cos__cos_order_h = numpy.empty(shape + ())
-    dslip_cos__cos_order_h[...] = t14
+    dslip_cos__cos_order_h[...] = -cos_order_mid*t9
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
     dslip_cos__sin_order_mid[...] = 0.0
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
-    dslip_cos__cos_order_mid[...] = t19
+    dslip_cos__cos_order_mid[...] = t16
     return gap_sin, gap_cos, slip_sin, slip_cos, dgap_sin__half_arc, dgap_sin__sin_order_h, dgap_sin__cos_order_h, dgap_sin__sin_order_mid, dgap_sin__cos_order_mid, dgap_cos__half_arc, dgap_cos__sin_order_h, dgap_cos__cos_order_h, dgap_cos__sin_order_mid, dgap_cos__cos_order_mid, dslip_sin__half_arc, dslip_sin__sin_order_h, dslip_sin__cos_order_h, dslip_sin__sin_order_mid, dslip_sin__cos_order_mid, dslip_cos__half_arc, dslip_cos__sin_order_h, dslip_cos__cos_order_h, dslip_cos__sin_order_mid, dslip_cos__cos_order_mid
 
 
@@ -18793,7 +18831,7 @@ def derivatives_moment_rigid_rotation(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit (structurally zero)
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit
 
-    Operations per point: 43 after common-subexpression elimination (132 as derived).
+    Operations per point: 30 after common-subexpression elimination (55 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, order, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_rigid_rotation, arrays, shape)
@@ -18808,21 +18846,17 @@ def _derivatives_moment_rigid_rotation(
     cos_order_mid,
     shape,
 ):
-    t0 = half_arc*order
-    t1 = 2*sinc(t0)
-    t2 = sin_order_mid*t1
-    t3 = offset*t2
-    t4 = radius*t2
-    t5 = half_arc*t1
-    t6 = offset*t5
-    t7 = radius*t5
-    t8 = 2*t0*dsinc(t0)
-    t9 = sin_order_mid*t8
-    t10 = -half_arc*t2
-    t11 = -t6 - t7
-    t12 = cos_order_mid*t1
-    t13 = cos_order_mid*t8
-    t14 = -cos_order_mid*t5
+    t0 = 2*half_arc*sinc(half_arc*order)
+    t1 = half_arc*order
+    t2 = 2*t1*dsinc(t1) + 2*sinc(t1)
+    t3 = sin_order_mid*t0
+    t4 = sin_order_mid*t2
+    t5 = cos_order_mid*t0
+    t6 = cos_order_mid*t2
+    t7 = -offset - radius
+    t8 = -t3
+    t9 = t0*t7
+    t10 = -t5
 
     gap_sin = numpy.empty(shape + ())
     gap_sin[...] = 0.0
@@ -18831,10 +18865,10 @@ def _derivatives_moment_rigid_rotation(
     gap_cos[...] = 0.0
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = -half_arc*t3 - half_arc*t4
+    slip_sin[...] = -offset*t3 - radius*t3
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = -cos_order_mid*t6 - cos_order_mid*t7
+    slip_cos[...] = -offset*t5 - radius*t5
 
     dgap_sin__half_arc = numpy.empty(shape + ())
     dgap_sin__half_arc[...] = 0.0
@@ -18867,34 +18901,34 @@ def _derivatives_moment_rigid_rotation(
     dgap_cos__cos_order_mid[...] = 0.0
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = -offset*t9 - radius*t9 - t3 - t4
+    dslip_sin__half_arc[...] = t4*t7
 
     dslip_sin__radius = numpy.empty(shape + ())
-    dslip_sin__radius[...] = t10
+    dslip_sin__radius[...] = t8
 
     dslip_sin__offset = numpy.empty(shape + ())
-    dslip_sin__offset[...] = t10
+    dslip_sin__offset[...] = t8
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
-    dslip_sin__sin_order_mid[...] = t11
+    dslip_sin__sin_order_mid[...] = t9
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
     dslip_sin__cos_order_mid[...] = 0.0
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = -offset*t12 - offset*t13 - radius*t12 - radius*t13
+    dslip_cos__half_arc[...] = t6*t7
 
     dslip_cos__radius = numpy.empty(shape + ())
-    dslip_cos__radius[...] = t14
+    dslip_cos__radius[...] = t10
 
     dslip_cos__offset = numpy.empty(shape + ())
-    dslip_cos__offset[...] = t14
+    dslip_cos__offset[...] = t10
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
     dslip_cos__sin_order_mid[...] = 0.0
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
-    dslip_cos__cos_order_mid[...] = t11
+    dslip_cos__cos_order_mid[...] = t9
     return gap_sin, gap_cos, slip_sin, slip_cos, dgap_sin__half_arc, dgap_sin__radius, dgap_sin__offset, dgap_sin__sin_order_mid, dgap_sin__cos_order_mid, dgap_cos__half_arc, dgap_cos__radius, dgap_cos__offset, dgap_cos__sin_order_mid, dgap_cos__cos_order_mid, dslip_sin__half_arc, dslip_sin__radius, dslip_sin__offset, dslip_sin__sin_order_mid, dslip_sin__cos_order_mid, dslip_cos__half_arc, dslip_cos__radius, dslip_cos__offset, dslip_cos__sin_order_mid, dslip_cos__cos_order_mid
 
 
@@ -18995,7 +19029,7 @@ def derivatives_moment_flexural_symmetric__paper(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit (structurally zero)
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit
 
-    Operations per point: 430 after common-subexpression elimination (1773 as derived).
+    Operations per point: 347 after common-subexpression elimination (666 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_flexural_symmetric__paper, arrays, shape)
@@ -19019,125 +19053,149 @@ def _derivatives_moment_flexural_symmetric__paper(
     shape,
 ):
     t0 = (lam3_i*lam3_i)
-    t1 = (order*order) + t0
-    t2 = (1.0/t1)
-    t3 = 2*order
-    t4 = cos_order_h*tanh_lam3h_i
-    t5 = 2*lam3_i*sin_order_h - t3*t4
-    t6 = t2*t5
-    t7 = cos_order_mid*t6
-    t8 = half_arc*(lam1_i - order)
-    t9 = sinc(t8)
-    t10 = half_arc*t9
-    t11 = lam1_i + order
-    t12 = (1.0/t11)
-    t13 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i
-    t14 = t12*t13
-    t15 = t10 - t14
-    t16 = cos_order_mid*t15
-    t17 = c_i*t16
-    t18 = c_i*t15
-    t19 = lam1_i*t18
-    t20 = 2*sin_order_h
-    t21 = 2*t4
-    t22 = lam3_i*t21 + order*t20
-    t23 = t2*t22
-    t24 = sin_order_mid*t23
-    t25 = (1.0/radius)
-    t26 = t24*t25
-    t27 = offset*t26
-    t28 = t10 + t14
-    t29 = sin_order_mid*t28
-    t30 = c_i*t29
-    t31 = t25*t30
-    t32 = offset*t31
-    t33 = (lam1_i*lam1_i)
-    t34 = cos_order_mid*t23
-    t35 = offset*t25
-    t36 = t34*t35
-    t37 = c_i*t28
-    t38 = cos_order_mid*t37
-    t39 = t35*t38
-    t40 = dsinc(t8)
-    t41 = t40*t8 + t9
-    t42 = c_i*cos_order_mid
-    t43 = t41*t42
-    t44 = (half_arc*half_arc)*t40
-    t45 = t13/(t11*t11)
-    t46 = t44 + t45
-    t47 = lam1_i*t42
-    t48 = lam3_i*t20
-    t49 = cos_order_mid*t2
-    t50 = (1.0/(t1*t1))
-    t51 = t12*t47
-    t52 = t3*t49
-    t53 = 2*t0
-    t54 = -lam3_i*t6 + t19
-    t55 = lam1_i*sin_order_mid
-    t56 = c_i*t55
-    t57 = sin_order_mid*t2
-    t58 = t12*t56
-    t59 = t3*t57
-    t60 = lam3_i*t59
-    t61 = c_i*sin_order_mid
-    t62 = t41*t61
-    t63 = offset/(radius*radius)
-    t64 = t24*t63
-    t65 = t30*t63
-    t66 = t44 - t45
-    t67 = t61*t66
-    t68 = 2*lam1_i
-    t69 = t35*t67
-    t70 = t21*t57
-    t71 = t35*t70
-    t72 = 2*lam3_i
-    t73 = (lam3_i*lam3_i*lam3_i)
-    t74 = t12*t61
-    t75 = cos_order_h*t74
-    t76 = sin_order_h*t74
-    t77 = t57*t72
-    t78 = cos_order_h*t77
-    t79 = 2*t35*t73
-    t80 = t57*t79
-    t81 = cos_lam1h_i*t74
-    t82 = t35*t59
-    t83 = sin_lam1h_i*t74
-    t84 = t77*tanh_lam3h_i
-    t85 = t23*t35
-    t86 = c_i*offset*t25*t28*t33 - t0*t85 - t23 - t35*t37 - t37 - t85
-    t87 = t34*t63
-    t88 = t38*t63
-    t89 = t25*t34
-    t90 = t42*t66
-    t91 = t35*t90
-    t92 = t21*t49
-    t93 = t35*t92
-    t94 = cos_order_mid*t28
-    t95 = t12*t42
-    t96 = cos_order_h*t95
-    t97 = sin_order_h*t95
-    t98 = t49*t72
-    t99 = cos_order_h*t98
-    t100 = t49*t79
-    t101 = cos_lam1h_i*t95
-    t102 = t35*t52
-    t103 = sin_lam1h_i*t95
-    t104 = t98*tanh_lam3h_i
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((order*order) + t0))
+    t4 = (order*order) + t0
+    t5 = -t2/(t4*t4)
+    t6 = 2*cos_order_h*tanh_lam3h_i
+    t7 = 2*cos_order_h
+    t8 = 2*tanh_lam3h_i
+    t9 = 2*lam3_i*sin_order_h - order*t6
+    t10 = 2*sin_order_h
+    t11 = t10
+    t12 = -order*t7
+    t13 = t1
+    t14 = -order*t8
+    t15 = half_arc*sinc(half_arc*(lam1_i - order))
+    t16 = half_arc*(lam1_i - order)
+    t17 = dsinc(t16)
+    t18 = t16*t17 + sinc(t16)
+    t19 = (half_arc*half_arc)*t17
+    t20 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t21 = lam1_i + order
+    t22 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t21*t21)
+    t23 = (1.0/t21)
+    t24 = cos_order_h*t23
+    t25 = sin_order_h*t23
+    t26 = cos_lam1h_i*t23
+    t27 = sin_lam1h_i*t23
+    t28 = c_i*lam1_i*(t15 - t20)
+    t29 = c_i*t18
+    t30 = lam1_i*t29
+    t31 = c_i*lam1_i
+    t32 = t15 - t20
+    t33 = c_i*t32 + t19*t31 - t22*t31
+    t34 = lam1_i*t32
+    t35 = c_i*t24
+    t36 = -lam1_i*t35
+    t37 = c_i*t25
+    t38 = -lam1_i*t37
+    t39 = c_i*t26
+    t40 = -lam1_i*t39
+    t41 = c_i*t27
+    t42 = -lam1_i*t41
+    t43 = t3*(lam3_i*t6 + 2*order*sin_order_h)
+    t44 = t3*t6 + t5*(lam3_i*t6 + order*t10)
+    t45 = lam3_i*t3
+    t46 = t45*t7
+    t47 = 2*order*t3
+    t48 = t45*t8
+    t49 = sin_order_mid*t43
+    t50 = sin_order_mid*t44
+    t51 = sin_order_mid*t46
+    t52 = sin_order_mid*t47
+    t53 = sin_order_mid*t48
+    t54 = (1.0/radius)
+    t55 = -1/(radius*radius)
+    t56 = offset*t54
+    t57 = offset*t55
+    t58 = t57
+    t59 = t49*t56
+    t60 = t49*t58
+    t61 = t49*t54
+    t62 = t50*t56
+    t63 = t51*t56
+    t64 = t52*t56
+    t65 = t53*t56
+    t66 = t43*t56
+    t67 = t66
+    t68 = t15 + t20
+    t69 = t19 + t22
+    t70 = c_i*t68
+    t71 = t29
+    t72 = c_i*t69
+    t73 = t72
+    t74 = t35
+    t75 = t37
+    t76 = t39
+    t77 = t41
+    t78 = sin_order_mid*t70
+    t79 = sin_order_mid*t71
+    t80 = sin_order_mid*t73
+    t81 = sin_order_mid*t68
+    t82 = t81
+    t83 = sin_order_mid*t74
+    t84 = sin_order_mid*t75
+    t85 = sin_order_mid*t76
+    t86 = sin_order_mid*t77
+    t87 = (lam1_i*lam1_i)
+    t88 = 2*lam1_i
+    t89 = cos_order_mid*t43
+    t90 = cos_order_mid*t44
+    t91 = cos_order_mid*t46
+    t92 = cos_order_mid*t47
+    t93 = cos_order_mid*t48
+    t94 = t56*t89
+    t95 = t58*t89
+    t96 = t54*t89
+    t97 = t56*t90
+    t98 = t56*t91
+    t99 = t56*t92
+    t100 = t56*t93
+    t101 = t66
+    t102 = cos_order_mid*t70
+    t103 = cos_order_mid*t71
+    t104 = cos_order_mid*t73
+    t105 = cos_order_mid*t68
+    t106 = t105
+    t107 = cos_order_mid*t74
+    t108 = cos_order_mid*t75
+    t109 = cos_order_mid*t76
+    t110 = cos_order_mid*t77
+    t111 = t3*t9
+    t112 = lam3_i*t5*t9
+    t113 = cos_order_mid*t45
+    t114 = -t28 + t45*t9
+    t115 = sin_order_mid*t45
+    t116 = -t56 - 1
+    t117 = t54*t87
+    t118 = offset*t117
+    t119 = sin_order_mid*t118
+    t120 = -t0 - 1
+    t121 = c_i*t81
+    t122 = t57*t87
+    t123 = t117*t81
+    t124 = offset*t54*t88
+    t125 = c_i*t117
+    t126 = offset*t125*t68 + t116*t70 - t43
+    t127 = cos_order_mid*t118
+    t128 = c_i*t105
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = lam1_i*t17 - lam3_i*t7
+    gap_sin[...] = -cos_order_mid*lam3_i*t3*t9 + cos_order_mid*t28
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = lam3_i*sin_order_mid*t2*t5 - sin_order_mid*t19
+    gap_cos[...] = lam3_i*sin_order_mid*t3*t9 - sin_order_mid*t28
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = c_i*offset*sin_order_mid*t25*t28*t33 - t0*t27 - t24 - t27 - t30 - t32
+    slip_sin[...] = c_i*offset*sin_order_mid*t54*t68*t87 - t0*t59 - t49 - t56*t78 - t59 - t78
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = c_i*cos_order_mid*offset*t25*t28*t33 - t0*t36 - t34 - t36 - t38 - t39
+    slip_cos[...] = c_i*cos_order_mid*offset*t54*t68*t87 - t0*t94 - t102*t56 - t102 - t89 - t94
 
     dgap_sin__half_arc = numpy.empty(shape + ())
-    dgap_sin__half_arc[...] = lam1_i*t43
+    dgap_sin__half_arc[...] = cos_order_mid*t30
 
     dgap_sin__radius = numpy.empty(shape + ())
     dgap_sin__radius[...] = 0.0
@@ -19146,37 +19204,37 @@ def _derivatives_moment_flexural_symmetric__paper(
     dgap_sin__offset[...] = 0.0
 
     dgap_sin__lam1_i = numpy.empty(shape + ())
-    dgap_sin__lam1_i[...] = t17 + t46*t47
+    dgap_sin__lam1_i[...] = cos_order_mid*t33
 
     dgap_sin__lam3_i = numpy.empty(shape + ())
-    dgap_sin__lam3_i[...] = 2*cos_order_mid*t0*t5*t50 - t48*t49 - t7
+    dgap_sin__lam3_i[...] = -cos_order_mid*t111 - cos_order_mid*t112 - t11*t113
 
     dgap_sin__c_i = numpy.empty(shape + ())
-    dgap_sin__c_i[...] = lam1_i*t16
+    dgap_sin__c_i[...] = cos_order_mid*t34
 
     dgap_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__sin_lam1h_i[...] = -cos_order_h*t51
+    dgap_sin__sin_lam1h_i[...] = cos_order_mid*t36
 
     dgap_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__cos_lam1h_i[...] = -sin_order_h*t51
+    dgap_sin__cos_lam1h_i[...] = cos_order_mid*t38
 
     dgap_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_sin__tanh_lam3h_i[...] = cos_order_h*lam3_i*t52
+    dgap_sin__tanh_lam3h_i[...] = -t113*t12
 
     dgap_sin__sin_order_h = numpy.empty(shape + ())
-    dgap_sin__sin_order_h[...] = -cos_lam1h_i*t51 - t49*t53
+    dgap_sin__sin_order_h[...] = cos_order_mid*t40 - t113*t13
 
     dgap_sin__cos_order_h = numpy.empty(shape + ())
-    dgap_sin__cos_order_h[...] = 2*cos_order_mid*lam3_i*order*t2*tanh_lam3h_i - sin_lam1h_i*t51
+    dgap_sin__cos_order_h[...] = cos_order_mid*t42 - t113*t14
 
     dgap_sin__sin_order_mid = numpy.empty(shape + ())
     dgap_sin__sin_order_mid[...] = 0.0
 
     dgap_sin__cos_order_mid = numpy.empty(shape + ())
-    dgap_sin__cos_order_mid[...] = t54
+    dgap_sin__cos_order_mid[...] = -t114
 
     dgap_cos__half_arc = numpy.empty(shape + ())
-    dgap_cos__half_arc[...] = -t41*t56
+    dgap_cos__half_arc[...] = -sin_order_mid*t30
 
     dgap_cos__radius = numpy.empty(shape + ())
     dgap_cos__radius[...] = 0.0
@@ -19185,112 +19243,112 @@ def _derivatives_moment_flexural_symmetric__paper(
     dgap_cos__offset[...] = 0.0
 
     dgap_cos__lam1_i = numpy.empty(shape + ())
-    dgap_cos__lam1_i[...] = -sin_order_mid*t18 - t46*t56
+    dgap_cos__lam1_i[...] = -sin_order_mid*t33
 
     dgap_cos__lam3_i = numpy.empty(shape + ())
-    dgap_cos__lam3_i[...] = -sin_order_mid*t5*t50*t53 + sin_order_mid*t6 + t48*t57
+    dgap_cos__lam3_i[...] = sin_order_mid*t111 + sin_order_mid*t112 + t11*t115
 
     dgap_cos__c_i = numpy.empty(shape + ())
-    dgap_cos__c_i[...] = -t15*t55
+    dgap_cos__c_i[...] = -sin_order_mid*t34
 
     dgap_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__sin_lam1h_i[...] = cos_order_h*t58
+    dgap_cos__sin_lam1h_i[...] = -sin_order_mid*t36
 
     dgap_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__cos_lam1h_i[...] = sin_order_h*t58
+    dgap_cos__cos_lam1h_i[...] = -sin_order_mid*t38
 
     dgap_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_cos__tanh_lam3h_i[...] = -cos_order_h*t60
+    dgap_cos__tanh_lam3h_i[...] = t115*t12
 
     dgap_cos__sin_order_h = numpy.empty(shape + ())
-    dgap_cos__sin_order_h[...] = cos_lam1h_i*t58 + t53*t57
+    dgap_cos__sin_order_h[...] = lam3_i*sin_order_mid*t13*t3 - sin_order_mid*t40
 
     dgap_cos__cos_order_h = numpy.empty(shape + ())
-    dgap_cos__cos_order_h[...] = sin_lam1h_i*t58 - t60*tanh_lam3h_i
+    dgap_cos__cos_order_h[...] = lam3_i*sin_order_mid*t14*t3 - sin_order_mid*t42
 
     dgap_cos__sin_order_mid = numpy.empty(shape + ())
-    dgap_cos__sin_order_mid[...] = -t54
+    dgap_cos__sin_order_mid[...] = t114
 
     dgap_cos__cos_order_mid = numpy.empty(shape + ())
     dgap_cos__cos_order_mid[...] = 0.0
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = c_i*offset*sin_order_mid*t25*t33*t41 - t35*t62 - t62
+    dslip_sin__half_arc[...] = t116*t79 + t119*t29
 
     dslip_sin__radius = numpy.empty(shape + ())
-    dslip_sin__radius[...] = t0*t64 - t33*t65 + t64 + t65
+    dslip_sin__radius[...] = t120*t60 + t121*t122 - t58*t78
 
     dslip_sin__offset = numpy.empty(shape + ())
-    dslip_sin__offset[...] = c_i*sin_order_mid*t25*t28*t33 - t0*t26 - t26 - t31
+    dslip_sin__offset[...] = c_i*t123 + t120*t61 - t54*t78
 
     dslip_sin__lam1_i = numpy.empty(shape + ())
-    dslip_sin__lam1_i[...] = t32*t68 + t33*t69 - t67 - t69
+    dslip_sin__lam1_i[...] = t116*t80 + t119*t72 + t121*t124
 
     dslip_sin__lam3_i = numpy.empty(shape + ())
-    dslip_sin__lam3_i[...] = 2*lam3_i*offset*sin_order_mid*t22*t25*t50 + 2*lam3_i*sin_order_mid*t22*t50 + 2*offset*sin_order_mid*t22*t25*t50*t73 - t0*t71 - t27*t72 - t70 - t71
+    dslip_sin__lam3_i[...] = t120*t62 - t2*t59 - t50
 
     dslip_sin__c_i = numpy.empty(shape + ())
-    dslip_sin__c_i[...] = offset*sin_order_mid*t25*t28*t33 - t29*t35 - t29
+    dslip_sin__c_i[...] = offset*t123 + t116*t82
 
     dslip_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__sin_lam1h_i[...] = c_i*cos_order_h*offset*sin_order_mid*t12*t25*t33 - t35*t75 - t75
+    dslip_sin__sin_lam1h_i[...] = t116*t83 + t119*t35
 
     dslip_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__cos_lam1h_i[...] = c_i*offset*sin_order_h*sin_order_mid*t12*t25*t33 - t35*t76 - t76
+    dslip_sin__cos_lam1h_i[...] = t116*t84 + t119*t37
 
     dslip_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_sin__tanh_lam3h_i[...] = -cos_order_h*t80 - t35*t78 - t78
+    dslip_sin__tanh_lam3h_i[...] = t120*t63 - t51
 
     dslip_sin__sin_order_h = numpy.empty(shape + ())
-    dslip_sin__sin_order_h[...] = c_i*cos_lam1h_i*offset*sin_order_mid*t12*t25*t33 - t0*t82 - t35*t81 - t59 - t81 - t82
+    dslip_sin__sin_order_h[...] = t116*t85 + t119*t39 + t120*t64 - t52
 
     dslip_sin__cos_order_h = numpy.empty(shape + ())
-    dslip_sin__cos_order_h[...] = c_i*offset*sin_lam1h_i*sin_order_mid*t12*t25*t33 - t35*t83 - t35*t84 - t80*tanh_lam3h_i - t83 - t84
+    dslip_sin__cos_order_h[...] = t116*t86 + t119*t41 + t120*t65 - t53
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
-    dslip_sin__sin_order_mid[...] = t86
+    dslip_sin__sin_order_mid[...] = t120*t67 + t126
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
     dslip_sin__cos_order_mid[...] = 0.0
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = c_i*cos_order_mid*offset*t25*t33*t41 - t35*t43 - t43
+    dslip_cos__half_arc[...] = t103*t116 + t127*t29
 
     dslip_cos__radius = numpy.empty(shape + ())
-    dslip_cos__radius[...] = t0*t87 - t33*t88 + t87 + t88
+    dslip_cos__radius[...] = -t102*t58 + t120*t95 + t122*t128
 
     dslip_cos__offset = numpy.empty(shape + ())
-    dslip_cos__offset[...] = c_i*cos_order_mid*t25*t28*t33 - t0*t89 - t25*t38 - t89
+    dslip_cos__offset[...] = -t102*t54 + t105*t125 + t120*t96
 
     dslip_cos__lam1_i = numpy.empty(shape + ())
-    dslip_cos__lam1_i[...] = t33*t91 + t39*t68 - t90 - t91
+    dslip_cos__lam1_i[...] = t104*t116 + t124*t128 + t127*t72
 
     dslip_cos__lam3_i = numpy.empty(shape + ())
-    dslip_cos__lam3_i[...] = 2*cos_order_mid*lam3_i*offset*t22*t25*t50 + 2*cos_order_mid*lam3_i*t22*t50 + 2*cos_order_mid*offset*t22*t25*t50*t73 - t0*t93 - t36*t72 - t92 - t93
+    dslip_cos__lam3_i[...] = t120*t97 - t2*t94 - t90
 
     dslip_cos__c_i = numpy.empty(shape + ())
-    dslip_cos__c_i[...] = cos_order_mid*offset*t25*t28*t33 - t35*t94 - t94
+    dslip_cos__c_i[...] = t105*t118 + t106*t116
 
     dslip_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__sin_lam1h_i[...] = c_i*cos_order_h*cos_order_mid*offset*t12*t25*t33 - t35*t96 - t96
+    dslip_cos__sin_lam1h_i[...] = t107*t116 + t127*t35
 
     dslip_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__cos_lam1h_i[...] = c_i*cos_order_mid*offset*sin_order_h*t12*t25*t33 - t35*t97 - t97
+    dslip_cos__cos_lam1h_i[...] = t108*t116 + t127*t37
 
     dslip_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_cos__tanh_lam3h_i[...] = -cos_order_h*t100 - t35*t99 - t99
+    dslip_cos__tanh_lam3h_i[...] = t120*t98 - t91
 
     dslip_cos__sin_order_h = numpy.empty(shape + ())
-    dslip_cos__sin_order_h[...] = c_i*cos_lam1h_i*cos_order_mid*offset*t12*t25*t33 - t0*t102 - t101*t35 - t101 - t102 - t52
+    dslip_cos__sin_order_h[...] = t109*t116 + t120*t99 + t127*t39 - t92
 
     dslip_cos__cos_order_h = numpy.empty(shape + ())
-    dslip_cos__cos_order_h[...] = c_i*cos_order_mid*offset*sin_lam1h_i*t12*t25*t33 - t100*tanh_lam3h_i - t103*t35 - t103 - t104*t35 - t104
+    dslip_cos__cos_order_h[...] = t100*t120 + t110*t116 + t127*t41 - t93
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
     dslip_cos__sin_order_mid[...] = 0.0
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
-    dslip_cos__cos_order_mid[...] = t86
+    dslip_cos__cos_order_mid[...] = t101*t120 + t126
     return gap_sin, gap_cos, slip_sin, slip_cos, dgap_sin__half_arc, dgap_sin__radius, dgap_sin__offset, dgap_sin__lam1_i, dgap_sin__lam3_i, dgap_sin__c_i, dgap_sin__sin_lam1h_i, dgap_sin__cos_lam1h_i, dgap_sin__tanh_lam3h_i, dgap_sin__sin_order_h, dgap_sin__cos_order_h, dgap_sin__sin_order_mid, dgap_sin__cos_order_mid, dgap_cos__half_arc, dgap_cos__radius, dgap_cos__offset, dgap_cos__lam1_i, dgap_cos__lam3_i, dgap_cos__c_i, dgap_cos__sin_lam1h_i, dgap_cos__cos_lam1h_i, dgap_cos__tanh_lam3h_i, dgap_cos__sin_order_h, dgap_cos__cos_order_h, dgap_cos__sin_order_mid, dgap_cos__cos_order_mid, dslip_sin__half_arc, dslip_sin__radius, dslip_sin__offset, dslip_sin__lam1_i, dslip_sin__lam3_i, dslip_sin__c_i, dslip_sin__sin_lam1h_i, dslip_sin__cos_lam1h_i, dslip_sin__tanh_lam3h_i, dslip_sin__sin_order_h, dslip_sin__cos_order_h, dslip_sin__sin_order_mid, dslip_sin__cos_order_mid, dslip_cos__half_arc, dslip_cos__radius, dslip_cos__offset, dslip_cos__lam1_i, dslip_cos__lam3_i, dslip_cos__c_i, dslip_cos__sin_lam1h_i, dslip_cos__cos_lam1h_i, dslip_cos__tanh_lam3h_i, dslip_cos__sin_order_h, dslip_cos__cos_order_h, dslip_cos__sin_order_mid, dslip_cos__cos_order_mid
 
 
@@ -19392,7 +19450,7 @@ def derivatives_moment_flexural_antisymmetric__paper(
         dslip_cos__sin_order_mid  d slip_cos/d sin_order_mid, per unit
         dslip_cos__cos_order_mid  d slip_cos/d cos_order_mid, per unit (structurally zero)
 
-    Operations per point: 407 after common-subexpression elimination (1799 as derived).
+    Operations per point: 350 after common-subexpression elimination (621 as derived).
     """
     arrays, shape = _broadcast((half_arc, radius, offset, lam1_i, lam3_i, c_i, order, sin_lam1h_i, cos_lam1h_i, tanh_lam3h_i, sin_order_h, cos_order_h, sin_order_mid, cos_order_mid))
     return _blockwise(_derivatives_moment_flexural_antisymmetric__paper, arrays, shape)
@@ -19416,135 +19474,162 @@ def _derivatives_moment_flexural_antisymmetric__paper(
     shape,
 ):
     t0 = (lam3_i*lam3_i)
-    t1 = (order*order) + t0
-    t2 = (1.0/t1)
-    t3 = 2*cos_order_h
-    t4 = lam3_i*t3
-    t5 = 2*order
-    t6 = (1.0/tanh_lam3h_i)
-    t7 = sin_order_h*t6
-    t8 = t4 + t5*t7
-    t9 = t2*t8
-    t10 = sin_order_mid*t9
-    t11 = half_arc*(lam1_i - order)
-    t12 = sinc(t11)
-    t13 = half_arc*t12
-    t14 = lam1_i + order
-    t15 = (1.0/t14)
-    t16 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i
-    t17 = t15*t16
-    t18 = t13 + t17
-    t19 = sin_order_mid*t18
-    t20 = c_i*t19
-    t21 = lam3_i*t9
-    t22 = c_i*t18
-    t23 = lam1_i*t22
-    t24 = 2*lam3_i*sin_order_h*t6 - order*t3
-    t25 = t2*t24
-    t26 = cos_order_mid*t25
-    t27 = (1.0/radius)
-    t28 = t26*t27
-    t29 = offset*t28
-    t30 = t13 - t17
-    t31 = cos_order_mid*t30
-    t32 = c_i*t31
-    t33 = t27*t32
-    t34 = offset*t33
-    t35 = (lam1_i*lam1_i)
-    t36 = sin_order_mid*t25
-    t37 = offset*t27
-    t38 = t36*t37
-    t39 = c_i*t30
-    t40 = sin_order_mid*t39
-    t41 = t37*t40
-    t42 = dsinc(t11)
-    t43 = t11*t42 + t12
-    t44 = c_i*sin_order_mid
-    t45 = t43*t44
-    t46 = (half_arc*half_arc)*t42
-    t47 = t16/(t14*t14)
-    t48 = t46 - t47
-    t49 = lam1_i*t44
-    t50 = sin_order_mid*t2
-    t51 = (1.0/(t1*t1))
-    t52 = t15*t49
-    t53 = t5*t50
-    t54 = sin_order_h/(tanh_lam3h_i*tanh_lam3h_i)
-    t55 = lam3_i*t54
-    t56 = lam3_i*t6
-    t57 = 2*t0
-    t58 = -t21 - t23
-    t59 = cos_order_mid*lam1_i
-    t60 = c_i*t59
-    t61 = cos_order_mid*t2
-    t62 = t15*t60
-    t63 = t5*t61
-    t64 = c_i*cos_order_mid
-    t65 = t43*t64
-    t66 = (1.0/(radius*radius))
-    t67 = offset*t66
-    t68 = t26*t67
-    t69 = t32*t67
-    t70 = t46 + t47
-    t71 = t64*t70
-    t72 = t37*t71
-    t73 = 2*lam1_i
-    t74 = 2*t7
-    t75 = t61*t74
-    t76 = t37*t75
-    t77 = 2*lam3_i
-    t78 = (lam3_i*lam3_i*lam3_i)
-    t79 = t15*t64
-    t80 = cos_order_h*t79
-    t81 = t37*t80
-    t82 = sin_order_h*t79
-    t83 = t37*t82
-    t84 = t54*t77
-    t85 = t61*t84
-    t86 = 2*t37*t78
-    t87 = t54*t86
-    t88 = t6*t77
-    t89 = t61*t88
-    t90 = t6*t86
-    t91 = sin_lam1h_i*t79
-    t92 = t37*t91
-    t93 = t37*t63
-    t94 = t25*t37
-    t95 = -c_i*offset*t27*t30*t35 + t0*t94 + t25 + t37*t39 + t39 + t94
-    t96 = t37*t45
-    t97 = t36*t67
-    t98 = t27*t36
-    t99 = t27*t40
-    t100 = t50*t74
-    t101 = t100*t37
-    t102 = sin_order_mid*t51
-    t103 = t102*t24*t77
-    t104 = sin_order_mid*t30
-    t105 = t104*t37
-    t106 = t15*t44
-    t107 = cos_order_h*t106
-    t108 = sin_order_h*t106
-    t109 = t50*t84
-    t110 = cos_lam1h_i*t106
-    t111 = t110*t37
-    t112 = t50*t88
-    t113 = sin_lam1h_i*t106
-    t114 = t37*t53
+    t1 = 2*lam3_i
+    t2 = t1
+    t3 = (1.0/((order*order) + t0))
+    t4 = (order*order) + t0
+    t5 = -t2/(t4*t4)
+    t6 = 2*cos_order_h
+    t7 = 2
+    t8 = (1.0/tanh_lam3h_i)
+    t9 = -1/(tanh_lam3h_i*tanh_lam3h_i)
+    t10 = lam3_i*t3*(lam3_i*t6 + 2*order*sin_order_h*t8)
+    t11 = lam3_i*t6
+    t12 = sin_order_h*t8
+    t13 = 2*t12
+    t14 = order*t13 + t11
+    t15 = lam3_i*t14*t5 + t11*t3 + t14*t3
+    t16 = t1*t3
+    t17 = sin_order_h*t16*t9
+    t18 = order*t17
+    t19 = t16*t8
+    t20 = order*t19
+    t21 = t3*t7
+    t22 = t0*t21
+    t23 = half_arc*sinc(half_arc*(lam1_i - order))
+    t24 = half_arc*(lam1_i - order)
+    t25 = dsinc(t24)
+    t26 = t24*t25 + sinc(t24)
+    t27 = (half_arc*half_arc)*t25
+    t28 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order)
+    t29 = lam1_i + order
+    t30 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t29*t29)
+    t31 = (1.0/t29)
+    t32 = cos_order_h*t31
+    t33 = sin_order_h*t31
+    t34 = cos_lam1h_i*t31
+    t35 = sin_lam1h_i*t31
+    t36 = c_i*lam1_i*(t23 + t28)
+    t37 = c_i*t26
+    t38 = lam1_i*t37
+    t39 = c_i*lam1_i
+    t40 = t23 + t28
+    t41 = c_i*t40 + t27*t39 + t30*t39
+    t42 = lam1_i*t40
+    t43 = t32*t39
+    t44 = t33*t39
+    t45 = t34*t39
+    t46 = t35*t39
+    t47 = t3*(2*lam3_i*sin_order_h*t8 - order*t6)
+    t48 = t13*t3 + t5*(-order*t6 + t1*t12)
+    t49 = t17
+    t50 = t19
+    t51 = -order*t21
+    t52 = cos_order_mid*t47
+    t53 = cos_order_mid*t48
+    t54 = cos_order_mid*t49
+    t55 = cos_order_mid*t50
+    t56 = cos_order_mid*t51
+    t57 = (1.0/radius)
+    t58 = -1/(radius*radius)
+    t59 = offset*t57
+    t60 = offset*t58
+    t61 = t60
+    t62 = t52*t59
+    t63 = t52*t61
+    t64 = t52*t57
+    t65 = t53*t59
+    t66 = t54*t59
+    t67 = t55*t59
+    t68 = t56*t59
+    t69 = t47*t59
+    t70 = t69
+    t71 = t23 - t28
+    t72 = t27 - t30
+    t73 = -t32
+    t74 = -t33
+    t75 = -t34
+    t76 = -t35
+    t77 = c_i*t71
+    t78 = t37
+    t79 = c_i*t72
+    t80 = t79
+    t81 = c_i*t73
+    t82 = t81
+    t83 = c_i*t74
+    t84 = t83
+    t85 = c_i*t75
+    t86 = t85
+    t87 = c_i*t76
+    t88 = t87
+    t89 = cos_order_mid*t77
+    t90 = cos_order_mid*t78
+    t91 = cos_order_mid*t80
+    t92 = cos_order_mid*t71
+    t93 = t92
+    t94 = cos_order_mid*t82
+    t95 = cos_order_mid*t84
+    t96 = cos_order_mid*t86
+    t97 = cos_order_mid*t88
+    t98 = (lam1_i*lam1_i)
+    t99 = 2*lam1_i
+    t100 = sin_order_mid*t47
+    t101 = sin_order_mid*t48
+    t102 = sin_order_mid*t49
+    t103 = sin_order_mid*t50
+    t104 = sin_order_mid*t51
+    t105 = t100*t59
+    t106 = t100*t61
+    t107 = t100*t57
+    t108 = t101*t59
+    t109 = t102*t59
+    t110 = t103*t59
+    t111 = t104*t59
+    t112 = t69
+    t113 = sin_order_mid*t77
+    t114 = sin_order_mid*t78
+    t115 = sin_order_mid*t80
+    t116 = sin_order_mid*t71
+    t117 = sin_order_mid*t82
+    t118 = sin_order_mid*t84
+    t119 = sin_order_mid*t86
+    t120 = sin_order_mid*t88
+    t121 = t113*t59
+    t122 = t114*t59
+    t123 = t113*t61
+    t124 = t113*t57
+    t125 = t115*t59
+    t126 = t116*t59
+    t127 = t117*t59
+    t128 = t118*t59
+    t129 = t119*t59
+    t130 = t120*t59
+    t131 = t59*t77
+    t132 = -t10 - t36
+    t133 = -t59 - 1
+    t134 = t57*t98
+    t135 = offset*t134
+    t136 = cos_order_mid*t135
+    t137 = t0 + 1
+    t138 = -t137
+    t139 = c_i*t92
+    t140 = t134*t92
+    t141 = 1 - t98
 
     gap_sin = numpy.empty(shape + ())
-    gap_sin[...] = -lam1_i*t20 - lam3_i*t10
+    gap_sin[...] = -sin_order_mid*t10 - sin_order_mid*t36
 
     gap_cos = numpy.empty(shape + ())
-    gap_cos[...] = -cos_order_mid*t21 - cos_order_mid*t23
+    gap_cos[...] = -cos_order_mid*t10 - cos_order_mid*t36
 
     slip_sin = numpy.empty(shape + ())
-    slip_sin[...] = c_i*cos_order_mid*offset*t27*t30*t35 - t0*t29 - t26 - t29 - t32 - t34
+    slip_sin[...] = c_i*cos_order_mid*offset*t57*t71*t98 - t0*t62 - t52 - t59*t89 - t62 - t89
 
     slip_cos = numpy.empty(shape + ())
-    slip_cos[...] = t0*t38 - t35*t41 + t36 + t38 + t40 + t41
+    slip_cos[...] = t0*t105 + t100 + t105 + t113 - t121*t98 + t121
 
     dgap_sin__half_arc = numpy.empty(shape + ())
-    dgap_sin__half_arc[...] = -lam1_i*t45
+    dgap_sin__half_arc[...] = -sin_order_mid*t38
 
     dgap_sin__radius = numpy.empty(shape + ())
     dgap_sin__radius[...] = 0.0
@@ -19553,37 +19638,37 @@ def _derivatives_moment_flexural_antisymmetric__paper(
     dgap_sin__offset[...] = 0.0
 
     dgap_sin__lam1_i = numpy.empty(shape + ())
-    dgap_sin__lam1_i[...] = -t20 - t48*t49
+    dgap_sin__lam1_i[...] = -sin_order_mid*t41
 
     dgap_sin__lam3_i = numpy.empty(shape + ())
-    dgap_sin__lam3_i[...] = 2*sin_order_mid*t0*t51*t8 - t10 - t4*t50
+    dgap_sin__lam3_i[...] = -sin_order_mid*t15
 
     dgap_sin__c_i = numpy.empty(shape + ())
-    dgap_sin__c_i[...] = -lam1_i*t19
+    dgap_sin__c_i[...] = -sin_order_mid*t42
 
     dgap_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__sin_lam1h_i[...] = -cos_order_h*t52
+    dgap_sin__sin_lam1h_i[...] = -sin_order_mid*t43
 
     dgap_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_sin__cos_lam1h_i[...] = -sin_order_h*t52
+    dgap_sin__cos_lam1h_i[...] = -sin_order_mid*t44
 
     dgap_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_sin__tanh_lam3h_i[...] = t53*t55
+    dgap_sin__tanh_lam3h_i[...] = -sin_order_mid*t18
 
     dgap_sin__sin_order_h = numpy.empty(shape + ())
-    dgap_sin__sin_order_h[...] = -cos_lam1h_i*t52 - t53*t56
+    dgap_sin__sin_order_h[...] = -sin_order_mid*t20 - sin_order_mid*t45
 
     dgap_sin__cos_order_h = numpy.empty(shape + ())
-    dgap_sin__cos_order_h[...] = -sin_lam1h_i*t52 - t50*t57
+    dgap_sin__cos_order_h[...] = -sin_order_mid*t22 - sin_order_mid*t46
 
     dgap_sin__sin_order_mid = numpy.empty(shape + ())
-    dgap_sin__sin_order_mid[...] = t58
+    dgap_sin__sin_order_mid[...] = t132
 
     dgap_sin__cos_order_mid = numpy.empty(shape + ())
     dgap_sin__cos_order_mid[...] = 0.0
 
     dgap_cos__half_arc = numpy.empty(shape + ())
-    dgap_cos__half_arc[...] = -t43*t60
+    dgap_cos__half_arc[...] = -cos_order_mid*t38
 
     dgap_cos__radius = numpy.empty(shape + ())
     dgap_cos__radius[...] = 0.0
@@ -19592,109 +19677,109 @@ def _derivatives_moment_flexural_antisymmetric__paper(
     dgap_cos__offset[...] = 0.0
 
     dgap_cos__lam1_i = numpy.empty(shape + ())
-    dgap_cos__lam1_i[...] = -cos_order_mid*t22 - t48*t60
+    dgap_cos__lam1_i[...] = -cos_order_mid*t41
 
     dgap_cos__lam3_i = numpy.empty(shape + ())
-    dgap_cos__lam3_i[...] = 2*cos_order_mid*t0*t51*t8 - cos_order_mid*t9 - t4*t61
+    dgap_cos__lam3_i[...] = -cos_order_mid*t15
 
     dgap_cos__c_i = numpy.empty(shape + ())
-    dgap_cos__c_i[...] = -t18*t59
+    dgap_cos__c_i[...] = -cos_order_mid*t42
 
     dgap_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__sin_lam1h_i[...] = -cos_order_h*t62
+    dgap_cos__sin_lam1h_i[...] = -cos_order_mid*t43
 
     dgap_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dgap_cos__cos_lam1h_i[...] = -sin_order_h*t62
+    dgap_cos__cos_lam1h_i[...] = -cos_order_mid*t44
 
     dgap_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dgap_cos__tanh_lam3h_i[...] = t55*t63
+    dgap_cos__tanh_lam3h_i[...] = -cos_order_mid*t18
 
     dgap_cos__sin_order_h = numpy.empty(shape + ())
-    dgap_cos__sin_order_h[...] = -cos_lam1h_i*t62 - t56*t63
+    dgap_cos__sin_order_h[...] = -cos_order_mid*t20 - cos_order_mid*t45
 
     dgap_cos__cos_order_h = numpy.empty(shape + ())
-    dgap_cos__cos_order_h[...] = -sin_lam1h_i*t62 - t57*t61
+    dgap_cos__cos_order_h[...] = -cos_order_mid*t22 - cos_order_mid*t46
 
     dgap_cos__sin_order_mid = numpy.empty(shape + ())
     dgap_cos__sin_order_mid[...] = 0.0
 
     dgap_cos__cos_order_mid = numpy.empty(shape + ())
-    dgap_cos__cos_order_mid[...] = t58
+    dgap_cos__cos_order_mid[...] = t132
 
     dslip_sin__half_arc = numpy.empty(shape + ())
-    dslip_sin__half_arc[...] = c_i*cos_order_mid*offset*t27*t35*t43 - t37*t65 - t65
+    dslip_sin__half_arc[...] = t133*t90 + t136*t37
 
     dslip_sin__radius = numpy.empty(shape + ())
-    dslip_sin__radius[...] = t0*t68 - t35*t69 + t68 + t69
+    dslip_sin__radius[...] = t138*t63 + t139*t60*t98 - t61*t89
 
     dslip_sin__offset = numpy.empty(shape + ())
-    dslip_sin__offset[...] = c_i*cos_order_mid*t27*t30*t35 - t0*t28 - t28 - t33
+    dslip_sin__offset[...] = c_i*t140 + t138*t64 - t57*t89
 
     dslip_sin__lam1_i = numpy.empty(shape + ())
-    dslip_sin__lam1_i[...] = t34*t73 + t35*t72 - t71 - t72
+    dslip_sin__lam1_i[...] = offset*t139*t57*t99 + t133*t91 + t136*t79
 
     dslip_sin__lam3_i = numpy.empty(shape + ())
-    dslip_sin__lam3_i[...] = 2*cos_order_mid*lam3_i*offset*t24*t27*t51 + 2*cos_order_mid*lam3_i*t24*t51 + 2*cos_order_mid*offset*t24*t27*t51*t78 - t0*t76 - t29*t77 - t75 - t76
+    dslip_sin__lam3_i[...] = t138*t65 - t2*t62 - t53
 
     dslip_sin__c_i = numpy.empty(shape + ())
-    dslip_sin__c_i[...] = cos_order_mid*offset*t27*t30*t35 - t31*t37 - t31
+    dslip_sin__c_i[...] = offset*t140 + t133*t93
 
     dslip_sin__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__sin_lam1h_i[...] = -t35*t81 + t80 + t81
+    dslip_sin__sin_lam1h_i[...] = t133*t94 + t136*t81
 
     dslip_sin__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_sin__cos_lam1h_i[...] = -t35*t83 + t82 + t83
+    dslip_sin__cos_lam1h_i[...] = t133*t95 + t136*t83
 
     dslip_sin__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_sin__tanh_lam3h_i[...] = t37*t85 + t61*t87 + t85
+    dslip_sin__tanh_lam3h_i[...] = t138*t66 - t54
 
     dslip_sin__sin_order_h = numpy.empty(shape + ())
-    dslip_sin__sin_order_h[...] = c_i*cos_lam1h_i*cos_order_mid*offset*t15*t27 + c_i*cos_lam1h_i*cos_order_mid*t15 - cos_lam1h_i*t35*t37*t79 - t37*t89 - t61*t90 - t89
+    dslip_sin__sin_order_h[...] = t133*t96 + t136*t85 + t138*t67 - t55
 
     dslip_sin__cos_order_h = numpy.empty(shape + ())
-    dslip_sin__cos_order_h[...] = t0*t93 - t35*t92 + t63 + t91 + t92 + t93
+    dslip_sin__cos_order_h[...] = t133*t97 + t136*t87 + t138*t68 - t56
 
     dslip_sin__sin_order_mid = numpy.empty(shape + ())
     dslip_sin__sin_order_mid[...] = 0.0
 
     dslip_sin__cos_order_mid = numpy.empty(shape + ())
-    dslip_sin__cos_order_mid[...] = -t95
+    dslip_sin__cos_order_mid[...] = c_i*t135*t71 + t133*t77 + t138*t70 - t47
 
     dslip_cos__half_arc = numpy.empty(shape + ())
-    dslip_cos__half_arc[...] = -t35*t96 + t45 + t96
+    dslip_cos__half_arc[...] = t114 + t122*t141
 
     dslip_cos__radius = numpy.empty(shape + ())
-    dslip_cos__radius[...] = c_i*offset*sin_order_mid*t30*t35*t66 - t0*t97 - t40*t67 - t97
+    dslip_cos__radius[...] = t106*t137 + t123*t141
 
     dslip_cos__offset = numpy.empty(shape + ())
-    dslip_cos__offset[...] = t0*t98 - t35*t99 + t98 + t99
+    dslip_cos__offset[...] = t107*t137 + t124*t141
 
     dslip_cos__lam1_i = numpy.empty(shape + ())
-    dslip_cos__lam1_i[...] = c_i*offset*sin_order_mid*t27*t70 + c_i*sin_order_mid*t70 - t35*t37*t44*t70 - t41*t73
+    dslip_cos__lam1_i[...] = t115 - t121*t99 + t125*t141
 
     dslip_cos__lam3_i = numpy.empty(shape + ())
-    dslip_cos__lam3_i[...] = t0*t101 + t100 + t101 - t102*t24*t86 - t103*t37 - t103 + t38*t77
+    dslip_cos__lam3_i[...] = t101 + t105*t2 + t108*t137
 
     dslip_cos__c_i = numpy.empty(shape + ())
-    dslip_cos__c_i[...] = t104 - t105*t35 + t105
+    dslip_cos__c_i[...] = t116 + t126*t141
 
     dslip_cos__sin_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__sin_lam1h_i[...] = c_i*cos_order_h*offset*sin_order_mid*t15*t27*t35 - t107*t37 - t107
+    dslip_cos__sin_lam1h_i[...] = t117 + t127*t141
 
     dslip_cos__cos_lam1h_i = numpy.empty(shape + ())
-    dslip_cos__cos_lam1h_i[...] = c_i*offset*sin_order_h*sin_order_mid*t15*t27*t35 - t108*t37 - t108
+    dslip_cos__cos_lam1h_i[...] = t118 + t128*t141
 
     dslip_cos__tanh_lam3h_i = numpy.empty(shape + ())
-    dslip_cos__tanh_lam3h_i[...] = -t109*t37 - t109 - t50*t87
+    dslip_cos__tanh_lam3h_i[...] = t102 + t109*t137
 
     dslip_cos__sin_order_h = numpy.empty(shape + ())
-    dslip_cos__sin_order_h[...] = -t110 + t111*t35 - t111 + t112*t37 + t112 + t50*t90
+    dslip_cos__sin_order_h[...] = t103 + t110*t137 + t119 + t129*t141
 
     dslip_cos__cos_order_h = numpy.empty(shape + ())
-    dslip_cos__cos_order_h[...] = c_i*offset*sin_lam1h_i*sin_order_mid*t15*t27*t35 - t0*t114 - t113*t37 - t113 - t114 - t53
+    dslip_cos__cos_order_h[...] = t104 + t111*t137 + t120 + t130*t141
 
     dslip_cos__sin_order_mid = numpy.empty(shape + ())
-    dslip_cos__sin_order_mid[...] = t95
+    dslip_cos__sin_order_mid[...] = t112*t137 + t131*t141 + t47 + t77
 
     dslip_cos__cos_order_mid = numpy.empty(shape + ())
     dslip_cos__cos_order_mid[...] = 0.0

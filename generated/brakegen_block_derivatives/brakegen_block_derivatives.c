@@ -169,7 +169,7 @@ int brakegen_block_derivatives_abi_version(void)
 }
 
 /*
- * derivatives_arc_flexural_symmetric__flexural_symmetric__radial: 618 operations after CSE (6953 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__flexural_symmetric__radial: 630 operations after CSE (1708 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -178,12 +178,15 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__radial(size_
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
@@ -191,28 +194,33 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__radial(size_
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 9];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 10];
-        const double t2 = half_arc*lam3_i;
-        const double t4 = half_arc*lam3_j;
-        const double t8 = half_arc*(lam3_i - lam3_j);
-        const double t18 = half_arc*(lam1_i - lam1_j);
-        const double t23 = half_arc*lam1_i;
-        const double t25 = half_arc*lam1_j;
-        trig_x0[p] = t18;
-        trig_x1[p] = t23;
-        trig_x2[p] = t25;
-        tanh_x0[p] = t2;
-        tanh_x1[p] = t4;
-        call_v0[p] = brakegen_tanhc(t8);
-        call_v1[p] = brakegen_dtanhc(t8);
-        call_v2[p] = brakegen_dsinc(t18);
+        const double t20 = lam3_i - lam3_j;
+        const double t21 = half_arc*t20;
+        const double t38 = half_arc*(lam1_i - lam1_j);
+        const double t44 = half_arc*lam1_i;
+        const double t49 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*(lam1_i - lam1_j);
+        trig_x1[p] = t38;
+        trig_x2[p] = t44;
+        trig_x3[p] = t49;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v1[p] = brakegen_tanhc(t21);
+        call_v2[p] = brakegen_dtanhc(t21);
+        call_v3[p] = brakegen_dsinc(t38);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -229,270 +237,290 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__radial(size_
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 10];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 11];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
-        const double t0 = lam3_i + lam3_j;
-        const double t1 = (1.0/t0);
-        const double t2 = half_arc*lam3_i;
-        const double t3 = tanh_0;
-        const double t4 = half_arc*lam3_j;
-        const double t5 = tanh_1;
-        const double t6 = t3 + t5;
-        const double t7 = t1*t6;
-        const double t8 = half_arc*(lam3_i - lam3_j);
-        const double t9 = call_0;
-        const double t10 = -t3*t5 + 1;
-        const double t11 = t10*t9;
-        const double t12 = half_arc*t11;
-        const double t13 = -t12 + t7;
-        const double t14 = (1.0/lam3_i);
-        const double t15 = (1.0/lam3_j);
-        const double t16 = t14*t15;
-        const double t17 = c_i*c_j;
-        const double t18 = half_arc*(lam1_i - lam1_j);
-        const double t19 = sinc_0;
-        const double t20 = half_arc*t19;
-        const double t21 = lam1_i + lam1_j;
-        const double t22 = (1.0/t21);
-        const double t23 = half_arc*lam1_i;
-        const double t24 = sin_1;
-        const double t25 = half_arc*lam1_j;
-        const double t26 = cos_2;
-        const double t27 = sin_2;
-        const double t28 = cos_1;
-        const double t29 = t24*t26 + t27*t28;
-        const double t30 = t22*t29;
-        const double t31 = t20 - t30;
-        const double t32 = (1.0/lam1_i);
-        const double t33 = (1.0/lam1_j);
-        const double t34 = t32*t33;
-        const double t35 = t31*t34;
-        const double t36 = (lam1_i*lam1_i);
-        const double t37 = (lam3_j*lam3_j);
-        const double t38 = t36 + t37;
-        const double t39 = (1.0/t38);
-        const double t40 = c_i*t39;
-        const double t41 = 2*t28;
-        const double t42 = t41*t5;
-        const double t43 = -lam1_i*t42 + 2*lam3_j*t24;
-        const double t44 = t15*t32;
-        const double t45 = t43*t44;
-        const double t46 = (lam1_j*lam1_j);
-        const double t47 = (lam3_i*lam3_i);
-        const double t48 = t46 + t47;
-        const double t49 = (1.0/t48);
-        const double t50 = c_j*t49;
-        const double t51 = 2*t26;
-        const double t52 = t3*t51;
-        const double t53 = -lam1_j*t52 + 2*lam3_i*t27;
-        const double t54 = t14*t33;
-        const double t55 = t53*t54;
-        const double t56 = t20 + t30;
-        const double t57 = c_j*t56;
-        const double t58 = c_i*t57;
-        const double t59 = 2*t24;
-        const double t60 = lam1_i*t59;
-        const double t61 = lam3_j*t42 + t60;
-        const double t62 = t39*t61;
-        const double t63 = c_i*t62;
-        const double t64 = 2*t27;
-        const double t65 = lam1_j*t64;
-        const double t66 = lam3_i*t52 + t65;
-        const double t67 = t49*t66;
-        const double t68 = c_j*t67;
-        const double t69 = t12 + t7;
-        const double t70 = t58 + t63 + t68 + t69;
-        const double t71 = t13*t16 + t17*t35 + t40*t45 + t50*t55 + t70;
-        const double t72 = area*t71;
-        const double t73 = rho*t72;
-        const double t74 = (1.0/(radius*radius*radius));
-        const double t75 = t47*t69;
-        const double t76 = t37*t69;
-        const double t77 = t37*t63;
-        const double t78 = t47*t68;
-        const double t79 = t36*t58;
-        const double t80 = t36*t63;
-        const double t81 = t46*t68;
-        const double t82 = -t36*t77 + t37*t75 - t46*t58 - t46*t78 + t46*t79 + t70 + t75 + t76 + t77 + t78 - t79 - t80 - t81;
-        const double t83 = t74*t82;
-        const double t84 = inertia*t83;
-        const double t85 = 1 - (t3*t3);
-        const double t86 = lam3_i*t85;
-        const double t87 = 1 - (t5*t5);
-        const double t88 = lam3_j*t87;
-        const double t89 = t1*(t86 + t88);
-        const double t90 = call_1*t10;
-        const double t91 = half_arc*t9*(-t3*t88 - t5*t86) + t11 + t8*t90;
-        const double t92 = t24*t27;
-        const double t93 = t22*(lam1_i*t26*t28 - lam1_i*t92 + lam1_j*t26*t28 - lam1_j*t92);
-        const double t94 = call_2;
-        const double t95 = t18*t94 + t19;
-        const double t96 = t17*t34;
-        const double t97 = lam1_i*t41;
-        const double t98 = t5*t59;
-        const double t99 = t40*t44;
-        const double t100 = lam1_j*t51;
-        const double t101 = t3*t64;
-        const double t102 = t50*t54;
-        const double t103 = t17*(t93 + t95);
-        const double t104 = t41*t87;
-        const double t105 = t40*(-lam3_j*t5*t60 + t104*t37 + t36*t41);
-        const double t106 = t51*t85;
-        const double t107 = t50*(-lam3_i*t3*t65 + t106*t47 + t46*t51);
-        const double t108 = t89 + t91;
-        const double t109 = t103 + t105 + t107 + t108;
-        const double t110 = radius*rho;
-        const double t111 = area*t110;
-        const double t112 = t15*t43;
-        const double t113 = (1.0/(t38*t38));
-        const double t114 = c_i*t113;
-        const double t115 = 2*t114;
-        const double t116 = (half_arc*half_arc);
-        const double t117 = t116*t94;
-        const double t118 = t29/(t21*t21);
-        const double t119 = t22*(half_arc*t26*t28 - half_arc*t92);
-        const double t120 = t117 + t118 - t119;
-        const double t121 = (1.0/t36);
-        const double t122 = t17*t31;
-        const double t123 = 2*lam1_i;
-        const double t124 = t114*t61;
-        const double t125 = t123*t124;
-        const double t126 = t23*t41 - t4*t98 + t59;
-        const double t127 = t126*t40;
-        const double t128 = t117 - t118 + t119;
-        const double t129 = t128*t17;
-        const double t130 = -t125 + t127 + t129;
-        const double t131 = (1.0/t47);
-        const double t132 = t116*t90;
-        const double t133 = -t132;
-        const double t134 = t116*t9;
-        const double t135 = t134*t5*t85;
-        const double t136 = t133 + t135;
-        const double t137 = t6/(t0*t0);
-        const double t138 = -t137;
-        const double t139 = half_arc*t1;
-        const double t140 = t139*t85;
-        const double t141 = t138 + t140;
-        const double t142 = t33*t53;
-        const double t143 = (1.0/(t48*t48));
-        const double t144 = c_j*t143;
-        const double t145 = 2*t144;
-        const double t146 = t50*(t106*t2 + t52);
-        const double t147 = 2*lam3_i;
-        const double t148 = t144*t66;
-        const double t149 = t147*t148;
-        const double t150 = t136 + t137 - t140;
-        const double t151 = -t146 + t149 + t150;
-        const double t152 = t57 + t62;
-        const double t153 = t14*t53;
-        const double t154 = (1.0/t46);
-        const double t155 = 2*t148;
-        const double t156 = lam1_j*t155;
-        const double t157 = -t101*t2 + t25*t51 + t64;
-        const double t158 = t157*t50;
-        const double t159 = -t120;
-        const double t160 = t159*t17;
-        const double t161 = -t156 + t158 + t160;
-        const double t162 = (1.0/t37);
-        const double t163 = t134*t3*t87;
-        const double t164 = t132 + t163;
-        const double t165 = t139*t87;
-        const double t166 = t138 + t165;
-        const double t167 = t32*t43;
-        const double t168 = t40*(t104*t4 + t42);
-        const double t169 = 2*lam3_j;
-        const double t170 = t124*t169;
-        const double t171 = t137 + t164 - t165;
-        const double t172 = -t168 + t170 + t171;
-        const double t173 = c_i*t56;
-        const double t174 = t173 + t67;
-        const double t175 = t108*t47;
-        const double t176 = t105*t37;
-        const double t177 = t107*t47;
-        const double t178 = t103*t36;
-        const double t179 = E*inertia;
-        const double t180 = t179*t74;
-        const double t181 = (lam1_i*lam1_i*lam1_i);
-        const double t182 = -t150;
-        const double t183 = t182*t47;
-        const double t184 = 2*t69;
-        const double t185 = t146*t47;
-        const double t186 = (lam3_i*lam3_i*lam3_i)*t155;
-        const double t187 = t37*t62;
-        const double t188 = t36*t57;
-        const double t189 = 2*lam1_j;
-        const double t190 = (lam1_j*lam1_j*lam1_j);
-        const double t191 = -t171;
-        const double t192 = t191*t47;
-        const double t193 = t168*t37;
-        const double t194 = 2*(lam3_j*lam3_j*lam3_j)*t124;
-        const double t195 = t47*t67;
-        const double t196 = t173*t36;
+        const double call_3 = call_v3[p];
+        const double t0 = (1.0/lam3_i);
+        const double t1 = -1/(lam3_i*lam3_i);
+        const double t2 = (1.0/lam3_j);
+        const double t3 = -1/(lam3_j*lam3_j);
+        const double t4 = tanh_0;
+        const double t5 = 1 - (t4*t4);
+        const double t6 = lam3_i*t5;
+        const double t7 = half_arc*t5;
+        const double t8 = tanh_1;
+        const double t9 = 1 - (t8*t8);
+        const double t10 = lam3_j*t9;
+        const double t11 = half_arc*t9;
+        const double t12 = (t4 + t8)/(lam3_i + lam3_j);
+        const double t13 = lam3_i + lam3_j;
+        const double t14 = (1.0/t13);
+        const double t15 = t10*t14 + t14*t6;
+        const double t16 = -(t4 + t8)/(t13*t13);
+        const double t17 = t14*t7 + t16;
+        const double t18 = t11*t14 + t16;
+        const double t19 = call_0*half_arc*(-t4*t8 + 1);
+        const double t20 = lam3_i - lam3_j;
+        const double t22 = call_1;
+        const double t23 = half_arc*t22;
+        const double t24 = t23*t8;
+        const double t25 = t23*t4;
+        const double t26 = -t4*t8 + 1;
+        const double t27 = call_2;
+        const double t28 = half_arc*t20*t26*t27 - t10*t25 + t22*t26 - t24*t6;
+        const double t29 = (half_arc*half_arc);
+        const double t30 = t26*t27*t29;
+        const double t31 = -t24*t7 + t30;
+        const double t32 = -t11*t25 - t30;
+        const double t33 = (1.0/lam1_i);
+        const double t34 = -1/(lam1_i*lam1_i);
+        const double t35 = (1.0/lam1_j);
+        const double t36 = -1/(lam1_j*lam1_j);
+        const double t37 = half_arc*sinc_0;
+        const double t38 = half_arc*(lam1_i - lam1_j);
+        const double t39 = call_3;
+        const double t40 = sinc_1 + t38*t39;
+        const double t41 = t29*t39;
+        const double t42 = t41;
+        const double t43 = -t41;
+        const double t45 = sin_2;
+        const double t46 = cos_2;
+        const double t47 = lam1_i*t46;
+        const double t48 = half_arc*t46;
+        const double t50 = cos_3;
+        const double t51 = sin_3;
+        const double t52 = -lam1_j*t51;
+        const double t53 = -half_arc*t51;
+        const double t54 = sin_3;
+        const double t55 = lam1_j*t50;
+        const double t56 = half_arc*t50;
+        const double t57 = cos_2;
+        const double t58 = lam1_i*t45;
+        const double t59 = -t58;
+        const double t60 = -half_arc*t45;
+        const double t61 = (t45*t50 + t54*t57)/(lam1_i + lam1_j);
+        const double t62 = lam1_i + lam1_j;
+        const double t63 = (1.0/t62);
+        const double t64 = t50*t63;
+        const double t65 = t45*t63;
+        const double t66 = t57*t63;
+        const double t67 = t54*t63;
+        const double t68 = t47*t64 + t52*t65 + t55*t66 + t59*t67;
+        const double t69 = -(t45*t50 + t54*t57)/(t62*t62);
+        const double t70 = t48*t64 + t60*t67 + t69;
+        const double t71 = t53*t65 + t56*t66 + t69;
+        const double t72 = c_i*c_j;
+        const double t73 = 2*t57*t8;
+        const double t74 = 2*t8;
+        const double t75 = 2*t57;
+        const double t76 = t10*t75 + t59*t74;
+        const double t77 = t60*t74;
+        const double t78 = t11*t75;
+        const double t79 = (lam1_i*lam1_i);
+        const double t80 = 2*lam1_i;
+        const double t81 = t80;
+        const double t82 = (lam3_j*lam3_j);
+        const double t83 = 2*lam3_j;
+        const double t84 = t83;
+        const double t85 = c_i/(t79 + t82);
+        const double t86 = t79 + t82;
+        const double t87 = c_i/(t86*t86);
+        const double t88 = -t81*t87;
+        const double t89 = (1.0/t86);
+        const double t90 = -t84*t87;
+        const double t91 = 2*t4*t50;
+        const double t92 = 2*t4;
+        const double t93 = 2*t50;
+        const double t94 = t52*t92 + t6*t93;
+        const double t95 = t7*t93;
+        const double t96 = t53*t92;
+        const double t97 = (lam1_j*lam1_j);
+        const double t98 = 2*lam1_j;
+        const double t99 = t98;
+        const double t100 = (lam3_i*lam3_i);
+        const double t101 = 2*lam3_i;
+        const double t102 = t101;
+        const double t103 = c_j/(t100 + t97);
+        const double t104 = t100 + t97;
+        const double t105 = c_j/(t104*t104);
+        const double t106 = -t102*t105;
+        const double t107 = -t105*t99;
+        const double t108 = (1.0/t104);
+        const double t109 = t72*(t37 + t61);
+        const double t110 = t40*t72;
+        const double t111 = t68*t72;
+        const double t112 = t110 + t111;
+        const double t113 = t42*t72;
+        const double t114 = t70*t72;
+        const double t115 = t113 + t114;
+        const double t116 = t37 + t61;
+        const double t117 = c_j*t116;
+        const double t118 = t43*t72;
+        const double t119 = t71*t72;
+        const double t120 = t118 + t119;
+        const double t121 = c_i*t116;
+        const double t122 = t85*(2*lam1_i*t45 + lam3_j*t73);
+        const double t123 = lam3_j*t85;
+        const double t124 = t80*t85;
+        const double t125 = t123*t76 + t124*t47;
+        const double t126 = 2*t45*t85;
+        const double t127 = lam3_j*t73 + 2*t58;
+        const double t128 = t123*t77 + t124*t48 + t126 + t127*t88;
+        const double t129 = t127*t89;
+        const double t130 = t73*t85;
+        const double t131 = t123*t78 + t127*t90 + t130;
+        const double t132 = t103*(2*lam1_j*t54 + lam3_i*t91);
+        const double t133 = lam3_i*t103;
+        const double t134 = t103*t98;
+        const double t135 = t133*t94 + t134*t55;
+        const double t136 = t103*t91;
+        const double t137 = lam3_i*t91 + t54*t98;
+        const double t138 = t106*t137 + t133*t95 + t136;
+        const double t139 = 2*t103*t54;
+        const double t140 = t107*t137 + t133*t96 + t134*t56 + t139;
+        const double t141 = t108*t137;
+        const double t142 = t12 + t19;
+        const double t143 = t15 + t28;
+        const double t144 = t17 + t31;
+        const double t145 = t18 + t32;
+        const double t146 = t109 + t122 + t132 + t142;
+        const double t147 = t112 + t125 + t135 + t143;
+        const double t148 = t115 + t128;
+        const double t149 = t138 + t144;
+        const double t150 = t117 + t129;
+        const double t151 = t120 + t140;
+        const double t152 = t131 + t145;
+        const double t153 = t121 + t141;
+        const double t154 = t100*t142;
+        const double t155 = t100*t143;
+        const double t156 = t100*t144 + t102*t142;
+        const double t157 = t100*t145;
+        const double t158 = t122*t82;
+        const double t159 = t125*t82;
+        const double t160 = t128*t82;
+        const double t161 = t129*t82;
+        const double t162 = t122*t84 + t131*t82;
+        const double t163 = t100*t132;
+        const double t164 = t100*t135;
+        const double t165 = t100*t138 + t102*t132;
+        const double t166 = t100*t140;
+        const double t167 = t100*t141;
+        const double t168 = t109*t79;
+        const double t169 = t112*t79;
+        const double t170 = t109*t81 + t115*t79;
+        const double t171 = t117*t79;
+        const double t172 = t120*t79;
+        const double t173 = t121*t79;
+        const double t174 = radius*rho;
+        const double t175 = area*t174;
+        const double t176 = t175*t2;
+        const double t177 = t0*t176;
+        const double t178 = t175*t35;
+        const double t179 = t178*t33;
+        const double t180 = t176*t33;
+        const double t181 = t180*t85;
+        const double t182 = t181*t83;
+        const double t183 = t0*t178;
+        const double t184 = t103*t183;
+        const double t185 = t101*t184;
+        const double t186 = lam1_i*t181;
+        const double t187 = lam1_j*t184;
+        const double t188 = t12 - t19;
+        const double t189 = t188*t2;
+        const double t190 = t37 - t61;
+        const double t191 = t190*t72;
+        const double t192 = t191*t35;
+        const double t193 = -lam1_j*t91 + 2*lam3_i*t54;
+        const double t194 = t103*t193;
+        const double t195 = t194*t35;
+        const double t196 = -lam1_i*t73 + 2*lam3_j*t45;
+        const double t197 = t196*t85;
+        const double t198 = t197*t2;
+        const double t199 = t0*t189 + t0*t195 + t146 + t192*t33 + t198*t33;
+        const double t200 = area*t199;
+        const double t201 = t180*t196;
+        const double t202 = t183*t193;
+        const double t203 = t179*t190;
+        const double t204 = (1.0/(radius*radius*radius));
+        const double t205 = E*inertia;
+        const double t206 = t204*t205;
+        const double t207 = t206*t82;
+        const double t208 = t206*t97;
+        const double t209 = t206*t79;
+        const double t210 = t206*(t82 + 1);
+        const double t211 = t97 - 1;
+        const double t212 = t206*t211;
+        const double t213 = t206*(1 - t79);
+        const double t214 = -t206*t211;
+        const double t215 = t163 - t168;
+        const double t216 = -t109*t97 - t122*t79 - t132*t97 + t142*t82 + t146 + t154*t82 + t154 - t158*t79 + t158 - t163*t97 + t168*t97 + t215;
+        const double t217 = t204*t216;
         /* M */
-        out[0] = radius*t73;
+        out[0] = area*radius*rho*(t0*t103*t35*(-lam1_j*t91 + 2*lam3_i*t54) + t0*t2*(t12 - t19) + t146 + t2*t33*t85*(-lam1_i*t73 + 2*lam3_j*t45) + t33*t35*t72*(t37 - t61));
         /* K */
-        out[1] = E*t84;
+        out[1] = E*inertia*(-t109*t97 - t122*t79 - t132*t97 + t142*t82 + t146 + t154*t82 + t154 - t158*t79 + t158 - t163*t97 + t163 + t168*t97 - t168)/(radius*radius*radius);
         /* A */
-        out[2] = -t70;
+        out[2] = -t146;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t111*(t102*(lam3_i*t100 - t100*t86 + t101*t46) + t109 + t16*(t89 - t91) + t96*(-t93 + t95) + t99*(lam3_j*t97 + t36*t98 - t88*t97));
+        out[4] = t110*t179 - t111*t179 + t147*t175 + t15*t177 - t177*t28 + t182*t47 + t185*t55 - t186*t76 - t187*t94;
         /* dM__radius */
-        out[5] = t73;
+        out[5] = rho*t200;
         /* dM__rho */
-        out[6] = radius*t72;
+        out[6] = radius*t200;
         /* dM__area */
-        out[7] = t110*t71;
+        out[7] = t174*t199;
         /* dM__E */
         out[8] = 0.0;
         /* dM__inertia */
         out[9] = 0.0;
         /* dM__lam1_i */
-        out[10] = t111*(-t112*t115 - t112*t121*t40 + t120*t96 - t121*t122*t33 + t130 + t99*(t23*t98 + t4*t41 - t42));
+        out[10] = t113*t179 - t114*t179 - t130*t180 + t148*t175 + t175*t34*(t192 + t198) + t182*t48 - t186*t77 + t201*t88;
         /* dM__lam3_i */
-        out[11] = t111*(c_j*t14*t33*t49*(-t106*t25 + 2*t27) - t13*t131*t15 - t131*t142*t50 + t14*t15*(t136 + t141) - t142*t145 - t151);
+        out[11] = t1*t175*(t189 + t195) + t106*t202 + t139*t183 + t149*t175 + t17*t177 - t177*t31 - t187*t95;
         /* dM__c_i */
-        out[12] = t111*(c_j*t35 + t152 + t39*t45);
+        out[12] = c_j*t203 + t150*t175 + t201*t89;
         /* dM__lam1_j */
-        out[13] = t111*(t102*(t101*t25 + t2*t51 - t52) - t122*t154*t32 - t128*t96 - t145*t153 - t153*t154*t50 + t161);
+        out[13] = t107*t202 + t118*t179 - t119*t179 - t136*t183 + t151*t175 + t175*t36*(t0*t194 + t191*t33) + t185*t56 - t187*t96;
         /* dM__lam3_j */
-        out[14] = t111*(c_i*t15*t32*t39*(-t104*t23 + 2*t24) - t115*t167 - t13*t14*t162 + t14*t15*(t164 + t166) - t162*t167*t40 - t172);
+        out[14] = t126*t180 + t152*t175 + t175*t3*(t0*t188 + t197*t33) + t177*t18 - t177*t32 - t186*t78 + t201*t90;
         /* dM__c_j */
-        out[15] = t111*(c_i*t35 + t174 + t49*t55);
+        out[15] = c_i*t203 + t108*t202 + t153*t175;
         /* dK__half_arc */
-        out[16] = t180*(-t103*t46 - t105*t36 - t107*t46 + t108*t37 + t109 + t175*t37 + t175 - t176*t36 + t176 - t177*t46 + t177 + t178*t46 - t178);
+        out[16] = -t112*t208 - t125*t209 - t135*t208 + t143*t207 + t147*t206 + t155*t210 + t159*t213 + t164*t214 + t169*t212;
         /* dK__radius */
-        out[17] = -3*t179*t82/(radius*radius*radius*radius);
+        out[17] = -3*t205*t216/(radius*radius*radius*radius);
         /* dK__rho */
         out[18] = 0.0;
         /* dK__area */
         out[19] = 0.0;
         /* dK__E */
-        out[20] = t84;
+        out[20] = inertia*t217;
         /* dK__inertia */
-        out[21] = E*t83;
+        out[21] = E*t217;
         /* dK__lam1_i */
-        out[22] = t180*(2*c_i*c_j*lam1_i*t46*t56 + c_i*c_j*t128*t36*t46 + 2*c_i*t113*t181*t37*t61 + 2*c_i*t113*t181*t61 + c_i*t126*t37*t39 - t123*t58 - t123*t63 - t123*t77 - t125*t37 - t125 - t127*t36*t37 - t127*t36 + t127 - t129*t36 - t129*t46 + t129);
+        out[22] = -t115*t208 - t128*t209 + t148*t206 + t160*t213 + t170*t212 + t206*t81*(-t122 - t158);
         /* dK__lam3_i */
-        out[23] = t180*(lam3_i*t184 + t132 - t135 + t141 - t146*t46 + t146 + t147*t68 + t147*t76 - t147*t81 + t149*t46 - t149 + t182*t37 + t183*t37 + t183 - t185*t46 + t185 + t186*t46 - t186);
+        out[23] = -t138*t208 + t144*t207 + t149*t206 + t156*t210 + t165*t214;
         /* dK__c_i */
-        out[24] = t180*(t152 - t187*t36 + t187 + t188*t46 - t188 - t36*t62 - t46*t57);
+        out[24] = -t117*t208 - t129*t209 + t150*t206 + t161*t213 + t171*t212;
         /* dK__lam1_j */
-        out[25] = t180*(2*c_i*c_j*lam1_j*t36*t56 + c_i*c_j*t159*t36*t46 + 2*c_j*t143*t190*t47*t66 + 2*c_j*t143*t190*t66 + c_j*t157*t47*t49 - t156*t47 - t156 - t158*t46*t47 - t158*t46 + t158 - t160*t36 - t160*t46 + t160 - t189*t58 - t189*t68 - t189*t78);
+        out[25] = -t120*t208 - t140*t208 + t151*t206 + t166*t214 + t172*t212 + t206*t99*(-t109 - t132 - t215);
         /* dK__lam3_j */
-        out[26] = t180*(lam3_j*t184 + t133 - t163 + t166 - t168*t36 + t168 + t169*t63 + t169*t75 - t169*t80 + t170*t36 - t170 + t191*t37 + t192*t37 + t192 - t193*t36 + t193 + t194*t36 - t194);
+        out[26] = -t131*t209 + t145*t207 + t152*t206 + t157*t210 + t162*t213 + t206*t84*(t142 + t154);
         /* dK__c_j */
-        out[27] = t180*(-t173*t46 + t174 - t195*t46 + t195 + t196*t46 - t196 - t46*t67);
+        out[27] = -t121*t208 - t141*t208 + t153*t206 + t167*t214 + t173*t212;
         /* dA__half_arc */
-        out[28] = -t109;
+        out[28] = -t147;
         /* dA__radius */
         out[29] = 0.0;
         /* dA__rho */
@@ -504,17 +532,17 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__radial(size_
         /* dA__inertia */
         out[33] = 0.0;
         /* dA__lam1_i */
-        out[34] = -t130;
+        out[34] = -t148;
         /* dA__lam3_i */
-        out[35] = t151;
+        out[35] = -t149;
         /* dA__c_i */
-        out[36] = -t152;
+        out[36] = -t150;
         /* dA__lam1_j */
-        out[37] = -t161;
+        out[37] = -t151;
         /* dA__lam3_j */
-        out[38] = t172;
+        out[38] = -t152;
         /* dA__c_j */
-        out[39] = -t174;
+        out[39] = -t153;
         /* dB__half_arc */
         out[40] = 0.0;
         /* dB__radius */
@@ -557,7 +585,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_symmetric__radial_bat
 }
 
 /*
- * derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial: 429 operations after CSE (3065 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial: 400 operations after CSE (834 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -567,11 +595,14 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(s
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
@@ -579,28 +610,32 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(s
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
-        const double t0 = half_arc*lam1_j;
-        const double t2 = half_arc*lam3_i;
-        const double t16 = half_arc*lam1_i;
-        const double t21 = half_arc*lam3_j;
-        const double t41 = half_arc*(lam1_i - lam1_j);
-        const double t58 = half_arc*(lam3_i - lam3_j);
-        trig_x0[p] = t0;
-        trig_x1[p] = t16;
-        trig_x2[p] = t41;
-        tanh_x0[p] = t2;
-        tanh_x1[p] = t21;
-        call_v0[p] = brakegen_tanhc(t58);
-        call_v1[p] = brakegen_dsinc(t41);
-        call_v2[p] = brakegen_dtanhc(t58);
+        const double t3 = half_arc*lam1_j;
+        const double t39 = half_arc*lam1_i;
+        const double t93 = half_arc*(lam1_i - lam1_j);
+        const double t111 = half_arc*(lam3_i - lam3_j);
+        trig_x0[p] = t3;
+        trig_x1[p] = t39;
+        trig_x2[p] = half_arc*(lam1_i - lam1_j);
+        trig_x3[p] = t93;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_dsinc(t93);
+        call_v1[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v2[p] = brakegen_tanhc(t111);
+        call_v3[p] = brakegen_dtanhc(t111);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -618,151 +653,147 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(s
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
-        const double t0 = half_arc*lam1_j;
-        const double t1 = sin_0;
-        const double t2 = half_arc*lam3_i;
-        const double t3 = tanh_0;
-        const double t4 = cos_0;
-        const double t5 = 2*t4;
-        const double t6 = t3*t5;
-        const double t7 = -lam1_j*t6 + 2*lam3_i*t1;
-        const double t8 = (1.0/lam3_i);
-        const double t9 = (lam1_j*lam1_j);
-        const double t10 = (lam3_i*lam3_i);
-        const double t11 = t10 + t9;
-        const double t12 = (1.0/t11);
-        const double t13 = t12*t8;
-        const double t14 = t13*t7;
-        const double t15 = c_j*t14;
-        const double t16 = half_arc*lam1_i;
-        const double t17 = cos_1;
-        const double t18 = 2*t17;
-        const double t19 = lam1_i*t18;
-        const double t20 = sin_1;
-        const double t21 = half_arc*lam3_j;
-        const double t22 = tanh_1;
-        const double t23 = (1.0/t22);
-        const double t24 = 2*lam3_j*t20*t23 - t19;
-        const double t25 = (1.0/lam1_i);
-        const double t26 = (lam1_i*lam1_i);
-        const double t27 = (lam3_j*lam3_j);
-        const double t28 = t26 + t27;
-        const double t29 = (1.0/t28);
-        const double t30 = t25*t29;
-        const double t31 = t24*t30;
-        const double t32 = c_i*t31;
-        const double t33 = (1.0/radius);
-        const double t34 = offset*t33;
-        const double t35 = lam3_i*t34;
-        const double t36 = c_j*t7;
-        const double t37 = t12*t36;
-        const double t38 = c_i*t24;
-        const double t39 = t29*t38;
-        const double t40 = t34*t39;
-        const double t41 = half_arc*(lam1_i - lam1_j);
-        const double t42 = sinc_2;
-        const double t43 = lam1_i + lam1_j;
-        const double t44 = (1.0/t43);
-        const double t45 = t1*t17 + t20*t4;
-        const double t46 = half_arc*t42 - t44*t45;
-        const double t47 = t25*t46;
-        const double t48 = c_j*t47;
-        const double t49 = c_i*t48;
-        const double t50 = c_i*c_j;
-        const double t51 = t46*t50;
-        const double t52 = t34*t51;
-        const double t53 = lam3_i + lam3_j;
-        const double t54 = (1.0/t53);
-        const double t55 = t23*t3;
-        const double t56 = t55 + 1;
-        const double t57 = -t22*t3 + 1;
-        const double t58 = half_arc*(lam3_i - lam3_j);
-        const double t59 = call_0;
-        const double t60 = t23*t59;
-        const double t61 = t57*t60;
-        const double t62 = -half_arc*t61 + t54*t56;
-        const double t63 = t62*t8;
-        const double t64 = t33*t62;
-        const double t65 = lam3_i*t64;
-        const double t66 = t33*t63;
-        const double t67 = lam1_j*t5;
-        const double t68 = 2*t1*t3;
-        const double t69 = 1 - (t3*t3);
-        const double t70 = lam3_i*t69;
-        const double t71 = lam3_i*t67 - t67*t70 + t68*t9;
-        const double t72 = c_j*t13;
-        const double t73 = t71*t72;
-        const double t74 = t12*t35;
-        const double t75 = c_j*t74;
-        const double t76 = 2*t20;
-        const double t77 = (t22*t22);
-        const double t78 = 1 - t77;
-        const double t79 = (1.0/t77);
-        const double t80 = t78*t79;
-        const double t81 = t76*t80;
-        const double t82 = lam3_j*t19*t23 + t26*t76 - t27*t81;
-        const double t83 = c_i*t30;
-        const double t84 = t82*t83;
-        const double t85 = lam1_i*t34;
-        const double t86 = t29*t85;
-        const double t87 = c_i*t86;
-        const double t88 = call_1;
-        const double t89 = t1*t20;
-        const double t90 = t41*t88 + t42 - t44*(lam1_i*t17*t4 - lam1_i*t89 + lam1_j*t17*t4 - lam1_j*t89);
-        const double t91 = t25*t50;
-        const double t92 = t90*t91;
-        const double t93 = t50*t85;
-        const double t94 = call_2*t23*t57;
-        const double t95 = t3*t78;
-        const double t96 = lam3_j*t95;
-        const double t97 = half_arc*lam3_j*t57*t59*t78*t79 - half_arc*t60*(-t22*t70 - t96) + t54*(t23*t70 - t79*t96) - t58*t94 - t61;
-        const double t98 = t8*t97;
-        const double t99 = (1.0/(radius*radius));
-        const double t100 = offset*t99;
-        const double t101 = lam3_i*t100;
-        const double t102 = lam1_i*t33;
-        const double t103 = (1.0/(t28*t28));
-        const double t104 = 2*t103*t38;
-        const double t105 = (1.0/t26);
-        const double t106 = t105*t39;
-        const double t107 = t104*t34;
-        const double t108 = t105*t51;
-        const double t109 = t16*t76 + t18*t21*t23 - t18;
-        const double t110 = (half_arc*half_arc);
-        const double t111 = t110*t88;
-        const double t112 = (1.0/(t43*t43));
-        const double t113 = t44*(half_arc*t17*t4 - half_arc*t89);
-        const double t114 = t111 + t112*t45 - t113;
-        const double t115 = 2*t36/(t11*t11);
-        const double t116 = (1.0/t10);
-        const double t117 = t116*t37;
-        const double t118 = t115*t34;
-        const double t119 = -t0*t5*t69 + 2*t1;
-        const double t120 = t119*t72;
-        const double t121 = t116*t62;
-        const double t122 = -t56/(t53*t53);
-        const double t123 = t110*t59;
-        const double t124 = half_arc*t54;
-        const double t125 = t110*t94;
-        const double t126 = t122 + t123*t69 + t124*t23*t69 - t125;
-        const double t127 = t126*t8;
-        const double t128 = t46*t85;
-        const double t129 = lam1_j*t115;
-        const double t130 = t0*t68 + t2*t5 - t6;
-        const double t131 = t130*t72;
-        const double t132 = -t111 + t112*t45 - t113;
-        const double t133 = t132*t91;
-        const double t134 = lam3_j*t25;
-        const double t135 = 2*t20*t23 - t21*t81;
-        const double t136 = t135*t83;
-        const double t137 = t122 + t123*t55*t78 + t123*t57*t80 - t124*t79*t95 + t125;
-        const double t138 = t137*t8;
-        const double t139 = c_i*t47;
+        const double call_3 = call_v3[p];
+        const double t0 = (1.0/lam3_i);
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = -1/t1;
+        const double t4 = sin_0;
+        const double t5 = cos_0;
+        const double t6 = lam1_j*t5;
+        const double t7 = half_arc*t5;
+        const double t8 = cos_0;
+        const double t9 = -lam1_j*t4;
+        const double t10 = -half_arc*t4;
+        const double t11 = tanh_0;
+        const double t12 = 1 - (t11*t11);
+        const double t13 = lam3_i*t12;
+        const double t14 = half_arc*t12;
+        const double t15 = c_j*(-2*lam1_j*t11*t8 + 2*lam3_i*t4)/((lam1_j*lam1_j) + (lam3_i*lam3_i));
+        const double t16 = (lam1_j*lam1_j) + t1;
+        const double t17 = (1.0/t16);
+        const double t18 = c_j*t17;
+        const double t19 = 2*lam1_j;
+        const double t20 = t18*t19;
+        const double t21 = t11*t20;
+        const double t22 = t20*t8;
+        const double t23 = 2*c_j*lam3_i*t17*t6 - t13*t22 - t21*t9;
+        const double t24 = t11*t8;
+        const double t25 = 2*lam3_i*t4 - t19*t24;
+        const double t26 = c_j*t25/(t16*t16);
+        const double t27 = 2*c_j*t17*t4 - 2*lam3_i*t26 - t14*t22;
+        const double t28 = 2*c_j*lam3_i*t17*t7 - t10*t21 - 2*t18*t24 - t19*t26;
+        const double t29 = t17*t25;
+        const double t30 = t0*t15;
+        const double t31 = t0*t23;
+        const double t32 = t0*t27 + t15*t2;
+        const double t33 = t0*t28;
+        const double t34 = t0*t29;
+        const double t35 = c_i/lam1_i;
+        const double t36 = (lam1_i*lam1_i);
+        const double t37 = -c_i/t36;
+        const double t38 = (1.0/lam1_i);
+        const double t40 = cos_1;
+        const double t41 = sin_1;
+        const double t42 = -lam1_i*t41;
+        const double t43 = -half_arc*t41;
+        const double t44 = sin_1;
+        const double t45 = lam1_i*t40;
+        const double t46 = t45;
+        const double t47 = half_arc*t40;
+        const double t48 = tanh_1;
+        const double t49 = (t48*t48);
+        const double t50 = 1 - t49;
+        const double t51 = lam3_j*t50;
+        const double t52 = half_arc*t50;
+        const double t53 = (1.0/t48);
+        const double t54 = (1.0/t49);
+        const double t55 = -t51*t54;
+        const double t56 = -t52*t54;
+        const double t57 = (-2*lam1_i*t40 + 2*lam3_j*t44*t53)/((lam1_i*lam1_i) + (lam3_j*lam3_j));
+        const double t58 = (lam3_j*lam3_j) + t36;
+        const double t59 = (1.0/t58);
+        const double t60 = 2*t59;
+        const double t61 = lam1_i*t60;
+        const double t62 = lam3_j*t60;
+        const double t63 = t44*t62;
+        const double t64 = -t42*t61 + t46*t53*t62 + t55*t63;
+        const double t65 = (2*lam3_j*t44*t53 - 2*t45)/(t58*t58);
+        const double t66 = -2*lam1_i*t65 + 2*lam3_j*t47*t53*t59 - t40*t60 - t43*t61;
+        const double t67 = -2*lam3_j*t65 + t44*t53*t60 + t56*t63;
+        const double t68 = t35*t57;
+        const double t69 = t35*t64;
+        const double t70 = t35*t66 + t37*t57;
+        const double t71 = t38*t57;
+        const double t72 = t35*t67;
+        const double t73 = offset/radius;
+        const double t74 = -offset/(radius*radius);
+        const double t75 = (1.0/radius);
+        const double t76 = lam3_i*t73;
+        const double t77 = lam3_i*t74;
+        const double t78 = lam3_i*t75;
+        const double t79 = c_i*lam1_i*t73;
+        const double t80 = c_i*lam1_i;
+        const double t81 = t74*t80;
+        const double t82 = t75*t80;
+        const double t83 = c_i*t73;
+        const double t84 = lam1_i*t73;
+        const double t85 = c_j*(half_arc*sinc_2 - (t4*t40 + t44*t8)/(lam1_i + lam1_j));
+        const double t86 = lam1_i + lam1_j;
+        const double t87 = (1.0/t86);
+        const double t88 = c_j*t87;
+        const double t89 = t40*t88;
+        const double t90 = t4*t88;
+        const double t91 = t8*t88;
+        const double t92 = t44*t88;
+        const double t93 = half_arc*(lam1_i - lam1_j);
+        const double t94 = sinc_3;
+        const double t95 = call_0;
+        const double t96 = c_j*(t93*t95 + t94) - t42*t90 - t46*t91 - t6*t89 - t9*t92;
+        const double t97 = (half_arc*half_arc);
+        const double t98 = t95*t97;
+        const double t99 = (1.0/(t86*t86));
+        const double t100 = t4*t40 + t44*t8;
+        const double t101 = c_j*(t100*t99 + t98) - t43*t90 - t47*t91;
+        const double t102 = c_j*(t100*t99 - t98) - t10*t92 - t7*t89;
+        const double t103 = half_arc*t94 - t100*t87;
+        const double t104 = t35*t85;
+        const double t105 = t35*t96;
+        const double t106 = t101*t35 + t37*t85;
+        const double t107 = t38*t85;
+        const double t108 = t102*t35;
+        const double t109 = t103*t35;
+        const double t110 = -call_1*half_arc*t53*(-t11*t48 + 1) + (t11*t53 + 1)/(lam3_i + lam3_j);
+        const double t111 = half_arc*(lam3_i - lam3_j);
+        const double t112 = t11*t53;
+        const double t113 = call_2;
+        const double t114 = half_arc*t113;
+        const double t115 = t112*t114;
+        const double t116 = -t11*t48 + 1;
+        const double t117 = t113*t116;
+        const double t118 = lam3_i + lam3_j;
+        const double t119 = (1.0/t118);
+        const double t120 = t114*t48*t53 + t119*t53;
+        const double t121 = call_3*t116*t53;
+        const double t122 = -half_arc*t117 + t11*t119;
+        const double t123 = -t111*t121 + t115*t51 - t117*t53 + t120*t13 + t122*t55;
+        const double t124 = (t112 + 1)/(t118*t118);
+        const double t125 = t121*t97;
+        const double t126 = t120*t14 - t124 - t125;
+        const double t127 = t115*t52 + t122*t56 - t124 + t125;
+        const double t128 = t0*t110;
+        const double t129 = t0*t123;
+        const double t130 = t0*t126 + t110*t2;
+        const double t131 = t0*t127;
+        const double t132 = t73 + 1;
+        const double t133 = t110 + t15;
+        const double t134 = t104 + t128 + t30 + t68;
+        const double t135 = -t57 - t85;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -770,7 +801,7 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(s
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = -lam1_i*t40 - lam1_i*t52 + offset*t65 + offset*t66 + t15*t34 + t15 + t32*t34 + t32 + t34*t49 + t35*t37 + t49 + t63;
+        out[3] = t104*t73 + t104 + t110*t76 + t128*t73 + t128 + t15*t76 + t30*t73 + t30 - t57*t79 + t68*t73 + t68 - t79*t85;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -826,23 +857,23 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial(s
         /* dA__c_j */
         out[30] = 0.0;
         /* dB__half_arc */
-        out[31] = t34*t73 + t34*t84 + t34*t92 + t34*t98 + t35*t97 + t71*t75 + t73 - t82*t87 + t84 - t90*t93 + t92 + t98;
+        out[31] = t105*t132 + t123*t76 + t129*t132 + t132*t31 + t132*t69 + t23*t76 - t64*t79 - t79*t96;
         /* dB__radius */
-        out[32] = c_i*c_j*lam1_i*offset*t46*t99 + c_i*lam1_i*offset*t24*t29*t99 - t100*t15 - t100*t32 - t100*t49 - t100*t63 - t101*t37 - t101*t62;
+        out[32] = t133*t77 + t134*t74 + t135*t81;
         /* dB__offset */
-        out[33] = lam3_i*t33*t37 - t102*t39 - t102*t51 + t15*t33 + t32*t33 + t33*t49 + t65 + t66;
+        out[33] = t133*t78 + t134*t75 + t135*t82;
         /* dB__lam1_i */
-        out[34] = c_i*c_j*offset*t114*t25*t33 + c_i*c_j*t114*t25 + 2*c_i*offset*t103*t24*t26*t33 + c_i*offset*t109*t25*t29*t33 + c_i*t109*t25*t29 - t104 - t106*t34 - t106 - t107 - t108*t34 - t108 - t109*t87 - t114*t93 - t40 - t52;
+        out[34] = -t101*t79 + t106*t132 + t132*t70 + t135*t83 - t66*t79;
         /* dB__lam3_i */
-        out[35] = offset*t64 - t10*t118 - t115 - t117*t34 - t117 - t118 + t119*t75 + t120*t34 + t120 - t121*t34 - t121 + t126*t35 + t127*t34 + t127 + t34*t37;
+        out[35] = t126*t76 + t130*t132 + t132*t32 + t133*t73 + t27*t76;
         /* dB__c_i */
-        out[36] = -c_j*t128 - t24*t86 + t31*t34 + t31 + t34*t48 + t48;
+        out[36] = t107*t132 + t132*t71 + t135*t84;
         /* dB__lam1_j */
-        out[37] = -lam1_j*t118*t8 - t129*t35 - t129*t8 + t130*t75 + t131*t34 + t131 - t132*t93 + t133*t34 + t133;
+        out[37] = -t102*t79 + t108*t132 + t132*t33 + t28*t76;
         /* dB__lam3_j */
-        out[38] = lam3_j*t104*t85 - t104*t134 - t107*t134 - t135*t87 + t136*t34 + t136 + t137*t35 + t138*t34 + t138;
+        out[38] = t127*t76 + t131*t132 + t132*t72 - t67*t79;
         /* dB__c_j */
-        out[39] = -c_i*t128 + t139*t34 + t139 + t14*t34 + t14 + t7*t74;
+        out[39] = -t103*t79 + t109*t132 + t132*t34 + t29*t76;
     }
 }
 
@@ -861,7 +892,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial
 }
 
 /*
- * derivatives_arc_flexural_symmetric__rigid_x__radial: 129 operations after CSE (767 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__rigid_x__radial: 168 operations after CSE (319 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -870,7 +901,9 @@ static void derivatives_arc_flexural_symmetric__rigid_x__radial(size_t n, const 
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -880,19 +913,23 @@ static void derivatives_arc_flexural_symmetric__rigid_x__radial(size_t n, const 
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_N_INPUTS * p + 5];
         const double t1 = half_arc*(lam1_i - 1);
         const double t7 = half_arc*lam1_i;
-        const double t17 = half_arc*lam3_i;
-        trig_x0[p] = t1;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t7;
-        tanh_x0[p] = t17;
+        trig_x0[p] = half_arc*(lam1_i - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t7;
+        tanh_x0[p] = half_arc*lam3_i;
         call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_N_OUTPUTS * p;
@@ -904,83 +941,87 @@ static void derivatives_arc_flexural_symmetric__rigid_x__radial(size_t n, const 
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_N_INPUTS * p + 5];
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = (1.0/lam1_i);
+        const double t0 = half_arc*sinc_0;
         const double t1 = half_arc*(lam1_i - 1);
-        const double t2 = sinc_0;
-        const double t3 = half_arc*t2;
-        const double t4 = lam1_i + 1;
-        const double t5 = (1.0/t4);
-        const double t6 = sin_1;
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc)*t2;
+        const double t5 = sin_2;
+        const double t6 = cos_2;
         const double t8 = cos_2;
-        const double t9 = cos_1;
-        const double t10 = sin_2;
-        const double t11 = t10*t9 + t6*t8;
-        const double t12 = t11*t5;
-        const double t13 = -t12 + t3;
-        const double t14 = t0*t13;
-        const double t15 = 2*t6;
-        const double t16 = lam3_i*t15;
-        const double t17 = half_arc*lam3_i;
-        const double t18 = tanh_0;
-        const double t19 = 2*t9;
-        const double t20 = t18*t19;
-        const double t21 = t16 - t20;
-        const double t22 = (lam3_i*lam3_i);
-        const double t23 = t22 + 1;
-        const double t24 = (1.0/t23);
-        const double t25 = (1.0/lam3_i);
-        const double t26 = t24*t25;
-        const double t27 = lam3_i*t20 + t15;
-        const double t28 = t12 + t3;
-        const double t29 = c_i*t28 + t24*t27;
-        const double t30 = c_i*t14 + t21*t26 + t29;
-        const double t31 = area*t30;
-        const double t32 = rho*t31;
-        const double t33 = t10*t6;
-        const double t34 = t5*(-lam1_i*t33 + lam1_i*t8*t9 - t33 + t8*t9);
-        const double t35 = call_0;
-        const double t36 = t1*t35 + t2;
-        const double t37 = c_i*t0;
-        const double t38 = lam3_i*t19;
-        const double t39 = 1 - (t18*t18);
-        const double t40 = t19*t39;
-        const double t41 = c_i*(t34 + t36) + t24*(-t16*t18 + t19 + t22*t40);
-        const double t42 = radius*rho;
-        const double t43 = area*t42;
-        const double t44 = (half_arc*half_arc)*t35;
-        const double t45 = t11/(t4*t4);
-        const double t46 = t5*(-half_arc*t33 + half_arc*t8*t9);
-        const double t47 = c_i*(t44 - t45 + t46);
-        const double t48 = 2/(t23*t23);
-        const double t49 = lam3_i*t27*t48 - t24*(t17*t40 + t20);
+        const double t9 = -t5;
+        const double t10 = (cos_3*t5 + sin_3*t8)/(lam1_i + 1);
+        const double t11 = cos_3;
+        const double t12 = lam1_i + 1;
+        const double t13 = (1.0/t12);
+        const double t14 = sin_3;
+        const double t15 = t13*(t11*t8 - t14*t5);
+        const double t16 = lam1_i*t15 + t11*t13*t6 + t13*t14*t9;
+        const double t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12);
+        const double t18 = (1.0/((lam3_i*lam3_i) + 1));
+        const double t19 = (lam3_i*lam3_i);
+        const double t20 = 2*lam3_i;
+        const double t21 = t19 + 1;
+        const double t22 = -t20/(t21*t21);
+        const double t23 = 2*t5;
+        const double t24 = 2*t6;
+        const double t25 = 2*t8*tanh_0;
+        const double t26 = tanh_0;
+        const double t27 = t8*(1 - (t26*t26));
+        const double t28 = t20*t27 + 2*t26*t9;
+        const double t29 = 2*half_arc*t27;
+        const double t30 = c_i*(t0 + t10) + t18*(lam3_i*t25 + t23);
+        const double t31 = c_i*t3;
+        const double t32 = c_i*t16;
+        const double t33 = t18*t24;
+        const double t34 = lam3_i*t18;
+        const double t35 = t28*t34 + t31 + t32 + t33;
+        const double t36 = c_i*t4;
+        const double t37 = c_i*t17;
+        const double t38 = t36 + t37;
+        const double t39 = t18*t25 + t22*(lam3_i*t25 + t23) + t29*t34;
+        const double t40 = t0 + t10;
+        const double t41 = radius*rho;
+        const double t42 = area*t41;
+        const double t43 = (1.0/lam1_i);
+        const double t44 = t42*t43;
+        const double t45 = (1.0/lam3_i);
+        const double t46 = t18*t45;
+        const double t47 = t42*t46;
+        const double t48 = t0 - t10;
+        const double t49 = t43*t48;
+        const double t50 = lam3_i*t23 - t25;
+        const double t51 = c_i*t49 + t30 + t46*t50;
+        const double t52 = area*t51;
         /* M */
-        out[0] = radius*t32;
+        out[0] = area*radius*rho*(c_i*(t0 - t10)/lam1_i + t30 + t18*(lam3_i*t23 - t25)/lam3_i);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -t29;
+        out[2] = -t30;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t43*(t26*(t15*t18 - t38*t39 + t38) + t37*(-t34 + t36) + t41);
+        out[4] = -t28*t47 + t31*t44 - t32*t44 + t33*t42 + t35*t42;
         /* dM__radius */
-        out[5] = t32;
+        out[5] = rho*t52;
         /* dM__rho */
-        out[6] = radius*t31;
+        out[6] = radius*t52;
         /* dM__area */
-        out[7] = t30*t42;
+        out[7] = t41*t51;
         /* dM__lam1_i */
-        out[8] = t43*(-c_i*t13/(lam1_i*lam1_i) + t37*(t44 + t45 - t46) + t47);
+        out[8] = -c_i*t42*t48/(lam1_i*lam1_i) + t36*t44 - t37*t44 + t38*t42;
         /* dM__lam3_i */
-        out[9] = t43*(-t21*t48 - t21*t24/t22 + t24*t25*(-half_arc*t40 + 2*t6) - t49);
+        out[9] = t22*t42*t45*t50 - t29*t47 + t39*t42 + t42*(-t18*t50/t19 + t23*t46);
         /* dM__c_i */
-        out[10] = t43*(t14 + t28);
+        out[10] = t40*t42 + t42*t49;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -996,7 +1037,7 @@ static void derivatives_arc_flexural_symmetric__rigid_x__radial(size_t n, const 
         /* dK__c_i */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = -t41;
+        out[18] = -t35;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -1004,11 +1045,11 @@ static void derivatives_arc_flexural_symmetric__rigid_x__radial(size_t n, const 
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_i */
-        out[22] = -t47;
+        out[22] = -t38;
         /* dA__lam3_i */
-        out[23] = t49;
+        out[23] = -t39;
         /* dA__c_i */
-        out[24] = -t28;
+        out[24] = -t40;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -1041,7 +1082,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_x__radial_batch(size_t n
 }
 
 /*
- * derivatives_arc_flexural_symmetric__rigid_y__radial: 167 operations after CSE (814 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__rigid_y__radial: 158 operations after CSE (285 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -1051,6 +1092,8 @@ static void derivatives_arc_flexural_symmetric__rigid_y__radial(size_t n, const 
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -1058,20 +1101,25 @@ static void derivatives_arc_flexural_symmetric__rigid_y__radial(size_t n, const 
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 3];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 4];
-        const double t17 = half_arc*(lam1_i - 1);
         const double t21 = half_arc*lam1_i;
+        const double t29 = half_arc*(lam1_i - 1);
         trig_x0[p] = half_arc;
-        trig_x1[p] = t17;
+        trig_x1[p] = half_arc*(lam1_i - 1);
         trig_x2[p] = t21;
+        trig_x3[p] = t29;
         tanh_x0[p] = half_arc*lam3_i;
-        call_v0[p] = brakegen_dsinc(t17);
+        call_v0[p] = brakegen_dsinc(t29);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_N_OUTPUTS * p;
@@ -1086,58 +1134,53 @@ static void derivatives_arc_flexural_symmetric__rigid_y__radial(size_t n, const 
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
         const double t0 = sin_0;
-        const double t1 = 2*t0;
-        const double t2 = tanh_0;
-        const double t3 = cos_0;
-        const double t4 = 2*t3;
-        const double t5 = lam3_i*t1 - t2*t4;
-        const double t6 = (1.0/lam3_i);
-        const double t7 = (lam3_i*lam3_i);
-        const double t8 = t7 + 1;
-        const double t9 = (1.0/t8);
-        const double t10 = t6*t9;
-        const double t11 = t10*t5;
-        const double t12 = (1.0/radius);
-        const double t13 = t5*t9;
-        const double t14 = lam3_i*t12*t13;
-        const double t15 = t11*t12;
-        const double t16 = (1.0/lam1_i);
-        const double t17 = half_arc*(lam1_i - 1);
-        const double t18 = sinc_1;
-        const double t19 = lam1_i + 1;
-        const double t20 = (1.0/t19);
-        const double t22 = cos_2;
-        const double t23 = sin_2;
-        const double t24 = t0*t22 + t23*t3;
-        const double t25 = half_arc*t18 - t20*t24;
-        const double t26 = t16*t25;
-        const double t27 = c_i*t26;
-        const double t28 = c_i*t25;
-        const double t29 = t12*t28;
-        const double t30 = lam1_i*t29;
-        const double t31 = t12*t27;
-        const double t32 = lam3_i*t4;
-        const double t33 = 1 - (t2*t2);
-        const double t34 = t1*t2 - t32*t33 + t32;
-        const double t35 = t10*t34;
-        const double t36 = offset*t12;
-        const double t37 = call_0;
-        const double t38 = t0*t23;
-        const double t39 = t17*t37 + t18 - t20*(lam1_i*t22*t3 - lam1_i*t38 + t22*t3 - t38);
-        const double t40 = c_i*t16*t39;
-        const double t41 = lam1_i*t36;
-        const double t42 = c_i*t41;
-        const double t43 = (1.0/(radius*radius));
-        const double t44 = offset*t43;
-        const double t45 = t28/(lam1_i*lam1_i);
-        const double t46 = (half_arc*half_arc)*t37 - t20*(half_arc*t22*t3 - half_arc*t38) + t24/(t19*t19);
-        const double t47 = 2*t5/(t8*t8);
-        const double t48 = t13/t7;
-        const double t49 = t36*t47;
-        const double t50 = -half_arc*t33*t4 + 2*t0;
+        const double t1 = cos_0;
+        const double t2 = cos_0;
+        const double t3 = -t0;
+        const double t4 = (2*lam3_i*t0 - 2*t2*tanh_0)/((lam3_i*lam3_i) + 1);
+        const double t5 = (lam3_i*lam3_i);
+        const double t6 = t5 + 1;
+        const double t7 = (1.0/t6);
+        const double t8 = tanh_0;
+        const double t9 = 2*t8;
+        const double t10 = 2*lam3_i;
+        const double t11 = t2*(1 - (t8*t8));
+        const double t12 = 2*lam3_i*t1*t7 - t10*t11*t7 - t3*t7*t9;
+        const double t13 = -t10*(2*lam3_i*t0 - t2*t9)/(t6*t6) + t7*(-2*half_arc*t11 + 2*t0);
+        const double t14 = t4/lam3_i;
+        const double t15 = (1.0/lam3_i);
+        const double t16 = t12*t15;
+        const double t17 = t13*t15 - t4/t5;
+        const double t18 = offset/radius;
+        const double t19 = -offset/(radius*radius);
+        const double t20 = (1.0/radius);
+        const double t22 = c_i*(half_arc*sinc_1 - (cos_2*t0 + sin_2*t2)/(lam1_i + 1));
+        const double t23 = cos_2;
+        const double t24 = lam1_i + 1;
+        const double t25 = (1.0/t24);
+        const double t26 = c_i*t25;
+        const double t27 = sin_2;
+        const double t28 = t26*(-t0*t27 + t2*t23);
+        const double t29 = half_arc*(lam1_i - 1);
+        const double t30 = sinc_3;
+        const double t31 = call_0;
+        const double t32 = c_i*(t29*t31 + t30) - lam1_i*t28 - t1*t23*t26 - t26*t27*t3;
+        const double t33 = t0*t23 + t2*t27;
+        const double t34 = c_i*((half_arc*half_arc)*t31 + t33/(t24*t24)) - half_arc*t28;
+        const double t35 = half_arc*t30 - t25*t33;
+        const double t36 = t22/lam1_i;
+        const double t37 = (1.0/lam1_i);
+        const double t38 = t32*t37;
+        const double t39 = t34*t37 - t22/(lam1_i*lam1_i);
+        const double t40 = t35*t37;
+        const double t41 = lam3_i*t18;
+        const double t42 = t18 + 1;
+        const double t43 = lam1_i*t18;
+        const double t44 = -lam1_i*t22 + lam3_i*t4 + t14 + t36;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -1145,7 +1188,7 @@ static void derivatives_arc_flexural_symmetric__rigid_y__radial(size_t n, const 
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = offset*t14 + offset*t15 - offset*t30 + offset*t31 + t11 + t27;
+        out[3] = -lam1_i*t18*t22 + lam3_i*t18*t4 + t14*t18 + t14 + t18*t36 + t36;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -1183,17 +1226,17 @@ static void derivatives_arc_flexural_symmetric__rigid_y__radial(size_t n, const 
         /* dA__c_i */
         out[21] = 0.0;
         /* dB__half_arc */
-        out[22] = lam3_i*t34*t36*t9 + t35*t36 + t35 + t36*t40 - t39*t42 + t40;
+        out[22] = t12*t41 + t16*t42 - t32*t43 + t38*t42;
         /* dB__radius */
-        out[23] = c_i*lam1_i*offset*t25*t43 - lam3_i*t13*t44 - t11*t44 - t27*t44;
+        out[23] = t19*t44;
         /* dB__offset */
-        out[24] = t14 + t15 - t30 + t31;
+        out[24] = t20*t44;
         /* dB__lam1_i */
-        out[25] = c_i*offset*t12*t16*t46 + c_i*t16*t46 - offset*t29 - t36*t45 - t42*t46 - t45;
+        out[25] = -t18*t22 - t34*t43 + t39*t42;
         /* dB__lam3_i */
-        out[26] = lam3_i*offset*t12*t50*t9 + offset*t12*t5*t9 + offset*t12*t50*t6*t9 - t36*t48 - t47 - t48 - t49*t7 - t49 + t50*t6*t9;
+        out[26] = t13*t41 + t17*t42 + t18*t4;
         /* dB__c_i */
-        out[27] = -t25*t41 + t26*t36 + t26;
+        out[27] = -t35*t43 + t40*t42;
     }
 }
 
@@ -1258,7 +1301,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_rotation__radial_batch(s
 }
 
 /*
- * derivatives_arc_flexural_symmetric__ring_sin__radial: 265 operations after CSE (1730 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__ring_sin__radial: 263 operations after CSE (505 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -1269,6 +1312,8 @@ static void derivatives_arc_flexural_symmetric__ring_sin__radial(size_t n, const
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -1278,25 +1323,29 @@ static void derivatives_arc_flexural_symmetric__ring_sin__radial(size_t n, const
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_N_INPUTS * p + 7];
-        const double t0 = S_j*half_arc;
-        const double t4 = half_arc*lam3_i;
-        const double t10 = S_j*mid;
-        const double t18 = half_arc*(S_j - lam1_i);
-        const double t23 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t10;
-        trig_x2[p] = t18;
-        trig_x3[p] = t23;
-        tanh_x0[p] = t4;
-        call_v0[p] = brakegen_dsinc(t18);
+        const double t5 = S_j*half_arc;
+        const double t16 = S_j*mid;
+        const double t22 = half_arc*(S_j - lam1_i);
+        const double t26 = half_arc*lam1_i;
+        trig_x0[p] = t5;
+        trig_x1[p] = t16;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t22;
+        trig_x4[p] = t26;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t22);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_N_OUTPUTS * p;
@@ -1313,135 +1362,134 @@ static void derivatives_arc_flexural_symmetric__ring_sin__radial(size_t n, const
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = S_j*half_arc;
-        const double t1 = sin_0;
-        const double t2 = 2*t1;
-        const double t3 = S_j*t2;
-        const double t4 = half_arc*lam3_i;
-        const double t5 = tanh_0;
-        const double t6 = cos_0;
-        const double t7 = 2*t6;
-        const double t8 = t5*t7;
-        const double t9 = lam3_i*t8 + t3;
-        const double t11 = sin_1;
-        const double t12 = (S_j*S_j);
-        const double t13 = (lam3_i*lam3_i);
-        const double t14 = t12 + t13;
-        const double t15 = (1.0/t14);
-        const double t16 = t11*t15;
-        const double t17 = t16*t9;
-        const double t18 = half_arc*(S_j - lam1_i);
-        const double t19 = sinc_2;
-        const double t20 = half_arc*t19;
-        const double t21 = S_j + lam1_i;
-        const double t22 = (1.0/t21);
-        const double t24 = cos_3;
-        const double t25 = sin_3;
-        const double t26 = t1*t24 + t25*t6;
-        const double t27 = t22*t26;
-        const double t28 = t20 + t27;
-        const double t29 = t11*t28;
-        const double t30 = X_j*t29;
-        const double t31 = cos_1;
-        const double t32 = X_j*t31;
-        const double t33 = -S_j*t8 + 2*lam3_i*t1;
-        const double t34 = (1.0/lam3_i);
-        const double t35 = t15*t34;
-        const double t36 = t33*t35;
-        const double t37 = t32*t36;
-        const double t38 = (1.0/radius);
-        const double t39 = t15*t32;
-        const double t40 = t33*t39;
-        const double t41 = t38*t40;
-        const double t42 = lam3_i*t41;
-        const double t43 = t37*t38;
-        const double t44 = X_j*c_i;
-        const double t45 = (1.0/lam1_i);
-        const double t46 = t20 - t27;
-        const double t47 = t45*t46;
-        const double t48 = t31*t47;
-        const double t49 = t44*t48;
-        const double t50 = t38*t49;
-        const double t51 = t7*(1 - (t5*t5));
-        const double t52 = X_j*t16;
-        const double t53 = t1*t25;
-        const double t54 = t22*(S_j*t24*t6 - S_j*t53 + lam1_i*t24*t6 - lam1_i*t53);
-        const double t55 = call_0;
-        const double t56 = t18*t55 + t19;
-        const double t57 = t11*t44;
-        const double t58 = t31*t44;
-        const double t59 = (half_arc*half_arc)*t55;
-        const double t60 = t26/(t21*t21);
-        const double t61 = t22*(half_arc*t24*t6 - half_arc*t53);
-        const double t62 = 2/(t14*t14);
-        const double t63 = S_j*lam3_i;
-        const double t64 = t12*t2*t5 - t51*t63 + t63*t7;
-        const double t65 = t32*t35;
-        const double t66 = t64*t65;
-        const double t67 = offset*t38;
-        const double t68 = lam3_i*t67;
-        const double t69 = t39*t68;
-        const double t70 = -t54 + t56;
-        const double t71 = t45*t58;
-        const double t72 = t70*t71;
-        const double t73 = t33*t52;
-        const double t74 = S_j*t34*t73;
-        const double t75 = S_j*t57;
-        const double t76 = t47*t75;
-        const double t77 = lam1_i*t67;
-        const double t78 = offset/(radius*radius);
-        const double t79 = t46*t58;
-        const double t80 = t79/(lam1_i*lam1_i);
-        const double t81 = -t59 + t60 - t61;
-        const double t82 = t71*t81;
-        const double t83 = t32*t33*t62;
-        const double t84 = t40/t13;
-        const double t85 = t67*t83;
-        const double t86 = -t0*t51 + 2*t1;
-        const double t87 = t65*t86;
-        const double t88 = t32*t47;
-        const double t89 = t31*t36;
-        const double t90 = c_i*t48;
+        const double t0 = (1.0/((S_j*S_j) + (lam3_i*lam3_i)));
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2*lam3_i;
+        const double t3 = (S_j*S_j) + t1;
+        const double t4 = -t2/(t3*t3);
+        const double t6 = sin_0;
+        const double t7 = S_j*cos_0;
+        const double t8 = cos_0;
+        const double t9 = S_j*t6;
+        const double t10 = -t9;
+        const double t11 = 2*t8*tanh_0;
+        const double t12 = tanh_0;
+        const double t13 = t8*(1 - (t12*t12));
+        const double t14 = 2*t10*t12 + t13*t2;
+        const double t15 = 2*half_arc*t13;
+        const double t17 = X_j*sin_1;
+        const double t18 = S_j*X_j*cos_1;
+        const double t19 = sin_1;
+        const double t20 = t19;
+        const double t21 = half_arc*sinc_2;
+        const double t22 = half_arc*(S_j - lam1_i);
+        const double t23 = call_0;
+        const double t24 = sinc_3 + t22*t23;
+        const double t25 = -(half_arc*half_arc)*t23;
+        const double t27 = (cos_4*t6 + sin_4*t8)/(S_j + lam1_i);
+        const double t28 = cos_4;
+        const double t29 = S_j + lam1_i;
+        const double t30 = (1.0/t29);
+        const double t31 = sin_4;
+        const double t32 = t30*(t28*t8 - t31*t6);
+        const double t33 = lam1_i*t32 + t10*t30*t31 + t28*t30*t7;
+        const double t34 = half_arc*t32 - (t28*t6 + t31*t8)/(t29*t29);
+        const double t35 = cos_1;
+        const double t36 = -S_j*t19;
+        const double t37 = X_j*t35;
+        const double t38 = X_j*t36;
+        const double t39 = t38;
+        const double t40 = t0*t37*(-S_j*t11 + 2*lam3_i*t6);
+        const double t41 = t0*t37;
+        const double t42 = S_j*t41;
+        const double t43 = 2*lam3_i*t0*t37*t7 - t14*t42;
+        const double t44 = -S_j*t11 + 2*lam3_i*t6;
+        const double t45 = t0*t44;
+        const double t46 = t39*t45;
+        const double t47 = -t15*t42 + t37*t4*t44 + 2*t41*t6;
+        const double t48 = t35*t45;
+        const double t49 = t40/lam3_i;
+        const double t50 = (1.0/lam3_i);
+        const double t51 = t43*t50;
+        const double t52 = t46*t50;
+        const double t53 = t47*t50 - t40/t1;
+        const double t54 = t48*t50;
+        const double t55 = (1.0/radius);
+        const double t56 = -1/(radius*radius);
+        const double t57 = offset*t55;
+        const double t58 = offset*t56;
+        const double t59 = t58;
+        const double t60 = t21 - t27;
+        const double t61 = t24 - t33;
+        const double t62 = t25 - t34;
+        const double t63 = c_i*t37*t60/lam1_i;
+        const double t64 = (1.0/lam1_i);
+        const double t65 = t37*t64;
+        const double t66 = c_i*t65;
+        const double t67 = t61*t66;
+        const double t68 = c_i*t60;
+        const double t69 = t64*t68;
+        const double t70 = t39*t69;
+        const double t71 = t62*t66 - t37*t68/(lam1_i*lam1_i);
+        const double t72 = t60*t65;
+        const double t73 = t35*t69;
+        const double t74 = c_i*t17;
+        const double t75 = t0*t17;
+        const double t76 = lam3_i*t75;
+        const double t77 = t21 + t27;
+        const double t78 = lam3_i*t11 + 2*t9;
+        const double t79 = c_i*t77 + t0*t78;
+        const double t80 = lam3_i*t57;
+        const double t81 = -t57 - 1;
+        const double t82 = X_j*t35;
+        const double t83 = offset*t55;
+        const double t84 = lam1_i*t82*t83;
+        const double t85 = c_i*t84;
+        const double t86 = lam1_i*t55*t68;
+        const double t87 = offset*t86;
+        const double t88 = t68*t82;
+        const double t89 = -lam3_i*t40 - t49 - t63;
         /* A */
-        out[0] = X_j*t17 + c_i*t30;
+        out[0] = c_i*t17*(t21 + t27) + t0*t17*(2*S_j*t6 + lam3_i*t11);
         /* B */
-        out[1] = X_j*c_i*lam1_i*offset*t31*t38*t46 - offset*t42 - offset*t43 - offset*t50 - t37 - t49;
+        out[1] = X_j*c_i*lam1_i*offset*t35*t55*t60 - lam3_i*t40*t57 - t49*t57 - t49 - t57*t63 - t63;
         /* dA__half_arc */
-        out[2] = t52*(-lam3_i*t3*t5 + t12*t7 + t13*t51) + t57*(t54 + t56);
+        out[2] = 2*S_j*t7*t75 + t14*t76 + t24*t74 + t33*t74;
         /* dA__mid */
-        out[3] = S_j*t28*t58 + S_j*t39*t9;
+        out[3] = t18*t79;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = t57*(-t59 - t60 + t61);
+        out[6] = t25*t74 + t34*t74;
         /* dA__lam3_i */
-        out[7] = -X_j*lam3_i*t11*t62*t9 + X_j*t11*t15*(t4*t51 + t8);
+        out[7] = t11*t75 + t15*t76 + t17*t4*t78;
         /* dA__c_i */
-        out[8] = t30;
+        out[8] = t17*t77;
         /* dA__X_j */
-        out[9] = c_i*t29 + t17;
+        out[9] = t20*t79;
         /* dB__half_arc */
-        out[10] = X_j*c_i*lam1_i*offset*t31*t38*t70 - t64*t69 - t66*t67 - t66 - t67*t72 - t72;
+        out[10] = -t43*t80 + t51*t81 + t61*t85 + t67*t81;
         /* dB__mid */
-        out[11] = -t46*t75*t77 + t63*t67*t73 + t67*t74 + t67*t76 + t74 + t76;
+        out[11] = t38*t87 - t46*t80 + t52*t81 + t70*t81;
         /* dB__radius */
-        out[12] = -lam1_i*t78*t79 + lam3_i*t40*t78 + t37*t78 + t49*t78;
+        out[12] = lam1_i*t58*t88 + t59*t89;
         /* dB__offset */
-        out[13] = X_j*c_i*lam1_i*t31*t38*t46 - t42 - t43 - t50;
+        out[13] = t55*t89 + t82*t86;
         /* dB__lam1_i */
-        out[14] = offset*t38*t79 + t58*t77*t81 + t67*t80 - t67*t82 + t80 - t82;
+        out[14] = t62*t85 + t71*t81 + t83*t88;
         /* dB__lam3_i */
-        out[15] = -offset*t41 + t13*t85 + t67*t84 - t67*t87 - t69*t86 + t83 + t84 + t85 - t87;
+        out[15] = -t40*t57 - t47*t80 + t53*t81;
         /* dB__c_i */
-        out[16] = X_j*lam1_i*offset*t31*t38*t46 - t67*t88 - t88;
+        out[16] = t60*t84 + t72*t81;
         /* dB__X_j */
-        out[17] = c_i*lam1_i*offset*t31*t38*t46 - t15*t31*t33*t68 - t67*t89 - t67*t90 - t89 - t90;
+        out[17] = t35*t87 - t48*t80 + t54*t81 + t73*t81;
     }
 }
 
@@ -1460,7 +1508,7 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_sin__radial_batch(size_t 
 }
 
 /*
- * derivatives_arc_flexural_symmetric__ring_cos__radial: 275 operations after CSE (1731 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__ring_cos__radial: 250 operations after CSE (467 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -1471,6 +1519,8 @@ static void derivatives_arc_flexural_symmetric__ring_cos__radial(size_t n, const
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -1480,25 +1530,29 @@ static void derivatives_arc_flexural_symmetric__ring_cos__radial(size_t n, const
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_N_INPUTS * p + 7];
-        const double t0 = S_j*half_arc;
-        const double t4 = half_arc*lam3_i;
-        const double t10 = S_j*mid;
-        const double t18 = half_arc*(S_j - lam1_i);
-        const double t23 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t10;
-        trig_x2[p] = t18;
-        trig_x3[p] = t23;
-        tanh_x0[p] = t4;
-        call_v0[p] = brakegen_dsinc(t18);
+        const double t5 = S_j*half_arc;
+        const double t16 = S_j*mid;
+        const double t22 = half_arc*(S_j - lam1_i);
+        const double t26 = half_arc*lam1_i;
+        trig_x0[p] = t5;
+        trig_x1[p] = t16;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t22;
+        trig_x4[p] = t26;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t22);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_N_OUTPUTS * p;
@@ -1515,134 +1569,127 @@ static void derivatives_arc_flexural_symmetric__ring_cos__radial(size_t n, const
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = S_j*half_arc;
-        const double t1 = sin_0;
-        const double t2 = 2*t1;
-        const double t3 = S_j*t2;
-        const double t4 = half_arc*lam3_i;
-        const double t5 = tanh_0;
-        const double t6 = cos_0;
-        const double t7 = 2*t6;
-        const double t8 = t5*t7;
-        const double t9 = lam3_i*t8 + t3;
-        const double t11 = cos_1;
-        const double t12 = (S_j*S_j);
-        const double t13 = (lam3_i*lam3_i);
-        const double t14 = t12 + t13;
-        const double t15 = (1.0/t14);
-        const double t16 = t11*t15;
-        const double t17 = t16*t9;
-        const double t18 = half_arc*(S_j - lam1_i);
-        const double t19 = sinc_2;
-        const double t20 = half_arc*t19;
-        const double t21 = S_j + lam1_i;
-        const double t22 = (1.0/t21);
-        const double t24 = cos_3;
-        const double t25 = sin_3;
-        const double t26 = t1*t24 + t25*t6;
-        const double t27 = t22*t26;
-        const double t28 = t20 + t27;
-        const double t29 = t11*t28;
-        const double t30 = X_j*t29;
-        const double t31 = sin_1;
-        const double t32 = X_j*t31;
-        const double t33 = -S_j*t8 + 2*lam3_i*t1;
-        const double t34 = (1.0/lam3_i);
-        const double t35 = t15*t34;
-        const double t36 = t33*t35;
-        const double t37 = t32*t36;
-        const double t38 = (1.0/radius);
-        const double t39 = t15*t32;
-        const double t40 = t33*t39;
-        const double t41 = lam3_i*t38*t40;
-        const double t42 = t37*t38;
-        const double t43 = X_j*c_i;
-        const double t44 = (1.0/lam1_i);
-        const double t45 = t20 - t27;
-        const double t46 = t44*t45;
-        const double t47 = t31*t46;
-        const double t48 = t43*t47;
-        const double t49 = t31*t43;
-        const double t50 = t45*t49;
-        const double t51 = t38*t50;
-        const double t52 = lam1_i*t51;
-        const double t53 = t38*t48;
-        const double t54 = t7*(1 - (t5*t5));
-        const double t55 = X_j*t16;
-        const double t56 = t1*t25;
-        const double t57 = t22*(S_j*t24*t6 - S_j*t56 + lam1_i*t24*t6 - lam1_i*t56);
-        const double t58 = call_0;
-        const double t59 = t18*t58 + t19;
-        const double t60 = t11*t43;
-        const double t61 = (half_arc*half_arc)*t58;
-        const double t62 = t26/(t21*t21);
-        const double t63 = t22*(half_arc*t24*t6 - half_arc*t56);
-        const double t64 = 2/(t14*t14);
-        const double t65 = S_j*lam3_i;
-        const double t66 = t12*t2*t5 - t54*t65 + t65*t7;
-        const double t67 = t32*t35*t66;
-        const double t68 = offset*t38;
-        const double t69 = lam3_i*t68;
-        const double t70 = -t57 + t59;
-        const double t71 = t44*t49*t70;
-        const double t72 = lam1_i*t68;
-        const double t73 = t49*t72;
-        const double t74 = t33*t55;
-        const double t75 = S_j*t34*t74;
-        const double t76 = S_j*t60;
-        const double t77 = t46*t76;
-        const double t78 = t45*t72;
-        const double t79 = (1.0/(radius*radius));
-        const double t80 = offset*t79;
-        const double t81 = t50/(lam1_i*lam1_i);
-        const double t82 = -t61 + t62 - t63;
-        const double t83 = t32*t33*t64;
-        const double t84 = t40/t13;
-        const double t85 = t68*t83;
-        const double t86 = -t0*t54 + 2*t1;
-        const double t87 = t32*t46;
-        const double t88 = t31*t36;
-        const double t89 = c_i*t47;
+        const double t0 = (1.0/((S_j*S_j) + (lam3_i*lam3_i)));
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2*lam3_i;
+        const double t3 = (S_j*S_j) + t1;
+        const double t4 = -t2/(t3*t3);
+        const double t6 = sin_0;
+        const double t7 = S_j*cos_0;
+        const double t8 = cos_0;
+        const double t9 = S_j*t6;
+        const double t10 = -t9;
+        const double t11 = 2*t8*tanh_0;
+        const double t12 = tanh_0;
+        const double t13 = t8*(1 - (t12*t12));
+        const double t14 = 2*t10*t12 + t13*t2;
+        const double t15 = 2*half_arc*t13;
+        const double t17 = X_j*cos_1;
+        const double t18 = sin_1;
+        const double t19 = -S_j*X_j*t18;
+        const double t20 = cos_1;
+        const double t21 = half_arc*sinc_2;
+        const double t22 = half_arc*(S_j - lam1_i);
+        const double t23 = call_0;
+        const double t24 = sinc_3 + t22*t23;
+        const double t25 = -(half_arc*half_arc)*t23;
+        const double t27 = (cos_4*t6 + sin_4*t8)/(S_j + lam1_i);
+        const double t28 = cos_4;
+        const double t29 = S_j + lam1_i;
+        const double t30 = (1.0/t29);
+        const double t31 = sin_4;
+        const double t32 = t30*(t28*t8 - t31*t6);
+        const double t33 = lam1_i*t32 + t10*t30*t31 + t28*t30*t7;
+        const double t34 = half_arc*t32 - (t28*t6 + t31*t8)/(t29*t29);
+        const double t35 = X_j*sin_1;
+        const double t36 = S_j*t17;
+        const double t37 = t36;
+        const double t38 = t18;
+        const double t39 = t0*t35*(-S_j*t11 + 2*lam3_i*t6);
+        const double t40 = t0*t35;
+        const double t41 = S_j*t40;
+        const double t42 = 2*lam3_i*t0*t35*t7 - t14*t41;
+        const double t43 = -S_j*t11 + 2*lam3_i*t6;
+        const double t44 = t0*t43;
+        const double t45 = t37*t44;
+        const double t46 = -t15*t41 + t35*t4*t43 + 2*t40*t6;
+        const double t47 = t38*t44;
+        const double t48 = t39/lam3_i;
+        const double t49 = (1.0/lam3_i);
+        const double t50 = t42*t49;
+        const double t51 = t45*t49;
+        const double t52 = t46*t49 - t39/t1;
+        const double t53 = t47*t49;
+        const double t54 = offset/radius;
+        const double t55 = -offset/(radius*radius);
+        const double t56 = (1.0/radius);
+        const double t57 = c_i*t35*(t21 - t27);
+        const double t58 = c_i*t35;
+        const double t59 = t24*t58 - t33*t58;
+        const double t60 = t21 - t27;
+        const double t61 = c_i*t60;
+        const double t62 = t37*t61;
+        const double t63 = c_i*t25*t35 - t34*t58;
+        const double t64 = t35*t60;
+        const double t65 = t38*t61;
+        const double t66 = t57/lam1_i;
+        const double t67 = (1.0/lam1_i);
+        const double t68 = t59*t67;
+        const double t69 = t62*t67;
+        const double t70 = t63*t67 - t57/(lam1_i*lam1_i);
+        const double t71 = t64*t67;
+        const double t72 = t65*t67;
+        const double t73 = c_i*t17;
+        const double t74 = t0*t17;
+        const double t75 = lam3_i*t74;
+        const double t76 = t21 + t27;
+        const double t77 = lam3_i*t11 + 2*t9;
+        const double t78 = c_i*t76 + t0*t77;
+        const double t79 = lam3_i*t54;
+        const double t80 = t54 + 1;
+        const double t81 = lam1_i*t54;
+        const double t82 = -lam1_i*t57 + lam3_i*t39 + t48 + t66;
         /* A */
-        out[0] = X_j*t17 + c_i*t30;
+        out[0] = c_i*t17*(t21 + t27) + t0*t17*(2*S_j*t6 + lam3_i*t11);
         /* B */
-        out[1] = offset*t41 + offset*t42 - offset*t52 + offset*t53 + t37 + t48;
+        out[1] = -lam1_i*t54*t57 + lam3_i*t39*t54 + t48*t54 + t48 + t54*t66 + t66;
         /* dA__half_arc */
-        out[2] = t55*(-lam3_i*t3*t5 + t12*t7 + t13*t54) + t60*(t57 + t59);
+        out[2] = 2*t0*t36*t7 + t14*t75 + t24*t73 + t33*t73;
         /* dA__mid */
-        out[3] = -S_j*t28*t49 - S_j*t39*t9;
+        out[3] = t19*t78;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = t60*(-t61 - t62 + t63);
+        out[6] = t25*t73 + t34*t73;
         /* dA__lam3_i */
-        out[7] = -X_j*lam3_i*t11*t64*t9 + X_j*t11*t15*(t4*t54 + t8);
+        out[7] = t11*t74 + t15*t75 + t17*t4*t77;
         /* dA__c_i */
-        out[8] = t30;
+        out[8] = t17*t76;
         /* dA__X_j */
-        out[9] = c_i*t29 + t17;
+        out[9] = t20*t78;
         /* dB__half_arc */
-        out[10] = t39*t66*t69 + t67*t68 + t67 + t68*t71 - t70*t73 + t71;
+        out[10] = t42*t79 + t50*t80 - t59*t81 + t68*t80;
         /* dB__mid */
-        out[11] = t65*t68*t74 + t68*t75 + t68*t77 + t75 - t76*t78 + t77;
+        out[11] = t45*t79 + t51*t80 - t62*t81 + t69*t80;
         /* dB__radius */
-        out[12] = X_j*c_i*lam1_i*offset*t31*t45*t79 - lam3_i*t40*t80 - t37*t80 - t48*t80;
+        out[12] = t55*t82;
         /* dB__offset */
-        out[13] = t41 + t42 - t52 + t53;
+        out[13] = t56*t82;
         /* dB__lam1_i */
-        out[14] = X_j*c_i*offset*t31*t38*t44*t82 + X_j*c_i*t31*t44*t82 - offset*t51 - t68*t81 - t73*t82 - t81;
+        out[14] = -t54*t57 - t63*t81 + t70*t80;
         /* dB__lam3_i */
-        out[15] = X_j*lam3_i*offset*t15*t31*t38*t86 + X_j*offset*t15*t31*t33*t38 + X_j*offset*t15*t31*t34*t38*t86 + X_j*t15*t31*t34*t86 - t13*t85 - t68*t84 - t83 - t84 - t85;
+        out[15] = t39*t54 + t46*t79 + t52*t80;
         /* dB__c_i */
-        out[16] = -t32*t78 + t68*t87 + t87;
+        out[16] = -t64*t81 + t71*t80;
         /* dB__X_j */
-        out[17] = -c_i*t31*t78 + t15*t31*t33*t69 + t68*t88 + t68*t89 + t88 + t89;
+        out[17] = t47*t79 + t53*t80 - t65*t81 + t72*t80;
     }
 }
 
@@ -1661,24 +1708,27 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_cos__radial_batch(size_t 
 }
 
 /*
- * derivatives_arc_flexural_symmetric__breathing__radial: 32 operations after CSE (50 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__breathing__radial: 38 operations after CSE (50 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_flexural_symmetric__breathing__radial(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 1];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 2];
-        const double t5 = half_arc*lam1_i;
-        trig_x0[p] = t5;
+        const double t0 = half_arc*lam1_i;
+        trig_x0[p] = t0;
+        trig_x1[p] = half_arc*lam1_i;
         tanh_x0[p] = half_arc*lam3_i;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_OUTPUTS * p;
@@ -1688,28 +1738,26 @@ static void derivatives_arc_flexural_symmetric__breathing__radial(size_t n, cons
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
         const double tanh_0 = tanh_t0[p];
-        const double t0 = (1.0/lam3_i);
-        const double t1 = tanh_0;
-        const double t2 = 2*t1;
-        const double t3 = 2*c_i;
-        const double t4 = (1.0/lam1_i);
-        const double t6 = sin_0;
-        const double t7 = t4*t6;
-        const double t8 = cos_0*t3;
-        const double t9 = (t1*t1);
+        const double t1 = 2*c_i;
+        const double t2 = cos_0*t1;
+        const double t3 = tanh_0;
+        const double t4 = (t3*t3);
+        const double t5 = sin_0;
+        const double t6 = (1.0/lam1_i);
         /* A */
-        out[0] = t0*t2 + t3*t7;
+        out[0] = 2*c_i*sin_1/lam1_i + 2*tanh_0/lam3_i;
         /* B */
         out[1] = 0.0;
         /* dA__half_arc */
-        out[2] = t8 - 2*t9 + 2;
+        out[2] = t2 - 2*t4 + 2;
         /* dA__lam1_i */
-        out[3] = half_arc*t4*t8 - t3*t6/(lam1_i*lam1_i);
+        out[3] = half_arc*t2*t6 - t1*t5/(lam1_i*lam1_i);
         /* dA__lam3_i */
-        out[4] = 2*half_arc*t0*(1 - t9) - t2/(lam3_i*lam3_i);
+        out[4] = 2*half_arc*(1 - t4)/lam3_i - 2*t3/(lam3_i*lam3_i);
         /* dA__c_i */
-        out[5] = 2*t7;
+        out[5] = 2*t5*t6;
         /* dB__half_arc */
         out[6] = 0.0;
         /* dB__lam1_i */
@@ -1736,7 +1784,7 @@ void brakegen_derivatives_arc_flexural_symmetric__breathing__radial_batch(size_t
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial: 653 operations after CSE (3927 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial: 525 operations after CSE (1036 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -1746,11 +1794,14 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(s
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
@@ -1758,28 +1809,32 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(s
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 7];
-        const double t5 = half_arc*lam3_j;
-        const double t11 = half_arc*lam1_j;
-        const double t21 = half_arc*lam1_i;
-        const double t48 = half_arc*lam3_i;
-        const double t66 = half_arc*(lam1_i - lam1_j);
-        const double t84 = half_arc*(lam3_i - lam3_j);
-        trig_x0[p] = t11;
-        trig_x1[p] = t21;
-        trig_x2[p] = t66;
-        tanh_x0[p] = t5;
-        tanh_x1[p] = t48;
-        call_v0[p] = brakegen_tanhc(t84);
-        call_v1[p] = brakegen_dsinc(t66);
-        call_v2[p] = brakegen_dtanhc(t84);
+        const double t25 = half_arc*lam1_j;
+        const double t50 = half_arc*lam1_i;
+        const double t153 = half_arc*(lam1_i - lam1_j);
+        const double t170 = half_arc*(lam3_i - lam3_j);
+        trig_x0[p] = t25;
+        trig_x1[p] = t50;
+        trig_x2[p] = half_arc*(lam1_i - lam1_j);
+        trig_x3[p] = t153;
+        tanh_x0[p] = half_arc*lam3_j;
+        tanh_x1[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t153);
+        call_v1[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v2[p] = brakegen_tanhc(t170);
+        call_v3[p] = brakegen_dtanhc(t170);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -1797,214 +1852,209 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(s
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
+        const double call_3 = call_v3[p];
         const double t0 = (1.0/lam3_j);
-        const double t1 = (lam3_i*lam3_i);
-        const double t2 = (1.0/t1);
-        const double t3 = (1.0/half_arc);
-        const double t4 = t2*t3;
-        const double t5 = half_arc*lam3_j;
-        const double t6 = tanh_0;
-        const double t7 = 2*t6;
-        const double t8 = t4*t7;
-        const double t9 = t0*t8;
-        const double t10 = (1.0/lam1_j);
-        const double t11 = half_arc*lam1_j;
-        const double t12 = sin_0;
-        const double t13 = 2*t12;
-        const double t14 = t10*t13*t4;
-        const double t15 = c_j*t14;
-        const double t16 = (1.0/radius);
-        const double t17 = offset*t16;
-        const double t18 = (lam1_i*lam1_i);
-        const double t19 = (1.0/t18);
-        const double t20 = c_i*t19;
-        const double t21 = half_arc*lam1_i;
-        const double t22 = sin_1;
-        const double t23 = 2*t22;
-        const double t24 = t23*t6;
-        const double t25 = t0*t3;
-        const double t26 = t24*t25;
-        const double t27 = t20*t26;
-        const double t28 = c_i*c_j;
-        const double t29 = t19*t28;
-        const double t30 = t23*t3;
-        const double t31 = t10*t12;
-        const double t32 = t30*t31;
-        const double t33 = t29*t32;
-        const double t34 = lam1_i*t23;
-        const double t35 = cos_1;
-        const double t36 = 2*t35;
-        const double t37 = t36*t6;
-        const double t38 = lam3_j*t37 + t34;
-        const double t39 = (1.0/lam1_i);
-        const double t40 = (lam3_j*lam3_j);
-        const double t41 = t18 + t40;
-        const double t42 = (1.0/t41);
-        const double t43 = t39*t42;
-        const double t44 = t38*t43;
-        const double t45 = c_i*t44;
-        const double t46 = cos_0;
-        const double t47 = 2*t46;
-        const double t48 = half_arc*lam3_i;
-        const double t49 = tanh_1;
-        const double t50 = (1.0/t49);
-        const double t51 = t13*t50;
-        const double t52 = lam1_j*t51 + lam3_i*t47;
-        const double t53 = (1.0/lam3_i);
-        const double t54 = (lam1_j*lam1_j);
-        const double t55 = t1 + t54;
-        const double t56 = (1.0/t55);
-        const double t57 = t53*t56;
-        const double t58 = t52*t57;
-        const double t59 = c_j*t58;
-        const double t60 = c_i*t38;
-        const double t61 = t42*t60;
-        const double t62 = t17*t61;
-        const double t63 = lam3_i*t17;
-        const double t64 = c_j*t52;
-        const double t65 = t56*t64;
-        const double t66 = half_arc*(lam1_i - lam1_j);
-        const double t67 = sinc_2;
-        const double t68 = lam1_i + lam1_j;
-        const double t69 = (1.0/t68);
-        const double t70 = t22*t46;
-        const double t71 = t12*t35;
-        const double t72 = t70 + t71;
-        const double t73 = half_arc*t67 + t69*t72;
-        const double t74 = t39*t73;
-        const double t75 = c_j*t74;
-        const double t76 = c_i*t75;
-        const double t77 = t28*t73;
-        const double t78 = t17*t77;
-        const double t79 = lam3_i + lam3_j;
-        const double t80 = (1.0/t79);
-        const double t81 = t50*t6;
-        const double t82 = t81 + 1;
-        const double t83 = -t49*t6 + 1;
-        const double t84 = half_arc*(lam3_i - lam3_j);
-        const double t85 = call_0;
-        const double t86 = t50*t85;
-        const double t87 = t83*t86;
-        const double t88 = half_arc*t87 + t80*t82;
-        const double t89 = t53*t88;
-        const double t90 = t16*t88;
-        const double t91 = lam3_i*t90;
-        const double t92 = t16*t89;
-        const double t93 = c_j*t47;
-        const double t94 = t4*t93;
-        const double t95 = (half_arc*half_arc);
-        const double t96 = (1.0/t95);
-        const double t97 = t0*t2;
-        const double t98 = t7*t96*t97;
-        const double t99 = t10*t2;
-        const double t100 = c_j*t13*t96*t99;
-        const double t101 = 1 - (t6*t6);
-        const double t102 = 2*t101;
-        const double t103 = t102*t4;
-        const double t104 = 2*t3;
-        const double t105 = t104*t29*t70;
-        const double t106 = t0*t20;
-        const double t107 = t106*t24*t96;
-        const double t108 = c_i*t25*t37*t39;
-        const double t109 = t23*t29*t31*t96;
-        const double t110 = t28*t39;
-        const double t111 = t10*t104*t110*t71;
-        const double t112 = t101*t20;
-        const double t113 = t112*t30;
-        const double t114 = t101*t36;
-        const double t115 = -lam3_j*t34*t6 + t114*t40 + t18*t36;
-        const double t116 = c_i*t43;
-        const double t117 = t115*t116;
-        const double t118 = lam1_i*t17;
-        const double t119 = t118*t42;
-        const double t120 = c_i*t119;
-        const double t121 = lam1_j*lam3_i;
-        const double t122 = t121*t13;
-        const double t123 = (t49*t49);
-        const double t124 = 1 - t123;
-        const double t125 = (1.0/t123);
-        const double t126 = t124*t125;
-        const double t127 = -t122*t126 - t122 + 2*t46*t50*t54;
-        const double t128 = c_j*t57;
-        const double t129 = t127*t128;
-        const double t130 = t56*t63;
-        const double t131 = c_j*t130;
-        const double t132 = call_1;
-        const double t133 = t12*t22;
-        const double t134 = t132*t66 + t67 + t69*(-lam1_i*t133 + lam1_i*t35*t46 - lam1_j*t133 + lam1_j*t35*t46);
-        const double t135 = t110*t134;
-        const double t136 = t118*t28;
-        const double t137 = call_2*t50*t83;
-        const double t138 = t125*t83;
-        const double t139 = t124*t6;
-        const double t140 = lam3_i*t139;
-        const double t141 = half_arc*t86*(-lam3_j*t101*t49 - t140) - t124*t138*t48*t85 + t137*t84 + t80*(lam3_j*t101*t50 - t125*t140) + t87;
-        const double t142 = t141*t53;
-        const double t143 = (1.0/(radius*radius));
-        const double t144 = offset*t143;
-        const double t145 = lam1_i*t144;
-        const double t146 = lam3_i*t144;
-        const double t147 = lam1_i*t16;
-        const double t148 = t106*t37;
-        const double t149 = 2*t10*t29*t71;
-        const double t150 = t25*t6;
-        const double t151 = 4/(lam1_i*lam1_i*lam1_i);
-        const double t152 = c_i*t150*t151*t22;
-        const double t153 = t10*t133*t151*t28*t3;
-        const double t154 = 2*t60/(t41*t41);
-        const double t155 = t19*t61;
-        const double t156 = t154*t17;
-        const double t157 = t19*t77;
-        const double t158 = t21*t36 + t23 - t24*t5;
-        const double t159 = t116*t158;
-        const double t160 = t132*t95;
-        const double t161 = t72/(t68*t68);
-        const double t162 = -half_arc*t133 + half_arc*t35*t46;
-        const double t163 = t160 - t161 + t162*t69;
-        const double t164 = t110*t163;
-        const double t165 = 4/(lam3_i*lam3_i*lam3_i);
-        const double t166 = t150*t165;
-        const double t167 = c_j*t31;
-        const double t168 = t165*t167*t3;
-        const double t169 = 2*t64/(t55*t55);
-        const double t170 = t2*t65;
-        const double t171 = t169*t17;
-        const double t172 = -t11*t126*t13 + 2*t46;
-        const double t173 = t128*t172;
-        const double t174 = t2*t88;
-        const double t175 = t82/(t79*t79);
-        const double t176 = t137*t95;
-        const double t177 = t85*t95;
-        const double t178 = t124*t177;
-        const double t179 = -half_arc*t125*t139*t80 - t138*t178 - t175 + t176 - t178*t81;
-        const double t180 = t179*t53;
-        const double t181 = t19*t26;
-        const double t182 = t167*t19*t30;
-        const double t183 = t118*t73;
-        const double t184 = t93*t99;
-        const double t185 = (1.0/t54);
-        const double t186 = t12*t185*t29*t30;
-        const double t187 = lam1_j*t53;
-        const double t188 = t11*t47*t50 - t13*t48 + t51;
-        const double t189 = -t160 - t161 + t162*t69;
-        const double t190 = t110*t189;
-        const double t191 = (1.0/t40);
-        const double t192 = t191*t8;
-        const double t193 = t102*t97;
-        const double t194 = t191*t20*t24*t3;
-        const double t195 = t0*t112*t23;
-        const double t196 = lam3_j*t154;
-        const double t197 = t114*t5 + t37;
-        const double t198 = t116*t197;
-        const double t199 = half_arc*t101*t50*t80 - t101*t177 - t175 - t176;
-        const double t200 = t199*t53;
-        const double t201 = t20*t32;
-        const double t202 = c_i*t74;
+        const double t1 = (lam3_j*lam3_j);
+        const double t2 = -1/t1;
+        const double t3 = tanh_0;
+        const double t4 = 1 - (t3*t3);
+        const double t5 = lam3_j*t4;
+        const double t6 = half_arc*t4;
+        const double t7 = 2*t3;
+        const double t8 = 2*t5;
+        const double t9 = 2*t6;
+        const double t10 = (1.0/half_arc);
+        const double t11 = (half_arc*half_arc);
+        const double t12 = -1/t11;
+        const double t13 = (lam3_i*lam3_i);
+        const double t14 = 2*lam3_i;
+        const double t15 = t14;
+        const double t16 = t10/t13;
+        const double t17 = t12/t13;
+        const double t18 = -t10*t15/(t13*t13);
+        const double t19 = t0*t16*t7;
+        const double t20 = t0*t16;
+        const double t21 = t0*t7;
+        const double t22 = t17*t21 + t20*t8;
+        const double t23 = t18*t21;
+        const double t24 = t16*t2*t7 + t20*t9;
+        const double t26 = sin_0;
+        const double t27 = cos_0;
+        const double t28 = lam1_j*t27;
+        const double t29 = half_arc*t27;
+        const double t30 = 2*t26;
+        const double t31 = 2*t28;
+        const double t32 = 2*t29;
+        const double t33 = c_j/lam1_j;
+        const double t34 = (lam1_j*lam1_j);
+        const double t35 = -c_j/t34;
+        const double t36 = (1.0/lam1_j);
+        const double t37 = t16*t30*t33;
+        const double t38 = t16*t33;
+        const double t39 = t30*t33;
+        const double t40 = t17*t39 + t31*t38;
+        const double t41 = t18*t39;
+        const double t42 = t16*t30;
+        const double t43 = t32*t38 + t35*t42;
+        const double t44 = t36*t42;
+        const double t45 = offset/radius;
+        const double t46 = -offset/(radius*radius);
+        const double t47 = (1.0/radius);
+        const double t48 = (lam1_i*lam1_i);
+        const double t49 = 2*lam1_i;
+        const double t51 = sin_1;
+        const double t52 = cos_1;
+        const double t53 = lam1_i*t52;
+        const double t54 = half_arc*t52;
+        const double t55 = 2*t51;
+        const double t56 = 2*t53;
+        const double t57 = 2*t54;
+        const double t58 = t10*t55/t48;
+        const double t59 = (1.0/t48);
+        const double t60 = t10*t56*t59 + t12*t55*t59;
+        const double t61 = t10*t57*t59 - t10*t49*t55/(t48*t48);
+        const double t62 = c_i*t58;
+        const double t63 = c_i*t60;
+        const double t64 = c_i*t61;
+        const double t65 = t0*t3;
+        const double t66 = t0*t5;
+        const double t67 = t0*t6 + t2*t3;
+        const double t68 = t26*t33;
+        const double t69 = t28*t33;
+        const double t70 = t26*t35 + t29*t33;
+        const double t71 = t26*t36;
+        const double t72 = c_i*t45;
+        const double t73 = c_i*t46;
+        const double t74 = c_i*t47;
+        const double t75 = t58*t72;
+        const double t76 = t60*t72;
+        const double t77 = t58*t73;
+        const double t78 = t58*t74;
+        const double t79 = t61*t72;
+        const double t80 = t45*t58;
+        const double t81 = c_i/lam1_i;
+        const double t82 = -c_i/(lam1_i*lam1_i);
+        const double t83 = (1.0/lam1_i);
+        const double t84 = cos_1;
+        const double t85 = -lam1_i*t51;
+        const double t86 = -half_arc*t51;
+        const double t87 = (lam1_i*t55 + lam3_j*t7*t84)/((lam3_j*lam3_j) + t48);
+        const double t88 = t1 + t48;
+        const double t89 = (1.0/t88);
+        const double t90 = lam1_i*t89;
+        const double t91 = lam3_j*t89;
+        const double t92 = t84*t91;
+        const double t93 = t7*t91;
+        const double t94 = t56*t90 + t8*t92 + t85*t93;
+        const double t95 = t7*t84;
+        const double t96 = (lam1_i*t55 + lam3_j*t95)/(t88*t88);
+        const double t97 = -t49*t96 + t55*t89 + t57*t90 + t86*t93;
+        const double t98 = -2*lam3_j*t96 + t89*t95 + t9*t92;
+        const double t99 = t81*t87;
+        const double t100 = t81*t94;
+        const double t101 = t81*t97 + t82*t87;
+        const double t102 = t83*t87;
+        const double t103 = t81*t98;
+        const double t104 = (1.0/lam3_i);
+        const double t105 = -1/(lam3_i*lam3_i);
+        const double t106 = cos_0;
+        const double t107 = -lam1_j*t26;
+        const double t108 = -half_arc*t26;
+        const double t109 = tanh_1;
+        const double t110 = (t109*t109);
+        const double t111 = 1 - t110;
+        const double t112 = lam3_i*t111;
+        const double t113 = half_arc*t111;
+        const double t114 = (1.0/t109);
+        const double t115 = (1.0/t110);
+        const double t116 = -t112*t115;
+        const double t117 = -t113*t115;
+        const double t118 = c_j*(lam1_j*t114*t30 + 2*lam3_i*t106)/((lam1_j*lam1_j) + t13);
+        const double t119 = t13 + t34;
+        const double t120 = (1.0/t119);
+        const double t121 = c_j*t120;
+        const double t122 = t121*t14;
+        const double t123 = lam1_j*t121;
+        const double t124 = t114*t123;
+        const double t125 = t123*t30;
+        const double t126 = t107*t122 + t116*t125 + t124*t31;
+        const double t127 = t114*t30;
+        const double t128 = lam1_j*t127 + t106*t14;
+        const double t129 = c_j*t128/(t119*t119);
+        const double t130 = 2*t106*t121 + t117*t125 - t129*t15;
+        const double t131 = -2*lam1_j*t129 + t108*t122 + t121*t127 + t124*t32;
+        const double t132 = t120*t128;
+        const double t133 = t104*t118;
+        const double t134 = t104*t126;
+        const double t135 = t104*t130 + t105*t118;
+        const double t136 = t104*t131;
+        const double t137 = t104*t132;
+        const double t138 = lam1_i*t72;
+        const double t139 = lam1_i*t73;
+        const double t140 = lam1_i*t74;
+        const double t141 = lam1_i*t45;
+        const double t142 = lam3_i*t45;
+        const double t143 = lam3_i*t46;
+        const double t144 = lam3_i*t47;
+        const double t145 = c_j*(half_arc*sinc_2 + (t106*t51 + t26*t84)/(lam1_i + lam1_j));
+        const double t146 = lam1_i + lam1_j;
+        const double t147 = (1.0/t146);
+        const double t148 = c_j*t147;
+        const double t149 = t148*t84;
+        const double t150 = t106*t148;
+        const double t151 = t148*t26;
+        const double t152 = t148*t51;
+        const double t153 = half_arc*(lam1_i - lam1_j);
+        const double t154 = sinc_3;
+        const double t155 = call_0;
+        const double t156 = c_j*(t153*t155 + t154) + t107*t152 + t149*t28 + t150*t53 + t151*t85;
+        const double t157 = t11*t155;
+        const double t158 = t106*t51 + t26*t84;
+        const double t159 = t158/(t146*t146);
+        const double t160 = c_j*(t157 - t159) + t150*t54 + t151*t86;
+        const double t161 = c_j*(-t157 - t159) + t108*t152 + t149*t29;
+        const double t162 = half_arc*t154 + t147*t158;
+        const double t163 = t145*t81;
+        const double t164 = t156*t81;
+        const double t165 = t145*t82 + t160*t81;
+        const double t166 = t145*t83;
+        const double t167 = t161*t81;
+        const double t168 = t162*t81;
+        const double t169 = call_1*half_arc*t114*(-t109*t3 + 1) + (t114*t3 + 1)/(lam3_i + lam3_j);
+        const double t170 = half_arc*(lam3_i - lam3_j);
+        const double t171 = t114*t3;
+        const double t172 = call_2;
+        const double t173 = half_arc*t172;
+        const double t174 = t171*t173;
+        const double t175 = -t109*t3 + 1;
+        const double t176 = t172*t175;
+        const double t177 = call_3*t114*t175;
+        const double t178 = lam3_i + lam3_j;
+        const double t179 = (1.0/t178);
+        const double t180 = -t109*t114*t173 + t114*t179;
+        const double t181 = half_arc*t176 + t179*t3;
+        const double t182 = -t112*t174 + t114*t176 + t116*t181 + t170*t177 + t180*t5;
+        const double t183 = (t171 + 1)/(t178*t178);
+        const double t184 = t11*t177;
+        const double t185 = -t113*t174 + t117*t181 - t183 + t184;
+        const double t186 = t180*t6 - t183 - t184;
+        const double t187 = t104*t169;
+        const double t188 = t104*t182;
+        const double t189 = t104*t185 + t105*t169;
+        const double t190 = t104*t186;
+        const double t191 = t65 + t68;
+        const double t192 = t62 + t75;
+        const double t193 = t45 + 1;
+        const double t194 = -t193;
+        const double t195 = t145 + t87;
+        const double t196 = t118 + t169;
+        const double t197 = t133 - t163 + t187 - t19 - t37 - t99;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -2012,7 +2062,7 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(s
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = lam1_i*t62 + lam1_i*t78 + offset*t91 + offset*t92 - t15*t17 - t15 + t17*t27 + t17*t33 - t17*t45 + t17*t59 - t17*t76 - t17*t9 + t27 + t33 - t45 + t59 + t63*t65 - t76 + t89 - t9;
+        out[3] = t118*t142 + t133*t45 + t133 + t138*t145 + t138*t87 + t142*t169 - t163*t45 - t163 + t187*t45 + t187 - t19*t45 - t19 - t37*t45 - t37 - t45*t99 + t62*t65 + t62*t68 + t65*t75 + t68*t75 - t99;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -2068,23 +2118,23 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial(s
         /* dA__c_j */
         out[30] = 0.0;
         /* dB__half_arc */
-        out[31] = t100*t17 + t100 - t103*t17 - t103 + t105*t17 + t105 - t107*t17 - t107 + t108*t17 + t108 - t109*t17 - t109 + t111*t17 + t111 + t113*t17 + t113 + t115*t120 - t117*t17 - t117 + t127*t131 + t129*t17 + t129 + t134*t136 - t135*t17 - t135 + t141*t63 + t142*t17 + t142 - t17*t94 + t17*t98 - t94 + t98;
+        out[31] = t100*t194 + t126*t142 + t134*t193 + t138*t156 + t138*t94 + t142*t182 + t164*t194 + t188*t193 + t191*t63 + t191*t76 + t192*t66 + t192*t69 + t194*t22 + t194*t40;
         /* dB__radius */
-        out[32] = c_i*c_j*offset*t143*t39*t73 + c_i*offset*t143*t38*t39*t42 + 2*c_j*offset*t10*t12*t143*t2*t3 + 2*offset*t0*t143*t2*t3*t6 - t144*t27 - t144*t33 - t144*t59 - t144*t89 - t145*t61 - t145*t77 - t146*t65 - t146*t88;
+        out[32] = t139*t195 + t143*t196 + t191*t77 + t197*t46;
         /* dB__offset */
-        out[33] = lam3_i*t16*t65 + t147*t61 + t147*t77 - t15*t16 + t16*t27 + t16*t33 - t16*t45 + t16*t59 - t16*t76 - t16*t9 + t91 + t92;
+        out[33] = t140*t195 + t144*t196 + t191*t78 + t197*t47;
         /* dB__lam1_i */
-        out[34] = t120*t158 + t136*t163 + t148*t17 + t148 + t149*t17 + t149 - t152*t17 - t152 - t153*t17 - t153 + t154 + t155*t17 + t155 - t156*t18 + t156 + t157*t17 + t157 - t159*t17 - t159 - t164*t17 - t164 + t62 + t78;
+        out[34] = t101*t194 + t138*t160 + t138*t97 + t165*t194 + t191*t64 + t191*t79 + t195*t72;
         /* dB__lam3_i */
-        out[35] = offset*t90 - t1*t171 + t131*t172 + t166*t17 + t166 + t168*t17 + t168 - t169 - t17*t170 + t17*t173 - t17*t174 + t17*t180 + t17*t65 - t170 - t171 + t173 - t174 + t179*t63 + t180;
+        out[35] = t130*t142 + t135*t193 + t142*t185 + t189*t193 + t194*t23 + t194*t41 + t196*t45;
         /* dB__c_i */
-        out[36] = c_j*t183 + t119*t38 + t17*t181 + t17*t182 - t17*t44 - t17*t75 + t181 + t182 - t44 - t75;
+        out[36] = t102*t194 + t141*t195 + t166*t194 + t191*t58 + t191*t80;
         /* dB__lam1_j */
-        out[37] = c_i*c_j*lam1_i*offset*t16*t189 + 2*c_i*c_j*offset*t10*t16*t19*t22*t46 + 2*c_i*c_j*t10*t19*t22*t46 + c_j*lam3_i*offset*t16*t188*t56 + 2*c_j*offset*t12*t16*t185*t2*t3 + c_j*offset*t16*t188*t53*t56 + 2*c_j*t12*t185*t2*t3 + c_j*t188*t53*t56 - t121*t171 - t169*t187 - t17*t184 - t17*t186 - t17*t190 - t171*t187 - t184 - t186 - t190;
+        out[37] = t131*t142 + t136*t193 + t138*t161 + t167*t194 + t192*t70 + t194*t43;
         /* dB__lam3_j */
-        out[38] = lam3_j*t156*t39 - t118*t196 + t120*t197 + t17*t192 - t17*t193 - t17*t194 + t17*t195 - t17*t198 + t17*t200 + t192 - t193 - t194 + t195 + t196*t39 - t198 + t199*t63 + t200;
+        out[38] = t103*t194 + t138*t98 + t142*t186 + t190*t193 + t192*t67 + t194*t24;
         /* dB__c_j */
-        out[39] = c_i*t183 + t130*t52 - t14*t17 - t14 + t17*t201 - t17*t202 + t17*t58 + t201 - t202 + t58;
+        out[39] = t132*t142 + t137*t193 + t138*t162 + t168*t194 + t192*t71 + t194*t44;
     }
 }
 
@@ -2103,7 +2153,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial: 763 operations after CSE (8785 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radial: 785 operations after CSE (2073 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -2112,12 +2162,15 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radi
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
@@ -2125,28 +2178,32 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radi
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 9];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 10];
-        const double t2 = half_arc*lam3_i;
-        const double t5 = half_arc*lam3_j;
-        const double t11 = half_arc*(lam3_i - lam3_j);
-        const double t29 = half_arc*(lam1_i - lam1_j);
-        const double t34 = half_arc*lam1_i;
-        const double t36 = half_arc*lam1_j;
-        trig_x0[p] = t29;
-        trig_x1[p] = t34;
-        trig_x2[p] = t36;
-        tanh_x0[p] = t2;
-        tanh_x1[p] = t5;
-        call_v0[p] = brakegen_tanhc(t11);
-        call_v1[p] = brakegen_dtanhc(t11);
-        call_v2[p] = brakegen_dsinc(t29);
+        const double t30 = half_arc*(lam3_i - lam3_j);
+        const double t64 = half_arc*(lam1_i - lam1_j);
+        const double t70 = half_arc*lam1_i;
+        const double t75 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*(lam1_i - lam1_j);
+        trig_x1[p] = t64;
+        trig_x2[p] = t70;
+        trig_x3[p] = t75;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v1[p] = brakegen_tanhc(t30);
+        call_v2[p] = brakegen_dtanhc(t30);
+        call_v3[p] = brakegen_dsinc(t64);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -2163,317 +2220,337 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radi
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 10];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 11];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
-        const double t0 = lam3_i + lam3_j;
-        const double t1 = (1.0/t0);
-        const double t2 = half_arc*lam3_i;
-        const double t3 = tanh_0;
-        const double t4 = (1.0/t3);
-        const double t5 = half_arc*lam3_j;
-        const double t6 = tanh_1;
-        const double t7 = (1.0/t6);
-        const double t8 = t4 + t7;
-        const double t9 = t1*t8;
-        const double t10 = -t3*t6 + 1;
-        const double t11 = half_arc*(lam3_i - lam3_j);
-        const double t12 = call_0;
-        const double t13 = t12*t4;
-        const double t14 = t13*t7;
-        const double t15 = t10*t14;
-        const double t16 = half_arc*t15;
-        const double t17 = t16 + t9;
-        const double t18 = (1.0/lam3_i);
-        const double t19 = (1.0/lam3_j);
-        const double t20 = t18*t19;
-        const double t21 = (lam3_j*lam3_j);
-        const double t22 = (1.0/t21);
-        const double t23 = (1.0/half_arc);
-        const double t24 = t22*t23;
-        const double t25 = (lam3_i*lam3_i);
-        const double t26 = (1.0/t25);
-        const double t27 = 2*t26;
-        const double t28 = c_i*c_j;
-        const double t29 = half_arc*(lam1_i - lam1_j);
-        const double t30 = sinc_0;
-        const double t31 = half_arc*t30;
-        const double t32 = lam1_i + lam1_j;
-        const double t33 = (1.0/t32);
-        const double t34 = half_arc*lam1_i;
-        const double t35 = sin_1;
-        const double t36 = half_arc*lam1_j;
-        const double t37 = cos_2;
-        const double t38 = t35*t37;
-        const double t39 = sin_2;
-        const double t40 = cos_1;
-        const double t41 = t39*t40;
-        const double t42 = t38 + t41;
-        const double t43 = t33*t42;
-        const double t44 = t31 + t43;
-        const double t45 = (1.0/lam1_i);
-        const double t46 = (1.0/lam1_j);
-        const double t47 = t45*t46;
-        const double t48 = t44*t47;
-        const double t49 = (lam1_i*lam1_i);
-        const double t50 = t21 + t49;
-        const double t51 = (1.0/t50);
-        const double t52 = c_i*t51;
-        const double t53 = 2*t40;
-        const double t54 = 2*t35;
-        const double t55 = t54*t7;
-        const double t56 = lam1_i*t55 + lam3_j*t53;
-        const double t57 = t19*t45;
-        const double t58 = t56*t57;
-        const double t59 = (lam1_j*lam1_j);
-        const double t60 = t25 + t59;
-        const double t61 = (1.0/t60);
-        const double t62 = c_j*t61;
-        const double t63 = 2*t37;
-        const double t64 = 2*t39;
-        const double t65 = t4*t64;
-        const double t66 = lam1_j*t65 + lam3_i*t63;
-        const double t67 = t18*t46;
-        const double t68 = t66*t67;
-        const double t69 = (1.0/t49);
-        const double t70 = c_i*t69;
-        const double t71 = t24*t54;
-        const double t72 = (1.0/t59);
-        const double t73 = c_j*t72;
-        const double t74 = t23*t26;
-        const double t75 = t64*t74;
-        const double t76 = 2*t69;
-        const double t77 = t28*t72;
-        const double t78 = t76*t77;
-        const double t79 = t35*t39;
-        const double t80 = t23*t79;
-        const double t81 = lam1_i*t53;
-        const double t82 = 2*lam3_j*t35*t7 - t81;
-        const double t83 = t51*t82;
-        const double t84 = c_i*t83;
-        const double t85 = lam1_j*t63;
-        const double t86 = 2*lam3_i*t39*t4 - t85;
-        const double t87 = t61*t86;
-        const double t88 = c_j*t87;
-        const double t89 = t31 - t43;
-        const double t90 = c_j*t89;
-        const double t91 = c_i*t90;
-        const double t92 = -t16 + t84 + t88 + t9 + t91;
-        const double t93 = t17*t20 - t24*t27 + t28*t48 - t52*t58 - t62*t68 + t70*t71 + t73*t75 - t78*t80 + t92;
-        const double t94 = area*t93;
-        const double t95 = rho*t94;
-        const double t96 = (1.0/(radius*radius*radius));
-        const double t97 = -t16 + t9;
-        const double t98 = t25*t97;
-        const double t99 = t21*t97;
-        const double t100 = t21*t84;
-        const double t101 = t25*t88;
-        const double t102 = t49*t91;
-        const double t103 = t49*t84;
-        const double t104 = t59*t88;
-        const double t105 = -t100*t49 + t100 - t101*t59 + t101 + t102*t59 - t102 - t103 - t104 + t21*t98 - t59*t91 + t92 + t98 + t99;
-        const double t106 = t105*t96;
-        const double t107 = inertia*t106;
-        const double t108 = call_1*t10*t4;
-        const double t109 = t108*t11*t7;
-        const double t110 = (t3*t3);
-        const double t111 = (1.0/t110);
-        const double t112 = 1 - t110;
-        const double t113 = lam3_i*t112;
-        const double t114 = t111*t113;
-        const double t115 = (t6*t6);
-        const double t116 = (1.0/t115);
-        const double t117 = 1 - t115;
-        const double t118 = lam3_j*t117;
-        const double t119 = t116*t118;
-        const double t120 = t1*(-t114 - t119);
-        const double t121 = t111*t112;
-        const double t122 = t10*t121;
-        const double t123 = t12*t122*t2*t7;
-        const double t124 = t116*t117;
-        const double t125 = t10*t124;
-        const double t126 = t125*t13*t5;
-        const double t127 = half_arc*t14*(-t113*t6 - t118*t3);
-        const double t128 = (half_arc*half_arc);
-        const double t129 = (1.0/t128);
-        const double t130 = t129*t22;
-        const double t131 = t33*(lam1_i*t37*t40 - lam1_i*t79 + lam1_j*t37*t40 - lam1_j*t79);
-        const double t132 = call_2;
-        const double t133 = t132*t29 + t30;
-        const double t134 = t28*t47;
-        const double t135 = lam1_i*t54;
-        const double t136 = t52*t57;
-        const double t137 = lam1_j*t64;
-        const double t138 = t62*t67;
-        const double t139 = t26*t73;
-        const double t140 = t45*t72;
-        const double t141 = 2*t23*t28;
-        const double t142 = t46*t69;
-        const double t143 = t28*(-t131 + t133);
-        const double t144 = t52*(lam3_j*t7*t81 - t124*t21*t54 + t49*t54);
-        const double t145 = t62*(lam3_i*t4*t85 - t121*t25*t64 + t59*t64);
-        const double t146 = -t109 + t120 + t123 + t126 - t127 - t15;
-        const double t147 = t143 + t144 + t145 + t146;
-        const double t148 = radius*rho;
-        const double t149 = area*t148;
-        const double t150 = t19*t56;
-        const double t151 = (1.0/(t50*t50));
-        const double t152 = c_i*t151;
-        const double t153 = 2*t152;
-        const double t154 = t128*t132;
-        const double t155 = t42/(t32*t32);
-        const double t156 = t33*(half_arc*t37*t40 - half_arc*t79);
-        const double t157 = t154 - t155 + t156;
-        const double t158 = t28*t44;
-        const double t159 = t5*t54;
-        const double t160 = t53*t7;
-        const double t161 = (lam1_i*lam1_i*lam1_i);
-        const double t162 = (1.0/t161);
-        const double t163 = 4*t23;
-        const double t164 = t163*t79;
-        const double t165 = 2*lam1_i;
-        const double t166 = t152*t82;
-        const double t167 = t165*t166;
-        const double t168 = -t53;
-        const double t169 = t34*t54;
-        const double t170 = t160*t5 + t168 + t169;
-        const double t171 = t170*t52;
-        const double t172 = t154 + t155 - t156;
-        const double t173 = t172*t28;
-        const double t174 = -t167 + t171 + t173;
-        const double t175 = t8/(t0*t0);
-        const double t176 = half_arc*t1;
-        const double t177 = t121*t176;
-        const double t178 = t175 + t177;
-        const double t179 = t128*t13;
-        const double t180 = t112*t179;
-        const double t181 = t128*t7;
-        const double t182 = t108*t181;
-        const double t183 = t12*t181;
-        const double t184 = t122*t183;
-        const double t185 = t180 - t182 + t184;
-        const double t186 = (lam3_i*lam3_i*lam3_i);
-        const double t187 = (1.0/t186);
-        const double t188 = (1.0/(t60*t60));
-        const double t189 = -t63;
-        const double t190 = t36*t64;
-        const double t191 = t2*t64;
-        const double t192 = t62*(-t121*t191 + 2*t39*t4);
-        const double t193 = 2*lam3_i;
-        const double t194 = c_j*t188;
-        const double t195 = t194*t86;
-        const double t196 = t193*t195;
-        const double t197 = t178 - t180 + t182 - t184;
-        const double t198 = -t192 + t196 + t197;
-        const double t199 = t83 + t90;
-        const double t200 = t18*t66;
-        const double t201 = t4*t63;
-        const double t202 = (lam1_j*lam1_j*lam1_j);
-        const double t203 = (1.0/t202);
-        const double t204 = 4*t74;
-        const double t205 = 2*t195;
-        const double t206 = lam1_j*t205;
-        const double t207 = t189 + t190 + t2*t201;
-        const double t208 = t207*t62;
-        const double t209 = -t157;
-        const double t210 = t209*t28;
-        const double t211 = -t206 + t208 + t210;
-        const double t212 = t124*t176;
-        const double t213 = t117*t183 + t125*t179 + t182;
-        const double t214 = (lam3_j*lam3_j*lam3_j);
-        const double t215 = (1.0/t214);
-        const double t216 = t45*t56;
-        const double t217 = t52*(-t124*t159 + 2*t35*t7);
-        const double t218 = 2*lam3_j;
-        const double t219 = t166*t218;
-        const double t220 = -t175;
-        const double t221 = -t212 + t213 + t220;
-        const double t222 = t217 - t219 + t221;
-        const double t223 = c_i*t89;
-        const double t224 = t223 + t87;
-        const double t225 = t146*t25;
-        const double t226 = t144*t21;
-        const double t227 = t145*t25;
-        const double t228 = t143*t49;
-        const double t229 = E*inertia;
-        const double t230 = t229*t96;
-        const double t231 = -t197;
-        const double t232 = t231*t25;
-        const double t233 = 2*t97;
-        const double t234 = t192*t25;
-        const double t235 = t186*t205;
-        const double t236 = t21*t83;
-        const double t237 = t49*t90;
-        const double t238 = 2*lam1_j;
-        const double t239 = t221*t25;
-        const double t240 = t21*t217;
-        const double t241 = 2*t166*t214;
-        const double t242 = t25*t87;
-        const double t243 = t223*t49;
+        const double call_3 = call_v3[p];
+        const double t0 = (1.0/lam3_i);
+        const double t1 = -1/(lam3_i*lam3_i);
+        const double t2 = (1.0/lam3_j);
+        const double t3 = -1/(lam3_j*lam3_j);
+        const double t4 = tanh_0;
+        const double t5 = (t4*t4);
+        const double t6 = 1 - t5;
+        const double t7 = lam3_i*t6;
+        const double t8 = half_arc*t6;
+        const double t9 = (1.0/t4);
+        const double t10 = (1.0/t5);
+        const double t11 = -t10*t7;
+        const double t12 = -t10*t8;
+        const double t13 = tanh_1;
+        const double t14 = (t13*t13);
+        const double t15 = 1 - t14;
+        const double t16 = lam3_j*t15;
+        const double t17 = half_arc*t15;
+        const double t18 = (1.0/t13);
+        const double t19 = (1.0/t14);
+        const double t20 = -t16*t19;
+        const double t21 = -t17*t19;
+        const double t22 = (t18 + t9)/(lam3_i + lam3_j);
+        const double t23 = lam3_i + lam3_j;
+        const double t24 = (1.0/t23);
+        const double t25 = t11*t24 + t20*t24;
+        const double t26 = -(t18 + t9)/(t23*t23);
+        const double t27 = t12*t24 + t26;
+        const double t28 = t21*t24 + t26;
+        const double t29 = call_0*half_arc*t18*t9*(-t13*t4 + 1);
+        const double t30 = half_arc*(lam3_i - lam3_j);
+        const double t31 = call_1;
+        const double t32 = half_arc*t31;
+        const double t33 = t18*t32*t9;
+        const double t34 = t13*t33;
+        const double t35 = t33*t4;
+        const double t36 = -t13*t4 + 1;
+        const double t37 = t18*t31*t36;
+        const double t38 = half_arc*t37;
+        const double t39 = t36*t9;
+        const double t40 = call_2*t18*t39;
+        const double t41 = t11*t38 - t16*t35 + t20*t32*t39 + t30*t40 - t34*t7 + t37*t9;
+        const double t42 = (half_arc*half_arc);
+        const double t43 = t40*t42;
+        const double t44 = t12*t38 - t34*t8 + t43;
+        const double t45 = half_arc*t21*t31*t36*t9 - t17*t35 - t43;
+        const double t46 = (lam3_i*lam3_i);
+        const double t47 = 2*lam3_i;
+        const double t48 = t47;
+        const double t49 = (1.0/t46);
+        const double t50 = -t48/(t46*t46);
+        const double t51 = (1.0/half_arc);
+        const double t52 = -1/t42;
+        const double t53 = (lam3_j*lam3_j);
+        const double t54 = 2*lam3_j;
+        const double t55 = t54;
+        const double t56 = t51/t53;
+        const double t57 = t52/t53;
+        const double t58 = -t51*t55/(t53*t53);
+        const double t59 = (1.0/lam1_i);
+        const double t60 = -1/(lam1_i*lam1_i);
+        const double t61 = (1.0/lam1_j);
+        const double t62 = -1/(lam1_j*lam1_j);
+        const double t63 = half_arc*sinc_0;
+        const double t64 = half_arc*(lam1_i - lam1_j);
+        const double t65 = call_3;
+        const double t66 = sinc_1 + t64*t65;
+        const double t67 = t42*t65;
+        const double t68 = t67;
+        const double t69 = -t67;
+        const double t71 = sin_2;
+        const double t72 = cos_2;
+        const double t73 = lam1_i*t72;
+        const double t74 = half_arc*t72;
+        const double t76 = cos_3;
+        const double t77 = sin_3;
+        const double t78 = -lam1_j*t77;
+        const double t79 = -half_arc*t77;
+        const double t80 = sin_3;
+        const double t81 = lam1_j*t76;
+        const double t82 = half_arc*t76;
+        const double t83 = cos_2;
+        const double t84 = -lam1_i*t71;
+        const double t85 = -half_arc*t71;
+        const double t86 = (t71*t76 + t80*t83)/(lam1_i + lam1_j);
+        const double t87 = lam1_i + lam1_j;
+        const double t88 = (1.0/t87);
+        const double t89 = t76*t88;
+        const double t90 = t71*t88;
+        const double t91 = t83*t88;
+        const double t92 = t80*t88;
+        const double t93 = t73*t89 + t78*t90 + t81*t91 + t84*t92;
+        const double t94 = -(t71*t76 + t80*t83)/(t87*t87);
+        const double t95 = t74*t89 + t85*t92 + t94;
+        const double t96 = t79*t90 + t82*t91 + t94;
+        const double t97 = c_i*c_j;
+        const double t98 = 2*t83;
+        const double t99 = 2*t84;
+        const double t100 = 2*t85;
+        const double t101 = 2*t71;
+        const double t102 = 2*t73;
+        const double t103 = 2*t74;
+        const double t104 = (lam1_i*lam1_i);
+        const double t105 = 2*lam1_i;
+        const double t106 = c_i/(t104 + t53);
+        const double t107 = t104 + t53;
+        const double t108 = c_i/(t107*t107);
+        const double t109 = -t105*t108;
+        const double t110 = (1.0/t107);
+        const double t111 = -t108*t55;
+        const double t112 = 2*t76;
+        const double t113 = 2*t78;
+        const double t114 = 2*t79;
+        const double t115 = 2*t80;
+        const double t116 = 2*t81;
+        const double t117 = 2*t82;
+        const double t118 = (lam1_j*lam1_j);
+        const double t119 = 2*lam1_j;
+        const double t120 = c_j/(t118 + t46);
+        const double t121 = t118 + t46;
+        const double t122 = c_j/(t121*t121);
+        const double t123 = -t122*t48;
+        const double t124 = -t119*t122;
+        const double t125 = (1.0/t121);
+        const double t126 = t101/t104;
+        const double t127 = (1.0/t104);
+        const double t128 = t102*t127;
+        const double t129 = -t101*t105/(t104*t104) + t103*t127;
+        const double t130 = t51/t118;
+        const double t131 = t52/t118;
+        const double t132 = -t119*t51/(t118*t118);
+        const double t133 = t106*(-lam1_i*t98 + 2*lam3_j*t18*t71);
+        const double t134 = lam1_i*t106;
+        const double t135 = t106*t54;
+        const double t136 = t135*t18;
+        const double t137 = t135*t71;
+        const double t138 = -t134*t99 + t136*t73 + t137*t20;
+        const double t139 = t106*t98;
+        const double t140 = -lam1_i*t98 + 2*lam3_j*t18*t71;
+        const double t141 = -t100*t134 + t109*t140 + t136*t74 - t139;
+        const double t142 = t110*t140;
+        const double t143 = 2*t106*t18*t71 + t111*t140 + t137*t21;
+        const double t144 = t120*(-lam1_j*t112 + 2*lam3_i*t80*t9);
+        const double t145 = lam1_j*t120;
+        const double t146 = t120*t47;
+        const double t147 = t146*t9;
+        const double t148 = t146*t80;
+        const double t149 = t11*t148 - t113*t145 + t147*t81;
+        const double t150 = -lam1_j*t112 + 2*lam3_i*t80*t9;
+        const double t151 = t12*t148 + 2*t120*t80*t9 + t123*t150;
+        const double t152 = t112*t120;
+        const double t153 = -t114*t145 + t124*t150 + t147*t82 - t152;
+        const double t154 = t125*t150;
+        const double t155 = t97*(t63 - t86);
+        const double t156 = t66*t97;
+        const double t157 = t93*t97;
+        const double t158 = t156 - t157;
+        const double t159 = t68*t97;
+        const double t160 = t95*t97;
+        const double t161 = t159 - t160;
+        const double t162 = t63 - t86;
+        const double t163 = c_j*t162;
+        const double t164 = t69*t97;
+        const double t165 = t96*t97;
+        const double t166 = t164 - t165;
+        const double t167 = c_i*t162;
+        const double t168 = t133 + t144 + t155 + t22 - t29;
+        const double t169 = t25 - t41;
+        const double t170 = t138 + t149 + t158 + t169;
+        const double t171 = t141 + t161;
+        const double t172 = t27 - t44;
+        const double t173 = t151 + t172;
+        const double t174 = t142 + t163;
+        const double t175 = t153 + t166;
+        const double t176 = t28 - t45;
+        const double t177 = t143 + t176;
+        const double t178 = t154 + t167;
+        const double t179 = t22 - t29;
+        const double t180 = t169;
+        const double t181 = t172;
+        const double t182 = t176;
+        const double t183 = t179*t46;
+        const double t184 = t180*t46;
+        const double t185 = t179*t48 + t181*t46;
+        const double t186 = t182*t46;
+        const double t187 = t133*t53;
+        const double t188 = t138*t53;
+        const double t189 = t141*t53;
+        const double t190 = t142*t53;
+        const double t191 = t133*t55 + t143*t53;
+        const double t192 = t144*t46;
+        const double t193 = t149*t46;
+        const double t194 = t144*t48 + t151*t46;
+        const double t195 = t153*t46;
+        const double t196 = t154*t46;
+        const double t197 = t104*t155;
+        const double t198 = t104*t158;
+        const double t199 = t104*t161 + t105*t155;
+        const double t200 = t104*t163;
+        const double t201 = t104*t166;
+        const double t202 = t104*t167;
+        const double t203 = radius*rho;
+        const double t204 = area*t203;
+        const double t205 = t2*t204;
+        const double t206 = t0*t205;
+        const double t207 = t204*t59*t61;
+        const double t208 = t126*t130;
+        const double t209 = t204*t208*t97;
+        const double t210 = t205*t59;
+        const double t211 = t106*t210;
+        const double t212 = lam3_j*t211;
+        const double t213 = t0*t61;
+        const double t214 = t204*t213;
+        const double t215 = t120*t214;
+        const double t216 = lam3_i*t215;
+        const double t217 = t145*t213;
+        const double t218 = t115*t204*t217;
+        const double t219 = t134*t210;
+        const double t220 = t18*t219;
+        const double t221 = t101*t219;
+        const double t222 = 2*t49;
+        const double t223 = c_i*t126;
+        const double t224 = t204*(-t222 + t223);
+        const double t225 = t80*t97;
+        const double t226 = t130*t225;
+        const double t227 = t204*(c_i*t56 - t226);
+        const double t228 = c_j*t49;
+        const double t229 = t204*(t115*t228 - t126*t225);
+        const double t230 = t130*t228;
+        const double t231 = t204*(-t217*t9 + t230);
+        const double t232 = t22 + t29;
+        const double t233 = t2*t232;
+        const double t234 = t63 + t86;
+        const double t235 = t234*t61;
+        const double t236 = t115*t9;
+        const double t237 = lam1_j*t236 + lam3_i*t112;
+        const double t238 = t120*t237;
+        const double t239 = t238*t61;
+        const double t240 = t101*t18;
+        const double t241 = lam1_i*t240 + lam3_j*t98;
+        const double t242 = t106*t241;
+        const double t243 = t2*t242;
+        const double t244 = t0*t233 - t0*t239 + t115*t230 - t126*t226 + t168 - t222*t56 + t223*t56 + t235*t59*t97 - t243*t59;
+        const double t245 = area*t244;
+        const double t246 = t210*t241;
+        const double t247 = t115*t130;
+        const double t248 = t214*t237;
+        const double t249 = t204*(-t208*t80 + t235*t59);
+        const double t250 = (1.0/(radius*radius*radius));
+        const double t251 = E*inertia;
+        const double t252 = t250*t251;
+        const double t253 = t252*t53;
+        const double t254 = t104*t252;
+        const double t255 = t118*t252;
+        const double t256 = t252*(t53 + 1);
+        const double t257 = t118 - 1;
+        const double t258 = t252*t257;
+        const double t259 = t252*(1 - t104);
+        const double t260 = -t252*t257;
+        const double t261 = t192 - t197;
+        const double t262 = -t104*t133 - t104*t187 - t118*t144 - t118*t155 - t118*t192 + t118*t197 + t168 + t179*t53 + t183*t53 + t183 + t187 + t261;
+        const double t263 = t250*t262;
         /* M */
-        out[0] = radius*t95;
+        out[0] = area*radius*rho*(c_i*t126*t56 + c_j*t115*t130*t49 - t0*t120*t61*(lam1_j*t115*t9 + lam3_i*t112) + t0*t2*(t22 + t29) - t106*t2*t59*(lam1_i*t101*t18 + lam3_j*t98) - t126*t130*t80*t97 + t168 - 2*t49*t56 + t59*t61*t97*(t63 + t86));
         /* K */
-        out[1] = E*t107;
+        out[1] = E*inertia*(-t104*t133 - t104*t187 - t118*t144 - t118*t155 - t118*t192 + t118*t197 + t168 + t179*t53 + t183*t53 + t183 + t187 + t192 - t197)/(radius*radius*radius);
         /* A */
-        out[2] = -t92;
+        out[2] = -t168;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t149*(c_i*t24*t45*t53 + c_j*t46*t63*t74 - t129*t139*t64 + t129*t78*t79 + t130*t27 - t130*t54*t70 + t134*(t131 + t133) - t136*(-lam3_j*t135 - t119*t135 + 2*t40*t49*t7) - t138*(-lam3_i*t137 - t114*t137 + 2*t37*t4*t59) - t140*t141*t41 - t141*t142*t38 + t147 + t20*(t109 + t120 - t123 - t126 + t127 + t15));
+        out[4] = -t102*t220 - t11*t218 - t113*t216 + t116*t231 + t128*t227 + t131*t229 + t156*t207 + t157*t207 + t170*t204 - t20*t221 + t206*t25 + t206*t41 - t209*t81 - t212*t99 + t224*t57;
         /* dM__radius */
-        out[5] = t95;
+        out[5] = rho*t245;
         /* dM__rho */
-        out[6] = radius*t94;
+        out[6] = radius*t245;
         /* dM__area */
-        out[7] = t148*t93;
+        out[7] = t203*t244;
         /* dM__E */
         out[8] = 0.0;
         /* dM__inertia */
         out[9] = 0.0;
         /* dM__lam1_i */
-        out[10] = t149*(-4*c_i*t162*t24*t35 + t134*t157 - t136*(-t159 + t160*t34 + t55) - t142*t158 + t150*t153 + t150*t52*t69 + t162*t164*t77 + t174 + t22*t53*t70 - t41*t78);
+        out[10] = -t100*t212 - t103*t220 - t109*t246 + t129*t227 + t159*t207 + t160*t207 + t171*t204 + t204*t60*(t234*t61*t97 - t243) - t211*t240;
         /* dM__lam3_i */
-        out[11] = t149*(2*c_j*t188*t46*t66 + c_j*t26*t46*t61*t66 - t138*(-t121*t190 - t189) - t163*t187*t39*t73 - t17*t19*t26 + t18*t19*(-t178 - t185) + 4*t187*t22*t23 - t198);
+        out[11] = t1*t204*(t233 - t239) - t12*t218 - t123*t248 - t152*t214 + t173*t204 + t204*t50*(c_j*t247 - 2*t56) + t206*t27 + t206*t44;
         /* dM__c_i */
-        out[12] = t149*(c_j*t48 + t199 - t51*t58 + t69*t71 - t73*t76*t80);
+        out[12] = c_j*t249 - t110*t246 + t126*t204*t56 + t174*t204;
         /* dM__lam1_j */
-        out[13] = t149*(-c_j*t203*t204*t39 - t134*t172 - t138*(-t191 + t201*t36 + t65) + t139*t63 - t140*t158 + t164*t203*t28*t69 + 2*t194*t200 + t200*t62*t72 + t211 - t38*t78);
+        out[13] = -t114*t216 + t117*t231 - t124*t248 + t132*t229 + t164*t207 + t165*t207 + t175*t204 + t204*t62*(-t0*t238 + t234*t59*t97) - t209*t82 - t215*t236;
         /* dM__lam3_j */
-        out[14] = t149*(-t136*(-t124*t169 - t168) + t153*t216 - t163*t215*t35*t70 - t17*t18*t22 + t20*(-t175 - t212 - t213) + t204*t215 + t216*t22*t52 + t222);
+        out[14] = -t111*t246 - t139*t210 + t177*t204 + t204*t3*(t0*t232 - t242*t59) + t206*t28 + t206*t45 - t21*t221 + t224*t58;
         /* dM__c_j */
-        out[15] = t149*(c_i*t48 + t224 - t61*t68 - 2*t70*t72*t80 + t72*t75);
+        out[15] = c_i*t249 - t125*t248 + t178*t204 + t204*t247*t49;
         /* dK__half_arc */
-        out[16] = t230*(-t143*t59 - t144*t49 - t145*t59 + t146*t21 + t147 + t21*t225 + t225 - t226*t49 + t226 - t227*t59 + t227 + t228*t59 - t228);
+        out[16] = -t138*t254 - t149*t255 - t158*t255 + t170*t252 + t180*t253 + t184*t256 + t188*t259 + t193*t260 + t198*t258;
         /* dK__radius */
-        out[17] = -3*t105*t229/(radius*radius*radius*radius);
+        out[17] = -3*t251*t262/(radius*radius*radius*radius);
         /* dK__rho */
         out[18] = 0.0;
         /* dK__area */
         out[19] = 0.0;
         /* dK__E */
-        out[20] = t107;
+        out[20] = inertia*t263;
         /* dK__inertia */
-        out[21] = E*t106;
+        out[21] = E*t263;
         /* dK__lam1_i */
-        out[22] = t230*(2*c_i*c_j*lam1_i*t59*t89 + c_i*c_j*t172*t49*t59 + 2*c_i*t151*t161*t21*t82 + 2*c_i*t151*t161*t82 + c_i*t170*t21*t51 - t100*t165 - t165*t84 - t165*t91 - t167*t21 - t167 - t171*t21*t49 - t171*t49 + t171 - t173*t49 - t173*t59 + t173);
+        out[22] = t105*t252*(-t133 - t187) - t141*t254 - t161*t255 + t171*t252 + t189*t259 + t199*t258;
         /* dK__lam3_i */
-        out[23] = t230*(lam3_i*t233 - t104*t193 - t177 + t185 - t192*t59 + t192 + t193*t88 + t193*t99 + t196*t59 - t196 + t21*t231 + t21*t232 + t220 + t232 - t234*t59 + t234 + t235*t59 - t235);
+        out[23] = -t151*t255 + t173*t252 + t181*t253 + t185*t256 + t194*t260;
         /* dK__c_i */
-        out[24] = t230*(t199 - t236*t49 + t236 + t237*t59 - t237 - t49*t83 - t59*t90);
+        out[24] = -t142*t254 - t163*t255 + t174*t252 + t190*t259 + t200*t258;
         /* dK__lam1_j */
-        out[25] = t230*(2*c_i*c_j*lam1_j*t49*t89 + c_i*c_j*t209*t49*t59 + 2*c_j*t188*t202*t25*t86 + 2*c_j*t188*t202*t86 + c_j*t207*t25*t61 - t101*t238 - t206*t25 - t206 - t208*t25*t59 - t208*t59 + t208 - t210*t49 - t210*t59 + t210 - t238*t88 - t238*t91);
+        out[25] = t119*t252*(-t144 - t155 - t261) - t153*t255 - t166*t255 + t175*t252 + t195*t260 + t201*t258;
         /* dK__lam3_j */
-        out[26] = t230*(lam3_j*t233 - t103*t218 + t21*t221 + t21*t239 - t217*t49 + t218*t84 + t218*t98 + t219*t49 + t222 + t239 - t240*t49 + t240 + t241*t49 - t241);
+        out[26] = -t143*t254 + t177*t252 + t182*t253 + t186*t256 + t191*t259 + t252*t55*(t179 + t183);
         /* dK__c_j */
-        out[27] = t230*(-t223*t59 + t224 - t242*t59 + t242 + t243*t59 - t243 - t59*t87);
+        out[27] = -t154*t255 - t167*t255 + t178*t252 + t196*t260 + t202*t258;
         /* dA__half_arc */
-        out[28] = -t147;
+        out[28] = -t170;
         /* dA__radius */
         out[29] = 0.0;
         /* dA__rho */
@@ -2485,17 +2562,17 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__radi
         /* dA__inertia */
         out[33] = 0.0;
         /* dA__lam1_i */
-        out[34] = -t174;
+        out[34] = -t171;
         /* dA__lam3_i */
-        out[35] = t198;
+        out[35] = -t173;
         /* dA__c_i */
-        out[36] = -t199;
+        out[36] = -t174;
         /* dA__lam1_j */
-        out[37] = -t211;
+        out[37] = -t175;
         /* dA__lam3_j */
-        out[38] = -t222;
+        out[38] = -t177;
         /* dA__c_j */
-        out[39] = -t224;
+        out[39] = -t178;
         /* dB__half_arc */
         out[40] = 0.0;
         /* dB__radius */
@@ -2538,7 +2615,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__ra
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__rigid_x__radial: 232 operations after CSE (1086 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__rigid_x__radial: 210 operations after CSE (379 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -2548,6 +2625,8 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__radial(size_t n, co
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -2555,20 +2634,25 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__radial(size_t n, co
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_N_INPUTS * p + 3];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_N_INPUTS * p + 4];
-        const double t12 = half_arc*lam1_i;
-        const double t31 = half_arc*(lam1_i - 1);
+        const double t16 = half_arc*lam1_i;
+        const double t52 = half_arc*(lam1_i - 1);
         trig_x0[p] = half_arc;
-        trig_x1[p] = t12;
-        trig_x2[p] = t31;
+        trig_x1[p] = t16;
+        trig_x2[p] = half_arc*(lam1_i - 1);
+        trig_x3[p] = t52;
         tanh_x0[p] = half_arc*lam3_i;
-        call_v0[p] = brakegen_dsinc(t31);
+        call_v0[p] = brakegen_dsinc(t52);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_N_OUTPUTS * p;
@@ -2583,87 +2667,77 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__radial(size_t n, co
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = sin_0;
-        const double t1 = 2*t0;
-        const double t2 = (lam3_i*lam3_i);
-        const double t3 = (1.0/t2);
-        const double t4 = (1.0/half_arc);
-        const double t5 = t3*t4;
-        const double t6 = t1*t5;
-        const double t7 = (1.0/radius);
-        const double t8 = offset*t7;
-        const double t9 = (1.0/(lam1_i*lam1_i));
-        const double t10 = 2*t9;
-        const double t11 = c_i*t10;
-        const double t13 = sin_1;
-        const double t14 = t0*t13;
-        const double t15 = t14*t4;
-        const double t16 = t11*t15;
-        const double t17 = cos_0;
-        const double t18 = 2*t17;
-        const double t19 = tanh_0;
-        const double t20 = (1.0/t19);
-        const double t21 = lam3_i*t18 + t1*t20;
-        const double t22 = t2 + 1;
-        const double t23 = (1.0/t22);
-        const double t24 = t23/lam3_i;
-        const double t25 = t21*t24;
-        const double t26 = t21*t23;
-        const double t27 = t26*t7;
-        const double t28 = lam3_i*t27;
-        const double t29 = t25*t7;
-        const double t30 = (1.0/lam1_i);
-        const double t31 = half_arc*(lam1_i - 1);
-        const double t32 = sinc_2;
-        const double t33 = lam1_i + 1;
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = sin_0;
+        const double t4 = cos_0;
+        const double t5 = 2*t3;
+        const double t6 = 2*t4;
+        const double t7 = t5/half_arc;
+        const double t8 = (half_arc*half_arc);
+        const double t9 = -t5/t8 + t6/half_arc;
+        const double t10 = t7/t0;
+        const double t11 = t9/t0;
+        const double t12 = -t2*t7/(t0*t0);
+        const double t13 = offset/radius;
+        const double t14 = -offset/(radius*radius);
+        const double t15 = (1.0/radius);
+        const double t17 = sin_1;
+        const double t18 = cos_1;
+        const double t19 = lam1_i*t18;
+        const double t20 = half_arc*t18;
+        const double t21 = c_i*t17*t7/(lam1_i*lam1_i);
+        const double t22 = (1.0/(lam1_i*lam1_i));
+        const double t23 = t17*t22;
+        const double t24 = c_i*t19;
+        const double t25 = t22*t7;
+        const double t26 = c_i*t23*t9 + t24*t25;
+        const double t27 = c_i*t20;
+        const double t28 = -2*c_i*t17*t7/(lam1_i*lam1_i*lam1_i) + t25*t27;
+        const double t29 = t23*t7;
+        const double t30 = cos_0;
+        const double t31 = -t3;
+        const double t32 = (2*lam3_i*t30 + t5/tanh_0)/(t0 + 1);
+        const double t33 = t0 + 1;
         const double t34 = (1.0/t33);
-        const double t35 = cos_1;
-        const double t36 = t0*t35;
-        const double t37 = t13*t17;
-        const double t38 = t36 + t37;
-        const double t39 = half_arc*t32 + t34*t38;
-        const double t40 = t30*t39;
-        const double t41 = c_i*t40;
-        const double t42 = c_i*t39;
-        const double t43 = t42*t7;
-        const double t44 = lam1_i*t43;
-        const double t45 = t41*t7;
-        const double t46 = (half_arc*half_arc);
+        const double t35 = tanh_0;
+        const double t36 = (1.0/t35);
+        const double t37 = (t35*t35);
+        const double t38 = t5*(1 - t37)/t37;
+        const double t39 = -lam3_i*t34*t38 + t1*t31*t34 + t34*t36*t6;
+        const double t40 = -t2*(t1*t30 + t36*t5)/(t33*t33) + t34*(-half_arc*t38 + 2*t30);
+        const double t41 = t32/lam3_i;
+        const double t42 = (1.0/lam3_i);
+        const double t43 = t39*t42;
+        const double t44 = t40*t42 - t32/(lam3_i*lam3_i);
+        const double t45 = c_i*(half_arc*sinc_2 + (cos_1*t3 + t17*t30)/(lam1_i + 1));
+        const double t46 = lam1_i + 1;
         const double t47 = (1.0/t46);
-        const double t48 = t1*t3*t47;
-        const double t49 = t18*t5;
-        const double t50 = t11*t14*t47;
-        const double t51 = t11*t37*t4;
-        const double t52 = c_i*t30;
-        const double t53 = 2*t36*t4*t52;
-        const double t54 = lam3_i*t1;
-        const double t55 = (t19*t19);
-        const double t56 = (1 - t55)/t55;
-        const double t57 = 2*t17*t20 - t54*t56 - t54;
-        const double t58 = t24*t57;
-        const double t59 = lam3_i*t23*t8;
-        const double t60 = call_0;
-        const double t61 = t31*t60 + t32 + t34*(-lam1_i*t14 + lam1_i*t17*t35 - t14 + t17*t35);
-        const double t62 = t52*t61;
-        const double t63 = lam1_i*t8;
-        const double t64 = c_i*t63;
-        const double t65 = (1.0/(radius*radius));
-        const double t66 = offset*t65;
-        const double t67 = t11*t36;
-        const double t68 = 4*t4;
-        const double t69 = c_i*t14*t68/(lam1_i*lam1_i*lam1_i);
-        const double t70 = t42*t9;
-        const double t71 = t34*(-half_arc*t14 + half_arc*t17*t35) + t46*t60 - t38/(t33*t33);
-        const double t72 = t52*t71;
-        const double t73 = t0*t68/(lam3_i*lam3_i*lam3_i);
-        const double t74 = 2*t21/(t22*t22);
-        const double t75 = t26*t3;
-        const double t76 = t74*t8;
-        const double t77 = -half_arc*t1*t56 + 2*t17;
-        const double t78 = t24*t77;
-        const double t79 = t10*t15;
+        const double t48 = c_i*t47;
+        const double t49 = t17*t48;
+        const double t50 = t30*t47;
+        const double t51 = t3*t49;
+        const double t52 = half_arc*(lam1_i - 1);
+        const double t53 = sinc_3;
+        const double t54 = call_0;
+        const double t55 = c_i*(t52*t54 + t53) - lam1_i*t51 + t18*t4*t48 + t24*t50 + t31*t49;
+        const double t56 = t17*t30 + t18*t3;
+        const double t57 = c_i*(t54*t8 - t56/(t46*t46)) - half_arc*t51 + t27*t50;
+        const double t58 = half_arc*t53 + t47*t56;
+        const double t59 = t45/lam1_i;
+        const double t60 = (1.0/lam1_i);
+        const double t61 = t55*t60;
+        const double t62 = -t22*t45 + t57*t60;
+        const double t63 = t58*t60;
+        const double t64 = lam3_i*t13;
+        const double t65 = lam1_i*t13;
+        const double t66 = t13 + 1;
+        const double t67 = -t66;
+        const double t68 = lam1_i*t45 + lam3_i*t32 - t10 + t21 + t41 - t59;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -2671,7 +2745,7 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__radial(size_t n, co
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = offset*t28 + offset*t29 + offset*t44 - offset*t45 + t16*t8 + t16 + t25 - t41 - t6*t8 - t6;
+        out[3] = lam1_i*t13*t45 + lam3_i*t13*t32 - t10*t13 - t10 + t13*t21 + t13*t41 - t13*t59 + t21 + t41 - t59;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -2709,17 +2783,17 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__radial(size_t n, co
         /* dA__c_i */
         out[21] = 0.0;
         /* dB__half_arc */
-        out[22] = t48*t8 + t48 - t49*t8 - t49 - t50*t8 - t50 + t51*t8 + t51 + t53*t8 + t53 + t57*t59 + t58*t8 + t58 + t61*t64 - t62*t8 - t62;
+        out[22] = t11*t67 + t26*t66 + t39*t64 + t43*t66 + t55*t65 + t61*t67;
         /* dB__radius */
-        out[23] = c_i*offset*t30*t39*t65 - lam1_i*t42*t66 - lam3_i*t26*t66 + 2*offset*t0*t3*t4*t65 - t16*t66 - t25*t66;
+        out[23] = t14*t68;
         /* dB__offset */
-        out[24] = t16*t7 + t28 + t29 + t44 - t45 - t6*t7;
+        out[24] = t15*t68;
         /* dB__lam1_i */
-        out[25] = offset*t43 + t64*t71 + t67*t8 + t67 - t69*t8 - t69 + t70*t8 + t70 - t72*t8 - t72;
+        out[25] = t13*t45 + t28*t66 + t57*t65 + t62*t67;
         /* dB__lam3_i */
-        out[26] = offset*t27 - t2*t76 + t59*t77 + t73*t8 + t73 - t74 - t75*t8 - t75 - t76 + t78*t8 + t78;
+        out[26] = t12*t67 + t13*t32 + t40*t64 + t44*t66;
         /* dB__c_i */
-        out[27] = t39*t63 - t40*t8 - t40 + t79*t8 + t79;
+        out[27] = t29*t66 + t58*t65 + t63*t67;
     }
 }
 
@@ -2738,7 +2812,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_x__radial_batch(size
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__rigid_y__radial: 176 operations after CSE (931 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__rigid_y__radial: 219 operations after CSE (411 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -2747,7 +2821,9 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__radial(size_t n, co
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -2756,20 +2832,24 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__radial(size_t n, co
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 5];
         const double t1 = half_arc*(lam1_i - 1);
-        const double t7 = half_arc*lam1_i;
-        const double t19 = half_arc*lam3_i;
-        trig_x0[p] = t1;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t7;
-        tanh_x0[p] = t19;
+        const double t8 = half_arc*lam1_i;
+        trig_x0[p] = half_arc*(lam1_i - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t8;
+        tanh_x0[p] = half_arc*lam3_i;
         call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_OUTPUTS * p;
@@ -2781,97 +2861,102 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__radial(size_t n, co
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 5];
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = (1.0/lam1_i);
+        const double t0 = half_arc*sinc_0;
         const double t1 = half_arc*(lam1_i - 1);
-        const double t2 = sinc_0;
-        const double t3 = half_arc*t2;
-        const double t4 = lam1_i + 1;
-        const double t5 = (1.0/t4);
-        const double t6 = sin_1;
-        const double t8 = cos_2;
-        const double t9 = t6*t8;
-        const double t10 = cos_1;
-        const double t11 = sin_2;
-        const double t12 = t10*t11;
-        const double t13 = t12 + t9;
-        const double t14 = t13*t5;
-        const double t15 = t14 + t3;
-        const double t16 = t0*t15;
-        const double t17 = 2*t10;
-        const double t18 = lam3_i*t17;
-        const double t19 = half_arc*lam3_i;
-        const double t20 = tanh_0;
-        const double t21 = (1.0/t20);
-        const double t22 = 2*t6;
-        const double t23 = t21*t22;
-        const double t24 = t18 + t23;
-        const double t25 = (lam3_i*lam3_i);
-        const double t26 = t25 + 1;
-        const double t27 = (1.0/t26);
-        const double t28 = t27/lam3_i;
-        const double t29 = (1.0/half_arc);
-        const double t30 = (1.0/t25);
-        const double t31 = t22*t30;
-        const double t32 = (1.0/(lam1_i*lam1_i));
-        const double t33 = c_i*t32;
-        const double t34 = 2*t33;
-        const double t35 = t11*t6;
-        const double t36 = t29*t35;
-        const double t37 = -t17;
-        const double t38 = lam3_i*t23 + t37;
-        const double t39 = -t14 + t3;
-        const double t40 = c_i*t39 + t27*t38;
-        const double t41 = c_i*t16 - t24*t28 + t29*t31 - t34*t36 + t40;
-        const double t42 = area*t41;
-        const double t43 = rho*t42;
-        const double t44 = t5*(lam1_i*t10*t8 - lam1_i*t35 + t10*t8 - t35);
-        const double t45 = call_0;
-        const double t46 = t1*t45 + t2;
-        const double t47 = c_i*t0;
-        const double t48 = lam3_i*t22;
-        const double t49 = (t20*t20);
-        const double t50 = (1 - t49)/t49;
-        const double t51 = (half_arc*half_arc);
-        const double t52 = (1.0/t51);
-        const double t53 = t22*t50;
-        const double t54 = c_i*(-t44 + t46) + t27*(t18*t21 + t22 - t25*t53);
-        const double t55 = radius*rho;
-        const double t56 = area*t55;
-        const double t57 = 4*t29;
-        const double t58 = t45*t51;
-        const double t59 = t13/(t4*t4);
-        const double t60 = t5*(half_arc*t10*t8 - half_arc*t35);
-        const double t61 = c_i*(t58 + t59 - t60);
-        const double t62 = (1.0/(t26*t26));
-        const double t63 = 2*lam3_i*t38*t62 - t27*(-t19*t53 + 2*t21*t6);
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc);
+        const double t5 = t2*t4;
+        const double t6 = sin_2;
+        const double t7 = cos_2;
+        const double t9 = cos_2;
+        const double t10 = -t6;
+        const double t11 = sin_3;
+        const double t12 = cos_3;
+        const double t13 = lam1_i*t12;
+        const double t14 = half_arc*t12;
+        const double t15 = (cos_3*t6 + t11*t9)/(lam1_i + 1);
+        const double t16 = lam1_i + 1;
+        const double t17 = (1.0/t16);
+        const double t18 = t11*t17;
+        const double t19 = t18*t6;
+        const double t20 = -lam1_i*t19 + t10*t18 + t12*t17*t7 + t13*t17*t9;
+        const double t21 = -half_arc*t19 + t14*t17*t9 - (t11*t9 + t12*t6)/(t16*t16);
+        const double t22 = (lam3_i*lam3_i);
+        const double t23 = 2*lam3_i;
+        const double t24 = (1.0/(t22 + 1));
+        const double t25 = t22 + 1;
+        const double t26 = -t23/(t25*t25);
+        const double t27 = 2*t9;
+        const double t28 = 2*t10;
+        const double t29 = 2*t6;
+        const double t30 = 2*t7;
+        const double t31 = t29/tanh_0;
+        const double t32 = tanh_0;
+        const double t33 = (t32*t32);
+        const double t34 = t29*(1 - t33)/t33;
+        const double t35 = -lam3_i*t34 + t30/t32;
+        const double t36 = -half_arc*t34;
+        const double t37 = t29/half_arc;
+        const double t38 = -t29/t4 + t30/half_arc;
+        const double t39 = c_i*(t0 - t15) + t24*(lam3_i*t31 - t27);
+        const double t40 = c_i*t3;
+        const double t41 = t24*t28;
+        const double t42 = c_i*t20;
+        const double t43 = lam3_i*t24;
+        const double t44 = t35*t43 + t40 - t41 - t42;
+        const double t45 = c_i*t5;
+        const double t46 = c_i*t21;
+        const double t47 = t45 - t46;
+        const double t48 = t24*t31 + t26*(lam3_i*t31 - t27) + t36*t43;
+        const double t49 = t0 - t15;
+        const double t50 = radius*rho;
+        const double t51 = area*t50;
+        const double t52 = (1.0/lam1_i);
+        const double t53 = t51*t52;
+        const double t54 = (1.0/lam3_i);
+        const double t55 = t24*t54;
+        const double t56 = t51*t55;
+        const double t57 = (1.0/(lam1_i*lam1_i));
+        const double t58 = c_i*t57;
+        const double t59 = t37*t51;
+        const double t60 = t58*t59;
+        const double t61 = (1.0/t22);
+        const double t62 = t11*t58;
+        const double t63 = t0 + t15;
+        const double t64 = t52*t63;
+        const double t65 = lam3_i*t27 + t31;
+        const double t66 = c_i*t64 - t24*t54*t65 + t37*t61 - t37*t62 + t39;
+        const double t67 = area*t66;
         /* M */
-        out[0] = radius*t43;
+        out[0] = area*radius*rho*(c_i*(t0 + t15)/lam1_i - c_i*t11*t37/(lam1_i*lam1_i) + t39 + t37/t22 - t24*(lam3_i*t27 + t31)/lam3_i);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -t40;
+        out[2] = -t39;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t56*(-t12*t29*t34 + t17*t29*t30 - t28*(2*t10*t21 - t48*t50 - t48) - 2*t29*t47*t9 - t31*t52 + t34*t35*t52 + t47*(t44 + t46) + t54);
+        out[4] = -t13*t60 - t35*t56 + t38*t51*(t61 - t62) + t40*t53 - t41*t51 + t42*t53 + t44*t51;
         /* dM__radius */
-        out[5] = t43;
+        out[5] = rho*t67;
         /* dM__rho */
-        out[6] = radius*t42;
+        out[6] = radius*t67;
         /* dM__area */
-        out[7] = t41*t55;
+        out[7] = t50*t66;
         /* dM__lam1_i */
-        out[8] = t56*(c_i*t35*t57/(lam1_i*lam1_i*lam1_i) - t15*t33 - t34*t9 + t47*(t58 - t59 + t60) + t61);
+        out[8] = -t14*t60 + t45*t53 + t46*t53 + t47*t51 + t51*(2*c_i*t11*t37/(lam1_i*lam1_i*lam1_i) - t58*t63);
         /* dM__lam3_i */
-        out[9] = t56*(t24*t27*t30 + 2*t24*t62 - t28*(-half_arc*t53 - t37) - t63 - t57*t6/(lam3_i*lam3_i*lam3_i));
+        out[9] = area*radius*rho*t48 + area*radius*rho*(-t27*t55 + t24*t65/(lam3_i*lam3_i)) - t26*t51*t54*t65 - t36*t56 - t23*t59/(t22*t22);
         /* dM__c_i */
-        out[10] = t56*(t16 - 2*t32*t36 + t39);
+        out[10] = t49*t51 + t51*(-t11*t37*t57 + t64);
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -2887,7 +2972,7 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__radial(size_t n, co
         /* dK__c_i */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = -t54;
+        out[18] = -t44;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -2895,11 +2980,11 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__radial(size_t n, co
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_i */
-        out[22] = -t61;
+        out[22] = -t47;
         /* dA__lam3_i */
-        out[23] = t63;
+        out[23] = -t48;
         /* dA__c_i */
-        out[24] = -t39;
+        out[24] = -t49;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -2978,7 +3063,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_rotation__radial_bat
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__ring_sin__radial: 502 operations after CSE (2275 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__ring_sin__radial: 392 operations after CSE (773 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -2989,6 +3074,8 @@ static void derivatives_arc_flexural_antisymmetric__ring_sin__radial(size_t n, c
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -2998,25 +3085,29 @@ static void derivatives_arc_flexural_antisymmetric__ring_sin__radial(size_t n, c
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_N_INPUTS * p + 7];
-        const double t0 = S_j*half_arc;
-        const double t5 = half_arc*lam3_i;
-        const double t9 = S_j*mid;
-        const double t17 = half_arc*(S_j - lam1_i);
-        const double t22 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t9;
-        trig_x2[p] = t17;
-        trig_x3[p] = t22;
-        tanh_x0[p] = t5;
-        call_v0[p] = brakegen_dsinc(t17);
+        const double t6 = S_j*half_arc;
+        const double t19 = S_j*mid;
+        const double t25 = half_arc*(S_j - lam1_i);
+        const double t30 = half_arc*lam1_i;
+        trig_x0[p] = t6;
+        trig_x1[p] = t19;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t25;
+        trig_x4[p] = t30;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t25);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_N_OUTPUTS * p;
@@ -3033,153 +3124,172 @@ static void derivatives_arc_flexural_antisymmetric__ring_sin__radial(size_t n, c
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = S_j*half_arc;
-        const double t1 = cos_0;
-        const double t2 = 2*t1;
-        const double t3 = S_j*t2;
-        const double t4 = sin_0;
-        const double t5 = half_arc*lam3_i;
-        const double t6 = tanh_0;
-        const double t7 = (1.0/t6);
-        const double t8 = 2*lam3_i*t4*t7 - t3;
-        const double t10 = cos_1;
-        const double t11 = (S_j*S_j);
-        const double t12 = (lam3_i*lam3_i);
-        const double t13 = t11 + t12;
-        const double t14 = (1.0/t13);
-        const double t15 = t10*t14;
-        const double t16 = t15*t8;
-        const double t17 = half_arc*(S_j - lam1_i);
-        const double t18 = sinc_2;
-        const double t19 = half_arc*t18;
-        const double t20 = S_j + lam1_i;
-        const double t21 = (1.0/t20);
-        const double t23 = cos_3;
-        const double t24 = t23*t4;
-        const double t25 = sin_3;
-        const double t26 = t1*t25;
-        const double t27 = t24 + t26;
-        const double t28 = t21*t27;
-        const double t29 = t19 - t28;
-        const double t30 = t10*t29;
-        const double t31 = X_j*t30;
-        const double t32 = (1.0/S_j);
-        const double t33 = (1.0/half_arc);
-        const double t34 = (1.0/t12);
-        const double t35 = sin_1;
-        const double t36 = (1.0/radius);
-        const double t37 = X_j*c_i;
-        const double t38 = t35*t37;
-        const double t39 = (1.0/(lam1_i*lam1_i));
-        const double t40 = 2*t39;
-        const double t41 = t38*t40;
-        const double t42 = t25*t4;
-        const double t43 = t32*t33;
-        const double t44 = t41*t42*t43;
-        const double t45 = offset*t36;
-        const double t46 = X_j*t35;
-        const double t47 = 2*t4;
-        const double t48 = S_j*t47*t7 + lam3_i*t2;
-        const double t49 = (1.0/lam3_i);
-        const double t50 = t14*t49;
-        const double t51 = t48*t50;
-        const double t52 = t46*t51;
-        const double t53 = t14*t46;
-        const double t54 = t48*t53;
-        const double t55 = t36*t54;
-        const double t56 = lam3_i*t55;
-        const double t57 = t36*t52;
-        const double t58 = (1.0/lam1_i);
-        const double t59 = t19 + t28;
-        const double t60 = t38*t59;
-        const double t61 = t36*t60;
-        const double t62 = lam1_i*t61;
-        const double t63 = (t6*t6);
-        const double t64 = (1 - t63)/t63;
-        const double t65 = t47*t64;
-        const double t66 = X_j*t15;
-        const double t67 = t21*(S_j*t1*t23 - S_j*t42 + lam1_i*t1*t23 - lam1_i*t42);
-        const double t68 = call_0;
-        const double t69 = t17*t68 + t18;
-        const double t70 = t10*t37;
-        const double t71 = (half_arc*half_arc);
-        const double t72 = t68*t71;
-        const double t73 = t27/(t20*t20);
-        const double t74 = t21*(half_arc*t1*t23 - half_arc*t42);
-        const double t75 = (1.0/(t13*t13));
-        const double t76 = (1.0/t71);
-        const double t77 = t32*t47;
-        const double t78 = t34*t46*t76*t77;
-        const double t79 = t33*t40;
-        const double t80 = t26*t38*t79;
-        const double t81 = 2*t24*t38*t43*t58;
-        const double t82 = S_j*lam3_i;
-        const double t83 = t47*t82;
-        const double t84 = 2*t1*t11*t7 - t64*t83 - t83;
-        const double t85 = t46*t50;
-        const double t86 = t84*t85;
-        const double t87 = lam3_i*t45;
-        const double t88 = t53*t87;
-        const double t89 = t67 + t69;
-        const double t90 = lam1_i*t45;
-        const double t91 = t38*t90;
-        const double t92 = t42*t79;
-        const double t93 = t70*t92;
-        const double t94 = t48*t66;
-        const double t95 = S_j*t49*t94;
-        const double t96 = t59*t90;
-        const double t97 = offset/(radius*radius);
-        const double t98 = t24*t32*t41;
-        const double t99 = (1.0/(lam1_i*lam1_i*lam1_i));
-        const double t100 = t39*t60;
-        const double t101 = -t72 - t73 + t74;
-        const double t102 = t43*t46;
-        const double t103 = 4*t102*t4/(lam3_i*lam3_i*lam3_i);
-        const double t104 = -t0*t65 + 2*t1;
-        const double t105 = t104*t85;
-        const double t106 = t102*t40*t42;
-        const double t107 = c_i*t32*t35*t92;
-        const double t108 = t35*t51;
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((S_j*S_j) + t0));
+        const double t4 = (S_j*S_j) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t7 = cos_0;
+        const double t8 = -S_j*sin_0;
+        const double t9 = 2*t7;
+        const double t10 = 2*t8;
+        const double t11 = sin_0;
+        const double t12 = S_j*t7;
+        const double t13 = (1.0/tanh_0);
+        const double t14 = tanh_0;
+        const double t15 = (t14*t14);
+        const double t16 = (1 - t15)/t15;
+        const double t17 = -lam3_i*t16;
+        const double t18 = -half_arc*t16;
+        const double t20 = X_j*cos_1;
+        const double t21 = -S_j*X_j*sin_1;
+        const double t22 = cos_1;
+        const double t23 = t22;
+        const double t24 = half_arc*sinc_2;
+        const double t25 = half_arc*(S_j - lam1_i);
+        const double t26 = call_0;
+        const double t27 = sinc_3 + t25*t26;
+        const double t28 = (half_arc*half_arc);
+        const double t29 = -t26*t28;
+        const double t31 = sin_4;
+        const double t32 = cos_4;
+        const double t33 = lam1_i*t32;
+        const double t34 = half_arc*t32;
+        const double t35 = (cos_4*t11 + t31*t7)/(S_j + lam1_i);
+        const double t36 = S_j + lam1_i;
+        const double t37 = (1.0/t36);
+        const double t38 = t31*t37;
+        const double t39 = t11*t38;
+        const double t40 = -lam1_i*t39 + t12*t32*t37 + t33*t37*t7 + t38*t8;
+        const double t41 = -half_arc*t39 + t34*t37*t7 - (t11*t32 + t31*t7)/(t36*t36);
+        const double t42 = (1.0/S_j);
+        const double t43 = (1.0/half_arc);
+        const double t44 = -1/t28;
+        const double t45 = (1.0/t0);
+        const double t46 = -t2/(t0*t0);
+        const double t47 = sin_1;
+        const double t48 = S_j*t22;
+        const double t49 = (1.0/radius);
+        const double t50 = -1/(radius*radius);
+        const double t51 = X_j*t47;
+        const double t52 = X_j*t48;
+        const double t53 = c_i*t51;
+        const double t54 = c_i*t52;
+        const double t55 = c_i*t47;
+        const double t56 = t55;
+        const double t57 = 2*t11;
+        const double t58 = 2*t12;
+        const double t59 = t31*t42*t43*t53*t57/(lam1_i*lam1_i);
+        const double t60 = (1.0/(lam1_i*lam1_i));
+        const double t61 = t53*t57*t60;
+        const double t62 = t42*t43;
+        const double t63 = t61*t62;
+        const double t64 = t31*t60*t62;
+        const double t65 = t31*t42*t44*t61 + t33*t63 + t53*t58*t64;
+        const double t66 = t57*t64;
+        const double t67 = t54*t66;
+        const double t68 = 2*t62;
+        const double t69 = t34*t63 - t31*t53*t57*t68/(lam1_i*lam1_i*lam1_i);
+        const double t70 = t51*t66;
+        const double t71 = t56*t66;
+        const double t72 = offset*t49;
+        const double t73 = offset*t50;
+        const double t74 = t3*t51*(S_j*t13*t57 + lam3_i*t9);
+        const double t75 = t3*t51;
+        const double t76 = S_j*t13;
+        const double t77 = S_j*t57*t75;
+        const double t78 = lam3_i*t10*t75 + t17*t77 + t58*t75*t76;
+        const double t79 = lam3_i*t9 + t57*t76;
+        const double t80 = t3*t79;
+        const double t81 = t52*t80;
+        const double t82 = t18*t77 + t5*t51*t79 + t75*t9;
+        const double t83 = t47*t80;
+        const double t84 = t74/lam3_i;
+        const double t85 = (1.0/lam3_i);
+        const double t86 = t78*t85;
+        const double t87 = t81*t85;
+        const double t88 = t82*t85 - t74/(lam3_i*lam3_i);
+        const double t89 = t83*t85;
+        const double t90 = (1.0/lam1_i);
+        const double t91 = -t60;
+        const double t92 = t24 + t35;
+        const double t93 = t27 + t40;
+        const double t94 = t29 + t41;
+        const double t95 = c_i*t20;
+        const double t96 = t20*t3;
+        const double t97 = t1*t96;
+        const double t98 = t11*t97;
+        const double t99 = t24 - t35;
+        const double t100 = -S_j*t9 + 2*lam3_i*t11*t13;
+        const double t101 = c_i*t99 + t100*t3;
+        const double t102 = lam3_i*t72;
+        const double t103 = -t72 - 1;
+        const double t104 = 2*X_j*t45*t47;
+        const double t105 = t104*t11;
+        const double t106 = t105*t42;
+        const double t107 = offset*t49;
+        const double t108 = t104*t62;
+        const double t109 = lam1_i*t53;
+        const double t110 = X_j*t90;
+        const double t111 = t110*t55;
+        const double t112 = t107*t111 - t109*t72 + t111;
+        const double t113 = t72*t92;
+        const double t114 = lam1_i*t113;
+        const double t115 = t110*t92;
+        const double t116 = c_i*t115;
+        const double t117 = X_j*t11*t68;
+        const double t118 = t117*t45;
+        const double t119 = -lam3_i*t74 - t109*t92 - t59 - t84;
+        const double t120 = t111*t92;
+        const double t121 = t105*t62;
+        const double t122 = t55*t92;
+        const double t123 = X_j*t122;
+        const double t124 = t117*t47;
+        const double t125 = t115*t47;
+        const double t126 = t122*t90;
+        const double t127 = t11*t45*t47*t68;
         /* A */
-        out[0] = X_j*t16 + c_i*t31;
+        out[0] = c_i*t20*(t24 - t35) + t20*t3*(-S_j*t9 + 2*lam3_i*t11*t13);
         /* B */
-        out[1] = X_j*c_i*offset*t35*t36*t58*t59 + X_j*c_i*t35*t58*t59 + 2*X_j*offset*t32*t33*t34*t35*t36*t4 + 2*X_j*t32*t33*t34*t35*t4 - offset*t56 - offset*t57 - offset*t62 - t44*t45 - t44 - t52;
+        out[1] = X_j*c_i*offset*t47*t49*t90*t92 + X_j*c_i*t47*t90*t92 + 2*X_j*offset*t11*t42*t43*t45*t47*t49 + 2*X_j*t11*t42*t43*t45*t47 - lam1_i*t53*t72*t92 - lam3_i*t72*t74 - t59*t72 - t59 - t72*t84 - t84;
         /* dA__half_arc */
-        out[2] = t66*(lam3_i*t3*t7 + t11*t47 - t12*t65) + t70*(-t67 + t69);
+        out[2] = -S_j*t10*t96 + t12*t13*t97 + t17*t98 + t27*t95 - t40*t95;
         /* dA__mid */
-        out[3] = -S_j*t29*t38 - S_j*t53*t8;
+        out[3] = t101*t21;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = t70*(-t72 + t73 - t74);
+        out[6] = t29*t95 - t41*t95;
         /* dA__lam3_i */
-        out[7] = -2*X_j*lam3_i*t10*t75*t8 + X_j*t10*t14*(2*t4*t7 - t5*t65);
+        out[7] = t100*t20*t5 + 2*t11*t13*t96 + t18*t98;
         /* dA__c_i */
-        out[8] = t31;
+        out[8] = t20*t99;
         /* dA__X_j */
-        out[9] = c_i*t30 + t16;
+        out[9] = t101*t23;
         /* dB__half_arc */
-        out[10] = 2*X_j*c_i*offset*t25*t32*t35*t36*t39*t4*t76 + X_j*c_i*offset*t35*t36*t58*t89 + 2*X_j*c_i*t25*t32*t35*t39*t4*t76 + X_j*c_i*t35*t58*t89 + 2*X_j*offset*t1*t33*t34*t35*t36 + 2*X_j*t1*t33*t34*t35 - t45*t78 - t45*t80 - t45*t81 - t45*t86 - t78 - t80 - t81 - t84*t88 - t86 - t89*t91;
+        out[10] = -t102*t78 + t103*t65 + t103*t86 + t112*t93 + t12*(t107*t108 + t108) + t44*(t106*t107 + t106);
         /* dB__mid */
-        out[11] = S_j*X_j*c_i*offset*t10*t36*t58*t59 + S_j*X_j*c_i*t10*t58*t59 - S_j*t70*t96 + 2*X_j*offset*t10*t33*t34*t36*t4 + 2*X_j*t10*t33*t34*t4 - t45*t82*t94 - t45*t93 - t45*t95 - t93 - t95;
+        out[11] = -t102*t81 + t103*t67 + t103*t87 - t114*t54 + t48*(t107*t116 + t107*t118 + t116 + t118);
         /* dB__radius */
-        out[12] = lam1_i*t60*t97 + lam3_i*t54*t97 - t33*t34*t46*t77*t97 - t35*t37*t58*t59*t97 + t44*t97 + t52*t97;
+        out[12] = t119*t73 + t50*(offset*t120 + offset*t121);
         /* dB__offset */
-        out[13] = X_j*c_i*t35*t36*t58*t59 + 2*X_j*t32*t33*t34*t35*t36*t4 - t36*t44 - t56 - t57 - t62;
+        out[13] = t119*t49 + t120*t49 + t121*t49;
         /* dB__lam1_i */
-        out[14] = X_j*c_i*offset*t101*t35*t36*t58 + 4*X_j*c_i*offset*t25*t32*t33*t35*t36*t4*t99 + X_j*c_i*t101*t35*t58 + 4*X_j*c_i*t25*t32*t33*t35*t4*t99 - offset*t61 - t100*t45 - t100 - t101*t91 - t45*t98 - t98;
+        out[14] = t103*t69 + t112*t94 - t113*t53 + t91*(t107*t123 + t123);
         /* dB__lam3_i */
-        out[15] = 2*X_j*offset*t12*t35*t36*t48*t75 + X_j*offset*t14*t34*t35*t36*t48 + 2*X_j*offset*t35*t36*t48*t75 + X_j*t14*t34*t35*t48 + 2*X_j*t35*t48*t75 - offset*t55 - t103*t45 - t103 - t104*t88 - t105*t45 - t105;
+        out[15] = -t102*t82 + t103*t88 + t46*(t107*t124 + t124) - t72*t74;
         /* dB__c_i */
-        out[16] = X_j*offset*t35*t36*t58*t59 + X_j*t35*t58*t59 - t106*t45 - t106 - t46*t96;
+        out[16] = t103*t70 + t107*t125 - t114*t51 + t125;
         /* dB__X_j */
-        out[17] = c_i*offset*t35*t36*t58*t59 + c_i*t35*t58*t59 - c_i*t35*t96 + 2*offset*t32*t33*t34*t35*t36*t4 - t107*t45 - t107 - t108*t45 - t108 - t14*t35*t48*t87 + 2*t32*t33*t34*t35*t4;
+        out[17] = -t102*t83 + t103*t71 + t103*t89 + t107*t126 + t107*t127 - t114*t56 + t126 + t127;
     }
 }
 
@@ -3198,7 +3308,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_sin__radial_batch(siz
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__ring_cos__radial: 486 operations after CSE (2280 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__ring_cos__radial: 399 operations after CSE (778 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -3209,6 +3319,8 @@ static void derivatives_arc_flexural_antisymmetric__ring_cos__radial(size_t n, c
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -3218,25 +3330,29 @@ static void derivatives_arc_flexural_antisymmetric__ring_cos__radial(size_t n, c
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_N_INPUTS * p + 7];
-        const double t0 = S_j*half_arc;
-        const double t5 = half_arc*lam3_i;
-        const double t9 = S_j*mid;
-        const double t17 = half_arc*(S_j - lam1_i);
-        const double t22 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t9;
-        trig_x2[p] = t17;
-        trig_x3[p] = t22;
-        tanh_x0[p] = t5;
-        call_v0[p] = brakegen_dsinc(t17);
+        const double t6 = S_j*half_arc;
+        const double t19 = S_j*mid;
+        const double t25 = half_arc*(S_j - lam1_i);
+        const double t30 = half_arc*lam1_i;
+        trig_x0[p] = t6;
+        trig_x1[p] = t19;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t25;
+        trig_x4[p] = t30;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t25);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_N_OUTPUTS * p;
@@ -3253,159 +3369,172 @@ static void derivatives_arc_flexural_antisymmetric__ring_cos__radial(size_t n, c
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = S_j*half_arc;
-        const double t1 = cos_0;
-        const double t2 = 2*t1;
-        const double t3 = S_j*t2;
-        const double t4 = sin_0;
-        const double t5 = half_arc*lam3_i;
-        const double t6 = tanh_0;
-        const double t7 = (1.0/t6);
-        const double t8 = 2*lam3_i*t4*t7 - t3;
-        const double t10 = sin_1;
-        const double t11 = (S_j*S_j);
-        const double t12 = (lam3_i*lam3_i);
-        const double t13 = t11 + t12;
-        const double t14 = (1.0/t13);
-        const double t15 = t10*t14;
-        const double t16 = t15*t8;
-        const double t17 = half_arc*(S_j - lam1_i);
-        const double t18 = sinc_2;
-        const double t19 = half_arc*t18;
-        const double t20 = S_j + lam1_i;
-        const double t21 = (1.0/t20);
-        const double t23 = cos_3;
-        const double t24 = t23*t4;
-        const double t25 = sin_3;
-        const double t26 = t1*t25;
-        const double t27 = t24 + t26;
-        const double t28 = t21*t27;
-        const double t29 = t19 - t28;
-        const double t30 = t10*t29;
-        const double t31 = X_j*t30;
-        const double t32 = (1.0/S_j);
-        const double t33 = (1.0/half_arc);
-        const double t34 = (1.0/t12);
-        const double t35 = cos_1;
-        const double t36 = (1.0/radius);
-        const double t37 = X_j*c_i;
-        const double t38 = t35*t37;
-        const double t39 = (1.0/(lam1_i*lam1_i));
-        const double t40 = 2*t39;
-        const double t41 = t38*t40;
-        const double t42 = t25*t4;
-        const double t43 = t32*t33;
-        const double t44 = t41*t42*t43;
-        const double t45 = offset*t36;
-        const double t46 = X_j*t35;
-        const double t47 = 2*t4;
-        const double t48 = S_j*t47*t7 + lam3_i*t2;
-        const double t49 = (1.0/lam3_i);
-        const double t50 = t14*t49;
-        const double t51 = t48*t50;
-        const double t52 = t46*t51;
-        const double t53 = t14*t46;
-        const double t54 = t48*t53;
-        const double t55 = t36*t54;
-        const double t56 = lam3_i*t55;
-        const double t57 = t36*t52;
-        const double t58 = (1.0/lam1_i);
-        const double t59 = t19 + t28;
-        const double t60 = t38*t59;
-        const double t61 = t36*t60;
-        const double t62 = lam1_i*t61;
-        const double t63 = (t6*t6);
-        const double t64 = (1 - t63)/t63;
-        const double t65 = t47*t64;
-        const double t66 = X_j*t15;
-        const double t67 = t21*(S_j*t1*t23 - S_j*t42 + lam1_i*t1*t23 - lam1_i*t42);
-        const double t68 = call_0;
-        const double t69 = t17*t68 + t18;
-        const double t70 = t10*t37;
-        const double t71 = (half_arc*half_arc);
-        const double t72 = t68*t71;
-        const double t73 = t27/(t20*t20);
-        const double t74 = t21*(half_arc*t1*t23 - half_arc*t42);
-        const double t75 = (1.0/(t13*t13));
-        const double t76 = X_j*t10;
-        const double t77 = (1.0/t71);
-        const double t78 = t32*t47;
-        const double t79 = t34*t46*t77*t78;
-        const double t80 = t33*t40;
-        const double t81 = t26*t38*t80;
-        const double t82 = 2*t24*t38*t43*t58;
-        const double t83 = S_j*lam3_i;
-        const double t84 = t47*t83;
-        const double t85 = 2*t1*t11*t7 - t64*t84 - t84;
-        const double t86 = t46*t50;
-        const double t87 = t85*t86;
-        const double t88 = lam3_i*t45;
-        const double t89 = t53*t88;
-        const double t90 = t67 + t69;
-        const double t91 = lam1_i*t45;
-        const double t92 = t38*t91;
-        const double t93 = t33*t34;
-        const double t94 = t47*t76*t93;
-        const double t95 = t42*t80;
-        const double t96 = t70*t95;
-        const double t97 = t48*t66;
-        const double t98 = S_j*t49*t97;
-        const double t99 = t58*t59;
-        const double t100 = S_j*t70;
-        const double t101 = t100*t99;
-        const double t102 = t59*t91;
-        const double t103 = offset/(radius*radius);
-        const double t104 = t24*t32*t41;
-        const double t105 = (1.0/(lam1_i*lam1_i*lam1_i));
-        const double t106 = t39*t60;
-        const double t107 = -t72 - t73 + t74;
-        const double t108 = t43*t46;
-        const double t109 = 4*t108*t4/(lam3_i*lam3_i*lam3_i);
-        const double t110 = -t0*t65 + 2*t1;
-        const double t111 = t110*t86;
-        const double t112 = t108*t40*t42;
-        const double t113 = c_i*t32*t35*t95;
-        const double t114 = t35*t51;
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((S_j*S_j) + t0));
+        const double t4 = (S_j*S_j) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t7 = cos_0;
+        const double t8 = -S_j*sin_0;
+        const double t9 = 2*t7;
+        const double t10 = 2*t8;
+        const double t11 = sin_0;
+        const double t12 = S_j*t7;
+        const double t13 = (1.0/tanh_0);
+        const double t14 = tanh_0;
+        const double t15 = (t14*t14);
+        const double t16 = (1 - t15)/t15;
+        const double t17 = -lam3_i*t16;
+        const double t18 = -half_arc*t16;
+        const double t20 = X_j*sin_1;
+        const double t21 = S_j*X_j*cos_1;
+        const double t22 = sin_1;
+        const double t23 = t22;
+        const double t24 = half_arc*sinc_2;
+        const double t25 = half_arc*(S_j - lam1_i);
+        const double t26 = call_0;
+        const double t27 = sinc_3 + t25*t26;
+        const double t28 = (half_arc*half_arc);
+        const double t29 = -t26*t28;
+        const double t31 = sin_4;
+        const double t32 = cos_4;
+        const double t33 = lam1_i*t32;
+        const double t34 = half_arc*t32;
+        const double t35 = (cos_4*t11 + t31*t7)/(S_j + lam1_i);
+        const double t36 = S_j + lam1_i;
+        const double t37 = (1.0/t36);
+        const double t38 = t31*t37;
+        const double t39 = t11*t38;
+        const double t40 = -lam1_i*t39 + t12*t32*t37 + t33*t37*t7 + t38*t8;
+        const double t41 = -half_arc*t39 + t34*t37*t7 - (t11*t32 + t31*t7)/(t36*t36);
+        const double t42 = (1.0/S_j);
+        const double t43 = (1.0/half_arc);
+        const double t44 = -1/t28;
+        const double t45 = (1.0/t0);
+        const double t46 = -t2/(t0*t0);
+        const double t47 = cos_1;
+        const double t48 = -S_j*t22;
+        const double t49 = (1.0/radius);
+        const double t50 = -1/(radius*radius);
+        const double t51 = X_j*t47;
+        const double t52 = X_j*t48;
+        const double t53 = c_i*t51;
+        const double t54 = c_i*t52;
+        const double t55 = c_i*t47;
+        const double t56 = t55;
+        const double t57 = 2*t11;
+        const double t58 = 2*t12;
+        const double t59 = t31*t42*t43*t53*t57/(lam1_i*lam1_i);
+        const double t60 = (1.0/(lam1_i*lam1_i));
+        const double t61 = t53*t57*t60;
+        const double t62 = t42*t43;
+        const double t63 = t61*t62;
+        const double t64 = t31*t60*t62;
+        const double t65 = t31*t42*t44*t61 + t33*t63 + t53*t58*t64;
+        const double t66 = t57*t64;
+        const double t67 = t54*t66;
+        const double t68 = 2*t62;
+        const double t69 = t34*t63 - t31*t53*t57*t68/(lam1_i*lam1_i*lam1_i);
+        const double t70 = t51*t66;
+        const double t71 = t56*t66;
+        const double t72 = offset*t49;
+        const double t73 = offset*t50;
+        const double t74 = t3*t51*(S_j*t13*t57 + lam3_i*t9);
+        const double t75 = t3*t51;
+        const double t76 = S_j*t13;
+        const double t77 = S_j*t57*t75;
+        const double t78 = lam3_i*t10*t75 + t17*t77 + t58*t75*t76;
+        const double t79 = lam3_i*t9 + t57*t76;
+        const double t80 = t3*t79;
+        const double t81 = t52*t80;
+        const double t82 = t18*t77 + t5*t51*t79 + t75*t9;
+        const double t83 = t47*t80;
+        const double t84 = t74/lam3_i;
+        const double t85 = (1.0/lam3_i);
+        const double t86 = t78*t85;
+        const double t87 = t81*t85;
+        const double t88 = t82*t85 - t74/(lam3_i*lam3_i);
+        const double t89 = t83*t85;
+        const double t90 = (1.0/lam1_i);
+        const double t91 = -t60;
+        const double t92 = t24 + t35;
+        const double t93 = t27 + t40;
+        const double t94 = t29 + t41;
+        const double t95 = c_i*t20;
+        const double t96 = t20*t3;
+        const double t97 = t1*t96;
+        const double t98 = t11*t97;
+        const double t99 = t24 - t35;
+        const double t100 = -S_j*t9 + 2*lam3_i*t11*t13;
+        const double t101 = -c_i*t99 - t100*t3;
+        const double t102 = lam3_i*t72;
+        const double t103 = -t72 - 1;
+        const double t104 = 2*X_j*t45*t47;
+        const double t105 = t104*t11;
+        const double t106 = t105*t42;
+        const double t107 = offset*t49;
+        const double t108 = t104*t62;
+        const double t109 = lam1_i*t53;
+        const double t110 = X_j*t90;
+        const double t111 = t110*t55;
+        const double t112 = t107*t111 - t109*t72 + t111;
+        const double t113 = t72*t92;
+        const double t114 = lam1_i*t113;
+        const double t115 = t110*t92;
+        const double t116 = c_i*t115;
+        const double t117 = X_j*t11*t68;
+        const double t118 = t117*t45;
+        const double t119 = -lam3_i*t74 - t109*t92 - t59 - t84;
+        const double t120 = t111*t92;
+        const double t121 = t105*t62;
+        const double t122 = t55*t92;
+        const double t123 = X_j*t122;
+        const double t124 = t117*t47;
+        const double t125 = t115*t47;
+        const double t126 = t122*t90;
+        const double t127 = t11*t45*t47*t68;
         /* A */
-        out[0] = -X_j*t16 - c_i*t31;
+        out[0] = -c_i*t20*(t24 - t35) - t20*t3*(-S_j*t9 + 2*lam3_i*t11*t13);
         /* B */
-        out[1] = X_j*c_i*offset*t35*t36*t58*t59 + X_j*c_i*t35*t58*t59 + 2*X_j*offset*t32*t33*t34*t35*t36*t4 + 2*X_j*t32*t33*t34*t35*t4 - offset*t56 - offset*t57 - offset*t62 - t44*t45 - t44 - t52;
+        out[1] = X_j*c_i*offset*t47*t49*t90*t92 + X_j*c_i*t47*t90*t92 + 2*X_j*offset*t11*t42*t43*t45*t47*t49 + 2*X_j*t11*t42*t43*t45*t47 - lam1_i*t53*t72*t92 - lam3_i*t72*t74 - t59*t72 - t59 - t72*t84 - t84;
         /* dA__half_arc */
-        out[2] = -t66*(lam3_i*t3*t7 + t11*t47 - t12*t65) - t70*(-t67 + t69);
+        out[2] = S_j*t10*t20*t3 + c_i*t20*t40 - t12*t13*t97 - t17*t98 - t27*t95;
         /* dA__mid */
-        out[3] = -S_j*t29*t38 - S_j*t53*t8;
+        out[3] = t101*t21;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = -t70*(-t72 + t73 - t74);
+        out[6] = c_i*t20*t41 - t29*t95;
         /* dA__lam3_i */
-        out[7] = 2*lam3_i*t75*t76*t8 - t66*(2*t4*t7 - t5*t65);
+        out[7] = -t100*t20*t5 - 2*t11*t13*t96 - t18*t98;
         /* dA__c_i */
-        out[8] = -t31;
+        out[8] = -t20*t99;
         /* dA__X_j */
-        out[9] = -c_i*t30 - t16;
+        out[9] = t101*t23;
         /* dB__half_arc */
-        out[10] = 2*X_j*c_i*offset*t25*t32*t35*t36*t39*t4*t77 + X_j*c_i*offset*t35*t36*t58*t90 + 2*X_j*c_i*t25*t32*t35*t39*t4*t77 + X_j*c_i*t35*t58*t90 + 2*X_j*offset*t1*t33*t34*t35*t36 + 2*X_j*t1*t33*t34*t35 - t45*t79 - t45*t81 - t45*t82 - t45*t87 - t79 - t81 - t82 - t85*t89 - t87 - t90*t92;
+        out[10] = -t102*t78 + t103*t65 + t103*t86 + t112*t93 + t12*(t107*t108 + t108) + t44*(t106*t107 + t106);
         /* dB__mid */
-        out[11] = t100*t102 - t101*t45 - t101 + t45*t83*t97 - t45*t94 + t45*t96 + t45*t98 - t94 + t96 + t98;
+        out[11] = -t102*t81 + t103*t67 + t103*t87 - t114*t54 + t48*(t107*t116 + t107*t118 + t116 + t118);
         /* dB__radius */
-        out[12] = lam1_i*t103*t60 + lam3_i*t103*t54 - t103*t35*t37*t99 + t103*t44 - t103*t46*t78*t93 + t103*t52;
+        out[12] = t119*t73 + t50*(offset*t120 + offset*t121);
         /* dB__offset */
-        out[13] = X_j*c_i*t35*t36*t58*t59 + 2*X_j*t32*t33*t34*t35*t36*t4 - t36*t44 - t56 - t57 - t62;
+        out[13] = t119*t49 + t120*t49 + t121*t49;
         /* dB__lam1_i */
-        out[14] = 4*X_j*c_i*offset*t105*t25*t32*t33*t35*t36*t4 + X_j*c_i*offset*t107*t35*t36*t58 + 4*X_j*c_i*t105*t25*t32*t33*t35*t4 + X_j*c_i*t107*t35*t58 - offset*t61 - t104*t45 - t104 - t106*t45 - t106 - t107*t92;
+        out[14] = t103*t69 + t112*t94 - t113*t53 + t91*(t107*t123 + t123);
         /* dB__lam3_i */
-        out[15] = 2*X_j*offset*t12*t35*t36*t48*t75 + X_j*offset*t14*t34*t35*t36*t48 + 2*X_j*offset*t35*t36*t48*t75 + X_j*t14*t34*t35*t48 + 2*X_j*t35*t48*t75 - offset*t55 - t109*t45 - t109 - t110*t89 - t111*t45 - t111;
+        out[15] = -t102*t82 + t103*t88 + t46*(t107*t124 + t124) - t72*t74;
         /* dB__c_i */
-        out[16] = X_j*offset*t35*t36*t58*t59 + X_j*t35*t58*t59 - t102*t46 - t112*t45 - t112;
+        out[16] = t103*t70 + t107*t125 - t114*t51 + t125;
         /* dB__X_j */
-        out[17] = c_i*offset*t35*t36*t58*t59 - c_i*t102*t35 + c_i*t35*t58*t59 + 2*offset*t32*t33*t34*t35*t36*t4 - t113*t45 - t113 - t114*t45 - t114 - t14*t35*t48*t88 + 2*t32*t33*t34*t35*t4;
+        out[17] = -t102*t83 + t103*t71 + t103*t89 + t107*t126 + t107*t127 - t114*t56 + t126 + t127;
     }
 }
 
@@ -3424,21 +3553,24 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_cos__radial_batch(siz
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__breathing__radial: 25 operations after CSE (51 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__breathing__radial: 29 operations after CSE (43 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_flexural_antisymmetric__breathing__radial(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 3];
-        const double t2 = half_arc*lam1_i;
-        trig_x0[p] = t2;
+        const double t3 = half_arc*lam1_i;
+        trig_x0[p] = t3;
+        trig_x1[p] = half_arc*lam1_i;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 0];
@@ -3448,16 +3580,17 @@ static void derivatives_arc_flexural_antisymmetric__breathing__radial(size_t n, 
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_INPUTS * p + 4];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double t0 = 2/radius;
-        const double t1 = offset*t0;
-        const double t3 = sin_0;
-        const double t4 = c_i*t3;
-        const double t5 = c_i*cos_0*t1;
-        const double t6 = 2*offset/(radius*radius);
+        const double sin_1 = trig_s1[p];
+        const double t0 = 2*offset/radius;
+        const double t1 = -2*offset/(radius*radius);
+        const double t2 = 2/radius;
+        const double t4 = c_i*cos_0*t0;
+        const double t5 = sin_0;
+        const double t6 = -c_i*t5 - 1;
         /* A */
         out[0] = 0.0;
         /* B */
-        out[1] = -t1*t4 - t1;
+        out[1] = -c_i*sin_1*t0 - t0;
         /* dA__half_arc */
         out[2] = 0.0;
         /* dA__radius */
@@ -3469,15 +3602,15 @@ static void derivatives_arc_flexural_antisymmetric__breathing__radial(size_t n, 
         /* dA__c_i */
         out[6] = 0.0;
         /* dB__half_arc */
-        out[7] = -lam1_i*t5;
+        out[7] = -lam1_i*t4;
         /* dB__radius */
-        out[8] = t4*t6 + t6;
+        out[8] = t1*t6;
         /* dB__offset */
-        out[9] = -t0*t4 - t0;
+        out[9] = t2*t6;
         /* dB__lam1_i */
-        out[10] = -half_arc*t5;
+        out[10] = -half_arc*t4;
         /* dB__c_i */
-        out[11] = -t1*t3;
+        out[11] = -t0*t5;
     }
 }
 
@@ -3496,7 +3629,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__breathing__radial_batch(si
 }
 
 /*
- * derivatives_arc_rigid_x__flexural_symmetric__radial: 129 operations after CSE (767 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__flexural_symmetric__radial: 168 operations after CSE (319 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -3505,7 +3638,9 @@ static void derivatives_arc_rigid_x__flexural_symmetric__radial(size_t n, const 
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -3515,19 +3650,23 @@ static void derivatives_arc_rigid_x__flexural_symmetric__radial(size_t n, const 
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
         const double t1 = half_arc*(lam1_j - 1);
         const double t7 = half_arc*lam1_j;
-        const double t17 = half_arc*lam3_j;
-        trig_x0[p] = t1;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t7;
-        tanh_x0[p] = t17;
+        trig_x0[p] = half_arc*(lam1_j - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t7;
+        tanh_x0[p] = half_arc*lam3_j;
         call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -3539,83 +3678,87 @@ static void derivatives_arc_rigid_x__flexural_symmetric__radial(size_t n, const 
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = (1.0/lam1_j);
+        const double t0 = half_arc*sinc_0;
         const double t1 = half_arc*(lam1_j - 1);
-        const double t2 = sinc_0;
-        const double t3 = half_arc*t2;
-        const double t4 = lam1_j + 1;
-        const double t5 = (1.0/t4);
-        const double t6 = sin_1;
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc)*t2;
+        const double t5 = sin_2;
+        const double t6 = cos_2;
         const double t8 = cos_2;
-        const double t9 = cos_1;
-        const double t10 = sin_2;
-        const double t11 = t10*t9 + t6*t8;
-        const double t12 = t11*t5;
-        const double t13 = -t12 + t3;
-        const double t14 = t0*t13;
-        const double t15 = 2*t6;
-        const double t16 = lam3_j*t15;
-        const double t17 = half_arc*lam3_j;
-        const double t18 = tanh_0;
-        const double t19 = 2*t9;
-        const double t20 = t18*t19;
-        const double t21 = t16 - t20;
-        const double t22 = (lam3_j*lam3_j);
-        const double t23 = t22 + 1;
-        const double t24 = (1.0/t23);
-        const double t25 = (1.0/lam3_j);
-        const double t26 = t24*t25;
-        const double t27 = lam3_j*t20 + t15;
-        const double t28 = t12 + t3;
-        const double t29 = c_j*t28 + t24*t27;
-        const double t30 = c_j*t14 + t21*t26 + t29;
-        const double t31 = area*t30;
-        const double t32 = rho*t31;
-        const double t33 = t10*t6;
-        const double t34 = t5*(-lam1_j*t33 + lam1_j*t8*t9 - t33 + t8*t9);
-        const double t35 = call_0;
-        const double t36 = t1*t35 + t2;
-        const double t37 = c_j*t0;
-        const double t38 = lam3_j*t19;
-        const double t39 = 1 - (t18*t18);
-        const double t40 = t19*t39;
-        const double t41 = c_j*(t34 + t36) + t24*(-t16*t18 + t19 + t22*t40);
-        const double t42 = radius*rho;
-        const double t43 = area*t42;
-        const double t44 = (half_arc*half_arc)*t35;
-        const double t45 = t11/(t4*t4);
-        const double t46 = t5*(-half_arc*t33 + half_arc*t8*t9);
-        const double t47 = c_j*(t44 - t45 + t46);
-        const double t48 = 2/(t23*t23);
-        const double t49 = lam3_j*t27*t48 - t24*(t17*t40 + t20);
+        const double t9 = -t5;
+        const double t10 = (cos_3*t5 + sin_3*t8)/(lam1_j + 1);
+        const double t11 = cos_3;
+        const double t12 = lam1_j + 1;
+        const double t13 = (1.0/t12);
+        const double t14 = sin_3;
+        const double t15 = t13*(t11*t8 - t14*t5);
+        const double t16 = lam1_j*t15 + t11*t13*t6 + t13*t14*t9;
+        const double t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12);
+        const double t18 = (1.0/((lam3_j*lam3_j) + 1));
+        const double t19 = (lam3_j*lam3_j);
+        const double t20 = 2*lam3_j;
+        const double t21 = t19 + 1;
+        const double t22 = -t20/(t21*t21);
+        const double t23 = 2*t5;
+        const double t24 = 2*t6;
+        const double t25 = 2*t8*tanh_0;
+        const double t26 = tanh_0;
+        const double t27 = t8*(1 - (t26*t26));
+        const double t28 = t20*t27 + 2*t26*t9;
+        const double t29 = 2*half_arc*t27;
+        const double t30 = c_j*(t0 + t10) + t18*(lam3_j*t25 + t23);
+        const double t31 = c_j*t3;
+        const double t32 = c_j*t16;
+        const double t33 = t18*t24;
+        const double t34 = lam3_j*t18;
+        const double t35 = t28*t34 + t31 + t32 + t33;
+        const double t36 = c_j*t4;
+        const double t37 = c_j*t17;
+        const double t38 = t36 + t37;
+        const double t39 = t18*t25 + t22*(lam3_j*t25 + t23) + t29*t34;
+        const double t40 = t0 + t10;
+        const double t41 = radius*rho;
+        const double t42 = area*t41;
+        const double t43 = (1.0/lam1_j);
+        const double t44 = t42*t43;
+        const double t45 = (1.0/lam3_j);
+        const double t46 = t18*t45;
+        const double t47 = t42*t46;
+        const double t48 = t0 - t10;
+        const double t49 = t43*t48;
+        const double t50 = lam3_j*t23 - t25;
+        const double t51 = c_j*t49 + t30 + t46*t50;
+        const double t52 = area*t51;
         /* M */
-        out[0] = radius*t32;
+        out[0] = area*radius*rho*(c_j*(t0 - t10)/lam1_j + t30 + t18*(lam3_j*t23 - t25)/lam3_j);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -t29;
+        out[2] = -t30;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t43*(t26*(t15*t18 - t38*t39 + t38) + t37*(-t34 + t36) + t41);
+        out[4] = -t28*t47 + t31*t44 - t32*t44 + t33*t42 + t35*t42;
         /* dM__radius */
-        out[5] = t32;
+        out[5] = rho*t52;
         /* dM__rho */
-        out[6] = radius*t31;
+        out[6] = radius*t52;
         /* dM__area */
-        out[7] = t30*t42;
+        out[7] = t41*t51;
         /* dM__lam1_j */
-        out[8] = t43*(-c_j*t13/(lam1_j*lam1_j) + t37*(t44 + t45 - t46) + t47);
+        out[8] = -c_j*t42*t48/(lam1_j*lam1_j) + t36*t44 - t37*t44 + t38*t42;
         /* dM__lam3_j */
-        out[9] = t43*(-t21*t48 - t21*t24/t22 + t24*t25*(-half_arc*t40 + 2*t6) - t49);
+        out[9] = t22*t42*t45*t50 - t29*t47 + t39*t42 + t42*(-t18*t50/t19 + t23*t46);
         /* dM__c_j */
-        out[10] = t43*(t14 + t28);
+        out[10] = t40*t42 + t42*t49;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -3631,7 +3774,7 @@ static void derivatives_arc_rigid_x__flexural_symmetric__radial(size_t n, const 
         /* dK__c_j */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = -t41;
+        out[18] = -t35;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -3639,11 +3782,11 @@ static void derivatives_arc_rigid_x__flexural_symmetric__radial(size_t n, const 
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_j */
-        out[22] = -t47;
+        out[22] = -t38;
         /* dA__lam3_j */
-        out[23] = t49;
+        out[23] = -t39;
         /* dA__c_j */
-        out[24] = -t28;
+        out[24] = -t40;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -3676,7 +3819,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_symmetric__radial_batch(size_t n
 }
 
 /*
- * derivatives_arc_rigid_x__flexural_antisymmetric__radial: 77 operations after CSE (179 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__flexural_antisymmetric__radial: 103 operations after CSE (165 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -3684,30 +3827,40 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__radial(size_t n, co
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 1];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 2];
-        const double t5 = half_arc*lam3_j;
-        const double t11 = half_arc*(lam1_j - 1);
-        const double t15 = half_arc*lam1_j;
+        const double t3 = half_arc*lam1_j;
+        const double t10 = half_arc*(lam1_j - 1);
+        const double t17 = half_arc*lam3_j;
         trig_x0[p] = half_arc;
-        trig_x1[p] = t11;
-        trig_x2[p] = t15;
-        tanh_x0[p] = t5;
-        call_v0[p] = brakegen_dsinc(t11);
+        trig_x1[p] = t3;
+        trig_x2[p] = t10;
+        trig_x3[p] = half_arc*(lam1_j - 1);
+        tanh_x0[p] = t17;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_dsinc(t10);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -3717,34 +3870,36 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__radial(size_t n, co
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
-        const double sin_2 = trig_s2[p];
-        const double cos_2 = trig_c2[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
+        const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
-        const double t0 = (lam3_j*lam3_j);
-        const double t1 = t0 + 1;
-        const double t2 = (1.0/t1);
-        const double t3 = cos_0;
-        const double t4 = 2*t3;
-        const double t5 = half_arc*lam3_j;
-        const double t6 = tanh_0;
+        const double t0 = cos_0;
+        const double t1 = -sin_0;
+        const double t2 = sin_0;
+        const double t4 = cos_1;
+        const double t5 = sin_1;
+        const double t6 = lam1_j + 1;
         const double t7 = (1.0/t6);
-        const double t8 = sin_0;
-        const double t9 = 2*t8;
-        const double t10 = lam3_j*t7*t9 - t4;
-        const double t11 = half_arc*(lam1_j - 1);
-        const double t12 = sinc_1;
-        const double t13 = lam1_j + 1;
-        const double t14 = (1.0/t13);
-        const double t16 = cos_2;
-        const double t17 = sin_2;
-        const double t18 = t16*t8 + t17*t3;
-        const double t19 = half_arc*t12 - t14*t18;
-        const double t20 = (t6*t6);
-        const double t21 = t9*(1 - t20)/t20;
-        const double t22 = call_0;
-        const double t23 = t17*t8;
+        const double t8 = c_j*t7;
+        const double t9 = t8*(t0*t4 - t2*t5);
+        const double t10 = half_arc*(lam1_j - 1);
+        const double t11 = sinc_2;
+        const double t12 = call_0;
+        const double t13 = (lam3_j*lam3_j);
+        const double t14 = t13 + 1;
+        const double t15 = (1.0/t14);
+        const double t16 = 2*t15;
+        const double t17 = half_arc*lam3_j;
+        const double t18 = tanh_0;
+        const double t19 = (1.0/t18);
+        const double t20 = (t18*t18);
+        const double t21 = (1 - t20)/t20;
+        const double t22 = t0*t5 + t2*t4;
+        const double t23 = 2*t2;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -3752,7 +3907,7 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__radial(size_t n, co
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = c_j*t19 + t10*t2;
+        out[3] = c_j*(half_arc*sinc_3 - (cos_1*t2 + sin_1*t0)/(lam1_j + 1)) + (2*lam3_j*t2/tanh_1 - 2*t0)/((lam3_j*lam3_j) + 1);
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__lam1_j */
@@ -3778,13 +3933,13 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__radial(size_t n, co
         /* dA__c_j */
         out[15] = 0.0;
         /* dB__half_arc */
-        out[16] = c_j*(t11*t22 + t12 - t14*(lam1_j*t16*t3 - lam1_j*t23 + t16*t3 - t23)) + t2*(lam3_j*t4*t7 - t0*t21 + t9);
+        out[16] = c_j*(t10*t12 + t11) - lam1_j*t9 + t0*(2*lam3_j*t15*t19 - t4*t8) + t1*(-t16 - t5*t8) - t13*t16*t2*t21;
         /* dB__lam1_j */
-        out[17] = c_j*((half_arc*half_arc)*t22 - t14*(half_arc*t16*t3 - half_arc*t23) + t18/(t13*t13));
+        out[17] = c_j*((half_arc*half_arc)*t12 + t22/(t6*t6)) - half_arc*t9;
         /* dB__lam3_j */
-        out[18] = -2*lam3_j*t10/(t1*t1) + t2*(-t21*t5 + 2*t7*t8);
+        out[18] = -2*lam3_j*(lam3_j*t19*t23 - 2*t0)/(t14*t14) + t15*(-t17*t21*t23 + 2*t19*t2);
         /* dB__c_j */
-        out[19] = t19;
+        out[19] = half_arc*t11 - t22*t7;
     }
 }
 
@@ -3803,7 +3958,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_antisymmetric__radial_batch(size
 }
 
 /*
- * derivatives_arc_rigid_x__rigid_x: 18 operations after CSE (27 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__rigid_x: 23 operations after CSE (27 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -3825,26 +3980,25 @@ static void derivatives_arc_rigid_x__rigid_x(size_t n, const double *restrict in
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double t0 = 2*area*rho;
-        const double t1 = radius*t0;
+        const double t1 = 2*half_arc*radius;
         const double t2 = sin_0;
         const double t3 = cos_0;
-        const double t4 = 2*half_arc*radius;
         /* M */
-        out[0] = half_arc*t1;
+        out[0] = 2*area*half_arc*radius*rho;
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -half_arc - t2*t3;
+        out[2] = -cos_0*sin_0 - half_arc;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t1;
+        out[4] = radius*t0;
         /* dM__radius */
         out[5] = half_arc*t0;
         /* dM__rho */
-        out[6] = area*t4;
+        out[6] = area*t1;
         /* dM__area */
-        out[7] = rho*t4;
+        out[7] = rho*t1;
         /* dK__half_arc */
         out[8] = 0.0;
         /* dK__radius */
@@ -3887,7 +4041,7 @@ void brakegen_derivatives_arc_rigid_x__rigid_x_batch(size_t n, const double *res
 }
 
 /*
- * derivatives_arc_rigid_x__rigid_y: 8 operations after CSE (10 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__rigid_y: 10 operations after CSE (10 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -3914,7 +4068,7 @@ static void derivatives_arc_rigid_x__rigid_y(size_t n, const double *restrict in
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = half_arc - t0*t1;
+        out[3] = -cos_0*sin_0 + half_arc;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dK__half_arc */
@@ -3987,17 +4141,19 @@ void brakegen_derivatives_arc_rigid_x__rigid_rotation_batch(size_t n, const doub
 }
 
 /*
- * derivatives_arc_rigid_x__ring_sin: 49 operations after CSE (199 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__ring_sin: 61 operations after CSE (102 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_x__ring_sin(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -4006,17 +4162,22 @@ static void derivatives_arc_rigid_x__ring_sin(size_t n, const double *restrict i
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_N_INPUTS * p + 2];
         const double t0 = S_j*mid;
         const double t2 = half_arc*(S_j - 1);
-        const double t7 = S_j*half_arc;
-        trig_x0[p] = t0;
+        const double t4 = S_j*half_arc;
+        trig_x0[p] = half_arc*(S_j - 1);
         trig_x1[p] = t2;
         trig_x2[p] = half_arc;
-        trig_x3[p] = t7;
+        trig_x3[p] = t4;
+        trig_x4[p] = t0;
         call_v0[p] = brakegen_dsinc(t2);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -4025,50 +4186,43 @@ static void derivatives_arc_rigid_x__ring_sin(size_t n, const double *restrict i
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_N_INPUTS * p + 0];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_N_INPUTS * p + 2];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_N_INPUTS * p + 3];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
+        const double t1 = half_arc*sinc_0;
         const double t2 = half_arc*(S_j - 1);
-        const double t3 = sinc_1;
-        const double t4 = half_arc*t3;
-        const double t5 = (1.0/(S_j + 1));
-        const double t6 = sin_2;
-        const double t8 = cos_3;
-        const double t9 = cos_2;
-        const double t10 = sin_3;
-        const double t11 = t5*(t10*t9 + t6*t8);
-        const double t12 = t11 + t4;
-        const double t13 = t1*t12;
-        const double t14 = cos_0;
-        const double t15 = -t11 + t4;
-        const double t16 = t14*t15;
-        const double t17 = t10*t6;
-        const double t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9);
-        const double t19 = call_0*t2 + t3;
-        const double t20 = X_j*t1;
-        const double t21 = X_j*t14;
+        const double t3 = call_0*t2 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_j + 1);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_j + 1);
+        const double t7 = S_j*t6 + t6;
+        const double t8 = sin_4;
+        const double t9 = X_j*t8;
+        const double t10 = t1 + t5;
+        const double t11 = cos_4;
+        const double t12 = X_j*t11;
+        const double t13 = t1 - t5;
         /* A */
-        out[0] = X_j*t13;
+        out[0] = X_j*sin_4*(t1 + t5);
         /* B */
-        out[1] = -X_j*t16;
+        out[1] = -X_j*cos_4*(t1 - t5);
         /* dA__half_arc */
-        out[2] = t20*(t18 + t19);
+        out[2] = t3*t9 + t7*t9;
         /* dA__mid */
-        out[3] = S_j*t12*t21;
+        out[3] = S_j*t10*t12;
         /* dA__X_j */
-        out[4] = t13;
+        out[4] = t10*t8;
         /* dB__half_arc */
-        out[5] = -t21*(-t18 + t19);
+        out[5] = X_j*t11*t7 - t12*t3;
         /* dB__mid */
-        out[6] = S_j*t15*t20;
+        out[6] = S_j*t13*t9;
         /* dB__X_j */
-        out[7] = -t16;
+        out[7] = -t11*t13;
     }
 }
 
@@ -4087,17 +4241,19 @@ void brakegen_derivatives_arc_rigid_x__ring_sin_batch(size_t n, const double *re
 }
 
 /*
- * derivatives_arc_rigid_x__ring_cos: 47 operations after CSE (197 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__ring_cos: 59 operations after CSE (101 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_x__ring_cos(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -4106,17 +4262,22 @@ static void derivatives_arc_rigid_x__ring_cos(size_t n, const double *restrict i
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_N_INPUTS * p + 2];
         const double t0 = S_j*mid;
         const double t2 = half_arc*(S_j - 1);
-        const double t7 = S_j*half_arc;
-        trig_x0[p] = t0;
+        const double t4 = S_j*half_arc;
+        trig_x0[p] = half_arc*(S_j - 1);
         trig_x1[p] = t2;
         trig_x2[p] = half_arc;
-        trig_x3[p] = t7;
+        trig_x3[p] = t4;
+        trig_x4[p] = t0;
         call_v0[p] = brakegen_dsinc(t2);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -4125,50 +4286,43 @@ static void derivatives_arc_rigid_x__ring_cos(size_t n, const double *restrict i
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_N_INPUTS * p + 0];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_N_INPUTS * p + 2];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_N_INPUTS * p + 3];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
+        const double t1 = half_arc*sinc_0;
         const double t2 = half_arc*(S_j - 1);
-        const double t3 = sinc_1;
-        const double t4 = half_arc*t3;
-        const double t5 = (1.0/(S_j + 1));
-        const double t6 = sin_2;
-        const double t8 = cos_3;
-        const double t9 = cos_2;
-        const double t10 = sin_3;
-        const double t11 = t5*(t10*t9 + t6*t8);
-        const double t12 = t11 + t4;
-        const double t13 = t1*t12;
-        const double t14 = sin_0;
-        const double t15 = -t11 + t4;
-        const double t16 = t14*t15;
-        const double t17 = t10*t6;
-        const double t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9);
-        const double t19 = call_0*t2 + t3;
-        const double t20 = X_j*t1;
-        const double t21 = X_j*t14;
+        const double t3 = call_0*t2 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_j + 1);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_j + 1);
+        const double t7 = S_j*t6 + t6;
+        const double t8 = cos_4;
+        const double t9 = X_j*t8;
+        const double t10 = t1 + t5;
+        const double t11 = sin_4;
+        const double t12 = X_j*t11;
+        const double t13 = t1 - t5;
         /* A */
-        out[0] = X_j*t13;
+        out[0] = X_j*cos_4*(t1 + t5);
         /* B */
-        out[1] = X_j*t16;
+        out[1] = X_j*sin_4*(t1 - t5);
         /* dA__half_arc */
-        out[2] = t20*(t18 + t19);
+        out[2] = t3*t9 + t7*t9;
         /* dA__mid */
-        out[3] = -S_j*t12*t21;
+        out[3] = -S_j*t10*t12;
         /* dA__X_j */
-        out[4] = t13;
+        out[4] = t10*t8;
         /* dB__half_arc */
-        out[5] = t21*(-t18 + t19);
+        out[5] = t12*t3 - t12*t7;
         /* dB__mid */
-        out[6] = S_j*t15*t20;
+        out[6] = S_j*t13*t9;
         /* dB__X_j */
-        out[7] = t16;
+        out[7] = t11*t13;
     }
 }
 
@@ -4230,7 +4384,7 @@ void brakegen_derivatives_arc_rigid_x__breathing_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_arc_rigid_y__flexural_symmetric__radial: 77 operations after CSE (175 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__flexural_symmetric__radial: 102 operations after CSE (161 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -4238,30 +4392,40 @@ static void derivatives_arc_rigid_y__flexural_symmetric__radial(size_t n, const 
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 1];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 2];
-        const double t5 = half_arc*lam3_j;
+        const double t4 = half_arc*lam1_j;
         const double t11 = half_arc*(lam1_j - 1);
-        const double t15 = half_arc*lam1_j;
+        const double t18 = half_arc*lam3_j;
         trig_x0[p] = half_arc;
-        trig_x1[p] = t11;
-        trig_x2[p] = t15;
-        tanh_x0[p] = t5;
+        trig_x1[p] = t4;
+        trig_x2[p] = t11;
+        trig_x3[p] = half_arc*(lam1_j - 1);
+        tanh_x0[p] = t18;
+        tanh_x1[p] = half_arc*lam3_j;
         call_v0[p] = brakegen_dsinc(t11);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -4271,33 +4435,36 @@ static void derivatives_arc_rigid_y__flexural_symmetric__radial(size_t n, const 
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
-        const double sin_2 = trig_s2[p];
-        const double cos_2 = trig_c2[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
+        const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
-        const double t0 = (lam3_j*lam3_j);
-        const double t1 = t0 + 1;
-        const double t2 = (1.0/t1);
-        const double t3 = sin_0;
-        const double t4 = 2*t3;
-        const double t5 = half_arc*lam3_j;
-        const double t6 = tanh_0;
-        const double t7 = cos_0;
-        const double t8 = 2*t7;
-        const double t9 = t6*t8;
-        const double t10 = lam3_j*t9 + t4;
+        const double t0 = sin_0;
+        const double t1 = cos_0;
+        const double t2 = cos_0;
+        const double t3 = -t0;
+        const double t5 = sin_1;
+        const double t6 = cos_1;
+        const double t7 = lam1_j + 1;
+        const double t8 = (1.0/t7);
+        const double t9 = c_j*t8;
+        const double t10 = t9*(-t0*t5 + t2*t6);
         const double t11 = half_arc*(lam1_j - 1);
-        const double t12 = sinc_1;
-        const double t13 = lam1_j + 1;
-        const double t14 = (1.0/t13);
-        const double t16 = cos_2;
-        const double t17 = sin_2;
-        const double t18 = t16*t3 + t17*t7;
-        const double t19 = half_arc*t12 + t14*t18;
-        const double t20 = t8*(1 - (t6*t6));
-        const double t21 = call_0;
-        const double t22 = t17*t3;
+        const double t12 = sinc_2;
+        const double t13 = call_0;
+        const double t14 = (lam3_j*lam3_j);
+        const double t15 = t14 + 1;
+        const double t16 = (1.0/t15);
+        const double t17 = 2*t16;
+        const double t18 = half_arc*lam3_j;
+        const double t19 = tanh_0;
+        const double t20 = 1 - (t19*t19);
+        const double t21 = t0*t6 + t2*t5;
+        const double t22 = 2*t2;
+        const double t23 = t19*t22;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -4305,7 +4472,7 @@ static void derivatives_arc_rigid_y__flexural_symmetric__radial(size_t n, const 
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = -c_j*t19 - t10*t2;
+        out[3] = -c_j*(half_arc*sinc_3 + (cos_1*t0 + sin_1*t2)/(lam1_j + 1)) - (2*lam3_j*t2*tanh_1 + 2*t0)/((lam3_j*lam3_j) + 1);
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__lam1_j */
@@ -4331,13 +4498,13 @@ static void derivatives_arc_rigid_y__flexural_symmetric__radial(size_t n, const 
         /* dA__c_j */
         out[15] = 0.0;
         /* dB__half_arc */
-        out[16] = -c_j*(t11*t21 + t12 + t14*(lam1_j*t16*t7 - lam1_j*t22 + t16*t7 - t22)) - t2*(-lam3_j*t4*t6 + t0*t20 + t8);
+        out[16] = -c_j*(t11*t13 + t12) - lam1_j*t10 + t1*(-t17 - t6*t9) - t14*t17*t2*t20 + t3*(-lam3_j*t17*t19 - t5*t9);
         /* dB__lam1_j */
-        out[17] = -c_j*((half_arc*half_arc)*t21 + t14*(half_arc*t16*t7 - half_arc*t22) - t18/(t13*t13));
+        out[17] = -c_j*((half_arc*half_arc)*t13 - t21/(t7*t7)) - half_arc*t10;
         /* dB__lam3_j */
-        out[18] = 2*lam3_j*t10/(t1*t1) - t2*(t20*t5 + t9);
+        out[18] = 2*lam3_j*(lam3_j*t23 + 2*t0)/(t15*t15) - t16*(t18*t20*t22 + t23);
         /* dB__c_j */
-        out[19] = -t19;
+        out[19] = -half_arc*t12 - t21*t8;
     }
 }
 
@@ -4356,7 +4523,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_symmetric__radial_batch(size_t n
 }
 
 /*
- * derivatives_arc_rigid_y__flexural_antisymmetric__radial: 176 operations after CSE (931 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__flexural_antisymmetric__radial: 219 operations after CSE (411 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -4365,7 +4532,9 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__radial(size_t n, co
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -4374,20 +4543,24 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__radial(size_t n, co
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 4];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
         const double t1 = half_arc*(lam1_j - 1);
-        const double t7 = half_arc*lam1_j;
-        const double t19 = half_arc*lam3_j;
-        trig_x0[p] = t1;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t7;
-        tanh_x0[p] = t19;
+        const double t8 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*(lam1_j - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t8;
+        tanh_x0[p] = half_arc*lam3_j;
         call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -4399,97 +4572,102 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__radial(size_t n, co
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 5];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = (1.0/lam1_j);
+        const double t0 = half_arc*sinc_0;
         const double t1 = half_arc*(lam1_j - 1);
-        const double t2 = sinc_0;
-        const double t3 = half_arc*t2;
-        const double t4 = lam1_j + 1;
-        const double t5 = (1.0/t4);
-        const double t6 = sin_1;
-        const double t8 = cos_2;
-        const double t9 = t6*t8;
-        const double t10 = cos_1;
-        const double t11 = sin_2;
-        const double t12 = t10*t11;
-        const double t13 = t12 + t9;
-        const double t14 = t13*t5;
-        const double t15 = t14 + t3;
-        const double t16 = t0*t15;
-        const double t17 = 2*t10;
-        const double t18 = lam3_j*t17;
-        const double t19 = half_arc*lam3_j;
-        const double t20 = tanh_0;
-        const double t21 = (1.0/t20);
-        const double t22 = 2*t6;
-        const double t23 = t21*t22;
-        const double t24 = t18 + t23;
-        const double t25 = (lam3_j*lam3_j);
-        const double t26 = t25 + 1;
-        const double t27 = (1.0/t26);
-        const double t28 = t27/lam3_j;
-        const double t29 = (1.0/half_arc);
-        const double t30 = (1.0/t25);
-        const double t31 = t22*t30;
-        const double t32 = (1.0/(lam1_j*lam1_j));
-        const double t33 = c_j*t32;
-        const double t34 = 2*t33;
-        const double t35 = t11*t6;
-        const double t36 = t29*t35;
-        const double t37 = -t17;
-        const double t38 = lam3_j*t23 + t37;
-        const double t39 = -t14 + t3;
-        const double t40 = c_j*t39 + t27*t38;
-        const double t41 = c_j*t16 - t24*t28 + t29*t31 - t34*t36 + t40;
-        const double t42 = area*t41;
-        const double t43 = rho*t42;
-        const double t44 = t5*(lam1_j*t10*t8 - lam1_j*t35 + t10*t8 - t35);
-        const double t45 = call_0;
-        const double t46 = t1*t45 + t2;
-        const double t47 = c_j*t0;
-        const double t48 = lam3_j*t22;
-        const double t49 = (t20*t20);
-        const double t50 = (1 - t49)/t49;
-        const double t51 = (half_arc*half_arc);
-        const double t52 = (1.0/t51);
-        const double t53 = t22*t50;
-        const double t54 = c_j*(-t44 + t46) + t27*(t18*t21 + t22 - t25*t53);
-        const double t55 = radius*rho;
-        const double t56 = area*t55;
-        const double t57 = 4*t29;
-        const double t58 = t45*t51;
-        const double t59 = t13/(t4*t4);
-        const double t60 = t5*(half_arc*t10*t8 - half_arc*t35);
-        const double t61 = c_j*(t58 + t59 - t60);
-        const double t62 = (1.0/(t26*t26));
-        const double t63 = 2*lam3_j*t38*t62 - t27*(-t19*t53 + 2*t21*t6);
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc);
+        const double t5 = t2*t4;
+        const double t6 = sin_2;
+        const double t7 = cos_2;
+        const double t9 = cos_2;
+        const double t10 = -t6;
+        const double t11 = sin_3;
+        const double t12 = cos_3;
+        const double t13 = lam1_j*t12;
+        const double t14 = half_arc*t12;
+        const double t15 = (cos_3*t6 + t11*t9)/(lam1_j + 1);
+        const double t16 = lam1_j + 1;
+        const double t17 = (1.0/t16);
+        const double t18 = t11*t17;
+        const double t19 = t18*t6;
+        const double t20 = -lam1_j*t19 + t10*t18 + t12*t17*t7 + t13*t17*t9;
+        const double t21 = -half_arc*t19 + t14*t17*t9 - (t11*t9 + t12*t6)/(t16*t16);
+        const double t22 = (lam3_j*lam3_j);
+        const double t23 = 2*lam3_j;
+        const double t24 = (1.0/(t22 + 1));
+        const double t25 = t22 + 1;
+        const double t26 = -t23/(t25*t25);
+        const double t27 = 2*t9;
+        const double t28 = 2*t10;
+        const double t29 = 2*t6;
+        const double t30 = 2*t7;
+        const double t31 = t29/tanh_0;
+        const double t32 = tanh_0;
+        const double t33 = (t32*t32);
+        const double t34 = t29*(1 - t33)/t33;
+        const double t35 = -lam3_j*t34 + t30/t32;
+        const double t36 = -half_arc*t34;
+        const double t37 = t29/half_arc;
+        const double t38 = -t29/t4 + t30/half_arc;
+        const double t39 = c_j*(t0 - t15) + t24*(lam3_j*t31 - t27);
+        const double t40 = c_j*t3;
+        const double t41 = t24*t28;
+        const double t42 = c_j*t20;
+        const double t43 = lam3_j*t24;
+        const double t44 = t35*t43 + t40 - t41 - t42;
+        const double t45 = c_j*t5;
+        const double t46 = c_j*t21;
+        const double t47 = t45 - t46;
+        const double t48 = t24*t31 + t26*(lam3_j*t31 - t27) + t36*t43;
+        const double t49 = t0 - t15;
+        const double t50 = radius*rho;
+        const double t51 = area*t50;
+        const double t52 = (1.0/lam1_j);
+        const double t53 = t51*t52;
+        const double t54 = (1.0/lam3_j);
+        const double t55 = t24*t54;
+        const double t56 = t51*t55;
+        const double t57 = (1.0/(lam1_j*lam1_j));
+        const double t58 = c_j*t57;
+        const double t59 = t37*t51;
+        const double t60 = t58*t59;
+        const double t61 = (1.0/t22);
+        const double t62 = t11*t58;
+        const double t63 = t0 + t15;
+        const double t64 = t52*t63;
+        const double t65 = lam3_j*t27 + t31;
+        const double t66 = c_j*t64 - t24*t54*t65 + t37*t61 - t37*t62 + t39;
+        const double t67 = area*t66;
         /* M */
-        out[0] = radius*t43;
+        out[0] = area*radius*rho*(c_j*(t0 + t15)/lam1_j - c_j*t11*t37/(lam1_j*lam1_j) + t39 + t37/t22 - t24*(lam3_j*t27 + t31)/lam3_j);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -t40;
+        out[2] = -t39;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t56*(-t12*t29*t34 + t17*t29*t30 - t28*(2*t10*t21 - t48*t50 - t48) - 2*t29*t47*t9 - t31*t52 + t34*t35*t52 + t47*(t44 + t46) + t54);
+        out[4] = -t13*t60 - t35*t56 + t38*t51*(t61 - t62) + t40*t53 - t41*t51 + t42*t53 + t44*t51;
         /* dM__radius */
-        out[5] = t43;
+        out[5] = rho*t67;
         /* dM__rho */
-        out[6] = radius*t42;
+        out[6] = radius*t67;
         /* dM__area */
-        out[7] = t41*t55;
+        out[7] = t50*t66;
         /* dM__lam1_j */
-        out[8] = t56*(c_j*t35*t57/(lam1_j*lam1_j*lam1_j) - t15*t33 - t34*t9 + t47*(t58 - t59 + t60) + t61);
+        out[8] = -t14*t60 + t45*t53 + t46*t53 + t47*t51 + t51*(2*c_j*t11*t37/(lam1_j*lam1_j*lam1_j) - t58*t63);
         /* dM__lam3_j */
-        out[9] = t56*(t24*t27*t30 + 2*t24*t62 - t28*(-half_arc*t53 - t37) - t63 - t57*t6/(lam3_j*lam3_j*lam3_j));
+        out[9] = area*radius*rho*t48 + area*radius*rho*(-t27*t55 + t24*t65/(lam3_j*lam3_j)) - t26*t51*t54*t65 - t36*t56 - t23*t59/(t22*t22);
         /* dM__c_j */
-        out[10] = t56*(t16 - 2*t32*t36 + t39);
+        out[10] = t49*t51 + t51*(-t11*t37*t57 + t64);
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -4505,7 +4683,7 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__radial(size_t n, co
         /* dK__c_j */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = -t54;
+        out[18] = -t44;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -4513,11 +4691,11 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__radial(size_t n, co
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_j */
-        out[22] = -t61;
+        out[22] = -t47;
         /* dA__lam3_j */
-        out[23] = t63;
+        out[23] = -t48;
         /* dA__c_j */
-        out[24] = -t39;
+        out[24] = -t49;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -4550,7 +4728,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_antisymmetric__radial_batch(size
 }
 
 /*
- * derivatives_arc_rigid_y__rigid_x: 9 operations after CSE (11 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__rigid_x: 11 operations after CSE (11 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -4577,7 +4755,7 @@ static void derivatives_arc_rigid_y__rigid_x(size_t n, const double *restrict in
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = -half_arc - t0*t1;
+        out[3] = -cos_0*sin_0 - half_arc;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dK__half_arc */
@@ -4604,7 +4782,7 @@ void brakegen_derivatives_arc_rigid_y__rigid_x_batch(size_t n, const double *res
 }
 
 /*
- * derivatives_arc_rigid_y__rigid_y: 17 operations after CSE (26 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__rigid_y: 22 operations after CSE (26 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -4626,26 +4804,25 @@ static void derivatives_arc_rigid_y__rigid_y(size_t n, const double *restrict in
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double t0 = 2*area*rho;
-        const double t1 = radius*t0;
-        const double t2 = sin_0;
-        const double t3 = cos_0;
-        const double t4 = 2*half_arc*radius;
+        const double t1 = 2*half_arc*radius;
+        const double t2 = cos_0;
+        const double t3 = sin_0;
         /* M */
-        out[0] = half_arc*t1;
+        out[0] = 2*area*half_arc*radius*rho;
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -half_arc + t2*t3;
+        out[2] = cos_0*sin_0 - half_arc;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t1;
+        out[4] = radius*t0;
         /* dM__radius */
         out[5] = half_arc*t0;
         /* dM__rho */
-        out[6] = area*t4;
+        out[6] = area*t1;
         /* dM__area */
-        out[7] = rho*t4;
+        out[7] = rho*t1;
         /* dK__half_arc */
         out[8] = 0.0;
         /* dK__radius */
@@ -4655,7 +4832,7 @@ static void derivatives_arc_rigid_y__rigid_y(size_t n, const double *restrict in
         /* dK__area */
         out[11] = 0.0;
         /* dA__half_arc */
-        out[12] = -(t2*t2) + (t3*t3) - 1;
+        out[12] = (t2*t2) - (t3*t3) - 1;
         /* dA__radius */
         out[13] = 0.0;
         /* dA__rho */
@@ -4688,7 +4865,7 @@ void brakegen_derivatives_arc_rigid_y__rigid_y_batch(size_t n, const double *res
 }
 
 /*
- * derivatives_arc_rigid_y__rigid_rotation: 14 operations after CSE (27 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__rigid_rotation: 19 operations after CSE (27 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -4708,13 +4885,12 @@ static void derivatives_arc_rigid_y__rigid_rotation(size_t n, const double *rest
         const double area = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_ROTATION_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double t0 = sin_0;
-        const double t1 = area*t0;
-        const double t2 = 2*(radius*radius);
-        const double t3 = t1*t2;
-        const double t4 = rho*t2;
+        const double t0 = 2*(radius*radius);
+        const double t1 = rho*t0;
+        const double t2 = sin_0;
+        const double t3 = area*t2;
         /* M */
-        out[0] = rho*t3;
+        out[0] = 2*area*(radius*radius)*rho*sin_0;
         /* K */
         out[1] = 0.0;
         /* A */
@@ -4722,13 +4898,13 @@ static void derivatives_arc_rigid_y__rigid_rotation(size_t n, const double *rest
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = area*cos_0*t4;
+        out[4] = area*cos_0*t1;
         /* dM__radius */
-        out[5] = 4*radius*rho*t1;
+        out[5] = 4*radius*rho*t3;
         /* dM__rho */
-        out[6] = t3;
+        out[6] = t0*t3;
         /* dM__area */
-        out[7] = t0*t4;
+        out[7] = t1*t2;
         /* dK__half_arc */
         out[8] = 0.0;
         /* dK__radius */
@@ -4771,17 +4947,19 @@ void brakegen_derivatives_arc_rigid_y__rigid_rotation_batch(size_t n, const doub
 }
 
 /*
- * derivatives_arc_rigid_y__ring_sin: 47 operations after CSE (197 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__ring_sin: 59 operations after CSE (101 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_y__ring_sin(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -4790,17 +4968,22 @@ static void derivatives_arc_rigid_y__ring_sin(size_t n, const double *restrict i
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_N_INPUTS * p + 2];
         const double t0 = S_j*mid;
         const double t2 = half_arc*(S_j - 1);
-        const double t7 = S_j*half_arc;
-        trig_x0[p] = t0;
+        const double t4 = S_j*half_arc;
+        trig_x0[p] = half_arc*(S_j - 1);
         trig_x1[p] = t2;
         trig_x2[p] = half_arc;
-        trig_x3[p] = t7;
+        trig_x3[p] = t4;
+        trig_x4[p] = t0;
         call_v0[p] = brakegen_dsinc(t2);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -4809,50 +4992,43 @@ static void derivatives_arc_rigid_y__ring_sin(size_t n, const double *restrict i
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_N_INPUTS * p + 0];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_N_INPUTS * p + 2];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_N_INPUTS * p + 3];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
+        const double t1 = half_arc*sinc_0;
         const double t2 = half_arc*(S_j - 1);
-        const double t3 = sinc_1;
-        const double t4 = half_arc*t3;
-        const double t5 = (1.0/(S_j + 1));
-        const double t6 = sin_2;
-        const double t8 = cos_3;
-        const double t9 = cos_2;
-        const double t10 = sin_3;
-        const double t11 = t5*(t10*t9 + t6*t8);
-        const double t12 = -t11 + t4;
-        const double t13 = t1*t12;
-        const double t14 = sin_0;
-        const double t15 = t11 + t4;
-        const double t16 = t14*t15;
-        const double t17 = t10*t6;
-        const double t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9);
-        const double t19 = call_0*t2 + t3;
-        const double t20 = X_j*t1;
-        const double t21 = X_j*t14;
+        const double t3 = call_0*t2 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_j + 1);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_j + 1);
+        const double t7 = S_j*t6 + t6;
+        const double t8 = cos_4;
+        const double t9 = X_j*t8;
+        const double t10 = t1 - t5;
+        const double t11 = sin_4;
+        const double t12 = X_j*t11;
+        const double t13 = t1 + t5;
         /* A */
-        out[0] = X_j*t13;
+        out[0] = X_j*cos_4*(t1 - t5);
         /* B */
-        out[1] = X_j*t16;
+        out[1] = X_j*sin_4*(t1 + t5);
         /* dA__half_arc */
-        out[2] = t20*(-t18 + t19);
+        out[2] = t3*t9 - t7*t9;
         /* dA__mid */
-        out[3] = -S_j*t12*t21;
+        out[3] = -S_j*t10*t12;
         /* dA__X_j */
-        out[4] = t13;
+        out[4] = t10*t8;
         /* dB__half_arc */
-        out[5] = t21*(t18 + t19);
+        out[5] = t12*t3 + t12*t7;
         /* dB__mid */
-        out[6] = S_j*t15*t20;
+        out[6] = S_j*t13*t9;
         /* dB__X_j */
-        out[7] = t16;
+        out[7] = t11*t13;
     }
 }
 
@@ -4871,17 +5047,19 @@ void brakegen_derivatives_arc_rigid_y__ring_sin_batch(size_t n, const double *re
 }
 
 /*
- * derivatives_arc_rigid_y__ring_cos: 51 operations after CSE (201 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__ring_cos: 63 operations after CSE (104 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_y__ring_cos(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -4890,17 +5068,22 @@ static void derivatives_arc_rigid_y__ring_cos(size_t n, const double *restrict i
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_N_INPUTS * p + 2];
         const double t0 = S_j*mid;
         const double t2 = half_arc*(S_j - 1);
-        const double t7 = S_j*half_arc;
-        trig_x0[p] = t0;
+        const double t4 = S_j*half_arc;
+        trig_x0[p] = half_arc*(S_j - 1);
         trig_x1[p] = t2;
         trig_x2[p] = half_arc;
-        trig_x3[p] = t7;
+        trig_x3[p] = t4;
+        trig_x4[p] = t0;
         call_v0[p] = brakegen_dsinc(t2);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -4909,50 +5092,43 @@ static void derivatives_arc_rigid_y__ring_cos(size_t n, const double *restrict i
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_N_INPUTS * p + 0];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_N_INPUTS * p + 2];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_N_INPUTS * p + 3];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
+        const double t1 = half_arc*sinc_0;
         const double t2 = half_arc*(S_j - 1);
-        const double t3 = sinc_1;
-        const double t4 = half_arc*t3;
-        const double t5 = (1.0/(S_j + 1));
-        const double t6 = sin_2;
-        const double t8 = cos_3;
-        const double t9 = cos_2;
-        const double t10 = sin_3;
-        const double t11 = t5*(t10*t9 + t6*t8);
-        const double t12 = -t11 + t4;
-        const double t13 = t1*t12;
-        const double t14 = cos_0;
-        const double t15 = t11 + t4;
-        const double t16 = t14*t15;
-        const double t17 = t10*t6;
-        const double t18 = t5*(-S_j*t17 + S_j*t8*t9 - t17 + t8*t9);
-        const double t19 = call_0*t2 + t3;
-        const double t20 = X_j*t1;
-        const double t21 = X_j*t14;
+        const double t3 = call_0*t2 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_j + 1);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_j + 1);
+        const double t7 = S_j*t6 + t6;
+        const double t8 = sin_4;
+        const double t9 = X_j*t8;
+        const double t10 = t1 - t5;
+        const double t11 = cos_4;
+        const double t12 = X_j*t11;
+        const double t13 = t1 + t5;
         /* A */
-        out[0] = -X_j*t13;
+        out[0] = -X_j*sin_4*(t1 - t5);
         /* B */
-        out[1] = X_j*t16;
+        out[1] = X_j*cos_4*(t1 + t5);
         /* dA__half_arc */
-        out[2] = -t20*(-t18 + t19);
+        out[2] = X_j*t7*t8 - t3*t9;
         /* dA__mid */
-        out[3] = -S_j*t12*t21;
+        out[3] = -S_j*t10*t12;
         /* dA__X_j */
-        out[4] = -t13;
+        out[4] = -t10*t8;
         /* dB__half_arc */
-        out[5] = t21*(t18 + t19);
+        out[5] = t12*t3 + t12*t7;
         /* dB__mid */
-        out[6] = -S_j*t15*t20;
+        out[6] = -S_j*t13*t9;
         /* dB__X_j */
-        out[7] = t16;
+        out[7] = t11*t13;
     }
 }
 
@@ -5014,24 +5190,27 @@ void brakegen_derivatives_arc_rigid_y__breathing_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_arc_rigid_rotation__flexural_symmetric__radial: 69 operations after CSE (148 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__flexural_symmetric__radial: 50 operations after CSE (80 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_rotation__flexural_symmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
-        const double t5 = half_arc*lam1_j;
-        trig_x0[p] = t5;
+        const double t10 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*lam1_j;
+        trig_x1[p] = t10;
         tanh_x0[p] = half_arc*lam3_j;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -5042,28 +5221,27 @@ static void derivatives_arc_rigid_rotation__flexural_symmetric__radial(size_t n,
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 4];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 5];
         const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double tanh_0 = tanh_t0[p];
-        const double t0 = (1.0/lam3_j);
-        const double t1 = tanh_0;
-        const double t2 = 2*t0*t1;
-        const double t3 = 2*c_j;
-        const double t4 = (1.0/lam1_j);
-        const double t6 = sin_0;
-        const double t7 = t4*t6;
-        const double t8 = t3*t7;
-        const double t9 = cos_0*t3;
-        const double t10 = offset*t9;
-        const double t11 = radius*t9;
-        const double t12 = 2 - 2*(t1*t1);
-        const double t13 = offset*t12;
-        const double t14 = radius*t12;
-        const double t15 = -t2 - t8;
-        const double t16 = (1.0/(lam1_j*lam1_j));
-        const double t17 = half_arc*t4;
-        const double t18 = (1.0/(lam3_j*lam3_j));
-        const double t19 = half_arc*t0;
-        const double t20 = 2*t7;
+        const double t0 = 2*offset;
+        const double t1 = 2;
+        const double t2 = tanh_0/lam3_j;
+        const double t3 = tanh_0;
+        const double t4 = 1 - (t3*t3);
+        const double t5 = t4;
+        const double t6 = half_arc*t4/lam3_j - t3/(lam3_j*lam3_j);
+        const double t7 = 2*radius;
+        const double t8 = 2;
+        const double t9 = c_j*sin_0/lam1_j;
+        const double t11 = c_j*cos_1;
+        const double t12 = t11;
+        const double t13 = sin_1;
+        const double t14 = (1.0/lam1_j);
+        const double t15 = -c_j*t13/(lam1_j*lam1_j) + half_arc*t11*t14;
+        const double t16 = t13*t14;
+        const double t17 = -t0 - t7;
+        const double t18 = -t2 - t9;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -5071,7 +5249,7 @@ static void derivatives_arc_rigid_rotation__flexural_symmetric__radial(size_t n,
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = -offset*t2 - offset*t8 - radius*t2 - radius*t8;
+        out[3] = -t0*t2 - t0*t9 - t2*t7 - t7*t9;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -5109,17 +5287,17 @@ static void derivatives_arc_rigid_rotation__flexural_symmetric__radial(size_t n,
         /* dA__c_j */
         out[21] = 0.0;
         /* dB__half_arc */
-        out[22] = -t10 - t11 - t13 - t14;
+        out[22] = t12*t17 + t17*t5;
         /* dB__radius */
-        out[23] = t15;
+        out[23] = t18*t8;
         /* dB__offset */
-        out[24] = t15;
+        out[24] = t1*t18;
         /* dB__lam1_j */
-        out[25] = 2*c_j*offset*t16*t6 + 2*c_j*radius*t16*t6 - t10*t17 - t11*t17;
+        out[25] = t15*t17;
         /* dB__lam3_j */
-        out[26] = 2*offset*t1*t18 + 2*radius*t1*t18 - t13*t19 - t14*t19;
+        out[26] = t17*t6;
         /* dB__c_j */
-        out[27] = -offset*t20 - radius*t20;
+        out[27] = t16*t17;
     }
 }
 
@@ -5184,7 +5362,7 @@ void brakegen_derivatives_arc_rigid_rotation__flexural_antisymmetric__radial_bat
 }
 
 /*
- * derivatives_arc_rigid_rotation__rigid_x: 13 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__rigid_x: 12 operations after CSE (15 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5233,7 +5411,7 @@ static void derivatives_arc_rigid_rotation__rigid_x(size_t n, const double *rest
         /* dA__offset */
         out[12] = 0.0;
         /* dB__half_arc */
-        out[13] = -offset*t1 - radius*t1;
+        out[13] = t1*(-offset - radius);
         /* dB__radius */
         out[14] = t2;
         /* dB__offset */
@@ -5256,7 +5434,7 @@ void brakegen_derivatives_arc_rigid_rotation__rigid_x_batch(size_t n, const doub
 }
 
 /*
- * derivatives_arc_rigid_rotation__rigid_y: 14 operations after CSE (27 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__rigid_y: 19 operations after CSE (27 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5276,13 +5454,12 @@ static void derivatives_arc_rigid_rotation__rigid_y(size_t n, const double *rest
         const double area = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_Y_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double t0 = sin_0;
-        const double t1 = area*t0;
-        const double t2 = 2*(radius*radius);
-        const double t3 = t1*t2;
-        const double t4 = rho*t2;
+        const double t0 = 2*(radius*radius);
+        const double t1 = rho*t0;
+        const double t2 = sin_0;
+        const double t3 = area*t2;
         /* M */
-        out[0] = rho*t3;
+        out[0] = 2*area*(radius*radius)*rho*sin_0;
         /* K */
         out[1] = 0.0;
         /* A */
@@ -5290,13 +5467,13 @@ static void derivatives_arc_rigid_rotation__rigid_y(size_t n, const double *rest
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = area*cos_0*t4;
+        out[4] = area*cos_0*t1;
         /* dM__radius */
-        out[5] = 4*radius*rho*t1;
+        out[5] = 4*radius*rho*t3;
         /* dM__rho */
-        out[6] = t3;
+        out[6] = t0*t3;
         /* dM__area */
-        out[7] = t0*t4;
+        out[7] = t1*t2;
         /* dK__half_arc */
         out[8] = 0.0;
         /* dK__radius */
@@ -5339,7 +5516,7 @@ void brakegen_derivatives_arc_rigid_rotation__rigid_y_batch(size_t n, const doub
 }
 
 /*
- * derivatives_arc_rigid_rotation__rigid_rotation: 12 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__rigid_rotation: 16 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5356,10 +5533,9 @@ static void derivatives_arc_rigid_rotation__rigid_rotation(size_t n, const doubl
         const double area = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_ROTATION_N_INPUTS * p + 3];
         const double t0 = area*rho;
         const double t1 = 2*(radius*radius*radius);
-        const double t2 = t0*t1;
-        const double t3 = half_arc*t1;
+        const double t2 = half_arc*t1;
         /* M */
-        out[0] = half_arc*t2;
+        out[0] = 2*area*half_arc*(radius*radius*radius)*rho;
         /* K */
         out[1] = 0.0;
         /* A */
@@ -5367,13 +5543,13 @@ static void derivatives_arc_rigid_rotation__rigid_rotation(size_t n, const doubl
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t2;
+        out[4] = t0*t1;
         /* dM__radius */
         out[5] = 6*half_arc*(radius*radius)*t0;
         /* dM__rho */
-        out[6] = area*t3;
+        out[6] = area*t2;
         /* dM__area */
-        out[7] = rho*t3;
+        out[7] = rho*t2;
         /* dK__half_arc */
         out[8] = 0.0;
         /* dK__radius */
@@ -5416,7 +5592,7 @@ void brakegen_derivatives_arc_rigid_rotation__rigid_rotation_batch(size_t n, con
 }
 
 /*
- * derivatives_arc_rigid_rotation__ring_sin: 27 operations after CSE (86 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__ring_sin: 29 operations after CSE (46 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5424,18 +5600,24 @@ static void derivatives_arc_rigid_rotation__ring_sin(size_t n, const double *res
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS * p + 0];
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS * p + 1];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS * p + 4];
+        const double t1 = S_j*half_arc;
         const double t2 = S_j*mid;
-        const double t4 = S_j*half_arc;
-        trig_x0[p] = t2;
-        trig_x1[p] = t4;
+        trig_x0[p] = S_j*half_arc;
+        trig_x1[p] = S_j*mid;
+        trig_x2[p] = t2;
+        trig_x3[p] = t1;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_OUTPUTS * p;
         const double radius = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS * p + 2];
@@ -5443,23 +5625,23 @@ static void derivatives_arc_rigid_rotation__ring_sin(size_t n, const double *res
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS * p + 4];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS * p + 5];
         const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
         const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
-        const double t0 = 2*X_j;
-        const double t1 = offset*t0;
-        const double t3 = sin_0;
-        const double t5 = sin_1;
-        const double t6 = t3*t5/S_j;
-        const double t7 = radius*t0;
-        const double t8 = cos_1*t3;
-        const double t9 = cos_0*t5;
-        const double t10 = t0*t6;
-        const double t11 = 2*t6;
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double t0 = 2*X_j*sin_0*sin_1/S_j;
+        const double t3 = sin_2;
+        const double t4 = 2*X_j;
+        const double t5 = cos_3*t3*t4;
+        const double t6 = sin_3;
+        const double t7 = cos_2*t4*t6;
+        const double t8 = 2*t3*t6/S_j;
+        const double t9 = offset + radius;
         /* A */
         out[0] = 0.0;
         /* B */
-        out[1] = t1*t6 + t6*t7;
+        out[1] = offset*t0 + radius*t0;
         /* dA__half_arc */
         out[2] = 0.0;
         /* dA__mid */
@@ -5471,15 +5653,15 @@ static void derivatives_arc_rigid_rotation__ring_sin(size_t n, const double *res
         /* dA__X_j */
         out[6] = 0.0;
         /* dB__half_arc */
-        out[7] = t1*t8 + t7*t8;
+        out[7] = t5*t9;
         /* dB__mid */
-        out[8] = t1*t9 + t7*t9;
+        out[8] = t7*t9;
         /* dB__radius */
-        out[9] = t10;
+        out[9] = t0;
         /* dB__offset */
-        out[10] = t10;
+        out[10] = t0;
         /* dB__X_j */
-        out[11] = offset*t11 + radius*t11;
+        out[11] = t8*t9;
     }
 }
 
@@ -5498,7 +5680,7 @@ void brakegen_derivatives_arc_rigid_rotation__ring_sin_batch(size_t n, const dou
 }
 
 /*
- * derivatives_arc_rigid_rotation__ring_cos: 28 operations after CSE (87 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__ring_cos: 30 operations after CSE (47 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5506,42 +5688,48 @@ static void derivatives_arc_rigid_rotation__ring_cos(size_t n, const double *res
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 0];
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 1];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 4];
+        const double t1 = S_j*half_arc;
         const double t2 = S_j*mid;
-        const double t4 = S_j*half_arc;
-        trig_x0[p] = t2;
-        trig_x1[p] = t4;
+        trig_x0[p] = S_j*mid;
+        trig_x1[p] = S_j*half_arc;
+        trig_x2[p] = t2;
+        trig_x3[p] = t1;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_OUTPUTS * p;
         const double radius = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 2];
         const double offset = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 3];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 4];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS * p + 5];
-        const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
-        const double t0 = 2*X_j;
-        const double t1 = offset*t0;
-        const double t3 = cos_0;
-        const double t5 = sin_1;
-        const double t6 = t3*t5/S_j;
-        const double t7 = radius*t0;
-        const double t8 = cos_1*t3;
-        const double t9 = sin_0*t5;
-        const double t10 = t0*t6;
-        const double t11 = 2*t6;
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
+        const double t0 = 2*X_j*cos_0*sin_1/S_j;
+        const double t3 = cos_2;
+        const double t4 = 2*X_j;
+        const double t5 = cos_3*t3*t4;
+        const double t6 = sin_3;
+        const double t7 = -sin_2*t4*t6;
+        const double t8 = 2*t3*t6/S_j;
+        const double t9 = offset + radius;
         /* A */
         out[0] = 0.0;
         /* B */
-        out[1] = t1*t6 + t6*t7;
+        out[1] = offset*t0 + radius*t0;
         /* dA__half_arc */
         out[2] = 0.0;
         /* dA__mid */
@@ -5553,15 +5741,15 @@ static void derivatives_arc_rigid_rotation__ring_cos(size_t n, const double *res
         /* dA__X_j */
         out[6] = 0.0;
         /* dB__half_arc */
-        out[7] = t1*t8 + t7*t8;
+        out[7] = t5*t9;
         /* dB__mid */
-        out[8] = -t1*t9 - t7*t9;
+        out[8] = t7*t9;
         /* dB__radius */
-        out[9] = t10;
+        out[9] = t0;
         /* dB__offset */
-        out[10] = t10;
+        out[10] = t0;
         /* dB__X_j */
-        out[11] = offset*t11 + radius*t11;
+        out[11] = t8*t9;
     }
 }
 
@@ -5580,7 +5768,7 @@ void brakegen_derivatives_arc_rigid_rotation__ring_cos_batch(size_t n, const dou
 }
 
 /*
- * derivatives_arc_rigid_rotation__breathing: 7 operations after CSE (10 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__breathing: 6 operations after CSE (7 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5594,13 +5782,12 @@ static void derivatives_arc_rigid_rotation__breathing(size_t n, const double *re
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__BREATHING_N_INPUTS * p + 0];
         const double radius = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__BREATHING_N_INPUTS * p + 1];
         const double offset = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__BREATHING_N_INPUTS * p + 2];
-        const double t0 = 2*offset;
-        const double t1 = 2*radius;
-        const double t2 = 2*half_arc;
+        const double t0 = 2*half_arc;
+        const double t1 = 2;
         /* A */
         out[0] = 0.0;
         /* B */
-        out[1] = half_arc*t0 + half_arc*t1;
+        out[1] = offset*t0 + radius*t0;
         /* dA__half_arc */
         out[2] = 0.0;
         /* dA__radius */
@@ -5608,11 +5795,11 @@ static void derivatives_arc_rigid_rotation__breathing(size_t n, const double *re
         /* dA__offset */
         out[4] = 0.0;
         /* dB__half_arc */
-        out[5] = t0 + t1;
+        out[5] = t1*(offset + radius);
         /* dB__radius */
-        out[6] = t2;
+        out[6] = t0;
         /* dB__offset */
-        out[7] = t2;
+        out[7] = t0;
     }
 }
 
@@ -5631,7 +5818,7 @@ void brakegen_derivatives_arc_rigid_rotation__breathing_batch(size_t n, const do
 }
 
 /*
- * derivatives_arc_ring_sin__flexural_symmetric__radial: 207 operations after CSE (1564 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__flexural_symmetric__radial: 198 operations after CSE (417 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5642,7 +5829,10 @@ static void derivatives_arc_ring_sin__flexural_symmetric__radial(size_t n, const
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -5653,23 +5843,30 @@ static void derivatives_arc_ring_sin__flexural_symmetric__radial(size_t n, const
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
         const double t6 = S_i*half_arc;
-        const double t10 = half_arc*lam3_j;
-        const double t18 = half_arc*(S_i - lam1_j);
-        const double t22 = half_arc*lam1_j;
+        const double t17 = half_arc*lam3_j;
+        const double t24 = half_arc*lam1_j;
+        const double t32 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
         trig_x1[p] = t6;
-        trig_x2[p] = t18;
-        trig_x3[p] = t22;
-        tanh_x0[p] = t10;
-        call_v0[p] = brakegen_dsinc(t18);
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t24;
+        trig_x4[p] = t32;
+        tanh_x0[p] = half_arc*lam3_j;
+        tanh_x1[p] = t17;
+        call_v0[p] = brakegen_dsinc(t32);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -5689,111 +5886,114 @@ static void derivatives_arc_ring_sin__flexural_symmetric__radial(size_t n, const
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
+        const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
+        const double t1 = X_i*sin_0;
+        const double t2 = S_i*X_i;
+        const double t3 = cos_0*t2;
+        const double t4 = sin_0;
+        const double t5 = t4;
         const double t7 = sin_1;
-        const double t8 = S_i*t7;
-        const double t9 = 2*t8;
-        const double t10 = half_arc*lam3_j;
-        const double t11 = tanh_0;
-        const double t12 = cos_1;
-        const double t13 = 2*t12;
-        const double t14 = t11*t13;
-        const double t15 = lam3_j*t14 + t9;
-        const double t16 = t15*t5;
-        const double t17 = t1*t16;
-        const double t18 = half_arc*(S_i - lam1_j);
-        const double t19 = sinc_2;
-        const double t20 = S_i + lam1_j;
-        const double t21 = (1.0/t20);
-        const double t23 = cos_3;
-        const double t24 = sin_3;
-        const double t25 = t12*t24 + t23*t7;
-        const double t26 = half_arc*t19 + t21*t25;
-        const double t27 = t1*t26;
-        const double t28 = c_j*t27;
-        const double t29 = cos_0;
-        const double t30 = t16*t29;
-        const double t31 = Y_i*t30;
-        const double t32 = (1.0/drum_radius);
-        const double t33 = S_i*X_i;
-        const double t34 = t30*t33;
-        const double t35 = drum_offset*t32;
-        const double t36 = t26*t29;
-        const double t37 = c_j*t36;
-        const double t38 = Y_i*t37;
-        const double t39 = t33*t37;
-        const double t40 = t13*(1 - (t11*t11));
-        const double t41 = -lam3_j*t11*t9 + t13*t2 + t3*t40;
-        const double t42 = X_i*t1;
-        const double t43 = call_0;
-        const double t44 = t24*t7;
-        const double t45 = c_j*(t18*t43 + t19 + t21*(S_i*t12*t23 + lam1_j*t12*t23 - lam1_j*t44 - t24*t8));
-        const double t46 = c_j*(-(half_arc*half_arc)*t43 + t21*(half_arc*t12*t23 - half_arc*t44) - t25/(t20*t20));
-        const double t47 = 2*lam3_j*t15/(t4*t4);
-        const double t48 = t10*t40 + t14;
-        const double t49 = Y_i*t29;
-        const double t50 = t49*t5;
-        const double t51 = t41*t50;
-        const double t52 = t33*t35;
-        const double t53 = t29*t52;
-        const double t54 = t5*t53;
-        const double t55 = t45*t49;
-        const double t56 = S_i*Y_i;
-        const double t57 = t17*t56;
-        const double t58 = t28*t56;
-        const double t59 = drum_offset/(drum_radius*drum_radius);
-        const double t60 = t30*t35;
-        const double t61 = t35*t37;
-        const double t62 = t46*t49;
-        const double t63 = t47*t49;
-        const double t64 = t48*t50;
-        const double t65 = Y_i*t36;
+        const double t8 = S_i*cos_1;
+        const double t9 = cos_1;
+        const double t10 = S_i*t7;
+        const double t11 = -t10;
+        const double t12 = (2*S_i*t7 + 2*lam3_j*t9*tanh_0)/((S_i*S_i) + (lam3_j*lam3_j));
+        const double t13 = (lam3_j*lam3_j);
+        const double t14 = (S_i*S_i) + t13;
+        const double t15 = (1.0/t14);
+        const double t16 = 2*t15;
+        const double t17 = half_arc*lam3_j;
+        const double t18 = tanh_1;
+        const double t19 = 2*t18;
+        const double t20 = t9*(1 - (t18*t18));
+        const double t21 = S_i*t16*t8 + lam3_j*t11*t15*t19 + t13*t16*t20;
+        const double t22 = t19*t9;
+        const double t23 = -2*lam3_j*(lam3_j*t22 + 2*t10)/(t14*t14) + t15*(2*t17*t20 + t22);
+        const double t25 = c_j*(half_arc*sinc_2 + (cos_3*t7 + sin_3*t9)/(S_i + lam1_j));
+        const double t26 = cos_3;
+        const double t27 = S_i + lam1_j;
+        const double t28 = (1.0/t27);
+        const double t29 = c_j*t28;
+        const double t30 = sin_3;
+        const double t31 = t29*(t26*t9 - t30*t7);
+        const double t32 = half_arc*(S_i - lam1_j);
+        const double t33 = sinc_4;
+        const double t34 = call_0;
+        const double t35 = c_j*(t32*t34 + t33) + lam1_j*t31 + t11*t29*t30 + t26*t29*t8;
+        const double t36 = t26*t7 + t30*t9;
+        const double t37 = c_j*(-(half_arc*half_arc)*t34 - t36/(t27*t27)) + half_arc*t31;
+        const double t38 = half_arc*t33 + t28*t36;
+        const double t39 = cos_0;
+        const double t40 = -S_i*t4;
+        const double t41 = Y_i*t39;
+        const double t42 = Y_i*t40;
+        const double t43 = t12*t41;
+        const double t44 = t21*t41;
+        const double t45 = t12*t42;
+        const double t46 = t12*t39;
+        const double t47 = t23*t41;
+        const double t48 = drum_offset/drum_radius;
+        const double t49 = -drum_offset/(drum_radius*drum_radius);
+        const double t50 = (1.0/drum_radius);
+        const double t51 = S_i*X_i*t39*t48;
+        const double t52 = t2*t40*t48;
+        const double t53 = t2*t39;
+        const double t54 = t49*t53;
+        const double t55 = t50*t53;
+        const double t56 = S_i*t39*t48;
+        const double t57 = t25*t41;
+        const double t58 = t35*t41;
+        const double t59 = t25*t42;
+        const double t60 = t25*t39;
+        const double t61 = t37*t41;
+        const double t62 = t38*t41;
+        const double t63 = t12 + t25;
+        const double t64 = t48 + 1;
+        const double t65 = -t63;
+        const double t66 = t43 + t57;
         /* A */
-        out[0] = X_i*t17 + X_i*t28;
+        out[0] = t1*t12 + t1*t25;
         /* B */
-        out[1] = drum_offset*t31*t32 + drum_offset*t32*t38 + t31 - t34*t35 - t35*t39 + t38;
+        out[1] = -t12*t51 - t25*t51 + t43*t48 + t43 + t48*t57 + t57;
         /* dA__half_arc */
-        out[2] = t41*t42*t5 + t42*t45;
+        out[2] = t1*t21 + t1*t35;
         /* dA__mid */
-        out[3] = t34 + t39;
+        out[3] = t3*t63;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t17 + t28;
+        out[6] = t5*t63;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = t42*t46;
+        out[8] = t1*t37;
         /* dA__lam3_j */
-        out[9] = X_i*t1*t48*t5 - t42*t47;
+        out[9] = t1*t23;
         /* dA__c_j */
-        out[10] = X_i*t27;
+        out[10] = t1*t38;
         /* dB__half_arc */
-        out[11] = t35*t51 + t35*t55 - t41*t54 - t45*t53 + t51 + t55;
+        out[11] = -t21*t51 - t35*t51 + t44*t64 + t58*t64;
         /* dB__mid */
-        out[12] = X_i*c_j*drum_offset*t1*t2*t26*t32 + X_i*drum_offset*t1*t15*t2*t32*t5 - t35*t57 - t35*t58 - t57 - t58;
+        out[12] = t45*t64 + t52*t65 + t59*t64;
         /* dB__drum_radius */
-        out[13] = -t31*t59 + t34*t59 - t38*t59 + t39*t59;
+        out[13] = t49*t66 + t54*t65;
         /* dB__drum_offset */
-        out[14] = Y_i*c_j*t26*t29*t32 + Y_i*t15*t29*t32*t5 - t32*t34 - t32*t39;
+        out[14] = t50*t66 + t55*t65;
         /* dB__X_i */
-        out[15] = -S_i*t60 - S_i*t61;
+        out[15] = t56*t65;
         /* dB__Y_i */
-        out[16] = t30 + t37 + t60 + t61;
+        out[16] = t46*t64 + t60*t64;
         /* dB__lam1_j */
-        out[17] = t35*t62 - t46*t53 + t62;
+        out[17] = -t37*t51 + t61*t64;
         /* dB__lam3_j */
-        out[18] = -t35*t63 + t35*t64 + t47*t53 - t48*t54 - t63 + t64;
+        out[18] = -t23*t51 + t47*t64;
         /* dB__c_j */
-        out[19] = t35*t65 - t36*t52 + t65;
+        out[19] = -t38*t51 + t62*t64;
     }
 }
 
@@ -5812,7 +6012,7 @@ void brakegen_derivatives_arc_ring_sin__flexural_symmetric__radial_batch(size_t 
 }
 
 /*
- * derivatives_arc_ring_sin__flexural_antisymmetric__radial: 258 operations after CSE (1597 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__flexural_antisymmetric__radial: 217 operations after CSE (452 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -5823,7 +6023,10 @@ static void derivatives_arc_ring_sin__flexural_antisymmetric__radial(size_t n, c
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -5833,24 +6036,32 @@ static void derivatives_arc_ring_sin__flexural_antisymmetric__radial(size_t n, c
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 7];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
-        const double t6 = S_i*half_arc;
-        const double t10 = half_arc*lam3_j;
-        const double t16 = half_arc*(S_i - lam1_j);
-        const double t20 = half_arc*lam1_j;
+        const double t10 = S_i*half_arc;
+        const double t16 = half_arc*lam3_j;
+        const double t29 = half_arc*lam1_j;
+        const double t35 = S_i - lam1_j;
+        const double t36 = half_arc*t35;
         trig_x0[p] = t0;
-        trig_x1[p] = t6;
-        trig_x2[p] = t16;
-        trig_x3[p] = t20;
-        tanh_x0[p] = t10;
-        call_v0[p] = brakegen_dsinc(t16);
+        trig_x1[p] = t10;
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t29;
+        trig_x4[p] = t36;
+        tanh_x0[p] = half_arc*lam3_j;
+        tanh_x1[p] = t16;
+        call_v0[p] = brakegen_dsinc(t36);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -5870,113 +6081,123 @@ static void derivatives_arc_ring_sin__flexural_antisymmetric__radial(size_t n, c
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
+        const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
-        const double t7 = cos_1;
-        const double t8 = 2*S_i*t7;
-        const double t9 = sin_1;
-        const double t10 = half_arc*lam3_j;
-        const double t11 = tanh_0;
-        const double t12 = (1.0/t11);
-        const double t13 = 2*lam3_j*t12*t9 - t8;
-        const double t14 = t13*t5;
-        const double t15 = t1*t14;
-        const double t16 = half_arc*(S_i - lam1_j);
-        const double t17 = sinc_2;
-        const double t18 = S_i + lam1_j;
-        const double t19 = (1.0/t18);
-        const double t21 = cos_3;
-        const double t22 = sin_3;
-        const double t23 = t21*t9 + t22*t7;
-        const double t24 = half_arc*t17 - t19*t23;
-        const double t25 = t1*t24;
-        const double t26 = c_j*t25;
-        const double t27 = sin_0;
-        const double t28 = t14*t27;
-        const double t29 = Y_i*t28;
-        const double t30 = (1.0/drum_radius);
-        const double t31 = t29*t30;
-        const double t32 = t24*t27;
-        const double t33 = c_j*t32;
-        const double t34 = Y_i*t33;
-        const double t35 = t30*t34;
-        const double t36 = 2*t9;
-        const double t37 = (t11*t11);
-        const double t38 = t36*(1 - t37)/t37;
-        const double t39 = lam3_j*t12*t8 + t2*t36 - t3*t38;
-        const double t40 = X_i*t1;
-        const double t41 = call_0;
-        const double t42 = t22*t9;
-        const double t43 = t16*t41 + t17 - t19*(S_i*t21*t7 - S_i*t42 + lam1_j*t21*t7 - lam1_j*t42);
-        const double t44 = c_j*t43;
-        const double t45 = S_i*X_i;
-        const double t46 = t28*t45;
-        const double t47 = t33*t45;
-        const double t48 = -(half_arc*half_arc)*t41 - t19*(half_arc*t21*t7 - half_arc*t42) + t23/(t18*t18);
-        const double t49 = c_j*t48;
-        const double t50 = (1.0/(t4*t4));
-        const double t51 = 2*lam3_j*t13*t50;
-        const double t52 = -t10*t38 + 2*t12*t9;
-        const double t53 = Y_i*t27;
-        const double t54 = t5*t53;
-        const double t55 = t39*t54;
-        const double t56 = drum_offset*t30;
-        const double t57 = t44*t53;
-        const double t58 = S_i*Y_i;
-        const double t59 = t15*t58;
-        const double t60 = t26*t58;
-        const double t61 = (1.0/(drum_radius*drum_radius));
-        const double t62 = drum_offset*t61;
-        const double t63 = t28*t56;
-        const double t64 = t33*t56;
-        const double t65 = t49*t53;
-        const double t66 = t52*t54;
-        const double t67 = Y_i*t32;
+        const double t1 = X_i*cos_0;
+        const double t2 = S_i*X_i;
+        const double t3 = -sin_0*t2;
+        const double t4 = cos_0;
+        const double t5 = t4;
+        const double t6 = (1.0/((S_i*S_i) + (lam3_j*lam3_j)));
+        const double t7 = (lam3_j*lam3_j);
+        const double t8 = (S_i*S_i) + t7;
+        const double t9 = -2*lam3_j/(t8*t8);
+        const double t11 = cos_1;
+        const double t12 = -S_i*sin_1;
+        const double t13 = sin_1;
+        const double t14 = S_i*t11;
+        const double t15 = -2*S_i*t11 + 2*lam3_j*t13/tanh_0;
+        const double t16 = half_arc*lam3_j;
+        const double t17 = tanh_1;
+        const double t18 = (1.0/t17);
+        const double t19 = (t17*t17);
+        const double t20 = 2*t13*(1 - t19)/t19;
+        const double t21 = -2*S_i*t12 + 2*lam3_j*t14*t18 - t20*t7;
+        const double t22 = 2*t13*t18 - t16*t20;
+        const double t23 = t15*t6;
+        const double t24 = t21*t6;
+        const double t25 = t24;
+        const double t26 = t15*t9;
+        const double t27 = t22*t6;
+        const double t28 = t26 + t27;
+        const double t30 = half_arc*sinc_2 - (cos_3*t13 + sin_3*t11)/(S_i + lam1_j);
+        const double t31 = sin_3;
+        const double t32 = S_i + lam1_j;
+        const double t33 = (1.0/t32);
+        const double t34 = cos_3;
+        const double t35 = S_i - lam1_j;
+        const double t37 = call_0;
+        const double t38 = t33*(t11*t34 - t13*t31);
+        const double t39 = half_arc*t35*t37 - lam1_j*t38 + sinc_4 - t12*t31*t33 - t14*t33*t34;
+        const double t40 = -(half_arc*half_arc)*t37 - half_arc*t38 + (t11*t31 + t13*t34)/(t32*t32);
+        const double t41 = c_j*t30;
+        const double t42 = c_j*t39;
+        const double t43 = t42;
+        const double t44 = c_j*t40;
+        const double t45 = t44;
+        const double t46 = sin_0;
+        const double t47 = S_i*t4;
+        const double t48 = Y_i*t46;
+        const double t49 = Y_i*t47;
+        const double t50 = t23*t48;
+        const double t51 = t25*t48;
+        const double t52 = t23*t49;
+        const double t53 = t23*t46;
+        const double t54 = t28*t48;
+        const double t55 = (1.0/drum_radius);
+        const double t56 = -1/(drum_radius*drum_radius);
+        const double t57 = drum_offset*t55;
+        const double t58 = drum_offset*t56;
+        const double t59 = t41*t48;
+        const double t60 = t43*t48;
+        const double t61 = t41*t49;
+        const double t62 = t41*t46;
+        const double t63 = t45*t48;
+        const double t64 = t30*t48;
+        const double t65 = t23 + t41;
+        const double t66 = -t57 - 1;
+        const double t67 = drum_offset*t2;
+        const double t68 = t55*t67;
+        const double t69 = t46*t68;
+        const double t70 = c_j*t30;
+        const double t71 = t15*t6;
+        const double t72 = -t50 - t59;
+        const double t73 = t46*t67;
+        const double t74 = t46*t55;
+        const double t75 = t2*t74;
+        const double t76 = S_i*drum_offset*t74;
         /* A */
-        out[0] = X_i*t15 + X_i*t26;
+        out[0] = t1*t23 + t1*t41;
         /* B */
-        out[1] = S_i*X_i*c_j*drum_offset*t24*t27*t30 + S_i*X_i*drum_offset*t13*t27*t30*t5 - drum_offset*t31 - drum_offset*t35 - t29 - t34;
+        out[1] = S_i*X_i*c_j*drum_offset*t30*t46*t55 + S_i*X_i*drum_offset*t15*t46*t55*t6 - t50*t57 - t50 - t57*t59 - t59;
         /* dA__half_arc */
-        out[2] = t39*t40*t5 + t40*t44;
+        out[2] = t1*t25 + t1*t43;
         /* dA__mid */
-        out[3] = -t46 - t47;
+        out[3] = t3*t65;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t15 + t26;
+        out[6] = t5*t65;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = t40*t49;
+        out[8] = t1*t45;
         /* dA__lam3_j */
-        out[9] = X_i*t1*t5*t52 - t40*t51;
+        out[9] = t1*t28;
         /* dA__c_j */
-        out[10] = X_i*t25;
+        out[10] = t1*t30;
         /* dB__half_arc */
-        out[11] = S_i*X_i*c_j*drum_offset*t27*t30*t43 + S_i*X_i*drum_offset*t27*t30*t39*t5 - t55*t56 - t55 - t56*t57 - t57;
+        out[11] = t24*t69 + t42*t69 + t51*t66 + t60*t66;
         /* dB__mid */
-        out[12] = X_i*c_j*drum_offset*t1*t2*t24*t30 + X_i*drum_offset*t1*t13*t2*t30*t5 - t56*t59 - t56*t60 - t59 - t60;
+        out[12] = t47*(t68*t70 + t68*t71) + t52*t66 + t61*t66;
         /* dB__drum_radius */
-        out[13] = Y_i*c_j*drum_offset*t24*t27*t61 + Y_i*drum_offset*t13*t27*t5*t61 - t46*t62 - t47*t62;
+        out[13] = t56*(t70*t73 + t71*t73) + t58*t72;
         /* dB__drum_offset */
-        out[14] = t30*t46 + t30*t47 - t31 - t35;
+        out[14] = t55*t72 + t70*t75 + t71*t75;
         /* dB__X_i */
-        out[15] = S_i*t63 + S_i*t64;
+        out[15] = t70*t76 + t71*t76;
         /* dB__Y_i */
-        out[16] = -t28 - t33 - t63 - t64;
+        out[16] = t53*t66 + t62*t66;
         /* dB__lam1_j */
-        out[17] = S_i*X_i*c_j*drum_offset*t27*t30*t48 - t56*t65 - t65;
+        out[17] = t44*t69 + t63*t66;
         /* dB__lam3_j */
-        out[18] = S_i*X_i*drum_offset*t27*t30*t5*t52 + 2*Y_i*drum_offset*lam3_j*t13*t27*t30*t50 + 2*Y_i*lam3_j*t13*t27*t50 - t27*t45*t51*t56 - t56*t66 - t66;
+        out[18] = t26*t69 + t27*t69 + t54*t66;
         /* dB__c_j */
-        out[19] = S_i*X_i*drum_offset*t24*t27*t30 - t56*t67 - t67;
+        out[19] = t30*t69 + t64*t66;
     }
 }
 
@@ -5995,17 +6216,19 @@ void brakegen_derivatives_arc_ring_sin__flexural_antisymmetric__radial_batch(siz
 }
 
 /*
- * derivatives_arc_ring_sin__rigid_x: 80 operations after CSE (512 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__rigid_x: 80 operations after CSE (163 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_sin__rigid_x(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -6013,20 +6236,25 @@ static void derivatives_arc_ring_sin__rigid_x(size_t n, const double *restrict i
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_X_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_X_N_INPUTS * p + 4];
         const double t0 = S_i*mid;
-        const double t2 = half_arc*(S_i - 1);
-        const double t6 = S_i*half_arc;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc;
-        trig_x3[p] = t6;
-        call_v0[p] = brakegen_dsinc(t2);
+        const double t1 = S_i*half_arc;
+        const double t3 = half_arc*(S_i - 1);
+        trig_x0[p] = half_arc*(S_i - 1);
+        trig_x1[p] = half_arc;
+        trig_x2[p] = t1;
+        trig_x3[p] = t3;
+        trig_x4[p] = t0;
+        call_v0[p] = brakegen_dsinc(t3);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_X_N_OUTPUTS * p;
@@ -6036,65 +6264,65 @@ static void derivatives_arc_ring_sin__rigid_x(size_t n, const double *restrict i
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_X_N_INPUTS * p + 4];
         const double X_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_X_N_INPUTS * p + 5];
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_X_N_INPUTS * p + 6];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = half_arc*(S_i - 1);
-        const double t3 = sinc_1;
-        const double t4 = (1.0/(S_i + 1));
-        const double t5 = sin_2;
-        const double t7 = cos_3;
-        const double t8 = cos_2;
-        const double t9 = sin_3;
-        const double t10 = half_arc*t3 + t4*(t5*t7 + t8*t9);
-        const double t11 = t1*t10;
-        const double t12 = cos_0;
-        const double t13 = t10*t12;
-        const double t14 = Y_i*t13;
-        const double t15 = (1.0/drum_radius);
-        const double t16 = S_i*t13;
-        const double t17 = X_i*t16;
-        const double t18 = drum_offset*t15;
-        const double t19 = t5*t9;
-        const double t20 = call_0*t2 + t3 + t4*(-S_i*t19 + S_i*t7*t8 - t19 + t7*t8);
-        const double t21 = X_i*t20;
-        const double t22 = Y_i*t12*t20;
-        const double t23 = S_i*Y_i*t11;
-        const double t24 = drum_offset/(drum_radius*drum_radius);
+        const double t2 = half_arc*sinc_0 + (cos_1*sin_2 + cos_2*sin_1)/(S_i + 1);
+        const double t3 = half_arc*(S_i - 1);
+        const double t4 = (cos_1*cos_2 - sin_1*sin_2)/(S_i + 1);
+        const double t5 = S_i*t4 + call_0*t3 + sinc_3 + t4;
+        const double t6 = X_i*t2;
+        const double t7 = X_i*t5;
+        const double t8 = cos_4;
+        const double t9 = sin_4;
+        const double t10 = -S_i*t9;
+        const double t11 = Y_i*t2*t8;
+        const double t12 = Y_i*t5*t8;
+        const double t13 = Y_i*t10*t2;
+        const double t14 = t2*t8;
+        const double t15 = t14;
+        const double t16 = drum_offset/drum_radius;
+        const double t17 = -drum_offset/(drum_radius*drum_radius);
+        const double t18 = (1.0/drum_radius);
+        const double t19 = S_i*t8;
+        const double t20 = t19*t6;
+        const double t21 = t16 + 1;
+        const double t22 = S_i*t16;
+        const double t23 = t11 - t20;
         /* A */
-        out[0] = X_i*t11;
+        out[0] = sin_4*t6;
         /* B */
-        out[1] = drum_offset*t14*t15 + t14 - t17*t18;
+        out[1] = -S_i*t16*t6*t8 + t11*t16 + t11;
         /* dA__half_arc */
-        out[2] = t1*t21;
+        out[2] = t7*t9;
         /* dA__mid */
-        out[3] = t17;
+        out[3] = t20;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t11;
+        out[6] = t2*t9;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = -S_i*t12*t18*t21 + t18*t22 + t22;
+        out[8] = t12*t21 - t16*t19*t7;
         /* dB__mid */
-        out[9] = (S_i*S_i)*X_i*drum_offset*t1*t10*t15 - t18*t23 - t23;
+        out[9] = -t10*t22*t6 + t13*t21;
         /* dB__drum_radius */
-        out[10] = -t14*t24 + t17*t24;
+        out[10] = t17*t23;
         /* dB__drum_offset */
-        out[11] = Y_i*t10*t12*t15 - t15*t17;
+        out[11] = t18*t23;
         /* dB__X_i */
-        out[12] = -t16*t18;
+        out[12] = -t14*t22;
         /* dB__Y_i */
-        out[13] = t13*t18 + t13;
+        out[13] = t15*t21;
     }
 }
 
@@ -6113,17 +6341,19 @@ void brakegen_derivatives_arc_ring_sin__rigid_x_batch(size_t n, const double *re
 }
 
 /*
- * derivatives_arc_ring_sin__rigid_y: 88 operations after CSE (513 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__rigid_y: 87 operations after CSE (178 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_sin__rigid_y(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -6131,20 +6361,26 @@ static void derivatives_arc_ring_sin__rigid_y(size_t n, const double *restrict i
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_INPUTS * p + 4];
         const double t0 = S_i*mid;
-        const double t2 = half_arc*(S_i - 1);
-        const double t6 = S_i*half_arc;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc;
-        trig_x3[p] = t6;
-        call_v0[p] = brakegen_dsinc(t2);
+        const double t1 = S_i*half_arc;
+        const double t3 = S_i - 1;
+        const double t4 = half_arc*t3;
+        trig_x0[p] = half_arc*(S_i - 1);
+        trig_x1[p] = half_arc;
+        trig_x2[p] = t1;
+        trig_x3[p] = t4;
+        trig_x4[p] = t0;
+        call_v0[p] = brakegen_dsinc(t4);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_OUTPUTS * p;
@@ -6154,43 +6390,42 @@ static void derivatives_arc_ring_sin__rigid_y(size_t n, const double *restrict i
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_INPUTS * p + 4];
         const double X_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_INPUTS * p + 5];
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_INPUTS * p + 6];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = half_arc*(S_i - 1);
-        const double t3 = sinc_1;
-        const double t4 = (1.0/(S_i + 1));
-        const double t5 = sin_2;
-        const double t7 = cos_3;
-        const double t8 = cos_2;
-        const double t9 = sin_3;
-        const double t10 = half_arc*t3 - t4*(t5*t7 + t8*t9);
-        const double t11 = t1*t10;
-        const double t12 = sin_0;
-        const double t13 = t10*t12;
+        const double t2 = half_arc*sinc_0 - (cos_1*sin_2 + cos_2*sin_1)/(S_i + 1);
+        const double t3 = S_i - 1;
+        const double t5 = (cos_1*cos_2 - sin_1*sin_2)/(S_i + 1);
+        const double t6 = -S_i*t5 + call_0*half_arc*t3 + sinc_3 - t5;
+        const double t7 = sin_4;
+        const double t8 = cos_4;
+        const double t9 = S_i*t8;
+        const double t10 = Y_i*t2*t7;
+        const double t11 = t6*t7;
+        const double t12 = Y_i*t11;
+        const double t13 = t2*t9;
         const double t14 = Y_i*t13;
-        const double t15 = (1.0/drum_radius);
-        const double t16 = t14*t15;
-        const double t17 = t5*t9;
-        const double t18 = call_0*t2 + t3 - t4*(-S_i*t17 + S_i*t7*t8 - t17 + t7*t8);
-        const double t19 = S_i*t13;
+        const double t15 = t2*t7;
+        const double t16 = t15;
+        const double t17 = (1.0/drum_radius);
+        const double t18 = -1/(drum_radius*drum_radius);
+        const double t19 = S_i*t15;
         const double t20 = X_i*t19;
-        const double t21 = Y_i*t12*t18;
-        const double t22 = drum_offset*t15;
-        const double t23 = S_i*Y_i*t11;
-        const double t24 = (1.0/(drum_radius*drum_radius));
+        const double t21 = drum_offset*t17;
+        const double t22 = S_i*X_i*t21;
+        const double t23 = -t21 - 1;
         /* A */
-        out[0] = X_i*t11;
+        out[0] = X_i*cos_4*t2;
         /* B */
-        out[1] = S_i*X_i*drum_offset*t10*t12*t15 - drum_offset*t16 - t14;
+        out[1] = S_i*X_i*drum_offset*t17*t2*t7 - drum_offset*t10*t17 - t10;
         /* dA__half_arc */
-        out[2] = X_i*t1*t18;
+        out[2] = X_i*t6*t8;
         /* dA__mid */
         out[3] = -t20;
         /* dA__drum_radius */
@@ -6198,21 +6433,21 @@ static void derivatives_arc_ring_sin__rigid_y(size_t n, const double *restrict i
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t11;
+        out[6] = t2*t8;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = S_i*X_i*drum_offset*t12*t15*t18 - t21*t22 - t21;
+        out[8] = t11*t22 + t12*t23;
         /* dB__mid */
-        out[9] = (S_i*S_i)*X_i*drum_offset*t1*t10*t15 - t22*t23 - t23;
+        out[9] = t13*t22 + t14*t23;
         /* dB__drum_radius */
-        out[10] = Y_i*drum_offset*t10*t12*t24 - drum_offset*t20*t24;
+        out[10] = t18*(-drum_offset*t10 + drum_offset*t20);
         /* dB__drum_offset */
-        out[11] = t15*t20 - t16;
+        out[11] = -t10*t17 + t17*t20;
         /* dB__X_i */
-        out[12] = t19*t22;
+        out[12] = t19*t21;
         /* dB__Y_i */
-        out[13] = -t13*t22 - t13;
+        out[13] = t16*t23;
     }
 }
 
@@ -6269,18 +6504,20 @@ void brakegen_derivatives_arc_ring_sin__rigid_rotation_batch(size_t n, const dou
 }
 
 /*
- * derivatives_arc_ring_sin__ring_sin: 261 operations after CSE (1759 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__ring_sin: 219 operations after CSE (475 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_sin__ring_sin(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_x5[BRAKEGEN_BLOCK], trig_s5[BRAKEGEN_BLOCK], trig_c5[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -6288,23 +6525,28 @@ static void derivatives_arc_ring_sin__ring_sin(size_t n, const double *restrict 
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS * p + 4];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS * p + 7];
-        const double t0 = S_i*mid;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t7 = S_i*half_arc;
-        const double t9 = S_j*half_arc;
-        const double t15 = S_j*mid;
-        trig_x0[p] = t0;
-        trig_x1[p] = t3;
-        trig_x2[p] = t7;
-        trig_x3[p] = t9;
-        trig_x4[p] = t15;
-        call_v0[p] = brakegen_dsinc(t3);
+        const double t1 = half_arc*(S_i - S_j);
+        const double t3 = S_i*half_arc;
+        const double t4 = S_j*half_arc;
+        const double t10 = S_j*mid;
+        const double t18 = S_i*mid;
+        trig_x0[p] = half_arc*(S_i - S_j);
+        trig_x1[p] = t1;
+        trig_x2[p] = t3;
+        trig_x3[p] = t4;
+        trig_x4[p] = t10;
+        trig_x5[p] = t18;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    brakegen_sincos_block(n, trig_x5, trig_s5, trig_c5);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -6318,8 +6560,7 @@ static void derivatives_arc_ring_sin__ring_sin(size_t n, const double *restrict 
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS * p + 6];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS * p + 7];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS * p + 8];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
@@ -6327,92 +6568,106 @@ static void derivatives_arc_ring_sin__ring_sin(size_t n, const double *restrict 
         const double cos_3 = trig_c3[p];
         const double sin_4 = trig_s4[p];
         const double cos_4 = trig_c4[p];
+        const double sin_5 = trig_s5[p];
+        const double cos_5 = trig_c5[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = X_j*t1;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t4 = sinc_1;
-        const double t5 = half_arc*t4;
-        const double t6 = (1.0/(S_i + S_j));
-        const double t8 = sin_2;
-        const double t10 = cos_3;
-        const double t11 = sin_3;
-        const double t12 = cos_2;
-        const double t13 = t6*(t10*t8 + t11*t12);
-        const double t14 = t13 + t5;
-        const double t16 = sin_4;
-        const double t17 = t14*t16;
-        const double t18 = t17*t2;
-        const double t19 = X_i*t18;
-        const double t20 = -t13 + t5;
-        const double t21 = cos_4;
-        const double t22 = t20*t21;
-        const double t23 = cos_0;
-        const double t24 = X_j*t23;
-        const double t25 = t22*t24;
-        const double t26 = X_i*t25;
-        const double t27 = t17*t24;
-        const double t28 = Y_i*t27;
-        const double t29 = (1.0/drum_radius);
-        const double t30 = t28*t29;
-        const double t31 = X_i*t22;
-        const double t32 = S_i*t31;
-        const double t33 = t2*t32;
-        const double t34 = drum_offset*t29;
-        const double t35 = t11*t8;
-        const double t36 = t6*(S_i*t10*t12 - S_i*t35 + S_j*t10*t12 - S_j*t35);
-        const double t37 = call_0*t3 + t4;
-        const double t38 = t36 + t37;
-        const double t39 = t16*t38;
-        const double t40 = X_i*t2;
-        const double t41 = -t36 + t37;
-        const double t42 = t21*t41;
-        const double t43 = X_i*t24;
-        const double t44 = X_i*t17;
-        const double t45 = S_i*t24*t44;
-        const double t46 = t16*t20;
-        const double t47 = t14*t21;
-        const double t48 = Y_i*t24;
-        const double t49 = t39*t48;
-        const double t50 = S_j*t47*t48;
-        const double t51 = S_j*Y_i*t2*t46;
-        const double t52 = (S_i*S_i)*t34;
-        const double t53 = drum_offset/(drum_radius*drum_radius);
-        const double t54 = t2*t22;
-        const double t55 = t34*t54;
-        const double t56 = Y_i*t17*t23;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(S_i - S_j);
+        const double t2 = call_0*t1 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_i + S_j);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_i + S_j);
+        const double t7 = S_i*t6 + S_j*t6;
+        const double t8 = t0 + t5;
+        const double t9 = t2 + t7;
+        const double t11 = sin_4;
+        const double t12 = S_j*cos_4;
+        const double t13 = t11*t8;
+        const double t14 = t11*t9;
+        const double t15 = t14;
+        const double t16 = t12*t8;
+        const double t17 = t16;
+        const double t19 = sin_5;
+        const double t20 = S_i*cos_5;
+        const double t21 = X_i*X_j;
+        const double t22 = t19*t21;
+        const double t23 = t20*t21;
+        const double t24 = X_j*t19;
+        const double t25 = t24;
+        const double t26 = X_i*t19;
+        const double t27 = t0 - t5;
+        const double t28 = t2 - t7;
+        const double t29 = cos_4;
+        const double t30 = -S_j*t11;
+        const double t31 = t27*t29;
+        const double t32 = t28*t29;
+        const double t33 = t27*t30;
+        const double t34 = cos_5;
+        const double t35 = -S_i*t19;
+        const double t36 = X_j*Y_i*t13*t34;
+        const double t37 = X_j*Y_i;
+        const double t38 = t34*t37;
+        const double t39 = t15*t38;
+        const double t40 = t13*t35*t37 + t17*t38;
+        const double t41 = t13*t34;
+        const double t42 = X_j*t41;
+        const double t43 = Y_i*t41;
+        const double t44 = (1.0/drum_radius);
+        const double t45 = -1/(drum_radius*drum_radius);
+        const double t46 = drum_offset*t44;
+        const double t47 = drum_offset*t45;
+        const double t48 = t21*t34;
+        const double t49 = t31*t34;
+        const double t50 = S_i*t22;
+        const double t51 = t46*t50;
+        const double t52 = -t46 - 1;
+        const double t53 = drum_offset*t44;
+        const double t54 = S_i*X_i*X_j*t34;
+        const double t55 = t53*t54;
+        const double t56 = Y_i*t24;
+        const double t57 = t29*t56;
+        const double t58 = S_i*t31*t46;
+        const double t59 = t11*t8;
+        const double t60 = t27*t56;
+        const double t61 = t27*t29;
+        const double t62 = t37*t61;
+        const double t63 = -t31*t50 - t36;
+        const double t64 = t27*t57;
+        const double t65 = t54*t59;
+        const double t66 = S_i*t34*t53*t59;
+        const double t67 = t24*t61;
+        const double t68 = Y_i*t19*t61;
         /* A */
-        out[0] = -t19 - t26;
+        out[0] = -t13*t22 - t21*t31*t34;
         /* B */
-        out[1] = S_i*X_i*X_j*drum_offset*t14*t16*t23*t29 + X_j*Y_i*drum_offset*t1*t20*t21*t29 + X_j*Y_i*t1*t20*t21 - drum_offset*t30 - t28 - t33*t34;
+        out[1] = S_i*X_i*X_j*drum_offset*t11*t34*t44*t8 - S_i*t22*t31*t46 + X_j*Y_i*drum_offset*t19*t27*t29*t44 + X_j*Y_i*t19*t27*t29 - t36*t46 - t36;
         /* dA__half_arc */
-        out[2] = -t39*t40 - t42*t43;
+        out[2] = -t15*t22 - t32*t48;
         /* dA__mid */
-        out[3] = -S_j*t40*t47 + S_j*t43*t46 + t33 - t45;
+        out[3] = -t13*t23 - t17*t22 - t21*t31*t35 - t33*t48;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t18 - t25;
+        out[6] = -X_j*t49 - t13*t25;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__X_j */
-        out[8] = -t1*t44 - t23*t31;
+        out[8] = -X_i*t49 - t13*t26;
         /* dB__half_arc */
-        out[9] = S_i*X_i*X_j*drum_offset*t16*t23*t29*t38 - S_i*t34*t40*t42 + X_j*Y_i*drum_offset*t1*t21*t29*t41 + X_j*Y_i*t1*t21*t41 - t34*t49 - t49;
+        out[9] = t14*t55 + t28*(t53*t57 + t57) - t32*t51 + t39*t52;
         /* dB__mid */
-        out[10] = S_i*S_j*X_i*X_j*drum_offset*t1*t16*t20*t29 + S_i*S_j*X_i*X_j*drum_offset*t14*t21*t23*t29 + S_i*X_j*Y_i*drum_offset*t1*t14*t16*t29 + S_i*X_j*Y_i*drum_offset*t20*t21*t23*t29 + S_i*X_j*Y_i*t1*t14*t16 + S_i*X_j*Y_i*t20*t21*t23 - t19*t52 - t26*t52 - t34*t50 - t34*t51 - t50 - t51;
+        out[10] = S_i*X_i*X_j*t35*t53*t59 + t16*t55 + t20*(t53*t62 + t62) - t23*t58 + t30*(t53*t60 + t60) - t33*t51 + t40*t52;
         /* dB__drum_radius */
-        out[11] = -Y_i*t53*t54 + t28*t53 + t33*t53 - t45*t53;
+        out[11] = t45*(drum_offset*t64 + drum_offset*t65) + t47*t63;
         /* dB__drum_offset */
-        out[12] = S_i*X_i*X_j*t14*t16*t23*t29 + X_j*Y_i*t1*t20*t21*t29 - t29*t33 - t30;
+        out[12] = t44*t63 + t44*t64 + t44*t65;
         /* dB__X_i */
-        out[13] = S_i*X_j*drum_offset*t14*t16*t23*t29 - S_i*t55;
+        out[13] = X_j*t66 - t25*t58;
         /* dB__Y_i */
-        out[14] = -t27*t34 - t27 + t54 + t55;
+        out[14] = t42*t52 + t53*t67 + t67;
         /* dB__X_j */
-        out[15] = S_i*X_i*drum_offset*t14*t16*t23*t29 + Y_i*drum_offset*t1*t20*t21*t29 + Y_i*t1*t20*t21 - t1*t32*t34 - t34*t56 - t56;
+        out[15] = X_i*t66 - t26*t58 + t43*t52 + t53*t68 + t68;
     }
 }
 
@@ -6431,18 +6686,20 @@ void brakegen_derivatives_arc_ring_sin__ring_sin_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_arc_ring_sin__ring_cos: 225 operations after CSE (1756 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__ring_cos: 198 operations after CSE (457 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_sin__ring_cos(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_x5[BRAKEGEN_BLOCK], trig_s5[BRAKEGEN_BLOCK], trig_c5[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -6450,23 +6707,28 @@ static void derivatives_arc_ring_sin__ring_cos(size_t n, const double *restrict 
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS * p + 4];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS * p + 7];
-        const double t0 = S_i*mid;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t7 = S_i*half_arc;
-        const double t9 = S_j*half_arc;
-        const double t15 = S_j*mid;
-        trig_x0[p] = t0;
-        trig_x1[p] = t3;
-        trig_x2[p] = t7;
-        trig_x3[p] = t9;
-        trig_x4[p] = t15;
-        call_v0[p] = brakegen_dsinc(t3);
+        const double t1 = half_arc*(S_i - S_j);
+        const double t3 = S_i*half_arc;
+        const double t4 = S_j*half_arc;
+        const double t10 = S_j*mid;
+        const double t18 = S_i*mid;
+        trig_x0[p] = half_arc*(S_i - S_j);
+        trig_x1[p] = t1;
+        trig_x2[p] = t3;
+        trig_x3[p] = t4;
+        trig_x4[p] = t10;
+        trig_x5[p] = t18;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    brakegen_sincos_block(n, trig_x5, trig_s5, trig_c5);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -6480,8 +6742,7 @@ static void derivatives_arc_ring_sin__ring_cos(size_t n, const double *restrict 
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS * p + 6];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS * p + 7];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS * p + 8];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
@@ -6489,102 +6750,110 @@ static void derivatives_arc_ring_sin__ring_cos(size_t n, const double *restrict 
         const double cos_3 = trig_c3[p];
         const double sin_4 = trig_s4[p];
         const double cos_4 = trig_c4[p];
+        const double sin_5 = trig_s5[p];
+        const double cos_5 = trig_c5[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = X_j*t1;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t4 = sinc_1;
-        const double t5 = half_arc*t4;
-        const double t6 = (1.0/(S_i + S_j));
-        const double t8 = sin_2;
-        const double t10 = cos_3;
-        const double t11 = sin_3;
-        const double t12 = cos_2;
-        const double t13 = t6*(t10*t8 + t11*t12);
-        const double t14 = -t13 + t5;
-        const double t16 = sin_4;
-        const double t17 = t14*t16;
-        const double t18 = t17*t2;
-        const double t19 = X_i*t18;
-        const double t20 = t13 + t5;
-        const double t21 = cos_4;
-        const double t22 = t20*t21;
-        const double t23 = sin_0;
-        const double t24 = X_j*t23;
-        const double t25 = t22*t24;
-        const double t26 = X_i*t25;
-        const double t27 = t2*t22;
-        const double t28 = Y_i*t27;
-        const double t29 = t17*t24;
-        const double t30 = Y_i*t29;
-        const double t31 = (1.0/drum_radius);
-        const double t32 = t28*t31;
-        const double t33 = t30*t31;
-        const double t34 = t11*t8;
-        const double t35 = t6*(S_i*t10*t12 - S_i*t34 + S_j*t10*t12 - S_j*t34);
-        const double t36 = call_0*t3 + t4;
-        const double t37 = -t35 + t36;
-        const double t38 = t16*t37;
-        const double t39 = X_i*t2;
-        const double t40 = t35 + t36;
-        const double t41 = t21*t40;
-        const double t42 = X_i*t24;
-        const double t43 = X_i*t22;
-        const double t44 = S_i*t2*t43;
-        const double t45 = X_i*t17;
-        const double t46 = S_i*t24*t45;
-        const double t47 = Y_i*t2;
-        const double t48 = t41*t47;
-        const double t49 = Y_i*t24;
-        const double t50 = t38*t49;
-        const double t51 = drum_offset*t31;
-        const double t52 = S_i*Y_i;
-        const double t53 = t25*t52;
-        const double t54 = t16*t20;
-        const double t55 = S_j*t47*t54;
-        const double t56 = t18*t52;
-        const double t57 = t14*t21;
-        const double t58 = S_j*t49*t57;
-        const double t59 = S_i*t51;
-        const double t60 = (S_i*S_i)*t51;
-        const double t61 = (1.0/(drum_radius*drum_radius));
-        const double t62 = drum_offset*t61;
-        const double t63 = t27*t51;
-        const double t64 = t29*t51;
-        const double t65 = Y_i*t1*t22;
-        const double t66 = Y_i*t17*t23;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(S_i - S_j);
+        const double t2 = call_0*t1 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_i + S_j);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_i + S_j);
+        const double t7 = S_i*t6 + S_j*t6;
+        const double t8 = t0 - t5;
+        const double t9 = t2 - t7;
+        const double t11 = sin_4;
+        const double t12 = S_j*cos_4;
+        const double t13 = t11*t8;
+        const double t14 = t11*t9;
+        const double t15 = t14;
+        const double t16 = t12*t8;
+        const double t17 = t16;
+        const double t19 = cos_5;
+        const double t20 = -S_i*sin_5;
+        const double t21 = X_i*X_j;
+        const double t22 = t0 + t5;
+        const double t23 = t2 + t7;
+        const double t24 = cos_4;
+        const double t25 = -S_j*t11;
+        const double t26 = t22*t24;
+        const double t27 = t23*t24;
+        const double t28 = t27;
+        const double t29 = t22*t25;
+        const double t30 = t29;
+        const double t31 = sin_5;
+        const double t32 = S_i*t19;
+        const double t33 = t32;
+        const double t34 = X_j*Y_i;
+        const double t35 = t19*t26*t34;
+        const double t36 = t19*t34;
+        const double t37 = t28*t36;
+        const double t38 = t20*t26*t34 + t30*t36;
+        const double t39 = t19*t26;
+        const double t40 = X_j*t39;
+        const double t41 = Y_i*t39;
+        const double t42 = t13*t31*t34;
+        const double t43 = t31*t34;
+        const double t44 = t15*t43;
+        const double t45 = t13*t33*t34 + t17*t43;
+        const double t46 = t13*t31;
+        const double t47 = X_j*t46;
+        const double t48 = Y_i*t46;
+        const double t49 = (1.0/drum_radius);
+        const double t50 = -1/(drum_radius*drum_radius);
+        const double t51 = drum_offset*t49;
+        const double t52 = drum_offset*t50;
+        const double t53 = t21*t31;
+        const double t54 = t13*t19 - t26*t31;
+        const double t55 = -t51 - 1;
+        const double t56 = X_i*X_j;
+        const double t57 = drum_offset*t56;
+        const double t58 = S_i*t57;
+        const double t59 = t31*t58;
+        const double t60 = t49*t59;
+        const double t61 = t32*t57;
+        const double t62 = t49*t61;
+        const double t63 = t11*t8;
+        const double t64 = t49*t58;
+        const double t65 = t22*t24;
+        const double t66 = -t35 - t42;
+        const double t67 = t49*t56;
+        const double t68 = t32*t65;
+        const double t69 = S_i*t31*t63;
+        const double t70 = drum_offset*t49;
+        const double t71 = X_j*t70;
+        const double t72 = X_i*t70;
         /* A */
-        out[0] = t19 - t26;
+        out[0] = t13*t19*t21 - t21*t26*t31;
         /* B */
-        out[1] = S_i*X_i*X_j*drum_offset*t1*t20*t21*t31 + S_i*X_i*X_j*drum_offset*t14*t16*t23*t31 - drum_offset*t32 - drum_offset*t33 - t28 - t30;
+        out[1] = S_i*X_i*X_j*drum_offset*t11*t31*t49*t8 + S_i*X_i*X_j*drum_offset*t19*t22*t24*t49 - t35*t51 - t35 - t42*t51 - t42;
         /* dA__half_arc */
-        out[2] = t38*t39 - t41*t42;
+        out[2] = t15*t19*t21 - t28*t53;
         /* dA__mid */
-        out[3] = S_j*X_i*X_j*t1*t14*t21 + S_j*X_i*X_j*t16*t20*t23 - t44 - t46;
+        out[3] = t13*t20*t21 + t17*t19*t21 - t21*t26*t33 - t30*t53;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t18 - t25;
+        out[6] = X_j*t54;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__X_j */
-        out[8] = t1*t45 - t23*t43;
+        out[8] = X_i*t54;
         /* dB__half_arc */
-        out[9] = S_i*X_i*X_j*drum_offset*t1*t21*t31*t40 + S_i*X_i*X_j*drum_offset*t16*t23*t31*t37 - t48*t51 - t48 - t50*t51 - t50;
+        out[9] = t14*t60 + t27*t62 + t37*t55 + t44*t55;
         /* dB__mid */
-        out[10] = -S_j*t39*t54*t59 + S_j*t42*t57*t59 + t19*t60 - t26*t60 + t51*t53 + t51*t55 - t51*t56 - t51*t58 + t53 + t55 - t56 - t58;
+        out[10] = t16*t60 + t20*t64*t65 + t29*t62 + t33*t63*t64 + t38*t55 + t45*t55;
         /* dB__drum_radius */
-        out[11] = X_j*Y_i*drum_offset*t1*t20*t21*t61 + X_j*Y_i*drum_offset*t14*t16*t23*t61 - t44*t62 - t46*t62;
+        out[11] = t50*(t59*t63 + t61*t65) + t52*t66;
         /* dB__drum_offset */
-        out[12] = t31*t44 + t31*t46 - t32 - t33;
+        out[12] = t49*t66 + t67*t68 + t67*t69;
         /* dB__X_i */
-        out[13] = S_i*t63 + S_i*t64;
+        out[13] = t68*t71 + t69*t71;
         /* dB__Y_i */
-        out[14] = -t27 - t29 - t63 - t64;
+        out[14] = t40*t55 + t47*t55;
         /* dB__X_j */
-        out[15] = S_i*X_i*drum_offset*t1*t20*t21*t31 + S_i*X_i*drum_offset*t14*t16*t23*t31 - t51*t65 - t51*t66 - t65 - t66;
+        out[15] = t41*t55 + t48*t55 + t68*t72 + t69*t72;
     }
 }
 
@@ -6603,7 +6872,7 @@ void brakegen_derivatives_arc_ring_sin__ring_cos_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_arc_ring_sin__breathing: 70 operations after CSE (184 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__breathing: 70 operations after CSE (106 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -6616,10 +6885,9 @@ static void derivatives_arc_ring_sin__breathing(size_t n, const double *restrict
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__BREATHING_N_INPUTS * p + 0];
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__BREATHING_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__BREATHING_N_INPUTS * p + 4];
-        const double t1 = S_i*half_arc;
-        const double t3 = S_i*mid;
-        trig_x0[p] = t1;
-        trig_x1[p] = t3;
+        const double t0 = S_i*mid;
+        trig_x0[p] = S_i*half_arc;
+        trig_x1[p] = t0;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
@@ -6634,54 +6902,55 @@ static void derivatives_arc_ring_sin__breathing(size_t n, const double *restrict
         const double cos_0 = trig_c0[p];
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
-        const double t0 = (1.0/S_i);
-        const double t2 = sin_0;
-        const double t4 = sin_1;
-        const double t5 = 2*X_i;
-        const double t6 = t4*t5;
-        const double t7 = t2*t6;
-        const double t8 = cos_1;
-        const double t9 = t2*t8;
-        const double t10 = 2*t0;
-        const double t11 = t10*t9;
-        const double t12 = Y_i*t11;
-        const double t13 = (1.0/drum_radius);
-        const double t14 = drum_offset*t13;
-        const double t15 = cos_0;
-        const double t16 = t5*t9;
-        const double t17 = t2*t4;
-        const double t18 = 2*Y_i;
-        const double t19 = t15*t18*t8;
-        const double t20 = t17*t18;
-        const double t21 = (1.0/(drum_radius*drum_radius));
+        const double t1 = sin_0;
+        const double t2 = S_i*cos_0;
+        const double t3 = 2*t1/S_i;
+        const double t4 = 2*t2;
+        const double t5 = t4/S_i;
+        const double t6 = cos_1;
+        const double t7 = sin_1;
+        const double t8 = -S_i*t7;
+        const double t9 = Y_i*t3*t6;
+        const double t10 = Y_i*t5*t6;
+        const double t11 = Y_i*t3*t8;
+        const double t12 = t3*t6;
+        const double t13 = t12;
+        const double t14 = (1.0/drum_radius);
+        const double t15 = -1/(drum_radius*drum_radius);
+        const double t16 = drum_offset*t14;
+        const double t17 = X_i*t6;
+        const double t18 = -t16 - 1;
+        const double t19 = 2*t1;
+        const double t20 = t16*t19;
+        const double t21 = t17*t19;
         /* A */
-        out[0] = -t0*t7;
+        out[0] = -X_i*sin_1*t3;
         /* B */
-        out[1] = 2*X_i*drum_offset*t13*t2*t8 - t12*t14 - t12;
+        out[1] = 2*X_i*drum_offset*t1*t14*t6 - drum_offset*t14*t9 - t9;
         /* dA__half_arc */
-        out[2] = -t15*t6;
+        out[2] = -X_i*t5*t7;
         /* dA__mid */
-        out[3] = -t16;
+        out[3] = -S_i*X_i*t12;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t10*t17;
+        out[6] = -t3*t7;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = 2*S_i*X_i*drum_offset*t13*t15*t8 - t14*t19 - t19;
+        out[8] = t10*t18 + t16*t17*t4;
         /* dB__mid */
-        out[9] = -S_i*t14*t7 + t14*t20 + t20;
+        out[9] = X_i*t20*t8 + t11*t18;
         /* dB__drum_radius */
-        out[10] = 2*Y_i*drum_offset*t0*t2*t21*t8 - drum_offset*t16*t21;
+        out[10] = t15*(drum_offset*t21 - drum_offset*t9);
         /* dB__drum_offset */
-        out[11] = -t12*t13 + t13*t16;
+        out[11] = t14*t21 - t14*t9;
         /* dB__X_i */
-        out[12] = 2*t14*t9;
+        out[12] = t20*t6;
         /* dB__Y_i */
-        out[13] = -t11*t14 - t11;
+        out[13] = t13*t18;
     }
 }
 
@@ -6700,7 +6969,7 @@ void brakegen_derivatives_arc_ring_sin__breathing_batch(size_t n, const double *
 }
 
 /*
- * derivatives_arc_ring_cos__flexural_symmetric__radial: 202 operations after CSE (1565 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__flexural_symmetric__radial: 197 operations after CSE (413 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -6711,7 +6980,10 @@ static void derivatives_arc_ring_cos__flexural_symmetric__radial(size_t n, const
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -6722,23 +6994,30 @@ static void derivatives_arc_ring_cos__flexural_symmetric__radial(size_t n, const
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
         const double t6 = S_i*half_arc;
-        const double t10 = half_arc*lam3_j;
-        const double t19 = half_arc*(S_i - lam1_j);
-        const double t23 = half_arc*lam1_j;
+        const double t17 = half_arc*lam3_j;
+        const double t24 = half_arc*lam1_j;
+        const double t32 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
         trig_x1[p] = t6;
-        trig_x2[p] = t19;
-        trig_x3[p] = t23;
-        tanh_x0[p] = t10;
-        call_v0[p] = brakegen_dsinc(t19);
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t24;
+        trig_x4[p] = t32;
+        tanh_x0[p] = half_arc*lam3_j;
+        tanh_x1[p] = t17;
+        call_v0[p] = brakegen_dsinc(t32);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -6758,113 +7037,113 @@ static void derivatives_arc_ring_cos__flexural_symmetric__radial(size_t n, const
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
+        const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
+        const double t1 = X_i*cos_0;
+        const double t2 = S_i*X_i;
+        const double t3 = -sin_0*t2;
+        const double t4 = cos_0;
+        const double t5 = t4;
         const double t7 = sin_1;
-        const double t8 = S_i*t7;
-        const double t9 = 2*t8;
-        const double t10 = half_arc*lam3_j;
-        const double t11 = tanh_0;
-        const double t12 = cos_1;
-        const double t13 = 2*t12;
-        const double t14 = t11*t13;
-        const double t15 = lam3_j*t14 + t9;
-        const double t16 = t15*t5;
-        const double t17 = t1*t16;
-        const double t18 = X_i*t17;
-        const double t19 = half_arc*(S_i - lam1_j);
-        const double t20 = sinc_2;
-        const double t21 = S_i + lam1_j;
-        const double t22 = (1.0/t21);
-        const double t24 = cos_3;
-        const double t25 = sin_3;
-        const double t26 = t12*t25 + t24*t7;
-        const double t27 = half_arc*t20 + t22*t26;
-        const double t28 = t1*t27;
+        const double t8 = S_i*cos_1;
+        const double t9 = cos_1;
+        const double t10 = S_i*t7;
+        const double t11 = -t10;
+        const double t12 = (2*S_i*t7 + 2*lam3_j*t9*tanh_0)/((S_i*S_i) + (lam3_j*lam3_j));
+        const double t13 = (lam3_j*lam3_j);
+        const double t14 = (S_i*S_i) + t13;
+        const double t15 = (1.0/t14);
+        const double t16 = 2*t15;
+        const double t17 = half_arc*lam3_j;
+        const double t18 = tanh_1;
+        const double t19 = 2*t18;
+        const double t20 = t9*(1 - (t18*t18));
+        const double t21 = S_i*t16*t8 + lam3_j*t11*t15*t19 + t13*t16*t20;
+        const double t22 = t19*t9;
+        const double t23 = -2*lam3_j*(lam3_j*t22 + 2*t10)/(t14*t14) + t15*(2*t17*t20 + t22);
+        const double t25 = c_j*(half_arc*sinc_2 + (cos_3*t7 + sin_3*t9)/(S_i + lam1_j));
+        const double t26 = cos_3;
+        const double t27 = S_i + lam1_j;
+        const double t28 = (1.0/t27);
         const double t29 = c_j*t28;
-        const double t30 = X_i*t29;
-        const double t31 = sin_0;
-        const double t32 = t16*t31;
-        const double t33 = Y_i*t32;
-        const double t34 = (1.0/drum_radius);
-        const double t35 = t33*t34;
-        const double t36 = S_i*X_i;
-        const double t37 = t32*t36;
-        const double t38 = drum_offset*t34;
-        const double t39 = t27*t31;
-        const double t40 = c_j*t39;
-        const double t41 = Y_i*t40;
-        const double t42 = t34*t41;
-        const double t43 = t36*t40;
-        const double t44 = t13*(1 - (t11*t11));
-        const double t45 = -lam3_j*t11*t9 + t13*t2 + t3*t44;
-        const double t46 = X_i*t1;
-        const double t47 = call_0;
-        const double t48 = t25*t7;
-        const double t49 = c_j*(t19*t47 + t20 + t22*(S_i*t12*t24 + lam1_j*t12*t24 - lam1_j*t48 - t25*t8));
-        const double t50 = c_j*(-(half_arc*half_arc)*t47 + t22*(half_arc*t12*t24 - half_arc*t48) - t26/(t21*t21));
-        const double t51 = 2*lam3_j*t15/(t4*t4);
-        const double t52 = t10*t44 + t14;
-        const double t53 = Y_i*t31;
-        const double t54 = t45*t5*t53;
-        const double t55 = t36*t38;
-        const double t56 = t31*t55;
-        const double t57 = t49*t53;
-        const double t58 = S_i*Y_i;
-        const double t59 = t17*t58;
-        const double t60 = t2*t38;
-        const double t61 = t29*t58;
-        const double t62 = drum_offset/(drum_radius*drum_radius);
-        const double t63 = t32*t38;
-        const double t64 = t38*t40;
-        const double t65 = t50*t53;
-        const double t66 = t51*t53;
-        const double t67 = Y_i*t39;
+        const double t30 = sin_3;
+        const double t31 = t29*(t26*t9 - t30*t7);
+        const double t32 = half_arc*(S_i - lam1_j);
+        const double t33 = sinc_4;
+        const double t34 = call_0;
+        const double t35 = c_j*(t32*t34 + t33) + lam1_j*t31 + t11*t29*t30 + t26*t29*t8;
+        const double t36 = t26*t7 + t30*t9;
+        const double t37 = c_j*(-(half_arc*half_arc)*t34 - t36/(t27*t27)) + half_arc*t31;
+        const double t38 = half_arc*t33 + t28*t36;
+        const double t39 = sin_0;
+        const double t40 = S_i*t4;
+        const double t41 = Y_i*t39;
+        const double t42 = Y_i*t40;
+        const double t43 = t12*t41;
+        const double t44 = t21*t41;
+        const double t45 = t12*t42;
+        const double t46 = t12*t39;
+        const double t47 = t23*t41;
+        const double t48 = drum_offset/drum_radius;
+        const double t49 = -drum_offset/(drum_radius*drum_radius);
+        const double t50 = (1.0/drum_radius);
+        const double t51 = S_i*X_i*t39*t48;
+        const double t52 = t2*t40*t48;
+        const double t53 = t2*t39;
+        const double t54 = t49*t53;
+        const double t55 = t50*t53;
+        const double t56 = S_i*t39*t48;
+        const double t57 = t25*t41;
+        const double t58 = t35*t41;
+        const double t59 = t25*t42;
+        const double t60 = t25*t39;
+        const double t61 = t37*t41;
+        const double t62 = t38*t41;
+        const double t63 = t12 + t25;
+        const double t64 = t48 + 1;
+        const double t65 = t43 + t57;
         /* A */
-        out[0] = t18 + t30;
+        out[0] = t1*t12 + t1*t25;
         /* B */
-        out[1] = drum_offset*t35 + drum_offset*t42 + t33 + t37*t38 + t38*t43 + t41;
+        out[1] = t12*t51 + t25*t51 + t43*t48 + t43 + t48*t57 + t57;
         /* dA__half_arc */
-        out[2] = t45*t46*t5 + t46*t49;
+        out[2] = t1*t21 + t1*t35;
         /* dA__mid */
-        out[3] = -t37 - t43;
+        out[3] = t3*t63;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t17 + t29;
+        out[6] = t5*t63;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = t46*t50;
+        out[8] = t1*t37;
         /* dA__lam3_j */
-        out[9] = X_i*t1*t5*t52 - t46*t51;
+        out[9] = t1*t23;
         /* dA__c_j */
-        out[10] = X_i*t28;
+        out[10] = t1*t38;
         /* dB__half_arc */
-        out[11] = t38*t54 + t38*t57 + t45*t5*t56 + t49*t56 + t54 + t57;
+        out[11] = t21*t51 + t35*t51 + t44*t64 + t58*t64;
         /* dB__mid */
-        out[12] = t18*t60 + t30*t60 + t38*t59 + t38*t61 + t59 + t61;
+        out[12] = t45*t64 + t52*t63 + t59*t64;
         /* dB__drum_radius */
-        out[13] = -t33*t62 - t37*t62 - t41*t62 - t43*t62;
+        out[13] = t49*t65 + t54*t63;
         /* dB__drum_offset */
-        out[14] = t34*t37 + t34*t43 + t35 + t42;
+        out[14] = t50*t65 + t55*t63;
         /* dB__X_i */
-        out[15] = S_i*t63 + S_i*t64;
+        out[15] = t56*t63;
         /* dB__Y_i */
-        out[16] = t32 + t40 + t63 + t64;
+        out[16] = t46*t64 + t60*t64;
         /* dB__lam1_j */
-        out[17] = t38*t65 + t50*t56 + t65;
+        out[17] = t37*t51 + t61*t64;
         /* dB__lam3_j */
-        out[18] = S_i*X_i*drum_offset*t31*t34*t5*t52 + Y_i*drum_offset*t31*t34*t5*t52 + Y_i*t31*t5*t52 - t38*t66 - t51*t56 - t66;
+        out[18] = t23*t51 + t47*t64;
         /* dB__c_j */
-        out[19] = t38*t67 + t39*t55 + t67;
+        out[19] = t38*t51 + t62*t64;
     }
 }
 
@@ -6883,7 +7162,7 @@ void brakegen_derivatives_arc_ring_cos__flexural_symmetric__radial_batch(size_t 
 }
 
 /*
- * derivatives_arc_ring_cos__flexural_antisymmetric__radial: 211 operations after CSE (1603 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__flexural_antisymmetric__radial: 207 operations after CSE (427 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -6894,7 +7173,10 @@ static void derivatives_arc_ring_cos__flexural_antisymmetric__radial(size_t n, c
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -6905,23 +7187,30 @@ static void derivatives_arc_ring_cos__flexural_antisymmetric__radial(size_t n, c
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
         const double t6 = S_i*half_arc;
-        const double t10 = half_arc*lam3_j;
-        const double t17 = half_arc*(S_i - lam1_j);
-        const double t21 = half_arc*lam1_j;
+        const double t17 = half_arc*lam3_j;
+        const double t24 = half_arc*lam1_j;
+        const double t32 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
         trig_x1[p] = t6;
-        trig_x2[p] = t17;
-        trig_x3[p] = t21;
-        tanh_x0[p] = t10;
-        call_v0[p] = brakegen_dsinc(t17);
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t24;
+        trig_x4[p] = t32;
+        tanh_x0[p] = half_arc*lam3_j;
+        tanh_x1[p] = t17;
+        call_v0[p] = brakegen_dsinc(t32);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -6941,114 +7230,114 @@ static void derivatives_arc_ring_cos__flexural_antisymmetric__radial(size_t n, c
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
+        const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
+        const double t1 = X_i*sin_0;
+        const double t2 = S_i*X_i;
+        const double t3 = cos_0*t2;
+        const double t4 = sin_0;
+        const double t5 = t4;
         const double t7 = cos_1;
-        const double t8 = 2*S_i*t7;
+        const double t8 = -S_i*sin_1;
         const double t9 = sin_1;
-        const double t10 = half_arc*lam3_j;
-        const double t11 = tanh_0;
-        const double t12 = (1.0/t11);
-        const double t13 = 2*lam3_j*t12*t9 - t8;
-        const double t14 = t13*t5;
-        const double t15 = t1*t14;
-        const double t16 = X_i*t15;
-        const double t17 = half_arc*(S_i - lam1_j);
-        const double t18 = sinc_2;
-        const double t19 = S_i + lam1_j;
-        const double t20 = (1.0/t19);
-        const double t22 = cos_3;
-        const double t23 = sin_3;
-        const double t24 = t22*t9 + t23*t7;
-        const double t25 = half_arc*t18 - t20*t24;
-        const double t26 = t1*t25;
-        const double t27 = c_j*t26;
-        const double t28 = X_i*t27;
-        const double t29 = cos_0;
-        const double t30 = t14*t29;
-        const double t31 = Y_i*t30;
-        const double t32 = (1.0/drum_radius);
-        const double t33 = t31*t32;
-        const double t34 = S_i*X_i;
-        const double t35 = t30*t34;
-        const double t36 = drum_offset*t32;
-        const double t37 = t25*t29;
-        const double t38 = c_j*t37;
-        const double t39 = Y_i*t38;
-        const double t40 = t32*t39;
-        const double t41 = t34*t38;
-        const double t42 = 2*t9;
-        const double t43 = (t11*t11);
-        const double t44 = t42*(1 - t43)/t43;
-        const double t45 = lam3_j*t12*t8 + t2*t42 - t3*t44;
-        const double t46 = X_i*t1;
-        const double t47 = t46*t5;
-        const double t48 = call_0;
-        const double t49 = t23*t9;
-        const double t50 = c_j*(t17*t48 + t18 - t20*(S_i*t22*t7 - S_i*t49 + lam1_j*t22*t7 - lam1_j*t49));
-        const double t51 = c_j*(-(half_arc*half_arc)*t48 - t20*(half_arc*t22*t7 - half_arc*t49) + t24/(t19*t19));
-        const double t52 = 2*lam3_j*t13/(t4*t4);
-        const double t53 = -t10*t44 + 2*t12*t9;
-        const double t54 = Y_i*t29;
-        const double t55 = t45*t5*t54;
-        const double t56 = t34*t36;
-        const double t57 = t29*t56;
-        const double t58 = t50*t54;
-        const double t59 = S_i*Y_i;
-        const double t60 = t15*t59;
-        const double t61 = t2*t36;
-        const double t62 = t27*t59;
-        const double t63 = drum_offset/(drum_radius*drum_radius);
-        const double t64 = t30*t36;
-        const double t65 = t36*t38;
-        const double t66 = t51*t54;
-        const double t67 = t52*t54;
-        const double t68 = Y_i*t37;
+        const double t10 = S_i*t7;
+        const double t11 = t10;
+        const double t12 = (-2*S_i*t7 + 2*lam3_j*t9/tanh_0)/((S_i*S_i) + (lam3_j*lam3_j));
+        const double t13 = (lam3_j*lam3_j);
+        const double t14 = (S_i*S_i) + t13;
+        const double t15 = (1.0/t14);
+        const double t16 = 2*t15;
+        const double t17 = half_arc*lam3_j;
+        const double t18 = tanh_1;
+        const double t19 = (1.0/t18);
+        const double t20 = (t18*t18);
+        const double t21 = t9*(1 - t20)/t20;
+        const double t22 = -S_i*t16*t8 + 2*lam3_j*t11*t15*t19 - t13*t16*t21;
+        const double t23 = -2*lam3_j*(2*lam3_j*t19*t9 - 2*t10)/(t14*t14) + t15*(-2*t17*t21 + 2*t19*t9);
+        const double t25 = c_j*(half_arc*sinc_2 - (cos_3*t9 + sin_3*t7)/(S_i + lam1_j));
+        const double t26 = sin_3;
+        const double t27 = S_i + lam1_j;
+        const double t28 = (1.0/t27);
+        const double t29 = c_j*t28;
+        const double t30 = cos_3;
+        const double t31 = t29*(-t26*t9 + t30*t7);
+        const double t32 = half_arc*(S_i - lam1_j);
+        const double t33 = sinc_4;
+        const double t34 = call_0;
+        const double t35 = c_j*(t32*t34 + t33) - lam1_j*t31 - t11*t29*t30 - t26*t29*t8;
+        const double t36 = t26*t7 + t30*t9;
+        const double t37 = c_j*(-(half_arc*half_arc)*t34 + t36/(t27*t27)) - half_arc*t31;
+        const double t38 = half_arc*t33 - t28*t36;
+        const double t39 = cos_0;
+        const double t40 = -S_i*t4;
+        const double t41 = Y_i*t39;
+        const double t42 = Y_i*t40;
+        const double t43 = t12*t41;
+        const double t44 = t22*t41;
+        const double t45 = t12*t42;
+        const double t46 = t12*t39;
+        const double t47 = t23*t41;
+        const double t48 = drum_offset/drum_radius;
+        const double t49 = -drum_offset/(drum_radius*drum_radius);
+        const double t50 = (1.0/drum_radius);
+        const double t51 = S_i*X_i*t39*t48;
+        const double t52 = t2*t40*t48;
+        const double t53 = t2*t39;
+        const double t54 = t49*t53;
+        const double t55 = t50*t53;
+        const double t56 = S_i*t39*t48;
+        const double t57 = t25*t41;
+        const double t58 = t35*t41;
+        const double t59 = t25*t42;
+        const double t60 = t25*t39;
+        const double t61 = t37*t41;
+        const double t62 = t38*t41;
+        const double t63 = t12 + t25;
+        const double t64 = -t63;
+        const double t65 = t48 + 1;
+        const double t66 = t43 + t57;
         /* A */
-        out[0] = -t16 - t28;
+        out[0] = -t1*t12 - t1*t25;
         /* B */
-        out[1] = drum_offset*t33 + drum_offset*t40 + t31 + t35*t36 + t36*t41 + t39;
+        out[1] = t12*t51 + t25*t51 + t43*t48 + t43 + t48*t57 + t57;
         /* dA__half_arc */
-        out[2] = -t45*t47 - t46*t50;
+        out[2] = -t1*t22 - t1*t35;
         /* dA__mid */
-        out[3] = -t35 - t41;
+        out[3] = t3*t64;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t15 - t27;
+        out[6] = t5*t64;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = -t46*t51;
+        out[8] = -t1*t37;
         /* dA__lam3_j */
-        out[9] = t46*t52 - t47*t53;
+        out[9] = -t1*t23;
         /* dA__c_j */
-        out[10] = -X_i*t26;
+        out[10] = -t1*t38;
         /* dB__half_arc */
-        out[11] = t36*t55 + t36*t58 + t45*t5*t57 + t50*t57 + t55 + t58;
+        out[11] = t22*t51 + t35*t51 + t44*t65 + t58*t65;
         /* dB__mid */
-        out[12] = -t16*t61 - t28*t61 - t36*t60 - t36*t62 - t60 - t62;
+        out[12] = t45*t65 + t52*t63 + t59*t65;
         /* dB__drum_radius */
-        out[13] = -t31*t63 - t35*t63 - t39*t63 - t41*t63;
+        out[13] = t49*t66 + t54*t63;
         /* dB__drum_offset */
-        out[14] = t32*t35 + t32*t41 + t33 + t40;
+        out[14] = t50*t66 + t55*t63;
         /* dB__X_i */
-        out[15] = S_i*t64 + S_i*t65;
+        out[15] = t56*t63;
         /* dB__Y_i */
-        out[16] = t30 + t38 + t64 + t65;
+        out[16] = t46*t65 + t60*t65;
         /* dB__lam1_j */
-        out[17] = t36*t66 + t51*t57 + t66;
+        out[17] = t37*t51 + t61*t65;
         /* dB__lam3_j */
-        out[18] = S_i*X_i*drum_offset*t29*t32*t5*t53 + Y_i*drum_offset*t29*t32*t5*t53 + Y_i*t29*t5*t53 - t36*t67 - t52*t57 - t67;
+        out[18] = t23*t51 + t47*t65;
         /* dB__c_j */
-        out[19] = t36*t68 + t37*t56 + t68;
+        out[19] = t38*t51 + t62*t65;
     }
 }
 
@@ -7067,17 +7356,19 @@ void brakegen_derivatives_arc_ring_cos__flexural_antisymmetric__radial_batch(siz
 }
 
 /*
- * derivatives_arc_ring_cos__rigid_x: 75 operations after CSE (513 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__rigid_x: 79 operations after CSE (162 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_cos__rigid_x(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -7085,20 +7376,25 @@ static void derivatives_arc_ring_cos__rigid_x(size_t n, const double *restrict i
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_INPUTS * p + 4];
         const double t0 = S_i*mid;
-        const double t2 = half_arc*(S_i - 1);
-        const double t6 = S_i*half_arc;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc;
-        trig_x3[p] = t6;
-        call_v0[p] = brakegen_dsinc(t2);
+        const double t1 = S_i*half_arc;
+        const double t3 = half_arc*(S_i - 1);
+        trig_x0[p] = half_arc*(S_i - 1);
+        trig_x1[p] = half_arc;
+        trig_x2[p] = t1;
+        trig_x3[p] = t3;
+        trig_x4[p] = t0;
+        call_v0[p] = brakegen_dsinc(t3);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_OUTPUTS * p;
@@ -7108,67 +7404,65 @@ static void derivatives_arc_ring_cos__rigid_x(size_t n, const double *restrict i
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_INPUTS * p + 4];
         const double X_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_INPUTS * p + 5];
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_INPUTS * p + 6];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = half_arc*(S_i - 1);
-        const double t3 = sinc_1;
-        const double t4 = (1.0/(S_i + 1));
-        const double t5 = sin_2;
-        const double t7 = cos_3;
-        const double t8 = cos_2;
-        const double t9 = sin_3;
-        const double t10 = half_arc*t3 + t4*(t5*t7 + t8*t9);
-        const double t11 = t1*t10;
-        const double t12 = X_i*t11;
-        const double t13 = sin_0;
-        const double t14 = t10*t13;
-        const double t15 = Y_i*t14;
-        const double t16 = (1.0/drum_radius);
-        const double t17 = t15*t16;
-        const double t18 = S_i*t14;
-        const double t19 = X_i*t18;
-        const double t20 = drum_offset*t16;
-        const double t21 = t5*t9;
-        const double t22 = call_0*t2 + t3 + t4*(-S_i*t21 + S_i*t7*t8 - t21 + t7*t8);
-        const double t23 = X_i*t22;
-        const double t24 = Y_i*t13*t22;
-        const double t25 = S_i*Y_i*t11;
-        const double t26 = drum_offset/(drum_radius*drum_radius);
+        const double t2 = half_arc*sinc_0 + (cos_1*sin_2 + cos_2*sin_1)/(S_i + 1);
+        const double t3 = half_arc*(S_i - 1);
+        const double t4 = (cos_1*cos_2 - sin_1*sin_2)/(S_i + 1);
+        const double t5 = S_i*t4 + call_0*t3 + sinc_3 + t4;
+        const double t6 = X_i*t2;
+        const double t7 = X_i*t5;
+        const double t8 = sin_4;
+        const double t9 = cos_4;
+        const double t10 = S_i*t9;
+        const double t11 = Y_i*t2*t8;
+        const double t12 = Y_i*t5*t8;
+        const double t13 = Y_i*t10*t2;
+        const double t14 = t2*t8;
+        const double t15 = t14;
+        const double t16 = drum_offset/drum_radius;
+        const double t17 = -drum_offset/(drum_radius*drum_radius);
+        const double t18 = (1.0/drum_radius);
+        const double t19 = S_i*t8;
+        const double t20 = t19*t6;
+        const double t21 = t16 + 1;
+        const double t22 = S_i*t16;
+        const double t23 = t11 + t20;
         /* A */
-        out[0] = t12;
+        out[0] = cos_4*t6;
         /* B */
-        out[1] = drum_offset*t17 + t15 + t19*t20;
+        out[1] = S_i*t16*t6*t8 + t11*t16 + t11;
         /* dA__half_arc */
-        out[2] = t1*t23;
+        out[2] = t7*t9;
         /* dA__mid */
-        out[3] = -t19;
+        out[3] = -t20;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t11;
+        out[6] = t2*t9;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = S_i*t13*t20*t23 + t20*t24 + t24;
+        out[8] = t12*t21 + t16*t19*t7;
         /* dB__mid */
-        out[9] = (S_i*S_i)*t12*t20 + t20*t25 + t25;
+        out[9] = t10*t22*t6 + t13*t21;
         /* dB__drum_radius */
-        out[10] = -t15*t26 - t19*t26;
+        out[10] = t17*t23;
         /* dB__drum_offset */
-        out[11] = t16*t19 + t17;
+        out[11] = t18*t23;
         /* dB__X_i */
-        out[12] = t18*t20;
+        out[12] = t14*t22;
         /* dB__Y_i */
-        out[13] = t14*t20 + t14;
+        out[13] = t15*t21;
     }
 }
 
@@ -7187,17 +7481,19 @@ void brakegen_derivatives_arc_ring_cos__rigid_x_batch(size_t n, const double *re
 }
 
 /*
- * derivatives_arc_ring_cos__rigid_y: 79 operations after CSE (517 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__rigid_y: 84 operations after CSE (166 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_cos__rigid_y(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -7205,20 +7501,26 @@ static void derivatives_arc_ring_cos__rigid_y(size_t n, const double *restrict i
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_INPUTS * p + 4];
         const double t0 = S_i*mid;
-        const double t2 = half_arc*(S_i - 1);
-        const double t6 = S_i*half_arc;
-        trig_x0[p] = t0;
-        trig_x1[p] = t2;
-        trig_x2[p] = half_arc;
-        trig_x3[p] = t6;
-        call_v0[p] = brakegen_dsinc(t2);
+        const double t1 = S_i*half_arc;
+        const double t3 = S_i - 1;
+        const double t4 = half_arc*t3;
+        trig_x0[p] = half_arc*(S_i - 1);
+        trig_x1[p] = half_arc;
+        trig_x2[p] = t1;
+        trig_x3[p] = t4;
+        trig_x4[p] = t0;
+        call_v0[p] = brakegen_dsinc(t4);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_OUTPUTS * p;
@@ -7228,67 +7530,65 @@ static void derivatives_arc_ring_cos__rigid_y(size_t n, const double *restrict i
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_INPUTS * p + 4];
         const double X_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_INPUTS * p + 5];
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_INPUTS * p + 6];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
+        const double sinc_0 = trig_sinc0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = half_arc*(S_i - 1);
-        const double t3 = sinc_1;
-        const double t4 = (1.0/(S_i + 1));
-        const double t5 = sin_2;
-        const double t7 = cos_3;
-        const double t8 = cos_2;
-        const double t9 = sin_3;
-        const double t10 = half_arc*t3 - t4*(t5*t7 + t8*t9);
-        const double t11 = t1*t10;
-        const double t12 = X_i*t11;
-        const double t13 = cos_0;
-        const double t14 = t10*t13;
-        const double t15 = Y_i*t14;
-        const double t16 = (1.0/drum_radius);
-        const double t17 = t15*t16;
-        const double t18 = S_i*t14;
-        const double t19 = X_i*t18;
-        const double t20 = drum_offset*t16;
-        const double t21 = t5*t9;
-        const double t22 = call_0*t2 + t3 - t4*(-S_i*t21 + S_i*t7*t8 - t21 + t7*t8);
-        const double t23 = X_i*t22;
-        const double t24 = Y_i*t13*t22;
-        const double t25 = S_i*Y_i*t11;
-        const double t26 = drum_offset/(drum_radius*drum_radius);
+        const double t2 = half_arc*sinc_0 - (cos_1*sin_2 + cos_2*sin_1)/(S_i + 1);
+        const double t3 = S_i - 1;
+        const double t5 = (cos_1*cos_2 - sin_1*sin_2)/(S_i + 1);
+        const double t6 = -S_i*t5 + call_0*half_arc*t3 + sinc_3 - t5;
+        const double t7 = X_i*t2;
+        const double t8 = X_i*t6;
+        const double t9 = cos_4;
+        const double t10 = sin_4;
+        const double t11 = -S_i*t10;
+        const double t12 = Y_i*t2*t9;
+        const double t13 = Y_i*t6*t9;
+        const double t14 = Y_i*t11*t2;
+        const double t15 = t2*t9;
+        const double t16 = t15;
+        const double t17 = drum_offset/drum_radius;
+        const double t18 = -drum_offset/(drum_radius*drum_radius);
+        const double t19 = (1.0/drum_radius);
+        const double t20 = S_i*t9;
+        const double t21 = t20*t7;
+        const double t22 = t17 + 1;
+        const double t23 = S_i*t17;
+        const double t24 = t12 + t21;
         /* A */
-        out[0] = -t12;
+        out[0] = -sin_4*t7;
         /* B */
-        out[1] = drum_offset*t17 + t15 + t19*t20;
+        out[1] = S_i*t17*t7*t9 + t12*t17 + t12;
         /* dA__half_arc */
-        out[2] = -t1*t23;
+        out[2] = -t10*t8;
         /* dA__mid */
-        out[3] = -t19;
+        out[3] = -t21;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t11;
+        out[6] = -t10*t2;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = S_i*t13*t20*t23 + t20*t24 + t24;
+        out[8] = t13*t22 + t17*t20*t8;
         /* dB__mid */
-        out[9] = -(S_i*S_i)*t12*t20 - t20*t25 - t25;
+        out[9] = t11*t23*t7 + t14*t22;
         /* dB__drum_radius */
-        out[10] = -t15*t26 - t19*t26;
+        out[10] = t18*t24;
         /* dB__drum_offset */
-        out[11] = t16*t19 + t17;
+        out[11] = t19*t24;
         /* dB__X_i */
-        out[12] = t18*t20;
+        out[12] = t15*t23;
         /* dB__Y_i */
-        out[13] = t14*t20 + t14;
+        out[13] = t16*t22;
     }
 }
 
@@ -7345,18 +7645,20 @@ void brakegen_derivatives_arc_ring_cos__rigid_rotation_batch(size_t n, const dou
 }
 
 /*
- * derivatives_arc_ring_cos__ring_sin: 181 operations after CSE (1761 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__ring_sin: 183 operations after CSE (405 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_cos__ring_sin(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_x5[BRAKEGEN_BLOCK], trig_s5[BRAKEGEN_BLOCK], trig_c5[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -7364,23 +7666,28 @@ static void derivatives_arc_ring_cos__ring_sin(size_t n, const double *restrict 
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS * p + 4];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS * p + 7];
-        const double t0 = S_i*mid;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t7 = S_i*half_arc;
-        const double t9 = S_j*half_arc;
-        const double t15 = S_j*mid;
-        trig_x0[p] = t0;
-        trig_x1[p] = t3;
-        trig_x2[p] = t7;
-        trig_x3[p] = t9;
-        trig_x4[p] = t15;
-        call_v0[p] = brakegen_dsinc(t3);
+        const double t1 = half_arc*(S_i - S_j);
+        const double t3 = S_i*half_arc;
+        const double t4 = S_j*half_arc;
+        const double t8 = S_j*mid;
+        const double t14 = S_i*mid;
+        trig_x0[p] = half_arc*(S_i - S_j);
+        trig_x1[p] = t1;
+        trig_x2[p] = t3;
+        trig_x3[p] = t4;
+        trig_x4[p] = t8;
+        trig_x5[p] = t14;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    brakegen_sincos_block(n, trig_x5, trig_s5, trig_c5);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -7394,8 +7701,7 @@ static void derivatives_arc_ring_cos__ring_sin(size_t n, const double *restrict 
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS * p + 6];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS * p + 7];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS * p + 8];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
@@ -7403,103 +7709,96 @@ static void derivatives_arc_ring_cos__ring_sin(size_t n, const double *restrict 
         const double cos_3 = trig_c3[p];
         const double sin_4 = trig_s4[p];
         const double cos_4 = trig_c4[p];
+        const double sin_5 = trig_s5[p];
+        const double cos_5 = trig_c5[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = X_j*t1;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t4 = sinc_1;
-        const double t5 = half_arc*t4;
-        const double t6 = (1.0/(S_i + S_j));
-        const double t8 = sin_2;
-        const double t10 = cos_3;
-        const double t11 = sin_3;
-        const double t12 = cos_2;
-        const double t13 = t6*(t10*t8 + t11*t12);
-        const double t14 = -t13 + t5;
-        const double t16 = cos_4;
-        const double t17 = t14*t16;
-        const double t18 = t17*t2;
-        const double t19 = X_i*t18;
-        const double t20 = t13 + t5;
-        const double t21 = sin_4;
-        const double t22 = t20*t21;
-        const double t23 = cos_0;
-        const double t24 = X_j*t23;
-        const double t25 = t22*t24;
-        const double t26 = X_i*t25;
-        const double t27 = t2*t22;
-        const double t28 = Y_i*t27;
-        const double t29 = t17*t24;
-        const double t30 = Y_i*t29;
-        const double t31 = (1.0/drum_radius);
-        const double t32 = t28*t31;
-        const double t33 = t30*t31;
-        const double t34 = X_i*t22;
-        const double t35 = S_i*t34;
-        const double t36 = t2*t35;
-        const double t37 = drum_offset*t31;
-        const double t38 = X_i*t17;
-        const double t39 = S_i*t38;
-        const double t40 = t24*t39;
-        const double t41 = t11*t8;
-        const double t42 = t6*(S_i*t10*t12 - S_i*t41 + S_j*t10*t12 - S_j*t41);
-        const double t43 = call_0*t3 + t4;
-        const double t44 = t16*(-t42 + t43);
-        const double t45 = X_i*t2;
-        const double t46 = t21*(t42 + t43);
-        const double t47 = X_i*t24;
-        const double t48 = S_j*t47;
-        const double t49 = t16*t20;
-        const double t50 = t14*t21;
-        const double t51 = S_j*t45;
-        const double t52 = Y_i*t2;
-        const double t53 = t46*t52;
-        const double t54 = Y_i*t24;
-        const double t55 = t44*t54;
-        const double t56 = S_i*t37;
-        const double t57 = S_i*Y_i;
-        const double t58 = t18*t57;
-        const double t59 = t25*t57;
-        const double t60 = S_j*t50*t54;
-        const double t61 = S_j*t49*t52;
-        const double t62 = (S_i*S_i)*t37;
-        const double t63 = drum_offset/(drum_radius*drum_radius);
-        const double t64 = t27*t37;
-        const double t65 = t29*t37;
-        const double t66 = Y_i*t1*t22;
-        const double t67 = Y_i*t17*t23;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(S_i - S_j);
+        const double t2 = call_0*t1 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_i + S_j);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_i + S_j);
+        const double t7 = S_i*t6 + S_j*t6;
+        const double t9 = cos_4*(t0 - t5);
+        const double t10 = cos_4;
+        const double t11 = t10*t2 - t10*t7;
+        const double t12 = sin_4;
+        const double t13 = -S_j*t12*(t0 - t5);
+        const double t15 = sin_5;
+        const double t16 = S_i*cos_5;
+        const double t17 = X_i*X_j;
+        const double t18 = t15*t17;
+        const double t19 = t16*t17;
+        const double t20 = X_j*t15;
+        const double t21 = t20;
+        const double t22 = X_i*t15;
+        const double t23 = sin_4*(t0 + t5);
+        const double t24 = t12*t2 + t12*t7;
+        const double t25 = S_j*t10*(t0 + t5);
+        const double t26 = cos_5;
+        const double t27 = -S_i*t15;
+        const double t28 = t17*t26;
+        const double t29 = t17*t27;
+        const double t30 = X_j*t26;
+        const double t31 = t30;
+        const double t32 = X_i*t26;
+        const double t33 = X_j*Y_i;
+        const double t34 = t15*t23*t33;
+        const double t35 = t15*t33;
+        const double t36 = t24*t35;
+        const double t37 = t16*t23*t33 + t25*t35;
+        const double t38 = t20*t23;
+        const double t39 = Y_i*t15*t23;
+        const double t40 = t26*t33*t9;
+        const double t41 = t26*t33;
+        const double t42 = t11*t41;
+        const double t43 = t13*t41 + t27*t33*t9;
+        const double t44 = t30*t9;
+        const double t45 = Y_i*t26*t9;
+        const double t46 = drum_offset/drum_radius;
+        const double t47 = -drum_offset/(drum_radius*drum_radius);
+        const double t48 = (1.0/drum_radius);
+        const double t49 = S_i*t46;
+        const double t50 = S_i*t47;
+        const double t51 = S_i*t48;
+        const double t52 = t28*t49;
+        const double t53 = t18*t49;
+        const double t54 = -t46 - 1;
+        const double t55 = t49*t9;
+        const double t56 = t23*t49;
+        const double t57 = -t34 - t40;
+        const double t58 = -t18*t23 - t28*t9;
         /* A */
-        out[0] = t19 - t26;
+        out[0] = t18*t9 - t23*t28;
         /* B */
-        out[1] = -drum_offset*t32 - drum_offset*t33 - t28 - t30 - t36*t37 - t37*t40;
+        out[1] = -t18*t23*t49 - t28*t49*t9 - t34*t46 - t34 - t40*t46 - t40;
         /* dA__half_arc */
-        out[2] = t44*t45 - t46*t47;
+        out[2] = t11*t18 - t24*t28;
         /* dA__mid */
-        out[3] = t36 + t40 - t48*t49 - t50*t51;
+        out[3] = t13*t18 + t19*t9 - t23*t29 - t25*t28;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = t18 - t25;
+        out[6] = t21*t9 - t23*t31;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__X_j */
-        out[8] = t1*t38 - t23*t34;
+        out[8] = t22*t9 - t23*t32;
         /* dB__half_arc */
-        out[9] = -t37*t53 - t37*t55 - t44*t47*t56 - t45*t46*t56 - t53 - t55;
+        out[9] = -t11*t52 - t24*t53 + t36*t54 + t42*t54;
         /* dB__mid */
-        out[10] = t19*t62 - t26*t62 + t37*t58 - t37*t59 + t37*t60 - t37*t61 + t48*t50*t56 - t49*t51*t56 + t58 - t59 + t60 - t61;
+        out[10] = -t13*t52 - t19*t56 - t25*t53 - t29*t55 + t37*t54 + t43*t54;
         /* dB__drum_radius */
-        out[11] = t28*t63 + t30*t63 + t36*t63 + t40*t63;
+        out[11] = t47*t57 + t50*t58;
         /* dB__drum_offset */
-        out[12] = -t31*t36 - t31*t40 - t32 - t33;
+        out[12] = t48*t57 + t51*t58;
         /* dB__X_i */
-        out[13] = -S_i*t64 - S_i*t65;
+        out[13] = -t21*t56 - t31*t55;
         /* dB__Y_i */
-        out[14] = -t27 - t29 - t64 - t65;
+        out[14] = t38*t54 + t44*t54;
         /* dB__X_j */
-        out[15] = -t1*t35*t37 - t23*t37*t39 - t37*t66 - t37*t67 - t66 - t67;
+        out[15] = -t22*t56 - t32*t55 + t39*t54 + t45*t54;
     }
 }
 
@@ -7518,18 +7817,20 @@ void brakegen_derivatives_arc_ring_cos__ring_sin_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_arc_ring_cos__ring_cos: 228 operations after CSE (1759 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__ring_cos: 185 operations after CSE (400 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_ring_cos__ring_cos(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_x5[BRAKEGEN_BLOCK], trig_s5[BRAKEGEN_BLOCK], trig_c5[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -7537,23 +7838,28 @@ static void derivatives_arc_ring_cos__ring_cos(size_t n, const double *restrict 
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS * p + 4];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS * p + 7];
-        const double t0 = S_i*mid;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t7 = S_i*half_arc;
-        const double t9 = S_j*half_arc;
-        const double t15 = S_j*mid;
-        trig_x0[p] = t0;
-        trig_x1[p] = t3;
-        trig_x2[p] = t7;
-        trig_x3[p] = t9;
-        trig_x4[p] = t15;
-        call_v0[p] = brakegen_dsinc(t3);
+        const double t1 = half_arc*(S_i - S_j);
+        const double t3 = S_i*half_arc;
+        const double t4 = S_j*half_arc;
+        const double t8 = S_j*mid;
+        const double t14 = S_i*mid;
+        trig_x0[p] = half_arc*(S_i - S_j);
+        trig_x1[p] = t1;
+        trig_x2[p] = t3;
+        trig_x3[p] = t4;
+        trig_x4[p] = t8;
+        trig_x5[p] = t14;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
+    brakegen_sincos_block(n, trig_x5, trig_s5, trig_c5);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -7567,8 +7873,7 @@ static void derivatives_arc_ring_cos__ring_cos(size_t n, const double *restrict 
         const double Y_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS * p + 6];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS * p + 7];
         const double X_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS * p + 8];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
@@ -7576,96 +7881,97 @@ static void derivatives_arc_ring_cos__ring_cos(size_t n, const double *restrict 
         const double cos_3 = trig_c3[p];
         const double sin_4 = trig_s4[p];
         const double cos_4 = trig_c4[p];
+        const double sin_5 = trig_s5[p];
+        const double cos_5 = trig_c5[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = X_j*t1;
-        const double t3 = half_arc*(S_i - S_j);
-        const double t4 = sinc_1;
-        const double t5 = half_arc*t4;
-        const double t6 = (1.0/(S_i + S_j));
-        const double t8 = sin_2;
-        const double t10 = cos_3;
-        const double t11 = sin_3;
-        const double t12 = cos_2;
-        const double t13 = t6*(t10*t8 + t11*t12);
-        const double t14 = t13 + t5;
-        const double t16 = cos_4;
-        const double t17 = t14*t16;
-        const double t18 = t17*t2;
-        const double t19 = X_i*t18;
-        const double t20 = -t13 + t5;
-        const double t21 = sin_4;
-        const double t22 = t20*t21;
-        const double t23 = sin_0;
-        const double t24 = X_j*t23;
-        const double t25 = t22*t24;
-        const double t26 = X_i*t25;
-        const double t27 = t2*t22;
-        const double t28 = Y_i*t27;
-        const double t29 = t17*t24;
-        const double t30 = Y_i*t29;
-        const double t31 = (1.0/drum_radius);
-        const double t32 = t28*t31;
-        const double t33 = t30*t31;
-        const double t34 = X_i*t22;
-        const double t35 = S_i*t34;
-        const double t36 = t2*t35;
-        const double t37 = drum_offset*t31;
-        const double t38 = X_i*t17;
-        const double t39 = S_i*t38;
-        const double t40 = t24*t39;
-        const double t41 = t11*t8;
-        const double t42 = t6*(S_i*t10*t12 - S_i*t41 + S_j*t10*t12 - S_j*t41);
-        const double t43 = call_0*t3 + t4;
-        const double t44 = t16*(t42 + t43);
-        const double t45 = X_i*t2;
-        const double t46 = t21*(-t42 + t43);
-        const double t47 = X_i*t24;
-        const double t48 = Y_i*t2*t46;
-        const double t49 = Y_i*t24*t44;
-        const double t50 = S_i*t37;
-        const double t51 = S_i*Y_i;
-        const double t52 = t18*t51;
-        const double t53 = t25*t51;
-        const double t54 = (S_i*S_i)*t37;
-        const double t55 = (1.0/(drum_radius*drum_radius));
-        const double t56 = drum_offset*t55;
-        const double t57 = t27*t37;
-        const double t58 = t29*t37;
-        const double t59 = Y_i*t1*t22;
-        const double t60 = Y_i*t17*t23;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(S_i - S_j);
+        const double t2 = call_0*t1 + sinc_1;
+        const double t5 = (cos_2*sin_3 + cos_3*sin_2)/(S_i + S_j);
+        const double t6 = (cos_2*cos_3 - sin_2*sin_3)/(S_i + S_j);
+        const double t7 = S_i*t6 + S_j*t6;
+        const double t9 = cos_4*(t0 + t5);
+        const double t10 = cos_4;
+        const double t11 = t10*t2 + t10*t7;
+        const double t12 = sin_4;
+        const double t13 = -S_j*t12*(t0 + t5);
+        const double t15 = cos_5;
+        const double t16 = -S_i*sin_5;
+        const double t17 = X_i*X_j;
+        const double t18 = t15*t17;
+        const double t19 = t16*t17;
+        const double t20 = X_j*t15;
+        const double t21 = t20;
+        const double t22 = X_i*t15;
+        const double t23 = sin_4*(t0 - t5);
+        const double t24 = t12*t2 - t12*t7;
+        const double t25 = S_j*t10*(t0 - t5);
+        const double t26 = sin_5;
+        const double t27 = S_i*t15;
+        const double t28 = t17*t26;
+        const double t29 = t17*t27;
+        const double t30 = X_j*t26;
+        const double t31 = t30;
+        const double t32 = X_i*t26;
+        const double t33 = X_j*Y_i;
+        const double t34 = t15*t23*t33;
+        const double t35 = t15*t33;
+        const double t36 = t24*t35;
+        const double t37 = t16*t23*t33 + t25*t35;
+        const double t38 = t20*t23;
+        const double t39 = Y_i*t15*t23;
+        const double t40 = t26*t33*t9;
+        const double t41 = t26*t33;
+        const double t42 = t11*t41;
+        const double t43 = t13*t41 + t27*t33*t9;
+        const double t44 = t30*t9;
+        const double t45 = Y_i*t26*t9;
+        const double t46 = drum_offset/drum_radius;
+        const double t47 = -drum_offset/(drum_radius*drum_radius);
+        const double t48 = (1.0/drum_radius);
+        const double t49 = S_i*t46;
+        const double t50 = S_i*t47;
+        const double t51 = S_i*t48;
+        const double t52 = t18*t49;
+        const double t53 = t46 + 1;
+        const double t54 = t28*t49;
+        const double t55 = -t53;
+        const double t56 = t23*t49;
+        const double t57 = t49*t9;
+        const double t58 = t34 - t40;
+        const double t59 = t18*t23 - t28*t9;
         /* A */
-        out[0] = -t19 - t26;
+        out[0] = -t18*t9 - t23*t28;
         /* B */
-        out[1] = drum_offset*t32 - drum_offset*t33 + t28 - t30 + t36*t37 - t37*t40;
+        out[1] = t18*t23*t49 - t28*t49*t9 + t34*t46 + t34 - t40*t46 - t40;
         /* dA__half_arc */
-        out[2] = -t44*t45 - t46*t47;
+        out[2] = -t11*t18 - t24*t28;
         /* dA__mid */
-        out[3] = S_i*X_i*X_j*t14*t16*t23 + S_j*X_i*X_j*t1*t14*t21 - S_j*t16*t20*t47 - t36;
+        out[3] = -t13*t18 - t19*t9 - t23*t29 - t25*t28;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t18 - t25;
+        out[6] = -t21*t9 - t23*t31;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__X_j */
-        out[8] = -t1*t38 - t23*t34;
+        out[8] = -t22*t9 - t23*t32;
         /* dB__half_arc */
-        out[9] = t37*t48 - t37*t49 - t44*t47*t50 + t45*t46*t50 + t48 - t49;
+        out[9] = -t11*t54 + t24*t52 + t36*t53 + t42*t55;
         /* dB__mid */
-        out[10] = S_i*S_j*X_i*X_j*drum_offset*t1*t16*t20*t31 + S_i*S_j*X_i*X_j*drum_offset*t14*t21*t23*t31 + S_j*X_j*Y_i*drum_offset*t1*t16*t20*t31 + S_j*X_j*Y_i*drum_offset*t14*t21*t23*t31 + S_j*X_j*Y_i*t1*t16*t20 + S_j*X_j*Y_i*t14*t21*t23 - t19*t54 - t26*t54 - t37*t52 - t37*t53 - t52 - t53;
+        out[10] = -t13*t54 + t19*t56 + t25*t52 - t29*t57 + t37*t53 + t43*t55;
         /* dB__drum_radius */
-        out[11] = S_i*X_i*X_j*drum_offset*t14*t16*t23*t55 + X_j*Y_i*drum_offset*t14*t16*t23*t55 - t28*t56 - t36*t56;
+        out[11] = t47*t58 + t50*t59;
         /* dB__drum_offset */
-        out[12] = t31*t36 - t31*t40 + t32 - t33;
+        out[12] = t48*t58 + t51*t59;
         /* dB__X_i */
-        out[13] = S_i*t57 - S_i*t58;
+        out[13] = t21*t23*t49 - t31*t57;
         /* dB__Y_i */
-        out[14] = t27 - t29 + t57 - t58;
+        out[14] = t38*t53 + t44*t55;
         /* dB__X_j */
-        out[15] = t1*t35*t37 - t23*t37*t39 + t37*t59 - t37*t60 + t59 - t60;
+        out[15] = t22*t56 - t32*t57 + t39*t53 + t45*t55;
     }
 }
 
@@ -7684,7 +7990,7 @@ void brakegen_derivatives_arc_ring_cos__ring_cos_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_arc_ring_cos__breathing: 60 operations after CSE (188 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__breathing: 65 operations after CSE (100 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -7697,10 +8003,9 @@ static void derivatives_arc_ring_cos__breathing(size_t n, const double *restrict
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__BREATHING_N_INPUTS * p + 0];
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__BREATHING_N_INPUTS * p + 1];
         const double S_i = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__BREATHING_N_INPUTS * p + 4];
-        const double t1 = S_i*half_arc;
-        const double t3 = S_i*mid;
-        trig_x0[p] = t1;
-        trig_x1[p] = t3;
+        const double t0 = S_i*mid;
+        trig_x0[p] = S_i*half_arc;
+        trig_x1[p] = t0;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
@@ -7715,57 +8020,55 @@ static void derivatives_arc_ring_cos__breathing(size_t n, const double *restrict
         const double cos_0 = trig_c0[p];
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
-        const double t0 = (1.0/S_i);
-        const double t2 = sin_0;
-        const double t4 = cos_1;
-        const double t5 = 2*X_i;
-        const double t6 = t4*t5;
-        const double t7 = t2*t6;
-        const double t8 = sin_1;
-        const double t9 = t2*t8;
-        const double t10 = 2*t0;
-        const double t11 = t10*t9;
-        const double t12 = Y_i*t11;
-        const double t13 = (1.0/drum_radius);
-        const double t14 = t5*t9;
-        const double t15 = t13*t14;
-        const double t16 = drum_offset*t13;
-        const double t17 = cos_0;
-        const double t18 = t2*t4;
-        const double t19 = 2*Y_i;
-        const double t20 = t17*t8;
-        const double t21 = t19*t20;
-        const double t22 = S_i*t16;
-        const double t23 = t18*t19;
-        const double t24 = drum_offset/(drum_radius*drum_radius);
+        const double t1 = sin_0;
+        const double t2 = S_i*cos_0;
+        const double t3 = 2*t1/S_i;
+        const double t4 = 2*t2;
+        const double t5 = t4/S_i;
+        const double t6 = sin_1;
+        const double t7 = cos_1;
+        const double t8 = S_i*t7;
+        const double t9 = Y_i*t3*t6;
+        const double t10 = Y_i*t5*t6;
+        const double t11 = Y_i*t3*t8;
+        const double t12 = t3*t6;
+        const double t13 = t12;
+        const double t14 = drum_offset/drum_radius;
+        const double t15 = -drum_offset/(drum_radius*drum_radius);
+        const double t16 = (1.0/drum_radius);
+        const double t17 = X_i*t6;
+        const double t18 = -t14 - 1;
+        const double t19 = 2*t1;
+        const double t20 = t14*t19;
+        const double t21 = -t17*t19 - t9;
         /* A */
-        out[0] = -t0*t7;
+        out[0] = -X_i*cos_1*t3;
         /* B */
-        out[1] = -drum_offset*t15 - t12*t16 - t12;
+        out[1] = -2*X_i*t1*t14*t6 - t14*t9 - t9;
         /* dA__half_arc */
-        out[2] = -t17*t6;
+        out[2] = -X_i*t5*t7;
         /* dA__mid */
-        out[3] = t14;
+        out[3] = S_i*X_i*t12;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t10*t18;
+        out[6] = -t3*t7;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = -t16*t21 - t20*t22*t5 - t21;
+        out[8] = t10*t18 - t14*t17*t4;
         /* dB__mid */
-        out[9] = -t16*t23 - t22*t7 - t23;
+        out[9] = -X_i*t20*t8 + t11*t18;
         /* dB__drum_radius */
-        out[10] = t12*t24 + t14*t24;
+        out[10] = t15*t21;
         /* dB__drum_offset */
-        out[11] = -t12*t13 - t15;
+        out[11] = t16*t21;
         /* dB__X_i */
-        out[12] = -2*t16*t9;
+        out[12] = -t20*t6;
         /* dB__Y_i */
-        out[13] = -t11*t16 - t11;
+        out[13] = t13*t18;
     }
 }
 
@@ -7784,24 +8087,27 @@ void brakegen_derivatives_arc_ring_cos__breathing_batch(size_t n, const double *
 }
 
 /*
- * derivatives_arc_breathing__flexural_symmetric__radial: 32 operations after CSE (50 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_breathing__flexural_symmetric__radial: 38 operations after CSE (50 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_breathing__flexural_symmetric__radial(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 1];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 2];
-        const double t5 = half_arc*lam1_j;
-        trig_x0[p] = t5;
+        const double t0 = half_arc*lam1_j;
+        trig_x0[p] = t0;
+        trig_x1[p] = half_arc*lam1_j;
         tanh_x0[p] = half_arc*lam3_j;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -7811,28 +8117,26 @@ static void derivatives_arc_breathing__flexural_symmetric__radial(size_t n, cons
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
         const double tanh_0 = tanh_t0[p];
-        const double t0 = (1.0/lam3_j);
-        const double t1 = tanh_0;
-        const double t2 = 2*t1;
-        const double t3 = 2*c_j;
-        const double t4 = (1.0/lam1_j);
-        const double t6 = sin_0;
-        const double t7 = t4*t6;
-        const double t8 = cos_0*t3;
-        const double t9 = (t1*t1);
+        const double t1 = 2*c_j;
+        const double t2 = cos_0*t1;
+        const double t3 = tanh_0;
+        const double t4 = (t3*t3);
+        const double t5 = sin_0;
+        const double t6 = (1.0/lam1_j);
         /* A */
-        out[0] = t0*t2 + t3*t7;
+        out[0] = 2*c_j*sin_1/lam1_j + 2*tanh_0/lam3_j;
         /* B */
         out[1] = 0.0;
         /* dA__half_arc */
-        out[2] = t8 - 2*t9 + 2;
+        out[2] = t2 - 2*t4 + 2;
         /* dA__lam1_j */
-        out[3] = half_arc*t4*t8 - t3*t6/(lam1_j*lam1_j);
+        out[3] = half_arc*t2*t6 - t1*t5/(lam1_j*lam1_j);
         /* dA__lam3_j */
-        out[4] = 2*half_arc*t0*(1 - t9) - t2/(lam3_j*lam3_j);
+        out[4] = 2*half_arc*(1 - t4)/lam3_j - 2*t3/(lam3_j*lam3_j);
         /* dA__c_j */
-        out[5] = 2*t7;
+        out[5] = 2*t5*t6;
         /* dB__half_arc */
         out[6] = 0.0;
         /* dB__lam1_j */
@@ -8016,7 +8320,7 @@ void brakegen_derivatives_arc_breathing__rigid_rotation_batch(size_t n, const do
 }
 
 /*
- * derivatives_arc_breathing__ring_sin: 19 operations after CSE (33 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_breathing__ring_sin: 26 operations after CSE (33 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -8024,18 +8328,24 @@ static void derivatives_arc_breathing__ring_sin(size_t n, const double *restrict
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_INPUTS * p + 0];
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_INPUTS * p + 1];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_INPUTS * p + 2];
-        const double t0 = S_j*mid;
-        const double t4 = S_j*half_arc;
-        trig_x0[p] = t0;
-        trig_x1[p] = t4;
+        const double t0 = S_j*half_arc;
+        const double t1 = S_j*mid;
+        trig_x0[p] = t1;
+        trig_x1[p] = t0;
+        trig_x2[p] = S_j*half_arc;
+        trig_x3[p] = S_j*mid;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_OUTPUTS * p;
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_INPUTS * p + 2];
@@ -8044,21 +8354,21 @@ static void derivatives_arc_breathing__ring_sin(size_t n, const double *restrict
         const double cos_0 = trig_c0[p];
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
-        const double t1 = sin_0;
-        const double t2 = 2*X_j;
-        const double t3 = t1*t2;
-        const double t5 = sin_1;
-        const double t6 = t5/S_j;
+        const double sin_2 = trig_s2[p];
+        const double sin_3 = trig_s3[p];
+        const double t2 = sin_0;
+        const double t3 = 2*X_j;
+        const double t4 = sin_1;
         /* A */
-        out[0] = -t3*t6;
+        out[0] = -2*X_j*sin_2*sin_3/S_j;
         /* B */
         out[1] = 0.0;
         /* dA__half_arc */
-        out[2] = -cos_1*t3;
+        out[2] = -cos_1*t2*t3;
         /* dA__mid */
-        out[3] = -cos_0*t2*t5;
+        out[3] = -cos_0*t3*t4;
         /* dA__X_j */
-        out[4] = -2*t1*t6;
+        out[4] = -2*t2*t4/S_j;
         /* dB__half_arc */
         out[5] = 0.0;
         /* dB__mid */
@@ -8083,7 +8393,7 @@ void brakegen_derivatives_arc_breathing__ring_sin_batch(size_t n, const double *
 }
 
 /*
- * derivatives_arc_breathing__ring_cos: 18 operations after CSE (32 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_breathing__ring_cos: 25 operations after CSE (32 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -8091,18 +8401,24 @@ static void derivatives_arc_breathing__ring_cos(size_t n, const double *restrict
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_INPUTS * p + 0];
         const double mid = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_INPUTS * p + 1];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_INPUTS * p + 2];
-        const double t0 = S_j*mid;
-        const double t4 = S_j*half_arc;
-        trig_x0[p] = t0;
-        trig_x1[p] = t4;
+        const double t0 = S_j*half_arc;
+        const double t1 = S_j*mid;
+        trig_x0[p] = t1;
+        trig_x1[p] = t0;
+        trig_x2[p] = S_j*mid;
+        trig_x3[p] = S_j*half_arc;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_OUTPUTS * p;
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_INPUTS * p + 2];
@@ -8111,21 +8427,21 @@ static void derivatives_arc_breathing__ring_cos(size_t n, const double *restrict
         const double cos_0 = trig_c0[p];
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
-        const double t1 = cos_0;
-        const double t2 = 2*X_j;
-        const double t3 = t1*t2;
-        const double t5 = sin_1;
-        const double t6 = t5/S_j;
+        const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double t2 = cos_0;
+        const double t3 = 2*X_j;
+        const double t4 = sin_1;
         /* A */
-        out[0] = -t3*t6;
+        out[0] = -2*X_j*cos_2*sin_3/S_j;
         /* B */
         out[1] = 0.0;
         /* dA__half_arc */
-        out[2] = -cos_1*t3;
+        out[2] = -cos_1*t2*t3;
         /* dA__mid */
-        out[3] = sin_0*t2*t5;
+        out[3] = sin_0*t3*t4;
         /* dA__X_j */
-        out[4] = -2*t1*t6;
+        out[4] = -2*t2*t4/S_j;
         /* dB__half_arc */
         out[5] = 0.0;
         /* dB__mid */
@@ -8188,7 +8504,7 @@ void brakegen_derivatives_arc_breathing__breathing_batch(size_t n, const double 
 }
 
 /*
- * derivatives_arc_flexural_symmetric__flexural_symmetric__paper: 612 operations after CSE (7651 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__flexural_symmetric__paper: 650 operations after CSE (1670 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -8197,12 +8513,15 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__paper(size_t
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -8210,28 +8529,33 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__paper(size_t
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 9];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 10];
-        const double t0 = half_arc*(lam3_i - lam3_j);
-        const double t2 = half_arc*lam3_i;
-        const double t4 = half_arc*lam3_j;
-        const double t12 = half_arc*(lam1_i - lam1_j);
-        const double t17 = half_arc*lam1_i;
-        const double t19 = half_arc*lam1_j;
-        trig_x0[p] = t12;
-        trig_x1[p] = t17;
-        trig_x2[p] = t19;
-        tanh_x0[p] = t2;
-        tanh_x1[p] = t4;
-        call_v0[p] = brakegen_tanhc(t0);
-        call_v1[p] = brakegen_dsinc(t12);
-        call_v2[p] = brakegen_dtanhc(t0);
+        const double t9 = lam3_i - lam3_j;
+        const double t10 = half_arc*t9;
+        const double t30 = half_arc*(lam1_i - lam1_j);
+        const double t36 = half_arc*lam1_i;
+        const double t41 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*(lam1_i - lam1_j);
+        trig_x1[p] = t30;
+        trig_x2[p] = t36;
+        trig_x3[p] = t41;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v1[p] = brakegen_tanhc(t10);
+        call_v2[p] = brakegen_dtanhc(t10);
+        call_v3[p] = brakegen_dsinc(t30);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -8248,275 +8572,293 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__paper(size_t
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 10];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 11];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
-        const double t0 = half_arc*(lam3_i - lam3_j);
-        const double t1 = call_0;
-        const double t2 = half_arc*lam3_i;
-        const double t3 = tanh_0;
-        const double t4 = half_arc*lam3_j;
-        const double t5 = tanh_1;
-        const double t6 = -t3*t5 + 1;
-        const double t7 = t1*t6;
-        const double t8 = half_arc*t7;
-        const double t9 = lam3_i + lam3_j;
-        const double t10 = (1.0/t9);
-        const double t11 = t3 + t5;
-        const double t12 = half_arc*(lam1_i - lam1_j);
-        const double t13 = sinc_0;
-        const double t14 = half_arc*t13;
-        const double t15 = lam1_i + lam1_j;
-        const double t16 = (1.0/t15);
-        const double t17 = half_arc*lam1_i;
-        const double t18 = sin_1;
-        const double t19 = half_arc*lam1_j;
-        const double t20 = cos_2;
-        const double t21 = sin_2;
-        const double t22 = cos_1;
-        const double t23 = t18*t20 + t21*t22;
-        const double t24 = t16*t23;
-        const double t25 = t14 + t24;
-        const double t26 = c_j*t25;
-        const double t27 = (lam1_i*lam1_i);
-        const double t28 = (lam3_j*lam3_j);
-        const double t29 = t27 + t28;
-        const double t30 = (1.0/t29);
-        const double t31 = 2*t18;
-        const double t32 = lam1_i*t31;
-        const double t33 = 2*t22;
-        const double t34 = t33*t5;
-        const double t35 = lam3_j*t34 + t32;
-        const double t36 = t30*t35;
-        const double t37 = (lam1_j*lam1_j);
-        const double t38 = (lam3_i*lam3_i);
-        const double t39 = t37 + t38;
-        const double t40 = (1.0/t39);
-        const double t41 = 2*t21;
-        const double t42 = lam1_j*t41;
-        const double t43 = 2*t20;
-        const double t44 = t3*t43;
-        const double t45 = lam3_i*t44 + t42;
-        const double t46 = t40*t45;
-        const double t47 = lam1_i*lam3_j;
-        const double t48 = -lam1_i*t34 + 2*lam3_j*t18;
-        const double t49 = c_i*t30;
-        const double t50 = t48*t49;
-        const double t51 = lam1_j*lam3_i;
-        const double t52 = -lam1_j*t44 + 2*lam3_i*t21;
-        const double t53 = c_j*t40;
-        const double t54 = t52*t53;
-        const double t55 = t10*t11 - t8;
-        const double t56 = lam3_j*t55;
-        const double t57 = c_i*c_j;
-        const double t58 = t14 - t24;
-        const double t59 = lam1_j*t58;
-        const double t60 = t57*t59;
-        const double t61 = lam1_i*t60 + lam3_i*t56 - t47*t50 - t51*t54;
-        const double t62 = c_i*t26 + c_i*t36 + c_j*t46 + t10*t11 + t61 + t8;
-        const double t63 = area*t62;
-        const double t64 = rho*t63;
-        const double t65 = (1.0/(radius*radius*radius));
-        const double t66 = (lam3_j*lam3_j*lam3_j);
-        const double t67 = lam3_i*t55;
-        const double t68 = (lam3_i*lam3_i*lam3_i);
-        const double t69 = t55*t66;
-        const double t70 = (lam1_i*lam1_i*lam1_i);
-        const double t71 = (lam1_j*lam1_j*lam1_j);
-        const double t72 = t57*t58;
-        const double t73 = t71*t72;
-        const double t74 = lam3_j*t50;
-        const double t75 = t50*t66;
-        const double t76 = lam3_i*t54;
-        const double t77 = t54*t71;
-        const double t78 = lam1_i*t72;
-        const double t79 = lam1_i*t50;
-        const double t80 = lam1_j*t54;
-        const double t81 = t56*t68 - t60*t70 + t61 + t66*t67 - t66*t79 + t68*t69 + t68*t77 - t68*t80 + t70*t73 + t70*t74 + t70*t75 + t71*t76 - t71*t78;
-        const double t82 = t65*t81;
-        const double t83 = inertia*t82;
-        const double t84 = 1 - (t3*t3);
-        const double t85 = lam3_i*t84;
-        const double t86 = 1 - (t5*t5);
-        const double t87 = lam3_j*t86;
-        const double t88 = t85 + t87;
-        const double t89 = t18*t21;
-        const double t90 = t16*(lam1_i*t20*t22 - lam1_i*t89 + lam1_j*t20*t22 - lam1_j*t89);
-        const double t91 = call_1;
-        const double t92 = t12*t91 + t13;
-        const double t93 = t33*t86;
-        const double t94 = t43*t84;
-        const double t95 = call_2*t6;
-        const double t96 = half_arc*t1*(-t3*t87 - t5*t85) + t0*t95 + t7;
-        const double t97 = t31*t5;
-        const double t98 = -lam1_i*t33*t87 + t27*t97 + t33*t47;
-        const double t99 = t47*t49;
-        const double t100 = t3*t41;
-        const double t101 = -lam1_j*t43*t85 + t100*t37 + t43*t51;
-        const double t102 = t51*t53;
-        const double t103 = t57*(-t90 + t92);
-        const double t104 = lam1_i*lam1_j;
-        const double t105 = t10*t88 - t96;
-        const double t106 = lam3_i*lam3_j;
-        const double t107 = -t101*t102 + t103*t104 + t105*t106 - t98*t99;
-        const double t108 = radius*rho;
-        const double t109 = area*t108;
-        const double t110 = (half_arc*half_arc);
-        const double t111 = t110*t91;
-        const double t112 = t23/(t15*t15);
-        const double t113 = t16*(half_arc*t20*t22 - half_arc*t89);
-        const double t114 = t111 - t112 + t113;
-        const double t115 = 2/(t29*t29);
-        const double t116 = c_i*t115;
-        const double t117 = t116*t35;
-        const double t118 = t116*t48;
-        const double t119 = lam3_j*t118;
-        const double t120 = t17*t97 + t33*t4 - t34;
-        const double t121 = t111 + t112 - t113;
-        const double t122 = t104*t57;
-        const double t123 = t119*t27 - t120*t99 + t121*t122 + t60 - t74;
-        const double t124 = t110*t95;
-        const double t125 = t1*t110;
-        const double t126 = t125*t5*t84;
-        const double t127 = 2*c_j/(t39*t39);
-        const double t128 = t127*t45;
-        const double t129 = t11/(t9*t9);
-        const double t130 = -t129;
-        const double t131 = half_arc*t10;
-        const double t132 = t130 + t131*t84;
-        const double t133 = t127*t52;
-        const double t134 = t133*t38;
-        const double t135 = -t19*t94 + 2*t21;
-        const double t136 = -t124 + t126 + t132;
-        const double t137 = lam1_j*t134 - t102*t135 + t106*t136 + t56 - t80;
-        const double t138 = t30*t48;
-        const double t139 = lam1_i*t59;
-        const double t140 = c_j*t139 - t138*t47;
-        const double t141 = lam3_i*t133;
-        const double t142 = t100*t19 + t2*t43 - t44;
-        const double t143 = -t114;
-        const double t144 = -t102*t142 + t122*t143 + t141*t37 - t76 + t78;
-        const double t145 = t124 + t125*t3*t86;
-        const double t146 = t130 + t131*t86 + t145;
-        const double t147 = t106*t146;
-        const double t148 = -t17*t93 + 2*t18;
-        const double t149 = t148*t99;
-        const double t150 = lam1_i*t118;
-        const double t151 = t150*t28;
-        const double t152 = t40*t52;
-        const double t153 = c_i*t139 - t152*t51;
-        const double t154 = t105*t66;
-        const double t155 = lam3_j*t68;
-        const double t156 = t103*t71;
-        const double t157 = t49*t98;
-        const double t158 = t157*t70;
-        const double t159 = t101*t53;
-        const double t160 = t159*t71;
-        const double t161 = lam1_j*t70;
-        const double t162 = lam1_i*t66;
-        const double t163 = lam1_j*t68;
-        const double t164 = E*inertia;
-        const double t165 = t164*t65;
-        const double t166 = t121*t57;
-        const double t167 = t166*t71;
-        const double t168 = t120*t49;
-        const double t169 = t168*t70;
-        const double t170 = 3*t27;
-        const double t171 = (lam1_i*lam1_i*lam1_i*lam1_i);
-        const double t172 = t118*t66;
-        const double t173 = t136*t66;
-        const double t174 = 3*t38;
-        const double t175 = t135*t53;
-        const double t176 = t175*t71;
-        const double t177 = (lam3_i*lam3_i*lam3_i*lam3_i)*t133;
-        const double t178 = c_j*t70;
-        const double t179 = t58*t71;
-        const double t180 = t138*t70;
-        const double t181 = lam1_i*t179;
-        const double t182 = t70*t72;
-        const double t183 = t54*t68;
-        const double t184 = t143*t57;
-        const double t185 = t184*t71;
-        const double t186 = t142*t53;
-        const double t187 = t186*t71;
-        const double t188 = 3*t37;
-        const double t189 = (lam1_j*lam1_j*lam1_j*lam1_j);
-        const double t190 = t133*t68;
-        const double t191 = t55*t68;
-        const double t192 = t146*t66;
-        const double t193 = 3*t28;
-        const double t194 = t50*t70;
-        const double t195 = t148*t49;
-        const double t196 = t195*t70;
-        const double t197 = c_i*t70;
-        const double t198 = t115*t197*t48;
-        const double t199 = (lam3_j*lam3_j*lam3_j*lam3_j);
-        const double t200 = t147 - t149 + t151 + t67 - t79;
-        const double t201 = t152*t71;
+        const double call_3 = call_v3[p];
+        const double t0 = tanh_0;
+        const double t1 = 1 - (t0*t0);
+        const double t2 = lam3_i*t1;
+        const double t3 = half_arc*t1;
+        const double t4 = tanh_1;
+        const double t5 = 1 - (t4*t4);
+        const double t6 = lam3_j*t5;
+        const double t7 = half_arc*t5;
+        const double t8 = call_0*half_arc*(-t0*t4 + 1);
+        const double t9 = lam3_i - lam3_j;
+        const double t11 = call_1;
+        const double t12 = half_arc*t11;
+        const double t13 = t12*t4;
+        const double t14 = t0*t12;
+        const double t15 = -t0*t4 + 1;
+        const double t16 = call_2;
+        const double t17 = half_arc*t15*t16*t9 + t11*t15 - t13*t2 - t14*t6;
+        const double t18 = (half_arc*half_arc);
+        const double t19 = t15*t16*t18;
+        const double t20 = -t13*t3 + t19;
+        const double t21 = -t14*t7 - t19;
+        const double t22 = (1.0/(lam3_i + lam3_j));
+        const double t23 = lam3_i + lam3_j;
+        const double t24 = -1/(t23*t23);
+        const double t25 = t24;
+        const double t26 = t24;
+        const double t27 = t0 + t4;
+        const double t28 = t2 + t6;
+        const double t29 = half_arc*sinc_0;
+        const double t30 = half_arc*(lam1_i - lam1_j);
+        const double t31 = call_3;
+        const double t32 = sinc_1 + t30*t31;
+        const double t33 = t18*t31;
+        const double t34 = t33;
+        const double t35 = -t33;
+        const double t37 = sin_2;
+        const double t38 = cos_2;
+        const double t39 = lam1_i*t38;
+        const double t40 = half_arc*t38;
+        const double t42 = cos_3;
+        const double t43 = sin_3;
+        const double t44 = -lam1_j*t43;
+        const double t45 = -half_arc*t43;
+        const double t46 = sin_3;
+        const double t47 = lam1_j*t42;
+        const double t48 = half_arc*t42;
+        const double t49 = cos_2;
+        const double t50 = lam1_i*t37;
+        const double t51 = -t50;
+        const double t52 = -half_arc*t37;
+        const double t53 = (t37*t42 + t46*t49)/(lam1_i + lam1_j);
+        const double t54 = lam1_i + lam1_j;
+        const double t55 = (1.0/t54);
+        const double t56 = t42*t55;
+        const double t57 = t37*t55;
+        const double t58 = t49*t55;
+        const double t59 = t46*t55;
+        const double t60 = t39*t56 + t44*t57 + t47*t58 + t51*t59;
+        const double t61 = -(t37*t42 + t46*t49)/(t54*t54);
+        const double t62 = t40*t56 + t52*t59 + t61;
+        const double t63 = t45*t57 + t48*t58 + t61;
+        const double t64 = c_i*c_j;
+        const double t65 = 2*t4*t49;
+        const double t66 = 2*t4;
+        const double t67 = 2*t49;
+        const double t68 = t51*t66 + t6*t67;
+        const double t69 = t52*t66;
+        const double t70 = t67*t7;
+        const double t71 = c_i/((lam1_i*lam1_i) + (lam3_j*lam3_j));
+        const double t72 = (lam1_i*lam1_i);
+        const double t73 = (lam3_j*lam3_j);
+        const double t74 = t72 + t73;
+        const double t75 = 2*c_i/(t74*t74);
+        const double t76 = -lam1_i*t75;
+        const double t77 = (1.0/t74);
+        const double t78 = -lam3_j*t75;
+        const double t79 = 2*t0*t42;
+        const double t80 = 2*t42;
+        const double t81 = 2*t0;
+        const double t82 = t2*t80 + t44*t81;
+        const double t83 = t3*t80;
+        const double t84 = t45*t81;
+        const double t85 = c_j/((lam1_j*lam1_j) + (lam3_i*lam3_i));
+        const double t86 = 2*lam3_i;
+        const double t87 = (lam1_j*lam1_j);
+        const double t88 = (lam3_i*lam3_i);
+        const double t89 = t87 + t88;
+        const double t90 = c_j/(t89*t89);
+        const double t91 = -t86*t90;
+        const double t92 = -2*lam1_j*t90;
+        const double t93 = (1.0/t89);
+        const double t94 = t71*(-lam1_i*t65 + 2*lam3_j*t37);
+        const double t95 = lam3_j*t71;
+        const double t96 = 2*t39;
+        const double t97 = lam1_i*t71;
+        const double t98 = -t68*t97 + t95*t96;
+        const double t99 = t65*t71;
+        const double t100 = 2*t40;
+        const double t101 = -lam1_i*t65 + 2*lam3_j*t37;
+        const double t102 = t100*t95 + t101*t76 - t69*t97 - t99;
+        const double t103 = t101*t77;
+        const double t104 = 2*t37*t71;
+        const double t105 = t101*t78 + t104 - t70*t97;
+        const double t106 = lam3_j*t94;
+        const double t107 = lam3_j*t98;
+        const double t108 = lam3_j*t102;
+        const double t109 = lam3_j*t103;
+        const double t110 = lam3_j*t105 + t94;
+        const double t111 = t85*(-lam1_j*t79 + 2*lam3_i*t46);
+        const double t112 = t85*t86;
+        const double t113 = lam1_j*t85;
+        const double t114 = t112*t47 - t113*t82;
+        const double t115 = 2*t46;
+        const double t116 = t115*t85;
+        const double t117 = -lam1_j*t79 + 2*lam3_i*t46;
+        const double t118 = -t113*t83 + t116 + t117*t91;
+        const double t119 = t79*t85;
+        const double t120 = t112*t48 - t113*t84 + t117*t92 - t119;
+        const double t121 = t117*t93;
+        const double t122 = lam3_i*t111;
+        const double t123 = lam3_i*t114;
+        const double t124 = lam3_i*t118 + t111;
+        const double t125 = lam3_i*t120;
+        const double t126 = lam3_i*t121;
+        const double t127 = t22*t27 - t8;
+        const double t128 = -t17 + t22*t28;
+        const double t129 = t22*t3;
+        const double t130 = t25*t27;
+        const double t131 = t129 + t130 - t20;
+        const double t132 = t22*t7;
+        const double t133 = t26*t27;
+        const double t134 = t132 + t133 - t21;
+        const double t135 = lam3_i*t127;
+        const double t136 = lam3_i*t128;
+        const double t137 = lam3_i*t131 + t127;
+        const double t138 = lam3_i*t134;
+        const double t139 = t64*(t29 - t53);
+        const double t140 = t32*t64;
+        const double t141 = t60*t64;
+        const double t142 = t140 - t141;
+        const double t143 = t34*t64;
+        const double t144 = t62*t64;
+        const double t145 = t143 - t144;
+        const double t146 = t29 - t53;
+        const double t147 = c_j*t146;
+        const double t148 = t35*t64;
+        const double t149 = t63*t64;
+        const double t150 = t148 - t149;
+        const double t151 = c_i*t146;
+        const double t152 = lam1_i*t139;
+        const double t153 = lam1_i*t142;
+        const double t154 = lam1_i*t145 + t139;
+        const double t155 = lam1_i*t147;
+        const double t156 = lam1_i*t150;
+        const double t157 = lam1_i*t151;
+        const double t158 = -lam1_i*t106 - lam1_j*t122 + lam1_j*t152 + lam3_j*t135;
+        const double t159 = -lam1_i*t107 - lam1_j*t123 + lam1_j*t153 + lam3_j*t136;
+        const double t160 = -lam1_i*t108 + lam1_j*t154 - t106;
+        const double t161 = -lam1_j*t124 + lam3_j*t137;
+        const double t162 = -lam1_i*t109 + lam1_j*t155;
+        const double t163 = t122 - t152;
+        const double t164 = -lam1_j*t125 + lam1_j*t156 - t163;
+        const double t165 = -lam1_i*t110 + lam3_j*t138 + t135;
+        const double t166 = -lam1_j*t126 + lam1_j*t157;
+        const double t167 = (lam3_j*lam3_j*lam3_j);
+        const double t168 = 3*t73;
+        const double t169 = (lam3_i*lam3_i*lam3_i);
+        const double t170 = 3*t88;
+        const double t171 = t127*t169;
+        const double t172 = t128*t169;
+        const double t173 = t127*t170 + t131*t169;
+        const double t174 = t134*t169;
+        const double t175 = (lam1_j*lam1_j*lam1_j);
+        const double t176 = 3*t87;
+        const double t177 = (lam1_i*lam1_i*lam1_i);
+        const double t178 = 3*t72;
+        const double t179 = t139*t177;
+        const double t180 = t142*t177;
+        const double t181 = t139*t178 + t145*t177;
+        const double t182 = t147*t177;
+        const double t183 = t150*t177;
+        const double t184 = t151*t177;
+        const double t185 = t167*t94;
+        const double t186 = t167*t98;
+        const double t187 = t102*t167;
+        const double t188 = t103*t167;
+        const double t189 = t105*t167 + t168*t94;
+        const double t190 = t111*t169;
+        const double t191 = t114*t169;
+        const double t192 = t111*t170 + t118*t169;
+        const double t193 = t120*t169;
+        const double t194 = t121*t169;
+        const double t195 = radius*rho;
+        const double t196 = area*t195;
+        const double t197 = t196*t95;
+        const double t198 = lam3_i*t196*t85;
+        const double t199 = t196*t97;
+        const double t200 = 2*t113*t196;
+        const double t201 = t29 + t53;
+        const double t202 = lam3_j*t65 + 2*t50;
+        const double t203 = lam1_j*t115 + lam3_i*t79;
+        const double t204 = t158 + t201*t64 + t202*t71 + t203*t85 + t22*t27 + t8;
+        const double t205 = area*t204;
+        const double t206 = t196*t202;
+        const double t207 = t196*t203;
+        const double t208 = t196*t201;
+        const double t209 = (1.0/(radius*radius*radius));
+        const double t210 = E*inertia;
+        const double t211 = t209*t210;
+        const double t212 = t177*t211;
+        const double t213 = t175*t211;
+        const double t214 = t167*t211;
+        const double t215 = t211*(lam3_j + t167);
+        const double t216 = t211*(-lam1_j + t175);
+        const double t217 = t211*(-lam1_i + t177);
+        const double t218 = -lam1_i*t185 - lam1_j*t179 - lam1_j*t190 + lam3_j*t171 + t106*t177 + t122*t175 + t135*t167 - t152*t175 + t158 + t167*t171 + t175*t179 + t175*t190 + t177*t185;
+        const double t219 = t209*t218;
+        const double t220 = t179 + t190;
         /* M */
-        out[0] = radius*t64;
+        out[0] = area*radius*rho*(t158 + t22*t27 + t64*(t29 + t53) + t71*(2*lam1_i*t37 + lam3_j*t65) + t8 + t85*(2*lam1_j*t46 + lam3_i*t79));
         /* K */
-        out[1] = E*t83;
+        out[1] = E*inertia*(-lam1_i*t185 - lam1_j*t179 - lam1_j*t190 + lam3_j*t171 + t106*t177 + t122*t175 + t135*t167 - t152*t175 + t158 + t167*t171 + t175*t179 + t175*t190 + t177*t185)/(radius*radius*radius);
         /* A */
-        out[2] = -t61;
+        out[2] = -t158;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t109*(t10*t88 + t107 + t49*(-lam3_j*t32*t5 + t27*t33 + t28*t93) + t53*(-lam3_i*t3*t42 + t37*t43 + t38*t94) + t57*(t90 + t92) + t96);
+        out[4] = t140*t196 + t141*t196 + t159*t196 + t17*t196 + t196*t22*t28 + t197*t68 + t198*t82 + t199*t96 + t200*t47;
         /* dM__radius */
-        out[5] = t64;
+        out[5] = rho*t205;
         /* dM__rho */
-        out[6] = radius*t63;
+        out[6] = radius*t205;
         /* dM__area */
-        out[7] = t108*t62;
+        out[7] = t195*t204;
         /* dM__E */
         out[8] = 0.0;
         /* dM__inertia */
         out[9] = 0.0;
         /* dM__lam1_i */
-        out[10] = t109*(-lam1_i*t117 + t114*t57 + t123 + t49*(t17*t33 + t31 - t4*t97));
+        out[10] = t100*t199 + t104*t196 + t143*t196 + t144*t196 + t160*t196 + t197*t69 + t206*t76;
         /* dM__lam3_i */
-        out[11] = t109*(-lam3_i*t128 + t124 - t126 + t132 + t137 + t53*(t2*t94 + t44));
+        out[11] = t119*t196 + t129*t196 + t130*t196 + t161*t196 + t196*t20 + t198*t83 + t207*t91;
         /* dM__c_i */
-        out[12] = t109*(t140 + t26 + t36);
+        out[12] = c_j*t208 + t162*t196 + t206*t77;
         /* dM__lam1_j */
-        out[13] = t109*(-lam1_j*t128 - t121*t57 + t144 + t53*(-t100*t2 + t19*t43 + t41));
+        out[13] = t116*t196 + t148*t196 + t149*t196 + t164*t196 + t198*t84 + t200*t48 + t207*t92;
         /* dM__lam3_j */
-        out[14] = t109*(c_i*t30*(t34 + t4*t93) + half_arc*t10*t86 - lam3_j*t117 - t129 - t145 + t147 - t149 + t151 + t67 - t79);
+        out[14] = t132*t196 + t133*t196 + t165*t196 + t196*t21 + t196*t99 + t197*t70 + t206*t78;
         /* dM__c_j */
-        out[15] = t109*(c_i*t25 + t153 + t46);
+        out[15] = c_i*t208 + t166*t196 + t207*t93;
         /* dK__half_arc */
-        out[16] = t165*(-lam1_i*t156 + lam3_i*t154 + lam3_i*t160 + lam3_j*t158 - t103*t161 + t105*t155 + t107 + t154*t68 + t156*t70 - t157*t162 + t158*t66 - t159*t163 + t160*t68);
+        out[16] = t107*t212 + t123*t213 + t136*t214 - t153*t213 + t159*t211 + t172*t215 + t180*t216 + t186*t217 + t191*t216;
         /* dK__radius */
-        out[17] = -3*t164*t81/(radius*radius*radius*radius);
+        out[17] = -3*t210*t218/(radius*radius*radius*radius);
         /* dK__rho */
         out[18] = 0.0;
         /* dK__area */
         out[19] = 0.0;
         /* dK__E */
-        out[20] = t83;
+        out[20] = inertia*t219;
         /* dK__inertia */
-        out[21] = E*t82;
+        out[21] = E*t219;
         /* dK__lam1_i */
-        out[22] = t165*(-lam1_i*t167 + lam3_j*t169 - t119*t171 + t123 - t161*t166 - t162*t168 + t167*t70 + t169*t66 - t170*t60 + t170*t73 + t170*t74 + t170*t75 - t171*t172 + t172*t27 - t73 - t75);
+        out[22] = t108*t212 - t154*t213 + t160*t211 + t178*t211*(t106 + t185) + t181*t216 - t185*t211 + t187*t217;
         /* dK__lam3_i */
-        out[23] = t165*(lam1_j*t177 + lam3_i*t173 + lam3_i*t176 - t134*t71 + t136*t155 + t137 - t163*t175 + t173*t68 + t174*t56 + t174*t69 + t174*t77 - t174*t80 + t176*t68 - t177*t71 + t69 + t77);
+        out[23] = t124*t213 + t137*t214 + t161*t211 + t173*t215 + t192*t216;
         /* dK__c_i */
-        out[24] = t165*(-c_j*t181 + lam3_j*t180 - t138*t162 + t140 + t178*t179 - t178*t59 + t180*t66);
+        out[24] = t109*t212 - t155*t213 + t162*t211 + t182*t216 + t188*t217;
         /* dK__lam1_j */
-        out[25] = t165*(-lam1_i*t185 + lam3_i*t187 - t141*t189 + t144 - t161*t184 - t163*t186 + t182*t188 - t182 + t183*t188 - t183 + t185*t70 + t187*t68 + t188*t76 - t188*t78 - t189*t190 + t190*t37);
+        out[25] = t125*t213 - t156*t213 + t164*t211 + t176*t211*(t163 + t220) + t183*t216 + t193*t216 - t211*t220;
         /* dK__lam3_j */
-        out[26] = t165*(lam3_i*t192 + lam3_j*t196 + t146*t155 + t150*t199 - t162*t195 + t191*t193 + t191 + t192*t68 + t193*t194 + t193*t67 - t193*t79 + t194 + t196*t66 - t198*t199 - t198*t28 + t200);
+        out[26] = t110*t212 + t138*t214 + t165*t211 + t168*t211*(t135 + t171) + t171*t211 + t174*t215 + t189*t217;
         /* dK__c_j */
-        out[27] = t165*(-c_i*t181 + lam3_i*t201 - t152*t163 + t153 + t179*t197 - t197*t59 + t201*t68);
+        out[27] = t126*t213 - t157*t213 + t166*t211 + t184*t216 + t194*t216;
         /* dA__half_arc */
-        out[28] = -t107;
+        out[28] = -t159;
         /* dA__radius */
         out[29] = 0.0;
         /* dA__rho */
@@ -8528,17 +8870,17 @@ static void derivatives_arc_flexural_symmetric__flexural_symmetric__paper(size_t
         /* dA__inertia */
         out[33] = 0.0;
         /* dA__lam1_i */
-        out[34] = -t123;
+        out[34] = -t160;
         /* dA__lam3_i */
-        out[35] = -t137;
+        out[35] = -t161;
         /* dA__c_i */
-        out[36] = -t140;
+        out[36] = -t162;
         /* dA__lam1_j */
-        out[37] = -t144;
+        out[37] = -t164;
         /* dA__lam3_j */
-        out[38] = -t200;
+        out[38] = -t165;
         /* dA__c_j */
-        out[39] = -t153;
+        out[39] = -t166;
         /* dB__half_arc */
         out[40] = 0.0;
         /* dB__radius */
@@ -8581,7 +8923,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_symmetric__paper_batc
 }
 
 /*
- * derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper: 426 operations after CSE (3231 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper: 385 operations after CSE (905 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -8591,11 +8933,14 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(si
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -8603,28 +8948,32 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(si
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
-        const double t4 = half_arc*lam1_j;
-        const double t8 = half_arc*lam3_i;
-        const double t21 = half_arc*lam1_i;
-        const double t24 = half_arc*lam3_j;
-        const double t38 = half_arc*(lam1_i - lam1_j);
-        const double t53 = half_arc*(lam3_i - lam3_j);
-        trig_x0[p] = t4;
-        trig_x1[p] = t21;
-        trig_x2[p] = t38;
-        tanh_x0[p] = t8;
-        tanh_x1[p] = t24;
-        call_v0[p] = brakegen_tanhc(t53);
-        call_v1[p] = brakegen_dsinc(t38);
-        call_v2[p] = brakegen_dtanhc(t53);
+        const double t3 = half_arc*lam1_j;
+        const double t37 = half_arc*lam1_i;
+        const double t100 = half_arc*(lam1_i - lam1_j);
+        const double t123 = half_arc*(lam3_i - lam3_j);
+        trig_x0[p] = t3;
+        trig_x1[p] = t37;
+        trig_x2[p] = half_arc*(lam1_i - lam1_j);
+        trig_x3[p] = t100;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_dsinc(t100);
+        call_v1[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v2[p] = brakegen_tanhc(t123);
+        call_v3[p] = brakegen_dtanhc(t123);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -8642,153 +8991,161 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(si
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
-        const double t0 = (lam1_j*lam1_j);
-        const double t1 = (lam3_i*lam3_i);
-        const double t2 = t0 + t1;
-        const double t3 = (1.0/t2);
-        const double t4 = half_arc*lam1_j;
-        const double t5 = sin_0;
-        const double t6 = 2*t5;
-        const double t7 = lam1_j*t6;
-        const double t8 = half_arc*lam3_i;
-        const double t9 = tanh_0;
-        const double t10 = cos_0;
-        const double t11 = 2*t10;
-        const double t12 = t11*t9;
-        const double t13 = lam3_i*t12 + t7;
-        const double t14 = t13*t3;
-        const double t15 = c_j*t14;
-        const double t16 = lam1_j*t15;
-        const double t17 = (lam1_i*lam1_i);
-        const double t18 = (lam3_j*lam3_j);
-        const double t19 = t17 + t18;
-        const double t20 = (1.0/t19);
-        const double t21 = half_arc*lam1_i;
-        const double t22 = cos_1;
-        const double t23 = 2*t22;
-        const double t24 = half_arc*lam3_j;
-        const double t25 = tanh_1;
-        const double t26 = (1.0/t25);
-        const double t27 = sin_1;
-        const double t28 = 2*t27;
-        const double t29 = t26*t28;
-        const double t30 = lam1_i*t29 + lam3_j*t23;
-        const double t31 = t20*t30;
-        const double t32 = lam3_j*t31;
-        const double t33 = c_i*t32;
-        const double t34 = (1.0/radius);
-        const double t35 = offset*t34;
-        const double t36 = t16*t35;
-        const double t37 = t33*t35;
-        const double t38 = half_arc*(lam1_i - lam1_j);
-        const double t39 = sinc_2;
-        const double t40 = lam1_i + lam1_j;
-        const double t41 = (1.0/t40);
-        const double t42 = t10*t27 + t22*t5;
-        const double t43 = half_arc*t39 + t41*t42;
-        const double t44 = c_j*t43;
-        const double t45 = lam1_j*t44;
-        const double t46 = c_i*t45;
-        const double t47 = t35*t46;
-        const double t48 = lam3_i + lam3_j;
-        const double t49 = (1.0/t48);
-        const double t50 = t26*t9;
-        const double t51 = t50 + 1;
-        const double t52 = -t25*t9 + 1;
-        const double t53 = half_arc*(lam3_i - lam3_j);
-        const double t54 = call_0;
-        const double t55 = t26*t54;
-        const double t56 = t52*t55;
-        const double t57 = half_arc*t56 + t49*t51;
-        const double t58 = lam3_j*t57;
-        const double t59 = t34*t58;
-        const double t60 = offset*t59;
-        const double t61 = 1 - (t9*t9);
-        const double t62 = t11*t61;
-        const double t63 = c_j*lam1_j;
-        const double t64 = t3*t63;
-        const double t65 = t64*(-lam3_i*t7*t9 + t0*t11 + t1*t62);
-        const double t66 = t35*t65;
-        const double t67 = lam1_i*lam3_j;
-        const double t68 = t28*t67;
-        const double t69 = (t25*t25);
-        const double t70 = 1 - t69;
-        const double t71 = (1.0/t69);
-        const double t72 = t70*t71;
-        const double t73 = c_i*lam3_j*t20;
-        const double t74 = t73*(2*t17*t22*t26 - t68*t72 - t68);
-        const double t75 = t35*t74;
-        const double t76 = call_1;
-        const double t77 = t27*t5;
-        const double t78 = c_i*lam1_j;
-        const double t79 = c_j*t78;
-        const double t80 = t79*(t38*t76 + t39 + t41*(lam1_i*t10*t22 - lam1_i*t77 + lam1_j*t10*t22 - lam1_j*t77));
-        const double t81 = t35*t80;
-        const double t82 = call_2*t26*t52;
-        const double t83 = t52*t71;
-        const double t84 = lam3_i*t61;
-        const double t85 = t70*t9;
-        const double t86 = lam3_j*t85;
-        const double t87 = lam3_j*(half_arc*t55*(-t25*t84 - t86) - t24*t54*t70*t83 + t49*(t26*t84 - t71*t86) + t53*t82 + t56);
-        const double t88 = t35*t87;
-        const double t89 = (1.0/(radius*radius));
-        const double t90 = offset*t89;
-        const double t91 = t16*t90;
-        const double t92 = t58*t90;
-        const double t93 = t16*t34;
-        const double t94 = t33*t34;
-        const double t95 = t34*t46;
-        const double t96 = (1.0/(t19*t19));
-        const double t97 = 2*c_i*t30*t96;
-        const double t98 = t67*t97;
-        const double t99 = 2*lam1_i;
-        const double t100 = t21*t23*t26 - t24*t28 + t29;
-        const double t101 = (half_arc*half_arc);
-        const double t102 = t101*t76;
-        const double t103 = t42/(t40*t40);
-        const double t104 = half_arc*t10*t22 - half_arc*t77;
-        const double t105 = t102 - t103 + t104*t41;
-        const double t106 = 2*t13/(t2*t2);
-        const double t107 = t106*t63;
-        const double t108 = lam3_i*t107;
-        const double t109 = 2*lam3_i;
-        const double t110 = t64*(t12 + t62*t8);
-        const double t111 = t110*t35;
-        const double t112 = t51/(t48*t48);
-        const double t113 = t101*t54;
-        const double t114 = t101*t82;
-        const double t115 = lam3_j*(half_arc*t26*t49*t61 - t112 - t113*t61 + t114);
-        const double t116 = t115*t35;
-        const double t117 = t32*t35;
-        const double t118 = t35*t45;
-        const double t119 = c_j*t0*t106;
-        const double t120 = t15*t35;
-        const double t121 = t119*t35;
-        const double t122 = c_i*t44;
-        const double t123 = t64*(t11*t4 - t6*t8*t9 + t6);
-        const double t124 = t122*t35;
-        const double t125 = t123*t35;
-        const double t126 = t79*(-t102 - t103 + t104*t41);
-        const double t127 = t126*t35;
-        const double t128 = t113*t70;
-        const double t129 = lam3_j*(-half_arc*t49*t71*t85 - t112 - t114 - t128*t50 - t128*t83);
-        const double t130 = c_i*t31;
-        const double t131 = t35*t57;
-        const double t132 = t73*(-t21*t28*t72 + 2*t22);
-        const double t133 = t129*t35;
-        const double t134 = t18*t97;
-        const double t135 = t130*t35;
-        const double t136 = t132*t35;
-        const double t137 = t134*t35;
-        const double t138 = lam1_j*t14;
-        const double t139 = t138*t35;
-        const double t140 = t43*t78;
-        const double t141 = t140*t35;
+        const double call_3 = call_v3[p];
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t4 = sin_0;
+        const double t5 = cos_0;
+        const double t6 = lam1_j*t5;
+        const double t7 = half_arc*t5;
+        const double t8 = cos_0;
+        const double t9 = lam1_j*t4;
+        const double t10 = -t9;
+        const double t11 = -half_arc*t4;
+        const double t12 = tanh_0;
+        const double t13 = 1 - (t12*t12);
+        const double t14 = lam3_i*t13;
+        const double t15 = half_arc*t13;
+        const double t16 = c_j*lam1_j;
+        const double t17 = t16*(2*lam1_j*t4 + 2*lam3_i*t12*t8)/((lam1_j*lam1_j) + t0);
+        const double t18 = (lam1_j*lam1_j) + t0;
+        const double t19 = (1.0/t18);
+        const double t20 = t16*t19;
+        const double t21 = 2*t20;
+        const double t22 = lam1_j*t21;
+        const double t23 = t1*t20;
+        const double t24 = t12*t23;
+        const double t25 = t23*t8;
+        const double t26 = t10*t24 + t14*t25 + t22*t6;
+        const double t27 = t12*t8;
+        const double t28 = t1*t27 + 2*t9;
+        const double t29 = t16*t28/(t18*t18);
+        const double t30 = t15*t25 - t2*t29 + t21*t27;
+        const double t31 = t19*t28;
+        const double t32 = c_j*t31 - 2*lam1_j*t29 + t11*t24 + t21*t4 + t22*t7;
+        const double t33 = lam1_j*t31;
+        const double t34 = (lam1_i*lam1_i);
+        const double t35 = 2*lam1_i;
+        const double t36 = t35;
+        const double t38 = cos_1;
+        const double t39 = sin_1;
+        const double t40 = -lam1_i*t39;
+        const double t41 = -half_arc*t39;
+        const double t42 = sin_1;
+        const double t43 = lam1_i*t38;
+        const double t44 = half_arc*t38;
+        const double t45 = tanh_1;
+        const double t46 = (t45*t45);
+        const double t47 = 1 - t46;
+        const double t48 = lam3_j*t47;
+        const double t49 = half_arc*t47;
+        const double t50 = (1.0/t45);
+        const double t51 = (1.0/t46);
+        const double t52 = -t48*t51;
+        const double t53 = -t49*t51;
+        const double t54 = c_i*lam3_j*(2*lam1_i*t42*t50 + 2*lam3_j*t38)/((lam3_j*lam3_j) + t34);
+        const double t55 = (lam3_j*lam3_j);
+        const double t56 = t34 + t55;
+        const double t57 = (1.0/t56);
+        const double t58 = c_i*t57;
+        const double t59 = 2*t55;
+        const double t60 = t58*t59;
+        const double t61 = lam3_j*t35*t58;
+        const double t62 = t50*t61;
+        const double t63 = t42*t61;
+        const double t64 = t40*t60 + t43*t62 + t52*t63;
+        const double t65 = 2*lam3_j;
+        const double t66 = t42*t50;
+        const double t67 = t38*t65;
+        const double t68 = t35*t66 + t67;
+        const double t69 = c_i*t68/(t56*t56);
+        const double t70 = -lam3_j*t36*t69 + t41*t60 + t44*t62 + t58*t65*t66;
+        const double t71 = t57*t68;
+        const double t72 = lam3_j*t71;
+        const double t73 = c_i*t71 + t53*t63 + t58*t67 - t59*t69;
+        const double t74 = offset/radius;
+        const double t75 = -offset/(radius*radius);
+        const double t76 = (1.0/radius);
+        const double t77 = t17*t74;
+        const double t78 = t26*t74;
+        const double t79 = t17*t75;
+        const double t80 = t17*t76;
+        const double t81 = t30*t74;
+        const double t82 = t32*t74;
+        const double t83 = t33*t74;
+        const double t84 = t54*t74;
+        const double t85 = t64*t74;
+        const double t86 = t54*t75;
+        const double t87 = t54*t76;
+        const double t88 = t70*t74;
+        const double t89 = t72*t74;
+        const double t90 = t73*t74;
+        const double t91 = c_i*t16*(half_arc*sinc_2 + (t38*t4 + t42*t8)/(lam1_i + lam1_j));
+        const double t92 = c_i*t16;
+        const double t93 = lam1_i + lam1_j;
+        const double t94 = (1.0/t93);
+        const double t95 = t92*t94;
+        const double t96 = t38*t95;
+        const double t97 = t4*t95;
+        const double t98 = t8*t95;
+        const double t99 = t42*t95;
+        const double t100 = half_arc*(lam1_i - lam1_j);
+        const double t101 = sinc_3;
+        const double t102 = call_0;
+        const double t103 = t10*t99 + t40*t97 + t43*t98 + t6*t96 + t92*(t100*t102 + t101);
+        const double t104 = (half_arc*half_arc);
+        const double t105 = t102*t104;
+        const double t106 = t38*t4 + t42*t8;
+        const double t107 = t106/(t93*t93);
+        const double t108 = t41*t97 + t44*t98 + t92*(t105 - t107);
+        const double t109 = half_arc*t101 + t106*t94;
+        const double t110 = t109*t16;
+        const double t111 = c_i*t109;
+        const double t112 = c_j*t111 + t11*t99 + t7*t96 + t92*(-t105 - t107);
+        const double t113 = lam1_j*t111;
+        const double t114 = t74*t91;
+        const double t115 = t103*t74;
+        const double t116 = t75*t91;
+        const double t117 = t76*t91;
+        const double t118 = t108*t74;
+        const double t119 = t110*t74;
+        const double t120 = t112*t74;
+        const double t121 = t113*t74;
+        const double t122 = lam3_j*(call_1*half_arc*t50*(-t12*t45 + 1) + (t12*t50 + 1)/(lam3_i + lam3_j));
+        const double t123 = half_arc*(lam3_i - lam3_j);
+        const double t124 = t12*t50;
+        const double t125 = call_2;
+        const double t126 = half_arc*t125;
+        const double t127 = lam3_j*t124*t126;
+        const double t128 = lam3_i + lam3_j;
+        const double t129 = (1.0/t128);
+        const double t130 = lam3_j*(-t126*t45*t50 + t129*t50);
+        const double t131 = -t12*t45 + 1;
+        const double t132 = t125*t131;
+        const double t133 = lam3_j*(half_arc*t132 + t12*t129);
+        const double t134 = t132*t50;
+        const double t135 = call_3*t131*t50;
+        const double t136 = lam3_j*(t123*t135 + t134) - t127*t48 + t130*t14 + t133*t52;
+        const double t137 = t124 + 1;
+        const double t138 = t137/(t128*t128);
+        const double t139 = t104*t135;
+        const double t140 = lam3_j*(-t138 + t139) + t130*t15;
+        const double t141 = half_arc*t134 + lam3_j*(-t138 - t139) - t127*t49 + t129*t137 + t133*t53;
+        const double t142 = t122*t74;
+        const double t143 = t136*t74;
+        const double t144 = t122*t75;
+        const double t145 = t122*t76;
+        const double t146 = t140*t74;
+        const double t147 = t141*t74;
+        const double t148 = t0 + 1;
+        const double t149 = 1 - t34;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -8796,7 +9153,7 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(si
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = t1*t36 + t1*t60 + t16 - t17*t37 - t17*t47 + t33 + t36 + t37 + t46 + t47 + t58 + t60;
+        out[3] = t0*t142 + t0*t77 - t114*t34 + t114 + t122 + t142 + t17 - t34*t84 + t54 + t77 + t84 + t91;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -8852,23 +9209,23 @@ static void derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper(si
         /* dA__c_j */
         out[30] = 0.0;
         /* dB__half_arc */
-        out[31] = t1*t66 + t1*t88 - t17*t75 - t17*t81 + t65 + t66 + t74 + t75 + t80 + t81 + t87 + t88;
+        out[31] = t103 + t115*t149 + t136 + t143*t148 + t148*t78 + t149*t85 + t26 + t64;
         /* dB__radius */
-        out[32] = c_i*c_j*lam1_j*offset*t17*t43*t89 + c_i*lam3_j*offset*t17*t20*t30*t89 - t1*t91 - t1*t92 - t33*t90 - t46*t90 - t91 - t92;
+        out[32] = t116*t149 + t144*t148 + t148*t79 + t149*t86;
         /* dB__offset */
-        out[33] = t1*t59 + t1*t93 - t17*t94 - t17*t95 + t59 + t93 + t94 + t95;
+        out[33] = t117*t149 + t145*t148 + t148*t80 + t149*t87;
         /* dB__lam1_i */
-        out[34] = c_i*c_j*lam1_j*offset*t105*t34 + c_i*c_j*lam1_j*t105 + 2*c_i*(lam1_i*lam1_i*lam1_i)*lam3_j*offset*t30*t34*t96 + c_i*lam3_j*offset*t100*t20*t34 + c_i*lam3_j*t100*t20 - t100*t17*t35*t73 - t105*t17*t35*t79 - t35*t98 - t37*t99 - t47*t99 - t98;
+        out[34] = t108 + t118*t149 + t149*t88 + t36*(-t114 - t84) + t70;
         /* dB__lam3_i */
-        out[35] = -(lam3_i*lam3_i*lam3_i)*t107*t35 + t1*t111 + t1*t116 - t108*t35 - t108 + t109*t36 + t109*t60 + t110 + t111 + t115 + t116;
+        out[35] = t140 + t146*t148 + t148*t81 + t2*(t142 + t77) + t30;
         /* dB__c_i */
-        out[36] = -t117*t17 + t117 - t118*t17 + t118 + t32 + t45;
+        out[36] = t110 + t119*t149 + t149*t89 + t72;
         /* dB__lam1_j */
-        out[37] = t1*t120 - t1*t121 + t1*t125 - t119 + t120 - t121 + t122 + t123 - t124*t17 + t124 + t125 + t126 - t127*t17 + t127 + t15;
+        out[37] = t112 + t120*t149 + t148*t82 + t32;
         /* dB__lam3_j */
-        out[38] = t1*t131 + t1*t133 + t129 + t130 + t131 + t132 + t133 - t134 - t135*t17 + t135 - t136*t17 + t136 + t137*t17 - t137 + t57;
+        out[38] = t141 + t147*t148 + t149*t90 + t73;
         /* dB__c_j */
-        out[39] = t1*t139 + t138 + t139 + t140 - t141*t17 + t141;
+        out[39] = t113 + t121*t149 + t148*t83 + t33;
     }
 }
 
@@ -8887,7 +9244,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper_
 }
 
 /*
- * derivatives_arc_flexural_symmetric__rigid_x__paper: 150 operations after CSE (755 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__rigid_x__paper: 155 operations after CSE (281 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -8897,6 +9254,8 @@ static void derivatives_arc_flexural_symmetric__rigid_x__paper(size_t n, const d
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -8904,21 +9263,25 @@ static void derivatives_arc_flexural_symmetric__rigid_x__paper(size_t n, const d
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 3];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 4];
-        const double t5 = half_arc*lam3_i;
-        const double t15 = half_arc*(lam1_i - 1);
-        const double t19 = half_arc*lam1_i;
+        const double t26 = half_arc*lam1_i;
+        const double t28 = half_arc*(lam1_i - 1);
         trig_x0[p] = half_arc;
-        trig_x1[p] = t15;
-        trig_x2[p] = t19;
-        tanh_x0[p] = t5;
-        call_v0[p] = brakegen_dsinc(t15);
+        trig_x1[p] = half_arc*(lam1_i - 1);
+        trig_x2[p] = t26;
+        trig_x3[p] = t28;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t28);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_N_OUTPUTS * p;
@@ -8933,51 +9296,57 @@ static void derivatives_arc_flexural_symmetric__rigid_x__paper(size_t n, const d
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
         const double t0 = (lam3_i*lam3_i);
-        const double t1 = t0 + 1;
-        const double t2 = (1.0/t1);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
         const double t3 = sin_0;
-        const double t4 = 2*t3;
-        const double t5 = half_arc*lam3_i;
-        const double t6 = tanh_0;
-        const double t7 = cos_0;
-        const double t8 = 2*t7;
-        const double t9 = t6*t8;
-        const double t10 = lam3_i*t9 + t4;
-        const double t11 = t10*t2;
-        const double t12 = (1.0/radius);
-        const double t13 = t11*t12;
-        const double t14 = offset*t13;
-        const double t15 = half_arc*(lam1_i - 1);
-        const double t16 = sinc_1;
-        const double t17 = lam1_i + 1;
-        const double t18 = (1.0/t17);
-        const double t20 = cos_2;
-        const double t21 = sin_2;
-        const double t22 = t20*t3 + t21*t7;
-        const double t23 = half_arc*t16 + t18*t22;
-        const double t24 = c_i*t23;
-        const double t25 = t12*t24;
-        const double t26 = offset*t25;
-        const double t27 = (lam1_i*lam1_i);
-        const double t28 = t8*(1 - (t6*t6));
-        const double t29 = t2*(-lam3_i*t4*t6 + t0*t28 + t8);
-        const double t30 = offset*t12;
-        const double t31 = t29*t30;
-        const double t32 = call_0;
-        const double t33 = t21*t3;
-        const double t34 = t15*t32 + t16 + t18*(lam1_i*t20*t7 - lam1_i*t33 + t20*t7 - t33);
-        const double t35 = c_i*t34;
-        const double t36 = offset/(radius*radius);
-        const double t37 = t11*t36;
-        const double t38 = t24*t36;
-        const double t39 = c_i*((half_arc*half_arc)*t32 + t18*(half_arc*t20*t7 - half_arc*t33) - t22/(t17*t17));
-        const double t40 = t30*t39;
-        const double t41 = (1.0/(t1*t1));
-        const double t42 = t2*(t28*t5 + t9);
-        const double t43 = t30*t42;
+        const double t4 = cos_0;
+        const double t5 = cos_0;
+        const double t6 = -t3;
+        const double t7 = (2*lam3_i*t5*tanh_0 + 2*t3)/(t0 + 1);
+        const double t8 = t0 + 1;
+        const double t9 = (1.0/t8);
+        const double t10 = 2*t9;
+        const double t11 = tanh_0;
+        const double t12 = t5*(1 - (t11*t11));
+        const double t13 = t0*t10*t12 + t1*t11*t6*t9 + t10*t4;
+        const double t14 = t11*t5;
+        const double t15 = -t2*(t1*t14 + 2*t3)/(t8*t8) + t9*(half_arc*t1*t12 + 2*t14);
+        const double t16 = (1.0/radius);
+        const double t17 = -1/(radius*radius);
+        const double t18 = offset*t16;
+        const double t19 = offset*t17;
+        const double t20 = t19;
+        const double t21 = t18*t7;
+        const double t22 = t13*t18;
+        const double t23 = t20*t7;
+        const double t24 = t16*t7;
+        const double t25 = t15*t18;
+        const double t27 = half_arc*sinc_1 + (cos_2*t3 + sin_2*t5)/(lam1_i + 1);
+        const double t28 = half_arc*(lam1_i - 1);
+        const double t29 = cos_2;
+        const double t30 = lam1_i + 1;
+        const double t31 = (1.0/t30);
+        const double t32 = sin_2;
+        const double t33 = call_0;
+        const double t34 = t31*(t29*t5 - t3*t32);
+        const double t35 = lam1_i*t34 + sinc_3 + t28*t33 + t29*t31*t4 + t31*t32*t6;
+        const double t36 = (half_arc*half_arc)*t33 + half_arc*t34 - (t29*t3 + t32*t5)/(t30*t30);
+        const double t37 = c_i*t27;
+        const double t38 = c_i*t35;
+        const double t39 = t38;
+        const double t40 = c_i*t36;
+        const double t41 = t40;
+        const double t42 = -t18 - 1;
+        const double t43 = -t8;
+        const double t44 = (lam1_i*lam1_i);
+        const double t45 = t16*t44;
+        const double t46 = offset*t45;
+        const double t47 = c_i*t27;
+        const double t48 = t27*t45;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -8985,7 +9354,7 @@ static void derivatives_arc_flexural_symmetric__rigid_x__paper(size_t n, const d
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = c_i*offset*t12*t23*t27 - t0*t14 - t11 - t14 - t24 - t26;
+        out[3] = c_i*(lam1_i*lam1_i)*offset*t16*t27 - t0*t21 - t18*t37 - t21 - t37 - t7;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -9023,17 +9392,17 @@ static void derivatives_arc_flexural_symmetric__rigid_x__paper(size_t n, const d
         /* dA__c_i */
         out[21] = 0.0;
         /* dB__half_arc */
-        out[22] = c_i*offset*t12*t27*t34 - t0*t31 - t29 - t30*t35 - t31 - t35;
+        out[22] = -t13 + t22*t43 + t38*t46 + t39*t42;
         /* dB__radius */
-        out[23] = t0*t37 - t27*t38 + t37 + t38;
+        out[23] = t19*t44*t47 - t20*t37 + t23*t43;
         /* dB__offset */
-        out[24] = c_i*t12*t23*t27 - t0*t13 - t13 - t25;
+        out[24] = c_i*t48 - t16*t37 + t24*t43;
         /* dB__lam1_i */
-        out[25] = 2*lam1_i*t26 + t27*t40 - t39 - t40;
+        out[25] = 2*lam1_i*offset*t16*t47 + t40*t46 + t41*t42;
         /* dB__lam3_i */
-        out[26] = 2*(lam3_i*lam3_i*lam3_i)*offset*t10*t12*t41 + 2*lam3_i*offset*t10*t12*t41 + 2*lam3_i*t10*t41 - 2*lam3_i*t14 - t0*t43 - t42 - t43;
+        out[26] = -t15 - t2*t21 + t25*t43;
         /* dB__c_i */
-        out[27] = offset*t12*t23*t27 - t23*t30 - t23;
+        out[27] = offset*t48 + t27*t42;
     }
 }
 
@@ -9052,7 +9421,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_x__paper_batch(size_t n,
 }
 
 /*
- * derivatives_arc_flexural_symmetric__rigid_y__paper: 124 operations after CSE (798 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__rigid_y__paper: 164 operations after CSE (309 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -9061,7 +9430,9 @@ static void derivatives_arc_flexural_symmetric__rigid_y__paper(size_t n, const d
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -9069,21 +9440,25 @@ static void derivatives_arc_flexural_symmetric__rigid_y__paper(size_t n, const d
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 5];
-        const double t0 = half_arc*(lam1_i - 1);
-        const double t6 = half_arc*lam1_i;
-        const double t17 = half_arc*lam3_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t6;
-        tanh_x0[p] = t17;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*(lam1_i - 1);
+        const double t7 = half_arc*lam1_i;
+        trig_x0[p] = half_arc*(lam1_i - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t7;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_OUTPUTS * p;
@@ -9095,83 +9470,83 @@ static void derivatives_arc_flexural_symmetric__rigid_y__paper(size_t n, const d
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 5];
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*(lam1_i - 1);
-        const double t1 = sinc_0;
-        const double t2 = half_arc*t1;
-        const double t3 = lam1_i + 1;
-        const double t4 = (1.0/t3);
-        const double t5 = sin_1;
-        const double t7 = cos_2;
-        const double t8 = cos_1;
-        const double t9 = sin_2;
-        const double t10 = t5*t7 + t8*t9;
-        const double t11 = t10*t4;
-        const double t12 = t11 + t2;
-        const double t13 = (lam3_i*lam3_i);
-        const double t14 = t13 + 1;
-        const double t15 = (1.0/t14);
-        const double t16 = 2*t5;
-        const double t17 = half_arc*lam3_i;
-        const double t18 = tanh_0;
-        const double t19 = 2*t8;
-        const double t20 = t18*t19;
-        const double t21 = lam3_i*t20 + t16;
-        const double t22 = lam3_i*t16;
-        const double t23 = -t20 + t22;
-        const double t24 = t15*t23;
-        const double t25 = -t11 + t2;
-        const double t26 = c_i*t25;
-        const double t27 = lam1_i*t26 - lam3_i*t24;
-        const double t28 = c_i*t12 + t15*t21 + t27;
-        const double t29 = area*t28;
-        const double t30 = rho*t29;
-        const double t31 = t5*t9;
-        const double t32 = t4*(-lam1_i*t31 + lam1_i*t7*t8 - t31 + t7*t8);
-        const double t33 = call_0;
-        const double t34 = t0*t33 + t1;
-        const double t35 = 1 - (t18*t18);
-        const double t36 = t19*t35;
-        const double t37 = lam3_i*t19;
-        const double t38 = lam3_i*t15;
-        const double t39 = c_i*lam1_i;
-        const double t40 = -t38*(t16*t18 - t35*t37 + t37) + t39*(-t32 + t34);
-        const double t41 = radius*rho;
-        const double t42 = area*t41;
-        const double t43 = (half_arc*half_arc)*t33;
-        const double t44 = t10/(t3*t3);
-        const double t45 = t4*(-half_arc*t31 + half_arc*t7*t8);
-        const double t46 = t26 + t39*(t43 + t44 - t45);
-        const double t47 = 2/(t14*t14);
-        const double t48 = -t13*t23*t47 + t24 + t38*(-half_arc*t36 + 2*t5);
-        const double t49 = lam1_i*t25;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(lam1_i - 1);
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc)*t2;
+        const double t5 = sin_2;
+        const double t6 = cos_2;
+        const double t8 = cos_2;
+        const double t9 = -t5;
+        const double t10 = (cos_3*t5 + sin_3*t8)/(lam1_i + 1);
+        const double t11 = cos_3;
+        const double t12 = lam1_i + 1;
+        const double t13 = (1.0/t12);
+        const double t14 = sin_3;
+        const double t15 = t13*(t11*t8 - t14*t5);
+        const double t16 = lam1_i*t15 + t11*t13*t6 + t13*t14*t9;
+        const double t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12);
+        const double t18 = (1.0/((lam3_i*lam3_i) + 1));
+        const double t19 = (lam3_i*lam3_i);
+        const double t20 = 2*lam3_i;
+        const double t21 = t19 + 1;
+        const double t22 = -t20/(t21*t21);
+        const double t23 = 2*t5;
+        const double t24 = 2*t6;
+        const double t25 = 2*t8*tanh_0;
+        const double t26 = tanh_0;
+        const double t27 = t8*(1 - (t26*t26));
+        const double t28 = t20*t27 + 2*t26*t9;
+        const double t29 = 2*half_arc*t27;
+        const double t30 = c_i*lam1_i*(t0 - t10) - lam3_i*t18*(lam3_i*t23 - t25);
+        const double t31 = c_i*lam1_i;
+        const double t32 = lam3_i*t18;
+        const double t33 = t28*t32;
+        const double t34 = t18*t24;
+        const double t35 = -t16*t31 - t19*t34 + t3*t31 + t33;
+        const double t36 = t0 - t10;
+        const double t37 = c_i*t36 - t17*t31 + t31*t4;
+        const double t38 = lam3_i*t23;
+        const double t39 = -t25 + t38;
+        const double t40 = lam3_i*t18*t29 - lam3_i*t22*t39 - t18*t38 - t18*t39;
+        const double t41 = lam1_i*t36;
+        const double t42 = radius*rho;
+        const double t43 = area*t42;
+        const double t44 = c_i*t43;
+        const double t45 = t0 + t10;
+        const double t46 = lam3_i*t25 + t23;
+        const double t47 = c_i*t45 + t18*t46 + t30;
+        const double t48 = area*t47;
         /* M */
-        out[0] = radius*t30;
+        out[0] = area*radius*rho*(c_i*(t0 + t10) + t18*(lam3_i*t25 + t23) + t30);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -t27;
+        out[2] = -t30;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t42*(c_i*(t32 + t34) + t15*(t13*t36 - t18*t22 + t19) + t40);
+        out[4] = t16*t44 + t3*t44 + t33*t43 + t34*t43 + t35*t43;
         /* dM__radius */
-        out[5] = t30;
+        out[5] = rho*t48;
         /* dM__rho */
-        out[6] = radius*t29;
+        out[6] = radius*t48;
         /* dM__area */
-        out[7] = t28*t41;
+        out[7] = t42*t47;
         /* dM__lam1_i */
-        out[8] = t42*(c_i*(t43 - t44 + t45) + t46);
+        out[8] = t17*t44 + t37*t43 + t4*t44;
         /* dM__lam3_i */
-        out[9] = t42*(-lam3_i*t21*t47 + t15*(t17*t36 + t20) - t48);
+        out[9] = t18*t25*t43 + t22*t43*t46 + t29*t32*t43 + t40*t43;
         /* dM__c_i */
-        out[10] = t42*(t12 + t49);
+        out[10] = t41*t43 + t43*t45;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -9187,7 +9562,7 @@ static void derivatives_arc_flexural_symmetric__rigid_y__paper(size_t n, const d
         /* dK__c_i */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = -t40;
+        out[18] = -t35;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -9195,11 +9570,11 @@ static void derivatives_arc_flexural_symmetric__rigid_y__paper(size_t n, const d
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_i */
-        out[22] = -t46;
+        out[22] = -t37;
         /* dA__lam3_i */
-        out[23] = t48;
+        out[23] = -t40;
         /* dA__c_i */
-        out[24] = -t49;
+        out[24] = -t41;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -9232,24 +9607,27 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_y__paper_batch(size_t n,
 }
 
 /*
- * derivatives_arc_flexural_symmetric__rigid_rotation__paper: 51 operations after CSE (130 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__rigid_rotation__paper: 60 operations after CSE (116 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_flexural_symmetric__rigid_rotation__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_INPUTS * p + 5];
-        const double t6 = half_arc*lam1_i;
-        trig_x0[p] = t6;
+        const double t2 = half_arc*lam1_i;
+        trig_x0[p] = t2;
+        trig_x1[p] = half_arc*lam1_i;
         tanh_x0[p] = half_arc*lam3_i;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_OUTPUTS * p;
@@ -9262,25 +9640,25 @@ static void derivatives_arc_flexural_symmetric__rigid_rotation__paper(size_t n, 
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_INPUTS * p + 6];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
         const double tanh_0 = tanh_t0[p];
         const double t0 = 2*radius;
-        const double t1 = (1.0/lam3_i);
-        const double t2 = tanh_0;
-        const double t3 = t1*t2;
-        const double t4 = c_i*t0;
-        const double t5 = (1.0/lam1_i);
-        const double t7 = sin_0;
-        const double t8 = t5*t7;
-        const double t9 = t0*t3 + t4*t8;
-        const double t10 = area*t9;
-        const double t11 = rho*t10;
-        const double t12 = cos_0*t4;
-        const double t13 = t0*(1 - (t2*t2));
-        const double t14 = radius*rho;
+        const double t1 = 2;
+        const double t3 = c_i*t0;
+        const double t4 = cos_0*t3;
+        const double t5 = tanh_0;
+        const double t6 = t0*(1 - (t5*t5));
+        const double t7 = radius*rho;
+        const double t8 = area*t7;
+        const double t9 = (1.0/lam3_i);
+        const double t10 = t5*t9;
+        const double t11 = (1.0/lam1_i);
+        const double t12 = sin_0;
+        const double t13 = t11*t12;
+        const double t14 = t0*t10 + t13*t3;
         const double t15 = area*t14;
-        const double t16 = 2*t8;
         /* M */
-        out[0] = radius*t11;
+        out[0] = area*radius*rho*(c_i*sin_1*t0/lam1_i + t0*tanh_0/lam3_i);
         /* K */
         out[1] = 0.0;
         /* A */
@@ -9288,19 +9666,19 @@ static void derivatives_arc_flexural_symmetric__rigid_rotation__paper(size_t n, 
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t15*(t12 + t13);
+        out[4] = t8*(t4 + t6);
         /* dM__radius */
-        out[5] = t11 + t15*(c_i*t16 + 2*t3);
+        out[5] = rho*t15 + t1*t8*(c_i*t13 + t10);
         /* dM__rho */
-        out[6] = radius*t10;
+        out[6] = radius*t15;
         /* dM__area */
-        out[7] = t14*t9;
+        out[7] = t14*t7;
         /* dM__lam1_i */
-        out[8] = t15*(half_arc*t12*t5 - t4*t7/(lam1_i*lam1_i));
+        out[8] = t8*(half_arc*t11*t4 - t12*t3/(lam1_i*lam1_i));
         /* dM__lam3_i */
-        out[9] = t15*(half_arc*t1*t13 - t0*t2/(lam3_i*lam3_i));
+        out[9] = t8*(half_arc*t6*t9 - t0*t5/(lam3_i*lam3_i));
         /* dM__c_i */
-        out[10] = area*(radius*radius)*rho*t16;
+        out[10] = t0*t13*t8;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -9361,7 +9739,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_rotation__paper_batch(si
 }
 
 /*
- * derivatives_arc_flexural_symmetric__ring_sin__paper: 246 operations after CSE (1686 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__ring_sin__paper: 245 operations after CSE (476 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -9372,6 +9750,8 @@ static void derivatives_arc_flexural_symmetric__ring_sin__paper(size_t n, const 
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -9381,25 +9761,29 @@ static void derivatives_arc_flexural_symmetric__ring_sin__paper(size_t n, const 
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_N_INPUTS * p + 7];
-        const double t0 = S_j*mid;
-        const double t7 = S_j*half_arc;
-        const double t9 = half_arc*lam3_i;
-        const double t17 = half_arc*(S_j - lam1_i);
-        const double t22 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t7;
-        trig_x2[p] = t17;
-        trig_x3[p] = t22;
-        tanh_x0[p] = t9;
-        call_v0[p] = brakegen_dsinc(t17);
+        const double t6 = S_j*half_arc;
+        const double t17 = S_j*mid;
+        const double t23 = half_arc*(S_j - lam1_i);
+        const double t27 = half_arc*lam1_i;
+        trig_x0[p] = t6;
+        trig_x1[p] = t17;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t23;
+        trig_x4[p] = t27;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t23);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_N_OUTPUTS * p;
@@ -9416,130 +9800,131 @@ static void derivatives_arc_flexural_symmetric__ring_sin__paper(size_t n, const 
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = X_j*t1;
-        const double t3 = (S_j*S_j);
-        const double t4 = (lam3_i*lam3_i);
-        const double t5 = t3 + t4;
-        const double t6 = (1.0/t5);
-        const double t7 = S_j*half_arc;
-        const double t8 = sin_1;
-        const double t9 = half_arc*lam3_i;
-        const double t10 = tanh_0;
-        const double t11 = cos_1;
-        const double t12 = 2*t11;
-        const double t13 = t10*t12;
-        const double t14 = -S_j*t13 + 2*lam3_i*t8;
-        const double t15 = t14*t6;
-        const double t16 = t15*t2;
-        const double t17 = half_arc*(S_j - lam1_i);
-        const double t18 = sinc_2;
-        const double t19 = half_arc*t18;
-        const double t20 = S_j + lam1_i;
-        const double t21 = (1.0/t20);
-        const double t23 = cos_3;
-        const double t24 = sin_3;
-        const double t25 = t11*t24 + t23*t8;
-        const double t26 = t21*t25;
-        const double t27 = t19 - t26;
-        const double t28 = t2*t27;
-        const double t29 = c_i*t28;
-        const double t30 = 2*t8;
-        const double t31 = S_j*t30 + lam3_i*t13;
-        const double t32 = sin_0;
-        const double t33 = t32*t6;
-        const double t34 = t31*t33;
-        const double t35 = X_j*t34;
-        const double t36 = (1.0/radius);
-        const double t37 = t35*t36;
-        const double t38 = offset*t37;
-        const double t39 = t19 + t26;
-        const double t40 = t32*t39;
-        const double t41 = X_j*t40;
-        const double t42 = c_i*t41;
-        const double t43 = t36*t42;
-        const double t44 = offset*t43;
-        const double t45 = (lam1_i*lam1_i);
-        const double t46 = S_j*lam3_i*t12;
-        const double t47 = 1 - (t10*t10);
-        const double t48 = t2*t6;
-        const double t49 = lam3_i*t48;
-        const double t50 = t24*t8;
-        const double t51 = t21*(S_j*t11*t23 - S_j*t50 + lam1_i*t11*t23 - lam1_i*t50);
-        const double t52 = call_0;
-        const double t53 = t17*t52 + t18;
-        const double t54 = c_i*lam1_i;
-        const double t55 = t2*t54;
-        const double t56 = t27*t54;
-        const double t57 = X_j*t32;
-        const double t58 = (half_arc*half_arc)*t52;
-        const double t59 = t25/(t20*t20);
-        const double t60 = t21*(half_arc*t11*t23 - half_arc*t50);
-        const double t61 = (1.0/(t5*t5));
-        const double t62 = t12*t47;
-        const double t63 = X_j*t33;
-        const double t64 = t63*(-S_j*lam3_i*t10*t30 + t12*t3 + t4*t62);
-        const double t65 = offset*t36;
-        const double t66 = t64*t65;
-        const double t67 = c_i*t57;
-        const double t68 = t67*(t51 + t53);
-        const double t69 = t65*t68;
-        const double t70 = S_j*t31*t48;
-        const double t71 = t65*t70;
-        const double t72 = S_j*c_i*t2*t39;
-        const double t73 = t65*t72;
-        const double t74 = (1.0/(radius*radius));
-        const double t75 = offset*t74;
-        const double t76 = t35*t75;
-        const double t77 = -t58 - t59 + t60;
-        const double t78 = 2*t31*t57*t61;
-        const double t79 = lam3_i*t78;
-        const double t80 = t63*(t13 + t62*t9);
-        const double t81 = t65*t80;
-        const double t82 = t41*t65;
-        const double t83 = t34*t65;
-        const double t84 = c_i*t40;
-        const double t85 = t65*t84;
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((S_j*S_j) + t0));
+        const double t4 = (S_j*S_j) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t7 = sin_0;
+        const double t8 = S_j*cos_0;
+        const double t9 = cos_0;
+        const double t10 = S_j*t7;
+        const double t11 = -t10;
+        const double t12 = 2*t9*tanh_0;
+        const double t13 = tanh_0;
+        const double t14 = t9*(1 - (t13*t13));
+        const double t15 = t1*t14 + 2*t11*t13;
+        const double t16 = 2*half_arc*t14;
+        const double t18 = X_j*cos_1;
+        const double t19 = sin_1;
+        const double t20 = -S_j*X_j*t19;
+        const double t21 = cos_1;
+        const double t22 = half_arc*sinc_2;
+        const double t23 = half_arc*(S_j - lam1_i);
+        const double t24 = call_0;
+        const double t25 = sinc_3 + t23*t24;
+        const double t26 = -(half_arc*half_arc)*t24;
+        const double t28 = (cos_4*t7 + sin_4*t9)/(S_j + lam1_i);
+        const double t29 = cos_4;
+        const double t30 = S_j + lam1_i;
+        const double t31 = (1.0/t30);
+        const double t32 = sin_4;
+        const double t33 = t31*(t29*t9 - t32*t7);
+        const double t34 = lam1_i*t33 + t11*t31*t32 + t29*t31*t8;
+        const double t35 = half_arc*t33 - (t29*t7 + t32*t9)/(t30*t30);
+        const double t36 = X_j*sin_1;
+        const double t37 = S_j*t18;
+        const double t38 = t37;
+        const double t39 = t19;
+        const double t40 = t3*t36*(2*S_j*t7 + lam3_i*t12);
+        const double t41 = t3*t36;
+        const double t42 = lam3_i*t41;
+        const double t43 = 2*t8;
+        const double t44 = S_j*t41*t43 + t15*t42;
+        const double t45 = lam3_i*t12 + 2*t10;
+        const double t46 = t3*t45;
+        const double t47 = t38*t46;
+        const double t48 = t12*t41 + t16*t42 + t36*t45*t5;
+        const double t49 = t39*t46;
+        const double t50 = offset/radius;
+        const double t51 = -offset/(radius*radius);
+        const double t52 = (1.0/radius);
+        const double t53 = t40*t50;
+        const double t54 = t44*t50;
+        const double t55 = t47*t50;
+        const double t56 = t40*t51;
+        const double t57 = t40*t52;
+        const double t58 = t48*t50;
+        const double t59 = t49*t50;
+        const double t60 = c_i*t36*(t22 + t28);
+        const double t61 = c_i*t36;
+        const double t62 = t25*t61 + t34*t61;
+        const double t63 = t22 + t28;
+        const double t64 = c_i*t63;
+        const double t65 = t38*t64;
+        const double t66 = t26*t61 + t35*t61;
+        const double t67 = t36*t63;
+        const double t68 = t39*t64;
+        const double t69 = t50*t60;
+        const double t70 = t50*t62;
+        const double t71 = t50*t65;
+        const double t72 = t51*t60;
+        const double t73 = t52*t60;
+        const double t74 = t50*t66;
+        const double t75 = t50*t67;
+        const double t76 = t50*t68;
+        const double t77 = lam1_i*t18;
+        const double t78 = c_i*t77;
+        const double t79 = t18*t3;
+        const double t80 = t22 - t28;
+        const double t81 = c_i*t80;
+        const double t82 = -S_j*t12 + 2*lam3_i*t7;
+        const double t83 = t3*t82;
+        const double t84 = lam1_i*t81 - lam3_i*t83;
+        const double t85 = t0 + 1;
+        const double t86 = 1 - (lam1_i*lam1_i);
         /* A */
-        out[0] = lam1_i*t29 - lam3_i*t16;
+        out[0] = c_i*lam1_i*t18*(t22 - t28) - lam3_i*t18*t3*(-S_j*t12 + 2*lam3_i*t7);
         /* B */
-        out[1] = t35 + t38*t4 + t38 + t42 - t44*t45 + t44;
+        out[1] = -(lam1_i*lam1_i)*t69 + t0*t53 + t40 + t53 + t60 + t69;
         /* dA__half_arc */
-        out[2] = -t49*(t10*t3*t30 - t46*t47 + t46) + t55*(-t51 + t53);
+        out[2] = lam3_i*t15*t3*t37 - t0*t43*t79 + t25*t78 - t34*t78;
         /* dA__mid */
-        out[3] = S_j*X_j*lam3_i*t14*t32*t6 - S_j*t56*t57;
+        out[3] = t20*t84;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = t29 + t55*(-t58 + t59 - t60);
+        out[6] = t18*t81 + t26*t78 - t35*t78;
         /* dA__lam3_i */
-        out[7] = 2*X_j*t1*t14*t4*t61 - t16 - t49*(-t62*t7 + 2*t8);
+        out[7] = S_j*lam3_i*t16*t18*t3 - lam3_i*t18*t5*t82 - t1*t7*t79 - t18*t83;
         /* dA__c_i */
-        out[8] = lam1_i*t28;
+        out[8] = t77*t80;
         /* dA__X_j */
-        out[9] = -lam3_i*t1*t15 + t1*t56;
+        out[9] = t21*t84;
         /* dB__half_arc */
-        out[10] = t4*t66 - t45*t69 + t64 + t66 + t68 + t69;
+        out[10] = t44 + t54*t85 + t62 + t70*t86;
         /* dB__mid */
-        out[11] = t4*t71 - t45*t73 + t70 + t71 + t72 + t73;
+        out[11] = t47 + t55*t85 + t65 + t71*t86;
         /* dB__radius */
-        out[12] = X_j*c_i*offset*t32*t39*t45*t74 - t4*t76 - t42*t75 - t76;
+        out[12] = t56*t85 + t72*t86;
         /* dB__offset */
-        out[13] = t37*t4 + t37 - t43*t45 + t43;
+        out[13] = t57*t85 + t73*t86;
         /* dB__lam1_i */
-        out[14] = X_j*c_i*offset*t32*t36*t77 + X_j*c_i*t32*t77 - 2*lam1_i*t44 - t45*t65*t67*t77;
+        out[14] = -2*lam1_i*t69 + t66 + t74*t86;
         /* dB__lam3_i */
-        out[15] = -(lam3_i*lam3_i*lam3_i)*t65*t78 + 2*lam3_i*t38 + t4*t81 - t65*t79 - t79 + t80 + t81;
+        out[15] = t2*t53 + t48 + t58*t85;
         /* dB__c_i */
-        out[16] = t41 - t45*t82 + t82;
+        out[16] = t67 + t75*t86;
         /* dB__X_j */
-        out[17] = t34 + t4*t83 - t45*t85 + t83 + t84 + t85;
+        out[17] = t49 + t59*t85 + t68 + t76*t86;
     }
 }
 
@@ -9558,7 +9943,7 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_sin__paper_batch(size_t n
 }
 
 /*
- * derivatives_arc_flexural_symmetric__ring_cos__paper: 258 operations after CSE (1688 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__ring_cos__paper: 259 operations after CSE (491 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -9569,6 +9954,8 @@ static void derivatives_arc_flexural_symmetric__ring_cos__paper(size_t n, const 
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -9579,24 +9966,28 @@ static void derivatives_arc_flexural_symmetric__ring_cos__paper(size_t n, const 
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__PAPER_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__PAPER_N_INPUTS * p + 7];
         const double t0 = S_j*mid;
-        const double t6 = S_j*half_arc;
-        const double t8 = half_arc*lam3_i;
-        const double t14 = half_arc*(S_j - lam1_i);
-        const double t19 = half_arc*lam1_i;
+        const double t10 = S_j*half_arc;
+        const double t22 = half_arc*(S_j - lam1_i);
+        const double t26 = half_arc*lam1_i;
         trig_x0[p] = t0;
-        trig_x1[p] = t6;
-        trig_x2[p] = t14;
-        trig_x3[p] = t19;
-        tanh_x0[p] = t8;
-        call_v0[p] = brakegen_dsinc(t14);
+        trig_x1[p] = t10;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t22;
+        trig_x4[p] = t26;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t22);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__PAPER_N_OUTPUTS * p;
@@ -9613,126 +10004,129 @@ static void derivatives_arc_flexural_symmetric__ring_cos__paper(size_t n, const 
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
         const double t1 = sin_0;
-        const double t2 = (S_j*S_j);
-        const double t3 = (lam3_i*lam3_i);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
-        const double t6 = S_j*half_arc;
-        const double t7 = sin_1;
-        const double t8 = half_arc*lam3_i;
-        const double t9 = tanh_0;
-        const double t10 = cos_1;
-        const double t11 = 2*t10;
-        const double t12 = t11*t9;
-        const double t13 = -S_j*t12 + 2*lam3_i*t7;
-        const double t14 = half_arc*(S_j - lam1_i);
-        const double t15 = sinc_2;
-        const double t16 = half_arc*t15;
-        const double t17 = S_j + lam1_i;
-        const double t18 = (1.0/t17);
-        const double t20 = cos_3;
-        const double t21 = sin_3;
-        const double t22 = t10*t21 + t20*t7;
-        const double t23 = t18*t22;
-        const double t24 = t16 - t23;
-        const double t25 = X_j*t1;
-        const double t26 = t24*t25;
-        const double t27 = c_i*t26;
-        const double t28 = 2*t7;
-        const double t29 = S_j*t28 + lam3_i*t12;
-        const double t30 = cos_0;
-        const double t31 = t30*t5;
-        const double t32 = t29*t31;
-        const double t33 = X_j*t32;
-        const double t34 = (1.0/radius);
-        const double t35 = t33*t34;
-        const double t36 = offset*t35;
-        const double t37 = t16 + t23;
-        const double t38 = t30*t37;
-        const double t39 = X_j*t38;
-        const double t40 = c_i*t39;
-        const double t41 = t34*t40;
-        const double t42 = offset*t41;
-        const double t43 = (lam1_i*lam1_i);
-        const double t44 = S_j*lam3_i*t11;
-        const double t45 = 1 - (t9*t9);
-        const double t46 = t21*t7;
-        const double t47 = t18*(S_j*t10*t20 - S_j*t46 + lam1_i*t10*t20 - lam1_i*t46);
-        const double t48 = call_0;
-        const double t49 = t14*t48 + t15;
-        const double t50 = c_i*lam1_i;
-        const double t51 = t25*t50;
-        const double t52 = t24*t50;
-        const double t53 = X_j*t30;
-        const double t54 = (half_arc*half_arc)*t48;
-        const double t55 = t22/(t17*t17);
-        const double t56 = t18*(half_arc*t10*t20 - half_arc*t46);
-        const double t57 = 2/(t4*t4);
-        const double t58 = t11*t45;
-        const double t59 = t25*t5;
-        const double t60 = X_j*t31;
-        const double t61 = t60*(-S_j*lam3_i*t28*t9 + t11*t2 + t3*t58);
-        const double t62 = offset*t34;
-        const double t63 = t61*t62;
-        const double t64 = c_i*t53;
-        const double t65 = t64*(t47 + t49);
-        const double t66 = t62*t65;
-        const double t67 = S_j*t29*t59;
-        const double t68 = t62*t67;
-        const double t69 = S_j*c_i*t25*t37;
-        const double t70 = (1.0/(radius*radius));
-        const double t71 = offset*t70;
-        const double t72 = t33*t71;
-        const double t73 = -t54 - t55 + t56;
-        const double t74 = t29*t53*t57;
-        const double t75 = lam3_i*t74;
-        const double t76 = t60*(t12 + t58*t8);
-        const double t77 = t62*t76;
-        const double t78 = t39*t62;
-        const double t79 = t32*t62;
-        const double t80 = c_i*t38;
-        const double t81 = t62*t80;
+        const double t2 = cos_0;
+        const double t3 = S_j*t2;
+        const double t4 = (lam3_i*lam3_i);
+        const double t5 = 2*lam3_i;
+        const double t6 = t5;
+        const double t7 = (1.0/((S_j*S_j) + t4));
+        const double t8 = (S_j*S_j) + t4;
+        const double t9 = -t6/(t8*t8);
+        const double t11 = sin_1;
+        const double t12 = S_j*cos_1;
+        const double t13 = cos_1;
+        const double t14 = S_j*t11;
+        const double t15 = -t14;
+        const double t16 = 2*t13*tanh_0;
+        const double t17 = tanh_0;
+        const double t18 = t13*(1 - (t17*t17));
+        const double t19 = 2*t15*t17 + t18*t5;
+        const double t20 = 2*half_arc*t18;
+        const double t21 = half_arc*sinc_2;
+        const double t22 = half_arc*(S_j - lam1_i);
+        const double t23 = call_0;
+        const double t24 = sinc_3 + t22*t23;
+        const double t25 = -(half_arc*half_arc)*t23;
+        const double t27 = (cos_4*t11 + sin_4*t13)/(S_j + lam1_i);
+        const double t28 = cos_4;
+        const double t29 = S_j + lam1_i;
+        const double t30 = (1.0/t29);
+        const double t31 = sin_4;
+        const double t32 = t30*(-t11*t31 + t13*t28);
+        const double t33 = lam1_i*t32 + t12*t28*t30 + t15*t30*t31;
+        const double t34 = half_arc*t32 - (t11*t28 + t13*t31)/(t29*t29);
+        const double t35 = X_j*cos_0;
+        const double t36 = X_j*t1;
+        const double t37 = S_j*t36;
+        const double t38 = -t37;
+        const double t39 = t2;
+        const double t40 = t35*t7*(2*S_j*t11 + lam3_i*t16);
+        const double t41 = t35*t7;
+        const double t42 = lam3_i*t41;
+        const double t43 = 2*S_j*t12*t41 + t19*t42;
+        const double t44 = lam3_i*t16 + 2*t14;
+        const double t45 = t44*t7;
+        const double t46 = t38*t45;
+        const double t47 = t16*t41 + t20*t42 + t35*t44*t9;
+        const double t48 = t39*t45;
+        const double t49 = offset/radius;
+        const double t50 = -offset/(radius*radius);
+        const double t51 = (1.0/radius);
+        const double t52 = t40*t49;
+        const double t53 = t43*t49;
+        const double t54 = t46*t49;
+        const double t55 = t40*t50;
+        const double t56 = t40*t51;
+        const double t57 = t47*t49;
+        const double t58 = t48*t49;
+        const double t59 = c_i*t35*(t21 + t27);
+        const double t60 = c_i*t35;
+        const double t61 = t24*t60 + t33*t60;
+        const double t62 = t21 + t27;
+        const double t63 = c_i*t62;
+        const double t64 = t38*t63;
+        const double t65 = t25*t60 + t34*t60;
+        const double t66 = t35*t62;
+        const double t67 = t39*t63;
+        const double t68 = t49*t59;
+        const double t69 = t49*t61;
+        const double t70 = t49*t64;
+        const double t71 = t50*t59;
+        const double t72 = t51*t59;
+        const double t73 = t49*t65;
+        const double t74 = t49*t66;
+        const double t75 = t49*t67;
+        const double t76 = lam1_i*t36;
+        const double t77 = c_i*t76;
+        const double t78 = lam3_i*t37*t7;
+        const double t79 = t21 - t27;
+        const double t80 = c_i*t79;
+        const double t81 = lam1_i*t80;
+        const double t82 = -S_j*t16 + 2*lam3_i*t11;
+        const double t83 = t4 + 1;
+        const double t84 = 1 - (lam1_i*lam1_i);
         /* A */
-        out[0] = X_j*lam3_i*t1*t13*t5 - lam1_i*t27;
+        out[0] = -X_j*c_i*lam1_i*t1*(t21 - t27) + X_j*lam3_i*t1*t7*(-S_j*t16 + 2*lam3_i*t11);
         /* B */
-        out[1] = t3*t36 + t33 + t36 + t40 - t42*t43 + t42;
+        out[1] = -(lam1_i*lam1_i)*t68 + t4*t52 + t40 + t52 + t59 + t68;
         /* dA__half_arc */
-        out[2] = X_j*lam3_i*t1*t5*(t2*t28*t9 - t44*t45 + t44) - t51*(-t47 + t49);
+        out[2] = X_j*c_i*lam1_i*t1*t33 + 2*X_j*t1*t12*t4*t7 - t19*t78 - t24*t77;
         /* dA__mid */
-        out[3] = S_j*X_j*lam3_i*t13*t30*t5 - S_j*t52*t53;
+        out[3] = t3*(X_j*lam3_i*t7*t82 - X_j*t81);
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = -t27 - t51*(-t54 + t55 - t56);
+        out[6] = X_j*c_i*lam1_i*t1*t34 - t25*t77 - t36*t80;
         /* dA__lam3_i */
-        out[7] = lam3_i*t59*(-t58*t6 + 2*t7) - t13*t25*t3*t57 + t13*t25*t5;
+        out[7] = lam3_i*t36*t82*t9 + t11*t36*t5*t7 - t20*t78 + t36*t7*t82;
         /* dA__c_i */
-        out[8] = -lam1_i*t26;
+        out[8] = -t76*t79;
         /* dA__X_j */
-        out[9] = lam3_i*t1*t13*t5 - t1*t52;
+        out[9] = lam3_i*t1*t7*t82 - t1*t81;
         /* dB__half_arc */
-        out[10] = t3*t63 - t43*t66 + t61 + t63 + t65 + t66;
+        out[10] = t43 + t53*t83 + t61 + t69*t84;
         /* dB__mid */
-        out[11] = S_j*X_j*c_i*offset*t1*t34*t37*t43 - t3*t68 - t62*t69 - t67 - t68 - t69;
+        out[11] = t46 + t54*t83 + t64 + t70*t84;
         /* dB__radius */
-        out[12] = X_j*c_i*offset*t30*t37*t43*t70 - t3*t72 - t40*t71 - t72;
+        out[12] = t55*t83 + t71*t84;
         /* dB__offset */
-        out[13] = t3*t35 + t35 - t41*t43 + t41;
+        out[13] = t56*t83 + t72*t84;
         /* dB__lam1_i */
-        out[14] = X_j*c_i*offset*t30*t34*t73 + X_j*c_i*t30*t73 - 2*lam1_i*t42 - t43*t62*t64*t73;
+        out[14] = -2*lam1_i*t68 + t65 + t73*t84;
         /* dB__lam3_i */
-        out[15] = -(lam3_i*lam3_i*lam3_i)*t62*t74 + 2*lam3_i*t36 + t3*t77 - t62*t75 - t75 + t76 + t77;
+        out[15] = t47 + t52*t6 + t57*t83;
         /* dB__c_i */
-        out[16] = t39 - t43*t78 + t78;
+        out[16] = t66 + t74*t84;
         /* dB__X_j */
-        out[17] = t3*t79 + t32 - t43*t81 + t79 + t80 + t81;
+        out[17] = t48 + t58*t83 + t67 + t75*t84;
     }
 }
 
@@ -9751,25 +10145,27 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_cos__paper_batch(size_t n
 }
 
 /*
- * derivatives_arc_flexural_symmetric__breathing__paper: 102 operations after CSE (254 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_symmetric__breathing__paper: 83 operations after CSE (122 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_flexural_symmetric__breathing__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 3];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 4];
-        const double t1 = half_arc*lam3_i;
-        const double t7 = half_arc*lam1_i;
-        trig_x0[p] = t7;
-        tanh_x0[p] = t1;
+        const double t10 = half_arc*lam1_i;
+        trig_x0[p] = half_arc*lam1_i;
+        trig_x1[p] = t10;
+        tanh_x0[p] = half_arc*lam3_i;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_OUTPUTS * p;
@@ -9780,42 +10176,39 @@ static void derivatives_arc_flexural_symmetric__breathing__paper(size_t n, const
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 4];
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 5];
         const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double tanh_0 = tanh_t0[p];
-        const double t0 = (1.0/lam3_i);
-        const double t1 = half_arc*lam3_i;
-        const double t2 = tanh_0;
-        const double t3 = 2*t2;
-        const double t4 = t0*t3;
-        const double t5 = 2*c_i;
-        const double t6 = (1.0/lam1_i);
-        const double t7 = half_arc*lam1_i;
-        const double t8 = sin_0;
-        const double t9 = t6*t8;
-        const double t10 = t5*t9;
-        const double t11 = (1.0/radius);
-        const double t12 = offset*t11;
-        const double t13 = lam3_i*t3;
-        const double t14 = t5*t8;
-        const double t15 = lam1_i*t14;
-        const double t16 = cos_0;
-        const double t17 = t16*t5;
-        const double t18 = (t2*t2);
-        const double t19 = t12*t17;
-        const double t20 = (lam1_i*lam1_i);
-        const double t21 = 2 - 2*t18;
-        const double t22 = t12*t21;
-        const double t23 = (lam3_i*lam3_i);
-        const double t24 = (1.0/(radius*radius));
-        const double t25 = offset*t24;
-        const double t26 = t14/t20;
-        const double t27 = t3/t23;
-        const double t28 = half_arc*t0;
-        const double t29 = 2*t9;
+        const double t0 = 2*tanh_0;
+        const double t1 = tanh_0;
+        const double t2 = 2 - 2*(t1*t1);
+        const double t3 = lam3_i*t2;
+        const double t4 = half_arc*t2;
+        const double t5 = t0/lam3_i;
+        const double t6 = (1.0/lam3_i);
+        const double t7 = t3*t6;
+        const double t8 = t4*t6 - t0/(lam3_i*lam3_i);
+        const double t9 = 2*c_i*sin_0;
+        const double t11 = 2*c_i*cos_1;
+        const double t12 = lam1_i*t11;
+        const double t13 = half_arc*t11;
+        const double t14 = 2*sin_1;
+        const double t15 = t9/lam1_i;
+        const double t16 = (1.0/lam1_i);
+        const double t17 = t12*t16;
+        const double t18 = t13*t16 - t9/(lam1_i*lam1_i);
+        const double t19 = t14*t16;
+        const double t20 = offset/radius;
+        const double t21 = -offset/(radius*radius);
+        const double t22 = (1.0/radius);
+        const double t23 = lam3_i*t20;
+        const double t24 = t20 + 1;
+        const double t25 = lam1_i*t20;
+        const double t26 = -lam1_i*t9 + lam3_i*t0 + t15 + t5;
         /* A */
         out[0] = 0.0;
         /* B */
-        out[1] = t10*t12 + t10 + t12*t13 - t12*t15 + t12*t4 + t4;
+        out[1] = -lam1_i*t20*t9 + lam3_i*t0*t20 + t15*t20 + t15 + t20*t5 + t5;
         /* dA__half_arc */
         out[2] = 0.0;
         /* dA__radius */
@@ -9829,17 +10222,17 @@ static void derivatives_arc_flexural_symmetric__breathing__paper(size_t n, const
         /* dA__c_i */
         out[7] = 0.0;
         /* dB__half_arc */
-        out[8] = t17 - 2*t18 - t19*t20 + t19 + t22*t23 + t22 + 2;
+        out[8] = -t12*t25 + t17*t24 + t23*t3 + t24*t7;
         /* dB__radius */
-        out[9] = 2*c_i*lam1_i*offset*t24*t8 - t10*t25 - t13*t25 - t25*t4;
+        out[9] = t21*t26;
         /* dB__offset */
-        out[10] = t10*t11 + t11*t13 - t11*t15 + t11*t4;
+        out[10] = t22*t26;
         /* dB__lam1_i */
-        out[11] = 2*c_i*half_arc*offset*t11*t16*t6 + 2*c_i*half_arc*t16*t6 - t12*t14 - t12*t26 - t19*t7 - t26;
+        out[11] = -t13*t25 + t18*t24 - t20*t9;
         /* dB__lam3_i */
-        out[12] = t1*t22 - t12*t27 + t12*t3 + t21*t28 + t22*t28 - t27;
+        out[12] = t0*t20 + t23*t4 + t24*t8;
         /* dB__c_i */
-        out[13] = -2*lam1_i*t12*t8 + t12*t29 + t29;
+        out[13] = -t14*t25 + t19*t24;
     }
 }
 
@@ -9858,7 +10251,7 @@ void brakegen_derivatives_arc_flexural_symmetric__breathing__paper_batch(size_t 
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper: 476 operations after CSE (3228 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper: 409 operations after CSE (910 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -9868,11 +10261,14 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(si
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -9880,28 +10276,32 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(si
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
-        const double t4 = half_arc*lam1_i;
-        const double t6 = half_arc*lam3_j;
-        const double t19 = half_arc*lam1_j;
-        const double t24 = half_arc*lam3_i;
-        const double t35 = half_arc*(lam1_i - lam1_j);
-        const double t49 = half_arc*(lam3_i - lam3_j);
-        trig_x0[p] = t4;
-        trig_x1[p] = t19;
-        trig_x2[p] = t35;
-        tanh_x0[p] = t6;
-        tanh_x1[p] = t24;
-        call_v0[p] = brakegen_tanhc(t49);
-        call_v1[p] = brakegen_dsinc(t35);
-        call_v2[p] = brakegen_dtanhc(t49);
+        const double t3 = half_arc*lam1_i;
+        const double t33 = half_arc*lam1_j;
+        const double t91 = half_arc*(lam1_i - lam1_j);
+        const double t113 = half_arc*(lam3_i - lam3_j);
+        trig_x0[p] = t3;
+        trig_x1[p] = t33;
+        trig_x2[p] = half_arc*(lam1_i - lam1_j);
+        trig_x3[p] = t91;
+        tanh_x0[p] = half_arc*lam3_j;
+        tanh_x1[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t91);
+        call_v1[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v2[p] = brakegen_tanhc(t113);
+        call_v3[p] = brakegen_dtanhc(t113);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -9919,144 +10319,153 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(si
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
+        const double call_3 = call_v3[p];
         const double t0 = (lam1_i*lam1_i);
-        const double t1 = (lam3_j*lam3_j);
-        const double t2 = t0 + t1;
-        const double t3 = (1.0/t2);
-        const double t4 = half_arc*lam1_i;
-        const double t5 = sin_0;
-        const double t6 = half_arc*lam3_j;
-        const double t7 = tanh_0;
+        const double t1 = 2*lam1_i;
+        const double t2 = t1;
+        const double t4 = sin_0;
+        const double t5 = cos_0;
+        const double t6 = lam1_i*t5;
+        const double t7 = half_arc*t5;
         const double t8 = cos_0;
-        const double t9 = 2*t8;
-        const double t10 = t7*t9;
-        const double t11 = -lam1_i*t10 + 2*lam3_j*t5;
-        const double t12 = t11*t3;
+        const double t9 = -lam1_i*t4;
+        const double t10 = -half_arc*t4;
+        const double t11 = tanh_0;
+        const double t12 = 1 - (t11*t11);
         const double t13 = lam3_j*t12;
-        const double t14 = c_i*t13;
-        const double t15 = (lam1_j*lam1_j);
-        const double t16 = (lam3_i*lam3_i);
-        const double t17 = t15 + t16;
+        const double t14 = half_arc*t12;
+        const double t15 = c_i*lam3_j*(-2*lam1_i*t11*t8 + 2*lam3_j*t4)/((lam3_j*lam3_j) + t0);
+        const double t16 = (lam3_j*lam3_j);
+        const double t17 = t0 + t16;
         const double t18 = (1.0/t17);
-        const double t19 = half_arc*lam1_j;
-        const double t20 = cos_1;
-        const double t21 = 2*t20;
-        const double t22 = lam1_j*t21;
-        const double t23 = sin_1;
-        const double t24 = half_arc*lam3_i;
-        const double t25 = tanh_1;
-        const double t26 = (1.0/t25);
-        const double t27 = 2*lam3_i*t23*t26 - t22;
-        const double t28 = t18*t27;
-        const double t29 = c_j*t28;
-        const double t30 = lam1_j*t29;
-        const double t31 = (1.0/radius);
-        const double t32 = offset*t31;
-        const double t33 = t14*t32;
-        const double t34 = t30*t32;
-        const double t35 = half_arc*(lam1_i - lam1_j);
-        const double t36 = sinc_2;
-        const double t37 = lam1_i + lam1_j;
-        const double t38 = (1.0/t37);
-        const double t39 = t20*t5 + t23*t8;
-        const double t40 = half_arc*t36 - t38*t39;
-        const double t41 = c_j*t40;
-        const double t42 = lam1_j*t41;
-        const double t43 = c_i*t42;
-        const double t44 = t32*t43;
-        const double t45 = lam3_i + lam3_j;
-        const double t46 = (1.0/t45);
-        const double t47 = t26*t7 + 1;
-        const double t48 = -t25*t7 + 1;
-        const double t49 = half_arc*(lam3_i - lam3_j);
-        const double t50 = call_0;
-        const double t51 = t26*t50;
-        const double t52 = t48*t51;
-        const double t53 = half_arc*t52;
-        const double t54 = t46*t47 - t53;
-        const double t55 = lam3_j*t54;
-        const double t56 = t31*t55;
-        const double t57 = offset*t56;
-        const double t58 = lam1_i*t9;
-        const double t59 = 2*t5*t7;
-        const double t60 = 1 - (t7*t7);
-        const double t61 = lam3_j*t60;
-        const double t62 = c_i*lam3_j;
-        const double t63 = t3*t62;
-        const double t64 = t63*(lam3_j*t58 + t0*t59 - t58*t61);
-        const double t65 = t32*t64;
-        const double t66 = 2*t23;
-        const double t67 = (t25*t25);
-        const double t68 = 1 - t67;
-        const double t69 = (1.0/t67);
-        const double t70 = t66*t68*t69;
-        const double t71 = c_j*lam1_j;
-        const double t72 = t18*t71;
-        const double t73 = t72*(lam3_i*t22*t26 + t15*t66 - t16*t70);
-        const double t74 = t32*t73;
-        const double t75 = call_1;
-        const double t76 = t23*t5;
-        const double t77 = c_i*lam1_j;
-        const double t78 = c_j*t77;
-        const double t79 = t78*(t35*t75 + t36 - t38*(lam1_i*t20*t8 - lam1_i*t76 + lam1_j*t20*t8 - lam1_j*t76));
-        const double t80 = t32*t79;
-        const double t81 = call_2*t26*t48;
-        const double t82 = t68*t7;
-        const double t83 = lam3_i*t82;
-        const double t84 = lam3_j*(half_arc*lam3_i*t48*t50*t68*t69 - half_arc*t51*(-t25*t61 - t83) + t46*(lam3_j*t26*t60 - t69*t83) - t49*t81 - t52);
-        const double t85 = t32*t84;
-        const double t86 = (1.0/(radius*radius));
-        const double t87 = offset*t86;
-        const double t88 = t55*t87;
-        const double t89 = t14*t31;
-        const double t90 = t30*t31;
-        const double t91 = t31*t43;
-        const double t92 = (1.0/(t2*t2));
-        const double t93 = 2*t11*t92;
-        const double t94 = lam1_i*t62*t93;
-        const double t95 = -t10 + t4*t59 + t6*t9;
-        const double t96 = (half_arc*half_arc);
-        const double t97 = t75*t96;
-        const double t98 = (1.0/(t37*t37));
-        const double t99 = t38*(half_arc*t20*t8 - half_arc*t76);
-        const double t100 = t39*t98 + t97 - t99;
-        const double t101 = t100*t78;
-        const double t102 = (1.0/(t17*t17));
-        const double t103 = 2*t102*t27*t71;
-        const double t104 = lam3_i*t103;
-        const double t105 = 2*lam3_i;
-        const double t106 = t72*(2*t23*t26 - t24*t70);
-        const double t107 = t106*t32;
-        const double t108 = t47/(t45*t45);
-        const double t109 = half_arc*t46;
-        const double t110 = t81*t96;
-        const double t111 = lam3_j*(-t108 - t109*t69*t82 - t110 + t26*t50*t68*t7*t96 + t48*t50*t68*t69*t96);
-        const double t112 = t111*t32;
-        const double t113 = t13*t32;
-        const double t114 = t32*t42;
-        const double t115 = t29*t32;
-        const double t116 = c_i*t41;
-        const double t117 = t72*(t19*t66 + t21*t24*t26 - t21);
-        const double t118 = t117*t32;
-        const double t119 = t39*t98 - t97 - t99;
-        const double t120 = t119*t78;
-        const double t121 = c_i*t12;
-        const double t122 = c_i*t1*t93;
-        const double t123 = t121*t32;
-        const double t124 = t63*(-t4*t60*t9 + 2*t5);
-        const double t125 = t122*t32;
-        const double t126 = t124*t32;
-        const double t127 = t32*t54;
-        const double t128 = lam3_j*(-t108 + t109*t26*t60 + t110 + t50*t60*t96);
-        const double t129 = t128*t32;
-        const double t130 = lam1_j*t28;
-        const double t131 = t130*t32;
-        const double t132 = t40*t77;
+        const double t19 = c_i*t18;
+        const double t20 = lam3_j*t1*t19;
+        const double t21 = t11*t20;
+        const double t22 = t20*t8;
+        const double t23 = 2*c_i*t16*t18*t6 - t13*t22 - t21*t9;
+        const double t24 = t11*t8;
+        const double t25 = 2*lam3_j*t4 - t1*t24;
+        const double t26 = c_i*t25/(t17*t17);
+        const double t27 = 2*c_i*t16*t18*t7 - 2*lam3_j*t19*t24 - lam3_j*t2*t26 - t10*t21;
+        const double t28 = lam3_j*t18*t25;
+        const double t29 = 2*c_i*lam3_j*t18*t4 + c_i*t18*t25 - t14*t22 - 2*t16*t26;
+        const double t30 = (lam3_i*lam3_i);
+        const double t31 = 2*lam3_i;
+        const double t32 = t31;
+        const double t34 = cos_1;
+        const double t35 = sin_1;
+        const double t36 = -lam1_j*t35;
+        const double t37 = -half_arc*t35;
+        const double t38 = sin_1;
+        const double t39 = lam1_j*t34;
+        const double t40 = t39;
+        const double t41 = half_arc*t34;
+        const double t42 = tanh_1;
+        const double t43 = (t42*t42);
+        const double t44 = 1 - t43;
+        const double t45 = lam3_i*t44;
+        const double t46 = half_arc*t44;
+        const double t47 = (1.0/t42);
+        const double t48 = (1.0/t43);
+        const double t49 = -t45*t48;
+        const double t50 = -t46*t48;
+        const double t51 = c_j*lam1_j;
+        const double t52 = t51*(-2*lam1_j*t34 + 2*lam3_i*t38*t47)/((lam1_j*lam1_j) + t30);
+        const double t53 = (lam1_j*lam1_j) + t30;
+        const double t54 = (1.0/t53);
+        const double t55 = t51*t54;
+        const double t56 = 2*t55;
+        const double t57 = lam1_j*t56;
+        const double t58 = t31*t55;
+        const double t59 = t38*t58;
+        const double t60 = -t36*t57 + t40*t47*t58 + t49*t59;
+        const double t61 = 2*lam3_i*t38*t47 - 2*t39;
+        const double t62 = t51*t61/(t53*t53);
+        const double t63 = -t32*t62 + t38*t47*t56 + t50*t59;
+        const double t64 = c_j*t54*t61 - 2*lam1_j*t62 + 2*lam3_i*t41*t47*t51*t54 - t34*t56 - t37*t57;
+        const double t65 = lam1_j*t54*t61;
+        const double t66 = offset/radius;
+        const double t67 = -offset/(radius*radius);
+        const double t68 = (1.0/radius);
+        const double t69 = t15*t66;
+        const double t70 = t23*t66;
+        const double t71 = t15*t67;
+        const double t72 = t15*t68;
+        const double t73 = t27*t66;
+        const double t74 = t28*t66;
+        const double t75 = t29*t66;
+        const double t76 = t52*t66;
+        const double t77 = t60*t66;
+        const double t78 = t52*t67;
+        const double t79 = t52*t68;
+        const double t80 = t63*t66;
+        const double t81 = t64*t66;
+        const double t82 = t65*t66;
+        const double t83 = c_i*t51*(half_arc*sinc_2 - (t34*t4 + t38*t8)/(lam1_i + lam1_j));
+        const double t84 = lam1_i + lam1_j;
+        const double t85 = (1.0/t84);
+        const double t86 = c_i*t51*t85;
+        const double t87 = t34*t86;
+        const double t88 = t4*t86;
+        const double t89 = t8*t86;
+        const double t90 = t38*t86;
+        const double t91 = half_arc*(lam1_i - lam1_j);
+        const double t92 = sinc_3;
+        const double t93 = call_0;
+        const double t94 = c_i*t51*(t91*t93 + t92) - t36*t88 - t40*t89 - t6*t87 - t9*t90;
+        const double t95 = (half_arc*half_arc);
+        const double t96 = t93*t95;
+        const double t97 = (1.0/(t84*t84));
+        const double t98 = t34*t4 + t38*t8;
+        const double t99 = c_i*t51*(t96 + t97*t98) - t10*t90 - t7*t87;
+        const double t100 = half_arc*t92 - t85*t98;
+        const double t101 = t100*t51;
+        const double t102 = c_i*c_j*t100 + c_i*t51*(-t96 + t97*t98) - t37*t88 - t41*t89;
+        const double t103 = c_i*lam1_j*t100;
+        const double t104 = t66*t83;
+        const double t105 = t66*t94;
+        const double t106 = t67*t83;
+        const double t107 = t68*t83;
+        const double t108 = t66*t99;
+        const double t109 = t101*t66;
+        const double t110 = t102*t66;
+        const double t111 = t103*t66;
+        const double t112 = lam3_j*(-call_1*half_arc*t47*(-t11*t42 + 1) + (t11*t47 + 1)/(lam3_i + lam3_j));
+        const double t113 = half_arc*(lam3_i - lam3_j);
+        const double t114 = t11*t47;
+        const double t115 = call_2;
+        const double t116 = half_arc*t115;
+        const double t117 = lam3_j*t114*t116;
+        const double t118 = lam3_i + lam3_j;
+        const double t119 = (1.0/t118);
+        const double t120 = lam3_j*(t116*t42*t47 + t119*t47);
+        const double t121 = -t11*t42 + 1;
+        const double t122 = t115*t121;
+        const double t123 = lam3_j*(-half_arc*t122 + t11*t119);
+        const double t124 = t122*t47;
+        const double t125 = call_3*t121*t47;
+        const double t126 = lam3_j*(-t113*t125 - t124) + t117*t45 + t120*t13 + t123*t49;
+        const double t127 = t114 + 1;
+        const double t128 = t127/(t118*t118);
+        const double t129 = t125*t95;
+        const double t130 = lam3_j*(-t128 - t129) + t117*t46 + t123*t50;
+        const double t131 = -half_arc*t124 + lam3_j*(-t128 + t129) + t119*t127 + t120*t14;
+        const double t132 = t112*t66;
+        const double t133 = t126*t66;
+        const double t134 = t112*t67;
+        const double t135 = t112*t68;
+        const double t136 = t130*t66;
+        const double t137 = t131*t66;
+        const double t138 = t0 - 1;
+        const double t139 = t30 + 1;
+        const double t140 = -t138;
+        const double t141 = -t139;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -10064,7 +10473,7 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(si
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = -t0*t33 + t0*t44 + t14 - t16*t34 + t16*t57 - t30 + t33 - t34 - t43 - t44 + t55 + t57;
+        out[3] = t0*t104 - t0*t69 - t104 + t112 + t132*t30 + t132 + t15 - t30*t76 - t52 + t69 - t76 - t83;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -10120,23 +10529,23 @@ static void derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper(si
         /* dA__c_j */
         out[30] = 0.0;
         /* dB__half_arc */
-        out[31] = -t0*t65 + t0*t80 - t16*t74 + t16*t85 + t64 + t65 - t73 - t74 - t79 - t80 + t84 + t85;
+        out[31] = t105*t138 + t126 + t133*t139 + t140*t70 + t141*t77 + t23 - t60 - t94;
         /* dB__radius */
-        out[32] = c_i*c_j*lam1_j*offset*t40*t86 + c_i*lam3_j*offset*t0*t11*t3*t86 + c_j*lam1_j*offset*t16*t18*t27*t86 + c_j*lam1_j*offset*t18*t27*t86 - t0*t43*t87 - t14*t87 - t16*t88 - t88;
+        out[32] = t106*t138 + t134*t139 + t140*t71 + t141*t78;
         /* dB__offset */
-        out[33] = -t0*t89 + t0*t91 + t16*t56 - t16*t90 + t56 + t89 - t90 - t91;
+        out[33] = t107*t138 + t135*t139 + t140*t72 + t141*t79;
         /* dB__lam1_i */
-        out[34] = 2*c_i*c_j*lam1_i*lam1_j*offset*t31*t40 + c_i*c_j*lam1_j*offset*t0*t100*t31 + 2*c_i*(lam1_i*lam1_i*lam1_i)*lam3_j*offset*t11*t31*t92 + c_i*lam3_j*offset*t3*t31*t95 + c_i*lam3_j*t3*t95 - 2*lam1_i*t33 - t0*t32*t63*t95 - t101*t32 - t101 - t32*t94 - t94;
+        out[34] = t108*t138 + t140*t73 + t2*(t104 - t69) + t27 - t99;
         /* dB__lam3_i */
-        out[35] = (lam3_i*lam3_i*lam3_i)*t103*t32 + t104*t32 + t104 - t105*t34 + t105*t57 - t106 - t107*t16 - t107 + t111 + t112*t16 + t112;
+        out[35] = t130 + t136*t139 + t141*t80 + t32*(t132 - t76) - t63;
         /* dB__c_i */
-        out[36] = -t0*t113 + t0*t114 + t113 - t114 + t13 - t42;
+        out[36] = -t101 + t109*t138 + t140*t74 + t28;
         /* dB__lam1_j */
-        out[37] = c_i*c_j*lam1_j*offset*t0*t119*t31 + c_i*c_j*offset*t0*t31*t40 + 2*c_j*offset*t102*t15*t16*t27*t31 + 2*c_j*offset*t102*t15*t27*t31 + 2*c_j*t102*t15*t27 - t115*t16 - t115 - t116*t32 - t116 - t117 - t118*t16 - t118 - t120*t32 - t120 - t29;
+        out[37] = -t102 + t110*t138 + t141*t81 - t64;
         /* dB__lam3_j */
-        out[38] = -t0*t123 + t0*t125 - t0*t126 + t121 - t122 + t123 + t124 - t125 + t126 + t127*t16 + t127 + t128 + t129*t16 + t129 + t46*t47 - t53;
+        out[38] = t131 + t137*t139 + t140*t75 + t29;
         /* dB__c_j */
-        out[39] = c_i*lam1_j*offset*t0*t31*t40 - t130 - t131*t16 - t131 - t132*t32 - t132;
+        out[39] = -t103 + t111*t138 + t141*t82 - t65;
     }
 }
 
@@ -10155,7 +10564,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper_
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper: 647 operations after CSE (9126 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__paper: 690 operations after CSE (1838 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -10164,12 +10573,15 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__pape
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     double call_v2[BRAKEGEN_BLOCK];
+    double call_v3[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -10177,28 +10589,32 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__pape
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 9];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 10];
-        const double t2 = half_arc*lam3_i;
-        const double t5 = half_arc*lam3_j;
-        const double t10 = half_arc*(lam1_i - lam1_j);
-        const double t15 = half_arc*lam1_i;
-        const double t17 = half_arc*lam1_j;
-        const double t42 = half_arc*(lam3_i - lam3_j);
-        trig_x0[p] = t10;
-        trig_x1[p] = t15;
-        trig_x2[p] = t17;
-        tanh_x0[p] = t2;
-        tanh_x1[p] = t5;
-        call_v0[p] = brakegen_tanhc(t42);
-        call_v1[p] = brakegen_dsinc(t10);
-        call_v2[p] = brakegen_dtanhc(t42);
+        const double t26 = half_arc*(lam1_i - lam1_j);
+        const double t33 = half_arc*lam1_i;
+        const double t38 = half_arc*lam1_j;
+        const double t87 = half_arc*(lam3_i - lam3_j);
+        trig_x0[p] = half_arc*(lam1_i - lam1_j);
+        trig_x1[p] = t26;
+        trig_x2[p] = t33;
+        trig_x3[p] = t38;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_dsinc(t26);
+        call_v1[p] = brakegen_tanhc(half_arc*(lam3_i - lam3_j));
+        call_v2[p] = brakegen_tanhc(t87);
+        call_v3[p] = brakegen_dtanhc(t87);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -10215,296 +10631,308 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__pape
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 10];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 11];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double tanh_1 = tanh_t1[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double call_2 = call_v2[p];
-        const double t0 = lam3_i + lam3_j;
-        const double t1 = (1.0/t0);
-        const double t2 = half_arc*lam3_i;
-        const double t3 = tanh_0;
-        const double t4 = (1.0/t3);
-        const double t5 = half_arc*lam3_j;
-        const double t6 = tanh_1;
-        const double t7 = (1.0/t6);
-        const double t8 = t4 + t7;
-        const double t9 = t1*t8;
-        const double t10 = half_arc*(lam1_i - lam1_j);
-        const double t11 = sinc_0;
-        const double t12 = half_arc*t11;
-        const double t13 = lam1_i + lam1_j;
-        const double t14 = (1.0/t13);
-        const double t15 = half_arc*lam1_i;
-        const double t16 = sin_1;
-        const double t17 = half_arc*lam1_j;
-        const double t18 = cos_2;
-        const double t19 = sin_2;
-        const double t20 = cos_1;
-        const double t21 = t16*t18 + t19*t20;
-        const double t22 = t14*t21;
-        const double t23 = t12 - t22;
-        const double t24 = c_j*t23;
-        const double t25 = (lam1_i*lam1_i);
-        const double t26 = (lam3_j*lam3_j);
-        const double t27 = t25 + t26;
-        const double t28 = (1.0/t27);
-        const double t29 = 2*t20;
-        const double t30 = lam1_i*t29;
-        const double t31 = 2*lam3_j*t16*t7 - t30;
-        const double t32 = t28*t31;
-        const double t33 = (lam1_j*lam1_j);
-        const double t34 = (lam3_i*lam3_i);
-        const double t35 = t33 + t34;
-        const double t36 = (1.0/t35);
-        const double t37 = 2*t18;
-        const double t38 = lam1_j*t37;
-        const double t39 = 2*lam3_i*t19*t4 - t38;
-        const double t40 = t36*t39;
-        const double t41 = -t3*t6 + 1;
-        const double t42 = half_arc*(lam3_i - lam3_j);
-        const double t43 = call_0;
-        const double t44 = t4*t43;
-        const double t45 = t44*t7;
-        const double t46 = t41*t45;
-        const double t47 = half_arc*t46;
-        const double t48 = lam1_i*lam3_j;
-        const double t49 = 2*t16;
-        const double t50 = t49*t7;
-        const double t51 = lam1_i*t50 + lam3_j*t29;
-        const double t52 = c_i*t28;
-        const double t53 = t51*t52;
-        const double t54 = lam1_j*lam3_i;
-        const double t55 = 2*t19;
-        const double t56 = t4*t55;
-        const double t57 = lam1_j*t56 + lam3_i*t37;
-        const double t58 = c_j*t36;
-        const double t59 = t57*t58;
-        const double t60 = c_i*c_j;
-        const double t61 = t12 + t22;
-        const double t62 = lam1_j*t61;
-        const double t63 = t60*t62;
-        const double t64 = t47 + t9;
-        const double t65 = lam3_j*t64;
-        const double t66 = lam1_i*t63 + lam3_i*t65 + t48*t53 + t54*t59;
-        const double t67 = c_i*t24 + c_i*t32 + c_j*t40 - t47 + t66 + t9;
-        const double t68 = area*t67;
-        const double t69 = rho*t68;
-        const double t70 = (1.0/(radius*radius*radius));
-        const double t71 = (lam3_j*lam3_j*lam3_j);
-        const double t72 = lam3_i*t64;
-        const double t73 = (lam3_i*lam3_i*lam3_i);
-        const double t74 = t64*t71;
-        const double t75 = (lam1_i*lam1_i*lam1_i);
-        const double t76 = (lam1_j*lam1_j*lam1_j);
-        const double t77 = t60*t61;
-        const double t78 = t76*t77;
-        const double t79 = lam1_i*t53;
-        const double t80 = lam1_j*t59;
-        const double t81 = lam1_i*t77;
-        const double t82 = lam3_j*t53;
-        const double t83 = t53*t71;
-        const double t84 = lam3_i*t59;
-        const double t85 = t59*t76;
-        const double t86 = -t63*t75 + t65*t73 + t66 + t71*t72 + t71*t79 + t73*t74 + t73*t80 - t73*t85 + t75*t78 - t75*t82 - t75*t83 - t76*t81 - t76*t84;
-        const double t87 = t70*t86;
-        const double t88 = inertia*t87;
-        const double t89 = (t3*t3);
-        const double t90 = (1.0/t89);
-        const double t91 = 1 - t89;
-        const double t92 = lam3_i*t91;
-        const double t93 = t90*t92;
-        const double t94 = (t6*t6);
-        const double t95 = (1.0/t94);
-        const double t96 = 1 - t94;
-        const double t97 = lam3_j*t96;
-        const double t98 = t95*t97;
-        const double t99 = t1*(-t93 - t98);
-        const double t100 = t16*t19;
-        const double t101 = t14*(-lam1_i*t100 + lam1_i*t18*t20 - lam1_j*t100 + lam1_j*t18*t20);
-        const double t102 = call_1;
-        const double t103 = t10*t102 + t11;
-        const double t104 = t95*t96;
-        const double t105 = t90*t91;
-        const double t106 = half_arc*t45*(-t3*t97 - t6*t92);
-        const double t107 = call_2*t4*t41;
-        const double t108 = t107*t42*t7;
-        const double t109 = t105*t41;
-        const double t110 = t109*t2*t43*t7;
-        const double t111 = t104*t41;
-        const double t112 = t111*t44*t5;
-        const double t113 = -lam1_i*t49*t98 + 2*t20*t25*t7 - t48*t49;
-        const double t114 = t48*t52;
-        const double t115 = -lam1_j*t55*t93 + 2*t18*t33*t4 - t54*t55;
-        const double t116 = t54*t58;
-        const double t117 = t60*(t101 + t103);
-        const double t118 = lam1_i*lam1_j;
-        const double t119 = t106 + t108 - t110 - t112 + t46 + t99;
-        const double t120 = lam3_i*lam3_j;
-        const double t121 = t113*t114 + t115*t116 + t117*t118 + t119*t120;
-        const double t122 = radius*rho;
-        const double t123 = area*t122;
-        const double t124 = (half_arc*half_arc);
-        const double t125 = t102*t124;
-        const double t126 = t21/(t13*t13);
-        const double t127 = t14*(-half_arc*t100 + half_arc*t18*t20);
-        const double t128 = t125 + t126 - t127;
-        const double t129 = -t29;
-        const double t130 = t15*t49;
-        const double t131 = t29*t7;
-        const double t132 = 2/(t27*t27);
-        const double t133 = c_i*t132;
-        const double t134 = t133*t31;
-        const double t135 = t133*t51;
-        const double t136 = t135*t25;
-        const double t137 = t49*t5;
-        const double t138 = t131*t15 - t137 + t50;
-        const double t139 = t125 - t126 + t127;
-        const double t140 = t118*t60;
-        const double t141 = -lam3_j*t136 + t114*t138 + t139*t140 + t63 + t82;
-        const double t142 = t8/(t0*t0);
-        const double t143 = -t142;
-        const double t144 = t2*t55;
-        const double t145 = half_arc*t1;
-        const double t146 = t105*t145;
-        const double t147 = 2*c_j/(t35*t35);
-        const double t148 = t147*t39;
-        const double t149 = t124*t44;
-        const double t150 = t124*t7;
-        const double t151 = t107*t150;
-        const double t152 = t150*t43;
-        const double t153 = t109*t152 + t149*t91 - t151;
-        const double t154 = t147*t57;
-        const double t155 = lam1_j*t154;
-        const double t156 = -t37;
-        const double t157 = t17*t55;
-        const double t158 = -t105*t157 - t156;
-        const double t159 = -t142 - t146 - t153;
-        const double t160 = t116*t158 + t120*t159 - t155*t34 + t65 + t80;
-        const double t161 = t28*t51;
-        const double t162 = lam1_i*t62;
-        const double t163 = c_j*t162 + t161*t48;
-        const double t164 = t37*t4;
-        const double t165 = t154*t33;
-        const double t166 = -t144 + t164*t17 + t56;
-        const double t167 = -t128;
-        const double t168 = -lam3_i*t165 + t116*t166 + t140*t167 + t81 + t84;
-        const double t169 = t104*t145;
-        const double t170 = t111*t149 + t151 + t152*t96;
-        const double t171 = lam1_i*t135;
-        const double t172 = -t104*t130 - t129;
-        const double t173 = -t142 - t169 - t170;
-        const double t174 = t114*t172 + t120*t173 - t171*t26 + t72 + t79;
-        const double t175 = t36*t57;
-        const double t176 = c_i*t162 + t175*t54;
-        const double t177 = t119*t71;
-        const double t178 = lam3_j*t73;
-        const double t179 = t117*t76;
-        const double t180 = t113*t52;
-        const double t181 = t180*t71;
-        const double t182 = t115*t58;
-        const double t183 = t182*t73;
-        const double t184 = lam1_j*t75;
-        const double t185 = lam3_j*t75;
-        const double t186 = lam3_i*t76;
-        const double t187 = E*inertia;
-        const double t188 = t187*t70;
-        const double t189 = t139*t60;
-        const double t190 = t189*t76;
-        const double t191 = t138*t52;
-        const double t192 = t191*t71;
-        const double t193 = 3*t25;
-        const double t194 = (lam1_i*lam1_i*lam1_i*lam1_i)*t135;
-        const double t195 = t159*t71;
-        const double t196 = 3*t34;
-        const double t197 = t158*t58;
-        const double t198 = t197*t73;
-        const double t199 = (lam3_i*lam3_i*lam3_i*lam3_i);
-        const double t200 = t154*t76;
-        const double t201 = c_j*t75;
-        const double t202 = t61*t76;
-        const double t203 = t161*t71;
-        const double t204 = lam1_i*t202;
-        const double t205 = t59*t73;
-        const double t206 = t75*t77;
-        const double t207 = t167*t60;
-        const double t208 = t207*t76;
-        const double t209 = t166*t58;
-        const double t210 = t209*t73;
-        const double t211 = 3*t33;
-        const double t212 = (lam1_j*lam1_j*lam1_j*lam1_j)*t154;
-        const double t213 = t64*t73;
-        const double t214 = t173*t71;
-        const double t215 = 3*t26;
-        const double t216 = t53*t75;
-        const double t217 = t172*t52;
-        const double t218 = t217*t71;
-        const double t219 = (lam3_j*lam3_j*lam3_j*lam3_j);
-        const double t220 = c_i*t75;
-        const double t221 = t132*t220*t51;
-        const double t222 = t175*t73;
+        const double call_3 = call_v3[p];
+        const double t0 = tanh_0;
+        const double t1 = (t0*t0);
+        const double t2 = 1 - t1;
+        const double t3 = lam3_i*t2;
+        const double t4 = half_arc*t2;
+        const double t5 = (1.0/t0);
+        const double t6 = (1.0/t1);
+        const double t7 = -t3*t6;
+        const double t8 = -t4*t6;
+        const double t9 = tanh_1;
+        const double t10 = (t9*t9);
+        const double t11 = 1 - t10;
+        const double t12 = lam3_j*t11;
+        const double t13 = half_arc*t11;
+        const double t14 = (1.0/t9);
+        const double t15 = (1.0/t10);
+        const double t16 = -t12*t15;
+        const double t17 = -t13*t15;
+        const double t18 = (t14 + t5)/(lam3_i + lam3_j);
+        const double t19 = lam3_i + lam3_j;
+        const double t20 = (1.0/t19);
+        const double t21 = t16*t20 + t20*t7;
+        const double t22 = -(t14 + t5)/(t19*t19);
+        const double t23 = t20*t8 + t22;
+        const double t24 = t17*t20 + t22;
+        const double t25 = half_arc*sinc_0;
+        const double t26 = half_arc*(lam1_i - lam1_j);
+        const double t27 = call_0;
+        const double t28 = sinc_1 + t26*t27;
+        const double t29 = (half_arc*half_arc);
+        const double t30 = t27*t29;
+        const double t31 = t30;
+        const double t32 = -t30;
+        const double t34 = sin_2;
+        const double t35 = cos_2;
+        const double t36 = lam1_i*t35;
+        const double t37 = half_arc*t35;
+        const double t39 = cos_3;
+        const double t40 = sin_3;
+        const double t41 = -lam1_j*t40;
+        const double t42 = -half_arc*t40;
+        const double t43 = sin_3;
+        const double t44 = lam1_j*t39;
+        const double t45 = half_arc*t39;
+        const double t46 = cos_2;
+        const double t47 = lam1_i*t34;
+        const double t48 = -t47;
+        const double t49 = -half_arc*t34;
+        const double t50 = (t34*t39 + t43*t46)/(lam1_i + lam1_j);
+        const double t51 = lam1_i + lam1_j;
+        const double t52 = (1.0/t51);
+        const double t53 = t39*t52;
+        const double t54 = t34*t52;
+        const double t55 = t46*t52;
+        const double t56 = t43*t52;
+        const double t57 = t36*t53 + t41*t54 + t44*t55 + t48*t56;
+        const double t58 = -(t34*t39 + t43*t46)/(t51*t51);
+        const double t59 = t37*t53 + t49*t56 + t58;
+        const double t60 = t42*t54 + t45*t55 + t58;
+        const double t61 = c_i*c_j;
+        const double t62 = 2*t46;
+        const double t63 = 2*t48;
+        const double t64 = 2*t49;
+        const double t65 = c_i/((lam1_i*lam1_i) + (lam3_j*lam3_j));
+        const double t66 = 2*lam1_i;
+        const double t67 = (lam1_i*lam1_i);
+        const double t68 = (lam3_j*lam3_j);
+        const double t69 = t67 + t68;
+        const double t70 = c_i/(t69*t69);
+        const double t71 = -t66*t70;
+        const double t72 = (1.0/t69);
+        const double t73 = -2*lam3_j*t70;
+        const double t74 = 2*t39;
+        const double t75 = 2*t41;
+        const double t76 = 2*t42;
+        const double t77 = c_j/((lam1_j*lam1_j) + (lam3_i*lam3_i));
+        const double t78 = (lam1_j*lam1_j);
+        const double t79 = (lam3_i*lam3_i);
+        const double t80 = t78 + t79;
+        const double t81 = c_j/(t80*t80);
+        const double t82 = -2*lam3_i*t81;
+        const double t83 = 2*lam1_j;
+        const double t84 = -t81*t83;
+        const double t85 = (1.0/t80);
+        const double t86 = call_1*half_arc*t14*t5*(-t0*t9 + 1);
+        const double t87 = half_arc*(lam3_i - lam3_j);
+        const double t88 = call_2;
+        const double t89 = half_arc*t88;
+        const double t90 = t14*t5*t89;
+        const double t91 = t9*t90;
+        const double t92 = t0*t90;
+        const double t93 = -t0*t9 + 1;
+        const double t94 = t14*t88*t93;
+        const double t95 = half_arc*t94;
+        const double t96 = t5*t93;
+        const double t97 = call_3*t14*t96;
+        const double t98 = -t12*t92 + t16*t89*t96 - t3*t91 + t5*t94 + t7*t95 + t87*t97;
+        const double t99 = t29*t97;
+        const double t100 = -t4*t91 + t8*t95 + t99;
+        const double t101 = half_arc*t17*t5*t88*t93 - t13*t92 - t99;
+        const double t102 = t65*(2*lam1_i*t14*t34 + lam3_j*t62);
+        const double t103 = lam3_j*t65;
+        const double t104 = t14*t65*t66;
+        const double t105 = 2*t16;
+        const double t106 = t47*t65;
+        const double t107 = t103*t63 + t104*t36 + t105*t106;
+        const double t108 = 2*t14;
+        const double t109 = t108*t34*t65;
+        const double t110 = lam3_j*t62 + t108*t47;
+        const double t111 = t103*t64 + t104*t37 + t109 + t110*t71;
+        const double t112 = t110*t72;
+        const double t113 = t62*t65;
+        const double t114 = 2*t17;
+        const double t115 = t106*t114 + t110*t73 + t113;
+        const double t116 = lam1_i*t102;
+        const double t117 = lam1_i*t107;
+        const double t118 = lam1_i*t111 + t102;
+        const double t119 = lam1_i*t112;
+        const double t120 = lam1_i*t115;
+        const double t121 = t77*(2*lam1_j*t43*t5 + lam3_i*t74);
+        const double t122 = lam3_i*t77;
+        const double t123 = t77*t83;
+        const double t124 = t44*t5;
+        const double t125 = t123*t43;
+        const double t126 = t122*t75 + t123*t124 + t125*t7;
+        const double t127 = t74*t77;
+        const double t128 = t43*t5;
+        const double t129 = lam3_i*t74 + t128*t83;
+        const double t130 = t125*t8 + t127 + t129*t82;
+        const double t131 = 2*t128*t77;
+        const double t132 = t45*t5;
+        const double t133 = t122*t76 + t123*t132 + t129*t84 + t131;
+        const double t134 = t129*t85;
+        const double t135 = lam1_j*t121;
+        const double t136 = lam1_j*t126;
+        const double t137 = lam1_j*t130;
+        const double t138 = lam1_j*t133 + t121;
+        const double t139 = lam1_j*t134;
+        const double t140 = t61*(t25 + t50);
+        const double t141 = t28*t61;
+        const double t142 = t57*t61;
+        const double t143 = t141 + t142;
+        const double t144 = t31*t61;
+        const double t145 = t59*t61;
+        const double t146 = t144 + t145;
+        const double t147 = t25 + t50;
+        const double t148 = c_j*t147;
+        const double t149 = t32*t61;
+        const double t150 = t60*t61;
+        const double t151 = t149 + t150;
+        const double t152 = c_i*t147;
+        const double t153 = lam1_i*t140;
+        const double t154 = lam1_i*t143;
+        const double t155 = lam1_i*t146 + t140;
+        const double t156 = lam1_i*t148;
+        const double t157 = lam1_i*t151;
+        const double t158 = lam1_i*t152;
+        const double t159 = t18 + t86;
+        const double t160 = t21 + t98;
+        const double t161 = t100 + t23;
+        const double t162 = t101 + t24;
+        const double t163 = lam3_i*t159;
+        const double t164 = lam3_i*t160;
+        const double t165 = lam3_i*t161 + t159;
+        const double t166 = lam3_i*t162;
+        const double t167 = lam1_j*t153 + lam3_i*t135 + lam3_j*t116 + lam3_j*t163;
+        const double t168 = lam1_j*t154 + lam3_i*t136 + lam3_j*t117 + lam3_j*t164;
+        const double t169 = lam1_j*t155 + lam3_j*t118;
+        const double t170 = lam3_i*t137 + lam3_j*t165 + t135;
+        const double t171 = lam1_j*t156 + lam3_j*t119;
+        const double t172 = lam1_j*t157 + lam3_i*t138 + t153;
+        const double t173 = t116 + t163;
+        const double t174 = lam3_j*t120 + lam3_j*t166 + t173;
+        const double t175 = lam1_j*t158 + lam3_i*t139;
+        const double t176 = (lam3_j*lam3_j*lam3_j);
+        const double t177 = 3*t68;
+        const double t178 = (lam3_i*lam3_i*lam3_i);
+        const double t179 = 3*t79;
+        const double t180 = t159*t178;
+        const double t181 = t160*t178;
+        const double t182 = t159*t179 + t161*t178;
+        const double t183 = t162*t178;
+        const double t184 = (lam1_j*lam1_j*lam1_j);
+        const double t185 = 3*t78;
+        const double t186 = (lam1_i*lam1_i*lam1_i);
+        const double t187 = 3*t67;
+        const double t188 = t140*t186;
+        const double t189 = t143*t186;
+        const double t190 = t140*t187 + t146*t186;
+        const double t191 = t148*t186;
+        const double t192 = t151*t186;
+        const double t193 = t152*t186;
+        const double t194 = t102*t186;
+        const double t195 = t107*t186;
+        const double t196 = t102*t187 + t111*t186;
+        const double t197 = t112*t186;
+        const double t198 = t115*t186;
+        const double t199 = t121*t184;
+        const double t200 = t126*t184;
+        const double t201 = t130*t184;
+        const double t202 = t121*t185 + t133*t184;
+        const double t203 = t134*t184;
+        const double t204 = radius*rho;
+        const double t205 = area*t204;
+        const double t206 = lam1_i*t205*t65;
+        const double t207 = lam1_j*t205*t77;
+        const double t208 = t103*t205;
+        const double t209 = t108*t208;
+        const double t210 = 2*t122*t205;
+        const double t211 = t210*t43;
+        const double t212 = t208*t34;
+        const double t213 = t25 - t50;
+        const double t214 = -lam1_i*t62 + 2*lam3_j*t14*t34;
+        const double t215 = -lam1_j*t74 + 2*lam3_i*t43*t5;
+        const double t216 = t167 + t18 + t213*t61 + t214*t65 + t215*t77 - t86;
+        const double t217 = area*t216;
+        const double t218 = t205*t214;
+        const double t219 = t205*t215;
+        const double t220 = t205*t213;
+        const double t221 = (1.0/(radius*radius*radius));
+        const double t222 = E*inertia;
+        const double t223 = t221*t222;
+        const double t224 = t176*t223;
+        const double t225 = t178*t223;
+        const double t226 = t184*t223;
+        const double t227 = lam3_j + t176;
+        const double t228 = t223*t227;
+        const double t229 = t223*(-lam1_j + t184);
+        const double t230 = -t223*t227;
+        const double t231 = t223*(-lam3_i - t178);
+        const double t232 = -lam1_j*t188 - lam3_i*t199 + lam3_j*t180 - lam3_j*t194 + t116*t176 + t135*t178 - t153*t184 + t163*t176 + t167 + t176*t180 - t176*t194 - t178*t199 + t184*t188;
+        const double t233 = t221*t232;
+        const double t234 = t180 - t194;
         /* M */
-        out[0] = radius*t69;
+        out[0] = area*radius*rho*(t167 + t18 + t61*(t25 - t50) + t65*(-lam1_i*t62 + 2*lam3_j*t14*t34) + t77*(-lam1_j*t74 + 2*lam3_i*t43*t5) - t86);
         /* K */
-        out[1] = E*t88;
+        out[1] = E*inertia*(-lam1_j*t188 - lam3_i*t199 + lam3_j*t180 - lam3_j*t194 + t116*t176 + t135*t178 - t153*t184 + t163*t176 + t167 + t176*t180 - t176*t194 - t178*t199 + t184*t188)/(radius*radius*radius);
         /* A */
-        out[2] = -t66;
+        out[2] = -t167;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t123*(-t106 - t108 + t110 + t112 + t121 - t46 + t52*(lam3_j*t30*t7 - t104*t26*t49 + t25*t49) + t58*(lam3_i*t38*t4 - t105*t34*t55 + t33*t55) + t60*(-t101 + t103) + t99);
+        out[4] = t105*t212 + t124*t210 + t141*t205 - t142*t205 + t168*t205 + t205*t21 - t205*t98 - t206*t63 - t207*t75 + t209*t36 + t211*t7;
         /* dM__radius */
-        out[5] = t69;
+        out[5] = rho*t217;
         /* dM__rho */
-        out[6] = radius*t68;
+        out[6] = radius*t217;
         /* dM__area */
-        out[7] = t122*t67;
+        out[7] = t204*t216;
         /* dM__E */
         out[8] = 0.0;
         /* dM__inertia */
         out[9] = 0.0;
         /* dM__lam1_i */
-        out[10] = t123*(-lam1_i*t134 + t128*t60 + t141 + t52*(t129 + t130 + t131*t5));
+        out[10] = -t113*t205 + t144*t205 - t145*t205 + t169*t205 - t206*t64 + t209*t37 + t218*t71;
         /* dM__lam3_i */
-        out[11] = t123*(-lam3_i*t148 + t143 - t146 + t153 + t160 + t58*(-t105*t144 + 2*t19*t4));
+        out[11] = -t100*t205 + t131*t205 + t170*t205 + t205*t23 + t211*t8 + t219*t82;
         /* dM__c_i */
-        out[12] = t123*(t163 + t24 + t32);
+        out[12] = c_j*t220 + t171*t205 + t218*t72;
         /* dM__lam1_j */
-        out[13] = t123*(-lam1_j*t148 - t139*t60 + t168 + t58*(t156 + t157 + t164*t2));
+        out[13] = -t127*t205 + t132*t210 + t149*t205 - t150*t205 + t172*t205 - t207*t76 + t219*t84;
         /* dM__lam3_j */
-        out[14] = t123*(-lam3_j*t134 + t143 - t169 + t170 + t174 + t52*(-t104*t137 + 2*t16*t7));
+        out[14] = -t101*t205 + t109*t205 + t114*t212 + t174*t205 + t205*t24 + t218*t73;
         /* dM__c_j */
-        out[15] = t123*(c_i*t23 + t176 + t40);
+        out[15] = c_i*t220 + t175*t205 + t219*t85;
         /* dK__half_arc */
-        out[16] = t188*(-lam1_i*t179 + lam1_i*t181 + lam1_j*t183 + lam3_i*t177 - t117*t184 + t119*t178 + t121 + t177*t73 + t179*t75 - t180*t185 - t181*t75 - t182*t186 - t183*t76);
+        out[16] = t117*t224 + t136*t225 - t154*t226 + t164*t224 + t168*t223 + t181*t228 + t189*t229 + t195*t230 + t200*t231;
         /* dK__radius */
-        out[17] = -3*t187*t86/(radius*radius*radius*radius);
+        out[17] = -3*t222*t232/(radius*radius*radius*radius);
         /* dK__rho */
         out[18] = 0.0;
         /* dK__area */
         out[19] = 0.0;
         /* dK__E */
-        out[20] = t88;
+        out[20] = inertia*t233;
         /* dK__inertia */
-        out[21] = E*t87;
+        out[21] = E*t233;
         /* dK__lam1_i */
-        out[22] = t188*(-lam1_i*t190 + lam1_i*t192 + lam3_j*t194 - t136*t71 + t141 - t184*t189 - t185*t191 + t190*t75 - t192*t75 - t193*t63 + t193*t78 - t193*t82 - t193*t83 + t194*t71 - t78 + t83);
+        out[22] = t118*t224 - t155*t226 + t169*t223 + t190*t229 + t196*t230;
         /* dK__lam3_i */
-        out[23] = t188*(lam1_j*t198 + lam3_i*t195 - t155*t199 + t159*t178 + t160 - t186*t197 + t195*t73 + t196*t65 + t196*t74 + t196*t80 - t196*t85 - t198*t76 + t199*t200 + t200*t34 + t74 - t85);
+        out[23] = t137*t225 + t165*t224 + t170*t223 + t179*t223*(t135 - t199) + t182*t228 - t199*t223 + t201*t231;
         /* dK__c_i */
-        out[24] = t188*(-c_j*t204 + lam1_i*t203 - t161*t185 + t163 + t201*t202 - t201*t62 - t203*t75);
+        out[24] = t119*t224 - t156*t226 + t171*t223 + t191*t229 + t197*t230;
         /* dK__lam1_j */
-        out[25] = t188*(-lam1_i*t208 + lam1_j*t210 + lam3_i*t212 - t165*t73 + t168 - t184*t207 - t186*t209 - t205*t211 + t205 + t206*t211 - t206 + t208*t75 - t210*t76 - t211*t81 - t211*t84 + t212*t73);
+        out[25] = t138*t225 - t157*t226 + t172*t223 + t185*t223*(-t153 + t188) - t188*t223 + t192*t229 + t202*t231;
         /* dK__lam3_j */
-        out[26] = t188*(lam1_i*t218 + lam3_i*t214 - t171*t219 + t173*t178 + t174 - t185*t217 + t213*t215 + t213 + t214*t73 - t215*t216 + t215*t72 + t215*t79 - t216 - t218*t75 + t219*t221 + t221*t26);
+        out[26] = t120*t224 + t166*t224 + t174*t223 + t177*t223*(t173 + t234) + t183*t228 + t198*t230 + t223*t234;
         /* dK__c_j */
-        out[27] = t188*(-c_i*t204 + lam1_j*t222 - t175*t186 + t176 + t202*t220 - t220*t62 - t222*t76);
+        out[27] = t139*t225 - t158*t226 + t175*t223 + t193*t229 + t203*t231;
         /* dA__half_arc */
-        out[28] = -t121;
+        out[28] = -t168;
         /* dA__radius */
         out[29] = 0.0;
         /* dA__rho */
@@ -10516,17 +10944,17 @@ static void derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__pape
         /* dA__inertia */
         out[33] = 0.0;
         /* dA__lam1_i */
-        out[34] = -t141;
+        out[34] = -t169;
         /* dA__lam3_i */
-        out[35] = -t160;
+        out[35] = -t170;
         /* dA__c_i */
-        out[36] = -t163;
+        out[36] = -t171;
         /* dA__lam1_j */
-        out[37] = -t168;
+        out[37] = -t172;
         /* dA__lam3_j */
         out[38] = -t174;
         /* dA__c_j */
-        out[39] = -t176;
+        out[39] = -t175;
         /* dB__half_arc */
         out[40] = 0.0;
         /* dB__radius */
@@ -10569,7 +10997,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__pa
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__rigid_x__paper: 132 operations after CSE (826 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__rigid_x__paper: 176 operations after CSE (318 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -10578,7 +11006,9 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__paper(size_t n, con
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -10586,21 +11016,25 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__paper(size_t n, con
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 5];
-        const double t0 = half_arc*(lam1_i - 1);
-        const double t6 = half_arc*lam1_i;
-        const double t18 = half_arc*lam3_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t6;
-        tanh_x0[p] = t18;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*(lam1_i - 1);
+        const double t7 = half_arc*lam1_i;
+        trig_x0[p] = half_arc*(lam1_i - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t7;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_OUTPUTS * p;
@@ -10612,86 +11046,84 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__paper(size_t n, con
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 5];
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*(lam1_i - 1);
-        const double t1 = sinc_0;
-        const double t2 = half_arc*t1;
-        const double t3 = lam1_i + 1;
-        const double t4 = (1.0/t3);
-        const double t5 = sin_1;
-        const double t7 = cos_2;
-        const double t8 = cos_1;
-        const double t9 = sin_2;
-        const double t10 = t5*t7 + t8*t9;
-        const double t11 = t10*t4;
-        const double t12 = -t11 + t2;
-        const double t13 = (lam3_i*lam3_i);
-        const double t14 = t13 + 1;
-        const double t15 = (1.0/t14);
-        const double t16 = 2*t8;
-        const double t17 = -t16;
-        const double t18 = half_arc*lam3_i;
-        const double t19 = tanh_0;
-        const double t20 = (1.0/t19);
-        const double t21 = 2*t5;
-        const double t22 = t20*t21;
-        const double t23 = lam3_i*t22 + t17;
-        const double t24 = lam3_i*t16;
-        const double t25 = t22 + t24;
-        const double t26 = t15*t25;
-        const double t27 = t11 + t2;
-        const double t28 = c_i*t27;
-        const double t29 = lam1_i*t28 + lam3_i*t26;
-        const double t30 = -c_i*t12 - t15*t23 - t29;
-        const double t31 = area*t30;
-        const double t32 = rho*t31;
-        const double t33 = t5*t9;
-        const double t34 = t4*(-lam1_i*t33 + lam1_i*t7*t8 - t33 + t7*t8);
-        const double t35 = call_0;
-        const double t36 = t0*t35 + t1;
-        const double t37 = (t19*t19);
-        const double t38 = (1 - t37)/t37;
-        const double t39 = t21*t38;
-        const double t40 = lam3_i*t21;
-        const double t41 = lam3_i*t15;
-        const double t42 = c_i*lam1_i;
-        const double t43 = t41*(2*t20*t8 - t38*t40 - t40) + t42*(t34 + t36);
-        const double t44 = radius*rho;
-        const double t45 = area*t44;
-        const double t46 = (half_arc*half_arc)*t35;
-        const double t47 = t10/(t3*t3);
-        const double t48 = t4*(-half_arc*t33 + half_arc*t7*t8);
-        const double t49 = t28 + t42*(t46 - t47 + t48);
-        const double t50 = (1.0/(t14*t14));
-        const double t51 = -2*t13*t25*t50 + t26 + t41*(-half_arc*t39 - t17);
-        const double t52 = lam1_i*t27;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(lam1_i - 1);
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc)*t2;
+        const double t5 = sin_2;
+        const double t6 = cos_2;
+        const double t8 = cos_2;
+        const double t9 = -t5;
+        const double t10 = (cos_3*t5 + sin_3*t8)/(lam1_i + 1);
+        const double t11 = cos_3;
+        const double t12 = lam1_i + 1;
+        const double t13 = (1.0/t12);
+        const double t14 = sin_3;
+        const double t15 = t13*(t11*t8 - t14*t5);
+        const double t16 = lam1_i*t15 + t11*t13*t6 + t13*t14*t9;
+        const double t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12);
+        const double t18 = (1.0/((lam3_i*lam3_i) + 1));
+        const double t19 = (lam3_i*lam3_i);
+        const double t20 = 2*lam3_i;
+        const double t21 = t19 + 1;
+        const double t22 = -t20/(t21*t21);
+        const double t23 = 2*t8;
+        const double t24 = 2*t9;
+        const double t25 = 2*t5/tanh_0;
+        const double t26 = tanh_0;
+        const double t27 = (t26*t26);
+        const double t28 = t5*(1 - t27)/t27;
+        const double t29 = -t20*t28 + 2*t6/t26;
+        const double t30 = -2*half_arc*t28;
+        const double t31 = c_i*lam1_i*(t0 + t10) + lam3_i*t18*(lam3_i*t23 + t25);
+        const double t32 = c_i*lam1_i;
+        const double t33 = lam3_i*t18;
+        const double t34 = t29*t33;
+        const double t35 = t16*t32 + t18*t19*t24 + t3*t32 + t34;
+        const double t36 = t0 + t10;
+        const double t37 = c_i*t36 + t17*t32 + t32*t4;
+        const double t38 = t30*t33;
+        const double t39 = lam3_i*t23;
+        const double t40 = t25 + t39;
+        const double t41 = lam3_i*t22*t40 + t18*t39 + t18*t40 + t38;
+        const double t42 = lam1_i*t36;
+        const double t43 = radius*rho;
+        const double t44 = area*t43;
+        const double t45 = c_i*t44;
+        const double t46 = t0 - t10;
+        const double t47 = lam3_i*t25 - t23;
+        const double t48 = -c_i*t46 - t18*t47 - t31;
+        const double t49 = area*t48;
         /* M */
-        out[0] = radius*t32;
+        out[0] = area*radius*rho*(-c_i*(t0 - t10) - t18*(lam3_i*t25 - t23) - t31);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = t29;
+        out[2] = t31;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t45*(-c_i*(-t34 + t36) - t15*(-t13*t39 + t20*t24 + t21) - t43);
+        out[4] = area*c_i*radius*rho*t16 + area*radius*rho*t18*t24 - t3*t45 - t34*t44 - t35*t44;
         /* dM__radius */
-        out[5] = t32;
+        out[5] = rho*t49;
         /* dM__rho */
-        out[6] = radius*t31;
+        out[6] = radius*t49;
         /* dM__area */
-        out[7] = t30*t44;
+        out[7] = t43*t48;
         /* dM__lam1_i */
-        out[8] = t45*(-c_i*(t46 + t47 - t48) - t49);
+        out[8] = area*c_i*radius*rho*t17 - t37*t44 - t4*t45;
         /* dM__lam3_i */
-        out[9] = t45*(2*lam3_i*t23*t50 - t15*(-t18*t39 + 2*t20*t5) - t51);
+        out[9] = -area*radius*rho*t22*t47 - t18*t25*t44 - t38*t44 - t41*t44;
         /* dM__c_i */
-        out[10] = t45*(-t12 - t52);
+        out[10] = -area*radius*rho*t46 - t42*t44;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -10707,7 +11139,7 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__paper(size_t n, con
         /* dK__c_i */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = t43;
+        out[18] = t35;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -10715,11 +11147,11 @@ static void derivatives_arc_flexural_antisymmetric__rigid_x__paper(size_t n, con
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_i */
-        out[22] = t49;
+        out[22] = t37;
         /* dA__lam3_i */
-        out[23] = t51;
+        out[23] = t41;
         /* dA__c_i */
-        out[24] = t52;
+        out[24] = t42;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -10752,7 +11184,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_x__paper_batch(size_
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__rigid_y__paper: 154 operations after CSE (779 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__rigid_y__paper: 159 operations after CSE (289 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -10762,6 +11194,8 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__paper(size_t n, con
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -10769,21 +11203,26 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__paper(size_t n, con
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 3];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_N_INPUTS * p + 4];
-        const double t5 = half_arc*lam3_i;
-        const double t15 = half_arc*(lam1_i - 1);
-        const double t19 = half_arc*lam1_i;
+        const double t26 = half_arc*lam1_i;
+        const double t28 = lam1_i - 1;
+        const double t29 = half_arc*t28;
         trig_x0[p] = half_arc;
-        trig_x1[p] = t15;
-        trig_x2[p] = t19;
-        tanh_x0[p] = t5;
-        call_v0[p] = brakegen_dsinc(t15);
+        trig_x1[p] = half_arc*(lam1_i - 1);
+        trig_x2[p] = t26;
+        trig_x3[p] = t29;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t29);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_N_OUTPUTS * p;
@@ -10798,52 +11237,58 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__paper(size_t n, con
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
         const double t0 = (lam3_i*lam3_i);
-        const double t1 = t0 + 1;
-        const double t2 = (1.0/t1);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
         const double t3 = cos_0;
-        const double t4 = 2*t3;
-        const double t5 = half_arc*lam3_i;
-        const double t6 = tanh_0;
-        const double t7 = (1.0/t6);
-        const double t8 = sin_0;
+        const double t4 = -sin_0;
+        const double t5 = sin_0;
+        const double t6 = (2*lam3_i*t5/tanh_0 - 2*t3)/(t0 + 1);
+        const double t7 = t0 + 1;
+        const double t8 = (1.0/t7);
         const double t9 = 2*t8;
-        const double t10 = lam3_i*t7*t9 - t4;
-        const double t11 = t10*t2;
-        const double t12 = (1.0/radius);
-        const double t13 = t11*t12;
-        const double t14 = offset*t13;
-        const double t15 = half_arc*(lam1_i - 1);
-        const double t16 = sinc_1;
-        const double t17 = lam1_i + 1;
-        const double t18 = (1.0/t17);
-        const double t20 = cos_2;
-        const double t21 = sin_2;
-        const double t22 = t20*t8 + t21*t3;
-        const double t23 = half_arc*t16 - t18*t22;
-        const double t24 = c_i*t23;
-        const double t25 = t12*t24;
-        const double t26 = offset*t25;
-        const double t27 = (lam1_i*lam1_i);
-        const double t28 = (t6*t6);
-        const double t29 = t9*(1 - t28)/t28;
-        const double t30 = t2*(lam3_i*t4*t7 - t0*t29 + t9);
-        const double t31 = offset*t12;
-        const double t32 = t30*t31;
-        const double t33 = call_0;
-        const double t34 = t21*t8;
-        const double t35 = t15*t33 + t16 - t18*(lam1_i*t20*t3 - lam1_i*t34 + t20*t3 - t34);
-        const double t36 = c_i*t35;
-        const double t37 = offset/(radius*radius);
-        const double t38 = t11*t37;
-        const double t39 = t24*t37;
-        const double t40 = c_i*((half_arc*half_arc)*t33 - t18*(half_arc*t20*t3 - half_arc*t34) + t22/(t17*t17));
-        const double t41 = t31*t40;
-        const double t42 = (1.0/(t1*t1));
-        const double t43 = t2*(-t29*t5 + 2*t7*t8);
-        const double t44 = t31*t43;
+        const double t10 = tanh_0;
+        const double t11 = (1.0/t10);
+        const double t12 = (t10*t10);
+        const double t13 = t5*(1 - t12)/t12;
+        const double t14 = 2*lam3_i*t11*t3*t8 - t0*t13*t9 - t4*t9;
+        const double t15 = -t2*(t1*t11*t5 - 2*t3)/(t7*t7) + t8*(-half_arc*t1*t13 + 2*t11*t5);
+        const double t16 = (1.0/radius);
+        const double t17 = -1/(radius*radius);
+        const double t18 = offset*t16;
+        const double t19 = offset*t17;
+        const double t20 = t19;
+        const double t21 = t18*t6;
+        const double t22 = t14*t18;
+        const double t23 = t20*t6;
+        const double t24 = t16*t6;
+        const double t25 = t15*t18;
+        const double t27 = half_arc*sinc_1 - (cos_2*t5 + sin_2*t3)/(lam1_i + 1);
+        const double t28 = lam1_i - 1;
+        const double t30 = sin_2;
+        const double t31 = lam1_i + 1;
+        const double t32 = (1.0/t31);
+        const double t33 = cos_2;
+        const double t34 = t3*t33;
+        const double t35 = call_0;
+        const double t36 = t32*(-t30*t5 + t34);
+        const double t37 = half_arc*t28*t35 - lam1_i*t36 + sinc_3 - t30*t32*t4 - t32*t34;
+        const double t38 = (half_arc*half_arc)*t35 - half_arc*t36 + (t3*t30 + t33*t5)/(t31*t31);
+        const double t39 = c_i*t27;
+        const double t40 = c_i*t37;
+        const double t41 = t40;
+        const double t42 = c_i*t38;
+        const double t43 = t42;
+        const double t44 = -t18 - 1;
+        const double t45 = -t7;
+        const double t46 = (lam1_i*lam1_i);
+        const double t47 = t16*t46;
+        const double t48 = offset*t47;
+        const double t49 = c_i*t27;
+        const double t50 = t27*t47;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -10851,7 +11296,7 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__paper(size_t n, con
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = c_i*offset*t12*t23*t27 - t0*t14 - t11 - t14 - t24 - t26;
+        out[3] = c_i*(lam1_i*lam1_i)*offset*t16*t27 - t0*t21 - t18*t39 - t21 - t39 - t6;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -10889,17 +11334,17 @@ static void derivatives_arc_flexural_antisymmetric__rigid_y__paper(size_t n, con
         /* dA__c_i */
         out[21] = 0.0;
         /* dB__half_arc */
-        out[22] = c_i*offset*t12*t27*t35 - t0*t32 - t30 - t31*t36 - t32 - t36;
+        out[22] = -t14 + t22*t45 + t40*t48 + t41*t44;
         /* dB__radius */
-        out[23] = t0*t38 - t27*t39 + t38 + t39;
+        out[23] = t19*t46*t49 - t20*t39 + t23*t45;
         /* dB__offset */
-        out[24] = c_i*t12*t23*t27 - t0*t13 - t13 - t25;
+        out[24] = c_i*t50 - t16*t39 + t24*t45;
         /* dB__lam1_i */
-        out[25] = 2*lam1_i*t26 + t27*t41 - t40 - t41;
+        out[25] = 2*lam1_i*offset*t16*t49 + t42*t48 + t43*t44;
         /* dB__lam3_i */
-        out[26] = 2*(lam3_i*lam3_i*lam3_i)*offset*t10*t12*t42 + 2*lam3_i*offset*t10*t12*t42 + 2*lam3_i*t10*t42 - 2*lam3_i*t14 - t0*t44 - t43 - t44;
+        out[26] = -t15 - t2*t21 + t25*t45;
         /* dB__c_i */
-        out[27] = offset*t12*t23*t27 - t23*t31 - t23;
+        out[27] = offset*t50 + t27*t44;
     }
 }
 
@@ -10964,7 +11409,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_rotation__paper_batc
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__ring_sin__paper: 260 operations after CSE (1724 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__ring_sin__paper: 259 operations after CSE (514 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -10975,6 +11420,8 @@ static void derivatives_arc_flexural_antisymmetric__ring_sin__paper(size_t n, co
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -10984,25 +11431,29 @@ static void derivatives_arc_flexural_antisymmetric__ring_sin__paper(size_t n, co
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_N_INPUTS * p + 7];
-        const double t0 = S_j*mid;
-        const double t7 = S_j*half_arc;
-        const double t11 = half_arc*lam3_i;
-        const double t19 = half_arc*(S_j - lam1_i);
-        const double t24 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t7;
-        trig_x2[p] = t19;
-        trig_x3[p] = t24;
-        tanh_x0[p] = t11;
-        call_v0[p] = brakegen_dsinc(t19);
+        const double t6 = S_j*half_arc;
+        const double t19 = S_j*mid;
+        const double t27 = half_arc*(S_j - lam1_i);
+        const double t31 = half_arc*lam1_i;
+        trig_x0[p] = t6;
+        trig_x1[p] = t19;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t27;
+        trig_x4[p] = t31;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t27);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_N_OUTPUTS * p;
@@ -11019,132 +11470,140 @@ static void derivatives_arc_flexural_antisymmetric__ring_sin__paper(size_t n, co
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = X_j*t1;
-        const double t3 = (S_j*S_j);
-        const double t4 = (lam3_i*lam3_i);
-        const double t5 = t3 + t4;
-        const double t6 = (1.0/t5);
-        const double t7 = S_j*half_arc;
-        const double t8 = cos_1;
-        const double t9 = 2*t8;
-        const double t10 = lam3_i*t9;
-        const double t11 = half_arc*lam3_i;
-        const double t12 = tanh_0;
-        const double t13 = (1.0/t12);
-        const double t14 = sin_1;
-        const double t15 = 2*t14;
-        const double t16 = S_j*t13*t15 + t10;
-        const double t17 = t16*t6;
-        const double t18 = t17*t2;
-        const double t19 = half_arc*(S_j - lam1_i);
-        const double t20 = sinc_2;
-        const double t21 = half_arc*t20;
-        const double t22 = S_j + lam1_i;
-        const double t23 = (1.0/t22);
-        const double t25 = cos_3;
-        const double t26 = sin_3;
-        const double t27 = t14*t25 + t26*t8;
-        const double t28 = t23*t27;
-        const double t29 = t21 + t28;
-        const double t30 = t2*t29;
-        const double t31 = c_i*t30;
-        const double t32 = -S_j*t9 + 2*lam3_i*t13*t14;
-        const double t33 = cos_0;
-        const double t34 = t33*t6;
-        const double t35 = t32*t34;
-        const double t36 = X_j*t35;
-        const double t37 = (1.0/radius);
-        const double t38 = t36*t37;
-        const double t39 = offset*t38;
-        const double t40 = t21 - t28;
-        const double t41 = t33*t40;
-        const double t42 = X_j*t41;
-        const double t43 = c_i*t42;
-        const double t44 = t37*t43;
-        const double t45 = offset*t44;
-        const double t46 = (lam1_i*lam1_i);
-        const double t47 = S_j*lam3_i;
-        const double t48 = t15*t47;
-        const double t49 = (t12*t12);
-        const double t50 = (1 - t49)/t49;
-        const double t51 = t2*t6;
-        const double t52 = lam3_i*t51;
-        const double t53 = t14*t26;
-        const double t54 = t23*(S_j*t25*t8 - S_j*t53 + lam1_i*t25*t8 - lam1_i*t53);
-        const double t55 = call_0;
-        const double t56 = t19*t55 + t20;
-        const double t57 = c_i*lam1_i;
-        const double t58 = t2*t57;
-        const double t59 = X_j*t34;
-        const double t60 = t29*t57;
-        const double t61 = X_j*t33;
-        const double t62 = (half_arc*half_arc)*t55;
-        const double t63 = t27/(t22*t22);
-        const double t64 = t23*(half_arc*t25*t8 - half_arc*t53);
-        const double t65 = (1.0/(t5*t5));
-        const double t66 = t15*t50;
-        const double t67 = t59*(S_j*t10*t13 + t15*t3 - t4*t66);
-        const double t68 = offset*t37;
-        const double t69 = t67*t68;
-        const double t70 = c_i*t61;
-        const double t71 = t70*(-t54 + t56);
-        const double t72 = t68*t71;
-        const double t73 = S_j*t32*t51;
-        const double t74 = t68*t73;
-        const double t75 = S_j*c_i*t2*t40;
-        const double t76 = (1.0/(radius*radius));
-        const double t77 = offset*t76;
-        const double t78 = t36*t77;
-        const double t79 = -t62 + t63 - t64;
-        const double t80 = 2*t32*t61*t65;
-        const double t81 = lam3_i*t80;
-        const double t82 = t59*(-t11*t66 + 2*t13*t14);
-        const double t83 = t68*t82;
-        const double t84 = t42*t68;
-        const double t85 = t35*t68;
-        const double t86 = c_i*t41;
-        const double t87 = t68*t86;
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((S_j*S_j) + t0));
+        const double t4 = (S_j*S_j) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t7 = cos_0;
+        const double t8 = -S_j*sin_0;
+        const double t9 = 2*t7;
+        const double t10 = 2*t8;
+        const double t11 = sin_0;
+        const double t12 = S_j*t7;
+        const double t13 = (1.0/tanh_0);
+        const double t14 = tanh_0;
+        const double t15 = (t14*t14);
+        const double t16 = (1 - t15)/t15;
+        const double t17 = -lam3_i*t16;
+        const double t18 = -half_arc*t16;
+        const double t20 = X_j*sin_1;
+        const double t21 = cos_1;
+        const double t22 = S_j*X_j;
+        const double t23 = t21*t22;
+        const double t24 = sin_1;
+        const double t25 = t24;
+        const double t26 = half_arc*sinc_2;
+        const double t27 = half_arc*(S_j - lam1_i);
+        const double t28 = call_0;
+        const double t29 = sinc_3 + t27*t28;
+        const double t30 = -(half_arc*half_arc)*t28;
+        const double t32 = (cos_4*t11 + sin_4*t7)/(S_j + lam1_i);
+        const double t33 = sin_4;
+        const double t34 = S_j + lam1_i;
+        const double t35 = (1.0/t34);
+        const double t36 = cos_4;
+        const double t37 = t35*(-t11*t33 + t36*t7);
+        const double t38 = lam1_i*t37 + t12*t35*t36 + t33*t35*t8;
+        const double t39 = half_arc*t37 - (t11*t36 + t33*t7)/(t34*t34);
+        const double t40 = X_j*cos_1;
+        const double t41 = -t22*t24;
+        const double t42 = t21;
+        const double t43 = t3*t40*(-S_j*t9 + 2*lam3_i*t11*t13);
+        const double t44 = t10*t3;
+        const double t45 = t3*t40;
+        const double t46 = t1*t45;
+        const double t47 = t12*t13;
+        const double t48 = t11*t46;
+        const double t49 = -S_j*t40*t44 + t17*t48 + t46*t47;
+        const double t50 = -S_j*t9 + 2*lam3_i*t11*t13;
+        const double t51 = t3*t50;
+        const double t52 = t41*t51;
+        const double t53 = 2*t11*t13;
+        const double t54 = t18*t48 + t40*t5*t50 + t45*t53;
+        const double t55 = t42*t51;
+        const double t56 = offset/radius;
+        const double t57 = -offset/(radius*radius);
+        const double t58 = (1.0/radius);
+        const double t59 = t43*t56;
+        const double t60 = t49*t56;
+        const double t61 = t52*t56;
+        const double t62 = t43*t57;
+        const double t63 = t43*t58;
+        const double t64 = t54*t56;
+        const double t65 = t55*t56;
+        const double t66 = c_i*t40*(t26 - t32);
+        const double t67 = c_i*t40;
+        const double t68 = c_i*t29*t40 - t38*t67;
+        const double t69 = t26 - t32;
+        const double t70 = c_i*t69;
+        const double t71 = t41*t70;
+        const double t72 = t30*t67 - t39*t67;
+        const double t73 = t40*t69;
+        const double t74 = t42*t70;
+        const double t75 = t56*t66;
+        const double t76 = t56*t68;
+        const double t77 = t56*t71;
+        const double t78 = t57*t66;
+        const double t79 = t58*t66;
+        const double t80 = t56*t72;
+        const double t81 = t56*t73;
+        const double t82 = t56*t74;
+        const double t83 = lam1_i*t20;
+        const double t84 = c_i*t83;
+        const double t85 = t20*t3;
+        const double t86 = S_j*t1*t85;
+        const double t87 = t11*t86;
+        const double t88 = t26 + t32;
+        const double t89 = c_i*t88;
+        const double t90 = lam3_i*t9;
+        const double t91 = S_j*t53 + t90;
+        const double t92 = t3*t91;
+        const double t93 = -lam1_i*t89 - lam3_i*t92;
+        const double t94 = t0 + 1;
+        const double t95 = 1 - (lam1_i*lam1_i);
         /* A */
-        out[0] = -lam1_i*t31 - lam3_i*t18;
+        out[0] = -c_i*lam1_i*t20*(t26 + t32) - lam3_i*t20*t3*(2*S_j*t11*t13 + lam3_i*t9);
         /* B */
-        out[1] = t36 + t39*t4 + t39 + t43 - t45*t46 + t45;
+        out[1] = -(lam1_i*lam1_i)*t75 + t0*t59 + t43 + t59 + t66 + t75;
         /* dA__half_arc */
-        out[2] = -t52*(2*t13*t3*t8 - t48*t50 - t48) - t58*(t54 + t56);
+        out[2] = -t0*t20*t44 - t17*t87 - t29*t84 - t38*t84 - t47*t86;
         /* dA__mid */
-        out[3] = -S_j*t60*t61 - t16*t47*t59;
+        out[3] = t23*t93;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = -t31 - t58*(-t62 - t63 + t64);
+        out[6] = -t20*t89 - t30*t84 - t39*t84;
         /* dA__lam3_i */
-        out[7] = 2*X_j*t1*t16*t4*t65 - t18 - t52*(-t66*t7 + 2*t8);
+        out[7] = -lam3_i*t20*t5*t91 - t18*t87 - t20*t92 - t85*t90;
         /* dA__c_i */
-        out[8] = -lam1_i*t30;
+        out[8] = -t83*t88;
         /* dA__X_j */
-        out[9] = -lam3_i*t1*t17 - t1*t60;
+        out[9] = t25*t93;
         /* dB__half_arc */
-        out[10] = t4*t69 - t46*t72 + t67 + t69 + t71 + t72;
+        out[10] = t49 + t60*t94 + t68 + t76*t95;
         /* dB__mid */
-        out[11] = S_j*X_j*c_i*offset*t1*t37*t40*t46 - t4*t74 - t68*t75 - t73 - t74 - t75;
+        out[11] = t52 + t61*t94 + t71 + t77*t95;
         /* dB__radius */
-        out[12] = X_j*c_i*offset*t33*t40*t46*t76 - t4*t78 - t43*t77 - t78;
+        out[12] = t62*t94 + t78*t95;
         /* dB__offset */
-        out[13] = t38*t4 + t38 - t44*t46 + t44;
+        out[13] = t63*t94 + t79*t95;
         /* dB__lam1_i */
-        out[14] = X_j*c_i*offset*t33*t37*t79 + X_j*c_i*t33*t79 - 2*lam1_i*t45 - t46*t68*t70*t79;
+        out[14] = -2*lam1_i*t75 + t72 + t80*t95;
         /* dB__lam3_i */
-        out[15] = -(lam3_i*lam3_i*lam3_i)*t68*t80 + 2*lam3_i*t39 + t4*t83 - t68*t81 - t81 + t82 + t83;
+        out[15] = t2*t59 + t54 + t64*t94;
         /* dB__c_i */
-        out[16] = t42 - t46*t84 + t84;
+        out[16] = t73 + t81*t95;
         /* dB__X_j */
-        out[17] = t35 + t4*t85 - t46*t87 + t85 + t86 + t87;
+        out[17] = t55 + t65*t94 + t74 + t82*t95;
     }
 }
 
@@ -11163,7 +11622,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_sin__paper_batch(size
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__ring_cos__paper: 279 operations after CSE (1723 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__ring_cos__paper: 277 operations after CSE (554 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -11174,6 +11633,8 @@ static void derivatives_arc_flexural_antisymmetric__ring_cos__paper(size_t n, co
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -11183,25 +11644,29 @@ static void derivatives_arc_flexural_antisymmetric__ring_cos__paper(size_t n, co
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_N_INPUTS * p + 4];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_N_INPUTS * p + 5];
         const double S_j = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_N_INPUTS * p + 7];
-        const double t0 = S_j*mid;
-        const double t7 = S_j*half_arc;
-        const double t11 = half_arc*lam3_i;
-        const double t19 = half_arc*(S_j - lam1_i);
-        const double t24 = half_arc*lam1_i;
-        trig_x0[p] = t0;
-        trig_x1[p] = t7;
-        trig_x2[p] = t19;
-        trig_x3[p] = t24;
-        tanh_x0[p] = t11;
-        call_v0[p] = brakegen_dsinc(t19);
+        const double t6 = S_j*half_arc;
+        const double t19 = S_j*mid;
+        const double t25 = half_arc*(S_j - lam1_i);
+        const double t29 = half_arc*lam1_i;
+        trig_x0[p] = t6;
+        trig_x1[p] = t19;
+        trig_x2[p] = half_arc*(S_j - lam1_i);
+        trig_x3[p] = t25;
+        trig_x4[p] = t29;
+        tanh_x0[p] = half_arc*lam3_i;
+        call_v0[p] = brakegen_dsinc(t25);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_N_OUTPUTS * p;
@@ -11218,129 +11683,144 @@ static void derivatives_arc_flexural_antisymmetric__ring_cos__paper(size_t n, co
         const double sin_1 = trig_s1[p];
         const double cos_1 = trig_c1[p];
         const double sinc_2 = trig_sinc2[p];
-        const double sin_3 = trig_s3[p];
-        const double cos_3 = trig_c3[p];
+        const double sinc_3 = trig_sinc3[p];
+        const double sin_4 = trig_s4[p];
+        const double cos_4 = trig_c4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = X_j*t1;
-        const double t3 = (S_j*S_j);
-        const double t4 = (lam3_i*lam3_i);
-        const double t5 = t3 + t4;
-        const double t6 = (1.0/t5);
-        const double t7 = S_j*half_arc;
-        const double t8 = cos_1;
-        const double t9 = 2*t8;
-        const double t10 = lam3_i*t9;
-        const double t11 = half_arc*lam3_i;
-        const double t12 = tanh_0;
-        const double t13 = (1.0/t12);
-        const double t14 = sin_1;
-        const double t15 = 2*t14;
-        const double t16 = S_j*t13*t15 + t10;
-        const double t17 = t16*t6;
-        const double t18 = t17*t2;
-        const double t19 = half_arc*(S_j - lam1_i);
-        const double t20 = sinc_2;
-        const double t21 = half_arc*t20;
-        const double t22 = S_j + lam1_i;
-        const double t23 = (1.0/t22);
-        const double t25 = cos_3;
-        const double t26 = sin_3;
-        const double t27 = t14*t25 + t26*t8;
-        const double t28 = t23*t27;
-        const double t29 = t21 + t28;
-        const double t30 = t2*t29;
-        const double t31 = c_i*t30;
-        const double t32 = -S_j*t9 + 2*lam3_i*t13*t14;
-        const double t33 = sin_0;
-        const double t34 = t33*t6;
-        const double t35 = t32*t34;
-        const double t36 = X_j*t35;
-        const double t37 = (1.0/radius);
-        const double t38 = t36*t37;
-        const double t39 = offset*t38;
-        const double t40 = t21 - t28;
-        const double t41 = t33*t40;
-        const double t42 = X_j*t41;
-        const double t43 = c_i*t42;
-        const double t44 = t37*t43;
-        const double t45 = offset*t44;
-        const double t46 = (lam1_i*lam1_i);
-        const double t47 = S_j*lam3_i;
-        const double t48 = t15*t47;
-        const double t49 = (t12*t12);
-        const double t50 = (1 - t49)/t49;
-        const double t51 = t2*t6;
-        const double t52 = lam3_i*t51;
-        const double t53 = t14*t26;
-        const double t54 = t23*(S_j*t25*t8 - S_j*t53 + lam1_i*t25*t8 - lam1_i*t53);
-        const double t55 = call_0;
-        const double t56 = t19*t55 + t20;
-        const double t57 = c_i*lam1_i;
-        const double t58 = t2*t57;
-        const double t59 = X_j*t34;
-        const double t60 = t29*t57;
-        const double t61 = X_j*t33;
-        const double t62 = (half_arc*half_arc)*t55;
-        const double t63 = t27/(t22*t22);
-        const double t64 = t23*(half_arc*t25*t8 - half_arc*t53);
-        const double t65 = (1.0/(t5*t5));
-        const double t66 = t15*t50;
-        const double t67 = t59*(S_j*t10*t13 + t15*t3 - t4*t66);
-        const double t68 = offset*t37;
-        const double t69 = t67*t68;
-        const double t70 = -t54 + t56;
-        const double t71 = c_i*t61;
-        const double t72 = t70*t71;
-        const double t73 = S_j*t32*t51;
-        const double t74 = t68*t73;
-        const double t75 = S_j*c_i*t2*t40;
-        const double t76 = offset/(radius*radius);
-        const double t77 = t36*t76;
-        const double t78 = t43*t76;
-        const double t79 = t71*(-t62 + t63 - t64);
-        const double t80 = t68*t79;
-        const double t81 = t59*(-t11*t66 + 2*t13*t14);
-        const double t82 = t68*t81;
-        const double t83 = t35*t68;
-        const double t84 = c_i*t41;
+        const double t0 = (lam3_i*lam3_i);
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((S_j*S_j) + t0));
+        const double t4 = (S_j*S_j) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t7 = cos_0;
+        const double t8 = -S_j*sin_0;
+        const double t9 = 2*t7;
+        const double t10 = 2*t8;
+        const double t11 = sin_0;
+        const double t12 = S_j*t7;
+        const double t13 = (1.0/tanh_0);
+        const double t14 = tanh_0;
+        const double t15 = (t14*t14);
+        const double t16 = (1 - t15)/t15;
+        const double t17 = -lam3_i*t16;
+        const double t18 = -half_arc*t16;
+        const double t20 = X_j*cos_1;
+        const double t21 = -S_j*X_j*sin_1;
+        const double t22 = cos_1;
+        const double t23 = t22;
+        const double t24 = half_arc*sinc_2;
+        const double t25 = half_arc*(S_j - lam1_i);
+        const double t26 = call_0;
+        const double t27 = sinc_3 + t25*t26;
+        const double t28 = -(half_arc*half_arc)*t26;
+        const double t30 = (cos_4*t11 + sin_4*t7)/(S_j + lam1_i);
+        const double t31 = sin_4;
+        const double t32 = S_j + lam1_i;
+        const double t33 = (1.0/t32);
+        const double t34 = cos_4;
+        const double t35 = t33*(-t11*t31 + t34*t7);
+        const double t36 = lam1_i*t35 + t12*t33*t34 + t31*t33*t8;
+        const double t37 = half_arc*t35 - (t11*t34 + t31*t7)/(t32*t32);
+        const double t38 = sin_1;
+        const double t39 = S_j*t22;
+        const double t40 = X_j*t38;
+        const double t41 = X_j*t39;
+        const double t42 = t41;
+        const double t43 = t3*t40*(-S_j*t9 + 2*lam3_i*t11*t13);
+        const double t44 = t10*t3;
+        const double t45 = t3*t40;
+        const double t46 = t1*t45;
+        const double t47 = t12*t13;
+        const double t48 = t11*t46;
+        const double t49 = -S_j*t40*t44 + t17*t48 + t46*t47;
+        const double t50 = -S_j*t9 + 2*lam3_i*t11*t13;
+        const double t51 = t3*t50;
+        const double t52 = t42*t51;
+        const double t53 = 2*t11*t13;
+        const double t54 = t18*t48 + t40*t5*t50 + t45*t53;
+        const double t55 = t38*t51;
+        const double t56 = (1.0/radius);
+        const double t57 = -1/(radius*radius);
+        const double t58 = offset*t56;
+        const double t59 = offset*t57;
+        const double t60 = t59;
+        const double t61 = t43*t58;
+        const double t62 = t49*t58;
+        const double t63 = t52*t58;
+        const double t64 = t43*t60;
+        const double t65 = t43*t56;
+        const double t66 = t54*t58;
+        const double t67 = t55*t58;
+        const double t68 = t24 - t30;
+        const double t69 = t27 - t36;
+        const double t70 = t28 - t37;
+        const double t71 = c_i*t40*t68;
+        const double t72 = c_i*t40;
+        const double t73 = t69*t72;
+        const double t74 = c_i*t68;
+        const double t75 = t42*t74;
+        const double t76 = t70*t72;
+        const double t77 = t40*t68;
+        const double t78 = t38*t74;
+        const double t79 = t78;
+        const double t80 = lam1_i*t20;
+        const double t81 = c_i*t80;
+        const double t82 = t20*t3;
+        const double t83 = S_j*t1*t82;
+        const double t84 = t11*t83;
+        const double t85 = t24 + t30;
+        const double t86 = c_i*t85;
+        const double t87 = lam3_i*t9;
+        const double t88 = S_j*t53 + t87;
+        const double t89 = t3*t88;
+        const double t90 = -lam1_i*t86 - lam3_i*t89;
+        const double t91 = -t0 - 1;
+        const double t92 = -t58 - 1;
+        const double t93 = (lam1_i*lam1_i);
+        const double t94 = t56*t93;
+        const double t95 = X_j*t94;
+        const double t96 = offset*t38*t95;
+        const double t97 = c_i*t96;
+        const double t98 = offset*t94;
+        const double t99 = X_j*t78;
         /* A */
-        out[0] = -lam1_i*t31 - lam3_i*t18;
+        out[0] = -c_i*lam1_i*t20*(t24 + t30) - lam3_i*t20*t3*(2*S_j*t11*t13 + lam3_i*t9);
         /* B */
-        out[1] = X_j*c_i*offset*t33*t37*t40*t46 - t36 - t39*t4 - t39 - t43 - t45;
+        out[1] = X_j*c_i*(lam1_i*lam1_i)*offset*t38*t56*t68 - t0*t61 - t43 - t58*t71 - t61 - t71;
         /* dA__half_arc */
-        out[2] = -t52*(2*t13*t3*t8 - t48*t50 - t48) - t58*(t54 + t56);
+        out[2] = -t0*t20*t44 - t17*t84 - t27*t81 - t36*t81 - t47*t83;
         /* dA__mid */
-        out[3] = S_j*t60*t61 + t16*t47*t59;
+        out[3] = t21*t90;
         /* dA__radius */
         out[4] = 0.0;
         /* dA__offset */
         out[5] = 0.0;
         /* dA__lam1_i */
-        out[6] = -t31 - t58*(-t62 - t63 + t64);
+        out[6] = -t20*t86 - t28*t81 - t37*t81;
         /* dA__lam3_i */
-        out[7] = 2*X_j*t1*t16*t4*t65 - t18 - t52*(-t66*t7 + 2*t8);
+        out[7] = -lam3_i*t20*t5*t88 - t18*t84 - t20*t89 - t82*t87;
         /* dA__c_i */
-        out[8] = -lam1_i*t30;
+        out[8] = -t80*t85;
         /* dA__X_j */
-        out[9] = -lam3_i*t1*t17 - t1*t60;
+        out[9] = t23*t90;
         /* dB__half_arc */
-        out[10] = X_j*c_i*offset*t33*t37*t46*t70 - t4*t69 - t67 - t68*t72 - t69 - t72;
+        out[10] = -t49 + t62*t91 + t69*t97 + t73*t92;
         /* dB__mid */
-        out[11] = S_j*X_j*c_i*offset*t1*t37*t40*t46 - t4*t74 - t68*t75 - t73 - t74 - t75;
+        out[11] = t41*t74*t98 - t52 + t63*t91 + t75*t92;
         /* dB__radius */
-        out[12] = t4*t77 - t46*t78 + t77 + t78;
+        out[12] = t59*t93*t99 - t60*t71 + t64*t91;
         /* dB__offset */
-        out[13] = X_j*c_i*t33*t37*t40*t46 - t38*t4 - t38 - t44;
+        out[13] = -t56*t71 + t65*t91 + t78*t95;
         /* dB__lam1_i */
-        out[14] = 2*lam1_i*t45 + t46*t80 - t79 - t80;
+        out[14] = 2*lam1_i*offset*t56*t99 + t70*t97 + t76*t92;
         /* dB__lam3_i */
-        out[15] = 2*X_j*(lam3_i*lam3_i*lam3_i)*offset*t32*t33*t37*t65 + 2*X_j*lam3_i*offset*t32*t33*t37*t65 + 2*X_j*lam3_i*t32*t33*t65 - 2*lam3_i*t39 - t4*t82 - t81 - t82;
+        out[15] = -t2*t61 - t54 + t66*t91;
         /* dB__c_i */
-        out[16] = X_j*offset*t33*t37*t40*t46 - t42*t68 - t42;
+        out[16] = t68*t96 + t77*t92;
         /* dB__X_j */
-        out[17] = c_i*offset*t33*t37*t40*t46 - t35 - t4*t83 - t68*t84 - t83 - t84;
+        out[17] = -t55 + t67*t91 + t78*t98 + t79*t92;
     }
 }
 
@@ -11359,21 +11839,24 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_cos__paper_batch(size
 }
 
 /*
- * derivatives_arc_flexural_antisymmetric__breathing__paper: 14 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_flexural_antisymmetric__breathing__paper: 17 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_flexural_antisymmetric__breathing__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 1];
         const double t0 = half_arc*lam1_i;
         trig_x0[p] = t0;
+        trig_x1[p] = half_arc*lam1_i;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 0];
@@ -11381,18 +11864,18 @@ static void derivatives_arc_flexural_antisymmetric__breathing__paper(size_t n, c
         const double c_i = in[BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_INPUTS * p + 2];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double t1 = 2*sin_0;
-        const double t2 = 2*c_i*cos_0;
+        const double sin_1 = trig_s1[p];
+        const double t1 = 2*c_i*cos_0;
         /* A */
-        out[0] = -c_i*t1 - 2;
+        out[0] = -2*c_i*sin_1 - 2;
         /* B */
         out[1] = 0.0;
         /* dA__half_arc */
-        out[2] = -lam1_i*t2;
+        out[2] = -lam1_i*t1;
         /* dA__lam1_i */
-        out[3] = -half_arc*t2;
+        out[3] = -half_arc*t1;
         /* dA__c_i */
-        out[4] = -t1;
+        out[4] = -2*sin_0;
         /* dB__half_arc */
         out[5] = 0.0;
         /* dB__lam1_i */
@@ -11417,7 +11900,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__breathing__paper_batch(siz
 }
 
 /*
- * derivatives_arc_rigid_x__flexural_symmetric__paper: 81 operations after CSE (205 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__flexural_symmetric__paper: 112 operations after CSE (191 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -11427,6 +11910,8 @@ static void derivatives_arc_rigid_x__flexural_symmetric__paper(size_t n, const d
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -11434,20 +11919,25 @@ static void derivatives_arc_rigid_x__flexural_symmetric__paper(size_t n, const d
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 1];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 2];
-        const double t10 = half_arc*(lam1_j - 1);
-        const double t14 = half_arc*lam1_j;
+        const double t4 = half_arc*lam1_j;
+        const double t5 = half_arc*(lam1_j - 1);
         trig_x0[p] = half_arc;
-        trig_x1[p] = t10;
-        trig_x2[p] = t14;
+        trig_x1[p] = t5;
+        trig_x2[p] = t4;
+        trig_x3[p] = half_arc*(lam1_j - 1);
         tanh_x0[p] = half_arc*lam3_j;
-        call_v0[p] = brakegen_dsinc(t10);
+        call_v0[p] = brakegen_dsinc(t5);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -11460,33 +11950,33 @@ static void derivatives_arc_rigid_x__flexural_symmetric__paper(size_t n, const d
         const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = (lam3_j*lam3_j);
-        const double t1 = t0 + 1;
-        const double t2 = (1.0/t1);
-        const double t3 = sin_0;
-        const double t4 = 2*t3;
-        const double t5 = tanh_0;
-        const double t6 = cos_0;
-        const double t7 = 2*t6;
-        const double t8 = lam3_j*t4 - t5*t7;
-        const double t9 = t2*t8;
-        const double t10 = half_arc*(lam1_j - 1);
-        const double t11 = sinc_1;
-        const double t12 = lam1_j + 1;
-        const double t13 = (1.0/t12);
-        const double t15 = cos_2;
-        const double t16 = sin_2;
-        const double t17 = t15*t3 + t16*t6;
-        const double t18 = half_arc*t11 - t13*t17;
-        const double t19 = c_j*t18;
-        const double t20 = lam3_j*t7;
-        const double t21 = 1 - (t5*t5);
-        const double t22 = lam3_j*t2;
-        const double t23 = call_0;
-        const double t24 = t16*t3;
-        const double t25 = c_j*lam1_j;
+        const double t0 = sin_0;
+        const double t1 = cos_0;
+        const double t2 = cos_0;
+        const double t3 = -t0;
+        const double t5 = half_arc*(lam1_j - 1);
+        const double t6 = sinc_1;
+        const double t7 = call_0;
+        const double t8 = c_j*lam1_j;
+        const double t9 = lam1_j + 1;
+        const double t10 = (1.0/t9);
+        const double t11 = sin_2;
+        const double t12 = cos_2;
+        const double t13 = -t0*t11 + t12*t2;
+        const double t14 = tanh_0;
+        const double t15 = 1 - (t14*t14);
+        const double t16 = (lam3_j*lam3_j);
+        const double t17 = t16 + 1;
+        const double t18 = (1.0/t17);
+        const double t19 = 2*t16*t18;
+        const double t20 = t10*t8;
+        const double t21 = t0*t12 + t11*t2;
+        const double t22 = half_arc*t6 - t10*t21;
+        const double t23 = 2*t2;
+        const double t24 = 2*lam3_j*t0 - t14*t23;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -11494,7 +11984,7 @@ static void derivatives_arc_rigid_x__flexural_symmetric__paper(size_t n, const d
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = lam1_j*t19 - lam3_j*t9;
+        out[3] = c_j*lam1_j*(half_arc*sinc_3 - (cos_2*t0 + sin_2*t2)/(lam1_j + 1)) - lam3_j*(2*lam3_j*t0 - 2*t2*tanh_0)/((lam3_j*lam3_j) + 1);
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__lam1_j */
@@ -11520,13 +12010,13 @@ static void derivatives_arc_rigid_x__flexural_symmetric__paper(size_t n, const d
         /* dA__c_j */
         out[15] = 0.0;
         /* dB__half_arc */
-        out[16] = -t22*(-t20*t21 + t20 + t4*t5) + t25*(t10*t23 + t11 - t13*(lam1_j*t15*t6 - lam1_j*t24 + t15*t6 - t24));
+        out[16] = -c_j*(lam1_j*lam1_j)*t10*t13 + t1*(-t12*t20 - t19) + t15*t19*t2 + t3*(2*lam3_j*t14*t18 - t11*t20) + t8*(t5*t7 + t6);
         /* dB__lam1_j */
-        out[17] = t19 + t25*((half_arc*half_arc)*t23 - t13*(half_arc*t15*t6 - half_arc*t24) + t17/(t12*t12));
+        out[17] = c_j*t22 - half_arc*t13*t20 + t8*((half_arc*half_arc)*t7 + t21/(t9*t9));
         /* dB__lam3_j */
-        out[18] = 2*t0*t8/(t1*t1) - t22*(-half_arc*t21*t7 + 2*t3) - t9;
+        out[18] = -lam3_j*t18*(-half_arc*t15*t23 + 2*t0) + 2*t16*t24/(t17*t17) - t18*t24;
         /* dB__c_j */
-        out[19] = lam1_j*t18;
+        out[19] = lam1_j*t22;
     }
 }
 
@@ -11545,7 +12035,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_symmetric__paper_batch(size_t n,
 }
 
 /*
- * derivatives_arc_rigid_x__flexural_antisymmetric__paper: 132 operations after CSE (826 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_x__flexural_antisymmetric__paper: 176 operations after CSE (318 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -11554,7 +12044,9 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__paper(size_t n, con
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -11562,21 +12054,25 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__paper(size_t n, con
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double t0 = half_arc*(lam1_j - 1);
-        const double t6 = half_arc*lam1_j;
-        const double t18 = half_arc*lam3_j;
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t6;
-        tanh_x0[p] = t18;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*(lam1_j - 1);
+        const double t7 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*(lam1_j - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t7;
+        tanh_x0[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -11588,86 +12084,84 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__paper(size_t n, con
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 5];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*(lam1_j - 1);
-        const double t1 = sinc_0;
-        const double t2 = half_arc*t1;
-        const double t3 = lam1_j + 1;
-        const double t4 = (1.0/t3);
-        const double t5 = sin_1;
-        const double t7 = cos_2;
-        const double t8 = cos_1;
-        const double t9 = sin_2;
-        const double t10 = t5*t7 + t8*t9;
-        const double t11 = t10*t4;
-        const double t12 = -t11 + t2;
-        const double t13 = (lam3_j*lam3_j);
-        const double t14 = t13 + 1;
-        const double t15 = (1.0/t14);
-        const double t16 = 2*t8;
-        const double t17 = -t16;
-        const double t18 = half_arc*lam3_j;
-        const double t19 = tanh_0;
-        const double t20 = (1.0/t19);
-        const double t21 = 2*t5;
-        const double t22 = t20*t21;
-        const double t23 = lam3_j*t22 + t17;
-        const double t24 = lam3_j*t16;
-        const double t25 = t22 + t24;
-        const double t26 = t15*t25;
-        const double t27 = t11 + t2;
-        const double t28 = c_j*t27;
-        const double t29 = lam1_j*t28 + lam3_j*t26;
-        const double t30 = -c_j*t12 - t15*t23 - t29;
-        const double t31 = area*t30;
-        const double t32 = rho*t31;
-        const double t33 = t5*t9;
-        const double t34 = t4*(-lam1_j*t33 + lam1_j*t7*t8 - t33 + t7*t8);
-        const double t35 = call_0;
-        const double t36 = t0*t35 + t1;
-        const double t37 = (t19*t19);
-        const double t38 = (1 - t37)/t37;
-        const double t39 = t21*t38;
-        const double t40 = lam3_j*t21;
-        const double t41 = lam3_j*t15;
-        const double t42 = c_j*lam1_j;
-        const double t43 = t41*(2*t20*t8 - t38*t40 - t40) + t42*(t34 + t36);
-        const double t44 = radius*rho;
-        const double t45 = area*t44;
-        const double t46 = (half_arc*half_arc)*t35;
-        const double t47 = t10/(t3*t3);
-        const double t48 = t4*(-half_arc*t33 + half_arc*t7*t8);
-        const double t49 = t28 + t42*(t46 - t47 + t48);
-        const double t50 = (1.0/(t14*t14));
-        const double t51 = -2*t13*t25*t50 + t26 + t41*(-half_arc*t39 - t17);
-        const double t52 = lam1_j*t27;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(lam1_j - 1);
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc)*t2;
+        const double t5 = sin_2;
+        const double t6 = cos_2;
+        const double t8 = cos_2;
+        const double t9 = -t5;
+        const double t10 = (cos_3*t5 + sin_3*t8)/(lam1_j + 1);
+        const double t11 = cos_3;
+        const double t12 = lam1_j + 1;
+        const double t13 = (1.0/t12);
+        const double t14 = sin_3;
+        const double t15 = t13*(t11*t8 - t14*t5);
+        const double t16 = lam1_j*t15 + t11*t13*t6 + t13*t14*t9;
+        const double t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12);
+        const double t18 = (1.0/((lam3_j*lam3_j) + 1));
+        const double t19 = (lam3_j*lam3_j);
+        const double t20 = 2*lam3_j;
+        const double t21 = t19 + 1;
+        const double t22 = -t20/(t21*t21);
+        const double t23 = 2*t8;
+        const double t24 = 2*t9;
+        const double t25 = 2*t5/tanh_0;
+        const double t26 = tanh_0;
+        const double t27 = (t26*t26);
+        const double t28 = t5*(1 - t27)/t27;
+        const double t29 = -t20*t28 + 2*t6/t26;
+        const double t30 = -2*half_arc*t28;
+        const double t31 = c_j*lam1_j*(t0 + t10) + lam3_j*t18*(lam3_j*t23 + t25);
+        const double t32 = c_j*lam1_j;
+        const double t33 = lam3_j*t18;
+        const double t34 = t29*t33;
+        const double t35 = t16*t32 + t18*t19*t24 + t3*t32 + t34;
+        const double t36 = t0 + t10;
+        const double t37 = c_j*t36 + t17*t32 + t32*t4;
+        const double t38 = t30*t33;
+        const double t39 = lam3_j*t23;
+        const double t40 = t25 + t39;
+        const double t41 = lam3_j*t22*t40 + t18*t39 + t18*t40 + t38;
+        const double t42 = lam1_j*t36;
+        const double t43 = radius*rho;
+        const double t44 = area*t43;
+        const double t45 = c_j*t44;
+        const double t46 = t0 - t10;
+        const double t47 = lam3_j*t25 - t23;
+        const double t48 = -c_j*t46 - t18*t47 - t31;
+        const double t49 = area*t48;
         /* M */
-        out[0] = radius*t32;
+        out[0] = area*radius*rho*(-c_j*(t0 - t10) - t18*(lam3_j*t25 - t23) - t31);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = t29;
+        out[2] = t31;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t45*(-c_j*(-t34 + t36) - t15*(-t13*t39 + t20*t24 + t21) - t43);
+        out[4] = area*c_j*radius*rho*t16 + area*radius*rho*t18*t24 - t3*t45 - t34*t44 - t35*t44;
         /* dM__radius */
-        out[5] = t32;
+        out[5] = rho*t49;
         /* dM__rho */
-        out[6] = radius*t31;
+        out[6] = radius*t49;
         /* dM__area */
-        out[7] = t30*t44;
+        out[7] = t43*t48;
         /* dM__lam1_j */
-        out[8] = t45*(-c_j*(t46 + t47 - t48) - t49);
+        out[8] = area*c_j*radius*rho*t17 - t37*t44 - t4*t45;
         /* dM__lam3_j */
-        out[9] = t45*(2*lam3_j*t23*t50 - t15*(-t18*t39 + 2*t20*t5) - t51);
+        out[9] = -area*radius*rho*t22*t47 - t18*t25*t44 - t38*t44 - t41*t44;
         /* dM__c_j */
-        out[10] = t45*(-t12 - t52);
+        out[10] = -area*radius*rho*t46 - t42*t44;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -11683,7 +12177,7 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__paper(size_t n, con
         /* dK__c_j */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = t43;
+        out[18] = t35;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -11691,11 +12185,11 @@ static void derivatives_arc_rigid_x__flexural_antisymmetric__paper(size_t n, con
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_j */
-        out[22] = t49;
+        out[22] = t37;
         /* dA__lam3_j */
-        out[23] = t51;
+        out[23] = t41;
         /* dA__c_j */
-        out[24] = t52;
+        out[24] = t42;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -11728,7 +12222,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_antisymmetric__paper_batch(size_
 }
 
 /*
- * derivatives_arc_rigid_y__flexural_symmetric__paper: 124 operations after CSE (798 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__flexural_symmetric__paper: 164 operations after CSE (309 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -11737,7 +12231,9 @@ static void derivatives_arc_rigid_y__flexural_symmetric__paper(size_t n, const d
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -11745,21 +12241,25 @@ static void derivatives_arc_rigid_y__flexural_symmetric__paper(size_t n, const d
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double t0 = half_arc*(lam1_j - 1);
-        const double t6 = half_arc*lam1_j;
-        const double t17 = half_arc*lam3_j;
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc;
-        trig_x2[p] = t6;
-        tanh_x0[p] = t17;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*(lam1_j - 1);
+        const double t7 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*(lam1_j - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        trig_x3[p] = t7;
+        tanh_x0[p] = half_arc*lam3_j;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -11771,83 +12271,83 @@ static void derivatives_arc_rigid_y__flexural_symmetric__paper(size_t n, const d
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
         const double sin_2 = trig_s2[p];
         const double cos_2 = trig_c2[p];
+        const double sin_3 = trig_s3[p];
+        const double cos_3 = trig_c3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*(lam1_j - 1);
-        const double t1 = sinc_0;
-        const double t2 = half_arc*t1;
-        const double t3 = lam1_j + 1;
-        const double t4 = (1.0/t3);
-        const double t5 = sin_1;
-        const double t7 = cos_2;
-        const double t8 = cos_1;
-        const double t9 = sin_2;
-        const double t10 = t5*t7 + t8*t9;
-        const double t11 = t10*t4;
-        const double t12 = t11 + t2;
-        const double t13 = (lam3_j*lam3_j);
-        const double t14 = t13 + 1;
-        const double t15 = (1.0/t14);
-        const double t16 = 2*t5;
-        const double t17 = half_arc*lam3_j;
-        const double t18 = tanh_0;
-        const double t19 = 2*t8;
-        const double t20 = t18*t19;
-        const double t21 = lam3_j*t20 + t16;
-        const double t22 = lam3_j*t16;
-        const double t23 = -t20 + t22;
-        const double t24 = t15*t23;
-        const double t25 = -t11 + t2;
-        const double t26 = c_j*t25;
-        const double t27 = lam1_j*t26 - lam3_j*t24;
-        const double t28 = c_j*t12 + t15*t21 + t27;
-        const double t29 = area*t28;
-        const double t30 = rho*t29;
-        const double t31 = t5*t9;
-        const double t32 = t4*(-lam1_j*t31 + lam1_j*t7*t8 - t31 + t7*t8);
-        const double t33 = call_0;
-        const double t34 = t0*t33 + t1;
-        const double t35 = 1 - (t18*t18);
-        const double t36 = t19*t35;
-        const double t37 = lam3_j*t19;
-        const double t38 = lam3_j*t15;
-        const double t39 = c_j*lam1_j;
-        const double t40 = -t38*(t16*t18 - t35*t37 + t37) + t39*(-t32 + t34);
-        const double t41 = radius*rho;
-        const double t42 = area*t41;
-        const double t43 = (half_arc*half_arc)*t33;
-        const double t44 = t10/(t3*t3);
-        const double t45 = t4*(-half_arc*t31 + half_arc*t7*t8);
-        const double t46 = t26 + t39*(t43 + t44 - t45);
-        const double t47 = 2/(t14*t14);
-        const double t48 = -t13*t23*t47 + t24 + t38*(-half_arc*t36 + 2*t5);
-        const double t49 = lam1_j*t25;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(lam1_j - 1);
+        const double t2 = call_0;
+        const double t3 = sinc_1 + t1*t2;
+        const double t4 = (half_arc*half_arc)*t2;
+        const double t5 = sin_2;
+        const double t6 = cos_2;
+        const double t8 = cos_2;
+        const double t9 = -t5;
+        const double t10 = (cos_3*t5 + sin_3*t8)/(lam1_j + 1);
+        const double t11 = cos_3;
+        const double t12 = lam1_j + 1;
+        const double t13 = (1.0/t12);
+        const double t14 = sin_3;
+        const double t15 = t13*(t11*t8 - t14*t5);
+        const double t16 = lam1_j*t15 + t11*t13*t6 + t13*t14*t9;
+        const double t17 = half_arc*t15 - (t11*t5 + t14*t8)/(t12*t12);
+        const double t18 = (1.0/((lam3_j*lam3_j) + 1));
+        const double t19 = (lam3_j*lam3_j);
+        const double t20 = 2*lam3_j;
+        const double t21 = t19 + 1;
+        const double t22 = -t20/(t21*t21);
+        const double t23 = 2*t5;
+        const double t24 = 2*t6;
+        const double t25 = 2*t8*tanh_0;
+        const double t26 = tanh_0;
+        const double t27 = t8*(1 - (t26*t26));
+        const double t28 = t20*t27 + 2*t26*t9;
+        const double t29 = 2*half_arc*t27;
+        const double t30 = c_j*lam1_j*(t0 - t10) - lam3_j*t18*(lam3_j*t23 - t25);
+        const double t31 = c_j*lam1_j;
+        const double t32 = lam3_j*t18;
+        const double t33 = t28*t32;
+        const double t34 = t18*t24;
+        const double t35 = -t16*t31 - t19*t34 + t3*t31 + t33;
+        const double t36 = t0 - t10;
+        const double t37 = c_j*t36 - t17*t31 + t31*t4;
+        const double t38 = lam3_j*t23;
+        const double t39 = -t25 + t38;
+        const double t40 = lam3_j*t18*t29 - lam3_j*t22*t39 - t18*t38 - t18*t39;
+        const double t41 = lam1_j*t36;
+        const double t42 = radius*rho;
+        const double t43 = area*t42;
+        const double t44 = c_j*t43;
+        const double t45 = t0 + t10;
+        const double t46 = lam3_j*t25 + t23;
+        const double t47 = c_j*t45 + t18*t46 + t30;
+        const double t48 = area*t47;
         /* M */
-        out[0] = radius*t30;
+        out[0] = area*radius*rho*(c_j*(t0 + t10) + t18*(lam3_j*t25 + t23) + t30);
         /* K */
         out[1] = 0.0;
         /* A */
-        out[2] = -t27;
+        out[2] = -t30;
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t42*(c_j*(t32 + t34) + t15*(t13*t36 - t18*t22 + t19) + t40);
+        out[4] = t16*t44 + t3*t44 + t33*t43 + t34*t43 + t35*t43;
         /* dM__radius */
-        out[5] = t30;
+        out[5] = rho*t48;
         /* dM__rho */
-        out[6] = radius*t29;
+        out[6] = radius*t48;
         /* dM__area */
-        out[7] = t28*t41;
+        out[7] = t42*t47;
         /* dM__lam1_j */
-        out[8] = t42*(c_j*(t43 - t44 + t45) + t46);
+        out[8] = t17*t44 + t37*t43 + t4*t44;
         /* dM__lam3_j */
-        out[9] = t42*(-lam3_j*t21*t47 + t15*(t17*t36 + t20) - t48);
+        out[9] = t18*t25*t43 + t22*t43*t46 + t29*t32*t43 + t40*t43;
         /* dM__c_j */
-        out[10] = t42*(t12 + t49);
+        out[10] = t41*t43 + t43*t45;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -11863,7 +12363,7 @@ static void derivatives_arc_rigid_y__flexural_symmetric__paper(size_t n, const d
         /* dK__c_j */
         out[17] = 0.0;
         /* dA__half_arc */
-        out[18] = -t40;
+        out[18] = -t35;
         /* dA__radius */
         out[19] = 0.0;
         /* dA__rho */
@@ -11871,11 +12371,11 @@ static void derivatives_arc_rigid_y__flexural_symmetric__paper(size_t n, const d
         /* dA__area */
         out[21] = 0.0;
         /* dA__lam1_j */
-        out[22] = -t46;
+        out[22] = -t37;
         /* dA__lam3_j */
-        out[23] = t48;
+        out[23] = -t40;
         /* dA__c_j */
-        out[24] = -t49;
+        out[24] = -t41;
         /* dB__half_arc */
         out[25] = 0.0;
         /* dB__radius */
@@ -11908,7 +12408,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_symmetric__paper_batch(size_t n,
 }
 
 /*
- * derivatives_arc_rigid_y__flexural_antisymmetric__paper: 84 operations after CSE (213 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_y__flexural_antisymmetric__paper: 112 operations after CSE (198 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -11916,8 +12416,10 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__paper(size_t n, con
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
-    double trig_sinc1[BRAKEGEN_BLOCK];
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
+    double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_sinc3[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -11925,20 +12427,25 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__paper(size_t n, con
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 1];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 2];
-        const double t10 = half_arc*(lam1_j - 1);
-        const double t14 = half_arc*lam1_j;
+        const double t3 = half_arc*lam1_j;
+        const double t9 = half_arc*(lam1_j - 1);
         trig_x0[p] = half_arc;
-        trig_x1[p] = t10;
-        trig_x2[p] = t14;
+        trig_x1[p] = t3;
+        trig_x2[p] = t9;
+        trig_x3[p] = half_arc*(lam1_j - 1);
         tanh_x0[p] = half_arc*lam3_j;
-        call_v0[p] = brakegen_dsinc(t10);
+        call_v0[p] = brakegen_dsinc(t9);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
-        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc3[p] = trig_x3[p] == 0.0 ? 1.0 : trig_s3[p] / trig_x3[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -11948,37 +12455,38 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__paper(size_t n, con
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double sinc_1 = trig_sinc1[p];
-        const double sin_2 = trig_s2[p];
-        const double cos_2 = trig_c2[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
+        const double sinc_2 = trig_sinc2[p];
+        const double sinc_3 = trig_sinc3[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t0 = (lam3_j*lam3_j);
-        const double t1 = t0 + 1;
-        const double t2 = (1.0/t1);
-        const double t3 = cos_0;
-        const double t4 = tanh_0;
+        const double t0 = cos_0;
+        const double t1 = -sin_0;
+        const double t2 = sin_0;
+        const double t4 = lam1_j + 1;
         const double t5 = (1.0/t4);
-        const double t6 = sin_0;
-        const double t7 = 2*t6;
-        const double t8 = 2*lam3_j*t3 + t5*t7;
-        const double t9 = t2*t8;
-        const double t10 = half_arc*(lam1_j - 1);
-        const double t11 = sinc_1;
-        const double t12 = lam1_j + 1;
-        const double t13 = (1.0/t12);
-        const double t15 = cos_2;
-        const double t16 = sin_2;
-        const double t17 = t15*t6 + t16*t3;
-        const double t18 = half_arc*t11 + t13*t17;
-        const double t19 = c_j*t18;
-        const double t20 = lam3_j*t7;
-        const double t21 = (t4*t4);
+        const double t6 = cos_1;
+        const double t7 = sin_1;
+        const double t8 = t0*t6 - t2*t7;
+        const double t9 = half_arc*(lam1_j - 1);
+        const double t10 = sinc_2;
+        const double t11 = call_0;
+        const double t12 = c_j*lam1_j;
+        const double t13 = t12*t5;
+        const double t14 = (lam3_j*lam3_j);
+        const double t15 = t14 + 1;
+        const double t16 = (1.0/t15);
+        const double t17 = 2*t16;
+        const double t18 = t14*t17;
+        const double t19 = tanh_0;
+        const double t20 = (1.0/t19);
+        const double t21 = (t19*t19);
         const double t22 = (1 - t21)/t21;
-        const double t23 = lam3_j*t2;
-        const double t24 = call_0;
-        const double t25 = t16*t6;
-        const double t26 = c_j*lam1_j;
+        const double t23 = t0*t7 + t2*t6;
+        const double t24 = half_arc*t10 + t23*t5;
+        const double t25 = 2*t2;
+        const double t26 = 2*lam3_j*t0 + t20*t25;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -11986,7 +12494,7 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__paper(size_t n, con
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = lam1_j*t19 + lam3_j*t9;
+        out[3] = c_j*lam1_j*(half_arc*sinc_3 + (cos_1*t2 + sin_1*t0)/(lam1_j + 1)) + lam3_j*(2*lam3_j*t0 + 2*t2/tanh_0)/((lam3_j*lam3_j) + 1);
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__lam1_j */
@@ -12012,13 +12520,13 @@ static void derivatives_arc_rigid_y__flexural_antisymmetric__paper(size_t n, con
         /* dA__c_j */
         out[15] = 0.0;
         /* dB__half_arc */
-        out[16] = t23*(-t20*t22 - t20 + 2*t3*t5) + t26*(t10*t24 + t11 + t13*(lam1_j*t15*t3 - lam1_j*t25 + t15*t3 - t25));
+        out[16] = c_j*(lam1_j*lam1_j)*t5*t8 + t0*(lam3_j*t17*t20 + t13*t6) + t1*(t13*t7 + t18) + t12*(t10 + t11*t9) - t18*t2*t22;
         /* dB__lam1_j */
-        out[17] = t19 + t26*((half_arc*half_arc)*t24 + t13*(half_arc*t15*t3 - half_arc*t25) - t17/(t12*t12));
+        out[17] = c_j*t24 + half_arc*t13*t8 + t12*((half_arc*half_arc)*t11 - t23/(t4*t4));
         /* dB__lam3_j */
-        out[18] = -2*t0*t8/(t1*t1) + t23*(-half_arc*t22*t7 + 2*t3) + t9;
+        out[18] = lam3_j*t16*(-half_arc*t22*t25 + 2*t0) - 2*t14*t26/(t15*t15) + t16*t26;
         /* dB__c_j */
-        out[19] = lam1_j*t18;
+        out[19] = lam1_j*t24;
     }
 }
 
@@ -12037,24 +12545,27 @@ void brakegen_derivatives_arc_rigid_y__flexural_antisymmetric__paper_batch(size_
 }
 
 /*
- * derivatives_arc_rigid_rotation__flexural_symmetric__paper: 51 operations after CSE (130 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__flexural_symmetric__paper: 60 operations after CSE (116 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_rotation__flexural_symmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 4];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 5];
-        const double t6 = half_arc*lam1_j;
-        trig_x0[p] = t6;
+        const double t2 = half_arc*lam1_j;
+        trig_x0[p] = t2;
+        trig_x1[p] = half_arc*lam1_j;
         tanh_x0[p] = half_arc*lam3_j;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -12067,25 +12578,25 @@ static void derivatives_arc_rigid_rotation__flexural_symmetric__paper(size_t n, 
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
         const double tanh_0 = tanh_t0[p];
         const double t0 = 2*radius;
-        const double t1 = (1.0/lam3_j);
-        const double t2 = tanh_0;
-        const double t3 = t1*t2;
-        const double t4 = c_j*t0;
-        const double t5 = (1.0/lam1_j);
-        const double t7 = sin_0;
-        const double t8 = t5*t7;
-        const double t9 = t0*t3 + t4*t8;
-        const double t10 = area*t9;
-        const double t11 = rho*t10;
-        const double t12 = cos_0*t4;
-        const double t13 = t0*(1 - (t2*t2));
-        const double t14 = radius*rho;
+        const double t1 = 2;
+        const double t3 = c_j*t0;
+        const double t4 = cos_0*t3;
+        const double t5 = tanh_0;
+        const double t6 = t0*(1 - (t5*t5));
+        const double t7 = radius*rho;
+        const double t8 = area*t7;
+        const double t9 = (1.0/lam3_j);
+        const double t10 = t5*t9;
+        const double t11 = (1.0/lam1_j);
+        const double t12 = sin_0;
+        const double t13 = t11*t12;
+        const double t14 = t0*t10 + t13*t3;
         const double t15 = area*t14;
-        const double t16 = 2*t8;
         /* M */
-        out[0] = radius*t11;
+        out[0] = area*radius*rho*(c_j*sin_1*t0/lam1_j + t0*tanh_0/lam3_j);
         /* K */
         out[1] = 0.0;
         /* A */
@@ -12093,19 +12604,19 @@ static void derivatives_arc_rigid_rotation__flexural_symmetric__paper(size_t n, 
         /* B */
         out[3] = 0.0;
         /* dM__half_arc */
-        out[4] = t15*(t12 + t13);
+        out[4] = t8*(t4 + t6);
         /* dM__radius */
-        out[5] = t11 + t15*(c_j*t16 + 2*t3);
+        out[5] = rho*t15 + t1*t8*(c_j*t13 + t10);
         /* dM__rho */
-        out[6] = radius*t10;
+        out[6] = radius*t15;
         /* dM__area */
-        out[7] = t14*t9;
+        out[7] = t14*t7;
         /* dM__lam1_j */
-        out[8] = t15*(half_arc*t12*t5 - t4*t7/(lam1_j*lam1_j));
+        out[8] = t8*(half_arc*t11*t4 - t12*t3/(lam1_j*lam1_j));
         /* dM__lam3_j */
-        out[9] = t15*(half_arc*t1*t13 - t0*t2/(lam3_j*lam3_j));
+        out[9] = t8*(half_arc*t6*t9 - t0*t5/(lam3_j*lam3_j));
         /* dM__c_j */
-        out[10] = area*(radius*radius)*rho*t16;
+        out[10] = t0*t13*t8;
         /* dK__half_arc */
         out[11] = 0.0;
         /* dK__radius */
@@ -12166,21 +12677,24 @@ void brakegen_derivatives_arc_rigid_rotation__flexural_symmetric__paper_batch(si
 }
 
 /*
- * derivatives_arc_rigid_rotation__flexural_antisymmetric__paper: 25 operations after CSE (60 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_rigid_rotation__flexural_antisymmetric__paper: 23 operations after CSE (35 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
-        const double t2 = half_arc*lam1_j;
-        trig_x0[p] = t2;
+        const double t5 = half_arc*lam1_j;
+        trig_x0[p] = half_arc*lam1_j;
+        trig_x1[p] = t5;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -12189,15 +12703,19 @@ static void derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(size_t
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 4];
         const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sin_1 = trig_s1[p];
+        const double cos_1 = trig_c1[p];
         const double t0 = 2*offset;
-        const double t1 = 2*radius;
-        const double t3 = sin_0;
-        const double t4 = c_j*t3;
-        const double t5 = c_j*cos_0;
-        const double t6 = lam1_j*t5;
-        const double t7 = 2*t4 + 2;
-        const double t8 = half_arc*t5;
+        const double t1 = 2;
+        const double t2 = 2*radius;
+        const double t3 = 2;
+        const double t4 = c_j*sin_0;
+        const double t6 = c_j*cos_1;
+        const double t7 = lam1_j*t6;
+        const double t8 = half_arc*t6;
+        const double t9 = sin_1;
+        const double t10 = t0 + t2;
+        const double t11 = t4 + 1;
         /* M */
         out[0] = 0.0;
         /* K */
@@ -12205,7 +12723,7 @@ static void derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(size_t
         /* A */
         out[2] = 0.0;
         /* B */
-        out[3] = t0*t4 + t0 + t1*t4 + t1;
+        out[3] = t0*t4 + t0 + t2*t4 + t2;
         /* dM__half_arc */
         out[4] = 0.0;
         /* dM__radius */
@@ -12237,15 +12755,15 @@ static void derivatives_arc_rigid_rotation__flexural_antisymmetric__paper(size_t
         /* dA__c_j */
         out[18] = 0.0;
         /* dB__half_arc */
-        out[19] = t0*t6 + t1*t6;
+        out[19] = t10*t7;
         /* dB__radius */
-        out[20] = t7;
+        out[20] = t11*t3;
         /* dB__offset */
-        out[21] = t7;
+        out[21] = t1*t11;
         /* dB__lam1_j */
-        out[22] = t0*t8 + t1*t8;
+        out[22] = t10*t8;
         /* dB__c_j */
-        out[23] = t0*t3 + t1*t3;
+        out[23] = t10*t9;
     }
 }
 
@@ -12264,7 +12782,7 @@ void brakegen_derivatives_arc_rigid_rotation__flexural_antisymmetric__paper_batc
 }
 
 /*
- * derivatives_arc_ring_sin__flexural_symmetric__paper: 258 operations after CSE (1797 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__flexural_symmetric__paper: 214 operations after CSE (462 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -12275,6 +12793,8 @@ static void derivatives_arc_ring_sin__flexural_symmetric__paper(size_t n, const 
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -12286,22 +12806,27 @@ static void derivatives_arc_ring_sin__flexural_symmetric__paper(size_t n, const 
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
         const double t6 = S_i*half_arc;
-        const double t17 = half_arc*(S_i - lam1_j);
-        const double t21 = half_arc*lam1_j;
+        const double t24 = half_arc*lam1_j;
+        const double t33 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
         trig_x1[p] = t6;
-        trig_x2[p] = t17;
-        trig_x3[p] = t21;
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t24;
+        trig_x4[p] = t33;
         tanh_x0[p] = half_arc*lam3_j;
-        call_v0[p] = brakegen_dsinc(t17);
+        call_v0[p] = brakegen_dsinc(t33);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -12321,127 +12846,115 @@ static void derivatives_arc_ring_sin__flexural_symmetric__paper(size_t n, const 
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
-        const double t6 = S_i*half_arc;
+        const double t1 = X_i*cos_0;
+        const double t2 = S_i*X_i;
+        const double t3 = -sin_0*t2;
+        const double t4 = cos_0;
+        const double t5 = t4;
         const double t7 = sin_1;
-        const double t8 = tanh_0;
+        const double t8 = S_i*cos_1;
         const double t9 = cos_1;
-        const double t10 = 2*t9;
-        const double t11 = S_i*t10;
-        const double t12 = 2*lam3_j*t7 - t11*t8;
-        const double t13 = t12*t5;
-        const double t14 = t1*t13;
-        const double t15 = lam3_j*t14;
-        const double t16 = X_i*t15;
-        const double t17 = half_arc*(S_i - lam1_j);
-        const double t18 = sinc_2;
-        const double t19 = S_i + lam1_j;
-        const double t20 = (1.0/t19);
-        const double t22 = cos_3;
-        const double t23 = sin_3;
-        const double t24 = t22*t7 + t23*t9;
-        const double t25 = half_arc*t18 - t20*t24;
-        const double t26 = c_j*t25;
-        const double t27 = t1*t26;
-        const double t28 = lam1_j*t27;
-        const double t29 = X_i*t28;
-        const double t30 = sin_0;
-        const double t31 = t13*t30;
-        const double t32 = lam3_j*t31;
-        const double t33 = Y_i*t32;
-        const double t34 = (1.0/drum_radius);
-        const double t35 = t33*t34;
-        const double t36 = S_i*X_i;
-        const double t37 = t32*t36;
-        const double t38 = drum_offset*t34;
-        const double t39 = t26*t30;
-        const double t40 = lam1_j*t39;
-        const double t41 = Y_i*t40;
-        const double t42 = t34*t41;
-        const double t43 = t36*t40;
-        const double t44 = lam3_j*t11;
-        const double t45 = 1 - (t8*t8);
-        const double t46 = 2*t2*t7*t8 - t44*t45 + t44;
-        const double t47 = X_i*t1;
-        const double t48 = lam3_j*t5;
-        const double t49 = t47*t48;
-        const double t50 = call_0;
-        const double t51 = t23*t7;
-        const double t52 = t17*t50 + t18 - t20*(S_i*t22*t9 - S_i*t51 + lam1_j*t22*t9 - lam1_j*t51);
-        const double t53 = c_j*lam1_j;
-        const double t54 = t47*t53;
-        const double t55 = -(half_arc*half_arc)*t50 - t20*(half_arc*t22*t9 - half_arc*t51) + t24/(t19*t19);
-        const double t56 = (1.0/(t4*t4));
-        const double t57 = -t10*t45*t6 + 2*t7;
-        const double t58 = lam1_j*t25;
-        const double t59 = Y_i*t30;
-        const double t60 = t48*t59;
-        const double t61 = t46*t60;
-        const double t62 = t36*t38;
-        const double t63 = t30*t62;
-        const double t64 = t48*t63;
-        const double t65 = t53*t59;
-        const double t66 = t52*t65;
-        const double t67 = S_i*Y_i;
-        const double t68 = t15*t67;
-        const double t69 = t2*t38;
-        const double t70 = t28*t67;
-        const double t71 = (1.0/(drum_radius*drum_radius));
-        const double t72 = drum_offset*t71;
-        const double t73 = t38*t40;
-        const double t74 = Y_i*t39;
-        const double t75 = t55*t65;
-        const double t76 = Y_i*t31;
-        const double t77 = 2*t12*t3*t56;
-        const double t78 = t59*t77;
-        const double t79 = t57*t60;
-        const double t80 = t58*t59;
+        const double t10 = -S_i*t7;
+        const double t11 = lam3_j*(-2*S_i*t9*tanh_0 + 2*lam3_j*t7)/((S_i*S_i) + (lam3_j*lam3_j));
+        const double t12 = (lam3_j*lam3_j);
+        const double t13 = (S_i*S_i) + t12;
+        const double t14 = (1.0/t13);
+        const double t15 = tanh_0;
+        const double t16 = lam3_j*t14;
+        const double t17 = 1 - (t15*t15);
+        const double t18 = 2*t12;
+        const double t19 = S_i*t9;
+        const double t20 = -2*S_i*t10*t15*t16 + 2*t12*t14*t8 - t14*t17*t18*t19;
+        const double t21 = 2*t19;
+        const double t22 = 2*lam3_j*t7 - t15*t21;
+        const double t23 = t14*t22 + t16*(-half_arc*t17*t21 + 2*t7) - t18*t22/(t13*t13);
+        const double t25 = c_j*lam1_j*(half_arc*sinc_2 - (cos_3*t7 + sin_3*t9)/(S_i + lam1_j));
+        const double t26 = cos_3;
+        const double t27 = S_i + lam1_j;
+        const double t28 = (1.0/t27);
+        const double t29 = c_j*lam1_j;
+        const double t30 = t28*t29;
+        const double t31 = sin_3;
+        const double t32 = t28*(t26*t9 - t31*t7);
+        const double t33 = half_arc*(S_i - lam1_j);
+        const double t34 = sinc_4;
+        const double t35 = call_0;
+        const double t36 = -c_j*(lam1_j*lam1_j)*t32 + c_j*lam1_j*(t33*t35 + t34) - t10*t30*t31 - t26*t30*t8;
+        const double t37 = t26*t7 + t31*t9;
+        const double t38 = half_arc*t34 - t28*t37;
+        const double t39 = c_j*t38 - half_arc*t29*t32 + t29*(-(half_arc*half_arc)*t35 + t37/(t27*t27));
+        const double t40 = lam1_j*t38;
+        const double t41 = sin_0;
+        const double t42 = S_i*t4;
+        const double t43 = Y_i*t41;
+        const double t44 = Y_i*t42;
+        const double t45 = t11*t43;
+        const double t46 = t20*t43;
+        const double t47 = t11*t44;
+        const double t48 = t11*t41;
+        const double t49 = t23*t43;
+        const double t50 = drum_offset/drum_radius;
+        const double t51 = -drum_offset/(drum_radius*drum_radius);
+        const double t52 = (1.0/drum_radius);
+        const double t53 = S_i*X_i*t41*t50;
+        const double t54 = t2*t42*t50;
+        const double t55 = t2*t41;
+        const double t56 = t51*t55;
+        const double t57 = t52*t55;
+        const double t58 = S_i*t41*t50;
+        const double t59 = t25*t43;
+        const double t60 = t36*t43;
+        const double t61 = t25*t44;
+        const double t62 = t25*t41;
+        const double t63 = t39*t43;
+        const double t64 = t40*t43;
+        const double t65 = -t11 + t25;
+        const double t66 = t50 + 1;
+        const double t67 = -t66;
+        const double t68 = t45 - t59;
         /* A */
-        out[0] = -t16 + t29;
+        out[0] = -t1*t11 + t1*t25;
         /* B */
-        out[1] = drum_offset*t35 - drum_offset*t42 + t33 - t37*t38 + t38*t43 - t41;
+        out[1] = -t11*t53 + t25*t53 + t45*t50 + t45 - t50*t59 - t59;
         /* dA__half_arc */
-        out[2] = -t46*t49 + t52*t54;
+        out[2] = -t1*t20 + t1*t36;
         /* dA__mid */
-        out[3] = S_i*X_i*lam3_j*t12*t30*t5 - t43;
+        out[3] = t3*t65;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t15 + t28;
+        out[6] = t5*t65;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = X_i*t27 + t54*t55;
+        out[8] = t1*t39;
         /* dA__lam3_j */
-        out[9] = 2*X_i*t1*t12*t3*t56 - X_i*t14 - t49*t57;
+        out[9] = -t1*t23;
         /* dA__c_j */
-        out[10] = t47*t58;
+        out[10] = t1*t40;
         /* dB__half_arc */
-        out[11] = t38*t61 - t38*t66 - t46*t64 + t52*t53*t63 + t61 - t66;
+        out[11] = -t20*t53 + t36*t53 + t46*t66 + t60*t67;
         /* dB__mid */
-        out[12] = -t16*t69 + t29*t69 + t38*t68 - t38*t70 + t68 - t70;
+        out[12] = t47*t66 + t54*t65 + t61*t67;
         /* dB__drum_radius */
-        out[13] = S_i*X_i*drum_offset*lam3_j*t12*t30*t5*t71 + Y_i*c_j*drum_offset*lam1_j*t25*t30*t71 - t33*t72 - t43*t72;
+        out[13] = t51*t68 + t56*t65;
         /* dB__drum_offset */
-        out[14] = -t34*t37 + t34*t43 + t35 - t42;
+        out[14] = t52*t68 + t57*t65;
         /* dB__X_i */
-        out[15] = -S_i*t32*t38 + S_i*t73;
+        out[15] = t58*t65;
         /* dB__Y_i */
-        out[16] = drum_offset*lam3_j*t12*t30*t34*t5 + lam3_j*t12*t30*t5 - t40 - t73;
+        out[16] = t48*t66 + t62*t67;
         /* dB__lam1_j */
-        out[17] = S_i*X_i*c_j*drum_offset*lam1_j*t30*t34*t55 + S_i*X_i*c_j*drum_offset*t25*t30*t34 - t38*t74 - t38*t75 - t74 - t75;
+        out[17] = t39*t53 + t63*t67;
         /* dB__lam3_j */
-        out[18] = -t31*t62 + t38*t76 - t38*t78 + t38*t79 - t57*t64 + t63*t77 + t76 - t78 + t79;
+        out[18] = -t23*t53 + t49*t66;
         /* dB__c_j */
-        out[19] = S_i*X_i*drum_offset*lam1_j*t25*t30*t34 - t38*t80 - t80;
+        out[19] = t40*t53 + t64*t67;
     }
 }
 
@@ -12460,7 +12973,7 @@ void brakegen_derivatives_arc_ring_sin__flexural_symmetric__paper_batch(size_t n
 }
 
 /*
- * derivatives_arc_ring_sin__flexural_antisymmetric__paper: 296 operations after CSE (1836 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_sin__flexural_antisymmetric__paper: 237 operations after CSE (502 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -12471,6 +12984,8 @@ static void derivatives_arc_ring_sin__flexural_antisymmetric__paper(size_t n, co
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -12481,23 +12996,28 @@ static void derivatives_arc_ring_sin__flexural_antisymmetric__paper(size_t n, co
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 7];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
-        const double t6 = S_i*half_arc;
-        const double t18 = half_arc*(S_i - lam1_j);
-        const double t22 = half_arc*lam1_j;
+        const double t10 = S_i*half_arc;
+        const double t30 = half_arc*lam1_j;
+        const double t32 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
-        trig_x1[p] = t6;
-        trig_x2[p] = t18;
-        trig_x3[p] = t22;
+        trig_x1[p] = t10;
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t30;
+        trig_x4[p] = t32;
         tanh_x0[p] = half_arc*lam3_j;
-        call_v0[p] = brakegen_dsinc(t18);
+        call_v0[p] = brakegen_dsinc(t32);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -12517,125 +13037,127 @@ static void derivatives_arc_ring_sin__flexural_antisymmetric__paper(size_t n, co
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t1 = sin_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
-        const double t6 = S_i*half_arc;
-        const double t7 = cos_1;
-        const double t8 = tanh_0;
-        const double t9 = (1.0/t8);
-        const double t10 = sin_1;
-        const double t11 = 2*t10;
-        const double t12 = S_i*t11;
-        const double t13 = 2*lam3_j*t7 + t12*t9;
-        const double t14 = t13*t5;
-        const double t15 = t1*t14;
-        const double t16 = lam3_j*t15;
-        const double t17 = X_i*t16;
-        const double t18 = half_arc*(S_i - lam1_j);
-        const double t19 = sinc_2;
-        const double t20 = S_i + lam1_j;
-        const double t21 = (1.0/t20);
-        const double t23 = cos_3;
-        const double t24 = sin_3;
-        const double t25 = t10*t23 + t24*t7;
-        const double t26 = half_arc*t19 + t21*t25;
-        const double t27 = c_j*t26;
-        const double t28 = t1*t27;
-        const double t29 = lam1_j*t28;
-        const double t30 = X_i*t29;
-        const double t31 = cos_0;
-        const double t32 = t14*t31;
-        const double t33 = lam3_j*t32;
-        const double t34 = Y_i*t33;
-        const double t35 = (1.0/drum_radius);
-        const double t36 = t34*t35;
-        const double t37 = t27*t31;
-        const double t38 = lam1_j*t37;
-        const double t39 = Y_i*t38;
-        const double t40 = t35*t39;
-        const double t41 = lam3_j*t12;
-        const double t42 = (t8*t8);
-        const double t43 = (1 - t42)/t42;
-        const double t44 = 2*t2*t7*t9 - t41*t43 - t41;
-        const double t45 = X_i*t1;
-        const double t46 = lam3_j*t5;
-        const double t47 = t45*t46;
-        const double t48 = call_0;
-        const double t49 = t10*t24;
-        const double t50 = t18*t48 + t19 + t21*(S_i*t23*t7 - S_i*t49 + lam1_j*t23*t7 - lam1_j*t49);
-        const double t51 = c_j*lam1_j;
-        const double t52 = t45*t51;
-        const double t53 = S_i*X_i;
-        const double t54 = t33*t53;
-        const double t55 = t38*t53;
-        const double t56 = -(half_arc*half_arc)*t48 + t21*(half_arc*t23*t7 - half_arc*t49) - t25/(t20*t20);
-        const double t57 = (1.0/(t4*t4));
-        const double t58 = -t11*t43*t6 + 2*t7;
-        const double t59 = lam1_j*t26;
-        const double t60 = Y_i*t31;
-        const double t61 = t46*t60;
-        const double t62 = t44*t61;
-        const double t63 = drum_offset*t35;
-        const double t64 = t51*t60;
-        const double t65 = t50*t64;
-        const double t66 = S_i*Y_i;
-        const double t67 = t16*t66;
-        const double t68 = t29*t66;
-        const double t69 = t2*t63;
-        const double t70 = (1.0/(drum_radius*drum_radius));
-        const double t71 = drum_offset*t70;
-        const double t72 = t33*t63;
-        const double t73 = t38*t63;
-        const double t74 = Y_i*t37;
-        const double t75 = t56*t64;
-        const double t76 = Y_i*t32;
-        const double t77 = t58*t61;
-        const double t78 = t59*t60;
+        const double t1 = X_i*sin_0;
+        const double t2 = S_i*X_i;
+        const double t3 = cos_0*t2;
+        const double t4 = sin_0;
+        const double t5 = t4;
+        const double t6 = (1.0/((S_i*S_i) + (lam3_j*lam3_j)));
+        const double t7 = 2*lam3_j;
+        const double t8 = (S_i*S_i) + (lam3_j*lam3_j);
+        const double t9 = -t7/(t8*t8);
+        const double t11 = cos_1;
+        const double t12 = -S_i*sin_1;
+        const double t13 = sin_1;
+        const double t14 = S_i*t11;
+        const double t15 = 2*S_i*t13/tanh_0 + 2*lam3_j*t11;
+        const double t16 = tanh_0;
+        const double t17 = 2*S_i;
+        const double t18 = (t16*t16);
+        const double t19 = t13*(1 - t18)/t18;
+        const double t20 = -S_i*t19*t7 + t12*t7 + t14*t17/t16;
+        const double t21 = -half_arc*t17*t19 + 2*t11;
+        const double t22 = lam3_j*t15*t6;
+        const double t23 = lam3_j*t6;
+        const double t24 = t20*t23;
+        const double t25 = t24;
+        const double t26 = t15*t6;
+        const double t27 = lam3_j*t15*t9;
+        const double t28 = t21*t23;
+        const double t29 = t26 + t27 + t28;
+        const double t31 = half_arc*sinc_2 + (cos_3*t13 + sin_3*t11)/(S_i + lam1_j);
+        const double t32 = half_arc*(S_i - lam1_j);
+        const double t33 = sin_3;
+        const double t34 = S_i + lam1_j;
+        const double t35 = (1.0/t34);
+        const double t36 = cos_3;
+        const double t37 = call_0;
+        const double t38 = t11*t36 - t13*t33;
+        const double t39 = lam1_j*t35*t38 + sinc_4 + t12*t33*t35 + t14*t35*t36 + t32*t37;
+        const double t40 = -(half_arc*half_arc)*t37 + half_arc*t35*t38 - (t11*t33 + t13*t36)/(t34*t34);
+        const double t41 = c_j*lam1_j*t31;
+        const double t42 = c_j*lam1_j;
+        const double t43 = t39*t42;
+        const double t44 = t43;
+        const double t45 = c_j*t31;
+        const double t46 = t40*t42;
+        const double t47 = t45 + t46;
+        const double t48 = lam1_j*t31;
+        const double t49 = t48;
+        const double t50 = cos_0;
+        const double t51 = -S_i*t4;
+        const double t52 = Y_i*t50;
+        const double t53 = Y_i*t51;
+        const double t54 = t22*t52;
+        const double t55 = t25*t52;
+        const double t56 = t22*t53;
+        const double t57 = t22*t50;
+        const double t58 = t29*t52;
+        const double t59 = (1.0/drum_radius);
+        const double t60 = -1/(drum_radius*drum_radius);
+        const double t61 = drum_offset*t59;
+        const double t62 = drum_offset*t60;
+        const double t63 = t41*t52;
+        const double t64 = t44*t52;
+        const double t65 = t41*t53;
+        const double t66 = t41*t50;
+        const double t67 = t47*t52;
+        const double t68 = t49*t52;
+        const double t69 = -t22 - t41;
+        const double t70 = -t61 - 1;
+        const double t71 = drum_offset*t2;
+        const double t72 = t59*t71;
+        const double t73 = t50*t72;
+        const double t74 = lam1_j*t45;
+        const double t75 = lam3_j*t26;
+        const double t76 = -t54 - t63;
+        const double t77 = t50*t71;
+        const double t78 = t50*t59;
+        const double t79 = t2*t78;
+        const double t80 = S_i*drum_offset*t78;
         /* A */
-        out[0] = -t17 - t30;
+        out[0] = -t1*t22 - t1*t41;
         /* B */
-        out[1] = S_i*X_i*c_j*drum_offset*lam1_j*t26*t31*t35 + S_i*X_i*drum_offset*lam3_j*t13*t31*t35*t5 - drum_offset*t36 - drum_offset*t40 - t34 - t39;
+        out[1] = S_i*X_i*c_j*drum_offset*lam1_j*t31*t50*t59 + S_i*X_i*drum_offset*lam3_j*t15*t50*t59*t6 - t54*t61 - t54 - t61*t63 - t63;
         /* dA__half_arc */
-        out[2] = -t44*t47 - t50*t52;
+        out[2] = -t1*t25 - t1*t44;
         /* dA__mid */
-        out[3] = -t54 - t55;
+        out[3] = t3*t69;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t16 - t29;
+        out[6] = t5*t69;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = -X_i*t28 - t52*t56;
+        out[8] = -t1*t47;
         /* dA__lam3_j */
-        out[9] = 2*X_i*t1*t13*t3*t57 - X_i*t15 - t47*t58;
+        out[9] = -t1*t29;
         /* dA__c_j */
-        out[10] = -t45*t59;
+        out[10] = -t1*t49;
         /* dB__half_arc */
-        out[11] = S_i*X_i*c_j*drum_offset*lam1_j*t31*t35*t50 + S_i*X_i*drum_offset*lam3_j*t31*t35*t44*t5 - t62*t63 - t62 - t63*t65 - t65;
+        out[11] = t24*t73 + t43*t73 + t55*t70 + t64*t70;
         /* dB__mid */
-        out[12] = -t17*t69 - t30*t69 + t63*t67 + t63*t68 + t67 + t68;
+        out[12] = t51*(t72*t74 + t72*t75) + t56*t70 + t65*t70;
         /* dB__drum_radius */
-        out[13] = Y_i*c_j*drum_offset*lam1_j*t26*t31*t70 + Y_i*drum_offset*lam3_j*t13*t31*t5*t70 - t54*t71 - t55*t71;
+        out[13] = t60*(t74*t77 + t75*t77) + t62*t76;
         /* dB__drum_offset */
-        out[14] = t35*t54 + t35*t55 - t36 - t40;
+        out[14] = t59*t76 + t74*t79 + t75*t79;
         /* dB__X_i */
-        out[15] = S_i*t72 + S_i*t73;
+        out[15] = t74*t80 + t75*t80;
         /* dB__Y_i */
-        out[16] = -t33 - t38 - t72 - t73;
+        out[16] = t57*t70 + t66*t70;
         /* dB__lam1_j */
-        out[17] = S_i*X_i*c_j*drum_offset*lam1_j*t31*t35*t56 + S_i*X_i*c_j*drum_offset*t26*t31*t35 - t63*t74 - t63*t75 - t74 - t75;
+        out[17] = t45*t73 + t46*t73 + t67*t70;
         /* dB__lam3_j */
-        out[18] = S_i*X_i*drum_offset*lam3_j*t31*t35*t5*t58 + S_i*X_i*drum_offset*t13*t31*t35*t5 + 2*Y_i*drum_offset*t13*t3*t31*t35*t57 + 2*Y_i*t13*t3*t31*t57 - 2*t13*t3*t31*t53*t57*t63 - t63*t76 - t63*t77 - t76 - t77;
+        out[18] = t26*t73 + t27*t73 + t28*t73 + t58*t70;
         /* dB__c_j */
-        out[19] = S_i*X_i*drum_offset*lam1_j*t26*t31*t35 - t63*t78 - t78;
+        out[19] = t48*t73 + t68*t70;
     }
 }
 
@@ -12654,7 +13176,7 @@ void brakegen_derivatives_arc_ring_sin__flexural_antisymmetric__paper_batch(size
 }
 
 /*
- * derivatives_arc_ring_cos__flexural_symmetric__paper: 273 operations after CSE (1799 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__flexural_symmetric__paper: 223 operations after CSE (450 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -12665,6 +13187,8 @@ static void derivatives_arc_ring_cos__flexural_symmetric__paper(size_t n, const 
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -12675,23 +13199,28 @@ static void derivatives_arc_ring_cos__flexural_symmetric__paper(size_t n, const 
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 7];
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
-        const double t6 = S_i*half_arc;
-        const double t13 = half_arc*(S_i - lam1_j);
-        const double t17 = half_arc*lam1_j;
+        const double t7 = S_i*half_arc;
+        const double t18 = half_arc*lam1_j;
+        const double t27 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
-        trig_x1[p] = t6;
-        trig_x2[p] = t13;
-        trig_x3[p] = t17;
+        trig_x1[p] = t7;
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t18;
+        trig_x4[p] = t27;
         tanh_x0[p] = half_arc*lam3_j;
-        call_v0[p] = brakegen_dsinc(t13);
+        call_v0[p] = brakegen_dsinc(t27);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -12711,120 +13240,120 @@ static void derivatives_arc_ring_cos__flexural_symmetric__paper(size_t n, const 
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
         const double t1 = sin_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
-        const double t6 = S_i*half_arc;
-        const double t7 = sin_1;
-        const double t8 = tanh_0;
-        const double t9 = cos_1;
-        const double t10 = 2*t9;
-        const double t11 = S_i*t10;
-        const double t12 = 2*lam3_j*t7 - t11*t8;
-        const double t13 = half_arc*(S_i - lam1_j);
-        const double t14 = sinc_2;
-        const double t15 = S_i + lam1_j;
-        const double t16 = (1.0/t15);
-        const double t18 = cos_3;
-        const double t19 = sin_3;
-        const double t20 = t18*t7 + t19*t9;
-        const double t21 = half_arc*t14 - t16*t20;
-        const double t22 = c_j*t21;
-        const double t23 = t1*t22;
-        const double t24 = lam1_j*t23;
-        const double t25 = X_i*t24;
-        const double t26 = cos_0;
-        const double t27 = t12*t5;
-        const double t28 = t26*t27;
-        const double t29 = lam3_j*t28;
-        const double t30 = Y_i*t29;
-        const double t31 = (1.0/drum_radius);
-        const double t32 = t30*t31;
-        const double t33 = S_i*X_i;
-        const double t34 = t29*t33;
-        const double t35 = drum_offset*t31;
-        const double t36 = t22*t26;
-        const double t37 = lam1_j*t36;
-        const double t38 = Y_i*t37;
-        const double t39 = t31*t38;
-        const double t40 = t33*t37;
-        const double t41 = lam3_j*t11;
-        const double t42 = 1 - (t8*t8);
-        const double t43 = 2*t2*t7*t8 - t41*t42 + t41;
-        const double t44 = call_0;
-        const double t45 = t19*t7;
-        const double t46 = t13*t44 + t14 - t16*(S_i*t18*t9 - S_i*t45 + lam1_j*t18*t9 - lam1_j*t45);
-        const double t47 = X_i*t1;
-        const double t48 = c_j*lam1_j;
-        const double t49 = t47*t48;
-        const double t50 = -(half_arc*half_arc)*t44 - t16*(half_arc*t18*t9 - half_arc*t45) + t20/(t15*t15);
-        const double t51 = (1.0/(t4*t4));
-        const double t52 = -t10*t42*t6 + 2*t7;
-        const double t53 = lam3_j*t5;
-        const double t54 = lam1_j*t21;
-        const double t55 = Y_i*t26;
-        const double t56 = t53*t55;
-        const double t57 = t43*t56;
-        const double t58 = t33*t35;
-        const double t59 = t26*t58;
-        const double t60 = t53*t59;
-        const double t61 = t48*t55;
-        const double t62 = t46*t61;
-        const double t63 = t48*t59;
-        const double t64 = S_i*Y_i*t24;
-        const double t65 = (1.0/(drum_radius*drum_radius));
-        const double t66 = drum_offset*t65;
-        const double t67 = t29*t35;
-        const double t68 = t35*t37;
-        const double t69 = Y_i*t36;
-        const double t70 = t50*t61;
-        const double t71 = Y_i*t28;
-        const double t72 = t52*t56;
-        const double t73 = t54*t55;
+        const double t2 = S_i*cos_0;
+        const double t3 = (1.0/((S_i*S_i) + (lam3_j*lam3_j)));
+        const double t4 = 2*lam3_j;
+        const double t5 = (S_i*S_i) + (lam3_j*lam3_j);
+        const double t6 = -t4/(t5*t5);
+        const double t8 = sin_1;
+        const double t9 = S_i*cos_1;
+        const double t10 = cos_1;
+        const double t11 = -S_i*t8;
+        const double t12 = -2*S_i*t10*tanh_0 + 2*lam3_j*t8;
+        const double t13 = tanh_0;
+        const double t14 = 2*S_i;
+        const double t15 = t10*(1 - (t13*t13));
+        const double t16 = -S_i*t15*t4 + 2*lam3_j*t9 - t11*t13*t14;
+        const double t17 = -half_arc*t14*t15 + 2*t8;
+        const double t19 = c_j*lam1_j*(half_arc*sinc_2 - (cos_3*t8 + sin_3*t10)/(S_i + lam1_j));
+        const double t20 = cos_3;
+        const double t21 = S_i + lam1_j;
+        const double t22 = (1.0/t21);
+        const double t23 = c_j*lam1_j;
+        const double t24 = t22*t23;
+        const double t25 = sin_3;
+        const double t26 = t22*(t10*t20 - t25*t8);
+        const double t27 = half_arc*(S_i - lam1_j);
+        const double t28 = sinc_4;
+        const double t29 = call_0;
+        const double t30 = -c_j*(lam1_j*lam1_j)*t26 + c_j*lam1_j*(t27*t29 + t28) - t11*t24*t25 - t20*t24*t9;
+        const double t31 = t10*t25 + t20*t8;
+        const double t32 = half_arc*t28 - t22*t31;
+        const double t33 = c_j*t32 - half_arc*t23*t26 + t23*(-(half_arc*half_arc)*t29 + t31/(t21*t21));
+        const double t34 = lam1_j*t32;
+        const double t35 = lam3_j*t12*t3;
+        const double t36 = lam3_j*t3;
+        const double t37 = t16*t36;
+        const double t38 = t37;
+        const double t39 = t12*t3;
+        const double t40 = lam3_j*t12*t6;
+        const double t41 = t17*t36;
+        const double t42 = t39 + t40 + t41;
+        const double t43 = cos_0;
+        const double t44 = -S_i*t1;
+        const double t45 = Y_i*t43;
+        const double t46 = Y_i*t44;
+        const double t47 = t35*t45;
+        const double t48 = t38*t45;
+        const double t49 = t35*t46;
+        const double t50 = t35*t43;
+        const double t51 = t42*t45;
+        const double t52 = drum_offset/drum_radius;
+        const double t53 = -drum_offset/(drum_radius*drum_radius);
+        const double t54 = (1.0/drum_radius);
+        const double t55 = S_i*X_i*t43*t52;
+        const double t56 = S_i*t52;
+        const double t57 = X_i*t44*t56;
+        const double t58 = S_i*X_i*t43;
+        const double t59 = t53*t58;
+        const double t60 = t54*t58;
+        const double t61 = t43*t56;
+        const double t62 = t19*t45;
+        const double t63 = t30*t45;
+        const double t64 = t19*t46;
+        const double t65 = t19*t43;
+        const double t66 = t33*t45;
+        const double t67 = t34*t45;
+        const double t68 = X_i*t1;
+        const double t69 = lam3_j*t39;
+        const double t70 = t52 + 1;
+        const double t71 = -t70;
+        const double t72 = t19 - t35;
+        const double t73 = -t47 + t62;
         /* A */
-        out[0] = X_i*lam3_j*t1*t12*t5 - t25;
+        out[0] = X_i*lam3_j*t1*t12*t3 - X_i*t1*t19;
         /* B */
-        out[1] = -drum_offset*t32 + drum_offset*t39 - t30 - t34*t35 + t35*t40 + t38;
+        out[1] = t19*t55 - t35*t55 - t47*t52 - t47 + t52*t62 + t62;
         /* dA__half_arc */
-        out[2] = X_i*lam3_j*t1*t43*t5 - t46*t49;
+        out[2] = -t30*t68 + t37*t68;
         /* dA__mid */
-        out[3] = S_i*X_i*lam3_j*t12*t26*t5 - t40;
+        out[3] = t2*(-X_i*t19 + X_i*t69);
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = lam3_j*t1*t12*t5 - t24;
+        out[6] = -t1*t19 + t1*t69;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = -X_i*t23 - t49*t50;
+        out[8] = -t33*t68;
         /* dA__lam3_j */
-        out[9] = X_i*t1*t27 - 2*t12*t3*t47*t51 + t47*t52*t53;
+        out[9] = t39*t68 + t40*t68 + t41*t68;
         /* dA__c_j */
-        out[10] = -t47*t54;
+        out[10] = -t34*t68;
         /* dB__half_arc */
-        out[11] = -t35*t57 + t35*t62 - t43*t60 + t46*t63 - t57 + t62;
+        out[11] = t30*t55 - t38*t55 + t48*t71 + t63*t70;
         /* dB__mid */
-        out[12] = S_i*Y_i*drum_offset*lam3_j*t1*t12*t31*t5 + S_i*Y_i*lam3_j*t1*t12*t5 + X_i*drum_offset*lam3_j*t1*t12*t2*t31*t5 - t2*t25*t35 - t35*t64 - t64;
+        out[12] = t49*t71 + t57*t72 + t64*t70;
         /* dB__drum_radius */
-        out[13] = S_i*X_i*drum_offset*lam3_j*t12*t26*t5*t65 + Y_i*drum_offset*lam3_j*t12*t26*t5*t65 - t38*t66 - t40*t66;
+        out[13] = t53*t73 + t59*t72;
         /* dB__drum_offset */
-        out[14] = -t31*t34 + t31*t40 - t32 + t39;
+        out[14] = t54*t73 + t60*t72;
         /* dB__X_i */
-        out[15] = -S_i*t67 + S_i*t68;
+        out[15] = t61*t72;
         /* dB__Y_i */
-        out[16] = -t29 + t37 - t67 + t68;
+        out[16] = t50*t71 + t65*t70;
         /* dB__lam1_j */
-        out[17] = t35*t69 + t35*t70 + t36*t58 + t50*t63 + t69 + t70;
+        out[17] = t33*t55 + t66*t70;
         /* dB__lam3_j */
-        out[18] = 2*S_i*X_i*drum_offset*t12*t26*t3*t31*t51 + 2*Y_i*drum_offset*t12*t26*t3*t31*t51 + 2*Y_i*t12*t26*t3*t51 - t28*t58 - t35*t71 - t35*t72 - t52*t60 - t71 - t72;
+        out[18] = -t42*t55 + t51*t71;
         /* dB__c_j */
-        out[19] = t35*t73 + t54*t59 + t73;
+        out[19] = t34*t55 + t67*t70;
     }
 }
 
@@ -12843,7 +13372,7 @@ void brakegen_derivatives_arc_ring_cos__flexural_symmetric__paper_batch(size_t n
 }
 
 /*
- * derivatives_arc_ring_cos__flexural_antisymmetric__paper: 246 operations after CSE (1842 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_ring_cos__flexural_antisymmetric__paper: 219 operations after CSE (488 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -12854,6 +13383,8 @@ static void derivatives_arc_ring_cos__flexural_antisymmetric__paper(size_t n, co
     double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double trig_sinc2[BRAKEGEN_BLOCK];
     double trig_x3[BRAKEGEN_BLOCK], trig_s3[BRAKEGEN_BLOCK], trig_c3[BRAKEGEN_BLOCK];
+    double trig_x4[BRAKEGEN_BLOCK], trig_s4[BRAKEGEN_BLOCK], trig_c4[BRAKEGEN_BLOCK];
+    double trig_sinc4[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
@@ -12865,22 +13396,27 @@ static void derivatives_arc_ring_cos__flexural_antisymmetric__paper(size_t n, co
         const double lam3_j = in[BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 8];
         const double t0 = S_i*mid;
         const double t6 = S_i*half_arc;
-        const double t18 = half_arc*(S_i - lam1_j);
-        const double t22 = half_arc*lam1_j;
+        const double t26 = half_arc*lam1_j;
+        const double t35 = half_arc*(S_i - lam1_j);
         trig_x0[p] = t0;
         trig_x1[p] = t6;
-        trig_x2[p] = t18;
-        trig_x3[p] = t22;
+        trig_x2[p] = half_arc*(S_i - lam1_j);
+        trig_x3[p] = t26;
+        trig_x4[p] = t35;
         tanh_x0[p] = half_arc*lam3_j;
-        call_v0[p] = brakegen_dsinc(t18);
+        call_v0[p] = brakegen_dsinc(t35);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     brakegen_sincos_block(n, trig_x3, trig_s3, trig_c3);
+    brakegen_sincos_block(n, trig_x4, trig_s4, trig_c4);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc4[p] = trig_x4[p] == 0.0 ? 1.0 : trig_s4[p] / trig_x4[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -12900,128 +13436,116 @@ static void derivatives_arc_ring_cos__flexural_antisymmetric__paper(size_t n, co
         const double sinc_2 = trig_sinc2[p];
         const double sin_3 = trig_s3[p];
         const double cos_3 = trig_c3[p];
+        const double sinc_4 = trig_sinc4[p];
         const double tanh_0 = tanh_t0[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
-        const double t2 = (S_i*S_i);
-        const double t3 = (lam3_j*lam3_j);
-        const double t4 = t2 + t3;
-        const double t5 = (1.0/t4);
-        const double t6 = S_i*half_arc;
+        const double t1 = X_i*cos_0;
+        const double t2 = S_i*X_i;
+        const double t3 = -sin_0*t2;
+        const double t4 = cos_0;
+        const double t5 = t4;
         const double t7 = cos_1;
-        const double t8 = tanh_0;
-        const double t9 = (1.0/t8);
-        const double t10 = sin_1;
-        const double t11 = 2*t10;
-        const double t12 = S_i*t11;
-        const double t13 = 2*lam3_j*t7 + t12*t9;
-        const double t14 = t13*t5;
-        const double t15 = t1*t14;
-        const double t16 = lam3_j*t15;
-        const double t17 = X_i*t16;
-        const double t18 = half_arc*(S_i - lam1_j);
-        const double t19 = sinc_2;
-        const double t20 = S_i + lam1_j;
-        const double t21 = (1.0/t20);
-        const double t23 = cos_3;
-        const double t24 = sin_3;
-        const double t25 = t10*t23 + t24*t7;
-        const double t26 = half_arc*t19 + t21*t25;
-        const double t27 = c_j*t26;
-        const double t28 = t1*t27;
-        const double t29 = lam1_j*t28;
-        const double t30 = X_i*t29;
-        const double t31 = sin_0;
-        const double t32 = t14*t31;
-        const double t33 = lam3_j*t32;
-        const double t34 = Y_i*t33;
-        const double t35 = (1.0/drum_radius);
-        const double t36 = t34*t35;
-        const double t37 = S_i*X_i;
-        const double t38 = t33*t37;
-        const double t39 = drum_offset*t35;
-        const double t40 = t27*t31;
-        const double t41 = lam1_j*t40;
-        const double t42 = Y_i*t41;
-        const double t43 = t35*t42;
-        const double t44 = t37*t41;
-        const double t45 = lam3_j*t12;
-        const double t46 = (t8*t8);
-        const double t47 = (1 - t46)/t46;
-        const double t48 = 2*t2*t7*t9 - t45*t47 - t45;
-        const double t49 = X_i*t1;
-        const double t50 = lam3_j*t5;
-        const double t51 = t49*t50;
-        const double t52 = call_0;
-        const double t53 = t10*t24;
-        const double t54 = t18*t52 + t19 + t21*(S_i*t23*t7 - S_i*t53 + lam1_j*t23*t7 - lam1_j*t53);
-        const double t55 = c_j*lam1_j;
-        const double t56 = t49*t55;
-        const double t57 = -(half_arc*half_arc)*t52 + t21*(half_arc*t23*t7 - half_arc*t53) - t25/(t20*t20);
-        const double t58 = (1.0/(t4*t4));
-        const double t59 = -t11*t47*t6 + 2*t7;
-        const double t60 = lam1_j*t26;
-        const double t61 = Y_i*t31;
-        const double t62 = t50*t61;
-        const double t63 = t48*t62;
-        const double t64 = t37*t39;
-        const double t65 = t31*t64;
-        const double t66 = t50*t65;
-        const double t67 = t55*t61;
-        const double t68 = t54*t67;
-        const double t69 = t55*t65;
-        const double t70 = S_i*Y_i;
-        const double t71 = t16*t70;
-        const double t72 = t2*t39;
-        const double t73 = t29*t70;
-        const double t74 = drum_offset/(drum_radius*drum_radius);
-        const double t75 = t33*t39;
-        const double t76 = t39*t41;
-        const double t77 = Y_i*t40;
-        const double t78 = t57*t67;
-        const double t79 = Y_i*t32;
-        const double t80 = t59*t62;
-        const double t81 = t60*t61;
+        const double t8 = -S_i*sin_1;
+        const double t9 = sin_1;
+        const double t10 = S_i*t7;
+        const double t11 = lam3_j*(2*S_i*t9/tanh_0 + 2*lam3_j*t7)/((S_i*S_i) + (lam3_j*lam3_j));
+        const double t12 = (lam3_j*lam3_j);
+        const double t13 = (S_i*S_i) + t12;
+        const double t14 = (1.0/t13);
+        const double t15 = 2*t12;
+        const double t16 = t14*t15;
+        const double t17 = lam3_j*t14;
+        const double t18 = tanh_0;
+        const double t19 = 2/t18;
+        const double t20 = (t18*t18);
+        const double t21 = S_i*t9;
+        const double t22 = t21*(1 - t20)/t20;
+        const double t23 = S_i*t10*t17*t19 - t16*t22 + t16*t8;
+        const double t24 = 2*lam3_j*t7 + t19*t21;
+        const double t25 = t14*t24 + t17*(-2*half_arc*t22 + 2*t7) - t15*t24/(t13*t13);
+        const double t27 = c_j*lam1_j*(half_arc*sinc_2 + (cos_3*t9 + sin_3*t7)/(S_i + lam1_j));
+        const double t28 = sin_3;
+        const double t29 = c_j*lam1_j;
+        const double t30 = S_i + lam1_j;
+        const double t31 = (1.0/t30);
+        const double t32 = t29*t31;
+        const double t33 = cos_3;
+        const double t34 = t31*(-t28*t9 + t33*t7);
+        const double t35 = half_arc*(S_i - lam1_j);
+        const double t36 = sinc_4;
+        const double t37 = call_0;
+        const double t38 = c_j*(lam1_j*lam1_j)*t34 + t10*t32*t33 + t28*t32*t8 + t29*(t35*t37 + t36);
+        const double t39 = t28*t7 + t33*t9;
+        const double t40 = half_arc*t36 + t31*t39;
+        const double t41 = c_j*t40 + half_arc*t29*t34 + t29*(-(half_arc*half_arc)*t37 - t39/(t30*t30));
+        const double t42 = lam1_j*t40;
+        const double t43 = sin_0;
+        const double t44 = S_i*t4;
+        const double t45 = Y_i*t43;
+        const double t46 = Y_i*t44;
+        const double t47 = t11*t45;
+        const double t48 = t23*t45;
+        const double t49 = t11*t46;
+        const double t50 = t11*t43;
+        const double t51 = t25*t45;
+        const double t52 = drum_offset/drum_radius;
+        const double t53 = -drum_offset/(drum_radius*drum_radius);
+        const double t54 = (1.0/drum_radius);
+        const double t55 = S_i*X_i*t43*t52;
+        const double t56 = t2*t44*t52;
+        const double t57 = t2*t43;
+        const double t58 = t53*t57;
+        const double t59 = t54*t57;
+        const double t60 = S_i*t43*t52;
+        const double t61 = t27*t45;
+        const double t62 = t38*t45;
+        const double t63 = t27*t46;
+        const double t64 = t27*t43;
+        const double t65 = t41*t45;
+        const double t66 = t42*t45;
+        const double t67 = -t11 - t27;
+        const double t68 = -t52 - 1;
+        const double t69 = -t47 - t61;
         /* A */
-        out[0] = -t17 - t30;
+        out[0] = -t1*t11 - t1*t27;
         /* B */
-        out[1] = -drum_offset*t36 - drum_offset*t43 - t34 - t38*t39 - t39*t44 - t42;
+        out[1] = -t11*t55 - t27*t55 - t47*t52 - t47 - t52*t61 - t61;
         /* dA__half_arc */
-        out[2] = -t48*t51 - t54*t56;
+        out[2] = -t1*t23 - t1*t38;
         /* dA__mid */
-        out[3] = t38 + t44;
+        out[3] = t3*t67;
         /* dA__drum_radius */
         out[4] = 0.0;
         /* dA__drum_offset */
         out[5] = 0.0;
         /* dA__X_i */
-        out[6] = -t16 - t29;
+        out[6] = t5*t67;
         /* dA__Y_i */
         out[7] = 0.0;
         /* dA__lam1_j */
-        out[8] = -X_i*t28 - t56*t57;
+        out[8] = -t1*t41;
         /* dA__lam3_j */
-        out[9] = 2*X_i*t1*t13*t3*t58 - X_i*t15 - t51*t59;
+        out[9] = -t1*t25;
         /* dA__c_j */
-        out[10] = -t49*t60;
+        out[10] = -t1*t42;
         /* dB__half_arc */
-        out[11] = -t39*t63 - t39*t68 - t48*t66 - t54*t69 - t63 - t68;
+        out[11] = -t23*t55 - t38*t55 + t48*t68 + t62*t68;
         /* dB__mid */
-        out[12] = -t17*t72 - t30*t72 - t39*t71 - t39*t73 - t71 - t73;
+        out[12] = t49*t68 + t56*t67 + t63*t68;
         /* dB__drum_radius */
-        out[13] = t34*t74 + t38*t74 + t42*t74 + t44*t74;
+        out[13] = t53*t69 + t58*t67;
         /* dB__drum_offset */
-        out[14] = -t35*t38 - t35*t44 - t36 - t43;
+        out[14] = t54*t69 + t59*t67;
         /* dB__X_i */
-        out[15] = -S_i*t75 - S_i*t76;
+        out[15] = t60*t67;
         /* dB__Y_i */
-        out[16] = -t33 - t41 - t75 - t76;
+        out[16] = t50*t68 + t64*t68;
         /* dB__lam1_j */
-        out[17] = -t39*t77 - t39*t78 - t40*t64 - t57*t69 - t77 - t78;
+        out[17] = -t41*t55 + t65*t68;
         /* dB__lam3_j */
-        out[18] = 2*S_i*X_i*drum_offset*t13*t3*t31*t35*t58 + 2*Y_i*drum_offset*t13*t3*t31*t35*t58 + 2*Y_i*t13*t3*t31*t58 - t32*t64 - t39*t79 - t39*t80 - t59*t66 - t79 - t80;
+        out[18] = -t25*t55 + t51*t68;
         /* dB__c_j */
-        out[19] = -t39*t81 - t60*t65 - t81;
+        out[19] = -t42*t55 + t66*t68;
     }
 }
 
@@ -13078,21 +13602,24 @@ void brakegen_derivatives_arc_breathing__flexural_symmetric__paper_batch(size_t 
 }
 
 /*
- * derivatives_arc_breathing__flexural_antisymmetric__paper: 14 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_breathing__flexural_antisymmetric__paper: 17 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_breathing__flexural_antisymmetric__paper(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 1];
         const double t0 = half_arc*lam1_j;
         trig_x0[p] = t0;
+        trig_x1[p] = half_arc*lam1_j;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -13100,18 +13627,18 @@ static void derivatives_arc_breathing__flexural_antisymmetric__paper(size_t n, c
         const double c_j = in[BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 2];
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
-        const double t1 = 2*sin_0;
-        const double t2 = 2*c_j*cos_0;
+        const double sin_1 = trig_s1[p];
+        const double t1 = 2*c_j*cos_0;
         /* A */
-        out[0] = -c_j*t1 - 2;
+        out[0] = -2*c_j*sin_1 - 2;
         /* B */
         out[1] = 0.0;
         /* dA__half_arc */
-        out[2] = -lam1_j*t2;
+        out[2] = -lam1_j*t1;
         /* dA__lam1_j */
-        out[3] = -half_arc*t2;
+        out[3] = -half_arc*t1;
         /* dA__c_j */
-        out[4] = -t1;
+        out[4] = -2*sin_0;
         /* dB__half_arc */
         out[5] = 0.0;
         /* dB__lam1_j */
@@ -13136,7 +13663,7 @@ void brakegen_derivatives_arc_breathing__flexural_antisymmetric__paper_batch(siz
 }
 
 /*
- * derivatives_circle_ring_sin: 74 operations after CSE (191 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_circle_ring_sin: 99 operations after CSE (179 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13158,91 +13685,88 @@ static void derivatives_circle_ring_sin(size_t n, const double *restrict in, dou
         const double X_j = in[BRAKEGEN_DERIVATIVES_CIRCLE_RING_SIN_N_INPUTS * p + 8];
         const double Y_j = in[BRAKEGEN_DERIVATIVES_CIRCLE_RING_SIN_N_INPUTS * p + 9];
         const double t0 = 3.141592653589793*drum_area;
-        const double t1 = X_i*X_j + Y_i*Y_j;
-        const double t2 = drum_radius*t1;
+        const double t1 = 3.141592653589793;
+        const double t2 = X_i*X_j + Y_i*Y_j;
         const double t3 = t0*t2;
-        const double t4 = (1.0/drum_radius);
-        const double t5 = S*Y_i - X_i;
+        const double t4 = drum_radius*drum_rho;
+        const double t5 = t0*t4;
         const double t6 = S*Y_j - X_j;
-        const double t7 = t4*t5*t6;
-        const double t8 = t0*t7;
-        const double t9 = 3.141592653589793*drum_E;
-        const double t10 = (1.0/(drum_radius*drum_radius*drum_radius));
-        const double t11 = S*X_j - Y_j;
-        const double t12 = drum_inertia*t10*t11;
-        const double t13 = (S*S);
-        const double t14 = S*X_i - Y_i;
-        const double t15 = t13*t14;
-        const double t16 = t12*t15;
-        const double t17 = drum_rho*t0;
-        const double t18 = drum_radius*t17;
-        const double t19 = drum_E*t0*t4;
-        const double t20 = t19*t6;
-        const double t21 = t19*t5;
-        const double t22 = t10*t9;
-        const double t23 = t15*t22;
-        const double t24 = (S*S*S);
-        const double t25 = t12*t9;
+        const double t7 = (1.0/drum_radius);
+        const double t8 = S*Y_i - X_i;
+        const double t9 = drum_E*t7*t8;
+        const double t10 = t0*t6*t7;
+        const double t11 = drum_E*t10;
+        const double t12 = t0*t9;
+        const double t13 = (1.0/(drum_radius*drum_radius*drum_radius));
+        const double t14 = S*X_j - Y_j;
+        const double t15 = 3.141592653589793*drum_inertia*t13*t14;
+        const double t16 = (S*S);
+        const double t17 = S*X_i - Y_i;
+        const double t18 = t16*t17;
+        const double t19 = 3.141592653589793*drum_E*t13;
+        const double t20 = t18*t19;
+        const double t21 = (S*S*S);
+        const double t22 = drum_E*t15;
         /* M */
-        out[0] = drum_rho*t3;
+        out[0] = drum_radius*drum_rho*t0*(X_i*X_j + Y_i*Y_j);
         /* K_membrane */
-        out[1] = drum_E*t8;
+        out[1] = drum_E*t0*(S*Y_i - X_i)*(S*Y_j - X_j)/drum_radius;
         /* K_bending */
-        out[2] = t16*t9;
+        out[2] = 3.141592653589793*(S*S)*drum_E*drum_inertia*(S*X_i - Y_i)*(S*X_j - Y_j)/(drum_radius*drum_radius*drum_radius);
         /* dM__drum_rho */
-        out[3] = t3;
+        out[3] = drum_radius*t3;
         /* dM__drum_area */
-        out[4] = 3.141592653589793*drum_rho*t2;
+        out[4] = t1*t2*t4;
         /* dM__drum_E */
         out[5] = 0.0;
         /* dM__drum_inertia */
         out[6] = 0.0;
         /* dM__drum_radius */
-        out[7] = t1*t17;
+        out[7] = drum_rho*t3;
         /* dM__X_i */
-        out[8] = X_j*t18;
+        out[8] = X_j*t5;
         /* dM__Y_i */
-        out[9] = Y_j*t18;
+        out[9] = Y_j*t5;
         /* dM__X_j */
-        out[10] = X_i*t18;
+        out[10] = X_i*t5;
         /* dM__Y_j */
-        out[11] = Y_i*t18;
+        out[11] = Y_i*t5;
         /* dK_membrane__drum_rho */
         out[12] = 0.0;
         /* dK_membrane__drum_area */
-        out[13] = t7*t9;
+        out[13] = t1*t6*t9;
         /* dK_membrane__drum_E */
-        out[14] = t8;
+        out[14] = t10*t8;
         /* dK_membrane__drum_inertia */
         out[15] = 0.0;
         /* dK_membrane__drum_radius */
-        out[16] = -drum_E*t0*t5*t6/(drum_radius*drum_radius);
+        out[16] = -drum_E*t0*t6*t8/(drum_radius*drum_radius);
         /* dK_membrane__X_i */
-        out[17] = -t20;
+        out[17] = -t11;
         /* dK_membrane__Y_i */
-        out[18] = S*t20;
+        out[18] = S*t11;
         /* dK_membrane__X_j */
-        out[19] = -t21;
+        out[19] = -t12;
         /* dK_membrane__Y_j */
-        out[20] = S*t21;
+        out[20] = S*t12;
         /* dK_bending__drum_rho */
         out[21] = 0.0;
         /* dK_bending__drum_area */
         out[22] = 0.0;
         /* dK_bending__drum_E */
-        out[23] = 3.141592653589793*t16;
+        out[23] = t15*t18;
         /* dK_bending__drum_inertia */
-        out[24] = t11*t23;
+        out[24] = t14*t20;
         /* dK_bending__drum_radius */
-        out[25] = -3*drum_inertia*t11*t15*t9/(drum_radius*drum_radius*drum_radius*drum_radius);
+        out[25] = -3*3.141592653589793*drum_E*drum_inertia*t14*t18/(drum_radius*drum_radius*drum_radius*drum_radius);
         /* dK_bending__X_i */
-        out[26] = t24*t25;
+        out[26] = t21*t22;
         /* dK_bending__Y_i */
-        out[27] = -t13*t25;
+        out[27] = -t16*t22;
         /* dK_bending__X_j */
-        out[28] = drum_inertia*t14*t22*t24;
+        out[28] = drum_inertia*t17*t19*t21;
         /* dK_bending__Y_j */
-        out[29] = -drum_inertia*t23;
+        out[29] = -drum_inertia*t20;
     }
 }
 
@@ -13261,7 +13785,7 @@ void brakegen_derivatives_circle_ring_sin_batch(size_t n, const double *restrict
 }
 
 /*
- * derivatives_circle_ring_cos: 70 operations after CSE (187 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_circle_ring_cos: 95 operations after CSE (175 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13283,91 +13807,88 @@ static void derivatives_circle_ring_cos(size_t n, const double *restrict in, dou
         const double X_j = in[BRAKEGEN_DERIVATIVES_CIRCLE_RING_COS_N_INPUTS * p + 8];
         const double Y_j = in[BRAKEGEN_DERIVATIVES_CIRCLE_RING_COS_N_INPUTS * p + 9];
         const double t0 = 3.141592653589793*drum_area;
-        const double t1 = X_i*X_j + Y_i*Y_j;
-        const double t2 = drum_radius*t1;
+        const double t1 = 3.141592653589793;
+        const double t2 = X_i*X_j + Y_i*Y_j;
         const double t3 = t0*t2;
-        const double t4 = (1.0/drum_radius);
-        const double t5 = S*Y_i + X_i;
+        const double t4 = drum_radius*drum_rho;
+        const double t5 = t0*t4;
         const double t6 = S*Y_j + X_j;
-        const double t7 = t4*t5*t6;
-        const double t8 = t0*t7;
-        const double t9 = 3.141592653589793*drum_E;
-        const double t10 = (1.0/(drum_radius*drum_radius*drum_radius));
-        const double t11 = S*X_j + Y_j;
-        const double t12 = drum_inertia*t10*t11;
-        const double t13 = (S*S);
-        const double t14 = S*X_i + Y_i;
-        const double t15 = t13*t14;
-        const double t16 = t12*t15;
-        const double t17 = drum_rho*t0;
-        const double t18 = drum_radius*t17;
-        const double t19 = drum_E*t0*t4;
-        const double t20 = t19*t6;
-        const double t21 = t19*t5;
-        const double t22 = t10*t9;
-        const double t23 = t15*t22;
-        const double t24 = (S*S*S);
-        const double t25 = t12*t9;
+        const double t7 = (1.0/drum_radius);
+        const double t8 = S*Y_i + X_i;
+        const double t9 = drum_E*t7*t8;
+        const double t10 = t0*t6*t7;
+        const double t11 = drum_E*t10;
+        const double t12 = t0*t9;
+        const double t13 = (1.0/(drum_radius*drum_radius*drum_radius));
+        const double t14 = S*X_j + Y_j;
+        const double t15 = 3.141592653589793*drum_inertia*t13*t14;
+        const double t16 = (S*S);
+        const double t17 = S*X_i + Y_i;
+        const double t18 = t16*t17;
+        const double t19 = 3.141592653589793*drum_E*t13;
+        const double t20 = t18*t19;
+        const double t21 = (S*S*S);
+        const double t22 = drum_E*t15;
         /* M */
-        out[0] = drum_rho*t3;
+        out[0] = drum_radius*drum_rho*t0*(X_i*X_j + Y_i*Y_j);
         /* K_membrane */
-        out[1] = drum_E*t8;
+        out[1] = drum_E*t0*(S*Y_i + X_i)*(S*Y_j + X_j)/drum_radius;
         /* K_bending */
-        out[2] = t16*t9;
+        out[2] = 3.141592653589793*(S*S)*drum_E*drum_inertia*(S*X_i + Y_i)*(S*X_j + Y_j)/(drum_radius*drum_radius*drum_radius);
         /* dM__drum_rho */
-        out[3] = t3;
+        out[3] = drum_radius*t3;
         /* dM__drum_area */
-        out[4] = 3.141592653589793*drum_rho*t2;
+        out[4] = t1*t2*t4;
         /* dM__drum_E */
         out[5] = 0.0;
         /* dM__drum_inertia */
         out[6] = 0.0;
         /* dM__drum_radius */
-        out[7] = t1*t17;
+        out[7] = drum_rho*t3;
         /* dM__X_i */
-        out[8] = X_j*t18;
+        out[8] = X_j*t5;
         /* dM__Y_i */
-        out[9] = Y_j*t18;
+        out[9] = Y_j*t5;
         /* dM__X_j */
-        out[10] = X_i*t18;
+        out[10] = X_i*t5;
         /* dM__Y_j */
-        out[11] = Y_i*t18;
+        out[11] = Y_i*t5;
         /* dK_membrane__drum_rho */
         out[12] = 0.0;
         /* dK_membrane__drum_area */
-        out[13] = t7*t9;
+        out[13] = t1*t6*t9;
         /* dK_membrane__drum_E */
-        out[14] = t8;
+        out[14] = t10*t8;
         /* dK_membrane__drum_inertia */
         out[15] = 0.0;
         /* dK_membrane__drum_radius */
-        out[16] = -drum_E*t0*t5*t6/(drum_radius*drum_radius);
+        out[16] = -drum_E*t0*t6*t8/(drum_radius*drum_radius);
         /* dK_membrane__X_i */
-        out[17] = t20;
+        out[17] = t11;
         /* dK_membrane__Y_i */
-        out[18] = S*t20;
+        out[18] = S*t11;
         /* dK_membrane__X_j */
-        out[19] = t21;
+        out[19] = t12;
         /* dK_membrane__Y_j */
-        out[20] = S*t21;
+        out[20] = S*t12;
         /* dK_bending__drum_rho */
         out[21] = 0.0;
         /* dK_bending__drum_area */
         out[22] = 0.0;
         /* dK_bending__drum_E */
-        out[23] = 3.141592653589793*t16;
+        out[23] = t15*t18;
         /* dK_bending__drum_inertia */
-        out[24] = t11*t23;
+        out[24] = t14*t20;
         /* dK_bending__drum_radius */
-        out[25] = -3*drum_inertia*t11*t15*t9/(drum_radius*drum_radius*drum_radius*drum_radius);
+        out[25] = -3*3.141592653589793*drum_E*drum_inertia*t14*t18/(drum_radius*drum_radius*drum_radius*drum_radius);
         /* dK_bending__X_i */
-        out[26] = t24*t25;
+        out[26] = t21*t22;
         /* dK_bending__Y_i */
-        out[27] = t13*t25;
+        out[27] = t16*t22;
         /* dK_bending__X_j */
-        out[28] = drum_inertia*t14*t22*t24;
+        out[28] = drum_inertia*t17*t19*t21;
         /* dK_bending__Y_j */
-        out[29] = drum_inertia*t23;
+        out[29] = drum_inertia*t20;
     }
 }
 
@@ -13386,7 +13907,7 @@ void brakegen_derivatives_circle_ring_cos_batch(size_t n, const double *restrict
 }
 
 /*
- * derivatives_circle_breathing: 16 operations after CSE (29 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_circle_breathing: 19 operations after CSE (20 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13401,34 +13922,31 @@ static void derivatives_circle_breathing(size_t n, const double *restrict in, do
         const double drum_area = in[BRAKEGEN_DERIVATIVES_CIRCLE_BREATHING_N_INPUTS * p + 1];
         const double drum_E = in[BRAKEGEN_DERIVATIVES_CIRCLE_BREATHING_N_INPUTS * p + 2];
         const double drum_radius = in[BRAKEGEN_DERIVATIVES_CIRCLE_BREATHING_N_INPUTS * p + 3];
-        const double t0 = 2*3.141592653589793;
-        const double t1 = drum_radius*t0;
-        const double t2 = drum_area*t1;
-        const double t3 = drum_area*t0;
-        const double t4 = (1.0/drum_radius);
-        const double t5 = drum_E*t4;
+        const double t0 = 2*3.141592653589793*drum_area;
+        const double t1 = 2*3.141592653589793;
+        const double t2 = (1.0/drum_radius);
         /* M */
-        out[0] = drum_rho*t2;
+        out[0] = drum_radius*drum_rho*t0;
         /* K_membrane */
-        out[1] = t3*t5;
+        out[1] = drum_E*t0/drum_radius;
         /* K_bending */
         out[2] = 0.0;
         /* dM__drum_rho */
-        out[3] = t2;
+        out[3] = drum_radius*t0;
         /* dM__drum_area */
-        out[4] = drum_rho*t1;
+        out[4] = drum_radius*drum_rho*t1;
         /* dM__drum_E */
         out[5] = 0.0;
         /* dM__drum_radius */
-        out[6] = drum_rho*t3;
+        out[6] = drum_rho*t0;
         /* dK_membrane__drum_rho */
         out[7] = 0.0;
         /* dK_membrane__drum_area */
-        out[8] = t0*t5;
+        out[8] = drum_E*t1*t2;
         /* dK_membrane__drum_E */
-        out[9] = t3*t4;
+        out[9] = t0*t2;
         /* dK_membrane__drum_radius */
-        out[10] = -drum_E*t3/(drum_radius*drum_radius);
+        out[10] = -drum_E*t0/(drum_radius*drum_radius);
         /* dK_bending__drum_rho */
         out[11] = 0.0;
         /* dK_bending__drum_area */
@@ -13455,7 +13973,7 @@ void brakegen_derivatives_circle_breathing_batch(size_t n, const double *restric
 }
 
 /*
- * derivatives_end_flexural_symmetric__radial: 36 operations after CSE (116 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_end_flexural_symmetric__radial: 42 operations after CSE (67 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13483,62 +14001,62 @@ static void derivatives_end_flexural_symmetric__radial(size_t n, const double *r
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double tanh_0 = tanh_t0[p];
-        const double t1 = cos_0;
-        const double t2 = c_i*t1;
-        const double t3 = t2 + 1;
-        const double t4 = (1.0/lam3_i);
-        const double t5 = tanh_0;
-        const double t6 = (1.0/lam1_i);
-        const double t7 = sin_0;
-        const double t8 = t6*t7;
-        const double t9 = c_i*t8 + t4*t5;
-        const double t10 = c_i*t7;
-        const double t11 = -lam1_i*t10;
-        const double t12 = -half_arc*t10;
-        const double t13 = (t5*t5);
-        const double t14 = -t13 + t3;
-        const double t15 = half_arc*t2*t6 - t10/(lam1_i*lam1_i);
-        const double t16 = half_arc*t4*(1 - t13) - t5/(lam3_i*lam3_i);
+        const double t1 = c_i*cos_0 + 1;
+        const double t2 = sin_0;
+        const double t3 = c_i*t2;
+        const double t4 = -lam1_i*t3;
+        const double t5 = -half_arc*t3;
+        const double t6 = cos_0;
+        const double t7 = t6;
+        const double t8 = c_i*sin_0/lam1_i + tanh_0/lam3_i;
+        const double t9 = c_i*t6;
+        const double t10 = tanh_0;
+        const double t11 = (t10*t10);
+        const double t12 = -t11 + t9 + 1;
+        const double t13 = (1.0/lam1_i);
+        const double t14 = half_arc*t13*t9 - t3/(lam1_i*lam1_i);
+        const double t15 = half_arc*(1 - t11)/lam3_i - t10/(lam3_i*lam3_i);
+        const double t16 = t13*t2;
         /* u_start */
-        out[0] = t3;
+        out[0] = t1;
         /* v_start */
-        out[1] = t9;
+        out[1] = t8;
         /* u_end */
-        out[2] = t3;
+        out[2] = t1;
         /* v_end */
-        out[3] = -t9;
+        out[3] = -t8;
         /* du_start__half_arc */
-        out[4] = t11;
+        out[4] = t4;
         /* du_start__lam1_i */
-        out[5] = t12;
+        out[5] = t5;
         /* du_start__lam3_i */
         out[6] = 0.0;
         /* du_start__c_i */
-        out[7] = t1;
+        out[7] = t7;
         /* dv_start__half_arc */
-        out[8] = t14;
+        out[8] = t12;
         /* dv_start__lam1_i */
-        out[9] = t15;
+        out[9] = t14;
         /* dv_start__lam3_i */
-        out[10] = t16;
+        out[10] = t15;
         /* dv_start__c_i */
-        out[11] = t8;
+        out[11] = t16;
         /* du_end__half_arc */
-        out[12] = t11;
+        out[12] = t4;
         /* du_end__lam1_i */
-        out[13] = t12;
+        out[13] = t5;
         /* du_end__lam3_i */
         out[14] = 0.0;
         /* du_end__c_i */
-        out[15] = t1;
+        out[15] = t7;
         /* dv_end__half_arc */
-        out[16] = -t14;
+        out[16] = -t12;
         /* dv_end__lam1_i */
-        out[17] = -t15;
+        out[17] = -t14;
         /* dv_end__lam3_i */
-        out[18] = -t16;
+        out[18] = -t15;
         /* dv_end__c_i */
-        out[19] = -t8;
+        out[19] = -t16;
     }
 }
 
@@ -13557,7 +14075,7 @@ void brakegen_derivatives_end_flexural_symmetric__radial_batch(size_t n, const d
 }
 
 /*
- * derivatives_end_flexural_antisymmetric__radial: 68 operations after CSE (232 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_end_flexural_antisymmetric__radial: 75 operations after CSE (128 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13585,72 +14103,70 @@ static void derivatives_end_flexural_antisymmetric__radial(size_t n, const doubl
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double tanh_0 = tanh_t0[p];
-        const double t1 = sin_0;
-        const double t2 = c_i*t1;
-        const double t3 = t2 + 1;
-        const double t4 = (1.0/half_arc);
-        const double t5 = (1.0/(lam3_i*lam3_i));
-        const double t6 = (1.0/lam1_i);
-        const double t7 = cos_0;
-        const double t8 = t6*t7;
-        const double t9 = c_i*t8;
-        const double t10 = (1.0/lam3_i);
-        const double t11 = tanh_0;
-        const double t12 = (1.0/t11);
+        const double t1 = c_i*sin_0;
+        const double t2 = cos_0;
+        const double t3 = c_i*t2;
+        const double t4 = lam1_i*t3;
+        const double t5 = half_arc*t3;
+        const double t6 = sin_0;
+        const double t7 = t6;
+        const double t8 = t1 + 1;
+        const double t9 = (1.0/half_arc);
+        const double t10 = -1/(half_arc*half_arc);
+        const double t11 = c_i*cos_0/lam1_i - 1/(lam3_i*tanh_0) + t9/(lam3_i*lam3_i) - t1*t9/(lam1_i*lam1_i);
+        const double t12 = c_i*t6;
         const double t13 = (1.0/(lam1_i*lam1_i));
-        const double t14 = t13*t4;
-        const double t15 = -t10*t12 - t14*t2 + t4*t5 + t9;
-        const double t16 = c_i*t7;
-        const double t17 = lam1_i*t16;
-        const double t18 = half_arc*t16;
-        const double t19 = (1.0/(half_arc*half_arc));
-        const double t20 = (t11*t11);
-        const double t21 = (1.0/t20);
-        const double t22 = 1 - t20;
-        const double t23 = c_i*t1*t13*t19 - t19*t5 - t2 + t21*t22 - t4*t9;
-        const double t24 = 2*c_i*t1*t4/(lam1_i*lam1_i*lam1_i) - half_arc*t2*t6 - 2*t13*t16;
-        const double t25 = half_arc*t10*t21*t22 + t12*t5 - 2*t4/(lam3_i*lam3_i*lam3_i);
-        const double t26 = -t1*t14 + t8;
+        const double t14 = t13*t9;
+        const double t15 = (1.0/(lam3_i*lam3_i));
+        const double t16 = tanh_0;
+        const double t17 = (t16*t16);
+        const double t18 = (1.0/t17);
+        const double t19 = 1 - t17;
+        const double t20 = t10*(-t1*t13 + t15) - t12 - t14*t4 + t18*t19;
+        const double t21 = (1.0/lam1_i);
+        const double t22 = -half_arc*t12*t21 - t13*t3 - t14*t5 + 2*t1*t9/(lam1_i*lam1_i*lam1_i);
+        const double t23 = half_arc*t18*t19/lam3_i + t15/t16 - 2*t9/(lam3_i*lam3_i*lam3_i);
+        const double t24 = -t14*t7 + t2*t21;
         /* u_start */
-        out[0] = -t3;
+        out[0] = -t8;
         /* v_start */
-        out[1] = t15;
+        out[1] = t11;
         /* u_end */
-        out[2] = t3;
+        out[2] = t8;
         /* v_end */
-        out[3] = t15;
+        out[3] = t11;
         /* du_start__half_arc */
-        out[4] = -t17;
+        out[4] = -t4;
         /* du_start__lam1_i */
-        out[5] = -t18;
+        out[5] = -t5;
         /* du_start__lam3_i */
         out[6] = 0.0;
         /* du_start__c_i */
-        out[7] = -t1;
+        out[7] = -t7;
         /* dv_start__half_arc */
-        out[8] = t23;
+        out[8] = t20;
         /* dv_start__lam1_i */
-        out[9] = t24;
+        out[9] = t22;
         /* dv_start__lam3_i */
-        out[10] = t25;
+        out[10] = t23;
         /* dv_start__c_i */
-        out[11] = t26;
+        out[11] = t24;
         /* du_end__half_arc */
-        out[12] = t17;
+        out[12] = t4;
         /* du_end__lam1_i */
-        out[13] = t18;
+        out[13] = t5;
         /* du_end__lam3_i */
         out[14] = 0.0;
         /* du_end__c_i */
-        out[15] = t1;
+        out[15] = t7;
         /* dv_end__half_arc */
-        out[16] = t23;
+        out[16] = t20;
         /* dv_end__lam1_i */
-        out[17] = t24;
+        out[17] = t22;
         /* dv_end__lam3_i */
-        out[18] = t25;
+        out[18] = t23;
         /* dv_end__c_i */
-        out[19] = t26;
+        out[19] = t24;
     }
 }
 
@@ -13669,7 +14185,7 @@ void brakegen_derivatives_end_flexural_antisymmetric__radial_batch(size_t n, con
 }
 
 /*
- * derivatives_end_rigid_x: 4 operations after CSE (12 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_end_rigid_x: 6 operations after CSE (8 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13687,22 +14203,22 @@ static void derivatives_end_rigid_x(size_t n, const double *restrict in, double 
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double t0 = cos_0;
-        const double t1 = sin_0;
-        const double t2 = -t1;
+        const double t1 = -sin_0;
+        const double t2 = sin_0;
         /* u_start */
         out[0] = t0;
         /* v_start */
-        out[1] = t1;
+        out[1] = t2;
         /* u_end */
         out[2] = t0;
         /* v_end */
-        out[3] = t2;
+        out[3] = -t2;
         /* du_start__half_arc */
-        out[4] = t2;
+        out[4] = t1;
         /* dv_start__half_arc */
         out[5] = t0;
         /* du_end__half_arc */
-        out[6] = t2;
+        out[6] = t1;
         /* dv_end__half_arc */
         out[7] = -t0;
     }
@@ -13723,7 +14239,7 @@ void brakegen_derivatives_end_rigid_x_batch(size_t n, const double *restrict in,
 }
 
 /*
- * derivatives_end_rigid_y: 4 operations after CSE (12 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_end_rigid_y: 6 operations after CSE (8 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13741,10 +14257,11 @@ static void derivatives_end_rigid_y(size_t n, const double *restrict in, double 
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double t0 = sin_0;
-        const double t1 = -t0;
+        const double t1 = cos_0;
         const double t2 = cos_0;
+        const double t3 = -t0;
         /* u_start */
-        out[0] = t1;
+        out[0] = -t0;
         /* v_start */
         out[1] = t2;
         /* u_end */
@@ -13752,13 +14269,13 @@ static void derivatives_end_rigid_y(size_t n, const double *restrict in, double 
         /* v_end */
         out[3] = t2;
         /* du_start__half_arc */
-        out[4] = -t2;
+        out[4] = -t1;
         /* dv_start__half_arc */
-        out[5] = t1;
+        out[5] = t3;
         /* du_end__half_arc */
-        out[6] = t2;
+        out[6] = t1;
         /* dv_end__half_arc */
-        out[7] = t1;
+        out[7] = t3;
     }
 }
 
@@ -13823,7 +14340,7 @@ void brakegen_derivatives_end_rigid_rotation_batch(size_t n, const double *restr
 }
 
 /*
- * derivatives_end_flexural_symmetric__paper: 31 operations after CSE (117 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_end_flexural_symmetric__paper: 40 operations after CSE (67 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13831,18 +14348,21 @@ static void derivatives_end_flexural_symmetric__paper(size_t n, const double *re
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 1];
         const double lam3_i = in[BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 2];
-        const double t0 = half_arc*lam3_i;
-        const double t2 = half_arc*lam1_i;
-        trig_x0[p] = t2;
-        tanh_x0[p] = t0;
+        const double t0 = half_arc*lam1_i;
+        const double t4 = half_arc*lam3_i;
+        trig_x0[p] = t0;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = t4;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -13852,63 +14372,63 @@ static void derivatives_end_flexural_symmetric__paper(size_t n, const double *re
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double tanh_0 = tanh_t0[p];
-        const double t0 = half_arc*lam3_i;
-        const double t1 = tanh_0;
-        const double t2 = half_arc*lam1_i;
-        const double t3 = sin_0;
-        const double t4 = c_i*t3;
-        const double t5 = lam1_i*t4;
-        const double t6 = -lam3_i*t1 + t5;
-        const double t7 = cos_0;
-        const double t8 = c_i*t7;
-        const double t9 = t8 + 1;
-        const double t10 = 1 - (t1*t1);
-        const double t11 = (lam1_i*lam1_i)*t8 - (lam3_i*lam3_i)*t10;
-        const double t12 = t2*t8 + t4;
-        const double t13 = t0*t10 + t1;
-        const double t14 = lam1_i*t3;
-        const double t15 = -t5;
-        const double t16 = -half_arc*t4;
+        const double tanh_1 = tanh_t1[p];
+        const double t1 = c_i*lam1_i*sin_0 - lam3_i*tanh_0;
+        const double t2 = cos_0;
+        const double t3 = c_i*t2;
+        const double t4 = half_arc*lam3_i;
+        const double t5 = tanh_1;
+        const double t6 = 1 - (t5*t5);
+        const double t7 = (lam1_i*lam1_i)*t3 - (lam3_i*lam3_i)*t6;
+        const double t8 = sin_0;
+        const double t9 = c_i*t8;
+        const double t10 = half_arc*lam1_i*t3 + t9;
+        const double t11 = -t4*t6 - t5;
+        const double t12 = lam1_i*t8;
+        const double t13 = c_i*cos_0 + 1;
+        const double t14 = -lam1_i*t9;
+        const double t15 = -half_arc*t9;
+        const double t16 = t2;
         /* u_start */
-        out[0] = -t6;
+        out[0] = -t1;
         /* v_start */
-        out[1] = t9;
+        out[1] = t13;
         /* u_end */
-        out[2] = t6;
+        out[2] = t1;
         /* v_end */
-        out[3] = t9;
+        out[3] = t13;
         /* du_start__half_arc */
-        out[4] = -t11;
+        out[4] = -t7;
         /* du_start__lam1_i */
-        out[5] = -t12;
+        out[5] = -t10;
         /* du_start__lam3_i */
-        out[6] = t13;
+        out[6] = -t11;
         /* du_start__c_i */
-        out[7] = -t14;
+        out[7] = -t12;
         /* dv_start__half_arc */
-        out[8] = t15;
+        out[8] = t14;
         /* dv_start__lam1_i */
-        out[9] = t16;
+        out[9] = t15;
         /* dv_start__lam3_i */
         out[10] = 0.0;
         /* dv_start__c_i */
-        out[11] = t7;
+        out[11] = t16;
         /* du_end__half_arc */
-        out[12] = t11;
+        out[12] = t7;
         /* du_end__lam1_i */
-        out[13] = t12;
+        out[13] = t10;
         /* du_end__lam3_i */
-        out[14] = -t13;
+        out[14] = t11;
         /* du_end__c_i */
-        out[15] = t14;
+        out[15] = t12;
         /* dv_end__half_arc */
-        out[16] = t15;
+        out[16] = t14;
         /* dv_end__lam1_i */
-        out[17] = t16;
+        out[17] = t15;
         /* dv_end__lam3_i */
         out[18] = 0.0;
         /* dv_end__c_i */
-        out[19] = t7;
+        out[19] = t16;
     }
 }
 
@@ -13927,7 +14447,7 @@ void brakegen_derivatives_end_flexural_symmetric__paper_batch(size_t n, const do
 }
 
 /*
- * derivatives_end_flexural_antisymmetric__paper: 32 operations after CSE (136 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_end_flexural_antisymmetric__paper: 40 operations after CSE (76 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -13935,6 +14455,7 @@ static void derivatives_end_flexural_antisymmetric__paper(size_t n, const double
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double tanh_x0[BRAKEGEN_BLOCK], tanh_t0[BRAKEGEN_BLOCK];
+    double tanh_x1[BRAKEGEN_BLOCK], tanh_t1[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -13943,10 +14464,12 @@ static void derivatives_end_flexural_antisymmetric__paper(size_t n, const double
         const double t0 = half_arc*lam1_i;
         const double t4 = half_arc*lam3_i;
         trig_x0[p] = t0;
-        tanh_x0[p] = t4;
+        tanh_x0[p] = half_arc*lam3_i;
+        tanh_x1[p] = t4;
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_tanh_block(n, tanh_x0, tanh_t0);
+    brakegen_tanh_block(n, tanh_x1, tanh_t1);
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
@@ -13956,64 +14479,64 @@ static void derivatives_end_flexural_antisymmetric__paper(size_t n, const double
         const double sin_0 = trig_s0[p];
         const double cos_0 = trig_c0[p];
         const double tanh_0 = tanh_t0[p];
-        const double t0 = half_arc*lam1_i;
-        const double t1 = cos_0;
-        const double t2 = c_i*t1;
-        const double t3 = lam1_i*t2;
+        const double tanh_1 = tanh_t1[p];
+        const double t1 = -c_i*cos_0*lam1_i - lam3_i/tanh_0;
+        const double t2 = sin_0;
+        const double t3 = c_i*t2;
         const double t4 = half_arc*lam3_i;
-        const double t5 = tanh_0;
-        const double t6 = (1.0/t5);
-        const double t7 = -lam3_i*t6 - t3;
-        const double t8 = sin_0;
-        const double t9 = c_i*t8;
-        const double t10 = t9 + 1;
-        const double t11 = (t5*t5);
-        const double t12 = (1 - t11)/t11;
-        const double t13 = (lam1_i*lam1_i)*t9 + (lam3_i*lam3_i)*t12;
-        const double t14 = t0*t9 - t2;
-        const double t15 = t12*t4 - t6;
-        const double t16 = -lam1_i*t1;
-        const double t17 = half_arc*t2;
+        const double t5 = tanh_1;
+        const double t6 = (t5*t5);
+        const double t7 = (1 - t6)/t6;
+        const double t8 = (lam1_i*lam1_i)*t3 + (lam3_i*lam3_i)*t7;
+        const double t9 = cos_0;
+        const double t10 = c_i*t9;
+        const double t11 = half_arc*lam1_i*t3 - t10;
+        const double t12 = t4*t7 - 1/t5;
+        const double t13 = -lam1_i*t9;
+        const double t14 = c_i*sin_0 + 1;
+        const double t15 = lam1_i*t10;
+        const double t16 = half_arc*t10;
+        const double t17 = t2;
         /* u_start */
-        out[0] = t7;
+        out[0] = t1;
         /* v_start */
-        out[1] = -t10;
+        out[1] = -t14;
         /* u_end */
-        out[2] = t7;
+        out[2] = t1;
         /* v_end */
-        out[3] = t10;
+        out[3] = t14;
         /* du_start__half_arc */
-        out[4] = t13;
+        out[4] = t8;
         /* du_start__lam1_i */
-        out[5] = t14;
+        out[5] = t11;
         /* du_start__lam3_i */
-        out[6] = t15;
+        out[6] = t12;
         /* du_start__c_i */
-        out[7] = t16;
+        out[7] = t13;
         /* dv_start__half_arc */
-        out[8] = -t3;
+        out[8] = -t15;
         /* dv_start__lam1_i */
-        out[9] = -t17;
+        out[9] = -t16;
         /* dv_start__lam3_i */
         out[10] = 0.0;
         /* dv_start__c_i */
-        out[11] = -t8;
+        out[11] = -t17;
         /* du_end__half_arc */
-        out[12] = t13;
+        out[12] = t8;
         /* du_end__lam1_i */
-        out[13] = t14;
+        out[13] = t11;
         /* du_end__lam3_i */
-        out[14] = t15;
+        out[14] = t12;
         /* du_end__c_i */
-        out[15] = t16;
+        out[15] = t13;
         /* dv_end__half_arc */
-        out[16] = t3;
+        out[16] = t15;
         /* dv_end__lam1_i */
-        out[17] = t17;
+        out[17] = t16;
         /* dv_end__lam3_i */
         out[18] = 0.0;
         /* dv_end__c_i */
-        out[19] = t8;
+        out[19] = t17;
     }
 }
 
@@ -14032,15 +14555,17 @@ void brakegen_derivatives_end_flexural_antisymmetric__paper_batch(size_t n, cons
 }
 
 /*
- * derivatives_arc_trig_integral: 20 operations after CSE (61 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_arc_trig_integral: 24 operations after CSE (34 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
 static void derivatives_arc_trig_integral(size_t n, const double *restrict in, double *restrict block_out)
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
+    double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
@@ -14049,12 +14574,17 @@ static void derivatives_arc_trig_integral(size_t n, const double *restrict in, d
         const double frequency = in[BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_N_INPUTS * p + 2];
         const double t0 = frequency*mid;
         const double t2 = frequency*half_arc;
-        trig_x0[p] = t0;
+        trig_x0[p] = frequency*half_arc;
         trig_x1[p] = t2;
+        trig_x2[p] = t0;
         call_v0[p] = brakegen_dsinc(t2);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
@@ -14062,29 +14592,29 @@ static void derivatives_arc_trig_integral(size_t n, const double *restrict in, d
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_N_OUTPUTS * p;
         const double half_arc = in[BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_N_INPUTS * p + 0];
         const double frequency = in[BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_N_INPUTS * p + 2];
-        const double sin_0 = trig_s0[p];
-        const double cos_0 = trig_c0[p];
+        const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
         const double call_0 = call_v0[p];
-        const double t1 = cos_0;
+        const double t1 = 2*half_arc*sinc_0;
         const double t2 = frequency*half_arc;
-        const double t3 = 2*sinc_1;
-        const double t4 = t1*t3;
-        const double t5 = sin_0;
-        const double t6 = t3*t5;
-        const double t7 = 2*call_0*t2;
+        const double t3 = 2*call_0*t2 + 2*sinc_1;
+        const double t4 = cos_2;
+        const double t5 = sin_2;
+        const double t6 = frequency*t1;
         /* int_cos */
-        out[0] = half_arc*t4;
+        out[0] = cos_2*t1;
         /* int_sin */
-        out[1] = half_arc*t6;
+        out[1] = sin_2*t1;
         /* dint_cos__half_arc */
-        out[2] = t1*t7 + t4;
+        out[2] = t3*t4;
         /* dint_cos__mid */
-        out[3] = -t2*t6;
+        out[3] = -t5*t6;
         /* dint_sin__half_arc */
-        out[4] = t5*t7 + t6;
+        out[4] = t3*t5;
         /* dint_sin__mid */
-        out[5] = t2*t4;
+        out[5] = t4*t6;
     }
 }
 
@@ -14103,7 +14633,7 @@ void brakegen_derivatives_arc_trig_integral_batch(size_t n, const double *restri
 }
 
 /*
- * derivatives_drum_weights_ring_sin: 21 operations after CSE (26 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_drum_weights_ring_sin: 19 operations after CSE (22 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -14119,10 +14649,10 @@ static void derivatives_drum_weights_ring_sin(size_t n, const double *restrict i
         const double S_i = in[BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 2];
         const double X_i = in[BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 3];
         const double Y_i = in[BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_SIN_N_INPUTS * p + 4];
-        const double t0 = (1.0/drum_radius);
-        const double t1 = drum_offset*t0;
-        const double t2 = S_i*X_i;
-        const double t3 = drum_offset/(drum_radius*drum_radius);
+        const double t0 = drum_offset/drum_radius;
+        const double t1 = -drum_offset/(drum_radius*drum_radius);
+        const double t2 = (1.0/drum_radius);
+        const double t3 = -S_i*X_i + Y_i;
         /* gap_on_sin */
         out[0] = -X_i;
         /* gap_on_cos */
@@ -14130,7 +14660,7 @@ static void derivatives_drum_weights_ring_sin(size_t n, const double *restrict i
         /* slip_on_sin */
         out[2] = 0.0;
         /* slip_on_cos */
-        out[3] = Y_i*drum_offset*t0 + Y_i - t1*t2;
+        out[3] = -S_i*X_i*t0 + Y_i*t0 + Y_i;
         /* dgap_on_sin__drum_radius */
         out[4] = 0.0;
         /* dgap_on_sin__drum_offset */
@@ -14156,13 +14686,13 @@ static void derivatives_drum_weights_ring_sin(size_t n, const double *restrict i
         /* dslip_on_sin__Y_i */
         out[15] = 0.0;
         /* dslip_on_cos__drum_radius */
-        out[16] = -Y_i*t3 + t2*t3;
+        out[16] = t1*t3;
         /* dslip_on_cos__drum_offset */
-        out[17] = Y_i*t0 - t0*t2;
+        out[17] = t2*t3;
         /* dslip_on_cos__X_i */
-        out[18] = -S_i*t1;
+        out[18] = -S_i*t0;
         /* dslip_on_cos__Y_i */
-        out[19] = t1 + 1;
+        out[19] = t0 + 1;
     }
 }
 
@@ -14181,7 +14711,7 @@ void brakegen_derivatives_drum_weights_ring_sin_batch(size_t n, const double *re
 }
 
 /*
- * derivatives_drum_weights_ring_cos: 20 operations after CSE (26 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_drum_weights_ring_cos: 18 operations after CSE (21 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -14197,17 +14727,16 @@ static void derivatives_drum_weights_ring_cos(size_t n, const double *restrict i
         const double S_i = in[BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 2];
         const double X_i = in[BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 3];
         const double Y_i = in[BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_COS_N_INPUTS * p + 4];
-        const double t0 = (1.0/drum_radius);
-        const double t1 = Y_i*t0;
-        const double t2 = drum_offset*t0;
-        const double t3 = S_i*X_i;
-        const double t4 = drum_offset/(drum_radius*drum_radius);
+        const double t0 = drum_offset/drum_radius;
+        const double t1 = -drum_offset/(drum_radius*drum_radius);
+        const double t2 = (1.0/drum_radius);
+        const double t3 = S_i*X_i + Y_i;
         /* gap_on_sin */
         out[0] = 0.0;
         /* gap_on_cos */
         out[1] = -X_i;
         /* slip_on_sin */
-        out[2] = Y_i + drum_offset*t1 + t2*t3;
+        out[2] = S_i*X_i*t0 + Y_i*t0 + Y_i;
         /* slip_on_cos */
         out[3] = 0.0;
         /* dgap_on_sin__drum_radius */
@@ -14227,13 +14756,13 @@ static void derivatives_drum_weights_ring_cos(size_t n, const double *restrict i
         /* dgap_on_cos__Y_i */
         out[11] = 0.0;
         /* dslip_on_sin__drum_radius */
-        out[12] = -Y_i*t4 - t3*t4;
+        out[12] = t1*t3;
         /* dslip_on_sin__drum_offset */
-        out[13] = t0*t3 + t1;
+        out[13] = t2*t3;
         /* dslip_on_sin__X_i */
-        out[14] = S_i*t2;
+        out[14] = S_i*t0;
         /* dslip_on_sin__Y_i */
-        out[15] = t2 + 1;
+        out[15] = t0 + 1;
         /* dslip_on_cos__drum_radius */
         out[16] = 0.0;
         /* dslip_on_cos__drum_offset */
@@ -14306,7 +14835,7 @@ void brakegen_derivatives_drum_weights_breathing_batch(size_t n, const double *r
 }
 
 /*
- * derivatives_moment_flexural_symmetric__radial: 402 operations after CSE (1817 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_flexural_symmetric__radial: 336 operations after CSE (594 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -14314,19 +14843,26 @@ static void derivatives_moment_flexural_symmetric__radial(size_t n, const double
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 3];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 6];
-        const double t8 = half_arc*(lam1_i - order);
-        trig_x0[p] = t8;
-        call_v0[p] = brakegen_dsinc(t8);
+        const double t16 = half_arc*(lam1_i - order);
+        trig_x0[p] = half_arc*(lam1_i - order);
+        trig_x1[p] = t16;
+        call_v0[p] = brakegen_dsinc(t16);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -14345,232 +14881,246 @@ static void derivatives_moment_flexural_symmetric__radial(size_t n, const double
         const double sin_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 12];
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS * p + 13];
         const double sinc_0 = trig_sinc0[p];
+        const double sinc_1 = trig_sinc1[p];
         const double call_0 = call_v0[p];
-        const double t0 = (lam3_i*lam3_i);
-        const double t1 = (order*order) + t0;
-        const double t2 = (1.0/t1);
-        const double t3 = 2*sin_order_h;
-        const double t4 = 2*lam3_i;
-        const double t5 = cos_order_h*tanh_lam3h_i;
-        const double t6 = order*t3 + t4*t5;
-        const double t7 = t2*t6;
-        const double t8 = half_arc*(lam1_i - order);
-        const double t9 = sinc_0;
-        const double t10 = half_arc*t9;
-        const double t11 = lam1_i + order;
-        const double t12 = (1.0/t11);
-        const double t13 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i;
-        const double t14 = t12*t13;
-        const double t15 = t10 + t14;
-        const double t16 = sin_order_mid*t15;
-        const double t17 = c_i*t15;
-        const double t18 = (1.0/lam3_i);
-        const double t19 = 2*lam3_i*sin_order_h - 2*order*t5;
-        const double t20 = t19*t2;
-        const double t21 = t18*t20;
-        const double t22 = cos_order_mid*t21;
-        const double t23 = (1.0/radius);
-        const double t24 = cos_order_mid*t23;
-        const double t25 = lam3_i*t20;
-        const double t26 = t24*t25;
-        const double t27 = t22*t23;
-        const double t28 = c_i*cos_order_mid;
-        const double t29 = (1.0/lam1_i);
-        const double t30 = t10 - t14;
-        const double t31 = t29*t30;
-        const double t32 = t28*t31;
-        const double t33 = lam1_i*t30;
-        const double t34 = t23*t28;
-        const double t35 = t33*t34;
-        const double t36 = t23*t32;
-        const double t37 = sin_order_mid*t21;
-        const double t38 = offset*t23;
-        const double t39 = t25*t38;
-        const double t40 = c_i*sin_order_mid;
-        const double t41 = t31*t40;
-        const double t42 = call_0;
-        const double t43 = t42*t8 + t9;
-        const double t44 = t40*t43;
-        const double t45 = (half_arc*half_arc)*t42;
-        const double t46 = t13/(t11*t11);
-        const double t47 = t45 - t46;
-        const double t48 = 2*t2;
-        const double t49 = sin_order_mid*t48;
-        const double t50 = (1.0/(t1*t1));
-        const double t51 = sin_order_mid*t50;
-        const double t52 = t4*t6;
-        const double t53 = t12*t40;
-        const double t54 = cos_order_h*t53;
-        const double t55 = sin_order_h*t53;
-        const double t56 = lam3_i*t49;
-        const double t57 = cos_lam1h_i*t53;
-        const double t58 = order*t49;
-        const double t59 = sin_lam1h_i*t53;
-        const double t60 = t17 + t7;
-        const double t61 = t28*t43;
-        const double t62 = cos_order_mid*t48;
-        const double t63 = cos_order_mid*t50;
-        const double t64 = t12*t28;
-        const double t65 = cos_order_h*t64;
-        const double t66 = sin_order_h*t64;
-        const double t67 = lam3_i*t62;
-        const double t68 = cos_lam1h_i*t64;
-        const double t69 = order*t62;
-        const double t70 = sin_lam1h_i*t64;
-        const double t71 = t29*t61;
-        const double t72 = lam1_i*t38;
-        const double t73 = (1.0/(radius*radius));
-        const double t74 = offset*t73;
-        const double t75 = t30/(lam1_i*lam1_i);
-        const double t76 = t28*t75;
-        const double t77 = offset*t30;
-        const double t78 = t45 + t46;
-        const double t79 = 2*t19;
-        const double t80 = t63*t79;
-        const double t81 = t20/t0;
-        const double t82 = cos_order_mid*t81;
-        const double t83 = t38*t80;
-        const double t84 = cos_order_mid*t31;
-        const double t85 = t29*t65;
-        const double t86 = t29*t66;
-        const double t87 = t18*t69;
-        const double t88 = cos_order_h*t87;
-        const double t89 = lam3_i*t38;
-        const double t90 = t69*t89;
-        const double t91 = t29*t68;
-        const double t92 = t38*t62;
-        const double t93 = t29*t70;
-        const double t94 = t87*tanh_lam3h_i;
-        const double t95 = c_i*t31;
-        const double t96 = -c_i*t33*t38 + t21*t38 + t21 + t38*t95 + t39 + t95;
-        const double t97 = t29*t44;
-        const double t98 = sin_order_mid*t25;
-        const double t99 = t40*t75;
-        const double t100 = t29*t40*t78;
-        const double t101 = sin_order_mid*t18*t2*t3;
-        const double t102 = sin_order_mid*t38;
-        const double t103 = t51*t79;
-        const double t104 = sin_order_mid*t81;
-        const double t105 = t103*t38;
-        const double t106 = sin_order_mid*t31;
-        const double t107 = t29*t54;
-        const double t108 = t29*t55;
-        const double t109 = t18*t58;
-        const double t110 = cos_order_h*t109;
-        const double t111 = t58*t89;
-        const double t112 = t38*t49;
-        const double t113 = t29*t59;
-        const double t114 = t109*tanh_lam3h_i;
+        const double t0 = (1.0/((lam3_i*lam3_i) + (order*order)));
+        const double t1 = (lam3_i*lam3_i);
+        const double t2 = 2*lam3_i;
+        const double t3 = (order*order) + t1;
+        const double t4 = -t2/(t3*t3);
+        const double t5 = 2*cos_order_h*tanh_lam3h_i;
+        const double t6 = 2*cos_order_h;
+        const double t7 = 2*tanh_lam3h_i;
+        const double t8 = t0*(lam3_i*t5 + 2*order*sin_order_h);
+        const double t9 = 2*order;
+        const double t10 = t0*t5 + t4*(lam3_i*t5 + sin_order_h*t9);
+        const double t11 = lam3_i*t0;
+        const double t12 = t11*t6;
+        const double t13 = t0*t9;
+        const double t14 = t11*t7;
+        const double t15 = half_arc*sinc_0;
+        const double t16 = half_arc*(lam1_i - order);
+        const double t17 = call_0;
+        const double t18 = sinc_1 + t16*t17;
+        const double t19 = (half_arc*half_arc)*t17;
+        const double t20 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t21 = lam1_i + order;
+        const double t22 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t21*t21);
+        const double t23 = (1.0/t21);
+        const double t24 = cos_order_h*t23;
+        const double t25 = sin_order_h*t23;
+        const double t26 = cos_lam1h_i*t23;
+        const double t27 = sin_lam1h_i*t23;
+        const double t28 = c_i*(t15 + t20);
+        const double t29 = c_i*t18;
+        const double t30 = t29;
+        const double t31 = c_i*t19 + c_i*t22;
+        const double t32 = t15 + t20;
+        const double t33 = c_i*t24;
+        const double t34 = c_i*t25;
+        const double t35 = c_i*t26;
+        const double t36 = c_i*t27;
+        const double t37 = t0*(2*lam3_i*sin_order_h - order*t5);
+        const double t38 = 2*sin_order_h*t0 + t4*(-order*t5 + sin_order_h*t2);
+        const double t39 = order*t0;
+        const double t40 = -t39*t6;
+        const double t41 = t0*t2;
+        const double t42 = -t39*t7;
+        const double t43 = t37/lam3_i;
+        const double t44 = (1.0/lam3_i);
+        const double t45 = t38*t44 - t37/t1;
+        const double t46 = t40*t44;
+        const double t47 = t41*t44;
+        const double t48 = t42*t44;
+        const double t49 = cos_order_mid*t43;
+        const double t50 = cos_order_mid*t45;
+        const double t51 = cos_order_mid*t46;
+        const double t52 = cos_order_mid*t47;
+        const double t53 = cos_order_mid*t48;
+        const double t54 = (1.0/radius);
+        const double t55 = -1/(radius*radius);
+        const double t56 = offset*t54;
+        const double t57 = offset*t55;
+        const double t58 = t57;
+        const double t59 = cos_order_mid*t56;
+        const double t60 = cos_order_mid*t58;
+        const double t61 = cos_order_mid*t54;
+        const double t62 = lam3_i*t37;
+        const double t63 = lam3_i*t38 + t37;
+        const double t64 = lam3_i*t40;
+        const double t65 = lam3_i*t41;
+        const double t66 = lam3_i*t42;
+        const double t67 = t15 - t20;
+        const double t68 = t19 - t22;
+        const double t69 = -t24;
+        const double t70 = -t25;
+        const double t71 = -t26;
+        const double t72 = -t27;
+        const double t73 = c_i*t67;
+        const double t74 = t29;
+        const double t75 = c_i*t68;
+        const double t76 = t75;
+        const double t77 = c_i*t69;
+        const double t78 = t77;
+        const double t79 = c_i*t70;
+        const double t80 = t79;
+        const double t81 = c_i*t71;
+        const double t82 = t81;
+        const double t83 = c_i*t72;
+        const double t84 = t83;
+        const double t85 = t73/lam1_i;
+        const double t86 = (1.0/lam1_i);
+        const double t87 = t74*t86;
+        const double t88 = t76*t86 - t73/(lam1_i*lam1_i);
+        const double t89 = t67*t86;
+        const double t90 = t78*t86;
+        const double t91 = t80*t86;
+        const double t92 = t82*t86;
+        const double t93 = t84*t86;
+        const double t94 = cos_order_mid*t85;
+        const double t95 = cos_order_mid*t87;
+        const double t96 = cos_order_mid*t88;
+        const double t97 = cos_order_mid*t89;
+        const double t98 = cos_order_mid*t90;
+        const double t99 = cos_order_mid*t91;
+        const double t100 = cos_order_mid*t92;
+        const double t101 = cos_order_mid*t93;
+        const double t102 = sin_order_mid*t43;
+        const double t103 = sin_order_mid*t45;
+        const double t104 = sin_order_mid*t46;
+        const double t105 = sin_order_mid*t47;
+        const double t106 = sin_order_mid*t48;
+        const double t107 = sin_order_mid*t85;
+        const double t108 = sin_order_mid*t87;
+        const double t109 = sin_order_mid*t88;
+        const double t110 = sin_order_mid*t89;
+        const double t111 = sin_order_mid*t90;
+        const double t112 = sin_order_mid*t91;
+        const double t113 = sin_order_mid*t92;
+        const double t114 = sin_order_mid*t93;
+        const double t115 = t28 + t8;
+        const double t116 = lam1_i*t59;
+        const double t117 = t56 + 1;
+        const double t118 = t49 + t94;
+        const double t119 = -lam1_i*t73 + t62;
+        const double t120 = -t117;
+        const double t121 = lam1_i*sin_order_mid*t54;
+        const double t122 = offset*t121;
+        const double t123 = c_i*t67;
+        const double t124 = sin_order_mid*t123;
+        const double t125 = -sin_order_mid*t62 - t102 - t107;
+        const double t126 = offset*t54;
+        const double t127 = sin_order_mid*t56;
         /* gap_sin */
-        out[0] = c_i*t16 + sin_order_mid*t7;
+        out[0] = sin_order_mid*t28 + sin_order_mid*t8;
         /* gap_cos */
-        out[1] = cos_order_mid*t17 + cos_order_mid*t7;
+        out[1] = cos_order_mid*t28 + cos_order_mid*t8;
         /* slip_sin */
-        out[2] = offset*t26 + offset*t27 - offset*t35 + offset*t36 + t22 + t32;
+        out[2] = -lam1_i*t59*t73 + t49*t56 + t49 + t56*t94 + t59*t62 + t94;
         /* slip_cos */
-        out[3] = c_i*lam1_i*offset*sin_order_mid*t23*t30 - sin_order_mid*t39 - t37*t38 - t37 - t38*t41 - t41;
+        out[3] = c_i*lam1_i*offset*sin_order_mid*t54*t67 - sin_order_mid*t56*t62 - t102*t56 - t102 - t107*t56 - t107;
         /* dgap_sin__half_arc */
-        out[4] = t44;
+        out[4] = sin_order_mid*t30;
         /* dgap_sin__radius */
         out[5] = 0.0;
         /* dgap_sin__offset */
         out[6] = 0.0;
         /* dgap_sin__lam1_i */
-        out[7] = t40*t47;
+        out[7] = sin_order_mid*t31;
         /* dgap_sin__lam3_i */
-        out[8] = t49*t5 - t51*t52;
+        out[8] = sin_order_mid*t10;
         /* dgap_sin__c_i */
-        out[9] = t16;
+        out[9] = sin_order_mid*t32;
         /* dgap_sin__sin_lam1h_i */
-        out[10] = t54;
+        out[10] = sin_order_mid*t33;
         /* dgap_sin__cos_lam1h_i */
-        out[11] = t55;
+        out[11] = sin_order_mid*t34;
         /* dgap_sin__tanh_lam3h_i */
-        out[12] = cos_order_h*t56;
+        out[12] = sin_order_mid*t12;
         /* dgap_sin__sin_order_h */
-        out[13] = t57 + t58;
+        out[13] = sin_order_mid*t13 + sin_order_mid*t35;
         /* dgap_sin__cos_order_h */
-        out[14] = t56*tanh_lam3h_i + t59;
+        out[14] = sin_order_mid*t14 + sin_order_mid*t36;
         /* dgap_sin__sin_order_mid */
-        out[15] = t60;
+        out[15] = t115;
         /* dgap_sin__cos_order_mid */
         out[16] = 0.0;
         /* dgap_cos__half_arc */
-        out[17] = t61;
+        out[17] = cos_order_mid*t30;
         /* dgap_cos__radius */
         out[18] = 0.0;
         /* dgap_cos__offset */
         out[19] = 0.0;
         /* dgap_cos__lam1_i */
-        out[20] = t28*t47;
+        out[20] = cos_order_mid*t31;
         /* dgap_cos__lam3_i */
-        out[21] = t5*t62 - t52*t63;
+        out[21] = cos_order_mid*t10;
         /* dgap_cos__c_i */
-        out[22] = cos_order_mid*t15;
+        out[22] = cos_order_mid*t32;
         /* dgap_cos__sin_lam1h_i */
-        out[23] = t65;
+        out[23] = cos_order_mid*t33;
         /* dgap_cos__cos_lam1h_i */
-        out[24] = t66;
+        out[24] = cos_order_mid*t34;
         /* dgap_cos__tanh_lam3h_i */
-        out[25] = cos_order_h*t67;
+        out[25] = cos_order_mid*t12;
         /* dgap_cos__sin_order_h */
-        out[26] = t68 + t69;
+        out[26] = cos_order_mid*t13 + cos_order_mid*t35;
         /* dgap_cos__cos_order_h */
-        out[27] = t67*tanh_lam3h_i + t70;
+        out[27] = cos_order_mid*t14 + cos_order_mid*t36;
         /* dgap_cos__sin_order_mid */
         out[28] = 0.0;
         /* dgap_cos__cos_order_mid */
-        out[29] = t60;
+        out[29] = t115;
         /* dslip_sin__half_arc */
-        out[30] = t38*t71 - t61*t72 + t71;
+        out[30] = -t116*t74 + t117*t95;
         /* dslip_sin__radius */
-        out[31] = c_i*cos_order_mid*lam1_i*offset*t30*t73 - cos_order_mid*t25*t74 - t22*t74 - t32*t74;
+        out[31] = t118*t58 + t119*t60;
         /* dslip_sin__offset */
-        out[32] = t26 + t27 - t35 + t36;
+        out[32] = t118*t54 + t119*t61;
         /* dslip_sin__lam1_i */
-        out[33] = c_i*cos_order_mid*offset*t23*t29*t78 + c_i*cos_order_mid*t29*t78 - lam1_i*offset*t34*t78 - t34*t77 - t38*t76 - t76;
+        out[33] = -t116*t76 + t117*t96 - t59*t73;
         /* dslip_sin__lam3_i */
-        out[34] = 2*cos_order_mid*lam3_i*offset*sin_order_h*t2*t23 + 2*cos_order_mid*offset*sin_order_h*t18*t2*t23 + cos_order_mid*offset*t19*t2*t23 + 2*cos_order_mid*sin_order_h*t18*t2 - t0*t83 - t38*t82 - t80 - t82 - t83;
+        out[34] = t117*t50 + t59*t63;
         /* dslip_sin__c_i */
-        out[35] = -offset*t24*t33 + t38*t84 + t84;
+        out[35] = -t116*t67 + t117*t97;
         /* dslip_sin__sin_lam1h_i */
-        out[36] = c_i*cos_order_h*cos_order_mid*lam1_i*offset*t12*t23 - t38*t85 - t85;
+        out[36] = -t116*t78 + t117*t98;
         /* dslip_sin__cos_lam1h_i */
-        out[37] = c_i*cos_order_mid*lam1_i*offset*sin_order_h*t12*t23 - t38*t86 - t86;
+        out[37] = -t116*t80 + t117*t99;
         /* dslip_sin__tanh_lam3h_i */
-        out[38] = -cos_order_h*t90 - t38*t88 - t88;
+        out[38] = t117*t51 + t59*t64;
         /* dslip_sin__sin_order_h */
-        out[39] = t0*t92 - t38*t91 + t62 + t68*t72 - t91 + t92;
+        out[39] = t100*t117 - t116*t82 + t117*t52 + t59*t65;
         /* dslip_sin__cos_order_h */
-        out[40] = c_i*cos_order_mid*lam1_i*offset*sin_lam1h_i*t12*t23 - t38*t93 - t38*t94 - t90*tanh_lam3h_i - t93 - t94;
+        out[40] = t101*t117 - t116*t84 + t117*t53 + t59*t66;
         /* dslip_sin__sin_order_mid */
         out[41] = 0.0;
         /* dslip_sin__cos_order_mid */
-        out[42] = t96;
+        out[42] = t117*t43 + t117*t85 + t119*t56;
         /* dslip_cos__half_arc */
-        out[43] = c_i*lam1_i*offset*sin_order_mid*t23*t43 - t38*t97 - t97;
+        out[43] = t108*t120 + t122*t29;
         /* dslip_cos__radius */
-        out[44] = -t33*t40*t74 + t37*t74 + t41*t74 + t74*t98;
+        out[44] = lam1_i*t124*t57 + t125*t58;
         /* dslip_cos__offset */
-        out[45] = c_i*lam1_i*sin_order_mid*t23*t30 - t23*t37 - t23*t41 - t23*t98;
+        out[45] = t121*t123 + t125*t54;
         /* dslip_cos__lam1_i */
-        out[46] = -t100*t38 - t100 + t23*t40*t77 + t38*t99 + t40*t72*t78 + t99;
+        out[46] = t109*t120 + t122*t75 + t124*t126;
         /* dslip_cos__lam3_i */
-        out[47] = -lam3_i*t102*t2*t3 + t0*t105 - t101*t38 - t101 - t102*t20 + t103 + t104*t38 + t104 + t105;
+        out[47] = t103*t120 - t127*t63;
         /* dslip_cos__c_i */
-        out[48] = lam1_i*offset*sin_order_mid*t23*t30 - t106*t38 - t106;
+        out[48] = t110*t120 + t122*t67;
         /* dslip_cos__sin_lam1h_i */
-        out[49] = t107*t38 + t107 - t54*t72;
+        out[49] = t111*t120 + t122*t77;
         /* dslip_cos__cos_lam1h_i */
-        out[50] = t108*t38 + t108 - t55*t72;
+        out[50] = t112*t120 + t122*t79;
         /* dslip_cos__tanh_lam3h_i */
-        out[51] = cos_order_h*t111 + t110*t38 + t110;
+        out[51] = t104*t120 - t127*t64;
         /* dslip_cos__sin_order_h */
-        out[52] = c_i*cos_lam1h_i*offset*sin_order_mid*t12*t23*t29 + c_i*cos_lam1h_i*sin_order_mid*t12*t29 - t0*t112 - t112 - t49 - t57*t72;
+        out[52] = t105*t120 + t113*t120 + t122*t81 - t127*t65;
         /* dslip_cos__cos_order_h */
-        out[53] = t111*tanh_lam3h_i + t113*t38 + t113 + t114*t38 + t114 - t59*t72;
+        out[53] = t106*t120 + t114*t120 + t122*t83 - t127*t66;
         /* dslip_cos__sin_order_mid */
-        out[54] = -t96;
+        out[54] = lam1_i*t123*t126 + t120*t43 + t120*t85 - t56*t62;
         /* dslip_cos__cos_order_mid */
         out[55] = 0.0;
     }
@@ -14591,7 +15141,7 @@ void brakegen_derivatives_moment_flexural_symmetric__radial_batch(size_t n, cons
 }
 
 /*
- * derivatives_moment_flexural_antisymmetric__radial: 525 operations after CSE (2283 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_flexural_antisymmetric__radial: 430 operations after CSE (744 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -14601,6 +15151,8 @@ static void derivatives_moment_flexural_antisymmetric__radial(size_t n, const do
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
     double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
+    double trig_sinc2[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     double call_v1[BRAKEGEN_BLOCK];
     size_t p;
@@ -14608,20 +15160,24 @@ static void derivatives_moment_flexural_antisymmetric__radial(size_t n, const do
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 3];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 6];
-        const double t7 = half_arc*(lam1_i - order);
-        const double t17 = half_arc*order;
-        trig_x0[p] = t7;
-        trig_x1[p] = t17;
-        call_v0[p] = brakegen_dsinc(t7);
-        call_v1[p] = brakegen_dsinc(t17);
+        const double t20 = half_arc*(lam1_i - order);
+        trig_x0[p] = half_arc*(lam1_i - order);
+        trig_x1[p] = t20;
+        trig_x2[p] = half_arc*order;
+        call_v0[p] = brakegen_dsinc(t20);
+        call_v1[p] = brakegen_dsinc(half_arc*order);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
     }
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc2[p] = trig_x2[p] == 0.0 ? 1.0 : trig_s2[p] / trig_x2[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS * p;
@@ -14641,282 +15197,272 @@ static void derivatives_moment_flexural_antisymmetric__radial(size_t n, const do
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS * p + 13];
         const double sinc_0 = trig_sinc0[p];
         const double sinc_1 = trig_sinc1[p];
+        const double sinc_2 = trig_sinc2[p];
         const double call_0 = call_v0[p];
         const double call_1 = call_v1[p];
         const double t0 = (lam3_i*lam3_i);
-        const double t1 = (order*order) + t0;
-        const double t2 = (1.0/t1);
-        const double t3 = 2*cos_order_h;
-        const double t4 = (1.0/tanh_lam3h_i);
-        const double t5 = 2*lam3_i*sin_order_h*t4 - order*t3;
-        const double t6 = t2*t5;
-        const double t7 = half_arc*(lam1_i - order);
-        const double t8 = sinc_0;
-        const double t9 = half_arc*t8;
-        const double t10 = lam1_i + order;
-        const double t11 = (1.0/t10);
-        const double t12 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i;
-        const double t13 = t11*t12;
-        const double t14 = -t13 + t9;
-        const double t15 = cos_order_mid*t14;
-        const double t16 = c_i*t14;
-        const double t18 = sinc_1;
-        const double t19 = (1.0/t0);
-        const double t20 = 2*t19;
-        const double t21 = t18*t20;
-        const double t22 = sin_order_mid*t21;
-        const double t23 = c_i*sin_order_mid;
-        const double t24 = (1.0/(lam1_i*lam1_i));
-        const double t25 = 2*t24;
-        const double t26 = sin_lam1h_i*t25;
-        const double t27 = t18*t26;
-        const double t28 = t23*t27;
-        const double t29 = (1.0/radius);
-        const double t30 = t22*t29;
-        const double t31 = offset*t29;
-        const double t32 = (1.0/lam3_i);
-        const double t33 = lam3_i*t3;
-        const double t34 = sin_order_h*t4;
-        const double t35 = 2*order*t34 + t33;
-        const double t36 = t2*t35;
-        const double t37 = t32*t36;
-        const double t38 = sin_order_mid*t37;
-        const double t39 = t29*t36;
-        const double t40 = sin_order_mid*t39;
-        const double t41 = lam3_i*t40;
-        const double t42 = t29*t38;
-        const double t43 = (1.0/lam1_i);
-        const double t44 = t13 + t9;
-        const double t45 = t43*t44;
-        const double t46 = t23*t45;
-        const double t47 = t29*t44;
-        const double t48 = t23*t47;
-        const double t49 = lam1_i*t48;
-        const double t50 = t29*t46;
-        const double t51 = cos_order_mid*t21;
-        const double t52 = c_i*cos_order_mid;
-        const double t53 = t27*t52;
-        const double t54 = cos_order_mid*t37;
-        const double t55 = lam3_i*t39;
-        const double t56 = offset*t55;
-        const double t57 = t45*t52;
-        const double t58 = lam1_i*t47;
-        const double t59 = offset*t58;
-        const double t60 = call_0;
-        const double t61 = t60*t7 + t8;
-        const double t62 = t52*t61;
-        const double t63 = (half_arc*half_arc)*t60;
-        const double t64 = t12/(t10*t10);
-        const double t65 = t63 + t64;
-        const double t66 = (1.0/(t1*t1));
-        const double t67 = cos_order_mid*t66;
-        const double t68 = 2*lam3_i*t5;
-        const double t69 = t11*t52;
-        const double t70 = cos_order_h*t69;
-        const double t71 = sin_order_h*t69;
-        const double t72 = 2*t2;
-        const double t73 = cos_order_mid*t72;
-        const double t74 = sin_order_h/(tanh_lam3h_i*tanh_lam3h_i);
-        const double t75 = lam3_i*t74;
-        const double t76 = cos_lam1h_i*t69;
-        const double t77 = sin_lam1h_i*t69;
-        const double t78 = order*t73;
-        const double t79 = t16 + t6;
-        const double t80 = t23*t61;
-        const double t81 = sin_order_mid*t72;
-        const double t82 = sin_order_mid*t66;
-        const double t83 = t11*t23;
-        const double t84 = cos_order_h*t83;
-        const double t85 = sin_order_h*t83;
-        const double t86 = cos_lam1h_i*t83;
-        const double t87 = lam3_i*t4;
-        const double t88 = sin_lam1h_i*t83;
-        const double t89 = order*t81;
-        const double t90 = call_1;
-        const double t91 = order*t20*t90;
-        const double t92 = sin_order_mid*t91;
-        const double t93 = t43*t80;
-        const double t94 = (1.0/(radius*radius));
-        const double t95 = offset*t94;
-        const double t96 = offset*sin_order_mid;
-        const double t97 = lam3_i*t36*t94;
-        const double t98 = lam1_i*t44;
-        const double t99 = 4*t18/(lam1_i*lam1_i*lam1_i);
-        const double t100 = sin_lam1h_i*t23*t99;
-        const double t101 = t24*t44;
-        const double t102 = t101*t23;
-        const double t103 = t63 - t64;
-        const double t104 = t103*t43;
-        const double t105 = t104*t23;
-        const double t106 = lam1_i*t31;
-        const double t107 = t103*t106;
-        const double t108 = sin_order_mid*t18;
-        const double t109 = 4/(lam3_i*lam3_i*lam3_i);
-        const double t110 = t108*t109;
-        const double t111 = sin_order_mid*t2;
-        const double t112 = t3*t32;
-        const double t113 = t111*t112;
-        const double t114 = t31*t33;
-        const double t115 = 2*t35;
-        const double t116 = t115*t82;
-        const double t117 = t19*t36;
-        const double t118 = sin_order_mid*t117;
-        const double t119 = t116*t31;
-        const double t120 = t108*t26;
-        const double t121 = sin_order_mid*t45;
-        const double t122 = t18*t25;
-        const double t123 = t122*t23;
-        const double t124 = t43*t84;
-        const double t125 = t43*t85;
-        const double t126 = t32*t74;
-        const double t127 = t126*t89;
-        const double t128 = t31*t75;
-        const double t129 = t43*t86;
-        const double t130 = t32*t4;
-        const double t131 = t130*t89;
-        const double t132 = t31*t87;
-        const double t133 = t43*t88;
-        const double t134 = t31*t81;
-        const double t135 = c_i*t27;
-        const double t136 = c_i*t45;
-        const double t137 = c_i*t59 + t135*t31 + t135 - t136*t31 - t136 - t21*t31 - t21 + t31*t37 + t37 + t56;
-        const double t138 = cos_order_mid*t91;
-        const double t139 = t43*t62;
-        const double t140 = offset*t52;
-        const double t141 = t140*t94;
-        const double t142 = cos_order_mid*offset;
-        const double t143 = sin_lam1h_i*t52*t99;
-        const double t144 = t101*t52;
-        const double t145 = t104*t52;
-        const double t146 = cos_order_mid*t18;
-        const double t147 = t109*t146;
-        const double t148 = cos_order_mid*t2;
-        const double t149 = t112*t148;
-        const double t150 = t115*t67;
-        const double t151 = cos_order_mid*t117;
-        const double t152 = t150*t31;
-        const double t153 = t146*t26;
-        const double t154 = cos_order_mid*t45;
-        const double t155 = t122*t52;
-        const double t156 = t43*t70;
-        const double t157 = t43*t71;
-        const double t158 = t126*t78;
-        const double t159 = t43*t76;
-        const double t160 = t130*t78;
-        const double t161 = t43*t77;
-        const double t162 = t31*t73;
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((order*order) + t0));
+        const double t4 = (order*order) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t6 = 2*cos_order_h;
+        const double t7 = 2;
+        const double t8 = (1.0/tanh_lam3h_i);
+        const double t9 = -1/(tanh_lam3h_i*tanh_lam3h_i);
+        const double t10 = t3*(2*lam3_i*sin_order_h*t8 - order*t6);
+        const double t11 = sin_order_h*t8;
+        const double t12 = 2*t11*t3 + t5*(-order*t6 + t1*t11);
+        const double t13 = sin_order_h*t3*t9;
+        const double t14 = t1*t13;
+        const double t15 = t3*t8;
+        const double t16 = t1*t15;
+        const double t17 = t3*t7;
+        const double t18 = -order*t17;
+        const double t19 = half_arc*sinc_0;
+        const double t20 = half_arc*(lam1_i - order);
+        const double t21 = call_0;
+        const double t22 = sinc_1 + t20*t21;
+        const double t23 = (half_arc*half_arc)*t21;
+        const double t24 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t25 = lam1_i + order;
+        const double t26 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t25*t25);
+        const double t27 = (1.0/t25);
+        const double t28 = cos_order_h*t27;
+        const double t29 = sin_order_h*t27;
+        const double t30 = cos_lam1h_i*t27;
+        const double t31 = sin_lam1h_i*t27;
+        const double t32 = c_i*(t19 - t24);
+        const double t33 = c_i*t22;
+        const double t34 = c_i*t23 - c_i*t26;
+        const double t35 = t19 - t24;
+        const double t36 = -c_i*t28;
+        const double t37 = -c_i*t29;
+        const double t38 = -c_i*t30;
+        const double t39 = -c_i*t31;
+        const double t40 = 2*sinc_2;
+        const double t41 = 2*order;
+        const double t42 = call_1*t41;
+        const double t43 = t40/t0;
+        const double t44 = t42/t0;
+        const double t45 = -t2*t40/(t0*t0);
+        const double t46 = sin_order_mid*t43;
+        const double t47 = sin_order_mid*t44;
+        const double t48 = sin_order_mid*t45;
+        const double t49 = c_i*sin_order_mid;
+        const double t50 = sin_lam1h_i*t40/(lam1_i*lam1_i);
+        const double t51 = (1.0/(lam1_i*lam1_i));
+        const double t52 = sin_lam1h_i*t42*t51;
+        const double t53 = -2*sin_lam1h_i*t40/(lam1_i*lam1_i*lam1_i);
+        const double t54 = t40*t51;
+        const double t55 = t49*t50;
+        const double t56 = t49*t52;
+        const double t57 = t49*t53;
+        const double t58 = sin_order_mid*t50;
+        const double t59 = t49*t54;
+        const double t60 = c_i*t50;
+        const double t61 = t60;
+        const double t62 = offset/radius;
+        const double t63 = -offset/(radius*radius);
+        const double t64 = (1.0/radius);
+        const double t65 = t3*(lam3_i*t6 + 2*order*sin_order_h*t8);
+        const double t66 = t3*t6 + t5*(lam3_i*t6 + t11*t41);
+        const double t67 = t13*t41;
+        const double t68 = t15*t41;
+        const double t69 = lam3_i*t17;
+        const double t70 = t65/lam3_i;
+        const double t71 = (1.0/lam3_i);
+        const double t72 = t66*t71 - t65/(lam3_i*lam3_i);
+        const double t73 = t67*t71;
+        const double t74 = t68*t71;
+        const double t75 = t69*t71;
+        const double t76 = sin_order_mid*t70;
+        const double t77 = sin_order_mid*t72;
+        const double t78 = sin_order_mid*t73;
+        const double t79 = sin_order_mid*t74;
+        const double t80 = sin_order_mid*t75;
+        const double t81 = lam3_i*t62*t65;
+        const double t82 = lam3_i*t65;
+        const double t83 = t63*t82;
+        const double t84 = t64*t82;
+        const double t85 = lam3_i*t62;
+        const double t86 = t62*t65 + t66*t85;
+        const double t87 = t67*t85;
+        const double t88 = t68*t85;
+        const double t89 = t69*t85;
+        const double t90 = t19 + t24;
+        const double t91 = t23 + t26;
+        const double t92 = t90/lam1_i;
+        const double t93 = (1.0/lam1_i);
+        const double t94 = t22*t93;
+        const double t95 = -t51*t90 + t91*t93;
+        const double t96 = t28*t93;
+        const double t97 = t29*t93;
+        const double t98 = t30*t93;
+        const double t99 = t31*t93;
+        const double t100 = t49*t92;
+        const double t101 = t49*t94;
+        const double t102 = t49*t95;
+        const double t103 = sin_order_mid*t92;
+        const double t104 = t49*t96;
+        const double t105 = t49*t97;
+        const double t106 = t49*t98;
+        const double t107 = t49*t99;
+        const double t108 = c_i*t92;
+        const double t109 = t108;
+        const double t110 = lam1_i*t62*t90;
+        const double t111 = lam1_i*t62;
+        const double t112 = t111*t22;
+        const double t113 = lam1_i*t90;
+        const double t114 = t113*t63;
+        const double t115 = t113*t64;
+        const double t116 = t111*t91 + t62*t90;
+        const double t117 = t111*t28;
+        const double t118 = t111*t29;
+        const double t119 = t111*t30;
+        const double t120 = t111*t31;
+        const double t121 = cos_order_mid*t43;
+        const double t122 = cos_order_mid*t44;
+        const double t123 = cos_order_mid*t45;
+        const double t124 = c_i*cos_order_mid;
+        const double t125 = t124*t50;
+        const double t126 = t124*t52;
+        const double t127 = t124*t53;
+        const double t128 = cos_order_mid*t50;
+        const double t129 = t124*t54;
+        const double t130 = t60;
+        const double t131 = cos_order_mid*t70;
+        const double t132 = cos_order_mid*t72;
+        const double t133 = cos_order_mid*t73;
+        const double t134 = cos_order_mid*t74;
+        const double t135 = cos_order_mid*t75;
+        const double t136 = t124*t92;
+        const double t137 = t124*t94;
+        const double t138 = t124*t95;
+        const double t139 = cos_order_mid*t92;
+        const double t140 = t124*t96;
+        const double t141 = t124*t97;
+        const double t142 = t124*t98;
+        const double t143 = t124*t99;
+        const double t144 = t108;
+        const double t145 = t10 + t32;
+        const double t146 = t62 + 1;
+        const double t147 = -t146;
+        const double t148 = -t100 - t46 + t55 + t76;
+        const double t149 = c_i*t110 + t146*t70 + t147*t43 + t81;
+        const double t150 = -t121 + t125 + t131 - t136;
         /* gap_sin */
-        out[0] = c_i*t15 + cos_order_mid*t6;
+        out[0] = cos_order_mid*t10 + cos_order_mid*t32;
         /* gap_cos */
-        out[1] = -sin_order_mid*t16 - sin_order_mid*t6;
+        out[1] = -sin_order_mid*t10 - sin_order_mid*t32;
         /* slip_sin */
-        out[2] = -offset*t30 + offset*t41 + offset*t42 + offset*t49 - offset*t50 - t22 + t28*t31 + t28 + t38 - t46;
+        out[2] = sin_order_mid*t81 - t100*t62 - t100 + t110*t49 - t46*t62 - t46 + t55*t62 + t55 + t62*t76 + t76;
         /* slip_cos */
-        out[3] = cos_order_mid*t56 - t31*t51 + t31*t53 + t31*t54 - t31*t57 - t51 + t52*t59 + t53 + t54 - t57;
+        out[3] = cos_order_mid*t81 + t110*t124 - t121*t62 - t121 + t125*t62 + t125 + t131*t62 + t131 - t136*t62 - t136;
         /* dgap_sin__half_arc */
-        out[4] = t62;
+        out[4] = cos_order_mid*t33;
         /* dgap_sin__radius */
         out[5] = 0.0;
         /* dgap_sin__offset */
         out[6] = 0.0;
         /* dgap_sin__lam1_i */
-        out[7] = t52*t65;
+        out[7] = cos_order_mid*t34;
         /* dgap_sin__lam3_i */
-        out[8] = 2*cos_order_mid*sin_order_h*t2*t4 - t67*t68;
+        out[8] = cos_order_mid*t12;
         /* dgap_sin__c_i */
-        out[9] = t15;
+        out[9] = cos_order_mid*t35;
         /* dgap_sin__sin_lam1h_i */
-        out[10] = -t70;
+        out[10] = cos_order_mid*t36;
         /* dgap_sin__cos_lam1h_i */
-        out[11] = -t71;
+        out[11] = cos_order_mid*t37;
         /* dgap_sin__tanh_lam3h_i */
-        out[12] = -t73*t75;
+        out[12] = cos_order_mid*t14;
         /* dgap_sin__sin_order_h */
-        out[13] = 2*cos_order_mid*lam3_i*t2*t4 - t76;
+        out[13] = cos_order_mid*t16 + cos_order_mid*t38;
         /* dgap_sin__cos_order_h */
-        out[14] = -t77 - t78;
+        out[14] = cos_order_mid*t18 + cos_order_mid*t39;
         /* dgap_sin__sin_order_mid */
         out[15] = 0.0;
         /* dgap_sin__cos_order_mid */
-        out[16] = t79;
+        out[16] = t145;
         /* dgap_cos__half_arc */
-        out[17] = -t80;
+        out[17] = -sin_order_mid*t33;
         /* dgap_cos__radius */
         out[18] = 0.0;
         /* dgap_cos__offset */
         out[19] = 0.0;
         /* dgap_cos__lam1_i */
-        out[20] = -t23*t65;
+        out[20] = -sin_order_mid*t34;
         /* dgap_cos__lam3_i */
-        out[21] = -t34*t81 + t68*t82;
+        out[21] = -sin_order_mid*t12;
         /* dgap_cos__c_i */
-        out[22] = -sin_order_mid*t14;
+        out[22] = -sin_order_mid*t35;
         /* dgap_cos__sin_lam1h_i */
-        out[23] = t84;
+        out[23] = -sin_order_mid*t36;
         /* dgap_cos__cos_lam1h_i */
-        out[24] = t85;
+        out[24] = -sin_order_mid*t37;
         /* dgap_cos__tanh_lam3h_i */
-        out[25] = t75*t81;
+        out[25] = -sin_order_mid*t14;
         /* dgap_cos__sin_order_h */
-        out[26] = -t81*t87 + t86;
+        out[26] = -sin_order_mid*t16 - sin_order_mid*t38;
         /* dgap_cos__cos_order_h */
-        out[27] = t88 + t89;
+        out[27] = -sin_order_mid*t18 - sin_order_mid*t39;
         /* dgap_cos__sin_order_mid */
-        out[28] = -t79;
+        out[28] = -t145;
         /* dgap_cos__cos_order_mid */
         out[29] = 0.0;
         /* dslip_sin__half_arc */
-        out[30] = c_i*lam1_i*offset*sin_order_mid*t29*t61 + 2*c_i*offset*order*sin_lam1h_i*sin_order_mid*t24*t29*t90 + 2*c_i*order*sin_lam1h_i*sin_order_mid*t24*t90 - t31*t92 - t31*t93 - t92 - t93;
+        out[30] = t101*t147 + t112*t49 + t146*t56 + t147*t47;
         /* dslip_sin__radius */
-        out[31] = c_i*offset*sin_order_mid*t43*t44*t94 + 2*offset*sin_order_mid*t18*t19*t94 - t23*t95*t98 - t28*t95 - t38*t95 - t96*t97;
+        out[31] = sin_order_mid*t83 + t114*t49 + t148*t63;
         /* dslip_sin__offset */
-        out[32] = t28*t29 - t30 + t41 + t42 + t49 - t50;
+        out[32] = sin_order_mid*t84 + t115*t49 + t148*t64;
         /* dslip_sin__lam1_i */
-        out[33] = offset*t48 - t100*t31 - t100 + t102*t31 + t102 - t105*t31 - t105 + t107*t23;
+        out[33] = t102*t147 + t116*t49 + t146*t57;
         /* dslip_sin__lam3_i */
-        out[34] = offset*t40 - t0*t119 + t110*t31 + t110 + t111*t114 + t113*t31 + t113 - t116 - t118*t31 - t118 - t119;
+        out[34] = sin_order_mid*t86 + t146*t77 + t147*t48;
         /* dslip_sin__c_i */
-        out[35] = t120*t31 + t120 - t121*t31 - t121 + t58*t96;
+        out[35] = sin_order_mid*t110 + t103*t147 + t146*t58;
         /* dslip_sin__sin_lam1h_i */
-        out[36] = t106*t84 + t123*t31 + t123 - t124*t31 - t124;
+        out[36] = t104*t147 + t117*t49 + t146*t59;
         /* dslip_sin__cos_lam1h_i */
-        out[37] = c_i*lam1_i*offset*sin_order_h*sin_order_mid*t11*t29 - t125*t31 - t125;
+        out[37] = t105*t147 + t118*t49;
         /* dslip_sin__tanh_lam3h_i */
-        out[38] = -t127*t31 - t127 - t128*t89;
+        out[38] = sin_order_mid*t87 + t146*t78;
         /* dslip_sin__sin_order_h */
-        out[39] = t106*t86 - t129*t31 - t129 + t131*t31 + t131 + t132*t89;
+        out[39] = sin_order_mid*t88 + t106*t147 + t119*t49 + t146*t79;
         /* dslip_sin__cos_order_h */
-        out[40] = t0*t134 + t106*t88 - t133*t31 - t133 + t134 + t81;
+        out[40] = sin_order_mid*t89 + t107*t147 + t120*t49 + t146*t80;
         /* dslip_sin__sin_order_mid */
-        out[41] = t137;
+        out[41] = t109*t147 + t146*t61 + t149;
         /* dslip_sin__cos_order_mid */
         out[42] = 0.0;
         /* dslip_cos__half_arc */
-        out[43] = c_i*cos_order_mid*lam1_i*offset*t29*t61 + 2*c_i*cos_order_mid*offset*order*sin_lam1h_i*t24*t29*t90 + 2*c_i*cos_order_mid*order*sin_lam1h_i*t24*t90 - t138*t31 - t138 - t139*t31 - t139;
+        out[43] = t112*t124 + t122*t147 + t126*t146 + t137*t147;
         /* dslip_cos__radius */
-        out[44] = c_i*cos_order_mid*offset*t43*t44*t94 + 2*cos_order_mid*offset*t18*t19*t94 - t141*t27 - t141*t98 - t142*t97 - t54*t95;
+        out[44] = cos_order_mid*t83 + t114*t124 + t150*t63;
         /* dslip_cos__offset */
-        out[45] = cos_order_mid*t55 - t29*t51 + t29*t53 + t29*t54 - t29*t57 + t52*t58;
+        out[45] = cos_order_mid*t84 + t115*t124 + t150*t64;
         /* dslip_cos__lam1_i */
-        out[46] = t107*t52 + t140*t47 - t143*t31 - t143 + t144*t31 + t144 - t145*t31 - t145;
+        out[46] = t116*t124 + t127*t146 + t138*t147;
         /* dslip_cos__lam3_i */
-        out[47] = -t0*t152 + t114*t148 + t142*t39 + t147*t31 + t147 + t149*t31 + t149 - t150 - t151*t31 - t151 - t152;
+        out[47] = cos_order_mid*t86 + t123*t147 + t132*t146;
         /* dslip_cos__c_i */
-        out[48] = cos_order_mid*t59 + t153*t31 + t153 - t154*t31 - t154;
+        out[48] = cos_order_mid*t110 + t128*t146 + t139*t147;
         /* dslip_cos__sin_lam1h_i */
-        out[49] = t106*t70 + t155*t31 + t155 - t156*t31 - t156;
+        out[49] = t117*t124 + t129*t146 + t140*t147;
         /* dslip_cos__cos_lam1h_i */
-        out[50] = c_i*cos_order_mid*lam1_i*offset*sin_order_h*t11*t29 - t157*t31 - t157;
+        out[50] = t118*t124 + t141*t147;
         /* dslip_cos__tanh_lam3h_i */
-        out[51] = -t128*t78 - t158*t31 - t158;
+        out[51] = cos_order_mid*t87 + t133*t146;
         /* dslip_cos__sin_order_h */
-        out[52] = t106*t76 + t132*t78 - t159*t31 - t159 + t160*t31 + t160;
+        out[52] = cos_order_mid*t88 + t119*t124 + t134*t146 + t142*t147;
         /* dslip_cos__cos_order_h */
-        out[53] = t0*t162 + t106*t77 - t161*t31 - t161 + t162 + t73;
+        out[53] = cos_order_mid*t89 + t120*t124 + t135*t146 + t143*t147;
         /* dslip_cos__sin_order_mid */
         out[54] = 0.0;
         /* dslip_cos__cos_order_mid */
-        out[55] = t137;
+        out[55] = t130*t146 + t144*t147 + t149;
     }
 }
 
@@ -14935,7 +15481,7 @@ void brakegen_derivatives_moment_flexural_antisymmetric__radial_batch(size_t n, 
 }
 
 /*
- * derivatives_moment_rigid_x: 42 operations after CSE (212 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_rigid_x: 54 operations after CSE (96 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -14944,20 +15490,27 @@ static void derivatives_moment_rigid_x(size_t n, const double *restrict in, doub
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_INPUTS * p + 0];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_INPUTS * p + 1];
-        const double t0 = half_arc*(order - 1);
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*(order - 1);
+        trig_x0[p] = half_arc*(order - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_OUTPUTS * p;
@@ -14968,74 +15521,72 @@ static void derivatives_moment_rigid_x(size_t n, const double *restrict in, doub
         const double sin_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_INPUTS * p + 4];
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_INPUTS * p + 5];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*(order - 1);
-        const double t1 = sinc_0;
-        const double t2 = half_arc*t1;
-        const double t3 = (1.0/(order + 1));
-        const double t4 = sin_1;
-        const double t5 = cos_1;
-        const double t6 = t3*(cos_order_h*t4 + sin_order_h*t5);
-        const double t7 = t2 + t6;
-        const double t8 = t2 - t6;
-        const double t9 = t3*(cos_order_h*t5 - sin_order_h*t4);
-        const double t10 = call_0*t0 + t1;
-        const double t11 = t10 + t9;
-        const double t12 = sin_order_mid*t3;
-        const double t13 = t12*t5;
-        const double t14 = t12*t4;
-        const double t15 = cos_order_mid*t3;
-        const double t16 = t15*t5;
-        const double t17 = t15*t4;
-        const double t18 = t10 - t9;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(order - 1);
+        const double t2 = call_0*t1 + sinc_1;
+        const double t3 = (cos_2*sin_order_h + cos_order_h*sin_2)/(order + 1);
+        const double t4 = (1.0/(order + 1));
+        const double t5 = cos_2;
+        const double t6 = sin_2;
+        const double t7 = t4*(cos_order_h*t5 - sin_order_h*t6);
+        const double t8 = t4*t5;
+        const double t9 = t4*t6;
+        const double t10 = t0 + t3;
+        const double t11 = t2 + t7;
+        const double t12 = t0 - t3;
+        const double t13 = t2 - t7;
+        const double t14 = -t8;
+        const double t15 = -t9;
         /* gap_sin */
-        out[0] = sin_order_mid*t7;
+        out[0] = sin_order_mid*t10;
         /* gap_cos */
-        out[1] = cos_order_mid*t7;
+        out[1] = cos_order_mid*t10;
         /* slip_sin */
-        out[2] = cos_order_mid*t8;
+        out[2] = cos_order_mid*t12;
         /* slip_cos */
-        out[3] = -sin_order_mid*t8;
+        out[3] = -sin_order_mid*t12;
         /* dgap_sin__half_arc */
         out[4] = sin_order_mid*t11;
         /* dgap_sin__sin_order_h */
-        out[5] = t13;
+        out[5] = sin_order_mid*t8;
         /* dgap_sin__cos_order_h */
-        out[6] = t14;
+        out[6] = sin_order_mid*t9;
         /* dgap_sin__sin_order_mid */
-        out[7] = t7;
+        out[7] = t10;
         /* dgap_sin__cos_order_mid */
         out[8] = 0.0;
         /* dgap_cos__half_arc */
         out[9] = cos_order_mid*t11;
         /* dgap_cos__sin_order_h */
-        out[10] = t16;
+        out[10] = cos_order_mid*t8;
         /* dgap_cos__cos_order_h */
-        out[11] = t17;
+        out[11] = cos_order_mid*t9;
         /* dgap_cos__sin_order_mid */
         out[12] = 0.0;
         /* dgap_cos__cos_order_mid */
-        out[13] = t7;
+        out[13] = t10;
         /* dslip_sin__half_arc */
-        out[14] = cos_order_mid*t18;
+        out[14] = cos_order_mid*t13;
         /* dslip_sin__sin_order_h */
-        out[15] = -t16;
+        out[15] = cos_order_mid*t14;
         /* dslip_sin__cos_order_h */
-        out[16] = -t17;
+        out[16] = cos_order_mid*t15;
         /* dslip_sin__sin_order_mid */
         out[17] = 0.0;
         /* dslip_sin__cos_order_mid */
-        out[18] = t8;
+        out[18] = t12;
         /* dslip_cos__half_arc */
-        out[19] = -sin_order_mid*t18;
+        out[19] = -sin_order_mid*t13;
         /* dslip_cos__sin_order_h */
-        out[20] = t13;
+        out[20] = -sin_order_mid*t14;
         /* dslip_cos__cos_order_h */
-        out[21] = t14;
+        out[21] = -sin_order_mid*t15;
         /* dslip_cos__sin_order_mid */
-        out[22] = -t8;
+        out[22] = -t12;
         /* dslip_cos__cos_order_mid */
         out[23] = 0.0;
     }
@@ -15056,7 +15607,7 @@ void brakegen_derivatives_moment_rigid_x_batch(size_t n, const double *restrict 
 }
 
 /*
- * derivatives_moment_rigid_y: 49 operations after CSE (222 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_rigid_y: 63 operations after CSE (106 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -15065,20 +15616,27 @@ static void derivatives_moment_rigid_y(size_t n, const double *restrict in, doub
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
     double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
+    double trig_x2[BRAKEGEN_BLOCK], trig_s2[BRAKEGEN_BLOCK], trig_c2[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_INPUTS * p + 0];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_INPUTS * p + 1];
-        const double t0 = half_arc*(order - 1);
-        trig_x0[p] = t0;
-        trig_x1[p] = half_arc;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*(order - 1);
+        trig_x0[p] = half_arc*(order - 1);
+        trig_x1[p] = t1;
+        trig_x2[p] = half_arc;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
     brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
+    brakegen_sincos_block(n, trig_x2, trig_s2, trig_c2);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_OUTPUTS * p;
@@ -15089,77 +15647,75 @@ static void derivatives_moment_rigid_y(size_t n, const double *restrict in, doub
         const double sin_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_INPUTS * p + 4];
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_INPUTS * p + 5];
         const double sinc_0 = trig_sinc0[p];
-        const double sin_1 = trig_s1[p];
-        const double cos_1 = trig_c1[p];
+        const double sinc_1 = trig_sinc1[p];
+        const double sin_2 = trig_s2[p];
+        const double cos_2 = trig_c2[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*(order - 1);
-        const double t1 = sinc_0;
-        const double t2 = half_arc*t1;
-        const double t3 = (1.0/(order + 1));
-        const double t4 = sin_1;
-        const double t5 = cos_1;
-        const double t6 = t3*(cos_order_h*t4 + sin_order_h*t5);
-        const double t7 = t2 - t6;
-        const double t8 = t2 + t6;
-        const double t9 = t3*(cos_order_h*t5 - sin_order_h*t4);
-        const double t10 = call_0*t0 + t1;
-        const double t11 = t10 - t9;
-        const double t12 = cos_order_mid*t3;
-        const double t13 = -t12*t5;
-        const double t14 = -t12*t4;
-        const double t15 = sin_order_mid*t3;
-        const double t16 = t15*t5;
-        const double t17 = t15*t4;
-        const double t18 = t10 + t9;
-        const double t19 = -t8;
+        const double t0 = half_arc*sinc_0;
+        const double t1 = half_arc*(order - 1);
+        const double t2 = call_0*t1 + sinc_1;
+        const double t3 = (cos_2*sin_order_h + cos_order_h*sin_2)/(order + 1);
+        const double t4 = (1.0/(order + 1));
+        const double t5 = cos_2;
+        const double t6 = sin_2;
+        const double t7 = t4*(cos_order_h*t5 - sin_order_h*t6);
+        const double t8 = t4*t5;
+        const double t9 = t4*t6;
+        const double t10 = t0 - t3;
+        const double t11 = t2 - t7;
+        const double t12 = -t8;
+        const double t13 = -t9;
+        const double t14 = t0 + t3;
+        const double t15 = t2 + t7;
+        const double t16 = -t14;
         /* gap_sin */
-        out[0] = cos_order_mid*t7;
+        out[0] = cos_order_mid*t10;
         /* gap_cos */
-        out[1] = -sin_order_mid*t7;
+        out[1] = -sin_order_mid*t10;
         /* slip_sin */
-        out[2] = -sin_order_mid*t8;
+        out[2] = -sin_order_mid*t14;
         /* slip_cos */
-        out[3] = -cos_order_mid*t8;
+        out[3] = -cos_order_mid*t14;
         /* dgap_sin__half_arc */
         out[4] = cos_order_mid*t11;
         /* dgap_sin__sin_order_h */
-        out[5] = t13;
+        out[5] = cos_order_mid*t12;
         /* dgap_sin__cos_order_h */
-        out[6] = t14;
+        out[6] = cos_order_mid*t13;
         /* dgap_sin__sin_order_mid */
         out[7] = 0.0;
         /* dgap_sin__cos_order_mid */
-        out[8] = t7;
+        out[8] = t10;
         /* dgap_cos__half_arc */
         out[9] = -sin_order_mid*t11;
         /* dgap_cos__sin_order_h */
-        out[10] = t16;
+        out[10] = -sin_order_mid*t12;
         /* dgap_cos__cos_order_h */
-        out[11] = t17;
+        out[11] = -sin_order_mid*t13;
         /* dgap_cos__sin_order_mid */
-        out[12] = -t7;
+        out[12] = -t10;
         /* dgap_cos__cos_order_mid */
         out[13] = 0.0;
         /* dslip_sin__half_arc */
-        out[14] = -sin_order_mid*t18;
+        out[14] = -sin_order_mid*t15;
         /* dslip_sin__sin_order_h */
-        out[15] = -t16;
+        out[15] = -sin_order_mid*t8;
         /* dslip_sin__cos_order_h */
-        out[16] = -t17;
+        out[16] = -sin_order_mid*t9;
         /* dslip_sin__sin_order_mid */
-        out[17] = t19;
+        out[17] = t16;
         /* dslip_sin__cos_order_mid */
         out[18] = 0.0;
         /* dslip_cos__half_arc */
-        out[19] = -cos_order_mid*t18;
+        out[19] = -cos_order_mid*t15;
         /* dslip_cos__sin_order_h */
-        out[20] = t13;
+        out[20] = -cos_order_mid*t8;
         /* dslip_cos__cos_order_h */
-        out[21] = t14;
+        out[21] = -cos_order_mid*t9;
         /* dslip_cos__sin_order_mid */
         out[22] = 0.0;
         /* dslip_cos__cos_order_mid */
-        out[23] = t19;
+        out[23] = t16;
     }
 }
 
@@ -15178,7 +15734,7 @@ void brakegen_derivatives_moment_rigid_y_batch(size_t n, const double *restrict 
 }
 
 /*
- * derivatives_moment_rigid_rotation: 43 operations after CSE (132 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_rigid_rotation: 30 operations after CSE (55 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -15186,18 +15742,25 @@ static void derivatives_moment_rigid_rotation(size_t n, const double *restrict i
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_INPUTS * p + 0];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_INPUTS * p + 3];
-        const double t0 = half_arc*order;
-        trig_x0[p] = t0;
-        call_v0[p] = brakegen_dsinc(t0);
+        const double t1 = half_arc*order;
+        trig_x0[p] = half_arc*order;
+        trig_x1[p] = t1;
+        call_v0[p] = brakegen_dsinc(t1);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_OUTPUTS * p;
@@ -15208,30 +15771,27 @@ static void derivatives_moment_rigid_rotation(size_t n, const double *restrict i
         const double sin_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_INPUTS * p + 4];
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_INPUTS * p + 5];
         const double sinc_0 = trig_sinc0[p];
+        const double sinc_1 = trig_sinc1[p];
         const double call_0 = call_v0[p];
-        const double t0 = half_arc*order;
-        const double t1 = 2*sinc_0;
-        const double t2 = sin_order_mid*t1;
-        const double t3 = offset*t2;
-        const double t4 = radius*t2;
-        const double t5 = half_arc*t1;
-        const double t6 = offset*t5;
-        const double t7 = radius*t5;
-        const double t8 = 2*call_0*t0;
-        const double t9 = sin_order_mid*t8;
-        const double t10 = -half_arc*t2;
-        const double t11 = -t6 - t7;
-        const double t12 = cos_order_mid*t1;
-        const double t13 = cos_order_mid*t8;
-        const double t14 = -cos_order_mid*t5;
+        const double t0 = 2*half_arc*sinc_0;
+        const double t1 = half_arc*order;
+        const double t2 = 2*call_0*t1 + 2*sinc_1;
+        const double t3 = sin_order_mid*t0;
+        const double t4 = sin_order_mid*t2;
+        const double t5 = cos_order_mid*t0;
+        const double t6 = cos_order_mid*t2;
+        const double t7 = -offset - radius;
+        const double t8 = -t3;
+        const double t9 = t0*t7;
+        const double t10 = -t5;
         /* gap_sin */
         out[0] = 0.0;
         /* gap_cos */
         out[1] = 0.0;
         /* slip_sin */
-        out[2] = -half_arc*t3 - half_arc*t4;
+        out[2] = -offset*t3 - radius*t3;
         /* slip_cos */
-        out[3] = -cos_order_mid*t6 - cos_order_mid*t7;
+        out[3] = -offset*t5 - radius*t5;
         /* dgap_sin__half_arc */
         out[4] = 0.0;
         /* dgap_sin__radius */
@@ -15253,25 +15813,25 @@ static void derivatives_moment_rigid_rotation(size_t n, const double *restrict i
         /* dgap_cos__cos_order_mid */
         out[13] = 0.0;
         /* dslip_sin__half_arc */
-        out[14] = -offset*t9 - radius*t9 - t3 - t4;
+        out[14] = t4*t7;
         /* dslip_sin__radius */
-        out[15] = t10;
+        out[15] = t8;
         /* dslip_sin__offset */
-        out[16] = t10;
+        out[16] = t8;
         /* dslip_sin__sin_order_mid */
-        out[17] = t11;
+        out[17] = t9;
         /* dslip_sin__cos_order_mid */
         out[18] = 0.0;
         /* dslip_cos__half_arc */
-        out[19] = -offset*t12 - offset*t13 - radius*t12 - radius*t13;
+        out[19] = t6*t7;
         /* dslip_cos__radius */
-        out[20] = t14;
+        out[20] = t10;
         /* dslip_cos__offset */
-        out[21] = t14;
+        out[21] = t10;
         /* dslip_cos__sin_order_mid */
         out[22] = 0.0;
         /* dslip_cos__cos_order_mid */
-        out[23] = t11;
+        out[23] = t9;
     }
 }
 
@@ -15290,7 +15850,7 @@ void brakegen_derivatives_moment_rigid_rotation_batch(size_t n, const double *re
 }
 
 /*
- * derivatives_moment_flexural_symmetric__paper: 430 operations after CSE (1773 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_flexural_symmetric__paper: 347 operations after CSE (666 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -15298,19 +15858,26 @@ static void derivatives_moment_flexural_symmetric__paper(size_t n, const double 
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 3];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 6];
-        const double t8 = half_arc*(lam1_i - order);
-        trig_x0[p] = t8;
-        call_v0[p] = brakegen_dsinc(t8);
+        const double t16 = half_arc*(lam1_i - order);
+        trig_x0[p] = half_arc*(lam1_i - order);
+        trig_x1[p] = t16;
+        call_v0[p] = brakegen_dsinc(t16);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -15329,224 +15896,249 @@ static void derivatives_moment_flexural_symmetric__paper(size_t n, const double 
         const double sin_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 12];
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS * p + 13];
         const double sinc_0 = trig_sinc0[p];
+        const double sinc_1 = trig_sinc1[p];
         const double call_0 = call_v0[p];
         const double t0 = (lam3_i*lam3_i);
-        const double t1 = (order*order) + t0;
-        const double t2 = (1.0/t1);
-        const double t3 = 2*order;
-        const double t4 = cos_order_h*tanh_lam3h_i;
-        const double t5 = 2*lam3_i*sin_order_h - t3*t4;
-        const double t6 = t2*t5;
-        const double t7 = cos_order_mid*t6;
-        const double t8 = half_arc*(lam1_i - order);
-        const double t9 = sinc_0;
-        const double t10 = half_arc*t9;
-        const double t11 = lam1_i + order;
-        const double t12 = (1.0/t11);
-        const double t13 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i;
-        const double t14 = t12*t13;
-        const double t15 = t10 - t14;
-        const double t16 = cos_order_mid*t15;
-        const double t17 = c_i*t16;
-        const double t18 = c_i*t15;
-        const double t19 = lam1_i*t18;
-        const double t20 = 2*sin_order_h;
-        const double t21 = 2*t4;
-        const double t22 = lam3_i*t21 + order*t20;
-        const double t23 = t2*t22;
-        const double t24 = sin_order_mid*t23;
-        const double t25 = (1.0/radius);
-        const double t26 = t24*t25;
-        const double t27 = offset*t26;
-        const double t28 = t10 + t14;
-        const double t29 = sin_order_mid*t28;
-        const double t30 = c_i*t29;
-        const double t31 = t25*t30;
-        const double t32 = offset*t31;
-        const double t33 = (lam1_i*lam1_i);
-        const double t34 = cos_order_mid*t23;
-        const double t35 = offset*t25;
-        const double t36 = t34*t35;
-        const double t37 = c_i*t28;
-        const double t38 = cos_order_mid*t37;
-        const double t39 = t35*t38;
-        const double t40 = call_0;
-        const double t41 = t40*t8 + t9;
-        const double t42 = c_i*cos_order_mid;
-        const double t43 = t41*t42;
-        const double t44 = (half_arc*half_arc)*t40;
-        const double t45 = t13/(t11*t11);
-        const double t46 = t44 + t45;
-        const double t47 = lam1_i*t42;
-        const double t48 = lam3_i*t20;
-        const double t49 = cos_order_mid*t2;
-        const double t50 = (1.0/(t1*t1));
-        const double t51 = t12*t47;
-        const double t52 = t3*t49;
-        const double t53 = 2*t0;
-        const double t54 = -lam3_i*t6 + t19;
-        const double t55 = lam1_i*sin_order_mid;
-        const double t56 = c_i*t55;
-        const double t57 = sin_order_mid*t2;
-        const double t58 = t12*t56;
-        const double t59 = t3*t57;
-        const double t60 = lam3_i*t59;
-        const double t61 = c_i*sin_order_mid;
-        const double t62 = t41*t61;
-        const double t63 = offset/(radius*radius);
-        const double t64 = t24*t63;
-        const double t65 = t30*t63;
-        const double t66 = t44 - t45;
-        const double t67 = t61*t66;
-        const double t68 = 2*lam1_i;
-        const double t69 = t35*t67;
-        const double t70 = t21*t57;
-        const double t71 = t35*t70;
-        const double t72 = 2*lam3_i;
-        const double t73 = (lam3_i*lam3_i*lam3_i);
-        const double t74 = t12*t61;
-        const double t75 = cos_order_h*t74;
-        const double t76 = sin_order_h*t74;
-        const double t77 = t57*t72;
-        const double t78 = cos_order_h*t77;
-        const double t79 = 2*t35*t73;
-        const double t80 = t57*t79;
-        const double t81 = cos_lam1h_i*t74;
-        const double t82 = t35*t59;
-        const double t83 = sin_lam1h_i*t74;
-        const double t84 = t77*tanh_lam3h_i;
-        const double t85 = t23*t35;
-        const double t86 = c_i*offset*t25*t28*t33 - t0*t85 - t23 - t35*t37 - t37 - t85;
-        const double t87 = t34*t63;
-        const double t88 = t38*t63;
-        const double t89 = t25*t34;
-        const double t90 = t42*t66;
-        const double t91 = t35*t90;
-        const double t92 = t21*t49;
-        const double t93 = t35*t92;
-        const double t94 = cos_order_mid*t28;
-        const double t95 = t12*t42;
-        const double t96 = cos_order_h*t95;
-        const double t97 = sin_order_h*t95;
-        const double t98 = t49*t72;
-        const double t99 = cos_order_h*t98;
-        const double t100 = t49*t79;
-        const double t101 = cos_lam1h_i*t95;
-        const double t102 = t35*t52;
-        const double t103 = sin_lam1h_i*t95;
-        const double t104 = t98*tanh_lam3h_i;
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((order*order) + t0));
+        const double t4 = (order*order) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t6 = 2*cos_order_h*tanh_lam3h_i;
+        const double t7 = 2*cos_order_h;
+        const double t8 = 2*tanh_lam3h_i;
+        const double t9 = 2*lam3_i*sin_order_h - order*t6;
+        const double t10 = 2*sin_order_h;
+        const double t11 = t10;
+        const double t12 = -order*t7;
+        const double t13 = t1;
+        const double t14 = -order*t8;
+        const double t15 = half_arc*sinc_0;
+        const double t16 = half_arc*(lam1_i - order);
+        const double t17 = call_0;
+        const double t18 = sinc_1 + t16*t17;
+        const double t19 = (half_arc*half_arc)*t17;
+        const double t20 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t21 = lam1_i + order;
+        const double t22 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t21*t21);
+        const double t23 = (1.0/t21);
+        const double t24 = cos_order_h*t23;
+        const double t25 = sin_order_h*t23;
+        const double t26 = cos_lam1h_i*t23;
+        const double t27 = sin_lam1h_i*t23;
+        const double t28 = c_i*lam1_i*(t15 - t20);
+        const double t29 = c_i*t18;
+        const double t30 = lam1_i*t29;
+        const double t31 = c_i*lam1_i;
+        const double t32 = t15 - t20;
+        const double t33 = c_i*t32 + t19*t31 - t22*t31;
+        const double t34 = lam1_i*t32;
+        const double t35 = c_i*t24;
+        const double t36 = -lam1_i*t35;
+        const double t37 = c_i*t25;
+        const double t38 = -lam1_i*t37;
+        const double t39 = c_i*t26;
+        const double t40 = -lam1_i*t39;
+        const double t41 = c_i*t27;
+        const double t42 = -lam1_i*t41;
+        const double t43 = t3*(lam3_i*t6 + 2*order*sin_order_h);
+        const double t44 = t3*t6 + t5*(lam3_i*t6 + order*t10);
+        const double t45 = lam3_i*t3;
+        const double t46 = t45*t7;
+        const double t47 = 2*order*t3;
+        const double t48 = t45*t8;
+        const double t49 = sin_order_mid*t43;
+        const double t50 = sin_order_mid*t44;
+        const double t51 = sin_order_mid*t46;
+        const double t52 = sin_order_mid*t47;
+        const double t53 = sin_order_mid*t48;
+        const double t54 = (1.0/radius);
+        const double t55 = -1/(radius*radius);
+        const double t56 = offset*t54;
+        const double t57 = offset*t55;
+        const double t58 = t57;
+        const double t59 = t49*t56;
+        const double t60 = t49*t58;
+        const double t61 = t49*t54;
+        const double t62 = t50*t56;
+        const double t63 = t51*t56;
+        const double t64 = t52*t56;
+        const double t65 = t53*t56;
+        const double t66 = t43*t56;
+        const double t67 = t66;
+        const double t68 = t15 + t20;
+        const double t69 = t19 + t22;
+        const double t70 = c_i*t68;
+        const double t71 = t29;
+        const double t72 = c_i*t69;
+        const double t73 = t72;
+        const double t74 = t35;
+        const double t75 = t37;
+        const double t76 = t39;
+        const double t77 = t41;
+        const double t78 = sin_order_mid*t70;
+        const double t79 = sin_order_mid*t71;
+        const double t80 = sin_order_mid*t73;
+        const double t81 = sin_order_mid*t68;
+        const double t82 = t81;
+        const double t83 = sin_order_mid*t74;
+        const double t84 = sin_order_mid*t75;
+        const double t85 = sin_order_mid*t76;
+        const double t86 = sin_order_mid*t77;
+        const double t87 = (lam1_i*lam1_i);
+        const double t88 = 2*lam1_i;
+        const double t89 = cos_order_mid*t43;
+        const double t90 = cos_order_mid*t44;
+        const double t91 = cos_order_mid*t46;
+        const double t92 = cos_order_mid*t47;
+        const double t93 = cos_order_mid*t48;
+        const double t94 = t56*t89;
+        const double t95 = t58*t89;
+        const double t96 = t54*t89;
+        const double t97 = t56*t90;
+        const double t98 = t56*t91;
+        const double t99 = t56*t92;
+        const double t100 = t56*t93;
+        const double t101 = t66;
+        const double t102 = cos_order_mid*t70;
+        const double t103 = cos_order_mid*t71;
+        const double t104 = cos_order_mid*t73;
+        const double t105 = cos_order_mid*t68;
+        const double t106 = t105;
+        const double t107 = cos_order_mid*t74;
+        const double t108 = cos_order_mid*t75;
+        const double t109 = cos_order_mid*t76;
+        const double t110 = cos_order_mid*t77;
+        const double t111 = t3*t9;
+        const double t112 = lam3_i*t5*t9;
+        const double t113 = cos_order_mid*t45;
+        const double t114 = -t28 + t45*t9;
+        const double t115 = sin_order_mid*t45;
+        const double t116 = -t56 - 1;
+        const double t117 = t54*t87;
+        const double t118 = offset*t117;
+        const double t119 = sin_order_mid*t118;
+        const double t120 = -t0 - 1;
+        const double t121 = c_i*t81;
+        const double t122 = t57*t87;
+        const double t123 = t117*t81;
+        const double t124 = offset*t54*t88;
+        const double t125 = c_i*t117;
+        const double t126 = offset*t125*t68 + t116*t70 - t43;
+        const double t127 = cos_order_mid*t118;
+        const double t128 = c_i*t105;
         /* gap_sin */
-        out[0] = lam1_i*t17 - lam3_i*t7;
+        out[0] = -cos_order_mid*lam3_i*t3*t9 + cos_order_mid*t28;
         /* gap_cos */
-        out[1] = lam3_i*sin_order_mid*t2*t5 - sin_order_mid*t19;
+        out[1] = lam3_i*sin_order_mid*t3*t9 - sin_order_mid*t28;
         /* slip_sin */
-        out[2] = c_i*offset*sin_order_mid*t25*t28*t33 - t0*t27 - t24 - t27 - t30 - t32;
+        out[2] = c_i*offset*sin_order_mid*t54*t68*t87 - t0*t59 - t49 - t56*t78 - t59 - t78;
         /* slip_cos */
-        out[3] = c_i*cos_order_mid*offset*t25*t28*t33 - t0*t36 - t34 - t36 - t38 - t39;
+        out[3] = c_i*cos_order_mid*offset*t54*t68*t87 - t0*t94 - t102*t56 - t102 - t89 - t94;
         /* dgap_sin__half_arc */
-        out[4] = lam1_i*t43;
+        out[4] = cos_order_mid*t30;
         /* dgap_sin__radius */
         out[5] = 0.0;
         /* dgap_sin__offset */
         out[6] = 0.0;
         /* dgap_sin__lam1_i */
-        out[7] = t17 + t46*t47;
+        out[7] = cos_order_mid*t33;
         /* dgap_sin__lam3_i */
-        out[8] = 2*cos_order_mid*t0*t5*t50 - t48*t49 - t7;
+        out[8] = -cos_order_mid*t111 - cos_order_mid*t112 - t11*t113;
         /* dgap_sin__c_i */
-        out[9] = lam1_i*t16;
+        out[9] = cos_order_mid*t34;
         /* dgap_sin__sin_lam1h_i */
-        out[10] = -cos_order_h*t51;
+        out[10] = cos_order_mid*t36;
         /* dgap_sin__cos_lam1h_i */
-        out[11] = -sin_order_h*t51;
+        out[11] = cos_order_mid*t38;
         /* dgap_sin__tanh_lam3h_i */
-        out[12] = cos_order_h*lam3_i*t52;
+        out[12] = -t113*t12;
         /* dgap_sin__sin_order_h */
-        out[13] = -cos_lam1h_i*t51 - t49*t53;
+        out[13] = cos_order_mid*t40 - t113*t13;
         /* dgap_sin__cos_order_h */
-        out[14] = 2*cos_order_mid*lam3_i*order*t2*tanh_lam3h_i - sin_lam1h_i*t51;
+        out[14] = cos_order_mid*t42 - t113*t14;
         /* dgap_sin__sin_order_mid */
         out[15] = 0.0;
         /* dgap_sin__cos_order_mid */
-        out[16] = t54;
+        out[16] = -t114;
         /* dgap_cos__half_arc */
-        out[17] = -t41*t56;
+        out[17] = -sin_order_mid*t30;
         /* dgap_cos__radius */
         out[18] = 0.0;
         /* dgap_cos__offset */
         out[19] = 0.0;
         /* dgap_cos__lam1_i */
-        out[20] = -sin_order_mid*t18 - t46*t56;
+        out[20] = -sin_order_mid*t33;
         /* dgap_cos__lam3_i */
-        out[21] = -sin_order_mid*t5*t50*t53 + sin_order_mid*t6 + t48*t57;
+        out[21] = sin_order_mid*t111 + sin_order_mid*t112 + t11*t115;
         /* dgap_cos__c_i */
-        out[22] = -t15*t55;
+        out[22] = -sin_order_mid*t34;
         /* dgap_cos__sin_lam1h_i */
-        out[23] = cos_order_h*t58;
+        out[23] = -sin_order_mid*t36;
         /* dgap_cos__cos_lam1h_i */
-        out[24] = sin_order_h*t58;
+        out[24] = -sin_order_mid*t38;
         /* dgap_cos__tanh_lam3h_i */
-        out[25] = -cos_order_h*t60;
+        out[25] = t115*t12;
         /* dgap_cos__sin_order_h */
-        out[26] = cos_lam1h_i*t58 + t53*t57;
+        out[26] = lam3_i*sin_order_mid*t13*t3 - sin_order_mid*t40;
         /* dgap_cos__cos_order_h */
-        out[27] = sin_lam1h_i*t58 - t60*tanh_lam3h_i;
+        out[27] = lam3_i*sin_order_mid*t14*t3 - sin_order_mid*t42;
         /* dgap_cos__sin_order_mid */
-        out[28] = -t54;
+        out[28] = t114;
         /* dgap_cos__cos_order_mid */
         out[29] = 0.0;
         /* dslip_sin__half_arc */
-        out[30] = c_i*offset*sin_order_mid*t25*t33*t41 - t35*t62 - t62;
+        out[30] = t116*t79 + t119*t29;
         /* dslip_sin__radius */
-        out[31] = t0*t64 - t33*t65 + t64 + t65;
+        out[31] = t120*t60 + t121*t122 - t58*t78;
         /* dslip_sin__offset */
-        out[32] = c_i*sin_order_mid*t25*t28*t33 - t0*t26 - t26 - t31;
+        out[32] = c_i*t123 + t120*t61 - t54*t78;
         /* dslip_sin__lam1_i */
-        out[33] = t32*t68 + t33*t69 - t67 - t69;
+        out[33] = t116*t80 + t119*t72 + t121*t124;
         /* dslip_sin__lam3_i */
-        out[34] = 2*lam3_i*offset*sin_order_mid*t22*t25*t50 + 2*lam3_i*sin_order_mid*t22*t50 + 2*offset*sin_order_mid*t22*t25*t50*t73 - t0*t71 - t27*t72 - t70 - t71;
+        out[34] = t120*t62 - t2*t59 - t50;
         /* dslip_sin__c_i */
-        out[35] = offset*sin_order_mid*t25*t28*t33 - t29*t35 - t29;
+        out[35] = offset*t123 + t116*t82;
         /* dslip_sin__sin_lam1h_i */
-        out[36] = c_i*cos_order_h*offset*sin_order_mid*t12*t25*t33 - t35*t75 - t75;
+        out[36] = t116*t83 + t119*t35;
         /* dslip_sin__cos_lam1h_i */
-        out[37] = c_i*offset*sin_order_h*sin_order_mid*t12*t25*t33 - t35*t76 - t76;
+        out[37] = t116*t84 + t119*t37;
         /* dslip_sin__tanh_lam3h_i */
-        out[38] = -cos_order_h*t80 - t35*t78 - t78;
+        out[38] = t120*t63 - t51;
         /* dslip_sin__sin_order_h */
-        out[39] = c_i*cos_lam1h_i*offset*sin_order_mid*t12*t25*t33 - t0*t82 - t35*t81 - t59 - t81 - t82;
+        out[39] = t116*t85 + t119*t39 + t120*t64 - t52;
         /* dslip_sin__cos_order_h */
-        out[40] = c_i*offset*sin_lam1h_i*sin_order_mid*t12*t25*t33 - t35*t83 - t35*t84 - t80*tanh_lam3h_i - t83 - t84;
+        out[40] = t116*t86 + t119*t41 + t120*t65 - t53;
         /* dslip_sin__sin_order_mid */
-        out[41] = t86;
+        out[41] = t120*t67 + t126;
         /* dslip_sin__cos_order_mid */
         out[42] = 0.0;
         /* dslip_cos__half_arc */
-        out[43] = c_i*cos_order_mid*offset*t25*t33*t41 - t35*t43 - t43;
+        out[43] = t103*t116 + t127*t29;
         /* dslip_cos__radius */
-        out[44] = t0*t87 - t33*t88 + t87 + t88;
+        out[44] = -t102*t58 + t120*t95 + t122*t128;
         /* dslip_cos__offset */
-        out[45] = c_i*cos_order_mid*t25*t28*t33 - t0*t89 - t25*t38 - t89;
+        out[45] = -t102*t54 + t105*t125 + t120*t96;
         /* dslip_cos__lam1_i */
-        out[46] = t33*t91 + t39*t68 - t90 - t91;
+        out[46] = t104*t116 + t124*t128 + t127*t72;
         /* dslip_cos__lam3_i */
-        out[47] = 2*cos_order_mid*lam3_i*offset*t22*t25*t50 + 2*cos_order_mid*lam3_i*t22*t50 + 2*cos_order_mid*offset*t22*t25*t50*t73 - t0*t93 - t36*t72 - t92 - t93;
+        out[47] = t120*t97 - t2*t94 - t90;
         /* dslip_cos__c_i */
-        out[48] = cos_order_mid*offset*t25*t28*t33 - t35*t94 - t94;
+        out[48] = t105*t118 + t106*t116;
         /* dslip_cos__sin_lam1h_i */
-        out[49] = c_i*cos_order_h*cos_order_mid*offset*t12*t25*t33 - t35*t96 - t96;
+        out[49] = t107*t116 + t127*t35;
         /* dslip_cos__cos_lam1h_i */
-        out[50] = c_i*cos_order_mid*offset*sin_order_h*t12*t25*t33 - t35*t97 - t97;
+        out[50] = t108*t116 + t127*t37;
         /* dslip_cos__tanh_lam3h_i */
-        out[51] = -cos_order_h*t100 - t35*t99 - t99;
+        out[51] = t120*t98 - t91;
         /* dslip_cos__sin_order_h */
-        out[52] = c_i*cos_lam1h_i*cos_order_mid*offset*t12*t25*t33 - t0*t102 - t101*t35 - t101 - t102 - t52;
+        out[52] = t109*t116 + t120*t99 + t127*t39 - t92;
         /* dslip_cos__cos_order_h */
-        out[53] = c_i*cos_order_mid*offset*sin_lam1h_i*t12*t25*t33 - t100*tanh_lam3h_i - t103*t35 - t103 - t104*t35 - t104;
+        out[53] = t100*t120 + t110*t116 + t127*t41 - t93;
         /* dslip_cos__sin_order_mid */
         out[54] = 0.0;
         /* dslip_cos__cos_order_mid */
-        out[55] = t86;
+        out[55] = t101*t120 + t126;
     }
 }
 
@@ -15565,7 +16157,7 @@ void brakegen_derivatives_moment_flexural_symmetric__paper_batch(size_t n, const
 }
 
 /*
- * derivatives_moment_flexural_antisymmetric__paper: 407 operations after CSE (1799 as derived), for n <= BRAKEGEN_BLOCK
+ * derivatives_moment_flexural_antisymmetric__paper: 350 operations after CSE (621 as derived), for n <= BRAKEGEN_BLOCK
  * points: (1) per point, the arguments of the calls and the calls without a block form;
  * (2) sin, cos and tanh of the arguments, for the block at once; (3) per point, the arithmetic.
  */
@@ -15573,19 +16165,26 @@ static void derivatives_moment_flexural_antisymmetric__paper(size_t n, const dou
 {
     double trig_x0[BRAKEGEN_BLOCK], trig_s0[BRAKEGEN_BLOCK], trig_c0[BRAKEGEN_BLOCK];
     double trig_sinc0[BRAKEGEN_BLOCK];
+    double trig_x1[BRAKEGEN_BLOCK], trig_s1[BRAKEGEN_BLOCK], trig_c1[BRAKEGEN_BLOCK];
+    double trig_sinc1[BRAKEGEN_BLOCK];
     double call_v0[BRAKEGEN_BLOCK];
     size_t p;
     for (p = 0; p < n; ++p) {
         const double half_arc = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 0];
         const double lam1_i = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 3];
         const double order = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 6];
-        const double t11 = half_arc*(lam1_i - order);
-        trig_x0[p] = t11;
-        call_v0[p] = brakegen_dsinc(t11);
+        const double t24 = half_arc*(lam1_i - order);
+        trig_x0[p] = half_arc*(lam1_i - order);
+        trig_x1[p] = t24;
+        call_v0[p] = brakegen_dsinc(t24);
     }
     brakegen_sincos_block(n, trig_x0, trig_s0, trig_c0);
+    brakegen_sincos_block(n, trig_x1, trig_s1, trig_c1);
     for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
         trig_sinc0[p] = trig_x0[p] == 0.0 ? 1.0 : trig_s0[p] / trig_x0[p];
+    }
+    for (p = 0; p < n; ++p) { /* sin(x)/x, exactly 1 at x = 0 (for tiny nonzero x, sin(x) rounds to x) */
+        trig_sinc1[p] = trig_x1[p] == 0.0 ? 1.0 : trig_s1[p] / trig_x1[p];
     }
     for (p = 0; p < n; ++p) {
         double *restrict out = block_out + BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS * p;
@@ -15604,232 +16203,260 @@ static void derivatives_moment_flexural_antisymmetric__paper(size_t n, const dou
         const double sin_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 12];
         const double cos_order_mid = in[BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS * p + 13];
         const double sinc_0 = trig_sinc0[p];
+        const double sinc_1 = trig_sinc1[p];
         const double call_0 = call_v0[p];
         const double t0 = (lam3_i*lam3_i);
-        const double t1 = (order*order) + t0;
-        const double t2 = (1.0/t1);
-        const double t3 = 2*cos_order_h;
-        const double t4 = lam3_i*t3;
-        const double t5 = 2*order;
-        const double t6 = (1.0/tanh_lam3h_i);
-        const double t7 = sin_order_h*t6;
-        const double t8 = t4 + t5*t7;
-        const double t9 = t2*t8;
-        const double t10 = sin_order_mid*t9;
-        const double t11 = half_arc*(lam1_i - order);
-        const double t12 = sinc_0;
-        const double t13 = half_arc*t12;
-        const double t14 = lam1_i + order;
-        const double t15 = (1.0/t14);
-        const double t16 = cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i;
-        const double t17 = t15*t16;
-        const double t18 = t13 + t17;
-        const double t19 = sin_order_mid*t18;
-        const double t20 = c_i*t19;
-        const double t21 = lam3_i*t9;
-        const double t22 = c_i*t18;
-        const double t23 = lam1_i*t22;
-        const double t24 = 2*lam3_i*sin_order_h*t6 - order*t3;
-        const double t25 = t2*t24;
-        const double t26 = cos_order_mid*t25;
-        const double t27 = (1.0/radius);
-        const double t28 = t26*t27;
-        const double t29 = offset*t28;
-        const double t30 = t13 - t17;
-        const double t31 = cos_order_mid*t30;
-        const double t32 = c_i*t31;
-        const double t33 = t27*t32;
-        const double t34 = offset*t33;
-        const double t35 = (lam1_i*lam1_i);
-        const double t36 = sin_order_mid*t25;
-        const double t37 = offset*t27;
-        const double t38 = t36*t37;
-        const double t39 = c_i*t30;
-        const double t40 = sin_order_mid*t39;
-        const double t41 = t37*t40;
-        const double t42 = call_0;
-        const double t43 = t11*t42 + t12;
-        const double t44 = c_i*sin_order_mid;
-        const double t45 = t43*t44;
-        const double t46 = (half_arc*half_arc)*t42;
-        const double t47 = t16/(t14*t14);
-        const double t48 = t46 - t47;
-        const double t49 = lam1_i*t44;
-        const double t50 = sin_order_mid*t2;
-        const double t51 = (1.0/(t1*t1));
-        const double t52 = t15*t49;
-        const double t53 = t5*t50;
-        const double t54 = sin_order_h/(tanh_lam3h_i*tanh_lam3h_i);
-        const double t55 = lam3_i*t54;
-        const double t56 = lam3_i*t6;
-        const double t57 = 2*t0;
-        const double t58 = -t21 - t23;
-        const double t59 = cos_order_mid*lam1_i;
-        const double t60 = c_i*t59;
-        const double t61 = cos_order_mid*t2;
-        const double t62 = t15*t60;
-        const double t63 = t5*t61;
-        const double t64 = c_i*cos_order_mid;
-        const double t65 = t43*t64;
-        const double t66 = (1.0/(radius*radius));
-        const double t67 = offset*t66;
-        const double t68 = t26*t67;
-        const double t69 = t32*t67;
-        const double t70 = t46 + t47;
-        const double t71 = t64*t70;
-        const double t72 = t37*t71;
-        const double t73 = 2*lam1_i;
-        const double t74 = 2*t7;
-        const double t75 = t61*t74;
-        const double t76 = t37*t75;
-        const double t77 = 2*lam3_i;
-        const double t78 = (lam3_i*lam3_i*lam3_i);
-        const double t79 = t15*t64;
-        const double t80 = cos_order_h*t79;
-        const double t81 = t37*t80;
-        const double t82 = sin_order_h*t79;
-        const double t83 = t37*t82;
-        const double t84 = t54*t77;
-        const double t85 = t61*t84;
-        const double t86 = 2*t37*t78;
-        const double t87 = t54*t86;
-        const double t88 = t6*t77;
-        const double t89 = t61*t88;
-        const double t90 = t6*t86;
-        const double t91 = sin_lam1h_i*t79;
-        const double t92 = t37*t91;
-        const double t93 = t37*t63;
-        const double t94 = t25*t37;
-        const double t95 = -c_i*offset*t27*t30*t35 + t0*t94 + t25 + t37*t39 + t39 + t94;
-        const double t96 = t37*t45;
-        const double t97 = t36*t67;
-        const double t98 = t27*t36;
-        const double t99 = t27*t40;
-        const double t100 = t50*t74;
-        const double t101 = t100*t37;
-        const double t102 = sin_order_mid*t51;
-        const double t103 = t102*t24*t77;
-        const double t104 = sin_order_mid*t30;
-        const double t105 = t104*t37;
-        const double t106 = t15*t44;
-        const double t107 = cos_order_h*t106;
-        const double t108 = sin_order_h*t106;
-        const double t109 = t50*t84;
-        const double t110 = cos_lam1h_i*t106;
-        const double t111 = t110*t37;
-        const double t112 = t50*t88;
-        const double t113 = sin_lam1h_i*t106;
-        const double t114 = t37*t53;
+        const double t1 = 2*lam3_i;
+        const double t2 = t1;
+        const double t3 = (1.0/((order*order) + t0));
+        const double t4 = (order*order) + t0;
+        const double t5 = -t2/(t4*t4);
+        const double t6 = 2*cos_order_h;
+        const double t7 = 2;
+        const double t8 = (1.0/tanh_lam3h_i);
+        const double t9 = -1/(tanh_lam3h_i*tanh_lam3h_i);
+        const double t10 = lam3_i*t3*(lam3_i*t6 + 2*order*sin_order_h*t8);
+        const double t11 = lam3_i*t6;
+        const double t12 = sin_order_h*t8;
+        const double t13 = 2*t12;
+        const double t14 = order*t13 + t11;
+        const double t15 = lam3_i*t14*t5 + t11*t3 + t14*t3;
+        const double t16 = t1*t3;
+        const double t17 = sin_order_h*t16*t9;
+        const double t18 = order*t17;
+        const double t19 = t16*t8;
+        const double t20 = order*t19;
+        const double t21 = t3*t7;
+        const double t22 = t0*t21;
+        const double t23 = half_arc*sinc_0;
+        const double t24 = half_arc*(lam1_i - order);
+        const double t25 = call_0;
+        const double t26 = sinc_1 + t24*t25;
+        const double t27 = (half_arc*half_arc)*t25;
+        const double t28 = (cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(lam1_i + order);
+        const double t29 = lam1_i + order;
+        const double t30 = -(cos_lam1h_i*sin_order_h + cos_order_h*sin_lam1h_i)/(t29*t29);
+        const double t31 = (1.0/t29);
+        const double t32 = cos_order_h*t31;
+        const double t33 = sin_order_h*t31;
+        const double t34 = cos_lam1h_i*t31;
+        const double t35 = sin_lam1h_i*t31;
+        const double t36 = c_i*lam1_i*(t23 + t28);
+        const double t37 = c_i*t26;
+        const double t38 = lam1_i*t37;
+        const double t39 = c_i*lam1_i;
+        const double t40 = t23 + t28;
+        const double t41 = c_i*t40 + t27*t39 + t30*t39;
+        const double t42 = lam1_i*t40;
+        const double t43 = t32*t39;
+        const double t44 = t33*t39;
+        const double t45 = t34*t39;
+        const double t46 = t35*t39;
+        const double t47 = t3*(2*lam3_i*sin_order_h*t8 - order*t6);
+        const double t48 = t13*t3 + t5*(-order*t6 + t1*t12);
+        const double t49 = t17;
+        const double t50 = t19;
+        const double t51 = -order*t21;
+        const double t52 = cos_order_mid*t47;
+        const double t53 = cos_order_mid*t48;
+        const double t54 = cos_order_mid*t49;
+        const double t55 = cos_order_mid*t50;
+        const double t56 = cos_order_mid*t51;
+        const double t57 = (1.0/radius);
+        const double t58 = -1/(radius*radius);
+        const double t59 = offset*t57;
+        const double t60 = offset*t58;
+        const double t61 = t60;
+        const double t62 = t52*t59;
+        const double t63 = t52*t61;
+        const double t64 = t52*t57;
+        const double t65 = t53*t59;
+        const double t66 = t54*t59;
+        const double t67 = t55*t59;
+        const double t68 = t56*t59;
+        const double t69 = t47*t59;
+        const double t70 = t69;
+        const double t71 = t23 - t28;
+        const double t72 = t27 - t30;
+        const double t73 = -t32;
+        const double t74 = -t33;
+        const double t75 = -t34;
+        const double t76 = -t35;
+        const double t77 = c_i*t71;
+        const double t78 = t37;
+        const double t79 = c_i*t72;
+        const double t80 = t79;
+        const double t81 = c_i*t73;
+        const double t82 = t81;
+        const double t83 = c_i*t74;
+        const double t84 = t83;
+        const double t85 = c_i*t75;
+        const double t86 = t85;
+        const double t87 = c_i*t76;
+        const double t88 = t87;
+        const double t89 = cos_order_mid*t77;
+        const double t90 = cos_order_mid*t78;
+        const double t91 = cos_order_mid*t80;
+        const double t92 = cos_order_mid*t71;
+        const double t93 = t92;
+        const double t94 = cos_order_mid*t82;
+        const double t95 = cos_order_mid*t84;
+        const double t96 = cos_order_mid*t86;
+        const double t97 = cos_order_mid*t88;
+        const double t98 = (lam1_i*lam1_i);
+        const double t99 = 2*lam1_i;
+        const double t100 = sin_order_mid*t47;
+        const double t101 = sin_order_mid*t48;
+        const double t102 = sin_order_mid*t49;
+        const double t103 = sin_order_mid*t50;
+        const double t104 = sin_order_mid*t51;
+        const double t105 = t100*t59;
+        const double t106 = t100*t61;
+        const double t107 = t100*t57;
+        const double t108 = t101*t59;
+        const double t109 = t102*t59;
+        const double t110 = t103*t59;
+        const double t111 = t104*t59;
+        const double t112 = t69;
+        const double t113 = sin_order_mid*t77;
+        const double t114 = sin_order_mid*t78;
+        const double t115 = sin_order_mid*t80;
+        const double t116 = sin_order_mid*t71;
+        const double t117 = sin_order_mid*t82;
+        const double t118 = sin_order_mid*t84;
+        const double t119 = sin_order_mid*t86;
+        const double t120 = sin_order_mid*t88;
+        const double t121 = t113*t59;
+        const double t122 = t114*t59;
+        const double t123 = t113*t61;
+        const double t124 = t113*t57;
+        const double t125 = t115*t59;
+        const double t126 = t116*t59;
+        const double t127 = t117*t59;
+        const double t128 = t118*t59;
+        const double t129 = t119*t59;
+        const double t130 = t120*t59;
+        const double t131 = t59*t77;
+        const double t132 = -t10 - t36;
+        const double t133 = -t59 - 1;
+        const double t134 = t57*t98;
+        const double t135 = offset*t134;
+        const double t136 = cos_order_mid*t135;
+        const double t137 = t0 + 1;
+        const double t138 = -t137;
+        const double t139 = c_i*t92;
+        const double t140 = t134*t92;
+        const double t141 = 1 - t98;
         /* gap_sin */
-        out[0] = -lam1_i*t20 - lam3_i*t10;
+        out[0] = -sin_order_mid*t10 - sin_order_mid*t36;
         /* gap_cos */
-        out[1] = -cos_order_mid*t21 - cos_order_mid*t23;
+        out[1] = -cos_order_mid*t10 - cos_order_mid*t36;
         /* slip_sin */
-        out[2] = c_i*cos_order_mid*offset*t27*t30*t35 - t0*t29 - t26 - t29 - t32 - t34;
+        out[2] = c_i*cos_order_mid*offset*t57*t71*t98 - t0*t62 - t52 - t59*t89 - t62 - t89;
         /* slip_cos */
-        out[3] = t0*t38 - t35*t41 + t36 + t38 + t40 + t41;
+        out[3] = t0*t105 + t100 + t105 + t113 - t121*t98 + t121;
         /* dgap_sin__half_arc */
-        out[4] = -lam1_i*t45;
+        out[4] = -sin_order_mid*t38;
         /* dgap_sin__radius */
         out[5] = 0.0;
         /* dgap_sin__offset */
         out[6] = 0.0;
         /* dgap_sin__lam1_i */
-        out[7] = -t20 - t48*t49;
+        out[7] = -sin_order_mid*t41;
         /* dgap_sin__lam3_i */
-        out[8] = 2*sin_order_mid*t0*t51*t8 - t10 - t4*t50;
+        out[8] = -sin_order_mid*t15;
         /* dgap_sin__c_i */
-        out[9] = -lam1_i*t19;
+        out[9] = -sin_order_mid*t42;
         /* dgap_sin__sin_lam1h_i */
-        out[10] = -cos_order_h*t52;
+        out[10] = -sin_order_mid*t43;
         /* dgap_sin__cos_lam1h_i */
-        out[11] = -sin_order_h*t52;
+        out[11] = -sin_order_mid*t44;
         /* dgap_sin__tanh_lam3h_i */
-        out[12] = t53*t55;
+        out[12] = -sin_order_mid*t18;
         /* dgap_sin__sin_order_h */
-        out[13] = -cos_lam1h_i*t52 - t53*t56;
+        out[13] = -sin_order_mid*t20 - sin_order_mid*t45;
         /* dgap_sin__cos_order_h */
-        out[14] = -sin_lam1h_i*t52 - t50*t57;
+        out[14] = -sin_order_mid*t22 - sin_order_mid*t46;
         /* dgap_sin__sin_order_mid */
-        out[15] = t58;
+        out[15] = t132;
         /* dgap_sin__cos_order_mid */
         out[16] = 0.0;
         /* dgap_cos__half_arc */
-        out[17] = -t43*t60;
+        out[17] = -cos_order_mid*t38;
         /* dgap_cos__radius */
         out[18] = 0.0;
         /* dgap_cos__offset */
         out[19] = 0.0;
         /* dgap_cos__lam1_i */
-        out[20] = -cos_order_mid*t22 - t48*t60;
+        out[20] = -cos_order_mid*t41;
         /* dgap_cos__lam3_i */
-        out[21] = 2*cos_order_mid*t0*t51*t8 - cos_order_mid*t9 - t4*t61;
+        out[21] = -cos_order_mid*t15;
         /* dgap_cos__c_i */
-        out[22] = -t18*t59;
+        out[22] = -cos_order_mid*t42;
         /* dgap_cos__sin_lam1h_i */
-        out[23] = -cos_order_h*t62;
+        out[23] = -cos_order_mid*t43;
         /* dgap_cos__cos_lam1h_i */
-        out[24] = -sin_order_h*t62;
+        out[24] = -cos_order_mid*t44;
         /* dgap_cos__tanh_lam3h_i */
-        out[25] = t55*t63;
+        out[25] = -cos_order_mid*t18;
         /* dgap_cos__sin_order_h */
-        out[26] = -cos_lam1h_i*t62 - t56*t63;
+        out[26] = -cos_order_mid*t20 - cos_order_mid*t45;
         /* dgap_cos__cos_order_h */
-        out[27] = -sin_lam1h_i*t62 - t57*t61;
+        out[27] = -cos_order_mid*t22 - cos_order_mid*t46;
         /* dgap_cos__sin_order_mid */
         out[28] = 0.0;
         /* dgap_cos__cos_order_mid */
-        out[29] = t58;
+        out[29] = t132;
         /* dslip_sin__half_arc */
-        out[30] = c_i*cos_order_mid*offset*t27*t35*t43 - t37*t65 - t65;
+        out[30] = t133*t90 + t136*t37;
         /* dslip_sin__radius */
-        out[31] = t0*t68 - t35*t69 + t68 + t69;
+        out[31] = t138*t63 + t139*t60*t98 - t61*t89;
         /* dslip_sin__offset */
-        out[32] = c_i*cos_order_mid*t27*t30*t35 - t0*t28 - t28 - t33;
+        out[32] = c_i*t140 + t138*t64 - t57*t89;
         /* dslip_sin__lam1_i */
-        out[33] = t34*t73 + t35*t72 - t71 - t72;
+        out[33] = offset*t139*t57*t99 + t133*t91 + t136*t79;
         /* dslip_sin__lam3_i */
-        out[34] = 2*cos_order_mid*lam3_i*offset*t24*t27*t51 + 2*cos_order_mid*lam3_i*t24*t51 + 2*cos_order_mid*offset*t24*t27*t51*t78 - t0*t76 - t29*t77 - t75 - t76;
+        out[34] = t138*t65 - t2*t62 - t53;
         /* dslip_sin__c_i */
-        out[35] = cos_order_mid*offset*t27*t30*t35 - t31*t37 - t31;
+        out[35] = offset*t140 + t133*t93;
         /* dslip_sin__sin_lam1h_i */
-        out[36] = -t35*t81 + t80 + t81;
+        out[36] = t133*t94 + t136*t81;
         /* dslip_sin__cos_lam1h_i */
-        out[37] = -t35*t83 + t82 + t83;
+        out[37] = t133*t95 + t136*t83;
         /* dslip_sin__tanh_lam3h_i */
-        out[38] = t37*t85 + t61*t87 + t85;
+        out[38] = t138*t66 - t54;
         /* dslip_sin__sin_order_h */
-        out[39] = c_i*cos_lam1h_i*cos_order_mid*offset*t15*t27 + c_i*cos_lam1h_i*cos_order_mid*t15 - cos_lam1h_i*t35*t37*t79 - t37*t89 - t61*t90 - t89;
+        out[39] = t133*t96 + t136*t85 + t138*t67 - t55;
         /* dslip_sin__cos_order_h */
-        out[40] = t0*t93 - t35*t92 + t63 + t91 + t92 + t93;
+        out[40] = t133*t97 + t136*t87 + t138*t68 - t56;
         /* dslip_sin__sin_order_mid */
         out[41] = 0.0;
         /* dslip_sin__cos_order_mid */
-        out[42] = -t95;
+        out[42] = c_i*t135*t71 + t133*t77 + t138*t70 - t47;
         /* dslip_cos__half_arc */
-        out[43] = -t35*t96 + t45 + t96;
+        out[43] = t114 + t122*t141;
         /* dslip_cos__radius */
-        out[44] = c_i*offset*sin_order_mid*t30*t35*t66 - t0*t97 - t40*t67 - t97;
+        out[44] = t106*t137 + t123*t141;
         /* dslip_cos__offset */
-        out[45] = t0*t98 - t35*t99 + t98 + t99;
+        out[45] = t107*t137 + t124*t141;
         /* dslip_cos__lam1_i */
-        out[46] = c_i*offset*sin_order_mid*t27*t70 + c_i*sin_order_mid*t70 - t35*t37*t44*t70 - t41*t73;
+        out[46] = t115 - t121*t99 + t125*t141;
         /* dslip_cos__lam3_i */
-        out[47] = t0*t101 + t100 + t101 - t102*t24*t86 - t103*t37 - t103 + t38*t77;
+        out[47] = t101 + t105*t2 + t108*t137;
         /* dslip_cos__c_i */
-        out[48] = t104 - t105*t35 + t105;
+        out[48] = t116 + t126*t141;
         /* dslip_cos__sin_lam1h_i */
-        out[49] = c_i*cos_order_h*offset*sin_order_mid*t15*t27*t35 - t107*t37 - t107;
+        out[49] = t117 + t127*t141;
         /* dslip_cos__cos_lam1h_i */
-        out[50] = c_i*offset*sin_order_h*sin_order_mid*t15*t27*t35 - t108*t37 - t108;
+        out[50] = t118 + t128*t141;
         /* dslip_cos__tanh_lam3h_i */
-        out[51] = -t109*t37 - t109 - t50*t87;
+        out[51] = t102 + t109*t137;
         /* dslip_cos__sin_order_h */
-        out[52] = -t110 + t111*t35 - t111 + t112*t37 + t112 + t50*t90;
+        out[52] = t103 + t110*t137 + t119 + t129*t141;
         /* dslip_cos__cos_order_h */
-        out[53] = c_i*offset*sin_lam1h_i*sin_order_mid*t15*t27*t35 - t0*t114 - t113*t37 - t113 - t114 - t53;
+        out[53] = t104 + t111*t137 + t120 + t130*t141;
         /* dslip_cos__sin_order_mid */
-        out[54] = t95;
+        out[54] = t112*t137 + t131*t141 + t47 + t77;
         /* dslip_cos__cos_order_mid */
         out[55] = 0.0;
     }

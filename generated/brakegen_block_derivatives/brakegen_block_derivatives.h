@@ -105,7 +105,7 @@ int brakegen_block_derivatives_abi_version(void);
  *   out[49 .. 49]  dB__lam1_j: dB__lam1_j = out[49]  (d B/d lam1_j, per 1/rad)
  *   out[50 .. 50]  dB__lam3_j: dB__lam3_j = out[50]  (d B/d lam3_j, per 1/rad)
  *   out[51 .. 51]  dB__c_j: dB__c_j = out[51]  (d B/d c_j, per unit)
- * 618 operations per point. */
+ * 630 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 52
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -233,7 +233,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_symmetric__radial_bat
  *   out[37 .. 37]  dB__lam1_j: dB__lam1_j = out[37]  (d B/d lam1_j, per 1/rad)
  *   out[38 .. 38]  dB__lam3_j: dB__lam3_j = out[38]  (d B/d lam3_j, per 1/rad)
  *   out[39 .. 39]  dB__c_j: dB__c_j = out[39]  (d B/d c_j, per unit)
- * 429 operations per point. */
+ * 400 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 40
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -335,7 +335,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_antisymmetric__radial
  *   out[29 .. 29]  dB__lam1_i: dB__lam1_i = out[29]  (d B/d lam1_i, per 1/rad)
  *   out[30 .. 30]  dB__lam3_i: dB__lam3_i = out[30]  (d B/d lam3_i, per 1/rad)
  *   out[31 .. 31]  dB__c_i: dB__c_i = out[31]  (d B/d c_i, per unit)
- * 129 operations per point. */
+ * 168 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__RADIAL_IN_HALF_ARC 0
@@ -422,7 +422,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_x__radial_batch(size_t n
  *   out[25 .. 25]  dB__lam1_i: dB__lam1_i = out[25]  (d B/d lam1_i, per 1/rad)
  *   out[26 .. 26]  dB__lam3_i: dB__lam3_i = out[26]  (d B/d lam3_i, per 1/rad)
  *   out[27 .. 27]  dB__c_i: dB__c_i = out[27]  (d B/d c_i, per unit)
- * 167 operations per point. */
+ * 158 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_N_OUTPUTS 28
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__RADIAL_IN_HALF_ARC 0
@@ -529,7 +529,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_rotation__radial_batch(s
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 265 operations per point. */
+ * 263 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__RADIAL_IN_HALF_ARC 0
@@ -597,7 +597,7 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_sin__radial_batch(size_t 
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 275 operations per point. */
+ * 250 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__RADIAL_IN_HALF_ARC 0
@@ -652,7 +652,7 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_cos__radial_batch(size_t 
  *   out[ 7 ..  7]  dB__lam1_i: dB__lam1_i = out[7]  (d B/d lam1_i, per 1/rad)
  *   out[ 8 ..  8]  dB__lam3_i: dB__lam3_i = out[8]  (d B/d lam3_i, per 1/rad)
  *   out[ 9 ..  9]  dB__c_i: dB__c_i = out[9]  (d B/d c_i, per unit)
- * 32 operations per point. */
+ * 38 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_N_OUTPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__RADIAL_IN_HALF_ARC 0
@@ -730,7 +730,7 @@ void brakegen_derivatives_arc_flexural_symmetric__breathing__radial_batch(size_t
  *   out[37 .. 37]  dB__lam1_j: dB__lam1_j = out[37]  (d B/d lam1_j, per 1/rad)
  *   out[38 .. 38]  dB__lam3_j: dB__lam3_j = out[38]  (d B/d lam3_j, per 1/rad)
  *   out[39 .. 39]  dB__c_j: dB__c_j = out[39]  (d B/d c_j, per unit)
- * 653 operations per point. */
+ * 525 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 40
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -858,7 +858,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_symmetric__radial
  *   out[49 .. 49]  dB__lam1_j: dB__lam1_j = out[49]  (d B/d lam1_j, per 1/rad)
  *   out[50 .. 50]  dB__lam3_j: dB__lam3_j = out[50]  (d B/d lam3_j, per 1/rad)
  *   out[51 .. 51]  dB__c_j: dB__c_j = out[51]  (d B/d c_j, per unit)
- * 763 operations per point. */
+ * 785 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 52
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -970,7 +970,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__ra
  *   out[25 .. 25]  dB__lam1_i: dB__lam1_i = out[25]  (d B/d lam1_i, per 1/rad)
  *   out[26 .. 26]  dB__lam3_i: dB__lam3_i = out[26]  (d B/d lam3_i, per 1/rad)
  *   out[27 .. 27]  dB__c_i: dB__c_i = out[27]  (d B/d c_i, per unit)
- * 232 operations per point. */
+ * 210 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_N_OUTPUTS 28
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__RADIAL_IN_HALF_ARC 0
@@ -1057,7 +1057,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_x__radial_batch(size
  *   out[29 .. 29]  dB__lam1_i: dB__lam1_i = out[29]  (d B/d lam1_i, per 1/rad)
  *   out[30 .. 30]  dB__lam3_i: dB__lam3_i = out[30]  (d B/d lam3_i, per 1/rad)
  *   out[31 .. 31]  dB__c_i: dB__c_i = out[31]  (d B/d c_i, per unit)
- * 176 operations per point. */
+ * 219 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__RADIAL_IN_HALF_ARC 0
@@ -1170,7 +1170,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_rotation__radial_bat
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 502 operations per point. */
+ * 392 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__RADIAL_IN_HALF_ARC 0
@@ -1239,7 +1239,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_sin__radial_batch(siz
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 486 operations per point. */
+ * 399 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__RADIAL_IN_HALF_ARC 0
@@ -1297,7 +1297,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_cos__radial_batch(siz
  *   out[ 9 ..  9]  dB__offset: dB__offset = out[9]  (d B/d offset, per m)
  *   out[10 .. 10]  dB__lam1_i: dB__lam1_i = out[10]  (d B/d lam1_i, per 1/rad)
  *   out[11 .. 11]  dB__c_i: dB__c_i = out[11]  (d B/d c_i, per unit)
- * 25 operations per point. */
+ * 29 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_INPUTS 5
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_N_OUTPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__RADIAL_IN_HALF_ARC 0
@@ -1367,7 +1367,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__breathing__radial_batch(si
  *   out[29 .. 29]  dB__lam1_j: dB__lam1_j = out[29]  (d B/d lam1_j, per 1/rad)
  *   out[30 .. 30]  dB__lam3_j: dB__lam3_j = out[30]  (d B/d lam3_j, per 1/rad)
  *   out[31 .. 31]  dB__c_j: dB__c_j = out[31]  (d B/d c_j, per unit)
- * 129 operations per point. */
+ * 168 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -1444,7 +1444,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_symmetric__radial_batch(size_t n
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 77 operations per point. */
+ * 103 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -1506,7 +1506,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_antisymmetric__radial_batch(size
  *   out[17 .. 17]  dB__radius: dB__radius = out[17]  (d B/d radius, per m)
  *   out[18 .. 18]  dB__rho: dB__rho = out[18]  (d B/d rho, per kg/m^3)
  *   out[19 .. 19]  dB__area: dB__area = out[19]  (d B/d area, per m^2)
- * 18 operations per point. */
+ * 23 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RIGID_X_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RIGID_X_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RIGID_X_IN_HALF_ARC 0
@@ -1553,7 +1553,7 @@ void brakegen_derivatives_arc_rigid_x__rigid_x_batch(size_t n, const double *BRA
  *   out[ 5 ..  5]  dK__half_arc: dK__half_arc = out[5]  (d K/d half_arc, per rad)
  *   out[ 6 ..  6]  dA__half_arc: dA__half_arc = out[6]  (d A/d half_arc, per rad)
  *   out[ 7 ..  7]  dB__half_arc: dB__half_arc = out[7]  (d B/d half_arc, per rad)
- * 8 operations per point. */
+ * 10 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RIGID_Y_N_INPUTS 1
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RIGID_Y_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RIGID_Y_IN_HALF_ARC 0
@@ -1620,7 +1620,7 @@ void brakegen_derivatives_arc_rigid_x__rigid_rotation_batch(size_t n, const doub
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__mid: dB__mid = out[6]  (d B/d mid, per rad)
  *   out[ 7 ..  7]  dB__X_j: dB__X_j = out[7]  (d B/d X_j, per unit)
- * 49 operations per point. */
+ * 61 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_SIN_IN_HALF_ARC 0
@@ -1658,7 +1658,7 @@ void brakegen_derivatives_arc_rigid_x__ring_sin_batch(size_t n, const double *BR
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__mid: dB__mid = out[6]  (d B/d mid, per rad)
  *   out[ 7 ..  7]  dB__X_j: dB__X_j = out[7]  (d B/d X_j, per unit)
- * 47 operations per point. */
+ * 59 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__RING_COS_IN_HALF_ARC 0
@@ -1732,7 +1732,7 @@ void brakegen_derivatives_arc_rigid_x__breathing_batch(size_t n, const double *B
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 77 operations per point. */
+ * 102 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -1809,7 +1809,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_symmetric__radial_batch(size_t n
  *   out[29 .. 29]  dB__lam1_j: dB__lam1_j = out[29]  (d B/d lam1_j, per 1/rad)
  *   out[30 .. 30]  dB__lam3_j: dB__lam3_j = out[30]  (d B/d lam3_j, per 1/rad)
  *   out[31 .. 31]  dB__c_j: dB__c_j = out[31]  (d B/d c_j, per unit)
- * 176 operations per point. */
+ * 219 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -1871,7 +1871,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_antisymmetric__radial_batch(size
  *   out[ 5 ..  5]  dK__half_arc: dK__half_arc = out[5]  (d K/d half_arc, per rad)
  *   out[ 6 ..  6]  dA__half_arc: dA__half_arc = out[6]  (d A/d half_arc, per rad)
  *   out[ 7 ..  7]  dB__half_arc: dB__half_arc = out[7]  (d B/d half_arc, per rad)
- * 9 operations per point. */
+ * 11 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_X_N_INPUTS 1
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_X_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_X_IN_HALF_ARC 0
@@ -1918,7 +1918,7 @@ void brakegen_derivatives_arc_rigid_y__rigid_x_batch(size_t n, const double *BRA
  *   out[17 .. 17]  dB__radius: dB__radius = out[17]  (d B/d radius, per m)
  *   out[18 .. 18]  dB__rho: dB__rho = out[18]  (d B/d rho, per kg/m^3)
  *   out[19 .. 19]  dB__area: dB__area = out[19]  (d B/d area, per m^2)
- * 17 operations per point. */
+ * 22 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_Y_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_Y_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_Y_IN_HALF_ARC 0
@@ -1980,7 +1980,7 @@ void brakegen_derivatives_arc_rigid_y__rigid_y_batch(size_t n, const double *BRA
  *   out[17 .. 17]  dB__radius: dB__radius = out[17]  (d B/d radius, per m)
  *   out[18 .. 18]  dB__rho: dB__rho = out[18]  (d B/d rho, per kg/m^3)
  *   out[19 .. 19]  dB__area: dB__area = out[19]  (d B/d area, per m^2)
- * 14 operations per point. */
+ * 19 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_ROTATION_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_ROTATION_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RIGID_ROTATION_IN_HALF_ARC 0
@@ -2030,7 +2030,7 @@ void brakegen_derivatives_arc_rigid_y__rigid_rotation_batch(size_t n, const doub
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__mid: dB__mid = out[6]  (d B/d mid, per rad)
  *   out[ 7 ..  7]  dB__X_j: dB__X_j = out[7]  (d B/d X_j, per unit)
- * 47 operations per point. */
+ * 59 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_SIN_IN_HALF_ARC 0
@@ -2068,7 +2068,7 @@ void brakegen_derivatives_arc_rigid_y__ring_sin_batch(size_t n, const double *BR
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__mid: dB__mid = out[6]  (d B/d mid, per rad)
  *   out[ 7 ..  7]  dB__X_j: dB__X_j = out[7]  (d B/d X_j, per unit)
- * 51 operations per point. */
+ * 63 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__RING_COS_IN_HALF_ARC 0
@@ -2152,7 +2152,7 @@ void brakegen_derivatives_arc_rigid_y__breathing_batch(size_t n, const double *B
  *   out[25 .. 25]  dB__lam1_j: dB__lam1_j = out[25]  (d B/d lam1_j, per 1/rad)
  *   out[26 .. 26]  dB__lam3_j: dB__lam3_j = out[26]  (d B/d lam3_j, per 1/rad)
  *   out[27 .. 27]  dB__c_j: dB__c_j = out[27]  (d B/d c_j, per unit)
- * 69 operations per point. */
+ * 50 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 28
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -2251,7 +2251,7 @@ void brakegen_derivatives_arc_rigid_rotation__flexural_antisymmetric__radial_bat
  *   out[13 .. 13]  dB__half_arc: dB__half_arc = out[13]  (d B/d half_arc, per rad)
  *   out[14 .. 14]  dB__radius: dB__radius = out[14]  (d B/d radius, per m)
  *   out[15 .. 15]  dB__offset: dB__offset = out[15]  (d B/d offset, per m)
- * 13 operations per point. */
+ * 12 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_X_N_INPUTS 3
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_X_N_OUTPUTS 16
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_X_IN_HALF_ARC 0
@@ -2308,7 +2308,7 @@ void brakegen_derivatives_arc_rigid_rotation__rigid_x_batch(size_t n, const doub
  *   out[17 .. 17]  dB__radius: dB__radius = out[17]  (d B/d radius, per m)
  *   out[18 .. 18]  dB__rho: dB__rho = out[18]  (d B/d rho, per kg/m^3)
  *   out[19 .. 19]  dB__area: dB__area = out[19]  (d B/d area, per m^2)
- * 14 operations per point. */
+ * 19 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_Y_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_Y_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_Y_IN_HALF_ARC 0
@@ -2370,7 +2370,7 @@ void brakegen_derivatives_arc_rigid_rotation__rigid_y_batch(size_t n, const doub
  *   out[17 .. 17]  dB__radius: dB__radius = out[17]  (d B/d radius, per m)
  *   out[18 .. 18]  dB__rho: dB__rho = out[18]  (d B/d rho, per kg/m^3)
  *   out[19 .. 19]  dB__area: dB__area = out[19]  (d B/d area, per m^2)
- * 12 operations per point. */
+ * 16 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_ROTATION_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_ROTATION_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RIGID_ROTATION_IN_HALF_ARC 0
@@ -2426,7 +2426,7 @@ void brakegen_derivatives_arc_rigid_rotation__rigid_rotation_batch(size_t n, con
  *   out[ 9 ..  9]  dB__radius: dB__radius = out[9]  (d B/d radius, per m)
  *   out[10 .. 10]  dB__offset: dB__offset = out[10]  (d B/d offset, per m)
  *   out[11 .. 11]  dB__X_j: dB__X_j = out[11]  (d B/d X_j, per unit)
- * 27 operations per point. */
+ * 29 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_N_OUTPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_SIN_IN_HALF_ARC 0
@@ -2476,7 +2476,7 @@ void brakegen_derivatives_arc_rigid_rotation__ring_sin_batch(size_t n, const dou
  *   out[ 9 ..  9]  dB__radius: dB__radius = out[9]  (d B/d radius, per m)
  *   out[10 .. 10]  dB__offset: dB__offset = out[10]  (d B/d offset, per m)
  *   out[11 .. 11]  dB__X_j: dB__X_j = out[11]  (d B/d X_j, per unit)
- * 28 operations per point. */
+ * 30 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_N_OUTPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__RING_COS_IN_HALF_ARC 0
@@ -2519,7 +2519,7 @@ void brakegen_derivatives_arc_rigid_rotation__ring_cos_batch(size_t n, const dou
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__radius: dB__radius = out[6]  (d B/d radius, per m)
  *   out[ 7 ..  7]  dB__offset: dB__offset = out[7]  (d B/d offset, per m)
- * 7 operations per point. */
+ * 6 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__BREATHING_N_INPUTS 3
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__BREATHING_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__BREATHING_IN_HALF_ARC 0
@@ -2575,7 +2575,7 @@ void brakegen_derivatives_arc_rigid_rotation__breathing_batch(size_t n, const do
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 207 operations per point. */
+ * 198 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -2650,7 +2650,7 @@ void brakegen_derivatives_arc_ring_sin__flexural_symmetric__radial_batch(size_t 
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 258 operations per point. */
+ * 217 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -2771,7 +2771,7 @@ void brakegen_derivatives_arc_ring_sin__rigid_x_batch(size_t n, const double *BR
  *   out[11 .. 11]  dB__drum_offset: dB__drum_offset = out[11]  (d B/d drum_offset, per m)
  *   out[12 .. 12]  dB__X_i: dB__X_i = out[12]  (d B/d X_i, per unit)
  *   out[13 .. 13]  dB__Y_i: dB__Y_i = out[13]  (d B/d Y_i, per unit)
- * 88 operations per point. */
+ * 87 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_N_OUTPUTS 14
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RIGID_Y_IN_HALF_ARC 0
@@ -2855,7 +2855,7 @@ void brakegen_derivatives_arc_ring_sin__rigid_rotation_batch(size_t n, const dou
  *   out[13 .. 13]  dB__X_i: dB__X_i = out[13]  (d B/d X_i, per unit)
  *   out[14 .. 14]  dB__Y_i: dB__Y_i = out[14]  (d B/d Y_i, per unit)
  *   out[15 .. 15]  dB__X_j: dB__X_j = out[15]  (d B/d X_j, per unit)
- * 261 operations per point. */
+ * 219 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_N_OUTPUTS 16
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_SIN_IN_HALF_ARC 0
@@ -2919,7 +2919,7 @@ void brakegen_derivatives_arc_ring_sin__ring_sin_batch(size_t n, const double *B
  *   out[13 .. 13]  dB__X_i: dB__X_i = out[13]  (d B/d X_i, per unit)
  *   out[14 .. 14]  dB__Y_i: dB__Y_i = out[14]  (d B/d Y_i, per unit)
  *   out[15 .. 15]  dB__X_j: dB__X_j = out[15]  (d B/d X_j, per unit)
- * 225 operations per point. */
+ * 198 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_N_OUTPUTS 16
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__RING_COS_IN_HALF_ARC 0
@@ -3045,7 +3045,7 @@ void brakegen_derivatives_arc_ring_sin__breathing_batch(size_t n, const double *
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 202 operations per point. */
+ * 197 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -3120,7 +3120,7 @@ void brakegen_derivatives_arc_ring_cos__flexural_symmetric__radial_batch(size_t 
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 211 operations per point. */
+ * 207 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -3185,7 +3185,7 @@ void brakegen_derivatives_arc_ring_cos__flexural_antisymmetric__radial_batch(siz
  *   out[11 .. 11]  dB__drum_offset: dB__drum_offset = out[11]  (d B/d drum_offset, per m)
  *   out[12 .. 12]  dB__X_i: dB__X_i = out[12]  (d B/d X_i, per unit)
  *   out[13 .. 13]  dB__Y_i: dB__Y_i = out[13]  (d B/d Y_i, per unit)
- * 75 operations per point. */
+ * 79 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_N_OUTPUTS 14
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_X_IN_HALF_ARC 0
@@ -3241,7 +3241,7 @@ void brakegen_derivatives_arc_ring_cos__rigid_x_batch(size_t n, const double *BR
  *   out[11 .. 11]  dB__drum_offset: dB__drum_offset = out[11]  (d B/d drum_offset, per m)
  *   out[12 .. 12]  dB__X_i: dB__X_i = out[12]  (d B/d X_i, per unit)
  *   out[13 .. 13]  dB__Y_i: dB__Y_i = out[13]  (d B/d Y_i, per unit)
- * 79 operations per point. */
+ * 84 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_N_OUTPUTS 14
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RIGID_Y_IN_HALF_ARC 0
@@ -3325,7 +3325,7 @@ void brakegen_derivatives_arc_ring_cos__rigid_rotation_batch(size_t n, const dou
  *   out[13 .. 13]  dB__X_i: dB__X_i = out[13]  (d B/d X_i, per unit)
  *   out[14 .. 14]  dB__Y_i: dB__Y_i = out[14]  (d B/d Y_i, per unit)
  *   out[15 .. 15]  dB__X_j: dB__X_j = out[15]  (d B/d X_j, per unit)
- * 181 operations per point. */
+ * 183 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_N_OUTPUTS 16
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_SIN_IN_HALF_ARC 0
@@ -3389,7 +3389,7 @@ void brakegen_derivatives_arc_ring_cos__ring_sin_batch(size_t n, const double *B
  *   out[13 .. 13]  dB__X_i: dB__X_i = out[13]  (d B/d X_i, per unit)
  *   out[14 .. 14]  dB__Y_i: dB__Y_i = out[14]  (d B/d Y_i, per unit)
  *   out[15 .. 15]  dB__X_j: dB__X_j = out[15]  (d B/d X_j, per unit)
- * 228 operations per point. */
+ * 185 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_N_OUTPUTS 16
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__RING_COS_IN_HALF_ARC 0
@@ -3449,7 +3449,7 @@ void brakegen_derivatives_arc_ring_cos__ring_cos_batch(size_t n, const double *B
  *   out[11 .. 11]  dB__drum_offset: dB__drum_offset = out[11]  (d B/d drum_offset, per m)
  *   out[12 .. 12]  dB__X_i: dB__X_i = out[12]  (d B/d X_i, per unit)
  *   out[13 .. 13]  dB__Y_i: dB__Y_i = out[13]  (d B/d Y_i, per unit)
- * 60 operations per point. */
+ * 65 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__BREATHING_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__BREATHING_N_OUTPUTS 14
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__BREATHING_IN_HALF_ARC 0
@@ -3498,7 +3498,7 @@ void brakegen_derivatives_arc_ring_cos__breathing_batch(size_t n, const double *
  *   out[ 7 ..  7]  dB__lam1_j: dB__lam1_j = out[7]  (d B/d lam1_j, per 1/rad)
  *   out[ 8 ..  8]  dB__lam3_j: dB__lam3_j = out[8]  (d B/d lam3_j, per 1/rad)
  *   out[ 9 ..  9]  dB__c_j: dB__c_j = out[9]  (d B/d c_j, per unit)
- * 32 operations per point. */
+ * 38 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -3634,7 +3634,7 @@ void brakegen_derivatives_arc_breathing__rigid_rotation_batch(size_t n, const do
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__mid: dB__mid = out[6]  (d B/d mid, per rad)
  *   out[ 7 ..  7]  dB__X_j: dB__X_j = out[7]  (d B/d X_j, per unit)
- * 19 operations per point. */
+ * 26 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_SIN_IN_HALF_ARC 0
@@ -3672,7 +3672,7 @@ void brakegen_derivatives_arc_breathing__ring_sin_batch(size_t n, const double *
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__mid: dB__mid = out[6]  (d B/d mid, per rad)
  *   out[ 7 ..  7]  dB__X_j: dB__X_j = out[7]  (d B/d X_j, per unit)
- * 18 operations per point. */
+ * 25 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__RING_COS_IN_HALF_ARC 0
@@ -3787,7 +3787,7 @@ void brakegen_derivatives_arc_breathing__breathing_batch(size_t n, const double 
  *   out[49 .. 49]  dB__lam1_j: dB__lam1_j = out[49]  (d B/d lam1_j, per 1/rad)
  *   out[50 .. 50]  dB__lam3_j: dB__lam3_j = out[50]  (d B/d lam3_j, per 1/rad)
  *   out[51 .. 51]  dB__c_j: dB__c_j = out[51]  (d B/d c_j, per unit)
- * 612 operations per point. */
+ * 650 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 52
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -3915,7 +3915,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_symmetric__paper_batc
  *   out[37 .. 37]  dB__lam1_j: dB__lam1_j = out[37]  (d B/d lam1_j, per 1/rad)
  *   out[38 .. 38]  dB__lam3_j: dB__lam3_j = out[38]  (d B/d lam3_j, per 1/rad)
  *   out[39 .. 39]  dB__c_j: dB__c_j = out[39]  (d B/d c_j, per unit)
- * 426 operations per point. */
+ * 385 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 40
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -4012,7 +4012,7 @@ void brakegen_derivatives_arc_flexural_symmetric__flexural_antisymmetric__paper_
  *   out[25 .. 25]  dB__lam1_i: dB__lam1_i = out[25]  (d B/d lam1_i, per 1/rad)
  *   out[26 .. 26]  dB__lam3_i: dB__lam3_i = out[26]  (d B/d lam3_i, per 1/rad)
  *   out[27 .. 27]  dB__c_i: dB__c_i = out[27]  (d B/d c_i, per unit)
- * 150 operations per point. */
+ * 155 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_N_OUTPUTS 28
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_X__PAPER_IN_HALF_ARC 0
@@ -4099,7 +4099,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_x__paper_batch(size_t n,
  *   out[29 .. 29]  dB__lam1_i: dB__lam1_i = out[29]  (d B/d lam1_i, per 1/rad)
  *   out[30 .. 30]  dB__lam3_i: dB__lam3_i = out[30]  (d B/d lam3_i, per 1/rad)
  *   out[31 .. 31]  dB__c_i: dB__c_i = out[31]  (d B/d c_i, per unit)
- * 124 operations per point. */
+ * 164 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_Y__PAPER_IN_HALF_ARC 0
@@ -4192,7 +4192,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_y__paper_batch(size_t n,
  *   out[29 .. 29]  dB__lam1_i: dB__lam1_i = out[29]  (d B/d lam1_i, per 1/rad)
  *   out[30 .. 30]  dB__lam3_i: dB__lam3_i = out[30]  (d B/d lam3_i, per 1/rad)
  *   out[31 .. 31]  dB__c_i: dB__c_i = out[31]  (d B/d c_i, per unit)
- * 51 operations per point. */
+ * 60 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RIGID_ROTATION__PAPER_IN_HALF_ARC 0
@@ -4272,7 +4272,7 @@ void brakegen_derivatives_arc_flexural_symmetric__rigid_rotation__paper_batch(si
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 246 operations per point. */
+ * 245 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_SIN__PAPER_IN_HALF_ARC 0
@@ -4340,7 +4340,7 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_sin__paper_batch(size_t n
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 258 operations per point. */
+ * 259 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__PAPER_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__PAPER_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__RING_COS__PAPER_IN_HALF_ARC 0
@@ -4401,7 +4401,7 @@ void brakegen_derivatives_arc_flexural_symmetric__ring_cos__paper_batch(size_t n
  *   out[11 .. 11]  dB__lam1_i: dB__lam1_i = out[11]  (d B/d lam1_i, per 1/rad)
  *   out[12 .. 12]  dB__lam3_i: dB__lam3_i = out[12]  (d B/d lam3_i, per 1/rad)
  *   out[13 .. 13]  dB__c_i: dB__c_i = out[13]  (d B/d c_i, per unit)
- * 102 operations per point. */
+ * 83 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_N_OUTPUTS 14
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_SYMMETRIC__BREATHING__PAPER_IN_HALF_ARC 0
@@ -4485,7 +4485,7 @@ void brakegen_derivatives_arc_flexural_symmetric__breathing__paper_batch(size_t 
  *   out[37 .. 37]  dB__lam1_j: dB__lam1_j = out[37]  (d B/d lam1_j, per 1/rad)
  *   out[38 .. 38]  dB__lam3_j: dB__lam3_j = out[38]  (d B/d lam3_j, per 1/rad)
  *   out[39 .. 39]  dB__c_j: dB__c_j = out[39]  (d B/d c_j, per unit)
- * 476 operations per point. */
+ * 409 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 40
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -4613,7 +4613,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_symmetric__paper_
  *   out[49 .. 49]  dB__lam1_j: dB__lam1_j = out[49]  (d B/d lam1_j, per 1/rad)
  *   out[50 .. 50]  dB__lam3_j: dB__lam3_j = out[50]  (d B/d lam3_j, per 1/rad)
  *   out[51 .. 51]  dB__c_j: dB__c_j = out[51]  (d B/d c_j, per unit)
- * 647 operations per point. */
+ * 690 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 12
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 52
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -4730,7 +4730,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__flexural_antisymmetric__pa
  *   out[29 .. 29]  dB__lam1_i: dB__lam1_i = out[29]  (d B/d lam1_i, per 1/rad)
  *   out[30 .. 30]  dB__lam3_i: dB__lam3_i = out[30]  (d B/d lam3_i, per 1/rad)
  *   out[31 .. 31]  dB__c_i: dB__c_i = out[31]  (d B/d c_i, per unit)
- * 132 operations per point. */
+ * 176 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_X__PAPER_IN_HALF_ARC 0
@@ -4817,7 +4817,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_x__paper_batch(size_
  *   out[25 .. 25]  dB__lam1_i: dB__lam1_i = out[25]  (d B/d lam1_i, per 1/rad)
  *   out[26 .. 26]  dB__lam3_i: dB__lam3_i = out[26]  (d B/d lam3_i, per 1/rad)
  *   out[27 .. 27]  dB__c_i: dB__c_i = out[27]  (d B/d c_i, per unit)
- * 154 operations per point. */
+ * 159 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_N_OUTPUTS 28
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RIGID_Y__PAPER_IN_HALF_ARC 0
@@ -4925,7 +4925,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__rigid_rotation__paper_batc
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 260 operations per point. */
+ * 259 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_SIN__PAPER_IN_HALF_ARC 0
@@ -4994,7 +4994,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_sin__paper_batch(size
  *   out[15 .. 15]  dB__lam3_i: dB__lam3_i = out[15]  (d B/d lam3_i, per 1/rad)
  *   out[16 .. 16]  dB__c_i: dB__c_i = out[16]  (d B/d c_i, per unit)
  *   out[17 .. 17]  dB__X_j: dB__X_j = out[17]  (d B/d X_j, per unit)
- * 279 operations per point. */
+ * 277 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_N_INPUTS 9
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_N_OUTPUTS 18
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__RING_COS__PAPER_IN_HALF_ARC 0
@@ -5046,7 +5046,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__ring_cos__paper_batch(size
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__lam1_i: dB__lam1_i = out[6]  (d B/d lam1_i, per 1/rad)
  *   out[ 7 ..  7]  dB__c_i: dB__c_i = out[7]  (d B/d c_i, per unit)
- * 14 operations per point. */
+ * 17 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_INPUTS 3
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_FLEXURAL_ANTISYMMETRIC__BREATHING__PAPER_IN_HALF_ARC 0
@@ -5095,7 +5095,7 @@ void brakegen_derivatives_arc_flexural_antisymmetric__breathing__paper_batch(siz
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 81 operations per point. */
+ * 112 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5172,7 +5172,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_symmetric__paper_batch(size_t n,
  *   out[29 .. 29]  dB__lam1_j: dB__lam1_j = out[29]  (d B/d lam1_j, per 1/rad)
  *   out[30 .. 30]  dB__lam3_j: dB__lam3_j = out[30]  (d B/d lam3_j, per 1/rad)
  *   out[31 .. 31]  dB__c_j: dB__c_j = out[31]  (d B/d c_j, per unit)
- * 132 operations per point. */
+ * 176 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_X__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5264,7 +5264,7 @@ void brakegen_derivatives_arc_rigid_x__flexural_antisymmetric__paper_batch(size_
  *   out[29 .. 29]  dB__lam1_j: dB__lam1_j = out[29]  (d B/d lam1_j, per 1/rad)
  *   out[30 .. 30]  dB__lam3_j: dB__lam3_j = out[30]  (d B/d lam3_j, per 1/rad)
  *   out[31 .. 31]  dB__c_j: dB__c_j = out[31]  (d B/d c_j, per unit)
- * 124 operations per point. */
+ * 164 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5341,7 +5341,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_symmetric__paper_batch(size_t n,
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 84 operations per point. */
+ * 112 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_Y__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5419,7 +5419,7 @@ void brakegen_derivatives_arc_rigid_y__flexural_antisymmetric__paper_batch(size_
  *   out[29 .. 29]  dB__lam1_j: dB__lam1_j = out[29]  (d B/d lam1_j, per 1/rad)
  *   out[30 .. 30]  dB__lam3_j: dB__lam3_j = out[30]  (d B/d lam3_j, per 1/rad)
  *   out[31 .. 31]  dB__c_j: dB__c_j = out[31]  (d B/d c_j, per unit)
- * 51 operations per point. */
+ * 60 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 7
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 32
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5501,7 +5501,7 @@ void brakegen_derivatives_arc_rigid_rotation__flexural_symmetric__paper_batch(si
  *   out[21 .. 21]  dB__offset: dB__offset = out[21]  (d B/d offset, per m)
  *   out[22 .. 22]  dB__lam1_j: dB__lam1_j = out[22]  (d B/d lam1_j, per 1/rad)
  *   out[23 .. 23]  dB__c_j: dB__c_j = out[23]  (d B/d c_j, per unit)
- * 25 operations per point. */
+ * 23 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 5
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 24
 #define BRAKEGEN_DERIVATIVES_ARC_RIGID_ROTATION__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5575,7 +5575,7 @@ void brakegen_derivatives_arc_rigid_rotation__flexural_antisymmetric__paper_batc
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 258 operations per point. */
+ * 214 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5650,7 +5650,7 @@ void brakegen_derivatives_arc_ring_sin__flexural_symmetric__paper_batch(size_t n
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 296 operations per point. */
+ * 237 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_SIN__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5725,7 +5725,7 @@ void brakegen_derivatives_arc_ring_sin__flexural_antisymmetric__paper_batch(size
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 273 operations per point. */
+ * 223 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5800,7 +5800,7 @@ void brakegen_derivatives_arc_ring_cos__flexural_symmetric__paper_batch(size_t n
  *   out[17 .. 17]  dB__lam1_j: dB__lam1_j = out[17]  (d B/d lam1_j, per 1/rad)
  *   out[18 .. 18]  dB__lam3_j: dB__lam3_j = out[18]  (d B/d lam3_j, per 1/rad)
  *   out[19 .. 19]  dB__c_j: dB__c_j = out[19]  (d B/d c_j, per unit)
- * 246 operations per point. */
+ * 219 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_ARC_RING_COS__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5879,7 +5879,7 @@ void brakegen_derivatives_arc_breathing__flexural_symmetric__paper_batch(size_t 
  *   out[ 5 ..  5]  dB__half_arc: dB__half_arc = out[5]  (d B/d half_arc, per rad)
  *   out[ 6 ..  6]  dB__lam1_j: dB__lam1_j = out[6]  (d B/d lam1_j, per 1/rad)
  *   out[ 7 ..  7]  dB__c_j: dB__c_j = out[7]  (d B/d c_j, per unit)
- * 14 operations per point. */
+ * 17 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 3
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_ARC_BREATHING__FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -5944,7 +5944,7 @@ void brakegen_derivatives_arc_breathing__flexural_antisymmetric__paper_batch(siz
  *   out[27 .. 27]  dK_bending__Y_i: dK_bending__Y_i = out[27]  (d K_bending/d Y_i, per unit)
  *   out[28 .. 28]  dK_bending__X_j: dK_bending__X_j = out[28]  (d K_bending/d X_j, per unit)
  *   out[29 .. 29]  dK_bending__Y_j: dK_bending__Y_j = out[29]  (d K_bending/d Y_j, per unit)
- * 74 operations per point. */
+ * 99 operations per point. */
 #define BRAKEGEN_DERIVATIVES_CIRCLE_RING_SIN_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_CIRCLE_RING_SIN_N_OUTPUTS 30
 #define BRAKEGEN_DERIVATIVES_CIRCLE_RING_SIN_IN_S 0
@@ -6038,7 +6038,7 @@ void brakegen_derivatives_circle_ring_sin_batch(size_t n, const double *BRAKEGEN
  *   out[27 .. 27]  dK_bending__Y_i: dK_bending__Y_i = out[27]  (d K_bending/d Y_i, per unit)
  *   out[28 .. 28]  dK_bending__X_j: dK_bending__X_j = out[28]  (d K_bending/d X_j, per unit)
  *   out[29 .. 29]  dK_bending__Y_j: dK_bending__Y_j = out[29]  (d K_bending/d Y_j, per unit)
- * 70 operations per point. */
+ * 95 operations per point. */
 #define BRAKEGEN_DERIVATIVES_CIRCLE_RING_COS_N_INPUTS 10
 #define BRAKEGEN_DERIVATIVES_CIRCLE_RING_COS_N_OUTPUTS 30
 #define BRAKEGEN_DERIVATIVES_CIRCLE_RING_COS_IN_S 0
@@ -6111,7 +6111,7 @@ void brakegen_derivatives_circle_ring_cos_batch(size_t n, const double *BRAKEGEN
  *   out[12 .. 12]  dK_bending__drum_area: dK_bending__drum_area = out[12]  (d K_bending/d drum_area, per m^2)
  *   out[13 .. 13]  dK_bending__drum_E: dK_bending__drum_E = out[13]  (d K_bending/d drum_E, per Pa)
  *   out[14 .. 14]  dK_bending__drum_radius: dK_bending__drum_radius = out[14]  (d K_bending/d drum_radius, per m)
- * 16 operations per point. */
+ * 19 operations per point. */
 #define BRAKEGEN_DERIVATIVES_CIRCLE_BREATHING_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_CIRCLE_BREATHING_N_OUTPUTS 15
 #define BRAKEGEN_DERIVATIVES_CIRCLE_BREATHING_IN_DRUM_RHO 0
@@ -6168,7 +6168,7 @@ void brakegen_derivatives_circle_breathing_batch(size_t n, const double *BRAKEGE
  *   out[17 .. 17]  dv_end__lam1_i: dv_end__lam1_i = out[17]  (d v_end/d lam1_i, per 1/rad)
  *   out[18 .. 18]  dv_end__lam3_i: dv_end__lam3_i = out[18]  (d v_end/d lam3_i, per 1/rad)
  *   out[19 .. 19]  dv_end__c_i: dv_end__c_i = out[19]  (d v_end/d c_i, per unit)
- * 36 operations per point. */
+ * 42 operations per point. */
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -6230,7 +6230,7 @@ void brakegen_derivatives_end_flexural_symmetric__radial_batch(size_t n, const d
  *   out[17 .. 17]  dv_end__lam1_i: dv_end__lam1_i = out[17]  (d v_end/d lam1_i, per 1/rad)
  *   out[18 .. 18]  dv_end__lam3_i: dv_end__lam3_i = out[18]  (d v_end/d lam3_i, per 1/rad)
  *   out[19 .. 19]  dv_end__c_i: dv_end__c_i = out[19]  (d v_end/d c_i, per unit)
- * 68 operations per point. */
+ * 75 operations per point. */
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -6276,7 +6276,7 @@ void brakegen_derivatives_end_flexural_antisymmetric__radial_batch(size_t n, con
  *   out[ 5 ..  5]  dv_start__half_arc: dv_start__half_arc = out[5]  (d v_start/d half_arc, per rad)
  *   out[ 6 ..  6]  du_end__half_arc: du_end__half_arc = out[6]  (d u_end/d half_arc, per rad)
  *   out[ 7 ..  7]  dv_end__half_arc: dv_end__half_arc = out[7]  (d v_end/d half_arc, per rad)
- * 4 operations per point. */
+ * 6 operations per point. */
 #define BRAKEGEN_DERIVATIVES_END_RIGID_X_N_INPUTS 1
 #define BRAKEGEN_DERIVATIVES_END_RIGID_X_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_END_RIGID_X_IN_HALF_ARC 0
@@ -6307,7 +6307,7 @@ void brakegen_derivatives_end_rigid_x_batch(size_t n, const double *BRAKEGEN_RES
  *   out[ 5 ..  5]  dv_start__half_arc: dv_start__half_arc = out[5]  (d v_start/d half_arc, per rad)
  *   out[ 6 ..  6]  du_end__half_arc: du_end__half_arc = out[6]  (d u_end/d half_arc, per rad)
  *   out[ 7 ..  7]  dv_end__half_arc: dv_end__half_arc = out[7]  (d v_end/d half_arc, per rad)
- * 4 operations per point. */
+ * 6 operations per point. */
 #define BRAKEGEN_DERIVATIVES_END_RIGID_Y_N_INPUTS 1
 #define BRAKEGEN_DERIVATIVES_END_RIGID_Y_N_OUTPUTS 8
 #define BRAKEGEN_DERIVATIVES_END_RIGID_Y_IN_HALF_ARC 0
@@ -6385,7 +6385,7 @@ void brakegen_derivatives_end_rigid_rotation_batch(size_t n, const double *BRAKE
  *   out[17 .. 17]  dv_end__lam1_i: dv_end__lam1_i = out[17]  (d v_end/d lam1_i, per 1/rad)
  *   out[18 .. 18]  dv_end__lam3_i: dv_end__lam3_i = out[18]  (d v_end/d lam3_i, per 1/rad)
  *   out[19 .. 19]  dv_end__c_i: dv_end__c_i = out[19]  (d v_end/d c_i, per unit)
- * 31 operations per point. */
+ * 40 operations per point. */
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -6447,7 +6447,7 @@ void brakegen_derivatives_end_flexural_symmetric__paper_batch(size_t n, const do
  *   out[17 .. 17]  dv_end__lam1_i: dv_end__lam1_i = out[17]  (d v_end/d lam1_i, per 1/rad)
  *   out[18 .. 18]  dv_end__lam3_i: dv_end__lam3_i = out[18]  (d v_end/d lam3_i, per 1/rad)
  *   out[19 .. 19]  dv_end__c_i: dv_end__c_i = out[19]  (d v_end/d c_i, per unit)
- * 32 operations per point. */
+ * 40 operations per point. */
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 4
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_END_FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -6494,7 +6494,7 @@ void brakegen_derivatives_end_flexural_antisymmetric__paper_batch(size_t n, cons
  *   out[ 3 ..  3]  dint_cos__mid: dint_cos__mid = out[3]  (d int_cos/d mid, per rad)
  *   out[ 4 ..  4]  dint_sin__half_arc: dint_sin__half_arc = out[4]  (d int_sin/d half_arc, per rad)
  *   out[ 5 ..  5]  dint_sin__mid: dint_sin__mid = out[5]  (d int_sin/d mid, per rad)
- * 20 operations per point. */
+ * 24 operations per point. */
 #define BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_N_INPUTS 3
 #define BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_N_OUTPUTS 6
 #define BRAKEGEN_DERIVATIVES_ARC_TRIG_INTEGRAL_IN_HALF_ARC 0
@@ -6542,7 +6542,7 @@ void brakegen_derivatives_arc_trig_integral_batch(size_t n, const double *BRAKEG
  *   out[17 .. 17]  dslip_on_cos__drum_offset: dslip_on_cos__drum_offset = out[17]  (d slip_on_cos/d drum_offset, per m)
  *   out[18 .. 18]  dslip_on_cos__X_i: dslip_on_cos__X_i = out[18]  (d slip_on_cos/d X_i, per unit)
  *   out[19 .. 19]  dslip_on_cos__Y_i: dslip_on_cos__Y_i = out[19]  (d slip_on_cos/d Y_i, per unit)
- * 21 operations per point. */
+ * 19 operations per point. */
 #define BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_SIN_N_INPUTS 5
 #define BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_SIN_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_SIN_IN_DRUM_RADIUS 0
@@ -6606,7 +6606,7 @@ void brakegen_derivatives_drum_weights_ring_sin_batch(size_t n, const double *BR
  *   out[17 .. 17]  dslip_on_cos__drum_offset: dslip_on_cos__drum_offset = out[17]  (d slip_on_cos/d drum_offset, per m)
  *   out[18 .. 18]  dslip_on_cos__X_i: dslip_on_cos__X_i = out[18]  (d slip_on_cos/d X_i, per unit)
  *   out[19 .. 19]  dslip_on_cos__Y_i: dslip_on_cos__Y_i = out[19]  (d slip_on_cos/d Y_i, per unit)
- * 20 operations per point. */
+ * 18 operations per point. */
 #define BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_COS_N_INPUTS 5
 #define BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_COS_N_OUTPUTS 20
 #define BRAKEGEN_DERIVATIVES_DRUM_WEIGHTS_RING_COS_IN_DRUM_RADIUS 0
@@ -6748,7 +6748,7 @@ void brakegen_derivatives_drum_weights_breathing_batch(size_t n, const double *B
  *   out[53 .. 53]  dslip_cos__cos_order_h: dslip_cos__cos_order_h = out[53]  (d slip_cos/d cos_order_h, per unit)
  *   out[54 .. 54]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[54]  (d slip_cos/d sin_order_mid, per unit)
  *   out[55 .. 55]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[55]  (d slip_cos/d cos_order_mid, per unit)
- * 402 operations per point. */
+ * 336 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_INPUTS 14
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_N_OUTPUTS 56
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -6904,7 +6904,7 @@ void brakegen_derivatives_moment_flexural_symmetric__radial_batch(size_t n, cons
  *   out[53 .. 53]  dslip_cos__cos_order_h: dslip_cos__cos_order_h = out[53]  (d slip_cos/d cos_order_h, per unit)
  *   out[54 .. 54]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[54]  (d slip_cos/d sin_order_mid, per unit)
  *   out[55 .. 55]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[55]  (d slip_cos/d cos_order_mid, per unit)
- * 525 operations per point. */
+ * 430 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_INPUTS 14
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_N_OUTPUTS 56
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__RADIAL_IN_HALF_ARC 0
@@ -7018,7 +7018,7 @@ void brakegen_derivatives_moment_flexural_antisymmetric__radial_batch(size_t n, 
  *   out[21 .. 21]  dslip_cos__cos_order_h: dslip_cos__cos_order_h = out[21]  (d slip_cos/d cos_order_h, per unit)
  *   out[22 .. 22]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[22]  (d slip_cos/d sin_order_mid, per unit)
  *   out[23 .. 23]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[23]  (d slip_cos/d cos_order_mid, per unit)
- * 42 operations per point. */
+ * 54 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_N_OUTPUTS 24
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_X_IN_HALF_ARC 0
@@ -7092,7 +7092,7 @@ void brakegen_derivatives_moment_rigid_x_batch(size_t n, const double *BRAKEGEN_
  *   out[21 .. 21]  dslip_cos__cos_order_h: dslip_cos__cos_order_h = out[21]  (d slip_cos/d cos_order_h, per unit)
  *   out[22 .. 22]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[22]  (d slip_cos/d sin_order_mid, per unit)
  *   out[23 .. 23]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[23]  (d slip_cos/d cos_order_mid, per unit)
- * 49 operations per point. */
+ * 63 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_N_OUTPUTS 24
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_Y_IN_HALF_ARC 0
@@ -7166,7 +7166,7 @@ void brakegen_derivatives_moment_rigid_y_batch(size_t n, const double *BRAKEGEN_
  *   out[21 .. 21]  dslip_cos__offset: dslip_cos__offset = out[21]  (d slip_cos/d offset, per m)
  *   out[22 .. 22]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[22]  (d slip_cos/d sin_order_mid, per unit)
  *   out[23 .. 23]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[23]  (d slip_cos/d cos_order_mid, per unit)
- * 43 operations per point. */
+ * 30 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_INPUTS 6
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_N_OUTPUTS 24
 #define BRAKEGEN_DERIVATIVES_MOMENT_RIGID_ROTATION_IN_HALF_ARC 0
@@ -7281,7 +7281,7 @@ void brakegen_derivatives_moment_rigid_rotation_batch(size_t n, const double *BR
  *   out[53 .. 53]  dslip_cos__cos_order_h: dslip_cos__cos_order_h = out[53]  (d slip_cos/d cos_order_h, per unit)
  *   out[54 .. 54]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[54]  (d slip_cos/d sin_order_mid, per unit)
  *   out[55 .. 55]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[55]  (d slip_cos/d cos_order_mid, per unit)
- * 430 operations per point. */
+ * 347 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_INPUTS 14
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_N_OUTPUTS 56
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_SYMMETRIC__PAPER_IN_HALF_ARC 0
@@ -7437,7 +7437,7 @@ void brakegen_derivatives_moment_flexural_symmetric__paper_batch(size_t n, const
  *   out[53 .. 53]  dslip_cos__cos_order_h: dslip_cos__cos_order_h = out[53]  (d slip_cos/d cos_order_h, per unit)
  *   out[54 .. 54]  dslip_cos__sin_order_mid: dslip_cos__sin_order_mid = out[54]  (d slip_cos/d sin_order_mid, per unit)
  *   out[55 .. 55]  dslip_cos__cos_order_mid: dslip_cos__cos_order_mid = out[55]  (d slip_cos/d cos_order_mid, per unit)
- * 407 operations per point. */
+ * 350 operations per point. */
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_INPUTS 14
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_N_OUTPUTS 56
 #define BRAKEGEN_DERIVATIVES_MOMENT_FLEXURAL_ANTISYMMETRIC__PAPER_IN_HALF_ARC 0

@@ -10,7 +10,9 @@ What lowering does, in order (each step a plain function of the previous one's r
    print argument names (the derivation may use LaTeX-ish symbol names).
 3. **joint CSE** over all output elements of the kernel (``sympy.cse`` with a numbered,
    deterministic symbol generator, fixed ``"basic"`` optimisations — or none, as the kernel's
-   ``cse`` says — canonical order).
+   ``cse`` says — canonical order); a kernel's ``derivatives`` then by forward-mode
+   differentiation of that program and one more CSE over the derivative definitions
+   (:func:`_forward`).
    Structurally zero elements are kept out of the CSE and recorded as zeros.
 4. **safe rewrites**: small integer powers ``x**n`` (2 ≤ |n| ≤ :data:`MAX_EXPANDED_POWER`) are
    expanded into repeated products (``x*x``, ``1.0/(x*x)``), never ``pow``. Lower makes every
@@ -28,6 +30,7 @@ nothing iterates a set or ``free_symbols`` to decide an order.
 
 from __future__ import annotations
 
+import itertools
 import keyword
 import re
 from dataclasses import dataclass, replace
@@ -266,7 +269,10 @@ def derivative_output_name(output: str, argument: str) -> str:
 
 def with_derivatives(kernel: Kernel) -> Kernel:
     """``kernel`` with its :attr:`~brakegen.codegen.spec.Kernel.derivatives` as declared outputs
-    (``d<o>__<a>``, ∂o/∂a elementwise, after the declared outputs); unchanged without any."""
+    (``d<o>__<a>``, SymPy's ∂o/∂a of the closed forms, after the declared outputs); unchanged
+    without any. :func:`lower` does not use these expressions (it differentiates the CSE'd
+    program, :func:`_forward`) but checks the declaration with this function; it is the
+    plain-SymPy form of the same outputs."""
     if not kernel.derivatives:
         return kernel
     where = f"kernel {kernel.name!r}"
@@ -300,12 +306,116 @@ def _check_derived(where: str, exprs) -> None:
                 raise LoweringError(f"{where}: a derivative holds function {node.func}, which has no printer")
 
 
+def _forward(kernel: Kernel, rename: dict, replacements, reduced, layout):
+    """The derivatives of a kernel's :attr:`~brakegen.codegen.spec.Kernel.derivatives`, by
+    forward-mode differentiation of its CSE'd value program: each temporary t = f(arguments,
+    earlier temporaries) gets, per argument a, dt/da = ∂f/∂a + Σ ∂f/∂t′·dt′/da (a new temporary
+    unless 0 or a single symbol), each output element likewise; then one CSE over those new
+    definitions and the derivative elements (sharing e.g. the cos of a sine's argument across the
+    arguments), each common subexpression placed just before its first use.
+
+    Returns (temporaries in definition order, the declared and derivative output elements in
+    layout order without the zeros, the layout of all outputs, the derivative outputs'
+    (name, doc, shape), the operation count of the derivative program before its CSE)."""
+    wrt = [rename[s] for s in kernel.derivatives]
+    by_symbol = {a.symbol: a for a in kernel.args}
+    index = {t: k for k, (t, _) in enumerate(replacements)}
+    D: dict[sp.Symbol, list[sp.Expr]] = {}
+    fresh = (sp.Symbol(f"_d{k}", real=True) for k in itertools.count())
+
+    known: dict[sp.Expr, sp.Symbol] = {}  # a temporary's definition → the temporary (reused in partials)
+
+    def grad(e: sp.Expr) -> list[sp.Expr]:
+        free = e.free_symbols
+        deps = sorted((x for x in free if x in D and any(d != 0 for d in D[x])), key=index.__getitem__)
+        partial = {x: e.diff(x).xreplace(known) for x in deps}
+        out = []
+        for j, a in enumerate(wrt):
+            g = e.diff(a).xreplace(known) if a in free else sp.S.Zero
+            for x in deps:
+                if D[x][j] != 0:
+                    g = g + partial[x] * D[x][j]
+            out.append(g)
+        return out
+
+    sequence: list[tuple[bool, sp.Symbol, sp.Expr]] = []  # (is a derivative definition, symbol, expr)
+    for t, e in replacements:
+        sequence.append((False, t, e))
+        known[e] = t
+        row = []
+        for g in grad(e):
+            if g == 0 or g.is_Symbol:
+                row.append(g)
+            else:
+                d = next(fresh)
+                sequence.append((True, d, g))
+                row.append(d)
+        D[t] = row
+    # the declared outputs' elements (reduced, zeros left out) and their derivatives
+    it = iter(reduced)
+    values = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
+    for oi, k, zero in layout:
+        if not zero:
+            values[oi][k] = next(it)
+    spec, elements = [], []
+    for oi, o in enumerate(kernel.outputs):
+        grads = [grad(e) if e != 0 else [sp.S.Zero] * len(wrt) for e in values[oi]]
+        for j, s in enumerate(kernel.derivatives):
+            a = by_symbol[s]
+            doc = f"d {o.name}/d {a.name}, per {a.unit if a.unit != '-' else 'unit'}"
+            spec.append((derivative_output_name(o.name, a.name), doc, o.dims))
+            elements.append([g[j] for g in grads])
+    definitions = [e for is_d, _, e in sequence if is_d]
+    nonzero = [e for row in elements for e in row if e != 0]
+    ops_raw = sum(int(sp.count_ops(e)) for e in definitions + nonzero)
+    common, shared = sp.cse(definitions + nonzero, symbols=(sp.Symbol(f"_c{k}", real=True) for k in itertools.count()),
+                            optimizations=None, order="canonical", list=True)
+    common = dict(common)  # each defined in terms of arguments, temporaries and earlier ones
+    defs_it = iter(shared[: len(definitions)])
+    outs_it = iter(shared[len(definitions):])
+    temporaries: list[tuple[sp.Symbol, sp.Expr]] = []
+    placed: set[sp.Symbol] = set()
+
+    def place(e: sp.Expr) -> None:
+        for c in sorted((x for x in e.free_symbols if x in common and x not in placed), key=lambda x: int(x.name[2:])):
+            if c not in placed:
+                place(common[c])
+                placed.add(c)
+                temporaries.append((c, common[c]))
+
+    for is_d, t, e in sequence:
+        if is_d:
+            e = next(defs_it)
+            place(e)
+        temporaries.append((t, e))
+    derivative_elements = []
+    for row in elements:
+        new = []
+        for e in row:
+            if e != 0:
+                e = next(outs_it)
+                place(e)
+            new.append(e)
+        derivative_elements.append(new)
+    # every temporary renamed t0, t1, … in definition order (fresh names for the power bases next)
+    order = {old: sp.Symbol(f"{TEMP_PREFIX}{k}", real=True) for k, (old, _) in enumerate(temporaries)}
+    temporaries = [(order[t], e.xreplace(order)) for t, e in temporaries]
+    all_layout = list(layout)
+    flat = [e.xreplace(order) for e in reduced]
+    for oi, row in enumerate(derivative_elements):
+        for k, e in enumerate(row):
+            all_layout.append((len(kernel.outputs) + oi, k, e == 0))
+            if e != 0:
+                flat.append(e.xreplace(order))
+    return temporaries, flat, all_layout, spec, ops_raw
+
+
 def lower(kernel: Kernel) -> LoweredKernel:
-    """Validate, differentiate (:func:`with_derivatives`), rename, CSE, expand small powers and
-    count operations (see the module docstring)."""
+    """Validate, rename, CSE, differentiate (a kernel's ``derivatives``: :func:`_forward`),
+    expand small powers and count operations (see the module docstring)."""
     validate(kernel)
-    derived = bool(kernel.derivatives)
-    kernel = with_derivatives(kernel)
+    if kernel.derivatives:
+        with_derivatives(replace(kernel, outputs=()))  # the declared derivatives' checks, before the work
     symbols = tuple(sp.Symbol(a.name, real=True) for a in kernel.args)
     rename = {a.symbol: s for a, s in zip(kernel.args, symbols)}
 
@@ -323,18 +433,28 @@ def lower(kernel: Kernel) -> LoweredKernel:
     replacements, reduced = sp.cse(
         flat, symbols=_temp_symbols(), optimizations=_CSE_CHOICES[kernel.cse], order="canonical", list=True
     )
+    declared = [(o.name, o.doc, o.dims) for o in kernel.outputs]
+    if kernel.derivatives:
+        replacements, reduced, layout, spec, extra = _forward(kernel, rename, replacements, reduced, layout)
+        declared += spec
+        ops_raw += extra
+        names = [name for name, _, _ in declared]
+        clash = sorted({n for n in names if names.count(n) > 1})
+        if clash:
+            raise LoweringError(f"kernel {kernel.name!r}: derivative output names clash with declared ones: "
+                                + ", ".join(clash))
     temporaries, reduced = _name_power_bases(replacements, reduced)
-    if derived:
+    if kernel.derivatives:
         _check_derived(f"kernel {kernel.name!r}", [e for _, e in temporaries] + list(reduced))
 
-    elements: list[list[sp.Expr]] = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
+    elements: list[list[sp.Expr]] = [[sp.S.Zero] * _size(dims) for _, _, dims in declared]
     it = iter(reduced)
     for oi, k, zero in layout:
         if not zero:
             elements[oi][k] = next(it)
     outputs = tuple(
-        LoweredOutput(o.name, o.doc, o.dims, tuple(elements[oi]))
-        for oi, o in enumerate(kernel.outputs)
+        LoweredOutput(name, doc, dims, tuple(elements[oi]))
+        for oi, (name, doc, dims) in enumerate(declared)
     )
 
     appearing: set[sp.Symbol] = set()
@@ -357,6 +477,13 @@ def lower(kernel: Kernel) -> LoweredKernel:
         ops=ops,
         key=tuple(kernel.key),
     )
+
+
+def _size(dims: tuple[int, ...]) -> int:
+    size = 1
+    for n in dims:
+        size *= n
+    return size
 
 
 # --- the call split of a batch kernel -------------------------------------------------------------

@@ -200,9 +200,12 @@ class Kernel:
     ``derivatives`` (optional): symbols of declared arguments to differentiate every output by.
     Lowering then appends, after the declared outputs, for each output ``o`` and each of these
     arguments ``a`` (in that order) the output ``d<o>__<a's name>`` of ``o``'s shape: the
-    elementwise ∂o/∂a (SymPy's ``diff``), in the same joint CSE as the values. Done at lowering
-    (not in the derivation) so that the differentiation runs where the kernels are lowered, in
-    parallel (:mod:`brakegen.codegen.pipeline`).
+    elementwise ∂o/∂a, by forward-mode differentiation of the CSE'd value program (SymPy's
+    ``diff`` of each small temporary, the chain rule through the others), then one CSE over the
+    derivative definitions that reuses the values' temporaries: values and derivatives in one
+    program. Done at lowering (not in the derivation) so that it runs where the kernels are
+    lowered, in parallel (:mod:`brakegen.codegen.pipeline`), on expressions a fraction of the
+    size of the differentiated closed forms.
     """
 
     name: str
