@@ -46,7 +46,13 @@ _MATRICES = ("M", "K", "K_sup", "A", "B")
 
 def _dual(kind: str, args, dargs, K: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """{output: (value, tangent)} of block kind ``kind`` at ``args`` along ``dargs`` (the
-    arguments' tangents, the design axis last and of length K): one derivative-kernel call."""
+    arguments' tangents, the design axis last and of length K): one derivative-kernel call — or,
+    when no argument moves, one value-kernel call and zero tangents."""
+    moving = [bool(np.any(da)) for da in dargs]
+    if not any(moving):
+        sig = brakegen_blocks.SIGNATURES[kind]
+        values = brakegen_blocks.KERNELS[kind](*args)
+        return {o: (v, np.zeros(v.shape[:-1] + (K,))) for o, v in zip(sig["outputs"], values)}
     name = "derivatives_" + kind
     sig = bd.SIGNATURES[name]
     values = dict(zip(sig["outputs"], bd.KERNELS[name](*args)))
@@ -56,9 +62,9 @@ def _dual(kind: str, args, dargs, K: int) -> dict[str, tuple[np.ndarray, np.ndar
         v = values[o]
         t = 0.0
         if o not in zero:
-            for a, da in zip(sig["arguments"], dargs):
+            for a, da, m in zip(sig["arguments"], dargs, moving):
                 key = f"d{o}__{a}"
-                if key in values and key not in zero:
+                if m and key in values and key not in zero:
                     t = t + values[key] * da
         out[o] = (v, np.broadcast_to(t, v.shape[:-1] + (K,)))
     return out
@@ -69,36 +75,43 @@ def _drum_amplitude_tangents(designs: Designs, layout: DofLayout, idx: np.ndarra
 
     Breathing and inextensible ring coordinates have fixed amplitudes. An extensible ring order's
     (X, Y) is an eigenvector v of its 2 × 2 stiffness k (:func:`brakegen.ritz_assembly.
-    drum_amplitudes`) scaled so that its larger component is ±1: with that component held,
-    (k − λ) dv = −(dk − dλ) v, dλ = vᵀ dk v / vᵀ v, solved for the other component."""
+    drum_amplitudes`) scaled so that its larger component is ±1. k/m = [[1 + ρS², (1 + ρ)σS],
+    [(1 + ρ)σS, S² + ρ]] (m = E A/R, ρ = I S²/(A R²)) has the same eigenvectors, so v moves with
+    ρ alone (not with E: exactly 0): with that component held, (k/m − λ) dv = −(dk/m − dλ) v,
+    dλ = vᵀ (dk/m) v / vᵀ v, dk/m = dρ [[S², σS], [σS, 1]], solved for the other component."""
     Kd = next(iter(dv.values())).size
     dX, dY = np.zeros((idx.size, Kd)), np.zeros((idx.size, Kd))
-    if layout.drum != "extensible":
+    ring = [r for r, i in enumerate(idx) if layout[int(i)].kind != "breathing"]
+    if layout.drum != "extensible" or not ring:
         return dX, dY
-    E, A, I, R = (float(designs[f"drum.{n}"][0]) for n in ("E", "area", "inertia", "radius"))
-    dE, dA, dI, dR = (dv[f"drum.{n}"] for n in ("E", "area", "inertia", "radius"))
-    for r, i in enumerate(idx):
-        d = layout[int(i)]
-        if d.kind == "breathing":
-            continue
-        S = float(d.order)
-        sigma = 1.0 if d.phase == "cos" else -1.0
-        m, b = E * A / R, E * I / R**3 * S * S
-        dm = m * (dE / E + dA / A - dR / R)
-        db = b * (dE / E + dI / I - 3.0 * dR / R)
-        k = np.array([[m + b * S * S, (m + b) * sigma * S], [(m + b) * sigma * S, m * S * S + b]])
-        dk = np.array([[dm + db * S * S, (dm + db) * sigma * S], [(dm + db) * sigma * S, dm * S * S + db]])  # (2, 2, K)
-        v = np.array([X[r, 0], Y[r, 0]])
-        lam = v @ k @ v / (v @ v)
-        dlam = np.einsum("i,ijk,j->k", v, dk, v) / (v @ v)
-        rhs = -(np.einsum("ijk,j->ik", dk, v) - dlam[None, :] * v[:, None])  # (2, K)
-        held = int(np.argmax(np.abs(v)))
-        free = 1 - held
-        # (k − λ)[:, free] dv_free = rhs: the better-conditioned of the two rows
-        coef = k[:, free] - lam * (np.arange(2) == free)
-        row = int(np.argmax(np.abs(coef)))
-        dfree = rhs[row] / coef[row]
-        (dX if free == 0 else dY)[r] = dfree
+    A, I, R = (float(designs[f"drum.{n}"][0]) for n in ("area", "inertia", "radius"))
+    dlog = dv["drum.inertia"] / I - dv["drum.area"] / A - 2.0 * dv["drum.radius"] / R  # dρ/ρ, (K,)
+    if not np.any(dlog):
+        return dX, dY
+    dofs = [layout[int(idx[r])] for r in ring]
+    S = np.array([d.order for d in dofs], dtype=float)
+    sigma = np.array([1.0 if d.phase == "cos" else -1.0 for d in dofs])
+    rho = I * S * S / (A * R * R)
+    k = np.empty((len(ring), 2, 2))
+    k[:, 0, 0], k[:, 0, 1], k[:, 1, 1] = 1.0 + rho * S * S, (1.0 + rho) * sigma * S, S * S + rho
+    k[:, 1, 0] = k[:, 0, 1]
+    dk = np.empty_like(k)  # per unit dρ
+    dk[:, 0, 0], dk[:, 0, 1], dk[:, 1, 1] = S * S, sigma * S, 1.0
+    dk[:, 1, 0] = dk[:, 0, 1]
+    dk *= rho[:, None, None]  # per unit dρ/ρ
+    v = np.stack([X[ring, 0], Y[ring, 0]], axis=1)  # (ring, 2)
+    vv = np.einsum("ri,ri->r", v, v)
+    lam = np.einsum("ri,rij,rj->r", v, k, v) / vv
+    dlam = np.einsum("ri,rij,rj->r", v, dk, v) / vv
+    rhs = -(np.einsum("rij,rj->ri", dk, v) - dlam[:, None] * v)  # (ring, 2), per unit dρ/ρ
+    rows = np.arange(len(ring))
+    free = 1 - np.argmax(np.abs(v), axis=1)  # the component that is not held at ±1
+    coef = k[rows, :, free] - lam[:, None] * (np.arange(2)[None, :] == free[:, None])  # (ring, 2)
+    best = np.argmax(np.abs(coef), axis=1)  # the better-conditioned row of (k/m − λ)[:, free]
+    d = (rhs[rows, best] / coef[rows, best])[:, None] * dlog[None, :]
+    ring = np.array(ring)
+    dX[ring[free == 0]] = d[free == 0]
+    dY[ring[free == 1]] = d[free == 1]
     return dX, dY
 
 
