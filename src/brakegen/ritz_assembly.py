@@ -797,8 +797,9 @@ def _factored(plan: _Drum, V: np.ndarray, N: int, out: dict, lib) -> None:
     views of the matrices): A = −∫ g_i g_j and B = ∫ w_i g_j with each drum field one atom
     times its coefficient (:class:`_Drum`)."""
     n_drum, n_atoms = plan.coords.size, 2 * plan.orders.size
-    gap = np.empty((n_drum, N))
-    slip = np.zeros((n_drum, N))
+    dtype = out["A"].dtype
+    gap = np.empty((n_drum, N), dtype)
+    slip = np.zeros((n_drum, N), dtype)
     for call, pos, g, w in plan.weights:
         values = _evaluate(call, V, lib)
         gap[pos] = values[g]
@@ -818,7 +819,7 @@ def _factored(plan: _Drum, V: np.ndarray, N: int, out: dict, lib) -> None:
     _product(out["B"], plan.dd, slip[:, None, :], gap[None, :, :], pair[plan.dd_slip_gap])
     if not plan.shoe_coords.size:
         return
-    table = np.zeros((2 * plan.shoe_coords.size * n_atoms, N))  # the moments ∫ g_i·atom, ∫ w_i·atom
+    table = np.zeros((2 * plan.shoe_coords.size * n_atoms, N), dtype)  # the moments ∫ g_i·atom, ∫ w_i·atom
     for call, live, rows in plan.moments:
         values = _evaluate(call, V, lib)
         table[rows] = (values[live] if isinstance(values, np.ndarray) else np.stack([values[k] for k in live])
@@ -861,7 +862,8 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
     # K_sup without supports) are never touched
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
-    _fill(mats, designs, layout, _plan(layout), friction_at, springs, lib)
+    plan = _plan(layout)
+    _fill(mats, _values(designs, plan, friction_at), layout, plan, springs, lib)
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
     out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
@@ -871,13 +873,14 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
 _JOIN_BELOW = 16  # designs
 
 
-def _fill(mats: dict, designs: Designs, layout: DofLayout, plan: _Plan, friction_at: str, springs: dict, lib
-          ) -> None:
-    """Write the matrices of ``designs`` into ``mats`` ((n·n, N) contiguous arrays, zero where
-    nothing is written)."""
-    N, n = designs.n, layout.size
+def _fill(mats: dict, V: np.ndarray, layout: DofLayout, plan: _Plan, springs: dict, lib) -> None:
+    """Write the matrices of the designs whose value table is ``V`` (:func:`_values`) into
+    ``mats`` ((n·n, N) contiguous arrays, zero where nothing is written), the kernels evaluated
+    by ``lib`` (:func:`_evaluate`). After the kernels every step is a sum or a product of their
+    outputs and the spring constants, in the dtype of ``mats`` (:mod:`brakegen.ritz_tangents`
+    carries tangents through it as complex numbers)."""
+    N, n = mats["M"].shape[1], layout.size
     cube = {m: v.reshape(n, n, N) for m, v in mats.items()}  # (n, n, N) views (mats are contiguous)
-    V = _values(designs, plan, friction_at)
     if lib is not None:  # designs first: each compiled call's arguments are one contiguous gather
         V = np.ascontiguousarray(V.T)
     # (the plan's entries: distinct, untouched by anything else). Few designs: the values of
@@ -906,7 +909,7 @@ def _fill(mats: dict, designs: Designs, layout: DofLayout, plan: _Plan, friction
         mats["M"][target] = m
         mats["K"][target] = k_bending + k_membrane if extensible else k_bending
     if any(springs[s] for s in SHOES):
-        ends = {name: np.zeros((n, N)) for name in ("u_start", "v_start", "u_end", "v_end")}
+        ends = {name: np.zeros((n, N), mats["K_sup"].dtype) for name in ("u_start", "v_start", "u_end", "v_end")}
         for call, coords in plan.ends:
             values = _evaluate(call, V, lib)
             for name, v in zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"], values):

@@ -3,22 +3,27 @@
 :func:`tangents` returns dM, dK, dK_sup, dA, dB — the derivatives of the matrices
 :func:`brakegen.ritz_assembly.assemble_batch` assembles — at one design along K directions of its
 design values (:data:`brakegen.ritz_assembly.KEYS`, SI and radians) and of the supports' spring
-stiffnesses. It follows the assembler step by step (the same plan, the same kernels' arguments,
-the same scatter), with every quantity carried as a value and its K tangents:
+stiffnesses. It runs the assembler itself (its plan, its value table V, its gathers, its
+scatter, its factored products and support springs: ``ritz_assembly._fill``) with every
+quantity carried as its value and its K tangents:
 
+- the value table's tangent dV (rows, K) (:func:`_tangent_table`): the design values' rows
+  are the directions; the friction-fibre offsets (e = r_c − R when friction acts at the
+  surface); the flexural coordinates' λ1, λ3 by implicit differentiation of the characteristic
+  equation (:func:`brakegen.sensitivity.lambdas.dlam_dh`, no differences) and their shape
+  coefficient c = (λ3² + 1)/((λ1² − 1)·T(λ1h)) (T = cos or sin) by the chain rule; the
+  extensible drum's amplitudes X, Y (the max-normalised eigenvector of its 2 × 2 stiffness) by
+  the eigenvector derivative with the normalised component held; the per-coordinate and
+  per-order sin, cos, tanh values by the chain rule;
 - every block kernel is replaced by its derivative kernel (``brakegen_block_derivatives``:
-  the values and ∂o/∂a for every real argument a), and the tangent of an output is
-  Σ_a ∂o/∂a · da, da the tangent of the argument gathered like the argument itself;
-- the arguments' tangents: the arc's (half arc, middle, shoe radius, material values), the
-  friction-fibre offsets (e = r_c − R when friction acts at the surface), the drum's; the
-  flexural coordinates' λ1, λ3 by implicit differentiation of the characteristic equation
-  (:func:`brakegen.sensitivity.lambdas.dlam_dh`, no differences) and their shape coefficient
-  c = (λ3² + 1)/((λ1² − 1)·T(λ1h)) (T = cos or sin) by the chain rule; the extensible drum's
-  amplitudes X, Y (the max-normalised eigenvector of its 2 × 2 stiffness) by the eigenvector
-  derivative with the normalised component held; the moment kinds' shared sin, cos, tanh
-  values by the chain rule;
-- the products of the factored drum terms (coefficient × integral of atoms) and of the supports
-  (k u_i u_j) by the product rule.
+  the values and ∂o/∂a for every real argument a) at the same gathered arguments, and the
+  tangent of an output is Σ_a ∂o/∂a · da, da gathered from dV by the same index;
+- after the kernels the assembler only adds and multiplies (the drum × drum and shoe × drum
+  products, k u_i u_j of the springs, the scatter): there a value v with tangent t travels as
+  the complex number v + iεt (ε = 2⁻¹⁰⁰), through the assembler's own code —
+  (a + iεa′)(b + iεb′) = ab − ε²a′b′ + iε(a′b + ab′) — and the imaginary part over ε is the
+  product rule's result. No step is differenced; the neglected terms are ε² ≈ 1e-60 (times the
+  tangents' relative size) of it, far below round-off.
 
 The result is exact to round-off (tests/test_ritz_tangents.py: against Richardson differences of
 the quadrature assembler :mod:`brakegen.ritz_quadrature`). Units: per unit of the direction's
@@ -33,9 +38,10 @@ import numpy as np
 
 import brakegen_block_derivatives as bd
 import brakegen_blocks
+from brakegen import ritz_assembly as ra
 from brakegen.errors import InputError
 from brakegen.layout import SHOES, DofLayout
-from brakegen.ritz_assembly import KEYS, Designs, _arguments, _factor_arguments, _plan, _tables
+from brakegen.ritz_assembly import KEYS, Designs
 from brakegen.ritz_quadrature import FRICTION_AT, _check_supports
 
 #: Support spring keys of a direction: ``supports.<shoe>.<start|end>.<radial|tangential>`` (N/m).
@@ -43,35 +49,50 @@ SUPPORT_KEYS = tuple(f"supports.{s}.{e}.{d}" for s in SHOES for e in ("start", "
 
 _MATRICES = ("M", "K", "K_sup", "A", "B")
 
+#: The dual unit's scale: a power of two (scaling by it is exact), small enough that ε² terms
+#: vanish beside round-off, large enough that ε·tangent and its products stay far from underflow.
+_EPS = 2.0 ** -100
 
-def _dual(kind: str, args, dargs, K: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """{output: (value, tangent)} of block kind ``kind`` at ``args`` along ``dargs`` (the
-    arguments' tangents, the design axis last and of length K): one derivative-kernel call — or,
-    when no argument moves, one value-kernel call and zero tangents."""
-    moving = [bool(np.any(da)) for da in dargs]
-    if not any(moving):
-        sig = brakegen_blocks.SIGNATURES[kind]
-        values = brakegen_blocks.KERNELS[kind](*args)
-        return {o: (v, np.zeros(v.shape[:-1] + (K,))) for o, v in zip(sig["outputs"], values)}
-    name = "derivatives_" + kind
-    sig = bd.SIGNATURES[name]
-    values = dict(zip(sig["outputs"], bd.KERNELS[name](*args)))
-    zero = set(sig["zero"])
-    out = {}
-    for o in brakegen_blocks.SIGNATURES[kind]["outputs"]:
-        v = values[o]
-        t = 0.0
-        if o not in zero:
+
+class _DualKernels:
+    """A kernel back end for ``ritz_assembly._evaluate`` (the interface of
+    :class:`brakegen.block_library._Library`): every output of a kind at the gathered points as
+    value + iε·tangent, an array (outputs, points, K) complex, from the value table V and
+    ``dV`` = ε times its tangent. The tangent of an output is Σ_a ∂o/∂a · da over the arguments
+    a that move, from one derivative-kernel call — or, when none moves, one value-kernel call."""
+
+    def __init__(self, dV: np.ndarray):
+        self.dV = dV
+
+    def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> np.ndarray:
+        index = index_t.T  # (arguments, points): the rows of V and dV of every argument
+        args, dargs = VT.T[index], self.dV[index]  # (arguments, points, 1), (arguments, points, K)
+        outputs = brakegen_blocks.SIGNATURES[kind]["outputs"]
+        out = np.zeros((len(outputs), index.shape[1], dargs.shape[2]), complex)
+        value, tangent = out.real, out.imag  # views
+        moving = dargs.any(axis=(1, 2))
+        if not moving.any():
+            for k, v in enumerate(brakegen_blocks.KERNELS[kind](*args)):
+                value[k] = v
+            return out
+        name = "derivatives_" + kind
+        sig = bd.SIGNATURES[name]
+        values = dict(zip(sig["outputs"], bd.KERNELS[name](*args)))
+        zero = set(sig["zero"])
+        for k, o in enumerate(outputs):
+            value[k] = values[o]
+            if o in zero:
+                continue
             for a, da, m in zip(sig["arguments"], dargs, moving):
                 key = f"d{o}__{a}"
                 if m and key in values and key not in zero:
-                    t = t + values[key] * da
-        out[o] = (v, np.broadcast_to(t, v.shape[:-1] + (K,)))
-    return out
+                    tangent[k] += values[key] * da
+        return out
 
 
-def _drum_amplitude_tangents(designs: Designs, layout: DofLayout, idx: np.ndarray, X, Y, dv) -> tuple:
-    """(dX, dY) (len(idx), K) of the drum coordinates ``idx`` (X, Y: their values, (len, 1)).
+def _drum_amplitude_tangents(modes, designs: Designs, X, Y, dv) -> tuple:
+    """(dX, dY), (drum coordinates, K), of the drum coordinates of ``modes`` (the plan's
+    ``ritz_assembly._DrumModes``; X, Y: their values, (coordinates, 1)).
 
     Breathing and inextensible ring coordinates have fixed amplitudes. An extensible ring order's
     (X, Y) is an eigenvector v of its 2 × 2 stiffness k (:func:`brakegen.ritz_assembly.
@@ -80,19 +101,17 @@ def _drum_amplitude_tangents(designs: Designs, layout: DofLayout, idx: np.ndarra
     ρ alone (not with E: exactly 0): with that component held, (k/m − λ) dv = −(dk/m − dλ) v,
     dλ = vᵀ (dk/m) v / vᵀ v, dk/m = dρ [[S², σS], [σS, 1]], solved for the other component."""
     Kd = next(iter(dv.values())).size
-    dX, dY = np.zeros((idx.size, Kd)), np.zeros((idx.size, Kd))
-    ring = [r for r, i in enumerate(idx) if layout[int(i)].kind != "breathing"]
-    if layout.drum != "extensible" or not ring:
+    dX, dY = np.zeros((X.shape[0], Kd)), np.zeros((X.shape[0], Kd))
+    ring = modes.ring
+    if not ring.size:
         return dX, dY
     A, I, R = (float(designs[f"drum.{n}"][0]) for n in ("area", "inertia", "radius"))
     dlog = dv["drum.inertia"] / I - dv["drum.area"] / A - 2.0 * dv["drum.radius"] / R  # dρ/ρ, (K,)
     if not np.any(dlog):
         return dX, dY
-    dofs = [layout[int(idx[r])] for r in ring]
-    S = np.array([d.order for d in dofs], dtype=float)
-    sigma = np.array([1.0 if d.phase == "cos" else -1.0 for d in dofs])
+    S, sigma = modes.S[:, 0], modes.sigma[:, 0]
     rho = I * S * S / (A * R * R)
-    k = np.empty((len(ring), 2, 2))
+    k = np.empty((ring.size, 2, 2))
     k[:, 0, 0], k[:, 0, 1], k[:, 1, 1] = 1.0 + rho * S * S, (1.0 + rho) * sigma * S, S * S + rho
     k[:, 1, 0] = k[:, 0, 1]
     dk = np.empty_like(k)  # per unit dρ
@@ -104,151 +123,59 @@ def _drum_amplitude_tangents(designs: Designs, layout: DofLayout, idx: np.ndarra
     lam = np.einsum("ri,rij,rj->r", v, k, v) / vv
     dlam = np.einsum("ri,rij,rj->r", v, dk, v) / vv
     rhs = -(np.einsum("rij,rj->ri", dk, v) - dlam[:, None] * v)  # (ring, 2), per unit dρ/ρ
-    rows = np.arange(len(ring))
+    rows = np.arange(ring.size)
     free = 1 - np.argmax(np.abs(v), axis=1)  # the component that is not held at ±1
     coef = k[rows, :, free] - lam[:, None] * (np.arange(2)[None, :] == free[:, None])  # (ring, 2)
     best = np.argmax(np.abs(coef), axis=1)  # the better-conditioned row of (k/m − λ)[:, free]
     d = (rhs[rows, best] / coef[rows, best])[:, None] * dlog[None, :]
-    ring = np.array(ring)
     dX[ring[free == 0]] = d[free == 0]
     dY[ring[free == 1]] = d[free == 1]
     return dX, dY
 
 
-def _tangent_tables(designs: Designs, layout: DofLayout, friction_at: str, coord, arc, dv):
-    """The tangents of :func:`brakegen.ritz_assembly._tables`' values: the same names and
-    layouts with the design axis of length K (the directions)."""
+def _tangent_table(designs: Designs, plan, V: np.ndarray, friction_at: str, dv) -> np.ndarray:
+    """dV (rows, K): the tangent of every row of the value table V (``ritz_assembly._values``,
+    rows × 1) along the K directions ``dv`` (key → (K,)); the constant rows (orders,
+    frequencies) 0."""
     from brakegen.sensitivity.lambdas import dlam_dh
 
-    n = layout.size
+    rows, at = plan.rows, plan.value_rows
     K = next(iter(dv.values())).size
-    plan = _plan(layout)
-    dcoord = {name: np.zeros((n, K)) for name in coord}
+    dV = np.zeros((rows.size, K))
+    dst, src = plan.direct
+    dV[dst] = np.stack([dv[k] for k in KEYS])[src]
+    surface = 1.0 if friction_at == "surface" else 0.0
+    dr_c = dv["lining.contact_radius"]
+    dV[at["offset"]] = surface * (dr_c[None, :] - dV[at["radius"]])
+    dV[at["drum_offset"]] = surface * (dr_c[None, :] - dV[at["drum_radius"]])
     if plan.drum.size:
-        dcoord["X"][plan.drum], dcoord["Y"][plan.drum] = _drum_amplitude_tangents(
-            designs, layout, plan.drum, coord["X"][plan.drum], coord["Y"][plan.drum], dv)
+        dV[at["X"]], dV[at["Y"]] = _drum_amplitude_tangents(plan.drum_modes, designs, V[at["X"]], V[at["Y"]], dv)
+        S = plan.factored.orders.astype(float)[None, :, None]
+        for name, lo in at["order_blocks"]:  # sin, cos of S·h and of S·mid per arc and order
+            arg = V[at["half_arc"] if name.endswith("_h") else at["mid"]][:, None, :]
+            darg = dV[at["half_arc"] if name.endswith("_h") else at["mid"]][:, None, :]
+            slope = np.cos(S * arg) if name.startswith("sin") else -np.sin(S * arg)
+            dV[lo:lo + 2 * S.size] = (slope * S * darg).reshape(-1, K)
     trig = {"symmetric": (np.cos, lambda x: -np.sin(x)), "antisymmetric": (np.sin, np.cos)}
     for name, family, idx, modes in plan.flexural:
         h = float(designs[f"{name}.half_arc"][0])
         dh = dv[f"{name}.half_arc"]
         T, dT = trig[family]
         for i, mode in zip(idx, modes):
-            l1, l3 = float(coord["lam1"][i, 0]), float(coord["lam3"][i, 0])
+            l1, l3, c = (float(V[rows.coord(slot, i), 0]) for slot in ("lam1", "lam3", "c"))
             d1, d3 = dlam_dh(l1, l3, h, family, designs.method, order=mode)
             dl1, dl3 = d1 * dh, d3 * dh
             # c = (λ3² + 1)/((λ1² − 1) T(λ1 h)): logarithmic derivative
-            c = float(coord["c"][i, 0])
             dlog = (2.0 * l3 * dl3 / (l3 * l3 + 1.0) - 2.0 * l1 * dl1 / (l1 * l1 - 1.0)
                     - dT(l1 * h) / T(l1 * h) * (dl1 * h + l1 * dh))
-            dcoord["lam1"][i], dcoord["lam3"][i], dcoord["c"][i] = dl1, dl3, c * dlog
-    surface = 1.0 if friction_at == "surface" else 0.0
-    darc = {name: np.stack([dv[f"{s}.{name}"] for s in SHOES])
-            for name in ("half_arc", "mid", "radius", "rho", "area", "E", "inertia")}
-    dr_c = dv["lining.contact_radius"]
-    darc["offset"] = surface * (dr_c[None, :] - darc["radius"])
-    darc["drum_radius"] = np.repeat(dv["drum.radius"][None, :], len(SHOES), axis=0)
-    darc["drum_offset"] = surface * (dr_c[None, :] - darc["drum_radius"])
-    ddrum = {name: dv[f"drum.{name[5:]}"][None, :]
-             for name in ("drum_rho", "drum_area", "drum_E", "drum_inertia", "drum_radius")}
-    return dcoord, darc, ddrum
-
-
-#: d(shared value)/d(λ h) of the moment kinds' per-coordinate values (ritz_assembly._PER_COORDINATE).
-_PER_COORDINATE = {"sin_lam1h_i": (np.cos, "lam1"), "cos_lam1h_i": (lambda x: -np.sin(x), "lam1"),
-                   "tanh_lam3h_i": (lambda x: 1.0 - np.tanh(x) ** 2, "lam3")}
-
-
-def _factor_tangents(kind, rows, coord, arc, dcoord, darc, arcs=None, orders=None, dper_order=None):
-    """The tangents of :func:`brakegen.ritz_assembly._factor_arguments`, in the same shapes."""
-    out = []
-    moment = arcs is not None
-    for name in brakegen_blocks.SIGNATURES[kind]["arguments"]:
-        stem, _, slot = name.rpartition("_")
-        if name in _PER_COORDINATE:
-            fn, value = _PER_COORDINATE[name]
-            lam, h = coord[value][rows], arc["half_arc"][arcs]
-            d = fn(lam * h) * (dcoord[value][rows] * h + lam * darc["half_arc"][arcs])
-            out.append(d[:, None, :])
-        elif dper_order is not None and name in dper_order:
-            out.append(dper_order[name][arcs])
-        elif slot == "i" and stem in dcoord:
-            v = dcoord[stem][rows]
-            out.append(v[:, None, :] if moment else v)
-        elif name == "order":
-            out.append(np.zeros((1, 1, 1)))
-        elif moment:
-            out.append(darc[name][arcs][:, None, :])
-        else:
-            out.append(darc[name][:1])
-    return out
-
-
-def _factored(plan, coord, arc, drum, dcoord, darc, K: int, flat: dict) -> None:
-    """The tangents of :func:`brakegen.ritz_assembly._factored`'s entries, into ``flat``
-    ((n·n, K) per matrix), by the product rule."""
-    n_drum, n_atoms = plan.coords.size, 2 * plan.orders.size
-    gap, slip = np.empty((n_drum, 1)), np.zeros((n_drum, 1))
-    dgap, dslip = np.empty((n_drum, K)), np.zeros((n_drum, K))
-    for kind, pos, g, w in plan.weights:
-        rows = plan.coords[pos]
-        vals = _dual(kind, _factor_arguments(kind, rows, coord, arc, drum),
-                     _factor_tangents(kind, rows, coord, arc, dcoord, darc), K)
-        gap[pos], dgap[pos] = vals[g]
-        if w is not None:
-            slip[pos], dslip[pos] = vals[w]
-    F = plan.frequencies.size
-    vals = _dual("arc_trig_integral", [arc["half_arc"][:, None, :], arc["mid"][:, None, :], plan.frequencies[None, :, None]],
-                 [darc["half_arc"][:, None, :], darc["mid"][:, None, :], np.zeros((1, 1, 1))], K)
-    (ic, dic), (is_, dis) = vals["int_cos"], vals["int_sin"]
-
-    def table_of(c, s):
-        half = 0.5 * np.concatenate([c.sum(axis=0), s.sum(axis=0)])
-        return np.concatenate([half[:F], -half[:F], half[F:], -half[F:], np.zeros((1, half.shape[1]))])
-
-    table, dtable = table_of(ic, is_), table_of(dic, dis)
-    i, j = plan.dd_upper
-    first, second = plan.dd_gap_gap
-    T, dT = table[first] + table[second], dtable[first] + dtable[second]
-    da = -(dgap[i] * gap[j] + gap[i] * dgap[j]) * T - (gap[i] * gap[j]) * dT
-    flat["A"][plan.dd_upper_target[0]] = da
-    flat["A"][plan.dd_upper_target[1][plan.dd_mirror]] = da[plan.dd_mirror]
-    first, second = plan.dd_slip_gap
-    T, dT = table[first] + table[second], dtable[first] + dtable[second]
-    sg = (slip[:, None, :] * gap[None, :, :]).reshape(-1, 1)
-    dsg = (dslip[:, None, :] * gap[None, :, :] + slip[:, None, :] * dgap[None, :, :]).reshape(-1, K)
-    flat["B"][plan.dd_target] = dsg * T + sg * dT
-    if not plan.shoe_coords.size:
-        return
-    m_gap, dm_gap = np.zeros((plan.shoe_coords.size, n_atoms, 1)), np.zeros((plan.shoe_coords.size, n_atoms, K))
-    m_slip, dm_slip = np.zeros_like(m_gap), np.zeros_like(dm_gap)
-    S = plan.orders.astype(float)[None, :, None]
-    Sh, SP = S * arc["half_arc"][:, None, :], S * arc["mid"][:, None, :]
-    dSh, dSP = S * darc["half_arc"][:, None, :], S * darc["mid"][:, None, :]
-    per_order = {"sin_order_h": np.sin(Sh), "cos_order_h": np.cos(Sh),
-                 "sin_order_mid": np.sin(SP), "cos_order_mid": np.cos(SP)}
-    dper_order = {"sin_order_h": np.cos(Sh) * dSh, "cos_order_h": -np.sin(Sh) * dSh,
-                  "sin_order_mid": np.cos(SP) * dSP, "cos_order_mid": -np.sin(SP) * dSP}
-    for kind, rows, pos, live in plan.moments:
-        arcs = plan.shoe_arc[pos]
-        vals = _dual(kind, _factor_arguments(kind, rows, coord, arc, drum, arcs, plan.orders, per_order),
-                     _factor_tangents(kind, rows, coord, arc, dcoord, darc, arcs, plan.orders, dper_order), K)
-        for name in live:
-            field, _, atom = name.partition("_")
-            k = ("sin", "cos").index(atom)
-            v, dv_ = vals[name]
-            if field == "gap":
-                m_gap[pos, k::2], dm_gap[pos, k::2] = v, dv_
-            else:
-                m_slip[pos, k::2], dm_slip[pos, k::2] = v, dv_
-    m_gap, m_slip = m_gap.reshape(-1, 1), m_slip.reshape(-1, 1)
-    dm_gap, dm_slip = dm_gap.reshape(-1, K), dm_slip.reshape(-1, K)
-    g_d, dg_d = gap[plan.sd_drum], dgap[plan.sd_drum]
-    da = -(dg_d * m_gap[plan.sd_gap] + g_d * dm_gap[plan.sd_gap])
-    flat["A"][plan.sd_target] = da
-    flat["A"][plan.ds_target] = da
-    flat["B"][plan.sd_target] = dg_d * m_slip[plan.sd_gap] + g_d * dm_slip[plan.sd_gap]
-    w_d, dw_d = slip[plan.sd_drum], dslip[plan.sd_drum]
-    flat["B"][plan.ds_target] = dw_d * m_gap[plan.ds_slip] + w_d * dm_gap[plan.ds_slip]
+            dV[rows.coord("lam1", i)], dV[rows.coord("lam3", i)], dV[rows.coord("c", i)] = dl1, dl3, c * dlog
+    if plan.shoe_coords.size:  # the moments' sin(λ1 h), cos(λ1 h), tanh(λ3 h) of each coordinate on its arc
+        h, dh = V[at["shoe_half_arc"]], dV[at["shoe_half_arc"]]
+        for name, lam, slope in (("sin_lam1h", "lam1", np.cos), ("cos_lam1h", "lam1", lambda x: -np.sin(x)),
+                                 ("tanh_lam3h", "lam3", lambda x: 1.0 - np.tanh(x) ** 2)):
+            value = V[at[f"shoe_{lam}"]]
+            dV[at[f"shoe_{name}"]] = slope(value * h) * (dV[at[f"shoe_{lam}"]] * h + value * dh)
+    return dV
 
 
 def _directions(directions: Mapping[str, object]) -> tuple[dict[str, np.ndarray], int]:
@@ -281,54 +208,21 @@ def tangents(designs: Designs, layout: DofLayout, directions: Mapping[str, objec
     springs = _check_supports(supports)
     dv, K = _directions(directions)
     n = layout.size
-    plan = _plan(layout)
-    coord, arc, drum = _tables(designs, layout, friction_at)
-    dcoord, darc, ddrum = _tangent_tables(designs, layout, friction_at, coord, arc, dv)
-    flat = {m: np.zeros((n * n, K)) for m in _MATRICES}
-    pieces: dict[str, list[np.ndarray]] = {m: [] for m in plan.scatter}
-    for call, mirror in zip(plan.arcs, plan.mirrors):
-        vals = _dual(call.kind, _arguments(call, coord, arc, drum), _arguments(call, dcoord, darc, ddrum), K)
-        for name in call.outputs:
-            t = vals[name][1]
-            pieces[name].append(t)
-            if name in mirror:
-                pieces[name].append(t[mirror[name]])
-    for name, p in pieces.items():
-        if p:
-            flat[name][plan.scatter[name]] = np.concatenate(p)
-    if plan.factored is not None:
-        _factored(plan.factored, coord, arc, drum, dcoord, darc, K, flat)
-    extensible = layout.drum == "extensible"
-    m_parts, k_parts = [], []
-    for call in plan.circles:
-        vals = _dual(call.kind, _arguments(call, coord, arc, drum), _arguments(call, dcoord, darc, ddrum), K)
-        m_parts.append(vals["M"][1])
-        k_parts.append(vals["K_bending"][1] + (vals["K_membrane"][1] if extensible else 0.0))
-    if m_parts:
-        flat["M"][plan.circle_scatter] = np.concatenate(m_parts)
-        flat["K"][plan.circle_scatter] = np.concatenate(k_parts)
-    out = {m: np.ascontiguousarray(v.T).reshape(K, n, n) for m, v in flat.items()}
+    plan = ra._plan(layout)
+    V = ra._values(designs, plan, friction_at)
+    dV = _tangent_table(designs, plan, V, friction_at, dv) * _EPS
+    # the springs as value + iε·tangent (K,), every end of every shoe once any spring is set or moves
     moves = {s: {e: {d: dv[f"supports.{s}.{e}.{d}"] for d in ("radial", "tangential")} for e in ("start", "end")}
              for s in SHOES}
     if any(springs[s] for s in SHOES) or any(np.any(x) for s in moves.values() for e in s.values() for x in e.values()):
-        ends = {}
-        for call in plan.ends:
-            vals = _dual(call.kind, _arguments(call, coord, arc, drum), _arguments(call, dcoord, darc, ddrum), K)
-            for name, (v, t) in vals.items():
-                ends.setdefault(name, [np.zeros((n, 1)), np.zeros((n, K))])
-                ends[name][0][call.rows], ends[name][1][call.rows] = v, t
-        for name in SHOES:
-            idx = plan.shoe[name]
-            blk = (slice(None),) + np.ix_(idx, idx)
-            for end in ("start", "end"):
-                k = springs[name].get(end, {"radial": 0.0, "tangential": 0.0})
-                for comp, which in (("radial", "u"), ("tangential", "v")):
-                    (u, du) = ends[f"{which}_{end}"]
-                    u, du = u[idx, 0], du[idx].T  # (m,), (K, m)
-                    uu = u[:, None] * u[None, :]
-                    duu = du[:, :, None] * u[None, None, :] + u[None, :, None] * du[:, None, :]
-                    out["K_sup"][blk] += k[comp] * duu + moves[name][end][comp][:, None, None] * uu[None]
-    return out
+        springs = {s: {e: {d: springs[s].get(e, {}).get(d, 0.0) + 1j * _EPS * moves[s][e][d]
+                           for d in ("radial", "tangential")} for e in ("start", "end")} for s in SHOES}
+    mats = {m: np.zeros((n * n, K), complex) for m in _MATRICES}
+    ra._fill(mats, V, layout, plan, springs, _DualKernels(dV))
+    out = {m: np.empty((K, n * n)) for m in _MATRICES}
+    for m, v in mats.items():
+        np.multiply(v.imag.T, 1.0 / _EPS, out=out[m])  # (exact: ε a power of two)
+    return {m: v.reshape(K, n, n) for m, v in out.items()}
 
 
 __all__ = ["SUPPORT_KEYS", "tangents"]
