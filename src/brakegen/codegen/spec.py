@@ -52,6 +52,20 @@ class Sinc(sp.Function):
         return DSinc(self.args[0])
 
 
+def _evalf_cancelling(arg, prec: int, quotient):
+    """``evalf`` to ``prec`` bits of a function that is 0 at 0 and elsewhere ``quotient(x)`` (an
+    mpmath expression that cancels like x² near 0: DSinc, DTanhc): the quotient evaluated with
+    the digits it loses carried, plus a margin; None for a non-real or unevaluable argument."""
+    x = arg._eval_evalf(prec)
+    if x is None or not x.is_real:
+        return None
+    if x.is_zero:
+        return sp.Float(0, prec)
+    with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
+        value = quotient(mpmath.mpf(x._to_mpmath(prec)))  # (x exact: the work precision only grows)
+    return sp.Float._new(value._mpf_, prec)
+
+
 class DSinc(sp.Function):
     """``d/dx sinc(x) = (cos x − sinc x)/x``, 0 at 0 (odd; ≈ −x/3 near 0).
 
@@ -71,16 +85,7 @@ class DSinc(sp.Function):
         return (sp.cos(x) - sp.sin(x) / x) / x
 
     def _eval_evalf(self, prec):
-        x = self.args[0]._eval_evalf(prec)
-        if x is None or not x.is_real:
-            return None
-        if x.is_zero:
-            return sp.Float(0, prec)
-        # the quotient cancels like x^2/3: carry the digits it loses, plus a margin
-        with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
-            xm = mpmath.mpf(x._to_mpmath(prec))  # exact: the work precision only grows
-            value = (mpmath.cos(xm) - mpmath.sin(xm) / xm) / xm
-        return sp.Float._new(value._mpf_, prec)
+        return _evalf_cancelling(self.args[0], prec, lambda x: (mpmath.cos(x) - mpmath.sin(x) / x) / x)
     # no fdiff: the second derivative's plain form is unsafe at 0, and nothing needs it
 
 
@@ -134,17 +139,7 @@ class DTanhc(sp.Function):
         return (1 - sp.tanh(x) ** 2 - sp.tanh(x) / x) / x
 
     def _eval_evalf(self, prec):
-        x = self.args[0]._eval_evalf(prec)
-        if x is None or not x.is_real:
-            return None
-        if x.is_zero:
-            return sp.Float(0, prec)
-        # the quotient cancels like 2x^2/3: carry the digits it loses, plus a margin
-        with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
-            xm = mpmath.mpf(x._to_mpmath(prec))
-            t = mpmath.tanh(xm)
-            value = (1 - t * t - t / xm) / xm
-        return sp.Float._new(value._mpf_, prec)
+        return _evalf_cancelling(self.args[0], prec, lambda x: (1 - mpmath.tanh(x) ** 2 - mpmath.tanh(x) / x) / x)
     # no fdiff: nothing needs the second derivative
 
 
