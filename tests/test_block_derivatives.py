@@ -17,19 +17,12 @@ from __future__ import annotations
 
 import ctypes
 import math
-import shutil
-import subprocess
 
 import mpmath
 import numpy as np
 import pytest
 
-from conftest import ROOT
-from test_block_kernels import _points
-
-PACKAGE = ROOT / "generated" / "brakegen_block_derivatives"
-CC = shutil.which("cc") or shutil.which("gcc")
-STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+from test_block_kernels import _points, assert_c_equals_numpy, compiled_package
 
 #: Eighth-order central difference: offsets 1..4 and their weights (f' ≈ Σ w_k (f(x+kh) − f(x−kh))/h).
 STENCIL = ((1, 4.0 / 5.0), (2, -1.0 / 5.0), (3, 4.0 / 105.0), (4, -1.0 / 280.0))
@@ -156,17 +149,9 @@ def test_numpy_dtanhc_against_mpmath():
 
 @pytest.fixture(scope="module")
 def derivatives_lib(tmp_path_factory):
-    """brakegen_block_derivatives.c compiled strictly (C99, -Werror) into a shared library, plus
-    a helper that exposes the static dtanhc."""
-    if CC is None:
-        pytest.skip("needs a C compiler")
-    folder = tmp_path_factory.mktemp("derivatives")
-    (folder / "driver.c").write_text('#include "brakegen_block_derivatives.c"\n'
-                                     "double helper_dtanhc(double x) { return brakegen_dtanhc(x); }\n")
-    lib = folder / "derivatives.so"
-    subprocess.run([CC, *STRICT, "-O1", "-ffp-contract=off", "-fPIC", "-shared", f"-I{PACKAGE}",
-                    str(folder / "driver.c"), "-o", str(lib), "-lm"], check=True)
-    return ctypes.CDLL(str(lib))
+    """brakegen_block_derivatives.c compiled (-O1: its size makes -O2 slow to build), plus a
+    helper that exposes the static dtanhc."""
+    return compiled_package(tmp_path_factory, "brakegen_block_derivatives", "dtanhc", "-O1")
 
 
 def test_c_dtanhc_against_mpmath(derivatives_lib):
@@ -183,21 +168,5 @@ def test_every_c_derivative_kernel_equals_numpy(derivatives_lib):
     (≤ 1e-12 of the largest |value| of each output; the C uses its own block sin/cos/tanh)."""
     import brakegen_block_derivatives as bd
 
-    n = 70  # more than one C block of 64 points
-    for name, f in bd.KERNELS.items():
-        sig = bd.SIGNATURES[name]
-        pts = _coincident_points(sig["arguments"], n, seed=11)
-        ref = np.stack(f(*(pts[a] for a in sig["arguments"])), axis=1)
-        x = np.ascontiguousarray(np.stack([pts[a] for a in sig["arguments"]], axis=1))
-        out = np.empty((n, len(sig["outputs"])))
-        batch = getattr(derivatives_lib, f"brakegen_{name}_batch")
-        batch.restype = None
-        batch(ctypes.c_size_t(n), x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
-        one = np.empty(len(sig["outputs"]))
-        scalar = getattr(derivatives_lib, f"brakegen_{name}")
-        scalar.restype = None
-        scalar(x[5].ctypes.data_as(ctypes.c_void_p), one.ctypes.data_as(ctypes.c_void_p))
-        scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
-        assert np.all(np.abs(out - ref) <= 1e-12 * scale), name
-        np.testing.assert_array_equal(one, out[5], err_msg=name)
+    assert_c_equals_numpy(derivatives_lib, bd, lambda names, n: _coincident_points(names, n, seed=11), 1e-12)
 

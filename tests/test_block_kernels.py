@@ -54,19 +54,24 @@ def test_numpy_tanhc_against_mpmath():
     assert brakegen_blocks.tanhc(0.0) == 1.0 and brakegen_blocks.tanhc(np.inf) == 0.0
 
 
-@pytest.fixture(scope="module")
-def blocks_lib(tmp_path_factory):
-    """brakegen_blocks.c compiled strictly (C99, -Werror) into a shared library, plus a helper
-    that exposes the static tanhc."""
+def compiled_package(tmp_path_factory, package, helper: str, opt: str = "-O2"):
+    """generated/<package>/<package>.c compiled strictly (C99, -Werror) into a shared library,
+    with ``double helper_<helper>(double x)`` exposing its static brakegen_<helper>."""
     if CC is None:
         pytest.skip("needs a C compiler")
-    folder = tmp_path_factory.mktemp("blocks")
-    (folder / "driver.c").write_text('#include "brakegen_blocks.c"\n'
-                                     "double helper_tanhc(double x) { return brakegen_tanhc(x); }\n")
-    lib = folder / "blocks.so"
-    subprocess.run([CC, *STRICT, "-O2", "-ffp-contract=off", "-fPIC", "-shared", f"-I{PACKAGE}",
+    folder = tmp_path_factory.mktemp(package)
+    (folder / "driver.c").write_text(f'#include "{package}.c"\n'
+                                     f"double helper_{helper}(double x) {{ return brakegen_{helper}(x); }}\n")
+    lib = folder / f"{package}.so"
+    subprocess.run([CC, *STRICT, opt, "-ffp-contract=off", "-fPIC", "-shared", f"-I{ROOT / 'generated' / package}",
                     str(folder / "driver.c"), "-o", str(lib), "-lm"], check=True)
     return ctypes.CDLL(str(lib))
+
+
+@pytest.fixture(scope="module")
+def blocks_lib(tmp_path_factory):
+    """brakegen_blocks.c compiled, plus a helper that exposes the static tanhc."""
+    return compiled_package(tmp_path_factory, "brakegen_blocks", "tanhc")
 
 
 def test_c_tanhc_against_mpmath(blocks_lib):
@@ -154,28 +159,35 @@ def test_every_numpy_kernel_against_50_digit_mpmath():
             assert np.abs(values - want).max() <= 1e-12 * scale, (k.name, name, values, want)
 
 
+def assert_c_equals_numpy(lib, module, points, rtol):
+    """Every kernel of the generated ``module``: the C batch entry of ``lib`` at ``points(names,
+    n)`` (n = 70, more than one C block of 64 points) within ``rtol`` of the largest |value| of
+    each output of the NumPy function, and the scalar entry equal to the batch's point."""
+    n = 70
+    for name, f in module.KERNELS.items():
+        sig = module.SIGNATURES[name]
+        pts = points(sig["arguments"], n)
+        ref = np.stack(f(*(pts[a] for a in sig["arguments"])), axis=1)
+        x = np.ascontiguousarray(np.stack([pts[a] for a in sig["arguments"]], axis=1))
+        out = np.empty((n, len(sig["outputs"])))
+        batch = getattr(lib, f"brakegen_{name}_batch")
+        batch.restype = None
+        batch(ctypes.c_size_t(n), x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
+        one = np.empty(len(sig["outputs"]))
+        scalar = getattr(lib, f"brakegen_{name}")
+        scalar.restype = None
+        scalar(x[5].ctypes.data_as(ctypes.c_void_p), one.ctypes.data_as(ctypes.c_void_p))
+        scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
+        assert np.all(np.abs(out - ref) <= rtol * scale), name
+        np.testing.assert_array_equal(one, out[5], err_msg=name)
+
+
 def test_every_c_kernel_equals_numpy(blocks_lib):
     """Every kind's C batch and scalar entries give the NumPy module's numbers (≤ 1e-13 of the
     largest |value|; the C uses its own block sin/cos/tanh, within 3 ulp)."""
     import brakegen_blocks
 
-    n = 70  # more than one C block of 64 points
-    for name, f in brakegen_blocks.KERNELS.items():
-        sig = brakegen_blocks.SIGNATURES[name]
-        pts = _points(sig["arguments"], n, seed=7)
-        ref = np.stack(f(*(pts[a] for a in sig["arguments"])), axis=1)
-        x = np.ascontiguousarray(np.stack([pts[a] for a in sig["arguments"]], axis=1))
-        out = np.empty((n, len(sig["outputs"])))
-        batch = getattr(blocks_lib, f"brakegen_{name}_batch")
-        batch.restype = None
-        batch(ctypes.c_size_t(n), x.ctypes.data_as(ctypes.c_void_p), out.ctypes.data_as(ctypes.c_void_p))
-        one = np.empty(len(sig["outputs"]))
-        scalar = getattr(blocks_lib, f"brakegen_{name}")
-        scalar.restype = None
-        scalar(x[5].ctypes.data_as(ctypes.c_void_p), one.ctypes.data_as(ctypes.c_void_p))
-        scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
-        assert np.all(np.abs(out - ref) <= 1e-13 * scale), name
-        np.testing.assert_array_equal(one, out[5], err_msg=name)
+    assert_c_equals_numpy(blocks_lib, brakegen_blocks, lambda names, n: _points(names, n, seed=7), 1e-13)
 
 
 @pytest.mark.skipif(shutil.which("g++") is None and shutil.which("c++") is None, reason="needs a C++ compiler")
