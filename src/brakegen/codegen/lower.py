@@ -9,7 +9,10 @@ What lowering does, in order (each step a plain function of the previous one's r
 2. **rename** each argument symbol to a plain symbol carrying its public name, so printers
    print argument names (the derivation may use LaTeX-ish symbol names).
 3. **joint CSE** over all output elements of the kernel (``sympy.cse`` with a numbered,
-   deterministic symbol generator, fixed ``"basic"`` optimisations, canonical order).
+   deterministic symbol generator, fixed ``"basic"`` optimisations — or none, as the kernel's
+   ``cse`` says — canonical order); a kernel's ``derivatives`` then by forward-mode
+   differentiation of that program and one more CSE over the derivative definitions
+   (:func:`_forward`).
    Structurally zero elements are kept out of the CSE and recorded as zeros.
 4. **safe rewrites**: small integer powers ``x**n`` (2 ≤ |n| ≤ :data:`MAX_EXPANDED_POWER`) are
    expanded into repeated products (``x*x``, ``1.0/(x*x)``), never ``pow``. Lower makes every
@@ -27,16 +30,17 @@ nothing iterates a set or ``free_symbols`` to decide an order.
 
 from __future__ import annotations
 
+import itertools
 import keyword
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import sympy as sp
 
-from brakegen.codegen.spec import Arg, DSinc, Kernel, Sinc, Tanhc
+from brakegen.codegen.spec import Arg, DSinc, DTanhc, Kernel, Output, Sinc, Tanhc
 
 #: Functions the printers know how to print (anything else in an output is refused).
-ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc, Tanhc, DSinc)
+ALLOWED_FUNCTIONS = (sp.sin, sp.cos, sp.tan, sp.sinh, sp.cosh, sp.tanh, sp.exp, sp.log, Sinc, Tanhc, DSinc, DTanhc)
 
 #: Prefix of the CSE temporaries (``t0``, ``t1``, …); argument names may not look like them.
 TEMP_PREFIX = "t"
@@ -46,6 +50,9 @@ MAX_EXPANDED_POWER = 8
 
 #: The CSE optimisations, fixed so that output never depends on SymPy's default choice.
 CSE_OPTIMIZATIONS = "basic"
+
+#: ``Kernel.cse`` → the ``optimizations`` of ``sympy.cse`` (``"none"``: no pre-optimisation).
+_CSE_CHOICES = {"basic": CSE_OPTIMIZATIONS, "none": None}
 
 _IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _TEMP_NAME = re.compile(rf"^{TEMP_PREFIX}[0-9]+$")
@@ -60,9 +67,9 @@ _RESERVED_NAMES = frozenset(
         "typedef", "union", "unsigned", "void", "volatile", "while", "in", "out", "n", "p",
         # <math.h> functions the printed C calls (a local of that name would shadow them)
         "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt", "pow", "cbrt",
-        "brakegen_sinc", "brakegen_dsinc", "brakegen_tanh", "brakegen_tanhc", "brakegen_sincos_block",
+        "brakegen_sinc", "brakegen_dsinc", "brakegen_tanh", "brakegen_tanhc", "brakegen_dtanhc", "brakegen_sincos_block",
         # names the generated Python uses
-        "numpy", "np", "sinc", "dsinc", "tanhc", "shape",
+        "numpy", "np", "sinc", "dsinc", "tanhc", "dtanhc", "shape",
     }
 )
 
@@ -128,6 +135,8 @@ def validate(kernel: Kernel) -> None:
         raise LoweringError(f"{where}: the name is not an identifier")
     if not kernel.args:
         raise LoweringError(f"{where}: no arguments declared")
+    if kernel.cse not in _CSE_CHOICES:
+        raise LoweringError(f"{where}: cse {kernel.cse!r} is not one of {', '.join(_CSE_CHOICES)}")
     for pair in kernel.key:
         if not (isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(x, str) and x for x in pair)):
             raise LoweringError(f"{where}: key item {pair!r} is not a (label, value) pair of strings")
@@ -253,9 +262,160 @@ def _temp_symbols(start: int = 0):
         k += 1
 
 
+def derivative_output_name(output: str, argument: str) -> str:
+    """The name of ∂output/∂argument among a kernel's :attr:`~brakegen.codegen.spec.Kernel.derivatives`."""
+    return f"d{output}__{argument}"
+
+
+def with_derivatives(kernel: Kernel) -> Kernel:
+    """``kernel`` with its :attr:`~brakegen.codegen.spec.Kernel.derivatives` as declared outputs
+    (``d<o>__<a>``, SymPy's ∂o/∂a of the closed forms, after the declared outputs); unchanged
+    without any. :func:`lower` does not use these expressions (it differentiates the CSE'd
+    program, :func:`_forward`) but checks the declaration with this function; it is the
+    plain-SymPy form of the same outputs."""
+    if not kernel.derivatives:
+        return kernel
+    where = f"kernel {kernel.name!r}"
+    args = {a.symbol: a for a in kernel.args}
+    if len(set(kernel.derivatives)) != len(kernel.derivatives):
+        raise LoweringError(f"{where}: an argument is listed twice in derivatives")
+    for s in kernel.derivatives:
+        if s not in args:
+            raise LoweringError(f"{where}: derivatives by {s}, which is not a declared argument")
+    outputs = list(kernel.outputs)
+    for o in kernel.outputs:
+        for s in kernel.derivatives:
+            a = args[s]
+            doc = f"d {o.name}/d {a.name}, per {a.unit if a.unit != '-' else 'unit'}"
+            outputs.append(Output(derivative_output_name(o.name, a.name), doc, o.expr.diff(s), shape=o.dims))
+    names = [o.name for o in outputs]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        raise LoweringError(f"{where}: derivative output names clash with declared ones: {', '.join(clash)}")
+    return replace(kernel, outputs=tuple(outputs), derivatives=())
+
+
+def _check_derived(where: str, exprs) -> None:
+    """The derivatives, as lowered, hold only functions the printers know (a derivative SymPy
+    cannot take stays an unevaluated Derivative, refused here, after the CSE: cheap)."""
+    for e in exprs:
+        for node in sp.preorder_traversal(e):
+            if isinstance(node, (sp.Derivative, sp.Subs, sp.Piecewise, sp.Integral)):
+                raise LoweringError(f"{where}: a derivative contains an unevaluated {type(node).__name__}")
+            if isinstance(node, sp.Function) and not isinstance(node, ALLOWED_FUNCTIONS):
+                raise LoweringError(f"{where}: a derivative holds function {node.func}, which has no printer")
+
+
+def _forward(kernel: Kernel, rename: dict, replacements, reduced, layout):
+    """The derivatives of a kernel's :attr:`~brakegen.codegen.spec.Kernel.derivatives`, by
+    forward-mode differentiation of its CSE'd value program: each temporary t = f(arguments,
+    earlier temporaries) gets, per argument a, dt/da = ∂f/∂a + Σ ∂f/∂t′·dt′/da (a new temporary
+    unless 0 or a single symbol), each output element likewise; then one CSE over those new
+    definitions and the derivative elements (sharing e.g. the cos of a sine's argument across the
+    arguments), each common subexpression placed just before its first use.
+
+    Returns (temporaries in definition order, the declared and derivative output elements in
+    layout order without the zeros, the layout of all outputs, the derivative outputs'
+    (name, doc, shape), the operation count of the derivative program before its CSE)."""
+    wrt = [rename[s] for s in kernel.derivatives]
+    by_symbol = {a.symbol: a for a in kernel.args}
+    index = {t: k for k, (t, _) in enumerate(replacements)}
+    D: dict[sp.Symbol, list[sp.Expr]] = {}
+    fresh = (sp.Symbol(f"_d{k}", real=True) for k in itertools.count())
+
+    known: dict[sp.Expr, sp.Symbol] = {}  # a temporary's definition → the temporary (reused in partials)
+
+    def grad(e: sp.Expr) -> list[sp.Expr]:
+        free = e.free_symbols
+        deps = sorted((x for x in free if x in D and any(d != 0 for d in D[x])), key=index.__getitem__)
+        partial = {x: e.diff(x).xreplace(known) for x in deps}
+        out = []
+        for j, a in enumerate(wrt):
+            g = e.diff(a).xreplace(known) if a in free else sp.S.Zero
+            for x in deps:
+                if D[x][j] != 0:
+                    g = g + partial[x] * D[x][j]
+            out.append(g)
+        return out
+
+    sequence: list[tuple[bool, sp.Symbol, sp.Expr]] = []  # (is a derivative definition, symbol, expr)
+    for t, e in replacements:
+        sequence.append((False, t, e))
+        known[e] = t
+        row = []
+        for g in grad(e):
+            if g == 0 or g.is_Symbol:
+                row.append(g)
+            else:
+                d = next(fresh)
+                sequence.append((True, d, g))
+                row.append(d)
+        D[t] = row
+    # the declared outputs' elements (reduced, zeros left out) and their derivatives
+    it = iter(reduced)
+    values = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
+    for oi, k, zero in layout:
+        if not zero:
+            values[oi][k] = next(it)
+    spec, elements = [], []
+    for oi, o in enumerate(kernel.outputs):
+        grads = [grad(e) if e != 0 else [sp.S.Zero] * len(wrt) for e in values[oi]]
+        for j, s in enumerate(kernel.derivatives):
+            a = by_symbol[s]
+            doc = f"d {o.name}/d {a.name}, per {a.unit if a.unit != '-' else 'unit'}"
+            spec.append((derivative_output_name(o.name, a.name), doc, o.dims))
+            elements.append([g[j] for g in grads])
+    definitions = [e for is_d, _, e in sequence if is_d]
+    nonzero = [e for row in elements for e in row if e != 0]
+    ops_raw = sum(int(sp.count_ops(e)) for e in definitions + nonzero)
+    common, shared = sp.cse(definitions + nonzero, symbols=(sp.Symbol(f"_c{k}", real=True) for k in itertools.count()),
+                            optimizations=None, order="canonical", list=True)
+    common = dict(common)  # each defined in terms of arguments, temporaries and earlier ones
+    defs_it = iter(shared[: len(definitions)])
+    outs_it = iter(shared[len(definitions):])
+    temporaries: list[tuple[sp.Symbol, sp.Expr]] = []
+    placed: set[sp.Symbol] = set()
+
+    def place(e: sp.Expr) -> None:
+        for c in sorted((x for x in e.free_symbols if x in common and x not in placed), key=lambda x: int(x.name[2:])):
+            if c not in placed:
+                place(common[c])
+                placed.add(c)
+                temporaries.append((c, common[c]))
+
+    for is_d, t, e in sequence:
+        if is_d:
+            e = next(defs_it)
+            place(e)
+        temporaries.append((t, e))
+    derivative_elements = []
+    for row in elements:
+        new = []
+        for e in row:
+            if e != 0:
+                e = next(outs_it)
+                place(e)
+            new.append(e)
+        derivative_elements.append(new)
+    # every temporary renamed t0, t1, … in definition order (fresh names for the power bases next)
+    order = {old: sp.Symbol(f"{TEMP_PREFIX}{k}", real=True) for k, (old, _) in enumerate(temporaries)}
+    temporaries = [(order[t], e.xreplace(order)) for t, e in temporaries]
+    all_layout = list(layout)
+    flat = [e.xreplace(order) for e in reduced]
+    for oi, row in enumerate(derivative_elements):
+        for k, e in enumerate(row):
+            all_layout.append((len(kernel.outputs) + oi, k, e == 0))
+            if e != 0:
+                flat.append(e.xreplace(order))
+    return temporaries, flat, all_layout, spec, ops_raw
+
+
 def lower(kernel: Kernel) -> LoweredKernel:
-    """Validate, rename, CSE, expand small powers and count operations (see the module docstring)."""
+    """Validate, rename, CSE, differentiate (a kernel's ``derivatives``: :func:`_forward`),
+    expand small powers and count operations (see the module docstring)."""
     validate(kernel)
+    if kernel.derivatives:
+        with_derivatives(replace(kernel, outputs=()))  # the declared derivatives' checks, before the work
     symbols = tuple(sp.Symbol(a.name, real=True) for a in kernel.args)
     rename = {a.symbol: s for a, s in zip(kernel.args, symbols)}
 
@@ -271,18 +431,30 @@ def lower(kernel: Kernel) -> LoweredKernel:
 
     ops_raw = sum(int(sp.count_ops(e)) for e in flat)
     replacements, reduced = sp.cse(
-        flat, symbols=_temp_symbols(), optimizations=CSE_OPTIMIZATIONS, order="canonical", list=True
+        flat, symbols=_temp_symbols(), optimizations=_CSE_CHOICES[kernel.cse], order="canonical", list=True
     )
+    declared = [(o.name, o.doc, o.dims) for o in kernel.outputs]
+    if kernel.derivatives:
+        replacements, reduced, layout, spec, extra = _forward(kernel, rename, replacements, reduced, layout)
+        declared += spec
+        ops_raw += extra
+        names = [name for name, _, _ in declared]
+        clash = sorted({n for n in names if names.count(n) > 1})
+        if clash:
+            raise LoweringError(f"kernel {kernel.name!r}: derivative output names clash with declared ones: "
+                                + ", ".join(clash))
     temporaries, reduced = _name_power_bases(replacements, reduced)
+    if kernel.derivatives:
+        _check_derived(f"kernel {kernel.name!r}", [e for _, e in temporaries] + list(reduced))
 
-    elements: list[list[sp.Expr]] = [[sp.S.Zero] * len(o.expr) for o in kernel.outputs]
+    elements: list[list[sp.Expr]] = [[sp.S.Zero] * _size(dims) for _, _, dims in declared]
     it = iter(reduced)
     for oi, k, zero in layout:
         if not zero:
             elements[oi][k] = next(it)
     outputs = tuple(
-        LoweredOutput(o.name, o.doc, o.dims, tuple(elements[oi]))
-        for oi, o in enumerate(kernel.outputs)
+        LoweredOutput(name, doc, dims, tuple(elements[oi]))
+        for oi, (name, doc, dims) in enumerate(declared)
     )
 
     appearing: set[sp.Symbol] = set()
@@ -305,6 +477,13 @@ def lower(kernel: Kernel) -> LoweredKernel:
         ops=ops,
         key=tuple(kernel.key),
     )
+
+
+def _size(dims: tuple[int, ...]) -> int:
+    size = 1
+    for n in dims:
+        size *= n
+    return size
 
 
 # --- the call split of a batch kernel -------------------------------------------------------------

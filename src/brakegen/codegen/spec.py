@@ -13,7 +13,8 @@ anything; later stages consume these objects only.
 ``h·Tanhc((a − b) h)``) so kernels stay exact at and near ``a = b``; each backend prints them as
 calls to small helpers that are exact at 0 and finite for every real x. The derivative
 :class:`DSinc` of Sinc (``d/dx sinc``, 0 at 0) has helpers of its own, so that derivatives of
-those factors stay exact at the same coincidences.
+those factors stay exact at the same coincidences; so has the derivative :class:`DTanhc` of
+Tanhc (``d/dx tanhc``, 0 at 0).
 """
 
 from __future__ import annotations
@@ -51,6 +52,20 @@ class Sinc(sp.Function):
         return DSinc(self.args[0])
 
 
+def _evalf_cancelling(arg, prec: int, quotient):
+    """``evalf`` to ``prec`` bits of a function that is 0 at 0 and elsewhere ``quotient(x)`` (an
+    mpmath expression that cancels like x² near 0: DSinc, DTanhc): the quotient evaluated with
+    the digits it loses carried, plus a margin; None for a non-real or unevaluable argument."""
+    x = arg._eval_evalf(prec)
+    if x is None or not x.is_real:
+        return None
+    if x.is_zero:
+        return sp.Float(0, prec)
+    with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
+        value = quotient(mpmath.mpf(x._to_mpmath(prec)))  # (x exact: the work precision only grows)
+    return sp.Float._new(value._mpf_, prec)
+
+
 class DSinc(sp.Function):
     """``d/dx sinc(x) = (cos x − sinc x)/x``, 0 at 0 (odd; ≈ −x/3 near 0).
 
@@ -70,16 +85,7 @@ class DSinc(sp.Function):
         return (sp.cos(x) - sp.sin(x) / x) / x
 
     def _eval_evalf(self, prec):
-        x = self.args[0]._eval_evalf(prec)
-        if x is None or not x.is_real:
-            return None
-        if x.is_zero:
-            return sp.Float(0, prec)
-        # the quotient cancels like x^2/3: carry the digits it loses, plus a margin
-        with mpmath.workprec(prec + max(0, -2 * int(mpmath.mag(x._to_mpmath(prec)))) + 32):
-            xm = mpmath.mpf(x._to_mpmath(prec))  # exact: the work precision only grows
-            value = (mpmath.cos(xm) - mpmath.sin(xm) / xm) / xm
-        return sp.Float._new(value._mpf_, prec)
+        return _evalf_cancelling(self.args[0], prec, lambda x: (mpmath.cos(x) - mpmath.sin(x) / x) / x)
     # no fdiff: the second derivative's plain form is unsafe at 0, and nothing needs it
 
 
@@ -108,8 +114,33 @@ class Tanhc(sp.Function):
         return (sp.tanh(x) / x)._eval_evalf(prec)
 
     def fdiff(self, argindex=1):
-        x = self.args[0]
-        return (1 - sp.tanh(x) ** 2 - Tanhc(x)) / x
+        # not (1 - tanh(x)**2 - tanhc x)/x: that is 0/0 at the coincidences the Tanhc is there for
+        return DTanhc(self.args[0])
+
+
+class DTanhc(sp.Function):
+    """``d/dx tanhc(x) = (1 − tanh²x − tanhc x)/x``, 0 at 0 (odd; ≈ −2x/3 near 0).
+
+    Printed as a helper that sums the Taylor series for small ``|x|`` (where the quotient
+    cancels) and the quotient elsewhere; finite for every real x (tanh saturates).
+    """
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, x):
+        if x.is_zero:
+            return sp.S.Zero
+        if x.could_extract_minus_sign():
+            return -cls(-x)
+        return None
+
+    def _eval_rewrite_as_tanh(self, x, **kwargs):
+        return (1 - sp.tanh(x) ** 2 - sp.tanh(x) / x) / x
+
+    def _eval_evalf(self, prec):
+        return _evalf_cancelling(self.args[0], prec, lambda x: (1 - mpmath.tanh(x) ** 2 - mpmath.tanh(x) / x) / x)
+    # no fdiff: nothing needs the second derivative
 
 
 @dataclass(frozen=True)
@@ -155,6 +186,21 @@ class Kernel:
     ``key`` (optional): labelled values under which the generated package's registry lists the
     kernel, e.g. ``(("variant", "a"), ("order", "2"))`` → ``KERNELS[("a", "2")]``; its docs then
     read "Variant "a", order "2"". Empty: the registry key is the kernel's name.
+
+    ``cse``: the pre-optimisations of the joint CSE (:mod:`brakegen.codegen.lower`), ``"basic"``
+    (the default: SymPy's factor-terms and negation passes, fewest operations) or ``"none"``
+    (the common subexpressions as they stand: about 3x faster to lower for large derivative
+    kernels, 15–50 % more operations).
+
+    ``derivatives`` (optional): symbols of declared arguments to differentiate every output by.
+    Lowering then appends, after the declared outputs, for each output ``o`` and each of these
+    arguments ``a`` (in that order) the output ``d<o>__<a's name>`` of ``o``'s shape: the
+    elementwise ∂o/∂a, by forward-mode differentiation of the CSE'd value program (SymPy's
+    ``diff`` of each small temporary, the chain rule through the others), then one CSE over the
+    derivative definitions that reuses the values' temporaries: values and derivatives in one
+    program. Done at lowering (not in the derivation) so that it runs where the kernels are
+    lowered, in parallel (:mod:`brakegen.codegen.pipeline`), on expressions a fraction of the
+    size of the differentiated closed forms.
     """
 
     name: str
@@ -162,6 +208,8 @@ class Kernel:
     args: tuple[Arg, ...]
     outputs: tuple[Output, ...]
     key: tuple[tuple[str, str], ...] = field(default=())
+    cse: str = "basic"
+    derivatives: tuple[sp.Symbol, ...] = field(default=())
 
 
 @dataclass(frozen=True)
