@@ -318,3 +318,30 @@ def test_report_section_states_what_its_reproduce_line_prints(cli, tmp_path):
     for b in s["bands"]:
         assert f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % |" in text
     assert figures[0].name == "montecarlo.png" and figures[0].stat().st_size > 0
+
+
+def test_importance_ranks_the_keys_by_mu_c_when_every_design_squeals():
+    """Friction far above every onset: every design squeals, so the verdict's rank correlation
+    is undefined (null), while the keys' rank correlation with μ_c still ranks them: it equals
+    Spearman's ρ of the key with each design's smallest onset from the single-brake path
+    (``analysis.critical_friction`` of the design's own Brake), and μ_c does not depend on the
+    friction coefficient at all."""
+    from scipy import stats
+
+    from brakegen import analysis
+    from brakegen.studies import summary
+    from brakegen.studies.ritz_batch import design_brake
+
+    s = montecarlo.prepare(params.reference("paper"), ["lining.E=normal:3e8:10%", "friction=normal:1.5:0.01"],
+                           samples=24, seed=4)
+    res = montecarlo.run(s, "synchronous")
+    imp = {r["key"]: r for r in summary.summarise(s, res)["importance"]}
+    assert res["unstable"].all() and imp["lining.E"]["rank_correlation"] is None
+    ref = [min(o.mu_critical for o in analysis.critical_friction(design_brake(s.brake, s.keys, row))
+               if o.mu_critical is not None) for row in res["values"]]
+    want = stats.spearmanr(res["values"][:, 0], ref).statistic
+    assert imp["lining.E"]["rank_correlation_mu_c"] == pytest.approx(want, abs=1e-12)
+    assert abs(want) > 0.5  # the lining's modulus does move μ_c
+    friction_alone = montecarlo.prepare(params.reference("paper"), ["friction=normal:1.5:0.01"], samples=8, seed=4)
+    r = summary.summarise(friction_alone, montecarlo.run(friction_alone, "synchronous"))["importance"][0]
+    assert r["rank_correlation_mu_c"] is None  # one μ_c for every design: no ranking

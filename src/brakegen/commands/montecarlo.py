@@ -65,7 +65,7 @@ such as /dev/stdout is written directly as CSV, its parts in a temporary folder)
    "families": [{"family", "onsets", "fraction", "mu_c": {"mean", "sd", "min", "p05", "p50",
                  "p95", "max"}, "histogram": {"edges", "counts"}}],
    "mu_c": {"with_onset", "p05", "p50", "p95"},
-   "importance": [{"key", "rank_correlation", "sobol_first", "sobol_total"}]}
+   "importance": [{"key", "rank_correlation", "rank_correlation_mu_c", "sobol_first", "sobol_total"}]}
 propensity: fraction of the N designs unstable at their own friction, with the exact
 Clopper-Pearson 95 % interval; bands: base-ten 1/3-octave bands (IEC 61260-1) of the
 fastest-growing mode, each the fraction of all N designs squealing in it; importance: Spearman
@@ -221,9 +221,10 @@ def _text(s: dict, source: str) -> str:
             m = f["mu_c"]
             lines.append(f"{f['family']:<22} {f['onsets']:>7} {m['p05']:9.4f} {m['p50']:8.4f} {m['p95']:8.4f}")
         lines.append("")
-    lines.append(f"{'key':<26} {'Spearman rho':>12} {'Sobol S1':>9}")
+    lines.append(f"{'key':<26} {'rho(squeal)':>12} {'rho(mu_c)':>10} {'Sobol S1':>9}")
     for r in s["importance"]:
         rho = "—" if r["rank_correlation"] is None else f"{r['rank_correlation']:+.3f}"
+        rho_mu = "—" if r["rank_correlation_mu_c"] is None else f"{r['rank_correlation_mu_c']:+.3f}"
         s1 = "—" if r["sobol_first"] is None else f"{r['sobol_first']:.3f}"
-        lines.append(f"{r['key']:<26} {rho:>12} {s1:>9}")
+        lines.append(f"{r['key']:<26} {rho:>12} {rho_mu:>10} {s1:>9}")
     return "\n".join(lines)

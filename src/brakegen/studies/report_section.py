@@ -72,10 +72,11 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     for f in s["families"]:
         q = f["mu_c"]
         md.append(f"| {f['family']} | {f['onsets']} | {q['p05']:.4f} | {q['p50']:.4f} | {q['p95']:.4f} |")
-    md += ["", "| key | Spearman ρ with squeal |", "|---|---|"]
+    md += ["", "| key | Spearman ρ with squeal | Spearman ρ with μ_c |", "|---|---|---|"]
     for r in s["importance"]:
         rho = "—" if r["rank_correlation"] is None else f"{r['rank_correlation']:+.3f}"
-        md.append(f"| `{r['key']}` | {rho} |")
+        rho_mu = "—" if r["rank_correlation_mu_c"] is None else f"{r['rank_correlation_mu_c']:+.3f}"
+        md.append(f"| `{r['key']}` | {rho} | {rho_mu} |")
     md += ["", f"![squeal propensity]({path.name})", "",
            f"Reproduce: `{' '.join(shlex.quote(c) for c in command)}`.", ""]
     return md, [path]

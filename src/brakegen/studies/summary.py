@@ -16,8 +16,10 @@
   rank correlation over the N designs (``scipy.stats.spearmanr``; positive: larger values
   squeal more often), and under ``sobol`` the first-order (and total) Sobol' indices of the
   verdict from the Saltelli design (``scipy.stats.sobol_indices`` on the evaluated f_A, f_B,
-  f_AB: the Saltelli 2010 first-order and Jansen total estimators). Undefined values (a
-  constant verdict or key) are null.
+  f_AB: the Saltelli 2010 first-order and Jansen total estimators); and
+  ``rank_correlation_mu_c``, Spearman's ρ of the key with the smallest onset μ_c over the
+  designs that have one (negative: larger values lower μ_c) — it still ranks the keys when
+  every design squeals, or none does. Undefined values (a constant verdict, μ_c or key) are null.
 """
 
 from __future__ import annotations
@@ -142,13 +144,18 @@ def summarise(study, results) -> dict:
     del mu_c, has
     sobol = _sobol(study, column("unstable", rows=lambda p: slice(None))) if study.sampler == "sobol" else None
     importance = []
+    mu_c = column("mu_c")
+    has = ~np.isnan(mu_c)
     for i, s in enumerate(study.scatters):
-        rho = None
-        if n > 2 and 0 < k < n:
-            x = np.concatenate([p["values"][p["design"] == 0, i] for p in src.each("values", "design")])
-            if np.ptp(x) > 0:
-                rho = _clean(stats.spearmanr(x, unstable.astype(float)).statistic)
-        importance.append({"key": s.key, "rank_correlation": rho,
+        rho = rho_mu = None
+        x = np.concatenate([p["values"][p["design"] == 0, i] for p in src.each("values", "design")])
+        if n > 2 and 0 < k < n and np.ptp(x) > 0:
+            rho = _clean(stats.spearmanr(x, unstable.astype(float)).statistic)
+        # which way the key moves the smallest onset, over the designs that have one — what
+        # still ranks the keys when every design squeals (or none does)
+        if has.sum() > 2 and np.ptp(x[has]) > 0 and np.ptp(mu_c[has]) > 0:
+            rho_mu = _clean(stats.spearmanr(x[has], mu_c[has]).statistic)
+        importance.append({"key": s.key, "rank_correlation": rho, "rank_correlation_mu_c": rho_mu,
                            "sobol_first": None if sobol is None else _clean(sobol[0][i]),
                            "sobol_total": None if sobol is None else _clean(sobol[1][i])})
     out["importance"] = importance
