@@ -313,6 +313,16 @@ def _match(a: _Node, b: _Node) -> np.ndarray:
 _ETA_D = 0.1
 
 
+def _d_off(m1, m2, p1, p2, e1, e2, scale) -> np.ndarray:
+    """Rule 1b per pair: does D = (λ1 − λ2)² at the midpoint (members m1, m2) miss its first-order
+    prediction (p1, p2) by more than _ETA_D·max(|ΔD| from the end's e1, e2, |D|), plus the
+    round-off of a coalescence, (1e-7·λ)², below the band?"""
+    Dm = (m1 - m2) ** 2
+    tol = (_ETA_D * np.maximum(np.abs(Dm - (e1 - e2) ** 2), np.abs(Dm))
+           + (1e-7 * 0.5 * np.abs(m1 + m2)) ** 2 + (1e-13 * scale) ** 2)
+    return np.abs(Dm - (p1 - p2) ** 2) > tol
+
+
 def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
     """Is [a, b] resolved to first order? Returns (verdict, perm) with perm from :func:`_match`
     (index at b of each branch at a; None when the verdict came before it). Rules (see
@@ -347,8 +357,6 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
     tol = eta * np.maximum(gap, floor)
     watch_pair = watch_m[pi] | watch_m[pj]
     pi, pj = pi[watch_pair], pj[watch_pair]
-    Dm = (vm[pi] - vm[pj]) ** 2
-    d_floor = (1e-7 * 0.5 * np.abs(vm[pi] + vm[pj])) ** 2 + (1e-13 * m.scale) ** 2
     strict = False  # rule 2 without the pair exemption
     for end, dp in ((a, 0.5 * h), (b, -0.5 * h)):
         pred = _predict(end, dp)
@@ -370,10 +378,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
             dj = dist[pj].copy()
             dj[np.arange(len(pj)), k] = np.inf
             ll = np.argmin(dj, axis=1)
-            D_pred = (pred[k] - pred[ll]) ** 2
-            D_end = (end.vals[k] - end.vals[ll]) ** 2
-            tol_D = _ETA_D * np.maximum(np.abs(Dm - D_end), np.abs(Dm)) + d_floor
-            bad = np.abs(Dm - D_pred) > tol_D
+            bad = _d_off(vm[pi], vm[pj], pred[k], pred[ll], end.vals[k], end.vals[ll], m.scale)
             if np.any(bad):
                 # not a resolved pair: resolved as two branches instead (the single predictions
                 # within η of their distance), and then they must not exchange order (rule 2
@@ -396,12 +401,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
             dl = dist[:, ej].copy()
             dl[mk, np.arange(len(ej))] = np.inf
             ml = np.argmin(dl, axis=0)
-            Dm_e = (vm[mk] - vm[ml]) ** 2
-            D_pred = (pred[ei] - pred[ej]) ** 2
-            D_end = (end.vals[ei] - end.vals[ej]) ** 2
-            tol_D = (_ETA_D * np.maximum(np.abs(Dm_e - D_end), np.abs(Dm_e))
-                     + (1e-7 * 0.5 * np.abs(vm[mk] + vm[ml])) ** 2 + (1e-13 * m.scale) ** 2)
-            if np.any(np.abs(Dm_e - D_pred) > tol_D):
+            if np.any(_d_off(vm[mk], vm[ml], pred[ei], pred[ej], end.vals[ei], end.vals[ej], m.scale)):
                 strict = True
         if damped:
             grows = (normalised_growth(pred) > NEUTRAL) & (np.abs(pred.imag) <= prob.band)
@@ -623,14 +623,14 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # near the new mode's frequency (within half its distance to the modes growing at a, at
         # most 5 %): another mode restabilising in the same interval (a handoff) leaves the
         # total count unchanged, and the event was lost
-        s_new = _new_growing(prob, na, node(b))
-        w_new = abs(s_new.imag)
+        nb = node(b)
+        w_new = abs(_new_growing(prob, na, nb).imag)
 
-        def growing(p_or_s):
-            s = prob.s_of(na.vals if p_or_s is None else p_or_s)
+        def growing(vals):
+            s = prob.s_of(vals)
             return s[(normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= prob.band)]
 
-        grow_a = growing(None)
+        grow_a = growing(na.vals)
         gap = float(np.min(np.abs(np.abs(grow_a.imag) - w_new))) if len(grow_a) else math.inf
         r = min(0.05 * w_new, 0.5 * gap)
 
@@ -638,7 +638,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             return int(np.count_nonzero(np.abs(np.abs(s.imag) - w_new) <= r))
 
         c_a = near(grow_a)
-        windowed = near(growing(node(b).vals)) > c_a
+        windowed = near(growing(nb.vals)) > c_a
         lo, hi = a, b
         while hi - lo > max(1e-9 * hi, min_width):
             mid = 0.5 * (lo + hi)
