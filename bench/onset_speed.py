@@ -7,7 +7,8 @@ assembly; 77 coordinates, 75 after the two free rotations are condensed out). Bo
 "dense" (2001-point state-space ``eigvals`` grid, bisected: the baseline a user would otherwise
 write) — over the whole spectrum (to ~280 kHz: the unconverged top of the basis included) and
 in the 10 kHz band (the dense scan computes all and keeps those below; the tracking solver
-resolves only the branches near the band). Medians of repeated runs (wall and CPU time: the
+resolves only the branches near the band), and in the band again with every component damped
+at ζ = 1 % in its own modes (the state-space problem of size 2n for both solvers). Medians of repeated runs (wall and CPU time: the
 machine is shared), the ratio, and the largest |Δμ_c| and |Δf| over the onsets, matched in order.
 
 Issue 8's target: all onsets for 0 ≤ μ ≤ 2 ≥ 10× faster than the dense scan, at the same onsets
@@ -29,6 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 MU_MAX = 2.0
 F_MAX = 10_000.0
 MU_TOL = 1e-6
+DAMPING = 0.01  # the damped case's modal damping ratio, every component
 
 
 def system():
@@ -49,10 +51,25 @@ def timed(fn, repeat):
     return statistics.median(wall), statistics.median(cpu), out
 
 
+def damped(sys_):
+    """``sys_`` with modal damping ζ = DAMPING per component (drum, each shoe; in the
+    components' own modes, as ``[model.damping]`` gives it): the state-space 2n problem."""
+    import dataclasses
+
+    import numpy as np
+
+    from brakegen.stability import block_damping
+
+    groups = [np.array([i for i, d in enumerate(sys_.layout) if d.component == c], dtype=int)
+              for c in ("drum", "leading", "trailing")]
+    C = block_damping(sys_.M, sys_.K + sys_.K_sup, groups, [DAMPING] * 3)
+    return dataclasses.replace(sys_, C=C)
+
+
 def compare(sys_, f_max_hz, repeat_dense, repeat_tracking):
     from brakegen.stability import solvers
 
-    args = (sys_.M, sys_.K0, sys_.K1)
+    args = (sys_.M, sys_.K0, sys_.K1, sys_.C)
     runs = {}
     for name, rep in (("dense", repeat_dense), ("tracking", repeat_tracking)):
         s = solvers.get(name)
@@ -68,8 +85,10 @@ def compare(sys_, f_max_hz, repeat_dense, repeat_tracking):
 def main(repeat: int = 3) -> None:
     sys_ = system()
     print(f"reference Ritz brake: {sys_.layout.size} DOF, 0 <= mu <= {MU_MAX:g}")
-    for label, f_max in (("all onsets", None), (f"onsets < {F_MAX / 1e3:g} kHz", F_MAX)):
-        runs, nt, nd, dmu, dhz = compare(sys_, f_max, repeat, max(repeat, 5))
+    band = f"onsets < {F_MAX / 1e3:g} kHz"
+    for label, f_max, case in (("all onsets", None, sys_), (band, F_MAX, sys_),
+                               (f"damped (zeta = {DAMPING:g}), {band}", F_MAX, damped(sys_))):
+        runs, nt, nd, dmu, dhz = compare(case, f_max, repeat, max(repeat, 5))
         (dw, dc, _), (tw, tc, track) = runs["dense"], runs["tracking"]
         evals = max((o.evaluations for o in track), default=0)
         print(f"  {label}: tracking {nt}, dense {nd} onsets; max |d mu_c| = {dmu:.1e} "
