@@ -28,14 +28,16 @@ test: $(STAMP)
 regenerate: $(STAMP)
 	PYTHONPATH=$(CURDIR) $(PY) -m brakegen.codegen --out generated
 
-## blocks: the optional compiled block kernels build/brakegen_blocks.so (flags of the C tests,
-## never fast-math) that brakegen.ritz_assembly uses when present (brakegen/block_library.py)
+## blocks: the optional compiled block kernels and their plan executor build/brakegen_blocks.so
+## (-O3 -march=native, never fast-math, no FMA contraction: the numbers of -O2 to the bit) that
+## brakegen.ritz_assembly uses when present (brakegen/block_library.py)
 BLOCKS_C := generated/brakegen_blocks/brakegen_blocks.c
+PLAN_C := src/brakegen/_c/plan_executor.c
 blocks: build/brakegen_blocks.so
-build/brakegen_blocks.so: $(BLOCKS_C) generated/brakegen_blocks/brakegen_blocks.h
+build/brakegen_blocks.so: $(BLOCKS_C) generated/brakegen_blocks/brakegen_blocks.h $(PLAN_C)
 	mkdir -p build
-	$${CC:-cc} -std=c99 -Wall -Wextra -Werror -pedantic -O2 -ffp-contract=off -fPIC -shared \
-		-Igenerated/brakegen_blocks $(BLOCKS_C) -o $@.tmp -lm && mv $@.tmp $@
+	$${CC:-cc} -std=c99 -Wall -Wextra -Werror -pedantic -O3 -march=native -ffp-contract=off -fPIC -shared \
+		-Igenerated/brakegen_blocks $(BLOCKS_C) $(PLAN_C) -o $@.tmp -lm && mv $@.tmp $@
 
 ## bench: side-by-side timings against the baselines a user would otherwise use
 bench: $(STAMP) blocks

@@ -1,13 +1,17 @@
-"""The compiled twin of the generated block kernels, optional: ``brakegen_blocks.c`` by ctypes.
+"""The compiled twin of the generated block kernels, optional: ``brakegen_blocks.c`` by ctypes,
+with the plan executor that runs a whole assembly in C (``src/brakegen/_c/plan_executor.c``).
 
 :mod:`brakegen.ritz_assembly` evaluates the block kernels of ``generated/brakegen_blocks`` with
 NumPy; with this library it calls their C batch entries instead — the same numbers (to
 round-off: the C rounds as the NumPy, no fast-math, no FMA contraction; the self-check below
 holds them to :data:`CHECK_RTOL`), without NumPy's overhead per operation, which is most of the
-time of one small design (each kernel is ~100 operations on arrays of tens of points).
+time of one small design (each kernel is ~100 operations on arrays of tens of points). The
+plan executor (:meth:`_Library.run`) goes further: given the index program the assembler builds
+once per layout (``ritz_assembly._Program``), it runs the kernels, the products and the
+scatter design by design in one C call, each matrix entry written once (the fused path).
 
-Built by ``make blocks`` into ``build/brakegen_blocks.so`` of the source tree with the flags of
-the C tests (:data:`FLAGS`: C99, -O2, ``-ffp-contract=off``; never fast-math), or by
+Built by ``make blocks`` into ``build/brakegen_blocks.so`` of the source tree with
+:data:`FLAGS` (C99, -O3 -march=native, ``-ffp-contract=off``; never fast-math), or by
 :func:`build` into any path. Found at ``$BRAKEGEN_BLOCKS_LIB`` if set (empty: never), else at
 ``build/brakegen_blocks.so`` beside ``src/`` if present. What is loaded is checked once per
 process before it is used, since a shared library runs code when it is opened and a stale
@@ -18,7 +22,11 @@ build would give other numbers:
 - its ABI version must be :data:`brakegen_blocks.ABI_VERSION` and it must have every kernel of
   :data:`brakegen_blocks.SIGNATURES` (a build of an older catalog lacks some);
 - every kernel, at fixed points, must equal the NumPy kernel to :data:`CHECK_RTOL` of each
-  output's largest value (≈ 5 ms, once).
+  output's largest value (≈ 5 ms, once);
+- the plan executor, if the library has one, must have :data:`PLAN_ABI_VERSION` and run a
+  small program of every operation (two designs, a real kernel) to the same bits as the
+  same arithmetic in Python (:func:`_check_executor`); a library without it serves the
+  kernels alone (the assembler then does the rest with NumPy).
 
 A library that fails is not used: one notice on stderr, and the NumPy kernels (the numbers are
 the same either way). Without a library nothing is said: NumPy is the default, C the option.
@@ -41,13 +49,27 @@ import brakegen_blocks
 #: The environment variable naming the library ("" turns the compiled kernels off).
 LIBRARY_ENV = "BRAKEGEN_BLOCKS_LIB"
 
-#: Flags of ``make blocks`` and :func:`build` — those of the C tests of the block kernels.
-FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-ffp-contract=off", "-fPIC", "-shared")
+#: Flags of ``make blocks`` and :func:`build`: C99, warnings as errors, -O3 for this machine's
+#: instruction set, no FMA contraction and never fast-math — every kernel and every assembled
+#: matrix the same to the bit as with the -O2 of the C tests (measured on the 77-coordinate
+#: reference basis), 1.6× faster kernels (bench/ritz_assembly.py). A library built here is for
+#: this machine (-march=native); :func:`library` checks it before use either way.
+FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O3", "-march=native", "-ffp-contract=off",
+         "-fPIC", "-shared")
 
 #: Largest difference from the NumPy kernels the self-check accepts, relative to each output's
 #: largest absolute value over the check points (the two round alike; 1e-13 leaves room for a
 #: libm whose sin/tanh differ from NumPy's in the last bit).
 CHECK_RTOL = 1e-13
+
+#: Outputs of one :meth:`_Library.run` larger than this (bytes) are written with non-temporal
+#: stores (past the caches: a batch this large would evict its first designs before anyone
+#: reads them, and each line is then written without being read first — 1.3× faster batched,
+#: measured in bench/ritz_assembly.py). About the L2 cache of one core here (2 MiB).
+STREAM_ABOVE = 2 * 2**20
+
+#: The interface version of the plan executor (``brakegen_plan_abi_version``) this module calls.
+PLAN_ABI_VERSION = 1
 
 _SIZE = ctypes.c_size_t
 _PTR = ctypes.c_void_p
@@ -58,6 +80,11 @@ _state: dict[str, object] = {}  # path -> _Library or None (tried); "notice": sh
 def source() -> Path:
     """The generated C source (its header beside it)."""
     return Path(brakegen_blocks.__file__).resolve().parent / "brakegen_blocks.c"
+
+
+def executor_source() -> Path:
+    """The plan executor's C source (hand-written, generic: ``src/brakegen/_c/plan_executor.c``)."""
+    return Path(__file__).resolve().parent / "_c" / "plan_executor.c"
 
 
 _BUILT = Path(__file__).resolve().parents[2] / "build" / "brakegen_blocks.so"
@@ -79,7 +106,8 @@ def build(target: Path, compiler: str | None = None) -> Path:
         raise RuntimeError("no C compiler (set CC)")
     src = source()
     target.parent.mkdir(parents=True, exist_ok=True)
-    subprocess.run([cc, *FLAGS, f"-I{src.parent}", str(src), "-o", str(target), "-lm"], check=True)
+    subprocess.run([cc, *FLAGS, f"-I{src.parent}", str(src), str(executor_source()), "-o", str(target), "-lm"],
+                   check=True)
     return target
 
 
@@ -101,6 +129,19 @@ class _Library:
                 raise RuntimeError(f"no kernel {kind} (built from an older catalog)") from None
             fn.restype, fn.argtypes = None, [_SIZE, _PTR, _PTR]
             self.entries[kind] = (fn, len(sig["outputs"]))
+        self.address = {kind: ctypes.cast(fn, _PTR).value for kind, (fn, _) in self.entries.items()}
+        self.executor = None  # the plan executor (src/brakegen/_c/plan_executor.c), if built in
+        self._kernel_tables: dict = {}
+        if hasattr(self.lib, "brakegen_plan_run") and hasattr(self.lib, "brakegen_plan_abi_version"):
+            version = self.lib.brakegen_plan_abi_version
+            version.restype, version.argtypes = ctypes.c_int, []
+            if version() != PLAN_ABI_VERSION:
+                raise RuntimeError(f"plan executor ABI version {version()}, this brakegen's is {PLAN_ABI_VERSION}")
+            run = self.lib.brakegen_plan_run
+            run.restype = None
+            run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _SIZE, _SIZE,
+                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int]
+            self.executor = run
 
     def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> tuple[np.ndarray, ...]:
         """Every output of ``kind`` (its order; an array (outputs, points, N)), at the points whose
@@ -114,6 +155,32 @@ class _Library:
         out = np.empty((N, P, n_out))
         fn(N * P, inp.ctypes.data, out.ctypes.data)
         return out.T  # (outputs, P, N): out.T[k] is output k
+
+
+    def run(self, program, VT: np.ndarray, outputs: tuple[np.ndarray, ...], stream: bool | None = None) -> None:
+        """Execute ``program`` (:class:`brakegen.ritz_assembly._Program`) for every design of the
+        value table ``VT`` ((N, rows), C-contiguous, float64) into ``outputs`` (one C-contiguous
+        float64 array (N, ...) per target matrix, each design's entries contiguous): one C call
+        (``brakegen_plan_run``) over the designs, design after design, with this call's own
+        scratch (re-entrant). ``stream``: write the outputs with non-temporal stores (default: when
+        they are larger than :data:`STREAM_ABOVE`)."""
+        table = self._kernel_tables.get(program.kinds)
+        if table is None:
+            table = self._kernel_tables[program.kinds] = np.array([self.address[k] for k in program.kinds],
+                                                                  dtype=np.uintp)
+        N = VT.shape[0]
+        inputs = np.empty(program.max_inputs)
+        x = np.empty(program.x_size)
+        staging = np.empty(program.staging)
+        bases = np.array([o.ctypes.data for o in outputs], dtype=np.uintp)
+        strides = np.array([o[0].size if N else 0 for o in outputs], dtype=np.int64)
+        self.executor(N, VT.ctypes.data, VT.shape[1], len(program.kinds), table.ctypes.data,
+                      program.calls.ctypes.data, program.arguments.ctypes.data, inputs.ctypes.data,
+                      x.ctypes.data, program.constants.ctypes.data, program.constants.size,
+                      program.constants_at, program.operations.shape[0], program.operations.ctypes.data,
+                      program.dst.ctypes.data, program.start.ctypes.data, program.factors.ctypes.data,
+                      program.lists.ctypes.data, staging.ctypes.data, bases.ctypes.data, strides.ctypes.data,
+                      int(sum(o.nbytes for o in outputs) > STREAM_ABOVE if stream is None else stream))
 
 
 def _check_points(kind: str, n: int = 7) -> np.ndarray:
@@ -153,6 +220,66 @@ def _self_check(library: _Library) -> None:
                 raise RuntimeError(f"its {kind} output {name} differs from the NumPy kernel")
 
 
+def _check_executor(library: _Library) -> None:
+    """The plan executor on a program of every operation — a real kernel's call, derived
+    values (TERMS into x, a sum of two terms), ZERO runs, TERMS and a sparse and a dense OUTER
+    block into the staging buffer, COPY to two outputs, streamed and not — against the same
+    arithmetic in Python, to the bit (RuntimeError if not)."""
+    from types import SimpleNamespace
+
+    kind = "arc_trig_integral"
+    P, n_args = 3, len(brakegen_blocks.SIGNATURES[kind]["arguments"])
+    args = _check_points(kind, P)  # (arguments, points)
+    rows = 2 * n_args * P
+    VT = np.random.default_rng(7).uniform(0.5, 1.3, (2, rows))
+    index = np.arange(n_args)[None, :] * P + np.arange(P)[:, None]  # (points, arguments) rows
+    VT[:, :n_args * P] = args.reshape(-1)
+    VT[1, :n_args * P] *= 1.1
+    n_out = len(brakegen_blocks.SIGNATURES[kind]["outputs"])
+    kernel_x = P * n_out  # x = [kernel outputs (6) | derived (2) | constants (1.0, -0.5, 0.0)]
+    one, half, zero = kernel_x + 2, kernel_x + 3, kernel_x + 4
+    x_size = kernel_x + 5
+    # derived d0 = (−0.5·o0)·o1 + o2, d1 = (o3·o4)·o5; the 3 × 4 staging (flat positions):
+    # TERMS 1 = d0·o1, 11 = d1 + o0; a sparse OUTER block, rows at 4 and 8 times columns 0 and 2;
+    # a dense one, row 0 times columns 2, 3; ZERO the four positions left
+    dst = np.array([0, 1, 1, 11], np.int32)
+    start = np.array([0, 2, 3, 4, 6], np.int32)
+    factors = np.array([[half, 0, 1], [2, one, one], [3, 4, 5], [kernel_x, 1, one], [kernel_x + 1, one, one],
+                        [0, one, one]], np.int32)
+    sparse = [4, 8, kernel_x, kernel_x + 1, 0, 2, 1, 5, 0, 1, 2, 3]  # r, a, k, b, c (2 × 2)
+    dense = [0, one, 2, 3, 2, 3, 4, 5]  # r, a, k, b, c (1 × 2)
+    written = {1, 11, 4, 6, 8, 10, 2, 3}
+    left = [i for i in range(12) if i not in written]
+    zeros = [v for i in left for v in (i, 1)]
+    lists = np.array(sparse + dense + zeros, np.int32)
+    ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 0),
+                    (1, -2, 2, 2, 0, 0, 0, 0), (2, -2, 2, 2, 0, 0, 0, 0), (2, -2, 1, 2, len(sparse), 0, 1, 0),
+                    (3, 0, 12, 0, 0, 0, 0, 0), (3, 1, 12, 0, 0, 0, 0, 0)], np.int64)
+    program = SimpleNamespace(kinds=(kind,), calls=np.array([[P, n_args, 0, 0]], np.int64),
+                              arguments=np.ascontiguousarray(index.ravel(), np.int32), max_inputs=P * n_args,
+                              x_size=x_size, constants=np.array([1.0, -0.5, 0.0]), constants_at=one,
+                              operations=ops, dst=dst, start=start, factors=factors, lists=lists, staging=12)
+    for stream in (False, True):
+        outputs = (np.full((2, 3, 4), np.nan), np.full((2, 3, 4), np.nan))
+        library.run(program, VT, outputs, stream=stream)
+        for d in range(2):
+            o = library.evaluate(kind, VT[d:d + 1], index)[:, :, 0].T.ravel()  # x's kernel part (point-major)
+            x = np.concatenate([o, [0.0, 0.0], program.constants])
+            x[kernel_x] = (x[half] * x[0]) * x[1] + x[2]
+            x[kernel_x + 1] = (x[3] * x[4]) * x[5]
+            want = np.zeros(12)
+            want[1] = x[kernel_x] * x[1]
+            want[11] = x[kernel_x + 1] + x[0]
+            for p, (r, a) in enumerate(((4, kernel_x), (8, kernel_x + 1))):
+                for q, (k, b) in enumerate(((0, 1), (2, 5))):
+                    want[r + k] = (x[a] * x[b]) * x[[0, 1, 2, 3][2 * p + q]]
+            for q, (k, b) in enumerate(((2, 2), (3, 3))):
+                want[k] = (x[one] * x[b]) * x[[4, 5][q]]
+            for out in outputs:
+                if not np.array_equal(out[d].ravel(), want):
+                    raise RuntimeError("its plan executor computes other numbers than its program says")
+
+
 def library(path: Path | None = None) -> _Library | None:
     """The checked library at ``path`` (default :func:`default_path`), or None (no library
     there, or it failed a check: one notice). Loaded and checked once per path."""
@@ -177,6 +304,8 @@ def library(path: Path | None = None) -> _Library | None:
                                        "or writable by others")
                 lib = _Library(path)
                 _self_check(lib)
+                if lib.executor is not None:
+                    _check_executor(lib)
             except (OSError, RuntimeError) as exc:
                 print(f"brakegen: compiled block kernels {path} not used ({exc}); using the NumPy kernels",
                       file=sys.stderr)

@@ -449,6 +449,7 @@ class _Plan:
     families: tuple
     value_rows: dict
     memo: dict  # one design's drum amplitudes by (E, A, I, R) of the drum (_values)
+    programs: dict  # the fused programs (:class:`_Program`) by the supports' springs (_program)
 
     def points(self) -> dict[str, int]:
         """Kernel points per design, by group (``bench/ritz_assembly.py``)."""
@@ -584,7 +585,7 @@ def _plan_of(layout: DofLayout) -> _Plan:
                  _drum_plan(layout, rows, types, drum, shoe, orders),
                  (np.array(dst, dtype=np.intp), np.array(src, dtype=np.intp)),
                  d, tuple(flexural), shoe, shoe_coords, shoe_arc, _drum_modes(layout, d), tuple(families),
-                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders), {})
+                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders), {}, {})
 
 
 # --------------------------------------------------------------------------- per-design values
@@ -848,9 +849,12 @@ def _product(out: np.ndarray, block: tuple, x: np.ndarray, y: np.ndarray, z: np.
     return value
 
 
-def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, backend: str = "auto"
-              ) -> tuple[np.ndarray, ...]:
-    """M, K, K_sup, A, B of every design, each (N, n, n)."""
+def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, backend: str = "auto",
+              fused: bool = True) -> tuple[np.ndarray, ...]:
+    """M, K, K_sup, A, B of every design, each (N, n, n). With a compiled library that has the
+    plan executor, the fused program (:func:`_program`) unless ``fused`` is False (then the
+    compiled kernels call by call and NumPy for the rest, :func:`_fill`: the bench's side by
+    side)."""
     if friction_at not in FRICTION_AT:
         raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
     if not isinstance(layout, DofLayout):
@@ -858,11 +862,19 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     springs = _check_supports(supports)
     lib = _library(backend)
     N, n = designs.n, layout.size
+    plan = _plan(layout)
+    if lib is not None and lib.executor is not None and fused:
+        # the compiled fused path: kernels, products and scatter per design in one C call, each
+        # entry written once; each design's matrices contiguous (C order (N, n, n))
+        program = _program(layout, plan, springs)
+        VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
+        out = tuple(np.empty((N, n, n)) for _ in MATRICES)
+        lib.run(program, VT, out)
+        return out
     # entries first, designs last (n*n, N): each kind's values scatter as whole rows; zeros
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
     # K_sup without supports) are never touched
     mats = {m: np.zeros((n * n, N)) for m in ("M", "K", "K_sup", "A", "B")}
-    plan = _plan(layout)
     _fill(mats, _values(designs, plan, friction_at), layout, plan, springs, lib)
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
@@ -921,6 +933,256 @@ def _fill(mats: dict, V: np.ndarray, layout: DofLayout, plan: _Plan, springs: di
                 u, v = ends[f"u_{end}"][idx], ends[f"v_{end}"][idx]
                 cube["K_sup"][blk] += (k["radial"] * u[:, None, :] * u[None, :, :]
                                        + k["tangential"] * v[:, None, :] * v[None, :, :])
+
+
+# --------------------------------------------------------------------------- the fused program
+
+
+#: The matrices in the order the fused program writes them (its output m is MATRICES[m]).
+MATRICES = ("M", "K", "K_sup", "A", "B")
+
+_ZERO, _TERMS, _OUTER, _COPY = 0, 1, 2, 3
+_X, _STAGING = -1, -2  # the executor's targets besides the matrices: x's derived part, the staging buffer  # the executor's operations (src/brakegen/_c/plan_executor.c)
+
+
+@dataclass(frozen=True)
+class _Program:
+    """A layout's whole assembly as one index program for the compiled executor
+    (``src/brakegen/_c/plan_executor.c``, :meth:`brakegen.block_library._Library.run`), built
+    once per layout and supports from its :class:`_Plan` — the steps of :func:`_fill`:
+
+    per design, a scratch vector x = [every call's outputs | derived values | constants];
+    ``kinds`` and ``calls`` (points, arguments, offset in ``arguments``, offset in x) the
+    kernel calls, ``arguments`` the value-table rows of every call's arguments (point-major);
+    ``operations`` (operation, target, two counts, an offset, base) in order, each on a
+    region — target −1 the derived part of x (the drum gaps negated, the half trigonometric
+    integrals, the atom-pair integrals), m ≥ 0 the matrix :data:`MATRICES` [m] (n·n):
+    ZERO, runs (first, length) of it the others leave (so each entry is written once); TERMS, entries e: ``region[dst[e]] = Σ_t (x[f0]·x[f1])·x[f2]`` over the terms
+    ``start[e]`` … ``start[e+1] − 1`` of ``factors`` (terms, 3); OUTER, a block of rows p and
+    columns q: ``region[r[p] + k[q]] = (x[a[p]]·x[b[q]])·x[c[p, q]]`` (r, a, k, b, c one after
+    the other in ``lists``: the drum × drum and shoe × drum products)."""
+
+    kinds: tuple[str, ...]
+    calls: np.ndarray
+    arguments: np.ndarray
+    max_inputs: int
+    x_size: int
+    constants: np.ndarray
+    constants_at: int
+    operations: np.ndarray
+    dst: np.ndarray
+    start: np.ndarray
+    factors: np.ndarray
+    lists: np.ndarray
+    rows: int  # of the value table it reads
+    staging: int  # doubles of the staging region
+
+    def entries(self) -> int:
+        """Entries the operations write per design (terms and block entries)."""
+        ops = self.operations
+        return int(ops[ops[:, 0] == _TERMS, 2].sum() + (ops[ops[:, 0] == _OUTER, 2] * ops[ops[:, 0] == _OUTER, 3]).sum())
+
+
+class _Builder:
+    """Collects the operations of every region (:func:`_build_program`), in order: ``add``
+    (TERMS: arrays, broadcast, of destinations and x indices, one term each; an entry's terms
+    are summed in the order they were added) and ``outer`` (one OUTER block)."""
+
+    def __init__(self, constants_at: int):
+        self.terms: dict[int, list[np.ndarray]] = {}
+        self.blocks: dict[int, list[tuple]] = {}
+        self.constants_at = constants_at
+        self.constants: dict[float, int] = {}
+
+    def const(self, value: float) -> int:
+        """The x index of the constant ``value``."""
+        if value not in self.constants:
+            self.constants[value] = len(self.constants)
+        return self.constants_at + self.constants[value]
+
+    def add(self, target: int, dst, f0, f1=None, f2=None) -> None:
+        one = self.const(1.0)
+        f1 = one if f1 is None else f1
+        f2 = one if f2 is None else f2
+        block = np.stack(np.broadcast_arrays(*(np.asarray(v, dtype=np.int64) for v in (dst, f0, f1, f2))))
+        self.terms.setdefault(target, []).append(block.reshape(4, -1))
+
+    def outer(self, target: int, r, a, k, b, c) -> None:
+        """region[r[p] + k[q]] = (x[a[p]] x[b[q]]) x[c[p, q]] (c (rows, columns))."""
+        r, a, k, b = (np.broadcast_to(np.asarray(v, dtype=np.int64), (size,))
+                      for v, size in ((r, len(r)), (a, len(r)), (k, len(k)), (b, len(k))))
+        c = np.broadcast_to(np.asarray(c, dtype=np.int64), (r.size, k.size))
+        if r.size and k.size:
+            self.blocks.setdefault(target, []).append((r, a, k, b, c))
+
+
+def _program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
+    """The :class:`_Program` of ``layout`` with the support ``springs`` (cached in the plan)."""
+    key = tuple((s, e, k["radial"], k["tangential"]) for s in SHOES for e, k in springs[s].items())
+    program = plan.programs.get(key)
+    if program is None:
+        if len(plan.programs) >= 16:
+            plan.programs.clear()
+        program = plan.programs[key] = _build_program(layout, plan, springs)
+    return program
+
+
+def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
+    n, f = layout.size, plan.factored
+    supported = any(springs[s] for s in SHOES)
+    calls = [c for c, _ in plan.arcs] + [c for c, _ in plan.circles]
+    if f is not None:
+        calls += [c for c, _, _, _ in f.weights] + [f.trig] + [c for c, _, _ in f.moments]
+    if supported:
+        calls += [c for c, _ in plan.ends]
+    offset, at = {}, 0
+    for c in calls:
+        offset[id(c)] = at
+        at += c.points * len(brakegen_blocks.SIGNATURES[c.kind]["outputs"])
+
+    def output(call: _Call, k: int) -> np.ndarray:
+        """The x index of output k of ``call`` at each of its points."""
+        return offset[id(call)] + np.arange(call.points) * len(brakegen_blocks.SIGNATURES[call.kind]["outputs"]) + k
+
+    # derived values: −gap per drum coordinate, the table [½∫cos; −½∫cos; ½∫sin; −½∫sin] (its
+    # zero row: no term), the integral of every atom pair (:func:`_factored`)
+    n_drum = 0 if f is None else f.coords.size
+    K = 0 if f is None else f.frequencies.size
+    n_atoms = 0 if f is None else 2 * f.orders.size
+    derived_at = at
+    table_at, pair_at = n_drum, n_drum + 4 * K
+    derived = pair_at + n_atoms * n_atoms
+    b = _Builder(derived_at + derived)
+    X = _X
+    one, zero = b.const(1.0), b.const(0.0)
+    targets = {m: k for k, m in enumerate(MATRICES)}
+    for call, routes in plan.arcs:
+        for name, k, target, sel, mirror in routes:
+            src = output(call, k)
+            b.add(targets[name], target, src)
+            if sel is not None:
+                b.add(targets[name], mirror, src[sel])
+    extensible = layout.drum == "extensible"
+    for call, target in plan.circles:
+        live = _live_outputs(call.kind)
+        if "M" in live:
+            b.add(targets["M"], target, output(call, _position(call.kind, "M")))
+        for name in ("K_bending",) + (("K_membrane",) if extensible else ()):  # K_bending + K_membrane
+            if name in live:
+                b.add(targets["K"], target, output(call, _position(call.kind, name)))
+    if f is not None:
+        gap = np.zeros(n_drum, np.int64)
+        slip = np.full(n_drum, -1, np.int64)  # −1: no slip (the breathing coordinate's is 0)
+        for call, pos, g, w in f.weights:
+            gap[pos] = output(call, g)
+            if w is not None:
+                slip[pos] = output(call, w)
+        neg_gap = derived_at + np.arange(n_drum)
+        b.add(X, np.arange(n_drum), b.const(-1.0), gap)
+        # ½ Σ_arcs ∫ cos kφ (the trig call's points: arc-major, then frequency), and its negative
+        ic, is_ = output(f.trig, 0), output(f.trig, 1)
+        arcs = f.trig.points // K
+        for block, (values, sign) in enumerate(((ic, 1.0), (ic, -1.0), (is_, 1.0), (is_, -1.0))):
+            for a in range(arcs):
+                b.add(X, table_at + block * K + np.arange(K), b.const(0.5 * sign), values[a * K:(a + 1) * K])
+        first, second = f.pair_rows  # rows of the table; row 4K is the zero row: no term
+        pair_dst = pair_at + np.arange(n_atoms * n_atoms)
+        for rows_ in (first, second):
+            live = rows_ < 4 * K
+            b.add(X, pair_dst[live], derived_at + table_at + rows_[live])
+        pair = derived_at + pair_at
+        d = f.coords
+        b.outer(targets["A"], d * n, gap, d, neg_gap, pair + f.dd_gap)  # (gap_p · −gap_q) · ∫ atom atom
+        has = slip >= 0
+        b.outer(targets["B"], d[has] * n, slip[has], d, gap, pair + f.dd_slip_gap[has])
+        if f.shoe_coords.size:
+            moment = np.full(2 * f.shoe_coords.size * n_atoms, zero, np.int64)  # ∫ g_i·atom, ∫ w_i·atom
+            for call, live, rows_of in f.moments:
+                moment[rows_of] = np.concatenate([output(call, k) for k in live])
+            m_gap, m_slip = moment.reshape(2, f.shoe_coords.size, n_atoms)
+            s = f.shoe_coords
+            b.outer(targets["A"], s * n, one, d, neg_gap, m_gap[:, f.gap_atom])  # (shoe, drum): −gap_q · m
+            b.outer(targets["A"], d * n, neg_gap, s, one, m_gap[:, f.gap_atom].T)  # its transpose
+            b.outer(targets["B"], s * n, one, d, gap, m_slip[:, f.gap_atom])
+            b.outer(targets["B"], d[has] * n, slip[has], s, one, m_gap[:, f.slip_atom[has]].T)
+    if supported:
+        ends = {name: np.full(n, zero, np.int64) for name in ("u_start", "v_start", "u_end", "v_end")}
+        for call, coords in plan.ends:
+            for k, name in enumerate(brakegen_blocks.SIGNATURES[call.kind]["outputs"]):
+                ends[name][coords] = output(call, k)
+        for name in SHOES:
+            idx = plan.shoe[name]
+            i, j = (v.ravel() for v in np.meshgrid(idx, idx, indexing="ij"))
+            for end, k in springs[name].items() if idx.size else ():  # k_r u_i u_j + k_t v_i v_j, per end
+                for field, direction in (("u", "radial"), ("v", "tangential")):
+                    x = ends[f"{field}_{end}"]
+                    b.add(targets["K_sup"], i * n + j, b.const(k[direction]), x[i], x[j])
+    # per region: its TERMS (sorted by destination; an entry's terms in order), its blocks, and
+    # the runs of positions neither writes set to zero (first: the executor writes in that order)
+    sizes = {X: derived, **{t: n * n for t in targets.values()}}
+    x_size = derived_at + derived + len(b.constants)
+    operations, dsts, starts, factors, lists = [], [], [], [], []
+    entries = terms = 0
+    listed = [0]
+
+    def listing(*arrays) -> int:
+        at = listed[0]
+        lists.extend(np.ravel(a) for a in arrays)
+        listed[0] += sum(np.size(a) for a in arrays)
+        return at
+
+    for target in (X,) + tuple(targets.values()):
+        base = derived_at if target == X else 0
+        ops, written = [], []
+        region = target if target == X else _STAGING  # (each matrix built in cache, then copied out whole)
+        blocks = b.terms.get(target, [])
+        if blocks:
+            block = np.concatenate(blocks, axis=1)
+            block = block[:, np.argsort(block[0], kind="stable")]
+            dst, first = np.unique(block[0], return_index=True)
+            ops.append((_TERMS, region, dst.size, entries, 0, base, 0, 0))
+            dsts.append(dst)
+            starts.append(terms + first)
+            factors.append(block[1:].T)
+            entries += dst.size
+            terms += block.shape[1]
+            written.append(dst)
+        for r, a, k, bb, c in b.blocks.get(target, []):
+            assert all(v.min() >= 0 and v.max() < x_size for v in (a, bb, c)), "an x index out of range"
+            dense = int(bool((np.diff(k) == 1).all()))
+            ops.append((_OUTER, region, r.size, k.size, listing(r, a, k, bb, c), base, dense, 0))
+            written.append((r[:, None] + k[None, :]).ravel())
+        written = np.concatenate(written) if written else np.zeros(0, np.int64)
+        assert np.unique(written).size == written.size, f"target {target}: an entry written twice"
+        assert written.size == 0 or (written.min() >= 0 and written.max() < sizes[target])
+        free = np.ones(sizes[target] + 2, bool)  # (padded: every run has an end)
+        free[written + 1] = False
+        free[[0, -1]] = False
+        edges = np.flatnonzero(np.diff(free.astype(np.int8)))
+        first, stop = edges[0::2], edges[1::2]  # runs of free positions [first, stop) (unpadded)
+        operations.append((_ZERO, region, first.size, 0, listing(np.stack([first, stop - first], axis=1)), base, 0, 0))
+        operations += ops
+        if region == _STAGING:
+            operations.append((_COPY, target, sizes[target], 0, 0, 0, 0, 0))
+    factors = np.concatenate(factors) if factors else np.zeros((0, 3), np.int64)
+    lists = np.concatenate(lists) if lists else np.zeros(0, np.int64)
+    assert factors.size == 0 or (factors.min() >= 0 and factors.max() < x_size), "an x index out of range"
+    assert max(terms, listed[0], x_size) < 2**31
+    constants = np.zeros(len(b.constants))
+    for value, k in b.constants.items():
+        constants[k] = value
+    arguments = [c.index_t.ravel() for c in calls]
+    arg_offsets = np.cumsum([0] + [a.size for a in arguments])[:-1]
+    meta = np.array([(c.points, c.index_t.shape[1], o, offset[id(c)]) for c, o in zip(calls, arg_offsets)],
+                    dtype=np.int64).reshape(-1, 4)
+    i32 = lambda v: np.ascontiguousarray(v, dtype=np.int32)  # noqa: E731
+    return _Program(
+        kinds=tuple(c.kind for c in calls), calls=meta,
+        arguments=i32(np.concatenate(arguments) if arguments else np.zeros(0)),
+        max_inputs=max([a.size for a in arguments] + [n, 1]), x_size=x_size, constants=constants,
+        constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 8),
+        dst=i32(np.concatenate(dsts) if dsts else np.zeros(0)), start=i32(np.concatenate(starts + [[terms]])),
+        factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=n * n)
 
 
 def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,

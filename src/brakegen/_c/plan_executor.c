@@ -1,0 +1,204 @@
+/*
+ * plan_executor.c: runs an index program over many designs, one design at a time — the fused
+ * path of brakegen.ritz_assembly (brakegen/block_library.py loads it; `make blocks` builds it
+ * into build/brakegen_blocks.so beside the generated block kernels).
+ *
+ * Hand-written and generic: it knows kernels only as function pointers with the batch
+ * signature of the generated C (f(points, in[points][arguments], out[points][outputs])) and
+ * everything else as integer indices and constants the Python planner builds once per layout
+ * (brakegen.ritz_assembly._build_program). Nothing here knows a matrix, a block kind or a brake.
+ *
+ * Per design d (design-outer: the design's scratch stays in L1/L2, each output is written to
+ * memory once, front to back):
+ *
+ *   1. calls: for each call c, gather its arguments in[p][a] = values[d][arguments[c][p][a]]
+ *      and run its kernel over its points into x[x_offset[c] ..] (out[p][o] as the kernel
+ *      writes it);
+ *   2. operations, in order, each on one region: the derived part of x (target -1, at
+ *      x + base), the staging buffer (target -2) or output m of design d (target m >= 0,
+ *      outputs[m] + d * strides[m]):
+ *      ZERO   runs (first, length; pairs in `lists`): region[first .. first + length - 1] = 0;
+ *      TERMS  entries e: region[dst[e]] = sum over its terms t (in order) of
+ *             (x[f0] * x[f1]) * x[f2] (factors[t] = f0, f1, f2; start[e] .. start[e + 1] - 1);
+ *      OUTER  a block of rows p and columns q (index lists r, a, k, b, c one after the other in
+ *             `lists`): region[r[p] + k[q]] = (x[a[p]] * x[b[q]]) * x[c[p * columns + q]];
+ *      COPY   output m of design d = the staging buffer's first `size` doubles.
+ *      A factor that is 1 points at a constant 1.0 of x. The planner makes a region's ZERO,
+ *      TERMS and OUTER entries distinct and complete (each entry is written once); it builds
+ *      each output in the staging buffer (in cache) and COPYs it out whole.
+ *
+ * The constants (coefficients, 1.0, 0.0) sit in x at constants_at; they are copied in once.
+ * An operation may read derived entries an earlier one (or an earlier entry of its own) wrote.
+ * With `stream` set, COPY writes with non-temporal stores where the target has them (SSE2:
+ * the outputs of a large batch bypass the caches they would only be evicted from, and no
+ * line is read before it is written); the values are the same either way.
+ * No allocation, no state: re-entrant, the caller owns every buffer (thread-safe for disjoint
+ * buffers). C99; build without fast-math (the sums and products round as NumPy's).
+ */
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+/* The interface version of brakegen_plan_run (checked by brakegen/block_library.py). */
+#define BRAKEGEN_PLAN_ABI_VERSION 1
+
+/* The operations (the first field of each row of `operations`). */
+enum { BRAKEGEN_PLAN_ZERO = 0, BRAKEGEN_PLAN_TERMS = 1, BRAKEGEN_PLAN_OUTER = 2, BRAKEGEN_PLAN_COPY = 3 };
+
+typedef void (*brakegen_plan_kernel)(size_t n, const double *in, double *out);
+
+int brakegen_plan_abi_version(void);
+void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
+                       size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
+                       const int32_t *arguments, double *inputs,
+                       double *x, const double *constants, size_t n_constants, size_t constants_at,
+                       size_t n_operations, const int64_t *operations,
+                       const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
+                       double *staging, double *const *outputs, const int64_t *strides, int stream);
+
+int brakegen_plan_abi_version(void)
+{
+    return BRAKEGEN_PLAN_ABI_VERSION;
+}
+
+static void terms(double *region, const double *x, int64_t e0, int64_t n,
+                  const int32_t *dst, const int32_t *start, const int32_t *factors)
+{
+    int64_t e;
+    for (e = e0; e < e0 + n; ++e) {
+        int32_t t = start[e];
+        const int32_t end = start[e + 1];
+        const int32_t *f = factors + 3 * (int64_t)t;
+        double sum = (x[f[0]] * x[f[1]]) * x[f[2]];
+        for (++t; t < end; ++t) {
+            f += 3;
+            sum += (x[f[0]] * x[f[1]]) * x[f[2]];
+        }
+        region[dst[e]] = sum;
+    }
+}
+
+/* One row of an OUTER block with consecutive columns into a region that overlaps neither x
+ * nor xb (restrict: the compiler may vectorise it). */
+static void dense_row(double *restrict row, double xa, const double *restrict xb, const double *restrict x,
+                      const int32_t *restrict cp, int64_t columns)
+{
+    int64_t q;
+    for (q = 0; q < columns; ++q) {
+        row[q] = (xa * xb[q]) * x[cp[q]];
+    }
+}
+
+/* The block's column factors x[b[q]] go to xb first (the same for every row). `dense`: its
+ * columns are consecutive and its region is not x. */
+static void outer(double *region, const double *x, int64_t rows, int64_t columns, const int32_t *lists,
+                  int dense, double *xb)
+{
+    const int32_t *r = lists, *a = r + rows, *k = a + rows, *b = k + columns, *c = b + columns;
+    int64_t p, q;
+    for (q = 0; q < columns; ++q) {
+        xb[q] = x[b[q]];
+    }
+    for (p = 0; p < rows; ++p) {
+        const double xa = x[a[p]];
+        const int32_t *cp = c + p * columns;
+        if (dense) {
+            dense_row(region + r[p] + k[0], xa, xb, x, cp, columns);
+        } else {
+            double *row = region + r[p];
+            for (q = 0; q < columns; ++q) {
+                row[k[q]] = (xa * xb[q]) * x[cp[q]];
+            }
+        }
+    }
+}
+
+static void copy_out(double *out, const double *from, size_t n, int stream)
+{
+#if defined(__SSE2__)
+    if (stream) {
+        size_t i = 0;
+        if (((uintptr_t)out & 15) && n) { /* (outputs are 8-byte aligned: at most one double first) */
+            out[0] = from[0];
+            i = 1;
+        }
+        for (; i + 2 <= n; i += 2) {
+            _mm_stream_pd(out + i, _mm_loadu_pd(from + i));
+        }
+        for (; i < n; ++i) {
+            out[i] = from[i];
+        }
+        return;
+    }
+#endif
+    (void)stream;
+    memcpy(out, from, n * sizeof(double));
+}
+
+/*
+ * n_designs designs, values[d * n_rows + r] their value tables.
+ * calls[4 c ..]: points, arguments per point, offset of its rows in `arguments`, offset of its
+ * outputs in x; inputs: room for the largest call's points * arguments doubles and for the
+ * widest OUTER block's columns.
+ * operations[8 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
+ * TERMS: entries, first entry; OUTER: rows, columns, offset of its lists in `lists`, and in
+ * field 6 1 if its columns are consecutive; COPY: size. Field 5: base (target -1).
+ */
+void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
+                       size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
+                       const int32_t *arguments, double *inputs,
+                       double *x, const double *constants, size_t n_constants, size_t constants_at,
+                       size_t n_operations, const int64_t *operations,
+                       const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
+                       double *staging, double *const *outputs, const int64_t *strides, int stream)
+{
+    size_t d, c, k;
+    memcpy(x + constants_at, constants, n_constants * sizeof(double));
+    for (d = 0; d < n_designs; ++d) {
+        const double *v = values + d * n_rows;
+        for (c = 0; c < n_calls; ++c) {
+            const int64_t points = calls[4 * c], per = calls[4 * c + 1];
+            const int32_t *rows = arguments + calls[4 * c + 2];
+            const int64_t count = points * per;
+            int64_t i;
+            for (i = 0; i < count; ++i) {
+                inputs[i] = v[rows[i]];
+            }
+            kernels[c]((size_t)points, inputs, x + calls[4 * c + 3]);
+        }
+        for (k = 0; k < n_operations; ++k) {
+            const int64_t *op = operations + 8 * k;
+            double *region = op[1] == -1 ? x + op[5] : op[1] == -2 ? staging
+                             : outputs[op[1]] + (int64_t)d * strides[op[1]];
+            switch (op[0]) {
+            case BRAKEGEN_PLAN_ZERO: {
+                const int32_t *run = lists + op[4];
+                int64_t i;
+                for (i = 0; i < op[2]; ++i) {
+                    memset(region + run[2 * i], 0, (size_t)run[2 * i + 1] * sizeof(double));
+                }
+                break;
+            }
+            case BRAKEGEN_PLAN_TERMS:
+                terms(region, x, op[3], op[2], dst, start, factors);
+                break;
+            case BRAKEGEN_PLAN_OUTER:
+                outer(region, x, op[2], op[3], lists + op[4], op[1] != -1 && op[6], inputs);
+                break;
+            case BRAKEGEN_PLAN_COPY:
+                copy_out(region, staging, (size_t)op[2], stream);
+                break;
+            default:
+                break;
+            }
+        }
+    }
+#if defined(__SSE2__)
+    if (stream) {
+        _mm_sfence(); /* the streamed stores are visible before the caller reads the outputs */
+    }
+#endif
+}
