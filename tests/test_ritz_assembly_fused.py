@@ -1,0 +1,203 @@
+"""The compiled fused assembly (brakegen.ritz_assembly's plan program, run by the C plan executor
+src/brakegen/_c/plan_executor.c through brakegen.block_library).
+
+References: the Gauss–Legendre assembler of the definitions (brakegen.ritz_quadrature) and the
+NumPy assembler (backend="numpy": the generated NumPy kernels and NumPy products and scatter),
+both to ≤ 1e-14 of each matrix's largest entry; the kernel-by-kernel compiled path
+(``fused=False``) for a library without the executor; the same arithmetic in Python for the
+executor's load-time check (a perturbed executor must be refused). The library is built here in
+a temporary folder with block_library.FLAGS (skipped without a C compiler).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from brakegen import block_library, params
+from brakegen import ritz_assembly as ra
+from brakegen import ritz_quadrature as rq
+from brakegen.layout import DofLayout
+
+MATRICES = ra.MATRICES
+SUPPORTS = {"leading": {"start": {"radial": 1e9, "tangential": 1e9}, "end": {"tangential": 1e8}},
+            "trailing": {"end": {"radial": 3e8, "tangential": 2e8}}}
+CC = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+pytestmark = pytest.mark.skipif(CC is None, reason="needs a C compiler")
+TOL = 1e-14
+
+
+def _unequal():
+    b = params.reference("paper")
+    b = b.with_value("leading.start", 10.0).with_value("leading.arc", 120.0)
+    b = b.with_value("trailing.start", 195.0).with_value("trailing.arc", 105.0)
+    return b.with_value("trailing.inertia", 2.9e-8).with_value("trailing.radius", 0.0862)
+
+
+BRAKES = [params.reference("paper"), _unequal(),
+          params.reference("paper").with_value("leading.arc", 110.0).with_value("drum.E", 1.5e11),
+          _unequal().with_value("lining.contact_radius", 0.125)]
+
+
+def _worst(got, want) -> float:
+    """max over the matrices of max |got − want| / max |want| (0 where both are zero)."""
+    worst = 0.0
+    for g, w in zip(got, want):
+        g, w = np.asarray(g), np.asarray(w)
+        scale = np.abs(w).max()
+        worst = max(worst, np.abs(g - w).max() / scale if scale else float(np.abs(g).max() > 0))
+    return worst
+
+
+def _mats(system):
+    return tuple(getattr(system, m) for m in MATRICES)
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    return block_library.build(tmp_path_factory.mktemp("fused") / "brakegen_blocks.so", CC)
+
+
+@pytest.fixture
+def compiled(built, monkeypatch):
+    monkeypatch.setenv(block_library.LIBRARY_ENV, str(built))
+    block_library._state.clear()
+    lib = block_library.library()
+    assert lib is not None and lib.executor is not None
+    yield lib
+    block_library._state.clear()
+
+
+def _layouts():
+    modes = {"symmetric": 6, "antisymmetric": 6, "rigid": True}
+    small = {"symmetric": 3, "antisymmetric": 2, "rigid": True}
+    reference = DofLayout.ritz(drum_orders=range(0, 13), shoe_modes=modes)
+    seven = DofLayout.ritz(drum_orders=range(0, 7), shoe_modes=small)
+    return {
+        "reference 77, extensible": reference,
+        "inextensible, paper shoe field": DofLayout.ritz(drum_orders=range(0, 13), shoe_modes=modes,
+                                                         drum="inextensible", shoe_field="paper"),
+        "leading first": DofLayout.ritz(drum_orders=range(0, 7), shoe_modes=small, shoes=("leading", "trailing")),
+        "permuted (no consecutive blocks)": seven.reordered(np.random.default_rng(5).permutation(seven.size)),
+        "drum only": DofLayout.ritz(drum_orders=range(0, 5), shoe_modes={"symmetric": 0, "antisymmetric": 0,
+                                                                         "rigid": False}),
+        "shoes only": DofLayout(tuple(d for d in DofLayout.ritz(drum_orders=range(0, 3), shoe_modes=small)
+                                      if d.component != "drum"), drum="extensible", shoe_field="radial"),
+    }
+
+
+LAYOUTS = _layouts()
+
+
+#: The fused = quadrature bound per layout: 1e-14 of each matrix's largest entry, except on the
+#: small bases, where the quadrature's own round-off (the same for the NumPy assembler: 1e-14 to
+#: 3e-14 on A and B, measured, and it grows with more nodes) is larger than that; there the fused
+#: matrices must be as close to the quadrature as the NumPy ones (within 1e-15) and ≤ 4e-14.
+QUAD_TOL = {name: 1e-14 for name in LAYOUTS} | {"leading first": 4e-14, "permuted (no consecutive blocks)": 4e-14,
+                                                "shoes only": 4e-14}
+
+
+@pytest.mark.parametrize("name", list(LAYOUTS))
+def test_fused_equals_numpy_and_quadrature(compiled, name):
+    """Each layout, free and supported shoes, friction at the surface and at the neutral axes:
+    the fused matrices of one design and of a batch of 4 (their own arcs, radii, stiffnesses)
+    = the NumPy assembler ≤ 1e-14 and = the quadrature of each design (:data:`QUAD_TOL`) of
+    each matrix's largest entry; every entry written (finite: the outputs are np.empty)."""
+    layout = LAYOUTS[name]
+    for supports in (None, SUPPORTS):
+        for friction_at in ("surface", "neutral"):
+            kw = dict(friction_at=friction_at, supports=supports)
+            one = _mats(ra.assemble(BRAKES[1], layout, backend="c", **kw))
+            numpy = _mats(ra.assemble(BRAKES[1], layout, backend="numpy", **kw))
+            quad = _mats(rq.assemble(BRAKES[1], layout, **kw))
+            assert _worst(one, numpy) <= TOL
+            assert _worst(one, quad) <= min(QUAD_TOL[name], max(TOL, _worst(numpy, quad) + 1e-15)), kw
+            batch = _mats(ra.assemble_batch(BRAKES, layout, backend="c", **kw))
+            assert all(np.isfinite(m).all() for m in batch)
+            assert _worst(batch, _mats(ra.assemble_batch(BRAKES, layout, backend="numpy", **kw))) <= TOL
+            if supports is not None and friction_at == "surface":
+                for k, brake in enumerate(BRAKES):
+                    want = _mats(rq.assemble(brake, layout, **kw))
+                    assert _worst(tuple(m[k] for m in batch), want) <= QUAD_TOL[name], (k, name)
+
+
+def test_fused_is_the_default_and_writes_each_design_whole(compiled):
+    """"auto" takes the fused path; outputs dirty from an earlier, different assembly (the heap
+    reuses them) do not leak into a new one: 3 designs assembled after 5 others = NumPy; streamed
+    (non-temporal) and cached stores give the same bits."""
+    layout = LAYOUTS["reference 77, extensible"]
+    plan = ra._plan(layout)
+    program = ra._program(layout, plan, ra._check_supports(SUPPORTS))
+    auto = ra.assemble_batch(BRAKES[:3], layout, supports=SUPPORTS)
+    assert auto.M.flags.c_contiguous  # the fused path's layout (NumPy's is designs-innermost)
+    VT = np.ascontiguousarray(ra._values(ra.Designs.from_brakes(BRAKES[:3]), plan, "surface").T)
+    for stream in (False, True):
+        out = tuple(np.full((3, layout.size, layout.size), np.nan) for _ in MATRICES)
+        compiled.run(program, VT, out, stream=stream)
+        for got, want in zip(out, _mats(auto)):
+            np.testing.assert_array_equal(got, want)
+    want = ra.assemble_batch(BRAKES[:3], layout, supports=SUPPORTS, backend="numpy")
+    ra.assemble_batch(BRAKES + [BRAKES[0]], layout, supports=SUPPORTS)
+    assert _worst(_mats(ra.assemble_batch(BRAKES[:3], layout, supports=SUPPORTS)), _mats(want)) <= TOL
+
+
+def test_kernel_by_kernel_path_and_a_library_without_the_executor(compiled, tmp_path, monkeypatch):
+    """The compiled kernels without the executor (fused=False, and a library built from the
+    generated source alone): the same matrices as the fused path to ≤ 1e-14."""
+    layout = LAYOUTS["leading first"]
+    fused = ra._assemble(ra.Designs.from_brakes(BRAKES), layout, "surface", SUPPORTS, "c")
+    unfused = ra._assemble(ra.Designs.from_brakes(BRAKES), layout, "surface", SUPPORTS, "c", fused=False)
+    assert _worst(fused, unfused) <= TOL
+    src = block_library.source()
+    kernels_only = tmp_path / "kernels_only.so"
+    subprocess.run([CC, *block_library.FLAGS, f"-I{src.parent}", str(src), "-o", str(kernels_only), "-lm"],
+                   check=True)
+    monkeypatch.setenv(block_library.LIBRARY_ENV, str(kernels_only))
+    block_library._state.clear()
+    lib = block_library.library()
+    assert lib is not None and lib.executor is None
+    got = ra.assemble_batch(BRAKES, layout, supports=SUPPORTS, backend="c")
+    assert not got.M.flags.c_contiguous  # (the NumPy scatter's layout: not the fused path)
+    assert _worst(_mats(got), fused) <= TOL
+    block_library._state.clear()
+
+
+def test_an_executor_with_other_numbers_is_refused(tmp_path, monkeypatch, capsys):
+    """The executor built with its outer products scaled by (1 + 1e-12): its load-time check
+    (the same arithmetic in Python, to the bit) refuses the library — one notice, "auto"
+    assembles with NumPy."""
+    wrong = tmp_path / "wrong_executor.c"
+    text = block_library.executor_source().read_text()
+    assert "row[q] = (xa * xb[q]) * x[cp[q]];" in text
+    wrong.write_text(text.replace("row[q] = (xa * xb[q]) * x[cp[q]];",
+                                  "row[q] = (xa * xb[q]) * x[cp[q]] * (1.0 + 1e-12);"))
+    src = block_library.source()
+    lib = tmp_path / "wrong.so"
+    subprocess.run([CC, *block_library.FLAGS, f"-I{src.parent}", str(src), str(wrong), "-o", str(lib), "-lm"],
+                   check=True)
+    monkeypatch.setenv(block_library.LIBRARY_ENV, str(lib))
+    block_library._state.clear()
+    capsys.readouterr()
+    layout = LAYOUTS["drum only"]
+    got = ra.assemble(BRAKES[0], layout)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "plan executor" in err[0] and str(lib) in err[0], err
+    assert _worst(_mats(got), _mats(ra.assemble(BRAKES[0], layout, backend="numpy"))) == 0.0
+    block_library._state.clear()
+
+
+def test_damped_system_from_fused_matrices(compiled):
+    """C (ritz_analysis.with_damping: modal damping per component from M and K + K_sup, after the
+    assembly — the assembler itself has none) from the fused matrices = from the NumPy ones."""
+    from brakegen.ritz_analysis import with_damping
+
+    brake = BRAKES[1].with_value("model.damping.drum", 0.01).with_value("model.damping.leading", 0.02)
+    layout = LAYOUTS["leading first"]
+    fused = with_damping(brake, ra.assemble(brake, layout, supports=SUPPORTS))
+    ref = with_damping(brake, ra.assemble(brake, layout, supports=SUPPORTS, backend="numpy"))
+    assert fused.C is not None and np.abs(fused.C).max() > 0
+    assert np.abs(fused.C - ref.C).max() <= TOL * np.abs(ref.C).max() * 10
