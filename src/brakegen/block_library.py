@@ -222,9 +222,10 @@ def _self_check(library: _Library) -> None:
 
 def _check_executor(library: _Library) -> None:
     """The plan executor on a program of every operation — a real kernel's call, derived
-    values (TERMS into x, a sum of two terms), ZERO runs, TERMS and a sparse and a dense OUTER
-    block into the staging buffer, COPY to two outputs, streamed and not — against the same
-    arithmetic in Python, to the bit (RuntimeError if not)."""
+    values (TERMS into x, a sum of two terms), ZERO runs (once: for the first design only),
+    TERMS and a sparse and a dense OUTER block into the staging buffer, COPY to two outputs,
+    streamed and not, for two designs — against the same arithmetic in Python, to the bit
+    (RuntimeError if not)."""
     from types import SimpleNamespace
 
     kind = "arc_trig_integral"
@@ -252,7 +253,7 @@ def _check_executor(library: _Library) -> None:
     left = [i for i in range(12) if i not in written]
     zeros = [v for i in left for v in (i, 1)]
     lists = np.array(sparse + dense + zeros, np.int32)
-    ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 0),
+    ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 1),
                     (1, -2, 2, 2, 0, 0, 0, 0), (2, -2, 2, 2, 0, 0, 0, 0), (2, -2, 1, 2, len(sparse), 0, 1, 0),
                     (3, 0, 12, 0, 0, 0, 0, 0), (3, 1, 12, 0, 0, 0, 0, 0)], np.int64)
     program = SimpleNamespace(kinds=(kind,), calls=np.array([[P, n_args, 0, 0]], np.int64),

@@ -1131,10 +1131,11 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         listed[0] += sum(np.size(a) for a in arrays)
         return at
 
+    staged = 0
     for target in (X,) + tuple(targets.values()):
-        base = derived_at if target == X else 0
+        # (each matrix built in its own part of the staging buffer, in cache, and copied out whole)
+        region, base = (X, derived_at) if target == X else (_STAGING, staged)
         ops, written = [], []
-        region = target if target == X else _STAGING  # (each matrix built in cache, then copied out whole)
         blocks = b.terms.get(target, [])
         if blocks:
             block = np.concatenate(blocks, axis=1)
@@ -1160,10 +1161,13 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         free[[0, -1]] = False
         edges = np.flatnonzero(np.diff(free.astype(np.int8)))
         first, stop = edges[0::2], edges[1::2]  # runs of free positions [first, stop) (unpadded)
-        operations.append((_ZERO, region, first.size, 0, listing(np.stack([first, stop - first], axis=1)), base, 0, 0))
+        once = int(region == _STAGING)  # (nothing else writes there: zero for every design)
+        operations.append((_ZERO, region, first.size, 0, listing(np.stack([first, stop - first], axis=1)), base, 0,
+                           once))
         operations += ops
         if region == _STAGING:
-            operations.append((_COPY, target, sizes[target], 0, 0, 0, 0, 0))
+            operations.append((_COPY, target, sizes[target], staged, 0, 0, 0, 0))
+            staged += sizes[target]
     factors = np.concatenate(factors) if factors else np.zeros((0, 3), np.int64)
     lists = np.concatenate(lists) if lists else np.zeros(0, np.int64)
     assert factors.size == 0 or (factors.min() >= 0 and factors.max() < x_size), "an x index out of range"
@@ -1182,7 +1186,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         max_inputs=max([a.size for a in arguments] + [n, 1]), x_size=x_size, constants=constants,
         constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 8),
         dst=i32(np.concatenate(dsts) if dsts else np.zeros(0)), start=i32(np.concatenate(starts + [[terms]])),
-        factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=n * n)
+        factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=max(staged, 1))
 
 
 def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,

@@ -15,17 +15,19 @@
  *      and run its kernel over its points into x[x_offset[c] ..] (out[p][o] as the kernel
  *      writes it);
  *   2. operations, in order, each on one region: the derived part of x (target -1, at
- *      x + base), the staging buffer (target -2) or output m of design d (target m >= 0,
- *      outputs[m] + d * strides[m]):
+ *      x + base), part of the staging buffer (target -2, at staging + base) or output m of
+ *      design d (target m >= 0, outputs[m] + d * strides[m]); an operation marked `once` runs
+ *      for the first design only (what it writes stays: the zeros no other operation touches):
  *      ZERO   runs (first, length; pairs in `lists`): region[first .. first + length - 1] = 0;
  *      TERMS  entries e: region[dst[e]] = sum over its terms t (in order) of
  *             (x[f0] * x[f1]) * x[f2] (factors[t] = f0, f1, f2; start[e] .. start[e + 1] - 1);
  *      OUTER  a block of rows p and columns q (index lists r, a, k, b, c one after the other in
  *             `lists`): region[r[p] + k[q]] = (x[a[p]] * x[b[q]]) * x[c[p * columns + q]];
- *      COPY   output m of design d = the staging buffer's first `size` doubles.
+ *      COPY   output m of design d = `size` doubles of the staging buffer from `from`.
  *      A factor that is 1 points at a constant 1.0 of x. The planner makes a region's ZERO,
- *      TERMS and OUTER entries distinct and complete (each entry is written once); it builds
- *      each output in the staging buffer (in cache) and COPYs it out whole.
+ *      TERMS and OUTER entries distinct and complete; it builds each output in its own part of
+ *      the staging buffer (which stays in cache: its zeros are written once per call, its other
+ *      entries once per design) and COPYs it out whole, so each output entry reaches memory once.
  *
  * The constants (coefficients, 1.0, 0.0) sit in x at constants_at; they are copied in once.
  * An operation may read derived entries an earlier one (or an earlier entry of its own) wrote.
@@ -145,7 +147,8 @@ static void copy_out(double *out, const double *from, size_t n, int stream)
  * widest OUTER block's columns.
  * operations[8 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
  * TERMS: entries, first entry; OUTER: rows, columns, offset of its lists in `lists`, and in
- * field 6 1 if its columns are consecutive; COPY: size. Field 5: base (target -1).
+ * field 6 1 if its columns are consecutive; COPY: size, from (in staging). Field 5: base
+ * (targets -1, -2); field 7: 1 if `once`.
  */
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
@@ -171,8 +174,11 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
         }
         for (k = 0; k < n_operations; ++k) {
             const int64_t *op = operations + 8 * k;
-            double *region = op[1] == -1 ? x + op[5] : op[1] == -2 ? staging
+            double *region = op[1] == -1 ? x + op[5] : op[1] == -2 ? staging + op[5]
                              : outputs[op[1]] + (int64_t)d * strides[op[1]];
+            if (op[7] && d > 0) {
+                continue;
+            }
             switch (op[0]) {
             case BRAKEGEN_PLAN_ZERO: {
                 const int32_t *run = lists + op[4];
@@ -189,7 +195,7 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                 outer(region, x, op[2], op[3], lists + op[4], op[1] != -1 && op[6], inputs);
                 break;
             case BRAKEGEN_PLAN_COPY:
-                copy_out(region, staging, (size_t)op[2], stream);
+                copy_out(region, staging + op[3], (size_t)op[2], stream);
                 break;
             default:
                 break;
