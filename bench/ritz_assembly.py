@@ -7,20 +7,26 @@ shoes, surface friction:
 - ``ritz_quadrature.assemble`` — the reference of record (vectorised Gauss–Legendre of the
   definitions), what a user would otherwise call: its first call (Legendre rules not yet
   cached) and the median of warm calls — the baseline of every ratio;
-- ``ritz_assembly.assemble`` with each kernel back end (``backend="numpy"``, the generated
-  NumPy module; ``"c"``, its compiled twin from ``make blocks``, if built) — one design (target
-  ≤ 1 ms): the same brake again and again (median; its shoes' λ's then come from the
-  assembler's small cache) and 21 brakes whose arcs all differ (median; every call solves its
-  λ's);
-- ``ritz_assembly.assemble_batch`` per back end — 10⁴ designs (drum E, shoe E and I, lining
-  stiffness spread ±10 %; arcs as the reference) in chunks of CHUNK designs (the five 77×77
-  matrices of 10⁴ designs are 2.4 GB), µs per design (target ≤ 50 µs, ≥ 1000× the
-  quadrature), the same in chunks of SMALL_CHUNK (outputs and temporaries stay in cache), and
-  1000 designs whose arcs differ too (every design's λ's solved);
+- the assembler by three paths (:data:`PATHS`): ``numpy`` (backend="numpy": the generated
+  NumPy kernels, NumPy products and scatter), ``c kernels`` (the compiled kernels call by call,
+  NumPy products and scatter: the path before the fused one, ``fused=False``) and ``c fused``
+  (backend="c", what "auto" takes: the compiled plan executor runs kernels, products and
+  scatter design by design, each entry written once) — one design (target ≤ 1 ms): the same
+  brake again and again (median; its shoes' λ's then come from the assembler's small cache) and
+  21 brakes whose arcs all differ (median; every call solves its λ's);
+- batched, µs per design (target ≤ 50 µs, ≥ 1000× the quadrature): 10⁴ designs (drum E, shoe
+  E and I, lining stiffness spread ±10 %; arcs as the reference) in chunks of CHUNK and of
+  SMALL_CHUNK designs, each chunk's matrices dropped before the next (not kept: the five 77×77
+  matrices of 10⁴ designs are 2.4 GB), and 1000 designs whose arcs differ too (every design's
+  λ's solved); then the same in a subprocess whose allocator keeps freed memory
+  (GLIBC_TUNABLES, :data:`RECYCLED`: each chunk's outputs reuse the last one's pages — no page
+  faults, as for a study that drops its chunks; with the default allocator a chunk's outputs
+  are often fresh pages, which the kernel zeroes and maps one fault at a time, 58 per design);
 - what no assembler of this output avoids, per design: allocating and writing the five (n·n, N)
-  matrices (np.zeros + one full assignment, as the assembler allocates them; np.empty + one
-  assignment, a single pass), and the kernels alone (every kernel call of the layout's plan on
-  a ready value table: no gathers into the matrices, no products, no scatter);
+  matrices (np.zeros + one full assignment, as the NumPy path allocates them; np.empty + one
+  assignment, a single pass), the kernels alone (every kernel call of the plan on a ready value
+  table; for the fused path the executor with no operations: its gathers and kernel calls), the
+  value table (NumPy, per chunk);
 - where the batched time goes (cProfile of one chunk, by module), the kernel points evaluated
   per design.
 
@@ -39,9 +45,15 @@ import numpy as np
 
 N_BATCH = 10_000
 CHUNK = 250
-SMALL_CHUNK = 50
+SMALL_CHUNK = 32
 N_ARCS = 1_000
 TARGETS = {"single_ms": 1.0, "batch_us": 50.0, "ratio": 1000.0}
+
+#: The assembler's paths: keyword arguments of ``ritz_assembly._assemble`` (backend, fused).
+PATHS = {"numpy": {"backend": "numpy"}, "c kernels": {"backend": "c", "fused": False}, "c fused": {"backend": "c"}}
+
+#: glibc's allocator keeping freed memory for reuse (the recycled-memory subprocess).
+RECYCLED = "glibc.malloc.trim_threshold=4294967296:glibc.malloc.mmap_threshold=33554432"
 
 
 def _layout():
@@ -79,13 +91,13 @@ def _profile(fn) -> str:
     fn()
     prof.disable()
     stats = pstats.Stats(prof).stats
-    groups = {"generated kernels": 0.0, "compiled kernels + their gathers": 0.0,
+    groups = {"generated kernels": 0.0, "compiled kernels (+ gathers; fused: the whole executor)": 0.0,
               "ritz_assembly (gather, products, scatter)": 0.0, "λ solves (shoe)": 0.0, "numpy/other": 0.0}
     for (filename, _, _), (_, _, tottime, _, _) in stats.items():
         if "brakegen_blocks" in filename:
             groups["generated kernels"] += tottime
         elif filename.endswith("block_library.py"):
-            groups["compiled kernels + their gathers"] += tottime
+            groups["compiled kernels (+ gathers; fused: the whole executor)"] += tottime
         elif filename.endswith("ritz_assembly.py"):
             groups["ritz_assembly (gather, products, scatter)"] += tottime
         elif filename.endswith("shoe.py") or "scipy" in filename:
@@ -112,14 +124,22 @@ def _output_floor(n: int, size: int, alloc=np.zeros) -> None:
         m[...] = 1.0
 
 
-def _kernels_alone(layout, designs, backend: str):
-    """fn() evaluating every kernel call of the layout's plan on a ready value table."""
+def _kernels_alone(layout, designs, path: str):
+    """fn() evaluating every kernel call of the layout's plan on a ready value table (the fused
+    path: the plan executor with no operations — its gathers and kernel calls, outputs unused)."""
+    import dataclasses
+
     from brakegen import ritz_assembly as ra
 
-    plan, lib = ra._plan(layout), ra._library(backend)
+    plan, lib = ra._plan(layout), ra._library(PATHS[path]["backend"])
     V = ra._values(designs, plan, "surface")
     if lib is not None:
         V = np.ascontiguousarray(V.T)
+    if path == "c fused":
+        program = ra._program(layout, plan, ra._check_supports(None))
+        program = dataclasses.replace(program, operations=program.operations[:0])
+        outputs = tuple(np.empty((designs.n, layout.size, layout.size)) for _ in ra.MATRICES)
+        return lambda: lib.run(program, V, outputs)
     f = plan.factored
     calls = ([c for c, _ in plan.arcs] + [c for c, _ in plan.circles] + [c for c, _, _, _ in f.weights]
              + [f.trig] + [c for c, _, _ in f.moments])
@@ -153,17 +173,64 @@ def _both(fn, repeat: int, per: int = 1) -> tuple[float, float]:
     return float(np.median(wall)) / per, float(np.median(cpu)) / per
 
 
+def _assemble(designs, layout, path: str):
+    from brakegen import ritz_assembly as ra
+
+    return ra._assemble(designs, layout, "surface", None, **PATHS[path])
+
+
+def _batched(layout, paths, repeat: int = 3) -> dict:
+    """(wall, CPU) seconds per design of every path: 10⁴ designs in chunks of CHUNK and of
+    SMALL_CHUNK (each chunk's matrices dropped before the next), 1000 with their own arcs."""
+    designs = _designs(N_BATCH, seed=1)
+    parts = {"chunk": list(_chunks(designs, CHUNK)), "small": list(_chunks(designs, SMALL_CHUNK)),
+             "arcs": list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK))}
+    out = {}
+    for path in paths:
+        _assemble(parts["chunk"][0], layout, path)  # warm up (the plan and program of the layout)
+        for key, chunks in parts.items():
+            def go(chunks=chunks):
+                for c in chunks:
+                    _assemble(c, layout, path)
+            out[path, key] = _both(go, repeat=repeat, per=sum(c.n for c in chunks))
+    return out
+
+
+def _recycled(paths) -> dict | None:
+    """:func:`_batched` in a subprocess whose allocator keeps freed memory (:data:`RECYCLED`)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, GLIBC_TUNABLES=RECYCLED)
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import ritz_assembly as b; "
+            "r = b._batched(b._layout(), sys.argv[2].split(',')); "
+            "print(json.dumps([[k[0], k[1], v] for k, v in r.items()]))")
+    try:
+        done = subprocess.run([sys.executable, "-c", code, os.path.dirname(os.path.abspath(__file__)), ",".join(paths)],
+                              env=env, capture_output=True, text=True, check=True)
+    except subprocess.CalledProcessError as exc:
+        print(f"  (recycled-memory run failed: {exc.stderr.strip().splitlines()[-1:]})")
+        return None
+    return {(p, k): tuple(v) for p, k, v in json.loads(done.stdout.strip().splitlines()[-1])}
+
+
 def main() -> None:
     from brakegen import block_library, params
     from brakegen import ritz_assembly as ra
     from brakegen import ritz_quadrature as rq
 
     brake, layout = params.reference("paper"), _layout()
-    backends = ["numpy"] + (["c"] if block_library.library() is not None else [])
+    lib = block_library.library()
+    paths = ["numpy"] + (["c kernels"] if lib is not None else []) + (
+        ["c fused"] if lib is not None and lib.executor is not None else [])
     print(f"  reference brake, {layout.size} coordinates (drum orders 0-12 extensible, 6+6 modes + rigid per shoe), "
           f"free shoes, surface friction; wall and CPU time medians, ratios against the warm quadrature")
-    if "c" not in backends:
+    if lib is None:
         print(f"  compiled block kernels: not used ({block_library.reason()})")
+    else:
+        print(f"  compiled library {lib.path} (flags of block_library.FLAGS: {' '.join(block_library.FLAGS[5:8])})")
 
     t0 = time.perf_counter()
     ref = rq.assemble(brake, layout)
@@ -172,59 +239,60 @@ def main() -> None:
 
     def line(label, t, unit, target=""):
         scale = 1e3 if unit == "ms" else 1e6
-        print(f"  {label:<58} {t[0] * scale:9.2f} {unit} {quad[0] / t[0]:8.1f}x   CPU {t[1] * scale:9.2f} {unit} "
+        print(f"  {label:<62} {t[0] * scale:9.2f} {unit} {quad[0] / t[0]:8.1f}x   CPU {t[1] * scale:9.2f} {unit} "
               f"{quad[1] / t[1]:8.1f}x{target}")
 
-    print(f"  {'ritz_quadrature.assemble, first call':<58} {quad_cold * 1e3:9.2f} ms")
+    print(f"  {'ritz_quadrature.assemble, first call':<62} {quad_cold * 1e3:9.2f} ms")
     line("ritz_quadrature.assemble, warm", quad, "ms")
-    designs = _designs(N_BATCH, seed=1)
-    chunks = list(_chunks(designs, CHUNK))
-    small = list(_chunks(_designs(10 * SMALL_CHUNK * 4, seed=5), SMALL_CHUNK))
-    varied = list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK))
+    one = ra.Designs.from_brakes([brake])
     others = _distinct_brakes(21, seed=4)
     errors = {}
-    for backend in backends:
-        new = ra.assemble(brake, layout, backend=backend)
-        errors[backend] = max(np.abs(getattr(new, m) - getattr(ref, m)).max() / np.abs(getattr(ref, m)).max()
-                              for m in ("M", "K", "A", "B"))
-        single = _both(lambda: ra.assemble(brake, layout, backend=backend), repeat=41)
+    for path in paths:
+        new = _assemble(one, layout, path)
+        errors[path] = max(np.abs(m[0] - getattr(ref, name)).max() / np.abs(getattr(ref, name)).max()
+                           for m, name in zip(new, ra.MATRICES) if name != "K_sup")
+        single = _both(lambda: _assemble(ra.Designs.from_brakes([brake]), layout, path), repeat=41)
         it = iter(others * 2)
-        ra.assemble(next(it), layout, backend=backend)  # (every one of the 21 below is a first call for its arcs)
-        single_new = _both(lambda: ra.assemble(next(it), layout, backend=backend), repeat=20)
-        ra.assemble_batch(chunks[0], layout, backend=backend)  # warm up (the plan of the layout)
-
-        def run(parts):
-            def go():
-                for c in parts:
-                    ra.assemble_batch(c, layout, backend=backend)
-            return go
-
-        batched = _both(run(chunks), repeat=3, per=N_BATCH)
-        in_cache = _both(run(small), repeat=3, per=len(small) * SMALL_CHUNK)
-        arcs_varied = _both(run(varied), repeat=3, per=N_ARCS)  # (250 distinct arcs a chunk: λ's not cached)
-        alone = _both(_kernels_alone(layout, chunks[0], backend), repeat=5, per=CHUNK)
-        alone_one = _both(_kernels_alone(layout, ra.Designs.from_brakes([brake]), backend), repeat=41)
-        line(f"ritz_assembly.assemble, one design [{backend}]", single, "ms",
-             f"   (target <= {TARGETS['single_ms']:g} ms)")
+        _assemble(ra.Designs.from_brakes([next(it)]), layout, path)  # (each of the 21 below: a first call for its arcs)
+        single_new = _both(lambda: _assemble(ra.Designs.from_brakes([next(it)]), layout, path), repeat=20)
+        alone_one = _both(_kernels_alone(layout, one, path), repeat=41)
+        line(f"assemble, one design [{path}]", single, "ms", f"   (target <= {TARGETS['single_ms']:g} ms)")
         line("  the same, 20 brakes with their own arcs", single_new, "ms")
         line("  its kernel calls alone", alone_one, "ms")
-        line(f"ritz_assembly.assemble_batch, {N_BATCH} designs / {CHUNK} [{backend}]", batched, "us",
+    batched = _batched(layout, paths)
+    for path in paths:
+        line(f"assemble_batch, {N_BATCH} designs / {CHUNK} [{path}]", batched[path, "chunk"], "us",
              f"   (target <= {TARGETS['batch_us']:g} us, >= {TARGETS['ratio']:g}x)")
-        line(f"  the same in chunks of {SMALL_CHUNK}", in_cache, "us")
-        line(f"  the same, {N_ARCS} designs with their own arcs", arcs_varied, "us")
-        line(f"  its kernel calls alone (chunk of {CHUNK})", alone, "us")
-    floor = _both(lambda: _output_floor(layout.size, CHUNK), repeat=5, per=CHUNK)
-    single_pass = _both(lambda: _output_floor(layout.size, CHUNK, np.empty), repeat=5, per=CHUNK)
-    line("floor: np.zeros + one write of the 5 output matrices", floor, "us")
-    line("floor: np.empty + one write of the 5 output matrices", single_pass, "us")
-    print("  generated = quadrature to " + ", ".join(f"{e:.1e} [{b}]" for b, e in errors.items())
+        line(f"  the same in chunks of {SMALL_CHUNK}", batched[path, "small"], "us")
+        line(f"  the same, {N_ARCS} designs with their own arcs", batched[path, "arcs"], "us")
+        for size in (CHUNK, SMALL_CHUNK):
+            designs = _designs(size, seed=3)
+            line(f"  its kernel calls alone (chunk of {size})", _both(_kernels_alone(layout, designs, path), repeat=5,
+                                                                        per=size), "us")
+    for size in (CHUNK, SMALL_CHUNK):
+        designs = _designs(size, seed=3)
+        plan = ra._plan(layout)
+        line(f"floor: the value table (NumPy), chunk of {size}",
+             _both(lambda: ra._values(designs, plan, "surface"), repeat=5, per=size), "us")
+        line(f"floor: np.zeros + one write of the 5 output matrices, chunk of {size}",
+             _both(lambda: _output_floor(layout.size, size), repeat=5, per=size), "us")
+        line(f"floor: np.empty + one write of the 5 output matrices, chunk of {size}",
+             _both(lambda: _output_floor(layout.size, size, np.empty), repeat=5, per=size), "us")
+    recycled = _recycled(paths)
+    if recycled:
+        print("  the same batches with the allocator keeping freed memory (GLIBC_TUNABLES: no page faults):")
+        for path in paths:
+            line(f"  assemble_batch, {N_BATCH} designs / {CHUNK} [{path}]", recycled[path, "chunk"], "us")
+            line(f"    the same in chunks of {SMALL_CHUNK}", recycled[path, "small"], "us")
+            line(f"    the same, {N_ARCS} designs with their own arcs", recycled[path, "arcs"], "us")
+    print("  assembler = quadrature to " + ", ".join(f"{e:.1e} [{b}]" for b, e in errors.items())
           + " of each matrix's largest entry")
     print(f"  kernel points: {_kernel_points(layout)}")
-    for backend in backends:
-        print(f"  where the batched time goes [{backend}]: "
-              f"{_profile(lambda: ra.assemble_batch(chunks[1], layout, backend=backend))}")
-        one = _profile(lambda: [ra.assemble(b, layout, backend=backend) for b in others])
-        print(f"  one design [{backend}]: {one}")
+    chunk = _designs(CHUNK, seed=6)
+    for path in paths:
+        print(f"  where the batched time goes [{path}]: {_profile(lambda: _assemble(chunk, layout, path))}")
+        print(f"  one design [{path}]: "
+              f"{_profile(lambda: [_assemble(ra.Designs.from_brakes([b]), layout, path) for b in others])}")
 
 
 if __name__ == "__main__":

@@ -63,10 +63,11 @@ FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O3", "-march=
 CHECK_RTOL = 1e-13
 
 #: Outputs of one :meth:`_Library.run` larger than this (bytes) are written with non-temporal
-#: stores (past the caches: a batch this large would evict its first designs before anyone
-#: reads them, and each line is then written without being read first — 1.3× faster batched,
-#: measured in bench/ritz_assembly.py). About the L2 cache of one core here (2 MiB).
-STREAM_ABOVE = 2 * 2**20
+#: stores, past the caches (a batch this large evicts its first designs before anyone reads
+#: them, and a streamed line is not read before it is written). Measured on the 77-coordinate
+#: basis, allocator recycling memory: 250 designs (59 MB) 58 µs/design streamed, 73 not; 32
+#: designs (7.6 MB) 68 and 64 — below a few L2s' worth the cached stores win.
+STREAM_ABOVE = 16 * 2**20
 
 #: The interface version of the plan executor (``brakegen_plan_abi_version``) this module calls.
 PLAN_ABI_VERSION = 1

@@ -49,6 +49,20 @@ its compiled twin (:mod:`brakegen.block_library`, ``make blocks``; "auto" takes 
 built and passes its checks). The numbers are the same to round-off; the compiled kernels
 remove NumPy's per-operation overhead, which is most of one small design's time.
 
+The fused path (compiled library with its plan executor, ``src/brakegen/_c/plan_executor.c``):
+the steps after the value table — the kernel calls, the drum products, the mirrors, the
+springs and the scatter — are compiled once per layout and supports into an index program
+(:class:`_Program`, :func:`_build_program`, cached in the plan) that the generic C executor runs
+design by design: per design its kernel outputs and derived values sit in a scratch vector
+that stays in cache, each matrix is built in a staging buffer (its structural zeros written
+once per call) and copied out whole, so each output entry reaches memory once; no NumPy
+temporaries. The program holds only indices and constants (sums of products of scratch
+entries, outer-product blocks for the drum × drum and shoe × drum products, zero runs); the
+executor knows no matrix or brake. Its sums and products are those of :func:`_fill` in the
+same order (round-off apart, sums of several terms: the same numbers to ≤ 1e-15 of each
+matrix's largest entry, tests/test_ritz_assembly_fused.py). Its matrices are C-contiguous
+(N, n, n) (each design's contiguous); the NumPy path's are (N, n, n) views of (n·n, N) arrays.
+
 Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
 call per family for all its modes and the designs' distinct arcs; remembered for a few distinct
 arcs, :data:`CACHED_ARCS`), the extensible drum's amplitudes from the 2×2 eigenproblem of
@@ -1201,11 +1215,13 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
 def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, friction_at: str = "surface",
                    supports=None, backend: str = "auto") -> System:
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
-    M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). The matrices are views with the
-    designs innermost in memory (``np.ascontiguousarray(system.M[k])`` for one design's own
-    contiguous copy). Memory: 5·N·n² doubles for the matrices plus temporaries of about the
-    size of one (n², N) matrix (the drum × drum products); assemble 10⁴ designs of 77
-    coordinates in chunks of a few hundred (``bench/ritz_assembly.py``). ``backend``:
+    M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). With the compiled fused path (module
+    docstring) the matrices are C-contiguous, each design's in one piece; with the NumPy
+    scatter they are views with the designs innermost in memory (``np.ascontiguousarray(
+    system.M[k])`` for one design's own contiguous copy). Memory: 5·N·n² doubles for the
+    matrices (NumPy path: plus temporaries of about the size of one (n², N) matrix, the drum ×
+    drum products; fused: a few hundred kB of scratch); assemble 10⁴ designs of 77 coordinates
+    in chunks of tens to a few hundred (``bench/ritz_assembly.py``). ``backend``:
     :data:`BACKENDS`."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
