@@ -288,6 +288,12 @@ def main() -> None:
     print("  assembler = quadrature to " + ", ".join(f"{e:.1e} [{b}]" for b, e in errors.items())
           + " of each matrix's largest entry")
     print(f"  kernel points: {_kernel_points(layout)}")
+    if "c fused" in paths:
+        program = ra._program(layout, ra._plan(layout), ra._check_supports(None))
+        print(f"  fused program: {program.entries()} entries computed per design (derived values and the "
+              f"structurally nonzero of the {5 * layout.size ** 2} matrix entries; {program.factors.shape[0]} terms, "
+              f"the rest in {int((program.operations[:, 0] == ra._OUTER).sum())} outer-product blocks); scratch {8 * program.x_size / 1024:.0f} kB, staging "
+              f"{8 * program.staging / 1024:.0f} kB per design")
     chunk = _designs(CHUNK, seed=6)
     for path in paths:
         print(f"  where the batched time goes [{path}]: {_profile(lambda: _assemble(chunk, layout, path))}")
