@@ -66,6 +66,15 @@ int brakegen_plan_abi_version(void)
     return BRAKEGEN_PLAN_ABI_VERSION;
 }
 
+/* in[i] = v[rows[i]] (restrict: the compiler may vectorise the gather). */
+static void gather(double *restrict in, const double *restrict v, const int32_t *restrict rows, int64_t n)
+{
+    int64_t i;
+    for (i = 0; i < n; ++i) {
+        in[i] = v[rows[i]];
+    }
+}
+
 static void terms(double *region, const double *x, int64_t e0, int64_t n,
                   const int32_t *dst, const int32_t *start, const int32_t *factors)
 {
@@ -164,12 +173,7 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
         const double *v = values + d * n_rows;
         for (c = 0; c < n_calls; ++c) {
             const int64_t points = calls[4 * c], per = calls[4 * c + 1];
-            const int32_t *rows = arguments + calls[4 * c + 2];
-            const int64_t count = points * per;
-            int64_t i;
-            for (i = 0; i < count; ++i) {
-                inputs[i] = v[rows[i]];
-            }
+            gather(inputs, v, arguments + calls[4 * c + 2], points * per);
             kernels[c]((size_t)points, inputs, x + calls[4 * c + 3]);
         }
         for (k = 0; k < n_operations; ++k) {
