@@ -955,8 +955,8 @@ def _fill(mats: dict, V: np.ndarray, layout: DofLayout, plan: _Plan, springs: di
 #: The matrices in the order the fused program writes them (its output m is MATRICES[m]).
 MATRICES = ("M", "K", "K_sup", "A", "B")
 
-_ZERO, _TERMS, _OUTER, _COPY = 0, 1, 2, 3
-_X, _STAGING = -1, -2  # the executor's targets besides the matrices: x's derived part, the staging buffer  # the executor's operations (src/brakegen/_c/plan_executor.c)
+_ZERO, _TERMS, _OUTER, _COPY = 0, 1, 2, 3  # the executor's operations (src/brakegen/_c/plan_executor.c)
+_X, _STAGING = -1, -2  # its targets besides the matrices: x's derived part, the staging buffer
 
 
 @dataclass(frozen=True)
@@ -968,13 +968,17 @@ class _Program:
     per design, a scratch vector x = [every call's outputs | derived values | constants];
     ``kinds`` and ``calls`` (points, arguments, offset in ``arguments``, offset in x) the
     kernel calls, ``arguments`` the value-table rows of every call's arguments (point-major);
-    ``operations`` (operation, target, two counts, an offset, base) in order, each on a
-    region — target −1 the derived part of x (the drum gaps negated, the half trigonometric
-    integrals, the atom-pair integrals), m ≥ 0 the matrix :data:`MATRICES` [m] (n·n):
-    ZERO, runs (first, length) of it the others leave (so each entry is written once); TERMS, entries e: ``region[dst[e]] = Σ_t (x[f0]·x[f1])·x[f2]`` over the terms
-    ``start[e]`` … ``start[e+1] − 1`` of ``factors`` (terms, 3); OUTER, a block of rows p and
-    columns q: ``region[r[p] + k[q]] = (x[a[p]]·x[b[q]])·x[c[p, q]]`` (r, a, k, b, c one after
-    the other in ``lists``: the drum × drum and shoe × drum products)."""
+    ``operations`` (rows of 8: operation, target, counts, offsets, base, flags; the C file
+    documents each) in order, each on a region — target −1 the derived part of x (the drum
+    gaps negated, the half trigonometric integrals, the atom-pair integrals), −2 a matrix's
+    part of the staging buffer (``staging`` doubles in all), m ≥ 0 the matrix
+    :data:`MATRICES` [m] (n·n): ZERO, runs (first, length) no other operation writes (in the
+    staging buffer once per call: they stay zero); TERMS, entries e:
+    ``region[dst[e]] = Σ_t (x[f0]·x[f1])·x[f2]`` over the terms ``start[e]`` …
+    ``start[e+1] − 1`` of ``factors`` (terms, 3); OUTER, a block of rows p and columns q:
+    ``region[r[p] + k[q]] = (x[a[p]]·x[b[q]])·x[c[p, q]]`` (r, a, k, b, c one after the other
+    in ``lists``: the drum × drum and shoe × drum products); COPY, a staged matrix to the
+    design's output. Each output entry is written once per design."""
 
     kinds: tuple[str, ...]
     calls: np.ndarray
@@ -992,7 +996,8 @@ class _Program:
     staging: int  # doubles of the staging region
 
     def entries(self) -> int:
-        """Entries the operations write per design (terms and block entries)."""
+        """Entries computed per design: TERMS entries (derived values and matrix entries) and
+        OUTER block entries (``bench/ritz_assembly.py``)."""
         ops = self.operations
         return int(ops[ops[:, 0] == _TERMS, 2].sum() + (ops[ops[:, 0] == _OUTER, 2] * ops[ops[:, 0] == _OUTER, 3]).sum())
 
@@ -1042,6 +1047,9 @@ def _program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
 
 
 def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
+    """The :class:`_Program` of :func:`_fill`'s steps on ``plan``: the same kernel calls, the same
+    products in the same order (gap_p · (−gap_q) · ∫atom atom, k_r · u_i · u_j, …), every entry
+    a term or a block entry; asserted: no entry written twice, every index in range."""
     n, f = layout.size, plan.factored
     supported = any(springs[s] for s in SHOES)
     calls = [c for c, _ in plan.arcs] + [c for c, _ in plan.circles]
