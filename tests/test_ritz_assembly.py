@@ -144,6 +144,17 @@ def test_batched_equals_single_assemblies():
     np.testing.assert_array_equal(again.B, batch.B)
 
 
+def test_no_design_gives_empty_matrices():
+    """A batch of 0 designs (an empty chunk) is (0, n, n) matrices, not a reshape error."""
+    layout = DofLayout.ritz(drum_orders=range(0, 4), shoe_modes={"symmetric": 1, "antisymmetric": 1, "rigid": True})
+    d = ra.Designs.from_brakes([params.reference("paper")])
+    empty = ra.Designs({k: v[:0] for k, v in d.values.items()}, d.method)
+    s = ra.assemble_batch(empty, layout, supports=SUPPORTS, backend="numpy")
+    for m in MATRICES:
+        assert getattr(s, m).shape == (0, layout.size, layout.size), m
+    assert s.L.shape == (0,)
+
+
 def test_designs_from_arrays_vary_one_parameter():
     """Designs.replace: the lining stiffness scales nothing but L; the drum modulus changes K."""
     layout = DofLayout.ritz(drum_orders=range(0, 4), shoe_modes={"symmetric": 1, "antisymmetric": 1, "rigid": True})

@@ -876,6 +876,8 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     springs = _check_supports(supports)
     lib = _library(backend)
     N, n = designs.n, layout.size
+    if N == 0:  # no design: empty matrices on every path (the NumPy scatter cannot reshape 0)
+        return tuple(np.zeros((0, n, n)) for _ in MATRICES)
     plan = _plan(layout)
     if lib is not None and lib.executor is not None and fused:
         # the compiled fused path: kernels, products and scatter per design in one C call, each
