@@ -13,13 +13,19 @@ Formats, by the extension of the path (:data:`FORMATS`):
 - ``.csv`` — floats as Python's shortest round-trip repr, an empty cell for "none";
 - ``.parquet`` — through pandas and pyarrow (the optional extra ``brakegen[tables]``), one row
   group per chunk; "none" is a null (NaN in pandas), a missing family the empty string;
-- ``.nc`` — NetCDF (classic format, through xarray and scipy's netCDF writer: no HDF5 library)
-  with one dimension ``row`` (the row number) and one variable per column (names as above,
-  families as strings, NaN for "none", ``unstable`` int8; the global attribute ``columns``
-  lists the column order); the table is built in memory first.
+- ``.nc`` — NetCDF-4 (HDF5, through h5netcdf and h5py, the extra too; read it with
+  ``xarray.open_dataset``) with one dimension ``row`` (coordinate: the row number, int64) and
+  one variable per column, created in column order (names as above; floats with
+  ``_FillValue`` NaN for "none"; ``unstable`` int8; families and ``design`` as UTF-8
+  character arrays over a dimension ``string<n>``, n the longest label in bytes, with
+  ``_Encoding = "utf-8"`` — the layout xarray itself gives strings in a NetCDF file, decoded
+  back to str); the global attribute ``columns`` lists the column order, and ``title``,
+  ``basis``, ``seed``, ``sampler``, ``mu_max`` say what the study was.
 
-CSV and Parquet are written chunk by chunk from the study's chunks
-(:class:`~brakegen.studies.montecarlo.Parts`): memory of one chunk, whatever the study's size.
+Every format is written chunk by chunk from the study's chunks
+(:class:`~brakegen.studies.montecarlo.Parts`): memory of one chunk, whatever the study's size
+(NetCDF: the dimension is sized to the study's rows up front, each chunk written into its
+slice of every variable).
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ import numpy as np
 
 #: Extension → (format name, the Python packages it needs beyond brakegen's own).
 FORMATS = {".csv": ("CSV", ()), ".parquet": ("Parquet", ("pandas", "pyarrow")),
-           ".nc": ("NetCDF", ("pandas", "xarray"))}
+           ".nc": ("NetCDF", ("h5netcdf", "h5py"))}
 
 
 def table_format(path: str) -> str:
@@ -157,17 +163,153 @@ def write_parquet(path, study, results) -> None:
         out.flush()
 
 
+def _attrs(study, cols: list[str]) -> dict:
+    """The NetCDF file's global attributes (the column order: a reader keeps no variable order)."""
+    return {"title": "brakegen montecarlo: one row per design", "columns": " ".join(cols), "basis": study.basis,
+            "seed": study.seed, "sampler": study.sampler, "mu_max": study.mu_max}
+
+
+def _chars(a, width: int) -> np.ndarray:
+    """A str array as UTF-8 bytes, (rows, width) of 'S1' (NUL-padded: xarray strips it)."""
+    return np.char.encode(a.astype(str), "utf-8").astype(f"S{width}").view("S1").reshape(-1, width)
+
+
+class _Scratch:
+    """A read-write binary file object for HDF5 (h5py's file-object driver) whose methods never
+    raise: the first failure (an ``OSError``, or an interruption arriving in one of them) is
+    kept in :attr:`error` and from then on writes are dropped.
+
+    HDF5 does not stop at a failed write: it goes on flushing metadata (on every close, of each
+    variable and of the file) and calls the driver again with the Python exception still set,
+    and h5py then crashed the interpreter (SystemError, segmentation fault; h5netcdf 1.9, h5py
+    3.16, a file-size limit hit at the close). With nothing raised here and the writes dropped
+    (the file is discarded: :class:`~brakegen.fileio.atomic_open` removes it), every close
+    succeeds; the writer raises the kept error itself (:meth:`check`).
+    """
+
+    def __init__(self, raw):
+        self.raw, self.error, self.dropping = raw, None, False
+
+    def _do(self, op, *args, default=None):
+        if self.error is None:
+            try:
+                return op(*args)
+            except BaseException as exc:  # noqa: BLE001 — kept and raised by check()
+                self.error = exc
+        return default
+
+    def check(self) -> None:
+        if self.error is not None:
+            raise self.error
+
+    def discard(self) -> None:
+        """The file will be removed: drop every further write."""
+        self.dropping = True
+
+    def seek(self, offset, whence=0):
+        return self._do(self.raw.seek, offset, whence, default=offset)
+
+    def tell(self):
+        return self._do(self.raw.tell, default=0)
+
+    def readinto(self, buffer):
+        return self._do(self.raw.readinto, buffer, default=0)
+
+    def read(self, size=-1):  # (h5py knows a file object by read and seek)
+        return self._do(self.raw.read, size, default=b"")
+
+    def write(self, data):
+        n = memoryview(data).nbytes
+        return n if self.dropping else self._do(self.raw.write, data, default=n)
+
+    def truncate(self, size=None):
+        return size if self.dropping else self._do(self.raw.truncate, size, default=size)
+
+    def flush(self):
+        if not self.dropping:
+            self._do(self.raw.flush)
+
+
+def _close(f, scratch: _Scratch) -> None:
+    """Close the h5netcdf file; if that fails, once more with the writes dropped, so that its
+    close-on-delete does not retry it later (at interpreter exit, on freed objects)."""
+    try:
+        f.close()
+    except BaseException:
+        scratch.discard()
+        try:
+            f.close()
+        except Exception:  # noqa: BLE001 — the first error is the one that propagates
+            pass
+        raise
+
+
 def write_netcdf(path, study, results) -> None:
-    """The table to ``path`` as NetCDF (pandas → xarray → scipy's netCDF3 writer)."""
-    import pandas as pd
+    """The table to ``path`` as NetCDF-4 (h5netcdf over h5py), one chunk at a time.
 
-    from brakegen.fileio import atomic_write
+    The ``row`` dimension is preallocated to the study's rows and each chunk of
+    :func:`chunks` is written into its slice of every variable, so memory holds one chunk
+    whatever the study's size. Atomic like every brakegen output: HDF5 writes through a
+    read-write file object (:class:`_Scratch`) on :class:`~brakegen.fileio.atomic_open`'s
+    temporary file (mkstemp's descriptor is read-write: HDF5 reads back what it wrote), which
+    replaces ``path`` only when complete; on an error or interruption it is removed.
+    """
+    import os
 
-    frame = pd.concat([_frame(cols) for cols in chunks(study, results)], ignore_index=True)
-    frame.index.name = "row"
-    ds = frame.to_xarray()
-    # the column order (a NetCDF file's variables have none a reader keeps), space-separated
-    ds.attrs.update({"title": "brakegen montecarlo: one row per design", "columns": " ".join(frame.columns),
-                     "basis": study.basis,
-                     "seed": study.seed, "sampler": study.sampler, "mu_max": study.mu_max})
-    atomic_write(path, ds.to_netcdf(engine="scipy"))
+    import h5netcdf
+
+    from brakegen.errors import OutputError
+    from brakegen.fileio import atomic_open
+    from brakegen.studies.montecarlo import source
+
+    src = source(results)
+    cols = columns(study, results)
+    total = study.rows
+    # the character dimension, fixed before the first row: the longest string a text column can
+    # hold — every family is one of src.labels (Parts' one pass over the files), every design
+    # name one of these
+    texts = list(src.labels) + (["A", "B"] + [f"AB:{key}" for key in study.keys] if study.sampler == "sobol" else [])
+    width = max([1] + [len(t.encode("utf-8")) for t in texts])
+    try:
+        with atomic_open(path) as handle, open(os.dup(handle.fileno()), "r+b", buffering=0) as raw:
+            scratch = _Scratch(raw)
+            try:
+                f = h5netcdf.File(scratch, "w")
+                try:
+                    f.dimensions = {"row": total}
+                    f.create_variable("row", ("row",), "i8")
+                    row = 0
+                    for part in chunks(study, results):
+                        if row == 0:  # the variables, in column order, typed by the first chunk
+                            if any(a.dtype == object for _, a in part):
+                                f.dimensions[f"string{width}"] = width
+                            for name, a in part:
+                                if a.dtype == object:
+                                    v = f.create_variable(name, ("row", f"string{width}"), "S1")
+                                    v.attrs["_Encoding"] = "utf-8"
+                                elif a.dtype.kind == "f":
+                                    f.create_variable(name, ("row",), "f8", fillvalue=np.nan)
+                                else:
+                                    f.create_variable(name, ("row",), a.dtype)
+                        n = len(part[0][1])
+                        sl = slice(row, row + n)
+                        f.variables["row"][sl] = np.arange(row, row + n, dtype=np.int64)
+                        for name, a in part:
+                            f.variables[name][sl] = _chars(a, width) if a.dtype == object else a
+                        scratch.check()
+                        row += n
+                    if row != total:  # the study's chunks are not these results'
+                        raise ValueError(f"NetCDF table: {row} rows written, the study has {total}")
+                    f.attrs.update(_attrs(study, cols))
+                except BaseException:
+                    scratch.discard()  # the file is removed: closing it writes nothing
+                    raise
+                finally:
+                    _close(f, scratch)
+                scratch.check()
+            except BaseException as exc:
+                if scratch.error is not None and exc is not scratch.error:
+                    raise scratch.error from None  # the cause, not what HDF5 made of it
+                raise
+    except OSError as exc:  # from the file under HDF5 (atomic_open's own are OutputError already)
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
