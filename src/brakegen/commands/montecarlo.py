@@ -49,14 +49,15 @@ its workers must have brakegen installed). --chunk designs per task (default 409
 mu_c (empty if none), unstable (0/1), growth_rate (1/s), frequency_hz (of the fastest-growing
 mode, empty if stable), onset<j>_mu_c, onset<j>_frequency_hz, onset<j>_family for every onset,
 and under sobol a column design (A, B, AB:<key>). Parquet (pandas + pyarrow) and NetCDF
-(xarray, classic format by scipy, dimension "row") need the optional extra brakegen[tables]
-(pip install 'brakegen[tables]'); without it, exit 2 naming the missing package. Finished
-chunks go to FILE.parts/ as they complete and leave memory at once (the summary and the table
-are read back from there, so the parent's memory does not grow with the study; NetCDF builds
-its table in memory); after an interruption --resume continues from them (the same study:
-parameter values by their SHA-256, whatever file path they are given by; scatter, samples,
-seed, sampler, mu-max, chunk), and the folder is removed once FILE is written (a device or FIFO
-such as /dev/stdout is written directly as CSV, its parts in a temporary folder).
+(NetCDF-4 by h5netcdf + h5py, dimension "row"; xarray.open_dataset reads it) need the optional
+extra brakegen[tables] (pip install 'brakegen[tables]'); without it, exit 2 naming the missing
+package. Finished chunks go to FILE.parts/ as they complete and leave memory at once (the
+summary and the table are read back from there, the table written one chunk at a time, so the
+parent's memory does not grow with the study); after an interruption --resume continues from
+them (the same study: parameter values by their SHA-256, whatever file path they are given by;
+scatter, samples, seed, sampler, mu-max, chunk), and the folder is removed once FILE is
+written (a device or FIFO such as /dev/stdout is written directly as CSV, its parts in a
+temporary folder).
 
 --json prints the summary:
   {"samples", "evaluations", "basis", "sampler", "seed", "mu_max", "scatter": [{"key", "dist"}],

@@ -244,6 +244,36 @@ def _close(f, scratch: _Scratch) -> None:
         raise
 
 
+def _fill(f, scratch: _Scratch, study, results, width: int) -> None:
+    """Write the table into the open h5netcdf file ``f``, chunk by chunk in row order."""
+    total = study.rows
+    f.dimensions = {"row": total}  # preallocated: every chunk goes into its own slice
+    f.create_variable("row", ("row",), "i8")
+    row = 0
+    for part in chunks(study, results):
+        if row == 0:  # the variables, in column order, typed by the first chunk
+            if any(a.dtype == object for _, a in part):
+                f.dimensions[f"string{width}"] = width
+            for name, a in part:
+                if a.dtype == object:
+                    v = f.create_variable(name, ("row", f"string{width}"), "S1")
+                    v.attrs["_Encoding"] = "utf-8"
+                elif a.dtype.kind == "f":
+                    f.create_variable(name, ("row",), "f8", fillvalue=np.nan)
+                else:
+                    f.create_variable(name, ("row",), a.dtype)
+        n = len(part[0][1])
+        sl = slice(row, row + n)
+        f.variables["row"][sl] = np.arange(row, row + n, dtype=np.int64)
+        for name, a in part:
+            f.variables[name][sl] = _chars(a, width) if a.dtype == object else a
+        scratch.check()  # a failed write (or an interruption inside HDF5) stops here
+        row += n
+    if row != total:  # the study's chunks are not these results'
+        raise ValueError(f"NetCDF table: {row} rows written, the study has {total}")
+    f.attrs.update(_attrs(study, columns(study, results)))
+
+
 def write_netcdf(path, study, results) -> None:
     """The table to ``path`` as NetCDF-4 (h5netcdf over h5py), one chunk at a time.
 
@@ -262,13 +292,12 @@ def write_netcdf(path, study, results) -> None:
     from brakegen.fileio import atomic_open
     from brakegen.studies.montecarlo import source
 
-    src = source(results)
-    cols = columns(study, results)
-    total = study.rows
     # the character dimension, fixed before the first row: the longest string a text column can
-    # hold — every family is one of src.labels (Parts' one pass over the files), every design
-    # name one of these
-    texts = list(src.labels) + (["A", "B"] + [f"AB:{key}" for key in study.keys] if study.sampler == "sobol" else [])
+    # hold — every family is one of the source's labels (Parts' one pass over the files), every
+    # design name one of these
+    texts = list(source(results).labels)
+    if study.sampler == "sobol":
+        texts += ["A", "B"] + [f"AB:{key}" for key in study.keys]
     width = max([1] + [len(t.encode("utf-8")) for t in texts])
     try:
         with atomic_open(path) as handle, open(os.dup(handle.fileno()), "r+b", buffering=0) as raw:
@@ -276,31 +305,7 @@ def write_netcdf(path, study, results) -> None:
             try:
                 f = h5netcdf.File(scratch, "w")
                 try:
-                    f.dimensions = {"row": total}
-                    f.create_variable("row", ("row",), "i8")
-                    row = 0
-                    for part in chunks(study, results):
-                        if row == 0:  # the variables, in column order, typed by the first chunk
-                            if any(a.dtype == object for _, a in part):
-                                f.dimensions[f"string{width}"] = width
-                            for name, a in part:
-                                if a.dtype == object:
-                                    v = f.create_variable(name, ("row", f"string{width}"), "S1")
-                                    v.attrs["_Encoding"] = "utf-8"
-                                elif a.dtype.kind == "f":
-                                    f.create_variable(name, ("row",), "f8", fillvalue=np.nan)
-                                else:
-                                    f.create_variable(name, ("row",), a.dtype)
-                        n = len(part[0][1])
-                        sl = slice(row, row + n)
-                        f.variables["row"][sl] = np.arange(row, row + n, dtype=np.int64)
-                        for name, a in part:
-                            f.variables[name][sl] = _chars(a, width) if a.dtype == object else a
-                        scratch.check()
-                        row += n
-                    if row != total:  # the study's chunks are not these results'
-                        raise ValueError(f"NetCDF table: {row} rows written, the study has {total}")
-                    f.attrs.update(_attrs(study, cols))
+                    _fill(f, scratch, study, results, width)
                 except BaseException:
                     scratch.discard()  # the file is removed: closing it writes nothing
                     raise
