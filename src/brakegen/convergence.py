@@ -58,6 +58,7 @@ import time
 from dataclasses import dataclass
 
 from brakegen.errors import InputError
+from brakegen.ritz_params import check_size
 
 #: The default ladder of a paper brake: drum orders 0 … N and flexural modes per shoe family.
 DEFAULT_DRUM_ORDERS = (6, 9, 12, 15)
@@ -186,7 +187,7 @@ def own_basis(brake) -> tuple[int, int] | None:
 def default_ladder(brake) -> tuple[list[int], list[int]]:
     """The default (drum orders, shoe modes) lists of ``brake`` (module docstring): around its
     own basis when it has one (:func:`own_basis`), else the fixed paper-brake ladder."""
-    from brakegen.ritz_params import MAX_ORDER, MAX_SHOE_MODES
+    from brakegen.ritz_params import MAX_DOF, MAX_ORDER, MAX_SHOE_MODES
 
     own = own_basis(brake)
     if own is None:
@@ -195,11 +196,19 @@ def default_ladder(brake) -> tuple[list[int], list[int]]:
     for k in AROUND:
         N = min(own[0] + ORDER_STEP * k, MAX_ORDER)
         n = min(own[1] + MODE_STEP * k, MAX_SHOE_MODES)
-        if N >= 2 and n >= 1 and (N, n) not in rungs:
+        if N >= 2 and n >= 1 and (N, n) not in rungs and _rung_size(brake, N, n) <= MAX_DOF:
             rungs.append((N, n))
     if len(rungs) < 2:  # a basis at the largest orders and modes: one smaller rung below it
         rungs.insert(0, (max(own[0] - ORDER_STEP, 0), max(own[1] - MODE_STEP, 0)))
     return [N for N, _ in rungs], [n for _, n in rungs]
+
+
+def _rung_size(ritz_brake, N: int, n: int) -> int:
+    """Coordinates of rung N/n of a brake with ``model.ritz`` (drum type and rigid as its own)."""
+    from brakegen.ritz_params import coordinate_count
+
+    r = ritz_brake.model.ritz
+    return coordinate_count(range(N + 1), r.drum, n, n, r.rigid)
 
 
 def check_ladder(drum_orders, shoe_modes) -> list[tuple[int, int]]:
@@ -392,6 +401,8 @@ def study(brake, drum_orders=None, shoe_modes=None, mu_max: float = 2.0) -> Stud
                          default[1] if shoe_modes is None else shoe_modes)
     own = own_basis(brake)
     rb, assumption = ritz_variant(brake)
+    for N, n in rungs:
+        check_size("", f"--drum-orders/--shoe-modes rung {N}/{n}", _rung_size(rb, N, n))
     solved = [_rung(rb, N, n, mu_max) for N, n in rungs]
     f_max = rb.model.ritz.f_max
     return Study(solved, _tracks(solved, "modes", f_max), _tracks(solved, "onsets", f_max), assumption,

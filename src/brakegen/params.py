@@ -970,6 +970,14 @@ def plausibility(brake: Brake) -> list[str]:
         out.append(_outside("lining.contact_radius", rc, lo, hi, "m",
                             f"the contact radius is the braking radius ({braking:g} m), between the "
                             "shoes' and the drum's neutral radii"))
+    r = brake.model.ritz
+    if brake.model.basis == "ritz" and r is not None:
+        from brakegen.ritz_params import WARN_DOF, coordinate_count
+
+        n = coordinate_count(r.drum_orders, r.drum, r.symmetric, r.antisymmetric, r.rigid)
+        if n > WARN_DOF:
+            out.append(f"model.ritz: the Ritz basis has n = {n} coordinates (more than {WARN_DOF}): one onset scan "
+                       f"takes ~{21 * (n / 341) ** 3:.0f} s or more, montecarlo, convergence and report repeat it")
     return out
 
 

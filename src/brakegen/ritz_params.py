@@ -35,6 +35,13 @@ MAX_ORDERS = 201
 MAX_SHOE_MODES = 50
 #: Largest support stiffness, N/m (a rigid pin is ~1e9; beyond 1e15 M⁻¹K loses all digits).
 MAX_SPRING = 1e15
+#: Most coordinates n of a Ritz basis. The onset scan is dense eigenvalue problems of size 2n:
+#: measured on one core (2026-12-16), ``brakegen stability`` of the reference brake took 5 s at
+#: n = 141, 21 s at n = 341 and 273 s (358 MB) at n = 1005 (drum orders 0…200, 50 modes per family),
+#: and ``montecarlo``/``convergence``/``report`` repeat it; beyond this limit a basis is refused.
+MAX_DOF = 500
+#: Above this many coordinates a valid basis gets a plausibility warning stating its cost.
+WARN_DOF = 250
 
 _RITZ_KEYS = ("drum_orders", "drum_max_order", "drum", "shoe_modes", "friction_at", "f_max")
 _SHOE_MODE_KEYS = ("symmetric", "antisymmetric", "rigid")
@@ -126,6 +133,27 @@ def _table(prefix, key, value, allowed):
     return value
 
 
+def coordinate_count(drum_orders, drum: str = "extensible", symmetric: int = 1, antisymmetric: int = 1,
+                     rigid: bool = True) -> int:
+    """Coordinates n of a Ritz basis (as :meth:`brakegen.layout.DofLayout.ritz` lays them out):
+    per shoe 3 rigid + ``symmetric`` + ``antisymmetric``; per drum order S: extensible 1 (S = 0),
+    2 (S = 1), 4 (S ≥ 2); inextensible 0 (S ≤ 1, rigid motion the hub removes), 2 (S ≥ 2)."""
+    per_order = {"extensible": (1, 2, 4), "inextensible": (0, 0, 2)}[drum]
+    return 2 * (3 * bool(rigid) + symmetric + antisymmetric) + sum(per_order[min(S, 2)] for S in drum_orders)
+
+
+def check_size(prefix: str, key: str, n: int) -> None:
+    """The one-line InputError of a basis with no coordinate or more than :data:`MAX_DOF`."""
+    if n == 0:
+        raise InputError(f"{prefix}{key}: the Ritz basis has no coordinate (no shoe rigid motion or flexural "
+                         f"mode, and no drum order that is not rigid motion); give shoe_modes.rigid = true, a "
+                         f"flexural mode, or a drum order >= 2 (extensible drum: >= 0)")
+    if n > MAX_DOF:
+        raise InputError(f"{prefix}{key}: the Ritz basis has n = {n} coordinates; at most {MAX_DOF} are "
+                         f"allowed (the onset scan grows as n³: 21 s at n = 341, 273 s at n = 1005); "
+                         f"use fewer drum orders or shoe modes")
+
+
 def check_ritz(prefix: str, value) -> dict:
     """The validated ``[model.ritz]`` table as keyword arguments of :class:`RitzModel` (without
     supports). Raises the one-line InputError naming ``model.ritz.<key>``."""
@@ -172,6 +200,9 @@ def check_ritz(prefix: str, value) -> dict:
             raise InputError(f"{prefix}{key}.f_max = {_show(f)}{'' if isinstance(f, (int, float)) else ' (' + _kind(f) + ')'} "
                              f"must be a number of Hz with 0 < f_max <= 1e9")
         out["f_max"] = float(f)
+    shape = {k: out.get(k, default) for k, default in
+             (("drum", "extensible"), ("symmetric", 1), ("antisymmetric", 1), ("rigid", True))}
+    check_size(prefix, "model.ritz", coordinate_count(out["drum_orders"], **shape))
     return out
 
 

@@ -1,0 +1,149 @@
+"""Hostile but valid-looking Ritz brakes (bench/hostile_inputs.py, bench/ritz_onset_hostile.py).
+
+Each test is a fault those drafts found, checked against an independent reference: the layout
+the assembler really builds (the coordinate count), an exact invariance of the eigenproblem
+(M, C, K scaled together), and the similarity law of the whole brake (every length ×k with the
+same materials: μ_c unchanged, every frequency ×1/k).
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from conftest import assert_usage_error
+
+from brakegen import params, ritz_analysis
+from brakegen.layout import DofLayout
+from brakegen import ritz_params
+
+MAX_DOF = getattr(ritz_params, "MAX_DOF", 500)  # (getattr: the module imports without the limit, for the before/after check)
+
+
+def _ritz_text(drum_max_order: int = 4, sym: int = 2, anti: int = 2, rigid: str = "true",
+               drum: str = "extensible") -> str:
+    text = params.reference_text()
+    for pattern, repl in (
+        (r"drum_max_order = 12", f"drum_max_order = {drum_max_order}"),
+        (r"symmetric = 14, antisymmetric = 14, rigid = true",
+         f"symmetric = {sym}, antisymmetric = {anti}, rigid = {rigid}"),
+        (r'drum           = "extensible"', f'drum = "{drum}"'),
+    ):
+        text, n = re.subn(pattern, repl, text)
+        assert n == 1, pattern
+    return text
+
+
+@pytest.mark.parametrize("orders,drum,sym,anti,rigid", [
+    ((0, 1), "inextensible", 0, 0, True), ((0, 1, 2, 5), "extensible", 0, 3, False),
+    (tuple(range(9)), "inextensible", 4, 1, True), ((7,), "extensible", 0, 0, False),
+    ((1,), "extensible", 2, 0, True), ((0,), "inextensible", 1, 1, False),
+])
+def test_coordinate_count_is_the_layouts_size(orders, drum, sym, anti, rigid):
+    layout = DofLayout.ritz(drum_orders=orders, drum=drum,
+                            shoe_modes={"symmetric": sym, "antisymmetric": anti, "rigid": rigid})
+    assert ritz_params.coordinate_count(orders, drum, sym, anti, rigid) == layout.size
+
+
+def test_a_basis_without_coordinates_is_refused_at_validation(cli, tmp_path):
+    """Inextensible orders 0…1 (pure rigid motion the hub removes), no shoe mode, no rigid shoe
+    motion: DofLayout.ritz gives no coordinate. Was accepted by `params --check` and failed later
+    with "a layout needs at least one coordinate", naming no key."""
+    from brakegen.errors import InputError
+
+    with pytest.raises(InputError, match="at least one coordinate"):
+        DofLayout.ritz(drum_orders=(0, 1), drum="inextensible",
+                       shoe_modes={"symmetric": 0, "antisymmetric": 0, "rigid": False})
+    f = tmp_path / "empty_basis.toml"
+    f.write_text(_ritz_text(1, 0, 0, "false", "inextensible"))
+    for cmd in (("params", "--check"), ("stability", "--params"), ("modes", "--params")):
+        assert_usage_error(cli(*cmd, f), "model.ritz", "no coordinate", "rigid = true")
+
+
+def test_a_huge_basis_is_refused_with_its_size_and_the_limit(cli, tmp_path):
+    """Drum orders 0…200 and 50 modes per family were allowed (each within its own limit):
+    n = 1005, one `stability` took 273 s and `montecarlo`/`convergence` repeat it."""
+    n = DofLayout.ritz(drum_orders=range(201), shoe_modes={"symmetric": 50, "antisymmetric": 50}).size
+    assert n > MAX_DOF
+    f = tmp_path / "huge.toml"
+    f.write_text(_ritz_text(200, 50, 50))
+    assert_usage_error(cli("params", "--check", f), "model.ritz", f"n = {n}", f"at most {MAX_DOF}")
+    # a ladder rung over the limit: refused before any rung is solved
+    small = tmp_path / "small.toml"
+    small.write_text(_ritz_text())
+    r = cli("convergence", "--params", small, "--drum-orders", "60,120", "--shoe-modes", "10")
+    rung_n = DofLayout.ritz(drum_orders=range(121), shoe_modes={"symmetric": 10, "antisymmetric": 10}).size
+    assert DofLayout.ritz(drum_orders=range(61), shoe_modes={"symmetric": 10, "antisymmetric": 10}).size <= MAX_DOF
+    assert_usage_error(r, "120/10", f"n = {rung_n}", f"at most {MAX_DOF}")
+
+
+def test_a_large_valid_basis_warns_with_its_size(cli, tmp_path):
+    n = DofLayout.ritz(drum_orders=range(61), shoe_modes={"symmetric": 14, "antisymmetric": 14}).size
+    assert 250 < n <= MAX_DOF
+    f = tmp_path / "large.toml"
+    f.write_text(_ritz_text(60, 14, 14))
+    r = cli("params", "--check", f)
+    assert r.status == 0
+    assert f"warning: model.ritz: the Ritz basis has n = {n} coordinates" in r.stderr
+
+
+@pytest.mark.parametrize("c", [1e-200, 1e200])
+def test_onsets_do_not_depend_on_the_units_of_mass(c):
+    """M, C, K0, K1 all ×c leave every eigenvalue unchanged. det(M) under- or overflowed (the
+    mass check refused c·M as singular for c = 1e-200; c = 1e200 printed numpy's overflow
+    warning)."""
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(3)
+    n = 6
+    X = rng.standard_normal((n, n))
+    M = X @ X.T + n * np.eye(n)
+    Y = rng.standard_normal((n, n))
+    K0 = 1e6 * (Y @ Y.T + n * np.eye(n))
+    Z = rng.standard_normal((n, n))
+    K1 = 1e6 * (Z - Z.T) + 1e5 * (Z + Z.T)
+    ref = flutter_onsets(M, K0, K1, None, p_max=5.0)
+    assert ref  # the draw has onsets to compare
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = flutter_onsets(c * M, c * K0, c * K1, None, p_max=5.0)
+    assert [round(o.p, 10) for o in got] == [round(o.p, 10) for o in ref]
+    assert np.allclose([o.frequency_hz for o in got], [o.frequency_hz for o in ref], rtol=1e-10)
+
+
+def _scaled(b, k: float):
+    """Every length ×k, areas ×k², inertias ×k⁴, support springs ×k (N/m on a length): M ×k³,
+    K and L ×k, so ω ×1/k and every μ_c unchanged."""
+    import dataclasses
+
+    out = b
+    for key in ("drum.braking_radius", "drum.wall", "drum.length", "shoe.radius", "lining.thickness",
+                "lining.width", "lining.contact_radius"):
+        out = out.with_value(key, b.value(key) * k)
+    out = out.with_value("shoe.area", b.value("shoe.area") * k ** 2)
+    out = out.with_value("shoe.inertia", b.value("shoe.inertia") * k ** 4)
+    for key in params.SUPPORT_KEYS:
+        if b.value(key):
+            out = out.with_value(key, b.value(key) * k)
+    r = out.model.ritz
+    return dataclasses.replace(out, model=dataclasses.replace(out.model, ritz=dataclasses.replace(r, f_max=r.f_max / k)))
+
+
+def test_a_tiny_brake_has_the_onsets_of_its_full_size_twin():
+    """The reference brake at 1/100 scale (a 1 mm drum, 65 coordinates): `stability` refused it,
+    "M: the mass matrix must be invertible" (det(M) = 0.0 in floating point; cond(M) ~ 1e6)."""
+    b = params.loads(_ritz_text(10, 5, 5), "<small basis>")
+    tiny = _scaled(b, 0.01)
+    sys_ = ritz_analysis.system(tiny)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert np.linalg.det(sys_.M) == 0.0  # the case the old check refused
+    ref = ritz_analysis.onsets(b, mu_max=1.0)
+    got = ritz_analysis.onsets(tiny, mu_max=1.0, sys=sys_)
+    assert len(ref) >= 3 and len(got) == len(ref)
+    for o, r in zip(got, ref):
+        assert o.mu_c == pytest.approx(r.mu_c, rel=1e-6)
+        assert o.frequency_hz == pytest.approx(r.frequency_hz / 0.01, rel=1e-6)
