@@ -147,3 +147,36 @@ def test_a_tiny_brake_has_the_onsets_of_its_full_size_twin():
     for o, r in zip(got, ref):
         assert o.mu_c == pytest.approx(r.mu_c, rel=1e-6)
         assert o.frequency_hz == pytest.approx(r.frequency_hz / 0.01, rel=1e-6)
+
+
+def _wide_arc(text: str) -> str:
+    text, n = re.subn(r"(?m)^arc\s*=\s*132\.0(.*)$", "arc = 300.0", text, count=1)  # the leading shoe
+    assert n == 1
+    text, n = re.subn(r"(?m)^start = 180\.0(.*)$", "start = 305.0\narc = 50.0", text)
+    text, m = re.subn(r"(?m)^arc\s*=\s*132\.0(.*)$", "", text)  # the trailing shoe's old arc
+    assert n == 1 and m == 1
+    return text
+
+
+@pytest.mark.parametrize("basis", ["ritz", "paper"])
+def test_an_arc_without_real_shoe_modes_is_refused_naming_the_arc(cli, tmp_path, basis):
+    """A 300° leading shoe: `params --check` said OK, then every analysis failed with "order 1 of
+    the symmetric family at arc 300° has no real λ3", naming no key (and `convergence` printed a
+    warning line before that error). The limit is the exact characteristic values' own."""
+    import math
+
+    from brakegen import shoe
+    from brakegen.errors import InputError
+
+    with pytest.raises(InputError):
+        shoe.characteristic_values(math.radians(300.0), 1, "symmetric", "exact")
+    shoe.characteristic_values(math.radians(254.558), 1, "symmetric", "exact")  # the stated limit works
+    f = tmp_path / "wide.toml"
+    f.write_text(_wide_arc(_ritz_text() if basis == "ritz" else params.reference_text("paper")))
+    for cmd in (("params", "--check"), ("modes", "--params"), ("convergence", "--params")):
+        assert_usage_error(cli(*cmd, f), "leading.arc = 300", "254.558")
+    if basis == "ritz":  # without symmetric shoe modes the arc is fine
+        g = tmp_path / "wide_anti.toml"
+        g.write_text(_wide_arc(_ritz_text(4, 0, 2)))
+        r = cli("modes", "--params", g)
+        assert r.status == 0, r.stderr

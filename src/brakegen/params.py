@@ -871,7 +871,30 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
         basis=basis,
         ritz=ritz,
     )
+    _check_wide_arcs(prefix, lead, trail, model)
     return Brake(drum=drum, leading=lead, trailing=trail, lining=lining, model=model, source=source, _doc=doc)
+
+
+def _check_wide_arcs(prefix: str, lead, trail, model) -> None:
+    """An arc on which a shoe mode the model uses has no real λ3 (exact method: symmetric order
+    1 above 254.56°, SPEC §2) is refused here, naming the arc, not later by the solver."""
+    if model.method != "exact":
+        return
+    from brakegen.shoe import _real_lam3_limit
+
+    if model.ritz is not None and model.basis == "ritz":
+        used = [(fam, 1, f"model.ritz.shoe_modes.{fam} = 0") for fam in ("symmetric", "antisymmetric")
+                if getattr(model.ritz, fam) >= 1]
+    else:
+        used = [(model.family, model.order, None)]
+    for name, shoe in (("leading", lead), ("trailing", trail)):
+        for fam, order, way in used:
+            limit = math.degrees(_real_lam3_limit(order, fam))
+            if shoe.arc >= limit:
+                raise InputError(
+                    f"{prefix}{name}.arc = {shoe.arc:g}: the exact {fam} shoe mode of order {order} needs arc < "
+                    f"{math.floor(limit * 1000) / 1000:.3f}° (above it λ3 is imaginary, SPEC §2); use a narrower arc, "
+                    f'model.method = "improved"' + (f" or {way}" if way else ""))
 
 
 # --------------------------------------------------------------------------------------------
