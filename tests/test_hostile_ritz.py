@@ -180,3 +180,118 @@ def test_an_arc_without_real_shoe_modes_is_refused_naming_the_arc(cli, tmp_path,
         g.write_text(_wide_arc(_ritz_text(4, 0, 2)))
         r = cli("modes", "--params", g)
         assert r.status == 0, r.stderr
+
+
+#: A damped random Ritz brake (bench/ritz_onset_hostile.py, seed 11, brake 9: n = 15, only the
+#: leading shoe damped, ζ = 0.0015) on which the dense scan's bisection looped for ever.
+_DENSE_LOOP = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.11474918536153944
+wall = 0.02802978350826324
+length = 0.0631120519488467
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.09785007283334553
+area = 0.0004345233928575189
+inertia = 6.091698522563174e-08
+[leading]
+start = 24.697110147965574
+arc = 107.44726385791117
+area = 0.0003270982412796222
+supports = { start = { radial = 0.0, tangential = 187902.42220468994 }, end = { tangential = 3314785368.60401, radial = 0.0 } }
+[trailing]
+start = 221.60677848999
+arc = 157.00360716273335
+area = 0.00013380313689145433
+inertia = 8.325047995230849e-08
+supports = { start = { tangential = 6347188.888594683, radial = 68203150.42829023 }, end = { radial = 1663.7278144262427, tangential = 0.0 } }
+[lining]
+E = 3804704734.480796
+thickness = 0.005737459268076972
+width = 0.05163713341269275
+contact_radius = 0.11474918536153944
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.0014676575816178622, trailing = 0.0 }
+basis = "ritz"
+ritz = { drum_max_order = 2, drum = "extensible", shoe_modes = { symmetric = 2, antisymmetric = 2, rigid = false }, friction_at = "surface", f_max = 10000.0 }
+"""
+
+
+def test_the_dense_scan_terminates_where_its_sign_test_sees_no_new_mode():
+    """The dense reference scan (solvers "dense"): where the band's count rises in a cell but
+    the damped sign test (σ above the neutral modes' round-off) sees no new growing mode, it
+    repeated the same bisection for ever (a 62 kHz mode, σ/|s| just over the band). Now it
+    bisects the band there and terminates. Its first onset (an 8.6 kHz drum mode, ζ = 1.6e-8 at
+    μ = 0: neutral by the band, so its onset is the band's edge σ = NEUTRAL·|s|) is where the
+    balanced eigenvalues of that branch cross the band (p(1 ∓ 1e-7)), and the tracking solver's."""
+    import signal
+
+    from brakegen.stability import solvers
+    from brakegen.stability.band import NEUTRAL
+    from brakegen.stability.onset import _Problem
+
+    b = params.loads(_DENSE_LOOP, "<dense loop>")
+    sys_ = ritz_analysis.system(b)
+
+    def stuck(signum, frame):
+        raise TimeoutError("the dense scan did not finish in 120 s")
+
+    old = signal.signal(signal.SIGALRM, stuck)
+    signal.alarm(120)
+    try:
+        ref = solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=1.0, f_max_hz=1e4)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert ref
+    first = ref[0]
+    prob = _Problem(sys_.M, sys_.K0, sys_.K1, sys_.C)
+
+    def growth(p):
+        s = prob.s_of(prob.vals(p))
+        s = s[s.imag >= 0]
+        z = s[np.argmin(np.abs(s.imag / (2 * np.pi) - first.frequency_hz))]
+        return z.real / abs(z)
+
+    assert growth(first.p * (1 - 1e-7)) <= NEUTRAL < growth(first.p * (1 + 1e-7))
+    got = solvers.get("tracking").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=1.0, f_max_hz=1e4)
+    assert got[0].p == pytest.approx(first.p, rel=1e-9)
+    assert got[0].frequency_hz == pytest.approx(first.frequency_hz, abs=0.1)
+
+
+def test_onsets_do_not_depend_on_the_units_of_each_coordinate():
+    """x = D y (D diagonal, 1e-4 … 1e4) maps (M, C, K0, K1) to D(·)D with the same eigenvalues.
+    Raw cond(DMD) ~ 1e16 was refused as "the mass matrix must be invertible" — as was a valid
+    brake whose drum coordinates are 1e8 times heavier than its shoes' rotations (a 1.5 mm shoe
+    radius in a 12 mm drum: cond(M) 8e14, 41 with its diagonal scaled)."""
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(4)
+    n = 6
+    X = rng.standard_normal((n, n))
+    M = X @ X.T + n * np.eye(n)
+    Y = rng.standard_normal((n, n))
+    K0 = 1e6 * (Y @ Y.T + n * np.eye(n))
+    Z = rng.standard_normal((n, n))
+    K1 = 1e6 * (Z - Z.T) + 1e5 * (Z + Z.T)
+    C = 1e-3 * np.sqrt(1e6) * M
+    D = np.diag(np.logspace(-4, 4, n))
+    assert np.linalg.cond(D @ M @ D) > 1e14
+    for damp in (None, C):
+        ref = flutter_onsets(M, K0, K1, damp, p_max=5.0)
+        assert ref
+        got = flutter_onsets(D @ M @ D, D @ K0 @ D, D @ K1 @ D, None if damp is None else D @ damp @ D, p_max=5.0)
+        assert len(got) == len(ref)
+        for o, r in zip(got, ref):
+            assert o.p == pytest.approx(r.p, rel=1e-7, abs=1e-12)
+            assert o.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-7)

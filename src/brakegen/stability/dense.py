@@ -107,6 +107,14 @@ def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
                 while before < count[k] and not (first_only and out):  # several onsets in one cell
                     p, f, after, n = _bisect(M, K0, K1, C, lo, float(grid[k]), before)
                     used[0] += n
+                    if after <= before:
+                        # the sign test sees no new growing mode in [lo, grid[k]] (its σ is
+                        # below the neutral modes' round-off): the band's rise is bisected
+                        # instead — before this, the loop repeated the same bisection forever
+                        p, f, after, n = _bisect(M, K0, K1, C, lo, float(grid[k]), before, on_band=True)
+                        used[0] += n
+                        if after <= before:
+                            break
                     out.append(DenseOnset(p, f, used[0]))
                     lo, before = p, after
             elif depth < 2 and _handoff(s[k - 1], s[k], band):
@@ -142,10 +150,10 @@ def _handoff(s_lo, s_hi, band) -> bool:
     return bool(np.any(gap > HANDOFF * np.maximum(hi, 1e-300)))
 
 
-def _bisect(M, K0, K1, C, lo, hi, before):
+def _bisect(M, K0, K1, C, lo, hi, before, on_band: bool = False):
     """Bisect [lo, hi] for the p where more than ``before`` modes grow; (p, Hz, the number
     growing there, solves). Undamped: the onset is the coalescence, which may lie a little
-    before the band's edge (``_coalescence``)."""
+    before the band's edge (``_coalescence``). ``on_band``: count on the band even when damped."""
     # some mode clearly decaying at lo (damped): count modes with σ above the round-off of the
     # neutral ones (|g| ≤ NEUTRAL at lo, e.g. of an undamped component) — σ ∝ p − p_c crosses
     # zero at the onset, which the band's edge would miss by NEUTRAL/g′; all modes neutral
@@ -155,7 +163,7 @@ def _bisect(M, K0, K1, C, lo, hi, before):
     neutral = np.abs(g_lo) <= NEUTRAL
     # (undamped, every mode is neutral but the mirrored pairs ±σ of those growing already:
     # those are no sign to bisect on)
-    on_sign = C is not None and not np.all(neutral)
+    on_sign = C is not None and not np.all(neutral) and not on_band
     noise = 10 * float(np.max(np.abs(s_lo.real[neutral]), initial=0.0)) + 1e-13 * np.abs(s_lo).max()
 
     def growing(s):

@@ -555,9 +555,12 @@ def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_o
         n_scan = N_SCAN_UNDAMPED if C is None else N_SCAN_DAMPED
     if not (isinstance(n_scan, (int, np.integer)) and n_scan >= 1):
         raise InputError("n_scan: must be an integer >= 1")
-    # The condition number alone: det(M) underflows to 0 for a small brake (109 coordinates of
-    # ~1e-3 kg: a 10 mm drum was refused as "singular") and overflows for a large one.
-    if not np.all(np.isfinite(M)) or np.linalg.cond(M) > 1e14:
+    # The condition number of M with its diagonal scaled to 1 (what the Cholesky reduction
+    # sees): det(M) underflows to 0 for a small brake (109 coordinates of ~1e-3 kg: a 10 mm
+    # drum was refused as "singular") and overflows for a large one, and the raw cond(M) of a
+    # valid brake whose drum is 1e8 times heavier than its shoes' rotations is ~1e15 (scaled: 40).
+    d = np.sqrt(np.abs(np.diag(M))) if np.all(np.isfinite(M)) else np.zeros(n)
+    if not np.all(d > 0) or np.linalg.cond(M / d[:, None] / d[None, :]) > 1e14:
         raise InputError("M: the mass matrix must be invertible")
     if min_width is None:
         min_width = 1e-12 * p_max
