@@ -123,8 +123,10 @@ def _scaled(b, k: float):
     for key in ("drum.braking_radius", "drum.wall", "drum.length", "shoe.radius", "lining.thickness",
                 "lining.width", "lining.contact_radius"):
         out = out.with_value(key, b.value(key) * k)
-    out = out.with_value("shoe.area", b.value("shoe.area") * k ** 2)
-    out = out.with_value("shoe.inertia", b.value("shoe.inertia") * k ** 4)
+    for shoe in ("shoe", "leading", "trailing"):  # [shoe] and each shoe's own overrides
+        for key, power in (("area", 2), ("inertia", 4), ("radius", 1)):
+            if (shoe == "shoe" and key != "radius") or key in b._doc.get(shoe, {}):
+                out = out.with_value(f"{shoe}.{key}", b.value(f"{shoe}.{key}") * k ** power)
     for key in params.SUPPORT_KEYS:
         if b.value(key):
             out = out.with_value(key, b.value(key) * k)
@@ -295,3 +297,75 @@ def test_onsets_do_not_depend_on_the_units_of_each_coordinate():
         for o, r in zip(got, ref):
             assert o.p == pytest.approx(r.p, rel=1e-7, abs=1e-12)
             assert o.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-7)
+
+
+#: A damped random Ritz brake (bench/ritz_onset_hostile.py, seed 11, brake 25): the trailing
+#: shoe held at its start only (radial 2.2e11, tangential 6.9e3 N/m), free to pivot there.
+_PIVOTING_SHOE = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.04273882932753437
+wall = 0.01043981383983682
+length = 0.0235063561301439
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.03644468193246838
+area = 6.027804856550769e-05
+inertia = 1.1722775453080486e-09
+[leading]
+start = 21.9749558493536
+arc = 107.76307732145041
+supports = { start = { radial = 0.0, tangential = 218367092.31983486 }, end = { tangential = 39614.378699584624, radial = 330967.96036977065 } }
+[trailing]
+start = 192.71202332174528
+arc = 159.25206325425873
+area = 3.818690331751363e-05
+supports = { start = { tangential = 6936.930710816738, radial = 221629394703.83167 }, end = { radial = 0.0, tangential = 0.0 } }
+[lining]
+E = 10596959519.013205
+thickness = 0.0021369414663767183
+width = 0.019232473197390465
+contact_radius = 0.04273882932753437
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.21851385322030908, leading = 0.09859606016027808, trailing = 0.01151977597343052 }
+basis = "ritz"
+ritz = { drum_max_order = 3, drum = "inextensible", shoe_modes = { symmetric = 3, antisymmetric = 1, rigid = true }, friction_at = "neutral", f_max = 10000.0 }
+"""
+
+
+def test_a_rigid_motion_of_a_damped_component_gets_no_damping():
+    """block_damping gave the trailing shoe's pivot about its one support (λ = 0 exactly; computed
+    +6e-6 of λ_max 1.4e14) the damping 2ζ√λ of its round-off, against its docstring (rigid-body
+    modes undamped). The reference: the similarity law — every length ×3 (areas ×9, inertias ×81,
+    springs ×3) leaves μ_c unchanged (frequencies ×1/3); the spurious damping broke it by 1.3e-4
+    in μ_c of the 41 Hz onset, now 4e-8 (a slow damped crossing: dσ/dμ small)."""
+    import scipy.linalg as sl
+
+    from brakegen.stability import block_damping
+
+    b = params.loads(_PIVOTING_SHOE, "<pivoting shoe>")
+    sys_ = ritz_analysis.system(b)
+    idx = np.array([i for i, d in enumerate(sys_.layout) if d.component == "trailing"])
+    Mg = sys_.M[np.ix_(idx, idx)]
+    Kg = (sys_.K + sys_.K_sup)[np.ix_(idx, idx)]
+    lam, phi = sl.eigh(Kg, Mg)
+    assert abs(lam[0]) < 1e-12 * lam[-1]  # the pivot: a zero mode not along any coordinate
+    assert np.count_nonzero(np.abs(phi[:, 0]) > 1e-2 * np.linalg.norm(phi[:, 0])) >= 2  # x, y, θ mixed
+    Cg = block_damping(Mg, Kg, [np.arange(len(idx))], [b.model.damping.trailing])
+    v = phi[:, 0]
+    assert abs(v @ Cg @ v) <= 1e-14 * np.abs(Cg).max() * (v @ v)
+    ref = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
+    got = ritz_analysis.onsets(_scaled(b, 3.0), mu_max=1.0)
+    assert len(ref) == len(got) >= 1
+    for o, r in zip(got, ref):
+        assert o.mu_c == pytest.approx(r.mu_c, rel=1e-6)
+        assert o.frequency_hz == pytest.approx(r.frequency_hz / 3.0, rel=1e-6)

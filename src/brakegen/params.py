@@ -1000,7 +1000,7 @@ def plausibility(brake: Brake) -> list[str]:
         n = coordinate_count(r.drum_orders, r.drum, r.symmetric, r.antisymmetric, r.rigid)
         if n > WARN_DOF:
             out.append(f"model.ritz: the Ritz basis has n = {n} coordinates (more than {WARN_DOF}): one onset scan "
-                       f"takes ~{21 * (n / 341) ** 3:.0f} s or more, montecarlo, convergence and report repeat it")
+                       f"takes tens of seconds (21 s at n = 341), and montecarlo, convergence and report repeat it")
     return out
 
 

@@ -8,7 +8,8 @@ all drum orders at once, several modes per shoe, shoe rigid-body motion, support
     ``drum_max_order = N`` (orders 0 … N); exactly one. ``drum`` = "extensible" (default) or
     "inextensible" (then orders 0 and 1 are rigid motion the hub removes: no coordinate).
     ``shoe_modes = { symmetric = N, antisymmetric = N, rigid = true }`` (defaults 1, 1, true;
-    0 … :data:`MAX_SHOE_MODES` flexural modes per family). ``friction_at`` = "surface"
+    0 … :data:`MAX_SHOE_MODES` flexural modes per family; the whole basis at least one and at
+    most :data:`MAX_DOF` coordinates, :func:`coordinate_count`). ``friction_at`` = "surface"
     (default, the contact radius) or "neutral" (the neutral axes, the paper's). ``f_max`` (Hz,
     default 10000): modes and onsets are listed below it — a truncated basis's top modes are not
     converged.
@@ -150,7 +151,8 @@ def check_size(prefix: str, key: str, n: int) -> None:
                          f"flexural mode, or a drum order >= 2 (extensible drum: >= 0)")
     if n > MAX_DOF:
         raise InputError(f"{prefix}{key}: the Ritz basis has n = {n} coordinates; at most {MAX_DOF} are "
-                         f"allowed (the onset scan grows as n³: 21 s at n = 341, 273 s at n = 1005); "
+                         f"allowed (one onset scan took 21 s at n = 341 and 273 s at n = 1005, and montecarlo, convergence "
+                         f"and report repeat it); "
                          f"use fewer drum orders or shoe modes")
 
 

@@ -44,7 +44,9 @@ neutral-axis radius of that ring or shoe):
               drum_max_order = N (orders 0 … N), exactly one; drum = "extensible"|"inextensible"
               (default "extensible"); shoe_modes = { symmetric = N, antisymmetric = N,
               rigid = true } (defaults 1, 1, true); friction_at = "surface"|"neutral" (default
-              "surface"); f_max (Hz, default 10000: modes and onsets are listed below it)
+              "surface"); f_max (Hz, default 10000: modes and onsets are listed below it);
+              the basis has 1 … 500 coordinates (2 × (3 + symmetric + antisymmetric) + 4 per
+              drum order >= 2, 2 for S = 1, 1 for S = 0; inextensible: 2 per order >= 2)
   [leading.supports], [trailing.supports]  basis = "ritz" only: start = { radial = k,
               tangential = k }, end = { … } (N/m, each default 0; an absent end is free)
 
@@ -56,7 +58,8 @@ back silently to a default. Wrong types are errors (a string, boolean or table f
 float for model.order or a drum order); integers are fine where a float is expected.
 
 Checks: moduli, densities and dimensions positive and finite (inf and nan are rejected); start
-in [-360, 360]; 0 < arc < 360; the shoes must not overlap on the drum (modulo 360°, touching
+in [-360, 360]; 0 < arc < 360 (method "exact" with a symmetric shoe mode: arc < 254.558°, above
+which that mode has no real λ3); the shoes must not overlap on the drum (modulo 360°, touching
 ends allowed); drum orders distinct integers >= 2; friction finite; damping ratios in [0, 1).
 Friction sign (SPEC.md §1): with rotation "forward" the drum turns toward -φ and friction acts
 on the drum along +v; a negative friction is the same as the opposite rotation.

@@ -190,8 +190,12 @@ def block_damping(M, K, groups, ratios) -> np.ndarray:
             continue
         Mg, Kg = M[np.ix_(idx, idx)], K[np.ix_(idx, idx)]
         lam, phi = sl.eigh(0.5 * (Kg + Kg.T), 0.5 * (Mg + Mg.T))
-        # λ of a rigid-body mode is 0 to round-off (±1e-12·max λ): no damping for it
-        omega = np.sqrt(np.clip(lam, 0.0, None))
+        # λ of a rigid-body mode is 0 to round-off (±1e-12·max λ): no damping for it. The
+        # round-off must be cut, not only its negative half: a shoe held by its supports in all
+        # but one combination of x, y, rotation has λ ≈ +6e-6 of 1e14 there, whose √ damped a
+        # rigid motion (and moved a slow damped onset by 1e-4 between a brake and its scaled twin)
+        tol = 1e-12 * float(np.max(np.abs(lam), initial=0.0))
+        omega = np.sqrt(np.where(lam > tol, lam, 0.0))
         MP = Mg @ phi
         Cg = (MP * (2.0 * zeta * omega)) @ MP.T
         # A coordinate that the component's own stiffness does not hold at all (K_gg column
