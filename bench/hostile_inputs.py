@@ -475,7 +475,7 @@ def interrupt_cases(good: str, tmp: Path):
                                  "--samples", "200", "--scheduler", "synchronous", "--quiet", "--out",
                                  str(tmp / "mc_int.csv")], tmp / "mc_int.csv"
     yield "fit SIGINT", ["fit", "--params", good, "--measured", str(tmp / "m.csv"), "--free",
-                         "lining.E,drum.E,shoe.inertia,drum.wall", "--out", str(tmp / "fit_int.toml")], tmp / "fit_int.toml"
+                         "lining.E,drum.E", "--out", str(tmp / "fit_int.toml")], tmp / "fit_int.toml"
 
 
 def run_interrupts(good: str, tmp: Path, faults: list) -> int:
@@ -524,7 +524,9 @@ def main(categories: list[str]) -> int:
         f = tmp / f"valid{j}.toml"
         f.write_text(dumps(d))
         for case, argv in command_cases(str(f), tmp, str(j)):
-            cases.append(("unusual valid x commands", f"{name}: {case}", "ok", argv, argv[0]))
+            # nothing below f_max: no mode to fit the measured rows to (exit 2 is right)
+            expect = "bad" if name.startswith("f_max 1 Hz") and case == "fit" else "ok"
+            cases.append(("unusual valid x commands", f"{name}: {case}", expect, argv, argv[0]))
     if not categories or "fuzz" in categories:
         for j, d in enumerate(fuzz_docs(doc)):
             f = tmp / f"fuzz{j}.toml"

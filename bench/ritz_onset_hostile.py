@@ -77,8 +77,9 @@ def draw(rng: np.random.Generator):
     if gap < 0:
         ta = 360.0 - la - 5.0
         gap = 5.0
-    values = {"leading.arc": la, "leading.start": ls, "trailing.arc": ta,
-              "trailing.start": ls + la + rng.uniform(0.0, gap),
+    # (arcs narrowed first, so that no intermediate placement overlaps)
+    values = {"leading.arc": 1.0, "trailing.arc": 1.0, "leading.start": ls,
+              "trailing.start": ls + la + rng.uniform(0.0, gap), "leading.arc ": la, "trailing.arc ": ta,
               "lining.E": float(np.exp(rng.uniform(np.log(1e6), np.log(3e10))))}
     for shoe in ("leading", "trailing"):
         for key in ("E", "inertia", "area"):
@@ -95,7 +96,7 @@ def draw(rng: np.random.Generator):
         values[f"model.damping.{part}"] = 0.0 if style == 0 or (style == 2 and i != rng.integers(0, 3)) else z
     f_max = b.model.ritz.f_max  # (with_value rebuilds from the file's text: f_max of scaled() again)
     for key, value in values.items():
-        b = b.with_value(key, value)
+        b = b.with_value(key.strip(), value)
     return with_f_max(b, f_max)
 
 

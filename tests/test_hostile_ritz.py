@@ -369,3 +369,71 @@ def test_a_rigid_motion_of_a_damped_component_gets_no_damping():
     for o, r in zip(got, ref):
         assert o.mu_c == pytest.approx(r.mu_c, rel=1e-6)
         assert o.frequency_hz == pytest.approx(r.frequency_hz / 3.0, rel=1e-6)
+
+
+#: A damped random Ritz brake (bench/ritz_onset_hostile.py, seed 12, brake 5): the leading shoe
+#: on a 1.6e3 N/m tangential spring at its start, ζ = 0.28 — a 14 Hz mode at μ = 0.
+_SLOW_SHOE = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.06747854341494501
+wall = 0.01648298379996862
+length = 0.03711319887821976
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.05754097832622606
+area = 0.00015026067610628642
+inertia = 7.2845504498895335e-09
+[leading]
+start = 2.786391790180282
+arc = 155.1812603976639
+E = 106431742635.33104
+inertia = 1.053918720777527e-08
+supports = { start = { radial = 0.0, tangential = 1577.3327608191282 }, end = { tangential = 0.0, radial = 25160297624.421036 } }
+[trailing]
+start = 227.99291756745913
+arc = 80.78431593477984
+area = 8.901516353864141e-05
+supports = { start = { tangential = 1421739.2400414192, radial = 0.0 }, end = { radial = 0.0, tangential = 0.0 } }
+[lining]
+E = 1562821.2802803044
+thickness = 0.0033739271707472506
+width = 0.030365344536725253
+contact_radius = 0.06747854341494501
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.00403050313302157, leading = 0.27835272506472725, trailing = 0.03250210842871807 }
+basis = "ritz"
+ritz = { drum_max_order = 3, drum = "extensible", shoe_modes = { symmetric = 0, antisymmetric = 5, rigid = true }, friction_at = "neutral", f_max = 10000.0 }
+"""
+
+
+def test_a_near_zero_frequency_damped_onset_is_not_lost():
+    """The 14 Hz mode's σ changes sign near μ = 0.849 (its frequency falling to ~0.6 Hz, a
+    divergence by 0.9 with σ = +22 1/s). The tracking solver bracketed it, then dropped it as "a
+    mode growing already, entering the band from above" (eig and eigvals disagree in the last
+    digit at the band's edge) although the mode was inside the band: no onset listed. Reference:
+    the state-space eigenvalues [[0, I], [−M⁻¹K, −M⁻¹C]] by numpy, directly."""
+    b = params.loads(_SLOW_SHOE, "<slow shoe>")
+    sys_ = ritz_analysis.system(b)
+    n = sys_.n
+
+    def low_sigma(p):  # σ of the slowest mode (|s| < 2π·20 Hz), from the state matrix
+        Minv = np.linalg.inv(sys_.M)
+        S = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ (sys_.K0 + p * sys_.K1), -Minv @ sys_.C]])
+        s = np.linalg.eigvals(S)
+        return float(np.max(s[np.abs(s) < 2 * np.pi * 20].real))
+
+    assert low_sigma(0.845) < 0 < low_sigma(0.855)
+    assert low_sigma(0.9) > 10.0
+    ons = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
+    slow = [o for o in ons if o.frequency_hz < 20.0]
+    assert len(slow) == 1 and 0.845 < slow[0].mu_c < 0.855, [(o.mu_c, o.frequency_hz) for o in ons]

@@ -1026,8 +1026,11 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
     if math.isfinite(prob.band):
         s_a = prob.s_of(node(a).vals)
         k = int(np.argmin(np.abs(s_a - s_b)))
-        if normalised_growth(s_a)[k] > NEUTRAL:
-            return None  # a mode growing already, entering the band from above: not an onset
+        if normalised_growth(s_a)[k] > NEUTRAL and abs(s_a[k].imag) > prob.band:
+            # a mode growing already, entering the band from above: not an onset. (Inside the
+            # band it is the same mode at the band's edge, where eig and eigvals may differ in
+            # the last digit: a near-zero-frequency damped mode crossing there was lost.)
+            return None
 
     def branch(p):
         """(g, s) of the crossing branch: the eigenvalue at p nearest to s_b."""
