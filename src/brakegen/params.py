@@ -871,7 +871,30 @@ def _build(doc: dict, source: str, prefix: str) -> Brake:
         basis=basis,
         ritz=ritz,
     )
+    _check_wide_arcs(prefix, lead, trail, model)
     return Brake(drum=drum, leading=lead, trailing=trail, lining=lining, model=model, source=source, _doc=doc)
+
+
+def _check_wide_arcs(prefix: str, lead, trail, model) -> None:
+    """An arc on which a shoe mode the model uses has no real λ3 (exact method: symmetric order
+    1 above 254.56°, SPEC §2) is refused here, naming the arc, not later by the solver."""
+    if model.method != "exact":
+        return
+    from brakegen.shoe import _real_lam3_limit
+
+    if model.ritz is not None and model.basis == "ritz":
+        used = [(fam, 1, f"model.ritz.shoe_modes.{fam} = 0") for fam in ("symmetric", "antisymmetric")
+                if getattr(model.ritz, fam) >= 1]
+    else:
+        used = [(model.family, model.order, None)]
+    for name, shoe in (("leading", lead), ("trailing", trail)):
+        for fam, order, way in used:
+            limit = math.degrees(_real_lam3_limit(order, fam))
+            if shoe.arc >= limit:
+                raise InputError(
+                    f"{prefix}{name}.arc = {shoe.arc:g}: the exact {fam} shoe mode of order {order} needs arc < "
+                    f"{math.floor(limit * 1000) / 1000:.3f}° (above it λ3 is imaginary, SPEC §2); use a narrower arc, "
+                    f'model.method = "improved"' + (f" or {way}" if way else ""))
 
 
 # --------------------------------------------------------------------------------------------
@@ -970,6 +993,14 @@ def plausibility(brake: Brake) -> list[str]:
         out.append(_outside("lining.contact_radius", rc, lo, hi, "m",
                             f"the contact radius is the braking radius ({braking:g} m), between the "
                             "shoes' and the drum's neutral radii"))
+    r = brake.model.ritz
+    if brake.model.basis == "ritz" and r is not None:
+        from brakegen.ritz_params import WARN_DOF, coordinate_count
+
+        n = coordinate_count(r.drum_orders, r.drum, r.symmetric, r.antisymmetric, r.rigid)
+        if n > WARN_DOF:
+            out.append(f"model.ritz: the Ritz basis has n = {n} coordinates (more than {WARN_DOF}): one onset scan "
+                       f"takes tens of seconds (21 s at n = 341), and montecarlo, convergence and report repeat it")
     return out
 
 

@@ -1,0 +1,439 @@
+"""Hostile but valid-looking Ritz brakes (bench/hostile_inputs.py, bench/ritz_onset_hostile.py).
+
+Each test is a fault those drafts found, checked against an independent reference: the layout
+the assembler really builds (the coordinate count), an exact invariance of the eigenproblem
+(M, C, K scaled together), and the similarity law of the whole brake (every length ×k with the
+same materials: μ_c unchanged, every frequency ×1/k).
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from conftest import assert_usage_error
+
+from brakegen import params, ritz_analysis
+from brakegen.layout import DofLayout
+from brakegen import ritz_params
+
+MAX_DOF = getattr(ritz_params, "MAX_DOF", 500)  # (getattr: the module imports without the limit, for the before/after check)
+
+
+def _ritz_text(drum_max_order: int = 4, sym: int = 2, anti: int = 2, rigid: str = "true",
+               drum: str = "extensible") -> str:
+    text = params.reference_text()
+    for pattern, repl in (
+        (r"drum_max_order = 12", f"drum_max_order = {drum_max_order}"),
+        (r"symmetric = 14, antisymmetric = 14, rigid = true",
+         f"symmetric = {sym}, antisymmetric = {anti}, rigid = {rigid}"),
+        (r'drum           = "extensible"', f'drum = "{drum}"'),
+    ):
+        text, n = re.subn(pattern, repl, text)
+        assert n == 1, pattern
+    return text
+
+
+@pytest.mark.parametrize("orders,drum,sym,anti,rigid", [
+    ((0, 1), "inextensible", 0, 0, True), ((0, 1, 2, 5), "extensible", 0, 3, False),
+    (tuple(range(9)), "inextensible", 4, 1, True), ((7,), "extensible", 0, 0, False),
+    ((1,), "extensible", 2, 0, True), ((0,), "inextensible", 1, 1, False),
+])
+def test_coordinate_count_is_the_layouts_size(orders, drum, sym, anti, rigid):
+    layout = DofLayout.ritz(drum_orders=orders, drum=drum,
+                            shoe_modes={"symmetric": sym, "antisymmetric": anti, "rigid": rigid})
+    assert ritz_params.coordinate_count(orders, drum, sym, anti, rigid) == layout.size
+
+
+def test_a_basis_without_coordinates_is_refused_at_validation(cli, tmp_path):
+    """Inextensible orders 0…1 (pure rigid motion the hub removes), no shoe mode, no rigid shoe
+    motion: DofLayout.ritz gives no coordinate. Was accepted by `params --check` and failed later
+    with "a layout needs at least one coordinate", naming no key."""
+    from brakegen.errors import InputError
+
+    with pytest.raises(InputError, match="at least one coordinate"):
+        DofLayout.ritz(drum_orders=(0, 1), drum="inextensible",
+                       shoe_modes={"symmetric": 0, "antisymmetric": 0, "rigid": False})
+    f = tmp_path / "empty_basis.toml"
+    f.write_text(_ritz_text(1, 0, 0, "false", "inextensible"))
+    for cmd in (("params", "--check"), ("stability", "--params"), ("modes", "--params")):
+        assert_usage_error(cli(*cmd, f), "model.ritz", "no coordinate", "rigid = true")
+
+
+def test_a_huge_basis_is_refused_with_its_size_and_the_limit(cli, tmp_path):
+    """Drum orders 0…200 and 50 modes per family were allowed (each within its own limit):
+    n = 1005, one `stability` took 273 s and `montecarlo`/`convergence` repeat it."""
+    n = DofLayout.ritz(drum_orders=range(201), shoe_modes={"symmetric": 50, "antisymmetric": 50}).size
+    assert n > MAX_DOF
+    f = tmp_path / "huge.toml"
+    f.write_text(_ritz_text(200, 50, 50))
+    assert_usage_error(cli("params", "--check", f), "model.ritz", f"n = {n}", f"at most {MAX_DOF}")
+    # a ladder rung over the limit: refused before any rung is solved
+    small = tmp_path / "small.toml"
+    small.write_text(_ritz_text())
+    r = cli("convergence", "--params", small, "--drum-orders", "60,120", "--shoe-modes", "10")
+    rung_n = DofLayout.ritz(drum_orders=range(121), shoe_modes={"symmetric": 10, "antisymmetric": 10}).size
+    assert DofLayout.ritz(drum_orders=range(61), shoe_modes={"symmetric": 10, "antisymmetric": 10}).size <= MAX_DOF
+    assert_usage_error(r, "120/10", f"n = {rung_n}", f"at most {MAX_DOF}")
+
+
+def test_a_large_valid_basis_warns_with_its_size(cli, tmp_path):
+    n = DofLayout.ritz(drum_orders=range(61), shoe_modes={"symmetric": 14, "antisymmetric": 14}).size
+    assert 250 < n <= MAX_DOF
+    f = tmp_path / "large.toml"
+    f.write_text(_ritz_text(60, 14, 14))
+    r = cli("params", "--check", f)
+    assert r.status == 0
+    assert f"warning: model.ritz: the Ritz basis has n = {n} coordinates" in r.stderr
+
+
+@pytest.mark.parametrize("c", [1e-200, 1e200])
+def test_onsets_do_not_depend_on_the_units_of_mass(c):
+    """M, C, K0, K1 all ×c leave every eigenvalue unchanged. det(M) under- or overflowed (the
+    mass check refused c·M as singular for c = 1e-200; c = 1e200 printed numpy's overflow
+    warning)."""
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(3)
+    n = 6
+    X = rng.standard_normal((n, n))
+    M = X @ X.T + n * np.eye(n)
+    Y = rng.standard_normal((n, n))
+    K0 = 1e6 * (Y @ Y.T + n * np.eye(n))
+    Z = rng.standard_normal((n, n))
+    K1 = 1e6 * (Z - Z.T) + 1e5 * (Z + Z.T)
+    ref = flutter_onsets(M, K0, K1, None, p_max=5.0)
+    assert ref  # the draw has onsets to compare
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = flutter_onsets(c * M, c * K0, c * K1, None, p_max=5.0)
+    assert [round(o.p, 10) for o in got] == [round(o.p, 10) for o in ref]
+    assert np.allclose([o.frequency_hz for o in got], [o.frequency_hz for o in ref], rtol=1e-10)
+
+
+def _scaled(b, k: float):
+    """Every length ×k, areas ×k², inertias ×k⁴, support springs ×k (N/m on a length): M ×k³,
+    K and L ×k, so ω ×1/k and every μ_c unchanged."""
+    import dataclasses
+
+    out = b
+    for key in ("drum.braking_radius", "drum.wall", "drum.length", "shoe.radius", "lining.thickness",
+                "lining.width", "lining.contact_radius"):
+        out = out.with_value(key, b.value(key) * k)
+    for shoe in ("shoe", "leading", "trailing"):  # [shoe] and each shoe's own overrides
+        for key, power in (("area", 2), ("inertia", 4), ("radius", 1)):
+            if (shoe == "shoe" and key != "radius") or key in b._doc.get(shoe, {}):
+                out = out.with_value(f"{shoe}.{key}", b.value(f"{shoe}.{key}") * k ** power)
+    for key in params.SUPPORT_KEYS:
+        if b.value(key):
+            out = out.with_value(key, b.value(key) * k)
+    r = out.model.ritz
+    return dataclasses.replace(out, model=dataclasses.replace(out.model, ritz=dataclasses.replace(r, f_max=r.f_max / k)))
+
+
+def test_a_tiny_brake_has_the_onsets_of_its_full_size_twin():
+    """The reference brake at 1/100 scale (a 1 mm drum, 65 coordinates): `stability` refused it,
+    "M: the mass matrix must be invertible" (det(M) = 0.0 in floating point; cond(M) ~ 1e6)."""
+    b = params.loads(_ritz_text(10, 5, 5), "<small basis>")
+    tiny = _scaled(b, 0.01)
+    sys_ = ritz_analysis.system(tiny)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert np.linalg.det(sys_.M) == 0.0  # the case the old check refused
+    ref = ritz_analysis.onsets(b, mu_max=1.0)
+    got = ritz_analysis.onsets(tiny, mu_max=1.0, sys=sys_)
+    assert len(ref) >= 3 and len(got) == len(ref)
+    for o, r in zip(got, ref):
+        assert o.mu_c == pytest.approx(r.mu_c, rel=1e-6)
+        assert o.frequency_hz == pytest.approx(r.frequency_hz / 0.01, rel=1e-6)
+
+
+def _wide_arc(text: str) -> str:
+    text, n = re.subn(r"(?m)^arc\s*=\s*132\.0(.*)$", "arc = 300.0", text, count=1)  # the leading shoe
+    assert n == 1
+    text, n = re.subn(r"(?m)^start = 180\.0(.*)$", "start = 305.0\narc = 50.0", text)
+    text, m = re.subn(r"(?m)^arc\s*=\s*132\.0(.*)$", "", text)  # the trailing shoe's old arc
+    assert n == 1 and m == 1
+    return text
+
+
+@pytest.mark.parametrize("basis", ["ritz", "paper"])
+def test_an_arc_without_real_shoe_modes_is_refused_naming_the_arc(cli, tmp_path, basis):
+    """A 300° leading shoe: `params --check` said OK, then every analysis failed with "order 1 of
+    the symmetric family at arc 300° has no real λ3", naming no key (and `convergence` printed a
+    warning line before that error). The limit is the exact characteristic values' own."""
+    import math
+
+    from brakegen import shoe
+    from brakegen.errors import InputError
+
+    with pytest.raises(InputError):
+        shoe.characteristic_values(math.radians(300.0), 1, "symmetric", "exact")
+    shoe.characteristic_values(math.radians(254.558), 1, "symmetric", "exact")  # the stated limit works
+    f = tmp_path / "wide.toml"
+    f.write_text(_wide_arc(_ritz_text() if basis == "ritz" else params.reference_text("paper")))
+    for cmd in (("params", "--check"), ("modes", "--params"), ("convergence", "--params")):
+        assert_usage_error(cli(*cmd, f), "leading.arc = 300", "254.558")
+    if basis == "ritz":  # without symmetric shoe modes the arc is fine
+        g = tmp_path / "wide_anti.toml"
+        g.write_text(_wide_arc(_ritz_text(4, 0, 2)))
+        r = cli("modes", "--params", g)
+        assert r.status == 0, r.stderr
+
+
+#: A damped random Ritz brake (bench/ritz_onset_hostile.py, seed 11, brake 9: n = 15, only the
+#: leading shoe damped, ζ = 0.0015) on which the dense scan's bisection looped for ever.
+_DENSE_LOOP = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.11474918536153944
+wall = 0.02802978350826324
+length = 0.0631120519488467
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.09785007283334553
+area = 0.0004345233928575189
+inertia = 6.091698522563174e-08
+[leading]
+start = 24.697110147965574
+arc = 107.44726385791117
+area = 0.0003270982412796222
+supports = { start = { radial = 0.0, tangential = 187902.42220468994 }, end = { tangential = 3314785368.60401, radial = 0.0 } }
+[trailing]
+start = 221.60677848999
+arc = 157.00360716273335
+area = 0.00013380313689145433
+inertia = 8.325047995230849e-08
+supports = { start = { tangential = 6347188.888594683, radial = 68203150.42829023 }, end = { radial = 1663.7278144262427, tangential = 0.0 } }
+[lining]
+E = 3804704734.480796
+thickness = 0.005737459268076972
+width = 0.05163713341269275
+contact_radius = 0.11474918536153944
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.0014676575816178622, trailing = 0.0 }
+basis = "ritz"
+ritz = { drum_max_order = 2, drum = "extensible", shoe_modes = { symmetric = 2, antisymmetric = 2, rigid = false }, friction_at = "surface", f_max = 10000.0 }
+"""
+
+
+def test_the_dense_scan_terminates_where_its_sign_test_sees_no_new_mode():
+    """The dense reference scan (solvers "dense"): where the band's count rises in a cell but
+    the damped sign test (σ above the neutral modes' round-off) sees no new growing mode, it
+    repeated the same bisection for ever (a 62 kHz mode, σ/|s| just over the band). Now it
+    bisects the band there and terminates. Its first onset (an 8.6 kHz drum mode, ζ = 1.6e-8 at
+    μ = 0: neutral by the band, so its onset is the band's edge σ = NEUTRAL·|s|) is where the
+    balanced eigenvalues of that branch cross the band (p(1 ∓ 1e-7)), and the tracking solver's."""
+    import signal
+
+    from brakegen.stability import solvers
+    from brakegen.stability.band import NEUTRAL
+    from brakegen.stability.onset import _Problem
+
+    b = params.loads(_DENSE_LOOP, "<dense loop>")
+    sys_ = ritz_analysis.system(b)
+
+    def stuck(signum, frame):
+        raise TimeoutError("the dense scan did not finish in 120 s")
+
+    old = signal.signal(signal.SIGALRM, stuck)
+    signal.alarm(120)
+    try:
+        ref = solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=1.0, f_max_hz=1e4)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert ref
+    first = ref[0]
+    prob = _Problem(sys_.M, sys_.K0, sys_.K1, sys_.C)
+
+    def growth(p):
+        s = prob.s_of(prob.vals(p))
+        s = s[s.imag >= 0]
+        z = s[np.argmin(np.abs(s.imag / (2 * np.pi) - first.frequency_hz))]
+        return z.real / abs(z)
+
+    assert growth(first.p * (1 - 1e-7)) <= NEUTRAL < growth(first.p * (1 + 1e-7))
+    got = solvers.get("tracking").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=1.0, f_max_hz=1e4)
+    assert got[0].p == pytest.approx(first.p, rel=1e-9)
+    assert got[0].frequency_hz == pytest.approx(first.frequency_hz, abs=0.1)
+
+
+def test_onsets_do_not_depend_on_the_units_of_each_coordinate():
+    """x = D y (D diagonal, 1e-4 … 1e4) maps (M, C, K0, K1) to D(·)D with the same eigenvalues.
+    Raw cond(DMD) ~ 1e16 was refused as "the mass matrix must be invertible" — as was a valid
+    brake whose drum coordinates are 1e8 times heavier than its shoes' rotations (a 1.5 mm shoe
+    radius in a 12 mm drum: cond(M) 8e14, 41 with its diagonal scaled)."""
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(4)
+    n = 6
+    X = rng.standard_normal((n, n))
+    M = X @ X.T + n * np.eye(n)
+    Y = rng.standard_normal((n, n))
+    K0 = 1e6 * (Y @ Y.T + n * np.eye(n))
+    Z = rng.standard_normal((n, n))
+    K1 = 1e6 * (Z - Z.T) + 1e5 * (Z + Z.T)
+    C = 1e-3 * np.sqrt(1e6) * M
+    D = np.diag(np.logspace(-4, 4, n))
+    assert np.linalg.cond(D @ M @ D) > 1e14
+    for damp in (None, C):
+        ref = flutter_onsets(M, K0, K1, damp, p_max=5.0)
+        assert ref
+        got = flutter_onsets(D @ M @ D, D @ K0 @ D, D @ K1 @ D, None if damp is None else D @ damp @ D, p_max=5.0)
+        assert len(got) == len(ref)
+        for o, r in zip(got, ref):
+            assert o.p == pytest.approx(r.p, rel=1e-7, abs=1e-12)
+            assert o.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-7)
+
+
+#: A damped random Ritz brake (bench/ritz_onset_hostile.py, seed 11, brake 25): the trailing
+#: shoe held at its start only (radial 2.2e11, tangential 6.9e3 N/m), free to pivot there.
+_PIVOTING_SHOE = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.04273882932753437
+wall = 0.01043981383983682
+length = 0.0235063561301439
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.03644468193246838
+area = 6.027804856550769e-05
+inertia = 1.1722775453080486e-09
+[leading]
+start = 21.9749558493536
+arc = 107.76307732145041
+supports = { start = { radial = 0.0, tangential = 218367092.31983486 }, end = { tangential = 39614.378699584624, radial = 330967.96036977065 } }
+[trailing]
+start = 192.71202332174528
+arc = 159.25206325425873
+area = 3.818690331751363e-05
+supports = { start = { tangential = 6936.930710816738, radial = 221629394703.83167 }, end = { radial = 0.0, tangential = 0.0 } }
+[lining]
+E = 10596959519.013205
+thickness = 0.0021369414663767183
+width = 0.019232473197390465
+contact_radius = 0.04273882932753437
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.21851385322030908, leading = 0.09859606016027808, trailing = 0.01151977597343052 }
+basis = "ritz"
+ritz = { drum_max_order = 3, drum = "inextensible", shoe_modes = { symmetric = 3, antisymmetric = 1, rigid = true }, friction_at = "neutral", f_max = 10000.0 }
+"""
+
+
+def test_a_rigid_motion_of_a_damped_component_gets_no_damping():
+    """block_damping gave the trailing shoe's pivot about its one support (λ = 0 exactly; computed
+    +6e-6 of λ_max 1.4e14) the damping 2ζ√λ of its round-off, against its docstring (rigid-body
+    modes undamped). The reference: the similarity law — every length ×3 (areas ×9, inertias ×81,
+    springs ×3) leaves μ_c unchanged (frequencies ×1/3); the spurious damping broke it by 1.3e-4
+    in μ_c of the 41 Hz onset, now 4e-8 (a slow damped crossing: dσ/dμ small)."""
+    import scipy.linalg as sl
+
+    from brakegen.stability import block_damping
+
+    b = params.loads(_PIVOTING_SHOE, "<pivoting shoe>")
+    sys_ = ritz_analysis.system(b)
+    idx = np.array([i for i, d in enumerate(sys_.layout) if d.component == "trailing"])
+    Mg = sys_.M[np.ix_(idx, idx)]
+    Kg = (sys_.K + sys_.K_sup)[np.ix_(idx, idx)]
+    lam, phi = sl.eigh(Kg, Mg)
+    assert abs(lam[0]) < 1e-12 * lam[-1]  # the pivot: a zero mode not along any coordinate
+    assert np.count_nonzero(np.abs(phi[:, 0]) > 1e-2 * np.linalg.norm(phi[:, 0])) >= 2  # x, y, θ mixed
+    Cg = block_damping(Mg, Kg, [np.arange(len(idx))], [b.model.damping.trailing])
+    v = phi[:, 0]
+    assert abs(v @ Cg @ v) <= 1e-14 * np.abs(Cg).max() * (v @ v)
+    ref = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
+    got = ritz_analysis.onsets(_scaled(b, 3.0), mu_max=1.0)
+    assert len(ref) == len(got) >= 1
+    for o, r in zip(got, ref):
+        assert o.mu_c == pytest.approx(r.mu_c, rel=1e-6)
+        assert o.frequency_hz == pytest.approx(r.frequency_hz / 3.0, rel=1e-6)
+
+
+#: A damped random Ritz brake (bench/ritz_onset_hostile.py, seed 12, brake 5): the leading shoe
+#: on a 1.6e3 N/m tangential spring at its start, ζ = 0.28 — a 14 Hz mode at μ = 0.
+_SLOW_SHOE = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.06747854341494501
+wall = 0.01648298379996862
+length = 0.03711319887821976
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.05754097832622606
+area = 0.00015026067610628642
+inertia = 7.2845504498895335e-09
+[leading]
+start = 2.786391790180282
+arc = 155.1812603976639
+E = 106431742635.33104
+inertia = 1.053918720777527e-08
+supports = { start = { radial = 0.0, tangential = 1577.3327608191282 }, end = { tangential = 0.0, radial = 25160297624.421036 } }
+[trailing]
+start = 227.99291756745913
+arc = 80.78431593477984
+area = 8.901516353864141e-05
+supports = { start = { tangential = 1421739.2400414192, radial = 0.0 }, end = { radial = 0.0, tangential = 0.0 } }
+[lining]
+E = 1562821.2802803044
+thickness = 0.0033739271707472506
+width = 0.030365344536725253
+contact_radius = 0.06747854341494501
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.00403050313302157, leading = 0.27835272506472725, trailing = 0.03250210842871807 }
+basis = "ritz"
+ritz = { drum_max_order = 3, drum = "extensible", shoe_modes = { symmetric = 0, antisymmetric = 5, rigid = true }, friction_at = "neutral", f_max = 10000.0 }
+"""
+
+
+def test_a_near_zero_frequency_damped_onset_is_not_lost():
+    """The 14 Hz mode's σ changes sign near μ = 0.849 (its frequency falling to ~0.6 Hz, a
+    divergence by 0.9 with σ = +22 1/s). The tracking solver bracketed it, then dropped it as "a
+    mode growing already, entering the band from above" (eig and eigvals disagree in the last
+    digit at the band's edge) although the mode was inside the band: no onset listed. Reference:
+    the state-space eigenvalues [[0, I], [−M⁻¹K, −M⁻¹C]] by numpy, directly."""
+    b = params.loads(_SLOW_SHOE, "<slow shoe>")
+    sys_ = ritz_analysis.system(b)
+    n = sys_.n
+
+    def low_sigma(p):  # σ of the slowest mode (|s| < 2π·20 Hz), from the state matrix
+        Minv = np.linalg.inv(sys_.M)
+        S = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ (sys_.K0 + p * sys_.K1), -Minv @ sys_.C]])
+        s = np.linalg.eigvals(S)
+        return float(np.max(s[np.abs(s) < 2 * np.pi * 20].real))
+
+    assert low_sigma(0.845) < 0 < low_sigma(0.855)
+    assert low_sigma(0.9) > 10.0
+    ons = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
+    slow = [o for o in ons if o.frequency_hz < 20.0]
+    assert len(slow) == 1 and 0.845 < slow[0].mu_c < 0.855, [(o.mu_c, o.frequency_hz) for o in ons]
