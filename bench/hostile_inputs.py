@@ -454,7 +454,7 @@ def option_cases(good: str, tmp: Path):
     yield "montecarlo", "--mu nan", "bad", [*M, "--mu", "normal:nan:0.1"]
     # not scatterable on the Ritz basis (stated limitations: exit 2 naming the key)
     yield "montecarlo", "supports scatter (not scatterable)", "bad", [*M, "--scatter", "leading.supports.start.radial=uniform:1e8:1e9"]
-    yield "montecarlo", "damping scatter (not on the Ritz basis)", "bad", [*M, "--scatter", "model.damping.drum=uniform:0:0.3"]
+    yield "montecarlo", "damping scatter ok", "ok", [*M, "--scatter", "model.damping.drum=uniform:0:0.3"]
     S = ["sweep", *P, "--quiet"]
     for v in ["friction=0:1:0", "friction=nan:1:3", "lining.E=-1:1e9:3", "model.ritz.f_max=1:2:3",
               "leading.supports.start.radial=-1:1:3", "model.damping.drum=0:1:3", "nope=0:1:3", "friction=0:1:1e9"]:

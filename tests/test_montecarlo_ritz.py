@@ -93,3 +93,31 @@ def test_ritz_results_do_not_depend_on_the_scheduler(study, results):
     again = montecarlo.run(study, "threads", workers=2)
     for key in ("values", "onset_mu", "onset_hz", "onset_family", "growth_rate", "unstable", "family_labels"):
         assert again[key].tobytes() == results[key].tobytes(), key
+
+
+def test_scattered_damping_is_each_designs_own(cli, tmp_path, small):
+    """model.damping.* scattered on a Ritz brake: each design's onsets and growth rate are those
+    of ``brakegen stability`` on its own file (the file's [model.damping]), and the damping
+    acts — the same rows undamped give other onsets."""
+    scatter = ["model.damping.drum=uniform:0.002:0.03", "model.damping.leading=uniform:0:0.05",
+               "friction=uniform:0.2:0.6"]
+    study = montecarlo.prepare(small, scatter, samples=4, seed=3, mu_max=1.0)
+    got = montecarlo.run(study, "synchronous")
+    bare = ritz_batch.evaluate(small, ["friction"], got["values"][:, 2:], mu_max=1.0)
+    moved = 0
+    for i in range(study.rows):
+        brake = ritz_batch.design_brake(small, study.keys, got["values"][i])
+        assert brake.model.damping.drum == got["values"][i][0]
+        path = tmp_path / f"z{i}.toml"
+        path.write_text(brake.to_toml(), encoding="utf-8")
+        r = cli("stability", "--params", path, "--mu-max", study.mu_max, "--json")
+        assert r.status == 0, r.stderr
+        ref = json.loads(r.stdout)
+        have = ~np.isnan(got["onset_mu"][i])
+        np.testing.assert_allclose(got["onset_mu"][i][have], [o["mu_c"] for o in ref["onsets"]], rtol=1e-12, atol=0)
+        np.testing.assert_allclose(got["onset_hz"][i][have], [o["frequency_hz"] for o in ref["onsets"]], rtol=1e-12)
+        top = max(ref["operating_point"]["modes"], key=lambda m: m["growth_rate"])
+        assert got["growth_rate"][i] == pytest.approx(top["growth_rate"], rel=1e-9, abs=1e-9)
+        undamped = bare["onset_mu"][i][~np.isnan(bare["onset_mu"][i])]
+        moved += len(undamped) != have.sum() or not np.allclose(undamped, got["onset_mu"][i][have], rtol=1e-6)
+    assert moved == study.rows

@@ -54,12 +54,18 @@ def with_damping(brake, sys):
     groups of the layout) damped at its ratio ζ in its own modes
     (:func:`~brakegen.stability.modes.block_damping`; a shoe's own modes are those of its strain
     energy and supports, K + K_sup, without the lining). C stays None when every ratio is 0."""
+    d = brake.model.damping
+    return damped(sys, {"drum": d.drum, "leading": d.leading, "trailing": d.trailing})
+
+
+def damped(sys, ratios: dict):
+    """``sys`` with C of the modal damping ratios ``ratios`` ({"drum", "leading", "trailing"}:
+    ζ, 0 ≤ ζ < 1), as :func:`with_damping` gives it for a brake's ``[model.damping]`` — for
+    callers with many designs and no Brake each. C stays None when every ratio is 0."""
     import dataclasses
 
     from brakegen.stability import block_damping
 
-    d = brake.model.damping
-    ratios = {"drum": d.drum, "leading": d.leading, "trailing": d.trailing}
     if not any(ratios.values()):
         return sys
     names = list(ratios)

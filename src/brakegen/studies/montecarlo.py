@@ -151,8 +151,6 @@ def prepare(brake, scatter: list[str], samples: int, seed: int, sampler: str = "
         seen.add(s.key)
         check_support(s)
     samplers.check(sampler, samples, len(parsed))
-    if brake.model.basis == "ritz" and any(s.key.startswith("model.damping.") for s in parsed):
-        raise InputError('--scatter model.damping.*: damping is not supported with basis = "ritz"')
     _check_values(brake, parsed)
     if chunk is None:
         chunk = DEFAULT_CHUNK[brake.model.basis]

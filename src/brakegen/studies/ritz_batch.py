@@ -12,8 +12,9 @@
    :data:`ASSEMBLY_BATCH` designs (memory: 5·batch·n² doubles);
 3. per design, what ``brakegen stability`` does for that design's file
    (:func:`brakegen.ritz_analysis.onsets` / :func:`~brakegen.ritz_analysis.operating_modes`, of
-   which this is the same computation on the batch's matrices): C of the base brake's
-   ``[model.damping]`` (:func:`~brakegen.ritz_analysis.with_damping`), every onset in
+   which this is the same computation on the batch's matrices): C of the design's damping
+   ratios (the base brake's ``[model.damping]``, or the row's scattered ``model.damping.*``;
+   :func:`~brakegen.ritz_analysis.damped`), every onset in
    0 ≤ |μ| ≤ μ_max in the design's friction direction below ``model.ritz.f_max`` (the
    "tracking" solver of :mod:`brakegen.stability.solvers`), the content of the mode at each
    onset, and the complex modes at the design's own friction.
@@ -76,13 +77,24 @@ def designs(brake, keys, X):
     return Designs(values, brake.model.method), cols["mu"], cols["direction"]
 
 
-def _one(brake, sys, mu, direction, mu_max, f_max):
-    """(onsets [(μ_c, Hz, family)], σ_top, f_top, grows) of one design's system."""
+def damping_ratios(brake, keys, X) -> list[dict]:
+    """Per design (rows of X), the modal damping ratios {"drum", "leading", "trailing"}: the
+    row's ``model.damping.*`` value where the key is scattered, else the brake's."""
+    X = np.asarray(X, dtype=float)
+    d = brake.model.damping
+    cols = {c: X[:, keys.index(f"model.damping.{c}")] if f"model.damping.{c}" in keys
+            else np.full(len(X), float(getattr(d, c))) for c in ("drum", "leading", "trailing")}
+    return [{c: float(v[i]) for c, v in cols.items()} for i in range(len(X))]
+
+
+def _one(sys, ratios, mu, direction, mu_max, f_max):
+    """(onsets [(μ_c, Hz, family)], σ_top, f_top, grows) of one design's system, damped by
+    its ``ratios`` (:func:`damping_ratios`)."""
     from brakegen import ritz_analysis
     from brakegen.stability import complex_modes
     from brakegen.stability.band import NEUTRAL
 
-    sys = ritz_analysis.with_damping(brake, sys)
+    sys = ritz_analysis.damped(sys, ratios)
     found = [(o.mu_c, o.frequency_hz, family(o.content))
              for o in ritz_analysis.system_onsets(sys, direction, mu_max, f_max)]
     # the operating point: the complex modes at the design's signed friction below f_max
@@ -110,6 +122,7 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
     r = ritz_analysis._ritz(brake)
     layout = DofLayout.ritz(drum_orders=r.drum_orders, drum=r.drum, shoe_modes=r.shoe_modes)
     D, mu, direction = designs(brake, keys, X)
+    zeta = damping_ratios(brake, keys, X)
     per, growth, freq, unstable = [], np.zeros(n), np.full(n, np.nan), np.zeros(n, dtype=bool)
     for lo in range(0, n, ASSEMBLY_BATCH):
         hi = min(lo + ASSEMBLY_BATCH, n)
@@ -119,7 +132,7 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
             own = [np.ascontiguousarray(getattr(batch, m)[j]) for m in ("M", "K", "K_sup", "A", "B")]
             sys = System(layout, *own, float(batch.L[j]), None)
             i = lo + j
-            ons, g, f, grows = _one(brake, sys, float(mu[i]), float(direction[i]), mu_max, r.f_max)
+            ons, g, f, grows = _one(sys, zeta[i], float(mu[i]), float(direction[i]), mu_max, r.f_max)
             per.append(ons)
             growth[i], unstable[i] = g, grows
             freq[i] = f if grows else np.nan
