@@ -294,9 +294,10 @@ def pair(measured: Measured, labels, f_model, contents=None) -> list[int]:
 
     m = len(measured.frequency_hz)
     if m > len(f_model):
+        orders = sorted({s for s, _, _ in labels if s is not None})
+        which = f"drum orders {orders}" if orders else "none below the model's f_max"
         raise InputError(f"--measured: {m} frequencies but the model has only {len(f_model)} modes "
-                         f"(drum orders {sorted({s for s, _, _ in labels if s is not None})}; "
-                         "add drum orders or modes to the model)")
+                         f"({which}; add drum orders or modes to the model, or raise f_max)")
     cost = np.abs(np.log(measured.frequency_hz[:, None] / np.maximum(f_model[None, :], 1e-300)))
     parts = measured.component or [None] * m
     if contents is not None:
