@@ -267,7 +267,10 @@ def test_the_dense_scan_terminates_where_its_sign_test_sees_no_new_mode():
 
     assert growth(first.p * (1 - 1e-7)) <= NEUTRAL < growth(first.p * (1 + 1e-7))
     got = solvers.get("tracking").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=1.0, f_max_hz=1e4)
-    assert got[0].p == pytest.approx(first.p, rel=1e-9)
+    # (an onset on the band's edge is bisected to 1e-9 of p by both solvers: 1e-9 apart was
+    # seen with one BLAS thread, closer with two)
+    assert got[0].p == pytest.approx(first.p, rel=5e-9)
+    assert growth(got[0].p * (1 - 1e-7)) <= NEUTRAL < growth(got[0].p * (1 + 1e-7))
     assert got[0].frequency_hz == pytest.approx(first.frequency_hz, abs=0.1)
 
 
@@ -426,14 +429,26 @@ def test_a_near_zero_frequency_damped_onset_is_not_lost():
     sys_ = ritz_analysis.system(b)
     n = sys_.n
 
-    def low_sigma(p):  # σ of the slowest mode (|s| < 2π·20 Hz), from the state matrix
+    from scipy.optimize import brentq
+
+    def slowest(p):  # the slowest modes (|s| < 2π·20 Hz), from the state matrix
         Minv = np.linalg.inv(sys_.M)
         S = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ (sys_.K0 + p * sys_.K1), -Minv @ sys_.C]])
         s = np.linalg.eigvals(S)
-        return float(np.max(s[np.abs(s) < 2 * np.pi * 20].real))
+        return s[np.abs(s) < 2 * np.pi * 20]
+
+    def low_sigma(p):
+        return float(np.max(slowest(p).real))
 
     assert low_sigma(0.845) < 0 < low_sigma(0.855)
     assert low_sigma(0.9) > 10.0
     ons = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
     slow = [o for o in ons if o.frequency_hz < 20.0]
     assert len(slow) == 1 and 0.845 < slow[0].mu_c < 0.855, [(o.mu_c, o.frequency_hz) for o in ons]
+    # the onset is the complex pair's σ = 0 (at ≈ 0.66 Hz), not the point ≈ 0.002 later where the
+    # growing pair turns into two real roots (0 Hz) — which was reported until the pre-bisection
+    # counted a real new mode on the total
+    root = brentq(low_sigma, 0.845, 0.855, xtol=1e-14)
+    assert slow[0].mu_c == pytest.approx(root, rel=1e-8)
+    # (the reference: the unbalanced state matrix, whose small eigenvalues carry ~1e-5 rad/s here)
+    assert slow[0].frequency_hz == pytest.approx(np.max(np.abs(slowest(root).imag)) / (2 * np.pi), rel=1e-4)

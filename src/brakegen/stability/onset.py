@@ -629,7 +629,8 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # most 5 %): another mode restabilising in the same interval (a handoff) leaves the
         # total count unchanged, and the event was lost
         nb = node(b)
-        w_new = abs(_new_growing(prob, na, nb).imag)
+        s_new = _new_growing(prob, na, nb)
+        w_new = abs(s_new.imag)
 
         def growing(vals):
             s = prob.s_of(vals)
@@ -643,7 +644,10 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             return int(np.count_nonzero(np.abs(np.abs(s.imag) - w_new) <= r))
 
         c_a = near(grow_a)
-        windowed = near(growing(nb.vals)) > c_a
+        # (a damped mode growing as a real root at b may have grown first as a complex pair
+        # that turned real inside the interval — a window of zero width around ω = 0 would miss
+        # the pair's onset and bracket the splitting instead: counted on the total then)
+        windowed = near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0)
         lo, hi = a, b
         while hi - lo > max(1e-9 * hi, min_width):
             mid = 0.5 * (lo + hi)
