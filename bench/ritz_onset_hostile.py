@@ -12,7 +12,8 @@ motion or not), both drum kinds and both friction positions. Per brake:
    settled by the balanced eigenvalues at μ(1 ∓ 1e-7));
 2. the mirror law (SPEC §10): the brake mirrored in the drum's x axis (each shoe's arc
    [s, s + a] → [−s − a, −s], its supports' start and end swapped) turning the other way
-   (rotation reversed) has the same onsets — μ_c to 1e-7 relative, frequency to 1e-6;
+   (rotation reversed) has the same onsets — μ_c to 1e-7 relative, frequency to 1e-6 (below
+   10 Hz to 1e-5 Hz: :data:`HZ_FLOOR`);
 3. the scale law: every length ×k (areas ×k², inertias ×k⁴, supports ×k, f_max ×1/k) with the
    same materials scales M by k³ and K, L by k (a shoe rotation's rows by k more: its
    coordinate is an angle), so every μ_c is unchanged and every frequency is ×1/k — checked to
@@ -146,10 +147,17 @@ def mirrored(b):
     return with_f_max(params.loads(dumps(doc), "<mirrored>"), b.model.ritz.f_max)
 
 
+#: Frequencies below this (Hz) are compared absolutely, to hz_rel × it: the onset of a slow
+#: damped mode (0.66 Hz on seed 12's brake 5, 0.002 in μ from turning into two real roots)
+#: carries the absolute round-off of the state matrix's small eigenvalues, ~1e-5 rad/s.
+HZ_FLOOR = 10.0
+
+
 def same_onsets(a, b, mu_rel: float, hz_rel: float, hz_scale: float = 1.0) -> bool:
     return len(a) == len(b) and all(
         abs(x.mu_c - y.mu_c) <= mu_rel * max(y.mu_c, 1e-3) and
-        abs(x.frequency_hz - y.frequency_hz * hz_scale) <= hz_rel * max(x.frequency_hz, 1.0) for x, y in zip(a, b))
+        abs(x.frequency_hz - y.frequency_hz * hz_scale) <= hz_rel * max(x.frequency_hz, HZ_FLOOR)
+        for x, y in zip(a, b))
 
 
 def modes_ok(b, sys_) -> str | None:
