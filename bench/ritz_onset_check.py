@@ -22,7 +22,6 @@ Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_ons
 
 from __future__ import annotations
 
-import re
 import sys
 import time
 
@@ -38,16 +37,11 @@ def draw(rng: np.random.Generator):
     """One random Ritz brake (a validated :class:`~brakegen.params.Brake`)."""
     from brakegen import params
 
-    text = params.reference_text()
-    for pattern, repl in (
-        (r"drum_max_order = 12", f"drum_max_order = {int(rng.integers(5, 10))}"),
-        (r"symmetric = 14, antisymmetric = 14",
-         f"symmetric = {int(rng.integers(3, 8))}, antisymmetric = {int(rng.integers(3, 8))}"),
-        (r'friction_at    = "surface"', f'friction_at = "{rng.choice(["surface", "neutral"])}"'),
-        (r'drum           = "extensible"', f'drum = "{rng.choice(["extensible", "inextensible"])}"'),
-    ):
-        text, n = re.subn(pattern, repl, text)
-        assert n == 1, pattern  # the embedded file changed: update the patterns
+    order = int(rng.integers(5, 10))
+    modes = {"symmetric": int(rng.integers(3, 8)), "antisymmetric": int(rng.integers(3, 8))}
+    text = params.reference_text_with(drum_max_order=order, shoe_modes=modes,
+                                      friction_at=str(rng.choice(["surface", "neutral"])),
+                                      drum=str(rng.choice(["extensible", "inextensible"])))
     b = params.loads(text, "<random Ritz brake>")
     lead_arc, trail_arc = rng.uniform(100.0, 140.0, 2)
     lead_start = rng.uniform(0.0, 20.0)

@@ -30,7 +30,6 @@ Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_ons
 from __future__ import annotations
 
 import math
-import re
 import sys
 import time
 
@@ -45,19 +44,12 @@ LENGTHS = ("drum.braking_radius", "drum.wall", "drum.length", "shoe.radius", "li
 def _text(rng) -> str:
     from brakegen import params
 
-    text = params.reference_text()
     fam = [int(rng.integers(0, 6)), int(rng.integers(0, 6))]
-    rigid = "true" if rng.uniform() > 0.1 else "false"
-    for pattern, repl in (
-        (r"drum_max_order = 12", f"drum_max_order = {int(rng.integers(2, 8))}"),
-        (r"shoe_modes     = \{ symmetric = 14, antisymmetric = 14, rigid = true \}",
-         f"shoe_modes = {{ symmetric = {fam[0]}, antisymmetric = {fam[1]}, rigid = {rigid} }}"),
-        (r'friction_at    = "surface"', f'friction_at = "{rng.choice(["surface", "neutral"])}"'),
-        (r'drum           = "extensible"', f'drum = "{rng.choice(["extensible", "inextensible"])}"'),
-    ):
-        text, n = re.subn(pattern, repl, text)
-        assert n == 1, pattern  # the embedded file changed: update the patterns
-    return text
+    rigid = bool(rng.uniform() > 0.1)
+    order = int(rng.integers(2, 8))
+    return params.reference_text_with(
+        drum_max_order=order, shoe_modes={"symmetric": fam[0], "antisymmetric": fam[1], "rigid": rigid},
+        friction_at=str(rng.choice(["surface", "neutral"])), drum=str(rng.choice(["extensible", "inextensible"])))
 
 
 def draw(rng: np.random.Generator):

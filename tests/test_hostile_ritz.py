@@ -25,16 +25,9 @@ MAX_DOF = getattr(ritz_params, "MAX_DOF", 500)  # (getattr: the module imports w
 
 def _ritz_text(drum_max_order: int = 4, sym: int = 2, anti: int = 2, rigid: str = "true",
                drum: str = "extensible") -> str:
-    text = params.reference_text()
-    for pattern, repl in (
-        (r"drum_max_order = 12", f"drum_max_order = {drum_max_order}"),
-        (r"symmetric = 14, antisymmetric = 14, rigid = true",
-         f"symmetric = {sym}, antisymmetric = {anti}, rigid = {rigid}"),
-        (r'drum           = "extensible"', f'drum = "{drum}"'),
-    ):
-        text, n = re.subn(pattern, repl, text)
-        assert n == 1, pattern
-    return text
+    return params.reference_text_with(
+        drum_max_order=drum_max_order, drum=drum,
+        shoe_modes={"symmetric": sym, "antisymmetric": anti, "rigid": rigid == "true"})
 
 
 @pytest.mark.parametrize("orders,drum,sym,anti,rigid", [

@@ -127,16 +127,10 @@ def test_a_damped_ritz_brake_whose_onset_shares_its_interval_with_a_restabilisat
     which another mode restabilises, so the count of growing modes does not rise across it; the
     bracket was bisected on that count and the onset lost. Tracking = the dense scan (every onset,
     μ_c within 1e-6, 0.1 Hz)."""
-    import re
-
     from brakegen import params, ritz_analysis
 
-    text = params.reference_text()
-    for pattern, repl in ((r"drum_max_order = 12", "drum_max_order = 7"),
-                          (r"symmetric = 14, antisymmetric = 14", "symmetric = 6, antisymmetric = 5"),
-                          (r'friction_at    = "surface"', 'friction_at = "neutral"')):
-        text, n = re.subn(pattern, repl, text)
-        assert n == 1
+    text = params.reference_text_with(drum_max_order=7, shoe_modes={"symmetric": 6, "antisymmetric": 5},
+                                      friction_at="neutral")
     brake = params.loads(text)
     for key, value in {"leading.arc": 127.14542083085404, "leading.start": 13.51549764659216,
                        "trailing.arc": 103.36464367574953, "trailing.start": 197.66589639452758,

@@ -1033,6 +1033,31 @@ def reference_text(basis: str | None = None) -> str:
     return "\n".join(lines[:start] + lines[end + 1:])
 
 
+#: The lines of the embedded file's [model.ritz] basis that :func:`reference_text_with` rewrites.
+_BASIS_KEYS = ("drum_max_order", "drum", "shoe_modes", "friction_at")
+
+
+def reference_text_with(**basis) -> str:
+    """The embedded (Ritz) reference file with some of its basis lines replaced, the rest of the
+    file — comments, supports, brake data — as embedded: ``drum_max_order`` (int), ``drum``,
+    ``friction_at`` (str), ``shoe_modes`` (dict: symmetric, antisymmetric, rigid — the keys not
+    given keep the file's values). For studies over bases (tests, bench/); validate by loading."""
+    unknown = sorted(set(basis) - set(_BASIS_KEYS))
+    if unknown:
+        raise InputError(f"reference_text_with: {', '.join(unknown)}: allowed: {', '.join(_BASIS_KEYS)}")
+    lines = reference_text().split("\n")
+    for key, value in basis.items():
+        at = [i for i, line in enumerate(lines) if line.split("=", 1)[0].strip() == key]
+        assert len(at) == 1, f"reference.toml: one {key} line expected"
+        if key == "shoe_modes":
+            value = {**tomllib.loads(lines[at[0]].split("#", 1)[0])["shoe_modes"], **value}
+            value = "{ " + ", ".join(f"{k} = {json.dumps(v)}" for k, v in value.items()) + " }"
+        else:
+            value = json.dumps(value)
+        lines[at[0]] = f"{key} = {value}"
+    return "\n".join(lines)
+
+
 @functools.lru_cache(maxsize=2)
 def reference(basis: str | None = None) -> Brake:
     """The embedded reference brake of SPEC.md §8 (every value an assumption; see the file);
