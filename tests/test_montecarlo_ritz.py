@@ -55,23 +55,29 @@ def test_batched_rows_are_the_parameter_files_values(small, study, results):
     np.testing.assert_array_equal(direction, [b.model.friction_direction for b in brakes])
 
 
+def _same_onsets_as_stability(cli, path, base, study, results, i) -> dict:
+    """Design i's file written to ``path``, ``brakegen stability --json`` of it, whose onsets
+    (μ_c, frequency, to 1e-12) must be the study's row i; returns that JSON."""
+    brake = ritz_batch.design_brake(base, study.keys, results["values"][i])
+    path.write_text(brake.to_toml(), encoding="utf-8")
+    r = cli("stability", "--params", path, "--mu-max", study.mu_max, "--json")
+    assert r.status == 0, r.stderr
+    ref = json.loads(r.stdout)
+    have = ~np.isnan(results["onset_mu"][i])
+    np.testing.assert_allclose(results["onset_mu"][i][have], [o["mu_c"] for o in ref["onsets"]], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(results["onset_hz"][i][have], [o["frequency_hz"] for o in ref["onsets"]], rtol=1e-12)
+    return ref
+
+
 def test_twenty_ritz_designs_match_brakegen_stability(cli, tmp_path, small, study, results):
     from brakegen.stability.band import NEUTRAL
 
     rng = np.random.default_rng(5)
     seen_unstable = seen_stable = 0
     for i in rng.choice(study.rows, size=20, replace=False):
-        brake = ritz_batch.design_brake(small, study.keys, results["values"][i])
-        path = tmp_path / f"d{i}.toml"
-        path.write_text(brake.to_toml(), encoding="utf-8")
-        r = cli("stability", "--params", path, "--mu-max", study.mu_max, "--json")
-        assert r.status == 0, r.stderr
-        ref = json.loads(r.stdout)
+        ref = _same_onsets_as_stability(cli, tmp_path / f"d{i}.toml", small, study, results, i)
         mu = [o["mu_c"] for o in ref["onsets"]]
         have = ~np.isnan(results["onset_mu"][i])
-        np.testing.assert_allclose(results["onset_mu"][i][have], mu, rtol=1e-12, atol=0)
-        np.testing.assert_allclose(results["onset_hz"][i][have], [o["frequency_hz"] for o in ref["onsets"]],
-                                   rtol=1e-12)
         labels = results["family_labels"][results["onset_family"][i][have]].tolist()
         assert labels == [ritz_batch.family(o["content"]) for o in ref["onsets"]]
         assert results["mu_c"][i] == pytest.approx(min(mu), rel=1e-12) if mu else math.isnan(results["mu_c"][i])
@@ -106,16 +112,9 @@ def test_scattered_damping_is_each_designs_own(cli, tmp_path, small):
     bare = ritz_batch.evaluate(small, ["friction"], got["values"][:, 2:], mu_max=1.0)
     moved = 0
     for i in range(study.rows):
-        brake = ritz_batch.design_brake(small, study.keys, got["values"][i])
-        assert brake.model.damping.drum == got["values"][i][0]
-        path = tmp_path / f"z{i}.toml"
-        path.write_text(brake.to_toml(), encoding="utf-8")
-        r = cli("stability", "--params", path, "--mu-max", study.mu_max, "--json")
-        assert r.status == 0, r.stderr
-        ref = json.loads(r.stdout)
+        assert ritz_batch.design_brake(small, study.keys, got["values"][i]).model.damping.drum == got["values"][i][0]
+        ref = _same_onsets_as_stability(cli, tmp_path / f"z{i}.toml", small, study, got, i)
         have = ~np.isnan(got["onset_mu"][i])
-        np.testing.assert_allclose(got["onset_mu"][i][have], [o["mu_c"] for o in ref["onsets"]], rtol=1e-12, atol=0)
-        np.testing.assert_allclose(got["onset_hz"][i][have], [o["frequency_hz"] for o in ref["onsets"]], rtol=1e-12)
         top = max(ref["operating_point"]["modes"], key=lambda m: m["growth_rate"])
         assert got["growth_rate"][i] == pytest.approx(top["growth_rate"], rel=1e-9, abs=1e-9)
         undamped = bare["onset_mu"][i][~np.isnan(bare["onset_mu"][i])]
