@@ -873,19 +873,23 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
         raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
     if not isinstance(layout, DofLayout):
         raise InputError(f"layout {layout!r} is not a DofLayout")
-    springs = _check_supports(supports)
-    lib = _library(backend)
     N, n = designs.n, layout.size
+    springs, per_design = _batch_springs(supports, N)
+    lib = _library(backend)
     if N == 0:  # no design: empty matrices on every path (the NumPy scatter cannot reshape 0)
         return tuple(np.zeros((0, n, n)) for _ in MATRICES)
     plan = _plan(layout)
     if lib is not None and lib.executor is not None and fused:
         # the compiled fused path: kernels, products and scatter per design in one C call, each
-        # entry written once; each design's matrices contiguous (C order (N, n, n))
-        program = _program(layout, plan, springs)
+        # entry written once; each design's matrices contiguous (C order (N, n, n)). Springs of
+        # one value per design are not constants of a program: the program then leaves K_sup
+        # zero and they are added after it, vectorised over the designs (_add_springs)
+        program = _program(layout, plan, _check_supports(None) if per_design else springs)
         VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
         out = tuple(np.empty((N, n, n)) for _ in MATRICES)
         lib.run(program, VT, out)
+        if per_design:
+            _add_springs(out[MATRICES.index("K_sup")], VT, plan, springs, lib)
         return out
     # entries first, designs last (n*n, N): each kind's values scatter as whole rows; zeros
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
@@ -937,11 +941,7 @@ def _fill(mats: dict, V: np.ndarray, layout: DofLayout, plan: _Plan, springs: di
         mats["M"][target] = m
         mats["K"][target] = k_bending + k_membrane if extensible else k_bending
     if any(springs[s] for s in SHOES):
-        ends = {name: np.zeros((n, N), mats["K_sup"].dtype) for name in ("u_start", "v_start", "u_end", "v_end")}
-        for call, coords in plan.ends:
-            values = _evaluate(call, V, lib)
-            for name, v in zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"], values):
-                ends[name][coords] = v
+        ends = _ends(V, plan, n, N, lib, mats["K_sup"].dtype)
         for name in SHOES:
             idx = plan.shoe[name]
             blk = np.ix_(idx, idx)
@@ -949,6 +949,71 @@ def _fill(mats: dict, V: np.ndarray, layout: DofLayout, plan: _Plan, springs: di
                 u, v = ends[f"u_{end}"][idx], ends[f"v_{end}"][idx]
                 cube["K_sup"][blk] += (k["radial"] * u[:, None, :] * u[None, :, :]
                                        + k["tangential"] * v[:, None, :] * v[None, :, :])
+
+
+def _ends(V: np.ndarray, plan: _Plan, n: int, N: int, lib, dtype=float) -> dict[str, np.ndarray]:
+    """The neutral-axis displacements at the shoe ends, {"u_start", "v_start", "u_end",
+    "v_end": (n, N)} — of each coordinate (0 off the shoes) for each design — from the end
+    kernels on the value table ``V`` (:func:`_evaluate`'s form for ``lib``)."""
+    ends = {name: np.zeros((n, N), dtype) for name in ("u_start", "v_start", "u_end", "v_end")}
+    for call, coords in plan.ends:
+        values = _evaluate(call, V, lib)
+        for name, v in zip(brakegen_blocks.SIGNATURES[call.kind]["outputs"], values):
+            ends[name][coords] = v
+    return ends
+
+
+def _add_springs(K_sup: np.ndarray, V: np.ndarray, plan: _Plan, springs: dict, lib) -> None:
+    """Add k_r u_i u_j + k_t v_i v_j of every spring to ``K_sup`` ((N, n, n), designs first: the
+    fused path's), each k a number or one per design (N,) — the per-design supports of
+    :func:`_batch_springs`, whose constants the fused program cannot hold. Vectorised over the
+    designs (a loop over shoes and ends only); the products in :func:`_fill`'s order."""
+    N, n = K_sup.shape[0], K_sup.shape[1]
+    ends = _ends(V, plan, n, N, lib)
+    for name in SHOES:
+        idx = plan.shoe[name]
+        if not idx.size:
+            continue
+        blk = (slice(None),) + np.ix_(idx, idx)
+        for end, k in springs[name].items():
+            u, v = ends[f"u_{end}"][idx].T, ends[f"v_{end}"][idx].T  # (N, shoe coordinates)
+            kr, kt = (np.asarray(k[d], dtype=float).reshape(-1, 1, 1) for d in ("radial", "tangential"))
+            K_sup[blk] += kr * u[:, :, None] * u[:, None, :] + kt * v[:, :, None] * v[:, None, :]
+
+
+def _batch_springs(supports, N: int) -> tuple[dict, bool]:
+    """(springs, per_design) of ``supports`` for N designs: the mapping of
+    :func:`brakegen.ritz_quadrature.assemble` ({shoe: {end: {"radial", "tangential"}}}, N/m,
+    missing entries 0), where each stiffness may also be an array of N values, one per design.
+    ``per_design``: some stiffness is such an array (then every value of ``springs`` is a float
+    or a float array (N,)); else ``springs`` is :func:`_check_supports`' — the one-dict form,
+    whose numbers the fused program holds as constants."""
+    arrays = []
+
+    def scalars(tree, path=()):
+        if isinstance(tree, Mapping):
+            return {k: scalars(v, path + (k,)) for k, v in tree.items()}
+        a = np.asarray(tree)
+        if a.ndim == 0:
+            return tree
+        arrays.append((path, a))
+        return 0.0
+
+    springs = _check_supports(scalars(supports) if supports is not None else None)  # structure, scalars
+    if not arrays:
+        return springs, False
+    for (shoe, end, direction), a in arrays:
+        where = f"supports.{shoe}.{end}.{direction}"
+        if a.shape != (N,) or a.dtype.kind not in "iuf":
+            raise InputError(f"{where}: a number or an array of N = {N} numbers (one per design), N/m; "
+                             f"got shape {a.shape} ({a.dtype})")
+        a = a.astype(float)
+        bad = ~(np.isfinite(a) & (a >= 0.0))
+        if bad.any():
+            raise InputError(f"{where} = {float(a[bad][0])!r} (design {int(np.flatnonzero(bad)[0])}) must be a "
+                             f"finite number >= 0 (N/m)")
+        springs[shoe][end][direction] = a
+    return springs, True
 
 
 # --------------------------------------------------------------------------- the fused program
@@ -1232,7 +1297,13 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     matrices (NumPy path: plus temporaries of about the size of one (n², N) matrix, the drum ×
     drum products; fused: a few hundred kB of scratch); assemble 10⁴ designs of 77 coordinates
     in chunks of tens to a few hundred (``bench/ritz_assembly.py``). ``backend``:
-    :data:`BACKENDS`."""
+    :data:`BACKENDS`.
+
+    ``supports``: as :func:`assemble`'s (one mapping for every design), where each stiffness
+    (N/m, ≥ 0) may also be an array of N values, one per design (a Monte-Carlo study's scattered
+    springs, :func:`brakegen.studies.ritz_batch.supports`); an end or spring given nowhere is
+    free. Per-design springs are added to K_sup vectorised over the designs (no loop over them;
+    on the fused path after its program, whose constants cannot vary by design)."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
     M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports, backend)
