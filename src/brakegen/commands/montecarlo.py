@@ -16,8 +16,11 @@ How often does this brake squeal, and at which frequency, when its parameters sc
 
 --scatter KEY=DIST (repeatable): KEY is a numeric key of the parameter file (drum.*, shoe.*,
 leading.*, trailing.*, lining.*, model.damping.drum|leading|trailing) or friction; --mu DIST is
---scatter friction=DIST (the operating friction coefficient, signed by model.rotation). DIST, in
-the key's unit (SI, degrees): normal:MEAN:SD, normal:MEAN:SD% (SD a percentage of |MEAN|),
+--scatter friction=DIST (the operating friction coefficient, signed by model.rotation). With
+basis = "ritz" also the support springs leading|trailing.supports.start|end.radial|tangential
+(N/m, allowed 0 <= k <= 1e15, 0 = free; the paper model has none: refused there); a spring
+absent from the file (a free end) can be scattered too, each design then has that spring.
+DIST, in the key's unit (SI, degrees): normal:MEAN:SD, normal:MEAN:SD% (SD a percentage of |MEAN|),
 lognormal:MEAN:SD[%] (mean and SD of the value, MEAN > 0), truncnormal:MEAN:SD[%]:LO:HI,
 uniform:LO:HI, triangular:LO:MODE:HI. Each distribution is sampled between its 1e-9 and
 1 - 1e-9 quantiles, and both ends are checked like a parameter file's values before any work;

@@ -33,8 +33,11 @@ from brakegen.errors import InputError
 TAIL = 1e-9
 
 #: The scatterable keys beyond the parameter file's numeric keys: ``friction`` (the operating
-#: Coulomb coefficient, ``model.friction``) and the damping ratios (``model.damping.*``).
-#: ``model.order`` is an integer choice, not a scatter.
+#: Coulomb coefficient, ``model.friction``), the damping ratios (``model.damping.*``) and the
+#: Ritz model's support springs (``<shoe>.supports.<end>.radial|tangential``, N/m,
+#: :data:`brakegen.params.SUPPORT_KEYS`; a spring absent from the file is 0, a free end, and
+#: scattering it gives each design that spring). ``model.order`` is an integer choice, not a
+#: scatter.
 EXCLUDED = ("model.order", "model.friction")
 
 _FORMS = {
@@ -66,9 +69,9 @@ class Scatter:
 
 
 def scatterable_keys() -> tuple[str, ...]:
-    from brakegen.params import SWEEPABLE_KEYS
+    from brakegen.params import SUPPORT_KEYS, SWEEPABLE_KEYS
 
-    return ("friction",) + tuple(k for k in SWEEPABLE_KEYS if k not in EXCLUDED)
+    return ("friction",) + tuple(k for k in SWEEPABLE_KEYS if k not in EXCLUDED) + SUPPORT_KEYS
 
 
 def _where(option: str, text: str) -> str:
@@ -159,10 +162,13 @@ def parse_scatter(text: str, option: str = "--scatter") -> Scatter:
 #: The allowed interval of each kind of key (inclusive flags), for the mass check; the exact
 #: limits are then checked at the sampled range's ends by the parameter file's validation.
 def _allowed_interval(key: str):
-    from brakegen.params import _LIMITS, _SCHEMA, MAX_FRICTION, MIN_ARC
+    from brakegen.params import _LIMITS, _SCHEMA, MAX_FRICTION, MIN_ARC, SUPPORT_KEYS
+    from brakegen.ritz_params import MAX_SPRING
 
     if key == "friction":
         return -MAX_FRICTION, MAX_FRICTION, "|friction| <= %g" % MAX_FRICTION
+    if key in SUPPORT_KEYS:
+        return 0.0, MAX_SPRING, f"a stiffness 0 <= k <= {MAX_SPRING:g} N/m, 0 a free end"
     section, _, name = key.partition(".")
     if section == "model":  # model.damping.*
         return 0.0, 1.0, "a damping ratio 0 <= ζ < 1"

@@ -143,12 +143,17 @@ def prepare(brake, scatter: list[str], samples: int, seed: int, sampler: str = "
         raise InputError(f"--seed {seed}: must be an integer >= 0")
     if not (isinstance(mu_max, (int, float)) and math.isfinite(mu_max) and mu_max > 0):
         raise InputError(f"--mu-max {mu_max}: must be a finite number > 0")
+    from brakegen.params import SUPPORT_KEYS
+
     parsed = [parse_scatter(t) for t in scatter]
     seen = set()
     for s in parsed:
         if s.key in seen:
             raise InputError(f"--scatter {s.key}: given twice")
         seen.add(s.key)
+        if s.key in SUPPORT_KEYS and brake.model.ritz is None:
+            raise InputError(f'--scatter {s.key}: a support spring of the Ritz model (model.basis = "ritz"); '
+                             f'the paper model (basis = "paper") has no supports')
         check_support(s)
     samplers.check(sampler, samples, len(parsed))
     _check_values(brake, parsed)

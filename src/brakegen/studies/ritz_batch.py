@@ -6,9 +6,12 @@
 1. :func:`designs` resolves the rows into a :class:`~brakegen.ritz_assembly.Designs` (one array
    per kernel parameter: the drum's rectangular form derived, ``shoe.*`` applied to both shoes
    unless a shoe overrides the key, L = E·b·r_c/h — :func:`brakegen.studies.paper_batch.design_columns`,
-   the same resolution as a parameter file's) and the signed friction of each design;
+   the same resolution as a parameter file's) and the signed friction of each design, and
+   :func:`supports` the support springs (the file's, a scattered ``<shoe>.supports.<end>.<direction>``
+   one value per design);
 2. :func:`brakegen.ritz_assembly.assemble_batch` builds every design's M, K, K_sup, A, B at once
-   (generated block kernels; characteristic values solved vectorised), in sub-batches of
+   (generated block kernels; characteristic values solved vectorised; per-design springs
+   added vectorised), in sub-batches of
    :data:`ASSEMBLY_BATCH` designs (memory: 5·batch·n² doubles);
 3. per design, what ``brakegen stability`` does for that design's file
    (:func:`brakegen.ritz_analysis.onsets` / :func:`~brakegen.ritz_analysis.operating_modes`, of
@@ -77,6 +80,30 @@ def designs(brake, keys, X):
     return Designs(values, brake.model.method), cols["mu"], cols["direction"]
 
 
+def supports(brake, keys, X) -> dict:
+    """The support springs of the rows of X for :func:`~brakegen.ritz_assembly.assemble_batch`:
+    ``{shoe: {end: {"radial", "tangential"}}}`` in N/m — the brake's ``[<shoe>.supports]``
+    (numbers), each scattered support key (:data:`brakegen.params.SUPPORT_KEYS`) its column of
+    X, one value per design. A scattered spring absent from the file (0, a free end) is the
+    row's: that design has the spring (an end absent from the file too)."""
+    from brakegen.params import SUPPORT_KEYS
+
+    X = np.asarray(X, dtype=float)
+    out = {shoe: {end: dict(springs) for end, springs in ends.items()}
+           for shoe, ends in brake.model.ritz.supports_dict.items()}
+    for i, key in enumerate(keys):
+        if key in SUPPORT_KEYS:
+            shoe, _, end, direction = key.split(".")
+            out.setdefault(shoe, {}).setdefault(end, {})[direction] = X[:, i]
+    return out
+
+
+def _rows(springs: dict, lo: int, hi: int) -> dict:
+    """:func:`supports` of the designs lo … hi − 1 (the arrays sliced, the numbers kept)."""
+    return {shoe: {end: {d: (k[lo:hi] if isinstance(k, np.ndarray) else k) for d, k in ks.items()}
+                   for end, ks in ends.items()} for shoe, ends in springs.items()}
+
+
 def damping_ratios(brake, keys, X) -> list[dict]:
     """Per design (rows of X), the modal damping ratios {"drum", "leading", "trailing"}: the
     row's ``model.damping.*`` value where the key is scattered, else the brake's."""
@@ -123,11 +150,12 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
     layout = DofLayout.ritz(drum_orders=r.drum_orders, drum=r.drum, shoe_modes=r.shoe_modes)
     D, mu, direction = designs(brake, keys, X)
     zeta = damping_ratios(brake, keys, X)
+    springs = supports(brake, keys, X)
     per, growth, freq, unstable = [], np.zeros(n), np.full(n, np.nan), np.zeros(n, dtype=bool)
     for lo in range(0, n, ASSEMBLY_BATCH):
         hi = min(lo + ASSEMBLY_BATCH, n)
         part = Designs({k: v[lo:hi] for k, v in D.values.items()}, D.method)
-        batch = assemble_batch(part, layout, friction_at=r.friction_at, supports=r.supports_dict or None)
+        batch = assemble_batch(part, layout, friction_at=r.friction_at, supports=_rows(springs, lo, hi) or None)
         for j in range(hi - lo):
             own = [np.ascontiguousarray(getattr(batch, m)[j]) for m in ("M", "K", "K_sup", "A", "B")]
             sys = System(layout, *own, float(batch.L[j]), None)
