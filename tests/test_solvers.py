@@ -182,6 +182,50 @@ def test_a_handoff_in_one_cell_of_the_dense_grid():
                                       for (lam, pc, _), w in zip(blocks, want)]
 
 
+def _passing_pair(q, n=10, seed=5):
+    """Two oscillators whose frequencies cross (λ = 1 + p/2 and 1.21, at p = 0.42), damped very
+    differently (ζ = 0.1 % and 5 %: σ ≈ −0.001 and −0.055), coupled circulatorily by q, rotated
+    into n DOF among uncoupled damped oscillators: (M, K0, K1, C)."""
+    rng = np.random.default_rng(seed)
+    K0, K1, C = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    K0[:2, :2] = [[1.0, q], [-q, 1.21]]
+    K1[:2, :2] = np.diag([0.5, 0.0])
+    C[:2, :2] = np.diag([2 * 0.001 * 1.1, 2 * 0.05 * 1.1])
+    lam = np.linspace(0.3, 3.0, n - 2)
+    K0[2:, 2:], K1[2:, 2:] = np.diag(lam), np.diag(rng.uniform(-0.2, 0.5, n - 2))
+    C[2:, 2:] = np.diag(2 * 0.02 * np.sqrt(lam))
+    R, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return np.eye(n), R.T @ K0 @ R, R.T @ K1 @ R, R.T @ C @ R
+
+
+@pytest.mark.parametrize("q", [0.02, 0.0170922])
+def test_damped_branches_passing_in_frequency(q):
+    """Two damped branches pass each other in ω with σ far apart (Δσ ≈ 0.054 ≫ the change of Δω
+    over a scan interval, so the scan does not halve at their passage): their coupling lifts the
+    light one's σ above 0 in a window around the passage — 0.26…0.56 for q = 0.02, and
+    (just above the threshold, max σ/|s| ≈ 2e-7) one narrower than the scan's first grid
+    cell for q = 0.0170922. Reference: the root of the largest σ of the state-space eigenvalues
+    (numpy eigvals, a fine grid and brentq); one onset from each solver."""
+    from scipy.optimize import brentq
+
+    M, K0, K1, C = _passing_pair(q)
+    n = len(M)
+
+    def sigma(p):
+        S = np.block([[np.zeros((n, n)), np.eye(n)], [-(K0 + p * K1), -C]])
+        return float(np.max(np.linalg.eigvals(S).real))
+
+    grid = np.linspace(0.0, 1.0, 4001)
+    up = np.flatnonzero(np.diff((np.array([sigma(p) for p in grid]) > 0).astype(int)) == 1)
+    assert len(up) == 1
+    want = brentq(sigma, grid[up[0]], grid[up[0] + 1], xtol=1e-15)
+    width = np.count_nonzero(np.array([sigma(p) for p in grid]) > 0) * (grid[1] - grid[0])
+    assert width > 0.25 if q == 0.02 else width < 1 / 64
+    got = solvers.get("tracking").onsets(M, K0, K1, C, p_max=1.0)
+    assert [o.p for o in got] == [pytest.approx(want, rel=1e-9)]
+    assert len(solvers.get("dense").onsets(M, K0, K1, C, p_max=1.0)) == 1
+
+
 def test_a_pair_complex_from_zero_grows_at_the_band_edge():
     """λ = 1 ± i(q + cp) (K0 = [[1, q], [−q, 1]], K1 = c·[[0, 1], [−1, 0]]): complex for every
     p ≥ 0 but growing beyond the band (σ/|s| = (q + cp)/2 > 5e-8, to O(y²)) only from

@@ -336,7 +336,10 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
     2. no two branches exchange order between a and b (undamped: real λ; damped: ω of the upper
        half), matched by the predictions, unless they are a pair at an end — two real branches
        can only swap by meeting, and a meeting with any circulatory coupling is a flutter
-       window as narrow as the coupling;
+       window as narrow as the coupling — or, damped, their σ differ (same sign at both ends)
+       by at least twice the change of their ω difference across the interval: they pass
+       without meeting, and the interval lies inside the region (|Δω| ≲ |Δσ|) where they
+       interact;
     3. damped: as many branches are predicted (linearly, from either end) to be growing at m
        as are growing there.
 
@@ -426,7 +429,18 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
     partners = (a.partner[rows][:, None] == rows[None, :]) | (b.partner[cols][:, None] == cols[None, :])
     if strict:
         partners[:] = False
-    if np.any((np.abs(da) > sep) & (np.abs(db) > sep) & (np.sign(da) != np.sign(db)) & ~partners):
+    swap = (np.abs(da) > sep) & (np.abs(db) > sep) & (np.sign(da) != np.sign(db)) & ~partners
+    if damped and np.any(swap):
+        # two damped branches passing each other in ω with σ well apart do not meet: their
+        # interaction (a 2 × 2 model: σ moves by ~c²/Δσ) spans |Δω| ≲ |Δσ|, which covers the
+        # whole interval when Δω changes by less than |Δσ| across it — a window it opens is
+        # then as wide as the interval and shows in the nodes' counts (rule 3)
+        sa, sb = a.vals[rows].real, b.vals[cols].real
+        dsa, dsb = sa[:, None] - sa[None, :], sb[:, None] - sb[None, :]
+        apart = (np.sign(dsa) == np.sign(dsb)) \
+            & (np.minimum(np.abs(dsa), np.abs(dsb)) >= 2 * np.abs(db - da))
+        swap &= ~apart
+    if np.any(swap):
         return False, perm
     return True, perm
 
@@ -488,7 +502,10 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
     2. no two branches exchange order between the ends (undamped: the real λ; damped: ω of the
        upper-half branches), matched through the predictions, except the two members of a pair
        at an end — two real branches can swap only by meeting, and a meeting with any
-       circulatory coupling q is a flutter window of width ~q, invisible to rule 1;
+       circulatory coupling q is a flutter window of width ~q, invisible to rule 1 — and,
+       damped, two branches whose σ stay apart by at least twice the change of their ω
+       difference across the interval (they pass each other without meeting; halving there
+       cost ≈ 45 solves per passage on the damped 77-DOF brake);
     3. damped: as many branches are predicted to be growing at the midpoint as are growing.
 
     A resolved interval (growing count at the midpoint equal to one end's) is accepted when the
@@ -613,7 +630,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         origin[b] = o
         chain.append(b)
 
-    pending: list[tuple] = []  # ("pair", a, b, ka) or ("bracket", a, b), left to right
+    pending: list[tuple] = []  # ("pair", a, b, ka), ("bracket", a, b[, s]), left to right
     unresolved = 0
 
     def report(item) -> Onset | None:
@@ -629,7 +646,9 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # most 5 %): another mode restabilising in the same interval (a handoff) leaves the
         # total count unchanged, and the event was lost
         nb = node(b)
-        s_new = _new_growing(prob, na, nb)
+        # the branch the scan matched as starting to grow (a resolved interval may be wide: the
+        # eigenvalue growing at b farthest from those growing at a is then not always it)
+        s_new = item[3] if item[0] == "bracket" and len(item) > 3 else _new_growing(prob, na, nb)
         w_new = abs(s_new.imag)
 
         def growing(vals):
@@ -649,7 +668,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # the pair's onset and bracket the splitting instead: counted on the total then)
         windowed = near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0)
         lo, hi = a, b
-        while hi - lo > max(1e-9 * hi, min_width):
+        while hi - lo > max(_EDGE * hi, min_width):
             mid = 0.5 * (lo + hi)
             if mid in (lo, hi):
                 break
@@ -724,7 +743,7 @@ def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
     """What happens on a resolved interval [a, b], from the growing flags of the matched
     branches: "quiet" (no branch starts or stops growing; also when some only stop — a
     restabilisation), ("pair", ka) (one undamped pair, indices ka at a, turns into a growing
-    conjugate pair), ("bracket", a, b) (one damped branch with its conjugate, or one divergence
+    conjugate pair), ("bracket", a, b, s) (one damped branch with its conjugate, or one divergence
     — refined by _report_interior), or None (more than one event: to be halved)."""
     ga, gb = na.grows, nb.grows[perm]
     new = np.flatnonzero(gb & ~ga)
@@ -733,17 +752,29 @@ def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
     vb = nb.vals[perm[new]]
     if len(new) == 2 and vb[0].imag != 0 and vb[0] == np.conj(vb[1]):
         if prob.damped:
-            return ("bracket", na.p, nb.p)
+            return ("bracket", na.p, nb.p, _growing_s(prob, vb))
         return ("pair", new)
     if len(new) == 1 and vb[0].imag == 0:
-        return ("bracket", na.p, nb.p)
+        return ("bracket", na.p, nb.p, _growing_s(prob, vb))
     return None
+
+
+def _growing_s(prob: _Problem, vals) -> complex:
+    """The fastest-growing s of the tracked values ``vals`` (their s: :meth:`_Problem.s_of`)."""
+    s = prob.s_of(np.asarray(vals))
+    return complex(s[int(np.argmax(normalised_growth(s)))])
 
 
 #: A pair's coalescence is its onset when it grows beyond the band within this fraction of p
 #: past it (the dense check, :mod:`brakegen.stability.dense`, applies the same rule).
 _WEAK = 1e-3
 
+
+#: A damped crossing's (or a divergence's) bracket from the scan is narrowed on the band's edge
+#: to this width relative to p before ``brentq`` takes its root: wide enough that few
+#: bisections are spent (the root is refined to 1e-15 after it), narrow enough that the
+#: crossing branch moves far less than its distance to any other within it.
+_EDGE = 1e-9
 
 #: _report_pair could not follow the pair: the interval is refined by _report_interior instead.
 _LOST = object()
@@ -1002,8 +1033,8 @@ def _new_growing(prob: _Problem, na: _Node, nb: _Node) -> complex:
 
 
 def _brentq_back(f, a, b, positive_below):
-    """Root of ``f`` in (q, b]: step back from a (doubling steps, at most 1e-3·b) to a q where
-    f has the stable side's sign (positive, or negative with ``positive_below=False``), then
+    """Root of ``f`` in (q, b]: step back from a to a q where f has the stable side's sign
+    (positive, or negative with ``positive_below=False``), no farther than 2e-3·b, then
     ``brentq``. None when no such q is found or f(b) is not on the unstable side."""
     from scipy.optimize import brentq
 
@@ -1012,15 +1043,23 @@ def _brentq_back(f, a, b, positive_below):
     fb = f(b)
     if stable_side(fb) or fb == 0:
         return None
+    q_min = max(b - 2e-3 * b, 0.0)
     step, q = b - a, a
-    for _ in range(60):
-        if stable_side(f(q)):
-            return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps,
-                          maxiter=200)
-        if q == 0.0 or b - q > 1e-3 * b:
+    fq = f(q)
+    if not stable_side(fq) and abs(fb) > abs(fq):
+        # the first step to where f's secant through a and b reaches the stable side, overshot
+        # by half: a damped crossing (f linear) takes one step; at a coalescence f(a) is noise
+        # ≪ f(b) and the step stays tiny. Then doubling steps.
+        jump = 1.5 * abs(fq) * (b - a) / (abs(fb) - abs(fq))
+        if jump > 0 and math.isfinite(jump):
+            q = max(a - jump, q_min)
+            step, fq = max(a - q, step), f(q)
+    while not stable_side(fq):
+        if q <= q_min:
             return None
-        q, step = max(q - step, 0.0), 2 * step
-    return None
+        q, step = max(q - step, q_min), 2 * step
+        fq = f(q)
+    return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
 
 
 def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | None:
