@@ -201,3 +201,134 @@ def test_damped_system_from_fused_matrices(compiled):
     ref = with_damping(brake, ra.assemble(brake, layout, supports=SUPPORTS, backend="numpy"))
     assert fused.C is not None and np.abs(fused.C).max() > 0
     assert np.abs(fused.C - ref.C).max() <= TOL * np.abs(ref.C).max() * 10
+
+
+# ----------------------------------------------------------------------------- Buffers, reuse
+
+#: fused = NumPy bound of the Buffers and reuse paths (relative to each matrix's largest entry):
+#: their arithmetic is the fused path's (the same bits, asserted), whose sums of several terms
+#: (K_sup's springs of both ends) are added in another order than NumPy's: a few units of the
+#: last place (5.2e-16 the worst seen).
+EXACT_TOL = 1e-15
+
+
+def _designs_of(brakes, start=0, stop=None):
+    return ra.Designs.from_brakes(brakes[start:stop])
+
+
+def _varied(count: int, seed: int):
+    """``count`` brakes around the unequal one: each design one key off the last (some kernel
+    calls' arguments repeat from one design to the next, some not), the last equal to the first."""
+    rng = np.random.default_rng(seed)
+    keys = ("lining.E", "leading.E", "trailing.inertia", "drum.E", "leading.arc", "lining.contact_radius")
+    out, b = [], _unequal()
+    for k in range(count - 1):
+        key = keys[k % len(keys)]
+        value = b
+        for part in key.split("."):
+            value = getattr(value, part)
+        b = b.with_value(key, float(value) * rng.uniform(0.9, 1.1))
+        out.append(b)
+    return out + [out[0]]
+
+
+@pytest.mark.parametrize("name", ["reference 77, extensible", "inextensible, paper shoe field",
+                                  "permuted (no consecutive blocks)", "shoes only", "drum only"])
+def test_buffers_across_chunks_equal_numpy_and_quadrature(compiled, name):
+    """One Buffers of 4 designs reused for chunks of 4, 2, 4 different designs (free and
+    supported shoes, both friction kinematics; after the first chunk of each program only the
+    nonzero runs are written): every chunk = the NumPy assembler of its designs to EXACT_TOL
+    (and the fused path into fresh memory to the bit), the second chunk's first design = the
+    quadrature (QUAD_TOL); the matrices are read-only views of the buffers."""
+    layout = LAYOUTS[name]
+    brakes = _varied(10, seed=3)
+    buffers = ra.Buffers(layout, 4)
+    for supports in (None, SUPPORTS):
+        for friction_at in ("surface", "neutral"):
+            kw = dict(friction_at=friction_at, supports=supports)
+            for lo, hi in ((0, 4), (4, 6), (6, 10)):
+                got = ra.assemble_batch(_designs_of(brakes, lo, hi), layout, out=buffers, **kw)
+                assert all(not m.flags.writeable and m.shape == (hi - lo, layout.size, layout.size)
+                           for m in _mats(got))
+                want = ra.assemble_batch(_designs_of(brakes, lo, hi), layout, backend="numpy", **kw)
+                assert _worst(_mats(got), _mats(want)) <= EXACT_TOL, (lo, kw)
+                fresh = ra.assemble_batch(_designs_of(brakes, lo, hi), layout, backend="c", **kw)
+                assert all(np.array_equal(a, b) for a, b in zip(_mats(got), _mats(fresh))), (lo, kw)
+                if lo == 4:
+                    quad = _mats(rq.assemble(brakes[lo], layout, **kw))
+                    assert _worst(tuple(m[0] for m in _mats(got)), quad) <= QUAD_TOL[name], kw
+
+
+def test_stale_entries_of_another_program_are_overwritten(compiled):
+    """Buffers filled by one program (supported shoes: K_sup nonzero; then a permuted layout of
+    the same size, whose nonzeros sit elsewhere) and then used by another: every entry the new
+    program leaves zero is zero again (= the NumPy assembler, to EXACT_TOL). The control: the
+    executor told that the zeros are in place (sparse) leaves the old entries — what the test
+    would see if the Buffers trusted the wrong zeros."""
+    base = LAYOUTS["permuted (no consecutive blocks)"]
+    plain = DofLayout.ritz(drum_orders=range(0, 7), shoe_modes={"symmetric": 3, "antisymmetric": 2, "rigid": True})
+    assert plain.size == base.size
+    designs = _designs_of(BRAKES)
+    buffers = ra.Buffers(plain, 4)
+    sequence = ((plain, SUPPORTS), (plain, None), (base, None), (plain, SUPPORTS), (base, SUPPORTS), (plain, None))
+    for layout, supports in sequence:
+        got = ra.assemble_batch(designs, layout, supports=supports, out=buffers)
+        want = ra.assemble_batch(designs, layout, supports=supports, backend="numpy")
+        assert _worst(_mats(got), _mats(want)) <= EXACT_TOL, (layout is base, supports is None)
+    # the control: plain's program into outputs holding base's entries, told the zeros are there
+    plan = ra._plan(plain)
+    program = ra._program(plain, plan, ra._check_supports(None))
+    stale = tuple(np.ascontiguousarray(m) for m in _mats(ra.assemble_batch(designs, base, supports=SUPPORTS)))
+    VT = np.ascontiguousarray(ra._values(designs, plan, "surface").T)
+    compiled.run(program, VT, stale, sparse=True)
+    want = _mats(ra.assemble_batch(designs, plain, backend="numpy"))
+    assert _worst(stale, want) > 1e-3
+
+
+def test_reused_kernel_calls_and_other_paths_into_buffers(compiled):
+    """Designs that repeat some kernel arguments from one to the next (and come back to the
+    first): the fused path with its calls reused = the NumPy assembler per design to EXACT_TOL
+    and = the fused path rerunning every call to the bit; the NumPy and the kernel-by-kernel
+    paths into the same Buffers = their own fresh matrices to the bit, and the fused path after
+    them = NumPy again."""
+    layout = LAYOUTS["reference 77, extensible"]
+    designs = _designs_of(_varied(9, seed=5))
+    for supports in (None, SUPPORTS):
+        reused = ra._assemble(designs, layout, "neutral", supports, "c")
+        every = ra._assemble(designs, layout, "neutral", supports, "c", reuse=False)
+        numpy = ra._assemble(designs, layout, "neutral", supports, "numpy")
+        assert all(np.array_equal(a, b) for a, b in zip(reused, every))
+        assert _worst(reused, numpy) <= EXACT_TOL
+    buffers = ra.Buffers(layout, 9)
+    ra.assemble_batch(designs, layout, out=buffers)
+    for kw in (dict(backend="numpy"), dict(backend="c", fused=False)):
+        got = ra._assemble(designs, layout, "surface", SUPPORTS, out=buffers, **kw)
+        fresh = ra._assemble(designs, layout, "surface", SUPPORTS, **kw)
+        assert all(np.array_equal(a, b) for a, b in zip(got, fresh)), kw
+        got = ra.assemble_batch(designs, layout, out=buffers)
+        assert _worst(_mats(got), _mats(ra.assemble_batch(designs, layout, backend="numpy"))) <= EXACT_TOL, kw
+
+
+def test_wrong_out_is_refused(compiled):
+    """``out`` other than Buffers (a tuple of arrays, an array), Buffers of another size or too
+    few designs, a bad capacity: InputError naming what is allowed; the views cannot be made
+    writable."""
+    from brakegen.errors import InputError
+
+    layout = LAYOUTS["leading first"]
+    designs = _designs_of(BRAKES)
+    n = layout.size
+    for out in ((np.zeros((4, n, n)),) * 5, np.zeros((5, 4, n, n)), ra.Buffers(LAYOUTS["drum only"], 4),
+                ra.Buffers(layout, 3)):
+        with pytest.raises(InputError, match="out"):
+            ra.assemble_batch(designs, layout, out=out)
+    for capacity in (0, -1, 2.0, "4", True):
+        with pytest.raises(InputError, match="capacity"):
+            ra.Buffers(layout, capacity)
+    with pytest.raises(InputError, match="layout"):
+        ra.Buffers(n, 4)
+    got = ra.assemble_batch(designs, layout, out=ra.Buffers(layout, 4))
+    with pytest.raises(ValueError):
+        got.M[0, 0, 0] = 1.0
+    with pytest.raises(ValueError):
+        got.M.flags.writeable = True

@@ -70,7 +70,7 @@ CHECK_RTOL = 1e-13
 STREAM_ABOVE = 16 * 2**20
 
 #: The interface version of the plan executor (``brakegen_plan_abi_version``) this module calls.
-PLAN_ABI_VERSION = 1
+PLAN_ABI_VERSION = 2
 
 _SIZE = ctypes.c_size_t
 _PTR = ctypes.c_void_p
@@ -140,8 +140,8 @@ class _Library:
                 raise RuntimeError(f"plan executor ABI version {version()}, this brakegen's is {PLAN_ABI_VERSION}")
             run = self.lib.brakegen_plan_run
             run.restype = None
-            run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _SIZE, _SIZE,
-                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int]
+            run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _SIZE, _PTR, _PTR, _SIZE, _SIZE,
+                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int, ctypes.c_int, ctypes.c_int]
             self.executor = run
 
     def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -158,7 +158,8 @@ class _Library:
         return out.T  # (outputs, P, N): out.T[k] is output k
 
 
-    def run(self, program, VT: np.ndarray, outputs: tuple[np.ndarray, ...], stream: bool | None = None) -> None:
+    def run(self, program, VT: np.ndarray, outputs: tuple[np.ndarray, ...], stream: bool | None = None,
+            sparse: bool = False, reuse: bool = True) -> None:
         """Execute ``program`` (:class:`brakegen.ritz_assembly._Program`) for every design of the
         value table ``VT`` ((N, rows), C-contiguous, float64) into ``outputs`` (one C-contiguous
         float64 array (N, ...) per target matrix, each design's entries contiguous): one C call
@@ -170,18 +171,19 @@ class _Library:
             table = self._kernel_tables[program.kinds] = np.array([self.address[k] for k in program.kinds],
                                                                   dtype=np.uintp)
         N = VT.shape[0]
-        inputs = np.empty(program.max_inputs)
+        n_inputs = program.arguments.size  # every call's gathered inputs, kept for the next design's
+        inputs = np.empty(n_inputs + program.max_inputs)
         x = np.empty(program.x_size)
         staging = np.empty(program.staging)
         bases = np.array([o.ctypes.data for o in outputs], dtype=np.uintp)
         strides = np.array([o[0].size if N else 0 for o in outputs], dtype=np.int64)
         self.executor(N, VT.ctypes.data, VT.shape[1], len(program.kinds), table.ctypes.data,
-                      program.calls.ctypes.data, program.arguments.ctypes.data, inputs.ctypes.data,
+                      program.calls.ctypes.data, program.arguments.ctypes.data, inputs.ctypes.data, n_inputs,
                       x.ctypes.data, program.constants.ctypes.data, program.constants.size,
                       program.constants_at, program.operations.shape[0], program.operations.ctypes.data,
                       program.dst.ctypes.data, program.start.ctypes.data, program.factors.ctypes.data,
                       program.lists.ctypes.data, staging.ctypes.data, bases.ctypes.data, strides.ctypes.data,
-                      int(sum(o.nbytes for o in outputs) > STREAM_ABOVE if stream is None else stream))
+                      int(sum(o.nbytes for o in outputs) > STREAM_ABOVE if stream is None else stream), int(sparse), int(reuse))
 
 
 def _check_points(kind: str, n: int = 7) -> np.ndarray:
@@ -225,18 +227,19 @@ def _check_executor(library: _Library) -> None:
     """The plan executor on a program of every operation — a real kernel's call, derived
     values (TERMS into x, a sum of two terms), ZERO runs (once: for the first design only),
     TERMS and a sparse and a dense OUTER block into the staging buffer, COPY to two outputs,
-    streamed and not, for two designs — against the same arithmetic in Python, to the bit
-    (RuntimeError if not)."""
+    streamed and not, whole and sparse (into outputs holding the zeros), for four designs (the
+    third with the second's kernel arguments: the call skipped, with ``reuse``, and not) —
+    against the same arithmetic in Python, to the bit (RuntimeError if not)."""
     from types import SimpleNamespace
 
     kind = "arc_trig_integral"
     P, n_args = 3, len(brakegen_blocks.SIGNATURES[kind]["arguments"])
     args = _check_points(kind, P)  # (arguments, points)
     rows = 2 * n_args * P
-    VT = np.random.default_rng(7).uniform(0.5, 1.3, (2, rows))
+    VT = np.random.default_rng(7).uniform(0.5, 1.3, (4, rows))
     index = np.arange(n_args)[None, :] * P + np.arange(P)[:, None]  # (points, arguments) rows
     VT[:, :n_args * P] = args.reshape(-1)
-    VT[1, :n_args * P] *= 1.1
+    VT[1:3, :n_args * P] *= 1.1  # designs 1 and 2 the same kernel arguments (2: the kernel not rerun), 3 as 0
     n_out = len(brakegen_blocks.SIGNATURES[kind]["outputs"])
     kernel_x = P * n_out  # x = [kernel outputs (6) | derived (2) | constants (1.0, -0.5, 0.0)]
     one, half, zero = kernel_x + 2, kernel_x + 3, kernel_x + 4
@@ -253,33 +256,42 @@ def _check_executor(library: _Library) -> None:
     written = {1, 11, 4, 6, 8, 10, 2, 3}
     left = [i for i in range(12) if i not in written]
     zeros = [v for i in left for v in (i, 1)]
-    lists = np.array(sparse + dense + zeros, np.int32)
+    runs = [1, 3, 6, 1, 8, 1, 10, 2]  # the written positions' runs (first, length): a sparse COPY's
+    lists = np.array(sparse + dense + zeros + runs, np.int32)
+    at = len(sparse) + len(dense) + len(zeros)
     ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 1),
                     (1, -2, 2, 2, 0, 0, 0, 0), (2, -2, 2, 2, 0, 0, 0, 0), (2, -2, 1, 2, len(sparse), 0, 1, 0),
-                    (3, 0, 12, 0, 0, 0, 0, 0), (3, 1, 12, 0, 0, 0, 0, 0)], np.int64)
+                    (3, 0, 12, 0, at, 0, 4, 0), (3, 1, 12, 0, at, 0, 4, 0)], np.int64)
     program = SimpleNamespace(kinds=(kind,), calls=np.array([[P, n_args, 0, 0]], np.int64),
                               arguments=np.ascontiguousarray(index.ravel(), np.int32), max_inputs=P * n_args,
                               x_size=x_size, constants=np.array([1.0, -0.5, 0.0]), constants_at=one,
                               operations=ops, dst=dst, start=start, factors=factors, lists=lists, staging=12)
-    for stream in (False, True):
-        outputs = (np.full((2, 3, 4), np.nan), np.full((2, 3, 4), np.nan))
-        library.run(program, VT, outputs, stream=stream)
-        for d in range(2):
-            o = library.evaluate(kind, VT[d:d + 1], index)[:, :, 0].T.ravel()  # x's kernel part (point-major)
-            x = np.concatenate([o, [0.0, 0.0], program.constants])
-            x[kernel_x] = (x[half] * x[0]) * x[1] + x[2]
-            x[kernel_x + 1] = (x[3] * x[4]) * x[5]
-            want = np.zeros(12)
-            want[1] = x[kernel_x] * x[1]
-            want[11] = x[kernel_x + 1] + x[0]
-            for p, (r, a) in enumerate(((4, kernel_x), (8, kernel_x + 1))):
-                for q, (k, b) in enumerate(((0, 1), (2, 5))):
-                    want[r + k] = (x[a] * x[b]) * x[[0, 1, 2, 3][2 * p + q]]
-            for q, (k, b) in enumerate(((2, 2), (3, 3))):
-                want[k] = (x[one] * x[b]) * x[[4, 5][q]]
-            for out in outputs:
-                if not np.array_equal(out[d].ravel(), want):
-                    raise RuntimeError("its plan executor computes other numbers than its program says")
+    wants = []
+    for d in range(4):
+        o = library.evaluate(kind, VT[d:d + 1], index)[:, :, 0].T.ravel()  # x's kernel part (point-major)
+        x = np.concatenate([o, [0.0, 0.0], program.constants])
+        x[kernel_x] = (x[half] * x[0]) * x[1] + x[2]
+        x[kernel_x + 1] = (x[3] * x[4]) * x[5]
+        want = np.zeros(12)
+        want[1] = x[kernel_x] * x[1]
+        want[11] = x[kernel_x + 1] + x[0]
+        for p, (r, a) in enumerate(((4, kernel_x), (8, kernel_x + 1))):
+            for q, (k, b) in enumerate(((0, 1), (2, 5))):
+                want[r + k] = (x[a] * x[b]) * x[[0, 1, 2, 3][2 * p + q]]
+        for q, (k, b) in enumerate(((2, 2), (3, 3))):
+            want[k] = (x[one] * x[b]) * x[[4, 5][q]]
+        wants.append(want)
+    wants = np.array(wants).reshape(4, 3, 4)
+    mask = np.zeros(12, bool)
+    mask[sorted(written)] = True
+    for stream, zeros_there, reuse in ((False, False, True), (True, False, True), (False, True, True),
+                                       (True, True, True), (False, False, False)):
+        # sparse: the outputs hold the zeros already (and NaN where the program writes)
+        fill = np.where(mask.reshape(3, 4), np.nan, 0.0) if zeros_there else np.full((3, 4), np.nan)
+        outputs = (np.repeat(fill[None], 4, axis=0), np.repeat(fill[None], 4, axis=0))
+        library.run(program, VT, outputs, stream=stream, sparse=zeros_there, reuse=reuse)
+        if not all(np.array_equal(out, wants) for out in outputs):
+            raise RuntimeError("its plan executor computes other numbers than its program says")
 
 
 def library(path: Path | None = None) -> _Library | None:

@@ -58,7 +58,13 @@ that stays in cache, each matrix is built in a staging buffer (its structural ze
 once per call) and copied out whole, so each output entry reaches memory once; no NumPy
 temporaries. The program holds only indices and constants (sums of products of scratch
 entries, outer-product blocks for the drum × drum and shoe × drum products, zero runs); the
-executor knows no matrix or brake. Its sums and products are those of :func:`_fill` in the
+executor knows no matrix or brake. A kernel call whose gathered arguments are bit for bit the
+previous design's is not rerun (its outputs are still in the scratch vector: a study that
+varies a few parameters reruns only the kernels that read them). Into :class:`Buffers`
+(``assemble_batch(…, out=)``, reused chunk after chunk) a design's structural zeros are
+written once, by the first assembly of that program into those buffers; after that only the
+runs of nonzero entries are copied out (63 % of the 77-coordinate basis's entries are zeros
+for every design). Its sums and products are those of :func:`_fill` in the
 same order (round-off apart, sums of several terms: the same numbers to ≤ 1e-15 of each
 matrix's largest entry, tests/test_ritz_assembly_fused.py). Its matrices are C-contiguous
 (N, n, n) (each design's contiguous); the NumPy path's are (N, n, n) views of (n·n, N) arrays.
@@ -863,30 +869,104 @@ def _product(out: np.ndarray, block: tuple, x: np.ndarray, y: np.ndarray, z: np.
     return value
 
 
+class Buffers:
+    """Five matrices of ``capacity`` designs of ``layout``'s size, (capacity, n, n) float64 each,
+    that :func:`assemble_batch` ``(…, out=buffers)`` writes into instead of new memory — for a
+    study that assembles chunk after chunk (``brakegen.studies.ritz_batch``): no page faults on
+    fresh memory, and on the fused path only the structurally nonzero entries are written,
+    since the zeros are in place (each design's: written once, by the first assembly of that
+    layout and supports into these buffers).
+
+    The assembly's System holds read-only views of the first N designs, valid until the next
+    assembly into the same buffers (which overwrites them): copy what must outlive it. The
+    arrays are never writable from outside (which is what lets the buffers know their
+    zeros); one thread at a time. Memory: 5·capacity·n² doubles (zeroed pages, mapped on first
+    use)."""
+
+    def __init__(self, layout: DofLayout, capacity: int):
+        if not isinstance(layout, DofLayout):
+            raise InputError(f"Buffers: layout {layout!r} is not a DofLayout")
+        if isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer)) or capacity < 1:
+            raise InputError(f"Buffers: capacity {capacity!r} must be an integer >= 1 (designs)")
+        self.n, self.capacity = layout.size, int(capacity)
+        self._arrays = tuple(np.zeros((self.capacity, self.n, self.n)) for _ in MATRICES)
+        for a in self._arrays:
+            a.flags.writeable = False  # (its views cannot be made writable either)
+        self._program = None  # the fused program whose structural zeros the first `_zeroed` designs hold
+        self._zeroed = 0
+
+    def __repr__(self) -> str:
+        return f"Buffers(n={self.n}, capacity={self.capacity})"
+
+    def _check(self, N: int, n: int) -> None:
+        if n != self.n:
+            raise InputError(f"out: Buffers for {self.n} coordinates, the layout has {n}")
+        if N > self.capacity:
+            raise InputError(f"out: Buffers for at most {self.capacity} designs, got {N}; assemble in chunks of "
+                             f"at most {self.capacity}, or make larger Buffers")
+
+    def _views(self, N: int) -> tuple[np.ndarray, ...]:
+        return tuple(a[:N] for a in self._arrays)
+
+    def _write(self, mats: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+        """Every entry of the first len(mats[0]) designs from ``mats`` (the NumPy paths)."""
+        N = mats[0].shape[0]
+        for a, m in zip(self._arrays, mats):
+            a.flags.writeable = True
+            try:
+                a[:N] = m
+            finally:
+                a.flags.writeable = False
+        self._program, self._zeroed = None, 0  # (no program's zeros are trusted after another path's write)
+        return self._views(N)
+
+
 def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, backend: str = "auto",
-              fused: bool = True) -> tuple[np.ndarray, ...]:
+              fused: bool = True, out: Buffers | None = None, reuse: bool = True) -> tuple[np.ndarray, ...]:
     """M, K, K_sup, A, B of every design, each (N, n, n). With a compiled library that has the
     plan executor, the fused program (:func:`_program`) unless ``fused`` is False (then the
     compiled kernels call by call and NumPy for the rest, :func:`_fill`: the bench's side by
-    side)."""
+    side). ``out``: :class:`Buffers` to write into (views of them returned). ``reuse`` False: the
+    fused path reruns every kernel for every design (the path before the reuse; the bench's
+    side by side — the numbers are the same to the bit)."""
     if friction_at not in FRICTION_AT:
         raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
     if not isinstance(layout, DofLayout):
         raise InputError(f"layout {layout!r} is not a DofLayout")
+    if out is not None and not isinstance(out, Buffers):
+        raise InputError(f"out must be brakegen.ritz_assembly.Buffers (made once, reused for every chunk); "
+                         f"got {type(out).__name__}")
     springs = _check_supports(supports)
     lib = _library(backend)
     N, n = designs.n, layout.size
+    if out is not None:
+        out._check(N, n)
     if N == 0:  # no design: empty matrices on every path (the NumPy scatter cannot reshape 0)
-        return tuple(np.zeros((0, n, n)) for _ in MATRICES)
+        return tuple(np.zeros((0, n, n)) for _ in MATRICES) if out is None else out._views(0)
     plan = _plan(layout)
     if lib is not None and lib.executor is not None and fused:
         # the compiled fused path: kernels, products and scatter per design in one C call, each
         # entry written once; each design's matrices contiguous (C order (N, n, n))
         program = _program(layout, plan, springs)
         VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
-        out = tuple(np.empty((N, n, n)) for _ in MATRICES)
-        lib.run(program, VT, out)
-        return out
+        if out is None:
+            mats = tuple(np.empty((N, n, n)) for _ in MATRICES)
+            lib.run(program, VT, mats, reuse=reuse)
+            return mats
+        # into Buffers: the designs whose zeros are this program's already get their nonzero
+        # entries alone (sparse), the others every entry
+        views = out._views(N)
+        known = min(N, out._zeroed) if out._program is program else 0
+        if known:
+            # (streamed: the widened runs are whole lines, and a line not read before it is written
+            # is cheaper past the caches even for a few designs — measured, bench/ritz_assembly.py)
+            lib.run(program, VT[:known], tuple(v[:known] for v in views), stream=True, sparse=True, reuse=reuse)
+        if known < N:
+            lib.run(program, VT[known:], tuple(v[known:] for v in views), reuse=reuse)
+        if out._program is not program:
+            out._program, out._zeroed = program, N
+        out._zeroed = max(out._zeroed, N)
+        return views
     # entries first, designs last (n*n, N): each kind's values scatter as whole rows; zeros
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
     # K_sup without supports) are never touched
@@ -894,8 +974,8 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     _fill(mats, _values(designs, plan, friction_at), layout, plan, springs, lib)
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
-    out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
-    return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
+    result = tuple(mats[m].T.reshape(N, n, n) for m in MATRICES)
+    return result if out is None else out._write(result)
 
 
 _JOIN_BELOW = 16  # designs
@@ -980,7 +1060,11 @@ class _Program:
     ``start[e+1] − 1`` of ``factors`` (terms, 3); OUTER, a block of rows p and columns q:
     ``region[r[p] + k[q]] = (x[a[p]]·x[b[q]])·x[c[p, q]]`` (r, a, k, b, c one after the other
     in ``lists``: the drum × drum and shoe × drum products); COPY, a staged matrix to the
-    design's output. Each output entry is written once per design."""
+    design's output — whole, or (into :class:`Buffers` holding the program's zeros) only the
+    runs of written positions listed with it. Each output entry is written at most once per
+    design. ``max_inputs``: room for the widest OUTER block's columns (the executor keeps
+    every call's gathered arguments besides, ``arguments.size`` doubles: a call whose
+    arguments are the last design's is not rerun)."""
 
     kinds: tuple[str, ...]
     calls: np.ndarray
@@ -1190,7 +1274,14 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
                            once))
         operations += ops
         if region == _STAGING:
-            operations.append((_COPY, target, sizes[target], staged, 0, 0, 0, 0))
+            # the runs of written positions (the rest holds zero for every design): the COPY of
+            # an output whose structural zeros are in place already writes only these
+            used = np.zeros(sizes[target] + 2, bool)
+            used[written + 1] = True
+            edges = np.flatnonzero(np.diff(used.astype(np.int8)))
+            lo, hi = edges[0::2], edges[1::2]
+            operations.append((_COPY, target, sizes[target], staged, listing(np.stack([lo, hi - lo], axis=1)), 0,
+                               lo.size, 0))
             staged += sizes[target]
     factors = np.concatenate(factors) if factors else np.zeros((0, 3), np.int64)
     lists = np.concatenate(lists) if lists else np.zeros(0, np.int64)
@@ -1223,7 +1314,7 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
 
 
 def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, friction_at: str = "surface",
-                   supports=None, backend: str = "auto") -> System:
+                   supports=None, backend: str = "auto", out: Buffers | None = None) -> System:
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
     M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). With the compiled fused path (module
     docstring) the matrices are C-contiguous, each design's in one piece; with the NumPy
@@ -1232,12 +1323,15 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     matrices (NumPy path: plus temporaries of about the size of one (n², N) matrix, the drum ×
     drum products; fused: a few hundred kB of scratch); assemble 10⁴ designs of 77 coordinates
     in chunks of tens to a few hundred (``bench/ritz_assembly.py``). ``backend``:
-    :data:`BACKENDS`."""
+    :data:`BACKENDS`. ``out``: :class:`Buffers` of at least N designs of this layout's size to
+    write into — the matrices are then read-only views of them, valid until their next use;
+    the fastest way to assemble chunk after chunk (no fresh memory; on the fused path only the
+    structurally nonzero entries are written after the first chunk)."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
-    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports, backend)
+    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports, backend, out=out)
     return System(layout, M, K, K_sup, A, B, designs["lining.stiffness"].copy(), None)
 
 
-__all__ = ["BACKENDS", "Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
+__all__ = ["BACKENDS", "Buffers", "Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
            "end_kind_name", "drum_amplitudes", "characteristic_values"]

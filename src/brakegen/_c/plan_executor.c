@@ -12,8 +12,11 @@
  * memory once, front to back):
  *
  *   1. calls: for each call c, gather its arguments in[p][a] = values[d][arguments[c][p][a]]
- *      and run its kernel over its points into x[x_offset[c] ..] (out[p][o] as the kernel
- *      writes it);
+ *      (into its own part of `inputs`, kept for the next design) and run its kernel over its
+ *      points into x[x_offset[c] ..] (out[p][o] as the kernel writes it) — with `reuse`, not
+ *      if its arguments are bit for bit the last design's (a kernel is a pure function of
+ *      them, and its outputs in x are still the last design's: a study that varies a few
+ *      parameters reruns only the kernels that read them);
  *   2. operations, in order, each on one region: the derived part of x (target -1, at
  *      x + base), part of the staging buffer (target -2, at staging + base) or output m of
  *      design d (target m >= 0, outputs[m] + d * strides[m]); an operation marked `once` runs
@@ -23,7 +26,10 @@
  *             (x[f0] * x[f1]) * x[f2] (factors[t] = f0, f1, f2; start[e] .. start[e + 1] - 1);
  *      OUTER  a block of rows p and columns q (index lists r, a, k, b, c one after the other in
  *             `lists`): region[r[p] + k[q]] = (x[a[p]] * x[b[q]]) * x[c[p * columns + q]];
- *      COPY   output m of design d = `size` doubles of the staging buffer from `from`.
+ *      COPY   output m of design d = `size` doubles of the staging buffer from `from`; with
+ *             `sparse` (the caller's promise: the outputs hold zero wherever the program writes
+ *             nothing — its structural zeros, left by an earlier run of the same program) only
+ *             the runs of written positions (pairs in `lists`), widened to whole 64-byte lines.
  *      A factor that is 1 points at a constant 1.0 of x. The planner makes a region's ZERO,
  *      TERMS and OUTER entries distinct and complete; it builds each output in its own part of
  *      the staging buffer (which stays in cache: its zeros are written once per call, its other
@@ -45,7 +51,7 @@
 #endif
 
 /* The interface version of brakegen_plan_run (checked by brakegen/block_library.py). */
-#define BRAKEGEN_PLAN_ABI_VERSION 1
+#define BRAKEGEN_PLAN_ABI_VERSION 2
 
 /* The operations (the first field of each row of `operations`). */
 enum { BRAKEGEN_PLAN_ZERO = 0, BRAKEGEN_PLAN_TERMS = 1, BRAKEGEN_PLAN_OUTER = 2, BRAKEGEN_PLAN_COPY = 3 };
@@ -55,11 +61,11 @@ typedef void (*brakegen_plan_kernel)(size_t n, const double *in, double *out);
 int brakegen_plan_abi_version(void);
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
-                       const int32_t *arguments, double *inputs,
+                       const int32_t *arguments, double *inputs, size_t n_inputs,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
-                       double *staging, double *const *outputs, const int64_t *strides, int stream);
+                       double *staging, double *const *outputs, const int64_t *strides, int stream, int sparse, int reuse);
 
 int brakegen_plan_abi_version(void)
 {
@@ -73,6 +79,22 @@ static void gather(double *restrict in, const double *restrict v, const int32_t 
     for (i = 0; i < n; ++i) {
         in[i] = v[rows[i]];
     }
+}
+
+/* The same, and whether any in[i] changed, bit for bit (as memcmp: -0.0 differs from 0.0, a
+ * NaN equals the same NaN) — a kernel is a pure function of its inputs' bits. */
+static int gather_changed(double *restrict in, const double *restrict v, const int32_t *restrict rows, int64_t n)
+{
+    uint64_t changed = 0;
+    int64_t i;
+    for (i = 0; i < n; ++i) {
+        uint64_t now, was;
+        memcpy(&now, v + rows[i], sizeof now);
+        memcpy(&was, in + i, sizeof was);
+        changed |= now ^ was;
+        memcpy(in + i, &now, sizeof now);
+    }
+    return changed != 0;
 }
 
 static void terms(double *region, const double *x, int64_t e0, int64_t n,
@@ -149,23 +171,46 @@ static void copy_out(double *out, const double *from, size_t n, int stream)
     memcpy(out, from, n * sizeof(double));
 }
 
+/* The runs (first, length; n pairs) of an output of `size` doubles, widened to the 64-byte
+ * lines of `out` they touch (clipped to the output) and merged: copied from `from` (whose
+ * entries outside the runs are the zeros the output holds there already), so that every line
+ * written is written whole (a streamed store of part of a line costs a read of it). */
+static void copy_runs(double *out, const double *from, int64_t size, const int32_t *run, int64_t n, int stream)
+{
+    const int64_t mis = (int64_t)(((uintptr_t)out / sizeof(double)) % 8); /* out[-mis] starts a line */
+    int64_t i = 0;
+    while (i < n) {
+        int64_t lo = run[2 * i], hi = lo + run[2 * i + 1];
+        lo -= (lo + mis) % 8;
+        hi += (8 - (hi + mis) % 8) % 8;
+        for (++i; i < n && run[2 * i] - (run[2 * i] + mis) % 8 <= hi; ++i) {
+            const int64_t end = run[2 * i] + run[2 * i + 1];
+            const int64_t up = end + (8 - (end + mis) % 8) % 8;
+            hi = up > hi ? up : hi;
+        }
+        lo = lo < 0 ? 0 : lo;
+        hi = hi > size ? size : hi;
+        copy_out(out + lo, from + lo, (size_t)(hi - lo), stream);
+    }
+}
+
 /*
  * n_designs designs, values[d * n_rows + r] their value tables.
  * calls[4 c ..]: points, arguments per point, offset of its rows in `arguments`, offset of its
- * outputs in x; inputs: room for the largest call's points * arguments doubles and for the
- * widest OUTER block's columns.
+ * outputs in x; inputs: n_inputs doubles for every call's arguments (its part at its offset
+ * in `arguments`), then room for the widest OUTER block's columns.
  * operations[8 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
  * TERMS: entries, first entry; OUTER: rows, columns, offset of its lists in `lists`, and in
- * field 6 1 if its columns are consecutive; COPY: size, from (in staging). Field 5: base
- * (targets -1, -2); field 7: 1 if `once`.
+ * field 6 1 if its columns are consecutive; COPY: size, from (in staging), offset of its runs
+ * in `lists`, and in field 6 their number. Field 5: base (targets -1, -2); field 7: 1 if `once`.
  */
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
-                       const int32_t *arguments, double *inputs,
+                       const int32_t *arguments, double *inputs, size_t n_inputs,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
-                       double *staging, double *const *outputs, const int64_t *strides, int stream)
+                       double *staging, double *const *outputs, const int64_t *strides, int stream, int sparse, int reuse)
 {
     size_t d, c, k;
     memcpy(x + constants_at, constants, n_constants * sizeof(double));
@@ -173,8 +218,13 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
         const double *v = values + d * n_rows;
         for (c = 0; c < n_calls; ++c) {
             const int64_t points = calls[4 * c], per = calls[4 * c + 1];
-            gather(inputs, v, arguments + calls[4 * c + 2], points * per);
-            kernels[c]((size_t)points, inputs, x + calls[4 * c + 3]);
+            double *in = inputs + calls[4 * c + 2];
+            if (d == 0 || !reuse) {
+                gather(in, v, arguments + calls[4 * c + 2], points * per);
+            } else if (!gather_changed(in, v, arguments + calls[4 * c + 2], points * per)) {
+                continue; /* the same inputs as the last design's: its outputs in x are still these */
+            }
+            kernels[c]((size_t)points, in, x + calls[4 * c + 3]);
         }
         for (k = 0; k < n_operations; ++k) {
             const int64_t *op = operations + 8 * k;
@@ -196,10 +246,14 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                 terms(region, x, op[3], op[2], dst, start, factors);
                 break;
             case BRAKEGEN_PLAN_OUTER:
-                outer(region, x, op[2], op[3], lists + op[4], op[1] != -1 && op[6], inputs);
+                outer(region, x, op[2], op[3], lists + op[4], op[1] != -1 && op[6], inputs + n_inputs);
                 break;
             case BRAKEGEN_PLAN_COPY:
-                copy_out(region, staging + op[3], (size_t)op[2], stream);
+                if (sparse) {
+                    copy_runs(region, staging + op[3], op[2], lists + op[4], op[6], stream);
+                } else {
+                    copy_out(region, staging + op[3], (size_t)op[2], stream);
+                }
                 break;
             default:
                 break;

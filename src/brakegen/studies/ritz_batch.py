@@ -9,7 +9,8 @@
    the same resolution as a parameter file's) and the signed friction of each design;
 2. :func:`brakegen.ritz_assembly.assemble_batch` builds every design's M, K, K_sup, A, B at once
    (generated block kernels; characteristic values solved vectorised), in sub-batches of
-   :data:`ASSEMBLY_BATCH` designs (memory: 5·batch·n² doubles);
+   :data:`ASSEMBLY_BATCH` designs into one :class:`~brakegen.ritz_assembly.Buffers` (memory:
+   5·batch·n² doubles, reused);
 3. per design, what ``brakegen stability`` does for that design's file
    (:func:`brakegen.ritz_analysis.onsets` / :func:`~brakegen.ritz_analysis.operating_modes`, of
    which this is the same computation on the batch's matrices): C of the design's damping
@@ -114,7 +115,7 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
     onset columns are as many as the design with the most onsets has (NaN / "" padding)."""
     from brakegen import ritz_analysis
     from brakegen.layout import DofLayout
-    from brakegen.ritz_assembly import Designs, assemble_batch
+    from brakegen.ritz_assembly import Buffers, Designs, assemble_batch
     from brakegen.system import System
 
     X = np.asarray(X, dtype=float)
@@ -124,10 +125,15 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
     D, mu, direction = designs(brake, keys, X)
     zeta = damping_ratios(brake, keys, X)
     per, growth, freq, unstable = [], np.zeros(n), np.full(n, np.nan), np.zeros(n, dtype=bool)
+    # one set of output buffers for every sub-batch (no fresh memory per sub-batch; after the
+    # first, only the structurally nonzero entries are written): each batch's matrices are
+    # read-only views of them, used before the next sub-batch overwrites them
+    buffers = Buffers(layout, min(ASSEMBLY_BATCH, n)) if n else None
     for lo in range(0, n, ASSEMBLY_BATCH):
         hi = min(lo + ASSEMBLY_BATCH, n)
         part = Designs({k: v[lo:hi] for k, v in D.values.items()}, D.method)
-        batch = assemble_batch(part, layout, friction_at=r.friction_at, supports=r.supports_dict or None)
+        batch = assemble_batch(part, layout, friction_at=r.friction_at, supports=r.supports_dict or None,
+                               out=buffers)
         for j in range(hi - lo):
             own = [np.ascontiguousarray(getattr(batch, m)[j]) for m in ("M", "K", "K_sup", "A", "B")]
             sys = System(layout, *own, float(batch.L[j]), None)
