@@ -159,22 +159,25 @@ class _Library:
 
 
     def run(self, program, VT: np.ndarray, outputs: tuple[np.ndarray, ...], stream: bool | None = None,
-            sparse: bool = False, reuse: bool = True) -> None:
+            sparse: bool = False, reuse: bool = True, scratch: dict | None = None) -> None:
         """Execute ``program`` (:class:`brakegen.ritz_assembly._Program`) for every design of the
         value table ``VT`` ((N, rows), C-contiguous, float64) into ``outputs`` (one C-contiguous
         float64 array (N, ...) per target matrix, each design's entries contiguous): one C call
         (``brakegen_plan_run``) over the designs, design after design, with this call's own
-        scratch (re-entrant). ``stream``: write the outputs with non-temporal stores (default: when
-        they are larger than :data:`STREAM_ABOVE`)."""
+        scratch (re-entrant; ``scratch``: a dict of the caller's to keep it in between calls — one
+        thread at a time). ``stream``: write the outputs with non-temporal stores (default: when
+        they are larger than :data:`STREAM_ABOVE`). ``sparse``: copy out only the runs of written
+        positions (the outputs hold the program's zeros already). ``reuse``: skip a kernel call
+        whose gathered arguments are bit for bit the last design's."""
         table = self._kernel_tables.get(program.kinds)
         if table is None:
             table = self._kernel_tables[program.kinds] = np.array([self.address[k] for k in program.kinds],
                                                                   dtype=np.uintp)
         N = VT.shape[0]
         n_inputs = program.arguments.size  # every call's gathered inputs, kept for the next design's
-        inputs = np.empty(n_inputs + program.max_inputs)
-        x = np.empty(program.x_size)
-        staging = np.empty(program.staging)
+        scratch = {} if scratch is None else scratch
+        inputs, x, staging = (_room(scratch, name, size) for name, size in (
+            ("inputs", n_inputs + program.max_inputs), ("x", program.x_size), ("staging", program.staging)))
         bases = np.array([o.ctypes.data for o in outputs], dtype=np.uintp)
         strides = np.array([o[0].size if N else 0 for o in outputs], dtype=np.int64)
         self.executor(N, VT.ctypes.data, VT.shape[1], len(program.kinds), table.ctypes.data,
@@ -184,6 +187,14 @@ class _Library:
                       program.dst.ctypes.data, program.start.ctypes.data, program.factors.ctypes.data,
                       program.lists.ctypes.data, staging.ctypes.data, bases.ctypes.data, strides.ctypes.data,
                       int(sum(o.nbytes for o in outputs) > STREAM_ABOVE if stream is None else stream), int(sparse), int(reuse))
+
+
+def _room(scratch: dict, name: str, size: int) -> np.ndarray:
+    """``scratch[name]``, at least ``size`` doubles (replaced by a larger one if smaller)."""
+    a = scratch.get(name)
+    if a is None or a.size < size:
+        a = scratch[name] = np.empty(size)
+    return a
 
 
 def _check_points(kind: str, n: int = 7) -> np.ndarray:

@@ -735,10 +735,12 @@ def _value_rows(layout: DofLayout, rows: _Rows, drum: np.ndarray, shoe_coords: n
     return out
 
 
-def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
-    """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design."""
+def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | None = None) -> np.ndarray:
+    """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design
+    (``V``: an earlier table of the same plan and N to overwrite — the rows this writes are
+    the same every time, the others stay zero)."""
     N, rows, at = designs.n, plan.rows, plan.value_rows
-    V = np.zeros((rows.size, N))
+    V = np.zeros((rows.size, N)) if V is None else V
     dst, src = plan.direct
     # (from_brakes: valid while each value is its row, a view of it — not after a copy or a pickle)
     stacked, views = designs.__dict__.get("_stacked", (None, ()))
@@ -894,6 +896,8 @@ class Buffers:
             a.flags.writeable = False  # (its views cannot be made writable either)
         self._program = None  # the fused program whose structural zeros the first `_zeroed` designs hold
         self._zeroed = 0
+        self._tables = (None, 0, None, None)  # (plan, N, V (rows, N), V.T's copy (N, rows)): reused too
+        self._scratch: dict = {}  # the executor's (block_library._Library.run)
 
     def __repr__(self) -> str:
         return f"Buffers(n={self.n}, capacity={self.capacity})"
@@ -907,6 +911,16 @@ class Buffers:
 
     def _views(self, N: int) -> tuple[np.ndarray, ...]:
         return tuple(a[:N] for a in self._arrays)
+
+    def _table(self, designs: Designs, plan: "_Plan", friction_at: str) -> np.ndarray:
+        """The designs' value table, transposed (N, rows) C-contiguous, in memory kept from the
+        last chunk of the same plan and size (no fresh pages to fault in, no zeroing)."""
+        last, N, V, VT = self._tables
+        if last is not plan or N != designs.n:
+            V, VT = np.zeros((plan.rows.size, designs.n)), np.empty((designs.n, plan.rows.size))
+            self._tables = (plan, designs.n, V, VT)
+        np.copyto(VT, _values(designs, plan, friction_at, V).T)
+        return VT
 
     def _write(self, mats: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
         """Every entry of the first len(mats[0]) designs from ``mats`` (the NumPy paths)."""
@@ -948,21 +962,23 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
         # the compiled fused path: kernels, products and scatter per design in one C call, each
         # entry written once; each design's matrices contiguous (C order (N, n, n))
         program = _program(layout, plan, springs)
-        VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
         if out is None:
+            VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
             mats = tuple(np.empty((N, n, n)) for _ in MATRICES)
             lib.run(program, VT, mats, reuse=reuse)
             return mats
         # into Buffers: the designs whose zeros are this program's already get their nonzero
         # entries alone (sparse), the others every entry
+        VT = out._table(designs, plan, friction_at)
         views = out._views(N)
         known = min(N, out._zeroed) if out._program is program else 0
         if known:
             # (streamed: the widened runs are whole lines, and a line not read before it is written
             # is cheaper past the caches even for a few designs — measured, bench/ritz_assembly.py)
-            lib.run(program, VT[:known], tuple(v[:known] for v in views), stream=True, sparse=True, reuse=reuse)
+            lib.run(program, VT[:known], tuple(v[:known] for v in views), stream=True, sparse=True, reuse=reuse,
+                    scratch=out._scratch)
         if known < N:
-            lib.run(program, VT[known:], tuple(v[known:] for v in views), reuse=reuse)
+            lib.run(program, VT[known:], tuple(v[known:] for v in views), reuse=reuse, scratch=out._scratch)
         if out._program is not program:
             out._program, out._zeroed = program, N
         out._zeroed = max(out._zeroed, N)
