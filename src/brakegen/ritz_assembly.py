@@ -626,6 +626,8 @@ class _DrumModes:
     sigma: np.ndarray
     upper: np.ndarray
     want: np.ndarray
+    orders: np.ndarray  # the distinct S of the ring coordinates, (k, 1)
+    order_of: np.ndarray  # the position in `orders` of each ring coordinate's S
 
 
 def _drum_modes(layout: DofLayout, indices) -> _DrumModes:
@@ -638,11 +640,13 @@ def _drum_modes(layout: DofLayout, indices) -> _DrumModes:
             fixed.append(r), fx.append(1.0 if d.phase == "sin" else -1.0), fy.append(1.0 / d.order)
     ring = [r for r, d in enumerate(dofs) if d.kind != "breathing" and layout.drum == "extensible"]
     col = lambda v: np.array(v, dtype=float)[:, None]  # noqa: E731
+    orders, order_of = np.unique(np.array([dofs[r].order for r in ring], dtype=float), return_inverse=True)
     return _DrumModes(
         np.array(fixed, dtype=np.intp), col(fx), col(fy), np.array(ring, dtype=np.intp),
         col([dofs[r].order for r in ring]), col([1.0 if dofs[r].phase == "cos" else -1.0 for r in ring]),
         np.array([dofs[r].kind != "flexural" for r in ring], dtype=bool)[:, None],
-        col([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0 for r in ring]))
+        col([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0 for r in ring]),
+        orders[:, None], order_of.astype(np.intp).ravel())
 
 
 def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -661,19 +665,22 @@ def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.nda
     Y = np.empty((n, N))
     X[modes.fixed], Y[modes.fixed] = modes.fixed_X, modes.fixed_Y
     if modes.ring.size:
-        S, sigma = modes.S, modes.sigma
+        # the stiffness per distinct order S (the four coordinates of an order share it; σ = ±1
+        # only flips k01's sign: (m·σ)·S + (b·σ)·S = σ·(m·S + b·S) exactly), then per coordinate
+        S, sigma, at = modes.orders, modes.sigma, modes.order_of
         R = designs["drum.radius"]
         membrane = (designs["drum.E"] * designs["drum.area"] / R)[None, :]
         bending = (designs["drum.E"] * designs["drum.inertia"] / R**3)[None, :] * S * S
         k00 = membrane + bending * S * S
-        k01 = membrane * sigma * S + bending * sigma * S
+        k01 = membrane * S + bending * S
         k11 = membrane * S * S + bending
+        t = 0.5 * (k00 - k11)
+        r = np.hypot(t, k01)[at]  # (hypot(t, −k) = hypot(t, k))
+        t, k01 = t[at], k01[at] * sigma
         # eigenvectors of [[k00, k01], [k01, k11]] with t = (k00 − k11)/2, r = √(t² + k01²):
         # the upper (λ = mean + r) along (r + t, k01) or (k01, r − t), the lower along
         # (k01, −(r + t)) or (t − r, k01) — of each pair the one without cancellation (t ≥ 0:
         # the first, else the second); only the direction matters (scaled and signed below)
-        t = 0.5 * (k00 - k11)
-        r = np.hypot(t, k01)
         pos = t >= 0.0
         x = np.where(modes.upper, np.where(pos, r + t, k01), np.where(pos, k01, t - r))
         y = np.where(modes.upper, np.where(pos, k01, r - t), np.where(pos, -(r + t), k01))
