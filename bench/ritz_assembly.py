@@ -7,18 +7,25 @@ shoes, surface friction:
 - ``ritz_quadrature.assemble`` — the reference of record (vectorised Gauss–Legendre of the
   definitions), what a user would otherwise call: its first call (Legendre rules not yet
   cached) and the median of warm calls — the baseline of every ratio;
-- the assembler by three paths (:data:`PATHS`): ``numpy`` (backend="numpy": the generated
+- the assembler by five paths (:data:`PATHS`): ``numpy`` (backend="numpy": the generated
   NumPy kernels, NumPy products and scatter), ``c kernels`` (the compiled kernels call by call,
-  NumPy products and scatter: the path before the fused one, ``fused=False``) and ``c fused``
-  (backend="c", what "auto" takes: the compiled plan executor runs kernels, products and
-  scatter design by design, each entry written once) — one design (target ≤ 1 ms): the same
-  brake again and again (median; its shoes' λ's then come from the assembler's small cache) and
-  21 brakes whose arcs all differ (median; every call solves its λ's);
+  NumPy products and scatter: the path before the fused one, ``fused=False``), ``c fused,
+  before`` (the fused path as it was: every kernel call rerun for every design,
+  ``reuse=False``), ``c fused`` (backend="c", what "auto" takes: the compiled plan executor
+  runs kernels, products and scatter design by design, each entry written once, a kernel call
+  whose arguments are the last design's not rerun) and ``c fused into Buffers`` (the same into
+  one ``ritz_assembly.Buffers`` per chunk size, reused for every chunk: no fresh memory, each
+  design's zeros written by the first chunk only — what ``studies/ritz_batch`` does) — one
+  design (target ≤ 1 ms; not the Buffers path): the same brake again and again (median; its
+  shoes' λ's then come from the assembler's small cache) and 21 brakes whose arcs all differ
+  (median; every call solves its λ's);
 - batched, µs per design (target ≤ 50 µs, ≥ 1000× the quadrature): 10⁴ designs (drum E, shoe
   E and I, lining stiffness spread ±10 %; arcs as the reference) in chunks of CHUNK and of
   SMALL_CHUNK designs, each chunk's matrices dropped before the next (not kept: the five 77×77
-  matrices of 10⁴ designs are 2.4 GB), and 1000 designs whose arcs differ too (every design's
-  λ's solved); then the same in a subprocess whose allocator keeps freed memory
+  matrices of 10⁴ designs are 2.4 GB), 1000 designs whose arcs differ too (every design's
+  λ's solved) and 1000 designs with every parameter spread ±10 % (no kernel call's arguments
+  repeat from one design to the next: the fused path's worst case); then the same in a
+  subprocess whose allocator keeps freed memory
   (GLIBC_TUNABLES, :data:`RECYCLED`: each chunk's outputs reuse the last one's pages — no page
   faults, as for a study that drops its chunks; with the default allocator a chunk's outputs
   are often fresh pages, which the kernel zeroes and maps one fault at a time, 58 per design);
@@ -49,8 +56,12 @@ SMALL_CHUNK = 32
 N_ARCS = 1_000
 TARGETS = {"single_ms": 1.0, "batch_us": 50.0, "ratio": 1000.0}
 
-#: The assembler's paths: keyword arguments of ``ritz_assembly._assemble`` (backend, fused).
-PATHS = {"numpy": {"backend": "numpy"}, "c kernels": {"backend": "c", "fused": False}, "c fused": {"backend": "c"}}
+#: The assembler's paths: keyword arguments of ``ritz_assembly._assemble`` (backend, fused,
+#: reuse; "out": into Buffers of the chunk's size, reused chunk after chunk).
+PATHS = {"numpy": {"backend": "numpy"}, "c kernels": {"backend": "c", "fused": False},
+         "c fused, before": {"backend": "c", "reuse": False}, "c fused": {"backend": "c"},
+         "c fused into Buffers": {"backend": "c", "out": True}}
+FUSED = ("c fused, before", "c fused", "c fused into Buffers")
 
 #: glibc's allocator keeping freed memory for reuse (the recycled-memory subprocess).
 RECYCLED = "glibc.malloc.trim_threshold=4294967296:glibc.malloc.mmap_threshold=33554432"
@@ -62,14 +73,15 @@ def _layout():
     return DofLayout.ritz(drum_orders=range(0, 13), shoe_modes={"symmetric": 6, "antisymmetric": 6, "rigid": True})
 
 
-def _designs(n: int, seed: int, arcs: bool = False):
+def _designs(n: int, seed: int, arcs: bool = False, every: bool = False):
     from brakegen import params
-    from brakegen.ritz_assembly import Designs
+    from brakegen.ritz_assembly import KEYS, Designs
 
     base = Designs.from_brakes([params.reference("paper")])
     rng = np.random.default_rng(seed)
     values = {k: np.repeat(v, n) for k, v in base.values.items()}
-    for key in ("drum.E", "leading.E", "trailing.E", "leading.inertia", "trailing.inertia", "lining.stiffness"):
+    for key in KEYS if every else ("drum.E", "leading.E", "trailing.E", "leading.inertia", "trailing.inertia",
+                                   "lining.stiffness"):
         values[key] = values[key] * rng.uniform(0.9, 1.1, n)
     if arcs:
         for shoe in ("leading", "trailing"):
@@ -126,7 +138,8 @@ def _output_floor(n: int, size: int, alloc=np.zeros) -> None:
 
 def _kernels_alone(layout, designs, path: str):
     """fn() evaluating every kernel call of the layout's plan on a ready value table (the fused
-    path: the plan executor with no operations — its gathers and kernel calls, outputs unused)."""
+    paths: the plan executor with no operations — its gathers and kernel calls, outputs unused;
+    "c fused" and Buffers: the calls whose arguments repeat skipped)."""
     import dataclasses
 
     from brakegen import ritz_assembly as ra
@@ -135,11 +148,11 @@ def _kernels_alone(layout, designs, path: str):
     V = ra._values(designs, plan, "surface")
     if lib is not None:
         V = np.ascontiguousarray(V.T)
-    if path == "c fused":
+    if path in FUSED:
         program = ra._program(layout, plan, ra._check_supports(None))
         program = dataclasses.replace(program, operations=program.operations[:0])
         outputs = tuple(np.empty((designs.n, layout.size, layout.size)) for _ in ra.MATRICES)
-        return lambda: lib.run(program, V, outputs)
+        return lambda: lib.run(program, V, outputs, reuse=PATHS[path].get("reuse", True))
     f = plan.factored
     calls = ([c for c, _ in plan.arcs] + [c for c, _ in plan.circles] + [c for c, _, _, _ in f.weights]
              + [f.trig] + [c for c, _, _ in f.moments])
@@ -173,25 +186,34 @@ def _both(fn, repeat: int, per: int = 1) -> tuple[float, float]:
     return float(np.median(wall)) / per, float(np.median(cpu)) / per
 
 
-def _assemble(designs, layout, path: str):
+def _assemble(designs, layout, path: str, buffers=None):
+    """The path's matrices (``buffers``: the Buffers of the Buffers path)."""
     from brakegen import ritz_assembly as ra
 
-    return ra._assemble(designs, layout, "surface", None, **PATHS[path])
+    kw = dict(PATHS[path])
+    if kw.pop("out", False):
+        kw["out"] = buffers
+    return ra._assemble(designs, layout, "surface", None, **kw)
 
 
 def _batched(layout, paths, repeat: int = 3) -> dict:
     """(wall, CPU) seconds per design of every path: 10⁴ designs in chunks of CHUNK and of
-    SMALL_CHUNK (each chunk's matrices dropped before the next), 1000 with their own arcs."""
+    SMALL_CHUNK (each chunk's matrices dropped before the next), 1000 with their own arcs,
+    1000 with every parameter their own (chunks of CHUNK)."""
+    from brakegen import ritz_assembly as ra
+
     designs = _designs(N_BATCH, seed=1)
     parts = {"chunk": list(_chunks(designs, CHUNK)), "small": list(_chunks(designs, SMALL_CHUNK)),
-             "arcs": list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK))}
+             "arcs": list(_chunks(_designs(N_ARCS, seed=2, arcs=True), CHUNK)),
+             "every": list(_chunks(_designs(N_ARCS, seed=7, every=True), CHUNK))}
     out = {}
     for path in paths:
-        _assemble(parts["chunk"][0], layout, path)  # warm up (the plan and program of the layout)
+        buffers = {size: ra.Buffers(layout, size) for size in (CHUNK, SMALL_CHUNK)} if "out" in PATHS[path] else {}
+        _assemble(parts["chunk"][0], layout, path, buffers.get(CHUNK))  # warm up (the layout's plan and program)
         for key, chunks in parts.items():
             def go(chunks=chunks):
                 for c in chunks:
-                    _assemble(c, layout, path)
+                    _assemble(c, layout, path, buffers.get(CHUNK if key != "small" else SMALL_CHUNK))
             out[path, key] = _both(go, repeat=repeat, per=sum(c.n for c in chunks))
     return out
 
@@ -205,10 +227,10 @@ def _recycled(paths) -> dict | None:
 
     env = dict(os.environ, GLIBC_TUNABLES=RECYCLED)
     code = ("import json, sys; sys.path.insert(0, sys.argv[1]); import ritz_assembly as b; "
-            "r = b._batched(b._layout(), sys.argv[2].split(',')); "
+            "r = b._batched(b._layout(), sys.argv[2].split('|')); "
             "print(json.dumps([[k[0], k[1], v] for k, v in r.items()]))")
     try:
-        done = subprocess.run([sys.executable, "-c", code, os.path.dirname(os.path.abspath(__file__)), ",".join(paths)],
+        done = subprocess.run([sys.executable, "-c", code, os.path.dirname(os.path.abspath(__file__)), "|".join(paths)],
                               env=env, capture_output=True, text=True, check=True)
     except subprocess.CalledProcessError as exc:
         print(f"  (recycled-memory run failed: {exc.stderr.strip().splitlines()[-1:]})")
@@ -224,7 +246,8 @@ def main() -> None:
     brake, layout = params.reference("paper"), _layout()
     lib = block_library.library()
     paths = ["numpy"] + (["c kernels"] if lib is not None else []) + (
-        ["c fused"] if lib is not None and lib.executor is not None else [])
+        list(FUSED) if lib is not None and lib.executor is not None else [])
+    single_paths = [p for p in paths if "out" not in PATHS[p]]
     print(f"  reference brake, {layout.size} coordinates (drum orders 0-12 extensible, 6+6 modes + rigid per shoe), "
           f"free shoes, surface friction; wall and CPU time medians, ratios against the warm quadrature")
     if lib is None:
@@ -247,7 +270,7 @@ def main() -> None:
     one = ra.Designs.from_brakes([brake])
     others = _distinct_brakes(21, seed=4)
     errors = {}
-    for path in paths:
+    for path in single_paths:
         new = _assemble(one, layout, path)
         errors[path] = max(np.abs(m[0] - getattr(ref, name)).max() / np.abs(getattr(ref, name)).max()
                            for m, name in zip(new, ra.MATRICES) if name != "K_sup")
@@ -265,7 +288,8 @@ def main() -> None:
              f"   (target <= {TARGETS['batch_us']:g} us, >= {TARGETS['ratio']:g}x)")
         line(f"  the same in chunks of {SMALL_CHUNK}", batched[path, "small"], "us")
         line(f"  the same, {N_ARCS} designs with their own arcs", batched[path, "arcs"], "us")
-        for size in (CHUNK, SMALL_CHUNK):
+        line(f"  the same, {N_ARCS} designs with every parameter their own", batched[path, "every"], "us")
+        for size in (CHUNK, SMALL_CHUNK) if "out" not in PATHS[path] else ():
             designs = _designs(size, seed=3)
             line(f"  its kernel calls alone (chunk of {size})", _both(_kernels_alone(layout, designs, path), repeat=5,
                                                                         per=size), "us")
@@ -285,20 +309,38 @@ def main() -> None:
             line(f"  assemble_batch, {N_BATCH} designs / {CHUNK} [{path}]", recycled[path, "chunk"], "us")
             line(f"    the same in chunks of {SMALL_CHUNK}", recycled[path, "small"], "us")
             line(f"    the same, {N_ARCS} designs with their own arcs", recycled[path, "arcs"], "us")
+            line(f"    the same, {N_ARCS} designs with every parameter their own", recycled[path, "every"], "us")
+    if "c fused" in paths:
+        print("  the fused path before -> now (CPU µs per design; default allocator | allocator keeping freed memory):")
+        for key, label in (("chunk", f"chunks of {CHUNK}"), ("small", f"chunks of {SMALL_CHUNK}"),
+                           ("arcs", "own arcs"), ("every", "every parameter own")):
+            cells = []
+            for res in (batched, recycled or {}):
+                if (FUSED[0], key) in res:
+                    b, n, o = (res[p, key][1] * 1e6 for p in FUSED)
+                    cells.append(f"{b:6.1f} -> {n:6.1f} fresh memory, {o:6.1f} into Buffers ({b / o:.2f}x)")
+            print(f"    {label:<22} " + " | ".join(cells))
     print("  assembler = quadrature to " + ", ".join(f"{e:.1e} [{b}]" for b, e in errors.items())
           + " of each matrix's largest entry")
     print(f"  kernel points: {_kernel_points(layout)}")
     if "c fused" in paths:
         program = ra._program(layout, ra._plan(layout), ra._check_supports(None))
+        copies = program.operations[program.operations[:, 0] == ra._COPY]
+        written = sum(int(program.lists[o[4] + 1:o[4] + 2 * o[6]:2].sum()) for o in copies)
+        print(f"  fused into Buffers: {written} of the {5 * layout.size ** 2} matrix entries written per design "
+              f"after the first chunk (the rest zero for every design), in {int(copies[:, 6].sum())} runs")
         print(f"  fused program: {program.entries()} entries computed per design (derived values and the "
               f"structurally nonzero of the {5 * layout.size ** 2} matrix entries; {program.factors.shape[0]} terms, "
               f"the rest in {int((program.operations[:, 0] == ra._OUTER).sum())} outer-product blocks); scratch {8 * program.x_size / 1024:.0f} kB, staging "
               f"{8 * program.staging / 1024:.0f} kB per design")
     chunk = _designs(CHUNK, seed=6)
+    buffers = ra.Buffers(layout, CHUNK)
     for path in paths:
-        print(f"  where the batched time goes [{path}]: {_profile(lambda: _assemble(chunk, layout, path))}")
-        print(f"  one design [{path}]: "
-              f"{_profile(lambda: [_assemble(ra.Designs.from_brakes([b]), layout, path) for b in others])}")
+        _assemble(chunk, layout, path, buffers)
+        print(f"  where the batched time goes [{path}]: {_profile(lambda: _assemble(chunk, layout, path, buffers))}")
+        if path in single_paths:
+            print(f"  one design [{path}]: "
+                  f"{_profile(lambda: [_assemble(ra.Designs.from_brakes([b]), layout, path) for b in others])}")
 
 
 if __name__ == "__main__":
