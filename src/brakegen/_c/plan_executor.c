@@ -33,7 +33,8 @@
  *      A factor that is 1 points at a constant 1.0 of x. The planner makes a region's ZERO,
  *      TERMS and OUTER entries distinct and complete; it builds each output in its own part of
  *      the staging buffer (which stays in cache: its zeros are written once per call, its other
- *      entries once per design) and COPYs it out whole, so each output entry reaches memory once.
+ *      entries once per design) and COPYs it out (whole, or its written runs), so each output
+ *      entry reaches memory at most once.
  *
  * The constants (coefficients, 1.0, 0.0) sit in x at constants_at; they are copied in once.
  * An operation may read derived entries an earlier one (or an earlier entry of its own) wrote.
