@@ -118,6 +118,37 @@ def test_per_design_supports_are_each_designs_own_quadrature(base, compiled):
         ra.assemble_batch(designs, layout, supports={"leading": {"end": {"radial": np.ones(3)}}})
 
 
+def test_per_design_supports_into_reused_buffers(base, compiled):
+    """Chunk after chunk into one ``Buffers`` (the study's way; on the fused path the second
+    chunk writes only the nonzero entries, and per-design springs are set after the program): two
+    chunks with different per-design springs, then one with no supports at all (the program
+    the springs' chunks ran, whose K_sup is zero) and one with the file's springs as one dict —
+    each equal to the quadrature of its designs' own brakes. Without setting (not adding) the
+    springs and forgetting them before the spring-free chunk, K_sup keeps old springs."""
+    keys = ["lining.E", "leading.supports.start.radial", "trailing.supports.end.tangential"]
+    chunks = [np.array([[3e8, 1e9, 1e9], [2.5e8, 2e8, 3e8], [3.5e8, 3e9, 0.0]]),
+              np.array([[3e8, 5e8, 2e9], [4e8, 0.0, 1e7], [2e8, 7e9, 4e8]])]
+    layout = _layout(base)
+    for backend in ["numpy"] + (["c"] if compiled is not None else []):
+        buffers = ra.Buffers(layout, 3)
+        for X in chunks:
+            designs, _, _ = ritz_batch.designs(base, keys, X)
+            got = ra.assemble_batch(designs, layout, friction_at=base.model.ritz.friction_at,
+                                    supports=ritz_batch.supports(base, keys, X), backend=backend, out=buffers)
+            for i, row in enumerate(X):
+                b = ritz_batch.design_brake(base, keys, row)
+                want = [getattr(rq.assemble(b, layout, supports=b.model.ritz.supports_dict), m) for m in ra.MATRICES]
+                assert _worst([getattr(got, m)[i] for m in ra.MATRICES], want) <= 1e-13, (backend, i)
+        designs, _, _ = ritz_batch.designs(base, keys[:1], chunks[1][:, :1])
+        free = ra.assemble_batch(designs, layout, friction_at=base.model.ritz.friction_at, backend=backend,
+                                 out=buffers)
+        assert np.abs(free.K_sup).max() == 0.0, backend
+        fixed = ra.assemble_batch(designs, layout, friction_at=base.model.ritz.friction_at, backend=backend,
+                                  supports=base.model.ritz.supports_dict, out=buffers)
+        want = rq.assemble(base.with_value("lining.E", 4e8), layout, supports=base.model.ritz.supports_dict)
+        assert _worst([getattr(fixed, m)[1] for m in ra.MATRICES], [getattr(want, m) for m in ra.MATRICES]) <= 1e-13
+
+
 SCATTER = ["leading.supports.end.radial=uniform:0:3e8",  # absent from the file: a free end scattered
            "trailing.supports.start.tangential=lognormal:1e8:40%"]
 

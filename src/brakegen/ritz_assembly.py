@@ -58,7 +58,13 @@ that stays in cache, each matrix is built in a staging buffer (its structural ze
 once per call) and copied out whole, so each output entry reaches memory once; no NumPy
 temporaries. The program holds only indices and constants (sums of products of scratch
 entries, outer-product blocks for the drum × drum and shoe × drum products, zero runs); the
-executor knows no matrix or brake. Its sums and products are those of :func:`_fill` in the
+executor knows no matrix or brake. A kernel call whose gathered arguments are bit for bit the
+previous design's is not rerun (its outputs are still in the scratch vector: a study that
+varies a few parameters reruns only the kernels that read them). Into :class:`Buffers`
+(``assemble_batch(…, out=)``, reused chunk after chunk) a design's structural zeros are
+written once, by the first assembly of that program into those buffers; after that only the
+runs of nonzero entries are copied out (63 % of the 77-coordinate basis's entries are zeros
+for every design). Its sums and products are those of :func:`_fill` in the
 same order (round-off apart, sums of several terms: the same numbers to ≤ 1e-15 of each
 matrix's largest entry, tests/test_ritz_assembly_fused.py). Its matrices are C-contiguous
 (N, n, n) (each design's contiguous); the NumPy path's are (N, n, n) views of (n·n, N) arrays.
@@ -620,6 +626,8 @@ class _DrumModes:
     sigma: np.ndarray
     upper: np.ndarray
     want: np.ndarray
+    orders: np.ndarray  # the distinct S of the ring coordinates, (k, 1)
+    order_of: np.ndarray  # the position in `orders` of each ring coordinate's S
 
 
 def _drum_modes(layout: DofLayout, indices) -> _DrumModes:
@@ -632,11 +640,13 @@ def _drum_modes(layout: DofLayout, indices) -> _DrumModes:
             fixed.append(r), fx.append(1.0 if d.phase == "sin" else -1.0), fy.append(1.0 / d.order)
     ring = [r for r, d in enumerate(dofs) if d.kind != "breathing" and layout.drum == "extensible"]
     col = lambda v: np.array(v, dtype=float)[:, None]  # noqa: E731
+    orders, order_of = np.unique(np.array([dofs[r].order for r in ring], dtype=float), return_inverse=True)
     return _DrumModes(
         np.array(fixed, dtype=np.intp), col(fx), col(fy), np.array(ring, dtype=np.intp),
         col([dofs[r].order for r in ring]), col([1.0 if dofs[r].phase == "cos" else -1.0 for r in ring]),
         np.array([dofs[r].kind != "flexural" for r in ring], dtype=bool)[:, None],
-        col([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0 for r in ring]))
+        col([(1.0 if dofs[r].phase == "sin" else -1.0) if dofs[r].kind == "flexural" else 1.0 for r in ring]),
+        orders[:, None], order_of.astype(np.intp).ravel())
 
 
 def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -655,19 +665,22 @@ def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.nda
     Y = np.empty((n, N))
     X[modes.fixed], Y[modes.fixed] = modes.fixed_X, modes.fixed_Y
     if modes.ring.size:
-        S, sigma = modes.S, modes.sigma
+        # the stiffness per distinct order S (the four coordinates of an order share it; σ = ±1
+        # only flips k01's sign: (m·σ)·S + (b·σ)·S = σ·(m·S + b·S) exactly), then per coordinate
+        S, sigma, at = modes.orders, modes.sigma, modes.order_of
         R = designs["drum.radius"]
         membrane = (designs["drum.E"] * designs["drum.area"] / R)[None, :]
         bending = (designs["drum.E"] * designs["drum.inertia"] / R**3)[None, :] * S * S
         k00 = membrane + bending * S * S
-        k01 = membrane * sigma * S + bending * sigma * S
+        k01 = membrane * S + bending * S
         k11 = membrane * S * S + bending
+        t = 0.5 * (k00 - k11)
+        r = np.hypot(t, k01)[at]  # (hypot(t, −k) = hypot(t, k))
+        t, k01 = t[at], k01[at] * sigma
         # eigenvectors of [[k00, k01], [k01, k11]] with t = (k00 − k11)/2, r = √(t² + k01²):
         # the upper (λ = mean + r) along (r + t, k01) or (k01, r − t), the lower along
         # (k01, −(r + t)) or (t − r, k01) — of each pair the one without cancellation (t ≥ 0:
         # the first, else the second); only the direction matters (scaled and signed below)
-        t = 0.5 * (k00 - k11)
-        r = np.hypot(t, k01)
         pos = t >= 0.0
         x = np.where(modes.upper, np.where(pos, r + t, k01), np.where(pos, k01, t - r))
         y = np.where(modes.upper, np.where(pos, k01, r - t), np.where(pos, -(r + t), k01))
@@ -729,10 +742,12 @@ def _value_rows(layout: DofLayout, rows: _Rows, drum: np.ndarray, shoe_coords: n
     return out
 
 
-def _values(designs: Designs, plan: _Plan, friction_at: str) -> np.ndarray:
-    """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design."""
+def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | None = None) -> np.ndarray:
+    """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design
+    (``V``: an earlier table of the same plan and N to overwrite — the rows this writes are
+    the same every time, the others stay zero)."""
     N, rows, at = designs.n, plan.rows, plan.value_rows
-    V = np.zeros((rows.size, N))
+    V = np.zeros((rows.size, N)) if V is None else V
     dst, src = plan.direct
     # (from_brakes: valid while each value is its row, a view of it — not after a copy or a pickle)
     stacked, views = designs.__dict__.get("_stacked", (None, ()))
@@ -863,34 +878,141 @@ def _product(out: np.ndarray, block: tuple, x: np.ndarray, y: np.ndarray, z: np.
     return value
 
 
+class Buffers:
+    """Five matrices of ``capacity`` designs of ``layout``'s size, (capacity, n, n) float64 each,
+    that :func:`assemble_batch` ``(…, out=buffers)`` writes into instead of new memory — for a
+    study that assembles chunk after chunk (``brakegen.studies.ritz_batch``): no page faults on
+    fresh memory, and on the fused path only the structurally nonzero entries are written,
+    since the zeros are in place (each design's: written once, by the first assembly of that
+    layout and supports into these buffers).
+
+    The assembly's System holds read-only views of the first N designs, valid until the next
+    assembly into the same buffers (which overwrites them): copy what must outlive it. The
+    arrays are never writable from outside (which is what lets the buffers know their
+    zeros); one thread at a time. Memory: 5·capacity·n² doubles (zeroed pages, mapped on first
+    use)."""
+
+    def __init__(self, layout: DofLayout, capacity: int):
+        if not isinstance(layout, DofLayout):
+            raise InputError(f"Buffers: layout {layout!r} is not a DofLayout")
+        if isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer)) or capacity < 1:
+            raise InputError(f"Buffers: capacity {capacity!r} must be an integer >= 1 (designs)")
+        self.n, self.capacity = layout.size, int(capacity)
+        self._arrays = tuple(np.zeros((self.capacity, self.n, self.n)) for _ in MATRICES)
+        for a in self._arrays:
+            a.flags.writeable = False  # (its views cannot be made writable either)
+        self._program = None  # the fused program whose structural zeros the first `_zeroed` designs hold
+        self._zeroed = 0
+        self._springs = False  # K_sup's shoe blocks hold per-design springs (set after the program)
+        self._tables = (None, 0, None, None)  # (plan, N, V (rows, N), V.T's copy (N, rows)): reused too
+        self._scratch: dict = {}  # the executor's (block_library._Library.run)
+
+    def __repr__(self) -> str:
+        return f"Buffers(n={self.n}, capacity={self.capacity})"
+
+    def _check(self, N: int, n: int) -> None:
+        if n != self.n:
+            raise InputError(f"out: Buffers for {self.n} coordinates, the layout has {n}")
+        if N > self.capacity:
+            raise InputError(f"out: Buffers for at most {self.capacity} designs, got {N}; assemble in chunks of "
+                             f"at most {self.capacity}, or make larger Buffers")
+
+    def _views(self, N: int) -> tuple[np.ndarray, ...]:
+        return tuple(a[:N] for a in self._arrays)
+
+    def _table(self, designs: Designs, plan: "_Plan", friction_at: str) -> np.ndarray:
+        """The designs' value table, transposed (N, rows) C-contiguous, in memory kept from the
+        last chunk of the same plan and size (no fresh pages to fault in, no zeroing)."""
+        last, N, V, VT = self._tables
+        if last is not plan or N != designs.n:
+            V, VT = np.zeros((plan.rows.size, designs.n)), np.empty((designs.n, plan.rows.size))
+            self._tables = (plan, designs.n, V, VT)
+        np.copyto(VT, _values(designs, plan, friction_at, V).T)
+        return VT
+
+    def _write(self, mats: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+        """Every entry of the first len(mats[0]) designs from ``mats`` (the NumPy paths)."""
+        N = mats[0].shape[0]
+        for a, m in zip(self._arrays, mats):
+            a.flags.writeable = True
+            try:
+                a[:N] = m
+            finally:
+                a.flags.writeable = False
+        self._program, self._zeroed = None, 0  # (no program's zeros are trusted after another path's write)
+        return self._views(N)
+
+    def _update(self, name: str, N: int, fill) -> None:
+        """``fill(matrix)`` on the writable first N designs of one of the five (``name``)."""
+        a = self._arrays[MATRICES.index(name)]
+        a.flags.writeable = True
+        try:
+            fill(a[:N])
+        finally:
+            a.flags.writeable = False
+
+
 def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, backend: str = "auto",
-              fused: bool = True) -> tuple[np.ndarray, ...]:
+              fused: bool = True, out: Buffers | None = None, reuse: bool = True) -> tuple[np.ndarray, ...]:
     """M, K, K_sup, A, B of every design, each (N, n, n). With a compiled library that has the
     plan executor, the fused program (:func:`_program`) unless ``fused`` is False (then the
     compiled kernels call by call and NumPy for the rest, :func:`_fill`: the bench's side by
-    side)."""
+    side). ``out``: :class:`Buffers` to write into (views of them returned). ``reuse`` False: the
+    fused path reruns every kernel for every design (the path before the reuse; the bench's
+    side by side — the numbers are the same to the bit)."""
     if friction_at not in FRICTION_AT:
         raise InputError(f"friction_at {friction_at!r} is not allowed; allowed: {', '.join(FRICTION_AT)}")
     if not isinstance(layout, DofLayout):
         raise InputError(f"layout {layout!r} is not a DofLayout")
+    if out is not None and not isinstance(out, Buffers):
+        raise InputError(f"out must be brakegen.ritz_assembly.Buffers (made once, reused for every chunk); "
+                         f"got {type(out).__name__}")
     N, n = designs.n, layout.size
     springs, per_design = _batch_springs(supports, N)
     lib = _library(backend)
+    if out is not None:
+        out._check(N, n)
     if N == 0:  # no design: empty matrices on every path (the NumPy scatter cannot reshape 0)
-        return tuple(np.zeros((0, n, n)) for _ in MATRICES)
+        return tuple(np.zeros((0, n, n)) for _ in MATRICES) if out is None else out._views(0)
     plan = _plan(layout)
     if lib is not None and lib.executor is not None and fused:
         # the compiled fused path: kernels, products and scatter per design in one C call, each
         # entry written once; each design's matrices contiguous (C order (N, n, n)). Springs of
         # one value per design are not constants of a program: the program then leaves K_sup
-        # zero and they are added after it, vectorised over the designs (_add_springs)
+        # zero and each shoe's block of it is set after it, vectorised over the designs
+        # (_add_springs)
         program = _program(layout, plan, _check_supports(None) if per_design else springs)
-        VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
-        out = tuple(np.empty((N, n, n)) for _ in MATRICES)
-        lib.run(program, VT, out)
+        if out is None:
+            VT = np.ascontiguousarray(_values(designs, plan, friction_at).T)
+            mats = tuple(np.empty((N, n, n)) for _ in MATRICES)
+            lib.run(program, VT, mats, reuse=reuse)
+            if per_design:
+                _add_springs(mats[MATRICES.index("K_sup")], VT, plan, springs, lib)
+            return mats
+        if out._springs and not per_design:
+            # the shoes' K_sup blocks hold the last chunk's own springs where this program has
+            # zeros: nothing of it is trusted
+            out._program, out._zeroed, out._springs = None, 0, False
+        # into Buffers: the designs whose zeros are this program's already get their nonzero
+        # entries alone (sparse), the others every entry
+        VT = out._table(designs, plan, friction_at)
+        views = out._views(N)
+        known = min(N, out._zeroed) if out._program is program else 0
+        if known:
+            # (streamed: the widened runs are whole lines, and a line not read before it is written
+            # is cheaper past the caches even for a few designs — measured, bench/ritz_assembly.py)
+            lib.run(program, VT[:known], tuple(v[:known] for v in views), stream=True, sparse=True, reuse=reuse,
+                    scratch=out._scratch)
+        if known < N:
+            lib.run(program, VT[known:], tuple(v[known:] for v in views), reuse=reuse, scratch=out._scratch)
+        if out._program is not program:
+            out._program, out._zeroed = program, N
+        out._zeroed = max(out._zeroed, N)
         if per_design:
-            _add_springs(out[MATRICES.index("K_sup")], VT, plan, springs, lib)
-        return out
+            # set, not added: a sparse run leaves the last chunk's springs in these blocks
+            out._update("K_sup", N, lambda K_sup: _add_springs(K_sup, VT, plan, springs, lib, assign=True))
+            out._springs = True
+        return views
     # entries first, designs last (n*n, N): each kind's values scatter as whole rows; zeros
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
     # K_sup without supports) are never touched
@@ -898,8 +1020,8 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
     _fill(mats, _values(designs, plan, friction_at), layout, plan, springs, lib)
     # (N, n, n) views of the (n*n, N) arrays: no transposing copy (a design's matrix is then
     # strided in memory; LAPACK copies what it needs anyway)
-    out = {m: v.T.reshape(N, n, n) for m, v in mats.items()}
-    return out["M"], out["K"], out["K_sup"], out["A"], out["B"]
+    result = tuple(mats[m].T.reshape(N, n, n) for m in MATRICES)
+    return result if out is None else out._write(result)
 
 
 _JOIN_BELOW = 16  # designs
@@ -963,11 +1085,12 @@ def _ends(V: np.ndarray, plan: _Plan, n: int, N: int, lib, dtype=float) -> dict[
     return ends
 
 
-def _add_springs(K_sup: np.ndarray, V: np.ndarray, plan: _Plan, springs: dict, lib) -> None:
+def _add_springs(K_sup: np.ndarray, V: np.ndarray, plan: _Plan, springs: dict, lib, assign: bool = False) -> None:
     """Add k_r u_i u_j + k_t v_i v_j of every spring to ``K_sup`` ((N, n, n), designs first: the
     fused path's), each k a number or one per design (N,) — the per-design supports of
     :func:`_batch_springs`, whose constants the fused program cannot hold. Vectorised over the
-    designs (a loop over shoes and ends only); the products in :func:`_fill`'s order."""
+    designs (a loop over shoes and ends only); the products in :func:`_fill`'s order.
+    ``assign``: each shoe's block is first set to zero (K_sup holds nothing else there)."""
     N, n = K_sup.shape[0], K_sup.shape[1]
     ends = _ends(V, plan, n, N, lib)
     for name in SHOES:
@@ -975,6 +1098,8 @@ def _add_springs(K_sup: np.ndarray, V: np.ndarray, plan: _Plan, springs: dict, l
         if not idx.size:
             continue
         blk = (slice(None),) + np.ix_(idx, idx)
+        if assign:
+            K_sup[blk] = 0.0
         for end, k in springs[name].items():
             u, v = ends[f"u_{end}"][idx].T, ends[f"v_{end}"][idx].T  # (N, shoe coordinates)
             kr, kt = (np.asarray(k[d], dtype=float).reshape(-1, 1, 1) for d in ("radial", "tangential"))
@@ -1045,7 +1170,11 @@ class _Program:
     ``start[e+1] − 1`` of ``factors`` (terms, 3); OUTER, a block of rows p and columns q:
     ``region[r[p] + k[q]] = (x[a[p]]·x[b[q]])·x[c[p, q]]`` (r, a, k, b, c one after the other
     in ``lists``: the drum × drum and shoe × drum products); COPY, a staged matrix to the
-    design's output. Each output entry is written once per design."""
+    design's output — whole, or (into :class:`Buffers` holding the program's zeros) only the
+    runs of written positions listed with it. Each output entry is written at most once per
+    design. ``max_inputs``: room for the widest OUTER block's columns (the executor keeps
+    every call's gathered arguments besides, ``arguments.size`` doubles: a call whose
+    arguments are the last design's is not rerun)."""
 
     kinds: tuple[str, ...]
     calls: np.ndarray
@@ -1255,7 +1384,14 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
                            once))
         operations += ops
         if region == _STAGING:
-            operations.append((_COPY, target, sizes[target], staged, 0, 0, 0, 0))
+            # the runs of written positions (the rest holds zero for every design): the COPY of
+            # an output whose structural zeros are in place already writes only these
+            used = np.zeros(sizes[target] + 2, bool)
+            used[written + 1] = True
+            edges = np.flatnonzero(np.diff(used.astype(np.int8)))
+            lo, hi = edges[0::2], edges[1::2]
+            operations.append((_COPY, target, sizes[target], staged, listing(np.stack([lo, hi - lo], axis=1)), 0,
+                               lo.size, 0))
             staged += sizes[target]
     factors = np.concatenate(factors) if factors else np.zeros((0, 3), np.int64)
     lists = np.concatenate(lists) if lists else np.zeros(0, np.int64)
@@ -1288,7 +1424,7 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
 
 
 def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, friction_at: str = "surface",
-                   supports=None, backend: str = "auto") -> System:
+                   supports=None, backend: str = "auto", out: Buffers | None = None) -> System:
     """The Systems of N designs at once (``designs``: :class:`Designs` or a sequence of brakes):
     M, K, K_sup, A, B of shape (N, n, n), L of shape (N,). With the compiled fused path (module
     docstring) the matrices are C-contiguous, each design's in one piece; with the NumPy
@@ -1297,7 +1433,10 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     matrices (NumPy path: plus temporaries of about the size of one (n², N) matrix, the drum ×
     drum products; fused: a few hundred kB of scratch); assemble 10⁴ designs of 77 coordinates
     in chunks of tens to a few hundred (``bench/ritz_assembly.py``). ``backend``:
-    :data:`BACKENDS`.
+    :data:`BACKENDS`. ``out``: :class:`Buffers` of at least N designs of this layout's size to
+    write into — the matrices are then read-only views of them, valid until their next use;
+    the fastest way to assemble chunk after chunk (no fresh memory; on the fused path only the
+    structurally nonzero entries are written after the first chunk).
 
     ``supports``: as :func:`assemble`'s (one mapping for every design), where each stiffness
     (N/m, ≥ 0) may also be an array of N values, one per design (a Monte-Carlo study's scattered
@@ -1306,9 +1445,9 @@ def assemble_batch(designs: Designs | Sequence[Brake], layout: DofLayout, *, fri
     on the fused path after its program, whose constants cannot vary by design)."""
     if not isinstance(designs, Designs):
         designs = Designs.from_brakes(designs)
-    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports, backend)
+    M, K, K_sup, A, B = _assemble(designs, layout, friction_at, supports, backend, out=out)
     return System(layout, M, K, K_sup, A, B, designs["lining.stiffness"].copy(), None)
 
 
-__all__ = ["BACKENDS", "Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
+__all__ = ["BACKENDS", "Buffers", "Designs", "KEYS", "assemble", "assemble_batch", "coordinate_type", "arc_kind_name",
            "end_kind_name", "drum_amplitudes", "characteristic_values"]
