@@ -79,3 +79,16 @@ def assert_usage_error(result: CliResult, *fragments: str) -> None:
     assert "Traceback" not in result.stderr
     for fragment in fragments:
         assert fragment in lines[0], (fragment, lines[0])
+
+
+def worst_relative(got, want) -> float:
+    """max over paired matrices of max |got − want| / max |want| (a matrix that should be zero:
+    0 if it is, 1 if it is not) — the assemblers' comparisons with each other and the quadrature."""
+    import numpy as np
+
+    worst = 0.0
+    for g, w in zip(got, want):
+        g, w = np.asarray(g), np.asarray(w)
+        scale = np.abs(w).max()
+        worst = max(worst, np.abs(g - w).max() / scale if scale else float(np.abs(g).max() > 0))
+    return worst

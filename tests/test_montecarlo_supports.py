@@ -25,7 +25,7 @@ from brakegen import ritz_assembly as ra
 from brakegen import ritz_quadrature as rq
 from brakegen.layout import DofLayout
 from brakegen.studies import montecarlo, ritz_batch, table
-from conftest import assert_usage_error
+from conftest import assert_usage_error, worst_relative
 from test_montecarlo_ritz import _same_onsets_as_stability
 
 #: The reference file (its supports and comments) on a small basis: n = 29, fast. Its trailing
@@ -50,13 +50,7 @@ def _layout(brake):
     return DofLayout.ritz(drum_orders=r.drum_orders, drum=r.drum, shoe_modes=r.shoe_modes)
 
 
-def _worst(got, want) -> float:
-    """max over the matrices of max |got − want| / max |want| (0 where both are zero)."""
-    worst = 0.0
-    for g, w in zip(got, want):
-        scale = np.abs(w).max()
-        worst = max(worst, np.abs(g - w).max() / scale if scale else float(np.abs(g).max() > 0))
-    return worst
+_worst = worst_relative
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ from brakegen import ritz_assembly as ra
 from brakegen import ritz_quadrature as rq
 from brakegen.errors import InputError
 from brakegen.layout import DofLayout
-from conftest import ROOT
+from conftest import ROOT, worst_relative
 
 MATRICES = ("M", "K", "K_sup", "A", "B")
 SUPPORTS = {"leading": {"start": {"radial": 1e9, "tangential": 1e9}, "end": {"tangential": 1e8}},
@@ -45,12 +45,7 @@ def _unequal():
 
 
 def _worst(new, ref) -> float:
-    worst = 0.0
-    for m in MATRICES:
-        a, b = np.asarray(getattr(new, m)), np.asarray(getattr(ref, m))
-        scale = np.abs(b).max()
-        worst = max(worst, np.abs(a - b).max() / scale if scale else float(np.abs(a).max() > 0))
-    return worst
+    return worst_relative([getattr(new, m) for m in MATRICES], [getattr(ref, m) for m in MATRICES])
 
 
 @pytest.fixture(scope="module")

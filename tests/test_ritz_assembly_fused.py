@@ -22,6 +22,7 @@ from brakegen import block_library, params
 from brakegen import ritz_assembly as ra
 from brakegen import ritz_quadrature as rq
 from brakegen.layout import DofLayout
+from conftest import worst_relative
 
 MATRICES = ra.MATRICES
 SUPPORTS = {"leading": {"start": {"radial": 1e9, "tangential": 1e9}, "end": {"tangential": 1e8}},
@@ -43,14 +44,7 @@ BRAKES = [params.reference("paper"), _unequal(),
           _unequal().with_value("lining.contact_radius", 0.125)]
 
 
-def _worst(got, want) -> float:
-    """max over the matrices of max |got − want| / max |want| (0 where both are zero)."""
-    worst = 0.0
-    for g, w in zip(got, want):
-        g, w = np.asarray(g), np.asarray(w)
-        scale = np.abs(w).max()
-        worst = max(worst, np.abs(g - w).max() / scale if scale else float(np.abs(g).max() > 0))
-    return worst
+_worst = worst_relative
 
 
 def _mats(system):
