@@ -1023,6 +1023,48 @@ def _brentq_back(f, a, b, positive_below):
     return None
 
 
+def _linear_crossing(branch, pc: float, b: float) -> bool:
+    """Whether the root pc of a damped branch's g is a crossing, g ∝ (p − pc): mirrored about
+    pc, the growth g(b) > 0 at the bracket's end must be met by a decay of at least a tenth of
+    it at 2pc − b. A branch whose σ is round-off until it grows (an undamped pair of a brake
+    damped elsewhere — drum and one shoe undamped, the other shoe damped — coalescing: σ ≈
+    ±1e-13·|s| flickering until the coalescence, then √(p − p_c)) has no such decay, and brentq
+    on g found a root of its round-off up to 1e-3·b early (a paper brake's S = 7 onset 1.3e-4
+    early); its onset is the band's edge, at its coalescence."""
+    g_b = branch(b)[0]
+    return branch(max(2 * pc - b, 0.0))[0] < -0.1 * g_b
+
+
+def _damped_coalescence(prob, s_b: complex, a: float, b: float) -> float | None:
+    """The coalescence of the two upper-half eigenvalues nearest ``s_b`` (the mode growing at
+    the band's edge b): the root of Re (s1 − s2)² — negative while they are apart in ω with
+    σ ≈ 0, positive once they are apart in σ, smooth through the meeting (a symmetric function
+    of the pair) — when the pair grows beyond the band within _WEAK·p of it, as
+    :func:`_report_pair` decides for an undamped pair (and bench/onset_check's dense scan
+    for both); None otherwise (the band's edge). A pair so weakly coupled that it grows
+    beyond the band 7e-4·p after it meets (σ ≈ 4e-10 1/s before) was placed at the band's edge,
+    7e-4 late."""
+    sb = complex(s_b.real, abs(s_b.imag))
+
+    def members(p):
+        s = prob.vals(p)
+        up = s[s.imag >= 0]
+        k = np.argsort(np.abs(up - sb))[:2]
+        return up[k]
+
+    def pair(p):
+        m = members(p)
+        return float(((m[0] - m[1]) ** 2).real) if len(m) == 2 else math.nan
+
+    pc = _brentq_back(pair, a, b, positive_below=False)
+    if pc is None or b - pc > _WEAK * pc:
+        return None
+    m = members(pc)
+    if abs(m[0] - m[1]) > 1e-3 * abs(sb):  # two modes apart, not a meeting
+        return None
+    return pc
+
+
 def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | None:
     a, b = bracket
     s_b = _new_growing(prob, node(a), node(b))  # the mode that starts to grow in the bracket
@@ -1048,6 +1090,10 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
         # the onset is where σ of the crossing branch changes sign (it may sit inside the band
         # at a): brentq on a clean sign change
         pc = _brentq_back(lambda p: branch(p)[0], a, b, positive_below=False)
+        if pc is None or not _linear_crossing(branch, pc, b):
+            # no crossing of σ = 0 within 1e-3·b, or a root of round-off: a pair whose σ is
+            # (nearly) zero until it coalesces — its coalescence, or else the band's edge
+            pc = _damped_coalescence(prob, s_b, a, b)
     elif abs(s_b.imag) > 1e-9 * s_scale:
         # undamped flutter: the signed squared distance of the merging pair, (λ_i − λ_j)² —
         # positive while real, negative once complex, smooth through the coalescence (a
