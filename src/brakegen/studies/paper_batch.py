@@ -16,9 +16,11 @@ growth rate at the design's own friction — with no per-design Python object:
    (order, design) pairs in one call;
 4. :func:`onsets` finds the first growing |μ| of every system by a batched scan of
    :data:`N_SCAN` intervals of [0, μ_max] with :func:`brakegen.stability.growth_rates`
-   (closed-form quartic, LAPACK where unsure), then bisection of the first bracket on the same
-   verdict (undamped) or on σ > 0 (damped: the onset is where σ crosses 0, as
-   :func:`~brakegen.stability.flutter_onset` refines it).
+   (closed-form quartic, LAPACK where unsure; damped: every eigenvalue of the balanced state
+   matrix), then bisection of the first bracket on the same verdict to the band's edge, and
+   the refinement :func:`~brakegen.stability.flutter_onset` applies there (:func:`_refine`:
+   damped, σ's sign change within 1e-3·p before the edge; else the meeting of a pair that is
+   neutral until it coalesces within 1e-3·p; else the edge).
 
 "Growing" is the stated band of :mod:`brakegen.stability.band` on the fastest-growing mode:
 σ > 5e-8·|s|. What the scan does not guarantee and :func:`~brakegen.stability.flutter_onset`
@@ -130,14 +132,123 @@ def characteristic_values(arc_deg, order: int, family: str, method: str):
     return x / h, y / h
 
 
-def _verdict(M, K, C):
-    """(growing, σ, ω) of the fastest-growing mode per system (band of stability.band)."""
-    from brakegen.stability import growth_rates
+def _state_eigs(M, K, C) -> np.ndarray:
+    """Every eigenvalue s (N, 8) of M s² + C s + K, batched: the state matrix of
+    y = [x, ẋ/ω0], [[0, ω0 I], [−M⁻¹K/ω0, −M⁻¹C]] with ω0² = mean |diag M⁻¹K| per system (both
+    blocks O(ω0), as the single-brake solver balances it)."""
+    from brakegen.stability._inputs import _mass_inverse_apply
 
-    sigma, omega = growth_rates(M, K, C)
-    om = np.nan_to_num(omega)
-    grow = sigma > NEUTRAL * np.hypot(sigma, om)
+    n = K.shape[-1]
+    Mb = np.broadcast_to(M, K.shape)
+    MK = _mass_inverse_apply(Mb, K)
+    w0 = np.sqrt(np.mean(np.abs(np.diagonal(MK, axis1=-2, axis2=-1)), axis=-1))
+    w0 = np.where(w0 > 0, w0, 1.0)[:, None, None]
+    S = np.zeros(K.shape[:-2] + (2 * n, 2 * n))
+    S[..., :n, n:] = w0 * np.eye(n)
+    S[..., n:, :n] = -MK / w0
+    S[..., n:, n:] = -_mass_inverse_apply(Mb, np.broadcast_to(C, K.shape))
+    return np.linalg.eigvals(S)
+
+
+def _verdict(M, K, C):
+    """(growing, σ, ω) per system: σ the largest growth rate, ω its |Im s|; growing — some mode
+    beyond the band of stability.band. Undamped: the fastest-growing mode's σ > NEUTRAL·|s|
+    (the closed-form quartic of growth_rates gives σ only; a neutral mode's σ is exactly 0).
+    Damped: every eigenvalue, normalised as the single-brake solver does
+    (:func:`~brakegen.stability.band.normalised_growth`) — the largest σ may be a 1 MHz mode's
+    round-off while a slower mode grows."""
+    from brakegen.stability import growth_rates
+    from brakegen.stability.band import normalised_growth
+
+    if C is None:
+        sigma, omega = growth_rates(M, K, C)
+        om = np.nan_to_num(omega)
+        grow = sigma > NEUTRAL * np.hypot(sigma, om)
+        return grow, sigma, om
+    # a design whose C is 0 (its ratios 0 beside damped companions) is undamped: the same
+    # numbers as in a batch without damping (the results must not depend on the companions)
+    zero = ~np.any(C != 0, axis=(-2, -1))
+    grow, sigma, om = np.zeros(len(K), dtype=bool), np.empty(len(K)), np.empty(len(K))
+    if zero.any():
+        Mz = M[zero] if M.ndim == 3 else M
+        grow[zero], sigma[zero], om[zero] = _verdict(Mz, K[zero], None)
+    if (~zero).any():
+        d = ~zero
+        s = _state_eigs(M[d] if M.ndim == 3 else M, K[d], C[d])
+        k = np.argmax(s.real, axis=-1)[:, None]
+        top = np.take_along_axis(s, k, axis=-1)[:, 0]
+        grow[d], sigma[d], om[d] = np.any(normalised_growth(s) > NEUTRAL, axis=-1), top.real, np.abs(top.imag)
     return grow, sigma, om
+
+
+#: A damped onset's refinement looks back this fraction of p from the band's edge, as the
+#: single-brake solver does (stability.onset: _brentq_back's step-back limit and _WEAK).
+WEAK = 1e-3
+
+
+def _refine(M, K0, K1, C, hi, damped):
+    """The onsets of systems (arrays (m, 4, 4); C zeros where undamped, ``damped`` (m,) bool)
+    whose band's edge is ``hi`` (m,), by the rules of the single-brake solver
+    (:func:`brakegen.stability.flutter_onset`): damped, where σ of the crossing branch (the
+    eigenvalue nearest the one growing at the edge) changes sign within WEAK·p before the edge
+    — a crossing, g ∝ p − p_c, checked by its decay mirrored about the root —; else (and
+    undamped) the meeting of the two upper-half eigenvalues nearest it (Re (s1 − s2)² changes
+    sign there) within WEAK·p — an undamped pair's coalescence, which a weak coupling (a soft
+    lining) clears the band up to 1e-3·p after, or a damped brake's pair that is neutral until
+    it coalesces —; else the edge. Returns (p, ω) per system; bisection throughout (the points
+    a system is solved at do not depend on its companions)."""
+    from brakegen.stability.band import normalised_growth
+
+    m = len(hi)
+    rows = np.arange(m)
+
+    def eigs(p, sel):
+        return _state_eigs(M[sel], K0[sel] + p[:, None, None] * K1[sel], C[sel])
+
+    s_hi = eigs(hi, rows)
+    g_hi = np.where(s_hi.imag >= 0, normalised_growth(s_hi), -np.inf)
+    kb = np.argmax(g_hi, axis=1)
+    s_b = s_hi[rows, kb]
+    gb = g_hi[rows, kb]
+
+    def branch_g(p, sel):
+        s = eigs(p, sel)
+        k = np.argmin(np.abs(s - s_b[sel, None]), axis=1)
+        return normalised_growth(s)[np.arange(len(sel)), k], s[np.arange(len(sel)), k]
+
+    def pair(p, sel):
+        s = eigs(p, sel)
+        d = np.where(s.imag >= 0, np.abs(s - s_b[sel, None]), np.inf)
+        k = np.argsort(d, axis=1)[:, :2]
+        a, b = s[np.arange(len(sel)), k[:, 0]], s[np.arange(len(sel)), k[:, 1]]
+        return ((a - b) ** 2).real, np.abs(a - b)
+
+    def bisect(f, lo, up, sel):
+        """The sign change of f (negative at lo, positive at up) for systems sel."""
+        for _ in range(45):
+            mid = 0.5 * (lo + up)
+            pos = f(mid, sel) > 0
+            up, lo = np.where(pos, mid, up), np.where(pos, lo, mid)
+        return up
+
+    out = hi.copy()
+    q = hi * (1 - WEAK)
+    cross = np.flatnonzero(damped & (branch_g(q, rows)[0] < 0))
+    done = np.zeros(m, dtype=bool)
+    if cross.size:
+        r = bisect(lambda p, sel: branch_g(p, sel)[0], q[cross], hi[cross], cross)
+        linear = branch_g(np.maximum(2 * r - hi[cross], 0.0), cross)[0] < -0.1 * gb[cross]
+        out[cross[linear]] = r[linear]
+        done[cross[linear]] = True
+    rest = np.flatnonzero(~done)
+    if rest.size:
+        meet = rest[(pair(q[rest], rest)[0] < 0) & (pair(hi[rest], rest)[0] > 0)]
+        if meet.size:
+            c = bisect(lambda p, sel: pair(p, sel)[0], q[meet], hi[meet], meet)
+            close = pair(c, meet)[1] <= 1e-3 * np.abs(s_b[meet])
+            out[meet[close]] = c[close]
+    omega = np.abs(branch_g(out, rows)[1].imag)
+    return out, omega
 
 
 def onsets(M, K0, K1, C, direction, mu_max: float):
@@ -192,14 +303,18 @@ def onsets(M, K0, K1, C, direction, mu_max: float):
             pts = lo[None] + frac[:, None] * (hi - lo)[None]  # (k, m)
             grow, sigma, _ = _verdict(_tile(Mi, k), (K0i[None] + pts[..., None, None] * K1i[None]).reshape(-1, 4, 4),
                                       None if Ci is None else _tile(Ci, k))
-            up = ((sigma > 0) if C is not None else grow).reshape(k, -1)
+            # on the band (σ > 0 of a mode that is neutral but for round-off — an undamped
+            # drum or shoe of a brake damped elsewhere — is no growth: bisecting on it returned
+            # the scan node below the onset), then the damped refinement below
+            up = grow.reshape(k, -1)
             # the first growing interior point bounds the onset from above, the one before from below
             has = up.any(axis=0)
             j = np.where(has, np.argmax(up, axis=0), k)
             new_hi = np.where(has, pts[np.minimum(j, k - 1), np.arange(idx.size)], hi)
             new_lo = np.where(j > 0, pts[np.maximum(j - 1, 0), np.arange(idx.size)], lo)
             lo, hi = new_lo, new_hi
-        _, _, om = _verdict(Mi, K0i + hi[:, None, None] * K1i, Ci)
+        damped = np.zeros(idx.size, dtype=bool) if Ci is None else np.any(Ci != 0, axis=(1, 2))
+        hi, om = _refine(Mi, K0i, K1i, np.zeros_like(Mi) if Ci is None else Ci, hi, damped)
         # a doublet split at once by friction (flutter_onset's start "doublet"): onset 0
         mu_c[idx] = np.where(hi <= 1e-11 * mu_max, 0.0, hi)
         freq[idx] = om / (2 * math.pi)

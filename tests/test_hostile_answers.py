@@ -1,0 +1,182 @@
+"""Wrong answers on unusual but valid brakes that bench/hostile_answers.py found, each checked
+against an independent reference: the 30-digit mpmath eigenvalues of the state matrix (is the
+system growing, has the pair met, at the μ a path reports?) and the dense scan
+(stability.solvers "dense", which shares only the band with the other solvers)."""
+
+from __future__ import annotations
+
+import re
+
+import mpmath
+import numpy as np
+import pytest
+
+from brakegen import analysis, params
+from brakegen.assembly import assemble
+from brakegen.stability import solvers
+from brakegen.stability.band import NEUTRAL, normalised_growth
+
+#: Shared by the paper brakes below: the reference brake's drum and [shoe].
+_HEAD = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.1
+wall = 0.024427
+length = 0.055
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.085273
+area = 0.00033
+inertia = 3.5135e-08
+"""
+
+#: bench/hostile_answers.py seed 1 (paper onsets): drum and leading shoe undamped, the trailing
+#: shoe damped at ζ = 0.027, a soft lining. Each order's first onset is an undamped-like pair
+#: meeting (σ ≈ ±1e-9 1/s of round-off before), which the solver took for a damped crossing.
+_TRAILING_DAMPED = _HEAD + """
+[leading]
+start = 8.877617585703995
+arc = 59.62448020794907
+E = 82485655794.98674
+[trailing]
+start = 130.72148797342297
+arc = 66.07197677137617
+E = 522614787321.679
+area = 0.00010827684635303092
+[lining]
+E = 7288513.803209637
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "radial"
+family = "antisymmetric"
+order = 5
+method = "exact"
+drum_orders = [3, 4, 7]
+friction = -0.9054601155793243
+rotation = "reverse"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.02723225485450871 }
+"""
+
+#: bench/hostile_answers.py seed 1 (paper Monte-Carlo): a stiff lining, only the leading shoe
+#: damped (ζ = 0.28).
+_LEADING_DAMPED = _HEAD + """
+[leading]
+start = -2.6427234655574523
+arc = 41.37004109648592
+inertia = 3.095435552824122e-08
+[trailing]
+start = 276.68539635951925
+arc = 57.75906607432511
+area = 0.0006614850159147837
+inertia = 1.8820645953081485e-08
+[lining]
+E = 29607389202.21696
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "radial"
+family = "antisymmetric"
+order = 4
+method = "improved"
+drum_orders = [3, 4, 6]
+friction = -0.10427410120715042
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.2793513455463444, trailing = 0.0 }
+"""
+
+
+def _state_eigs_mp(M, K, C, dps: int = 30) -> np.ndarray:
+    """Every s of M s² + C s + K = 0: the state matrix's eigenvalues in mpmath at ``dps`` digits."""
+    n = M.shape[0]
+    with mpmath.workdps(dps):
+        Mi = mpmath.matrix(M.tolist()) ** -1
+        MK = Mi * mpmath.matrix(K.tolist())
+        MC = Mi * mpmath.matrix((np.zeros((n, n)) if C is None else C).tolist())
+        A = mpmath.zeros(2 * n, 2 * n)
+        for i in range(n):
+            A[i, n + i] = 1
+            for j in range(n):
+                A[n + i, j] = -MK[i, j]
+                A[n + i, n + j] = -MC[i, j]
+        return np.array([complex(e) for e in mpmath.eig(A, left=False, right=False)])
+
+
+def _pair_d(s: np.ndarray, hz: float) -> float:
+    """Re (s1 − s2)² of the two upper-half eigenvalues nearest ``hz``: < 0 while they are apart
+    in frequency (σ ≈ 0), > 0 once they have met and split in σ."""
+    up = s[s.imag >= 0]
+    k = np.argsort(np.abs(up.imag / (2 * np.pi) - hz))[:2]
+    return float(((up[k[0]] - up[k[1]]) ** 2).real)
+
+
+def test_a_neutral_pair_of_a_brake_damped_elsewhere_meets_at_its_onset():
+    """Drum and leading shoe undamped, the trailing shoe damped: each order's onset is a pair of
+    the undamped part meeting (σ round-off ±1e-9 1/s until then, then √(μ − μ_c)). The solver
+    refined it as a damped crossing — brentq on σ's round-off — and reported μ_c up to 1.3e-4
+    early (S = 3: 0.1349719 for 0.1349743). Now: the pair is apart at μ_c(1 − 1e-6) and has met
+    at μ_c(1 + 1e-6) (mpmath), and the dense scan agrees to 1e-8."""
+    b = params.loads(_TRAILING_DAMPED, "<trailing shoe damped>")
+    sign = b.model.friction_direction
+    for model, o in zip(assemble(b), analysis.critical_friction(b, mu_max=2.0)):
+        K1 = sign * model.friction_stiffness
+        assert o.mu_critical is not None
+        mu = o.mu_critical
+        for f, sign_d in ((1 - 1e-6, -1), (1 + 1e-6, 1)):
+            s = _state_eigs_mp(model.M, model.lining_stiffness + mu * f * K1, model.C)
+            assert np.sign(_pair_d(s, o.frequency_hz)) == sign_d, (model.S, mu, f)
+        dense = solvers.get("dense").first(model.M, model.lining_stiffness, K1, model.C, p_max=2.0)
+        assert dense.p == pytest.approx(mu, rel=1e-8)
+        assert dense.frequency_hz == pytest.approx(o.frequency_hz, abs=1e-3)
+
+
+def _growing_mp(model, mu: float) -> bool:
+    s = _state_eigs_mp(model.M, model.stiffness(mu), model.C)
+    return bool(np.any(normalised_growth(s) > NEUTRAL))
+
+
+def test_a_monte_carlo_design_with_an_undamped_component_has_its_onsets():
+    """Only the leading shoe damped: the batched study bisected a damped bracket on σ > 0, which
+    the undamped drum's and trailing shoe's round-off σ satisfy at once — every onset came out
+    as the scan node below it (0.5, 0.5625, 0.421875 for 0.50762, 0.57417, 0.42716). Now each
+    onset is the μ where the brake starts to grow (mpmath: not growing at μ_c(1 − 1e-6), growing
+    at μ_c(1 + 1e-6)), and its frequency that of `brakegen stability` to 0.1 Hz."""
+    from brakegen.studies import paper_batch
+
+    b = params.loads(_LEADING_DAMPED, "<leading shoe damped>")
+    out = paper_batch.evaluate(b, ["friction"], np.array([[b.model.friction]]), 2.0)
+    single = analysis.critical_friction(b, mu_max=2.0)
+    mu0 = b.model.friction_direction
+    for j, (model, o) in enumerate(zip(assemble(b), single)):
+        mu_c = float(out["onset_mu"][0, j])
+        assert not _growing_mp(model, mu0 * mu_c * (1 - 1e-6)), (model.S, mu_c)
+        assert _growing_mp(model, mu0 * mu_c * (1 + 1e-6)), (model.S, mu_c)
+        assert float(out["onset_hz"][0, j]) == pytest.approx(o.frequency_hz, abs=0.1)  # (bench target)
+
+
+def test_an_undamped_design_beside_damped_ones_has_its_own_onsets():
+    """A study scattering model.damping.leading over a range that includes 0: the design at 0
+    was given C = 0 and treated as damped, so its onsets depended on its companions (the scan
+    node below each onset, 0.484375 for 0.49931). Now they are the dense scan's of the undamped
+    brake to 1e-8, with or without damped companions."""
+    from brakegen.studies import paper_batch
+
+    text = re.sub(r"(?m)^damping = .*$", "damping = { drum = 0.0, leading = 0.0, trailing = 0.0 }", _LEADING_DAMPED)
+    text = text.replace("arc = 41.37004109648592", "arc = 41.68524147878854").replace(
+        "E = 29607389202.21696", "E = 783639186.524188").replace("friction = -0.10427410120715042",
+                                                                "friction = 0.08492716141818435")
+    b = params.loads(text, "<undamped>")
+    sign = b.model.friction_direction
+    ref = [solvers.get("dense").first(m.M, m.lining_stiffness, sign * m.friction_stiffness, None, p_max=2.0).p
+           for m in assemble(b)]
+    for X in ([[0.0]], [[0.0], [0.2]], [[0.2], [0.0], [0.05]]):
+        X = np.array(X)
+        out = paper_batch.evaluate(b, ["model.damping.leading"], X, 2.0)
+        i = int(np.flatnonzero(X[:, 0] == 0.0)[0])
+        assert out["onset_mu"][i] == pytest.approx(ref, rel=1e-8), X.tolist()
