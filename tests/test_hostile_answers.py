@@ -6,6 +6,7 @@ system growing, has the pair met, at the μ a path reports?) and the dense scan
 from __future__ import annotations
 
 import re
+import warnings
 
 import mpmath
 import numpy as np
@@ -180,3 +181,47 @@ def test_an_undamped_design_beside_damped_ones_has_its_own_onsets():
         out = paper_batch.evaluate(b, ["model.damping.leading"], X, 2.0)
         i = int(np.flatnonzero(X[:, 0] == 0.0)[0])
         assert out["onset_mu"][i] == pytest.approx(ref, rel=1e-8), X.tolist()
+
+
+def _undamped_hz(b, pairs) -> np.ndarray:
+    """The undamped μ = 0 frequencies (Hz) of (drum order, mode number) pairs, eigvalsh(K0, M)."""
+    import scipy.linalg as sl
+
+    f = {m.S: np.sqrt(sl.eigvalsh(m.lining_stiffness, m.M)) / (2 * np.pi) for m in assemble(b)}
+    return np.array([f[S][i - 1] for S, i in pairs])
+
+
+def test_a_fit_held_at_its_bound_gives_no_standard_error(cli, tmp_path):
+    """Frequencies no lining modulus fits (the S = 3 drum mode measured at 1500 Hz, 2651 Hz in the
+    model): the fit ends at the lower bound start/100 and printed lining.E = 3e6 ± 8.9e7 Pa — the
+    covariance of an interior optimum, no uncertainty of a value the data pull past its bound.
+    Now: at_bound "lower", no standard error; the bound is active by the cost itself (lower just
+    beyond it, higher just inside, from eigvalsh of the fitted file), and the model frequencies
+    printed are the fitted file's."""
+    import json
+
+    from conftest import paper_params
+
+    measured = tmp_path / "m.csv"
+    measured.write_text("frequency_hz,drum_order\n900,2\n5000,2\n1500,3\n")
+    out = tmp_path / "fitted.toml"
+    r = cli("fit", "--params", paper_params(), "--measured", measured, "--free", "lining.E", "--json", "--out", out)
+    assert r.status == 0, r.stderr
+    res = json.loads(r.stdout)
+    [e] = res["fitted"]
+    lo = e["start"] / 100
+    assert e["value"] == pytest.approx(lo, rel=1e-6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (lining.E = 3e6 is below the plausible range: the point)
+        fitted = params.load(str(out))
+    pairs = [(p["drum_order"], p["mode"]) for p in res["pairs"]]
+    fm = np.array([p["frequency_hz"] for p in res["pairs"]])
+
+    def cost(E):
+        return float(np.sum(((_undamped_hz(fitted.with_value("lining.E", E), pairs) - fm) / fm) ** 2))
+
+    assert cost(0.99 * lo) < cost(lo) < cost(1.01 * lo)  # the data pull it past the bound
+    assert np.allclose([p["model_hz"] for p in res["pairs"]], _undamped_hz(fitted, pairs), rtol=1e-9)
+    assert e["at_bound"] == "lower" and e["std_error"] is None
+    text = cli("fit", "--params", paper_params(), "--measured", measured, "--free", "lining.E")
+    assert "at its lower bound" in text.stdout

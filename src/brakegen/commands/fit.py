@@ -8,7 +8,9 @@ HELP = "fit free parameters to measured mu = 0 frequencies (model updating)"
 DESCRIPTION = """\
 Model updating (paper or Ritz basis): the free parameters (--free KEY[=LO:HI],..., keys as in
 parameter files and sweep axes, bounds in the file's units; default bounds start/100 .. start*100)
-are fitted so that the model's mu = 0 frequencies match the measured ones, by
+are fitted so that the model's mu = 0 frequencies — undamped: the [model.damping] ratios are not
+applied (`brakegen modes` of a damped paper-basis brake lists the damped ones, lower by the
+factor sqrt(1 - zeta^2) of light damping) — match the measured ones, by
 scipy.optimize.least_squares (trust region, within the bounds) on the relative residuals
 w*(f_model - f)/f with the Jacobian of the frequency derivatives (Hellmann-Feynman on the
 provider's matrix derivatives, as `brakegen sensitivity`).
@@ -23,14 +25,16 @@ about 1 % of each other by the mode's energy share in that order and component; 
 the fit until stable). Ritz basis: the modes below model.ritz.f_max.
 
 Output: fitted values with standard errors (from the Jacobian: s^2 (J^T J)^-1, s^2 the residual
-variance; not given when there are as many frequencies as free parameters or the parameters are
-not identifiable), residuals per mode, the correlation of the free parameters, and the
+variance; not given when there are as many frequencies as free parameters, the parameters are
+not identifiable, or the fit holds a parameter at a bound: "at its lower/upper bound", the data
+pull it further and no uncertainty follows), residuals per mode, the correlation of the free parameters, and the
 combinations of parameters the frequencies do not determine (e.g. shoe.E with shoe.inertia: only
 E*I enters), reported, not fixed. --out fitted.toml: the brake with the fitted values (a complete
 parameter file that `brakegen params --check` accepts).
 
 --json schema:
-  {"params": FILE|"reference", "fitted": [{"key", "start", "value", "std_error": float|null}],
+  {"params": FILE|"reference", "fitted": [{"key", "start", "value", "std_error": float|null,
+               "at_bound": "lower"|"upper"|null}],
    "residuals_hz": [float], "pairs": [{"frequency_hz", "model_hz", "drum_order", "mode",
    "component", "label"}], "correlation": [[float|null]], "unidentifiable": [{KEY: coefficient}],
    "rms_relative": float, "evaluations": int}
@@ -73,8 +77,8 @@ def run(args) -> int:
     if args.json:
         print(to_json({
             "params": args.params or "reference",
-            "fitted": [{"key": f.key, "start": f.start, "value": float(v), "std_error": e}
-                       for f, v, e in zip(free, result.values, result.std_errors)],
+            "fitted": [{"key": f.key, "start": f.start, "value": float(v), "std_error": e, "at_bound": at}
+                       for f, v, e, at in zip(free, result.values, result.std_errors, result.at_bound)],
             "residuals_hz": [float(r) for r in result.residuals_hz],
             "pairs": [{"frequency_hz": float(fm), "model_hz": float(f), "drum_order": S, "mode": i + 1,
                        "component": c, "label": lab}
@@ -88,9 +92,10 @@ def run(args) -> int:
     print(f"Fit to {args.measured} — {args.params or 'reference brake'}: {len(measured.frequency_hz)} "
           f"frequencies, {len(free)} free parameters ({result.nfev} evaluations)")
     print(f"  {'key':<22} {'start':>12} {'fitted':>12} {'std error':>11}  change")
-    for f, v, e in zip(free, result.values, result.std_errors):
+    for f, v, e, at in zip(free, result.values, result.std_errors, result.at_bound):
         err = f"{e:11.3g}" if e is not None else f"{'—':>11}"
-        print(f"  {f.key:<22} {f.start:12.6g} {v:12.6g} {err}  {100 * (v / f.start - 1):+.2f} %")
+        bound = f"  at its {at} bound (the data pull it further)" if at else ""
+        print(f"  {f.key:<22} {f.start:12.6g} {v:12.6g} {err}  {100 * (v / f.start - 1):+.2f} %{bound}")
     print()
     print(f"  {'measured Hz':>12} {'model Hz':>10} {'residual':>9}  S  mode  component  label")
     for fm, fmod, (S, i, c), lab in zip(measured.frequency_hz, result.model_hz, result.pairs, measured.label):

@@ -83,6 +83,7 @@ class FitResult:
     cost: float = 0.0
     nfev: int = 0
     status: str = ""
+    at_bound: list = field(default_factory=list)  # "lower" | "upper" | None per free parameter
 
     @property
     def residuals_hz(self) -> np.ndarray:
@@ -398,6 +399,14 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
         if m > n:
             s2 = float(r @ r) / (m - n)
             std = [float(math.sqrt(s2) * d[k] * scale[k]) for k in range(n)]
+    # a parameter the optimum holds at a bound (data it cannot fit inside them): s²(JᵀJ)⁻¹ is no
+    # uncertainty of it — the fit would go on past the bound — so no standard error (was given:
+    # lining.E = 3e6 ± 8.9e7 Pa at its lower bound start/100)
+    # (least_squares' active_mask, or the value within 1e-6 of a bound: the reflective TRF
+    # iterates stay strictly inside and stopped 1e-9 … 1e-8 short of it, unflagged)
+    near = np.where(np.abs(x - lo) <= 1e-6 * np.abs(lo), -1, np.where(np.abs(x - hi) <= 1e-6 * np.abs(hi), 1, 0))
+    at_bound = [{-1: "lower", 1: "upper"}.get(int(a or b)) for a, b in zip(sol.active_mask, near)]
+    std = [None if at else e for e, at in zip(std, at_bound)]
     fitted = _model(brake, free, values)
     return FitResult(fitted, free, values, std, corr, measured, f_fit[chosen], [labels[c] for c in chosen],
-                     unidentifiable, float(0.5 * r @ r), nfev, sol.message)
+                     unidentifiable, float(0.5 * r @ r), nfev, sol.message, at_bound)
