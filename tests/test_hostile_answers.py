@@ -225,3 +225,58 @@ def test_a_fit_held_at_its_bound_gives_no_standard_error(cli, tmp_path):
     assert e["at_bound"] == "lower" and e["std_error"] is None
     text = cli("fit", "--params", paper_params(), "--measured", measured, "--free", "lining.E")
     assert "at its lower bound" in text.stdout
+
+
+#: bench/hostile_answers.py seed 1 (paper Monte-Carlo): only the trailing shoe damped; S = 4's
+#: slow damped crossing has σ = 0 1.06e-3·μ before it clears the band.
+_SLOW_CROSSING = _HEAD + """
+[leading]
+start = -11.89954702822336
+arc = 149.6601554402502
+E = 231954030349.81256
+[trailing]
+start = 227.29363247110342
+arc = 113.89628675380614
+E = 392476673985.432
+inertia = 8.277797337098864e-08
+[lining]
+E = 6927111313.047679
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "paper"
+family = "antisymmetric"
+order = 2
+method = "improved"
+drum_orders = [2, 4, 5]
+friction = -0.5228480849936414
+rotation = "reverse"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.05465592259596059 }
+"""
+
+
+def test_a_slow_damped_crossing_is_refined_in_the_same_window_by_every_path():
+    """A damped crossing is refined to σ = 0 within 1e-3·μ before the band's edge, else the edge
+    is the onset. The adaptive solver's step-back ended anywhere between 1e-3 and 2e-3·μ (where
+    its doubling happened to stop): S = 4 here came out 0.1412665 (σ = 0, 1.06e-3·μ back) from
+    `brakegen stability` and 0.1414164 (the edge) from the batched study and the dense scan.
+    Now both give the edge — mpmath: σ of that mode is still > 0 at μ_c(1 − 1e-3), so no root
+    lies in the window — and equal the dense scan to 1e-9."""
+    from brakegen.studies import paper_batch
+
+    b = params.loads(_SLOW_CROSSING, "<slow crossing>")
+    sign = b.model.friction_direction
+    model = assemble(b)[1]
+    o = analysis.critical_friction(b, mu_max=2.0)[1]
+    assert model.S == o.S == 4
+    dense = solvers.get("dense").first(model.M, model.lining_stiffness, sign * model.friction_stiffness, model.C,
+                                       p_max=2.0)
+    assert o.mu_critical == pytest.approx(dense.p, rel=1e-9)
+    out = paper_batch.evaluate(b, ["friction"], np.array([[b.model.friction]]), 2.0)
+    assert float(out["onset_mu"][0, 1]) == pytest.approx(dense.p, rel=1e-9)
+    s = _state_eigs_mp(model.M, model.stiffness(sign * o.mu_critical * (1 - 1e-3)), model.C)
+    up = s[s.imag > 0]
+    branch = up[np.argmin(np.abs(up.imag / (2 * np.pi) - o.frequency_hz))]
+    assert branch.real > 0  # still growing (below the band) at the window's start: no σ = 0 in it

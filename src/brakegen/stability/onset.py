@@ -1017,9 +1017,11 @@ def _brentq_back(f, a, b, positive_below):
         if stable_side(f(q)):
             return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps,
                           maxiter=200)
-        if q == 0.0 or b - q > 1e-3 * b:
+        if q == 0.0 or b - q >= 1e-3 * b:
             return None
-        q, step = max(q - step, 0.0), 2 * step
+        # (the last step lands on b(1 − 1e-3) exactly: the window is 1e-3·b, not 1e-3 … 2e-3·b
+        # by where the doubling happens to end — the batched study applies the same window)
+        q, step = max(q - step, 0.0, b - 1e-3 * b), 2 * step
     return None
 
 
