@@ -192,7 +192,22 @@ def _is_onset(prob, p: float, hz: float, damped: bool) -> tuple[bool, bool]:
         return False, True
     if lo[1] <= NEUTRAL < hi[1]:
         return False, True
+    if lo[1] <= NEUTRAL and p > 0 and _meets(prob, p, hz) and _branch(prob, p * (1 + 1e-3), hz)[1] > NEUTRAL:
+        # a pair meeting that grows beyond the band within 1e-3·p: the solver's third rule
+        # (stability.onset._WEAK; for a damped brake since its pair-meeting refinement)
+        return False, True
     return lo[1] > NEUTRAL, hi[1] > NEUTRAL
+
+
+def _meets(prob, p: float, hz: float) -> bool:
+    """Re (s1 − s2)² of the two upper-half eigenvalues nearest ``hz`` changes sign from − to +
+    across p(1 ∓ 1e-6): a pair meets at p."""
+    def d(q):
+        s = prob.s_of(prob.vals(q))
+        up = s[s.imag >= 0]
+        k = np.argsort(np.abs(up.imag / (2 * np.pi) - hz))[:2]
+        return float(((up[k[0]] - up[k[1]]) ** 2).real)
+    return d(p * (1 - 1e-6)) < 0 < d(p * (1 + 1e-6))
 
 
 def judge(sys_, got, ref) -> tuple[str, list[str]]:
