@@ -198,13 +198,13 @@ def _passing_pair(q, n=10, seed=5):
     return np.eye(n), R.T @ K0 @ R, R.T @ K1 @ R, R.T @ C @ R
 
 
-@pytest.mark.parametrize("q", [0.02, 0.0170922])
+@pytest.mark.parametrize("q", [0.02, 0.0170957])
 def test_damped_branches_passing_in_frequency(q):
     """Two damped branches pass each other in ω with σ far apart (Δσ ≈ 0.054 ≫ the change of Δω
     over a scan interval, so the scan does not halve at their passage): their coupling lifts the
     light one's σ above 0 in a window around the passage — 0.26…0.56 for q = 0.02, and
-    (just above the threshold, max σ/|s| ≈ 2e-7) one narrower than the scan's first grid
-    cell for q = 0.0170922. Reference: the root of the largest σ of the state-space eigenvalues
+    (just above the threshold, max σ/|s| ≈ 6e-7) one narrower than the scan's first grid
+    cell for q = 0.0170957. Reference: the root of the largest σ of the state-space eigenvalues
     (numpy eigvals, a fine grid and brentq); one onset from each solver."""
     from scipy.optimize import brentq
 
