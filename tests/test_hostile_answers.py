@@ -280,3 +280,62 @@ def test_a_slow_damped_crossing_is_refined_in_the_same_window_by_every_path():
     up = s[s.imag > 0]
     branch = up[np.argmin(np.abs(up.imag / (2 * np.pi) - o.frequency_hz))]
     assert branch.real > 0  # still growing (below the band) at the window's start: no σ = 0 in it
+
+
+#: bench/hostile_answers.py seed 1 (sensitivity): only the trailing shoe damped (ζ = 0.26 %), a
+#: soft lining; its S = 7 onset (μ_c = 0.1253, 16.6 kHz) is a pair meeting.
+_SOFT_TRAILING_DAMPED = _HEAD + """
+[leading]
+start = 27.662558556946664
+arc = 126.12568758189934
+E = 80193879540.78331
+area = 0.00012815567726348097
+[trailing]
+start = 171.11481934018806
+arc = 158.34940242837953
+area = 0.00036094820487063504
+[lining]
+E = 10426079.282776989
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "paper"
+family = "antisymmetric"
+order = 3
+method = "improved"
+drum_orders = [5, 6, 7]
+friction = -0.42836337428919946
+rotation = "reverse"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.002625233149918109 }
+"""
+
+
+@pytest.mark.parametrize("key", ["lining.thickness", "leading.arc", "drum.wall"])
+def test_sensitivity_of_a_pair_meeting_is_that_of_the_onset(key):
+    """Onsets that are pair meetings (Onset.growth_law "sqrt"), which the crossing formula
+    dμ_c = −Re ∂s/∂p / Re ∂s/∂μ does not describe: dμ_c/dp and df/dp of ``brakegen
+    sensitivity`` = central differences (steps 1e-4 and 5e-5 of p, Richardson) of the onsets
+    ``brakegen stability`` finds for the brake with p moved, to 1 % of the normalised value (or
+    1e-4 absolute). The crossing formula gave no derivative for this file (its eigenvalue
+    "defective") and, for the harness's draw of the same brake, S = 7's dμ_c/d(drum.wall) 21 %
+    and dμ_c/d(lining.thickness) 2 % off."""
+    from brakegen.sensitivity import onsets as sens
+
+    brake = params.loads(_SOFT_TRAILING_DAMPED)
+    p = float(brake.value(key))
+    rows = {r.label: r for r in sens.onset_sensitivities(brake, [key], mu_max=2.0) if not r.note}
+    assert rows
+    for label, r in rows.items():
+        S = int(label.split("=")[1])
+
+        def onset(value):
+            o = next(o for o in analysis.critical_friction(brake.with_value(key, value), mu_max=2.0) if o.S == S)
+            return np.array([o.mu_critical, o.frequency_hz])
+
+        d1, d2 = ((onset(p + h) - onset(p - h)) / (2 * h) for h in (1e-4 * p, 0.5e-4 * p))
+        fd = d2 + (d2 - d1) / 3
+        [s] = r.sensitivities
+        for got, want, scale in ((s.d_mu_c, fd[0], p / r.mu_c), (s.d_frequency_hz, fd[1], p / r.frequency_hz)):
+            assert abs(scale * (got - want)) <= 1e-4 + 1e-2 * abs(scale * want), (label, key, got, want)

@@ -152,12 +152,16 @@ def operating_modes(brake, sys=None) -> list[RitzMode]:
 class RitzOnset:
     """One onset: ``mu_c`` = |μ| at which the branch starts to grow (in the configured friction
     direction), ``frequency_hz`` there, ``mechanism`` ("flutter"|"divergence"), ``content`` of
-    the mode at the onset (the eigenvector at μ_c nearest in s to iω_c)."""
+    the mode at the onset (the eigenvector at μ_c nearest in s to iω_c), ``growth_law`` the
+    solver's (:class:`brakegen.stability.Onset`: "sqrt" for a coalescence — undamped, or a
+    damped pair neutral until it meets — "linear" for a damped crossing, "edge" for a damped
+    onset on the band's edge)."""
 
     mu_c: float
     frequency_hz: float
     mechanism: str
     content: dict
+    growth_law: str = "linear"
 
 
 def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
@@ -183,7 +187,7 @@ def system_onsets(sys, sign: float, mu_max: float, f_max: float) -> list[RitzOns
         cm = complex_modes(sys.M, sys.K0 + o.p * K1, sys.C)
         k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))
         out.append(RitzOnset(float(o.p), float(o.frequency_hz), o.mechanism,
-                             content(sys.M, sys.layout, cm.shapes[:, k])))
+                             content(sys.M, sys.layout, cm.shapes[:, k]), o.growth_law))
     return sorted(out, key=lambda o: o.mu_c)
 
 

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from brakegen.params import Brake
 from brakegen.sensitivity import eigen, paper
 
@@ -77,7 +79,7 @@ def _found(brake: Brake, keys, mu_max: float, ritz_onsets=None):
             found = ritz_analysis.onsets(brake, mu_max, sys=sys)
         [system] = ritz.systems(brake, keys, sys=sys)
         return [(system, [(label(o.content), float(o.mu_c), 2 * _m.pi * o.frequency_hz, float(o.frequency_hz),
-                           "interior") for o in found])]
+                           "interior", o.growth_law) for o in found])]
     from brakegen.stability import flutter_onset
 
     out = []
@@ -85,7 +87,7 @@ def _found(brake: Brake, keys, mu_max: float, ritz_onsets=None):
         onset = flutter_onset(system.M, system.K0, system.K1, C=system.C, p_max=mu_max)
         if onset is not None:
             out.append((system, [(system.label, float(onset.p), float(onset.omega), float(onset.frequency_hz),
-                                  onset.start)]))
+                                  onset.start, onset.growth_law)]))
     return out
 
 
@@ -98,15 +100,23 @@ def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0, ritz_onset
     ``mu_max`` when already computed (the report), so the scan is not repeated."""
     keys = default_keys(brake) if keys is None else check_keys(brake, keys)
     out = []
+    f_max = brake.model.ritz.f_max if brake.model.basis == "ritz" else None
     for system, found in _found(brake, keys, mu_max, ritz_onsets):
-        for label, mu_c, omega, f, start in found:
+        for label, mu_c, omega, f, start, law in found:
             if start != "interior" or mu_c == 0.0:
                 out.append(OnsetSensitivity(label, mu_c, f, [], note=(
                     f"unstable from mu = 0 ({start}): mu_c stays 0 under small changes, no derivative")))
                 continue
             try:
-                ders = eigen.onset_derivatives(system.M, system.K0, system.K1, system.C, mu_c, omega,
-                                               system.derivatives)
+                if system.C is not None and np.any(system.C) and law != "linear":
+                    # a damped pair neutral until it meets (or an onset on the band's edge): the
+                    # onset is their coalescence, not one branch's σ = 0, which the crossing
+                    # formula differentiates (0.2–40 % off on unusual brakes,
+                    # bench/hostile_answers.py)
+                    ders = _meeting_derivatives(system, mu_c, f, {k: float(brake.value(k)) for k in keys}, f_max)
+                else:
+                    ders = eigen.onset_derivatives(system.M, system.K0, system.K1, system.C, mu_c, omega,
+                                                   system.derivatives)
             except ValueError as exc:  # a coalescence the pair cannot be isolated at
                 out.append(OnsetSensitivity(label, mu_c, f, [], note=f"no derivative: {exc}"))
                 continue
@@ -117,6 +127,44 @@ def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0, ritz_onset
                 rows.append(ParameterSensitivity(key, value, float(dmu), float(dfreq), float(value / mu_c * dmu)))
             rows.sort(key=lambda r: (-abs(r.normalised), r.key))
             out.append(OnsetSensitivity(label, mu_c, f, rows))
+    return out
+
+
+#: The meeting onsets' central differences: each parameter moved by this fraction of its value
+#: and by half of it, extrapolated (Richardson: error O(h⁴)) — not smaller: where a nearly
+#: defective pair meets, its place carries round-off far above the solver's 1e-12 (its two
+#: eigenvalues are apart by ~√ε of their size); the moved brakes' onsets are scanned up to
+#: μ_c(1 + _FD_WINDOW).
+_FD_STEP = 1e-4
+_FD_WINDOW = 1e-2
+
+
+def _meeting_derivatives(system, mu_c: float, f_c: float, values: dict, f_max) -> dict:
+    """{key: (dμ_c/dp, df/dp [Hz per unit p])} of a damped pair's meeting (or an onset on the
+    band's edge) by central differences of the solver's own onset: the matrices moved along
+    their derivatives (``system.derivatives``: {key: (dM, dK0, dK1, dC)}) by ±h = ±_FD_STEP·|p|
+    (and ±h/2; ``values``: p of each key), their onsets scanned from μ = 0 as the brake's were (the
+    solver's windows are relative to μ: a scan started near μ_c would apply others) — the one
+    nearest μ_c within 0.1 % of f_c."""
+    from brakegen.stability import flutter_onsets
+
+    def onset(M, K0, K1, C) -> tuple[float, float]:
+        found = [o for o in flutter_onsets(M, K0, K1, C, p_max=(1 + _FD_WINDOW) * mu_c, f_max_hz=f_max)
+                 if o.start == "interior" and abs(o.frequency_hz - f_c) <= 1e-3 * f_c]
+        if not found:
+            raise ValueError("the moved brakes' onset was not found near it (central differences)")
+        o = min(found, key=lambda o: abs(o.p - mu_c))
+        return o.p, o.frequency_hz
+
+    base = (system.M, system.K0, system.K1, system.C)
+    out = {}
+    for key, d in system.derivatives.items():
+        slopes = []
+        for h in (_FD_STEP * (abs(values[key]) or 1.0), 0.5 * _FD_STEP * (abs(values[key]) or 1.0)):
+            ends = [onset(*(X if dX is None else X + sign * h * dX for X, dX in zip(base, d))) for sign in (1, -1)]
+            slopes.append(np.array([(ends[0][0] - ends[1][0]) / (2 * h), (ends[0][1] - ends[1][1]) / (2 * h)]))
+        best = slopes[1] + (slopes[1] - slopes[0]) / 3
+        out[key] = (float(best[0]), float(best[1]))
     return out
 
 

@@ -48,8 +48,10 @@ class Onset:
     start: "interior" (stable on [0, p), unstable just above p), "already" (unstable at p = 0),
         "doublet" (stable at p = 0, unstable for every small p > 0: friction splits a
         degenerate pair into a growing pair at once).
-    growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence),
-        "linear" (σ ≈ growth_coefficient·(p' − p): damped crossing, doublet split), or "none"
+    growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence,
+        or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
+        damped crossing, doublet split), "edge" (damped, placed on the band's edge: σ = 0
+        neither crossed within 1e-3·p before it nor met by a pair; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
     evaluations: number of eigenvalue problems solved.
@@ -1125,7 +1127,7 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
         k = int(np.argmin(np.abs(s - s_b)))
         return float(normalised_growth(s)[k]), complex(s[k])
 
-    pc = None
+    pc, meeting = None, False
     if prob.damped:
         # the onset is where σ of the crossing branch changes sign (it may sit inside the band
         # at a): brentq on a clean sign change
@@ -1134,6 +1136,7 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
             # no crossing of σ = 0 within 1e-3·b, or a root of round-off: a pair whose σ is
             # (nearly) zero until it coalesces — its coalescence, or else the band's edge
             pc = _damped_coalescence(prob, s_b, a, b)
+            meeting = pc is not None
     elif abs(s_b.imag) > 1e-9 * s_scale:
         # undamped flutter: the signed squared distance of the merging pair, (λ_i − λ_j)² —
         # positive while real, negative once complex, smooth through the coalescence (a
@@ -1153,7 +1156,8 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
             w = prob.vals(p)
             return float(w[int(np.argmin(np.abs(w)))].real)
         pc = _brentq_back(lowest, a, b, positive_below=True)
-    if pc is None:  # no clean sign change: bisect the band
+    edge = pc is None
+    if edge:  # no clean sign change: bisect the band
         lo, hi = a, b
         while hi - lo > 1e-13 * hi:
             mid = 0.5 * (lo + hi)
@@ -1187,7 +1191,8 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
     # growth just above onset
     dp = 1e-6 * max(pc, 1e-3 * (b if b > 0 else 1.0))
     sig, _ = _sigma_of(prob, pc + dp)
-    law = "linear" if prob.damped else "sqrt"
-    coef = sig / dp if law == "linear" else sig / math.sqrt(dp)
+    # (a damped pair's meeting: √; an onset on the band's edge, damped: "edge", its σ linear)
+    law = ("edge" if edge else "linear" if not meeting else "sqrt") if prob.damped else "sqrt"
+    coef = sig / math.sqrt(dp) if law == "sqrt" else sig / dp
     return Onset(float(pc), omega, omega / (2 * math.pi), tuple(sorted((i, j))), mech,
                  "interior", law, coef, prob.count, unresolved)
