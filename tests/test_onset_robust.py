@@ -141,6 +141,26 @@ def test_unstable_flag_is_beyond_the_band_not_round_off(tmp_path):
             assert m["unstable"] == (m["growth_rate"] > 5e-8 * s)
 
 
+def test_a_modes_verdict_uses_the_spectrums_floor():
+    """Mode.unstable is the verdict of :mod:`brakegen.stability.band` on the mode's whole spectrum
+    (σ normalised by max(|s|, 1 % of the spectrum's largest |s|), as onsets, sweeps and studies
+    judge): a slow mode, |s| = 1e-4 of the largest, with σ = 1e-4 1/s is growing alone
+    (σ/|s| = 1e-6) but neutral in its spectrum (1e-8) — it was judged alone. modes_at gives each
+    mode its spectrum's scale."""
+    from brakegen.analysis import Mode, modes_at
+    from brakegen.stability.band import growing
+
+    spectrum = np.array([complex(1e-4, 100.0), complex(-1.0, 1e6)])
+    for k, s in enumerate(spectrum):
+        alone, within = Mode(s, {}, np.zeros(4)), Mode(s, {}, np.zeros(4), float(np.abs(spectrum).max()))
+        assert alone.unstable == bool(growing(spectrum[k:k + 1])[0])
+        assert within.unstable == bool(growing(spectrum)[k])
+    assert Mode(spectrum[0], {}, np.zeros(4)).unstable and not Mode(spectrum[0], {}, np.zeros(4), 1e6).unstable
+    model = assemble(params.reference("paper"))[0]
+    modes = modes_at(model, 0.4)
+    assert {m.spectrum_scale for m in modes} == {max(abs(m.s) for m in modes)}
+
+
 # --- item 3: the sign of friction -------------------------------------------------------------
 
 

@@ -27,12 +27,16 @@ class Mode:
     complex eigenvalue analysis (CEA): ζ is the classical ratio of a decaying oscillator
     (e^{−ζ|s|t}); the "effective damping" −2σ/ω is what CEA tools print (≈ 2ζ for light damping;
     negative: the mode grows — squeal). ``unstable`` is σ above the stated band of
-    :mod:`brakegen.stability.band` (σ > 5e-8·|s|), not σ > 0: round-off is not squeal.
+    :mod:`brakegen.stability.band` (σ > 5e-8·max(|s|, 1e-2·``spectrum_scale``)), not σ > 0:
+    round-off is not squeal; ``spectrum_scale`` (rad/s) is the largest |s| of the spectrum the
+    mode belongs to — the floor every other verdict (onsets, sweeps, studies) applies — or 0 for
+    a mode taken alone.
     """
 
     s: complex
     shares: dict[str, float]  # kinetic-energy share per component: trailing, leading, drum
     shape: np.ndarray  # (4,) complex displacement vector in X = [q_ss, q_sp, q_d1, q_d2]
+    spectrum_scale: float = 0.0
 
     @property
     def frequency_hz(self) -> float:
@@ -55,9 +59,10 @@ class Mode:
 
     @property
     def unstable(self) -> bool:
-        from brakegen.stability.band import growing
+        from brakegen.stability.band import FLOOR, NEUTRAL
 
-        return bool(growing(np.array([self.s]))[0]) if self.s != 0 else False
+        scale = max(abs(self.s), FLOOR * self.spectrum_scale)
+        return bool(scale > 0 and self.s.real / scale > NEUTRAL)
 
     @property
     def dominant(self) -> str:
@@ -77,11 +82,13 @@ def modes_at(model: OrderModel, mu: float) -> list[Mode]:
 
     modes = complex_modes(model.M, model.stiffness(mu), model.C)  # upper half, ω ascending
     shares = energy_shares(model.M, modes.shapes)
+    scale = float(np.max(np.abs(modes.s), initial=0.0))
     return [
         Mode(
             complex(modes.s[j]),
             {name: float(shares[c, j]) for c, name in enumerate(COMPONENTS)},
             modes.shapes[:, j],
+            scale,
         )
         for j in range(modes.s.shape[-1])
     ]
