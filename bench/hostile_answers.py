@@ -357,6 +357,17 @@ def write(b, folder: Path, name: str) -> Path:
 # 4. paper onsets (stability vs dense vs balanced eigenvalues)
 
 
+def drawn_brakes(draw, rng, n: int):
+    """(k, brake) for k = 1 … n: the first n brakes that ``draw(rng)`` gives (None: a refused
+    draw, drawn again)."""
+    k = 0
+    while k < n:
+        b = draw(rng)
+        if b is not None:
+            k += 1
+            yield k, b
+
+
 def check_paper_onsets(rng, n: int) -> Check:
     from brakegen import analysis
     from brakegen.assembly import assemble
@@ -364,12 +375,8 @@ def check_paper_onsets(rng, n: int) -> Check:
 
     c = Check("paper onsets (stability vs dense scan, balanced third judgement)")
     zero = Check("paper mu_c = 0 (only where growing at once)")
-    drawn = stable = 0
-    while drawn < n:
-        b = draw_paper(rng)
-        if b is None:
-            continue
-        drawn += 1
+    stable = 0
+    for _, b in drawn_brakes(draw_paper, rng, n):
         sign = b.model.friction_direction
         for model, o in zip(assemble(b), analysis.critical_friction(b, mu_max=MU_MAX)):
             K1 = sign * model.friction_stiffness
@@ -410,26 +417,51 @@ def _sweep_rows(path, axes) -> dict:
     return json.loads(out)
 
 
+def _sweep_axes(b, rng, friction: list, slow: tuple, p_slow: float) -> list:
+    """A sweep's axes: the slow axis ``slow`` (key, values) first with probability ``p_slow``
+    (streamed), then ``friction`` and the lining modulus over a factor e^±2."""
+    E = b.value("lining.E")
+    axes = [slow] if rng.uniform() < p_slow else []
+    return axes + [("friction", friction), ("lining.E", [E, E * float(np.exp(rng.uniform(-2, 2)))])]
+
+
+def _judge_point(s_sw, f_sw, ref, damped: bool) -> tuple[bool, bool, bool, bool]:
+    """(agrees, the sweep's verdict, the reference's, at a verdict's edge) of one sweep point —
+    its growth rate ``s_sw`` (1/s) at ``f_sw`` (Hz) — against the reference (g, σ, f, second σ)
+    of :func:`ref_growth`: the same verdict, and where σ is defined (growing, or damped) the same
+    σ, and the same frequency when the fastest mode is clear of the second."""
+    from brakegen.stability.band import NEUTRAL
+
+    g, sig, hz, second = ref
+    grow, edge = verdict(g)
+    w = 2 * math.pi * (f_sw if f_sw is not None else 0.0)
+    sw_grow = s_sw is not None and s_sw > NEUTRAL * math.hypot(s_sw, w)
+    scale = math.hypot(sig, 2 * math.pi * hz) if math.isfinite(hz) else 1.0
+    ok = sw_grow == grow
+    if ok and (grow or damped) and s_sw is not None:
+        ok = abs(s_sw - sig) <= 1e-7 * scale + 1e-10 * ref_growth.top
+        if ok and sig - second > 1e-6 * scale + 1e-9 * ref_growth.top and f_sw is not None:
+            ok = abs(f_sw - hz) <= 1e-6 * max(hz, 1.0)
+    return ok, sw_grow, grow, edge
+
+
+def _point_desc(head: str, pt: dict, axes: list, b, s_sw, f_sw, ref) -> str:
+    g, sig, hz, _ = ref
+    return (f"{head}friction={pt['friction']!r} {', '.join(f'{k}={pt[k]:.4g}' for k, _ in axes if k != 'friction')} "
+            f"[{describe(b)}]: sweep sigma {s_sw!r} at {f_sw} Hz, pencil sigma {sig!r} (g {g:.3g}) at {hz:.6g} Hz")
+
+
 def check_sweep_paper(rng, n: int, folder: Path) -> tuple[Check, Check]:
     from brakegen import analysis
     from brakegen.assembly import assemble
 
     pts = Check("paper sweep points (vs state-space pencil eigenvalues)")
     stab = Check("paper sweep verdicts (vs brakegen stability's onsets)")
-    drawn = 0
-    while drawn < n:
-        b = draw_paper(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for drawn, b in drawn_brakes(draw_paper, rng, n):
         ons = analysis.critical_friction(b, mu_max=1.2)
         sign = b.model.friction_direction
         fr = _friction_list(b, [sign * o.mu_critical for o in ons if o.mu_critical], rng)
-        E = b.value("lining.E")
-        axes = []
-        if rng.uniform() < 0.5:  # a slow axis first (streamed)
-            axes.append(("leading.E", [b.value("leading.E"), b.value("leading.E") * 1.7]))
-        axes += [("friction", fr), ("lining.E", [E, E * float(np.exp(rng.uniform(-2, 2)))])]
+        axes = _sweep_axes(b, rng, fr, ("leading.E", [b.value("leading.E"), b.value("leading.E") * 1.7]), 0.5)
         path = write(b, folder, f"sweep_paper_{drawn}.toml")
         data = _sweep_rows(path, axes)
         orders = data["drum_orders"]
@@ -442,21 +474,10 @@ def check_sweep_paper(rng, n: int, folder: Path) -> tuple[Check, Check]:
             mu = bp.model.signed_friction
             own = all(pt[k] == b.value(k) for k, _ in axes if k != "friction")
             for model, S in zip(assemble(bp), orders):
-                g, sig, hz, second = ref_growth(model.M, model.stiffness(mu), model.C)
-                grow, edge = verdict(g)
+                ref = ref_growth(model.M, model.stiffness(mu), model.C)
                 s_sw, f_sw = pt[f"growth_rate_S{S}"], pt[f"frequency_hz_S{S}"]
-                w = 2 * math.pi * (f_sw if f_sw is not None else 0.0)
-                from brakegen.stability.band import NEUTRAL
-
-                sw_grow = s_sw > NEUTRAL * math.hypot(s_sw, w)
-                scale = math.hypot(sig, 2 * math.pi * hz) if math.isfinite(hz) else 1.0
-                ok = sw_grow == grow
-                if ok and (grow or model.C is not None):  # σ itself where it is defined
-                    ok = abs(s_sw - sig) <= 1e-7 * scale + 1e-10 * ref_growth.top
-                    if ok and sig - second > 1e-6 * scale + 1e-9 * ref_growth.top and f_sw is not None:
-                        ok = abs(f_sw - hz) <= 1e-6 * max(hz, 1.0)
-                desc = (f"S={S} friction={pt['friction']!r} {', '.join(f'{k}={pt[k]:.4g}' for k, _ in axes if k != 'friction')} "
-                        f"[{describe(b)}]: sweep sigma {s_sw!r} at {f_sw} Hz, pencil sigma {sig!r} (g {g:.3g}) at {hz:.6g} Hz")
+                ok, sw_grow, grow, edge = _judge_point(s_sw, f_sw, ref, model.C is not None)
+                desc = _point_desc(f"S={S} ", pt, axes, b, s_sw, f_sw, ref)
                 pts.add(ok, desc, edge=edge)
                 if own:  # against stability's first onset of this order (same direction)
                     o = next(o for o in ons if o.S == S)
@@ -478,26 +499,16 @@ def ritz_ref(sys_, mu: float, f_max: float):
 
 def check_sweep_ritz(rng, n: int, folder: Path) -> tuple[Check, Check]:
     from brakegen import ritz_analysis as ra
-    from brakegen.stability.band import NEUTRAL
 
     pts = Check("ritz sweep points (vs state-space pencil eigenvalues in the band)")
     stab = Check("ritz sweep verdicts (vs brakegen stability's onsets)")
-    drawn = 0
-    while drawn < n:
-        b = draw_ritz(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for drawn, b in drawn_brakes(draw_ritz, rng, n):
         fm = b.model.ritz.f_max
         sign = b.model.friction_direction
         ons = ra.onsets(b, 1.2)
         fr = _friction_list(b, [sign * o.mu_c for o in ons if o.mu_c > 0], rng)
-        E = b.value("lining.E")
-        axes = []
-        if rng.uniform() < 0.4:
-            key = "trailing.supports.end.radial"
-            axes.append((key, [b.value(key), 3e7]))
-        axes += [("friction", fr), ("lining.E", [E, E * float(np.exp(rng.uniform(-2, 2)))])]
+        key = "trailing.supports.end.radial"
+        axes = _sweep_axes(b, rng, fr, (key, [b.value(key), 3e7]), 0.4)
         path = write(b, folder, f"sweep_ritz_{drawn}.toml")
         data = _sweep_rows(path, axes)
         cols = data["columns"]
@@ -514,19 +525,10 @@ def check_sweep_ritz(rng, n: int, folder: Path) -> tuple[Check, Check]:
                 systems[keyE] = ra.system(bp)
             sys_ = systems[keyE]
             mu = b.model.rotation_sign * pt["friction"]
-            g, sig, hz, second = ritz_ref(sys_, mu, fm)
-            grow, edge = verdict(g)
+            ref = ritz_ref(sys_, mu, fm)
             s_sw, f_sw = pt["growth_rate"], pt["frequency_hz"]
-            w = 2 * math.pi * (f_sw if f_sw is not None else 0.0)
-            sw_grow = s_sw is not None and s_sw > NEUTRAL * math.hypot(s_sw, w)
-            scale = math.hypot(sig, 2 * math.pi * hz) if math.isfinite(hz) else 1.0
-            ok = sw_grow == grow
-            if ok and (grow or sys_.C is not None) and s_sw is not None:
-                ok = abs(s_sw - sig) <= 1e-7 * scale + 1e-10 * ref_growth.top
-                if ok and sig - second > 1e-6 * scale + 1e-9 * ref_growth.top and f_sw is not None:
-                    ok = abs(f_sw - hz) <= 1e-6 * max(hz, 1.0)
-            desc = (f"friction={pt['friction']!r} {', '.join(f'{k}={pt[k]:.4g}' for k, _ in axes if k != 'friction')} "
-                    f"[{describe(b)}]: sweep sigma {s_sw!r} at {f_sw} Hz, pencil sigma {sig!r} (g {g:.3g}) at {hz:.6g} Hz")
+            ok, sw_grow, grow, edge = _judge_point(s_sw, f_sw, ref, sys_.C is not None)
+            desc = _point_desc("", pt, axes, b, s_sw, f_sw, ref)
             pts.add(ok, desc, edge=edge)
             own = all(pt[k] == b.value(k) for k, _ in axes if k != "friction")
             if own:
@@ -557,12 +559,7 @@ def check_mc_paper(rng, n: int) -> Check:
 
     c = Check("paper Monte-Carlo designs (batch vs brakegen stability of the design's file)")
     keys = ["friction", "lining.E", "model.damping.drum", "model.damping.leading", "leading.arc"]
-    drawn = 0
-    while drawn < n:
-        b = draw_paper(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for drawn, b in drawn_brakes(draw_paper, rng, n):
         rows = []
         base = [b.model.friction, b.value("lining.E"), b.model.damping.drum, b.model.damping.leading,
                 b.value("leading.arc")]
@@ -641,13 +638,8 @@ def check_mc_ritz(rng, n: int) -> Check:
 
     c = Check("ritz Monte-Carlo designs (batch vs brakegen stability of the design's file)")
     keys = ["friction", "lining.E", "model.damping.drum", "model.damping.trailing"]
-    drawn = 0
     mu_max = 1.0
-    while drawn < n:
-        b = draw_ritz(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for _, b in drawn_brakes(draw_ritz, rng, n):
         base = [b.model.friction, b.value("lining.E"), b.model.damping.drum, b.model.damping.trailing]
         rows = [[float(rng.uniform(-1.0, 1.0)), base[1] * float(np.exp(rng.uniform(-1.5, 1.5))),
                  float(rng.choice([0.0, rng.uniform(0, 0.3)])), float(rng.choice([0.0, rng.uniform(0, 0.3)]))]
@@ -863,12 +855,7 @@ def check_fit(rng, n: int, folder: Path) -> Check:
     from brakegen import analysis, params
 
     c = Check("fit on data it cannot fit (vs the fitted file's undamped modes, a local minimum, the bounds)")
-    drawn = 0
-    while drawn < n:
-        b = draw_paper(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for drawn, b in drawn_brakes(draw_paper, rng, n):
         orders = analysis.natural_modes(b)
         rows = []
         for _ in range(int(rng.integers(2, 5))):
@@ -948,12 +935,7 @@ def check_convergence(rng, n: int, folder: Path) -> Check:
     from brakegen import params, ritz_analysis as ra
 
     c = Check("convergence --json entries (vs the rung's brake rebuilt from its file)")
-    drawn = 0
-    while drawn < n:
-        b = draw_ritz(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for drawn, b in drawn_brakes(draw_ritz, rng, n):
         N0, n0 = max(b.model.ritz.drum_orders), max(b.model.ritz.symmetric, 1)
         ladder = [(max(N0 - 1, 2), max(n0 - 1, 1)), (N0 + 1, n0 + 1)]
         path = write(b, folder, f"conv_{drawn}.toml")
@@ -1004,12 +986,7 @@ def check_report(rng, n: int, folder: Path) -> Check:
     from brakegen.assembly import assemble
 
     c = Check("report: critical-friction table (vs direct computation, to the printed digits)")
-    drawn = 0
-    while drawn < n:
-        b = draw_paper(rng)
-        if b is None:
-            continue
-        drawn += 1
+    for drawn, b in drawn_brakes(draw_paper, rng, n):
         path = write(b, folder, f"report_{drawn}.toml")
         out = folder / f"report_{drawn}"
         status, _, err = run_cli("report", "--params", path, "--out", out, "--mu-max", "1.5")
