@@ -86,6 +86,21 @@ class Check:
 # brakes
 
 
+def _placement(rng) -> dict:
+    """Unequal arcs 40–170° (narrowed first, so that no intermediate placement overlaps: the
+    keys with a trailing space set the arcs last), the leading start ±30°, the trailing shoe
+    anywhere in the gap, and a lining modulus 1e6…3e10 Pa (log-uniform) — the values of a draw
+    in the order ``Brake.with_value`` takes them."""
+    la, ta = rng.uniform(40.0, 170.0, 2)
+    ls = rng.uniform(-30.0, 30.0)
+    gap = 360.0 - la - ta
+    if gap < 0:
+        ta, gap = 360.0 - la - 5.0, 5.0
+    return {"leading.arc": 1.0, "trailing.arc": 1.0, "leading.start": ls,
+            "trailing.start": ls + la + rng.uniform(0.0, gap), "leading.arc ": la, "trailing.arc ": ta,
+            "lining.E": float(np.exp(rng.uniform(np.log(1e6), np.log(3e10))))}
+
+
 def draw_paper(rng: np.random.Generator):
     """One unusual paper-basis brake (a validated Brake), or None when the draw is refused."""
     from brakegen import params
@@ -93,14 +108,7 @@ def draw_paper(rng: np.random.Generator):
     from brakegen.errors import InputError
 
     b = params.reference("paper")
-    la, ta = rng.uniform(40.0, 170.0, 2)
-    ls = rng.uniform(-30.0, 30.0)
-    gap = 360.0 - la - ta
-    if gap < 0:
-        ta, gap = 360.0 - la - 5.0, 5.0
-    values = {"leading.arc": 1.0, "trailing.arc": 1.0, "leading.start": ls,
-              "trailing.start": ls + la + rng.uniform(0.0, gap), "leading.arc ": la, "trailing.arc ": ta,
-              "lining.E": float(np.exp(rng.uniform(np.log(1e6), np.log(3e10)))),
+    values = {**_placement(rng),
               "model.order": int(rng.integers(1, 6)),
               "model.field": str(rng.choice(["radial", "paper"])),
               "model.family": str(rng.choice(["symmetric", "antisymmetric"])),
@@ -144,14 +152,7 @@ def draw_ritz(rng: np.random.Generator):
         b = params.loads(text, "<unusual Ritz brake>")
     except InputError:
         return None
-    la, ta = rng.uniform(40.0, 170.0, 2)
-    ls = rng.uniform(-30.0, 30.0)
-    gap = 360.0 - la - ta
-    if gap < 0:
-        ta, gap = 360.0 - la - 5.0, 5.0
-    values = {"leading.arc": 1.0, "trailing.arc": 1.0, "leading.start": ls,
-              "trailing.start": ls + la + rng.uniform(0.0, gap), "leading.arc ": la, "trailing.arc ": ta,
-              "lining.E": float(np.exp(rng.uniform(np.log(1e6), np.log(3e10)))),
+    values = {**_placement(rng),
               "model.rotation": str(rng.choice(["forward", "reverse"])),
               "model.friction": float(rng.uniform(-1.0, 1.0))}
     for shoe in ("leading", "trailing"):
