@@ -101,6 +101,18 @@ def _placement(rng) -> dict:
             "lining.E": float(np.exp(rng.uniform(np.log(1e6), np.log(3e10))))}
 
 
+def _damping(rng) -> dict:
+    """The damping ratios of a draw: undamped, every component damped, or one component only
+    (a third each), ζ log-uniform 1e-3…0.3."""
+    style = int(rng.integers(0, 3))  # undamped, all damped, one component damped
+    one = int(rng.integers(0, 3))
+    out = {}
+    for i, part in enumerate(("drum", "leading", "trailing")):
+        z = float(10 ** rng.uniform(-3, math.log10(0.3)))
+        out[f"model.damping.{part}"] = 0.0 if style == 0 or (style == 2 and i != one) else z
+    return out
+
+
 def draw_paper(rng: np.random.Generator):
     """One unusual paper-basis brake (a validated Brake), or None when the draw is refused."""
     from brakegen import params
@@ -120,11 +132,7 @@ def draw_paper(rng: np.random.Generator):
         for key in ("E", "inertia", "area"):
             if rng.uniform() < 0.4:
                 values[f"{shoe}.{key}"] = b.value(f"shoe.{key}") * float(np.exp(rng.uniform(np.log(0.3), np.log(3))))
-    style = int(rng.integers(0, 3))  # undamped, all damped, one component damped
-    one = int(rng.integers(0, 3))
-    for i, part in enumerate(("drum", "leading", "trailing")):
-        z = float(10 ** rng.uniform(-3, math.log10(0.3)))
-        values[f"model.damping.{part}"] = 0.0 if style == 0 or (style == 2 and i != one) else z
+    values.update(_damping(rng))
     try:
         for key, value in values.items():
             b = b.with_value(key.strip(), value)
@@ -163,11 +171,7 @@ def draw_ritz(rng: np.random.Generator):
             for spring in ("radial", "tangential"):
                 u = rng.uniform()
                 values[f"{shoe}.supports.{end}.{spring}"] = 0.0 if u < 0.4 else float(10 ** rng.uniform(3, 12))
-    style = int(rng.integers(0, 3))
-    one = int(rng.integers(0, 3))
-    for i, part in enumerate(("drum", "leading", "trailing")):
-        z = float(10 ** rng.uniform(-3, math.log10(0.3)))
-        values[f"model.damping.{part}"] = 0.0 if style == 0 or (style == 2 and i != one) else z
+    values.update(_damping(rng))
     try:
         for key, value in values.items():
             b = b.with_value(key.strip(), value)
