@@ -773,9 +773,11 @@ _WEAK = 1e-3
 
 
 #: A damped crossing's (or a divergence's) bracket from the scan is narrowed on the band's edge
-#: to this width relative to p before ``brentq`` takes its root: wide enough that few
-#: bisections are spent (the root is refined to 1e-15 after it), narrow enough that the
-#: crossing branch moves far less than its distance to any other within it.
+#: to this width relative to p before ``brentq`` takes its root (≈ 26 bisections from a first
+#: grid cell): narrow, because a nearly undamped coalescence's σ is round-off just before it —
+#: at 1e-6, brentq found a root of that noise 6e-8 early (ζ = 1e-308,
+#: tests/test_onset_robust.py) — and the crossing branch moves far less than its distance to
+#: any other within it.
 _EDGE = 1e-9
 
 #: _report_pair could not follow the pair: the interval is refined by _report_interior instead.
