@@ -159,8 +159,8 @@ def _meeting_derivatives(system, mu_c: float, f_c: float, values: dict, f_max) -
     base = (system.M, system.K0, system.K1, system.C)
     out = {}
     for key, d in system.derivatives.items():
-        slopes = []
-        for h in (_FD_STEP * (abs(values[key]) or 1.0), 0.5 * _FD_STEP * (abs(values[key]) or 1.0)):
+        slopes, h0 = [], _FD_STEP * (abs(values[key]) or 1.0)
+        for h in (h0, 0.5 * h0):
             ends = [onset(*(X if dX is None else X + sign * h * dX for X, dX in zip(base, d))) for sign in (1, -1)]
             slopes.append(np.array([(ends[0][0] - ends[1][0]) / (2 * h), (ends[0][1] - ends[1][1]) / (2 * h)]))
         best = slopes[1] + (slopes[1] - slopes[0]) / 3
