@@ -339,3 +339,88 @@ def test_sensitivity_of_a_pair_meeting_is_that_of_the_onset(key):
         [s] = r.sensitivities
         for got, want, scale in ((s.d_mu_c, fd[0], p / r.mu_c), (s.d_frequency_hz, fd[1], p / r.frequency_hz)):
             assert abs(scale * (got - want)) <= 1e-4 + 1e-2 * abs(scale * want), (label, key, got, want)
+
+
+#: bench/hostile_answers.py seed 2 (paper onsets): one shoe weakly damped, the rest undamped; a
+#: pair veers near a meeting and one member's σ crosses 0 while it bends (g from −5e-9 to
+#: +5e-8 over 1e-4·μ) — (brake, drum order of that onset).
+_BENDING = [(_HEAD + """
+[leading]
+start = -18.213589400793346
+arc = 50.00881367384714
+area = 0.00010787924307677281
+[trailing]
+start = 47.27838154593528
+arc = 117.8333978198445
+inertia = 8.733718051419572e-08
+[lining]
+E = 25292487373.47653
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "paper"
+family = "symmetric"
+order = 3
+method = "exact"
+drum_orders = [2, 4, 8]
+friction = -0.5906024009929627
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.0033688955046148354, trailing = 0.0 }
+""", 4), (_HEAD + """
+[leading]
+start = -4.799685764779866
+arc = 119.15720480396703
+area = 0.00010755095226317253
+[trailing]
+start = 123.80376972818131
+arc = 94.0887084395317
+area = 0.00010142954970390937
+[lining]
+E = 5032351377.512367
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "paper"
+family = "antisymmetric"
+order = 3
+method = "okamura"
+drum_orders = [4, 6, 8]
+friction = 0.92094366156078
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.002761060683059195 }
+""", 8)]
+
+
+@pytest.mark.parametrize("case", range(len(_BENDING)))
+def test_a_damped_crossing_that_bends_is_placed_at_its_root(case):
+    """A damped branch whose σ crosses 0 less than linearly (its decay mirrored about the root a
+    twentieth of its growth at the band's edge, not the tenth the crossing test asked) was passed
+    over for the band's edge, 4.5e-5·μ and 7.8e-4·μ late, by `brakegen stability` and the batched
+    study alike. Now both place it at σ = 0 — mpmath: nothing grows at μ_c(1 − 1e-6), that
+    branch's σ is < 0 there and > 0 at μ_c(1 + 1e-6) — ahead of the band's edge."""
+    from brakegen.studies import paper_batch
+
+    text, S = _BENDING[case]
+    b = params.loads(text, "<bending crossing>")
+    sign = b.model.friction_direction
+    j = list(b.model.drum_orders).index(S)
+    model = assemble(b)[j]
+    o = analysis.critical_friction(b, mu_max=2.0)[j]
+    mu = o.mu_critical
+
+    def branch(f):
+        s = _state_eigs_mp(model.M, model.stiffness(sign * mu * f), model.C)
+        up = s[s.imag > 0]
+        return s, up[np.argmin(np.abs(up.imag / (2 * np.pi) - o.frequency_hz))]
+    s_lo, lo = branch(1 - 1e-6)
+    _, hi = branch(1 + 1e-6)
+    assert lo.real < 0 < hi.real, (mu, lo, hi)
+    assert not np.any(normalised_growth(s_lo) > NEUTRAL)
+    # ahead of the band's edge: σ of that branch still below the band at μ_c(1 + 1e-6)
+    assert normalised_growth(np.array([hi] + list(s_lo)))[0] < NEUTRAL
+    out = paper_batch.evaluate(b, ["friction"], np.array([[b.model.friction]]), 2.0)
+    assert float(out["onset_mu"][0, j]) == pytest.approx(mu, rel=1e-9)

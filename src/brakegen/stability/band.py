@@ -42,3 +42,27 @@ def normalised_growth(s) -> np.ndarray:
 def growing(s) -> np.ndarray:
     """Boolean per eigenvalue: is this mode growing (g > NEUTRAL)?"""
     return normalised_growth(s) > NEUTRAL
+
+
+def growth_roundoff(A, s) -> np.ndarray:
+    """Round-off of g of the eigenvalue of ``A`` nearest ``s``, per matrix of a stack A (..., m,
+    m) whose eigenvalues are the modes' s (a state-space matrix), s (...,) complex:
+    ε‖A‖_F·κ, normalised as :func:`normalised_growth`, with κ = ‖x‖‖y‖/|yᴴx| the eigenvalue's
+    condition number (right vector x, left yᴴ the row of V⁻¹) — a few ε·|s| for a simple
+    eigenvalue, large for a nearly defective pair, whose computed σ is as uncertain. inf where V
+    is singular (a defective eigenvalue: its σ is unknown to round-off)."""
+    A = np.asarray(A)
+    w, V = np.linalg.eig(A)
+    k = np.argmin(np.abs(w - np.asarray(s)[..., None]), axis=-1)[..., None]
+    try:
+        Vi = np.linalg.inv(V)
+    except np.linalg.LinAlgError:
+        return np.full(A.shape[:-2], np.inf)
+    x = np.take_along_axis(V, k[..., None, :], axis=-1)[..., 0]
+    y = np.take_along_axis(Vi, k[..., :, None], axis=-2)[..., 0, :]
+    kappa = np.linalg.norm(x, axis=-1) * np.linalg.norm(y, axis=-1)
+    mag = np.abs(np.take_along_axis(w, k, axis=-1)[..., 0])
+    norm = np.maximum(mag, FLOOR * np.max(np.abs(w), axis=-1))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        out = np.finfo(float).eps * np.linalg.norm(A, axis=(-2, -1)) * kappa / norm
+    return np.where(np.isfinite(out), out, np.inf)

@@ -12,7 +12,7 @@ import numpy as np
 
 from brakegen.errors import InputError
 from brakegen.stability._inputs import _condense, _free_coordinates, _square
-from brakegen.stability.band import NEUTRAL, normalised_growth
+from brakegen.stability.band import NEUTRAL, growth_roundoff, normalised_growth
 
 #: Eigenvalues within this of each other, relative to their own size, form one cluster (a
 #: doublet) for the eigenvalue derivatives. Relative to *their own* size: a wide spectrum (a
@@ -1067,16 +1067,32 @@ def _brentq_back(f, a, b, positive_below):
     return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
 
 
-def _linear_crossing(branch, pc: float, b: float) -> bool:
-    """Whether the root pc of a damped branch's g is a crossing, g ∝ (p − pc): mirrored about
-    pc, the growth g(b) > 0 at the bracket's end must be met by a decay of at least a tenth of
-    it at 2pc − b. A branch whose σ is round-off until it grows (an undamped pair of a brake
-    damped elsewhere — drum and one shoe undamped, the other shoe damped — coalescing: σ ≈
-    ±1e-13·|s| flickering until the coalescence, then √(p − p_c)) has no such decay, and brentq
-    on g found a root of its round-off up to 1e-3·b early (a paper brake's S = 7 onset 1.3e-4
-    early); its onset is the band's edge, at its coalescence."""
+def _linear_crossing(prob, branch, pc: float, b: float) -> bool:
+    """Whether the root pc of a damped branch's g is a crossing of σ = 0, not a root of its
+    round-off: mirrored about pc, the growth g(b) > 0 at the bracket's end must be met by a
+    decay — of at least a tenth of it (g ∝ p − pc), or, for a crossing that bends (a weakly
+    damped pair veering near a meeting: g from −5e-9 to +5e-8 over 1e-4·p), of more than
+    :data:`ROUNDOFF_MARGIN` × the branch's round-off there
+    (:func:`~brakegen.stability.band.growth_roundoff`). A branch
+    whose σ is round-off until it grows (an undamped pair of a brake damped elsewhere — drum
+    and one shoe undamped, the other shoe damped — coalescing: σ ≈ ±1e-13·|s| flickering until
+    the coalescence, then √(p − p_c)) has no such decay, and brentq on g found a root of its
+    round-off up to 1e-3·b early (a paper brake's S = 7 onset 1.3e-4 early); its onset is the
+    band's edge, at its coalescence. Without the second form, σ = 0 crossed 5e-5·p and 8e-4·p
+    before the band's edge by two paper brakes (bench/hostile_answers.py seed 2) was passed over
+    for the edge."""
     g_b = branch(b)[0]
-    return branch(max(2 * pc - b, 0.0))[0] < -0.1 * g_b
+    q = max(2 * pc - b, 0.0)
+    g_q, s_q = branch(q)
+    if g_q < -0.1 * g_b:
+        return True
+    return g_q < 0 and -g_q > ROUNDOFF_MARGIN * float(growth_roundoff(prob.A0 + q * prob.A1, s_q))
+
+
+#: How far above its round-off (:func:`~brakegen.stability.band.growth_roundoff`) a damped
+#: branch's decay must be for a root of its σ to be a crossing when the decay is less than
+#: linear (the batched study, :mod:`brakegen.studies.paper_batch`, applies it too).
+ROUNDOFF_MARGIN = 100.0
 
 
 def _damped_coalescence(prob, s_b: complex, a: float, b: float) -> float | None:
@@ -1134,7 +1150,7 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
         # the onset is where σ of the crossing branch changes sign (it may sit inside the band
         # at a): brentq on a clean sign change
         pc = _brentq_back(lambda p: branch(p)[0], a, b, positive_below=False)
-        if pc is None or not _linear_crossing(branch, pc, b):
+        if pc is None or not _linear_crossing(prob, branch, pc, b):
             # no crossing of σ = 0 within 1e-3·b, or a root of round-off: a pair whose σ is
             # (nearly) zero until it coalesces — its coalescence, or else the band's edge
             pc = _damped_coalescence(prob, s_b, a, b)

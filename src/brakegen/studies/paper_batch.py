@@ -133,9 +133,14 @@ def characteristic_values(arc_deg, order: int, family: str, method: str):
 
 
 def _state_eigs(M, K, C) -> np.ndarray:
-    """Every eigenvalue s (N, 8) of M s² + C s + K, batched: the state matrix of
-    y = [x, ẋ/ω0], [[0, ω0 I], [−M⁻¹K/ω0, −M⁻¹C]] with ω0² = mean |diag M⁻¹K| per system (both
-    blocks O(ω0), as the single-brake solver balances it)."""
+    """Every eigenvalue s (N, 8) of M s² + C s + K, batched (of :func:`_state_matrix`)."""
+    return np.linalg.eigvals(_state_matrix(M, K, C))
+
+
+def _state_matrix(M, K, C) -> np.ndarray:
+    """The state matrices (N, 8, 8) of M s² + C s + K, y = [x, ẋ/ω0]: [[0, ω0 I], [−M⁻¹K/ω0,
+    −M⁻¹C]] with ω0² = mean |diag M⁻¹K| per system (both blocks O(ω0), as the single-brake
+    solver balances it)."""
     from brakegen.stability._inputs import _mass_inverse_apply
 
     n = K.shape[-1]
@@ -147,7 +152,7 @@ def _state_eigs(M, K, C) -> np.ndarray:
     S[..., :n, n:] = w0 * np.eye(n)
     S[..., n:, :n] = -MK / w0
     S[..., n:, n:] = -_mass_inverse_apply(Mb, np.broadcast_to(C, K.shape))
-    return np.linalg.eigvals(S)
+    return S
 
 
 def _verdict(M, K, C):
@@ -191,13 +196,15 @@ def _refine(M, K0, K1, C, hi, damped):
     whose band's edge is ``hi`` (m,), by the rules of the single-brake solver
     (:func:`brakegen.stability.flutter_onset`): damped, where σ of the crossing branch (the
     eigenvalue nearest the one growing at the edge) changes sign within WEAK·p before the edge
-    — a crossing, g ∝ p − p_c, checked by its decay mirrored about the root —; else (and
+    — a crossing, checked by its decay mirrored about the root (a tenth of its growth at the
+    edge, or far above its round-off: stability.onset._linear_crossing) —; else (and
     undamped) the meeting of the two upper-half eigenvalues nearest it (Re (s1 − s2)² changes
     sign there) within WEAK·p — an undamped pair's coalescence, which a weak coupling (a soft
     lining) clears the band up to 1e-3·p after, or a damped brake's pair that is neutral until
     it coalesces —; else the edge. Returns (p, ω) per system; bisection throughout (the points
     a system is solved at do not depend on its companions)."""
-    from brakegen.stability.band import normalised_growth
+    from brakegen.stability.band import growth_roundoff, normalised_growth
+    from brakegen.stability.onset import ROUNDOFF_MARGIN
 
     m = len(hi)
     rows = np.arange(m)
@@ -237,7 +244,16 @@ def _refine(M, K0, K1, C, hi, damped):
     done = np.zeros(m, dtype=bool)
     if cross.size:
         r = bisect(lambda p, sel: branch_g(p, sel)[0], q[cross], hi[cross], cross)
-        linear = branch_g(np.maximum(2 * r - hi[cross], 0.0), cross)[0] < -0.1 * gb[cross]
+        # (stability.onset._linear_crossing: decay mirrored about the root, a tenth of the growth
+        # at the edge, or far above the branch's round-off for a crossing that bends)
+        mirror = np.maximum(2 * r - hi[cross], 0.0)
+        g_m, s_m = branch_g(mirror, cross)
+        linear = g_m < -0.1 * gb[cross]
+        bends = np.flatnonzero(~linear & (g_m < 0))
+        if bends.size:
+            sel = cross[bends]
+            S = _state_matrix(M[sel], K0[sel] + mirror[bends, None, None] * K1[sel], C[sel])
+            linear[bends] = -g_m[bends] > ROUNDOFF_MARGIN * growth_roundoff(S, s_m[bends])
         out[cross[linear]] = r[linear]
         done[cross[linear]] = True
     rest = np.flatnonzero(~done)
