@@ -1,7 +1,9 @@
 """The Ritz model against the independent finite-element reference (issue 8, item 6).
 
 For each brake variant — {reference, truck, unequal shoes} × {free, supported (PIN)} ×
-{friction at the contact surface, at the neutral axes} — the μ = 0 frequencies below 10 kHz
+{friction at the contact surface, at the neutral axes}, and brakes drawn at random
+(:func:`drawn`: arcs, placements, lining, drum wall, shoe inertias, supports and friction
+kinematics, a fixed seed; ``drawn`` runs them) — the μ = 0 frequencies below 10 kHz
 and every onset below 10 kHz for 0 ≤ μ ≤ 2, side by side:
 
 - **Ritz** (quadrature assembly, :mod:`brakegen.ritz_quadrature`; drum orders 0…24 extensible,
@@ -69,6 +71,45 @@ def brakes():
         for sup, supports in (("free", None), ("supported", {"leading": PIN, "trailing": PIN})):
             for at in ("surface", "neutral"):
                 out[f"{name}, {sup}, {at}"] = (brake, supports, at)
+    out.update(drawn(ref))
+    return out
+
+
+#: Seed of the drawn brakes (:func:`drawn`), fixed so that their results can be quoted.
+DRAWN_SEED = 2026
+N_DRAWN = 4
+
+
+def drawn(ref, seed: int = DRAWN_SEED, n: int = N_DRAWN):
+    """Brakes no one tuned the basis on: {"drawn K, <free|supported>, <surface|neutral>": …}
+    from numpy.random.default_rng(seed) — arcs 90…150° each, the leading shoe starting within
+    ±20° of 0 and the trailing one within ±15° of 180° (≥ 5° apart, drawn again otherwise), lining modulus log-uniform
+    1e8…3e9 Pa, drum wall ×0.8…1.2, each shoe's second moment ×0.7…1.4; supports free or, at
+    each shoe's start, radial and tangential springs log-uniform 1e7…1e10 N/m and at its end a
+    tangential one 1e6…1e9 N/m; friction at the surface (odd K) or the neutral axes (even K)."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for k in range(1, n + 1):
+        while True:  # 5° at least between the shoes, either side
+            lead, trail = rng.uniform(90.0, 150.0, 2)
+            s_lead, s_trail = rng.uniform(-20.0, 20.0), rng.uniform(165.0, 195.0)
+            if s_trail >= s_lead + lead + 5.0 and s_trail + trail + 5.0 <= s_lead + 360.0:
+                break
+        b = (ref.with_value("leading.arc", float(lead)).with_value("trailing.arc", float(trail))
+             .with_value("leading.start", float(s_lead)).with_value("trailing.start", float(s_trail))
+             .with_value("lining.E", float(10 ** rng.uniform(8.0, np.log10(3e9))))
+             .with_value("drum.wall", ref.value("drum.wall") * float(rng.uniform(0.8, 1.2))))
+        for shoe in ("leading", "trailing"):
+            b = b.with_value(f"{shoe}.inertia", ref.value("shoe.inertia") * float(rng.uniform(0.7, 1.4)))
+        supported = rng.uniform() < 0.5
+        supports = None
+        if supported:
+            supports = {shoe: {"start": {"radial": float(10 ** rng.uniform(7, 10)),
+                                         "tangential": float(10 ** rng.uniform(7, 10))},
+                               "end": {"tangential": float(10 ** rng.uniform(6, 9))}}
+                        for shoe in ("leading", "trailing")}
+        at = "surface" if k % 2 else "neutral"
+        out[f"drawn {k}, {'supported' if supported else 'free'}, {at}"] = (b, supports, at)
     return out
 
 
@@ -195,15 +236,15 @@ def ritz_converged(brake, supports, friction_at, orders=RITZ_ORDERS, modes=None)
 
 
 def deviations(freqs_r, ons_r, freqs_f, ons_f):
-    """(max |Δf|/f of the μ = 0 frequencies, max |Δμ_c|/μ_c, max |Δf|/f of the onsets) — the
-    onset entries None when the counts differ (an onset missing or extra)."""
+    """(max |Δf|/f of the μ = 0 frequencies, max |Δμ_c|/μ_c, max |Δf|/max(f, 1 Hz) of the onsets)
+    — the onset entries None when the counts differ (an onset missing or extra)."""
     n = min(len(freqs_r), len(freqs_f))
     df = float(np.max(np.abs(freqs_r[:n] - freqs_f[:n]) / freqs_f[:n])) if n else 0.0
     if len(ons_r) != len(ons_f) or len(freqs_r) != len(freqs_f):
         return df, None, None
     pairs = match(ons_r, ons_f)
     dmu = max((abs(a[0] - b[0]) / b[0] for a, b in pairs), default=0.0)
-    dhz = max((abs(a[1] - b[1]) / b[1] for a, b in pairs), default=0.0)
+    dhz = max((abs(a[1] - b[1]) / max(b[1], 1.0) for a, b in pairs), default=0.0)  # (1 Hz: a divergence)
     return df, dmu, dhz
 
 
