@@ -326,3 +326,69 @@ def test_wrong_out_is_refused(compiled):
         got.M[0, 0, 0] = 1.0
     with pytest.raises(ValueError):
         got.M.flags.writeable = True
+
+
+
+#: The Brake keys of every parameter the assembler reads (ra.KEYS, with the arcs as opening angle
+#: and start, degrees, the drum by its section, and the lining stiffness by the lining's E).
+EVERY = tuple(f"drum.{f}" for f in ("E", "rho", "braking_radius", "wall", "length")) + tuple(
+    f"{s}.{f}" for s in ("leading", "trailing") for f in ("E", "rho", "area", "inertia", "radius", "arc", "start")
+) + ("lining.contact_radius", "lining.E")
+
+
+def _spread(count: int, seed: int, keys):
+    """``count`` brakes around the unequal one with ``keys`` spread ±5 % (each design its own
+    values of those keys: the kernel calls that read them rerun, the others reused)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        b = _unequal()
+        for key in keys:
+            value = b
+            for part in key.split("."):
+                value = getattr(value, part)
+            b = b.with_value(key, float(value) * rng.uniform(0.95, 1.05))
+        out.append(b)
+    return out
+
+
+@pytest.mark.parametrize("keys", [("drum.E", "leading.E", "trailing.E", "leading.inertia", "trailing.inertia",
+                                   "lining.E"), ("trailing.inertia",), EVERY],
+                         ids=["materials", "one parameter", "every parameter"])
+def test_chunks_of_odd_sizes_into_buffers(compiled, keys):
+    """The reference 77-coordinate basis, 21 designs with some parameters spread (the bench's
+    materials; one parameter only: one kernel call of 30 rerun; every parameter), into one
+    Buffers of 13 in chunks of 13, 5, 1 and 2 (not multiples of 8; N = 1): every chunk = the
+    NumPy assembler of its designs to EXACT_TOL and = the fused path rerunning every kernel
+    call to the bit (a call wrongly skipped, or an entry of the last chunk left, would differ),
+    the first design of each chunk = the quadrature (QUAD_TOL)."""
+    layout = LAYOUTS["reference 77, extensible"]
+    brakes = _spread(21, seed=11, keys=keys)
+    buffers = ra.Buffers(layout, 13)
+    for lo, hi in ((0, 13), (13, 18), (18, 19), (19, 21)):
+        part = _designs_of(brakes, lo, hi)
+        got = ra.assemble_batch(part, layout, out=buffers)
+        assert _worst(_mats(got), _mats(ra.assemble_batch(part, layout, backend="numpy"))) <= EXACT_TOL, lo
+        every = ra._assemble(part, layout, "surface", None, "c", reuse=False)
+        assert all(np.array_equal(a, b) for a, b in zip(_mats(got), every)), lo
+        quad = _mats(rq.assemble(brakes[lo], layout))
+        assert _worst(tuple(m[0] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"], lo
+
+
+@pytest.mark.parametrize("name", ["reference 77, extensible", "permuted (no consecutive blocks)"])
+def test_each_parameter_alone_reruns_the_calls_that_read_it(compiled, name):
+    """For each of the assembler's parameters (ra.KEYS) alone, 3 designs that differ only in it
+    (into Buffers, supported shoes: every kind of kernel call): = the fused path rerunning every
+    kernel call to the bit — a call whose rows the executor compares missed the one that changed
+    would keep the first design's outputs — and = NumPy to EXACT_TOL."""
+    layout = LAYOUTS[name]
+    base = ra.Designs.from_brakes([_unequal()])
+    buffers = ra.Buffers(layout, 3)
+    for key in ra.KEYS:
+        values = {k: np.repeat(v, 3) for k, v in base.values.items()}
+        values[key] = values[key] + np.array([0.0, 0.02, 0.05]) * (1.0 if key.endswith(".mid") else values[key])
+        designs = ra.Designs(values, base.method)
+        got = ra._assemble(designs, layout, "surface", SUPPORTS, "c", out=buffers)
+        every = ra._assemble(designs, layout, "surface", SUPPORTS, "c", reuse=False)
+        assert all(np.array_equal(a, b) for a, b in zip(got, every)), key
+        assert _worst(got, ra._assemble(designs, layout, "surface", SUPPORTS, "numpy")) <= EXACT_TOL, key

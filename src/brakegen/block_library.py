@@ -70,7 +70,7 @@ CHECK_RTOL = 1e-13
 STREAM_ABOVE = 16 * 2**20
 
 #: The interface version of the plan executor (``brakegen_plan_abi_version``) this module calls.
-PLAN_ABI_VERSION = 2
+PLAN_ABI_VERSION = 3
 
 _SIZE = ctypes.c_size_t
 _PTR = ctypes.c_void_p
@@ -140,7 +140,7 @@ class _Library:
                 raise RuntimeError(f"plan executor ABI version {version()}, this brakegen's is {PLAN_ABI_VERSION}")
             run = self.lib.brakegen_plan_run
             run.restype = None
-            run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _SIZE, _PTR, _PTR, _SIZE, _SIZE,
+            run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _SIZE, _PTR, _PTR, _SIZE, _SIZE,
                             _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int, ctypes.c_int, ctypes.c_int]
             self.executor = run
 
@@ -168,20 +168,21 @@ class _Library:
         thread at a time). ``stream``: write the outputs with non-temporal stores (default: when
         they are larger than :data:`STREAM_ABOVE`). ``sparse``: copy out only the runs of written
         positions (the outputs hold the program's zeros already). ``reuse``: skip a kernel call
-        whose gathered arguments are bit for bit the last design's."""
+        whose value-table rows (``program.call_rows``) are bit for bit the last design's."""
         table = self._kernel_tables.get(program.kinds)
         if table is None:
             table = self._kernel_tables[program.kinds] = np.array([self.address[k] for k in program.kinds],
                                                                   dtype=np.uintp)
         N = VT.shape[0]
-        n_inputs = program.arguments.size  # every call's gathered inputs, kept for the next design's
+        n_inputs = program.arguments.size  # every call's gathered inputs, each in its own part
         scratch = {} if scratch is None else scratch
         inputs, x, staging = (_room(scratch, name, size) for name, size in (
             ("inputs", n_inputs + program.max_inputs), ("x", program.x_size), ("staging", program.staging)))
         bases = np.array([o.ctypes.data for o in outputs], dtype=np.uintp)
         strides = np.array([o[0].size if N else 0 for o in outputs], dtype=np.int64)
         self.executor(N, VT.ctypes.data, VT.shape[1], len(program.kinds), table.ctypes.data,
-                      program.calls.ctypes.data, program.arguments.ctypes.data, inputs.ctypes.data, n_inputs,
+                      program.calls.ctypes.data, program.arguments.ctypes.data, program.call_rows.ctypes.data,
+                      inputs.ctypes.data, n_inputs,
                       x.ctypes.data, program.constants.ctypes.data, program.constants.size,
                       program.constants_at, program.operations.shape[0], program.operations.ctypes.data,
                       program.dst.ctypes.data, program.start.ctypes.data, program.factors.ctypes.data,
@@ -273,8 +274,9 @@ def _check_executor(library: _Library) -> None:
     ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 1),
                     (1, -2, 2, 2, 0, 0, 0, 0), (2, -2, 2, 2, 0, 0, 0, 0), (2, -2, 1, 2, len(sparse), 0, 1, 0),
                     (3, 0, 12, 0, at, 0, 4, 0), (3, 1, 12, 0, at, 0, 4, 0)], np.int64)
-    program = SimpleNamespace(kinds=(kind,), calls=np.array([[P, n_args, 0, 0]], np.int64),
-                              arguments=np.ascontiguousarray(index.ravel(), np.int32), max_inputs=P * n_args,
+    program = SimpleNamespace(kinds=(kind,), calls=np.array([[P, n_args, 0, 0, 0, P * n_args]], np.int64),
+                              arguments=np.ascontiguousarray(index.ravel(), np.int32),
+                              call_rows=np.unique(index).astype(np.int32), max_inputs=P * n_args,
                               x_size=x_size, constants=np.array([1.0, -0.5, 0.0]), constants_at=one,
                               operations=ops, dst=dst, start=start, factors=factors, lists=lists, staging=12)
     wants = []

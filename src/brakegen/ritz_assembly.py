@@ -1158,8 +1158,10 @@ class _Program:
     once per layout and supports from its :class:`_Plan` — the steps of :func:`_fill`:
 
     per design, a scratch vector x = [every call's outputs | derived values | constants];
-    ``kinds`` and ``calls`` (points, arguments, offset in ``arguments``, offset in x) the
-    kernel calls, ``arguments`` the value-table rows of every call's arguments (point-major);
+    ``kinds`` and ``calls`` (points, arguments, offset in ``arguments``, offset in x, offset
+    in ``call_rows``, their number) the kernel calls, ``arguments`` the value-table rows of
+    every call's arguments (point-major), ``call_rows`` each call's distinct rows (sorted: what
+    the executor compares with the last design's to skip a call whose arguments repeat);
     ``operations`` (rows of 8: operation, target, counts, offsets, base, flags; the C file
     documents each) in order, each on a region — target −1 the derived part of x (the drum
     gaps negated, the half trigonometric integrals, the atom-pair integrals), −2 a matrix's
@@ -1173,12 +1175,13 @@ class _Program:
     design's output — whole, or (into :class:`Buffers` holding the program's zeros) only the
     runs of written positions listed with it. Each output entry is written at most once per
     design. ``max_inputs``: room for the widest OUTER block's columns (the executor keeps
-    every call's gathered arguments besides, ``arguments.size`` doubles: a call whose
-    arguments are the last design's is not rerun)."""
+    every call's gathered arguments besides, ``arguments.size`` doubles; a call whose rows
+    are the last design's is not rerun)."""
 
     kinds: tuple[str, ...]
     calls: np.ndarray
     arguments: np.ndarray
+    call_rows: np.ndarray
     max_inputs: int
     x_size: int
     constants: np.ndarray
@@ -1402,12 +1405,15 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         constants[k] = value
     arguments = [c.index_t.ravel() for c in calls]
     arg_offsets = np.cumsum([0] + [a.size for a in arguments])[:-1]
-    meta = np.array([(c.points, c.index_t.shape[1], o, offset[id(c)]) for c, o in zip(calls, arg_offsets)],
-                    dtype=np.int64).reshape(-1, 4)
+    distinct = [np.unique(a) for a in arguments]
+    row_offsets = np.cumsum([0] + [r.size for r in distinct])[:-1]
+    meta = np.array([(c.points, c.index_t.shape[1], o, offset[id(c)], ro, r.size)
+                     for c, o, ro, r in zip(calls, arg_offsets, row_offsets, distinct)], dtype=np.int64).reshape(-1, 6)
     i32 = lambda v: np.ascontiguousarray(v, dtype=np.int32)  # noqa: E731
     return _Program(
         kinds=tuple(c.kind for c in calls), calls=meta,
         arguments=i32(np.concatenate(arguments) if arguments else np.zeros(0)),
+        call_rows=i32(np.concatenate(distinct) if distinct else np.zeros(0)),
         max_inputs=max([a.size for a in arguments] + [n, 1]), x_size=x_size, constants=constants,
         constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 8),
         dst=i32(np.concatenate(dsts) if dsts else np.zeros(0)), start=i32(np.concatenate(starts + [[terms]])),

@@ -12,11 +12,13 @@
  * memory once, front to back):
  *
  *   1. calls: for each call c, gather its arguments in[p][a] = values[d][arguments[c][p][a]]
- *      (into its own part of `inputs`, kept for the next design) and run its kernel over its
- *      points into x[x_offset[c] ..] (out[p][o] as the kernel writes it) — with `reuse`, not
- *      if its arguments are bit for bit the last design's (a kernel is a pure function of
- *      them, and its outputs in x are still the last design's: a study that varies a few
- *      parameters reruns only the kernels that read them);
+ *      (into its own part of `inputs`) and run its kernel over its points into
+ *      x[x_offset[c] ..] (out[p][o] as the kernel writes it) — with `reuse`, not if every
+ *      value-table row it reads (its distinct rows, listed in `call_rows`: a few hundred of a
+ *      call's thousands of arguments) is bit for bit the last design's: then so are its
+ *      arguments, a kernel is a pure function of them, and its outputs in x are still the last
+ *      design's (a study that varies a few parameters reruns only the kernels that read them,
+ *      and compares ~1600 table entries per design, not the ~9000 gathered arguments);
  *   2. operations, in order, each on one region: the derived part of x (target -1, at
  *      x + base), part of the staging buffer (target -2, at staging + base) or output m of
  *      design d (target m >= 0, outputs[m] + d * strides[m]); an operation marked `once` runs
@@ -52,7 +54,7 @@
 #endif
 
 /* The interface version of brakegen_plan_run (checked by brakegen/block_library.py). */
-#define BRAKEGEN_PLAN_ABI_VERSION 2
+#define BRAKEGEN_PLAN_ABI_VERSION 3
 
 /* The operations (the first field of each row of `operations`). */
 enum { BRAKEGEN_PLAN_ZERO = 0, BRAKEGEN_PLAN_TERMS = 1, BRAKEGEN_PLAN_OUTER = 2, BRAKEGEN_PLAN_COPY = 3 };
@@ -62,7 +64,7 @@ typedef void (*brakegen_plan_kernel)(size_t n, const double *in, double *out);
 int brakegen_plan_abi_version(void);
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
-                       const int32_t *arguments, double *inputs, size_t n_inputs,
+                       const int32_t *arguments, const int32_t *call_rows, double *inputs, size_t n_inputs,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
@@ -82,18 +84,18 @@ static void gather(double *restrict in, const double *restrict v, const int32_t 
     }
 }
 
-/* The same, and whether any in[i] changed, bit for bit (as memcmp: -0.0 differs from 0.0, a
- * NaN equals the same NaN) — a kernel is a pure function of its inputs' bits. */
-static int gather_changed(double *restrict in, const double *restrict v, const int32_t *restrict rows, int64_t n)
+/* Whether any of the n rows `rows` of the value table differs between v and last (bit for
+ * bit, as memcmp: -0.0 differs from 0.0, a NaN equals the same NaN). */
+static int rows_changed(const double *restrict v, const double *restrict last, const int32_t *restrict rows,
+                        int64_t n)
 {
     uint64_t changed = 0;
     int64_t i;
     for (i = 0; i < n; ++i) {
         uint64_t now, was;
         memcpy(&now, v + rows[i], sizeof now);
-        memcpy(&was, in + i, sizeof was);
+        memcpy(&was, last + rows[i], sizeof was);
         changed |= now ^ was;
-        memcpy(in + i, &now, sizeof now);
     }
     return changed != 0;
 }
@@ -197,9 +199,10 @@ static void copy_runs(double *out, const double *from, int64_t size, const int32
 
 /*
  * n_designs designs, values[d * n_rows + r] their value tables.
- * calls[4 c ..]: points, arguments per point, offset of its rows in `arguments`, offset of its
- * outputs in x; inputs: n_inputs doubles for every call's arguments (its part at its offset
- * in `arguments`), then room for the widest OUTER block's columns.
+ * calls[6 c ..]: points, arguments per point, offset of its rows in `arguments`, offset of its
+ * outputs in x, offset of its distinct rows in `call_rows` and their number; inputs: n_inputs
+ * doubles for every call's arguments (its part at its offset in `arguments`), then room for
+ * the widest OUTER block's columns.
  * operations[8 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
  * TERMS: entries, first entry; OUTER: rows, columns, offset of its lists in `lists`, and in
  * field 6 1 if its columns are consecutive; COPY: size, from (in staging), offset of its runs
@@ -207,7 +210,7 @@ static void copy_runs(double *out, const double *from, int64_t size, const int32
  */
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
-                       const int32_t *arguments, double *inputs, size_t n_inputs,
+                       const int32_t *arguments, const int32_t *call_rows, double *inputs, size_t n_inputs,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
@@ -218,14 +221,13 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
     for (d = 0; d < n_designs; ++d) {
         const double *v = values + d * n_rows;
         for (c = 0; c < n_calls; ++c) {
-            const int64_t points = calls[4 * c], per = calls[4 * c + 1];
-            double *in = inputs + calls[4 * c + 2];
-            if (d == 0 || !reuse) {
-                gather(in, v, arguments + calls[4 * c + 2], points * per);
-            } else if (!gather_changed(in, v, arguments + calls[4 * c + 2], points * per)) {
+            const int64_t *call = calls + 6 * c;
+            double *in = inputs + call[2];
+            if (d > 0 && reuse && !rows_changed(v, v - n_rows, call_rows + call[4], call[5])) {
                 continue; /* the same inputs as the last design's: its outputs in x are still these */
             }
-            kernels[c]((size_t)points, in, x + calls[4 * c + 3]);
+            gather(in, v, arguments + call[2], call[0] * call[1]);
+            kernels[c]((size_t)call[0], in, x + call[3]);
         }
         for (k = 0; k < n_operations; ++k) {
             const int64_t *op = operations + 8 * k;
