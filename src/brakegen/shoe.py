@@ -204,9 +204,20 @@ def _residual_and_slope(x: np.ndarray, h: np.ndarray, family: str) -> tuple[np.n
     r = math.sqrt(2.0) * h
     y = np.sqrt(np.maximum((x - r) * (x + r), 0.0))
     small = y < 1e-3
+    s, c = np.sin(x), np.cos(x)
+    if y.size and not small.any() and y.max() < 300.0:
+        # (the common case, every y in [1e-3, 300): the same numbers as the general branch below
+        # without its selections — a quarter of the operations of a Newton step over many designs)
+        t = np.tanh(y)
+        if family == "symmetric":
+            g = y * t
+            dg = t / y + 1.0 / np.cosh(y) ** 2
+            return x * s + g * c, s + x * c + x * dg * c - g * s
+        q = y / t
+        dq = (1.0 / t - y / np.sinh(y) ** 2) / y
+        return x * c - q * s, c - x * s - x * dq * s - q * c
     ys = np.where(small, 1.0, y)
     yc = np.minimum(ys, 300.0)  # sinh² stays finite; beyond, the terms it divides are 0
-    s, c = np.sin(x), np.cos(x)
     t = np.tanh(ys)
     if family == "symmetric":
         g = np.where(small, y * y, y * t)
@@ -253,21 +264,28 @@ def _exact(h: np.ndarray, n: np.ndarray, family: str) -> tuple[np.ndarray, np.nd
     x = np.where((guess > lo) & (guess < hi), guess, 0.5 * (lo + hi))
     todo = np.arange(x.size)  # the elements still iterating (compressed as they converge)
     for _ in range(200):
-        xt, lt, ht, st = x[todo], lo[todo], hi[todo], left[todo]
-        f, df = _residual_and_slope(xt, h[todo], family)
+        # (no gather while every element iterates: the first steps of a batch, the costly ones)
+        full = todo.size == x.size
+        xt, lt, ht, st, hh = (x, lo, hi, left, h) if full else (x[todo], lo[todo], hi[todo], left[todo], h[todo])
+        f, df = _residual_and_slope(xt, hh, family)
+        zero = f == 0.0
         same = f * st > 0.0
         lt = np.where(same, xt, lt)
-        ht = np.where(same | (f == 0.0), ht, xt)
+        ht = np.where(same | zero, ht, xt)
         with np.errstate(divide="ignore", invalid="ignore"):
             correction = f / df
         step = xt - correction
         # converged: the Newton correction is below the tolerance (x is then the root to a few
         # ulp, whichever side of it x lies), an exact zero, or a bracket that small
-        tiny = (np.abs(correction) <= _RTOL * np.abs(xt)) | (f == 0.0) | (ht - lt <= _RTOL * np.abs(xt))
+        tol = _RTOL * np.abs(xt)
+        tiny = (np.abs(correction) <= tol) | zero | (ht - lt <= tol)
         ok = np.isfinite(step) & (step > lt) & (step < ht)
-        new = np.where(tiny, np.where(ok, step, xt), np.where(ok, step, 0.5 * (lt + ht)))
-        done = tiny | (np.abs(new - xt) <= _RTOL * np.abs(xt))
-        x[todo], lo[todo], hi[todo] = new, lt, ht
+        new = np.where(ok, step, np.where(tiny, xt, 0.5 * (lt + ht)))
+        done = tiny | (np.abs(new - xt) <= tol)
+        if full:
+            x, lo, hi = new, lt, ht
+        else:
+            x[todo], lo[todo], hi[todo] = new, lt, ht
         todo = todo[~done]
         if todo.size == 0:
             break
