@@ -361,7 +361,8 @@ def test_chunks_of_odd_sizes_into_buffers(compiled, keys):
     Buffers of 13 in chunks of 13, 5, 1 and 2 (not multiples of 8; N = 1): every chunk = the
     NumPy assembler of its designs to EXACT_TOL and = the fused path rerunning every kernel
     call to the bit (a call wrongly skipped, or an entry of the last chunk left, would differ),
-    the first design of each chunk = the quadrature (QUAD_TOL)."""
+    the first and the last design of each chunk = the quadrature (QUAD_TOL; designs on the same
+    arcs share the values of the arcs, computed once per chunk)."""
     layout = LAYOUTS["reference 77, extensible"]
     brakes = _spread(21, seed=11, keys=keys)
     buffers = ra.Buffers(layout, 13)
@@ -371,8 +372,9 @@ def test_chunks_of_odd_sizes_into_buffers(compiled, keys):
         assert _worst(_mats(got), _mats(ra.assemble_batch(part, layout, backend="numpy"))) <= EXACT_TOL, lo
         every = ra._assemble(part, layout, "surface", None, "c", reuse=False)
         assert all(np.array_equal(a, b) for a, b in zip(_mats(got), every)), lo
-        quad = _mats(rq.assemble(brakes[lo], layout))
-        assert _worst(tuple(m[0] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"], lo
+        for k in {0, hi - lo - 1}:  # (the last: with shared arcs, its arc values are the first design's copied)
+            quad = _mats(rq.assemble(brakes[lo + k], layout))
+            assert _worst(tuple(m[k] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"], (lo, k)
 
 
 @pytest.mark.parametrize("name", ["reference 77, extensible", "permuted (no consecutive blocks)"])

@@ -468,6 +468,7 @@ class _Plan:
     drum_modes: _DrumModes
     families: tuple
     value_rows: dict
+    arc_rows: np.ndarray  # the rows of the value table that are functions of the arcs alone (_arc_values)
     memo: dict  # one design's drum amplitudes by (E, A, I, R) of the drum (_values)
     programs: dict  # the fused programs (:class:`_Program`) by the supports' springs (_program)
 
@@ -601,11 +602,17 @@ def _plan_of(layout: DofLayout) -> _Plan:
             families.append((family, tuple(name for name, _, _ in groups), modes, np.array(targets, dtype=np.intp),
                              tuple(np.array(k, dtype=np.intp) for k in zip(*pick))))
     d = np.array(drum, dtype=np.intp)
-    return _Plan(rows, tuple(arc_calls), scatter, tuple(circle_calls), tuple(end_calls),
-                 _drum_plan(layout, rows, types, drum, shoe, orders),
+    factored = _drum_plan(layout, rows, types, drum, shoe, orders)
+    value_rows = _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders)
+    arc_rows = [targets for _, _, _, targets, _ in families]  # what _arc_values writes
+    if d.size:
+        arc_rows += [np.arange(lo, lo + 2 * factored.orders.size) for _, lo in value_rows["order_blocks"]]
+    if shoe_coords.size:
+        arc_rows += [value_rows[f"shoe_{name}"] for name in ("sin_lam1h", "cos_lam1h", "tanh_lam3h")]
+    return _Plan(rows, tuple(arc_calls), scatter, tuple(circle_calls), tuple(end_calls), factored,
                  (np.array(dst, dtype=np.intp), np.array(src, dtype=np.intp)),
                  d, tuple(flexural), shoe, shoe_coords, shoe_arc, _drum_modes(layout, d), tuple(families),
-                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders), {}, {})
+                 value_rows, np.concatenate(arc_rows + [np.zeros(0, np.intp)]).astype(np.intp), {}, {})
 
 
 # --------------------------------------------------------------------------- per-design values
@@ -771,17 +778,37 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
             V[at["X"]], V[at["Y"]] = XY
         else:
             V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, designs)
+        V[at["order"]] = plan.factored.orders.astype(float)[:, None]
+        V[at["frequency"]] = plan.factored.frequencies[:, None]
+    arcs = np.stack([designs[f"{shoe}.{field}"] for shoe in SHOES for field in ("half_arc", "mid")])
+    if N > 1 and (arcs == arcs[:, :1]).all():
+        # every design on the same arcs (a study of materials, stiffnesses, radii): what depends
+        # on the arcs alone — the λ's and c's, the trigonometric values of the orders and the
+        # modes — computed for the first design and copied to the others
+        one = V[:, :1].copy()
+        _arc_values(one, plan, {shoe: designs[f"{shoe}.half_arc"][:1] for shoe in SHOES}, designs.method)
+        V[plan.arc_rows] = one[plan.arc_rows]
+    else:
+        _arc_values(V, plan, {shoe: designs[f"{shoe}.half_arc"] for shoe in SHOES}, designs.method)
+    return V
+
+
+def _arc_values(V: np.ndarray, plan: _Plan, half_arcs: dict, method: str) -> None:
+    """The rows of V (:data:`_Plan.arc_rows`) that are functions of the shoes' arcs alone (the
+    arc rows of half_arc and mid set already): sin/cos of each order times half_arc and mid,
+    each flexural coordinate's λ1, λ3, c and sin(λ1h), cos(λ1h), tanh(λ3h). ``half_arcs``: each
+    shoe's half arc per design (rad)."""
+    N, at = V.shape[1], plan.value_rows
+    if plan.drum.size:
         S = plan.factored.orders.astype(float)
         h, mid = V[at["half_arc"]], V[at["mid"]]
         for name, lo in at["order_blocks"]:
             block = V[lo:lo + 2 * S.size].reshape(2, S.size, N)
             fn = np.sin if name.startswith("sin") else np.cos
             fn(np.multiply(S[None, :, None], (h if name.endswith("_h") else mid)[:, None, :], out=block), out=block)
-        V[at["order"]] = S[:, None]
-        V[at["frequency"]] = plan.factored.frequencies[:, None]
     for family, shoes, modes, targets, pick in plan.families:  # one solve per family: all its modes, both arcs
-        h = np.concatenate([designs[f"{name}.half_arc"] for name in shoes])
-        lam1, lam3 = characteristic_values(2.0 * h, modes, family, designs.method)
+        h = np.concatenate([half_arcs[name] for name in shoes])
+        lam1, lam3 = characteristic_values(2.0 * h, modes, family, method)
         c = shoe_beam.shape_coefficient(lam1, lam3, h[None, :], family)
         # (λ1, λ3, c) × modes × shoes × designs: each coordinate's values, one gather and one write
         V[targets] = np.stack([lam1, lam3, c]).reshape(3, len(modes), len(shoes), N)[pick]
@@ -790,7 +817,6 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
         V[at["shoe_sin_lam1h"]] = np.sin(V[at["shoe_lam1"]] * h)
         V[at["shoe_cos_lam1h"]] = np.cos(V[at["shoe_lam1"]] * h)
         V[at["shoe_tanh_lam3h"]] = np.tanh(V[at["shoe_lam3"]] * h)
-    return V
 
 
 def _evaluate(call: _Call, table: np.ndarray, lib) -> tuple[np.ndarray, ...]:
