@@ -141,7 +141,8 @@ class _Library:
             run = self.lib.brakegen_plan_run
             run.restype = None
             run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _SIZE, _PTR, _PTR, _SIZE, _SIZE,
-                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int, ctypes.c_int, ctypes.c_int]
+                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int, ctypes.c_int,
+                            ctypes.c_int]
             self.executor = run
 
     def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -168,7 +169,8 @@ class _Library:
         thread at a time). ``stream``: write the outputs with non-temporal stores (default: when
         they are larger than :data:`STREAM_ABOVE`). ``sparse``: copy out only the runs of written
         positions (the outputs hold the program's zeros already). ``reuse``: skip a kernel call
-        whose value-table rows (``program.call_rows``) are bit for bit the last design's."""
+        whose value-table rows (``program.call_rows``) are bit for bit the last design's, and
+        a TERMS or OUTER operation none of whose calls ran."""
         table = self._kernel_tables.get(program.kinds)
         if table is None:
             table = self._kernel_tables[program.kinds] = np.array([self.address[k] for k in program.kinds],
@@ -178,6 +180,9 @@ class _Library:
         scratch = {} if scratch is None else scratch
         inputs, x, staging = (_room(scratch, name, size) for name, size in (
             ("inputs", n_inputs + program.max_inputs), ("x", program.x_size), ("staging", program.staging)))
+        ran = scratch.get("ran")  # (a flag per call: whether it ran for the current design)
+        if ran is None or ran.size < len(program.kinds):
+            ran = scratch["ran"] = np.zeros(max(len(program.kinds), 1), np.uint8)
         bases = np.array([o.ctypes.data for o in outputs], dtype=np.uintp)
         strides = np.array([o[0].size if N else 0 for o in outputs], dtype=np.int64)
         self.executor(N, VT.ctypes.data, VT.shape[1], len(program.kinds), table.ctypes.data,
@@ -187,6 +192,7 @@ class _Library:
                       program.constants_at, program.operations.shape[0], program.operations.ctypes.data,
                       program.dst.ctypes.data, program.start.ctypes.data, program.factors.ctypes.data,
                       program.lists.ctypes.data, staging.ctypes.data, bases.ctypes.data, strides.ctypes.data,
+                      ran.ctypes.data,
                       int(sum(o.nbytes for o in outputs) > STREAM_ABOVE if stream is None else stream), int(sparse), int(reuse))
 
 
@@ -240,7 +246,8 @@ def _check_executor(library: _Library) -> None:
     values (TERMS into x, a sum of two terms), ZERO runs (once: for the first design only),
     TERMS and a sparse and a dense OUTER block into the staging buffer, COPY to two outputs,
     streamed and not, whole and sparse (into outputs holding the zeros), for four designs (the
-    third with the second's kernel arguments: the call skipped, with ``reuse``, and not) —
+    third with the second's kernel arguments: the call and the operations that read it skipped,
+    with ``reuse``, and not) —
     against the same arithmetic in Python, to the bit (RuntimeError if not)."""
     from types import SimpleNamespace
 
@@ -269,11 +276,14 @@ def _check_executor(library: _Library) -> None:
     left = [i for i in range(12) if i not in written]
     zeros = [v for i in left for v in (i, 1)]
     runs = [1, 3, 6, 1, 8, 1, 10, 2]  # the written positions' runs (first, length): a sparse COPY's
-    lists = np.array(sparse + dense + zeros + runs, np.int32)
+    reads = [0]  # the calls the TERMS and OUTER operations read (with reuse: skipped when it did not run)
+    lists = np.array(sparse + dense + zeros + runs + reads, np.int32)
     at = len(sparse) + len(dense) + len(zeros)
-    ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 1),
-                    (1, -2, 2, 2, 0, 0, 0, 0), (2, -2, 2, 2, 0, 0, 0, 0), (2, -2, 1, 2, len(sparse), 0, 1, 0),
-                    (3, 0, 12, 0, at, 0, 4, 0), (3, 1, 12, 0, at, 0, 4, 0)], np.int64)
+    r, always = (at + len(runs), 1), (0, -1)
+    ops = np.array([(1, -1, 2, 0, 0, kernel_x, 0, 0, *r), (0, -2, len(left), 0, len(sparse) + len(dense), 0, 0, 1,
+                                                           *always),
+                    (1, -2, 2, 2, 0, 0, 0, 0, *r), (2, -2, 2, 2, 0, 0, 0, 0, *r), (2, -2, 1, 2, len(sparse), 0, 1, 0, *r),
+                    (3, 0, 12, 0, at, 0, 4, 0, *always), (3, 1, 12, 0, at, 0, 4, 0, *always)], np.int64)
     program = SimpleNamespace(kinds=(kind,), calls=np.array([[P, n_args, 0, 0, 0, P * n_args]], np.int64),
                               arguments=np.ascontiguousarray(index.ravel(), np.int32),
                               call_rows=np.unique(index).astype(np.int32), max_inputs=P * n_args,

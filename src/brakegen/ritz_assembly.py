@@ -469,7 +469,7 @@ class _Plan:
     families: tuple
     value_rows: dict
     arc_rows: np.ndarray  # the rows of the value table that are functions of the arcs alone (_arc_values)
-    memo: dict  # one design's drum amplitudes by (E, A, I, R) of the drum (_values)
+    memo: dict  # one design's drum amplitudes by (A, I, R) of the drum (_values)
     programs: dict  # the fused programs (:class:`_Program`) by the supports' springs (_program)
 
     def points(self) -> dict[str, int]:
@@ -673,11 +673,14 @@ def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.nda
     X[modes.fixed], Y[modes.fixed] = modes.fixed_X, modes.fixed_Y
     if modes.ring.size:
         # the stiffness per distinct order S (the four coordinates of an order share it; σ = ±1
-        # only flips k01's sign: (m·σ)·S + (b·σ)·S = σ·(m·S + b·S) exactly), then per coordinate
+        # only flips k01's sign: (m·σ)·S + (b·σ)·S = σ·(m·S + b·S) exactly), then per coordinate;
+        # without the drum's E, a factor of the whole 2×2 stiffness that leaves its eigenvectors
+        # (so designs that differ in E alone get the same amplitudes to the bit, and the
+        # executor reuses what depends on them: the drum weights, the gap and slip products)
         S, sigma, at = modes.orders, modes.sigma, modes.order_of
         R = designs["drum.radius"]
-        membrane = (designs["drum.E"] * designs["drum.area"] / R)[None, :]
-        bending = (designs["drum.E"] * designs["drum.inertia"] / R**3)[None, :] * S * S
+        membrane = (designs["drum.area"] / R)[None, :]
+        bending = (designs["drum.inertia"] / R**3)[None, :] * S * S
         k00 = membrane + bending * S * S
         k01 = membrane * S + bending * S
         k11 = membrane * S * S + bending
@@ -768,8 +771,8 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
     V[at["drum_offset"]] = surface * (r_c[None, :] - V[at["drum_radius"]])
     if plan.drum.size:
         V[at["S"]] = at["S_values"]
-        if N == 1:  # one design: its drum's modes remembered (a pure function of E, A, I, R; sweeps repeat them)
-            key = tuple(float(designs[f"drum.{k}"][0]) for k in ("E", "area", "inertia", "radius"))
+        if N == 1:  # one design: its drum's modes remembered (a pure function of A, I, R; sweeps repeat them)
+            key = tuple(float(designs[f"drum.{k}"][0]) for k in ("area", "inertia", "radius"))
             XY = plan.memo.get(key)
             if XY is None:
                 if len(plan.memo) >= 16:
@@ -1188,8 +1191,8 @@ class _Program:
     in ``call_rows``, their number) the kernel calls, ``arguments`` the value-table rows of
     every call's arguments (point-major), ``call_rows`` each call's distinct rows (sorted: what
     the executor compares with the last design's to skip a call whose arguments repeat);
-    ``operations`` (rows of 8: operation, target, counts, offsets, base, flags; the C file
-    documents each) in order, each on a region — target −1 the derived part of x (the drum
+    ``operations`` (rows of 10: operation, target, counts, offsets, base, flags, the calls it
+    reads; the C file documents each) in order, each on a region — target −1 the derived part of x (the drum
     gaps negated, the half trigonometric integrals, the atom-pair integrals), −2 a matrix's
     part of the staging buffer (``staging`` doubles in all), m ≥ 0 the matrix
     :data:`MATRICES` [m] (n·n): ZERO, runs (first, length) no other operation writes (in the
@@ -1378,6 +1381,21 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         listed[0] += sum(np.size(a) for a in arrays)
         return at
 
+    # which calls each x index reads, directly or through derived values (the executor, with
+    # reuse, skips a TERMS or OUTER operation none of whose calls ran): a kernel output its call;
+    # a constant none; a derived value the calls of its terms' factors, found entry by entry in
+    # the order the executor computes them (until then: every call, which is never wrong)
+    reads = np.zeros((x_size, len(calls)), bool)
+    for k, c in enumerate(calls):
+        reads[output(c, 0)[0]:output(c, 0)[0] + c.points * len(brakegen_blocks.SIGNATURES[c.kind]["outputs"]), k] = True
+    reads[derived_at:derived_at + derived] = True
+
+    def reading(mask: np.ndarray) -> tuple[int, int]:
+        """(offset in lists, number) of the calls of ``mask``."""
+        calls_read = np.flatnonzero(mask)
+        return listing(calls_read), calls_read.size
+
+    always = (0, -1)  # (an operation run for every design)
     staged = 0
     for target in (X,) + tuple(targets.values()):
         # (each matrix built in its own part of the staging buffer, in cache, and copied out whole)
@@ -1388,17 +1406,36 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
             block = np.concatenate(blocks, axis=1)
             block = block[:, np.argsort(block[0], kind="stable")]
             dst, first = np.unique(block[0], return_index=True)
-            ops.append((_TERMS, region, dst.size, entries, 0, base, 0, 0))
-            dsts.append(dst)
-            starts.append(terms + first)
-            factors.append(block[1:].T)
-            entries += dst.size
-            terms += block.shape[1]
+            bounds = np.append(first, block.shape[1])
+            masks = np.zeros((dst.size, len(calls)), bool)
+            for e in range(dst.size):  # (in order: an entry may read derived entries before it)
+                masks[e] = reads[block[1:, bounds[e]:bounds[e + 1]].ravel()].any(axis=0)
+                if region == X:
+                    reads[derived_at + dst[e]] = masks[e]
+            # one TERMS operation per set of calls read: in x, per run of consecutive entries
+            # (the order the entries read each other in); in the staging buffer, per set (its
+            # entries read x only)
+            if region == X or not calls:
+                change = np.flatnonzero((masks[1:] != masks[:-1]).any(axis=1)) + 1
+                groups = np.split(np.arange(dst.size), change)
+            else:
+                _, key = np.unique(masks, axis=0, return_inverse=True)
+                groups = [np.flatnonzero(key.ravel() == g) for g in range(int(key.max()) + 1)] if dst.size else []
+            for group in groups:
+                lengths = bounds[group + 1] - bounds[group]
+                picked = np.concatenate([np.arange(bounds[e], bounds[e + 1]) for e in group])
+                ops.append((_TERMS, region, group.size, entries, 0, base, 0, 0, *reading(masks[group[0]])))
+                dsts.append(dst[group])
+                starts.append(terms + np.cumsum(lengths) - lengths)
+                factors.append(block[1:, picked].T)
+                entries += group.size
+                terms += picked.size
             written.append(dst)
         for r, a, k, bb, c in b.blocks.get(target, []):
             assert all(v.min() >= 0 and v.max() < x_size for v in (a, bb, c)), "an x index out of range"
             dense = int(bool((np.diff(k) == 1).all()))
-            ops.append((_OUTER, region, r.size, k.size, listing(r, a, k, bb, c), base, dense, 0))
+            mask = reads[np.concatenate([a, bb, c.ravel()])].any(axis=0)
+            ops.append((_OUTER, region, r.size, k.size, listing(r, a, k, bb, c), base, dense, 0, *reading(mask)))
             written.append((r[:, None] + k[None, :]).ravel())
         written = np.concatenate(written) if written else np.zeros(0, np.int64)
         assert np.unique(written).size == written.size, f"target {target}: an entry written twice"
@@ -1410,7 +1447,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         first, stop = edges[0::2], edges[1::2]  # runs of free positions [first, stop) (unpadded)
         once = int(region == _STAGING)  # (nothing else writes there: zero for every design)
         operations.append((_ZERO, region, first.size, 0, listing(np.stack([first, stop - first], axis=1)), base, 0,
-                           once))
+                           once, *always))
         operations += ops
         if region == _STAGING:
             # the runs of written positions (the rest holds zero for every design): the COPY of
@@ -1420,7 +1457,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
             edges = np.flatnonzero(np.diff(used.astype(np.int8)))
             lo, hi = edges[0::2], edges[1::2]
             operations.append((_COPY, target, sizes[target], staged, listing(np.stack([lo, hi - lo], axis=1)), 0,
-                               lo.size, 0))
+                               lo.size, 0, *always))
             staged += sizes[target]
     factors = np.concatenate(factors) if factors else np.zeros((0, 3), np.int64)
     lists = np.concatenate(lists) if lists else np.zeros(0, np.int64)
@@ -1441,7 +1478,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         arguments=i32(np.concatenate(arguments) if arguments else np.zeros(0)),
         call_rows=i32(np.concatenate(distinct) if distinct else np.zeros(0)),
         max_inputs=max([a.size for a in arguments] + [n, 1]), x_size=x_size, constants=constants,
-        constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 8),
+        constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 10),
         dst=i32(np.concatenate(dsts) if dsts else np.zeros(0)), start=i32(np.concatenate(starts + [[terms]])),
         factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=max(staged, 1))
 

@@ -22,7 +22,12 @@
  *   2. operations, in order, each on one region: the derived part of x (target -1, at
  *      x + base), part of the staging buffer (target -2, at staging + base) or output m of
  *      design d (target m >= 0, outputs[m] + d * strides[m]); an operation marked `once` runs
- *      for the first design only (what it writes stays: the zeros no other operation touches):
+ *      for the first design only (what it writes stays: the zeros no other operation touches);
+ *      with `reuse`, a TERMS or OUTER operation that lists the calls it reads (directly or
+ *      through derived values; fields 8, 9) is not rerun when none of them ran for this design
+ *      — what it wrote into x or the staging buffer is still the last design's, and its
+ *      numbers would be the same (a study of materials recomputes the few products that read
+ *      the kernels of E and I, not the drum's gap and slip products):
  *      ZERO   runs (first, length; pairs in `lists`): region[first .. first + length - 1] = 0;
  *      TERMS  entries e: region[dst[e]] = sum over its terms t (in order) of
  *             (x[f0] * x[f1]) * x[f2] (factors[t] = f0, f1, f2; start[e] .. start[e + 1] - 1);
@@ -68,7 +73,8 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
-                       double *staging, double *const *outputs, const int64_t *strides, int stream, int sparse, int reuse);
+                       double *staging, double *const *outputs, const int64_t *strides, unsigned char *ran,
+                       int stream, int sparse, int reuse);
 
 int brakegen_plan_abi_version(void)
 {
@@ -203,10 +209,13 @@ static void copy_runs(double *out, const double *from, int64_t size, const int32
  * outputs in x, offset of its distinct rows in `call_rows` and their number; inputs: n_inputs
  * doubles for every call's arguments (its part at its offset in `arguments`), then room for
  * the widest OUTER block's columns.
- * operations[8 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
+ * operations[10 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
  * TERMS: entries, first entry; OUTER: rows, columns, offset of its lists in `lists`, and in
  * field 6 1 if its columns are consecutive; COPY: size, from (in staging), offset of its runs
- * in `lists`, and in field 6 their number. Field 5: base (targets -1, -2); field 7: 1 if `once`.
+ * in `lists`, and in field 6 their number. Field 5: base (targets -1, -2); field 7: 1 if `once`;
+ * fields 8, 9: the offset in `lists` of the calls the operation reads and their number, or
+ * -1 in field 9: run it for every design (a target m >= 0 must have -1).
+ * ran: room for n_calls flags (whether each call ran for the current design).
  */
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
@@ -214,7 +223,8 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
-                       double *staging, double *const *outputs, const int64_t *strides, int stream, int sparse, int reuse)
+                       double *staging, double *const *outputs, const int64_t *strides, unsigned char *ran,
+                       int stream, int sparse, int reuse)
 {
     size_t d, c, k;
     memcpy(x + constants_at, constants, n_constants * sizeof(double));
@@ -223,18 +233,30 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
         for (c = 0; c < n_calls; ++c) {
             const int64_t *call = calls + 6 * c;
             double *in = inputs + call[2];
+            ran[c] = 0;
             if (d > 0 && reuse && !rows_changed(v, v - n_rows, call_rows + call[4], call[5])) {
                 continue; /* the same inputs as the last design's: its outputs in x are still these */
             }
+            ran[c] = 1;
             gather(in, v, arguments + call[2], call[0] * call[1]);
             kernels[c]((size_t)call[0], in, x + call[3]);
         }
         for (k = 0; k < n_operations; ++k) {
-            const int64_t *op = operations + 8 * k;
+            const int64_t *op = operations + 10 * k;
             double *region = op[1] == -1 ? x + op[5] : op[1] == -2 ? staging + op[5]
                              : outputs[op[1]] + (int64_t)d * strides[op[1]];
             if (op[7] && d > 0) {
                 continue;
+            }
+            if (d > 0 && reuse && op[9] >= 0) {
+                const int32_t *reads = lists + op[8];
+                int64_t i, any = 0;
+                for (i = 0; i < op[9]; ++i) {
+                    any |= ran[reads[i]];
+                }
+                if (!any) {
+                    continue; /* none of its calls ran: what it wrote is still the last design's */
+                }
             }
             switch (op[0]) {
             case BRAKEGEN_PLAN_ZERO: {
