@@ -138,6 +138,8 @@ class _Library:
             version.restype, version.argtypes = ctypes.c_int, []
             if version() != PLAN_ABI_VERSION:
                 raise RuntimeError(f"plan executor ABI version {version()}, this brakegen's is {PLAN_ABI_VERSION}")
+            value = ctypes.cast(self.lib.brakegen_plan_value_batch, _PTR).value  # (ritz_assembly._VALUE)
+            self.address["plan_value"] = value
             run = self.lib.brakegen_plan_run
             run.restype = None
             run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _SIZE, _PTR, _PTR, _SIZE, _SIZE,

@@ -227,7 +227,7 @@ class _Rows:
     """Row numbers of the value table V (rows, N) of one layout: COORD_SLOTS (n rows each, the
     row of coordinate i), ARC_VALUES (one row per arc, index into SHOES), DRUM_VALUES (one
     row each), ORDER_VALUES (per arc, then per drum order of the layout), the orders and the
-    frequencies of the factored drum terms (constants)."""
+    frequencies of the factored drum terms (constants), a row of 1.0."""
 
     n: int
     n_orders: int
@@ -253,8 +253,13 @@ class _Rows:
         return self.order(self.n_orders) + np.asarray(f)
 
     @cached_property
-    def size(self) -> int:
+    def one(self) -> int:
+        """A row of 1.0 (the fused program's kernel calls with a stiffness factor taken out)."""
         return int(self.frequency(self.n_frequencies))
+
+    @cached_property
+    def size(self) -> int:
+        return self.one + 1
 
 
 @dataclass(frozen=True)
@@ -765,6 +770,7 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
             designs.values[k] is row for k, row in zip(KEYS, views)):
         stacked = np.stack([designs.values[k] for k in KEYS])
     V[dst] = stacked[src]
+    V[rows.one] = 1.0
     surface = 1.0 if friction_at == "surface" else 0.0
     r_c = designs["lining.contact_radius"]
     V[at["offset"]] = surface * (r_c[None, :] - V[at["radius"]])
@@ -1274,13 +1280,83 @@ def _program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     return program
 
 
+#: The executor's own "kernel" (``brakegen_plan_value_batch``): its one output at each point is its
+#: one argument — a value of the table put into x (the stiffness factors of :func:`_stiffness_factor`).
+_VALUE = "plan_value"
+
+
+def _n_outputs(kind: str) -> int:
+    return 1 if kind == _VALUE else len(brakegen_blocks.SIGNATURES[kind]["outputs"])
+
+
+#: The stiffness factors a kernel's outputs may be proportional to: a shoe's E·I, the drum's E.
+_FACTORS = (("E", "inertia"), ("drum_E",))
+
+
+@lru_cache(maxsize=None)
+def _stiffness_factor(kind: str) -> tuple[tuple[str, ...], tuple[str, ...]] | None:
+    """(outputs, arguments) if some outputs of ``kind`` are proportional to the product of the
+    arguments (one of :data:`_FACTORS`, all among its arguments) and the other outputs do not
+    depend on them — checked on the NumPy kernel at fixed points (the factors doubled: the
+    proportional outputs exactly doubled, the others the same bits; at other factors the
+    proportional outputs scaled to 1e-14) — else None. The fused program then runs the kernel
+    with those arguments at 1.0 and multiplies its proportional outputs by them, so that a
+    kernel call does not rerun for designs that differ in E or I alone (the products round
+    apart from the kernel's own by an ulp or two)."""
+    from brakegen.block_library import _check_points
+
+    names = list(brakegen_blocks.SIGNATURES[kind]["arguments"])
+    outputs = list(brakegen_blocks.SIGNATURES[kind]["outputs"])
+    for factor in _FACTORS:
+        if not all(a in names for a in factor):
+            continue
+        args = _check_points(kind)
+        at = [names.index(a) for a in factor]
+
+        def run(scale):
+            x = args.copy()
+            x[at] = x[at] * np.asarray(scale, float)[:, None]
+            return [np.broadcast_to(np.asarray(o, float), (x.shape[1],)) for o in brakegen_blocks.KERNELS[kind](*x)]
+
+        base, doubled = run([1.0] * len(at)), run([2.0] + [1.0] * (len(at) - 1))
+        unit = run(1.0 / args[at, 0])  # (every factor 1.0 at the first point)
+        moved = [k for k in range(len(outputs)) if not np.array_equal(base[k], doubled[k])]
+        if not moved or not all(np.array_equal(doubled[k], 2.0 * base[k]) for k in moved):
+            return None
+        scale = np.prod(args[at], axis=0)
+        if not all(abs(unit[k][0] * scale[0] - base[k][0]) <= 1e-14 * np.abs(base[k]).max() for k in moved):
+            return None
+        return tuple(outputs[k] for k in moved), factor
+    return None
+
+
+def _factored_call(call: _Call, rows: _Rows) -> _Call:
+    """``call`` with the arguments of its stiffness factor (:func:`_stiffness_factor`) at the
+    value table's row of 1.0."""
+    names = list(brakegen_blocks.SIGNATURES[call.kind]["arguments"])
+    index = call.index.copy()
+    for a in _stiffness_factor(call.kind)[1]:
+        index[names.index(a)] = rows.one
+    return _Call(call.kind, index, np.ascontiguousarray(index.T))
+
+
 def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     """The :class:`_Program` of :func:`_fill`'s steps on ``plan``: the same kernel calls, the same
     products in the same order (gap_p · (−gap_q) · ∫atom atom, k_r · u_i · u_j, …), every entry
     a term or a block entry; asserted: no entry written twice, every index in range."""
     n, f = layout.size, plan.factored
     supported = any(springs[s] for s in SHOES)
-    calls = [c for c, _ in plan.arcs] + [c for c, _ in plan.circles]
+    # the stiffness factors taken out of the calls that have one (:func:`_stiffness_factor`):
+    # each such call evaluated with its factor arguments at the row of 1.0, and one call of
+    # _VALUE that puts the factors' values into x — a study of materials then reruns no kernel
+    stiff = {id(c): (_factored_call(c, plan.rows), factor) for c in [c for c, _ in plan.arcs] + [c for c, _ in
+             plan.circles] for factor in [_stiffness_factor(c.kind)] if factor is not None}
+    factor_rows = np.unique(np.concatenate([np.zeros(0, np.intp)] + [
+        c.index[list(brakegen_blocks.SIGNATURES[c.kind]["arguments"]).index(a)]
+        for c in [c for c, _ in plan.arcs] + [c for c, _ in plan.circles] if id(c) in stiff for a in stiff[id(c)][1][1]]))
+    value = _Call(_VALUE, factor_rows[None, :], np.ascontiguousarray(factor_rows[:, None]))
+    run = lambda c: stiff[id(c)][0] if id(c) in stiff else c  # noqa: E731  (the call the program runs)
+    calls = [run(c) for c, _ in plan.arcs] + [run(c) for c, _ in plan.circles] + ([value] if factor_rows.size else [])
     if f is not None:
         calls += [c for c, _, _, _ in f.weights] + [f.trig] + [c for c, _, _ in f.moments]
     if supported:
@@ -1288,11 +1364,23 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     offset, at = {}, 0
     for c in calls:
         offset[id(c)] = at
-        at += c.points * len(brakegen_blocks.SIGNATURES[c.kind]["outputs"])
+        at += c.points * _n_outputs(c.kind)
 
     def output(call: _Call, k: int) -> np.ndarray:
-        """The x index of output k of ``call`` at each of its points."""
-        return offset[id(call)] + np.arange(call.points) * len(brakegen_blocks.SIGNATURES[call.kind]["outputs"]) + k
+        """The x index of output k of ``call`` (the one the program runs) at each of its points."""
+        return offset[id(run(call))] + np.arange(call.points) * _n_outputs(call.kind) + k
+
+    def factors(call: _Call, k: int) -> tuple:
+        """The x indices of the stiffness factors (two, None for 1.0) of output k of ``call``
+        at each of its points: (None, None) if the program's call has them in."""
+        if id(call) not in stiff:
+            return None, None
+        outputs, arguments = stiff[id(call)][1]
+        if list(brakegen_blocks.SIGNATURES[call.kind]["outputs"])[k] not in outputs:
+            return None, None
+        names = list(brakegen_blocks.SIGNATURES[call.kind]["arguments"])
+        got = [output(value, 0)[np.searchsorted(factor_rows, call.index[names.index(a)])] for a in arguments]
+        return tuple(got + [None] * (2 - len(got)))
 
     # derived values: −gap per drum coordinate, the table [½∫cos; −½∫cos; ½∫sin; −½∫sin] (its
     # zero row: no term), the integral of every atom pair (:func:`_factored`)
@@ -1309,17 +1397,20 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     for call, routes in plan.arcs:
         for name, k, target, sel, mirror in routes:
             src = output(call, k)
-            b.add(targets[name], target, src)
+            fa, fb = factors(call, k)  # ((output · E) · I where the program's call has E = I = 1)
+            b.add(targets[name], target, src, fa, fb)
             if sel is not None:
-                b.add(targets[name], mirror, src[sel])
+                b.add(targets[name], mirror, src[sel], None if fa is None else fa[sel], None if fb is None else fb[sel])
     extensible = layout.drum == "extensible"
     for call, target in plan.circles:
         live = _live_outputs(call.kind)
         if "M" in live:
-            b.add(targets["M"], target, output(call, _position(call.kind, "M")))
+            k = _position(call.kind, "M")
+            b.add(targets["M"], target, output(call, k), *factors(call, k))
         for name in ("K_bending",) + (("K_membrane",) if extensible else ()):  # K_bending + K_membrane
             if name in live:
-                b.add(targets["K"], target, output(call, _position(call.kind, name)))
+                k = _position(call.kind, name)
+                b.add(targets["K"], target, output(call, k), *factors(call, k))
     if f is not None:
         gap = np.zeros(n_drum, np.int64)
         slip = np.full(n_drum, -1, np.int64)  # −1: no slip (the breathing coordinate's is 0)
@@ -1387,7 +1478,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     # the order the executor computes them (until then: every call, which is never wrong)
     reads = np.zeros((x_size, len(calls)), bool)
     for k, c in enumerate(calls):
-        reads[output(c, 0)[0]:output(c, 0)[0] + c.points * len(brakegen_blocks.SIGNATURES[c.kind]["outputs"]), k] = True
+        reads[offset[id(c)]:offset[id(c)] + c.points * _n_outputs(c.kind), k] = True
     reads[derived_at:derived_at + derived] = True
 
     def reading(mask: np.ndarray) -> tuple[int, int]:

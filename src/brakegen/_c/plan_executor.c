@@ -81,6 +81,16 @@ int brakegen_plan_abi_version(void)
     return BRAKEGEN_PLAN_ABI_VERSION;
 }
 
+/* A "kernel" of one argument and one output per point, the argument itself: it puts values of
+ * the table into x (the stiffness factors the planner takes out of the kernels whose outputs
+ * are proportional to them; as a call, it reruns only when they change). */
+void brakegen_plan_value_batch(size_t n, const double *in, double *out);
+
+void brakegen_plan_value_batch(size_t n, const double *in, double *out)
+{
+    memcpy(out, in, n * sizeof(double));
+}
+
 /* in[i] = v[rows[i]] (restrict: the compiler may vectorise the gather). */
 static void gather(double *restrict in, const double *restrict v, const int32_t *restrict rows, int64_t n)
 {
