@@ -48,6 +48,10 @@ METHODS = ("exact", "improved", "okamura")
 #: Relative tolerance of the exact root in x = λ1·h (a few ulps).
 _RTOL = 4.0 * np.finfo(float).eps
 
+#: A Newton step of at most this relative size ends the exact solve (:func:`_exact`): the error
+#: left is of the order of its square times |f''/2f'| (≈ 1e-20 of x), below one ulp.
+_QUADRATIC = 1e-10
+
 
 # --------------------------------------------------------------------------- validation
 
@@ -281,7 +285,10 @@ def _exact(h: np.ndarray, n: np.ndarray, family: str) -> tuple[np.ndarray, np.nd
         tiny = (np.abs(correction) <= tol) | zero | (ht - lt <= tol)
         ok = np.isfinite(step) & (step > lt) & (step < ht)
         new = np.where(ok, step, np.where(tiny, xt, 0.5 * (lt + ht)))
-        done = tiny | (np.abs(new - xt) <= tol)
+        # also converged: a Newton step inside the bracket of at most _QUADRATIC of x — its
+        # error is of the order of the step squared (quadratic convergence), far below an ulp:
+        # the residual that would confirm it is not evaluated (one evaluation fewer per root)
+        done = tiny | (np.abs(new - xt) <= tol) | (ok & (np.abs(correction) <= _QUADRATIC * np.abs(xt)))
         if full:
             x, lo, hi = new, lt, ht
         else:
