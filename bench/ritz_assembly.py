@@ -13,7 +13,9 @@ shoes, surface friction:
   before`` (the fused path as it was: every kernel call rerun for every design,
   ``reuse=False``), ``c fused`` (backend="c", what "auto" takes: the compiled plan executor
   runs kernels, products and scatter design by design, each entry written once, a kernel call
-  whose arguments are the last design's not rerun) and ``c fused into Buffers`` (the same into
+  whose arguments are the last design's not rerun, nor a product none of whose kernel calls
+  reran; the kernels' stiffness factors E·I and the drum's E multiplied in afterwards, so that
+  designs differing in materials rerun no kernel) and ``c fused into Buffers`` (the same into
   one ``ritz_assembly.Buffers`` per chunk size, reused for every chunk: no fresh memory, each
   design's zeros written by the first chunk only — what ``studies/ritz_batch`` does) — one
   design (target ≤ 1 ms; not the Buffers path): the same brake again and again (median; its

@@ -394,3 +394,46 @@ def test_each_parameter_alone_reruns_the_calls_that_read_it(compiled, name):
         every = ra._assemble(designs, layout, "surface", SUPPORTS, "c", reuse=False)
         assert all(np.array_equal(a, b) for a, b in zip(got, every)), key
         assert _worst(got, ra._assemble(designs, layout, "surface", SUPPORTS, "numpy")) <= EXACT_TOL, key
+
+
+def test_stiffness_factors_taken_out_of_the_kernels(monkeypatch):
+    """The kinds whose proportional outputs the fused program multiplies by their stiffness
+    factor (ra._stiffness_factor; the flexural × flexural K by E·I, the ring's K by the drum's E
+    among them): at 20 other points (the check's scaled by 0.9–1.1) output(E, I) = E·I ·
+    output(1, 1) to 1e-14 of the largest and every other output the same bits (the NumPy
+    kernels). Refused: a kind with an output E·I + half_arc (not proportional) and one whose
+    other output is proportional to I alone (monkeypatched kinds)."""
+    import brakegen_blocks
+
+    rng = np.random.default_rng(17)
+    found = {k: ra._stiffness_factor(k) for k in brakegen_blocks.SIGNATURES}
+    found = {k: v for k, v in found.items() if v is not None}
+    assert found["arc_flexural_symmetric__flexural_symmetric__radial"] == (("K",), ("E", "inertia"))
+    assert found["circle_ring_sin"][1] == ("drum_E",)
+    for kind, (outputs, factor) in found.items():
+        names = list(brakegen_blocks.SIGNATURES[kind]["arguments"])
+        x = block_library._check_points(kind, 20)
+        real = [i for i, a in enumerate(names) if a not in ("S", "S_i", "S_j", "order", "frequency")]
+        x[real] *= rng.uniform(0.9, 1.1, (len(real), 20))
+        at = [names.index(a) for a in factor]
+        unit = x.copy()
+        unit[at] = 1.0
+        got, one = (brakegen_blocks.KERNELS[kind](*v) for v in (x, unit))
+        for name, g, u in zip(brakegen_blocks.SIGNATURES[kind]["outputs"], got, one):
+            g, u = np.broadcast_to(g, (20,)), np.broadcast_to(u, (20,))
+            if name in outputs:
+                assert np.all(np.abs(u * np.prod(x[at], axis=0) - g) <= 1e-14 * np.abs(g).max()), (kind, name)
+            else:
+                assert np.array_equal(g, u), (kind, name)
+    fakes = {"fake_affine": lambda h, E, I: (h, E * I + h), "fake_other": lambda h, E, I: (I * h, E * I * h),
+             "fake_good": lambda h, E, I: (h, E * I * np.sin(h))}
+    for name, fn in fakes.items():
+        monkeypatch.setitem(brakegen_blocks.SIGNATURES, name, {"arguments": ("half_arc", "E", "inertia"),
+                                                               "outputs": {"M": (), "K": ()}, "zero": ()})
+        monkeypatch.setitem(brakegen_blocks.KERNELS, name, fn)
+    try:
+        assert ra._stiffness_factor("fake_affine") is None
+        assert ra._stiffness_factor("fake_other") is None
+        assert ra._stiffness_factor("fake_good") == (("K",), ("E", "inertia"))
+    finally:
+        ra._stiffness_factor.cache_clear()

@@ -1297,36 +1297,40 @@ _FACTORS = (("E", "inertia"), ("drum_E",))
 def _stiffness_factor(kind: str) -> tuple[tuple[str, ...], tuple[str, ...]] | None:
     """(outputs, arguments) if some outputs of ``kind`` are proportional to the product of the
     arguments (one of :data:`_FACTORS`, all among its arguments) and the other outputs do not
-    depend on them — checked on the NumPy kernel at fixed points (the factors doubled: the
-    proportional outputs exactly doubled, the others the same bits; at other factors the
-    proportional outputs scaled to 1e-14) — else None. The fused program then runs the kernel
-    with those arguments at 1.0 and multiplies its proportional outputs by them, so that a
-    kernel call does not rerun for designs that differ in E or I alone (the products round
-    apart from the kernel's own by an ulp or two)."""
-    from brakegen.block_library import _check_points
-
+    depend on them, else None — checked on the NumPy kernel at the fixed points of
+    ``block_library._check_points``: each factor argument doubled doubles those outputs exactly
+    and leaves the others' bits; with every factor argument 1.0, those outputs times the
+    product are the kernel's to 1e-14 and the others the same bits. The fused program then
+    runs the kernel with those arguments at 1.0 and multiplies the proportional outputs by them,
+    so that its call does not rerun for designs that differ in E or I alone (the products
+    round apart from the kernel's own by an ulp or two)."""
     names = list(brakegen_blocks.SIGNATURES[kind]["arguments"])
-    outputs = list(brakegen_blocks.SIGNATURES[kind]["outputs"])
+    n_out = len(brakegen_blocks.SIGNATURES[kind]["outputs"])
     for factor in _FACTORS:
         if not all(a in names for a in factor):
             continue
-        args = _check_points(kind)
+        args = block_library._check_points(kind)
         at = [names.index(a) for a in factor]
 
-        def run(scale):
+        def run(change):
             x = args.copy()
-            x[at] = x[at] * np.asarray(scale, float)[:, None]
+            change(x)
             return [np.broadcast_to(np.asarray(o, float), (x.shape[1],)) for o in brakegen_blocks.KERNELS[kind](*x)]
 
-        base, doubled = run([1.0] * len(at)), run([2.0] + [1.0] * (len(at) - 1))
-        unit = run(1.0 / args[at, 0])  # (every factor 1.0 at the first point)
-        moved = [k for k in range(len(outputs)) if not np.array_equal(base[k], doubled[k])]
-        if not moved or not all(np.array_equal(doubled[k], 2.0 * base[k]) for k in moved):
-            return None
+        base = run(lambda x: None)
+        moved = None
+        for i in at:
+            doubled = run(lambda x: x.__setitem__(i, 2.0 * x[i]))
+            these = [k for k in range(n_out) if not np.array_equal(base[k], doubled[k])]
+            moved = these if moved is None else moved
+            if these != moved or not all(np.array_equal(doubled[k], 2.0 * base[k]) for k in these):
+                return None
+        unit = run(lambda x: x.__setitem__(at, 1.0))
         scale = np.prod(args[at], axis=0)
-        if not all(abs(unit[k][0] * scale[0] - base[k][0]) <= 1e-14 * np.abs(base[k]).max() for k in moved):
+        if not moved or not all(np.all(np.abs(unit[k] * scale - base[k]) <= 1e-14 * np.abs(base[k]).max())
+                                if k in moved else np.array_equal(unit[k], base[k]) for k in range(n_out)):
             return None
-        return tuple(outputs[k] for k in moved), factor
+        return tuple(list(brakegen_blocks.SIGNATURES[kind]["outputs"])[k] for k in moved), factor
     return None
 
 
@@ -1349,11 +1353,14 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     # the stiffness factors taken out of the calls that have one (:func:`_stiffness_factor`):
     # each such call evaluated with its factor arguments at the row of 1.0, and one call of
     # _VALUE that puts the factors' values into x — a study of materials then reruns no kernel
-    stiff = {id(c): (_factored_call(c, plan.rows), factor) for c in [c for c, _ in plan.arcs] + [c for c, _ in
-             plan.circles] for factor in [_stiffness_factor(c.kind)] if factor is not None}
-    factor_rows = np.unique(np.concatenate([np.zeros(0, np.intp)] + [
-        c.index[list(brakegen_blocks.SIGNATURES[c.kind]["arguments"]).index(a)]
-        for c in [c for c, _ in plan.arcs] + [c for c, _ in plan.circles] if id(c) in stiff for a in stiff[id(c)][1][1]]))
+    stiff, factor_rows = {}, [np.zeros(0, np.intp)]  # id(call) -> (the call run, (outputs, arguments))
+    for c in [c for c, _ in plan.arcs] + [c for c, _ in plan.circles]:
+        factor = _stiffness_factor(c.kind)
+        if factor is not None:
+            stiff[id(c)] = (_factored_call(c, plan.rows), factor)
+            names = list(brakegen_blocks.SIGNATURES[c.kind]["arguments"])
+            factor_rows += [c.index[names.index(a)] for a in factor[1]]
+    factor_rows = np.unique(np.concatenate(factor_rows))
     value = _Call(_VALUE, factor_rows[None, :], np.ascontiguousarray(factor_rows[:, None]))
     run = lambda c: stiff[id(c)][0] if id(c) in stiff else c  # noqa: E731  (the call the program runs)
     calls = [run(c) for c, _ in plan.arcs] + [run(c) for c, _ in plan.circles] + ([value] if factor_rows.size else [])
