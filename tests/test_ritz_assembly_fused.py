@@ -437,3 +437,26 @@ def test_stiffness_factors_taken_out_of_the_kernels(monkeypatch):
         assert ra._stiffness_factor("fake_good") == (("K",), ("E", "inertia"))
     finally:
         ra._stiffness_factor.cache_clear()
+
+
+def test_chunks_on_the_last_chunks_arcs_into_buffers(compiled):
+    """Chunks of 4 into one Buffers of 4: on one pair of arcs (materials spread: the arcs' values
+    of the value table kept from the last chunk), then other arcs, then the first arcs again,
+    then the first arcs with the "improved" characteristic values: each chunk = the fused path
+    into fresh memory (its own value table) to the bit and = NumPy to EXACT_TOL, its last design
+    = the quadrature (QUAD_TOL) — a chunk given the last chunk's λ's or arc trigonometry would
+    differ."""
+    layout = LAYOUTS["reference 77, extensible"]
+    keys = ("drum.E", "leading.E", "trailing.inertia")
+    first = _spread(8, seed=21, keys=keys)
+    other = [b.with_value("leading.arc", 112.0).with_value("trailing.start", 190.0) for b in _spread(4, 22, keys)]
+    improved = [b.with_value("model.method", "improved") for b in first[:4]]
+    buffers = ra.Buffers(layout, 4)
+    for brakes in (first[:4], first[4:], other, first[4:], improved):
+        part = _designs_of(brakes)
+        got = ra.assemble_batch(part, layout, out=buffers)
+        fresh = ra.assemble_batch(part, layout, backend="c")
+        assert all(np.array_equal(a, b) for a, b in zip(_mats(got), _mats(fresh)))
+        assert _worst(_mats(got), _mats(ra.assemble_batch(part, layout, backend="numpy"))) <= EXACT_TOL
+        quad = _mats(rq.assemble(brakes[-1], layout))
+        assert _worst(tuple(m[-1] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"]

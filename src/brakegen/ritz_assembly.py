@@ -667,11 +667,14 @@ def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) ->
     2×2 eigenproblem (extensible drum) is solved here in closed form for all coordinates and
     designs at once (the same vectors to round-off; LAPACK's ``eigh`` per 2×2 cost more than
     the rest of the drum's values)."""
-    return _amplitudes(_drum_modes(layout, indices), designs)
+    return _amplitudes(_drum_modes(layout, indices), designs["drum.area"], designs["drum.inertia"],
+                       designs["drum.radius"])
 
 
-def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.ndarray]:
-    N = designs.n
+def _amplitudes(modes: _DrumModes, area: np.ndarray, inertia: np.ndarray, R: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(X, Y) (coordinates, N) of the drum sections ``area``, ``inertia``, ``R`` (arrays (N,))."""
+    N = R.size
     n = modes.fixed.size + modes.ring.size
     X = np.empty((n, N))
     Y = np.empty((n, N))
@@ -683,9 +686,8 @@ def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.nda
         # (so designs that differ in E alone get the same amplitudes to the bit, and the
         # executor reuses what depends on them: the drum weights, the gap and slip products)
         S, sigma, at = modes.orders, modes.sigma, modes.order_of
-        R = designs["drum.radius"]
-        membrane = (designs["drum.area"] / R)[None, :]
-        bending = (designs["drum.inertia"] / R**3)[None, :] * S * S
+        membrane = (area / R)[None, :]
+        bending = (inertia / R**3)[None, :] * S * S
         k00 = membrane + bending * S * S
         k01 = membrane * S + bending * S
         k11 = membrane * S * S + bending
@@ -757,10 +759,12 @@ def _value_rows(layout: DofLayout, rows: _Rows, drum: np.ndarray, shoe_coords: n
     return out
 
 
-def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | None = None) -> np.ndarray:
+def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | None = None,
+            arcs_known: bool = False) -> np.ndarray:
     """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design
     (``V``: an earlier table of the same plan and N to overwrite — the rows this writes are
-    the same every time, the others stay zero)."""
+    the same every time, the others stay zero; ``arcs_known``: its designs had these designs'
+    arcs, the rows of :func:`_arc_values` are left as they are)."""
     N, rows, at = designs.n, plan.rows, plan.value_rows
     V = np.zeros((rows.size, N)) if V is None else V
     dst, src = plan.direct
@@ -777,19 +781,24 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
     V[at["drum_offset"]] = surface * (r_c[None, :] - V[at["drum_radius"]])
     if plan.drum.size:
         V[at["S"]] = at["S_values"]
-        if N == 1:  # one design: its drum's modes remembered (a pure function of A, I, R; sweeps repeat them)
-            key = tuple(float(designs[f"drum.{k}"][0]) for k in ("area", "inertia", "radius"))
+        section = np.stack([designs[f"drum.{k}"] for k in ("area", "inertia", "radius")])
+        if N == 1 or (section == section[:, :1]).all():
+            # one drum section (one design, or a study of materials): its modes computed once
+            # and remembered (a pure function of A, I, R; sweeps repeat them)
+            key = tuple(section[:, 0].tolist())
             XY = plan.memo.get(key)
             if XY is None:
                 if len(plan.memo) >= 16:
                     plan.memo.clear()
-                XY = plan.memo[key] = _amplitudes(plan.drum_modes, designs)
+                XY = plan.memo[key] = _amplitudes(plan.drum_modes, *section[:, :1])
             V[at["X"]], V[at["Y"]] = XY
         else:
-            V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, designs)
+            V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, *section)
         V[at["order"]] = plan.factored.orders.astype(float)[:, None]
         V[at["frequency"]] = plan.factored.frequencies[:, None]
-    arcs = np.stack([designs[f"{shoe}.{field}"] for shoe in SHOES for field in ("half_arc", "mid")])
+    arcs = _arcs(designs)
+    if arcs_known:
+        return V
     if N > 1 and (arcs == arcs[:, :1]).all():
         # every design on the same arcs (a study of materials, stiffnesses, radii): what depends
         # on the arcs alone — the λ's and c's, the trigonometric values of the orders and the
@@ -800,6 +809,12 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
     else:
         _arc_values(V, plan, {shoe: designs[f"{shoe}.half_arc"] for shoe in SHOES}, designs.method)
     return V
+
+
+def _arcs(designs: Designs) -> np.ndarray:
+    """What the rows of :func:`_arc_values` are functions of: each shoe's half arc and middle
+    (rad), (4, N)."""
+    return np.stack([designs[f"{shoe}.{field}"] for shoe in SHOES for field in ("half_arc", "mid")])
 
 
 def _arc_values(V: np.ndarray, plan: _Plan, half_arcs: dict, method: str) -> None:
@@ -939,7 +954,8 @@ class Buffers:
         self._program = None  # the fused program whose structural zeros the first `_zeroed` designs hold
         self._zeroed = 0
         self._springs = False  # K_sup's shoe blocks hold per-design springs (set after the program)
-        self._tables = (None, 0, None, None)  # (plan, N, V (rows, N), V.T's copy (N, rows)): reused too
+        # (plan, N, V (rows, N), V.T's copy (N, rows), (method, arcs) of V's arc rows): reused
+        self._tables = (None, 0, None, None, None)
         self._scratch: dict = {}  # the executor's (block_library._Library.run)
 
     def __repr__(self) -> str:
@@ -957,12 +973,17 @@ class Buffers:
 
     def _table(self, designs: Designs, plan: "_Plan", friction_at: str) -> np.ndarray:
         """The designs' value table, transposed (N, rows) C-contiguous, in memory kept from the
-        last chunk of the same plan and size (no fresh pages to fault in, no zeroing)."""
-        last, N, V, VT = self._tables
+        last chunk of the same plan and size (no fresh pages to fault in, no zeroing); the rows
+        that are functions of the arcs alone are kept too when this chunk's arcs (and
+        characteristic-value method) are the last one's, bit for bit."""
+        last, N, V, VT, arcs = self._tables
         if last is not plan or N != designs.n:
-            V, VT = np.zeros((plan.rows.size, designs.n)), np.empty((designs.n, plan.rows.size))
-            self._tables = (plan, designs.n, V, VT)
-        np.copyto(VT, _values(designs, plan, friction_at, V).T)
+            V, VT, arcs = np.zeros((plan.rows.size, designs.n)), np.empty((designs.n, plan.rows.size)), None
+        now = (designs.method, _arcs(designs))  # (the last chunk's arcs again — a study of materials)
+        known = arcs is not None and arcs[0] == now[0] and np.array_equal(arcs[1], now[1])
+        self._tables = (plan, designs.n, V, VT, None)  # (what V holds is known again once it is written)
+        np.copyto(VT, _values(designs, plan, friction_at, V, arcs_known=known).T)
+        self._tables = (plan, designs.n, V, VT, now)
         return VT
 
     def _write(self, mats: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
