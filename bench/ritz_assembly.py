@@ -17,7 +17,8 @@ shoes, surface friction:
   reran; the kernels' stiffness factors E·I and the drum's E multiplied in afterwards, so that
   designs differing in materials rerun no kernel) and ``c fused into Buffers`` (the same into
   one ``ritz_assembly.Buffers`` per chunk size, reused for every chunk: no fresh memory, each
-  design's zeros written by the first chunk only — what ``studies/ritz_batch`` does) — one
+  design's zeros written by the first chunk only, the value table's rows of the arcs kept while
+  the arcs repeat — what ``studies/ritz_batch`` does) — one
   design (target ≤ 1 ms; not the Buffers path): the same brake again and again (median; its
   shoes' λ's then come from the assembler's small cache) and 21 brakes whose arcs all differ
   (median; every call solves its λ's);
@@ -33,7 +34,8 @@ shoes, surface friction:
   are often fresh pages, which the kernel zeroes and maps one fault at a time, 58 per design);
 - what no assembler of this output avoids, per design: allocating and writing the five (n·n, N)
   matrices (np.zeros + one full assignment, as the NumPy path allocates them; np.empty + one
-  assignment, a single pass), the kernels alone (every kernel call of the plan on a ready value
+  assignment, a single pass), writing only the nonzero entries into Buffers (the executor's
+  copy-out alone: their 64-byte lines, streamed), the kernels alone (every kernel call of the plan on a ready value
   table; for the fused path the executor with no operations: its gathers and kernel calls), the
   value table (NumPy, per chunk);
 - where the batched time goes (cProfile of one chunk, by module), the kernel points evaluated
@@ -163,6 +165,25 @@ def _kernels_alone(layout, designs, path: str):
         for call in calls:
             ra._evaluate(call, V, lib)
     return run
+
+
+def _copy_out(layout, size: int):
+    """fn() of the Buffers path's unavoidable part: the executor writing a chunk's nonzero
+    entries alone (its program's COPY operations, sparse and streamed, no kernel call, no
+    product) into Buffers holding the zeros."""
+    import dataclasses
+
+    from brakegen import ritz_assembly as ra
+
+    designs, plan, lib = _designs(size, seed=3), ra._plan(layout), ra._library("c")
+    buffers = ra.Buffers(layout, size)
+    ra._assemble(designs, layout, "surface", None, backend="c", out=buffers)  # (the zeros in place)
+    program = ra._program(layout, plan, ra._check_supports(None))
+    ops = program.operations
+    copies = dataclasses.replace(program, kinds=(), calls=program.calls[:0],
+                                 operations=np.ascontiguousarray(ops[ops[:, 0] == ra._COPY]))
+    VT, views = buffers._table(designs, plan, "surface"), buffers._views(size)
+    return lambda: lib.run(copies, VT, views, stream=True, sparse=True, scratch=buffers._scratch)
 
 
 def _distinct_brakes(count: int, seed: int):
@@ -304,6 +325,9 @@ def main() -> None:
              _both(lambda: _output_floor(layout.size, size), repeat=5, per=size), "us")
         line(f"floor: np.empty + one write of the 5 output matrices, chunk of {size}",
              _both(lambda: _output_floor(layout.size, size, np.empty), repeat=5, per=size), "us")
+    if "c fused into Buffers" in paths:
+        line(f"floor: writing the nonzero entries alone (Buffers, streamed), chunk of {CHUNK}",
+             _both(_copy_out(layout, CHUNK), repeat=5, per=CHUNK), "us")
     recycled = _recycled(paths)
     if recycled:
         print("  the same batches with the allocator keeping freed memory (GLIBC_TUNABLES: no page faults):")
