@@ -58,22 +58,27 @@ that stays in cache, each matrix is built in a staging buffer (its structural ze
 once per call) and copied out whole, so each output entry reaches memory once; no NumPy
 temporaries. The program holds only indices and constants (sums of products of scratch
 entries, outer-product blocks for the drum × drum and shoe × drum products, zero runs); the
-executor knows no matrix or brake. A kernel call whose gathered arguments are bit for bit the
+executor knows no matrix or brake. A kernel call whose value-table rows are bit for bit the
 previous design's is not rerun (its outputs are still in the scratch vector: a study that
-varies a few parameters reruns only the kernels that read them). Into :class:`Buffers`
+varies a few parameters reruns only the kernels that read them), nor a product none of whose
+kernel calls ran; the kernels whose outputs are proportional to a stiffness factor (a shoe's
+E·I, the drum's E: :func:`_stiffness_factor`) run with it at 1.0 and their outputs are
+multiplied by it, so that a study of materials reruns no kernel. Into :class:`Buffers`
 (``assemble_batch(…, out=)``, reused chunk after chunk) a design's structural zeros are
 written once, by the first assembly of that program into those buffers; after that only the
 runs of nonzero entries are copied out (63 % of the 77-coordinate basis's entries are zeros
 for every design). Its sums and products are those of :func:`_fill` in the
 same order (round-off apart, sums of several terms: the same numbers to ≤ 1e-15 of each
-matrix's largest entry, tests/test_ritz_assembly_fused.py). Its matrices are C-contiguous
+matrix's largest entry, tests/test_ritz_assembly_fused.py; the stiffness products an ulp or
+two apart). Its matrices are C-contiguous
 (N, n, n) (each design's contiguous); the NumPy path's are (N, n, n) views of (n·n, N) arrays.
 
 Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
 call per family for all its modes and the designs' distinct arcs; remembered for a few distinct
 arcs, :data:`CACHED_ARCS`), the extensible drum's amplitudes from the 2×2 eigenproblem of
 :func:`brakegen.ritz_quadrature.drum_amplitudes`, solved in closed form for all designs at once
-(one design's remembered by the drum's E, A, I and R).
+(without E, which scales the whole 2×2 stiffness; one section's remembered by the drum's A, I
+and R). What depends on the arcs alone is computed once for designs that share their arcs.
 
 Units and signs: those of :mod:`brakegen.system` (M q̈ + (K + K_sup − L A − μ L B) q = 0).
 """
