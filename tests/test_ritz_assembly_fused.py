@@ -326,3 +326,137 @@ def test_wrong_out_is_refused(compiled):
         got.M[0, 0, 0] = 1.0
     with pytest.raises(ValueError):
         got.M.flags.writeable = True
+
+
+
+#: The Brake keys of every parameter the assembler reads (ra.KEYS, with the arcs as opening angle
+#: and start, degrees, the drum by its section, and the lining stiffness by the lining's E).
+EVERY = tuple(f"drum.{f}" for f in ("E", "rho", "braking_radius", "wall", "length")) + tuple(
+    f"{s}.{f}" for s in ("leading", "trailing") for f in ("E", "rho", "area", "inertia", "radius", "arc", "start")
+) + ("lining.contact_radius", "lining.E")
+
+
+def _spread(count: int, seed: int, keys):
+    """``count`` brakes around the unequal one with ``keys`` spread ±5 % (each design its own
+    values of those keys: the kernel calls that read them rerun, the others reused)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        b = _unequal()
+        for key in keys:
+            value = b
+            for part in key.split("."):
+                value = getattr(value, part)
+            b = b.with_value(key, float(value) * rng.uniform(0.95, 1.05))
+        out.append(b)
+    return out
+
+
+@pytest.mark.parametrize("keys", [("drum.E", "leading.E", "trailing.E", "leading.inertia", "trailing.inertia",
+                                   "lining.E"), ("trailing.inertia",), EVERY],
+                         ids=["materials", "one parameter", "every parameter"])
+def test_chunks_of_odd_sizes_into_buffers(compiled, keys):
+    """The reference 77-coordinate basis, 21 designs with some parameters spread (the bench's
+    materials; one parameter only: one kernel call of 30 rerun; every parameter), into one
+    Buffers of 13 in chunks of 13, 5, 1 and 2 (not multiples of 8; N = 1): every chunk = the
+    NumPy assembler of its designs to EXACT_TOL and = the fused path rerunning every kernel
+    call to the bit (a call wrongly skipped, or an entry of the last chunk left, would differ),
+    the first and the last design of each chunk = the quadrature (QUAD_TOL; designs on the same
+    arcs share the values of the arcs, computed once per chunk)."""
+    layout = LAYOUTS["reference 77, extensible"]
+    brakes = _spread(21, seed=11, keys=keys)
+    buffers = ra.Buffers(layout, 13)
+    for lo, hi in ((0, 13), (13, 18), (18, 19), (19, 21)):
+        part = _designs_of(brakes, lo, hi)
+        got = ra.assemble_batch(part, layout, out=buffers)
+        assert _worst(_mats(got), _mats(ra.assemble_batch(part, layout, backend="numpy"))) <= EXACT_TOL, lo
+        every = ra._assemble(part, layout, "surface", None, "c", reuse=False)
+        assert all(np.array_equal(a, b) for a, b in zip(_mats(got), every)), lo
+        for k in {0, hi - lo - 1}:  # (the last: with shared arcs, its arc values are the first design's copied)
+            quad = _mats(rq.assemble(brakes[lo + k], layout))
+            assert _worst(tuple(m[k] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"], (lo, k)
+
+
+@pytest.mark.parametrize("name", ["reference 77, extensible", "permuted (no consecutive blocks)"])
+def test_each_parameter_alone_reruns_the_calls_that_read_it(compiled, name):
+    """For each of the assembler's parameters (ra.KEYS) alone, 3 designs that differ only in it
+    (into Buffers, supported shoes: every kind of kernel call): = the fused path rerunning every
+    kernel call to the bit — a call whose rows the executor compares missed the one that changed
+    would keep the first design's outputs — and = NumPy to EXACT_TOL."""
+    layout = LAYOUTS[name]
+    base = ra.Designs.from_brakes([_unequal()])
+    buffers = ra.Buffers(layout, 3)
+    for key in ra.KEYS:
+        values = {k: np.repeat(v, 3) for k, v in base.values.items()}
+        values[key] = values[key] + np.array([0.0, 0.02, 0.05]) * (1.0 if key.endswith(".mid") else values[key])
+        designs = ra.Designs(values, base.method)
+        got = ra._assemble(designs, layout, "surface", SUPPORTS, "c", out=buffers)
+        every = ra._assemble(designs, layout, "surface", SUPPORTS, "c", reuse=False)
+        assert all(np.array_equal(a, b) for a, b in zip(got, every)), key
+        assert _worst(got, ra._assemble(designs, layout, "surface", SUPPORTS, "numpy")) <= EXACT_TOL, key
+
+
+def test_stiffness_factors_taken_out_of_the_kernels(monkeypatch):
+    """The kinds whose proportional outputs the fused program multiplies by their stiffness
+    factor (ra._stiffness_factor; the flexural × flexural K by E·I, the ring's K by the drum's E
+    among them): at 20 other points (the check's scaled by 0.9–1.1) output(E, I) = E·I ·
+    output(1, 1) to 1e-14 of the largest and every other output the same bits (the NumPy
+    kernels). Refused: a kind with an output E·I + half_arc (not proportional) and one whose
+    other output is proportional to I alone (monkeypatched kinds)."""
+    import brakegen_blocks
+
+    rng = np.random.default_rng(17)
+    found = {k: ra._stiffness_factor(k) for k in brakegen_blocks.SIGNATURES}
+    found = {k: v for k, v in found.items() if v is not None}
+    assert found["arc_flexural_symmetric__flexural_symmetric__radial"] == (("K",), ("E", "inertia"))
+    assert found["circle_ring_sin"][1] == ("drum_E",)
+    for kind, (outputs, factor) in found.items():
+        names = list(brakegen_blocks.SIGNATURES[kind]["arguments"])
+        x = block_library._check_points(kind, 20)
+        real = [i for i, a in enumerate(names) if a not in ("S", "S_i", "S_j", "order", "frequency")]
+        x[real] *= rng.uniform(0.9, 1.1, (len(real), 20))
+        at = [names.index(a) for a in factor]
+        unit = x.copy()
+        unit[at] = 1.0
+        got, one = (brakegen_blocks.KERNELS[kind](*v) for v in (x, unit))
+        for name, g, u in zip(brakegen_blocks.SIGNATURES[kind]["outputs"], got, one):
+            g, u = np.broadcast_to(g, (20,)), np.broadcast_to(u, (20,))
+            if name in outputs:
+                assert np.all(np.abs(u * np.prod(x[at], axis=0) - g) <= 1e-14 * np.abs(g).max()), (kind, name)
+            else:
+                assert np.array_equal(g, u), (kind, name)
+    fakes = {"fake_affine": lambda h, E, I: (h, E * I + h), "fake_other": lambda h, E, I: (I * h, E * I * h),
+             "fake_good": lambda h, E, I: (h, E * I * np.sin(h))}
+    for name, fn in fakes.items():
+        monkeypatch.setitem(brakegen_blocks.SIGNATURES, name, {"arguments": ("half_arc", "E", "inertia"),
+                                                               "outputs": {"M": (), "K": ()}, "zero": ()})
+        monkeypatch.setitem(brakegen_blocks.KERNELS, name, fn)
+    try:
+        assert ra._stiffness_factor("fake_affine") is None
+        assert ra._stiffness_factor("fake_other") is None
+        assert ra._stiffness_factor("fake_good") == (("K",), ("E", "inertia"))
+    finally:
+        ra._stiffness_factor.cache_clear()
+
+
+def test_chunks_on_the_last_chunks_arcs_into_buffers(compiled):
+    """Chunks of 4 into one Buffers of 4: on one pair of arcs (materials spread: the arcs' values
+    of the value table kept from the last chunk), then other arcs, then the first arcs again,
+    then the first arcs with the "improved" characteristic values: each chunk = the fused path
+    into fresh memory (its own value table) to the bit and = NumPy to EXACT_TOL, its last design
+    = the quadrature (QUAD_TOL) — a chunk given the last chunk's λ's or arc trigonometry would
+    differ."""
+    layout = LAYOUTS["reference 77, extensible"]
+    keys = ("drum.E", "leading.E", "trailing.inertia")
+    first = _spread(8, seed=21, keys=keys)
+    other = [b.with_value("leading.arc", 112.0).with_value("trailing.start", 190.0) for b in _spread(4, 22, keys)]
+    improved = [b.with_value("model.method", "improved") for b in first[:4]]
+    buffers = ra.Buffers(layout, 4)
+    for brakes in (first[:4], first[4:], other, first[4:], improved):
+        part = _designs_of(brakes)
+        got = ra.assemble_batch(part, layout, out=buffers)
+        fresh = ra.assemble_batch(part, layout, backend="c")
+        assert all(np.array_equal(a, b) for a, b in zip(_mats(got), _mats(fresh)))
+        assert _worst(_mats(got), _mats(ra.assemble_batch(part, layout, backend="numpy"))) <= EXACT_TOL
+        quad = _mats(rq.assemble(brakes[-1], layout))
+        assert _worst(tuple(m[-1] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"]

@@ -58,22 +58,27 @@ that stays in cache, each matrix is built in a staging buffer (its structural ze
 once per call) and copied out whole, so each output entry reaches memory once; no NumPy
 temporaries. The program holds only indices and constants (sums of products of scratch
 entries, outer-product blocks for the drum × drum and shoe × drum products, zero runs); the
-executor knows no matrix or brake. A kernel call whose gathered arguments are bit for bit the
+executor knows no matrix or brake. A kernel call whose value-table rows are bit for bit the
 previous design's is not rerun (its outputs are still in the scratch vector: a study that
-varies a few parameters reruns only the kernels that read them). Into :class:`Buffers`
+varies a few parameters reruns only the kernels that read them), nor a product none of whose
+kernel calls ran; the kernels whose outputs are proportional to a stiffness factor (a shoe's
+E·I, the drum's E: :func:`_stiffness_factor`) run with it at 1.0 and their outputs are
+multiplied by it, so that a study of materials reruns no kernel. Into :class:`Buffers`
 (``assemble_batch(…, out=)``, reused chunk after chunk) a design's structural zeros are
 written once, by the first assembly of that program into those buffers; after that only the
 runs of nonzero entries are copied out (63 % of the 77-coordinate basis's entries are zeros
 for every design). Its sums and products are those of :func:`_fill` in the
 same order (round-off apart, sums of several terms: the same numbers to ≤ 1e-15 of each
-matrix's largest entry, tests/test_ritz_assembly_fused.py). Its matrices are C-contiguous
+matrix's largest entry, tests/test_ritz_assembly_fused.py; the stiffness products an ulp or
+two apart). Its matrices are C-contiguous
 (N, n, n) (each design's contiguous); the NumPy path's are (N, n, n) views of (n·n, N) arrays.
 
 Characteristic values come from :func:`brakegen.shoe.characteristic_values` (vectorised: one
 call per family for all its modes and the designs' distinct arcs; remembered for a few distinct
 arcs, :data:`CACHED_ARCS`), the extensible drum's amplitudes from the 2×2 eigenproblem of
 :func:`brakegen.ritz_quadrature.drum_amplitudes`, solved in closed form for all designs at once
-(one design's remembered by the drum's E, A, I and R).
+(without E, which scales the whole 2×2 stiffness; one section's remembered by the drum's A, I
+and R). What depends on the arcs alone is computed once for designs that share their arcs.
 
 Units and signs: those of :mod:`brakegen.system` (M q̈ + (K + K_sup − L A − μ L B) q = 0).
 """
@@ -227,7 +232,7 @@ class _Rows:
     """Row numbers of the value table V (rows, N) of one layout: COORD_SLOTS (n rows each, the
     row of coordinate i), ARC_VALUES (one row per arc, index into SHOES), DRUM_VALUES (one
     row each), ORDER_VALUES (per arc, then per drum order of the layout), the orders and the
-    frequencies of the factored drum terms (constants)."""
+    frequencies of the factored drum terms (constants), a row of 1.0."""
 
     n: int
     n_orders: int
@@ -253,8 +258,13 @@ class _Rows:
         return self.order(self.n_orders) + np.asarray(f)
 
     @cached_property
-    def size(self) -> int:
+    def one(self) -> int:
+        """A row of 1.0 (the fused program's kernel calls with a stiffness factor taken out)."""
         return int(self.frequency(self.n_frequencies))
+
+    @cached_property
+    def size(self) -> int:
+        return self.one + 1
 
 
 @dataclass(frozen=True)
@@ -468,7 +478,8 @@ class _Plan:
     drum_modes: _DrumModes
     families: tuple
     value_rows: dict
-    memo: dict  # one design's drum amplitudes by (E, A, I, R) of the drum (_values)
+    arc_rows: np.ndarray  # the rows of the value table that are functions of the arcs alone (_arc_values)
+    memo: dict  # one design's drum amplitudes by (A, I, R) of the drum (_values)
     programs: dict  # the fused programs (:class:`_Program`) by the supports' springs (_program)
 
     def points(self) -> dict[str, int]:
@@ -601,11 +612,17 @@ def _plan_of(layout: DofLayout) -> _Plan:
             families.append((family, tuple(name for name, _, _ in groups), modes, np.array(targets, dtype=np.intp),
                              tuple(np.array(k, dtype=np.intp) for k in zip(*pick))))
     d = np.array(drum, dtype=np.intp)
-    return _Plan(rows, tuple(arc_calls), scatter, tuple(circle_calls), tuple(end_calls),
-                 _drum_plan(layout, rows, types, drum, shoe, orders),
+    factored = _drum_plan(layout, rows, types, drum, shoe, orders)
+    value_rows = _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders)
+    arc_rows = [targets for _, _, _, targets, _ in families]  # what _arc_values writes
+    if d.size:
+        arc_rows += [np.arange(lo, lo + 2 * factored.orders.size) for _, lo in value_rows["order_blocks"]]
+    if shoe_coords.size:
+        arc_rows += [value_rows[f"shoe_{name}"] for name in ("sin_lam1h", "cos_lam1h", "tanh_lam3h")]
+    return _Plan(rows, tuple(arc_calls), scatter, tuple(circle_calls), tuple(end_calls), factored,
                  (np.array(dst, dtype=np.intp), np.array(src, dtype=np.intp)),
                  d, tuple(flexural), shoe, shoe_coords, shoe_arc, _drum_modes(layout, d), tuple(families),
-                 _value_rows(layout, rows, d, shoe_coords, shoe_arc, orders), {}, {})
+                 value_rows, np.concatenate(arc_rows + [np.zeros(0, np.intp)]).astype(np.intp), {}, {})
 
 
 # --------------------------------------------------------------------------- per-design values
@@ -655,22 +672,27 @@ def drum_amplitudes(designs: Designs, layout: DofLayout, indices: np.ndarray) ->
     2×2 eigenproblem (extensible drum) is solved here in closed form for all coordinates and
     designs at once (the same vectors to round-off; LAPACK's ``eigh`` per 2×2 cost more than
     the rest of the drum's values)."""
-    return _amplitudes(_drum_modes(layout, indices), designs)
+    return _amplitudes(_drum_modes(layout, indices), designs["drum.area"], designs["drum.inertia"],
+                       designs["drum.radius"])
 
 
-def _amplitudes(modes: _DrumModes, designs: Designs) -> tuple[np.ndarray, np.ndarray]:
-    N = designs.n
+def _amplitudes(modes: _DrumModes, area: np.ndarray, inertia: np.ndarray, R: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(X, Y) (coordinates, N) of the drum sections ``area``, ``inertia``, ``R`` (arrays (N,))."""
+    N = R.size
     n = modes.fixed.size + modes.ring.size
     X = np.empty((n, N))
     Y = np.empty((n, N))
     X[modes.fixed], Y[modes.fixed] = modes.fixed_X, modes.fixed_Y
     if modes.ring.size:
         # the stiffness per distinct order S (the four coordinates of an order share it; σ = ±1
-        # only flips k01's sign: (m·σ)·S + (b·σ)·S = σ·(m·S + b·S) exactly), then per coordinate
+        # only flips k01's sign: (m·σ)·S + (b·σ)·S = σ·(m·S + b·S) exactly), then per coordinate;
+        # without the drum's E, a factor of the whole 2×2 stiffness that leaves its eigenvectors
+        # (so designs that differ in E alone get the same amplitudes to the bit, and the
+        # executor reuses what depends on them: the drum weights, the gap and slip products)
         S, sigma, at = modes.orders, modes.sigma, modes.order_of
-        R = designs["drum.radius"]
-        membrane = (designs["drum.E"] * designs["drum.area"] / R)[None, :]
-        bending = (designs["drum.E"] * designs["drum.inertia"] / R**3)[None, :] * S * S
+        membrane = (area / R)[None, :]
+        bending = (inertia / R**3)[None, :] * S * S
         k00 = membrane + bending * S * S
         k01 = membrane * S + bending * S
         k11 = membrane * S * S + bending
@@ -742,10 +764,12 @@ def _value_rows(layout: DofLayout, rows: _Rows, drum: np.ndarray, shoe_coords: n
     return out
 
 
-def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | None = None) -> np.ndarray:
+def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | None = None,
+            arcs_known: bool = False) -> np.ndarray:
     """The value table V (rows, N) of :class:`_Rows`: every kernel argument of every design
     (``V``: an earlier table of the same plan and N to overwrite — the rows this writes are
-    the same every time, the others stay zero)."""
+    the same every time, the others stay zero; ``arcs_known``: its designs had these designs'
+    arcs, the rows of :func:`_arc_values` are left as they are)."""
     N, rows, at = designs.n, plan.rows, plan.value_rows
     V = np.zeros((rows.size, N)) if V is None else V
     dst, src = plan.direct
@@ -755,33 +779,65 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
             designs.values[k] is row for k, row in zip(KEYS, views)):
         stacked = np.stack([designs.values[k] for k in KEYS])
     V[dst] = stacked[src]
+    V[rows.one] = 1.0
     surface = 1.0 if friction_at == "surface" else 0.0
     r_c = designs["lining.contact_radius"]
     V[at["offset"]] = surface * (r_c[None, :] - V[at["radius"]])
     V[at["drum_offset"]] = surface * (r_c[None, :] - V[at["drum_radius"]])
     if plan.drum.size:
         V[at["S"]] = at["S_values"]
-        if N == 1:  # one design: its drum's modes remembered (a pure function of E, A, I, R; sweeps repeat them)
-            key = tuple(float(designs[f"drum.{k}"][0]) for k in ("E", "area", "inertia", "radius"))
+        section = np.stack([designs[f"drum.{k}"] for k in ("area", "inertia", "radius")])
+        if N == 1 or (section == section[:, :1]).all():
+            # one drum section (one design, or a study of materials): its modes computed once
+            # and remembered (a pure function of A, I, R; sweeps repeat them)
+            key = tuple(section[:, 0].tolist())
             XY = plan.memo.get(key)
             if XY is None:
                 if len(plan.memo) >= 16:
                     plan.memo.clear()
-                XY = plan.memo[key] = _amplitudes(plan.drum_modes, designs)
+                XY = plan.memo[key] = _amplitudes(plan.drum_modes, *section[:, :1])
             V[at["X"]], V[at["Y"]] = XY
         else:
-            V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, designs)
+            V[at["X"]], V[at["Y"]] = _amplitudes(plan.drum_modes, *section)
+        V[at["order"]] = plan.factored.orders.astype(float)[:, None]
+        V[at["frequency"]] = plan.factored.frequencies[:, None]
+    arcs = _arcs(designs)
+    if arcs_known:
+        return V
+    if N > 1 and (arcs == arcs[:, :1]).all():
+        # every design on the same arcs (a study of materials, stiffnesses, radii): what depends
+        # on the arcs alone — the λ's and c's, the trigonometric values of the orders and the
+        # modes — computed for the first design and copied to the others
+        one = V[:, :1].copy()
+        _arc_values(one, plan, {shoe: designs[f"{shoe}.half_arc"][:1] for shoe in SHOES}, designs.method)
+        V[plan.arc_rows] = one[plan.arc_rows]
+    else:
+        _arc_values(V, plan, {shoe: designs[f"{shoe}.half_arc"] for shoe in SHOES}, designs.method)
+    return V
+
+
+def _arcs(designs: Designs) -> np.ndarray:
+    """What the rows of :func:`_arc_values` are functions of: each shoe's half arc and middle
+    (rad), (4, N)."""
+    return np.stack([designs[f"{shoe}.{field}"] for shoe in SHOES for field in ("half_arc", "mid")])
+
+
+def _arc_values(V: np.ndarray, plan: _Plan, half_arcs: dict, method: str) -> None:
+    """The rows of V (:data:`_Plan.arc_rows`) that are functions of the shoes' arcs alone (the
+    arc rows of half_arc and mid set already): sin/cos of each order times half_arc and mid,
+    each flexural coordinate's λ1, λ3, c and sin(λ1h), cos(λ1h), tanh(λ3h). ``half_arcs``: each
+    shoe's half arc per design (rad)."""
+    N, at = V.shape[1], plan.value_rows
+    if plan.drum.size:
         S = plan.factored.orders.astype(float)
         h, mid = V[at["half_arc"]], V[at["mid"]]
         for name, lo in at["order_blocks"]:
             block = V[lo:lo + 2 * S.size].reshape(2, S.size, N)
             fn = np.sin if name.startswith("sin") else np.cos
             fn(np.multiply(S[None, :, None], (h if name.endswith("_h") else mid)[:, None, :], out=block), out=block)
-        V[at["order"]] = S[:, None]
-        V[at["frequency"]] = plan.factored.frequencies[:, None]
     for family, shoes, modes, targets, pick in plan.families:  # one solve per family: all its modes, both arcs
-        h = np.concatenate([designs[f"{name}.half_arc"] for name in shoes])
-        lam1, lam3 = characteristic_values(2.0 * h, modes, family, designs.method)
+        h = np.concatenate([half_arcs[name] for name in shoes])
+        lam1, lam3 = characteristic_values(2.0 * h, modes, family, method)
         c = shoe_beam.shape_coefficient(lam1, lam3, h[None, :], family)
         # (λ1, λ3, c) × modes × shoes × designs: each coordinate's values, one gather and one write
         V[targets] = np.stack([lam1, lam3, c]).reshape(3, len(modes), len(shoes), N)[pick]
@@ -790,7 +846,6 @@ def _values(designs: Designs, plan: _Plan, friction_at: str, V: np.ndarray | Non
         V[at["shoe_sin_lam1h"]] = np.sin(V[at["shoe_lam1"]] * h)
         V[at["shoe_cos_lam1h"]] = np.cos(V[at["shoe_lam1"]] * h)
         V[at["shoe_tanh_lam3h"]] = np.tanh(V[at["shoe_lam3"]] * h)
-    return V
 
 
 def _evaluate(call: _Call, table: np.ndarray, lib) -> tuple[np.ndarray, ...]:
@@ -904,7 +959,8 @@ class Buffers:
         self._program = None  # the fused program whose structural zeros the first `_zeroed` designs hold
         self._zeroed = 0
         self._springs = False  # K_sup's shoe blocks hold per-design springs (set after the program)
-        self._tables = (None, 0, None, None)  # (plan, N, V (rows, N), V.T's copy (N, rows)): reused too
+        # (plan, N, V (rows, N), V.T's copy (N, rows), (method, arcs) of V's arc rows): reused
+        self._tables = (None, 0, None, None, None)
         self._scratch: dict = {}  # the executor's (block_library._Library.run)
 
     def __repr__(self) -> str:
@@ -922,12 +978,17 @@ class Buffers:
 
     def _table(self, designs: Designs, plan: "_Plan", friction_at: str) -> np.ndarray:
         """The designs' value table, transposed (N, rows) C-contiguous, in memory kept from the
-        last chunk of the same plan and size (no fresh pages to fault in, no zeroing)."""
-        last, N, V, VT = self._tables
+        last chunk of the same plan and size (no fresh pages to fault in, no zeroing); the rows
+        that are functions of the arcs alone are kept too when this chunk's arcs (and
+        characteristic-value method) are the last one's, bit for bit."""
+        last, N, V, VT, arcs = self._tables
         if last is not plan or N != designs.n:
-            V, VT = np.zeros((plan.rows.size, designs.n)), np.empty((designs.n, plan.rows.size))
-            self._tables = (plan, designs.n, V, VT)
-        np.copyto(VT, _values(designs, plan, friction_at, V).T)
+            V, VT, arcs = np.zeros((plan.rows.size, designs.n)), np.empty((designs.n, plan.rows.size)), None
+        now = (designs.method, _arcs(designs))  # (the last chunk's arcs again — a study of materials)
+        known = arcs is not None and arcs[0] == now[0] and np.array_equal(arcs[1], now[1])
+        self._tables = (plan, designs.n, V, VT, None)  # (what V holds is known again once it is written)
+        np.copyto(VT, _values(designs, plan, friction_at, V, arcs_known=known).T)
+        self._tables = (plan, designs.n, V, VT, now)
         return VT
 
     def _write(self, mats: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
@@ -1158,10 +1219,12 @@ class _Program:
     once per layout and supports from its :class:`_Plan` — the steps of :func:`_fill`:
 
     per design, a scratch vector x = [every call's outputs | derived values | constants];
-    ``kinds`` and ``calls`` (points, arguments, offset in ``arguments``, offset in x) the
-    kernel calls, ``arguments`` the value-table rows of every call's arguments (point-major);
-    ``operations`` (rows of 8: operation, target, counts, offsets, base, flags; the C file
-    documents each) in order, each on a region — target −1 the derived part of x (the drum
+    ``kinds`` and ``calls`` (points, arguments, offset in ``arguments``, offset in x, offset
+    in ``call_rows``, their number) the kernel calls, ``arguments`` the value-table rows of
+    every call's arguments (point-major), ``call_rows`` each call's distinct rows (sorted: what
+    the executor compares with the last design's to skip a call whose arguments repeat);
+    ``operations`` (rows of 10: operation, target, counts, offsets, base, flags, the calls it
+    reads; the C file documents each) in order, each on a region — target −1 the derived part of x (the drum
     gaps negated, the half trigonometric integrals, the atom-pair integrals), −2 a matrix's
     part of the staging buffer (``staging`` doubles in all), m ≥ 0 the matrix
     :data:`MATRICES` [m] (n·n): ZERO, runs (first, length) no other operation writes (in the
@@ -1173,12 +1236,13 @@ class _Program:
     design's output — whole, or (into :class:`Buffers` holding the program's zeros) only the
     runs of written positions listed with it. Each output entry is written at most once per
     design. ``max_inputs``: room for the widest OUTER block's columns (the executor keeps
-    every call's gathered arguments besides, ``arguments.size`` doubles: a call whose
-    arguments are the last design's is not rerun)."""
+    every call's gathered arguments besides, ``arguments.size`` doubles; a call whose rows
+    are the last design's is not rerun)."""
 
     kinds: tuple[str, ...]
     calls: np.ndarray
     arguments: np.ndarray
+    call_rows: np.ndarray
     max_inputs: int
     x_size: int
     constants: np.ndarray
@@ -1242,13 +1306,90 @@ def _program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     return program
 
 
+#: The executor's own "kernel" (``brakegen_plan_value_batch``): its one output at each point is its
+#: one argument — a value of the table put into x (the stiffness factors of :func:`_stiffness_factor`).
+_VALUE = "plan_value"
+
+
+def _n_outputs(kind: str) -> int:
+    return 1 if kind == _VALUE else len(brakegen_blocks.SIGNATURES[kind]["outputs"])
+
+
+#: The stiffness factors a kernel's outputs may be proportional to: a shoe's E·I, the drum's E.
+_FACTORS = (("E", "inertia"), ("drum_E",))
+
+
+@lru_cache(maxsize=None)
+def _stiffness_factor(kind: str) -> tuple[tuple[str, ...], tuple[str, ...]] | None:
+    """(outputs, arguments) if some outputs of ``kind`` are proportional to the product of the
+    arguments (one of :data:`_FACTORS`, all among its arguments) and the other outputs do not
+    depend on them, else None — checked on the NumPy kernel at the fixed points of
+    ``block_library._check_points``: each factor argument doubled doubles those outputs exactly
+    and leaves the others' bits; with every factor argument 1.0, those outputs times the
+    product are the kernel's to 1e-14 and the others the same bits. The fused program then
+    runs the kernel with those arguments at 1.0 and multiplies the proportional outputs by them,
+    so that its call does not rerun for designs that differ in E or I alone (the products
+    round apart from the kernel's own by an ulp or two)."""
+    names = list(brakegen_blocks.SIGNATURES[kind]["arguments"])
+    n_out = len(brakegen_blocks.SIGNATURES[kind]["outputs"])
+    for factor in _FACTORS:
+        if not all(a in names for a in factor):
+            continue
+        args = block_library._check_points(kind)
+        at = [names.index(a) for a in factor]
+
+        def run(change):
+            x = args.copy()
+            change(x)
+            return [np.broadcast_to(np.asarray(o, float), (x.shape[1],)) for o in brakegen_blocks.KERNELS[kind](*x)]
+
+        base = run(lambda x: None)
+        moved = None
+        for i in at:
+            doubled = run(lambda x: x.__setitem__(i, 2.0 * x[i]))
+            these = [k for k in range(n_out) if not np.array_equal(base[k], doubled[k])]
+            moved = these if moved is None else moved
+            if these != moved or not all(np.array_equal(doubled[k], 2.0 * base[k]) for k in these):
+                return None
+        unit = run(lambda x: x.__setitem__(at, 1.0))
+        scale = np.prod(args[at], axis=0)
+        if not moved or not all(np.all(np.abs(unit[k] * scale - base[k]) <= 1e-14 * np.abs(base[k]).max())
+                                if k in moved else np.array_equal(unit[k], base[k]) for k in range(n_out)):
+            return None
+        return tuple(list(brakegen_blocks.SIGNATURES[kind]["outputs"])[k] for k in moved), factor
+    return None
+
+
+def _factored_call(call: _Call, rows: _Rows) -> _Call:
+    """``call`` with the arguments of its stiffness factor (:func:`_stiffness_factor`) at the
+    value table's row of 1.0."""
+    names = list(brakegen_blocks.SIGNATURES[call.kind]["arguments"])
+    index = call.index.copy()
+    for a in _stiffness_factor(call.kind)[1]:
+        index[names.index(a)] = rows.one
+    return _Call(call.kind, index, np.ascontiguousarray(index.T))
+
+
 def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     """The :class:`_Program` of :func:`_fill`'s steps on ``plan``: the same kernel calls, the same
     products in the same order (gap_p · (−gap_q) · ∫atom atom, k_r · u_i · u_j, …), every entry
     a term or a block entry; asserted: no entry written twice, every index in range."""
     n, f = layout.size, plan.factored
     supported = any(springs[s] for s in SHOES)
-    calls = [c for c, _ in plan.arcs] + [c for c, _ in plan.circles]
+    # the stiffness factors taken out of the calls that have one (:func:`_stiffness_factor`):
+    # each such call evaluated with its factor arguments at the row of 1.0, and one call of
+    # _VALUE that puts the factors' values into x — a study of materials then reruns no kernel
+    stiff, factor_rows = {}, [np.zeros(0, np.intp)]  # id(call) -> (the call run, (outputs, arguments))
+    for c in [c for c, _ in plan.arcs] + [c for c, _ in plan.circles]:
+        factor = _stiffness_factor(c.kind)
+        if factor is not None:
+            stiff[id(c)] = (_factored_call(c, plan.rows), factor)
+            names = list(brakegen_blocks.SIGNATURES[c.kind]["arguments"])
+            factor_rows += [c.index[names.index(a)] for a in factor[1]]
+    factor_rows = np.unique(np.concatenate(factor_rows))
+    value = _Call(_VALUE, factor_rows[None, :], np.ascontiguousarray(factor_rows[:, None]))
+    run = lambda c: stiff[id(c)][0] if id(c) in stiff else c  # noqa: E731  (the call the program runs)
+    calls = [run(c) for c, _ in plan.arcs] + [run(c) for c, _ in plan.circles] + ([value] if factor_rows.size else [])
     if f is not None:
         calls += [c for c, _, _, _ in f.weights] + [f.trig] + [c for c, _, _ in f.moments]
     if supported:
@@ -1256,11 +1397,23 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     offset, at = {}, 0
     for c in calls:
         offset[id(c)] = at
-        at += c.points * len(brakegen_blocks.SIGNATURES[c.kind]["outputs"])
+        at += c.points * _n_outputs(c.kind)
 
     def output(call: _Call, k: int) -> np.ndarray:
-        """The x index of output k of ``call`` at each of its points."""
-        return offset[id(call)] + np.arange(call.points) * len(brakegen_blocks.SIGNATURES[call.kind]["outputs"]) + k
+        """The x index of output k of ``call`` (the one the program runs) at each of its points."""
+        return offset[id(run(call))] + np.arange(call.points) * _n_outputs(call.kind) + k
+
+    def factors(call: _Call, k: int) -> tuple:
+        """The x indices of the stiffness factors (two, None for 1.0) of output k of ``call``
+        at each of its points: (None, None) if the program's call has them in."""
+        if id(call) not in stiff:
+            return None, None
+        outputs, arguments = stiff[id(call)][1]
+        if list(brakegen_blocks.SIGNATURES[call.kind]["outputs"])[k] not in outputs:
+            return None, None
+        names = list(brakegen_blocks.SIGNATURES[call.kind]["arguments"])
+        got = [output(value, 0)[np.searchsorted(factor_rows, call.index[names.index(a)])] for a in arguments]
+        return tuple(got + [None] * (2 - len(got)))
 
     # derived values: −gap per drum coordinate, the table [½∫cos; −½∫cos; ½∫sin; −½∫sin] (its
     # zero row: no term), the integral of every atom pair (:func:`_factored`)
@@ -1277,17 +1430,20 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
     for call, routes in plan.arcs:
         for name, k, target, sel, mirror in routes:
             src = output(call, k)
-            b.add(targets[name], target, src)
+            fa, fb = factors(call, k)  # ((output · E) · I where the program's call has E = I = 1)
+            b.add(targets[name], target, src, fa, fb)
             if sel is not None:
-                b.add(targets[name], mirror, src[sel])
+                b.add(targets[name], mirror, src[sel], None if fa is None else fa[sel], None if fb is None else fb[sel])
     extensible = layout.drum == "extensible"
     for call, target in plan.circles:
         live = _live_outputs(call.kind)
         if "M" in live:
-            b.add(targets["M"], target, output(call, _position(call.kind, "M")))
+            k = _position(call.kind, "M")
+            b.add(targets["M"], target, output(call, k), *factors(call, k))
         for name in ("K_bending",) + (("K_membrane",) if extensible else ()):  # K_bending + K_membrane
             if name in live:
-                b.add(targets["K"], target, output(call, _position(call.kind, name)))
+                k = _position(call.kind, name)
+                b.add(targets["K"], target, output(call, k), *factors(call, k))
     if f is not None:
         gap = np.zeros(n_drum, np.int64)
         slip = np.full(n_drum, -1, np.int64)  # −1: no slip (the breathing coordinate's is 0)
@@ -1349,6 +1505,21 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         listed[0] += sum(np.size(a) for a in arrays)
         return at
 
+    # which calls each x index reads, directly or through derived values (the executor, with
+    # reuse, skips a TERMS or OUTER operation none of whose calls ran): a kernel output its call;
+    # a constant none; a derived value the calls of its terms' factors, found entry by entry in
+    # the order the executor computes them (until then: every call, which is never wrong)
+    reads = np.zeros((x_size, len(calls)), bool)
+    for k, c in enumerate(calls):
+        reads[offset[id(c)]:offset[id(c)] + c.points * _n_outputs(c.kind), k] = True
+    reads[derived_at:derived_at + derived] = True
+
+    def reading(mask: np.ndarray) -> tuple[int, int]:
+        """(offset in lists, number) of the calls of ``mask``."""
+        calls_read = np.flatnonzero(mask)
+        return listing(calls_read), calls_read.size
+
+    always = (0, -1)  # (an operation run for every design)
     staged = 0
     for target in (X,) + tuple(targets.values()):
         # (each matrix built in its own part of the staging buffer, in cache, and copied out whole)
@@ -1359,17 +1530,36 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
             block = np.concatenate(blocks, axis=1)
             block = block[:, np.argsort(block[0], kind="stable")]
             dst, first = np.unique(block[0], return_index=True)
-            ops.append((_TERMS, region, dst.size, entries, 0, base, 0, 0))
-            dsts.append(dst)
-            starts.append(terms + first)
-            factors.append(block[1:].T)
-            entries += dst.size
-            terms += block.shape[1]
+            bounds = np.append(first, block.shape[1])
+            masks = np.zeros((dst.size, len(calls)), bool)
+            for e in range(dst.size):  # (in order: an entry may read derived entries before it)
+                masks[e] = reads[block[1:, bounds[e]:bounds[e + 1]].ravel()].any(axis=0)
+                if region == X:
+                    reads[derived_at + dst[e]] = masks[e]
+            # one TERMS operation per set of calls read: in x, per run of consecutive entries
+            # (the order the entries read each other in); in the staging buffer, per set (its
+            # entries read x only)
+            if region == X or not calls:
+                change = np.flatnonzero((masks[1:] != masks[:-1]).any(axis=1)) + 1
+                groups = np.split(np.arange(dst.size), change)
+            else:
+                _, key = np.unique(masks, axis=0, return_inverse=True)
+                groups = [np.flatnonzero(key.ravel() == g) for g in range(int(key.max()) + 1)] if dst.size else []
+            for group in groups:
+                lengths = bounds[group + 1] - bounds[group]
+                picked = np.concatenate([np.arange(bounds[e], bounds[e + 1]) for e in group])
+                ops.append((_TERMS, region, group.size, entries, 0, base, 0, 0, *reading(masks[group[0]])))
+                dsts.append(dst[group])
+                starts.append(terms + np.cumsum(lengths) - lengths)
+                factors.append(block[1:, picked].T)
+                entries += group.size
+                terms += picked.size
             written.append(dst)
         for r, a, k, bb, c in b.blocks.get(target, []):
             assert all(v.min() >= 0 and v.max() < x_size for v in (a, bb, c)), "an x index out of range"
             dense = int(bool((np.diff(k) == 1).all()))
-            ops.append((_OUTER, region, r.size, k.size, listing(r, a, k, bb, c), base, dense, 0))
+            mask = reads[np.concatenate([a, bb, c.ravel()])].any(axis=0)
+            ops.append((_OUTER, region, r.size, k.size, listing(r, a, k, bb, c), base, dense, 0, *reading(mask)))
             written.append((r[:, None] + k[None, :]).ravel())
         written = np.concatenate(written) if written else np.zeros(0, np.int64)
         assert np.unique(written).size == written.size, f"target {target}: an entry written twice"
@@ -1381,7 +1571,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         first, stop = edges[0::2], edges[1::2]  # runs of free positions [first, stop) (unpadded)
         once = int(region == _STAGING)  # (nothing else writes there: zero for every design)
         operations.append((_ZERO, region, first.size, 0, listing(np.stack([first, stop - first], axis=1)), base, 0,
-                           once))
+                           once, *always))
         operations += ops
         if region == _STAGING:
             # the runs of written positions (the rest holds zero for every design): the COPY of
@@ -1391,7 +1581,7 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
             edges = np.flatnonzero(np.diff(used.astype(np.int8)))
             lo, hi = edges[0::2], edges[1::2]
             operations.append((_COPY, target, sizes[target], staged, listing(np.stack([lo, hi - lo], axis=1)), 0,
-                               lo.size, 0))
+                               lo.size, 0, *always))
             staged += sizes[target]
     factors = np.concatenate(factors) if factors else np.zeros((0, 3), np.int64)
     lists = np.concatenate(lists) if lists else np.zeros(0, np.int64)
@@ -1402,14 +1592,17 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         constants[k] = value
     arguments = [c.index_t.ravel() for c in calls]
     arg_offsets = np.cumsum([0] + [a.size for a in arguments])[:-1]
-    meta = np.array([(c.points, c.index_t.shape[1], o, offset[id(c)]) for c, o in zip(calls, arg_offsets)],
-                    dtype=np.int64).reshape(-1, 4)
+    distinct = [np.unique(a) for a in arguments]
+    row_offsets = np.cumsum([0] + [r.size for r in distinct])[:-1]
+    meta = np.array([(c.points, c.index_t.shape[1], o, offset[id(c)], ro, r.size)
+                     for c, o, ro, r in zip(calls, arg_offsets, row_offsets, distinct)], dtype=np.int64).reshape(-1, 6)
     i32 = lambda v: np.ascontiguousarray(v, dtype=np.int32)  # noqa: E731
     return _Program(
         kinds=tuple(c.kind for c in calls), calls=meta,
         arguments=i32(np.concatenate(arguments) if arguments else np.zeros(0)),
+        call_rows=i32(np.concatenate(distinct) if distinct else np.zeros(0)),
         max_inputs=max([a.size for a in arguments] + [n, 1]), x_size=x_size, constants=constants,
-        constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 8),
+        constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 10),
         dst=i32(np.concatenate(dsts) if dsts else np.zeros(0)), start=i32(np.concatenate(starts + [[terms]])),
         factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=max(staged, 1))
 

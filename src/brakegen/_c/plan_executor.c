@@ -12,15 +12,22 @@
  * memory once, front to back):
  *
  *   1. calls: for each call c, gather its arguments in[p][a] = values[d][arguments[c][p][a]]
- *      (into its own part of `inputs`, kept for the next design) and run its kernel over its
- *      points into x[x_offset[c] ..] (out[p][o] as the kernel writes it) — with `reuse`, not
- *      if its arguments are bit for bit the last design's (a kernel is a pure function of
- *      them, and its outputs in x are still the last design's: a study that varies a few
- *      parameters reruns only the kernels that read them);
+ *      (into its own part of `inputs`) and run its kernel over its points into
+ *      x[x_offset[c] ..] (out[p][o] as the kernel writes it) — with `reuse`, not if every
+ *      value-table row it reads (its distinct rows, listed in `call_rows`: a few hundred of a
+ *      call's thousands of arguments) is bit for bit the last design's: then so are its
+ *      arguments, a kernel is a pure function of them, and its outputs in x are still the last
+ *      design's (a study that varies a few parameters reruns only the kernels that read them,
+ *      and compares ~1600 table entries per design, not the ~9000 gathered arguments);
  *   2. operations, in order, each on one region: the derived part of x (target -1, at
  *      x + base), part of the staging buffer (target -2, at staging + base) or output m of
  *      design d (target m >= 0, outputs[m] + d * strides[m]); an operation marked `once` runs
- *      for the first design only (what it writes stays: the zeros no other operation touches):
+ *      for the first design only (what it writes stays: the zeros no other operation touches);
+ *      with `reuse`, a TERMS or OUTER operation that lists the calls it reads (directly or
+ *      through derived values; fields 8, 9) is not rerun when none of them ran for this design
+ *      — what it wrote into x or the staging buffer is still the last design's, and its
+ *      numbers would be the same (a study of materials recomputes the few products that read
+ *      the kernels of E and I, not the drum's gap and slip products):
  *      ZERO   runs (first, length; pairs in `lists`): region[first .. first + length - 1] = 0;
  *      TERMS  entries e: region[dst[e]] = sum over its terms t (in order) of
  *             (x[f0] * x[f1]) * x[f2] (factors[t] = f0, f1, f2; start[e] .. start[e + 1] - 1);
@@ -52,7 +59,7 @@
 #endif
 
 /* The interface version of brakegen_plan_run (checked by brakegen/block_library.py). */
-#define BRAKEGEN_PLAN_ABI_VERSION 2
+#define BRAKEGEN_PLAN_ABI_VERSION 3
 
 /* The operations (the first field of each row of `operations`). */
 enum { BRAKEGEN_PLAN_ZERO = 0, BRAKEGEN_PLAN_TERMS = 1, BRAKEGEN_PLAN_OUTER = 2, BRAKEGEN_PLAN_COPY = 3 };
@@ -62,15 +69,26 @@ typedef void (*brakegen_plan_kernel)(size_t n, const double *in, double *out);
 int brakegen_plan_abi_version(void);
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
-                       const int32_t *arguments, double *inputs, size_t n_inputs,
+                       const int32_t *arguments, const int32_t *call_rows, double *inputs, size_t n_inputs,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
-                       double *staging, double *const *outputs, const int64_t *strides, int stream, int sparse, int reuse);
+                       double *staging, double *const *outputs, const int64_t *strides, unsigned char *ran,
+                       int stream, int sparse, int reuse);
 
 int brakegen_plan_abi_version(void)
 {
     return BRAKEGEN_PLAN_ABI_VERSION;
+}
+
+/* A "kernel" of one argument and one output per point, the argument itself: it puts values of
+ * the table into x (the stiffness factors the planner takes out of the kernels whose outputs
+ * are proportional to them; as a call, it reruns only when they change). */
+void brakegen_plan_value_batch(size_t n, const double *in, double *out);
+
+void brakegen_plan_value_batch(size_t n, const double *in, double *out)
+{
+    memcpy(out, in, n * sizeof(double));
 }
 
 /* in[i] = v[rows[i]] (restrict: the compiler may vectorise the gather). */
@@ -82,18 +100,18 @@ static void gather(double *restrict in, const double *restrict v, const int32_t 
     }
 }
 
-/* The same, and whether any in[i] changed, bit for bit (as memcmp: -0.0 differs from 0.0, a
- * NaN equals the same NaN) — a kernel is a pure function of its inputs' bits. */
-static int gather_changed(double *restrict in, const double *restrict v, const int32_t *restrict rows, int64_t n)
+/* Whether any of the n rows `rows` of the value table differs between v and last (bit for
+ * bit, as memcmp: -0.0 differs from 0.0, a NaN equals the same NaN). */
+static int rows_changed(const double *restrict v, const double *restrict last, const int32_t *restrict rows,
+                        int64_t n)
 {
     uint64_t changed = 0;
     int64_t i;
     for (i = 0; i < n; ++i) {
         uint64_t now, was;
         memcpy(&now, v + rows[i], sizeof now);
-        memcpy(&was, in + i, sizeof was);
+        memcpy(&was, last + rows[i], sizeof was);
         changed |= now ^ was;
-        memcpy(in + i, &now, sizeof now);
     }
     return changed != 0;
 }
@@ -197,42 +215,58 @@ static void copy_runs(double *out, const double *from, int64_t size, const int32
 
 /*
  * n_designs designs, values[d * n_rows + r] their value tables.
- * calls[4 c ..]: points, arguments per point, offset of its rows in `arguments`, offset of its
- * outputs in x; inputs: n_inputs doubles for every call's arguments (its part at its offset
- * in `arguments`), then room for the widest OUTER block's columns.
- * operations[8 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
+ * calls[6 c ..]: points, arguments per point, offset of its rows in `arguments`, offset of its
+ * outputs in x, offset of its distinct rows in `call_rows` and their number; inputs: n_inputs
+ * doubles for every call's arguments (its part at its offset in `arguments`), then room for
+ * the widest OUTER block's columns.
+ * operations[10 k ..]: operation, target, then ZERO: runs, -, offset of its pairs in `lists`;
  * TERMS: entries, first entry; OUTER: rows, columns, offset of its lists in `lists`, and in
  * field 6 1 if its columns are consecutive; COPY: size, from (in staging), offset of its runs
- * in `lists`, and in field 6 their number. Field 5: base (targets -1, -2); field 7: 1 if `once`.
+ * in `lists`, and in field 6 their number. Field 5: base (targets -1, -2); field 7: 1 if `once`;
+ * fields 8, 9: the offset in `lists` of the calls the operation reads and their number, or
+ * -1 in field 9: run it for every design (a target m >= 0 must have -1).
+ * ran: room for n_calls flags (whether each call ran for the current design).
  */
 void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_calls, const brakegen_plan_kernel *kernels, const int64_t *calls,
-                       const int32_t *arguments, double *inputs, size_t n_inputs,
+                       const int32_t *arguments, const int32_t *call_rows, double *inputs, size_t n_inputs,
                        double *x, const double *constants, size_t n_constants, size_t constants_at,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
-                       double *staging, double *const *outputs, const int64_t *strides, int stream, int sparse, int reuse)
+                       double *staging, double *const *outputs, const int64_t *strides, unsigned char *ran,
+                       int stream, int sparse, int reuse)
 {
     size_t d, c, k;
     memcpy(x + constants_at, constants, n_constants * sizeof(double));
     for (d = 0; d < n_designs; ++d) {
         const double *v = values + d * n_rows;
         for (c = 0; c < n_calls; ++c) {
-            const int64_t points = calls[4 * c], per = calls[4 * c + 1];
-            double *in = inputs + calls[4 * c + 2];
-            if (d == 0 || !reuse) {
-                gather(in, v, arguments + calls[4 * c + 2], points * per);
-            } else if (!gather_changed(in, v, arguments + calls[4 * c + 2], points * per)) {
+            const int64_t *call = calls + 6 * c;
+            double *in = inputs + call[2];
+            ran[c] = 0;
+            if (d > 0 && reuse && !rows_changed(v, v - n_rows, call_rows + call[4], call[5])) {
                 continue; /* the same inputs as the last design's: its outputs in x are still these */
             }
-            kernels[c]((size_t)points, in, x + calls[4 * c + 3]);
+            ran[c] = 1;
+            gather(in, v, arguments + call[2], call[0] * call[1]);
+            kernels[c]((size_t)call[0], in, x + call[3]);
         }
         for (k = 0; k < n_operations; ++k) {
-            const int64_t *op = operations + 8 * k;
+            const int64_t *op = operations + 10 * k;
             double *region = op[1] == -1 ? x + op[5] : op[1] == -2 ? staging + op[5]
                              : outputs[op[1]] + (int64_t)d * strides[op[1]];
             if (op[7] && d > 0) {
                 continue;
+            }
+            if (d > 0 && reuse && op[9] >= 0) {
+                const int32_t *reads = lists + op[8];
+                int64_t i, any = 0;
+                for (i = 0; i < op[9]; ++i) {
+                    any |= ran[reads[i]];
+                }
+                if (!any) {
+                    continue; /* none of its calls ran: what it wrote is still the last design's */
+                }
             }
             switch (op[0]) {
             case BRAKEGEN_PLAN_ZERO: {
