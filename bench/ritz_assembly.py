@@ -34,8 +34,10 @@ shoes, surface friction:
   are often fresh pages, which the kernel zeroes and maps one fault at a time, 58 per design);
 - what no assembler of this output avoids, per design: allocating and writing the five (n·n, N)
   matrices (np.zeros + one full assignment, as the NumPy path allocates them; np.empty + one
-  assignment, a single pass), writing only the nonzero entries into Buffers (the executor's
-  copy-out alone: their 64-byte lines, streamed), the kernels alone (every kernel call of the plan on a ready value
+  assignment, a single pass), writing every nonzero entry into Buffers (the executor's
+  copy-out alone: their 64-byte lines, streamed — what a chunk writes when every matrix
+  changes; a chunk whose designs share M, A and B with what the Buffers hold, as the bench's
+  materials study after its first chunk, copies K alone), the kernels alone (every kernel call of the plan on a ready value
   table; for the fused path the executor with no operations: its gathers and kernel calls), the
   value table (NumPy, per chunk);
 - where the batched time goes (cProfile of one chunk, by module), the kernel points evaluated
@@ -326,7 +328,7 @@ def main() -> None:
         line(f"floor: np.empty + one write of the 5 output matrices, chunk of {size}",
              _both(lambda: _output_floor(layout.size, size, np.empty), repeat=5, per=size), "us")
     if "c fused into Buffers" in paths:
-        line(f"floor: writing the nonzero entries alone (Buffers, streamed), chunk of {CHUNK}",
+        line(f"floor: writing every nonzero entry (Buffers, streamed; no matrix kept), chunk of {CHUNK}",
              _both(_copy_out(layout, CHUNK), repeat=5, per=CHUNK), "us")
     recycled = _recycled(paths)
     if recycled:
@@ -353,8 +355,12 @@ def main() -> None:
         program = ra._program(layout, ra._plan(layout), ra._check_supports(None))
         copies = program.operations[program.operations[:, 0] == ra._COPY]
         written = sum(int(program.lists[o[4] + 1:o[4] + 2 * o[6]:2].sum()) for o in copies)
+        k = ra.MATRICES.index("K")
+        written_k = sum(int(program.lists[o[4] + 1:o[4] + 2 * o[6]:2].sum()) for o in copies if o[1] == k)
         print(f"  fused into Buffers: {written} of the {5 * layout.size ** 2} matrix entries written per design "
-              f"after the first chunk (the rest zero for every design), in {int(copies[:, 6].sum())} runs")
+              f"after the first chunk (the rest zero for every design), in {int(copies[:, 6].sum())} runs; "
+              f"{written_k} (K's) where M, A, B and K_sup are held already (the materials study after its "
+              f"first chunk: Buffers._kept)")
         print(f"  fused program: {program.entries()} entries computed per design (derived values and the "
               f"structurally nonzero of the {5 * layout.size ** 2} matrix entries; {program.factors.shape[0]} terms, "
               f"the rest in {int((program.operations[:, 0] == ra._OUTER).sum())} outer-product blocks); scratch {8 * program.x_size / 1024:.0f} kB, staging "

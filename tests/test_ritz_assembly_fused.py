@@ -460,3 +460,51 @@ def test_chunks_on_the_last_chunks_arcs_into_buffers(compiled):
         assert _worst(_mats(got), _mats(ra.assemble_batch(part, layout, backend="numpy"))) <= EXACT_TOL
         quad = _mats(rq.assemble(brakes[-1], layout))
         assert _worst(tuple(m[-1] for m in _mats(got)), quad) <= QUAD_TOL["reference 77, extensible"]
+
+
+def test_matrices_the_buffers_hold_already_are_not_copied_again(compiled, monkeypatch):
+    """Chunks into one Buffers of 6 whose designs share M, A and B (materials spread: only K
+    changes) copy K alone after the first (Buffers._kept: the rows each matrix reads are those
+    of the matrix held), and every other sequence copies what changed: a chunk smaller than the
+    last then a larger one (slots beyond the smaller still hold the same M), the drum wall
+    changed for the whole chunk (M copied again), a wall spread within the chunk (nothing is
+    known after it: three copies of its first design then copy M again), per-design support springs twice (K_sup never kept) — every chunk = the
+    fused path into fresh memory to the bit and = NumPy to EXACT_TOL. The control: told that
+    every matrix is held, the chunk with the other wall keeps a stale M, which the comparison
+    catches."""
+    layout = LAYOUTS["reference 77, extensible"]
+    materials = ("drum.E", "leading.E", "trailing.inertia", "lining.E")
+    base = _spread(6, seed=31, keys=materials)
+    walled = [b.with_value("drum.wall", b.drum.wall * 1.05) for b in _spread(6, seed=32, keys=materials)]
+    spread_wall = _spread(3, seed=33, keys=materials + ("drum.wall",))
+    springs = {"leading": {"start": {"radial": np.array([1e9, 2e9, 3e9]), "tangential": 1e9}},
+               "trailing": {"end": {"tangential": np.array([1e8, 5e7, 2e8])}}}
+    chunks = [(base, None), (base[:4], None), (_spread(6, seed=34, keys=materials), None), (walled, None),
+              (spread_wall, None), (spread_wall[:1] * 3, None), (walled, None), (base[:3], springs),
+              (base[3:], springs),
+              (base[:3], None)]
+    buffers = ra.Buffers(layout, 6)
+    seen = []
+    real = ra.Buffers._kept
+    monkeypatch.setattr(ra.Buffers, "_kept", lambda self, *a: seen.append(real(self, *a)) or seen[-1])
+    for k, (brakes, supports) in enumerate(chunks):
+        part = _designs_of(brakes)
+        got = ra.assemble_batch(part, layout, out=buffers, supports=supports)
+        fresh = ra.assemble_batch(part, layout, backend="c", supports=supports)
+        assert all(np.array_equal(a, b) for a, b in zip(_mats(got), _mats(fresh))), k
+        want = ra.assemble_batch(part, layout, backend="numpy", supports=supports)
+        assert _worst(_mats(got), _mats(want)) <= EXACT_TOL, k
+    kept = {name: [int(s[i]) for s in seen] for i, name in enumerate(MATRICES)}
+    # chunks 1–8 (0 and 9, after per-design springs, write every entry: no _kept call): M kept
+    # on the base again (2: slots 4, 5 hold chunk 0's), not on the other wall (3), the spread
+    # (4), after the spread (5), where fewer slots hold it than are asked (6: 3 of 6), on the
+    # base after the wall (7); again at 8. K changes every chunk; the spring-free K_sup (no
+    # rows: zero) is kept until per-design springs are set into it (8)
+    assert kept["M"] == [1, 1, 0, 0, 0, 0, 0, 1] and kept["A"] == kept["B"] == kept["M"], kept
+    assert kept["K"] == [0] * 8 and kept["K_sup"] == [1] * 7 + [0], kept
+    # the control: every matrix claimed held while the wall changes
+    monkeypatch.setattr(ra.Buffers, "_kept", lambda self, program, VT, known: np.ones(len(MATRICES), np.uint8))
+    ra.assemble_batch(_designs_of(base), layout, out=buffers)
+    got = ra.assemble_batch(_designs_of(walled), layout, out=buffers)
+    fresh = ra.assemble_batch(_designs_of(walled), layout, backend="c")
+    assert not np.array_equal(got.M, fresh.M)

@@ -70,7 +70,7 @@ CHECK_RTOL = 1e-13
 STREAM_ABOVE = 16 * 2**20
 
 #: The interface version of the plan executor (``brakegen_plan_abi_version``) this module calls.
-PLAN_ABI_VERSION = 3
+PLAN_ABI_VERSION = 4
 
 _SIZE = ctypes.c_size_t
 _PTR = ctypes.c_void_p
@@ -143,8 +143,8 @@ class _Library:
             run = self.lib.brakegen_plan_run
             run.restype = None
             run.argtypes = [_SIZE, _PTR, _SIZE, _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _SIZE, _PTR, _PTR, _SIZE, _SIZE,
-                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int, ctypes.c_int,
-                            ctypes.c_int]
+                            _SIZE, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, _PTR, ctypes.c_int,
+                            ctypes.c_int, ctypes.c_int]
             self.executor = run
 
     def evaluate(self, kind: str, VT: np.ndarray, index_t: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -162,7 +162,8 @@ class _Library:
 
 
     def run(self, program, VT: np.ndarray, outputs: tuple[np.ndarray, ...], stream: bool | None = None,
-            sparse: bool = False, reuse: bool = True, scratch: dict | None = None) -> None:
+            sparse: bool = False, reuse: bool = True, scratch: dict | None = None,
+            kept: np.ndarray | None = None) -> None:
         """Execute ``program`` (:class:`brakegen.ritz_assembly._Program`) for every design of the
         value table ``VT`` ((N, rows), C-contiguous, float64) into ``outputs`` (one C-contiguous
         float64 array (N, ...) per target matrix, each design's entries contiguous): one C call
@@ -172,7 +173,9 @@ class _Library:
         they are larger than :data:`STREAM_ABOVE`). ``sparse``: copy out only the runs of written
         positions (the outputs hold the program's zeros already). ``reuse``: skip a kernel call
         whose value-table rows (``program.call_rows``) are bit for bit the last design's, and
-        a TERMS or OUTER operation none of whose calls ran."""
+        a TERMS or OUTER operation none of whose calls ran. ``kept``: a flag per output (uint8),
+        set where the caller knows that output holds this program's numbers for every design
+        already — its COPY is skipped."""
         table = self._kernel_tables.get(program.kinds)
         if table is None:
             table = self._kernel_tables[program.kinds] = np.array([self.address[k] for k in program.kinds],
@@ -185,6 +188,10 @@ class _Library:
         ran = scratch.get("ran")  # (a flag per call: whether it ran for the current design)
         if ran is None or ran.size < len(program.kinds):
             ran = scratch["ran"] = np.zeros(max(len(program.kinds), 1), np.uint8)
+        if kept is not None:  # (held here until the call returns)
+            kept = np.ascontiguousarray(kept, dtype=np.uint8)
+            if kept.shape != (len(outputs),):
+                raise ValueError(f"kept: one flag per output ({len(outputs)}), got shape {kept.shape}")
         bases = np.array([o.ctypes.data for o in outputs], dtype=np.uintp)
         strides = np.array([o[0].size if N else 0 for o in outputs], dtype=np.int64)
         self.executor(N, VT.ctypes.data, VT.shape[1], len(program.kinds), table.ctypes.data,
@@ -194,7 +201,7 @@ class _Library:
                       program.constants_at, program.operations.shape[0], program.operations.ctypes.data,
                       program.dst.ctypes.data, program.start.ctypes.data, program.factors.ctypes.data,
                       program.lists.ctypes.data, staging.ctypes.data, bases.ctypes.data, strides.ctypes.data,
-                      ran.ctypes.data,
+                      ran.ctypes.data, None if kept is None else kept.ctypes.data,
                       int(sum(o.nbytes for o in outputs) > STREAM_ABOVE if stream is None else stream), int(sparse), int(reuse))
 
 
@@ -247,7 +254,8 @@ def _check_executor(library: _Library) -> None:
     """The plan executor on a program of every operation — a real kernel's call, derived
     values (TERMS into x, a sum of two terms), ZERO runs (once: for the first design only),
     TERMS and a sparse and a dense OUTER block into the staging buffer, COPY to two outputs,
-    streamed and not, whole and sparse (into outputs holding the zeros), for four designs (the
+    streamed and not, whole and sparse (into outputs holding the zeros), one output kept (its
+    COPY skipped), for four designs (the
     third with the second's kernel arguments: the call and the operations that read it skipped,
     with ``reuse``, and not) —
     against the same arithmetic in Python, to the bit (RuntimeError if not)."""
@@ -317,6 +325,11 @@ def _check_executor(library: _Library) -> None:
         library.run(program, VT, outputs, stream=stream, sparse=zeros_there, reuse=reuse)
         if not all(np.array_equal(out, wants) for out in outputs):
             raise RuntimeError("its plan executor computes other numbers than its program says")
+    # kept: the second output's COPY skipped (it keeps what it holds), the first's made
+    outputs = (np.full((4, 3, 4), np.nan), np.full((4, 3, 4), 7.0))
+    library.run(program, VT, outputs, kept=np.array([0, 1], np.uint8))
+    if not (np.array_equal(outputs[0], wants) and np.all(outputs[1] == 7.0)):
+        raise RuntimeError("its plan executor does not skip the copies of the outputs it is told are kept")
 
 
 def library(path: Path | None = None) -> _Library | None:

@@ -939,7 +939,10 @@ class Buffers:
     study that assembles chunk after chunk (``brakegen.studies.ritz_batch``): no page faults on
     fresh memory, and on the fused path only the structurally nonzero entries are written,
     since the zeros are in place (each design's: written once, by the first assembly of that
-    layout and supports into these buffers).
+    layout and supports into these buffers), and none of a matrix the buffers hold already for
+    every design of the chunk — its value-table rows (``_Program.output_rows``) bit for bit
+    those of the matrix held (a study of materials: M, A and B are the first chunk's; only K
+    is written).
 
     The assembly's System holds read-only views of the first N designs, valid until the next
     assembly into the same buffers (which overwrites them): copy what must outlive it. The
@@ -959,6 +962,10 @@ class Buffers:
         self._program = None  # the fused program whose structural zeros the first `_zeroed` designs hold
         self._zeroed = 0
         self._springs = False  # K_sup's shoe blocks hold per-design springs (set after the program)
+        # per matrix: (its value-table rows' values, c) when the first c designs all hold that
+        # matrix of those values (of `_program`), or None — a chunk whose every design has those
+        # values again (a study of materials: M, A, B) does not copy it out again
+        self._holds: list = [None] * len(MATRICES)
         # (plan, N, V (rows, N), V.T's copy (N, rows), (method, arcs) of V's arc rows): reused
         self._tables = (None, 0, None, None, None)
         self._scratch: dict = {}  # the executor's (block_library._Library.run)
@@ -1001,7 +1008,38 @@ class Buffers:
             finally:
                 a.flags.writeable = False
         self._program, self._zeroed = None, 0  # (no program's zeros are trusted after another path's write)
+        self._holds = [None] * len(MATRICES)
         return self._views(N)
+
+    def _kept(self, program: "_Program", VT: np.ndarray, known: int) -> np.ndarray:
+        """Per matrix, 1 where each of the first ``known`` designs of the value table ``VT``
+        (N, rows) has that matrix's rows (``program.output_rows``) bit for bit equal to those of
+        the matrix the buffers hold for it — whose copy-out is then skipped."""
+        kept = np.zeros(len(MATRICES), np.uint8)
+        if not known:
+            return kept
+        u = VT[:known].view(np.uint64)
+        for m, rows in enumerate(program.output_rows):
+            held = self._holds[m]
+            if held is not None and held[1] >= known and rows.size == held[0].size:
+                kept[m] = bool(np.all(u[:, rows] == held[0].view(np.uint64)))
+        return kept
+
+    def _held(self, program: "_Program", VT: np.ndarray) -> None:
+        """After the N designs of ``VT`` were written: which matrices every written design now
+        holds of one and the same rows' values (:attr:`_holds`)."""
+        N = VT.shape[0]
+        u = VT.view(np.uint64)
+        same = np.all(u == u[0], axis=0) if N else np.zeros(VT.shape[1], bool)
+        for m, rows in enumerate(program.output_rows):
+            held = self._holds[m]
+            if not (N and np.all(same[rows])):
+                self._holds[m] = None
+                continue
+            values = VT[0, rows].copy()
+            again = held is not None and held[0].size == rows.size and np.array_equal(
+                held[0].view(np.uint64), values.view(np.uint64))
+            self._holds[m] = (values, max(held[1], N) if again else N)
 
     def _update(self, name: str, N: int, fill) -> None:
         """``fill(matrix)`` on the writable first N designs of one of the five (``name``)."""
@@ -1054,8 +1092,11 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
             # the shoes' K_sup blocks hold the last chunk's own springs where this program has
             # zeros: nothing of it is trusted
             out._program, out._zeroed, out._springs = None, 0, False
+        if out._program is not program:
+            out._holds = [None] * len(MATRICES)
         # into Buffers: the designs whose zeros are this program's already get their nonzero
-        # entries alone (sparse), the others every entry
+        # entries alone (sparse), the others every entry; a matrix the first of them hold
+        # already (the same value-table rows: Buffers._kept) is not copied out at all
         VT = out._table(designs, plan, friction_at)
         views = out._views(N)
         known = min(N, out._zeroed) if out._program is program else 0
@@ -1063,16 +1104,18 @@ def _assemble(designs: Designs, layout: DofLayout, friction_at: str, supports, b
             # (streamed: the widened runs are whole lines, and a line not read before it is written
             # is cheaper past the caches even for a few designs — measured, bench/ritz_assembly.py)
             lib.run(program, VT[:known], tuple(v[:known] for v in views), stream=True, sparse=True, reuse=reuse,
-                    scratch=out._scratch)
+                    scratch=out._scratch, kept=out._kept(program, VT, known) if reuse else None)
         if known < N:
             lib.run(program, VT[known:], tuple(v[known:] for v in views), reuse=reuse, scratch=out._scratch)
         if out._program is not program:
             out._program, out._zeroed = program, N
         out._zeroed = max(out._zeroed, N)
+        out._held(program, VT)
         if per_design:
             # set, not added: a sparse run leaves the last chunk's springs in these blocks
             out._update("K_sup", N, lambda K_sup: _add_springs(K_sup, VT, plan, springs, lib, assign=True))
             out._springs = True
+            out._holds[MATRICES.index("K_sup")] = None  # (its springs are no program's numbers)
         return views
     # entries first, designs last (n*n, N): each kind's values scatter as whole rows; zeros
     # (calloc): the pages of blocks that stay zero (leading × trailing, M and K off the arcs,
@@ -1254,6 +1297,9 @@ class _Program:
     lists: np.ndarray
     rows: int  # of the value table it reads
     staging: int  # doubles of the staging region
+    #: per matrix of :data:`MATRICES`: the value-table rows its numbers depend on (its calls'
+    #: distinct rows): two designs with these rows equal bit for bit have the same matrix
+    output_rows: tuple = ()
 
     def entries(self) -> int:
         """Entries computed per design: TERMS entries (derived values and matrix entries) and
@@ -1521,6 +1567,9 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
 
     always = (0, -1)  # (an operation run for every design)
     staged = 0
+    # the calls each matrix reads (the union over its operations: Buffers keep a matrix whose
+    # calls' value-table rows are those of the designs it holds already, _Program.output_rows)
+    depends = {t: np.zeros(len(calls), bool) for t in targets.values()}
     for target in (X,) + tuple(targets.values()):
         # (each matrix built in its own part of the staging buffer, in cache, and copied out whole)
         region, base = (X, derived_at) if target == X else (_STAGING, staged)
@@ -1549,6 +1598,8 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
                 lengths = bounds[group + 1] - bounds[group]
                 picked = np.concatenate([np.arange(bounds[e], bounds[e + 1]) for e in group])
                 ops.append((_TERMS, region, group.size, entries, 0, base, 0, 0, *reading(masks[group[0]])))
+                if region == _STAGING:
+                    depends[target] |= masks[group[0]]
                 dsts.append(dst[group])
                 starts.append(terms + np.cumsum(lengths) - lengths)
                 factors.append(block[1:, picked].T)
@@ -1560,6 +1611,8 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
             dense = int(bool((np.diff(k) == 1).all()))
             mask = reads[np.concatenate([a, bb, c.ravel()])].any(axis=0)
             ops.append((_OUTER, region, r.size, k.size, listing(r, a, k, bb, c), base, dense, 0, *reading(mask)))
+            if region == _STAGING:
+                depends[target] |= mask
             written.append((r[:, None] + k[None, :]).ravel())
         written = np.concatenate(written) if written else np.zeros(0, np.int64)
         assert np.unique(written).size == written.size, f"target {target}: an entry written twice"
@@ -1604,7 +1657,10 @@ def _build_program(layout: DofLayout, plan: _Plan, springs: dict) -> _Program:
         max_inputs=max([a.size for a in arguments] + [n, 1]), x_size=x_size, constants=constants,
         constants_at=derived_at + derived, operations=np.array(operations, dtype=np.int64).reshape(-1, 10),
         dst=i32(np.concatenate(dsts) if dsts else np.zeros(0)), start=i32(np.concatenate(starts + [[terms]])),
-        factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=max(staged, 1))
+        factors=i32(factors), lists=i32(lists), rows=plan.rows.size, staging=max(staged, 1),
+        output_rows=tuple(np.unique(np.concatenate([distinct[c] for c in np.flatnonzero(depends[m])]
+                                                   + [np.zeros(0, np.int64)])).astype(np.intp)
+                          for m in range(len(MATRICES))))
 
 
 def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", supports=None,

@@ -36,7 +36,11 @@
  *      COPY   output m of design d = `size` doubles of the staging buffer from `from`; with
  *             `sparse` (the caller's promise: the outputs hold zero wherever the program writes
  *             nothing — its structural zeros, left by an earlier run of the same program) only
- *             the runs of written positions (pairs in `lists`), widened to whole 64-byte lines.
+ *             the runs of written positions (pairs in `lists`), widened to whole 64-byte lines;
+ *             not at all where `kept` (NULL, or a flag per output) is set for output m — the
+ *             caller's promise that every design's output m holds this program's numbers
+ *             already (brakegen.ritz_assembly.Buffers: the value-table rows output m depends on
+ *             are those of the designs whose output m the buffers hold, for every design).
  *      A factor that is 1 points at a constant 1.0 of x. The planner makes a region's ZERO,
  *      TERMS and OUTER entries distinct and complete; it builds each output in its own part of
  *      the staging buffer (which stays in cache: its zeros are written once per call, its other
@@ -59,7 +63,7 @@
 #endif
 
 /* The interface version of brakegen_plan_run (checked by brakegen/block_library.py). */
-#define BRAKEGEN_PLAN_ABI_VERSION 3
+#define BRAKEGEN_PLAN_ABI_VERSION 4
 
 /* The operations (the first field of each row of `operations`). */
 enum { BRAKEGEN_PLAN_ZERO = 0, BRAKEGEN_PLAN_TERMS = 1, BRAKEGEN_PLAN_OUTER = 2, BRAKEGEN_PLAN_COPY = 3 };
@@ -74,7 +78,7 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
                        double *staging, double *const *outputs, const int64_t *strides, unsigned char *ran,
-                       int stream, int sparse, int reuse);
+                       const unsigned char *kept, int stream, int sparse, int reuse);
 
 int brakegen_plan_abi_version(void)
 {
@@ -234,7 +238,7 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                        size_t n_operations, const int64_t *operations,
                        const int32_t *dst, const int32_t *start, const int32_t *factors, const int32_t *lists,
                        double *staging, double *const *outputs, const int64_t *strides, unsigned char *ran,
-                       int stream, int sparse, int reuse)
+                       const unsigned char *kept, int stream, int sparse, int reuse)
 {
     size_t d, c, k;
     memcpy(x + constants_at, constants, n_constants * sizeof(double));
@@ -284,6 +288,9 @@ void brakegen_plan_run(size_t n_designs, const double *values, size_t n_rows,
                 outer(region, x, op[2], op[3], lists + op[4], op[1] != -1 && op[6], inputs + n_inputs);
                 break;
             case BRAKEGEN_PLAN_COPY:
+                if (kept && kept[op[1]]) {
+                    break; /* the caller's promise: this output holds these numbers already */
+                }
                 if (sparse) {
                     copy_runs(region, staging + op[3], op[2], lists + op[4], op[6], stream);
                 } else {
