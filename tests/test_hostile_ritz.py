@@ -445,3 +445,85 @@ def test_a_near_zero_frequency_damped_onset_is_not_lost():
     assert slow[0].mu_c == pytest.approx(root, rel=1e-8)
     # (the reference: the unbalanced state matrix, whose small eigenvalues carry ~1e-5 rad/s here)
     assert slow[0].frequency_hz == pytest.approx(np.max(np.abs(slowest(root).imag)) / (2 * np.pi), rel=1e-4)
+
+
+_PASSING = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.035616608693875604
+wall = 0.008700069005652993
+length = 0.01958913478163158
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.03037135073152854
+area = 4.186191289013762e-05
+inertia = 5.653927267687085e-10
+[leading]
+start = 4.815570303291814
+arc = 159.75609684473204
+E = 265497072630.82538
+inertia = 7.501625500979117e-10
+supports = { start = { radial = 1747.014761798082, tangential = 252814.84503019476 }, end = { tangential = 0.0, radial = 518.3747787751959 } }
+[trailing]
+start = 191.77073913091658
+arc = 132.52191444005535
+E = 134985978044.92258
+supports = { start = { tangential = 0.0, radial = 892.7578777533818 }, end = { radial = 0.0, tangential = 2066167755.9257925 } }
+[lining]
+E = 4591372956.88528
+thickness = 0.00178083043469378
+width = 0.01602747391224402
+contact_radius = 0.035616608693875604
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.00492450957856984, leading = 0.00278358834505024, trailing = 0.011075415313551247 }
+basis = "ritz"
+ritz = { drum_max_order = 5, drum = "extensible", shoe_modes = { symmetric = 1, antisymmetric = 2, rigid = true }, friction_at = "surface", f_max = 28076.788798029316 }
+"""
+
+
+def test_a_damped_onset_beside_a_growing_mode_passing_its_frequency():
+    """bench/ritz_onset_hostile.py seed 21, brake 2: between the scan's nodes 0.7656 and 0.7813
+    a mode growing since μ = 0.4725 (σ ≈ +4800 1/s) rises 20782 → 20803 Hz while another falls
+    21020 → 20800 Hz and crosses σ = 0 near 20816 Hz. The bracket was narrowed on the count of
+    growing modes within a window in ω of the new one, which the growing mode drifted into:
+    `stability` listed an onset at μ = 0.7726 (20791 Hz, the growing mode, where nothing starts
+    to grow: mpmath at 30 digits gives that branch σ = −120 1/s there) instead of 0.7803.
+    Reference: the root of σ of the eigenvalue nearest i·2π·20816 Hz of the state matrix
+    [[0, I], [−M⁻¹K, −M⁻¹C]] by numpy, directly (mpmath: σ = 2e-10 1/s at 0.78031734274)."""
+    from scipy.optimize import brentq
+
+    b = params.loads(_PASSING, "<passing modes>")
+    sys_ = ritz_analysis.system(b)
+    n = sys_.n
+    Minv = np.linalg.inv(sys_.M)
+
+    def eigs(p):
+        S = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ (sys_.K0 + p * sys_.K1), -Minv @ sys_.C]])
+        return np.linalg.eigvals(S)
+
+    def crossing(p):  # the branch nearest i·2π·20816 Hz in the complex plane: (σ, Hz)
+        s = eigs(p)
+        k = int(np.argmin(np.abs(s - 2j * np.pi * 20816.0)))
+        return float(s[k].real), abs(float(s[k].imag)) / (2 * np.pi)
+
+    def n_growing(p):  # modes with σ > 1 1/s below f_max (none is near the band: σ ≥ 250 or ≤ −90)
+        s = eigs(p)
+        return int(np.count_nonzero((s.real > 1.0) & (s.imag > 0) & (s.imag < 2 * np.pi * b.model.ritz.f_max)))
+
+    assert crossing(0.775)[0] < 0 < crossing(0.785)[0]
+    root = brentq(lambda p: crossing(p)[0], 0.775, 0.785, xtol=1e-14)
+    assert n_growing(0.765) == n_growing(0.775) == 3 and n_growing(0.785) == 4
+    ons = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
+    late = [o for o in ons if 0.7 < o.mu_c < 0.9]
+    assert len(late) == 1, [(o.mu_c, o.frequency_hz) for o in ons]
+    assert late[0].mu_c == pytest.approx(root, rel=1e-7)
+    assert late[0].frequency_hz == pytest.approx(crossing(root)[1], rel=1e-6)

@@ -644,9 +644,9 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         na = node(a)
         # a damped crossing or a divergence: the band's edge bisected first (eigenvalues only)
         # to the width the refinement expects (its search steps back at most 1e-3·b). Counted
-        # near the new mode's frequency (within half its distance to the modes growing at a, at
-        # most 5 %): another mode restabilising in the same interval (a handoff) leaves the
-        # total count unchanged, and the event was lost
+        # near the new mode (within half its distance to the modes growing at a, at most 5 %
+        # of its ω beyond its σ): another mode restabilising in the same interval (a handoff)
+        # leaves the total count unchanged, and the event was lost
         nb = node(b)
         # the branch the scan matched as starting to grow (a resolved interval may be wide: the
         # eigenvalue growing at b farthest from those growing at a is then not always it)
@@ -657,12 +657,22 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             s = prob.s_of(vals)
             return s[(normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= prob.band)]
 
+        def dist(s):
+            # flutter: distance in the upper half-plane, not in ω alone — a mode growing at a
+            # whose ω passes the new mode's inside the interval (σ 4800 against 0 1/s) was
+            # counted as the new one where it drifted into the window, and the bracket closed
+            # there, 1 % early (bench/ritz_onset_hostile.py seed 21, brake 2); a real root: ω
+            if w_new == 0:
+                return np.abs(s.imag)
+            return np.abs(s.real + 1j * np.abs(s.imag) - complex(s_new.real, w_new))
+
         grow_a = growing(na.vals)
-        gap = float(np.min(np.abs(np.abs(grow_a.imag) - w_new))) if len(grow_a) else math.inf
-        r = min(0.05 * w_new, 0.5 * gap)
+        gap = float(np.min(dist(grow_a))) if len(grow_a) else math.inf
+        # (+ |σ| of the new mode at b: the window holds its path from σ = 0 at its onset)
+        r = min(0.05 * w_new + (abs(s_new.real) if w_new else 0.0), 0.5 * gap)
 
         def near(s):
-            return int(np.count_nonzero(np.abs(np.abs(s.imag) - w_new) <= r))
+            return int(np.count_nonzero(dist(s) <= r))
 
         c_a = near(grow_a)
         # (a damped mode growing as a real root at b may have grown first as a complex pair
