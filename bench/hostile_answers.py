@@ -435,12 +435,16 @@ def _judge_point(s_sw, f_sw, ref, damped: bool) -> tuple[bool, bool, bool, bool]
     its growth rate ``s_sw`` (1/s) at ``f_sw`` (Hz) — against the reference (g, σ, f, second σ)
     of :func:`ref_growth`: the same verdict, and where σ is defined (growing, or damped) the same
     σ, and the same frequency when the fastest mode is clear of the second."""
-    from brakegen.stability.band import NEUTRAL
+    from brakegen.stability.band import FLOOR, NEUTRAL
 
     g, sig, hz, second = ref
     grow, edge = verdict(g)
     w = 2 * math.pi * (f_sw if f_sw is not None else 0.0)
-    sw_grow = s_sw is not None and s_sw > NEUTRAL * math.hypot(s_sw, w)
+    # the sweep's σ read by the band's own rule, normalised by max(|s|, FLOOR·max|s|) as the
+    # reference's g is (by its own |s| alone, a 2836 Hz mode at σ = 1.05e-3 1/s — both agree to
+    # 1e-10 — was "growing" beside a stiff shoe's 860 kHz mode that makes the reference g 1.9e-8:
+    # seed 3, one rule against another, not a wrong σ)
+    sw_grow = s_sw is not None and s_sw > NEUTRAL * max(math.hypot(s_sw, w), FLOOR * ref_growth.top)
     scale = math.hypot(sig, 2 * math.pi * hz) if math.isfinite(hz) else 1.0
     ok = sw_grow == grow
     if ok and (grow or damped) and s_sw is not None:

@@ -13,8 +13,9 @@ tracking solver's ``_Problem`` (balanced: σ to ~ε|s|, where the dense scan's u
 state-space σ carries ~ε‖S‖ ≈ 1e-7|s| on a Ritz basis whose top is at ~1 MHz): at
 p·(1 ∓ 1e-7) around each solver's onset, whether the branch at that frequency is growing below
 and above. A damped crossing this slow (dσ/dμ small) is placed by the dense scan where σ
-clears its own round-off, up to ~1e-5 in μ past where σ = 0; such a case is counted as
-"dense resolution", not as an error of either.
+clears its own round-off, past where σ = 0 by up to :data:`RESOLUTION`·ε‖S‖₂ in σ (S: its
+state matrix; 6.8e-6 … 2.6e-4 in μ measured); such a case is counted as "dense resolution",
+not as an error of either.
 
 Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_onset_check.py
 [N] [SEED]`` (default 40 brakes, seed 8; ~5 s per brake).
@@ -22,6 +23,7 @@ Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_ons
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -67,6 +69,19 @@ def _growing_near(prob, p: float, hz: float) -> bool:
     return bool(np.any(s.real[near] > 0))
 
 
+def _sigma_near(prob, p: float, hz: float) -> float:
+    """The largest σ of the modes within 0.5 Hz of ``hz`` at p (balanced eigenvalues)."""
+    s = prob.s_of(prob.vals(p))
+    near = np.abs(np.abs(s.imag) / (2 * np.pi) - hz) < 0.5
+    return float(np.max(s.real[near])) if near.any() else -math.inf
+
+
+#: How many ε‖S‖₂ of σ the dense scan's onset may lie past σ = 0 (its bisection on the
+#: unbalanced state matrix's σ stops where σ clears that matrix's round-off; measured 3.6–6.1 on
+#: seed 23's three slow crossings, 6.8e-6 … 2.6e-4 late in p).
+RESOLUTION = 20.0
+
+
 def judge(sys_, got, ref) -> str:
     """"agree", "dense resolution" (a slow damped crossing, see the module) or "DISAGREE"."""
     from brakegen.stability.onset import _Problem
@@ -78,15 +93,24 @@ def judge(sys_, got, ref) -> str:
         return "agree"
     if len(got) != len(ref) or sys_.C is None:
         return "DISAGREE"
+    from brakegen.stability.dense import _state
+
     prob = _Problem(sys_.M, sys_.K0, sys_.K1, sys_.C)
     for a, b in zip(got, ref):
         if same(a, b):
             continue
-        if abs(a.frequency_hz - b.frequency_hz) > 1.0 or abs(a.p - b.p) > 1e-4 * a.p:
+        if abs(a.frequency_hz - b.frequency_hz) > 1.0:
             return "DISAGREE"
         # the tracking's p is where that branch's σ changes sign, and the dense p lies past it
         lo, hi = a.p * (1 - 1e-7), a.p * (1 + 1e-7)
         if _growing_near(prob, lo, a.frequency_hz) or not _growing_near(prob, hi, a.frequency_hz) or b.p < a.p:
+            return "DISAGREE"
+        # by no more than the dense scan resolves: the branch's balanced σ at the dense p within
+        # RESOLUTION·ε‖S‖₂ of the dense scan's own (unbalanced) state matrix S there. (A fixed cap
+        # of 1e-4 in p was here: seed 23's brake 32, dσ/dμ = 123 1/s at 7638 Hz, lies 2.6e-4
+        # late at σ = 5.6 ε‖S‖ — mpmath at 30 digits: σ = −3e-11 at the tracking's p.)
+        S = _state(sys_.M, sys_.K0 + b.p * sys_.K1, sys_.C)
+        if _sigma_near(prob, b.p, a.frequency_hz) > RESOLUTION * np.finfo(float).eps * np.linalg.norm(S, 2):
             return "DISAGREE"
     return "dense resolution"
 

@@ -170,13 +170,17 @@ def modes_ok(b, sys_) -> str | None:
 
 def _branch(prob, p: float, hz: float):
     """(σ, normalised growth g of :mod:`brakegen.stability.band`) of the upper-half eigenvalue
-    nearest ``hz`` at p (balanced eigenvalues of the tracking solver's ``_Problem``)."""
+    nearest i·2π·``hz`` in the complex plane at p (balanced eigenvalues of the tracking solver's
+    ``_Problem``). Nearest to the point on the imaginary axis, not nearest in frequency alone:
+    an onset's eigenvalue sits on that axis, and after a damped pair's meeting its partner has
+    the same frequency to 1e-8 (σ = −62 1/s against 0 — hostile_answers seed 3, S = 2 — where
+    the nearest frequency picked the partner and called a right onset "not growing above")."""
     from brakegen.stability.band import normalised_growth
 
     s = prob.s_of(prob.vals(p))
     g = normalised_growth(s)
     up = np.flatnonzero(s.imag >= 0)
-    k = up[int(np.argmin(np.abs(s[up].imag / (2 * np.pi) - hz)))]
+    k = up[int(np.argmin(np.abs(s[up] - 2j * np.pi * hz)))]
     return float(s[k].real), float(g[k])
 
 
