@@ -8,7 +8,7 @@ else — a traceback, another status, a second line, a time-out, a half-written 
 fault and is printed.
 
 Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/hostile_inputs.py
-[CATEGORY …]`` (~2 min for every category).
+[CATEGORY …] [SEED]`` (~2 min for every category; SEED: the fuzz files' draw, default 5).
 """
 
 from __future__ import annotations
@@ -452,8 +452,10 @@ def option_cases(good: str, tmp: Path):
     yield "montecarlo", "--out .xlsx", "bad", [*M, "--scatter", "lining.E=normal:3e8:10%", "--out", str(tmp / "x.xlsx")]
     yield "montecarlo", "--mu-max 0", "bad", [*M[:-2], "--mu-max", "0", "--scatter", "lining.E=normal:3e8:10%"]
     yield "montecarlo", "--mu nan", "bad", [*M, "--mu", "normal:nan:0.1"]
-    # not scatterable on the Ritz basis (stated limitations: exit 2 naming the key)
-    yield "montecarlo", "supports scatter (not scatterable)", "bad", [*M, "--scatter", "leading.supports.start.radial=uniform:1e8:1e9"]
+    # support springs scatter on the Ritz basis (since the per-design springs; this case
+    # expected the earlier refusal), but not below 0 N/m
+    yield "montecarlo", "supports scatter ok", "ok", [*M, "--scatter", "leading.supports.start.radial=uniform:1e8:1e9"]
+    yield "montecarlo", "supports scatter < 0", "bad", [*M, "--scatter", "leading.supports.start.radial=uniform:-1e9:1e9"]
     yield "montecarlo", "damping scatter ok", "ok", [*M, "--scatter", "model.damping.drum=uniform:0:0.3"]
     S = ["sweep", *P, "--quiet"]
     for v in ["friction=0:1:0", "friction=nan:1:3", "lining.E=-1:1e9:3", "model.ritz.f_max=1:2:3",
@@ -503,7 +505,7 @@ def run_interrupts(good: str, tmp: Path, faults: list) -> int:
     return n
 
 
-def main(categories: list[str]) -> int:
+def main(categories: list[str], seed: int = 5) -> int:
     from brakegen import cli  # noqa: F401 - import once, before the timed cases
 
     tmp = Path(tempfile.mkdtemp(prefix="hostile-"))
@@ -528,7 +530,7 @@ def main(categories: list[str]) -> int:
             expect = "bad" if name.startswith("f_max 1 Hz") and case == "fit" else "ok"
             cases.append(("unusual valid x commands", f"{name}: {case}", expect, argv, argv[0]))
     if not categories or "fuzz" in categories:
-        for j, d in enumerate(fuzz_docs(doc)):
+        for j, d in enumerate(fuzz_docs(doc, seed=seed)):
             f = tmp / f"fuzz{j}.toml"
             f.write_text(dumps(d))
             cases.append(("fuzz", f"fuzz file {j} ({f})", "ok", ["stability", "--params", str(f), "--json",
@@ -564,4 +566,6 @@ def main(categories: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    # a number among the arguments: the fuzz files' seed (default 5)
+    sys.exit(main([a for a in sys.argv[1:] if not a.isdigit()],
+                  *[int(a) for a in sys.argv[1:] if a.isdigit()][:1]))
