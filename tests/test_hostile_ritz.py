@@ -527,3 +527,76 @@ def test_a_damped_onset_beside_a_growing_mode_passing_its_frequency():
     assert len(late) == 1, [(o.mu_c, o.frequency_hz) for o in ons]
     assert late[0].mu_c == pytest.approx(root, rel=1e-7)
     assert late[0].frequency_hz == pytest.approx(crossing(root)[1], rel=1e-6)
+
+
+_FAST_BRANCH = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.09710117285138344
+wall = 0.02371890349240743
+length = 0.05340564506826089
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.0828010831255602
+area = 0.00031114504638077
+inertia = 3.1234737497153244e-08
+[leading]
+start = -12.478302869567962
+arc = 44.74355668904404
+supports = { start = { radial = 962235982.1259409, tangential = 0.0 }, end = { tangential = 3805.5474132212244, radial = 19159.544172658025 } }
+[trailing]
+start = 111.59003534030754
+arc = 132.66851342584664
+E = 462046243814.97
+area = 0.00017831941664327855
+supports = { start = { tangential = 40426841969.169785, radial = 0.0 }, end = { radial = 1875699073.8699605, tangential = 1916.6967544948661 } }
+[lining]
+E = 1568927215.1034756
+thickness = 0.004855058642569172
+width = 0.043695527783122544
+contact_radius = 0.09710117285138344
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.11324378876322906 }
+basis = "ritz"
+ritz = { drum_max_order = 3, drum = "inextensible", shoe_modes = { symmetric = 2, antisymmetric = 1, rigid = true }, friction_at = "surface", f_max = 10298.536780091557 }
+"""
+
+
+def test_a_damped_onset_of_a_branch_moving_fast_in_frequency():
+    """bench/ritz_onset_hostile.py seed 23, brake 3: a slow mode crosses σ = 0 at μ ≈ 0.6918 and
+    457.6 Hz, then falls to 378 Hz by the scan's node 0.6953 (≈ 2.2e4 Hz per unit μ). The
+    bracket was narrowed on the growing modes within 5 % of ω of the branch's end at the node
+    (19 Hz), which its onset lies outside: `stability` listed μ_c = 0.69454 at 397.5 Hz, 0.4 %
+    late, where that branch grows already (mpmath at 30 digits: σ = +0.665 1/s there, and
+    σ = −4e-11 1/s at the onset below). Reference: the root of the largest σ of numpy's
+    state-space eigenvalues [[0, I], [−M⁻¹K, −M⁻¹C]] between 300 and 600 Hz (that branch only)."""
+    from scipy.optimize import brentq
+
+    b = params.loads(_FAST_BRANCH, "<fast branch>")
+    sys_ = ritz_analysis.system(b)
+    n = sys_.n
+    Minv = np.linalg.inv(sys_.M)
+
+    def branch(p):  # (σ, Hz) of the fastest-growing mode between 300 and 600 Hz
+        S = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ (sys_.K0 + p * sys_.K1), -Minv @ sys_.C]])
+        s = np.linalg.eigvals(S)
+        s = s[(s.imag > 2 * np.pi * 300) & (s.imag < 2 * np.pi * 600)]
+        k = int(np.argmax(s.real))
+        return float(s[k].real), float(s[k].imag) / (2 * np.pi)
+
+    assert branch(0.690)[0] < 0 < branch(0.694)[0]
+    root = brentq(lambda p: branch(p)[0], 0.690, 0.694, xtol=1e-14)
+    ons = ritz_analysis.onsets(b, mu_max=1.0, sys=sys_)
+    slow = [o for o in ons if 300 < o.frequency_hz < 600]
+    assert len(slow) == 1, [(o.mu_c, o.frequency_hz) for o in ons]
+    assert slow[0].mu_c == pytest.approx(root, rel=1e-7)
+    assert slow[0].frequency_hz == pytest.approx(branch(root)[1], rel=1e-6)

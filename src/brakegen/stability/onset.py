@@ -652,19 +652,27 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # eigenvalue growing at b farthest from those growing at a is then not always it)
         s_new = item[3] if item[0] == "bracket" and len(item) > 3 else _new_growing(prob, na, nb)
         w_new = abs(s_new.imag)
+        # and where that branch was at a (matched by the scan; else unknown: s_new)
+        u = item[4] if item[0] == "bracket" and len(item) > 4 else s_new
+        u, v = complex(u.real, abs(u.imag)), complex(s_new.real, w_new)
 
         def growing(vals):
             s = prob.s_of(vals)
             return s[(normalised_growth(s) > NEUTRAL) & (np.abs(s.imag) <= prob.band)]
 
         def dist(s):
-            # flutter: distance in the upper half-plane, not in ω alone — a mode growing at a
-            # whose ω passes the new mode's inside the interval (σ 4800 against 0 1/s) was
-            # counted as the new one where it drifted into the window, and the bracket closed
-            # there, 1 % early (bench/ritz_onset_hostile.py seed 21, brake 2); a real root: ω
+            # flutter: distance in the upper half-plane to the new branch's path from a to b
+            # (the segment between its two ends), not in ω to its end alone — a mode growing
+            # at a whose ω passes the new mode's inside the interval (σ 4800 against 0 1/s)
+            # was counted as the new one where it drifted into the window, and the bracket
+            # closed there, 1 % early (bench/ritz_onset_hostile.py seed 21, brake 2); a fast
+            # 457 → 378 Hz branch left a window 19 Hz wide about its end, 0.4 % early (seed
+            # 23, brake 3). A real root: ω
             if w_new == 0:
                 return np.abs(s.imag)
-            return np.abs(s.real + 1j * np.abs(s.imag) - complex(s_new.real, w_new))
+            z = s.real + 1j * np.abs(s.imag)
+            t = np.clip(((z - u) * np.conj(v - u)).real / max(abs(v - u) ** 2, 1e-300), 0.0, 1.0)
+            return np.abs(z - (u + t * (v - u)))
 
         grow_a = growing(na.vals)
         gap = float(np.min(dist(grow_a))) if len(grow_a) else math.inf
@@ -761,20 +769,22 @@ def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
     new = np.flatnonzero(gb & ~ga)
     if len(new) == 0:
         return "quiet"
-    vb = nb.vals[perm[new]]
+    vb, va = nb.vals[perm[new]], na.vals[new]
     if len(new) == 2 and vb[0].imag != 0 and vb[0] == np.conj(vb[1]):
         if prob.damped:
-            return ("bracket", na.p, nb.p, _growing_s(prob, vb))
+            return ("bracket", na.p, nb.p, *_growing_s(prob, vb, va))
         return ("pair", new)
     if len(new) == 1 and vb[0].imag == 0:
-        return ("bracket", na.p, nb.p, _growing_s(prob, vb))
+        return ("bracket", na.p, nb.p, *_growing_s(prob, vb, va))
     return None
 
 
-def _growing_s(prob: _Problem, vals) -> complex:
-    """The fastest-growing s of the tracked values ``vals`` (their s: :meth:`_Problem.s_of`)."""
+def _growing_s(prob: _Problem, vals, before) -> tuple[complex, complex]:
+    """The fastest-growing s of the tracked values ``vals`` (their s: :meth:`_Problem.s_of`),
+    and the same branch's s among ``before`` (its matched values at the interval's start)."""
     s = prob.s_of(np.asarray(vals))
-    return complex(s[int(np.argmax(normalised_growth(s)))])
+    k = int(np.argmax(normalised_growth(s)))
+    return complex(s[k]), complex(prob.s_of(np.asarray(before))[k])
 
 
 #: A pair's coalescence is its onset when it grows beyond the band within this fraction of p
