@@ -280,7 +280,7 @@ def first_judge(M, K0, K1, C, got, ref) -> tuple[str, str]:
     differ and the balanced eigenvalues of the tracking solver's _Problem side with ``got``: its
     onset does not grow at p(1 − 1e-7) and grows at p(1 + 1e-7) — bench/ritz_onset_hostile's
     rule — and nothing grows at the earlier dense onset) or "DISAGREE", with the reason."""
-    from bench.ritz_onset_hostile import _branch, _is_onset
+    from bench.ritz_onset_hostile import _branch, _is_onset, _pair_growth
     from brakegen.stability.band import NEUTRAL
     from brakegen.stability.onset import _Problem
 
@@ -301,7 +301,7 @@ def first_judge(M, K0, K1, C, got, ref) -> tuple[str, str]:
             up = s[s.imag >= 0]
             k = np.argsort(np.abs(up.imag / (2 * np.pi) - hz))[:2]
             return float(((up[k[0]] - up[k[1]]) ** 2).real)
-        return d(p * (1 - 1e-6)) < 0 < d(p * (1 + 1e-6)) and _branch(prob, p * (1 + 1e-3), hz)[1] > NEUTRAL
+        return d(p * (1 - 1e-6)) < 0 < d(p * (1 + 1e-6)) and _pair_growth(prob, p * (1 + 1e-3), hz) > NEUTRAL
 
     def valid(o):
         below, above = _is_onset(prob, o.p, o.frequency_hz, damped)
@@ -799,8 +799,10 @@ def check_sensitivity(rng, n_paper: int, n_ritz: int) -> Check:
                 cand = ra.onsets(bb, 1.0)
                 if not cand:
                     return None
-                o = min(cand, key=lambda o: abs(o.mu_c - r.mu_c) / r.mu_c + abs(o.frequency_hz - r.frequency_hz) / r.frequency_hz)
-                if abs(o.mu_c - r.mu_c) > 0.05 * r.mu_c or abs(o.frequency_hz - r.frequency_hz) > 0.05 * r.frequency_hz:
+                # (a divergence's frequency is 0 Hz: frequencies compared to at least 1 Hz)
+                f_r = max(r.frequency_hz, 1.0)
+                o = min(cand, key=lambda o: abs(o.mu_c - r.mu_c) / r.mu_c + abs(o.frequency_hz - r.frequency_hz) / f_r)
+                if abs(o.mu_c - r.mu_c) > 0.05 * r.mu_c or abs(o.frequency_hz - r.frequency_hz) > 0.05 * f_r:
                     return None
                 return o.mu_c, o.frequency_hz
 
@@ -833,7 +835,8 @@ def _judge_sens(c: Check, b, s, r, onset_of):
     # normalised: (p/μ_c)·dμ/dp and (p/f)·df/dp, compared to 1e-4 absolute + 1e-3 relative + the
     # difference's own error estimate
     nm_s, nm_fd, nm_e = p / r.mu_c * s.d_mu_c, p / r.mu_c * dm, abs(p / r.mu_c) * em
-    nf_s, nf_fd, nf_e = p / r.frequency_hz * s.d_frequency_hz, p / r.frequency_hz * df, abs(p / r.frequency_hz) * ef
+    f_r = max(r.frequency_hz, 1.0)  # (a divergence, 0 Hz: df/dp in Hz, not relative)
+    nf_s, nf_fd, nf_e = p / f_r * s.d_frequency_hz, p / f_r * df, abs(p / f_r) * ef
     ok = (abs(nm_s - nm_fd) <= 1e-4 + 1e-3 * abs(nm_fd) + 10 * nm_e and
           abs(nf_s - nf_fd) <= 1e-4 + 1e-3 * abs(nf_fd) + 10 * nf_e)
     c.add(ok, f"{desc}: dmu/dp {s.d_mu_c:.6g} vs fd {dm:.6g} (+-{em:.1g}), df/dp {s.d_frequency_hz:.6g} vs fd "

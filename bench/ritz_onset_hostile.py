@@ -196,11 +196,25 @@ def _is_onset(prob, p: float, hz: float, damped: bool) -> tuple[bool, bool]:
         return False, True
     if lo[1] <= NEUTRAL < hi[1]:
         return False, True
-    if lo[1] <= NEUTRAL and p > 0 and _meets(prob, p, hz) and _branch(prob, p * (1 + 1e-3), hz)[1] > NEUTRAL:
+    if lo[1] <= NEUTRAL and p > 0 and _meets(prob, p, hz) and _pair_growth(prob, p * (1 + 1e-3), hz) > NEUTRAL:
         # a pair meeting that grows beyond the band within 1e-3·p: the solver's third rule
         # (stability.onset._WEAK; for a damped brake since its pair-meeting refinement)
         return False, True
     return lo[1] > NEUTRAL, hi[1] > NEUTRAL
+
+
+def _pair_growth(prob, p: float, hz: float) -> float:
+    """The larger normalised growth g of the two upper-half eigenvalues nearest ``hz`` at p: a
+    pair that has met is σ = ±a at one frequency, so the one nearest i·2π·hz (_branch) is
+    either member (hostile_answers seed 6, paper S = 6: the decaying one, and a right onset at
+    the meeting was called "not growing above")."""
+    from brakegen.stability.band import normalised_growth
+
+    s = prob.s_of(prob.vals(p))
+    g = normalised_growth(s)
+    up = np.flatnonzero(s.imag >= 0)
+    k = up[np.argsort(np.abs(s[up].imag / (2 * np.pi) - hz))[:2]]
+    return float(np.max(g[k]))
 
 
 def _meets(prob, p: float, hz: float) -> bool:
