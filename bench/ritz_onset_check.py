@@ -13,8 +13,8 @@ tracking solver's ``_Problem`` (balanced: σ to ~ε|s|, where the dense scan's u
 state-space σ carries ~ε‖S‖ ≈ 1e-7|s| on a Ritz basis whose top is at ~1 MHz): at
 p·(1 ∓ 1e-7) around each solver's onset, whether the branch at that frequency is growing below
 and above. A damped crossing this slow (dσ/dμ small) is placed by the dense scan where σ
-clears its own round-off, past where σ = 0 by up to :data:`RESOLUTION`·ε‖S‖₂ in σ (S: its
-state matrix; 6.8e-6 … 2.6e-4 in μ measured); such a case is counted as "dense resolution",
+clears its own round-off, past where σ = 0 up to the noise level its bisection counts from (:func:`_dense_noise`:
+6.8e-6 … 2.6e-4 in μ measured); such a case is counted as "dense resolution",
 not as an error of either.
 
 Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_onset_check.py
@@ -76,10 +76,18 @@ def _sigma_near(prob, p: float, hz: float) -> float:
     return float(np.max(s.real[near])) if near.any() else -math.inf
 
 
-#: How many ε‖S‖₂ of σ the dense scan's onset may lie past σ = 0 (its bisection on the
-#: unbalanced state matrix's σ stops where σ clears that matrix's round-off; measured 3.6–6.1 on
-#: seed 23's three slow crossings, 6.8e-6 … 2.6e-4 late in p).
-RESOLUTION = 20.0
+def _dense_noise(sys_, p: float, n_grid: int = 2001) -> float:
+    """The σ level the dense scan's bisection counts as growing in the grid cell holding p
+    (stability.dense._bisect: 10 × the largest |σ| of the modes with |g| ≤ NEUTRAL at the
+    cell's left end, + 1e-13·max|s|)."""
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+    from brakegen.stability.dense import _eigs
+
+    grid = np.linspace(0.0, MU_MAX, n_grid)
+    lo = float(grid[max(int(np.searchsorted(grid, p)) - 1, 0)])
+    s = _eigs(sys_.M, sys_.K0, sys_.K1, sys_.C, lo)[0]
+    neutral = np.abs(normalised_growth(s)) <= NEUTRAL
+    return 10 * float(np.max(np.abs(s.real[neutral]), initial=0.0)) + 1e-13 * float(np.abs(s).max())
 
 
 def judge(sys_, got, ref) -> str:
@@ -93,8 +101,6 @@ def judge(sys_, got, ref) -> str:
         return "agree"
     if len(got) != len(ref) or sys_.C is None:
         return "DISAGREE"
-    from brakegen.stability.dense import _state
-
     prob = _Problem(sys_.M, sys_.K0, sys_.K1, sys_.C)
     for a, b in zip(got, ref):
         if same(a, b):
@@ -105,12 +111,14 @@ def judge(sys_, got, ref) -> str:
         lo, hi = a.p * (1 - 1e-7), a.p * (1 + 1e-7)
         if _growing_near(prob, lo, a.frequency_hz) or not _growing_near(prob, hi, a.frequency_hz) or b.p < a.p:
             return "DISAGREE"
-        # by no more than the dense scan resolves: the branch's balanced σ at the dense p within
-        # RESOLUTION·ε‖S‖₂ of the dense scan's own (unbalanced) state matrix S there. (A fixed cap
-        # of 1e-4 in p was here: seed 23's brake 32, dσ/dμ = 123 1/s at 7638 Hz, lies 2.6e-4
-        # late at σ = 5.6 ε‖S‖ — mpmath at 30 digits: σ = −3e-11 at the tracking's p.)
-        S = _state(sys_.M, sys_.K0 + b.p * sys_.K1, sys_.C)
-        if _sigma_near(prob, b.p, a.frequency_hz) > RESOLUTION * np.finfo(float).eps * np.linalg.norm(S, 2):
+        # by no more than the dense scan resolves: its bisection counts σ above a noise level
+        # taken at its grid point before (10 × the largest |σ| of the modes neutral by the band
+        # there, stability.dense._bisect) — which holds the crossing mode itself when that
+        # point lies within the band of the crossing; the dense p is where the branch's
+        # balanced σ reaches that level. (A fixed cap of 1e-4 in p was here: seed 23's brake
+        # 32, dσ/dμ = 123 1/s at 7638 Hz, 2.6e-4 late — mpmath at 30 digits: σ = −3e-11 1/s at
+        # the tracking's p —, and seed 24's brakes 14 and 27, 4.3e-5 and 1.8e-5 late.)
+        if _sigma_near(prob, b.p, a.frequency_hz) > 1.5 * _dense_noise(sys_, b.p):
             return "DISAGREE"
     return "dense resolution"
 
