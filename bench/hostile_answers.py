@@ -982,7 +982,11 @@ def check_convergence(rng, n: int, folder: Path) -> Check:
             # (a free shoe's rigid rotation: λ = 0 to round-off, ~1e-15·λ_max — "0 Hz" at any f below
             # √(1e-12·λ_max)/2π in both computations)
             floor = math.sqrt(1e-12 * float(lam.max())) / (2 * math.pi)
-            ok = (abs(near - f) <= 1e-9 * f or max(near, f) < floor) and (
+            # (and a low mode's λ carries ~ε·λ_max of either solver's round-off: f to ε·(f_top/f)²
+            # relative — seed 6's 9.95 Hz rigid shoe mode beside a 302 kHz top: brakegen and
+            # eigvalsh 2.8e-9 and 3.5e-9 either side of mpmath at 30 digits)
+            f_top = float(f_all.max())
+            ok = (abs(near - f) <= 1e-9 * f + np.finfo(float).eps * f_top ** 2 / f or max(near, f) < floor) and (
                 ch is None or prev is None or abs(ch - abs(f / prev - 1)) <= 1e-12)
             c.add(ok, f"mode {mode['label']} at {f!r} Hz (change {ch}): nearest eigenvalue {near!r} Hz; {desc}")
     return c
