@@ -174,13 +174,17 @@ def _branch(prob, p: float, hz: float):
     ``_Problem``). Nearest to the point on the imaginary axis, not nearest in frequency alone:
     an onset's eigenvalue sits on that axis, and after a damped pair's meeting its partner has
     the same frequency to 1e-8 (σ = −62 1/s against 0 — hostile_answers seed 3, S = 2 — where
-    the nearest frequency picked the partner and called a right onset "not growing above")."""
+    the nearest frequency picked the partner and called a right onset "not growing above").
+    Ties (within 1e-6·|s|: a pair that has met, σ = ±a at one frequency) go to the larger σ —
+    the member that grows (seed 4, paper S = 7: the decaying one was picked)."""
     from brakegen.stability.band import normalised_growth
 
     s = prob.s_of(prob.vals(p))
     g = normalised_growth(s)
     up = np.flatnonzero(s.imag >= 0)
-    k = up[int(np.argmin(np.abs(s[up] - 2j * np.pi * hz)))]
+    d = np.abs(s[up] - 2j * np.pi * hz)
+    tie = up[d <= d.min() + 1e-6 * np.abs(s[up])]
+    k = tie[int(np.argmax(s[tie].real))]
     return float(s[k].real), float(g[k])
 
 
