@@ -13,8 +13,9 @@ tracking solver's ``_Problem`` (balanced: σ to ~ε|s|, where the dense scan's u
 state-space σ carries ~ε‖S‖ ≈ 1e-7|s| on a Ritz basis whose top is at ~1 MHz): at
 p·(1 ∓ 1e-7) around each solver's onset, whether the branch at that frequency is growing below
 and above. A damped crossing this slow (dσ/dμ small) is placed by the dense scan where σ
-clears its own round-off, up to ~1e-5 in μ past where σ = 0; such a case is counted as
-"dense resolution", not as an error of either.
+clears its own round-off, past where σ = 0 up to the noise level its bisection counts from (:func:`_dense_noise`:
+6.8e-6 … 2.6e-4 in μ measured); such a case is counted as "dense resolution",
+not as an error of either.
 
 Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_onset_check.py
 [N] [SEED]`` (default 40 brakes, seed 8; ~5 s per brake).
@@ -22,6 +23,7 @@ Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_ons
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -67,6 +69,27 @@ def _growing_near(prob, p: float, hz: float) -> bool:
     return bool(np.any(s.real[near] > 0))
 
 
+def _sigma_near(prob, p: float, hz: float) -> float:
+    """The largest σ of the modes within 0.5 Hz of ``hz`` at p (balanced eigenvalues)."""
+    s = prob.s_of(prob.vals(p))
+    near = np.abs(np.abs(s.imag) / (2 * np.pi) - hz) < 0.5
+    return float(np.max(s.real[near])) if near.any() else -math.inf
+
+
+def _dense_noise(sys_, p: float, n_grid: int = 2001) -> float:
+    """The σ level the dense scan's bisection counts as growing in the grid cell holding p
+    (stability.dense._bisect: 10 × the largest |σ| of the modes with |g| ≤ NEUTRAL at the
+    cell's left end, + 1e-13·max|s|)."""
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+    from brakegen.stability.dense import _eigs
+
+    grid = np.linspace(0.0, MU_MAX, n_grid)
+    lo = float(grid[max(int(np.searchsorted(grid, p)) - 1, 0)])
+    s = _eigs(sys_.M, sys_.K0, sys_.K1, sys_.C, lo)[0]
+    neutral = np.abs(normalised_growth(s)) <= NEUTRAL
+    return 10 * float(np.max(np.abs(s.real[neutral]), initial=0.0)) + 1e-13 * float(np.abs(s).max())
+
+
 def judge(sys_, got, ref) -> str:
     """"agree", "dense resolution" (a slow damped crossing, see the module) or "DISAGREE"."""
     from brakegen.stability.onset import _Problem
@@ -82,11 +105,20 @@ def judge(sys_, got, ref) -> str:
     for a, b in zip(got, ref):
         if same(a, b):
             continue
-        if abs(a.frequency_hz - b.frequency_hz) > 1.0 or abs(a.p - b.p) > 1e-4 * a.p:
+        if abs(a.frequency_hz - b.frequency_hz) > 1.0:
             return "DISAGREE"
         # the tracking's p is where that branch's σ changes sign, and the dense p lies past it
         lo, hi = a.p * (1 - 1e-7), a.p * (1 + 1e-7)
         if _growing_near(prob, lo, a.frequency_hz) or not _growing_near(prob, hi, a.frequency_hz) or b.p < a.p:
+            return "DISAGREE"
+        # by no more than the dense scan resolves: its bisection counts σ above a noise level
+        # taken at its grid point before (10 × the largest |σ| of the modes neutral by the band
+        # there, stability.dense._bisect) — which holds the crossing mode itself when that
+        # point lies within the band of the crossing; the dense p is where the branch's
+        # balanced σ reaches that level. (A fixed cap of 1e-4 in p was here: seed 23's brake
+        # 32, dσ/dμ = 123 1/s at 7638 Hz, 2.6e-4 late — mpmath at 30 digits: σ = −3e-11 1/s at
+        # the tracking's p —, and seed 24's brakes 14 and 27, 4.3e-5 and 1.8e-5 late.)
+        if _sigma_near(prob, b.p, a.frequency_hz) > 1.5 * _dense_noise(sys_, b.p):
             return "DISAGREE"
     return "dense resolution"
 

@@ -170,13 +170,21 @@ def modes_ok(b, sys_) -> str | None:
 
 def _branch(prob, p: float, hz: float):
     """(σ, normalised growth g of :mod:`brakegen.stability.band`) of the upper-half eigenvalue
-    nearest ``hz`` at p (balanced eigenvalues of the tracking solver's ``_Problem``)."""
+    nearest i·2π·``hz`` in the complex plane at p (balanced eigenvalues of the tracking solver's
+    ``_Problem``). Nearest to the point on the imaginary axis, not nearest in frequency alone:
+    an onset's eigenvalue sits on that axis, and after a damped pair's meeting its partner has
+    the same frequency to 1e-8 (σ = −62 1/s against 0 — hostile_answers seed 3, S = 2 — where
+    the nearest frequency picked the partner and called a right onset "not growing above").
+    Ties (within 1e-6·|s|: a pair that has met, σ = ±a at one frequency) go to the larger σ —
+    the member that grows (seed 4, paper S = 7: the decaying one was picked)."""
     from brakegen.stability.band import normalised_growth
 
     s = prob.s_of(prob.vals(p))
     g = normalised_growth(s)
     up = np.flatnonzero(s.imag >= 0)
-    k = up[int(np.argmin(np.abs(s[up].imag / (2 * np.pi) - hz)))]
+    d = np.abs(s[up] - 2j * np.pi * hz)
+    tie = up[d <= d.min() + 1e-6 * np.abs(s[up])]
+    k = tie[int(np.argmax(s[tie].real))]
     return float(s[k].real), float(g[k])
 
 
@@ -192,11 +200,25 @@ def _is_onset(prob, p: float, hz: float, damped: bool) -> tuple[bool, bool]:
         return False, True
     if lo[1] <= NEUTRAL < hi[1]:
         return False, True
-    if lo[1] <= NEUTRAL and p > 0 and _meets(prob, p, hz) and _branch(prob, p * (1 + 1e-3), hz)[1] > NEUTRAL:
+    if lo[1] <= NEUTRAL and p > 0 and _meets(prob, p, hz) and _pair_growth(prob, p * (1 + 1e-3), hz) > NEUTRAL:
         # a pair meeting that grows beyond the band within 1e-3·p: the solver's third rule
         # (stability.onset._WEAK; for a damped brake since its pair-meeting refinement)
         return False, True
     return lo[1] > NEUTRAL, hi[1] > NEUTRAL
+
+
+def _pair_growth(prob, p: float, hz: float) -> float:
+    """The larger normalised growth g of the two upper-half eigenvalues nearest ``hz`` at p: a
+    pair that has met is σ = ±a at one frequency, so the one nearest i·2π·hz (_branch) is
+    either member (hostile_answers seed 6, paper S = 6: the decaying one, and a right onset at
+    the meeting was called "not growing above")."""
+    from brakegen.stability.band import normalised_growth
+
+    s = prob.s_of(prob.vals(p))
+    g = normalised_growth(s)
+    up = np.flatnonzero(s.imag >= 0)
+    k = up[np.argsort(np.abs(s[up].imag / (2 * np.pi) - hz))[:2]]
+    return float(np.max(g[k]))
 
 
 def _meets(prob, p: float, hz: float) -> bool:
