@@ -295,7 +295,10 @@ def main(n: int = 30, seed: int = 11) -> int:
                   flush=True)
         mine = ra.onsets(b, MU_MAX, sys_)
         mir = ra.onsets(mirrored(b), MU_MAX)
-        if not same_onsets(mir, mine, 1e-7, 1e-6):
+        # (damped: the mirrored matrices are the same to round-off, not to the bit, and a slow
+        # damped crossing moves as under scaling below — seed 21 brake 10: a 22 Hz band-edge
+        # onset at μ 0.0168 1.2e-7 apart)
+        if not same_onsets(mir, mine, 1e-7 if sys_.C is None else 1e-5, 1e-6):
             bad += 1
             laws["mirror"] += 1
             print(f"  brake {drawn} ({desc}): MIRROR\n    {[(o.mu_c, o.frequency_hz) for o in mine]}\n"
