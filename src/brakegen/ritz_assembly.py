@@ -1021,7 +1021,7 @@ class Buffers:
         u = VT[:known].view(np.uint64)
         for m, rows in enumerate(program.output_rows):
             held = self._holds[m]
-            if held is not None and held[1] >= known and rows.size == held[0].size:
+            if held is not None and held[1] >= known:  # (_holds are reset with the program)
                 kept[m] = bool(np.all(u[:, rows] == held[0].view(np.uint64)))
         return kept
 
@@ -1037,7 +1037,7 @@ class Buffers:
                 self._holds[m] = None
                 continue
             values = VT[0, rows].copy()
-            again = held is not None and held[0].size == rows.size and np.array_equal(
+            again = held is not None and np.array_equal(
                 held[0].view(np.uint64), values.view(np.uint64))
             self._holds[m] = (values, max(held[1], N) if again else N)
 
