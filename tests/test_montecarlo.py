@@ -216,6 +216,51 @@ def test_saltelli_rows_and_sobol_indices(cli, tmp_path):
     assert out["samples"] == 256 and out["evaluations"] == 1024
 
 
+def test_sobol_indices_equal_the_exact_ones_of_a_known_threshold():
+    """friction ~ U(0.25, 0.40), lining.E ~ U(2e8, 4e8) on the paper brake: a design squeals
+    exactly when μ > μ_c(E) (drum order 5's onset; checked: stable below it, growing above it,
+    at three E), so the verdict's Sobol' indices follow by quadrature from μ_c(E) alone —
+    flutter_onset of each brake on 17 values of E, a cubic spline between them:
+    Var(E[Y|μ]), Var(E[Y|E]) (first order) and E[Var(Y|E)], E[Var(Y|μ)] (total) over p(1 − p).
+    The study's estimates (Saltelli design, N = 512, mean of six seeds; their spread is ≈ 0.02
+    per seed) must be within 0.03 of them — about four standard errors of that mean. The exact
+    values are far apart (first order 0.65 and 0.09, total 0.91 and 0.35), so keys or orders
+    swapped fail."""
+    from scipy.interpolate import CubicSpline
+
+    from brakegen import analysis
+    from brakegen.studies import summary
+
+    brake = params.reference("paper")
+    lo, hi = 0.25, 0.40
+    E = np.linspace(2e8, 4e8, 17)
+
+    def mu_c(e):
+        return min(o.mu_critical for o in analysis.critical_friction(brake.with_value("lining.E", float(e)))
+                   if o.mu_critical is not None)
+    m = np.array([mu_c(e) for e in E])
+    for e, mc in zip(E[[0, 8, 16]], m[[0, 8, 16]]):  # the verdict is the threshold's
+        grid = np.concatenate([np.linspace(lo, mc * (1 - 1e-6), 40), np.linspace(mc * (1 + 1e-6), hi, 40)])
+        growth = np.max([c.growth_rate.max(axis=1) for c in analysis.mode_coupling(brake.with_value("lining.E", float(e)), grid)], axis=0)
+        assert np.all(growth[:40] <= 1e-9) and np.all(growth[40:] > 1e-3)
+    fine = CubicSpline(E, m)(np.linspace(2e8, 4e8, 200_001))
+    given_E = np.clip((hi - fine) / (hi - lo), 0.0, 1.0)  # P(squeal | E)
+    given_mu = np.searchsorted(np.sort(fine), np.linspace(lo, hi, 200_001)) / len(fine)  # P(squeal | μ)
+    p = given_E.mean()
+    var = p * (1 - p)
+    exact = {"friction": (given_mu.var() / var, np.mean(given_E * (1 - given_E)) / var),
+             "lining.E": (given_E.var() / var, np.mean(given_mu * (1 - given_mu)) / var)}
+    est = {k: [] for k in exact}
+    for seed in range(6):
+        s = montecarlo.prepare(brake, [f"friction=uniform:{lo}:{hi}", "lining.E=uniform:2e8:4e8"],
+                               samples=512, seed=seed, sampler="sobol")
+        for r in summary.summarise(s, montecarlo.run(s, "synchronous"))["importance"]:
+            est[r["key"]].append((r["sobol_first"], r["sobol_total"]))
+    for key, (first, total) in exact.items():
+        got = np.mean(est[key], axis=0)
+        assert abs(got[0] - first) <= 0.03 and abs(got[1] - total) <= 0.03, (key, got, first, total)
+
+
 def test_cli_table_json_resume(cli, tmp_path):
     out = tmp_path / "designs.csv"
     args = ["montecarlo", "--params", str(paper_params()), "--scatter", "lining.E=normal:3e8:10%", "--mu", "normal:0.33:0.03",
