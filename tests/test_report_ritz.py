@@ -88,3 +88,26 @@ def test_what_raises_mu_c_sentences_against_central_differences(ritz_report):
     n = check(text, "## 9. What raises μ_c", brake, mu_c_of)
     assert n == len(ritz_analysis.onsets(brake, 1.5))
     assert (out / "sensitivity_tornado.png").exists()
+
+
+def test_propensity_section_is_what_its_stated_study_prints(ritz_report, cli):
+    """Section 8 runs a small study of the Ritz brake; the `brakegen montecarlo` command it
+    states (here synchronous, --json) gives the same propensity, interval and bands. (That each
+    design's onsets are `brakegen stability`'s: tests/test_montecarlo_ritz.py.)"""
+    import json
+
+    from brakegen.studies.report_section import SAMPLES
+
+    _, out, text = ritz_report
+    section = text.split("## 8. Squeal propensity under scatter (Monte-Carlo)")[1].split("\n## ")[0]
+    line = [x for x in section.splitlines() if x.startswith("Reproduce: `brakegen montecarlo")][0]
+    command = shlex.split(line[len("Reproduce: `"):-2])
+    assert command[command.index("--samples") + 1] == str(SAMPLES["ritz"])
+    r = cli(*command[1:-2], "--scheduler", "synchronous", "--json")
+    assert r.status == 0, r.stderr
+    s = json.loads(r.stdout)
+    lo, hi = s["ci95"]
+    assert (f"**Squeal propensity {100 * s['propensity']:.1f} %** ({s['unstable']} of {s['samples']} designs "
+            f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] %") in section
+    assert s["bands"] and all(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % |" in section for b in s["bands"])
+    assert (out / "montecarlo.png").stat().st_size > 0 and "montecarlo.png" in text.split("## Files")[-1]

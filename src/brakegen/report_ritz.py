@@ -11,7 +11,8 @@ publication, the "Files" table and the brake id are report.py's). Sections:
 5. the stability map over friction × lining modulus (the code of ``brakegen sweep --plot``, so
    the stated command redraws it);
 6.–7. the basis's convergence and the paper model's onsets against it
-   (:func:`brakegen.convergence.report_sections`); 8. where to run a Monte-Carlo study;
+   (:func:`brakegen.convergence.report_sections`); 8. squeal propensity of a small Monte-Carlo
+   study (:mod:`brakegen.studies.report_section`);
 9. what raises μ_c (:mod:`brakegen.sensitivity.report_section`).
 
 Every number comes from :mod:`brakegen.ritz_analysis` and :mod:`brakegen.ritz_sweep` (the
@@ -185,12 +186,11 @@ def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md
     md += section
     figures.append(path)
     lines += conv_lines
-    md += ["## 8. Squeal propensity under scatter", "",
-           f"Not run in the report for a Ritz brake: each design of a Monte-Carlo study costs a whole-brake "
-           f"onset scan (about a second at n = {sys.n}), so the report's default study of 1000 designs would take "
-           "a quarter of an hour. Run it with `brakegen montecarlo` (`--help` for the scatter syntax), "
-           "e.g. " f"`{_reproduce(['brakegen', 'montecarlo', *params_args, '--scatter', 'lining.E=normal:' + repr(brake.lining.E) + ':10%', '--samples', '100', '--seed', '0'])}`.",
-           ""]
+    from brakegen.studies.report_section import section as montecarlo_section
+
+    mc_lines, mc_figures = montecarlo_section(brake, out_dir, params_args, mu_max, 8)
+    md += mc_lines
+    figures += mc_figures
     from brakegen.sensitivity.report_section import section as sensitivity_section
 
     sens_lines, sens_figures = sensitivity_section(brake, out_dir, params_args, mu_max, 9, ritz_onsets=(sys, onsets))

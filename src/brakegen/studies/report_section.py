@@ -3,18 +3,22 @@
 The scatter is stated relative to the brake's own values (an example of production scatter,
 not measured data): lining modulus ±10 % (normal), the shoes' modulus ±2 % where both shoes
 share it, each shoe's arc ±0.5° (normal, SD), and the operating friction ±10 % (normal) around
-the configured μ (uniform 0 … 0.1 if μ = 0). :data:`SAMPLES` random designs, seed 0,
-synchronous scheduler: a few seconds. A key the brake cannot take (e.g. arcs whose spread
-would make the shoes overlap) is left out and said so.
+the configured μ (uniform 0 … 0.1 if μ = 0). :data:`SAMPLES` random designs of the brake's
+basis, seed 0, synchronous scheduler: 1000 of the paper model in a few seconds; 32 of a Ritz
+brake, whose every design is a whole-brake onset scan (≈ 0.5–1 s at n = 109, so ≈ 30 s: a
+small study, its interval wide — the section says how to run a larger one). A key the brake
+cannot take (e.g. arcs whose spread would make the shoes overlap) is left out and said so.
 """
 
 from __future__ import annotations
 
+import math
 import shlex
 
 from brakegen.errors import InputError
 
-SAMPLES = 1000
+#: Designs of the report's study per basis (``brake.model.basis``).
+SAMPLES = {"paper": 1000, "ritz": 32}
 SEED = 0
 
 
@@ -36,9 +40,10 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     from brakegen.studies.figures import study_figure
 
     scatter, dropped = default_scatter(brake), []
+    samples = SAMPLES[brake.model.basis]
     while True:
         try:
-            study = montecarlo.prepare(brake, scatter, SAMPLES, SEED, mu_max=mu_max)
+            study = montecarlo.prepare(brake, scatter, samples, SEED, mu_max=mu_max)
             break
         except InputError as exc:
             geo = [s for s in scatter if s.startswith(("leading.arc", "trailing.arc"))]
@@ -55,7 +60,7 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     command = ["brakegen", "montecarlo", *params_args]
     for text in scatter:
         command += ["--scatter", text]
-    command += ["--samples", str(SAMPLES), "--seed", str(SEED), "--mu-max", repr(float(mu_max)), "--plot", "montecarlo.png"]
+    command += ["--samples", str(samples), "--seed", str(SEED), "--mu-max", repr(float(mu_max)), "--plot", "montecarlo.png"]
     md = [f"## {number}. Squeal propensity under scatter (Monte-Carlo)", "",
           f"An example of production scatter (not measured data): {', '.join(f'`{t}`' for t in scatter)} "
           f"(normal SDs as stated; % of the brake's own value)"
@@ -63,7 +68,10 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
           + f". {s['samples']} random designs (seed {SEED}), each analysed as `brakegen stability` "
           f"analyses its parameter file, with onsets searched up to μ = {mu_max:g}.", "",
           f"**Squeal propensity {100 * s['propensity']:.1f} %** ({s['unstable']} of {s['samples']} designs "
-          f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] % (Clopper–Pearson).", "",
+          f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] % (Clopper–Pearson)."
+          + (f" A small study: each design of the Ritz model is a whole-brake onset scan, so the report runs "
+             f"{samples}; for a narrower interval run the command below with more `--samples` (the designs "
+             f"are evaluated in parallel by default, one process per core)." if brake.model.basis == "ritz" else ""), "",
           "| 1/3-octave band (Hz) | squealing designs | 95 % interval |", "|---|---|---|"]
     for b in s["bands"]:
         md.append(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % | "
@@ -72,7 +80,11 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     for f in s["families"]:
         q = f["mu_c"]
         md.append(f"| {f['family']} | {f['onsets']} | {q['p05']:.4f} | {q['p50']:.4f} | {q['p95']:.4f} |")
-    md += ["", "| key | Spearman ρ with squeal | Spearman ρ with μ_c |", "|---|---|---|"]
+    chance = 1.96 / math.sqrt(max(s["samples"] - 1, 1))
+    md += ["", f"Spearman's ρ of each key with the verdict and with the smallest μ_c (— where undefined: a "
+           f"constant verdict); with {s['samples']} designs, |ρ| below ≈ {chance:.2f} is within chance of "
+           "zero (95 %, 1.96/√(N − 1)).", "",
+           "| key | Spearman ρ with squeal | Spearman ρ with μ_c |", "|---|---|---|"]
     for r in s["importance"]:
         rho = "—" if r["rank_correlation"] is None else f"{r['rank_correlation']:+.3f}"
         rho_mu = "—" if r["rank_correlation_mu_c"] is None else f"{r['rank_correlation_mu_c']:+.3f}"
