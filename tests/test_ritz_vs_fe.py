@@ -115,3 +115,79 @@ def test_embedded_reference_brake_against_fe():
     fr, onr = rv.ritz_results(ritz_analysis.system(brake))
     ff, onf = rv.fe_results(brake, r.supports_dict, r.friction_at)
     _assert_agrees(fr, ff, onr, onf, 8)
+
+
+#: Damping ratios of the damped comparisons (SPEC's [model.damping]: each component in its own modes).
+DAMPING = {"drum": 0.01, "leading": 0.02, "trailing": 0.005}
+
+
+def test_fe_component_damping_damps_each_component_mode_at_its_ratio():
+    """The FE's damping on its own. In each component's undamped modes below 10 kHz (its block
+    of M and K alone, scipy's eigh of all its modes — not the M-orthogonal complement of the
+    exact rigid motions that fe.component_damping solves in) C is diag(2ζω) of that component's
+    ζ (the drum to 1e-9 of its largest entry, the stiffer shoes to 1e-4), so each such mode
+    alone decays at exactly ζ; blocks between components are zero; and the free shoes' rigid
+    motions get no damping: the Rayleigh quotient rᵀCr/rᵀMr of each rigid vector r (built here
+    from the node angles) is below 1e-5 1/s (the assembled K's round-off gives those motions
+    frequencies of a few rad/s, whose ζω damped them at 0.05–0.35 1/s when C was built from it
+    with a tolerance on ω)."""
+    import scipy.linalg
+
+    from brakegen.reference import fe
+
+    brake, _, friction_at = VARIANTS["reference, free, surface"]
+    fm = fe.model(brake, friction_at=friction_at, lining=False)
+    C = fe.component_damping(fm, DAMPING)
+    for comp, zeta in DAMPING.items():
+        idx = fm.rslices[comp]
+        E = np.eye(fm.n)[:, idx]  # the block's stiffness from the FE's strain factors (the
+        # assembled K's round-off moves a shoe's first mode by 2.6e-5)
+        lam, Phi = scipy.linalg.eigh(fm.stiffness_in(E), fm.M[idx, idx])
+        w = np.sqrt(np.clip(lam, 0, None))
+        low = (w > 2 * np.pi * 10) & (w < 2 * np.pi * 1e4)
+        assert low.sum() >= (9 if comp == "drum" else 1)  # (a shoe alone: one mode, 4.2 kHz)
+        P = Phi[:, low]
+        D = P.T @ C[idx, idx] @ P
+        # (to 1e-4: the shoes' eigenvectors from the dense solve carry ~1e-5 of the elements'
+        # top modes, ω up to 4e8 rad/s at 3°, whose 2ζω in C they pick up; the drum's to 1e-9)
+        np.testing.assert_allclose(D, np.diag(2 * zeta * w[low]), rtol=0,
+                                   atol=(1e-9 if comp == "drum" else 1e-4) * 2 * zeta * w[low].max())
+        others = np.ones(fm.n, bool)
+        others[idx] = False
+        assert not C[idx][:, others].any()
+    for shoe in ("leading", "trailing"):  # rigid motions of a free shoe: (u, v, β) per node
+        phi, R = fm.node_angles[shoe], fm.radius[shoe]
+        for u, v, beta in ((np.cos(phi), -np.sin(phi), 0 * phi), (np.sin(phi), np.cos(phi), 0 * phi),
+                           (0 * phi, R + 0 * phi, 1 + 0 * phi)):
+            r = np.zeros(fm.n)
+            r[fm.rslices[shoe]] = np.column_stack([u, v, beta]).ravel()
+            assert abs(r @ C @ r) / (r @ fm.M @ r) < 1e-5  # 1/s (naive, by ω's round-off: 0.05–0.35)
+
+
+@pytest.mark.parametrize("name", ["reference, free, surface", "reference, supported, surface"])
+def test_damped_brake_every_onset_against_the_fe(name):
+    """The same brakes damped (drum 1 %, leading shoe 2 %, trailing 0.5 %): every onset below
+    10 kHz for 0 ≤ μ ≤ 2 of the Ritz model (quadrature assembly, orders 0…8, 3 modes per family,
+    C by stability.block_damping, the tracking solver) against the FE's (its own component
+    damping over all its modes, reduced on its modes below 40 kHz, a dense state-space scan:
+    fe.damped_onsets) — the issue's tolerances, 2 % in μ_c, 0.5 % in frequency, none missing or
+    extra. (Measured: within 0.4 %; on the FE's modes below 20 kHz one μ_c was 1.3 % off — damping
+    reaches higher modes than friction does — and with Ritz orders 0…24 against the 1.5° FE
+    within 0.03 %.)"""
+    from brakegen import ritz_analysis
+    from brakegen.reference import fe
+    from brakegen.stability import flutter_onsets
+
+    brake, supports, friction_at = VARIANTS[name]
+    sysr = ritz_analysis.damped(rv.ritz(brake, supports, friction_at, orders=8, modes=3), DAMPING)
+    onr = [(o.p, o.frequency_hz) for o in flutter_onsets(sysr.M, sysr.K0, sysr.K1, sysr.C, p_max=rv.MU_MAX,
+                                                          f_max_hz=rv.F_MAX) if o.frequency_hz < rv.F_MAX]
+    fm = fe.model(brake, friction_at=friction_at, supports=supports)
+    onf = [(o.mu_c, o.frequency_hz) for o in fe.damped_onsets(fm, DAMPING, rv.MU_MAX, f_max_hz=40e3,
+                                                            band_hz=1.2 * rv.F_MAX) if o.frequency_hz < rv.F_MAX]
+    assert len(onr) == len(onf) >= 4, (onr, onf)
+    for (mu_r, f_r), (mu_f, f_f) in rv.match(onr, onf):
+        assert mu_r == pytest.approx(mu_f, rel=0.02), (mu_r, mu_f, f_f)
+        assert f_r == pytest.approx(f_f, rel=0.005)
+    undamped = rv.ritz_results(rv.ritz(brake, supports, friction_at, orders=8, modes=3))[1]
+    assert min(abs(a[0] / b[0] - 1) for a, b in zip(onr, undamped)) > 0.01  # the damping acts

@@ -58,6 +58,7 @@ import numpy as np
 from brakegen.reference.fe_elements import MAX_HALF_ANGLE, ArcElement, arc_element
 
 __all__ = ["FEModel", "model", "natural_frequencies_hz", "modal_basis", "free_rotations", "onsets", "scan_onsets", "Onset",
+           "component_damping", "damped_onsets",
            "mode_content", "DEFAULT_DRUM_ELEMENTS"]
 
 #: Default drum mesh: 3° elements (doubling it changes the reference brake's frequencies below
@@ -481,6 +482,124 @@ def free_rotations(fm: FEModel) -> np.ndarray:
             continue
         cols.append(r / math.sqrt(r @ fm.M @ r))
     return np.column_stack(cols) if cols else np.zeros((fm.n, 0))
+
+
+def _shoe_rigid(fm: FEModel, name: str) -> np.ndarray:
+    """A shoe's three rigid-body vectors in its own block of coordinates (3(n+1), 3): x and y
+    translation (u = cos φ, v = −sin φ; u = sin φ, v = cos φ; β = 0) and the rotation about the
+    drum centre (u = 0, v = R, β = 1) — zero-strain static solutions of every element."""
+    phi = fm.node_angles[name]
+    blk = np.zeros((len(phi), 3, 3))
+    blk[:, 0, 0], blk[:, 1, 0] = np.cos(phi), -np.sin(phi)
+    blk[:, 0, 1], blk[:, 1, 1] = np.sin(phi), np.cos(phi)
+    blk[:, 1, 2], blk[:, 2, 2] = fm.radius[name], 1.0
+    return blk.reshape(-1, 3)
+
+
+def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
+    """Viscous damping C (constrained coordinates, N·s/m) of a damping ratio per component,
+    ``ratios`` = {"drum": ζ, "leading": ζ, "trailing": ζ} (SPEC's ``[model.damping]``): each
+    component on its own — its block of M and K (the shoes with their supports; the lining is in
+    A, not K) — damped at ζ in every one of its FE modes, C_g = M_g Φ diag(2ζω) Φᵀ M_g (Φ
+    mass-normalised), so each mode of the component alone decays at exactly ζ; its rigid-body
+    motions that no support resists get none. Those are found exactly, not by a tolerance on
+    ω: the rigid vectors (:func:`_shoe_rigid`) that the supports' stiffness leaves at zero
+    energy; the modes are then those of the M-orthogonal complement. (The drum has none: the
+    hub holds it.) Blocks between components are zero."""
+    import scipy.linalg
+
+    C = np.zeros((fm.n, fm.n))
+    for name in _COMPONENTS:
+        zeta = float(ratios.get(name, 0.0))
+        if zeta == 0.0:
+            continue
+        idx = fm.rslices[name]
+        # the block's stiffness from the strain factors (:meth:`FEModel.stiffness_in`): the
+        # assembled K carries ε·λ_max (λ_max ~ (68 MHz)² at 3° elements), which moved a shoe's
+        # first elastic mode by 2.6e-5 relative
+        E = np.zeros((fm.n, idx.stop - idx.start))
+        E[idx] = np.eye(idx.stop - idx.start)
+        Mg, Kg = fm.M[idx, idx], fm.stiffness_in(E)
+        Q = np.eye(Mg.shape[0])
+        if name != "drum":
+            R = _shoe_rigid(fm, name)
+            ksup = R.T @ fm.K_sup[idx, idx] @ R   # exactly zero on a motion no spring touches
+            w, U = np.linalg.eigh(0.5 * (ksup + ksup.T))
+            free = R @ U[:, w <= 1e-12 * max(float(np.max(np.abs(w))), 1e-300)]
+            if free.shape[1]:
+                Q = scipy.linalg.null_space((Mg @ free).T)
+        lam, Y = scipy.linalg.eigh(Q.T @ Kg @ Q, Q.T @ Mg @ Q)
+        Phi = Q @ Y
+        MP = Mg @ Phi
+        C[idx, idx] = (MP * (2.0 * zeta * np.sqrt(np.clip(lam, 0.0, None)))) @ MP.T
+    return 0.5 * (C + C.T)
+
+
+def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: float = 80e3,
+                  band_hz: float = math.inf, n_grid: int = 801, sign: float = 1.0,
+                  tol: float = 1e-7) -> list[Onset]:
+    """Every μ in [0, ``mu_max``] (times ``sign``) at which one more mode below ``band_hz``
+    starts to grow, with :func:`component_damping` of ``ratios``: on the μ = 0 modes below
+    ``f_max_hz`` (:func:`modal_basis`), the state-space matrix [[0, I], [−(Λ + μK1), −C]] of
+    each of ``n_grid`` points; a root s grows when σ > ``tol``·max(|s|, 1e-2·max|s|) (the
+    same measure as :func:`scan_onsets`); each rise of the count bisected to 1e-10·mu_max.
+    ``Onset.vector`` is the growing mode's displacement part, constrained coordinates.
+
+    The free shoes' rigid rotations (:func:`free_rotations`, the exact zero modes of
+    :func:`modal_basis`) are left out: friction has no column for them (B r = 0: they leave
+    u_shoe = 0) and the damping none (C r = 0: rigid, undamped), so they decouple exactly (s = 0,
+    a defective pair driven by the others), and computed as they are the pair's round-off
+    splits into a real root that passes the growth test at small μ (0.0003 on the reference
+    brake) — no instability."""
+    lam0, Phi = modal_basis(fm, f_max_hz)
+    k = free_rotations(fm).shape[1]
+    lam0, Phi = lam0[k:], Phi[:, k:]
+    m = len(lam0)
+    K1 = Phi.T @ fm.K1 @ Phi
+    C = Phi.T @ component_damping(fm, ratios) @ Phi
+    band = 2 * math.pi * band_hz
+
+    def state(mu):
+        S = np.zeros((2 * m, 2 * m))
+        S[:m, m:] = np.eye(m)
+        S[m:, :m] = -(np.diag(lam0) + sign * mu * K1)
+        S[m:, m:] = -C
+        return S
+
+    def growing(s):
+        scale = np.max(np.abs(s))
+        return (s.real > tol * np.maximum(np.abs(s), 1e-2 * scale)) & (np.abs(s.imag) < band)
+
+    def count(mu):
+        return int(growing(np.linalg.eigvals(state(mu))).sum())
+
+    grid = np.linspace(0.0, float(mu_max), n_grid)
+    counts = [count(x) for x in grid]
+    out = []
+    for i in range(1, n_grid):
+        if counts[i] <= counts[i - 1]:
+            continue
+        a, b = grid[i - 1], grid[i]
+        while b - a > 1e-10 * mu_max:
+            c = 0.5 * (a + b)
+            if count(c) > counts[i - 1]:
+                b = c
+            else:
+                a = c
+        s_a = np.linalg.eigvals(state(a))
+        s_b, vec = np.linalg.eig(state(b))
+        g = np.flatnonzero(growing(s_b))
+        old = s_a[growing(s_a)]
+        # the new one: growing at b, farthest from every root growing at a
+        k = g[int(np.argmax([np.min(np.abs(old - s_b[j])) if len(old) else np.inf for j in g]))]
+        x = vec[:m, k]
+        top = np.argsort(-(np.abs(x) ** 2 * np.maximum(lam0, 0.0)))[:2]
+        freq = abs(float(s_b[k].imag)) / (2 * math.pi)
+        out.append(Onset(mu_c=float(sign * 0.5 * (a + b)), frequency_hz=freq,
+                         mechanism="divergence" if s_b[k].imag == 0 else "flutter",
+                         modes=tuple(float(np.sqrt(max(lam0[j], 0.0)) / (2 * math.pi)) for j in sorted(top)),
+                         vector=Phi @ x))
+    return out
 
 
 def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
