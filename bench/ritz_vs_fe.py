@@ -25,7 +25,13 @@ shows they then agree.
 Targets (issue 8): frequencies within 0.3 %, every onset μ_c within 2 % and none missing or
 extra, onset frequencies within 0.5 %.
 
-Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [VARIANT …]``
+Damped (``damped`` [VARIANT …], :data:`DAMPED`): the same comparison with each component damped
+in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %) — Ritz by
+:func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all its modes
+(:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
+(:func:`brakegen.reference.fe.damped_onsets`): an independent check of the damping model too.
+
+Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [VARIANT …]``
 (VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``; ≈ 30 s each).
 """
 
@@ -122,30 +128,39 @@ def ritz(brake, supports, friction_at, orders=12, modes=6):
     return assemble(brake, layout, friction_at=friction_at, supports=supports)
 
 
-def ritz_results(system, f_max=F_MAX):
-    """(μ = 0 frequencies below ``f_max`` (Hz), [(μ_c, onset frequency Hz)] below ``f_max``)."""
+def ritz_results(system, f_max=F_MAX, damping=None):
+    """(μ = 0 frequencies below ``f_max`` (Hz), [(μ_c, onset frequency Hz)] below ``f_max``);
+    ``damping`` {"drum", "leading", "trailing": ζ}: C of :func:`brakegen.ritz_analysis.damped`
+    (each component in its own modes), the frequencies still the undamped ones."""
     import scipy.linalg as sl
 
+    from brakegen import ritz_analysis
     from brakegen.stability import flutter_onsets
 
     w2 = sl.eigh(system.K0, system.M, eigvals_only=True)
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
-    ons = flutter_onsets(system.M, system.K0, system.K1, p_max=MU_MAX, f_max_hz=f_max)
-    return f[f < f_max], [(o.p, o.frequency_hz) for o in ons]
+    C = ritz_analysis.damped(system, damping).C if damping else None
+    ons = flutter_onsets(system.M, system.K0, system.K1, C, p_max=MU_MAX, f_max_hz=f_max)
+    return f[f < f_max], [(o.p, o.frequency_hz) for o in ons if not damping or o.frequency_hz < f_max]
 
 
 def fe_results(brake, supports, friction_at, n_drum=None, *, modal_f_max=80e3, n_grid=4001,
-               f_max=F_MAX):
+               f_max=F_MAX, damping=None):
     """FE (μ = 0 frequencies below ``f_max``, [(μ_c, onset frequency)] below ``f_max``) on a
     drum of ``n_drum`` elements (default 3°), shoes at the same element size; onsets by the
-    FE's own grid scan of ``n_grid`` points on its modes below ``modal_f_max``."""
+    FE's own grid scan of ``n_grid`` points on its modes below ``modal_f_max`` — damped by
+    ``damping`` ({"drum", "leading", "trailing": ζ}, the FE's own component damping:
+    :func:`brakegen.reference.fe.damped_onsets`, modes growing below 1.2 ``f_max`` counted)."""
     from brakegen.reference import fe
 
     fm = fe.model(brake, friction_at=friction_at, supports=supports,
                   n_drum=n_drum or fe.DEFAULT_DRUM_ELEMENTS)
     lam, Phi = fe.modal_basis(fm, modal_f_max)
     f = np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
-    ons = fe.scan_onsets(lam, Phi.T @ fm.K1 @ Phi, MU_MAX, n_grid=n_grid)  # 801 points miss a window (supported)
+    if damping:
+        ons = fe.damped_onsets(fm, damping, MU_MAX, f_max_hz=modal_f_max, band_hz=1.2 * f_max, n_grid=n_grid)
+    else:
+        ons = fe.scan_onsets(lam, Phi.T @ fm.K1 @ Phi, MU_MAX, n_grid=n_grid)  # 801 points miss a window (supported)
     return f[f < f_max], [(o.mu_c, o.frequency_hz) for o in ons if o.frequency_hz < f_max]
 
 
@@ -216,18 +231,18 @@ def fe_sequence(brake, supports, friction_at, meshes=FE_MESHES, **kw):
             "order": order, "order_f": float(np.median(p_f)) if p_f else None}
 
 
-def ritz_converged(brake, supports, friction_at, orders=RITZ_ORDERS, modes=None):
+def ritz_converged(brake, supports, friction_at, orders=RITZ_ORDERS, modes=None, damping=None):
     """Ritz at the converged basis and its changes: {"n", "freqs", "onsets", "t",
     "d_orders": max relative change of μ_c from orders 0…orders−6, "d_modes": from 4 more
     shoe modes per family}."""
     modes = modes or RITZ_MODES["supported" if supports else "free"]
     t0 = time.perf_counter()
     system = ritz(brake, supports, friction_at, orders=orders, modes=modes)
-    f, ons = ritz_results(system)
+    f, ons = ritz_results(system, damping=damping)
     t = time.perf_counter() - t0
     out = {"n": system.layout.size, "freqs": elastic(f), "onsets": ons, "t": t}
     for key, (o, m) in (("d_orders", (orders - 6, modes)), ("d_modes", (orders, modes + 4))):
-        _, other = ritz_results(ritz(brake, supports, friction_at, orders=o, modes=m))
+        _, other = ritz_results(ritz(brake, supports, friction_at, orders=o, modes=m), damping=damping)
         try:
             out[key] = max((abs(x[0] - y[0]) / y[0] for x, y in match(other, ons)), default=0.0)
         except ValueError:
@@ -248,9 +263,22 @@ def deviations(freqs_r, ons_r, freqs_f, ons_f):
     return df, dmu, dhz
 
 
-def compare(name, brake, supports, friction_at):
-    r = ritz_converged(brake, supports, friction_at)
-    s = fe_sequence(brake, supports, friction_at)
+#: The damped comparisons (``damped``): these variants with :data:`DAMPING`, the FE on its modes
+#: below 40 kHz (damping reaches higher modes than friction: at 20 kHz one onset was 1.3 % off)
+#: on a 2001-point grid, meshes 3° and 1.5° (Richardson from the two).
+DAMPED = ("reference, free, surface", "reference, supported, surface", "truck, supported, surface",
+          "drawn 2, supported, neutral")
+DAMPING = {"drum": 0.01, "leading": 0.02, "trailing": 0.005}
+
+
+def compare(name, brake, supports, friction_at, damping=None):
+    if damping:
+        r = ritz_converged(brake, supports, friction_at, damping=damping)
+        s = fe_sequence(brake, supports, friction_at, meshes=FE_MESHES[:2], modal_f_max=40e3, n_grid=2001,
+                        damping=damping)
+    else:
+        r = ritz_converged(brake, supports, friction_at)
+        s = fe_sequence(brake, supports, friction_at)
     out = {"name": name, "ritz": r, "fe": s}
     out["dev"] = deviations(r["freqs"], r["onsets"], s["freqs"], s["onsets"])
     fe3 = s["levels"][0]
@@ -301,18 +329,24 @@ def report(c) -> list[str]:
 
 def main(names=()):
     variants = brakes()
-    chosen = [n for n in variants if not names or any(x in n for x in names)]
+    damping = DAMPING if "damped" in names else None
+    if damping:
+        names = [x for x in names if x != "damped"]
+        chosen = [n for n in DAMPED if not names or any(x in n for x in names)]
+    else:
+        chosen = [n for n in variants if not names or any(x in n for x in names)]
     if not chosen:
         raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
     summary = []
     for name in chosen:
-        c = compare(name, *variants[name])
+        label = name + (" (damped)" if damping else "")
+        c = compare(label, *variants[name], damping=damping)
         print("\n".join(report(c)), flush=True)
-        summary.append((name, len(c["ritz"]["onsets"]), len(c["fe"]["onsets"]), *c["dev"], c["dev_3deg"][1]))
+        summary.append((label, len(c["ritz"]["onsets"]), len(c["fe"]["onsets"]), *c["dev"], c["dev_3deg"][1]))
     print("\nSummary (Ritz vs FE extrapolated; targets 0.3 % / 2 % / 0.5 %):")
-    print(f"  {'variant':34s} {'onsets R/FE':>11} {'max Δf':>10} {'max Δμ_c':>10} {'max Δf_c':>10}  {'Δμ_c vs FE 3°':>13}")
+    print(f"  {'variant':44s} {'onsets R/FE':>11} {'max Δf':>10} {'max Δμ_c':>10} {'max Δf_c':>10}  {'Δμ_c vs FE 3°':>13}")
     for name, nr, nf, df, dmu, dhz, dmu3 in summary:
-        print(f"  {name:34s} {nr:>5}/{nf:<5} {_pct(df):>10} {_pct(dmu):>10} {_pct(dhz):>10}  {_pct(dmu3):>13}")
+        print(f"  {name:44s} {nr:>5}/{nf:<5} {_pct(df):>10} {_pct(dmu):>10} {_pct(dhz):>10}  {_pct(dmu3):>13}")
 
 
 if __name__ == "__main__":
