@@ -484,6 +484,25 @@ def free_rotations(fm: FEModel) -> np.ndarray:
     return np.column_stack(cols) if cols else np.zeros((fm.n, 0))
 
 
+def _rises(count, mu_max: float, n_grid: int):
+    """The brackets (a, b), b − a ≤ 1e-10·mu_max, of every rise of ``count`` (the number of
+    growing roots at μ) between neighbours of an ``n_grid``-point grid on [0, mu_max], each
+    bisected on the count; left to right."""
+    grid = np.linspace(0.0, mu_max, n_grid)
+    counts = [count(x) for x in grid]
+    for i in range(1, n_grid):
+        if counts[i] <= counts[i - 1]:
+            continue
+        a, b = grid[i - 1], grid[i]
+        while b - a > 1e-10 * mu_max:
+            c = 0.5 * (a + b)
+            if count(c) > counts[i - 1]:
+                b = c
+            else:
+                a = c
+        yield a, b
+
+
 def _shoe_rigid(fm: FEModel, name: str) -> np.ndarray:
     """A shoe's three rigid-body vectors in its own block of coordinates (3(n+1), 3): x and y
     translation (u = cos φ, v = −sin φ; u = sin φ, v = cos φ; β = 0) and the rotation about the
@@ -570,22 +589,8 @@ def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: f
         scale = np.max(np.abs(s))
         return (s.real > tol * np.maximum(np.abs(s), 1e-2 * scale)) & (np.abs(s.imag) < band)
 
-    def count(mu):
-        return int(growing(np.linalg.eigvals(state(mu))).sum())
-
-    grid = np.linspace(0.0, float(mu_max), n_grid)
-    counts = [count(x) for x in grid]
     out = []
-    for i in range(1, n_grid):
-        if counts[i] <= counts[i - 1]:
-            continue
-        a, b = grid[i - 1], grid[i]
-        while b - a > 1e-10 * mu_max:
-            c = 0.5 * (a + b)
-            if count(c) > counts[i - 1]:
-                b = c
-            else:
-                a = c
+    for a, b in _rises(lambda mu: int(growing(np.linalg.eigvals(state(mu))).sum()), float(mu_max), n_grid):
         s_a = np.linalg.eigvals(state(a))
         s_b, vec = np.linalg.eig(state(b))
         g = np.flatnonzero(growing(s_b))
@@ -680,24 +685,8 @@ def scan_onsets(lam0: np.ndarray, K1: np.ndarray, mu_max: float = 2.0, *, n_grid
     """
     K0 = np.diag(lam0)
     mu_max = float(mu_max)
-
-    def count(mu):
-        return int(_unstable(np.linalg.eigvals(K0 + sign * mu * K1), tol).sum())
-
-    grid = np.linspace(0.0, mu_max, n_grid)
-    counts = [count(m) for m in grid]
     out = []
-    for i in range(1, n_grid):
-        if counts[i] <= counts[i - 1]:
-            continue
-        a, b = grid[i - 1], grid[i]
-        ca = counts[i - 1]
-        while b - a > 1e-10 * mu_max:
-            c = 0.5 * (a + b)
-            if count(c) > ca:
-                b = c
-            else:
-                a = c
+    for a, b in _rises(lambda mu: int(_unstable(np.linalg.eigvals(K0 + sign * mu * K1), tol).sum()), mu_max, n_grid):
         lam_a = np.linalg.eigvals(K0 + sign * a * K1)
         lam_b, vec_b = np.linalg.eig(K0 + sign * b * K1)
         grow = np.flatnonzero(_unstable(lam_b, tol))
