@@ -390,3 +390,111 @@ def test_importance_ranks_the_keys_by_mu_c_when_every_design_squeals():
     friction_alone = montecarlo.prepare(params.reference("paper"), ["friction=normal:1.5:0.01"], samples=8, seed=4)
     r = summary.summarise(friction_alone, montecarlo.run(friction_alone, "synchronous"))["importance"][0]
     assert r["rank_correlation_mu_c"] is None  # one μ_c for every design: no ranking
+
+
+def _midranks(x) -> np.ndarray:
+    """Ranks 1 … n, ties given the mean of the ranks they share (Spearman's convention)."""
+    x = np.asarray(x, dtype=float)
+    order = np.argsort(x, kind="stable")
+    ranks = np.empty(x.size)
+    ranks[order] = np.arange(1, x.size + 1)
+    for v in np.unique(x):
+        tie = x == v
+        ranks[tie] = ranks[tie].mean()
+    return ranks
+
+
+def _type7_quantile(sorted_x, q: float) -> float:
+    """Hyndman & Fan's definition 7: linear between the order statistics at h = (n − 1)·q."""
+    h = (len(sorted_x) - 1) * q
+    j = math.floor(h)
+    return float(sorted_x[j] + (h - j) * (sorted_x[min(j + 1, len(sorted_x) - 1)] - sorted_x[j]))
+
+
+def test_summary_bands_families_and_ranks_from_each_designs_own_brake():
+    """Every number of the summary of a Saltelli study (friction, lining.E and drum.wall
+    scattered on the paper brake; N = 64 base designs, 320 evaluations), recomputed from the
+    N base designs alone — rows A of the design (``values`` reshaped (N, d + 2, d)) — each
+    through the single-brake path (``analysis.critical_friction`` of the design's own Brake:
+    every drum order's μ_c, the verdict and the fastest-growing mode's frequency at its
+    friction), with the definitions written out here: the 1/3-octave band of IEC 61260-1 by its
+    edges 1000·10^(k/10)·10^(∓1/20) Hz (searched, not rounded), the Clopper–Pearson limits by
+    their beta quantiles, the μ_c quantiles by Hyndman–Fan definition 7, the histogram by
+    counting against the edges, Spearman's ρ as Pearson's r of mid-ranks. Fails if the summary
+    reads the Saltelli rows AB (or B), a design's other drum order, or rounds a band wrongly."""
+    from scipy import stats
+
+    from brakegen import analysis
+    from brakegen.studies import summary
+    from brakegen.studies.ritz_batch import design_brake
+
+    brake = params.reference("paper")
+    scatter = ["friction=uniform:0.2:1.4", "lining.E=normal:3e8:15%", "drum.wall=lognormal:0.0244:4%"]
+    N, d = 64, len(scatter)
+    s = montecarlo.prepare(brake, scatter, samples=N, seed=3, sampler="sobol")
+    res = montecarlo.run(s, "synchronous")
+    out = summary.summarise(s, res)
+    X = res["values"].reshape(N, d + 2, d)[:, 0]
+    onsets = [analysis.critical_friction(design_brake(brake, s.keys, row), mu_max=s.mu_max) for row in X]
+    unstable = np.array([any(o.unstable for o in r) for r in onsets])
+    top_hz = np.array([max(r, key=lambda o: o.growth_rate).growth_frequency_hz if u else np.nan
+                       for r, u in zip(onsets, unstable)])
+    k = int(unstable.sum())
+    assert 0 < k < N  # both verdicts: the ranks of the verdict are defined
+
+    def clopper_pearson(c):
+        return (0.0 if c == 0 else stats.beta.ppf(0.025, c, N - c + 1),
+                1.0 if c == N else stats.beta.ppf(0.975, c + 1, N - c))
+
+    assert (out["samples"], out["evaluations"], out["unstable"]) == (N, N * (d + 2), k)
+    assert out["propensity"] == k / N
+    np.testing.assert_allclose(out["ci95"], clopper_pearson(k), rtol=1e-9)
+
+    # bands: the k whose edges hold f, every k from the lowest to the highest
+    def band(f):
+        (b,) = [b for b in range(-30, 30) if 1000 * 10 ** (b / 10 - 1 / 20) <= f < 1000 * 10 ** (b / 10 + 1 / 20)]
+        return b
+
+    held = [band(f) for f in top_hz[unstable]]
+    want = list(range(min(held), max(held) + 1))
+    assert len(want) >= 3 and len(set(held)) >= 2  # squeal in more than one band, empty ones between
+    assert [round(10 * math.log10(b["center_hz"] / 1000)) for b in out["bands"]] == want
+    for b, j in zip(out["bands"], want):
+        c = held.count(j)
+        assert b["unstable"] == c and b["propensity"] == c / N, (j, b)
+        np.testing.assert_allclose([b["center_hz"], b["lower_hz"], b["upper_hz"]],
+                                   [1000 * 10 ** (j / 10), 1000 * 10 ** (j / 10 - 1 / 20), 1000 * 10 ** (j / 10 + 1 / 20)],
+                                   rtol=1e-12)
+        np.testing.assert_allclose(b["ci95"], clopper_pearson(c), rtol=1e-9, atol=1e-15)
+
+    # families: μ_c of each drum order over the base designs with an onset below μ_max
+    edges = np.linspace(0.0, s.mu_max, summary.HIST_BINS + 1)
+    assert [f["family"] for f in out["families"]] == [f"S={S}" for S in (2, 5)]
+    for fam in out["families"]:
+        S = int(fam["family"][2:])
+        mu = np.sort([o.mu_critical for r in onsets for o in r if o.S == S and o.mu_critical is not None])
+        assert fam["onsets"] == mu.size and fam["fraction"] == mu.size / N
+        got = fam["mu_c"]
+        assert got["mean"] == pytest.approx(math.fsum(mu) / mu.size, rel=1e-7)
+        assert got["sd"] == pytest.approx(math.sqrt(math.fsum((mu - mu.mean()) ** 2) / (mu.size - 1)), rel=1e-5)
+        for name, q in (("min", 0.0), ("p05", 0.05), ("p50", 0.5), ("p95", 0.95), ("max", 1.0)):
+            assert got[name] == pytest.approx(_type7_quantile(mu, q), rel=1e-7), (S, name)
+        counts = [int(np.sum((lo <= mu) & ((mu < hi) if j < summary.HIST_BINS - 1 else (mu <= hi))))
+                  for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:]))]
+        assert fam["histogram"]["counts"] == counts and sum(counts) == mu.size
+        np.testing.assert_allclose(fam["histogram"]["edges"], edges, rtol=0, atol=1e-15)
+
+    # the smallest onset of each design, and the keys' rank correlations
+    mu_c = np.array([min((o.mu_critical for o in r if o.mu_critical is not None), default=np.nan) for r in onsets])
+    has = ~np.isnan(mu_c)
+    assert out["mu_c"]["with_onset"] == int(has.sum())
+    for name, q in (("p05", 0.05), ("p50", 0.5), ("p95", 0.95)):
+        assert out["mu_c"][name] == pytest.approx(_type7_quantile(np.sort(mu_c[has]), q), rel=1e-7)
+    assert [r["key"] for r in out["importance"]] == s.keys
+    for i, r in enumerate(out["importance"]):
+        rho = np.corrcoef(_midranks(X[:, i]), _midranks(unstable))[0, 1]
+        rho_mu = np.corrcoef(_midranks(X[has, i]), _midranks(mu_c[has]))[0, 1]
+        assert r["rank_correlation"] == pytest.approx(rho, abs=1e-12), r["key"]
+        assert r["rank_correlation_mu_c"] == pytest.approx(rho_mu, abs=1e-9), r["key"]
+    rho = {r["key"]: r["rank_correlation"] for r in out["importance"]}
+    assert rho["friction"] > 0.3  # more friction, more squeal: the sign is the verdict's, not μ_c's
