@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import json
 
 import numpy as np
@@ -180,3 +181,61 @@ def test_sweep_plots(cli, tmp_path, vary):
     result = cli("sweep", "--params", paper_params(), *args, "--orders", "2,5", "--out", tmp_path / "g.csv", "--plot", png)
     assert result.status == 0, result.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _top_mode(brake, S):
+    """(σ, Hz) of the eigenvalue of largest real part of drum order S at the brake's own friction:
+    scipy.linalg.eig of the first-order pencil of eq. 11 assembled for this brake alone (its
+    lining stiffness from its own lining values), in the time scale 1/ω₀ (ω₀² = mean of
+    diag K / diag M): [[0, I], [−K/ω₀², −C/ω₀]] − z·[[I, 0], [0, M]], s = ω₀·z. Unscaled
+    (blocks 1 and 1e10) QZ loses σ ≈ 54 1/s to 1e-3 relative near the S = 5 coalescence."""
+    (m,) = assemble(brake, [S])
+    n = m.M.shape[0]
+    K = m.K - m.L * m.A - brake.model.signed_friction * m.L * m.B
+    C = np.zeros((n, n)) if m.C is None else m.C
+    w0 = math.sqrt(np.mean(np.diag(K) / np.diag(m.M)))
+    I, Z = np.eye(n), np.zeros((n, n))
+    s = w0 * scipy.linalg.eig(np.block([[Z, I], [-K / w0**2, -C / w0]]), np.block([[I, Z], [Z, m.M]]), right=False)
+    top = s[np.argmax(s.real)]
+    return float(top.real), float(abs(top.imag) / (2 * np.pi))
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_sweep_command_columns_are_each_points_own_eigenvalues(cli, tmp_path, damped):
+    """Every number of the CSV ``brakegen sweep`` writes — growth_rate_S<S> and frequency_hz_S<S>
+    of every drum order, undamped and with modal damping — against the eigenvalue of largest
+    real part of that point's brake (the axes' values set with ``Brake.with_value``, eq. 11
+    assembled for it alone, the 8 × 8 first-order pencil solved by scipy.linalg.eig); a slow
+    axis (leading.arc) before the fast ones. Undamped and stable: σ = 0 and no frequency (nan).
+    Fails if a column belongs to another drum order, if the frequency is ω (rad/s) or another
+    eigenvalue's, or if the damping is left out of the sweep."""
+    brake = params.reference("paper")
+    if damped:
+        brake = brake.with_value("model.damping.drum", 0.003).with_value("model.damping.leading", 0.02) \
+            .with_value("model.damping.trailing", 0.01)
+    path = tmp_path / "brake.toml"
+    path.write_text(brake.to_toml(), encoding="utf-8")
+    out = tmp_path / "grid.csv"
+    r = cli("sweep", "--params", path, "--vary", "leading.arc=120,135", "--vary", "friction=0:1.4:8",
+            "--vary", "lining.E=1.5e8,4e8", "--out", out, "--quiet")
+    assert r.status == 0, r.stderr
+    with out.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    orders = brake.model.drum_orders
+    assert len(rows) == 2 * 8 * 2 and len(orders) >= 2
+    grows = stable = 0
+    for row in rows:
+        point = brake
+        for key in ("leading.arc", "friction", "lining.E"):
+            point = point.with_value(key, float(row[key]))
+        for S in orders:
+            sigma, f = _top_mode(point, S)
+            got_sigma, got_f = float(row[f"growth_rate_S{S}"]), float(row[f"frequency_hz_S{S}"])
+            if not damped and sigma <= TOL:  # undamped and stable: every mode on the axis
+                assert got_sigma <= TOL and math.isnan(got_f), (row, S)
+                stable += 1
+                continue
+            assert got_sigma == pytest.approx(sigma, rel=1e-8, abs=1e-7), (row, S)
+            assert got_f == pytest.approx(f, rel=1e-9), (row, S)
+            grows += sigma > TOL
+    assert grows >= 10 and (damped or stable >= 10)  # both sides of the onsets
