@@ -190,3 +190,70 @@ def test_fit_bad_input_exits_2(cli, tmp_path, csv, free, fragments):
     path = tmp_path / "m.csv"
     path.write_text(csv)
     assert_usage_error(cli("fit", "--params", paper_params(), "--measured", path, "--free", free), *fragments)
+
+
+def _frequencies(brake) -> np.ndarray:
+    """μ = 0 frequencies (Hz) of every drum order, ascending within each: scipy.linalg.eigh of
+    K − L·A and M assembled for this brake alone (no derivative kernels)."""
+    import scipy.linalg
+
+    from brakegen.assembly import assemble
+
+    return np.concatenate([np.sqrt(scipy.linalg.eigh(m.lining_stiffness, m.M, eigvals_only=True)) / (2 * np.pi)
+                           for m in assemble(brake)])
+
+
+def test_fit_values_standard_errors_and_correlation_against_finite_differences(cli, tmp_path):
+    """``brakegen fit --json`` on 16 frequencies with 0.5 % noise (three free parameters) against
+    a fit made here: ``scipy.optimize.least_squares`` on the relative residuals of the
+    frequencies of brakes rebuilt with ``Brake.with_value`` (eigh of each order's K − L·A, M),
+    with its own finite-difference Jacobian ('3-point'), each measured frequency paired with the
+    model mode it was made from (the rows name their drum order); then at that optimum the Jacobian in ln p by Richardson
+    extrapolated central differences (steps 1e-4 and 5e-5 in ln p) and the covariance
+    s² (JᵀJ)⁻¹, s² = Σr²/(m − n), in plain ``numpy.linalg.inv``: the printed values, standard
+    errors, correlation and residuals. Fails if the standard errors miss s (or use m for
+    m − n), if the Jacobian is wrong, or if the fit stops short of the optimum."""
+    from scipy.optimize import least_squares
+
+    base = params.reference("paper")
+    f_true = _frequencies(_true_brake())
+    measured = f_true * (1 + 0.005 * np.random.default_rng(4).standard_normal(f_true.size))
+    # each row names its mode's drum order (a shoe mode of 7579.47 Hz lies in every order: by
+    # frequency alone the rows would pair across orders); within an order the noise keeps the
+    # modes' order, so the least-cost pairing is the one the rows were made from
+    S = np.repeat(base.model.drum_orders, 4)
+    assert all(np.all(np.diff(measured[S == s]) > 0) for s in base.model.drum_orders)
+    csv = _write_csv(tmp_path / "m.csv", measured, (["drum_order"], [[str(s)] for s in S]))
+    out = cli("fit", "--params", paper_params(), "--measured", csv, "--free", "lining.E,drum.E,shoe.inertia", "--json")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert [(p["drum_order"], p["mode"]) for p in data["pairs"]] == [(int(s), 1 + i % 4) for i, s in enumerate(S)]
+    keys = list(TRUE)
+    start = np.array([base.value(k) for k in keys])
+
+    def model(lnx):
+        brake = base
+        for k, p in zip(keys, start * np.exp(lnx)):
+            brake = brake.with_value(k, float(p))
+        return (_frequencies(brake) - measured) / measured
+
+    ref = least_squares(model, np.log(np.array([TRUE[k] for k in keys]) / start), jac="3-point",
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    values = start * np.exp(ref.x)
+    got = np.array([r["value"] for r in data["fitted"]])
+    np.testing.assert_allclose(got, values, rtol=1e-6)
+    r = model(ref.x)
+    np.testing.assert_allclose(data["residuals_hz"], r * measured, rtol=1e-4, atol=1e-6 * measured.max())
+
+    def central(h):
+        return np.stack([(model(ref.x + h * e) - model(ref.x - h * e)) / (2 * h) for e in np.eye(3)], axis=1)
+
+    J = (4 * central(5e-5) - central(1e-4)) / 3  # ∂r/∂ln p
+    m, n = J.shape
+    cov = float(r @ r) / (m - n) * np.linalg.inv(J.T @ J)  # of ln p
+    std = values * np.sqrt(np.diag(cov))
+    corr = cov / np.sqrt(np.outer(np.diag(cov), np.diag(cov)))
+    np.testing.assert_allclose([p["std_error"] for p in data["fitted"]], std, rtol=1e-3)
+    np.testing.assert_allclose(data["correlation"], corr, rtol=1e-3, atol=1e-4)
+    assert np.max(np.abs(corr - np.eye(3))) > 0.05  # the parameters do correlate: off-diagonals checked
+    assert all(abs(v / TRUE[k] - 1) < 4 * e / TRUE[k] for k, v, e in zip(keys, got, std))  # noise-sized errors
