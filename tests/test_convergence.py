@@ -226,3 +226,58 @@ def test_default_ladder_judges_the_brakes_own_basis(cli, tmp_path):
 ])
 def test_bad_input_exits_2_with_one_line(cli, args, fragments):
     assert_usage_error(cli("convergence", "--params", paper_params(), *args), *fragments)
+
+
+def test_mode_changes_and_verdicts_against_independent_solves(cli):
+    """``brakegen convergence --json`` on a short ladder (4/1 → 6/2: 25 and 37 DOF) where many
+    modes are not yet converged: each judged mode's frequencies, its change and its verdict
+    against the two bases solved here (``ritz_quadrature.assemble`` on a ``DofLayout.ritz`` built
+    here, ``scipy.linalg.eigh``). A mode's counterpart on the smaller basis is taken by
+    frequency where that is unambiguous (the nearest within the study's 2 % window and the next
+    one at least 3× farther); none within 2 %: it has no counterpart, no change, and is not
+    converged. The change is |f₆/₂ / f₄/₁ − 1| and the verdict that change < 0.1 %. Fails if the
+    change is taken the other way round (f₄/₁ / f₆/₂), against a mode's neighbour, or the
+    tolerance is not 0.1 %."""
+    from brakegen import convergence
+
+    out = cli("convergence", "--params", paper_params(), "--drum-orders", "4,6", "--shoe-modes", "1,2",
+              "--mu-max", "0.1", "--json")
+    assert out.status == 0, out.stderr
+    d = json.loads(out.stdout)
+    (_, small, _), (_, big, _) = (_direct_modes(N, n) for N, n in ((4, 1), (6, 2)))
+    small = small[small >= convergence.ZERO_HZ]
+    modes = [m for m in d["modes"] if m["converged"] is not None]
+    assert all(m["frequency_hz"][-1] < convergence.ZERO_HZ for m in d["modes"] if m["converged"] is None)
+    np.testing.assert_allclose([m["frequency_hz"][-1] for m in modes], big[big >= convergence.ZERO_HZ][:len(modes)],
+                               rtol=1e-10)
+    assert len(modes) == np.count_nonzero((big >= convergence.ZERO_HZ) & (big < F_MAX))
+    checked, verdicts, unmatched = 0, set(), 0
+    for m in modes:
+        f = m["frequency_hz"][-1]
+        near = np.argsort(np.abs(small / f - 1))
+        d1, d2 = (abs(small[near[k]] / f - 1) for k in (0, 1))
+        if d1 > convergence.FREQ_WINDOW:
+            assert m["change"] == [None, None] and m["converged"] is False, m
+            unmatched += 1
+        elif d2 >= 3 * d1:
+            change = abs(f / small[near[0]] - 1)
+            assert m["frequency_hz"][0] == pytest.approx(small[near[0]], rel=1e-10), m
+            assert m["change"][1] == pytest.approx(change, rel=1e-6), m
+            assert m["converged"] is bool(change < 1e-3), m
+            checked += 1
+            verdicts.add(m["converged"])
+    assert checked >= 10 and verdicts == {True, False} and unmatched >= 1, (checked, verdicts, unmatched)
+
+
+def _direct_modes(N, n):
+    """Rung (N, n) solved here, modes only: (size, μ = 0 frequencies up to 1.2 × 10 kHz — the
+    study's candidates for matching —, None)."""
+    from brakegen import params
+    from brakegen.layout import DofLayout
+    from brakegen.ritz_quadrature import assemble
+
+    layout = DofLayout.ritz(drum_orders=range(N + 1), drum="extensible",
+                            shoe_modes={"symmetric": n, "antisymmetric": n, "rigid": True})
+    s = assemble(params.reference("paper"), layout, friction_at="surface")
+    f = np.sqrt(np.clip(sl.eigh(s.K0, s.M, eigvals_only=True), 0, None)) / (2 * math.pi)
+    return layout.size, f[f < 1.2 * F_MAX], None
