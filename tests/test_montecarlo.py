@@ -498,3 +498,45 @@ def test_summary_bands_families_and_ranks_from_each_designs_own_brake():
         assert r["rank_correlation_mu_c"] == pytest.approx(rho_mu, abs=1e-9), r["key"]
     rho = {r["key"]: r["rank_correlation"] for r in out["importance"]}
     assert rho["friction"] > 0.3  # more friction, more squeal: the sign is the verdict's, not μ_c's
+
+
+def test_study_figure_draws_the_summarys_numbers(cli, tmp_path, monkeypatch):
+    """``brakegen montecarlo --plot`` (a Saltelli study) draws what its ``--json`` summary states
+    — the summary's numbers are themselves checked against each design's own brake above: per
+    1/3-octave band a bar of 100 × its propensity with the error bar of its interval, the band
+    centre in kHz below it; per onset family a histogram with the summary's counts on its edges;
+    per key a bar of Spearman's ρ and one of the first-order Sobol' index. Read back from the
+    matplotlib Figure as written."""
+    from brakegen import plots
+
+    figures = []
+    real = plots._write_figure
+    monkeypatch.setattr(plots, "_write_figure", lambda fig, path: (figures.append(fig), real(fig, path))[1])
+    r = cli("montecarlo", "--params", paper_params(), "--scatter", "lining.E=normal:3e8:15%", "--scatter",
+            "drum.wall=lognormal:0.0244:4%", "--mu", "uniform:0.2:1.4", "--samples", "64", "--seed", "3",
+            "--sampler", "sobol", "--scheduler", "synchronous", "--json", "--plot", tmp_path / "study.png")
+    assert r.status == 0, r.stderr
+    s = json.loads(r.stdout)
+    (fig,) = figures
+    ax_b, ax_h, ax_i = fig.axes
+    bands = s["bands"]
+    assert len(bands) >= 3
+    np.testing.assert_allclose([p.get_height() for p in ax_b.patches], [100 * b["propensity"] for b in bands], rtol=1e-12)
+    (bars,) = [c for c in ax_b.containers if hasattr(c, "has_yerr") and c.has_yerr]
+    (segments,) = bars.lines[2]
+    spans = np.array([seg[:, 1] for seg in segments.get_segments()])
+    np.testing.assert_allclose(np.sort(spans, axis=1), [[100 * b["ci95"][0], 100 * b["ci95"][1]] for b in bands],
+                               rtol=1e-12, atol=1e-12)
+    assert [t.get_text() for t in ax_b.get_xticklabels()] == [f"{b['center_hz'] / 1000:.3g}" for b in bands]
+    steps = [p for p in ax_h.patches if type(p).__name__ == "StepPatch"]
+    assert len(steps) == len(s["families"]) >= 2
+    for p, fam in zip(steps, s["families"]):
+        values, edges, _ = p.get_data()
+        assert values.tolist() == fam["histogram"]["counts"] and sum(values) == fam["onsets"]
+        np.testing.assert_allclose(edges, fam["histogram"]["edges"], rtol=0, atol=0)
+    widths = [p.get_width() for p in ax_i.patches]
+    rho = [x["rank_correlation"] for x in s["importance"]]
+    sob = [x["sobol_first"] for x in s["importance"]]
+    assert all(v is not None for v in rho + sob)
+    np.testing.assert_allclose(widths, rho + sob, rtol=1e-12, atol=1e-15)
+    assert [t.get_text() for t in ax_i.get_yticklabels()] == [x["key"] for x in s["importance"]]
