@@ -129,7 +129,7 @@ def test_fit_recovers_known_parameters_noise_free(cli, tmp_path):
     assert [r["key"] for r in data["fitted"]] == list(TRUE)
     for r in data["fitted"]:
         assert r["value"] == pytest.approx(TRUE[r["key"]], rel=1e-6)
-        assert r["std_error"] is not None
+        assert 0 <= r["std_error"] <= 1e-9 * r["value"]  # noise-free: round-off residuals, round-off errors
     assert max(abs(x) for x in data["residuals_hz"]) < 1e-6 * max(f)
     assert len(data["correlation"]) == 3 and data["correlation"][0][0] == pytest.approx(1.0)
     assert data["unidentifiable"] == []
