@@ -145,10 +145,32 @@ def test_supports_change_the_onsets(cli, files, free_system):
     assert len(got) != len(free) or not np.allclose(got, free, rtol=1e-3)
 
 
-def test_text_stability_lists_onsets(cli, files):
+def test_text_stability_lists_onsets(cli, files, free_system):
+    """The text tables state the test's own onsets (quadrature assembly + flutter_onsets) and the
+    complex modes at μ = 0.4 (eig of M⁻¹K(μ) here) to their printed digits: μ_c to 4 decimals,
+    onset Hz to 1, mode Hz to 2, σ to 1 (undamped modes that do not grow print 0)."""
     out = cli("stability", "--params", files / "free.toml", "--mu-max", "0.1")
     assert out.status == 0, out.stderr
-    assert "0.0757" in out.stdout and "8399.9" in out.stdout and "Complex modes at mu = 0.4" in out.stdout
+    lines = out.stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.split()[:2] == ["mu_c", "onset"]) + 1
+    rows = [line.split() for line in lines[start:start + 20] if line.strip()]
+    rows = rows[:next(i for i, r in enumerate(rows) if r[0] == "Complex")]
+    want = sorted(expected_onsets(free_system, 0.1))
+    assert len(rows) == len(want) >= 1
+    for row, (mu, f) in zip(rows, want):
+        assert abs(float(row[0]) - mu) <= 0.5e-4 + 1e-12 and abs(float(row[1]) - f) <= 0.05 + 1e-9, (row, mu, f)
+    assert "Complex modes at mu = 0.4" in out.stdout
+    head = next(i for i, line in enumerate(lines) if line.startswith("mode ") and "f [Hz]" in line)
+    modes = [line.split() for line in lines[head + 1:] if line.strip() and line.split()[0].isdigit()]
+    lam = np.linalg.eigvals(np.linalg.solve(free_system.M, free_system.K0 + 0.4 * free_system.K1))
+    s = 1j * np.sqrt(lam.astype(complex))  # principal root: ω ≥ 0; a flutter pair gives ±σ
+    s = s[s.imag / (2 * math.pi) < 10_000.0]
+    assert len(modes) == len(s)
+    got = sorted((float(r[1]), float(r[2])) for r in modes)
+    for (f, sigma), ref in zip(got, sorted(zip(s.imag / (2 * math.pi), s.real))):
+        assert abs(f - ref[0]) <= 0.005 + 1e-9, (f, ref)
+        assert abs(sigma - ref[1]) <= 0.05 + 5e-4 * abs(ref[1]), (sigma, ref)  # 4 significant digits
+    assert max(r[1] for r in got) > 100  # the S = 5 flutter pair grows at μ = 0.4
 
 
 BAD = [
