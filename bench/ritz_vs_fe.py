@@ -26,10 +26,12 @@ Targets (issue 8): frequencies within 0.3 %, every onset μ_c within 2 % and non
 extra, onset frequencies within 0.5 %.
 
 Damped (``damped`` [VARIANT …], :data:`DAMPED`): the same comparison with each component damped
-in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %) — Ritz by
+in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %; ``damped drawn``:
+the drawn brakes, each with ratios of its own, :func:`drawn_damping`) — Ritz by
 :func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all its modes
 (:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
-(:func:`brakegen.reference.fe.damped_onsets`): an independent check of the damping model too.
+(:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz): an independent check
+of the damping model too.
 
 Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [VARIANT …]``
 (VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``; ≈ 30 s each).
@@ -264,17 +266,29 @@ def deviations(freqs_r, ons_r, freqs_f, ons_f):
 
 
 #: The damped comparisons (``damped``): these variants with :data:`DAMPING`, the FE on its modes
-#: below 40 kHz (damping reaches higher modes than friction: at 20 kHz one onset was 1.3 % off)
-#: on a 2001-point grid, meshes 3° and 1.5° (Richardson from the two).
+#: below :data:`DAMPED_MODAL_F_MAX` on a 2001-point grid, meshes 3° and 1.5° (Richardson from the two).
 DAMPED = ("reference, free, surface", "reference, supported, surface", "truck, supported, surface",
           "drawn 2, supported, neutral")
 DAMPING = {"drum": 0.01, "leading": 0.02, "trailing": 0.005}
+#: The damped FE's modal truncation: damping reaches higher modes than friction does — on its
+#: modes below 20 kHz one reference-brake onset was 1.3 % off, below 40 kHz one of drawn 3's
+#: 2.3 % (0.9331 against 0.9121 at 80 kHz and 0.9124 at 160 kHz; Ritz 0.9148) and another moved
+#: past μ = 2 (2.0006; 1.9975 and 1.9973 at 80 and 160 kHz; Ritz 1.9973).
+DAMPED_MODAL_F_MAX = 160e3
+
+
+def drawn_damping(names, seed: int = DRAWN_SEED + 1) -> dict:
+    """For ``damped drawn``: per drawn brake its own ratios, each component's ζ log-uniform
+    0.1 … 5 % from numpy.random.default_rng(seed), in the order of ``names``."""
+    rng = np.random.default_rng(seed)
+    return {n: {c: float(10 ** rng.uniform(-3, np.log10(0.05))) for c in ("drum", "leading", "trailing")}
+            for n in names}
 
 
 def compare(name, brake, supports, friction_at, damping=None):
     if damping:
         r = ritz_converged(brake, supports, friction_at, damping=damping)
-        s = fe_sequence(brake, supports, friction_at, meshes=FE_MESHES[:2], modal_f_max=40e3, n_grid=2001,
+        s = fe_sequence(brake, supports, friction_at, meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001,
                         damping=damping)
     else:
         r = ritz_converged(brake, supports, friction_at)
@@ -329,17 +343,21 @@ def report(c) -> list[str]:
 
 def main(names=()):
     variants = brakes()
-    damping = DAMPING if "damped" in names else None
-    if damping:
+    damped = "damped" in names
+    if damped:
         names = [x for x in names if x != "damped"]
-        chosen = [n for n in DAMPED if not names or any(x in n for x in names)]
+        pool = [n for n in variants if n.startswith("drawn")] if names == ["drawn"] else DAMPED
+        chosen = [n for n in pool if not names or any(x in n for x in names)]
+        ratios = drawn_damping(chosen) if names == ["drawn"] else dict.fromkeys(chosen, DAMPING)
     else:
         chosen = [n for n in variants if not names or any(x in n for x in names)]
     if not chosen:
         raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
     summary = []
     for name in chosen:
-        label = name + (" (damped)" if damping else "")
+        damping = ratios[name] if damped else None
+        label = name + (" (ζ " + "/".join(f"{100 * damping[c]:.2g}" for c in ("drum", "leading", "trailing"))
+                        + " %)" if damped else "")
         c = compare(label, *variants[name], damping=damping)
         print("\n".join(report(c)), flush=True)
         summary.append((label, len(c["ritz"]["onsets"]), len(c["fe"]["onsets"]), *c["dev"], c["dev_3deg"][1]))
