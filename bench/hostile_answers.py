@@ -789,7 +789,10 @@ def check_sensitivity(rng, n_paper: int, n_ritz: int) -> Check:
             from brakegen import params
 
             f_edge = ons[int(rng.integers(0, len(ons)))].frequency_hz * 1.002
-            b = params.loads(re.sub(r"f_max = [0-9.e+]+", f"f_max = {f_edge!r}", b.to_toml()), "<band edge>")
+            # (a divergence, 0 Hz, has no band edge to sit below: f_max = 0 is refused — seed
+            # 8 stopped on that InputError; the draw is kept, so earlier seeds draw as before)
+            if f_edge > 0:
+                b = params.loads(re.sub(r"f_max = [0-9.e+]+", f"f_max = {f_edge!r}", b.to_toml()), "<band edge>")
         res = [r for r in sens.onset_sensitivities(b, keys, mu_max=1.0) if not r.note]
         if not res:
             continue
