@@ -8,6 +8,15 @@ adaptive :func:`~brakegen.stability.flutter_onset`) is compared with
 :func:`~brakegen.stability.dense.dense_onset` (a 2001-point state-space ``eigvals`` scan of
 0 ≤ μ ≤ 2, bisected): the same orders unstable, μ_c within 1e-6, onset frequency within 0.1 Hz.
 
+A μ_c difference above 1e-6 on a damped order is then judged by a third computation, the
+state-space eigenvalues in mpmath at 30 digits (:func:`dense_resolution`): when σ of the onset's
+branch changes sign across the solver's μ_c(1 ∓ 1e-7) and the dense onset lies past it by no
+more than the dense scan resolves (its bisection counts σ above 10 × the largest |σ| of the
+modes neutral by the band at its grid point before — the crossing mode itself when that point
+lies within its band: seed 2028's brakes 2 and 8, S = 5, 3.6e-5 and 2.8e-4 late, σ = 2e-12 and
+−2e-12 1/s at the solver's μ_c), the case is counted as "dense resolution", not as an error of
+either.
+
 Run alone: ``PYTHONPATH=. .venv/bin/python bench/onset_check.py [N] [SEED]`` (default 200
 brakes, seed 2026); ``make bench`` runs it too. ``tests/test_onset_random_brakes.py`` runs a
 smaller draw with a fixed seed.
@@ -63,6 +72,7 @@ class Counts:
     set_mismatch: int = 0
     mu_mismatch: int = 0
     hz_mismatch: int = 0
+    dense_resolution: int = 0
     max_mu_diff: float = 0.0
     max_hz_diff: float = 0.0
     solver_s: float = 0.0
@@ -105,7 +115,10 @@ def compare(brakes, failures: list | None = None) -> Counts:
                 dhz = abs(onset.frequency_hz - ref.frequency_hz)
                 c.max_mu_diff = max(c.max_mu_diff, dmu)
                 c.max_hz_diff = max(c.max_hz_diff, dhz)
-                if dmu > MU_TOL:
+                if dmu > MU_TOL and dense_resolution(model.M, model.lining_stiffness,
+                                                     sign * model.friction_stiffness, model.C, onset, ref):
+                    c.dense_resolution += 1
+                elif dmu > MU_TOL:
                     c.mu_mismatch += 1
                     bad = "mu"
                 elif dhz > HZ_TOL:
@@ -116,6 +129,51 @@ def compare(brakes, failures: list | None = None) -> Counts:
     return c
 
 
+def _mp_state_eigs(M, K0, K1, C, p: float, dps: int = 30) -> np.ndarray:
+    """Eigenvalues s (1/s) of [[0, I], [−M⁻¹K, −M⁻¹C]], K = K0 + p·K1, in mpmath at ``dps``
+    digits (independent of brakegen's solvers and of LAPACK)."""
+    import mpmath as mp
+
+    with mp.workdps(dps):
+        n = M.shape[0]
+        Mi = mp.inverse(mp.matrix(M.tolist()))
+        MK = Mi * (mp.matrix(K0.tolist()) + mp.mpf(p) * mp.matrix(K1.tolist()))
+        MC = Mi * mp.matrix(C.tolist())
+        A = mp.zeros(2 * n, 2 * n)
+        for i in range(n):
+            A[i, n + i] = 1
+            for j in range(n):
+                A[n + i, j], A[n + i, n + j] = -MK[i, j], -MC[i, j]
+        return np.array([complex(e) for e in mp.eig(A, left=False, right=False)])
+
+
+def dense_resolution(M, K0, K1, C, onset, ref) -> bool:
+    """Whether a μ_c difference is the dense scan's resolution (module docstring): damped, the
+    same frequency, the dense onset later; mpmath's σ of the branch nearest the onset frequency
+    ≤ 0 at μ_c(1 − 1e-7) and > 0 at μ_c(1 + 1e-7), and at the dense onset no more than 1.5 × the
+    noise level the dense bisection counts from."""
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+    from brakegen.stability.dense import _eigs
+
+    mu = onset.mu_critical
+    if C is None or not np.any(C) or ref.p <= mu or abs(onset.frequency_hz - ref.frequency_hz) > HZ_TOL:
+        return False
+
+    def sigma(p):
+        s = _mp_state_eigs(M, K0, K1, C, p)
+        up = s[s.imag >= 0]
+        return float(up[int(np.argmin(np.abs(up - 2j * np.pi * onset.frequency_hz)))].real)
+
+    if not sigma(mu * (1 - 1e-7)) <= 0 < sigma(mu * (1 + 1e-7)):
+        return False
+    grid = np.linspace(0.0, MU_MAX, 2001)
+    lo = float(grid[max(int(np.searchsorted(grid, ref.p)) - 1, 0)])
+    s = _eigs(M, K0, K1, C, lo)[0]
+    neutral = np.abs(normalised_growth(s)) <= NEUTRAL
+    noise = 10 * float(np.max(np.abs(s.real[neutral]), initial=0.0)) + 1e-13 * float(np.abs(s).max())
+    return sigma(ref.p) <= 1.5 * noise
+
+
 def main(n: int = 200, seed: int = 2026) -> Counts:
     rng = np.random.default_rng(seed)
     brakes = [draw(rng) for _ in range(n)]
@@ -124,7 +182,8 @@ def main(n: int = 200, seed: int = 2026) -> Counts:
     print(f"{c.brakes} random brakes (seed {seed}), {c.orders} drum orders: "
           f"unstable {c.unstable_solver} (solver) / {c.unstable_dense} (dense scan)")
     print(f"  disagreements: unstable set {c.set_mismatch}, mu_c > {MU_TOL:g}: {c.mu_mismatch}, "
-          f"frequency > {HZ_TOL:g} Hz: {c.hz_mismatch}")
+          f"frequency > {HZ_TOL:g} Hz: {c.hz_mismatch}; dense resolution (the solver right by mpmath) "
+          f"{c.dense_resolution}")
     print(f"  largest differences: mu_c {c.max_mu_diff:.1e}, frequency {c.max_hz_diff:.1e} Hz")
     print(f"  time: solver (brakegen stability, all orders) {c.solver_s:.2f} s, "
           f"dense scan {c.dense_s:.2f} s ({c.dense_s / max(c.solver_s, 1e-9):.1f}x)")
