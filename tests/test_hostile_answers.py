@@ -424,3 +424,76 @@ def test_a_damped_crossing_that_bends_is_placed_at_its_root(case):
     assert normalised_growth(np.array([hi] + list(s_lo)))[0] < NEUTRAL
     out = paper_batch.evaluate(b, ["friction"], np.array([[b.model.friction]]), 2.0)
     assert float(out["onset_mu"][0, j]) == pytest.approx(mu, rel=1e-9)
+
+
+#: bench/hostile_answers.py seed 8 (sensitivity): undamped, a soft lining (1.7e6 Pa) — S = 7's
+#: pair meets at μ = 0.273993 (mpmath) but grows so slowly that it clears the band (g > NEUTRAL)
+#: only 1.1e-3·μ later: its onset is the band's edge, μ_c = 0.2742994.
+_WEAK_UNDAMPED = _HEAD + """
+[leading]
+start = -7.81285991688015
+arc = 109.06566496760934
+[trailing]
+start = 157.1482977213639
+arc = 46.84763183014105
+E = 572835912125.879
+inertia = 4.096219380241247e-08
+[lining]
+E = 1661892.4841655376
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+basis = "paper"
+field = "radial"
+family = "antisymmetric"
+order = 1
+method = "okamura"
+drum_orders = [4, 5, 7]
+friction = -0.2532528717669762
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.0 }
+"""
+
+
+def test_an_undamped_onset_on_the_bands_edge_has_the_sensitivity_of_that_edge():
+    """An undamped pair so weakly coupled that it grows beyond the band more than 1e-3·μ after it
+    meets has its onset on the band's edge, which moves unlike the meeting: the coalescence
+    formula (dμ_c = −Δ_p/Δ_μ, Δ the pair's discriminant, here evaluated off its root) gave
+    dμ_c/d(drum.wall) = 0.1756, the meeting itself moves by 0.1476 (mpmath) and the onset by
+    0.2145. Checked against central differences (steps 1e-4 and 5e-5 of p, Richardson) of the
+    dense scan's onsets (stability.dense, no tracking, no derivatives) to 1e-3 of the normalised
+    value; and that the onset is that edge — mpmath at 30 digits: the pair has met (Re (s1 −
+    s2)² > 0) by μ_c(1 − 1.05e-3), nothing grows beyond the band at μ_c(1 − 1e-6), it does at
+    μ_c(1 + 1e-6) — which the solver says (growth_law "edge")."""
+    from brakegen.sensitivity import onsets as sens
+    from brakegen.stability import flutter_onset
+    from brakegen.stability.dense import dense_onset
+
+    key, S = "drum.wall", 7
+    b = params.loads(_WEAK_UNDAMPED, "<weak undamped pair>")
+    sign = b.model.friction_direction
+    j = list(b.model.drum_orders).index(S)
+    model = assemble(b)[j]
+    [r] = [r for r in sens.onset_sensitivities(b, [key], mu_max=2.0) if r.label == f"S = {S}"]
+    mu = r.mu_c
+    o = flutter_onset(model.M, model.lining_stiffness, sign * model.friction_stiffness, model.C, p_max=2.0)
+    assert o.p == pytest.approx(mu, rel=1e-9) and o.growth_law == "edge"
+    up = _state_eigs_mp(model.M, model.stiffness(sign * mu * (1 - 1.05e-3)), model.C)
+    assert _pair_d(up, r.frequency_hz) > 0
+    lo = _state_eigs_mp(model.M, model.stiffness(sign * mu * (1 - 1e-6)), model.C)
+    hi = _state_eigs_mp(model.M, model.stiffness(sign * mu * (1 + 1e-6)), model.C)
+    assert not np.any(normalised_growth(lo) > NEUTRAL) and np.any(normalised_growth(hi) > NEUTRAL)
+
+    p = float(b.value(key))
+
+    def onset(value):
+        m = assemble(b.with_value(key, value))[j]
+        d = dense_onset(m.M, m.lining_stiffness, sign * m.friction_stiffness, m.C, p_max=2.0)
+        return np.array([d.p, d.frequency_hz])
+
+    d1, d2 = ((onset(p + h) - onset(p - h)) / (2 * h) for h in (1e-4 * p, 0.5e-4 * p))
+    fd = d2 + (d2 - d1) / 3
+    [s] = r.sensitivities
+    for got, want, scale in ((s.d_mu_c, fd[0], p / mu), (s.d_frequency_hz, fd[1], p / r.frequency_hz)):
+        assert abs(scale * (got - want)) <= 1e-4 + 1e-3 * abs(scale * want), (got, want)

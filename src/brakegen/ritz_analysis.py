@@ -154,8 +154,8 @@ class RitzOnset:
     direction), ``frequency_hz`` there, ``mechanism`` ("flutter"|"divergence"), ``content`` of
     the mode at the onset (the eigenvector at μ_c nearest in s to iω_c), ``growth_law`` the
     solver's (:class:`brakegen.stability.Onset`: "sqrt" for a coalescence — undamped, or a
-    damped pair neutral until it meets — "linear" for a damped crossing, "edge" for a damped
-    onset on the band's edge)."""
+    damped pair neutral until it meets — "linear" for a damped crossing, "edge" for an onset
+    on the band's edge: damped, or an undamped pair met more than 1e-3·μ_c before it)."""
 
     mu_c: float
     frequency_hz: float

@@ -108,11 +108,13 @@ def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0, ritz_onset
                     f"unstable from mu = 0 ({start}): mu_c stays 0 under small changes, no derivative")))
                 continue
             try:
-                if system.C is not None and np.any(system.C) and law != "linear":
+                if (system.C is not None and np.any(system.C) and law != "linear") or law == "edge":
                     # a damped pair neutral until it meets (or an onset on the band's edge): the
                     # onset is their coalescence, not one branch's σ = 0, which the crossing
                     # formula differentiates (0.2–40 % off on unusual brakes,
-                    # bench/hostile_answers.py)
+                    # bench/hostile_answers.py); undamped on the band's edge (a pair met more
+                    # than 1e-3·μ_c before): the edge, not the meeting the coalescence
+                    # formula differentiates (18 % off, hostile_answers seed 8)
                     ders = _meeting_derivatives(system, mu_c, f, {k: float(brake.value(k)) for k in keys}, f_max)
                 else:
                     ders = eigen.onset_derivatives(system.M, system.K0, system.K1, system.C, mu_c, omega,

@@ -50,8 +50,9 @@ class Onset:
         degenerate pair into a growing pair at once).
     growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence,
         or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
-        damped crossing, doublet split), "edge" (damped, placed on the band's edge: σ = 0
-        neither crossed within 1e-3·p before it nor met by a pair; σ taken as linear), or "none"
+        damped crossing, doublet split), "edge" (placed on the band's edge — damped: σ = 0
+        neither crossed within 1e-3·p before it nor met by a pair; undamped: a pair that met
+        more than 1e-3·p before it; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
     evaluations: number of eigenvalue problems solved.
@@ -922,7 +923,8 @@ def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset 
     # a coupling so weak that σ/|s| stays below NEUTRAL longer is no growth until the band's
     # edge (module band), found as the root of the pair's g − NEUTRAL
     q = pc * (1 + _WEAK)
-    if q < b and members(q, True)[2] <= NEUTRAL:
+    edge = q < b and members(q, True)[2] <= NEUTRAL
+    if edge:
         pc = brentq(lambda p: members(p, True)[2] - NEUTRAL, q, b, xtol=1e-12 * b,
                     rtol=4 * np.finfo(float).eps, maxiter=200)
     l1, l2 = members(pc)
@@ -932,8 +934,12 @@ def _report_pair(prob, node, chain, origin, a, b, ka, ref, unresolved) -> Onset 
     sig = float(np.max(np.abs(np.sqrt(np.asarray(members(pc + dp), dtype=complex)).imag)))
     mm = _mode_map(prob, ref, node(0.0).vals)
     i, j = (int(mm[k]) for k in key)
+    # (on the band's edge the onset is not the meeting: "edge", σ there taken as linear — the
+    # sensitivities differentiate it by differences of the onset, not by the meeting's formula,
+    # which was 18 % off: bench/hostile_answers.py seed 8)
+    law, coef = ("edge", sig / dp) if edge else ("sqrt", sig / math.sqrt(dp))
     return Onset(float(pc), omega, omega / (2 * math.pi), tuple(sorted((i, j))), "flutter",
-                 "interior", "sqrt", sig / math.sqrt(dp), prob.count, unresolved)
+                 "interior", law, coef, prob.count, unresolved)
 
 
 def _reference_order(prob: _Problem, n0: _Node):
