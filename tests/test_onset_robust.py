@@ -231,3 +231,28 @@ def test_operating_point_table_against_eigenvalues():
             assert m.effective_damping == pytest.approx(-2 * m.s.real / m.s.imag)
             assert sum(m.shares.values()) == pytest.approx(1.0)
 
+
+
+def test_an_undamped_onset_bisected_on_the_bands_edge_says_so(monkeypatch):
+    """When the refinement of an undamped onset falls back to bisecting the band's edge (the
+    pair cannot be followed, _LOST, and its squared distance has no clean sign change), the
+    onset is labelled "edge" with a linear σ coefficient, as _report_pair labels one (the
+    sensitivities then differentiate the onset itself, not the meeting's formula). The
+    fallback forced here on the 2-DOF toy: the edge still lies at the closed-form μ_c (an
+    undamped coalescence clears the band within ~1e-14·μ_c), and the coefficient is σ/dp of
+    numpy's eigenvalues dp = 1e-6·μ_c above it."""
+    from brakegen import toy
+    from brakegen.stability import onset as on
+
+    model = toy.REFERENCE
+    M, K0, K1, _ = model.matrices()
+    monkeypatch.setattr(on, "_report_pair", lambda *a, **k: on._LOST)
+    monkeypatch.setattr(on, "_brentq_back", lambda *a, **k: None)
+    o = flutter_onset(M, K0, K1, p_max=2.0)
+    mu_c = model.critical_friction()
+    assert o.p == pytest.approx(mu_c, rel=1e-9)
+    assert o.growth_law == "edge" and o.start == "interior" and o.mechanism == "flutter"
+    dp = 1e-6 * o.p
+    s = np.linalg.eigvals(np.linalg.solve(M, K0 + (o.p + dp) * K1)).astype(complex)
+    sigma = float(np.max(np.abs(np.sqrt(s).imag)))
+    assert o.growth_coefficient == pytest.approx(sigma / dp, rel=1e-3)

@@ -52,7 +52,7 @@ class Onset:
         or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
         damped crossing, doublet split), "edge" (placed on the band's edge — damped: σ = 0
         neither crossed within 1e-3·p before it nor met by a pair; undamped: a pair that met
-        more than 1e-3·p before it; σ taken as linear), or "none"
+        more than 1e-3·p before it, or no clean sign change to refine; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
     evaluations: number of eigenvalue problems solved.
@@ -1235,8 +1235,9 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | 
     # growth just above onset
     dp = 1e-6 * max(pc, 1e-3 * (b if b > 0 else 1.0))
     sig, _ = _sigma_of(prob, pc + dp)
-    # (a damped pair's meeting: √; an onset on the band's edge, damped: "edge", its σ linear)
-    law = ("edge" if edge else "linear" if not meeting else "sqrt") if prob.damped else "sqrt"
+    # (a damped pair's meeting: √; an onset placed on the band's edge, damped or not: "edge",
+    # its σ taken as linear — as _report_pair labels an undamped one)
+    law = "edge" if edge else ("linear" if not meeting else "sqrt") if prob.damped else "sqrt"
     coef = sig / math.sqrt(dp) if law == "sqrt" else sig / dp
     return Onset(float(pc), omega, omega / (2 * math.pi), tuple(sorted((i, j))), mech,
                  "interior", law, coef, prob.count, unresolved)
