@@ -164,21 +164,33 @@ def test_fe_component_damping_damps_each_component_mode_at_its_ratio():
             assert abs(r @ C @ r) / (r @ fm.M @ r) < 1e-5  # 1/s (naive, by ω's round-off: 0.05–0.35)
 
 
-@pytest.mark.parametrize("name", ["reference, free, surface", "reference, supported, surface"])
+#: Supports that hold some rigid motions of each shoe and leave others free (the damping's rigid
+#: motions are then the free combinations only).
+PARTIAL = {"leading": {"end": {"tangential": 1e8}}, "trailing": {"start": {"radial": 5e8}}}
+
+
+@pytest.mark.parametrize("name", ["reference, free, surface", "reference, supported, surface",
+                                  "reference, partly supported, surface"])
 def test_damped_brake_every_onset_against_the_fe(name):
-    """The same brakes damped (drum 1 %, leading shoe 2 %, trailing 0.5 %): every onset below
+    """The reference brake damped (drum 1 %, leading shoe 2 %, trailing 0.5 %) — free, pinned,
+    and partly supported (a tangential spring at the leading shoe's end, a radial one at the
+    trailing shoe's start: some rigid motions held, the others free): every onset below
     10 kHz for 0 ≤ μ ≤ 2 of the Ritz model (quadrature assembly, orders 0…8, 3 modes per family,
     C by stability.block_damping, the tracking solver) against the FE's (its own component
     damping over all its modes, reduced on its modes below 40 kHz, a dense state-space scan:
     fe.damped_onsets) — the issue's tolerances, 2 % in μ_c, 0.5 % in frequency, none missing or
     extra. (Measured: within 0.4 %; on the FE's modes below 20 kHz one μ_c was 1.3 % off — damping
-    reaches higher modes than friction does — and with Ritz orders 0…24 against the 1.5° FE
-    within 0.03 %.)"""
+    reaches higher modes than friction does; converged, bench/ritz_vs_fe.py damped: within
+    0.004 % on these brakes, the FE on its modes below 160 kHz; partly supported, Ritz orders
+    0…16 with 10 modes per family against that FE at 3°: 6 onsets within 0.06 %.)"""
     from brakegen import ritz_analysis
     from brakegen.reference import fe
     from brakegen.stability import flutter_onsets
 
-    brake, supports, friction_at = VARIANTS[name]
+    if name == "reference, partly supported, surface":
+        brake, supports, friction_at = VARIANTS["reference, free, surface"][0], PARTIAL, "surface"
+    else:
+        brake, supports, friction_at = VARIANTS[name]
     sysr = ritz_analysis.damped(rv.ritz(brake, supports, friction_at, orders=8, modes=3), DAMPING)
     onr = [(o.p, o.frequency_hz) for o in flutter_onsets(sysr.M, sysr.K0, sysr.K1, sysr.C, p_max=rv.MU_MAX,
                                                           f_max_hz=rv.F_MAX) if o.frequency_hz < rv.F_MAX]
