@@ -10,7 +10,7 @@ from __future__ import annotations
 
 CONVENTIONS = (
     "zeta = -sigma/|s| (damping ratio); eff = -2 sigma/omega (CEA 'effective damping'); "
-    "'grows': sigma > 5e-8 |s|"
+    "'grows': sigma > 5e-8 max(|s|, 0.01 |s|max), |s|max the model's largest"
 )
 
 

@@ -14,7 +14,9 @@ friction (every mode's frequency, sigma, zeta = -sigma/|s|, the CEA effective da
 -2 sigma/omega, content). Reversing the drum rotation (model.rotation = "reverse") is
 mu -> -mu; the onset is searched in the direction of the signed friction, so friction = -0.4
 forward and friction = 0.4 reverse are the same brake. Damping: model.damping (modal ratios).
-"Unstable" means sigma > 5e-8 |s| (a stated band above round-off), not sigma > 0.
+"Unstable" means sigma > 5e-8 max(|s|, 0.01 |s|max) (a stated band above round-off; |s|max the
+largest |s| of the model, so that near-rigid modes are not judged by their own noise), not
+sigma > 0.
 
 --json schema:
   {"params": FILE|"reference", "friction": mu, "rotation": "forward"|"reverse", "mu_max": float,
