@@ -38,8 +38,8 @@ onset (mu_c = |mu| at which a mode starts to grow, in the direction of the desig
 friction, searched up to --mu-max; paper model: one per drum order by a batched scan of 128
 intervals and bisection; Ritz: one assemble_batch per chunk, then per design the tracking
 solver below model.ritz.f_max, equal to `brakegen stability --mu-max` to round-off), and at the
-design's own friction the largest growth rate and whether it grows (sigma > 5e-8 max(|s|,
-0.01 |s|max), as `brakegen stability` judges it). The Ritz model's cost is its onset scan
+design's own friction the largest growth rate and whether it grows (sigma > 5e-8 |s|). The
+Ritz model's cost is its onset scan
 (~1 s per design for |mu| <= 0.64 on the reference brake): set --mu-max to the largest |mu|
 the study needs (the sampled friction's upper end) — that changes no onset below it.
 
