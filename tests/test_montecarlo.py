@@ -365,7 +365,7 @@ def test_report_section_states_what_its_reproduce_line_prints(cli, tmp_path):
     assert figures[0].name == "montecarlo.png" and figures[0].stat().st_size > 0
 
 
-def test_importance_ranks_the_keys_by_mu_c_when_every_design_squeals():
+def test_importance_ranks_the_keys_by_mu_c_when_every_design_squeals(tmp_path):
     """Friction far above every onset: every design squeals, so the verdict's rank correlation
     is undefined (null), while the keys' rank correlation with μ_c still ranks them: it equals
     Spearman's ρ of the key with each design's smallest onset from the single-brake path
@@ -387,6 +387,21 @@ def test_importance_ranks_the_keys_by_mu_c_when_every_design_squeals():
     want = stats.spearmanr(res["values"][:, 0], ref).statistic
     assert imp["lining.E"]["rank_correlation_mu_c"] == pytest.approx(want, abs=1e-12)
     assert abs(want) > 0.5  # the lining's modulus does move μ_c
+    # and the figure's importance panel draws that ρ (the verdict's is undefined: it drew nothing)
+    from brakegen import plots
+    from brakegen.studies.figures import study_figure
+
+    drawn = []
+    real = plots._write_figure
+    plots._write_figure = lambda fig, path: (drawn.append(fig), real(fig, path))[1]
+    try:
+        study_figure(tmp_path / "all_squeal.png", summary.summarise(s, res))
+    finally:
+        plots._write_figure = real
+    ax_i = drawn[0].axes[2]
+    np.testing.assert_allclose([p.get_width() for p in ax_i.patches], [want, imp["friction"]["rank_correlation_mu_c"]],
+                               rtol=1e-12)
+    assert "μ_c" in ax_i.get_legend().get_texts()[0].get_text()
     friction_alone = montecarlo.prepare(params.reference("paper"), ["friction=normal:1.5:0.01"], samples=8, seed=4)
     r = summary.summarise(friction_alone, montecarlo.run(friction_alone, "synchronous"))["importance"][0]
     assert r["rank_correlation_mu_c"] is None  # one μ_c for every design: no ranking

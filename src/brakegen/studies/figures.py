@@ -3,7 +3,8 @@ a matplotlib Figure without pyplot, rendered in memory, written atomically; .png
 
 Three panels: squeal propensity per 1/3-octave band with its 95 % interval; the μ_c histograms
 per onset family; the importance of each key (Spearman rank correlation with the squeal
-verdict, and the first-order Sobol' index under ``--sampler sobol``).
+verdict — with the smallest μ_c instead when the verdict is the same for every design — and the
+first-order Sobol' index under ``--sampler sobol``).
 """
 
 from __future__ import annotations
@@ -45,16 +46,22 @@ def study_figure(path, summary: dict, title: str | None = None):
             ax_h.legend(fontsize="small")
         imp = summary["importance"]
         y = np.arange(len(imp))
-        rho = np.array([np.nan if r["rank_correlation"] is None else r["rank_correlation"] for r in imp])
+        # a constant verdict (every design squeals, or none does) has no rank correlation with
+        # the keys; their correlation with the smallest onset μ_c still ranks them
+        constant = all(r["rank_correlation"] is None for r in imp)
+        field, what = ("rank_correlation_mu_c", "Spearman ρ with μ_c (the verdict is the same for every design)") \
+            if constant else ("rank_correlation", "Spearman ρ with squeal")
+        rho = np.array([np.nan if r.get(field) is None else r[field] for r in imp])
         sob = [r["sobol_first"] for r in imp]
         has_sobol = any(v is not None for v in sob)
         h = 0.4 if has_sobol else 0.8
-        ax_i.barh(y + (h / 2 if has_sobol else 0), np.nan_to_num(rho), height=h, label="Spearman ρ with squeal")
+        ax_i.barh(y + (h / 2 if has_sobol else 0), np.nan_to_num(rho), height=h, label=what)
         if has_sobol:
             ax_i.barh(y - h / 2, [0.0 if v is None else v for v in sob], height=h, label="first-order Sobol' index")
         ax_i.set_yticks(y, [r["key"] for r in imp])
         ax_i.axvline(0.0, color="k", lw=0.8)
-        ax_i.set_xlabel("importance for the squeal verdict (dimensionless)")
+        ax_i.set_xlabel("rank correlation with μ_c (dimensionless)" if constant
+                        else "importance for the squeal verdict (dimensionless)")
         ax_i.set_title("what drives instability")
         ax_i.legend(fontsize="small")
         if title:
