@@ -196,14 +196,16 @@ def test_two_concurrent_runs_leave_one_runs_folder(tmp_path):
 
     out = tmp_path / "runs" / "report"
     soft = soft_lining_file(tmp_path)
-    commands = [[sys.executable, "-m", "brakegen", "report", "--out", str(out)],
+    # (two paper-model brakes: the folder logic is the basis's own no more than the brake's, and
+    # the default Ritz brake's report takes ≈ 45 s)
+    commands = [[sys.executable, "-m", "brakegen", "report", "--params", str(paper_params()), "--out", str(out)],
                 [sys.executable, "-m", "brakegen", "report", "--params", str(soft), "--out", str(out)]]
     procs = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for c in commands]
     for p in procs:
         _, err = p.communicate(timeout=600)
         assert p.returncode == 0, err
     assert_one_runs_folder(out)
-    ids = {report.brake_id(params.reference(), 1.5), report.brake_id(params.load(soft), 1.5)}
+    ids = {report.brake_id(params.load(paper_params()), 1.5), report.brake_id(params.load(soft), 1.5)}
     assert manifest(out)[0] in ids
 
 
