@@ -28,7 +28,8 @@ sigma > 0.
        "content": {"drum", "leading", "trailing"}}]}]}}
 mu_critical is null when the order is stable for |mu| <= mu_max.
 
-basis = "ritz" (the whole-brake Ritz model, undamped): every onset for 0 <= |mu| <= mu_max in
+basis = "ritz" (the whole-brake Ritz model; model.damping damps each component in its own
+modes): every onset for 0 <= |mu| <= mu_max in
 the direction of the signed friction with frequency below model.ritz.f_max, sorted by mu_c (|mu|
 at the onset), and the complex modes at the signed friction below f_max. --json:
   {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
