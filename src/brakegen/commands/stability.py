@@ -29,9 +29,9 @@ sigma > 0.
 mu_critical is null when the order is stable for |mu| <= mu_max.
 
 basis = "ritz" (the whole-brake Ritz model; model.damping damps each component in its own
-modes): every onset for 0 <= |mu| <= mu_max in
-the direction of the signed friction with frequency below model.ritz.f_max, sorted by mu_c (|mu|
-at the onset), and the complex modes at the signed friction below f_max. --json:
+modes): every onset for 0 <= |mu| <= mu_max in the direction of the signed friction with
+frequency below model.ritz.f_max, sorted by mu_c (|mu| at the onset), and the complex modes at
+the signed friction below f_max. --json:
   {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
    "onsets": [{"mu_c", "frequency_hz", "content", "mechanism"}],
    "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate", "damping_ratio",
