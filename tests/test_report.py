@@ -367,21 +367,11 @@ def test_every_agree_claim_is_the_printed_difference_within_the_stated_tolerance
         assert f"| {S} | {ring:.1f} ({100 * (ring / f - 1):+.1f} %, " in text
 
 
-def test_user_report_damping_section_uses_the_configured_ratios(user_report, cli):
+def test_user_report_damping_section_uses_the_configured_ratios(user_report):
+    """The section names the configured ratios (its numbers: test_damping_section_against_a_state_space_scan)."""
     path, _, text = user_report
     section = text.split("## 7. Damping")[1].split("## 8.")[0]
     assert "drum 0.003, leading 0.02, trailing 0" in section and "example" not in section.lower()
-    # "as configured" is the brake's own μ_c (stability command); "undamped" the same brake with ζ = 0
-    configured = json.loads(cli("stability", "--params", path, "--mu-max", USER_MU_MAX, "--json").stdout)
-    undamped_file = path.parent / "undamped.toml"
-    brake = params.load(path)
-    for key in ("drum", "leading", "trailing"):
-        brake = brake.with_value(f"model.damping.{key}", 0.0)
-    undamped_file.write_text(brake.to_toml())
-    undamped = json.loads(cli("stability", "--params", undamped_file, "--mu-max", USER_MU_MAX, "--json").stdout)
-    for a, b in zip(undamped["drum_orders"], configured["drum_orders"]):
-        fmt = lambda o: f"{o['mu_critical']:.4f}" if o["mu_critical"] is not None else "> 2"  # noqa: E731
-        assert f"| {a['S']} | {fmt(a)} | {fmt(b)} |" in section
 
 
 def test_reference_report_damping_section_is_labelled_an_example(report_dir):
@@ -491,3 +481,126 @@ def test_what_raises_mu_c_sentences_against_central_differences(report_dir):
     text = (report_dir / "report.md").read_text(encoding="utf-8")
     assert check(text, "## 12. What raises μ_c", brake, mu_c_of) >= 2
     assert "![what raises mu_c](sensitivity_tornado.png)" in text
+
+
+# --------------------------------------------------------------------------------------------
+# the onset tables (sections 3 and 7) against the test's own state-space scan
+
+
+def _eigenvalues(model, p, sign):
+    """State-space eigenvalues s (Im s > 0) of one order at |μ| = p in the rotation's sign:
+    numpy.linalg.eigvals of [[0, I], [−M⁻¹K(±p), −M⁻¹C]] (C = 0 when undamped)."""
+    n = model.M.shape[0]
+    minv = np.linalg.inv(model.M)
+    C = np.zeros((n, n)) if model.C is None else model.C
+    s = np.linalg.eigvals(np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ model.stiffness(sign * p), -minv @ C]]))
+    return s[s.imag > 0]
+
+
+def _grows(s, band=1e-11):
+    # 1e-11·|s| is far above the undamped round-off (~1e-16·|s|) and moves a damped crossing by ~1e-9 in μ
+    return bool(np.any(s.real > band * np.abs(s)))
+
+
+def scanned_onsets(brake, mu_max, points=300):
+    """{S: (μ_c, onset Hz) or None, σ_max at the configured μ}: a 300-point scan of 0…mu_max per
+    order for the first growing point, then 60 bisections; the onset frequency is the growing
+    eigenvalue's just past μ_c. Independent of brakegen.stability (only the assembled matrices)."""
+    sign = brake.model.friction_direction
+    out = {}
+    for model in assemble(brake):
+        onset, prev = None, 0.0
+        for p in np.linspace(0.0, mu_max, points + 1)[1:]:
+            if _grows(_eigenvalues(model, p, sign)):
+                lo, hi = prev, p
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (lo, mid) if _grows(_eigenvalues(model, mid, sign)) else (mid, hi)
+                s = _eigenvalues(model, hi, sign)
+                onset = (hi, s[np.argmax(s.real)].imag / (2 * math.pi))
+                break
+            prev = p
+        sigma = float(_eigenvalues(model, abs(brake.model.friction), sign).real.max())
+        out[model.S] = (onset, sigma)
+    return out
+
+
+def _rows(section, cells):
+    return [[c.strip() for c in r.strip().strip("|").split("|")] for r in section.splitlines()
+            if r.startswith("| ") and r.count("|") == cells + 1 and r.split("|")[1].strip().isdigit()]
+
+
+def _assert_mu(cell, onset, mu_max):
+    if onset is None:
+        assert cell == f"> {mu_max:g}", cell
+    else:
+        assert abs(float(cell) - onset[0]) <= 0.5e-4 + 1e-7, (cell, onset)  # printed to 4 decimals
+
+
+def _undamped(brake):
+    for key in ("drum", "leading", "trailing"):
+        brake = brake.with_value(f"model.damping.{key}", 0.0)
+    return brake
+
+
+def test_critical_friction_table_against_a_state_space_scan(report_dir, user_report):
+    """Section 3 of both reports (the undamped reference brake, μ = 0.4, --mu-max 1.5; the
+    user's damped brake, μ = 0.5, --mu-max 2): μ_c to its 4 printed decimals, the onset frequency
+    to 0.1 Hz, σ at the configured μ to 3 decimals and the "squeals in S = …" verdict, each
+    against the scan above. Fails when μ_c is printed to 3 decimals, when the onset search drops
+    the damping, or when σ is taken at μ = 0."""
+    cases = ((params.reference("paper"), (report_dir / "report.md").read_text(), 1.5),
+             (params.load(user_report[0]), user_report[2], float(USER_MU_MAX)))
+    for brake, text, mu_max in cases:
+        section = text.split("## 3. Critical friction per drum order")[1].split("Complex modes at the configured")[0]
+        rows = _rows(section, 5)
+        want = scanned_onsets(brake, mu_max)
+        assert [int(r[0]) for r in rows] == list(want)
+        for S, mu_c, f, _, sigma in rows:
+            onset, growth = want[int(S)]
+            _assert_mu(mu_c, onset, mu_max)
+            assert f == "—" if onset is None else abs(float(f) - onset[1]) <= 0.05 + 1e-6, (S, f, onset)
+            assert abs(float(sigma) - growth) <= 5e-4 + 1e-9 * abs(growth), (S, sigma, growth)
+        squealing = [S for S, (_, g) in want.items() if g > 1e-6]
+        assert (f"the brake squeals in S = {', '.join(map(str, squealing))}." if squealing
+                else "At the configured μ no drum order grows.") in section
+    assert any(o is not None for o, _ in scanned_onsets(params.load(user_report[0]), 2.0).values())
+
+
+def test_damping_section_against_a_state_space_scan(report_dir, user_report):
+    """Section 7: the reference brake (undamped) beside its stated example damping, the user's
+    brake as configured beside the same brake undamped — μ_c to 4 decimals and the damped onset
+    to 0.1 Hz against the scan above, and the "raises / lowers μ_c for S = …" sentence against
+    the scanned μ_c. Fails when the columns are swapped or the example's ratios are not the
+    stated ones."""
+    import re
+
+    ref_text = (report_dir / "report.md").read_text()
+    example = re.search(r"modal damping ratios drum ([\d.]+), leading ([\d.]+), trailing ([\d.]+) would give",
+                        ref_text).groups()
+    reference = params.reference("paper")
+    damped_ref = reference
+    for key, value in zip(("drum", "leading", "trailing"), example):
+        damped_ref = damped_ref.with_value(f"model.damping.{key}", float(value))
+    user = params.load(user_report[0])
+    cases = ((reference, damped_ref, ref_text, 1.5), (_undamped(user), user, user_report[2], float(USER_MU_MAX)))
+    for undamped, damped, text, mu_max in cases:
+        section = text.split("## 7. Damping")[1].split("## 8.")[0]
+        a, b = scanned_onsets(undamped, mu_max), scanned_onsets(damped, mu_max)
+        rows = _rows(section, 4)
+        assert [int(r[0]) for r in rows] == list(a)
+        higher, lower = [], []
+        for S, mu_a, mu_b, f in rows:
+            (oa, _), (ob, _) = a[int(S)], b[int(S)]
+            _assert_mu(mu_a, oa, mu_max)
+            _assert_mu(mu_b, ob, mu_max)
+            assert f == "—" if ob is None else abs(float(f) - ob[1]) <= 0.05 + 1e-6, (S, f, ob)
+            if oa is not None and (ob is None or ob[0] > oa[0]):
+                higher.append(S)
+            elif ob is not None and (oa is None or ob[0] < oa[0]):
+                lower.append(S)
+        assert higher or lower
+        if higher:
+            assert f"raises μ_c (or removes the onset) for S = {', '.join(higher)}" in section
+        if lower:
+            assert f"lowers μ_c for S = {', '.join(lower)}" in section
