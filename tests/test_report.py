@@ -81,20 +81,71 @@ def test_report_convergence_sections_against_the_fe_reference(report_dir):
     assert paper_part.count("missed by the paper |") == 3 and paper_part.count("| matched |") == 1
 
 
-def test_modes_json_schema(cli):
-    r = cli("modes", "--params", paper_params(), "--json")
-    assert r.status == 0
+def _shares(M, x):
+    """Kinetic-energy shares (trailing, leading, drum) of displacement shape x: x_cᴴ M_cc x_c / xᴴ M x
+    over the coordinate blocks [q_ss], [q_sp], [q_d1, q_d2] (SPEC §5)."""
+    blocks = ([0], [1], [2, 3])
+    e = [float(np.real(np.vdot(x[b], M[np.ix_(b, b)] @ x[b]))) for b in blocks]
+    return dict(zip(("trailing", "leading", "drum"), np.array(e) / float(np.real(np.vdot(x, M @ x)))))
+
+
+def test_modes_json_and_text_against_eigh_and_state_space(cli, tmp_path):
+    """``brakegen modes`` of a brake with unequal shoes (leading arc 120°, so a leading/trailing
+    swap shows): every μ = 0 frequency and energy share against scipy.linalg.eigh of (K − L·A, M)
+    and xᴴM_ccx/xᴴMx computed here; the bare ring by its closed form; the operating point's
+    f, σ, ζ = −σ/|s|, −2σ/ω and content against numpy eigvals of the state-space matrix at the
+    configured μ; the text table to its printed digits. Fails with the shares swapped or taken
+    from the stiffness, with ζ's sign flipped, or with the operating point at μ = 0."""
+    brake = params.reference("paper").with_value("leading.arc", 120.0)
+    path = tmp_path / "unequal.toml"
+    path.write_text(brake.to_toml())
+    r = cli("modes", "--params", path, "--json")
+    assert r.status == 0, r.stderr
     data = json.loads(r.stdout)
+    text = cli("modes", "--params", path).stdout
+    rows = [ln.split() for ln in text.split("Complex modes")[0].splitlines()[3:] if ln.strip()]
     assert [o["S"] for o in data["drum_orders"]] == [2, 3, 4, 5]
-    d = params.reference("paper").drum
-    for o in data["drum_orders"]:
+    d = brake.drum
+    mu = brake.model.signed_friction
+    models = assemble(brake)
+    k = 0
+    for o, op, model in zip(data["drum_orders"], data["operating_point"]["drum_orders"], models):
         S = o["S"]
+        assert model.S == S == op["S"]
         ring = math.sqrt(d.E * d.inertia / (d.rho * d.area * d.radius**4) * S**2 * (S**2 - 1) ** 2 / (S**2 + 1)) / (2 * math.pi)
         assert o["bare_ring_hz"] == pytest.approx(ring, rel=1e-12)
-        assert len(o["modes"]) == 4
-        for m in o["modes"]:
-            assert set(m["energy"]) == {"drum", "leading", "trailing"}
-            assert sum(m["energy"].values()) == pytest.approx(1.0)
+        lam, vec = scipy.linalg.eigh(model.lining_stiffness, model.M)
+        f = np.sqrt(lam) / (2 * math.pi)
+        assert np.min(np.diff(f)) > 1.0  # no degenerate pair: each shape is unique
+        for m, fk, x in zip(o["modes"], f, vec.T):
+            assert m["frequency_hz"] == pytest.approx(fk, rel=1e-11) and m["growth_rate"] == 0.0
+            want = _shares(model.M, x)
+            for key in want:
+                assert m["energy"][key] == pytest.approx(want[key], abs=1e-10), (S, fk, key)
+            row = rows[k][-5:]  # mode, f, drum, leading, trailing
+            k += 1
+            assert abs(float(row[1]) - fk) <= 0.005 + 1e-9
+            assert [abs(float(row[2 + i]) - want[key]) <= 5e-4 + 1e-9 for i, key in enumerate(("drum", "leading", "trailing"))] == [True] * 3
+        # the operating point: state-space eigenvalues of this order at the configured μ
+        n = 4
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(model.M, model.stiffness(mu)), np.zeros((n, n))]])
+        s, V = np.linalg.eig(A)
+        up = s.imag > 0
+        want = sorted(zip(s[up].imag / (2 * math.pi), s[up].real, [_shares(model.M, v[:n]) for v in V[:, up].T]),
+                      key=lambda t: (round(t[0], 6), t[1]))
+        got = sorted(op["modes"], key=lambda m: (round(m["frequency_hz"], 6), m["growth_rate"]))
+        assert len(got) == len(want) == 4
+        for m, (fk, sigma, shares) in zip(got, want):
+            assert m["frequency_hz"] == pytest.approx(fk, rel=1e-10)
+            assert m["growth_rate"] == pytest.approx(sigma, abs=1e-6)
+            absolute = math.hypot(sigma, 2 * math.pi * fk)
+            assert m["damping_ratio"] == pytest.approx(-sigma / absolute, abs=1e-9)
+            assert m["effective_damping"] == pytest.approx(-2 * sigma / (2 * math.pi * fk), abs=1e-9)
+            assert m["unstable"] == (sigma > 1e-6 * absolute)
+            for key in shares:
+                assert m["content"][key] == pytest.approx(shares[key], abs=1e-8), (S, fk, key)
+    assert k == len(rows) == 16
+    assert any(m["unstable"] for op in data["operating_point"]["drum_orders"] for m in op["modes"])
 
 
 def test_stability_json_matches_onset_definition(cli):
