@@ -133,6 +133,59 @@ def test_modes_frequencies_equal_eigh(cli, files, free_system):
     assert text.status == 0 and f"{f[2]:10.2f}" in text.stdout
 
 
+def test_modes_content_is_each_groups_kinetic_energy(cli, files, free_system):
+    """``brakegen modes --json`` (Ritz): every mode's content against the definition computed here
+    on the quadrature system's own eigh(K0, M) shapes — group g's x_gᵀ M_gg x_g over the sum of
+    the groups', the groups read off the layout's Dof records (a drum order's flexural and
+    extensional coordinates together; each shoe's rigid and its flexural coordinates); the
+    components' shares are sums of their groups'. The two zero-frequency rigid rotations are
+    degenerate, so only their summed content is compared. Fails with the cross terms between
+    groups included, a shoe's rigid/flexural split swapped, or drum orders merged."""
+    out = cli("modes", "--params", files / "free.toml", "--json")
+    assert out.status == 0, out.stderr
+    modes = json.loads(out.stdout)["modes"]
+    system = free_system
+    w2, X = sl.eigh(system.K0, system.M)
+    f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
+    keep = f < 10_000.0
+    f, X = f[keep], X[:, keep]
+    groups = {}
+    for i, dof in enumerate(system.layout):
+        key = ("drum", str(dof.order)) if dof.component == "drum" else (dof.component, dof.kind)
+        groups.setdefault(key, []).append(i)
+    assert {k for k in groups if k[0] != "drum"} == {(s, p) for s in ("leading", "trailing") for p in ("rigid", "flexural")}
+
+    def content(x):
+        e = {k: float(x[idx] @ system.M[np.ix_(idx, idx)] @ x[idx]) for k, idx in groups.items()}
+        total = sum(e.values())
+        c = {f"{s}_{p}": e[(s, p)] / total for s in ("leading", "trailing") for p in ("rigid", "flexural")}
+        c.update(leading=c["leading_rigid"] + c["leading_flexural"], trailing=c["trailing_rigid"] + c["trailing_flexural"])
+        orders = {k[1]: v / total for k, v in e.items() if k[0] == "drum"}
+        c.update(drum=sum(orders.values()), **{f"S{S}": v for S, v in orders.items()})
+        return c
+
+    def flat(m):
+        c = dict(m["content"])
+        c.update({f"S{S}": v for S, v in c.pop("drum_orders").items()})
+        return c
+
+    assert len(modes) == len(f) and np.all(f[2:] > 100.0) and np.all(f[:2] < 1.0)
+    want = [content(x) for x in X.T]
+    got = [flat(m) for m in modes]
+    rigid_got = {k: got[0][k] + got[1][k] for k in want[0]}
+    rigid_want = {k: want[0][k] + want[1][k] for k in want[0]}
+    pairs = [(rigid_got, rigid_want)] + list(zip(got[2:], want[2:]))
+    assert np.min(np.diff(f[2:]) / f[3:]) > 1e-3  # the rest are well separated: shapes unique
+    for g, w in pairs:
+        assert set(g) == set(w)
+        for k in w:
+            assert g[k] == pytest.approx(w[k], abs=1e-8), k
+    # the content says something: a drum mode of mixed orders and a shoe's flexural mode
+    assert max(sum(v > 0.01 for k, v in w.items() if k.startswith("S")) for w in want[2:]) >= 2
+    assert max(w["leading_flexural"] for w in want) > 0.3
+    assert max(min(w["trailing_rigid"], w["trailing_flexural"]) for w in want[2:]) > 0.01
+
+
 def test_supports_change_the_onsets(cli, files, free_system):
     # |mu| <= 0.1 (the pinned S = 5 onset is at 0.051): the stiff pins make the scan slow
     out = cli("stability", "--params", files / "pinned.toml", "--json", "--mu-max", "0.1")
