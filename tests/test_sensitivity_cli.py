@@ -68,14 +68,48 @@ def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
     assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_sensitivity_text_ranks_by_normalised_effect(cli):
+def _s2_onset(brake):
+    """(μ_c, onset Hz) of the S = 2 order: flutter_onset on the value kernels' assembly, the
+    frequency from the merging pair's mean eigenvalue of M⁻¹K(μ) just past μ_c (analytic through
+    the merge, so differences of it are not limited by the bisection)."""
+    from brakegen.assembly import assemble
+
+    m = next(m for m in assemble(brake) if m.S == 2)
+    mu = stability.flutter_onset(m.M, m.lining_stiffness, m.friction_stiffness, p_max=2.0).p
+    lam = np.linalg.eigvals(np.linalg.solve(m.M, m.stiffness(mu * (1 + 1e-9))))
+    pair = lam[np.argsort(-np.abs(lam.imag))[:2]]
+    return mu, np.sqrt(pair.real.mean()) / (2 * np.pi)
+
+
+def test_sensitivity_text_rows_against_central_differences(cli):
+    """Every row of the S = 2 block of the text table (all 18 default keys of the paper brake):
+    dμ_c/dp and df/dp against central differences (step 1e-4 of p, 1e-2° for angles) of
+    :func:`_s2_onset` on brakes rebuilt with ``with_value``, (p/μ_c)·dμ_c/dp from those to its 4
+    printed decimals, the header's μ_c and onset Hz, and the ranking by |(p/μ_c)dμ_c/dp|. Fails
+    with a derivative's sign flipped, a key's derivative under another key's name, the
+    normalisation by f instead of μ_c, or angles differentiated per radian."""
     out = cli("sensitivity", "--params", paper_params())
     assert out.status == 0, out.stderr
-    assert "S = 2: mu_c = " in out.stdout and "mu_c +" in out.stdout
     block = out.stdout.split("S = 2:")[1].split("S = 5:")[0]
-    values = [abs(float(line.split()[4])) for line in block.splitlines()[2:] if line.strip()]
-    assert len(values) == len(paper.default_keys(params.reference("paper")))
-    assert values == sorted(values, reverse=True)
+    head, _, *lines = block.splitlines()
+    rows = [line.split() for line in lines if line.strip()]
+    base = params.reference("paper")
+    assert sorted(r[0] for r in rows) == sorted(paper.default_keys(base))
+    mu0, f0 = _s2_onset(base)
+    assert head.strip() == f"mu_c = {mu0:.6g} at {f0:.2f} Hz"
+    normalised = []
+    for key, value, d_mu, d_f, norm, *_ in rows:
+        p = base.value(key)
+        assert float(value) == pytest.approx(p, rel=5e-5)
+        h = 1e-2 if key.endswith((".start", ".arc")) else 1e-4 * p  # degrees for angles
+        (mu_hi, f_hi), (mu_lo, f_lo) = (_s2_onset(base.with_value(key, p + s)) for s in (h, -h))
+        fd_mu, fd_f = (mu_hi - mu_lo) / (2 * h), (f_hi - f_lo) / (2 * h)
+        assert float(d_mu) == pytest.approx(fd_mu, rel=2e-4), (key, d_mu, fd_mu)
+        assert float(d_f) == pytest.approx(fd_f, rel=2e-4, abs=1e-7 * f0 / (h / 1e-4)), (key, d_f, fd_f)
+        assert abs(float(norm) - p / mu0 * fd_mu) <= 5e-5 + 2e-4 * abs(p / mu0 * fd_mu), (key, norm)
+        normalised.append(abs(p / mu0 * fd_mu))
+    assert all(a >= b - 1e-4 for a, b in zip(normalised, normalised[1:]))  # ranked, largest first
+    assert max(normalised) > 1.0 and sum(n > 0.01 for n in normalised) >= 10  # the ranking is not trivial
 
 
 def test_sensitivity_text_states_an_effect_the_brake_shows(cli):
