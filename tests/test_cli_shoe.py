@@ -95,3 +95,53 @@ def test_bad_input(cli, args, fragments, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert_usage_error(cli("shoe", *args), *fragments)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("family", ["symmetric", "antisymmetric"])
+def test_plot_draws_the_normalised_shapes(cli, tmp_path, monkeypatch, family):
+    """--plot draws, per order, the closed-form shape of SPEC §2 evaluated here from the printed
+    λ's — Φ = cosh(λ3ψ)/cosh(λ3h) + c·cos(λ1ψ) (sinh/sin for the odd family), c =
+    (λ3²+1)/((λ1²−1)·cos(λ1h)) (sin) — as radial displacement r − 1 = s·Φ(ψ), its tangential
+    one t − θ with d(t − θ)/dψ = −s·Φ (inextensible ring), the largest |(u, v)| drawn at 10 % of
+    the radius, and the λ's, Ω in the panel title. Read back from the Figure as written. Fails
+    with the shapes of another order, a sign flip of v, the other family's shape."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    figures = []
+    real = Figure.savefig
+
+    def capture(self, *args, **kwargs):
+        figures.append(self)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", capture)
+    out = tmp_path / "m.png"
+    r = cli("shoe", "--arc", "132", "--family", family, "--orders", "1-3", "--plot", str(out), "--json")
+    assert r.status == 0, r.stderr
+    data = json.loads(r.stdout)
+    (fig,) = figures
+    h = data["half_arc_rad"]
+    assert h == pytest.approx(math.radians(66.0), rel=1e-15)
+    panels = [ax for ax in fig.axes if ax.lines]
+    assert len(panels) == 3
+    even = family == "symmetric"
+    for ax, m in zip(panels, data["modes"]):
+        l1, l3 = m["lam1"], m["lam3"]
+        assert ax.get_title().startswith(f"order {m['order']}: λ1 = {l1:.4f}, λ3 = {l3:.4f}\nΩ = {m['omega']:.4f}")
+        (mode,) = [line for line in ax.lines if line.get_label() == "mode"]
+        x, y = mode.get_xydata().T
+        psi = np.linspace(-h, h, x.size)
+        theta = 0.5 * math.pi + psi
+        u = np.hypot(x, y) - 1.0
+        v = np.unwrap(np.arctan2(y, x)) - theta
+        if even:
+            phi = np.cosh(l3 * psi) / np.cosh(l3 * h) + (l3**2 + 1) / ((l1**2 - 1) * np.cos(l1 * h)) * np.cos(l1 * psi)
+        else:
+            phi = np.sinh(l3 * psi) / np.sinh(l3 * h) + (l3**2 + 1) / ((l1**2 - 1) * np.sin(l1 * h)) * np.sin(l1 * psi)
+        s = u[np.argmax(np.abs(phi))] / phi[np.argmax(np.abs(phi))]
+        np.testing.assert_allclose(u, s * phi, atol=1e-9 * abs(s))
+        dv = np.gradient(v, psi)
+        # second-order differences on 601 points: error ≲ (Δψ)²·max|Φ''| ~ 1e-4·λ1²·|s|
+        np.testing.assert_allclose(dv[1:-1], -s * phi[1:-1], atol=2e-5 * l1**2 * abs(s))
+        assert np.max(np.hypot(u, v)) == pytest.approx(0.1, rel=1e-12)
