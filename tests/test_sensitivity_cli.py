@@ -68,13 +68,13 @@ def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
     assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def _s2_onset(brake):
-    """(μ_c, onset Hz) of the S = 2 order: flutter_onset on the value kernels' assembly, the
+def _s2_onset(brake, S=2):
+    """(μ_c, onset Hz) of the S = 2 order (or S): flutter_onset on the value kernels' assembly, the
     frequency from the merging pair's mean eigenvalue of M⁻¹K(μ) just past μ_c (analytic through
     the merge, so differences of it are not limited by the bisection)."""
     from brakegen.assembly import assemble
 
-    m = next(m for m in assemble(brake) if m.S == 2)
+    m = next(m for m in assemble(brake) if m.S == S)
     mu = stability.flutter_onset(m.M, m.lining_stiffness, m.friction_stiffness, p_max=2.0).p
     lam = np.linalg.eigvals(np.linalg.solve(m.M, m.stiffness(mu * (1 + 1e-9))))
     pair = lam[np.argsort(-np.abs(lam.imag))[:2]]
@@ -110,6 +110,47 @@ def test_sensitivity_text_rows_against_central_differences(cli):
         normalised.append(abs(p / mu0 * fd_mu))
     assert all(a >= b - 1e-4 for a, b in zip(normalised, normalised[1:]))  # ranked, largest first
     assert max(normalised) > 1.0 and sum(n > 0.01 for n in normalised) >= 10  # the ranking is not trivial
+
+
+def test_tornado_bars_are_central_differences(cli, tmp_path, monkeypatch):
+    """``--plot``: one panel per onset (S = 2, S = 5 of the paper brake), titled with its μ_c and
+    onset Hz, one bar per key of length 10·(p/μ_c)·dμ_c/dp (% change of μ_c for +10 % of p,
+    linearised) from central differences of :func:`_s2_onset` computed here, green when it
+    raises μ_c, the largest |bar| on top; read back from the Figure as written. Fails with the
+    bars of one onset drawn in another's panel, the labels reversed against the bars, or the
+    factor 10 dropped."""
+    from matplotlib.colors import to_rgb
+
+    from brakegen import plots
+
+    figures = []
+    real = plots._write_figure
+    monkeypatch.setattr(plots, "_write_figure", lambda fig, path: (figures.append(fig), real(fig, path))[1])
+    keys = ["lining.E", "leading.arc", "shoe.radius", "drum.wall"]
+    out = cli("sensitivity", "--params", paper_params(), "--wrt", ",".join(keys), "--plot", tmp_path / "t.png")
+    assert out.status == 0, out.stderr
+    (fig,) = figures
+    base = params.reference("paper")
+    assert len(fig.axes) == 2
+    for ax, S in zip(fig.axes, (2, 5)):
+        mu0, f0 = _s2_onset(base, S)
+        assert ax.get_title() == f"S = {S}: μ_c = {mu0:.4g} at {f0:.1f} Hz"
+        want = {}
+        for key in keys:
+            p = base.value(key)
+            h = 1e-2 if key.endswith(".arc") else 1e-4 * p
+            d = (_s2_onset(base.with_value(key, p + h), S)[0] - _s2_onset(base.with_value(key, p - h), S)[0]) / (2 * h)
+            want[key] = 10 * p / mu0 * d
+        bars = sorted(ax.patches, key=lambda b: b.get_y())
+        labels = [t.get_text() for t in ax.get_yticklabels()]
+        assert sorted(labels) == sorted(keys) and len(bars) == len(keys)
+        for bar, key in zip(bars, labels):
+            assert bar.get_width() == pytest.approx(want[key], rel=2e-4, abs=1e-6), (S, key)
+            green = tuple(bar.get_facecolor()[:3]) == pytest.approx(to_rgb("tab:green"))
+            assert green == (want[key] > 0), (S, key)
+        widths = [abs(b.get_width()) for b in bars]
+        assert widths == sorted(widths)  # bottom to top: the largest on top
+        assert max(widths) > 1.0
 
 
 def test_sensitivity_text_states_an_effect_the_brake_shows(cli):
