@@ -456,3 +456,49 @@ def test_to_toml_round_trip():
         text = brake.to_toml()
         tomllib.loads(text)  # valid TOML
         assert params.loads(text) == brake
+
+
+def _fields(brake) -> dict:
+    """Every scalar field of the Brake dataclass tree by its dotted path (not through Brake.value)."""
+    out = {}
+
+    def walk(obj, prefix):
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if dataclasses.is_dataclass(v):
+                walk(v, f"{prefix}{f.name}.")
+            elif not f.name.startswith("_") and f.name != "source":
+                out[prefix + f.name] = v
+
+    walk(brake, "")
+    return out
+
+
+def test_with_value_sets_exactly_its_field_and_what_derives_from_it():
+    """For every sweepable key and alias: with_value changes the dataclass field(s) that key names
+    to the new value and nothing else — [shoe] keys both shoes, ``friction`` model.friction, and
+    the rectangular drum's radius = braking_radius + wall/2, area = length·wall, inertia =
+    length·wall³/12 (SPEC §8) follow their dimensions. Read from the dataclass fields, not
+    through Brake.value (which shares with_value's key table). Fails when a key writes another
+    key's field or a derived value is not recomputed."""
+    ref = params.reference("paper")
+    explicit = params.loads(explicit_drum_text())
+    for key in params.SWEEPABLE_KEYS + tuple(params.KEY_ALIASES):
+        brake = explicit if key in ("drum.radius", "drum.area", "drum.inertia") else ref
+        before = _fields(brake)
+        name = params.KEY_ALIASES.get(key, key)
+        section, _, field = name.rpartition(".")
+        new = before[name] + 1 if name == "model.order" else (
+            before[f"leading.{field}"] if section == "shoe" else before[name]) * 0.9 + 0.001
+        after = _fields(brake.with_value(key, new))
+        want = {f"{s}.{field}": new for s in ("leading", "trailing")} if section == "shoe" else {name: new}
+        d = {k: after[k] for k in ("drum.braking_radius", "drum.wall", "drum.length")}
+        if name in ("drum.braking_radius", "drum.wall"):
+            want["drum.radius"] = d["drum.braking_radius"] + d["drum.wall"] / 2
+        if name in ("drum.wall", "drum.length"):
+            want["drum.area"] = d["drum.length"] * d["drum.wall"]
+            want["drum.inertia"] = d["drum.length"] * d["drum.wall"] ** 3 / 12
+        changed = {k for k in before if after[k] != before[k]}
+        assert changed == set(want), (key, changed)
+        for k, v in want.items():
+            assert after[k] == pytest.approx(v, rel=1e-14), (key, k)
