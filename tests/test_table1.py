@@ -6,6 +6,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from brakegen import paper, shoe
 from conftest import assert_usage_error
@@ -20,10 +21,48 @@ def _all_exact_reproduced(arc_deg):
     )
 
 
-def test_text_output_at_132(cli):
-    r = cli("table1")
+@pytest.mark.parametrize("arc_deg", [132.0, 131.9])
+def test_text_output_against_table1_and_the_roots(cli, arc_deg):
+    """The text table at 132° (and at 131.9°, where some entries miss by 0.005–0.01): each printed column is the paper's Table 1, each computed λ is
+    ``shoe.characteristic_values`` (mpmath-checked in tests/test_shoe.py) to its 5 decimals, diff
+    = computed − printed, "ok" exactly when the computed value rounds to the printed one, the
+    summary counts those "ok"s, and the error table is 100·(λ_approx/λ_exact − 1) of the full
+    precision roots to 3 decimals. Fails with the printed columns shifted by an order, "ok" from
+    a 0.01 tolerance instead of rounding, or the errors against the printed values."""
+    import re
+
+    r = cli("table1", "--arc", str(arc_deg))
     assert r.status == 0, r.stderr
-    assert "exact 10/10, improved 10/10, okamura 9/10" in r.stdout
+    rows = re.findall(r"^ *(\d+)? +(exact|improved|okamura) +(\S+) +(\S+) +(\S+) +(yes|NO) +(\S+) +(\S+) +(\S+) +(yes|NO)$",
+                      r.stdout, flags=re.M)
+    assert len(rows) == 15
+    arc = math.radians(arc_deg)
+    ok = {m: 0 for m in ("exact", "improved", "okamura")}
+    for k, (_, method, *cells) in enumerate(rows):
+        order = k // 3 + 1
+        printed = getattr(paper.TABLE1[order - 1], method)
+        computed = shoe.characteristic_values(arc, order, "symmetric", method)
+        for i in range(2):
+            got, pr, diff, flag = cells[4 * i:4 * i + 4]
+            assert float(pr) == printed[i]
+            assert abs(float(got) - computed[i]) <= 0.5e-5 + 1e-12, (order, method, got, computed[i])
+            assert abs(float(diff) - (computed[i] - printed[i])) <= 0.5e-5 + 1e-12
+            assert (flag == "yes") == (round(computed[i], 2) == printed[i])
+        ok[method] += sum(round(computed[i], 2) == printed[i] for i in range(2))
+    assert f"exact {ok['exact']}/10, improved {ok['improved']}/10, okamura {ok['okamura']}/10" in r.stdout
+    if arc_deg == 132.0:
+        assert ok == {"exact": 10, "improved": 10, "okamura": 9}  # SPEC §7: the one miss is Okamura λ3(5)
+    else:  # a rounding rule, not a tolerance: some entries here are off by less than 0.01 yet miss
+        assert any(0.005 < abs(v - p) <= 0.01 for row in paper.TABLE1 for m in ok
+                   for v, p in zip(shoe.characteristic_values(arc, row.order, "symmetric", m), getattr(row, m)))
+    errors = r.stdout.split("approximate methods against the exact roots")[1].splitlines()[2:7]
+    for order, line in enumerate(errors, start=1):
+        cells = [float(c) for c in line.split()[1:]]
+        exact = shoe.characteristic_values(arc, order, "symmetric", "exact")
+        for j, method in enumerate(("improved", "okamura")):
+            approx = shoe.characteristic_values(arc, order, "symmetric", method)
+            for i in range(2):
+                assert abs(cells[3 * j + i] - 100 * (approx[i] / exact[i] - 1)) <= 0.5e-3 + 1e-12, (order, method, i)
     assert "largest improved-method error: order 1" in r.stdout
     assert "12.85" in r.stdout and "misprint" in r.stdout
 
