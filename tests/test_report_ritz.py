@@ -111,3 +111,39 @@ def test_propensity_section_is_what_its_stated_study_prints(ritz_report, cli):
             f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] %") in section
     assert s["bands"] and all(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % |" in section for b in s["bands"])
     assert (out / "montecarlo.png").stat().st_size > 0 and "montecarlo.png" in text.split("## Files")[-1]
+
+
+def test_stability_section_against_the_quadrature_system(ritz_report):
+    """Section 3 to its printed digits against the test's own: onsets (μ_c to 4 decimals, Hz to
+    0.1) of ``ritz_quadrature.assemble`` + ``flutter_onsets`` (tests/test_ritz_cli.py), the
+    complex modes at μ = 0.4 (f to 0.1 Hz, σ to 4 significant digits, ζ = −σ/|s|, −2σ/ω) from
+    numpy eigvals of M⁻¹K(0.4) of that system. Fails with μ_c to 3 decimals or σ's sign flipped.
+    (tests/test_ritz_cli.py checks ``brakegen stability``; this the report.)"""
+    from test_ritz_cli import direct, expected_onsets
+
+    _, _, text = ritz_report
+    system = direct()
+    want = sorted(expected_onsets(system, 1.5))
+    section = text.split("## 3. Stability")[1].split("\n## ")[0]
+    onsets = [r for r in table(text, "## 3. Stability") if re.fullmatch(r"\d+\.\d{4}", r[0])]
+    assert len(onsets) == len(want) >= 4
+    for row, (mu, f) in zip(onsets, want):
+        assert abs(float(row[0]) - mu) <= 0.5e-4 + 1e-9 and abs(float(row[1]) - f) <= 0.05 + 1e-6, (row, mu, f)
+    lam = np.linalg.eigvals(np.linalg.solve(system.M, system.K0 + 0.4 * system.K1))
+    s = 1j * np.sqrt(lam.astype(complex))
+    s = s[s.imag / (2 * math.pi) < 10_000.0]
+    modes = [[c.strip() for c in ln.strip().strip("|").split("|")]
+             for ln in section.split("Complex modes at the configured")[1].splitlines()
+             if re.match(r"\| \d+ \|", ln)]
+    assert len(modes) == len(s)
+    got = sorted((float(r[1]), float(r[2]), r[3], r[4]) for r in modes)
+    for (f, sigma, zeta, eff), ref in zip(got, sorted(zip(s.imag / (2 * math.pi), s.real))):
+        assert abs(f - ref[0]) <= 0.05 + 1e-6, (f, ref)
+        assert abs(sigma - ref[1]) <= 5e-4 * abs(ref[1]) + 0.05 + 1e-9, (sigma, ref)
+        if ref[0] > 1.0:  # the rigid rotations (0 Hz) print "—"
+            omega = 2 * math.pi * ref[0]
+            for cell, value in ((zeta, -ref[1] / math.hypot(ref[1], omega)), (eff, -2 * ref[1] / omega)):
+                x = float(cell)  # printed as %+.2e: half a unit of its third digit
+                half = 0.5 * 10.0 ** (math.floor(math.log10(abs(x))) - 2) if x else 0.0
+                assert abs(x - value) <= half + 1e-12, (cell, value)
+    assert max(sigma for _, sigma, _, _ in got) > 100  # the S = 5 flutter pair grows at μ = 0.4
