@@ -96,9 +96,11 @@ def test_propensity_section_is_what_its_stated_study_prints(ritz_report, cli):
     design's onsets are `brakegen stability`'s: tests/test_montecarlo_ritz.py.)"""
     import json
 
-    from brakegen.studies.report_section import SAMPLES
+    from brakegen import params
+    from brakegen.studies.report_section import SAMPLES, samples
 
-    _, out, text = ritz_report
+    path, out, text = ritz_report
+    assert samples(params.load(path)) == SAMPLES["ritz"]
     section = text.split("## 8. Squeal propensity under scatter (Monte-Carlo)")[1].split("\n## ")[0]
     line = [x for x in section.splitlines() if x.startswith("Reproduce: `brakegen montecarlo")][0]
     command = shlex.split(line[len("Reproduce: `"):-2])
@@ -147,3 +149,16 @@ def test_stability_section_against_the_quadrature_system(ritz_report):
                 half = 0.5 * 10.0 ** (math.floor(math.log10(abs(x))) - 2) if x else 0.0
                 assert abs(x - value) <= half + 1e-12, (cell, value)
     assert max(sigma for _, sigma, _, _ in got) > 100  # the S = 5 flutter pair grows at μ = 0.4
+
+
+def test_a_damped_ritz_brakes_report_study_is_smaller():
+    """The report's study: 1000 designs of the paper model, 32 of an undamped Ritz brake, 8 of a
+    damped one (its onset scan ≈ 8 s per design at n = 109 against ≈ 1 s)."""
+    from brakegen import params
+    from brakegen.studies.report_section import samples
+
+    ritz = params.reference()
+    assert ritz.model.basis == "ritz" and not any(vars(ritz.model.damping).values())
+    assert samples(ritz) == 32 and samples(params.reference("paper")) == 1000
+    assert samples(ritz.with_value("model.damping.trailing", 0.005)) == 8
+    assert samples(params.reference("paper").with_value("model.damping.drum", 0.01)) == 1000

@@ -5,8 +5,9 @@ not measured data): lining modulus ±10 % (normal), the shoes' modulus ±2 % whe
 share it, each shoe's arc ±0.5° (normal, SD), and the operating friction ±10 % (normal) around
 the configured μ (uniform 0 … 0.1 if μ = 0). :data:`SAMPLES` random designs of the brake's
 basis, seed 0, synchronous scheduler: 1000 of the paper model in a few seconds; 32 of a Ritz
-brake, whose every design is a whole-brake onset scan (≈ 0.5–1 s at n = 109, so ≈ 30 s: a
-small study, its interval wide — the section says how to run a larger one). A key the brake
+brake, whose every design is a whole-brake onset scan (≈ 0.5–1 s at n = 109, so ≈ 30 s), 8 of
+a damped one (≈ 8 s each): a small study, its interval wide — the section says how to run a
+larger one. A key the brake
 cannot take (e.g. arcs whose spread would make the shoes overlap) is left out and said so.
 """
 
@@ -17,8 +18,19 @@ import shlex
 
 from brakegen.errors import InputError
 
-#: Designs of the report's study per basis (``brake.model.basis``).
-SAMPLES = {"paper": 1000, "ritz": 32}
+#: Designs of the report's study per basis (``brake.model.basis``; "ritz damped": a Ritz brake
+#: with any damping ratio, whose onset scan costs ≈ 8 s per design at n = 109 against ≈ 1 s).
+SAMPLES = {"paper": 1000, "ritz": 32, "ritz damped": 8}
+
+
+def _damped_ritz(brake) -> bool:
+    d = brake.model.damping
+    return brake.model.basis == "ritz" and any((d.drum, d.leading, d.trailing))
+
+
+def samples(brake) -> int:
+    """The number of designs of ``brake``'s report study (:data:`SAMPLES`)."""
+    return SAMPLES["ritz damped" if _damped_ritz(brake) else brake.model.basis]
 SEED = 0
 
 
@@ -40,10 +52,10 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     from brakegen.studies.figures import study_figure
 
     scatter, dropped = default_scatter(brake), []
-    samples = SAMPLES[brake.model.basis]
+    n = samples(brake)
     while True:
         try:
-            study = montecarlo.prepare(brake, scatter, samples, SEED, mu_max=mu_max)
+            study = montecarlo.prepare(brake, scatter, n, SEED, mu_max=mu_max)
             break
         except InputError as exc:
             geo = [s for s in scatter if s.startswith(("leading.arc", "trailing.arc"))]
@@ -60,7 +72,7 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     command = ["brakegen", "montecarlo", *params_args]
     for text in scatter:
         command += ["--scatter", text]
-    command += ["--samples", str(samples), "--seed", str(SEED), "--mu-max", repr(float(mu_max)), "--plot", "montecarlo.png"]
+    command += ["--samples", str(n), "--seed", str(SEED), "--mu-max", repr(float(mu_max)), "--plot", "montecarlo.png"]
     md = [f"## {number}. Squeal propensity under scatter (Monte-Carlo)", "",
           f"An example of production scatter (not measured data): {', '.join(f'`{t}`' for t in scatter)} "
           f"(normal SDs as stated; % of the brake's own value)"
@@ -69,9 +81,11 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
           f"analyses its parameter file, with onsets searched up to μ = {mu_max:g}.", "",
           f"**Squeal propensity {100 * s['propensity']:.1f} %** ({s['unstable']} of {s['samples']} designs "
           f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] % (Clopper–Pearson)."
-          + (f" A small study: each design of the Ritz model is a whole-brake onset scan, so the report runs "
-             f"{samples}; for a narrower interval run the command below with more `--samples` (the designs "
-             f"are evaluated in parallel by default, one process per core)." if brake.model.basis == "ritz" else ""), "",
+          + (f" A small study: each design of the Ritz model is a whole-brake onset scan"
+             + (", damped here (≈ 8 s per design at n = 109)" if _damped_ritz(brake) else "")
+             + f", so the report runs {n}; for a narrower interval run the command below with more "
+             f"`--samples` (the designs are evaluated in parallel by default, one process per core)."
+             if brake.model.basis == "ritz" else ""), "",
           "| 1/3-octave band (Hz) | squealing designs | 95 % interval |", "|---|---|---|"]
     for b in s["bands"]:
         md.append(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % | "
