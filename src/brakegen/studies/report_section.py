@@ -7,8 +7,8 @@ the configured μ (uniform 0 … 0.1 if μ = 0). :data:`SAMPLES` random designs 
 basis, seed 0, synchronous scheduler: 1000 of the paper model in a few seconds; 32 of a Ritz
 brake, whose every design is a whole-brake onset scan (≈ 0.5–1 s at n = 109, so ≈ 30 s), 8 of
 a damped one (≈ 8 s each): a small study, its interval wide — the section says how to run a
-larger one. A key the brake
-cannot take (e.g. arcs whose spread would make the shoes overlap) is left out and said so.
+larger one. A key the brake cannot take (e.g. arcs whose spread would make the shoes overlap)
+is left out and said so.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from brakegen.errors import InputError
 #: Designs of the report's study per basis (``brake.model.basis``; "ritz damped": a Ritz brake
 #: with any damping ratio, whose onset scan costs ≈ 8 s per design at n = 109 against ≈ 1 s).
 SAMPLES = {"paper": 1000, "ritz": 32, "ritz damped": 8}
+SEED = 0
 
 
 def _damped_ritz(brake) -> bool:
@@ -31,7 +32,6 @@ def _damped_ritz(brake) -> bool:
 def samples(brake) -> int:
     """The number of designs of ``brake``'s report study (:data:`SAMPLES`)."""
     return SAMPLES["ritz damped" if _damped_ritz(brake) else brake.model.basis]
-SEED = 0
 
 
 def default_scatter(brake) -> list[str]:
