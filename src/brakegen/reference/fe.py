@@ -185,16 +185,21 @@ def _assemble(mesh: _Mesh, n_full: int, local: np.ndarray) -> np.ndarray:
     return out
 
 
+def _rigid_block(phi: np.ndarray, radius: float) -> np.ndarray:
+    """The three rigid-body vectors (3·len(phi), 3) of nodes at drum angles ``phi`` on a neutral
+    radius: x and y translation and the rotation about the drum centre (1 rad) — zero-strain
+    static solutions of every element."""
+    blk = np.zeros((len(phi), 3, 3))
+    blk[:, 0, 0], blk[:, 1, 0] = np.cos(phi), -np.sin(phi)          # x: u = cos φ, v = −sin φ, β = 0
+    blk[:, 0, 1], blk[:, 1, 1] = np.sin(phi), np.cos(phi)           # y: u = sin φ, v = cos φ, β = 0
+    blk[:, 1, 2], blk[:, 2, 2] = radius, 1.0                        # rotation: v = R, β = 1
+    return blk.reshape(-1, 3)
+
+
 def _rigid_ring(mesh: _Mesh, n_full: int) -> np.ndarray:
     """The drum's three rigid-body vectors in full DOFs: x, y translation and rotation (1 rad)."""
-    phi = mesh.nodes
     r = np.zeros((n_full, 3))
-    sl = slice(mesh.offset, mesh.offset + 3 * len(phi))
-    blk = np.zeros((len(phi), 3, 3))
-    blk[:, 0, 0], blk[:, 1, 0] = np.cos(phi), -np.sin(phi)          # x: u = cos φ, v = −sin φ
-    blk[:, 0, 1], blk[:, 1, 1] = np.sin(phi), np.cos(phi)           # y: u = sin φ, v = cos φ
-    blk[:, 1, 2], blk[:, 2, 2] = mesh.element.radius, 1.0           # rotation: v = R, β = 1
-    r[sl] = blk.reshape(-1, 3)
+    r[mesh.offset:mesh.offset + 3 * len(mesh.nodes)] = _rigid_block(mesh.nodes, mesh.element.radius)
     return r
 
 
@@ -477,11 +482,28 @@ def free_rotations(fm: FEModel) -> np.ndarray:
     cols = []
     for name in ("leading", "trailing"):
         r = np.zeros(fm.n)
-        r[fm.rslices[name]] = np.tile([0.0, fm.radius[name], 1.0], len(fm.node_angles[name]))
+        r[fm.rslices[name]] = _rigid_block(fm.node_angles[name], fm.radius[name])[:, 2]
         if np.any(fm.K_sup @ r):
             continue
         cols.append(r / math.sqrt(r @ fm.M @ r))
     return np.column_stack(cols) if cols else np.zeros((fm.n, 0))
+
+
+def _newest(vals_b: np.ndarray, grow_b: np.ndarray, vals_a: np.ndarray, grow_a: np.ndarray) -> int:
+    """Index in ``vals_b`` of the root that started to grow: growing at b (mask ``grow_b``),
+    farthest from every root growing at a."""
+    old = vals_a[grow_a]
+    grow = np.flatnonzero(grow_b)
+    dist = [np.min(np.abs(old - vals_b[g])) if len(old) else np.inf for g in grow]
+    return int(grow[int(np.argmax(dist))])
+
+
+def _named_by(x: np.ndarray, lam0: np.ndarray) -> tuple:
+    """The μ = 0 frequencies (Hz) of the two modal coordinates storing most of the strain energy
+    |x_j|²·λ_j of ``x`` (the kinetic weighting |x_j|² would name the zero-stiffness shoe
+    rotations it drags along), ascending."""
+    top = np.argsort(-(np.abs(x) ** 2 * np.maximum(lam0, 0.0)))[:2]
+    return tuple(float(np.sqrt(max(lam0[j], 0.0)) / (2 * math.pi)) for j in sorted(top))
 
 
 def _rises(count, mu_max: float, n_grid: int):
@@ -503,18 +525,6 @@ def _rises(count, mu_max: float, n_grid: int):
         yield a, b
 
 
-def _shoe_rigid(fm: FEModel, name: str) -> np.ndarray:
-    """A shoe's three rigid-body vectors in its own block of coordinates (3(n+1), 3): x and y
-    translation (u = cos φ, v = −sin φ; u = sin φ, v = cos φ; β = 0) and the rotation about the
-    drum centre (u = 0, v = R, β = 1) — zero-strain static solutions of every element."""
-    phi = fm.node_angles[name]
-    blk = np.zeros((len(phi), 3, 3))
-    blk[:, 0, 0], blk[:, 1, 0] = np.cos(phi), -np.sin(phi)
-    blk[:, 0, 1], blk[:, 1, 1] = np.sin(phi), np.cos(phi)
-    blk[:, 1, 2], blk[:, 2, 2] = fm.radius[name], 1.0
-    return blk.reshape(-1, 3)
-
-
 def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
     """Viscous damping C (constrained coordinates, N·s/m) of a damping ratio per component,
     ``ratios`` = {"drum": ζ, "leading": ζ, "trailing": ζ} (SPEC's ``[model.damping]``): each
@@ -522,7 +532,7 @@ def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
     A, not K) — damped at ζ in every one of its FE modes, C_g = M_g Φ diag(2ζω) Φᵀ M_g (Φ
     mass-normalised), so each mode of the component alone decays at exactly ζ; its rigid-body
     motions that no support resists get none. Those are found exactly, not by a tolerance on
-    ω: the rigid vectors (:func:`_shoe_rigid`) that the supports' stiffness leaves at zero
+    ω: the rigid vectors (:func:`_rigid_block`) that the supports' stiffness leaves at zero
     energy; the modes are then those of the M-orthogonal complement. (The drum has none: the
     hub holds it.) Blocks between components are zero."""
     import scipy.linalg
@@ -541,7 +551,7 @@ def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
         Mg, Kg = fm.M[idx, idx], fm.stiffness_in(E)
         Q = np.eye(Mg.shape[0])
         if name != "drum":
-            R = _shoe_rigid(fm, name)
+            R = _rigid_block(fm.node_angles[name], fm.radius[name])  # in the shoe's own block
             ksup = R.T @ fm.K_sup[idx, idx] @ R   # exactly zero on a motion no spring touches
             w, U = np.linalg.eigh(0.5 * (ksup + ksup.T))
             free = R @ U[:, w <= 1e-12 * max(float(np.max(np.abs(w))), 1e-300)]
@@ -593,17 +603,11 @@ def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: f
     for a, b in _rises(lambda mu: int(growing(np.linalg.eigvals(state(mu))).sum()), float(mu_max), n_grid):
         s_a = np.linalg.eigvals(state(a))
         s_b, vec = np.linalg.eig(state(b))
-        g = np.flatnonzero(growing(s_b))
-        old = s_a[growing(s_a)]
-        # the new one: growing at b, farthest from every root growing at a
-        k = g[int(np.argmax([np.min(np.abs(old - s_b[j])) if len(old) else np.inf for j in g]))]
+        k = _newest(s_b, growing(s_b), s_a, growing(s_a))
         x = vec[:m, k]
-        top = np.argsort(-(np.abs(x) ** 2 * np.maximum(lam0, 0.0)))[:2]
-        freq = abs(float(s_b[k].imag)) / (2 * math.pi)
-        out.append(Onset(mu_c=float(sign * 0.5 * (a + b)), frequency_hz=freq,
+        out.append(Onset(mu_c=float(sign * 0.5 * (a + b)), frequency_hz=abs(float(s_b[k].imag)) / (2 * math.pi),
                          mechanism="divergence" if s_b[k].imag == 0 else "flutter",
-                         modes=tuple(float(np.sqrt(max(lam0[j], 0.0)) / (2 * math.pi)) for j in sorted(top)),
-                         vector=Phi @ x))
+                         modes=_named_by(x, lam0), vector=Phi @ x))
     return out
 
 
@@ -689,23 +693,14 @@ def scan_onsets(lam0: np.ndarray, K1: np.ndarray, mu_max: float = 2.0, *, n_grid
     for a, b in _rises(lambda mu: int(_unstable(np.linalg.eigvals(K0 + sign * mu * K1), tol).sum()), mu_max, n_grid):
         lam_a = np.linalg.eigvals(K0 + sign * a * K1)
         lam_b, vec_b = np.linalg.eig(K0 + sign * b * K1)
-        grow = np.flatnonzero(_unstable(lam_b, tol))
-        # The new one: the growing root at b farthest from every growing root at a.
-        old = lam_a[_unstable(lam_a, tol)]
-        dist = [np.min(np.abs(old - lam_b[g])) if len(old) else np.inf for g in grow]
-        g = grow[int(np.argmax(dist))]
+        g = _newest(lam_b, _unstable(lam_b, tol), lam_a, _unstable(lam_a, tol))
         lam = lam_b[g]
         mech = "divergence" if abs(lam.imag) <= tol * abs(lam) else "flutter"
         x = vec_b[:, g]
-        # Name it by the two μ = 0 modes storing most of its strain energy |x_j|²·λ_j (the
-        # kinetic weighting |x_j|² would name the zero-stiffness shoe rotations it drags along).
-        top = np.argsort(-(np.abs(x) ** 2 * np.maximum(lam0, 0.0)))[:2]
         out.append(Onset(
             mu_c=float(sign * 0.5 * (a + b)),
             frequency_hz=0.0 if mech == "divergence" else float(np.sqrt(lam).real / (2 * math.pi)),
-            mechanism=mech,
-            modes=tuple(float(np.sqrt(max(lam0[j], 0.0)) / (2 * math.pi)) for j in sorted(top)),
-            vector=x,
+            mechanism=mech, modes=_named_by(x, lam0), vector=x,
         ))
     return out
 
