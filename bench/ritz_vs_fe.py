@@ -286,13 +286,9 @@ def drawn_damping(names, seed: int = DRAWN_SEED + 1) -> dict:
 
 
 def compare(name, brake, supports, friction_at, damping=None):
-    if damping:
-        r = ritz_converged(brake, supports, friction_at, damping=damping)
-        s = fe_sequence(brake, supports, friction_at, meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001,
-                        damping=damping)
-    else:
-        r = ritz_converged(brake, supports, friction_at)
-        s = fe_sequence(brake, supports, friction_at)
+    r = ritz_converged(brake, supports, friction_at, damping=damping)
+    fe_kw = dict(meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001, damping=damping) if damping else {}
+    s = fe_sequence(brake, supports, friction_at, **fe_kw)
     out = {"name": name, "ritz": r, "fe": s}
     out["dev"] = deviations(r["freqs"], r["onsets"], s["freqs"], s["onsets"])
     fe3 = s["levels"][0]

@@ -51,7 +51,7 @@ def study_figure(path, summary: dict, title: str | None = None):
         constant = all(r["rank_correlation"] is None for r in imp)
         field, what = ("rank_correlation_mu_c", "Spearman ρ with μ_c (the verdict is the same for every design)") \
             if constant else ("rank_correlation", "Spearman ρ with squeal")
-        rho = np.array([np.nan if r.get(field) is None else r[field] for r in imp])
+        rho = np.array([np.nan if r[field] is None else r[field] for r in imp])
         sob = [r["sobol_first"] for r in imp]
         has_sobol = any(v is not None for v in sob)
         h = 0.4 if has_sobol else 0.8
