@@ -488,7 +488,8 @@ def test_summary_bands_families_and_ranks_from_each_designs_own_brake():
     for fam in out["families"]:
         S = int(fam["family"][2:])
         mu = np.sort([o.mu_critical for r in onsets for o in r if o.S == S and o.mu_critical is not None])
-        assert fam["onsets"] == mu.size and fam["fraction"] == mu.size / N
+        # (the paper model: at most one onset per order and design)
+        assert fam["onsets"] == fam["designs"] == mu.size and fam["fraction"] == mu.size / N
         got = fam["mu_c"]
         assert got["mean"] == pytest.approx(math.fsum(mu) / mu.size, rel=1e-7)
         assert got["sd"] == pytest.approx(math.sqrt(math.fsum((mu - mu.mean()) ** 2) / (mu.size - 1)), rel=1e-5)

@@ -105,13 +105,28 @@ def test_propensity_section_is_what_its_stated_study_prints(ritz_report, cli):
     line = [x for x in section.splitlines() if x.startswith("Reproduce: `brakegen montecarlo")][0]
     command = shlex.split(line[len("Reproduce: `"):-2])
     assert command[command.index("--samples") + 1] == str(SAMPLES["ritz"])
-    r = cli(*command[1:-2], "--scheduler", "synchronous", "--json")
+    csv_path = out.parent / "study.csv"
+    r = cli(*command[1:-2], "--scheduler", "synchronous", "--json", "--out", str(csv_path))
     assert r.status == 0, r.stderr
     s = json.loads(r.stdout)
     lo, hi = s["ci95"]
     assert (f"**Squeal propensity {100 * s['propensity']:.1f} %** ({s['unstable']} of {s['samples']} designs "
             f"unstable at their own friction), 95 % interval [{100 * lo:.1f}, {100 * hi:.1f}] %") in section
     assert s["bands"] and all(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % |" in section for b in s["bands"])
+    # the family table, counted here from the per-design table: every onset of a content, and
+    # the designs with at least one (a design may have two onsets of one content)
+    import csv
+
+    with open(csv_path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == SAMPLES["ritz"]
+    per = [[row[k] for k in row if k.startswith("onset") and k.endswith("_family") and row[k]] for row in rows]
+    block = section.split("| onset family |")[1].split("\n\n")[0].splitlines()[2:]
+    fams = [[c.strip() for c in ln.strip("|").split("|")] for ln in block]
+    assert fams and {f[0] for f in fams} == {x for p in per for x in p}
+    for f in fams:
+        assert int(f[1]) == sum(p.count(f[0]) for p in per), f
+        assert int(f[2]) == sum(f[0] in p for p in per), f
     assert (out / "montecarlo.png").stat().st_size > 0 and "montecarlo.png" in text.split("## Files")[-1]
 
 

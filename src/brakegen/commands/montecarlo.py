@@ -66,14 +66,16 @@ temporary folder).
   {"samples", "evaluations", "basis", "sampler", "seed", "mu_max", "scatter": [{"key", "dist"}],
    "unstable", "propensity", "ci95": [lo, hi], "ci_method": "clopper-pearson",
    "bands": [{"center_hz", "lower_hz", "upper_hz", "unstable", "propensity", "ci95"}],
-   "families": [{"family", "onsets", "fraction", "mu_c": {"mean", "sd", "min", "p05", "p50",
+   "families": [{"family", "onsets", "designs", "fraction", "mu_c": {"mean", "sd", "min", "p05", "p50",
                  "p95", "max"}, "histogram": {"edges", "counts"}}],
    "mu_c": {"with_onset", "p05", "p50", "p95"},
    "importance": [{"key", "rank_correlation", "rank_correlation_mu_c", "sobol_first", "sobol_total"}]}
 propensity: fraction of the N designs unstable at their own friction, with the exact
 Clopper-Pearson 95 % interval; bands: base-ten 1/3-octave bands (IEC 61260-1) of the
 fastest-growing mode, each the fraction of all N designs squealing in it; importance: Spearman
-rank correlation of each key with the verdict, Sobol' indices (sobol only; else null).
+rank correlation of each key with the verdict, Sobol' indices (sobol only; else null);
+families: every onset's mu_c by the onset's content (paper: its drum order), "onsets" of it,
+"designs" with at least one (a Ritz design can have two of one content), fraction = designs / N.
 --plot FILE.png|.svg|.pdf: propensity by band, mu_c histograms, importance. Progress with an
 estimate of the time left goes to stderr for runs over 2 s (--quiet: off).
 """
@@ -220,10 +222,11 @@ def _text(s: dict, source: str) -> str:
                          f"[{100 * b['ci95'][0]:6.2f}, {100 * b['ci95'][1]:6.2f}]")
         lines.append("")
     if s["families"]:
-        lines.append(f"{'onset family':<22} {'onsets':>7} {'mu_c p05':>9} {'p50':>8} {'p95':>8}")
+        lines.append(f"{'onset family':<22} {'onsets':>7} {'designs':>7} {'mu_c p05':>9} {'p50':>8} {'p95':>8}")
         for f in s["families"]:
             m = f["mu_c"]
-            lines.append(f"{f['family']:<22} {f['onsets']:>7} {m['p05']:9.4f} {m['p50']:8.4f} {m['p95']:8.4f}")
+            lines.append(f"{f['family']:<22} {f['onsets']:>7} {f['designs']:>7} {m['p05']:9.4f} {m['p50']:8.4f} "
+                         f"{m['p95']:8.4f}")
         lines.append("")
     lines.append(f"{'key':<26} {'rho(squeal)':>12} {'rho(mu_c)':>10} {'Sobol S1':>9}")
     for r in s["importance"]:

@@ -90,10 +90,13 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
     for b in s["bands"]:
         md.append(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % | "
                   f"[{100 * b['ci95'][0]:.1f}, {100 * b['ci95'][1]:.1f}] % |")
-    md += ["", "| onset family | designs with an onset | μ_c 5 % | median | 95 % |", "|---|---|---|---|---|"]
+    md += ["", "μ_c of every onset below μ = " f"{s['mu_max']:g} by its content (a design may have two onsets "
+           "of one content: both count, in the quantiles too):", "",
+           "| onset family | onsets | designs with one | μ_c 5 % | median | 95 % |", "|---|---|---|---|---|---|"]
     for f in s["families"]:
         q = f["mu_c"]
-        md.append(f"| {f['family']} | {f['onsets']} | {q['p05']:.4f} | {q['p50']:.4f} | {q['p95']:.4f} |")
+        md.append(f"| {f['family']} | {f['onsets']} | {f['designs']} | {q['p05']:.4f} | {q['p50']:.4f} | "
+                  f"{q['p95']:.4f} |")
     chance = 1.96 / math.sqrt(max(s["samples"] - 1, 1))
     md += ["", f"Spearman's ρ of each key with the verdict and with the smallest μ_c (— where undefined: a "
            f"constant verdict); with {s['samples']} designs, |ρ| below ≈ {chance:.2f} is within chance of "

@@ -11,7 +11,10 @@
   any unstable design falls in is listed (zeros included); per band the fraction of *all* N
   designs that squeal in it (the bands add up to the propensity) and its interval.
 - **Families**: μ_c of every onset, grouped by the onset's family label (paper model: the drum
-  order; Ritz: the content at the onset), with quantiles and a histogram on [0, μ_max].
+  order; Ritz: the content at the onset), with quantiles and a histogram on [0, μ_max];
+  ``onsets`` counts them, ``designs`` the designs with at least one (a Ritz design can have two
+  onsets of one content — two branches of the same shoe's rigid motion, say — whose μ_c then
+  share the family's quantiles), ``fraction`` = designs / N.
 - **Importance** of each scattered key for the squeal verdict (``unstable``, 0/1): Spearman's
   rank correlation over the N designs (``scipy.stats.spearmanr``; positive: larger values
   squeal more often), and under ``sobol`` the first-order (and total) Sobol' indices of the
@@ -114,20 +117,22 @@ def summarise(study, results) -> dict:
     edges = np.linspace(0.0, study.mu_max, HIST_BINS + 1)
     families = []
     for label in sorted(src.labels, key=_family_order):  # one family's μ_c in memory at a time
-        vals = []
+        vals, designs = [], 0
         for part in src.each("onset_mu", "onset_family", "family_labels", "design"):
             codes = [i for i, x in enumerate(part["family_labels"]) if str(x) == label]
             if not codes:
                 continue
             mu = part["onset_mu"][part["design"] == 0]
-            fam = part["onset_family"][part["design"] == 0]
-            vals.append(mu[(fam == codes[0]) & ~np.isnan(mu)])
+            hit = (part["onset_family"][part["design"] == 0] == codes[0]) & ~np.isnan(mu)
+            vals.append(mu[hit])
+            # a design may have two onsets of one family (two branches of the same content)
+            designs += int(np.count_nonzero(hit.any(axis=-1)))
         vals = np.concatenate(vals) if vals else np.zeros(0)
         if not vals.size:
             continue
         counts, _ = np.histogram(vals, bins=edges)
         families.append({
-            "family": label, "onsets": int(vals.size), "fraction": vals.size / n,
+            "family": label, "onsets": int(vals.size), "designs": designs, "fraction": designs / n,
             "mu_c": {"mean": float(vals.mean()), "sd": float(vals.std(ddof=1)) if vals.size > 1 else None,
                      "min": float(vals.min()), "p05": float(np.quantile(vals, 0.05)),
                      "p50": float(np.quantile(vals, 0.5)), "p95": float(np.quantile(vals, 0.95)),
