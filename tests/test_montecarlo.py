@@ -556,3 +556,7 @@ def test_study_figure_draws_the_summarys_numbers(cli, tmp_path, monkeypatch):
     assert all(v is not None for v in rho + sob)
     np.testing.assert_allclose(widths, rho + sob, rtol=1e-12, atol=1e-15)
     assert [t.get_text() for t in ax_i.get_yticklabels()] == [x["key"] for x in s["importance"]]
+    # the shaded chance band of Spearman's ρ over the N = 64 base designs: ±1.96/√63
+    (band,) = ax_i.collections
+    x = np.concatenate([p.vertices[:, 0] for p in band.get_paths()])
+    np.testing.assert_allclose([x.min(), x.max()], [-1.96 / math.sqrt(63), 1.96 / math.sqrt(63)], rtol=1e-12)
