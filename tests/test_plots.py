@@ -107,6 +107,28 @@ def test_mode_coupling_png_and_drawn_data(tmp_path):
     assert vline.get_xdata()[0] == pytest.approx(MU_C)
 
 
+def test_a_long_legend_stays_inside_the_figure():
+    """A Ritz diagram names 17 branches by content ("shoes rigid, drum S=0 (breathing) + S=2"…):
+    the legend under it, rendered, lies within the figure's width (it ran off both sides)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    mu = np.linspace(0.0, 0.6, 31)
+    k = 17
+    freq = 1000.0 * (1 + np.arange(k))[None, :] + 0 * mu[:, None]
+    growth = np.zeros_like(freq)
+    names = [f"shoes rigid, drum S={j} (breathing) + S={j + 2}" for j in range(k)]
+    data = plots._check_dataset(0, dict(mu=mu, frequency_hz=freq, growth_rate=growth, mu_critical=0.3,
+                                        labels=names))
+    with plots._style():  # as plots.mode_coupling draws it
+        fig = plots._mode_coupling_figure([data], "t", plots.GROWTH_TOL, mu_configured=0.4)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+    (legend,) = fig.legends
+    box = legend.get_window_extent(canvas.get_renderer())
+    assert len(legend.get_texts()) == k + 2  # every branch, the onset and the configured μ
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (box, fig.bbox)
+
+
 def test_mode_coupling_grid_one_column_per_order(tmp_path):
     mu = np.linspace(0.0, 1.0, 41)
     s = toy_eigenvalues(mu)

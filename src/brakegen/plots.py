@@ -408,9 +408,22 @@ def _focus_window(freq: np.ndarray, unstable: np.ndarray):
     return lo - pad, hi + pad
 
 
-def _legend_columns(entries: int, width_in: float) -> int:
-    """All entries in one row if they fit (about 1.6 in each), else two even rows."""
-    return entries if entries <= max(1, int(width_in / 1.6)) else -(-entries // 2)
+def _legend_columns(names: Sequence[str], width_in: float, handlelength: float) -> int:
+    """Columns of a legend of ``names`` under a figure ``width_in`` inches wide: as many as fit,
+    each as wide as the longest entry (its text measured at the legend's font size, plus the
+    handle and matplotlib's default pads and column spacing), rows balanced. (Two rows whatever
+    the count let the 20 names of a Ritz diagram run off both sides of the figure.)"""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextToPath
+
+    prop = FontProperties(size=matplotlib.rcParams["legend.fontsize"])
+    em = prop.get_size_in_points()
+    text = max((TextToPath().get_text_width_height_descent(n, prop, ismath=False)[0] for n in names), default=em)
+    pads = (handlelength + matplotlib.rcParams["legend.handletextpad"]
+            + matplotlib.rcParams["legend.columnspacing"]) * em
+    fit = max(1, int((72.0 * width_in - 2 * matplotlib.rcParams["legend.borderpad"] * em) / (text + pads)))
+    rows = -(-len(names) // fit)
+    return max(1, -(-len(names) // rows))
 
 
 def _grid_shape(count: int) -> tuple[int, int]:
@@ -448,7 +461,7 @@ def _mode_coupling_figure(datasets: list[dict], title: str | None, tol: float,
         names = ([n for n in legend if not any(n.startswith(e) for e in _EXTRAS)]
                  + [n for e in _EXTRAS for n in legend if n.startswith(e)])
         fig.legend([legend[n] for n in names], names, loc="outside lower center",
-                   ncol=_legend_columns(len(names), fig.get_figwidth()), frameon=False, handlelength=1.8)
+                   ncol=_legend_columns(names, fig.get_figwidth(), 1.8), frameon=False, handlelength=1.8)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
