@@ -113,12 +113,35 @@ def test_normalised_sensitivities_and_ranking():
     for o in result:
         by_key = {r.key: r for r in o.sensitivities}
         for r in o.sensitivities:
-            assert r.normalised == pytest.approx(r.value / o.mu_c * r.d_mu_c, rel=1e-15)
+            ref = brake.value("leading.arc") if r.key == "leading.start" else r.value
+            assert r.scale == ref and r.normalised == pytest.approx(ref / o.mu_c * r.d_mu_c, rel=1e-15)
         # only E·I enters the shoe's stiffness: equal normalised sensitivities (independent fact)
         assert by_key["shoe.E"].normalised == pytest.approx(by_key["shoe.inertia"].normalised, rel=1e-9)
-        assert by_key["leading.start"].normalised == 0.0  # the value is 0°
         ranks = [abs(r.normalised) for r in o.sensitivities]
         assert ranks == sorted(ranks, reverse=True)
+
+
+def test_a_start_angle_is_normalised_by_its_shoes_arc_not_its_origin():
+    """A shoe's start is a position: turning both shoes together leaves every onset where it was
+    (the drum is axisymmetric — an independent fact, checked here by moving both starts by
+    0.01°), so dμ_c/d(leading.start) = −dμ_c/d(trailing.start); normalised by each shoe's arc,
+    the two rank alike. Normalised by its value, the leading shoe's start at 0° read as no
+    effect at all (S = 2: 0 against −5.19 for the trailing shoe at 188°; now +3.20 and −3.81).
+    Unequal shoes, so the derivatives are not 0 by symmetry."""
+    brake = (params.reference("paper").with_value("leading.arc", 116.0).with_value("trailing.arc", 138.0)
+             .with_value("trailing.start", 188.0))
+    result = onsets.onset_sensitivities(brake, ["leading.start", "trailing.start"])
+    assert result
+    for o in result:
+        lead, trail = ({r.key: r for r in o.sensitivities}[k] for k in ("leading.start", "trailing.start"))
+        assert lead.d_mu_c == pytest.approx(-trail.d_mu_c, rel=1e-6) and abs(lead.d_mu_c) > 1e-4
+        assert (lead.scale, trail.scale) == (116.0, 138.0)
+        assert lead.normalised == pytest.approx(116.0 / o.mu_c * lead.d_mu_c, rel=1e-15)
+        assert trail.normalised == pytest.approx(138.0 / o.mu_c * trail.d_mu_c, rel=1e-15)
+        # the whole brake turned by 0.01°: the same onset (to the solver's tolerance)
+        turned = brake.with_value("leading.start", 0.01).with_value("trailing.start", 188.01)
+        (same,) = [t for t in onsets.onset_sensitivities(turned, ["lining.E"]) if t.label == o.label]
+        assert same.mu_c == pytest.approx(o.mu_c, rel=1e-9)
 
 
 @pytest.mark.parametrize("family", ["symmetric", "antisymmetric"])

@@ -52,7 +52,8 @@ def test_sensitivity_json_follows_the_stability_onsets(cli, tmp_path):
     for o in data["onsets"]:
         assert {s["key"] for s in o["sensitivities"]} == {"lining.E", "drum.wall"}
         for s in o["sensitivities"]:
-            assert set(s) == {"key", "value", "d_mu_c", "d_frequency_hz", "normalised"}
+            assert set(s) == {"key", "value", "d_mu_c", "d_frequency_hz", "normalised", "scale"}
+            assert s["scale"] == s["value"]  # (not a start angle)
             assert s["normalised"] == pytest.approx(s["value"] / o["mu_c"] * s["d_mu_c"], rel=1e-12)
     # one printed derivative against a central difference of mu_c (S = 2, lining.E)
     h = 0.3e9 * 1e-4
@@ -100,25 +101,26 @@ def test_sensitivity_text_rows_against_central_differences(cli):
     normalised = []
     for key, value, d_mu, d_f, norm, *_ in rows:
         p = base.value(key)
+        ref = base.value(key.replace(".start", ".arc")) if key.endswith(".start") else p  # a start: its arc
         assert float(value) == pytest.approx(p, rel=5e-5)
         h = 1e-2 if key.endswith((".start", ".arc")) else 1e-4 * p  # degrees for angles
         (mu_hi, f_hi), (mu_lo, f_lo) = (_s2_onset(base.with_value(key, p + s)) for s in (h, -h))
         fd_mu, fd_f = (mu_hi - mu_lo) / (2 * h), (f_hi - f_lo) / (2 * h)
         assert float(d_mu) == pytest.approx(fd_mu, rel=2e-4), (key, d_mu, fd_mu)
         assert float(d_f) == pytest.approx(fd_f, rel=2e-4, abs=1e-7 * f0 / (h / 1e-4)), (key, d_f, fd_f)
-        assert abs(float(norm) - p / mu0 * fd_mu) <= 5e-5 + 2e-4 * abs(p / mu0 * fd_mu), (key, norm)
-        normalised.append(abs(p / mu0 * fd_mu))
+        assert abs(float(norm) - ref / mu0 * fd_mu) <= 5e-5 + 2e-4 * abs(ref / mu0 * fd_mu), (key, norm)
+        normalised.append(abs(ref / mu0 * fd_mu))
     assert all(a >= b - 1e-4 for a, b in zip(normalised, normalised[1:]))  # ranked, largest first
     assert max(normalised) > 1.0 and sum(n > 0.01 for n in normalised) >= 10  # the ranking is not trivial
 
 
 def test_tornado_bars_are_central_differences(cli, tmp_path, monkeypatch):
     """``--plot``: one panel per onset (S = 2, S = 5 of the paper brake), titled with its μ_c and
-    onset Hz, one bar per key of length 10·(p/μ_c)·dμ_c/dp (% change of μ_c for +10 % of p,
-    linearised) from central differences of :func:`_s2_onset` computed here, green when it
-    raises μ_c, the largest |bar| on top; read back from the Figure as written. Fails with the
-    bars of one onset drawn in another's panel, the labels reversed against the bars, or the
-    factor 10 dropped."""
+    onset Hz, one bar per key of length (p/μ_c)·dμ_c/dp (% change of μ_c per 1 % of p) from
+    central differences of :func:`_s2_onset` computed here, green when it raises μ_c, the
+    largest |bar| on top; read back from the Figure as written. Fails with the bars of one
+    onset drawn in another's panel, the labels reversed against the bars, or a factor (the
+    chart drew 10× the sensitivity, "+10 % of p", once)."""
     from matplotlib.colors import to_rgb
 
     from brakegen import plots
@@ -140,7 +142,7 @@ def test_tornado_bars_are_central_differences(cli, tmp_path, monkeypatch):
             p = base.value(key)
             h = 1e-2 if key.endswith(".arc") else 1e-4 * p
             d = (_s2_onset(base.with_value(key, p + h), S)[0] - _s2_onset(base.with_value(key, p - h), S)[0]) / (2 * h)
-            want[key] = 10 * p / mu0 * d
+            want[key] = p / mu0 * d
         bars = sorted(ax.patches, key=lambda b: b.get_y())
         labels = [t.get_text() for t in ax.get_yticklabels()]
         assert sorted(labels) == sorted(keys) and len(bars) == len(keys)
@@ -150,7 +152,7 @@ def test_tornado_bars_are_central_differences(cli, tmp_path, monkeypatch):
             assert green == (want[key] > 0), (S, key)
         widths = [abs(b.get_width()) for b in bars]
         assert widths == sorted(widths)  # bottom to top: the largest on top
-        assert max(widths) > 1.0
+        assert max(widths) > 0.5  # (a chart of zeros would pass the rest)
 
 
 def test_sensitivity_text_states_an_effect_the_brake_shows(cli):

@@ -145,6 +145,7 @@ def test_sensitivity_cli_on_a_ritz_brake(cli, tmp_path):
     for o in data["onsets"]:
         assert {s["key"] for s in o["sensitivities"]} == {"lining.E", "leading.arc"}
         for s in o["sensitivities"]:
+            assert s["scale"] == s["value"]  # (not a start angle)
             assert s["normalised"] == pytest.approx(s["value"] / o["mu_c"] * s["d_mu_c"], rel=1e-12)
     assert_usage_error(cli("sensitivity", "--params", path, "--wrt", "friction"), "friction", "Ritz model")
 

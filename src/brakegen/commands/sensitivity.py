@@ -12,7 +12,9 @@ by its content), the derivatives of the critical friction coefficient mu_c and o
 respect to each parameter key (as in parameter files and sweep axes: lining.E, leading.arc,
 shoe.E, drum.wall, ...), and the normalised sensitivity (p/mu_c)*dmu_c/dp — the percentage
 change of mu_c per percent of p, so that parameters of different units compare ("raise
-lining.E 10 % -> mu_c +x %", linearised). Ranked by |normalised|, largest first. The last
+lining.E 10 % -> mu_c +x %", linearised); for a shoe's start angle, a position whose origin is
+arbitrary (0 deg or 360 deg), p is that shoe's arc: the change of mu_c per shift of the shoe by
+1 % of its arc ("scale" in --json: the p used). Ranked by |normalised|, largest first. The last
 column of the table: the linearised change of mu_c for raising p by 10 %, or by 1 % or 0.1 %
 when the larger step would move mu_c by more than 50 % (angles: 1, 0.1 or 0.01 degree) — a
 linear estimate far outside its range says nothing.
@@ -32,7 +34,7 @@ start and arc, lining.*). --plot FILE.png|svg|pdf: a tornado chart per onset.
 --json schema:
   {"params": FILE|"reference", "mu_max": float,
    "onsets": [{"label": "S = 2" | "drum S=3" (Ritz: the content), "mu_c": float, "frequency_hz": Hz, "note": str,
-               "sensitivities": [{"key", "value", "d_mu_c", "d_frequency_hz", "normalised"}]}]}
+               "sensitivities": [{"key", "value", "d_mu_c", "d_frequency_hz", "normalised", "scale"}]}]}
 """
 
 
@@ -81,7 +83,8 @@ def run(args) -> int:
             "onsets": [{
                 "label": r.label, "mu_c": r.mu_c, "frequency_hz": r.frequency_hz, "note": r.note,
                 "sensitivities": [{"key": s.key, "value": s.value, "d_mu_c": s.d_mu_c,
-                                   "d_frequency_hz": s.d_frequency_hz, "normalised": s.normalised}
+                                   "d_frequency_hz": s.d_frequency_hz, "normalised": s.normalised,
+                                   "scale": s.scale}
                                   for s in r.sensitivities],
             } for r in results],
         }), end="")

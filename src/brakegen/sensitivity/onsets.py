@@ -24,8 +24,10 @@ class ParameterSensitivity:
     """One parameter's effect on one onset.
 
     ``value``: the key's value (file units); ``d_mu_c``: dμ_c/dp (per unit of the key);
-    ``d_frequency_hz``: df_onset/dp (Hz per unit); ``normalised``: (p/μ_c)·dμ_c/dp — the
-    percentage change of μ_c per percent of p (0 for a key whose value is 0, e.g. a start at 0°).
+    ``d_frequency_hz``: df_onset/dp (Hz per unit); ``normalised``: (p_ref/μ_c)·dμ_c/dp with
+    ``scale`` = p_ref (:func:`scale`): the percentage change of μ_c per percent of p — for a
+    shoe's start angle, whose value is a position (0° as good an origin as any), per shift of
+    the shoe by 1 % of its arc.
     """
 
     key: str
@@ -33,6 +35,18 @@ class ParameterSensitivity:
     d_mu_c: float
     d_frequency_hz: float
     normalised: float
+    scale: float
+
+
+def scale(brake: Brake, key: str) -> float:
+    """The p_ref of a key's normalised sensitivity (file units): its value, except for a shoe's
+    start angle (``<shoe>.start``, a position on the drum whose origin is arbitrary — normalised
+    by its value, the leading shoe's start at 0° read as no effect at all, and the trailing one's
+    at 180° or −180° as twice one at 90°), which is normalised by that shoe's arc (degrees)."""
+    shoe, _, name = key.rpartition(".")
+    if name == "start" and shoe in ("leading", "trailing"):
+        return float(brake.value(f"{shoe}.arc"))
+    return float(brake.value(key))
 
 
 @dataclass(frozen=True)
@@ -124,9 +138,9 @@ def onset_sensitivities(brake: Brake, keys=None, mu_max: float = 2.0, ritz_onset
                 continue
             rows = []
             for key in keys:
-                value = float(brake.value(key))
+                value, ref = float(brake.value(key)), scale(brake, key)
                 dmu, dfreq = ders[key]
-                rows.append(ParameterSensitivity(key, value, float(dmu), float(dfreq), float(value / mu_c * dmu)))
+                rows.append(ParameterSensitivity(key, value, float(dmu), float(dfreq), float(ref / mu_c * dmu), ref))
             rows.sort(key=lambda r: (-abs(r.normalised), r.key))
             out.append(OnsetSensitivity(label, mu_c, f, rows))
     return out
@@ -168,13 +182,6 @@ def _meeting_derivatives(system, mu_c: float, f_c: float, values: dict, f_max) -
         best = slopes[1] + (slopes[1] - slopes[0]) / 3
         out[key] = (float(best[0]), float(best[1]))
     return out
-
-
-def percent_phrase(row: ParameterSensitivity, mu_c: float, step: float = 0.10) -> str:
-    """'raise lining.E 10 % -> mu_c +3.1 %' (linearised)."""
-    if row.value == 0.0:
-        return f"move {row.key} by +1 -> mu_c {100 * row.d_mu_c / mu_c:+.3g} % (value 0: no relative change)"
-    return f"raise {row.key} {100 * step:g} % -> mu_c {100 * step * row.normalised:+.3g} %"
 
 
 def _finite(x: float) -> bool:

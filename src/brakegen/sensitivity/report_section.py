@@ -82,7 +82,8 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int, 
     command = _reproduce(["brakegen", "sensitivity", *params_args, "--mu-max", repr(float(mu_max))])
     md = [f"## {number}. What raises μ_c", "",
           "For every onset, the normalised sensitivity (p/μ_c)·dμ_c/dp of each parameter key — the percentage "
-          "change of μ_c per percent of the parameter, so parameters of different units compare; derivatives by "
+          "change of μ_c per percent of the parameter, so parameters of different units compare (for a shoe's "
+          "start angle, a position, p is the shoe's arc: a shift by 1 % of it); derivatives by "
           "the implicit function theorem on the onset (`brakegen sensitivity --help`). A positive value: raising "
           "the parameter raises μ_c (the brake needs more friction to squeal). Below, the "
           f"{TOP} keys of largest effect per onset and, for each onset, the change that raises its μ_c most "
@@ -104,6 +105,6 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int, 
             md.append(f"{head} {s.key} | {s.value:.6g} | {s.normalised:+.4g} | {s.d_mu_c:.4e} | {s.d_frequency_hz:.4e} |")
     md += [""]
     path = out_dir / "sensitivity_tornado.png"
-    tornado(path, shown, "What raises μ_c: +10 % of each parameter (linearised)", top=8)
+    tornado(path, shown, "What raises μ_c: normalised sensitivities (% of μ_c per % of the parameter)", top=8)
     md += [f"![what raises mu_c]({path.name})", ""]
     return md, [path]
