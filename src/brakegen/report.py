@@ -49,7 +49,7 @@ REPORT_HEADING = "# brakegen report"
 
 #: Names a report folder holds: report.md and its figures. A folder with anything else in it
 #: is not replaced (its other files would be lost).
-_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png|convergence\.png|montecarlo\.png|sensitivity_tornado\.png")
+_REPORT_NAMES = re.compile(r"report\.md|mode_coupling\.png|stability_map\.png|mode_shapes_S\d+\.png|onset_mode_\d+\.png|convergence\.png|montecarlo\.png|sensitivity_tornado\.png")
 
 
 @dataclass(frozen=True)
@@ -629,7 +629,7 @@ def check_out_dir(out_dir: str | Path, name: str = "--out") -> Path:
 
     Allowed: a folder that does not exist yet, an empty folder, or a previous report — a folder
     whose entries are all files a report writes (``report.md``, ``mode_coupling.png``,
-    ``stability_map.png``, ``mode_shapes_S<S>.png``, ``convergence.png``, ``montecarlo.png``, ``sensitivity_tornado.png``) and whose ``report.md`` starts with
+    ``stability_map.png``, ``mode_shapes_S<S>.png``, ``onset_mode_<k>.png``, ``convergence.png``, ``montecarlo.png``, ``sensitivity_tornado.png``) and whose ``report.md`` starts with
     :data:`REPORT_HEADING`. Refused: a file, a symbolic link, or a folder holding anything else.
     """
     target = Path(os.path.abspath(out_dir))

@@ -7,6 +7,7 @@ publication, the "Files" table and the brake id are report.py's). Sections:
 2. natural frequencies at μ = 0 below f_max, with kinetic-energy content (drum, each shoe and its
    rigid share, main drum orders: :func:`brakegen.ritz_analysis.content`);
 3. every flutter/divergence onset for 0 ≤ |μ| ≤ μ_max, and the complex modes at the configured μ;
+   each onset's growing mode drawn on the brake (:func:`onset_mode`, :mod:`brakegen.ritz_fields`);
 4. the mode-coupling diagram — frequency and growth rate of every mode below f_max against μ;
 5. the stability map over friction × lining modulus (the code of ``brakegen sweep --plot``, so
    the stated command redraws it);
@@ -32,6 +33,10 @@ from brakegen.params import Brake
 
 #: Friction values of the mode-coupling diagram.
 COUPLING_POINTS = 161
+#: Onsets whose growing mode is drawn (the first by μ_c): a brake with many stays readable.
+SHAPES = 8
+#: Each growing mode is drawn just past its onset, at μ = (1 + SHAPE_PAST)·μ_c.
+SHAPE_PAST = 0.02
 
 
 def _model_lines(brake: Brake, sys) -> list[str]:
@@ -104,6 +109,50 @@ def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) ->
     return out + [""]
 
 
+def onset_mode(brake: Brake, sys, onset):
+    """(μ, s, x) of an onset's growing mode just past it: at μ = (1 + SHAPE_PAST)·μ_c (signed
+    as the friction direction; 1e-4 for an onset at μ = 0), the complex mode growing (σ > 0)
+    nearest the onset's frequency — the nearest in frequency if none grows there yet (a damped
+    crossing's σ, linear in μ − μ_c, may still be within round-off). x: its Ritz coordinates
+    (:func:`~brakegen.stability.complex_modes`' normalisation)."""
+    from brakegen.stability import complex_modes
+
+    mu = (1.0 + SHAPE_PAST) * onset.mu_c if onset.mu_c > 0 else 1e-4
+    cm = complex_modes(sys.M, sys.K0 + brake.model.friction_direction * mu * sys.K1, sys.C)
+    near = np.abs(cm.frequency_hz - onset.frequency_hz)
+    grows = cm.sigma > 0
+    j = int(np.argmin(np.where(grows, near, np.inf))) if grows.any() else int(np.argmin(near))
+    return mu, complex(cm.s[j]), cm.shapes[:, j]
+
+
+def _onset_shapes(brake: Brake, sys, onsets, out_dir: Path) -> tuple[list[str], list[Path]]:
+    """The subsection of section 3 drawing each onset's growing mode, and its figures."""
+    from brakegen import plots, ritz_fields
+
+    if not onsets:
+        return [], []
+    shown = onsets[:SHAPES]
+    md = ["### The growing mode of each onset", "",
+          f"Each onset's growing mode just past it (μ = {1 + SHAPE_PAST:g}·μ_c), drawn deformed on the brake's "
+          "geometry from its Ritz coordinates — every drum order and each shoe's rigid and flexural shapes "
+          "(`brakegen.ritz_fields`): (a) its real and (b) its imaginary part, the shape a quarter period apart; "
+          "the largest displacement drawn as 15 % of the drum radius"
+          + (f"; the first {SHAPES} of the {len(onsets)} onsets" if len(onsets) > SHAPES else "") + ".", ""]
+    figures = []
+    for k, o in enumerate(shown, 1):
+        mu, s, x = onset_mode(brake, sys, o)
+        ring, shoes = ritz_fields.shape_rows(brake, sys.layout, [x.real, x.imag])
+        path = out_dir / f"onset_mode_{k}.png"
+        plots.mode_shape_pair(path, drum_radius=brake.drum.radius, drum=ring, shoes=shoes,
+                              frequency_hz=abs(s.imag) / (2 * math.pi),
+                              title=f"Onset {k}: {label(o.content)}, μ_c = {o.mu_c:.4f}\n"
+                                    f"its growing mode at μ = {mu:.4g}, σ = {s.real:.3g} 1/s",
+                              panel_labels=("(a) real part", "(b) imaginary part"))
+        figures.append(path)
+        md += [f"![onset {k}: {label(o.content)}]({path.name})", ""]
+    return md, figures
+
+
 def _coupling(brake: Brake, sys, mu_hi: float):
     """Frequencies (Hz) and growth rates (1/s) of the modes below f_max at each μ, (N, k) each
     with k the count at μ = 0 (NaN where fewer lie in the band), frequency-sorted, and the
@@ -151,12 +200,14 @@ def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md
     md += _model_lines(brake, sys)
     md += _modes_lines(modes)
     md += _onset_lines(brake, onsets, operating, mu_max, params_args)
+    shape_lines, shape_figures = _onset_shapes(brake, sys, onsets, out_dir)
+    md += shape_lines
     lines = [f"Ritz model, n = {sys.n}: {len(modes)} modes below {brake.model.ritz.f_max:g} Hz, "
              f"{len(onsets)} onsets for |mu| <= {mu_max:g}"
              + (f", the first at mu_c = {onsets[0].mu_c:.4f} ({onsets[0].frequency_hz:.0f} Hz, "
                 f"{label(onsets[0].content)})" if onsets else "")]
 
-    figures = []
+    figures = list(shape_figures)
     hi = _mu_hi(onsets, mu_max, brake.model.friction)
     mu, F, G, names = _coupling(brake, sys, hi)
     path = out_dir / "mode_coupling.png"

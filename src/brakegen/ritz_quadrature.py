@@ -64,7 +64,7 @@ def auto_nodes(half_length: float, wavenumber: float) -> int:
     return int(math.ceil(half_length * max(wavenumber, 1.0))) + NODE_MARGIN
 
 
-def _rule(a: float, b: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+def gauss_rule(a: float, b: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes and weights of the n-point Gauss–Legendre rule on [a, b]."""
     x, w = _legendre(n)
     mid, half = 0.5 * (a + b), 0.5 * (b - a)
@@ -106,7 +106,7 @@ def drum_amplitudes(brake: Brake, dof: Dof, drum: str) -> tuple[float, float]:
     return float(vec[0]), float(vec[1])
 
 
-def _drum_fields(dof: Dof, X: float, Y: float, phi: np.ndarray) -> dict[str, np.ndarray]:
+def drum_fields(dof: Dof, X: float, Y: float, phi: np.ndarray) -> dict[str, np.ndarray]:
     """u, u', u'', v, v' of a drum coordinate at drum angles φ."""
     S = dof.order
     c, s = np.cos(S * phi), np.sin(S * phi)
@@ -118,7 +118,7 @@ def _drum_fields(dof: Dof, X: float, Y: float, phi: np.ndarray) -> dict[str, np.
 # --------------------------------------------------------------------------- shoe shapes
 
 
-def _shoe_fields(brake: Brake, name: str, dof: Dof, field: str, psi: np.ndarray,
+def shoe_fields(brake: Brake, name: str, dof: Dof, field: str, psi: np.ndarray,
                  mean_rule: tuple[np.ndarray, np.ndarray]) -> dict[str, np.ndarray]:
     """u, u', u'', v of a shoe coordinate at ψ on its own arc (layout docstring)."""
     part = getattr(brake, name)
@@ -145,7 +145,7 @@ def _shoe_fields(brake: Brake, name: str, dof: Dof, field: str, psi: np.ndarray,
     return {"u": phi(psi, 0), "u1": phi(psi, 1), "u2": phi(psi, 2), "v": kappa - phi(psi, -1)}
 
 
-def _shoe_wavenumber(brake: Brake, name: str, layout: DofLayout, idx: np.ndarray) -> float:
+def shoe_wavenumber(brake: Brake, name: str, layout: DofLayout, idx: np.ndarray) -> float:
     """The largest of λ1, λ3 over the shoe's flexural coordinates (1 for rigid motion only)."""
     part = getattr(brake, name)
     k = 1.0
@@ -215,8 +215,8 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
 
     # Drum over the circle.
     if drum_idx.size:
-        phi, w = _rule(0.0, 2.0 * math.pi, nodes or auto_nodes(math.pi, drum_k))
-        f = [_drum_fields(layout[int(i)], *amplitudes[int(i)], phi) for i in drum_idx]
+        phi, w = gauss_rule(0.0, 2.0 * math.pi, nodes or auto_nodes(math.pi, drum_k))
+        f = [drum_fields(layout[int(i)], *amplitudes[int(i)], phi) for i in drum_idx]
         U = np.array([d["u"] for d in f])
         V = np.array([d["v"] for d in f])
         bend = np.array([d["v1"] - d["u2"] for d in f])
@@ -234,10 +234,10 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
             continue
         part = getattr(brake, name)
         h, P, R = part.half_arc, part.mid, part.radius
-        psi, w = _rule(-h, h, nodes or auto_nodes(h, max(drum_k, _shoe_wavenumber(brake, name, layout, shoe_idx))))
+        psi, w = gauss_rule(-h, h, nodes or auto_nodes(h, max(drum_k, shoe_wavenumber(brake, name, layout, shoe_idx))))
         mean_rule = (psi, w)
-        fs = [_shoe_fields(brake, name, layout[int(i)], layout.shoe_field, psi, mean_rule) for i in shoe_idx]
-        fd = [_drum_fields(layout[int(i)], *amplitudes[int(i)], P + psi) for i in drum_idx]
+        fs = [shoe_fields(brake, name, layout[int(i)], layout.shoe_field, psi, mean_rule) for i in shoe_idx]
+        fd = [drum_fields(layout[int(i)], *amplitudes[int(i)], P + psi) for i in drum_idx]
         e_shoe = brake.lining.contact_radius - R if friction_at == "surface" else 0.0
 
         # The shoe's own energies.
@@ -251,7 +251,7 @@ def assemble(brake: Brake, layout: DofLayout, *, friction_at: str = "surface", s
             end_rule = {"start": -h, "end": h}
             for end, k in springs[name].items():
                 at = np.array([end_rule[end]])
-                pt = [_shoe_fields(brake, name, layout[int(i)], layout.shoe_field, at, mean_rule) for i in shoe_idx]
+                pt = [shoe_fields(brake, name, layout[int(i)], layout.shoe_field, at, mean_rule) for i in shoe_idx]
                 u_end = np.array([d["u"][0] for d in pt])
                 v_end = np.array([d["v"][0] for d in pt])
                 K_sup[blk] += k["radial"] * np.outer(u_end, u_end) + k["tangential"] * np.outer(v_end, v_end)
