@@ -25,12 +25,23 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 import threading
 import warnings
 
-from brakegen import __version__, fileio
+#: BLAS threads of the command line, unless the caller sets them: brakegen's matrices are small
+#: (n ≤ a few hundred), so threads inside one eigen-solve gain nothing, and on a busy machine
+#: they spin against each other — the reference brake's ``brakegen stability`` took 42.9 s wall
+#: (13.9 s CPU) with two OpenBLAS threads against 9.6 s (1.7 s CPU) with one, at load 5 on two
+#: cores. Parallelism is over designs (``montecarlo``'s worker processes inherit this). Set
+#: before NumPy is first imported (nothing above imports it), which is when BLAS reads them.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+for _name in BLAS_THREAD_VARIABLES:
+    os.environ.setdefault(_name, "1")
+
+from brakegen import __version__, fileio  # noqa: E402  (after the BLAS threads are set)
 from brakegen.errors import InputError, PlausibilityWarning
 
 #: The commands, in the order ``brakegen --help`` lists them.
