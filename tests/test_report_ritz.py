@@ -130,6 +130,24 @@ def test_propensity_section_is_what_its_stated_study_prints(ritz_report, cli):
     assert (out / "montecarlo.png").stat().st_size > 0 and "montecarlo.png" in text.split("## Files")[-1]
 
 
+def test_every_onset_has_its_growing_mode_drawn_and_listed(ritz_report):
+    """Section 3 draws one figure per onset of its table (``onset_mode_<k>.png``, in μ_c order,
+    titled by the onset's content; what they draw is checked against the FE's own growing modes
+    in tests/test_ritz_fields.py), each written and in the Files table with its SHA-256."""
+    import hashlib
+
+    _, out, text = ritz_report
+    section = text.split("## 3. Stability")[1].split("\n## ")[0]
+    onsets = [r for r in table(text, "## 3. Stability") if re.fullmatch(r"\d+\.\d{4}", r[0])]
+    links = re.findall(r"!\[onset (\d+): ([^]]+)\]\((onset_mode_\d+\.png)\)", section)
+    assert [int(k) for k, _, _ in links] == list(range(1, len(onsets) + 1)) and len(onsets) >= 4
+    files = text.split("## Files")[-1]
+    for (k, name, png), row in zip(links, onsets):
+        assert png == f"onset_mode_{k}.png" and name == row[3], (k, name, row)
+        digest = hashlib.sha256((out / png).read_bytes()).hexdigest()
+        assert f"| {png} | `{digest}` |" in files
+
+
 def test_stability_section_against_the_quadrature_system(ritz_report):
     """Section 3 to its printed digits against the test's own: onsets (μ_c to 4 decimals, Hz to
     0.1) of ``ritz_quadrature.assemble`` + ``flutter_onsets`` (tests/test_ritz_cli.py), the
