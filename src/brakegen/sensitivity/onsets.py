@@ -27,7 +27,8 @@ class ParameterSensitivity:
     ``d_frequency_hz``: df_onset/dp (Hz per unit); ``normalised``: (p_ref/μ_c)·dμ_c/dp with
     ``scale`` = p_ref (:func:`scale`): the percentage change of μ_c per percent of p — for a
     shoe's start angle, whose value is a position (0° as good an origin as any), per shift of
-    the shoe by 1 % of its arc.
+    the shoe by 1 % of its arc; 0 for another key whose value is 0 (a support spring of 0 N/m:
+    its d_mu_c still says what a stiffness there does).
     """
 
     key: str
