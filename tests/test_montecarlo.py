@@ -401,7 +401,8 @@ def test_importance_ranks_the_keys_by_mu_c_when_every_design_squeals(tmp_path):
     ax_i = drawn[0].axes[2]
     np.testing.assert_allclose([p.get_width() for p in ax_i.patches], [want, imp["friction"]["rank_correlation_mu_c"]],
                                rtol=1e-12)
-    assert "μ_c" in ax_i.get_legend().get_texts()[0].get_text()
+    assert {t.get_text() for t in ax_i.get_legend().get_texts()} == {
+        "Spearman ρ with μ_c", f"|ρ| within chance (95 %, N = {s.samples})"}
     friction_alone = montecarlo.prepare(params.reference("paper"), ["friction=normal:1.5:0.01"], samples=8, seed=4)
     r = summary.summarise(friction_alone, montecarlo.run(friction_alone, "synchronous"))["importance"][0]
     assert r["rank_correlation_mu_c"] is None  # one μ_c for every design: no ranking
