@@ -3,8 +3,12 @@
 For each brake variant — {reference, truck, unequal shoes} × {free, supported (PIN)} ×
 {friction at the contact surface, at the neutral axes}, and brakes drawn at random
 (:func:`drawn`: arcs, placements, lining, drum wall, shoe inertias, supports and friction
-kinematics, a fixed seed; ``drawn`` runs them) — the μ = 0 frequencies below 10 kHz
-and every onset below 10 kHz for 0 ≤ μ ≤ 2, side by side:
+kinematics, a fixed seed; ``drawn`` runs them; :func:`wide`: besides those the drum's size and
+materials, the lining's thickness and width, the shoes' T-section and materials and the rotation
+direction, its own seed; ``wide`` runs them) — the μ = 0 frequencies below 10 kHz
+and every onset below 10 kHz for 0 ≤ |μ| ≤ 2 in the brake's friction direction (μ < 0 for
+reverse rotation: both models build forward friction and search in
+``brake.model.friction_direction``; μ_c is printed as |μ|), side by side:
 
 - **Ritz** (quadrature assembly, :mod:`brakegen.ritz_quadrature`; drum orders 0…24 extensible,
   6 flexural modes per family + rigid per shoe, 14 per family with supports; onsets by
@@ -27,14 +31,16 @@ extra, onset frequencies within 0.5 %.
 
 Damped (``damped`` [VARIANT …], :data:`DAMPED`): the same comparison with each component damped
 in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %; ``damped drawn``:
-the drawn brakes, each with ratios of its own, :func:`drawn_damping`) — Ritz by
+the drawn brakes, each with ratios of its own, :func:`drawn_damping`; ``damped wide``: the
+wide ones, ratios from seed :data:`WIDE_SEED` + 1) — Ritz by
 :func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all its modes
 (:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
 (:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz): an independent check
 of the damping model too.
 
 Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [VARIANT …]``
-(VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``; ≈ 30 s each).
+(VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``, ``drawn``,
+``wide``; ≈ 30 s each undamped, ≈ 4 min damped).
 """
 
 from __future__ import annotations
@@ -80,6 +86,7 @@ def brakes():
             for at in ("surface", "neutral"):
                 out[f"{name}, {sup}, {at}"] = (brake, supports, at)
     out.update(drawn(ref))
+    out.update(wide(ref))
     return out
 
 
@@ -121,6 +128,84 @@ def drawn(ref, seed: int = DRAWN_SEED, n: int = N_DRAWN):
     return out
 
 
+#: Seed of the wide draw (:func:`wide`), fixed so that its results can be quoted.
+WIDE_SEED = 2031
+N_WIDE = 4
+
+
+def t_section(rim_width: float, rim: float, web: float, depth: float) -> tuple[float, float, float]:
+    """A shoe's T-section — a rim ``rim_width`` × ``rim`` (axial × radial, its outer face under the
+    lining) and a web ``web`` thick, ``depth`` deep radially inward from the rim (m): (area m²,
+    second moment about the centroid for in-plane bending m⁴, depth of the centroid below the
+    rim face m). The reference shoe (45 × 4 rim, 5 × 30 web) gives 330 mm², 3.5135e-8 m⁴,
+    9.727 mm (``data/reference.toml``)."""
+    a_r, a_w = rim_width * rim, web * depth
+    y_r, y_w = rim / 2, rim + depth / 2           # centroids below the rim face
+    area = a_r + a_w
+    c = (a_r * y_r + a_w * y_w) / area
+    inertia = (rim_width * rim ** 3 / 12 + a_r * (c - y_r) ** 2
+               + web * depth ** 3 / 12 + a_w * (y_w - c) ** 2)
+    return area, inertia, c
+
+
+def wide(ref, seed: int = WIDE_SEED, n: int = N_WIDE):
+    """Brakes that also vary what :func:`drawn` keeps: {"wide K, <free|supported>,
+    <surface|neutral>, <forward|reverse>": …} from numpy.random.default_rng(seed). As
+    :func:`drawn`: arcs, starts, lining modulus, supports' springs (ranges of :func:`drawn`).
+    Besides: the braking radius r_b uniform 0.10…0.22 m (= the lining's contact radius); the drum
+    wall r_b × 0.12…0.28 (reference 0.244, truck 0.15) and its length the lining width × 1…1.5;
+    drum E 90…140 GPa, ρ 6900…7400 kg/m³ (grey cast iron); lining thickness 3…12 mm and width
+    log-uniform 30…150 mm; the shoes' T-section (:func:`t_section`: rim as wide as the lining,
+    3…8 mm thick; web 4…10 mm thick, r_b × 0.15…0.30 deep — area and second moment of one
+    section), their E 100…210 GPa and ρ 7000…7900 kg/m³ (cast iron to steel), and their
+    neutral radius r_b − lining thickness − the section's centroid depth (as :func:`_truck`).
+    The kinematics form an orthogonal array over the 4 brakes — supports at K = 1, 2, friction
+    at the surface at odd K, reverse rotation at K = 2, 3 — so that each pair of the three
+    choices occurs."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for k in range(1, n + 1):
+        while True:  # 5° at least between the shoes, either side (as drawn)
+            lead, trail = rng.uniform(90.0, 150.0, 2)
+            s_lead, s_trail = rng.uniform(-20.0, 20.0), rng.uniform(165.0, 195.0)
+            if s_trail >= s_lead + lead + 5.0 and s_trail + trail + 5.0 <= s_lead + 360.0:
+                break
+        r_b = float(rng.uniform(0.10, 0.22))
+        h_l = float(rng.uniform(0.003, 0.012))
+        width = float(10 ** rng.uniform(np.log10(0.03), np.log10(0.15)))
+        area, inertia, c = t_section(width, float(rng.uniform(0.003, 0.008)),
+                                     float(rng.uniform(0.004, 0.010)), r_b * float(rng.uniform(0.15, 0.30)))
+        values = {
+            "leading.arc": lead, "trailing.arc": trail, "leading.start": s_lead, "trailing.start": s_trail,
+            "lining.E": 10 ** rng.uniform(8.0, np.log10(3e9)),
+            # the radii first, in an order that keeps each intermediate brake valid (the shoe
+            # inside the contact radius, the contact radius at the braking surface)
+            "drum.braking_radius": r_b, "lining.contact_radius": r_b, "lining.thickness": h_l,
+            "shoe.radius": r_b - h_l - c, "lining.width": width,
+            "drum.wall": r_b * rng.uniform(0.12, 0.28), "drum.length": width * rng.uniform(1.0, 1.5),
+            "drum.E": rng.uniform(90e9, 140e9), "drum.rho": rng.uniform(6900.0, 7400.0),
+            "shoe.area": area, "shoe.inertia": inertia,
+            "shoe.E": rng.uniform(100e9, 210e9), "shoe.rho": rng.uniform(7000.0, 7900.0),
+        }
+        b = ref
+        for key, value in values.items():
+            b = b.with_value(key, float(value))
+        reverse = k in (2, 3)
+        if reverse:
+            b = b.with_value("model.rotation", "reverse")
+        supported = k in (1, 2)
+        supports = None
+        if supported:
+            supports = {shoe: {"start": {"radial": float(10 ** rng.uniform(7, 10)),
+                                         "tangential": float(10 ** rng.uniform(7, 10))},
+                               "end": {"tangential": float(10 ** rng.uniform(6, 9))}}
+                        for shoe in ("leading", "trailing")}
+        at = "surface" if k % 2 else "neutral"
+        out[f"wide {k}, {'supported' if supported else 'free'}, {at}, {'reverse' if reverse else 'forward'}"] = (
+            b, supports, at)
+    return out
+
+
 def ritz(brake, supports, friction_at, orders=12, modes=6):
     from brakegen.layout import DofLayout
     from brakegen.ritz_quadrature import assemble
@@ -130,10 +215,12 @@ def ritz(brake, supports, friction_at, orders=12, modes=6):
     return assemble(brake, layout, friction_at=friction_at, supports=supports)
 
 
-def ritz_results(system, f_max=F_MAX, damping=None):
-    """(μ = 0 frequencies below ``f_max`` (Hz), [(μ_c, onset frequency Hz)] below ``f_max``);
-    ``damping`` {"drum", "leading", "trailing": ζ}: C of :func:`brakegen.ritz_analysis.damped`
-    (each component in its own modes), the frequencies still the undamped ones."""
+def ritz_results(system, f_max=F_MAX, damping=None, sign=1.0):
+    """(μ = 0 frequencies below ``f_max`` (Hz), [(|μ_c|, onset frequency Hz)] below ``f_max``)
+    for μ in the direction ``sign`` (±1: the brake's ``model.friction_direction``; the system's
+    K1 is forward rotation's); ``damping`` {"drum", "leading", "trailing": ζ}: C of
+    :func:`brakegen.ritz_analysis.damped` (each component in its own modes), the frequencies
+    still the undamped ones."""
     import scipy.linalg as sl
 
     from brakegen import ritz_analysis
@@ -142,17 +229,19 @@ def ritz_results(system, f_max=F_MAX, damping=None):
     w2 = sl.eigh(system.K0, system.M, eigvals_only=True)
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
     C = ritz_analysis.damped(system, damping).C if damping else None
-    ons = flutter_onsets(system.M, system.K0, system.K1, C, p_max=MU_MAX, f_max_hz=f_max)
+    ons = flutter_onsets(system.M, system.K0, sign * system.K1, C, p_max=MU_MAX, f_max_hz=f_max)
     return f[f < f_max], [(o.p, o.frequency_hz) for o in ons if not damping or o.frequency_hz < f_max]
 
 
 def fe_results(brake, supports, friction_at, n_drum=None, *, modal_f_max=80e3, n_grid=4001,
                f_max=F_MAX, damping=None):
-    """FE (μ = 0 frequencies below ``f_max``, [(μ_c, onset frequency)] below ``f_max``) on a
+    """FE (μ = 0 frequencies below ``f_max``, [(|μ_c|, onset frequency)] below ``f_max``) on a
     drum of ``n_drum`` elements (default 3°), shoes at the same element size; onsets by the
     FE's own grid scan of ``n_grid`` points on its modes below ``modal_f_max`` — damped by
     ``damping`` ({"drum", "leading", "trailing": ζ}, the FE's own component damping:
-    :func:`brakegen.reference.fe.damped_onsets`, modes growing below 1.2 ``f_max`` counted)."""
+    :func:`brakegen.reference.fe.damped_onsets`, modes growing below 1.2 ``f_max`` counted) —
+    μ in the brake's friction direction, which the FE model takes from the brake itself
+    (``FEModel.direction``)."""
     from brakegen.reference import fe
 
     fm = fe.model(brake, friction_at=friction_at, supports=supports,
@@ -162,8 +251,9 @@ def fe_results(brake, supports, friction_at, n_drum=None, *, modal_f_max=80e3, n
     if damping:
         ons = fe.damped_onsets(fm, damping, MU_MAX, f_max_hz=modal_f_max, band_hz=1.2 * f_max, n_grid=n_grid)
     else:
-        ons = fe.scan_onsets(lam, Phi.T @ fm.K1 @ Phi, MU_MAX, n_grid=n_grid)  # 801 points miss a window (supported)
-    return f[f < f_max], [(o.mu_c, o.frequency_hz) for o in ons if o.frequency_hz < f_max]
+        ons = fe.scan_onsets(lam, Phi.T @ fm.K1 @ Phi, MU_MAX, n_grid=n_grid,  # 801 points miss a window (supported)
+                             sign=fm.direction)
+    return f[f < f_max], [(abs(o.mu_c), o.frequency_hz) for o in ons if o.frequency_hz < f_max]
 
 
 def elastic(f):
@@ -238,13 +328,14 @@ def ritz_converged(brake, supports, friction_at, orders=RITZ_ORDERS, modes=None,
     "d_orders": max relative change of μ_c from orders 0…orders−6, "d_modes": from 4 more
     shoe modes per family}."""
     modes = modes or RITZ_MODES["supported" if supports else "free"]
+    sign = brake.model.friction_direction
     t0 = time.perf_counter()
     system = ritz(brake, supports, friction_at, orders=orders, modes=modes)
-    f, ons = ritz_results(system, damping=damping)
+    f, ons = ritz_results(system, damping=damping, sign=sign)
     t = time.perf_counter() - t0
     out = {"n": system.layout.size, "freqs": elastic(f), "onsets": ons, "t": t}
     for key, (o, m) in (("d_orders", (orders - 6, modes)), ("d_modes", (orders, modes + 4))):
-        _, other = ritz_results(ritz(brake, supports, friction_at, orders=o, modes=m), damping=damping)
+        _, other = ritz_results(ritz(brake, supports, friction_at, orders=o, modes=m), damping=damping, sign=sign)
         try:
             out[key] = max((abs(x[0] - y[0]) / y[0] for x, y in match(other, ons)), default=0.0)
         except ValueError:
@@ -278,7 +369,7 @@ DAMPED_MODAL_F_MAX = 160e3
 
 
 def drawn_damping(names, seed: int = DRAWN_SEED + 1) -> dict:
-    """For ``damped drawn``: per drawn brake its own ratios, each component's ζ log-uniform
+    """For ``damped drawn`` (``damped wide``: seed :data:`WIDE_SEED` + 1): per drawn brake its own ratios, each component's ζ log-uniform
     0.1 … 5 % from numpy.random.default_rng(seed), in the order of ``names``."""
     rng = np.random.default_rng(seed)
     return {n: {c: float(10 ** rng.uniform(-3, np.log10(0.05))) for c in ("drum", "leading", "trailing")}
@@ -342,9 +433,11 @@ def main(names=()):
     damped = "damped" in names
     if damped:
         names = [x for x in names if x != "damped"]
-        pool = [n for n in variants if n.startswith("drawn")] if names == ["drawn"] else DAMPED
+        draw = names[0] if names in (["drawn"], ["wide"]) else None
+        pool = [n for n in variants if n.startswith(draw)] if draw else DAMPED
         chosen = [n for n in pool if not names or any(x in n for x in names)]
-        ratios = drawn_damping(chosen) if names == ["drawn"] else dict.fromkeys(chosen, DAMPING)
+        seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1}
+        ratios = drawn_damping(chosen, seeds[draw]) if draw else dict.fromkeys(chosen, DAMPING)
     else:
         chosen = [n for n in variants if not names or any(x in n for x in names)]
     if not chosen:
@@ -358,9 +451,9 @@ def main(names=()):
         print("\n".join(report(c)), flush=True)
         summary.append((label, len(c["ritz"]["onsets"]), len(c["fe"]["onsets"]), *c["dev"], c["dev_3deg"][1]))
     print("\nSummary (Ritz vs FE extrapolated; targets 0.3 % / 2 % / 0.5 %):")
-    print(f"  {'variant':44s} {'onsets R/FE':>11} {'max Δf':>10} {'max Δμ_c':>10} {'max Δf_c':>10}  {'Δμ_c vs FE 3°':>13}")
+    print(f"  {'variant':53s} {'onsets R/FE':>11} {'max Δf':>10} {'max Δμ_c':>10} {'max Δf_c':>10}  {'Δμ_c vs FE 3°':>13}")
     for name, nr, nf, df, dmu, dhz, dmu3 in summary:
-        print(f"  {name:44s} {nr:>5}/{nf:<5} {_pct(df):>10} {_pct(dmu):>10} {_pct(dhz):>10}  {_pct(dmu3):>13}")
+        print(f"  {name:53s} {nr:>5}/{nf:<5} {_pct(df):>10} {_pct(dmu):>10} {_pct(dhz):>10}  {_pct(dmu3):>13}")
 
 
 if __name__ == "__main__":

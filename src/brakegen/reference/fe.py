@@ -26,7 +26,9 @@ Components (all concentric with the drum centre; polar components, SPEC §1):
   own elements' shape functions (consistent interpolation; the meshes need not coincide: the
   integral is split at every node of either mesh and done by Gauss–Legendre quadrature).
 - **friction** (SPEC §1, §10): F = μR per radian on the drum along +v and on the shoe along −v
-  (forward rotation); δW = ∫ μR (δv_d^c − δv_s^c) dφ with the tangential displacement at the
+  (forward rotation; the matrices are built for it, and the brake's direction — reverse is
+  μ → −μ, ``brake.model.friction_direction`` — is kept as :attr:`FEModel.direction`, the sign
+  in which :func:`onsets` and :func:`damped_onsets` search by default); δW = ∫ μR (δv_d^c − δv_s^c) dφ with the tangential displacement at the
   contact surface v^c = v + (e/R)(v − ∂u/∂φ) (``friction_at="surface"``; e = r_c − R, positive
   for the shoe, negative for the drum) or at the neutral axis v^c = v (``"neutral"``).
 
@@ -81,7 +83,10 @@ class FEModel:
     first, 3 fewer than its nodal DOFs; the shoes' are their nodal DOFs). ``T``: (n_full, n) null-space basis of the hub constraints. ``slices``:
     component → slice of the full DOF vector; ``node_angles``: component → drum angles of its
     nodes (rad); ``radius``: component → neutral radius (m). Full-coordinate matrices are kept
-    as ``M_full`` … ``B_full``.
+    as ``M_full`` … ``B_full``. ``direction``: ±1, the brake's friction direction
+    (``brake.model.friction_direction``: −1 for reverse rotation with μ > 0): the sign of μ in
+    which :func:`onsets` and :func:`damped_onsets` search unless told otherwise (A and B are
+    those of forward rotation; reverse is μ → −μ).
     """
 
     M: np.ndarray
@@ -100,6 +105,7 @@ class FEModel:
     K_full: np.ndarray = field(repr=False)
     A_full: np.ndarray = field(repr=False)
     B_full: np.ndarray = field(repr=False)
+    direction: float = 1.0
     # (strain factor (r, 6), element DOFs (n_el, 6)) per component: K_full without supports is
     # Σ_e Pₑᵀ Gᵀ G Pₑ; used to form reduced stiffnesses with rigid-body energies O(ε²).
     _factors: list = field(default_factory=list, repr=False)
@@ -340,6 +346,10 @@ def model(brake, *, n_drum: int = DEFAULT_DRUM_ELEMENTS, n_shoe: int | None = No
                  **{k: slice(m.offset - 3, m.offset - 3 + 3 * len(m.nodes))
                     for k, m in meshes.items() if k != "drum"}},
         M_full=M, K_full=Kt, A_full=A, B_full=B,
+        # The brake's friction direction, not +1: a reverse brake's onsets are at negative μ
+        # (before this, onsets() searched μ > 0 whatever the brake, so a reverse brake got the
+        # forward brake's onsets).
+        direction=float(brake.model.friction_direction),
         _factors=[(m.element.strain, m.element_dofs(np.arange(m.n_elements))) for m in meshes.values()],
     )
 
@@ -498,6 +508,22 @@ def _newest(vals_b: np.ndarray, grow_b: np.ndarray, vals_a: np.ndarray, grow_a: 
     return int(grow[int(np.argmax(dist))])
 
 
+def _vector_of(X: np.ndarray, root: complex) -> tuple[complex, np.ndarray]:
+    """The eigenpair of X whose eigenvalue is nearest ``root``: (eigenvalue, eigenvector).
+
+    The onsets' roots are told apart on ``np.linalg.eigvals``, the solver the count and its
+    bisection use; ``np.linalg.eig`` (which also returns vectors) runs another LAPACK path whose
+    round-off differs, and a root that has just crossed the growth test by a hair at b can fail
+    it there. Picking the new root among eig's values then named an old one: in the wide draw's
+    4th brake at 1.5° (bench/ritz_vs_fe.py wide) a pair at 23.3 kHz crossing the test at μ =
+    0.0380 was reported as a second onset of the 8172 Hz pair that grows from 0.0189 — an onset
+    below 10 kHz neither the Ritz model nor the 0.75° mesh has. So the root is picked on the
+    count's own eigenvalues and only its vector taken from eig."""
+    vals, vecs = np.linalg.eig(X)
+    k = int(np.argmin(np.abs(vals - root)))
+    return vals[k], vecs[:, k]
+
+
 def _named_by(x: np.ndarray, lam0: np.ndarray) -> tuple:
     """The μ = 0 frequencies (Hz) of the two modal coordinates storing most of the strain energy
     |x_j|²·λ_j of ``x`` (the kinetic weighting |x_j|² would name the zero-stiffness shoe
@@ -565,9 +591,9 @@ def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
 
 
 def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: float = 80e3,
-                  band_hz: float = math.inf, n_grid: int = 801, sign: float = 1.0,
+                  band_hz: float = math.inf, n_grid: int = 801, sign: float | None = None,
                   tol: float = 1e-7) -> list[Onset]:
-    """Every μ in [0, ``mu_max``] (times ``sign``) at which one more mode below ``band_hz``
+    """Every μ in [0, ``mu_max``] (times ``sign``, default the brake's :attr:`FEModel.direction`) at which one more mode below ``band_hz``
     starts to grow, with :func:`component_damping` of ``ratios``: on the μ = 0 modes below
     ``f_max_hz`` (:func:`modal_basis`), the state-space matrix [[0, I], [−(Λ + μK1), −C]] of
     each of ``n_grid`` points; a root s grows when σ > ``tol``·max(|s|, 1e-2·max|s|) (the
@@ -580,6 +606,7 @@ def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: f
     a defective pair driven by the others), and computed as they are the pair's round-off
     splits into a real root that passes the growth test at small μ (0.0003 on the reference
     brake) — no instability."""
+    sign = fm.direction if sign is None else sign
     lam0, Phi = modal_basis(fm, f_max_hz)
     k = free_rotations(fm).shape[1]
     lam0, Phi = lam0[k:], Phi[:, k:]
@@ -601,12 +628,11 @@ def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: f
 
     out = []
     for a, b in _rises(lambda mu: int(growing(np.linalg.eigvals(state(mu))).sum()), float(mu_max), n_grid):
-        s_a = np.linalg.eigvals(state(a))
-        s_b, vec = np.linalg.eig(state(b))
-        k = _newest(s_b, growing(s_b), s_a, growing(s_a))
-        x = vec[:m, k]
-        out.append(Onset(mu_c=float(sign * 0.5 * (a + b)), frequency_hz=abs(float(s_b[k].imag)) / (2 * math.pi),
-                         mechanism="divergence" if s_b[k].imag == 0 else "flutter",
+        s_a, s_b = np.linalg.eigvals(state(a)), np.linalg.eigvals(state(b))  # (the count's solver)
+        s = s_b[_newest(s_b, growing(s_b), s_a, growing(s_a))]
+        x = _vector_of(state(b), s)[1][:m]
+        out.append(Onset(mu_c=float(sign * 0.5 * (a + b)), frequency_hz=abs(float(s.imag)) / (2 * math.pi),
+                         mechanism="divergence" if s.imag == 0 else "flutter",
                          modes=_named_by(x, lam0), vector=Phi @ x))
     return out
 
@@ -667,13 +693,15 @@ def _unstable(lam: np.ndarray, tol: float) -> np.ndarray:
 
 
 def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 80e3, n_grid: int = 801,
-           sign: float = 1.0, tol: float = 1e-7) -> list[Onset]:
-    """Every μ in [0, ``mu_max``] (times ``sign``) at which one more branch becomes unstable.
+           sign: float | None = None, tol: float = 1e-7) -> list[Onset]:
+    """Every μ in [0, ``mu_max``] (times ``sign``, default the brake's :attr:`FEModel.direction`)
+    at which one more branch becomes unstable (``mu_c`` signed: negative for a reverse brake).
 
     Reduced on the μ = 0 modes below ``f_max_hz`` (:func:`modal_basis`; modal truncation —
     onsets well below the cut move by < 1e-3 between 40 and 80 kHz on the reference brake),
     then :func:`scan_onsets`. ``Onset.vector`` is the unstable mode in constrained coordinates.
     """
+    sign = fm.direction if sign is None else sign
     lam0, Phi = modal_basis(fm, f_max_hz)
     found = scan_onsets(lam0, Phi.T @ fm.K1 @ Phi, mu_max, n_grid=n_grid, sign=sign, tol=tol)
     return [dataclasses.replace(o, vector=Phi @ o.vector) for o in found]
@@ -692,11 +720,10 @@ def scan_onsets(lam0: np.ndarray, K1: np.ndarray, mu_max: float = 2.0, *, n_grid
     out = []
     for a, b in _rises(lambda mu: int(_unstable(np.linalg.eigvals(K0 + sign * mu * K1), tol).sum()), mu_max, n_grid):
         lam_a = np.linalg.eigvals(K0 + sign * a * K1)
-        lam_b, vec_b = np.linalg.eig(K0 + sign * b * K1)
-        g = _newest(lam_b, _unstable(lam_b, tol), lam_a, _unstable(lam_a, tol))
-        lam = lam_b[g]
+        lam_b = np.linalg.eigvals(K0 + sign * b * K1)  # the count's solver (see _vector_of)
+        lam = lam_b[_newest(lam_b, _unstable(lam_b, tol), lam_a, _unstable(lam_a, tol))]
         mech = "divergence" if abs(lam.imag) <= tol * abs(lam) else "flutter"
-        x = vec_b[:, g]
+        x = _vector_of(K0 + sign * b * K1, lam)[1]
         out.append(Onset(
             mu_c=float(sign * 0.5 * (a + b)),
             frequency_hz=0.0 if mech == "divergence" else float(np.sqrt(lam).real / (2 * math.pi)),
