@@ -203,3 +203,49 @@ def test_damped_brake_every_onset_against_the_fe(name):
         assert f_r == pytest.approx(f_f, rel=0.005)
     undamped = rv.ritz_results(rv.ritz(brake, supports, friction_at, orders=8, modes=3))[1]
     assert min(abs(a[0] / b[0] - 1) for a, b in zip(onr, undamped)) > 0.01  # the damping acts
+
+
+def test_reverse_rotation_every_onset_against_the_fe():
+    """Reverse rotation (μ → −μ, ``model.rotation = "reverse"``) on the reference brake pinned at
+    each shoe's start and driven at its end — not its own mirror image, so reversing changes
+    every onset: the Ritz onsets in the brake's direction (ritz_analysis.system_onsets with
+    ``brake.model.friction_direction``; orders 0…8, 3 modes per family) against the FE's
+    (fe.onsets, which takes the direction from the brake itself: ``FEModel.direction``; before,
+    it searched μ > 0 whatever the brake and returned the forward brake's onsets) — the issue's
+    tolerances, none missing or extra; the FE's μ_c negative."""
+    from brakegen import ritz_analysis
+    from brakegen.reference import fe
+
+    forward, supports, friction_at = VARIANTS["reference, supported, surface"]
+    brake = forward.with_value("model.rotation", "reverse")
+    system = rv.ritz(brake, supports, friction_at, orders=8, modes=3)
+    onr = [(o.mu_c, o.frequency_hz)
+           for o in ritz_analysis.system_onsets(system, brake.model.friction_direction, rv.MU_MAX, rv.F_MAX)]
+    fm = fe.model(brake, friction_at=friction_at, supports=supports)
+    found = [o for o in fe.onsets(fm, rv.MU_MAX, f_max_hz=80e3, n_grid=4001) if o.frequency_hz < rv.F_MAX]
+    assert all(o.mu_c < 0 for o in found)
+    onf = [(-o.mu_c, o.frequency_hz) for o in found]
+    assert len(onr) == len(onf) >= 4, (onr, onf)
+    for (mu_r, f_r), (mu_f, f_f) in rv.match(onr, onf):
+        assert mu_r == pytest.approx(mu_f, rel=0.02), (mu_r, mu_f, f_f)
+        assert f_r == pytest.approx(f_f, rel=0.005)
+    # not void: forward rotation has other onsets — of its 6, 5 have no reverse one within the
+    # tolerances above (the first, a drum pair at 8376 Hz, moves by 0.6 % only)
+    forward_on = ritz_analysis.system_onsets(system, 1.0, rv.MU_MAX, rv.F_MAX)
+    assert sum(not any(abs(o.mu_c / mu - 1) < 0.02 and abs(o.frequency_hz / f - 1) < 0.005 for mu, f in onr)
+               for o in forward_on) >= 3
+
+
+def test_fe_onset_is_the_root_that_starts_to_grow():
+    """The wide draw's 4th brake (bench/ritz_vs_fe.py wide: r_b = 0.206 m, free shoes, friction at
+    the neutral axes) on the FE's 1.5° mesh (its modes below 80 kHz, 4001 points, as the bench):
+    every onset below 10 kHz of the Ritz model (orders 0…18, 6 modes per family) and no other —
+    μ_c within 2 %, frequency 0.5 %. The FE counted a pair at 23.3 kHz crossing its growth test
+    at μ = 0.0380 but named the onset on np.linalg.eig's eigenvalues, whose round-off differs from
+    the count's eigvals: the new root failed the test there and an old one — the 8172 Hz pair,
+    growing since 0.0189 — was reported again, an extra onset below 10 kHz."""
+    brake, supports, friction_at = next(v for n, v in VARIANTS.items() if n.startswith("wide 4"))
+    assert supports is None and friction_at == "neutral"
+    fr, onr = rv.ritz_results(rv.ritz(brake, supports, friction_at, orders=18, modes=6))
+    ff, onf = rv.fe_results(brake, supports, friction_at, 240)
+    _assert_agrees(rv.elastic(fr), rv.elastic(ff), onr, onf, 10, pairs=rv.match)

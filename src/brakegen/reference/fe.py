@@ -673,7 +673,8 @@ def mode_content(fm: FEModel, q: np.ndarray, orders: int = 8) -> dict:
 
 @dataclass(frozen=True)
 class Onset:
-    """One branch becoming unstable: ``mu_c``, ``frequency_hz`` (at μ_c; 0 for divergence),
+    """One branch becoming unstable: ``mu_c`` (signed: μ < 0 when searched in the reverse
+    direction), ``frequency_hz`` (at μ_c; 0 for divergence),
     ``mechanism`` ("flutter" or "divergence"), ``modes`` (the μ = 0 frequencies, Hz, of the two
     modal coordinates with the largest strain-energy share in the unstable mode at μ_c)."""
 
