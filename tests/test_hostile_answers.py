@@ -497,3 +497,77 @@ def test_an_undamped_onset_on_the_bands_edge_has_the_sensitivity_of_that_edge():
     [s] = r.sensitivities
     for got, want, scale in ((s.d_mu_c, fd[0], p / mu), (s.d_frequency_hz, fd[1], p / r.frequency_hz)):
         assert abs(scale * (got - want)) <= 1e-4 + 1e-3 * abs(scale * want), (got, want)
+
+
+#: bench/hostile_answers.py seed 12 (sensitivity): a 12-DOF Ritz brake, undamped, whose trailing
+#: shoe (supported by one tangential and one radial spring) diverges at μ_c = 0.805 (0 Hz).
+_DIVERGING_RITZ = _HEAD + """
+[leading]
+start = 25.92153465813452
+arc = 41.19972290687092
+E = 249600406524.30832
+supports = { start = { radial = 0.0, tangential = 209180.7814658065 }, end = { tangential = 0.0, radial = 0.0 } }
+[trailing]
+start = 74.46250257188208
+arc = 156.3333056459507
+inertia = 1.0656179534348226e-08
+supports = { start = { tangential = 371982.9886324784, radial = 0.0 }, end = { radial = 7555277.266980184, tangential = 0.0 } }
+[lining]
+E = 2662307.541432487
+thickness = 0.005
+width = 0.045
+contact_radius = 0.1
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = -0.954726512168445
+rotation = "reverse"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.0 }
+basis = "ritz"
+ritz = { drum_max_order = 3, drum = "inextensible", shoe_modes = { symmetric = 0, antisymmetric = 1, rigid = true }, friction_at = "surface", f_max = 961.7203792313112 }
+"""
+
+
+def test_the_sensitivity_of_a_divergence_is_that_of_det_k():
+    """A divergence (a real root through s = 0) happens where det(K0 + μK1) = 0, whatever M and
+    C: `sensitivity` took it for an undamped coalescence at ω² = 0 and differentiated the
+    discriminant of that root and its neighbour — dμ_c/d(leading.arc) −0.183 where the onset
+    does not move (3e-8), df/dp 11.9 Hz/° of an onset that stays at 0 Hz. Checked against
+    mpmath at 30 digits (the state matrix has no real root at μ_c(1 − 1e-7), a pair ±s real at
+    μ_c(1 + 1e-7): the divergence is at μ_c) and central differences (steps 1e-4·p or 1e-3°,
+    and half, Richardson) of the root of det(K0 + μK1) on the re-assembled brakes (scipy's
+    eigenvalues of the pencil K0 x = −μK1 x: no tracking, no derivative formula)."""
+    import scipy.linalg
+
+    from brakegen import ritz_analysis as ra
+    from brakegen.sensitivity import onsets as sens
+
+    keys = ["leading.arc", "lining.E", "trailing.E"]
+    b = params.loads(_DIVERGING_RITZ, "<diverging Ritz brake>")
+    sign = b.model.friction_direction
+    [r] = [r for r in sens.onset_sensitivities(b, keys, mu_max=1.0) if r.frequency_hz == 0.0]
+    mu = r.mu_c
+    sys_ = ra.system(b)
+    for f, real_pair in ((1 - 1e-7, False), (1 + 1e-7, True)):
+        s = _state_eigs_mp(sys_.M, sys_.stiffness(sign * mu * f), None)
+        real = s[np.abs(s.imag) <= 1e-9 * np.abs(s)]
+        assert bool(len(real) > 0 and real.real.max() > 0) == real_pair, (f, real)
+
+    def root(bb) -> float:
+        m = ra.system(bb)
+        w = scipy.linalg.eigvals(m.K0, -sign * m.K1)
+        w = w[np.isfinite(w) & (np.abs(w.imag) <= 1e-12 * np.abs(w))].real
+        return float(w[np.argmin(np.abs(w - mu))])
+
+    assert root(b) == pytest.approx(mu, rel=1e-9)
+    for s in r.sensitivities:
+        p = float(b.value(s.key))
+        h0 = 1e-3 if s.key.endswith(".arc") else 1e-4 * p
+        d1, d2 = ((root(b.with_value(s.key, p + h)) - root(b.with_value(s.key, p - h))) / (2 * h)
+                  for h in (h0, 0.5 * h0))
+        want = d2 + (d2 - d1) / 3
+        assert abs(p / mu * (s.d_mu_c - want)) <= 1e-4 + 1e-3 * abs(p / mu * want), (s.key, s.d_mu_c, want)
+        assert s.d_frequency_hz == 0.0, (s.key, s.d_frequency_hz)

@@ -21,6 +21,12 @@ a provider (:mod:`brakegen.sensitivity.paper` today; a Ritz provider can hand ov
   analytic through the coalescence; the onset is where the discriminant
   Δ = tr(T)² − 4 det(T) vanishes, so dμ_c/dp = −Δ_p/Δ_μ, and the merged θ0 = tr(T)/2 moves by
   (tr T_p + tr T_μ·dμ_c/dp)/2 (first-order perturbations of T are WᴴdAQ in the same bases).
+  A divergence (ω = 0, damped or not) is neither: a real root s passes 0, which happens exactly
+  where det(K0 + μK1) = 0 — whatever M and C are. μ_c is then an eigenvalue of the pencil
+  K0 x = −μ K1 x (right x, left y), dμ_c/dp = −yᴴ(dK0 + μ_c dK1)x / yᴴK1x, and the onset
+  stays at 0 Hz. (The coalescence formula took the divergence's root and its nearest neighbour
+  of M⁻¹K for a pair: dμ_c/dp off by any amount, a frequency derivative where there is none —
+  bench/hostile_answers.py seed 12.)
 """
 
 from __future__ import annotations
@@ -123,6 +129,31 @@ def _pair_bases(A, theta0):
     return Q[:, :2], W[:, :2]
 
 
+#: A divergence's μ_c must be an eigenvalue of the pencil (K0, −K1) to this relative distance
+#: (the solver places it to ~1e-12; farther, the onset is not where det K = 0).
+DIVERGENCE_RTOL = 1e-6
+
+
+def _divergence_derivatives(K0, K1, mu_c: float, derivatives: dict) -> dict:
+    """{key: (dμ_c/dp, 0.0)} of a divergence: μ_c the eigenvalue of K0 x = −μ K1 x nearest the
+    solver's (module docstring); M and C do not enter."""
+    w, vl, vr = scipy.linalg.eig(K0, -K1, left=True, right=True)
+    finite = np.isfinite(w)
+    if not np.any(finite):
+        raise ValueError("no finite mu makes K0 + mu K1 singular: the 0 Hz onset is not a divergence")
+    i = int(np.argmin(np.where(finite, np.abs(w - mu_c), np.inf)))
+    if abs(w[i] - mu_c) > DIVERGENCE_RTOL * max(abs(mu_c), 1.0):
+        raise ValueError(f"K0 + mu K1 is not singular at the divergence's mu_c = {mu_c:.9g} "
+                         f"(nearest root {w[i].real:.9g})")
+    x, y = vr[:, i], vl[:, i]
+    y_k1_x = y.conj() @ K1 @ x
+    out = {}
+    for key, (_dM, dK0, dK1, _dC) in derivatives.items():
+        dK = _z(dK0, K0) + mu_c * _z(dK1, K1)
+        out[key] = (float(-(y.conj() @ dK @ x / y_k1_x).real), 0.0)
+    return out
+
+
 def onset_derivatives(M, K0, K1, C, mu_c: float, omega: float, derivatives: dict) -> dict:
     """{key: (dμ_c/dp, df_onset/dp [Hz per unit p])} at the onset (μ_c, ω) of
     M ẍ + C ẋ + (K0 + μ K1) x = 0 (``omega``: the onset's circular frequency, rad/s).
@@ -130,6 +161,8 @@ def onset_derivatives(M, K0, K1, C, mu_c: float, omega: float, derivatives: dict
     ``derivatives``: {key: (dM, dK0, dK1, dC)}; damped when C is not None (crossing), else
     undamped (coalescence); see the module docstring for both.
     """
+    if omega == 0.0:
+        return _divergence_derivatives(K0, K1, mu_c, derivatives)
     K = K0 + mu_c * K1
     if C is not None and np.any(C):
         w, ds, defective = mode_derivatives(M, K, C, {"mu": (None, K1, None),
