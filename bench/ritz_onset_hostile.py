@@ -23,8 +23,15 @@ motion or not), both drum kinds and both friction positions. Per brake:
 4. the μ = 0 modes: finite and ≥ 0, one per coordinate (free shoes: their rotations about the
    drum centre near 0 Hz, never negative or NaN).
 
+KIND (optional) moves every drawn brake into a further corner (:func:`variant`, its own draw
+numpy.random.default_rng([seed, 1]), so the brakes are those of the seed without it, moved):
+"reverse" — the brake itself turning the other way (not mirrored: other matrices, compared on
+M, K0, −K1); "twins" — equal shoes 180° apart (the trailing one the leading one's arc to 0, 1e-9
+or 1e-6 relative, its E, inertia, area, supports and damping): near-degenerate pairs; "held" —
+each shoe on one spring of its four (or none), either rotation: free rigid motion, divergences.
+
 Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_onset_hostile.py
-[N] [SEED]`` (default 30 brakes, seed 11).
+[N] [SEED] [KIND]`` (default 30 brakes, seed 11, no KIND).
 """
 
 from __future__ import annotations
@@ -91,6 +98,39 @@ def draw(rng: np.random.Generator):
     for key, value in values.items():
         b = b.with_value(key.strip(), value)
     return with_f_max(b, f_max)
+
+
+KINDS = ("reverse", "twins", "held")
+
+
+def variant(b, kind: str, rng: np.random.Generator):
+    """``b`` moved into the corner ``kind`` (module docstring), f_max kept."""
+    f_max = b.model.ritz.f_max
+    if kind == "reverse":
+        b = b.with_value("model.rotation", "reverse")
+    elif kind == "twins":
+        a, ls = min(b.value("leading.arc"), 150.0), b.value("leading.start")
+        values = {"leading.arc": 1.0, "trailing.arc": 1.0, "leading.start": ls, "trailing.start": ls + 180.0,
+                  "leading.arc ": a, "trailing.arc ": a * (1 + float(rng.choice([0.0, 1e-9, 1e-6]))),
+                  "model.damping.trailing": b.model.damping.leading}
+        for key in ("E", "inertia", "area"):
+            values[f"trailing.{key}"] = b.value(f"leading.{key}")
+        for key in SUPPORTS:
+            values[f"trailing.supports.{key}"] = b.value(f"leading.supports.{key}")
+        for key, value in values.items():
+            b = b.with_value(key.strip(), value)
+    elif kind == "held":
+        b = b.with_value("model.rotation", str(rng.choice(["forward", "reverse"])))
+        for shoe in ("leading", "trailing"):
+            keep = int(rng.integers(0, 5))  # 4: no spring at all
+            for i, key in enumerate(SUPPORTS):
+                b = b.with_value(f"{shoe}.supports.{key}", float(10 ** rng.uniform(3, 8)) if i == keep else 0.0)
+    else:
+        raise ValueError(f"KIND {kind!r}: one of {', '.join(KINDS)}")
+    return with_f_max(b, f_max)
+
+
+SUPPORTS = ("start.radial", "start.tangential", "end.radial", "end.tangential")
 
 
 def scaled(b, k: float):
@@ -262,11 +302,14 @@ def judge(sys_, got, ref) -> tuple[str, list[str]]:
     return ("DISAGREE", why) if why else ("tracking right", [])
 
 
-def main(n: int = 30, seed: int = 11) -> int:
+def main(n: int = 30, seed: int = 11, kind: str | None = None) -> int:
+    from types import SimpleNamespace
+
     from brakegen import ritz_analysis as ra
     from brakegen.stability import solvers
 
     rng = np.random.default_rng(seed)
+    rng_kind = np.random.default_rng([seed, 1])
     tally = {"agree": 0, "dense resolution": 0, "tracking right": 0, "DISAGREE": 0}
     per_style = {"undamped": 0, "damped": 0}
     laws = {"mirror": 0, "scale": 0, "modes": 0}
@@ -278,11 +321,15 @@ def main(n: int = 30, seed: int = 11) -> int:
         if b is None:
             continue
         drawn += 1
+        if kind is not None:
+            b = variant(b, kind, rng_kind)
         sys_ = ra.system(b)
         fm = b.model.ritz.f_max
-        got = solvers.get("tracking").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=MU_MAX, f_max_hz=fm)
-        ref = solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=MU_MAX, f_max_hz=fm)
-        verdict, why = judge(sys_, got, ref)
+        # (the matrices of the brake's friction direction, what `stability` solves: −K1 reversed)
+        signed = SimpleNamespace(M=sys_.M, K0=sys_.K0, K1=b.model.friction_direction * sys_.K1, C=sys_.C)
+        got = solvers.get("tracking").onsets(signed.M, signed.K0, signed.K1, signed.C, p_max=MU_MAX, f_max_hz=fm)
+        ref = solvers.get("dense").onsets(signed.M, signed.K0, signed.K1, signed.C, p_max=MU_MAX, f_max_hz=fm)
+        verdict, why = judge(signed, got, ref)
         tally[verdict] += 1
         onsets += len(ref)
         desc = (f"n = {sys_.n}, {'damped' if sys_.C is not None else 'undamped'}, f_max {fm:.0f}, "
@@ -320,7 +367,7 @@ def main(n: int = 30, seed: int = 11) -> int:
             bad += 1
             laws["modes"] += 1
             print(f"  brake {drawn} ({desc}): MODES {msg}", flush=True)
-    print(f"{n} unusual Ritz brakes (seed {seed}), {onsets} dense onsets for 0 <= mu <= {MU_MAX}: "
+    print(f"{n} unusual Ritz brakes (seed {seed}{', ' + kind if kind else ''}), {onsets} dense onsets for 0 <= mu <= {MU_MAX}: "
           + ", ".join(f"{k} {v}" for k, v in tally.items())
           + "; law failures " + ", ".join(f"{k} {v}" for k, v in laws.items())
           + f"; {time.perf_counter() - t0:.0f} s")
@@ -329,4 +376,4 @@ def main(n: int = 30, seed: int = 11) -> int:
 
 if __name__ == "__main__":
     args = [int(a) for a in sys.argv[1:3]]
-    sys.exit(main(*args))
+    sys.exit(main(*args, *sys.argv[3:4]))
