@@ -600,3 +600,88 @@ def test_a_damped_onset_of_a_branch_moving_fast_in_frequency():
     assert len(slow) == 1, [(o.mu_c, o.frequency_hz) for o in ons]
     assert slow[0].mu_c == pytest.approx(root, rel=1e-7)
     assert slow[0].frequency_hz == pytest.approx(branch(root)[1], rel=1e-6)
+
+
+_TWINS = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.03978236558539554
+wall = 0.009717638441544567
+length = 0.021880301071967544
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.03392361660563434
+area = 5.222700818181208e-05
+inertia = 8.800399226684704e-10
+[leading]
+start = -3.966297919812021
+arc = 144.2317255636227
+supports = { start = { radial = 0.0, tangential = 13411352.334998485 }, end = { tangential = 0.0, radial = 0.0 } }
+[trailing]
+start = 176.033702080188
+arc = 144.2317255636227
+E = 206000000000.0
+area = 5.222700818181208e-05
+inertia = 8.800399226684704e-10
+supports = { start = { tangential = 13411352.334998485, radial = 0.0 }, end = { radial = 0.0, tangential = 0.0 } }
+[lining]
+E = 2835189.204613576
+thickness = 0.001989118279269777
+width = 0.01790206451342799
+contact_radius = 0.03978236558539554
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "forward"
+damping = { drum = 0.0, leading = 0.02216961397875433, trailing = 0.02216961397875433 }
+basis = "ritz"
+ritz = { drum_max_order = 6, drum = "inextensible", shoe_modes = { symmetric = 0, antisymmetric = 5, rigid = true }, friction_at = "surface", f_max = 25136.765631833343 }
+"""
+
+
+def test_a_damped_onset_beside_a_growing_twin_drifting_toward_it():
+    """bench/ritz_onset_hostile.py 12 72 twins, brake 6: equal shoes 180° apart (near-degenerate
+    pairs). Between the scan's nodes 0.9375 and 0.9531 a branch growing since μ = 0.9123 falls
+    ≈ 960 → 953 Hz while its twin 10 Hz below, 949 → 943 Hz, starts to grow. The bracket was
+    narrowed on the growing modes within half their distance at the interval's start of the new
+    branch's path, which the growing twin drifted into: `stability` listed μ_c = 0.94960 at
+    954.73 Hz — that twin, growing already (σ = +0.029 1/s, mpmath) — for 0.95260 at 943.28 Hz.
+    References: the dense scan (stability.solvers "dense": a 2001-point scan of unbalanced
+    state-space eigenvalues, bisected; it shares only the band) and mpmath at 30 digits (the
+    onset's branch inside the band at μ_c(1 − 1e-6), beyond it at μ_c(1 + 1e-6))."""
+    import mpmath
+
+    from brakegen.stability import solvers
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+
+    b = params.loads(_TWINS, "<equal shoes 180 degrees apart>")
+    sys_ = ritz_analysis.system(b)
+    ons = [o for o in ritz_analysis.onsets(b, mu_max=1.0, sys=sys_) if o.mu_c > 0.93]
+    assert len(ons) == 1, [(o.mu_c, o.frequency_hz) for o in ons]
+    [o] = ons
+    ref = [d for d in solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=1.0,
+                                                  f_max_hz=b.model.ritz.f_max) if d.p > 0.93]
+    assert len(ref) == 1
+    assert o.mu_c == pytest.approx(ref[0].p, rel=1e-6)
+    assert abs(o.frequency_hz - ref[0].frequency_hz) < 0.1
+
+    n = sys_.n
+    for f, grows in ((1 - 1e-6, False), (1 + 1e-6, True)):
+        with mpmath.workdps(30):
+            Mi = mpmath.matrix(sys_.M.tolist()) ** -1
+            MK = Mi * mpmath.matrix(sys_.stiffness(o.mu_c * f).tolist())
+            MC = Mi * mpmath.matrix(sys_.C.tolist())
+            A = mpmath.zeros(2 * n, 2 * n)
+            for i in range(n):
+                A[i, n + i] = 1
+                for j in range(n):
+                    A[n + i, j], A[n + i, n + j] = -MK[i, j], -MC[i, j]
+            s = np.array([complex(e) for e in mpmath.eig(A, left=False, right=False)])
+        k = int(np.argmin(np.abs(s - 2j * np.pi * o.frequency_hz)))
+        assert bool(normalised_growth(s)[k] > NEUTRAL) == grows, (f, s[k])

@@ -677,6 +677,14 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
 
         grow_a = growing(na.vals)
         gap = float(np.min(dist(grow_a))) if len(grow_a) else math.inf
+        if w_new and len(grow_a):
+            # flutter: the least distance between the new branch's path and the path of each
+            # branch growing at a (from a to b, matched), not its place at a alone — a growing
+            # branch 10 Hz above the new one, drifting down faster, entered the window
+            # mid-interval and was counted as the new one: μ_c 0.3 % early at the other
+            # branch's frequency, where nothing starts to grow (ritz_onset_hostile.py "twins",
+            # equal shoes 180° apart, seed 72 brake 6)
+            gap = min(gap, _path_gap(prob, na, nb, u, v))
         # (+ |σ| of the new mode at b: the window holds its path from σ = 0 at its onset)
         r = min(0.05 * w_new + (abs(s_new.real) if w_new else 0.0), 0.5 * gap)
 
@@ -687,7 +695,9 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # (a damped mode growing as a real root at b may have grown first as a complex pair
         # that turned real inside the interval — a window of zero width around ω = 0 would miss
         # the pair's onset and bracket the splitting instead: counted on the total then)
-        windowed = near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0)
+        # (r = 0: a growing branch's path crosses the new one's, no window parts them — the
+        # total count then)
+        windowed = r > 0 and near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0)
         lo, hi = a, b
         while hi - lo > max(_EDGE * hi, min_width):
             mid = 0.5 * (lo + hi)
@@ -758,6 +768,36 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             continue
         found.append(onset)
     return found
+
+
+def _fold(z):
+    """z reflected into the upper half-plane (σ + i|ω|): a conjugate pair as one point."""
+    return np.real(z) + 1j * np.abs(np.imag(z))
+
+
+def _point_segment(z, p0: complex, p1: complex):
+    """Distance of the points ``z`` to the segment p0–p1 of the complex plane."""
+    t = np.clip(((z - p0) * np.conj(p1 - p0)).real / max(abs(p1 - p0) ** 2, 1e-300), 0.0, 1.0)
+    return np.abs(z - (p0 + t * (p1 - p0)))
+
+
+def _path_gap(prob: _Problem, na: _Node, nb: _Node, u: complex, v: complex) -> float:
+    """The least distance between the segment u–v (the new branch from a to b, upper half-plane)
+    and the segments of every branch growing in the band at a from its place at a to its matched
+    place at b (0 where two paths cross). Straight paths: the scan's interval is resolved, its
+    branches move about linearly across it."""
+    perm = _match(na, nb)
+    sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals[perm])  # (index k: one branch at a and b)
+    k = np.flatnonzero((normalised_growth(sa) > NEUTRAL) & (np.abs(sa.imag) <= prob.band))
+    best = math.inf
+    for q0, q1 in zip(_fold(sa[k]), _fold(sb[k])):
+        d = np.concatenate([_point_segment(np.array([q0, q1]), u, v), _point_segment(np.array([u, v]), q0, q1)])
+        # (proper crossing: the endpoints of each lie on both sides of the other's line)
+        c1 = ((q0 - u) * np.conj(v - u)).imag, ((q1 - u) * np.conj(v - u)).imag
+        c2 = ((u - q0) * np.conj(q1 - q0)).imag, ((v - q0) * np.conj(q1 - q0)).imag
+        crossed = c1[0] * c1[1] < 0 and c2[0] * c2[1] < 0
+        best = min(best, 0.0 if crossed else float(np.min(d)))
+    return best
 
 
 def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
