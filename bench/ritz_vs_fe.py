@@ -38,7 +38,16 @@ wide ones, ratios from seed :data:`WIDE_SEED` + 1) — Ritz by
 (:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz): an independent check
 of the damping model too.
 
-Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [VARIANT …]``
+Reversed (``reverse`` [VARIANT …], ``damped reverse`` [VARIANT …]): the same variants turning the
+other way (:func:`reversed_brake`: ``model.rotation = "reverse"``, nothing else changed; damped
+with the same ratios) — the twelve fixed variants by default, ``reverse drawn`` the drawn ones
+(the wide draw sets its own rotation and is not reversed). A brake that is its own mirror image
+(equal shoes placed symmetrically, free or with mirrored supports) has the forward onsets
+reversed, so only the others test anything new: the free reference and truck brakes are such
+mirror images (the check then is of the direction's plumbing only); the unequal shoes, the PIN
+supports (a pin at each shoe's start, the mirror puts it at the end) and the drawn brakes are not.
+
+Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [reverse] [VARIANT …]``
 (VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``, ``drawn``,
 ``wide``; ≈ 30 s each undamped, ≈ 4 min damped).
 """
@@ -428,24 +437,39 @@ def report(c) -> list[str]:
     return lines
 
 
+def reversed_brake(brake):
+    """The brake turning the other way (``model.rotation = "reverse"``): both models then search
+    μ < 0 (``brake.model.friction_direction``); nothing else changes."""
+    return brake.with_value("model.rotation", "reverse")
+
+
 def main(names=()):
     variants = brakes()
-    damped = "damped" in names
+    names = list(names)
+    damped, reverse = "damped" in names, "reverse" in names
+    names = [x for x in names if x not in ("damped", "reverse")]
+    draw = names[0] if names in (["drawn"], ["wide"]) else None
+    if reverse and any("wide" in x for x in names):
+        raise SystemExit("reverse: the wide brakes draw their own rotation (wide 2 and 3 are reverse); "
+                         "run them without 'reverse'")
     if damped:
-        names = [x for x in names if x != "damped"]
-        draw = names[0] if names in (["drawn"], ["wide"]) else None
         pool = [n for n in variants if n.startswith(draw)] if draw else DAMPED
-        chosen = [n for n in pool if not names or any(x in n for x in names)]
+    elif reverse:  # the twelve fixed variants; the drawn ones when named (``reverse drawn``)
+        pool = [n for n in variants if not n.startswith("wide") and (names or not n.startswith("drawn"))]
+    else:
+        pool = list(variants)
+    chosen = [n for n in pool if not names or any(x in n for x in names)]
+    if damped:
         seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1}
         ratios = drawn_damping(chosen, seeds[draw]) if draw else dict.fromkeys(chosen, DAMPING)
-    else:
-        chosen = [n for n in variants if not names or any(x in n for x in names)]
     if not chosen:
         raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
+    if reverse:  # the same brakes (and damping ratios), turning the other way
+        variants = {n: (reversed_brake(b), sup, at) for n, (b, sup, at) in variants.items()}
     summary = []
     for name in chosen:
         damping = ratios[name] if damped else None
-        label = name + (" (ζ " + "/".join(f"{100 * damping[c]:.2g}" for c in ("drum", "leading", "trailing"))
+        label = name + (", reverse" if reverse else "") + (" (ζ " + "/".join(f"{100 * damping[c]:.2g}" for c in ("drum", "leading", "trailing"))
                         + " %)" if damped else "")
         c = compare(label, *variants[name], damping=damping)
         print("\n".join(report(c)), flush=True)

@@ -326,6 +326,28 @@ def test_scan_onsets_on_the_two_mode_closed_form():
     assert found[0].mechanism == "flutter"
 
 
+def test_scan_onsets_names_two_onsets_within_one_grid_step():
+    """Two uncoupled two-mode pairs (the closed form above, each block its own) with μ_c = 0.5010
+    and 0.5016, within one step of an 801-point grid on [0, 2] (0.0025; the scan's count rises
+    by 2 there): both onsets, each at its closed form, also searched reversed (μ < 0, K1 → −K1
+    the same brake). One bracket per grid step named only the first (the reversed truck brake
+    with PIN supports lost its 7488 Hz onset 2e-4 above one at 4823 Hz, bench/ritz_vs_fe.py)."""
+    J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    pairs = [(4.0e6, 9.0e6, 5.0e6 / 1.002), (2.0e7, 2.5e7, 5.0e6 / 1.0032)]  # (k1, k2, c): μ_c = (k2 − k1)/(2c)
+    lam0 = np.array([k for k1, k2, _ in pairs for k in (k1, k2)])
+    K1 = np.zeros((4, 4))
+    K1[:2, :2], K1[2:, 2:] = pairs[0][2] * J, pairs[1][2] * J
+    expect = sorted(((k2 - k1) / (2 * c), math.sqrt((k1 + k2) / 2) / (2 * math.pi)) for k1, k2, c in pairs)
+    assert 0 < expect[1][0] - expect[0][0] < 2.0 / 800 and int(expect[0][0] * 400) == int(expect[1][0] * 400)
+    for sign in (1.0, -1.0):
+        found = fe.scan_onsets(lam0, sign * K1, 2.0, sign=sign)
+        assert len(found) == 2
+        for o, (mu_c, f) in zip(sorted(found, key=lambda o: abs(o.mu_c)), expect):
+            assert o.mu_c == pytest.approx(sign * mu_c, rel=1e-8)
+            assert o.frequency_hz == pytest.approx(f, rel=1e-6)
+            assert o.mechanism == "flutter"
+
+
 def test_reference_brake_s5_onset_seen_by_the_unreduced_model(brake_fm):
     """The first onset below 10 kHz (surface friction; the S = 5 pair at 8.4 kHz) from the
     modal scan is where the full, unreduced FE gains a complex root: none just below μ_c

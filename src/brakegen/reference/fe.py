@@ -535,20 +535,28 @@ def _named_by(x: np.ndarray, lam0: np.ndarray) -> tuple:
 def _rises(count, mu_max: float, n_grid: int):
     """The brackets (a, b), b − a ≤ 1e-10·mu_max, of every rise of ``count`` (the number of
     growing roots at μ) between neighbours of an ``n_grid``-point grid on [0, mu_max], each
-    bisected on the count; left to right."""
+    bisected on the count; left to right. A step whose count rises by k > 1 holds k onsets (or
+    more, with restabilisations between): after each bracket the rest of the step, from its b
+    on, is bisected again while the count at the step's end is still above the count at b —
+    one bracket per step named only the first, and two onsets 6e-4 apart in μ (the reversed
+    truck brake with PIN supports, neutral-axis friction: 0.9566 at 4823 Hz and 0.9568 at 7488
+    Hz) lost the second on a 4001-point grid. Two onsets within one 1e-10·mu_max bracket, or a
+    window opening and closing within one step, are still one bracket, or none."""
     grid = np.linspace(0.0, mu_max, n_grid)
     counts = [count(x) for x in grid]
     for i in range(1, n_grid):
-        if counts[i] <= counts[i - 1]:
-            continue
-        a, b = grid[i - 1], grid[i]
-        while b - a > 1e-10 * mu_max:
-            c = 0.5 * (a + b)
-            if count(c) > counts[i - 1]:
-                b = c
-            else:
-                a = c
-        yield a, b
+        low, a = counts[i - 1], grid[i - 1]
+        while counts[i] > low:
+            b, at_b = grid[i], counts[i]
+            while b - a > 1e-10 * mu_max:
+                c = 0.5 * (a + b)
+                n_c = count(c)
+                if n_c > low:
+                    b, at_b = c, n_c
+                else:
+                    a = c
+            yield a, b
+            low, a = at_b, b
 
 
 def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
