@@ -538,9 +538,9 @@ def _rises(count, mu_max: float, n_grid: int):
     bisected on the count; left to right. A step whose count rises by k > 1 holds k onsets (or
     more, with restabilisations between): after each bracket the rest of the step, from its b
     on, is bisected again while the count at the step's end is still above the count at b —
-    one bracket per step named only the first, and two onsets 6e-4 apart in μ (the reversed
-    truck brake with PIN supports, neutral-axis friction: 0.9566 at 4823 Hz and 0.9568 at 7488
-    Hz) lost the second on a 4001-point grid. Two onsets within one 1e-10·mu_max bracket, or a
+    one bracket per step named only the first, and two onsets 2e-4 apart in μ (the reversed
+    truck brake with PIN supports, neutral-axis friction, 0.75° mesh: 0.95660 at 4823 Hz and
+    0.95681 at 7488 Hz) lost the second on a 4001-point grid (step 5e-4). Two onsets within one 1e-10·mu_max bracket, or a
     window opening and closing within one step, are still one bracket, or none."""
     grid = np.linspace(0.0, mu_max, n_grid)
     counts = [count(x) for x in grid]
