@@ -104,6 +104,15 @@ DRAWN_SEED = 2026
 N_DRAWN = 4
 
 
+def _drawn_supports(rng) -> dict:
+    """Each shoe's springs, log-uniform from ``rng``: radial and tangential at its start
+    (1e7…1e10 N/m), tangential at its end (1e6…1e9 N/m)."""
+    return {shoe: {"start": {"radial": float(10 ** rng.uniform(7, 10)),
+                             "tangential": float(10 ** rng.uniform(7, 10))},
+                   "end": {"tangential": float(10 ** rng.uniform(6, 9))}}
+            for shoe in ("leading", "trailing")}
+
+
 def drawn(ref, seed: int = DRAWN_SEED, n: int = N_DRAWN):
     """Brakes no one tuned the basis on: {"drawn K, <free|supported>, <surface|neutral>": …}
     from numpy.random.default_rng(seed) — arcs 90…150° each, the leading shoe starting within
@@ -128,10 +137,7 @@ def drawn(ref, seed: int = DRAWN_SEED, n: int = N_DRAWN):
         supported = rng.uniform() < 0.5
         supports = None
         if supported:
-            supports = {shoe: {"start": {"radial": float(10 ** rng.uniform(7, 10)),
-                                         "tangential": float(10 ** rng.uniform(7, 10))},
-                               "end": {"tangential": float(10 ** rng.uniform(6, 9))}}
-                        for shoe in ("leading", "trailing")}
+            supports = _drawn_supports(rng)
         at = "surface" if k % 2 else "neutral"
         out[f"drawn {k}, {'supported' if supported else 'free'}, {at}"] = (b, supports, at)
     return out
@@ -205,10 +211,7 @@ def wide(ref, seed: int = WIDE_SEED, n: int = N_WIDE):
         supported = k in (1, 2)
         supports = None
         if supported:
-            supports = {shoe: {"start": {"radial": float(10 ** rng.uniform(7, 10)),
-                                         "tangential": float(10 ** rng.uniform(7, 10))},
-                               "end": {"tangential": float(10 ** rng.uniform(6, 9))}}
-                        for shoe in ("leading", "trailing")}
+            supports = _drawn_supports(rng)
         at = "surface" if k % 2 else "neutral"
         out[f"wide {k}, {'supported' if supported else 'free'}, {at}, {'reverse' if reverse else 'forward'}"] = (
             b, supports, at)
