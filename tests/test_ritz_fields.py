@@ -91,7 +91,7 @@ def test_growing_mode_of_each_onset_is_the_fes_and_is_what_the_report_draws(tmp_
     rows, drum and shoes, as passed to the plot) has MAC ≥ 0.999 with the FE's growing mode at
     the same μ (its own complex eigenvector, the growing one nearest the onset's frequency) —
     for each of the four onsets (measured ≥ 0.99996)."""
-    from brakegen import plots, ritz_analysis as ra, report_ritz
+    from brakegen import plots, ritz_analysis as ra, ritz_fields, report_ritz
     from brakegen.reference import fe
     from brakegen.stability import complex_modes
 
@@ -105,32 +105,28 @@ def test_growing_mode_of_each_onset_is_the_fes_and_is_what_the_report_draws(tmp_
     assert [p.name for p in figures] == [f"onset_mode_{k}.png" for k in range(1, 5)] and len(drawn) == 4
     assert all(f"![onset {k}: " in "\n".join(md) for k in range(1, 5))
     fm = fe.model(brake, friction_at=brake.model.ritz.friction_at)
-    _, nodal = _vectors(brake, sys, fm)
+    ritz, nodal = _vectors(brake, sys, fm)
     node_phi = np.round(np.degrees(fm.node_angles["drum"]) * 2).astype(int)  # 3° nodes on the 0.5° grid
+    n_drum = len(fm.node_angles["drum"])
     for o, kw in zip(onsets, drawn):
         mu = (1 + report_ritz.SHAPE_PAST) * o.mu_c
         cm = complex_modes(fm.M, fm.K0 + mu * fm.K1, None)
         near = np.where((cm.sigma > 0) & (np.abs(cm.frequency_hz / o.frequency_hz - 1) < 0.01), cm.sigma, -np.inf)
-        q = cm.shapes[:, int(np.argmax(near))]
-        want = nodal(q)
+        j = int(np.argmax(near))
+        want = nodal(cm.shapes[:, j])
         ring, shoes = kw["drum"], kw["shoes"]
-        assert kw["frequency_hz"] == pytest.approx(cm.frequency_hz[int(np.argmax(near))], rel=2e-3)
-        # the drum's drawn points at the FE's nodes, then each shoe's (its own points: the FE
-        # shoe nodes are not on the drawn grid, so the shoe is compared through the fields)
+        assert kw["frequency_hz"] == pytest.approx(cm.frequency_hz[j], rel=2e-3)
+        # the drum's drawn points at the FE's nodes (the shoes' FE nodes are not on the drawn
+        # grid: each shoe is compared through the fields of the drawn mode's coordinates)
         assert np.allclose(np.degrees(ring["phi"][node_phi]) % 360, np.degrees(fm.node_angles["drum"]) % 360)
         u = ring["u"][0, node_phi] + 1j * ring["u"][1, node_phi]
         v = ring["v"][0, node_phi] + 1j * ring["v"][1, node_phi]
-        n_drum = len(fm.node_angles["drum"])
         assert mac(np.concatenate([u, v]), want[:2 * n_drum]) >= 0.999, o
-        from brakegen import ritz_fields
-
+        x = report_ritz.onset_mode(brake, sys, o)[2]
         for shoe, name in zip(shoes, ("leading", "trailing")):
             assert shoe["name"] == name and shoe["radius"] == getattr(brake, name).radius
-            psi = shoe["phi"] - getattr(brake, name).mid
-            x = report_ritz.onset_mode(brake, sys, o)[2]
-            su, sv = ritz_fields.shoe(brake, sys.layout, name, x, psi)
+            su, sv = ritz_fields.shoe(brake, sys.layout, name, x, shoe["phi"] - getattr(brake, name).mid)
             np.testing.assert_allclose(shoe["u"], [su.real, su.imag], atol=1e-12 * np.abs(su).max())
             np.testing.assert_allclose(shoe["v"], [sv.real, sv.imag], atol=1e-12 * np.abs(sv).max())
         # and the whole Ritz shape, drum and shoes at the FE's nodes
-        ritz, _ = _vectors(brake, sys, fm)
-        assert mac(ritz(report_ritz.onset_mode(brake, sys, o)[2]), want) >= 0.999, o
+        assert mac(ritz(x), want) >= 0.999, o

@@ -418,7 +418,8 @@ def _legend_columns(names: Sequence[str], width_in: float, handlelength: float) 
 
     prop = FontProperties(size=matplotlib.rcParams["legend.fontsize"])
     em = prop.get_size_in_points()
-    text = max((TextToPath().get_text_width_height_descent(n, prop, ismath=False)[0] for n in names), default=em)
+    path = TextToPath()
+    text = max((path.get_text_width_height_descent(n, prop, ismath=False)[0] for n in names), default=em)
     pads = (handlelength + matplotlib.rcParams["legend.handletextpad"]
             + matplotlib.rcParams["legend.columnspacing"]) * em
     fit = max(1, int((72.0 * width_in - 2 * matplotlib.rcParams["legend.borderpad"] * em) / (text + pads)))

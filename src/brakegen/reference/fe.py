@@ -636,9 +636,10 @@ def damped_onsets(fm: FEModel, ratios: dict, mu_max: float = 2.0, *, f_max_hz: f
 
     out = []
     for a, b in _rises(lambda mu: int(growing(np.linalg.eigvals(state(mu))).sum()), float(mu_max), n_grid):
-        s_a, s_b = np.linalg.eigvals(state(a)), np.linalg.eigvals(state(b))  # (the count's solver)
+        S_b = state(b)
+        s_a, s_b = np.linalg.eigvals(state(a)), np.linalg.eigvals(S_b)  # (the count's solver)
         s = s_b[_newest(s_b, growing(s_b), s_a, growing(s_a))]
-        x = _vector_of(state(b), s)[1][:m]
+        x = _vector_of(S_b, s)[1][:m]
         out.append(Onset(mu_c=float(sign * 0.5 * (a + b)), frequency_hz=abs(float(s.imag)) / (2 * math.pi),
                          mechanism="divergence" if s.imag == 0 else "flutter",
                          modes=_named_by(x, lam0), vector=Phi @ x))
@@ -728,11 +729,12 @@ def scan_onsets(lam0: np.ndarray, K1: np.ndarray, mu_max: float = 2.0, *, n_grid
     mu_max = float(mu_max)
     out = []
     for a, b in _rises(lambda mu: int(_unstable(np.linalg.eigvals(K0 + sign * mu * K1), tol).sum()), mu_max, n_grid):
+        K_b = K0 + sign * b * K1
         lam_a = np.linalg.eigvals(K0 + sign * a * K1)
-        lam_b = np.linalg.eigvals(K0 + sign * b * K1)  # the count's solver (see _vector_of)
+        lam_b = np.linalg.eigvals(K_b)  # the count's solver (see _vector_of)
         lam = lam_b[_newest(lam_b, _unstable(lam_b, tol), lam_a, _unstable(lam_a, tol))]
         mech = "divergence" if abs(lam.imag) <= tol * abs(lam) else "flutter"
-        x = _vector_of(K0 + sign * b * K1, lam)[1]
+        x = _vector_of(K_b, lam)[1]
         out.append(Onset(
             mu_c=float(sign * 0.5 * (a + b)),
             frequency_hz=0.0 if mech == "divergence" else float(np.sqrt(lam).real / (2 * math.pi)),

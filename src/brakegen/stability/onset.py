@@ -671,9 +671,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             # 23, brake 3). A real root: ω
             if w_new == 0:
                 return np.abs(s.imag)
-            z = s.real + 1j * np.abs(s.imag)
-            t = np.clip(((z - u) * np.conj(v - u)).real / max(abs(v - u) ** 2, 1e-300), 0.0, 1.0)
-            return np.abs(z - (u + t * (v - u)))
+            return _point_segment(_fold(s), u, v)
 
         grow_a = growing(na.vals)
         gap = float(np.min(dist(grow_a))) if len(grow_a) else math.inf
