@@ -120,3 +120,47 @@ def test_scattered_damping_is_each_designs_own(cli, tmp_path, small):
         undamped = bare["onset_mu"][i][~np.isnan(bare["onset_mu"][i])]
         moved += len(undamped) != have.sum() or not np.allclose(undamped, got["onset_mu"][i][have], rtol=1e-6)
     assert moved == study.rows
+
+
+def _weakly_held_brake():
+    """A 20-coordinate Ritz brake whose leading shoe hangs on a 7 kN/m spring at its end, shoes
+    undamped, drum damped: its near-rigid shoe mode (≈ 19 Hz) takes σ ∝ μ from μ ≈ 1e-4 but
+    stays inside the stated band (σ ≤ 5e-8·0.01·|s|max, |s|max the basis's top) well past it."""
+    text = params.reference_text_with(drum_max_order=5, shoe_modes={"symmetric": 3, "antisymmetric": 0, "rigid": True},
+                                      friction_at="neutral", drum="inextensible")
+    b = params.loads(text, "<weakly held>")
+    for key, value in {"leading.supports.start.radial": 4e9, "leading.supports.start.tangential": 0.0,
+                       "leading.supports.end.radial": 0.0, "leading.supports.end.tangential": 7e3,
+                       "trailing.supports.start.radial": 3e9, "trailing.supports.start.tangential": 0.0,
+                       "trailing.supports.end.radial": 0.0, "trailing.supports.end.tangential": 3.7e9,
+                       "model.damping.drum": 0.017}.items():
+        b = b.with_value(key, value)
+    return b
+
+
+def test_operating_verdict_is_the_onset_scans():
+    """A design is unstable at its μ exactly when that μ is past its onset — the study's verdict
+    and the onset scan apply one band. The reference onset is the dense brute-force scan's
+    (stability.solvers "dense"), not the tracking solver the study runs; the case is one where
+    the fastest-growing σ alone (σ > 5e-8·|s| of that mode, the study's former rule) called
+    the design unstable at every μ > 0."""
+    from brakegen import ritz_analysis
+    from brakegen.stability import complex_modes, solvers
+    from brakegen.stability.band import NEUTRAL
+
+    b = _weakly_held_brake()
+    sys_ = ritz_analysis.system(b)
+    f_max = b.model.ritz.f_max
+    dense = [o for o in solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=0.3, f_max_hz=f_max)
+             if o.frequency_hz < f_max]
+    assert len(dense) == 1 and dense[0].frequency_hz < 30.0
+    mu_c = dense[0].p
+    below = complex_modes(sys_.M, sys_.K0 + 0.5 * mu_c * sys_.K1, sys_.C).s
+    top = below[np.argmax(below.real)]
+    assert top.real > NEUTRAL * abs(top) and abs(top.imag) / (2 * math.pi) < 30.0  # the old rule: "unstable"
+    mus = np.array([0.5 * mu_c, mu_c * (1 - 1e-5), mu_c * (1 + 1e-5), 0.25])
+    out = ritz_batch.evaluate(b, ["friction"], mus[:, None], mu_max=0.3)
+    assert out["unstable"].tolist() == [False, False, True, True]
+    assert np.isnan(out["frequency_hz"][:2]).all()
+    assert abs(out["frequency_hz"][2] - dense[0].frequency_hz) < 0.05
+    assert out["onset_mu"][:, 0] == pytest.approx(mu_c, rel=1e-4)

@@ -119,21 +119,37 @@ def _one(sys, ratios, mu, direction, mu_max, f_max):
     its ``ratios`` (:func:`damping_ratios`)."""
     from brakegen import ritz_analysis
     from brakegen.stability import complex_modes
-    from brakegen.stability.band import NEUTRAL
 
     sys = ritz_analysis.damped(sys, ratios)
     found = [(o.mu_c, o.frequency_hz, family(o.content))
              for o in ritz_analysis.system_onsets(sys, direction, mu_max, f_max)]
     # the operating point: the complex modes at the design's signed friction below f_max
     cm = complex_modes(sys.M, sys.stiffness(mu), sys.C)
-    keep = cm.frequency_hz < f_max
-    if not keep.any():
-        return found, 0.0, math.nan, False
-    f, sigma = cm.frequency_hz[keep], cm.sigma[keep]
-    top = int(np.argmax(sigma))  # (the first of equal growth rates, as max() over the modes)
-    g = float(sigma[top]) + 0.0
-    grows = bool(g > NEUTRAL * np.hypot(g, 2 * np.pi * float(f[top])))
-    return found, g, float(f[top]), grows
+    grows, g, f = operating_verdict(cm.s, f_max)
+    return found, g, f, grows
+
+
+def operating_verdict(s, f_max: float) -> tuple[bool, float, float]:
+    """(grows, σ, f) at one operating point of the modes ``s`` (every mode's s = σ + iω, 1/s and
+    rad/s; one per mode, ω ≥ 0): ``grows`` — some mode below ``f_max`` (Hz) is growing by the
+    stated band of :mod:`brakegen.stability.band`, normalised over the whole spectrum exactly
+    as the onset scan judges it (so a design is unstable at μ just past its onset, and not just
+    below it); σ and f (Hz) of the fastest-growing such mode, or, when none grows, σ of the
+    least-decaying mode below f_max and f = NaN (no squeal frequency to name). A fastest-
+    growing σ alone is not the verdict: a near-rigid shoe mode at 20 Hz whose σ = 1e-3 1/s is
+    inside the band (σ < 5e-8·0.01·|s|max) was "unstable" at every μ while the scan gave its
+    onset at μ = 0.45 (a leading shoe on a 7 kN/m end spring; tests/test_montecarlo_ritz.py)."""
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+
+    s = np.asarray(s, dtype=complex)
+    inside = np.abs(s.imag) / (2 * math.pi) < f_max
+    if not inside.any():
+        return False, 0.0, math.nan
+    grow = inside & (normalised_growth(s) > NEUTRAL)
+    pool = grow if grow.any() else inside
+    k = int(np.flatnonzero(pool)[np.argmax(s.real[pool])])  # (the first of equal σ)
+    f = abs(float(s[k].imag)) / (2 * math.pi) if grow.any() else math.nan
+    return bool(grow.any()), float(s[k].real) + 0.0, f
 
 
 def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
@@ -167,8 +183,7 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
             i = lo + j
             ons, g, f, grows = _one(sys, zeta[i], float(mu[i]), float(direction[i]), mu_max, r.f_max)
             per.append(ons)
-            growth[i], unstable[i] = g, grows
-            freq[i] = f if grows else np.nan
+            growth[i], unstable[i], freq[i] = g, grows, f
     k = max([len(p) for p in per], default=0)
     on_mu = np.full((n, k), np.nan)
     on_hz = np.full((n, k), np.nan)
