@@ -92,3 +92,22 @@ def worst_relative(got, want) -> float:
         scale = np.abs(w).max()
         worst = max(worst, np.abs(g - w).max() / scale if scale else float(np.abs(g).max() > 0))
     return worst
+
+
+def weakly_held_brake():
+    """A 20-coordinate Ritz brake whose leading shoe hangs on a 7 kN/m spring at its end, shoes
+    undamped, drum damped: its near-rigid shoe mode (≈ 19 Hz) takes σ ∝ μ from μ ≈ 1e-4 but
+    stays inside the stated band (σ ≤ 5e-8·0.01·|s|max, |s|max the basis's top) well past it
+    (tests/test_montecarlo_ritz.py, tests/test_ritz_cli.py)."""
+    from brakegen import params
+
+    text = params.reference_text_with(drum_max_order=5, shoe_modes={"symmetric": 3, "antisymmetric": 0, "rigid": True},
+                                      friction_at="neutral", drum="inextensible")
+    b = params.loads(text, "<weakly held>")
+    for key, value in {"leading.supports.start.radial": 4e9, "leading.supports.start.tangential": 0.0,
+                       "leading.supports.end.radial": 0.0, "leading.supports.end.tangential": 7e3,
+                       "trailing.supports.start.radial": 3e9, "trailing.supports.start.tangential": 0.0,
+                       "trailing.supports.end.radial": 0.0, "trailing.supports.end.tangential": 3.7e9,
+                       "model.damping.drum": 0.017}.items():
+        b = b.with_value(key, value)
+    return b

@@ -16,6 +16,7 @@ import pytest
 
 from brakegen import params
 from brakegen.studies import montecarlo, ritz_batch
+from conftest import weakly_held_brake
 
 #: A small Ritz basis (drum orders 0…4, one shoe mode per family, rigid shoes): n = 27, fast.
 SMALL = params.reference_text("paper").replace("\n[model]\n", '\n[model]\nbasis = "ritz"\n', 1) + (
@@ -122,22 +123,6 @@ def test_scattered_damping_is_each_designs_own(cli, tmp_path, small):
     assert moved == study.rows
 
 
-def _weakly_held_brake():
-    """A 20-coordinate Ritz brake whose leading shoe hangs on a 7 kN/m spring at its end, shoes
-    undamped, drum damped: its near-rigid shoe mode (≈ 19 Hz) takes σ ∝ μ from μ ≈ 1e-4 but
-    stays inside the stated band (σ ≤ 5e-8·0.01·|s|max, |s|max the basis's top) well past it."""
-    text = params.reference_text_with(drum_max_order=5, shoe_modes={"symmetric": 3, "antisymmetric": 0, "rigid": True},
-                                      friction_at="neutral", drum="inextensible")
-    b = params.loads(text, "<weakly held>")
-    for key, value in {"leading.supports.start.radial": 4e9, "leading.supports.start.tangential": 0.0,
-                       "leading.supports.end.radial": 0.0, "leading.supports.end.tangential": 7e3,
-                       "trailing.supports.start.radial": 3e9, "trailing.supports.start.tangential": 0.0,
-                       "trailing.supports.end.radial": 0.0, "trailing.supports.end.tangential": 3.7e9,
-                       "model.damping.drum": 0.017}.items():
-        b = b.with_value(key, value)
-    return b
-
-
 def test_operating_verdict_is_the_onset_scans():
     """A design is unstable at its μ exactly when that μ is past its onset — the study's verdict
     and the onset scan apply one band. The reference onset is the dense brute-force scan's
@@ -148,7 +133,7 @@ def test_operating_verdict_is_the_onset_scans():
     from brakegen.stability import complex_modes, solvers
     from brakegen.stability.band import NEUTRAL
 
-    b = _weakly_held_brake()
+    b = weakly_held_brake()
     sys_ = ritz_analysis.system(b)
     f_max = b.model.ritz.f_max
     dense = [o for o in solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=0.3, f_max_hz=f_max)

@@ -433,3 +433,35 @@ def test_reverse_rotation_searches_negative_mu(cli, tmp_path, free_system):
     assert len(got) == len(want) >= 1
     assert_same_onsets(got, want)
     assert data["operating_point"]["mu"] == -0.4
+
+
+def test_operating_modes_say_which_grow_by_the_onset_scans_band(cli, tmp_path):
+    """`stability` marks a mode "unstable" exactly as the onset scan judges it: the weakly held
+    brake's 19 Hz shoe mode has σ > 0 below its onset (the dense scan's) but is not growing
+    there, and is just past it; the stated floor is NEUTRAL·FLOOR·|s|max with |s|max from
+    scipy's eigenvalues of the state-space matrix, computed here."""
+    from brakegen import ritz_analysis
+    from brakegen.stability import solvers
+    from brakegen.stability.band import FLOOR, NEUTRAL
+    from conftest import weakly_held_brake
+
+    b = weakly_held_brake()
+    sys_ = ritz_analysis.system(b)
+    (dense,) = [o for o in solvers.get("dense").onsets(sys_.M, sys_.K0, sys_.K1, sys_.C, p_max=0.3,
+                                                       f_max_hz=b.model.ritz.f_max) if o.frequency_hz < 30.0]
+    n = sys_.n
+    S = np.block([[np.zeros((n, n)), np.eye(n)], [-sl.solve(sys_.M, sys_.K0), -sl.solve(sys_.M, sys_.C)]])
+    top = float(np.max(np.abs(sl.eigvals(S))))
+    for factor, grows in ((0.5, False), (1 + 1e-5, True)):
+        path = tmp_path / f"held{factor}.toml"
+        path.write_text(b.with_value("model.friction", factor * dense.p).to_toml())
+        r = cli("stability", "--params", path, "--mu-max", "0.3", "--json")
+        assert r.status == 0, r.stderr
+        low = [m for m in json.loads(r.stdout)["operating_point"]["modes"] if m["frequency_hz"] < 30.0]
+        assert len(low) == 1 and low[0]["growth_rate"] > 0 and low[0]["unstable"] is grows
+        assert abs(low[0]["frequency_hz"] - dense.frequency_hz) < (0.05 if grows else 5.0)
+        text = cli("stability", "--params", path, "--mu-max", "0.3").stdout
+        line = next(x for x in text.splitlines() if "grows only with sigma >" in x)
+        assert line.split("sigma >")[1].split()[0] == f"{NEUTRAL * FLOOR * top:.3g}"  # (printed to 3 digits)
+        row = next(x for x in text.splitlines() if x.split()[:1] == ["1"] and float(x.split()[1]) < 30.0)
+        assert row.split()[5] == ("yes" if grows else "—")

@@ -85,6 +85,7 @@ def _modes_lines(modes) -> list[str]:
 
 def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) -> list[str]:
     from brakegen.report import _reproduce
+    from brakegen.stability.band import floor
 
     m = brake.model
     out = ["## 3. Stability", "",
@@ -99,13 +100,20 @@ def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) ->
                        f"{c['leading']:.3f} | {c['trailing']:.3f} |")
     else:
         out.append(f"No onset for |μ| ≤ {mu_max:g}: the brake is stable over the whole range.")
-    out += ["", f"Complex modes at the configured μ = {m.signed_friction:g} (σ > 0 grows; ζ = −σ/|s|; "
-            "eff = −2σ/ω, the CEA effective damping):", "",
-            "| mode | f [Hz] | σ [1/s] | ζ | eff | name |", "|---|---|---|---|---|---|"]
+    floor_note = ""
+    if operating:
+        sigma, below = floor(operating[0].spectrum_scale)
+        floor_note = (f" A mode grows when σ > 5e-8·max(|s|, 0.01·|s|max), the band the onsets are found with; "
+                      f"|s|max is the basis's top (2π × {operating[0].spectrum_scale / (2 * math.pi):.4g} Hz), so "
+                      f"below {below:.4g} Hz σ must exceed {sigma:.3g} 1/s.")
+    out += ["", f"Complex modes at the configured μ = {m.signed_friction:g} (ζ = −σ/|s|; "
+            f"eff = −2σ/ω, the CEA effective damping).{floor_note}", "",
+            "| mode | f [Hz] | σ [1/s] | ζ | eff | grows | name |", "|---|---|---|---|---|---|---|"]
     for i, md in enumerate(operating):
         z = "—" if md.damping_ratio is None else f"{md.damping_ratio:+.2e}"
         e = "—" if md.effective_damping is None else f"{md.effective_damping:+.2e}"
-        out.append(f"| {i + 1} | {md.frequency_hz:.1f} | {md.growth_rate:.4g} | {z} | {e} | {label(md.content)} |")
+        g = "yes" if md.unstable else "—"
+        out.append(f"| {i + 1} | {md.frequency_hz:.1f} | {md.growth_rate:.4g} | {z} | {e} | {g} | {label(md.content)} |")
     return out + [""]
 
 

@@ -106,11 +106,23 @@ def content(M: np.ndarray, layout, x: np.ndarray) -> dict:
 
 @dataclass(frozen=True)
 class RitzMode:
-    """One mode: ``frequency_hz`` (Hz), ``growth_rate`` σ (1/s; 0 at μ = 0), ``content`` (shares)."""
+    """One mode: ``frequency_hz`` (Hz), ``growth_rate`` σ (1/s; 0 at μ = 0), ``content`` (shares),
+    ``spectrum_scale`` the largest |s| of the whole model (rad/s; the basis's top), against
+    which :attr:`unstable` judges near-rigid modes (:mod:`brakegen.stability.band`)."""
 
     frequency_hz: float
     growth_rate: float
     content: dict
+    spectrum_scale: float = 0.0
+
+    @property
+    def unstable(self) -> bool:
+        """Growing by the stated band, as the onset scan judges every mode: σ > 5e-8·max(|s|,
+        0.01·spectrum_scale)."""
+        from brakegen.stability.band import growing
+
+        s = complex(self.growth_rate, 2 * math.pi * self.frequency_hz)
+        return bool(growing(np.array([s]), self.spectrum_scale or abs(s))[0])
 
     @property
     def damping_ratio(self) -> float | None:
@@ -144,7 +156,8 @@ def operating_modes(brake, sys=None) -> list[RitzMode]:
     sys = sys or system(brake)
     cm = complex_modes(sys.M, sys.stiffness(brake.model.signed_friction), sys.C)
     f = cm.frequency_hz
-    return [RitzMode(float(f[k]) + 0.0, float(cm.sigma[k]) + 0.0, content(sys.M, sys.layout, cm.shapes[:, k]))
+    scale = float(np.max(np.abs(cm.s))) if f.size else 0.0
+    return [RitzMode(float(f[k]) + 0.0, float(cm.sigma[k]) + 0.0, content(sys.M, sys.layout, cm.shapes[:, k]), scale)
             for k in range(f.size) if f[k] < brake.model.ritz.f_max]
 
 
@@ -196,7 +209,7 @@ def mode_json(m: RitzMode, *, complex_: bool) -> dict:
     if not complex_:
         return {"frequency_hz": m.frequency_hz, "content": m.content}
     return {"frequency_hz": m.frequency_hz, "growth_rate": m.growth_rate, "damping_ratio": m.damping_ratio,
-            "effective_damping": m.effective_damping, "content": m.content}
+            "effective_damping": m.effective_damping, "unstable": m.unstable, "content": m.content}
 
 
 def _top_orders(c: dict, n: int = 3) -> str:

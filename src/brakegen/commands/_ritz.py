@@ -6,10 +6,13 @@
   stability: {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
               "onsets": [{"mu_c", "frequency_hz", "content", "mechanism"}],
               "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate",
-                  "damping_ratio", "effective_damping", "content"}]}}
+                  "damping_ratio", "effective_damping", "unstable", "content"}]}}
+  ("unstable": growing by the stated band, stability.band — as the onset scan judges it)
 """
 
 from __future__ import annotations
+
+import math
 
 RITZ_HELP = """\
 basis = "ritz" ([model] basis, [model.ritz]): the whole-brake Ritz model (all drum orders in one
@@ -20,13 +23,21 @@ system, shoe rigid motion, supports, component damping). Listed below model.ritz
 def _operating_lines(mu, modes) -> list[str]:
     from brakegen import ritz_analysis as ra
     from brakegen.commands._modetable import CONVENTIONS
+    from brakegen.stability.band import floor
 
-    out = [f"Complex modes at mu = {mu:g} (signed, as in the equations of motion)", f"  {CONVENTIONS}",
-           f"{'mode':>4} {'f [Hz]':>10} {'sigma [1/s]':>12} {'zeta':>10} {'eff':>10}  {ra.content_header()}"]
+    out = [f"Complex modes at mu = {mu:g} (signed, as in the equations of motion)", f"  {CONVENTIONS}"]
+    if modes:
+        sigma, below = floor(modes[0].spectrum_scale)
+        out.append(f"  here |s|max = 2 pi x {modes[0].spectrum_scale / (2 * math.pi):.4g} Hz (the basis's top): "
+                   f"below {below:.4g} Hz a mode grows only with sigma > {sigma:.3g} 1/s")
+    out.append(f"{'mode':>4} {'f [Hz]':>10} {'sigma [1/s]':>12} {'zeta':>10} {'eff':>10} {'grows':>5}  "
+               f"{ra.content_header()}")
     for i, m in enumerate(modes):
         z = f"{m.damping_ratio:+10.2e}" if m.damping_ratio is not None else f"{'—':>10}"
         e = f"{m.effective_damping:+10.2e}" if m.effective_damping is not None else f"{'—':>10}"
-        out.append(f"{i + 1:>4} {m.frequency_hz:10.2f} {m.growth_rate:12.4g} {z} {e}  {ra.content_cells(m.content)}")
+        g = "yes" if m.unstable else "—"
+        out.append(f"{i + 1:>4} {m.frequency_hz:10.2f} {m.growth_rate:12.4g} {z} {e} {g:>5}  "
+                   f"{ra.content_cells(m.content)}")
     return out
 
 

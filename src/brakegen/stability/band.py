@@ -29,19 +29,31 @@ NEUTRAL = 5e-8
 FLOOR = 1e-2
 
 
-def normalised_growth(s) -> np.ndarray:
-    """g = σ/max(|s|, FLOOR·max|s|) of each eigenvalue ``s`` (..., m), scale over the last axis."""
+def normalised_growth(s, scale=None) -> np.ndarray:
+    """g = σ/max(|s|, FLOOR·max|s|) of each eigenvalue ``s`` (..., m), max|s| over the last axis
+    — or ``scale`` (rad/s), the largest |s| of the spectrum ``s`` was taken from, where it is a
+    part of one (the modes below a band)."""
     s = np.asarray(s, dtype=complex)
     mag = np.abs(s)
-    scale = np.max(mag, axis=-1, keepdims=True) if s.shape[-1] else mag
+    if scale is None:
+        scale = np.max(mag, axis=-1, keepdims=True) if s.shape[-1] else mag
     with np.errstate(invalid="ignore", divide="ignore"):
         g = s.real / np.maximum(mag, FLOOR * scale)
     return np.where(np.isfinite(g), g, 0.0)
 
 
-def growing(s) -> np.ndarray:
-    """Boolean per eigenvalue: is this mode growing (g > NEUTRAL)?"""
-    return normalised_growth(s) > NEUTRAL
+def growing(s, scale=None) -> np.ndarray:
+    """Boolean per eigenvalue: is this mode growing (g > NEUTRAL)? (``scale``: as
+    :func:`normalised_growth`.)"""
+    return normalised_growth(s, scale) > NEUTRAL
+
+
+def floor(scale: float) -> tuple[float, float]:
+    """(σ, f): below f (Hz) a mode counts as growing only when σ (1/s) exceeds this, for a
+    spectrum whose largest |s| is ``scale`` (rad/s) — NEUTRAL·FLOOR·scale and FLOOR·scale/2π.
+    On a Ritz basis ``scale`` is the basis's top (unconverged, far above f_max), so this
+    resolution is coarser the larger the basis: a slow growth inside it is not an onset."""
+    return NEUTRAL * FLOOR * float(scale), FLOOR * float(scale) / (2 * np.pi)
 
 
 def growth_roundoff(A, s) -> np.ndarray:
