@@ -643,7 +643,6 @@ def _compare_paper(c: Check, d, ons, out, i, mu_max):
 def check_mc_ritz(rng, n: int) -> Check:
     from brakegen import ritz_analysis as ra
     from brakegen.studies import ritz_batch
-    from brakegen.stability.band import NEUTRAL
 
     c = Check("ritz Monte-Carlo designs (batch vs brakegen stability of the design's file)")
     keys = ["friction", "lining.E", "model.damping.drum", "model.damping.trailing"]
@@ -672,10 +671,13 @@ def check_mc_ritz(rng, n: int) -> Check:
                                               for (m, f), o in zip(got, ons))
             c.add(ok, f"onsets [{describe(d)}]: batch {[(round(m, 7), round(f, 1)) for m, f in got]}, "
                   f"stability {[(round(o.mu_c, 7), round(o.frequency_hz, 1)) for o in ons]}")
+            # the verdict `stability` prints ("grows": the band over every mode, as the scan
+            # judges), σ of the fastest-growing such mode, else of the least-decaying one
             modes = ra.operating_modes(d)
-            top = max(modes, key=lambda m: m.growth_rate) if modes else None
+            pool = [m for m in modes if m.unstable] or modes
+            top = max(pool, key=lambda m: m.growth_rate) if pool else None
             want_g = top.growth_rate if top else 0.0
-            want_u = bool(top and top.growth_rate > NEUTRAL * math.hypot(top.growth_rate, 2 * math.pi * top.frequency_hz))
+            want_u = any(m.unstable for m in modes)
             g = float(out["growth_rate"][i])
             ok = bool(out["unstable"][i]) == want_u and abs(g - want_g) <= 1e-7 * max(abs(want_g), 1.0)
             c.add(ok, f"operating point [{describe(d)}]: batch sigma {g!r} unstable {bool(out['unstable'][i])}, "
