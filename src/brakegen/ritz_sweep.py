@@ -71,7 +71,8 @@ def _growth(M, K, C, band: float) -> tuple[np.ndarray, np.ndarray]:
     inside = np.abs(s.imag) < band
     sigma = np.where(inside, s.real, -np.inf)
     if C is None:  # undamped: σ of a mode that is not growing by the verdict is round-off
-        grows = growing(np.where(inside, s, 0.0)) & inside
+        # (the verdict `stability` gives: |s|max over the whole spectrum, not the band's alone)
+        grows = growing(s) & inside
         sigma = np.where(grows, s.real, np.where(inside, 0.0, -np.inf))
     k = np.argmax(sigma, axis=-1)[:, None]
     best = np.take_along_axis(sigma, k, axis=-1)[:, 0]

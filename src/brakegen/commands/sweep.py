@@ -23,7 +23,10 @@ Grids of up to 1e7 points run in chunks; memory does not grow with the grid.
 
 Output (CSV by default, --format json): one row per grid point, in C order over the axes as
 given (the last --vary varies fastest). Columns: the axes' keys, then for each drum order S
-  growth_rate_S<S>   largest real part of the eigenvalues s = sigma + i*omega, 1/s (> 0: squeal)
+  growth_rate_S<S>   largest real part of the eigenvalues s = sigma + i*omega, 1/s (> 0: it
+                     grows; `stability` calls a mode growing beyond the stated band only,
+                     sigma > 5e-8 max(|s|, 0.01 |s|max): a damped sigma of 0 … that band is
+                     printed here as measured)
   frequency_hz_S<S>  frequency of that eigenvalue, Hz (nan in CSV, null in JSON where the point
                      is undamped and stable: every mode has sigma = 0, so none is "largest")
 JSON: {"axes": [{"key", "values"}...], "drum_orders": [...], "columns": [...], "rows": [[...]...]}.
