@@ -465,3 +465,35 @@ def test_operating_modes_say_which_grow_by_the_onset_scans_band(cli, tmp_path):
         assert line.split("sigma >")[1].split()[0] == f"{NEUTRAL * FLOOR * top:.3g}"  # (printed to 3 digits)
         row = next(x for x in text.splitlines() if x.split()[:1] == ["1"] and float(x.split()[1]) < 30.0)
         assert row.split()[5] == ("yes" if grows else "—")
+
+
+def test_an_onset_on_the_bands_edge_is_marked(cli, tmp_path):
+    """The weakly held brake's 20 Hz onset is the band's edge: σ of its branch is positive well
+    below it (complex_modes at 0.5·μ_c, computed here); its 4.7 kHz damped crossing is not —
+    σ of that branch changes sign at μ_c. JSON says which ("growth_law"), the text marks "*"."""
+    from brakegen import ritz_analysis
+    from brakegen.stability import complex_modes
+    from conftest import weakly_held_brake
+
+    b = weakly_held_brake()
+    path = tmp_path / "held.toml"
+    path.write_text(b.to_toml())
+    r = cli("stability", "--params", path, "--mu-max", "0.6", "--json")
+    assert r.status == 0, r.stderr
+    ons = json.loads(r.stdout)["onsets"]
+    sys_ = ritz_analysis.system(b)
+
+    def sigma(mu, hz):
+        cm = complex_modes(sys_.M, sys_.K0 + mu * sys_.K1, sys_.C)
+        return float(cm.sigma[np.argmin(np.abs(cm.frequency_hz - hz))])
+
+    laws = {}
+    for o in ons:
+        below = sigma(o["mu_c"] * (0.5 if o["frequency_hz"] < 30 else 1 - 1e-4), o["frequency_hz"])
+        laws[o["frequency_hz"] < 30] = o["growth_law"]
+        assert (below > 0) == (o["growth_law"] == "edge")
+    assert laws == {True: "edge", False: "linear"}
+    text = cli("stability", "--params", path, "--mu-max", "0.6").stdout.splitlines()
+    rows = [x for x in text if x[:8].strip().replace(".", "").isdigit() and "flutter" in x]
+    assert [("flutter*" in x) for x in rows] == [o["growth_law"] == "edge" for o in ons]
+    assert any("* on the band's edge" in x for x in text)

@@ -4,10 +4,12 @@
   modes:     {"params", "basis": "ritz", "n": int, "f_max": Hz,
               "modes": [{"frequency_hz", "content": {…}}]}
   stability: {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
-              "onsets": [{"mu_c", "frequency_hz", "content", "mechanism"}],
+              "onsets": [{"mu_c", "frequency_hz", "content", "mechanism", "growth_law"}],
               "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate",
                   "damping_ratio", "effective_damping", "unstable", "content"}]}}
-  ("unstable": growing by the stated band, stability.band — as the onset scan judges it)
+  ("unstable": growing by the stated band, stability.band — as the onset scan judges it;
+   "growth_law": "sqrt" a coalescence, "linear" a damped crossing at sigma = 0, "edge" an onset
+   on the band's edge — the text table marks it "*")
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ def run_stability(args, brake) -> int:
             "params": args.params or "reference", "basis": "ritz", "n": sys.n, "f_max": r.f_max,
             "friction": m.friction, "rotation": m.rotation, "mu_max": args.mu_max,
             "onsets": [{"mu_c": o.mu_c, "frequency_hz": o.frequency_hz, "content": o.content,
-                        "mechanism": o.mechanism} for o in ons],
+                        "mechanism": o.mechanism, "growth_law": o.growth_law} for o in ons],
             "operating_point": {"mu": m.signed_friction,
                                 "modes": [ra.mode_json(md, complex_=True) for md in operating]},
         }), end="")
@@ -82,9 +84,13 @@ def run_stability(args, brake) -> int:
           f"Ritz basis, n = {sys.n}; onsets for |mu| <= {args.mu_max:g} below {r.f_max:g} Hz")
     print(f"{'mu_c':>8} {'onset Hz':>10} {'mechanism':>10}  {ra.content_header()}")
     for o in ons:
-        print(f"{o.mu_c:8.4f} {o.frequency_hz:10.1f} {o.mechanism:>10}  {ra.content_cells(o.content)}")
+        mark = "*" if o.growth_law == "edge" else " "
+        print(f"{o.mu_c:8.4f} {o.frequency_hz:10.1f} {o.mechanism:>10}{mark} {ra.content_cells(o.content)}")
     if not ons:
         print("  (none)")
+    if any(o.growth_law == "edge" for o in ons):
+        print("  * on the band's edge: the branch's sigma may turn positive at a lower |mu|, but stays below "
+              "the floor stated under the mode table until mu_c")
     print()
     print("\n".join(_operating_lines(m.signed_friction, operating)))
     return 0

@@ -33,12 +33,14 @@ modes): every onset for 0 <= |mu| <= mu_max in the direction of the signed frict
 frequency below model.ritz.f_max, sorted by mu_c (|mu| at the onset), and the complex modes at
 the signed friction below f_max. --json:
   {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
-   "onsets": [{"mu_c", "frequency_hz", "content", "mechanism"}],
+   "onsets": [{"mu_c", "frequency_hz", "content", "mechanism", "growth_law"}],
    "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate", "damping_ratio",
        "effective_damping", "unstable", "content"}]}}   (content as in `brakegen modes --help`)
 The text table marks each growing mode ("grows") and states the band's floor for this basis:
 |s|max is the basis's top (far above f_max, not converged), so below 0.01 |s|max / 2 pi Hz a
-mode grows only with sigma > 5e-10 |s|max — a slower growth there is no onset.
+mode grows only with sigma > 5e-10 |s|max — a slower growth there is no onset. growth_law:
+"sqrt" (a coalescence), "linear" (a damped crossing, placed where sigma = 0) or "edge" (placed
+where sigma clears the band; it may be positive below: marked "*" in the text table).
 """
 
 
