@@ -166,14 +166,17 @@ def test_stability_section_against_the_quadrature_system(ritz_report):
         assert abs(float(row[0]) - mu) <= 0.5e-4 + 1e-9 and abs(float(row[1]) - f) <= 0.05 + 1e-6, (row, mu, f)
     lam = np.linalg.eigvals(np.linalg.solve(system.M, system.K0 + 0.4 * system.K1))
     s = 1j * np.sqrt(lam.astype(complex))
+    top = float(np.max(np.abs(s)))  # the whole spectrum's |s|max: the band's floor (stability.band)
     s = s[s.imag / (2 * math.pi) < 10_000.0]
     modes = [[c.strip() for c in ln.strip().strip("|").split("|")]
              for ln in section.split("Complex modes at the configured")[1].splitlines()
              if re.match(r"\| \d+ \|", ln)]
     assert len(modes) == len(s)
-    got = sorted((float(r[1]), float(r[2]), r[3], r[4]) for r in modes)
-    for (f, sigma, zeta, eff), ref in zip(got, sorted(zip(s.imag / (2 * math.pi), s.real))):
+    got = sorted((float(r[1]), float(r[2]), r[3], r[4], r[5]) for r in modes)
+    for (f, sigma, zeta, eff, grows), ref in zip(got, sorted(zip(s.imag / (2 * math.pi), s.real))):
         assert abs(f - ref[0]) <= 0.05 + 1e-6, (f, ref)
+        growing = ref[1] > 5e-8 * max(math.hypot(ref[1], 2 * math.pi * ref[0]), 0.01 * top)
+        assert grows == ("yes" if growing else "—"), (f, sigma, grows)
         assert abs(sigma - ref[1]) <= 5e-4 * abs(ref[1]) + 0.05 + 1e-9, (sigma, ref)
         if ref[0] > 1.0:  # the rigid rotations (0 Hz) print "—"
             omega = 2 * math.pi * ref[0]
@@ -181,7 +184,8 @@ def test_stability_section_against_the_quadrature_system(ritz_report):
                 x = float(cell)  # printed as %+.2e: half a unit of its third digit
                 half = 0.5 * 10.0 ** (math.floor(math.log10(abs(x))) - 2) if x else 0.0
                 assert abs(x - value) <= half + 1e-12, (cell, value)
-    assert max(sigma for _, sigma, _, _ in got) > 100  # the S = 5 flutter pair grows at μ = 0.4
+    assert max(sigma for _, sigma, _, _, _ in got) > 100  # the S = 5 flutter pair grows at μ = 0.4
+    assert sum(g == "yes" for *_, g in got) >= 1 and f"{5e-10 * top:.3g} 1/s" in section  # the stated floor
 
 
 def test_a_damped_ritz_brakes_report_study_is_smaller():
@@ -195,3 +199,26 @@ def test_a_damped_ritz_brakes_report_study_is_smaller():
     assert samples(ritz) == 32 and samples(params.reference("paper")) == 1000
     assert samples(ritz.with_value("model.damping.trailing", 0.005)) == 8
     assert samples(params.reference("paper").with_value("model.damping.drum", 0.01)) == 1000
+
+
+def test_an_onset_on_the_bands_edge_is_marked_in_the_report():
+    """Section 3 of the weakly held brake (tests/conftest.py): its 20 Hz onset — σ of its branch
+    positive at half its μ_c (complex_modes, computed here) — is marked "*" and explained; its
+    4.7 kHz damped crossing is not."""
+    from brakegen import ritz_analysis, report_ritz
+    from brakegen.stability import complex_modes
+    from conftest import weakly_held_brake
+
+    b = weakly_held_brake()
+    sys_ = ritz_analysis.system(b)
+    ons = ritz_analysis.onsets(b, 0.6, sys=sys_)
+    lines = report_ritz._onset_lines(b, ons, ritz_analysis.operating_modes(b, sys_), 0.6, [])
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines if re.match(r"\| \d\.\d{4} \|", ln)]
+    assert len(rows) == len(ons) == 2
+    for row in rows:
+        mu, hz = float(row[0]), float(row[1])
+        cm = complex_modes(sys_.M, sys_.K0 + 0.5 * mu * sys_.K1, sys_.C)
+        sigma = cm.sigma[np.argmin(np.abs(cm.frequency_hz - hz))]
+        assert row[2] == ("flutter *" if sigma > 0 else "flutter"), (row, sigma)
+    assert sum(r[2] == "flutter *" for r in rows) == 1
+    assert any(ln.startswith("\\* On the band's edge") for ln in lines)

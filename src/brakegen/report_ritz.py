@@ -96,8 +96,12 @@ def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) ->
         out += ["| μ_c | onset f [Hz] | mechanism | name | drum | leading | trailing |", "|---|---|---|---|---|---|---|"]
         for o in onsets:
             c = o.content
-            out.append(f"| {o.mu_c:.4f} | {o.frequency_hz:.1f} | {o.mechanism} | {label(c)} | {c['drum']:.3f} | "
+            mech = o.mechanism + (" *" if o.growth_law == "edge" else "")
+            out.append(f"| {o.mu_c:.4f} | {o.frequency_hz:.1f} | {mech} | {label(c)} | {c['drum']:.3f} | "
                        f"{c['leading']:.3f} | {c['trailing']:.3f} |")
+        if any(o.growth_law == "edge" for o in onsets):
+            out += ["", "\\* On the band's edge: the branch's σ may turn positive at a lower |μ| but stays below "
+                    "the floor stated under the mode table until μ_c."]
     else:
         out.append(f"No onset for |μ| ≤ {mu_max:g}: the brake is stable over the whole range.")
     floor_note = ""
