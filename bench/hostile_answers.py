@@ -506,6 +506,32 @@ def ritz_ref(sys_, mu: float, f_max: float):
     return ref_growth(M, K0 + mu * K1, C, f_max)
 
 
+def _entered_from_above(sys_, mu: float, hz: float, f_max: float, steps: int = 2000) -> float | None:
+    """The frequency (Hz) where the branch growing at friction ``mu`` (signed, as in the
+    equations) and ``hz`` started to grow, when that lies above ``f_max``; else None. The branch
+    is traced back towards μ = 0 in ``steps`` equal steps on :func:`pencil_eigs` (the nearest
+    upper-half eigenvalue to its previous place) until it no longer grows."""
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+
+    M, K0, K1, C = condensed(sys_.M, sys_.K0, sys_.K1, sys_.C)
+    s_prev = None
+    for m in np.linspace(mu, 0.0, steps + 1):
+        s = pencil_eigs(M, K0 + m * K1, C)
+        g = normalised_growth(s)
+        up = np.flatnonzero(s.imag >= 0)
+        target = 2j * math.pi * hz if s_prev is None else s_prev
+        if s_prev is None:  # the growing one nearest the sweep's frequency
+            up = up[g[up] > NEUTRAL]
+            if not len(up):
+                return None
+        k = up[int(np.argmin(np.abs(s[up] - target)))]
+        if g[k] <= NEUTRAL:
+            f = abs(s[k].imag) / (2 * math.pi)
+            return f if f >= f_max else None
+        s_prev = s[k]
+    return None
+
+
 def check_sweep_ritz(rng, n: int, folder: Path) -> tuple[Check, Check]:
     from brakegen import ritz_analysis as ra
 
@@ -544,7 +570,12 @@ def check_sweep_ritz(rng, n: int, folder: Path) -> tuple[Check, Check]:
                 along = mu * sign
                 first = ons[0].mu_c if ons else math.inf
                 if 0 <= along < min(first, 1.2):
-                    stab.add(not sw_grow, f"below the first onset {first!r} by stability; {desc}", edge=edge)
+                    # (the onsets listed are those of branches starting to grow inside the band:
+                    # a branch growing since above f_max that drifted into it has none — seed 13,
+                    # a 3071 Hz pair meeting at μ 0.274 and growing at 2968 Hz by μ 0.5, f_max 3000)
+                    hz = _entered_from_above(sys_, mu, f_sw, fm) if sw_grow and not edge else None
+                    stab.add(not sw_grow or hz is not None, f"below the first onset {first!r} by stability; {desc}",
+                             edge=edge, settled=hz is not None, why="a branch growing since above the band (f_max)")
                 for o in ons:
                     if o.mu_c > 0 and abs(along / o.mu_c - (1 + 1e-3)) < 1e-9:
                         stab.add(sw_grow or not grow, f"just past the onset {o.mu_c!r} at {o.frequency_hz:.1f} Hz; "
