@@ -685,3 +685,72 @@ def test_a_damped_onset_beside_a_growing_twin_drifting_toward_it():
             s = np.array([complex(e) for e in mpmath.eig(A, left=False, right=False)])
         k = int(np.argmin(np.abs(s - 2j * np.pi * o.frequency_hz)))
         assert bool(normalised_growth(s)[k] > NEUTRAL) == grows, (f, s[k])
+
+
+_HANDOFF_DIVERGENCE = """
+[drum]
+E = 110000000000.0
+rho = 7200.0
+braking_radius = 0.09599065079984642
+wall = 0.023447636270878484
+length = 0.05279485793991553
+
+[shoe]
+E = 206000000000.0
+rho = 7850.0
+radius = 0.08185410765655303
+area = 0.0003040687663522758
+inertia = 2.983016821364009e-08
+
+[leading]
+start = -15.104968382665046
+arc = 42.97752450457284
+supports = { start = { radial = 85648.65101844416, tangential = 17807460.770537827 }, end = { tangential = 30244748.849431075, radial = 0.0 } }
+
+[trailing]
+start = 96.73821768402246
+arc = 157.39593767398716
+area = 0.00012015776261788367
+supports = { start = { tangential = 0.0, radial = 54408.57397469614 }, end = { radial = 702568867.6543425, tangential = 281124457.07030684 } }
+
+[lining]
+E = 60771473.81562878
+thickness = 0.00479953253999232
+width = 0.04319579285993088
+contact_radius = 0.09599065079984642
+
+[model]
+field = "radial"
+family = "symmetric"
+order = 1
+method = "exact"
+drum_orders = [2, 3, 4, 5]
+friction = 0.4
+rotation = "reverse"
+damping = { drum = 0.0, leading = 0.0, trailing = 0.0 }
+basis = "ritz"
+ritz = { drum_max_order = 4, drum = "extensible", shoe_modes = { symmetric = 1, antisymmetric = 1, rigid = true }, friction_at = "surface", f_max = 10417.681218613012 }
+"""
+
+
+def test_an_undamped_divergence_beside_a_pair_restabilising_in_its_interval():
+    """bench/ritz_onset_hostile.py 30 83 reverse, brake 15 (n = 25, undamped, turning in
+    reverse): in the scan's resolved interval 0.8125 … 0.875 the 2325 Hz pair stops growing
+    (≈ 0.85) and the lowest λ of (K0 + μK1) x = λ M x crosses 0 (a divergence). The bracket was
+    narrowed on the total count of growing modes — 8 at 0.8125, 6 after the handoff, 7 once the
+    root is real: never above 8 — so `stability` listed the divergence at the node 0.875, 0.7 %
+    late (the root grows at σ = +886 1/s there). Reference: a divergence is where det(K0 + μ K1)
+    = 0 whatever M and C, the real root of the pencil K0 x = −μ K1 x (scipy.linalg.eigvals)."""
+    import scipy.linalg as sl
+
+    b = params.loads(_HANDOFF_DIVERGENCE, "<divergence beside a restabilising pair>")
+    sys_ = ritz_analysis.system(b)
+    K1 = b.model.friction_direction * sys_.K1
+    w = sl.eigvals(sys_.K0, -K1)
+    w = w[np.isfinite(w)]
+    roots = w[(np.abs(w.imag) <= 1e-9 * np.abs(w)) & (w.real > 0) & (w.real <= 1.0)].real
+    assert len(roots) == 1, roots
+    div = [o for o in ritz_analysis.onsets(b, mu_max=1.0, sys=sys_) if o.mechanism == "divergence"]
+    assert len(div) == 1, [(o.mu_c, o.frequency_hz) for o in div]
+    assert div[0].mu_c == pytest.approx(float(roots[0]), rel=1e-9)
+    assert div[0].frequency_hz == 0.0

@@ -675,6 +675,15 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
 
         grow_a = growing(na.vals)
         gap = float(np.min(dist(grow_a))) if len(grow_a) else math.inf
+        # a real root at b that was no growing complex pair first (undamped: λ crossed 0; damped:
+        # real at a too) crossed s = 0: the window is the strip |ω| ≤ r about the real axis, r at
+        # most |σ| of the root at b and half the least |ω| of each branch growing at a, at a and
+        # at b. Without it r was 0 and the total count decided, which a pair restabilising in the
+        # same interval (a handoff) keeps from rising: an undamped divergence 0.7 % past its root
+        # was listed at the scan's node (ritz_onset_hostile.py 30 83 reverse, brake 15)
+        strip = w_new == 0 and len(grow_a) > 0 and (not prob.damped or u.imag == 0)
+        if strip:
+            gap = min(gap, _strip_gap(prob, na, nb))
         if w_new and len(grow_a):
             # flutter: the least distance between the new branch's path and the path of each
             # branch growing at a (from a to b, matched), not its place at a alone — a growing
@@ -684,7 +693,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             # equal shoes 180° apart, seed 72 brake 6)
             gap = min(gap, _path_gap(prob, na, nb, u, v))
         # (+ |σ| of the new mode at b: the window holds its path from σ = 0 at its onset)
-        r = min(0.05 * w_new + (abs(s_new.real) if w_new else 0.0), 0.5 * gap)
+        r = min(0.05 * w_new + (abs(s_new.real) if w_new or strip else 0.0), 0.5 * gap)
 
         def near(s):
             return int(np.count_nonzero(dist(s) <= r))
@@ -695,7 +704,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # the pair's onset and bracket the splitting instead: counted on the total then)
         # (r = 0: a growing branch's path crosses the new one's, no window parts them — the
         # total count then)
-        windowed = r > 0 and near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0)
+        windowed = r > 0 and near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0 and not strip)
         lo, hi = a, b
         while hi - lo > max(_EDGE * hi, min_width):
             mid = 0.5 * (lo + hi)
@@ -796,6 +805,17 @@ def _path_gap(prob: _Problem, na: _Node, nb: _Node, u: complex, v: complex) -> f
         crossed = c1[0] * c1[1] < 0 and c2[0] * c2[1] < 0
         best = min(best, 0.0 if crossed else float(np.min(d)))
     return best
+
+
+def _strip_gap(prob: _Problem, na: _Node, nb: _Node) -> float:
+    """The least |ω| of every branch growing in the band at a, at a and at its matched place at
+    b: how far the branches growing already keep from the real axis across the interval."""
+    perm = _match(na, nb)
+    sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals[perm])
+    k = np.flatnonzero((normalised_growth(sa) > NEUTRAL) & (np.abs(sa.imag) <= prob.band))
+    if not len(k):
+        return math.inf
+    return float(np.min(np.minimum(np.abs(sa[k].imag), np.abs(sb[k].imag))))
 
 
 def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):
