@@ -654,7 +654,8 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         s_new = item[3] if item[0] == "bracket" and len(item) > 3 else _new_growing(prob, na, nb)
         w_new = abs(s_new.imag)
         # and where that branch was at a (matched by the scan; else unknown: s_new)
-        u = item[4] if item[0] == "bracket" and len(item) > 4 else s_new
+        known_u = item[0] == "bracket" and len(item) > 4
+        u = item[4] if known_u else s_new
         u, v = complex(u.real, abs(u.imag)), complex(s_new.real, w_new)
 
         def growing(vals):
@@ -681,7 +682,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # at b. Without it r was 0 and the total count decided, which a pair restabilising in the
         # same interval (a handoff) keeps from rising: an undamped divergence 0.7 % past its root
         # was listed at the scan's node (ritz_onset_hostile.py 30 83 reverse, brake 15)
-        strip = w_new == 0 and len(grow_a) > 0 and (not prob.damped or u.imag == 0)
+        strip = w_new == 0 and len(grow_a) > 0 and (not prob.damped or (known_u and u.imag == 0))
         if strip:
             gap = min(gap, _strip_gap(prob, na, nb))
         if w_new and len(grow_a):
