@@ -28,10 +28,15 @@ numpy.random.default_rng([seed, 1]), so the brakes are those of the seed without
 "reverse" — the brake itself turning the other way (not mirrored: other matrices, compared on
 M, K0, −K1); "twins" — equal shoes 180° apart (the trailing one the leading one's arc to 0, 1e-9
 or 1e-6 relative, its E, inertia, area, supports and damping): near-degenerate pairs; "held" —
-each shoe on one spring of its four (or none), either rotation: free rigid motion, divergences.
+each shoe on one spring of its four (or none), either rotation: free rigid motion, divergences;
+"curved" — near-twin shoes 180° apart (arcs and E apart by 0, 1e-6, 1e-4 or 1e-2 relative) with
+damping ratios 10 … 1000 times apart (or one shoe undamped), the drum undamped or damped as one
+of them: each near-degenerate pair split in σ by the damping and coupled by friction, so its
+branches veer and curve within a scan interval (the damped bracket's window takes each growing
+branch's path across an interval as straight: stability.onset._path_gap).
 
 Run alone: ``PYTHONPATH=. OPENBLAS_NUM_THREADS=1 .venv/bin/python bench/ritz_onset_hostile.py
-[N] [SEED] [KIND]`` (default 30 brakes, seed 11, no KIND).
+[N] [SEED] [KIND]`` (default 30 brakes, seed 11, no KIND; KIND one of :data:`KINDS`).
 """
 
 from __future__ import annotations
@@ -100,7 +105,7 @@ def draw(rng: np.random.Generator):
     return with_f_max(b, f_max)
 
 
-KINDS = ("reverse", "twins", "held")
+KINDS = ("reverse", "twins", "held", "curved")
 
 
 def variant(b, kind: str, rng: np.random.Generator):
@@ -125,6 +130,27 @@ def variant(b, kind: str, rng: np.random.Generator):
             keep = int(rng.integers(0, 5))  # 4: no spring at all
             for i, key in enumerate(SUPPORTS):
                 b = b.with_value(f"{shoe}.supports.{key}", float(10 ** rng.uniform(3, 8)) if i == keep else 0.0)
+    elif kind == "curved":
+        # near-twin shoes (arcs, E apart by 0 … 1e-2 relative) damped very unequally: each
+        # near-degenerate pair is split in σ by the damping while friction couples it, so its
+        # two branches veer through one another across a scan interval (curved paths in s)
+        a, ls = min(b.value("leading.arc"), 150.0), b.value("leading.start")
+        detune = float(rng.choice([0.0, 1e-6, 1e-4, 1e-2]))
+        z = float(10 ** rng.uniform(-2.5, math.log10(0.3)))
+        ratio = float(10 ** rng.uniform(1, 3))
+        zl, zt = (z, z / ratio) if rng.uniform() < 0.5 else (z / ratio, z)
+        if rng.uniform() < 0.2:  # one shoe undamped
+            zl, zt = (zl, 0.0) if zl > zt else (0.0, zt)
+        values = {"leading.arc": 1.0, "trailing.arc": 1.0, "leading.start": ls, "trailing.start": ls + 180.0,
+                  "leading.arc ": a, "trailing.arc ": a * (1 + detune),
+                  "model.damping.leading": zl, "model.damping.trailing": zt,
+                  "model.damping.drum": float(rng.choice([0.0, min(zl, zt), max(zl, zt)]))}
+        for key in ("E", "inertia", "area"):
+            values[f"trailing.{key}"] = b.value(f"leading.{key}") * (1 + (detune if key == "E" else 0.0))
+        for key in SUPPORTS:
+            values[f"trailing.supports.{key}"] = b.value(f"leading.supports.{key}")
+        for key, value in values.items():
+            b = b.with_value(key.strip(), value)
     else:
         raise ValueError(f"KIND {kind!r}: one of {', '.join(KINDS)}")
     return with_f_max(b, f_max)
