@@ -497,3 +497,36 @@ def test_an_onset_on_the_bands_edge_is_marked(cli, tmp_path):
     rows = [x for x in text if x[:8].strip().replace(".", "").isdigit() and "flutter" in x]
     assert [("flutter*" in x) for x in rows] == [o["growth_law"] == "edge" for o in ons]
     assert any("* on the band's edge" in x for x in text)
+
+
+def test_a_mode_grown_above_f_max_that_comes_into_the_band_is_said(cli, tmp_path, free_system):
+    """The small brake's onset at μ_c ≈ 1.4215, 3271 Hz — of the quadrature system (direct(),
+    flutter_onsets without a band) — falls in frequency as it grows: with f_max = 3265 Hz it
+    starts above the band and is not listed, but at μ = 1.49 it grows below f_max (3238 Hz, the
+    quadrature system's eigenvalues). `stability` must say so — JSON growing_unlisted = 1, a
+    note in the text — and say nothing of the kind at f_max = 10 kHz, where it is listed."""
+    from brakegen.stability import flutter_onsets
+
+    (ref,) = [o for o in flutter_onsets(free_system.M, free_system.K0, free_system.K1, None, p_max=1.5)
+              if 3200 < o.frequency_hz < 3300]
+    mu = 1.49
+    lam = np.linalg.eigvals(np.linalg.solve(free_system.M, free_system.K0 + mu * free_system.K1))
+    s = 1j * np.sqrt(lam.astype(complex))
+    s = s[s.real > 1e-6 * np.abs(s)]
+    grown = [abs(x.imag) / (2 * math.pi) for x in s if 3200 < abs(x.imag) / (2 * math.pi) < ref.frequency_hz]
+    assert len(grown) == 1 and ref.p < mu
+    f_max = 0.5 * (grown[0] + ref.frequency_hz)  # between where it grows at μ and where it started
+    for fm, unlisted in ((f_max, 1), (1e4, 0)):
+        text = ritz_text(RITZ.replace("[model.ritz]\n", f"[model.ritz]\nf_max = {float(fm)!r}\n"))
+        text = text.replace("friction = 0.4", f"friction = {mu}", 1)
+        path = tmp_path / f"band{fm:.0f}.toml"
+        path.write_text(text)
+        r = cli("stability", "--params", path, "--mu-max", "1.5", "--json")
+        assert r.status == 0, r.stderr
+        out = json.loads(r.stdout)
+        assert out["friction"] == mu
+        listed = [o for o in out["onsets"] if abs(o["frequency_hz"] - ref.frequency_hz) < 1.0]
+        assert len(listed) == (1 - unlisted)
+        assert out["operating_point"]["growing_unlisted"] == unlisted
+        note = [x for x in cli("stability", "--params", path, "--mu-max", "1.5").stdout.splitlines() if "note:" in x]
+        assert len(note) == unlisted and (not note or "above f_max" in note[0])

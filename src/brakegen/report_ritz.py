@@ -84,6 +84,7 @@ def _modes_lines(modes) -> list[str]:
 
 
 def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) -> list[str]:
+    from brakegen import ritz_analysis as ra
     from brakegen.report import _reproduce
     from brakegen.stability.band import floor
 
@@ -118,6 +119,13 @@ def _onset_lines(brake: Brake, onsets, operating, mu_max: float, params_args) ->
         e = "—" if md.effective_damping is None else f"{md.effective_damping:+.2e}"
         g = "yes" if md.unstable else "—"
         out.append(f"| {i + 1} | {md.frequency_hz:.1f} | {md.growth_rate:.4g} | {z} | {e} | {g} | {label(md.content)} |")
+    k = ra.unlisted_growing(onsets, operating, m.signed_friction)
+    if k:
+        why = (f"their onsets lie beyond |μ| = {mu_max:g}, where the list stops" if abs(m.signed_friction) > mu_max else
+               f"they started to grow above f_max = {m.ritz.f_max:g} Hz and came down into the band (the list holds "
+               "branches that start to grow below f_max; a larger `model.ritz.f_max` lists their onsets)")
+        out += ["", f"{k} of these modes grow beyond what the onsets listed up to |μ| = {abs(m.signed_friction):g} "
+                f"account for: {why}."]
     return out + [""]
 
 

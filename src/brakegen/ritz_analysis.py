@@ -204,6 +204,16 @@ def system_onsets(sys, sign: float, mu_max: float, f_max: float) -> list[RitzOns
     return sorted(out, key=lambda o: o.mu_c)
 
 
+def unlisted_growing(onsets, modes, mu: float) -> int:
+    """How many of the operating ``modes`` (at the signed friction ``mu``) grow beyond those the
+    listed ``onsets`` with μ_c ≤ |μ| can account for (a branch that restabilised accounts for
+    none, so this is a lower bound): a mode that started to grow above f_max and came down into
+    the band (the onset list holds only branches that start to grow inside it), or one whose
+    onset lies beyond the scan's μ_max. 0 when every growing mode has its onset listed."""
+    growing = sum(1 for m in modes if m.unstable)
+    return max(0, growing - sum(1 for o in onsets if o.mu_c <= abs(mu)))
+
+
 def mode_json(m: RitzMode, *, complex_: bool) -> dict:
     """One mode as the ``--json`` schemas have it."""
     if not complex_:

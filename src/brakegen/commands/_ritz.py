@@ -6,10 +6,13 @@
   stability: {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
               "onsets": [{"mu_c", "frequency_hz", "content", "mechanism", "growth_law"}],
               "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate",
-                  "damping_ratio", "effective_damping", "unstable", "content"}]}}
+                  "damping_ratio", "effective_damping", "unstable", "content"}],
+                  "growing_unlisted": int}}
   ("unstable": growing by the stated band, stability.band — as the onset scan judges it;
    "growth_law": "sqrt" a coalescence, "linear" a damped crossing at sigma = 0, "edge" an onset
-   on the band's edge — the text table marks it "*")
+   on the band's edge — the text table marks it "*"; "growing_unlisted": modes growing at mu
+   beyond what the listed onsets up to |mu| account for — onsets beyond --mu-max, or branches
+   that started to grow above f_max and came down into the band — with a note in the text)
 """
 
 from __future__ import annotations
@@ -77,7 +80,8 @@ def run_stability(args, brake) -> int:
             "onsets": [{"mu_c": o.mu_c, "frequency_hz": o.frequency_hz, "content": o.content,
                         "mechanism": o.mechanism, "growth_law": o.growth_law} for o in ons],
             "operating_point": {"mu": m.signed_friction,
-                                "modes": [ra.mode_json(md, complex_=True) for md in operating]},
+                                "modes": [ra.mode_json(md, complex_=True) for md in operating],
+                                "growing_unlisted": ra.unlisted_growing(ons, operating, m.signed_friction)},
         }), end="")
         return 0
     print(f"Stability — {args.params or 'reference brake'}; mu = {m.friction} ({m.rotation} rotation); "
@@ -93,5 +97,22 @@ def run_stability(args, brake) -> int:
               "the floor stated under the mode table until mu_c")
     print()
     print("\n".join(_operating_lines(m.signed_friction, operating)))
+    note = unlisted_note(ons, operating, m.signed_friction, args.mu_max, r.f_max)
+    if note:
+        print(f"  note: {note}")
     return 0
+
+
+def unlisted_note(ons, operating, mu: float, mu_max: float, f_max: float) -> str:
+    """The sentence for modes growing at ``mu`` without a listed onset (:func:`brakegen.ritz_analysis.unlisted_growing`), or ""."""
+    from brakegen import ritz_analysis as ra
+
+    k = ra.unlisted_growing(ons, operating, mu)
+    if not k:
+        return ""
+    head = f"{k} mode(s) grow at mu = {mu:g} beyond what the onsets listed up to |mu| account for: "
+    if abs(mu) > mu_max:
+        return head + f"onsets were searched only for |mu| <= {mu_max:g} (raise --mu-max)"
+    return head + (f"they started to grow above f_max = {f_max:g} Hz and came down into the band (the list holds "
+                   "branches that start to grow below f_max; raise model.ritz.f_max to list their onsets)")
 

@@ -35,7 +35,10 @@ the signed friction below f_max. --json:
   {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
    "onsets": [{"mu_c", "frequency_hz", "content", "mechanism", "growth_law"}],
    "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate", "damping_ratio",
-       "effective_damping", "unstable", "content"}]}}   (content as in `brakegen modes --help`)
+       "effective_damping", "unstable", "content"}], "growing_unlisted": int}}
+   (content as in `brakegen modes --help`; growing_unlisted: modes growing at mu that no listed
+   onset up to |mu| accounts for — a branch that started to grow above f_max and came down into
+   the band, or an onset beyond --mu-max; the text prints a note)
 The text table marks each growing mode ("grows") and states the band's floor for this basis:
 |s|max is the basis's top (far above f_max, not converged), so below 0.01 |s|max / 2 pi Hz a
 mode grows only with sigma > 5e-10 |s|max — a slower growth there is no onset. growth_law:
