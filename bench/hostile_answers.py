@@ -532,6 +532,44 @@ def _entered_from_above(sys_, mu: float, hz: float, f_max: float, steps: int = 2
     return None
 
 
+def check_unlisted_ritz(rng, n: int) -> Check:
+    """`stability`'s count of modes growing at the operating μ without a listed onset
+    (ritz_analysis.unlisted_growing, the "note" and JSON growing_unlisted) against the pencil:
+    E = the modes growing at μ in the band (pencil_eigs, the band of stability.band) whose branch,
+    traced back towards μ = 0 (:func:`_entered_from_above`), started to grow above f_max. The
+    count is the growing modes less the listed onsets up to |μ| — E less those that restabilised —
+    so it must be that difference on the pencil's count and ≤ E: 0 when E is 0 (no false note)."""
+    from brakegen import ritz_analysis as ra
+    from brakegen.stability.band import NEUTRAL, normalised_growth
+
+    c = Check("ritz modes growing without a listed onset (vs the pencil, traced back)")
+    for drawn, b in drawn_brakes(draw_ritz, rng, n):
+        fm, sign = b.model.ritz.f_max, b.model.friction_direction
+        ons = ra.onsets(b, 1.2)
+        sys_ = ra.system(b)
+        M, K0, K1, C = condensed(sys_.M, sys_.K0, sys_.K1, sys_.C)
+        for fr in _friction_list(b, [sign * o.mu_c for o in ons if o.mu_c > 0], rng):
+            bp = b.with_value("friction", fr)
+            mu = bp.model.signed_friction
+            if not 0 <= mu * sign <= 1.2:
+                continue
+            got = ra.unlisted_growing(ons, ra.operating_modes(bp, sys_), mu)
+            s = pencil_eigs(M, K0 + mu * K1, C)
+            g = normalised_growth(s)
+            grow = s[(g > NEUTRAL) & (s.imag >= 0) & (s.imag < 2 * math.pi * fm)]  # (a divergence: one real root)
+            gb = np.abs(g[(s.imag >= 0) & (s.imag < 2 * math.pi * fm)])
+            if np.any((gb > NEUTRAL / 2) & (gb < 2 * NEUTRAL)):  # as verdict(): not judged there
+                c.add(True, f"[{describe(b)}] mu {mu!r}: a mode at the band's edge", edge=True)
+                continue
+            entered = sum(_entered_from_above(sys_, mu, abs(x.imag) / (2 * math.pi), fm) is not None for x in grow)
+            listed = sum(1 for o in ons if o.mu_c <= abs(mu))
+            ok = got == max(0, len(grow) - listed) and got <= entered
+            c.add(ok, f"[{describe(b)}] mu {mu!r}: stability says {got} growing without a listed onset; pencil: "
+                  f"{len(grow)} growing, {entered} of them since above f_max {fm:g} Hz, {listed} onsets listed to |mu|",
+                  settled=got > 0, why="growing since above f_max (traced back), as stability says")
+    return c
+
+
 def check_sweep_ritz(rng, n: int, folder: Path) -> tuple[Check, Check]:
     from brakegen import ritz_analysis as ra
 
@@ -1084,6 +1122,7 @@ CHECKS = (
     ("paper montecarlo", "check_mc_paper", (15,)),
     ("montecarlo cli", "check_mc_cli", ("folder",)),
     ("ritz montecarlo", "check_mc_ritz", (6,)),
+    ("ritz unlisted growth", "check_unlisted_ritz", (8,)),
     ("sensitivity", "check_sensitivity", (6, 3)),
     ("fit", "check_fit", (15, "folder")),
     ("convergence", "check_convergence", (3, "folder")),
