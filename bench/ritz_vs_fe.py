@@ -96,6 +96,7 @@ def brakes():
                 out[f"{name}, {sup}, {at}"] = (brake, supports, at)
     out.update(drawn(ref))
     out.update(wide(ref))
+    out.update(corners(ref))
     return out
 
 
@@ -215,6 +216,78 @@ def wide(ref, seed: int = WIDE_SEED, n: int = N_WIDE):
         at = "surface" if k % 2 else "neutral"
         out[f"wide {k}, {'supported' if supported else 'free'}, {at}, {'reverse' if reverse else 'forward'}"] = (
             b, supports, at)
+    return out
+
+
+#: Seed of the corner draw (:func:`corners`; its damping ratios: seed + 1), fixed so that its
+#: results can be quoted.
+CORNERS_SEED = 2033
+#: Lining moduli of the corners, Pa: stiff near the top of ``params``' plausible range (1e10),
+#: soft near its bottom (1e7).
+STIFF_LINING, SOFT_LINING = (5e9, 1e10), (1e7, 3e7)
+#: Support springs of the corners, N/m (log-uniform): near-free (below the lining's stiffness of
+#: a shoe's rigid motion by 4–6 decades) and very stiff (a pin of ~1e9 and 100–1000 × that).
+NEAR_FREE, VERY_STIFF = (1e3, 1e5), (1e11, 1e12)
+
+
+def _log_uniform(rng, lo_hi) -> float:
+    lo, hi = lo_hi
+    return float(10 ** rng.uniform(np.log10(lo), np.log10(hi)))
+
+
+def corners(ref, seed: int = CORNERS_SEED):
+    """Brakes at the edges of what a valid file reaches: {"corners K, <lining>, <arcs>, <wall>,
+    <supports>, <surface|neutral>": …} from numpy.random.default_rng(seed), each of the four
+    in its own corner of the paper reference brake (everything not named is the reference's):
+
+    1. a very stiff lining (:data:`STIFF_LINING`, log-uniform: a Winkler stiffness E_l b/h_l ≈
+       1e11 N/m² against the shoe's bending EI/R⁴ ≈ 1.4e8), long unequal arcs 155…170° each
+       (the gaps between them 5° at least), springs :data:`NEAR_FREE` at each shoe's start
+       (radial, tangential) and end (tangential), friction at the surface;
+    2. a very soft lining (:data:`SOFT_LINING`), short unequal arcs 40…60°, a thin drum wall
+       (r_b × 0.02…0.04, 2…4 mm: the drum's order n near 70 n² Hz, a dozen orders below 10 kHz),
+       very stiff springs (:data:`VERY_STIFF`) at each shoe's start and end, friction at the
+       neutral axes;
+    3. a very stiff lining, short arcs, the thin drum wall, free shoes, friction at the surface;
+    4. a very soft lining, long arcs, an anchor pin (:data:`VERY_STIFF` radial and tangential
+       at each shoe's start) and a soft actuator (:data:`NEAR_FREE` tangential at its end),
+       friction at the neutral axes.
+
+    The arcs differ by 3° at least between the shoes; the leading shoe starts within ±10° of 0°,
+    the trailing one after it at a gap drawn uniformly in what is left (≥ 5° either side)."""
+    rng = np.random.default_rng(seed)
+    plan = ((STIFF_LINING, (155.0, 170.0), False, "near-free", "surface"),
+            (SOFT_LINING, (40.0, 60.0), True, "very stiff", "neutral"),
+            (STIFF_LINING, (40.0, 60.0), True, "free", "surface"),
+            (SOFT_LINING, (155.0, 170.0), False, "pin and actuator", "neutral"))
+    out = {}
+    for k, (lining, arcs, thin, sup, at) in enumerate(plan, start=1):
+        while True:  # unequal shoes
+            lead, trail = (float(a) for a in rng.uniform(*arcs, 2))
+            if abs(lead - trail) >= 3.0:
+                break
+        s_lead = float(rng.uniform(-10.0, 10.0))
+        gap = float(rng.uniform(5.0, 360.0 - lead - trail - 5.0))
+        s_trail = s_lead + lead + gap
+        b = (ref.with_value("leading.arc", lead).with_value("trailing.arc", trail)
+             .with_value("leading.start", s_lead).with_value("trailing.start", s_trail)
+             .with_value("lining.E", _log_uniform(rng, lining)))
+        r_b = ref.value("drum.braking_radius")
+        wall = r_b * float(rng.uniform(0.02, 0.04)) if thin else ref.value("drum.wall") * float(rng.uniform(0.8, 1.2))
+        b = b.with_value("drum.wall", wall)
+        supports = None
+        if sup == "near-free":
+            supports = {s: {"start": {"radial": _log_uniform(rng, NEAR_FREE), "tangential": _log_uniform(rng, NEAR_FREE)},
+                            "end": {"tangential": _log_uniform(rng, NEAR_FREE)}} for s in ("leading", "trailing")}
+        elif sup == "very stiff":
+            supports = {s: {e: {"radial": _log_uniform(rng, VERY_STIFF), "tangential": _log_uniform(rng, VERY_STIFF)}
+                            for e in ("start", "end")} for s in ("leading", "trailing")}
+        elif sup == "pin and actuator":
+            supports = {s: {"start": {"radial": _log_uniform(rng, VERY_STIFF), "tangential": _log_uniform(rng, VERY_STIFF)},
+                            "end": {"tangential": _log_uniform(rng, NEAR_FREE)}} for s in ("leading", "trailing")}
+        names = (("stiff" if lining is STIFF_LINING else "soft") + " lining",
+                 ("long" if arcs[0] > 90 else "short") + " arcs", ("thin" if thin else "normal") + " wall", sup, at)
+        out[f"corners {k}, " + ", ".join(names)] = (b, supports, at)
     return out
 
 
@@ -451,19 +524,19 @@ def main(names=()):
     names = list(names)
     damped, reverse = "damped" in names, "reverse" in names
     names = [x for x in names if x not in ("damped", "reverse")]
-    draw = names[0] if names in (["drawn"], ["wide"]) else None
+    draw = names[0] if names in (["drawn"], ["wide"], ["corners"]) else None
     if reverse and any("wide" in x for x in names):
         raise SystemExit("reverse: the wide brakes draw their own rotation (wide 2 and 3 are reverse); "
                          "run them without 'reverse'")
     if damped:
         pool = [n for n in variants if n.startswith(draw)] if draw else DAMPED
     elif reverse:  # the twelve fixed variants; the drawn ones when named (``reverse drawn``)
-        pool = [n for n in variants if not n.startswith("wide") and (names or not n.startswith("drawn"))]
+        pool = [n for n in variants if not n.startswith("wide") and (names or not n.startswith(("drawn", "corners")))]
     else:
         pool = list(variants)
     chosen = [n for n in pool if not names or any(x in n for x in names)]
     if damped:
-        seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1}
+        seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1, "corners": CORNERS_SEED + 1}
         ratios = drawn_damping(chosen, seeds[draw]) if draw else dict.fromkeys(chosen, DAMPING)
     if not chosen:
         raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
