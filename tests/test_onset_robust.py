@@ -256,3 +256,36 @@ def test_an_undamped_onset_bisected_on_the_bands_edge_says_so(monkeypatch):
     s = np.linalg.eigvals(np.linalg.solve(M, K0 + (o.p + dp) * K1)).astype(complex)
     sigma = float(np.max(np.abs(np.sqrt(s).imag)))
     assert o.growth_coefficient == pytest.approx(sigma / dp, rel=1e-3)
+
+
+def test_a_divergence_within_round_off_of_a_stiff_top_is_named_a_divergence():
+    """A Ritz brake with anchor pins of 8e11 N/m and soft actuators (bench/ritz_vs_fe.py corners 4:
+    a soft lining, 163° and 167° shoes, friction at the neutral axes; drum orders 0…24, 18 shoe
+    modes per family: the basis's top at 1.5e7 rad/s) has a divergence at μ = 1.03630 — at its
+    bracket's end (1e-9·μ wide) the real λ nearest 0 is round-off, ε·λ_max ≈ 0.05 rad²/s², and
+    the node's eig had it +6.6e-4 where eigvals, on which the count closed the bracket, had it
+    negative: the new root was "not growing" and the tracking solver named an old flutter pair
+    instead — μ_c right, "flutter at 2696.8 Hz" for a divergence. Reference: a divergence is
+    where a real root λ = ω² passes 0, det(K0 + μK1) = 0 — a real eigenvalue μ of the pencil
+    K0 x = −μ K1 x (scipy), which a flutter onset (a coalescence at ω > 0) generically is not:
+    each onset is a divergence at 0 Hz exactly when its μ_c is such an eigenvalue (to 1e-7)."""
+    import scipy.linalg
+
+    from bench import ritz_vs_fe as rv
+
+    from brakegen.stability import flutter_onsets
+
+    name, (brake, supports, friction_at) = list(rv.corners(params.reference("paper")).items())[3]
+    assert name.startswith("corners 4") and friction_at == "neutral"
+    s = rv.ritz(brake, supports, friction_at, orders=24, modes=18)
+    got = flutter_onsets(s.M, s.K0, s.K1, None, p_max=2.0, f_max_hz=1e4)
+    mu = scipy.linalg.eigvals(s.K0, -s.K1)
+    real = np.sort(mu[np.isfinite(mu) & (np.abs(mu.imag) <= 1e-9 * np.abs(mu))].real)
+    assert len(got) == 7
+    divergences = 0
+    for o in got:
+        is_root = bool(np.any(np.abs(real - o.p) <= 1e-7 * o.p))
+        assert (o.mechanism == "divergence") == is_root, o
+        assert (o.frequency_hz == 0.0) == is_root, o
+        divergences += is_root
+    assert divergences == 2  # μ ≈ 1.0363 and 1.1515

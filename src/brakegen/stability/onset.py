@@ -651,7 +651,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         nb = node(b)
         # the branch the scan matched as starting to grow (a resolved interval may be wide: the
         # eigenvalue growing at b farthest from those growing at a is then not always it)
-        s_new = item[3] if item[0] == "bracket" and len(item) > 3 else _new_growing(prob, na, nb)
+        s_new = item[3] if item[0] == "bracket" and len(item) > 3 else _new_growing(prob, na.vals, nb.vals)
         w_new = abs(s_new.imag)
         # and where that branch was at a (matched by the scan; else unknown: s_new)
         u = item[4] if item[0] == "bracket" and len(item) > 4 else s_new
@@ -697,21 +697,28 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         # total count then)
         windowed = r > 0 and near(growing(nb.vals)) > c_a and not (prob.damped and s_new.imag == 0)
         lo, hi = a, b
+        # (the values each end was judged on, kept for naming the new mode: eig at a node and
+        # eigvals here differ in round-off, and a divergence's λ is round-off, ε·λ_max, within
+        # 1e-9·p of its crossing — a stiff basis's top at 1.5e7 rad/s gave λ = +6.6e-4 on the
+        # node's eig where eigvals, which closed the bracket, had it negative: the new root
+        # was not growing there, and an old flutter mode at 2697 Hz was reported in its place)
+        v_lo, v_hi = na.vals, nb.vals
         while hi - lo > max(_EDGE * hi, min_width):
             mid = 0.5 * (lo + hi)
             if mid in (lo, hi):
                 break
-            s = growing(prob.vals(mid))
+            w = prob.vals(mid)
+            s = growing(w)
             if (near(s) > c_a) if windowed else (len(s) > na.count):
-                hi = mid
+                hi, v_hi = mid, w
             else:
-                lo = mid
+                lo, v_lo = mid, w
         o = origin[a] if lo == a else None
         if o is None:
             perm = _match(na, node(lo))
             o = np.empty_like(origin[a])
             o[perm] = origin[a]
-        return _report_interior(prob, node, o, (lo, hi), ref, unresolved)
+        return _report_interior(prob, node, o, (lo, hi), ref, unresolved, (v_lo, v_hi))
 
     while stack:
         a, b = stack.pop()
@@ -1087,10 +1094,10 @@ def _report_zero(prob, n0, ref, start, split=None) -> Onset:
                  "linear", sig / dp, prob.count)
 
 
-def _new_growing(prob: _Problem, na: _Node, nb: _Node) -> complex:
+def _new_growing(prob: _Problem, vals_a: np.ndarray, vals_b: np.ndarray) -> complex:
     """The eigenvalue s growing at b that is farthest from every s growing at a (the first
-    onset: the fastest growing at b)."""
-    sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals)
+    onset: the fastest growing at b), from the tracked values at a and b."""
+    sa, sb = prob.s_of(vals_a), prob.s_of(vals_b)
     ga, gb = normalised_growth(sa), normalised_growth(sb)
     inb = np.abs(sb.imag) <= prob.band
     grow_a, cand = sa[(ga > NEUTRAL) & (np.abs(sa.imag) <= prob.band)], np.flatnonzero((gb > NEUTRAL) & inb)
@@ -1189,9 +1196,12 @@ def _damped_coalescence(prob, s_b: complex, a: float, b: float) -> float | None:
     return pc
 
 
-def _report_interior(prob, node, origin_a, bracket, ref, unresolved) -> Onset | None:
+def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None) -> Onset | None:
+    """The onset in ``bracket`` (a, b): the count of growing modes is higher at b. ``judged``:
+    the tracked values at a and b on which that count was taken (default the nodes' own)."""
     a, b = bracket
-    s_b = _new_growing(prob, node(a), node(b))  # the mode that starts to grow in the bracket
+    va, vb = judged if judged is not None else (node(a).vals, node(b).vals)
+    s_b = _new_growing(prob, va, vb)  # the mode that starts to grow in the bracket
     s_scale = float(np.max(np.abs(prob.s_of(node(b).vals))))
     if math.isfinite(prob.band):
         s_a = prob.s_of(node(a).vals)
