@@ -326,6 +326,23 @@ def test_scan_onsets_on_the_two_mode_closed_form():
     assert found[0].mechanism == "flutter"
 
 
+def test_scan_onsets_a_growing_pair_turning_real_is_no_onset():
+    """q̈ + (diag(1, 4) + μ [[0, 1], [−1, −4]]) q = 0 (s⁻² units): λ = (5 − 4μ)/2 ± √(((4μ − 3)/2)²
+    − μ²) — complex for 0.5 < μ < 1.5 (flutter from μ_c = 0.5 at ω² = 1.5), then two negative
+    reals (their mean −0.5 at μ = 1.5): the growing pair's frequency falls to 0 and it grows on
+    as two real roots — still two growing modes, no onset — until λ₊ = 0 at μ = 2. The closed
+    form has one onset in [0, 1.9]. Before, the scan counted a complex pair once and each
+    negative real once, and named a "divergence" at μ = 1.5 (bench/ritz_vs_fe.py corners 1:
+    μ = 1.935, where no real λ crosses 0)."""
+    found = fe.scan_onsets(np.array([1.0, 4.0]), np.array([[0.0, 1.0], [-1.0, -4.0]]), 1.9)
+    assert len(found) == 1, found
+    assert found[0].mu_c == pytest.approx(0.5, rel=1e-8)
+    assert found[0].frequency_hz == pytest.approx(math.sqrt(1.5) / (2 * math.pi), rel=1e-6)
+    assert found[0].mechanism == "flutter"
+    lam = np.linalg.eigvals(np.diag([1.0, 4.0]) + 1.6 * np.array([[0.0, 1.0], [-1.0, -4.0]]))
+    assert np.all(lam.imag == 0) and np.all(lam.real < 0)  # (the premise: two negative reals)
+
+
 def test_scan_onsets_names_two_onsets_within_one_grid_step():
     """Two uncoupled two-mode pairs (the closed form above, each block its own) with μ_c = 0.5010
     and 0.5016, within one step of an 801-point grid on [0, 2] (0.0025; the scan's count rises

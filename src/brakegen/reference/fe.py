@@ -695,11 +695,17 @@ class Onset:
 
 
 def _unstable(lam: np.ndarray, tol: float) -> np.ndarray:
-    """Mask of growing roots λ = ω²: complex (|Im λ| > tol·scale) or negative real."""
+    """Mask of the roots λ = ω² that give a growing mode: complex (|Im λ| > tol·scale) or
+    negative real — each gives one growing s = ±i√λ, so that the count is that of growing modes:
+    a flutter onset (a conjugate pair of λ) adds 2, a divergence 1, and a growing pair whose
+    frequency falls to 0 — its λ pair meeting on the negative axis and parting into two
+    negative reals, two growing real s — adds none. (Counting only Im λ > 0 of a pair made that
+    meeting a rise by one, an onset: corners 1 of bench/ritz_vs_fe.py had one at μ = 1.935,
+    0 Hz, that no real λ crossing 0 and no Ritz onset had.)"""
     scale = np.max(np.abs(lam))
     cplx = np.abs(lam.imag) > tol * np.maximum(np.abs(lam), 1e-2 * scale)
     neg = (~cplx) & (lam.real < -tol * scale)
-    return cplx & (lam.imag > 0) | neg
+    return cplx | neg
 
 
 def onsets(fm: FEModel, mu_max: float = 2.0, *, f_max_hz: float = 80e3, n_grid: int = 801,
