@@ -5,7 +5,9 @@ For each brake variant — {reference, truck, unequal shoes} × {free, supported
 (:func:`drawn`: arcs, placements, lining, drum wall, shoe inertias, supports and friction
 kinematics, a fixed seed; ``drawn`` runs them; :func:`wide`: besides those the drum's size and
 materials, the lining's thickness and width, the shoes' T-section and materials and the rotation
-direction, its own seed; ``wide`` runs them) — the μ = 0 frequencies below 10 kHz
+direction, its own seed; ``wide`` runs them; :func:`corners`: brakes at the edges a valid file
+reaches — a lining near the top or bottom of the plausible moduli, 40–60° and 155–170° unequal
+arcs, a 2–4 mm drum wall, supports from near-free to 1e12 N/m — ``corners`` runs them) — the μ = 0 frequencies below 10 kHz
 and every onset below 10 kHz for 0 ≤ |μ| ≤ 2 in the brake's friction direction (μ < 0 for
 reverse rotation: both models build forward friction and search in
 ``brake.model.friction_direction``; μ_c is printed as |μ|), side by side:
@@ -16,7 +18,7 @@ reverse rotation: both models build forward friction and search in
   0…18, same modes) and from more shoe modes (+4 per family) as its convergence check;
 - **FE** (:mod:`brakegen.reference.fe`, curved-beam elements, written separately) on the mesh
   sequence 3°, 1.5°, 0.75° (drum and shoes refined together), onsets by its own 4001-point grid
-  scan (bisected) on its μ = 0 modes to 80 kHz, and the Richardson extrapolation of each
+  scan (bisected) on its μ = 0 modes to 80 kHz (higher above a stiff lining: :func:`fe_modal_f_max`), and the Richardson extrapolation of each
   frequency and onset from the two finest meshes with the FE's order p = 2 — the order
   observed on the three meshes is printed per onset (log₂ of the ratio of successive changes).
 
@@ -32,7 +34,7 @@ extra, onset frequencies within 0.5 %.
 Damped (``damped`` [VARIANT …], :data:`DAMPED`): the same comparison with each component damped
 in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %; ``damped drawn``:
 the drawn brakes, each with ratios of its own, :func:`drawn_damping`; ``damped wide``: the
-wide ones, ratios from seed :data:`WIDE_SEED` + 1) — Ritz by
+wide ones, ratios from seed :data:`WIDE_SEED` + 1; ``damped corners``: seed :data:`CORNERS_SEED` + 1) — Ritz by
 :func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all its modes
 (:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
 (:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz): an independent check
@@ -49,7 +51,7 @@ supports (a pin at each shoe's start, the mirror puts it at the end) and the dra
 
 Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [reverse] [VARIANT …]``
 (VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``, ``drawn``,
-``wide``; ≈ 30 s each undamped, ≈ 4 min damped).
+``wide``, ``corners``; ≈ 30 s each undamped — corners 1 and 3, on more FE modes, ≈ 2–5 min — ≈ 4 min damped).
 """
 
 from __future__ import annotations
@@ -461,9 +463,35 @@ def drawn_damping(names, seed: int = DRAWN_SEED + 1) -> dict:
             for n in names}
 
 
+#: The FE's modal truncation (undamped) lies at least this many times above the lining's
+#: foundation frequencies (:func:`foundation_hz`), and at 80 kHz at least.
+FE_CUT_OVER_FOUNDATION = 11.0
+
+
+def foundation_hz(brake) -> float:
+    """The highest of the drum's and the shoes' frequencies on the lining alone, √(k/ρA)/2π with
+    k = E_l b_l / h_l (N/m²) — the band where the lining's static response lives: friction
+    acts through L·(u_s − u_d), whose modal expansion converges only well above it. On a stiff
+    lining (corners 1: 9.5e9 Pa, the shoes' 28.8 kHz) the FE on its modes below 80 kHz put
+    the 381 Hz onset at μ_c 1.8912 — 1.1 % above 1.8731/1.8709/1.8705 on its modes below
+    160/320/640 kHz (1.5° mesh) and the Ritz model's 1.8704; on the reference brake (5.1 kHz)
+    80 kHz is 16 times it."""
+    k = brake.lining.E * brake.lining.width / brake.lining.thickness
+    return max(math.sqrt(k / (c.rho * c.area)) for c in (brake.drum, brake.leading, brake.trailing)) / (2 * math.pi)
+
+
+def fe_modal_f_max(brake) -> float:
+    """The undamped FE's modal truncation, Hz: max(80 kHz, :data:`FE_CUT_OVER_FOUNDATION` ×
+    :func:`foundation_hz`) — 80 kHz for every fixed and drawn brake but drawn 2 (117 kHz) and
+    every wide one but wide 1 and 3 (86 and 101 kHz; those three measured at 80 kHz before this
+    rule, docs/measurements.md), 317 and 521 kHz for the stiff linings of corners 1 and 3."""
+    return max(80e3, FE_CUT_OVER_FOUNDATION * foundation_hz(brake))
+
+
 def compare(name, brake, supports, friction_at, damping=None):
     r = ritz_converged(brake, supports, friction_at, damping=damping)
-    fe_kw = dict(meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001, damping=damping) if damping else {}
+    fe_kw = (dict(meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001, damping=damping) if damping
+             else dict(modal_f_max=fe_modal_f_max(brake)))
     s = fe_sequence(brake, supports, friction_at, **fe_kw)
     out = {"name": name, "ritz": r, "fe": s}
     out["dev"] = deviations(r["freqs"], r["onsets"], s["freqs"], s["onsets"])

@@ -249,3 +249,42 @@ def test_fe_onset_is_the_root_that_starts_to_grow():
     fr, onr = rv.ritz_results(rv.ritz(brake, supports, friction_at, orders=18, modes=6))
     ff, onf = rv.fe_results(brake, supports, friction_at, 240)
     _assert_agrees(rv.elastic(fr), rv.elastic(ff), onr, onf, 10, pairs=rv.match)
+
+
+def test_corners_draw_reaches_its_corners():
+    """bench/ritz_vs_fe.py's corner draw (seed 2033) puts each brake where its name says, with a
+    valid file that params has no plausibility warning for: the lining modulus within
+    STIFF_LINING or SOFT_LINING, both arcs within 40–60° or 155–170° and unequal by 3° at least,
+    the shoes 5° apart at least either side, a thin wall 2–4 mm (the reference's 24.4 mm × 0.8–1.2
+    otherwise), every support spring within NEAR_FREE or VERY_STIFF as its name says, and each
+    draw the same brakes again (its results are quoted)."""
+    from brakegen import params
+
+    ref = params.reference("paper")
+    drawn = rv.corners(ref)
+    assert list(drawn) == list(rv.corners(ref))
+    assert [b.lining.E for b, *_ in drawn.values()] == [b.lining.E for b, *_ in rv.corners(ref).values()]
+    assert len(drawn) == 4
+    for name, (b, supports, at) in drawn.items():
+        assert params.plausibility(b) == [], name
+        lining, arcs, wall, sup, friction = name.split(", ")[1:]
+        lo, hi = rv.STIFF_LINING if lining == "stiff lining" else rv.SOFT_LINING
+        assert lo <= b.lining.E <= hi
+        a_lo, a_hi = (155.0, 170.0) if arcs == "long arcs" else (40.0, 60.0)
+        assert all(a_lo <= s.arc <= a_hi for s in (b.leading, b.trailing))
+        assert abs(b.leading.arc - b.trailing.arc) >= 3.0
+        gap1 = b.trailing.start - (b.leading.start + b.leading.arc)
+        gap2 = b.leading.start + 360.0 - (b.trailing.start + b.trailing.arc)
+        assert gap1 >= 5.0 and gap2 >= 5.0
+        w = b.drum.wall
+        assert (0.002 <= w <= 0.004) if wall == "thin wall" else (0.8 * 0.024427 <= w <= 1.2 * 0.024427)
+        assert at == friction
+        springs = {"near-free": [rv.NEAR_FREE] * 3, "very stiff": [rv.VERY_STIFF] * 4,
+                   "pin and actuator": [rv.VERY_STIFF, rv.VERY_STIFF, rv.NEAR_FREE], "free": []}[sup]
+        if not springs:
+            assert supports is None
+            continue
+        for shoe in ("leading", "trailing"):
+            ks = [k for end in supports[shoe].values() for k in end.values()]
+            assert len(ks) == len(springs)
+            assert all(r[0] <= k <= r[1] for k, r in zip(ks, springs)), (name, shoe, ks)
