@@ -5,7 +5,9 @@ For each brake variant — {reference, truck, unequal shoes} × {free, supported
 (:func:`drawn`: arcs, placements, lining, drum wall, shoe inertias, supports and friction
 kinematics, a fixed seed; ``drawn`` runs them; :func:`wide`: besides those the drum's size and
 materials, the lining's thickness and width, the shoes' T-section and materials and the rotation
-direction, its own seed; ``wide`` runs them) — the μ = 0 frequencies below 10 kHz
+direction, its own seed; ``wide`` runs them; :func:`corners`: brakes at the edges a valid file
+reaches — a lining near the top or bottom of the plausible moduli, 40–60° and 155–170° unequal
+arcs, a 2–4 mm drum wall, supports from near-free to 1e12 N/m — ``corners`` runs them) — the μ = 0 frequencies below 10 kHz
 and every onset below 10 kHz for 0 ≤ |μ| ≤ 2 in the brake's friction direction (μ < 0 for
 reverse rotation: both models build forward friction and search in
 ``brake.model.friction_direction``; μ_c is printed as |μ|), side by side:
@@ -16,7 +18,7 @@ reverse rotation: both models build forward friction and search in
   0…18, same modes) and from more shoe modes (+4 per family) as its convergence check;
 - **FE** (:mod:`brakegen.reference.fe`, curved-beam elements, written separately) on the mesh
   sequence 3°, 1.5°, 0.75° (drum and shoes refined together), onsets by its own 4001-point grid
-  scan (bisected) on its μ = 0 modes to 80 kHz, and the Richardson extrapolation of each
+  scan (bisected) on its μ = 0 modes to 80 kHz (higher above a stiff lining: :func:`fe_modal_f_max`), and the Richardson extrapolation of each
   frequency and onset from the two finest meshes with the FE's order p = 2 — the order
   observed on the three meshes is printed per onset (log₂ of the ratio of successive changes).
 
@@ -32,7 +34,7 @@ extra, onset frequencies within 0.5 %.
 Damped (``damped`` [VARIANT …], :data:`DAMPED`): the same comparison with each component damped
 in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %; ``damped drawn``:
 the drawn brakes, each with ratios of its own, :func:`drawn_damping`; ``damped wide``: the
-wide ones, ratios from seed :data:`WIDE_SEED` + 1) — Ritz by
+wide ones, ratios from seed :data:`WIDE_SEED` + 1; ``damped corners``: seed :data:`CORNERS_SEED` + 1) — Ritz by
 :func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all its modes
 (:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
 (:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz): an independent check
@@ -49,7 +51,7 @@ supports (a pin at each shoe's start, the mirror puts it at the end) and the dra
 
 Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [reverse] [VARIANT …]``
 (VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``, ``drawn``,
-``wide``; ≈ 30 s each undamped, ≈ 4 min damped).
+``wide``, ``corners``; ≈ 30 s each undamped — corners 1 and 3, on more FE modes, ≈ 2–5 min — ≈ 4 min damped).
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ def brakes():
                 out[f"{name}, {sup}, {at}"] = (brake, supports, at)
     out.update(drawn(ref))
     out.update(wide(ref))
+    out.update(corners(ref))
     return out
 
 
@@ -215,6 +218,78 @@ def wide(ref, seed: int = WIDE_SEED, n: int = N_WIDE):
         at = "surface" if k % 2 else "neutral"
         out[f"wide {k}, {'supported' if supported else 'free'}, {at}, {'reverse' if reverse else 'forward'}"] = (
             b, supports, at)
+    return out
+
+
+#: Seed of the corner draw (:func:`corners`; its damping ratios: seed + 1), fixed so that its
+#: results can be quoted.
+CORNERS_SEED = 2033
+#: Lining moduli of the corners, Pa: stiff near the top of ``params``' plausible range (1e10),
+#: soft near its bottom (1e7).
+STIFF_LINING, SOFT_LINING = (5e9, 1e10), (1e7, 3e7)
+#: Support springs of the corners, N/m (log-uniform): near-free (below the lining's stiffness of
+#: a shoe's rigid motion by 4–6 decades) and very stiff (a pin of ~1e9 and 100–1000 × that).
+NEAR_FREE, VERY_STIFF = (1e3, 1e5), (1e11, 1e12)
+
+
+def _log_uniform(rng, lo_hi) -> float:
+    lo, hi = lo_hi
+    return float(10 ** rng.uniform(np.log10(lo), np.log10(hi)))
+
+
+def corners(ref, seed: int = CORNERS_SEED):
+    """Brakes at the edges of what a valid file reaches: {"corners K, <lining>, <arcs>, <wall>,
+    <supports>, <surface|neutral>": …} from numpy.random.default_rng(seed), each of the four
+    in its own corner of the paper reference brake (everything not named is the reference's):
+
+    1. a very stiff lining (:data:`STIFF_LINING`, log-uniform: a Winkler stiffness E_l b/h_l ≈
+       1e11 N/m² against the shoe's bending EI/R⁴ ≈ 1.4e8), long unequal arcs 155…170° each
+       (the gaps between them 5° at least), springs :data:`NEAR_FREE` at each shoe's start
+       (radial, tangential) and end (tangential), friction at the surface;
+    2. a very soft lining (:data:`SOFT_LINING`), short unequal arcs 40…60°, a thin drum wall
+       (r_b × 0.02…0.04, 2…4 mm: the drum's order n near 70 n² Hz, a dozen orders below 10 kHz),
+       very stiff springs (:data:`VERY_STIFF`) at each shoe's start and end, friction at the
+       neutral axes;
+    3. a very stiff lining, short arcs, the thin drum wall, free shoes, friction at the surface;
+    4. a very soft lining, long arcs, an anchor pin (:data:`VERY_STIFF` radial and tangential
+       at each shoe's start) and a soft actuator (:data:`NEAR_FREE` tangential at its end),
+       friction at the neutral axes.
+
+    The arcs differ by 3° at least between the shoes; the leading shoe starts within ±10° of 0°,
+    the trailing one after it at a gap drawn uniformly in what is left (≥ 5° either side)."""
+    rng = np.random.default_rng(seed)
+    plan = ((STIFF_LINING, (155.0, 170.0), False, "near-free", "surface"),
+            (SOFT_LINING, (40.0, 60.0), True, "very stiff", "neutral"),
+            (STIFF_LINING, (40.0, 60.0), True, "free", "surface"),
+            (SOFT_LINING, (155.0, 170.0), False, "pin and actuator", "neutral"))
+    out = {}
+    for k, (lining, arcs, thin, sup, at) in enumerate(plan, start=1):
+        while True:  # unequal shoes
+            lead, trail = (float(a) for a in rng.uniform(*arcs, 2))
+            if abs(lead - trail) >= 3.0:
+                break
+        s_lead = float(rng.uniform(-10.0, 10.0))
+        gap = float(rng.uniform(5.0, 360.0 - lead - trail - 5.0))
+        s_trail = s_lead + lead + gap
+        b = (ref.with_value("leading.arc", lead).with_value("trailing.arc", trail)
+             .with_value("leading.start", s_lead).with_value("trailing.start", s_trail)
+             .with_value("lining.E", _log_uniform(rng, lining)))
+        r_b = ref.value("drum.braking_radius")
+        wall = r_b * float(rng.uniform(0.02, 0.04)) if thin else ref.value("drum.wall") * float(rng.uniform(0.8, 1.2))
+        b = b.with_value("drum.wall", wall)
+        supports = None
+        if sup == "near-free":
+            supports = {s: {"start": {"radial": _log_uniform(rng, NEAR_FREE), "tangential": _log_uniform(rng, NEAR_FREE)},
+                            "end": {"tangential": _log_uniform(rng, NEAR_FREE)}} for s in ("leading", "trailing")}
+        elif sup == "very stiff":
+            supports = {s: {e: {"radial": _log_uniform(rng, VERY_STIFF), "tangential": _log_uniform(rng, VERY_STIFF)}
+                            for e in ("start", "end")} for s in ("leading", "trailing")}
+        elif sup == "pin and actuator":
+            supports = {s: {"start": {"radial": _log_uniform(rng, VERY_STIFF), "tangential": _log_uniform(rng, VERY_STIFF)},
+                            "end": {"tangential": _log_uniform(rng, NEAR_FREE)}} for s in ("leading", "trailing")}
+        names = (("stiff" if lining is STIFF_LINING else "soft") + " lining",
+                 ("long" if arcs[0] > 90 else "short") + " arcs", ("thin" if thin else "normal") + " wall", sup, at)
+        out[f"corners {k}, " + ", ".join(names)] = (b, supports, at)
     return out
 
 
@@ -388,9 +463,35 @@ def drawn_damping(names, seed: int = DRAWN_SEED + 1) -> dict:
             for n in names}
 
 
+#: The FE's modal truncation (undamped) lies at least this many times above the lining's
+#: foundation frequencies (:func:`foundation_hz`), and at 80 kHz at least.
+FE_CUT_OVER_FOUNDATION = 11.0
+
+
+def foundation_hz(brake) -> float:
+    """The highest of the drum's and the shoes' frequencies on the lining alone, √(k/ρA)/2π with
+    k = E_l b_l / h_l (N/m²) — the band where the lining's static response lives: friction
+    acts through L·(u_s − u_d), whose modal expansion converges only well above it. On a stiff
+    lining (corners 1: 9.5e9 Pa, the shoes' 28.8 kHz) the FE on its modes below 80 kHz put
+    the 381 Hz onset at μ_c 1.8912 — 1.1 % above 1.8731/1.8709/1.8705 on its modes below
+    160/320/640 kHz (1.5° mesh) and the Ritz model's 1.8704; on the reference brake (5.1 kHz)
+    80 kHz is 16 times it."""
+    k = brake.lining.E * brake.lining.width / brake.lining.thickness
+    return max(math.sqrt(k / (c.rho * c.area)) for c in (brake.drum, brake.leading, brake.trailing)) / (2 * math.pi)
+
+
+def fe_modal_f_max(brake) -> float:
+    """The undamped FE's modal truncation, Hz: max(80 kHz, :data:`FE_CUT_OVER_FOUNDATION` ×
+    :func:`foundation_hz`) — 80 kHz for every fixed and drawn brake but drawn 2 (117 kHz) and
+    every wide one but wide 1 and 3 (86 and 101 kHz; those three measured at 80 kHz before this
+    rule, docs/measurements.md), 317 and 521 kHz for the stiff linings of corners 1 and 3."""
+    return max(80e3, FE_CUT_OVER_FOUNDATION * foundation_hz(brake))
+
+
 def compare(name, brake, supports, friction_at, damping=None):
     r = ritz_converged(brake, supports, friction_at, damping=damping)
-    fe_kw = dict(meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001, damping=damping) if damping else {}
+    fe_kw = (dict(meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001, damping=damping) if damping
+             else dict(modal_f_max=fe_modal_f_max(brake)))
     s = fe_sequence(brake, supports, friction_at, **fe_kw)
     out = {"name": name, "ritz": r, "fe": s}
     out["dev"] = deviations(r["freqs"], r["onsets"], s["freqs"], s["onsets"])
@@ -451,19 +552,19 @@ def main(names=()):
     names = list(names)
     damped, reverse = "damped" in names, "reverse" in names
     names = [x for x in names if x not in ("damped", "reverse")]
-    draw = names[0] if names in (["drawn"], ["wide"]) else None
+    draw = names[0] if names in (["drawn"], ["wide"], ["corners"]) else None
     if reverse and any("wide" in x for x in names):
         raise SystemExit("reverse: the wide brakes draw their own rotation (wide 2 and 3 are reverse); "
                          "run them without 'reverse'")
     if damped:
         pool = [n for n in variants if n.startswith(draw)] if draw else DAMPED
     elif reverse:  # the twelve fixed variants; the drawn ones when named (``reverse drawn``)
-        pool = [n for n in variants if not n.startswith("wide") and (names or not n.startswith("drawn"))]
+        pool = [n for n in variants if not n.startswith("wide") and (names or not n.startswith(("drawn", "corners")))]
     else:
         pool = list(variants)
     chosen = [n for n in pool if not names or any(x in n for x in names)]
     if damped:
-        seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1}
+        seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1, "corners": CORNERS_SEED + 1}
         ratios = drawn_damping(chosen, seeds[draw]) if draw else dict.fromkeys(chosen, DAMPING)
     if not chosen:
         raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
