@@ -530,3 +530,60 @@ def test_a_mode_grown_above_f_max_that_comes_into_the_band_is_said(cli, tmp_path
         assert out["operating_point"]["growing_unlisted"] == unlisted
         note = [x for x in cli("stability", "--params", path, "--mu-max", "1.5").stdout.splitlines() if "note:" in x]
         assert len(note) == unlisted and (not note or "above f_max" in note[0])
+
+
+def _thin_drum_brake():
+    """A 2.3 mm drum wall under a very stiff lining (8.9e9 Pa) on short arcs (43°, 56°), free
+    shoes (bench/ritz_vs_fe.py corners 3): the lining clamps the drum to the shoes, and drum
+    orders far beyond 24 carry the modes below 10 kHz. Basis 0…24, 6 modes per family."""
+    from brakegen import params
+
+    text = params.reference_text_with(drum_max_order=24, shoe_modes={"symmetric": 6, "antisymmetric": 6, "rigid": True})
+    b = params.loads(text, "<thin drum>")
+    for shoe in ("leading", "trailing"):
+        for end in ("start", "end"):
+            for d in ("radial", "tangential"):
+                b = b.with_value(f"{shoe}.supports.{end}.{d}", 0.0)
+    b = b.with_value("leading.arc", 1.0).with_value("trailing.arc", 1.0)
+    for key, value in (("leading.start", -0.19), ("trailing.start", 179.98), ("leading.arc", 42.94),
+                       ("trailing.arc", 55.77), ("lining.E", 8.857e9), ("drum.wall", 0.00227)):
+        b = b.with_value(key, value)
+    return b
+
+
+def _quadrature_frequencies(brake, N: int, n: int) -> np.ndarray:
+    """μ = 0 frequencies (Hz) below f_max of ``brake`` on drum orders 0 … N and n flexural modes
+    per family, assembled by Gauss–Legendre quadrature (ritz_quadrature), not the block kernels."""
+    from brakegen.layout import DofLayout
+    from brakegen.ritz_quadrature import assemble
+
+    r = brake.model.ritz
+    lay = DofLayout.ritz(drum_orders=range(N + 1), drum=r.drum,
+                         shoe_modes={"symmetric": n, "antisymmetric": n, "rigid": r.rigid})
+    s = assemble(brake, lay, friction_at=r.friction_at, supports=r.supports_dict or None)
+    lam = sl.eigh(s.K0, s.M, eigvals_only=True)
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    return f[(f < r.f_max) & (f > 1.0)]
+
+
+@pytest.mark.parametrize("which", ["thin drum", "reference"])
+def test_a_basis_that_does_not_resolve_its_band_is_warned_of(cli, tmp_path, which):
+    """`modes` warns (one stderr line, after the output, exit 0) exactly when the basis's μ = 0
+    frequencies below f_max are not those of a much larger basis (drum orders 0…60, assembled
+    by quadrature) to 0.1 %: the thin drum's are up to ≈ 1 % off with modes missing, the
+    embedded reference brake's are converged (no warning)."""
+    from brakegen import params
+
+    b = _thin_drum_brake() if which == "thin drum" else params.reference()
+    path = tmp_path / "b.toml"
+    path.write_text(b.to_toml())
+    r = cli("modes", "--params", path, "--json")
+    assert r.status == 0
+    got = np.array([m["frequency_hz"] for m in json.loads(r.stdout)["modes"] if m["frequency_hz"] > 1.0])
+    n = b.model.ritz.symmetric
+    ref = _quadrature_frequencies(b, 60, n + 2)
+    resolved = len(got) == len(ref) and bool(np.all(np.abs(got / ref - 1) < 1e-3))
+    warned = [x for x in r.stderr.splitlines() if x.startswith("brakegen modes: warning: model.ritz: the basis")]
+    assert len(r.stderr.splitlines()) == len(warned) <= 1
+    assert bool(warned) == (not resolved), (which, r.stderr, len(got), len(ref))
+    assert resolved == (which == "reference")

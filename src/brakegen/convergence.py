@@ -391,6 +391,53 @@ def _tracks(rungs: list[Rung], attr: str, f_max: float) -> list[Track]:
     return out
 
 
+def basis_check(brake, sys=None) -> str | None:
+    """Whether a Ritz brake's own basis (drum orders 0 … N, n flexural modes per family — a
+    ladder rung, :func:`own_basis`; other bases are not judged) resolves its band: its μ = 0
+    modes below f_max against those of the next larger rung (N + 3, n + 2; within the limits of
+    :mod:`brakegen.ritz_params`), matched by frequency and content as :func:`study` matches
+    them. The warning's text when some mode moves by more than :data:`TOLERANCE` or the larger
+    basis has a mode below f_max the brake's lacks; None when every mode holds. The onsets are
+    not scanned (``brakegen convergence`` does that): this costs one assembly and one symmetric
+    eigen-solve of the larger basis. ``sys``: the brake's own system if already assembled."""
+    from brakegen import ritz_analysis as ra
+    from brakegen.ritz_params import MAX_DOF, MAX_ORDER, MAX_SHOE_MODES
+
+    own = own_basis(brake)
+    if own is None:
+        return None
+    N, n = min(own[0] + ORDER_STEP, MAX_ORDER), min(own[1] + MODE_STEP, MAX_SHOE_MODES)
+    if (N, n) == own or _rung_size(brake, N, n) > MAX_DOF:
+        return None
+    f_max = brake.model.ritz.f_max
+
+    def modes(rb, s):
+        wide = dataclasses.replace(rb, model=dataclasses.replace(
+            rb.model, ritz=dataclasses.replace(rb.model.ritz, f_max=BAND_MARGIN * f_max)))
+        return ra.natural_modes(wide, s)
+
+    mine = modes(brake, sys if sys is not None else ra.system(brake))
+    big = with_basis(brake, N, n)
+    rungs = [Rung(own[0], own[1], 0, mine, [], 0.0), Rung(N, n, 0, modes(big, ra.system(big)), [], 0.0)]
+    tracks = [t for t in _tracks(rungs, "modes", f_max) if t.converged is not None]
+    bad = [t for t in tracks if t.converged is False]
+    if not bad:
+        return None
+    new = sum(1 for t in bad if t.values[0] is None)
+    moved = [t.changes[-1][0] for t in bad if t.changes[-1] is not None and t.changes[-1][0] is not None]
+    what = []
+    if moved:
+        worst = max(moved)
+        t = next(t for t in bad if t.changes[-1] is not None and t.changes[-1][0] == worst)
+        what.append(f"{len(moved)} of its modes below f_max move by up to {100 * worst:.2g} % "
+                    f"({t.values[0][0]:.1f} Hz, {t.label})")
+    if new:
+        what.append(f"{new} mode(s) below f_max appear that it lacks")
+    return (f"model.ritz: the basis (drum orders 0…{own[0]}, {own[1]} flexural modes per family) does not "
+            f"resolve f_max = {f_max:g} Hz — on drum orders 0…{N} and {n} modes, " + " and ".join(what) +
+            "; its onsets may move more (raise drum_max_order / shoe_modes; `brakegen convergence` shows how)")
+
+
 def study(brake, drum_orders=None, shoe_modes=None, mu_max: float = 2.0) -> Study:
     """The convergence study of ``brake`` (module docstring) on the ladder of ``drum_orders`` ×
     ``shoe_modes`` (:func:`check_ladder`; None: that list of :func:`default_ladder`), onsets for

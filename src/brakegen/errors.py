@@ -33,3 +33,10 @@ class OutputError(InputError):
 class PlausibilityWarning(UserWarning):
     """A legal but implausible input value: the message names the key, the plausible range
     with its unit, and the likely slip (one line)."""
+
+
+class BasisWarning(PlausibilityWarning):
+    """A Ritz basis too small for its band: the μ = 0 frequencies below f_max move by more than
+    the convergence tolerance on the next larger basis (:func:`brakegen.convergence.basis_check`)
+    — legal, and the answers are those of that basis, but not the brake's."""
+

@@ -46,6 +46,19 @@ def _operating_lines(mu, modes) -> list[str]:
     return out
 
 
+def warn_basis(brake, sys) -> None:
+    """A :class:`~brakegen.errors.BasisWarning` when the brake's basis does not resolve its band
+    (:func:`brakegen.convergence.basis_check`; printed after the command's output)."""
+    import warnings
+
+    from brakegen.convergence import basis_check
+    from brakegen.errors import BasisWarning
+
+    message = basis_check(brake, sys)
+    if message:
+        warnings.warn(BasisWarning(message), stacklevel=2)
+
+
 def run_modes(args, brake) -> int:
     from brakegen import ritz_analysis as ra
     from brakegen.fileio import to_json
@@ -53,6 +66,7 @@ def run_modes(args, brake) -> int:
     sys = ra.system(brake)
     modes = ra.natural_modes(brake, sys)
     r = brake.model.ritz
+    warn_basis(brake, sys)
     if args.json:
         print(to_json({"params": args.params or "reference", "basis": "ritz", "n": sys.n, "f_max": r.f_max,
                        "modes": [ra.mode_json(m, complex_=False) for m in modes]}), end="")
@@ -70,6 +84,7 @@ def run_stability(args, brake) -> int:
     from brakegen.fileio import to_json
 
     sys = ra.system(brake)
+    warn_basis(brake, sys)
     ons = ra.onsets(brake, mu_max=args.mu_max, sys=sys)
     operating = ra.operating_modes(brake, sys)
     m, r = brake.model, brake.model.ritz
