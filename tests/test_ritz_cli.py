@@ -587,3 +587,15 @@ def test_a_basis_that_does_not_resolve_its_band_is_warned_of(cli, tmp_path, whic
     assert len(r.stderr.splitlines()) == len(warned) <= 1
     assert bool(warned) == (not resolved), (which, r.stderr, len(got), len(ref))
     assert resolved == (which == "reference")
+
+
+def test_a_study_on_a_basis_that_does_not_resolve_its_band_is_warned_of(cli, tmp_path):
+    """`montecarlo` solves every design on the file's basis: the thin-drum brake's study warns
+    once, as `modes` does (test above: its frequencies are ≈ 1 % off a quadrature basis 0…60)."""
+    path = tmp_path / "thin.toml"
+    path.write_text(_thin_drum_brake().to_toml())
+    r = cli("montecarlo", "--params", path, "--scatter", "lining.E=normal:8.857e9:1%", "--samples", "2",
+            "--mu-max", "0.02", "--scheduler", "synchronous", "--seed", "1", "--json")
+    assert r.status == 0, r.stderr
+    warned = [x for x in r.stderr.splitlines() if x.startswith("brakegen montecarlo: warning: model.ritz: the basis")]
+    assert len(warned) == 1

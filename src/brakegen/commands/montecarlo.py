@@ -169,6 +169,10 @@ def run(args) -> int:
             raise InputError(f"--workers {args.workers}: must be >= 1")
     study = montecarlo.prepare(brake, scatter, args.samples, args.seed, args.sampler, args.mu_max, args.chunk)
     client = montecarlo.connect(args.scheduler) if kind == "address" else None
+    if brake.model.basis == "ritz":  # every design is solved on the file's basis: say if it is too small
+        from brakegen.commands._ritz import warn_basis
+
+        warn_basis(brake, None)
     release_warnings()
     if special and args.resume:
         raise InputError(f"--resume: {args.out} is not a regular file; a resumable study needs --out FILE.csv")
