@@ -59,10 +59,9 @@ class Mode:
 
     @property
     def unstable(self) -> bool:
-        from brakegen.stability.band import FLOOR, NEUTRAL
+        from brakegen.stability.band import growing
 
-        scale = max(abs(self.s), FLOOR * self.spectrum_scale)
-        return bool(scale > 0 and self.s.real / scale > NEUTRAL)
+        return bool(growing(np.array([self.s]), self.spectrum_scale or abs(self.s))[0])
 
     @property
     def dominant(self) -> str:

@@ -801,11 +801,8 @@ def _path_gap(prob: _Problem, na: _Node, nb: _Node, u: complex, v: complex) -> f
     and the segments of every branch growing in the band at a from its place at a to its matched
     place at b (0 where two paths cross). Straight paths: the scan's interval is resolved, its
     branches move about linearly across it."""
-    perm = _match(na, nb)
-    sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals[perm])  # (index k: one branch at a and b)
-    k = np.flatnonzero((normalised_growth(sa) > NEUTRAL) & (np.abs(sa.imag) <= prob.band))
     best = math.inf
-    for q0, q1 in zip(_fold(sa[k]), _fold(sb[k])):
+    for q0, q1 in zip(*(_fold(x) for x in _growing_paths(prob, na, nb))):
         d = np.concatenate([_point_segment(np.array([q0, q1]), u, v), _point_segment(np.array([u, v]), q0, q1)])
         # (proper crossing: the endpoints of each lie on both sides of the other's line)
         c1 = ((q0 - u) * np.conj(v - u)).imag, ((q1 - u) * np.conj(v - u)).imag
@@ -818,12 +815,19 @@ def _path_gap(prob: _Problem, na: _Node, nb: _Node, u: complex, v: complex) -> f
 def _strip_gap(prob: _Problem, na: _Node, nb: _Node) -> float:
     """The least |ω| of every branch growing in the band at a, at a and at its matched place at
     b: how far the branches growing already keep from the real axis across the interval."""
+    sa, sb = _growing_paths(prob, na, nb)
+    if not len(sa):
+        return math.inf
+    return float(np.min(np.minimum(np.abs(sa.imag), np.abs(sb.imag))))
+
+
+def _growing_paths(prob: _Problem, na: _Node, nb: _Node) -> tuple[np.ndarray, np.ndarray]:
+    """(s at a, s at b) of every branch growing in the band at a, matched from a to b (entry k
+    of both: one branch)."""
     perm = _match(na, nb)
     sa, sb = prob.s_of(na.vals), prob.s_of(nb.vals[perm])
     k = np.flatnonzero((normalised_growth(sa) > NEUTRAL) & (np.abs(sa.imag) <= prob.band))
-    if not len(k):
-        return math.inf
-    return float(np.min(np.minimum(np.abs(sa[k].imag), np.abs(sb[k].imag))))
+    return sa[k], sb[k]
 
 
 def _event(prob: _Problem, na: _Node, nb: _Node, perm: np.ndarray):

@@ -139,13 +139,13 @@ def operating_verdict(s, f_max: float) -> tuple[bool, float, float]:
     growing σ alone is not the verdict: a near-rigid shoe mode at 20 Hz whose σ = 1e-3 1/s is
     inside the band (σ < 5e-8·0.01·|s|max) was "unstable" at every μ while the scan gave its
     onset at μ = 0.45 (a leading shoe on a 7 kN/m end spring; tests/test_montecarlo_ritz.py)."""
-    from brakegen.stability.band import NEUTRAL, normalised_growth
+    from brakegen.stability.band import growing
 
     s = np.asarray(s, dtype=complex)
     inside = np.abs(s.imag) / (2 * math.pi) < f_max
     if not inside.any():
         return False, 0.0, math.nan
-    grow = inside & (normalised_growth(s) > NEUTRAL)
+    grow = inside & growing(s)
     pool = grow if grow.any() else inside
     k = int(np.flatnonzero(pool)[np.argmax(s.real[pool])])  # (the first of equal σ)
     f = abs(float(s[k].imag)) / (2 * math.pi) if grow.any() else math.nan
