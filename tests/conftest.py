@@ -111,3 +111,14 @@ def weakly_held_brake():
                        "model.damping.drum": 0.017}.items():
         b = b.with_value(key, value)
     return b
+
+
+def pencil_real_roots(K0, K1, rtol: float = 1e-9):
+    """The real μ where det(K0 + μK1) = 0 — the finite, real (|Im| ≤ rtol·|μ|) eigenvalues of the
+    pencil K0 x = −μ K1 x (scipy.linalg.eigvals), sorted: where a divergence's root s passes 0,
+    whatever M and C are. The divergence tests' independent reference."""
+    import numpy as np
+    import scipy.linalg
+
+    w = scipy.linalg.eigvals(K0, -K1)
+    return np.sort(w[np.isfinite(w) & (np.abs(w.imag) <= rtol * np.abs(w))].real)

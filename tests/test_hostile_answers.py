@@ -540,7 +540,7 @@ def test_the_sensitivity_of_a_divergence_is_that_of_det_k():
     μ_c(1 + 1e-7): the divergence is at μ_c) and central differences (steps 1e-4·p or 1e-3°,
     and half, Richardson) of the root of det(K0 + μK1) on the re-assembled brakes (scipy's
     eigenvalues of the pencil K0 x = −μK1 x: no tracking, no derivative formula)."""
-    import scipy.linalg
+    from conftest import pencil_real_roots
 
     from brakegen import ritz_analysis as ra
     from brakegen.sensitivity import onsets as sens
@@ -558,8 +558,7 @@ def test_the_sensitivity_of_a_divergence_is_that_of_det_k():
 
     def root(bb) -> float:
         m = ra.system(bb)
-        w = scipy.linalg.eigvals(m.K0, -sign * m.K1)
-        w = w[np.isfinite(w) & (np.abs(w.imag) <= 1e-12 * np.abs(w))].real
+        w = pencil_real_roots(m.K0, sign * m.K1, rtol=1e-12)
         return float(w[np.argmin(np.abs(w - mu))])
 
     assert root(b) == pytest.approx(mu, rel=1e-9)

@@ -741,14 +741,12 @@ def test_an_undamped_divergence_beside_a_pair_restabilising_in_its_interval():
     root is real: never above 8 — so `stability` listed the divergence at the node 0.875, 0.7 %
     late (the root grows at σ = +886 1/s there). Reference: a divergence is where det(K0 + μ K1)
     = 0 whatever M and C, the real root of the pencil K0 x = −μ K1 x (scipy.linalg.eigvals)."""
-    import scipy.linalg as sl
+    from conftest import pencil_real_roots
 
     b = params.loads(_HANDOFF_DIVERGENCE, "<divergence beside a restabilising pair>")
     sys_ = ritz_analysis.system(b)
-    K1 = b.model.friction_direction * sys_.K1
-    w = sl.eigvals(sys_.K0, -K1)
-    w = w[np.isfinite(w)]
-    roots = w[(np.abs(w.imag) <= 1e-9 * np.abs(w)) & (w.real > 0) & (w.real <= 1.0)].real
+    roots = pencil_real_roots(sys_.K0, b.model.friction_direction * sys_.K1)
+    roots = roots[(roots > 0) & (roots <= 1.0)]
     assert len(roots) == 1, roots
     div = [o for o in ritz_analysis.onsets(b, mu_max=1.0, sys=sys_) if o.mechanism == "divergence"]
     assert len(div) == 1, [(o.mu_c, o.frequency_hz) for o in div]

@@ -15,7 +15,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from conftest import paper_params
+from conftest import paper_params, pencil_real_roots
 
 from brakegen import analysis, params
 from brakegen.assembly import assemble
@@ -269,8 +269,6 @@ def test_a_divergence_within_round_off_of_a_stiff_top_is_named_a_divergence():
     where a real root λ = ω² passes 0, det(K0 + μK1) = 0 — a real eigenvalue μ of the pencil
     K0 x = −μ K1 x (scipy), which a flutter onset (a coalescence at ω > 0) generically is not:
     each onset is a divergence at 0 Hz exactly when its μ_c is such an eigenvalue (to 1e-7)."""
-    import scipy.linalg
-
     from bench import ritz_vs_fe as rv
 
     from brakegen.stability import flutter_onsets
@@ -279,8 +277,7 @@ def test_a_divergence_within_round_off_of_a_stiff_top_is_named_a_divergence():
     assert name.startswith("corners 4") and friction_at == "neutral"
     s = rv.ritz(brake, supports, friction_at, orders=24, modes=18)
     got = flutter_onsets(s.M, s.K0, s.K1, None, p_max=2.0, f_max_hz=1e4)
-    mu = scipy.linalg.eigvals(s.K0, -s.K1)
-    real = np.sort(mu[np.isfinite(mu) & (np.abs(mu.imag) <= 1e-9 * np.abs(mu))].real)
+    real = pencil_real_roots(s.K0, s.K1)
     assert len(got) == 7
     divergences = 0
     for o in got:
