@@ -259,7 +259,9 @@ def test_fit_pairs_by_drum_order_and_component(tmp_path):
     ("frequency_hz\n1000\n2000\n", "lining.E=1e9:2e9", ["outside"]),
     ("freq\n1000\n2000\n", "lining.E", ["no frequency_hz column"]),
     ("frequency_hz\n1000\n", "lining.E,drum.E", ["1 frequencies for 2 free parameters"]),
-    ("frequency_hz\n1700\n2300\n", "trailing.start", ["trailing.start", "moves none"]),
+    ("frequency_hz\n1700\n2300\n", "trailing.start=170:190", ["trailing.start", "moves none"]),
+    ("frequency_hz\n1700\n2300\n", "trailing.start", ["trailing.start", "bounds in degrees"]),
+    ("frequency_hz\n1700\n2300\n", "trailing.start=0:190", ["bound 0", "overlap"]),
     ("frequency_hz\nabc\n", "lining.E", ["line 2", "not a number"]),
     ("frequency_hz,drum_order\n1000,9\n", "lining.E", ["drum_order 9"]),
 ])

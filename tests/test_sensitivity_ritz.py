@@ -171,6 +171,74 @@ def test_fit_recovers_known_parameters_on_a_ritz_brake(cli, tmp_path):
     assert cli("params", "--check", tmp_path / "fitted.toml").status == 0
 
 
+def _rms_by_frequency(brake, key, values, measured):
+    """rms relative residual of ``measured`` (ascending) against the lowest model frequencies in
+    order, on each value of ``key`` — the objective the fit sees, on a plain grid."""
+    out = []
+    for v in values:
+        f = fit.frequencies(brake.with_value(key, float(v)))[: len(measured)]
+        out.append(float(np.sqrt(np.mean((f / measured - 1) ** 2))))
+    return np.array(out)
+
+
+def test_fit_crosses_a_mode_crossing_to_the_truth(cli, tmp_path):
+    """Frequencies made at trailing.start = 184°, fitted from the file's 180° within 170 … 190°.
+    The S = 2 pair crosses near 182.6°: paired by frequency, the residuals kink there, and on a
+    0.1° grid of the rms (plain eigenvalue solves of each brake) there are two minima — 184°
+    (rms 0) and one on the near side. The local fit alone (--starts 0) stops in the near one;
+    the default search finds 184° to 1e-8 and lists the near one as another local minimum."""
+    brake, text = small(4, 2)
+    key = "trailing.start"
+    f = fit.frequencies(brake.with_value(key, 184.0))[:8]
+    grid = np.round(np.arange(170.0, 190.0001, 0.1), 10)
+    rms = _rms_by_frequency(brake, key, grid, f)
+    interior = np.nonzero((rms[1:-1] < rms[:-2]) & (rms[1:-1] < rms[2:]))[0] + 1
+    assert len(interior) == 2 and grid[interior[-1]] == pytest.approx(184.0) and grid[interior[0]] < 183.0
+    near = grid[interior[0]]
+    path = tmp_path / "ritz.toml"
+    path.write_text(text, encoding="utf-8")
+    measured = tmp_path / "m.csv"
+    measured.write_text("frequency_hz\n" + "".join(f"{float(x)!r}\n" for x in f), encoding="utf-8")
+    args = ("fit", "--params", path, "--measured", measured, "--free", f"{key}=170:190", "--json")
+    alone = json.loads(cli(*args, "--starts", "0").stdout)
+    assert alone["fitted"][0]["value"] == pytest.approx(near, abs=0.1)  # the near-side minimum
+    assert alone["rms_relative"] > 1e-3 and alone["other_minima"] == [] and alone["from_file_values"]
+    out = cli(*args)
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["fitted"][0]["value"] == pytest.approx(184.0, rel=1e-8)
+    assert data["rms_relative"] < 1e-8 and not data["from_file_values"] and data["starts"] == 16
+    (other,) = data["other_minima"]
+    assert other["from_file_values"] and other["values"][key] == pytest.approx(alone["fitted"][0]["value"], rel=1e-9)
+    assert other["rms_relative"] == pytest.approx(alone["rms_relative"], rel=1e-9)
+    text_out = cli(*args[:-1]).stdout
+    assert "other local minima" in text_out and "stopped at another local minimum" in text_out
+
+
+def test_fit_a_spring_that_starts_free(cli, tmp_path):
+    """leading.supports.end.radial is 0 in the file (a free end): fitted within 0 … 1e8 N/m to
+    frequencies made at 3e6 N/m it gives 3e6 (x = k/1e8, the bounds' width, as the fit's
+    unknown); without bounds it is refused, as are bad --starts."""
+    brake, text = small(4, 2)
+    key = "leading.supports.end.radial"
+    assert brake.value(key) == 0.0
+    f = fit.frequencies(brake.with_value(key, 3e6))[:8]
+    assert np.abs(f / fit.frequencies(brake)[:8] - 1).max() > 1e-3  # the spring moves them
+    path = tmp_path / "ritz.toml"
+    path.write_text(text, encoding="utf-8")
+    measured = tmp_path / "m.csv"
+    measured.write_text("frequency_hz\n" + "".join(f"{float(x)!r}\n" for x in f), encoding="utf-8")
+    out = cli("fit", "--params", path, "--measured", measured, "--free", f"{key}=0:1e8", "--json")
+    assert out.status == 0, out.stderr
+    (row,) = json.loads(out.stdout)["fitted"]
+    assert row["value"] == pytest.approx(3e6, rel=1e-8) and row["start"] == 0.0
+    text_out = cli("fit", "--params", path, "--measured", measured, "--free", f"{key}=0:1e8").stdout
+    assert "+3e+06" in text_out  # the change from 0, in N/m
+    assert_usage_error(cli("fit", "--params", path, "--measured", measured, "--free", key), key, "give its bounds")
+    assert_usage_error(cli("fit", "--params", path, "--measured", measured, "--free", f"{key}=0:1e8", "--starts", "x"),
+                       "--starts", "whole number")
+
+
 def _measured(f, **columns):
     m = len(f)
     return fit.Measured(np.array(f, float), np.ones(m), columns.get("drum_order", [None] * m), [""] * m,

@@ -49,6 +49,22 @@ def in_limits(unit: str):
     return check
 
 
+def count(most: int):
+    """The argument type of a whole number 0 … ``most``."""
+
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (allowed: 0 … {most})") from None
+        if not 0 <= value <= most:
+            raise argparse.ArgumentTypeError(f"{text} must be between 0 and {most}")
+        return value
+
+    check.__name__ = "whole number"
+    return check
+
+
 def mu_max(text: str) -> float:
     """The friction range of an onset search: 0 < MU <= the parameter files' |friction| limit."""
     from brakegen.params import MAX_FRICTION

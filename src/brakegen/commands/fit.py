@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, output_file
+from brakegen.commands._args import add_json_flag, add_params_flag, count, output_file
 
 HELP = "fit free parameters to measured mu = 0 frequencies (model updating)"
 DESCRIPTION = """\
 Model updating (paper or Ritz basis): the free parameters (--free KEY[=LO:HI],..., keys as in
-parameter files and sweep axes, bounds in the file's units; default bounds start/100 .. start*100)
-are fitted so that the model's mu = 0 frequencies — undamped: the [model.damping] ratios are not
-applied (`brakegen modes` of a damped paper-basis brake lists the damped ones, lower by the
-factor sqrt(1 - zeta^2) of light damping) — match the measured ones, by
+parameter files and sweep axes, bounds in the file's units, each a valid value of the key;
+default bounds start/100 .. start*100 where the start is > 0; an angle, leading|trailing.start
+or .arc, or a spring that starts at 0, needs its bounds) are fitted so that the model's mu = 0
+frequencies — undamped: the [model.damping] ratios are not applied (`brakegen modes` of a
+damped paper-basis brake lists the damped ones, lower by the factor sqrt(1 - zeta^2) of light
+damping) — match the measured ones, by
 scipy.optimize.least_squares (trust region, within the bounds) on the relative residuals
 w*(f_model - f)/f with the Jacobian of the frequency derivatives (Hellmann-Feynman on the
 provider's matrix derivatives, as `brakegen sensitivity`).
@@ -23,6 +25,17 @@ within its drum order and component where given — Ritz basis: the mode's domin
 content term, for rows that give a drum order or component, breaks ties between modes within
 about 1 % of each other by the mode's energy share in that order and component; re-paired at
 the fit until stable). Ritz basis: the modes below model.ritz.f_max.
+
+--starts N (default 16; 0: the local fit alone; points where no valid brake or no pairing
+exists are skipped and counted): where two model modes cross, the pairing by
+frequency swaps and the residuals kink, and a local fit can stop on the near side of the crossing
+(on the reference brake: data made at trailing.start = 184 fitted from 180 stopped at 181.8, rms
+0.28 %). So the residual is also evaluated at N quasi-random points within the bounds
+(scrambled Sobol', seed 0: the same points on every run; log-uniform where the bounds are > 0),
+each paired on its own, and the local fit runs again from the best 3 that beat the fit from the
+file's values. The best minimum is reported; the other minima found are listed ("other local
+minima"), so a second solution that fits about as well is seen, not hidden. A search, not a
+proof: a basin narrower than the points' spacing can be missed.
 
 Output: fitted values with standard errors (from the Jacobian: s^2 (J^T J)^-1, s^2 the residual
 variance; not given when there are as many frequencies as free parameters, the parameters are
@@ -37,7 +50,8 @@ parameter file that `brakegen params --check` accepts).
                "at_bound": "lower"|"upper"|null}],
    "residuals_hz": [float], "pairs": [{"frequency_hz", "model_hz", "drum_order", "mode",
    "component", "label"}], "correlation": [[float|null]], "unidentifiable": [{KEY: coefficient}],
-   "rms_relative": float, "evaluations": int}
+   "rms_relative": float, "evaluations": int, "starts": int, "starts_skipped": int, "from_file_values": bool,
+   "other_minima": [{"values": {KEY: float}, "rms_relative": float, "from_file_values": bool}]}
 """
 
 
@@ -47,6 +61,8 @@ def add_arguments(parser):
     parser.add_argument("--free", required=True, metavar="KEY[=LO:HI],...", help="free parameters and bounds")
     parser.add_argument("--out", type=output_file, default=None, metavar="fitted.toml",
                         help="write the fitted parameter file")
+    parser.add_argument("--starts", type=count(4096), default=None, metavar="N",
+                        help="quasi-random starts within the bounds (default 16; 0: the local fit alone)")
     add_json_flag(parser)
 
 
@@ -69,7 +85,9 @@ def run(args) -> int:
     onsets.provider_for(brake)
     free = fit.parse_free(args.free, brake)
     measured = fit.read_measured(args.measured)
-    result = fit.fit(brake, measured, free)
+    result = fit.fit(brake, measured, free, starts=fit.STARTS if args.starts is None else args.starts)
+    minima = [{"values": {f.key: float(v) for f, v in zip(free, x)}, "rms_relative": rms,
+               "from_file_values": own} for x, rms, own in result.minima]
     if args.out:
         atomic_write(args.out, result.brake.to_toml())
     rel = (result.model_hz - measured.frequency_hz) / measured.frequency_hz
@@ -87,6 +105,10 @@ def run(args) -> int:
             "unidentifiable": result.unidentifiable,
             "rms_relative": rms,
             "evaluations": result.nfev,
+            "starts": result.starts,
+            "starts_skipped": result.skipped,
+            "from_file_values": result.from_start,
+            "other_minima": minima,
         }), end="")
         return 0
     print(f"Fit to {args.measured} — {args.params or 'reference brake'}: {len(measured.frequency_hz)} "
@@ -95,7 +117,8 @@ def run(args) -> int:
     for f, v, e, at in zip(free, result.values, result.std_errors, result.at_bound):
         err = f"{e:11.3g}" if e is not None else f"{'—':>11}"
         bound = f"  at its {at} bound (the data pull it further)" if at else ""
-        print(f"  {f.key:<22} {f.start:12.6g} {v:12.6g} {err}  {100 * (v / f.start - 1):+.2f} %{bound}")
+        change = f"{100 * (v / f.start - 1):+.2f} %" if f.start else f"{v - f.start:+.6g}"
+        print(f"  {f.key:<22} {f.start:12.6g} {v:12.6g} {err}  {change}{bound}")
     print()
     print(f"  {'measured Hz':>12} {'model Hz':>10} {'residual':>9}  S  mode  component  label")
     for fm, fmod, (S, i, c), lab in zip(measured.frequency_hz, result.model_hz, result.pairs, measured.label):
@@ -106,9 +129,20 @@ def run(args) -> int:
         print("  correlation: " + "; ".join(
             f"{free[a].key}~{free[b].key} {result.correlation[a, b]:+.3f}"
             for a in range(len(free)) for b in range(a + 1, len(free))))
+    coordinate = {f.key: f"ln({f.key})" if f.start > 0 else f"({f.key}/{f.scale:g})" for f in free}
     for combo in result.unidentifiable:
         print("  unidentifiable: the frequencies do not determine the combination "
-              + " ".join(f"{c:+.3f}·ln({k})" for k, c in combo.items()) + " (standard errors not given)")
+              + " ".join(f"{c:+.3f}·{coordinate[k]}" for k, c in combo.items()) + " (standard errors not given)")
+    if not result.from_start:
+        skipped = (f" ({result.skipped} skipped: no valid brake, or no mode to pair a row with, there)"
+                   if result.skipped else "")
+        print(f"  the best of the fit from the file's values and {result.starts} quasi-random starts within the "
+              f"bounds{skipped}; the fit from the file's values stopped at another local minimum (below)")
+    if minima:
+        print("  other local minima: " + "; ".join(
+            ", ".join(f"{k} = {v:.6g}" for k, v in mm["values"].items())
+            + f" (rms {100 * mm['rms_relative']:.3g} %{', the fit from the file values' if mm['from_file_values'] else ''})"
+            for mm in minima))
     if all(e is None for e in result.std_errors) and not result.unidentifiable:
         print("  standard errors not given: as many frequencies as free parameters (no residual to estimate the noise)")
     if args.out:

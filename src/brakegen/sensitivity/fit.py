@@ -12,15 +12,26 @@ and component where they are given; the pairing is made on the starting model, a
 fitted one until it no longer changes (at most 5 rounds).
 
 Residuals r_i = w_i (f_model,i − f_i)/f_i (relative, so modes of every frequency weigh alike);
-unknowns x_k = p_k/p_k,start; ``scipy.optimize.least_squares`` (trust region reflective, within
+unknowns x_k = p_k/c_k with c_k = |p_k,start| (the bounds' width where the start is 0: an angle, a
+free end's spring); ``scipy.optimize.least_squares`` (trust region reflective, within
 the bounds) with the analytic Jacobian J_ik = w_i x-scaled df_i/dp_k / f_i (frequency
 derivatives of :func:`brakegen.sensitivity.eigen.frequency_derivatives` from the provider's
 matrix derivatives, :mod:`brakegen.sensitivity.paper` or :mod:`brakegen.sensitivity.ritz`). Covariance of p: s² (JᵀJ)⁻¹ in x, s² = Σ r²/(m − n) (m measured, n free; with
 m = n there is no residual to estimate s from, and the standard errors are not given);
 correlation from it. Identifiability: the singular values of the column-normalised J; a
 direction with σ/σ_max < :data:`UNIDENTIFIABLE` is a combination of parameters the frequencies
-do not determine — reported (its keys and coefficients in ln p), its standard errors are not
-given, nothing is fixed silently.
+do not determine — reported (its keys and coefficients in x: ln p where the start is > 0), its
+standard errors are not given, nothing is fixed silently.
+
+Local minima. Paired by frequency, the residuals are continuous but kinked where two model modes
+cross (the pairing swaps there), and a kink makes a local minimum the trust region stops in: on
+the reference brake, data made at trailing.start = 184° and fitted from 180° stopped at 181.786°
+(rms 0.28 %, "± 0.32°") on the near side of the S = 2 pair's crossing at 182.6°. So the residual
+is also evaluated at :data:`STARTS` quasi-random points within the bounds (scrambled Sobol',
+seed 0; log-uniform in p where the lower bound is > 0), each paired on its own, and a local fit
+runs from the :data:`LOCAL_STARTS` best that beat the fit from the file's values; the best minimum
+is returned and the others found are listed (:attr:`FitResult.minima`). A search, not a proof: a
+basin narrower than the points' spacing can still be missed.
 """
 
 from __future__ import annotations
@@ -48,6 +59,18 @@ NO_EFFECT = 1e-9
 #: as much as a frequency 1 % off, so content decides between modes of close frequency only.
 TIE = 0.01
 
+#: Quasi-random points of the bounds at which the residual is evaluated, looking for a better
+#: basin than the fit from the file's values (module docstring; ``brakegen fit --starts``).
+STARTS = 16
+#: Local fits run from at most this many of the best of those points.
+LOCAL_STARTS = 3
+#: Two minima are the same when their values differ by less than this fraction of the bounds
+#: (in the sampling coordinate: ln p, or p where the lower bound is ≤ 0).
+SAME_MINIMUM = 1e-4
+
+#: The angle keys of a shoe (degrees): ×100 is no range for them, so their bounds are asked for.
+ANGLES = ("start", "arc")
+
 COLUMNS = ("frequency_hz", "weight", "drum_order", "component", "label")
 COMPONENTS = ("trailing", "leading", "drum")
 
@@ -63,10 +86,22 @@ class Measured:
 
 @dataclass(frozen=True)
 class Free:
+    """A free parameter: its key, the file's value, and the bounds (the file's units)."""
+
     key: str
     start: float
     lo: float
     hi: float
+
+    @property
+    def scale(self) -> float:
+        """c of the fit's unknown x = p/c: |start|, or the bounds' width where the start is 0."""
+        return abs(self.start) or self.hi - self.lo
+
+    @property
+    def logarithmic(self) -> bool:
+        """Whether starts are sampled log-uniformly (the bounds positive) or uniformly."""
+        return self.lo > 0
 
 
 @dataclass
@@ -84,6 +119,12 @@ class FitResult:
     nfev: int = 0
     status: str = ""
     at_bound: list = field(default_factory=list)  # "lower" | "upper" | None per free parameter
+    #: the other local minima found: (values, rms relative residual, whether it is the fit from
+    #: the file's values), best first
+    minima: list = field(default_factory=list)
+    starts: int = 0  # quasi-random points drawn
+    skipped: int = 0  # of them: no valid brake there, or no model mode to pair a row with
+    from_start: bool = True  # whether the returned minimum is the fit from the file's values
 
     @property
     def residuals_hz(self) -> np.ndarray:
@@ -153,7 +194,11 @@ def parse_measured(text: str, where: str = "<csv>") -> Measured:
 
 
 def parse_free(text: str, brake: Brake) -> list[Free]:
-    """``KEY[=LO:HI],…`` → free parameters (default bounds: start/100 … start·100)."""
+    """``KEY[=LO:HI],…`` → free parameters. Bounds in the file's units, each a valid value of the
+    key; without them start/100 … start·100 where the start is > 0 (moduli, densities, sections,
+    springs) — an angle (:data:`ANGLES`), or a start of 0 (a free end's spring), needs them
+    given. Values of a default range outside the key's limits are skipped by the search
+    (:func:`fit`)."""
     out: list[Free] = []
     for item in text.split(","):
         item = item.strip()
@@ -165,8 +210,6 @@ def parse_free(text: str, brake: Brake) -> list[Free]:
         if key in [f.key for f in out]:
             raise InputError(f"--free {key}: given twice")
         start = float(brake.value(key))
-        if start <= 0:
-            raise InputError(f"--free {key}: the starting value {start:g} must be > 0 (the fit works in p/p_start)")
         if bounds:
             try:
                 lo_text, hi_text = bounds.split(":")
@@ -179,13 +222,17 @@ def parse_free(text: str, brake: Brake) -> list[Free]:
                 raise InputError(f"--free {item}: LO must be below HI (bound order)")
             if not lo <= start <= hi:
                 raise InputError(f"--free {item}: the starting value {start:g} is outside [{lo:g}, {hi:g}]")
-            if lo <= 0:
-                raise InputError(f"--free {item}: LO must be > 0")
             for v in (lo, hi):
                 try:
                     brake.with_value(key, v)
                 except InputError as exc:
                     raise InputError(f"--free {item}: bound {v:g}: {exc}") from None
+        elif key.rpartition(".")[2] in ANGLES:
+            raise InputError(f"--free {key}: give its bounds in degrees, {key}=LO:HI (an angle has no "
+                             f"default range; e.g. {key}={start - 10:g}:{start + 10:g})")
+        elif start <= 0:
+            raise InputError(f"--free {key}: give its bounds, {key}=LO:HI (its starting value {start:g} "
+                             f"has no default range start/100 ... start*100)")
         else:
             lo, hi = start / 100.0, start * 100.0
         out.append(Free(key, start, lo, hi))
@@ -322,8 +369,29 @@ def pair(measured: Measured, labels, f_model, contents=None) -> list[int]:
     return out
 
 
-def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-14, max_rounds: int = 5) -> FitResult:
-    """Fit ``free`` to ``measured`` (see the module docstring)."""
+def start_points(free: list[Free], count: int) -> np.ndarray:
+    """(count, n) quasi-random values of the free parameters within their bounds (file units):
+    scrambled Sobol' points of seed 0, log-uniform where :attr:`Free.logarithmic`."""
+    from scipy.stats import qmc
+
+    if count <= 0:
+        return np.empty((0, len(free)))
+    u = qmc.Sobol(d=len(free), scramble=True, seed=0).random(count)
+    cols = [np.exp(np.log(f.lo) + u[:, k] * (np.log(f.hi) - np.log(f.lo))) if f.logarithmic
+            else f.lo + u[:, k] * (f.hi - f.lo) for k, f in enumerate(free)]
+    return np.stack(cols, axis=1)
+
+
+def _sampling(free: list[Free], values) -> np.ndarray:
+    """Values in the sampling coordinate of :func:`start_points`, each bound range mapped to [0, 1]."""
+    return np.array([(math.log(v) - math.log(f.lo)) / (math.log(f.hi) - math.log(f.lo)) if f.logarithmic
+                     else (v - f.lo) / (f.hi - f.lo) for f, v in zip(free, values)])
+
+
+def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-14, max_rounds: int = 5,
+        starts: int = STARTS) -> FitResult:
+    """Fit ``free`` to ``measured`` (see the module docstring): the local fit from the file's
+    values and, with ``starts`` > 0, from the best of that many quasi-random points that beat it."""
     from scipy.optimize import least_squares
 
     onsets.provider_for(brake)
@@ -332,15 +400,15 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
         raise InputError(f"--measured: {m} frequencies for {n} free parameters (need at least as many frequencies)")
     keys = [f.key for f in free]
     fm, w = measured.frequency_hz, measured.weight
-    scale = np.array([f.start for f in free])
+    scale = np.array([f.scale for f in free])
     contents: list = []
     labels, f0, df0 = model_frequencies(brake, keys, contents)
-    chosen = pair(measured, labels, f0, contents)
-    for f in free:
-        effect = np.abs(df0[f.key][chosen] * f.start / f0[chosen])
+    chosen0 = pair(measured, labels, f0, contents)
+    for f, c in zip(free, scale):
+        effect = np.abs(df0[f.key][chosen0] * c / f0[chosen0])
         if not np.any(effect > NO_EFFECT):
             raise InputError(f"--free {f.key}: moves none of the paired frequencies "
-                             f"(largest (p/f)·df/dp {effect.max():.1e}); it cannot be fitted from them")
+                             f"(largest (c/f)·df/dp {effect.max():.1e}, c = {c:g}); it cannot be fitted from them")
     cache: dict = {}
 
     def evaluate(x, derivatives: bool = True):
@@ -360,30 +428,75 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
                 cache[k] = (frequencies(model, sys), None, model, sys)
         return cache[k][:2]
 
-    def residuals(x):
+    def residuals(x, chosen):
         f, _ = evaluate(x, derivatives=False)
         return w * (f[chosen] - fm) / fm
 
-    def jacobian(x):
+    def jacobian(x, chosen):
         _, df = evaluate(x)
         return np.stack([w * df[k][chosen] * s / fm for k, s in zip(keys, scale)], axis=1)
 
-    x = np.ones(n)
     lo = np.array([f.lo for f in free]) / scale
     hi = np.array([f.hi for f in free]) / scale
-    nfev = 0
-    for _ in range(max_rounds):
-        sol = least_squares(residuals, x, jac=jacobian, bounds=(lo, hi), method="trf",
-                            xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=200 * n)
-        x, nfev = sol.x, nfev + sol.nfev
-        contents = []
-        labels, f_fit, _ = model_frequencies(_model(brake, free, x * scale), keys, contents)
-        again = pair(measured, labels, f_fit, contents)
-        if again == chosen:
+
+    def local(x, chosen) -> dict:
+        """The trust region from x, re-paired on its result until the pairing holds."""
+        nfev = 0
+        for _ in range(max_rounds):
+            sol = least_squares(residuals, x, jac=jacobian, bounds=(lo, hi), args=(chosen,), method="trf",
+                                xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=200 * n)
+            x, nfev = sol.x, nfev + sol.nfev
+            contents = []
+            labels, f_fit, _ = model_frequencies(_model(brake, free, x * scale), keys, contents)
+            again = pair(measured, labels, f_fit, contents)
+            if again == chosen:
+                break
+            chosen = again
+        r = residuals(x, chosen)
+        return {"x": x, "chosen": chosen, "nfev": nfev, "sol": sol, "f": f_fit, "labels": labels,
+                "cost": float(0.5 * r @ r)}
+
+    found = [{**local(np.array([f.start for f in free]) / scale, chosen0), "from_start": True}]
+    nfev = found[0]["nfev"]
+    # the other basins: the residual, paired on its own, at quasi-random points of the bounds
+    labelled = any(S is not None for S in measured.drum_order) or any(measured.component or [])
+    scanned, points = [], start_points(free, starts)
+    for p in points:
+        try:
+            model = _model(brake, free, p)
+            if labelled:
+                contents = []
+                labels, f, _ = model_frequencies(model, [], contents)
+            else:
+                f, contents = frequencies(model), None
+                labels = [(None, i, None) for i in range(len(f))]
+            chosen = pair(measured, labels, f, contents)
+        except InputError:  # an invalid combination of the values (shoes overlap), or too few modes there
+            continue
+        r = w * (f[chosen] - fm) / fm
+        scanned.append((float(0.5 * r @ r), p / scale, chosen))
+    nfev += len(scanned)
+    for cost, x, chosen in sorted(scanned, key=lambda t: t[0])[:LOCAL_STARTS]:
+        if cost >= found[0]["cost"]:
             break
-        chosen = again
-    J = jacobian(x)
-    r = residuals(x)
+        try:
+            found.append({**local(x, chosen), "from_start": False})
+        except InputError:  # the trust region stepped onto an invalid combination
+            continue
+        nfev += found[-1]["nfev"]
+    found.sort(key=lambda d: d["cost"])
+    distinct = []  # best first; a minimum reached from several starts once (from the file's values if one was)
+    for d in found:
+        u = _sampling(free, d["x"] * scale)
+        same = [e for e in distinct if np.max(np.abs(u - _sampling(free, e["x"] * scale))) <= SAME_MINIMUM]
+        if same:
+            same[0]["from_start"] |= d["from_start"]
+        else:
+            distinct.append(d)
+    best = distinct[0]
+    x, chosen, sol, f_fit, labels = best["x"], best["chosen"], best["sol"], best["f"], best["labels"]
+    J = jacobian(x, chosen)
+    r = residuals(x, chosen)
     values = x * scale
     # identifiability and covariance from the SVD of the column-normalised Jacobian
     norms = np.linalg.norm(J, axis=0)
@@ -402,11 +515,17 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
     # a parameter the optimum holds at a bound (data it cannot fit inside them): s²(JᵀJ)⁻¹ is no
     # uncertainty of it — the fit would go on past the bound — so no standard error (was given:
     # lining.E = 3e6 ± 8.9e7 Pa at its lower bound start/100)
-    # (least_squares' active_mask, or the value within 1e-6 of a bound: the reflective TRF
-    # iterates stay strictly inside and stopped 1e-9 … 1e-8 short of it, unflagged)
-    near = np.where(np.abs(x - lo) <= 1e-6 * np.abs(lo), -1, np.where(np.abs(x - hi) <= 1e-6 * np.abs(hi), 1, 0))
+    # (least_squares' active_mask, or the value within 1e-6 of a bound — of the bounds' width
+    # for a bound of 0: the reflective TRF iterates stay strictly inside and stopped 1e-9 … 1e-8
+    # short of it, unflagged)
+    near_lo = 1e-6 * np.where(lo != 0, np.abs(lo), hi - lo)
+    near_hi = 1e-6 * np.where(hi != 0, np.abs(hi), hi - lo)
+    near = np.where(np.abs(x - lo) <= near_lo, -1, np.where(np.abs(x - hi) <= near_hi, 1, 0))
     at_bound = [{-1: "lower", 1: "upper"}.get(int(a or b)) for a, b in zip(sol.active_mask, near)]
     std = [None if at else e for e, at in zip(std, at_bound)]
     fitted = _model(brake, free, values)
+    minima = [(d["x"] * scale, float(np.sqrt(np.mean(((d["f"][d["chosen"]] - fm) / fm) ** 2))), d["from_start"])
+              for d in distinct[1:]]
     return FitResult(fitted, free, values, std, corr, measured, f_fit[chosen], [labels[c] for c in chosen],
-                     unidentifiable, float(0.5 * r @ r), nfev, sol.message, at_bound)
+                     unidentifiable, float(0.5 * r @ r), nfev, sol.message, at_bound, minima,
+                     len(points), len(points) - len(scanned), best["from_start"])
