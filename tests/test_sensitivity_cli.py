@@ -218,7 +218,9 @@ def test_fit_recovers_known_parameters_noise_free(cli, tmp_path):
 
 def test_fit_with_noise_covers_the_truth_within_its_standard_errors():
     """0.5 % noise on 16 frequencies, 12 seeds × 3 parameters: the ±1σ intervals should cover
-    the truth ~68 % of the time (binomial sd ~8 % over 36 intervals); bench/sensitivity.py runs 100."""
+    the truth ~68 % of the time (binomial sd ~8 % over 36 intervals); bench/sensitivity.py runs 100.
+    The local fit alone (starts=0): its intervals are the subject here; the search from other
+    starts is tested on its own (tests/test_sensitivity_ritz.py)."""
     _, f, _ = fit.model_frequencies(_true_brake(), [])
     brake = params.reference("paper")
     free = fit.parse_free("lining.E,drum.E,shoe.inertia", brake)
@@ -226,7 +228,7 @@ def test_fit_with_noise_covers_the_truth_within_its_standard_errors():
     for seed in range(12):
         noisy = f * (1 + 0.005 * np.random.default_rng(seed).standard_normal(len(f)))
         m = fit.Measured(noisy, np.ones(len(f)), [None] * len(f), [""] * len(f))
-        r = fit.fit(brake, m, free)
+        r = fit.fit(brake, m, free, starts=0)
         hits += [abs(v - TRUE[k.key]) <= e for k, v, e in zip(free, r.values, r.std_errors)]
     assert 0.4 <= np.mean(hits) <= 0.95, np.mean(hits)
 

@@ -29,9 +29,17 @@ the reference brake, data made at trailing.start = 184° and fitted from 180° s
 (rms 0.28 %, "± 0.32°") on the near side of the S = 2 pair's crossing at 182.6°. So the residual
 is also evaluated at :data:`STARTS` quasi-random points within the bounds (scrambled Sobol',
 seed 0; log-uniform in p where the lower bound is > 0), each paired on its own, and a local fit
-runs from the :data:`LOCAL_STARTS` best that beat the fit from the file's values; the best minimum
-is returned and the others found are listed (:attr:`FitResult.minima`). A search, not a proof: a
-basin narrower than the points' spacing can still be missed.
+runs from the :data:`LOCAL_STARTS` best of them (a probe of :data:`PROBE_NFEV` evaluations per
+parameter on the point's pairing, then in full from each probe that ends below the best minimum
+so far) — unless the fit from the file's values matches
+the data to round-off (rms < :data:`EXACT`: nothing can be lower); the best minimum is returned
+and the others found are listed (:attr:`FitResult.minima`). Measured on exact data made at random
+values of one or two of lining.E, drum.E, shoe.E, lining.thickness (×⅓ … 3), the arcs (±10°) and
+trailing.start (±12°): the fit from the file's values recovered 21 of 30 on a small Ritz basis
+and 21 of 40 on the paper basis (whose drum orders do not couple, so their modes cross freely);
+with the search 30 of 30 and 31 of 40 (32 points and 4 probes: 30 and 33; full local fits from
+the best 3 instead of probes: 30 and 33 at 2–3× the time). A search, not a proof: a basin
+narrower than the points' spacing can be missed.
 """
 
 from __future__ import annotations
@@ -62,8 +70,13 @@ TIE = 0.01
 #: Quasi-random points of the bounds at which the residual is evaluated, looking for a better
 #: basin than the fit from the file's values (module docstring; ``brakegen fit --starts``).
 STARTS = 16
-#: Local fits run from at most this many of the best of those points.
+#: Local fits run from this many of the best of those points.
 LOCAL_STARTS = 3
+#: Evaluations (per free parameter) of a probe from one of those points.
+PROBE_NFEV = 10
+#: A fit whose rms relative residual is below this matches the data to round-off: no other
+#: minimum can be lower (the cost is ≥ 0), so no search follows it.
+EXACT = 1e-9
 #: Two minima are the same when their values differ by less than this fraction of the bounds
 #: (in the sampling coordinate: ln p, or p where the lower bound is ≤ 0).
 SAME_MINIMUM = 1e-4
@@ -389,9 +402,10 @@ def _sampling(free: list[Free], values) -> np.ndarray:
 
 
 def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-14, max_rounds: int = 5,
-        starts: int = STARTS) -> FitResult:
+        starts: int = STARTS, local_starts: int = LOCAL_STARTS) -> FitResult:
     """Fit ``free`` to ``measured`` (see the module docstring): the local fit from the file's
-    values and, with ``starts`` > 0, from the best of that many quasi-random points that beat it."""
+    values and, with ``starts`` > 0 and that fit not exact, from the ``local_starts`` best of
+    that many quasi-random points."""
     from scipy.optimize import least_squares
 
     onsets.provider_for(brake)
@@ -439,12 +453,12 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
     lo = np.array([f.lo for f in free]) / scale
     hi = np.array([f.hi for f in free]) / scale
 
-    def local(x, chosen) -> dict:
+    def local(x, chosen, rounds=max_rounds, max_nfev=200 * n) -> dict:
         """The trust region from x, re-paired on its result until the pairing holds."""
         nfev = 0
-        for _ in range(max_rounds):
+        for _ in range(rounds):
             sol = least_squares(residuals, x, jac=jacobian, bounds=(lo, hi), args=(chosen,), method="trf",
-                                xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=200 * n)
+                                xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=max_nfev)
             x, nfev = sol.x, nfev + sol.nfev
             contents = []
             labels, f_fit, _ = model_frequencies(_model(brake, free, x * scale), keys, contents)
@@ -460,7 +474,8 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
     nfev = found[0]["nfev"]
     # the other basins: the residual, paired on its own, at quasi-random points of the bounds
     labelled = any(S is not None for S in measured.drum_order) or any(measured.component or [])
-    scanned, points = [], start_points(free, starts)
+    exact = math.sqrt(2.0 * found[0]["cost"] / float(np.sum(w**2))) < EXACT
+    scanned, points = [], start_points(free, 0 if exact else starts)
     for p in points:
         try:
             model = _model(brake, free, p)
@@ -476,12 +491,21 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
         r = w * (f[chosen] - fm) / fm
         scanned.append((float(0.5 * r @ r), p / scale, chosen))
     nfev += len(scanned)
-    for cost, x, chosen in sorted(scanned, key=lambda t: t[0])[:LOCAL_STARTS]:
-        if cost >= found[0]["cost"]:
+    # a short probe (one pairing, PROBE_NFEV·n evaluations) from each of the best points; the
+    # probes that end below the best minimum so far are then fitted in full, best first
+    probes = []
+    for cost, x, chosen in sorted(scanned, key=lambda t: t[0])[:local_starts]:
+        try:
+            probes.append(local(x, chosen, rounds=1, max_nfev=PROBE_NFEV * n))
+        except InputError:  # the trust region stepped onto an invalid combination
+            continue
+        nfev += probes[-1]["nfev"]
+    for probe in sorted(probes, key=lambda d: d["cost"]):
+        if probe["cost"] >= min(d["cost"] for d in found):
             break
         try:
-            found.append({**local(x, chosen), "from_start": False})
-        except InputError:  # the trust region stepped onto an invalid combination
+            found.append({**local(probe["x"], probe["chosen"]), "from_start": False})
+        except InputError:
             continue
         nfev += found[-1]["nfev"]
     found.sort(key=lambda d: d["cost"])
