@@ -33,12 +33,11 @@ runs from the :data:`LOCAL_STARTS` best of them (a probe of :data:`PROBE_NFEV` e
 parameter on the point's pairing, then in full from each probe that ends below the best minimum
 so far) — unless the fit from the file's values matches
 the data to round-off (rms < :data:`EXACT`: nothing can be lower); the best minimum is returned
-and the others found are listed (:attr:`FitResult.minima`). Measured on exact data made at random
-values of one or two of lining.E, drum.E, shoe.E, lining.thickness (×⅓ … 3), the arcs (±10°) and
-trailing.start (±12°): the fit from the file's values recovered 21 of 30 on a small Ritz basis
-and 21 of 40 on the paper basis (whose drum orders do not couple, so their modes cross freely);
-with the search 30 of 30 and 31 of 40 (32 points and 4 probes: 30 and 33; full local fits from
-the best 3 instead of probes: 30 and 33 at 2–3× the time). A search, not a proof: a basin
+and the others found are listed (:attr:`FitResult.minima`). How often it matters
+(``bench/fit_recovery.py``: the 10 lowest frequencies, exact, made at random values of one or two
+of lining.E, drum.E, shoe.E, lining.thickness (×⅓ … 3), the arcs (±10°), trailing.start (±12°)):
+the fit from the file's values recovered them in 24 of 30 cases on a small Ritz basis and 29 of
+40 on the paper basis, the search in 30 of 30 and 39 of 40. A search, not a proof: a basin
 narrower than the points' spacing can be missed.
 """
 
