@@ -500,6 +500,10 @@ def test_summary_bands_families_and_ranks_from_each_designs_own_brake():
                   for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:]))]
         assert fam["histogram"]["counts"] == counts and sum(counts) == mu.size
         np.testing.assert_allclose(fam["histogram"]["edges"], edges, rtol=0, atol=1e-15)
+        hz = np.sort([o.frequency_hz for r in onsets for o in r if o.S == S and o.mu_critical is not None])
+        got_hz = fam["frequency_hz"]
+        for name, q in (("min", 0.0), ("p50", 0.5), ("max", 1.0)):
+            assert got_hz[name] == pytest.approx(_type7_quantile(hz, q), rel=1e-6), (S, name)
 
     # the smallest onset of each design, and the keys' rank correlations
     mu_c = np.array([min((o.mu_critical for o in r if o.mu_critical is not None), default=np.nan) for r in onsets])

@@ -127,6 +127,9 @@ def test_propensity_section_is_what_its_stated_study_prints(ritz_report, cli):
     for f in fams:
         assert int(f[1]) == sum(p.count(f[0]) for p in per), f
         assert int(f[2]) == sum(f[0] in p for p in per), f
+        hz = sorted(float(row[k[: -len("_family")] + "_frequency_hz"]) for row in rows for k in row
+                    if k.startswith("onset") and k.endswith("_family") and row[k] == f[0])
+        assert f[6] == f"{float(np.median(hz)):.0f} ({hz[0]:.0f} … {hz[-1]:.0f})", f
     assert (out / "montecarlo.png").stat().st_size > 0 and "montecarlo.png" in text.split("## Files")[-1]
 
 

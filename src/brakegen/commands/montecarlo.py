@@ -67,7 +67,7 @@ temporary folder).
    "unstable", "propensity", "ci95": [lo, hi], "ci_method": "clopper-pearson",
    "bands": [{"center_hz", "lower_hz", "upper_hz", "unstable", "propensity", "ci95"}],
    "families": [{"family", "onsets", "designs", "fraction", "mu_c": {"mean", "sd", "min", "p05", "p50",
-                 "p95", "max"}, "histogram": {"edges", "counts"}}],
+                 "p95", "max"}, "histogram": {"edges", "counts"}, "frequency_hz": {"min", "p50", "max"}}],
    "mu_c": {"with_onset", "p05", "p50", "p95"},
    "importance": [{"key", "rank_correlation", "rank_correlation_mu_c", "sobol_first", "sobol_total"}]}
 propensity: fraction of the N designs unstable at their own friction, with the exact
@@ -226,11 +226,12 @@ def _text(s: dict, source: str) -> str:
                          f"[{100 * b['ci95'][0]:6.2f}, {100 * b['ci95'][1]:6.2f}]")
         lines.append("")
     if s["families"]:
-        lines.append(f"{'onset family':<22} {'onsets':>7} {'designs':>7} {'mu_c p05':>9} {'p50':>8} {'p95':>8}")
+        lines.append(f"{'onset family':<22} {'onsets':>7} {'designs':>7} {'mu_c p05':>9} {'p50':>8} {'p95':>8}"
+                     f"  {'onset Hz p50 (min … max)'}")
         for f in s["families"]:
-            m = f["mu_c"]
+            m, h = f["mu_c"], f["frequency_hz"]
             lines.append(f"{f['family']:<22} {f['onsets']:>7} {f['designs']:>7} {m['p05']:9.4f} {m['p50']:8.4f} "
-                         f"{m['p95']:8.4f}")
+                         f"{m['p95']:8.4f}  {h['p50']:.0f} ({h['min']:.0f} … {h['max']:.0f})")
         lines.append("")
     lines.append(f"{'key':<26} {'rho(squeal)':>12} {'rho(mu_c)':>10} {'Sobol S1':>9}")
     for r in s["importance"]:

@@ -91,12 +91,14 @@ def section(brake, out_dir, params_args: list[str], mu_max: float, number: int =
         md.append(f"| {b['center_hz']:.0f} | {100 * b['propensity']:.1f} % | "
                   f"[{100 * b['ci95'][0]:.1f}, {100 * b['ci95'][1]:.1f}] % |")
     md += ["", "μ_c of every onset below μ = " f"{s['mu_max']:g} by its content (a design may have two onsets "
-           "of one content: both count, in the quantiles too):", "",
-           "| onset family | onsets | designs with one | μ_c 5 % | median | 95 % |", "|---|---|---|---|---|---|"]
+           "of one content: both count, in the quantiles too; a content is not one branch — a wide "
+           "range of onset frequencies is several):", "",
+           "| onset family | onsets | designs with one | μ_c 5 % | median | 95 % | onset f [Hz] median (min … max) |",
+           "|---|---|---|---|---|---|---|"]
     for f in s["families"]:
-        q = f["mu_c"]
+        q, h = f["mu_c"], f["frequency_hz"]
         md.append(f"| {f['family']} | {f['onsets']} | {f['designs']} | {q['p05']:.4f} | {q['p50']:.4f} | "
-                  f"{q['p95']:.4f} |")
+                  f"{q['p95']:.4f} | {h['p50']:.0f} ({h['min']:.0f} … {h['max']:.0f}) |")
     chance = 1.96 / math.sqrt(max(s["samples"] - 1, 1))
     md += ["", f"Spearman's ρ of each key with the verdict and with the smallest μ_c (— where undefined: a "
            f"constant verdict); with {s['samples']} designs, |ρ| below ≈ {chance:.2f} is within chance of "

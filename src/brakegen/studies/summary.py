@@ -14,7 +14,10 @@
   order; Ritz: the content at the onset), with quantiles and a histogram on [0, μ_max];
   ``onsets`` counts them, ``designs`` the designs with at least one (a Ritz design can have two
   onsets of one content — two branches of the same shoe's rigid motion, say — whose μ_c then
-  share the family's quantiles), ``fraction`` = designs / N.
+  share the family's quantiles), ``fraction`` = designs / N, and the onsets' frequencies
+  (min, median, max, Hz): a label is one content, not one branch — on a Ritz brake the
+  largest-share label "trailing rigid" can hold onsets at 5.0, 6.4 and 9.1 kHz, which the range
+  shows.
 - **Importance** of each scattered key for the squeal verdict (``unstable``, 0/1): Spearman's
   rank correlation over the N designs (``scipy.stats.spearmanr``; positive: larger values
   squeal more often), and under ``sobol`` the first-order (and total) Sobol' indices of the
@@ -117,19 +120,21 @@ def summarise(study, results) -> dict:
     edges = np.linspace(0.0, study.mu_max, HIST_BINS + 1)
     families = []
     for label in sorted(src.labels, key=_family_order):  # one family's μ_c in memory at a time
-        vals, designs = [], 0
-        for part in src.each("onset_mu", "onset_family", "family_labels", "design"):
+        vals, hz, designs = [], [], 0
+        for part in src.each("onset_mu", "onset_hz", "onset_family", "family_labels", "design"):
             codes = [i for i, x in enumerate(part["family_labels"]) if str(x) == label]
             if not codes:
                 continue
             mu = part["onset_mu"][part["design"] == 0]
             hit = (part["onset_family"][part["design"] == 0] == codes[0]) & ~np.isnan(mu)
             vals.append(mu[hit])
+            hz.append(part["onset_hz"][part["design"] == 0][hit])
             # a design may have two onsets of one family (two branches of the same content)
             designs += int(np.count_nonzero(hit.any(axis=-1)))
         vals = np.concatenate(vals) if vals else np.zeros(0)
         if not vals.size:
             continue
+        hz = np.concatenate(hz)
         counts, _ = np.histogram(vals, bins=edges)
         families.append({
             "family": label, "onsets": int(vals.size), "designs": designs, "fraction": designs / n,
@@ -138,6 +143,7 @@ def summarise(study, results) -> dict:
                      "p50": float(np.quantile(vals, 0.5)), "p95": float(np.quantile(vals, 0.95)),
                      "max": float(vals.max())},
             "histogram": {"edges": edges.tolist(), "counts": counts.tolist()},
+            "frequency_hz": {"min": float(hz.min()), "p50": float(np.quantile(hz, 0.5)), "max": float(hz.max())},
         })
     out["families"] = families
     mu_c = column("mu_c")
