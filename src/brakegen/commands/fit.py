@@ -114,12 +114,13 @@ def run(args) -> int:
         return 0
     print(f"Fit to {args.measured} — {args.params or 'reference brake'}: {len(measured.frequency_hz)} "
           f"frequencies, {len(free)} free parameters ({result.nfev} evaluations)")
-    print(f"  {'key':<22} {'start':>12} {'fitted':>12} {'std error':>11}  change")
+    w = max([22] + [len(f.key) for f in free])  # a support spring's key is longer
+    print(f"  {'key':<{w}} {'start':>12} {'fitted':>12} {'std error':>11}  change")
     for f, v, e, at in zip(free, result.values, result.std_errors, result.at_bound):
         err = f"{e:11.3g}" if e is not None else f"{'—':>11}"
         bound = f"  at its {at} bound (the data pull it further)" if at else ""
         change = f"{100 * (v / f.start - 1):+.2f} %" if f.start else f"{v - f.start:+.6g}"
-        print(f"  {f.key:<22} {f.start:12.6g} {v:12.6g} {err}  {change}{bound}")
+        print(f"  {f.key:<{w}} {f.start:12.6g} {v:12.6g} {err}  {change}{bound}")
     print()
     print(f"  {'measured Hz':>12} {'model Hz':>10} {'residual':>9}  S  mode  component  label")
     for fm, fmod, (S, i, c), lab in zip(measured.frequency_hz, result.model_hz, result.pairs, measured.label):

@@ -98,9 +98,10 @@ def run(args) -> int:
         if r.note:
             print(f"  {r.note}")
             continue
-        print(f"  {'key':<22} {'value':>12} {'dmu_c/dp':>12} {'df/dp [Hz]':>12} {'(p/mu_c)dmu_c/dp':>17}  "
+        w = max([22] + [len(s.key) for s in r.sensitivities])  # a support spring's key is longer
+        print(f"  {'key':<{w}} {'value':>12} {'dmu_c/dp':>12} {'df/dp [Hz]':>12} {'(p/mu_c)dmu_c/dp':>17}  "
               "linearised: raise p by")
         for s in r.sensitivities:
-            print(f"  {s.key:<22} {s.value:12.6g} {s.d_mu_c:12.4e} {s.d_frequency_hz:12.4e} {s.normalised:17.4f}  "
+            print(f"  {s.key:<{w}} {s.value:12.6g} {s.d_mu_c:12.4e} {s.d_frequency_hz:12.4e} {s.normalised:17.4f}  "
                   f"{step_effect(s, r.mu_c)}")
     return 0
