@@ -23,7 +23,8 @@ Ritz: small bases, supports free to stiff):
 - ``sensitivity``: dμ_c/dp and df/dp of ``brakegen sensitivity`` against central differences
   of the onsets themselves (two steps, Richardson), damped and undamped, an onset near f_max;
 - ``fit``: ``brakegen fit`` on frequencies it cannot fit must say so (or fit them: its printed
-  frequencies then checked against ``brakegen modes`` of the fitted file);
+  frequencies then checked against ``brakegen modes`` of the fitted file); ``fit recovery``: on
+  exact frequencies made at a drawn value of one key, that value back;
 - ``convergence/report``: one table entry of ``brakegen convergence --json`` and of the report's
   critical-friction table against a direct computation.
 
@@ -1005,6 +1006,58 @@ def check_fit(rng, n: int, folder: Path) -> Check:
     return c
 
 
+def check_fit_recovery(rng, n: int, folder: Path) -> Check:
+    """``brakegen fit`` on exact data it can fit: the 10 lowest undamped μ = 0 frequencies
+    (:func:`undamped_hz`, no drum orders given: a user with frequencies alone) of the brake with
+    one or two keys (lining.E, drum.E, shoe.E, lining.thickness ×¼ … 4; leading.arc, trailing.arc
+    ±8°) at drawn values, fitted from the file's values within those ranges. Recovered: every
+    fitted value within 1e-6 of the drawn one — the truth is the drawn value, so a miss is a
+    minimum the search did not leave (a mode crossing between drum orders, which do not couple
+    in the paper model). A key that moves nothing (shoe.E where both shoes override E) must be
+    refused ("moves none")."""
+    from brakegen.errors import InputError
+
+    c = Check("fit recovery on exact data (vs the values the data were made from)")
+    logs, arcs = ["lining.E", "drum.E", "shoe.E", "lining.thickness"], ["leading.arc", "trailing.arc"]
+    for drawn, b in drawn_brakes(draw_paper, rng, n):
+        while True:
+            keys = list(rng.choice(logs + arcs, int(rng.integers(1, 3)), replace=False))
+            if set(keys) == {"lining.E", "lining.thickness"}:  # only E/t enters
+                continue
+            spec, t = [], b
+            for k in keys:
+                v = float(b.value(k))
+                lo, hi = (v / 4, v * 4) if k in logs else (v - 8.0, v + 8.0)
+                spec.append(f"{k}={lo!r}:{hi!r}")
+                value = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if k in logs else float(rng.uniform(lo, hi))
+                try:
+                    t = t.with_value(k, value)
+                    b.with_value(k, lo), b.with_value(k, hi)
+                except InputError:  # an arc range the shoes' placement does not allow
+                    break
+            else:
+                break
+        f = np.sort(np.concatenate([np.asarray(x) for x in undamped_hz(t).values()]))
+        f = f[f > 0][:10]
+        csv = folder / f"exact_{drawn}.csv"
+        csv.write_text("frequency_hz\n" + "".join(f"{float(x)!r}\n" for x in f))
+        status, text, err = run_cli("fit", "--params", write(b, folder, f"recover_{drawn}.toml"), "--measured", csv,
+                                    "--free", ",".join(spec), "--json")
+        truth = [float(t.value(k)) for k in keys]
+        desc = f"--free {','.join(spec)}, truth {truth} [{describe(b)}]"
+        inert = any(all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in
+                        zip(undamped_hz(b).values(), undamped_hz(b.with_value(k, v)).values()))
+                    for k, v in zip(keys, truth))
+        if inert or status != 0:  # a key both shoes override moves nothing: it must be refused
+            c.add(inert and status == 2 and "moves none" in err, f"exit {status}: {err.strip()[:200]}; {desc}")
+            continue
+        res = json.loads(text)
+        got = [e["value"] for e in res["fitted"]]
+        c.add(all(abs(g - v) <= 1e-6 * abs(v) for g, v in zip(got, truth)),
+              f"fitted {got} (rms {res['rms_relative']:.2e}, {len(res['other_minima'])} other minima); {desc}")
+    return c
+
+
 # ---------------------------------------------------------------------------------------------
 # 5. convergence and report tables
 
@@ -1125,6 +1178,7 @@ CHECKS = (
     ("ritz unlisted growth", "check_unlisted_ritz", (8,)),
     ("sensitivity", "check_sensitivity", (6, 3)),
     ("fit", "check_fit", (15, "folder")),
+    ("fit recovery", "check_fit_recovery", (15, "folder")),
     ("convergence", "check_convergence", (3, "folder")),
     ("report", "check_report", (2, "folder")),
 )
