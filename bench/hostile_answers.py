@@ -1054,7 +1054,8 @@ def check_fit_recovery(rng, n: int, folder: Path) -> Check:
         res = json.loads(text)
         got = [e["value"] for e in res["fitted"]]
         c.add(all(abs(g - v) <= 1e-6 * abs(v) for g, v in zip(got, truth)),
-              f"fitted {got} (rms {res['rms_relative']:.2e}, {len(res['other_minima'])} other minima); {desc}")
+              f"fitted {got} ± {[e['std_error'] for e in res['fitted']]} (rms {res['rms_relative']:.2e}, "
+              f"{len(res['other_minima'])} other minima); {desc}")
     return c
 
 
