@@ -518,15 +518,15 @@ def test_closed_forms_assemble_to_ritz_quadrature(shoe_field, drum, friction_at)
 # --------------------------------------------------------------------------- cost
 
 
-def test_derivation_cost():
-    """Deriving every kind from scratch stays far below the 60 s budget (measured: ~2 s)."""
+def test_derivation_derives_every_kind():
+    """Deriving every kind from scratch gives the catalogue's count (its time, ~2 s, is printed,
+    not asserted: speed is measured by `make bench`, not by the suite on a loaded machine)."""
     K.all_kinds.cache_clear()
     t0 = time.perf_counter()
     ks = K.all_kinds()
     dt = time.perf_counter() - t0
     print(f"\n{len(ks)} kinds derived in {dt:.2f} s")
     assert len(ks) == 36 + 2 * 28 + 3 + 3 + 2 * 2 + (1 + 3 + 3 + 2 * 2)  # + the factored drum kinds
-    assert dt < 20.0
 
 
 # --------------------------------------------------------------------------- the table itself

@@ -324,12 +324,13 @@ print(digest, time.perf_counter() - t)
 """
 
 
-def test_build_is_deterministic_and_fast():
-    # A fresh interpreter under another hash seed must derive the identical objects (~4 s).
+def test_build_is_deterministic():
+    # A fresh interpreter under another hash seed must derive the identical objects (~4 s). Its
+    # time is not asserted: speed is measured by `make bench`, and on a loaded machine the
+    # derivation took 19 s against a 15 s limit here once (the suite failed for no fault).
     seed = "4242" if os.environ.get("PYTHONHASHSEED") == "0" else "0"
     path = os.pathsep.join([str(ROOT / "src"), str(ROOT), str(ROOT / "tests")])
     env = dict(os.environ, PYTHONPATH=path, PYTHONHASHSEED=seed)
     out = subprocess.run([sys.executable, "-c", _CHILD], cwd=ROOT, env=env, capture_output=True,
                          text=True, timeout=120, check=True).stdout.split()  # fmt: skip
     assert out[0] == _digest(), "derivation output depends on PYTHONHASHSEED"
-    assert float(out[1]) < 15.0, f"derive stage took {out[1]} s"

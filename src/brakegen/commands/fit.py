@@ -33,8 +33,9 @@ frequency swaps and the residuals kink, and a local fit can stop on the near sid
 0.28 %). So the residual is also evaluated at N quasi-random points within the bounds
 (scrambled Sobol', seed 0: the same points on every run; log-uniform where the bounds are > 0),
 each paired on its own; from the best 3 a short local fit (10 evaluations per parameter) runs,
-continued in full where it ends below the best minimum so far (no search when the fit from the
-file's values matches the data to round-off, rms < 1e-9). The best minimum is reported; the other minima found are listed ("other local
+continued in full where it ends below twice the best minimum so far, away from the minima
+already found (no search when the fit from the file's values matches the data to round-off,
+rms < 1e-9). The best minimum is reported; the other minima found are listed ("other local
 minima"), so a second solution that fits about as well is seen, not hidden. A search, not a
 proof: a basin narrower than the points' spacing can be missed.
 

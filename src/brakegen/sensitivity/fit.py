@@ -30,8 +30,8 @@ the reference brake, data made at trailing.start = 184° and fitted from 180° s
 is also evaluated at :data:`STARTS` quasi-random points within the bounds (scrambled Sobol',
 seed 0; log-uniform in p where the lower bound is > 0), each paired on its own, and a local fit
 runs from the :data:`LOCAL_STARTS` best of them (a probe of :data:`PROBE_NFEV` evaluations per
-parameter on the point's pairing, then in full from each probe that ends below the best minimum
-so far) — unless the fit from the file's values matches
+parameter on the point's pairing, then in full from each probe that ends within
+:data:`PROMISING` × the best minimum so far, away from the minima found) — unless the fit from the file's values matches
 the data to round-off (rms < :data:`EXACT`: nothing can be lower); the best minimum is returned
 and the others found are listed (:attr:`FitResult.minima`). How often it matters
 (``bench/fit_recovery.py``: the 10 lowest frequencies, exact, made at random values of one or two
@@ -73,6 +73,11 @@ STARTS = 16
 LOCAL_STARTS = 3
 #: Evaluations (per free parameter) of a probe from one of those points.
 PROBE_NFEV = 10
+#: A probe is continued in full when its cost is below the best minimum so far, or below this
+#: multiple of it and farther than :data:`NEAR` (a fraction of the bounds, in the sampling
+#: coordinate) from every minimum found.
+PROMISING = 2.0
+NEAR = 1e-2
 #: A fit whose rms relative residual is below this matches the data to round-off: no other
 #: minimum can be lower (the cost is ≥ 0), so no search follows it.
 EXACT = 1e-9
@@ -490,8 +495,10 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
         r = w * (f[chosen] - fm) / fm
         scanned.append((float(0.5 * r @ r), p / scale, chosen))
     nfev += len(scanned)
-    # a short probe (one pairing, PROBE_NFEV·n evaluations) from each of the best points; the
-    # probes that end below the best minimum so far are then fitted in full, best first
+    # a short probe (one pairing, PROBE_NFEV·n evaluations) from each of the best points; a
+    # probe that ends below the best minimum so far — or within PROMISING of it, away from the
+    # minima found — is then fitted in full (best first): a better minimum, or a second one
+    # about as good (a better probe near a minimum is not skipped: kinks part basins closely)
     probes = []
     for cost, x, chosen in sorted(scanned, key=lambda t: t[0])[:local_starts]:
         try:
@@ -500,8 +507,12 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
             continue
         nfev += probes[-1]["nfev"]
     for probe in sorted(probes, key=lambda d: d["cost"]):
-        if probe["cost"] >= min(d["cost"] for d in found):
+        best = min(d["cost"] for d in found)
+        if probe["cost"] >= PROMISING * best:
             break
+        u = _sampling(free, probe["x"] * scale)
+        if probe["cost"] >= best and any(np.max(np.abs(u - _sampling(free, d["x"] * scale))) < NEAR for d in found):
+            continue  # not better, and on its way to a minimum already found
         try:
             found.append({**local(probe["x"], probe["chosen"]), "from_start": False})
         except InputError:
