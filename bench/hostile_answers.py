@@ -633,6 +633,7 @@ def _same_mu(a: float, b: float) -> bool:
 
 def check_mc_paper(rng, n: int) -> Check:
     from brakegen import analysis
+    from brakegen.assembly import assemble
     from brakegen.studies import paper_batch
 
     c = Check("paper Monte-Carlo designs (batch vs brakegen stability of the design's file)")
@@ -671,10 +672,19 @@ def check_mc_paper(rng, n: int) -> Check:
             o = next((o for o in ons if o.mu_critical), None)
             if o is None:
                 continue
+            m = next(m for m in assemble(d) if m.S == o.S)
             for f in (1 - 1e-6, 1 + 1e-6):
                 mm = o.mu_critical * f
                 one = paper_batch.evaluate(b, keys, r[None], mm)
-                _compare_paper(c, d, analysis.critical_friction(d, mu_max=mm), one, 0, mm)
+                # (an undamped pair met at μ_c that clears the band only past mm — a weak
+                # coupling, g rising as √(p − μ_c) — is at the verdict's edge at mm: seed 17's
+                # S = 3 on a 3e5 Pa lining, g = 4.15e-8 at μ_c(1 + 1e-6) by mpmath at 40 digits,
+                # the band crossed at μ_c(1 + 1.45e-6); `stability --mu-max` lists the onset from
+                # between 1 + 1.3e-6 and 1 + 1.5e-6, the batch from between 1 + 5e-7 and 1 + 1e-6,
+                # where its double-precision σ of the coalescence (~√ε·|s|) reads above the band)
+                g_mm = ref_growth(m.M, m.stiffness(d.model.friction_direction * mm), m.C)[0]
+                _compare_paper(c, d, analysis.critical_friction(d, mu_max=mm), one, 0, mm,
+                               edge_S=o.S if verdict(g_mm)[1] else None)
     return c
 
 
@@ -684,7 +694,10 @@ def _design(b, keys, row):
     return b
 
 
-def _compare_paper(c: Check, d, ons, out, i, mu_max):
+def _compare_paper(c: Check, d, ons, out, i, mu_max, edge_S: int | None = None):
+    """Batch row ``i`` of ``out`` against the single path's onsets ``ons`` and operating point;
+    ``edge_S``: the order whose onset is at the verdict's edge at mu_max (a mismatch there is not
+    judged; check_mc_paper)."""
     for j, o in enumerate(ons):
         got = float(out["onset_mu"][i, j])
         want = math.nan if o.mu_critical is None else o.mu_critical
@@ -692,7 +705,7 @@ def _compare_paper(c: Check, d, ons, out, i, mu_max):
         if ok and o.mu_critical is not None:
             ok = abs(float(out["onset_hz"][i, j]) - o.frequency_hz) <= 1e-4 * max(o.frequency_hz, 1.0)
         c.add(ok, f"S={o.S} mu_max={mu_max!r} [{describe(d)}]: batch {got!r} @ {out['onset_hz'][i, j]!r} Hz, "
-              f"stability {o.mu_critical!r} @ {o.frequency_hz!r} Hz")
+              f"stability {o.mu_critical!r} @ {o.frequency_hz!r} Hz", edge=o.S == edge_S and not ok)
     from brakegen.assembly import assemble
 
     top = max(ons, key=lambda o: o.growth_rate)
