@@ -286,3 +286,31 @@ def test_a_divergence_within_round_off_of_a_stiff_top_is_named_a_divergence():
         assert (o.frequency_hz == 0.0) == is_root, o
         divergences += is_root
     assert divergences == 2  # μ ≈ 1.0363 and 1.1515
+
+
+def test_a_divergence_inside_the_round_off_of_s_0_is_listed_once():
+    """Near s = 0 the eigenvalues carry the round-off of λ = s², ε·λ_max, so |s| carries
+    √ε·|s|max — 30× the band's floor (5e-10·|s|max): around a divergence the growing count
+    flickers, and each flicker was bracketed and listed as an onset (a fuzzed 19-DOF Ritz brake,
+    bench/hostile_inputs.py seed 71 file 26, on 5e13 N/m supports: 1555 "onsets" at 0–0.009 Hz
+    within 4e-6·μ of its one divergence, mpmath at 50 digits: one real root crossing s = 0; the
+    run took 60 s). Here: a soft mode (λ = 1) beside stiff ones (1e13 … 3e13) in a random basis,
+    friction taking the soft one through λ = 0 with circulatory terms that form no cycle with it,
+    the stiff modes damped — det(K0 + μK1) = (1 − μ)·Πd exactly (closed form), so there is one
+    divergence, at μ = 1, resolvable in double precision to ε·λ_max/|dλ/dμ| ≈ 7e-3."""
+    from brakegen.stability import flutter_onsets
+
+    rng = np.random.default_rng(0)
+    n = 6
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    d = np.array([1.0, 1e13, 1.5e13, 2e13, 2.5e13, 3e13])
+    E = np.zeros((n, n))
+    E[0, 0], E[0, 1], E[2, 0] = -1.0, 1e5, -1e5
+    K0, K1 = Q @ np.diag(d) @ Q.T, Q @ E @ Q.T
+    z = np.sqrt(d)
+    z[0] = 0.0
+    C = Q @ np.diag(0.02 * z) @ Q.T
+    got = flutter_onsets(np.eye(n), K0, K1, C, p_max=2.0, max_evals=1500)
+    assert len(got) == 1  # (7 before: one per flicker)
+    assert got[0].mechanism == "divergence" and got[0].frequency_hz == 0.0
+    assert abs(got[0].p - 1.0) <= 2.2e-16 * d.max()

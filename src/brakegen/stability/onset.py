@@ -771,10 +771,45 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         stack.append((a, m))
     if first_only:
         return found
+    # Near s = 0 (a divergence: K0 + pK1 nearly singular) the eigenvalues carry the round-off of
+    # λ = s², ε·λ_max, so |s| carries √ε·|s|max — far above the band's floor (5e-10·|s|max): the
+    # count flickers there, and each flicker was bracketed and listed as one more onset (a
+    # fuzzed 19-DOF brake on 5e13 N/m supports, √ε·|s|max = 0.08 rad/s: 1555 "onsets" at
+    # 0–0.009 Hz within 4e-6·p of its one divergence, det(K0 + pK1) = 0 at 0.20699872 — mpmath
+    # at 50 digits: one real root crossing s = 0 there —, 60 s of reports). Such a run — each
+    # bracket within _WEAK·p of the last, its new growing mode within ZERO_RADIUS·√ε·|s|max of
+    # s = 0 — is one event: listed once, at the pencil's real root nearest the run's middle
+    # within _WEAK·p of it (a divergence is det(K0 + pK1) = 0 whatever M and C), else at the
+    # run's first onset. (Two divergences that close, both inside the round-off, are one.)
+    top = float(np.max(np.abs(prob.s_of(n0.vals)), initial=0.0))
+    radius = ZERO_RADIUS * math.sqrt(np.finfo(float).eps) * top
+    run: list = []  # [index in found, first p, last p] of the current run at s ≈ 0
+
+    def close_run():
+        if run and run[2] > run[1]:
+            root = _pencil_root(K0, K1, run[1] * (1 - _WEAK), run[2] * (1 + _WEAK))
+            if root is not None:
+                found[run[0]] = replace(found[run[0]], p=root, omega=0.0, frequency_hz=0.0,
+                                        mechanism="divergence")
+        run.clear()
+
     for item in pending:
+        a, b = item[1], item[2]
+        if run and a - run[2] <= _WEAK * b:
+            try:
+                s_new = _new_growing(prob, node(a).vals, node(b).vals)
+            except ValueError:  # (no growing mode at b: leave it to the report)
+                s_new = complex(math.inf)
+            if abs(s_new) <= radius:
+                run[2] = b
+                continue
         onset = report(item)
         if onset is None:
             continue
+        if run and onset.p - run[2] <= _WEAK * onset.p and onset.omega <= radius:
+            run[2] = onset.p
+            continue
+        close_run()
         last = found[-1] if found else None
         # at a coalescence the eigenvalues carry √ε errors, so the count may flicker across the
         # band within ~1e-9 of the onset and the scan bracket the same event more than once
@@ -782,7 +817,29 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
                 and abs(onset.omega - last.omega) <= 1e-6 * max(onset.omega, 1e-300):
             continue
         found.append(onset)
+        if onset.omega <= radius:
+            run[:] = [len(found) - 1, onset.p, onset.p]
+    close_run()
     return found
+
+
+#: An onset whose mode lies within ZERO_RADIUS·√ε·|s|max of s = 0 is inside the round-off of a
+#: divergence (:func:`_scan`: a run of such brackets is one event).
+ZERO_RADIUS = 4.0
+
+
+def _pencil_root(K0, K1, lo: float, hi: float) -> float | None:
+    """The real root p of det(K0 + pK1) = 0 in [lo, hi] nearest its middle (the generalised
+    eigenvalues of K0 x = −p K1 x), or None."""
+    import scipy.linalg as sl
+
+    w = sl.eigvals(K0, -K1, check_finite=False)
+    w = w[np.isfinite(w)]
+    real = w[np.abs(w.imag) <= 1e-9 * np.maximum(np.abs(w), 1e-300)].real
+    real = real[(real >= lo) & (real <= hi)]
+    if not real.size:
+        return None
+    return float(real[int(np.argmin(np.abs(real - 0.5 * (lo + hi))))])
 
 
 def _fold(z):
