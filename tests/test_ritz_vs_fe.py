@@ -9,6 +9,8 @@ Targets (issue 8): μ = 0 frequencies below 10 kHz within 0.3 %; every onset bel
 0 ≤ μ ≤ 2 within 2 % in μ_c and 0.5 % in frequency, none missing or extra.
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -162,6 +164,37 @@ def test_fe_component_damping_damps_each_component_mode_at_its_ratio():
             r = np.zeros(fm.n)
             r[fm.rslices[shoe]] = np.column_stack([u, v, beta]).ravel()
             assert abs(r @ C @ r) / (r @ fm.M @ r) < 1e-5  # 1/s (naive, by ω's round-off: 0.05–0.35)
+
+
+def test_fe_component_damping_of_a_shoe_on_a_stiff_pin_and_a_soft_actuator():
+    """A shoe held by a stiff pin at its start (radial and tangential 1e12 N/m) and a soft
+    tangential actuator at its end (5e3 N/m) rotates about the pin in its lowest mode, nearly
+    rigidly (its flexural modes are ≥ 1 kHz). A rigid arc of radius R, angle α, mass ρA per
+    length: polar moment about its end 2ρA R³(α − sin α), the actuator's lever R(1 − cos α), so
+    ω² = k_t R²(1 − cos α)² / (2ρA R³(α − sin α)) — 10–20 Hz here. C must damp that motion at ζ:
+    the Rayleigh quotient rᵀCr / rᵀMr of the rigid rotation r about the pin (built here from the
+    node angles) is 2ζω to 1e-3 (the flexure's share is ~1e-4), on 1.5° elements (λ_max ~
+    (270 MHz)²). Before the component's low modes were solved again in their own span, the dense
+    solve's round-off ~ n·ε·λ_max put corners 4's (bench/ritz_vs_fe.py) leading shoe's 20.04 Hz
+    at 10.5 Hz on this mesh and moved two of its damped onsets by 12 % and 3 % in μ_c."""
+    from brakegen.reference import fe
+
+    brake, _, _ = VARIANTS["reference, free, surface"]
+    k_pin, k_act, zeta = 1e12, 5e3, 0.01
+    sup = {s: {"start": {"radial": k_pin, "tangential": k_pin}, "end": {"tangential": k_act}}
+           for s in ("leading", "trailing")}
+    fm = fe.model(brake, n_drum=240, supports=sup, lining=False)
+    C = fe.component_damping(fm, {"leading": zeta, "trailing": zeta})
+    for name in ("leading", "trailing"):
+        shoe = getattr(brake, name)
+        phi, R, a = fm.node_angles[name], fm.radius[name], shoe.arc_rad
+        w = math.sqrt(k_act * R ** 2 * (1 - math.cos(a)) ** 2 / (2 * shoe.rho * shoe.area * R ** 3 * (a - math.sin(a))))
+        dx, dy = -(R * np.sin(phi) - R * np.sin(phi[0])), R * np.cos(phi) - R * np.cos(phi[0])
+        r = np.zeros(fm.n)
+        r[fm.rslices[name]] = np.column_stack([dx * np.cos(phi) + dy * np.sin(phi),     # u (outward)
+                                               -dx * np.sin(phi) + dy * np.cos(phi),    # v
+                                               np.ones_like(phi)]).ravel()              # β = 1 rad
+        assert r @ C @ r / (r @ fm.M @ r) == pytest.approx(2 * zeta * w, rel=1e-3), name
 
 
 #: Supports that hold some rigid motions of each shoe and leave others free (the damping's rigid

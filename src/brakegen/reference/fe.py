@@ -72,6 +72,10 @@ _GAUSS = 8
 
 _COMPONENTS = ("drum", "leading", "trailing")
 
+#: :func:`component_damping` solves a component's modes with λ below this fraction of its largest
+#: λ again in their own span (the dense solve leaves them an absolute round-off ~ n·ε·λ_max).
+_REFINE_BELOW = 1e-6
+
 
 @dataclass
 class FEModel:
@@ -593,6 +597,24 @@ def component_damping(fm: FEModel, ratios: dict) -> np.ndarray:
                 Q = scipy.linalg.null_space((Mg @ free).T)
         lam, Y = scipy.linalg.eigh(Q.T @ Kg @ Q, Q.T @ Mg @ Q)
         Phi = Q @ Y
+        # The dense solve's λ carry an absolute round-off ~ n·ε·λ_max (λ_max ∝ h⁻⁴: the
+        # elements' top modes), which a mode far below λ_max does not survive: a shoe held by
+        # a stiff pin (1e11–1e12 N/m) and a soft actuator (5e3 N/m; bench/ritz_vs_fe.py's
+        # corners 4) rotates about its pin at 20.04 Hz (a rigid arc: 20.04 Hz in closed form,
+        # the Ritz model 20.04), which the dense solve put at 20.24 / 10.53 / "−138" Hz on 3° /
+        # 1.5° / 0.75° elements — and with it that mode's damping 2ζω, which moved corners 4's
+        # damped onsets at 638 and 160 Hz by 12 % and 3 % in μ_c at 1.5°. So the modes below
+        # _REFINE_BELOW·λ_max are solved again in their own span (Rayleigh–Ritz, as in
+        # :func:`modal_basis`), the stiffness from the strain factors: what is left of the
+        # round-off is that of the small problem, ~n·ε·_REFINE_BELOW·λ_max.
+        low = lam < _REFINE_BELOW * lam[-1]
+        if low.any():
+            P = Phi[:, low]
+            Ep = np.zeros((fm.n, P.shape[1]))
+            Ep[idx] = P
+            Mr = P.T @ Mg @ P
+            lam[low], Z = scipy.linalg.eigh(fm.stiffness_in(Ep), 0.5 * (Mr + Mr.T))
+            Phi[:, low] = P @ Z
         MP = Mg @ Phi
         C[idx, idx] = (MP * (2.0 * zeta * np.sqrt(np.clip(lam, 0.0, None)))) @ MP.T
     return 0.5 * (C + C.T)
