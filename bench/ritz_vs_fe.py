@@ -34,11 +34,13 @@ extra, onset frequencies within 0.5 %.
 Damped (``damped`` [VARIANT …], :data:`DAMPED`): the same comparison with each component damped
 in its own modes (:data:`DAMPING`: drum 1 %, leading shoe 2 %, trailing 0.5 %; ``damped drawn``:
 the drawn brakes, each with ratios of its own, :func:`drawn_damping`; ``damped wide``: the
-wide ones, ratios from seed :data:`WIDE_SEED` + 1; ``damped corners``: seed :data:`CORNERS_SEED` + 1) — Ritz by
-:func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all its modes
-(:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
-(:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz): an independent check
-of the damping model too.
+wide ones, ratios from seed :data:`WIDE_SEED` + 1; ``damped corners``: seed :data:`CORNERS_SEED` + 1;
+``damped "corners 1" "corners 4"``: brakes of one draw, each with the ratios the whole draw gives
+it) — Ritz by :func:`brakegen.ritz_analysis.damped`, the FE by its own component damping over all
+its modes (:func:`brakegen.reference.fe.component_damping`) and a dense state-space scan
+(:func:`brakegen.reference.fe.damped_onsets`, on its modes below 160 kHz or the undamped rule's
+cut where that is higher, :func:`damped_modal_f_max`): an independent check of the damping model
+too.
 
 Reversed (``reverse`` [VARIANT …], ``damped reverse`` [VARIANT …]): the same variants turning the
 other way (:func:`reversed_brake`: ``model.rotation = "reverse"``, nothing else changed; damped
@@ -444,7 +446,7 @@ def deviations(freqs_r, ons_r, freqs_f, ons_f):
 
 
 #: The damped comparisons (``damped``): these variants with :data:`DAMPING`, the FE on its modes
-#: below :data:`DAMPED_MODAL_F_MAX` on a 2001-point grid, meshes 3° and 1.5° (Richardson from the two).
+#: below :func:`damped_modal_f_max` on a 2001-point grid, meshes 3° and 1.5° (Richardson from the two).
 DAMPED = ("reference, free, surface", "reference, supported, surface", "truck, supported, surface",
           "drawn 2, supported, neutral")
 DAMPING = {"drum": 0.01, "leading": 0.02, "trailing": 0.005}
@@ -488,10 +490,19 @@ def fe_modal_f_max(brake) -> float:
     return max(80e3, FE_CUT_OVER_FOUNDATION * foundation_hz(brake))
 
 
+def damped_modal_f_max(brake) -> float:
+    """The damped FE's modal truncation, Hz: max(:data:`DAMPED_MODAL_F_MAX`,
+    :func:`fe_modal_f_max`) — friction above a stiff lining needs the undamped rule's cut with
+    damping too: on corners 1's modes below 160 kHz (1.5°) its damped onset at 832 Hz was at
+    μ_c 1.8351 and 1.9473 at 3710 Hz, on those below its 317 kHz 1.83294 and 1.94581 (Ritz
+    1.83245 and 1.94558; docs/measurements.md)."""
+    return max(DAMPED_MODAL_F_MAX, fe_modal_f_max(brake))
+
+
 def compare(name, brake, supports, friction_at, damping=None):
     r = ritz_converged(brake, supports, friction_at, damping=damping)
-    fe_kw = (dict(meshes=FE_MESHES[:2], modal_f_max=DAMPED_MODAL_F_MAX, n_grid=2001, damping=damping) if damping
-             else dict(modal_f_max=fe_modal_f_max(brake)))
+    fe_kw = (dict(meshes=FE_MESHES[:2], modal_f_max=damped_modal_f_max(brake), n_grid=2001, damping=damping)
+             if damping else dict(modal_f_max=fe_modal_f_max(brake)))
     s = fe_sequence(brake, supports, friction_at, **fe_kw)
     out = {"name": name, "ritz": r, "fe": s}
     out["dev"] = deviations(r["freqs"], r["onsets"], s["freqs"], s["onsets"])
@@ -552,7 +563,9 @@ def main(names=()):
     names = list(names)
     damped, reverse = "damped" in names, "reverse" in names
     names = [x for x in names if x not in ("damped", "reverse")]
-    draw = names[0] if names in (["drawn"], ["wide"], ["corners"]) else None
+    # a draw ("drawn", "wide", "corners") or brakes of one draw ("corners 1", "corners 4"): the
+    # damped ratios are then drawn over the whole draw, so that a brake has the same ones alone
+    draw = next((d for d in ("drawn", "wide", "corners") if names and all(x.startswith(d) for x in names)), None)
     if reverse and any("wide" in x for x in names):
         raise SystemExit("reverse: the wide brakes draw their own rotation (wide 2 and 3 are reverse); "
                          "run them without 'reverse'")
@@ -565,7 +578,8 @@ def main(names=()):
     chosen = [n for n in pool if not names or any(x in n for x in names)]
     if damped:
         seeds = {"drawn": DRAWN_SEED + 1, "wide": WIDE_SEED + 1, "corners": CORNERS_SEED + 1}
-        ratios = drawn_damping(chosen, seeds[draw]) if draw else dict.fromkeys(chosen, DAMPING)
+        ratios = (drawn_damping([n for n in variants if n.startswith(draw + " ")], seeds[draw]) if draw
+                  else dict.fromkeys(chosen, DAMPING))
     if not chosen:
         raise SystemExit(f"no variant matches {names}; variants: {list(variants)}")
     if reverse:  # the same brakes (and damping ratios), turning the other way
