@@ -53,7 +53,7 @@ supports (a pin at each shoe's start, the mirror puts it at the end) and the dra
 
 Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python bench/ritz_vs_fe.py [damped] [reverse] [VARIANT …]``
 (VARIANT: a name of :func:`brakes` or a substring of names, e.g. ``unequal``, ``drawn``,
-``wide``, ``corners``; ≈ 30 s each undamped — corners 1 and 3, on more FE modes, ≈ 2–5 min — ≈ 4 min damped).
+``wide``, ``corners``; ≈ 30 s each undamped — corners 1 and 3, on more FE modes, ≈ 2–5 min — ≈ 4 min damped — corners 1, on its modes below 317 kHz, ≈ 7 min).
 """
 
 from __future__ import annotations
