@@ -85,22 +85,33 @@ def _groups(layout) -> dict[tuple, np.ndarray]:
 
 def content(M: np.ndarray, layout, x: np.ndarray) -> dict:
     """The kinetic-energy shares of mode ``x`` (module docstring for the keys)."""
+    return contents(M, layout, np.asarray(x)[:, None])[0]
+
+
+def contents(M: np.ndarray, layout, X: np.ndarray) -> list[dict]:
+    """:func:`content` of each column of ``X`` (n, k), in one pass over the groups (a fit's
+    pairing takes every mode's content at every point: ~2 ms per mode one at a time)."""
     groups = _groups(layout)
-    e = {k: float(np.real(np.vdot(x[idx], M[np.ix_(idx, idx)] @ x[idx]))) for k, idx in groups.items()}
-    total = sum(e.values()) or 1.0
-    out = {name: 0.0 for name in ("drum", "leading", "trailing")}
-    for shoe in ("leading", "trailing"):
-        for part in ("rigid", "flexural"):
-            out[f"{shoe}_{part}"] = 0.0
-    orders = {}
-    for (comp, part), v in e.items():
-        share = v / total
-        out[comp] += share
-        if comp == "drum":
-            orders[str(part)] = share
-        else:
-            out[f"{comp}_{part}"] += share
-    out["drum_orders"] = {S: orders[S] for S in sorted(orders, key=int)}
+    # e[g, j] = x_gᴴ M_gg x_g of column j
+    e = np.array([np.real(np.sum(X[idx].conj() * (M[np.ix_(idx, idx)] @ X[idx]), axis=0))
+                  for idx in groups.values()]).reshape(len(groups), X.shape[1])
+    total = e.sum(axis=0)
+    shares = e / np.where(total == 0, 1.0, total)
+    out = []
+    for j in range(X.shape[1]):
+        c = {name: 0.0 for name in ("drum", "leading", "trailing")}
+        for shoe in ("leading", "trailing"):
+            for part in ("rigid", "flexural"):
+                c[f"{shoe}_{part}"] = 0.0
+        orders = {}
+        for (comp, part), share in zip(groups, shares[:, j].tolist()):
+            c[comp] += share
+            if comp == "drum":
+                orders[str(part)] = share
+            else:
+                c[f"{comp}_{part}"] += share
+        c["drum_orders"] = {S: orders[S] for S in sorted(orders, key=int)}
+        out.append(c)
     return out
 
 

@@ -85,34 +85,39 @@ def mode_derivatives(M, K, C=None, derivatives: dict | None = None):
     return w, out, defective
 
 
-def frequency_derivatives(M, K, derivatives: dict | None = None, rtol: float = 1e-9):
+def frequency_derivatives(M, K, derivatives: dict | None = None, rtol: float = 1e-9, *, vectors: bool = False):
     """μ = 0 circular frequencies ω (ascending) of the symmetric problem and dω/dp.
 
-    ``derivatives``: {key: (dM, dK)}. A cluster of θ = ω² within ``rtol`` (a doublet) gets the
-    ascending eigenvalues of Xᵀ(dK − θ dM)X on its M-orthonormal eigenvectors X: the
-    derivatives of the ascending branches for an increase of p. Returns (omega, {key: domega}).
+    ``derivatives``: {key: (dM, dK)}. A single θ = ω² has dθ/dp = xᵀ(dK − θ dM)x on its
+    M-normalised eigenvector x; a cluster of θ within ``rtol`` (a doublet) gets the ascending
+    eigenvalues of Xᵀ(dK − θ dM)X on its M-orthonormal eigenvectors X: the derivatives of the
+    ascending branches for an increase of p. Returns (omega, {key: domega}), and the
+    eigenvectors X (n, n) as a third item with ``vectors``.
     """
     theta, X = scipy.linalg.eigh(K, M)
     theta = np.maximum(theta, 0.0)
     omega = np.sqrt(theta)
-    groups = []
+    clusters = []
     i = 0
     while i < len(theta):
         j = i + 1
         while j < len(theta) and abs(theta[j] - theta[i]) <= rtol * max(abs(theta[j]), 1e-300):
             j += 1
-        groups.append((i, j))
+        if j - i > 1:
+            clusters.append((i, j))
         i = j
     out = {}
     for key, (dM, dK) in (derivatives or {}).items():
         dM, dK = _z(dM, M), _z(dK, K)
-        dtheta = np.empty_like(theta)
-        for i, j in groups:
+        # the singles at once (one pair of products for all modes, not a 1×1 eigvalsh each:
+        # 53 000 of them were a fifth of a Ritz fit's time)
+        dtheta = np.einsum("ij,ij->j", X, dK @ X - (dM @ X) * theta)
+        for i, j in clusters:
             Xg = X[:, i:j]
             form = Xg.T @ (dK - theta[i] * dM) @ Xg
             dtheta[i:j] = np.linalg.eigvalsh(0.5 * (form + form.T))
         out[key] = np.where(omega > 0, dtheta / (2.0 * np.where(omega > 0, omega, 1.0)), np.nan)
-    return omega, out
+    return (omega, out, X) if vectors else (omega, out)
 
 
 def _pair_bases(A, theta0):

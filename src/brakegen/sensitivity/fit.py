@@ -291,6 +291,14 @@ def model_frequencies(brake: Brake, keys, contents: list | None = None, sys=None
     return labels, np.concatenate(f), {k: np.concatenate(v) for k, v in df.items()}
 
 
+def _derivatives(brake: Brake, keys, sys=None) -> tuple[np.ndarray, dict]:
+    """(f, {key: df}) of :func:`model_frequencies` without the labels (the Jacobian's: on the
+    Ritz basis the modes' contents are a fifth of a fit's time)."""
+    if brake.model.basis == "ritz":
+        return _ritz_frequencies(brake, keys, None, sys, labelled=False)[1:]
+    return model_frequencies(brake, keys)[1:]
+
+
 def frequencies(brake: Brake, sys=None) -> np.ndarray:
     """The model frequencies (Hz) of :func:`model_frequencies`, in its order, without labels or
     derivatives (the Ritz basis: one assembly — none if ``sys`` is given — and one symmetric
@@ -308,21 +316,18 @@ def frequencies(brake: Brake, sys=None) -> np.ndarray:
     return f[f < brake.model.ritz.f_max]
 
 
-def _ritz_frequencies(brake: Brake, keys, contents, sys=None):
-    import scipy.linalg
-
+def _ritz_frequencies(brake: Brake, keys, contents, sys=None, labelled: bool = True):
     from brakegen import ritz_analysis
     from brakegen.sensitivity import ritz
 
     sys = ritz_analysis.system(brake) if sys is None else sys
     [s] = ritz.systems(brake, keys, sys=sys)
-    omega, dw = eigen.frequency_derivatives(s.M, s.K0, {k: (d[0], d[1]) for k, d in s.derivatives.items()})
+    omega, dw, X = eigen.frequency_derivatives(s.M, s.K0, {k: (d[0], d[1]) for k, d in s.derivatives.items()},
+                                               vectors=True)
     f = omega / (2 * math.pi)
     keep = np.nonzero(f < brake.model.ritz.f_max)[0]
-    _, X = scipy.linalg.eigh(s.K0, s.M)
     labels = []
-    for n, k in enumerate(keep):
-        c = ritz_analysis.content(s.M, sys.layout, X[:, k])
+    for n, c in enumerate(ritz_analysis.contents(s.M, sys.layout, X[:, keep]) if labelled else []):
         S = max(c["drum_orders"], key=lambda o: c["drum_orders"][o]) if c["drum_orders"] else None
         labels.append((None if S is None else int(S), n, max(COMPONENTS, key=lambda p: c[p])))
         if contents is not None:
@@ -441,7 +446,7 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
 
                 sys = ritz_analysis.system(model)  # kept: the Jacobian at this point reuses it
             if derivatives:
-                cache[k] = (*model_frequencies(model, keys, sys=sys)[1:], model, sys)
+                cache[k] = (*_derivatives(model, keys, sys), model, sys)
             else:
                 cache[k] = (frequencies(model, sys), None, model, sys)
         return cache[k][:2]
@@ -464,8 +469,12 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
             sol = least_squares(residuals, x, jac=jacobian, bounds=(lo, hi), args=(chosen,), method="trf",
                                 xtol=tol, ftol=tol, gtol=tol, x_scale="jac", max_nfev=max_nfev)
             x, nfev = sol.x, nfev + sol.nfev
+            # re-paired on the frequencies and contents alone (no derivatives), on the system
+            # the last evaluation assembled
+            evaluate(x, derivatives=False)
+            model, sys = cache[tuple(np.asarray(x, dtype=float))][2:]
             contents = []
-            labels, f_fit, _ = model_frequencies(_model(brake, free, x * scale), keys, contents)
+            labels, f_fit, _ = model_frequencies(model, [], contents, sys=sys)
             again = pair(measured, labels, f_fit, contents)
             if again == chosen:
                 break
