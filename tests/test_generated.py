@@ -35,19 +35,26 @@ def _env(**extra):
 def test_generated_is_up_to_date_and_reproducible(tmp_path):
     """Regenerate under two PYTHONHASHSEEDs: identical bytes, and equal to the committed files.
 
-    Slow by nature (two full regenerations in subprocesses, each well under 30 s): this is the
-    check that generated/ is what the derivations and templates make.
+    Slow by nature (two full regenerations in subprocesses, ≈ 50 s each on this machine): this
+    is the check that generated/ is what the derivations and templates make. The two run side
+    by side (the suite itself is one process: the second core is otherwise idle).
     """
     from brakegen.codegen.write import compare
 
+    seeds = ("0", "4242")
+    procs = [subprocess.Popen([sys.executable, "-m", "brakegen.codegen", "--out", str(tmp_path / f"seed{seed}")],
+                              cwd=tmp_path, env=_env(PYTHONHASHSEED=seed), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for seed in seeds]
     outputs = []
-    for seed in ("0", "4242"):
+    for seed, proc in zip(seeds, procs):
+        try:
+            _, err = proc.communicate(timeout=600)
+        except subprocess.TimeoutExpired:
+            for q in procs:
+                q.kill()
+            raise
+        assert proc.returncode == 0, err
         out = tmp_path / f"seed{seed}"
-        proc = subprocess.run(
-            [sys.executable, "-m", "brakegen.codegen", "--out", str(out)],
-            cwd=tmp_path, env=_env(PYTHONHASHSEED=seed), capture_output=True, text=True, timeout=300,
-        )
-        assert proc.returncode == 0, proc.stderr
         outputs.append({p.relative_to(out).as_posix(): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()})
     assert outputs[0] == outputs[1], "output depends on PYTHONHASHSEED: " + ", ".join(
         sorted(n for n in outputs[0] if outputs[0].get(n) != outputs[1].get(n))
