@@ -139,6 +139,12 @@ class _Problem:
         r = 1j * np.sqrt(vals.astype(complex))
         return np.concatenate([r, -r])
 
+    def zero(self, scale: float) -> float:
+        """The round-off of s = 0 among tracked values whose largest |value| is ``scale``:
+        ZERO_RADIUS·√ε·|s|max in s (damped), its square in λ = −s² (undamped)."""
+        r = ZERO_RADIUS * math.sqrt(np.finfo(float).eps)
+        return r * scale if self.damped else r * r * scale
+
     def in_band(self, vals, margin: float = 1.0) -> np.ndarray:
         """Mask of tracked values whose |s| lies within ``margin`` × the band."""
         mag = np.abs(vals) if self.damped else np.sqrt(np.abs(vals))
@@ -316,14 +322,16 @@ def _match(a: _Node, b: _Node) -> np.ndarray:
 _ETA_D = 0.1
 
 
-def _d_off(m1, m2, p1, p2, e1, e2, scale) -> np.ndarray:
+def _d_off(m1, m2, p1, p2, e1, e2, scale, zero: float = 0.0) -> np.ndarray:
     """Rule 1b per pair: does D = (λ1 − λ2)² at the midpoint (members m1, m2) miss its first-order
     prediction (p1, p2) by more than _ETA_D·max(|ΔD| from the end's e1, e2, |D|), plus the
-    round-off of a coalescence, (1e-7·λ)², below the band?"""
+    round-off of a coalescence, (1e-7·λ)², below the band? Never for a pair whose members at
+    the midpoint both lie within ``zero`` of 0 (the round-off of s = 0, :meth:`_Problem.zero`)."""
     Dm = (m1 - m2) ** 2
     tol = (_ETA_D * np.maximum(np.abs(Dm - (e1 - e2) ** 2), np.abs(Dm))
            + (1e-7 * 0.5 * np.abs(m1 + m2)) ** 2 + (1e-13 * scale) ** 2)
-    return np.abs(Dm - (p1 - p2) ** 2) > tol
+    noise = np.maximum(np.abs(m1), np.abs(m2)) <= zero
+    return (np.abs(Dm - (p1 - p2) ** 2) > tol) & ~noise
 
 
 def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
@@ -335,7 +343,8 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
        (:func:`_predict`) from both ends, and every prediction lies near an eigenvalue; for a
        pair at m (:func:`_partners`) the gap is to the other eigenvalues, and its D = (λ_i −
        λ_j)² lies within _ETA_D·max(|ΔD|, |D|) of the predicted D (plus the round-off of a
-       coalescence, (1e-7·λ)² — below the band's growth);
+       coalescence, (1e-7·λ)² — below the band's growth), unless both lie inside the round-off
+       of s = 0 (:meth:`_Problem.zero`);
     2. no two branches exchange order between a and b (undamped: real λ; damped: ω of the upper
        half), matched by the predictions, unless they are a pair at an end — two real branches
        can only swap by meeting, and a meeting with any circulatory coupling is a flutter
@@ -344,12 +353,13 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
        without meeting, and the interval lies inside the region (|Δω| ≲ |Δσ|) where they
        interact;
     3. damped: as many branches are predicted (linearly, from either end) to be growing at m
-       as are growing there.
+       as are growing there, outside the round-off of s = 0 on both sides.
 
     With a frequency band, only eigenvalues within 1.2× the band (|s|) are checked.
     """
     damped = prob.damped
     h = b.p - a.p
+    zero = prob.zero(m.scale)
     floor = _CLUSTER * 10 * np.abs(m.vals) + 1e-13 * m.scale
     vm = m.vals
     watch_m = prob.in_band(vm, 1.2)
@@ -384,7 +394,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
             dj = dist[pj].copy()
             dj[np.arange(len(pj)), k] = np.inf
             ll = np.argmin(dj, axis=1)
-            bad = _d_off(vm[pi], vm[pj], pred[k], pred[ll], end.vals[k], end.vals[ll], m.scale)
+            bad = _d_off(vm[pi], vm[pj], pred[k], pred[ll], end.vals[k], end.vals[ll], m.scale, zero)
             if np.any(bad):
                 # not a resolved pair: resolved as two branches instead (the single predictions
                 # within η of their distance), and then they must not exchange order (rule 2
@@ -407,11 +417,11 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
             dl = dist[:, ej].copy()
             dl[mk, np.arange(len(ej))] = np.inf
             ml = np.argmin(dl, axis=0)
-            if np.any(_d_off(vm[mk], vm[ml], pred[ei], pred[ej], end.vals[ei], end.vals[ej], m.scale)):
+            if np.any(_d_off(vm[mk], vm[ml], pred[ei], pred[ej], end.vals[ei], end.vals[ej], m.scale, zero)):
                 strict = True
         if damped:
             grows = (normalised_growth(pred) > NEUTRAL) & (np.abs(pred.imag) <= prob.band)
-            if np.count_nonzero(grows) != m.count:
+            if np.count_nonzero(grows & (np.abs(pred) > zero)) != np.count_nonzero(m.grows & (np.abs(vm) > zero)):
                 return False, None
     # branches exchanging order: matched through the predictions over the whole interval
     perm = _match(a, b)
@@ -501,7 +511,10 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
        coalescence, (1e-7·λ)², below the band) of its prediction — which makes D monotone on
        the interval, so no window opens and closes between the nodes; failing that, both
        members are resolved as single branches (rule 1 with their own distance) and the pair
-       loses its exemption from rule 2;
+       loses its exemption from rule 2. Not for a pair inside the round-off of s = 0 (both
+       members within ZERO_RADIUS·√ε·|s|max of it: D is noise there, and a divergence's
+       flicker pair failed this on every interval down to 1e-9·p — bench/hostile_inputs.py seed
+       71 fuzz file 26: 6413 of its 6493 failed intervals, the 8000-solve budget spent);
     2. no two branches exchange order between the ends (undamped: the real λ; damped: ω of the
        upper-half branches), matched through the predictions, except the two members of a pair
        at an end — two real branches can swap only by meeting, and a meeting with any
@@ -509,7 +522,9 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
        damped, two branches whose σ stay apart by at least twice the change of their ω
        difference across the interval (they pass each other without meeting; halving there
        cost ≈ 45 solves per passage on the damped 77-DOF brake);
-    3. damped: as many branches are predicted to be growing at the midpoint as are growing.
+    3. damped: as many branches are predicted to be growing at the midpoint as are growing
+       (both counted outside the round-off of s = 0, where "growing" flickers; a divergence
+       still changes the nodes' counts, which brackets it).
 
     A resolved interval (growing count at the midpoint equal to one end's) is accepted when the
     branches matched from a to b that start to grow there are none (quiet, or only
