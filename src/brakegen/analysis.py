@@ -170,6 +170,9 @@ class Onset:
     growth_frequency_hz: float | None  # frequency of that eigenvalue, Hz (None: σ = 0, all tie)
     mu_max: float
     unstable: bool = False  # at the configured μ, beyond the band
+    evaluations: int = 0  # eigen-solves of the order's onset scan
+    unresolved: int = 0  # intervals it accepted only because its budget (max_evals) ran out
+    max_evals: int | None = None  # that budget
 
 
 def _describe(modes: list[Mode], index: int) -> str:
@@ -177,17 +180,22 @@ def _describe(modes: list[Mode], index: int) -> str:
     return f"mode {index + 1} ({m.frequency_hz:.1f} Hz, {m.dominant})"
 
 
-def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy") -> list[Onset]:
+def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy",
+                      max_evals: int | None = None) -> list[Onset]:
     """μ_c per drum order: the first |μ| ≥ 0 (in the direction of the configured signed
-    friction, :attr:`~brakegen.params.Model.friction_direction`) where one mode grows."""
+    friction, :attr:`~brakegen.params.Model.friction_direction`) where one mode grows — with
+    the scan's eigen-solves and the intervals it left unresolved at its budget ``max_evals``
+    (None: the scan's default, :data:`~brakegen.stability.onset.MAX_EVALS_FIRST`)."""
     from brakegen.stability import solvers
 
     sign = brake.model.friction_direction
     mu = brake.model.signed_friction
     result = []
+    solver = solvers.get("tracking", max_evals=max_evals)
     for model in assemble(brake, backend=backend):
-        onset = solvers.get("tracking").first(model.M, model.lining_stiffness, sign * model.friction_stiffness,
-                                              model.C, p_max=mu_max)
+        scan = solver.onsets(model.M, model.lining_stiffness, sign * model.friction_stiffness, model.C,
+                             p_max=mu_max, first_only=True)
+        onset = scan[0] if scan else None
         base = modes_at(model, 0.0)
         if onset is None:
             mu_c = freq = merging = None
@@ -198,7 +206,7 @@ def critical_friction(brake: Brake, mu_max: float = 2.0, backend: str = "numpy")
         top = max(modes_at(model, mu), key=lambda m: m.growth_rate)
         f_sigma = abs(top.frequency_hz) if top.growth_rate != 0 else None  # σ = 0: all modes tie
         result.append(Onset(model.S, mu_c, freq, merging, float(top.growth_rate), f_sigma, mu_max,
-                            top.unstable))
+                            top.unstable, scan.evaluations, scan.unresolved, scan.max_evals))
     return result
 
 

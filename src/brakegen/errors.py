@@ -40,3 +40,10 @@ class BasisWarning(PlausibilityWarning):
     the convergence tolerance on the next larger basis (:func:`brakegen.convergence.basis_check`)
     — legal, and the answers are those of that basis, but not the brake's."""
 
+
+
+class ScanWarning(PlausibilityWarning):
+    """An onset scan that ran out of its eigen-solve budget (``max_evals``) and accepted
+    intervals it could not resolve (:attr:`brakegen.stability.Onsets.unresolved`): an onset in
+    them may be missing or misplaced — the answer stands, but without the scan's guarantee.
+    The command line prints it as a warning line naming the option that raises the budget."""

@@ -219,8 +219,10 @@ def _damping_text(d) -> str:
     return f"drum {d.drum:g}, leading {d.leading:g}, trailing {d.trailing:g}"
 
 
-def _stability_section(brake: Brake, out: list[str], mu_max: float):
-    onsets = analysis.critical_friction(brake, mu_max=mu_max)
+def _stability_section(brake: Brake, out: list[str], mu_max: float, max_evals: int | None = None):
+    from brakegen.commands._args import unresolved_orders, unresolved_sentence, warn_unresolved
+
+    onsets = analysis.critical_friction(brake, mu_max=mu_max, max_evals=max_evals)
     d = brake.model.damping
     damping = (f"modal damping ratios {_damping_text(d)}" if (d.drum, d.leading, d.trailing) != (0, 0, 0)
                else "no damping configured (undamped)")
@@ -246,6 +248,12 @@ def _stability_section(brake: Brake, out: list[str], mu_max: float):
     out += ["", f"σ > 5e-8·|s| is a growing (squealing) mode (the stated band above round-off, "
             f"`brakegen.stability.band`). {verdict} Per-S decoupling is the paper's approximation "
             "(SPEC §5).", ""]
+    unresolved = unresolved_orders(onsets)
+    if unresolved:
+        sentence = unresolved_sentence(*unresolved)
+        out += [f"**Unresolved:** {sentence}.", ""]
+        lines.append(f"unresolved: {sentence}")
+        warn_unresolved(*unresolved)
     out += _complex_modes_table(brake)
     return onsets, lines
 
@@ -298,17 +306,21 @@ def _mu_range(brake: Brake, onsets, mu_max: float) -> tuple[float, str]:
     return hi, f"about 1.5 × the larger of the largest onset (μ_c = {largest:.4g} at S = {S}) and the configured μ"
 
 
-def build(brake: Brake, out_dir: str | Path, mu_max: float = 1.5, params_path: str | None = None) -> Summary:
+def build(brake: Brake, out_dir: str | Path, mu_max: float = 1.5, params_path: str | None = None,
+          max_evals: int | None = None) -> Summary:
     """Compute everything and write ``report.md`` with its figures as the folder ``out_dir``.
 
     ``params_path``: the parameter file ``brake`` was read from, as the user gave it (None: the
     embedded reference brake); it is named in the report and in its "Reproduce" lines.
+    ``max_evals``: the eigen-solve budget of the stability section's onset scans (None: the
+    scan's default); intervals they leave unresolved are stated there and warned about.
     The folder appears whole or not at all (:func:`publish`); an existing ``out_dir`` that is
     not a previous report is refused (:func:`check_out_dir`) before anything is computed.
     """
     t0 = time.perf_counter()
     target = check_out_dir(out_dir)
-    report, figures, lines = publish(lambda work: _write(brake, work, out_dir, params_path, mu_max), out_dir)
+    report, figures, lines = publish(lambda work: _write(brake, work, out_dir, params_path, mu_max, max_evals),
+                                     out_dir)
     return Summary(target / report.name, [target / f.name for f in figures], lines, time.perf_counter() - t0)
 
 
@@ -334,19 +346,21 @@ def _reproduce(command: list[str]) -> str:
     return " ".join(shlex.quote(c) for c in command)
 
 
-def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_max: float):
+def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_max: float,
+           max_evals: int | None = None):
     """Write the report into the (temporary) folder ``out_dir``; ``shown_dir`` is the name shown."""
     from brakegen import plots
 
     m = brake.model
     reference, source = _source(brake, params_path)
     params_args = [] if params_path is None else ["--params", str(params_path)]
+    budget_args = [] if max_evals is None else ["--max-evals", str(max_evals)]
     if m.basis == "ritz":
         from brakegen import report_ritz
 
         md = [REPORT_HEADING, "", f"{source} SI units.", "", "```", brake.summary(), "```", ""]
-        figures, lines, _ = report_ritz.write(brake, out_dir, shown_dir, params_path, mu_max, md)
-        return _finish(brake, out_dir, shown_dir, params_args, mu_max, md, figures, lines)
+        figures, lines, _ = report_ritz.write(brake, out_dir, shown_dir, params_path, mu_max, md, max_evals)
+        return _finish(brake, out_dir, shown_dir, params_args + budget_args, mu_max, md, figures, lines)
     md: list[str] = [
         REPORT_HEADING,
         "",
@@ -361,7 +375,7 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
     lines = _table1_section(md)
     orders, mode_lines = _modes_section(brake, md, reference)
     lines += mode_lines
-    onsets, onset_lines = _stability_section(brake, md, mu_max)
+    onsets, onset_lines = _stability_section(brake, md, mu_max, max_evals)
     lines += onset_lines
     hi, why = _mu_range(brake, onsets, mu_max)
     mu_conf = m.friction
@@ -416,7 +430,7 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
         figures.append(path)
         md += [f"![mode shapes S = {order.S}]({path.name})", ""] + ([note, ""] if note else [])
 
-    md += _damping_section(brake, onsets, mu_max)
+    md += _damping_section(brake, onsets, mu_max, max_evals)
     md += _accuracy_section(brake, orders, reference, params_path)
     from brakegen.convergence import report_sections
     from brakegen.studies.report_section import section as montecarlo_section
@@ -433,7 +447,7 @@ def _write(brake: Brake, out_dir: Path, shown_dir, params_path: str | None, mu_m
     sens_lines, sens_figures = sensitivity_section(brake, out_dir, params_args, mu_max, 12)
     md += sens_lines
     figures += sens_figures
-    return _finish(brake, out_dir, shown_dir, params_args, mu_max, md, figures, lines)
+    return _finish(brake, out_dir, shown_dir, params_args + budget_args, mu_max, md, figures, lines)
 
 
 def _finish(brake: Brake, out_dir: Path, shown_dir, params_args, mu_max: float, md, figures, lines):
@@ -497,7 +511,7 @@ def _accuracy_section(brake: Brake, orders, reference: bool, params_path) -> lis
 DAMPING_EXAMPLE = {"drum": 0.002, "leading": 0.01, "trailing": 0.01}
 
 
-def _damping_section(brake: Brake, onsets, mu_max: float) -> list[str]:
+def _damping_section(brake: Brake, onsets, mu_max: float, max_evals: int | None = None) -> list[str]:
     """The configured damping's effect on μ_c (against the undamped brake), or an example's."""
     d = brake.model.damping
     configured = (d.drum, d.leading, d.trailing) != (0.0, 0.0, 0.0)
@@ -505,7 +519,7 @@ def _damping_section(brake: Brake, onsets, mu_max: float) -> list[str]:
         other = brake
         for key in DAMPING_EXAMPLE:
             other = other.with_value(f"model.damping.{key}", 0.0)
-        undamped, damped = analysis.critical_friction(other, mu_max=mu_max), onsets
+        undamped, damped = analysis.critical_friction(other, mu_max=mu_max, max_evals=max_evals), onsets
         intro = (f"Damping as configured (`[model] damping`: {_damping_text(d)}), beside the same brake "
                  "undamped.")
         head = "| S | μ_c undamped | μ_c as configured (damped) | onset [Hz] as configured |"
@@ -513,7 +527,7 @@ def _damping_section(brake: Brake, onsets, mu_max: float) -> list[str]:
         other = brake
         for key, value in DAMPING_EXAMPLE.items():
             other = other.with_value(f"model.damping.{key}", value)
-        undamped, damped = onsets, analysis.critical_friction(other, mu_max=mu_max)
+        undamped, damped = onsets, analysis.critical_friction(other, mu_max=mu_max, max_evals=max_evals)
         ratios = ", ".join(f"{k} {v:g}" for k, v in DAMPING_EXAMPLE.items())
         intro = ("No damping is configured (`[model] damping` is 0 for drum and shoes): every result above "
                  f"is undamped. As an example only — not this brake's damping — modal damping ratios {ratios} "

@@ -206,26 +206,46 @@ def _mu_hi(onsets, mu_max: float, friction: float) -> float:
     return float(min(mu_max, max(want, 0.1)))
 
 
-def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md: list[str]):
+def unresolved_note(onsets) -> str:
+    """The sentence on the intervals the onset scan (an :class:`~brakegen.stability.Onsets`)
+    left unresolved at its budget, with a :class:`~brakegen.errors.ScanWarning` of it; "" when
+    it left none."""
+    from brakegen.commands._args import unresolved_sentence, warn_unresolved
+
+    if not onsets.unresolved:
+        return ""
+    warn_unresolved(onsets.unresolved, onsets.evaluations, onsets.max_evals)
+    return unresolved_sentence(onsets.unresolved, onsets.evaluations, onsets.max_evals)
+
+
+def write(brake: Brake, out_dir: Path, shown_dir, params_path, mu_max: float, md: list[str],
+          max_evals: int | None = None):
     """Append the Ritz sections to ``md`` and write the figures into ``out_dir``; returns
-    (figures, summary lines, params args)."""
+    (figures, summary lines, params args). ``max_evals``: the stability section's onset scan's
+    eigen-solve budget (None: its default); intervals it leaves unresolved are stated there,
+    in the summary lines, and warned about (:func:`unresolved_note`)."""
     from brakegen import plots, ritz_analysis as ra
     from brakegen.report import _reproduce
 
     params_args = [] if params_path is None else ["--params", str(params_path)]
     sys = ra.system(brake)
     modes = ra.natural_modes(brake, sys)
-    onsets = ra.onsets(brake, mu_max=mu_max, sys=sys)
+    onsets = ra.onsets(brake, mu_max=mu_max, sys=sys, max_evals=max_evals)
     operating = ra.operating_modes(brake, sys)
     md += _model_lines(brake, sys)
     md += _modes_lines(modes)
     md += _onset_lines(brake, onsets, operating, mu_max, params_args)
+    unresolved = unresolved_note(onsets)
+    if unresolved:
+        md += [f"**Unresolved:** {unresolved}.", ""]
     shape_lines, shape_figures = _onset_shapes(brake, sys, onsets, out_dir)
     md += shape_lines
     lines = [f"Ritz model, n = {sys.n}: {len(modes)} modes below {brake.model.ritz.f_max:g} Hz, "
              f"{len(onsets)} onsets for |mu| <= {mu_max:g}"
              + (f", the first at mu_c = {onsets[0].mu_c:.4f} ({onsets[0].frequency_hz:.0f} Hz, "
                 f"{label(onsets[0].content)})" if onsets else "")]
+    if unresolved:
+        lines.append(f"unresolved: {unresolved}")
 
     figures = list(shape_figures)
     hi = _mu_hi(onsets, mu_max, brake.model.friction)

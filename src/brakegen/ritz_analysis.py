@@ -177,31 +177,36 @@ class RitzOnset:
     growth_law: str = "linear"
 
 
-def onsets(brake, mu_max: float = 2.0, sys=None) -> list[RitzOnset]:
+def onsets(brake, mu_max: float = 2.0, sys=None, max_evals: int | None = None):
     """Every onset for 0 ≤ |μ| ≤ mu_max in the direction ``brake.model.friction_direction``
     (the "tracking" solver of :mod:`brakegen.stability.solvers` on M, K0, sign·K1, in the band
-    f_max), by mu_c."""
+    f_max), by mu_c: an :class:`~brakegen.stability.Onsets` list of :class:`RitzOnset`, with the
+    scan's ``evaluations`` and ``unresolved`` (intervals left at its budget ``max_evals``;
+    None: the scan's default)."""
     sys = sys or system(brake)
-    return system_onsets(sys, brake.model.friction_direction, mu_max, brake.model.ritz.f_max)
+    return system_onsets(sys, brake.model.friction_direction, mu_max, brake.model.ritz.f_max, max_evals)
 
 
-def system_onsets(sys, sign: float, mu_max: float, f_max: float) -> list[RitzOnset]:
+def system_onsets(sys, sign: float, mu_max: float, f_max: float, max_evals: int | None = None):
     """:func:`onsets` of an assembled system: friction direction ``sign`` (±1), 0 ≤ |μ| ≤
     ``mu_max``, the band ``f_max`` (Hz) — for callers with many designs and no Brake each."""
-    from brakegen.stability import complex_modes, solvers
+    from brakegen.stability import Onsets, complex_modes, solvers
 
     K1 = sign * sys.K1
     out = []
     # the band: only branches near it are resolved (the basis's unconverged top goes unstable
     # at tiny μ and would cost most of the scan)
-    for o in solvers.get("tracking").onsets(sys.M, sys.K0, K1, sys.C, p_max=mu_max, f_max_hz=f_max):
+    found = solvers.get("tracking", max_evals=max_evals).onsets(sys.M, sys.K0, K1, sys.C, p_max=mu_max,
+                                                                f_max_hz=f_max)
+    for o in found:
         if not o.frequency_hz < f_max:
             continue
         cm = complex_modes(sys.M, sys.K0 + o.p * K1, sys.C)
         k = int(np.argmin(np.abs(cm.s - 1j * o.omega)))
         out.append(RitzOnset(float(o.p), float(o.frequency_hz), o.mechanism,
                              content(sys.M, sys.layout, cm.shapes[:, k]), o.growth_law))
-    return sorted(out, key=lambda o: o.mu_c)
+    return Onsets(sorted(out, key=lambda o: o.mu_c), evaluations=found.evaluations, unresolved=found.unresolved,
+                  max_evals=found.max_evals)
 
 
 def unlisted_growing(onsets, modes, mu: float) -> int:

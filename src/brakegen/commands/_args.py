@@ -75,6 +75,73 @@ def mu_max(text: str) -> float:
     return value
 
 
+#: The largest eigen-solve budget of one onset scan the command line accepts (--max-evals).
+MAX_EVALS_LIMIT = 100_000_000
+
+
+def max_evals(text: str) -> int:
+    """An onset scan's eigen-solve budget: a whole number 1 … :data:`MAX_EVALS_LIMIT`."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (allowed: 1 … {MAX_EVALS_LIMIT})") from None
+    if not 1 <= value <= MAX_EVALS_LIMIT:
+        raise argparse.ArgumentTypeError(f"{text} must be between 1 and {MAX_EVALS_LIMIT}")
+    return value
+
+
+def add_max_evals_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--max-evals", type=max_evals, default=None, metavar="N",
+                        help="eigen-solve budget of each onset scan (default 8000; the paper basis, which "
+                             "stops at each order's first onset, 4000); past it a warning says how many "
+                             "intervals were left unresolved")
+
+
+def warn_unresolved(unresolved: int, evaluations: int, budget, what: str = "the onset scan") -> bool:
+    """A :class:`~brakegen.errors.ScanWarning` (one line, printed on stderr as ``brakegen <cmd>:
+    warning: …`` after the output) when ``unresolved`` > 0; whether it was issued. ``what``
+    names the scan(s); ``budget`` the --max-evals each had."""
+    import warnings
+
+    from brakegen.errors import ScanWarning
+
+    if not unresolved:
+        return False
+    warnings.warn(ScanWarning(unresolved_sentence(unresolved, evaluations, budget, what)), stacklevel=2)
+    return True
+
+
+def unresolved_sentence(unresolved: int, evaluations: int, budget, what: str = "the onset scan") -> str:
+    """What :func:`warn_unresolved` says (the report prints it too)."""
+    return (f"{what} left {unresolved} interval(s) unresolved after {evaluations} eigen-solves (budget "
+            f"--max-evals {budget} per scan): an onset in them may be missing or misplaced; raise --max-evals "
+            f"(e.g. {min(10 * int(budget), MAX_EVALS_LIMIT)}) to resolve them")
+
+
+def unresolved_orders(onsets) -> tuple[int, int, object, str] | None:
+    """(unresolved, eigen-solves, budget, what) of the paper basis's per-order scans
+    (``analysis.Onset`` items) that left intervals unresolved, or None."""
+    bad = [o for o in onsets if o.unresolved]
+    if not bad:
+        return None
+    orders = ", ".join(str(o.S) for o in bad)
+    what = f"the onset scan of drum order S = {orders}" if len(bad) == 1 else \
+        f"the onset scans of drum orders S = {orders}"
+    return sum(o.unresolved for o in bad), sum(o.evaluations for o in bad), bad[0].max_evals, what
+
+
+def warn_unresolved_orders(onsets) -> bool:
+    """:func:`warn_unresolved` for the paper basis's per-order scans (``analysis.Onset`` items)."""
+    got = unresolved_orders(onsets)
+    return warn_unresolved(*got) if got else False
+
+
+def scan_json(scan) -> dict:
+    """The ``"scan"`` object of the --json outputs: eigen-solves, unresolved intervals, budget
+    (an :class:`~brakegen.stability.Onsets` or an ``analysis.Onset``)."""
+    return {"evaluations": int(scan.evaluations), "unresolved": int(scan.unresolved), "max_evals": scan.max_evals}
+
+
 def drum_orders(text: str) -> list[int]:
     """Drum orders as an order list (see :func:`order_list`), each an integer >= 2 and at most
     the parameter files' limits (:data:`~brakegen.params.MAX_DRUM_ORDER`, that many orders)."""

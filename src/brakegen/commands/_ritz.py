@@ -5,6 +5,7 @@
               "modes": [{"frequency_hz", "content": {…}}]}
   stability: {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
               "onsets": [{"mu_c", "frequency_hz", "content", "mechanism", "growth_law"}],
+              "scan": {"evaluations", "unresolved", "max_evals"},
               "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate",
                   "damping_ratio", "effective_damping", "unstable", "content"}],
                   "growing_unlisted": int}}
@@ -12,7 +13,9 @@
    "growth_law": "sqrt" a coalescence, "linear" a damped crossing at sigma = 0, "edge" an onset
    on the band's edge — the text table marks it "*"; "growing_unlisted": modes growing at mu
    beyond what the listed onsets up to |mu| account for — onsets beyond --mu-max, or branches
-   that started to grow above f_max and came down into the band — with a note in the text)
+   that started to grow above f_max and came down into the band — with a note in the text;
+   "scan": the onset scan's eigen-solves, the intervals it left unresolved when its budget
+   --max-evals ran out — then also a warning line on stderr — and that budget)
 """
 
 from __future__ import annotations
@@ -83,17 +86,21 @@ def run_stability(args, brake) -> int:
     from brakegen import ritz_analysis as ra
     from brakegen.fileio import to_json
 
+    from brakegen.commands._args import scan_json, warn_unresolved
+
     sys = ra.system(brake)
     warn_basis(brake, sys)
-    ons = ra.onsets(brake, mu_max=args.mu_max, sys=sys)
+    ons = ra.onsets(brake, mu_max=args.mu_max, sys=sys, max_evals=args.max_evals)
     operating = ra.operating_modes(brake, sys)
     m, r = brake.model, brake.model.ritz
+    warn_unresolved(ons.unresolved, ons.evaluations, ons.max_evals)
     if args.json:
         print(to_json({
             "params": args.params or "reference", "basis": "ritz", "n": sys.n, "f_max": r.f_max,
             "friction": m.friction, "rotation": m.rotation, "mu_max": args.mu_max,
             "onsets": [{"mu_c": o.mu_c, "frequency_hz": o.frequency_hz, "content": o.content,
                         "mechanism": o.mechanism, "growth_law": o.growth_law} for o in ons],
+            "scan": scan_json(ons),
             "operating_point": {"mu": m.signed_friction,
                                 "modes": [ra.mode_json(md, complex_=True) for md in operating],
                                 "growing_unlisted": ra.unlisted_growing(ons, operating, m.signed_friction)},

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from brakegen.commands._args import add_params_flag, mu_max, output_file
+from brakegen.commands._args import add_params_flag, max_evals, mu_max, output_file
 
 HELP = "squeal propensity under manufacturing scatter: Monte-Carlo study in chunks on Dask"
 DESCRIPTION = """\
@@ -69,13 +69,20 @@ temporary folder).
    "families": [{"family", "onsets", "designs", "fraction", "mu_c": {"mean", "sd", "min", "p05", "p50",
                  "p95", "max"}, "histogram": {"edges", "counts"}, "frequency_hz": {"min", "p50", "max"}}],
    "mu_c": {"with_onset", "p05", "p50", "p95"},
-   "importance": [{"key", "rank_correlation", "rank_correlation_mu_c", "sobol_first", "sobol_total"}]}
+   "importance": [{"key", "rank_correlation", "rank_correlation_mu_c", "sobol_first", "sobol_total"}],
+   "scan": {"designs_unresolved", "unresolved", "evaluations", "evaluations_unresolved",
+            "max_evals"} | null}
 propensity: fraction of the N designs unstable at their own friction, with the exact
 Clopper-Pearson 95 % interval; bands: base-ten 1/3-octave bands (IEC 61260-1) of the
 fastest-growing mode, each the fraction of all N designs squealing in it; importance: Spearman
 rank correlation of each key with the verdict, Sobol' indices (sobol only; else null);
 families: every onset's mu_c by the onset's content (paper: its drum order), "onsets" of it,
 "designs" with at least one (a Ritz design can have two of one content), fraction = designs / N.
+scan (Ritz; null for the paper model, whose batched scan has a fixed grid): the designs' onset
+scans over every row — rows that left intervals unresolved when the budget --max-evals N
+(default 8000 eigen-solves per design) ran out, those intervals in all (per design: the table's
+column "unresolved"), the eigen-solves of all scans and of those rows'; > 0 also prints a warning line on stderr
+(an onset of those designs may be missing or misplaced: raise --max-evals).
 --plot FILE.png|.svg|.pdf: propensity by band, mu_c histograms, importance. Progress with an
 estimate of the time left goes to stderr for runs over 2 s (--quiet: off).
 """
@@ -97,6 +104,8 @@ def add_arguments(parser):
     parser.add_argument("--chunk", type=int, default=None, metavar="N", help="designs per task")
     parser.add_argument("--mu-max", type=mu_max, default=2.0, metavar="MU",
                         help="search onsets in 0 <= |mu| <= MU (default 2)")
+    parser.add_argument("--max-evals", type=max_evals, default=None, metavar="N",
+                        help="eigen-solve budget of each Ritz design's onset scan (default 8000)")
     parser.add_argument("--out", type=output_file, default=None, metavar="FILE.csv|.parquet|.nc",
                         help="per-design table")
     parser.add_argument("--resume", action="store_true", help="continue an interrupted study from FILE.parts/")
@@ -167,7 +176,8 @@ def run(args) -> int:
             raise InputError("--workers: applies to the local schedulers; a dask.distributed cluster has its own")
         if args.workers < 1:
             raise InputError(f"--workers {args.workers}: must be >= 1")
-    study = montecarlo.prepare(brake, scatter, args.samples, args.seed, args.sampler, args.mu_max, args.chunk)
+    study = montecarlo.prepare(brake, scatter, args.samples, args.seed, args.sampler, args.mu_max, args.chunk,
+                               args.max_evals)
     client = montecarlo.connect(args.scheduler) if kind == "address" else None
     if brake.model.basis == "ritz":  # every design is solved on the file's basis: say if it is too small
         from brakegen.commands._ritz import warn_basis
@@ -201,6 +211,13 @@ def run(args) -> int:
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
+    scan = result["scan"]
+    if scan and scan["unresolved"]:
+        from brakegen.commands._args import warn_unresolved
+
+        warn_unresolved(scan["unresolved"], scan["evaluations_unresolved"], scan["max_evals"],
+                        f"the onset scans of {scan['designs_unresolved']} of {result['evaluations']} designs "
+                        f"(column unresolved of --out)")
     if args.plot:
         from brakegen.studies.figures import study_figure
 

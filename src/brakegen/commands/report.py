@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, output_dir, mu_max
+from brakegen.commands._args import add_json_flag, add_max_evals_flag, add_params_flag, output_dir, mu_max
 
 HELP = "the main job: Table 1, coupled frequencies vs Table 2, critical friction, plots (Markdown)"
 DESCRIPTION = """\
@@ -35,6 +35,10 @@ figure names above, report.md starting "# brakegen report"): the swap replaces t
 so any other folder is refused before anything is computed.
 
 --json schema: {"report": path, "figures": [paths], "summary": [lines], "seconds": float}
+
+--max-evals N: the eigen-solve budget of the stability section's onset scans (and the damping
+comparison's). When a scan runs out of it, the intervals it left unresolved are stated in the
+stability section and the summary ("unresolved: ..."), and a warning line goes to stderr.
 """
 
 
@@ -44,6 +48,7 @@ def add_arguments(parser):
                         help="output folder: new, empty or a previous report (default: ./report)")
     parser.add_argument("--mu-max", type=mu_max, default=1.5, metavar="MU",
                         help="friction range of the onset search; the diagrams' at most (default 1.5)")
+    add_max_evals_flag(parser)
     add_json_flag(parser)
 
 
@@ -53,7 +58,8 @@ def run(args) -> int:
 
     report.check_out_dir(args.out)  # refused before any work
     brake = params.load(args.params)
-    summary = report.build(brake, args.out, mu_max=args.mu_max, params_path=args.params)
+    summary = report.build(brake, args.out, mu_max=args.mu_max, params_path=args.params,
+                           max_evals=args.max_evals)
     if args.json:
         print(to_json({"report": str(summary.path), "figures": [str(p) for p in summary.figures],
                        "summary": summary.lines, "seconds": summary.seconds}), end="")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from brakegen.commands._args import add_json_flag, add_params_flag, mu_max
+from brakegen.commands._args import add_json_flag, add_max_evals_flag, add_params_flag, mu_max
 
 HELP = "critical friction coefficient per drum order, onset frequency, growth rates"
 DESCRIPTION = """\
@@ -22,11 +22,15 @@ sigma > 0.
   {"params": FILE|"reference", "friction": mu, "rotation": "forward"|"reverse", "mu_max": float,
    "drum_orders": [{"S": int, "mu_critical": float|null, "onset_frequency_hz": Hz|null,
                     "merging": [str, str]|null, "growth_rate": 1/s, "growth_frequency_hz": Hz|null,
-                    "unstable": bool}],
+                    "unstable": bool, "scan": {"evaluations", "unresolved", "max_evals"}}],
    "operating_point": {"mu": signed mu, "drum_orders": [{"S": int, "modes": [{"frequency_hz",
        "growth_rate", "damping_ratio", "effective_damping", "unstable",
        "content": {"drum", "leading", "trailing"}}]}]}}
-mu_critical is null when the order is stable for |mu| <= mu_max.
+mu_critical is null when the order is stable for |mu| <= mu_max. "scan": the order's onset scan —
+eigen-solves, intervals left unresolved because its budget (--max-evals; 4000 per order here,
+the scan stops at the first onset) ran out, and that budget. unresolved > 0 also prints a
+warning line on stderr: an onset in those intervals may be missing or misplaced (raise
+--max-evals).
 
 basis = "ritz" (the whole-brake Ritz model; model.damping damps each component in its own
 modes): every onset for 0 <= |mu| <= mu_max in the direction of the signed friction with
@@ -34,8 +38,10 @@ frequency below model.ritz.f_max, sorted by mu_c (|mu| at the onset), and the co
 the signed friction below f_max. --json:
   {"params", "basis": "ritz", "n", "f_max", "friction", "rotation", "mu_max",
    "onsets": [{"mu_c", "frequency_hz", "content", "mechanism", "growth_law"}],
+   "scan": {"evaluations", "unresolved", "max_evals"},
    "operating_point": {"mu", "modes": [{"frequency_hz", "growth_rate", "damping_ratio",
        "effective_damping", "unstable", "content"}], "growing_unlisted": int}}
+   (scan: as above, one scan for every onset, budget 8000 by default)
    (content as in `brakegen modes --help`; growing_unlisted: modes growing at mu that no listed
    onset up to |mu| accounts for — a branch that started to grow above f_max and came down into
    the band, or an onset beyond --mu-max; the text prints a note)
@@ -51,12 +57,14 @@ def add_arguments(parser):
     add_params_flag(parser)
     parser.add_argument("--mu-max", type=mu_max, default=2.0, metavar="MU",
                         help="search the onset in 0 <= |mu| <= MU (default 2)")
+    add_max_evals_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
     from brakegen import analysis, params
     from brakegen.commands import _modetable
+    from brakegen.commands._args import scan_json, warn_unresolved_orders
     from brakegen.fileio import to_json
 
     brake = params.load(args.params)
@@ -64,9 +72,10 @@ def run(args) -> int:
         from brakegen.commands._ritz import run_stability
 
         return run_stability(args, brake)
-    onsets = analysis.critical_friction(brake, mu_max=args.mu_max)
+    onsets = analysis.critical_friction(brake, mu_max=args.mu_max, max_evals=args.max_evals)
     operating = analysis.operating_modes(brake)
     m = brake.model
+    warn_unresolved_orders(onsets)
     if args.json:
         print(to_json({
             "params": args.params or "reference", "friction": m.friction, "rotation": m.rotation,
@@ -75,7 +84,7 @@ def run(args) -> int:
                 "S": o.S, "mu_critical": o.mu_critical, "onset_frequency_hz": o.frequency_hz,
                 "merging": list(o.merging) if o.merging else None,
                 "growth_rate": o.growth_rate, "growth_frequency_hz": o.growth_frequency_hz,
-                "unstable": o.unstable,
+                "unstable": o.unstable, "scan": scan_json(o),
             } for o in onsets],
             "operating_point": _modetable.to_json(m.signed_friction, operating),
         }), end="")

@@ -6,7 +6,7 @@ import sys
 import time
 import warnings
 
-from brakegen.commands._args import add_params_flag, drum_orders, output_file
+from brakegen.commands._args import add_max_evals_flag, add_params_flag, drum_orders, output_file
 
 HELP = "stability over a grid: friction, lining and any other parameter by its TOML key"
 DESCRIPTION = """\
@@ -45,6 +45,8 @@ every list value and every combination of the slow axes is validated as in a par
 Give the slow axes (anything but friction and lining.*) first: they are then evaluated chunk by
 chunk in bounded memory. After a fast axis they are held, at most 40000 combinations x orders.
 An axis whose end lies outside the plausible range of its key prints a warning line.
+The mode-coupling diagram (paper basis, friction alone) dashes each order's mu_c, from its
+onset scan (budget --max-evals); a scan that left intervals unresolved prints a warning line.
 """
 
 
@@ -62,6 +64,7 @@ def add_arguments(parser):
     parser.add_argument("--plot", metavar="FILE.png", type=output_file, default=None,
                         help="also draw the stability map (.png, .svg or .pdf)")
     parser.add_argument("--backend", choices=("numpy", "c"), default="numpy", help="kernel backend")
+    add_max_evals_flag(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -204,16 +207,19 @@ def run(args) -> int:
         progress.close()
 
     if args.plot:
-        draw_plot(args.plot, brake, axes, args.vary, None if ritz else orders, keep, None if ritz else which)
+        draw_plot(args.plot, brake, axes, args.vary, None if ritz else orders, keep, None if ritz else which,
+                  max_evals=args.max_evals)
     return 0
 
 
-def draw_plot(path, brake, axes, vary, orders, keep, which) -> None:
+def draw_plot(path, brake, axes, vary, orders, keep, which, max_evals=None) -> None:
     """--plot (also the report's stability map): axes named with units, log axes drawn log
     (``vary``: the --vary texts), the configured brake marked; ``keep``, ``which``: the largest
     σ over the drum ``orders`` per grid point and the index of the order it belongs to.
     A Ritz brake (``orders`` and ``which`` None): the whole system's largest σ below f_max, no
-    per-order regions, and a growth curve for friction alone."""
+    per-order regions, and a growth curve for friction alone. The paper's mode-coupling diagram
+    (friction alone) marks each order's μ_c from its onset scan (budget ``max_evals``; a warning
+    when it left intervals unresolved)."""
     import numpy as np
 
     from brakegen import analysis, plots
@@ -233,9 +239,13 @@ def draw_plot(path, brake, axes, vary, orders, keep, which) -> None:
                             marker=None if None in configured else (*configured, "configured brake"))
     elif not ritz and axes[0].key in ("friction", "model.friction"):
         # friction alone: the mode-coupling diagram, every branch of every order against μ
+        from brakegen.commands._args import warn_unresolved_orders
+
         selected = brake.with_value("model.drum_orders", orders)
-        onsets = {o.S: o.mu_critical for o in analysis.critical_friction(
-            selected, mu_max=max(float(np.max(np.abs(axes[0].values))), 1e-9))}
+        scans = analysis.critical_friction(selected, mu_max=max(float(np.max(np.abs(axes[0].values))), 1e-9),
+                                           max_evals=max_evals)
+        warn_unresolved_orders(scans)
+        onsets = {o.S: o.mu_critical for o in scans}
         names = {o.S: analysis.mode_labels(o) for o in analysis.natural_modes(selected)}
         plots.mode_coupling_grid(path, [
             dict(mu=c.mu, frequency_hz=c.frequency_hz, growth_rate=c.growth_rate, drum_order=c.S,

@@ -14,7 +14,9 @@ Conventions (used by every function here):
 Functions:
 
 - :func:`complex_modes` — eigenvalues and displacement mode shapes, batched.
-- :func:`flutter_onset` — the first p ≥ 0 at which ``K0 + p K1`` has a growing mode.
+- :func:`flutter_onset` — the first p ≥ 0 at which ``K0 + p K1`` has a growing mode;
+  :func:`flutter_onsets` — every onset, as :class:`Onsets` (a list that also carries the scan's
+  eigen-solves and the intervals it left unresolved when its budget ran out).
 - :func:`growth_rates` — the largest growth rate per point, fast for undamped 4×4 sweeps.
 - :func:`damping_ratio`, :func:`component_damping`, :func:`block_damping` — small helpers.
 
@@ -29,7 +31,7 @@ functions that need it).
 
 from brakegen.stability.growth import SIGMA_TOL, SPLIT_TOL, GrowthRates, growth_rates
 from brakegen.stability.modes import ComplexModes, block_damping, complex_modes, component_damping, damping_ratio
-from brakegen.stability.onset import Onset, flutter_onset, flutter_onsets
+from brakegen.stability.onset import Onset, Onsets, flutter_onset, flutter_onsets
 
 __all__ = [
     "ComplexModes",
@@ -38,6 +40,7 @@ __all__ = [
     "component_damping",
     "block_damping",
     "Onset",
+    "Onsets",
     "flutter_onset",
     "flutter_onsets",
     "GrowthRates",

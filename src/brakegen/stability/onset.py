@@ -71,6 +71,35 @@ class Onset:
     unresolved: int = 0
 
 
+#: Eigen-solves of one scan by default (:func:`flutter_onsets`; :func:`flutter_onset`, which
+#: stops at the first onset: :data:`MAX_EVALS_FIRST`). Past it, intervals are accepted as they
+#: stand and counted in :attr:`Onsets.unresolved`.
+MAX_EVALS = 8000
+MAX_EVALS_FIRST = 4000
+
+
+class Onsets(list):
+    """The onsets of one scan (:class:`Onset` items, ascending p — a plain ``list`` to every
+    caller) and what the scan spent, which an empty list must carry too:
+
+    evaluations: eigen-solves of the whole scan (its refinements included);
+    unresolved: intervals accepted only because ``max_evals`` was exhausted (0 normally: then
+        every accepted interval met the scan's rules; otherwise an onset in one of them may be
+        missing or misplaced — raise ``max_evals``);
+    max_evals: the budget the scan had.
+    """
+
+    def __init__(self, items=(), *, evaluations: int = 0, unresolved: int = 0, max_evals: int | None = None):
+        super().__init__(items)
+        self.evaluations = int(evaluations)
+        self.unresolved = int(unresolved)
+        self.max_evals = max_evals
+
+    def __repr__(self) -> str:
+        return (f"Onsets({list.__repr__(self)}, evaluations={self.evaluations}, "
+                f"unresolved={self.unresolved}, max_evals={self.max_evals})")
+
+
 class _Node:
     __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale", "count", "partner", "grows")
 
@@ -459,7 +488,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
 
 
 def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None = None,
-                  min_width: float | None = None, max_evals: int = 4000,
+                  min_width: float | None = None, max_evals: int = MAX_EVALS_FIRST,
                   f_max_hz: float | None = None) -> Onset | None:
     """The first p ≥ 0 at which ``M ẍ + C ẋ + (K0 + p K1) x = 0`` has a growing mode.
 
@@ -542,8 +571,8 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
     produced between nodes by a near-approach in the complex plane without any order exchange
     and without showing in the first-order predictions (not seen in tests); and anything after
     ``max_evals`` eigen-solves, after which intervals are accepted as they stand and counted in
-    ``Onset.unresolved`` (lost when the result is None — rerun with a larger ``n_scan`` if in
-    doubt). The dense reference :func:`brakegen.stability.dense.dense_onset` checks it on
+    ``Onset.unresolved`` — and in :attr:`Onsets.unresolved` of ``flutter_onsets(…,
+    first_only=True)``, the same scan, which carries the count when no onset is found. The dense reference :func:`brakegen.stability.dense.dense_onset` checks it on
     random brakes and systems (tests and ``make bench``). Costs: ~60–300 eigen-solves of size
     n (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake; ~300 with vectors
     and ~300 without for every onset of the 77-DOF Ritz brake (bench/onset_speed.py).
@@ -553,9 +582,11 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
 
 
 def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None = None,
-                   min_width: float | None = None, max_evals: int = 8000,
-                   f_max_hz: float | None = None) -> list[Onset]:
-    """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending.
+                   min_width: float | None = None, max_evals: int | None = None,
+                   f_max_hz: float | None = None, first_only: bool = False) -> Onsets:
+    """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending — an
+    :class:`Onsets` list, which also carries the scan's eigen-solves and its unresolved
+    intervals (``max_evals`` exhausted), also when it is empty.
 
     The scan of :func:`flutter_onset` (same arguments, same guarantee), carried on past the first
     onset: an interval is split until its branches are resolved to first order and at most one
@@ -567,11 +598,16 @@ def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None 
     ``f_max_hz`` (both functions): only modes with frequency |Im s|/2π ≤ f_max_hz count, and
     only branches within 1.2× that band are resolved — the top of a Ritz basis is not
     converged and goes unstable at tiny p, which would cost most of the scan's work.
+
+    ``first_only``: the scan of :func:`flutter_onset`, which stops at the first onset (at most
+    one item; ``max_evals`` default :data:`MAX_EVALS_FIRST` instead of :data:`MAX_EVALS`).
     """
-    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=False)
+    if max_evals is None:
+        max_evals = MAX_EVALS_FIRST if first_only else MAX_EVALS
+    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=bool(first_only))
 
 
-def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only) -> list[Onset]:
+def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only) -> Onsets:
     M = _square("M", M)
     n = M.shape[-1]
     if M.ndim != 2:
@@ -597,23 +633,32 @@ def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_o
     d = np.sqrt(np.abs(np.diag(M))) if np.all(np.isfinite(M)) else np.zeros(n)
     if not np.all(d > 0) or np.linalg.cond(M / d[:, None] / d[None, :]) > 1e14:
         raise InputError("M: the mass matrix must be invertible")
+    if not (isinstance(max_evals, (int, np.integer)) and not isinstance(max_evals, bool) and max_evals >= 1):
+        raise InputError("max_evals: must be an integer >= 1")
     if min_width is None:
         min_width = 1e-12 * p_max
     free = _free_coordinates(K0, K1, C)
     if len(free) == n:
-        return []  # nothing holds any coordinate: pure drift, nothing grows
+        return Onsets(max_evals=int(max_evals))  # nothing holds any coordinate: pure drift, nothing grows
     M, K0, K1, C = _condense(M, K0, K1, C, free)
     if f_max_hz is not None and not (isinstance(f_max_hz, (int, float, np.floating)) and f_max_hz > 0):
         raise InputError("f_max_hz: must be a number > 0 (Hz) or None")
     band = math.inf if f_max_hz is None else 2 * math.pi * float(f_max_hz)
     found = _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only)
     if len(free):  # the free drifts (ω = 0) sort first in complex_modes order
-        found = [replace(o, modes=(o.modes[0] + len(free), o.modes[1] + len(free))) for o in found]
+        found = Onsets([replace(o, modes=(o.modes[0] + len(free), o.modes[1] + len(free))) for o in found],
+                       evaluations=found.evaluations, unresolved=found.unresolved, max_evals=found.max_evals)
     return found
 
 
-def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -> list[Onset]:
+def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -> Onsets:
+    """The scan (docstring of :func:`flutter_onset`): the :class:`Onsets` with its counts."""
     prob = _Problem(M, K0, K1, C, band)
+    unresolved = 0
+
+    def done(found) -> Onsets:
+        return Onsets(found, evaluations=prob.count, unresolved=unresolved, max_evals=int(max_evals))
+
     cache: dict[float, _Node] = {}
 
     def node(p: float) -> _Node:
@@ -631,7 +676,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         if split is not None:
             found.append(_report_zero(prob, n0, ref, "doublet", split))
     if first_only and found:
-        return found
+        return done(found)
 
     grid = np.linspace(0.0, float(p_max), int(n_scan) + 1)
     stack = [(float(grid[i]), float(grid[i + 1])) for i in range(len(grid) - 2, -1, -1)]
@@ -649,7 +694,6 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         chain.append(b)
 
     pending: list[tuple] = []  # ("pair", a, b, ka), ("bracket", a, b[, s]), left to right
-    unresolved = 0
 
     def report(item) -> Onset | None:
         if item[0] == "pair":
@@ -762,7 +806,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             if first_only and pending:
                 onset = report(pending.pop())
                 if onset is not None:  # (a band entry is no onset: go on)
-                    return found + [onset]
+                    return done(found + [onset])
             continue  # a restabilisation, or the doublet/already start reported above
         if (exhausted and nb.count == na.count) or w <= min_width or m in (a, b):
             # at min_width: a genuine crossing or a defective point — accepted as such
@@ -780,12 +824,12 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
                     if first_only:
                         onset = report(pending.pop())
                         if onset is not None:
-                            return found + [onset]
+                            return done(found + [onset])
                 continue
         stack.append((m, b))
         stack.append((a, m))
     if first_only:
-        return found
+        return done(found)
     # Near s = 0 (a divergence: K0 + pK1 nearly singular) the eigenvalues carry the round-off of
     # λ = s², ε·λ_max, so |s| carries √ε·|s|max — far above the band's floor (5e-10·|s|max): the
     # count flickers there, and each flicker was bracketed and listed as one more onset (a
@@ -835,7 +879,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         if onset.omega <= radius:
             run[:] = [len(found) - 1, onset.p, onset.p]
     close_run()
-    return found
+    return done(found)
 
 
 #: An onset whose mode lies within ZERO_RADIUS·√ε·|s|max of s = 0 is inside the round-off of a

@@ -16,7 +16,11 @@ A solver is selected by name (:func:`get`):
 
 Both take ``f_max_hz`` (Hz, or None): the onsets of modes with |Im s|/2π ≤ f_max_hz only (the
 tracking solver then resolves only the branches near that band; the dense scan computes all and
-keeps those below it).
+keeps those below it), and ``first_only`` in ``onsets`` (the first onset alone, at most one).
+``onsets`` returns an :class:`~brakegen.stability.Onsets` list: the tracking solver's carries its
+eigen-solves and the intervals it left unresolved at its budget (``get("tracking",
+max_evals=N)``; default :data:`~brakegen.stability.onset.MAX_EVALS`, first only
+:data:`~brakegen.stability.onset.MAX_EVALS_FIRST`) — 0 for the dense scan, which has none.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import math
 from typing import Protocol
 
 from brakegen.errors import InputError
-from brakegen.stability.onset import Onset, flutter_onset, flutter_onsets
+from brakegen.stability.onset import Onset, Onsets, flutter_onset, flutter_onsets
 
 
 class OnsetSolver(Protocol):
@@ -35,7 +39,7 @@ class OnsetSolver(Protocol):
     name: str
 
     def onsets(self, M, K0, K1, C=None, *, p_max: float = 2.0,
-               f_max_hz: float | None = None) -> list[Onset]: ...
+               f_max_hz: float | None = None, first_only: bool = False) -> Onsets: ...
 
     def first(self, M, K0, K1, C=None, *, p_max: float = 2.0,
               f_max_hz: float | None = None) -> Onset | None: ...
@@ -46,11 +50,17 @@ class Tracking:
 
     name = "tracking"
 
-    def onsets(self, M, K0, K1, C=None, *, p_max=2.0, f_max_hz=None) -> list[Onset]:
-        return flutter_onsets(M, K0, K1, C, p_max=p_max, f_max_hz=f_max_hz)
+    def __init__(self, max_evals: int | None = None):
+        self.max_evals = max_evals  # None: the scan's own default
+
+    def onsets(self, M, K0, K1, C=None, *, p_max=2.0, f_max_hz=None, first_only=False) -> Onsets:
+        return flutter_onsets(M, K0, K1, C, p_max=p_max, f_max_hz=f_max_hz, max_evals=self.max_evals,
+                              first_only=first_only)
 
     def first(self, M, K0, K1, C=None, *, p_max=2.0, f_max_hz=None) -> Onset | None:
-        return flutter_onset(M, K0, K1, C, p_max=p_max, f_max_hz=f_max_hz)
+        if self.max_evals is None:
+            return flutter_onset(M, K0, K1, C, p_max=p_max, f_max_hz=f_max_hz)
+        return flutter_onset(M, K0, K1, C, p_max=p_max, f_max_hz=f_max_hz, max_evals=self.max_evals)
 
 
 class Dense:
@@ -77,8 +87,10 @@ class Dense:
                              "sqrt" if C is None else "linear", math.nan, int(d.evaluations)))
         return out
 
-    def onsets(self, M, K0, K1, C=None, *, p_max=2.0, f_max_hz=None) -> list[Onset]:
-        return self._run(M, K0, K1, C, p_max, f_max_hz, first_only=False)
+    def onsets(self, M, K0, K1, C=None, *, p_max=2.0, f_max_hz=None, first_only=False) -> Onsets:
+        found = self._run(M, K0, K1, C, p_max, f_max_hz, first_only=first_only)
+        return Onsets(found[:1] if first_only else found,
+                      evaluations=max((o.evaluations for o in found), default=self.n_grid))
 
     def first(self, M, K0, K1, C=None, *, p_max=2.0, f_max_hz=None) -> Onset | None:
         found = self._run(M, K0, K1, C, p_max, f_max_hz, first_only=True)
@@ -88,10 +100,12 @@ class Dense:
 SOLVERS: dict[str, type] = {"tracking": Tracking, "dense": Dense}
 
 
-def get(name: str = "tracking") -> OnsetSolver:
-    """The solver called ``name`` ("tracking" or "dense")."""
+def get(name: str = "tracking", **options) -> OnsetSolver:
+    """The solver called ``name`` ("tracking" or "dense"), with its ``options`` (tracking:
+    ``max_evals``; dense: ``n_grid``)."""
     try:
-        return SOLVERS[name]()
+        kind = SOLVERS[name]
     except (KeyError, TypeError):
         raise InputError(f"solver: {name!r} is not a solver; allowed: "
                          + ", ".join(f'"{k}"' for k in SOLVERS)) from None
+    return kind(**options)

@@ -60,6 +60,7 @@ class Study:
     sampler: str = "random"
     mu_max: float = 2.0
     chunk: int = 4096
+    max_evals: int | None = None  # the Ritz designs' onset scan budget (None: the scan's default)
 
     @property
     def keys(self) -> list[str]:
@@ -87,7 +88,8 @@ class Study:
 
         return {"brakegen": __version__, "params_sha256": params_digest(self.brake), "basis": self.basis,
                 "scatter": [f"{s.key}={s.text}" for s in self.scatters], "samples": self.samples,
-                "seed": self.seed, "sampler": self.sampler, "mu_max": self.mu_max, "chunk": self.chunk, "block": samplers.BLOCK}
+                "seed": self.seed, "sampler": self.sampler, "mu_max": self.mu_max, "chunk": self.chunk, "block": samplers.BLOCK,
+                "max_evals": self.max_evals}
 
 
 def params_digest(brake) -> str:
@@ -135,8 +137,10 @@ def _check_values(brake, scatters) -> None:
 
 
 def prepare(brake, scatter: list[str], samples: int, seed: int, sampler: str = "random",
-            mu_max: float = 2.0, chunk: int | None = None) -> Study:
-    """Parse and validate everything a study needs, before any work (InputError, one line)."""
+            mu_max: float = 2.0, chunk: int | None = None, max_evals: int | None = None) -> Study:
+    """Parse and validate everything a study needs, before any work (InputError, one line).
+    ``max_evals``: the eigen-solve budget of each Ritz design's onset scan (None: the scan's
+    default); the paper model's batched scan has a fixed grid and no budget."""
     if not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
         raise InputError(f"--samples {samples}: must be an integer in 1 … {MAX_SAMPLES}")
     if not isinstance(seed, int) or seed < 0:
@@ -162,7 +166,13 @@ def prepare(brake, scatter: list[str], samples: int, seed: int, sampler: str = "
     if not isinstance(chunk, int) or chunk < 1:
         raise InputError(f"--chunk {chunk}: must be a positive integer")
     chunk = -(-chunk // samplers.BLOCK) * samplers.BLOCK  # whole seed blocks
-    return Study(brake, tuple(parsed), samples, seed, sampler, float(mu_max), chunk)
+    if max_evals is not None:
+        if brake.model.basis != "ritz":
+            raise InputError(f"--max-evals {max_evals}: applies to the Ritz model's onset scan "
+                             f'(basis = "ritz"); the paper model\'s batched scan has a fixed grid')
+        if isinstance(max_evals, bool) or not isinstance(max_evals, int) or max_evals < 1:
+            raise InputError(f"--max-evals {max_evals}: must be an integer >= 1")
+    return Study(brake, tuple(parsed), samples, seed, sampler, float(mu_max), chunk, max_evals)
 
 
 def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
@@ -172,7 +182,8 @@ def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
     0 for A (every row of random/lhs), 1 for B, 2 + i for AB^(i) of the Saltelli design —,
     "onset_mu", "onset_hz" (rows, k), "onset_family" (rows, k) int16 codes into
     "family_labels" (the distinct labels, sorted; code −1: no onset slot), "mu_c",
-    "growth_rate", "frequency_hz", "unstable" (rows,).
+    "growth_rate", "frequency_hz", "unstable" (rows,); Ritz also "scan_evaluations" and
+    "unresolved" (rows,) of each design's onset scan (:func:`brakegen.studies.ritz_batch.evaluate`).
     """
     d = len(study.scatters)
     u = samplers.unit_points(study.sampler, study.seed, d, study.samples, start, stop)
@@ -182,7 +193,7 @@ def evaluate_chunk(study: Study, start: int, stop: int) -> dict:
     if study.basis == "ritz":
         from brakegen.studies import ritz_batch
 
-        out = ritz_batch.evaluate(study.brake, study.keys, X, study.mu_max)
+        out = ritz_batch.evaluate(study.brake, study.keys, X, study.mu_max, study.max_evals)
     else:
         from brakegen.studies import paper_batch
 
@@ -430,8 +441,9 @@ def assemble(parts: list[dict]) -> dict:
         out[:, :a.shape[1]] = a
         return out
 
+    scan = ("scan_evaluations", "unresolved") if parts and "unresolved" in parts[0] else ()
     out = {name: np.concatenate([p[name] for p in parts]) for name in
-           ("values", "design", "mu_c", "growth_rate", "frequency_hz", "unstable")}
+           ("values", "design", "mu_c", "growth_rate", "frequency_hz", "unstable", *scan)}
     out["onset_mu"] = np.concatenate([pad(p["onset_mu"], np.nan) for p in parts])
     out["onset_hz"] = np.concatenate([pad(p["onset_hz"], np.nan) for p in parts])
     labels = sorted({str(x) for p in parts for x in p["family_labels"]})

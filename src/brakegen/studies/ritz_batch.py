@@ -114,19 +114,20 @@ def damping_ratios(brake, keys, X) -> list[dict]:
     return [{c: float(v[i]) for c, v in cols.items()} for i in range(len(X))]
 
 
-def _one(sys, ratios, mu, direction, mu_max, f_max):
-    """(onsets [(μ_c, Hz, family)], σ_top, f_top, grows) of one design's system, damped by
-    its ``ratios`` (:func:`damping_ratios`)."""
+def _one(sys, ratios, mu, direction, mu_max, f_max, max_evals=None):
+    """(onsets [(μ_c, Hz, family)], σ_top, f_top, grows, (eigen-solves, unresolved intervals)
+    of the onset scan) of one design's system, damped by its ``ratios``
+    (:func:`damping_ratios`)."""
     from brakegen import ritz_analysis
     from brakegen.stability import complex_modes
 
     sys = ritz_analysis.damped(sys, ratios)
-    found = [(o.mu_c, o.frequency_hz, family(o.content))
-             for o in ritz_analysis.system_onsets(sys, direction, mu_max, f_max)]
+    scan = ritz_analysis.system_onsets(sys, direction, mu_max, f_max, max_evals)
+    found = [(o.mu_c, o.frequency_hz, family(o.content)) for o in scan]
     # the operating point: the complex modes at the design's signed friction below f_max
     cm = complex_modes(sys.M, sys.stiffness(mu), sys.C)
     grows, g, f = operating_verdict(cm.s, f_max)
-    return found, g, f, grows
+    return found, g, f, grows, (scan.evaluations, scan.unresolved)
 
 
 def operating_verdict(s, f_max: float) -> tuple[bool, float, float]:
@@ -152,9 +153,12 @@ def operating_verdict(s, f_max: float) -> tuple[bool, float, float]:
     return bool(grow.any()), float(s[k].real) + 0.0, f
 
 
-def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
+def evaluate(brake, keys, X, mu_max: float = 2.0, max_evals: int | None = None) -> dict:
     """Onsets and operating point of each design (rows of X); see paper_batch.evaluate. The
-    onset columns are as many as the design with the most onsets has (NaN / "" padding)."""
+    onset columns are as many as the design with the most onsets has (NaN / "" padding).
+    Also per design "scan_evaluations" and "unresolved" (int64): the onset scan's eigen-solves
+    and the intervals it left unresolved at its budget ``max_evals`` (None: the scan's
+    default, :data:`~brakegen.stability.onset.MAX_EVALS`)."""
     from brakegen import ritz_analysis
     from brakegen.layout import DofLayout
     from brakegen.ritz_assembly import Buffers, Designs, assemble_batch
@@ -168,6 +172,7 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
     zeta = damping_ratios(brake, keys, X)
     springs = supports(brake, keys, X)
     per, growth, freq, unstable = [], np.zeros(n), np.full(n, np.nan), np.zeros(n, dtype=bool)
+    evals, unresolved = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
     # one set of output buffers for every sub-batch (no fresh memory per sub-batch; after the
     # first, only the structurally nonzero entries are written): each batch's matrices are
     # read-only views of them, used before the next sub-batch overwrites them
@@ -181,7 +186,8 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
             own = [np.ascontiguousarray(getattr(batch, m)[j]) for m in ("M", "K", "K_sup", "A", "B")]
             sys = System(layout, *own, float(batch.L[j]), None)
             i = lo + j
-            ons, g, f, grows = _one(sys, zeta[i], float(mu[i]), float(direction[i]), mu_max, r.f_max)
+            ons, g, f, grows, (evals[i], unresolved[i]) = _one(sys, zeta[i], float(mu[i]), float(direction[i]),
+                                                               mu_max, r.f_max, max_evals)
             per.append(ons)
             growth[i], unstable[i], freq[i] = g, grows, f
     k = max([len(p) for p in per], default=0)
@@ -192,4 +198,5 @@ def evaluate(brake, keys, X, mu_max: float = 2.0) -> dict:
         for j, (m, f, label) in enumerate(ons):
             on_mu[i, j], on_hz[i, j], fam[i, j] = m, f, label
     return {"onset_mu": on_mu, "onset_hz": on_hz, "onset_family": fam,
-            "growth_rate": growth + 0.0, "frequency_hz": freq, "unstable": unstable}
+            "growth_rate": growth + 0.0, "frequency_hz": freq, "unstable": unstable,
+            "scan_evaluations": evals, "unresolved": unresolved}

@@ -170,7 +170,30 @@ def summarise(study, results) -> dict:
                            "sobol_first": None if sobol is None else _clean(sobol[0][i]),
                            "sobol_total": None if sobol is None else _clean(sobol[1][i])})
     out["importance"] = importance
+    out["scan"] = _scan_summary(study, src)
     return out
+
+
+def _scan_summary(study, src) -> dict | None:
+    """The Ritz designs' onset scans over every row (Saltelli rows too): {"designs_unresolved"
+    (rows whose scan left intervals unresolved at its budget), "unresolved" (those intervals in
+    all), "evaluations" (eigen-solves of every scan), "evaluations_unresolved" (of those rows'
+    scans), "max_evals"}; None for the paper model,
+    whose batched scan has a fixed grid."""
+    if study.basis != "ritz":
+        return None
+    designs = unresolved = evaluations = spent = 0
+    for part in src.each("unresolved", "scan_evaluations"):
+        u, e = part["unresolved"], part["scan_evaluations"]
+        designs += int(np.count_nonzero(u))
+        unresolved += int(u.sum())
+        evaluations += int(e.sum())
+        spent += int(e[u > 0].sum())
+    from brakegen.stability.onset import MAX_EVALS
+
+    return {"designs_unresolved": designs, "unresolved": unresolved, "evaluations": evaluations,
+            "evaluations_unresolved": spent,
+            "max_evals": study.max_evals if study.max_evals is not None else MAX_EVALS}
 
 
 def _family_order(label: str):

@@ -6,7 +6,10 @@ onset |μ|, empty if none up to μ_max), ``unstable`` (0/1 at the design's own f
 then for j = 1 … k ``onset<j>_mu_c``, ``onset<j>_frequency_hz``, ``onset<j>_family`` (every
 onset; paper model: one per drum order in ``model.drum_orders`` order, family "S=<S>"; Ritz:
 sorted by μ_c), and under ``--sampler sobol`` a last column ``design``: "A", "B" or
-"AB:<key>" (the Saltelli rows; propensity uses the A rows).
+"AB:<key>" (the Saltelli rows; propensity uses the A rows). A Ritz study has ``unresolved``
+after ``frequency_hz``: the intervals the design's onset scan left unresolved when its budget
+(``--max-evals``) ran out — 0 normally; otherwise an onset of that design may be missing or
+misplaced (the paper model's batched scan has a fixed grid and no such column).
 
 Formats, by the extension of the path (:data:`FORMATS`):
 
@@ -59,6 +62,8 @@ def columns(study, results) -> list[str]:
     from brakegen.studies.montecarlo import source
 
     cols = list(study.keys) + ["mu_c", "unstable", "growth_rate", "frequency_hz"]
+    if study.basis == "ritz":
+        cols.append("unresolved")
     for j in range(source(results).width):
         cols += [f"onset{j + 1}_mu_c", f"onset{j + 1}_frequency_hz", f"onset{j + 1}_family"]
     if study.sampler == "sobol":
@@ -81,13 +86,16 @@ def chunks(study, results):
     labels = np.array(list(src.labels) + [""], dtype=object)  # code −1 (no onset slot): ""
     index = {label: i for i, label in enumerate(src.labels)}
     names = np.array(["A", "B"] + [f"AB:{key}" for key in study.keys], dtype=object)
-    for part in src.each(*_FIELDS):
+    ritz = study.basis == "ritz"
+    for part in src.each(*_FIELDS, *(("unresolved",) if ritz else ())):
         rows = part["design"].size
         remap = np.array([index[str(x)] for x in part["family_labels"]] + [-1], dtype=np.intp)
         codes = remap[part["onset_family"]]  # this chunk's codes into the study's labels
         cols = [(key, part["values"][:, i]) for i, key in enumerate(study.keys)]
         cols += [("mu_c", part["mu_c"]), ("unstable", part["unstable"].astype(np.int8)),
                  ("growth_rate", part["growth_rate"]), ("frequency_hz", part["frequency_hz"])]
+        if ritz:
+            cols.append(("unresolved", part["unresolved"].astype(np.int64)))
         width = part["onset_mu"].shape[1]
         for j in range(k):
             have = j < width
@@ -129,7 +137,7 @@ def write_csv(path, study, results, block: int = 16384) -> None:
                 for name, a in cols:
                     if a.dtype == object:
                         cells.append([str(x) for x in a[sl].tolist()])
-                    elif name == "unstable":
+                    elif name in ("unstable", "unresolved"):
                         cells.append([str(int(x)) for x in a[sl].tolist()])
                     else:
                         cells.append(_num(a[sl]))
