@@ -565,3 +565,23 @@ def test_study_figure_draws_the_summarys_numbers(cli, tmp_path, monkeypatch):
     (band,) = ax_i.collections
     x = np.concatenate([p.vertices[:, 0] for p in band.get_paths()])
     np.testing.assert_allclose([x.min(), x.max()], [-1.96 / math.sqrt(63), 1.96 / math.sqrt(63)], rtol=1e-12)
+
+
+def test_a_design_diverging_at_0_hz_lies_in_no_band():
+    """A design whose fastest-growing mode is a divergence (σ > 0 at 0 Hz, as a fuzzed Ritz
+    brake on 5e13 N/m supports has at its friction) counts as unstable but lies in no
+    1/3-octave band: log10(0) overflowed the band index (a traceback). Counted by hand: four
+    designs, three unstable — at 0 Hz, 1000 Hz (band centre 1000) and 1100 Hz (the same band:
+    its edges are 1000·10^(±1/20) = 891 … 1122 Hz)."""
+    from brakegen.studies import summary
+
+    study = montecarlo.prepare(params.load(paper_params()), ["lining.E=uniform:2e8:3e8"], samples=4, seed=0)
+    results = {"values": np.array([[2.1e8], [2.2e8], [2.3e8], [2.4e8]]), "design": np.zeros(4, dtype=np.int8),
+               "mu_c": np.array([0.1, 0.2, 0.3, np.nan]), "growth_rate": np.array([5.0, 1.0, 2.0, -1.0]),
+               "frequency_hz": np.array([0.0, 1000.0, 1100.0, np.nan]),
+               "unstable": np.array([True, True, True, False]),
+               "onset_mu": np.array([[0.1], [0.2], [0.3], [np.nan]]), "onset_hz": np.array([[0.0], [1e3], [1.1e3], [np.nan]]),
+               "onset_family": np.array([[0], [0], [0], [-1]], dtype=np.int16), "family_labels": np.array(["S=2"])}
+    got = summary.summarise(study, results)
+    assert got["unstable"] == 3 and got["propensity"] == 0.75
+    assert [(b["center_hz"], b["unstable"]) for b in got["bands"]] == [(1000.0, 2)]

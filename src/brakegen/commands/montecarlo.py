@@ -74,7 +74,8 @@ temporary folder).
             "max_evals"} | null}
 propensity: fraction of the N designs unstable at their own friction, with the exact
 Clopper-Pearson 95 % interval; bands: base-ten 1/3-octave bands (IEC 61260-1) of the
-fastest-growing mode, each the fraction of all N designs squealing in it; importance: Spearman
+fastest-growing mode, each the fraction of all N designs squealing in it (a design whose
+fastest-growing mode is a divergence, 0 Hz, is in none); importance: Spearman
 rank correlation of each key with the verdict, Sobol' indices (sobol only; else null);
 families: every onset's mu_c by the onset's content (paper: its drum order), "onsets" of it,
 "designs" with at least one (a Ritz design can have two of one content), fraction = designs / N.

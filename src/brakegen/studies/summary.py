@@ -106,7 +106,10 @@ def summarise(study, results) -> dict:
     f = []
     for part in src.each("frequency_hz", "unstable", "design"):
         f.append(part["frequency_hz"][(part["design"] == 0) & part["unstable"].astype(bool)])
+    # a divergence (the fastest-growing mode real, 0 Hz) lies in no band: log10(0) overflowed
+    # the band index (a traceback on a fuzzed Ritz brake growing at 0 Hz at its friction)
     f = np.concatenate(f)
+    f = f[f > 0]
     bands = []
     if f.size:
         idx = band_index(f)
