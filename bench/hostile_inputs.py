@@ -401,6 +401,12 @@ def option_cases(good: str, tmp: Path):
     for cmd in ("stability", "convergence", "sensitivity"):
         for v in ["0", "-1", "nan", "inf", "abc", "1e400", "2000"]:
             yield "mu-max", f"{cmd} --mu-max {v}", "bad", [cmd, *P, "--mu-max", v]
+    for cmd, extra in (("stability", []), ("sweep", ["--vary", "friction=0:1:3", "--quiet"]),
+                       ("report", ["--out", str(tmp / "repb")]),
+                       ("montecarlo", ["--scatter", "lining.E=normal:3e8:10%", "--samples", "2", "--quiet"])):
+        for v in ["0", "-5", "1.5", "nan", "abc", "", "100000001"]:
+            yield "max-evals", f"{cmd} --max-evals {v!r}", "bad", [cmd, *P, *extra, "--max-evals", v]
+    yield "max-evals", "stability --max-evals 1 (exhausted: a warning, exit 0)", "ok", ["stability", *P, "--max-evals", "1"]
     for v in ["-1", "201", "a", "5,4", "", "3,,4", "1e3"]:
         yield "convergence", f"--drum-orders {v!r}", "bad", ["convergence", *P, "--drum-orders", v, "--shoe-modes", "2"]
     for v in ["-1", "51", "x", "1.5"]:
