@@ -71,6 +71,35 @@ class Onset:
     unresolved: int = 0
 
 
+#: Eigen-solves of one scan by default (:func:`flutter_onsets`; :func:`flutter_onset`, which
+#: stops at the first onset: :data:`MAX_EVALS_FIRST`). Past it, intervals are accepted as they
+#: stand and counted in :attr:`Onsets.unresolved`.
+MAX_EVALS = 8000
+MAX_EVALS_FIRST = 4000
+
+
+class Onsets(list):
+    """The onsets of one scan (:class:`Onset` items, ascending p — a plain ``list`` to every
+    caller) and what the scan spent, which an empty list must carry too:
+
+    evaluations: eigen-solves of the whole scan (its refinements included);
+    unresolved: intervals accepted only because ``max_evals`` was exhausted (0 normally: then
+        every accepted interval met the scan's rules; otherwise an onset in one of them may be
+        missing or misplaced — raise ``max_evals``);
+    max_evals: the budget the scan had.
+    """
+
+    def __init__(self, items=(), *, evaluations: int = 0, unresolved: int = 0, max_evals: int | None = None):
+        super().__init__(items)
+        self.evaluations = int(evaluations)
+        self.unresolved = int(unresolved)
+        self.max_evals = max_evals
+
+    def __repr__(self) -> str:
+        return (f"Onsets({list.__repr__(self)}, evaluations={self.evaluations}, "
+                f"unresolved={self.unresolved}, max_evals={self.max_evals})")
+
+
 class _Node:
     __slots__ = ("p", "vals", "ders", "unstable", "growth", "scale", "count", "partner", "grows")
 
@@ -138,6 +167,12 @@ class _Problem:
             return vals
         r = 1j * np.sqrt(vals.astype(complex))
         return np.concatenate([r, -r])
+
+    def zero(self, scale: float) -> float:
+        """The round-off of s = 0 among tracked values whose largest |value| is ``scale``:
+        ZERO_RADIUS·√ε·|s|max in s (damped), its square in λ = −s² (undamped)."""
+        r = ZERO_RADIUS * math.sqrt(np.finfo(float).eps)
+        return r * scale if self.damped else r * r * scale
 
     def in_band(self, vals, margin: float = 1.0) -> np.ndarray:
         """Mask of tracked values whose |s| lies within ``margin`` × the band."""
@@ -316,14 +351,16 @@ def _match(a: _Node, b: _Node) -> np.ndarray:
 _ETA_D = 0.1
 
 
-def _d_off(m1, m2, p1, p2, e1, e2, scale) -> np.ndarray:
+def _d_off(m1, m2, p1, p2, e1, e2, scale, zero: float = 0.0) -> np.ndarray:
     """Rule 1b per pair: does D = (λ1 − λ2)² at the midpoint (members m1, m2) miss its first-order
     prediction (p1, p2) by more than _ETA_D·max(|ΔD| from the end's e1, e2, |D|), plus the
-    round-off of a coalescence, (1e-7·λ)², below the band?"""
+    round-off of a coalescence, (1e-7·λ)², below the band? Never for a pair whose members at
+    the midpoint both lie within ``zero`` of 0 (the round-off of s = 0, :meth:`_Problem.zero`)."""
     Dm = (m1 - m2) ** 2
     tol = (_ETA_D * np.maximum(np.abs(Dm - (e1 - e2) ** 2), np.abs(Dm))
            + (1e-7 * 0.5 * np.abs(m1 + m2)) ** 2 + (1e-13 * scale) ** 2)
-    return np.abs(Dm - (p1 - p2) ** 2) > tol
+    noise = np.maximum(np.abs(m1), np.abs(m2)) <= zero
+    return (np.abs(Dm - (p1 - p2) ** 2) > tol) & ~noise
 
 
 def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
@@ -335,7 +372,8 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
        (:func:`_predict`) from both ends, and every prediction lies near an eigenvalue; for a
        pair at m (:func:`_partners`) the gap is to the other eigenvalues, and its D = (λ_i −
        λ_j)² lies within _ETA_D·max(|ΔD|, |D|) of the predicted D (plus the round-off of a
-       coalescence, (1e-7·λ)² — below the band's growth);
+       coalescence, (1e-7·λ)² — below the band's growth), unless both lie inside the round-off
+       of s = 0 (:meth:`_Problem.zero`);
     2. no two branches exchange order between a and b (undamped: real λ; damped: ω of the upper
        half), matched by the predictions, unless they are a pair at an end — two real branches
        can only swap by meeting, and a meeting with any circulatory coupling is a flutter
@@ -344,12 +382,13 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
        without meeting, and the interval lies inside the region (|Δω| ≲ |Δσ|) where they
        interact;
     3. damped: as many branches are predicted (linearly, from either end) to be growing at m
-       as are growing there.
+       as are growing there, outside the round-off of s = 0 on both sides.
 
     With a frequency band, only eigenvalues within 1.2× the band (|s|) are checked.
     """
     damped = prob.damped
     h = b.p - a.p
+    zero = prob.zero(m.scale)
     floor = _CLUSTER * 10 * np.abs(m.vals) + 1e-13 * m.scale
     vm = m.vals
     watch_m = prob.in_band(vm, 1.2)
@@ -384,7 +423,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
             dj = dist[pj].copy()
             dj[np.arange(len(pj)), k] = np.inf
             ll = np.argmin(dj, axis=1)
-            bad = _d_off(vm[pi], vm[pj], pred[k], pred[ll], end.vals[k], end.vals[ll], m.scale)
+            bad = _d_off(vm[pi], vm[pj], pred[k], pred[ll], end.vals[k], end.vals[ll], m.scale, zero)
             if np.any(bad):
                 # not a resolved pair: resolved as two branches instead (the single predictions
                 # within η of their distance), and then they must not exchange order (rule 2
@@ -407,11 +446,11 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
             dl = dist[:, ej].copy()
             dl[mk, np.arange(len(ej))] = np.inf
             ml = np.argmin(dl, axis=0)
-            if np.any(_d_off(vm[mk], vm[ml], pred[ei], pred[ej], end.vals[ei], end.vals[ej], m.scale)):
+            if np.any(_d_off(vm[mk], vm[ml], pred[ei], pred[ej], end.vals[ei], end.vals[ej], m.scale, zero)):
                 strict = True
         if damped:
             grows = (normalised_growth(pred) > NEUTRAL) & (np.abs(pred.imag) <= prob.band)
-            if np.count_nonzero(grows) != m.count:
+            if np.count_nonzero(grows & (np.abs(pred) > zero)) != np.count_nonzero(m.grows & (np.abs(vm) > zero)):
                 return False, None
     # branches exchanging order: matched through the predictions over the whole interval
     perm = _match(a, b)
@@ -449,7 +488,7 @@ def _resolved(a: _Node, m: _Node, b: _Node, prob: _Problem, eta: float = 0.25):
 
 
 def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None = None,
-                  min_width: float | None = None, max_evals: int = 4000,
+                  min_width: float | None = None, max_evals: int = MAX_EVALS_FIRST,
                   f_max_hz: float | None = None) -> Onset | None:
     """The first p ≥ 0 at which ``M ẍ + C ẋ + (K0 + p K1) x = 0`` has a growing mode.
 
@@ -501,7 +540,10 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
        coalescence, (1e-7·λ)², below the band) of its prediction — which makes D monotone on
        the interval, so no window opens and closes between the nodes; failing that, both
        members are resolved as single branches (rule 1 with their own distance) and the pair
-       loses its exemption from rule 2;
+       loses its exemption from rule 2. Not for a pair inside the round-off of s = 0 (both
+       members within ZERO_RADIUS·√ε·|s|max of it: D is noise there, and a divergence's
+       flicker pair failed this on every interval down to 1e-9·p — bench/hostile_inputs.py seed
+       71 fuzz file 26: 6413 of its 6493 failed intervals, the 8000-solve budget spent);
     2. no two branches exchange order between the ends (undamped: the real λ; damped: ω of the
        upper-half branches), matched through the predictions, except the two members of a pair
        at an end — two real branches can swap only by meeting, and a meeting with any
@@ -509,7 +551,9 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
        damped, two branches whose σ stay apart by at least twice the change of their ω
        difference across the interval (they pass each other without meeting; halving there
        cost ≈ 45 solves per passage on the damped 77-DOF brake);
-    3. damped: as many branches are predicted to be growing at the midpoint as are growing.
+    3. damped: as many branches are predicted to be growing at the midpoint as are growing
+       (both counted outside the round-off of s = 0, where "growing" flickers; a divergence
+       still changes the nodes' counts, which brackets it).
 
     A resolved interval (growing count at the midpoint equal to one end's) is accepted when the
     branches matched from a to b that start to grow there are none (quiet, or only
@@ -527,8 +571,8 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
     produced between nodes by a near-approach in the complex plane without any order exchange
     and without showing in the first-order predictions (not seen in tests); and anything after
     ``max_evals`` eigen-solves, after which intervals are accepted as they stand and counted in
-    ``Onset.unresolved`` (lost when the result is None — rerun with a larger ``n_scan`` if in
-    doubt). The dense reference :func:`brakegen.stability.dense.dense_onset` checks it on
+    ``Onset.unresolved`` — and in :attr:`Onsets.unresolved` of ``flutter_onsets(…,
+    first_only=True)``, the same scan, which carries the count when no onset is found. The dense reference :func:`brakegen.stability.dense.dense_onset` checks it on
     random brakes and systems (tests and ``make bench``). Costs: ~60–300 eigen-solves of size
     n (undamped) or 2n (damped), a few ms to tens of ms for the 4-DOF brake; ~300 with vectors
     and ~300 without for every onset of the 77-DOF Ritz brake (bench/onset_speed.py).
@@ -538,9 +582,11 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
 
 
 def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None = None,
-                   min_width: float | None = None, max_evals: int = 8000,
-                   f_max_hz: float | None = None) -> list[Onset]:
-    """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending.
+                   min_width: float | None = None, max_evals: int | None = None,
+                   f_max_hz: float | None = None, first_only: bool = False) -> Onsets:
+    """Every onset in [0, p_max]: each p at which one more mode starts to grow, ascending — an
+    :class:`Onsets` list, which also carries the scan's eigen-solves and its unresolved
+    intervals (``max_evals`` exhausted), also when it is empty.
 
     The scan of :func:`flutter_onset` (same arguments, same guarantee), carried on past the first
     onset: an interval is split until its branches are resolved to first order and at most one
@@ -552,11 +598,16 @@ def flutter_onsets(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None 
     ``f_max_hz`` (both functions): only modes with frequency |Im s|/2π ≤ f_max_hz count, and
     only branches within 1.2× that band are resolved — the top of a Ritz basis is not
     converged and goes unstable at tiny p, which would cost most of the scan's work.
+
+    ``first_only``: the scan of :func:`flutter_onset`, which stops at the first onset (at most
+    one item; ``max_evals`` default :data:`MAX_EVALS_FIRST` instead of :data:`MAX_EVALS`).
     """
-    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=False)
+    if max_evals is None:
+        max_evals = MAX_EVALS_FIRST if first_only else MAX_EVALS
+    return _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only=bool(first_only))
 
 
-def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only) -> list[Onset]:
+def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_only) -> Onsets:
     M = _square("M", M)
     n = M.shape[-1]
     if M.ndim != 2:
@@ -582,23 +633,32 @@ def _onsets(M, K0, K1, C, p_max, n_scan, min_width, max_evals, f_max_hz, first_o
     d = np.sqrt(np.abs(np.diag(M))) if np.all(np.isfinite(M)) else np.zeros(n)
     if not np.all(d > 0) or np.linalg.cond(M / d[:, None] / d[None, :]) > 1e14:
         raise InputError("M: the mass matrix must be invertible")
+    if not (isinstance(max_evals, (int, np.integer)) and not isinstance(max_evals, bool) and max_evals >= 1):
+        raise InputError("max_evals: must be an integer >= 1")
     if min_width is None:
         min_width = 1e-12 * p_max
     free = _free_coordinates(K0, K1, C)
     if len(free) == n:
-        return []  # nothing holds any coordinate: pure drift, nothing grows
+        return Onsets(max_evals=int(max_evals))  # nothing holds any coordinate: pure drift, nothing grows
     M, K0, K1, C = _condense(M, K0, K1, C, free)
     if f_max_hz is not None and not (isinstance(f_max_hz, (int, float, np.floating)) and f_max_hz > 0):
         raise InputError("f_max_hz: must be a number > 0 (Hz) or None")
     band = math.inf if f_max_hz is None else 2 * math.pi * float(f_max_hz)
     found = _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only)
     if len(free):  # the free drifts (ω = 0) sort first in complex_modes order
-        found = [replace(o, modes=(o.modes[0] + len(free), o.modes[1] + len(free))) for o in found]
+        found = Onsets([replace(o, modes=(o.modes[0] + len(free), o.modes[1] + len(free))) for o in found],
+                       evaluations=found.evaluations, unresolved=found.unresolved, max_evals=found.max_evals)
     return found
 
 
-def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -> list[Onset]:
+def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -> Onsets:
+    """The scan (docstring of :func:`flutter_onset`): the :class:`Onsets` with its counts."""
     prob = _Problem(M, K0, K1, C, band)
+    unresolved = 0
+
+    def done(found) -> Onsets:
+        return Onsets(found, evaluations=prob.count, unresolved=unresolved, max_evals=int(max_evals))
+
     cache: dict[float, _Node] = {}
 
     def node(p: float) -> _Node:
@@ -616,7 +676,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         if split is not None:
             found.append(_report_zero(prob, n0, ref, "doublet", split))
     if first_only and found:
-        return found
+        return done(found)
 
     grid = np.linspace(0.0, float(p_max), int(n_scan) + 1)
     stack = [(float(grid[i]), float(grid[i + 1])) for i in range(len(grid) - 2, -1, -1)]
@@ -634,7 +694,6 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         chain.append(b)
 
     pending: list[tuple] = []  # ("pair", a, b, ka), ("bracket", a, b[, s]), left to right
-    unresolved = 0
 
     def report(item) -> Onset | None:
         if item[0] == "pair":
@@ -747,7 +806,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             if first_only and pending:
                 onset = report(pending.pop())
                 if onset is not None:  # (a band entry is no onset: go on)
-                    return found + [onset]
+                    return done(found + [onset])
             continue  # a restabilisation, or the doublet/already start reported above
         if (exhausted and nb.count == na.count) or w <= min_width or m in (a, b):
             # at min_width: a genuine crossing or a defective point — accepted as such
@@ -765,12 +824,12 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
                     if first_only:
                         onset = report(pending.pop())
                         if onset is not None:
-                            return found + [onset]
+                            return done(found + [onset])
                 continue
         stack.append((m, b))
         stack.append((a, m))
     if first_only:
-        return found
+        return done(found)
     # Near s = 0 (a divergence: K0 + pK1 nearly singular) the eigenvalues carry the round-off of
     # λ = s², ε·λ_max, so |s| carries √ε·|s|max — far above the band's floor (5e-10·|s|max): the
     # count flickers there, and each flicker was bracketed and listed as one more onset (a
@@ -820,7 +879,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
         if onset.omega <= radius:
             run[:] = [len(found) - 1, onset.p, onset.p]
     close_run()
-    return found
+    return done(found)
 
 
 #: An onset whose mode lies within ZERO_RADIUS·√ε·|s|max of s = 0 is inside the round-off of a
