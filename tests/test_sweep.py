@@ -83,6 +83,52 @@ def test_parse_vary():
     assert sweep.parse_vary("model.friction=0:1:2").key == "friction"
 
 
+@pytest.mark.parametrize("start, stop, count", [
+    ("-0.9", "0.9", 7), ("0", "1", 11), ("-0.3", "0.1", 5), ("0", "1", 4), ("1e8", "1e9", 10),
+    ("0.05", "-1.95", 41), ("180", "190.5", 8), ("1e15", "0", 3), ("-2", "2", 100001),
+    ("1.23456789012345678", "2", 3),
+])
+def test_linear_axis_is_the_correctly_rounded_decimal_grid(start, stop, count):
+    """Each value of START:STOP:COUNT is the exact decimal grid point, rounded once — against
+    exact rational arithmetic (fractions.Fraction of the texts; float() of a Fraction rounds
+    correctly). numpy's linspace wrote -0.9:0.9:7's middle point as -1.1e-16."""
+    from fractions import Fraction
+
+    values = sweep.parse_vary(f"friction={start}:{stop}:{count}").values
+    a, b = Fraction(start), Fraction(stop)
+    picks = sorted({0, 1, count // 3, count // 2, count - 2, count - 1})
+    expected = [float(a + (b - a) * k / (count - 1)) for k in picks]
+    assert values[picks].tolist() == expected
+    assert np.all(np.diff(values) * (b - a) >= 0)  # monotone, as a ranged axis promises
+    if count == 7:
+        assert values.tolist() == [-0.9, -0.6, -0.3, 0.0, 0.3, 0.6, 0.9]
+
+
+def test_linear_axis_beyond_exact_integers_is_linspace():
+    """More digits than 2**53 holds in the scaled integers: numpy's linspace, within ulps."""
+    from fractions import Fraction
+
+    values = sweep.parse_vary("friction=0.1234567890123456789:0.9:3").values
+    exact = [Fraction("0.1234567890123456789") + (Fraction("0.9") - Fraction("0.1234567890123456789")) * k / 2
+             for k in range(3)]
+    np.testing.assert_allclose(values, [float(x) for x in exact], rtol=4e-16, atol=0)
+
+
+def test_sweep_grid_through_zero_writes_zero(cli, tmp_path):
+    """The middle point of -0.9:0.9:7 is friction 0 in the CSV, and its row is the row of the
+    list axis friction=0 (an undamped brake at μ = 0: nothing grows)."""
+    out = tmp_path / "grid.csv"
+    r = cli("sweep", "--params", paper_params(), "--vary", "friction=-0.9:0.9:7", "--orders", "5", "--out", out)
+    assert r.status == 0, r.stderr
+    rows = list(csv.reader(out.open()))[1:]
+    assert [row[0] for row in rows] == ["-0.9", "-0.6", "-0.3", "0.0", "0.3", "0.6", "0.9"]
+    r0 = cli("sweep", "--params", paper_params(), "--vary", "friction=0,0.3", "--orders", "5", "--json")
+    data = json.loads(r0.stdout)
+    assert data["rows"][0][0] == 0.0 and data["rows"][0][1] == 0.0
+    assert [float(x) if x != "nan" else None for x in rows[3]] == data["rows"][0]
+    assert [float(x) if x != "nan" else None for x in rows[4]] == data["rows"][1]
+
+
 def test_sweep_command_csv_and_json(cli, tmp_path):
     out = tmp_path / "grid.csv"
     r = cli("sweep", "--params", paper_params(), "--vary", "friction=0:1.2:4", "--vary", "lining.E=1e8,6e8", "--orders", "2,5", "--out", out)

@@ -30,6 +30,7 @@ invalid only together, e.g. two arcs that overlap).
 
 from __future__ import annotations
 
+import decimal
 import itertools
 import math
 from dataclasses import dataclass
@@ -103,7 +104,7 @@ def _parse_spec(text: str):
             if start <= 0 or stop <= 0:
                 raise InputError(f"--vary {text!r}: a log axis needs START > 0 and STOP > 0")
             return name, count, True, lambda: np.geomspace(start, stop, count)
-        return name, count, True, lambda: np.linspace(start, stop, count)
+        return name, count, True, lambda: linear_values(parts[0], parts[1], count)
     count = spec.count(",") + 1
     if count > MAX_POINTS:
         raise InputError(f"--vary {name}: {count} values; a grid has at most {MAX_POINTS} points")
@@ -115,6 +116,43 @@ def _parse_spec(text: str):
     if bad:
         raise InputError(f"--vary {text!r}: values must be finite (got {bad[0]})")
     return name, count, False, lambda: np.array(values)
+
+
+#: Largest integer that float64 holds exactly, with every integer below it.
+_EXACT_INT = 2 ** 53
+
+
+def linear_values(start: str, stop: str, count: int) -> np.ndarray:
+    """The values of a linear axis START:STOP:COUNT given as decimal texts: value k is the
+    exact grid point start + k·(stop − start)/(count − 1) correctly rounded to float64, so a
+    decimal grid prints as its decimals (``-0.9:0.9:7`` is −0.9, −0.6, −0.3, 0, 0.3, 0.6, 0.9;
+    numpy's linspace gives −0.6000000000000001 … −1.1e-16 … 0.29999999999999993).
+
+    With D a power of ten that makes A = start·D and B = stop·D integers, value k is
+    (A·(count − 1) + (B − A)·k) / (D·(count − 1)): while every integer in it is below 2⁵³ each
+    is exact in float64 and the one division rounds correctly. Otherwise (more digits than
+    that) ``numpy.linspace``, whose values are within a few ulps of the same points.
+    """
+    a, b = float(start), float(stop)
+    if count == 1:
+        return np.array([a])
+    try:
+        da, db = decimal.Decimal(start.strip()), decimal.Decimal(stop.strip())
+        exponent = min(da.as_tuple().exponent, db.as_tuple().exponent, 0)
+        if exponent < -40:
+            raise ValueError
+        den = 10 ** (-exponent)
+        ia, ib = int(da * den), int(db * den)
+    except (decimal.InvalidOperation, ValueError, TypeError):
+        ia = ib = den = None
+    n1 = count - 1
+    if (ia is None or ia != da * den or ib != db * den
+            or max(abs(ia), abs(ib - ia), abs(ib)) * n1 >= _EXACT_INT or den * n1 >= _EXACT_INT):
+        return np.linspace(a, b, count)
+    k = np.arange(count, dtype=np.float64)
+    values = (float(ia * n1) + float(ib - ia) * k) / float(den * n1)
+    values[0], values[-1] = a, b
+    return values
 
 
 def parse_vary(text: str) -> Axis:
