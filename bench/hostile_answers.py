@@ -330,7 +330,15 @@ def first_judge(M, K0, K1, C, got, ref) -> tuple[str, str]:
             why = "slow crossing: sigma = 0 more than 1e-3 p before the band's edge (the solvers' window)"
     if ref is not None and (got is None or ref.p < got.p):
         ok, _ = valid(ref)
-        g = _branch(prob, ref.p * (1 + 1e-6) + 1e-12, ref.frequency_hz)[1]
+        q = ref.p * (1 + 1e-6) + 1e-12
+        if got is not None and q >= got.p:
+            # the dense onset lies within 1e-6·p before the checked one: valid()'s windows
+            # (p(1 ∓ 1e-6)) and a probe at p(1 + 1e-6) would reach past the checked onset and
+            # see its growth (seed 24: a pair meeting at 0.61098466, g ~ 1e-11 before it, the dense
+            # onset 4.7e-7·p earlier on the lower of its two frequencies, 1.6 Hz apart there —
+            # mpmath at 50 digits). Judge the dense onset by the growth half-way between the two.
+            ok, q = False, 0.5 * (ref.p + got.p)
+        g = _branch(prob, q, ref.frequency_hz)[1]
         # the same branch growing (σ > 0) all the way from the dense onset to the band's edge:
         # that slow crossing's σ = 0, beyond the solvers' window (the dense scan's bisection on
         # σ reaches a whole grid cell back, 1e-3 absolute)
