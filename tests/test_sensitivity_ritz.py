@@ -262,3 +262,46 @@ def test_pairing_breaks_ties_by_content():
     contents_l = [{"leading_rigid": 0.5, "drum S=2": 0.5}, {"leading_rigid": 0.3, "leading_flexural": 0.6, "drum S=2": 0.1}]
     assert fit.pair(_measured([1001.0], component=["leading"]), labels_l, f_model, contents_l) == [1]
     assert fit.pair(_measured([1001.0]), labels_l, f_model, contents_l) == [0]
+
+
+def _unequal_shoes_brake():
+    """A 43-coordinate Ritz brake of unequal shoes (155° steel, 45° aluminium, the trailing one
+    held by one tangential spring), a stiff lining (1.5e9 Pa), leading-shoe damping, f_max 7 kHz."""
+    text = params.reference_text_with(drum_max_order=6, shoe_modes={"symmetric": 4, "antisymmetric": 3, "rigid": True})
+    assert "f_max          = 10000.0" in text
+    b = params.loads(text.replace("f_max          = 10000.0", "f_max          = 7000.0"), "<unequal>")
+    for key, value in (("leading.start", 10.0), ("leading.arc", 155.0), ("trailing.start", 200.0),
+                       ("trailing.arc", 45.0), ("trailing.E", 70e9), ("trailing.rho", 2700.0),
+                       ("trailing.area", 600e-6), ("trailing.inertia", 1.2e-7), ("lining.E", 1.5e9),
+                       ("friction", 0.35), ("model.damping.leading", 0.05),
+                       ("leading.supports.end.tangential", 0.0), ("trailing.supports.start.tangential", 0.0),
+                       ("trailing.supports.end.radial", 0.0), ("trailing.supports.end.tangential", 5e7)):
+        b = b.with_value(key, value)
+    return b
+
+
+def test_fit_whose_step_moves_a_paired_mode_above_f_max(cli, tmp_path):
+    """The residuals were evaluated on the modes below f_max only: a quasi-random start paired a
+    row with mode 11 of the 11 there, the trust region stepped to where 10 are below 7 kHz, and
+    `brakegen fit` ended in an IndexError traceback. Data made at lining.E = 1.05e9 Pa and the
+    trailing shoe's spring at 2e8 N/m (all 9 modes below f_max, exact): the fit gives both back
+    (the reference: the values the data were made at) and the fitted file's frequencies."""
+    brake = _unequal_shoes_brake()
+    truth = {"lining.E": 1.05e9, "trailing.supports.end.tangential": 2e8}
+    made = brake
+    for key, value in truth.items():
+        made = made.with_value(key, value)
+    f = fit.frequencies(made)
+    assert len(f) == 9
+    path = tmp_path / "b.toml"
+    path.write_text(brake.to_toml(), encoding="utf-8")
+    measured = tmp_path / "m.csv"
+    measured.write_text("frequency_hz\n" + "".join(f"{float(x)!r}\n" for x in f), encoding="utf-8")
+    out = cli("fit", "--params", path, "--measured", measured, "--free", ",".join(truth), "--json",
+              "--out", tmp_path / "fitted.toml")
+    assert out.status == 0, out.stderr
+    data = json.loads(out.stdout)
+    for row in data["fitted"]:
+        assert row["value"] == pytest.approx(truth[row["key"]], rel=1e-8)
+    fitted = params.load(tmp_path / "fitted.toml")
+    np.testing.assert_allclose(fit.frequencies(fitted), f, rtol=1e-9)

@@ -262,18 +262,22 @@ def _model(brake: Brake, free: list[Free], values):
     return brake
 
 
-def model_frequencies(brake: Brake, keys, contents: list | None = None, sys=None) -> tuple[list, np.ndarray, dict]:
+def model_frequencies(brake: Brake, keys, contents: list | None = None, sys=None,
+                      below_f_max: bool = True) -> tuple[list, np.ndarray, dict]:
     """μ = 0 frequencies (Hz) of the model: (labels [(S, i, dominant component)], f (n,),
     {key: df (n,)}). Paper basis: every mode of every drum order (i: the mode within its order);
     Ritz basis: the whole brake's modes below f_max (i: the index among them, S the drum order
     holding most of the drum's energy). ``contents``: if a list, it receives each mode's content
     (kinetic-energy shares by name, adding to 1: per drum order and component for the paper
     basis, per drum order and shoe rigid/flexural part for the Ritz basis) in the same order.
-    ``sys``: the Ritz brake's system if already assembled (:func:`brakegen.ritz_analysis.system`)."""
+    ``sys``: the Ritz brake's system if already assembled (:func:`brakegen.ritz_analysis.system`).
+    ``below_f_max`` False (Ritz basis): f and df of every mode of the basis, ascending — the
+    modes below f_max are its first entries — and no labels (the fit's residuals: a paired mode
+    may cross f_max during a step)."""
     import scipy.linalg
 
     if brake.model.basis == "ritz":
-        return _ritz_frequencies(brake, keys, contents, sys)
+        return _ritz_frequencies(brake, keys, contents, sys, below_f_max)
     from brakegen.assembly import energy_shares
 
     systems = paper.systems(brake, keys)
@@ -291,10 +295,10 @@ def model_frequencies(brake: Brake, keys, contents: list | None = None, sys=None
     return labels, np.concatenate(f), {k: np.concatenate(v) for k, v in df.items()}
 
 
-def frequencies(brake: Brake, sys=None) -> np.ndarray:
+def frequencies(brake: Brake, sys=None, below_f_max: bool = True) -> np.ndarray:
     """The model frequencies (Hz) of :func:`model_frequencies`, in its order, without labels or
     derivatives (the Ritz basis: one assembly — none if ``sys`` is given — and one symmetric
-    eigenvalue solve)."""
+    eigenvalue solve; ``below_f_max`` as there)."""
     if brake.model.basis != "ritz":
         return model_frequencies(brake, [])[1]
     import scipy.linalg
@@ -305,10 +309,10 @@ def frequencies(brake: Brake, sys=None) -> np.ndarray:
     # the same solve and arithmetic as frequency_derivatives: the residuals and the Jacobian
     # see bitwise the same frequencies
     f = np.sqrt(np.maximum(scipy.linalg.eigh(sys.K0, sys.M)[0], 0.0)) / (2 * math.pi)
-    return f[f < brake.model.ritz.f_max]
+    return f[f < brake.model.ritz.f_max] if below_f_max else f
 
 
-def _ritz_frequencies(brake: Brake, keys, contents, sys=None):
+def _ritz_frequencies(brake: Brake, keys, contents, sys=None, below_f_max: bool = True):
     import scipy.linalg
 
     from brakegen import ritz_analysis
@@ -318,6 +322,8 @@ def _ritz_frequencies(brake: Brake, keys, contents, sys=None):
     [s] = ritz.systems(brake, keys, sys=sys)
     omega, dw = eigen.frequency_derivatives(s.M, s.K0, {k: (d[0], d[1]) for k, d in s.derivatives.items()})
     f = omega / (2 * math.pi)
+    if not below_f_max:
+        return [], f, {k: dw[k] / (2 * math.pi) for k in keys}
     keep = np.nonzero(f < brake.model.ritz.f_max)[0]
     _, X = scipy.linalg.eigh(s.K0, s.M)
     labels = []
@@ -440,10 +446,13 @@ def fit(brake: Brake, measured: Measured, free: list[Free], *, tol: float = 1e-1
                 from brakegen import ritz_analysis
 
                 sys = ritz_analysis.system(model)  # kept: the Jacobian at this point reuses it
+            # every mode of the basis, not only those below f_max: a mode paired below f_max
+            # may cross it during a step (its index then lay beyond the modes below f_max: an
+            # IndexError, a traceback of `brakegen fit`); the pairing itself stays below f_max
             if derivatives:
-                cache[k] = (*model_frequencies(model, keys, sys=sys)[1:], model, sys)
+                cache[k] = (*model_frequencies(model, keys, sys=sys, below_f_max=False)[1:], model, sys)
             else:
-                cache[k] = (frequencies(model, sys), None, model, sys)
+                cache[k] = (frequencies(model, sys, below_f_max=False), None, model, sys)
         return cache[k][:2]
 
     def residuals(x, chosen):
