@@ -589,6 +589,59 @@ def test_a_basis_that_does_not_resolve_its_band_is_warned_of(cli, tmp_path, whic
     assert resolved == (which == "reference")
 
 
+def _unequal_brake(drum_max_order: int, symmetric: int, antisymmetric: int):
+    """A Ritz brake whose basis is no ladder rung (different counts per family): unequal shoes
+    (155° and an aluminium 45°), a stiff lining (1.5e9 Pa), f_max 7 kHz."""
+    from brakegen import params
+
+    text = params.reference_text_with(drum_max_order=drum_max_order, shoe_modes={
+        "symmetric": symmetric, "antisymmetric": antisymmetric, "rigid": True})
+    assert "f_max          = 10000.0" in text
+    b = params.loads(text.replace("f_max          = 10000.0", "f_max          = 7000.0"), "<unequal>")
+    for key, value in (("leading.start", 10.0), ("leading.arc", 155.0), ("trailing.start", 200.0),
+                       ("trailing.arc", 45.0), ("trailing.E", 70e9), ("trailing.rho", 2700.0),
+                       ("trailing.area", 600e-6), ("trailing.inertia", 1.2e-7), ("lining.E", 1.5e9)):
+        b = b.with_value(key, value)
+    return b
+
+
+def _quadrature_frequencies_of(brake, orders, symmetric: int, antisymmetric: int) -> np.ndarray:
+    """As :func:`_quadrature_frequencies` on any basis (drum orders, modes per family)."""
+    from brakegen.layout import DofLayout
+    from brakegen.ritz_quadrature import assemble
+
+    r = brake.model.ritz
+    lay = DofLayout.ritz(drum_orders=orders, drum=r.drum,
+                         shoe_modes={"symmetric": symmetric, "antisymmetric": antisymmetric, "rigid": r.rigid})
+    s = assemble(brake, lay, friction_at=r.friction_at, supports=r.supports_dict or None)
+    lam = sl.eigh(s.K0, s.M, eigvals_only=True)
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    return f[(f < r.f_max) & (f > 1.0)]
+
+
+@pytest.mark.parametrize("basis", [(6, 4, 3), (12, 10, 9)])
+def test_a_basis_with_unequal_families_is_checked_too(cli, tmp_path, basis):
+    """The basis check judged ladder rungs only (equal counts per family, orders 0…N): drum
+    orders 0…6 with 4 symmetric and 3 antisymmetric modes put this brake's S = 2 mode 0.28 %
+    above a converged basis, unwarned. Against a basis of drum orders 0…30 and 14 modes per
+    family assembled by quadrature (not the block kernels): warned exactly when some μ = 0
+    frequency below f_max is off by more than 0.1 % or missing."""
+    b = _unequal_brake(*basis)
+    path = tmp_path / "b.toml"
+    path.write_text(b.to_toml())
+    r = cli("modes", "--params", path, "--json")
+    assert r.status == 0
+    got = np.array([m["frequency_hz"] for m in json.loads(r.stdout)["modes"] if m["frequency_hz"] > 1.0])
+    ref = _quadrature_frequencies_of(b, range(31), 14, 14)
+    resolved = len(got) == len(ref) and bool(np.all(np.abs(got / ref - 1) < 1e-3))
+    warned = [x for x in r.stderr.splitlines() if x.startswith("brakegen modes: warning: model.ritz: the basis")]
+    assert len(r.stderr.splitlines()) == len(warned) <= 1
+    assert bool(warned) == (not resolved), (basis, r.stderr, got, ref)
+    assert resolved == (basis[0] == 12)
+    if warned:
+        assert "4 symmetric and 3 antisymmetric" in warned[0] and "0…9, 6 symmetric and 5 antisymmetric" in warned[0]
+
+
 def test_a_study_on_a_basis_that_does_not_resolve_its_band_is_warned_of(cli, tmp_path):
     """`montecarlo` solves every design on the file's basis: the thin-drum brake's study warns
     once, as `modes` does (test above: its frequencies are ≈ 1 % off a quadrature basis 0…60)."""

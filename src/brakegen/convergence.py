@@ -391,24 +391,72 @@ def _tracks(rungs: list[Rung], attr: str, f_max: float) -> list[Track]:
     return out
 
 
-def basis_check(brake, sys=None) -> str | None:
-    """Whether a Ritz brake's own basis (drum orders 0 … N, n flexural modes per family — a
-    ladder rung, :func:`own_basis`; other bases are not judged) resolves its band: its μ = 0
-    modes below f_max against those of the next larger rung (N + 3, n + 2; within the limits of
-    :mod:`brakegen.ritz_params`), matched by frequency and content as :func:`study` matches
-    them. The warning's text when some mode moves by more than :data:`TOLERANCE` or the larger
-    basis has a mode below f_max the brake's lacks; None when every mode holds. The onsets are
-    not scanned (``brakegen convergence`` does that): this costs one assembly and one symmetric
-    eigen-solve of the larger basis. ``sys``: the brake's own system if already assembled."""
-    from brakegen import ritz_analysis as ra
-    from brakegen.ritz_params import MAX_DOF, MAX_ORDER, MAX_SHOE_MODES
+def larger_basis(brake):
+    """(the brake on the next larger basis, its own basis in words, the larger one in words), or
+    None when there is none within the limits of :mod:`brakegen.ritz_params` (a paper brake, a
+    basis at the limits).
 
+    A ladder rung (drum orders 0 … N, n modes in both families: :func:`own_basis`) goes to the
+    next rung N + 3, n + 2. Any other basis (orders with gaps, or that start above 0, or
+    different counts per family) keeps its drum orders and gains the three above its highest,
+    and each family gains two modes — the same steps, the orders it leaves out left out."""
+    from brakegen.ritz_params import MAX_DOF, MAX_ORDER, MAX_SHOE_MODES, coordinate_count
+
+    if brake.model.basis != "ritz":
+        return None
+    r = brake.model.ritz
     own = own_basis(brake)
-    if own is None:
+    if own is not None:
+        N, n = min(own[0] + ORDER_STEP, MAX_ORDER), min(own[1] + MODE_STEP, MAX_SHOE_MODES)
+        if (N, n) == own or _rung_size(brake, N, n) > MAX_DOF:
+            return None
+        return (with_basis(brake, N, n), f"drum orders 0…{own[0]}, {own[1]} flexural modes per family",
+                f"drum orders 0…{N} and {n} modes")
+    top = max(r.drum_orders)
+    orders = tuple(sorted(set(r.drum_orders) | set(range(top + 1, min(top + ORDER_STEP, MAX_ORDER) + 1))))
+    sym = min(r.symmetric + MODE_STEP, MAX_SHOE_MODES)
+    anti = min(r.antisymmetric + MODE_STEP, MAX_SHOE_MODES)
+    if (orders, sym, anti) == (tuple(sorted(r.drum_orders)), r.symmetric, r.antisymmetric) \
+            or coordinate_count(orders, r.drum, sym, anti, r.rigid) > MAX_DOF:
         return None
-    N, n = min(own[0] + ORDER_STEP, MAX_ORDER), min(own[1] + MODE_STEP, MAX_SHOE_MODES)
-    if (N, n) == own or _rung_size(brake, N, n) > MAX_DOF:
+    big = dataclasses.replace(r, drum_orders=orders, symmetric=sym, antisymmetric=anti)
+    big = dataclasses.replace(brake, model=dataclasses.replace(brake.model, ritz=big))
+
+    def words(o, a, b):
+        return f"drum orders {_orders_text(o)}, {a} symmetric and {b} antisymmetric flexural modes"
+    return big, words(sorted(r.drum_orders), r.symmetric, r.antisymmetric), words(orders, sym, anti)
+
+
+def _orders_text(orders) -> str:
+    """Drum orders as runs: 0…6, 8 (a sorted list of distinct integers)."""
+    runs, out = [], []
+    for k in orders:
+        if runs and k == runs[-1][1] + 1:
+            runs[-1][1] = k
+        else:
+            runs.append([k, k])
+    for a, b in runs:
+        out.append(str(a) if a == b else f"{a}, {b}" if b == a + 1 else f"{a}…{b}")
+    return ", ".join(out)
+
+
+def basis_check(brake, sys=None) -> str | None:
+    """Whether a Ritz brake's own basis resolves its band: its μ = 0 modes below f_max against
+    those of the next larger basis (:func:`larger_basis`: a ladder rung N, n against N + 3,
+    n + 2; any other basis against its orders and three more above, two more modes per family),
+    matched by frequency and content as :func:`study` matches them. The warning's text when
+    some mode moves by more than :data:`TOLERANCE` or the larger basis has a mode below f_max
+    the brake's lacks; None when every mode holds. The onsets are not scanned (``brakegen
+    convergence`` does that): this costs one assembly and one symmetric eigen-solve of the
+    larger basis. ``sys``: the brake's own system if already assembled. (Bases other than ladder
+    rungs were not judged before: a 43-coordinate brake with 4 symmetric and 3 antisymmetric
+    modes had its S = 2 mode at 1517.5 Hz against 1513.2 Hz converged — 0.28 % — unwarned.)"""
+    from brakegen import ritz_analysis as ra
+
+    larger = larger_basis(brake)
+    if larger is None:
         return None
+    big, own_words, big_words = larger
     f_max = brake.model.ritz.f_max
 
     def modes(rb, s):
@@ -417,8 +465,7 @@ def basis_check(brake, sys=None) -> str | None:
         return ra.natural_modes(wide, s)
 
     mine = modes(brake, sys if sys is not None else ra.system(brake))
-    big = with_basis(brake, N, n)
-    rungs = [Rung(own[0], own[1], 0, mine, [], 0.0), Rung(N, n, 0, modes(big, ra.system(big)), [], 0.0)]
+    rungs = [Rung(0, 0, 0, mine, [], 0.0), Rung(0, 0, 0, modes(big, ra.system(big)), [], 0.0)]
     tracks = [t for t in _tracks(rungs, "modes", f_max) if t.converged is not None]
     bad = [t for t in tracks if t.converged is False]
     if not bad:
@@ -433,8 +480,8 @@ def basis_check(brake, sys=None) -> str | None:
                     f"({t.values[0][0]:.1f} Hz, {t.label})")
     if new:
         what.append(f"{new} mode(s) below f_max appear that it lacks")
-    return (f"model.ritz: the basis (drum orders 0…{own[0]}, {own[1]} flexural modes per family) does not "
-            f"resolve f_max = {f_max:g} Hz — on drum orders 0…{N} and {n} modes, " + " and ".join(what) +
+    return (f"model.ritz: the basis ({own_words}) does not "
+            f"resolve f_max = {f_max:g} Hz — on {big_words}, " + " and ".join(what) +
             "; its onsets may move more (raise drum_max_order / shoe_modes; `brakegen convergence` shows how)")
 
 
