@@ -5,7 +5,8 @@ n_k flexural modes per shoe family), all other basis choices (drum extensible or
 supports) as the Ritz brake has them. A brake of basis "paper" is run as a Ritz brake with the
 defaults of :mod:`brakegen.ritz_params` (:func:`ritz_variant`: extensible drum, shoe rigid-body
 motion, friction at the contact surface, f_max = 10 kHz, free shoes — a paper file has no
-supports — and undamped: the Ritz model has no damping yet). Every system comes from
+supports — and undamped: [model] damping is not carried over, as the paper's onsets it is
+compared with below are the undamped per-order model's). Every system comes from
 :func:`brakegen.ritz_analysis.system`, the one assembly entry point. The default ladder
 (:func:`default_ladder`) is built around the basis whose answers the user reads: for a Ritz
 brake with drum orders 0 … N₀ and n₀ modes per family, rungs (N₀ + 3k, n₀ + 2k) for
@@ -161,7 +162,8 @@ def ritz_variant(brake):
     return out, ("run as a Ritz brake with the defaults of `[model.ritz]`: "
                  f"{r.drum} drum, shoe rigid-body motion on, friction at the {_WHERE[r.friction_at]}, "
                  f"f_max = {r.f_max:g} Hz, free shoes (no supports given)"
-                 + ("; undamped (the Ritz model has no damping yet; [model] damping is not used)" if damped else ""))
+                 + ("; undamped ([model] damping is not used here: the Ritz model has component damping, but "
+                    "these rungs are compared with the paper basis's undamped onsets)" if damped else ""))
 
 
 def with_basis(ritz_brake, drum_max_order: int, shoe_modes: int):
