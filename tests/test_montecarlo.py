@@ -484,7 +484,11 @@ def test_summary_bands_families_and_ranks_from_each_designs_own_brake():
         np.testing.assert_allclose(b["ci95"], clopper_pearson(c), rtol=1e-9, atol=1e-15)
 
     # families: μ_c of each drum order over the base designs with an onset below μ_max
-    edges = np.linspace(0.0, s.mu_max, summary.HIST_BINS + 1)
+    # the edges: the decimal grid 0 … μ_max, each point exact in rationals and rounded once
+    from fractions import Fraction
+
+    edges = np.array([float(Fraction(repr(float(s.mu_max))) * k / summary.HIST_BINS)
+                      for k in range(summary.HIST_BINS + 1)])
     assert [f["family"] for f in out["families"]] == [f"S={S}" for S in (2, 5)]
     for fam in out["families"]:
         S = int(fam["family"][2:])
@@ -499,7 +503,7 @@ def test_summary_bands_families_and_ranks_from_each_designs_own_brake():
         counts = [int(np.sum((lo <= mu) & ((mu < hi) if j < summary.HIST_BINS - 1 else (mu <= hi))))
                   for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:]))]
         assert fam["histogram"]["counts"] == counts and sum(counts) == mu.size
-        np.testing.assert_allclose(fam["histogram"]["edges"], edges, rtol=0, atol=1e-15)
+        assert fam["histogram"]["edges"] == edges.tolist()  # 0.3, not linspace's 0.30000000000000004
         hz = np.sort([o.frequency_hz for r in onsets for o in r if o.S == S and o.mu_critical is not None])
         got_hz = fam["frequency_hz"]
         for name, q in (("min", 0.0), ("p50", 0.5), ("max", 1.0)):

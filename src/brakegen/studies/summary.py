@@ -117,7 +117,10 @@ def summarise(study, results) -> dict:
             bands.append({"center_hz": center, "lower_hz": center * 10 ** (-1 / 20), "upper_hz": center * 10 ** (1 / 20),
                           "unstable": c, "propensity": c / n, "ci95": [blo, bhi]})
     out["bands"] = bands
-    edges = np.linspace(0.0, study.mu_max, HIST_BINS + 1)
+    # the decimal grid 0 … mu_max correctly rounded (numpy's linspace wrote 0.30000000000000004)
+    from brakegen.sweep import linear_values
+
+    edges = linear_values("0", repr(float(study.mu_max)), HIST_BINS + 1)
     families = []
     for label in sorted(src.labels, key=_family_order):  # one family's μ_c in memory at a time
         vals, hz, designs = [], [], 0
