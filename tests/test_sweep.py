@@ -112,6 +112,9 @@ def test_linear_axis_beyond_exact_integers_is_linspace():
     exact = [Fraction("0.1234567890123456789") + (Fraction("0.9") - Fraction("0.1234567890123456789")) * k / 2
              for k in range(3)]
     np.testing.assert_allclose(values, [float(x) for x in exact], rtol=4e-16, atol=0)
+    # ends whose difference overflows: linspace gave nan in between, the axis gives the points
+    huge = sweep.parse_vary("friction=1e308:-1e308:5").values
+    assert huge.tolist() == [float(Fraction(10) ** 308 * (2 - k) / 2) for k in range(5)]
 
 
 def test_sweep_grid_through_zero_writes_zero(cli, tmp_path):

@@ -131,7 +131,8 @@ def linear_values(start: str, stop: str, count: int) -> np.ndarray:
     With D a power of ten that makes A = start·D and B = stop·D integers, value k is
     (A·(count − 1) + (B − A)·k) / (D·(count − 1)): while every integer in it is below 2⁵³ each
     is exact in float64 and the one division rounds correctly. Otherwise (more digits than
-    that) ``numpy.linspace``, whose values are within a few ulps of the same points.
+    that) ``numpy.linspace``, whose values are within a few ulps of the same points (where
+    stop − start overflows, start·(1 − t) + stop·t: linspace gave nan there).
     """
     a, b = float(start), float(stop)
     if count == 1:
@@ -148,6 +149,9 @@ def linear_values(start: str, stop: str, count: int) -> np.ndarray:
     n1 = count - 1
     if (ia is None or ia != da * den or ib != db * den
             or max(abs(ia), abs(ib - ia), abs(ib)) * n1 >= _EXACT_INT or den * n1 >= _EXACT_INT):
+        if not math.isfinite(b - a):  # ends near ±1.8e308 of opposite signs: linspace's step is inf
+            t = np.arange(count) / n1
+            return a * (1.0 - t) + b * t
         return np.linspace(a, b, count)
     k = np.arange(count, dtype=np.float64)
     values = (float(ia * n1) + float(ib - ia) * k) / float(den * n1)
