@@ -1074,10 +1074,31 @@ def check_fit_recovery(rng, n: int, folder: Path) -> Check:
             continue
         res = json.loads(text)
         got = [e["value"] for e in res["fitted"]]
-        c.add(all(abs(g - v) <= 1e-6 * abs(v) for g, v in zip(got, truth)),
-              f"fitted {got} ± {[e['std_error'] for e in res['fitted']]} (rms {res['rms_relative']:.2e}, "
-              f"{len(res['other_minima'])} other minima); {desc}")
+        ok = all(abs(g - v) <= 1e-6 * abs(v) for g, v in zip(got, truth))
+        other = not ok and res["rms_relative"] < 1e-9 and _exact_elsewhere(b, keys, got, f)
+        c.add(ok or other, f"fitted {got} ± {[e['std_error'] for e in res['fitted']]} (rms {res['rms_relative']:.2e}, "
+              f"{len(res['other_minima'])} other minima); {desc}", settled=other,
+              why="another exact solution (each measured frequency a distinct mode of the fitted brake within 1e-9: "
+                  "near-equal shoe modes of different drum orders, the data do not tell which)")
     return c
+
+
+def _exact_elsewhere(b, keys, values, f) -> bool:
+    """Whether the brake at the fitted ``values`` of ``keys`` has, for every measured frequency
+    ``f``, a distinct undamped mode within 1e-9 of it (:func:`undamped_hz`, not the fit's own
+    frequencies or pairing): the fit found another exact solution of the data. Seed 24 brake 8:
+    the 10th row (45430.067 Hz, the trailing shoe's mode of S = 2) has the same shoe's modes of
+    S = 4 and 7 within 0.05 Hz; paired with S = 7's, shoe.E fits 2.3e-6 below the drawn value,
+    every row matched to 1e-11 — the data (frequencies, no drum orders) do not tell which."""
+    from scipy.optimize import linear_sum_assignment
+
+    t = b
+    for k, v in zip(keys, values):
+        t = t.with_value(k, float(v))
+    model = np.concatenate([np.asarray(x) for x in undamped_hz(t).values()])
+    cost = np.abs(np.log(np.asarray(f)[:, None] / np.maximum(model[None, :], 1e-300)))
+    rows, cols = linear_sum_assignment(cost)
+    return bool(np.all(cost[rows, cols] < 1e-9))
 
 
 # ---------------------------------------------------------------------------------------------
