@@ -298,6 +298,22 @@ def _meets(prob, p: float, hz: float) -> bool:
     return d(p * (1 - 1e-6)) < 0 < d(p * (1 + 1e-6))
 
 
+def _traced_to(prob, p: float, hz: float, o, steps: int = 16) -> bool:
+    """Whether the branch at ``hz`` at p, followed back (nearest eigenvalue, ``steps`` steps)
+    to the tracking onset ``o`` at most 1e-3·p earlier, is the one ``o`` names (within
+    max(1 Hz, 1e-4·f) there). A branch whose frequency moves fast meets the window of the other
+    solver's onset at another frequency: seed 107 reverse brake 19, a damped crossing at
+    μ 0.9681005 (330.8 Hz, σ = 0 by mpmath) that the dense scan places at 0.9681312, where the
+    branch is at 329.0 Hz (−57 kHz per unit μ)."""
+    if not (p * (1 - 1e-3) <= o.p <= p):
+        return False
+    s = 2j * np.pi * hz
+    for q in np.linspace(p, o.p, steps + 1):
+        vals = prob.s_of(prob.vals(q))
+        s = vals[np.argmin(np.abs(vals - s))]
+    return abs(abs(s.imag) / (2 * np.pi) - o.frequency_hz) < max(1.0, 1e-4 * o.frequency_hz)
+
+
 def judge(sys_, got, ref) -> tuple[str, list[str]]:
     """"agree", "dense resolution", "tracking right" (every onset either solver lists that the
     other lacks or places elsewhere is settled for the tracking solver by the balanced
@@ -323,7 +339,8 @@ def judge(sys_, got, ref) -> tuple[str, list[str]]:
             continue
         q = d.p * (1 + 1e-6) + 1e-9
         if _branch(prob, q, d.frequency_hz)[1] > NEUTRAL and not any(
-                abs(o.frequency_hz - d.frequency_hz) < max(1.0, 1e-3 * d.frequency_hz) and o.p <= q for o in got):
+                (abs(o.frequency_hz - d.frequency_hz) < max(1.0, 1e-3 * d.frequency_hz)
+                 or _traced_to(prob, d.p, d.frequency_hz, o)) and o.p <= q for o in got):
             why.append(f"dense onset {d.p:.7f} at {d.frequency_hz:.1f} Hz grows (balanced) and is not listed")
     return ("DISAGREE", why) if why else ("tracking right", [])
 
