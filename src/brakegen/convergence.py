@@ -401,7 +401,8 @@ def larger_basis(brake):
     A ladder rung (drum orders 0 … N, n modes in both families: :func:`own_basis`) goes to the
     next rung N + 3, n + 2. Any other basis (orders with gaps, or that start above 0, or
     different counts per family) keeps its drum orders and gains the three above its highest,
-    and each family gains two modes — the same steps, the orders it leaves out left out."""
+    and each family gains two modes — the same steps, the orders and a family (0 modes) it
+    leaves out left out."""
     from brakegen.ritz_params import MAX_DOF, MAX_ORDER, MAX_SHOE_MODES, coordinate_count
 
     if brake.model.basis != "ritz":
@@ -416,8 +417,10 @@ def larger_basis(brake):
                 f"drum orders 0…{N} and {n} modes")
     top = max(r.drum_orders)
     orders = tuple(sorted(set(r.drum_orders) | set(range(top + 1, min(top + ORDER_STEP, MAX_ORDER) + 1))))
-    sym = min(r.symmetric + MODE_STEP, MAX_SHOE_MODES)
-    anti = min(r.antisymmetric + MODE_STEP, MAX_SHOE_MODES)
+    # a family left out (0 modes: e.g. a shoe arc where it has no real characteristic values)
+    # stays out; the others gain MODE_STEP
+    sym = min(r.symmetric + MODE_STEP, MAX_SHOE_MODES) if r.symmetric else 0
+    anti = min(r.antisymmetric + MODE_STEP, MAX_SHOE_MODES) if r.antisymmetric else 0
     if (orders, sym, anti) == (tuple(sorted(r.drum_orders)), r.symmetric, r.antisymmetric) \
             or coordinate_count(orders, r.drum, sym, anti, r.rigid) > MAX_DOF:
         return None
@@ -467,7 +470,11 @@ def basis_check(brake, sys=None) -> str | None:
         return ra.natural_modes(wide, s)
 
     mine = modes(brake, sys if sys is not None else ra.system(brake))
-    rungs = [Rung(0, 0, 0, mine, [], 0.0), Rung(0, 0, 0, modes(big, ra.system(big)), [], 0.0)]
+    try:
+        theirs = modes(big, ra.system(big))
+    except InputError:  # the larger basis does not exist for this brake (a shoe mode without real λ)
+        return None
+    rungs = [Rung(0, 0, 0, mine, [], 0.0), Rung(0, 0, 0, theirs, [], 0.0)]
     tracks = [t for t in _tracks(rungs, "modes", f_max) if t.converged is not None]
     bad = [t for t in tracks if t.converged is False]
     if not bad:
