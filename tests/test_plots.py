@@ -271,6 +271,23 @@ def test_stability_map_log_axes(tmp_path):
     assert_png(out, 7.0, 4.8)
 
 
+def test_stability_map_cells_of_a_positive_axis_stay_positive():
+    # a two-value modulus axis (1e8, 1e9 Pa): the cells are halfway between the nodes and the
+    # outer ones as wide as their inner halves — but not past 0 (by hand: 0, 5.5e8, 1.45e9)
+    x = np.array([1e8, 1e9])
+    y = np.array([-3.0, -1.0])
+    growth = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    fig = plots._stability_map_figure(x, y, growth, "E", "μ", None, None, False, False, 0.0)
+    mesh = next(c for c in fig.axes[0].collections if hasattr(c, "get_coordinates"))
+    corners = mesh.get_coordinates()
+    np.testing.assert_allclose(np.unique(corners[..., 0]), [0.0, 5.5e8, 1.45e9], rtol=1e-15)
+    np.testing.assert_allclose(np.unique(corners[..., 1]), [-4.0, -2.0, 0.0], rtol=1e-15)
+    # an axis through 0 keeps its outer halves: −2 … 2
+    fig = plots._stability_map_figure(np.array([-1.0, 1.0]), y, growth, "x", "μ", None, None, False, False, 0.0)
+    mesh = next(c for c in fig.axes[0].collections if hasattr(c, "get_coordinates"))
+    np.testing.assert_allclose(np.unique(mesh.get_coordinates()[..., 0]), [-2.0, 0.0, 2.0], rtol=1e-15)
+
+
 def test_stability_map_all_stable_draws_no_contour(tmp_path):
     x = np.linspace(0, 1, 10)
     y = np.linspace(0, 1, 12)

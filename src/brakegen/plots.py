@@ -663,11 +663,17 @@ def _check_map(x, y, growth, log_x, log_y):
 
 
 def _cell_edges(nodes: np.ndarray, log: bool) -> np.ndarray:
-    """Cell boundaries halfway between nodes (geometric halfway on a log axis)."""
+    """Cell boundaries halfway between nodes (geometric halfway on a log axis); the outer
+    cells as wide as their inner halves, but on a linear axis of one sign never past 0 (a
+    modulus axis 1e8, 1e9 Pa drew its first cell from −3.5e8 Pa)."""
     t = np.log10(nodes) if log else nodes
     inner = 0.5 * (t[1:] + t[:-1])
     edges = np.concatenate([[t[0] - (inner[0] - t[0])], inner, [t[-1] + (t[-1] - inner[-1])]])
-    return 10.0 ** edges if log else edges
+    if log:
+        return 10.0 ** edges
+    if np.all(nodes > 0) or np.all(nodes < 0):
+        edges[0], edges[-1] = (max(edges[0], 0.0), edges[-1]) if nodes[0] > 0 else (edges[0], min(edges[-1], 0.0))
+    return edges
 
 
 def stability_map(
