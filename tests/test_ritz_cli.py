@@ -652,3 +652,26 @@ def test_a_study_on_a_basis_that_does_not_resolve_its_band_is_warned_of(cli, tmp
     assert r.status == 0, r.stderr
     warned = [x for x in r.stderr.splitlines() if x.startswith("brakegen montecarlo: warning: model.ritz: the basis")]
     assert len(warned) == 1
+
+
+@pytest.mark.parametrize("basis", [(6, 4, 3), (12, 10, 9)])
+def test_fit_and_sensitivity_warn_of_a_basis_that_does_not_resolve_its_band(cli, tmp_path, basis):
+    """`fit` and `sensitivity` report frequencies and onsets of the file's basis, so they warn
+    as `modes` does: exactly when a μ = 0 frequency below f_max is more than 0.1 % off a basis
+    of drum orders 0…30 and 14 modes per family assembled by quadrature, or missing."""
+    b = _unequal_brake(*basis)
+    path = tmp_path / "b.toml"
+    path.write_text(b.to_toml())
+    ref = _quadrature_frequencies_of(b, range(31), 14, 14)
+    r = cli("modes", "--params", path, "--json")
+    got = np.array([m["frequency_hz"] for m in json.loads(r.stdout)["modes"] if m["frequency_hz"] > 1.0])
+    resolved = len(got) == len(ref) and bool(np.all(np.abs(got / ref - 1) < 1e-3))
+    measured = tmp_path / "m.csv"
+    measured.write_text("frequency_hz\n" + "\n".join(f"{f:.9g}" for f in got[:4]) + "\n")
+    for command, args in (("fit", ["--measured", measured, "--free", "lining.E=1e8:1e10", "--starts", "0"]),
+                          ("sensitivity", ["--wrt", "lining.E", "--mu-max", "0.2"])):
+        r = cli(command, "--params", path, *args, "--json")
+        assert r.status == 0, r.stderr
+        warned = [x for x in r.stderr.splitlines() if x.startswith(f"brakegen {command}: warning: model.ritz: the basis")]
+        assert len(warned) == (0 if resolved else 1), (command, r.stderr)
+    assert resolved == (basis[0] == 12)

@@ -88,6 +88,10 @@ def run(args) -> int:
     free = fit.parse_free(args.free, brake)
     measured = fit.read_measured(args.measured)
     result = fit.fit(brake, measured, free, starts=fit.STARTS if args.starts is None else args.starts)
+    if brake.model.basis == "ritz":  # the fitted brake's frequencies are its basis's: resolved?
+        from brakegen.commands._ritz import warn_basis
+
+        warn_basis(result.brake, None)
     minima = [{"values": {f.key: float(v) for f, v in zip(free, x)}, "rms_relative": rms,
                "from_file_values": own} for x, rms, own in result.minima]
     if args.out:

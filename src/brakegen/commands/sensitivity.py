@@ -73,6 +73,10 @@ def run(args) -> int:
     if keys is None:
         sens.provider_for(brake)
     results = sens.onset_sensitivities(brake, keys, mu_max=args.mu_max)
+    if brake.model.basis == "ritz":  # the onsets differentiated are the basis's: is it resolved?
+        from brakegen.commands._ritz import warn_basis
+
+        warn_basis(brake, None)
     if args.plot:
         from brakegen.sensitivity.plot import tornado
 
