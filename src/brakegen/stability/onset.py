@@ -51,7 +51,8 @@ class Onset:
     growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence,
         or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
         damped crossing, doublet split), "edge" (placed on the band's edge — damped: σ = 0
-        neither crossed within 1e-3·p before it nor met by a pair; undamped: a pair that met
+        neither crossed between it and the start of the scan's interval that held it (at least
+        1e-3·p back) nor met by a pair; undamped: a pair that met
         more than 1e-3·p before it, or no clean sign change to refine; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
@@ -480,7 +481,10 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
       (σ/|s| ≤ 5e-8) until the band's edge, which is then the onset (root of the pair's
       g − NEUTRAL). Damped — the band's edge bisected to 1e-9 relative, then ``brentq`` on the
       normalised growth g of the crossing branch (the eigenvalue nearest the one growing at
-      b), where g changes sign (the onset is where σ = 0, not the band's edge). Undamped
+      b), where g changes sign (the onset is where σ = 0, not the band's edge) — looked for
+      within 1e-3·p before the edge, and when g is still ≥ 0 there, the branch followed back
+      by continuation and a secant on g as far as the start of the scan's interval (a slow
+      crossing clears the band's floor long after σ = 0). Undamped
       divergence — ``brentq`` on the real λ nearest zero.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals (default
@@ -728,7 +732,8 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             perm = _match(na, node(lo))
             o = np.empty_like(origin[a])
             o[perm] = origin[a]
-        return _report_interior(prob, node, o, (lo, hi), ref, unresolved, (v_lo, v_hi))
+        # (a: the scan's interval start, as far as a damped crossing's σ = 0 is followed back)
+        return _report_interior(prob, node, o, (lo, hi), ref, unresolved, (v_lo, v_hi), start=a)
 
     while stack:
         a, b = stack.pop()
@@ -1193,7 +1198,8 @@ def _brentq_back(f, a, b, positive_below):
     """Root of ``f`` in (q, b]: step back from a to a q where f has the stable side's sign
     (positive, or negative with ``positive_below=False``), no farther than b(1 − 1e-3) — the
     window the batched study (:mod:`brakegen.studies.paper_batch`) applies too — then
-    ``brentq``. None when no such q is found or f(b) is not on the unstable side."""
+    ``brentq``. None when no such q is found or f(b) is not on the unstable side (a damped
+    crossing's search then goes on: :func:`_follow_back`)."""
     from scipy.optimize import brentq
 
     def stable_side(v):
@@ -1218,6 +1224,77 @@ def _brentq_back(f, a, b, positive_below):
         q, step = max(q - step, q_min), 2 * step
         fq = f(q)
     return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+class _Branch:
+    """One eigenvalue followed along p by continuation, for a search that leaves the
+    neighbourhood where "the eigenvalue nearest s_b" names it: ``spectrum(p)`` gives every s at
+    p; ``points`` [(p, s)] are places of the branch known already. At a new p the prediction
+    is the straight line through the two known points nearest p (on either side of it where it
+    lies between two), and the branch is the eigenvalue nearest the prediction — accepted when
+    it lies within a quarter of its distance to every other eigenvalue of the prediction, else
+    the point halfway to the nearest known one is followed first (at most 40 halvings; then
+    the nearest eigenvalue is taken as it is). Called as ``branch(p)`` → (g, s)."""
+
+    def __init__(self, spectrum, points):
+        self.spectrum = spectrum
+        self.known: dict[float, tuple[float, complex]] = {}
+        for p, s in points:
+            w = spectrum(p)
+            k = int(np.argmin(np.abs(w - s)))
+            self.known[float(p)] = (float(normalised_growth(w)[k]), complex(w[k]))
+
+    def __call__(self, p: float, depth: int = 0) -> tuple[float, complex]:
+        p = float(p)
+        if p in self.known:
+            return self.known[p]
+        ps = sorted(self.known)
+        below, above = [x for x in ps if x < p], [x for x in ps if x > p]
+        if below and above:
+            p1, p2 = below[-1], above[0]
+        else:
+            p1, p2 = sorted(ps, key=lambda x: abs(x - p))[:2]
+        s1, s2 = self.known[p1][1], self.known[p2][1]
+        pred = s1 + (p - p1) * (s2 - s1) / (p2 - p1)
+        w = self.spectrum(p)
+        d = np.abs(w - pred)
+        k = int(np.argmin(d))
+        gap = np.abs(w - w[k])
+        gap[k] = np.inf
+        if d[k] > 0.25 * float(np.min(gap, initial=np.inf)) and depth < 40:
+            near = min(ps, key=lambda x: abs(x - p))
+            self(0.5 * (p + near), depth + 1)
+            return self(p, depth + 1)
+        self.known[p] = (float(normalised_growth(w)[k]), complex(w[k]))
+        return self.known[p]
+
+
+def _follow_back(branch, q: float, b: float, start: float) -> float | None:
+    """The root of g of a damped ``branch`` (:class:`_Branch`, growing at b, g ≥ 0 still at q <
+    b) in [start, q]: steps back by the secant of g through the last two points (overshot by
+    half, so that a linear σ is crossed in one step; at least a tenth and at most twice the
+    distance from b so far), then ``brentq`` on the first sign change. None when g stays ≥ 0
+    down to ``start`` (or no finite g is found)."""
+    from scipy.optimize import brentq
+
+    p_prev, g_prev = b, branch(b)[0]
+    p_hi, g_hi = q, branch(q)[0]
+    for _ in range(200):
+        if g_hi == 0:
+            return p_hi
+        if not (math.isfinite(g_hi) and g_hi > 0) or p_hi <= start:
+            return None
+        slope = (g_prev - g_hi) / (p_prev - p_hi)
+        far = b - p_hi
+        step = 1.5 * g_hi / slope if slope > 0 and math.isfinite(slope) else 2 * far
+        step = min(max(step, 0.1 * far), 2 * far)
+        p_new = max(p_hi - step, start)
+        g_new = branch(p_new)[0]
+        if g_new < 0:
+            return brentq(lambda p: branch(p)[0], p_new, p_hi, xtol=1e-15 * max(b, 1e-300),
+                          rtol=4 * np.finfo(float).eps, maxiter=200)
+        p_prev, g_prev, p_hi, g_hi = p_hi, g_hi, p_new, g_new
+    return None
 
 
 def _linear_crossing(prob, branch, pc: float, b: float) -> bool:
@@ -1278,9 +1355,13 @@ def _damped_coalescence(prob, s_b: complex, a: float, b: float) -> float | None:
     return pc
 
 
-def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None) -> Onset | None:
+def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None,
+                     start=None) -> Onset | None:
     """The onset in ``bracket`` (a, b): the count of growing modes is higher at b. ``judged``:
-    the tracked values at a and b on which that count was taken (default the nodes' own)."""
+    the tracked values at a and b on which that count was taken (default the nodes' own).
+    ``start``: the start of the scan's interval that held the bracket — a damped crossing's
+    σ = 0 is followed back that far (:func:`_follow_back`) when it lies beyond the window of
+    :func:`_brentq_back`."""
     a, b = bracket
     va, vb = judged if judged is not None else (node(a).vals, node(b).vals)
     s_b = _new_growing(prob, va, vb)  # the mode that starts to grow in the bracket
@@ -1306,6 +1387,15 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None
         # the onset is where σ of the crossing branch changes sign (it may sit inside the band
         # at a): brentq on a clean sign change
         pc = _brentq_back(lambda p: branch(p)[0], a, b, positive_below=False)
+        if pc is None and start is not None:
+            # σ still ≥ 0 at the window's end b(1 − 1e-3): followed back by continuation (a
+            # slow crossing clears the band's floor late: σ′ ≈ 7 1/s per unit p against a floor
+            # of 6.5e-3 1/s put σ = 0 2e-3·p before the edge, corners 4 of bench/ritz_vs_fe.py)
+            q = max(b - 1e-3 * b, 0.0)
+            track = _Branch(lambda p: prob.s_of(prob.vals(p)), [(b, branch(b)[1]), (q, branch(q)[1])])
+            pc = _follow_back(track, q, b, start)
+            if pc is not None:
+                branch = track
         if pc is None or not _linear_crossing(prob, branch, pc, b):
             # no crossing of σ = 0 within 1e-3·b, or a root of round-off: a pair whose σ is
             # (nearly) zero until it coalesces — its coalescence, or else the band's edge
