@@ -51,8 +51,8 @@ class Onset:
     growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence,
         or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
         damped crossing, doublet split), "edge" (placed on the band's edge — damped: σ = 0
-        neither crossed between it and the start of the scan's interval that held it (at least
-        1e-3·p back) nor met by a pair; undamped: a pair that met
+        neither crossed before it by the branch followed back (to p = 0) nor met by a pair;
+        undamped: a pair that met
         more than 1e-3·p before it, or no clean sign change to refine; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
@@ -483,8 +483,8 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
       normalised growth g of the crossing branch (the eigenvalue nearest the one growing at
       b), where g changes sign (the onset is where σ = 0, not the band's edge) — looked for
       within 1e-3·p before the edge, and when g is still ≥ 0 there, the branch followed back
-      by continuation and a secant on g as far as the start of the scan's interval (a slow
-      crossing clears the band's floor long after σ = 0). Undamped
+      by continuation and a secant on g, as far as p = 0 if need be (a slow crossing clears the
+      band's floor long after σ = 0). Undamped
       divergence — ``brentq`` on the real λ nearest zero.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals (default
@@ -732,8 +732,7 @@ def _scan(M, K0, K1, C, p_max, n_scan, min_width, max_evals, band, first_only) -
             perm = _match(na, node(lo))
             o = np.empty_like(origin[a])
             o[perm] = origin[a]
-        # (a: the scan's interval start, as far as a damped crossing's σ = 0 is followed back)
-        return _report_interior(prob, node, o, (lo, hi), ref, unresolved, (v_lo, v_hi), start=a)
+        return _report_interior(prob, node, o, (lo, hi), ref, unresolved, (v_lo, v_hi))
 
     while stack:
         a, b = stack.pop()
@@ -1233,7 +1232,7 @@ class _Branch:
     is the straight line through the two known points nearest p (on either side of it where it
     lies between two), and the branch is the eigenvalue nearest the prediction — accepted when
     it lies within a quarter of its distance to every other eigenvalue of the prediction, else
-    the point halfway to the nearest known one is followed first (at most 40 halvings; then
+    the point halfway to the nearest known one is followed first (at most 20 halvings; then
     the nearest eigenvalue is taken as it is). Called as ``branch(p)`` → (g, s)."""
 
     def __init__(self, spectrum, points):
@@ -1261,7 +1260,7 @@ class _Branch:
         k = int(np.argmin(d))
         gap = np.abs(w - w[k])
         gap[k] = np.inf
-        if d[k] > 0.25 * float(np.min(gap, initial=np.inf)) and depth < 40:
+        if d[k] > 0.25 * float(np.min(gap, initial=np.inf)) and depth < 20:
             near = min(ps, key=lambda x: abs(x - p))
             self(0.5 * (p + near), depth + 1)
             return self(p, depth + 1)
@@ -1272,8 +1271,10 @@ class _Branch:
 def _follow_back(branch, q: float, b: float, start: float) -> float | None:
     """The root of g of a damped ``branch`` (:class:`_Branch`, growing at b, g ≥ 0 still at q <
     b) in [start, q]: steps back by the secant of g through the last two points (overshot by
-    half, so that a linear σ is crossed in one step; at least a tenth and at most twice the
-    distance from b so far), then ``brentq`` on the first sign change. None when g stays ≥ 0
+    half, so that a linear σ is crossed in one step; at least a tenth of the distance from b so
+    far and at most that distance, so that the distance at most doubles and a curved σ — one
+    that bends up from a coalescence just before it — is not overshot into a meeting the
+    branch cannot be followed through), then ``brentq`` on the first sign change. None when g stays ≥ 0
     down to ``start`` (or no finite g is found)."""
     from scipy.optimize import brentq
 
@@ -1287,7 +1288,7 @@ def _follow_back(branch, q: float, b: float, start: float) -> float | None:
         slope = (g_prev - g_hi) / (p_prev - p_hi)
         far = b - p_hi
         step = 1.5 * g_hi / slope if slope > 0 and math.isfinite(slope) else 2 * far
-        step = min(max(step, 0.1 * far), 2 * far)
+        step = min(max(step, 0.1 * far), far)
         p_new = max(p_hi - step, start)
         g_new = branch(p_new)[0]
         if g_new < 0:
@@ -1355,13 +1356,9 @@ def _damped_coalescence(prob, s_b: complex, a: float, b: float) -> float | None:
     return pc
 
 
-def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None,
-                     start=None) -> Onset | None:
+def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None) -> Onset | None:
     """The onset in ``bracket`` (a, b): the count of growing modes is higher at b. ``judged``:
-    the tracked values at a and b on which that count was taken (default the nodes' own).
-    ``start``: the start of the scan's interval that held the bracket — a damped crossing's
-    σ = 0 is followed back that far (:func:`_follow_back`) when it lies beyond the window of
-    :func:`_brentq_back`."""
+    the tracked values at a and b on which that count was taken (default the nodes' own)."""
     a, b = bracket
     va, vb = judged if judged is not None else (node(a).vals, node(b).vals)
     s_b = _new_growing(prob, va, vb)  # the mode that starts to grow in the bracket
@@ -1387,13 +1384,15 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None
         # the onset is where σ of the crossing branch changes sign (it may sit inside the band
         # at a): brentq on a clean sign change
         pc = _brentq_back(lambda p: branch(p)[0], a, b, positive_below=False)
-        if pc is None and start is not None:
-            # σ still ≥ 0 at the window's end b(1 − 1e-3): followed back by continuation (a
-            # slow crossing clears the band's floor late: σ′ ≈ 7 1/s per unit p against a floor
-            # of 6.5e-3 1/s put σ = 0 2e-3·p before the edge, corners 4 of bench/ritz_vs_fe.py)
+        if pc is None and branch(b)[0] > 0:
+            # σ still ≥ 0 at the window's end b(1 − 1e-3): followed back by continuation, as
+            # far as p = 0 — a slow crossing clears the band's floor late (σ′ ≈ 7 1/s per unit p
+            # against a floor of 6.5e-3 1/s put σ = 0 2e-3·p before the edge, corners 4 of
+            # bench/ritz_vs_fe.py), and not within the scan's interval of the edge either (the
+            # test's system: σ = 0 at 0.10552, the interval from 0.10625, the edge at 0.10708)
             q = max(b - 1e-3 * b, 0.0)
             track = _Branch(lambda p: prob.s_of(prob.vals(p)), [(b, branch(b)[1]), (q, branch(q)[1])])
-            pc = _follow_back(track, q, b, start)
+            pc = _follow_back(track, q, b, 0.0)
             if pc is not None:
                 branch = track
         if pc is None or not _linear_crossing(prob, branch, pc, b):

@@ -19,8 +19,8 @@ growth rate at the design's own friction — with no per-design Python object:
    (closed-form quartic, LAPACK where unsure; damped: every eigenvalue of the balanced state
    matrix), then bisection of the first bracket on the same verdict to the band's edge, and
    the refinement :func:`~brakegen.stability.flutter_onset` applies there (:func:`_refine`:
-   damped, σ's sign change before the edge — within 1e-3·p, or followed back within the scan's
-   interval —; else the meeting of a pair that is
+   damped, σ's sign change before the edge — within 1e-3·p, or the branch followed back —;
+   else the meeting of a pair that is
    neutral until it coalesces within 1e-3·p; else the edge).
 
 "Growing" is the stated band of :mod:`brakegen.stability.band` on the fastest-growing mode:
@@ -192,7 +192,7 @@ def _verdict(M, K, C):
 WEAK = 1e-3
 
 
-def _refine(M, K0, K1, C, hi, damped, start=None):
+def _refine(M, K0, K1, C, hi, damped):
     """The onsets of systems (arrays (m, 4, 4); C zeros where undamped, ``damped`` (m,) bool)
     whose band's edge is ``hi`` (m,), by the rules of the single-brake solver
     (:func:`brakegen.stability.flutter_onset`): damped, where σ of the crossing branch (the
@@ -203,8 +203,7 @@ def _refine(M, K0, K1, C, hi, damped, start=None):
     sign there) within WEAK·p — an undamped pair's coalescence, which a weak coupling (a soft
     lining) clears the band up to 1e-3·p after, or a damped brake's pair that is neutral until
     it coalesces —; else the edge. A damped branch with σ ≥ 0 still at WEAK·p before the edge
-    is followed back by continuation to ``start`` (the scan's interval start per system), as
-    the single-brake solver does (stability.onset._follow_back: a secant on g, then brentq on
+    is followed back by continuation (as far as p = 0), as the single-brake solver does (stability.onset._follow_back: a secant on g, then brentq on
     its sign change), one system at a time. Returns (p, ω) per system; bisection elsewhere
     (the points a system is solved at do not depend on its companions)."""
     from brakegen.stability.band import growth_roundoff, normalised_growth
@@ -248,26 +247,25 @@ def _refine(M, K0, K1, C, hi, damped, start=None):
     cross = np.flatnonzero(damped & (g_q < 0))
     done = np.zeros(m, dtype=bool)
     omega_at = {}  # systems whose onset was followed back: ω of the followed branch there
-    if start is not None:
-        for i in np.flatnonzero(damped & (g_q >= 0) & (gb > 0) & (start < q)):
-            one = np.array([i])
+    for i in np.flatnonzero(damped & (g_q >= 0) & (gb > 0) & (q > 0)):
+        one = np.array([i])
 
-            def spectrum(p, one=one):
-                return eigs(np.array([p]), one)[0]
+        def spectrum(p, one=one):
+            return eigs(np.array([p]), one)[0]
 
-            track = _Branch(spectrum, [(float(hi[i]), s_b[i]), (float(q[i]), s_q[i])])
-            r = _follow_back(track, float(q[i]), float(hi[i]), float(start[i]))
-            if r is None:
-                continue
-            # (stability.onset._linear_crossing, on the followed branch)
-            g_m, s_m = track(max(2 * r - hi[i], 0.0))
-            linear = g_m < -0.1 * gb[i]
-            if not linear and g_m < 0:
-                S = _state_matrix(M[one], K0[one] + max(2 * r - hi[i], 0.0) * K1[one], C[one])
-                linear = -g_m > ROUNDOFF_MARGIN * float(growth_roundoff(S, np.array([s_m]))[0])
-            if linear:
-                out[i], done[i] = r, True
-                omega_at[int(i)] = abs(track(r)[1].imag)
+        track = _Branch(spectrum, [(float(hi[i]), s_b[i]), (float(q[i]), s_q[i])])
+        r = _follow_back(track, float(q[i]), float(hi[i]), 0.0)
+        if r is None:
+            continue
+        # (stability.onset._linear_crossing, on the followed branch)
+        g_m, s_m = track(max(2 * r - hi[i], 0.0))
+        linear = g_m < -0.1 * gb[i]
+        if not linear and g_m < 0:
+            S = _state_matrix(M[one], K0[one] + max(2 * r - hi[i], 0.0) * K1[one], C[one])
+            linear = -g_m > ROUNDOFF_MARGIN * float(growth_roundoff(S, np.array([s_m]))[0])
+        if linear:
+            out[i], done[i] = r, True
+            omega_at[int(i)] = abs(track(r)[1].imag)
     if cross.size:
         r = bisect(lambda p, sel: branch_g(p, sel)[0], q[cross], hi[cross], cross)
         # (stability.onset._linear_crossing: decay mirrored about the root, a tenth of the growth
@@ -337,7 +335,6 @@ def onsets(M, K0, K1, C, direction, mu_max: float):
     idx = np.flatnonzero(first > 0)
     if idx.size:
         lo = (first[idx] - 1) * step
-        start = lo.copy()  # the scan's interval: a damped σ = 0 is followed back that far
         hi = first[idx] * step
         Mi, K0i, K1i, Ci = M[idx], K0[idx], K1d[idx], None if C is None else C[idx]
         # plain bisection, whatever the batch: the points a system is evaluated at must not
@@ -359,7 +356,7 @@ def onsets(M, K0, K1, C, direction, mu_max: float):
             new_lo = np.where(j > 0, pts[np.maximum(j - 1, 0), np.arange(idx.size)], lo)
             lo, hi = new_lo, new_hi
         damped = np.zeros(idx.size, dtype=bool) if Ci is None else np.any(Ci != 0, axis=(1, 2))
-        hi, om = _refine(Mi, K0i, K1i, np.zeros_like(Mi) if Ci is None else Ci, hi, damped, start)
+        hi, om = _refine(Mi, K0i, K1i, np.zeros_like(Mi) if Ci is None else Ci, hi, damped)
         # a doublet split at once by friction (flutter_onset's start "doublet"): onset 0
         mu_c[idx] = np.where(hi <= 1e-11 * mu_max, 0.0, hi)
         freq[idx] = om / (2 * math.pi)
