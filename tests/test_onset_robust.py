@@ -319,12 +319,13 @@ def test_a_divergence_inside_the_round_off_of_s_0_is_listed_once():
 def test_a_slow_damped_crossing_is_placed_on_sigma_zero_far_before_the_bands_edge():
     """A damped crossing whose σ = 0 lies farther before the band's edge than the 1e-3·p the
     refinement used to look back (bench/ritz_vs_fe.py corners 4 damped: its 638 Hz onset 2e-3·p
-    early, placed on the edge with law "edge"). Here: modes 1 and 2 (k = 1, 1.21, c = 0.01 each)
+    early, placed on the edge with law "edge"). Here: modes 1 and 2 (k = 1, 1.21, c = 0.02 each)
     coupled by friction ±μ, beside a stiff damped mode (k = 1e14, ζ = 1 %) whose |s| = 1e7 sets
-    the band's floor for the slow pair (σ > 5e-10·1e7 = 5e-3 1/s) and a fourth damped one.
+    the band's floor for the slow pair (σ > 5e-10·1e7 = 5e-3 1/s; before they meet their σ =
+    −0.01, g = −1e-7: the pair decays beyond the band) and a fourth damped one.
     det(M s² + C s + K) of the pair at s = iω vanishes for ω² = (c1 k2 + c2 k1)/(c1 + c2) and
-    μ_c² = c1 c2 ω² − (k1 − ω²)(k2 − ω²) (closed form: μ_c = 0.1055249, 0.1673 Hz); σ′ ≈ 4.8 1/s,
-    so the band's edge lies at 0.10708, 1.5e-2·μ_c later (and in the scan's next interval:
+    μ_c² = c1 c2 ω² − (k1 − ω²)(k2 − ω²) (closed form: μ_c = 0.1070841, 0.1673 Hz); σ′ ≈ 2.4 1/s,
+    so the band's edge lies at 0.10963, 2.4e-2·μ_c later (and in the scan's next interval:
     before the fix the solvers reported it, law "edge"). Every solver — flutter_onset,
     flutter_onsets, the batched paper_batch.onsets and the dense scan — must give the closed
     form; the coefficient of the linear law is dσ/dμ of numpy's eigenvalues (central
@@ -333,7 +334,7 @@ def test_a_slow_damped_crossing_is_placed_on_sigma_zero_far_before_the_bands_edg
     from brakegen.stability.band import normalised_growth
     from brakegen.studies import paper_batch
 
-    k1, k2, c1, c2, k3 = 1.0, 1.21, 0.01, 0.01, 1e14
+    k1, k2, c1, c2, k3 = 1.0, 1.21, 0.02, 0.02, 1e14
     M = np.eye(4)
     K0 = np.diag([k1, k2, k3, 4.0])
     K1 = np.zeros((4, 4))
@@ -346,11 +347,13 @@ def test_a_slow_damped_crossing_is_placed_on_sigma_zero_far_before_the_bands_edg
         S = np.block([[np.zeros((4, 4)), np.eye(4)], [-(K0 + mu * K1), -C]])
         return np.linalg.eigvals(S)
 
-    # the premise: σ = 0 at μ_c (the pair's slow mode), not growing yet by the band 1e-2·μ_c later
+    # the premise: σ = 0 at μ_c (the pair's slow mode), not growing yet by the band 1e-2·μ_c
+    # later, and every mode decaying beyond the band 3e-2·μ_c before (before the pair meets)
     s = s_of(mu_c)
     assert np.min(np.abs(s - 1j * math.sqrt(w2))) < 1e-9
     assert np.max(normalised_growth(s_of(mu_c * 1.01))) < 5e-8
-    assert np.max(normalised_growth(s_of(mu_c * 1.02))) > 5e-8
+    assert np.max(normalised_growth(s_of(mu_c * 1.03))) > 5e-8
+    assert np.max(normalised_growth(s_of(mu_c * 0.97))) < -5e-8
 
     def slope(mu, h=1e-6):
         up, dn = s_of(mu + h), s_of(mu - h)
@@ -366,6 +369,6 @@ def test_a_slow_damped_crossing_is_placed_on_sigma_zero_far_before_the_bands_edg
     for sign in (1.0, -1.0):  # the batched study, forward and reverse
         mu, hz = paper_batch.onsets(M[None], K0[None], sign * K1[None], C[None], np.array([sign]), 0.2)
         assert mu[0] == pytest.approx(mu_c, rel=1e-12) and hz[0] == pytest.approx(f_c, rel=1e-9)
-    # the dense scan bisects σ itself (to its threshold 1e-13·|s|max = 1e-6 1/s: 2e-7 in μ)
+    # the dense scan bisects σ itself (to its threshold 1e-13·|s|max = 1e-6 1/s: 4e-7 in μ)
     d = dense_onset(M, K0, K1, C, p_max=0.2)
     assert d.p == pytest.approx(mu_c, rel=1e-5) and d.frequency_hz == pytest.approx(f_c, rel=1e-6)

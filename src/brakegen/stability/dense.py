@@ -167,38 +167,54 @@ def _handoff(s_lo, s_hi, band) -> bool:
 def _sign_noise(s, exclude=None) -> np.ndarray:
     """The sign test's threshold per grid point (rows of ``s``): 10 × the largest |σ| of the
     modes neutral there (|g| ≤ NEUTRAL, their σ round-off — e.g. of an undamped component) +
-    1e-13·|s|max; inf where every mode is neutral. ``exclude``: the eigenvalue nearest it and
-    its conjugate are left out of each row (a mode near its own σ = 0 is no round-off)."""
+    1e-13·|s|max; inf where every mode is neutral. ``exclude`` (one s per row): that mode and
+    its conjugate are left out (a mode near its own σ = 0 is no round-off)."""
     s = np.atleast_2d(s)
     neutral = np.abs(normalised_growth(s)) <= NEUTRAL
     if exclude is not None:
-        z = complex(exclude.real, abs(exclude.imag))
-        d = np.abs(s.real + 1j * np.abs(s.imag) - z)
-        near = d <= np.min(d, axis=-1, keepdims=True) * (1 + 1e-12)  # the mode and its conjugate
-        neutral &= ~near
+        z = np.asarray(exclude)[:, None]
+        neutral &= ~((s == z) | (s == np.conj(z)))
     noise = 10 * np.max(np.where(neutral, np.abs(s.real), 0.0), axis=-1) + 1e-13 * np.abs(s).max(axis=-1)
     return np.where(np.all(neutral, axis=-1), np.inf, noise)
 
 
 def _sign_back(s, grid, k, p_min):
-    """(j, threshold) for a rise the sign test did not see from grid[k − 1]: the threshold the
-    least of :func:`_sign_noise` over the grid points in [p_min, grid[k − 1]], the new mode
-    (growing at grid[k], farthest from those growing at grid[k − 1]) and its nearest eigenvalue
-    at each grid point left out; j the last grid index before k at which fewer modes than at
-    grid[k] have σ above it; None if there is none."""
+    """(j, threshold) for a rise the sign test did not see from grid[k − 1], or None. The new
+    mode (growing at grid[k], farthest from those growing at grid[k − 1]) is followed back row
+    by row (the eigenvalue nearest its place one grid point later) to the last grid point j0 ≥
+    p_min where it decays beyond the band (g < −NEUTRAL) — none: None, a mode neutral by the
+    band until it grows has its onset on the band's edge (as the tracking solver says); the
+    threshold is the least of :func:`_sign_noise` over the grid points j0 … k − 1, that mode
+    left out; j the last grid index before k at which fewer modes than at grid[k] have σ above
+    it."""
     i0 = int(np.searchsorted(grid, p_min))
     if i0 > k - 1:
         return None
     band = normalised_growth(s[k]) > NEUTRAL
-    new = _new(s[k][band], s[k - 1][normalised_growth(s[k - 1]) > NEUTRAL], s[k])
-    noise = float(np.min(_sign_noise(s[i0:k], exclude=new)))
+    z = _new(s[k][band], s[k - 1][normalised_growth(s[k - 1]) > NEUTRAL], s[k])
+    z = complex(z.real, abs(z.imag))
+    path, j0 = [], None
+    for r in range(k - 1, i0 - 1, -1):
+        row = s[r]
+        z = complex(row[int(np.argmin(np.abs(row.real + 1j * np.abs(row.imag) - z)))])
+        z = complex(z.real, abs(z.imag))
+        path.append(z)
+        if normalised_growth(row)[int(np.argmin(np.abs(row - z)))] < -NEUTRAL:
+            j0 = r
+            break
+    if j0 is None:
+        return None
+    rows = s[j0:k]
+    # (the followed mode as it appears in each row, upper half-plane)
+    excl = np.array([row[int(np.argmin(np.abs(row - zz)))] for row, zz in zip(rows, path[::-1])])
+    noise = float(np.min(_sign_noise(rows, exclude=excl)))
     if not math.isfinite(noise):
         return None
-    counts = np.count_nonzero(s[i0:k + 1].real > noise, axis=-1)
+    counts = np.count_nonzero(s[j0:k + 1].real > noise, axis=-1)
     lower = np.flatnonzero(counts[:-1] < counts[-1])
     if not lower.size:
         return None
-    return i0 + int(lower[-1]), noise
+    return j0 + int(lower[-1]), noise
 
 
 def _bisect(M, K0, K1, C, lo, hi, before, on_band: bool = False, noise: float | None = None):

@@ -1270,29 +1270,36 @@ class _Branch:
 
 def _follow_back(branch, q: float, b: float, start: float) -> float | None:
     """The root of g of a damped ``branch`` (:class:`_Branch`, growing at b, g ≥ 0 still at q <
-    b) in [start, q]: steps back by the secant of g through the last two points (overshot by
-    half, so that a linear σ is crossed in one step; at least a tenth of the distance from b so
-    far and at most that distance, so that the distance at most doubles and a curved σ — one
-    that bends up from a coalescence just before it — is not overshot into a meeting the
-    branch cannot be followed through), then ``brentq`` on the first sign change. None when g stays ≥ 0
-    down to ``start`` (or no finite g is found)."""
+    b) in [start, q], when the branch comes from the band's decaying side: steps back by the
+    secant of g through the last two points towards g = −NEUTRAL (overshot by half, so that a
+    linear σ is crossed in one step; at least a tenth of the distance from b so far and at most
+    that distance, so that the distance at most doubles and a curved σ — one that bends up from
+    a coalescence just before it — is not overshot into a meeting the branch cannot be followed
+    through) until g < −NEUTRAL, then ``brentq`` on g's sign change. None when g stays ≥
+    −NEUTRAL down to ``start``: a branch neutral by the band before it grows (a drum mode with
+    ζ = 1.6e-8, σ = 0 at 0.030 and the band's edge at 0.056: tests/test_hostile_ritz.py) has its
+    onset on the band's edge, as its verdict says; σ = 0 of a branch that crosses the whole band
+    is the onset, however far its floor lies past it."""
     from scipy.optimize import brentq
 
     p_prev, g_prev = b, branch(b)[0]
     p_hi, g_hi = q, branch(q)[0]
+    bracket = None
     for _ in range(200):
-        if g_hi == 0:
-            return p_hi
-        if not (math.isfinite(g_hi) and g_hi > 0) or p_hi <= start:
+        if not math.isfinite(g_hi) or p_hi <= start:
             return None
         slope = (g_prev - g_hi) / (p_prev - p_hi)
         far = b - p_hi
-        step = 1.5 * g_hi / slope if slope > 0 and math.isfinite(slope) else 2 * far
+        step = 1.5 * (g_hi + NEUTRAL) / slope if slope > 0 and math.isfinite(slope) else 2 * far
         step = min(max(step, 0.1 * far), far)
         p_new = max(p_hi - step, start)
         g_new = branch(p_new)[0]
-        if g_new < 0:
-            return brentq(lambda p: branch(p)[0], p_new, p_hi, xtol=1e-15 * max(b, 1e-300),
+        if bracket is None and g_new < 0 <= g_hi:
+            bracket = (p_new, p_hi)
+        if g_new < -NEUTRAL:
+            if g_hi == 0 and bracket == (p_new, p_hi):
+                return p_hi
+            return brentq(lambda p: branch(p)[0], *bracket, xtol=1e-15 * max(b, 1e-300),
                           rtol=4 * np.finfo(float).eps, maxiter=200)
         p_prev, g_prev, p_hi, g_hi = p_hi, g_hi, p_new, g_new
     return None
