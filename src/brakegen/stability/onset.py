@@ -51,8 +51,8 @@ class Onset:
     growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence,
         or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
         damped crossing, doublet split), "edge" (placed on the band's edge — damped: σ = 0
-        neither crossed before it by the branch followed back (to p = 0) nor met by a pair;
-        undamped: a pair that met
+        neither crossed before it by the branch followed back to where it decays beyond the band
+        (as far as p = 0) nor met by a pair; undamped: a pair that met
         more than 1e-3·p before it, or no clean sign change to refine; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
@@ -483,8 +483,9 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
       normalised growth g of the crossing branch (the eigenvalue nearest the one growing at
       b), where g changes sign (the onset is where σ = 0, not the band's edge) — looked for
       within 1e-3·p before the edge, and when g is still ≥ 0 there, the branch followed back
-      by continuation and a secant on g, as far as p = 0 if need be (a slow crossing clears the
-      band's floor long after σ = 0). Undamped
+      by continuation and a secant on g, as far as p = 0 if need be, to where it decays beyond
+      the band (a slow crossing clears the band's floor long after σ = 0; a branch neutral by
+      the band until it grows keeps the band's edge). Undamped
       divergence — ``brentq`` on the real λ nearest zero.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals (default

@@ -203,7 +203,8 @@ def _refine(M, K0, K1, C, hi, damped):
     sign there) within WEAK·p — an undamped pair's coalescence, which a weak coupling (a soft
     lining) clears the band up to 1e-3·p after, or a damped brake's pair that is neutral until
     it coalesces —; else the edge. A damped branch with σ ≥ 0 still at WEAK·p before the edge
-    is followed back by continuation (as far as p = 0), as the single-brake solver does (stability.onset._follow_back: a secant on g, then brentq on
+    is followed back by continuation, as far as p = 0, to where it decays beyond the band, as
+    the single-brake solver does (stability.onset._follow_back: a secant on g, then brentq on
     its sign change), one system at a time. Returns (p, ω) per system; bisection elsewhere
     (the points a system is solved at do not depend on its companions)."""
     from brakegen.stability.band import growth_roundoff, normalised_growth
