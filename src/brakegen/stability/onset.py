@@ -1397,7 +1397,8 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None
             # far as p = 0 — a slow crossing clears the band's floor late (σ′ ≈ 7 1/s per unit p
             # against a floor of 6.5e-3 1/s put σ = 0 2e-3·p before the edge, corners 4 of
             # bench/ritz_vs_fe.py), and not within the scan's interval of the edge either (the
-            # test's system: σ = 0 at 0.10552, the interval from 0.10625, the edge at 0.10708)
+            # system of tests/test_onset_robust.py: σ = 0 at 0.107084, the edge at 0.10963, in
+            # an interval from 0.109375 or later) — until the branch decays beyond the band
             q = max(b - 1e-3 * b, 0.0)
             track = _Branch(lambda p: prob.s_of(prob.vals(p)), [(b, branch(b)[1]), (q, branch(q)[1])])
             pc = _follow_back(track, q, b, 0.0)
