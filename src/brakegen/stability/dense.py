@@ -110,11 +110,11 @@ def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
                     if after <= before and lo == float(grid[k - 1]) and C is not None:
                         # the new mode's σ may be > 0 already at lo, below the band's floor (a
                         # slow crossing clears it long after σ = 0: 2e-3·p, corners 4 of
-                        # bench/ritz_vs_fe.py; 1.5e-2·p, tests/test_onset_robust.py), and it
+                        # bench/ritz_vs_fe.py; 2.4e-2·p, tests/test_onset_robust.py), and it
                         # then is among the neutral modes whose σ sets the sign test's
-                        # threshold: the threshold is taken where it is least on the grid back
-                        # to p = 0 or the last onset (where that mode is not neutral, or near
-                        # its σ = 0), and σ's rise above it bisected in its cell
+                        # threshold: that mode is followed back on the grid (to p = 0 or the
+                        # last onset) to where it decays beyond the band, the threshold taken
+                        # without it, and σ's rise above it bisected in its cell (_sign_back)
                         back = _sign_back(s, grid, k, out[-1].p if out else 0.0)
                         if back is not None:
                             j, noise = back
