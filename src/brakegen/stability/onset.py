@@ -1233,8 +1233,12 @@ class _Branch:
     is the straight line through the two known points nearest p (on either side of it where it
     lies between two), and the branch is the eigenvalue nearest the prediction — accepted when
     it lies within a quarter of its distance to every other eigenvalue of the prediction, else
-    the point halfway to the nearest known one is followed first (at most 20 halvings; then
-    the nearest eigenvalue is taken as it is). Called as ``branch(p)`` → (g, s)."""
+    points halfway towards the nearest known one are followed first, one after another (at
+    most :data:`MAX_SOLVES` eigenvalue problems per call; then the nearest eigenvalue is taken
+    as it is: a defective, flickering pair would otherwise be halved towards for ever). Called
+    as ``branch(p)`` → (g, s)."""
+
+    MAX_SOLVES = 40
 
     def __init__(self, spectrum, points):
         self.spectrum = spectrum
@@ -1244,10 +1248,9 @@ class _Branch:
             k = int(np.argmin(np.abs(w - s)))
             self.known[float(p)] = (float(normalised_growth(w)[k]), complex(w[k]))
 
-    def __call__(self, p: float, depth: int = 0) -> tuple[float, complex]:
-        p = float(p)
-        if p in self.known:
-            return self.known[p]
+    def _try(self, p: float, force: bool):
+        """(g, s) at p from the known points, or None when the match is ambiguous (unless
+        ``force``)."""
         ps = sorted(self.known)
         below, above = [x for x in ps if x < p], [x for x in ps if x > p]
         if below and above:
@@ -1261,12 +1264,27 @@ class _Branch:
         k = int(np.argmin(d))
         gap = np.abs(w - w[k])
         gap[k] = np.inf
-        if d[k] > 0.25 * float(np.min(gap, initial=np.inf)) and depth < 20:
-            near = min(ps, key=lambda x: abs(x - p))
-            self(0.5 * (p + near), depth + 1)
-            return self(p, depth + 1)
+        if d[k] > 0.25 * float(np.min(gap, initial=np.inf)) and not force:
+            return None
         self.known[p] = (float(normalised_growth(w)[k]), complex(w[k]))
         return self.known[p]
+
+    def __call__(self, p: float) -> tuple[float, complex]:
+        p = float(p)
+        if p in self.known:
+            return self.known[p]
+        solves = 0
+        while True:
+            solves += 1
+            got = self._try(p, force=solves >= self.MAX_SOLVES)
+            if got is not None:
+                return got
+            x = p  # halfway towards the nearest known point, until one is accepted
+            while True:
+                x = 0.5 * (x + min(self.known, key=lambda y: abs(y - x)))
+                solves += 1
+                if self._try(x, force=solves >= self.MAX_SOLVES) is not None:
+                    break
 
 
 def _follow_back(branch, q: float, b: float, start: float) -> float | None:
@@ -1285,7 +1303,9 @@ def _follow_back(branch, q: float, b: float, start: float) -> float | None:
 
     p_prev, g_prev = b, branch(b)[0]
     p_hi, g_hi = q, branch(q)[0]
-    bracket = None
+    # (the followed branch may differ from the nearest-eigenvalue one in the last digit: a
+    # flickering pair already below 0 at q)
+    bracket = (q, b) if g_hi < 0 <= g_prev else None
     for _ in range(200):
         if not math.isfinite(g_hi) or p_hi <= start:
             return None
@@ -1298,8 +1318,8 @@ def _follow_back(branch, q: float, b: float, start: float) -> float | None:
         if bracket is None and g_new < 0 <= g_hi:
             bracket = (p_new, p_hi)
         if g_new < -NEUTRAL:
-            if g_hi == 0 and bracket == (p_new, p_hi):
-                return p_hi
+            if bracket is None:
+                return None
             return brentq(lambda p: branch(p)[0], *bracket, xtol=1e-15 * max(b, 1e-300),
                           rtol=4 * np.finfo(float).eps, maxiter=200)
         p_prev, g_prev, p_hi, g_hi = p_hi, g_hi, p_new, g_new
