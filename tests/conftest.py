@@ -122,3 +122,26 @@ def pencil_real_roots(K0, K1, rtol: float = 1e-9):
 
     w = scipy.linalg.eigvals(K0, -K1)
     return np.sort(w[np.isfinite(w) & (np.abs(w.imag) <= rtol * np.abs(w))].real)
+
+
+def flicker_system():
+    """A distilled brakegen/bench/hostile_inputs.py seed 71 fuzz file 26 (19 coordinates on
+    5e13 N/m supports): a soft mode (λ = 1) beside stiff damped ones (1e13 … 3e13), friction
+    taking the soft one through λ = 0 — det(K0 + μK1) = (1 − μ)·Πd exactly, one divergence at
+    μ = 1. Near it the computed s ≈ 0 pair is round-off (√ε·|s|max ≈ 0.08 rad/s), flickering
+    between real and complex, and rule 1b (a pair's D = (s1 − s2)² against its prediction)
+    failed on every interval there down to 1e-9·μ: 8114 eigen-solves, the budget spent, 52
+    intervals unresolved (64 s) before the fix, 239 solves after."""
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    n = 6
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    d = np.array([1.0, 1e13, 1.5e13, 2e13, 2.5e13, 3e13])
+    E = np.zeros((n, n))
+    E[0, 0], E[0, 1], E[2, 0] = -1.0, 1e5, -1e5
+    K0, K1 = Q @ np.diag(d) @ Q.T, Q @ E @ Q.T
+    z = np.sqrt(d)
+    z[0] = 0.0
+    C = Q @ np.diag(0.02 * z) @ Q.T
+    return np.eye(n), K0, K1, C, d

@@ -15,7 +15,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from conftest import paper_params, pencil_real_roots
+from conftest import flicker_system, paper_params, pencil_real_roots
 
 from brakegen import analysis, params
 from brakegen.assembly import assemble
@@ -300,17 +300,8 @@ def test_a_divergence_inside_the_round_off_of_s_0_is_listed_once():
     divergence, at μ = 1, resolvable in double precision to ε·λ_max/|dλ/dμ| ≈ 7e-3."""
     from brakegen.stability import flutter_onsets
 
-    rng = np.random.default_rng(0)
-    n = 6
-    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    d = np.array([1.0, 1e13, 1.5e13, 2e13, 2.5e13, 3e13])
-    E = np.zeros((n, n))
-    E[0, 0], E[0, 1], E[2, 0] = -1.0, 1e5, -1e5
-    K0, K1 = Q @ np.diag(d) @ Q.T, Q @ E @ Q.T
-    z = np.sqrt(d)
-    z[0] = 0.0
-    C = Q @ np.diag(0.02 * z) @ Q.T
-    got = flutter_onsets(np.eye(n), K0, K1, C, p_max=2.0, max_evals=1500)
+    M, K0, K1, C, d = flicker_system()  # (conftest)
+    got = flutter_onsets(M, K0, K1, C, p_max=2.0, max_evals=1500)
     assert len(got) == 1  # (7 before: one per flicker)
     assert got[0].mechanism == "divergence" and got[0].frequency_hz == 0.0
     assert abs(got[0].p - 1.0) <= 2.2e-16 * d.max()
