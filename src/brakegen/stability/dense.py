@@ -107,20 +107,6 @@ def dense_onsets(M, K0, K1, C=None, p_max: float = 2.0, n_grid: int = 2001, *,
                 while before < count[k] and not (first_only and out):  # several onsets in one cell
                     p, f, after, n = _bisect(M, K0, K1, C, lo, float(grid[k]), before)
                     used[0] += n
-                    if after <= before and lo == float(grid[k - 1]) and C is not None:
-                        # the new mode's σ may be > 0 already at lo, below the band's floor (a
-                        # slow crossing clears it long after σ = 0: 2e-3·p, corners 4 of
-                        # bench/ritz_vs_fe.py; 2.4e-2·p, tests/test_onset_robust.py), and it
-                        # then is among the neutral modes whose σ sets the sign test's
-                        # threshold: that mode is followed back on the grid (to p = 0 or the
-                        # last onset) to where it decays beyond the band, the threshold taken
-                        # without it, and σ's rise above it bisected in its cell (_sign_back)
-                        back = _sign_back(s, grid, k, out[-1].p if out else 0.0)
-                        if back is not None:
-                            j, noise = back
-                            p, f, after, n = _bisect(M, K0, K1, C, float(grid[j]), float(grid[j + 1]),
-                                                     int(np.count_nonzero(s[j].real > noise)), noise=noise)
-                            used[0] += n
                     if after <= before:
                         # the sign test sees no new growing mode in [lo, grid[k]] (its σ is
                         # below the neutral modes' round-off): the band's rise is bisected
@@ -164,64 +150,10 @@ def _handoff(s_lo, s_hi, band) -> bool:
     return bool(np.any(gap > HANDOFF * np.maximum(hi, 1e-300)))
 
 
-def _sign_noise(s, exclude=None) -> np.ndarray:
-    """The sign test's threshold per grid point (rows of ``s``): 10 × the largest |σ| of the
-    modes neutral there (|g| ≤ NEUTRAL, their σ round-off — e.g. of an undamped component) +
-    1e-13·|s|max; inf where every mode is neutral. ``exclude`` (one s per row): that mode and
-    its conjugate are left out (a mode near its own σ = 0 is no round-off)."""
-    s = np.atleast_2d(s)
-    neutral = np.abs(normalised_growth(s)) <= NEUTRAL
-    if exclude is not None:
-        z = np.asarray(exclude)[:, None]
-        neutral &= ~((s == z) | (s == np.conj(z)))
-    noise = 10 * np.max(np.where(neutral, np.abs(s.real), 0.0), axis=-1) + 1e-13 * np.abs(s).max(axis=-1)
-    return np.where(np.all(neutral, axis=-1), np.inf, noise)
-
-
-def _sign_back(s, grid, k, p_min):
-    """(j, threshold) for a rise the sign test did not see from grid[k − 1], or None. The new
-    mode (growing at grid[k], farthest from those growing at grid[k − 1]) is followed back row
-    by row (the eigenvalue nearest its place one grid point later) to the last grid point j0 ≥
-    p_min where it decays beyond the band (g < −NEUTRAL) — none: None, a mode neutral by the
-    band until it grows has its onset on the band's edge (as the tracking solver says); the
-    threshold is the least of :func:`_sign_noise` over the grid points j0 … k − 1, that mode
-    left out; j the last grid index before k at which fewer modes than at grid[k] have σ above
-    it."""
-    i0 = int(np.searchsorted(grid, p_min))
-    if i0 > k - 1:
-        return None
-    band = normalised_growth(s[k]) > NEUTRAL
-    z = _new(s[k][band], s[k - 1][normalised_growth(s[k - 1]) > NEUTRAL], s[k])
-    z = complex(z.real, abs(z.imag))
-    path, j0 = [], None
-    for r in range(k - 1, i0 - 1, -1):
-        row = s[r]
-        z = complex(row[int(np.argmin(np.abs(row.real + 1j * np.abs(row.imag) - z)))])
-        z = complex(z.real, abs(z.imag))
-        path.append(z)
-        if normalised_growth(row)[int(np.argmin(np.abs(row - z)))] < -NEUTRAL:
-            j0 = r
-            break
-    if j0 is None:
-        return None
-    rows = s[j0:k]
-    # (the followed mode as it appears in each row, upper half-plane)
-    excl = np.array([row[int(np.argmin(np.abs(row - zz)))] for row, zz in zip(rows, path[::-1])])
-    noise = float(np.min(_sign_noise(rows, exclude=excl)))
-    if not math.isfinite(noise):
-        return None
-    counts = np.count_nonzero(s[j0:k + 1].real > noise, axis=-1)
-    lower = np.flatnonzero(counts[:-1] < counts[-1])
-    if not lower.size:
-        return None
-    return j0 + int(lower[-1]), noise
-
-
-def _bisect(M, K0, K1, C, lo, hi, before, on_band: bool = False, noise: float | None = None):
+def _bisect(M, K0, K1, C, lo, hi, before, on_band: bool = False):
     """Bisect [lo, hi] for the p where more than ``before`` modes grow; (p, Hz, the number
     growing there, solves). Undamped: the onset is the coalescence, which may lie a little
-    before the band's edge (``_coalescence``). ``on_band``: count on the band even when damped.
-    ``noise``: the sign test's threshold (σ > it: growing), instead of the one taken at lo."""
+    before the band's edge (``_coalescence``). ``on_band``: count on the band even when damped."""
     # some mode clearly decaying at lo (damped): count modes with σ above the round-off of the
     # neutral ones (|g| ≤ NEUTRAL at lo, e.g. of an undamped component) — σ ∝ p − p_c crosses
     # zero at the onset, which the band's edge would miss by NEUTRAL/g′; all modes neutral
@@ -232,10 +164,7 @@ def _bisect(M, K0, K1, C, lo, hi, before, on_band: bool = False, noise: float | 
     # (undamped, every mode is neutral but the mirrored pairs ±σ of those growing already:
     # those are no sign to bisect on)
     on_sign = C is not None and not np.all(neutral) and not on_band
-    if noise is None:
-        noise = 10 * float(np.max(np.abs(s_lo.real[neutral]), initial=0.0)) + 1e-13 * np.abs(s_lo).max()
-    else:
-        on_sign = True
+    noise = 10 * float(np.max(np.abs(s_lo.real[neutral]), initial=0.0)) + 1e-13 * np.abs(s_lo).max()
 
     def growing(s):
         return s.real > noise if on_sign else normalised_growth(s) > NEUTRAL

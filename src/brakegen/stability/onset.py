@@ -51,8 +51,7 @@ class Onset:
     growth_law: "sqrt" (σ ≈ growth_coefficient·√(p' − p): undamped coalescence or divergence,
         or a damped pair neutral until it meets), "linear" (σ ≈ growth_coefficient·(p' − p):
         damped crossing, doublet split), "edge" (placed on the band's edge — damped: σ = 0
-        neither crossed before it by the branch followed back to where it decays beyond the band
-        (as far as p = 0) nor met by a pair; undamped: a pair that met
+        neither crossed within 1e-3·p before it nor met by a pair; undamped: a pair that met
         more than 1e-3·p before it, or no clean sign change to refine; σ taken as linear), or "none"
         for start "already" (then growth_coefficient is σ at p = 0, 1/s).
     growth_coefficient: measured just above p (1/s per unit p, or per √(unit p)).
@@ -520,11 +519,7 @@ def flutter_onset(M, K0, K1, C=None, p_max: float = 2.0, *, n_scan: int | None =
       (σ/|s| ≤ 5e-8) until the band's edge, which is then the onset (root of the pair's
       g − NEUTRAL). Damped — the band's edge bisected to 1e-9 relative, then ``brentq`` on the
       normalised growth g of the crossing branch (the eigenvalue nearest the one growing at
-      b), where g changes sign (the onset is where σ = 0, not the band's edge) — looked for
-      within 1e-3·p before the edge, and when g is still ≥ 0 there, the branch followed back
-      by continuation and a secant on g, as far as p = 0 if need be, to where it decays beyond
-      the band (a slow crossing clears the band's floor long after σ = 0; a branch neutral by
-      the band until it grows keeps the band's edge). Undamped
+      b), where g changes sign (the onset is where σ = 0, not the band's edge). Undamped
       divergence — ``brentq`` on the real λ nearest zero.
 
     Scan and its guarantee: [0, p_max] is cut into ``n_scan`` intervals (default
@@ -1257,8 +1252,7 @@ def _brentq_back(f, a, b, positive_below):
     """Root of ``f`` in (q, b]: step back from a to a q where f has the stable side's sign
     (positive, or negative with ``positive_below=False``), no farther than b(1 − 1e-3) — the
     window the batched study (:mod:`brakegen.studies.paper_batch`) applies too — then
-    ``brentq``. None when no such q is found or f(b) is not on the unstable side (a damped
-    crossing's search then goes on: :func:`_follow_back`)."""
+    ``brentq``. None when no such q is found or f(b) is not on the unstable side."""
     from scipy.optimize import brentq
 
     def stable_side(v):
@@ -1283,106 +1277,6 @@ def _brentq_back(f, a, b, positive_below):
         q, step = max(q - step, q_min), 2 * step
         fq = f(q)
     return brentq(f, q, b, xtol=1e-15 * max(b, 1e-300), rtol=4 * np.finfo(float).eps, maxiter=200)
-
-
-class _Branch:
-    """One eigenvalue followed along p by continuation, for a search that leaves the
-    neighbourhood where "the eigenvalue nearest s_b" names it: ``spectrum(p)`` gives every s at
-    p; ``points`` [(p, s)] are places of the branch known already. At a new p the prediction
-    is the straight line through the two known points nearest p (on either side of it where it
-    lies between two), and the branch is the eigenvalue nearest the prediction — accepted when
-    it lies within a quarter of its distance to every other eigenvalue of the prediction, else
-    points halfway towards the nearest known one are followed first, one after another (at
-    most :data:`MAX_SOLVES` eigenvalue problems per call; then the nearest eigenvalue is taken
-    as it is: a defective, flickering pair would otherwise be halved towards for ever). Called
-    as ``branch(p)`` → (g, s)."""
-
-    MAX_SOLVES = 40
-
-    def __init__(self, spectrum, points):
-        self.spectrum = spectrum
-        self.known: dict[float, tuple[float, complex]] = {}
-        for p, s in points:
-            w = spectrum(p)
-            k = int(np.argmin(np.abs(w - s)))
-            self.known[float(p)] = (float(normalised_growth(w)[k]), complex(w[k]))
-
-    def _try(self, p: float, force: bool):
-        """(g, s) at p from the known points, or None when the match is ambiguous (unless
-        ``force``)."""
-        ps = sorted(self.known)
-        below, above = [x for x in ps if x < p], [x for x in ps if x > p]
-        if below and above:
-            p1, p2 = below[-1], above[0]
-        else:
-            p1, p2 = sorted(ps, key=lambda x: abs(x - p))[:2]
-        s1, s2 = self.known[p1][1], self.known[p2][1]
-        pred = s1 + (p - p1) * (s2 - s1) / (p2 - p1)
-        w = self.spectrum(p)
-        d = np.abs(w - pred)
-        k = int(np.argmin(d))
-        gap = np.abs(w - w[k])
-        gap[k] = np.inf
-        if d[k] > 0.25 * float(np.min(gap, initial=np.inf)) and not force:
-            return None
-        self.known[p] = (float(normalised_growth(w)[k]), complex(w[k]))
-        return self.known[p]
-
-    def __call__(self, p: float) -> tuple[float, complex]:
-        p = float(p)
-        if p in self.known:
-            return self.known[p]
-        solves = 0
-        while True:
-            solves += 1
-            got = self._try(p, force=solves >= self.MAX_SOLVES)
-            if got is not None:
-                return got
-            x = p  # halfway towards the nearest known point, until one is accepted
-            while True:
-                x = 0.5 * (x + min(self.known, key=lambda y: abs(y - x)))
-                solves += 1
-                if self._try(x, force=solves >= self.MAX_SOLVES) is not None:
-                    break
-
-
-def _follow_back(branch, q: float, b: float, start: float) -> float | None:
-    """The root of g of a damped ``branch`` (:class:`_Branch`, growing at b, g ≥ 0 still at q <
-    b) in [start, q], when the branch comes from the band's decaying side: steps back by the
-    secant of g through the last two points towards g = −NEUTRAL (overshot by half, so that a
-    linear σ is crossed in one step; at least a tenth of the distance from b so far and at most
-    that distance, so that the distance at most doubles and a curved σ — one that bends up from
-    a coalescence just before it — is not overshot into a meeting the branch cannot be followed
-    through) until g < −NEUTRAL, then ``brentq`` on g's sign change. None when g stays ≥
-    −NEUTRAL down to ``start``: a branch neutral by the band before it grows (a drum mode with
-    ζ = 1.6e-8, σ = 0 at 0.030 and the band's edge at 0.056: tests/test_hostile_ritz.py) has its
-    onset on the band's edge, as its verdict says; σ = 0 of a branch that crosses the whole band
-    is the onset, however far its floor lies past it."""
-    from scipy.optimize import brentq
-
-    p_prev, g_prev = b, branch(b)[0]
-    p_hi, g_hi = q, branch(q)[0]
-    # (the followed branch may differ from the nearest-eigenvalue one in the last digit: a
-    # flickering pair already below 0 at q)
-    bracket = (q, b) if g_hi < 0 <= g_prev else None
-    for _ in range(200):
-        if not math.isfinite(g_hi) or p_hi <= start:
-            return None
-        slope = (g_prev - g_hi) / (p_prev - p_hi)
-        far = b - p_hi
-        step = 1.5 * (g_hi + NEUTRAL) / slope if slope > 0 and math.isfinite(slope) else 2 * far
-        step = min(max(step, 0.1 * far), far)
-        p_new = max(p_hi - step, start)
-        g_new = branch(p_new)[0]
-        if bracket is None and g_new < 0 <= g_hi:
-            bracket = (p_new, p_hi)
-        if g_new < -NEUTRAL:
-            if bracket is None:
-                return None
-            return brentq(lambda p: branch(p)[0], *bracket, xtol=1e-15 * max(b, 1e-300),
-                          rtol=4 * np.finfo(float).eps, maxiter=200)
-        p_prev, g_prev, p_hi, g_hi = p_hi, g_hi, p_new, g_new
-    return None
 
 
 def _linear_crossing(prob, branch, pc: float, b: float) -> bool:
@@ -1471,18 +1365,6 @@ def _report_interior(prob, node, origin_a, bracket, ref, unresolved, judged=None
         # the onset is where σ of the crossing branch changes sign (it may sit inside the band
         # at a): brentq on a clean sign change
         pc = _brentq_back(lambda p: branch(p)[0], a, b, positive_below=False)
-        if pc is None and branch(b)[0] > 0:
-            # σ still ≥ 0 at the window's end b(1 − 1e-3): followed back by continuation, as
-            # far as p = 0 — a slow crossing clears the band's floor late (σ′ ≈ 7 1/s per unit p
-            # against a floor of 6.5e-3 1/s put σ = 0 2e-3·p before the edge, corners 4 of
-            # bench/ritz_vs_fe.py), and not within the scan's interval of the edge either (the
-            # system of tests/test_onset_robust.py: σ = 0 at 0.107084, the edge at 0.10963, in
-            # an interval from 0.109375 or later) — until the branch decays beyond the band
-            q = max(b - 1e-3 * b, 0.0)
-            track = _Branch(lambda p: prob.s_of(prob.vals(p)), [(b, branch(b)[1]), (q, branch(q)[1])])
-            pc = _follow_back(track, q, b, 0.0)
-            if pc is not None:
-                branch = track
         if pc is None or not _linear_crossing(prob, branch, pc, b):
             # no crossing of σ = 0 within 1e-3·b, or a root of round-off: a pair whose σ is
             # (nearly) zero until it coalesces — its coalescence, or else the band's edge

@@ -19,8 +19,7 @@ growth rate at the design's own friction — with no per-design Python object:
    (closed-form quartic, LAPACK where unsure; damped: every eigenvalue of the balanced state
    matrix), then bisection of the first bracket on the same verdict to the band's edge, and
    the refinement :func:`~brakegen.stability.flutter_onset` applies there (:func:`_refine`:
-   damped, σ's sign change before the edge — within 1e-3·p, or the branch followed back —;
-   else the meeting of a pair that is
+   damped, σ's sign change within 1e-3·p before the edge; else the meeting of a pair that is
    neutral until it coalesces within 1e-3·p; else the edge).
 
 "Growing" is the stated band of :mod:`brakegen.stability.band` on the fastest-growing mode:
@@ -202,13 +201,10 @@ def _refine(M, K0, K1, C, hi, damped):
     undamped) the meeting of the two upper-half eigenvalues nearest it (Re (s1 − s2)² changes
     sign there) within WEAK·p — an undamped pair's coalescence, which a weak coupling (a soft
     lining) clears the band up to 1e-3·p after, or a damped brake's pair that is neutral until
-    it coalesces —; else the edge. A damped branch with σ ≥ 0 still at WEAK·p before the edge
-    is followed back by continuation, as far as p = 0, to where it decays beyond the band, as
-    the single-brake solver does (stability.onset._follow_back: a secant on g, then brentq on
-    its sign change), one system at a time. Returns (p, ω) per system; bisection elsewhere
-    (the points a system is solved at do not depend on its companions)."""
+    it coalesces —; else the edge. Returns (p, ω) per system; bisection throughout (the points
+    a system is solved at do not depend on its companions)."""
     from brakegen.stability.band import growth_roundoff, normalised_growth
-    from brakegen.stability.onset import ROUNDOFF_MARGIN, _Branch, _follow_back
+    from brakegen.stability.onset import ROUNDOFF_MARGIN
 
     m = len(hi)
     rows = np.arange(m)
@@ -244,29 +240,8 @@ def _refine(M, K0, K1, C, hi, damped):
 
     out = hi.copy()
     q = hi * (1 - WEAK)
-    g_q, s_q = branch_g(q, rows)
-    cross = np.flatnonzero(damped & (g_q < 0))
+    cross = np.flatnonzero(damped & (branch_g(q, rows)[0] < 0))
     done = np.zeros(m, dtype=bool)
-    omega_at = {}  # systems whose onset was followed back: ω of the followed branch there
-    for i in np.flatnonzero(damped & (g_q >= 0) & (gb > 0) & (q > 0)):
-        one = np.array([i])
-
-        def spectrum(p, one=one):
-            return eigs(np.array([p]), one)[0]
-
-        track = _Branch(spectrum, [(float(hi[i]), s_b[i]), (float(q[i]), s_q[i])])
-        r = _follow_back(track, float(q[i]), float(hi[i]), 0.0)
-        if r is None:
-            continue
-        # (stability.onset._linear_crossing, on the followed branch)
-        g_m, s_m = track(max(2 * r - hi[i], 0.0))
-        linear = g_m < -0.1 * gb[i]
-        if not linear and g_m < 0:
-            S = _state_matrix(M[one], K0[one] + max(2 * r - hi[i], 0.0) * K1[one], C[one])
-            linear = -g_m > ROUNDOFF_MARGIN * float(growth_roundoff(S, np.array([s_m]))[0])
-        if linear:
-            out[i], done[i] = r, True
-            omega_at[int(i)] = abs(track(r)[1].imag)
     if cross.size:
         r = bisect(lambda p, sel: branch_g(p, sel)[0], q[cross], hi[cross], cross)
         # (stability.onset._linear_crossing: decay mirrored about the root, a tenth of the growth
@@ -289,8 +264,6 @@ def _refine(M, K0, K1, C, hi, damped):
             close = pair(c, meet)[1] <= 1e-3 * np.abs(s_b[meet])
             out[meet[close]] = c[close]
     omega = np.abs(branch_g(out, rows)[1].imag)
-    for i, w in omega_at.items():
-        omega[i] = w
     return out, omega
 
 
