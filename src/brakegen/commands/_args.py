@@ -49,16 +49,16 @@ def in_limits(unit: str):
     return check
 
 
-def count(most: int):
-    """The argument type of a whole number 0 … ``most``."""
+def count(most: int, least: int = 0):
+    """The argument type of a whole number ``least`` … ``most``."""
 
     def check(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (allowed: 0 … {most})") from None
-        if not 0 <= value <= most:
-            raise argparse.ArgumentTypeError(f"{text} must be between 0 and {most}")
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (allowed: {least} … {most})") from None
+        if not least <= value <= most:
+            raise argparse.ArgumentTypeError(f"{text} must be between {least} and {most}")
         return value
 
     check.__name__ = "whole number"
@@ -79,15 +79,8 @@ def mu_max(text: str) -> float:
 MAX_EVALS_LIMIT = 100_000_000
 
 
-def max_evals(text: str) -> int:
-    """An onset scan's eigen-solve budget: a whole number 1 … :data:`MAX_EVALS_LIMIT`."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (allowed: 1 … {MAX_EVALS_LIMIT})") from None
-    if not 1 <= value <= MAX_EVALS_LIMIT:
-        raise argparse.ArgumentTypeError(f"{text} must be between 1 and {MAX_EVALS_LIMIT}")
-    return value
+#: An onset scan's eigen-solve budget: a whole number 1 … :data:`MAX_EVALS_LIMIT`.
+max_evals = count(MAX_EVALS_LIMIT, least=1)
 
 
 def add_max_evals_flag(parser: argparse.ArgumentParser) -> None:
